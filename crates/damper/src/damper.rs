@@ -1,0 +1,94 @@
+//! The seam between a damper model and whatever drives it (the rig, the quarter car).
+//!
+//! A damper has internal states `s` (none for the simple equivalents, the three chamber
+//! pressures for the twin-tube), their derivatives given the stroke `x` and stroke velocity
+//! `v`, and a force. Sign conventions, shared by every implementation:
+//! - `x` [m] is the piston displacement from mid-stroke, positive in extension (rebound);
+//!   `v = dx/dt` [m/s];
+//! - the force `F` [N] is positive in rebound (tension): the damper resists extension with
+//!   `F > 0` and compression with `F < 0`, so the power it absorbs is `F v`.
+
+/// Dense Jacobian of a damper's state derivatives `ṡ = f(x, v, s)` and force `F(x, v, s)`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DamperJacobian {
+    /// Number of internal states.
+    pub n: usize,
+    /// `∂ṡ_i/∂s_j`, row-major `n × n` [1/s].
+    pub ds_ds: Vec<f64>,
+    /// `∂ṡ_i/∂x` [state unit / (s m)].
+    pub ds_dx: Vec<f64>,
+    /// `∂ṡ_i/∂v` [state unit / m].
+    pub ds_dv: Vec<f64>,
+    /// `∂F/∂s_j` [N / state unit].
+    pub df_ds: Vec<f64>,
+    /// `∂F/∂x` [N/m].
+    pub df_dx: f64,
+    /// `∂F/∂v` [N s/m].
+    pub df_dv: f64,
+}
+
+impl DamperJacobian {
+    /// A zeroed Jacobian for `n` states.
+    pub fn zeros(n: usize) -> Self {
+        Self {
+            n,
+            ds_ds: vec![0.0; n * n],
+            ds_dx: vec![0.0; n],
+            ds_dv: vec![0.0; n],
+            df_ds: vec![0.0; n],
+            df_dx: 0.0,
+            df_dv: 0.0,
+        }
+    }
+}
+
+/// A damper model, embeddable in any mechanical system.
+pub trait Damper: Send + Sync {
+    /// Short human-readable name ("twin-tube", "linear", …).
+    fn name(&self) -> &'static str;
+
+    /// Number of internal states.
+    fn n_states(&self) -> usize;
+
+    /// Names of the internal states with their units, e.g. `p_a_pa`.
+    fn state_names(&self) -> &'static [&'static str];
+
+    /// Typical magnitude of each state, in its unit; the integrator's absolute tolerance is
+    /// `rtol` times this.
+    fn state_scales(&self) -> Vec<f64>;
+
+    /// The internal states at rest (no motion for a long time), for any stroke position.
+    fn rest_state(&self, s: &mut [f64]);
+
+    /// State derivatives `ṡ` given stroke `x` [m], stroke velocity `v` [m/s] and states `s`.
+    fn derivatives(&self, x: f64, v: f64, s: &[f64], ds: &mut [f64]);
+
+    /// Damper force [N], positive in rebound (tension).
+    fn force(&self, x: f64, v: f64, s: &[f64]) -> f64;
+
+    /// Analytic Jacobian of [`Damper::derivatives`] and [`Damper::force`].
+    fn jacobian(&self, x: f64, v: f64, s: &[f64], jac: &mut DamperJacobian);
+
+    /// Largest allowed `|x|` [m] (`f64::INFINITY` when the model has no stroke limit).
+    fn stroke_limit(&self) -> f64;
+
+    /// Names (with units) of extra outputs worth logging, e.g. flows and valve openings.
+    fn diagnostic_names(&self) -> &'static [&'static str] {
+        &[]
+    }
+
+    /// Values of [`Damper::diagnostic_names`], written into `out`.
+    fn diagnostics(&self, _x: f64, _v: f64, _s: &[f64], _out: &mut [f64]) {}
+
+    /// Total mass of the working fluid [kg] where the model has one (an invariant the tests
+    /// check), `None` otherwise.
+    fn oil_mass(&self, _x: f64, _s: &[f64]) -> Option<f64> {
+        None
+    }
+
+    /// A reason why the state is outside the model's validity (e.g. a pressure that fell to
+    /// zero absolute), `None` when it is fine. Used for warnings, not errors.
+    fn state_warning(&self, _x: f64, _s: &[f64]) -> Option<String> {
+        None
+    }
+}

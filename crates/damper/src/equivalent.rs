@@ -1,0 +1,185 @@
+//! Simple equivalent dampers with no internal states, for quick hard/soft comparisons and
+//! analytic tests. Same sign convention as the twin-tube: force positive in rebound
+//! (`v > 0`, extension).
+
+use serde::{Deserialize, Serialize};
+
+use crate::damper::{Damper, DamperJacobian};
+use crate::error::ParamError;
+
+fn positive(field: &'static str, value: f64, unit: &str) -> Result<(), ParamError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(ParamError::new(
+            field,
+            value,
+            format!("a finite value > 0 [{unit}]"),
+        ))
+    }
+}
+
+/// Linear viscous damper `F = c v`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Linear {
+    /// Damping coefficient c [N s/m].
+    pub c: f64,
+}
+
+impl Linear {
+    /// A validated linear damper.
+    pub fn new(c: f64) -> Result<Self, ParamError> {
+        positive("c", c, "N s/m")?;
+        Ok(Self { c })
+    }
+}
+
+impl Damper for Linear {
+    fn name(&self) -> &'static str {
+        "linear"
+    }
+    fn n_states(&self) -> usize {
+        0
+    }
+    fn state_names(&self) -> &'static [&'static str] {
+        &[]
+    }
+    fn state_scales(&self) -> Vec<f64> {
+        Vec::new()
+    }
+    fn rest_state(&self, _s: &mut [f64]) {}
+    fn derivatives(&self, _x: f64, _v: f64, _s: &[f64], _ds: &mut [f64]) {}
+    fn force(&self, _x: f64, v: f64, _s: &[f64]) -> f64 {
+        self.c * v
+    }
+    fn jacobian(&self, _x: f64, _v: f64, _s: &[f64], jac: &mut DamperJacobian) {
+        jac.df_dx = 0.0;
+        jac.df_dv = self.c;
+    }
+    fn stroke_limit(&self) -> f64 {
+        f64::INFINITY
+    }
+}
+
+/// Asymmetric piecewise-linear damper: a low-speed slope up to a knee velocity and a
+/// high-speed slope beyond it, separately in rebound (`v > 0`) and compression (`v < 0`).
+/// Continuous in `v`; force positive in rebound.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PiecewiseLinear {
+    /// Rebound slope below the knee [N s/m].
+    pub rebound_low: f64,
+    /// Rebound slope above the knee [N s/m].
+    pub rebound_high: f64,
+    /// Compression slope below the knee [N s/m].
+    pub compression_low: f64,
+    /// Compression slope above the knee [N s/m].
+    pub compression_high: f64,
+    /// Knee velocity, the same magnitude in rebound and compression [m/s].
+    pub knee: f64,
+}
+
+impl PiecewiseLinear {
+    /// Checks every slope and the knee (all > 0).
+    pub fn validate(&self) -> Result<(), ParamError> {
+        positive("rebound_low", self.rebound_low, "N s/m")?;
+        positive("rebound_high", self.rebound_high, "N s/m")?;
+        positive("compression_low", self.compression_low, "N s/m")?;
+        positive("compression_high", self.compression_high, "N s/m")?;
+        positive("knee", self.knee, "m/s")
+    }
+
+    /// Force [N] and slope `dF/dv` [N s/m] at stroke velocity `v`.
+    #[inline]
+    pub fn force_and_slope(&self, v: f64) -> (f64, f64) {
+        let (low, high) = if v >= 0.0 {
+            (self.rebound_low, self.rebound_high)
+        } else {
+            (self.compression_low, self.compression_high)
+        };
+        let speed = v.abs();
+        let (magnitude, slope) = if speed <= self.knee {
+            (low * speed, low)
+        } else {
+            (low * self.knee + high * (speed - self.knee), high)
+        };
+        (magnitude.copysign(v), slope)
+    }
+}
+
+impl Damper for PiecewiseLinear {
+    fn name(&self) -> &'static str {
+        "piecewise-linear"
+    }
+    fn n_states(&self) -> usize {
+        0
+    }
+    fn state_names(&self) -> &'static [&'static str] {
+        &[]
+    }
+    fn state_scales(&self) -> Vec<f64> {
+        Vec::new()
+    }
+    fn rest_state(&self, _s: &mut [f64]) {}
+    fn derivatives(&self, _x: f64, _v: f64, _s: &[f64], _ds: &mut [f64]) {}
+    fn force(&self, _x: f64, v: f64, _s: &[f64]) -> f64 {
+        if v == 0.0 {
+            return 0.0;
+        }
+        self.force_and_slope(v).0
+    }
+    fn jacobian(&self, _x: f64, v: f64, _s: &[f64], jac: &mut DamperJacobian) {
+        jac.df_dx = 0.0;
+        jac.df_dv = self.force_and_slope(v).1;
+    }
+    fn stroke_limit(&self) -> f64 {
+        f64::INFINITY
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn asym() -> PiecewiseLinear {
+        PiecewiseLinear {
+            rebound_low: 3000.0,
+            rebound_high: 1000.0,
+            compression_low: 1500.0,
+            compression_high: 500.0,
+            knee: 0.1,
+        }
+    }
+
+    #[test]
+    fn piecewise_is_continuous_at_the_knee_and_asymmetric() {
+        let d = asym();
+        let below = d.force(0.0, 0.1 - 1e-9, &[]);
+        let above = d.force(0.0, 0.1 + 1e-9, &[]);
+        assert!((below - above).abs() < 1e-4);
+        assert!((d.force(0.0, 0.3, &[]) - (300.0 + 200.0)).abs() < 1e-9);
+        assert!((d.force(0.0, -0.3, &[]) + (150.0 + 100.0)).abs() < 1e-9);
+    }
+
+    #[test]
+    fn equivalents_only_dissipate() {
+        let d = asym();
+        let l = Linear::new(1500.0).unwrap();
+        for i in -100..=100 {
+            let v = f64::from(i) * 0.02;
+            assert!(d.force(0.0, v, &[]) * v >= 0.0);
+            assert!(l.force(0.0, v, &[]) * v >= 0.0);
+        }
+    }
+
+    #[test]
+    fn invalid_equivalents_are_rejected_by_name() {
+        let e = Linear::new(0.0).unwrap_err();
+        assert_eq!(e.field, "c");
+        let mut d = asym();
+        d.knee = -1.0;
+        let e = d.validate().unwrap_err();
+        assert!(e.to_string().contains("`knee` = -1"), "{e}");
+    }
+}

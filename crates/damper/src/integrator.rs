@@ -1,0 +1,254 @@
+//! The one integrator adapter of the project: a stiff, adaptive solver behind a small
+//! interface, used by the rig and (later) the quarter car alike.
+//!
+//! A system states its dimension, right-hand side and dense analytic Jacobian
+//! ([`OdeSystem`]); [`solve`] integrates it from `t0` to the last output time with dense
+//! output at the requested times, hands every output to a sink, and returns step and
+//! evaluation counts ([`SolverStats`]).
+
+use crate::error::SimError;
+
+/// An ODE system `ẏ = f(t, y)` with a dense Jacobian.
+pub trait OdeSystem {
+    /// Number of states.
+    fn dim(&self) -> usize;
+
+    /// Right-hand side `dy = f(t, y)`.
+    fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]);
+
+    /// Dense Jacobian `∂f_i/∂y_j`, row-major `dim × dim`, written into `jac`.
+    fn jacobian(&self, t: f64, y: &[f64], jac: &mut [f64]);
+
+    /// Called after every accepted step; an error stops the integration (e.g. the piston
+    /// left the cylinder).
+    fn check_step(&self, _t: f64, _y: &[f64]) -> Result<(), SimError> {
+        Ok(())
+    }
+}
+
+/// User-settable tolerances and limits.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SolverOptions {
+    /// Relative tolerance [–] (default 1e-6).
+    pub rtol: f64,
+    /// Absolute tolerance of each state, in the state's unit. `None`: `rtol` times the
+    /// system's state scales (for the damper: `rtol · p0`).
+    pub atol: Option<Vec<f64>>,
+    /// Largest number of steps before giving up (default 10 000 000).
+    pub max_steps: usize,
+}
+
+impl Default for SolverOptions {
+    fn default() -> Self {
+        Self {
+            rtol: 1e-6,
+            atol: None,
+            max_steps: 10_000_000,
+        }
+    }
+}
+
+impl SolverOptions {
+    /// Options with the given relative tolerance and the default rest.
+    pub fn with_rtol(rtol: f64) -> Self {
+        Self {
+            rtol,
+            ..Self::default()
+        }
+    }
+
+    /// Checks the tolerances.
+    pub fn validate(&self) -> Result<(), SimError> {
+        if !(self.rtol.is_finite() && self.rtol > 0.0 && self.rtol < 0.1) {
+            return Err(SimError::Setting {
+                field: "rtol",
+                value: self.rtol,
+                allowed: "a relative tolerance in (0, 0.1)".into(),
+            });
+        }
+        if let Some(atol) = &self.atol
+            && let Some(&bad) = atol.iter().find(|a| !(a.is_finite() && **a > 0.0))
+        {
+            return Err(SimError::Setting {
+                field: "atol",
+                value: bad,
+                allowed: "finite absolute tolerances > 0".into(),
+            });
+        }
+        if self.max_steps == 0 {
+            return Err(SimError::Setting {
+                field: "max_steps",
+                value: 0.0,
+                allowed: "at least 1".into(),
+            });
+        }
+        Ok(())
+    }
+
+    /// The absolute tolerance vector for a system with the given state scales.
+    pub fn atol_for(&self, scales: &[f64]) -> Vec<f64> {
+        match &self.atol {
+            Some(a) => a.clone(),
+            None => scales.iter().map(|s| self.rtol * s).collect(),
+        }
+    }
+}
+
+/// What the integrator did.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct SolverStats {
+    /// Accepted steps.
+    pub steps: u64,
+    /// Rejected step attempts (error test or Newton failures).
+    pub rejected_steps: u64,
+    /// Right-hand-side evaluations.
+    pub rhs_evals: u64,
+    /// Jacobian evaluations.
+    pub jac_evals: u64,
+    /// LU factorisations of the iteration matrix.
+    pub lu_factorizations: u64,
+}
+
+/// Receives each output `(t, y)`; an error stops the integration.
+pub type Sink<'a> = dyn FnMut(f64, &[f64]) -> Result<(), SimError> + 'a;
+
+/// The integration method used by [`solve`].
+pub const METHOD: &str = "diffsol 0.19 BDF (variable order 1-5, dense LU, analytic Jacobian)";
+
+type V = diffsol::NalgebraVec<f64>;
+type M = diffsol::NalgebraMat<f64>;
+type Lu = diffsol::NalgebraLU<f64>;
+
+/// The last Jacobian evaluated, so that diffsol's column-by-column `J·v` probing of a dense
+/// Jacobian costs one evaluation instead of `dim`.
+struct JacobianCache {
+    t: f64,
+    y: Vec<f64>,
+    jac: Vec<f64>,
+    valid: bool,
+    evals: u64,
+}
+
+/// Integrates `system` from `t0` (state `y0`) to `t_end` with the adaptive stiff BDF method
+/// of diffsol, and calls `sink(t, y)` at every time of `outputs` (increasing, within
+/// `[t0, t_end]`; values come from the method's dense output, the integrator does not stop
+/// at them). `atol` holds one absolute tolerance per state.
+///
+/// The sink may stop the run with an error; so may [`OdeSystem::check_step`] after each
+/// accepted step.
+#[allow(clippy::too_many_arguments)]
+pub fn solve<S: OdeSystem + ?Sized>(
+    system: &S,
+    t0: f64,
+    y0: &[f64],
+    t_end: f64,
+    outputs: impl IntoIterator<Item = f64>,
+    atol: &[f64],
+    options: &SolverOptions,
+    sink: &mut Sink<'_>,
+) -> Result<SolverStats, SimError> {
+    use diffsol::{OdeBuilder, OdeEquations, OdeSolverMethod, OdeSolverStopReason, Op, Vector};
+
+    options.validate()?;
+    let n = system.dim();
+    if y0.len() != n || atol.len() != n {
+        return Err(SimError::Setting {
+            field: "y0/atol",
+            value: y0.len() as f64,
+            allowed: format!("{n} initial values and {n} absolute tolerances"),
+        });
+    }
+    if !t_end.is_finite() || t_end <= t0 {
+        return Err(SimError::Setting {
+            field: "t_end",
+            value: t_end,
+            allowed: format!("a time after t0 = {t0} s"),
+        });
+    }
+    let mut outputs = outputs.into_iter().peekable();
+    if n == 0 {
+        // a model without internal states (an equivalent damper): nothing to integrate
+        for t in outputs {
+            sink(t, &[])?;
+        }
+        return Ok(SolverStats::default());
+    }
+
+    let cache = std::cell::RefCell::new(JacobianCache {
+        t: f64::NAN,
+        y: vec![0.0; n],
+        jac: vec![0.0; n * n],
+        valid: false,
+        evals: 0,
+    });
+    let rhs = |y: &[f64], _p: &[f64], t: f64, dy: &mut [f64]| system.rhs(t, y, dy);
+    let jv = |y: &[f64], _p: &[f64], t: f64, v: &[f64], out: &mut [f64]| {
+        let mut c = cache.borrow_mut();
+        if !(c.valid && c.t == t && c.y == y) {
+            let JacobianCache { jac, .. } = &mut *c;
+            system.jacobian(t, y, jac);
+            c.t = t;
+            c.y.copy_from_slice(y);
+            c.valid = true;
+            c.evals += 1;
+        }
+        for (i, o) in out.iter_mut().enumerate() {
+            let row = &c.jac[i * n..(i + 1) * n];
+            *o = row.iter().zip(v).map(|(a, b)| a * b).sum();
+        }
+    };
+    let init = |_p: &[f64], _t: f64, y: &mut [f64]| y.copy_from_slice(y0);
+    let fail = |time: f64| {
+        move |e: diffsol::error::DiffsolError| SimError::Integrator {
+            time,
+            reason: e.to_string(),
+        }
+    };
+    let mut problem = OdeBuilder::<M>::new()
+        .t0(t0)
+        .rtol(options.rtol)
+        .atol(atol.iter().copied())
+        .rhs_implicit(rhs, jv)
+        .init(init, n)
+        .build()
+        .map_err(fail(t0))?;
+    problem.ode_options.max_number_timesteps = options.max_steps;
+    let mut solver = problem.bdf::<Lu>().map_err(fail(t0))?;
+    solver.set_stop_time(t_end).map_err(fail(t0))?;
+
+    let mut y = V::zeros(n, Default::default());
+    let mut t_prev = t0;
+    loop {
+        let reason = solver.step().map_err(fail(t_prev))?;
+        let t = solver.state().t;
+        system.check_step(t, solver.state().y.batch_as_slice(0))?;
+        while let Some(&to) = outputs.peek() {
+            if to > t {
+                break;
+            }
+            if to <= t0 {
+                sink(to, y0)?;
+            } else {
+                solver.interpolate_inplace(to, &mut y).map_err(fail(to))?;
+                sink(to, y.batch_as_slice(0))?;
+            }
+            outputs.next();
+        }
+        t_prev = t;
+        if matches!(reason, OdeSolverStopReason::TstopReached) || t >= t_end {
+            break;
+        }
+    }
+    let st = solver.get_statistics().clone();
+    drop(solver);
+    let rhs_stats = problem.eqn.rhs().statistics();
+    let jac_evals = cache.borrow().evals;
+    Ok(SolverStats {
+        steps: st.number_of_steps as u64,
+        rejected_steps: (st.number_of_error_test_failures + st.number_of_nonlinear_solver_fails)
+            as u64,
+        rhs_evals: rhs_stats.number_of_calls as u64,
+        jac_evals,
+        lu_factorizations: st.number_of_linear_solver_setups as u64,
+    })
+}

@@ -1,0 +1,274 @@
+//! Parameters of the twin-tube damper, with the canonical names of the paper's table.
+//!
+//! Defaults are the Delphi damper of Ferdek & Łuczko (2012), Sec. 3. Every field is SI;
+//! pressures are absolute.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::ParamError;
+
+/// Parameters of the twin-tube damper model, eqs. (2.1)–(2.15).
+///
+/// The names are the canonical names of the parameter table in `docs/damper.md`; they are
+/// also the keys of a damper JSON file and the names accepted by `qcar rig --set NAME=VALUE`.
+/// A JSON object may omit any field: missing fields take the paper's value. Unknown fields
+/// are rejected.
+///
+/// The permanently open areas `a_const_*` are not in the paper's table: by default they
+/// follow the paper's rule `Aconst_AB = Aconst_BA = delta0 Amax_BA`,
+/// `Aconst_BC = Aconst_CB = delta0 Amax_CB`; set one explicitly to override the rule for
+/// that channel only.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TwinTubeParams {
+    /// Half the working length of the inner cylinder, l [m] (default 0.195). The piston
+    /// stays inside `|x| < l`; eq. (2.10).
+    pub l: f64,
+    /// Annular piston area on the rod side (chamber A), A1 [m²] (default 5.03e-4).
+    pub a1: f64,
+    /// Full piston area (chamber B), A2 [m²] (default 6.16e-4); `a2 > a1`, the difference is
+    /// the rod cross-section.
+    pub a2: f64,
+    /// Maximum variable area of the piston valve for flow A→B (rebound), Amax_AB [m²]
+    /// (default 1.02e-5 = Amax_BA / 2).
+    pub a_max_ab: f64,
+    /// Maximum variable area of the piston valve for flow B→A (compression), Amax_BA [m²]
+    /// (default 2.04e-5).
+    pub a_max_ba: f64,
+    /// Maximum variable area of the base valve for flow B→C (compression), Amax_BC [m²]
+    /// (default 6.79e-6).
+    pub a_max_bc: f64,
+    /// Maximum variable area of the base valve for flow C→B (rebound), Amax_CB [m²]
+    /// (default 6.79e-6).
+    pub a_max_cb: f64,
+    /// Permanently open area A→B (bleed and leakage), Aconst_AB [m²]; `None` (default):
+    /// `delta0 * a_max_ba`, the paper's rule.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub a_const_ab: Option<f64>,
+    /// Permanently open area B→A, Aconst_BA [m²]; `None` (default): `delta0 * a_max_ba`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub a_const_ba: Option<f64>,
+    /// Permanently open area B→C, Aconst_BC [m²]; `None` (default): `delta0 * a_max_cb`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub a_const_bc: Option<f64>,
+    /// Permanently open area C→B, Aconst_CB [m²]; `None` (default): `delta0 * a_max_cb`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub a_const_cb: Option<f64>,
+    /// Permanently open fraction of the maximum areas, δ0 [–] (default 0.1).
+    pub delta0: f64,
+    /// Fraction of the variable area that opens from Δp = 0, δ1 [–] (default 0.4).
+    pub delta1: f64,
+    /// Fraction of the variable area that opens from Δp = pk, δ2 [–] (default 0.6);
+    /// `delta1 + delta2 = 1`.
+    pub delta2: f64,
+    /// Flow (discharge) coefficient of every orifice, β [–] (default 0.8); eqs. (2.5)–(2.6).
+    pub beta: f64,
+    /// Volume of the nitrogen in the reservoir at p0, V0 [m³] (default 9.0e-5); eq. (2.12).
+    pub v0: f64,
+    /// Volume of the oil in the reservoir at p0, V_C0 [m³] (default 1.8e-4 = 2 V0; not
+    /// given by the paper).
+    pub vc0: f64,
+    /// Oil density at atmospheric pressure, ρ0 [kg/m³] (default 980); eq. (2.7).
+    pub rho0: f64,
+    /// Gas charge pressure = pressure of every chamber at rest, p0 [Pa, absolute]
+    /// (default 6.0e5).
+    pub p0: f64,
+    /// Atmospheric pressure, the reference of the density law, pa [Pa, absolute]
+    /// (default 101 325); eq. (2.7).
+    pub pa: f64,
+    /// Bulk modulus of the oil, K [Pa] (default 1.5e9); eqs. (2.7), (2.15).
+    pub bulk_modulus: f64,
+    /// Compliance of the valve discs, µ [1/Pa] (default 1e-5 = 1 bar⁻¹); eq. (2.9).
+    pub mu: f64,
+    /// Polytropic index of the nitrogen, n [–] (default 1.4); eq. (2.12).
+    pub n: f64,
+    /// Pressure difference at which the second set of valve channels starts to open,
+    /// pk [Pa] (default 2.0e5 = 2 bar); eq. (2.9).
+    pub pk: f64,
+}
+
+impl Default for TwinTubeParams {
+    fn default() -> Self {
+        Self::paper()
+    }
+}
+
+/// The canonical parameter names, in table order (the keys accepted in files and `--set`).
+pub const CANONICAL_NAMES: &[&str] = &[
+    "l",
+    "a1",
+    "a2",
+    "a_max_ab",
+    "a_max_ba",
+    "a_max_bc",
+    "a_max_cb",
+    "a_const_ab",
+    "a_const_ba",
+    "a_const_bc",
+    "a_const_cb",
+    "delta0",
+    "delta1",
+    "delta2",
+    "beta",
+    "v0",
+    "vc0",
+    "rho0",
+    "p0",
+    "pa",
+    "bulk_modulus",
+    "mu",
+    "n",
+    "pk",
+];
+
+/// Tolerance on `delta1 + delta2 = 1`.
+const DELTA_SUM_TOL: f64 = 1e-9;
+
+impl TwinTubeParams {
+    /// The Delphi damper of the paper (Sec. 3), with `V_C0 = 2 V0`.
+    pub fn paper() -> Self {
+        Self {
+            l: 0.195,
+            a1: 5.03e-4,
+            a2: 6.16e-4,
+            a_max_ab: 1.02e-5,
+            a_max_ba: 2.04e-5,
+            a_max_bc: 6.79e-6,
+            a_max_cb: 6.79e-6,
+            a_const_ab: None,
+            a_const_ba: None,
+            a_const_bc: None,
+            a_const_cb: None,
+            delta0: 0.1,
+            delta1: 0.4,
+            delta2: 0.6,
+            beta: 0.8,
+            v0: 9.0e-5,
+            vc0: 1.8e-4,
+            rho0: 980.0,
+            p0: 6.0e5,
+            pa: 101_325.0,
+            bulk_modulus: 1.5e9,
+            mu: 1e-5,
+            n: 1.4,
+            pk: 2.0e5,
+        }
+    }
+
+    /// Permanently open areas `[AB, BA, BC, CB]` [m²]: the explicit value where set, the
+    /// paper's δ0 rule otherwise (Sec. 3: both piston-valve constants use `Amax_BA`, both
+    /// base-valve constants `Amax_CB`).
+    pub fn const_areas(&self) -> [f64; 4] {
+        let piston = self.delta0 * self.a_max_ba;
+        let base = self.delta0 * self.a_max_cb;
+        [
+            self.a_const_ab.unwrap_or(piston),
+            self.a_const_ba.unwrap_or(piston),
+            self.a_const_bc.unwrap_or(base),
+            self.a_const_cb.unwrap_or(base),
+        ]
+    }
+
+    /// Checks every field; the first violation is returned naming the field, its value and
+    /// what is allowed.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        let positive: [(&'static str, f64, &'static str); 16] = [
+            ("l", self.l, "m"),
+            ("a1", self.a1, "m²"),
+            ("a2", self.a2, "m²"),
+            ("a_max_ab", self.a_max_ab, "m²"),
+            ("a_max_ba", self.a_max_ba, "m²"),
+            ("a_max_bc", self.a_max_bc, "m²"),
+            ("a_max_cb", self.a_max_cb, "m²"),
+            ("beta", self.beta, "–"),
+            ("v0", self.v0, "m³"),
+            ("vc0", self.vc0, "m³"),
+            ("rho0", self.rho0, "kg/m³"),
+            ("p0", self.p0, "Pa (absolute)"),
+            ("pa", self.pa, "Pa (absolute)"),
+            ("bulk_modulus", self.bulk_modulus, "Pa"),
+            ("mu", self.mu, "1/Pa"),
+            ("n", self.n, "–"),
+        ];
+        for (field, value, unit) in positive {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(ParamError::new(
+                    field,
+                    value,
+                    format!("a finite value > 0 [{unit}]"),
+                ));
+            }
+        }
+        if self.a2 <= self.a1 {
+            return Err(ParamError::new(
+                "a2",
+                self.a2,
+                format!(
+                    "a2 > a1 = {} m² (the full piston area exceeds the annulus by the rod area)",
+                    self.a1
+                ),
+            ));
+        }
+        if self.beta > 1.0 {
+            return Err(ParamError::new(
+                "beta",
+                self.beta,
+                "a discharge coefficient in (0, 1]",
+            ));
+        }
+        if !(self.n >= 1.0 && self.n <= 5.0 / 3.0) {
+            return Err(ParamError::new(
+                "n",
+                self.n,
+                "a polytropic index in [1, 5/3] (1 isothermal, 1.4 adiabatic nitrogen)",
+            ));
+        }
+        let fractions = [
+            ("delta0", self.delta0, f64::INFINITY),
+            ("delta1", self.delta1, 1.0),
+            ("delta2", self.delta2, 1.0),
+        ];
+        for (field, value, max) in fractions {
+            if !(value.is_finite() && value >= 0.0 && value <= max) {
+                let allowed = if max.is_finite() {
+                    "a fraction in [0, 1]".to_string()
+                } else {
+                    "a finite value >= 0".to_string()
+                };
+                return Err(ParamError::new(field, value, allowed));
+            }
+        }
+        if (self.delta1 + self.delta2 - 1.0).abs() > DELTA_SUM_TOL {
+            return Err(ParamError::new(
+                "delta2",
+                self.delta2,
+                format!(
+                    "delta1 + delta2 = 1 (delta1 = {}, so delta2 = {})",
+                    self.delta1,
+                    1.0 - self.delta1
+                ),
+            ));
+        }
+        if !(self.pk.is_finite() && self.pk >= 0.0) {
+            return Err(ParamError::new(
+                "pk",
+                self.pk,
+                "a finite pressure difference >= 0 [Pa]",
+            ));
+        }
+        let consts = [
+            ("a_const_ab", self.a_const_ab),
+            ("a_const_ba", self.a_const_ba),
+            ("a_const_bc", self.a_const_bc),
+            ("a_const_cb", self.a_const_cb),
+        ];
+        for (field, value) in consts {
+            if let Some(v) = value
+                && !(v.is_finite() && v >= 0.0)
+            {
+                return Err(ParamError::new(field, v, "a finite area >= 0 [m²]"));
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,135 @@
+//! Building a twin-tube parameter set from a damper JSON file and `--set NAME=VALUE`
+//! overrides: one path for both, so the same names are accepted and the same errors given.
+
+use std::path::Path;
+
+use anyhow::{Context, Result, bail};
+use damper::{CANONICAL_NAMES, TwinTubeParams};
+use serde_json::{Map, Value};
+
+/// Reads `file` (a JSON object of canonical names; missing fields take the paper's values)
+/// and applies `sets` (`NAME=VALUE`, SI) on top. Unknown names are errors that list the
+/// valid ones; the result is validated.
+pub fn resolve(file: Option<&Path>, sets: &[String]) -> Result<TwinTubeParams> {
+    let mut map = match file {
+        Some(path) => read_object(path)?,
+        None => Map::new(),
+    };
+    for set in sets {
+        let (name, value) = parse_set(set)?;
+        map.insert(name.to_string(), Value::from(value));
+    }
+    let origin = match file {
+        Some(p) => format!("damper file {}", p.display()),
+        None => "--set overrides".to_string(),
+    };
+    let params: TwinTubeParams =
+        serde_json::from_value(Value::Object(map)).with_context(|| format!("invalid {origin}"))?;
+    params
+        .validate()
+        .with_context(|| format!("invalid {origin}"))?;
+    Ok(params)
+}
+
+fn read_object(path: &Path) -> Result<Map<String, Value>> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read damper file {}", path.display()))?;
+    let value: Value = serde_json::from_str(&text)
+        .with_context(|| format!("damper file {} is not valid JSON", path.display()))?;
+    match value {
+        Value::Object(map) => Ok(map),
+        other => bail!(
+            "damper file {} must hold a JSON object of canonical parameter names, found {}",
+            path.display(),
+            kind(&other)
+        ),
+    }
+}
+
+fn kind(v: &Value) -> &'static str {
+    match v {
+        Value::Null => "null",
+        Value::Bool(_) => "a boolean",
+        Value::Number(_) => "a number",
+        Value::String(_) => "a string",
+        Value::Array(_) => "an array",
+        Value::Object(_) => "an object",
+    }
+}
+
+/// Splits `NAME=VALUE`, checks the name is canonical and the value a finite number.
+pub fn parse_set(set: &str) -> Result<(&str, f64)> {
+    let Some((name, value)) = set.split_once('=') else {
+        bail!("--set {set:?}: expected NAME=VALUE, e.g. --set pk=0");
+    };
+    let name = name.trim();
+    if !CANONICAL_NAMES.contains(&name) {
+        bail!(
+            "--set {set:?}: unknown parameter `{name}`; valid names are: {}",
+            CANONICAL_NAMES.join(", ")
+        );
+    }
+    let v: f64 = value
+        .trim()
+        .parse()
+        .ok()
+        .filter(|v: &f64| v.is_finite())
+        .with_context(|| {
+            format!("--set {set:?}: value {value:?} is not a finite number (SI units)")
+        })?;
+    Ok((name, v))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sets_override_and_unknown_names_list_the_valid_ones() {
+        let p = resolve(None, &["pk=0".into(), "delta0 = 0.2".into()]).unwrap();
+        assert_eq!(p.pk, 0.0);
+        assert_eq!(p.delta0, 0.2);
+        let e = resolve(None, &["pkk=1".into()]).unwrap_err().to_string();
+        assert!(e.contains("unknown parameter `pkk`"), "{e}");
+        assert!(e.contains("a_max_ba") && e.contains("bulk_modulus"), "{e}");
+        let e = resolve(None, &["pk=abc".into()]).unwrap_err().to_string();
+        assert!(e.contains("not a finite number"), "{e}");
+        let e = resolve(None, &["pk".into()]).unwrap_err().to_string();
+        assert!(e.contains("expected NAME=VALUE"), "{e}");
+    }
+
+    #[test]
+    fn invalid_values_name_field_value_and_range() {
+        let e = format!("{:#}", resolve(None, &["a1=-1e-4".into()]).unwrap_err());
+        assert!(e.contains("`a1` = -0.0001"), "{e}");
+        assert!(e.contains("> 0"), "{e}");
+    }
+
+    #[test]
+    fn files_fill_from_the_paper_and_reject_typos() {
+        let dir = tempfile::tempdir().unwrap();
+        let good = dir.path().join("soft.json");
+        std::fs::write(&good, r#"{"pk": 1e5, "a_max_ab": 1.5e-5}"#).unwrap();
+        let p = resolve(Some(&good), &["pk=3e5".into()]).unwrap();
+        assert_eq!(p.pk, 3e5, "--set wins over the file");
+        assert_eq!(p.a_max_ab, 1.5e-5);
+        assert_eq!(p.l, TwinTubeParams::paper().l);
+
+        let typo = dir.path().join("typo.json");
+        std::fs::write(&typo, r#"{"deltaO": 0.1}"#).unwrap();
+        let e = format!("{:#}", resolve(Some(&typo), &[]).unwrap_err());
+        assert!(e.contains("typo.json"), "{e}");
+        assert!(e.contains("unknown field `deltaO`"), "{e}");
+        assert!(e.contains("`delta0`"), "{e}");
+
+        let broken = dir.path().join("broken.json");
+        std::fs::write(&broken, "{\"pk\": 1e5,\n  \"l\": }").unwrap();
+        let e = format!("{:#}", resolve(Some(&broken), &[]).unwrap_err());
+        assert!(e.contains("broken.json") && e.contains("line 2"), "{e}");
+
+        let array = dir.path().join("array.json");
+        std::fs::write(&array, "[1, 2]").unwrap();
+        let e = format!("{:#}", resolve(Some(&array), &[]).unwrap_err());
+        assert!(e.contains("must hold a JSON object"), "{e}");
+    }
+}

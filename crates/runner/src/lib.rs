@@ -1,0 +1,12 @@
+//! # qcar
+//!
+//! The `qcar` command line and everything that touches files: damper inputs, measured
+//! strokes, CSV/JSON/plot outputs (written atomically), the rig command and the
+//! reproduction of the paper's figures. The models live in `qcar-damper`.
+
+pub mod damper_input;
+pub mod output;
+pub mod paper;
+pub mod plot;
+pub mod rig_cmd;
+pub mod stroke_csv;

@@ -1,0 +1,38 @@
+//! `qcar`: quarter-car suspension simulator with a physics-based twin-tube damper.
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// Quarter-car suspension simulator with a physics-based twin-tube hydraulic damper
+/// (Ferdek & Łuczko 2012). SI units everywhere; pressures absolute; stroke and force
+/// positive in rebound (extension).
+#[derive(Debug, Parser)]
+#[command(name = "qcar", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Run the twin-tube damper on a test rig (sine stroke or a measured stroke file)
+    Rig(qcar::rig_cmd::RigArgs),
+    /// Reproduce Figs. 2a, 2b, 3, 4a, 4b of the paper and check its claims
+    Paper(qcar::paper::PaperArgs),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Command::Rig(args) => qcar::rig_cmd::run(args),
+        Command::Paper(args) => qcar::paper::run(args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

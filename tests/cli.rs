@@ -1,0 +1,247 @@
+//! `qcar rig` and `qcar paper` end to end.
+
+use crate::util::{qcar_err, qcar_ok};
+use serde_json::Value;
+
+#[test]
+fn rig_json_is_one_object_with_the_documented_keys() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = qcar_ok(
+        dir.path(),
+        &[
+            "rig",
+            "--amplitude",
+            "0.05",
+            "--frequency",
+            "2",
+            "--json",
+            "--repeat",
+            "3",
+        ],
+    );
+    assert_eq!(
+        out.trim().lines().count(),
+        1,
+        "exactly one JSON line: {out}"
+    );
+    let v: Value = serde_json::from_str(out.trim()).unwrap();
+    for key in [
+        "force_max_n",
+        "force_min_n",
+        "p_a_max_pa",
+        "p_a_min_pa",
+        "p_b_max_pa",
+        "p_b_min_pa",
+        "p_c_max_pa",
+        "p_c_min_pa",
+        "energy_per_cycle_j",
+        "steps",
+        "rhs_evals",
+        "solve_seconds_per_run",
+    ] {
+        assert!(v.get(key).is_some(), "missing {key}");
+    }
+    let fmax = v["force_max_n"].as_f64().unwrap();
+    let fmin = v["force_min_n"].as_f64().unwrap();
+    assert!(fmax > 300.0 && fmax < 400.0, "{fmax}");
+    assert!(
+        fmin < -150.0 && fmin > -250.0,
+        "compression is negative: {fmin}"
+    );
+    assert!(v["energy_per_cycle_j"].as_f64().unwrap() > 0.0);
+    assert!(v["p_a_max_pa"].as_f64().unwrap() > v["p_a_min_pa"].as_f64().unwrap());
+    assert!(v["steps"].as_u64().unwrap() > 0 && v["rhs_evals"].as_u64().unwrap() > 0);
+    assert!(v["solve_seconds_per_run"].as_f64().unwrap() > 0.0);
+    assert_eq!(v["repeat"].as_u64(), Some(3));
+}
+
+#[test]
+fn rig_set_and_damper_file_change_the_result() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = ["rig", "--amplitude", "0.05", "--frequency", "2", "--json"];
+    let run = |extra: &[&str]| -> Value {
+        let args: Vec<&str> = base.iter().chain(extra).copied().collect();
+        serde_json::from_str(qcar_ok(dir.path(), &args).trim()).unwrap()
+    };
+    let paper = run(&[]);
+    let leaky = run(&["--set", "delta0=0.3"]);
+    assert!(leaky["force_max_n"].as_f64() < paper["force_max_n"].as_f64());
+    std::fs::write(dir.path().join("leaky.json"), r#"{"delta0": 0.3}"#).unwrap();
+    let from_file = run(&["--damper", "leaky.json"]);
+    assert_eq!(from_file["force_max_n"], leaky["force_max_n"]);
+    assert_eq!(from_file["damper"]["delta0"].as_f64(), Some(0.3));
+    assert_eq!(
+        from_file["damper"]["pk"].as_f64(),
+        Some(2e5),
+        "missing fields take the paper's values"
+    );
+    let exact = run(&["--orifice-law", "exact"]);
+    let d = exact["force_max_n"].as_f64().unwrap() - paper["force_max_n"].as_f64().unwrap();
+    assert!(d.abs() < 0.05, "{d}");
+}
+
+#[test]
+fn rig_writes_csv_and_plots() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = qcar_ok(
+        dir.path(),
+        &[
+            "rig",
+            "--amplitude",
+            "0.03",
+            "--frequency",
+            "3",
+            "--cycles",
+            "2",
+            "--csv",
+            "ts.csv",
+            "--plot",
+            "loops.svg",
+        ],
+    );
+    assert!(out.contains("peak rebound force"), "{out}");
+    let csv = std::fs::read_to_string(dir.path().join("ts.csv")).unwrap();
+    let header = csv.lines().next().unwrap();
+    assert_eq!(
+        header,
+        "t_s,x_m,v_m_s,force_n,p_a_pa,p_b_pa,p_c_pa,m_ab_kg_s,m_ba_kg_s,m_bc_kg_s,m_cb_kg_s,\
+         opening_ab,opening_ba,opening_bc,opening_cb"
+    );
+    assert_eq!(csv.lines().count(), 1 + 2 * 2000 + 1);
+    let svg = std::fs::read_to_string(dir.path().join("loops.svg")).unwrap();
+    assert!(svg.contains("Force–velocity") && svg.contains("stroke velocity v [m/s]"));
+    qcar_ok(
+        dir.path(),
+        &[
+            "rig",
+            "--amplitude",
+            "0.03",
+            "--frequency",
+            "3",
+            "--cycles",
+            "1",
+            "--plot",
+            "l.png",
+        ],
+    );
+    let png = std::fs::read(dir.path().join("l.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+}
+
+#[test]
+fn rig_replays_a_measured_stroke() {
+    let dir = tempfile::tempdir().unwrap();
+    // the paper's sine, sampled at 2 kHz, replayed: the same peaks as the analytic sine
+    let mut text = String::from("t_s,x_m\n");
+    for k in 0..=4000 {
+        let t = k as f64 / 2000.0;
+        text += &format!("{t},{}\n", 0.05 * (std::f64::consts::TAU * 2.0 * t).sin());
+    }
+    std::fs::write(dir.path().join("stroke.csv"), text).unwrap();
+    let replay: Value = serde_json::from_str(
+        qcar_ok(
+            dir.path(),
+            &[
+                "rig",
+                "--stroke",
+                "stroke.csv",
+                "--frequency",
+                "2",
+                "--json",
+            ],
+        )
+        .trim(),
+    )
+    .unwrap();
+    let sine: Value = serde_json::from_str(
+        qcar_ok(
+            dir.path(),
+            &["rig", "--amplitude", "0.05", "--frequency", "2", "--json"],
+        )
+        .trim(),
+    )
+    .unwrap();
+    for key in ["force_max_n", "force_min_n", "energy_per_cycle_j"] {
+        let (a, b) = (replay[key].as_f64().unwrap(), sine[key].as_f64().unwrap());
+        assert!((a / b - 1.0).abs() < 2e-3, "{key}: {a} vs {b}");
+    }
+    assert_eq!(replay["excitation"], "stroke-file");
+}
+
+#[test]
+fn bad_input_gets_the_message_a_user_needs() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let rig = ["rig", "--amplitude", "0.05", "--frequency", "2"];
+    let with = |extra: &[&str]| -> String {
+        let args: Vec<&str> = rig.iter().chain(extra).copied().collect();
+        qcar_err(d, &args)
+    };
+    let e = with(&["--set", "deltaO=0.2"]);
+    assert!(
+        e.contains("unknown parameter `deltaO`") && e.contains("delta0, delta1"),
+        "{e}"
+    );
+    let e = with(&["--set", "a1=-5e-4"]);
+    assert!(e.contains("`a1` = -0.0005") && e.contains("> 0"), "{e}");
+    std::fs::write(d.join("typo.json"), r#"{"a_max_ab": 1e-5, "betta": 0.7}"#).unwrap();
+    let e = with(&["--damper", "typo.json"]);
+    assert!(
+        e.contains("typo.json") && e.contains("unknown field `betta`") && e.contains("`beta`"),
+        "{e}"
+    );
+    std::fs::write(d.join("bad.json"), "{\"pk\": }").unwrap();
+    let e = with(&["--damper", "bad.json"]);
+    assert!(
+        e.contains("bad.json is not valid JSON") && e.contains("line 1"),
+        "{e}"
+    );
+    let e = with(&["--damper", "missing.json"]);
+    assert!(e.contains("cannot read damper file missing.json"), "{e}");
+    let e = qcar_err(d, &["rig", "--amplitude", "0.3", "--frequency", "2"]);
+    assert!(
+        e.contains("piston left the cylinder") && e.contains("x = 0.3 m"),
+        "{e}"
+    );
+    let e = with(&["--plot", "loops.jpg"]);
+    assert!(e.contains("only .svg or .png"), "{e}");
+    std::fs::write(d.join("s.csv"), "t,x\n0,0\n0.1,0.01\n0.2,oops\n").unwrap();
+    let e = qcar_err(d, &["rig", "--stroke", "s.csv"]);
+    assert!(e.contains("s.csv") && e.contains("line 4"), "{e}");
+    let e = with(&["--rtol", "0"]);
+    assert!(e.contains("rtol") && e.contains("(0, 0.1)"), "{e}");
+}
+
+#[test]
+fn paper_writes_its_figures_and_report() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = qcar_ok(dir.path(), &["paper", "--out", "figs"]);
+    assert!(
+        out.contains("| claim | measured | criterion | holds |"),
+        "{out}"
+    );
+    for fig in ["fig2a", "fig2b", "fig3", "fig4a", "fig4b"] {
+        for ext in ["svg", "png", "csv"] {
+            let p = dir.path().join("figs").join(format!("{fig}.{ext}"));
+            assert!(
+                std::fs::metadata(&p)
+                    .map(|m| m.len() > 1000)
+                    .unwrap_or(false),
+                "{}",
+                p.display()
+            );
+        }
+    }
+    let report: Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("figs/report.json")).unwrap(),
+    )
+    .unwrap();
+    assert!(report.as_array().unwrap().len() >= 10);
+    let csv = std::fs::read_to_string(dir.path().join("figs/fig4a.csv")).unwrap();
+    assert!(csv.starts_with("pk_pa,t_s,x_m,v_m_s,force_n,p_a_pa,p_b_pa,p_c_pa\n"));
+    // no temporary files left behind
+    for e in std::fs::read_dir(dir.path().join("figs")).unwrap() {
+        let name = e.unwrap().file_name().into_string().unwrap();
+        assert!(!name.starts_with('.'), "{name}");
+    }
+}

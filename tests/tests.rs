@@ -1,0 +1,5 @@
+//! Cross-crate integration tests: the `qcar` binary end to end, and the paper's claims.
+
+mod cli;
+mod paper_claims;
+mod util;
