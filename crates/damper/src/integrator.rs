@@ -36,6 +36,8 @@ pub struct SolverOptions {
     pub atol: Option<Vec<f64>>,
     /// Largest number of steps before giving up (default 10 000 000).
     pub max_steps: usize,
+    /// The integration method (default [`Method::Bdf`]).
+    pub method: Method,
 }
 
 impl Default for SolverOptions {
@@ -44,6 +46,44 @@ impl Default for SolverOptions {
             rtol: 1e-6,
             atol: None,
             max_steps: 10_000_000,
+            method: Method::default(),
+        }
+    }
+}
+
+/// Integration methods of diffsol offered behind [`solve`]; `docs/damper.md` has the
+/// measurement that chose the default.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum Method {
+    /// Variable-order (1–5) BDF with a dense LU of the iteration matrix, reused across steps
+    /// (the default: fewest evaluations on these stiff, kinked right-hand sides).
+    #[default]
+    Bdf,
+    /// ESDIRK 3(4), L-stable singly diagonally implicit Runge–Kutta.
+    Esdirk34,
+    /// TR-BDF2, order 2, L-stable.
+    TrBdf2,
+    /// Tsitouras 4(5), explicit: what a first simulator would use; step-limited by the oil
+    /// column stiffness.
+    Tsit45,
+}
+
+impl Method {
+    /// Every method, for benchmarks and tests.
+    pub const ALL: [Method; 4] = [
+        Method::Bdf,
+        Method::Esdirk34,
+        Method::TrBdf2,
+        Method::Tsit45,
+    ];
+
+    /// A short description.
+    pub fn describe(self) -> &'static str {
+        match self {
+            Method::Bdf => "diffsol 0.19 BDF (variable order 1-5, dense LU, analytic Jacobian)",
+            Method::Esdirk34 => "diffsol 0.19 ESDIRK34 (dense LU, analytic Jacobian)",
+            Method::TrBdf2 => "diffsol 0.19 TR-BDF2 (dense LU, analytic Jacobian)",
+            Method::Tsit45 => "diffsol 0.19 Tsit45 (explicit)",
         }
     }
 }
@@ -112,9 +152,6 @@ pub struct SolverStats {
 /// Receives each output `(t, y)`; an error stops the integration.
 pub type Sink<'a> = dyn FnMut(f64, &[f64]) -> Result<(), SimError> + 'a;
 
-/// The integration method used by [`solve`].
-pub const METHOD: &str = "diffsol 0.19 BDF (variable order 1-5, dense LU, analytic Jacobian)";
-
 type V = diffsol::NalgebraVec<f64>;
 type M = diffsol::NalgebraMat<f64>;
 type Lu = diffsol::NalgebraLU<f64>;
@@ -129,8 +166,8 @@ struct JacobianCache {
     evals: u64,
 }
 
-/// Integrates `system` from `t0` (state `y0`) to `t_end` with the adaptive stiff BDF method
-/// of diffsol, and calls `sink(t, y)` at every time of `outputs` (increasing, within
+/// Integrates `system` from `t0` (state `y0`) to `t_end` with the adaptive method of
+/// `options` (stiff BDF by default), and calls `sink(t, y)` at every time of `outputs` (increasing, within
 /// `[t0, t_end]`; values come from the method's dense output, the integrator does not stop
 /// at them). `atol` holds one absolute tolerance per state.
 ///
@@ -147,7 +184,7 @@ pub fn solve<S: OdeSystem + ?Sized>(
     options: &SolverOptions,
     sink: &mut Sink<'_>,
 ) -> Result<SolverStats, SimError> {
-    use diffsol::{OdeBuilder, OdeEquations, OdeSolverMethod, OdeSolverStopReason, Op, Vector};
+    use diffsol::{OdeBuilder, OdeEquations, Op};
 
     options.validate()?;
     let n = system.dim();
@@ -198,12 +235,6 @@ pub fn solve<S: OdeSystem + ?Sized>(
         }
     };
     let init = |_p: &[f64], _t: f64, y: &mut [f64]| y.copy_from_slice(y0);
-    let fail = |time: f64| {
-        move |e: diffsol::error::DiffsolError| SimError::Integrator {
-            time,
-            reason: e.to_string(),
-        }
-    };
     let mut problem = OdeBuilder::<M>::new()
         .t0(t0)
         .rtol(options.rtol)
@@ -213,34 +244,20 @@ pub fn solve<S: OdeSystem + ?Sized>(
         .build()
         .map_err(fail(t0))?;
     problem.ode_options.max_number_timesteps = options.max_steps;
-    let mut solver = problem.bdf::<Lu>().map_err(fail(t0))?;
-    solver.set_stop_time(t_end).map_err(fail(t0))?;
-
-    let mut y = V::zeros(n, Default::default());
-    let mut t_prev = t0;
-    loop {
-        let reason = solver.step().map_err(fail(t_prev))?;
-        let t = solver.state().t;
-        system.check_step(t, solver.state().y.batch_as_slice(0))?;
-        while let Some(&to) = outputs.peek() {
-            if to > t {
-                break;
-            }
-            if to <= t0 {
-                sink(to, y0)?;
-            } else {
-                solver.interpolate_inplace(to, &mut y).map_err(fail(to))?;
-                sink(to, y.batch_as_slice(0))?;
-            }
-            outputs.next();
-        }
-        t_prev = t;
-        if matches!(reason, OdeSolverStopReason::TstopReached) || t >= t_end {
-            break;
-        }
-    }
-    let st = solver.get_statistics().clone();
-    drop(solver);
+    let mut run = Run {
+        system,
+        t0,
+        y0,
+        t_end,
+        outputs: &mut outputs,
+        sink,
+    };
+    let st = match options.method {
+        Method::Bdf => run.drive(problem.bdf::<Lu>().map_err(fail(t0))?)?,
+        Method::Esdirk34 => run.drive(problem.esdirk34::<Lu>().map_err(fail(t0))?)?,
+        Method::TrBdf2 => run.drive(problem.tr_bdf2::<Lu>().map_err(fail(t0))?)?,
+        Method::Tsit45 => run.drive(problem.tsit45().map_err(fail(t0))?)?,
+    };
     let rhs_stats = problem.eqn.rhs().statistics();
     let jac_evals = cache.borrow().evals;
     Ok(SolverStats {
@@ -251,4 +268,64 @@ pub fn solve<S: OdeSystem + ?Sized>(
         jac_evals,
         lu_factorizations: st.number_of_linear_solver_setups as u64,
     })
+}
+
+/// Maps a diffsol error at `time` to ours.
+fn fail(time: f64) -> impl Fn(diffsol::error::DiffsolError) -> SimError {
+    move |e| SimError::Integrator {
+        time,
+        reason: e.to_string(),
+    }
+}
+
+/// One integration: the stepping loop shared by every method.
+struct Run<'r, 's, S: OdeSystem + ?Sized, I: Iterator<Item = f64>> {
+    system: &'r S,
+    t0: f64,
+    y0: &'r [f64],
+    t_end: f64,
+    outputs: &'r mut std::iter::Peekable<I>,
+    sink: &'r mut Sink<'s>,
+}
+
+impl<S: OdeSystem + ?Sized, I: Iterator<Item = f64>> Run<'_, '_, S, I> {
+    /// Steps `solver` to `t_end`, emitting the outputs from its dense output after each
+    /// accepted step; returns its statistics.
+    fn drive<'a, Eqn, Solver>(
+        &mut self,
+        mut solver: Solver,
+    ) -> Result<diffsol::ode_solver::OdeSolverStatistics, SimError>
+    where
+        Eqn: diffsol::OdeEquations<T = f64, V = V> + 'a,
+        Solver: diffsol::OdeSolverMethod<'a, Eqn>,
+    {
+        use diffsol::{OdeSolverStopReason, Vector};
+        solver.set_stop_time(self.t_end).map_err(fail(self.t0))?;
+        let n = self.y0.len();
+        let mut y = V::zeros(n, Default::default());
+        let mut t_prev = self.t0;
+        loop {
+            let reason = solver.step().map_err(fail(t_prev))?;
+            let t = solver.state().t;
+            self.system
+                .check_step(t, solver.state().y.batch_as_slice(0))?;
+            while let Some(&to) = self.outputs.peek() {
+                if to > t {
+                    break;
+                }
+                if to <= self.t0 {
+                    (self.sink)(to, self.y0)?;
+                } else {
+                    solver.interpolate_inplace(to, &mut y).map_err(fail(to))?;
+                    (self.sink)(to, y.batch_as_slice(0))?;
+                }
+                self.outputs.next();
+            }
+            t_prev = t;
+            if matches!(reason, OdeSolverStopReason::TstopReached) || t >= self.t_end {
+                break;
+            }
+        }
+        Ok(solver.get_statistics().clone())
+    }
 }

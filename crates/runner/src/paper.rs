@@ -819,14 +819,15 @@ fn report_markdown(
     );
     let _ = writeln!(s, "| claim | measured | criterion | holds |");
     let _ = writeln!(s, "|---|---|---|---|");
+    let cell = |t: &str| t.replace('|', "\\|");
     for c in claims {
         let _ = writeln!(
             s,
             "| `{}`: {} | {} | {} | {} |",
             c.id,
-            c.claim,
-            c.measured,
-            c.criterion,
+            cell(c.claim),
+            cell(&c.measured),
+            cell(c.criterion),
             if c.holds { "yes" } else { "**no**" }
         );
     }

@@ -4,8 +4,9 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
+use damper::integrator::Method;
 use damper::rig::{self, DEFAULT_SAMPLES_PER_CYCLE, RigSample, RigSettings, RigSummary};
-use damper::{Damper, OrificeLaw, TwinTube, excitation::Excitation, integrator};
+use damper::{Damper, OrificeLaw, TwinTube, excitation::Excitation};
 use serde::Serialize;
 
 use crate::plot::{Chart, Series};
@@ -26,6 +27,31 @@ impl LawArg {
         match self {
             Self::Exact => OrificeLaw::Exact,
             Self::Regularized => OrificeLaw::Regularized { dp_t },
+        }
+    }
+}
+
+/// Integration methods on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum MethodArg {
+    /// Variable-order BDF (default)
+    Bdf,
+    /// ESDIRK 3(4)
+    Esdirk34,
+    /// TR-BDF2
+    TrBdf2,
+    /// Tsitouras 4(5), explicit
+    Tsit45,
+}
+
+impl MethodArg {
+    /// The integrator's method.
+    pub fn method(self) -> Method {
+        match self {
+            Self::Bdf => Method::Bdf,
+            Self::Esdirk34 => Method::Esdirk34,
+            Self::TrBdf2 => Method::TrBdf2,
+            Self::Tsit45 => Method::Tsit45,
         }
     }
 }
@@ -60,6 +86,9 @@ pub struct RigArgs {
     /// Relative tolerance of the integrator (absolute: rtol × p0 for every pressure)
     #[arg(long, value_name = "R", default_value_t = 1e-6)]
     pub rtol: f64,
+    /// Integration method
+    #[arg(long, value_enum, default_value_t = MethodArg::Bdf)]
+    pub method: MethodArg,
     /// Output samples per cycle (sine), or per second with --stroke (default 10 000)
     #[arg(long, value_name = "N")]
     pub samples: Option<u32>,
@@ -158,6 +187,7 @@ pub fn run(args: &RigArgs) -> Result<()> {
     let model = TwinTube::new(params, law).context("invalid damper")?;
     let mut settings = settings(args)?;
     settings.solver.rtol = args.rtol;
+    settings.solver.method = args.method.method();
 
     let want_samples = args.csv.is_some() || args.plot.is_some();
     let (samples, summary) = if want_samples {
@@ -277,7 +307,7 @@ fn report(
         warning: s.warning.clone(),
         orifice_law: model.law(),
         rtol: settings.solver.rtol,
-        method: integrator::METHOD,
+        method: settings.solver.method.describe(),
         steps: s.stats.steps,
         rejected_steps: s.stats.rejected_steps,
         rhs_evals: s.stats.rhs_evals,
