@@ -1,0 +1,19 @@
+//! # qcar-vehicle
+//!
+//! The quarter car: a sprung and an unsprung mass carrying any damper of `qcar-damper`
+//! through a motion ratio, a spring, progressive bump and rebound stops, and a unilateral
+//! tyre, driven over a road profile at constant speed or shaken by the EUSAMA test plate.
+//! Mechanical and damper states form one ODE system for the stiff integrator; samples are
+//! streamed to a sink, so a long drive needs constant memory. See `docs/vehicle.md`.
+
+pub mod error;
+pub mod eusama;
+pub mod input;
+pub mod params;
+pub mod quarter_car;
+pub mod road;
+
+pub use error::VehicleError;
+pub use input::{Ground, Input};
+pub use params::{Preset, QuarterCarParams, StopParams};
+pub use quarter_car::{QuarterCar, Sample, SimSettings, simulate};

@@ -1,0 +1,249 @@
+//! Quarter-car parameters, presets from the literature, and validation.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::VehicleError;
+
+/// A progressive elastic end stop (bump or rebound), acting on the suspension once the
+/// travel from static ride height exceeds the clearance:
+/// `F = k_lin δ + k_cubic δ³`, `δ` the travel beyond the clearance [m].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StopParams {
+    /// Wheel travel from static ride height at which the stop engages [m] (> 0).
+    pub clearance_m: f64,
+    /// Linear rate of the stop at the wheel [N/m] (> 0).
+    pub k_lin_n_m: f64,
+    /// Cubic (progressive) coefficient at the wheel [N/m³] (≥ 0).
+    pub k_cubic_n_m3: f64,
+}
+
+impl StopParams {
+    /// Stop force [N] (≥ 0) and its derivative [N/m] at `travel` from static ride height
+    /// (in the stop's own direction, positive towards the stop).
+    #[inline]
+    pub fn force(&self, travel: f64) -> (f64, f64) {
+        let d = travel - self.clearance_m;
+        if d <= 0.0 {
+            return (0.0, 0.0);
+        }
+        (
+            self.k_lin_n_m * d + self.k_cubic_n_m3 * d * d * d,
+            self.k_lin_n_m + 3.0 * self.k_cubic_n_m3 * d * d,
+        )
+    }
+
+    fn validate(&self, name: &str) -> Result<(), VehicleError> {
+        positive(&format!("{name}.clearance_m"), self.clearance_m, "m")?;
+        positive(&format!("{name}.k_lin_n_m"), self.k_lin_n_m, "N/m")?;
+        if !(self.k_cubic_n_m3.is_finite() && self.k_cubic_n_m3 >= 0.0) {
+            return Err(VehicleError::new(
+                format!("{name}.k_cubic_n_m3"),
+                self.k_cubic_n_m3,
+                "a finite value >= 0 [N/m³]",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Parameters of the quarter car (one corner of the vehicle). All rates are at the wheel.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct QuarterCarParams {
+    /// Sprung mass carried by this corner, m_s [kg].
+    pub sprung_mass_kg: f64,
+    /// Unsprung mass (wheel, hub, brake, part of the links), m_u [kg].
+    pub unsprung_mass_kg: f64,
+    /// Suspension spring rate at the wheel (wheel rate), k_s [N/m].
+    pub spring_rate_n_m: f64,
+    /// Tyre radial stiffness, k_t [N/m].
+    pub tyre_stiffness_n_m: f64,
+    /// Tyre radial damping, c_t [N s/m] (≥ 0).
+    pub tyre_damping_n_s_m: f64,
+    /// Wheel (loaded tyre) radius [m]; used by the obstacle path.
+    pub wheel_radius_m: f64,
+    /// Tyre width [m]; used by the obstacle path.
+    pub wheel_width_m: f64,
+    /// Damper stroke per unit wheel travel [–] (default 1). The damper's force acts at the
+    /// wheel multiplied by this ratio.
+    #[serde(default = "one")]
+    pub motion_ratio: f64,
+    /// Damper stroke position at static ride height [m], positive in extension (default 0:
+    /// mid-stroke).
+    #[serde(default)]
+    pub damper_static_stroke_m: f64,
+    /// Bump (compression) stop.
+    pub bump_stop: StopParams,
+    /// Rebound (extension) stop.
+    pub rebound_stop: StopParams,
+    /// Gravitational acceleration [m/s²] (default 9.80665).
+    #[serde(default = "standard_gravity")]
+    pub gravity_m_s2: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+fn standard_gravity() -> f64 {
+    9.80665
+}
+
+fn positive(field: &str, value: f64, unit: &str) -> Result<(), VehicleError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(VehicleError::new(
+            field,
+            value,
+            format!("a finite value > 0 [{unit}]"),
+        ))
+    }
+}
+
+/// A published quarter-car parameter set.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Preset {
+    /// MathWorks active-suspension example: m_s 300 kg, m_u 60 kg, k_s 16 kN/m,
+    /// k_t 190 kN/m (damper 1000 N s/m).
+    Mathworks,
+    /// Hrovat-type quarter car: m_s 317.5 kg, m_u 45.4 kg, k_s 22 kN/m, k_t 192 kN/m
+    /// (damper 1500 N s/m).
+    Hrovat,
+    /// The Golden Car (IRI, ASTM E1926) scaled to a 250 kg corner: m_s 250 kg, m_u 37.5 kg,
+    /// k_s 15.8 kN/m, k_t 163 kN/m (damper 1500 N s/m).
+    GoldenCar,
+}
+
+impl Preset {
+    /// Every preset.
+    pub const ALL: [Preset; 3] = [Preset::Mathworks, Preset::Hrovat, Preset::GoldenCar];
+
+    /// The preset's parameters. Masses and rates are the source's; the tyre damping (0),
+    /// wheel size (0.30 m radius, 0.205 m width) and stops are not in the sources and are
+    /// this project's defaults (see `docs/vehicle.md`).
+    pub fn params(self) -> QuarterCarParams {
+        let (ms, mu, ks, kt) = match self {
+            Preset::Mathworks => (300.0, 60.0, 16_000.0, 190_000.0),
+            Preset::Hrovat => (317.5, 45.4, 22_000.0, 192_000.0),
+            Preset::GoldenCar => (250.0, 37.5, 15_800.0, 163_000.0),
+        };
+        QuarterCarParams {
+            sprung_mass_kg: ms,
+            unsprung_mass_kg: mu,
+            spring_rate_n_m: ks,
+            tyre_stiffness_n_m: kt,
+            tyre_damping_n_s_m: 0.0,
+            wheel_radius_m: 0.30,
+            wheel_width_m: 0.205,
+            motion_ratio: 1.0,
+            damper_static_stroke_m: 0.0,
+            bump_stop: StopParams {
+                clearance_m: 0.07,
+                k_lin_n_m: 1.0e5,
+                k_cubic_n_m3: 2.0e8,
+            },
+            rebound_stop: StopParams {
+                clearance_m: 0.08,
+                k_lin_n_m: 1.0e5,
+                k_cubic_n_m3: 2.0e8,
+            },
+            gravity_m_s2: standard_gravity(),
+        }
+    }
+
+    /// The source's linear damping coefficient at the wheel [N s/m].
+    pub fn damping_n_s_m(self) -> f64 {
+        match self {
+            Preset::Mathworks => 1000.0,
+            Preset::Hrovat | Preset::GoldenCar => 1500.0,
+        }
+    }
+}
+
+impl Default for QuarterCarParams {
+    fn default() -> Self {
+        Preset::Mathworks.params()
+    }
+}
+
+impl QuarterCarParams {
+    /// Static wheel load (sprung + unsprung weight) [N].
+    pub fn static_wheel_load(&self) -> f64 {
+        (self.sprung_mass_kg + self.unsprung_mass_kg) * self.gravity_m_s2
+    }
+
+    /// Static tyre deflection [m].
+    pub fn static_tyre_deflection(&self) -> f64 {
+        self.static_wheel_load() / self.tyre_stiffness_n_m
+    }
+
+    /// Checks every field; `stroke_limit` is the damper's `|x|` limit [m], which both stops
+    /// must engage inside of.
+    pub fn validate(&self, stroke_limit: f64) -> Result<(), VehicleError> {
+        positive("sprung_mass_kg", self.sprung_mass_kg, "kg")?;
+        positive("unsprung_mass_kg", self.unsprung_mass_kg, "kg")?;
+        positive("spring_rate_n_m", self.spring_rate_n_m, "N/m")?;
+        positive("tyre_stiffness_n_m", self.tyre_stiffness_n_m, "N/m")?;
+        if !(self.tyre_damping_n_s_m.is_finite() && self.tyre_damping_n_s_m >= 0.0) {
+            return Err(VehicleError::new(
+                "tyre_damping_n_s_m",
+                self.tyre_damping_n_s_m,
+                "a finite value >= 0 [N s/m]",
+            ));
+        }
+        positive("wheel_radius_m", self.wheel_radius_m, "m")?;
+        positive("wheel_width_m", self.wheel_width_m, "m")?;
+        positive(
+            "motion_ratio",
+            self.motion_ratio,
+            "– (damper stroke per wheel travel)",
+        )?;
+        positive("gravity_m_s2", self.gravity_m_s2, "m/s²")?;
+        if !self.damper_static_stroke_m.is_finite() {
+            return Err(VehicleError::new(
+                "damper_static_stroke_m",
+                self.damper_static_stroke_m,
+                "a finite stroke [m]",
+            ));
+        }
+        self.bump_stop.validate("bump_stop")?;
+        self.rebound_stop.validate("rebound_stop")?;
+        let x0 = self.damper_static_stroke_m;
+        if x0.abs() >= stroke_limit {
+            return Err(VehicleError::new(
+                "damper_static_stroke_m",
+                x0,
+                format!("|x| < {stroke_limit} m, the damper's stroke limit"),
+            ));
+        }
+        // the stops must engage while the damper is still inside its stroke
+        let at_bump = x0 - self.motion_ratio * self.bump_stop.clearance_m;
+        if at_bump <= -stroke_limit {
+            return Err(VehicleError::new(
+                "bump_stop.clearance_m",
+                self.bump_stop.clearance_m,
+                format!(
+                    "a clearance that engages before the damper bottoms out: motion_ratio · \
+                     clearance < {} m (damper stroke limit {stroke_limit} m, static stroke {x0} m)",
+                    stroke_limit + x0
+                ),
+            ));
+        }
+        let at_rebound = x0 + self.motion_ratio * self.rebound_stop.clearance_m;
+        if at_rebound >= stroke_limit {
+            return Err(VehicleError::new(
+                "rebound_stop.clearance_m",
+                self.rebound_stop.clearance_m,
+                format!(
+                    "a clearance that engages before the damper tops out: motion_ratio · \
+                     clearance < {} m (damper stroke limit {stroke_limit} m, static stroke {x0} m)",
+                    stroke_limit - x0
+                ),
+            ));
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,418 @@
+//! The quarter car against analytic results and its invariants.
+
+use damper::integrator::SolverOptions;
+use damper::{Damper, Linear, TwinTube};
+use vehicle::road::{Flat, Road, Sine};
+use vehicle::{Input, Preset, QuarterCar, QuarterCarParams, Sample, SimSettings, simulate};
+
+fn run(
+    params: QuarterCarParams,
+    damper: &dyn Damper,
+    input: Input,
+    duration_s: f64,
+    rate: f64,
+    rtol: f64,
+) -> Vec<Sample> {
+    let car = QuarterCar::new(params, damper, &input).unwrap();
+    let settings = SimSettings {
+        duration_s,
+        sample_rate_hz: rate,
+        solver: SolverOptions::with_rtol(rtol),
+    };
+    let mut out = Vec::new();
+    simulate(&car, &settings, |s| {
+        out.push(s.clone());
+        Ok(())
+    })
+    .unwrap();
+    out
+}
+
+fn road(road: impl Road + 'static, speed: f64) -> Input {
+    Input::Road {
+        road: Box::new(road),
+        speed_m_s: speed,
+        start_m: 0.0,
+    }
+}
+
+#[test]
+fn rest_on_a_flat_road_stays_at_rest() {
+    let twin = TwinTube::paper();
+    let linear = Linear::new(1000.0).unwrap();
+    for damper in [&twin as &dyn Damper, &linear] {
+        for preset in Preset::ALL {
+            let p = preset.params();
+            let load = p.static_wheel_load();
+            let samples = run(p, damper, road(Flat, 20.0), 2.0, 100.0, 1e-6);
+            for s in &samples {
+                assert_eq!(s.body_z_m, 0.0, "{preset:?} t = {}", s.t);
+                assert_eq!(s.wheel_z_m, 0.0);
+                assert_eq!(s.body_a_m_s2, 0.0);
+                assert_eq!(s.damper_force_n, 0.0);
+                assert_eq!(s.tyre_force_n, load);
+                assert!(s.contact);
+                let mut rest = vec![0.0; damper.n_states()];
+                damper.rest_state(&mut rest);
+                assert_eq!(s.damper_states, rest);
+            }
+        }
+    }
+}
+
+/// Minimal complex arithmetic for the analytic frequency response.
+#[derive(Clone, Copy, Debug)]
+struct C(f64, f64);
+impl C {
+    fn add(self, o: C) -> C {
+        C(self.0 + o.0, self.1 + o.1)
+    }
+    fn sub(self, o: C) -> C {
+        C(self.0 - o.0, self.1 - o.1)
+    }
+    fn mul(self, o: C) -> C {
+        C(self.0 * o.0 - self.1 * o.1, self.0 * o.1 + self.1 * o.0)
+    }
+    fn div(self, o: C) -> C {
+        let d = o.0 * o.0 + o.1 * o.1;
+        C(
+            (self.0 * o.0 + self.1 * o.1) / d,
+            (self.1 * o.0 - self.0 * o.1) / d,
+        )
+    }
+    fn abs(self) -> f64 {
+        self.0.hypot(self.1)
+    }
+}
+
+/// Body and wheel displacement per unit road displacement of the linear quarter car.
+fn transmissibility(p: &QuarterCarParams, c: f64, f: f64) -> (f64, f64) {
+    let w = std::f64::consts::TAU * f;
+    let (ms, mu, ks, kt, ct) = (
+        p.sprung_mass_kg,
+        p.unsprung_mass_kg,
+        p.spring_rate_n_m,
+        p.tyre_stiffness_n_m,
+        p.tyre_damping_n_s_m,
+    );
+    let susp = C(ks, c * w);
+    let tyre = C(kt, ct * w);
+    let a11 = C(-ms * w * w, 0.0).add(susp);
+    let a22 = C(-mu * w * w, 0.0).add(susp).add(tyre);
+    // [a11, -susp; -susp, a22] [Zs; Zu] = [0; tyre]
+    let det = a11.mul(a22).sub(susp.mul(susp));
+    let zs = susp.mul(tyre).div(det);
+    let zu = a11.mul(tyre).div(det);
+    (zs.abs(), zu.abs())
+}
+
+/// Amplitude of the component at `f` over the last `periods` whole periods.
+fn amplitude(samples: &[Sample], f: f64, periods: f64, value: impl Fn(&Sample) -> f64) -> f64 {
+    let t_end = samples.last().unwrap().t;
+    let t0 = t_end - periods / f;
+    let win: Vec<&Sample> = samples.iter().filter(|s| s.t >= t0 - 1e-9).collect();
+    // trapezoid over a closed window: drop the last point (same phase as the first)
+    let n = win.len() - 1;
+    let (mut re, mut im) = (0.0, 0.0);
+    for s in &win[..n] {
+        let ph = std::f64::consts::TAU * f * s.t;
+        re += value(s) * ph.cos();
+        im += value(s) * ph.sin();
+    }
+    2.0 * re.hypot(im) / n as f64
+}
+
+#[test]
+fn linear_car_matches_the_analytic_transmissibility() {
+    let mut p = Preset::Mathworks.params();
+    p.tyre_damping_n_s_m = 50.0;
+    let c = 1000.0;
+    let damper = Linear::new(c).unwrap();
+    let amp = 1e-3;
+    let speed = 20.0;
+    // body resonance ≈ 1.12 Hz and wheel hop ≈ 9.3 Hz, with points around and between
+    for f in [0.5_f64, 1.12, 2.0, 5.0, 9.3, 15.0] {
+        let rate = 400.0 * f.max(1.0);
+        let duration = 14.0_f64.max(40.0 / f).ceil();
+        let samples = run(
+            p.clone(),
+            &damper,
+            road(
+                Sine {
+                    amplitude: amp,
+                    wavelength: speed / f,
+                },
+                speed,
+            ),
+            duration,
+            rate,
+            1e-9,
+        );
+        let periods = (4.0 * f).ceil();
+        let zs = amplitude(&samples, f, periods, |s| s.body_z_m) / amp;
+        let zu = amplitude(&samples, f, periods, |s| s.wheel_z_m) / amp;
+        let (hs, hu) = transmissibility(&p, c, f);
+        assert!((zs / hs - 1.0).abs() < 5e-3, "f = {f}: body {zs} vs {hs}");
+        assert!((zu / hu - 1.0).abs() < 5e-3, "f = {f}: wheel {zu} vs {hu}");
+        assert!(samples.iter().all(|s| s.contact), "no lift-off at 1 mm");
+    }
+}
+
+/// A cosine bump, for the energy balance (heights back to 0 after it).
+#[derive(Debug)]
+struct Bump {
+    height: f64,
+    start: f64,
+    length: f64,
+}
+
+impl Road for Bump {
+    fn profile(&self, s: f64) -> (f64, f64) {
+        let u = (s - self.start) / self.length;
+        if !(0.0..=1.0).contains(&u) {
+            return (0.0, 0.0);
+        }
+        let k = std::f64::consts::TAU / self.length;
+        let ph = std::f64::consts::TAU * u;
+        (
+            0.5 * self.height * (1.0 - ph.cos()),
+            0.5 * self.height * k * ph.sin(),
+        )
+    }
+}
+
+#[test]
+fn energy_balance_with_a_linear_damper() {
+    // work done by the road = change of stored energy + energy dissipated (damper, tyre)
+    let mut p = Preset::Hrovat.params();
+    p.tyre_damping_n_s_m = 80.0;
+    let c = 1500.0;
+    let damper = Linear::new(c).unwrap();
+    let bump = Bump {
+        height: 0.04,
+        start: 5.0,
+        length: 2.0,
+    };
+    let samples = run(p.clone(), &damper, road(bump, 10.0), 3.0, 20_000.0, 1e-9);
+    let w = p.static_wheel_load();
+    let stored = |s: &Sample| {
+        0.5 * p.sprung_mass_kg * s.body_v_m_s.powi(2)
+            + 0.5 * p.unsprung_mass_kg * s.wheel_v_m_s.powi(2)
+            + 0.5 * p.spring_rate_n_m * s.suspension_travel_m.powi(2)
+            + 0.5 * p.tyre_stiffness_n_m * (s.road_height_m - s.wheel_z_m).powi(2)
+    };
+    let road_velocity = |s: &Sample| {
+        let bump = Bump {
+            height: 0.04,
+            start: 5.0,
+            length: 2.0,
+        };
+        bump.profile(s.distance_m).1 * 10.0
+    };
+    let power_in = |s: &Sample| (s.tyre_force_n - w) * road_velocity(s);
+    let power_lost = |s: &Sample| {
+        c * s.damper_velocity_m_s.powi(2)
+            + p.tyre_damping_n_s_m * (road_velocity(s) - s.wheel_v_m_s).powi(2)
+    };
+    let (mut w_in, mut lost, mut scale) = (0.0, 0.0, 0.0);
+    for win in samples.windows(2) {
+        let dt = win[1].t - win[0].t;
+        w_in += 0.5 * (power_in(&win[0]) + power_in(&win[1])) * dt;
+        lost += 0.5 * (power_lost(&win[0]) + power_lost(&win[1])) * dt;
+        scale += 0.5 * (power_in(&win[0]).abs() + power_in(&win[1]).abs()) * dt;
+    }
+    assert!(samples.iter().all(|s| s.contact));
+    let d_stored = stored(samples.last().unwrap()) - stored(&samples[0]);
+    let residual = w_in - d_stored - lost;
+    assert!(lost > 0.0 && scale > 1.0, "{lost} {scale}");
+    assert!(
+        residual.abs() < 1e-4 * scale,
+        "in {w_in} J, stored {d_stored} J, lost {lost} J"
+    );
+}
+
+/// The road drops by `depth` at `at` and climbs back at `at + length` (sharp edges).
+#[derive(Debug)]
+struct Pothole {
+    depth: f64,
+    at: f64,
+    length: f64,
+}
+
+impl Road for Pothole {
+    fn profile(&self, s: f64) -> (f64, f64) {
+        if s >= self.at && s < self.at + self.length {
+            (-self.depth, 0.0)
+        } else {
+            (0.0, 0.0)
+        }
+    }
+}
+
+#[test]
+fn the_wheel_lifts_off_when_the_road_drops_away_and_the_tyre_never_pulls() {
+    let twin = TwinTube::paper();
+    let p = Preset::Mathworks.params();
+    let hole = Pothole {
+        depth: 0.03,
+        at: 2.0,
+        length: 3.0,
+    };
+    let samples = run(p, &twin, road(hole, 20.0), 0.5, 10_000.0, 1e-6);
+    let airborne: Vec<&Sample> = samples.iter().filter(|s| !s.contact).collect();
+    assert!(!airborne.is_empty(), "the wheel must leave the ground");
+    // it is airborne right after the drop, and lands again
+    assert!(
+        airborne[0].t >= 0.1 && airborne[0].t < 0.102,
+        "{}",
+        airborne[0].t
+    );
+    assert!(samples.iter().any(|s| s.contact && s.t > airborne[0].t));
+    for s in &samples {
+        assert!(s.tyre_force_n >= 0.0, "t = {}: {}", s.t, s.tyre_force_n);
+        if !s.contact {
+            assert_eq!(s.tyre_force_n, 0.0);
+        }
+    }
+}
+
+#[test]
+fn stops_engage_on_a_deep_pothole_and_keep_the_damper_inside_its_stroke() {
+    let twin = TwinTube::paper();
+    let p = Preset::Mathworks.params();
+    let limit = twin.params().l;
+    let hole = Pothole {
+        depth: 0.15,
+        at: 5.0,
+        length: 1.5,
+    };
+    let samples = run(p.clone(), &twin, road(hole, 15.0), 1.2, 5_000.0, 1e-6);
+    let bump = samples.iter().map(|s| s.stop_force_n).fold(0.0, f64::max);
+    let rebound = samples.iter().map(|s| s.stop_force_n).fold(0.0, f64::min);
+    assert!(bump > 1000.0, "bump stop force {bump}");
+    assert!(rebound < -100.0, "rebound stop force {rebound}");
+    let stroke = samples
+        .iter()
+        .map(|s| s.damper_stroke_m.abs())
+        .fold(0.0, f64::max);
+    assert!(stroke < limit, "{stroke}");
+    assert!(
+        stroke > p.bump_stop.clearance_m,
+        "the stop engaged: travel beyond clearance"
+    );
+}
+
+#[test]
+fn bad_vehicle_input_names_field_and_allowed_values() {
+    let twin = TwinTube::paper();
+    let flat = road(Flat, 10.0);
+    let cases: Vec<(QuarterCarParams, &str)> = vec![
+        (
+            QuarterCarParams {
+                sprung_mass_kg: 0.0,
+                ..Preset::Mathworks.params()
+            },
+            "`sprung_mass_kg` = 0: allowed is a finite value > 0 [kg]",
+        ),
+        (
+            QuarterCarParams {
+                unsprung_mass_kg: -5.0,
+                ..Preset::Mathworks.params()
+            },
+            "`unsprung_mass_kg` = -5",
+        ),
+        (
+            QuarterCarParams {
+                spring_rate_n_m: 0.0,
+                ..Preset::Mathworks.params()
+            },
+            "`spring_rate_n_m` = 0",
+        ),
+        (
+            QuarterCarParams {
+                tyre_stiffness_n_m: -1.0,
+                ..Preset::Mathworks.params()
+            },
+            "`tyre_stiffness_n_m` = -1",
+        ),
+        (
+            QuarterCarParams {
+                wheel_radius_m: 0.0,
+                ..Preset::Mathworks.params()
+            },
+            "`wheel_radius_m` = 0: allowed is a finite value > 0 [m]",
+        ),
+    ];
+    for (p, expected) in cases {
+        let e = QuarterCar::new(p, &twin, &flat).err().unwrap().to_string();
+        assert!(e.contains(expected), "{e:?} should contain {expected:?}");
+    }
+    let mut p = Preset::Mathworks.params();
+    p.bump_stop.clearance_m = 0.25;
+    let e = QuarterCar::new(p, &twin, &flat).err().unwrap().to_string();
+    assert!(
+        e.contains("`bump_stop.clearance_m` = 0.25") && e.contains("bottoms out"),
+        "{e}"
+    );
+    let still = road(Flat, 0.0);
+    let e = QuarterCar::new(Preset::Mathworks.params(), &twin, &still)
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        e.contains("`speed_m_s` = 0") && e.contains("> 0 [m/s]"),
+        "{e}"
+    );
+}
+
+#[test]
+fn analytic_jacobian_of_the_car_matches_finite_differences() {
+    use damper::integrator::OdeSystem;
+    let twin = TwinTube::paper();
+    let mut p = Preset::Hrovat.params();
+    p.tyre_damping_n_s_m = 100.0;
+    p.motion_ratio = 0.8;
+    let input = road(
+        Sine {
+            amplitude: 0.01,
+            wavelength: 3.0,
+        },
+        12.0,
+    );
+    let car = QuarterCar::new(p, &twin, &input).unwrap();
+    let n = car.dim();
+    // states away from the kinks: in contact, off the stops, valves not at Δp = 0 or pk
+    let states = [
+        [0.01, 0.3, 0.004, -0.2, 7.1e5, 5.2e5, 6.1e5],
+        [-0.03, -0.5, 0.01, 0.8, 4.0e5, 9.5e5, 6.6e5],
+        [0.05, 0.1, -0.002, 0.4, 1.3e6, 3.1e5, 5.8e5],
+        // bump stop engaged (travel −0.09 m, clearance 0.07 m), wheel moving up fast
+        [-0.08, -0.2, 0.01, 1.5, 3.0e5, 1.1e6, 6.3e5],
+    ];
+    for (k, y) in states.iter().enumerate() {
+        let t = 0.37 + 0.1 * k as f64;
+        let mut jac = vec![0.0; n * n];
+        car.jacobian(t, y, &mut jac);
+        for c in 0..n {
+            let h = 1e-7 * y[c].abs().max(1e-3);
+            let (mut yp, mut ym) = (y.to_vec(), y.to_vec());
+            yp[c] += h;
+            ym[c] -= h;
+            let (mut fp, mut fm) = (vec![0.0; n], vec![0.0; n]);
+            car.rhs(t, &yp, &mut fp);
+            car.rhs(t, &ym, &mut fm);
+            for r in 0..n {
+                let fd = (fp[r] - fm[r]) / (2.0 * h);
+                let row_scale = (0..n)
+                    .map(|j| jac[r * n + j].abs() * y[j].abs().max(1e-3))
+                    .fold(1e-12, f64::max);
+                let err = (fd - jac[r * n + c]).abs() * y[c].abs().max(1e-3) / row_scale;
+                assert!(
+                    err < 1e-5,
+                    "state {k}: ∂f{r}/∂y{c} = {} vs {fd}",
+                    jac[r * n + c]
+                );
+            }
+        }
+    }
+}
