@@ -10,3 +10,4 @@ pub mod paper;
 pub mod plot;
 pub mod rig_cmd;
 pub mod stroke_csv;
+pub mod table_csv;
