@@ -2,4 +2,5 @@
 //! road holding, packaging and damper loads.
 
 pub mod comfort;
+pub mod road_holding;
 pub mod wk_filter;
