@@ -5,7 +5,7 @@
 //! `cargo run --release -p qcar-vehicle --example transmissibility`
 use damper::Linear;
 use damper::integrator::SolverOptions;
-use vehicle::road::Sine;
+use vehicle::road::RoadSpec;
 use vehicle::{Input, Preset, QuarterCar, SimSettings, simulate};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -20,10 +20,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!("|---|---|---|---|---|---|---|---|");
     for f in [0.5_f64, 1.0, 1.12, 2.0, 5.0, 8.0, 9.3, 11.0, 15.0] {
         let input = Input::Road {
-            road: Box::new(Sine {
-                amplitude: amp,
-                wavelength: speed / f,
-            }),
+            road: RoadSpec::Sine {
+                amplitude_m: amp,
+                wavelength_m: speed / f,
+            }
+            .build()?,
             speed_m_s: speed,
             start_m: 0.0,
         };

@@ -9,11 +9,15 @@
 pub mod error;
 pub mod eusama;
 pub mod input;
+pub mod iso8608;
 pub mod params;
 pub mod quarter_car;
 pub mod road;
 
-pub use error::VehicleError;
+pub use error::{RoadError, VehicleError};
+pub use eusama::{EusamaPlate, EusamaSpec, Sweep};
 pub use input::{Ground, Input};
+pub use iso8608::{Iso8608Class, Iso8608Road, Iso8608Spec};
 pub use params::{Preset, QuarterCarParams, StopParams};
 pub use quarter_car::{QuarterCar, Sample, SimSettings, simulate};
+pub use road::{Road, RoadSpec};

@@ -1,4 +1,34 @@
-//! Road profiles (provisional: replaced by the full module).
+//! Road profiles: the height under the tyre against distance along the road.
+//!
+//! A scenario file describes the road as a [`RoadSpec`]; [`RoadSpec::build`] validates it and
+//! returns a [`Road`] that the quarter-car model samples at the tyre's distance `s` [m].
+//!
+//! Conventions, the same for every profile:
+//! - distance `s` [m] along the road, from the start of the road at `s = 0`;
+//! - height `h` [m] positive up, relative to the level road at `s = 0`;
+//! - slope `dh/ds` [–] (m per m), the derivative of the height that the model turns into the
+//!   road's vertical velocity `ż_road = v · dh/ds` at speed `v` [m/s];
+//! - a NaN distance gives a NaN height and slope (never a panic).
+//!
+//! # Continuity
+//!
+//! Every profile given by a formula is C¹ (height and slope continuous) except where this says
+//! otherwise:
+//! - a [`RoadSpec::Ramp`] has a kink (slope jump) at its start and end;
+//! - a sharp [`RoadSpec::Step`] or [`RoadSpec::Pothole`] (`edge_m = 0`) has a height jump. Its
+//!   slope is reported as 0 at and around the jump, so the point-follower tyre of the
+//!   quarter-car model sees a pure height jump (an impulse that the integrator must resolve with
+//!   a small step). The real edge geometry, a tyre rolling over a kerb, is left to a later
+//!   contact model (rapier path); give `edge_m > 0` for a smooth half-cosine transition instead;
+//! - a [`RoadSpec::Measured`] profile is C¹ between its first and last point; outside them it
+//!   holds the end height with slope 0, so the slope may jump at the first and last point.
+
+use std::f64::consts::{PI, TAU};
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{RoadError, check_finite, check_non_negative, check_non_zero, check_positive};
+use crate::iso8608::{Iso8608Road, Iso8608Spec};
 
 /// A road profile: height and slope against distance along the road.
 pub trait Road: Send + Sync + std::fmt::Debug {
@@ -6,29 +36,714 @@ pub trait Road: Send + Sync + std::fmt::Debug {
     fn profile(&self, s: f64) -> (f64, f64);
 }
 
-/// A flat road at height 0.
-#[derive(Debug, Clone, Copy)]
-pub struct Flat;
+/// Two features closer than this [m] count as touching, not overlapping (absorbs the rounding
+/// of `position_m + length_m`).
+const TOUCH_TOLERANCE_M: f64 = 1e-9;
 
-impl Road for Flat {
-    fn profile(&self, _s: f64) -> (f64, f64) {
+/// Description of a road, as read from a scenario file.
+///
+/// Keys carry their unit (`height_m`), the kind of road is chosen by `"type"`, unknown keys are
+/// rejected. Example (JSON):
+///
+/// ```json
+/// { "type": "sequence", "sections": [
+///     { "type": "cosine_bump", "height_m": 0.05, "length_m": 0.5, "position_m": 10.0 },
+///     { "type": "step", "height_m": 0.1, "position_m": 20.0, "edge_m": 0.02 } ] }
+/// ```
+///
+/// All positions are absolute distances along the road [m], also inside nested sequences.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum RoadSpec {
+    /// A level road: h = 0 everywhere.
+    Flat,
+    /// A sinusoidal road h = amplitude · sin(2π s / wavelength), starting at h = 0 at s = 0
+    /// and defined for every s.
+    Sine {
+        /// Amplitude (half the peak-to-peak height) [m], finite and > 0.
+        amplitude_m: f64,
+        /// Wavelength [m], finite and > 0.
+        wavelength_m: f64,
+    },
+    /// A single cosine bump, C¹: h = height/2 · (1 − cos(2π (s − position)/length)) for
+    /// s in [position, position + length], 0 elsewhere. The peak, `height_m`, is at the middle.
+    CosineBump {
+        /// Peak height [m], finite and non-zero; negative makes a dip of that depth.
+        height_m: f64,
+        /// Length along the road [m], finite and > 0.
+        length_m: f64,
+        /// Distance of the start of the bump [m], finite and >= 0.
+        position_m: f64,
+    },
+    /// A pothole of depth `depth_m` over [position, position + length].
+    ///
+    /// With `edge_m = 0` the edges are sharp (height jumps, slope reported 0; see the module
+    /// docs). With `edge_m > 0` each edge is a half-cosine transition of that length inside the
+    /// pothole, C¹, and the flat bottom is `length_m − 2 edge_m` long.
+    Pothole {
+        /// Depth of the bottom below the road [m], finite and > 0 (the bottom is at −depth).
+        depth_m: f64,
+        /// Length along the road, edges included [m], finite and > 0.
+        length_m: f64,
+        /// Distance of the start of the pothole [m], finite and >= 0.
+        position_m: f64,
+        /// Length of each edge transition [m] (default 0 = sharp), finite, >= 0 and
+        /// 2 · edge_m <= length_m.
+        #[serde(default)]
+        edge_m: f64,
+    },
+    /// A kerb: the road rises (height > 0) or drops (height < 0) by `height_m` at `position_m`
+    /// and stays there.
+    ///
+    /// With `edge_m = 0` the step is sharp (height jump, slope reported 0; see the module docs).
+    /// With `edge_m > 0` it is a half-cosine transition over [position, position + edge], C¹.
+    Step {
+        /// Height change [m], finite and non-zero (either sign).
+        height_m: f64,
+        /// Distance of the start of the step [m], finite and >= 0.
+        position_m: f64,
+        /// Length of the transition [m] (default 0 = sharp), finite and >= 0.
+        #[serde(default)]
+        edge_m: f64,
+    },
+    /// A linear rise by `height_m` over [position, position + length], staying at that height
+    /// afterwards. The slope jumps (a kink) at both ends; at exactly `position_m` the ramp's
+    /// slope is reported, at exactly `position_m + length_m` zero.
+    Ramp {
+        /// Distance of the foot of the ramp [m], finite and >= 0.
+        position_m: f64,
+        /// Length of the ramp along the road [m], finite and > 0.
+        length_m: f64,
+        /// Height gained over the ramp [m], finite and non-zero (negative = falling ramp).
+        height_m: f64,
+    },
+    /// Several roads laid on top of each other: heights (and slopes) add up.
+    ///
+    /// The localised features — [`CosineBump`](RoadSpec::CosineBump),
+    /// [`Pothole`](RoadSpec::Pothole) and [`Ramp`](RoadSpec::Ramp) over
+    /// [position, position + length], [`Step`](RoadSpec::Step) over its transition
+    /// [position, position + edge] — must not overlap (touching is fine), wherever they sit in
+    /// nested sequences; two sharp steps at the same distance count as overlapping. `Flat`,
+    /// `Sine`, `Iso8608` and `Measured` cover the whole road and may be combined with anything.
+    /// Nested sequences are allowed (they only group sections; positions stay absolute). An
+    /// empty sequence is rejected as a likely mistake.
+    Sequence {
+        /// The sections, at least one.
+        sections: Vec<RoadSpec>,
+    },
+    /// A random road of an ISO 8608 roughness class, see [`Iso8608Spec`].
+    Iso8608(Iso8608Spec),
+    /// A measured profile, interpolated by a C¹ cubic Hermite spline whose slopes are the
+    /// three-point (non-uniform) estimates at each point, one-sided three-point at the ends
+    /// (linear with only two points). Before the first and after the last point the end height
+    /// is held with slope 0.
+    Measured {
+        /// Rows `(distance [m], height [m])`, already parsed by the caller (e.g. from CSV):
+        /// at least 2, all finite, distances strictly increasing. Errors name the row as
+        /// `points[i]` (0-based).
+        points: Vec<(f64, f64)>,
+    },
+}
+
+impl RoadSpec {
+    /// Validates the description and builds the road it describes.
+    ///
+    /// # Errors
+    ///
+    /// A [`RoadError`] naming the first invalid field (as a path such as
+    /// `sections[2].height_m`), its value and what is allowed.
+    pub fn build(&self) -> Result<Box<dyn Road>, RoadError> {
+        self.validate()?;
+        self.construct()
+    }
+
+    /// Checks the description without building it (cheap: an ISO 8608 road is not
+    /// synthesised). [`RoadSpec::build`] runs the same checks.
+    ///
+    /// # Errors
+    ///
+    /// As [`RoadSpec::build`].
+    pub fn validate(&self) -> Result<(), RoadError> {
+        self.validate_section()?;
+        if matches!(self, RoadSpec::Sequence { .. }) {
+            let mut intervals = Vec::new();
+            self.collect_intervals("", &mut intervals);
+            check_overlaps(&intervals)?;
+        }
+        Ok(())
+    }
+
+    /// Field checks of this description and, recursively, of its sections (not the overlaps).
+    fn validate_section(&self) -> Result<(), RoadError> {
+        match self {
+            RoadSpec::Flat => Ok(()),
+            RoadSpec::Sine {
+                amplitude_m,
+                wavelength_m,
+            } => {
+                check_positive("amplitude_m", *amplitude_m, "[m]")?;
+                check_positive("wavelength_m", *wavelength_m, "[m]")
+            }
+            RoadSpec::CosineBump {
+                height_m,
+                length_m,
+                position_m,
+            } => {
+                check_non_zero("height_m", *height_m, "[m]")?;
+                check_positive("length_m", *length_m, "[m]")?;
+                check_non_negative("position_m", *position_m, "[m]")
+            }
+            RoadSpec::Pothole {
+                depth_m,
+                length_m,
+                position_m,
+                edge_m,
+            } => {
+                check_positive("depth_m", *depth_m, "[m]")?;
+                check_positive("length_m", *length_m, "[m]")?;
+                check_non_negative("position_m", *position_m, "[m]")?;
+                check_non_negative("edge_m", *edge_m, "[m]")?;
+                if 2.0 * edge_m > *length_m {
+                    return Err(RoadError::new(
+                        "edge_m",
+                        edge_m,
+                        format!(
+                            "<= length_m / 2 = {} [m] (both edges lie inside the pothole)",
+                            length_m / 2.0
+                        ),
+                    ));
+                }
+                Ok(())
+            }
+            RoadSpec::Step {
+                height_m,
+                position_m,
+                edge_m,
+            } => {
+                check_non_zero("height_m", *height_m, "[m]")?;
+                check_non_negative("position_m", *position_m, "[m]")?;
+                check_non_negative("edge_m", *edge_m, "[m]")
+            }
+            RoadSpec::Ramp {
+                position_m,
+                length_m,
+                height_m,
+            } => {
+                check_non_negative("position_m", *position_m, "[m]")?;
+                check_positive("length_m", *length_m, "[m]")?;
+                check_non_zero("height_m", *height_m, "[m]")
+            }
+            RoadSpec::Sequence { sections } => {
+                if sections.is_empty() {
+                    return Err(RoadError::new(
+                        "sections",
+                        "[] (no sections)",
+                        "at least one section",
+                    ));
+                }
+                for (i, section) in sections.iter().enumerate() {
+                    section
+                        .validate_section()
+                        .map_err(|e| e.within(&format!("sections[{i}]")))?;
+                }
+                Ok(())
+            }
+            RoadSpec::Iso8608(spec) => spec.validate(),
+            RoadSpec::Measured { points } => validate_points(points),
+        }
+    }
+
+    /// The stretch [start, end] [m] that a localised feature occupies, `None` for the
+    /// profiles that cover the whole road (and for sequences, see `collect_intervals`).
+    fn occupied(&self) -> Option<(f64, f64)> {
+        match self {
+            RoadSpec::CosineBump {
+                length_m,
+                position_m,
+                ..
+            }
+            | RoadSpec::Pothole {
+                length_m,
+                position_m,
+                ..
+            }
+            | RoadSpec::Ramp {
+                length_m,
+                position_m,
+                ..
+            } => Some((*position_m, position_m + length_m)),
+            RoadSpec::Step {
+                position_m, edge_m, ..
+            } => Some((*position_m, position_m + edge_m)),
+            RoadSpec::Flat
+            | RoadSpec::Sine { .. }
+            | RoadSpec::Sequence { .. }
+            | RoadSpec::Iso8608(_)
+            | RoadSpec::Measured { .. } => None,
+        }
+    }
+
+    /// Appends the occupied intervals of this road, labelled by their path below `label`.
+    fn collect_intervals(&self, label: &str, out: &mut Vec<(String, f64, f64)>) {
+        if let RoadSpec::Sequence { sections } = self {
+            for (i, section) in sections.iter().enumerate() {
+                let child = if label.is_empty() {
+                    format!("sections[{i}]")
+                } else {
+                    format!("{label}.sections[{i}]")
+                };
+                section.collect_intervals(&child, out);
+            }
+        } else if let Some((start, end)) = self.occupied() {
+            out.push((label.to_string(), start, end));
+        }
+    }
+
+    /// Builds a validated description.
+    fn construct(&self) -> Result<Box<dyn Road>, RoadError> {
+        Ok(match self {
+            RoadSpec::Flat => Box::new(FlatRoad),
+            RoadSpec::Sine {
+                amplitude_m,
+                wavelength_m,
+            } => Box::new(SineRoad {
+                amplitude: *amplitude_m,
+                wavenumber: TAU / wavelength_m,
+            }),
+            RoadSpec::CosineBump {
+                height_m,
+                length_m,
+                position_m,
+            } => Box::new(CosineBumpRoad {
+                height: *height_m,
+                length: *length_m,
+                position: *position_m,
+            }),
+            RoadSpec::Pothole {
+                depth_m,
+                length_m,
+                position_m,
+                edge_m,
+            } => Box::new(PotholeRoad {
+                depth: *depth_m,
+                length: *length_m,
+                position: *position_m,
+                edge: *edge_m,
+            }),
+            RoadSpec::Step {
+                height_m,
+                position_m,
+                edge_m,
+            } => Box::new(StepRoad {
+                height: *height_m,
+                position: *position_m,
+                edge: *edge_m,
+            }),
+            RoadSpec::Ramp {
+                position_m,
+                length_m,
+                height_m,
+            } => Box::new(RampRoad {
+                position: *position_m,
+                length: *length_m,
+                height: *height_m,
+            }),
+            RoadSpec::Sequence { sections } => {
+                let mut roads = Vec::with_capacity(sections.len());
+                for (i, section) in sections.iter().enumerate() {
+                    roads.push(
+                        section
+                            .construct()
+                            .map_err(|e| e.within(&format!("sections[{i}]")))?,
+                    );
+                }
+                Box::new(SequenceRoad { sections: roads })
+            }
+            RoadSpec::Iso8608(spec) => Box::new(Iso8608Road::new(spec)?),
+            RoadSpec::Measured { points } => Box::new(MeasuredRoad::new(points)),
+        })
+    }
+}
+
+/// Whether two occupied intervals overlap. A zero-length interval (a sharp step) overlaps an
+/// interval that holds it strictly inside, or another zero-length one at the same distance.
+fn overlaps(a: (f64, f64), b: (f64, f64)) -> bool {
+    let tol = TOUCH_TOLERANCE_M;
+    match (a.1 - a.0 <= tol, b.1 - b.0 <= tol) {
+        (false, false) => a.0.max(b.0) < a.1.min(b.1) - tol,
+        (true, true) => (a.0 - b.0).abs() <= tol,
+        (true, false) => b.0 + tol < a.0 && a.0 < b.1 - tol,
+        (false, true) => a.0 + tol < b.0 && b.0 < a.1 - tol,
+    }
+}
+
+/// Rejects the first pair (in section order) of overlapping intervals.
+fn check_overlaps(intervals: &[(String, f64, f64)]) -> Result<(), RoadError> {
+    for (j, (label_j, start_j, end_j)) in intervals.iter().enumerate() {
+        for (label_i, start_i, end_i) in &intervals[..j] {
+            if overlaps((*start_i, *end_i), (*start_j, *end_j)) {
+                return Err(RoadError::new(
+                    label_j.clone(),
+                    format!("a feature occupying [{start_j} m, {end_j} m]"),
+                    format!(
+                        "no overlap with {label_i}, which occupies [{start_i} m, {end_i} m] \
+                         (features in a sequence must not overlap; touching is fine)"
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Checks the rows of a measured profile; errors name the row `points[i]`.
+fn validate_points(points: &[(f64, f64)]) -> Result<(), RoadError> {
+    if points.len() < 2 {
+        return Err(RoadError::new(
+            "points",
+            format!("{} point(s)", points.len()),
+            "at least 2 points (distance [m], height [m])",
+        ));
+    }
+    let mut previous: Option<f64> = None;
+    for (i, &(distance, height)) in points.iter().enumerate() {
+        check_finite(&format!("points[{i}].distance_m"), distance, "[m]")?;
+        check_finite(&format!("points[{i}].height_m"), height, "[m]")?;
+        if let Some(prev) = previous
+            && distance <= prev
+        {
+            return Err(RoadError::new(
+                format!("points[{i}].distance_m"),
+                distance,
+                format!(
+                    "> points[{}].distance_m = {prev} [m] (distances strictly increasing)",
+                    i - 1
+                ),
+            ));
+        }
+        previous = Some(distance);
+    }
+    Ok(())
+}
+
+/// Cubic Hermite interpolation on one interval of width `dx` [m] between heights `y0`, `y1`
+/// [m] with slopes `d0`, `d1` [–], at the fraction `t` in [0, 1] of the interval. Returns
+/// the height [m] and slope [–]. The slope at t = 0 and t = 1 is exactly `d0` and `d1`, so
+/// neighbouring intervals that share a knot join C¹.
+pub(crate) fn hermite(y0: f64, d0: f64, y1: f64, d1: f64, dx: f64, t: f64) -> (f64, f64) {
+    let t2 = t * t;
+    let t3 = t2 * t;
+    let h00 = 2.0 * t3 - 3.0 * t2 + 1.0;
+    let h10 = t3 - 2.0 * t2 + t;
+    let h01 = -2.0 * t3 + 3.0 * t2;
+    let h11 = t3 - t2;
+    let height = h00 * y0 + h10 * dx * d0 + h01 * y1 + h11 * dx * d1;
+    let g00 = 6.0 * t2 - 6.0 * t;
+    let g10 = 3.0 * t2 - 4.0 * t + 1.0;
+    let g01 = -g00;
+    let g11 = 3.0 * t2 - 2.0 * t;
+    let slope = (g00 * y0 + g01 * y1) / dx + g10 * d0 + g11 * d1;
+    (height, slope)
+}
+
+/// A level road.
+#[derive(Debug, Clone, Copy)]
+struct FlatRoad;
+
+impl Road for FlatRoad {
+    fn profile(&self, s: f64) -> (f64, f64) {
+        if s.is_nan() {
+            return (f64::NAN, f64::NAN);
+        }
         (0.0, 0.0)
     }
 }
 
-/// `h = a sin(2π s / λ)`.
+/// h = amplitude · sin(wavenumber · s).
 #[derive(Debug, Clone, Copy)]
-pub struct Sine {
+struct SineRoad {
     /// Amplitude [m].
-    pub amplitude: f64,
-    /// Wavelength [m].
-    pub wavelength: f64,
+    amplitude: f64,
+    /// Wavenumber 2π / wavelength [rad/m].
+    wavenumber: f64,
 }
 
-impl Road for Sine {
+impl Road for SineRoad {
     fn profile(&self, s: f64) -> (f64, f64) {
-        let k = std::f64::consts::TAU / self.wavelength;
-        let (sn, cs) = (k * s).sin_cos();
-        (self.amplitude * sn, self.amplitude * k * cs)
+        let phase = self.wavenumber * s;
+        (
+            self.amplitude * libm::sin(phase),
+            self.amplitude * self.wavenumber * libm::cos(phase),
+        )
+    }
+}
+
+/// A cosine bump, see [`RoadSpec::CosineBump`].
+#[derive(Debug, Clone, Copy)]
+struct CosineBumpRoad {
+    /// Peak height [m].
+    height: f64,
+    /// Length [m].
+    length: f64,
+    /// Start distance [m].
+    position: f64,
+}
+
+impl Road for CosineBumpRoad {
+    fn profile(&self, s: f64) -> (f64, f64) {
+        let x = s - self.position;
+        if x.is_nan() {
+            return (f64::NAN, f64::NAN);
+        }
+        if !(0.0..=self.length).contains(&x) {
+            return (0.0, 0.0);
+        }
+        let phase = TAU * x / self.length;
+        (
+            0.5 * self.height * (1.0 - libm::cos(phase)),
+            PI * self.height / self.length * libm::sin(phase),
+        )
+    }
+}
+
+/// A pothole, see [`RoadSpec::Pothole`].
+#[derive(Debug, Clone, Copy)]
+struct PotholeRoad {
+    /// Depth [m] (> 0).
+    depth: f64,
+    /// Length, edges included [m].
+    length: f64,
+    /// Start distance [m].
+    position: f64,
+    /// Edge transition length [m]; 0 = sharp.
+    edge: f64,
+}
+
+impl Road for PotholeRoad {
+    fn profile(&self, s: f64) -> (f64, f64) {
+        let x = s - self.position;
+        if x.is_nan() {
+            return (f64::NAN, f64::NAN);
+        }
+        if self.edge == 0.0 {
+            // Sharp edges: height jumps at both ends, slope reported 0 (module docs).
+            return if (0.0..self.length).contains(&x) {
+                (-self.depth, 0.0)
+            } else {
+                (0.0, 0.0)
+            };
+        }
+        if !(0.0..=self.length).contains(&x) {
+            return (0.0, 0.0);
+        }
+        // Distance into the nearer edge, and the sign of the slope there (down on entry).
+        let (y, sign) = if x < self.edge {
+            (x, -1.0)
+        } else if x > self.length - self.edge {
+            (self.length - x, 1.0)
+        } else {
+            return (-self.depth, 0.0);
+        };
+        let phase = PI * y / self.edge;
+        (
+            -0.5 * self.depth * (1.0 - libm::cos(phase)),
+            sign * 0.5 * self.depth * PI / self.edge * libm::sin(phase),
+        )
+    }
+}
+
+/// A kerb, see [`RoadSpec::Step`].
+#[derive(Debug, Clone, Copy)]
+struct StepRoad {
+    /// Height change [m].
+    height: f64,
+    /// Start distance [m].
+    position: f64,
+    /// Transition length [m]; 0 = sharp.
+    edge: f64,
+}
+
+impl Road for StepRoad {
+    fn profile(&self, s: f64) -> (f64, f64) {
+        let x = s - self.position;
+        if x.is_nan() {
+            return (f64::NAN, f64::NAN);
+        }
+        if x < 0.0 {
+            (0.0, 0.0)
+        } else if x >= self.edge {
+            // Also the whole sharp step (edge 0): height jump, slope reported 0.
+            (self.height, 0.0)
+        } else {
+            let phase = PI * x / self.edge;
+            (
+                0.5 * self.height * (1.0 - libm::cos(phase)),
+                0.5 * self.height * PI / self.edge * libm::sin(phase),
+            )
+        }
+    }
+}
+
+/// A linear ramp, see [`RoadSpec::Ramp`].
+#[derive(Debug, Clone, Copy)]
+struct RampRoad {
+    /// Foot of the ramp [m].
+    position: f64,
+    /// Ramp length [m].
+    length: f64,
+    /// Height gained [m].
+    height: f64,
+}
+
+impl Road for RampRoad {
+    fn profile(&self, s: f64) -> (f64, f64) {
+        let x = s - self.position;
+        if x.is_nan() {
+            (f64::NAN, f64::NAN)
+        } else if x < 0.0 {
+            (0.0, 0.0)
+        } else if x < self.length {
+            (self.height * x / self.length, self.height / self.length)
+        } else {
+            (self.height, 0.0)
+        }
+    }
+}
+
+/// Sections laid on top of each other.
+#[derive(Debug)]
+struct SequenceRoad {
+    /// The built sections; heights and slopes add.
+    sections: Vec<Box<dyn Road>>,
+}
+
+impl Road for SequenceRoad {
+    fn profile(&self, s: f64) -> (f64, f64) {
+        self.sections.iter().fold((0.0, 0.0), |(h, d), road| {
+            let (hi, di) = road.profile(s);
+            (h + hi, d + di)
+        })
+    }
+}
+
+/// A measured profile with C¹ cubic Hermite interpolation.
+#[derive(Debug, Clone)]
+struct MeasuredRoad {
+    /// Distances [m], strictly increasing, at least 2.
+    distance: Vec<f64>,
+    /// Heights [m].
+    height: Vec<f64>,
+    /// Slope estimates [–] at each point.
+    slope: Vec<f64>,
+}
+
+impl MeasuredRoad {
+    /// Builds the spline from validated points (at least 2, strictly increasing).
+    fn new(points: &[(f64, f64)]) -> Self {
+        let distance: Vec<f64> = points.iter().map(|p| p.0).collect();
+        let height: Vec<f64> = points.iter().map(|p| p.1).collect();
+        let n = points.len();
+        // Secant slopes of the intervals.
+        let secant: Vec<f64> = (0..n - 1)
+            .map(|i| (height[i + 1] - height[i]) / (distance[i + 1] - distance[i]))
+            .collect();
+        let width = |i: usize| distance[i + 1] - distance[i];
+        let mut slope = vec![0.0; n];
+        if n == 2 {
+            slope[0] = secant[0];
+            slope[1] = secant[0];
+        } else {
+            // Interior: derivative of the parabola through three neighbouring points,
+            // d_i = (w_i δ_{i−1} + w_{i−1} δ_i) / (w_{i−1} + w_i), w the interval widths.
+            for i in 1..n - 1 {
+                let (w0, w1) = (width(i - 1), width(i));
+                slope[i] = (w1 * secant[i - 1] + w0 * secant[i]) / (w0 + w1);
+            }
+            // Ends: one-sided derivative of the same parabola through the end three points.
+            let (w0, w1) = (width(0), width(1));
+            slope[0] = ((2.0 * w0 + w1) * secant[0] - w0 * secant[1]) / (w0 + w1);
+            let (w0, w1) = (width(n - 3), width(n - 2));
+            slope[n - 1] = ((2.0 * w1 + w0) * secant[n - 2] - w1 * secant[n - 3]) / (w0 + w1);
+        }
+        Self {
+            distance,
+            height,
+            slope,
+        }
+    }
+}
+
+impl Road for MeasuredRoad {
+    fn profile(&self, s: f64) -> (f64, f64) {
+        let n = self.distance.len();
+        if s.is_nan() {
+            return (f64::NAN, f64::NAN);
+        }
+        if s < self.distance[0] {
+            return (self.height[0], 0.0);
+        }
+        if s > self.distance[n - 1] {
+            return (self.height[n - 1], 0.0);
+        }
+        // Interval i with distance[i] <= s, clamped so that i + 1 exists.
+        let i = self
+            .distance
+            .partition_point(|&d| d <= s)
+            .saturating_sub(1)
+            .min(n - 2);
+        let dx = self.distance[i + 1] - self.distance[i];
+        let t = (s - self.distance[i]) / dx;
+        hermite(
+            self.height[i],
+            self.slope[i],
+            self.height[i + 1],
+            self.slope[i + 1],
+            dx,
+            t,
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hermite_reproduces_a_cubic_exactly() {
+        // p(x) = x³ − 2x² + 0.5x + 1 on [1, 1.5].
+        let p = |x: f64| x * x * x - 2.0 * x * x + 0.5 * x + 1.0;
+        let dp = |x: f64| 3.0 * x * x - 4.0 * x + 0.5;
+        let (x0, x1) = (1.0, 1.5);
+        for k in 0..=10 {
+            let t = f64::from(k) / 10.0;
+            let x = x0 + t * (x1 - x0);
+            let (h, d) = hermite(p(x0), dp(x0), p(x1), dp(x1), x1 - x0, t);
+            assert!((h - p(x)).abs() < 1e-14, "t = {t}");
+            assert!((d - dp(x)).abs() < 1e-13, "t = {t}");
+        }
+    }
+
+    #[test]
+    fn three_point_slopes_are_exact_for_a_parabola_on_uneven_points() {
+        let p = |x: f64| 0.3 * x * x - x + 2.0;
+        let xs = [0.0, 0.7, 1.0, 2.5, 2.6];
+        let points: Vec<(f64, f64)> = xs.iter().map(|&x| (x, p(x))).collect();
+        let road = MeasuredRoad::new(&points);
+        for (x, d) in xs.iter().zip(&road.slope) {
+            assert!((d - (0.6 * x - 1.0)).abs() < 1e-12, "x = {x}: {d}");
+        }
+    }
+
+    #[test]
+    fn overlap_rules() {
+        assert!(overlaps((0.0, 2.0), (1.0, 3.0)));
+        assert!(!overlaps((0.0, 2.0), (2.0, 3.0)), "touching is fine");
+        assert!(overlaps((1.0, 1.0), (0.0, 2.0)), "sharp step inside a bump");
+        assert!(!overlaps((2.0, 2.0), (0.0, 2.0)), "sharp step at the end");
+        assert!(
+            overlaps((1.0, 1.0), (1.0, 1.0)),
+            "two sharp steps at one place"
+        );
+        assert!(!overlaps((1.0, 1.0), (1.5, 1.5)));
     }
 }

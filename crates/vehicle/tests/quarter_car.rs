@@ -2,7 +2,7 @@
 
 use damper::integrator::SolverOptions;
 use damper::{Damper, Linear, TwinTube};
-use vehicle::road::{Flat, Road, Sine};
+use vehicle::road::{Road, RoadSpec};
 use vehicle::{Input, Preset, QuarterCar, QuarterCarParams, Sample, SimSettings, simulate};
 
 fn run(
@@ -28,9 +28,9 @@ fn run(
     out
 }
 
-fn road(road: impl Road + 'static, speed: f64) -> Input {
+fn spec_road(road: Box<dyn Road>, speed: f64) -> Input {
     Input::Road {
-        road: Box::new(road),
+        road,
         speed_m_s: speed,
         start_m: 0.0,
     }
@@ -44,7 +44,14 @@ fn rest_on_a_flat_road_stays_at_rest() {
         for preset in Preset::ALL {
             let p = preset.params();
             let load = p.static_wheel_load();
-            let samples = run(p, damper, road(Flat, 20.0), 2.0, 100.0, 1e-6);
+            let samples = run(
+                p,
+                damper,
+                spec_road(RoadSpec::Flat.build().unwrap(), 20.0),
+                2.0,
+                100.0,
+                1e-6,
+            );
             for s in &samples {
                 assert_eq!(s.body_z_m, 0.0, "{preset:?} t = {}", s.t);
                 assert_eq!(s.wheel_z_m, 0.0);
@@ -137,11 +144,13 @@ fn linear_car_matches_the_analytic_transmissibility() {
         let samples = run(
             p.clone(),
             &damper,
-            road(
-                Sine {
-                    amplitude: amp,
-                    wavelength: speed / f,
-                },
+            spec_road(
+                RoadSpec::Sine {
+                    amplitude_m: amp,
+                    wavelength_m: speed / f,
+                }
+                .build()
+                .unwrap(),
                 speed,
             ),
             duration,
@@ -158,29 +167,6 @@ fn linear_car_matches_the_analytic_transmissibility() {
     }
 }
 
-/// A cosine bump, for the energy balance (heights back to 0 after it).
-#[derive(Debug)]
-struct Bump {
-    height: f64,
-    start: f64,
-    length: f64,
-}
-
-impl Road for Bump {
-    fn profile(&self, s: f64) -> (f64, f64) {
-        let u = (s - self.start) / self.length;
-        if !(0.0..=1.0).contains(&u) {
-            return (0.0, 0.0);
-        }
-        let k = std::f64::consts::TAU / self.length;
-        let ph = std::f64::consts::TAU * u;
-        (
-            0.5 * self.height * (1.0 - ph.cos()),
-            0.5 * self.height * k * ph.sin(),
-        )
-    }
-}
-
 #[test]
 fn energy_balance_with_a_linear_damper() {
     // work done by the road = change of stored energy + energy dissipated (damper, tyre)
@@ -188,12 +174,20 @@ fn energy_balance_with_a_linear_damper() {
     p.tyre_damping_n_s_m = 80.0;
     let c = 1500.0;
     let damper = Linear::new(c).unwrap();
-    let bump = Bump {
-        height: 0.04,
-        start: 5.0,
-        length: 2.0,
+    let spec = RoadSpec::CosineBump {
+        height_m: 0.04,
+        length_m: 2.0,
+        position_m: 5.0,
     };
-    let samples = run(p.clone(), &damper, road(bump, 10.0), 3.0, 20_000.0, 1e-9);
+    let samples = run(
+        p.clone(),
+        &damper,
+        spec_road(spec.build().unwrap(), 10.0),
+        3.0,
+        20_000.0,
+        1e-9,
+    );
+    let bump = spec.build().unwrap();
     let w = p.static_wheel_load();
     let stored = |s: &Sample| {
         0.5 * p.sprung_mass_kg * s.body_v_m_s.powi(2)
@@ -201,14 +195,7 @@ fn energy_balance_with_a_linear_damper() {
             + 0.5 * p.spring_rate_n_m * s.suspension_travel_m.powi(2)
             + 0.5 * p.tyre_stiffness_n_m * (s.road_height_m - s.wheel_z_m).powi(2)
     };
-    let road_velocity = |s: &Sample| {
-        let bump = Bump {
-            height: 0.04,
-            start: 5.0,
-            length: 2.0,
-        };
-        bump.profile(s.distance_m).1 * 10.0
-    };
+    let road_velocity = |s: &Sample| bump.profile(s.distance_m).1 * 10.0;
     let power_in = |s: &Sample| (s.tyre_force_n - w) * road_velocity(s);
     let power_lost = |s: &Sample| {
         c * s.damper_velocity_m_s.powi(2)
@@ -231,34 +218,24 @@ fn energy_balance_with_a_linear_damper() {
     );
 }
 
-/// The road drops by `depth` at `at` and climbs back at `at + length` (sharp edges).
-#[derive(Debug)]
-struct Pothole {
-    depth: f64,
-    at: f64,
-    length: f64,
-}
-
-impl Road for Pothole {
-    fn profile(&self, s: f64) -> (f64, f64) {
-        if s >= self.at && s < self.at + self.length {
-            (-self.depth, 0.0)
-        } else {
-            (0.0, 0.0)
-        }
-    }
-}
-
 #[test]
 fn the_wheel_lifts_off_when_the_road_drops_away_and_the_tyre_never_pulls() {
     let twin = TwinTube::paper();
     let p = Preset::Mathworks.params();
-    let hole = Pothole {
-        depth: 0.03,
-        at: 2.0,
-        length: 3.0,
+    let hole = RoadSpec::Pothole {
+        depth_m: 0.03,
+        length_m: 3.0,
+        position_m: 2.0,
+        edge_m: 0.0,
     };
-    let samples = run(p, &twin, road(hole, 20.0), 0.5, 10_000.0, 1e-6);
+    let samples = run(
+        p,
+        &twin,
+        spec_road(hole.build().unwrap(), 20.0),
+        0.5,
+        10_000.0,
+        1e-6,
+    );
     let airborne: Vec<&Sample> = samples.iter().filter(|s| !s.contact).collect();
     assert!(!airborne.is_empty(), "the wheel must leave the ground");
     // it is airborne right after the drop, and lands again
@@ -281,12 +258,20 @@ fn stops_engage_on_a_deep_pothole_and_keep_the_damper_inside_its_stroke() {
     let twin = TwinTube::paper();
     let p = Preset::Mathworks.params();
     let limit = twin.params().l;
-    let hole = Pothole {
-        depth: 0.15,
-        at: 5.0,
-        length: 1.5,
+    let hole = RoadSpec::Pothole {
+        depth_m: 0.15,
+        length_m: 1.5,
+        position_m: 5.0,
+        edge_m: 0.0,
     };
-    let samples = run(p.clone(), &twin, road(hole, 15.0), 1.2, 5_000.0, 1e-6);
+    let samples = run(
+        p.clone(),
+        &twin,
+        spec_road(hole.build().unwrap(), 15.0),
+        1.2,
+        5_000.0,
+        1e-6,
+    );
     let bump = samples.iter().map(|s| s.stop_force_n).fold(0.0, f64::max);
     let rebound = samples.iter().map(|s| s.stop_force_n).fold(0.0, f64::min);
     assert!(bump > 1000.0, "bump stop force {bump}");
@@ -305,7 +290,7 @@ fn stops_engage_on_a_deep_pothole_and_keep_the_damper_inside_its_stroke() {
 #[test]
 fn bad_vehicle_input_names_field_and_allowed_values() {
     let twin = TwinTube::paper();
-    let flat = road(Flat, 10.0);
+    let flat = spec_road(RoadSpec::Flat.build().unwrap(), 10.0);
     let cases: Vec<(QuarterCarParams, &str)> = vec![
         (
             QuarterCarParams {
@@ -354,7 +339,7 @@ fn bad_vehicle_input_names_field_and_allowed_values() {
         e.contains("`bump_stop.clearance_m` = 0.25") && e.contains("bottoms out"),
         "{e}"
     );
-    let still = road(Flat, 0.0);
+    let still = spec_road(RoadSpec::Flat.build().unwrap(), 0.0);
     let e = QuarterCar::new(Preset::Mathworks.params(), &twin, &still)
         .err()
         .unwrap()
@@ -372,11 +357,13 @@ fn analytic_jacobian_of_the_car_matches_finite_differences() {
     let mut p = Preset::Hrovat.params();
     p.tyre_damping_n_s_m = 100.0;
     p.motion_ratio = 0.8;
-    let input = road(
-        Sine {
-            amplitude: 0.01,
-            wavelength: 3.0,
-        },
+    let input = spec_road(
+        RoadSpec::Sine {
+            amplitude_m: 0.01,
+            wavelength_m: 3.0,
+        }
+        .build()
+        .unwrap(),
         12.0,
     );
     let car = QuarterCar::new(p, &twin, &input).unwrap();
