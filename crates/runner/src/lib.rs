@@ -9,6 +9,7 @@ pub mod metrics;
 pub mod output;
 pub mod paper;
 pub mod plot;
+pub mod profile_csv;
 pub mod rig_cmd;
 pub mod stroke_csv;
 pub mod table_csv;

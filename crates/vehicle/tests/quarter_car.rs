@@ -403,3 +403,39 @@ fn analytic_jacobian_of_the_car_matches_finite_differences() {
         }
     }
 }
+
+#[test]
+fn on_the_eusama_plate_the_tyre_load_dips_at_wheel_hop() {
+    use vehicle::{EusamaPlate, EusamaSpec};
+    let spec = EusamaSpec::default();
+    let plate = EusamaPlate::new(&spec).unwrap();
+    let twin = TwinTube::paper();
+    let p = Preset::Mathworks.params();
+    let load = p.static_wheel_load();
+    let wheel_hop_hz = ((p.spring_rate_n_m + p.tyre_stiffness_n_m) / p.unsprung_mass_kg).sqrt()
+        / std::f64::consts::TAU;
+    let samples = run(
+        p,
+        &twin,
+        Input::Plate(plate.clone()),
+        spec.duration_s,
+        2000.0,
+        1e-6,
+    );
+    let min = samples
+        .iter()
+        .min_by(|a, b| a.tyre_force_n.total_cmp(&b.tyre_force_n))
+        .unwrap();
+    let f_at_min = plate.frequency(min.t);
+    assert!(
+        min.tyre_force_n >= 0.0 && min.tyre_force_n < load,
+        "{}",
+        min.tyre_force_n
+    );
+    assert!(
+        (f_at_min / wheel_hop_hz - 1.0).abs() < 0.35,
+        "minimum at {f_at_min} Hz, wheel hop {wheel_hop_hz} Hz"
+    );
+    // the plate's motion reaches the wheel: the tyre load swings at 25 Hz too
+    assert!(samples.iter().all(|s| s.distance_m == 0.0));
+}
