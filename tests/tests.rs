@@ -2,4 +2,5 @@
 
 mod cli;
 mod paper_claims;
+mod scenarios;
 mod util;

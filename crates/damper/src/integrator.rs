@@ -36,6 +36,11 @@ pub struct SolverOptions {
     pub atol: Option<Vec<f64>>,
     /// Largest number of steps before giving up (default 10 000 000).
     pub max_steps: usize,
+    /// Largest step [s] (default `None`: no limit). An adaptive method on a solution that is
+    /// momentarily constant (a car on a flat road) grows its step without bound and can step
+    /// over a short feature ahead (a bump) without ever evaluating it; a limit prevents that.
+    /// Enforced by stopping the method at least every `max_step`.
+    pub max_step: Option<f64>,
     /// The integration method (default [`Method::Bdf`]).
     pub method: Method,
 }
@@ -46,6 +51,7 @@ impl Default for SolverOptions {
             rtol: 1e-6,
             atol: None,
             max_steps: 10_000_000,
+            max_step: None,
             method: Method::default(),
         }
     }
@@ -113,6 +119,15 @@ impl SolverOptions {
                 field: "atol",
                 value: bad,
                 allowed: "finite absolute tolerances > 0".into(),
+            });
+        }
+        if let Some(h) = self.max_step
+            && !(h.is_finite() && h > 0.0)
+        {
+            return Err(SimError::Setting {
+                field: "max_step",
+                value: h,
+                allowed: "a finite step > 0 [s]".into(),
             });
         }
         if self.max_steps == 0 {
@@ -249,6 +264,7 @@ pub fn solve<S: OdeSystem + ?Sized>(
         t0,
         y0,
         t_end,
+        max_step: options.max_step,
         outputs: &mut outputs,
         sink,
     };
@@ -284,6 +300,7 @@ struct Run<'r, 's, S: OdeSystem + ?Sized, I: Iterator<Item = f64>> {
     t0: f64,
     y0: &'r [f64],
     t_end: f64,
+    max_step: Option<f64>,
     outputs: &'r mut std::iter::Peekable<I>,
     sink: &'r mut Sink<'s>,
 }
@@ -300,7 +317,18 @@ impl<S: OdeSystem + ?Sized, I: Iterator<Item = f64>> Run<'_, '_, S, I> {
         Solver: diffsol::OdeSolverMethod<'a, Eqn>,
     {
         use diffsol::{OdeSolverStopReason, Vector};
-        solver.set_stop_time(self.t_end).map_err(fail(self.t0))?;
+        // stops on the grid t0 + k·max_step, the last one snapped to t_end exactly
+        let (t0, t_end, max_step) = (self.t0, self.t_end, self.max_step);
+        let grid = |k: u64| match max_step {
+            Some(h) => {
+                let t = t0 + k as f64 * h;
+                if t_end - t < 1e-6 * h { t_end } else { t }
+            }
+            None => t_end,
+        };
+        let mut k = 1;
+        let mut stop = grid(k);
+        solver.set_stop_time(stop).map_err(fail(self.t0))?;
         let n = self.y0.len();
         let mut y = V::zeros(n, Default::default());
         let mut t_prev = self.t0;
@@ -322,8 +350,15 @@ impl<S: OdeSystem + ?Sized, I: Iterator<Item = f64>> Run<'_, '_, S, I> {
                 self.outputs.next();
             }
             t_prev = t;
-            if matches!(reason, OdeSolverStopReason::TstopReached) || t >= self.t_end {
+            if t >= self.t_end {
                 break;
+            }
+            if matches!(reason, OdeSolverStopReason::TstopReached) || t >= stop {
+                while stop <= t {
+                    k += 1;
+                    stop = grid(k);
+                }
+                solver.set_stop_time(stop).map_err(fail(t))?;
             }
         }
         Ok(solver.get_statistics().clone())

@@ -11,5 +11,7 @@ pub mod paper;
 pub mod plot;
 pub mod profile_csv;
 pub mod rig_cmd;
+pub mod run_cmd;
+pub mod scenario;
 pub mod stroke_csv;
 pub mod table_csv;

@@ -18,6 +18,8 @@ struct Cli {
 enum Command {
     /// Run the twin-tube damper on a test rig (sine stroke or a measured stroke file)
     Rig(qcar::rig_cmd::RigArgs),
+    /// Simulate a scenario file and print its metrics
+    Run(qcar::run_cmd::RunArgs),
     /// Reproduce Figs. 2a, 2b, 3, 4a, 4b of the paper and check its claims
     Paper(qcar::paper::PaperArgs),
 }
@@ -27,6 +29,7 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         Command::Rig(args) => qcar::rig_cmd::run(args),
         Command::Paper(args) => qcar::paper::run(args),
+        Command::Run(args) => qcar::run_cmd::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

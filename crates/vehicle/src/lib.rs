@@ -10,6 +10,8 @@ pub mod error;
 pub mod eusama;
 pub mod input;
 pub mod iso8608;
+#[cfg(feature = "rapier")]
+pub mod obstacle;
 pub mod params;
 pub mod quarter_car;
 pub mod road;

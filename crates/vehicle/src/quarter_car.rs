@@ -360,6 +360,11 @@ pub fn simulate(
     settings.validate()?;
     let y0 = car.initial_state();
     let atol = settings.solver.atol_for(&car.state_scales());
+    // never step over more than one output interval: a step across a short road feature
+    // (a bump ahead of a flat stretch) could otherwise miss it entirely
+    let dt_out = 1.0 / settings.sample_rate_hz;
+    let mut solver = settings.solver.clone();
+    solver.max_step = Some(solver.max_step.map_or(dt_out, |h| h.min(dt_out)));
     let n = settings.n_samples();
     let dt = 1.0 / settings.sample_rate_hz;
     let duration = settings.duration_s;
@@ -372,7 +377,7 @@ pub fn simulate(
         duration,
         times,
         &atol,
-        &settings.solver,
+        &solver,
         &mut |t, y| {
             car.sample(t, y, &mut sample);
             sink(&sample).map_err(SimError::Sink)

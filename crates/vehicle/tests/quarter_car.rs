@@ -439,3 +439,34 @@ fn on_the_eusama_plate_the_tyre_load_dips_at_wheel_hop() {
     // the plate's motion reaches the wheel: the tyre load swings at 25 Hz too
     assert!(samples.iter().all(|s| s.distance_m == 0.0));
 }
+
+#[test]
+fn a_short_bump_after_a_long_flat_stretch_is_not_stepped_over() {
+    // on the flat the solution is constant and an adaptive step grows without bound; the
+    // step limit (one output interval) makes the integrator see the bump
+    let twin = TwinTube::paper();
+    let bump = RoadSpec::CosineBump {
+        height_m: 0.03,
+        length_m: 0.4,
+        position_m: 80.0,
+    };
+    let samples = run(
+        Preset::Mathworks.params(),
+        &twin,
+        spec_road(bump.build().unwrap(), 10.0),
+        10.0,
+        1000.0,
+        1e-6,
+    );
+    let peak = samples
+        .iter()
+        .map(|s| s.body_a_m_s2.abs())
+        .fold(0.0, f64::max);
+    assert!(peak > 0.5, "peak body acceleration {peak} m/s²");
+    let first = samples.iter().find(|s| s.body_a_m_s2 != 0.0).unwrap();
+    assert!(
+        (first.t - 8.0).abs() < 2e-3,
+        "response starts at the bump: {}",
+        first.t
+    );
+}

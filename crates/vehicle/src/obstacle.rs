@@ -1,0 +1,1199 @@
+//! The obstacle-impact path: the wheel as a rapier rigid cylinder rolling over kerbs, bumps,
+//! potholes, cleats and blocks (feature `rapier`).
+//!
+//! The ODE path's tyre is a point follower: it reads the road height under the hub, so a
+//! kerb is an instantaneous step of the tyre deflection whatever the wheel size. Here the
+//! wheel has its real shape — a cylinder of radius `wheel_radius_m` and width
+//! `wheel_width_m` — and meets an edge along an arc, first at a point ahead of the hub whose
+//! contact normal is tilted backwards, so the edge also pushes the hub backwards.
+//!
+//! # Coordinates and conventions
+//!
+//! World frame: X the driving direction, Y up, Z lateral (the wheel's mid-plane is `z = 0`).
+//! The hub moves at the constant `speed_m_s` along X (prescribed; rotations and the Z
+//! translation are locked), its vertical motion is free. Vertical positions in the
+//! [`Sample`]s follow the ODE path ([`crate::quarter_car`]): `z_s`, `z_u` from the static
+//! equilibrium on flat ground at height 0, positive up; `wheel_z_m = y_hub − (R − δ_t0)`
+//! with `y_hub` the hub height, `R` the wheel radius, `δ_t0` the static tyre deflection; the
+//! suspension, stops, motion ratio, damper and preloads are the same formulas, so a car at
+//! rest on flat ground is in the same static equilibrium and stays at rest.
+//!
+//! # Tyre force (ours, not rapier's)
+//!
+//! Rapier's contacts are near-rigid and depend on the step (docs/ecosystem.md), so rapier
+//! never resolves the wheel's contacts: the wheel collider has empty collision and solver
+//! groups (rapier computes no contact pair for it, its constraint solver never sees it) and
+//! the tyre force comes from parry shape queries (`parry::query::contact`) of the wheel
+//! cylinder against each road collider whose bounding box it overlaps. For collider `i` the
+//! query gives the deepest penetration `δ_i` (the minimum translation that separates the
+//! cylinder from that collider; for a compound collider the deepest of its parts) and the
+//! unit normal `n_i` pointing from the road into the wheel. Its radial force is
+//!
+//! `f_i = max(0, k_t δ_i + c_t δ̇_i)`, `δ̇_i = −v_hub · n_i`, acting on the wheel along `n_i`,
+//!
+//! and the tyre force is the sum over colliders, `F = Σ f_i n_i` (X: longitudinal, Y:
+//! vertical; the Z part is carried by the locked lateral translation and not reported). On
+//! flat ground one collider is touched, `n = +Y`, `δ = δ_t0 − z_u` and `F_y = k_t δ`: exactly
+//! the ODE path's tyre (static load at static deflection). How the road is split into
+//! colliders decides which contacts add:
+//!
+//! - every stretch of ground between sharp edges (kerb faces, pothole edges) is **one**
+//!   collider, a compound of convex prisms, and the bumps on it are parts of that compound:
+//!   a bump's surface continues the ground's, and adding two contacts on one continuous
+//!   surface would count the same tyre deflection twice;
+//! - kerb faces, pothole edges, cleats and blocks are edges of **separate** colliders: a
+//!   wheel touching the ground and an edge is loaded at two places on its circumference, and
+//!   those two forces add (at a kerb, the lower ground and the kerb corner).
+//!
+//! Known limit of this lumped radial-spring tyre: an edge contact and a ground contact inside
+//! the same contact patch also add, so a pothole shorter than the patch
+//! (`≈ 2 √(2 R δ_t0)`, ≈ 0.2 m for the presets) or a cleat lower than the tyre deflection is
+//! seen slightly too stiff; a block narrower than the tyre is pressed by the full tyre
+//! stiffness.
+//!
+//! # Time stepping (co-simulation)
+//!
+//! A fixed physics step `Δt ≤ 1 ms`. At `t_n`, from the state at `t_n`:
+//! 1. tyre force from the shape queries at the wheel pose;
+//! 2. the damper's internal states are integrated over `[t_n, t_n + Δt]` with the stroke
+//!    velocity `v = MR (ż_s − ż_u)` held and the stroke moving with it, `x(τ) = x_n + v τ`,
+//!    by `damper_substeps` backward-Euler substeps, each solved by Newton's method with the
+//!    analytic `∂ṡ/∂s`; the damper force `F_d(x_n + v Δt, v, s_{n+1})` is then held over the
+//!    step (docs/ecosystem.md: 1 ms with 4 substeps was accurate, 2 ms failed);
+//! 3. the wheel is a rapier dynamic body: we reset its user force and add the vertical force
+//!    `F_y − m_u g − F_susp` as `(F_y − W) − F_susp,dyn` (the static loads cancel exactly, as in
+//!    the ODE path; the world gravity is zero); rapier integrates it with semi-implicit Euler
+//!    (one solver iteration, so exactly `v += a Δt; y += v Δt`);
+//! 4. the sprung mass is integrated by us alongside, with the same semi-implicit Euler: it
+//!    has no geometry and touches nothing, so a rapier body (and a prismatic joint solved
+//!    iteratively) would add nothing but joint compliance.
+//!
+//! The scheme is first order in `Δt`; the measured accuracy is in the tests
+//! (`tests/obstacle.rs`) and in `docs/vehicle.md`: on a 2 cm × 4 m cosine bump at 10 m/s the
+//! 1 ms step puts the peak body acceleration 0.45 % and the peak tyre force 0.05 % from the
+//! converged values (linear damper; twin-tube 0.34 % and 0.02 %).
+
+use damper::{Damper, DamperJacobian, SimError};
+use rapier3d_f64::parry::query;
+use rapier3d_f64::prelude::*;
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+use crate::error::VehicleError;
+use crate::params::QuarterCarParams;
+use crate::quarter_car::Sample;
+use crate::road::Road;
+
+/// Largest physics step [s] (validated): 2 ms was measured to fail (docs/ecosystem.md).
+pub const MAX_STEP_S: f64 = 1.0e-3;
+
+/// Width of a cosine-bump slice at most [m]: each slice's top is a chord of the cosine,
+/// sagging by `κ Δx² / 8` (below 2 µm for a 2 cm × 4 m bump).
+const MAX_SLICE_M: f64 = 0.02;
+
+/// One obstacle on the course. `position_m` is the X [m] of its first edge met by the wheel
+/// (for a kerb, its face); every obstacle spans the whole road width except the block, which
+/// is centred on the wheel's mid-plane. Heights are from the local ground level (which
+/// kerbs raise or lower for the rest of the course).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ObstacleSpec {
+    /// A step up: the ground is `height_m` higher from `position_m` on.
+    KerbUp {
+        /// X of the kerb face [m].
+        position_m: f64,
+        /// Step height [m] (> 0).
+        height_m: f64,
+    },
+    /// A step down: the ground is `height_m` lower from `position_m` on.
+    KerbDown {
+        /// X of the kerb face [m].
+        position_m: f64,
+        /// Step height [m] (> 0).
+        height_m: f64,
+    },
+    /// A speed bump `h(s) = H (1 − cos(2π s / L)) / 2` for `0 ≤ s ≤ L`, `s = x − position_m`.
+    CosineBump {
+        /// X where the bump starts [m].
+        position_m: f64,
+        /// Length along the road, L [m] (> 0).
+        length_m: f64,
+        /// Height, H [m] (> 0).
+        height_m: f64,
+    },
+    /// A trapezoidal speed bump: ramp up over `ramp_length_m`, flat top, ramp down.
+    TrapezoidBump {
+        /// X where the bump starts [m].
+        position_m: f64,
+        /// Total length along the road, ramps included [m] (> 0).
+        length_m: f64,
+        /// Height of the flat top [m] (> 0).
+        height_m: f64,
+        /// Length of each ramp along the road [m] (> 0, at most half the length).
+        ramp_length_m: f64,
+    },
+    /// A pothole with vertical edges: the ground is `depth_m` lower over `length_m`.
+    Pothole {
+        /// X of the leading edge [m].
+        position_m: f64,
+        /// Length along the road [m] (> 0).
+        length_m: f64,
+        /// Depth [m] (> 0).
+        depth_m: f64,
+    },
+    /// A cleat: a rectangular bar across the road.
+    Cleat {
+        /// X of its leading face [m].
+        position_m: f64,
+        /// Length along the road [m] (> 0).
+        length_m: f64,
+        /// Height [m] (> 0).
+        height_m: f64,
+    },
+    /// A rectangular block (length × width × height), centred on the wheel's mid-plane.
+    Block {
+        /// X of its leading face [m].
+        position_m: f64,
+        /// Length along the road [m] (> 0).
+        length_m: f64,
+        /// Width across the road [m] (> 0, at most the road width).
+        width_m: f64,
+        /// Height [m] (> 0).
+        height_m: f64,
+    },
+}
+
+impl ObstacleSpec {
+    /// Kind as written in the `type` key.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            ObstacleSpec::KerbUp { .. } => "kerb_up",
+            ObstacleSpec::KerbDown { .. } => "kerb_down",
+            ObstacleSpec::CosineBump { .. } => "cosine_bump",
+            ObstacleSpec::TrapezoidBump { .. } => "trapezoid_bump",
+            ObstacleSpec::Pothole { .. } => "pothole",
+            ObstacleSpec::Cleat { .. } => "cleat",
+            ObstacleSpec::Block { .. } => "block",
+        }
+    }
+
+    /// X of the first edge [m].
+    pub fn position_m(&self) -> f64 {
+        match *self {
+            ObstacleSpec::KerbUp { position_m, .. }
+            | ObstacleSpec::KerbDown { position_m, .. }
+            | ObstacleSpec::CosineBump { position_m, .. }
+            | ObstacleSpec::TrapezoidBump { position_m, .. }
+            | ObstacleSpec::Pothole { position_m, .. }
+            | ObstacleSpec::Cleat { position_m, .. }
+            | ObstacleSpec::Block { position_m, .. } => position_m,
+        }
+    }
+
+    /// Length along the road [m] (0 for a kerb).
+    pub fn length_m(&self) -> f64 {
+        match *self {
+            ObstacleSpec::KerbUp { .. } | ObstacleSpec::KerbDown { .. } => 0.0,
+            ObstacleSpec::CosineBump { length_m, .. }
+            | ObstacleSpec::TrapezoidBump { length_m, .. }
+            | ObstacleSpec::Pothole { length_m, .. }
+            | ObstacleSpec::Cleat { length_m, .. }
+            | ObstacleSpec::Block { length_m, .. } => length_m,
+        }
+    }
+
+    /// Change of the ground level it leaves behind [m] (kerbs only).
+    fn level_step(&self) -> f64 {
+        match *self {
+            ObstacleSpec::KerbUp { height_m, .. } => height_m,
+            ObstacleSpec::KerbDown { height_m, .. } => -height_m,
+            _ => 0.0,
+        }
+    }
+
+    /// Height above the local ground level at `s = x − position_m` inside the obstacle,
+    /// `0 ≤ s < length` [m] (kerbs: 0; pothole: negative).
+    fn height_at(&self, s: f64) -> (f64, f64) {
+        match *self {
+            ObstacleSpec::CosineBump {
+                length_m, height_m, ..
+            } => {
+                let k = std::f64::consts::TAU / length_m;
+                let (sn, cs) = (k * s).sin_cos();
+                (0.5 * height_m * (1.0 - cs), 0.5 * height_m * k * sn)
+            }
+            ObstacleSpec::TrapezoidBump {
+                length_m,
+                height_m,
+                ramp_length_m,
+                ..
+            } => {
+                let slope = height_m / ramp_length_m;
+                if s < ramp_length_m {
+                    (slope * s, slope)
+                } else if s > length_m - ramp_length_m {
+                    (slope * (length_m - s), -slope)
+                } else {
+                    (height_m, 0.0)
+                }
+            }
+            ObstacleSpec::Pothole { depth_m, .. } => (-depth_m, 0.0),
+            ObstacleSpec::Cleat { height_m, .. } | ObstacleSpec::Block { height_m, .. } => {
+                (height_m, 0.0)
+            }
+            ObstacleSpec::KerbUp { .. } | ObstacleSpec::KerbDown { .. } => (0.0, 0.0),
+        }
+    }
+
+    fn validate(&self, i: usize, road_width_m: f64) -> Result<(), VehicleError> {
+        let f = |name: &str| format!("obstacles[{i}].{name}");
+        let position = self.position_m();
+        if !(position.is_finite() && position >= 0.0) {
+            return Err(VehicleError::new(
+                f("position_m"),
+                position,
+                "a finite X >= 0 [m] (distance from the course start)",
+            ));
+        }
+        let pos = |name: &str, v: f64| -> Result<(), VehicleError> {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(VehicleError::new(f(name), v, "a finite value > 0 [m]"))
+            }
+        };
+        match *self {
+            ObstacleSpec::KerbUp { height_m, .. } | ObstacleSpec::KerbDown { height_m, .. } => {
+                pos("height_m", height_m)
+            }
+            ObstacleSpec::CosineBump {
+                length_m, height_m, ..
+            }
+            | ObstacleSpec::Cleat {
+                length_m, height_m, ..
+            } => {
+                pos("length_m", length_m)?;
+                pos("height_m", height_m)
+            }
+            ObstacleSpec::TrapezoidBump {
+                length_m,
+                height_m,
+                ramp_length_m,
+                ..
+            } => {
+                pos("length_m", length_m)?;
+                pos("height_m", height_m)?;
+                pos("ramp_length_m", ramp_length_m)?;
+                if ramp_length_m > 0.5 * length_m {
+                    return Err(VehicleError::new(
+                        f("ramp_length_m"),
+                        ramp_length_m,
+                        format!(
+                            "a ramp of at most half the bump length, <= {} m",
+                            0.5 * length_m
+                        ),
+                    ));
+                }
+                Ok(())
+            }
+            ObstacleSpec::Pothole {
+                length_m, depth_m, ..
+            } => {
+                pos("length_m", length_m)?;
+                pos("depth_m", depth_m)
+            }
+            ObstacleSpec::Block {
+                length_m,
+                width_m,
+                height_m,
+                ..
+            } => {
+                pos("length_m", length_m)?;
+                pos("width_m", width_m)?;
+                pos("height_m", height_m)?;
+                if width_m > road_width_m {
+                    return Err(VehicleError::new(
+                        f("width_m"),
+                        width_m,
+                        format!("a width of at most the road width, <= {road_width_m} m"),
+                    ));
+                }
+                Ok(())
+            }
+        }
+    }
+}
+
+fn default_road_width() -> f64 {
+    2.0
+}
+
+/// A course: flat ground at height 0 from X = 0 to `length_m`, plus obstacles.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Course {
+    /// Length of the ground along X from the start [m] (> 0). The hub must stay at least a
+    /// wheel radius inside it.
+    pub length_m: f64,
+    /// Width of the road across Z [m] (default 2; at least the tyre width).
+    #[serde(default = "default_road_width")]
+    pub width_m: f64,
+    /// The obstacles; they must not overlap along X (touching is fine).
+    #[serde(default)]
+    pub obstacles: Vec<ObstacleSpec>,
+}
+
+impl Course {
+    /// Flat ground of `length_m` with the given obstacles and the default width.
+    pub fn new(length_m: f64, obstacles: Vec<ObstacleSpec>) -> Self {
+        Self {
+            length_m,
+            width_m: default_road_width(),
+            obstacles,
+        }
+    }
+
+    /// Checks every field: sizes positive, obstacles inside the course and not overlapping
+    /// (the error names both indices).
+    pub fn validate(&self) -> Result<(), VehicleError> {
+        if !(self.length_m.is_finite() && self.length_m > 0.0) {
+            return Err(VehicleError::new(
+                "length_m",
+                self.length_m,
+                "a finite length > 0 [m]",
+            ));
+        }
+        if !(self.width_m.is_finite() && self.width_m > 0.0) {
+            return Err(VehicleError::new(
+                "width_m",
+                self.width_m,
+                "a finite width > 0 [m]",
+            ));
+        }
+        for (i, o) in self.obstacles.iter().enumerate() {
+            o.validate(i, self.width_m)?;
+            let end = o.position_m() + o.length_m();
+            if end > self.length_m {
+                return Err(VehicleError::new(
+                    format!("obstacles[{i}].position_m"),
+                    o.position_m(),
+                    format!(
+                        "a position that keeps the {} inside the course: position_m + length_m \
+                         <= length_m = {} m",
+                        o.kind(),
+                        self.length_m
+                    ),
+                ));
+            }
+        }
+        for j in 0..self.obstacles.len() {
+            for i in 0..j {
+                let (a, b) = (&self.obstacles[i], &self.obstacles[j]);
+                let (a0, a1) = (a.position_m(), a.position_m() + a.length_m());
+                let (b0, b1) = (b.position_m(), b.position_m() + b.length_m());
+                // open intervals overlap; a kerb (zero length) overlaps what spans it, and
+                // two kerbs at one X overlap
+                let overlap = if a1 > a0 && b1 > b0 {
+                    a0 < b1 && b0 < a1
+                } else if a1 > a0 {
+                    a0 < b0 && b0 < a1
+                } else if b1 > b0 {
+                    b0 < a0 && a0 < b1
+                } else {
+                    a0 == b0
+                };
+                if overlap {
+                    return Err(VehicleError::new(
+                        format!("obstacles[{j}].position_m"),
+                        b0,
+                        format!(
+                            "a {} that does not overlap obstacles[{i}] (a {} from {a0} m to \
+                             {a1} m): obstacles[{j}] must end at or before {a0} m or start at \
+                             or after {a1} m",
+                            b.kind(),
+                            a.kind()
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Ground level at `x` [m] from the kerbs before it (a kerb at `x` counts).
+    fn level(&self, x: f64) -> f64 {
+        self.obstacles
+            .iter()
+            .filter(|o| o.position_m() <= x)
+            .map(ObstacleSpec::level_step)
+            .sum()
+    }
+
+    /// The undisturbed road profile at the wheel's mid-plane: height [m] and slope [–] at
+    /// `x` [m]. Steps (kerbs, pothole and cleat edges) are right-continuous and have slope
+    /// 0: the point follower of the ODE path sees them as instantaneous jumps.
+    pub fn profile(&self, x: f64) -> (f64, f64) {
+        let mut h = self.level(x);
+        let mut slope = 0.0;
+        for o in &self.obstacles {
+            let s = x - o.position_m();
+            if s >= 0.0 && s < o.length_m() {
+                let (dh, ds) = o.height_at(s);
+                h += dh;
+                slope += ds;
+            }
+        }
+        (h, slope)
+    }
+
+    /// Builds the road colliders (see the module doc for how they are split).
+    fn colliders(&self, set: &mut ColliderSet) -> Vec<(ColliderHandle, Aabb)> {
+        let hz = 0.5 * self.width_m;
+        let min_level = self.min_level();
+        // thick enough that no wheel reaches its bottom
+        let bottom = min_level - 2.0;
+        let mut out = Vec::new();
+        let mut add = |set: &mut ColliderSet, c: Collider| {
+            let aabb = c.compute_aabb();
+            out.push((set.insert(c), aabb));
+        };
+        // ground stretches between sharp level changes (kerbs, pothole edges); a margin of
+        // ground before X = 0 and after the end keeps the wheel on the ground there
+        let mut cuts: Vec<f64> = vec![-2.0, self.length_m + 2.0];
+        for o in &self.obstacles {
+            match o {
+                ObstacleSpec::KerbUp { .. } | ObstacleSpec::KerbDown { .. } => {
+                    cuts.push(o.position_m())
+                }
+                ObstacleSpec::Pothole { .. } => {
+                    cuts.push(o.position_m());
+                    cuts.push(o.position_m() + o.length_m());
+                }
+                _ => {}
+            }
+        }
+        cuts.sort_by(f64::total_cmp);
+        cuts.dedup();
+        for w in cuts.windows(2) {
+            let (x0, x1) = (w[0], w[1]);
+            if x1 <= x0 {
+                continue;
+            }
+            let mid = 0.5 * (x0 + x1);
+            let top = self.profile_ground(mid);
+            // the stretch's flat parts and the bumps on it, as one compound
+            let mut parts: Vec<(Pose, SharedShape)> = Vec::new();
+            let mut flat_from = x0;
+            let mut bumps: Vec<&ObstacleSpec> = self
+                .obstacles
+                .iter()
+                .filter(|o| {
+                    matches!(
+                        o,
+                        ObstacleSpec::CosineBump { .. } | ObstacleSpec::TrapezoidBump { .. }
+                    ) && o.position_m() >= x0
+                        && o.position_m() < x1
+                })
+                .collect();
+            bumps.sort_by(|a, b| a.position_m().total_cmp(&b.position_m()));
+            let cuboid = |a: f64, b: f64, top: f64| {
+                (
+                    Pose::translation(0.5 * (a + b), 0.5 * (top + bottom), 0.0),
+                    SharedShape::cuboid(0.5 * (b - a), 0.5 * (top - bottom), hz),
+                )
+            };
+            for bump in bumps {
+                let (b0, b1) = (bump.position_m(), bump.position_m() + bump.length_m());
+                if b0 > flat_from {
+                    parts.push(cuboid(flat_from, b0, top));
+                }
+                // slices between breakpoints, each a convex prism from the bottom to the
+                // chord of the profile
+                let mut xs = Vec::new();
+                match *bump {
+                    ObstacleSpec::TrapezoidBump { ramp_length_m, .. } => {
+                        xs.extend([b0, b0 + ramp_length_m, b1 - ramp_length_m, b1]);
+                        xs.dedup();
+                    }
+                    _ => {
+                        let n = (bump.length_m() / MAX_SLICE_M).ceil().max(8.0) as usize;
+                        xs.extend((0..=n).map(|k| b0 + bump.length_m() * k as f64 / n as f64));
+                    }
+                }
+                for w in xs.windows(2) {
+                    let (xa, xb) = (w[0], w[1]);
+                    let ha = top + bump.height_at(xa - b0).0;
+                    let hb = top + bump.height_at((xb - b0).min(bump.length_m())).0;
+                    let hb = if xb >= b1 { top } else { hb };
+                    let ha = if xa <= b0 { top } else { ha };
+                    let pts: Vec<Vector> = [-hz, hz]
+                        .iter()
+                        .flat_map(|&z| {
+                            [
+                                Vector::new(xa, bottom, z),
+                                Vector::new(xb, bottom, z),
+                                Vector::new(xb, hb, z),
+                                Vector::new(xa, ha, z),
+                            ]
+                        })
+                        .collect();
+                    if let Some(s) = SharedShape::convex_hull(&pts) {
+                        parts.push((Pose::IDENTITY, s));
+                    }
+                }
+                flat_from = b1;
+            }
+            if x1 > flat_from {
+                parts.push(cuboid(flat_from, x1, top));
+            }
+            let c = if parts.len() == 1 {
+                let (pose, shape) = parts.pop().expect("one part");
+                ColliderBuilder::new(shape).position(pose).build()
+            } else {
+                ColliderBuilder::new(SharedShape::compound(parts)).build()
+            };
+            add(set, c);
+        }
+        // cleats and blocks: separate cuboids standing on the ground
+        for o in &self.obstacles {
+            let (len, width, height) = match *o {
+                ObstacleSpec::Cleat {
+                    length_m, height_m, ..
+                } => (length_m, self.width_m, height_m),
+                ObstacleSpec::Block {
+                    length_m,
+                    width_m,
+                    height_m,
+                    ..
+                } => (length_m, width_m, height_m),
+                _ => continue,
+            };
+            let x0 = o.position_m();
+            let base = self.level(x0);
+            let c = ColliderBuilder::cuboid(0.5 * len, 0.5 * height, 0.5 * width)
+                .translation(Vector::new(x0 + 0.5 * len, base + 0.5 * height, 0.0))
+                .build();
+            add(set, c);
+        }
+        out
+    }
+
+    /// Ground height without bumps, cleats and blocks (level and potholes) at `x` [m].
+    fn profile_ground(&self, x: f64) -> f64 {
+        let mut h = self.level(x);
+        for o in &self.obstacles {
+            if let ObstacleSpec::Pothole {
+                position_m,
+                length_m,
+                depth_m,
+            } = *o
+                && x >= position_m
+                && x < position_m + length_m
+            {
+                h -= depth_m;
+            }
+        }
+        h
+    }
+
+    /// Lowest ground level of the course [m].
+    fn min_level(&self) -> f64 {
+        let mut xs: Vec<f64> = vec![0.0];
+        for o in &self.obstacles {
+            xs.push(o.position_m());
+        }
+        xs.iter()
+            .map(|&x| self.profile_ground(x))
+            .fold(0.0, f64::min)
+    }
+}
+
+impl Road for Course {
+    /// The undisturbed profile ([`Course::profile`]), for the ODE path's point follower.
+    fn profile(&self, s: f64) -> (f64, f64) {
+        Course::profile(self, s)
+    }
+}
+
+/// Step, sampling and duration of an obstacle run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObstacleSettings {
+    /// Simulated time [s] (> 0).
+    pub duration_s: f64,
+    /// Physics step Δt [s] (default 1e-3; 0 < Δt ≤ 1e-3, [`MAX_STEP_S`]).
+    #[serde(default = "default_step")]
+    pub step_s: f64,
+    /// Backward-Euler substeps of the damper's states per physics step (default 4, 1–1000).
+    #[serde(default = "default_substeps")]
+    pub damper_substeps: u32,
+    /// Output sample rate [Hz] (default 1000). Its period must be a whole number of physics
+    /// steps: `1 / (sample_rate_hz · step_s)` an integer ≥ 1 (samples are taken at step
+    /// boundaries, never interpolated).
+    #[serde(default = "default_rate")]
+    pub sample_rate_hz: f64,
+    /// Hub X at t = 0 [m] (default 0).
+    #[serde(default)]
+    pub start_m: f64,
+}
+
+fn default_step() -> f64 {
+    1.0e-3
+}
+fn default_substeps() -> u32 {
+    4
+}
+fn default_rate() -> f64 {
+    1000.0
+}
+
+impl ObstacleSettings {
+    /// Defaults for everything but the duration [s].
+    pub fn new(duration_s: f64) -> Self {
+        Self {
+            duration_s,
+            step_s: default_step(),
+            damper_substeps: default_substeps(),
+            sample_rate_hz: default_rate(),
+            start_m: 0.0,
+        }
+    }
+
+    /// Physics steps per output sample.
+    fn steps_per_sample(&self) -> Result<u64, VehicleError> {
+        let k = 1.0 / (self.sample_rate_hz * self.step_s);
+        let kr = k.round();
+        if !(self.sample_rate_hz.is_finite() && self.sample_rate_hz > 0.0)
+            || kr < 1.0
+            || (k - kr).abs() > 1e-6 * kr
+        {
+            return Err(VehicleError::new(
+                "sample_rate_hz",
+                self.sample_rate_hz,
+                format!(
+                    "a rate whose period is a whole number k >= 1 of physics steps, \
+                     1 / (k · step_s): {} Hz, {} Hz, {} Hz, … at step_s = {} s",
+                    1.0 / self.step_s,
+                    0.5 / self.step_s,
+                    0.1 / self.step_s,
+                    self.step_s
+                ),
+            ));
+        }
+        Ok(kr as u64)
+    }
+
+    fn validate(&self) -> Result<u64, VehicleError> {
+        if !(self.duration_s.is_finite() && self.duration_s > 0.0) {
+            return Err(VehicleError::new(
+                "duration_s",
+                self.duration_s,
+                "a finite time > 0 [s]",
+            ));
+        }
+        if !(self.step_s.is_finite() && self.step_s > 0.0 && self.step_s <= MAX_STEP_S) {
+            return Err(VehicleError::new(
+                "step_s",
+                self.step_s,
+                format!(
+                    "a physics step 0 < step_s <= {MAX_STEP_S} s (1 ms: a 2 ms co-simulation \
+                     step was measured to fail)"
+                ),
+            ));
+        }
+        if self.duration_s / self.step_s > 1e11 {
+            return Err(VehicleError::new(
+                "duration_s",
+                self.duration_s,
+                "at most 1e11 physics steps",
+            ));
+        }
+        if !(1..=1000).contains(&self.damper_substeps) {
+            return Err(VehicleError::new(
+                "damper_substeps",
+                self.damper_substeps,
+                "an integer from 1 to 1000",
+            ));
+        }
+        if !self.start_m.is_finite() {
+            return Err(VehicleError::new("start_m", self.start_m, "a finite X [m]"));
+        }
+        self.steps_per_sample()
+    }
+}
+
+/// Summary of an obstacle run.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ObstacleStats {
+    /// Physics steps taken.
+    pub steps: u64,
+    /// Samples handed to the sink.
+    pub samples: u64,
+    /// Newton iterations of the damper's substeps, in total.
+    pub newton_iterations: u64,
+    /// Most road colliders in contact with the wheel at once.
+    pub max_contacts: usize,
+    /// Largest vertical tyre force [N].
+    pub peak_tyre_force_n: f64,
+    /// Most negative longitudinal hub force [N] (≤ 0: the largest force opposing motion).
+    pub min_hub_fx_n: f64,
+}
+
+/// Failures of the obstacle path.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum ObstacleError {
+    /// A parameter, course or setting is invalid (names the field and what is allowed).
+    #[error(transparent)]
+    Invalid(#[from] VehicleError),
+    /// The simulation failed (stroke exceeded, damper Newton failure, sink error, …).
+    #[error(transparent)]
+    Sim(#[from] SimError),
+}
+
+/// Tyre force of one wheel pose.
+#[derive(Debug, Clone, Copy, Default)]
+struct TyreForce {
+    /// Longitudinal force on the wheel [N], positive forward.
+    fx: f64,
+    /// Vertical force on the wheel [N], positive up.
+    fy: f64,
+    /// Colliders in contact with a positive force.
+    contacts: usize,
+}
+
+/// Solves `a x = b` in place (`a` row-major `n × n`, partial pivoting); `false` if singular.
+fn solve_dense(a: &mut [f64], b: &mut [f64], n: usize) -> bool {
+    for c in 0..n {
+        let p = (c..n)
+            .max_by(|&i, &j| a[i * n + c].abs().total_cmp(&a[j * n + c].abs()))
+            .unwrap_or(c);
+        if a[p * n + c] == 0.0 || !a[p * n + c].is_finite() {
+            return false;
+        }
+        if p != c {
+            for k in 0..n {
+                a.swap(p * n + k, c * n + k);
+            }
+            b.swap(p, c);
+        }
+        for r in c + 1..n {
+            let f = a[r * n + c] / a[c * n + c];
+            if f != 0.0 {
+                for k in c..n {
+                    a[r * n + k] -= f * a[c * n + k];
+                }
+                b[r] -= f * b[c];
+            }
+        }
+    }
+    for c in (0..n).rev() {
+        let mut s = b[c];
+        for k in c + 1..n {
+            s -= a[c * n + k] * b[k];
+        }
+        b[c] = s / a[c * n + c];
+    }
+    true
+}
+
+/// The damper's states over one physics step: `m` backward-Euler substeps of
+/// `s_{k+1} = s_k + h ṡ(x_{k+1}, v, s_{k+1})`, `h = Δt / m`, `x_{k+1} = x_n + v (k+1) h`, each
+/// by Newton's method on `(I − h ∂ṡ/∂s) Δs = −r`.
+struct DamperStepper {
+    n: usize,
+    jac: DamperJacobian,
+    f: Vec<f64>,
+    s_new: Vec<f64>,
+    a: Vec<f64>,
+    r: Vec<f64>,
+    scales: Vec<f64>,
+}
+
+impl DamperStepper {
+    fn new(damper: &dyn Damper) -> Self {
+        let n = damper.n_states();
+        Self {
+            n,
+            jac: DamperJacobian::zeros(n),
+            f: vec![0.0; n],
+            s_new: vec![0.0; n],
+            a: vec![0.0; n * n],
+            r: vec![0.0; n],
+            scales: damper.state_scales(),
+        }
+    }
+
+    /// Advances `s` over `dt` from stroke `x` with velocity `v` held; returns the Newton
+    /// iterations used.
+    #[allow(clippy::too_many_arguments)]
+    fn step(
+        &mut self,
+        damper: &dyn Damper,
+        t: f64,
+        x: f64,
+        v: f64,
+        dt: f64,
+        substeps: u32,
+        s: &mut [f64],
+    ) -> Result<u64, SimError> {
+        let n = self.n;
+        if n == 0 {
+            return Ok(0);
+        }
+        let h = dt / f64::from(substeps);
+        let mut iters = 0;
+        for k in 0..substeps {
+            let xk = x + v * h * f64::from(k + 1);
+            self.s_new.copy_from_slice(s);
+            let mut converged = false;
+            for _ in 0..30 {
+                iters += 1;
+                damper.derivatives(xk, v, &self.s_new, &mut self.f);
+                for (((r, sn), s0), f) in self.r.iter_mut().zip(&self.s_new).zip(&*s).zip(&self.f) {
+                    *r = -(sn - s0 - h * f);
+                }
+                damper.jacobian(xk, v, &self.s_new, &mut self.jac);
+                for i in 0..n {
+                    for j in 0..n {
+                        let id = if i == j { 1.0 } else { 0.0 };
+                        self.a[i * n + j] = id - h * self.jac.ds_ds[i * n + j];
+                    }
+                }
+                if !solve_dense(&mut self.a, &mut self.r, n) {
+                    return Err(SimError::Integrator {
+                        time: t,
+                        reason: "singular Newton matrix in the damper's backward-Euler substep"
+                            .into(),
+                    });
+                }
+                let mut worst = 0.0_f64;
+                for i in 0..n {
+                    self.s_new[i] += self.r[i];
+                    worst = worst.max(self.r[i].abs() / self.scales[i]);
+                }
+                if !worst.is_finite() {
+                    return Err(SimError::NonFinite {
+                        time: t,
+                        index: crate::quarter_car::N_MECH,
+                    });
+                }
+                if worst < 1e-10 {
+                    converged = true;
+                    break;
+                }
+            }
+            if !converged {
+                return Err(SimError::Integrator {
+                    time: t,
+                    reason: "damper Newton iteration did not converge in 30 iterations".into(),
+                });
+            }
+            s.copy_from_slice(&self.s_new);
+        }
+        Ok(iters)
+    }
+}
+
+/// The rapier world holding the road and the wheel.
+struct World {
+    pipeline: PhysicsPipeline,
+    params: IntegrationParameters,
+    islands: IslandManager,
+    broad_phase: BroadPhaseBvh,
+    narrow_phase: NarrowPhase,
+    bodies: RigidBodySet,
+    colliders: ColliderSet,
+    impulse_joints: ImpulseJointSet,
+    multibody_joints: MultibodyJointSet,
+    soft_bodies: SoftBodySet,
+    ccd: CCDSolver,
+    wheel: RigidBodyHandle,
+    wheel_collider: ColliderHandle,
+    road: Vec<(ColliderHandle, Aabb)>,
+}
+
+impl World {
+    fn step(&mut self) {
+        self.pipeline.step(
+            Vector::ZERO,
+            &self.params,
+            &mut self.islands,
+            &mut self.broad_phase,
+            &mut self.narrow_phase,
+            &mut self.bodies,
+            &mut self.colliders,
+            &mut self.impulse_joints,
+            &mut self.multibody_joints,
+            &mut self.soft_bodies,
+            &mut self.ccd,
+            &(),
+            &(),
+        );
+    }
+
+    /// Tyre force at the wheel's current pose and velocity (module doc).
+    fn tyre_force(&self, kt: f64, ct: f64) -> TyreForce {
+        let wheel = &self.colliders[self.wheel_collider];
+        let pose = wheel.position();
+        let shape = wheel.shape();
+        let aabb = wheel.compute_aabb();
+        let vel = self.bodies[self.wheel].linvel();
+        let mut out = TyreForce::default();
+        for (h, road_aabb) in &self.road {
+            if !aabb.intersects(road_aabb) {
+                continue;
+            }
+            let road = &self.colliders[*h];
+            let Ok(Some(c)) = query::contact(pose, shape, road.position(), road.shape(), 0.0)
+            else {
+                continue;
+            };
+            if c.dist >= 0.0 {
+                continue;
+            }
+            let depth = -c.dist;
+            // normal1 points out of the wheel towards the road: the road pushes along −normal1
+            let n = -c.normal1;
+            let rate = -vel.dot(n);
+            let f = (kt * depth + ct * rate).max(0.0);
+            if f > 0.0 {
+                out.contacts += 1;
+                out.fx += f * n.x;
+                out.fy += f * n.y;
+            }
+        }
+        out
+    }
+}
+
+/// Simulates the quarter car driving over `course` at `speed_m_s` [m/s] with the wheel as a
+/// rapier cylinder (module doc), from static equilibrium at `settings.start_m`, and hands
+/// every sample to `sink` with the longitudinal hub force `hub_fx_n` [N]: the road's
+/// longitudinal force on the wheel, carried by the hub, positive forward (negative, opposing
+/// motion, while climbing a kerb face). One `Sample` is reused: memory does not grow with
+/// the duration.
+///
+/// Sample fields as in the ODE path, with: `t` a step boundary `t_n`; `distance_m` the hub
+/// X; `road_height_m` the undisturbed profile under the hub ([`Course::profile`] at the hub
+/// X, mid-plane); positions and velocities at `t_n`; forces and accelerations those applied
+/// over `[t_n, t_n + Δt]` (the damper force from the states at `t_n + Δt`, see the module
+/// doc), the damper states at `t_n`; `tyre_force_n` the vertical component of the tyre
+/// force; `contact` whether any collider pushes the wheel.
+///
+/// Errors: invalid parameters, course or settings ([`ObstacleError::Invalid`], naming the
+/// field); the damper's stroke limit exceeded ([`SimError::StrokeExceeded`] with time and
+/// stroke), a Newton failure of the damper substeps, or a sink error
+/// ([`ObstacleError::Sim`]).
+pub fn simulate_obstacles(
+    params: &QuarterCarParams,
+    damper: &dyn Damper,
+    course: &Course,
+    speed_m_s: f64,
+    settings: &ObstacleSettings,
+    mut sink: impl FnMut(&Sample, f64) -> Result<(), String>,
+) -> Result<ObstacleStats, ObstacleError> {
+    params.validate(damper.stroke_limit())?;
+    course.validate()?;
+    let steps_per_sample = settings.validate()?;
+    if !(speed_m_s.is_finite() && speed_m_s > 0.0) {
+        return Err(
+            VehicleError::new("speed_m_s", speed_m_s, "a finite forward speed > 0 [m/s]").into(),
+        );
+    }
+    let p = params;
+    let radius = p.wheel_radius_m;
+    if p.wheel_width_m > course.width_m {
+        return Err(VehicleError::new(
+            "wheel_width_m",
+            p.wheel_width_m,
+            format!(
+                "a tyre no wider than the road, <= width_m = {} m",
+                course.width_m
+            ),
+        )
+        .into());
+    }
+    // the ground extends 2 m beyond both ends of the course, more than any wheel radius
+    let x_end = settings.start_m + speed_m_s * settings.duration_s;
+    if settings.start_m < 0.0 || x_end > course.length_m {
+        return Err(VehicleError::new(
+            "duration_s",
+            settings.duration_s,
+            format!(
+                "a run that keeps the hub on the course, 0 <= start_m and start_m + \
+                 speed_m_s · duration_s <= length_m = {} m (start_m = {} m, speed_m_s = \
+                 {speed_m_s} m/s)",
+                course.length_m, settings.start_m
+            ),
+        )
+        .into());
+    }
+
+    let dt = settings.step_s;
+    let n_steps = (settings.duration_s / dt - 1e-9).ceil() as u64;
+    let static_load = p.static_wheel_load();
+    let static_deflection = p.static_tyre_deflection();
+    let (ms, mu, mr) = (p.sprung_mass_kg, p.unsprung_mass_kg, p.motion_ratio);
+    let (kt, ct) = (p.tyre_stiffness_n_m, p.tyre_damping_n_s_m);
+
+    // --- the rapier world
+    let mut colliders = ColliderSet::new();
+    let road = course.colliders(&mut colliders);
+    let mut bodies = RigidBodySet::new();
+    let x0 = settings.start_m;
+    let ground0 = course.profile(x0).0;
+    // static equilibrium: the hub R − δ_t0 above the ground, both masses at z = ground
+    let hub_offset = radius - static_deflection;
+    let wheel = bodies.insert(
+        RigidBodyBuilder::dynamic()
+            .translation(Vector::new(x0, ground0 + hub_offset, 0.0))
+            .linvel(Vector::new(speed_m_s, 0.0, 0.0))
+            .enabled_translations(true, true, false)
+            .lock_rotations()
+            .additional_mass(mu)
+            .can_sleep(false)
+            .build(),
+    );
+    // the tyre: axis along Z (rapier's cylinder axis is local Y, turned +90° about X);
+    // massless (the body carries m_u); no collision or solver groups: rapier never builds a
+    // contact for it
+    let wheel_collider = colliders.insert_with_parent(
+        ColliderBuilder::cylinder(0.5 * p.wheel_width_m, radius)
+            .rotation(Vector::new(std::f64::consts::FRAC_PI_2, 0.0, 0.0))
+            .density(0.0)
+            .collision_groups(InteractionGroups::none())
+            .solver_groups(InteractionGroups::none())
+            .build(),
+        wheel,
+        &mut bodies,
+    );
+    let params_rapier = IntegrationParameters {
+        dt,
+        // no constraint to solve: one substep makes the force integration plain
+        // semi-implicit Euler, like the sprung mass's
+        num_solver_iterations: 1,
+        ..IntegrationParameters::default()
+    };
+    let mut world = World {
+        pipeline: PhysicsPipeline::new(),
+        params: params_rapier,
+        islands: IslandManager::new(),
+        broad_phase: BroadPhaseBvh::new(),
+        narrow_phase: NarrowPhase::new(),
+        bodies,
+        colliders,
+        impulse_joints: ImpulseJointSet::new(),
+        multibody_joints: MultibodyJointSet::new(),
+        soft_bodies: SoftBodySet::new(),
+        ccd: CCDSolver::new(),
+        wheel,
+        wheel_collider,
+        road,
+    };
+    // a zero step applies the set-up (collider poses) without moving anything
+    let dt_saved = world.params.dt;
+    world.params.dt = 0.0;
+    world.step();
+    world.params.dt = dt_saved;
+
+    // --- our states: the sprung mass and the damper
+    let mut zs = ground0;
+    let mut vs = 0.0;
+    let mut s = vec![0.0; damper.n_states()];
+    damper.rest_state(&mut s);
+    let mut s_next = s.clone();
+    let mut stepper = DamperStepper::new(damper);
+    let limit = damper.stroke_limit();
+    let mut sample = Sample::default();
+    let mut stats = ObstacleStats::default();
+
+    for n in 0..=n_steps {
+        let t = n as f64 * dt;
+        let body = &world.bodies[world.wheel];
+        let hub = body.translation();
+        let zu = hub.y - hub_offset;
+        let vu = body.linvel().y;
+        // suspension (quarter_car.rs): travel d = z_s − z_u, stroke x = x_0 + MR d
+        let travel = zs - zu;
+        let stroke = p.damper_static_stroke_m + mr * travel;
+        let stroke_velocity = mr * (vs - vu);
+        if stroke.is_nan() || stroke.abs() >= limit {
+            if !stroke.is_finite() {
+                return Err(SimError::NonFinite { time: t, index: 0 }.into());
+            }
+            return Err(SimError::StrokeExceeded {
+                time: t,
+                x: stroke,
+                limit,
+            }
+            .into());
+        }
+        let tyre = world.tyre_force(kt, ct);
+        s_next.copy_from_slice(&s);
+        stats.newton_iterations += stepper.step(
+            damper,
+            t,
+            stroke,
+            stroke_velocity,
+            dt,
+            settings.damper_substeps,
+            &mut s_next,
+        )?;
+        let f_damper = damper.force(stroke + stroke_velocity * dt, stroke_velocity, &s_next);
+        let spring_dyn = -p.spring_rate_n_m * travel;
+        let stop = p.bump_stop.force(-travel).0 - p.rebound_stop.force(travel).0;
+        // suspension force on the body minus the body's weight
+        let suspension_dyn = spring_dyn + stop - mr * f_damper;
+        let tyre_dyn = tyre.fy - static_load;
+        let a_s = suspension_dyn / ms;
+        let a_u = (tyre_dyn - suspension_dyn) / mu;
+        stats.max_contacts = stats.max_contacts.max(tyre.contacts);
+        stats.peak_tyre_force_n = stats.peak_tyre_force_n.max(tyre.fy);
+        stats.min_hub_fx_n = stats.min_hub_fx_n.min(tyre.fx);
+
+        if n % steps_per_sample == 0 {
+            let (road_h, _) = course.profile(hub.x);
+            sample.t = t;
+            sample.distance_m = hub.x;
+            sample.road_height_m = road_h;
+            sample.body_z_m = zs;
+            sample.body_v_m_s = vs;
+            sample.body_a_m_s2 = a_s;
+            sample.wheel_z_m = zu;
+            sample.wheel_v_m_s = vu;
+            sample.wheel_a_m_s2 = a_u;
+            sample.suspension_travel_m = travel;
+            sample.damper_stroke_m = stroke;
+            sample.damper_velocity_m_s = stroke_velocity;
+            sample.damper_force_n = f_damper;
+            sample.spring_force_n = ms * p.gravity_m_s2 + spring_dyn;
+            sample.stop_force_n = stop;
+            sample.tyre_force_n = tyre.fy;
+            sample.contact = tyre.contacts > 0;
+            sample.damper_states.clear();
+            sample.damper_states.extend_from_slice(&s);
+            sample
+                .damper_diagnostics
+                .resize(damper.diagnostic_names().len(), 0.0);
+            damper.diagnostics(stroke, stroke_velocity, &s, &mut sample.damper_diagnostics);
+            sink(&sample, tyre.fx).map_err(SimError::Sink)?;
+            stats.samples += 1;
+        }
+        if n == n_steps {
+            break;
+        }
+
+        // --- advance: the body by us, the wheel by rapier, both semi-implicit Euler
+        vs += a_s * dt;
+        zs += vs * dt;
+        s.copy_from_slice(&s_next);
+        let body = &mut world.bodies[world.wheel];
+        body.reset_forces(true);
+        body.add_force(Vector::new(0.0, a_u * mu, 0.0), true);
+        let v = body.linvel();
+        body.set_linvel(Vector::new(speed_m_s, v.y, 0.0), true);
+        world.step();
+        stats.steps += 1;
+    }
+    Ok(stats)
+}
