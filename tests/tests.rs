@@ -1,6 +1,7 @@
 //! Cross-crate integration tests: the `qcar` binary end to end, and the paper's claims.
 
 mod cli;
+mod iso_road_response;
 mod paper_claims;
 mod scenarios;
 mod util;
