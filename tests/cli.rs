@@ -245,3 +245,36 @@ fn paper_writes_its_figures_and_report() {
         assert!(!name.starts_with('.'), "{name}");
     }
 }
+
+#[test]
+fn check_validates_files_and_run_prints_one_json_object() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenarios = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+    let good = scenarios.join("speed_bump_10ms.json");
+    let good = good.to_str().unwrap();
+    std::fs::write(
+        dir.path().join("bad.json"),
+        r#"{"name": "b", "vehicle": {}, "damper": {"model": "linear", "c_n_s_m": 1000},
+            "road": {"type": "flat"}, "speed_m_s": 10, "duration_s": 1, "sample_rate": 1000}"#,
+    )
+    .unwrap();
+    let out = qcar_ok(dir.path(), &["check", good]);
+    assert!(out.starts_with("ok "), "{out}");
+    let out = crate::util::qcar(dir.path(), &["check", good, "bad.json"]);
+    assert!(!out.status.success());
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains("INVALID bad.json") && stdout.contains("unknown field `sample_rate`"),
+        "{stdout}"
+    );
+    let json = qcar_ok(dir.path(), &["run", good, "--json", "--out", "res"]);
+    assert_eq!(json.trim().lines().count(), 1);
+    let v: Value = serde_json::from_str(json.trim()).unwrap();
+    assert!(v["accel_wk_rms_m_s2"].as_f64().unwrap() > 0.0);
+    assert!(v["tyre_load_min_ratio"].as_f64().unwrap() < 1.0);
+    let written: Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("res/metrics.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(written["accel_wk_rms_m_s2"], v["accel_wk_rms_m_s2"]);
+}

@@ -98,3 +98,21 @@ fn bad_scenarios_name_the_field_and_the_allowed_values() {
         "{e}"
     );
 }
+
+#[test]
+fn the_hard_tuning_holds_the_road_better_on_the_eusama_rig() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+    let pct = |name: &str| {
+        let s = load(&dir.join(name)).unwrap();
+        let m = run_scenario(&s).unwrap();
+        let e = m.eusama.expect("a plate run has a EUSAMA result");
+        assert!(
+            e.frequency_at_min_hz > 8.0 && e.frequency_at_min_hz < 16.0,
+            "{e:?}"
+        );
+        e.eusama_percent
+    };
+    let (hard, soft) = (pct("eusama_hard.json"), pct("eusama.json"));
+    assert!(hard > soft + 10.0, "hard {hard} % vs soft {soft} %");
+    assert!((0.0..=100.0).contains(&soft) && hard <= 100.0);
+}

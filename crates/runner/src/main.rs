@@ -20,6 +20,12 @@ enum Command {
     Rig(qcar::rig_cmd::RigArgs),
     /// Simulate a scenario file and print its metrics
     Run(qcar::run_cmd::RunArgs),
+    /// Validate scenario files without running them
+    Check {
+        /// Scenario files
+        #[arg(required = true)]
+        files: Vec<std::path::PathBuf>,
+    },
     /// Reproduce Figs. 2a, 2b, 3, 4a, 4b of the paper and check its claims
     Paper(qcar::paper::PaperArgs),
 }
@@ -30,6 +36,7 @@ fn main() -> ExitCode {
         Command::Rig(args) => qcar::rig_cmd::run(args),
         Command::Paper(args) => qcar::paper::run(args),
         Command::Run(args) => qcar::run_cmd::run(args),
+        Command::Check { files } => qcar::run_cmd::check(files),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

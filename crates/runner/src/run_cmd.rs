@@ -9,6 +9,7 @@ use serde::Serialize;
 use vehicle::{QuarterCar, SimSettings, simulate};
 
 use crate::metrics::comfort::{Comfort, ComfortAccumulator, comfort_reaction};
+use crate::metrics::eusama::{Eusama, EusamaAccumulator};
 use crate::metrics::road_holding::{RoadHolding, RoadHoldingAccumulator};
 use crate::output;
 use crate::scenario::{self, Scenario};
@@ -41,6 +42,9 @@ pub struct Metrics {
     /// Road holding, packaging, damper.
     #[serde(flatten)]
     pub road_holding: RoadHolding,
+    /// The EUSAMA result (runs on the test plate only).
+    #[serde(flatten)]
+    pub eusama: Option<Eusama>,
     /// A cavitation warning when a chamber pressure fell near zero absolute.
     pub warning: Option<String>,
     /// Integrator steps.
@@ -67,11 +71,21 @@ pub fn run_scenario(s: &Scenario) -> Result<Metrics> {
     let mut holding = RoadHoldingAccumulator::new(s.sample_rate_hz, s.vehicle.static_wheel_load());
     let pressures =
         s.damper.state_names().iter().all(|n| n.ends_with("_pa")) && s.damper.n_states() > 0;
+    let plate = match &s.input {
+        vehicle::Input::Plate(p) => Some(p),
+        vehicle::Input::Road { .. } => None,
+    };
+    let mut eusama =
+        plate.map(|p| EusamaAccumulator::new(s.vehicle.static_wheel_load(), p.duration()));
     let stats = simulate(&car, &settings, |sample| {
         comfort.push(sample.body_a_m_s2);
         holding.push(sample, pressures);
+        if let Some(e) = eusama.as_mut() {
+            e.push(sample.t, sample.tyre_force_n);
+        }
         Ok(())
     })?;
+    let eusama = eusama.zip(plate).map(|(e, p)| e.finish(|t| p.frequency(t)));
     let comfort = comfort.finish();
     let road_holding = holding.finish();
     let warning = road_holding
@@ -89,6 +103,7 @@ pub fn run_scenario(s: &Scenario) -> Result<Metrics> {
         comfort_reaction: comfort_reaction(comfort.accel_wk_rms_m_s2),
         comfort,
         road_holding,
+        eusama,
         warning,
         steps: stats.steps,
         rhs_evals: stats.rhs_evals,
@@ -164,6 +179,13 @@ pub fn run(args: &RunArgs) -> Result<()> {
             hi / 1e5
         );
     }
+    if let Some(e) = &m.eusama {
+        println!("  EUSAMA test");
+        println!(
+            "    EUSAMA                  {:10.1} %  ({}), minimum tyre force {:.0} N at {:.2} Hz",
+            e.eusama_percent, e.eusama_rating, e.tyre_force_min_n, e.frequency_at_min_hz
+        );
+    }
     if let Some(w) = &m.warning {
         println!("  WARNING: {w}");
     }
@@ -172,5 +194,23 @@ pub fn run(args: &RunArgs) -> Result<()> {
         m.steps, m.rhs_evals, m.wall_s
     );
     println!("metrics: {}", out.join("metrics.json").display());
+    Ok(())
+}
+
+/// Runs `qcar check`: validates every file, reports each, fails if any is invalid.
+pub fn check(files: &[PathBuf]) -> Result<()> {
+    let mut bad = 0;
+    for f in files {
+        match scenario::load(f) {
+            Ok(s) => println!("ok      {} ({})", f.display(), s.resolved.name),
+            Err(e) => {
+                bad += 1;
+                println!("INVALID {}: {e:#}", f.display());
+            }
+        }
+    }
+    if bad > 0 {
+        anyhow::bail!("{bad} of {} scenario files are invalid", files.len());
+    }
     Ok(())
 }

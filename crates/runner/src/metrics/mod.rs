@@ -2,5 +2,6 @@
 //! road holding, packaging and damper loads.
 
 pub mod comfort;
+pub mod eusama;
 pub mod road_holding;
 pub mod wk_filter;
