@@ -43,25 +43,34 @@ impl DamperJacobian {
 }
 
 /// A damper model, embeddable in any mechanical system.
+///
+/// The provided methods describe a model without internal states and without a stroke
+/// limit (the simple equivalents); a model with states overrides them.
 pub trait Damper: Send + Sync {
     /// Short human-readable name ("twin-tube", "linear", …).
     fn name(&self) -> &'static str;
 
-    /// Number of internal states.
-    fn n_states(&self) -> usize;
+    /// Number of internal states (default 0).
+    fn n_states(&self) -> usize {
+        0
+    }
 
     /// Names of the internal states with their units, e.g. `p_a_pa`.
-    fn state_names(&self) -> &'static [&'static str];
+    fn state_names(&self) -> &'static [&'static str] {
+        &[]
+    }
 
     /// Typical magnitude of each state, in its unit; the integrator's absolute tolerance is
     /// `rtol` times this.
-    fn state_scales(&self) -> Vec<f64>;
+    fn state_scales(&self) -> Vec<f64> {
+        Vec::new()
+    }
 
     /// The internal states at rest (no motion for a long time), for any stroke position.
-    fn rest_state(&self, s: &mut [f64]);
+    fn rest_state(&self, _s: &mut [f64]) {}
 
     /// State derivatives `ṡ` given stroke `x` [m], stroke velocity `v` [m/s] and states `s`.
-    fn derivatives(&self, x: f64, v: f64, s: &[f64], ds: &mut [f64]);
+    fn derivatives(&self, _x: f64, _v: f64, _s: &[f64], _ds: &mut [f64]) {}
 
     /// Damper force [N], positive in rebound (tension).
     fn force(&self, x: f64, v: f64, s: &[f64]) -> f64;
@@ -69,8 +78,10 @@ pub trait Damper: Send + Sync {
     /// Analytic Jacobian of [`Damper::derivatives`] and [`Damper::force`].
     fn jacobian(&self, x: f64, v: f64, s: &[f64], jac: &mut DamperJacobian);
 
-    /// Largest allowed `|x|` [m] (`f64::INFINITY` when the model has no stroke limit).
-    fn stroke_limit(&self) -> f64;
+    /// Largest allowed `|x|` [m] (default `f64::INFINITY`: no stroke limit).
+    fn stroke_limit(&self) -> f64 {
+        f64::INFINITY
+    }
 
     /// Names (with units) of extra outputs worth logging, e.g. flows and valve openings.
     fn diagnostic_names(&self) -> &'static [&'static str] {

@@ -39,26 +39,12 @@ impl Damper for Linear {
     fn name(&self) -> &'static str {
         "linear"
     }
-    fn n_states(&self) -> usize {
-        0
-    }
-    fn state_names(&self) -> &'static [&'static str] {
-        &[]
-    }
-    fn state_scales(&self) -> Vec<f64> {
-        Vec::new()
-    }
-    fn rest_state(&self, _s: &mut [f64]) {}
-    fn derivatives(&self, _x: f64, _v: f64, _s: &[f64], _ds: &mut [f64]) {}
     fn force(&self, _x: f64, v: f64, _s: &[f64]) -> f64 {
         self.c * v
     }
     fn jacobian(&self, _x: f64, _v: f64, _s: &[f64], jac: &mut DamperJacobian) {
         jac.df_dx = 0.0;
         jac.df_dv = self.c;
-    }
-    fn stroke_limit(&self) -> f64 {
-        f64::INFINITY
     }
 }
 
@@ -112,17 +98,6 @@ impl Damper for PiecewiseLinear {
     fn name(&self) -> &'static str {
         "piecewise-linear"
     }
-    fn n_states(&self) -> usize {
-        0
-    }
-    fn state_names(&self) -> &'static [&'static str] {
-        &[]
-    }
-    fn state_scales(&self) -> Vec<f64> {
-        Vec::new()
-    }
-    fn rest_state(&self, _s: &mut [f64]) {}
-    fn derivatives(&self, _x: f64, _v: f64, _s: &[f64], _ds: &mut [f64]) {}
     fn force(&self, _x: f64, v: f64, _s: &[f64]) -> f64 {
         if v == 0.0 {
             return 0.0;
@@ -132,9 +107,6 @@ impl Damper for PiecewiseLinear {
     fn jacobian(&self, _x: f64, v: f64, _s: &[f64], jac: &mut DamperJacobian) {
         jac.df_dx = 0.0;
         jac.df_dv = self.force_and_slope(v).1;
-    }
-    fn stroke_limit(&self) -> f64 {
-        f64::INFINITY
     }
 }
 
