@@ -116,3 +116,27 @@ fn the_hard_tuning_holds_the_road_better_on_the_eusama_rig() {
     assert!(hard > soft + 10.0, "hard {hard} % vs soft {soft} %");
     assert!((0.0..=100.0).contains(&soft) && hard <= 100.0);
 }
+
+#[test]
+fn the_schema_validates_every_shipped_scenario_and_rejects_typos() {
+    let schema = qcar::schema::scenario_schema().to_value();
+    let validator = jsonschema::validator_for(&schema).expect("the schema is a valid JSON Schema");
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+    let mut checked = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "json")
+            && !path.to_string_lossy().contains("batch")
+        {
+            let v: serde_json::Value =
+                serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+            let errors: Vec<String> = validator.iter_errors(&v).map(|e| e.to_string()).collect();
+            assert!(errors.is_empty(), "{}: {errors:?}", path.display());
+            checked += 1;
+        }
+    }
+    assert!(checked >= 5);
+    let typo = serde_json::json!({"name": "x", "vehicle": {"preset": "hrovat", "sprung_mas_kg": 3},
+        "damper": {"model": "linear", "c_n_s_m": 1000}, "road": {"type": "flat"}, "speed_m_s": 10});
+    assert!(!validator.is_valid(&typo));
+}

@@ -20,7 +20,7 @@ fn positive(field: &'static str, value: f64, unit: &str) -> Result<(), ParamErro
 }
 
 /// Linear viscous damper `F = c v`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Linear {
     /// Damping coefficient c [N s/m].
@@ -51,7 +51,7 @@ impl Damper for Linear {
 /// Asymmetric piecewise-linear damper: a low-speed slope up to a knee velocity and a
 /// high-speed slope beyond it, separately in rebound (`v > 0`) and compression (`v < 0`).
 /// Continuous in `v`; force positive in rebound.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PiecewiseLinear {
     /// Rebound slope below the knee [N s/m].

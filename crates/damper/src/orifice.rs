@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 pub const DEFAULT_DP_T: f64 = 100.0;
 
 /// Which orifice law the flows use.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(tag = "law", rename_all = "snake_case", deny_unknown_fields)]
 pub enum OrificeLaw {
     /// The paper's law, eqs. (2.5)–(2.6): `s(Δp) = sqrt(Δp)`. Its derivative is infinite at

@@ -18,7 +18,7 @@ use crate::error::ParamError;
 /// follow the paper's rule `Aconst_AB = Aconst_BA = delta0 Amax_BA`,
 /// `Aconst_BC = Aconst_CB = delta0 Amax_CB`; set one explicitly to override the rule for
 /// that channel only.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct TwinTubeParams {
     /// Half the working length of the inner cylinder, l [m] (default 0.195). The piston

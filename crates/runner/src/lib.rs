@@ -13,5 +13,6 @@ pub mod profile_csv;
 pub mod rig_cmd;
 pub mod run_cmd;
 pub mod scenario;
+pub mod schema;
 pub mod stroke_csv;
 pub mod table_csv;

@@ -20,6 +20,8 @@ enum Command {
     Rig(qcar::rig_cmd::RigArgs),
     /// Simulate a scenario file and print its metrics
     Run(qcar::run_cmd::RunArgs),
+    /// Print the JSON Schema of the scenario format
+    Schema,
     /// Validate scenario files without running them
     Check {
         /// Scenario files
@@ -37,6 +39,9 @@ fn main() -> ExitCode {
         Command::Paper(args) => qcar::paper::run(args),
         Command::Run(args) => qcar::run_cmd::run(args),
         Command::Check { files } => qcar::run_cmd::check(files),
+        Command::Schema => serde_json::to_string_pretty(&qcar::schema::scenario_schema())
+            .map(|s| println!("{s}"))
+            .map_err(Into::into),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

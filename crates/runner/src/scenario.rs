@@ -13,7 +13,7 @@ use serde_json::Value;
 use vehicle::{EusamaPlate, EusamaSpec, Input, Preset, QuarterCarParams, RoadSpec};
 
 /// The damper of a scenario.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(tag = "model", rename_all = "snake_case", deny_unknown_fields)]
 pub enum DamperSpec {
     /// The twin-tube model; `params` overrides any canonical parameter (missing: the
@@ -38,7 +38,7 @@ pub enum DamperSpec {
 }
 
 /// Integrator settings of a scenario.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SolverSpec {
     /// Relative tolerance [–] (default 1e-6).
@@ -67,7 +67,9 @@ fn default_rtol() -> f64 {
 }
 
 /// Integration method names in scenario files.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(
+    Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum MethodName {
     /// Variable-order BDF.
@@ -93,7 +95,7 @@ impl MethodName {
 }
 
 /// A scenario as written in a file (after the vehicle's preset was filled in).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ScenarioFile {
     /// Short name (used for output file names).
@@ -102,6 +104,7 @@ pub struct ScenarioFile {
     #[serde(default)]
     pub description: String,
     /// The quarter car: a preset name and any overridden parameters.
+    #[schemars(schema_with = "crate::schema::vehicle_schema")]
     pub vehicle: QuarterCarParams,
     /// The damper.
     pub damper: DamperSpec,

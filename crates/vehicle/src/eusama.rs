@@ -25,7 +25,9 @@ use serde::{Deserialize, Serialize};
 use crate::error::{RoadError, check_positive};
 
 /// How the drive frequency runs from `f_start_hz` to `f_end_hz`.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(
+    Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Serialize, Deserialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum Sweep {
     /// Frequency linear in time, `f(t) = f0 + (f1 − f0) t/T`.
@@ -37,7 +39,7 @@ pub enum Sweep {
 }
 
 /// Description of a EUSAMA rig run, as read from a scenario file.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct EusamaSpec {
     /// Plate amplitude, half the stroke [m] (default 3e-3, the usual ±3 mm), finite and > 0.

@@ -52,7 +52,7 @@ pub const N0_PER_M: f64 = 0.1;
 pub const MAX_GRID_POINTS: usize = 1 << 24;
 
 /// An ISO 8608 road class, written `"A"` … `"H"` in scenario files.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, schemars::JsonSchema)]
 pub enum Iso8608Class {
     /// Class A (very good), G_d(n0) = 16e-6 m³.
     A,
@@ -106,7 +106,7 @@ impl Iso8608Class {
 /// in a [`RoadSpec`](crate::road::RoadSpec)).
 ///
 /// Give exactly one of `class` and `gd_n0_m3`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Iso8608Spec {
     /// Roughness class `"A"` … `"H"`, which sets G_d(n0) to the class's geometric mean.

@@ -7,7 +7,7 @@ use crate::error::VehicleError;
 /// A progressive elastic end stop (bump or rebound), acting on the suspension once the
 /// travel from static ride height exceeds the clearance:
 /// `F = k_lin δ + k_cubic δ³`, `δ` the travel beyond the clearance [m].
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct StopParams {
     /// Wheel travel from static ride height at which the stop engages [m] (> 0).
@@ -48,7 +48,7 @@ impl StopParams {
 }
 
 /// Parameters of the quarter car (one corner of the vehicle). All rates are at the wheel.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct QuarterCarParams {
     /// Sprung mass carried by this corner, m_s [kg].
@@ -103,7 +103,7 @@ fn positive(field: &str, value: f64, unit: &str) -> Result<(), VehicleError> {
 }
 
 /// A published quarter-car parameter set.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Preset {
     /// MathWorks active-suspension example: m_s 300 kg, m_u 60 kg, k_s 16 kN/m,

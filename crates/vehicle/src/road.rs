@@ -52,7 +52,7 @@ const TOUCH_TOLERANCE_M: f64 = 1e-9;
 /// ```
 ///
 /// All positions are absolute distances along the road [m], also inside nested sequences.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
 pub enum RoadSpec {
     /// A level road: h = 0 everywhere.
