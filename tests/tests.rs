@@ -2,6 +2,7 @@
 
 mod cli;
 mod iso_road_response;
+mod mcap;
 mod paper_claims;
 mod scenarios;
 mod util;

@@ -5,6 +5,7 @@
 //! reproduction of the paper's figures. The models live in `qcar-damper`.
 
 pub mod damper_input;
+pub mod mcap_sink;
 pub mod metrics;
 pub mod output;
 pub mod paper;

@@ -8,6 +8,7 @@ use anyhow::{Context, Result};
 use serde::Serialize;
 use vehicle::{QuarterCar, SimSettings, simulate};
 
+use crate::mcap_sink::{McapSetup, McapSink};
 use crate::metrics::comfort::{Comfort, ComfortAccumulator, comfort_reaction};
 use crate::metrics::eusama::{Eusama, EusamaAccumulator};
 use crate::metrics::road_holding::{RoadHolding, RoadHoldingAccumulator};
@@ -25,6 +26,12 @@ pub struct RunArgs {
     /// Print exactly one JSON object on stdout instead of the table
     #[arg(long)]
     pub json: bool,
+    /// MCAP log of the run for Foxglove and rerun (default `<out>/<scenario name>.mcap`)
+    #[arg(long, value_name = "FILE")]
+    pub mcap: Option<PathBuf>,
+    /// Do not write the MCAP log
+    #[arg(long, conflicts_with = "mcap")]
+    pub no_mcap: bool,
 }
 
 /// The metrics of one run (stable keys, units in the names).
@@ -60,6 +67,11 @@ const CAVITATION_PA: f64 = 1.0e4;
 
 /// Simulates `s` and computes its metrics.
 pub fn run_scenario(s: &Scenario) -> Result<Metrics> {
+    run_scenario_with(s, None)
+}
+
+/// Simulates `s`, computes its metrics and feeds every sample to `mcap` (if any).
+pub fn run_scenario_with(s: &Scenario, mut mcap: Option<&mut McapSink>) -> Result<Metrics> {
     let start = Instant::now();
     let car = QuarterCar::new(s.vehicle.clone(), s.damper.as_ref(), &s.input)?;
     let settings = SimSettings {
@@ -83,7 +95,10 @@ pub fn run_scenario(s: &Scenario) -> Result<Metrics> {
         if let Some(e) = eusama.as_mut() {
             e.push(sample.t, sample.tyre_force_n);
         }
-        Ok(())
+        match mcap.as_mut() {
+            Some(m) => m.push(sample).map_err(|e| format!("{e:#}")),
+            None => Ok(()),
+        }
     })?;
     let eusama = eusama.zip(plate).map(|(e, p)| e.finish(|t| p.frequency(t)));
     let comfort = comfort.finish();
@@ -114,13 +129,24 @@ pub fn run_scenario(s: &Scenario) -> Result<Metrics> {
 /// Runs `qcar run`.
 pub fn run(args: &RunArgs) -> Result<()> {
     let s = scenario::load(&args.file)?;
-    let m = run_scenario(&s).with_context(|| format!("scenario {}", args.file.display()))?;
     let out = args
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("out").join(&s.resolved.name));
     std::fs::create_dir_all(&out)
         .with_context(|| format!("cannot create output folder {}", out.display()))?;
+    let mcap_path = (!args.no_mcap).then(|| {
+        (args.mcap.clone()).unwrap_or_else(|| out.join(format!("{}.mcap", s.resolved.name)))
+    });
+    let mut mcap = match &mcap_path {
+        Some(p) => Some(McapSink::create(p, McapSetup::from_scenario(&s)?)?),
+        None => None,
+    };
+    let m = run_scenario_with(&s, mcap.as_mut())
+        .with_context(|| format!("scenario {}", args.file.display()))?;
+    if let Some(sink) = mcap {
+        sink.finish(&m)?;
+    }
     output::write_json(&out.join("metrics.json"), &m)?;
     output::write_json(&out.join("scenario.resolved.json"), &s.resolved)?;
     if args.json {
@@ -194,6 +220,9 @@ pub fn run(args: &RunArgs) -> Result<()> {
         m.steps, m.rhs_evals, m.wall_s
     );
     println!("metrics: {}", out.join("metrics.json").display());
+    if let Some(p) = &mcap_path {
+        println!("mcap:    {}", p.display());
+    }
     Ok(())
 }
 

@@ -1,0 +1,1049 @@
+//! MCAP logs of a run for Foxglove and rerun (`qcar run --mcap FILE`).
+//!
+//! Every channel is protobuf, because rerun shows JSON channels as raw bytes: the well-known
+//! Foxglove types (`foxglove.FrameTransform`, `foxglove.SceneUpdate`, `foxglove.Log`) come
+//! from the `foxglove` crate, the simulator's own messages are structs with
+//! `#[derive(foxglove::Encode)]` whose field names carry their units.
+//!
+//! | Topic                | Schema                        | Rate            |
+//! |----------------------|-------------------------------|-----------------|
+//! | `/quarter_car/state` | [`QuarterCarState`]           | every sample    |
+//! | `/damper/state`      | [`DamperState`]               | every sample    |
+//! | `/road`              | [`RoadState`]                 | every sample    |
+//! | `/metrics`           | [`RunningMetrics`]            | [`METRICS_RATE_HZ`] |
+//! | `/tf`                | `foxglove.FrameTransform`     | 2 per sample (road → wheel, wheel → body) |
+//! | `/scene`             | `foxglove.SceneUpdate`        | [`METRICS_RATE_HZ`] |
+//! | `/log`               | `foxglove.Log`                | at the start, then on events |
+//!
+//! **Time**: log and publish times are the *simulation* time in nanoseconds from 0, so the
+//! viewers show the run as starting at 1970-01-01 00:00:00 UTC; elapsed time in the plots is
+//! the simulation time [s]. Each message also carries `t_s` [s].
+//!
+//! **Damper channel**: the damper's internal states and diagnostics have dynamic names
+//! ([`Damper::state_names`](damper::Damper::state_names),
+//! [`Damper::diagnostic_names`](damper::Damper::diagnostic_names)). [`DamperState`] has one
+//! optional field per name the twin-tube model uses (`p_a_pa` … `opening_cb`): a field the
+//! damper does not have is absent (not zero) in every message, so both viewers plot exactly
+//! the series that exist. Names the struct does not know are not written to `/damper/state`;
+//! all names are listed in the channel metadata (`state_names`, `diagnostic_names`).
+//!
+//! **Metadata**: one MCAP metadata record `qcar` with `tool_version`, `scenario` (the
+//! resolved scenario, JSON) and `metrics` (the final metrics, JSON).
+//!
+//! **Atomic**: the file is written to a temporary file in the target's folder and renamed
+//! over the target by [`McapSink::finish`]; a sink dropped without `finish` (a failed run)
+//! removes its temporary file and leaves no `.mcap` behind.
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::{self, BufWriter, Seek, SeekFrom, Write};
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, OnceLock};
+
+use anyhow::{Context as _, Result};
+use foxglove::messages::{
+    Color, CubePrimitive, CylinderPrimitive, FrameTransform, LinePrimitive, Log, Point3, Pose,
+    Quaternion, SceneEntity, SceneUpdate, Timestamp, Vector3,
+};
+use foxglove::{Channel, Context, McapWriterHandle};
+use vehicle::Sample;
+
+use crate::metrics::comfort::ComfortAccumulator;
+use crate::scenario::Scenario;
+
+/// Rate of the `/metrics` and `/scene` channels [Hz] (lower when the sample rate is lower).
+pub const METRICS_RATE_HZ: f64 = 10.0;
+
+/// Absolute chamber pressure below which `/log` warns of cavitation [Pa] (as `qcar run`).
+pub const CAVITATION_PA: f64 = 1.0e4;
+
+/// Height of the body frame above the wheel frame at rest, for the 3D view only [m].
+pub const BODY_OFFSET_M: f64 = 0.35;
+
+/// Length of road drawn behind the wheel in `/scene`, as time travelled [s].
+pub const ROAD_TRAIL_S: f64 = 2.0;
+
+/// `/quarter_car/state`: every mechanical field of a [`vehicle::Sample`], SI.
+#[derive(Debug, Clone, PartialEq, foxglove::Encode)]
+pub struct QuarterCarState {
+    /// Simulation time [s].
+    pub t_s: f64,
+    /// Distance along the road [m].
+    pub distance_m: f64,
+    /// Ground height under the tyre [m].
+    pub road_height_m: f64,
+    /// Body position [m].
+    pub body_z_m: f64,
+    /// Body velocity [m/s].
+    pub body_v_m_s: f64,
+    /// Body acceleration, gravity excluded [m/s²].
+    pub body_a_m_s2: f64,
+    /// Wheel position [m].
+    pub wheel_z_m: f64,
+    /// Wheel velocity [m/s].
+    pub wheel_v_m_s: f64,
+    /// Wheel acceleration [m/s²].
+    pub wheel_a_m_s2: f64,
+    /// Suspension travel `z_s − z_u` [m], positive in extension.
+    pub suspension_travel_m: f64,
+    /// Damper stroke [m], positive in extension.
+    pub damper_stroke_m: f64,
+    /// Damper stroke velocity [m/s].
+    pub damper_velocity_m_s: f64,
+    /// Damper force [N], positive in rebound.
+    pub damper_force_n: f64,
+    /// Spring force at the wheel, preload included [N].
+    pub spring_force_n: f64,
+    /// Stop force at the wheel [N]: positive bump stop, negative rebound stop.
+    pub stop_force_n: f64,
+    /// Tyre radial force [N] (≥ 0).
+    pub tyre_force_n: f64,
+    /// Whether the tyre touches the ground.
+    pub contact: bool,
+}
+
+impl From<&Sample> for QuarterCarState {
+    fn from(s: &Sample) -> Self {
+        Self {
+            t_s: s.t,
+            distance_m: s.distance_m,
+            road_height_m: s.road_height_m,
+            body_z_m: s.body_z_m,
+            body_v_m_s: s.body_v_m_s,
+            body_a_m_s2: s.body_a_m_s2,
+            wheel_z_m: s.wheel_z_m,
+            wheel_v_m_s: s.wheel_v_m_s,
+            wheel_a_m_s2: s.wheel_a_m_s2,
+            suspension_travel_m: s.suspension_travel_m,
+            damper_stroke_m: s.damper_stroke_m,
+            damper_velocity_m_s: s.damper_velocity_m_s,
+            damper_force_n: s.damper_force_n,
+            spring_force_n: s.spring_force_n,
+            stop_force_n: s.stop_force_n,
+            tyre_force_n: s.tyre_force_n,
+            contact: s.contact,
+        }
+    }
+}
+
+/// `/damper/state`: stroke, velocity, force, and the damper's states and diagnostics by name
+/// (absent when the damper has no such name).
+#[derive(Debug, Clone, Default, PartialEq, foxglove::Encode)]
+pub struct DamperState {
+    /// Simulation time [s].
+    pub t_s: f64,
+    /// Stroke [m], positive in extension.
+    pub stroke_m: f64,
+    /// Stroke velocity [m/s].
+    pub velocity_m_s: f64,
+    /// Force [N], positive in rebound.
+    pub force_n: f64,
+    /// Rebound chamber pressure, absolute [Pa].
+    pub p_a_pa: Option<f64>,
+    /// Compression chamber pressure, absolute [Pa].
+    pub p_b_pa: Option<f64>,
+    /// Reservoir pressure, absolute [Pa].
+    pub p_c_pa: Option<f64>,
+    /// Mass flow A → B through the piston rebound valve [kg/s].
+    pub m_ab_kg_s: Option<f64>,
+    /// Mass flow B → A through the piston compression valve [kg/s].
+    pub m_ba_kg_s: Option<f64>,
+    /// Mass flow B → C through the base compression valve [kg/s].
+    pub m_bc_kg_s: Option<f64>,
+    /// Mass flow C → B through the base intake valve [kg/s].
+    pub m_cb_kg_s: Option<f64>,
+    /// Opened fraction of the A → B valve area [–].
+    pub opening_ab: Option<f64>,
+    /// Opened fraction of the B → A valve area [–].
+    pub opening_ba: Option<f64>,
+    /// Opened fraction of the B → C valve area [–].
+    pub opening_bc: Option<f64>,
+    /// Opened fraction of the C → B valve area [–].
+    pub opening_cb: Option<f64>,
+}
+
+/// The names [`DamperState`] has a field for, in field order after `force_n`.
+pub const DAMPER_FIELD_NAMES: [&str; 11] = [
+    "p_a_pa",
+    "p_b_pa",
+    "p_c_pa",
+    "m_ab_kg_s",
+    "m_ba_kg_s",
+    "m_bc_kg_s",
+    "m_cb_kg_s",
+    "opening_ab",
+    "opening_ba",
+    "opening_bc",
+    "opening_cb",
+];
+
+impl DamperState {
+    fn slot(&mut self, i: usize) -> &mut Option<f64> {
+        match i {
+            0 => &mut self.p_a_pa,
+            1 => &mut self.p_b_pa,
+            2 => &mut self.p_c_pa,
+            3 => &mut self.m_ab_kg_s,
+            4 => &mut self.m_ba_kg_s,
+            5 => &mut self.m_bc_kg_s,
+            6 => &mut self.m_cb_kg_s,
+            7 => &mut self.opening_ab,
+            8 => &mut self.opening_ba,
+            9 => &mut self.opening_bc,
+            _ => &mut self.opening_cb,
+        }
+    }
+}
+
+/// `/road`: the road under the wheel.
+#[derive(Debug, Clone, PartialEq, foxglove::Encode)]
+pub struct RoadState {
+    /// Simulation time [s].
+    pub t_s: f64,
+    /// Distance along the road [m].
+    pub distance_m: f64,
+    /// Ground height under the tyre [m].
+    pub height_m: f64,
+}
+
+/// `/metrics`: running values, at [`METRICS_RATE_HZ`].
+#[derive(Debug, Clone, PartialEq, foxglove::Encode)]
+pub struct RunningMetrics {
+    /// Simulation time [s].
+    pub t_s: f64,
+    /// RMS of the Wk-weighted body acceleration over the last 1 s [m/s²] (ISO 2631-1).
+    pub accel_wk_rms_1s_m_s2: f64,
+    /// Current tyre load over the static wheel load [–].
+    pub tyre_load_ratio: f64,
+    /// Minimum tyre load so far over the static wheel load [–].
+    pub tyre_load_min_ratio: f64,
+    /// Time off the ground so far [s].
+    pub lift_off_s: f64,
+    /// Largest suspension travel so far [m] (extension).
+    pub travel_max_m: f64,
+    /// Smallest suspension travel so far [m] (compression, negative).
+    pub travel_min_m: f64,
+    /// Lowest damper chamber pressure so far, absolute [Pa] (dampers with pressures only).
+    pub pressure_min_pa: Option<f64>,
+}
+
+/// What the sink needs to know about the run, before the first sample.
+#[derive(Debug, Clone)]
+pub struct McapSetup {
+    /// Sample rate of the simulation [Hz].
+    pub sample_rate_hz: f64,
+    /// Static wheel load [N], the reference of the tyre load ratios.
+    pub static_wheel_load_n: f64,
+    /// Wheel radius [m] (3D view).
+    pub wheel_radius_m: f64,
+    /// Wheel width [m] (3D view).
+    pub wheel_width_m: f64,
+    /// The damper's state names with units ([`damper::Damper::state_names`]).
+    pub state_names: &'static [&'static str],
+    /// The damper's diagnostic names with units ([`damper::Damper::diagnostic_names`]).
+    pub diagnostic_names: &'static [&'static str],
+    /// The resolved scenario as JSON, stored in the metadata.
+    pub scenario_json: String,
+}
+
+impl McapSetup {
+    /// The setup of a loaded scenario.
+    pub fn from_scenario(s: &Scenario) -> Result<Self> {
+        Ok(Self {
+            sample_rate_hz: s.sample_rate_hz,
+            static_wheel_load_n: s.vehicle.static_wheel_load(),
+            wheel_radius_m: s.vehicle.wheel_radius_m,
+            wheel_width_m: s.vehicle.wheel_width_m,
+            state_names: s.damper.state_names(),
+            diagnostic_names: s.damper.diagnostic_names(),
+            scenario_json: serde_json::to_string_pretty(&s.resolved)?,
+        })
+    }
+}
+
+/// A buffered file that remembers its first I/O error: the `foxglove` channels log without
+/// returning errors, so [`McapSink`] checks this latch after every sample and at the end.
+struct LatchedFile {
+    inner: BufWriter<File>,
+    error: Arc<OnceLock<String>>,
+}
+
+impl LatchedFile {
+    fn latch<T>(&self, r: io::Result<T>) -> io::Result<T> {
+        if let Err(e) = &r {
+            let _ = self.error.set(e.to_string());
+        }
+        r
+    }
+}
+
+impl Write for LatchedFile {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        let r = self.inner.write(buf);
+        self.latch(r)
+    }
+    fn flush(&mut self) -> io::Result<()> {
+        let r = self.inner.flush();
+        self.latch(r)
+    }
+}
+
+impl Seek for LatchedFile {
+    fn seek(&mut self, pos: SeekFrom) -> io::Result<u64> {
+        let r = self.inner.seek(pos);
+        self.latch(r)
+    }
+}
+
+/// Which event `/log` last reported, to log transitions only.
+#[derive(Debug, Default)]
+struct Events {
+    airborne: bool,
+    on_stop: bool,
+    cavitating: bool,
+}
+
+/// Writes the MCAP log of one run; feed it every sample with [`McapSink::push`], then call
+/// [`McapSink::finish`].
+pub struct McapSink {
+    // Field order matters: the writer handle drops (and flushes) before the temporary file
+    // is removed.
+    handle: Option<McapWriterHandle<LatchedFile>>,
+    tmp: Option<tempfile::NamedTempFile>,
+    path: PathBuf,
+    error: Arc<OnceLock<String>>,
+    _context: Arc<Context>,
+    state: Channel<QuarterCarState>,
+    damper: Channel<DamperState>,
+    road: Channel<RoadState>,
+    metrics: Channel<RunningMetrics>,
+    tf: Channel<FrameTransform>,
+    scene: Channel<SceneUpdate>,
+    log: Channel<Log>,
+    setup: McapSetup,
+    /// For each state, then each diagnostic: its slot in [`DamperState`].
+    slots: Vec<Option<usize>>,
+    /// Whether all damper states are pressures (then the cavitation check runs).
+    pressures: bool,
+    comfort: ComfortAccumulator,
+    decimation: u64,
+    n: u64,
+    min_load_n: f64,
+    lift_off_s: f64,
+    travel_max_m: f64,
+    travel_min_m: f64,
+    pressure_min_pa: Option<f64>,
+    events: Events,
+    /// Road points behind the wheel for `/scene` (distance, height) [m].
+    trail: std::collections::VecDeque<(f64, f64)>,
+}
+
+impl std::fmt::Debug for McapSink {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("McapSink")
+            .field("path", &self.path)
+            .field("samples", &self.n)
+            .finish_non_exhaustive()
+    }
+}
+
+/// Simulation time [s] as nanoseconds from 0 (negative times clamp to 0).
+fn nanos(t: f64) -> u64 {
+    (t.max(0.0) * 1e9).round() as u64
+}
+
+fn stamp(t: f64) -> Timestamp {
+    let ns = nanos(t);
+    Timestamp::new((ns / 1_000_000_000) as u32, (ns % 1_000_000_000) as u32)
+}
+
+fn v3(x: f64, y: f64, z: f64) -> Vector3 {
+    Vector3 { x, y, z }
+}
+
+fn identity() -> Quaternion {
+    Quaternion {
+        x: 0.0,
+        y: 0.0,
+        z: 0.0,
+        w: 1.0,
+    }
+}
+
+impl McapSink {
+    /// Starts writing `path` (through a temporary file in its folder, which must exist).
+    pub fn create(path: &Path, setup: McapSetup) -> Result<Self> {
+        let dir = match path.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d,
+            _ => Path::new("."),
+        };
+        let tmp = tempfile::Builder::new()
+            .prefix(".qcar-")
+            .suffix(".mcap.tmp")
+            .tempfile_in(dir)
+            .with_context(|| format!("cannot create a file in {}", dir.display()))?;
+        let file = tmp
+            .as_file()
+            .try_clone()
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        let error = Arc::new(OnceLock::new());
+        let writer = LatchedFile {
+            inner: BufWriter::new(file),
+            error: error.clone(),
+        };
+        // A context of its own: channels of other sinks (tests in parallel) never mix in.
+        let context = Context::new();
+        let handle = context
+            .mcap_writer()
+            .create(writer)
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        let names = |n: &[&str]| n.join(",");
+        let damper = context
+            .channel_builder("/damper/state")
+            .add_metadata("state_names", &names(setup.state_names))
+            .add_metadata("diagnostic_names", &names(setup.diagnostic_names))
+            .build();
+        let slots = setup
+            .state_names
+            .iter()
+            .chain(setup.diagnostic_names)
+            .map(|n| DAMPER_FIELD_NAMES.iter().position(|f| f == n))
+            .collect();
+        let pressures =
+            !setup.state_names.is_empty() && setup.state_names.iter().all(|n| n.ends_with("_pa"));
+        let comfort = ComfortAccumulator::new(setup.sample_rate_hz).map_err(anyhow::Error::msg)?;
+        let decimation = (setup.sample_rate_hz / METRICS_RATE_HZ).round().max(1.0) as u64;
+        Ok(Self {
+            handle: Some(handle),
+            tmp: Some(tmp),
+            path: path.to_path_buf(),
+            error,
+            state: context.channel_builder("/quarter_car/state").build(),
+            damper,
+            road: context.channel_builder("/road").build(),
+            metrics: context.channel_builder("/metrics").build(),
+            tf: context.channel_builder("/tf").build(),
+            scene: context.channel_builder("/scene").build(),
+            log: context.channel_builder("/log").build(),
+            _context: context,
+            setup,
+            slots,
+            pressures,
+            comfort,
+            decimation,
+            n: 0,
+            min_load_n: f64::INFINITY,
+            lift_off_s: 0.0,
+            travel_max_m: f64::NEG_INFINITY,
+            travel_min_m: f64::INFINITY,
+            pressure_min_pa: None,
+            events: Events::default(),
+            trail: std::collections::VecDeque::new(),
+        })
+    }
+
+    /// The file this sink writes on [`McapSink::finish`].
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Logs one sample on every channel. Errors: a write error of the file.
+    pub fn push(&mut self, s: &Sample) -> Result<()> {
+        let ns = nanos(s.t);
+        let dt = 1.0 / self.setup.sample_rate_hz;
+        self.state.log_with_time(&QuarterCarState::from(s), ns);
+
+        let mut d = DamperState {
+            t_s: s.t,
+            stroke_m: s.damper_stroke_m,
+            velocity_m_s: s.damper_velocity_m_s,
+            force_n: s.damper_force_n,
+            ..DamperState::default()
+        };
+        for (slot, v) in self
+            .slots
+            .iter()
+            .zip(s.damper_states.iter().chain(&s.damper_diagnostics))
+        {
+            if let Some(i) = slot {
+                *d.slot(*i) = Some(*v);
+            }
+        }
+        self.damper.log_with_time(&d, ns);
+
+        self.road.log_with_time(
+            &RoadState {
+                t_s: s.t,
+                distance_m: s.distance_m,
+                height_m: s.road_height_m,
+            },
+            ns,
+        );
+
+        self.tf.log_with_time(
+            &FrameTransform {
+                timestamp: Some(stamp(s.t)),
+                parent_frame_id: "road".into(),
+                child_frame_id: "wheel".into(),
+                translation: Some(v3(
+                    s.distance_m,
+                    0.0,
+                    self.setup.wheel_radius_m + s.wheel_z_m,
+                )),
+                rotation: Some(identity()),
+            },
+            ns,
+        );
+        self.tf.log_with_time(
+            &FrameTransform {
+                timestamp: Some(stamp(s.t)),
+                parent_frame_id: "wheel".into(),
+                child_frame_id: "body".into(),
+                translation: Some(v3(0.0, 0.0, BODY_OFFSET_M + s.body_z_m - s.wheel_z_m)),
+                rotation: Some(identity()),
+            },
+            ns,
+        );
+
+        // Running values.
+        self.comfort.push(s.body_a_m_s2);
+        self.min_load_n = self.min_load_n.min(s.tyre_force_n);
+        if !s.contact {
+            self.lift_off_s += dt;
+        }
+        self.travel_max_m = self.travel_max_m.max(s.suspension_travel_m);
+        self.travel_min_m = self.travel_min_m.min(s.suspension_travel_m);
+        let p_min = self.pressures.then(|| {
+            s.damper_states
+                .iter()
+                .copied()
+                .fold(f64::INFINITY, f64::min)
+        });
+        if let Some(p) = p_min {
+            self.pressure_min_pa = Some(self.pressure_min_pa.map_or(p, |q| q.min(p)));
+        }
+        if self.n == 0 {
+            self.log_text(
+                s.t,
+                foxglove::messages::log::Level::Info,
+                format!(
+                    "qcar {} run starts; damper states [{}], diagnostics [{}]",
+                    env!("CARGO_PKG_VERSION"),
+                    self.setup.state_names.join(", "),
+                    self.setup.diagnostic_names.join(", ")
+                ),
+            );
+        }
+        self.log_events(s, p_min);
+
+        let trail_len = (ROAD_TRAIL_S / dt / self.decimation as f64).ceil() as usize + 1;
+        if self.n.is_multiple_of(self.decimation) {
+            self.trail.push_back((s.distance_m, s.road_height_m));
+            while self.trail.len() > trail_len {
+                self.trail.pop_front();
+            }
+            let load = self.setup.static_wheel_load_n;
+            self.metrics.log_with_time(
+                &RunningMetrics {
+                    t_s: s.t,
+                    accel_wk_rms_1s_m_s2: self.comfort.running_rms(),
+                    tyre_load_ratio: s.tyre_force_n / load,
+                    tyre_load_min_ratio: self.min_load_n / load,
+                    lift_off_s: self.lift_off_s,
+                    travel_max_m: self.travel_max_m,
+                    travel_min_m: self.travel_min_m,
+                    pressure_min_pa: self.pressure_min_pa,
+                },
+                ns,
+            );
+            self.log_scene(s.t, ns);
+        }
+        self.n += 1;
+        self.check()
+    }
+
+    fn log_text(&self, t: f64, level: foxglove::messages::log::Level, message: String) {
+        self.log.log_with_time(
+            &Log {
+                timestamp: Some(stamp(t)),
+                level: level as i32,
+                message,
+                name: "qcar".into(),
+                file: String::new(),
+                line: 0,
+            },
+            nanos(t),
+        );
+    }
+
+    fn log_events(&mut self, s: &Sample, p_min: Option<f64>) {
+        use foxglove::messages::log::Level;
+        let t = s.t;
+        let airborne = !s.contact;
+        if airborne != self.events.airborne {
+            self.events.airborne = airborne;
+            let m = if s.contact {
+                format!("lift-off ends at t = {t:.4} s: the tyre touches the road again")
+            } else {
+                format!("lift-off begins at t = {t:.4} s: the tyre leaves the road")
+            };
+            self.log_text(t, Level::Info, m);
+        }
+        let on_stop = s.stop_force_n != 0.0;
+        if on_stop != self.events.on_stop {
+            self.events.on_stop = on_stop;
+            let m = match (on_stop, s.stop_force_n > 0.0) {
+                (true, true) => format!("bump stop contact begins at t = {t:.4} s"),
+                (true, false) => format!("rebound stop contact begins at t = {t:.4} s"),
+                (false, _) => format!("stop contact ends at t = {t:.4} s"),
+            };
+            self.log_text(t, Level::Info, m);
+        }
+        let cavitating = p_min.is_some_and(|p| p < CAVITATION_PA);
+        if cavitating != self.events.cavitating {
+            self.events.cavitating = cavitating;
+            let (level, m) = if cavitating {
+                let p = p_min.unwrap_or_default();
+                (
+                    Level::Warning,
+                    format!(
+                        "cavitation warning at t = {t:.4} s: a damper chamber pressure fell to \
+                         {p:.0} Pa absolute (below {CAVITATION_PA:.0} Pa); the model does not \
+                         include cavitation"
+                    ),
+                )
+            } else {
+                (
+                    Level::Info,
+                    format!("chamber pressures above {CAVITATION_PA:.0} Pa again at t = {t:.4} s"),
+                )
+            };
+            self.log_text(t, level, m);
+        }
+    }
+
+    fn log_scene(&self, t: f64, ns: u64) {
+        let r = self.setup.wheel_radius_m;
+        let grey = Color {
+            r: 0.5,
+            g: 0.5,
+            b: 0.5,
+            a: 1.0,
+        };
+        let entity = |id: &str, frame: &str| SceneEntity {
+            timestamp: Some(stamp(t)),
+            frame_id: frame.into(),
+            id: id.into(),
+            frame_locked: true,
+            ..SceneEntity::default()
+        };
+        let body = SceneEntity {
+            cubes: vec![CubePrimitive {
+                pose: Some(Pose {
+                    position: Some(v3(0.0, 0.0, 0.0)),
+                    orientation: Some(identity()),
+                }),
+                size: Some(v3(1.0, 0.8, 0.3)),
+                color: Some(Color {
+                    r: 0.2,
+                    g: 0.4,
+                    b: 0.8,
+                    a: 0.9,
+                }),
+            }],
+            ..entity("body", "body")
+        };
+        // A cylinder's axis is its z axis: turned 90° about x, it is the wheel's axle (y).
+        let h = std::f64::consts::FRAC_1_SQRT_2;
+        let wheel = SceneEntity {
+            cylinders: vec![CylinderPrimitive {
+                pose: Some(Pose {
+                    position: Some(v3(0.0, 0.0, 0.0)),
+                    orientation: Some(Quaternion {
+                        x: h,
+                        y: 0.0,
+                        z: 0.0,
+                        w: h,
+                    }),
+                }),
+                size: Some(v3(2.0 * r, 2.0 * r, self.setup.wheel_width_m)),
+                bottom_scale: 1.0,
+                top_scale: 1.0,
+                color: Some(Color {
+                    r: 0.1,
+                    g: 0.1,
+                    b: 0.1,
+                    a: 1.0,
+                }),
+            }],
+            ..entity("wheel", "wheel")
+        };
+        let road = SceneEntity {
+            lines: vec![LinePrimitive {
+                r#type: foxglove::messages::line_primitive::Type::LineStrip as i32,
+                pose: Some(Pose {
+                    position: Some(v3(0.0, 0.0, 0.0)),
+                    orientation: Some(identity()),
+                }),
+                thickness: 0.02,
+                scale_invariant: false,
+                points: self
+                    .trail
+                    .iter()
+                    .map(|&(x, z)| Point3 { x, y: 0.0, z })
+                    .collect(),
+                color: Some(grey),
+                ..LinePrimitive::default()
+            }],
+            ..entity("road", "road")
+        };
+        self.scene.log_with_time(
+            &SceneUpdate {
+                deletions: Vec::new(),
+                entities: vec![body, wheel, road],
+            },
+            ns,
+        );
+    }
+
+    fn check(&self) -> Result<()> {
+        match self.error.get() {
+            Some(e) => anyhow::bail!("cannot write {}: {e}", self.path.display()),
+            None => Ok(()),
+        }
+    }
+
+    /// Number of samples pushed.
+    pub fn samples(&self) -> u64 {
+        self.n
+    }
+
+    /// Writes the metadata (tool version, scenario, `metrics` as JSON), closes the MCAP file
+    /// and renames it over the target. Errors: any write error of the run.
+    pub fn finish(mut self, metrics: &impl serde::Serialize) -> Result<()> {
+        let what = || format!("cannot write {}", self.path.display());
+        let handle = self.handle.take().expect("finish runs once");
+        let meta = BTreeMap::from([
+            (
+                "tool_version".to_string(),
+                env!("CARGO_PKG_VERSION").to_string(),
+            ),
+            ("scenario".to_string(), self.setup.scenario_json.clone()),
+            (
+                "metrics".to_string(),
+                serde_json::to_string_pretty(metrics)?,
+            ),
+        ]);
+        handle.write_metadata("qcar", meta).with_context(what)?;
+        let mut w = handle.close().with_context(what)?;
+        w.flush().with_context(what)?;
+        self.check()?;
+        let tmp = self.tmp.take().expect("finish runs once");
+        tmp.as_file().sync_all().with_context(what)?;
+        tmp.persist(&self.path).with_context(what)?;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::collections::BTreeMap;
+
+    use super::*;
+    use crate::run_cmd::run_scenario_with;
+
+    /// 1 s over a 5 cm cosine bump at 10 m/s, 1 kHz, the twin-tube damper.
+    const BUMP: &str = r#"{"name": "bump", "vehicle": {"preset": "hrovat"},
+        "damper": {"model": "twin_tube"},
+        "road": {"type": "cosine_bump", "height_m": 0.05, "length_m": 2.0, "position_m": 2},
+        "speed_m_s": 10, "duration_s": 1, "sample_rate_hz": 1000}"#;
+
+    /// `/quarter_car/state` as prost reads it: field numbers in declaration order.
+    #[derive(Clone, PartialEq, prost::Message)]
+    struct StateProto {
+        #[prost(double, tag = "1")]
+        t_s: f64,
+        #[prost(double, tag = "2")]
+        distance_m: f64,
+        #[prost(double, tag = "3")]
+        road_height_m: f64,
+        #[prost(double, tag = "4")]
+        body_z_m: f64,
+        #[prost(double, tag = "5")]
+        body_v_m_s: f64,
+        #[prost(double, tag = "6")]
+        body_a_m_s2: f64,
+        #[prost(double, tag = "7")]
+        wheel_z_m: f64,
+        #[prost(double, tag = "8")]
+        wheel_v_m_s: f64,
+        #[prost(double, tag = "9")]
+        wheel_a_m_s2: f64,
+        #[prost(double, tag = "10")]
+        suspension_travel_m: f64,
+        #[prost(double, tag = "11")]
+        damper_stroke_m: f64,
+        #[prost(double, tag = "12")]
+        damper_velocity_m_s: f64,
+        #[prost(double, tag = "13")]
+        damper_force_n: f64,
+        #[prost(double, tag = "14")]
+        spring_force_n: f64,
+        #[prost(double, tag = "15")]
+        stop_force_n: f64,
+        #[prost(double, tag = "16")]
+        tyre_force_n: f64,
+        #[prost(bool, tag = "17")]
+        contact: bool,
+    }
+
+    /// The first fields of `/damper/state`.
+    #[derive(Clone, PartialEq, prost::Message)]
+    struct DamperProto {
+        #[prost(double, tag = "1")]
+        t_s: f64,
+        #[prost(double, tag = "2")]
+        stroke_m: f64,
+        #[prost(double, tag = "3")]
+        velocity_m_s: f64,
+        #[prost(double, tag = "4")]
+        force_n: f64,
+        #[prost(double, optional, tag = "5")]
+        p_a_pa: Option<f64>,
+        #[prost(double, optional, tag = "7")]
+        p_c_pa: Option<f64>,
+        #[prost(double, optional, tag = "15")]
+        opening_cb: Option<f64>,
+    }
+
+    /// Runs `text` with an MCAP sink into `dir`, returns the file and the samples.
+    fn run(text: &str, dir: &Path) -> (PathBuf, Vec<Sample>) {
+        let s = crate::scenario::parse(text, dir).unwrap();
+        let path = dir.join("run.mcap");
+        let mut sink = McapSink::create(&path, McapSetup::from_scenario(&s).unwrap()).unwrap();
+        let m = run_scenario_with(&s, Some(&mut sink)).unwrap();
+        // The same samples again, to compare with (the simulation is deterministic).
+        let car = vehicle::QuarterCar::new(s.vehicle.clone(), s.damper.as_ref(), &s.input).unwrap();
+        let settings = vehicle::SimSettings {
+            duration_s: s.duration_s,
+            sample_rate_hz: s.sample_rate_hz,
+            solver: s.solver.clone(),
+        };
+        let mut samples = Vec::new();
+        vehicle::simulate(&car, &settings, |x| {
+            samples.push(x.clone());
+            Ok(())
+        })
+        .unwrap();
+        assert_eq!(sink.samples(), samples.len() as u64);
+        sink.finish(&m).unwrap();
+        (path, samples)
+    }
+
+    /// Decodes a Foxglove well-known message.
+    fn wkt<T: foxglove::Decode>(data: &[u8]) -> T {
+        T::decode(data).unwrap()
+    }
+
+    /// Decodes one of our derived messages with prost.
+    fn custom<T: prost::Message + Default>(data: &[u8]) -> T {
+        T::decode(data).unwrap()
+    }
+
+    fn messages(bytes: &[u8], topic: &str) -> Vec<(u64, Vec<u8>)> {
+        mcap::MessageStream::new(bytes)
+            .unwrap()
+            .map(|m| m.unwrap())
+            .filter(|m| m.channel.topic == topic)
+            .map(|m| (m.log_time, m.data.into_owned()))
+            .collect()
+    }
+
+    #[test]
+    fn a_bump_run_reads_back_with_every_sample_on_protobuf_channels() {
+        let dir = tempfile::tempdir().unwrap();
+        let (path, samples) = run(BUMP, dir.path());
+        let bytes = std::fs::read(&path).unwrap();
+        let summary = mcap::Summary::read(&bytes).unwrap().expect("a summary");
+        let mut topics: Vec<_> = summary.channels.values().map(|c| c.topic.clone()).collect();
+        topics.sort();
+        assert_eq!(
+            topics,
+            [
+                "/damper/state",
+                "/log",
+                "/metrics",
+                "/quarter_car/state",
+                "/road",
+                "/scene",
+                "/tf"
+            ]
+        );
+        let stats = summary.stats.as_ref().unwrap();
+        let count = |topic: &str| {
+            let c = summary
+                .channels
+                .values()
+                .find(|c| c.topic == topic)
+                .unwrap();
+            assert_eq!(c.message_encoding, "protobuf", "{topic}");
+            let schema = c.schema.as_ref().unwrap();
+            assert_eq!(schema.encoding, "protobuf", "{topic}");
+            stats.channel_message_counts[&c.id]
+        };
+        let n = samples.len() as u64;
+        assert_eq!(n, 1001);
+        assert_eq!(count("/quarter_car/state"), n);
+        assert_eq!(count("/damper/state"), n);
+        assert_eq!(count("/road"), n);
+        assert_eq!(count("/tf"), 2 * n);
+        assert_eq!(count("/metrics"), 11);
+        assert_eq!(count("/scene"), 11);
+        assert!(count("/log") >= 1);
+        let schema_name = |topic: &str| {
+            let c = summary
+                .channels
+                .values()
+                .find(|c| c.topic == topic)
+                .unwrap();
+            c.schema.as_ref().unwrap().name.clone()
+        };
+        assert_eq!(schema_name("/tf"), "foxglove.FrameTransform");
+        assert_eq!(schema_name("/scene"), "foxglove.SceneUpdate");
+        assert_eq!(schema_name("/log"), "foxglove.Log");
+
+        // The custom schema names its fields with units.
+        let c = summary
+            .channels
+            .values()
+            .find(|c| c.topic == "/quarter_car/state")
+            .unwrap();
+        let fds = custom::<foxglove::prost_types::FileDescriptorSet>(
+            &c.schema.as_ref().unwrap().data[..],
+        );
+        let fields: Vec<_> = fds
+            .file
+            .iter()
+            .flat_map(|f| &f.message_type)
+            .flat_map(|m| &m.field)
+            .filter_map(|f| f.name.clone())
+            .collect();
+        for name in [
+            "body_a_m_s2",
+            "tyre_force_n",
+            "contact",
+            "damper_velocity_m_s",
+        ] {
+            assert!(fields.iter().any(|f| f == name), "{name} in {fields:?}");
+        }
+
+        // Decoded messages equal the simulated values, at the simulation time.
+        let states = messages(&bytes, "/quarter_car/state");
+        assert_eq!(states.len(), samples.len());
+        for ((t, data), s) in states.iter().zip(&samples) {
+            let m = custom::<StateProto>(&data[..]);
+            assert_eq!(*t, nanos(s.t));
+            assert_eq!(m.t_s, s.t);
+            assert_eq!(m.body_a_m_s2, s.body_a_m_s2);
+            assert_eq!(m.tyre_force_n, s.tyre_force_n);
+            assert_eq!(m.damper_force_n, s.damper_force_n);
+            assert_eq!(m.road_height_m, s.road_height_m);
+            assert_eq!(m.wheel_z_m, s.wheel_z_m);
+            assert_eq!(m.stop_force_n, s.stop_force_n);
+            assert_eq!(m.contact, s.contact);
+        }
+        assert!(samples.iter().any(|s| s.road_height_m > 0.04));
+
+        let damper = messages(&bytes, "/damper/state");
+        for ((_, data), s) in damper.iter().zip(&samples) {
+            let m = custom::<DamperProto>(&data[..]);
+            assert_eq!(m.velocity_m_s, s.damper_velocity_m_s);
+            assert_eq!(m.force_n, s.damper_force_n);
+            assert_eq!(m.p_a_pa, Some(s.damper_states[0]));
+            assert_eq!(m.p_c_pa, Some(s.damper_states[2]));
+            assert_eq!(m.opening_cb, Some(s.damper_diagnostics[7]));
+        }
+
+        let tf = messages(&bytes, "/tf");
+        let wheel = wkt::<FrameTransform>(&tf[0].1[..]);
+        assert_eq!(
+            (
+                wheel.parent_frame_id.as_str(),
+                wheel.child_frame_id.as_str()
+            ),
+            ("road", "wheel")
+        );
+        let body = wkt::<FrameTransform>(&tf[1].1[..]);
+        assert_eq!(
+            (body.parent_frame_id.as_str(), body.child_frame_id.as_str()),
+            ("wheel", "body")
+        );
+        let last = wkt::<FrameTransform>(&tf[tf.len() - 2].1[..]);
+        let s = samples.last().unwrap();
+        assert_eq!(last.translation.unwrap().x, s.distance_m);
+        let scene = wkt::<SceneUpdate>(&messages(&bytes, "/scene")[0].1[..]);
+        assert_eq!(scene.entities.len(), 3);
+        for (_, data) in messages(&bytes, "/log") {
+            assert!(!wkt::<Log>(&data[..]).message.is_empty());
+        }
+
+        // Metadata: the scenario, the tool version and the final metrics.
+        let index = &summary.metadata_indexes;
+        assert_eq!(index.len(), 1);
+        let meta = mcap::read::metadata(&bytes, &index[0]).unwrap();
+        assert_eq!(meta.name, "qcar");
+        let meta: BTreeMap<_, _> = meta.metadata;
+        assert_eq!(meta["tool_version"], env!("CARGO_PKG_VERSION"));
+        let scenario: serde_json::Value = serde_json::from_str(&meta["scenario"]).unwrap();
+        assert_eq!(scenario["name"], "bump");
+        let metrics: serde_json::Value = serde_json::from_str(&meta["metrics"]).unwrap();
+        assert!(metrics["accel_wk_rms_m_s2"].as_f64().unwrap() > 0.0);
+        assert_eq!(metrics["scenario"], "bump");
+        // Only the target is left in the folder.
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+    }
+
+    #[test]
+    fn a_linear_damper_has_no_pressure_fields() {
+        let dir = tempfile::tempdir().unwrap();
+        let text = BUMP.replace(
+            r#"{"model": "twin_tube"}"#,
+            r#"{"model": "linear", "c_n_s_m": 1500}"#,
+        );
+        let (path, samples) = run(&text, dir.path());
+        let bytes = std::fs::read(&path).unwrap();
+        let damper = messages(&bytes, "/damper/state");
+        assert_eq!(damper.len(), samples.len());
+        for ((_, data), s) in damper.iter().zip(&samples) {
+            let m = custom::<DamperProto>(&data[..]);
+            assert_eq!(m.force_n, s.damper_force_n);
+            assert_eq!((m.p_a_pa, m.p_c_pa, m.opening_cb), (None, None, None));
+        }
+    }
+
+    #[test]
+    fn a_run_that_fails_leaves_no_mcap_behind() {
+        let dir = tempfile::tempdir().unwrap();
+        let s = crate::scenario::parse(BUMP, dir.path()).unwrap();
+        let path = dir.path().join("run.mcap");
+        let mut sink = McapSink::create(&path, McapSetup::from_scenario(&s).unwrap()).unwrap();
+        let car = vehicle::QuarterCar::new(s.vehicle.clone(), s.damper.as_ref(), &s.input).unwrap();
+        let settings = vehicle::SimSettings {
+            duration_s: s.duration_s,
+            sample_rate_hz: s.sample_rate_hz,
+            solver: s.solver.clone(),
+        };
+        // The run stops with an error half way (after the first chunk was written).
+        let r = vehicle::simulate(&car, &settings, |x| {
+            sink.push(x).map_err(|e| e.to_string())?;
+            if x.t > 0.5 {
+                return Err("simulated failure".into());
+            }
+            Ok(())
+        });
+        assert!(r.is_err());
+        drop(sink);
+        assert!(!path.exists());
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+    }
+}
