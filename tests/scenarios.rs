@@ -18,7 +18,10 @@ fn shipped_scenarios_run() {
     let mut ran = 0;
     for entry in std::fs::read_dir(&dir).unwrap() {
         let path = entry.unwrap().path();
-        if path.extension().is_some_and(|e| e == "json") {
+        let batch = path
+            .file_name()
+            .is_some_and(|n| n.to_string_lossy().starts_with("batch_"));
+        if path.extension().is_some_and(|e| e == "json") && !batch {
             let s = load(&path).unwrap_or_else(|e| panic!("{}: {e:#}", path.display()));
             let m = run_scenario(&s).unwrap_or_else(|e| panic!("{}: {e:#}", path.display()));
             assert!(m.comfort.accel_wk_rms_m_s2 > 0.0, "{}", path.display());

@@ -1,5 +1,6 @@
 //! Cross-crate integration tests: the `qcar` binary end to end, and the paper's claims.
 
+mod batch;
 mod cli;
 mod iso_road_response;
 mod paper_claims;

@@ -4,6 +4,7 @@
 //! strokes, CSV/JSON/plot outputs (written atomically), the rig command and the
 //! reproduction of the paper's figures. The models live in `qcar-damper`.
 
+pub mod batch;
 pub mod damper_input;
 pub mod metrics;
 pub mod output;

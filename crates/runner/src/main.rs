@@ -26,6 +26,10 @@ enum Command {
         #[arg(required = true)]
         files: Vec<std::path::PathBuf>,
     },
+    /// Run a batch of scenario variants in parallel and compare them
+    Batch(qcar::batch::BatchArgs),
+    /// Join the shard results of a batch (`qcar batch --shard`) into one set of outputs
+    Merge(qcar::batch::MergeArgs),
     /// Reproduce Figs. 2a, 2b, 3, 4a, 4b of the paper and check its claims
     Paper(qcar::paper::PaperArgs),
 }
@@ -37,6 +41,8 @@ fn main() -> ExitCode {
         Command::Paper(args) => qcar::paper::run(args),
         Command::Run(args) => qcar::run_cmd::run(args),
         Command::Check { files } => qcar::run_cmd::check(files),
+        Command::Batch(args) => qcar::batch::run(args),
+        Command::Merge(args) => qcar::batch::merge(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -177,7 +177,11 @@ fn merge(base: &mut Value, over: Value) {
 
 /// Parses scenario text; relative paths (damper files) resolve against `dir`.
 pub fn parse(text: &str, dir: &Path) -> Result<Scenario> {
-    let mut value: Value = serde_json::from_str(text).context("not valid JSON")?;
+    parse_value(serde_json::from_str(text).context("not valid JSON")?, dir)
+}
+
+/// Validates a scenario given as a JSON value (as `parse`, for scenarios built in memory).
+pub fn parse_value(mut value: Value, dir: &Path) -> Result<Scenario> {
     let Some(obj) = value.as_object_mut() else {
         bail!("a scenario must be a JSON object");
     };

@@ -1,0 +1,327 @@
+//! `qcar batch` and `qcar merge`: the shipped batch, failing cases, shards, determinism and
+//! the messages of malformed batch files.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use serde_json::Value;
+
+use crate::util::{qcar, qcar_err, qcar_ok};
+
+fn scenarios() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenarios")
+        .canonicalize()
+        .unwrap()
+}
+
+fn shipped() -> String {
+    scenarios()
+        .join("batch_hard_vs_soft.json")
+        .display()
+        .to_string()
+}
+
+fn read_json(path: &Path) -> Value {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    serde_json::from_str(&text).unwrap()
+}
+
+/// The row of case `name` in a `results.json`.
+fn row<'a>(results: &'a Value, name: &str) -> &'a Value {
+    results["results"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["case"] == name)
+        .unwrap_or_else(|| panic!("no case {name}"))
+}
+
+fn metric(results: &Value, case: &str, key: &str) -> f64 {
+    row(results, case)["metrics"][key]
+        .as_f64()
+        .unwrap_or_else(|| panic!("{case}: no {key}"))
+}
+
+/// A small, fast batch: linear dampers on a bump, in `dir/small.json`.
+fn small_batch(dir: &Path) -> String {
+    let text = r#"{
+      "name": "small",
+      "base": {"name": "b", "vehicle": {"preset": "hrovat"},
+               "damper": {"model": "linear", "c_n_s_m": 1500},
+               "road": {"type": "cosine_bump", "height_m": 0.05, "length_m": 2, "position_m": 3},
+               "speed_m_s": 10, "duration_s": 1},
+      "mode": "cross",
+      "variants": [
+        {"path": "damper.c_n_s_m", "values": [800, 1500, 3000]},
+        {"path": "vehicle.sprung_mass_kg", "values": [{"label": "light", "value": 250},
+                                                      {"label": "heavy", "value": 400}]}
+      ]
+    }"#;
+    std::fs::write(dir.join("small.json"), text).unwrap();
+    "small.json".into()
+}
+
+#[test]
+fn the_shipped_batch_writes_every_file_and_shows_the_damper_tradeoff() {
+    let dir = tempfile::tempdir().unwrap();
+    let stdout = qcar_ok(dir.path(), &["batch", &shipped(), "--out", "hvs"]);
+    assert!(stdout.contains("12 cases in"), "{stdout}");
+    let out = dir.path().join("hvs");
+    for f in [
+        "results.json",
+        "results.csv",
+        "summary.md",
+        "tradeoff.svg",
+        "tradeoff.png",
+        "cases/soft-eusama/metrics.json",
+    ] {
+        assert!(out.join(f).is_file(), "{f} missing");
+    }
+    let png = image::open(out.join("tradeoff.png")).unwrap();
+    assert_eq!((png.width(), png.height()), (3 * 640, 480));
+    let svg = std::fs::read_to_string(out.join("tradeoff.svg")).unwrap();
+    assert!(svg.contains("linear_2500") && svg.contains("road: eusama"));
+
+    let r = read_json(&out.join("results.json"));
+    let rows = r["results"].as_array().unwrap();
+    assert_eq!(rows.len(), 12);
+    assert!(rows.iter().all(|r| r["error"].is_null()), "{r:#}");
+    let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 13);
+    assert!(csv.starts_with("case,label,damper,road,duration_s,accel_rms_m_s2"));
+
+    let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    assert!(summary.contains("## road: iso_c_20ms"), "{summary}");
+    assert!(summary.contains("| damper | a_w RMS [m/s²] |"), "{summary}");
+    assert!(summary.contains("EUSAMA [%]") && summary.contains("**"));
+    assert!(summary.contains("Lower is better for a_w RMS"), "{summary}");
+
+    // softer: better comfort on the ISO road, more travel; harder: more EUSAMA grip
+    let m = |case: &str, key: &str| metric(&r, case, key);
+    assert!(m("soft-iso_c_20ms", "accel_wk_rms_m_s2") < m("hard-iso_c_20ms", "accel_wk_rms_m_s2"));
+    assert!(m("soft-iso_c_20ms", "travel_rms_m") > m("hard-iso_c_20ms", "travel_rms_m"));
+    assert!(
+        m("linear_1000-iso_c_20ms", "accel_wk_rms_m_s2")
+            < m("linear_2500-iso_c_20ms", "accel_wk_rms_m_s2")
+    );
+    assert!(
+        m("linear_1000-iso_c_20ms", "travel_rms_m") > m("linear_2500-iso_c_20ms", "travel_rms_m")
+    );
+    assert!(m("hard-eusama", "eusama_percent") > m("soft-eusama", "eusama_percent") + 10.0);
+
+    // a case is exactly the scenario file it reproduces (speed_bump_10ms: hard, Hrovat car)
+    let run = qcar_ok(
+        dir.path(),
+        &[
+            "run",
+            &scenarios()
+                .join("speed_bump_10ms.json")
+                .display()
+                .to_string(),
+            "--out",
+            "single",
+            "--json",
+        ],
+    );
+    let single: Value = serde_json::from_str(&run).unwrap();
+    let case = &row(&r, "hard-speed_bump_10ms")["metrics"];
+    for (k, v) in case.as_object().unwrap() {
+        assert_eq!(&single[k], v, "{k}");
+    }
+}
+
+#[test]
+fn a_broken_case_is_reported_and_the_others_finish() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = r#"{
+      "name": "broken",
+      "base": {"name": "b", "vehicle": {"preset": "hrovat"},
+               "damper": {"model": "linear", "c_n_s_m": 1500},
+               "road": {"type": "flat"}, "speed_m_s": 10, "duration_s": 0.5},
+      "mode": "cases",
+      "variants": [
+        {"label": "ok one", "set": {"damper.c_n_s_m": 1000}},
+        {"label": "standing", "set": {"speed_m_s": 0}},
+        {"label": "typo", "set": {"sped_m_s": 3}},
+        {"label": "ok two", "set": {"damper.c_n_s_m": 2000}}
+      ]
+    }"#;
+    std::fs::write(dir.path().join("b.json"), text).unwrap();
+    let out = qcar(dir.path(), &["batch", "b.json", "--out", "o"]);
+    assert!(!out.status.success());
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("batch file b.json: 2 of 4 cases failed: `standing`, `typo`"),
+        "{stderr}"
+    );
+    assert!(
+        stdout.contains("FAILED  standing: case `standing`: `speed_m_s` = 0"),
+        "{stdout}"
+    );
+    let r = read_json(&dir.path().join("o/results.json"));
+    assert!(row(&r, "ok_one")["metrics"]["accel_wk_rms_m_s2"].is_number());
+    assert!(row(&r, "ok_two")["error"].is_null());
+    let e = row(&r, "typo")["error"].as_str().unwrap();
+    assert!(
+        e.contains("unknown field `sped_m_s`") && e.contains("`speed_m_s`"),
+        "{e}"
+    );
+    assert!(row(&r, "standing")["metrics"].is_null());
+    assert_eq!(row(&r, "ok_two")["params"]["damper.c_n_s_m"], "2000");
+    let summary = std::fs::read_to_string(dir.path().join("o/summary.md")).unwrap();
+    assert!(summary.contains("4 cases, 2 ran, 2 failed"), "{summary}");
+    assert!(
+        summary.contains("- `typo`: case `typo`: at `sped_m_s`"),
+        "{summary}"
+    );
+    let csv = std::fs::read_to_string(dir.path().join("o/results.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 5);
+}
+
+#[test]
+fn merged_shards_equal_an_unsharded_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = small_batch(dir.path());
+    qcar_ok(dir.path(), &["batch", &file, "--out", "whole"]);
+    for i in 0..4 {
+        let shard = format!("{i}/4");
+        let stdout = qcar_ok(
+            dir.path(),
+            &["batch", &file, "--out", "shared", "--shard", &shard],
+        );
+        assert!(
+            stdout.contains(&format!("results.shard-{i}-of-4.json")),
+            "{stdout}"
+        );
+    }
+    assert!(!dir.path().join("shared/results.json").exists());
+    // a missing shard is named
+    std::fs::rename(
+        dir.path().join("shared/results.shard-3-of-4.json"),
+        dir.path().join("shard3.json"),
+    )
+    .unwrap();
+    let e = qcar_err(dir.path(), &["merge", "shared"]);
+    assert!(e.contains("shards 3/4 of batch `small` are missing"), "{e}");
+    std::fs::rename(
+        dir.path().join("shard3.json"),
+        dir.path().join("shared/results.shard-3-of-4.json"),
+    )
+    .unwrap();
+    qcar_ok(dir.path(), &["merge", "shared"]);
+    for f in ["results.json", "results.csv", "summary.md"] {
+        let a = std::fs::read_to_string(dir.path().join("whole").join(f)).unwrap();
+        let b = std::fs::read_to_string(dir.path().join("shared").join(f)).unwrap();
+        assert_eq!(a, b, "{f}");
+    }
+    assert!(dir.path().join("shared/tradeoff.png").is_file());
+    // merging files names them
+    let files: Vec<String> = (0..4)
+        .map(|i| format!("shared/results.shard-{i}-of-4.json"))
+        .collect();
+    let mut args = vec!["merge", "--out", "from_files"];
+    args.extend(files.iter().map(String::as_str));
+    qcar_ok(dir.path(), &args);
+    let a = std::fs::read_to_string(dir.path().join("whole/results.json")).unwrap();
+    let b = std::fs::read_to_string(dir.path().join("from_files/results.json")).unwrap();
+    assert_eq!(a, b);
+}
+
+#[test]
+fn serial_and_parallel_results_are_bit_identical() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |threads: &str, out: &str| {
+        let o = Command::new(env!("CARGO_BIN_EXE_qcar"))
+            .args(["batch", &shipped(), "--out", out])
+            .env("RAYON_NUM_THREADS", threads)
+            .current_dir(dir.path())
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        assert!(String::from_utf8_lossy(&o.stdout).contains(&format!("on {threads} threads")));
+        std::fs::read(dir.path().join(out).join("results.json")).unwrap()
+    };
+    // results.json prints every f64 in its shortest round-trip form: equal text, equal bits
+    assert_eq!(run("1", "serial"), run("4", "parallel"));
+}
+
+#[test]
+fn malformed_batch_files_say_what_to_fix() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = r#"{"name": "b", "vehicle": {}, "damper": {"model": "linear", "c_n_s_m": 1500},
+                   "road": {"type": "flat"}, "speed_m_s": 10, "duration_s": 0.2}"#;
+    let err = |body: &str| {
+        std::fs::write(dir.path().join("bad.json"), body).unwrap();
+        qcar_err(dir.path(), &["batch", "bad.json"])
+    };
+    let cross = |variants: &str| {
+        err(&format!(
+            r#"{{"name": "x", "base": {base}, "mode": "cross", "variants": {variants}}}"#
+        ))
+    };
+    let e = err("{\"name\": ");
+    assert!(
+        e.contains("invalid batch file bad.json: not valid JSON"),
+        "{e}"
+    );
+    let e = err(&format!(
+        r#"{{"name": "x", "base": {base}, "mode": "crosss", "variants": []}}"#
+    ));
+    assert!(
+        e.contains("at `mode`: unknown variant `crosss`, expected `cross` or `cases`"),
+        "{e}"
+    );
+    let e = err(r#"{"name": "x", "mode": "cross", "variants": []}"#);
+    assert!(e.contains("missing field `base`"), "{e}");
+    let e = err(r#"{"name": "x", "base": "nope.json", "mode": "cross", "variants": []}"#);
+    assert!(
+        e.contains("at `base`: cannot read scenario file") && e.contains("nope.json"),
+        "{e}"
+    );
+    let e = cross("[]");
+    assert!(e.contains("at `variants`: the list is empty"), "{e}");
+    let e = cross(r#"[{"path": "damper", "values": []}]"#);
+    assert!(
+        e.contains("at `variants[0].values` (`damper`): the list is empty"),
+        "{e}"
+    );
+    let e = cross(r#"[{"path": "vehicle..sprung_mass_kg", "values": [1]}]"#);
+    assert!(
+        e.contains("at `variants[0].path`: `vehicle..sprung_mass_kg` is not a field path"),
+        "{e}"
+    );
+    let e = cross(r#"[{"path": "speed_m_s", "values": [{"label": "fast", "valeu": 30}]}]"#);
+    assert!(
+        e.contains(
+            "at `variants[0].values[0].valeu`: unknown field `valeu`, expected `label` or `value`"
+        ),
+        "{e}"
+    );
+    let e = cross(r#"[{"name": "road", "values": [3]}]"#);
+    assert!(
+        e.contains("`road` has no `path`") && e.contains("\"set\""),
+        "{e}"
+    );
+    let e = cross(r#"[{"path": "speed_m_s.x", "values": [1]}]"#);
+    assert!(
+        e.contains("case `1`: cannot set `speed_m_s.x`: `speed_m_s` is a number"),
+        "{e}"
+    );
+    let e = err(&format!(
+        r#"{{"name": "x", "base": {base}, "mode": "cases",
+            "variants": [{{"label": "a b", "set": {{}}}}, {{"label": "a/b", "set": {{}}}}]}}"#
+    ));
+    assert!(
+        e.contains("cases `a b` and `a/b` both get the output name `a_b`"),
+        "{e}"
+    );
+    let e = err(&format!(
+        r#"{{"name": "x", "base": {base}, "mode": "cases", "variants": [{{"label": "a"}}]}}"#
+    ));
+    assert!(e.contains("at `variants[0]`: missing field `set`"), "{e}");
+    let file = small_batch(dir.path());
+    let e = qcar_err(dir.path(), &["batch", &file, "--shard", "4/4"]);
+    assert!(e.contains("0 <= I < N"), "{e}");
+}
