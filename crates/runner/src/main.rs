@@ -28,6 +28,10 @@ enum Command {
         #[arg(required = true)]
         files: Vec<std::path::PathBuf>,
     },
+    /// Run a batch of scenario variants in parallel and compare them
+    Batch(qcar::batch::BatchArgs),
+    /// Join the shard results of a batch (`qcar batch --shard`) into one set of outputs
+    Merge(qcar::batch::MergeArgs),
     /// Reproduce Figs. 2a, 2b, 3, 4a, 4b of the paper and check its claims
     Paper(qcar::paper::PaperArgs),
 }
@@ -42,6 +46,8 @@ fn main() -> ExitCode {
         Command::Schema => serde_json::to_string_pretty(&qcar::schema::scenario_schema())
             .map(|s| println!("{s}"))
             .map_err(Into::into),
+        Command::Batch(args) => qcar::batch::run(args),
+        Command::Merge(args) => qcar::batch::merge(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
