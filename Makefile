@@ -4,8 +4,12 @@ OUT ?= out
 
 .PHONY: run paper test lint fmt bench build clean
 
-## run: the main job (for now: reproduce the paper's figures into $(OUT)/paper)
-run: paper
+## run: the main job: the hard-vs-soft batch (twin-tube tunings and linear equivalents on the
+## ISO class C road, the speed bump and the EUSAMA rig); prints its summary table
+run:
+	$(CARGO) run --release -p qcar -- batch scenarios/batch_hard_vs_soft.json --out $(OUT)/hard_vs_soft
+	@cat $(OUT)/hard_vs_soft/summary.md
+	@echo "files: $(OUT)/hard_vs_soft/ (results.csv, results.json, summary.md, tradeoff.svg/.png, cases/)"
 
 ## paper: Fig. 2a, 2b, 3, 4a, 4b of Ferdek & Łuczko (2012) as plots, CSV and a claims report
 paper:
