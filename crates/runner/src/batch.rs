@@ -21,6 +21,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
 
+use crate::damper_input::kind;
 use crate::output;
 use crate::plot::{self, LabelledPoint, PointChart};
 use crate::run_cmd::{Metrics, run_scenario};
@@ -497,17 +498,6 @@ fn parse_path(path: &str) -> Result<Vec<Step>> {
         }
     }
     Ok(steps)
-}
-
-fn kind(v: &Value) -> &'static str {
-    match v {
-        Value::Null => "null",
-        Value::Bool(_) => "a boolean",
-        Value::Number(_) => "a number",
-        Value::String(_) => "a string",
-        Value::Array(_) => "a list",
-        Value::Object(_) => "an object",
-    }
 }
 
 /// Sets `value` at `path` in `root`, creating missing objects on the way; `null` removes the
