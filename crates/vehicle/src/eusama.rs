@@ -109,6 +109,11 @@ impl EusamaPlate {
         self.duration
     }
 
+    /// The highest drive frequency of the run, max(f_start, f_end) [Hz].
+    pub fn max_frequency_hz(&self) -> f64 {
+        self.f_start.max(self.f_end)
+    }
+
     /// Instantaneous drive frequency `(1/2π) dφ/dt` [Hz] at time `t` [s]: `f_start_hz`
     /// before 0, the sweep on [0, T], 0 after T (the plate has stopped).
     pub fn frequency(&self, t: f64) -> f64 {

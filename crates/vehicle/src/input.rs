@@ -56,6 +56,35 @@ impl Input {
         Ok(())
     }
 
+    /// The longest integration step [s] that cannot jump over a feature of the excitation:
+    /// half the time the shortest feature of the road ([`Road::shortest_feature_m`]) takes
+    /// to pass at the driving speed, or half a period of the plate's highest frequency.
+    /// `None` when nothing in the excitation is short (a flat road, steps and ramps).
+    pub fn max_step_s(&self) -> Option<f64> {
+        match self {
+            Input::Road {
+                road, speed_m_s, ..
+            } => road
+                .shortest_feature_m()
+                .map(|length| 0.5 * length / speed_m_s),
+            Input::Plate(plate) => Some(0.5 / plate.max_frequency_hz()),
+        }
+    }
+
+    /// Vertical acceleration of the ground under the tyre z̈_r [m/s²] at time `t` [s]: the
+    /// plate's exact one; on a road a forward difference of the ground velocity over
+    /// `dt = sqrt(ε max(|t|, 1e-5))` (as `rodas.f` differentiates in time), since the
+    /// profiles are only C¹ and their slopes are what they tabulate.
+    pub fn acceleration(&self, t: f64) -> f64 {
+        match self {
+            Input::Road { .. } => {
+                let dt = (f64::EPSILON * t.abs().max(1e-5)).sqrt();
+                (self.at(t + dt).velocity - self.at(t).velocity) / dt
+            }
+            Input::Plate(plate) => plate.position(t).2,
+        }
+    }
+
     /// The ground under the tyre at time `t` [s].
     #[inline]
     pub fn at(&self, t: f64) -> Ground {

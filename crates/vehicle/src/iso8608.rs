@@ -432,6 +432,11 @@ impl Road for Iso8608Road {
             self.interpolate(s)
         }
     }
+
+    /// The shortest wavelength of the sum, 1 / n_max.
+    fn shortest_feature_m(&self) -> Option<f64> {
+        Some(1.0 / self.band.1)
+    }
 }
 
 /// Heights and slopes of the sum at s = k ds, k = 0 … points − 1, by two inverse FFTs.

@@ -133,6 +133,19 @@ impl<'a> QuarterCar<'a> {
         &self.p
     }
 
+    /// The step limit [s] [`simulate`] integrates with: the smaller of `user` (the solver
+    /// option `max_step`) and [`Input::max_step_s`], half the passing time of the shortest
+    /// feature of the excitation (the ISO 8608 class C road of `scenarios/iso_c_20ms.json`,
+    /// shortest wavelength 0.35 m at 20 m/s: 8.8 ms). Not the output interval: samples come
+    /// from the integrator's error-controlled dense output, so the step count does not grow
+    /// with the sample rate. Exposed so that a benchmark peer can use the same limit.
+    pub fn max_step(&self, user: Option<f64>) -> Option<f64> {
+        match (user, self.input.max_step_s()) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        }
+    }
+
     /// The state at rest on the ground at t = 0: both masses at the ground height (static
     /// equilibrium shifted by it), at rest, the damper at its rest state.
     pub fn initial_state(&self) -> Vec<f64> {
@@ -191,6 +204,56 @@ impl<'a> QuarterCar<'a> {
         }
     }
 
+    /// The Jacobian `∂f/∂y` (row-major) at the forces `f` of state `y`.
+    fn fill_jacobian(&self, f: &Forces, y: &[f64], jac: &mut [f64]) {
+        let n = self.dim();
+        let nd = n - N_MECH;
+        let p = &self.p;
+        let mr = p.motion_ratio;
+        let mut dj = self.scratch.borrow_mut();
+        self.damper
+            .jacobian(f.stroke, f.stroke_velocity, &y[N_MECH..], &mut dj);
+        jac.fill(0.0);
+        let at = |r: usize, c: usize| r * n + c;
+
+        // suspension force: ∂/∂travel and ∂/∂(relative velocity)
+        let d_stop = p.bump_stop.force(-f.travel).1 + p.rebound_stop.force(f.travel).1;
+        let dsusp_dtravel = -p.spring_rate_n_m - d_stop - mr * mr * dj.df_dx;
+        let dsusp_drelv = -mr * mr * dj.df_dv;
+        // tyre force: active only in contact
+        let (dtyre_dzu, dtyre_dvu) = if f.contact {
+            (-p.tyre_stiffness_n_m, -p.tyre_damping_n_s_m)
+        } else {
+            (0.0, 0.0)
+        };
+        let (ms, mu) = (p.sprung_mass_kg, p.unsprung_mass_kg);
+        jac[at(ZS, VS)] = 1.0;
+        jac[at(ZU, VU)] = 1.0;
+        jac[at(VS, ZS)] = dsusp_dtravel / ms;
+        jac[at(VS, ZU)] = -dsusp_dtravel / ms;
+        jac[at(VS, VS)] = dsusp_drelv / ms;
+        jac[at(VS, VU)] = -dsusp_drelv / ms;
+        jac[at(VU, ZS)] = -dsusp_dtravel / mu;
+        jac[at(VU, ZU)] = (dtyre_dzu + dsusp_dtravel) / mu;
+        jac[at(VU, VS)] = -dsusp_drelv / mu;
+        jac[at(VU, VU)] = (dtyre_dvu + dsusp_drelv) / mu;
+        for j in 0..nd {
+            let dsusp_ds = -mr * dj.df_ds[j];
+            jac[at(VS, N_MECH + j)] = dsusp_ds / ms;
+            jac[at(VU, N_MECH + j)] = -dsusp_ds / mu;
+        }
+        for i in 0..nd {
+            let r = N_MECH + i;
+            jac[at(r, ZS)] = mr * dj.ds_dx[i];
+            jac[at(r, ZU)] = -mr * dj.ds_dx[i];
+            jac[at(r, VS)] = mr * dj.ds_dv[i];
+            jac[at(r, VU)] = -mr * dj.ds_dv[i];
+            for j in 0..nd {
+                jac[at(r, N_MECH + j)] = dj.ds_ds[i * nd + j];
+            }
+        }
+    }
+
     /// Fills `sample` at `(t, y)`.
     pub fn sample(&self, t: f64, y: &[f64], sample: &mut Sample) {
         let f = self.forces(t, y);
@@ -244,55 +307,33 @@ impl OdeSystem for QuarterCar<'_> {
     }
 
     fn jacobian(&self, t: f64, y: &[f64], jac: &mut [f64]) {
-        let n = self.dim();
-        let nd = n - N_MECH;
-        let p = &self.p;
-        let mr = p.motion_ratio;
         let f = self.forces(t, y);
-        let mut dj = self.scratch.borrow_mut();
-        self.damper
-            .jacobian(f.stroke, f.stroke_velocity, &y[N_MECH..], &mut dj);
-        jac.fill(0.0);
-        let at = |r: usize, c: usize| r * n + c;
-
-        // suspension force: ∂/∂travel and ∂/∂(relative velocity)
-        let d_stop = p.bump_stop.force(-f.travel).1 + p.rebound_stop.force(f.travel).1;
-        let dsusp_dtravel = -p.spring_rate_n_m - d_stop - mr * mr * dj.df_dx;
-        let dsusp_drelv = -mr * mr * dj.df_dv;
-        // tyre force: active only in contact
-        let (dtyre_dzu, dtyre_dvu) = if f.contact {
-            (-p.tyre_stiffness_n_m, -p.tyre_damping_n_s_m)
-        } else {
-            (0.0, 0.0)
-        };
-        let (ms, mu) = (p.sprung_mass_kg, p.unsprung_mass_kg);
-        jac[at(ZS, VS)] = 1.0;
-        jac[at(ZU, VU)] = 1.0;
-        jac[at(VS, ZS)] = dsusp_dtravel / ms;
-        jac[at(VS, ZU)] = -dsusp_dtravel / ms;
-        jac[at(VS, VS)] = dsusp_drelv / ms;
-        jac[at(VS, VU)] = -dsusp_drelv / ms;
-        jac[at(VU, ZS)] = -dsusp_dtravel / mu;
-        jac[at(VU, ZU)] = (dtyre_dzu + dsusp_dtravel) / mu;
-        jac[at(VU, VS)] = -dsusp_drelv / mu;
-        jac[at(VU, VU)] = (dtyre_dvu + dsusp_drelv) / mu;
-        for j in 0..nd {
-            let dsusp_ds = -mr * dj.df_ds[j];
-            jac[at(VS, N_MECH + j)] = dsusp_ds / ms;
-            jac[at(VU, N_MECH + j)] = -dsusp_ds / mu;
-        }
-        for i in 0..nd {
-            let r = N_MECH + i;
-            jac[at(r, ZS)] = mr * dj.ds_dx[i];
-            jac[at(r, ZU)] = -mr * dj.ds_dx[i];
-            jac[at(r, VS)] = mr * dj.ds_dv[i];
-            jac[at(r, VU)] = -mr * dj.ds_dv[i];
-            for j in 0..nd {
-                jac[at(r, N_MECH + j)] = dj.ds_ds[i * nd + j];
-            }
-        }
+        self.fill_jacobian(&f, y, jac);
     }
 
+    /// The Jacobian and the explicit time derivative `∂f/∂t`, which comes only from the
+    /// ground under the tyre: in contact `∂(dv_u/dt)/∂t = (k_t ż_r + c_t z̈_r) / m_u`
+    /// (the tyre force of [`QuarterCar::forces`] differentiated at fixed state), zero in
+    /// the air. One road evaluation instead of the integrator's forward-difference
+    /// right-hand side.
+    fn jacobian_and_time_derivative(
+        &self,
+        t: f64,
+        y: &[f64],
+        jac: &mut [f64],
+        dfdt: &mut [f64],
+    ) -> bool {
+        let f = self.forces(t, y);
+        self.fill_jacobian(&f, y, jac);
+        dfdt.fill(0.0);
+        if f.contact {
+            let p = &self.p;
+            dfdt[VU] = (p.tyre_stiffness_n_m * f.ground.velocity
+                + p.tyre_damping_n_s_m * self.input.acceleration(t))
+                / p.unsprung_mass_kg;
+        }
+        true
+    }
     fn check_step(&self, t: f64, y: &[f64]) -> Result<(), SimError> {
         if let Some(index) = y.iter().position(|v| !v.is_finite()) {
             return Err(SimError::NonFinite { time: t, index });
@@ -360,11 +401,8 @@ pub fn simulate(
     settings.validate()?;
     let y0 = car.initial_state();
     let atol = settings.solver.atol_for(&car.state_scales());
-    // never step over more than one output interval: a step across a short road feature
-    // (a bump ahead of a flat stretch) could otherwise miss it entirely
-    let dt_out = 1.0 / settings.sample_rate_hz;
     let mut solver = settings.solver.clone();
-    solver.max_step = Some(solver.max_step.map_or(dt_out, |h| h.min(dt_out)));
+    solver.max_step = car.max_step(solver.max_step);
     let n = settings.n_samples();
     let dt = 1.0 / settings.sample_rate_hz;
     let duration = settings.duration_s;

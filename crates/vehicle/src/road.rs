@@ -34,6 +34,20 @@ use crate::iso8608::{Iso8608Road, Iso8608Spec};
 pub trait Road: Send + Sync + std::fmt::Debug {
     /// Height h [m] (positive up) and slope dh/ds [–] at distance s [m].
     fn profile(&self, s: f64) -> (f64, f64);
+
+    /// Length [m] of the shortest feature of the profile that an integrator could step over
+    /// without noticing it: a bump or a pothole (the road returns to its level after it), the
+    /// shortest wavelength of a continuing profile (sine, ISO 8608), twice the typical point
+    /// spacing of a measured profile. `None` (the default) when there is none: a flat road, and
+    /// a step or a ramp, whose change of level persists and so cannot be missed.
+    ///
+    /// [`simulate`](crate::simulate) limits the integration step to half of this length at
+    /// the driving speed, so that the end of some step falls inside every feature; the
+    /// solver's error control then resolves it. This replaces a limit tied to the output
+    /// interval, which made the step count grow with the sample rate.
+    fn shortest_feature_m(&self) -> Option<f64> {
+        None
+    }
 }
 
 /// Two features closer than this [m] count as touching, not overlapping (absorbs the rounding
@@ -476,6 +490,11 @@ impl Road for SineRoad {
             self.amplitude * self.wavenumber * libm::cos(phase),
         )
     }
+
+    /// The wavelength.
+    fn shortest_feature_m(&self) -> Option<f64> {
+        Some(TAU / self.wavenumber)
+    }
 }
 
 /// A cosine bump, see [`RoadSpec::CosineBump`].
@@ -503,6 +522,11 @@ impl Road for CosineBumpRoad {
             0.5 * self.height * (1.0 - libm::cos(phase)),
             PI * self.height / self.length * libm::sin(phase),
         )
+    }
+
+    /// The bump's length.
+    fn shortest_feature_m(&self) -> Option<f64> {
+        Some(self.length)
     }
 }
 
@@ -549,6 +573,11 @@ impl Road for PotholeRoad {
             -0.5 * self.depth * (1.0 - libm::cos(phase)),
             sign * 0.5 * self.depth * PI / self.edge * libm::sin(phase),
         )
+    }
+
+    /// The pothole's length, edges included.
+    fn shortest_feature_m(&self) -> Option<f64> {
+        Some(self.length)
     }
 }
 
@@ -623,6 +652,14 @@ impl Road for SequenceRoad {
             let (hi, di) = road.profile(s);
             (h + hi, d + di)
         })
+    }
+
+    /// The shortest feature of any section.
+    fn shortest_feature_m(&self) -> Option<f64> {
+        self.sections
+            .iter()
+            .filter_map(|r| r.shortest_feature_m())
+            .reduce(f64::min)
     }
 }
 
@@ -701,6 +738,16 @@ impl Road for MeasuredRoad {
             dx,
             t,
         )
+    }
+
+    /// Twice the median point spacing: a feature of one point (a spike, a joint) spans two
+    /// intervals. The median, not the smallest spacing, so that a few close points (a
+    /// repeated survey point) do not slow the whole run down.
+    fn shortest_feature_m(&self) -> Option<f64> {
+        let mut widths: Vec<f64> = self.distance.windows(2).map(|w| w[1] - w[0]).collect();
+        let mid = widths.len() / 2;
+        let (_, median, _) = widths.select_nth_unstable_by(mid, f64::total_cmp);
+        Some(2.0 * *median)
     }
 }
 

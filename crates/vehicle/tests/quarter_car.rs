@@ -443,7 +443,8 @@ fn on_the_eusama_plate_the_tyre_load_dips_at_wheel_hop() {
 #[test]
 fn a_short_bump_after_a_long_flat_stretch_is_not_stepped_over() {
     // on the flat the solution is constant and an adaptive step grows without bound; the
-    // step limit (one output interval) makes the integrator see the bump
+    // step limit (half the bump's passing time, `Input::max_step_s`) makes the integrator
+    // see the bump
     let twin = TwinTube::paper();
     let bump = RoadSpec::CosineBump {
         height_m: 0.03,
@@ -469,4 +470,119 @@ fn a_short_bump_after_a_long_flat_stretch_is_not_stepped_over() {
         "response starts at the bump: {}",
         first.t
     );
+}
+
+#[test]
+fn time_derivative_of_the_car_matches_finite_differences() {
+    use damper::integrator::OdeSystem;
+    let twin = TwinTube::paper();
+    let mut p = Preset::Hrovat.params();
+    p.tyre_damping_n_s_m = 300.0;
+    let sine = RoadSpec::Sine {
+        amplitude_m: 0.01,
+        wavelength_m: 3.0,
+    };
+    let plate = vehicle::EusamaPlate::new(&vehicle::EusamaSpec::default()).unwrap();
+    for input in [spec_road(sine.build().unwrap(), 12.0), Input::Plate(plate)] {
+        let car = QuarterCar::new(p.clone(), &twin, &input).unwrap();
+        let n = car.dim();
+        // in contact (the wheel at the ground), and in the air (the wheel 5 cm up)
+        for (y, in_contact) in [
+            ([0.01, 0.3, 0.004, -0.2, 7.1e5, 5.2e5, 6.1e5], true),
+            ([0.06, 0.1, 0.05, 0.4, 7.1e5, 5.2e5, 6.1e5], false),
+        ] {
+            for t in [0.37, 1.91, 4.2] {
+                let (mut jac, mut dfdt) = (vec![0.0; n * n], vec![f64::NAN; n]);
+                assert!(car.jacobian_and_time_derivative(t, &y, &mut jac, &mut dfdt));
+                let h = 1e-6;
+                let (mut fp, mut fm) = (vec![0.0; n], vec![0.0; n]);
+                car.rhs(t + h, &y, &mut fp);
+                car.rhs(t - h, &y, &mut fm);
+                let scale = dfdt.iter().fold(1.0, |m: f64, v| m.max(v.abs()));
+                for r in 0..n {
+                    let fd = (fp[r] - fm[r]) / (2.0 * h);
+                    assert!(
+                        (fd - dfdt[r]).abs() < 1e-5 * scale,
+                        "t = {t}, row {r}: ∂f/∂t = {} vs {fd}",
+                        dfdt[r]
+                    );
+                }
+                assert_eq!(dfdt[3] != 0.0, in_contact, "t = {t}: {dfdt:?}");
+            }
+        }
+    }
+}
+
+/// The step limit comes from the road, not from the output interval: a short bump after
+/// a long flat stretch is not stepped over even when samples are 0.1 s apart, and the
+/// samples at a low rate equal those at a high rate at the same times.
+#[test]
+fn a_short_bump_is_seen_at_any_sample_rate() {
+    let twin = TwinTube::paper();
+    let bump = || {
+        spec_road(
+            RoadSpec::CosineBump {
+                height_m: 0.03,
+                length_m: 0.3,
+                position_m: 40.0,
+            }
+            .build()
+            .unwrap(),
+            20.0,
+        )
+    };
+    let input = bump();
+    let car = QuarterCar::new(Preset::Mathworks.params(), &twin, &input).unwrap();
+    // 0.3 m at 20 m/s passes in 15 ms; half of it
+    assert!((car.max_step(None).unwrap() - 0.0075).abs() < 1e-15);
+    assert_eq!(car.max_step(Some(1e-3)), Some(1e-3));
+    let fast = run(Preset::Mathworks.params(), &twin, bump(), 4.0, 1000.0, 1e-6);
+    let slow = run(Preset::Mathworks.params(), &twin, bump(), 4.0, 10.0, 1e-6);
+    assert_eq!(slow.len(), 41);
+    let moved = slow.iter().map(|s| s.body_z_m.abs()).fold(0.0, f64::max);
+    assert!(moved > 1e-3, "the bump was missed: |body z| ≤ {moved} m");
+    for s in &slow {
+        let f = &fast[(s.t * 1000.0).round() as usize];
+        assert!((f.t - s.t).abs() < 1e-12);
+        assert!(
+            (f.body_z_m - s.body_z_m).abs() < 1e-6 * 0.03 + 1e-4 * f.body_z_m.abs(),
+            "t = {}: body z {} at 1 kHz vs {} at 10 Hz",
+            s.t,
+            f.body_z_m,
+            s.body_z_m
+        );
+    }
+}
+
+#[test]
+fn the_step_count_does_not_grow_with_the_sample_rate() {
+    let twin = TwinTube::paper();
+    let steps = |rate: f64| {
+        let input = spec_road(
+            vehicle::Iso8608Road::new(&vehicle::Iso8608Spec {
+                seed: 3,
+                ..vehicle::Iso8608Spec::new(vehicle::Iso8608Class::C, 60.0)
+            })
+            .map(|r| Box::new(r) as Box<dyn Road>)
+            .unwrap(),
+            20.0,
+        );
+        let car = QuarterCar::new(Preset::Mathworks.params(), &twin, &input).unwrap();
+        let settings = SimSettings {
+            duration_s: 2.0,
+            sample_rate_hz: rate,
+            solver: SolverOptions::with_rtol(1e-4),
+        };
+        simulate(&car, &settings, |_| Ok(())).unwrap().steps
+    };
+    let (s100, s1k, s10k) = (steps(100.0), steps(1000.0), steps(10_000.0));
+    // 2 s of road at 20 m/s: the step limit (8.8 ms) alone allows ≥ 227 steps; 10 kHz
+    // output under an output-interval limit would have forced ≥ 20 000
+    assert!(s100 >= 227, "{s100}");
+    for s in [s1k, s10k] {
+        assert!(
+            (s as f64) < 1.5 * s100 as f64,
+            "{s100} steps at 100 Hz, {s1k} at 1 kHz, {s10k} at 10 kHz"
+        );
+    }
 }
