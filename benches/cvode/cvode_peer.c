@@ -636,6 +636,7 @@ static void usage(void) {
             "usage: cvode_peer rig  [--law regularized|exact] [--dp-t PA] [--amplitude M]\n"
             "                       [--frequency HZ] [--cycles N] [common options]\n"
             "       cvode_peer qcar --road ROAD.bin [--max-step-mode stop|limit|none]\n"
+            "                       [--max-step S]\n"
             "                       [--law ...] [--dp-t PA] [common options]\n"
             "common: [--rtol R] [--atol-scale S] [--fd-jac] [--repeat N] [--max-steps N]\n"
             "        [--out SAMPLES.bin]\n");
@@ -660,7 +661,7 @@ int main(int argc, char **argv) {
 
     /* defaults: the paper's rig case and the iso_c_20ms scenario */
     int exact = 0, fd_jac = 0, repeat = 1, cycles = 4;
-    double dp_t = 100.0, rtol = 1e-6, atol_scale = 1.0;
+    double dp_t = 100.0, rtol = 1e-6, atol_scale = 1.0, max_step = 0.0;
     long max_steps = 10000000;
     const char *out = NULL, *road_path = NULL, *max_step_mode = "stop";
     p.amplitude = 0.05;
@@ -712,6 +713,10 @@ int main(int argc, char **argv) {
             max_step_mode = val;
             if (strcmp(val, "stop") && strcmp(val, "limit") && strcmp(val, "none"))
                 die("--max-step-mode must be stop, limit or none", val);
+        } else if (!strcmp(o, "--max-step")) {
+            NEED_VAL();
+            max_step = parse_f(val, o);
+            if (!(max_step > 0)) die("--max-step must be > 0 [s]", val);
         } else if (!strcmp(o, "--fd-jac")) {
             fd_jac = 1;
         } else if (!strcmp(o, "--out")) {
@@ -773,9 +778,11 @@ int main(int argc, char **argv) {
     }
     for (int i = 0; i < n; i++) atold[i] = rtol * scales[i] * atol_scale;
 
-    /* max step: simulate() never steps over one output interval; diffsol enforces that by
-     * stopping the method on the grid k*dt (mode "stop" = CVodeSetStopTime at every output);
-     * "limit" = CVodeSetMaxStep(dt), CVODE's own way to say the same; "none" = no limit. */
+    /* max step: mode "stop" = CVodeSetStopTime at every output, the method never steps over
+     * one output interval (how diffsol's methods are held to a limit); "limit" =
+     * CVodeSetMaxStep(--max-step, default the output interval): vehicle::simulate's own
+     * limit, half the passing time of the road's shortest feature (QuarterCar::max_step),
+     * outputs interpolated by CVODE (CV_NORMAL); "none" = no limit. */
     int mode_stop = p.qcar && !strcmp(max_step_mode, "stop");
     int mode_limit = p.qcar && !strcmp(max_step_mode, "limit");
 
@@ -789,7 +796,8 @@ int main(int argc, char **argv) {
     SUNLinearSolver LS = SUNLinSol_Dense(y, Jm, ctx);
     if (CVodeSetLinearSolver(mem, LS, Jm)) die("CVodeSetLinearSolver failed", NULL);
     if (!fd_jac && CVodeSetJacFn(mem, jac)) die("CVodeSetJacFn failed", NULL);
-    if (mode_limit && CVodeSetMaxStep(mem, sample_dt)) die("CVodeSetMaxStep failed", NULL);
+    if (mode_limit && CVodeSetMaxStep(mem, max_step > 0 ? max_step : sample_dt))
+        die("CVodeSetMaxStep failed", NULL);
 
     double *times = malloc(repeat * sizeof(double));
     int status = 0;
@@ -852,6 +860,7 @@ int main(int argc, char **argv) {
     printf("],\"n_states\":%d,\"duration_s\":%.17g,\"sample_dt_s\":%.17g,\"n_samples\":%llu,",
            n, duration, sample_dt, (unsigned long long)nsamp);
     if (p.qcar) printf("\"max_step_mode\":\"%s\",", max_step_mode);
+    if (p.qcar && mode_limit) printf("\"max_step_s\":%.17g,", max_step > 0 ? max_step : sample_dt);
     else printf("\"amplitude_m\":%.17g,\"frequency_hz\":%.17g,\"cycles\":%d,", p.amplitude,
                 p.frequency, cycles);
     printf("\"status\":%s,", status ? "\"failed\"" : "\"ok\"");

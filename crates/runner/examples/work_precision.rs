@@ -386,7 +386,7 @@ fn run_problem(
                 Solver::Ours(method) => time_once(p, sc, method, rtol)?,
                 Solver::Cvode => peer
                     .expect("a peer")
-                    .time(p.problem_name(), &cvode_args(p, rtol))?,
+                    .time(p.problem_name(), &cvode_args(p, sc, rtol))?,
             };
             times[li][pi].push(t);
         }
@@ -414,8 +414,24 @@ fn run_problem(
     })
 }
 
-fn cvode_args(p: Problem, rtol: f64) -> Vec<String> {
-    [law_arg(p.law()), vec!["--rtol".into(), rtol.to_string()]].concat()
+/// The peer's arguments; on the quarter car the same step limit as `vehicle::simulate`
+/// (`QuarterCar::max_step`: half the passing time of the road's shortest feature), imposed
+/// with `CVodeSetMaxStep`, and CVODE's own interpolation for the samples.
+fn cvode_args(p: Problem, sc: &qcar::scenario::Scenario, rtol: f64) -> Vec<String> {
+    let mut args = [law_arg(p.law()), vec!["--rtol".into(), rtol.to_string()]].concat();
+    if let (Problem::Qcar(_), Some(h)) = (p, qcar_max_step(sc)) {
+        args.extend(["--max-step-mode".into(), "limit".into()]);
+        args.extend(["--max-step".into(), format!("{h:e}")]);
+    }
+    args
+}
+
+/// The quarter car's step limit [s], as `vehicle::simulate` computes it.
+fn qcar_max_step(sc: &qcar::scenario::Scenario) -> Option<f64> {
+    match (sc.solver.max_step, sc.input.max_step_s()) {
+        (Some(a), Some(b)) => Some(a.min(b)),
+        (a, b) => a.or(b),
+    }
 }
 
 /// One run of the peer with its samples: steps, rhs evaluations, errors, solve times.
@@ -428,7 +444,7 @@ fn cvode_point(
     reference: &[f64],
 ) -> Result<(u64, u64, Vec<f64>, Vec<f64>), String> {
     let args = [
-        cvode_args(p, rtol),
+        cvode_args(p, sc, rtol),
         vec!["--repeat".into(), repeat.to_string()],
     ]
     .concat();
@@ -517,38 +533,96 @@ fn fmt_at(a: Option<AtError>) -> String {
 
 struct RealTime {
     label: String,
+    /// The tolerance of the runs.
+    rtol: f64,
+    /// The largest metric error at this tolerance in the work–precision sweep (if swept).
+    error: Option<f64>,
     wall: Timing,
     steps: u64,
 }
 
-fn real_time(sc: &qcar::scenario::Scenario, repeat: usize) -> Result<Vec<RealTime>, String> {
+/// The run of `rows` with the smallest median wall time.
+fn fastest_run<'a>(rows: impl Iterator<Item = &'a RealTime>) -> Option<&'a RealTime> {
+    rows.min_by(|a, b| a.wall.median.total_cmp(&b.wall.median))
+}
+
+/// The loosest swept tolerance at which `method` reaches `error` on the quarter car, with
+/// the error reached there.
+fn matched_rtol(qcar: Option<&ProblemResult>, method: Method, error: f64) -> Option<(f64, f64)> {
+    let line = qcar?
+        .lines
+        .iter()
+        .find(|l| matches!(l.solver, Solver::Ours(m) if m == method))?;
+    line.points
+        .iter()
+        .filter(|pt| pt.error <= error)
+        .max_by(|a, b| a.rtol.total_cmp(&b.rtol))
+        .map(|pt| (pt.rtol, pt.error))
+}
+
+/// The error of `method` at `rtol` in the quarter car's sweep, if that point was run.
+fn swept_error(qcar: Option<&ProblemResult>, method: Method, rtol: f64) -> Option<f64> {
+    let line = qcar?
+        .lines
+        .iter()
+        .find(|l| matches!(l.solver, Solver::Ours(m) if m == method))?;
+    line.points
+        .iter()
+        .find(|pt| (pt.rtol / rtol - 1.0).abs() < 1e-9)
+        .map(|pt| pt.error)
+}
+
+/// Wall time of `run_scenario` (simulation and every metric, no MCAP) with `method` at
+/// `rtol`: one untimed run, then at least 3 timed ones (more up to `repeat` within 10 s).
+fn time_run_scenario(method: Method, rtol: f64, repeat: usize) -> Result<(Timing, u64), String> {
+    let mut s = qcar::scenario::load(Path::new(SCENARIO)).map_err(|e| format!("{e:#}"))?;
+    s.solver.method = method;
+    s.solver.rtol = rtol;
+    let first = qcar::run_cmd::run_scenario(&s).map_err(|e| format!("{e:#}"))?;
+    let mut times = Vec::new();
+    for _ in 0..repeat.max(3) {
+        let start = Instant::now();
+        let m = qcar::run_cmd::run_scenario(&s).map_err(|e| format!("{e:#}"))?;
+        times.push(start.elapsed().as_secs_f64());
+        std::hint::black_box(m);
+        if times.len() >= 3 && times.iter().sum::<f64>() > 10.0 {
+            break;
+        }
+    }
+    Ok((Timing::of(&times), first.steps))
+}
+
+/// The real-time factor of every method at the scenario's tolerance and, for each, at the
+/// loosest swept tolerance that reaches the first target error (0.1 %) on the quarter car.
+fn real_time(
+    sc: &qcar::scenario::Scenario,
+    qcar: Option<&ProblemResult>,
+    repeat: usize,
+) -> Result<Vec<RealTime>, String> {
     let mut out = Vec::new();
     for method in Method::ALL {
-        let mut s = qcar::scenario::load(Path::new(SCENARIO)).map_err(|e| format!("{e:#}"))?;
-        s.solver.method = method;
-        let first = qcar::run_cmd::run_scenario(&s).map_err(|e| format!("{e:#}"))?;
-        let mut times = Vec::new();
-        for _ in 0..repeat.max(3) {
-            let start = Instant::now();
-            let m = qcar::run_cmd::run_scenario(&s).map_err(|e| format!("{e:#}"))?;
-            times.push(start.elapsed().as_secs_f64());
-            std::hint::black_box(m);
-            if times.len() >= 3 && times.iter().sum::<f64>() > 10.0 {
-                break;
-            }
+        let mut runs = vec![(sc.solver.rtol, swept_error(qcar, method, sc.solver.rtol))];
+        if let Some((rtol, error)) = matched_rtol(qcar, method, TARGET_ERRORS[0])
+            && (rtol / sc.solver.rtol - 1.0).abs() > 1e-9
+        {
+            runs.push((rtol, Some(error)));
         }
-        let label = Solver::Ours(method).label("");
-        let wall = Timing::of(&times);
-        eprintln!(
-            "  real time, {label}: {:.2} ms median, {:.0}× real time",
-            wall.median * 1e3,
-            sc.duration_s / wall.median
-        );
-        out.push(RealTime {
-            label,
-            wall,
-            steps: first.steps,
-        });
+        for (rtol, error) in runs {
+            let (wall, steps) = time_run_scenario(method, rtol, repeat)?;
+            let label = Solver::Ours(method).label("");
+            eprintln!(
+                "  real time, {label}, rtol {rtol:.0e}: {:.2} ms median, {:.0}× real time",
+                wall.median * 1e3,
+                sc.duration_s / wall.median
+            );
+            out.push(RealTime {
+                label,
+                rtol,
+                error,
+                wall,
+                steps,
+            });
+        }
     }
     Ok(out)
 }
@@ -617,7 +691,10 @@ fn run(cfg: &Config, peer: Result<Peer, String>) -> Result<(), String> {
         results.push(run_problem(p, &sc, cfg, peer_ref, &sundials)?);
     }
     eprintln!("== quarter car real-time factor (run_scenario, metrics, no MCAP)");
-    let rt = real_time(&sc, cfg.qcar_repeat)?;
+    let qcar = results
+        .iter()
+        .find(|r| matches!(r.problem, Problem::Qcar(_)));
+    let rt = real_time(&sc, qcar, cfg.qcar_repeat)?;
     let load_end = load_average();
     let elapsed = started.elapsed().as_secs_f64();
 
@@ -858,31 +935,58 @@ fn report(
     if let Some(r) = by("rig_exact") {
         let _ = writeln!(w, "{}", ratio_verdict(r, RIG_EXACT_RATIO, "Rig, exact law"));
     }
-    if let Some(best) = rt
-        .iter()
-        .min_by(|a, b| a.wall.median.total_cmp(&b.wall.median))
     {
-        let default_label = Solver::Ours(Method::default()).label("");
-        let def = rt.iter().find(|r| r.label == default_label).unwrap_or(best);
         let f = |r: &RealTime| sc.duration_s / r.wall.median;
-        let met = if f(best) >= QCAR_REAL_TIME {
+        let default_label = Solver::Ours(Method::default()).label("");
+        let at_default = |r: &&RealTime| (r.rtol / sc.solver.rtol - 1.0).abs() < 1e-9;
+        let matched = |r: &&RealTime| r.error.is_some_and(|e| e <= TARGET_ERRORS[0]);
+        let best_matched = fastest_run(rt.iter().filter(matched));
+        let def = rt
+            .iter()
+            .find(|r| r.label == default_label && at_default(r));
+        let best_default = fastest_run(rt.iter().filter(at_default));
+        let met = if best_matched.is_some_and(|r| f(r) >= QCAR_REAL_TIME) {
             "met"
         } else {
             "not met"
         };
+        let mut text = format!(
+            "- **Quarter car real time (≥ {QCAR_REAL_TIME}× on one core with metrics, no MCAP): \
+             {met}.**"
+        );
+        if let Some(r) = best_matched {
+            let _ = write!(
+                text,
+                " At matched error {:.0e} (the loosest swept tolerance whose metrics are \
+                 within {:.0e} of the reference): the fastest, {} at rtol {:.0e} (error \
+                 {:.1e}), runs {:.0}× real time ({:.2} ms per {} s run).",
+                TARGET_ERRORS[0],
+                TARGET_ERRORS[0],
+                r.label,
+                r.rtol,
+                r.error.unwrap_or(f64::NAN),
+                f(r),
+                r.wall.median * 1e3,
+                sc.duration_s
+            );
+        }
+        if let (Some(d), Some(b)) = (def, best_default) {
+            let _ = write!(
+                text,
+                " At the scenario's rtol {:.0e}: the default {} runs {:.0}× ({:.2} ms); the \
+                 fastest, {}, {:.0}× ({:.2} ms).",
+                sc.solver.rtol,
+                d.label,
+                f(d),
+                d.wall.median * 1e3,
+                b.label,
+                f(b),
+                b.wall.median * 1e3
+            );
+        }
         let _ = writeln!(
             w,
-            "- **Quarter car real time (≥ {QCAR_REAL_TIME}× on one core with metrics, no MCAP): \
-             {met}.** At the scenario's rtol {:.0e}: the default {} runs {:.0}× real time \
-             ({:.2} ms per 10 s run); the fastest, {}, {:.0}× ({:.2} ms). {QCAR_REAL_TIME}× \
-             would be {:.2} ms per run.",
-            sc.solver.rtol,
-            def.label,
-            f(def),
-            def.wall.median * 1e3,
-            best.label,
-            f(best),
-            best.wall.median * 1e3,
+            "{text} {QCAR_REAL_TIME}× would be {:.2} ms per run.",
             sc.duration_s / QCAR_REAL_TIME * 1e3
         );
     }
@@ -898,9 +1002,11 @@ fn report(
         "- **Problems.** The rig: the paper's Delphi damper (`TwinTubeParams::paper()`) under \
          x = a sin(2πft), a = 5 cm, f = 2 Hz, 4 cycles, 2000 samples per cycle, both orifice \
          laws. The quarter car: `{SCENARIO}` (MathWorks quarter car, the paper's damper, \
-         regularised law, ISO 8608 class C, seed 1, 20 m/s, 10 s, samples at 1 kHz, the step \
-         limited to the 1 ms output interval on both sides: `--max-step-mode stop`), exactly \
-         what the CVODE peer hard-codes (`benches/cvode/README.md`)."
+         regularised law, ISO 8608 class C, seed 1, 20 m/s, 10 s, samples at 1 kHz from the \
+         solvers' interpolation, the step limited on both sides to `QuarterCar::max_step`, half \
+         the passing time of the road's shortest wavelength (1/n_max = 0.35 m at 20 m/s: \
+         8.8 ms; the peer: `--max-step-mode limit --max-step`), the model exactly as the CVODE \
+         peer hard-codes it (`benches/cvode/README.md`)."
     );
     let _ = writeln!(
         w,
@@ -1012,19 +1118,23 @@ fn report(
     );
     let _ = writeln!(
         w,
-        "`run_scenario` on `{SCENARIO}` at the scenario's rtol {:.0e}, {} simulated seconds.\n",
-        sc.solver.rtol, sc.duration_s
+        "`run_scenario` on `{SCENARIO}`, {} simulated seconds, each method at the scenario's \
+         rtol {:.0e} and at the loosest swept rtol whose largest metric error is at most \
+         {:.0e} (error: that of the work–precision sweep at the same rtol).\n",
+        sc.duration_s, sc.solver.rtol, TARGET_ERRORS[0]
     );
     let _ = writeln!(
         w,
-        "| method | steps | wall median [ms] | min – max [ms] | runs | real-time factor (median) | range |"
+        "| method | rtol | error | steps | wall median [ms] | min – max [ms] | runs | real-time factor (median) | range |"
     );
-    let _ = writeln!(w, "|---|---|---|---|---|---|---|");
+    let _ = writeln!(w, "|---|---|---|---|---|---|---|---|---|");
     for r in rt {
         let _ = writeln!(
             w,
-            "| {} | {} | {:.2} | {:.2} – {:.2} | {} | {:.0}× | {:.0}× – {:.0}× |",
+            "| {} | {:.0e} | {} | {} | {:.2} | {:.2} – {:.2} | {} | {:.0}× | {:.0}× – {:.0}× |",
             r.label,
+            r.rtol,
+            r.error.map_or("–".to_string(), |e| format!("{e:.1e}")),
             r.steps,
             r.wall.median * 1e3,
             r.wall.min * 1e3,
