@@ -424,7 +424,7 @@ pub const MAX_DIM: usize = 12;
 /// row `k`); the diagonal of `U` is stored inverted, so that the solves multiply instead of
 /// divide (the back substitution is a serial chain: a division's latency per row). Returns
 /// `false` if a pivot is zero or not finite.
-fn lu_factor<const N: usize>(a: &mut [[f64; N]; N], piv: &mut [usize; N]) -> bool {
+pub fn lu_factor<const N: usize>(a: &mut [[f64; N]; N], piv: &mut [usize; N]) -> bool {
     for k in 0..N {
         let mut p = k;
         let mut best = a[k][k].abs();
@@ -454,7 +454,7 @@ fn lu_factor<const N: usize>(a: &mut [[f64; N]; N], piv: &mut [usize; N]) -> boo
 }
 
 /// Solves `L U x = P b` in place with the factors of [`lu_factor`].
-fn lu_solve<const N: usize>(lu: &[[f64; N]; N], piv: &[usize; N], b: &mut [f64; N]) {
+pub fn lu_solve<const N: usize>(lu: &[[f64; N]; N], piv: &[usize; N], b: &mut [f64; N]) {
     for k in 0..N {
         b.swap(k, piv[k]);
     }

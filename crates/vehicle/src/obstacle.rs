@@ -24,10 +24,10 @@
 //! never resolves the wheel's contacts: the wheel collider has empty collision and solver
 //! groups (rapier computes no contact pair for it, its constraint solver never sees it) and
 //! the tyre force comes from parry shape queries (`parry::query::contact`) of the wheel
-//! cylinder against each road collider whose bounding box it overlaps. For collider `i` the
-//! query gives the deepest penetration `δ_i` (the minimum translation that separates the
-//! cylinder from that collider; for a compound collider the deepest of its parts) and the
-//! unit normal `n_i` pointing from the road into the wheel. Its radial force is
+//! against each road collider whose bounding box it overlaps. For collider `i` the query
+//! gives the deepest penetration `δ_i` (the minimum translation that separates the wheel
+//! from that collider; for a compound collider the deepest of its parts) and the unit normal
+//! `n_i` pointing from the road into the wheel. Its radial force is
 //!
 //! `f_i = max(0, k_t δ_i + c_t δ̇_i)`, `δ̇_i = −v_hub · n_i`, acting on the wheel along `n_i`,
 //!
@@ -44,6 +44,19 @@
 //! - kerb faces, pothole edges, cleats and blocks are edges of **separate** colliders: a
 //!   wheel touching the ground and an edge is loaded at two places on its circumference, and
 //!   those two forces add (at a kerb, the lower ground and the kerb corner).
+//!
+//! **Contact query.** The query shape is the cylinder's mid-plane section: a ball of radius
+//! `R` centred on the hub. Every road collider is a prism extruded along Z through the
+//! wheel's mid-plane `z = 0` (the ground, kerbs and bumps across the road width, a block
+//! centred on the mid-plane), so the road point nearest the hub lies in that plane, and the
+//! ball's penetration and normal are the cylinder's radial ones (a test compares the two
+//! queries over every obstacle kind: depths within 1e-9 m, normals within the 5e-5 rad to
+//! which the cylinder's EPA converges at an edge, while the ball's normal at a kerb corner
+//! is exact to 1e-12 rad). Parry computes a ball's
+//! contact by projecting its centre onto the shape — closed-form for a cuboid, GJK without
+//! EPA for a convex prism — where the cylinder needs GJK and then EPA, which allocates: on
+//! `scenarios/kerb_strike.json` the ball takes half the instructions of the whole run
+//! (`valgrind --tool=callgrind`). The cylinder stays the wheel body's collider.
 //!
 //! Known limit of this lumped radial-spring tyre: an edge contact and a ground contact inside
 //! the same contact patch also add, so a pothole shorter than the patch
@@ -76,6 +89,7 @@
 //! 1 ms step puts the peak body acceleration 0.45 % and the peak tyre force 0.05 % from the
 //! converged values (linear damper; twin-tube 0.34 % and 0.02 %).
 
+use damper::rosenbrock::{lu_factor, lu_solve};
 use damper::{Damper, DamperJacobian, SimError};
 use rapier3d_f64::parry::query;
 use rapier3d_f64::prelude::*;
@@ -89,6 +103,11 @@ use crate::road::Road;
 
 /// Most Newton iterations of one damper substep.
 const MAX_NEWTON: u32 = 80;
+/// Newton's convergence test: the last update below this fraction of every state's scale
+/// (`Damper::state_scales`; 6e-3 Pa for the twin-tube's p0 = 6e5 Pa). Convergence is
+/// quadratic, so the error left is at round-off; 1e-10 took 23 % more iterations on
+/// `scenarios/kerb_strike.json` for changes below 1e-10 relative in every metric.
+const NEWTON_TOL: f64 = 1e-8;
 
 /// Largest physics step [s] (validated): 2 ms was measured to fail (docs/ecosystem.md).
 pub const MAX_STEP_S: f64 = 1.0e-3;
@@ -619,6 +638,16 @@ impl Road for Course {
     fn profile(&self, s: f64) -> (f64, f64) {
         Course::profile(self, s)
     }
+
+    /// The shortest obstacle the road returns from (a bump, pothole, cleat or block);
+    /// kerbs change the level for good.
+    fn shortest_feature_m(&self) -> Option<f64> {
+        self.obstacles
+            .iter()
+            .map(ObstacleSpec::length_m)
+            .filter(|&l| l > 0.0)
+            .reduce(f64::min)
+    }
 }
 
 /// Step, sampling and duration of an obstacle run.
@@ -768,66 +797,39 @@ struct TyreForce {
     contacts: usize,
 }
 
-/// Solves `a x = b` in place (`a` row-major `n × n`, partial pivoting); `false` if singular.
-fn solve_dense(a: &mut [f64], b: &mut [f64], n: usize) -> bool {
-    for c in 0..n {
-        let p = (c..n)
-            .max_by(|&i, &j| a[i * n + c].abs().total_cmp(&a[j * n + c].abs()))
-            .unwrap_or(c);
-        if a[p * n + c] == 0.0 || !a[p * n + c].is_finite() {
-            return false;
-        }
-        if p != c {
-            for k in 0..n {
-                a.swap(p * n + k, c * n + k);
-            }
-            b.swap(p, c);
-        }
-        for r in c + 1..n {
-            let f = a[r * n + c] / a[c * n + c];
-            if f != 0.0 {
-                for k in c..n {
-                    a[r * n + k] -= f * a[c * n + k];
-                }
-                b[r] -= f * b[c];
-            }
-        }
-    }
-    for c in (0..n).rev() {
-        let mut s = b[c];
-        for k in c + 1..n {
-            s -= a[c * n + k] * b[k];
-        }
-        b[c] = s / a[c * n + c];
-    }
-    true
-}
+/// Most internal damper states the obstacle path's Newton iteration takes: its arrays are
+/// sized at compile time, like the native Rosenbrock methods' (the twin-tube has 3).
+pub const MAX_DAMPER_STATES: usize = 8;
 
 /// The damper's states over one physics step: `m` backward-Euler substeps of
 /// `s_{k+1} = s_k + h ṡ(x_{k+1}, v, s_{k+1})`, `h = Δt / m`, `x_{k+1} = x_n + v (k+1) h`, each
-/// by Newton's method on `(I − h ∂ṡ/∂s) Δs = −r`.
+/// by Newton's method on `(I − h ∂ṡ/∂s) Δs = −r`, with the LU of the native Rosenbrock
+/// methods (`damper::rosenbrock::lu_factor`) on stack arrays.
 struct DamperStepper {
     n: usize,
     jac: DamperJacobian,
     f: Vec<f64>,
-    s_new: Vec<f64>,
-    a: Vec<f64>,
-    r: Vec<f64>,
     scales: Vec<f64>,
 }
 
 impl DamperStepper {
-    fn new(damper: &dyn Damper) -> Self {
+    fn new(damper: &dyn Damper) -> Result<Self, SimError> {
         let n = damper.n_states();
-        Self {
+        if n > MAX_DAMPER_STATES {
+            return Err(SimError::Setting {
+                field: "damper",
+                value: n as f64,
+                allowed: format!(
+                    "a damper of at most {MAX_DAMPER_STATES} internal states on the obstacle path"
+                ),
+            });
+        }
+        Ok(Self {
             n,
             jac: DamperJacobian::zeros(n),
             f: vec![0.0; n],
-            s_new: vec![0.0; n],
-            a: vec![0.0; n * n],
-            r: vec![0.0; n],
             scales: damper.state_scales(),
-        }
+        })
     }
 
     /// Advances `s` over `dt` from stroke `x` with velocity `v` held; returns the Newton
@@ -843,43 +845,66 @@ impl DamperStepper {
         substeps: u32,
         s: &mut [f64],
     ) -> Result<u64, SimError> {
-        let n = self.n;
-        if n == 0 {
-            return Ok(0);
+        macro_rules! sized {
+            ($($n:literal)*) => {
+                match self.n {
+                    0 => Ok(0),
+                    $($n => self.step_n::<$n>(damper, t, x, v, dt, substeps, s),)*
+                    _ => unreachable!("checked in DamperStepper::new"),
+                }
+            };
         }
+        sized!(1 2 3 4 5 6 7 8)
+    }
+
+    /// [`DamperStepper::step`] for a damper of `N` states.
+    #[allow(clippy::too_many_arguments)]
+    fn step_n<const N: usize>(
+        &mut self,
+        damper: &dyn Damper,
+        t: f64,
+        x: f64,
+        v: f64,
+        dt: f64,
+        substeps: u32,
+        s: &mut [f64],
+    ) -> Result<u64, SimError> {
         let h = dt / f64::from(substeps);
+        let scales: [f64; N] = std::array::from_fn(|i| self.scales[i]);
+        let mut s_old: [f64; N] = std::array::from_fn(|i| s[i]);
         let mut iters = 0;
         for k in 0..substeps {
             let xk = x + v * h * f64::from(k + 1);
-            self.s_new.copy_from_slice(s);
+            let mut s_new = s_old;
             let mut converged = false;
             // Newton's method; from the 10th iteration on the update is halved, which breaks
             // the 2-cycles that a kink of the valve law (the second stage opening at
             // `dp = pk`) can cause between two iterates on either side of it
             for it in 0..MAX_NEWTON {
                 iters += 1;
-                damper.derivatives_and_jacobian(xk, v, &self.s_new, &mut self.f, &mut self.jac);
-                for (((r, sn), s0), f) in self.r.iter_mut().zip(&self.s_new).zip(&*s).zip(&self.f) {
-                    *r = -(sn - s0 - h * f);
-                }
-                for i in 0..n {
-                    for j in 0..n {
+                damper.derivatives_and_jacobian(xk, v, &s_new, &mut self.f, &mut self.jac);
+                let mut r: [f64; N] =
+                    std::array::from_fn(|i| -(s_new[i] - s_old[i] - h * self.f[i]));
+                let mut a: [[f64; N]; N] = std::array::from_fn(|i| {
+                    std::array::from_fn(|j| {
                         let id = if i == j { 1.0 } else { 0.0 };
-                        self.a[i * n + j] = id - h * self.jac.ds_ds[i * n + j];
-                    }
-                }
-                if !solve_dense(&mut self.a, &mut self.r, n) {
+                        id - h * self.jac.ds_ds[i * N + j]
+                    })
+                });
+                let mut piv = [0; N];
+                if !lu_factor(&mut a, &mut piv) {
                     return Err(SimError::Integrator {
                         time: t,
                         reason: "singular Newton matrix in the damper's backward-Euler substep"
                             .into(),
                     });
                 }
+                lu_solve(&a, &piv, &mut r);
                 let lambda = if it < 10 { 1.0 } else { 0.5 };
                 let mut worst = 0.0_f64;
-                for i in 0..n {
-                    self.s_new[i] += lambda * self.r[i];
-                    worst = worst.max(self.r[i].abs() / self.scales[i]);
+                for i in 0..N {
+                    s_new[i] += lambda * r[i];
+                    worst = worst.max(r[i].abs() / scales[i]);
                 }
                 if !worst.is_finite() {
                     return Err(SimError::NonFinite {
@@ -887,7 +912,7 @@ impl DamperStepper {
                         index: crate::quarter_car::N_MECH,
                     });
                 }
-                if worst < 1e-10 {
+                if worst < NEWTON_TOL {
                     converged = true;
                     break;
                 }
@@ -900,8 +925,9 @@ impl DamperStepper {
                     ),
                 });
             }
-            s.copy_from_slice(&self.s_new);
+            s_old = s_new;
         }
+        s.copy_from_slice(&s_old);
         Ok(iters)
     }
 }
@@ -920,7 +946,8 @@ struct World {
     soft_bodies: SoftBodySet,
     ccd: CCDSolver,
     wheel: RigidBodyHandle,
-    wheel_collider: ColliderHandle,
+    /// The wheel's mid-plane section, the shape of the contact queries.
+    section: Ball,
     road: Vec<(ColliderHandle, Aabb)>,
 }
 
@@ -945,30 +972,16 @@ impl World {
 
     /// Tyre force at the wheel's current pose and velocity (module doc).
     fn tyre_force(&self, kt: f64, ct: f64) -> TyreForce {
-        let wheel = &self.colliders[self.wheel_collider];
         let body = &self.bodies[self.wheel];
-        // the collider's pose from the body's (the physics pipeline, which would copy it to
-        // the collider, does not run: see `simulate_obstacles`)
-        let pose = &(*body.position() * *wheel.position_wrt_parent().unwrap_or(&Pose::IDENTITY));
-        let shape = wheel.shape();
-        let aabb = shape.compute_aabb(pose);
+        let hub = body.translation();
         let vel = body.linvel();
         let mut out = TyreForce::default();
         for (h, road_aabb) in &self.road {
-            if !aabb.intersects(road_aabb) {
-                continue;
-            }
-            let road = &self.colliders[*h];
-            let Ok(Some(c)) = query::contact(pose, shape, road.position(), road.shape(), 0.0)
+            let Some((depth, n)) =
+                section_contact(&self.section, hub, &self.colliders[*h], road_aabb)
             else {
                 continue;
             };
-            if c.dist >= 0.0 {
-                continue;
-            }
-            let depth = -c.dist;
-            // normal1 points out of the wheel towards the road: the road pushes along −normal1
-            let n = -c.normal1;
             let rate = -vel.dot(n);
             let f = (kt * depth + ct * rate).max(0.0);
             if f > 0.0 {
@@ -979,6 +992,25 @@ impl World {
         }
         out
     }
+}
+
+/// Penetration depth [m] (> 0) and unit normal (from the road into the wheel) of the
+/// wheel's mid-plane section — `section`, a ball of the wheel's radius centred on the hub
+/// at `hub` — against the road collider `road` (bounding box `road_aabb`), if they overlap
+/// (module doc, "Contact query").
+fn section_contact(
+    section: &Ball,
+    hub: Vector,
+    road: &Collider,
+    road_aabb: &Aabb,
+) -> Option<(f64, Vector)> {
+    let pose = Pose::from_translation(hub);
+    if !section.compute_aabb(&pose).intersects(road_aabb) {
+        return None;
+    }
+    let c = query::contact(&pose, section, road.position(), road.shape(), 0.0).ok()??;
+    // normal1 points out of the wheel towards the road: the road pushes along −normal1
+    (c.dist < 0.0).then(|| (-c.dist, -c.normal1))
 }
 
 /// Simulates the quarter car driving over `course` at `speed_m_s` [m/s] with the wheel as a
@@ -1072,7 +1104,7 @@ pub fn simulate_obstacles(
     // the tyre: axis along Z (rapier's cylinder axis is local Y, turned +90° about X);
     // massless (the body carries m_u); no collision or solver groups: rapier never builds a
     // contact for it
-    let wheel_collider = colliders.insert_with_parent(
+    colliders.insert_with_parent(
         ColliderBuilder::cylinder(0.5 * p.wheel_width_m, radius)
             .rotation(Vector::new(std::f64::consts::FRAC_PI_2, 0.0, 0.0))
             .density(0.0)
@@ -1102,7 +1134,7 @@ pub fn simulate_obstacles(
         soft_bodies: SoftBodySet::new(),
         ccd: CCDSolver::new(),
         wheel,
-        wheel_collider,
+        section: Ball::new(radius),
         road,
     };
     // a zero step applies the set-up (collider poses) without moving anything
@@ -1117,7 +1149,7 @@ pub fn simulate_obstacles(
     let mut s = vec![0.0; damper.n_states()];
     damper.rest_state(&mut s);
     let mut s_next = s.clone();
-    let mut stepper = DamperStepper::new(damper);
+    let mut stepper = DamperStepper::new(damper)?;
     let limit = damper.stroke_limit();
     let mut sample = Sample::default();
     let mut stats = ObstacleStats::default();
@@ -1217,4 +1249,121 @@ pub fn simulate_obstacles(
         stats.steps += 1;
     }
     Ok(stats)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The ball section gives the cylinder's contact: over every obstacle kind, hub
+    /// positions every 5 mm along the course at three tyre deflections, the depth and the
+    /// normal of the two queries agree (module doc, "Contact query").
+    #[test]
+    fn mid_plane_ball_contact_equals_the_cylinder_contact() {
+        let (radius, width) = (0.3, 0.2);
+        let course = Course::new(
+            26.0,
+            vec![
+                ObstacleSpec::KerbUp {
+                    position_m: 3.0,
+                    height_m: 0.05,
+                },
+                ObstacleSpec::TrapezoidBump {
+                    position_m: 6.0,
+                    length_m: 2.0,
+                    height_m: 0.06,
+                    ramp_length_m: 0.5,
+                },
+                ObstacleSpec::Pothole {
+                    position_m: 10.0,
+                    length_m: 0.5,
+                    depth_m: 0.05,
+                },
+                ObstacleSpec::Cleat {
+                    position_m: 13.0,
+                    length_m: 0.05,
+                    height_m: 0.02,
+                },
+                // narrower than the tyre
+                ObstacleSpec::Block {
+                    position_m: 16.0,
+                    length_m: 0.3,
+                    width_m: 0.1,
+                    height_m: 0.03,
+                },
+                ObstacleSpec::CosineBump {
+                    position_m: 19.0,
+                    length_m: 1.0,
+                    height_m: 0.05,
+                },
+                ObstacleSpec::KerbDown {
+                    position_m: 22.0,
+                    height_m: 0.05,
+                },
+            ],
+        );
+        let mut set = ColliderSet::new();
+        let road = course.colliders(&mut set);
+        let ball = Ball::new(radius);
+        let cylinder = Cylinder::new(0.5 * width, radius);
+        let turn = Pose::rotation(Vector::new(std::f64::consts::FRAC_PI_2, 0.0, 0.0));
+        let (mut compared, mut worst_depth, mut worst_angle) = (0, 0.0_f64, 0.0_f64);
+        for k in 0..=4600 {
+            let x = 1.0 + 0.005 * f64::from(k);
+            // the hub above the highest surface near x, pressed in by 5, 20 and 40 mm
+            let top = (-50..=50)
+                .map(|j| course.profile(x + f64::from(j) * 0.006).0)
+                .fold(f64::MIN, f64::max);
+            for deflection in [0.005, 0.02, 0.04] {
+                let hub = Vector::new(x, top + radius - deflection, 0.0);
+                let pose = Pose::from_translation(hub) * turn;
+                for (h, aabb) in &road {
+                    let c = &set[*h];
+                    let from_ball = section_contact(&ball, hub, c, aabb);
+                    let from_cylinder =
+                        query::contact(&pose, &cylinder, c.position(), c.shape(), 0.0)
+                            .unwrap()
+                            .filter(|c| c.dist < 0.0)
+                            .map(|c| (-c.dist, -c.normal1));
+                    match (from_ball, from_cylinder) {
+                        (Some((db, nb)), Some((dc, nc))) => {
+                            compared += 1;
+                            worst_depth = worst_depth.max((db - dc).abs());
+                            worst_angle = worst_angle.max(nb.angle_between(nc));
+                        }
+                        (None, None) => {}
+                        (b, c) => panic!("x = {x}, deflection {deflection}: {b:?} vs {c:?}"),
+                    }
+                }
+            }
+        }
+        assert!(compared > 10_000, "{compared} contacts compared");
+        assert!(worst_depth < 1e-9, "depths differ by {worst_depth} m");
+        // the cylinder's EPA normal is converged to about 5e-5 rad at an edge; the ball's
+        // is exact (below)
+        assert!(worst_angle < 2e-4, "normals differ by {worst_angle} rad");
+
+        // at the kerb corner (3.0 m, 0.05 m) the exact contact is radial from the corner
+        let corner = Vector::new(3.0, 0.05, 0.0);
+        let probe = corner + Vector::new(-0.1, 0.25, 0.0);
+        let (h, aabb) = road
+            .iter()
+            .find(|(h, aabb)| {
+                section_contact(&ball, probe, &set[*h], aabb).is_some_and(|(_, n)| n.x < -0.1)
+            })
+            .expect("the kerb's collider");
+        for k in 1..40 {
+            let a = 0.5 + 0.025 * f64::from(k); // direction from the corner, [rad] from −X
+            let dist = radius - 0.001 * f64::from(k % 7 + 1);
+            let hub = corner + Vector::new(-a.cos(), a.sin(), 0.0) * dist;
+            let (depth, n) = section_contact(&ball, hub, &set[*h], aabb).expect("a contact");
+            let exact = (hub - corner) / dist;
+            assert!(
+                (depth - (radius - dist)).abs() < 1e-12,
+                "{depth} vs {}",
+                radius - dist
+            );
+            assert!(n.angle_between(exact) < 1e-12, "{n:?} vs {exact:?}");
+        }
+    }
 }
