@@ -10,6 +10,10 @@
 //! f64 speed [m/s], f64 start [m], f64 duration [s], f64 sample rate [Hz],
 //! f64 heights [m] × points, f64 slopes [–] × points.
 //!
+//! `Iso8608Road` stores its table in f32; every f32 is an f64 exactly, so the file's f64 values
+//! (`f64::from`) are the very numbers the Rust interpolation uses and both solvers interpolate
+//! identical tables.
+//!
 //! The peer hard-codes the vehicle and damper, so the scenario must use the MathWorks preset
 //! without overrides and the paper's twin-tube damper; anything else is refused.
 use std::io::Write;
@@ -94,8 +98,9 @@ fn run() -> Result<(), String> {
     ] {
         buf.extend_from_slice(&x.to_le_bytes());
     }
-    for x in height.iter().chain(slope) {
-        buf.extend_from_slice(&x.to_le_bytes());
+    for &x in height.iter().chain(slope) {
+        // exact: f32 → f64 loses nothing, and `Iso8608Road` interpolates `f64::from(x)` too
+        buf.extend_from_slice(&f64::from(x).to_le_bytes());
     }
     std::fs::File::create(&out)
         .and_then(|mut f| f.write_all(&buf))

@@ -22,14 +22,64 @@
 //! A sum of thousands of cosines per call is too slow inside an ODE right-hand side, so the
 //! road tabulates, at construction, the height and slope of the sum on a uniform grid of spacing
 //! `ds = 1/(K Δn) ≤ 1/(16 n_max)`, K the power of two at or above `16 n_max / Δn`, over
-//! [0, length]. On that grid the sum is exactly a length-K inverse DFT of the complex amplitudes
-//! `A_i e^{iφ_i}` times the carrier `e^{i 2π (n_min + Δn/2) s}`, which this module evaluates
-//! with its own radix-2 FFT (O(K log K) instead of O(K N)): its twiddle factors and the carrier
-//! come from `libm`'s pure-Rust `cos`/`sin`, and everything else is IEEE-754 `+ − ×`, so the
-//! table, like the phases, is bit-for-bit the same on every platform. It agrees with the direct
-//! sum ([`Iso8608Road::exact`]) to round-off (~1e-13 σ, checked by the tests). A call of
-//! [`Road::profile`] is then a cubic Hermite interpolation on the tabulated heights and slopes:
-//! O(1) and C¹, within about 1e-5 of the amplitude of the highest component of the sum.
+//! [0, length] (`points = min(ceil(length/ds) + 1, K + 1)` grid points `s = k ds`). With
+//! `f0 = n_min + Δn/2`, so that `n_i = f0 + i Δn`, and `c_i = A_i e^{iφ_i}`, the sum at a grid
+//! point is
+//!
+//! `h(k ds) = Re[e^{i 2π f0 k ds} X_k]`, `X_k = Σ_{i<N} c_i e^{i 2π i k / K}`,
+//!
+//! and the slope `h'(k ds)` the same with `c_i · i 2π n_i` in place of `c_i`. `X` is the
+//! length-K inverse DFT of the coefficients, of which only the first N are non-zero (K > 16 N
+//! by the grid rule above), and `X_k` repeats with period K (`k = K`, the point at s = length
+//! when `points = K + 1`, uses `X_0`).
+//!
+//! **Polyphase construction.** Let L be the power of two at or above N, but at most K, and
+//! `M = K / L` (16 at the default band). Writing `k mod K = M j + r` with `j < L`,
+//! `r < M`, and using `e^{i 2π i M j / K} = e^{i 2π i j / L}`:
+//!
+//! `X_{Mj+r} = Σ_{i<N} (c_i e^{i 2π i r / K}) e^{i 2π i j / L}`.
+//!
+//! So for each of the M residues r the coefficients are multiplied by the twiddle
+//! `e^{i 2π i r / K}` (its angle `2π ((i r) mod K) / K` formed from the integer product, K a
+//! power of two, so no error accumulates over i or r), and one length-L inverse FFT (this module's
+//! radix-2 `inverse_dft`) gives the grid points with `k mod K ≡ r (mod M)`; heights and slopes
+//! are done in the same pass. Coefficients i ≥ L are folded onto `i mod L` (only when N > K,
+//! which the grid rule excludes); with M = 1 this is exactly one length-K FFT. Time
+//! O(M · L log L) = O(K log N) and scratch O(N): four f64 arrays of L, L/2 twiddles and the N
+//! coefficients `c_i`, about 13.7 MB for 72 km (a full length-K FFT needed four f64 arrays of
+//! K plus K/2 twiddles, 168 MB). The twiddles and the carrier `e^{i 2π f0 s}` come from
+//! `libm`'s pure-Rust `cos`/`sin`, and everything else is IEEE-754 `+ − ×` in a fixed order, so
+//! the table, like the phases, is bit-for-bit the same on every platform. Before it is stored
+//! the f64 result agrees with a single length-K FFT to 2e-15 of σ (and of the RMS slope), and
+//! with the direct sum ([`Iso8608Road::exact`]) to 3e-13 σ (slopes: 1.3e-12 of their RMS on
+//! 300 m), the direct sum's own rounding of its arguments `2π n_i s` (checked by the tests).
+//!
+//! **The table is stored in f32** (heights [m] and slopes [–], 8 bytes per grid point; the
+//! interpolation converts them to f64 exactly and works in f64). Rounding to f32 changes a value
+//! by at most 2^−24 ≈ 6e-8 of itself: below 2.4e-7 σ for heights up to 4 σ, i.e. under 4 nm
+//! for class C (σ = 15 mm), physically irrelevant, and a fifth of the cubic Hermite
+//! interpolation error between the grid points (1.15e-6 σ with an f64 table, 1.14e-6 σ with
+//! the f32 one; slopes 2.16e-4 and 2.17e-4 of their RMS, printed by
+//! `iso_interpolation_agrees_with_the_direct_sum` in `crates/vehicle/tests/roads.rs`). It
+//! halves the table: a road costs 8 B/ds of table per metre, 0.36–0.72 MB per km at the
+//! default n_max = 2.83 cycles/m (ds between 1/(32 n_max) and 1/(16 n_max) as K rounds up to a
+//! power of two), plus 24 B per cosine (68 kB per km) for the components kept for
+//! [`Iso8608Road::exact`].
+//!
+//! A call of [`Road::profile`] is then a cubic Hermite interpolation on the tabulated heights
+//! and slopes: O(1) and C¹, within about 1e-5 of the amplitude of the highest component of the
+//! sum.
+//!
+//! **Measured** (class C, seed 1, 72 020 m: the road of a one-hour drive at 20 m/s, N = 203 025,
+//! L = 2^18, K = 2^22, M = 16, 4 194 293 points;
+//! `cargo build --release -p qcar-vehicle --example iso_road_build` then
+//! `/usr/bin/time -v target/release/examples/iso_road_build 72020 5`, "Maximum resident set
+//! size", which is in KiB; a shared 2-core machine): peak RSS 52 936 KiB = 54.2 MB,
+//! construction 0.50–0.63 s; with one length-K FFT and an f64 table it was 236 292 KiB =
+//! 242 MB and 1.06–1.38 s. Of this, the table is 33.6 MB (466 kB per km), the scratch 13.7 MB,
+//! the components 4.9 MB. A one-hour drive at 1 kHz with MCAP logging (`qcar run` on
+//! `scenarios/iso_c_20ms.json` with `"length_m": 72020` and `"duration_s": 3600`) peaks at
+//! 57 196 KiB = 58.6 MB instead of 246 MB. At [`MAX_GRID_POINTS`] (741 km): 437.9 MB, 6.5 s.
 //!
 //! Outside [0, length] the profile holds the height of the nearer end with slope 0; callers are
 //! expected to keep the distance within the road length.
@@ -46,10 +96,14 @@ use crate::road::{Road, hermite};
 /// Reference spatial frequency n0 of ISO 8608 [cycles/m].
 pub const N0_PER_M: f64 = 0.1;
 
-/// The largest interpolation table an [`Iso8608Road`] may build: 2^24 grid points (two
-/// tables of this many f64, 268 MB, plus 537 MB of scratch during construction). At the default
-/// `n_max_per_m` of 2.83 cycles/m this allows roads up to about 370 km.
-pub const MAX_GRID_POINTS: usize = 1 << 24;
+/// The largest FFT length K, and so (up to the one point at s = length) the largest
+/// interpolation table, an [`Iso8608Road`] may build: 2^25 grid points. The table takes 8 bytes
+/// per point (f32 height and slope: 268 MB at the limit); the polyphase construction needs O(N)
+/// scratch besides (40 bytes per point of its length-L FFT, L < 2N, and 16 per cosine: 56–96
+/// bytes per cosine, 117 MB at the limit), and the road keeps its N components (24 bytes each,
+/// 50 MB). At the default `n_max_per_m` of 2.83 cycles/m this allows
+/// roads up to about 741 km (K ≈ 16 n_max · length), ten hours at 20 m/s.
+pub const MAX_GRID_POINTS: usize = 1 << 25;
 
 /// An ISO 8608 road class, written `"A"` … `"H"` in scenario files.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, schemars::JsonSchema)]
@@ -239,27 +293,33 @@ impl Iso8608Spec {
                 length,
                 format!(
                     "<= about {:.0} [m] with n_max_per_m = {n_max} (the interpolation table, \
-                     spacing <= 1/(16 n_max), is limited to {MAX_GRID_POINTS} points; this road \
-                     needs {needed})",
+                     spacing <= 1/(16 n_max), is limited to {MAX_GRID_POINTS} points, 8 bytes \
+                     each; this road needs {needed})",
                     max / (16.0 * n_max)
                 ),
             ));
         }
-        // `needed` is a whole number in [16, 2^24] here, so the casts are exact.
+        // `needed` is a whole number in [16, 2^25] here, so the casts are exact.
         let fft_len = (needed as usize).next_power_of_two();
-        let components = components as usize;
-        let ds = 1.0 / (fft_len as f64 * dn);
-        // Grid points 0 ..= ceil(length/ds); length <= 1/Δn = K ds, so at most K + 1.
-        let points = ((length / ds).ceil() as usize + 1).min(fft_len + 1);
+        let (ds, points) = grid(dn, fft_len, length);
         Ok(Plan {
             gd_n0,
-            components,
+            components: components as usize,
             dn,
             fft_len,
             ds,
             points,
         })
     }
+}
+
+/// The grid of an FFT length `fft_len` = K for frequency spacing `dn` = Δn [cycles/m] over a road
+/// of `length` [m]: spacing `ds = 1/(K Δn)` [m] and the number of grid points 0 ..=
+/// ceil(length/ds), at most K + 1 (length <= 1/Δn = K ds).
+fn grid(dn: f64, fft_len: usize, length: f64) -> (f64, usize) {
+    let ds = 1.0 / (fft_len as f64 * dn);
+    let points = ((length / ds).ceil() as usize + 1).min(fft_len + 1);
+    (ds, points)
 }
 
 /// One cosine of the sum.
@@ -288,10 +348,10 @@ pub struct Iso8608Road {
     components: Vec<Component>,
     /// Grid spacing ds [m].
     ds: f64,
-    /// Heights [m] at s = k ds.
-    height: Vec<f64>,
-    /// Slopes [–] at s = k ds.
-    slope: Vec<f64>,
+    /// Heights [m] at s = k ds, in f32 (see the module docs: 6e-8 relative, nanometres).
+    height: Vec<f32>,
+    /// Slopes [–] at s = k ds, in f32.
+    slope: Vec<f32>,
     /// Interpolated height at s = length [m], held beyond it.
     end_height: f64,
 }
@@ -304,19 +364,7 @@ impl Iso8608Road {
     /// A [`RoadError`] naming the first invalid field of `spec`, its value and what is allowed.
     pub fn new(spec: &Iso8608Spec) -> Result<Self, RoadError> {
         let plan = spec.plan()?;
-        let mut rng = ChaCha8Rng::seed_from_u64(spec.seed);
-        let components: Vec<Component> = (0..plan.components)
-            .map(|i| {
-                let n = spec.n_min_per_m + (i as f64 + 0.5) * plan.dn;
-                let gd = plan.gd_n0 * libm::pow(n / N0_PER_M, -spec.waviness);
-                let phase = ((rng.next_u64() >> 11) as f64) * (1.0 / 9_007_199_254_740_992.0) * TAU;
-                Component {
-                    n,
-                    amplitude: (2.0 * gd * plan.dn).sqrt(),
-                    phase,
-                }
-            })
-            .collect();
+        let components = draw_components(spec, &plan);
         let (height, slope) = tabulate(&components, spec.n_min_per_m, &plan);
         let mut road = Self {
             gd_n0: plan.gd_n0,
@@ -380,27 +428,22 @@ impl Iso8608Road {
         self.ds
     }
 
-    /// The interpolation table: heights [m] and slopes [–] at `s = k ds`, k = 0 … points − 1
-    /// (what [`Road::profile`] interpolates; exported for the CVODE benchmark peer,
+    /// The interpolation table: heights [m] and slopes [–] at `s = k ds`, k = 0 … points − 1,
+    /// stored in f32 (what [`Road::profile`] interpolates after the exact conversion
+    /// `f64::from`; exported for the CVODE benchmark peer, which reads f64, by
     /// `crates/vehicle/examples/export_road.rs`).
-    pub fn table(&self) -> (&[f64], &[f64]) {
+    pub fn table(&self) -> (&[f32], &[f32]) {
         (&self.height, &self.slope)
     }
 
     /// Height [m] and slope [–] of the direct sum of cosines at distance `s` [m], for checks:
     /// O(N) per call, and not held outside [0, length] (the sum repeats after 1/Δn).
     pub fn exact(&self, s: f64) -> (f64, f64) {
-        self.components.iter().fold((0.0, 0.0), |(h, d), c| {
-            let k = TAU * c.n;
-            let arg = k * s + c.phase;
-            (
-                h + c.amplitude * libm::cos(arg),
-                d - c.amplitude * k * libm::sin(arg),
-            )
-        })
+        direct_sum(&self.components, s)
     }
 
-    /// Hermite interpolation on the table at s in [0, length].
+    /// Hermite interpolation on the table at s in [0, length], in f64 (the f32 table values
+    /// converted exactly).
     fn interpolate(&self, s: f64) -> (f64, f64) {
         let last = self.height.len() - 2;
         let x = s / self.ds;
@@ -408,10 +451,10 @@ impl Iso8608Road {
         let i = (x.floor() as usize).min(last);
         let t = x - i as f64;
         hermite(
-            self.height[i],
-            self.slope[i],
-            self.height[i + 1],
-            self.slope[i + 1],
+            f64::from(self.height[i]),
+            f64::from(self.slope[i]),
+            f64::from(self.height[i + 1]),
+            f64::from(self.slope[i + 1]),
             self.ds,
             t,
         )
@@ -425,7 +468,7 @@ impl Road for Iso8608Road {
         if s.is_nan() {
             (f64::NAN, f64::NAN)
         } else if s < 0.0 {
-            (self.height[0], 0.0)
+            (f64::from(self.height[0]), 0.0)
         } else if s > self.length {
             (self.end_height, 0.0)
         } else {
@@ -434,45 +477,112 @@ impl Road for Iso8608Road {
     }
 }
 
-/// Heights and slopes of the sum at s = k ds, k = 0 … points − 1, by two inverse FFTs.
-///
-/// With n_i = f0 + i Δn, f0 = n_min + Δn/2, and ds = 1/(K Δn):
-/// `h(k ds) = Re[e^{i 2π f0 k ds} Σ_i c_i e^{i 2π i k / K}]`, `c_i = A_i e^{iφ_i}`, and the
-/// slope likewise with `c_i · i 2π n_i`.
-fn tabulate(components: &[Component], n_min: f64, plan: &Plan) -> (Vec<f64>, Vec<f64>) {
-    let k_len = plan.fft_len;
-    let (mut hr, mut hi) = (vec![0.0; k_len], vec![0.0; k_len]);
-    let (mut sr, mut si) = (vec![0.0; k_len], vec![0.0; k_len]);
-    for (i, c) in components.iter().enumerate() {
-        let (cr, ci) = (
-            c.amplitude * libm::cos(c.phase),
-            c.amplitude * libm::sin(c.phase),
-        );
+/// The N cosines of `spec` for `plan`: `n_i = n_min + (i + 1/2) Δn`,
+/// `A_i = sqrt(2 G_d(n_i) Δn)`, `φ_i = ((u_i >> 11) · 2^−53) · 2π` (module docs).
+fn draw_components(spec: &Iso8608Spec, plan: &Plan) -> Vec<Component> {
+    let mut rng = ChaCha8Rng::seed_from_u64(spec.seed);
+    (0..plan.components)
+        .map(|i| {
+            let n = spec.n_min_per_m + (i as f64 + 0.5) * plan.dn;
+            let gd = plan.gd_n0 * libm::pow(n / N0_PER_M, -spec.waviness);
+            let phase = ((rng.next_u64() >> 11) as f64) * (1.0 / 9_007_199_254_740_992.0) * TAU;
+            Component {
+                n,
+                amplitude: (2.0 * gd * plan.dn).sqrt(),
+                phase,
+            }
+        })
+        .collect()
+}
+
+/// Height [m] and slope [–] of the direct sum `Σ A_i cos(2π n_i s + φ_i)` at `s` [m]: O(N).
+fn direct_sum(components: &[Component], s: f64) -> (f64, f64) {
+    components.iter().fold((0.0, 0.0), |(h, d), c| {
         let k = TAU * c.n;
-        hr[i] = cr;
-        hi[i] = ci;
-        sr[i] = -k * ci;
-        si[i] = k * cr;
-    }
-    let twiddles: Vec<(f64, f64)> = (0..k_len / 2)
+        let arg = k * s + c.phase;
+        (
+            h + c.amplitude * libm::cos(arg),
+            d - c.amplitude * k * libm::sin(arg),
+        )
+    })
+}
+
+/// The interpolation table: heights [m] and slopes [–] of the sum at s = k ds,
+/// k = 0 … points − 1, computed in f64 by [`synthesise`] and stored rounded to the nearest f32.
+fn tabulate(components: &[Component], n_min: f64, plan: &Plan) -> (Vec<f32>, Vec<f32>) {
+    let mut height = vec![0.0_f32; plan.points];
+    let mut slope = vec![0.0_f32; plan.points];
+    synthesise(components, n_min, plan, |k, h, d| {
+        height[k] = h as f32;
+        slope[k] = d as f32;
+    });
+    (height, slope)
+}
+
+/// Heights [m] and slopes [–] of the sum at s = k ds for every k = 0 … points − 1, in f64,
+/// passed to `store(k, height, slope)` (each k once, in the order of the residues r = k mod M),
+/// by the polyphase construction of the module docs.
+///
+/// With n_i = f0 + i Δn, f0 = n_min + Δn/2, ds = 1/(K Δn), `c_i = A_i e^{iφ_i}`:
+/// `h(k ds) = Re[e^{i 2π f0 k ds} X_k]`, `X_k = Σ_i c_i e^{i 2π i k / K}`, and the slope
+/// likewise with `c_i · i 2π n_i`. For `k mod K = M j + r` (L = min(N.next_power_of_two(), K),
+/// M = K / L), `X_{Mj+r}` is entry j of the length-L inverse DFT of `c_i e^{i 2π i r / K}`
+/// (folded onto i mod L). Scratch: four f64 arrays of L, L/2 twiddles and the N `c_i`.
+fn synthesise(
+    components: &[Component],
+    n_min: f64,
+    plan: &Plan,
+    mut store: impl FnMut(usize, f64, f64),
+) {
+    let k_len = plan.fft_len;
+    let sub_len = components.len().next_power_of_two().min(k_len);
+    let phases = k_len / sub_len;
+    // c_i = A_i e^{iφ_i}, as (re, im).
+    let coefficients: Vec<(f64, f64)> = components
+        .iter()
+        .map(|c| {
+            (
+                c.amplitude * libm::cos(c.phase),
+                c.amplitude * libm::sin(c.phase),
+            )
+        })
+        .collect();
+    let twiddles: Vec<(f64, f64)> = (0..sub_len / 2)
         .map(|j| {
-            let angle = TAU * j as f64 / k_len as f64;
+            let angle = TAU * j as f64 / sub_len as f64;
             (libm::cos(angle), libm::sin(angle))
         })
         .collect();
-    inverse_dft(&mut hr, &mut hi, &twiddles);
-    inverse_dft(&mut sr, &mut si, &twiddles);
+    let (mut hr, mut hi) = (vec![0.0; sub_len], vec![0.0; sub_len]);
+    let (mut sr, mut si) = (vec![0.0; sub_len], vec![0.0; sub_len]);
     let f0 = n_min + 0.5 * plan.dn;
-    let mut height = Vec::with_capacity(plan.points);
-    let mut slope = Vec::with_capacity(plan.points);
-    for k in 0..plan.points {
-        let j = k % k_len;
-        let carrier = TAU * f0 * (k as f64 * plan.ds);
-        let (cos, sin) = (libm::cos(carrier), libm::sin(carrier));
-        height.push(cos * hr[j] - sin * hi[j]);
-        slope.push(cos * sr[j] - sin * si[j]);
+    for r in 0..phases {
+        for buffer in [&mut hr, &mut hi, &mut sr, &mut si] {
+            buffer.fill(0.0);
+        }
+        for (i, (c, &(cr, ci))) in components.iter().zip(&coefficients).enumerate() {
+            // e^{i 2π i r / K}; i r < L M = K unless folded (then r = 0), so no overflow.
+            let angle = TAU * ((i * r) % k_len) as f64 / k_len as f64;
+            let (wr, wi) = (libm::cos(angle), libm::sin(angle));
+            let k = TAU * c.n;
+            // slope coefficient c_i · i 2π n_i
+            let (dr, di) = (-k * ci, k * cr);
+            let slot = i % sub_len;
+            hr[slot] += cr * wr - ci * wi;
+            hi[slot] += cr * wi + ci * wr;
+            sr[slot] += dr * wr - di * wi;
+            si[slot] += dr * wi + di * wr;
+        }
+        inverse_dft(&mut hr, &mut hi, &twiddles);
+        inverse_dft(&mut sr, &mut si, &twiddles);
+        // k = r, r + M, …; X_k has period K, so k = K (s = length) reads X_0 again.
+        for k in (r..plan.points).step_by(phases) {
+            let j = (k % k_len) / phases;
+            let carrier = TAU * f0 * (k as f64 * plan.ds);
+            let (cos, sin) = (libm::cos(carrier), libm::sin(carrier));
+            store(k, cos * hr[j] - sin * hi[j], cos * sr[j] - sin * si[j]);
+        }
     }
-    (height, slope)
 }
 
 /// In-place unnormalised inverse DFT, `X_k = Σ_j x_j e^{+i 2π jk/n}`, by iterative radix-2
@@ -541,6 +651,212 @@ mod tests {
         }
     }
 
+    /// Rounding an f64 to the nearest f32 moves it by at most half an ulp of f32, 2^−24 of its
+    /// magnitude (normal range; the table's values are far above f32's subnormals).
+    const F32_ROUNDING: f64 = 1.0 / 16_777_216.0;
+
+    /// Round-off of one FFT evaluation of the sum against another (the polyphase one and a
+    /// single length-K FFT), relative to σ (heights) or to the RMS slope (slopes): measured
+    /// ≤ 2e-15 (`polyphase_agrees_with_the_full_length_fft` prints it), bounded with margin.
+    const FFT_ROUND_OFF: f64 = 1e-13;
+
+    /// Round-off of the f64 synthesis against the direct sum, relative to σ or to the RMS slope,
+    /// for a band up to `n_max` [cycles/m] on a road of `length` [m]. The direct sum is the less
+    /// accurate of the two: it rounds each argument `2π n_i s + φ_i`, up to
+    /// `2π (n_max length + 1)` [rad], to within ε = 2^−52 of its magnitude, a phase error that
+    /// is an error of that relative size in the term (measured ≤ 1.3e-12 of the RMS slope at
+    /// 300 m, where that bound is 4.7e-12); the FFT's own error is `FFT_ROUND_OFF`.
+    fn direct_sum_round_off(n_max: f64, length: f64) -> f64 {
+        4.0 * f64::EPSILON * TAU * (n_max * length + 1.0) + FFT_ROUND_OFF
+    }
+
+    /// Class D over the band [n_min, n_max] [cycles/m], `length` [m], seed 3.
+    fn spec(n_min: f64, n_max: f64, length: f64) -> Iso8608Spec {
+        Iso8608Spec {
+            n_min_per_m: n_min,
+            n_max_per_m: n_max,
+            seed: 3,
+            ..Iso8608Spec::new(Iso8608Class::D, length)
+        }
+    }
+
+    /// The plan of `spec`, with the FFT length replaced by `fft_len` when given (grid
+    /// re-derived the way `plan` does).
+    fn plan_with(spec: &Iso8608Spec, fft_len: Option<usize>) -> Plan {
+        let mut plan = spec.plan().expect("valid spec");
+        if let Some(k_len) = fft_len {
+            (plan.ds, plan.points) = grid(plan.dn, k_len, spec.length_m);
+            plan.fft_len = k_len;
+        }
+        plan
+    }
+
+    /// The f64 output of `synthesise`, checking that it stores every grid point exactly once.
+    fn synthesised(components: &[Component], n_min: f64, plan: &Plan) -> (Vec<f64>, Vec<f64>) {
+        let (mut height, mut slope) = (vec![f64::NAN; plan.points], vec![f64::NAN; plan.points]);
+        let mut stored = vec![0_u32; plan.points];
+        synthesise(components, n_min, plan, |k, h, d| {
+            height[k] = h;
+            slope[k] = d;
+            stored[k] += 1;
+        });
+        assert!(stored.iter().all(|&n| n == 1), "every point once");
+        (height, slope)
+    }
+
+    /// Reference: the construction before the polyphase one, a single length-K inverse FFT of
+    /// the N coefficients zero-padded to K (needs N <= K).
+    fn full_length_fft(components: &[Component], n_min: f64, plan: &Plan) -> (Vec<f64>, Vec<f64>) {
+        let k_len = plan.fft_len;
+        let (mut hr, mut hi) = (vec![0.0; k_len], vec![0.0; k_len]);
+        let (mut sr, mut si) = (vec![0.0; k_len], vec![0.0; k_len]);
+        for (i, c) in components.iter().enumerate() {
+            let (cr, ci) = (
+                c.amplitude * libm::cos(c.phase),
+                c.amplitude * libm::sin(c.phase),
+            );
+            let k = TAU * c.n;
+            hr[i] = cr;
+            hi[i] = ci;
+            sr[i] = -k * ci;
+            si[i] = k * cr;
+        }
+        let twiddles: Vec<(f64, f64)> = (0..k_len / 2)
+            .map(|j| {
+                let angle = TAU * j as f64 / k_len as f64;
+                (libm::cos(angle), libm::sin(angle))
+            })
+            .collect();
+        inverse_dft(&mut hr, &mut hi, &twiddles);
+        inverse_dft(&mut sr, &mut si, &twiddles);
+        let f0 = n_min + 0.5 * plan.dn;
+        (0..plan.points)
+            .map(|k| {
+                let j = k % k_len;
+                let carrier = TAU * f0 * (k as f64 * plan.ds);
+                let (cos, sin) = (libm::cos(carrier), libm::sin(carrier));
+                (cos * hr[j] - sin * hi[j], cos * sr[j] - sin * si[j])
+            })
+            .unzip()
+    }
+
+    /// σ of the sum [m] and its RMS slope [–], from the amplitudes: sqrt(Σ A²/2) and
+    /// sqrt(Σ (2π n A)²/2).
+    fn scales(components: &[Component]) -> (f64, f64) {
+        let (mut h, mut d) = (0.0, 0.0);
+        for c in components {
+            h += 0.5 * c.amplitude * c.amplitude;
+            d += 0.5 * (TAU * c.n * c.amplitude).powi(2);
+        }
+        (h.sqrt(), d.sqrt())
+    }
+
+    /// (band, length [m], FFT length override, expected N, L, M, whether points = K + 1).
+    type Case = ((f64, f64), f64, Option<usize>, usize, usize, usize, bool);
+
+    /// Sizes covering M = 1 (L = K, and N > K folded), M = 2, M = 16 and 32, N a power of two
+    /// and not, N = 1, and points = K + 1 (the point at s = length that reads X_0).
+    const CASES: [Case; 9] = [
+        ((0.011, 2.83), 2.0, None, 6, 8, 16, false),
+        ((0.011, 2.83), 2.0, Some(8), 6, 8, 1, true),
+        ((0.011, 2.83), 2.0, Some(4), 6, 4, 1, true),
+        ((0.011, 2.83), 0.1, None, 1, 1, 32, false),
+        ((0.5, 2.5), 100.0, None, 200, 256, 16, true),
+        ((0.5, 2.5), 100.0, Some(512), 200, 256, 2, true),
+        ((0.5, 2.5), 100.0, Some(256), 200, 256, 1, true),
+        ((0.5, 2.5), 128.0, None, 256, 256, 32, true),
+        ((0.011, 2.83), 300.0, None, 846, 1024, 16, false),
+    ];
+
+    #[test]
+    fn polyphase_equals_the_direct_sum_for_several_sizes() {
+        for ((n_min, n_max), length, fft_len, n, l, m, wraps) in CASES {
+            let spec = spec(n_min, n_max, length);
+            let plan = plan_with(&spec, fft_len);
+            let case = format!("band {n_min}–{n_max}, {length} m, K = {}", plan.fft_len);
+            let sub_len = plan.components.next_power_of_two().min(plan.fft_len);
+            assert_eq!(
+                (plan.components, sub_len, plan.fft_len / sub_len),
+                (n, l, m),
+                "{case}: N, L, M"
+            );
+            assert_eq!(
+                plan.points == plan.fft_len + 1,
+                wraps,
+                "{case}: points = K + 1"
+            );
+            let components = draw_components(&spec, &plan);
+            let (sigma, slope_rms) = scales(&components);
+            let round_off = direct_sum_round_off(n_max, length);
+            let (height, slope) = synthesised(&components, n_min, &plan);
+            let (table_h, table_d) = tabulate(&components, n_min, &plan);
+            let (mut worst_h, mut worst_d) = (0.0_f64, 0.0_f64);
+            for k in 0..plan.points {
+                let (h, d) = direct_sum(&components, k as f64 * plan.ds);
+                worst_h = worst_h.max((height[k] - h).abs() / sigma);
+                worst_d = worst_d.max((slope[k] - d).abs() / slope_rms);
+                // f32 table: the f64 value rounded, so within 2^−24 of it
+                let bound_h = F32_ROUNDING * h.abs() + 2.0 * round_off * sigma;
+                let bound_d = F32_ROUNDING * d.abs() + 2.0 * round_off * slope_rms;
+                assert!(
+                    (f64::from(table_h[k]) - h).abs() <= bound_h,
+                    "{case}: k = {k}"
+                );
+                assert!(
+                    (f64::from(table_d[k]) - d).abs() <= bound_d,
+                    "{case}: k = {k}"
+                );
+            }
+            eprintln!(
+                "{case}: f64 synthesis − direct sum ≤ {worst_h:.1e} σ, slope ≤ {worst_d:.1e} RMS"
+            );
+            assert!(worst_h < round_off, "{case}: height {worst_h} σ");
+            assert!(worst_d < round_off, "{case}: slope {worst_d} of the RMS");
+        }
+    }
+
+    #[test]
+    fn polyphase_agrees_with_the_full_length_fft() {
+        for ((n_min, n_max), length, fft_len, ..) in CASES {
+            let spec = spec(n_min, n_max, length);
+            let plan = plan_with(&spec, fft_len);
+            if plan.components > plan.fft_len {
+                continue; // the reference cannot fold
+            }
+            let case = format!("band {n_min}–{n_max}, {length} m, K = {}", plan.fft_len);
+            let components = draw_components(&spec, &plan);
+            let (sigma, slope_rms) = scales(&components);
+            let (height, slope) = synthesised(&components, n_min, &plan);
+            let (ref_h, ref_d) = full_length_fft(&components, n_min, &plan);
+            if plan.components.next_power_of_two() >= plan.fft_len {
+                // M = 1: the same FFT, the twiddle e^0 = 1 exactly, so the same numbers.
+                assert_eq!(height, ref_h, "{case}");
+                assert_eq!(slope, ref_d, "{case}");
+                continue;
+            }
+            let worst_h = height
+                .iter()
+                .zip(&ref_h)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
+            let worst_d = slope
+                .iter()
+                .zip(&ref_d)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
+            eprintln!(
+                "{case}: polyphase − full FFT ≤ {:.1e} σ, slope ≤ {:.1e} RMS",
+                worst_h / sigma,
+                worst_d / slope_rms
+            );
+            assert!(worst_h < FFT_ROUND_OFF * sigma, "{case}: height");
+            assert!(worst_d < FFT_ROUND_OFF * slope_rms, "{case}: slope");
+        }
+    }
+
+    /// The table is the f64 synthesis rounded to f32, so it equals the direct sum to f32
+    /// precision: within 2^−24 of each value (plus the f64 round-off), not to the ~1e-13 σ of
+    /// the f64 synthesis (`polyphase_equals_the_direct_sum_for_several_sizes`).
     #[test]
     fn table_equals_the_direct_sum_at_the_grid_points() {
         let road = Iso8608Road::new(&Iso8608Spec {
@@ -548,14 +864,53 @@ mod tests {
             ..Iso8608Spec::new(Iso8608Class::D, 300.0)
         })
         .expect("valid spec");
-        let sigma = road.variance_theory().sqrt();
-        let slope_scale = road.slope.iter().map(|d| d.abs()).fold(0.0, f64::max);
+        let (sigma, slope_rms) = scales(&road.components);
+        let round_off = direct_sum_round_off(road.band.1, road.length);
+        let mut rounded = 0;
         for k in (0..road.height.len()).step_by(97) {
             let s = k as f64 * road.ds;
             let (h, d) = road.exact(s);
-            assert!((road.height[k] - h).abs() < 1e-12 * sigma, "k = {k}");
-            assert!((road.slope[k] - d).abs() < 1e-12 * slope_scale, "k = {k}");
+            let (th, td) = (f64::from(road.height[k]), f64::from(road.slope[k]));
+            assert!(
+                (th - h).abs() <= F32_ROUNDING * h.abs() + 2.0 * round_off * sigma,
+                "k = {k}"
+            );
+            assert!(
+                (td - d).abs() <= F32_ROUNDING * d.abs() + 2.0 * round_off * slope_rms,
+                "k = {k}"
+            );
+            rounded += usize::from(th != h);
         }
+        // the table really is f32: its values are not the f64 sums
+        assert!(rounded > 0);
+    }
+
+    #[test]
+    fn same_seed_gives_an_identical_table() {
+        let build = |seed| {
+            Iso8608Road::new(&Iso8608Spec {
+                seed,
+                ..Iso8608Spec::new(Iso8608Class::C, 1000.0)
+            })
+            .expect("valid spec")
+        };
+        let bits = |road: &Iso8608Road| -> (Vec<u32>, Vec<u32>) {
+            let (h, d) = road.table();
+            (
+                h.iter().map(|x| x.to_bits()).collect(),
+                d.iter().map(|x| x.to_bits()).collect(),
+            )
+        };
+        let (a, b, c) = (build(11), build(11), build(12));
+        assert_eq!(bits(&a), bits(&b));
+        assert_eq!(a.end_height.to_bits(), b.end_height.to_bits());
+        let (ha, _) = a.table();
+        let (hc, _) = c.table();
+        let differ = ha.iter().zip(hc).filter(|(x, y)| x != y).count();
+        assert!(
+            differ > ha.len() / 2,
+            "seeds 11 and 12: {differ} points differ"
+        );
     }
 
     #[test]

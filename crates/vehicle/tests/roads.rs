@@ -695,11 +695,12 @@ fn iso_same_seed_is_bit_identical_and_another_seed_differs() {
 }
 
 /// Golden values: the profile must not change across platforms, toolchains or refactorings
-/// (phases from ChaCha8 via `seed_from_u64`, libm trigonometry, the in-crate FFT).
+/// (phases from ChaCha8 via `seed_from_u64`, libm trigonometry, the in-crate FFT, the f32
+/// table).
 #[test]
 fn iso_profile_golden_values() {
     let road = iso(Iso8608Class::C, 200.0, 1);
-    let got: Vec<u64> = [0.0, 0.37, 50.0, 123.456, 200.0]
+    let got: Vec<u64> = GOLDEN_S
         .iter()
         .map(|&s| road.profile(s).0.to_bits())
         .collect();
@@ -708,7 +709,48 @@ fn iso_profile_golden_values() {
     assert_eq!(got, expected);
 }
 
+/// The golden values before the table was stored in f32 (f64 table, one length-K FFT) differ
+/// from today's by the f32 rounding of the table only. The interpolated height is
+/// `h00 y0 + h01 y1 + ds (h10 d0 + h11 d1)` with `h00, h01 >= 0`, `h00 + h01 = 1` and
+/// `|h10| + |h11| <= 4/27 + 4/27 < 0.3` on [0, 1], and rounding moves each table value by at
+/// most 2^−24 of itself, so the change is at most `2^−24 (max |y| + 0.3 ds max |d|)` (plus the
+/// f64 round-off of the synthesis, 1e-12 σ here).
+#[test]
+fn iso_f32_table_moves_the_former_golden_values_by_the_rounding_only() {
+    let road = iso(Iso8608Class::C, 200.0, 1);
+    let (heights, slopes) = road.table();
+    let max_abs = |x: &[f32]| x.iter().map(|v| f64::from(v.abs())).fold(0.0, f64::max);
+    let rounding = 2f64.powi(-24)
+        * (max_abs(heights) + 0.3 * road.grid_spacing() * max_abs(slopes))
+        + 1e-12 * road.variance_theory().sqrt();
+    for (&s, bits) in GOLDEN_S.iter().zip(GOLDEN_F64_TABLE) {
+        let (before, now) = (f64::from_bits(bits), road.profile(s).0);
+        eprintln!(
+            "s = {s}: {now:+.9e} m, f64 table {before:+.9e} m, change {:.1e} m",
+            now - before
+        );
+        assert!(
+            (now - before).abs() <= rounding,
+            "s = {s}: {now} vs {before}"
+        );
+    }
+    // the bound is tight enough to mean something: well below the interpolation error
+    assert!(rounding < 1e-6 * road.variance_theory().sqrt());
+}
+
+/// Distances [m] of the golden values.
+const GOLDEN_S: [f64; 5] = [0.0, 0.37, 50.0, 123.456, 200.0];
+
 const GOLDEN: [u64; 5] = [
+    0xbf83_d4d0_c000_0000,
+    0xbf7b_7820_08bd_078d,
+    0x3f88_6c6d_c85f_4e29,
+    0xbf80_394e_18a5_ea3e,
+    0x3f94_42d2_02d7_bf77,
+];
+
+/// The golden values of the f64 table (commits up to 77265f1).
+const GOLDEN_F64_TABLE: [u64; 5] = [
     0xbf83_d4d0_c9db_85b0,
     0xbf7b_7820_0aff_3bec,
     0x3f88_6c6d_cd83_4493,
@@ -781,7 +823,10 @@ fn iso_holds_its_end_heights_outside_the_road() {
     assert_eq!(road.profile(100.000_001), (h_end, 0.0));
     assert_eq!(road.profile(1e9), (h_end, 0.0));
     assert_eq!(road.profile(-1.0), (road.profile(0.0).0, 0.0));
-    assert!((road.profile(0.0).0 - road.exact(0.0).0).abs() < 1e-15);
+    // s = 0 is a grid point: the table's f32 height, the direct sum rounded to f32 (within
+    // 2^−24 of it, plus the f64 round-off)
+    let exact = road.exact(0.0).0;
+    assert!((road.profile(0.0).0 - exact).abs() <= 2f64.powi(-24) * exact.abs() + 1e-15);
     assert!(road.profile(f64::NAN).0.is_nan());
 }
 
@@ -1188,7 +1233,7 @@ fn every_field_rule_names_the_field_value_and_allowed_range() {
             r#"{"type": "iso8608", "class": "A", "length_m": 1e6}"#,
             "length_m",
             "1000000",
-            "<= about 370522 [m] with n_max_per_m = 2.83 (the interpolation table",
+            "<= about 741043 [m] with n_max_per_m = 2.83 (the interpolation table",
         ),
     ];
     for &(json, field, value, allowed) in cases {
