@@ -313,7 +313,7 @@ impl OdeSystem for QuarterCar<'_> {
 
     /// The Jacobian and the explicit time derivative `∂f/∂t`, which comes only from the
     /// ground under the tyre: in contact `∂(dv_u/dt)/∂t = (k_t ż_r + c_t z̈_r) / m_u`
-    /// (the tyre force of [`QuarterCar::forces`] differentiated at fixed state), zero in
+    /// (the tyre force of `QuarterCar::forces` differentiated at fixed state), zero in
     /// the air. One road evaluation instead of the integrator's forward-difference
     /// right-hand side.
     fn jacobian_and_time_derivative(
