@@ -358,31 +358,34 @@ fn bench_linear(o: &Opts, md: &mut String) -> Result<()> {
     )?;
     writeln!(
         md,
-        "| simulated | repeats | wall [s] | µs per simulated ms | × real time | road synthesis [ms] |"
+        "| simulated | repeats | steps per simulated s | wall [s] | µs per simulated ms | µs per step | × real time | road synthesis [ms] |"
     )?;
-    writeln!(md, "|---|---|---|---|---|---|")?;
+    writeln!(md, "|---|---|---|---|---|---|---|---|")?;
     let mut per_ms = Vec::new();
     for &(d, repeats) in durations {
         eprintln!("linear: {d} s × {repeats}");
         let text = iso_scenario("linear", d, 1);
-        let (mut walls, mut synth) = (Vec::new(), Vec::new());
+        let (mut walls, mut synth, mut steps) = (Vec::new(), Vec::new(), 0);
         for _ in 0..repeats {
             let t0 = Instant::now();
             let s = scenario::parse(&text, o.work.path())?;
             synth.push(t0.elapsed().as_secs_f64());
             let t1 = Instant::now();
-            run_scenario(&s)?;
+            steps = run_scenario(&s)?.steps;
             walls.push(t1.elapsed().as_secs_f64());
         }
+        let per_step: Vec<f64> = walls.iter().map(|w| w / steps as f64 * 1e6).collect();
         let w = spread(&walls);
         let us: Vec<f64> = walls.iter().map(|w| w / d * 1e3).collect(); // µs per ms
         let rt: Vec<f64> = walls.iter().map(|w| d / w).collect();
         per_ms.push((d, spread(&us).median));
         writeln!(
             md,
-            "| {d} s | {repeats} | {} | {} | {} | {} |",
+            "| {d} s | {repeats} | {:.0} | {} | {} | {} | {} | {} |",
+            steps as f64 / d,
             w.show(1.0, 3),
             spread(&us).show(1.0, 2),
+            spread(&per_step).show(1.0, 2),
             spread(&rt).show(1.0, 0),
             spread(&synth).show(1e3, 2)
         )?;
@@ -395,7 +398,9 @@ fn bench_linear(o: &Opts, md: &mut String) -> Result<()> {
         .collect();
     writeln!(
         md,
-        "Cost per simulated second relative to the shortest run: {} (flat = linear).\n",
+        "Cost per simulated second relative to the shortest run: {} (flat = linear; the steps \
+         per simulated second show the work, the µs per step the machine's speed during the \
+         run, which on a shared machine drifts between runs).\n",
         ratios.join(", ")
     )?;
 
@@ -605,12 +610,13 @@ fn bench_stream(o: &Opts, md: &mut String) -> Result<()> {
         writeln!(
             md,
             "- the ISO 8608 road adds its interpolation table, which grows with the road \
-             length ({:.0} km here: two tables of 8 bytes per 2.2 cm, about 0.73 MB per km, \
-             plus FFT scratch while it is synthesised): peak RSS {:.1} MB. The logging's own \
-             memory does not grow with the run (compare the sine road); long drives on ISO \
-             roads cost their table.",
+             length ({:.0} km here: heights and slopes in f32 every 1.1–2.2 cm, 0.36–0.72 MB \
+             per km, built by a polyphase FFT whose scratch grows with the number of cosines, \
+             not with the table; `docs/vehicle.md`): peak RSS {:.1} MB (target < 64 MB: {}). \
+             The logging's own memory does not grow with the run (compare the sine road).",
             20.0 * duration / 1000.0,
-            iso.2.rss_mb
+            iso.2.rss_mb,
+            if iso.2.rss_mb < 64.0 { "met" } else { "not met" }
         )?;
     }
     writeln!(md, "- load average: {}\n", load_average())?;
