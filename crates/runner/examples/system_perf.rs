@@ -616,7 +616,11 @@ fn bench_stream(o: &Opts, md: &mut String) -> Result<()> {
              The logging's own memory does not grow with the run (compare the sine road).",
             20.0 * duration / 1000.0,
             iso.2.rss_mb,
-            if iso.2.rss_mb < 64.0 { "met" } else { "not met" }
+            if iso.2.rss_mb < 64.0 {
+                "met"
+            } else {
+                "not met"
+            }
         )?;
     }
     writeln!(md, "- load average: {}\n", load_average())?;

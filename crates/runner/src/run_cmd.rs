@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use serde::Serialize;
-use vehicle::{QuarterCar, SimSettings, simulate};
+use vehicle::{QuarterCar, SimSettings, simulate, simulate_without_diagnostics};
 
 use crate::mcap_sink::{Compression, McapSetup, McapSink};
 use crate::metrics::comfort::{Comfort, ComfortAccumulator, comfort_reaction};
@@ -132,6 +132,8 @@ pub fn run_scenario_with(s: &Scenario, mut mcap: Option<&mut McapSink>) -> Resul
     };
     let mut eusama = plate.map(|p| EusamaAccumulator::new(&s.vehicle, p));
     let mut t_reached = 0.0;
+    // the damper's diagnostics (flows, valve openings) go only to the log
+    let diagnostics = mcap.is_some();
     let on_sample = |sample: &vehicle::Sample| {
         if interrupted() {
             return Err(INTERRUPT_MSG.to_string());
@@ -147,7 +149,7 @@ pub fn run_scenario_with(s: &Scenario, mut mcap: Option<&mut McapSink>) -> Resul
             None => Ok(()),
         }
     };
-    let (result, obstacle) = drive(s, on_sample)?;
+    let (result, obstacle) = drive(s, diagnostics, on_sample)?;
     let (stats, interrupted, duration_s) = match result {
         Ok(stats) => (stats, false, s.duration_s),
         Err(_) if interrupted() => (Default::default(), true, t_reached),
@@ -182,11 +184,13 @@ pub fn run_scenario_with(s: &Scenario, mut mcap: Option<&mut McapSink>) -> Resul
 }
 
 /// Runs the simulation of `s` on its path — the ODE quarter car on a road or the plate, or
-/// the rapier obstacle path on a course — feeding every sample to `on_sample`. The outer
-/// error is a setup error; the inner one the run's (possibly an interruption).
+/// the rapier obstacle path on a course — feeding every sample to `on_sample`, with the
+/// damper's diagnostics if `diagnostics` (the ODE path; the obstacle path always has them).
+/// The outer error is a setup error; the inner one the run's (possibly an interruption).
 #[allow(clippy::type_complexity)]
 fn drive(
     s: &Scenario,
+    diagnostics: bool,
     on_sample: impl FnMut(&vehicle::Sample) -> Result<(), String>,
 ) -> Result<(
     Result<damper::integrator::SolverStats>,
@@ -230,7 +234,12 @@ fn drive(
         solver: s.solver.clone(),
     };
     Ok((
-        simulate(&car, &settings, on_sample).map_err(Into::into),
+        if diagnostics {
+            simulate(&car, &settings, on_sample)
+        } else {
+            simulate_without_diagnostics(&car, &settings, on_sample)
+        }
+        .map_err(Into::into),
         None,
     ))
 }

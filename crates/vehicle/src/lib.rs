@@ -21,5 +21,5 @@ pub use eusama::{EusamaPlate, EusamaSpec, Sweep};
 pub use input::{Ground, Input};
 pub use iso8608::{Iso8608Class, Iso8608Road, Iso8608Spec};
 pub use params::{Preset, QuarterCarParams, StopParams};
-pub use quarter_car::{QuarterCar, Sample, SimSettings, simulate};
+pub use quarter_car::{QuarterCar, Sample, SimSettings, simulate, simulate_without_diagnostics};
 pub use road::{Road, RoadSpec};

@@ -254,8 +254,14 @@ impl<'a> QuarterCar<'a> {
         }
     }
 
-    /// Fills `sample` at `(t, y)`.
+    /// Fills `sample` at `(t, y)`, the damper's diagnostics included.
     pub fn sample(&self, t: f64, y: &[f64], sample: &mut Sample) {
+        self.fill_sample(t, y, sample, true);
+    }
+
+    /// Fills `sample` at `(t, y)`; `damper_diagnostics` only if `diagnostics` (else it is
+    /// left empty).
+    fn fill_sample(&self, t: f64, y: &[f64], sample: &mut Sample, diagnostics: bool) {
         let f = self.forces(t, y);
         let p = &self.p;
         sample.t = t;
@@ -278,6 +284,10 @@ impl<'a> QuarterCar<'a> {
         let n = self.damper.n_states();
         sample.damper_states.resize(n, 0.0);
         sample.damper_states.copy_from_slice(&y[N_MECH..]);
+        if !diagnostics {
+            sample.damper_diagnostics.clear();
+            return;
+        }
         sample
             .damper_diagnostics
             .resize(self.damper.diagnostic_names().len(), 0.0);
@@ -396,6 +406,27 @@ impl SimSettings {
 pub fn simulate(
     car: &QuarterCar<'_>,
     settings: &SimSettings,
+    sink: impl FnMut(&Sample) -> Result<(), String>,
+) -> Result<SolverStats, SimError> {
+    simulate_samples(car, settings, true, sink)
+}
+
+/// [`simulate`] with samples whose `damper_diagnostics` (flows, valve openings, …) stay
+/// empty, for sinks that read only the states and forces, as the metrics do: computing the
+/// diagnostics at every sample is about an eighth of a run at loose tolerances (1 kHz
+/// samples, a step every 5 ms; `perf` on `scenarios/iso_c_20ms.json` at rtol 1e-2).
+pub fn simulate_without_diagnostics(
+    car: &QuarterCar<'_>,
+    settings: &SimSettings,
+    sink: impl FnMut(&Sample) -> Result<(), String>,
+) -> Result<SolverStats, SimError> {
+    simulate_samples(car, settings, false, sink)
+}
+
+fn simulate_samples(
+    car: &QuarterCar<'_>,
+    settings: &SimSettings,
+    diagnostics: bool,
     mut sink: impl FnMut(&Sample) -> Result<(), String>,
 ) -> Result<SolverStats, SimError> {
     settings.validate()?;
@@ -417,7 +448,7 @@ pub fn simulate(
         &atol,
         &solver,
         &mut |t, y| {
-            car.sample(t, y, &mut sample);
+            car.fill_sample(t, y, &mut sample, diagnostics);
             sink(&sample).map_err(SimError::Sink)
         },
     )

@@ -586,3 +586,45 @@ fn the_step_count_does_not_grow_with_the_sample_rate() {
         );
     }
 }
+
+/// The lean sample stream (for metrics) is the full one without the damper's diagnostics:
+/// same states and forces, bit for bit.
+#[test]
+fn samples_without_diagnostics_equal_the_full_samples() {
+    let twin = TwinTube::paper();
+    let input = spec_road(
+        RoadSpec::CosineBump {
+            height_m: 0.03,
+            length_m: 0.5,
+            position_m: 2.0,
+        }
+        .build()
+        .unwrap(),
+        10.0,
+    );
+    let car = QuarterCar::new(Preset::Mathworks.params(), &twin, &input).unwrap();
+    let settings = SimSettings {
+        duration_s: 0.6,
+        sample_rate_hz: 1000.0,
+        solver: SolverOptions::with_rtol(1e-6),
+    };
+    let (mut full, mut lean) = (Vec::new(), Vec::new());
+    simulate(&car, &settings, |s| {
+        full.push(s.clone());
+        Ok(())
+    })
+    .unwrap();
+    vehicle::simulate_without_diagnostics(&car, &settings, |s| {
+        lean.push(s.clone());
+        Ok(())
+    })
+    .unwrap();
+    assert_eq!(full.len(), lean.len());
+    assert!(full.iter().all(|s| s.damper_diagnostics.len() == 8));
+    for (f, l) in full.iter().zip(&lean) {
+        assert!(l.damper_diagnostics.is_empty());
+        let mut f = f.clone();
+        f.damper_diagnostics.clear();
+        assert_eq!(&f, l);
+    }
+}
