@@ -546,14 +546,19 @@ fn fastest_run<'a>(rows: impl Iterator<Item = &'a RealTime>) -> Option<&'a RealT
     rows.min_by(|a, b| a.wall.median.total_cmp(&b.wall.median))
 }
 
+/// The work–precision line of `method` on the quarter car.
+fn sweep_line(qcar: Option<&ProblemResult>, method: Method) -> Option<&Line> {
+    qcar?
+        .lines
+        .iter()
+        .find(|l| matches!(l.solver, Solver::Ours(m) if m == method))
+}
+
 /// The loosest swept tolerance at which `method` reaches `error` on the quarter car, with
 /// the error reached there.
 fn matched_rtol(qcar: Option<&ProblemResult>, method: Method, error: f64) -> Option<(f64, f64)> {
-    let line = qcar?
-        .lines
-        .iter()
-        .find(|l| matches!(l.solver, Solver::Ours(m) if m == method))?;
-    line.points
+    sweep_line(qcar, method)?
+        .points
         .iter()
         .filter(|pt| pt.error <= error)
         .max_by(|a, b| a.rtol.total_cmp(&b.rtol))
@@ -562,11 +567,8 @@ fn matched_rtol(qcar: Option<&ProblemResult>, method: Method, error: f64) -> Opt
 
 /// The error of `method` at `rtol` in the quarter car's sweep, if that point was run.
 fn swept_error(qcar: Option<&ProblemResult>, method: Method, rtol: f64) -> Option<f64> {
-    let line = qcar?
-        .lines
-        .iter()
-        .find(|l| matches!(l.solver, Solver::Ours(m) if m == method))?;
-    line.points
+    sweep_line(qcar, method)?
+        .points
         .iter()
         .find(|pt| (pt.rtol / rtol - 1.0).abs() < 1e-9)
         .map(|pt| pt.error)
