@@ -190,7 +190,7 @@ impl OdeSystem for RigSystem<'_> {
 }
 
 /// The rig's ODE system, initial state (the damper at rest) and absolute tolerances, after
-/// validating the settings: shared by [`run`] and [`integrate`].
+/// validating the settings: shared by [`run`], [`integrate`] and [`integrate_sampled`].
 fn setup<'a>(
     damper: &'a dyn Damper,
     settings: &'a RigSettings,
@@ -319,6 +319,32 @@ pub fn integrate(damper: &dyn Damper, settings: &RigSettings) -> Result<SolverSt
         &atol,
         &settings.solver,
         &mut |_, _| Ok(()),
+    )
+}
+
+/// Integrates the rig with the same system, tolerances, method and output times as [`run`],
+/// handing each output's time [s] and damper state to `sink`, without the samples' forces,
+/// diagnostics and the summary: for sinks that need only some of them (the work–precision
+/// benchmark computes the force at each output, as its CVODE peer does).
+pub fn integrate_sampled(
+    damper: &dyn Damper,
+    settings: &RigSettings,
+    mut sink: impl FnMut(f64, &[f64]),
+) -> Result<SolverStats, SimError> {
+    let (system, y0, atol) = setup(damper, settings)?;
+    let times = (0..settings.n_samples()).map(|k| settings.sample_time(k));
+    solve(
+        &system,
+        0.0,
+        &y0,
+        settings.duration,
+        times,
+        &atol,
+        &settings.solver,
+        &mut |t, y| {
+            sink(t, y);
+            Ok(())
+        },
     )
 }
 

@@ -408,3 +408,22 @@ fn params_round_trip_through_json_and_reject_unknown_fields() {
         "{e}"
     );
 }
+
+/// The lean sampled integration is `run`'s integration: the same states at the same output
+/// times, bit for bit, and the same solver statistics.
+#[test]
+fn integrate_sampled_gives_the_states_of_run() {
+    let model = TwinTube::paper();
+    let s = RigSettings::sine(0.05, 2.0, 2);
+    let (samples, summary) = run_collect(&model, &s).unwrap();
+    let mut lean = Vec::new();
+    let stats =
+        damper::rig::integrate_sampled(&model, &s, |t, y| lean.push((t, y.to_vec()))).unwrap();
+    assert_eq!(lean.len(), samples.len());
+    for (a, (t, y)) in samples.iter().zip(&lean) {
+        assert_eq!(a.t, *t);
+        assert_eq!(&a.states, y);
+    }
+    assert_eq!(stats.steps, summary.stats.steps);
+    assert!(stats.steps > 10);
+}

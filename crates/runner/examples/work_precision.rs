@@ -1037,8 +1037,9 @@ fn report(
     );
     let _ = writeln!(
         w,
-        "- **Timing (work–precision).** Rig: `integrator::solve` on the bare 3-state system, \
-         computing stroke velocity and force at each of the 8001 outputs into a preallocated \
+        "- **Timing (work–precision).** Rig: `damper::rig::integrate_sampled` (the rig's \
+         3-state system as `rig::run` integrates it, analytic ∂f/∂t included), computing \
+         stroke velocity and force at each of the 8001 outputs into a preallocated \
          array, against the peer's `CVodeReInit` + `CVode` to each output time + the same rows \
          (its `solve_times_s`). Quarter car: `vehicle::simulate` with a sink that stores body \
          acceleration and tyre force per sample, against the peer's solve computing its 20 \

@@ -245,66 +245,22 @@ pub fn rust_rig(
     Ok((m, samples, summary.stats))
 }
 
-/// The rig as a bare ODE system for timing: what `damper::rig::run` integrates, without the
-/// per-sample summary and diagnostics (flows, openings, oil mass) that `run` also computes
-/// and the peer does not.
-pub struct LeanRig<'a> {
-    pub model: &'a TwinTube,
-    pub excitation: damper::excitation::Excitation,
-    pub scratch: std::cell::RefCell<damper::DamperJacobian>,
-}
-
-impl damper::integrator::OdeSystem for LeanRig<'_> {
-    fn dim(&self) -> usize {
-        3
-    }
-
-    fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
-        let (x, v) = self.excitation.at(t);
-        self.model.derivatives(x, v, y, dy);
-    }
-
-    fn jacobian(&self, t: f64, y: &[f64], jac: &mut [f64]) {
-        let (x, v) = self.excitation.at(t);
-        let mut scratch = self.scratch.borrow_mut();
-        self.model.jacobian(x, v, y, &mut scratch);
-        jac.copy_from_slice(&scratch.ds_ds);
-    }
-}
-
-/// Solve time [s] of the rig through `damper::integrator::solve` directly, the force and
-/// velocity stored in a preallocated array as the peer does.
+/// Solve time [s] of the rig through `damper::rig::integrate_sampled` (the rig's own system,
+/// analytic `∂f/∂t` included), the force and velocity stored in a preallocated array as the
+/// peer does.
 pub fn time_rust_rig(law: OrificeLaw, method: Method, rtol: f64) -> Result<f64, String> {
     let model = TwinTube::new(TwinTubeParams::paper(), law).map_err(|e| e.to_string())?;
     let mut settings = rig_settings(rtol);
     settings.solver.method = method;
     let n = settings.n_samples();
     let mut out = vec![(0.0, 0.0); n];
-    let start = Instant::now();
-    let sys = LeanRig {
-        model: &model,
-        excitation: settings.excitation.clone(),
-        scratch: std::cell::RefCell::new(damper::DamperJacobian::zeros(3)),
-    };
-    let mut y0 = [0.0; 3];
-    model.rest_state(&mut y0);
-    let atol = settings.solver.atol_for(&model.state_scales());
     let mut k = 0;
-    damper::integrator::solve(
-        &sys,
-        0.0,
-        &y0,
-        settings.duration,
-        (0..n).map(|k| settings.sample_time(k)),
-        &atol,
-        &settings.solver,
-        &mut |t, y| {
-            let (x, v) = sys.excitation.at(t);
-            out[k] = (v, model.force(x, v, y));
-            k += 1;
-            Ok(())
-        },
-    )
+    let start = Instant::now();
+    damper::rig::integrate_sampled(&model, &settings, |t, y| {
+        let (x, v) = settings.excitation.at(t);
+        out[k] = (v, model.force(x, v, y));
+        k += 1;
+    })
     .map_err(|e| e.to_string())?;
     let elapsed = start.elapsed().as_secs_f64();
     std::hint::black_box(&out);
