@@ -34,7 +34,7 @@ mod common;
 use common::*;
 
 /// Tolerances of the sweep.
-const RTOLS: [f64; 8] = [1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9];
+const RTOLS: [f64; 9] = [3e-2, 1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9];
 /// Reference tolerance and its check (halved).
 const REF_RTOL: f64 = 1e-10;
 const REF_CHECK_RTOL: f64 = 5e-11;
