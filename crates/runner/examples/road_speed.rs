@@ -36,7 +36,7 @@ fn main() {
         Method::Rodas5P,
         Method::Bdf,
     ] {
-        for rtol in [1e-4, 1e-6] {
+        for rtol in [3e-2, 1e-4, 1e-6] {
             let settings = SimSettings {
                 duration_s: duration,
                 sample_rate_hz: rate,
@@ -49,7 +49,7 @@ fn main() {
             let run = || -> (SolverStats, f64) {
                 let mut comfort = ComfortAccumulator::new(rate).expect("rate");
                 let mut holding = RoadHoldingAccumulator::new(rate, load);
-                let st = vehicle::simulate(&car, &settings, |s| {
+                let st = vehicle::simulate_without_diagnostics(&car, &settings, |s| {
                     comfort.push(s.body_a_m_s2);
                     holding.push(s, true);
                     Ok(())
