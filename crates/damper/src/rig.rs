@@ -249,58 +249,46 @@ pub fn run(
     // previous power sample inside the window, for the trapezoidal energy
     let mut prev_power: Option<(f64, f64)> = None;
     let window_start = settings.window_start - 1e-9 * settings.sample_dt;
-    let n_samples = settings.n_samples();
-    let times = (0..n_samples).map(|k| settings.sample_time(k));
-    let stats = solve(
-        &system,
-        0.0,
-        &y0,
-        settings.duration,
-        times,
-        &atol,
-        &settings.solver,
-        &mut |t, y| {
-            let (x, v) = settings.excitation.at(t);
-            sample.t = t;
-            sample.x = x;
-            sample.v = v;
-            sample.force = damper.force(x, v, y);
-            sample.states.copy_from_slice(y);
-            damper.diagnostics(x, v, y, &mut sample.diagnostics);
-            if let (Some(m0), Some(m)) = (mass0, damper.oil_mass(x, y))
-                && let Some(drift) = summary.oil_mass_drift.as_mut()
-            {
-                *drift = drift.max(((m - m0) / m0).abs());
+    let stats = solve_sampled(&system, &y0, &atol, settings, |t, y| {
+        let (x, v) = settings.excitation.at(t);
+        sample.t = t;
+        sample.x = x;
+        sample.v = v;
+        sample.force = damper.force(x, v, y);
+        sample.states.copy_from_slice(y);
+        damper.diagnostics(x, v, y, &mut sample.diagnostics);
+        if let (Some(m0), Some(m)) = (mass0, damper.oil_mass(x, y))
+            && let Some(drift) = summary.oil_mass_drift.as_mut()
+        {
+            *drift = drift.max(((m - m0) / m0).abs());
+        }
+        if summary.warning.is_none()
+            && let Some(w) = damper.state_warning(x, y)
+        {
+            summary.warning = Some(format!("t = {t:.6} s: {w}"));
+        }
+        if t >= window_start {
+            let f = sample.force;
+            if f > summary.force_max {
+                summary.force_max = f;
+                summary.at_force_max = (x, v);
             }
-            if summary.warning.is_none()
-                && let Some(w) = damper.state_warning(x, y)
-            {
-                summary.warning = Some(format!("t = {t:.6} s: {w}"));
+            if f < summary.force_min {
+                summary.force_min = f;
+                summary.at_force_min = (x, v);
             }
-            if t >= window_start {
-                let f = sample.force;
-                if f > summary.force_max {
-                    summary.force_max = f;
-                    summary.at_force_max = (x, v);
-                }
-                if f < summary.force_min {
-                    summary.force_min = f;
-                    summary.at_force_min = (x, v);
-                }
-                for (i, &s) in y.iter().enumerate() {
-                    summary.state_max[i] = summary.state_max[i].max(s);
-                    summary.state_min[i] = summary.state_min[i].min(s);
-                }
-                let power = f * v;
-                if let Some((tp, pp)) = prev_power {
-                    summary.energy += 0.5 * (power + pp) * (t - tp);
-                }
-                prev_power = Some((t, power));
+            for (i, &s) in y.iter().enumerate() {
+                summary.state_max[i] = summary.state_max[i].max(s);
+                summary.state_min[i] = summary.state_min[i].min(s);
             }
-            sink(&sample);
-            Ok(())
-        },
-    )?;
+            let power = f * v;
+            if let Some((tp, pp)) = prev_power {
+                summary.energy += 0.5 * (power + pp) * (t - tp);
+            }
+            prev_power = Some((t, power));
+        }
+        sink(&sample);
+    })?;
     summary.stats = stats;
     Ok(summary)
 }
@@ -329,17 +317,28 @@ pub fn integrate(damper: &dyn Damper, settings: &RigSettings) -> Result<SolverSt
 pub fn integrate_sampled(
     damper: &dyn Damper,
     settings: &RigSettings,
-    mut sink: impl FnMut(f64, &[f64]),
+    sink: impl FnMut(f64, &[f64]),
 ) -> Result<SolverStats, SimError> {
     let (system, y0, atol) = setup(damper, settings)?;
+    solve_sampled(&system, &y0, &atol, settings, sink)
+}
+
+/// Integrates `system` from `y0` over the settings' duration, emitting every sample time.
+fn solve_sampled(
+    system: &RigSystem<'_>,
+    y0: &[f64],
+    atol: &[f64],
+    settings: &RigSettings,
+    mut sink: impl FnMut(f64, &[f64]),
+) -> Result<SolverStats, SimError> {
     let times = (0..settings.n_samples()).map(|k| settings.sample_time(k));
     solve(
-        &system,
+        system,
         0.0,
-        &y0,
+        y0,
         settings.duration,
         times,
-        &atol,
+        atol,
         &settings.solver,
         &mut |t, y| {
             sink(t, y);
