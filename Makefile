@@ -44,7 +44,7 @@ bench-criterion:
 
 ## bench-system: the system-level targets of the performance issue (batch efficiency and
 ## bit-identical results, linear scaling, a one-hour drive with the MCAP log, the rapier kerb),
-## measured in one run (5–15 minutes: five one-hour drives) and written to target/bench/system.md
+## measured in one run (2–5 minutes: five one-hour drives) and written to target/bench/system.md
 bench-system:
 	$(CARGO) build --release -p qcar --bin qcar --example system_perf
 	$(CARGO) run --release -p qcar --example system_perf -- --out target/bench/system.md $(SYSTEM_PERF_ARGS)

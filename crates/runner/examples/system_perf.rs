@@ -15,7 +15,7 @@
 //! 4. **kerb**: `scenarios/kerb_strike.json` on the rapier obstacle path, × real time.
 //!
 //! ```text
-//! make bench-system                                     # everything, 5–15 minutes
+//! make bench-system                                     # everything, 2–5 minutes
 //! cargo run --release -p qcar --example system_perf -- [--only batch,linear,stream,kerb]
 //!     [--quick] [--out FILE] [--qcar PATH]
 //! ```
