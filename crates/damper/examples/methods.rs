@@ -4,16 +4,15 @@
 //! factorisations, error of the peak forces against a tight reference (BDF at rtol 1e-11),
 //! and two median wall times of 15 runs: the whole rig run (`rig::run`, whose per-sample
 //! force, flows, openings, oil mass and summary are part of it) and the solve alone (the
-//! same equations and output times through `integrator::solve` with an empty sink).
+//! same equations and output times through `rig::integrate_sampled` with an empty sink).
 //!
 //! `cargo run --release -p qcar-damper --example methods` (all methods);
 //! `... --example methods -- Rodas4 Bdf` (only these).
 use std::time::Instant;
 
-use damper::excitation::Excitation;
-use damper::integrator::{Method, OdeSystem, SolverOptions, solve};
-use damper::rig::{RigSettings, RigSummary, run};
-use damper::{Damper, DamperJacobian, OrificeLaw, TwinTube, TwinTubeParams};
+use damper::integrator::Method;
+use damper::rig::{RigSettings, RigSummary, integrate_sampled, run};
+use damper::{OrificeLaw, TwinTube, TwinTubeParams};
 
 fn settings(method: Method, rtol: f64) -> RigSettings {
     let mut s = RigSettings::sine(0.05, 2.0, 4);
@@ -27,64 +26,12 @@ fn rig(model: &TwinTube, method: Method, rtol: f64) -> Result<RigSummary, damper
     run(model, &settings(method, rtol), |_| {})
 }
 
-/// The rig's equations (stroke imposed, pressures integrated), for timing the solve alone.
-struct Rig<'a> {
-    model: &'a TwinTube,
-    excitation: Excitation,
-    scratch: std::cell::RefCell<DamperJacobian>,
-}
-
-impl OdeSystem for Rig<'_> {
-    fn dim(&self) -> usize {
-        3
-    }
-    fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
-        let (x, v) = self.excitation.at(t);
-        self.model.derivatives(x, v, y, dy);
-    }
-    fn jacobian(&self, t: f64, y: &[f64], jac: &mut [f64]) {
-        let (x, v) = self.excitation.at(t);
-        let mut j = self.scratch.borrow_mut();
-        self.model.jacobian(x, v, y, &mut j);
-        jac.copy_from_slice(&j.ds_ds);
-    }
-    fn jacobian_and_time_derivative(
-        &self,
-        t: f64,
-        y: &[f64],
-        jac: &mut [f64],
-        dfdt: &mut [f64],
-    ) -> bool {
-        let (x, v) = self.excitation.at(t);
-        let a = self.excitation.acceleration(t);
-        let mut j = self.scratch.borrow_mut();
-        self.model.jacobian(x, v, y, &mut j);
-        jac.copy_from_slice(&j.ds_ds);
-        for (i, d) in dfdt.iter_mut().enumerate() {
-            *d = j.ds_dx[i] * v + j.ds_dv[i] * a;
-        }
-        true
-    }
-}
-
-/// The solve alone: same system, tolerances and output times as the rig run, empty sink.
-fn solve_only(model: &TwinTube, options: &SolverOptions, s: &RigSettings) {
-    let system = Rig {
-        model,
-        excitation: s.excitation.clone(),
-        scratch: std::cell::RefCell::new(DamperJacobian::zeros(3)),
-    };
-    let mut y0 = [0.0; 3];
-    model.rest_state(&mut y0);
-    let atol = options.atol_for(&model.state_scales());
-    let times = (0..s.n_samples()).map(|k| s.sample_time(k));
-    let mut sink = |_t: f64, y: &[f64]| {
+/// The solve alone: the rig's own system, tolerances and output times
+/// (`rig::integrate_sampled`), empty sink.
+fn solve_only(model: &TwinTube, s: &RigSettings) {
+    integrate_sampled(model, s, |_t, y| {
         std::hint::black_box(y);
-        Ok(())
-    };
-    solve(
-        &system, 0.0, &y0, s.duration, times, &atol, options, &mut sink,
-    )
+    })
     .expect("solves");
 }
 
@@ -131,7 +78,7 @@ fn main() {
                     std::hint::black_box(rig(&model, method, rtol).ok());
                 });
                 let s = settings(method, rtol);
-                let t_solve = median_ms(|| solve_only(&model, &s.solver, &s));
+                let t_solve = median_ms(|| solve_only(&model, &s));
                 let st = first.stats;
                 println!(
                     "| {law_name} | {method:?} | {rtol:e} | {} | {} | {} | {} | {err:.2e} | \

@@ -419,19 +419,11 @@ fn run_problem(
 /// with `CVodeSetMaxStep`, and CVODE's own interpolation for the samples.
 fn cvode_args(p: Problem, sc: &qcar::scenario::Scenario, rtol: f64) -> Vec<String> {
     let mut args = [law_arg(p.law()), vec!["--rtol".into(), rtol.to_string()]].concat();
-    if let (Problem::Qcar(_), Some(h)) = (p, qcar_max_step(sc)) {
+    if let (Problem::Qcar(_), Some(h)) = (p, sc.input.step_limit(sc.solver.max_step)) {
         args.extend(["--max-step-mode".into(), "limit".into()]);
         args.extend(["--max-step".into(), format!("{h:e}")]);
     }
     args
-}
-
-/// The quarter car's step limit [s], as `vehicle::simulate` computes it.
-fn qcar_max_step(sc: &qcar::scenario::Scenario) -> Option<f64> {
-    match (sc.solver.max_step, sc.input.max_step_s()) {
-        (Some(a), Some(b)) => Some(a.min(b)),
-        (a, b) => a.or(b),
-    }
 }
 
 /// One run of the peer with its samples: steps, rhs evaluations, errors, solve times.

@@ -165,29 +165,62 @@ pub fn write_figure(
     charts: &[Chart],
     panel_size: (u32, u32),
 ) -> Result<(), PlotError> {
+    let (format, size) = figure_size(path, charts.len(), panel_size)?;
+    let ranges = charts.iter().map(validate).collect::<Result<Vec<_>, _>>()?;
+    let panels: Vec<LinePanel> = charts
+        .iter()
+        .zip(ranges)
+        .map(|(chart, r)| LinePanel {
+            chart,
+            r,
+            size: panel_size,
+        })
+        .collect();
+    render(path, format, size, &panels)
+}
+
+/// The format of `path` and the size of a figure of `n` panels of `panel_size` pixels, after
+/// checking that there is a panel and that panels are at least 50 × 50 pixels.
+fn figure_size(
+    path: &Path,
+    n: usize,
+    panel_size: (u32, u32),
+) -> Result<(Format, (u32, u32)), PlotError> {
     let format = format_of(path)?;
-    if charts.is_empty() {
+    if n == 0 {
         return Err(PlotError::NoCharts {
             path: path.to_path_buf(),
         });
     }
     let (pw, ph) = panel_size;
-    if pw < 50 || ph < 50 {
-        return Err(PlotError::InvalidPanelSize {
-            width: pw,
-            height: ph,
-        });
-    }
-    let width = pw
-        .checked_mul(charts.len() as u32)
+    let width = u32::try_from(n)
+        .ok()
+        .and_then(|n| pw.checked_mul(n))
+        .filter(|_| pw >= 50 && ph >= 50)
         .ok_or(PlotError::InvalidPanelSize {
             width: pw,
             height: ph,
         })?;
-    let ranges = charts.iter().map(validate).collect::<Result<Vec<_>, _>>()?;
-    ensure_font()?;
+    Ok((format, (width, ph)))
+}
 
-    let size = (width, ph);
+/// One panel of a figure: a chart with its ranges, drawn on any plotters backend.
+trait Panel {
+    /// The chart's title, for error messages.
+    fn title(&self) -> &str;
+    /// Draws the panel into `area`.
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), String>;
+}
+
+/// Draws `panels` side by side into a figure of `size` pixels and writes it to `path`
+/// atomically (a temporary file renamed into place), as SVG or PNG.
+fn render<P: Panel>(
+    path: &Path,
+    format: Format,
+    size: (u32, u32),
+    panels: &[P],
+) -> Result<(), PlotError> {
+    ensure_font()?;
     let tmp = TempFile::new(path, format)?;
     let backend_err = |e: String| PlotError::Backend {
         path: path.to_path_buf(),
@@ -198,22 +231,50 @@ pub fn write_figure(
             let mut svg = String::new();
             {
                 let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
-                draw_figure(&root, charts, &ranges, panel_size).map_err(backend_err)?;
+                draw_panels(&root, panels).map_err(backend_err)?;
                 root.present().map_err(|e| backend_err(e.to_string()))?;
             }
             std::fs::write(&tmp.path, svg.as_bytes()).map_err(|e| tmp.io_err(e))?;
         }
         Format::Png => {
-            {
-                // The bitmap encoder picks the format from the extension, so the
-                // temp file keeps the `.png` suffix.
-                let root = BitMapBackend::new(&tmp.path, size).into_drawing_area();
-                draw_figure(&root, charts, &ranges, panel_size).map_err(backend_err)?;
-                root.present().map_err(|e| backend_err(e.to_string()))?;
-            }
+            // The bitmap encoder picks the format from the extension, so the temp file
+            // keeps the `.png` suffix.
+            let root = BitMapBackend::new(&tmp.path, size).into_drawing_area();
+            draw_panels(&root, panels).map_err(backend_err)?;
+            root.present().map_err(|e| backend_err(e.to_string()))?;
         }
     }
     tmp.commit(path)
+}
+
+fn draw_panels<DB: DrawingBackend, P: Panel>(
+    root: &DrawingArea<DB, Shift>,
+    panels: &[P],
+) -> Result<(), String> {
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let areas = root.split_evenly((1, panels.len()));
+    for (area, panel) in areas.iter().zip(panels) {
+        panel
+            .draw(area)
+            .map_err(|e| format!("chart '{}': {e}", panel.title()))?;
+    }
+    Ok(())
+}
+
+/// A line chart's panel.
+struct LinePanel<'a> {
+    chart: &'a Chart,
+    r: Ranges,
+    size: (u32, u32),
+}
+
+impl Panel for LinePanel<'_> {
+    fn title(&self) -> &str {
+        &self.chart.title
+    }
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        draw_chart(area, self.chart, &self.r, self.size).map_err(|e| e.to_string())
+    }
 }
 
 // ---------------------------------------------------------------------------
@@ -369,21 +430,6 @@ fn with_headroom(r: &Ranges, h: f64) -> Ranges {
 // ---------------------------------------------------------------------------
 // Drawing
 // ---------------------------------------------------------------------------
-
-fn draw_figure<DB: DrawingBackend>(
-    root: &DrawingArea<DB, Shift>,
-    charts: &[Chart],
-    ranges: &[Ranges],
-    panel_size: (u32, u32),
-) -> Result<(), String> {
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
-    let panels = root.split_evenly((1, charts.len()));
-    for ((panel, chart), r) in panels.iter().zip(charts).zip(ranges) {
-        draw_chart(panel, chart, r, panel_size)
-            .map_err(|e| format!("chart '{}': {e}", chart.title))?;
-    }
-    Ok(())
-}
 
 fn draw_chart<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
@@ -594,20 +640,7 @@ pub fn write_points(
     charts: &[PointChart],
     panel_size: (u32, u32),
 ) -> Result<(), PlotError> {
-    let format = format_of(path)?;
-    if charts.is_empty() {
-        return Err(PlotError::NoCharts {
-            path: path.to_path_buf(),
-        });
-    }
-    let (pw, ph) = panel_size;
-    let width = pw
-        .checked_mul(charts.len() as u32)
-        .filter(|_| pw >= 50 && ph >= 50)
-        .ok_or(PlotError::InvalidPanelSize {
-            width: pw,
-            height: ph,
-        })?;
+    let (format, size) = figure_size(path, charts.len(), panel_size)?;
     let ranges = charts
         .iter()
         .map(|c| {
@@ -633,45 +666,32 @@ pub fn write_points(
             Ok(r)
         })
         .collect::<Result<Vec<_>, PlotError>>()?;
-    ensure_font()?;
-    let size = (width, ph);
-    let tmp = TempFile::new(path, format)?;
-    let backend_err = |e: String| PlotError::Backend {
-        path: path.to_path_buf(),
-        message: e,
-    };
-    match format {
-        Format::Svg => {
-            let mut svg = String::new();
-            {
-                let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
-                draw_point_figure(&root, charts, &ranges, panel_size).map_err(backend_err)?;
-                root.present().map_err(|e| backend_err(e.to_string()))?;
-            }
-            std::fs::write(&tmp.path, svg.as_bytes()).map_err(|e| tmp.io_err(e))?;
-        }
-        Format::Png => {
-            let root = BitMapBackend::new(&tmp.path, size).into_drawing_area();
-            draw_point_figure(&root, charts, &ranges, panel_size).map_err(backend_err)?;
-            root.present().map_err(|e| backend_err(e.to_string()))?;
-        }
-    }
-    tmp.commit(path)
+    let panels: Vec<PointPanel> = charts
+        .iter()
+        .zip(ranges)
+        .map(|(chart, r)| PointPanel {
+            chart,
+            r,
+            size: panel_size,
+        })
+        .collect();
+    render(path, format, size, &panels)
 }
 
-fn draw_point_figure<DB: DrawingBackend>(
-    root: &DrawingArea<DB, Shift>,
-    charts: &[PointChart],
-    ranges: &[Ranges],
-    panel_size: (u32, u32),
-) -> Result<(), String> {
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
-    let panels = root.split_evenly((1, charts.len()));
-    for ((panel, chart), r) in panels.iter().zip(charts).zip(ranges) {
-        draw_points(panel, chart, r, panel_size)
-            .map_err(|e| format!("chart '{}': {e}", chart.title))?;
+/// A labelled-point chart's panel.
+struct PointPanel<'a> {
+    chart: &'a PointChart,
+    r: Ranges,
+    size: (u32, u32),
+}
+
+impl Panel for PointPanel<'_> {
+    fn title(&self) -> &str {
+        &self.chart.title
     }
-    Ok(())
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        draw_points(area, self.chart, &self.r, self.size).map_err(|e| e.to_string())
+    }
 }
 
 fn draw_points<DB: DrawingBackend>(
@@ -746,20 +766,7 @@ pub fn write_loglog(
     panel_size: (u32, u32),
     x_marks: &[f64],
 ) -> Result<(), PlotError> {
-    let format = format_of(path)?;
-    if charts.is_empty() {
-        return Err(PlotError::NoCharts {
-            path: path.to_path_buf(),
-        });
-    }
-    let (pw, ph) = panel_size;
-    let width = pw
-        .checked_mul(charts.len() as u32)
-        .filter(|_| pw >= 50 && ph >= 50)
-        .ok_or(PlotError::InvalidPanelSize {
-            width: pw,
-            height: ph,
-        })?;
+    let (format, size) = figure_size(path, charts.len(), panel_size)?;
     let ranges = charts
         .iter()
         .map(|c| {
@@ -800,47 +807,34 @@ pub fn write_loglog(
             Ok(Ranges { x, y, raw_y: y })
         })
         .collect::<Result<Vec<_>, PlotError>>()?;
-    ensure_font()?;
-    let size = (width, ph);
-    let tmp = TempFile::new(path, format)?;
-    let backend_err = |e: String| PlotError::Backend {
-        path: path.to_path_buf(),
-        message: e,
-    };
-    match format {
-        Format::Svg => {
-            let mut svg = String::new();
-            {
-                let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
-                draw_loglog_figure(&root, charts, &ranges, panel_size, x_marks)
-                    .map_err(backend_err)?;
-                root.present().map_err(|e| backend_err(e.to_string()))?;
-            }
-            std::fs::write(&tmp.path, svg.as_bytes()).map_err(|e| tmp.io_err(e))?;
-        }
-        Format::Png => {
-            let root = BitMapBackend::new(&tmp.path, size).into_drawing_area();
-            draw_loglog_figure(&root, charts, &ranges, panel_size, x_marks).map_err(backend_err)?;
-            root.present().map_err(|e| backend_err(e.to_string()))?;
-        }
-    }
-    tmp.commit(path)
+    let panels: Vec<LogPanel> = charts
+        .iter()
+        .zip(ranges)
+        .map(|(chart, r)| LogPanel {
+            chart,
+            r,
+            size: panel_size,
+            x_marks,
+        })
+        .collect();
+    render(path, format, size, &panels)
 }
 
-fn draw_loglog_figure<DB: DrawingBackend>(
-    root: &DrawingArea<DB, Shift>,
-    charts: &[Chart],
-    ranges: &[Ranges],
-    panel_size: (u32, u32),
-    x_marks: &[f64],
-) -> Result<(), String> {
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
-    let panels = root.split_evenly((1, charts.len()));
-    for ((panel, chart), r) in panels.iter().zip(charts).zip(ranges) {
-        draw_loglog(panel, chart, r, panel_size, x_marks)
-            .map_err(|e| format!("chart '{}': {e}", chart.title))?;
+/// A log–log chart's panel, with vertical marks at `x_marks`.
+struct LogPanel<'a> {
+    chart: &'a Chart,
+    r: Ranges,
+    size: (u32, u32),
+    x_marks: &'a [f64],
+}
+
+impl Panel for LogPanel<'_> {
+    fn title(&self) -> &str {
+        &self.chart.title
     }
-    Ok(())
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        draw_loglog(area, self.chart, &self.r, self.size, self.x_marks).map_err(|e| e.to_string())
+    }
 }
 
 /// Tick label of a log axis: `1e-5`, `0.01`, `1`, `100`.

@@ -71,6 +71,15 @@ impl Input {
         }
     }
 
+    /// The step limit [s] of a run on this input: the smaller of `user` (the solver option
+    /// `max_step` [s]) and [`Input::max_step_s`]; `None` when neither limits it.
+    pub fn step_limit(&self, user: Option<f64>) -> Option<f64> {
+        match (user, self.max_step_s()) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        }
+    }
+
     /// Vertical acceleration of the ground under the tyre z̈_r [m/s²] at time `t` [s]: the
     /// plate's exact one; on a road a forward difference of the ground velocity over
     /// `dt = sqrt(ε max(|t|, 1e-5))` (as `rodas.f` differentiates in time), since the

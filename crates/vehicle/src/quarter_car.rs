@@ -140,10 +140,7 @@ impl<'a> QuarterCar<'a> {
     /// from the integrator's error-controlled dense output, so the step count does not grow
     /// with the sample rate. Exposed so that a benchmark peer can use the same limit.
     pub fn max_step(&self, user: Option<f64>) -> Option<f64> {
-        match (user, self.input.max_step_s()) {
-            (Some(a), Some(b)) => Some(a.min(b)),
-            (a, b) => a.or(b),
-        }
+        self.input.step_limit(user)
     }
 
     /// The state at rest on the ground at t = 0: both masses at the ground height (static

@@ -328,6 +328,18 @@ pub fn scenario() -> Result<qcar::scenario::Scenario, String> {
     qcar::scenario::load(Path::new(SCENARIO)).map_err(|e| format!("{e:#}"))
 }
 
+/// The scenario's simulation settings with `method` at `rtol`.
+fn qcar_settings(sc: &qcar::scenario::Scenario, method: Method, rtol: f64) -> SimSettings {
+    let mut settings = SimSettings {
+        duration_s: sc.duration_s,
+        sample_rate_hz: sc.sample_rate_hz,
+        solver: sc.solver.clone(),
+    };
+    settings.solver.rtol = rtol;
+    settings.solver.method = method;
+    settings
+}
+
 /// Runs the Rust quarter car of the scenario with `law` and `method` at `rtol`: metrics, the
 /// `(body_a, tyre_force)` series and the statistics.
 pub fn rust_qcar(
@@ -338,13 +350,7 @@ pub fn rust_qcar(
 ) -> RustRun<QcarMetrics, (f64, f64)> {
     let model = TwinTube::new(TwinTubeParams::paper(), law).map_err(|e| e.to_string())?;
     let car = QuarterCar::new(sc.vehicle.clone(), &model, &sc.input).map_err(|e| e.to_string())?;
-    let mut settings = SimSettings {
-        duration_s: sc.duration_s,
-        sample_rate_hz: sc.sample_rate_hz,
-        solver: sc.solver.clone(),
-    };
-    settings.solver.rtol = rtol;
-    settings.solver.method = method;
+    let settings = qcar_settings(sc, method, rtol);
     let mut acc = QcarAccumulator::new(sc.sample_rate_hz, sc.vehicle.static_wheel_load());
     let mut series = Vec::with_capacity(settings.n_samples() as usize);
     let stats = simulate(&car, &settings, |s| {
@@ -366,13 +372,7 @@ pub fn time_rust_qcar(
 ) -> Result<f64, String> {
     let model = TwinTube::new(TwinTubeParams::paper(), law).map_err(|e| e.to_string())?;
     let car = QuarterCar::new(sc.vehicle.clone(), &model, &sc.input).map_err(|e| e.to_string())?;
-    let mut settings = SimSettings {
-        duration_s: sc.duration_s,
-        sample_rate_hz: sc.sample_rate_hz,
-        solver: sc.solver.clone(),
-    };
-    settings.solver.rtol = rtol;
-    settings.solver.method = method;
+    let settings = qcar_settings(sc, method, rtol);
     let mut out = vec![(0.0, 0.0); settings.n_samples() as usize];
     let mut k = 0;
     let start = Instant::now();
