@@ -264,7 +264,9 @@ fn draw_panels<DB: DrawingBackend, P: Panel>(
 /// A line chart's panel.
 struct LinePanel<'a> {
     chart: &'a Chart,
+    /// Its padded axis ranges.
     r: Ranges,
+    /// Panel size [px].
     size: (u32, u32),
 }
 
@@ -681,7 +683,9 @@ pub fn write_points(
 /// A labelled-point chart's panel.
 struct PointPanel<'a> {
     chart: &'a PointChart,
+    /// Its padded axis ranges.
     r: Ranges,
+    /// Panel size [px].
     size: (u32, u32),
 }
 
@@ -823,8 +827,11 @@ pub fn write_loglog(
 /// A log–log chart's panel, with vertical marks at `x_marks`.
 struct LogPanel<'a> {
     chart: &'a Chart,
+    /// Its padded axis ranges.
     r: Ranges,
+    /// Panel size [px].
     size: (u32, u32),
+    /// x of the vertical marks.
     x_marks: &'a [f64],
 }
 
