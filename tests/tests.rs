@@ -2,6 +2,7 @@
 
 mod batch;
 mod cli;
+mod golden;
 mod iso_road_response;
 mod mcap;
 mod paper_claims;
