@@ -10,7 +10,7 @@ use damper::{OrificeLaw, TwinTube, TwinTubeParams};
 use std::time::Duration;
 use vehicle::iso8608::{Iso8608Class, Iso8608Spec};
 use vehicle::road::RoadSpec;
-use vehicle::{Input, Preset, QuarterCar, SimSettings, simulate};
+use vehicle::{FnSink, Input, Preset, QuarterCar, SimSettings, simulate};
 
 fn iso_c(c: &mut Criterion) {
     let damper =
@@ -35,7 +35,9 @@ fn iso_c(c: &mut Criterion) {
     group.warm_up_time(Duration::from_secs(1));
     group.measurement_time(Duration::from_secs(4));
     group.bench_function("iso_c_20ms_10s_twin_tube", |b| {
-        b.iter(|| simulate(&car, &settings, |_| Ok(())).expect("the run succeeds"))
+        b.iter(|| {
+            simulate(&car, &settings, &mut FnSink::new(|_| Ok(()))).expect("the run succeeds")
+        })
     });
     group.finish();
 }
@@ -68,8 +70,15 @@ fn kerb(c: &mut Criterion) {
     group.measurement_time(Duration::from_secs(3));
     group.bench_function("kerb_strike_rapier_2s", |b| {
         b.iter(|| {
-            simulate_obstacles(&params, &damper, &course, 5.0, &settings, |_, _| Ok(()))
-                .expect("the run succeeds")
+            simulate_obstacles(
+                &params,
+                &damper,
+                &course,
+                5.0,
+                &settings,
+                &mut FnSink::new(|_| Ok(())),
+            )
+            .expect("the run succeeds")
         })
     });
     group.finish();

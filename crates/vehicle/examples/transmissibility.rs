@@ -40,18 +40,22 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let (mut bs, mut bc, mut ws, mut wc, mut n) = (0.0, 0.0, 0.0, 0.0, 0usize);
         let last = settings.n_samples() - 1;
         let mut k = 0u64;
-        let stats = simulate(&car, &settings, |s| {
-            if s.t >= t0 - 1e-9 && k < last {
-                let ph = std::f64::consts::TAU * f * s.t;
-                bs += s.body_z_m * ph.sin();
-                bc += s.body_z_m * ph.cos();
-                ws += s.wheel_z_m * ph.sin();
-                wc += s.wheel_z_m * ph.cos();
-                n += 1;
-            }
-            k += 1;
-            Ok(())
-        })?;
+        let stats = simulate(
+            &car,
+            &settings,
+            &mut vehicle::FnSink::new(|s| {
+                if s.t >= t0 - 1e-9 && k < last {
+                    let ph = std::f64::consts::TAU * f * s.t;
+                    bs += s.body_z_m * ph.sin();
+                    bc += s.body_z_m * ph.cos();
+                    ws += s.wheel_z_m * ph.sin();
+                    wc += s.wheel_z_m * ph.cos();
+                    n += 1;
+                }
+                k += 1;
+                Ok(())
+            }),
+        )?;
         let body = 2.0 * bs.hypot(bc) / n as f64 / amp;
         let wheel = 2.0 * ws.hypot(wc) / n as f64 / amp;
         let (hb, hw) = analytic(&p, c, f);
@@ -65,23 +69,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     Ok(())
 }
 
-/// |Z_s/Z_r| and |Z_u/Z_r| of the linear two-mass model.
+/// |Z_s/Z_r| and |Z_u/Z_r| of the linear two-mass model (`vehicle::linear`).
 fn analytic(p: &vehicle::QuarterCarParams, c: f64, f: f64) -> (f64, f64) {
-    let w = std::f64::consts::TAU * f;
-    let mul = |a: (f64, f64), b: (f64, f64)| (a.0 * b.0 - a.1 * b.1, a.0 * b.1 + a.1 * b.0);
-    let abs = |a: (f64, f64)| a.0.hypot(a.1);
-    let susp = (p.spring_rate_n_m, c * w);
-    let tyre = (p.tyre_stiffness_n_m, p.tyre_damping_n_s_m * w);
-    let a11 = (susp.0 - p.sprung_mass_kg * w * w, susp.1);
-    let a22 = (
-        susp.0 + tyre.0 - p.unsprung_mass_kg * w * w,
-        susp.1 + tyre.1,
-    );
-    let d1 = mul(a11, a22);
-    let d2 = mul(susp, susp);
-    let det = (d1.0 - d2.0, d1.1 - d2.1);
-    (
-        abs(mul(susp, tyre)) / abs(det),
-        abs(mul(a11, tyre)) / abs(det),
-    )
+    let r = vehicle::linear::response(p, c, std::f64::consts::TAU * f);
+    (r.body.abs(), r.wheel.abs())
 }

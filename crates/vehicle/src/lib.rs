@@ -9,17 +9,21 @@
 pub mod error;
 pub mod eusama;
 pub mod input;
-pub mod iso8608;
+pub mod linear;
 #[cfg(feature = "rapier")]
 pub mod obstacle;
 pub mod params;
 pub mod quarter_car;
 pub mod road;
+pub mod sample;
+pub mod suspension;
 
 pub use error::{RoadError, VehicleError};
 pub use eusama::{EusamaPlate, EusamaSpec, Sweep};
 pub use input::{Ground, Input};
-pub use iso8608::{Iso8608Class, Iso8608Road, Iso8608Spec};
 pub use params::{Preset, QuarterCarParams, StopParams};
-pub use quarter_car::{QuarterCar, Sample, SimSettings, simulate, simulate_without_diagnostics};
+pub use quarter_car::{QuarterCar, SimSettings, simulate};
+pub use road::iso8608;
+pub use road::iso8608::{Iso8608Class, Iso8608Road, Iso8608Spec};
 pub use road::{Road, RoadSpec};
+pub use sample::{Collect, FnSink, RunEnd, RunInfo, Sample, SampleSink, SimPath};

@@ -89,6 +89,7 @@
 //! 1 ms step puts the peak body acceleration 0.45 % and the peak tyre force 0.05 % from the
 //! converged values (linear damper; twin-tube 0.34 % and 0.02 %).
 
+use damper::integrator::SolverStats;
 use damper::rosenbrock::{lu_factor, lu_solve};
 use damper::{Damper, DamperJacobian, SimError};
 use rapier3d_f64::parry::query;
@@ -98,8 +99,9 @@ use thiserror::Error;
 
 use crate::error::VehicleError;
 use crate::params::QuarterCarParams;
-use crate::quarter_car::Sample;
 use crate::road::Road;
+use crate::sample::{Mechanics, RunEnd, RunInfo, Sample, SampleSink, SimPath};
+use crate::suspension;
 
 /// Most Newton iterations of one damper substep.
 const MAX_NEWTON: u32 = 80;
@@ -1037,7 +1039,7 @@ pub fn simulate_obstacles(
     course: &Course,
     speed_m_s: f64,
     settings: &ObstacleSettings,
-    mut sink: impl FnMut(&Sample, f64) -> Result<(), String>,
+    sink: &mut impl SampleSink,
 ) -> Result<ObstacleStats, ObstacleError> {
     params.validate(damper.stroke_limit())?;
     course.validate()?;
@@ -1080,7 +1082,7 @@ pub fn simulate_obstacles(
     let n_steps = (settings.duration_s / dt - 1e-9).ceil() as u64;
     let static_load = p.static_wheel_load();
     let static_deflection = p.static_tyre_deflection();
-    let (ms, mu, mr) = (p.sprung_mass_kg, p.unsprung_mass_kg, p.motion_ratio);
+    let mu = p.unsprung_mass_kg;
     let (kt, ct) = (p.tyre_stiffness_n_m, p.tyre_damping_n_s_m);
 
     // --- the rapier world
@@ -1154,100 +1156,114 @@ pub fn simulate_obstacles(
     let mut sample = Sample::default();
     let mut stats = ObstacleStats::default();
 
-    for n in 0..=n_steps {
-        let t = n as f64 * dt;
-        let body = &world.bodies[world.wheel];
-        let hub = body.translation();
-        let zu = hub.y - hub_offset;
-        let vu = body.linvel().y;
-        // suspension (quarter_car.rs): travel d = z_s − z_u, stroke x = x_0 + MR d
-        let travel = zs - zu;
-        let stroke = p.damper_static_stroke_m + mr * travel;
-        let stroke_velocity = mr * (vs - vu);
-        if stroke.is_nan() || stroke.abs() >= limit {
-            if !stroke.is_finite() {
-                return Err(SimError::NonFinite { time: t, index: 0 }.into());
+    sink.begin(&RunInfo {
+        path: SimPath::Obstacle,
+        params: p,
+        damper,
+        sample_rate_hz: settings.sample_rate_hz,
+        duration_s: settings.duration_s,
+    })
+    .map_err(SimError::Sink)?;
+    let mut t_reached = 0.0;
+    let mut run = || -> Result<(), ObstacleError> {
+        for n in 0..=n_steps {
+            let t = n as f64 * dt;
+            let body = &world.bodies[world.wheel];
+            let hub = body.translation();
+            let zu = hub.y - hub_offset;
+            let vu = body.linvel().y;
+            // suspension (crate::suspension): travel d = z_s − z_u, stroke x = x_0 + MR d
+            let travel = zs - zu;
+            let stroke = suspension::stroke(p, travel);
+            let stroke_velocity = suspension::stroke_velocity(p, vs - vu);
+            if stroke.is_nan() || stroke.abs() >= limit {
+                if !stroke.is_finite() {
+                    return Err(SimError::NonFinite { time: t, index: 0 }.into());
+                }
+                return Err(SimError::StrokeExceeded {
+                    time: t,
+                    x: stroke,
+                    limit,
+                }
+                .into());
             }
-            return Err(SimError::StrokeExceeded {
-                time: t,
-                x: stroke,
-                limit,
+            let tyre = world.tyre_force(kt, ct);
+            s_next.copy_from_slice(&s);
+            stats.newton_iterations += stepper.step(
+                damper,
+                t,
+                stroke,
+                stroke_velocity,
+                dt,
+                settings.damper_substeps,
+                &mut s_next,
+            )?;
+            let f_damper = damper.force(stroke + stroke_velocity * dt, stroke_velocity, &s_next);
+            let forces = suspension::forces(p, travel, f_damper);
+            let (a_s, a_u) = suspension::accelerations(p, forces.dynamic, tyre.fy - static_load);
+            stats.max_contacts = stats.max_contacts.max(tyre.contacts);
+            stats.peak_tyre_force_n = stats.peak_tyre_force_n.max(tyre.fy);
+            stats.min_hub_fx_n = stats.min_hub_fx_n.min(tyre.fx);
+
+            if n % steps_per_sample == 0 {
+                let mechanics = Mechanics {
+                    t,
+                    distance_m: hub.x,
+                    road_height_m: course.profile(hub.x).0,
+                    body: [zs, vs, a_s],
+                    wheel: [zu, vu, a_u],
+                    travel_m: travel,
+                    stroke_m: stroke,
+                    stroke_velocity_m_s: stroke_velocity,
+                    damper_force_n: f_damper,
+                    suspension: forces,
+                    tyre_force_n: tyre.fy,
+                    tyre_force_x_n: tyre.fx,
+                    contact: tyre.contacts > 0,
+                };
+                sample.fill(&mechanics, damper, &s, true);
+                sink.push(&sample).map_err(SimError::Sink)?;
+                stats.samples += 1;
+                t_reached = t;
             }
-            .into());
-        }
-        let tyre = world.tyre_force(kt, ct);
-        s_next.copy_from_slice(&s);
-        stats.newton_iterations += stepper.step(
-            damper,
-            t,
-            stroke,
-            stroke_velocity,
-            dt,
-            settings.damper_substeps,
-            &mut s_next,
-        )?;
-        let f_damper = damper.force(stroke + stroke_velocity * dt, stroke_velocity, &s_next);
-        let spring_dyn = -p.spring_rate_n_m * travel;
-        let stop = p.bump_stop.force(-travel).0 - p.rebound_stop.force(travel).0;
-        // suspension force on the body minus the body's weight
-        let suspension_dyn = spring_dyn + stop - mr * f_damper;
-        let tyre_dyn = tyre.fy - static_load;
-        let a_s = suspension_dyn / ms;
-        let a_u = (tyre_dyn - suspension_dyn) / mu;
-        stats.max_contacts = stats.max_contacts.max(tyre.contacts);
-        stats.peak_tyre_force_n = stats.peak_tyre_force_n.max(tyre.fy);
-        stats.min_hub_fx_n = stats.min_hub_fx_n.min(tyre.fx);
+            if n == n_steps {
+                break;
+            }
 
-        if n % steps_per_sample == 0 {
-            let (road_h, _) = course.profile(hub.x);
-            sample.t = t;
-            sample.distance_m = hub.x;
-            sample.road_height_m = road_h;
-            sample.body_z_m = zs;
-            sample.body_v_m_s = vs;
-            sample.body_a_m_s2 = a_s;
-            sample.wheel_z_m = zu;
-            sample.wheel_v_m_s = vu;
-            sample.wheel_a_m_s2 = a_u;
-            sample.suspension_travel_m = travel;
-            sample.damper_stroke_m = stroke;
-            sample.damper_velocity_m_s = stroke_velocity;
-            sample.damper_force_n = f_damper;
-            sample.spring_force_n = ms * p.gravity_m_s2 + spring_dyn;
-            sample.stop_force_n = stop;
-            sample.tyre_force_n = tyre.fy;
-            sample.contact = tyre.contacts > 0;
-            sample.damper_states.clear();
-            sample.damper_states.extend_from_slice(&s);
-            sample
-                .damper_diagnostics
-                .resize(damper.diagnostic_names().len(), 0.0);
-            damper.diagnostics(stroke, stroke_velocity, &s, &mut sample.damper_diagnostics);
-            sink(&sample, tyre.fx).map_err(SimError::Sink)?;
-            stats.samples += 1;
+            // --- advance: the body by us, the wheel by rapier, both semi-implicit Euler
+            vs += a_s * dt;
+            zs += vs * dt;
+            s.copy_from_slice(&s_next);
+            // The wheel: what rapier's step does for this body (no contact pair, no joint, no
+            // gravity, rotations and Z locked, one solver iteration), `v += a Δt; x += v Δt`,
+            // without running the whole pipeline (broad and narrow phase, islands, solver set-up)
+            // for one free body: that was a quarter of the step's cost.
+            let body = &mut world.bodies[world.wheel];
+            let vy = body.linvel().y + a_u * dt;
+            let at = body.translation();
+            body.set_linvel(Vector::new(speed_m_s, vy, 0.0), false);
+            body.set_translation(
+                Vector::new(at.x + speed_m_s * dt, at.y + vy * dt, 0.0),
+                false,
+            );
+            stats.steps += 1;
         }
-        if n == n_steps {
-            break;
-        }
-
-        // --- advance: the body by us, the wheel by rapier, both semi-implicit Euler
-        vs += a_s * dt;
-        zs += vs * dt;
-        s.copy_from_slice(&s_next);
-        // The wheel: what rapier's step does for this body (no contact pair, no joint, no
-        // gravity, rotations and Z locked, one solver iteration), `v += a Δt; x += v Δt`,
-        // without running the whole pipeline (broad and narrow phase, islands, solver set-up)
-        // for one free body: that was a quarter of the step's cost.
-        let body = &mut world.bodies[world.wheel];
-        let vy = body.linvel().y + a_u * dt;
-        let at = body.translation();
-        body.set_linvel(Vector::new(speed_m_s, vy, 0.0), false);
-        body.set_translation(
-            Vector::new(at.x + speed_m_s * dt, at.y + vy * dt, 0.0),
-            false,
-        );
-        stats.steps += 1;
-    }
+        Ok(())
+    };
+    let result = run();
+    let end = RunEnd {
+        samples: stats.samples,
+        t_reached_s: t_reached,
+        completed: result.is_ok(),
+        stats: SolverStats {
+            steps: stats.steps,
+            rhs_evals: stats.newton_iterations,
+            ..SolverStats::default()
+        },
+    };
+    let finished = sink.finish(&end).map_err(SimError::Sink);
+    result?;
+    finished?;
     Ok(stats)
 }
 

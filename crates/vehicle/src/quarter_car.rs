@@ -21,6 +21,8 @@ use damper::{Damper, DamperJacobian, SimError};
 use crate::error::VehicleError;
 use crate::input::{Ground, Input};
 use crate::params::QuarterCarParams;
+use crate::sample::{RunEnd, RunInfo, Sample, SampleSink, SimPath};
+use crate::suspension;
 
 /// Index of the body position in the state vector.
 const ZS: usize = 0;
@@ -33,50 +35,6 @@ const VU: usize = 3;
 /// Number of mechanical states; the damper's states follow.
 pub const N_MECH: usize = 4;
 
-/// One output sample of the quarter car. Positions are from static equilibrium, positive up.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct Sample {
-    /// Time [s].
-    pub t: f64,
-    /// Distance along the road [m].
-    pub distance_m: f64,
-    /// Ground (road or plate) height under the tyre [m].
-    pub road_height_m: f64,
-    /// Body (sprung mass) position [m].
-    pub body_z_m: f64,
-    /// Body velocity [m/s].
-    pub body_v_m_s: f64,
-    /// Body acceleration [m/s²] (gravity excluded: zero at rest).
-    pub body_a_m_s2: f64,
-    /// Wheel (unsprung mass) position [m].
-    pub wheel_z_m: f64,
-    /// Wheel velocity [m/s].
-    pub wheel_v_m_s: f64,
-    /// Wheel acceleration [m/s²].
-    pub wheel_a_m_s2: f64,
-    /// Suspension travel `z_s − z_u` [m], positive in extension.
-    pub suspension_travel_m: f64,
-    /// Damper stroke [m], positive in extension.
-    pub damper_stroke_m: f64,
-    /// Damper stroke velocity [m/s].
-    pub damper_velocity_m_s: f64,
-    /// Damper force [N], positive in rebound.
-    pub damper_force_n: f64,
-    /// Spring force at the wheel, preload included, pushing body and wheel apart [N].
-    pub spring_force_n: f64,
-    /// Stop force at the wheel [N]: positive from the bump stop (pushing apart), negative
-    /// from the rebound stop.
-    pub stop_force_n: f64,
-    /// Tyre radial force on the wheel [N] (≥ 0).
-    pub tyre_force_n: f64,
-    /// Whether the tyre touches the ground.
-    pub contact: bool,
-    /// The damper's internal states ([`Damper::state_names`]).
-    pub damper_states: Vec<f64>,
-    /// The damper's diagnostics ([`Damper::diagnostic_names`]).
-    pub damper_diagnostics: Vec<f64>,
-}
-
 /// Forces of the quarter car at one state.
 #[derive(Debug, Clone, Copy)]
 struct Forces {
@@ -85,14 +43,11 @@ struct Forces {
     stroke: f64,
     stroke_velocity: f64,
     damper: f64,
-    spring: f64,
-    stop: f64,
+    suspension: suspension::SuspensionForces,
     tyre: f64,
     /// Tyre force minus the static wheel load [N].
     tyre_dyn: f64,
     contact: bool,
-    /// Suspension force on the body minus the body's weight [N].
-    suspension_dyn: f64,
 }
 
 /// The quarter car with its damper and input, as an [`OdeSystem`].
@@ -168,13 +123,10 @@ impl<'a> QuarterCar<'a> {
         let p = &self.p;
         let ground = self.input.at(t);
         let travel = y[ZS] - y[ZU];
-        let rel_v = y[VS] - y[VU];
-        let stroke = p.damper_static_stroke_m + p.motion_ratio * travel;
-        let stroke_velocity = p.motion_ratio * rel_v;
+        let stroke = suspension::stroke(p, travel);
+        let stroke_velocity = suspension::stroke_velocity(p, y[VS] - y[VU]);
         let damper = self.damper.force(stroke, stroke_velocity, &y[N_MECH..]);
-        let spring_dyn = -p.spring_rate_n_m * travel;
-        let stop = p.bump_stop.force(-travel).0 - p.rebound_stop.force(travel).0;
-        let suspension_dyn = spring_dyn + stop - p.motion_ratio * damper;
+        let suspension = suspension::forces(p, travel, damper);
         // tyre: deflection from static, force = static load + dynamic part, never pulling
         let tyre_dd = ground.height - y[ZU];
         let tyre_dyn_contact =
@@ -192,12 +144,10 @@ impl<'a> QuarterCar<'a> {
             stroke,
             stroke_velocity,
             damper,
-            spring: p.sprung_mass_kg * p.gravity_m_s2 + spring_dyn,
-            stop,
+            suspension,
             tyre: self.static_load + tyre_dyn,
             tyre_dyn,
             contact,
-            suspension_dyn,
         }
     }
 
@@ -214,8 +164,7 @@ impl<'a> QuarterCar<'a> {
         let at = |r: usize, c: usize| r * n + c;
 
         // suspension force: ∂/∂travel and ∂/∂(relative velocity)
-        let d_stop = p.bump_stop.force(-f.travel).1 + p.rebound_stop.force(f.travel).1;
-        let dsusp_dtravel = -p.spring_rate_n_m - d_stop - mr * mr * dj.df_dx;
+        let dsusp_dtravel = suspension::stiffness(p, f.travel) - mr * mr * dj.df_dx;
         let dsusp_drelv = -mr * mr * dj.df_dv;
         // tyre force: active only in contact
         let (dtyre_dzu, dtyre_dvu) = if f.contact {
@@ -260,39 +209,26 @@ impl<'a> QuarterCar<'a> {
     /// left empty).
     fn fill_sample(&self, t: f64, y: &[f64], sample: &mut Sample, diagnostics: bool) {
         let f = self.forces(t, y);
-        let p = &self.p;
-        sample.t = t;
-        sample.distance_m = f.ground.distance;
-        sample.road_height_m = f.ground.height;
-        sample.body_z_m = y[ZS];
-        sample.body_v_m_s = y[VS];
-        sample.body_a_m_s2 = f.suspension_dyn / p.sprung_mass_kg;
-        sample.wheel_z_m = y[ZU];
-        sample.wheel_v_m_s = y[VU];
-        sample.wheel_a_m_s2 = (f.tyre_dyn - f.suspension_dyn) / p.unsprung_mass_kg;
-        sample.suspension_travel_m = f.travel;
-        sample.damper_stroke_m = f.stroke;
-        sample.damper_velocity_m_s = f.stroke_velocity;
-        sample.damper_force_n = f.damper;
-        sample.spring_force_n = f.spring;
-        sample.stop_force_n = f.stop;
-        sample.tyre_force_n = f.tyre;
-        sample.contact = f.contact;
-        let n = self.damper.n_states();
-        sample.damper_states.resize(n, 0.0);
-        sample.damper_states.copy_from_slice(&y[N_MECH..]);
-        if !diagnostics {
-            sample.damper_diagnostics.clear();
-            return;
-        }
-        sample
-            .damper_diagnostics
-            .resize(self.damper.diagnostic_names().len(), 0.0);
-        self.damper.diagnostics(
-            f.stroke,
-            f.stroke_velocity,
+        let (a_s, a_u) = suspension::accelerations(&self.p, f.suspension.dynamic, f.tyre_dyn);
+        sample.fill(
+            &crate::sample::Mechanics {
+                t,
+                distance_m: f.ground.distance,
+                road_height_m: f.ground.height,
+                body: [y[ZS], y[VS], a_s],
+                wheel: [y[ZU], y[VU], a_u],
+                travel_m: f.travel,
+                stroke_m: f.stroke,
+                stroke_velocity_m_s: f.stroke_velocity,
+                damper_force_n: f.damper,
+                suspension: f.suspension,
+                tyre_force_n: f.tyre,
+                tyre_force_x_n: 0.0,
+                contact: f.contact,
+            },
+            self.damper,
             &y[N_MECH..],
-            &mut sample.damper_diagnostics,
+            diagnostics,
         );
     }
 }
@@ -306,9 +242,10 @@ impl OdeSystem for QuarterCar<'_> {
         let f = self.forces(t, y);
         let p = &self.p;
         dy[ZS] = y[VS];
-        dy[VS] = f.suspension_dyn / p.sprung_mass_kg;
+        let (a_s, a_u) = suspension::accelerations(p, f.suspension.dynamic, f.tyre_dyn);
+        dy[VS] = a_s;
         dy[ZU] = y[VU];
-        dy[VU] = (f.tyre_dyn - f.suspension_dyn) / p.unsprung_mass_kg;
+        dy[VU] = a_u;
         self.damper
             .derivatives(f.stroke, f.stroke_velocity, &y[N_MECH..], &mut dy[N_MECH..]);
     }
@@ -397,34 +334,14 @@ impl SimSettings {
     }
 }
 
-/// Simulates the quarter car from rest and hands every sample to `sink` (one `Sample`
-/// reused, so memory does not grow with the duration). The sink may stop the run with an
-/// error message.
+/// Simulates the quarter car from rest and hands every sample to `sink`
+/// ([`SampleSink`]: `begin`, one `push` per sample — one `Sample` reused, so memory does not
+/// grow with the duration — and `finish`, also when the run stops on an error). The damper's
+/// diagnostics are computed only if the sink wants them. A sink error stops the run.
 pub fn simulate(
     car: &QuarterCar<'_>,
     settings: &SimSettings,
-    sink: impl FnMut(&Sample) -> Result<(), String>,
-) -> Result<SolverStats, SimError> {
-    simulate_samples(car, settings, true, sink)
-}
-
-/// [`simulate`] with samples whose `damper_diagnostics` (flows, valve openings, …) stay
-/// empty, for sinks that read only the states and forces, as the metrics do: computing the
-/// diagnostics at every sample is about an eighth of a run at loose tolerances (1 kHz
-/// samples, a step every 5 ms; `perf` on `scenarios/iso_c_20ms.json` at rtol 1e-2).
-pub fn simulate_without_diagnostics(
-    car: &QuarterCar<'_>,
-    settings: &SimSettings,
-    sink: impl FnMut(&Sample) -> Result<(), String>,
-) -> Result<SolverStats, SimError> {
-    simulate_samples(car, settings, false, sink)
-}
-
-fn simulate_samples(
-    car: &QuarterCar<'_>,
-    settings: &SimSettings,
-    diagnostics: bool,
-    mut sink: impl FnMut(&Sample) -> Result<(), String>,
+    sink: &mut impl SampleSink,
 ) -> Result<SolverStats, SimError> {
     settings.validate()?;
     let y0 = car.initial_state();
@@ -435,8 +352,23 @@ fn simulate_samples(
     let dt = 1.0 / settings.sample_rate_hz;
     let duration = settings.duration_s;
     let times = (0..n).map(move |k| (k as f64 * dt).min(duration));
+    sink.begin(&RunInfo {
+        path: SimPath::Ode,
+        params: &car.p,
+        damper: car.damper,
+        sample_rate_hz: settings.sample_rate_hz,
+        duration_s: duration,
+    })
+    .map_err(SimError::Sink)?;
+    let diagnostics = sink.wants_diagnostics();
     let mut sample = Sample::default();
-    solve(
+    let mut end = RunEnd {
+        samples: 0,
+        t_reached_s: 0.0,
+        completed: false,
+        stats: SolverStats::default(),
+    };
+    let result = solve(
         car,
         0.0,
         &y0,
@@ -446,7 +378,18 @@ fn simulate_samples(
         &solver,
         &mut |t, y| {
             car.fill_sample(t, y, &mut sample, diagnostics);
-            sink(&sample).map_err(SimError::Sink)
+            sink.push(&sample).map_err(SimError::Sink)?;
+            end.samples += 1;
+            end.t_reached_s = t;
+            Ok(())
         },
-    )
+    );
+    if let Ok(stats) = &result {
+        end.completed = true;
+        end.stats = stats.clone();
+    }
+    let finished = sink.finish(&end).map_err(SimError::Sink);
+    let stats = result?;
+    finished?;
+    Ok(stats)
 }

@@ -7,7 +7,8 @@ use vehicle::obstacle::{
     Course, ObstacleError, ObstacleSettings, ObstacleSpec, ObstacleStats, simulate_obstacles,
 };
 use vehicle::{
-    Input, Preset, QuarterCar, QuarterCarParams, Sample, SimSettings, StopParams, simulate,
+    Collect, FnSink, Input, Preset, QuarterCar, QuarterCarParams, Sample, SimSettings, StopParams,
+    simulate,
 };
 
 /// Every sample of a rapier run with its longitudinal hub force [N].
@@ -18,13 +19,18 @@ fn run_rapier(
     speed: f64,
     settings: &ObstacleSettings,
 ) -> (Vec<(Sample, f64)>, ObstacleStats) {
-    let mut out = Vec::new();
-    let stats = simulate_obstacles(p, damper, course, speed, settings, |s, fx| {
-        out.push((s.clone(), fx));
-        Ok(())
-    })
-    .unwrap();
-    (out, stats)
+    let mut out = Collect::default();
+    let stats = simulate_obstacles(p, damper, course, speed, settings, &mut out).unwrap();
+    (
+        out.0
+            .into_iter()
+            .map(|s| {
+                let fx = s.tyre_force_x_n;
+                (s, fx)
+            })
+            .collect(),
+        stats,
+    )
 }
 
 /// Every sample of an ODE (point-follower) run over the course's undisturbed profile.
@@ -46,13 +52,9 @@ fn run_ode(
         sample_rate_hz: 1000.0,
         solver: SolverOptions::with_rtol(1e-8),
     };
-    let mut out = Vec::new();
-    simulate(&car, &settings, |s| {
-        out.push(s.clone());
-        Ok(())
-    })
-    .unwrap();
-    out
+    let mut out = Collect::default();
+    simulate(&car, &settings, &mut out).unwrap();
+    out.0
 }
 
 fn peak(samples: impl Iterator<Item = f64>) -> f64 {
@@ -296,7 +298,15 @@ fn err_text(
     settings: &ObstacleSettings,
 ) -> String {
     let linear = Linear::new(1000.0).unwrap();
-    let e = simulate_obstacles(p, &linear, course, speed, settings, |_, _| Ok(())).unwrap_err();
+    let e = simulate_obstacles(
+        p,
+        &linear,
+        course,
+        speed,
+        settings,
+        &mut FnSink::new(|_| Ok(())),
+    )
+    .unwrap_err();
     assert!(matches!(e, ObstacleError::Invalid(_)), "{e:?}");
     e.to_string()
 }
@@ -569,7 +579,7 @@ fn stroke_limit_is_an_error() {
         &course,
         5.0,
         &ObstacleSettings::new(2.0),
-        |_, _| Ok(()),
+        &mut FnSink::new(|_| Ok(())),
     )
     .unwrap_err();
     match e {
@@ -596,10 +606,17 @@ fn kerb_real_time_factor() {
         let settings = ObstacleSettings::new(3.0);
         let start = std::time::Instant::now();
         let mut n = 0;
-        simulate_obstacles(&p, damper, &course, 5.0, &settings, |_, _| {
-            n += 1;
-            Ok(())
-        })
+        simulate_obstacles(
+            &p,
+            damper,
+            &course,
+            5.0,
+            &settings,
+            &mut FnSink::new(|_| {
+                n += 1;
+                Ok(())
+            }),
+        )
         .unwrap();
         let wall = start.elapsed().as_secs_f64();
         println!(

@@ -3,7 +3,9 @@
 use damper::integrator::SolverOptions;
 use damper::{Damper, Linear, TwinTube};
 use vehicle::road::{Road, RoadSpec};
-use vehicle::{Input, Preset, QuarterCar, QuarterCarParams, Sample, SimSettings, simulate};
+use vehicle::{
+    Collect, FnSink, Input, Preset, QuarterCar, QuarterCarParams, Sample, SimSettings, simulate,
+};
 
 fn run(
     params: QuarterCarParams,
@@ -19,13 +21,9 @@ fn run(
         sample_rate_hz: rate,
         solver: SolverOptions::with_rtol(rtol),
     };
-    let mut out = Vec::new();
-    simulate(&car, &settings, |s| {
-        out.push(s.clone());
-        Ok(())
-    })
-    .unwrap();
-    out
+    let mut out = Collect::default();
+    simulate(&car, &settings, &mut out).unwrap();
+    out.0
 }
 
 fn spec_road(road: Box<dyn Road>, speed: f64) -> Input {
@@ -67,50 +65,10 @@ fn rest_on_a_flat_road_stays_at_rest() {
     }
 }
 
-/// Minimal complex arithmetic for the analytic frequency response.
-#[derive(Clone, Copy, Debug)]
-struct C(f64, f64);
-impl C {
-    fn add(self, o: C) -> C {
-        C(self.0 + o.0, self.1 + o.1)
-    }
-    fn sub(self, o: C) -> C {
-        C(self.0 - o.0, self.1 - o.1)
-    }
-    fn mul(self, o: C) -> C {
-        C(self.0 * o.0 - self.1 * o.1, self.0 * o.1 + self.1 * o.0)
-    }
-    fn div(self, o: C) -> C {
-        let d = o.0 * o.0 + o.1 * o.1;
-        C(
-            (self.0 * o.0 + self.1 * o.1) / d,
-            (self.1 * o.0 - self.0 * o.1) / d,
-        )
-    }
-    fn abs(self) -> f64 {
-        self.0.hypot(self.1)
-    }
-}
-
 /// Body and wheel displacement per unit road displacement of the linear quarter car.
 fn transmissibility(p: &QuarterCarParams, c: f64, f: f64) -> (f64, f64) {
-    let w = std::f64::consts::TAU * f;
-    let (ms, mu, ks, kt, ct) = (
-        p.sprung_mass_kg,
-        p.unsprung_mass_kg,
-        p.spring_rate_n_m,
-        p.tyre_stiffness_n_m,
-        p.tyre_damping_n_s_m,
-    );
-    let susp = C(ks, c * w);
-    let tyre = C(kt, ct * w);
-    let a11 = C(-ms * w * w, 0.0).add(susp);
-    let a22 = C(-mu * w * w, 0.0).add(susp).add(tyre);
-    // [a11, -susp; -susp, a22] [Zs; Zu] = [0; tyre]
-    let det = a11.mul(a22).sub(susp.mul(susp));
-    let zs = susp.mul(tyre).div(det);
-    let zu = a11.mul(tyre).div(det);
-    (zs.abs(), zu.abs())
+    let r = vehicle::linear::response(p, c, std::f64::consts::TAU * f);
+    (r.body.abs(), r.wheel.abs())
 }
 
 /// Amplitude of the component at `f` over the last `periods` whole periods.
@@ -573,7 +531,9 @@ fn the_step_count_does_not_grow_with_the_sample_rate() {
             sample_rate_hz: rate,
             solver: SolverOptions::with_rtol(1e-4),
         };
-        simulate(&car, &settings, |_| Ok(())).unwrap().steps
+        simulate(&car, &settings, &mut FnSink::new(|_| Ok(())))
+            .unwrap()
+            .steps
     };
     let (s100, s1k, s10k) = (steps(100.0), steps(1000.0), steps(10_000.0));
     // 2 s of road at 20 m/s: the step limit (8.8 ms) alone allows ≥ 227 steps; 10 kHz
@@ -608,16 +568,17 @@ fn samples_without_diagnostics_equal_the_full_samples() {
         sample_rate_hz: 1000.0,
         solver: SolverOptions::with_rtol(1e-6),
     };
-    let (mut full, mut lean) = (Vec::new(), Vec::new());
-    simulate(&car, &settings, |s| {
-        full.push(s.clone());
-        Ok(())
-    })
-    .unwrap();
-    vehicle::simulate_without_diagnostics(&car, &settings, |s| {
-        lean.push(s.clone());
-        Ok(())
-    })
+    let (mut full, mut lean) = (Collect::default(), Vec::new());
+    simulate(&car, &settings, &mut full).unwrap();
+    let full = full.0;
+    simulate(
+        &car,
+        &settings,
+        &mut FnSink::new(|s| {
+            lean.push(s.clone());
+            Ok(())
+        }),
+    )
     .unwrap();
     assert_eq!(full.len(), lean.len());
     assert!(full.iter().all(|s| s.damper_diagnostics.len() == 8));

@@ -90,8 +90,8 @@ use rand_chacha::ChaCha8Rng;
 use rand_core::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
 
+use super::{Road, hermite};
 use crate::error::{RoadError, check_positive};
-use crate::road::{Road, hermite};
 
 /// Reference spatial frequency n0 of ISO 8608 [cycles/m].
 pub const N0_PER_M: f64 = 0.1;
