@@ -386,7 +386,7 @@ pub fn simulate(
     );
     if let Ok(stats) = &result {
         end.completed = true;
-        end.stats = stats.clone();
+        end.stats = *stats;
     }
     let finished = sink.finish(&end).map_err(SimError::Sink);
     let stats = result?;
