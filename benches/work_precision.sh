@@ -3,7 +3,7 @@
 #
 # Builds the CVODE peer (benches/cvode/build.sh; when SUNDIALS is unavailable it exits 3 and
 # the report says CVODE was skipped and why), exports the quarter car's road, then runs
-# crates/runner/examples/work_precision.rs, which writes docs/performance.md, docs/perf/*.svg
+# crates/qcar/examples/work_precision.rs, which writes docs/performance.md, docs/perf/*.svg
 # and docs/perf/work_precision.csv. Extra arguments go to the example (e.g. --repeat 21).
 set -uo pipefail
 
