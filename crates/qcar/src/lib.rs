@@ -11,7 +11,6 @@ pub mod metrics;
 pub mod output;
 pub mod paper;
 pub mod plot;
-pub mod profile_csv;
 pub mod rig_cmd;
 pub mod run_cmd;
 pub mod scenario;
