@@ -1,0 +1,48 @@
+//! Reading a measured stroke `t, x` from CSV, with errors that name the file and line.
+
+use std::path::Path;
+
+use anyhow::{Context, Result};
+use damper::excitation::{StrokeTable, TableError};
+
+use crate::formats::table_csv::{self, Table};
+
+const COLUMNS: &str = "time [s], stroke [m]";
+
+/// Reads `t [s], x [m]` rows (see [`table_csv::parse`] for the format).
+pub fn read(path: &Path) -> Result<StrokeTable> {
+    let table = table_csv::read(path, "stroke", COLUMNS)?;
+    build(&table).with_context(|| format!("invalid stroke file {}", path.display()))
+}
+
+/// Parses the text of a stroke CSV.
+pub fn parse(text: &str) -> Result<StrokeTable> {
+    build(&table_csv::parse(text, COLUMNS)?)
+}
+
+fn build(table: &Table) -> Result<StrokeTable> {
+    StrokeTable::new(&table.points).map_err(|e| match e {
+        TableError::NonFinite { index, .. } | TableError::NotIncreasing { index, .. } => {
+            anyhow::anyhow!("line {}: {e}", table.line(index))
+        }
+        TableError::NotFromZero(_) => anyhow::anyhow!("line {}: {e}", table.line(0)),
+        TableError::TooShort(_) => anyhow::anyhow!(e),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn errors_name_the_line() {
+        let e = parse("t,x\n0,0\n0.02,0\n0.01,0\n").unwrap_err().to_string();
+        assert!(e.starts_with("line 4: point 2: time 0.01 s"), "{e}");
+        let e = parse("0.5,0\n0.6,0\n").unwrap_err().to_string();
+        assert!(
+            e.starts_with("line 1: the first point must be at t = 0"),
+            "{e}"
+        );
+        assert_eq!(parse("t,x\n0,0\n0.01,0.001\n").unwrap().times().len(), 2);
+    }
+}

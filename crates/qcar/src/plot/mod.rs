@@ -1,0 +1,835 @@
+//! Figures written as SVG or PNG: line charts, labelled points and log–log charts, one or more
+//! panels side by side.
+//!
+//! The output format is chosen from the file extension (`.svg` or `.png`,
+//! case-insensitive). Files are written atomically: the figure is rendered to a
+//! temporary file in the destination directory and renamed over the target only
+//! once rendering succeeded, so a crash never leaves a half-written plot.
+//!
+//! # Text
+//! Text is rasterised by plotters' pure-Rust `ab_glyph` feature with DejaVu Sans, embedded
+//! in the binary (`assets/`, licence in `assets/DejaVu-LICENSE.txt`), so plots need no
+//! system library and no installed font.
+
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::FontStyle;
+
+use crate::formats::atomic::AtomicFile;
+
+mod lines;
+mod loglog;
+mod points;
+
+pub use lines::write_figure;
+pub use loglog::write_loglog;
+pub use points::{LabelledPoint, PointChart, write_points};
+
+/// One line of a chart.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Series {
+    /// Legend text.
+    pub label: String,
+    /// Data points `(x, y)` in the units of the chart's axis labels.
+    pub points: Vec<(f64, f64)>,
+}
+
+/// One panel of a figure. Units belong in the axis labels, e.g. `"velocity v [m/s]"`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Chart {
+    /// Panel title.
+    pub title: String,
+    /// Horizontal axis label, with its unit.
+    pub x_label: String,
+    /// Vertical axis label, with its unit.
+    pub y_label: String,
+    /// The lines.
+    pub series: Vec<Series>,
+}
+
+/// Why a figure could not be written; each variant's message says what to change.
+#[allow(missing_docs)] // the messages document the variants and their fields
+#[derive(Debug, thiserror::Error)]
+pub enum PlotError {
+    #[error("unsupported plot file extension for '{}': only .svg or .png are allowed", path.display())]
+    UnsupportedExtension { path: PathBuf },
+
+    #[error("nothing to plot for '{}': the figure has no charts", path.display())]
+    NoCharts { path: PathBuf },
+
+    #[error("invalid panel size {width}x{height} px: width and height must be at least 50 px")]
+    InvalidPanelSize { width: u32, height: u32 },
+
+    #[error("chart '{title}' is empty: none of its series has any points")]
+    EmptyChart { title: String },
+
+    #[error(
+        "series '{series}' in chart '{chart}' has non-finite data (NaN or infinity) at point #{index}: ({x}, {y})"
+    )]
+    NonFiniteData {
+        chart: String,
+        series: String,
+        index: usize,
+        x: f64,
+        y: f64,
+    },
+
+    #[error("the embedded font could not be registered: {0}")]
+    InvalidFont(String),
+
+    #[error("failed to render plot '{}': {message}", path.display())]
+    Backend { path: PathBuf, message: String },
+
+    #[error("failed to write plot '{}': {source}", path.display())]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+// ---------------------------------------------------------------------------
+// Fonts
+// ---------------------------------------------------------------------------
+
+/// Font family name under which the embedded font is registered with plotters.
+const FAMILY: &str = "sans-serif";
+
+static REGULAR: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
+static BOLD: &[u8] = include_bytes!("../../assets/DejaVuSans-Bold.ttf");
+static FONT: OnceLock<Result<(), String>> = OnceLock::new();
+
+/// Registers the embedded font once per process.
+fn ensure_font() -> Result<(), PlotError> {
+    FONT.get_or_init(|| {
+        plotters::style::register_font(FAMILY, FontStyle::Normal, REGULAR)
+            .map_err(|_| "regular face".to_string())?;
+        plotters::style::register_font(FAMILY, FontStyle::Bold, BOLD)
+            .map_err(|_| "bold face".to_string())
+    })
+    .clone()
+    .map_err(PlotError::InvalidFont)
+}
+
+// ---------------------------------------------------------------------------
+// Styling
+// ---------------------------------------------------------------------------
+
+/// Matplotlib "tab10" palette: distinct, colour-blind-friendly-ish, prints well.
+const PALETTE: [RGBColor; 10] = [
+    RGBColor(0x1f, 0x77, 0xb4), // blue
+    RGBColor(0xff, 0x7f, 0x0e), // orange
+    RGBColor(0x2c, 0xa0, 0x2c), // green
+    RGBColor(0xd6, 0x27, 0x28), // red
+    RGBColor(0x94, 0x67, 0xbd), // purple
+    RGBColor(0x8c, 0x56, 0x4b), // brown
+    RGBColor(0xe3, 0x77, 0xc2), // pink
+    RGBColor(0x7f, 0x7f, 0x7f), // grey
+    RGBColor(0xbc, 0xbd, 0x22), // olive
+    RGBColor(0x17, 0xbe, 0xcf), // cyan
+];
+
+const LINE_WIDTH: u32 = 2;
+const MARGIN_FRACTION: f64 = 0.05;
+
+fn series_color(i: usize) -> RGBColor {
+    PALETTE[i % PALETTE.len()]
+}
+
+// ---------------------------------------------------------------------------
+// Output format and figure size
+// ---------------------------------------------------------------------------
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Format {
+    Svg,
+    Png,
+}
+
+fn format_of(path: &Path) -> Result<Format, PlotError> {
+    match path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(|e| e.to_ascii_lowercase())
+        .as_deref()
+    {
+        Some("svg") => Ok(Format::Svg),
+        Some("png") => Ok(Format::Png),
+        _ => Err(PlotError::UnsupportedExtension {
+            path: path.to_path_buf(),
+        }),
+    }
+}
+
+/// The format of `path` and the size of a figure of `n` panels of `panel_size` pixels, after
+/// checking that there is a panel and that panels are at least 50 × 50 pixels.
+fn figure_size(
+    path: &Path,
+    n: usize,
+    panel_size: (u32, u32),
+) -> Result<(Format, (u32, u32)), PlotError> {
+    let format = format_of(path)?;
+    if n == 0 {
+        return Err(PlotError::NoCharts {
+            path: path.to_path_buf(),
+        });
+    }
+    let (pw, ph) = panel_size;
+    let width = u32::try_from(n)
+        .ok()
+        .and_then(|n| pw.checked_mul(n))
+        .filter(|_| pw >= 50 && ph >= 50)
+        .ok_or(PlotError::InvalidPanelSize {
+            width: pw,
+            height: ph,
+        })?;
+    Ok((format, (width, ph)))
+}
+
+/// One panel of a figure: a chart with its ranges, drawn on any plotters backend.
+trait Panel {
+    /// The chart's title, for error messages.
+    fn title(&self) -> &str;
+    /// Draws the panel into `area`.
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), String>;
+}
+
+/// Draws `panels` side by side into a figure of `size` pixels and writes it to `path`
+/// atomically (a temporary file renamed into place), as SVG or PNG.
+fn render<P: Panel>(
+    path: &Path,
+    format: Format,
+    size: (u32, u32),
+    panels: &[P],
+) -> Result<(), PlotError> {
+    ensure_font()?;
+    let io_err = |source| PlotError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    // The bitmap encoder picks the format from the extension, so the temporary file keeps
+    // the figure's extension.
+    let stem = path.file_name().and_then(|n| n.to_str()).unwrap_or("plot");
+    let ext = match format {
+        Format::Svg => "svg",
+        Format::Png => "png",
+    };
+    let mut tmp = AtomicFile::create_readable(path, &format!(".{stem}."), &format!(".tmp.{ext}"))
+        .map_err(io_err)?;
+    let backend_err = |e: String| PlotError::Backend {
+        path: path.to_path_buf(),
+        message: e,
+    };
+    match format {
+        Format::Svg => {
+            let mut svg = String::new();
+            {
+                let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
+                draw_panels(&root, panels).map_err(backend_err)?;
+                root.present().map_err(|e| backend_err(e.to_string()))?;
+            }
+            tmp.file_mut().write_all(svg.as_bytes()).map_err(io_err)?;
+        }
+        Format::Png => {
+            let root = BitMapBackend::new(tmp.path(), size).into_drawing_area();
+            draw_panels(&root, panels).map_err(backend_err)?;
+            root.present().map_err(|e| backend_err(e.to_string()))?;
+        }
+    }
+    tmp.commit().map_err(io_err)
+}
+
+fn draw_panels<DB: DrawingBackend, P: Panel>(
+    root: &DrawingArea<DB, Shift>,
+    panels: &[P],
+) -> Result<(), String> {
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let areas = root.split_evenly((1, panels.len()));
+    for (area, panel) in areas.iter().zip(panels) {
+        panel
+            .draw(area)
+            .map_err(|e| format!("chart '{}': {e}", panel.title()))?;
+    }
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------
+// Validation and ranges
+// ---------------------------------------------------------------------------
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Ranges {
+    /// Padded axis ranges.
+    x: (f64, f64),
+    y: (f64, f64),
+    /// Extent of the y data itself.
+    raw_y: (f64, f64),
+}
+
+/// Checks the chart's data and returns its padded axis ranges.
+fn validate(chart: &Chart) -> Result<Ranges, PlotError> {
+    let (mut x0, mut x1, mut y0, mut y1) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
+    for s in &chart.series {
+        for (index, &(x, y)) in s.points.iter().enumerate() {
+            if !x.is_finite() || !y.is_finite() {
+                return Err(PlotError::NonFiniteData {
+                    chart: chart.title.clone(),
+                    series: s.label.clone(),
+                    index,
+                    x,
+                    y,
+                });
+            }
+            x0 = x0.min(x);
+            x1 = x1.max(x);
+            y0 = y0.min(y);
+            y1 = y1.max(y);
+        }
+    }
+    if x0 > x1 {
+        return Err(PlotError::EmptyChart {
+            title: chart.title.clone(),
+        });
+    }
+    Ok(Ranges {
+        x: padded(x0, x1),
+        y: padded(y0, y1),
+        raw_y: (y0, y1),
+    })
+}
+
+/// Data range widened by 5 % of its span on each side; a degenerate
+/// (single-value) range gets a symmetric pad so the axis is still drawable.
+fn padded(lo: f64, hi: f64) -> (f64, f64) {
+    let span = hi - lo;
+    let pad = if span > 0.0 && span.is_finite() {
+        span * MARGIN_FRACTION
+    } else if lo != 0.0 {
+        lo.abs() * MARGIN_FRACTION
+    } else {
+        1.0
+    };
+    (lo - pad, hi + pad)
+}
+
+fn contains_zero((lo, hi): (f64, f64)) -> bool {
+    lo < 0.0 && 0.0 < hi
+}
+
+/// Number of decimals that makes tick labels of a ~10-tick axis distinct.
+fn tick_decimals((lo, hi): (f64, f64)) -> usize {
+    let step = (hi - lo) / 10.0;
+    if step <= 0.0 || !step.is_finite() {
+        return 2;
+    }
+    (-step.log10().floor()).clamp(0.0, 9.0) as usize
+}
+
+fn format_tick(v: f64, decimals: usize) -> String {
+    let s = format!("{v:.decimals$}");
+    // Avoid "-0" / "-0.00".
+    if s.trim_start_matches('-')
+        .chars()
+        .all(|c| c == '0' || c == '.')
+    {
+        s.trim_start_matches('-').to_string()
+    } else {
+        s
+    }
+}
+
+// ---------------------------------------------------------------------------
+// Legend placement
+// ---------------------------------------------------------------------------
+
+/// Where the legend goes, given its size as fractions `(w, h)` of the plot
+/// area: the corner whose legend-sized box covers the fewest samples of the
+/// data lines (segments are sampled so sparse lines count too). Returns the
+/// corner and how many samples it covers.
+fn legend_position(chart: &Chart, r: &Ranges, (w, h): (f64, f64)) -> (SeriesLabelPosition, usize) {
+    let corners = [
+        (SeriesLabelPosition::UpperLeft, (0.0, w), (1.0 - h, 1.0)),
+        (
+            SeriesLabelPosition::UpperRight,
+            (1.0 - w, 1.0),
+            (1.0 - h, 1.0),
+        ),
+        (SeriesLabelPosition::LowerRight, (1.0 - w, 1.0), (0.0, h)),
+        (SeriesLabelPosition::LowerLeft, (0.0, w), (0.0, h)),
+    ];
+    let norm = |(x, y): (f64, f64)| ((x - r.x.0) / (r.x.1 - r.x.0), (y - r.y.0) / (r.y.1 - r.y.0));
+    let mut counts = [0usize; 4];
+    let mut visit = |(x, y): (f64, f64)| {
+        for (c, (_, (xa, xb), (ya, yb))) in counts.iter_mut().zip(&corners) {
+            if (*xa..=*xb).contains(&x) && (*ya..=*yb).contains(&y) {
+                *c += 1;
+            }
+        }
+    };
+    for s in &chart.series {
+        let pts: Vec<_> = s.points.iter().copied().map(norm).collect();
+        if let Some(&last) = pts.last() {
+            visit(last);
+        }
+        for seg in pts.windows(2) {
+            let (a, b) = (seg[0], seg[1]);
+            let steps = ((b.0 - a.0).hypot(b.1 - a.1) / 0.005)
+                .ceil()
+                .clamp(1.0, 400.0) as usize;
+            for k in 0..steps {
+                let t = k as f64 / steps as f64;
+                visit((a.0 + (b.0 - a.0) * t, a.1 + (b.1 - a.1) * t));
+            }
+        }
+    }
+    // First minimum wins, so ties prefer upper-left, then upper-right.
+    let best = (0..4).min_by_key(|&i| counts[i]).unwrap_or(0);
+    (corners[best].0.clone(), counts[best])
+}
+
+/// Raises the top of the y range so the data stays below a legend that takes
+/// the fraction `h` of the plot height (used when every corner has data).
+fn with_headroom(r: &Ranges, h: f64) -> Ranges {
+    let free = 1.0 - h - 0.02;
+    let y1 = r.y.0 + (r.raw_y.1 - r.y.0) / free;
+    Ranges {
+        y: (r.y.0, y1.max(r.y.1)),
+        ..*r
+    }
+}
+
+// ---------------------------------------------------------------------------
+// Tests
+// ---------------------------------------------------------------------------
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample_charts() -> Vec<Chart> {
+        let n = 200;
+        let mut fd = Vec::new();
+        let mut fv = Vec::new();
+        for i in 0..=n {
+            let t = i as f64 / n as f64 * std::f64::consts::TAU;
+            let x = 0.05 * t.sin(); // displacement [m]
+            let v = 0.05 * 2.0 * t.cos(); // velocity [m/s]
+            let f = 1.5 * v + 0.4 * v.signum() * (v.abs() / 0.1).sqrt(); // force [kN]
+            fd.push((x * 1000.0, f));
+            fv.push((v, f));
+        }
+        vec![
+            Chart {
+                title: "Force vs displacement".into(),
+                x_label: "displacement x [mm]".into(),
+                y_label: "force F [kN]".into(),
+                series: vec![Series {
+                    label: "damper A".into(),
+                    points: fd,
+                }],
+            },
+            Chart {
+                title: "Force vs velocity".into(),
+                x_label: "velocity v [m/s]".into(),
+                y_label: "force F [kN]".into(),
+                series: vec![
+                    Series {
+                        label: "damper A".into(),
+                        points: fv.clone(),
+                    },
+                    Series {
+                        label: "linear fit".into(),
+                        points: vec![(-0.1, -0.5), (0.1, 0.5)],
+                    },
+                ],
+            },
+        ]
+    }
+
+    fn leftover_temp_files(dir: &Path) -> Vec<String> {
+        std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .filter(|n| n.contains(".tmp."))
+            .collect()
+    }
+
+    #[test]
+    fn writes_svg_with_title_labels_and_legend_text() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("fig.svg");
+        write_figure(&path, &sample_charts(), (640, 480)).unwrap();
+        let svg = std::fs::read_to_string(&path).unwrap();
+        assert!(
+            svg.len() > 2_000,
+            "SVG suspiciously small: {} bytes",
+            svg.len()
+        );
+        assert!(
+            svg.starts_with("<svg"),
+            "not an SVG: {}",
+            &svg[..svg.len().min(80)]
+        );
+        assert!(svg.contains(r#"width="1280""#) && svg.contains(r#"height="480""#));
+        for text in [
+            "Force vs displacement",
+            "Force vs velocity",
+            "displacement x [mm]",
+            "velocity v [m/s]",
+            "force F [kN]",
+        ] {
+            assert!(svg.contains(text), "SVG lacks text {text:?}");
+        }
+        // Legend labels are the whole content of <text> elements.
+        let texts: Vec<&str> = svg
+            .split("<text")
+            .skip(1)
+            .map(|t| {
+                let body = &t[t.find('>').unwrap() + 1..];
+                body[..body.find("</text>").unwrap()].trim()
+            })
+            .collect();
+        for label in ["damper A", "linear fit"] {
+            assert!(
+                texts.contains(&label),
+                "legend label {label:?} not in {texts:?}"
+            );
+        }
+        assert!(leftover_temp_files(dir.path()).is_empty());
+    }
+
+    #[test]
+    fn loglog_writes_decade_ticks_and_legend_and_rejects_non_positive() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("wp.svg");
+        let chart = |pts: Vec<(f64, f64)>| Chart {
+            title: "Work-precision".into(),
+            x_label: "error [-]".into(),
+            y_label: "solve time [ms]".into(),
+            series: vec![
+                Series {
+                    label: "solver A".into(),
+                    points: pts.clone(),
+                },
+                Series {
+                    label: "solver B".into(),
+                    points: pts.iter().map(|&(x, y)| (x, 3.0 * y)).collect(),
+                },
+            ],
+        };
+        let pts = vec![(3e-3, 0.8), (2e-5, 2.0), (4e-8, 6.0)];
+        write_loglog(&path, &[chart(pts.clone())], (640, 480), &[1e-3, 1e-5]).unwrap();
+        let svg = std::fs::read_to_string(&path).unwrap();
+        for text in [
+            "Work-precision",
+            "error [-]",
+            "solver A",
+            "solver B",
+            "1e-5",
+            "10",
+        ] {
+            assert!(svg.contains(text), "SVG lacks {text:?}");
+        }
+        let png = dir.path().join("wp.png");
+        write_loglog(&png, &[chart(pts)], (640, 480), &[]).unwrap();
+        assert!(image::open(&png).is_ok());
+        let bad = write_loglog(&path, &[chart(vec![(0.0, 1.0)])], (640, 480), &[]);
+        assert!(bad.is_err());
+        assert!(leftover_temp_files(dir.path()).is_empty());
+    }
+
+    #[test]
+    fn writes_png_that_decodes_and_has_rendered_text() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("fig.PNG"); // extension match is case-insensitive
+        write_figure(&path, &sample_charts(), (600, 400)).unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        assert!(
+            bytes.len() > 5_000,
+            "PNG suspiciously small: {} bytes",
+            bytes.len()
+        );
+        assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "PNG signature");
+        assert_eq!(&bytes[12..16], b"IHDR");
+        let w = u32::from_be_bytes(bytes[16..20].try_into().unwrap());
+        let h = u32::from_be_bytes(bytes[20..24].try_into().unwrap());
+        assert_eq!((w, h), (1200, 400));
+
+        // Decode fully and check that the title band (above the plot area,
+        // where only the caption is drawn) contains dark pixels, i.e. text.
+        let img = image::load_from_memory_with_format(&bytes, image::ImageFormat::Png)
+            .expect("PNG decodes")
+            .to_rgb8();
+        assert_eq!(img.dimensions(), (1200, 400));
+        let dark_in_title = (0..1200)
+            .flat_map(|x| (0..30).map(move |y| (x, y)))
+            .filter(|&(x, y)| img.get_pixel(x, y).0.iter().all(|&c| c < 100))
+            .count();
+        assert!(
+            dark_in_title > 100,
+            "no title text rendered ({dark_in_title} dark px)"
+        );
+        assert!(leftover_temp_files(dir.path()).is_empty());
+    }
+
+    #[test]
+    fn overwrites_existing_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("fig.svg");
+        std::fs::write(&path, "old").unwrap();
+        write_figure(&path, &sample_charts()[..1], (400, 300)).unwrap();
+        let svg = std::fs::read_to_string(&path).unwrap();
+        assert!(svg.contains("Force vs displacement"));
+        assert!(!svg.contains("Force vs velocity"));
+        assert!(leftover_temp_files(dir.path()).is_empty());
+    }
+
+    #[test]
+    fn rejects_jpg_extension() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("fig.jpg");
+        let err = write_figure(&path, &sample_charts(), (640, 480)).unwrap_err();
+        assert!(
+            matches!(err, PlotError::UnsupportedExtension { .. }),
+            "{err:?}"
+        );
+        let msg = err.to_string();
+        assert!(msg.contains("fig.jpg"), "{msg}");
+        assert!(msg.contains(".svg") && msg.contains(".png"), "{msg}");
+        assert!(!path.exists());
+        // No extension at all is rejected the same way.
+        let err = write_figure(&dir.path().join("fig"), &sample_charts(), (640, 480)).unwrap_err();
+        assert!(
+            matches!(err, PlotError::UnsupportedExtension { .. }),
+            "{err:?}"
+        );
+    }
+
+    #[test]
+    fn rejects_nan_naming_the_series_and_keeps_old_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("fig.png");
+        std::fs::write(&path, "old").unwrap();
+        let mut charts = sample_charts();
+        charts[1].series[1].points[1].1 = f64::NAN;
+        let err = write_figure(&path, &charts, (640, 480)).unwrap_err();
+        let msg = err.to_string();
+        assert!(
+            matches!(err, PlotError::NonFiniteData { index: 1, .. }),
+            "{err:?}"
+        );
+        assert!(
+            msg.contains("'linear fit'") && msg.contains("'Force vs velocity'"),
+            "{msg}"
+        );
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), "old");
+        assert!(leftover_temp_files(dir.path()).is_empty());
+
+        charts[1].series[1].points[1].1 = 0.0;
+        charts[0].series[0].points[7].0 = f64::INFINITY;
+        let msg = write_figure(&path, &charts, (640, 480))
+            .unwrap_err()
+            .to_string();
+        assert!(msg.contains("'damper A'") && msg.contains("#7"), "{msg}");
+    }
+
+    #[test]
+    fn rejects_empty_chart_and_empty_figure() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("fig.svg");
+        let mut charts = sample_charts();
+        charts[1].series = vec![Series {
+            label: "nothing".into(),
+            points: vec![],
+        }];
+        let err = write_figure(&path, &charts, (640, 480)).unwrap_err();
+        assert!(matches!(err, PlotError::EmptyChart { .. }), "{err:?}");
+        assert!(
+            err.to_string().contains("'Force vs velocity' is empty"),
+            "{err}"
+        );
+        charts[1].series.clear();
+        assert!(matches!(
+            write_figure(&path, &charts, (640, 480)),
+            Err(PlotError::EmptyChart { .. })
+        ));
+        assert!(matches!(
+            write_figure(&path, &[], (640, 480)),
+            Err(PlotError::NoCharts { .. })
+        ));
+        assert!(matches!(
+            write_figure(&path, &sample_charts(), (0, 480)),
+            Err(PlotError::InvalidPanelSize { .. })
+        ));
+        assert!(!path.exists());
+    }
+
+    #[test]
+    fn missing_directory_is_an_io_error_naming_the_path() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("no/such/dir/fig.svg");
+        let err = write_figure(&path, &sample_charts(), (640, 480)).unwrap_err();
+        assert!(matches!(err, PlotError::Io { .. }), "{err:?}");
+        assert!(err.to_string().contains("no/such/dir/fig.svg"), "{err}");
+    }
+
+    #[test]
+    fn many_series_get_an_outside_legend_with_all_labels() {
+        let dir = tempfile::tempdir().unwrap();
+        let series: Vec<_> = (0..9)
+            .map(|k| Series {
+                label: format!("run {k}"),
+                points: (0..=40)
+                    .map(|i| {
+                        let t = i as f64 / 40.0 * std::f64::consts::TAU;
+                        let a = 1.0 - 0.08 * k as f64;
+                        (
+                            a * t.cos().signum() * t.cos().abs().powf(0.3),
+                            a * t.sin().signum() * t.sin().abs().powf(0.3),
+                        )
+                    })
+                    .collect(),
+            })
+            .collect();
+        let charts = [Chart {
+            title: "many".into(),
+            x_label: "x".into(),
+            y_label: "y".into(),
+            series,
+        }];
+        let svg_path = dir.path().join("many.svg");
+        write_figure(&svg_path, &charts, (640, 480)).unwrap();
+        let svg = std::fs::read_to_string(&svg_path).unwrap();
+        for k in 0..9 {
+            assert!(
+                svg.contains(&format!("run {k}")),
+                "missing legend label run {k}"
+            );
+        }
+        write_figure(&dir.path().join("many.png"), &charts, (640, 480)).unwrap();
+    }
+
+    #[test]
+    fn single_point_and_constant_series_plot() {
+        let dir = tempfile::tempdir().unwrap();
+        let charts = [Chart {
+            title: "one point".into(),
+            x_label: "x".into(),
+            y_label: "y".into(),
+            series: vec![Series {
+                label: "p".into(),
+                points: vec![(0.0, 3.0)],
+            }],
+        }];
+        write_figure(&dir.path().join("one.svg"), &charts, (300, 200)).unwrap();
+        write_figure(&dir.path().join("one.png"), &charts, (300, 200)).unwrap();
+    }
+
+    #[test]
+    fn ranges_have_five_percent_margin() {
+        assert_eq!(padded(0.0, 100.0), (-5.0, 105.0));
+        assert_eq!(padded(-2.0, 2.0), (-2.2, 2.2));
+        assert_eq!(padded(10.0, 10.0), (9.5, 10.5));
+        assert_eq!(padded(0.0, 0.0), (-1.0, 1.0));
+        assert!(contains_zero(padded(-1.0, 1.0)));
+        assert!(!contains_zero(padded(1.0, 2.0)));
+        let r = validate(&sample_charts()[1]).unwrap();
+        assert!(
+            (r.x.0 + 0.11).abs() < 1e-9 && (r.x.1 - 0.11).abs() < 1e-9,
+            "{r:?}"
+        );
+    }
+
+    #[test]
+    fn tick_labels_are_tidy() {
+        assert_eq!(format_tick(-0.0001, 2), "0.00");
+        assert_eq!(
+            format_tick(1500.0, tick_decimals((-2000.0, 2000.0))),
+            "1500"
+        );
+        assert_eq!(format_tick(0.05, tick_decimals((-0.11, 0.11))), "0.05");
+        assert_eq!(format_tick(0.005, tick_decimals((-0.011, 0.011))), "0.005");
+    }
+
+    #[test]
+    fn legend_avoids_the_data() {
+        // Rising F-v curve through the origin: the upper-left and lower-right
+        // corners are empty, the other two are crossed by the line.
+        let chart = Chart {
+            title: String::new(),
+            x_label: String::new(),
+            y_label: String::new(),
+            series: vec![Series {
+                label: "a".into(),
+                points: vec![(-1.0, -1.0), (1.0, 1.0)],
+            }],
+        };
+        let r = validate(&chart).unwrap();
+        let (pos, covered) = legend_position(&chart, &r, (0.3, 0.2));
+        assert!(
+            matches!(pos, SeriesLabelPosition::UpperLeft) && covered == 0,
+            "{pos:?} {covered}"
+        );
+        let falling = Chart {
+            series: vec![Series {
+                label: "a".into(),
+                points: vec![(-1.0, 1.0), (1.0, -1.0)],
+            }],
+            ..chart
+        };
+        let r = validate(&falling).unwrap();
+        let (pos, covered) = legend_position(&falling, &r, (0.3, 0.2));
+        assert!(
+            matches!(pos, SeriesLabelPosition::UpperRight) && covered == 0,
+            "{pos:?} {covered}"
+        );
+
+        // A loop filling the whole area covers every corner; headroom then
+        // lifts the top of the range so the data stays below the legend.
+        let lp: Vec<_> = (0..=100)
+            .map(|i| {
+                let t = i as f64 / 100.0 * std::f64::consts::TAU;
+                (
+                    t.cos().signum() * t.cos().abs().powf(0.2),
+                    t.sin().signum() * t.sin().abs().powf(0.2),
+                )
+            })
+            .collect();
+        let square = Chart {
+            series: vec![Series {
+                label: "loop".into(),
+                points: lp,
+            }],
+            ..falling
+        };
+        let r = validate(&square).unwrap();
+        let (_, covered) = legend_position(&square, &r, (0.3, 0.2));
+        assert!(covered > 0);
+        let lifted = with_headroom(&r, 0.2);
+        assert_eq!(lifted.y.0, r.y.0);
+        let (pos, covered) = legend_position(&square, &lifted, (0.3, 0.2));
+        assert!(
+            matches!(pos, SeriesLabelPosition::UpperLeft) && covered == 0,
+            "{pos:?} {covered}"
+        );
+    }
+
+    #[test]
+    fn palette_is_distinct() {
+        let mut seen = std::collections::HashSet::new();
+        for i in 0..PALETTE.len() {
+            let RGBColor(r, g, b) = series_color(i);
+            assert!(seen.insert((r, g, b)));
+        }
+        assert!(PALETTE.len() >= 8);
+    }
+}

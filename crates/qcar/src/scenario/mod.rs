@@ -1,0 +1,342 @@
+//! Scenario files: one JSON file describes a drive (vehicle, damper, road or EUSAMA rig,
+//! speed, duration, solver, sampling). Parsing and validation happen here, once; the models
+//! receive typed, validated values. Errors name the file, the field path
+//! (`road.sections[2].height_m`) and what is allowed; unknown fields are errors.
+
+use std::path::Path;
+
+use anyhow::{Context, Result, bail};
+use damper::integrator::SolverOptions;
+use damper::{Damper, Linear, TwinTube};
+use serde_json::Value;
+use vehicle::{EusamaPlate, Input, Preset, QuarterCarParams};
+
+mod file;
+pub mod json_path;
+pub mod schema;
+
+pub use file::*;
+
+/// An obstacle course driven on the rapier path: the course and the co-simulation settings.
+#[cfg(feature = "rapier")]
+#[derive(Debug, Clone)]
+pub struct CourseRun {
+    /// The course (ground and obstacles).
+    pub course: vehicle::obstacle::Course,
+    /// Step, substeps, sampling and duration.
+    pub settings: vehicle::obstacle::ObstacleSettings,
+    /// Forward speed [m/s].
+    pub speed_m_s: f64,
+}
+
+/// A validated scenario, ready to run.
+pub struct Scenario {
+    /// The file as resolved (every default filled in), for logs and reports.
+    pub resolved: ScenarioFile,
+    /// The vehicle.
+    pub vehicle: QuarterCarParams,
+    /// The damper model.
+    pub damper: Box<dyn Damper>,
+    /// Road at speed, or the plate. For an obstacle course, the course seen by the ODE
+    /// path's point-follower tyre (the run itself takes the rapier path, `course`).
+    pub input: Input,
+    /// The obstacle course and its co-simulation, when the scenario drives one.
+    #[cfg(feature = "rapier")]
+    pub course: Option<CourseRun>,
+    /// Simulated time [s].
+    pub duration_s: f64,
+    /// Integrator options.
+    pub solver: SolverOptions,
+    /// Sample rate [Hz].
+    pub sample_rate_hz: f64,
+}
+
+/// Integrator steps allowed per simulated second (beyond the default 10 million in all).
+pub const MAX_STEPS_PER_S: f64 = 50_000.0;
+
+/// Reads and validates a scenario file.
+pub fn load(path: &Path) -> Result<Scenario> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read scenario file {}", path.display()))?;
+    parse(&text, path.parent().unwrap_or(Path::new(".")))
+        .with_context(|| format!("invalid scenario file {}", path.display()))
+}
+
+/// Merges `over` into `base` recursively (objects merge, everything else replaces).
+fn merge(base: &mut Value, over: Value) {
+    match (base, over) {
+        (Value::Object(b), Value::Object(o)) => {
+            for (k, v) in o {
+                match b.get_mut(&k) {
+                    Some(slot) => merge(slot, v),
+                    None => {
+                        b.insert(k, v);
+                    }
+                }
+            }
+        }
+        (slot, v) => *slot = v,
+    }
+}
+
+/// Parses scenario text; relative paths (damper files) resolve against `dir`.
+pub fn parse(text: &str, dir: &Path) -> Result<Scenario> {
+    parse_value(serde_json::from_str(text).context("not valid JSON")?, dir)
+}
+
+/// Validates a scenario given as a JSON value (as `parse`, for scenarios built in memory).
+pub fn parse_value(mut value: Value, dir: &Path) -> Result<Scenario> {
+    let Some(obj) = value.as_object_mut() else {
+        bail!("a scenario must be a JSON object");
+    };
+    // the vehicle: a preset filled with the given overrides
+    if let Some(vehicle) = obj.get_mut("vehicle") {
+        let Some(v) = vehicle.as_object_mut() else {
+            bail!("`vehicle` must be an object: {{\"preset\": \"mathworks\", ...overrides}}");
+        };
+        let preset = match v.remove("preset") {
+            None => Preset::Mathworks,
+            Some(p) => serde_json::from_value::<Preset>(p.clone()).map_err(|_| {
+                anyhow::anyhow!(
+                    "`vehicle.preset` = {p}: allowed are \"mathworks\", \"hrovat\", \"golden_car\""
+                )
+            })?,
+        };
+        let mut base = serde_json::to_value(preset.params())?;
+        merge(&mut base, Value::Object(std::mem::take(v)));
+        *vehicle = base;
+    }
+    let file: ScenarioFile = serde_path_to_error::deserialize(&value).map_err(|e| {
+        use crate::scenario::json_path::{PathStep, format_path};
+        use crate::scenario::schema::refine_error_path;
+        use serde_path_to_error::Segment;
+        let mut steps = Vec::new();
+        for seg in e.path().iter() {
+            match seg {
+                Segment::Map { key } => steps.push(PathStep::Key(key.clone())),
+                Segment::Seq { index } => steps.push(PathStep::Index(*index)),
+                Segment::Enum { .. } => {}
+                Segment::Unknown => break,
+            }
+        }
+        let path = format_path(&refine_error_path(&value, &steps));
+        anyhow::anyhow!("at `{path}`: {}", e.into_inner())
+    })?;
+    build(file, dir)
+}
+
+/// The obstacle course of a scenario as a road profile (validated), if it has one.
+#[cfg(feature = "rapier")]
+fn course_road(file: &ScenarioFile) -> Result<Option<Box<dyn vehicle::Road>>> {
+    let Some(c) = &file.course else {
+        return Ok(None);
+    };
+    c.validate().map_err(|e| {
+        anyhow::anyhow!(
+            "`course.{}` = {}: allowed is {}",
+            e.field,
+            e.value,
+            e.allowed
+        )
+    })?;
+    Ok(Some(Box::new(c.clone())))
+}
+
+/// Without the rapier path there are no obstacle courses.
+#[cfg(not(feature = "rapier"))]
+fn course_road(_file: &ScenarioFile) -> Result<Option<Box<dyn vehicle::Road>>> {
+    Ok(None)
+}
+
+/// Reads a damper file: `Ok(None)` for canonical twin-tube names (read by
+/// [`crate::formats::damper_file`]), `Ok(Some(spec))` for a file that names its `model`.
+fn damper_file_model(path: &Path) -> Result<Option<DamperSpec>> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read damper file {}", path.display()))?;
+    let value: Value = serde_json::from_str(&text)
+        .with_context(|| format!("damper file {} is not valid JSON", path.display()))?;
+    if value.get("model").is_none() {
+        return Ok(None);
+    }
+    let spec: DamperSpec = serde_path_to_error::deserialize(&value).map_err(|e| {
+        let at = e.path().to_string();
+        anyhow::anyhow!(
+            "damper file {}: at `{at}`: {}",
+            path.display(),
+            e.into_inner()
+        )
+    })?;
+    if matches!(spec, DamperSpec::File { .. }) {
+        bail!(
+            "damper file {}: a damper file cannot point to another file",
+            path.display()
+        );
+    }
+    Ok(Some(spec))
+}
+
+fn build(file: ScenarioFile, dir: &Path) -> Result<Scenario> {
+    let mut file = file;
+    if let DamperSpec::File { path } = &file.damper {
+        let full = dir.join(path);
+        if let Some(spec) = damper_file_model(&full).context("at `damper.path`")? {
+            // the resolved scenario records the damper itself, not only where it came from
+            file.damper = spec;
+        }
+    }
+    let law = file.solver.orifice_law;
+    let damper: Box<dyn Damper> = match &file.damper {
+        DamperSpec::TwinTube { params } => {
+            Box::new(TwinTube::new(params.clone(), law).map_err(|e| {
+                anyhow::anyhow!(
+                    "`damper.params.{}` = {}: allowed is {}",
+                    e.field,
+                    e.value,
+                    e.allowed
+                )
+            })?)
+        }
+        DamperSpec::File { path } => {
+            let full = dir.join(path);
+            let params = crate::formats::damper_file::resolve(Some(&full), &[])
+                .context("at `damper.path`")?;
+            Box::new(TwinTube::new(params, law)?)
+        }
+        DamperSpec::Linear { c_n_s_m } => Box::new(Linear::new(*c_n_s_m).map_err(|e| {
+            anyhow::anyhow!("`damper.c_n_s_m` = {}: allowed is {}", e.value, e.allowed)
+        })?),
+        DamperSpec::PiecewiseLinear(p) => {
+            p.validate().map_err(|e| {
+                anyhow::anyhow!(
+                    "`damper.{}` = {}: allowed is {}",
+                    e.field,
+                    e.value,
+                    e.allowed
+                )
+            })?;
+            Box::new(*p)
+        }
+    };
+    let road_like = match (&file.road, course_road(&file)?) {
+        (Some(_), Some(_)) => bail!("give either `road` or `course`, not both"),
+        (Some(road), None) => Some(road.build().map_err(|e| e.within("road"))?),
+        (None, course) => course,
+    };
+    let input = match (road_like, &file.eusama) {
+        (Some(_), Some(_)) => {
+            bail!("give either `road` or `eusama` (or an obstacle `course`), not both")
+        }
+        (None, None) => {
+            bail!("give a `road` (with `speed_m_s`), an obstacle `course`, or the `eusama` rig")
+        }
+        (Some(built), None) => {
+            let Some(speed) = file.speed_m_s else {
+                bail!("`speed_m_s` is missing: a road needs a forward speed > 0 [m/s]");
+            };
+            if !(speed.is_finite() && speed > 0.0) {
+                bail!("`speed_m_s` = {speed}: allowed is a finite forward speed > 0 [m/s]");
+            }
+            Input::Road {
+                road: built,
+                speed_m_s: speed,
+                start_m: 0.0,
+            }
+        }
+        (None, Some(e)) => {
+            if file.speed_m_s.is_some() || file.distance_m.is_some() {
+                bail!("the EUSAMA rig stands still: remove `speed_m_s` and `distance_m`");
+            }
+            Input::Plate(EusamaPlate::new(e).map_err(|e| anyhow::anyhow!("at `eusama`: {e}"))?)
+        }
+    };
+    let duration_s = match (file.duration_s, file.distance_m, &input) {
+        (Some(_), Some(_), _) => bail!("give either `duration_s` or `distance_m`, not both"),
+        (Some(d), None, _) => d,
+        (None, Some(s), Input::Road { speed_m_s, .. }) => {
+            if !(s.is_finite() && s > 0.0) {
+                bail!("`distance_m` = {s}: allowed is a finite distance > 0 [m]");
+            }
+            s / speed_m_s
+        }
+        (None, None, Input::Plate(p)) => p.duration(),
+        (None, _, _) => bail!("`duration_s` or `distance_m` is missing"),
+    };
+    if !(duration_s.is_finite() && duration_s > 0.0) {
+        bail!("`duration_s` = {duration_s}: allowed is a finite time > 0 [s]");
+    }
+    let rate = file.sample_rate_hz;
+    if !(rate.is_finite() && rate >= crate::metrics::wk_filter::MIN_RATE_HZ) {
+        bail!(
+            "`sample_rate_hz` = {rate}: allowed is >= {} Hz (the ISO 2631 Wk filter needs it)",
+            crate::metrics::wk_filter::MIN_RATE_HZ
+        );
+    }
+    // The step limit is a safety net against a stalled integration, not a length limit: it
+    // grows with the simulated time (an ISO 8608 road at 20 m/s takes about 5 000 steps per
+    // simulated second, so the fixed default stopped a one-hour drive after ~2 000 s).
+    let max_steps = SolverOptions::default()
+        .max_steps
+        .max((duration_s * MAX_STEPS_PER_S).ceil() as usize);
+    let solver = SolverOptions {
+        rtol: file.solver.rtol,
+        method: file.solver.method.method(),
+        max_steps,
+        ..SolverOptions::default()
+    };
+    solver
+        .validate()
+        .map_err(|e| anyhow::anyhow!("at `solver`: {e}"))?;
+    let vehicle = file.vehicle.clone();
+    vehicle
+        .validate(damper.stroke_limit())
+        .map_err(|e| anyhow::anyhow!("at `vehicle`: {e}"))?;
+    #[cfg(feature = "rapier")]
+    let course = match (&file.course, &file.co_simulation, &input) {
+        (None, Some(_), _) => bail!("`co_simulation` is for an obstacle `course` only"),
+        (None, None, _) => None,
+        (Some(c), co, Input::Road { speed_m_s, .. }) => {
+            let co = co.clone().unwrap_or_default();
+            let settings = vehicle::obstacle::ObstacleSettings {
+                duration_s,
+                step_s: co.step_s,
+                damper_substeps: co.damper_substeps,
+                sample_rate_hz: rate,
+                start_m: 0.0,
+            };
+            settings.validate().map_err(|e| {
+                let at = match e.field.as_str() {
+                    "step_s" | "damper_substeps" => format!("co_simulation.{}", e.field),
+                    other => other.to_string(),
+                };
+                anyhow::anyhow!("`{at}` = {}: allowed is {}", e.value, e.allowed)
+            })?;
+            let end = speed_m_s * duration_s;
+            if end > c.length_m {
+                bail!(
+                    "`duration_s` = {duration_s}: the hub would leave the course (at \
+                     {speed_m_s} m/s it ends at x = {end} m, the course is `course.length_m` = \
+                     {} m long); allowed is at most {} s",
+                    c.length_m,
+                    c.length_m / speed_m_s
+                );
+            }
+            Some(CourseRun {
+                course: c.clone(),
+                settings,
+                speed_m_s: *speed_m_s,
+            })
+        }
+        (Some(_), _, Input::Plate(_)) => bail!("give either `course` or `eusama`, not both"),
+    };
+    Ok(Scenario {
+        resolved: file,
+        vehicle,
+        damper,
+        input,
+        #[cfg(feature = "rapier")]
+        course,
+        duration_s,
+        solver,
+        sample_rate_hz: rate,
+    })
+}
