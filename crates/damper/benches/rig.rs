@@ -1,8 +1,11 @@
-//! The paper's rig case (a = 5 cm, f = 2 Hz, 4 cycles, 2000 samples per cycle, rtol 1e-6)
-//! with both orifice laws and the default BDF method.
+//! The paper's rig case (a = 5 cm, f = 2 Hz, 4 cycles, 2000 samples per cycle, rtol 1e-6;
+//! `damper::reference::paper_case`) with both orifice laws and the default method, and the
+//! stiff reference problem of `damper::reference` through the integrator alone.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use damper::rig::{RigSettings, run};
+use damper::ode::{SolverOptions, solve};
+use damper::reference::{ProtheroRobinson, paper_case};
+use damper::rig::run;
 use damper::{OrificeLaw, TwinTube, TwinTubeParams};
 
 fn rig(c: &mut Criterion) {
@@ -13,7 +16,7 @@ fn rig(c: &mut Criterion) {
         ("exact", OrificeLaw::Exact),
     ] {
         let model = TwinTube::new(TwinTubeParams::paper(), law).expect("paper parameters");
-        let settings = RigSettings::sine(0.05, 2.0, 4);
+        let settings = paper_case(4, 1e-6);
         group.bench_function(name, |b| {
             b.iter(|| run(&model, &settings, |_| {}).expect("the paper's case runs"))
         });
@@ -21,5 +24,27 @@ fn rig(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, rig);
+fn reference(c: &mut Criterion) {
+    let mut group = c.benchmark_group("reference");
+    let pr = ProtheroRobinson(1e5);
+    let options = SolverOptions::default();
+    group.bench_function("prothero_robinson_1e5", |b| {
+        b.iter(|| {
+            solve(
+                &pr,
+                0.0,
+                &[1.0],
+                1.0,
+                (1..=100).map(|k| f64::from(k) * 0.01),
+                &[1e-6],
+                &options,
+                &mut |_, _| Ok(()),
+            )
+            .expect("the reference problem solves")
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, rig, reference);
 criterion_main!(benches);

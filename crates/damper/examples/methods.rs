@@ -10,7 +10,7 @@
 //! `... --example methods -- Rodas4 Bdf` (only these).
 use std::time::Instant;
 
-use damper::integrator::Method;
+use damper::ode::Method;
 use damper::rig::{RigSettings, RigSummary, integrate_sampled, run};
 use damper::{OrificeLaw, TwinTube, TwinTubeParams};
 

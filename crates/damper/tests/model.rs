@@ -1,9 +1,9 @@
 //! Invariants and reference checks of the twin-tube model and the rig.
 
-use damper::excitation::{Excitation, StrokeTable};
+use damper::reference::{LinearOnSine, at_rest, paper_case};
 use damper::rig::{RigSettings, RigSummary, run, run_collect};
 use damper::{
-    Damper, DamperJacobian, Linear, OrificeLaw, PiecewiseLinear, SimError, TwinTube, TwinTubeParams,
+    Damper, DamperJacobian, OrificeLaw, PiecewiseLinear, SimError, TwinTube, TwinTubeParams,
 };
 use proptest::prelude::*;
 
@@ -14,17 +14,6 @@ fn paper_run(params: TwinTubeParams, law: OrificeLaw, a: f64, f: f64, rtol: f64)
     run(&model, &s, |_| {}).unwrap()
 }
 
-fn still(x: f64, duration: f64) -> RigSettings {
-    let table = StrokeTable::new(&[(0.0, x), (duration, x)]).unwrap();
-    RigSettings {
-        excitation: Excitation::Table(table),
-        duration,
-        sample_dt: 1e-3,
-        window_start: 0.0,
-        solver: Default::default(),
-    }
-}
-
 #[test]
 fn rest_stays_at_rest() {
     let model = TwinTube::paper();
@@ -33,7 +22,7 @@ fn rest_stays_at_rest() {
         let p0 = model.params().p0;
         model.derivatives(x, 0.0, &[p0; 3], &mut ds);
         assert_eq!(ds, [0.0; 3], "derivatives at rest, x = {x}");
-        let (samples, summary) = run_collect(&model, &still(x, 1.0)).unwrap();
+        let (samples, summary) = run_collect(&model, &at_rest(x, 1.0).unwrap()).unwrap();
         for s in &samples {
             assert_eq!(s.force, 0.0, "force at t = {}", s.t);
             assert_eq!(s.states, vec![p0; 3], "pressures at t = {}", s.t);
@@ -48,9 +37,7 @@ fn oil_mass_is_conserved_over_many_cycles() {
     let model = TwinTube::paper();
     let mut drifts = Vec::new();
     for rtol in [1e-5, 1e-7, 1e-9] {
-        let mut s = RigSettings::sine(0.05, 2.0, 20);
-        s.solver.rtol = rtol;
-        let summary = run(&model, &s, |_| {}).unwrap();
+        let summary = run(&model, &paper_case(20, rtol), |_| {}).unwrap();
         drifts.push(summary.oil_mass_drift.unwrap());
     }
     // the tolerance reached (documented in docs/damper.md): < 1e-6 relative at rtol 1e-7
@@ -236,18 +223,29 @@ fn energy_equals_the_loop_area() {
 
 #[test]
 fn linear_damper_on_the_rig_dissipates_pi_c_omega_a_squared() {
-    let c = 1500.0;
-    let (a, f) = (0.03, 1.5);
-    let s = RigSettings::sine(a, f, 2);
-    let summary = run(&Linear::new(c).unwrap(), &s, |_| {}).unwrap();
-    let w = std::f64::consts::TAU * f;
-    let expected = std::f64::consts::PI * c * w * a * a;
+    let case = LinearOnSine {
+        c: 1500.0,
+        amplitude: 0.03,
+        frequency: 1.5,
+    };
+    let s = case.settings(2);
+    let (samples, summary) = run_collect(&case.damper().unwrap(), &s).unwrap();
+    let expected = case.energy_per_cycle();
     assert!(
         (summary.energy / expected - 1.0).abs() < 1e-5,
         "{} vs {expected}",
         summary.energy
     );
-    assert!((summary.force_max - c * w * a).abs() < 1e-6 * c * w * a);
+    let peak = case.peak_force();
+    assert!((summary.force_max - peak).abs() < 1e-6 * peak);
+    for smp in &samples {
+        assert!(
+            (smp.force - case.force(smp.t)).abs() < 1e-9 * peak,
+            "t = {}",
+            smp.t
+        );
+    }
+    let (a, w) = (case.amplitude, case.omega());
     let asym = PiecewiseLinear {
         rebound_low: 3000.0,
         rebound_high: 1000.0,

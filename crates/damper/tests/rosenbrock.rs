@@ -1,12 +1,13 @@
-//! Correctness gates of the native Rosenbrock methods (`damper::rosenbrock`): convergence
-//! order on problems with known solutions, the paper's rig case against a tight BDF
-//! reference, rest, oil mass, the exact orifice law, `max_step`, and error propagation.
+//! Correctness gates of the native Rosenbrock methods (`damper::ode::rosenbrock`):
+//! convergence order on the reference problems with known solutions (`damper::reference`),
+//! the paper's rig case against a tight BDF reference, rest, oil mass, the exact orifice law,
+//! `max_step`, and error propagation.
 
 use std::cell::RefCell;
 
-use damper::excitation::{Excitation, StrokeTable};
-use damper::integrator::{Method, OdeSystem, SolverOptions, SolverStats, solve};
-use damper::rig::{RigSettings, RigSummary, run, run_collect};
+use damper::ode::{Method, OdeSystem, SolverOptions, SolverStats, solve};
+use damper::reference::{Forced, ProtheroRobinson};
+use damper::rig::{Excitation, RigSettings, RigSummary, StrokeTable, run, run_collect};
 use damper::{OrificeLaw, SimError, TwinTube, TwinTubeParams};
 
 const NATIVE: [Method; 3] = [Method::Rodas4, Method::Rodas4P2, Method::Rodas5P];
@@ -16,59 +17,6 @@ fn order(m: Method) -> f64 {
     match m {
         Method::Rodas5P => 5.0,
         _ => 4.0,
-    }
-}
-
-/// `x'' + x = cos 2t` from rest: `x = (cos t − cos 2t)/3`. Non-autonomous; `∂f/∂t` by the
-/// integrator's forward difference (the trait's default).
-struct Forced;
-
-impl Forced {
-    fn exact(t: f64) -> [f64; 2] {
-        [
-            (t.cos() - (2.0 * t).cos()) / 3.0,
-            (-t.sin() + 2.0 * (2.0 * t).sin()) / 3.0,
-        ]
-    }
-}
-
-impl OdeSystem for Forced {
-    fn dim(&self) -> usize {
-        2
-    }
-    fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
-        dy[0] = y[1];
-        dy[1] = -y[0] + (2.0 * t).cos();
-    }
-    fn jacobian(&self, _t: f64, _y: &[f64], jac: &mut [f64]) {
-        jac.copy_from_slice(&[0.0, 1.0, -1.0, 0.0]);
-    }
-}
-
-/// Prothero–Robinson `y' = −λ (y − g) + g'`, `g = sin 10t`: the solution from `y(0) = 1` is
-/// `g + e^(−λt)`. Stiff for large λ; `∂f/∂t = λ g' + g''` given analytically.
-struct ProtheroRobinson(f64);
-
-impl OdeSystem for ProtheroRobinson {
-    fn dim(&self) -> usize {
-        1
-    }
-    fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
-        dy[0] = -self.0 * (y[0] - (10.0 * t).sin()) + 10.0 * (10.0 * t).cos();
-    }
-    fn jacobian(&self, _t: f64, _y: &[f64], jac: &mut [f64]) {
-        jac[0] = -self.0;
-    }
-    fn jacobian_and_time_derivative(
-        &self,
-        t: f64,
-        y: &[f64],
-        jac: &mut [f64],
-        dfdt: &mut [f64],
-    ) -> bool {
-        self.jacobian(t, y, jac);
-        dfdt[0] = self.0 * 10.0 * (10.0 * t).cos() - 100.0 * (10.0 * t).sin();
-        true
     }
 }
 

@@ -89,8 +89,8 @@
 //! 1 ms step puts the peak body acceleration 0.45 % and the peak tyre force 0.05 % from the
 //! converged values (linear damper; twin-tube 0.34 % and 0.02 %).
 
-use damper::rosenbrock::{lu_factor, lu_solve};
-use damper::{Damper, DamperJacobian, SimError};
+use damper::ode::DamperStepper;
+use damper::{Damper, SimError};
 use rapier3d_f64::parry::query;
 use rapier3d_f64::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -100,14 +100,6 @@ use crate::error::VehicleError;
 use crate::params::QuarterCarParams;
 use crate::quarter_car::Sample;
 use crate::road::Road;
-
-/// Most Newton iterations of one damper substep.
-const MAX_NEWTON: u32 = 80;
-/// Newton's convergence test: the last update below this fraction of every state's scale
-/// (`Damper::state_scales`; 6e-3 Pa for the twin-tube's p0 = 6e5 Pa). Convergence is
-/// quadratic, so the error left is at round-off; 1e-10 took 23 % more iterations on
-/// `scenarios/kerb_strike.json` for changes below 1e-10 relative in every metric.
-const NEWTON_TOL: f64 = 1e-8;
 
 /// Largest physics step [s] (validated): 2 ms was measured to fail (docs/ecosystem.md).
 pub const MAX_STEP_S: f64 = 1.0e-3;
@@ -798,139 +790,10 @@ struct TyreForce {
 }
 
 /// Most internal damper states the obstacle path's Newton iteration takes: its arrays are
-/// sized at compile time, like the native Rosenbrock methods' (the twin-tube has 3).
-pub const MAX_DAMPER_STATES: usize = 8;
-
-/// The damper's states over one physics step: `m` backward-Euler substeps of
-/// `s_{k+1} = s_k + h ṡ(x_{k+1}, v, s_{k+1})`, `h = Δt / m`, `x_{k+1} = x_n + v (k+1) h`, each
-/// by Newton's method on `(I − h ∂ṡ/∂s) Δs = −r`, with the LU of the native Rosenbrock
-/// methods (`damper::rosenbrock::lu_factor`) on stack arrays.
-struct DamperStepper {
-    n: usize,
-    jac: DamperJacobian,
-    f: Vec<f64>,
-    scales: Vec<f64>,
-}
-
-impl DamperStepper {
-    fn new(damper: &dyn Damper) -> Result<Self, SimError> {
-        let n = damper.n_states();
-        if n > MAX_DAMPER_STATES {
-            return Err(SimError::Setting {
-                field: "damper",
-                value: n as f64,
-                allowed: format!(
-                    "a damper of at most {MAX_DAMPER_STATES} internal states on the obstacle path"
-                ),
-            });
-        }
-        Ok(Self {
-            n,
-            jac: DamperJacobian::zeros(n),
-            f: vec![0.0; n],
-            scales: damper.state_scales(),
-        })
-    }
-
-    /// Advances `s` over `dt` from stroke `x` with velocity `v` held; returns the Newton
-    /// iterations used.
-    #[allow(clippy::too_many_arguments)]
-    fn step(
-        &mut self,
-        damper: &dyn Damper,
-        t: f64,
-        x: f64,
-        v: f64,
-        dt: f64,
-        substeps: u32,
-        s: &mut [f64],
-    ) -> Result<u64, SimError> {
-        macro_rules! sized {
-            ($($n:literal)*) => {
-                match self.n {
-                    0 => Ok(0),
-                    $($n => self.step_n::<$n>(damper, t, x, v, dt, substeps, s),)*
-                    _ => unreachable!("checked in DamperStepper::new"),
-                }
-            };
-        }
-        sized!(1 2 3 4 5 6 7 8)
-    }
-
-    /// [`DamperStepper::step`] for a damper of `N` states.
-    #[allow(clippy::too_many_arguments)]
-    fn step_n<const N: usize>(
-        &mut self,
-        damper: &dyn Damper,
-        t: f64,
-        x: f64,
-        v: f64,
-        dt: f64,
-        substeps: u32,
-        s: &mut [f64],
-    ) -> Result<u64, SimError> {
-        let h = dt / f64::from(substeps);
-        let scales: [f64; N] = std::array::from_fn(|i| self.scales[i]);
-        let mut s_old: [f64; N] = std::array::from_fn(|i| s[i]);
-        let mut iters = 0;
-        for k in 0..substeps {
-            let xk = x + v * h * f64::from(k + 1);
-            let mut s_new = s_old;
-            let mut converged = false;
-            // Newton's method; from the 10th iteration on the update is halved, which breaks
-            // the 2-cycles that a kink of the valve law (the second stage opening at
-            // `dp = pk`) can cause between two iterates on either side of it
-            for it in 0..MAX_NEWTON {
-                iters += 1;
-                damper.derivatives_and_jacobian(xk, v, &s_new, &mut self.f, &mut self.jac);
-                let mut r: [f64; N] =
-                    std::array::from_fn(|i| -(s_new[i] - s_old[i] - h * self.f[i]));
-                let mut a: [[f64; N]; N] = std::array::from_fn(|i| {
-                    std::array::from_fn(|j| {
-                        let id = if i == j { 1.0 } else { 0.0 };
-                        id - h * self.jac.ds_ds[i * N + j]
-                    })
-                });
-                let mut piv = [0; N];
-                if !lu_factor(&mut a, &mut piv) {
-                    return Err(SimError::Integrator {
-                        time: t,
-                        reason: "singular Newton matrix in the damper's backward-Euler substep"
-                            .into(),
-                    });
-                }
-                lu_solve(&a, &piv, &mut r);
-                let lambda = if it < 10 { 1.0 } else { 0.5 };
-                let mut worst = 0.0_f64;
-                for i in 0..N {
-                    s_new[i] += lambda * r[i];
-                    worst = worst.max(r[i].abs() / scales[i]);
-                }
-                if !worst.is_finite() {
-                    return Err(SimError::NonFinite {
-                        time: t,
-                        index: crate::quarter_car::N_MECH,
-                    });
-                }
-                if worst < NEWTON_TOL {
-                    converged = true;
-                    break;
-                }
-            }
-            if !converged {
-                return Err(SimError::Integrator {
-                    time: t,
-                    reason: format!(
-                        "damper Newton iteration did not converge in {MAX_NEWTON} iterations"
-                    ),
-                });
-            }
-            s_old = s_new;
-        }
-        s.copy_from_slice(&s_old);
-        Ok(iters)
-    }
-}
+/// sized at compile time, like the native Rosenbrock methods' (the twin-tube has 3). The
+/// damper's states over one physics step are `m` backward-Euler substeps, each by Newton's
+/// method, of `damper::ode::DamperStepper` (with its `MAX_NEWTON` and `NEWTON_TOL`).
+pub use damper::ode::backward_euler::MAX_DAMPER_STATES;
 
 /// The rapier world holding the road and the wheel.
 struct World {
@@ -1149,7 +1012,7 @@ pub fn simulate_obstacles(
     let mut s = vec![0.0; damper.n_states()];
     damper.rest_state(&mut s);
     let mut s_next = s.clone();
-    let mut stepper = DamperStepper::new(damper)?;
+    let mut stepper = DamperStepper::new(damper, crate::quarter_car::N_MECH)?;
     let limit = damper.stroke_limit();
     let mut sample = Sample::default();
     let mut stats = ObstacleStats::default();

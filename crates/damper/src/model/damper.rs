@@ -7,6 +7,15 @@
 //!   `v = dx/dt` [m/s];
 //! - the force `F` [N] is positive in rebound (tension): the damper resists extension with
 //!   `F > 0` and compression with `F < 0`, so the power it absorbs is `F v`.
+//!
+//! States that are pressures are absolute [Pa] and named by [`Damper::pressure_states`];
+//! below [`CAVITATION_PA`] the oil would cavitate, which no model of this crate includes.
+
+/// Absolute pressure below which the oil would cavitate [Pa, absolute] (1.0e4 Pa = 0.1 bar):
+/// the twin-tube model has no cavitation, so a chamber pressure below this value is outside
+/// its validity ([`Damper::state_warning`]); the single definition for every user (the
+/// warnings of `qcar run` and of the MCAP log).
+pub const CAVITATION_PA: f64 = 1.0e4;
 
 /// Dense Jacobian of a damper's state derivatives `ṡ = f(x, v, s)` and force `F(x, v, s)`.
 #[derive(Debug, Clone, PartialEq)]
@@ -57,6 +66,13 @@ pub trait Damper: Send + Sync {
 
     /// Names of the internal states with their units, e.g. `p_a_pa`.
     fn state_names(&self) -> &'static [&'static str] {
+        &[]
+    }
+
+    /// Indices (into the state vector) of the states that are absolute pressures [Pa]
+    /// (default none). A caller that checks pressures, e.g. against [`CAVITATION_PA`], asks
+    /// this instead of guessing from [`Damper::state_names`].
+    fn pressure_states(&self) -> &'static [usize] {
         &[]
     }
 

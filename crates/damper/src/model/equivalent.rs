@@ -4,8 +4,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::damper::{Damper, DamperJacobian};
 use crate::error::ParamError;
+use crate::model::damper::{Damper, DamperJacobian};
 
 fn positive(field: &'static str, value: f64, unit: &str) -> Result<(), ParamError> {
     if value.is_finite() && value > 0.0 {

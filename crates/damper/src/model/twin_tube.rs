@@ -4,11 +4,11 @@
 //! (rod side, annulus `A1`), B below it (full area `A2`), C the oil in the reservoir, whose
 //! nitrogen (chamber D) is at `p_D = p_C`.
 
-use crate::damper::{Damper, DamperJacobian};
 use crate::error::ParamError;
-use crate::orifice::OrificeLaw;
-use crate::params::TwinTubeParams;
-use crate::valve::{OpeningLaw, Valve};
+use crate::model::damper::{CAVITATION_PA, Damper, DamperJacobian};
+use crate::model::orifice::OrificeLaw;
+use crate::model::params::TwinTubeParams;
+use crate::model::valve::{OpeningLaw, Valve};
 
 /// Index of chamber A in the state vector.
 pub const A: usize = 0;
@@ -284,6 +284,11 @@ impl Damper for TwinTube {
         &["p_a_pa", "p_b_pa", "p_c_pa"]
     }
 
+    /// All three: `p_A`, `p_B`, `p_C` [Pa, absolute].
+    fn pressure_states(&self) -> &'static [usize] {
+        &[A, B, C]
+    }
+
     fn state_scales(&self) -> Vec<f64> {
         vec![self.params.p0; 3]
     }
@@ -372,7 +377,6 @@ impl Damper for TwinTube {
     }
 
     fn state_warning(&self, _x: f64, s: &[f64]) -> Option<String> {
-        const CAVITATION_PA: f64 = 1.0e4;
         for (c, name) in [(A, "p_A"), (B, "p_B"), (C, "p_C")] {
             if s[c] < CAVITATION_PA {
                 return Some(format!(

@@ -1,0 +1,17 @@
+//! The damper models: the [`Damper`] interface ([`damper`]), the twin-tube model of Ferdek &
+//! Łuczko (2012) ([`twin_tube`], with its parameters in [`params`], its orifice flow laws in
+//! [`orifice`] and its pressure-opened valves in [`valve`]), and the simple equivalents
+//! without internal states ([`equivalent`]).
+
+pub mod damper;
+pub mod equivalent;
+pub mod orifice;
+pub mod params;
+pub mod twin_tube;
+pub mod valve;
+
+pub use damper::{CAVITATION_PA, Damper, DamperJacobian};
+pub use equivalent::{Linear, PiecewiseLinear};
+pub use orifice::OrificeLaw;
+pub use params::{CANONICAL_NAMES, TwinTubeParams};
+pub use twin_tube::TwinTube;

@@ -1,0 +1,173 @@
+//! Backward-Euler substeps of a damper's internal states with the stroke and its velocity
+//! given: the damper's share of a co-simulation with a fixed physics step (a rigid-body
+//! engine moves the mechanics and needs the damper force once per step; `qcar-vehicle`'s
+//! obstacle path).
+//!
+//! Over one step `Δt` from stroke `x_n` with the velocity `v` held, `m` substeps
+//! `s_{k+1} = s_k + h ṡ(x_{k+1}, v, s_{k+1})`, `h = Δt / m`, `x_{k+1} = x_n + v (k+1) h`, each
+//! solved by Newton's method on `(I − h ∂ṡ/∂s) Δs = −r` with [`DenseLu`] on stack arrays
+//! (sized at compile time, at most [`MAX_DAMPER_STATES`] states). The Newton matrix and the
+//! residual come from one [`Damper::derivatives_and_jacobian`] call per iteration.
+
+// Index loops mirror the formulas (`s_i += λ Δs_i` over state `i`).
+#![allow(clippy::needless_range_loop)]
+
+use crate::error::SimError;
+use crate::model::{Damper, DamperJacobian};
+use crate::ode::lu::DenseLu;
+
+/// Most Newton iterations of one damper substep.
+pub const MAX_NEWTON: u32 = 80;
+
+/// Newton's convergence test: the last update below this fraction of every state's scale
+/// (`Damper::state_scales`; 6e-3 Pa for the twin-tube's p0 = 6e5 Pa). Convergence is
+/// quadratic, so the error left is at round-off; 1e-10 took 23 % more iterations on
+/// `scenarios/kerb_strike.json` for changes below 1e-10 relative in every metric.
+pub const NEWTON_TOL: f64 = 1e-8;
+
+/// From this Newton iteration on (0-based) the update is halved, which breaks the 2-cycles
+/// that a kink of the valve law (the second stage opening at `dp = pk`) can cause between
+/// two iterates on either side of it.
+pub const NEWTON_DAMPED_FROM: u32 = 10;
+
+/// Most internal damper states the backward-Euler Newton iteration takes: its arrays are
+/// sized at compile time, like the native Rosenbrock methods' (the twin-tube has 3).
+pub const MAX_DAMPER_STATES: usize = 8;
+
+/// The damper's states over one physics step: `m` backward-Euler substeps of
+/// `s_{k+1} = s_k + h ṡ(x_{k+1}, v, s_{k+1})`, `h = Δt / m`, `x_{k+1} = x_n + v (k+1) h`, each
+/// by Newton's method on `(I − h ∂ṡ/∂s) Δs = −r`, with [`DenseLu`] on stack arrays (see the
+/// module documentation).
+#[derive(Debug, Clone)]
+pub struct DamperStepper {
+    n: usize,
+    jac: DamperJacobian,
+    f: Vec<f64>,
+    scales: Vec<f64>,
+    state_offset: usize,
+}
+
+impl DamperStepper {
+    /// A stepper for `damper`'s states; `state_offset` is the index of the damper's first
+    /// state in the caller's state vector, reported by [`SimError::NonFinite`] when an update
+    /// is not finite. An error if the damper has more than [`MAX_DAMPER_STATES`] states.
+    pub fn new(damper: &dyn Damper, state_offset: usize) -> Result<Self, SimError> {
+        let n = damper.n_states();
+        if n > MAX_DAMPER_STATES {
+            return Err(SimError::Setting {
+                field: "damper",
+                value: n as f64,
+                allowed: format!(
+                    "a damper of at most {MAX_DAMPER_STATES} internal states for the \
+                     backward-Euler damper stepper"
+                ),
+            });
+        }
+        Ok(Self {
+            n,
+            jac: DamperJacobian::zeros(n),
+            f: vec![0.0; n],
+            scales: damper.state_scales(),
+            state_offset,
+        })
+    }
+
+    /// Advances `s` over `dt` [s] in `substeps` backward-Euler substeps from stroke `x` [m]
+    /// with velocity `v` [m/s] held; returns the Newton iterations used. `t` [s] is the time
+    /// of the step start, for the errors: a singular Newton matrix, a non-finite update, or
+    /// no convergence in [`MAX_NEWTON`] iterations.
+    #[allow(clippy::too_many_arguments)]
+    pub fn step(
+        &mut self,
+        damper: &dyn Damper,
+        t: f64,
+        x: f64,
+        v: f64,
+        dt: f64,
+        substeps: u32,
+        s: &mut [f64],
+    ) -> Result<u64, SimError> {
+        macro_rules! sized {
+            ($($n:literal)*) => {
+                match self.n {
+                    0 => Ok(0),
+                    $($n => self.step_n::<$n>(damper, t, x, v, dt, substeps, s),)*
+                    _ => unreachable!("checked in DamperStepper::new"),
+                }
+            };
+        }
+        sized!(1 2 3 4 5 6 7 8)
+    }
+
+    /// [`DamperStepper::step`] for a damper of `N` states.
+    #[allow(clippy::too_many_arguments)]
+    fn step_n<const N: usize>(
+        &mut self,
+        damper: &dyn Damper,
+        t: f64,
+        x: f64,
+        v: f64,
+        dt: f64,
+        substeps: u32,
+        s: &mut [f64],
+    ) -> Result<u64, SimError> {
+        let h = dt / f64::from(substeps);
+        let scales: [f64; N] = std::array::from_fn(|i| self.scales[i]);
+        let mut s_old: [f64; N] = std::array::from_fn(|i| s[i]);
+        let mut iters = 0;
+        for k in 0..substeps {
+            let xk = x + v * h * f64::from(k + 1);
+            let mut s_new = s_old;
+            let mut converged = false;
+            // Newton's method; from the NEWTON_DAMPED_FROM-th iteration on the update is
+            // halved (2-cycles at a kink of the valve law)
+            for it in 0..MAX_NEWTON {
+                iters += 1;
+                damper.derivatives_and_jacobian(xk, v, &s_new, &mut self.f, &mut self.jac);
+                let mut r: [f64; N] =
+                    std::array::from_fn(|i| -(s_new[i] - s_old[i] - h * self.f[i]));
+                let a: [[f64; N]; N] = std::array::from_fn(|i| {
+                    std::array::from_fn(|j| {
+                        let id = if i == j { 1.0 } else { 0.0 };
+                        id - h * self.jac.ds_ds[i * N + j]
+                    })
+                });
+                let Ok(lu) = DenseLu::factor(a) else {
+                    return Err(SimError::Integrator {
+                        time: t,
+                        reason: "singular Newton matrix in the damper's backward-Euler substep"
+                            .into(),
+                    });
+                };
+                lu.solve(&mut r);
+                let lambda = if it < NEWTON_DAMPED_FROM { 1.0 } else { 0.5 };
+                let mut worst = 0.0_f64;
+                for i in 0..N {
+                    s_new[i] += lambda * r[i];
+                    worst = worst.max(r[i].abs() / scales[i]);
+                }
+                if !worst.is_finite() {
+                    return Err(SimError::NonFinite {
+                        time: t,
+                        index: self.state_offset,
+                    });
+                }
+                if worst < NEWTON_TOL {
+                    converged = true;
+                    break;
+                }
+            }
+            if !converged {
+                return Err(SimError::Integrator {
+                    time: t,
+                    reason: format!(
+                        "damper Newton iteration did not converge in {MAX_NEWTON} iterations"
+                    ),
+                });
+            }
+            s_old = s_new;
+        }
+        s.copy_from_slice(&s_old);
+        Ok(iters)
+    }
+}

@@ -1,0 +1,106 @@
+//! The one integrator adapter of the project: stiff, adaptive solvers behind a small
+//! interface, used by the rig and the quarter car alike, and the backward-Euler stepper of a
+//! damper's states for co-simulations with a fixed physics step.
+//!
+//! - [`OdeSystem`] ([`system`]): a system states its dimension, right-hand side and dense
+//!   analytic Jacobian.
+//! - [`SolverOptions`], [`SolverStats`] ([`options`]): tolerances and limits; step and
+//!   evaluation counts.
+//! - [`Method`] ([`method`]): the native Rosenbrock methods ([`rosenbrock`], the default
+//!   Rodas4P2) and diffsol's BDF and SDIRK methods, kept selectable for comparison
+//!   ([`diffsol_adapter`]).
+//! - [`Stepper`] and [`drive`] ([`driver`]): every method as a stepper (accepted steps, dense
+//!   output, counts) under one loop that checks each step and hands the outputs to a sink.
+//! - [`solve`] (here): validates a problem, picks the method's stepper and drives it.
+//! - [`DamperStepper`] ([`backward_euler`]): backward-Euler substeps of a damper's states with
+//!   the stroke and its velocity given, by Newton's method (the obstacle path's
+//!   co-simulation). Not a [`Stepper`]: it has no error control and no outputs, the caller
+//!   steps it with the stroke of its own fixed step.
+//! - [`DenseLu`] ([`lu`]): the small dense LU of the Rosenbrock methods and of the
+//!   backward-Euler Newton iteration.
+
+pub mod backward_euler;
+pub mod diffsol_adapter;
+pub mod driver;
+pub mod lu;
+pub mod method;
+pub mod options;
+pub mod rosenbrock;
+pub mod system;
+
+pub use backward_euler::DamperStepper;
+pub use driver::{Sink, Stepper, drive};
+pub use lu::{DenseLu, SingularMatrix};
+pub use method::{Method, ParseMethodError};
+pub use options::{SolverOptions, SolverStats};
+pub use system::OdeSystem;
+
+use crate::error::SimError;
+
+/// Integrates `system` from `t0` (state `y0`) to `t_end` with the adaptive method of
+/// `options` (the native Rodas4P2 by default), and calls `sink(t, y)` at every time of
+/// `outputs` (increasing, within `[t0, t_end]`; values come from the method's dense output,
+/// the integrator does not stop at them). `atol` holds one absolute tolerance per state.
+///
+/// The sink may stop the run with an error; so may [`OdeSystem::check_step`] after each
+/// accepted step.
+#[allow(clippy::too_many_arguments)]
+pub fn solve<S: OdeSystem + ?Sized>(
+    system: &S,
+    t0: f64,
+    y0: &[f64],
+    t_end: f64,
+    outputs: impl IntoIterator<Item = f64>,
+    atol: &[f64],
+    options: &SolverOptions,
+    sink: &mut Sink<'_>,
+) -> Result<SolverStats, SimError> {
+    options.validate()?;
+    let n = system.dim();
+    if y0.len() != n || atol.len() != n {
+        return Err(SimError::Setting {
+            field: "y0/atol",
+            value: y0.len() as f64,
+            allowed: format!("{n} initial values and {n} absolute tolerances"),
+        });
+    }
+    if !t_end.is_finite() || t_end <= t0 {
+        return Err(SimError::Setting {
+            field: "t_end",
+            value: t_end,
+            allowed: format!("a time after t0 = {t0} s"),
+        });
+    }
+    let mut outputs = outputs.into_iter().peekable();
+    if n == 0 {
+        // a model without internal states (an equivalent damper): nothing to integrate
+        for t in outputs {
+            sink(t, &[])?;
+        }
+        return Ok(SolverStats::default());
+    }
+    match options.method.tableau() {
+        Some(tab) => rosenbrock::solve(
+            tab,
+            system,
+            t0,
+            y0,
+            t_end,
+            &mut outputs,
+            atol,
+            options,
+            sink,
+        ),
+        None => diffsol_adapter::solve(
+            options.method,
+            system,
+            t0,
+            y0,
+            t_end,
+            &mut outputs,
+            atol,
+            options,
+            sink,
+        ),
+    }
+}

@@ -1,0 +1,107 @@
+//! Tolerances and limits of an integration ([`SolverOptions`]) and what it cost
+//! ([`SolverStats`]).
+
+use crate::error::SimError;
+use crate::ode::method::Method;
+
+/// User-settable tolerances and limits.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SolverOptions {
+    /// Relative tolerance [–] (default 1e-6).
+    pub rtol: f64,
+    /// Absolute tolerance of each state, in the state's unit. `None`: `rtol` times the
+    /// system's state scales (for the damper: `rtol · p0`).
+    pub atol: Option<Vec<f64>>,
+    /// Largest number of steps before giving up (default 10 000 000).
+    pub max_steps: usize,
+    /// Largest step [s] (default `None`: no limit). An adaptive method on a solution that is
+    /// momentarily constant (a car on a flat road) grows its step without bound and can step
+    /// over a short feature ahead (a bump) without ever evaluating it; a limit prevents that.
+    /// The native Rosenbrock methods never take a longer step; the diffsol methods, which have no such
+    /// limit, are stopped at least every `max_step` (which costs them extra steps).
+    pub max_step: Option<f64>,
+    /// The integration method (default [`Method::Rodas4P2`]).
+    pub method: Method,
+}
+
+impl Default for SolverOptions {
+    fn default() -> Self {
+        Self {
+            rtol: 1e-6,
+            atol: None,
+            max_steps: 10_000_000,
+            max_step: None,
+            method: Method::default(),
+        }
+    }
+}
+
+impl SolverOptions {
+    /// Options with the given relative tolerance and the default rest.
+    pub fn with_rtol(rtol: f64) -> Self {
+        Self {
+            rtol,
+            ..Self::default()
+        }
+    }
+
+    /// Checks the tolerances.
+    pub fn validate(&self) -> Result<(), SimError> {
+        if !(self.rtol.is_finite() && self.rtol > 0.0 && self.rtol < 0.1) {
+            return Err(SimError::Setting {
+                field: "rtol",
+                value: self.rtol,
+                allowed: "a relative tolerance in (0, 0.1)".into(),
+            });
+        }
+        if let Some(atol) = &self.atol
+            && let Some(&bad) = atol.iter().find(|a| !(a.is_finite() && **a > 0.0))
+        {
+            return Err(SimError::Setting {
+                field: "atol",
+                value: bad,
+                allowed: "finite absolute tolerances > 0".into(),
+            });
+        }
+        if let Some(h) = self.max_step
+            && !(h.is_finite() && h > 0.0)
+        {
+            return Err(SimError::Setting {
+                field: "max_step",
+                value: h,
+                allowed: "a finite step > 0 [s]".into(),
+            });
+        }
+        if self.max_steps == 0 {
+            return Err(SimError::Setting {
+                field: "max_steps",
+                value: 0.0,
+                allowed: "at least 1".into(),
+            });
+        }
+        Ok(())
+    }
+
+    /// The absolute tolerance vector for a system with the given state scales.
+    pub fn atol_for(&self, scales: &[f64]) -> Vec<f64> {
+        match &self.atol {
+            Some(a) => a.clone(),
+            None => scales.iter().map(|s| self.rtol * s).collect(),
+        }
+    }
+}
+
+/// What the integrator did.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct SolverStats {
+    /// Accepted steps.
+    pub steps: u64,
+    /// Rejected step attempts (error test or Newton failures).
+    pub rejected_steps: u64,
+    /// Right-hand-side evaluations.
+    pub rhs_evals: u64,
+    /// Jacobian evaluations.
+    pub jac_evals: u64,
+    /// LU factorisations of the iteration matrix.
+    pub lu_factorizations: u64,
+}

@@ -1,0 +1,38 @@
+//! The problem an integrator solves: an ODE system `ẏ = f(t, y)` with a dense analytic
+//! Jacobian.
+
+use crate::error::SimError;
+
+/// An ODE system `ẏ = f(t, y)` with a dense Jacobian.
+pub trait OdeSystem {
+    /// Number of states.
+    fn dim(&self) -> usize;
+
+    /// Right-hand side `dy = f(t, y)`.
+    fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]);
+
+    /// Dense Jacobian `∂f_i/∂y_j`, row-major `dim × dim`, written into `jac`.
+    fn jacobian(&self, t: f64, y: &[f64], jac: &mut [f64]);
+
+    /// The Jacobian (as [`OdeSystem::jacobian`]) and, if the system can give it cheaply,
+    /// `∂f/∂t` into `dfdt`, returning `true`. The Rosenbrock methods need `∂f/∂t` (the
+    /// systems are driven by time: an imposed stroke, a road). The default evaluates the
+    /// Jacobian and returns `false`, and the integrator takes a forward difference instead
+    /// (one more right-hand side per step).
+    fn jacobian_and_time_derivative(
+        &self,
+        t: f64,
+        y: &[f64],
+        jac: &mut [f64],
+        _dfdt: &mut [f64],
+    ) -> bool {
+        self.jacobian(t, y, jac);
+        false
+    }
+
+    /// Called after every accepted step; an error stops the integration (e.g. the piston
+    /// left the cylinder).
+    fn check_step(&self, _t: f64, _y: &[f64]) -> Result<(), SimError> {
+        Ok(())
+    }
+}

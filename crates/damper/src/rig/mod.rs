@@ -1,0 +1,19 @@
+//! A damper on a test rig: the stroke is imposed (`x = a sin(2πft)` or a replayed measured
+//! stroke), the internal states are integrated, and the force, pressures, flows and valve
+//! openings are sampled. A summary over an analysis window (by default the last cycle, the
+//! steady state) gives peak rebound and compression force, pressure extremes and the energy
+//! dissipated.
+//!
+//! Files: [`excitation`] (the imposed stroke), [`settings`] (what to run), [`run`](mod@run) (the
+//! integration and its samples), [`summary`] (the results over the window, as an
+//! accumulator).
+
+pub mod excitation;
+pub mod run;
+pub mod settings;
+pub mod summary;
+
+pub use excitation::{Excitation, StrokeTable, TableError};
+pub use run::{RigSample, integrate, integrate_sampled, run, run_collect};
+pub use settings::{DEFAULT_SAMPLES_PER_CYCLE, RigSettings};
+pub use summary::{RigSummary, SummaryAccumulator};

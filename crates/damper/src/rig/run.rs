@@ -1,0 +1,202 @@
+//! Running the rig: the damper's states integrated under the imposed stroke, sampled at the
+//! output times, with the summary ([`run`], [`run_collect`]) or without it ([`integrate`],
+//! [`integrate_sampled`]).
+
+use std::cell::RefCell;
+
+use crate::error::SimError;
+use crate::model::{Damper, DamperJacobian};
+use crate::ode::{OdeSystem, SolverStats, solve};
+use crate::rig::excitation::Excitation;
+use crate::rig::settings::RigSettings;
+use crate::rig::summary::{RigSummary, SummaryAccumulator};
+
+/// One output sample of the rig.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RigSample {
+    /// Time [s].
+    pub t: f64,
+    /// Stroke [m], positive in extension.
+    pub x: f64,
+    /// Stroke velocity [m/s].
+    pub v: f64,
+    /// Damper force [N], positive in rebound.
+    pub force: f64,
+    /// Internal states, named by [`Damper::state_names`] (pressures [Pa] for the twin-tube).
+    pub states: Vec<f64>,
+    /// Diagnostics, named by [`Damper::diagnostic_names`] (flows [kg/s], openings [–]).
+    pub diagnostics: Vec<f64>,
+}
+
+/// The rig as an ODE system: the damper's states driven by the imposed stroke.
+struct RigSystem<'a> {
+    damper: &'a dyn Damper,
+    excitation: &'a Excitation,
+    scratch: RefCell<DamperJacobian>,
+}
+
+impl OdeSystem for RigSystem<'_> {
+    fn dim(&self) -> usize {
+        self.damper.n_states()
+    }
+
+    fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
+        let (x, v) = self.excitation.at(t);
+        self.damper.derivatives(x, v, y, dy);
+    }
+
+    fn jacobian(&self, t: f64, y: &[f64], jac: &mut [f64]) {
+        let (x, v) = self.excitation.at(t);
+        let mut scratch = self.scratch.borrow_mut();
+        self.damper.jacobian(x, v, y, &mut scratch);
+        jac.copy_from_slice(&scratch.ds_ds);
+    }
+
+    /// One damper Jacobian gives both: `∂ṡ/∂t = ∂ṡ/∂x · v + ∂ṡ/∂v · a` for the imposed
+    /// stroke `x(t)` (saves the Rosenbrock methods a right-hand side per step).
+    fn jacobian_and_time_derivative(
+        &self,
+        t: f64,
+        y: &[f64],
+        jac: &mut [f64],
+        dfdt: &mut [f64],
+    ) -> bool {
+        let (x, v) = self.excitation.at(t);
+        let a = self.excitation.acceleration(t);
+        let mut scratch = self.scratch.borrow_mut();
+        self.damper.jacobian(x, v, y, &mut scratch);
+        jac.copy_from_slice(&scratch.ds_ds);
+        for (i, d) in dfdt.iter_mut().enumerate() {
+            *d = scratch.ds_dx[i] * v + scratch.ds_dv[i] * a;
+        }
+        true
+    }
+
+    fn check_step(&self, t: f64, y: &[f64]) -> Result<(), SimError> {
+        if let Some(index) = y.iter().position(|v| !v.is_finite()) {
+            return Err(SimError::NonFinite { time: t, index });
+        }
+        Ok(())
+    }
+}
+
+/// The rig's ODE system, initial state (the damper at rest) and absolute tolerances, after
+/// validating the settings: shared by [`run`], [`integrate`] and [`integrate_sampled`].
+fn setup<'a>(
+    damper: &'a dyn Damper,
+    settings: &'a RigSettings,
+) -> Result<(RigSystem<'a>, Vec<f64>, Vec<f64>), SimError> {
+    settings.validate(damper)?;
+    let n = damper.n_states();
+    let system = RigSystem {
+        damper,
+        excitation: &settings.excitation,
+        scratch: RefCell::new(DamperJacobian::zeros(n)),
+    };
+    let mut y0 = vec![0.0; n];
+    damper.rest_state(&mut y0);
+    let atol = settings.solver.atol_for(&damper.state_scales());
+    if atol.len() != n {
+        return Err(SimError::Setting {
+            field: "atol",
+            value: atol.len() as f64,
+            allowed: format!("one absolute tolerance per state ({n})"),
+        });
+    }
+    Ok((system, y0, atol))
+}
+
+/// Runs the rig and hands every sample to `sink`; returns the summary.
+pub fn run(
+    damper: &dyn Damper,
+    settings: &RigSettings,
+    mut sink: impl FnMut(&RigSample),
+) -> Result<RigSummary, SimError> {
+    let (system, y0, atol) = setup(damper, settings)?;
+    let n = damper.n_states();
+    let mut summary = SummaryAccumulator::new(damper, settings, &y0);
+    let mut sample = RigSample {
+        t: 0.0,
+        x: 0.0,
+        v: 0.0,
+        force: 0.0,
+        states: vec![0.0; n],
+        diagnostics: vec![0.0; damper.diagnostic_names().len()],
+    };
+    let stats = solve_sampled(&system, &y0, &atol, settings, |t, y| {
+        let (x, v) = settings.excitation.at(t);
+        sample.t = t;
+        sample.x = x;
+        sample.v = v;
+        sample.force = damper.force(x, v, y);
+        sample.states.copy_from_slice(y);
+        damper.diagnostics(x, v, y, &mut sample.diagnostics);
+        summary.push(&sample);
+        sink(&sample);
+    })?;
+    Ok(summary.finish(stats))
+}
+
+/// Integrates the rig without sampling: the same system, tolerances and method as [`run`],
+/// with a single output at the end and no summary. For timing the integration alone (`qcar
+/// rig --repeat`); [`run`] adds the output sampling, forces, diagnostics and summary.
+pub fn integrate(damper: &dyn Damper, settings: &RigSettings) -> Result<SolverStats, SimError> {
+    let (system, y0, atol) = setup(damper, settings)?;
+    solve(
+        &system,
+        0.0,
+        &y0,
+        settings.duration,
+        std::iter::once(settings.duration),
+        &atol,
+        &settings.solver,
+        &mut |_, _| Ok(()),
+    )
+}
+
+/// Integrates the rig with the same system, tolerances, method and output times as [`run`],
+/// handing each output's time [s] and damper state to `sink`, without the samples' forces,
+/// diagnostics and the summary: for sinks that need only some of them (the work–precision
+/// benchmark computes the force at each output, as its CVODE peer does).
+pub fn integrate_sampled(
+    damper: &dyn Damper,
+    settings: &RigSettings,
+    sink: impl FnMut(f64, &[f64]),
+) -> Result<SolverStats, SimError> {
+    let (system, y0, atol) = setup(damper, settings)?;
+    solve_sampled(&system, &y0, &atol, settings, sink)
+}
+
+/// Integrates `system` from `y0` over the settings' duration, emitting every sample time.
+fn solve_sampled(
+    system: &RigSystem<'_>,
+    y0: &[f64],
+    atol: &[f64],
+    settings: &RigSettings,
+    mut sink: impl FnMut(f64, &[f64]),
+) -> Result<SolverStats, SimError> {
+    let times = (0..settings.n_samples()).map(|k| settings.sample_time(k));
+    solve(
+        system,
+        0.0,
+        y0,
+        settings.duration,
+        times,
+        atol,
+        &settings.solver,
+        &mut |t, y| {
+            sink(t, y);
+            Ok(())
+        },
+    )
+}
+
+/// Runs the rig and keeps every sample.
+pub fn run_collect(
+    damper: &dyn Damper,
+    settings: &RigSettings,
+) -> Result<(Vec<RigSample>, RigSummary), SimError> {
+    let mut samples = Vec::with_capacity(settings.n_samples());
+    let summary = run(damper, settings, |s| samples.push(s.clone()))?;
+    Ok((samples, summary))
+}

@@ -1,0 +1,123 @@
+//! The results over the analysis window ([`RigSummary`]), accumulated sample by sample
+//! ([`SummaryAccumulator`]): peak forces, state extremes, dissipated energy, oil mass drift
+//! and the model's first validity warning.
+
+use crate::model::Damper;
+use crate::ode::SolverStats;
+use crate::rig::run::RigSample;
+use crate::rig::settings::RigSettings;
+
+/// Results over the analysis window.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RigSummary {
+    /// Start and end of the analysis window [s].
+    pub window: (f64, f64),
+    /// Peak rebound force (largest force) [N].
+    pub force_max: f64,
+    /// Peak compression force (smallest force, negative) [N].
+    pub force_min: f64,
+    /// Stroke [m] and velocity [m/s] where the force is largest.
+    pub at_force_max: (f64, f64),
+    /// Stroke [m] and velocity [m/s] where the force is smallest.
+    pub at_force_min: (f64, f64),
+    /// Largest value of each internal state over the window.
+    pub state_max: Vec<f64>,
+    /// Smallest value of each internal state over the window.
+    pub state_min: Vec<f64>,
+    /// Energy dissipated over the window, `∫ F v dt` [J] (trapezoidal rule on the samples).
+    pub energy: f64,
+    /// Largest relative change of the total oil mass from its initial value over the whole
+    /// run [–]; `None` for models without oil.
+    pub oil_mass_drift: Option<f64>,
+    /// The first warning of the model about its validity (e.g. cavitation), if any.
+    pub warning: Option<String>,
+    /// Integrator statistics of the run.
+    pub stats: SolverStats,
+}
+
+/// Builds a [`RigSummary`] from the samples of a run, one [`SummaryAccumulator::push`] per
+/// sample in time order; [`crate::rig::run()`] uses it, and so can any other sink of
+/// [`RigSample`]s.
+pub struct SummaryAccumulator<'a> {
+    damper: &'a dyn Damper,
+    summary: RigSummary,
+    /// Oil mass at the start [kg], if the model has oil.
+    mass0: Option<f64>,
+    /// Start of the window, less a margin of 1e-9 sample intervals for rounding [s].
+    window_start: f64,
+    /// Previous power sample inside the window `(t [s], F v [W])`, for the trapezoidal
+    /// energy.
+    prev_power: Option<(f64, f64)>,
+}
+
+impl<'a> SummaryAccumulator<'a> {
+    /// An empty summary of `damper` on the rig of `settings`, whose states start at `y0`
+    /// (the reference of the oil mass drift).
+    pub fn new(damper: &'a dyn Damper, settings: &RigSettings, y0: &[f64]) -> Self {
+        let n = damper.n_states();
+        let mass0 = damper.oil_mass(settings.excitation.at(0.0).0, y0);
+        Self {
+            damper,
+            summary: RigSummary {
+                window: (settings.window_start, settings.duration),
+                force_max: f64::NEG_INFINITY,
+                force_min: f64::INFINITY,
+                at_force_max: (0.0, 0.0),
+                at_force_min: (0.0, 0.0),
+                state_max: vec![f64::NEG_INFINITY; n],
+                state_min: vec![f64::INFINITY; n],
+                energy: 0.0,
+                oil_mass_drift: mass0.map(|_| 0.0),
+                warning: None,
+                stats: SolverStats::default(),
+            },
+            mass0,
+            window_start: settings.window_start - 1e-9 * settings.sample_dt,
+            prev_power: None,
+        }
+    }
+
+    /// Adds the next sample (later than the previous one).
+    pub fn push(&mut self, sample: &RigSample) {
+        let (t, x, v, y) = (sample.t, sample.x, sample.v, &sample.states[..]);
+        let summary = &mut self.summary;
+        if let (Some(m0), Some(m)) = (self.mass0, self.damper.oil_mass(x, y))
+            && let Some(drift) = summary.oil_mass_drift.as_mut()
+        {
+            *drift = drift.max(((m - m0) / m0).abs());
+        }
+        if summary.warning.is_none()
+            && let Some(w) = self.damper.state_warning(x, y)
+        {
+            summary.warning = Some(format!("t = {t:.6} s: {w}"));
+        }
+        if t >= self.window_start {
+            let f = sample.force;
+            if f > summary.force_max {
+                summary.force_max = f;
+                summary.at_force_max = (x, v);
+            }
+            if f < summary.force_min {
+                summary.force_min = f;
+                summary.at_force_min = (x, v);
+            }
+            for (i, &s) in y.iter().enumerate() {
+                summary.state_max[i] = summary.state_max[i].max(s);
+                summary.state_min[i] = summary.state_min[i].min(s);
+            }
+            let power = f * v;
+            if let Some((tp, pp)) = self.prev_power {
+                summary.energy += 0.5 * (power + pp) * (t - tp);
+            }
+            self.prev_power = Some((t, power));
+        }
+    }
+
+    /// The summary, with the integrator's statistics of the run.
+    pub fn finish(self, stats: SolverStats) -> RigSummary {
+        RigSummary {
+            stats,
+            ..self.summary
+        }
+    }
+}
