@@ -18,10 +18,11 @@ paper:
 build:
 	$(CARGO) build --release --workspace
 
-## test: everything CI runs: the test suite and the lints
+## test: everything CI runs: the test suite and the lints (the report generators of
+## crates/bench are left out of the test build; `make lint` checks them)
 test: lint
-	$(CARGO) test --workspace --all-targets --all-features
-	$(CARGO) test --workspace --doc --all-features
+	$(CARGO) test --workspace --exclude qcar-bench --all-targets --all-features
+	$(CARGO) test --workspace --exclude qcar-bench --doc --all-features
 
 ## lint: formatting, clippy with warnings as errors, and rustdoc warnings
 lint:
@@ -46,8 +47,8 @@ bench-criterion:
 ## bit-identical results, linear scaling, a one-hour drive with the MCAP log, the rapier kerb),
 ## measured in one run (2–5 minutes: five one-hour drives) and written to target/bench/system.md
 bench-system:
-	$(CARGO) build --release -p qcar --bin qcar --example system_perf
-	$(CARGO) run --release -p qcar --example system_perf -- --out target/bench/system.md $(SYSTEM_PERF_ARGS)
+	$(CARGO) build --release -p qcar --bin qcar
+	$(CARGO) run --release -p qcar-bench --example system_perf -- --out target/bench/system.md $(SYSTEM_PERF_ARGS)
 
 ## bench-cvode: builds the SUNDIALS CVODE peer (benches/cvode/, installs libsundials-dev when
 ## root), checks it solves the same equations as the Rust model, prints the first timing table

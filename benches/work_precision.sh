@@ -3,7 +3,7 @@
 #
 # Builds the CVODE peer (benches/cvode/build.sh; when SUNDIALS is unavailable it exits 3 and
 # the report says CVODE was skipped and why), exports the quarter car's road, then runs
-# crates/qcar/examples/work_precision.rs, which writes docs/performance.md, docs/perf/*.svg
+# crates/bench/examples/work_precision.rs, which writes docs/performance.md, docs/perf/*.svg
 # and docs/perf/work_precision.csv. Extra arguments go to the example (e.g. --repeat 21).
 set -uo pipefail
 
@@ -35,5 +35,5 @@ case "$status" in
         ;;
 esac
 rm -f "$err"
-"$CARGO" build --release -q -p qcar --example work_precision || exit 1
+"$CARGO" build --release -q -p qcar-bench --example work_precision || exit 1
 exec "$CARGO_TARGET_DIR/release/examples/work_precision" "${args[@]}" "$@"

@@ -24,7 +24,7 @@ fi
 road="$CARGO_TARGET_DIR/cvode/road.bin"
 set -e
 "$CARGO" run --release -q -p qcar-vehicle --example export_road -- scenarios/iso_c_20ms.json "$road"
-"$CARGO" build --release -q -p qcar --example cvode_peer
+"$CARGO" build --release -q -p qcar-bench --example cvode_peer
 check="$CARGO_TARGET_DIR/release/examples/cvode_peer"
 "$check" check --bin "$bin" --road "$road"
 if [ "${1:-}" = table ]; then

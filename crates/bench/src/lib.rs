@@ -1,7 +1,12 @@
-//! What the CVODE examples share (`cvode_peer`, `work_precision`): running the peer binary
-//! and reading its sample files, the Rust runs of the same problems, and the metrics computed
-//! the same way on both sides. Each example uses a part of it.
-#![allow(dead_code)]
+//! # qcar-bench
+//!
+//! qcar's report generators, as examples of this crate (not published, not built by
+//! `make test`): `work_precision` (`make bench`), `system_perf` (`make bench-system`),
+//! `cvode_peer` (`make bench-cvode`) and `road_speed`.
+//!
+//! The library is what the CVODE examples share (`cvode_peer`, `work_precision`): running the
+//! peer binary and reading its sample files, the Rust runs of the same problems, and the
+//! metrics computed the same way on both sides. Each example uses a part of it.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -19,18 +24,24 @@ pub const SCENARIO: &str = "scenarios/iso_c_20ms.json";
 
 /// The CVODE peer binary and the exported road.
 pub struct Peer {
+    /// The peer binary (`benches/cvode/build.sh`).
     pub bin: PathBuf,
+    /// The road exported by `qcar-vehicle`'s `export_road` example.
     pub road: PathBuf,
 }
 
 /// One run of the peer: its JSON report and its samples.
 pub struct PeerRun {
+    /// The peer's JSON report (solver statistics, timings).
     pub json: serde_json::Value,
+    /// Column names of the samples.
     pub columns: Vec<String>,
+    /// The samples, one row per output time.
     pub rows: Vec<Vec<f64>>,
 }
 
 impl PeerRun {
+    /// The index of column `name`.
     pub fn col(&self, name: &str) -> Result<usize, String> {
         self.columns
             .iter()
@@ -38,6 +49,7 @@ impl PeerRun {
             .ok_or(format!("no column `{name}` in the peer's samples"))
     }
 
+    /// A counter of the JSON report (0 when missing).
     pub fn stat(&self, key: &str) -> u64 {
         self.json[key].as_u64().unwrap_or(0)
     }
@@ -56,6 +68,7 @@ pub fn law_arg(law: OrificeLaw) -> Vec<String> {
     }
 }
 
+/// The orifice law as a short name for tables.
 pub fn law_name(law: OrificeLaw) -> String {
     match law {
         OrificeLaw::Exact => "exact".into(),
@@ -176,12 +189,16 @@ pub fn rig_settings(rtol: f64) -> RigSettings {
 /// from `(t, v, F)` samples exactly as `damper::rig::run` does.
 #[derive(Debug, Clone, Copy)]
 pub struct RigMetrics {
+    /// Peak rebound force [N].
     pub force_max: f64,
+    /// Peak compression force [N].
     pub force_min: f64,
+    /// Energy dissipated [J].
     pub energy: f64,
 }
 
 impl RigMetrics {
+    /// The metrics of `(t, v, F)` samples over the analysis window of `settings`.
     pub fn from_samples(
         settings: &RigSettings,
         samples: impl Iterator<Item = (f64, f64, f64)>,
@@ -217,6 +234,7 @@ impl RigMetrics {
     }
 }
 
+/// Relative difference `|a − b| / |b|`.
 pub fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs().max(f64::MIN_POSITIVE)
 }
@@ -267,6 +285,7 @@ pub fn time_rust_rig(law: OrificeLaw, method: Method, rtol: f64) -> Result<f64, 
     Ok(elapsed)
 }
 
+/// The rig metrics of a peer run, computed as on the Rust side.
 pub fn peer_rig_metrics(run: &PeerRun, settings: &RigSettings) -> Result<RigMetrics, String> {
     let (t, v, f) = (run.col("t_s")?, run.col("v_m_s")?, run.col("force_n")?);
     Ok(RigMetrics::from_samples(
@@ -282,20 +301,30 @@ pub fn peer_rig_metrics(run: &PeerRun, settings: &RigSettings) -> Result<RigMetr
 /// Metrics of a quarter-car run, from the project's accumulators.
 #[derive(Debug, Clone, Copy)]
 pub struct QcarMetrics {
+    /// Peak tyre force [N].
     pub tyre_force_max: f64,
+    /// RMS of the Wk-weighted body acceleration [m/s²].
     pub accel_wk_rms: f64,
+    /// RMS of the body acceleration [m/s²].
     pub accel_rms: f64,
+    /// RMS of the dynamic tyre load over the static load [–].
     pub tyre_load_rms_ratio: f64,
+    /// Energy dissipated in the damper [J].
     pub damper_energy: f64,
 }
 
+/// Accumulates [`QcarMetrics`] from samples, with the project's accumulators.
 pub struct QcarAccumulator {
+    /// ISO 2631-1 comfort.
     pub comfort: ComfortAccumulator,
+    /// Road holding and damper.
     pub holding: RoadHoldingAccumulator,
+    /// Peak tyre force so far [N].
     pub tyre_force_max: f64,
 }
 
 impl QcarAccumulator {
+    /// For samples at `rate` [Hz] (≥ 1 kHz) and the static wheel load [N].
     pub fn new(rate: f64, static_load: f64) -> Self {
         Self {
             comfort: ComfortAccumulator::new(rate).expect("rate >= 1 kHz"),
@@ -304,12 +333,14 @@ impl QcarAccumulator {
         }
     }
 
+    /// Adds one sample.
     pub fn push(&mut self, s: &Sample) {
         self.comfort.push(s.body_a_m_s2);
         self.holding.push(s, true);
         self.tyre_force_max = self.tyre_force_max.max(s.tyre_force_n);
     }
 
+    /// The metrics so far.
     pub fn finish(&self) -> QcarMetrics {
         let c = self.comfort.finish();
         let h = self.holding.finish();

@@ -16,7 +16,7 @@
 //!
 //! ```text
 //! make bench-system                                     # everything, 2–5 minutes
-//! cargo run --release -p qcar --example system_perf -- [--only batch,linear,stream,kerb]
+//! cargo run --release -p qcar-bench --example system_perf -- [--only batch,linear,stream,kerb]
 //!     [--quick] [--out FILE] [--qcar PATH]
 //! ```
 //! The `qcar` binary is looked up next to the example's folder (`target/release/qcar`; build
@@ -318,7 +318,7 @@ fn bench_batch(o: &Opts, md: &mut String) -> Result<()> {
     )?;
     writeln!(
         md,
-        "Reproduce: `cargo run --release -p qcar --example system_perf -- --only batch`\n"
+        "Reproduce: `cargo run --release -p qcar-bench --example system_perf -- --only batch`\n"
     )?;
     if !identical || !cli_identical {
         bail!("batch results differ between serial and parallel runs");
@@ -450,7 +450,7 @@ fn bench_linear(o: &Opts, md: &mut String) -> Result<()> {
     )?;
     writeln!(
         md,
-        "Reproduce: `cargo run --release -p qcar --example system_perf -- --only linear`\n"
+        "Reproduce: `cargo run --release -p qcar-bench --example system_perf -- --only linear`\n"
     )?;
     Ok(())
 }
@@ -626,7 +626,7 @@ fn bench_stream(o: &Opts, md: &mut String) -> Result<()> {
     writeln!(md, "- load average: {}\n", load_average())?;
     writeln!(
         md,
-        "Reproduce: `cargo run --release -p qcar --example system_perf -- --only stream`\n"
+        "Reproduce: `cargo run --release -p qcar-bench --example system_perf -- --only stream`\n"
     )?;
     Ok(())
 }
@@ -674,7 +674,7 @@ fn bench_kerb(o: &Opts, md: &mut String) -> Result<()> {
     )?;
     writeln!(
         md,
-        "Reproduce: `cargo run --release -p qcar --example system_perf -- --only kerb`, or \
+        "Reproduce: `cargo run --release -p qcar-bench --example system_perf -- --only kerb`, or \
          `qcar run scenarios/kerb_strike.json --no-mcap` (its `wall_s`)\n"
     )?;
     Ok(())

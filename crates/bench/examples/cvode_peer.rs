@@ -4,8 +4,8 @@
 //! ```text
 //! benches/cvode/build.sh                          # builds $CARGO_TARGET_DIR/cvode/cvode_peer
 //! cargo run --release -p qcar-vehicle --example export_road -- scenarios/iso_c_20ms.json road.bin
-//! cargo run --release -p qcar --example cvode_peer -- check [--bin B] [--road R]
-//! cargo run --release -p qcar --example cvode_peer -- table [--bin B] [--road R] [--repeat N]
+//! cargo run --release -p qcar-bench --example cvode_peer -- check [--bin B] [--road R]
+//! cargo run --release -p qcar-bench --example cvode_peer -- table [--bin B] [--road R] [--repeat N]
 //! ```
 //! (`benches/cvode/check.sh` does all of it.)
 //!
@@ -24,8 +24,7 @@ use std::path::PathBuf;
 use damper::OrificeLaw;
 use damper::integrator::Method;
 
-mod common;
-use common::*;
+use qcar_bench::*;
 
 /// Tolerance of the tight runs of `check`.
 const TIGHT_RTOL: f64 = 1e-10;

@@ -3,7 +3,7 @@
 //! each implicit method: steps, right-hand sides, the median wall time of 15 runs and the
 //! real-time factor. The performance target is ≥ 5000× real time (2 ms per run).
 //!
-//! `cargo run --release -p qcar --example road_speed`
+//! `cargo run --release -p qcar-bench --example road_speed`
 use std::time::Instant;
 
 use damper::TwinTube;
