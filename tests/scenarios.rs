@@ -2,8 +2,8 @@
 
 use std::path::Path;
 
-use qcar::run_cmd::run_scenario;
 use qcar::scenario::{load, parse};
+use qcar::session::run_scenario;
 
 fn err(text: &str) -> String {
     match parse(text, Path::new(".")) {
@@ -165,7 +165,7 @@ fn the_hard_tuning_holds_the_road_better_on_the_eusama_rig() {
 
 #[test]
 fn the_schema_validates_every_shipped_scenario_and_rejects_typos() {
-    let schema = qcar::schema::scenario_schema().to_value();
+    let schema = qcar::scenario::schema::scenario_schema().to_value();
     let validator = jsonschema::validator_for(&schema).expect("the schema is a valid JSON Schema");
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
     let mut checked = 0;
@@ -277,7 +277,8 @@ fn the_shipped_equivalent_dampers_match_their_twin_tube_tunings() {
     };
     for tuning in ["hard", "soft"] {
         let params =
-            qcar::damper_input::resolve(Some(&dir.join(format!("{tuning}.json"))), &[]).unwrap();
+            qcar::formats::damper_file::resolve(Some(&dir.join(format!("{tuning}.json"))), &[])
+                .unwrap();
         let tt = damper::TwinTube::new(params, damper::OrificeLaw::default()).unwrap();
         let f = 1.5;
         let at = |v: f64| {

@@ -31,8 +31,8 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use qcar::batch::{self, Case};
-use qcar::run_cmd::{Metrics, run_scenario};
 use qcar::scenario;
+use qcar::session::{Metrics, run_scenario};
 
 /// Command line of the program.
 struct Opts {
@@ -189,7 +189,7 @@ fn timed_batch(cases: &[&Case], threads: usize) -> Result<(f64, Vec<Result<Metri
         .num_threads(threads)
         .build()?;
     let start = Instant::now();
-    let results = pool.install(|| batch::run_cases(cases, false, None));
+    let results = pool.install(|| batch::run_cases(cases, None, &|| {}));
     Ok((start.elapsed().as_secs_f64(), results))
 }
 

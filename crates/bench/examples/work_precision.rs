@@ -21,7 +21,7 @@
 //! force and velocity computed at every output into a preallocated array, on both sides; quarter
 //! car, `vehicle::simulate` with a sink storing two values per sample, against the peer's
 //! solve computing its output rows. The real-time factor of the quarter car times
-//! `qcar::run_cmd::run_scenario` (simulation and every metric, no MCAP).
+//! `qcar::session::run_scenario` (simulation and every metric, no MCAP).
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -571,11 +571,11 @@ fn time_run_scenario(method: Method, rtol: f64, repeat: usize) -> Result<(Timing
     let mut s = qcar::scenario::load(Path::new(SCENARIO)).map_err(|e| format!("{e:#}"))?;
     s.solver.method = method;
     s.solver.rtol = rtol;
-    let first = qcar::run_cmd::run_scenario(&s).map_err(|e| format!("{e:#}"))?;
+    let first = qcar::session::run_scenario(&s).map_err(|e| format!("{e:#}"))?;
     let mut times = Vec::new();
     for _ in 0..repeat.max(3) {
         let start = Instant::now();
-        let m = qcar::run_cmd::run_scenario(&s).map_err(|e| format!("{e:#}"))?;
+        let m = qcar::session::run_scenario(&s).map_err(|e| format!("{e:#}"))?;
         times.push(start.elapsed().as_secs_f64());
         std::hint::black_box(m);
         if times.len() >= 3 && times.iter().sum::<f64>() > 10.0 {
@@ -1041,7 +1041,7 @@ fn report(
     );
     let _ = writeln!(
         w,
-        "- **Real-time factor.** `qcar::run_cmd::run_scenario` on `{SCENARIO}`: the \
+        "- **Real-time factor.** `qcar::session::run_scenario` on `{SCENARIO}`: the \
          simulation and every metric (comfort with the Wk filter, road holding, damper), no \
          MCAP, one thread; factor = 10 s / median wall time."
     );

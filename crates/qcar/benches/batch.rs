@@ -41,7 +41,7 @@ fn small_batch(c: &mut Criterion) {
         format!("8_cases_iso_c_1s_{}_threads", rayon::current_num_threads()),
         |bencher| {
             bencher.iter(|| {
-                let results = batch::run_cases(&cases, false, None);
+                let results = batch::run_cases(&cases, None, &|| {});
                 assert!(results.iter().all(Result::is_ok));
                 results
             })

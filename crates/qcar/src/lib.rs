@@ -1,19 +1,33 @@
 //! # qcar
 //!
-//! The `qcar` command line and everything that touches files: damper inputs, measured
-//! strokes, CSV/JSON/plot outputs (written atomically), the rig command and the
-//! reproduction of the paper's figures. The models live in `qcar-damper`.
+//! The `qcar` command line and everything that touches files. The models live in
+//! `qcar-damper` and `qcar-vehicle`; this crate reads scenarios, runs them, computes the
+//! metrics and writes the outputs.
+//!
+//! | module | what |
+//! |---|---|
+//! | [`cli`] | the commands' clap arguments and everything that prints |
+//! | [`scenario`] | scenario files: format, JSON Schema, field paths, parsing and validation |
+//! | [`session`] | one run of a scenario: the simulation, its metrics, the Ctrl-C flag |
+//! | [`metrics`] | metrics computed from the sample stream with constant memory |
+//! | [`sinks`] | sample sinks that write logs (MCAP) |
+//! | [`batch`] | batch files, running their cases, merging shards, the batch reports |
+//! | [`check`] | validating scenario and batch files without running them (`qcar check`) |
+//! | [`rig`] | the damper rig's report, timings and time series (`qcar rig`) |
+//! | [`paper`] | the paper's figures, claims and report (`qcar paper`) |
+//! | [`plot`] | SVG/PNG figures |
+//! | [`formats`] | atomic file writing and the input formats (damper files, CSV tables) |
+//!
+//! Library modules return values and never print; [`cli`] prints.
 
 pub mod batch;
-pub mod damper_input;
-pub mod mcap_sink;
+pub mod check;
+pub mod cli;
+pub mod formats;
 pub mod metrics;
-pub mod output;
 pub mod paper;
 pub mod plot;
-pub mod rig_cmd;
-pub mod run_cmd;
+pub mod rig;
 pub mod scenario;
-pub mod schema;
-pub mod stroke_csv;
-pub mod table_csv;
+pub mod session;
+pub mod sinks;

@@ -67,7 +67,7 @@ use anyhow::Result;
 use serde::Serialize;
 use vehicle::{EusamaPlate, QuarterCarParams};
 
-use crate::output;
+use crate::formats::atomic;
 use crate::plot::{self, Chart, Series};
 
 /// Nominal width of the frequency bins of the phase estimate [Hz].
@@ -429,7 +429,7 @@ pub fn write_curve(dir: &Path, e: &Eusama) -> Result<Vec<PathBuf>> {
             ]
         })
         .collect();
-    output::write_csv(
+    atomic::write_csv(
         &csv,
         &[
             "frequency_hz",
@@ -645,7 +645,7 @@ mod tests {
         (force.0.hypot(force.1), 180.0 - psi.abs())
     }
 
-    fn run_linear(c: f64, duration_s: f64) -> (crate::run_cmd::Metrics, QuarterCarParams) {
+    fn run_linear(c: f64, duration_s: f64) -> (crate::session::Metrics, QuarterCarParams) {
         let json = serde_json::json!({
             "name": format!("linear_{c}"),
             "vehicle": { "preset": "golden_car" },
@@ -654,7 +654,7 @@ mod tests {
             "sample_rate_hz": 1000
         });
         let s = crate::scenario::parse_value(json, Path::new(".")).expect("valid scenario");
-        let m = crate::run_cmd::run_scenario(&s).expect("runs");
+        let m = crate::session::run_scenario(&s).expect("runs");
         (m, s.vehicle)
     }
 

@@ -50,6 +50,7 @@ use foxglove::messages::{
 use foxglove::{Channel, Context, McapWriterHandle};
 use vehicle::Sample;
 
+use crate::formats::atomic::AtomicFile;
 use crate::metrics::comfort::ComfortAccumulator;
 use crate::scenario::Scenario;
 
@@ -255,8 +256,10 @@ pub struct McapSetup {
 }
 
 /// Chunk compression of an MCAP log (`qcar run --mcap-compression`). Both Foxglove and rerun
-/// read all three; `docs/viewing.md` has the measured sizes and speeds.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, clap::ValueEnum)]
+/// read all three; `docs/viewing.md` has the measured sizes and speeds. Parsed from and
+/// written as its [`Compression::name`] (`none`, `zstd`, `lz4`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Compression {
     /// Uncompressed chunks: the largest files (2.4 GB per simulated hour at 1 kHz), the
     /// fastest.
@@ -290,6 +293,27 @@ impl Compression {
         foxglove::McapWriteOptions::new()
             .compression(codec)
             .compression_threads(0)
+    }
+}
+
+impl std::str::FromStr for Compression {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "none" => Ok(Self::None),
+            "zstd" => Ok(Self::Zstd),
+            "lz4" => Ok(Self::Lz4),
+            other => Err(format!(
+                "`{other}` is not an MCAP compression: allowed are none, zstd, lz4"
+            )),
+        }
+    }
+}
+
+impl std::fmt::Display for Compression {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
     }
 }
 
@@ -379,7 +403,7 @@ pub struct McapSink {
     // Field order matters: the writer handle drops (and flushes) before the temporary file
     // is removed.
     handle: Option<McapWriterHandle<LatchedFile>>,
-    tmp: Option<tempfile::NamedTempFile>,
+    tmp: Option<AtomicFile>,
     path: PathBuf,
     error: Arc<OnceLock<String>>,
     _context: Arc<Context>,
@@ -445,17 +469,14 @@ fn identity() -> Quaternion {
 impl McapSink {
     /// Starts writing `path` (through a temporary file in its folder, which must exist).
     pub fn create(path: &Path, setup: McapSetup) -> Result<Self> {
-        let dir = match path.parent() {
-            Some(d) if !d.as_os_str().is_empty() => d,
-            _ => Path::new("."),
-        };
-        let tmp = tempfile::Builder::new()
-            .prefix(".qcar-")
-            .suffix(".mcap.tmp")
-            .tempfile_in(dir)
-            .with_context(|| format!("cannot create a file in {}", dir.display()))?;
+        let tmp = AtomicFile::create(path, ".qcar-", ".mcap.tmp").with_context(|| {
+            format!(
+                "cannot create a file in {}",
+                AtomicFile::folder(path).display()
+            )
+        })?;
         let file = tmp
-            .as_file()
+            .file()
             .try_clone()
             .with_context(|| format!("cannot write {}", path.display()))?;
         let error = Arc::new(OnceLock::new());
@@ -845,8 +866,7 @@ impl McapSink {
         w.flush().with_context(what)?;
         self.check()?;
         let tmp = self.tmp.take().expect("finish runs once");
-        tmp.as_file().sync_all().with_context(what)?;
-        tmp.persist(&self.path).with_context(what)?;
+        tmp.commit().with_context(what)?;
         Ok(())
     }
 }
@@ -856,7 +876,7 @@ mod tests {
     use std::collections::BTreeMap;
 
     use super::*;
-    use crate::run_cmd::run_scenario_with;
+    use crate::session::run_scenario_with;
 
     /// 1 s over a 5 cm cosine bump at 10 m/s, 1 kHz, the twin-tube damper.
     const BUMP: &str = r#"{"name": "bump", "vehicle": {"preset": "hrovat"},

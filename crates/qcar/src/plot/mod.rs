@@ -1,4 +1,5 @@
-//! Line-chart figures (one or more panels side by side) written as SVG or PNG.
+//! Figures written as SVG or PNG: line charts, labelled points and log–log charts, one or more
+//! panels side by side.
 //!
 //! The output format is chosen from the file extension (`.svg` or `.png`,
 //! case-insensitive). Files are written atomically: the figure is rendered to a
@@ -10,14 +11,23 @@
 //! in the binary (`assets/`, licence in `assets/DejaVu-LICENSE.txt`), so plots need no
 //! system library and no installed font.
 
-use std::fmt::Write as _;
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
-use std::sync::atomic::{AtomicU64, Ordering};
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
+
+use crate::formats::atomic::AtomicFile;
+
+mod lines;
+mod loglog;
+mod points;
+
+pub use lines::write_figure;
+pub use loglog::write_loglog;
+pub use points::{LabelledPoint, PointChart, write_points};
 
 /// One line of a chart.
 #[derive(Debug, Clone, PartialEq)]
@@ -89,8 +99,8 @@ pub enum PlotError {
 /// Font family name under which the embedded font is registered with plotters.
 const FAMILY: &str = "sans-serif";
 
-static REGULAR: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
-static BOLD: &[u8] = include_bytes!("../assets/DejaVuSans-Bold.ttf");
+static REGULAR: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
+static BOLD: &[u8] = include_bytes!("../../assets/DejaVuSans-Bold.ttf");
 static FONT: OnceLock<Result<(), String>> = OnceLock::new();
 
 /// Registers the embedded font once per process.
@@ -131,7 +141,7 @@ fn series_color(i: usize) -> RGBColor {
 }
 
 // ---------------------------------------------------------------------------
-// Public entry point
+// Output format and figure size
 // ---------------------------------------------------------------------------
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -153,30 +163,6 @@ fn format_of(path: &Path) -> Result<Format, PlotError> {
             path: path.to_path_buf(),
         }),
     }
-}
-
-/// A figure of one or more charts side by side (panels in a row; e.g.
-/// force-displacement and force-velocity next to each other).
-///
-/// `panel_size` is the size of one panel in pixels; the figure is
-/// `panel_size.0 * charts.len()` wide and `panel_size.1` high.
-pub fn write_figure(
-    path: &Path,
-    charts: &[Chart],
-    panel_size: (u32, u32),
-) -> Result<(), PlotError> {
-    let (format, size) = figure_size(path, charts.len(), panel_size)?;
-    let ranges = charts.iter().map(validate).collect::<Result<Vec<_>, _>>()?;
-    let panels: Vec<LinePanel> = charts
-        .iter()
-        .zip(ranges)
-        .map(|(chart, r)| LinePanel {
-            chart,
-            r,
-            size: panel_size,
-        })
-        .collect();
-    render(path, format, size, &panels)
 }
 
 /// The format of `path` and the size of a figure of `n` panels of `panel_size` pixels, after
@@ -221,7 +207,19 @@ fn render<P: Panel>(
     panels: &[P],
 ) -> Result<(), PlotError> {
     ensure_font()?;
-    let tmp = TempFile::new(path, format)?;
+    let io_err = |source| PlotError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    // The bitmap encoder picks the format from the extension, so the temporary file keeps
+    // the figure's extension.
+    let stem = path.file_name().and_then(|n| n.to_str()).unwrap_or("plot");
+    let ext = match format {
+        Format::Svg => "svg",
+        Format::Png => "png",
+    };
+    let mut tmp = AtomicFile::create_readable(path, &format!(".{stem}."), &format!(".tmp.{ext}"))
+        .map_err(io_err)?;
     let backend_err = |e: String| PlotError::Backend {
         path: path.to_path_buf(),
         message: e,
@@ -234,17 +232,15 @@ fn render<P: Panel>(
                 draw_panels(&root, panels).map_err(backend_err)?;
                 root.present().map_err(|e| backend_err(e.to_string()))?;
             }
-            std::fs::write(&tmp.path, svg.as_bytes()).map_err(|e| tmp.io_err(e))?;
+            tmp.file_mut().write_all(svg.as_bytes()).map_err(io_err)?;
         }
         Format::Png => {
-            // The bitmap encoder picks the format from the extension, so the temp file
-            // keeps the `.png` suffix.
-            let root = BitMapBackend::new(&tmp.path, size).into_drawing_area();
+            let root = BitMapBackend::new(tmp.path(), size).into_drawing_area();
             draw_panels(&root, panels).map_err(backend_err)?;
             root.present().map_err(|e| backend_err(e.to_string()))?;
         }
     }
-    tmp.commit(path)
+    tmp.commit().map_err(io_err)
 }
 
 fn draw_panels<DB: DrawingBackend, P: Panel>(
@@ -259,24 +255,6 @@ fn draw_panels<DB: DrawingBackend, P: Panel>(
             .map_err(|e| format!("chart '{}': {e}", panel.title()))?;
     }
     Ok(())
-}
-
-/// A line chart's panel.
-struct LinePanel<'a> {
-    chart: &'a Chart,
-    /// Its padded axis ranges.
-    r: Ranges,
-    /// Panel size [px].
-    size: (u32, u32),
-}
-
-impl Panel for LinePanel<'_> {
-    fn title(&self) -> &str {
-        &self.chart.title
-    }
-    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), String> {
-        draw_chart(area, self.chart, &self.r, self.size).map_err(|e| e.to_string())
-    }
 }
 
 // ---------------------------------------------------------------------------
@@ -426,599 +404,6 @@ fn with_headroom(r: &Ranges, h: f64) -> Ranges {
     Ranges {
         y: (r.y.0, y1.max(r.y.1)),
         ..*r
-    }
-}
-
-// ---------------------------------------------------------------------------
-// Drawing
-// ---------------------------------------------------------------------------
-
-fn draw_chart<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>,
-    chart: &Chart,
-    r: &Ranges,
-    (pw, ph): (u32, u32),
-) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
-    // Scale text with the panel; 1.0 for a 640x480 panel.
-    let s = (f64::from(pw.min(ph * 4 / 3)) / 640.0).clamp(0.75, 3.0);
-    let px = |v: f64| (v * s).round().max(1.0);
-    // Note: `FontDesc::style()` keeps the previously resolved face in plotters
-    // 0.3.7, so the bold style must be given when the font is created.
-    let title_font = (FAMILY, px(20.0), FontStyle::Bold).into_font();
-    let desc_font = (FAMILY, px(16.0)).into_font();
-    let tick_font = (FAMILY, px(14.0)).into_font();
-    let legend_font = (FAMILY, px(14.0)).into_font();
-
-    let tick_width = |r: &Ranges| {
-        let yd = tick_decimals(r.y);
-        [r.y.0, r.y.1, (r.y.0 + r.y.1) / 2.0]
-            .iter()
-            .map(|&v| format_tick(v, yd).len())
-            .max()
-            .unwrap_or(4) as f64
-    };
-    let margin = px(14.0);
-    let margin_right = px(22.0);
-    let x_label_area = px(48.0);
-    let y_label_area = px(30.0 + 8.0 * tick_width(r));
-    let legend_margin = px(10.0);
-    let legend_sample = px(30.0);
-
-    // Legend size (as plotters lays it out) relative to the estimated plot area.
-    let labels: Vec<&str> = chart.series.iter().map(|s| s.label.as_str()).collect();
-    let has_legend = labels.iter().any(|l| !l.is_empty());
-    let text_w = labels
-        .iter()
-        .map(|l| {
-            legend_font
-                .box_size(l)
-                .map(|(w, _)| f64::from(w))
-                .unwrap_or(0.6 * px(14.0) * l.len() as f64)
-        })
-        .fold(0.0, f64::max);
-    let line_h = px(14.0);
-    let legend_w = text_w + legend_sample + 2.0 * legend_margin + 5.0;
-    let legend_h =
-        (labels.len().max(1) - 1) as f64 * 1.25 * line_h + line_h + 2.0 * legend_margin + 5.0;
-    let title_h = if chart.title.is_empty() {
-        0.0
-    } else {
-        1.3 * px(20.0)
-    };
-    let area_w = (f64::from(pw) - 2.0 * margin - (margin_right - margin) - y_label_area).max(1.0);
-    let area_h = (f64::from(ph) - 2.0 * margin - title_h - x_label_area).max(1.0);
-    let legend_frac = ((legend_w + 8.0) / area_w, (legend_h + 8.0) / area_h);
-
-    let (mut legend_pos, covered) = legend_position(chart, r, legend_frac);
-    // Every corner has data under it: a short legend gets room above the
-    // data; a tall one (many series) goes outside, right of the plot area.
-    let outside =
-        has_legend && covered > 0 && legend_frac.1 >= 0.35 && legend_w < 0.4 * f64::from(pw);
-    let r = &if has_legend && covered > 0 && !outside {
-        legend_pos = SeriesLabelPosition::UpperLeft;
-        with_headroom(r, legend_frac.1)
-    } else {
-        *r
-    };
-    let legend_gap = px(12.0);
-    let margin_right = if outside {
-        margin_right + legend_w + legend_gap
-    } else {
-        margin_right
-    };
-
-    let xd = tick_decimals(r.x);
-    let yd = tick_decimals(r.y);
-    let mut cc = ChartBuilder::on(area)
-        .caption(&chart.title, title_font)
-        .margin(margin as u32)
-        .margin_right(margin_right as u32)
-        .x_label_area_size(x_label_area as u32)
-        .y_label_area_size(y_label_area as u32)
-        .build_cartesian_2d(r.x.0..r.x.1, r.y.0..r.y.1)?;
-    let x_fmt = move |v: &f64| format_tick(*v, xd);
-    let y_fmt = move |v: &f64| format_tick(*v, yd);
-    cc.configure_mesh()
-        .x_desc(chart.x_label.as_str())
-        .y_desc(chart.y_label.as_str())
-        .axis_desc_style(desc_font)
-        .label_style(tick_font)
-        .x_labels(8)
-        .y_labels(8)
-        .x_label_formatter(&x_fmt)
-        .y_label_formatter(&y_fmt)
-        .bold_line_style(RGBColor(0xd0, 0xd0, 0xd0).stroke_width(1))
-        .light_line_style(RGBColor(0xee, 0xee, 0xee).stroke_width(1))
-        .max_light_lines(4)
-        .axis_style(RGBColor(0x40, 0x40, 0x40).stroke_width(1))
-        .draw()?;
-
-    // Zero lines (thin, under the data) where the origin is inside the range.
-    let zero_style = RGBColor(0x30, 0x30, 0x30).mix(0.7).stroke_width(1);
-    if contains_zero(r.y) {
-        cc.draw_series(std::iter::once(PathElement::new(
-            vec![(r.x.0, 0.0), (r.x.1, 0.0)],
-            zero_style,
-        )))?;
-    }
-    if contains_zero(r.x) {
-        cc.draw_series(std::iter::once(PathElement::new(
-            vec![(0.0, r.y.0), (0.0, r.y.1)],
-            zero_style,
-        )))?;
-    }
-
-    let legend_line = px(22.0) as i32;
-    for (i, series) in chart.series.iter().enumerate() {
-        let color = series_color(i);
-        cc.draw_series(LineSeries::new(
-            series.points.iter().copied(),
-            color.stroke_width(LINE_WIDTH),
-        ))?
-        .label(series.label.as_str())
-        .legend(move |(x, y)| {
-            PathElement::new(
-                vec![(x, y), (x + legend_line, y)],
-                color.stroke_width(LINE_WIDTH),
-            )
-        });
-    }
-
-    let legend_bg = WHITE.mix(0.85);
-    let legend_border = RGBColor(0x80, 0x80, 0x80).stroke_width(1);
-    if outside {
-        // Plotters clips series-label boxes to the plot area, so an outside
-        // legend is drawn by hand on the panel, right of the plot area.
-        let (px_range, py_range) = cc.plotting_area().get_pixel_range();
-        let (bx, by) = area.get_base_pixel();
-        let x0 = px_range.end - bx + legend_gap as i32;
-        let y0 = py_range.start - by;
-        let (m, sample) = (legend_margin as i32, legend_sample as i32);
-        let (w, h) = ((legend_w - 5.0) as i32, (legend_h - 5.0) as i32);
-        area.draw(&Rectangle::new(
-            [(x0, y0), (x0 + w, y0 + h)],
-            legend_bg.filled(),
-        ))?;
-        area.draw(&Rectangle::new([(x0, y0), (x0 + w, y0 + h)], legend_border))?;
-        for (i, label) in labels.iter().enumerate() {
-            let top = y0 + m + (i as f64 * 1.25 * line_h).round() as i32;
-            let mid = top + (line_h / 2.0) as i32;
-            let color = series_color(i);
-            area.draw(&PathElement::new(
-                vec![(x0 + m, mid), (x0 + m + legend_line, mid)],
-                color.stroke_width(LINE_WIDTH),
-            ))?;
-            area.draw(&Text::new(
-                label.to_string(),
-                (x0 + m + sample, top),
-                legend_font.clone(),
-            ))?;
-        }
-    } else if has_legend {
-        cc.configure_series_labels()
-            .position(legend_pos)
-            .margin(legend_margin as u32)
-            .legend_area_size(legend_sample as u32)
-            .label_font(legend_font)
-            .background_style(legend_bg)
-            .border_style(legend_border)
-            .draw()?;
-    }
-    Ok(())
-}
-
-// ---------------------------------------------------------------------------
-// Labelled points (trade-off charts)
-// ---------------------------------------------------------------------------
-
-/// One labelled point of a [`PointChart`].
-#[derive(Debug, Clone, PartialEq)]
-pub struct LabelledPoint {
-    /// Text written next to the point.
-    pub label: String,
-    /// Horizontal coordinate, in the unit of the chart's x label.
-    pub x: f64,
-    /// Vertical coordinate, in the unit of the chart's y label.
-    pub y: f64,
-}
-
-/// A panel of labelled points (no lines), e.g. comfort against road holding per damper.
-#[derive(Debug, Clone, PartialEq)]
-pub struct PointChart {
-    /// Panel title.
-    pub title: String,
-    /// Horizontal axis label, with its unit.
-    pub x_label: String,
-    /// Vertical axis label, with its unit.
-    pub y_label: String,
-    /// The points.
-    pub points: Vec<LabelledPoint>,
-}
-
-/// A figure of labelled-point panels side by side, written atomically as SVG or PNG (by
-/// extension); `panel_size` as in [`write_figure`].
-pub fn write_points(
-    path: &Path,
-    charts: &[PointChart],
-    panel_size: (u32, u32),
-) -> Result<(), PlotError> {
-    let (format, size) = figure_size(path, charts.len(), panel_size)?;
-    let ranges = charts
-        .iter()
-        .map(|c| {
-            // Same checks and padding as the line charts, with room for the labels.
-            let as_lines = Chart {
-                title: c.title.clone(),
-                x_label: String::new(),
-                y_label: String::new(),
-                series: c
-                    .points
-                    .iter()
-                    .map(|p| Series {
-                        label: p.label.clone(),
-                        points: vec![(p.x, p.y)],
-                    })
-                    .collect(),
-            };
-            let mut r = validate(&as_lines)?;
-            let span = r.x.1 - r.x.0;
-            r.x.1 += 0.25 * span;
-            let span = r.y.1 - r.y.0;
-            r.y.1 += 0.08 * span;
-            Ok(r)
-        })
-        .collect::<Result<Vec<_>, PlotError>>()?;
-    let panels: Vec<PointPanel> = charts
-        .iter()
-        .zip(ranges)
-        .map(|(chart, r)| PointPanel {
-            chart,
-            r,
-            size: panel_size,
-        })
-        .collect();
-    render(path, format, size, &panels)
-}
-
-/// A labelled-point chart's panel.
-struct PointPanel<'a> {
-    chart: &'a PointChart,
-    /// Its padded axis ranges.
-    r: Ranges,
-    /// Panel size [px].
-    size: (u32, u32),
-}
-
-impl Panel for PointPanel<'_> {
-    fn title(&self) -> &str {
-        &self.chart.title
-    }
-    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), String> {
-        draw_points(area, self.chart, &self.r, self.size).map_err(|e| e.to_string())
-    }
-}
-
-fn draw_points<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>,
-    chart: &PointChart,
-    r: &Ranges,
-    (pw, ph): (u32, u32),
-) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
-    let s = (f64::from(pw.min(ph * 4 / 3)) / 640.0).clamp(0.75, 3.0);
-    let px = |v: f64| (v * s).round().max(1.0);
-    let title_font = (FAMILY, px(20.0), FontStyle::Bold).into_font();
-    let desc_font = (FAMILY, px(16.0)).into_font();
-    let tick_font = (FAMILY, px(14.0)).into_font();
-    let label_font = (FAMILY, px(13.0)).into_font();
-    let xd = tick_decimals(r.x);
-    let yd = tick_decimals(r.y);
-    let y_width = [r.y.0, r.y.1]
-        .iter()
-        .map(|&v| format_tick(v, yd).len())
-        .max()
-        .unwrap_or(4) as f64;
-    let mut cc = ChartBuilder::on(area)
-        .caption(&chart.title, title_font)
-        .margin(px(14.0) as u32)
-        .margin_right(px(22.0) as u32)
-        .x_label_area_size(px(48.0) as u32)
-        .y_label_area_size(px(30.0 + 8.0 * y_width) as u32)
-        .build_cartesian_2d(r.x.0..r.x.1, r.y.0..r.y.1)?;
-    let x_fmt = move |v: &f64| format_tick(*v, xd);
-    let y_fmt = move |v: &f64| format_tick(*v, yd);
-    cc.configure_mesh()
-        .x_desc(chart.x_label.as_str())
-        .y_desc(chart.y_label.as_str())
-        .axis_desc_style(desc_font)
-        .label_style(tick_font)
-        .x_labels(8)
-        .y_labels(8)
-        .x_label_formatter(&x_fmt)
-        .y_label_formatter(&y_fmt)
-        .bold_line_style(RGBColor(0xd0, 0xd0, 0xd0).stroke_width(1))
-        .light_line_style(RGBColor(0xee, 0xee, 0xee).stroke_width(1))
-        .max_light_lines(4)
-        .axis_style(RGBColor(0x40, 0x40, 0x40).stroke_width(1))
-        .draw()?;
-    let radius = px(5.0) as i32;
-    let offset = (px(8.0) as i32, -(px(7.0) as i32));
-    for (i, p) in chart.points.iter().enumerate() {
-        let color = series_color(i);
-        cc.draw_series(std::iter::once(
-            EmptyElement::at((p.x, p.y))
-                + Circle::new((0, 0), radius, color.filled())
-                + Text::new(p.label.clone(), offset, label_font.clone()),
-        ))?;
-    }
-    Ok(())
-}
-
-// ---------------------------------------------------------------------------
-// Log–log line charts (work–precision diagrams)
-// ---------------------------------------------------------------------------
-
-/// A figure of line charts with logarithmic axes on both sides (e.g. solve time against
-/// error), panels side by side, written atomically as SVG or PNG (by extension);
-/// `panel_size` as in [`write_figure`]. Every point is marked; `x_marks` are drawn as thin
-/// dashed vertical lines (e.g. the errors at which solvers are compared). All coordinates must
-/// be finite and positive; the axes span whole decades around the data, with at least half a
-/// decade below the lowest point for the legend (lower left: work–precision lines run from
-/// lower right to upper left).
-pub fn write_loglog(
-    path: &Path,
-    charts: &[Chart],
-    panel_size: (u32, u32),
-    x_marks: &[f64],
-) -> Result<(), PlotError> {
-    let (format, size) = figure_size(path, charts.len(), panel_size)?;
-    let ranges = charts
-        .iter()
-        .map(|c| {
-            let r = validate(c)?;
-            for s in &c.series {
-                if let Some((index, &(x, y))) = s
-                    .points
-                    .iter()
-                    .enumerate()
-                    .find(|(_, (x, y))| *x <= 0.0 || *y <= 0.0)
-                {
-                    return Err(PlotError::NonFiniteData {
-                        chart: c.title.clone(),
-                        series: format!("{} (not positive on a log axis)", s.label),
-                        index,
-                        x,
-                        y,
-                    });
-                }
-            }
-            // back from the padded to the data range, then out to whole decades
-            let unpad = |(lo, hi): (f64, f64)| {
-                let span = (hi - lo) / (1.0 + 2.0 * MARGIN_FRACTION);
-                (lo + MARGIN_FRACTION * span, hi - MARGIN_FRACTION * span)
-            };
-            let decades = |(lo, hi): (f64, f64)| {
-                let lo = 10f64.powf(lo.max(f64::MIN_POSITIVE).log10().floor());
-                let mut hi = 10f64.powf(hi.log10().ceil());
-                if hi <= lo {
-                    hi = lo * 10.0;
-                }
-                (lo, hi)
-            };
-            let (x, y) = (
-                decades(unpad(r.x)),
-                decades((r.raw_y.0 / 10f64.sqrt(), r.raw_y.1)),
-            );
-            Ok(Ranges { x, y, raw_y: y })
-        })
-        .collect::<Result<Vec<_>, PlotError>>()?;
-    let panels: Vec<LogPanel> = charts
-        .iter()
-        .zip(ranges)
-        .map(|(chart, r)| LogPanel {
-            chart,
-            r,
-            size: panel_size,
-            x_marks,
-        })
-        .collect();
-    render(path, format, size, &panels)
-}
-
-/// A log–log chart's panel, with vertical marks at `x_marks`.
-struct LogPanel<'a> {
-    chart: &'a Chart,
-    /// Its padded axis ranges.
-    r: Ranges,
-    /// Panel size [px].
-    size: (u32, u32),
-    /// x of the vertical marks.
-    x_marks: &'a [f64],
-}
-
-impl Panel for LogPanel<'_> {
-    fn title(&self) -> &str {
-        &self.chart.title
-    }
-    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), String> {
-        draw_loglog(area, self.chart, &self.r, self.size, self.x_marks).map_err(|e| e.to_string())
-    }
-}
-
-/// Tick label of a log axis: `1e-5`, `0.01`, `1`, `100`.
-fn format_log_tick(v: f64) -> String {
-    let e = v.log10();
-    if (e - e.round()).abs() > 1e-6 {
-        return String::new(); // only decades are labelled
-    }
-    let e = e.round() as i32;
-    if (-2..=3).contains(&e) {
-        format!("{}", 10f64.powi(e))
-    } else {
-        format!("1e{e}")
-    }
-}
-
-fn draw_loglog<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>,
-    chart: &Chart,
-    r: &Ranges,
-    (pw, ph): (u32, u32),
-    x_marks: &[f64],
-) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
-    use plotters::coord::combinators::IntoLogRange;
-    let s = (f64::from(pw.min(ph * 4 / 3)) / 640.0).clamp(0.75, 3.0);
-    let px = |v: f64| (v * s).round().max(1.0);
-    let title_font = (FAMILY, px(20.0), FontStyle::Bold).into_font();
-    let desc_font = (FAMILY, px(16.0)).into_font();
-    let tick_font = (FAMILY, px(14.0)).into_font();
-    let legend_font = (FAMILY, px(14.0)).into_font();
-    let mut cc = ChartBuilder::on(area)
-        .caption(&chart.title, title_font)
-        .margin(px(14.0) as u32)
-        .margin_right(px(22.0) as u32)
-        .x_label_area_size(px(48.0) as u32)
-        .y_label_area_size(px(70.0) as u32)
-        .build_cartesian_2d((r.x.0..r.x.1).log_scale(), (r.y.0..r.y.1).log_scale())?;
-    let fmt = |v: &f64| format_log_tick(*v);
-    cc.configure_mesh()
-        .x_desc(chart.x_label.as_str())
-        .y_desc(chart.y_label.as_str())
-        .axis_desc_style(desc_font)
-        .label_style(tick_font)
-        .x_label_formatter(&fmt)
-        .y_label_formatter(&fmt)
-        .bold_line_style(RGBColor(0xd0, 0xd0, 0xd0).stroke_width(1))
-        .light_line_style(RGBColor(0xee, 0xee, 0xee).stroke_width(1))
-        .axis_style(RGBColor(0x40, 0x40, 0x40).stroke_width(1))
-        .draw()?;
-    let mark_style = RGBColor(0x60, 0x60, 0x60).stroke_width(1);
-    for &x in x_marks.iter().filter(|x| (r.x.0..=r.x.1).contains(*x)) {
-        cc.draw_series(DashedLineSeries::new(
-            [(x, r.y.0), (x, r.y.1)],
-            px(6.0) as u32,
-            px(4.0) as u32,
-            mark_style,
-        ))?;
-    }
-    let radius = px(3.5) as i32;
-    let legend_line = px(22.0) as i32;
-    for (i, series) in chart.series.iter().enumerate() {
-        let color = series_color(i);
-        cc.draw_series(LineSeries::new(
-            series.points.iter().copied(),
-            color.stroke_width(LINE_WIDTH),
-        ))?
-        .label(series.label.as_str())
-        .legend(move |(x, y)| {
-            EmptyElement::at((x, y))
-                + PathElement::new(
-                    vec![(0, 0), (legend_line, 0)],
-                    color.stroke_width(LINE_WIDTH),
-                )
-                + Circle::new((legend_line / 2, 0), radius, color.filled())
-        });
-        cc.draw_series(
-            series
-                .points
-                .iter()
-                .map(|&p| Circle::new(p, radius, color.filled())),
-        )?;
-    }
-    if chart.series.iter().any(|s| !s.label.is_empty()) {
-        cc.configure_series_labels()
-            // work-precision lines run from lower right to upper left: lower left is free
-            .position(SeriesLabelPosition::LowerLeft)
-            .margin(px(10.0) as u32)
-            .legend_area_size(px(30.0) as u32)
-            .label_font(legend_font)
-            .background_style(WHITE.mix(0.85))
-            .border_style(RGBColor(0x80, 0x80, 0x80).stroke_width(1))
-            .draw()?;
-    }
-    Ok(())
-}
-
-// ---------------------------------------------------------------------------
-// Atomic write
-// ---------------------------------------------------------------------------
-
-/// A temp file next to the target; removed on drop unless committed.
-struct TempFile {
-    path: PathBuf,
-    /// The final file; named in error messages.
-    target: PathBuf,
-    committed: bool,
-}
-
-impl TempFile {
-    fn new(target: &Path, format: Format) -> Result<Self, PlotError> {
-        static COUNTER: AtomicU64 = AtomicU64::new(0);
-        let dir = match target.parent() {
-            Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-            _ => PathBuf::from("."),
-        };
-        let stem = target
-            .file_name()
-            .and_then(|n| n.to_str())
-            .unwrap_or("plot");
-        let ext = match format {
-            Format::Svg => "svg",
-            Format::Png => "png",
-        };
-        let nanos = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map(|d| d.subsec_nanos())
-            .unwrap_or(0);
-        let mut name = String::new();
-        let _ = write!(
-            name,
-            ".{stem}.{}-{}-{nanos}.tmp.{ext}",
-            std::process::id(),
-            COUNTER.fetch_add(1, Ordering::Relaxed)
-        );
-        let path = dir.join(name);
-        // Reserve the name (fails if the directory is missing or not writable).
-        std::fs::OpenOptions::new()
-            .write(true)
-            .create_new(true)
-            .open(&path)
-            .map_err(|source| PlotError::Io {
-                path: target.to_path_buf(),
-                source,
-            })?;
-        Ok(Self {
-            path,
-            target: target.to_path_buf(),
-            committed: false,
-        })
-    }
-
-    fn io_err(&self, source: std::io::Error) -> PlotError {
-        PlotError::Io {
-            path: self.target.clone(),
-            source,
-        }
-    }
-
-    /// Flushes the temp file to disk and renames it over `target`.
-    fn commit(mut self, target: &Path) -> Result<(), PlotError> {
-        let file = std::fs::File::open(&self.path).map_err(|e| self.io_err(e))?;
-        file.sync_all().map_err(|e| self.io_err(e))?;
-        drop(file);
-        std::fs::rename(&self.path, target).map_err(|source| PlotError::Io {
-            path: target.to_path_buf(),
-            source,
-        })?;
-        self.committed = true;
-        Ok(())
-    }
-}
-
-impl Drop for TempFile {
-    fn drop(&mut self) {
-        if !self.committed {
-            let _ = std::fs::remove_file(&self.path);
-        }
     }
 }
 

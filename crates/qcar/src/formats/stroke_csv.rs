@@ -5,7 +5,7 @@ use std::path::Path;
 use anyhow::{Context, Result};
 use damper::excitation::{StrokeTable, TableError};
 
-use crate::table_csv::{self, Table};
+use crate::formats::table_csv::{self, Table};
 
 const COLUMNS: &str = "time [s], stroke [m]";
 

@@ -3,140 +3,19 @@
 //! receive typed, validated values. Errors name the file, the field path
 //! (`road.sections[2].height_m`) and what is allowed; unknown fields are errors.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use anyhow::{Context, Result, bail};
-use damper::integrator::{Method, SolverOptions};
-use damper::{Damper, Linear, OrificeLaw, PiecewiseLinear, TwinTube, TwinTubeParams};
-use serde::{Deserialize, Serialize};
+use damper::integrator::SolverOptions;
+use damper::{Damper, Linear, TwinTube};
 use serde_json::Value;
-use vehicle::{EusamaPlate, EusamaSpec, Input, Preset, QuarterCarParams, RoadSpec};
+use vehicle::{EusamaPlate, Input, Preset, QuarterCarParams};
 
-/// The damper of a scenario.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
-#[serde(tag = "model", rename_all = "snake_case", deny_unknown_fields)]
-pub enum DamperSpec {
-    /// The twin-tube model; `params` overrides any canonical parameter (missing: the
-    /// paper's values).
-    TwinTube {
-        /// Canonical parameters (SI).
-        #[serde(default)]
-        params: TwinTubeParams,
-    },
-    /// A damper JSON file, relative to the scenario file: an object of canonical twin-tube
-    /// names (`{"pk": 3e5, ...}`), or a damper of any other model written as here
-    /// (`{"model": "linear", "c_n_s_m": 1500}`).
-    File {
-        /// Path of the file.
-        path: PathBuf,
-    },
-    /// Linear viscous damper `F = c v`.
-    Linear {
-        /// Damping coefficient [N s/m].
-        c_n_s_m: f64,
-    },
-    /// Asymmetric piecewise-linear damper.
-    PiecewiseLinear(PiecewiseLinear),
-}
+mod file;
+pub mod json_path;
+pub mod schema;
 
-/// Integrator settings of a scenario.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct SolverSpec {
-    /// Relative tolerance [–] (default 1e-6).
-    #[serde(default = "default_rtol")]
-    pub rtol: f64,
-    /// Orifice law of the twin-tube damper (default regularized, dp_t = 100 Pa).
-    #[serde(default)]
-    pub orifice_law: OrificeLaw,
-    /// Integration method (default bdf).
-    #[serde(default)]
-    pub method: MethodName,
-}
-
-impl Default for SolverSpec {
-    fn default() -> Self {
-        Self {
-            rtol: default_rtol(),
-            orifice_law: OrificeLaw::default(),
-            method: MethodName::default(),
-        }
-    }
-}
-
-fn default_rtol() -> f64 {
-    1e-6
-}
-
-/// Integration method names in scenario files.
-#[derive(
-    Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema,
-)]
-#[serde(rename_all = "snake_case")]
-pub enum MethodName {
-    /// Rodas4P2, the native Rosenbrock method (the default).
-    #[default]
-    Rodas4p2,
-    /// Rodas4, native Rosenbrock.
-    Rodas4,
-    /// Rodas5P, native Rosenbrock.
-    Rodas5p,
-    /// Variable-order BDF (diffsol).
-    Bdf,
-    /// ESDIRK 3(4).
-    Esdirk34,
-    /// TR-BDF2.
-    TrBdf2,
-    /// Tsitouras 4(5), explicit.
-    Tsit45,
-}
-
-impl MethodName {
-    fn method(self) -> Method {
-        match self {
-            Self::Rodas4p2 => Method::Rodas4P2,
-            Self::Rodas4 => Method::Rodas4,
-            Self::Rodas5p => Method::Rodas5P,
-            Self::Bdf => Method::Bdf,
-            Self::Esdirk34 => Method::Esdirk34,
-            Self::TrBdf2 => Method::TrBdf2,
-            Self::Tsit45 => Method::Tsit45,
-        }
-    }
-}
-
-/// Settings of the obstacle path's co-simulation (rapier wheel, damper substeps).
-#[cfg(feature = "rapier")]
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct CoSimulationSpec {
-    /// Physics step [s] (default 1e-3; at most 1e-3: a 2 ms step was measured to fail).
-    #[serde(default = "default_step_s")]
-    pub step_s: f64,
-    /// Backward-Euler substeps of the damper states per physics step (default 4, 1–1000).
-    #[serde(default = "default_substeps")]
-    pub damper_substeps: u32,
-}
-
-#[cfg(feature = "rapier")]
-impl Default for CoSimulationSpec {
-    fn default() -> Self {
-        Self {
-            step_s: default_step_s(),
-            damper_substeps: default_substeps(),
-        }
-    }
-}
-
-#[cfg(feature = "rapier")]
-fn default_step_s() -> f64 {
-    1.0e-3
-}
-
-#[cfg(feature = "rapier")]
-fn default_substeps() -> u32 {
-    4
-}
+pub use file::*;
 
 /// An obstacle course driven on the rapier path: the course and the co-simulation settings.
 #[cfg(feature = "rapier")]
@@ -148,56 +27,6 @@ pub struct CourseRun {
     pub settings: vehicle::obstacle::ObstacleSettings,
     /// Forward speed [m/s].
     pub speed_m_s: f64,
-}
-
-/// A scenario as written in a file (after the vehicle's preset was filled in).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct ScenarioFile {
-    /// Short name (used for output file names).
-    pub name: String,
-    /// Free text.
-    #[serde(default)]
-    pub description: String,
-    /// The quarter car: a preset name and any overridden parameters.
-    #[schemars(schema_with = "crate::schema::vehicle_schema")]
-    pub vehicle: QuarterCarParams,
-    /// The damper.
-    pub damper: DamperSpec,
-    /// The road (exclusive with `eusama`).
-    #[serde(default)]
-    pub road: Option<RoadSpec>,
-    /// The EUSAMA rig instead of a road.
-    #[serde(default)]
-    pub eusama: Option<EusamaSpec>,
-    /// An obstacle course (kerbs, bumps, potholes, cleats, blocks) driven on the rapier path,
-    /// the wheel a rigid cylinder of the vehicle's wheel radius and width, instead of a road.
-    #[cfg(feature = "rapier")]
-    #[serde(default)]
-    pub course: Option<vehicle::obstacle::Course>,
-    /// Co-simulation settings of the obstacle path (with `course` only).
-    #[cfg(feature = "rapier")]
-    #[serde(default)]
-    pub co_simulation: Option<CoSimulationSpec>,
-    /// Forward speed on the road [m/s].
-    #[serde(default)]
-    pub speed_m_s: Option<f64>,
-    /// Simulated time [s] (or give `distance_m` on a road).
-    #[serde(default)]
-    pub duration_s: Option<f64>,
-    /// Distance to drive [m] (alternative to `duration_s`).
-    #[serde(default)]
-    pub distance_m: Option<f64>,
-    /// Integrator settings.
-    #[serde(default)]
-    pub solver: SolverSpec,
-    /// Sample rate of outputs and metrics [Hz] (default 1000; ≥ 1000 for the Wk filter).
-    #[serde(default = "default_rate")]
-    pub sample_rate_hz: f64,
-}
-
-fn default_rate() -> f64 {
-    1000.0
 }
 
 /// A validated scenario, ready to run.
@@ -278,7 +107,8 @@ pub fn parse_value(mut value: Value, dir: &Path) -> Result<Scenario> {
         *vehicle = base;
     }
     let file: ScenarioFile = serde_path_to_error::deserialize(&value).map_err(|e| {
-        use crate::schema::{PathStep, format_path, refine_error_path};
+        use crate::scenario::json_path::{PathStep, format_path};
+        use crate::scenario::schema::refine_error_path;
         use serde_path_to_error::Segment;
         let mut steps = Vec::new();
         for seg in e.path().iter() {
@@ -319,7 +149,7 @@ fn course_road(_file: &ScenarioFile) -> Result<Option<Box<dyn vehicle::Road>>> {
 }
 
 /// Reads a damper file: `Ok(None)` for canonical twin-tube names (read by
-/// [`crate::damper_input`]), `Ok(Some(spec))` for a file that names its `model`.
+/// [`crate::formats::damper_file`]), `Ok(Some(spec))` for a file that names its `model`.
 fn damper_file_model(path: &Path) -> Result<Option<DamperSpec>> {
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("cannot read damper file {}", path.display()))?;
@@ -368,8 +198,8 @@ fn build(file: ScenarioFile, dir: &Path) -> Result<Scenario> {
         }
         DamperSpec::File { path } => {
             let full = dir.join(path);
-            let params =
-                crate::damper_input::resolve(Some(&full), &[]).context("at `damper.path`")?;
+            let params = crate::formats::damper_file::resolve(Some(&full), &[])
+                .context("at `damper.path`")?;
             Box::new(TwinTube::new(params, law)?)
         }
         DamperSpec::Linear { c_n_s_m } => Box::new(Linear::new(*c_n_s_m).map_err(|e| {

@@ -1,5 +1,5 @@
-//! Two-column numeric CSV files — measured strokes `t, x` and measured road profiles
-//! `distance, height` — with errors that name the file and the line.
+//! Two-column numeric CSV files (measured strokes `t, x`), with errors that name the file and
+//! the line.
 
 use std::path::Path;
 

@@ -1,48 +1,15 @@
 //! The JSON Schema of the scenario format (`qcar schema`), derived from the types with
 //! schemars, so it cannot drift from what the parser accepts.
 
-use schemars::{Schema, SchemaGenerator, json_schema};
+use schemars::Schema;
 use serde_json::Value;
 
-use crate::scenario::ScenarioFile;
+use super::ScenarioFile;
+use super::json_path::PathStep;
 
 /// The schema of a scenario file.
 pub fn scenario_schema() -> Schema {
     schemars::schema_for!(ScenarioFile)
-}
-
-/// Removes `required` from a definition: the vehicle's fields fill from its preset.
-fn all_optional(generator: &mut SchemaGenerator, name: &str) -> Value {
-    let defs = generator.definitions_mut();
-    let mut def = defs.get(name).cloned().unwrap_or(Value::Null);
-    if let Some(obj) = def.as_object_mut() {
-        obj.remove("required");
-    }
-    if let Some(slot) = defs.get_mut(name) {
-        *slot = def.clone();
-    }
-    def
-}
-
-/// Schema of `vehicle`: a preset name and any of the quarter car's fields, each optional
-/// (missing fields come from the preset; nested objects such as `bump_stop` merge).
-pub(crate) fn vehicle_schema(generator: &mut SchemaGenerator) -> Schema {
-    let preset = generator.subschema_for::<vehicle::Preset>();
-    generator.subschema_for::<vehicle::QuarterCarParams>();
-    all_optional(generator, "StopParams");
-    let mut params = all_optional(generator, "QuarterCarParams");
-    if let Some(props) = params.get_mut("properties").and_then(Value::as_object_mut) {
-        props.insert("preset".into(), preset.to_value());
-    }
-    let mut schema = json_schema!({
-        "description": "The quarter car: `preset` (default mathworks) and any field to override."
-    });
-    if let (Some(obj), Value::Object(p)) = (schema.as_object_mut(), params) {
-        for (k, v) in p {
-            obj.entry(k).or_insert(v);
-        }
-    }
-    schema
 }
 
 /// Refines the location of a scenario error that serde could only place at `path` (serde
@@ -73,32 +40,6 @@ pub fn refine_error_path(value: &Value, path: &[PathStep]) -> Vec<PathStep> {
         node = n;
     }
     steps
-}
-
-/// One step of a path into a scenario document.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub enum PathStep {
-    /// An object key.
-    Key(String),
-    /// An array index (0-based).
-    Index(usize),
-}
-
-/// Formats a path the way users write it: `road.sections[2].height_m`.
-pub fn format_path(steps: &[PathStep]) -> String {
-    let mut out = String::new();
-    for s in steps {
-        match s {
-            PathStep::Key(k) => {
-                if !out.is_empty() {
-                    out.push('.');
-                }
-                out.push_str(k);
-            }
-            PathStep::Index(i) => out.push_str(&format!("[{i}]")),
-        }
-    }
-    out
 }
 
 /// `schema` with `$ref` and `allOf` folded in (siblings win), and a tagged `oneOf` / `anyOf`

@@ -1,0 +1,298 @@
+//! The outputs of a batch: `results.json`, `results.csv`, `summary.md` (the key metrics per
+//! table, the best in bold) and the comfort/road-holding trade-off plot.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use anyhow::{Context, Result};
+use serde_json::Value;
+
+use super::results::{Results, Row};
+use super::spec::display;
+use crate::formats::atomic;
+use crate::plot::{self, LabelledPoint, PointChart};
+
+/// Writes `results.json`, `results.csv`, `summary.md` and `tradeoff.svg`/`.png` into `out`.
+pub fn write_outputs(out: &Path, res: &Results) -> Result<()> {
+    atomic::write_json(&out.join("results.json"), res)?;
+    write_csv(&out.join("results.csv"), res)?;
+    atomic::write_text(&out.join("summary.md"), &summary(res))?;
+    let charts = tradeoff_charts(res);
+    if !charts.is_empty() {
+        for ext in ["svg", "png"] {
+            let path = out.join(format!("tradeoff.{ext}"));
+            plot::write_points(&path, &charts, (640, 480))
+                .with_context(|| format!("cannot write {}", path.display()))?;
+        }
+    }
+    Ok(())
+}
+
+/// Metric keys of all rows, in the order of `Metrics` (keys only some cases have, such as
+/// the EUSAMA result, are placed after the key they follow).
+fn metric_keys(res: &Results) -> Vec<String> {
+    let mut keys: Vec<String> = Vec::new();
+    for m in res.results.iter().filter_map(|r| r.metrics.as_ref()) {
+        let mut at = 0;
+        for (k, _) in &m.0 {
+            match keys.iter().position(|x| x == k) {
+                Some(p) => at = p + 1,
+                None => {
+                    keys.insert(at, k.clone());
+                    at += 1;
+                }
+            }
+        }
+    }
+    keys
+}
+
+fn write_csv(path: &Path, res: &Results) -> Result<()> {
+    let keys = metric_keys(res);
+    atomic::write_atomic(path, |w| {
+        let mut csv = csv::Writer::from_writer(w);
+        let mut header = vec!["case".to_string(), "label".to_string()];
+        header.extend(res.columns.iter().cloned());
+        header.extend(keys.iter().cloned());
+        header.push("error".into());
+        csv.write_record(&header)?;
+        for r in &res.results {
+            let mut rec = vec![r.case.clone(), r.label.clone()];
+            rec.extend(
+                res.columns
+                    .iter()
+                    .map(|c| r.params.get(c).cloned().unwrap_or_default()),
+            );
+            rec.extend(
+                keys.iter()
+                    .map(|k| match r.metrics.as_ref().and_then(|m| m.get(k)) {
+                        None | Some(Value::Null) => String::new(),
+                        Some(v) => display(v),
+                    }),
+            );
+            rec.push(r.error.clone().unwrap_or_default());
+            csv.write_record(&rec)?;
+        }
+        csv.flush()?;
+        Ok(())
+    })
+}
+
+/// The key metrics of the summary: key, column header, whether higher is better.
+const KEY_METRICS: [(&str, &str, bool); 8] = [
+    ("accel_wk_rms_m_s2", "a_w RMS [m/s²]", false),
+    ("vdv_m_s1_75", "VDV [m/s^1.75]", false),
+    ("tyre_load_rms_ratio", "tyre load RMS [× static]", false),
+    ("tyre_load_min_ratio", "min tyre load [× static]", true),
+    ("lift_off_s", "lift-off [s]", false),
+    ("travel_rms_m", "travel RMS [mm]", false),
+    ("eusama_percent", "EUSAMA [%]", true),
+    ("phase_min_deg", "φ_min [°]", true),
+];
+
+/// Four significant digits, no exponent for the magnitudes of these metrics.
+fn fmt_metric(key: &str, v: f64) -> String {
+    let v = if key == "travel_rms_m" { v * 1e3 } else { v };
+    if v == 0.0 {
+        return "0".into();
+    }
+    let decimals = (3 - v.abs().log10().floor() as i32).clamp(0, 6) as usize;
+    format!("{v:.decimals$}")
+}
+
+fn summary(res: &Results) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "# Batch `{}`\n", res.batch);
+    if !res.description.is_empty() {
+        let _ = writeln!(s, "{}\n", res.description);
+    }
+    let failed: Vec<&Row> = res.results.iter().filter(|r| r.error.is_some()).collect();
+    let _ = writeln!(
+        s,
+        "{} cases, {} ran, {} failed. The best case per metric{} is in **bold**.\n",
+        res.results.len(),
+        res.results.len() - failed.len(),
+        failed.len(),
+        if res.results.iter().any(|r| !r.group.is_empty()) {
+            " within each table"
+        } else {
+            ""
+        }
+    );
+    let mut groups: Vec<&str> = Vec::new();
+    for r in &res.results {
+        if !groups.contains(&r.group.as_str()) {
+            groups.push(&r.group);
+        }
+    }
+    let num = |r: &Row, k: &str| {
+        r.metrics
+            .as_ref()
+            .and_then(|m| m.get(k))
+            .and_then(Value::as_f64)
+    };
+    let case_header = res.columns.first().map_or("case", String::as_str);
+    let mut used = Vec::new();
+    for g in &groups {
+        let rows: Vec<&Row> = res
+            .results
+            .iter()
+            .filter(|r| r.group == *g && r.metrics.is_some())
+            .collect();
+        if !g.is_empty() {
+            let _ = writeln!(s, "## {g}\n");
+        }
+        if rows.is_empty() {
+            let _ = writeln!(s, "No case of this table ran.\n");
+            continue;
+        }
+        let cols: Vec<_> = KEY_METRICS
+            .iter()
+            .filter(|(k, _, _)| rows.iter().any(|r| num(r, k).is_some()))
+            .collect();
+        for c in &cols {
+            if !used.contains(&c.0) {
+                used.push(c.0);
+            }
+        }
+        let _ = write!(s, "| {case_header} |");
+        for (_, h, _) in &cols {
+            let _ = write!(s, " {h} |");
+        }
+        let _ = write!(s, "\n|---|");
+        for _ in &cols {
+            let _ = write!(s, "---:|");
+        }
+        s.push('\n');
+        let best: Vec<Option<f64>> = cols
+            .iter()
+            .map(|(k, _, higher)| {
+                let vals: Vec<f64> = rows.iter().filter_map(|r| num(r, k)).collect();
+                let b = vals.iter().copied().fold(None, |acc: Option<f64>, v| {
+                    Some(match acc {
+                        None => v,
+                        Some(a) if *higher => a.max(v),
+                        Some(a) => a.min(v),
+                    })
+                })?;
+                // no best when every case has the same value
+                (vals.len() > 1 && vals.iter().any(|v| *v != b)).then_some(b)
+            })
+            .collect();
+        for r in &rows {
+            let _ = write!(s, "| {} |", r.variant);
+            for ((k, _, _), b) in cols.iter().zip(&best) {
+                match num(r, k) {
+                    None => s.push_str(" – |"),
+                    Some(v) if Some(v) == *b => {
+                        let _ = write!(s, " **{}** |", fmt_metric(k, v));
+                    }
+                    Some(v) => {
+                        let _ = write!(s, " {} |", fmt_metric(k, v));
+                    }
+                }
+            }
+            s.push('\n');
+        }
+        s.push('\n');
+    }
+    let lower: Vec<&str> = KEY_METRICS
+        .iter()
+        .filter(|(k, _, higher)| !higher && used.contains(k))
+        .map(|(_, h, _)| *h)
+        .collect();
+    let higher: Vec<&str> = KEY_METRICS
+        .iter()
+        .filter(|(k, _, higher)| *higher && used.contains(k))
+        .map(|(_, h, _)| *h)
+        .collect();
+    if !used.is_empty() {
+        let _ = writeln!(
+            s,
+            "Lower is better for {} (comfort: ISO 2631-1 weighted body acceleration and vibration \
+             dose; road holding: smaller dynamic tyre load and less time off the ground; \
+             packaging: less suspension travel).{}\n",
+            lower.join(", "),
+            if higher.is_empty() {
+                String::new()
+            } else {
+                format!(
+                    " Higher is better for {} (the tyre stays further from lift-off; EUSAMA > 40 % \
+                     is rated good, a phase shift φ_min ≥ 35° passes).",
+                    higher.join(", ")
+                )
+            }
+        );
+    }
+    if !failed.is_empty() {
+        let _ = writeln!(s, "## Failed cases\n");
+        for r in failed {
+            let _ = writeln!(
+                s,
+                "- `{}`: {}",
+                r.case,
+                r.error.as_deref().unwrap_or_default()
+            );
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// Comfort against road holding: one panel per summary table (one in all when there are more
+/// than four tables), one labelled point per case that ran.
+fn tradeoff_charts(res: &Results) -> Vec<PointChart> {
+    let point = |r: &Row, label: &str| {
+        let m = r.metrics.as_ref()?;
+        let x = m.get("accel_wk_rms_m_s2")?.as_f64()?;
+        let y = m.get("tyre_load_rms_ratio")?.as_f64()?;
+        (x.is_finite() && y.is_finite()).then(|| LabelledPoint {
+            label: label.to_string(),
+            x,
+            y,
+        })
+    };
+    let chart = |title: String, points: Vec<LabelledPoint>| PointChart {
+        title,
+        x_label: "comfort: weighted body accel. RMS a_w [m/s²]".into(),
+        y_label: "road holding: dynamic tyre load RMS [× static]".into(),
+        points,
+    };
+    let mut groups: Vec<&str> = Vec::new();
+    for r in &res.results {
+        if !groups.contains(&r.group.as_str()) {
+            groups.push(&r.group);
+        }
+    }
+    let charts: Vec<PointChart> = if groups.len() <= 4 {
+        groups
+            .iter()
+            .map(|g| {
+                let pts = res
+                    .results
+                    .iter()
+                    .filter(|r| r.group == *g)
+                    .filter_map(|r| point(r, &r.variant))
+                    .collect();
+                let title = if g.is_empty() {
+                    res.batch.clone()
+                } else {
+                    g.to_string()
+                };
+                chart(title, pts)
+            })
+            .collect()
+    } else {
+        vec![chart(
+            res.batch.clone(),
+            res.results
+                .iter()
+                .filter_map(|r| point(r, &r.label))
+                .collect(),
+        )]
+    };
+    charts
+        .into_iter()
+        .filter(|c| !c.points.is_empty())
+        .collect()
+}

@@ -1,0 +1,142 @@
+//! The results of a batch or of one of its shards: one row per case, as written to
+//! `results.json` (and read back by `qcar merge`).
+
+use anyhow::{Result, bail};
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+
+use super::spec::{Case, Shard};
+use crate::session::Metrics;
+
+/// A JSON object that keeps its keys in order (serde_json's map sorts them).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Ordered<V>(pub Vec<(String, V)>);
+
+impl<V> Ordered<V> {
+    /// The value of `key`.
+    pub fn get(&self, key: &str) -> Option<&V> {
+        self.0.iter().find(|(k, _)| k == key).map(|(_, v)| v)
+    }
+}
+
+impl<V: Serialize> Serialize for Ordered<V> {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let mut m = s.serialize_map(Some(self.0.len()))?;
+        for (k, v) in &self.0 {
+            m.serialize_entry(k, v)?;
+        }
+        m.end()
+    }
+}
+
+impl<'de, V: Deserialize<'de>> Deserialize<'de> for Ordered<V> {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Visit<V>(std::marker::PhantomData<V>);
+        impl<'de, V: Deserialize<'de>> serde::de::Visitor<'de> for Visit<V> {
+            type Value = Ordered<V>;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("an object")
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                mut a: A,
+            ) -> Result<Self::Value, A::Error> {
+                let mut out = Vec::new();
+                while let Some(entry) = a.next_entry()? {
+                    out.push(entry);
+                }
+                Ok(Ordered(out))
+            }
+        }
+        d.deserialize_map(Visit(std::marker::PhantomData))
+    }
+}
+
+/// The result of one case: one row of `results.csv`/`results.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Row {
+    /// Position in the batch (0-based).
+    pub index: usize,
+    /// Unique case name.
+    pub case: String,
+    /// Readable label.
+    pub label: String,
+    /// Summary table of the case (see [`Case::group`]).
+    pub group: String,
+    /// Label within the group.
+    pub variant: String,
+    /// Varied parameters, column → value.
+    pub params: Ordered<String>,
+    /// Why the case failed (invalid scenario or simulation error); `null` when it ran.
+    pub error: Option<String>,
+    /// Every metric of `qcar run` but `scenario` (the case name) and `wall_s` (a timing,
+    /// which would make results differ between identical runs); `null` when it failed.
+    pub metrics: Option<Ordered<Value>>,
+}
+
+/// `results.json` or a shard's `results.shard-I-of-N.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Results {
+    /// Batch name.
+    pub batch: String,
+    /// Batch description.
+    pub description: String,
+    /// Varied-parameter columns.
+    pub columns: Vec<String>,
+    /// Number of cases of the whole batch.
+    pub cases_total: usize,
+    /// The shard this file holds; `null` for all cases.
+    pub shard: Option<Shard>,
+    /// One row per case, in case order.
+    pub results: Vec<Row>,
+}
+
+/// The row of `case`: its metrics (as in `qcar run`, without `scenario`, `wall_s` and
+/// `interrupted`) or its error.
+pub fn row(case: &Case, result: &Result<Metrics>) -> Result<Row> {
+    let (error, metrics) = match result {
+        Ok(m) => {
+            let mut o: Ordered<Value> = serde_json::from_str(&serde_json::to_string(m)?)?;
+            o.0.retain(|(k, _)| k != "scenario" && k != "wall_s" && k != "interrupted");
+            (None, Some(o))
+        }
+        Err(e) => (Some(format!("{e:#}")), None),
+    };
+    Ok(Row {
+        index: case.index,
+        case: case.name.clone(),
+        label: case.label.clone(),
+        group: case.group.clone(),
+        variant: case.variant.clone(),
+        params: Ordered(case.params.clone()),
+        error,
+        metrics,
+    })
+}
+
+/// `results.shard-I-of-N.json`.
+pub fn shard_file_name(s: Shard) -> String {
+    format!("results.shard-{}-of-{}.json", s.index, s.count)
+}
+
+/// An error naming the failed cases of `res`, if any (`source` names the batch).
+pub fn fail_if_any_failed(source: &str, res: &Results) -> Result<()> {
+    let failed: Vec<String> = res
+        .results
+        .iter()
+        .filter(|r| r.error.is_some())
+        .map(|r| format!("`{}`", r.case))
+        .collect();
+    if !failed.is_empty() {
+        bail!(
+            "{source}: {} of {} cases failed: {} (their errors are above and in the results)",
+            failed.len(),
+            res.results.len(),
+            failed.join(", ")
+        );
+    }
+    Ok(())
+}

@@ -1,0 +1,121 @@
+//! Running the cases of a batch: in parallel on all cores (rayon), results in case order and
+//! independent of the thread count; a failing or panicking case is reported with its error
+//! and the others finish.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use rayon::prelude::*;
+
+use super::results::{Results, row};
+use super::spec::{Batch, Case, Shard};
+use crate::formats::atomic;
+use crate::scenario;
+use crate::session::{Metrics, run_scenario, run_scenario_with};
+use crate::sinks::mcap::{McapSetup, McapSink};
+
+/// Runs one case (with its MCAP log in `mcap`, if given); a panic in the model is reported
+/// as the case's error, and so is a run stopped by Ctrl-C.
+fn run_case(case: &Case, mcap: Option<&Path>) -> Result<Metrics> {
+    let run = || -> Result<Metrics> {
+        if crate::session::interrupted() {
+            bail!("not run: the batch was interrupted by Ctrl-C");
+        }
+        let s = scenario::parse_value(case.scenario.clone(), &case.dir)?;
+        let m = match mcap {
+            None => run_scenario(&s)?,
+            Some(path) => {
+                if let Some(dir) = path.parent() {
+                    std::fs::create_dir_all(dir).with_context(|| {
+                        format!("cannot create output folder {}", dir.display())
+                    })?;
+                }
+                let mut sink = McapSink::create(path, McapSetup::from_scenario(&s)?)?;
+                let m = run_scenario_with(&s, Some(&mut sink))?;
+                sink.finish(&m, !m.interrupted)?;
+                m
+            }
+        };
+        if m.interrupted {
+            bail!(
+                "interrupted by Ctrl-C at t = {:.3} s of {} s",
+                m.duration_s,
+                s.duration_s
+            );
+        }
+        Ok(m)
+    };
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(run)) {
+        Ok(r) => r,
+        Err(p) => {
+            let msg = p
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| p.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown panic".into());
+            bail!("the simulation panicked: {msg}")
+        }
+    }
+}
+
+/// Runs `cases` in parallel (all cores, or `RAYON_NUM_THREADS`), results in the given order;
+/// with `mcap_out`, each case also writes `<mcap_out>/cases/<case>/<case>.mcap`.
+/// `case_done` is called (from the worker threads) after each case, e.g. for a progress bar.
+pub fn run_cases(
+    cases: &[&Case],
+    mcap_out: Option<&Path>,
+    case_done: &(dyn Fn() + Sync),
+) -> Vec<Result<Metrics>> {
+    cases
+        .par_iter()
+        .map(|c| {
+            let mcap = mcap_out.map(|o| case_dir(o, c).join(format!("{}.mcap", c.name)));
+            let r = run_case(c, mcap.as_deref()).with_context(|| format!("case `{}`", c.name));
+            case_done();
+            r
+        })
+        .collect()
+}
+
+/// Runs the cases of `batch` (only those of `shard`, if given) with [`run_cases`], writes
+/// each case's `metrics.json` and `scenario.json` to `<out>/cases/<case>/` (and its MCAP log
+/// with `mcap`), and returns the results. The batch outputs are [`super::write_outputs`]'s
+/// (or, for a shard, its results file).
+pub fn run_batch(
+    batch: &Batch,
+    out: &Path,
+    shard: Option<Shard>,
+    mcap: bool,
+    case_done: &(dyn Fn() + Sync),
+) -> Result<Results> {
+    let cases: Vec<&Case> = batch
+        .cases
+        .iter()
+        .filter(|c| shard.is_none_or(|s| c.index % s.count == s.index))
+        .collect();
+    let results = run_cases(&cases, mcap.then_some(out), case_done);
+    let mut rows = Vec::new();
+    for (c, r) in cases.iter().zip(&results) {
+        if let Ok(m) = r {
+            let dir = case_dir(out, c);
+            std::fs::create_dir_all(&dir)
+                .with_context(|| format!("cannot create output folder {}", dir.display()))?;
+            atomic::write_json(&dir.join("metrics.json"), m)?;
+            atomic::write_json(&dir.join("scenario.json"), &c.scenario)?;
+        }
+        rows.push(row(c, r)?);
+    }
+    Ok(Results {
+        batch: batch.name.clone(),
+        description: batch.description.clone(),
+        columns: batch.columns.clone(),
+        cases_total: batch.cases.len(),
+        shard,
+        results: rows,
+    })
+}
+
+/// The output folder of one case, `<out>/cases/<case>`.
+fn case_dir(out: &Path, case: &Case) -> PathBuf {
+    out.join("cases").join(&case.name)
+}

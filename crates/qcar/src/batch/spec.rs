@@ -1,0 +1,431 @@
+//! The batch file format (`base`, `mode`, `variants`; `docs/batch.md`) and the cases it
+//! expands to: the base scenario with each case's values set at their field paths.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::str::FromStr;
+
+use anyhow::{Context, Result, anyhow, bail};
+use serde::{Deserialize, Serialize};
+use serde_json::{Map, Value};
+
+use crate::scenario::json_path::{parse_path, set_path};
+
+/// A slice of a batch: the cases whose index `i` has `i % count == index`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Shard {
+    /// Which slice, 0-based (`0 ≤ index < count`).
+    pub index: usize,
+    /// Number of slices (≥ 1).
+    pub count: usize,
+}
+
+impl FromStr for Shard {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let bad = || {
+            format!(
+                "`{s}`: give I/N with 0 <= I < N, e.g. 0/4 … 3/4 (0-based, as \
+                 $SLURM_ARRAY_TASK_ID with --array=0-3 or $JOB_COMPLETION_INDEX)"
+            )
+        };
+        let (i, n) = s.split_once('/').ok_or_else(bad)?;
+        let index: usize = i.trim().parse().map_err(|_| bad())?;
+        let count: usize = n.trim().parse().map_err(|_| bad())?;
+        if count == 0 || index >= count {
+            return Err(bad());
+        }
+        Ok(Self { index, count })
+    }
+}
+
+/// One case of a batch: the base scenario with the case's values set.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Case {
+    /// Position in the batch (0-based), the order of results.
+    pub index: usize,
+    /// Unique name, safe as a folder name (per-case output `cases/<name>/`).
+    pub name: String,
+    /// Readable label, e.g. `hard / iso_c`.
+    pub label: String,
+    /// The cases compared in one table of the summary share a group (cross mode: the labels
+    /// of every variant but the first; empty otherwise).
+    pub group: String,
+    /// The label within the group (cross mode: the first variant's label).
+    pub variant: String,
+    /// The varied parameters, column → value, in column order.
+    pub params: Vec<(String, String)>,
+    /// The scenario JSON with the values set (parsed and validated when the case runs).
+    pub scenario: Value,
+    /// Folder that relative paths in the scenario (damper files) resolve against.
+    pub dir: PathBuf,
+}
+
+/// A parsed batch file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Batch {
+    /// Batch name (default output folder `out/<name>`).
+    pub name: String,
+    /// Free text.
+    pub description: String,
+    /// The varied-parameter columns (cross mode: one per variant; cases mode: the paths).
+    pub columns: Vec<String>,
+    /// The cases, in order.
+    pub cases: Vec<Case>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct BatchSpec {
+    name: String,
+    #[serde(default)]
+    description: String,
+    base: Value,
+    mode: Mode,
+    variants: Value,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(rename_all = "snake_case")]
+enum Mode {
+    Cross,
+    Cases,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct AxisSpec {
+    #[serde(default)]
+    name: Option<String>,
+    #[serde(default)]
+    path: Option<String>,
+    values: Vec<Value>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CaseSpec {
+    label: String,
+    set: Map<String, Value>,
+}
+
+/// One value of a cross-mode variant: a label and the paths it sets.
+struct Choice {
+    label: String,
+    set: Vec<(String, Value)>,
+}
+
+/// Deserialises with the field path in the message (`at `variants[1].values``).
+fn typed<T: serde::de::DeserializeOwned>(value: Value, prefix: &str) -> Result<T> {
+    serde_path_to_error::deserialize(value).map_err(|e| {
+        let path = e.path().to_string();
+        let path = match (prefix, path.as_str()) {
+            (p, ".") => p.to_string(),
+            ("", q) => q.to_string(),
+            (p, q) if q.starts_with('[') => format!("{p}{q}"),
+            (p, q) => format!("{p}.{q}"),
+        };
+        anyhow!("at `{path}`: {}", e.into_inner())
+    })
+}
+
+/// Reads a batch file.
+pub fn load(path: &Path) -> Result<Batch> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read batch file {}", path.display()))?;
+    parse(&text, path.parent().unwrap_or(Path::new(".")))
+        .with_context(|| format!("invalid batch file {}", path.display()))
+}
+
+/// Parses batch text; a `base` path resolves against `dir`.
+pub fn parse(text: &str, dir: &Path) -> Result<Batch> {
+    let value: Value = serde_json::from_str(text).context("not valid JSON")?;
+    if !value.is_object() {
+        bail!(
+            "a batch must be a JSON object: {{\"name\", \"base\", \"mode\": \"cross\" | \"cases\", \"variants\"}}"
+        );
+    }
+    let spec: BatchSpec = typed(value, "")?;
+    let (base, base_dir) = match spec.base {
+        Value::String(p) => {
+            let full = dir.join(&p);
+            let text = std::fs::read_to_string(&full).with_context(|| {
+                format!("at `base`: cannot read scenario file {}", full.display())
+            })?;
+            let v: Value = serde_json::from_str(&text)
+                .with_context(|| format!("at `base`: {} is not valid JSON", full.display()))?;
+            (v, full.parent().unwrap_or(Path::new(".")).to_path_buf())
+        }
+        v @ Value::Object(_) => (v, dir.to_path_buf()),
+        other => bail!(
+            "at `base`: {other} — give a scenario file path (relative to the batch file) or an \
+             inline scenario object"
+        ),
+    };
+    if !base.is_object() {
+        bail!("at `base`: a scenario must be a JSON object");
+    }
+    let (columns, mut cases) = match spec.mode {
+        Mode::Cross => cross_cases(spec.variants)?,
+        Mode::Cases => listed_cases(spec.variants)?,
+    };
+    let mut seen: BTreeMap<String, String> = BTreeMap::new();
+    for (i, c) in cases.iter_mut().enumerate() {
+        c.index = i;
+        if let Some(other) = seen.insert(c.name.clone(), c.label.clone()) {
+            bail!(
+                "cases `{other}` and `{}` both get the output name `{}`: give them distinct labels",
+                c.label,
+                c.name
+            );
+        }
+        let mut s = base.clone();
+        for (path, value) in &c.params_set {
+            set_path(&mut s, path, value.clone())
+                .with_context(|| format!("case `{}`: cannot set `{path}`", c.label))?;
+        }
+        if let Some(obj) = s.as_object_mut() {
+            obj.insert("name".into(), Value::String(c.name.clone()));
+        }
+        c.scenario = s;
+    }
+    Ok(Batch {
+        name: spec.name,
+        description: spec.description,
+        columns,
+        cases: cases
+            .into_iter()
+            .map(|c| Case {
+                dir: base_dir.clone(),
+                ..c.case
+            })
+            .collect(),
+    })
+}
+
+/// A case before the base is applied.
+struct Pending {
+    case: Case,
+    params_set: Vec<(String, Value)>,
+}
+
+impl std::ops::Deref for Pending {
+    type Target = Case;
+    fn deref(&self) -> &Case {
+        &self.case
+    }
+}
+
+impl std::ops::DerefMut for Pending {
+    fn deref_mut(&mut self) -> &mut Case {
+        &mut self.case
+    }
+}
+
+fn pending(
+    label: String,
+    group: String,
+    variant: String,
+    name: String,
+    params: Vec<(String, String)>,
+    set: Vec<(String, Value)>,
+) -> Pending {
+    Pending {
+        case: Case {
+            index: 0,
+            name,
+            label,
+            group,
+            variant,
+            params,
+            scenario: Value::Null,
+            dir: PathBuf::new(),
+        },
+        params_set: set,
+    }
+}
+
+/// A value as it reads in a table: strings without quotes, everything else compact JSON.
+pub(crate) fn display(v: &Value) -> String {
+    match v {
+        Value::String(s) => s.clone(),
+        other => other.to_string(),
+    }
+}
+
+/// A label as a file name: anything but letters, digits, `_`, `-`, `.` becomes `_`.
+fn file_name(label: &str) -> String {
+    label
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.') {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}
+
+fn cross_cases(variants: Value) -> Result<(Vec<String>, Vec<Pending>)> {
+    let axes: Vec<AxisSpec> = typed(variants, "variants")?;
+    if axes.is_empty() {
+        bail!(
+            "at `variants`: the list is empty — give at least one {{\"path\": \"damper\", \"values\": [...]}}"
+        );
+    }
+    let mut columns = Vec::new();
+    let mut choices: Vec<Vec<Choice>> = Vec::new();
+    for (a, axis) in axes.into_iter().enumerate() {
+        let at = format!("variants[{a}]");
+        if let Some(p) = &axis.path {
+            parse_path(p).with_context(|| format!("at `{at}.path`"))?;
+        }
+        let name = match (&axis.name, &axis.path) {
+            (Some(n), _) => n.clone(),
+            (None, Some(p)) => p.clone(),
+            (None, None) => bail!(
+                "at `{at}`: give a `path` (the field to vary) or a `name` with values of the form \
+                 {{\"label\": ..., \"set\": {{path: value, ...}}}}"
+            ),
+        };
+        if axis.values.is_empty() {
+            bail!("at `{at}.values` (`{name}`): the list is empty");
+        }
+        let mut list = Vec::new();
+        for (k, v) in axis.values.into_iter().enumerate() {
+            let at = format!("{at}.values[{k}]");
+            let labelled = v.as_object().is_some_and(|o| o.contains_key("label"));
+            let choice = match (&axis.path, labelled) {
+                (Some(path), false) => Choice {
+                    label: display(&v),
+                    set: vec![(path.clone(), v)],
+                },
+                (Some(path), true) => {
+                    #[derive(Deserialize)]
+                    #[serde(deny_unknown_fields)]
+                    struct Labelled {
+                        label: String,
+                        value: Value,
+                    }
+                    let l: Labelled = typed(v, &at)?;
+                    Choice {
+                        label: l.label,
+                        set: vec![(path.clone(), l.value)],
+                    }
+                }
+                (None, true) => {
+                    let c: CaseSpec = typed(v, &at)?;
+                    for p in c.set.keys() {
+                        parse_path(p).with_context(|| format!("at `{at}.set`"))?;
+                    }
+                    Choice {
+                        label: c.label,
+                        set: c.set.into_iter().collect(),
+                    }
+                }
+                (None, false) => bail!(
+                    "at `{at}`: `{name}` has no `path`, so each value must be \
+                     {{\"label\": ..., \"set\": {{path: value, ...}}}}"
+                ),
+            };
+            list.push(choice);
+        }
+        columns.push(name);
+        choices.push(list);
+    }
+    // the cross product, the first variant varying slowest
+    let mut combos: Vec<Vec<usize>> = vec![vec![]];
+    for list in &choices {
+        combos = combos
+            .into_iter()
+            .flat_map(|c| {
+                (0..list.len()).map(move |k| {
+                    let mut c = c.clone();
+                    c.push(k);
+                    c
+                })
+            })
+            .collect();
+    }
+    let cases = combos
+        .into_iter()
+        .map(|combo| {
+            let picked: Vec<&Choice> = combo.iter().zip(&choices).map(|(&k, l)| &l[k]).collect();
+            let labels: Vec<&str> = picked.iter().map(|c| c.label.as_str()).collect();
+            let group = columns
+                .iter()
+                .zip(&labels)
+                .skip(1)
+                .map(|(c, l)| format!("{c}: {l}"))
+                .collect::<Vec<_>>()
+                .join(", ");
+            pending(
+                labels.join(" / "),
+                group,
+                labels[0].to_string(),
+                labels
+                    .iter()
+                    .map(|l| file_name(l))
+                    .collect::<Vec<_>>()
+                    .join("-"),
+                columns
+                    .iter()
+                    .zip(&labels)
+                    .map(|(c, l)| (c.clone(), l.to_string()))
+                    .collect(),
+                picked.iter().flat_map(|c| c.set.iter().cloned()).collect(),
+            )
+        })
+        .collect();
+    Ok((columns, cases))
+}
+
+fn listed_cases(variants: Value) -> Result<(Vec<String>, Vec<Pending>)> {
+    let specs: Vec<CaseSpec> = typed(variants, "variants")?;
+    if specs.is_empty() {
+        bail!(
+            "at `variants`: the list is empty — give at least one {{\"label\": ..., \"set\": {{path: value}}}}"
+        );
+    }
+    let mut columns: Vec<String> = Vec::new();
+    for (k, c) in specs.iter().enumerate() {
+        for p in c.set.keys() {
+            parse_path(p).with_context(|| format!("at `variants[{k}].set`"))?;
+            if !columns.contains(p) {
+                columns.push(p.clone());
+            }
+        }
+    }
+    let cases = specs
+        .into_iter()
+        .map(|c| {
+            let params = columns
+                .iter()
+                .map(|p| (p.clone(), c.set.get(p).map(display).unwrap_or_default()))
+                .collect();
+            pending(
+                c.label.clone(),
+                String::new(),
+                c.label.clone(),
+                file_name(&c.label),
+                params,
+                c.set.into_iter().collect(),
+            )
+        })
+        .collect();
+    Ok((columns, cases))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shards_parse_zero_based() {
+        assert_eq!("1/4".parse::<Shard>(), Ok(Shard { index: 1, count: 4 }));
+        assert!("4/4".parse::<Shard>().unwrap_err().contains("0 <= I < N"));
+        assert!("0/0".parse::<Shard>().is_err() && "x".parse::<Shard>().is_err());
+    }
+}

@@ -1,0 +1,130 @@
+//! `qcar batch FILE` and `qcar merge`: the arguments, the progress bar and what they print.
+
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use serde_json::Value;
+
+use crate::batch::{self, Results, Shard, results::fail_if_any_failed};
+use crate::formats::atomic;
+
+/// Arguments of `qcar batch`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct BatchArgs {
+    /// The batch file (JSON)
+    pub file: PathBuf,
+    /// Output folder (default `out/<batch name>`)
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Run only the I-th of N slices of the cases (0-based: cases I, I+N, I+2N, …) and write
+    /// `results.shard-I-of-N.json`; join the shards with `qcar merge`
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<Shard>,
+    /// Also write an MCAP log of every case, `cases/<case>/<case>.mcap` (zstd-compressed,
+    /// about 20 MB per simulated minute at 1 kHz)
+    #[arg(long)]
+    pub mcap: bool,
+}
+
+/// Arguments of `qcar merge`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct MergeArgs {
+    /// A folder holding `results.shard-*-of-*.json`, or the shard files themselves
+    #[arg(required = true)]
+    pub inputs: Vec<PathBuf>,
+    /// Output folder (default: the folder of the shard files)
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+}
+
+/// Runs `qcar batch`.
+pub fn run(args: &BatchArgs) -> Result<()> {
+    let start = Instant::now();
+    let batch = batch::load(&args.file)?;
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("out").join(&batch.name));
+    std::fs::create_dir_all(&out)
+        .with_context(|| format!("cannot create output folder {}", out.display()))?;
+    let cases = batch
+        .cases
+        .iter()
+        .filter(|c| args.shard.is_none_or(|s| c.index % s.count == s.index))
+        .count();
+    let pb = if std::io::stdout().is_terminal() {
+        indicatif::ProgressBar::new(cases as u64)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    pb.set_style(
+        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} cases  {elapsed}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let res = batch::run_batch(&batch, &out, args.shard, args.mcap, &|| pb.inc(1));
+    pb.finish_and_clear();
+    let res = res?;
+    print_rows(&res);
+    match args.shard {
+        Some(s) => {
+            let path = out.join(batch::results::shard_file_name(s));
+            atomic::write_json(&path, &res)?;
+            println!("shard results: {}", path.display());
+        }
+        None => write_outputs(&out, &res)?,
+    }
+    println!(
+        "{} cases in {:.1} s on {} threads",
+        res.results.len(),
+        start.elapsed().as_secs_f64(),
+        rayon::current_num_threads()
+    );
+    fail_if_any_failed(&format!("batch file {}", args.file.display()), &res)
+}
+
+/// Runs `qcar merge`.
+pub fn merge(args: &MergeArgs) -> Result<()> {
+    let files = batch::merge::shard_files(&args.inputs)?;
+    let shards = batch::merge::read_shards(&files)?;
+    let merged = batch::merge_results(&shards)?;
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| batch::merge::default_out(&args.inputs));
+    std::fs::create_dir_all(&out)
+        .with_context(|| format!("cannot create output folder {}", out.display()))?;
+    print_rows(&merged);
+    write_outputs(&out, &merged)?;
+    fail_if_any_failed(&format!("batch `{}`", merged.batch), &merged)
+}
+
+/// Writes the batch outputs and says where they are.
+fn write_outputs(out: &std::path::Path, res: &Results) -> Result<()> {
+    batch::write_outputs(out, res)?;
+    println!(
+        "results: {} (results.csv, summary.md, tradeoff.svg/.png)",
+        out.join("results.json").display()
+    );
+    Ok(())
+}
+
+/// Prints one line per case: `ok` with its key metrics, or `FAILED` with its error.
+fn print_rows(res: &Results) {
+    for r in &res.results {
+        match (&r.error, &r.metrics) {
+            (Some(e), _) => println!("FAILED  {}: {e}", r.case),
+            (None, Some(m)) => {
+                let num = |k: &str| m.get(k).and_then(Value::as_f64).unwrap_or(f64::NAN);
+                println!(
+                    "ok      {:<32} a_w {:.4} m/s²  tyre load RMS {:.4}",
+                    r.case,
+                    num("accel_wk_rms_m_s2"),
+                    num("tyre_load_rms_ratio")
+                );
+            }
+            (None, None) => println!("ok      {}", r.case),
+        }
+    }
+}

@@ -1,0 +1,28 @@
+//! `qcar check FILE...`: validates scenario and batch files without running them and prints
+//! one line per file.
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+
+use crate::check::check_file;
+
+/// Runs `qcar check`: validates every file — a scenario, or a batch file (`base` and
+/// `variants`), whose every case is built and validated — reports each, fails if any is
+/// invalid. Nothing is simulated.
+pub fn check(files: &[PathBuf]) -> Result<()> {
+    let mut bad = 0;
+    for f in files {
+        match check_file(f) {
+            Ok(what) => println!("ok      {} ({what})", f.display()),
+            Err(e) => {
+                bad += 1;
+                println!("INVALID {}: {e:#}", f.display());
+            }
+        }
+    }
+    if bad > 0 {
+        anyhow::bail!("{bad} of {} files are invalid", files.len());
+    }
+    Ok(())
+}

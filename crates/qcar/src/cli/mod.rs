@@ -1,0 +1,89 @@
+//! The command line: the clap arguments of every command and everything that prints. Each
+//! command's module parses nothing itself beyond its arguments and calls the library modules,
+//! which return values and never print.
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+pub mod batch;
+pub mod check;
+pub mod paper;
+pub mod rig;
+pub mod run;
+pub mod schema;
+
+/// Quarter-car suspension simulator with a physics-based twin-tube hydraulic damper
+/// (Ferdek & Łuczko 2012). SI units everywhere; pressures absolute; stroke and force
+/// positive in rebound (extension).
+#[derive(Debug, Parser)]
+#[command(name = "qcar", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Run the twin-tube damper on a test rig (sine stroke or a measured stroke file)
+    Rig(rig::RigArgs),
+    /// Simulate a scenario file and print its metrics
+    Run(run::RunArgs),
+    /// Print the JSON Schema of the scenario format
+    Schema,
+    /// Validate scenario files without running them
+    Check {
+        /// Scenario files
+        #[arg(required = true)]
+        files: Vec<std::path::PathBuf>,
+    },
+    /// Run a batch of scenario variants in parallel and compare them
+    Batch(batch::BatchArgs),
+    /// Join the shard results of a batch (`qcar batch --shard`) into one set of outputs
+    Merge(batch::MergeArgs),
+    /// Reproduce Figs. 2a, 2b, 3, 4a, 4b of the paper and check its claims
+    Paper(paper::PaperArgs),
+}
+
+/// The `qcar` binary: parses the command line, installs the Ctrl-C handler, runs the
+/// command and reports its error.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    install_interrupt_handler();
+    match run(&cli.command) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// Runs a command.
+fn run(command: &Command) -> anyhow::Result<()> {
+    match command {
+        Command::Rig(args) => rig::run(args),
+        Command::Paper(args) => paper::run(args),
+        Command::Run(args) => run::run(args),
+        Command::Check { files } => check::check(files),
+        Command::Schema => schema::run(),
+        Command::Batch(args) => batch::run(args),
+        Command::Merge(args) => batch::merge(args),
+    }
+}
+
+/// Installs the Ctrl-C handler of the command line: the first Ctrl-C (or SIGTERM) asks
+/// running simulations to stop at their next sample, so that logs are finished cleanly and
+/// marked interrupted; a second one exits at once.
+pub fn install_interrupt_handler() {
+    let result = ctrlc::set_handler(|| {
+        if crate::session::interrupt() {
+            eprintln!("second interrupt: exiting without finishing the outputs");
+            std::process::exit(130);
+        }
+        eprintln!("interrupt: finishing the outputs (press Ctrl-C again to exit at once)");
+    });
+    if let Err(e) = result {
+        eprintln!("warning: cannot install the Ctrl-C handler ({e}); Ctrl-C will kill the run");
+    }
+}

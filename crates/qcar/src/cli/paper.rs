@@ -1,0 +1,37 @@
+//! `qcar paper`: the arguments, and the report and file list it prints.
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+
+use super::rig::LawArg;
+use crate::paper;
+
+/// Arguments of `qcar paper`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct PaperArgs {
+    /// Output folder (created if missing)
+    #[arg(long, value_name = "DIR", default_value = "out/paper")]
+    pub out: PathBuf,
+    /// Orifice flow law
+    #[arg(long, value_enum, default_value_t = LawArg::Regularized)]
+    pub orifice_law: LawArg,
+    /// Laminar transition pressure of the regularized law [Pa]
+    #[arg(long, value_name = "PA", default_value_t = damper::orifice::DEFAULT_DP_T)]
+    pub dp_t: f64,
+    /// Relative tolerance of the integrator
+    #[arg(long, value_name = "R", default_value_t = 1e-7)]
+    pub rtol: f64,
+}
+
+/// Runs `qcar paper`.
+pub fn run(args: &PaperArgs) -> Result<()> {
+    let law = args.orifice_law.law(args.dp_t);
+    let out = paper::generate(&args.out, law, args.rtol)?;
+    print!("{}", out.report);
+    println!("\nwritten to {}:", args.out.display());
+    for f in &out.files {
+        println!("  {}", f.display());
+    }
+    Ok(())
+}

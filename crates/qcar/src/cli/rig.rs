@@ -1,0 +1,271 @@
+//! `qcar rig`: the twin-tube damper on a test rig — the arguments, and the summary it prints.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result, bail};
+use damper::integrator::Method;
+use damper::rig::{DEFAULT_SAMPLES_PER_CYCLE, RigSettings};
+use damper::{OrificeLaw, TwinTube, excitation::Excitation};
+
+use crate::formats::{damper_file, stroke_csv};
+use crate::rig::{self, RigReport};
+
+/// Orifice law names on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum LawArg {
+    /// The paper's square-root law, eqs. (2.5)–(2.6).
+    Exact,
+    /// Square root with a laminar transition below `--dp-t` (default).
+    Regularized,
+}
+
+impl LawArg {
+    /// The law with its transition pressure.
+    pub fn law(self, dp_t: f64) -> OrificeLaw {
+        match self {
+            Self::Exact => OrificeLaw::Exact,
+            Self::Regularized => OrificeLaw::Regularized { dp_t },
+        }
+    }
+}
+
+/// Integration methods on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum MethodArg {
+    /// Rodas4P2, native Rosenbrock 4(3) (default)
+    Rodas4p2,
+    /// Rodas4, native Rosenbrock 4(3)
+    Rodas4,
+    /// Rodas5P, native Rosenbrock 5(4)
+    Rodas5p,
+    /// Variable-order BDF (diffsol)
+    Bdf,
+    /// ESDIRK 3(4)
+    Esdirk34,
+    /// TR-BDF2
+    TrBdf2,
+    /// Tsitouras 4(5), explicit
+    Tsit45,
+}
+
+impl MethodArg {
+    /// The integrator's method.
+    pub fn method(self) -> Method {
+        match self {
+            Self::Rodas4p2 => Method::Rodas4P2,
+            Self::Rodas4 => Method::Rodas4,
+            Self::Rodas5p => Method::Rodas5P,
+            Self::Bdf => Method::Bdf,
+            Self::Esdirk34 => Method::Esdirk34,
+            Self::TrBdf2 => Method::TrBdf2,
+            Self::Tsit45 => Method::Tsit45,
+        }
+    }
+}
+
+/// Arguments of `qcar rig`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct RigArgs {
+    /// Stroke amplitude a [m] of x = a sin(2πft)
+    #[arg(long, value_name = "M", required_unless_present = "stroke")]
+    pub amplitude: Option<f64>,
+    /// Excitation frequency f [Hz]; with --stroke, the period of the analysed last cycle
+    #[arg(long, value_name = "HZ", required_unless_present = "stroke")]
+    pub frequency: Option<f64>,
+    /// Number of cycles; the last one is the steady state that is analysed
+    #[arg(long, value_name = "N", default_value_t = 4)]
+    pub cycles: u32,
+    /// Replay a measured stroke: CSV rows `t [s], x [m]` (t from 0, increasing)
+    #[arg(long, value_name = "FILE.csv", conflicts_with = "amplitude")]
+    pub stroke: Option<PathBuf>,
+    /// Override a canonical damper parameter (SI units); repeatable
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    pub sets: Vec<String>,
+    /// JSON object of canonical parameter names; missing fields take the paper's values
+    #[arg(long, value_name = "FILE.json")]
+    pub damper: Option<PathBuf>,
+    /// Orifice flow law
+    #[arg(long, value_enum, default_value_t = LawArg::Regularized)]
+    pub orifice_law: LawArg,
+    /// Laminar transition pressure of the regularized law [Pa]
+    #[arg(long, value_name = "PA", default_value_t = damper::orifice::DEFAULT_DP_T)]
+    pub dp_t: f64,
+    /// Relative tolerance of the integrator (absolute: rtol × p0 for every pressure)
+    #[arg(long, value_name = "R", default_value_t = 1e-6)]
+    pub rtol: f64,
+    /// Integration method
+    #[arg(long, value_enum, default_value_t = MethodArg::Rodas4p2)]
+    pub method: MethodArg,
+    /// Output samples per cycle (sine), or per second with --stroke (default 10 000)
+    #[arg(long, value_name = "N")]
+    pub samples: Option<u32>,
+    /// Write the time series as CSV
+    #[arg(long, value_name = "FILE.csv")]
+    pub csv: Option<PathBuf>,
+    /// Write force–displacement and force–velocity loops (.svg or .png)
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
+    /// Time N solves: median, min and max of the integration alone and of the whole run
+    #[arg(long, value_name = "N", default_value_t = 1)]
+    pub repeat: u32,
+    /// Print exactly one JSON object on stdout instead of the summary
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Runs `qcar rig`.
+pub fn run(args: &RigArgs) -> Result<()> {
+    if args.repeat == 0 {
+        bail!("--repeat 0: at least one run is needed");
+    }
+    let params = damper_file::resolve(args.damper.as_deref(), &args.sets)?;
+    let law = args.orifice_law.law(args.dp_t);
+    let model = TwinTube::new(params, law).context("invalid damper")?;
+    let mut settings = settings(args)?;
+    settings.solver.rtol = args.rtol;
+    settings.solver.method = args.method.method();
+
+    let want_samples = args.csv.is_some() || args.plot.is_some();
+    let (samples, summary) = rig::simulate(&model, &settings, want_samples)?;
+    let timing = rig::Timing::measure(&model, &settings, args.repeat)?;
+    if let Some(path) = &args.csv {
+        rig::write_series_csv(path, &model, &samples)?;
+    }
+    if let Some(path) = &args.plot {
+        rig::write_loops(path, &settings, &samples, &summary)?;
+    }
+    let report = rig::report(&settings, &model, &summary, &timing, args.frequency);
+    if args.json {
+        println!("{}", serde_json::to_string(&report)?);
+    } else {
+        print_summary(&report, args);
+    }
+    Ok(())
+}
+
+fn settings(args: &RigArgs) -> Result<RigSettings> {
+    if let Some(path) = &args.stroke {
+        let table = stroke_csv::read(path)?;
+        let duration = table.end_time();
+        let rate = f64::from(args.samples.unwrap_or(10_000));
+        let window_start = match args.frequency {
+            Some(f) if f > 0.0 && 1.0 / f < duration => duration - 1.0 / f,
+            Some(f) => bail!(
+                "--frequency {f}: the analysed period 1/f must be shorter than the stroke record ({duration} s)"
+            ),
+            None => 0.0,
+        };
+        Ok(RigSettings {
+            excitation: Excitation::Table(table),
+            duration,
+            sample_dt: 1.0 / rate,
+            window_start,
+            solver: Default::default(),
+        })
+    } else {
+        let (Some(a), Some(f)) = (args.amplitude, args.frequency) else {
+            bail!("give --amplitude and --frequency, or --stroke FILE.csv");
+        };
+        if args.cycles == 0 {
+            bail!("--cycles 0: at least one cycle is needed");
+        }
+        let mut s = RigSettings::sine(a, f, args.cycles);
+        let per_cycle = args.samples.unwrap_or(DEFAULT_SAMPLES_PER_CYCLE as u32);
+        if per_cycle < 8 {
+            bail!("--samples {per_cycle}: at least 8 samples per cycle are needed");
+        }
+        s.sample_dt = 1.0 / (f * f64::from(per_cycle));
+        Ok(s)
+    }
+}
+
+fn print_summary(r: &RigReport, args: &RigArgs) {
+    let defaults = damper::TwinTubeParams::paper();
+    let changed = serde_json::to_value(&r.damper)
+        .ok()
+        .zip(serde_json::to_value(&defaults).ok())
+        .map(|(a, b)| {
+            let (a, b) = (a.as_object().cloned(), b.as_object().cloned());
+            let (a, b) = (a.unwrap_or_default(), b.unwrap_or_default());
+            a.iter()
+                .filter(|(k, v)| b.get(*k) != Some(v))
+                .map(|(k, v)| format!("{k} = {v}"))
+                .collect::<Vec<_>>()
+        })
+        .unwrap_or_default();
+    let params = if changed.is_empty() {
+        "the paper's Delphi parameters".to_string()
+    } else {
+        format!("the paper's parameters with {}", changed.join(", "))
+    };
+    match (r.amplitude_m, r.frequency_hz, &args.stroke) {
+        (Some(a), Some(f), _) => println!(
+            "twin-tube damper ({params}) on the rig: x = {} mm · sin(2π · {f} Hz · t), {} cycles",
+            a * 1e3,
+            args.cycles
+        ),
+        (_, _, Some(p)) => println!(
+            "twin-tube damper ({params}) on the rig: measured stroke {}",
+            p.display()
+        ),
+        _ => {}
+    }
+    let law = match r.orifice_law {
+        OrificeLaw::Exact => "exact (square root, eqs. 2.5-2.6)".to_string(),
+        OrificeLaw::Regularized { dp_t } => format!("regularized (dp_t = {dp_t} Pa)"),
+    };
+    println!("orifice law: {law}; rtol {:e}", r.rtol);
+    println!(
+        "analysis window t = {:.4} … {:.4} s:",
+        r.window_start_s, r.window_end_s
+    );
+    println!(
+        "  peak rebound force      {:+9.2} N   at x = {:+7.2} mm, v = {:+.3} m/s",
+        r.force_max_n,
+        r.x_at_force_max_m * 1e3,
+        r.v_at_force_max_m_s
+    );
+    println!(
+        "  peak compression force  {:+9.2} N   at x = {:+7.2} mm, v = {:+.3} m/s",
+        r.force_min_n,
+        r.x_at_force_min_m * 1e3,
+        r.v_at_force_min_m_s
+    );
+    println!("  energy dissipated       {:9.3} J", r.energy_per_cycle_j);
+    println!(
+        "  pressures (absolute)    p_A {:.3} … {:.3} bar, p_B {:.3} … {:.3} bar, p_C {:.3} … {:.3} bar",
+        r.p_a_min_pa / 1e5,
+        r.p_a_max_pa / 1e5,
+        r.p_b_min_pa / 1e5,
+        r.p_b_max_pa / 1e5,
+        r.p_c_min_pa / 1e5,
+        r.p_c_max_pa / 1e5
+    );
+    if let Some(d) = r.oil_mass_drift {
+        println!("  oil mass conserved to  {d:.1e} (relative)");
+    }
+    if let Some(w) = &r.warning {
+        println!("  WARNING: {w}");
+    }
+    println!(
+        "solver: {}: {} steps ({} rejected), {} rhs evaluations, {} Jacobians, {} LU",
+        r.method, r.steps, r.rejected_steps, r.rhs_evals, r.jac_evals, r.lu_factorizations,
+    );
+    println!(
+        "time of {} runs (median, min - max): integration {:.3} ms ({:.3} - {:.3}), whole run \
+         with sampling {:.3} ms ({:.3} - {:.3})",
+        r.repeat,
+        r.solve_time_median_s * 1e3,
+        r.solve_time_min_s * 1e3,
+        r.solve_time_max_s * 1e3,
+        r.run_time_median_s * 1e3,
+        r.run_time_min_s * 1e3,
+        r.run_time_max_s * 1e3,
+    );
+    if let Some(p) = &args.csv {
+        println!("time series: {}", p.display());
+    }
+    if let Some(p) = &args.plot {
+        println!("loops: {}", p.display());
+    }
+}

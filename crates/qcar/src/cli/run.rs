@@ -1,0 +1,199 @@
+//! `qcar run FILE`: simulate a scenario, accumulate the metrics from the sample stream, print
+//! them as a table or one JSON object, and write them to the output folder.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+
+use crate::formats::atomic;
+use crate::metrics::eusama;
+use crate::scenario;
+use crate::session::run_scenario_with;
+use crate::sinks::mcap::{Compression, McapSetup, McapSink};
+
+/// Arguments of `qcar run`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct RunArgs {
+    /// The scenario file (JSON)
+    pub file: PathBuf,
+    /// Output folder for metrics.json (default `out/<scenario name>`)
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Print exactly one JSON object on stdout instead of the table
+    #[arg(long)]
+    pub json: bool,
+    /// MCAP log of the run for Foxglove and rerun (default `<out>/<scenario name>.mcap`)
+    #[arg(long, value_name = "FILE")]
+    pub mcap: Option<PathBuf>,
+    /// Do not write the MCAP log
+    #[arg(long, conflicts_with = "mcap")]
+    pub no_mcap: bool,
+    /// Chunk compression of the MCAP log (docs/viewing.md: zstd 2.4× smaller than none, LZ4
+    /// 1.7×; none is the fastest)
+    #[arg(long, value_enum, default_value_t = CompressionArg::Zstd, value_name = "CODEC")]
+    pub mcap_compression: CompressionArg,
+}
+
+/// Chunk compression of the MCAP log on the command line (the sink's [`Compression`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum CompressionArg {
+    /// Uncompressed chunks: the largest files (2.4 GB per simulated hour at 1 kHz), the
+    /// fastest.
+    None,
+    /// zstd (level 3, in the writing thread): the smallest files (1.0 GB per hour).
+    Zstd,
+    /// LZ4: between the two (1.35 GB per hour).
+    Lz4,
+}
+
+impl From<CompressionArg> for Compression {
+    fn from(c: CompressionArg) -> Self {
+        match c {
+            CompressionArg::None => Compression::None,
+            CompressionArg::Zstd => Compression::Zstd,
+            CompressionArg::Lz4 => Compression::Lz4,
+        }
+    }
+}
+
+/// Runs `qcar run`.
+pub fn run(args: &RunArgs) -> Result<()> {
+    let s = scenario::load(&args.file)?;
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("out").join(&s.resolved.name));
+    std::fs::create_dir_all(&out)
+        .with_context(|| format!("cannot create output folder {}", out.display()))?;
+    let mcap_path = (!args.no_mcap).then(|| {
+        (args.mcap.clone()).unwrap_or_else(|| out.join(format!("{}.mcap", s.resolved.name)))
+    });
+    let mut mcap = match &mcap_path {
+        Some(p) => Some(McapSink::create(
+            p,
+            McapSetup {
+                compression: args.mcap_compression.into(),
+                ..McapSetup::from_scenario(&s)?
+            },
+        )?),
+        None => None,
+    };
+    let m = run_scenario_with(&s, mcap.as_mut())
+        .with_context(|| format!("scenario {}", args.file.display()))?;
+    if let Some(sink) = mcap {
+        sink.finish(&m, !m.interrupted)?;
+    }
+    atomic::write_json(&out.join("metrics.json"), &m)?;
+    atomic::write_json(&out.join("scenario.resolved.json"), &s.resolved)?;
+    if let Some(e) = &m.eusama {
+        eusama::write_curve(&out, e)?;
+    }
+    if m.interrupted {
+        anyhow::bail!(
+            "interrupted by Ctrl-C at t = {:.3} s of {} s; metrics.json{} cover the part \
+             simulated and are marked interrupted",
+            m.duration_s,
+            s.duration_s,
+            match &mcap_path {
+                Some(p) => format!(" and {}", p.display()),
+                None => String::new(),
+            }
+        );
+    }
+    if args.json {
+        println!("{}", serde_json::to_string(&m)?);
+        return Ok(());
+    }
+    let c = &m.comfort;
+    let r = &m.road_holding;
+    println!("scenario {} ({} s simulated)", m.scenario, m.duration_s);
+    println!("  comfort (ISO 2631-1, body)");
+    println!("    accel RMS               {:10.4} m/s²", c.accel_rms_m_s2);
+    println!(
+        "    accel RMS, Wk-weighted  {:10.4} m/s²  ({})",
+        c.accel_wk_rms_m_s2, m.comfort_reaction
+    );
+    println!(
+        "    peak / crest factor     {:10.4} m/s² / {:.2}",
+        c.accel_wk_peak_m_s2, c.crest_factor
+    );
+    println!("    MTVV (1 s)              {:10.4} m/s²", c.mtvv_m_s2);
+    println!(
+        "    VDV                     {:10.4} m/s^1.75",
+        c.vdv_m_s1_75
+    );
+    println!("  road holding");
+    println!(
+        "    dynamic tyre load RMS   {:10.4} × static",
+        r.tyre_load_rms_ratio
+    );
+    println!(
+        "    minimum tyre load       {:10.4} × static",
+        r.tyre_load_min_ratio
+    );
+    println!("    time off the ground     {:10.4} s", r.lift_off_s);
+    println!("  packaging");
+    println!(
+        "    travel RMS / max / min  {:10.2} / {:.2} / {:.2} mm",
+        r.travel_rms_m * 1e3,
+        r.travel_max_m * 1e3,
+        r.travel_min_m * 1e3
+    );
+    println!(
+        "    on bump / rebound stop  {:10.4} / {:.4} s",
+        r.bump_stop_s, r.rebound_stop_s
+    );
+    println!("  damper");
+    println!(
+        "    peak rebound / compr.   {:10.1} / {:.1} N",
+        r.damper_force_max_n, r.damper_force_min_n
+    );
+    println!("    energy dissipated       {:10.2} J", r.damper_energy_j);
+    if let (Some(lo), Some(hi)) = (r.pressure_min_pa, r.pressure_max_pa) {
+        println!(
+            "    pressures               {:10.3} … {:.3} bar (absolute)",
+            lo / 1e5,
+            hi / 1e5
+        );
+    }
+    if let Some(e) = &m.eusama {
+        println!("  EUSAMA test");
+        println!(
+            "    EUSAMA                  {:10.1} %  ({}), minimum tyre force {:.0} N at {:.2} Hz",
+            e.eusama_percent, e.eusama_rating, e.tyre_force_min_n, e.frequency_at_min_hz
+        );
+        println!("    {}", eusama::phase_line(e));
+        println!(
+            "    curve (csv, svg, png) {}",
+            out.join("eusama_curve.*").display()
+        );
+    }
+    if let Some(o) = &m.obstacle {
+        println!(
+            "  obstacle path (rapier wheel, {} ms physics step)",
+            o.physics_step_s * 1e3
+        );
+        println!(
+            "    hub force x, min        {:10.1} N (at most {} contacts at once)",
+            o.hub_force_x_min_n, o.contacts_max
+        );
+    }
+    if let Some(w) = &m.warning {
+        println!("  WARNING: {w}");
+    }
+    match &m.obstacle {
+        Some(_) => println!(
+            "  co-simulation: {} physics steps, {} damper Newton iterations, {:.3} s wall",
+            m.steps, m.rhs_evals, m.wall_s
+        ),
+        None => println!(
+            "  solver: {} steps, {} rhs evaluations, {:.3} s wall",
+            m.steps, m.rhs_evals, m.wall_s
+        ),
+    }
+    println!("metrics: {}", out.join("metrics.json").display());
+    if let Some(p) = &mcap_path {
+        println!("mcap:    {}", p.display());
+    }
+    Ok(())
+}

@@ -1,0 +1,219 @@
+//! Line charts: one or more panels of lines side by side ([`write_figure`]).
+
+use super::*;
+
+/// A figure of one or more charts side by side (panels in a row; e.g.
+/// force-displacement and force-velocity next to each other).
+///
+/// `panel_size` is the size of one panel in pixels; the figure is
+/// `panel_size.0 * charts.len()` wide and `panel_size.1` high.
+pub fn write_figure(
+    path: &Path,
+    charts: &[Chart],
+    panel_size: (u32, u32),
+) -> Result<(), PlotError> {
+    let (format, size) = figure_size(path, charts.len(), panel_size)?;
+    let ranges = charts.iter().map(validate).collect::<Result<Vec<_>, _>>()?;
+    let panels: Vec<LinePanel> = charts
+        .iter()
+        .zip(ranges)
+        .map(|(chart, r)| LinePanel {
+            chart,
+            r,
+            size: panel_size,
+        })
+        .collect();
+    render(path, format, size, &panels)
+}
+
+/// A line chart's panel.
+struct LinePanel<'a> {
+    chart: &'a Chart,
+    /// Its padded axis ranges.
+    r: Ranges,
+    /// Panel size [px].
+    size: (u32, u32),
+}
+
+impl Panel for LinePanel<'_> {
+    fn title(&self) -> &str {
+        &self.chart.title
+    }
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        draw_chart(area, self.chart, &self.r, self.size).map_err(|e| e.to_string())
+    }
+}
+
+fn draw_chart<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    chart: &Chart,
+    r: &Ranges,
+    (pw, ph): (u32, u32),
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    // Scale text with the panel; 1.0 for a 640x480 panel.
+    let s = (f64::from(pw.min(ph * 4 / 3)) / 640.0).clamp(0.75, 3.0);
+    let px = |v: f64| (v * s).round().max(1.0);
+    // Note: `FontDesc::style()` keeps the previously resolved face in plotters
+    // 0.3.7, so the bold style must be given when the font is created.
+    let title_font = (FAMILY, px(20.0), FontStyle::Bold).into_font();
+    let desc_font = (FAMILY, px(16.0)).into_font();
+    let tick_font = (FAMILY, px(14.0)).into_font();
+    let legend_font = (FAMILY, px(14.0)).into_font();
+
+    let tick_width = |r: &Ranges| {
+        let yd = tick_decimals(r.y);
+        [r.y.0, r.y.1, (r.y.0 + r.y.1) / 2.0]
+            .iter()
+            .map(|&v| format_tick(v, yd).len())
+            .max()
+            .unwrap_or(4) as f64
+    };
+    let margin = px(14.0);
+    let margin_right = px(22.0);
+    let x_label_area = px(48.0);
+    let y_label_area = px(30.0 + 8.0 * tick_width(r));
+    let legend_margin = px(10.0);
+    let legend_sample = px(30.0);
+
+    // Legend size (as plotters lays it out) relative to the estimated plot area.
+    let labels: Vec<&str> = chart.series.iter().map(|s| s.label.as_str()).collect();
+    let has_legend = labels.iter().any(|l| !l.is_empty());
+    let text_w = labels
+        .iter()
+        .map(|l| {
+            legend_font
+                .box_size(l)
+                .map(|(w, _)| f64::from(w))
+                .unwrap_or(0.6 * px(14.0) * l.len() as f64)
+        })
+        .fold(0.0, f64::max);
+    let line_h = px(14.0);
+    let legend_w = text_w + legend_sample + 2.0 * legend_margin + 5.0;
+    let legend_h =
+        (labels.len().max(1) - 1) as f64 * 1.25 * line_h + line_h + 2.0 * legend_margin + 5.0;
+    let title_h = if chart.title.is_empty() {
+        0.0
+    } else {
+        1.3 * px(20.0)
+    };
+    let area_w = (f64::from(pw) - 2.0 * margin - (margin_right - margin) - y_label_area).max(1.0);
+    let area_h = (f64::from(ph) - 2.0 * margin - title_h - x_label_area).max(1.0);
+    let legend_frac = ((legend_w + 8.0) / area_w, (legend_h + 8.0) / area_h);
+
+    let (mut legend_pos, covered) = legend_position(chart, r, legend_frac);
+    // Every corner has data under it: a short legend gets room above the
+    // data; a tall one (many series) goes outside, right of the plot area.
+    let outside =
+        has_legend && covered > 0 && legend_frac.1 >= 0.35 && legend_w < 0.4 * f64::from(pw);
+    let r = &if has_legend && covered > 0 && !outside {
+        legend_pos = SeriesLabelPosition::UpperLeft;
+        with_headroom(r, legend_frac.1)
+    } else {
+        *r
+    };
+    let legend_gap = px(12.0);
+    let margin_right = if outside {
+        margin_right + legend_w + legend_gap
+    } else {
+        margin_right
+    };
+
+    let xd = tick_decimals(r.x);
+    let yd = tick_decimals(r.y);
+    let mut cc = ChartBuilder::on(area)
+        .caption(&chart.title, title_font)
+        .margin(margin as u32)
+        .margin_right(margin_right as u32)
+        .x_label_area_size(x_label_area as u32)
+        .y_label_area_size(y_label_area as u32)
+        .build_cartesian_2d(r.x.0..r.x.1, r.y.0..r.y.1)?;
+    let x_fmt = move |v: &f64| format_tick(*v, xd);
+    let y_fmt = move |v: &f64| format_tick(*v, yd);
+    cc.configure_mesh()
+        .x_desc(chart.x_label.as_str())
+        .y_desc(chart.y_label.as_str())
+        .axis_desc_style(desc_font)
+        .label_style(tick_font)
+        .x_labels(8)
+        .y_labels(8)
+        .x_label_formatter(&x_fmt)
+        .y_label_formatter(&y_fmt)
+        .bold_line_style(RGBColor(0xd0, 0xd0, 0xd0).stroke_width(1))
+        .light_line_style(RGBColor(0xee, 0xee, 0xee).stroke_width(1))
+        .max_light_lines(4)
+        .axis_style(RGBColor(0x40, 0x40, 0x40).stroke_width(1))
+        .draw()?;
+
+    // Zero lines (thin, under the data) where the origin is inside the range.
+    let zero_style = RGBColor(0x30, 0x30, 0x30).mix(0.7).stroke_width(1);
+    if contains_zero(r.y) {
+        cc.draw_series(std::iter::once(PathElement::new(
+            vec![(r.x.0, 0.0), (r.x.1, 0.0)],
+            zero_style,
+        )))?;
+    }
+    if contains_zero(r.x) {
+        cc.draw_series(std::iter::once(PathElement::new(
+            vec![(0.0, r.y.0), (0.0, r.y.1)],
+            zero_style,
+        )))?;
+    }
+
+    let legend_line = px(22.0) as i32;
+    for (i, series) in chart.series.iter().enumerate() {
+        let color = series_color(i);
+        cc.draw_series(LineSeries::new(
+            series.points.iter().copied(),
+            color.stroke_width(LINE_WIDTH),
+        ))?
+        .label(series.label.as_str())
+        .legend(move |(x, y)| {
+            PathElement::new(
+                vec![(x, y), (x + legend_line, y)],
+                color.stroke_width(LINE_WIDTH),
+            )
+        });
+    }
+
+    let legend_bg = WHITE.mix(0.85);
+    let legend_border = RGBColor(0x80, 0x80, 0x80).stroke_width(1);
+    if outside {
+        // Plotters clips series-label boxes to the plot area, so an outside
+        // legend is drawn by hand on the panel, right of the plot area.
+        let (px_range, py_range) = cc.plotting_area().get_pixel_range();
+        let (bx, by) = area.get_base_pixel();
+        let x0 = px_range.end - bx + legend_gap as i32;
+        let y0 = py_range.start - by;
+        let (m, sample) = (legend_margin as i32, legend_sample as i32);
+        let (w, h) = ((legend_w - 5.0) as i32, (legend_h - 5.0) as i32);
+        area.draw(&Rectangle::new(
+            [(x0, y0), (x0 + w, y0 + h)],
+            legend_bg.filled(),
+        ))?;
+        area.draw(&Rectangle::new([(x0, y0), (x0 + w, y0 + h)], legend_border))?;
+        for (i, label) in labels.iter().enumerate() {
+            let top = y0 + m + (i as f64 * 1.25 * line_h).round() as i32;
+            let mid = top + (line_h / 2.0) as i32;
+            let color = series_color(i);
+            area.draw(&PathElement::new(
+                vec![(x0 + m, mid), (x0 + m + legend_line, mid)],
+                color.stroke_width(LINE_WIDTH),
+            ))?;
+            area.draw(&Text::new(
+                label.to_string(),
+                (x0 + m + sample, top),
+                legend_font.clone(),
+            ))?;
+        }
+    } else if has_legend {
+        cc.configure_series_labels()
+            .position(legend_pos)
+            .margin(legend_margin as u32)
+            .legend_area_size(legend_sample as u32)
+            .label_font(legend_font)
+            .background_style(legend_bg)
+            .border_style(legend_border)
+            .draw()?;
+    }
+    Ok(())
+}

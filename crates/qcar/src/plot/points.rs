@@ -1,0 +1,146 @@
+//! Labelled points (trade-off charts): panels of points with their labels, no lines
+//! ([`write_points`]).
+
+use super::*;
+
+/// One labelled point of a [`PointChart`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct LabelledPoint {
+    /// Text written next to the point.
+    pub label: String,
+    /// Horizontal coordinate, in the unit of the chart's x label.
+    pub x: f64,
+    /// Vertical coordinate, in the unit of the chart's y label.
+    pub y: f64,
+}
+
+/// A panel of labelled points (no lines), e.g. comfort against road holding per damper.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PointChart {
+    /// Panel title.
+    pub title: String,
+    /// Horizontal axis label, with its unit.
+    pub x_label: String,
+    /// Vertical axis label, with its unit.
+    pub y_label: String,
+    /// The points.
+    pub points: Vec<LabelledPoint>,
+}
+
+/// A figure of labelled-point panels side by side, written atomically as SVG or PNG (by
+/// extension); `panel_size` as in [`write_figure`].
+pub fn write_points(
+    path: &Path,
+    charts: &[PointChart],
+    panel_size: (u32, u32),
+) -> Result<(), PlotError> {
+    let (format, size) = figure_size(path, charts.len(), panel_size)?;
+    let ranges = charts
+        .iter()
+        .map(|c| {
+            // Same checks and padding as the line charts, with room for the labels.
+            let as_lines = Chart {
+                title: c.title.clone(),
+                x_label: String::new(),
+                y_label: String::new(),
+                series: c
+                    .points
+                    .iter()
+                    .map(|p| Series {
+                        label: p.label.clone(),
+                        points: vec![(p.x, p.y)],
+                    })
+                    .collect(),
+            };
+            let mut r = validate(&as_lines)?;
+            let span = r.x.1 - r.x.0;
+            r.x.1 += 0.25 * span;
+            let span = r.y.1 - r.y.0;
+            r.y.1 += 0.08 * span;
+            Ok(r)
+        })
+        .collect::<Result<Vec<_>, PlotError>>()?;
+    let panels: Vec<PointPanel> = charts
+        .iter()
+        .zip(ranges)
+        .map(|(chart, r)| PointPanel {
+            chart,
+            r,
+            size: panel_size,
+        })
+        .collect();
+    render(path, format, size, &panels)
+}
+
+/// A labelled-point chart's panel.
+struct PointPanel<'a> {
+    chart: &'a PointChart,
+    /// Its padded axis ranges.
+    r: Ranges,
+    /// Panel size [px].
+    size: (u32, u32),
+}
+
+impl Panel for PointPanel<'_> {
+    fn title(&self) -> &str {
+        &self.chart.title
+    }
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        draw_points(area, self.chart, &self.r, self.size).map_err(|e| e.to_string())
+    }
+}
+
+fn draw_points<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    chart: &PointChart,
+    r: &Ranges,
+    (pw, ph): (u32, u32),
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    let s = (f64::from(pw.min(ph * 4 / 3)) / 640.0).clamp(0.75, 3.0);
+    let px = |v: f64| (v * s).round().max(1.0);
+    let title_font = (FAMILY, px(20.0), FontStyle::Bold).into_font();
+    let desc_font = (FAMILY, px(16.0)).into_font();
+    let tick_font = (FAMILY, px(14.0)).into_font();
+    let label_font = (FAMILY, px(13.0)).into_font();
+    let xd = tick_decimals(r.x);
+    let yd = tick_decimals(r.y);
+    let y_width = [r.y.0, r.y.1]
+        .iter()
+        .map(|&v| format_tick(v, yd).len())
+        .max()
+        .unwrap_or(4) as f64;
+    let mut cc = ChartBuilder::on(area)
+        .caption(&chart.title, title_font)
+        .margin(px(14.0) as u32)
+        .margin_right(px(22.0) as u32)
+        .x_label_area_size(px(48.0) as u32)
+        .y_label_area_size(px(30.0 + 8.0 * y_width) as u32)
+        .build_cartesian_2d(r.x.0..r.x.1, r.y.0..r.y.1)?;
+    let x_fmt = move |v: &f64| format_tick(*v, xd);
+    let y_fmt = move |v: &f64| format_tick(*v, yd);
+    cc.configure_mesh()
+        .x_desc(chart.x_label.as_str())
+        .y_desc(chart.y_label.as_str())
+        .axis_desc_style(desc_font)
+        .label_style(tick_font)
+        .x_labels(8)
+        .y_labels(8)
+        .x_label_formatter(&x_fmt)
+        .y_label_formatter(&y_fmt)
+        .bold_line_style(RGBColor(0xd0, 0xd0, 0xd0).stroke_width(1))
+        .light_line_style(RGBColor(0xee, 0xee, 0xee).stroke_width(1))
+        .max_light_lines(4)
+        .axis_style(RGBColor(0x40, 0x40, 0x40).stroke_width(1))
+        .draw()?;
+    let radius = px(5.0) as i32;
+    let offset = (px(8.0) as i32, -(px(7.0) as i32));
+    for (i, p) in chart.points.iter().enumerate() {
+        let color = series_color(i);
+        cc.draw_series(std::iter::once(
+            EmptyElement::at((p.x, p.y))
+                + Circle::new((0, 0), radius, color.filled())
+                + Text::new(p.label.clone(), offset, label_font.clone()),
+        ))?;
+    }
+    Ok(())
+}

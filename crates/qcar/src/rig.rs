@@ -1,0 +1,324 @@
+//! The twin-tube damper on a test rig (`qcar rig`): one run with its samples, the timings of
+//! repeated runs, the report, the time series CSV and the force loops.
+
+use std::path::Path;
+use std::time::Instant;
+
+use anyhow::{Result, bail};
+use damper::rig::{self, RigSample, RigSettings, RigSummary};
+use damper::{Damper, OrificeLaw, TwinTube, excitation::Excitation};
+use serde::Serialize;
+
+use crate::formats::atomic;
+use crate::plot::{self, Chart, Series};
+
+/// The JSON report of `qcar rig --json` (keys carry their units).
+#[derive(Debug, Clone, Serialize)]
+pub struct RigReport {
+    /// `sine` or `stroke-file`.
+    pub excitation: String,
+    /// Amplitude [m] (sine only).
+    pub amplitude_m: Option<f64>,
+    /// Frequency [Hz] (sine, or the analysis period with a stroke file).
+    pub frequency_hz: Option<f64>,
+    /// Simulated time [s].
+    pub duration_s: f64,
+    /// Analysis window [s].
+    pub window_start_s: f64,
+    /// Analysis window end [s].
+    pub window_end_s: f64,
+    /// Peak rebound force [N] over the window.
+    pub force_max_n: f64,
+    /// Peak compression force [N] over the window (negative).
+    pub force_min_n: f64,
+    /// Stroke at the peak rebound force [m].
+    pub x_at_force_max_m: f64,
+    /// Velocity at the peak rebound force [m/s].
+    pub v_at_force_max_m_s: f64,
+    /// Stroke at the peak compression force [m].
+    pub x_at_force_min_m: f64,
+    /// Velocity at the peak compression force [m/s].
+    pub v_at_force_min_m_s: f64,
+    /// Chamber pressure extremes over the window [Pa, absolute].
+    pub p_a_max_pa: f64,
+    /// See `p_a_max_pa`.
+    pub p_a_min_pa: f64,
+    /// See `p_a_max_pa`.
+    pub p_b_max_pa: f64,
+    /// See `p_a_max_pa`.
+    pub p_b_min_pa: f64,
+    /// See `p_a_max_pa`.
+    pub p_c_max_pa: f64,
+    /// See `p_a_max_pa`.
+    pub p_c_min_pa: f64,
+    /// Energy dissipated over the window [J] (one cycle for a sine).
+    pub energy_per_cycle_j: f64,
+    /// Largest relative change of total oil mass over the run.
+    pub oil_mass_drift: Option<f64>,
+    /// The model's first validity warning (cavitation), if any.
+    pub warning: Option<String>,
+    /// Orifice law used.
+    pub orifice_law: OrificeLaw,
+    /// Relative tolerance.
+    pub rtol: f64,
+    /// Integration method.
+    pub method: &'static str,
+    /// Accepted steps.
+    pub steps: u64,
+    /// Rejected step attempts.
+    pub rejected_steps: u64,
+    /// Right-hand-side evaluations.
+    pub rhs_evals: u64,
+    /// Jacobian evaluations.
+    pub jac_evals: u64,
+    /// LU factorisations.
+    pub lu_factorizations: u64,
+    /// Number of timed runs.
+    pub repeat: u32,
+    /// Median wall time of the integration alone [s] (`damper::rig::integrate`: no output
+    /// sampling, no summary), over `repeat` solves.
+    pub solve_time_median_s: f64,
+    /// Shortest of the `repeat` integrations [s].
+    pub solve_time_min_s: f64,
+    /// Longest of the `repeat` integrations [s].
+    pub solve_time_max_s: f64,
+    /// Median wall time of the whole run [s]: the integration with output sampling, forces,
+    /// diagnostics and summary (`damper::rig::run`), no file output.
+    pub run_time_median_s: f64,
+    /// Shortest of the `repeat` whole runs [s].
+    pub run_time_min_s: f64,
+    /// Longest of the `repeat` whole runs [s].
+    pub run_time_max_s: f64,
+    /// Mean wall time of the whole run [s] (kept for scripts that read it).
+    pub solve_seconds_per_run: f64,
+    /// Same as `run_time_median_s` (kept for scripts that read it).
+    pub solve_seconds_median: f64,
+    /// The resolved damper parameters.
+    pub damper: damper::TwinTubeParams,
+}
+
+/// Median, min and max of timings [s].
+#[derive(Debug, Clone, Copy)]
+pub struct Spread {
+    /// Median [s].
+    pub median: f64,
+    /// Shortest [s].
+    pub min: f64,
+    /// Longest [s].
+    pub max: f64,
+}
+
+impl Spread {
+    /// Of a non-empty sample.
+    pub fn of(times: &[f64]) -> Self {
+        let mut t = times.to_vec();
+        t.sort_by(f64::total_cmp);
+        let n = t.len();
+        let median = if n % 2 == 1 {
+            t[n / 2]
+        } else {
+            0.5 * (t[n / 2 - 1] + t[n / 2])
+        };
+        Spread {
+            median,
+            min: t[0],
+            max: t[n - 1],
+        }
+    }
+}
+
+/// The timings of `--repeat`.
+#[derive(Debug, Clone, Copy)]
+pub struct Timing {
+    /// Number of timed runs of each kind.
+    pub repeat: u32,
+    /// The integration alone (`damper::rig::integrate`).
+    pub solve: Spread,
+    /// The whole run with output sampling and summary (`damper::rig::run`).
+    pub run: Spread,
+    /// Mean of the whole runs [s].
+    pub mean_run: f64,
+}
+
+impl Timing {
+    /// Times `repeat` (≥ 1) integrations and as many whole runs of `model` on the rig,
+    /// alternating the two kinds so that a change of machine load hits both alike.
+    pub fn measure(model: &TwinTube, settings: &RigSettings, repeat: u32) -> Result<Self> {
+        if repeat == 0 {
+            bail!("--repeat 0: at least one run is needed");
+        }
+        let mut solve_times = Vec::with_capacity(repeat as usize);
+        let mut run_times = Vec::with_capacity(repeat as usize);
+        for _ in 0..repeat {
+            let start = Instant::now();
+            let stats = rig::integrate(model, settings)?;
+            solve_times.push(start.elapsed().as_secs_f64());
+            std::hint::black_box(stats);
+            let start = Instant::now();
+            let s = rig::run(model, settings, |_| {})?;
+            run_times.push(start.elapsed().as_secs_f64());
+            std::hint::black_box(s);
+        }
+        Ok(Self {
+            repeat,
+            solve: Spread::of(&solve_times),
+            run: Spread::of(&run_times),
+            mean_run: run_times.iter().sum::<f64>() / run_times.len() as f64,
+        })
+    }
+}
+
+/// Runs `model` on the rig once, keeping every sample if `keep_samples` (for the CSV and
+/// the plot; empty otherwise).
+pub fn simulate(
+    model: &TwinTube,
+    settings: &RigSettings,
+    keep_samples: bool,
+) -> Result<(Vec<RigSample>, RigSummary)> {
+    Ok(if keep_samples {
+        rig::run_collect(model, settings)?
+    } else {
+        (Vec::new(), rig::run(model, settings, |_| {})?)
+    })
+}
+
+/// Writes the force–displacement and force–velocity loops of the analysis window of a run
+/// (`samples` from [`simulate`]) to `path` (.svg or .png).
+pub fn write_loops(
+    path: &Path,
+    settings: &RigSettings,
+    samples: &[RigSample],
+    summary: &RigSummary,
+) -> Result<()> {
+    let window: Vec<&RigSample> = samples
+        .iter()
+        .filter(|s| s.t >= summary.window.0 - 1e-12)
+        .collect();
+    let label = match &settings.excitation {
+        Excitation::Sine {
+            amplitude,
+            frequency,
+        } => format!("a = {} mm, f = {frequency} Hz", amplitude * 1e3),
+        Excitation::Table(_) => "measured stroke".to_string(),
+    };
+    plot::write_figure(path, &loop_charts(&[(label, window)]), (640, 480))?;
+    Ok(())
+}
+
+/// The report of a run: `s` its summary, `timing` its timings, `analysis_frequency` the
+/// analysed period's frequency given with a stroke file (a sine has its own).
+pub fn report(
+    settings: &RigSettings,
+    model: &TwinTube,
+    s: &RigSummary,
+    timing: &Timing,
+    analysis_frequency: Option<f64>,
+) -> RigReport {
+    let (excitation, amplitude, frequency) = match &settings.excitation {
+        Excitation::Sine {
+            amplitude,
+            frequency,
+        } => ("sine", Some(*amplitude), Some(*frequency)),
+        Excitation::Table(_) => ("stroke-file", None, analysis_frequency),
+    };
+    RigReport {
+        excitation: excitation.into(),
+        amplitude_m: amplitude,
+        frequency_hz: frequency,
+        duration_s: settings.duration,
+        window_start_s: s.window.0,
+        window_end_s: s.window.1,
+        force_max_n: s.force_max,
+        force_min_n: s.force_min,
+        x_at_force_max_m: s.at_force_max.0,
+        v_at_force_max_m_s: s.at_force_max.1,
+        x_at_force_min_m: s.at_force_min.0,
+        v_at_force_min_m_s: s.at_force_min.1,
+        p_a_max_pa: s.state_max[0],
+        p_a_min_pa: s.state_min[0],
+        p_b_max_pa: s.state_max[1],
+        p_b_min_pa: s.state_min[1],
+        p_c_max_pa: s.state_max[2],
+        p_c_min_pa: s.state_min[2],
+        energy_per_cycle_j: s.energy,
+        oil_mass_drift: s.oil_mass_drift,
+        warning: s.warning.clone(),
+        orifice_law: model.law(),
+        rtol: settings.solver.rtol,
+        method: settings.solver.method.describe(),
+        steps: s.stats.steps,
+        rejected_steps: s.stats.rejected_steps,
+        rhs_evals: s.stats.rhs_evals,
+        jac_evals: s.stats.jac_evals,
+        lu_factorizations: s.stats.lu_factorizations,
+        repeat: timing.repeat,
+        solve_time_median_s: timing.solve.median,
+        solve_time_min_s: timing.solve.min,
+        solve_time_max_s: timing.solve.max,
+        run_time_median_s: timing.run.median,
+        run_time_min_s: timing.run.min,
+        run_time_max_s: timing.run.max,
+        solve_seconds_per_run: timing.mean_run,
+        solve_seconds_median: timing.run.median,
+        damper: model.params().clone(),
+    }
+}
+
+/// Column names of the rig's time series CSV.
+pub fn series_header(model: &dyn Damper) -> Vec<String> {
+    let mut h: Vec<String> = ["t_s", "x_m", "v_m_s", "force_n"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    h.extend(model.state_names().iter().map(|s| s.to_string()));
+    h.extend(model.diagnostic_names().iter().map(|s| s.to_string()));
+    h
+}
+
+/// Writes the rig's time series (all samples) as CSV.
+pub fn write_series_csv(path: &Path, model: &dyn Damper, samples: &[RigSample]) -> Result<()> {
+    let header = series_header(model);
+    let header: Vec<&str> = header.iter().map(String::as_str).collect();
+    let rows: Vec<Vec<f64>> = samples
+        .iter()
+        .map(|s| {
+            let mut r = vec![s.t, s.x, s.v, s.force];
+            r.extend(&s.states);
+            r.extend(&s.diagnostics);
+            r
+        })
+        .collect();
+    atomic::write_csv(path, &header, rows.iter().map(Vec::as_slice))
+}
+
+/// Force–displacement and force–velocity charts of labelled sample windows.
+pub fn loop_charts(windows: &[(String, Vec<&RigSample>)]) -> Vec<Chart> {
+    let fx = windows
+        .iter()
+        .map(|(label, w)| Series {
+            label: label.clone(),
+            points: w.iter().map(|s| (s.x * 1e3, s.force)).collect(),
+        })
+        .collect();
+    let fv = windows
+        .iter()
+        .map(|(label, w)| Series {
+            label: label.clone(),
+            points: w.iter().map(|s| (s.v, s.force)).collect(),
+        })
+        .collect();
+    vec![
+        Chart {
+            title: "Force–displacement".into(),
+            x_label: "stroke x [mm] (+ extension)".into(),
+            y_label: "damper force F [N] (+ rebound)".into(),
+            series: fx,
+        },
+        Chart {
+            title: "Force–velocity".into(),
+            x_label: "stroke velocity v [m/s] (+ rebound)".into(),
+            y_label: "damper force F [N] (+ rebound)".into(),
+            series: fv,
+        },
+    ]
+}

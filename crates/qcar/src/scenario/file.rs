@@ -1,0 +1,222 @@
+//! The scenario file format: the types a scenario file deserialises into (after the
+//! vehicle's preset was filled in), from which the JSON Schema is derived.
+
+use std::path::PathBuf;
+
+use damper::integrator::Method;
+use damper::{OrificeLaw, PiecewiseLinear, TwinTubeParams};
+use schemars::{Schema, SchemaGenerator, json_schema};
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+use vehicle::{EusamaSpec, QuarterCarParams, RoadSpec};
+
+/// The damper of a scenario.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(tag = "model", rename_all = "snake_case", deny_unknown_fields)]
+pub enum DamperSpec {
+    /// The twin-tube model; `params` overrides any canonical parameter (missing: the
+    /// paper's values).
+    TwinTube {
+        /// Canonical parameters (SI).
+        #[serde(default)]
+        params: TwinTubeParams,
+    },
+    /// A damper JSON file, relative to the scenario file: an object of canonical twin-tube
+    /// names (`{"pk": 3e5, ...}`), or a damper of any other model written as here
+    /// (`{"model": "linear", "c_n_s_m": 1500}`).
+    File {
+        /// Path of the file.
+        path: PathBuf,
+    },
+    /// Linear viscous damper `F = c v`.
+    Linear {
+        /// Damping coefficient [N s/m].
+        c_n_s_m: f64,
+    },
+    /// Asymmetric piecewise-linear damper.
+    PiecewiseLinear(PiecewiseLinear),
+}
+
+/// Integrator settings of a scenario.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct SolverSpec {
+    /// Relative tolerance [–] (default 1e-6).
+    #[serde(default = "default_rtol")]
+    pub rtol: f64,
+    /// Orifice law of the twin-tube damper (default regularized, dp_t = 100 Pa).
+    #[serde(default)]
+    pub orifice_law: OrificeLaw,
+    /// Integration method (default bdf).
+    #[serde(default)]
+    pub method: MethodName,
+}
+
+impl Default for SolverSpec {
+    fn default() -> Self {
+        Self {
+            rtol: default_rtol(),
+            orifice_law: OrificeLaw::default(),
+            method: MethodName::default(),
+        }
+    }
+}
+
+fn default_rtol() -> f64 {
+    1e-6
+}
+
+/// Integration method names in scenario files.
+#[derive(
+    Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema,
+)]
+#[serde(rename_all = "snake_case")]
+pub enum MethodName {
+    /// Rodas4P2, the native Rosenbrock method (the default).
+    #[default]
+    Rodas4p2,
+    /// Rodas4, native Rosenbrock.
+    Rodas4,
+    /// Rodas5P, native Rosenbrock.
+    Rodas5p,
+    /// Variable-order BDF (diffsol).
+    Bdf,
+    /// ESDIRK 3(4).
+    Esdirk34,
+    /// TR-BDF2.
+    TrBdf2,
+    /// Tsitouras 4(5), explicit.
+    Tsit45,
+}
+
+impl MethodName {
+    /// The integrator's method.
+    pub fn method(self) -> Method {
+        match self {
+            Self::Rodas4p2 => Method::Rodas4P2,
+            Self::Rodas4 => Method::Rodas4,
+            Self::Rodas5p => Method::Rodas5P,
+            Self::Bdf => Method::Bdf,
+            Self::Esdirk34 => Method::Esdirk34,
+            Self::TrBdf2 => Method::TrBdf2,
+            Self::Tsit45 => Method::Tsit45,
+        }
+    }
+}
+
+/// Settings of the obstacle path's co-simulation (rapier wheel, damper substeps).
+#[cfg(feature = "rapier")]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CoSimulationSpec {
+    /// Physics step [s] (default 1e-3; at most 1e-3: a 2 ms step was measured to fail).
+    #[serde(default = "default_step_s")]
+    pub step_s: f64,
+    /// Backward-Euler substeps of the damper states per physics step (default 4, 1–1000).
+    #[serde(default = "default_substeps")]
+    pub damper_substeps: u32,
+}
+
+#[cfg(feature = "rapier")]
+impl Default for CoSimulationSpec {
+    fn default() -> Self {
+        Self {
+            step_s: default_step_s(),
+            damper_substeps: default_substeps(),
+        }
+    }
+}
+
+#[cfg(feature = "rapier")]
+fn default_step_s() -> f64 {
+    1.0e-3
+}
+
+#[cfg(feature = "rapier")]
+fn default_substeps() -> u32 {
+    4
+}
+
+/// A scenario as written in a file (after the vehicle's preset was filled in).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioFile {
+    /// Short name (used for output file names).
+    pub name: String,
+    /// Free text.
+    #[serde(default)]
+    pub description: String,
+    /// The quarter car: a preset name and any overridden parameters.
+    #[schemars(schema_with = "vehicle_schema")]
+    pub vehicle: QuarterCarParams,
+    /// The damper.
+    pub damper: DamperSpec,
+    /// The road (exclusive with `eusama`).
+    #[serde(default)]
+    pub road: Option<RoadSpec>,
+    /// The EUSAMA rig instead of a road.
+    #[serde(default)]
+    pub eusama: Option<EusamaSpec>,
+    /// An obstacle course (kerbs, bumps, potholes, cleats, blocks) driven on the rapier path,
+    /// the wheel a rigid cylinder of the vehicle's wheel radius and width, instead of a road.
+    #[cfg(feature = "rapier")]
+    #[serde(default)]
+    pub course: Option<vehicle::obstacle::Course>,
+    /// Co-simulation settings of the obstacle path (with `course` only).
+    #[cfg(feature = "rapier")]
+    #[serde(default)]
+    pub co_simulation: Option<CoSimulationSpec>,
+    /// Forward speed on the road [m/s].
+    #[serde(default)]
+    pub speed_m_s: Option<f64>,
+    /// Simulated time [s] (or give `distance_m` on a road).
+    #[serde(default)]
+    pub duration_s: Option<f64>,
+    /// Distance to drive [m] (alternative to `duration_s`).
+    #[serde(default)]
+    pub distance_m: Option<f64>,
+    /// Integrator settings.
+    #[serde(default)]
+    pub solver: SolverSpec,
+    /// Sample rate of outputs and metrics [Hz] (default 1000; ≥ 1000 for the Wk filter).
+    #[serde(default = "default_rate")]
+    pub sample_rate_hz: f64,
+}
+
+fn default_rate() -> f64 {
+    1000.0
+}
+
+/// Removes `required` from a definition: the vehicle's fields fill from its preset.
+fn all_optional(generator: &mut SchemaGenerator, name: &str) -> Value {
+    let defs = generator.definitions_mut();
+    let mut def = defs.get(name).cloned().unwrap_or(Value::Null);
+    if let Some(obj) = def.as_object_mut() {
+        obj.remove("required");
+    }
+    if let Some(slot) = defs.get_mut(name) {
+        *slot = def.clone();
+    }
+    def
+}
+
+/// Schema of `vehicle`: a preset name and any of the quarter car's fields, each optional
+/// (missing fields come from the preset; nested objects such as `bump_stop` merge).
+fn vehicle_schema(generator: &mut SchemaGenerator) -> Schema {
+    let preset = generator.subschema_for::<vehicle::Preset>();
+    generator.subschema_for::<vehicle::QuarterCarParams>();
+    all_optional(generator, "StopParams");
+    let mut params = all_optional(generator, "QuarterCarParams");
+    if let Some(props) = params.get_mut("properties").and_then(Value::as_object_mut) {
+        props.insert("preset".into(), preset.to_value());
+    }
+    let mut schema = json_schema!({
+        "description": "The quarter car: `preset` (default mathworks) and any field to override."
+    });
+    if let (Some(obj), Value::Object(p)) = (schema.as_object_mut(), params) {
+        for (k, v) in p {
+            obj.entry(k).or_insert(v);
+        }
+    }
+    schema
+}
