@@ -3,38 +3,19 @@
 //! `σ² = ∫ |H(2π n V)|² G_d(n) dn` over the road's band.
 
 use damper::Linear;
-use damper::integrator::SolverOptions;
+use damper::ode::SolverOptions;
 use qcar::metrics::comfort::ComfortAccumulator;
 use qcar::metrics::road_holding::RoadHoldingAccumulator;
 use vehicle::{
-    Input, Iso8608Class, Iso8608Road, Iso8608Spec, Preset, QuarterCar, QuarterCarParams,
-    SimSettings, simulate,
+    FnSink, Input, Iso8608Class, Iso8608Road, Iso8608Spec, Preset, QuarterCar, QuarterCarParams,
+    SampleSink, SimSettings, simulate,
 };
 
-/// (|body acceleration|, |dynamic tyre force|) per unit road displacement at ω [rad/s].
+/// (|body acceleration|, |dynamic tyre force|) per unit road displacement at ω [rad/s]
+/// (`vehicle::linear`).
 fn response(p: &QuarterCarParams, c: f64, w: f64) -> (f64, f64) {
-    type C = (f64, f64);
-    let mul = |a: C, b: C| (a.0 * b.0 - a.1 * b.1, a.0 * b.1 + a.1 * b.0);
-    let div = |a: C, b: C| {
-        let d = b.0 * b.0 + b.1 * b.1;
-        ((a.0 * b.0 + a.1 * b.1) / d, (a.1 * b.0 - a.0 * b.1) / d)
-    };
-    let abs = |a: C| a.0.hypot(a.1);
-    let susp = (p.spring_rate_n_m, c * w);
-    let tyre = (p.tyre_stiffness_n_m, p.tyre_damping_n_s_m * w);
-    let a11 = (susp.0 - p.sprung_mass_kg * w * w, susp.1);
-    let a22 = (
-        susp.0 + tyre.0 - p.unsprung_mass_kg * w * w,
-        susp.1 + tyre.1,
-    );
-    let d1 = mul(a11, a22);
-    let d2 = mul(susp, susp);
-    let det = (d1.0 - d2.0, d1.1 - d2.1);
-    let zs = div(mul(susp, tyre), det);
-    let zu = div(mul(a11, tyre), det);
-    // tyre force per unit road input: (k_t + i c_t ω)(1 − Z_u)
-    let f = mul(tyre, (1.0 - zu.0, -zu.1));
-    (w * w * abs(zs), abs(f))
+    let r = vehicle::linear::response(p, c, w);
+    (r.body_acceleration(), r.tyre_force.abs())
 }
 
 #[test]
@@ -73,14 +54,18 @@ fn linear_car_on_an_iso_road_matches_the_psd_prediction() {
     let mut comfort = ComfortAccumulator::new(rate).unwrap();
     let mut holding = RoadHoldingAccumulator::new(rate, load);
     let mut always_linear = true;
-    simulate(&car, &settings, |s| {
-        always_linear &= s.contact && s.stop_force_n == 0.0;
-        if s.t >= 2.0 {
-            comfort.push(s.body_a_m_s2);
-            holding.push(s, false);
-        }
-        Ok(())
-    })
+    simulate(
+        &car,
+        &settings,
+        &mut FnSink::new(|s| {
+            always_linear &= s.contact && s.stop_force_n == 0.0;
+            if s.t >= 2.0 {
+                comfort.push(s)?;
+                holding.push(s)?;
+            }
+            Ok(())
+        }),
+    )
     .unwrap();
     assert!(
         always_linear,

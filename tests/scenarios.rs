@@ -23,7 +23,8 @@ fn shipped_scenarios_run() {
             .is_some_and(|n| n.to_string_lossy().starts_with("batch_"));
         if path.extension().is_some_and(|e| e == "json") && !batch {
             let s = load(&path).unwrap_or_else(|e| panic!("{}: {e:#}", path.display()));
-            let m = run_scenario(&s).unwrap_or_else(|e| panic!("{}: {e:#}", path.display()));
+            let m =
+                run_scenario(&s, &mut ()).unwrap_or_else(|e| panic!("{}: {e:#}", path.display()));
             assert!(m.comfort.accel_wk_rms_m_s2 > 0.0, "{}", path.display());
             ran += 1;
         }
@@ -143,7 +144,7 @@ fn the_hard_tuning_holds_the_road_better_on_the_eusama_rig() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
     let pct = |name: &str| {
         let s = load(&dir.join(name)).unwrap();
-        let m = run_scenario(&s).unwrap();
+        let m = run_scenario(&s, &mut ()).unwrap();
         let e = m.eusama.expect("a plate run has a EUSAMA result");
         assert!(
             e.frequency_at_min_hz > 8.0 && e.frequency_at_min_hz < 16.0,
@@ -195,7 +196,7 @@ fn the_schema_validates_every_shipped_scenario_and_rejects_typos() {
 fn the_kerb_strike_runs_on_the_rapier_path_and_is_gentler_than_a_point_follower() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
     let file = dir.join("kerb_strike.json");
-    let rigid = run_scenario(&load(&file).unwrap()).unwrap();
+    let rigid = run_scenario(&load(&file).unwrap(), &mut ()).unwrap();
     let o = rigid.obstacle.expect("a course runs on the obstacle path");
     assert_eq!(o.contacts_max, 2, "{o:?}");
     assert!(o.hub_force_x_min_n < -1000.0, "{o:?}");
@@ -210,7 +211,7 @@ fn the_kerb_strike_runs_on_the_rapier_path_and_is_gentler_than_a_point_follower(
         "road".into(),
         serde_json::json!({"type": "step", "height_m": 0.08, "position_m": 3.0}),
     );
-    let point = run_scenario(&qcar::scenario::parse_value(v, &dir).unwrap()).unwrap();
+    let point = run_scenario(&qcar::scenario::parse_value(v, &dir).unwrap(), &mut ()).unwrap();
     assert!(point.obstacle.is_none());
     let (r, p) = (&rigid.road_holding, &point.road_holding);
     assert!(

@@ -1,5 +1,5 @@
 //! Validation and first timings of the SUNDIALS CVODE peer (`benches/cvode/`) against the Rust
-//! solver (diffsol BDF behind `damper::integrator::solve`), on the same equations.
+//! solver (diffsol BDF behind `damper::ode::solve`), on the same equations.
 //!
 //! ```text
 //! benches/cvode/build.sh                          # builds $CARGO_TARGET_DIR/cvode/cvode_peer
@@ -22,7 +22,7 @@
 use std::path::PathBuf;
 
 use damper::OrificeLaw;
-use damper::integrator::Method;
+use damper::ode::Method;
 
 use qcar_bench::*;
 

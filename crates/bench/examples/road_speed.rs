@@ -7,7 +7,7 @@
 use std::time::Instant;
 
 use damper::TwinTube;
-use damper::integrator::{Method, SolverOptions, SolverStats};
+use damper::ode::{Method, SolverOptions, SolverStats};
 use qcar::metrics::comfort::ComfortAccumulator;
 use qcar::metrics::road_holding::RoadHoldingAccumulator;
 use vehicle::{Input, Iso8608Class, Iso8608Road, Iso8608Spec, Preset, QuarterCar, SimSettings};
@@ -49,12 +49,8 @@ fn main() {
             let run = || -> (SolverStats, f64) {
                 let mut comfort = ComfortAccumulator::new(rate).expect("rate");
                 let mut holding = RoadHoldingAccumulator::new(rate, load);
-                let st = vehicle::simulate_without_diagnostics(&car, &settings, |s| {
-                    comfort.push(s.body_a_m_s2);
-                    holding.push(s, true);
-                    Ok(())
-                })
-                .expect("runs");
+                let st = vehicle::simulate(&car, &settings, &mut (&mut comfort, &mut holding))
+                    .expect("runs");
                 std::hint::black_box(holding.finish());
                 (st, comfort.finish().accel_rms_m_s2)
             };

@@ -371,7 +371,7 @@ fn bench_linear(o: &Opts, md: &mut String) -> Result<()> {
             let s = scenario::parse(&text, o.work.path())?;
             synth.push(t0.elapsed().as_secs_f64());
             let t1 = Instant::now();
-            steps = run_scenario(&s)?.steps;
+            steps = run_scenario(&s, &mut ())?.steps;
             walls.push(t1.elapsed().as_secs_f64());
         }
         let per_step: Vec<f64> = walls.iter().map(|w| w / steps as f64 * 1e6).collect();
@@ -636,12 +636,12 @@ fn bench_kerb(o: &Opts, md: &mut String) -> Result<()> {
     let repeats = if o.quick { 5 } else { 15 };
     let s = scenario::load(Path::new("scenarios/kerb_strike.json"))
         .context("run from the repository root")?;
-    run_scenario(&s)?; // warm-up
+    run_scenario(&s, &mut ())?; // warm-up
     let mut walls = Vec::new();
     let mut steps = 0;
     for _ in 0..repeats {
         let t0 = Instant::now();
-        let m = run_scenario(&s)?;
+        let m = run_scenario(&s, &mut ())?;
         walls.push(t0.elapsed().as_secs_f64());
         steps = m.steps;
     }

@@ -1,6 +1,6 @@
 //! The work–precision benchmark of the solvers (`make bench`): for the rig (paper case, both
 //! orifice laws) and the quarter car of `scenarios/iso_c_20ms.json`, every method of
-//! `damper::integrator::Method::ALL` and the SUNDIALS CVODE peer (`benches/cvode/`, when its
+//! `damper::ode::Method::ALL` and the SUNDIALS CVODE peer (`benches/cvode/`, when its
 //! binary is built) are run over a sweep of relative tolerances; each solve is timed several
 //! times (median, min, max) and its error measured against a tight reference. Writes the
 //! log–log diagrams (solve time against error), the data as CSV, and `docs/performance.md`
@@ -27,7 +27,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use damper::OrificeLaw;
-use damper::integrator::Method;
+use damper::ode::Method;
 use qcar::plot::{Chart, Series, write_loglog};
 
 use qcar_bench::*;
@@ -210,7 +210,7 @@ fn metric_values(
     sc: &qcar::scenario::Scenario,
     method: Method,
     rtol: f64,
-) -> Result<(Vec<f64>, damper::integrator::SolverStats), String> {
+) -> Result<(Vec<f64>, damper::ode::SolverStats), String> {
     match p {
         Problem::Rig(law) => {
             let (m, _, st) = rust_rig(law, method, rtol)?;
@@ -571,11 +571,11 @@ fn time_run_scenario(method: Method, rtol: f64, repeat: usize) -> Result<(Timing
     let mut s = qcar::scenario::load(Path::new(SCENARIO)).map_err(|e| format!("{e:#}"))?;
     s.solver.method = method;
     s.solver.rtol = rtol;
-    let first = qcar::session::run_scenario(&s).map_err(|e| format!("{e:#}"))?;
+    let first = qcar::session::run_scenario(&s, &mut ()).map_err(|e| format!("{e:#}"))?;
     let mut times = Vec::new();
     for _ in 0..repeat.max(3) {
         let start = Instant::now();
-        let m = qcar::session::run_scenario(&s).map_err(|e| format!("{e:#}"))?;
+        let m = qcar::session::run_scenario(&s, &mut ()).map_err(|e| format!("{e:#}"))?;
         times.push(start.elapsed().as_secs_f64());
         std::hint::black_box(m);
         if times.len() >= 3 && times.iter().sum::<f64>() > 10.0 {
@@ -1003,7 +1003,7 @@ fn report(
     );
     let _ = writeln!(
         w,
-        "- **Solvers.** Every `damper::integrator::Method` (`Method::ALL`) and CVODE (variable-order \
+        "- **Solvers.** Every `damper::ode::Method` (`Method::ALL`) and CVODE (variable-order \
          BDF, Newton, dense LU, the same analytic Jacobian). The explicit Runge–Kutta peer \
          (\"Dopri5 / RKF45, what a user writing their own simulator picks first\") is diffsol's \
          Tsit45, `Method::Tsit45`: a 5(4) embedded pair of the Dormand–Prince family with the \

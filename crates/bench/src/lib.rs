@@ -12,12 +12,12 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;
 
-use damper::integrator::Method;
+use damper::ode::Method;
 use damper::rig::{RigSettings, run as rig_run};
 use damper::{Damper, OrificeLaw, TwinTube, TwinTubeParams};
 use qcar::metrics::comfort::ComfortAccumulator;
 use qcar::metrics::road_holding::RoadHoldingAccumulator;
-use vehicle::{QuarterCar, Sample, SimSettings, simulate};
+use vehicle::{FnSink, QuarterCar, Sample, SampleSink, SimSettings, simulate};
 
 /// The scenario the peer's quarter car reproduces.
 pub const SCENARIO: &str = "scenarios/iso_c_20ms.json";
@@ -240,7 +240,7 @@ pub fn rel(a: f64, b: f64) -> f64 {
 }
 
 /// A Rust run: its metrics, the sampled series and the solver statistics.
-pub type RustRun<M, S> = Result<(M, Vec<S>, damper::integrator::SolverStats), String>;
+pub type RustRun<M, S> = Result<(M, Vec<S>, damper::ode::SolverStats), String>;
 
 /// Runs the Rust rig (`damper::rig::run`) with `method`; returns the metrics from its summary, the samples' times and the
 /// solver statistics.
@@ -328,15 +328,17 @@ impl QcarAccumulator {
     pub fn new(rate: f64, static_load: f64) -> Self {
         Self {
             comfort: ComfortAccumulator::new(rate).expect("rate >= 1 kHz"),
-            holding: RoadHoldingAccumulator::new(rate, static_load),
+            // the twin-tube's chamber pressures (the only damper these benchmarks run)
+            holding: RoadHoldingAccumulator::new(rate, static_load)
+                .with_pressure_states(damper::Damper::pressure_states(&TwinTube::paper())),
             tyre_force_max: f64::NEG_INFINITY,
         }
     }
 
     /// Adds one sample.
     pub fn push(&mut self, s: &Sample) {
-        self.comfort.push(s.body_a_m_s2);
-        self.holding.push(s, true);
+        self.comfort.add(s.body_a_m_s2);
+        SampleSink::push(&mut self.holding, s).expect("the accumulator never fails");
         self.tyre_force_max = self.tyre_force_max.max(s.tyre_force_n);
     }
 
@@ -384,11 +386,15 @@ pub fn rust_qcar(
     let settings = qcar_settings(sc, method, rtol);
     let mut acc = QcarAccumulator::new(sc.sample_rate_hz, sc.vehicle.static_wheel_load());
     let mut series = Vec::with_capacity(settings.n_samples() as usize);
-    let stats = simulate(&car, &settings, |s| {
-        acc.push(s);
-        series.push((s.body_a_m_s2, s.tyre_force_n));
-        Ok(())
-    })
+    let stats = simulate(
+        &car,
+        &settings,
+        &mut FnSink::with_diagnostics(|s| {
+            acc.push(s);
+            series.push((s.body_a_m_s2, s.tyre_force_n));
+            Ok(())
+        }),
+    )
     .map_err(|e| e.to_string())?;
     Ok((acc.finish(), series, stats))
 }
@@ -407,11 +413,15 @@ pub fn time_rust_qcar(
     let mut out = vec![(0.0, 0.0); settings.n_samples() as usize];
     let mut k = 0;
     let start = Instant::now();
-    simulate(&car, &settings, |s| {
-        out[k] = (s.body_a_m_s2, s.tyre_force_n);
-        k += 1;
-        Ok(())
-    })
+    simulate(
+        &car,
+        &settings,
+        &mut FnSink::with_diagnostics(|s| {
+            out[k] = (s.body_a_m_s2, s.tyre_force_n);
+            k += 1;
+            Ok(())
+        }),
+    )
     .map_err(|e| e.to_string())?;
     let elapsed = start.elapsed().as_secs_f64();
     std::hint::black_box(&out);
@@ -467,6 +477,7 @@ pub fn peer_qcar_metrics(
             spring_force_n: c(13),
             stop_force_n: c(14),
             tyre_force_n: c(15),
+            tyre_force_x_n: 0.0,
             contact: c(16) != 0.0,
             damper_states: vec![c(17), c(18), c(19)],
             damper_diagnostics: Vec::new(),

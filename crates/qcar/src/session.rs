@@ -1,19 +1,28 @@
 //! One run of a scenario: the simulation on its path (the ODE quarter car, or the rapier
-//! obstacle path), the metrics accumulated from the sample stream, an optional MCAP sink fed
-//! every sample, and the Ctrl-C flag that stops running simulations cleanly.
+//! obstacle path) drives one sample stream into the metrics ([`RunMetrics`]) and any other
+//! [`SampleSink`] (an MCAP log, a CSV, a test's collector); the Ctrl-C flag stops running
+//! simulations cleanly at their next sample.
+//!
+//! ```text
+//! Scenario ──▶ run_scenario ──▶ vehicle::simulate | vehicle::obstacle::simulate_obstacles
+//!                                   │ begin · push(&Sample)… · finish(&RunEnd)
+//!                                   ▼
+//!                    (Interrupt, RunMetrics, your sink) ──▶ Metrics
+//! ```
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use anyhow::Result;
+use damper::ode::SolverStats;
 use serde::Serialize;
-use vehicle::{QuarterCar, SimSettings, simulate, simulate_without_diagnostics};
+use vehicle::{QuarterCar, Sample, SampleSink, SimSettings, simulate};
 
-use crate::metrics::comfort::{Comfort, ComfortAccumulator, comfort_reaction};
-use crate::metrics::eusama::{Eusama, EusamaAccumulator};
-use crate::metrics::road_holding::{RoadHolding, RoadHoldingAccumulator};
+use crate::metrics::RunMetrics;
+use crate::metrics::comfort::{Comfort, comfort_reaction};
+use crate::metrics::eusama::Eusama;
+use crate::metrics::road_holding::RoadHolding;
 use crate::scenario::Scenario;
-use crate::sinks::mcap::McapSink;
 
 /// The metrics of one run (stable keys, units in the names).
 #[derive(Debug, Clone, Serialize)]
@@ -77,56 +86,49 @@ pub fn interrupted() -> bool {
     INTERRUPTED.load(Ordering::Relaxed)
 }
 
-/// Cavitation threshold for the warning [Pa, absolute].
-const CAVITATION_PA: f64 = 1.0e4;
+/// Stops the run at the next sample once Ctrl-C (or [`interrupt`]) was asked for.
+struct Interrupt;
 
-/// Simulates `s` and computes its metrics.
-pub fn run_scenario(s: &Scenario) -> Result<Metrics> {
-    run_scenario_with(s, None)
+impl SampleSink for Interrupt {
+    fn push(&mut self, _sample: &Sample) -> Result<(), String> {
+        if interrupted() {
+            Err(INTERRUPT_MSG.to_string())
+        } else {
+            Ok(())
+        }
+    }
 }
 
-/// Simulates `s`, computes its metrics and feeds every sample to `mcap` (if any).
-pub fn run_scenario_with(s: &Scenario, mut mcap: Option<&mut McapSink>) -> Result<Metrics> {
+/// Simulates `s` on its path, feeds every sample to the metrics and to `sink` (`&mut ()`
+/// for none; the damper's diagnostics are computed only if `sink` wants them), and returns
+/// the metrics. A run stopped by Ctrl-C returns the metrics of the part simulated, marked
+/// `interrupted`; any other failure is an error.
+pub fn run_scenario(s: &Scenario, sink: &mut impl SampleSink) -> Result<Metrics> {
     let start = Instant::now();
-    let mut comfort = ComfortAccumulator::new(s.sample_rate_hz).map_err(anyhow::Error::msg)?;
-    let mut holding = RoadHoldingAccumulator::new(s.sample_rate_hz, s.vehicle.static_wheel_load());
-    let pressures =
-        s.damper.state_names().iter().all(|n| n.ends_with("_pa")) && s.damper.n_states() > 0;
-    let plate = match &s.input {
-        vehicle::Input::Plate(p) => Some(p),
-        vehicle::Input::Road { .. } => None,
-    };
-    let mut eusama = plate.map(|p| EusamaAccumulator::new(&s.vehicle, p));
+    let mut metrics = RunMetrics::new(s)?;
     let mut t_reached = 0.0;
-    // the damper's diagnostics (flows, valve openings) go only to the log
-    let diagnostics = mcap.is_some();
-    let on_sample = |sample: &vehicle::Sample| {
-        if interrupted() {
-            return Err(INTERRUPT_MSG.to_string());
-        }
-        t_reached = sample.t;
-        comfort.push(sample.body_a_m_s2);
-        holding.push(sample, pressures);
-        if let Some(e) = eusama.as_mut() {
-            e.push(sample.t, sample.tyre_force_n);
-        }
-        match mcap.as_mut() {
-            Some(m) => m.push(sample).map_err(|e| format!("{e:#}")),
-            None => Ok(()),
-        }
+    let result = {
+        let mut track = vehicle::FnSink::new(|sample: &Sample| {
+            t_reached = sample.t;
+            Ok(())
+        });
+        let mut all = (Interrupt, &mut metrics, &mut track, sink);
+        simulate_path(s, &mut all)?
     };
-    let (result, obstacle) = drive(s, diagnostics, on_sample)?;
-    let (stats, interrupted, duration_s) = match result {
-        Ok(stats) => (stats, false, s.duration_s),
-        Err(_) if interrupted() => (Default::default(), true, t_reached),
+    let (stats, obstacle, interrupted, duration_s) = match result {
+        Ok((stats, obstacle)) => (stats, obstacle, false, s.duration_s),
+        Err(_) if interrupted() => (SolverStats::default(), None, true, t_reached),
         Err(e) => return Err(e),
     };
-    let eusama = eusama.map(|e| e.finish());
-    let comfort = comfort.finish();
-    let road_holding = holding.finish();
+    let (comfort, road_holding, eusama) = metrics.finish();
+    let obstacle = obstacle.map(|contacts_max| ObstacleMetrics {
+        hub_force_x_min_n: metrics.hub_force.map_or(0.0, |h| h.min_n()),
+        contacts_max,
+        physics_step_s: s.course.as_ref().map_or(0.0, |c| c.settings.step_s),
+    });
     let warning = road_holding
         .pressure_min_pa
-        .filter(|p| *p < CAVITATION_PA)
+        .filter(|p| *p < damper::CAVITATION_PA)
         .map(|p| {
             format!(
                 "a damper chamber pressure fell to {p:.0} Pa absolute: the oil would cavitate, \
@@ -150,48 +152,36 @@ pub fn run_scenario_with(s: &Scenario, mut mcap: Option<&mut McapSink>) -> Resul
 }
 
 /// Runs the simulation of `s` on its path — the ODE quarter car on a road or the plate, or
-/// the rapier obstacle path on a course — feeding every sample to `on_sample`, with the
-/// damper's diagnostics if `diagnostics` (the ODE path; the obstacle path always has them).
-/// The outer error is a setup error; the inner one the run's (possibly an interruption).
-#[allow(clippy::type_complexity)]
-fn drive(
+/// the rapier obstacle path on a course — feeding every sample to `sink`. The outer error is
+/// a setup error; the inner one the run's (possibly an interruption). The obstacle path
+/// reports its physics steps as `steps`, its damper Newton iterations as `rhs_evals`, and
+/// the most colliders in contact at once.
+fn simulate_path(
     s: &Scenario,
-    diagnostics: bool,
-    on_sample: impl FnMut(&vehicle::Sample) -> Result<(), String>,
-) -> Result<(
-    Result<damper::integrator::SolverStats>,
-    Option<ObstacleMetrics>,
-)> {
+    sink: &mut impl SampleSink,
+) -> Result<Result<(SolverStats, Option<usize>)>> {
     #[cfg(feature = "rapier")]
     if let Some(c) = &s.course {
-        let mut on_sample = on_sample;
-        let mut fx_min = 0.0_f64;
         let r = vehicle::obstacle::simulate_obstacles(
             &s.vehicle,
             s.damper.as_ref(),
             &c.course,
             c.speed_m_s,
             &c.settings,
-            |sample, fx| {
-                fx_min = fx_min.min(fx);
-                on_sample(sample)
-            },
+            sink,
         );
-        return Ok(match r {
-            Ok(st) => (
-                Ok(damper::integrator::SolverStats {
-                    steps: st.steps,
-                    rhs_evals: st.newton_iterations,
-                    ..Default::default()
-                }),
-                Some(ObstacleMetrics {
-                    hub_force_x_min_n: fx_min,
-                    contacts_max: st.max_contacts,
-                    physics_step_s: c.settings.step_s,
-                }),
-            ),
-            Err(e) => (Err(e.into()), None),
-        });
+        return Ok(r
+            .map(|st| {
+                (
+                    SolverStats {
+                        steps: st.steps,
+                        rhs_evals: st.newton_iterations,
+                        ..SolverStats::default()
+                    },
+                    Some(st.max_contacts),
+                )
+            })
+            .map_err(Into::into));
     }
     let car = QuarterCar::new(s.vehicle.clone(), s.damper.as_ref(), &s.input)?;
     let settings = SimSettings {
@@ -199,13 +189,7 @@ fn drive(
         sample_rate_hz: s.sample_rate_hz,
         solver: s.solver.clone(),
     };
-    Ok((
-        if diagnostics {
-            simulate(&car, &settings, on_sample)
-        } else {
-            simulate_without_diagnostics(&car, &settings, on_sample)
-        }
-        .map_err(Into::into),
-        None,
-    ))
+    Ok(simulate(&car, &settings, sink)
+        .map(|st| (st, None))
+        .map_err(Into::into))
 }

@@ -5,7 +5,7 @@
 //! 5 m/s, Hrovat car, the hard tuning, 1 ms physics step, 2 s).
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use damper::integrator::SolverOptions;
+use damper::ode::SolverOptions;
 use damper::{OrificeLaw, TwinTube, TwinTubeParams};
 use std::time::Duration;
 use vehicle::iso8608::{Iso8608Class, Iso8608Spec};

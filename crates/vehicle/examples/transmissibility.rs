@@ -4,7 +4,7 @@
 //!
 //! `cargo run --release -p qcar-vehicle --example transmissibility`
 use damper::Linear;
-use damper::integrator::SolverOptions;
+use damper::ode::SolverOptions;
 use vehicle::road::RoadSpec;
 use vehicle::{Input, Preset, QuarterCar, SimSettings, simulate};
 

@@ -15,7 +15,7 @@
 
 use std::cell::RefCell;
 
-use damper::integrator::{OdeSystem, SolverOptions, SolverStats, solve};
+use damper::ode::{OdeSystem, SolverOptions, SolverStats, solve};
 use damper::{Damper, DamperJacobian, SimError};
 
 use crate::error::VehicleError;

@@ -35,7 +35,7 @@
 //! ```
 
 use damper::Damper;
-use damper::integrator::SolverStats;
+use damper::ode::SolverStats;
 
 use crate::params::QuarterCarParams;
 use crate::suspension::SuspensionForces;
@@ -249,6 +249,13 @@ impl<S: SampleSink + ?Sized> SampleSink for Box<S> {
     }
     fn wants_diagnostics(&self) -> bool {
         (**self).wants_diagnostics()
+    }
+}
+
+/// No sink: every sample is dropped.
+impl SampleSink for () {
+    fn push(&mut self, _sample: &Sample) -> Result<(), String> {
+        Ok(())
     }
 }
 

@@ -1,7 +1,7 @@
 //! The obstacle-impact path (rapier wheel) against the ODE path and its own invariants.
 #![cfg(feature = "rapier")]
 
-use damper::integrator::SolverOptions;
+use damper::ode::SolverOptions;
 use damper::{Damper, Linear, TwinTube};
 use vehicle::obstacle::{
     Course, ObstacleError, ObstacleSettings, ObstacleSpec, ObstacleStats, simulate_obstacles,

@@ -1,6 +1,6 @@
 //! The quarter car against analytic results and its invariants.
 
-use damper::integrator::SolverOptions;
+use damper::ode::SolverOptions;
 use damper::{Damper, Linear, TwinTube};
 use vehicle::road::{Road, RoadSpec};
 use vehicle::{
@@ -310,7 +310,7 @@ fn bad_vehicle_input_names_field_and_allowed_values() {
 
 #[test]
 fn analytic_jacobian_of_the_car_matches_finite_differences() {
-    use damper::integrator::OdeSystem;
+    use damper::ode::OdeSystem;
     let twin = TwinTube::paper();
     let mut p = Preset::Hrovat.params();
     p.tyre_damping_n_s_m = 100.0;
@@ -432,7 +432,7 @@ fn a_short_bump_after_a_long_flat_stretch_is_not_stepped_over() {
 
 #[test]
 fn time_derivative_of_the_car_matches_finite_differences() {
-    use damper::integrator::OdeSystem;
+    use damper::ode::OdeSystem;
     let twin = TwinTube::paper();
     let mut p = Preset::Hrovat.params();
     p.tyre_damping_n_s_m = 300.0;

@@ -11,7 +11,7 @@ use super::results::{Results, row};
 use super::spec::{Batch, Case, Shard};
 use crate::formats::atomic;
 use crate::scenario;
-use crate::session::{Metrics, run_scenario, run_scenario_with};
+use crate::session::{Metrics, run_scenario};
 use crate::sinks::mcap::{McapSetup, McapSink};
 
 /// Runs one case (with its MCAP log in `mcap`, if given); a panic in the model is reported
@@ -23,7 +23,7 @@ fn run_case(case: &Case, mcap: Option<&Path>) -> Result<Metrics> {
         }
         let s = scenario::parse_value(case.scenario.clone(), &case.dir)?;
         let m = match mcap {
-            None => run_scenario(&s)?,
+            None => run_scenario(&s, &mut ())?,
             Some(path) => {
                 if let Some(dir) = path.parent() {
                     std::fs::create_dir_all(dir).with_context(|| {
@@ -31,8 +31,8 @@ fn run_case(case: &Case, mcap: Option<&Path>) -> Result<Metrics> {
                     })?;
                 }
                 let mut sink = McapSink::create(path, McapSetup::from_scenario(&s)?)?;
-                let m = run_scenario_with(&s, Some(&mut sink))?;
-                sink.finish(&m, !m.interrupted)?;
+                let m = run_scenario(&s, &mut sink)?;
+                sink.close(&m, !m.interrupted)?;
                 m
             }
         };

@@ -17,7 +17,7 @@ pub struct PaperArgs {
     #[arg(long, value_enum, default_value_t = LawArg::Regularized)]
     pub orifice_law: LawArg,
     /// Laminar transition pressure of the regularized law [Pa]
-    #[arg(long, value_name = "PA", default_value_t = damper::orifice::DEFAULT_DP_T)]
+    #[arg(long, value_name = "PA", default_value_t = damper::model::orifice::DEFAULT_DP_T)]
     pub dp_t: f64,
     /// Relative tolerance of the integrator
     #[arg(long, value_name = "R", default_value_t = 1e-7)]

@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
-use damper::integrator::Method;
+use damper::ode::Method;
 use damper::rig::{DEFAULT_SAMPLES_PER_CYCLE, RigSettings};
 use damper::{OrificeLaw, TwinTube, excitation::Excitation};
 
@@ -88,7 +88,7 @@ pub struct RigArgs {
     #[arg(long, value_enum, default_value_t = LawArg::Regularized)]
     pub orifice_law: LawArg,
     /// Laminar transition pressure of the regularized law [Pa]
-    #[arg(long, value_name = "PA", default_value_t = damper::orifice::DEFAULT_DP_T)]
+    #[arg(long, value_name = "PA", default_value_t = damper::model::orifice::DEFAULT_DP_T)]
     pub dp_t: f64,
     /// Relative tolerance of the integrator (absolute: rtol × p0 for every pressure)
     #[arg(long, value_name = "R", default_value_t = 1e-6)]

@@ -8,7 +8,7 @@ use anyhow::{Context, Result};
 use crate::formats::atomic;
 use crate::metrics::eusama;
 use crate::scenario;
-use crate::session::run_scenario_with;
+use crate::session::run_scenario;
 use crate::sinks::mcap::{Compression, McapSetup, McapSink};
 
 /// Arguments of `qcar run`.
@@ -78,10 +78,10 @@ pub fn run(args: &RunArgs) -> Result<()> {
         )?),
         None => None,
     };
-    let m = run_scenario_with(&s, mcap.as_mut())
-        .with_context(|| format!("scenario {}", args.file.display()))?;
+    let m =
+        run_scenario(&s, &mut mcap).with_context(|| format!("scenario {}", args.file.display()))?;
     if let Some(sink) = mcap {
-        sink.finish(&m, !m.interrupted)?;
+        sink.close(&m, !m.interrupted)?;
     }
     atomic::write_json(&out.join("metrics.json"), &m)?;
     atomic::write_json(&out.join("scenario.resolved.json"), &s.resolved)?;

@@ -3,7 +3,7 @@
 use std::path::Path;
 
 use anyhow::{Context, Result};
-use damper::excitation::{StrokeTable, TableError};
+use damper::rig::excitation::{StrokeTable, TableError};
 
 use crate::formats::table_csv::{self, Table};
 

@@ -3,6 +3,7 @@
 //! running RMS) and VDV, and the standard's comfort reaction band.
 
 use serde::Serialize;
+use vehicle::{Sample, SampleSink};
 
 use super::wk_filter::WkFilter;
 
@@ -69,7 +70,7 @@ impl ComfortAccumulator {
     }
 
     /// Adds the next sample of unweighted acceleration [m/s²]; returns the weighted value.
-    pub fn push(&mut self, a: f64) -> f64 {
+    pub fn add(&mut self, a: f64) -> f64 {
         let aw = self.filter.step(a);
         let aw2 = aw * aw;
         self.n += 1;
@@ -112,6 +113,14 @@ impl ComfortAccumulator {
     }
 }
 
+/// The comfort of the body: its acceleration [`Sample::body_a_m_s2`].
+impl SampleSink for ComfortAccumulator {
+    fn push(&mut self, s: &Sample) -> Result<(), String> {
+        self.add(s.body_a_m_s2);
+        Ok(())
+    }
+}
+
 /// The comfort reaction of ISO 2631-1, Annex C.2.3, for a weighted RMS `a_w` [m/s²]. The
 /// standard's bands overlap; the reaction named is the highest band whose lower limit `a_w`
 /// reaches.
@@ -135,7 +144,7 @@ mod tests {
         let mut acc = ComfortAccumulator::new(rate).unwrap();
         let n = (secs * rate).round() as usize;
         for k in 0..n {
-            acc.push(amp * (TAU * f * k as f64 / rate).sin());
+            acc.add(amp * (TAU * f * k as f64 / rate).sin());
         }
         (acc, n as f64 / rate)
     }
@@ -179,7 +188,7 @@ mod tests {
             } else {
                 0.0
             };
-            acc.push(a);
+            acc.add(a);
         }
         let c = acc.finish();
         assert!(c.mtvv_m_s2 > 3.0 * c.accel_wk_rms_m_s2, "{c:?}");

@@ -65,7 +65,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Result;
 use serde::Serialize;
-use vehicle::{EusamaPlate, QuarterCarParams};
+use vehicle::{EusamaPlate, QuarterCarParams, Sample, SampleSink};
 
 use crate::formats::atomic;
 use crate::plot::{self, Chart, Series};
@@ -165,26 +165,6 @@ pub struct Eusama {
     pub curve: Vec<EusamaBin>,
 }
 
-/// Undamped natural frequencies (body, wheel hop) [Hz] of the linearised quarter car:
-/// sprung and unsprung mass, spring rate at the wheel and tyre stiffness.
-pub fn natural_frequencies(p: &QuarterCarParams) -> (f64, f64) {
-    let (ms, mu, ks, kt) = (
-        p.sprung_mass_kg,
-        p.unsprung_mass_kg,
-        p.spring_rate_n_m,
-        p.tyre_stiffness_n_m,
-    );
-    let a = ms * mu;
-    let b = ms * (ks + kt) + mu * ks;
-    let c = ks * kt;
-    let root = (b * b - 4.0 * a * c).max(0.0).sqrt();
-    // the small root as c/(a·big root) avoids cancellation
-    let w2_hi = (b + root) / (2.0 * a);
-    let w2_lo = c / (a * w2_hi);
-    let hz = |w2: f64| w2.sqrt() / std::f64::consts::TAU;
-    (hz(w2_lo), hz(w2_hi))
-}
-
 impl EusamaAccumulator {
     /// For the car `params` on `plate`; samples after the sweep (the plate has stopped) are
     /// ignored.
@@ -220,7 +200,7 @@ impl EusamaAccumulator {
                 }
             })
             .collect();
-        let (body_hz, wheel_hz) = natural_frequencies(params);
+        let (body_hz, wheel_hz) = vehicle::linear::natural_frequencies(params);
         Self {
             plate: plate.clone(),
             static_load: params.static_wheel_load(),
@@ -238,7 +218,7 @@ impl EusamaAccumulator {
     }
 
     /// Adds the tyre force [N] at time `t` [s].
-    pub fn push(&mut self, t: f64, tyre_force_n: f64) {
+    pub fn add(&mut self, t: f64, tyre_force_n: f64) {
         // before `settle_s` the car is still in the transient of its start from rest, which
         // a real rig lets die out at 25 Hz before the run-down: left out of everything
         if !(self.settle_s..=self.sweep_end_s).contains(&t) {
@@ -318,8 +298,17 @@ impl EusamaAccumulator {
     }
 }
 
+/// The EUSAMA test reads the tyre force against time.
+impl SampleSink for EusamaAccumulator {
+    fn push(&mut self, s: &Sample) -> Result<(), String> {
+        self.add(s.t, s.tyre_force_n);
+        Ok(())
+    }
+}
+
 /// The time [s] at which the plate runs at `f` [Hz] (bisection; the sweep is monotonic) and
 /// the sweep rate |df/dt| there [Hz/s].
+
 fn time_at(plate: &EusamaPlate, f: f64) -> (f64, f64) {
     let t_end = plate.duration();
     let (f0, f1) = (plate.frequency(0.0), plate.frequency(t_end));
@@ -550,7 +539,7 @@ mod tests {
         p.gravity_m_s2 = 4000.0 / (p.sprung_mass_kg + p.unsprung_mass_kg);
         let mut acc = EusamaAccumulator::new(&p, &plate());
         for (t, f) in [(1.0, 3500.0), (5.0, 1000.0), (9.0, 2500.0), (21.0, 0.0)] {
-            acc.push(t, f);
+            acc.add(t, f);
         }
         let r = acc.finish();
         assert!((r.eusama_percent - 25.0).abs() < 1e-12);
@@ -567,7 +556,7 @@ mod tests {
 
     #[test]
     fn natural_frequencies_of_the_golden_car() {
-        let (fb, fw) = natural_frequencies(&Preset::GoldenCar.params());
+        let (fb, fw) = vehicle::linear::natural_frequencies(&Preset::GoldenCar.params());
         assert!((fb - 1.2073).abs() < 1e-3, "{fb}");
         assert!((fw - 10.9963).abs() < 1e-3, "{fw}");
     }
@@ -585,7 +574,7 @@ mod tests {
             for k in 0..=20_000 {
                 let t = f64::from(k) * 1e-3;
                 let theta = plate.phase_rad(t);
-                acc.push(t, static_load + 300.0 + 200.0 * (theta + psi).sin());
+                acc.add(t, static_load + 300.0 + 200.0 * (theta + psi).sin());
             }
             let r = acc.finish();
             for b in &r.curve {
@@ -654,7 +643,7 @@ mod tests {
             "sample_rate_hz": 1000
         });
         let s = crate::scenario::parse_value(json, Path::new(".")).expect("valid scenario");
-        let m = crate::session::run_scenario(&s).expect("runs");
+        let m = crate::session::run_scenario(&s, &mut ()).expect("runs");
         (m, s.vehicle)
     }
 

@@ -1,7 +1,112 @@
 //! Metrics computed from the sample stream with constant memory: ISO 2631-1 comfort,
-//! road holding, packaging and damper loads.
+//! road holding, packaging and damper loads, the EUSAMA test, the obstacle path's hub load.
+//!
+//! Every metric is a [`SampleSink`] with no I/O; [`RunMetrics`] is all of them for one run,
+//! as [`crate::session::run_scenario`] drives them. A new metric is a sink here and a field
+//! of [`RunMetrics`].
 
 pub mod comfort;
 pub mod eusama;
 pub mod road_holding;
 pub mod wk_filter;
+
+use anyhow::Result;
+use vehicle::{RunEnd, RunInfo, Sample, SampleSink};
+
+use comfort::{Comfort, ComfortAccumulator};
+use eusama::{Eusama, EusamaAccumulator};
+use road_holding::{RoadHolding, RoadHoldingAccumulator};
+
+use crate::scenario::Scenario;
+
+/// The most negative longitudinal tyre force on the hub [N] (≤ 0): the kerb-strike load of
+/// the obstacle path ([`Sample::tyre_force_x_n`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct HubForceAccumulator {
+    min_n: f64,
+}
+
+impl HubForceAccumulator {
+    /// The most negative longitudinal hub force so far [N] (0 before any braking force).
+    pub fn min_n(&self) -> f64 {
+        self.min_n
+    }
+}
+
+impl SampleSink for HubForceAccumulator {
+    fn push(&mut self, s: &Sample) -> Result<(), String> {
+        self.min_n = self.min_n.min(s.tyre_force_x_n);
+        Ok(())
+    }
+}
+
+/// Every metric of one run, fed from the sample stream.
+#[derive(Debug, Clone)]
+pub struct RunMetrics {
+    /// ISO 2631-1 comfort of the body acceleration.
+    pub comfort: ComfortAccumulator,
+    /// Road holding, packaging and damper loads.
+    pub holding: RoadHoldingAccumulator,
+    /// The EUSAMA test (runs on the plate only).
+    pub eusama: Option<EusamaAccumulator>,
+    /// The longitudinal hub force (obstacle courses only).
+    pub hub_force: Option<HubForceAccumulator>,
+    samples: u64,
+}
+
+impl RunMetrics {
+    /// The metrics of a run of `s`: its sample rate, car and input.
+    pub fn new(s: &Scenario) -> Result<Self> {
+        let eusama = match &s.input {
+            vehicle::Input::Plate(p) if s.course.is_none() => {
+                Some(EusamaAccumulator::new(&s.vehicle, p))
+            }
+            _ => None,
+        };
+        Ok(Self {
+            comfort: ComfortAccumulator::new(s.sample_rate_hz).map_err(anyhow::Error::msg)?,
+            holding: RoadHoldingAccumulator::new(s.sample_rate_hz, s.vehicle.static_wheel_load()),
+            eusama,
+            hub_force: s.course.is_some().then(HubForceAccumulator::default),
+            samples: 0,
+        })
+    }
+
+    /// Samples seen so far.
+    pub fn samples(&self) -> u64 {
+        self.samples
+    }
+
+    /// The metrics so far: comfort, road holding, and the EUSAMA result on the plate.
+    pub fn finish(&self) -> (Comfort, RoadHolding, Option<Eusama>) {
+        (
+            self.comfort.finish(),
+            self.holding.finish(),
+            self.eusama.as_ref().map(EusamaAccumulator::finish),
+        )
+    }
+}
+
+impl SampleSink for RunMetrics {
+    fn begin(&mut self, info: &RunInfo<'_>) -> Result<(), String> {
+        self.comfort.begin(info)?;
+        self.holding.begin(info)?;
+        self.eusama.begin(info)?;
+        self.hub_force.begin(info)
+    }
+
+    fn push(&mut self, s: &Sample) -> Result<(), String> {
+        self.samples += 1;
+        self.comfort.push(s)?;
+        self.holding.push(s)?;
+        self.eusama.push(s)?;
+        self.hub_force.push(s)
+    }
+
+    fn finish(&mut self, end: &RunEnd) -> Result<(), String> {
+        SampleSink::finish(&mut self.comfort, end)?;
+        SampleSink::finish(&mut self.holding, end)?;
+        self.eusama.finish(end)?;
+        self.hub_force.finish(end)
+    }
+}

@@ -2,7 +2,7 @@
 //! sample stream in constant memory.
 
 use serde::Serialize;
-use vehicle::Sample;
+use vehicle::{RunInfo, Sample, SampleSink};
 
 /// Accumulates road holding (tyre load), packaging (travel, stops) and damper loads.
 #[derive(Debug, Clone)]
@@ -25,6 +25,25 @@ pub struct RoadHoldingAccumulator {
     prev_power: Option<f64>,
     pressure_max: f64,
     pressure_min: f64,
+    /// Indices of the damper states that are chamber pressures ([`damper::Damper::pressure_states`]).
+    pressure_states: &'static [usize],
+}
+
+/// The running values of road holding and packaging at the last sample (what the MCAP log's
+/// `/metrics` channel shows during a run).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunningHolding {
+    /// Minimum tyre load so far [N].
+    pub tyre_load_min_n: f64,
+    /// Time off the ground so far [s].
+    pub lift_off_s: f64,
+    /// Largest suspension travel so far [m].
+    pub travel_max_m: f64,
+    /// Smallest suspension travel so far [m].
+    pub travel_min_m: f64,
+    /// Lowest chamber pressure so far [Pa, absolute] (`None` for dampers without pressures
+    /// or before the first sample).
+    pub pressure_min_pa: Option<f64>,
 }
 
 /// Road holding, packaging and damper metrics (keys carry their units).
@@ -87,11 +106,30 @@ impl RoadHoldingAccumulator {
             prev_power: None,
             pressure_max: f64::NEG_INFINITY,
             pressure_min: f64::INFINITY,
+            pressure_states: &[],
         }
     }
 
-    /// Adds one sample; `pressures` says whether the damper states are pressures.
-    pub fn push(&mut self, s: &Sample, pressures: bool) {
+    /// The same accumulator reading the chamber pressures at `pressure_states` (indices
+    /// into [`Sample::damper_states`]; [`SampleSink::begin`] sets them from the damper).
+    pub fn with_pressure_states(mut self, pressure_states: &'static [usize]) -> Self {
+        self.pressure_states = pressure_states;
+        self
+    }
+
+    /// The running values at the last sample.
+    pub fn running(&self) -> RunningHolding {
+        RunningHolding {
+            tyre_load_min_n: self.min_load,
+            lift_off_s: self.lift_off_s,
+            travel_max_m: self.travel_max,
+            travel_min_m: self.travel_min,
+            pressure_min_pa: self.pressure_min.is_finite().then_some(self.pressure_min),
+        }
+    }
+
+    /// Adds one sample.
+    fn add(&mut self, s: &Sample) {
         self.n += 1;
         let dyn_load = s.tyre_force_n - self.static_load;
         self.sum_dyn2 += dyn_load * dyn_load;
@@ -116,11 +154,13 @@ impl RoadHoldingAccumulator {
             self.energy += 0.5 * (p + power) * self.dt;
         }
         self.prev_power = Some(power);
-        if pressures {
-            for &p in &s.damper_states {
-                self.pressure_max = self.pressure_max.max(p);
-                self.pressure_min = self.pressure_min.min(p);
-            }
+        for p in self
+            .pressure_states
+            .iter()
+            .filter_map(|&i| s.damper_states.get(i))
+        {
+            self.pressure_max = self.pressure_max.max(*p);
+            self.pressure_min = self.pressure_min.min(*p);
         }
     }
 
@@ -150,6 +190,20 @@ impl RoadHoldingAccumulator {
     }
 }
 
+/// Road holding, packaging and damper loads; the chamber pressures of the damper that
+/// [`RunInfo`] names ([`damper::Damper::pressure_states`]).
+impl SampleSink for RoadHoldingAccumulator {
+    fn begin(&mut self, info: &RunInfo<'_>) -> Result<(), String> {
+        self.pressure_states = info.damper.pressure_states();
+        Ok(())
+    }
+
+    fn push(&mut self, s: &Sample) -> Result<(), String> {
+        self.add(s);
+        Ok(())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -166,7 +220,7 @@ mod tests {
                 contact: true,
                 ..Sample::default()
             };
-            acc.push(&s, false);
+            acc.push(&s).unwrap();
         }
         let r = acc.finish();
         assert!((r.tyre_load_rms_ratio - amp / 2f64.sqrt() / load).abs() < 1e-9);

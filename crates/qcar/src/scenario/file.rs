@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use damper::integrator::Method;
+use damper::ode::Method;
 use damper::{OrificeLaw, PiecewiseLinear, TwinTubeParams};
 use schemars::{Schema, SchemaGenerator, json_schema};
 use serde::{Deserialize, Serialize};

@@ -6,7 +6,7 @@
 use std::path::Path;
 
 use anyhow::{Context, Result, bail};
-use damper::integrator::SolverOptions;
+use damper::ode::SolverOptions;
 use damper::{Damper, Linear, TwinTube};
 use serde_json::Value;
 use vehicle::{EusamaPlate, Input, Preset, QuarterCarParams};

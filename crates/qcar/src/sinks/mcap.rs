@@ -33,7 +33,7 @@
 //! at the time reached, and its metrics cover that part).
 //!
 //! **Atomic**: the file is written to a temporary file in the target's folder and renamed
-//! over the target by [`McapSink::finish`]; a sink dropped without `finish` (a failed run)
+//! over the target by [`McapSink::close`]; a sink dropped without `close` (a failed run)
 //! removes its temporary file and leaves no `.mcap` behind.
 
 use std::collections::BTreeMap;
@@ -43,22 +43,21 @@ use std::path::{Path, PathBuf};
 use std::sync::{Arc, OnceLock};
 
 use anyhow::{Context as _, Result};
+use damper::CAVITATION_PA;
 use foxglove::messages::{
     Color, CubePrimitive, CylinderPrimitive, FrameTransform, LinePrimitive, Log, Point3, Pose,
     Quaternion, SceneEntity, SceneUpdate, Timestamp, Vector3,
 };
 use foxglove::{Channel, Context, McapWriterHandle};
-use vehicle::Sample;
+use vehicle::{RunInfo, Sample, SampleSink};
 
 use crate::formats::atomic::AtomicFile;
 use crate::metrics::comfort::ComfortAccumulator;
+use crate::metrics::road_holding::RoadHoldingAccumulator;
 use crate::scenario::Scenario;
 
 /// Rate of the `/metrics` and `/scene` channels [Hz] (lower when the sample rate is lower).
 pub const METRICS_RATE_HZ: f64 = 10.0;
-
-/// Absolute chamber pressure below which `/log` warns of cavitation [Pa] (as `qcar run`).
-pub const CAVITATION_PA: f64 = 1.0e4;
 
 /// Height of the body frame above the wheel frame at rest, for the 3D view only [m].
 pub const BODY_OFFSET_M: f64 = 0.35;
@@ -245,6 +244,9 @@ pub struct McapSetup {
     pub state_names: &'static [&'static str],
     /// The damper's diagnostic names with units ([`damper::Damper::diagnostic_names`]).
     pub diagnostic_names: &'static [&'static str],
+    /// Which damper states are chamber pressures ([`damper::Damper::pressure_states`]):
+    /// the cavitation check of `/log` and the lowest pressure of `/metrics` read them.
+    pub pressure_states: &'static [usize],
     /// The resolved scenario as JSON, stored in the metadata.
     pub scenario_json: String,
     /// The ground profile of an obstacle course, `(x [m], height [m])` points, drawn once
@@ -327,6 +329,7 @@ impl McapSetup {
             wheel_width_m: s.vehicle.wheel_width_m,
             state_names: s.damper.state_names(),
             diagnostic_names: s.damper.diagnostic_names(),
+            pressure_states: s.damper.pressure_states(),
             scenario_json: serde_json::to_string_pretty(&s.resolved)?,
             course_profile: course_profile(s),
             compression: Compression::default(),
@@ -397,8 +400,10 @@ struct Events {
     cavitating: bool,
 }
 
-/// Writes the MCAP log of one run; feed it every sample with [`McapSink::push`], then call
-/// [`McapSink::finish`].
+/// Writes the MCAP log of one run: a [`SampleSink`] (give it to
+/// [`crate::session::run_scenario`]), then [`McapSink::close`] with the run's metrics. The
+/// running values of `/metrics` come from the metric sinks' own code
+/// ([`ComfortAccumulator`], [`RoadHoldingAccumulator`]), not from a copy of it.
 pub struct McapSink {
     // Field order matters: the writer handle drops (and flushes) before the temporary file
     // is removed.
@@ -417,16 +422,10 @@ pub struct McapSink {
     setup: McapSetup,
     /// For each state, then each diagnostic: its slot in [`DamperState`].
     slots: Vec<Option<usize>>,
-    /// Whether all damper states are pressures (then the cavitation check runs).
-    pressures: bool,
     comfort: ComfortAccumulator,
+    holding: RoadHoldingAccumulator,
     decimation: u64,
     n: u64,
-    min_load_n: f64,
-    lift_off_s: f64,
-    travel_max_m: f64,
-    travel_min_m: f64,
-    pressure_min_pa: Option<f64>,
     events: Events,
     /// Road points behind the wheel for `/scene` (distance, height) [m].
     trail: std::collections::VecDeque<(f64, f64)>,
@@ -502,9 +501,9 @@ impl McapSink {
             .chain(setup.diagnostic_names)
             .map(|n| DAMPER_FIELD_NAMES.iter().position(|f| f == n))
             .collect();
-        let pressures =
-            !setup.state_names.is_empty() && setup.state_names.iter().all(|n| n.ends_with("_pa"));
         let comfort = ComfortAccumulator::new(setup.sample_rate_hz).map_err(anyhow::Error::msg)?;
+        let holding = RoadHoldingAccumulator::new(setup.sample_rate_hz, setup.static_wheel_load_n)
+            .with_pressure_states(setup.pressure_states);
         let decimation = (setup.sample_rate_hz / METRICS_RATE_HZ).round().max(1.0) as u64;
         Ok(Self {
             handle: Some(handle),
@@ -521,28 +520,23 @@ impl McapSink {
             _context: context,
             setup,
             slots,
-            pressures,
             comfort,
+            holding,
             decimation,
             n: 0,
-            min_load_n: f64::INFINITY,
-            lift_off_s: 0.0,
-            travel_max_m: f64::NEG_INFINITY,
-            travel_min_m: f64::INFINITY,
-            pressure_min_pa: None,
             events: Events::default(),
             trail: std::collections::VecDeque::new(),
             course_logged: std::cell::Cell::new(false),
         })
     }
 
-    /// The file this sink writes on [`McapSink::finish`].
+    /// The file this sink writes on [`McapSink::close`].
     pub fn path(&self) -> &Path {
         &self.path
     }
 
     /// Logs one sample on every channel. Errors: a write error of the file.
-    pub fn push(&mut self, s: &Sample) -> Result<()> {
+    fn write_sample(&mut self, s: &Sample) -> Result<()> {
         let ns = nanos(s.t);
         let dt = 1.0 / self.setup.sample_rate_hz;
         self.state.log_with_time(&QuarterCarState::from(s), ns);
@@ -599,23 +593,16 @@ impl McapSink {
             ns,
         );
 
-        // Running values.
-        self.comfort.push(s.body_a_m_s2);
-        self.min_load_n = self.min_load_n.min(s.tyre_force_n);
-        if !s.contact {
-            self.lift_off_s += dt;
-        }
-        self.travel_max_m = self.travel_max_m.max(s.suspension_travel_m);
-        self.travel_min_m = self.travel_min_m.min(s.suspension_travel_m);
-        let p_min = self.pressures.then(|| {
-            s.damper_states
+        // Running values, by the metric sinks.
+        self.comfort.add(s.body_a_m_s2);
+        SampleSink::push(&mut self.holding, s).map_err(anyhow::Error::msg)?;
+        let pressure_states = self.setup.pressure_states;
+        let p_min = (!pressure_states.is_empty()).then(|| {
+            pressure_states
                 .iter()
-                .copied()
+                .filter_map(|&i| s.damper_states.get(i).copied())
                 .fold(f64::INFINITY, f64::min)
         });
-        if let Some(p) = p_min {
-            self.pressure_min_pa = Some(self.pressure_min_pa.map_or(p, |q| q.min(p)));
-        }
         if self.n == 0 {
             self.log_text(
                 s.t,
@@ -637,16 +624,17 @@ impl McapSink {
                 self.trail.pop_front();
             }
             let load = self.setup.static_wheel_load_n;
+            let r = self.holding.running();
             self.metrics.log_with_time(
                 &RunningMetrics {
                     t_s: s.t,
                     accel_wk_rms_1s_m_s2: self.comfort.running_rms(),
                     tyre_load_ratio: s.tyre_force_n / load,
-                    tyre_load_min_ratio: self.min_load_n / load,
-                    lift_off_s: self.lift_off_s,
-                    travel_max_m: self.travel_max_m,
-                    travel_min_m: self.travel_min_m,
-                    pressure_min_pa: self.pressure_min_pa,
+                    tyre_load_min_ratio: r.tyre_load_min_n / load,
+                    lift_off_s: r.lift_off_s,
+                    travel_max_m: r.travel_max_m,
+                    travel_min_m: r.travel_min_m,
+                    pressure_min_pa: r.pressure_min_pa,
                 },
                 ns,
             );
@@ -843,7 +831,7 @@ impl McapSink {
     /// Writes the metadata (tool version, scenario, `metrics` as JSON, and `status`:
     /// `complete`, or `interrupted` for a run stopped by Ctrl-C whose log ends early), closes
     /// the MCAP file and renames it over the target. Errors: any write error of the run.
-    pub fn finish(mut self, metrics: &impl serde::Serialize, complete: bool) -> Result<()> {
+    pub fn close(mut self, metrics: &impl serde::Serialize, complete: bool) -> Result<()> {
         let what = || format!("cannot write {}", self.path.display());
         let handle = self.handle.take().expect("finish runs once");
         let meta = BTreeMap::from([
@@ -871,12 +859,27 @@ impl McapSink {
     }
 }
 
+/// Every sample on every channel; the damper's diagnostics (flows, valve openings) too.
+impl SampleSink for McapSink {
+    fn begin(&mut self, info: &RunInfo<'_>) -> Result<(), String> {
+        SampleSink::begin(&mut self.holding, info)
+    }
+
+    fn push(&mut self, sample: &Sample) -> Result<(), String> {
+        self.write_sample(sample).map_err(|e| format!("{e:#}"))
+    }
+
+    fn wants_diagnostics(&self) -> bool {
+        true
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use std::collections::BTreeMap;
 
     use super::*;
-    use crate::session::run_scenario_with;
+    use crate::session::run_scenario;
 
     /// 1 s over a 5 cm cosine bump at 10 m/s, 1 kHz, the twin-tube damper.
     const BUMP: &str = r#"{"name": "bump", "vehicle": {"preset": "hrovat"},
@@ -947,7 +950,7 @@ mod tests {
         let s = crate::scenario::parse(text, dir).unwrap();
         let path = dir.join("run.mcap");
         let mut sink = McapSink::create(&path, McapSetup::from_scenario(&s).unwrap()).unwrap();
-        let m = run_scenario_with(&s, Some(&mut sink)).unwrap();
+        let m = run_scenario(&s, &mut sink).unwrap();
         // The same samples again, to compare with (the simulation is deterministic).
         let car = vehicle::QuarterCar::new(s.vehicle.clone(), s.damper.as_ref(), &s.input).unwrap();
         let settings = vehicle::SimSettings {
@@ -955,14 +958,11 @@ mod tests {
             sample_rate_hz: s.sample_rate_hz,
             solver: s.solver.clone(),
         };
-        let mut samples = Vec::new();
-        vehicle::simulate(&car, &settings, |x| {
-            samples.push(x.clone());
-            Ok(())
-        })
-        .unwrap();
+        let mut samples = vehicle::Collect::default();
+        vehicle::simulate(&car, &settings, &mut samples).unwrap();
+        let samples = samples.0;
         assert_eq!(sink.samples(), samples.len() as u64);
-        sink.finish(&m, true).unwrap();
+        sink.close(&m, true).unwrap();
         (path, samples)
     }
 
@@ -1161,13 +1161,13 @@ mod tests {
             solver: s.solver.clone(),
         };
         // The run stops with an error half way (after the first chunk was written).
-        let r = vehicle::simulate(&car, &settings, |x| {
-            sink.push(x).map_err(|e| e.to_string())?;
+        let mut failing = vehicle::FnSink::new(|x: &vehicle::Sample| {
             if x.t > 0.5 {
                 return Err("simulated failure".into());
             }
             Ok(())
         });
+        let r = vehicle::simulate(&car, &settings, &mut (&mut sink, &mut failing));
         assert!(r.is_err());
         drop(sink);
         assert!(!path.exists());
