@@ -308,7 +308,6 @@ impl SampleSink for EusamaAccumulator {
 
 /// The time [s] at which the plate runs at `f` [Hz] (bisection; the sweep is monotonic) and
 /// the sweep rate |df/dt| there [Hz/s].
-
 fn time_at(plate: &EusamaPlate, f: f64) -> (f64, f64) {
     let t_end = plate.duration();
     let (f0, f1) = (plate.frequency(0.0), plate.frequency(t_end));
