@@ -54,8 +54,8 @@ pub mod rig;
 
 pub use error::{ParamError, SimError};
 pub use model::{
-    CANONICAL_NAMES, CAVITATION_PA, Damper, DamperJacobian, Linear, OrificeLaw, PiecewiseLinear,
-    TwinTube, TwinTubeParams,
+    CANONICAL_NAMES, CAVITATION_PA, Damper, DamperJacobian, DissipatedEnergy, Linear, OrificeLaw,
+    PiecewiseLinear, TwinTube, TwinTubeParams,
 };
 pub use ode::Method;
 

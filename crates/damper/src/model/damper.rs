@@ -134,3 +134,57 @@ pub trait Damper: Send + Sync {
         None
     }
 }
+
+/// The energy a damper dissipates, `E = ∫ F v dt` [J], by the trapezoidal rule over power
+/// samples `P = F v` [W] in time order: the one definition used by the rig's summary and the
+/// quarter car's road-holding metrics.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct DissipatedEnergy {
+    /// `(t [s], P [W])` of the previous sample.
+    prev: Option<(f64, f64)>,
+    joules: f64,
+}
+
+impl DissipatedEnergy {
+    /// Adds the power `power_w` [W] at time `t` [s] (later than the previous sample): the
+    /// trapezoid `½ (P_prev + P) (t − t_prev)` of the interval since the previous sample.
+    pub fn add(&mut self, t: f64, power_w: f64) {
+        if let Some((tp, pp)) = self.prev {
+            self.joules += 0.5 * (power_w + pp) * (t - tp);
+        }
+        self.prev = Some((t, power_w));
+    }
+
+    /// Adds the power `power_w` [W] one fixed interval `dt` [s] after the previous sample.
+    pub fn add_after(&mut self, dt: f64, power_w: f64) {
+        if let Some((tp, pp)) = self.prev {
+            self.joules += 0.5 * (pp + power_w) * dt;
+            self.prev = Some((tp + dt, power_w));
+        } else {
+            self.prev = Some((0.0, power_w));
+        }
+    }
+
+    /// The energy so far [J].
+    pub fn joules(&self) -> f64 {
+        self.joules
+    }
+}
+
+#[cfg(test)]
+mod energy_tests {
+    use super::DissipatedEnergy;
+
+    #[test]
+    fn trapezoid_of_a_linear_power_is_exact() {
+        // P = 2 t on [0, 1]: E = 1 J, exact for the trapezoid rule
+        let (mut a, mut b) = (DissipatedEnergy::default(), DissipatedEnergy::default());
+        for k in 0..=10 {
+            let t = f64::from(k) / 10.0;
+            a.add(t, 2.0 * t);
+            b.add_after(0.1, 2.0 * t);
+        }
+        assert!((a.joules() - 1.0).abs() < 1e-15);
+        assert!((b.joules() - 1.0).abs() < 1e-15);
+    }
+}

@@ -10,7 +10,7 @@ pub mod params;
 pub mod twin_tube;
 pub mod valve;
 
-pub use damper::{CAVITATION_PA, Damper, DamperJacobian};
+pub use damper::{CAVITATION_PA, Damper, DamperJacobian, DissipatedEnergy};
 pub use equivalent::{Linear, PiecewiseLinear};
 pub use orifice::OrificeLaw;
 pub use params::{CANONICAL_NAMES, TwinTubeParams};

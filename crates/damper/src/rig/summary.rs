@@ -2,7 +2,7 @@
 //! ([`SummaryAccumulator`]): peak forces, state extremes, dissipated energy, oil mass drift
 //! and the model's first validity warning.
 
-use crate::model::Damper;
+use crate::model::{Damper, DissipatedEnergy};
 use crate::ode::SolverStats;
 use crate::rig::run::RigSample;
 use crate::rig::settings::RigSettings;
@@ -45,9 +45,8 @@ pub struct SummaryAccumulator<'a> {
     mass0: Option<f64>,
     /// Start of the window, less a margin of 1e-9 sample intervals for rounding [s].
     window_start: f64,
-    /// Previous power sample inside the window `(t [s], F v [W])`, for the trapezoidal
-    /// energy.
-    prev_power: Option<(f64, f64)>,
+    /// The energy dissipated inside the window.
+    energy: DissipatedEnergy,
 }
 
 impl<'a> SummaryAccumulator<'a> {
@@ -73,7 +72,7 @@ impl<'a> SummaryAccumulator<'a> {
             },
             mass0,
             window_start: settings.window_start - 1e-9 * settings.sample_dt,
-            prev_power: None,
+            energy: DissipatedEnergy::default(),
         }
     }
 
@@ -105,11 +104,8 @@ impl<'a> SummaryAccumulator<'a> {
                 summary.state_max[i] = summary.state_max[i].max(s);
                 summary.state_min[i] = summary.state_min[i].min(s);
             }
-            let power = f * v;
-            if let Some((tp, pp)) = self.prev_power {
-                summary.energy += 0.5 * (power + pp) * (t - tp);
-            }
-            self.prev_power = Some((t, power));
+            self.energy.add(t, f * v);
+            summary.energy = self.energy.joules();
         }
     }
 

@@ -1,6 +1,7 @@
 //! Road-holding, packaging and damper-load metrics of the quarter car, accumulated from the
 //! sample stream in constant memory.
 
+use damper::DissipatedEnergy;
 use serde::Serialize;
 use vehicle::{RunInfo, Sample, SampleSink};
 
@@ -21,8 +22,7 @@ pub struct RoadHoldingAccumulator {
     rebound_stop_s: f64,
     force_max: f64,
     force_min: f64,
-    energy: f64,
-    prev_power: Option<f64>,
+    energy: DissipatedEnergy,
     pressure_max: f64,
     pressure_min: f64,
     /// Indices of the damper states that are chamber pressures ([`damper::Damper::pressure_states`]).
@@ -102,8 +102,7 @@ impl RoadHoldingAccumulator {
             rebound_stop_s: 0.0,
             force_max: f64::NEG_INFINITY,
             force_min: f64::INFINITY,
-            energy: 0.0,
-            prev_power: None,
+            energy: DissipatedEnergy::default(),
             pressure_max: f64::NEG_INFINITY,
             pressure_min: f64::INFINITY,
             pressure_states: &[],
@@ -149,11 +148,8 @@ impl RoadHoldingAccumulator {
         }
         self.force_max = self.force_max.max(s.damper_force_n);
         self.force_min = self.force_min.min(s.damper_force_n);
-        let power = s.damper_force_n * s.damper_velocity_m_s;
-        if let Some(p) = self.prev_power {
-            self.energy += 0.5 * (p + power) * self.dt;
-        }
-        self.prev_power = Some(power);
+        self.energy
+            .add_after(self.dt, s.damper_force_n * s.damper_velocity_m_s);
         for p in self
             .pressure_states
             .iter()
@@ -183,7 +179,7 @@ impl RoadHoldingAccumulator {
             rebound_stop_s: self.rebound_stop_s,
             damper_force_max_n: self.force_max,
             damper_force_min_n: self.force_min,
-            damper_energy_j: self.energy,
+            damper_energy_j: self.energy.joules(),
             pressure_max_pa: finite(self.pressure_max),
             pressure_min_pa: finite(self.pressure_min),
         }
