@@ -581,7 +581,7 @@ static void read_road(const char *path, Road *r) {
     r->start = hdr[4];
     r->duration = hdr[5];
     r->rate = hdr[6];
-    /* vehicle::iso8608::MAX_GRID_POINTS = 2^25, and a table has at most that + 1 points */
+    /* vehicle::road::iso8608::MAX_GRID_POINTS = 2^25, and a table has at most that + 1 points */
     if (r->points < 2 || r->points > (1u << 25) + 1) die("bad number of road points", path);
     r->height = malloc(r->points * sizeof(double));
     r->slope = malloc(r->points * sizeof(double));

@@ -58,12 +58,3 @@ pub use model::{
     TwinTube, TwinTubeParams,
 };
 pub use ode::Method;
-
-// compatibility re-export, removed when the runner/vehicle move is merged
-pub use ode as integrator;
-// compatibility re-export, removed when the runner/vehicle move is merged
-pub use ode::rosenbrock;
-// compatibility re-export, removed when the runner/vehicle move is merged
-pub use rig::excitation;
-// compatibility re-export, removed when the runner/vehicle move is merged
-pub use model::{damper, equivalent, orifice, params, twin_tube, valve};

@@ -5,8 +5,9 @@ use std::path::Path;
 use std::time::Instant;
 
 use anyhow::{Result, bail};
+use damper::rig::excitation::Excitation;
 use damper::rig::{self, RigSample, RigSettings, RigSummary};
-use damper::{Damper, OrificeLaw, TwinTube, excitation::Excitation};
+use damper::{Damper, OrificeLaw, TwinTube};
 use serde::Serialize;
 
 use crate::formats::atomic;

@@ -8,8 +8,8 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use damper::ode::SolverOptions;
 use damper::{OrificeLaw, TwinTube, TwinTubeParams};
 use std::time::Duration;
-use vehicle::iso8608::{Iso8608Class, Iso8608Spec};
 use vehicle::road::RoadSpec;
+use vehicle::road::iso8608::{Iso8608Class, Iso8608Spec};
 use vehicle::{FnSink, Input, Preset, QuarterCar, SimSettings, simulate};
 
 fn iso_c(c: &mut Criterion) {

@@ -6,7 +6,7 @@ use std::f64::consts::{PI, TAU};
 use rustfft::{FftPlanner, num_complex::Complex};
 use vehicle::error::RoadError;
 use vehicle::eusama::{EusamaPlate, EusamaSpec, Sweep};
-use vehicle::iso8608::{Iso8608Class, Iso8608Road, Iso8608Spec};
+use vehicle::road::iso8608::{Iso8608Class, Iso8608Road, Iso8608Spec};
 use vehicle::road::{Road, RoadSpec};
 
 // ---------------------------------------------------------------------------------------------

@@ -5,7 +5,8 @@ use std::path::PathBuf;
 use anyhow::{Context, Result, bail};
 use damper::ode::Method;
 use damper::rig::{DEFAULT_SAMPLES_PER_CYCLE, RigSettings};
-use damper::{OrificeLaw, TwinTube, excitation::Excitation};
+use damper::rig::excitation::Excitation;
+use damper::{OrificeLaw, TwinTube};
 
 use crate::formats::{damper_file, stroke_csv};
 use crate::rig::{self, RigReport};
