@@ -180,7 +180,7 @@ fn cavitation_is_warned_below_the_limit_only() {
     }
 }
 
-/// The names of the scenario format (`MethodName` of the runner) and of the command line.
+/// The names of the scenario format (its `solver.method` is this `Method`) and of the command line.
 const FILE_NAMES: [(&str, Method); 7] = [
     ("rodas4p2", Method::Rodas4P2),
     ("rodas4", Method::Rodas4),

@@ -14,38 +14,52 @@ use crate::ode::rosenbrock::{RODAS4, RODAS4P2, RODAS5P, Tableau};
 /// Integration methods offered behind [`crate::ode::solve`]: the native Rosenbrock methods
 /// ([`crate::ode::rosenbrock`]) and those of diffsol; `docs/damper.md` has the measurement
 /// that chose the default. Serialised by [`Method::name`].
+///
+/// The JSON Schema (the scenario format's `solver.method` in `qcar schema`) is the
+/// definition `MethodName` with one plain-text description per name, the default first.
 #[derive(
     Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Serialize, Deserialize, schemars::JsonSchema,
 )]
+#[schemars(
+    rename = "MethodName",
+    description = "Integration method names in scenario files."
+)]
 pub enum Method {
-    /// Variable-order (1–5) BDF with a dense LU of the iteration matrix, reused across steps
-    /// (fewest right-hand-side evaluations of the diffsol methods on these stiff, kinked
-    /// right-hand sides).
-    #[serde(rename = "bdf")]
-    Bdf,
-    /// Rodas4 (Hairer–Wanner), a native Rosenbrock method ([`crate::ode::rosenbrock`]):
-    /// order 4(3), L-stable, one analytic Jacobian and one small dense LU per step, order-3
-    /// dense output, native `max_step`, no allocation while stepping.
-    #[serde(rename = "rodas4")]
-    Rodas4,
     /// Rodas4P2 (Steinebach 2020), native: Rodas4's structure with the Prothero–Robinson
     /// order conditions, so the order does not drop on stiff non-autonomous problems (the
     /// default: fewest steps and fastest at rtol 1e-5…1e-7 on the rig, `docs/damper.md`).
     #[default]
     #[serde(rename = "rodas4p2")]
+    #[schemars(description = "Rodas4P2, the native Rosenbrock method (the default).")]
     Rodas4P2,
+    /// Rodas4 (Hairer–Wanner), a native Rosenbrock method ([`crate::ode::rosenbrock`]):
+    /// order 4(3), L-stable, one analytic Jacobian and one small dense LU per step, order-3
+    /// dense output, native `max_step`, no allocation while stepping.
+    #[serde(rename = "rodas4")]
+    #[schemars(description = "Rodas4, native Rosenbrock.")]
+    Rodas4,
     /// Rodas5P (Steinebach 2023), native: order 5(4), eight stages, order-4 dense output.
     #[serde(rename = "rodas5p")]
+    #[schemars(description = "Rodas5P, native Rosenbrock.")]
     Rodas5P,
+    /// Variable-order (1–5) BDF with a dense LU of the iteration matrix, reused across steps
+    /// (fewest right-hand-side evaluations of the diffsol methods on these stiff, kinked
+    /// right-hand sides).
+    #[serde(rename = "bdf")]
+    #[schemars(description = "Variable-order BDF (diffsol).")]
+    Bdf,
     /// ESDIRK 3(4), L-stable singly diagonally implicit Runge–Kutta (diffsol).
     #[serde(rename = "esdirk34")]
+    #[schemars(description = "ESDIRK 3(4).")]
     Esdirk34,
     /// TR-BDF2, order 2, L-stable (diffsol).
     #[serde(rename = "tr_bdf2")]
+    #[schemars(description = "TR-BDF2.")]
     TrBdf2,
     /// Tsitouras 4(5), explicit (diffsol): what a first simulator would use; step-limited by
     /// the oil column stiffness.
     #[serde(rename = "tsit45")]
+    #[schemars(description = "Tsitouras 4(5), explicit.")]
     Tsit45,
 }
 

@@ -4,6 +4,7 @@
 
 use std::process::ExitCode;
 
+use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
 use clap::{Parser, Subcommand};
 
 pub mod batch;
@@ -85,5 +86,75 @@ pub fn install_interrupt_handler() {
     });
     if let Err(e) = result {
         eprintln!("warning: cannot install the Ctrl-C handler ({e}); Ctrl-C will kill the run");
+    }
+}
+
+/// The clap value parser of an enum of the model crates that parses itself ([`FromStr`]),
+/// so the command line keeps no copy of it: `values` are the names `--help` lists and a bad
+/// value's error offers (with hidden aliases for other accepted spellings), and a listed
+/// name is handed to `T::from_str`.
+///
+/// [`FromStr`]: std::str::FromStr
+pub(crate) fn enum_parser<T>(
+    values: impl IntoIterator<Item = PossibleValue>,
+) -> impl TypedValueParser<Value = T>
+where
+    T: std::str::FromStr + Clone + Send + Sync + 'static,
+    T::Err: Into<Box<dyn std::error::Error + Send + Sync + 'static>>,
+{
+    PossibleValuesParser::new(values).try_map(|name: String| name.parse::<T>())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sinks::mcap::Compression;
+    use damper::Method;
+
+    fn parse(args: &[&str]) -> Result<Command, clap::Error> {
+        Cli::try_parse_from(std::iter::once("qcar").chain(args.iter().copied())).map(|c| c.command)
+    }
+
+    fn method(args: &[&str]) -> Result<Method, clap::Error> {
+        let base = ["rig", "--amplitude", "0.05", "--frequency", "2"];
+        match parse(&[&base[..], args].concat())? {
+            Command::Rig(a) => Ok(a.method),
+            other => panic!("not rig: {other:?}"),
+        }
+    }
+
+    fn compression(args: &[&str]) -> Result<Compression, clap::Error> {
+        match parse(&[&["run", "s.json"][..], args].concat())? {
+            Command::Run(a) => Ok(a.mcap_compression),
+            other => panic!("not run: {other:?}"),
+        }
+    }
+
+    #[test]
+    fn method_takes_the_model_s_names_and_lists_them() {
+        assert_eq!(method(&[]).unwrap(), Method::default());
+        for m in Method::ALL {
+            assert_eq!(method(&["--method", m.cli_name()]).unwrap(), m);
+            assert_eq!(method(&["--method", m.name()]).unwrap(), m);
+        }
+        let e = method(&["--method", "rodas"]).unwrap_err().to_string();
+        assert!(
+            e.contains(
+                "[possible values: rodas4p2, rodas4, rodas5p, bdf, esdirk34, tr-bdf2, tsit45]"
+            ),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn compression_takes_the_sink_s_names_and_lists_them() {
+        assert_eq!(compression(&[]).unwrap(), Compression::default());
+        for c in Compression::ALL {
+            assert_eq!(compression(&["--mcap-compression", c.name()]).unwrap(), c);
+        }
+        let e = compression(&["--mcap-compression", "gzip"])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("[possible values: none, zstd, lz4]"), "{e}");
     }
 }

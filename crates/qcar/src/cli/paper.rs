@@ -14,7 +14,7 @@ pub struct PaperArgs {
     #[arg(long, value_name = "DIR", default_value = "out/paper")]
     pub out: PathBuf,
     /// Orifice flow law
-    #[arg(long, value_enum, default_value_t = LawArg::Regularized)]
+    #[arg(long, value_enum, default_value_t = LawArg::default())]
     pub orifice_law: LawArg,
     /// Laminar transition pressure of the regularized law [Pa]
     #[arg(long, value_name = "PA", default_value_t = damper::model::orifice::DEFAULT_DP_T)]

@@ -3,15 +3,18 @@
 use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
+use clap::builder::PossibleValue;
 use damper::ode::Method;
-use damper::rig::{DEFAULT_SAMPLES_PER_CYCLE, RigSettings};
 use damper::rig::excitation::Excitation;
+use damper::rig::{DEFAULT_SAMPLES_PER_CYCLE, RigSettings};
 use damper::{OrificeLaw, TwinTube};
 
 use crate::formats::{damper_file, stroke_csv};
 use crate::rig::{self, RigReport};
 
-/// Orifice law names on the command line.
+/// Orifice law names on the command line: the kind of a [`OrificeLaw`], whose
+/// `Regularized` variant carries its transition pressure, which the command line takes
+/// separately (`--dp-t`), so this is not a copy of the law but its name alone.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum LawArg {
     /// The paper's square-root law, eqs. (2.5)–(2.6).
@@ -21,6 +24,14 @@ pub enum LawArg {
 }
 
 impl LawArg {
+    /// The kind of `law`.
+    pub fn of(law: OrificeLaw) -> Self {
+        match law {
+            OrificeLaw::Exact => Self::Exact,
+            OrificeLaw::Regularized { .. } => Self::Regularized,
+        }
+    }
+
     /// The law with its transition pressure.
     pub fn law(self, dp_t: f64) -> OrificeLaw {
         match self {
@@ -30,38 +41,28 @@ impl LawArg {
     }
 }
 
-/// Integration methods on the command line.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum MethodArg {
-    /// Rodas4P2, native Rosenbrock 4(3) (default)
-    Rodas4p2,
-    /// Rodas4, native Rosenbrock 4(3)
-    Rodas4,
-    /// Rodas5P, native Rosenbrock 5(4)
-    Rodas5p,
-    /// Variable-order BDF (diffsol)
-    Bdf,
-    /// ESDIRK 3(4)
-    Esdirk34,
-    /// TR-BDF2
-    TrBdf2,
-    /// Tsitouras 4(5), explicit
-    Tsit45,
+impl Default for LawArg {
+    /// The kind of [`OrificeLaw::default`] (regularized).
+    fn default() -> Self {
+        Self::of(OrificeLaw::default())
+    }
 }
 
-impl MethodArg {
-    /// The integrator's method.
-    pub fn method(self) -> Method {
-        match self {
-            Self::Rodas4p2 => Method::Rodas4P2,
-            Self::Rodas4 => Method::Rodas4,
-            Self::Rodas5p => Method::Rodas5P,
-            Self::Bdf => Method::Bdf,
-            Self::Esdirk34 => Method::Esdirk34,
-            Self::TrBdf2 => Method::TrBdf2,
-            Self::Tsit45 => Method::Tsit45,
+/// `--method`: the names of [`Method::ALL`] as the command line spells them
+/// ([`Method::cli_name`], the default first, each with its [`Method::describe`]), parsed by
+/// [`Method`]'s `FromStr`, which also takes the scenario spelling (`tr_bdf2`).
+fn method_parser() -> impl clap::builder::TypedValueParser<Value = Method> {
+    let default = Method::default();
+    let methods =
+        std::iter::once(default).chain(Method::ALL.into_iter().filter(move |m| *m != default));
+    super::enum_parser(methods.map(|m| {
+        let value = PossibleValue::new(m.cli_name()).help(m.describe());
+        if m.name() == m.cli_name() {
+            value
+        } else {
+            value.alias(m.name())
         }
-    }
+    }))
 }
 
 /// Arguments of `qcar rig`.
@@ -86,7 +87,7 @@ pub struct RigArgs {
     #[arg(long, value_name = "FILE.json")]
     pub damper: Option<PathBuf>,
     /// Orifice flow law
-    #[arg(long, value_enum, default_value_t = LawArg::Regularized)]
+    #[arg(long, value_enum, default_value_t = LawArg::default())]
     pub orifice_law: LawArg,
     /// Laminar transition pressure of the regularized law [Pa]
     #[arg(long, value_name = "PA", default_value_t = damper::model::orifice::DEFAULT_DP_T)]
@@ -95,8 +96,8 @@ pub struct RigArgs {
     #[arg(long, value_name = "R", default_value_t = 1e-6)]
     pub rtol: f64,
     /// Integration method
-    #[arg(long, value_enum, default_value_t = MethodArg::Rodas4p2)]
-    pub method: MethodArg,
+    #[arg(long, value_parser = method_parser(), default_value_t = Method::default())]
+    pub method: Method,
     /// Output samples per cycle (sine), or per second with --stroke (default 10 000)
     #[arg(long, value_name = "N")]
     pub samples: Option<u32>,
@@ -124,7 +125,7 @@ pub fn run(args: &RigArgs) -> Result<()> {
     let model = TwinTube::new(params, law).context("invalid damper")?;
     let mut settings = settings(args)?;
     settings.solver.rtol = args.rtol;
-    settings.solver.method = args.method.method();
+    settings.solver.method = args.method;
 
     let want_samples = args.csv.is_some() || args.plot.is_some();
     let (samples, summary) = rig::simulate(&model, &settings, want_samples)?;

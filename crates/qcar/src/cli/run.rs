@@ -30,30 +30,21 @@ pub struct RunArgs {
     pub no_mcap: bool,
     /// Chunk compression of the MCAP log (docs/viewing.md: zstd 2.4× smaller than none, LZ4
     /// 1.7×; none is the fastest)
-    #[arg(long, value_enum, default_value_t = CompressionArg::Zstd, value_name = "CODEC")]
-    pub mcap_compression: CompressionArg,
+    #[arg(
+        long,
+        value_parser = compression_parser(),
+        default_value_t = Compression::default(),
+        value_name = "CODEC"
+    )]
+    pub mcap_compression: Compression,
 }
 
-/// Chunk compression of the MCAP log on the command line (the sink's [`Compression`]).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum CompressionArg {
-    /// Uncompressed chunks: the largest files (2.4 GB per simulated hour at 1 kHz), the
-    /// fastest.
-    None,
-    /// zstd (level 3, in the writing thread): the smallest files (1.0 GB per hour).
-    Zstd,
-    /// LZ4: between the two (1.35 GB per hour).
-    Lz4,
-}
-
-impl From<CompressionArg> for Compression {
-    fn from(c: CompressionArg) -> Self {
-        match c {
-            CompressionArg::None => Compression::None,
-            CompressionArg::Zstd => Compression::Zstd,
-            CompressionArg::Lz4 => Compression::Lz4,
-        }
-    }
+/// `--mcap-compression`: the names of [`Compression::ALL`] with their descriptions, parsed
+/// by [`Compression`]'s `FromStr`.
+fn compression_parser() -> impl clap::builder::TypedValueParser<Value = Compression> {
+    super::enum_parser(
+        Compression::ALL.map(|c| clap::builder::PossibleValue::new(c.name()).help(c.describe())),
+    )
 }
 
 /// Runs `qcar run`.
@@ -72,7 +63,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         Some(p) => Some(McapSink::create(
             p,
             McapSetup {
-                compression: args.mcap_compression.into(),
+                compression: args.mcap_compression,
                 ..McapSetup::from_scenario(&s)?
             },
         )?),

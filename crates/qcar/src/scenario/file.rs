@@ -47,9 +47,9 @@ pub struct SolverSpec {
     /// Orifice law of the twin-tube damper (default regularized, dp_t = 100 Pa).
     #[serde(default)]
     pub orifice_law: OrificeLaw,
-    /// Integration method (default bdf).
+    /// Integration method (default rodas4p2).
     #[serde(default)]
-    pub method: MethodName,
+    pub method: Method,
 }
 
 impl Default for SolverSpec {
@@ -57,51 +57,13 @@ impl Default for SolverSpec {
         Self {
             rtol: default_rtol(),
             orifice_law: OrificeLaw::default(),
-            method: MethodName::default(),
+            method: Method::default(),
         }
     }
 }
 
 fn default_rtol() -> f64 {
     1e-6
-}
-
-/// Integration method names in scenario files.
-#[derive(
-    Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema,
-)]
-#[serde(rename_all = "snake_case")]
-pub enum MethodName {
-    /// Rodas4P2, the native Rosenbrock method (the default).
-    #[default]
-    Rodas4p2,
-    /// Rodas4, native Rosenbrock.
-    Rodas4,
-    /// Rodas5P, native Rosenbrock.
-    Rodas5p,
-    /// Variable-order BDF (diffsol).
-    Bdf,
-    /// ESDIRK 3(4).
-    Esdirk34,
-    /// TR-BDF2.
-    TrBdf2,
-    /// Tsitouras 4(5), explicit.
-    Tsit45,
-}
-
-impl MethodName {
-    /// The integrator's method.
-    pub fn method(self) -> Method {
-        match self {
-            Self::Rodas4p2 => Method::Rodas4P2,
-            Self::Rodas4 => Method::Rodas4,
-            Self::Rodas5p => Method::Rodas5P,
-            Self::Bdf => Method::Bdf,
-            Self::Esdirk34 => Method::Esdirk34,
-            Self::TrBdf2 => Method::TrBdf2,
-            Self::Tsit45 => Method::Tsit45,
-        }
-    }
 }
 
 /// Settings of the obstacle path's co-simulation (rapier wheel, damper substeps).

@@ -279,7 +279,7 @@ fn build(file: ScenarioFile, dir: &Path) -> Result<Scenario> {
         .max((duration_s * MAX_STEPS_PER_S).ceil() as usize);
     let solver = SolverOptions {
         rtol: file.solver.rtol,
-        method: file.solver.method.method(),
+        method: file.solver.method,
         max_steps,
         ..SolverOptions::default()
     };

@@ -274,6 +274,23 @@ pub enum Compression {
 }
 
 impl Compression {
+    /// Every compression, in the order `qcar run --help` lists them.
+    pub const ALL: [Compression; 3] = [Compression::None, Compression::Zstd, Compression::Lz4];
+
+    /// A short description (`qcar run --help`).
+    pub fn describe(self) -> &'static str {
+        match self {
+            Compression::None => {
+                "Uncompressed chunks: the largest files (2.4 GB per simulated hour at 1 kHz), \
+                 the fastest"
+            }
+            Compression::Zstd => {
+                "zstd (level 3, in the writing thread): the smallest files (1.0 GB per hour)"
+            }
+            Compression::Lz4 => "LZ4: between the two (1.35 GB per hour)",
+        }
+    }
+
     /// The name written in the MCAP chunk records (`""` for none).
     pub fn name(self) -> &'static str {
         match self {
@@ -301,15 +318,18 @@ impl Compression {
 impl std::str::FromStr for Compression {
     type Err = String;
 
+    /// [`Compression::name`], exactly.
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "none" => Ok(Self::None),
-            "zstd" => Ok(Self::Zstd),
-            "lz4" => Ok(Self::Lz4),
-            other => Err(format!(
-                "`{other}` is not an MCAP compression: allowed are none, zstd, lz4"
-            )),
-        }
+        Compression::ALL
+            .into_iter()
+            .find(|c| c.name() == s)
+            .ok_or_else(|| {
+                let allowed: Vec<&str> = Compression::ALL.iter().map(|c| c.name()).collect();
+                format!(
+                    "`{s}` is not an MCAP compression: allowed are {}",
+                    allowed.join(", ")
+                )
+            })
     }
 }
 
