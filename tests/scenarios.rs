@@ -188,6 +188,40 @@ fn the_schema_validates_every_shipped_scenario_and_rejects_typos() {
     assert!(!validator.is_valid(&typo));
 }
 
+/// The schema's defaults are the models' own: `solver.method` the integrator's default
+/// method (its description names it too), `solver.rtol` the integrator's default tolerance,
+/// `sample_rate_hz` the vehicle's default rate, and the co-simulation's those of the
+/// obstacle path.
+#[test]
+fn the_schema_defaults_are_the_models_defaults() {
+    let schema = qcar::scenario::schema::scenario_schema().to_value();
+    let solver = &schema["$defs"]["SolverSpec"]["properties"];
+    let method = damper::Method::default().name();
+    assert_eq!(solver["method"]["default"], serde_json::json!(method));
+    let described = solver["method"]["description"].as_str().unwrap();
+    assert!(
+        described.contains(&format!("default {method}")),
+        "{described}"
+    );
+    assert_eq!(
+        solver["rtol"]["default"],
+        serde_json::json!(damper::ode::DEFAULT_RTOL)
+    );
+    assert_eq!(
+        schema["properties"]["sample_rate_hz"]["default"],
+        serde_json::json!(vehicle::DEFAULT_SAMPLE_RATE_HZ)
+    );
+    let co = &schema["$defs"]["CoSimulationSpec"]["properties"];
+    assert_eq!(
+        co["step_s"]["default"],
+        serde_json::json!(vehicle::obstacle::DEFAULT_STEP_S)
+    );
+    assert_eq!(
+        co["damper_substeps"]["default"],
+        serde_json::json!(vehicle::obstacle::DEFAULT_DAMPER_SUBSTEPS)
+    );
+}
+
 /// The shipped kerb strike takes the rapier path: the wheel meets the kerb edge ahead of the
 /// hub (two contacts, ground and edge; a backward hub force), so the rigid cylinder climbs
 /// more gently than the point-follower tyre on the same 8 cm step, which sees an

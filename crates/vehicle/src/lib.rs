@@ -22,7 +22,7 @@ pub use error::{RoadError, VehicleError};
 pub use eusama::{EusamaPlate, EusamaSpec, Sweep};
 pub use input::{Ground, Input};
 pub use params::{Preset, QuarterCarParams, StopParams};
-pub use quarter_car::{QuarterCar, SimSettings, simulate};
+pub use quarter_car::{DEFAULT_SAMPLE_RATE_HZ, QuarterCar, SimSettings, simulate};
 pub use road::iso8608::{Iso8608Class, Iso8608Road, Iso8608Spec};
 pub use road::{Road, RoadSpec};
 pub use sample::{Collect, FnSink, RunEnd, RunInfo, Sample, SampleSink, SimPath};

@@ -105,6 +105,14 @@ use crate::suspension;
 /// Largest physics step [s] (validated): 2 ms was measured to fail (docs/ecosystem.md).
 pub const MAX_STEP_S: f64 = 1.0e-3;
 
+/// Default physics step [s] of an obstacle run ([`ObstacleSettings::step_s`]): the largest
+/// allowed, [`MAX_STEP_S`] (1 ms), the fastest that was measured to work.
+pub const DEFAULT_STEP_S: f64 = MAX_STEP_S;
+
+/// Default number of backward-Euler substeps of the damper's states per physics step
+/// ([`ObstacleSettings::damper_substeps`]) [–]: 4.
+pub const DEFAULT_DAMPER_SUBSTEPS: u32 = 4;
+
 /// Width of a cosine-bump slice at most [m]: each slice's top is a chord of the cosine,
 /// sagging by `κ Δx² / 8` (below 2 µm for a 2 cm × 4 m bump).
 const MAX_SLICE_M: f64 = 0.02;
@@ -649,13 +657,14 @@ impl Road for Course {
 pub struct ObstacleSettings {
     /// Simulated time [s] (> 0).
     pub duration_s: f64,
-    /// Physics step Δt [s] (default 1e-3; 0 < Δt ≤ 1e-3, [`MAX_STEP_S`]).
+    /// Physics step Δt [s] (default 1e-3, [`DEFAULT_STEP_S`]; 0 < Δt ≤ 1e-3, [`MAX_STEP_S`]).
     #[serde(default = "default_step")]
     pub step_s: f64,
-    /// Backward-Euler substeps of the damper's states per physics step (default 4, 1–1000).
+    /// Backward-Euler substeps of the damper's states per physics step (default 4,
+    /// [`DEFAULT_DAMPER_SUBSTEPS`]; 1–1000).
     #[serde(default = "default_substeps")]
     pub damper_substeps: u32,
-    /// Output sample rate [Hz] (default 1000). Its period must be a whole number of physics
+    /// Output sample rate [Hz] (default 1000, [`crate::DEFAULT_SAMPLE_RATE_HZ`]). Its period must be a whole number of physics
     /// steps: `1 / (sample_rate_hz · step_s)` an integer ≥ 1 (samples are taken at step
     /// boundaries, never interpolated).
     #[serde(default = "default_rate")]
@@ -666,13 +675,13 @@ pub struct ObstacleSettings {
 }
 
 fn default_step() -> f64 {
-    1.0e-3
+    DEFAULT_STEP_S
 }
 fn default_substeps() -> u32 {
-    4
+    DEFAULT_DAMPER_SUBSTEPS
 }
 fn default_rate() -> f64 {
-    1000.0
+    crate::DEFAULT_SAMPLE_RATE_HZ
 }
 
 impl ObstacleSettings {

@@ -291,6 +291,11 @@ impl OdeSystem for QuarterCar<'_> {
     }
 }
 
+/// Default output sample rate of a run [Hz]: 1 kHz, on either path (a scenario's
+/// `sample_rate_hz`, [`crate::obstacle::ObstacleSettings::sample_rate_hz`]). The ISO 2631 Wk
+/// weighting of qcar's comfort metrics needs at least this rate.
+pub const DEFAULT_SAMPLE_RATE_HZ: f64 = 1000.0;
+
 /// How long and how finely to simulate.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SimSettings {

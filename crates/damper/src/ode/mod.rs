@@ -32,7 +32,7 @@ pub use backward_euler::DamperStepper;
 pub use driver::{Sink, Stepper, drive};
 pub use lu::{DenseLu, SingularMatrix};
 pub use method::{Method, ParseMethodError};
-pub use options::{SolverOptions, SolverStats};
+pub use options::{DEFAULT_RTOL, SolverOptions, SolverStats};
 pub use system::OdeSystem;
 
 use crate::error::SimError;

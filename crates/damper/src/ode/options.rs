@@ -4,10 +4,14 @@
 use crate::error::SimError;
 use crate::ode::method::Method;
 
+/// The default relative tolerance [–] of [`SolverOptions`] (1e-6), also the default of a
+/// scenario's `solver.rtol` and of `qcar rig --rtol`.
+pub const DEFAULT_RTOL: f64 = 1e-6;
+
 /// User-settable tolerances and limits.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SolverOptions {
-    /// Relative tolerance [–] (default 1e-6).
+    /// Relative tolerance [–] (default [`DEFAULT_RTOL`], 1e-6).
     pub rtol: f64,
     /// Absolute tolerance of each state, in the state's unit. `None`: `rtol` times the
     /// system's state scales (for the damper: `rtol · p0`).
@@ -27,7 +31,7 @@ pub struct SolverOptions {
 impl Default for SolverOptions {
     fn default() -> Self {
         Self {
-            rtol: 1e-6,
+            rtol: DEFAULT_RTOL,
             atol: None,
             max_steps: 10_000_000,
             max_step: None,

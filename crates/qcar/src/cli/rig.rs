@@ -93,7 +93,7 @@ pub struct RigArgs {
     #[arg(long, value_name = "PA", default_value_t = damper::model::orifice::DEFAULT_DP_T)]
     pub dp_t: f64,
     /// Relative tolerance of the integrator (absolute: rtol × p0 for every pressure)
-    #[arg(long, value_name = "R", default_value_t = 1e-6)]
+    #[arg(long, value_name = "R", default_value_t = damper::ode::DEFAULT_RTOL)]
     pub rtol: f64,
     /// Integration method
     #[arg(long, value_parser = method_parser(), default_value_t = Method::default())]

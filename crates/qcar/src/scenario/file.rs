@@ -62,8 +62,9 @@ impl Default for SolverSpec {
     }
 }
 
+/// [`damper::ode::DEFAULT_RTOL`], the integrator's own default.
 fn default_rtol() -> f64 {
-    1e-6
+    damper::ode::DEFAULT_RTOL
 }
 
 /// Settings of the obstacle path's co-simulation (rapier wheel, damper substeps).
@@ -89,14 +90,16 @@ impl Default for CoSimulationSpec {
     }
 }
 
+/// [`vehicle::obstacle::DEFAULT_STEP_S`], the obstacle path's own default.
 #[cfg(feature = "rapier")]
 fn default_step_s() -> f64 {
-    1.0e-3
+    vehicle::obstacle::DEFAULT_STEP_S
 }
 
+/// [`vehicle::obstacle::DEFAULT_DAMPER_SUBSTEPS`], the obstacle path's own default.
 #[cfg(feature = "rapier")]
 fn default_substeps() -> u32 {
-    4
+    vehicle::obstacle::DEFAULT_DAMPER_SUBSTEPS
 }
 
 /// A scenario as written in a file (after the vehicle's preset was filled in).
@@ -145,8 +148,9 @@ pub struct ScenarioFile {
     pub sample_rate_hz: f64,
 }
 
+/// [`vehicle::DEFAULT_SAMPLE_RATE_HZ`], the vehicle's own default.
 fn default_rate() -> f64 {
-    1000.0
+    vehicle::DEFAULT_SAMPLE_RATE_HZ
 }
 
 /// Removes `required` from a definition: the vehicle's fields fill from its preset.
