@@ -1,27 +1,50 @@
 //! Errors of the damper crate: structured, with the numbers a user needs.
+//!
+//! [`InvalidValue`] is the one "value outside what is allowed" error of the workspace: the
+//! damper's parameter checks return it, [`SimError::Setting`] carries it, and the vehicle crate
+//! uses it for road, course and vehicle parameters. A caller that read the value from a file
+//! puts the file's path in front of the field with [`InvalidValue::within`].
+
+use std::fmt::Display;
 
 use thiserror::Error;
 
-/// A parameter outside its allowed range.
-#[derive(Debug, Clone, PartialEq, Error)]
-#[error("invalid damper parameter `{field}` = {value}: allowed is {allowed}")]
-pub struct ParamError {
-    /// Canonical name of the offending field.
-    pub field: &'static str,
-    /// The value that was given.
-    pub value: f64,
-    /// What is allowed, in words.
+/// A value outside what is allowed: which field, which value, what would be accepted.
+///
+/// Displayed as ``"`sections[2].height_m` = -0.1: allowed is finite and > 0 [m]"``. The field
+/// is a path as a user writes it: nested entries appear as `sections[2].`, list rows as
+/// `points[17].` (0-based); an enclosing description adds its own part with
+/// [`within`](Self::within).
+#[derive(Debug, Clone, PartialEq, Eq, Hash, Error)]
+#[error("`{field}` = {value}: allowed is {allowed}")]
+pub struct InvalidValue {
+    /// Path of the offending field, e.g. `a1`, `sections[2].height_m` or `damper.params.a1`.
+    pub field: String,
+    /// The offending value as given (numbers in Rust's shortest round-trip form).
+    pub value: String,
+    /// What the field may hold, in words and with its unit, e.g. `a finite value > 0 [m²]`.
     pub allowed: String,
 }
 
-impl ParamError {
-    /// A violation of `field`, which had `value`; `allowed` says what would be accepted.
-    pub fn new(field: &'static str, value: f64, allowed: impl Into<String>) -> Self {
+impl InvalidValue {
+    /// A violation of `field`, which held `value`; `allowed` says what would be accepted.
+    pub fn new(field: impl Into<String>, value: impl Display, allowed: impl Into<String>) -> Self {
         Self {
-            field,
-            value,
+            field: field.into(),
+            value: value.to_string(),
             allowed: allowed.into(),
         }
+    }
+
+    /// The same error seen from an enclosing description: `prefix` is put in front of the
+    /// field path (`height_m` within `sections[2]` becomes `sections[2].height_m`). An empty
+    /// prefix leaves the path as it is.
+    #[must_use]
+    pub fn within(mut self, prefix: &str) -> Self {
+        if !prefix.is_empty() {
+            self.field = format!("{prefix}.{}", self.field);
+        }
+        self
     }
 }
 
@@ -56,17 +79,34 @@ pub enum SimError {
         /// Index of the offending state.
         index: usize,
     },
-    /// Invalid solver or rig settings.
-    #[error("invalid setting `{field}` = {value}: allowed is {allowed}")]
-    Setting {
-        /// Name of the setting.
-        field: &'static str,
-        /// The value given.
-        value: f64,
-        /// What is allowed.
-        allowed: String,
-    },
+    /// Invalid solver or rig settings: the setting, the value given and what is allowed.
+    #[error("invalid setting {0}")]
+    Setting(#[from] InvalidValue),
     /// A sink asked to stop with an error of its own.
     #[error("{0}")]
     Sink(String),
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn display_names_field_value_and_allowed() {
+        let e = InvalidValue::new("height_m", -0.1, "finite and > 0 [m]").within("sections[2]");
+        assert_eq!(
+            e.to_string(),
+            "`sections[2].height_m` = -0.1: allowed is finite and > 0 [m]"
+        );
+        assert_eq!(e.clone().within(""), e);
+        assert_eq!(
+            SimError::from(InvalidValue::new(
+                "rtol",
+                0.5,
+                "a relative tolerance in (0, 0.1)"
+            ))
+            .to_string(),
+            "invalid setting `rtol` = 0.5: allowed is a relative tolerance in (0, 0.1)"
+        );
+    }
 }

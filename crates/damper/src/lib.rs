@@ -52,7 +52,7 @@ pub mod ode;
 pub mod reference;
 pub mod rig;
 
-pub use error::{ParamError, SimError};
+pub use error::{InvalidValue, SimError};
 pub use model::{
     CANONICAL_NAMES, CAVITATION_PA, Damper, DamperJacobian, Linear, OrificeLaw, PiecewiseLinear,
     TwinTube, TwinTubeParams,

@@ -134,7 +134,7 @@ pub struct LinearOnSine {
 
 impl LinearOnSine {
     /// The damper.
-    pub fn damper(&self) -> Result<Linear, crate::ParamError> {
+    pub fn damper(&self) -> Result<Linear, crate::InvalidValue> {
         Linear::new(self.c)
     }
 

@@ -364,7 +364,7 @@ fn invalid_parameter_sets_name_field_value_and_rule() {
             .unwrap_err()
             .to_string();
         assert!(e.contains(expected), "{e:?} should contain {expected:?}");
-        assert!(e.starts_with("invalid damper parameter"), "{e}");
+        assert!(e.starts_with('`'), "{e}");
     }
     let e = TwinTube::new(paper(), OrificeLaw::Regularized { dp_t: 0.0 }).unwrap_err();
     assert_eq!(e.field, "dp_t");

@@ -20,9 +20,10 @@
 
 use std::f64::consts::TAU;
 
+use damper::InvalidValue;
 use serde::{Deserialize, Serialize};
 
-use crate::error::{RoadError, check_positive};
+use crate::error::check_positive;
 
 /// How the drive frequency runs from `f_start_hz` to `f_end_hz`.
 #[derive(
@@ -88,8 +89,8 @@ impl EusamaPlate {
     ///
     /// # Errors
     ///
-    /// A [`RoadError`] naming the first invalid field, its value and what is allowed.
-    pub fn new(spec: &EusamaSpec) -> Result<Self, RoadError> {
+    /// A [`InvalidValue`] naming the first invalid field, its value and what is allowed.
+    pub fn new(spec: &EusamaSpec) -> Result<Self, InvalidValue> {
         check_positive("amplitude_m", spec.amplitude_m, "[m]")?;
         check_positive("f_start_hz", spec.f_start_hz, "[Hz]")?;
         check_positive("f_end_hz", spec.f_end_hz, "[Hz]")?;

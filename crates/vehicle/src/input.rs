@@ -33,20 +33,20 @@ pub enum Input {
 
 impl Input {
     /// Checks the input's own settings (a road needs a positive speed).
-    pub fn validate(&self) -> Result<(), crate::VehicleError> {
+    pub fn validate(&self) -> Result<(), damper::InvalidValue> {
         if let Input::Road {
             speed_m_s, start_m, ..
         } = self
         {
             if !(speed_m_s.is_finite() && *speed_m_s > 0.0) {
-                return Err(crate::VehicleError::new(
+                return Err(damper::InvalidValue::new(
                     "speed_m_s",
                     speed_m_s,
                     "a finite forward speed > 0 [m/s] (use the EUSAMA plate for a standing car)",
                 ));
             }
             if !start_m.is_finite() {
-                return Err(crate::VehicleError::new(
+                return Err(damper::InvalidValue::new(
                     "start_m",
                     start_m,
                     "a finite distance [m]",

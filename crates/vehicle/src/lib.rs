@@ -18,7 +18,6 @@ pub mod road;
 pub mod sample;
 pub mod suspension;
 
-pub use error::{RoadError, VehicleError};
 pub use eusama::{EusamaPlate, EusamaSpec, Sweep};
 pub use input::{Ground, Input};
 pub use params::{Preset, QuarterCarParams, StopParams};

@@ -90,13 +90,12 @@
 //! converged values (linear damper; twin-tube 0.34 % and 0.02 %).
 
 use damper::ode::{DamperStepper, SolverStats};
-use damper::{Damper, SimError};
+use damper::{Damper, InvalidValue, SimError};
 use rapier3d_f64::parry::query;
 use rapier3d_f64::prelude::*;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use crate::error::VehicleError;
 use crate::params::QuarterCarParams;
 use crate::road::Road;
 use crate::sample::{Mechanics, RunEnd, RunInfo, Sample, SampleSink, SimPath};
@@ -263,21 +262,21 @@ impl ObstacleSpec {
         }
     }
 
-    fn validate(&self, i: usize, road_width_m: f64) -> Result<(), VehicleError> {
+    fn validate(&self, i: usize, road_width_m: f64) -> Result<(), InvalidValue> {
         let f = |name: &str| format!("obstacles[{i}].{name}");
         let position = self.position_m();
         if !(position.is_finite() && position >= 0.0) {
-            return Err(VehicleError::new(
+            return Err(InvalidValue::new(
                 f("position_m"),
                 position,
                 "a finite X >= 0 [m] (distance from the course start)",
             ));
         }
-        let pos = |name: &str, v: f64| -> Result<(), VehicleError> {
+        let pos = |name: &str, v: f64| -> Result<(), InvalidValue> {
             if v.is_finite() && v > 0.0 {
                 Ok(())
             } else {
-                Err(VehicleError::new(f(name), v, "a finite value > 0 [m]"))
+                Err(InvalidValue::new(f(name), v, "a finite value > 0 [m]"))
             }
         };
         match *self {
@@ -303,7 +302,7 @@ impl ObstacleSpec {
                 pos("height_m", height_m)?;
                 pos("ramp_length_m", ramp_length_m)?;
                 if ramp_length_m > 0.5 * length_m {
-                    return Err(VehicleError::new(
+                    return Err(InvalidValue::new(
                         f("ramp_length_m"),
                         ramp_length_m,
                         format!(
@@ -330,7 +329,7 @@ impl ObstacleSpec {
                 pos("width_m", width_m)?;
                 pos("height_m", height_m)?;
                 if width_m > road_width_m {
-                    return Err(VehicleError::new(
+                    return Err(InvalidValue::new(
                         f("width_m"),
                         width_m,
                         format!("a width of at most the road width, <= {road_width_m} m"),
@@ -373,16 +372,16 @@ impl Course {
 
     /// Checks every field: sizes positive, obstacles inside the course and not overlapping
     /// (the error names both indices).
-    pub fn validate(&self) -> Result<(), VehicleError> {
+    pub fn validate(&self) -> Result<(), InvalidValue> {
         if !(self.length_m.is_finite() && self.length_m > 0.0) {
-            return Err(VehicleError::new(
+            return Err(InvalidValue::new(
                 "length_m",
                 self.length_m,
                 "a finite length > 0 [m]",
             ));
         }
         if !(self.width_m.is_finite() && self.width_m > 0.0) {
-            return Err(VehicleError::new(
+            return Err(InvalidValue::new(
                 "width_m",
                 self.width_m,
                 "a finite width > 0 [m]",
@@ -392,7 +391,7 @@ impl Course {
             o.validate(i, self.width_m)?;
             let end = o.position_m() + o.length_m();
             if end > self.length_m {
-                return Err(VehicleError::new(
+                return Err(InvalidValue::new(
                     format!("obstacles[{i}].position_m"),
                     o.position_m(),
                     format!(
@@ -421,7 +420,7 @@ impl Course {
                     a0 == b0
                 };
                 if overlap {
-                    return Err(VehicleError::new(
+                    return Err(InvalidValue::new(
                         format!("obstacles[{j}].position_m"),
                         b0,
                         format!(
@@ -688,14 +687,14 @@ impl ObstacleSettings {
     }
 
     /// Physics steps per output sample.
-    fn steps_per_sample(&self) -> Result<u64, VehicleError> {
+    fn steps_per_sample(&self) -> Result<u64, InvalidValue> {
         let k = 1.0 / (self.sample_rate_hz * self.step_s);
         let kr = k.round();
         if !(self.sample_rate_hz.is_finite() && self.sample_rate_hz > 0.0)
             || kr < 1.0
             || (k - kr).abs() > 1e-6 * kr
         {
-            return Err(VehicleError::new(
+            return Err(InvalidValue::new(
                 "sample_rate_hz",
                 self.sample_rate_hz,
                 format!(
@@ -712,16 +711,16 @@ impl ObstacleSettings {
     }
 
     /// Checks every setting; returns the number of physics steps per output sample.
-    pub fn validate(&self) -> Result<u64, VehicleError> {
+    pub fn validate(&self) -> Result<u64, InvalidValue> {
         if !(self.duration_s.is_finite() && self.duration_s > 0.0) {
-            return Err(VehicleError::new(
+            return Err(InvalidValue::new(
                 "duration_s",
                 self.duration_s,
                 "a finite time > 0 [s]",
             ));
         }
         if !(self.step_s.is_finite() && self.step_s > 0.0 && self.step_s <= MAX_STEP_S) {
-            return Err(VehicleError::new(
+            return Err(InvalidValue::new(
                 "step_s",
                 self.step_s,
                 format!(
@@ -731,21 +730,21 @@ impl ObstacleSettings {
             ));
         }
         if self.duration_s / self.step_s > 1e11 {
-            return Err(VehicleError::new(
+            return Err(InvalidValue::new(
                 "duration_s",
                 self.duration_s,
                 "at most 1e11 physics steps",
             ));
         }
         if !(1..=1000).contains(&self.damper_substeps) {
-            return Err(VehicleError::new(
+            return Err(InvalidValue::new(
                 "damper_substeps",
                 self.damper_substeps,
                 "an integer from 1 to 1000",
             ));
         }
         if !self.start_m.is_finite() {
-            return Err(VehicleError::new("start_m", self.start_m, "a finite X [m]"));
+            return Err(InvalidValue::new("start_m", self.start_m, "a finite X [m]"));
         }
         self.steps_per_sample()
     }
@@ -773,7 +772,7 @@ pub struct ObstacleStats {
 pub enum ObstacleError {
     /// A parameter, course or setting is invalid (names the field and what is allowed).
     #[error(transparent)]
-    Invalid(#[from] VehicleError),
+    Invalid(#[from] InvalidValue),
     /// The simulation failed (stroke exceeded, damper Newton failure, sink error, …).
     #[error(transparent)]
     Sim(#[from] SimError),
@@ -908,13 +907,13 @@ pub fn simulate_obstacles(
     let steps_per_sample = settings.validate()?;
     if !(speed_m_s.is_finite() && speed_m_s > 0.0) {
         return Err(
-            VehicleError::new("speed_m_s", speed_m_s, "a finite forward speed > 0 [m/s]").into(),
+            InvalidValue::new("speed_m_s", speed_m_s, "a finite forward speed > 0 [m/s]").into(),
         );
     }
     let p = params;
     let radius = p.wheel_radius_m;
     if p.wheel_width_m > course.width_m {
-        return Err(VehicleError::new(
+        return Err(InvalidValue::new(
             "wheel_width_m",
             p.wheel_width_m,
             format!(
@@ -927,7 +926,7 @@ pub fn simulate_obstacles(
     // the ground extends 2 m beyond both ends of the course, more than any wheel radius
     let x_end = settings.start_m + speed_m_s * settings.duration_s;
     if settings.start_m < 0.0 || x_end > course.length_m {
-        return Err(VehicleError::new(
+        return Err(InvalidValue::new(
             "duration_s",
             settings.duration_s,
             format!(

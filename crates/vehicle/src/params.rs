@@ -1,8 +1,7 @@
 //! Quarter-car parameters, presets from the literature, and validation.
 
+use damper::InvalidValue;
 use serde::{Deserialize, Serialize};
-
-use crate::error::VehicleError;
 
 /// A progressive elastic end stop (bump or rebound), acting on the suspension once the
 /// travel from static ride height exceeds the clearance:
@@ -33,11 +32,11 @@ impl StopParams {
         )
     }
 
-    fn validate(&self, name: &str) -> Result<(), VehicleError> {
+    fn validate(&self, name: &str) -> Result<(), InvalidValue> {
         positive(&format!("{name}.clearance_m"), self.clearance_m, "m")?;
         positive(&format!("{name}.k_lin_n_m"), self.k_lin_n_m, "N/m")?;
         if !(self.k_cubic_n_m3.is_finite() && self.k_cubic_n_m3 >= 0.0) {
-            return Err(VehicleError::new(
+            return Err(InvalidValue::new(
                 format!("{name}.k_cubic_n_m3"),
                 self.k_cubic_n_m3,
                 "a finite value >= 0 [N/m³]",
@@ -90,11 +89,11 @@ fn standard_gravity() -> f64 {
     9.80665
 }
 
-fn positive(field: &str, value: f64, unit: &str) -> Result<(), VehicleError> {
+fn positive(field: &str, value: f64, unit: &str) -> Result<(), InvalidValue> {
     if value.is_finite() && value > 0.0 {
         Ok(())
     } else {
-        Err(VehicleError::new(
+        Err(InvalidValue::new(
             field,
             value,
             format!("a finite value > 0 [{unit}]"),
@@ -182,13 +181,13 @@ impl QuarterCarParams {
 
     /// Checks every field; `stroke_limit` is the damper's `|x|` limit [m], which both stops
     /// must engage inside of.
-    pub fn validate(&self, stroke_limit: f64) -> Result<(), VehicleError> {
+    pub fn validate(&self, stroke_limit: f64) -> Result<(), InvalidValue> {
         positive("sprung_mass_kg", self.sprung_mass_kg, "kg")?;
         positive("unsprung_mass_kg", self.unsprung_mass_kg, "kg")?;
         positive("spring_rate_n_m", self.spring_rate_n_m, "N/m")?;
         positive("tyre_stiffness_n_m", self.tyre_stiffness_n_m, "N/m")?;
         if !(self.tyre_damping_n_s_m.is_finite() && self.tyre_damping_n_s_m >= 0.0) {
-            return Err(VehicleError::new(
+            return Err(InvalidValue::new(
                 "tyre_damping_n_s_m",
                 self.tyre_damping_n_s_m,
                 "a finite value >= 0 [N s/m]",
@@ -203,7 +202,7 @@ impl QuarterCarParams {
         )?;
         positive("gravity_m_s2", self.gravity_m_s2, "m/s²")?;
         if !self.damper_static_stroke_m.is_finite() {
-            return Err(VehicleError::new(
+            return Err(InvalidValue::new(
                 "damper_static_stroke_m",
                 self.damper_static_stroke_m,
                 "a finite stroke [m]",
@@ -213,7 +212,7 @@ impl QuarterCarParams {
         self.rebound_stop.validate("rebound_stop")?;
         let x0 = self.damper_static_stroke_m;
         if x0.abs() >= stroke_limit {
-            return Err(VehicleError::new(
+            return Err(InvalidValue::new(
                 "damper_static_stroke_m",
                 x0,
                 format!("|x| < {stroke_limit} m, the damper's stroke limit"),
@@ -222,7 +221,7 @@ impl QuarterCarParams {
         // the stops must engage while the damper is still inside its stroke
         let at_bump = x0 - self.motion_ratio * self.bump_stop.clearance_m;
         if at_bump <= -stroke_limit {
-            return Err(VehicleError::new(
+            return Err(InvalidValue::new(
                 "bump_stop.clearance_m",
                 self.bump_stop.clearance_m,
                 format!(
@@ -234,7 +233,7 @@ impl QuarterCarParams {
         }
         let at_rebound = x0 + self.motion_ratio * self.rebound_stop.clearance_m;
         if at_rebound >= stroke_limit {
-            return Err(VehicleError::new(
+            return Err(InvalidValue::new(
                 "rebound_stop.clearance_m",
                 self.rebound_stop.clearance_m,
                 format!(

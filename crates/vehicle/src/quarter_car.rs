@@ -16,9 +16,8 @@
 use std::cell::RefCell;
 
 use damper::ode::{OdeSystem, SolverOptions, SolverStats, solve};
-use damper::{Damper, DamperJacobian, SimError};
+use damper::{Damper, DamperJacobian, InvalidValue, SimError};
 
-use crate::error::VehicleError;
 use crate::input::{Ground, Input};
 use crate::params::QuarterCarParams;
 use crate::sample::{RunEnd, RunInfo, Sample, SampleSink, SimPath};
@@ -68,7 +67,7 @@ impl<'a> QuarterCar<'a> {
         params: QuarterCarParams,
         damper: &'a dyn Damper,
         input: &'a Input,
-    ) -> Result<Self, VehicleError> {
+    ) -> Result<Self, InvalidValue> {
         params.validate(damper.stroke_limit())?;
         input.validate()?;
         let static_tyre_deflection = params.static_tyre_deflection();
@@ -303,27 +302,27 @@ pub struct SimSettings {
 }
 
 impl SimSettings {
-    fn validate(&self) -> Result<(), SimError> {
+    fn validate(&self) -> Result<(), InvalidValue> {
         if !(self.duration_s.is_finite() && self.duration_s > 0.0) {
-            return Err(SimError::Setting {
-                field: "duration_s",
-                value: self.duration_s,
-                allowed: "a finite time > 0 [s]".into(),
-            });
+            return Err(InvalidValue::new(
+                "duration_s",
+                self.duration_s,
+                "a finite time > 0 [s]",
+            ));
         }
         if !(self.sample_rate_hz.is_finite() && self.sample_rate_hz > 0.0) {
-            return Err(SimError::Setting {
-                field: "sample_rate_hz",
-                value: self.sample_rate_hz,
-                allowed: "a finite rate > 0 [Hz]".into(),
-            });
+            return Err(InvalidValue::new(
+                "sample_rate_hz",
+                self.sample_rate_hz,
+                "a finite rate > 0 [Hz]",
+            ));
         }
         if self.duration_s * self.sample_rate_hz > 1e10 {
-            return Err(SimError::Setting {
-                field: "sample_rate_hz",
-                value: self.sample_rate_hz,
-                allowed: "at most 1e10 samples over the duration".into(),
-            });
+            return Err(InvalidValue::new(
+                "sample_rate_hz",
+                self.sample_rate_hz,
+                "at most 1e10 samples over the duration",
+            ));
         }
         self.solver.validate()
     }

@@ -3,8 +3,9 @@
 
 use std::f64::consts::{PI, TAU};
 
+use damper::InvalidValue;
 use rustfft::{FftPlanner, num_complex::Complex};
-use vehicle::error::RoadError;
+use vehicle::error::point_index;
 use vehicle::eusama::{EusamaPlate, EusamaSpec, Sweep};
 use vehicle::iso8608::{Iso8608Class, Iso8608Road, Iso8608Spec};
 use vehicle::road::{Road, RoadSpec};
@@ -31,25 +32,25 @@ fn parse(json: &str) -> RoadSpec {
 }
 
 /// The error `spec` must give.
-fn build_err(spec: &RoadSpec) -> RoadError {
+fn build_err(spec: &RoadSpec) -> InvalidValue {
     match spec.build() {
         Ok(road) => panic!("{spec:?} should be rejected, built {road:?}"),
         Err(e) => e,
     }
 }
 
-fn json_err(json: &str) -> RoadError {
+fn json_err(json: &str) -> InvalidValue {
     build_err(&parse(json))
 }
 
 /// Checks the message has the field path, the value and the allowed text.
-fn assert_message(e: &RoadError, field: &str, value: &str, allowed_part: &str) {
+fn assert_message(e: &InvalidValue, field: &str, value: &str, allowed_part: &str) {
     let text = e.to_string();
     assert_eq!(e.field, field, "{text}");
     assert_eq!(e.value, value, "{text}");
     assert!(e.allowed.contains(allowed_part), "{text}");
     assert!(
-        text.starts_with(&format!("invalid road `{field}` = {value}: allowed is ")),
+        text.starts_with(&format!("`{field}` = {value}: allowed is ")),
         "{text}"
     );
 }
@@ -442,7 +443,7 @@ fn measured_errors_carry_the_point_index() {
     for (points, field, value, allowed, index) in cases {
         let e = build_err(&RoadSpec::Measured { points });
         assert_message(&e, field, value, allowed);
-        assert_eq!(e.point_index(), index, "{e}");
+        assert_eq!(point_index(&e), index, "{e}");
     }
     // Inside a sequence the path grows, the index stays readable.
     let e = build_err(&RoadSpec::Sequence {
@@ -454,7 +455,7 @@ fn measured_errors_carry_the_point_index() {
         ],
     });
     assert_eq!(e.field, "sections[1].points[2].distance_m");
-    assert_eq!(e.point_index(), Some(2));
+    assert_eq!(point_index(&e), Some(2));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -1255,7 +1256,7 @@ fn error_text_reads_as_documented() {
     );
     assert_eq!(
         e.to_string(),
-        "invalid road `sections[2].depth_m` = -0.1: allowed is finite and > 0 [m]"
+        "`sections[2].depth_m` = -0.1: allowed is finite and > 0 [m]"
     );
 }
 
@@ -1359,7 +1360,7 @@ fn overlapping_features_in_a_sequence_name_both_sections() {
     );
     assert_eq!(
         e.to_string(),
-        "invalid road `sections[2]` = a feature occupying [11.5 m, 12.5 m]: allowed is no \
+        "`sections[2]` = a feature occupying [11.5 m, 12.5 m]: allowed is no \
          overlap with sections[0], which occupies [10 m, 12 m] (features in a sequence must \
          not overlap; touching is fine)"
     );

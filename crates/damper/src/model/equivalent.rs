@@ -4,14 +4,14 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::ParamError;
+use crate::error::InvalidValue;
 use crate::model::damper::{Damper, DamperJacobian};
 
-fn positive(field: &'static str, value: f64, unit: &str) -> Result<(), ParamError> {
+fn positive(field: &'static str, value: f64, unit: &str) -> Result<(), InvalidValue> {
     if value.is_finite() && value > 0.0 {
         Ok(())
     } else {
-        Err(ParamError::new(
+        Err(InvalidValue::new(
             field,
             value,
             format!("a finite value > 0 [{unit}]"),
@@ -29,7 +29,7 @@ pub struct Linear {
 
 impl Linear {
     /// A validated linear damper.
-    pub fn new(c: f64) -> Result<Self, ParamError> {
+    pub fn new(c: f64) -> Result<Self, InvalidValue> {
         positive("c", c, "N s/m")?;
         Ok(Self { c })
     }
@@ -68,7 +68,7 @@ pub struct PiecewiseLinear {
 
 impl PiecewiseLinear {
     /// Checks every slope and the knee (all > 0).
-    pub fn validate(&self) -> Result<(), ParamError> {
+    pub fn validate(&self) -> Result<(), InvalidValue> {
         positive("rebound_low", self.rebound_low, "N s/m")?;
         positive("rebound_high", self.rebound_high, "N s/m")?;
         positive("compression_low", self.compression_low, "N s/m")?;

@@ -59,11 +59,11 @@ impl OrificeLaw {
     }
 
     /// Checks the law's own parameter.
-    pub fn validate(self) -> Result<(), crate::ParamError> {
+    pub fn validate(self) -> Result<(), crate::InvalidValue> {
         match self {
             Self::Exact => Ok(()),
             Self::Regularized { dp_t } if dp_t.is_finite() && dp_t > 0.0 => Ok(()),
-            Self::Regularized { dp_t } => Err(crate::ParamError::new(
+            Self::Regularized { dp_t } => Err(crate::InvalidValue::new(
                 "dp_t",
                 dp_t,
                 "a finite laminar transition pressure > 0 [Pa]",

@@ -5,7 +5,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::ParamError;
+use crate::error::InvalidValue;
 
 /// Parameters of the twin-tube damper model, eqs. (2.1)–(2.15).
 ///
@@ -171,7 +171,7 @@ impl TwinTubeParams {
 
     /// Checks every field; the first violation is returned naming the field, its value and
     /// what is allowed.
-    pub fn validate(&self) -> Result<(), ParamError> {
+    pub fn validate(&self) -> Result<(), InvalidValue> {
         let positive: [(&'static str, f64, &'static str); 16] = [
             ("l", self.l, "m"),
             ("a1", self.a1, "m²"),
@@ -192,7 +192,7 @@ impl TwinTubeParams {
         ];
         for (field, value, unit) in positive {
             if !(value.is_finite() && value > 0.0) {
-                return Err(ParamError::new(
+                return Err(InvalidValue::new(
                     field,
                     value,
                     format!("a finite value > 0 [{unit}]"),
@@ -200,7 +200,7 @@ impl TwinTubeParams {
             }
         }
         if self.a2 <= self.a1 {
-            return Err(ParamError::new(
+            return Err(InvalidValue::new(
                 "a2",
                 self.a2,
                 format!(
@@ -210,14 +210,14 @@ impl TwinTubeParams {
             ));
         }
         if self.beta > 1.0 {
-            return Err(ParamError::new(
+            return Err(InvalidValue::new(
                 "beta",
                 self.beta,
                 "a discharge coefficient in (0, 1]",
             ));
         }
         if !(self.n >= 1.0 && self.n <= 5.0 / 3.0) {
-            return Err(ParamError::new(
+            return Err(InvalidValue::new(
                 "n",
                 self.n,
                 "a polytropic index in [1, 5/3] (1 isothermal, 1.4 adiabatic nitrogen)",
@@ -235,11 +235,11 @@ impl TwinTubeParams {
                 } else {
                     "a finite value >= 0".to_string()
                 };
-                return Err(ParamError::new(field, value, allowed));
+                return Err(InvalidValue::new(field, value, allowed));
             }
         }
         if (self.delta1 + self.delta2 - 1.0).abs() > DELTA_SUM_TOL {
-            return Err(ParamError::new(
+            return Err(InvalidValue::new(
                 "delta2",
                 self.delta2,
                 format!(
@@ -250,7 +250,7 @@ impl TwinTubeParams {
             ));
         }
         if !(self.pk.is_finite() && self.pk >= 0.0) {
-            return Err(ParamError::new(
+            return Err(InvalidValue::new(
                 "pk",
                 self.pk,
                 "a finite pressure difference >= 0 [Pa]",
@@ -266,7 +266,7 @@ impl TwinTubeParams {
             if let Some(v) = value
                 && !(v.is_finite() && v >= 0.0)
             {
-                return Err(ParamError::new(field, v, "a finite area >= 0 [m²]"));
+                return Err(InvalidValue::new(field, v, "a finite area >= 0 [m²]"));
             }
         }
         Ok(())

@@ -4,7 +4,7 @@
 //! (rod side, annulus `A1`), B below it (full area `A2`), C the oil in the reservoir, whose
 //! nitrogen (chamber D) is at `p_D = p_C`.
 
-use crate::error::ParamError;
+use crate::error::InvalidValue;
 use crate::model::damper::{CAVITATION_PA, Damper, DamperJacobian};
 use crate::model::orifice::OrificeLaw;
 use crate::model::params::TwinTubeParams;
@@ -48,7 +48,7 @@ pub struct TwinTube {
 
 impl TwinTube {
     /// Builds the model; an invalid parameter set or orifice law is an error naming the field.
-    pub fn new(params: TwinTubeParams, law: OrificeLaw) -> Result<Self, ParamError> {
+    pub fn new(params: TwinTubeParams, law: OrificeLaw) -> Result<Self, InvalidValue> {
         params.validate()?;
         law.validate()?;
         let c = params.const_areas();

@@ -12,7 +12,7 @@
 // Index loops mirror the formulas (`s_i += λ Δs_i` over state `i`).
 #![allow(clippy::needless_range_loop)]
 
-use crate::error::SimError;
+use crate::error::{InvalidValue, SimError};
 use crate::model::{Damper, DamperJacobian};
 use crate::ode::lu::DenseLu;
 
@@ -54,14 +54,14 @@ impl DamperStepper {
     pub fn new(damper: &dyn Damper, state_offset: usize) -> Result<Self, SimError> {
         let n = damper.n_states();
         if n > MAX_DAMPER_STATES {
-            return Err(SimError::Setting {
-                field: "damper",
-                value: n as f64,
-                allowed: format!(
+            return Err(SimError::Setting(InvalidValue::new(
+                "damper",
+                n,
+                format!(
                     "a damper of at most {MAX_DAMPER_STATES} internal states for the \
                      backward-Euler damper stepper"
                 ),
-            });
+            )));
         }
         Ok(Self {
             n,

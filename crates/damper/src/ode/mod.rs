@@ -35,7 +35,7 @@ pub use method::{Method, ParseMethodError};
 pub use options::{SolverOptions, SolverStats};
 pub use system::OdeSystem;
 
-use crate::error::SimError;
+use crate::error::{InvalidValue, SimError};
 
 /// Integrates `system` from `t0` (state `y0`) to `t_end` with the adaptive method of
 /// `options` (the native Rodas4P2 by default), and calls `sink(t, y)` at every time of
@@ -58,18 +58,18 @@ pub fn solve<S: OdeSystem + ?Sized>(
     options.validate()?;
     let n = system.dim();
     if y0.len() != n || atol.len() != n {
-        return Err(SimError::Setting {
-            field: "y0/atol",
-            value: y0.len() as f64,
-            allowed: format!("{n} initial values and {n} absolute tolerances"),
-        });
+        return Err(SimError::Setting(InvalidValue::new(
+            "y0/atol",
+            y0.len(),
+            format!("{n} initial values and {n} absolute tolerances"),
+        )));
     }
     if !t_end.is_finite() || t_end <= t0 {
-        return Err(SimError::Setting {
-            field: "t_end",
-            value: t_end,
-            allowed: format!("a time after t0 = {t0} s"),
-        });
+        return Err(SimError::Setting(InvalidValue::new(
+            "t_end",
+            t_end,
+            format!("a time after t0 = {t0} s"),
+        )));
     }
     let mut outputs = outputs.into_iter().peekable();
     if n == 0 {

@@ -1,7 +1,7 @@
 //! Tolerances and limits of an integration ([`SolverOptions`]) and what it cost
 //! ([`SolverStats`]).
 
-use crate::error::SimError;
+use crate::error::InvalidValue;
 use crate::ode::method::Method;
 
 /// User-settable tolerances and limits.
@@ -46,38 +46,30 @@ impl SolverOptions {
     }
 
     /// Checks the tolerances.
-    pub fn validate(&self) -> Result<(), SimError> {
+    pub fn validate(&self) -> Result<(), InvalidValue> {
         if !(self.rtol.is_finite() && self.rtol > 0.0 && self.rtol < 0.1) {
-            return Err(SimError::Setting {
-                field: "rtol",
-                value: self.rtol,
-                allowed: "a relative tolerance in (0, 0.1)".into(),
-            });
+            return Err(InvalidValue::new(
+                "rtol",
+                self.rtol,
+                "a relative tolerance in (0, 0.1)",
+            ));
         }
         if let Some(atol) = &self.atol
             && let Some(&bad) = atol.iter().find(|a| !(a.is_finite() && **a > 0.0))
         {
-            return Err(SimError::Setting {
-                field: "atol",
-                value: bad,
-                allowed: "finite absolute tolerances > 0".into(),
-            });
+            return Err(InvalidValue::new(
+                "atol",
+                bad,
+                "finite absolute tolerances > 0",
+            ));
         }
         if let Some(h) = self.max_step
             && !(h.is_finite() && h > 0.0)
         {
-            return Err(SimError::Setting {
-                field: "max_step",
-                value: h,
-                allowed: "a finite step > 0 [s]".into(),
-            });
+            return Err(InvalidValue::new("max_step", h, "a finite step > 0 [s]"));
         }
         if self.max_steps == 0 {
-            return Err(SimError::Setting {
-                field: "max_steps",
-                value: 0.0,
-                allowed: "at least 1".into(),
-            });
+            return Err(InvalidValue::new("max_steps", self.max_steps, "at least 1"));
         }
         Ok(())
     }

@@ -3,7 +3,7 @@
 
 use std::f64::consts::TAU;
 
-use crate::error::SimError;
+use crate::error::{InvalidValue, SimError};
 
 /// Where the rig's piston is at time t.
 #[derive(Debug, Clone, PartialEq)]
@@ -60,18 +60,18 @@ impl Excitation {
                 frequency,
             } => {
                 if !(amplitude.is_finite() && *amplitude > 0.0) {
-                    return Err(SimError::Setting {
-                        field: "amplitude",
-                        value: *amplitude,
-                        allowed: "a finite amplitude > 0 [m]".into(),
-                    });
+                    return Err(SimError::Setting(InvalidValue::new(
+                        "amplitude",
+                        *amplitude,
+                        "a finite amplitude > 0 [m]",
+                    )));
                 }
                 if !(frequency.is_finite() && *frequency > 0.0) {
-                    return Err(SimError::Setting {
-                        field: "frequency",
-                        value: *frequency,
-                        allowed: "a finite frequency > 0 [Hz]".into(),
-                    });
+                    return Err(SimError::Setting(InvalidValue::new(
+                        "frequency",
+                        *frequency,
+                        "a finite frequency > 0 [Hz]",
+                    )));
                 }
                 if *amplitude >= limit {
                     // first crest of the sine

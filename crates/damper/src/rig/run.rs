@@ -4,7 +4,7 @@
 
 use std::cell::RefCell;
 
-use crate::error::SimError;
+use crate::error::{InvalidValue, SimError};
 use crate::model::{Damper, DamperJacobian};
 use crate::ode::{OdeSystem, SolverStats, solve};
 use crate::rig::excitation::Excitation;
@@ -97,11 +97,11 @@ fn setup<'a>(
     damper.rest_state(&mut y0);
     let atol = settings.solver.atol_for(&damper.state_scales());
     if atol.len() != n {
-        return Err(SimError::Setting {
-            field: "atol",
-            value: atol.len() as f64,
-            allowed: format!("one absolute tolerance per state ({n})"),
-        });
+        return Err(SimError::Setting(InvalidValue::new(
+            "atol",
+            atol.len(),
+            format!("one absolute tolerance per state ({n})"),
+        )));
     }
     Ok((system, y0, atol))
 }

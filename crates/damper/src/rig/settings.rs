@@ -1,7 +1,7 @@
 //! What to run on the rig: the imposed stroke, duration, output sampling, analysis window and
 //! solver options.
 
-use crate::error::SimError;
+use crate::error::{InvalidValue, SimError};
 use crate::model::Damper;
 use crate::ode::SolverOptions;
 use crate::rig::excitation::Excitation;
@@ -53,10 +53,8 @@ impl RigSettings {
 
     /// Checks every setting, and the excitation against the damper's stroke limit.
     pub(crate) fn validate(&self, damper: &dyn Damper) -> Result<(), SimError> {
-        let setting = |field, value: f64, allowed: &str| SimError::Setting {
-            field,
-            value,
-            allowed: allowed.into(),
+        let setting = |field, value: f64, allowed: &str| {
+            SimError::Setting(InvalidValue::new(field, value, allowed))
         };
         if !(self.duration.is_finite() && self.duration > 0.0) {
             return Err(setting("duration", self.duration, "a finite time > 0 [s]"));

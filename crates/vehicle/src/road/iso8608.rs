@@ -86,12 +86,13 @@
 
 use std::f64::consts::TAU;
 
+use damper::InvalidValue;
 use rand_chacha::ChaCha8Rng;
 use rand_core::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
 
 use super::{Road, hermite};
-use crate::error::{RoadError, check_positive};
+use crate::error::check_positive;
 
 /// Reference spatial frequency n0 of ISO 8608 [cycles/m].
 pub const N0_PER_M: f64 = 0.1;
@@ -235,13 +236,13 @@ impl Iso8608Spec {
     ///
     /// # Errors
     ///
-    /// A [`RoadError`] naming the first invalid field, its value and what is allowed.
-    pub fn validate(&self) -> Result<(), RoadError> {
+    /// A [`InvalidValue`] naming the first invalid field, its value and what is allowed.
+    pub fn validate(&self) -> Result<(), InvalidValue> {
         self.plan().map(|_| ())
     }
 
     /// Validates and derives the sizes of the synthesis.
-    fn plan(&self) -> Result<Plan, RoadError> {
+    fn plan(&self) -> Result<Plan, InvalidValue> {
         let one_of = "exactly one of `class` (\"A\" … \"H\") and `gd_n0_m3` (finite and > 0 [m³])";
         let gd_n0 = match (self.class, self.gd_n0_m3) {
             (Some(class), None) => class.gd_n0(),
@@ -250,21 +251,25 @@ impl Iso8608Spec {
                 gd
             }
             (Some(class), Some(gd)) => {
-                return Err(RoadError::new(
+                return Err(InvalidValue::new(
                     "gd_n0_m3",
                     format!("{gd} together with class = \"{class:?}\""),
                     one_of,
                 ));
             }
             (None, None) => {
-                return Err(RoadError::new("class", "missing (and no gd_n0_m3)", one_of));
+                return Err(InvalidValue::new(
+                    "class",
+                    "missing (and no gd_n0_m3)",
+                    one_of,
+                ));
             }
         };
         check_positive("waviness", self.waviness, "[–]")?;
         check_positive("n_min_per_m", self.n_min_per_m, "[cycles/m]")?;
         let (n_min, n_max, length) = (self.n_min_per_m, self.n_max_per_m, self.length_m);
         if !(n_max.is_finite() && n_max > n_min) {
-            return Err(RoadError::new(
+            return Err(InvalidValue::new(
                 "n_max_per_m",
                 n_max,
                 format!("finite and > n_min_per_m = {n_min} [cycles/m]"),
@@ -274,7 +279,7 @@ impl Iso8608Spec {
         let band = n_max - n_min;
         let components = (band * length).ceil();
         if components < 1.0 {
-            return Err(RoadError::new(
+            return Err(InvalidValue::new(
                 "length_m",
                 length,
                 format!(
@@ -288,7 +293,7 @@ impl Iso8608Spec {
         let needed = (16.0 * n_max / dn).ceil();
         let max = MAX_GRID_POINTS as f64;
         if needed.is_nan() || needed > max {
-            return Err(RoadError::new(
+            return Err(InvalidValue::new(
                 "length_m",
                 length,
                 format!(
@@ -361,8 +366,8 @@ impl Iso8608Road {
     ///
     /// # Errors
     ///
-    /// A [`RoadError`] naming the first invalid field of `spec`, its value and what is allowed.
-    pub fn new(spec: &Iso8608Spec) -> Result<Self, RoadError> {
+    /// A [`InvalidValue`] naming the first invalid field of `spec`, its value and what is allowed.
+    pub fn new(spec: &Iso8608Spec) -> Result<Self, InvalidValue> {
         let plan = spec.plan()?;
         let components = draw_components(spec, &plan);
         let (height, slope) = tabulate(&components, spec.n_min_per_m, &plan);

@@ -25,9 +25,10 @@
 
 use std::f64::consts::TAU;
 
+use damper::InvalidValue;
 use serde::{Deserialize, Serialize};
 
-use crate::error::{RoadError, check_finite, check_non_negative, check_non_zero, check_positive};
+use crate::error::{check_finite, check_non_negative, check_non_zero, check_positive};
 use features::{CosineBumpRoad, FlatRoad, PotholeRoad, RampRoad, SequenceRoad, SineRoad, StepRoad};
 use iso8608::{Iso8608Road, Iso8608Spec};
 use measured::MeasuredRoad;
@@ -171,9 +172,9 @@ impl RoadSpec {
     ///
     /// # Errors
     ///
-    /// A [`RoadError`] naming the first invalid field (as a path such as
+    /// A [`InvalidValue`] naming the first invalid field (as a path such as
     /// `sections[2].height_m`), its value and what is allowed.
-    pub fn build(&self) -> Result<Box<dyn Road>, RoadError> {
+    pub fn build(&self) -> Result<Box<dyn Road>, InvalidValue> {
         self.validate()?;
         self.construct()
     }
@@ -184,7 +185,7 @@ impl RoadSpec {
     /// # Errors
     ///
     /// As [`RoadSpec::build`].
-    pub fn validate(&self) -> Result<(), RoadError> {
+    pub fn validate(&self) -> Result<(), InvalidValue> {
         self.validate_section()?;
         if matches!(self, RoadSpec::Sequence { .. }) {
             let mut intervals = Vec::new();
@@ -195,7 +196,7 @@ impl RoadSpec {
     }
 
     /// Field checks of this description and, recursively, of its sections (not the overlaps).
-    fn validate_section(&self) -> Result<(), RoadError> {
+    fn validate_section(&self) -> Result<(), InvalidValue> {
         match self {
             RoadSpec::Flat => Ok(()),
             RoadSpec::Sine {
@@ -225,7 +226,7 @@ impl RoadSpec {
                 check_non_negative("position_m", *position_m, "[m]")?;
                 check_non_negative("edge_m", *edge_m, "[m]")?;
                 if 2.0 * edge_m > *length_m {
-                    return Err(RoadError::new(
+                    return Err(InvalidValue::new(
                         "edge_m",
                         edge_m,
                         format!(
@@ -256,7 +257,7 @@ impl RoadSpec {
             }
             RoadSpec::Sequence { sections } => {
                 if sections.is_empty() {
-                    return Err(RoadError::new(
+                    return Err(InvalidValue::new(
                         "sections",
                         "[] (no sections)",
                         "at least one section",
@@ -321,7 +322,7 @@ impl RoadSpec {
     }
 
     /// Builds a validated description.
-    fn construct(&self) -> Result<Box<dyn Road>, RoadError> {
+    fn construct(&self) -> Result<Box<dyn Road>, InvalidValue> {
         Ok(match self {
             RoadSpec::Flat => Box::new(FlatRoad),
             RoadSpec::Sine {
@@ -399,11 +400,11 @@ fn overlaps(a: (f64, f64), b: (f64, f64)) -> bool {
 }
 
 /// Rejects the first pair (in section order) of overlapping intervals.
-fn check_overlaps(intervals: &[(String, f64, f64)]) -> Result<(), RoadError> {
+fn check_overlaps(intervals: &[(String, f64, f64)]) -> Result<(), InvalidValue> {
     for (j, (label_j, start_j, end_j)) in intervals.iter().enumerate() {
         for (label_i, start_i, end_i) in &intervals[..j] {
             if overlaps((*start_i, *end_i), (*start_j, *end_j)) {
-                return Err(RoadError::new(
+                return Err(InvalidValue::new(
                     label_j.clone(),
                     format!("a feature occupying [{start_j} m, {end_j} m]"),
                     format!(
@@ -418,9 +419,9 @@ fn check_overlaps(intervals: &[(String, f64, f64)]) -> Result<(), RoadError> {
 }
 
 /// Checks the rows of a measured profile; errors name the row `points[i]`.
-fn validate_points(points: &[(f64, f64)]) -> Result<(), RoadError> {
+fn validate_points(points: &[(f64, f64)]) -> Result<(), InvalidValue> {
     if points.len() < 2 {
-        return Err(RoadError::new(
+        return Err(InvalidValue::new(
             "points",
             format!("{} point(s)", points.len()),
             "at least 2 points (distance [m], height [m])",
@@ -433,7 +434,7 @@ fn validate_points(points: &[(f64, f64)]) -> Result<(), RoadError> {
         if let Some(prev) = previous
             && distance <= prev
         {
-            return Err(RoadError::new(
+            return Err(InvalidValue::new(
                 format!("points[{i}].distance_m"),
                 distance,
                 format!(

@@ -82,7 +82,7 @@ pub use tableau::{MAX_STAGES, RODAS4, RODAS4P2, RODAS5P, TABLEAUS, Tableau};
 
 use std::iter::Peekable;
 
-use crate::error::SimError;
+use crate::error::{InvalidValue, SimError};
 use crate::ode::driver::{Sink, Stepper, drive};
 use crate::ode::lu::DenseLu;
 use crate::ode::options::{SolverOptions, SolverStats};
@@ -393,14 +393,10 @@ pub(crate) fn solve<S: OdeSystem + ?Sized, I: Iterator<Item = f64>>(
                     &mut Rosenbrock::<S, $n>::new(tab, system, t0, y0, t_end, atol, options),
                     system, y0, t_end, outputs, sink,
                 ),)*
-                n => Err(SimError::Setting {
-                    field: "method",
-                    value: n as f64,
-                    allowed: format!(
+                n => Err(SimError::Setting(InvalidValue::new("method", n, format!(
                         "a system of at most {MAX_DIM} states for {} (use Bdf)",
                         tab.name
-                    ),
-                }),
+                    )))),
             }
         };
     }
