@@ -51,7 +51,7 @@ fn bad_scenarios_name_the_field_and_the_allowed_values() {
             "road": {"type": "flat"}, "speed_m_s": 10, "duration_s": 1}"#,
     );
     assert!(
-        e.contains("`sprung_mass_kg` = -3") && e.contains("> 0 [kg]"),
+        e.contains("`vehicle.sprung_mass_kg` = -3") && e.contains("> 0 [kg]"),
         "{e}"
     );
     let e = err(

@@ -719,16 +719,7 @@ impl ObstacleSettings {
                 "a finite time > 0 [s]",
             ));
         }
-        if !(self.step_s.is_finite() && self.step_s > 0.0 && self.step_s <= MAX_STEP_S) {
-            return Err(InvalidValue::new(
-                "step_s",
-                self.step_s,
-                format!(
-                    "a physics step 0 < step_s <= {MAX_STEP_S} s (1 ms: a 2 ms co-simulation \
-                     step was measured to fail)"
-                ),
-            ));
-        }
+        Self::validate_step(self.step_s, self.damper_substeps)?;
         if self.duration_s / self.step_s > 1e11 {
             return Err(InvalidValue::new(
                 "duration_s",
@@ -736,17 +727,34 @@ impl ObstacleSettings {
                 "at most 1e11 physics steps",
             ));
         }
-        if !(1..=1000).contains(&self.damper_substeps) {
-            return Err(InvalidValue::new(
-                "damper_substeps",
-                self.damper_substeps,
-                "an integer from 1 to 1000",
-            ));
-        }
         if !self.start_m.is_finite() {
             return Err(InvalidValue::new("start_m", self.start_m, "a finite X [m]"));
         }
         self.steps_per_sample()
+    }
+
+    /// Checks the co-simulation's own settings, the physics step `step_s` and the damper's
+    /// `damper_substeps` (part of [`validate`](Self::validate); a caller that reads them from a
+    /// section of its own checks them here first, to name that section).
+    pub fn validate_step(step_s: f64, damper_substeps: u32) -> Result<(), InvalidValue> {
+        if !(step_s.is_finite() && step_s > 0.0 && step_s <= MAX_STEP_S) {
+            return Err(InvalidValue::new(
+                "step_s",
+                step_s,
+                format!(
+                    "a physics step 0 < step_s <= {MAX_STEP_S} s (1 ms: a 2 ms co-simulation \
+                     step was measured to fail)"
+                ),
+            ));
+        }
+        if !(1..=1000).contains(&damper_substeps) {
+            return Err(InvalidValue::new(
+                "damper_substeps",
+                damper_substeps,
+                "an integer from 1 to 1000",
+            ));
+        }
+        Ok(())
     }
 }
 

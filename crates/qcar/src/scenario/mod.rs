@@ -131,14 +131,7 @@ fn course_road(file: &ScenarioFile) -> Result<Option<Box<dyn vehicle::Road>>> {
     let Some(c) = &file.course else {
         return Ok(None);
     };
-    c.validate().map_err(|e| {
-        anyhow::anyhow!(
-            "`course.{}` = {}: allowed is {}",
-            e.field,
-            e.value,
-            e.allowed
-        )
-    })?;
+    c.validate().map_err(|e| e.within("course"))?;
     Ok(Some(Box::new(c.clone())))
 }
 
@@ -187,14 +180,7 @@ fn build(file: ScenarioFile, dir: &Path) -> Result<Scenario> {
     let law = file.solver.orifice_law;
     let damper: Box<dyn Damper> = match &file.damper {
         DamperSpec::TwinTube { params } => {
-            Box::new(TwinTube::new(params.clone(), law).map_err(|e| {
-                anyhow::anyhow!(
-                    "`damper.params.{}` = {}: allowed is {}",
-                    e.field,
-                    e.value,
-                    e.allowed
-                )
-            })?)
+            Box::new(TwinTube::new(params.clone(), law).map_err(|e| e.within("damper.params"))?)
         }
         DamperSpec::File { path } => {
             let full = dir.join(path);
@@ -202,18 +188,15 @@ fn build(file: ScenarioFile, dir: &Path) -> Result<Scenario> {
                 .context("at `damper.path`")?;
             Box::new(TwinTube::new(params, law)?)
         }
-        DamperSpec::Linear { c_n_s_m } => Box::new(Linear::new(*c_n_s_m).map_err(|e| {
-            anyhow::anyhow!("`damper.c_n_s_m` = {}: allowed is {}", e.value, e.allowed)
-        })?),
+        // the model's one coefficient `c` is the file's `c_n_s_m`
+        DamperSpec::Linear { c_n_s_m } => {
+            Box::new(Linear::new(*c_n_s_m).map_err(|e| damper::InvalidValue {
+                field: "damper.c_n_s_m".into(),
+                ..e
+            })?)
+        }
         DamperSpec::PiecewiseLinear(p) => {
-            p.validate().map_err(|e| {
-                anyhow::anyhow!(
-                    "`damper.{}` = {}: allowed is {}",
-                    e.field,
-                    e.value,
-                    e.allowed
-                )
-            })?;
+            p.validate().map_err(|e| e.within("damper"))?;
             Box::new(*p)
         }
     };
@@ -246,7 +229,7 @@ fn build(file: ScenarioFile, dir: &Path) -> Result<Scenario> {
             if file.speed_m_s.is_some() || file.distance_m.is_some() {
                 bail!("the EUSAMA rig stands still: remove `speed_m_s` and `distance_m`");
             }
-            Input::Plate(EusamaPlate::new(e).map_err(|e| anyhow::anyhow!("at `eusama`: {e}"))?)
+            Input::Plate(EusamaPlate::new(e).map_err(|e| e.within("eusama"))?)
         }
     };
     let duration_s = match (file.duration_s, file.distance_m, &input) {
@@ -283,19 +266,21 @@ fn build(file: ScenarioFile, dir: &Path) -> Result<Scenario> {
         max_steps,
         ..SolverOptions::default()
     };
-    solver
-        .validate()
-        .map_err(|e| anyhow::anyhow!("at `solver`: {e}"))?;
+    solver.validate().map_err(|e| e.within("solver"))?;
     let vehicle = file.vehicle.clone();
     vehicle
         .validate(damper.stroke_limit())
-        .map_err(|e| anyhow::anyhow!("at `vehicle`: {e}"))?;
+        .map_err(|e| e.within("vehicle"))?;
     #[cfg(feature = "rapier")]
     let course = match (&file.course, &file.co_simulation, &input) {
         (None, Some(_), _) => bail!("`co_simulation` is for an obstacle `course` only"),
         (None, None, _) => None,
         (Some(c), co, Input::Road { speed_m_s, .. }) => {
             let co = co.clone().unwrap_or_default();
+            // step and substeps come from `co_simulation`; the other settings are top-level
+            // fields of the file, named as the settings name them
+            vehicle::obstacle::ObstacleSettings::validate_step(co.step_s, co.damper_substeps)
+                .map_err(|e| e.within("co_simulation"))?;
             let settings = vehicle::obstacle::ObstacleSettings {
                 duration_s,
                 step_s: co.step_s,
@@ -303,13 +288,7 @@ fn build(file: ScenarioFile, dir: &Path) -> Result<Scenario> {
                 sample_rate_hz: rate,
                 start_m: 0.0,
             };
-            settings.validate().map_err(|e| {
-                let at = match e.field.as_str() {
-                    "step_s" | "damper_substeps" => format!("co_simulation.{}", e.field),
-                    other => other.to_string(),
-                };
-                anyhow::anyhow!("`{at}` = {}: allowed is {}", e.value, e.allowed)
-            })?;
+            settings.validate()?;
             let end = speed_m_s * duration_s;
             if end > c.length_m {
                 bail!(
