@@ -12,18 +12,11 @@ pub fn write_figure(
     charts: &[Chart],
     panel_size: (u32, u32),
 ) -> Result<(), PlotError> {
-    let (format, size) = figure_size(path, charts.len(), panel_size)?;
-    let ranges = charts.iter().map(validate).collect::<Result<Vec<_>, _>>()?;
-    let panels: Vec<LinePanel> = charts
-        .iter()
-        .zip(ranges)
-        .map(|(chart, r)| LinePanel {
-            chart,
-            r,
-            size: panel_size,
-        })
-        .collect();
-    render(path, format, size, &panels)
+    write_panels(path, charts, panel_size, validate, |chart, r| LinePanel {
+        chart,
+        r,
+        size: panel_size,
+    })
 }
 
 /// A line chart's panel.
@@ -50,15 +43,9 @@ fn draw_chart<DB: DrawingBackend>(
     r: &Ranges,
     (pw, ph): (u32, u32),
 ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
-    // Scale text with the panel; 1.0 for a 640x480 panel.
-    let s = (f64::from(pw.min(ph * 4 / 3)) / 640.0).clamp(0.75, 3.0);
-    let px = |v: f64| (v * s).round().max(1.0);
-    // Note: `FontDesc::style()` keeps the previously resolved face in plotters
-    // 0.3.7, so the bold style must be given when the font is created.
-    let title_font = (FAMILY, px(20.0), FontStyle::Bold).into_font();
-    let desc_font = (FAMILY, px(16.0)).into_font();
-    let tick_font = (FAMILY, px(14.0)).into_font();
-    let legend_font = (FAMILY, px(14.0)).into_font();
+    let fonts = Fonts::for_panel((pw, ph));
+    let px = |v: f64| fonts.px(v);
+    let legend_font = &fonts.legend;
 
     let tick_width = |r: &Ranges| {
         let yd = tick_decimals(r.y);
@@ -121,7 +108,7 @@ fn draw_chart<DB: DrawingBackend>(
     let xd = tick_decimals(r.x);
     let yd = tick_decimals(r.y);
     let mut cc = ChartBuilder::on(area)
-        .caption(&chart.title, title_font)
+        .caption(&chart.title, fonts.title.clone())
         .margin(margin as u32)
         .margin_right(margin_right as u32)
         .x_label_area_size(x_label_area as u32)
@@ -132,8 +119,8 @@ fn draw_chart<DB: DrawingBackend>(
     cc.configure_mesh()
         .x_desc(chart.x_label.as_str())
         .y_desc(chart.y_label.as_str())
-        .axis_desc_style(desc_font)
-        .label_style(tick_font)
+        .axis_desc_style(fonts.desc.clone())
+        .label_style(fonts.tick.clone())
         .x_labels(8)
         .y_labels(8)
         .x_label_formatter(&x_fmt)
@@ -210,7 +197,7 @@ fn draw_chart<DB: DrawingBackend>(
             .position(legend_pos)
             .margin(legend_margin as u32)
             .legend_area_size(legend_sample as u32)
-            .label_font(legend_font)
+            .label_font(legend_font.clone())
             .background_style(legend_bg)
             .border_style(legend_border)
             .draw()?;

@@ -15,58 +15,49 @@ pub fn write_loglog(
     panel_size: (u32, u32),
     x_marks: &[f64],
 ) -> Result<(), PlotError> {
-    let (format, size) = figure_size(path, charts.len(), panel_size)?;
-    let ranges = charts
-        .iter()
-        .map(|c| {
-            let r = validate(c)?;
-            for s in &c.series {
-                if let Some((index, &(x, y))) = s
-                    .points
-                    .iter()
-                    .enumerate()
-                    .find(|(_, (x, y))| *x <= 0.0 || *y <= 0.0)
-                {
-                    return Err(PlotError::NonFiniteData {
-                        chart: c.title.clone(),
-                        series: format!("{} (not positive on a log axis)", s.label),
-                        index,
-                        x,
-                        y,
-                    });
-                }
+    let ranges = |c: &Chart| -> Result<Ranges, PlotError> {
+        let r = validate(c)?;
+        for s in &c.series {
+            if let Some((index, &(x, y))) = s
+                .points
+                .iter()
+                .enumerate()
+                .find(|(_, (x, y))| *x <= 0.0 || *y <= 0.0)
+            {
+                return Err(PlotError::NonFiniteData {
+                    chart: c.title.clone(),
+                    series: format!("{} (not positive on a log axis)", s.label),
+                    index,
+                    x,
+                    y,
+                });
             }
-            // back from the padded to the data range, then out to whole decades
-            let unpad = |(lo, hi): (f64, f64)| {
-                let span = (hi - lo) / (1.0 + 2.0 * MARGIN_FRACTION);
-                (lo + MARGIN_FRACTION * span, hi - MARGIN_FRACTION * span)
-            };
-            let decades = |(lo, hi): (f64, f64)| {
-                let lo = 10f64.powf(lo.max(f64::MIN_POSITIVE).log10().floor());
-                let mut hi = 10f64.powf(hi.log10().ceil());
-                if hi <= lo {
-                    hi = lo * 10.0;
-                }
-                (lo, hi)
-            };
-            let (x, y) = (
-                decades(unpad(r.x)),
-                decades((r.raw_y.0 / 10f64.sqrt(), r.raw_y.1)),
-            );
-            Ok(Ranges { x, y, raw_y: y })
-        })
-        .collect::<Result<Vec<_>, PlotError>>()?;
-    let panels: Vec<LogPanel> = charts
-        .iter()
-        .zip(ranges)
-        .map(|(chart, r)| LogPanel {
-            chart,
-            r,
-            size: panel_size,
-            x_marks,
-        })
-        .collect();
-    render(path, format, size, &panels)
+        }
+        // back from the padded to the data range, then out to whole decades
+        let unpad = |(lo, hi): (f64, f64)| {
+            let span = (hi - lo) / (1.0 + 2.0 * MARGIN_FRACTION);
+            (lo + MARGIN_FRACTION * span, hi - MARGIN_FRACTION * span)
+        };
+        let decades = |(lo, hi): (f64, f64)| {
+            let lo = 10f64.powf(lo.max(f64::MIN_POSITIVE).log10().floor());
+            let mut hi = 10f64.powf(hi.log10().ceil());
+            if hi <= lo {
+                hi = lo * 10.0;
+            }
+            (lo, hi)
+        };
+        let (x, y) = (
+            decades(unpad(r.x)),
+            decades((r.raw_y.0 / 10f64.sqrt(), r.raw_y.1)),
+        );
+        Ok(Ranges { x, y, raw_y: y })
+    };
+    write_panels(path, charts, panel_size, ranges, |chart, r| LogPanel {
+        chart,
+        r,
+        size: panel_size,
+        x_marks,
+    })
 }
 
 /// A log–log chart's panel, with vertical marks at `x_marks`.
@@ -111,14 +102,10 @@ fn draw_loglog<DB: DrawingBackend>(
     x_marks: &[f64],
 ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     use plotters::coord::combinators::IntoLogRange;
-    let s = (f64::from(pw.min(ph * 4 / 3)) / 640.0).clamp(0.75, 3.0);
-    let px = |v: f64| (v * s).round().max(1.0);
-    let title_font = (FAMILY, px(20.0), FontStyle::Bold).into_font();
-    let desc_font = (FAMILY, px(16.0)).into_font();
-    let tick_font = (FAMILY, px(14.0)).into_font();
-    let legend_font = (FAMILY, px(14.0)).into_font();
+    let fonts = Fonts::for_panel((pw, ph));
+    let px = |v: f64| fonts.px(v);
     let mut cc = ChartBuilder::on(area)
-        .caption(&chart.title, title_font)
+        .caption(&chart.title, fonts.title.clone())
         .margin(px(14.0) as u32)
         .margin_right(px(22.0) as u32)
         .x_label_area_size(px(48.0) as u32)
@@ -128,8 +115,8 @@ fn draw_loglog<DB: DrawingBackend>(
     cc.configure_mesh()
         .x_desc(chart.x_label.as_str())
         .y_desc(chart.y_label.as_str())
-        .axis_desc_style(desc_font)
-        .label_style(tick_font)
+        .axis_desc_style(fonts.desc.clone())
+        .label_style(fonts.tick.clone())
         .x_label_formatter(&fmt)
         .y_label_formatter(&fmt)
         .bold_line_style(RGBColor(0xd0, 0xd0, 0xd0).stroke_width(1))
@@ -175,7 +162,7 @@ fn draw_loglog<DB: DrawingBackend>(
             .position(SeriesLabelPosition::LowerLeft)
             .margin(px(10.0) as u32)
             .legend_area_size(px(30.0) as u32)
-            .label_font(legend_font)
+            .label_font(fonts.legend.clone())
             .background_style(WHITE.mix(0.85))
             .border_style(RGBColor(0x80, 0x80, 0x80).stroke_width(1))
             .draw()?;

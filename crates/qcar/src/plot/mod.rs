@@ -140,6 +140,43 @@ fn series_color(i: usize) -> RGBColor {
     PALETTE[i % PALETTE.len()]
 }
 
+/// The text scale of a panel and the fonts every chart type uses, in one place.
+struct Fonts {
+    /// Text scale: 1.0 for a 640×480 panel, within 0.75–3.0.
+    scale: f64,
+    /// Panel title (bold, 20 px at scale 1).
+    title: FontDesc<'static>,
+    /// Axis descriptions (16 px).
+    desc: FontDesc<'static>,
+    /// Tick labels (14 px).
+    tick: FontDesc<'static>,
+    /// Legend text (14 px).
+    legend: FontDesc<'static>,
+}
+
+impl Fonts {
+    /// The scale and fonts of a panel of `(w, h)` pixels.
+    fn for_panel((pw, ph): (u32, u32)) -> Self {
+        // Scale text with the panel; 1.0 for a 640x480 panel.
+        let scale = (f64::from(pw.min(ph * 4 / 3)) / 640.0).clamp(0.75, 3.0);
+        let px = |v: f64| (v * scale).round().max(1.0);
+        // Note: `FontDesc::style()` keeps the previously resolved face in plotters
+        // 0.3.7, so the bold style must be given when the font is created.
+        Self {
+            scale,
+            title: (FAMILY, px(20.0), FontStyle::Bold).into_font(),
+            desc: (FAMILY, px(16.0)).into_font(),
+            tick: (FAMILY, px(14.0)).into_font(),
+            legend: (FAMILY, px(14.0)).into_font(),
+        }
+    }
+
+    /// `v` pixels at scale 1, scaled and rounded (at least 1).
+    fn px(&self, v: f64) -> f64 {
+        (v * self.scale).round().max(1.0)
+    }
+}
+
 // ---------------------------------------------------------------------------
 // Output format and figure size
 // ---------------------------------------------------------------------------
@@ -196,6 +233,25 @@ trait Panel {
     fn title(&self) -> &str;
     /// Draws the panel into `area`.
     fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), String>;
+}
+
+/// Checks `charts` (`ranges` gives each chart's axis ranges, or why it cannot be drawn),
+/// makes each a panel of `panel_size` pixels with `panel`, and writes the figure to `path`.
+fn write_panels<'a, C, P: Panel>(
+    path: &Path,
+    charts: &'a [C],
+    panel_size: (u32, u32),
+    ranges: impl Fn(&C) -> Result<Ranges, PlotError>,
+    panel: impl Fn(&'a C, Ranges) -> P,
+) -> Result<(), PlotError> {
+    let (format, size) = figure_size(path, charts.len(), panel_size)?;
+    let ranges = charts.iter().map(ranges).collect::<Result<Vec<_>, _>>()?;
+    let panels: Vec<P> = charts
+        .iter()
+        .zip(ranges)
+        .map(|(c, r)| panel(c, r))
+        .collect();
+    render(path, format, size, &panels)
 }
 
 /// Draws `panels` side by side into a figure of `size` pixels and writes it to `path`

@@ -34,42 +34,33 @@ pub fn write_points(
     charts: &[PointChart],
     panel_size: (u32, u32),
 ) -> Result<(), PlotError> {
-    let (format, size) = figure_size(path, charts.len(), panel_size)?;
-    let ranges = charts
-        .iter()
-        .map(|c| {
-            // Same checks and padding as the line charts, with room for the labels.
-            let as_lines = Chart {
-                title: c.title.clone(),
-                x_label: String::new(),
-                y_label: String::new(),
-                series: c
-                    .points
-                    .iter()
-                    .map(|p| Series {
-                        label: p.label.clone(),
-                        points: vec![(p.x, p.y)],
-                    })
-                    .collect(),
-            };
-            let mut r = validate(&as_lines)?;
-            let span = r.x.1 - r.x.0;
-            r.x.1 += 0.25 * span;
-            let span = r.y.1 - r.y.0;
-            r.y.1 += 0.08 * span;
-            Ok(r)
-        })
-        .collect::<Result<Vec<_>, PlotError>>()?;
-    let panels: Vec<PointPanel> = charts
-        .iter()
-        .zip(ranges)
-        .map(|(chart, r)| PointPanel {
-            chart,
-            r,
-            size: panel_size,
-        })
-        .collect();
-    render(path, format, size, &panels)
+    let ranges = |c: &PointChart| -> Result<Ranges, PlotError> {
+        // Same checks and padding as the line charts, with room for the labels.
+        let as_lines = Chart {
+            title: c.title.clone(),
+            x_label: String::new(),
+            y_label: String::new(),
+            series: c
+                .points
+                .iter()
+                .map(|p| Series {
+                    label: p.label.clone(),
+                    points: vec![(p.x, p.y)],
+                })
+                .collect(),
+        };
+        let mut r = validate(&as_lines)?;
+        let span = r.x.1 - r.x.0;
+        r.x.1 += 0.25 * span;
+        let span = r.y.1 - r.y.0;
+        r.y.1 += 0.08 * span;
+        Ok(r)
+    };
+    write_panels(path, charts, panel_size, ranges, |chart, r| PointPanel {
+        chart,
+        r,
+        size: panel_size,
+    })
 }
 
 /// A labelled-point chart's panel.
@@ -96,11 +87,8 @@ fn draw_points<DB: DrawingBackend>(
     r: &Ranges,
     (pw, ph): (u32, u32),
 ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
-    let s = (f64::from(pw.min(ph * 4 / 3)) / 640.0).clamp(0.75, 3.0);
-    let px = |v: f64| (v * s).round().max(1.0);
-    let title_font = (FAMILY, px(20.0), FontStyle::Bold).into_font();
-    let desc_font = (FAMILY, px(16.0)).into_font();
-    let tick_font = (FAMILY, px(14.0)).into_font();
+    let fonts = Fonts::for_panel((pw, ph));
+    let px = |v: f64| fonts.px(v);
     let label_font = (FAMILY, px(13.0)).into_font();
     let xd = tick_decimals(r.x);
     let yd = tick_decimals(r.y);
@@ -110,7 +98,7 @@ fn draw_points<DB: DrawingBackend>(
         .max()
         .unwrap_or(4) as f64;
     let mut cc = ChartBuilder::on(area)
-        .caption(&chart.title, title_font)
+        .caption(&chart.title, fonts.title.clone())
         .margin(px(14.0) as u32)
         .margin_right(px(22.0) as u32)
         .x_label_area_size(px(48.0) as u32)
@@ -121,8 +109,8 @@ fn draw_points<DB: DrawingBackend>(
     cc.configure_mesh()
         .x_desc(chart.x_label.as_str())
         .y_desc(chart.y_label.as_str())
-        .axis_desc_style(desc_font)
-        .label_style(tick_font)
+        .axis_desc_style(fonts.desc.clone())
+        .label_style(fonts.tick.clone())
         .x_labels(8)
         .y_labels(8)
         .x_label_formatter(&x_fmt)
