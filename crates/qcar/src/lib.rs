@@ -11,6 +11,7 @@
 //! | [`session`] | one run of a scenario: the simulation, its metrics, the Ctrl-C flag |
 //! | [`metrics`] | metrics computed from the sample stream with constant memory |
 //! | [`sinks`] | sample sinks that write logs (MCAP) |
+//! | [`outputs`] | files written from a run's results (the EUSAMA curve) |
 //! | [`batch`] | batch files, running their cases, merging shards, the batch reports |
 //! | [`check`] | validating scenario and batch files without running them (`qcar check`) |
 //! | [`rig`] | the damper rig's report, timings and time series (`qcar rig`) |
@@ -25,6 +26,7 @@ pub mod check;
 pub mod cli;
 pub mod formats;
 pub mod metrics;
+pub mod outputs;
 pub mod paper;
 pub mod plot;
 pub mod rig;

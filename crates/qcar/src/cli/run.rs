@@ -7,6 +7,7 @@ use anyhow::{Context, Result};
 
 use crate::formats::atomic;
 use crate::metrics::eusama;
+use crate::outputs;
 use crate::scenario;
 use crate::session::run_scenario;
 use crate::sinks::mcap::{Compression, McapSetup, McapSink};
@@ -86,7 +87,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
     atomic::write_json(&out.join("metrics.json"), &m)?;
     atomic::write_json(&out.join("scenario.resolved.json"), &s.resolved)?;
     if let Some(e) = &m.eusama {
-        eusama::write_curve(&out, e)?;
+        outputs::write_curve(&out, e)?;
     }
     if m.interrupted {
         anyhow::bail!(
