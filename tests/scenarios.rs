@@ -172,8 +172,11 @@ fn the_schema_validates_every_shipped_scenario_and_rejects_typos() {
     let mut checked = 0;
     for entry in std::fs::read_dir(&dir).unwrap() {
         let path = entry.unwrap().path();
+        // batch files by their name (the folder may be called anything, `wt-batch`)
         if path.extension().is_some_and(|e| e == "json")
-            && !path.to_string_lossy().contains("batch")
+            && !path
+                .file_name()
+                .is_some_and(|n| n.to_string_lossy().starts_with("batch_"))
         {
             let v: serde_json::Value =
                 serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
