@@ -25,7 +25,11 @@ fn shipped_scenarios_run() {
             let s = load(&path).unwrap_or_else(|e| panic!("{}: {e:#}", path.display()));
             let m =
                 run_scenario(&s, &mut ()).unwrap_or_else(|e| panic!("{}: {e:#}", path.display()));
-            assert!(m.comfort.accel_wk_rms_m_s2 > 0.0, "{}", path.display());
+            assert!(
+                m.outcome.comfort.accel_wk_rms_m_s2 > 0.0,
+                "{}",
+                path.display()
+            );
             ran += 1;
         }
     }
@@ -145,7 +149,7 @@ fn the_hard_tuning_holds_the_road_better_on_the_eusama_rig() {
     let pct = |name: &str| {
         let s = load(&dir.join(name)).unwrap();
         let m = run_scenario(&s, &mut ()).unwrap();
-        let e = m.eusama.expect("a plate run has a EUSAMA result");
+        let e = m.outcome.eusama.expect("a plate run has a EUSAMA result");
         assert!(
             e.frequency_at_min_hz > 8.0 && e.frequency_at_min_hz < 16.0,
             "{e:?}"
@@ -200,10 +204,13 @@ fn the_kerb_strike_runs_on_the_rapier_path_and_is_gentler_than_a_point_follower(
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
     let file = dir.join("kerb_strike.json");
     let rigid = run_scenario(&load(&file).unwrap(), &mut ()).unwrap();
-    let o = rigid.obstacle.expect("a course runs on the obstacle path");
+    let o = rigid
+        .outcome
+        .obstacle
+        .expect("a course runs on the obstacle path");
     assert_eq!(o.contacts_max, 2, "{o:?}");
     assert!(o.hub_force_x_min_n < -1000.0, "{o:?}");
-    assert_eq!(rigid.steps, 2000, "1 ms physics steps over 2 s");
+    assert_eq!(rigid.outcome.steps, 2000, "1 ms physics steps over 2 s");
     // the same kerb as a sharp step under a point-follower tyre (the ODE path)
     let mut v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
@@ -215,8 +222,8 @@ fn the_kerb_strike_runs_on_the_rapier_path_and_is_gentler_than_a_point_follower(
         serde_json::json!({"type": "step", "height_m": 0.08, "position_m": 3.0}),
     );
     let point = run_scenario(&qcar::scenario::parse_value(v, &dir).unwrap(), &mut ()).unwrap();
-    assert!(point.obstacle.is_none());
-    let (r, p) = (&rigid.road_holding, &point.road_holding);
+    assert!(point.outcome.obstacle.is_none());
+    let (r, p) = (&rigid.outcome.road_holding, &point.outcome.road_holding);
     assert!(
         r.damper_force_min_n > 0.8 * p.damper_force_min_n,
         "compression peak rigid {} N vs point {} N",
@@ -224,10 +231,10 @@ fn the_kerb_strike_runs_on_the_rapier_path_and_is_gentler_than_a_point_follower(
         p.damper_force_min_n
     );
     assert!(
-        rigid.comfort.accel_wk_rms_m_s2 < 0.9 * point.comfort.accel_wk_rms_m_s2,
+        rigid.outcome.comfort.accel_wk_rms_m_s2 < 0.9 * point.outcome.comfort.accel_wk_rms_m_s2,
         "rigid {} vs point {}",
-        rigid.comfort.accel_wk_rms_m_s2,
-        point.comfort.accel_wk_rms_m_s2
+        rigid.outcome.comfort.accel_wk_rms_m_s2,
+        point.outcome.comfort.accel_wk_rms_m_s2
     );
     // both climbed the kerb: the body ends near 8 cm up
     assert!(r.travel_min_m < -0.05 && p.travel_min_m < -0.05);

@@ -171,14 +171,13 @@ fn iso_batch_text(n: usize, duration_s: f64) -> String {
     )
 }
 
-/// The metrics of a run as `results.json` holds them: everything but the timing.
+/// The metrics of a run as `results.json` holds them: its outcome, without the timing.
 fn fingerprint(results: &[Result<Metrics>]) -> Result<Vec<String>> {
     results
         .iter()
         .map(|r| {
-            let mut m = r.as_ref().map_err(|e| anyhow::anyhow!("{e:#}"))?.clone();
-            m.wall_s = 0.0;
-            Ok(serde_json::to_string(&m)?)
+            let m = r.as_ref().map_err(|e| anyhow::anyhow!("{e:#}"))?;
+            Ok(serde_json::to_string(&m.outcome)?)
         })
         .collect()
 }
@@ -371,7 +370,7 @@ fn bench_linear(o: &Opts, md: &mut String) -> Result<()> {
             let s = scenario::parse(&text, o.work.path())?;
             synth.push(t0.elapsed().as_secs_f64());
             let t1 = Instant::now();
-            steps = run_scenario(&s, &mut ())?.steps;
+            steps = run_scenario(&s, &mut ())?.outcome.steps;
             walls.push(t1.elapsed().as_secs_f64());
         }
         let per_step: Vec<f64> = walls.iter().map(|w| w / steps as f64 * 1e6).collect();
@@ -643,7 +642,7 @@ fn bench_kerb(o: &Opts, md: &mut String) -> Result<()> {
         let t0 = Instant::now();
         let m = run_scenario(&s, &mut ())?;
         walls.push(t0.elapsed().as_secs_f64());
-        steps = m.steps;
+        steps = m.outcome.steps;
     }
     let w = spread(&walls);
     let rt: Vec<f64> = walls.iter().map(|w| s.duration_s / w).collect();

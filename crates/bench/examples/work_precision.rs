@@ -582,7 +582,7 @@ fn time_run_scenario(method: Method, rtol: f64, repeat: usize) -> Result<(Timing
             break;
         }
     }
-    Ok((Timing::of(&times), first.steps))
+    Ok((Timing::of(&times), first.outcome.steps))
 }
 
 /// The real-time factor of every method at the scenario's tolerance and, for each, at the

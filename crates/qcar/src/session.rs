@@ -10,12 +10,13 @@
 //!                    (Interrupt, RunMetrics, your sink) ──▶ Metrics
 //! ```
 
+use std::borrow::Cow;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use anyhow::Result;
 use damper::ode::SolverStats;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use vehicle::{QuarterCar, Sample, SampleSink, SimSettings, simulate};
 
 use crate::metrics::RunMetrics;
@@ -24,18 +25,33 @@ use crate::metrics::eusama::Eusama;
 use crate::metrics::road_holding::RoadHolding;
 use crate::scenario::Scenario;
 
-/// The metrics of one run (stable keys, units in the names).
+/// The metrics of one run (stable keys, units in the names): the run's [`Outcome`] between
+/// what only this run has, its scenario name, wall time and interruption flag.
 #[derive(Debug, Clone, Serialize)]
 pub struct Metrics {
     /// Scenario name.
     pub scenario: String,
+    /// Every metric that does not depend on the run: the same scenario gives the same
+    /// outcome (a batch row, [`crate::batch::Row::metrics`]).
+    #[serde(flatten)]
+    pub outcome: Outcome,
+    /// Wall time of the simulation and metrics [s].
+    pub wall_s: f64,
+    /// The run was stopped by Ctrl-C: the metrics cover `duration_s`, the part simulated.
+    pub interrupted: bool,
+}
+
+/// What a run measured: its metrics but for the scenario name, the wall time and the
+/// interruption flag of [`Metrics`]. Its keys are [`crate::metrics::keys::Metric`]'s.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Outcome {
     /// Simulated time [s].
     pub duration_s: f64,
     /// Comfort of the body acceleration (ISO 2631-1).
     #[serde(flatten)]
     pub comfort: Comfort,
     /// ISO 2631-1 comfort reaction for the weighted RMS.
-    pub comfort_reaction: &'static str,
+    pub comfort_reaction: Cow<'static, str>,
     /// Road holding, packaging, damper.
     #[serde(flatten)]
     pub road_holding: RoadHolding,
@@ -51,14 +67,10 @@ pub struct Metrics {
     pub steps: u64,
     /// Right-hand-side evaluations.
     pub rhs_evals: u64,
-    /// Wall time of the simulation and metrics [s].
-    pub wall_s: f64,
-    /// The run was stopped by Ctrl-C: the metrics cover `duration_s`, the part simulated.
-    pub interrupted: bool,
 }
 
 /// What the obstacle path adds to the metrics.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ObstacleMetrics {
     /// Most negative longitudinal force of the tyre on the hub [N] (≤ 0: the largest force
     /// opposing the motion, the kerb-strike load the hub and its bearings see).
@@ -137,15 +149,17 @@ pub fn run_scenario(s: &Scenario, sink: &mut impl SampleSink) -> Result<Metrics>
         });
     Ok(Metrics {
         scenario: s.resolved.name.clone(),
-        duration_s,
-        comfort_reaction: comfort_reaction(comfort.accel_wk_rms_m_s2),
-        comfort,
-        road_holding,
-        eusama,
-        obstacle,
-        warning,
-        steps: stats.steps,
-        rhs_evals: stats.rhs_evals,
+        outcome: Outcome {
+            duration_s,
+            comfort_reaction: comfort_reaction(comfort.accel_wk_rms_m_s2).into(),
+            comfort,
+            road_holding,
+            eusama,
+            obstacle,
+            warning,
+            steps: stats.steps,
+            rhs_evals: stats.rhs_evals,
+        },
         wall_s: start.elapsed().as_secs_f64(),
         interrupted,
     })

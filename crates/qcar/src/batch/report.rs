@@ -10,6 +10,7 @@ use serde_json::Value;
 use super::results::{Results, Row};
 use super::spec::display;
 use crate::formats::atomic;
+use crate::metrics::keys::{Better, Metric};
 use crate::plot::{self, LabelledPoint, PointChart};
 
 /// Writes `results.json`, `results.csv`, `summary.md` and `tradeoff.svg`/`.png` into `out`.
@@ -28,32 +29,28 @@ pub fn write_outputs(out: &Path, res: &Results) -> Result<()> {
     Ok(())
 }
 
-/// Metric keys of all rows, in the order of `Metrics` (keys only some cases have, such as
-/// the EUSAMA result, are placed after the key they follow).
-fn metric_keys(res: &Results) -> Vec<String> {
-    let mut keys: Vec<String> = Vec::new();
-    for m in res.results.iter().filter_map(|r| r.metrics.as_ref()) {
-        let mut at = 0;
-        for (k, _) in &m.0 {
-            match keys.iter().position(|x| x == k) {
-                Some(p) => at = p + 1,
-                None => {
-                    keys.insert(at, k.clone());
-                    at += 1;
-                }
-            }
-        }
-    }
-    keys
+/// The metrics of any row, in the order of their keys (metrics only some cases have, such as
+/// the EUSAMA result, are columns only if a case has them).
+fn metric_columns(res: &Results) -> Vec<Metric> {
+    Metric::ALL
+        .iter()
+        .copied()
+        .filter(|k| {
+            res.results
+                .iter()
+                .filter_map(|r| r.metrics.as_ref())
+                .any(|m| k.field(m).is_some())
+        })
+        .collect()
 }
 
 fn write_csv(path: &Path, res: &Results) -> Result<()> {
-    let keys = metric_keys(res);
+    let keys = metric_columns(res);
     atomic::write_atomic(path, |w| {
         let mut csv = csv::Writer::from_writer(w);
         let mut header = vec!["case".to_string(), "label".to_string()];
         header.extend(res.columns.iter().cloned());
-        header.extend(keys.iter().cloned());
+        header.extend(keys.iter().map(|k| k.key().to_string()));
         header.push("error".into());
         csv.write_record(&header)?;
         for r in &res.results {
@@ -65,9 +62,9 @@ fn write_csv(path: &Path, res: &Results) -> Result<()> {
             );
             rec.extend(
                 keys.iter()
-                    .map(|k| match r.metrics.as_ref().and_then(|m| m.get(k)) {
+                    .map(|k| match r.metrics.as_ref().and_then(|m| k.json(m)) {
                         None | Some(Value::Null) => String::new(),
-                        Some(v) => display(v),
+                        Some(v) => display(&v),
                     }),
             );
             rec.push(r.error.clone().unwrap_or_default());
@@ -78,21 +75,22 @@ fn write_csv(path: &Path, res: &Results) -> Result<()> {
     })
 }
 
-/// The key metrics of the summary: key, column header, whether higher is better.
-const KEY_METRICS: [(&str, &str, bool); 8] = [
-    ("accel_wk_rms_m_s2", "a_w RMS [m/s²]", false),
-    ("vdv_m_s1_75", "VDV [m/s^1.75]", false),
-    ("tyre_load_rms_ratio", "tyre load RMS [× static]", false),
-    ("tyre_load_min_ratio", "min tyre load [× static]", true),
-    ("lift_off_s", "lift-off [s]", false),
-    ("travel_rms_m", "travel RMS [mm]", false),
-    ("eusama_percent", "EUSAMA [%]", true),
-    ("phase_min_deg", "φ_min [°]", true),
+/// The key metrics of the summary, its columns in order.
+const KEY_METRICS: [Metric; 8] = [
+    Metric::AccelWkRms,
+    Metric::Vdv,
+    Metric::TyreLoadRms,
+    Metric::TyreLoadMin,
+    Metric::LiftOff,
+    Metric::TravelRms,
+    Metric::EusamaPercent,
+    Metric::PhaseMin,
 ];
 
-/// Four significant digits, no exponent for the magnitudes of these metrics.
-fn fmt_metric(key: &str, v: f64) -> String {
-    let v = if key == "travel_rms_m" { v * 1e3 } else { v };
+/// `k`'s value `v` in the unit of its header, four significant digits, no exponent for the
+/// magnitudes of these metrics.
+fn fmt_metric(k: Metric, v: f64) -> String {
+    let v = v * k.scale();
     if v == 0.0 {
         return "0".into();
     }
@@ -125,11 +123,12 @@ fn summary(res: &Results) -> String {
             groups.push(&r.group);
         }
     }
-    let num = |r: &Row, k: &str| {
+    // a non-finite number is `null` in the results: no value
+    let num = |r: &Row, k: Metric| {
         r.metrics
             .as_ref()
-            .and_then(|m| m.get(k))
-            .and_then(Value::as_f64)
+            .and_then(|m| k.value(m))
+            .filter(|v| v.is_finite())
     };
     let case_header = res.columns.first().map_or("case", String::as_str);
     let mut used = Vec::new();
@@ -146,18 +145,18 @@ fn summary(res: &Results) -> String {
             let _ = writeln!(s, "No case of this table ran.\n");
             continue;
         }
-        let cols: Vec<_> = KEY_METRICS
-            .iter()
-            .filter(|(k, _, _)| rows.iter().any(|r| num(r, k).is_some()))
+        let cols: Vec<Metric> = KEY_METRICS
+            .into_iter()
+            .filter(|k| rows.iter().any(|r| num(r, *k).is_some()))
             .collect();
         for c in &cols {
-            if !used.contains(&c.0) {
-                used.push(c.0);
+            if !used.contains(c) {
+                used.push(*c);
             }
         }
         let _ = write!(s, "| {case_header} |");
-        for (_, h, _) in &cols {
-            let _ = write!(s, " {h} |");
+        for k in &cols {
+            let _ = write!(s, " {} |", k.header());
         }
         let _ = write!(s, "\n|---|");
         for _ in &cols {
@@ -166,12 +165,17 @@ fn summary(res: &Results) -> String {
         s.push('\n');
         let best: Vec<Option<f64>> = cols
             .iter()
-            .map(|(k, _, higher)| {
-                let vals: Vec<f64> = rows.iter().filter_map(|r| num(r, k)).collect();
+            .map(|k| {
+                let higher = match k.better() {
+                    Better::Higher => true,
+                    Better::Lower => false,
+                    Better::Neither => return None,
+                };
+                let vals: Vec<f64> = rows.iter().filter_map(|r| num(r, *k)).collect();
                 let b = vals.iter().copied().fold(None, |acc: Option<f64>, v| {
                     Some(match acc {
                         None => v,
-                        Some(a) if *higher => a.max(v),
+                        Some(a) if higher => a.max(v),
                         Some(a) => a.min(v),
                     })
                 })?;
@@ -181,14 +185,14 @@ fn summary(res: &Results) -> String {
             .collect();
         for r in &rows {
             let _ = write!(s, "| {} |", r.variant);
-            for ((k, _, _), b) in cols.iter().zip(&best) {
-                match num(r, k) {
+            for (k, b) in cols.iter().zip(&best) {
+                match num(r, *k) {
                     None => s.push_str(" – |"),
                     Some(v) if Some(v) == *b => {
-                        let _ = write!(s, " **{}** |", fmt_metric(k, v));
+                        let _ = write!(s, " **{}** |", fmt_metric(*k, v));
                     }
                     Some(v) => {
-                        let _ = write!(s, " {} |", fmt_metric(k, v));
+                        let _ = write!(s, " {} |", fmt_metric(*k, v));
                     }
                 }
             }
@@ -196,16 +200,14 @@ fn summary(res: &Results) -> String {
         }
         s.push('\n');
     }
-    let lower: Vec<&str> = KEY_METRICS
-        .iter()
-        .filter(|(k, _, higher)| !higher && used.contains(k))
-        .map(|(_, h, _)| *h)
-        .collect();
-    let higher: Vec<&str> = KEY_METRICS
-        .iter()
-        .filter(|(k, _, higher)| *higher && used.contains(k))
-        .map(|(_, h, _)| *h)
-        .collect();
+    let headers = |better: Better| -> Vec<String> {
+        KEY_METRICS
+            .into_iter()
+            .filter(|k| k.better() == better && used.contains(k))
+            .map(Metric::header)
+            .collect()
+    };
+    let (lower, higher) = (headers(Better::Lower), headers(Better::Higher));
     if !used.is_empty() {
         let _ = writeln!(
             s,
@@ -244,8 +246,8 @@ fn summary(res: &Results) -> String {
 fn tradeoff_charts(res: &Results) -> Vec<PointChart> {
     let point = |r: &Row, label: &str| {
         let m = r.metrics.as_ref()?;
-        let x = m.get("accel_wk_rms_m_s2")?.as_f64()?;
-        let y = m.get("tyre_load_rms_ratio")?.as_f64()?;
+        let x = Metric::AccelWkRms.value(m)?;
+        let y = Metric::TyreLoadRms.value(m)?;
         (x.is_finite() && y.is_finite()).then(|| LabelledPoint {
             label: label.to_string(),
             x,

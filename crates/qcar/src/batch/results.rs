@@ -3,10 +3,9 @@
 
 use anyhow::{Result, bail};
 use serde::{Deserialize, Serialize};
-use serde_json::Value;
 
 use super::spec::{Case, Shard};
-use crate::session::Metrics;
+use crate::session::{Metrics, Outcome};
 
 /// A JSON object that keeps its keys in order (serde_json's map sorts them).
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -71,9 +70,10 @@ pub struct Row {
     pub params: Ordered<String>,
     /// Why the case failed (invalid scenario or simulation error); `null` when it ran.
     pub error: Option<String>,
-    /// Every metric of `qcar run` but `scenario` (the case name) and `wall_s` (a timing,
-    /// which would make results differ between identical runs); `null` when it failed.
-    pub metrics: Option<Ordered<Value>>,
+    /// Every metric of `qcar run` but `scenario` (the case name), `wall_s` (a timing,
+    /// which would make results differ between identical runs) and `interrupted` (a case
+    /// stopped by Ctrl-C is an error): the run's [`Outcome`]; `null` when it failed.
+    pub metrics: Option<Outcome>,
 }
 
 /// `results.json` or a shard's `results.shard-I-of-N.json`.
@@ -96,16 +96,12 @@ pub struct Results {
 
 /// The row of `case`: its metrics (as in `qcar run`, without `scenario`, `wall_s` and
 /// `interrupted`) or its error.
-pub fn row(case: &Case, result: &Result<Metrics>) -> Result<Row> {
+pub fn row(case: &Case, result: &Result<Metrics>) -> Row {
     let (error, metrics) = match result {
-        Ok(m) => {
-            let mut o: Ordered<Value> = serde_json::from_str(&serde_json::to_string(m)?)?;
-            o.0.retain(|(k, _)| k != "scenario" && k != "wall_s" && k != "interrupted");
-            (None, Some(o))
-        }
+        Ok(m) => (None, Some(m.outcome.clone())),
         Err(e) => (Some(format!("{e:#}")), None),
     };
-    Ok(Row {
+    Row {
         index: case.index,
         case: case.name.clone(),
         label: case.label.clone(),
@@ -114,7 +110,7 @@ pub fn row(case: &Case, result: &Result<Metrics>) -> Result<Row> {
         params: Ordered(case.params.clone()),
         error,
         metrics,
-    })
+    }
 }
 
 /// `results.shard-I-of-N.json`.
@@ -139,4 +135,39 @@ pub fn fail_if_any_failed(source: &str, res: &Results) -> Result<()> {
         );
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::metrics::keys::tests::full;
+
+    #[test]
+    fn results_read_back_to_the_same_bits() {
+        let mut m = full();
+        m.comfort.accel_rms_m_s2 = 1.9905267977484862;
+        m.road_holding.travel_mean_m = -0.0012974961804138945;
+        let row = |index, metrics, error: Option<&str>| Row {
+            index,
+            case: format!("c{index}"),
+            label: "c".into(),
+            group: String::new(),
+            variant: "v".into(),
+            params: Ordered(vec![("damper.c_n_s_m".into(), "1500".into())]),
+            error: error.map(Into::into),
+            metrics,
+        };
+        let res = Results {
+            batch: "b".into(),
+            description: String::new(),
+            columns: vec!["damper.c_n_s_m".into()],
+            cases_total: 4,
+            shard: Some(Shard { index: 1, count: 2 }),
+            results: vec![row(1, Some(m), None), row(3, None, Some("failed"))],
+        };
+        let text = serde_json::to_string_pretty(&res).unwrap();
+        let back: Results = serde_json::from_str(&text).unwrap();
+        assert_eq!(back, res);
+        assert_eq!(serde_json::to_string_pretty(&back).unwrap(), text);
+    }
 }

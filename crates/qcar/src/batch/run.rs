@@ -39,7 +39,7 @@ fn run_case(case: &Case, mcap: Option<&Path>) -> Result<Metrics> {
         if m.interrupted {
             bail!(
                 "interrupted by Ctrl-C at t = {:.3} s of {} s",
-                m.duration_s,
+                m.outcome.duration_s,
                 s.duration_s
             );
         }
@@ -103,7 +103,7 @@ pub fn run_batch(
             atomic::write_json(&dir.join("metrics.json"), m)?;
             atomic::write_json(&dir.join("scenario.json"), &c.scenario)?;
         }
-        rows.push(row(c, r)?);
+        rows.push(row(c, r));
     }
     Ok(Results {
         batch: batch.name.clone(),

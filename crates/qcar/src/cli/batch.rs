@@ -5,10 +5,10 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
-use serde_json::Value;
 
 use crate::batch::{self, Results, Shard, results::fail_if_any_failed};
 use crate::formats::atomic;
+use crate::metrics::keys::Metric;
 
 /// Arguments of `qcar batch`.
 #[derive(Debug, Clone, clap::Args)]
@@ -116,12 +116,12 @@ fn print_rows(res: &Results) {
         match (&r.error, &r.metrics) {
             (Some(e), _) => println!("FAILED  {}: {e}", r.case),
             (None, Some(m)) => {
-                let num = |k: &str| m.get(k).and_then(Value::as_f64).unwrap_or(f64::NAN);
+                let num = |k: Metric| k.value(m).unwrap_or(f64::NAN);
                 println!(
                     "ok      {:<32} a_w {:.4} m/s²  tyre load RMS {:.4}",
                     r.case,
-                    num("accel_wk_rms_m_s2"),
-                    num("tyre_load_rms_ratio")
+                    num(Metric::AccelWkRms),
+                    num(Metric::TyreLoadRms)
                 );
             }
             (None, None) => println!("ok      {}", r.case),

@@ -85,14 +85,14 @@ pub fn run(args: &RunArgs) -> Result<()> {
     }
     atomic::write_json(&out.join("metrics.json"), &m)?;
     atomic::write_json(&out.join("scenario.resolved.json"), &s.resolved)?;
-    if let Some(e) = &m.eusama {
+    if let Some(e) = &m.outcome.eusama {
         eusama::write_curve(&out, e)?;
     }
     if m.interrupted {
         anyhow::bail!(
             "interrupted by Ctrl-C at t = {:.3} s of {} s; metrics.json{} cover the part \
              simulated and are marked interrupted",
-            m.duration_s,
+            m.outcome.duration_s,
             s.duration_s,
             match &mcap_path {
                 Some(p) => format!(" and {}", p.display()),
@@ -104,14 +104,17 @@ pub fn run(args: &RunArgs) -> Result<()> {
         println!("{}", serde_json::to_string(&m)?);
         return Ok(());
     }
-    let c = &m.comfort;
-    let r = &m.road_holding;
-    println!("scenario {} ({} s simulated)", m.scenario, m.duration_s);
+    let c = &m.outcome.comfort;
+    let r = &m.outcome.road_holding;
+    println!(
+        "scenario {} ({} s simulated)",
+        m.scenario, m.outcome.duration_s
+    );
     println!("  comfort (ISO 2631-1, body)");
     println!("    accel RMS               {:10.4} m/s²", c.accel_rms_m_s2);
     println!(
         "    accel RMS, Wk-weighted  {:10.4} m/s²  ({})",
-        c.accel_wk_rms_m_s2, m.comfort_reaction
+        c.accel_wk_rms_m_s2, m.outcome.comfort_reaction
     );
     println!(
         "    peak / crest factor     {:10.4} m/s² / {:.2}",
@@ -156,7 +159,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
             hi / 1e5
         );
     }
-    if let Some(e) = &m.eusama {
+    if let Some(e) = &m.outcome.eusama {
         println!("  EUSAMA test");
         println!(
             "    EUSAMA                  {:10.1} %  ({}), minimum tyre force {:.0} N at {:.2} Hz",
@@ -168,7 +171,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
             out.join("eusama_curve.*").display()
         );
     }
-    if let Some(o) = &m.obstacle {
+    if let Some(o) = &m.outcome.obstacle {
         println!(
             "  obstacle path (rapier wheel, {} ms physics step)",
             o.physics_step_s * 1e3
@@ -178,17 +181,17 @@ pub fn run(args: &RunArgs) -> Result<()> {
             o.hub_force_x_min_n, o.contacts_max
         );
     }
-    if let Some(w) = &m.warning {
+    if let Some(w) = &m.outcome.warning {
         println!("  WARNING: {w}");
     }
-    match &m.obstacle {
+    match &m.outcome.obstacle {
         Some(_) => println!(
             "  co-simulation: {} physics steps, {} damper Newton iterations, {:.3} s wall",
-            m.steps, m.rhs_evals, m.wall_s
+            m.outcome.steps, m.outcome.rhs_evals, m.wall_s
         ),
         None => println!(
             "  solver: {} steps, {} rhs evaluations, {:.3} s wall",
-            m.steps, m.rhs_evals, m.wall_s
+            m.outcome.steps, m.outcome.rhs_evals, m.wall_s
         ),
     }
     println!("metrics: {}", out.join("metrics.json").display());

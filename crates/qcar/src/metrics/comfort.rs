@@ -2,7 +2,7 @@
 //! sample in constant memory: raw and Wk-weighted RMS, peaks, crest factor, MTVV (1 s
 //! running RMS) and VDV, and the standard's comfort reaction band.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use vehicle::{Sample, SampleSink};
 
 use super::wk_filter::WkFilter;
@@ -29,7 +29,7 @@ pub struct ComfortAccumulator {
 }
 
 /// The comfort metrics (keys carry their units).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Comfort {
     /// RMS of the unweighted acceleration [m/s²].
     pub accel_rms_m_s2: f64,

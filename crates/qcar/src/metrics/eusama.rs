@@ -61,10 +61,11 @@
 //! for the default sweep (25 → 2 Hz in 20 s) it agrees with the transfer function within a few
 //! degrees between 3 and 20 Hz (test `phase_and_amplitude_match_the_linear_transfer_function`).
 
+use std::borrow::Cow;
 use std::path::{Path, PathBuf};
 
 use anyhow::Result;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use vehicle::{EusamaPlate, QuarterCarParams, Sample, SampleSink};
 
 use crate::formats::atomic;
@@ -139,12 +140,12 @@ pub struct EusamaBin {
 }
 
 /// The EUSAMA result (keys carry their units).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Eusama {
     /// Minimum tyre–plate force over the static wheel load, in percent.
     pub eusama_percent: f64,
     /// Rating band of `eusama_percent`: 0–20 poor, 20–40 acceptable, > 40 good.
-    pub eusama_rating: &'static str,
+    pub eusama_rating: Cow<'static, str>,
     /// Minimum tyre–plate force during the sweep [N].
     pub tyre_force_min_n: f64,
     /// Plate frequency at the minimum [Hz].
@@ -153,7 +154,7 @@ pub struct Eusama {
     /// of the sweep lies between them).
     pub phase_min_deg: Option<f64>,
     /// `"pass"` if `phase_min_deg` ≥ 35°, else `"fail"`.
-    pub phase_rating: Option<&'static str>,
+    pub phase_rating: Option<Cow<'static, str>>,
     /// Bin frequency at `phase_min_deg` [Hz].
     pub frequency_at_phase_min_hz: Option<f64>,
     /// Body resonance bounding the φ_min band: undamped natural frequency [Hz].
@@ -285,11 +286,11 @@ impl EusamaAccumulator {
             .min_by(|a, b| a.phase_deg.total_cmp(&b.phase_deg));
         Eusama {
             eusama_percent: pct,
-            eusama_rating: rating(pct),
+            eusama_rating: rating(pct).into(),
             tyre_force_min_n: self.min_force,
             frequency_at_min_hz: self.plate.frequency(self.t_at_min),
             phase_min_deg: at_min.map(|b| b.phase_deg),
-            phase_rating: at_min.map(|b| phase_rating(b.phase_deg)),
+            phase_rating: at_min.map(|b| phase_rating(b.phase_deg).into()),
             frequency_at_phase_min_hz: at_min.map(|b| b.frequency_hz),
             body_resonance_hz: self.body_hz,
             wheel_resonance_hz: self.wheel_hz,
@@ -390,7 +391,11 @@ pub fn phase_line(e: &Eusama) -> String {
         "between the resonances {:.2} and {:.2} Hz",
         e.body_resonance_hz, e.wheel_resonance_hz
     );
-    match (e.phase_min_deg, e.phase_rating, e.frequency_at_phase_min_hz) {
+    match (
+        e.phase_min_deg,
+        &e.phase_rating,
+        e.frequency_at_phase_min_hz,
+    ) {
         (Some(p), Some(r), Some(f)) => {
             format!("phase shift φ_min       {p:10.1} °  ({r}, ≥ 35°), at {f:.2} Hz, {band}")
         }
@@ -479,7 +484,7 @@ fn curve_charts(e: &Eusama) -> Vec<Chart> {
         ],
     };
     let mut phase = Chart {
-        title: match (e.phase_min_deg, e.phase_rating) {
+        title: match (e.phase_min_deg, &e.phase_rating) {
             (Some(p), Some(r)) if e.body_resonance_hz < f_lo => format!(
                 "phase shift: φ_min {p:.1}° ({r}); body resonance {:.2} Hz below the sweep",
                 e.body_resonance_hz
@@ -698,8 +703,11 @@ mod tests {
     fn phase_and_amplitude_match_the_linear_transfer_function() {
         for c in [500.0, 1500.0, 3000.0] {
             let (m, p) = run_linear(c, 80.0);
-            assert_eq!(m.road_holding.lift_off_s, 0.0, "c = {c}: stays linear");
-            let e = m.eusama.expect("a plate run has a EUSAMA result");
+            assert_eq!(
+                m.outcome.road_holding.lift_off_s, 0.0,
+                "c = {c}: stays linear"
+            );
+            let e = m.outcome.eusama.expect("a plate run has a EUSAMA result");
             let (amp, phase) = deviation(&e, &p, c, 3.0, 24.0);
             let got = e.phase_min_deg.expect("bins in the band");
             let want = analytic_phase_min(&e, &p, c);
@@ -724,7 +732,7 @@ mod tests {
         let mut phase_min = Vec::new();
         for c in [100.0, 500.0, 1500.0, 3000.0] {
             let (m, p) = run_linear(c, 20.0);
-            let e = m.eusama.expect("a plate run has a EUSAMA result");
+            let e = m.outcome.eusama.expect("a plate run has a EUSAMA result");
             if c >= 500.0 {
                 for (lo, hi) in [(4.0, 8.0), (14.0, 20.0)] {
                     let (amp, phase) = deviation(&e, &p, c, lo, hi);

@@ -3,10 +3,12 @@
 //!
 //! Every metric is a [`SampleSink`] with no I/O; [`RunMetrics`] is all of them for one run,
 //! as [`crate::session::run_scenario`] drives them. A new metric is a sink here and a field
-//! of [`RunMetrics`].
+//! of [`RunMetrics`]; a new key of the results is a field of [`crate::session::Outcome`] and
+//! a line of [`keys::Metric`].
 
 pub mod comfort;
 pub mod eusama;
+pub mod keys;
 pub mod road_holding;
 pub mod wk_filter;
 

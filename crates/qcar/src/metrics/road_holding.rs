@@ -1,7 +1,7 @@
 //! Road-holding, packaging and damper-load metrics of the quarter car, accumulated from the
 //! sample stream in constant memory.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use vehicle::{RunInfo, Sample, SampleSink};
 
 /// Accumulates road holding (tyre load), packaging (travel, stops) and damper loads.
@@ -47,7 +47,7 @@ pub struct RunningHolding {
 }
 
 /// Road holding, packaging and damper metrics (keys carry their units).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct RoadHolding {
     /// RMS of the dynamic tyre load over the static load [–].
     pub tyre_load_rms_ratio: f64,
