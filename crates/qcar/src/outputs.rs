@@ -91,7 +91,7 @@ fn curve_charts(e: &Eusama) -> Vec<Chart> {
         ],
     };
     let mut phase = Chart {
-        title: match (e.phase_min_deg, e.phase_rating) {
+        title: match (e.phase_min_deg, &e.phase_rating) {
             (Some(p), Some(r)) if e.body_resonance_hz < f_lo => format!(
                 "phase shift: φ_min {p:.1}° ({r}); body resonance {:.2} Hz below the sweep",
                 e.body_resonance_hz
