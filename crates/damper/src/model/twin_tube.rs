@@ -47,6 +47,23 @@ pub struct TwinTube {
 }
 
 impl TwinTube {
+    /// Names of the three states with their units, the chamber pressures `p_A`, `p_B`, `p_C`
+    /// [Pa, absolute] ([`Damper::state_names`]).
+    pub const STATE_NAMES: [&'static str; 3] = ["p_a_pa", "p_b_pa", "p_c_pa"];
+
+    /// Names of the eight diagnostics with their units: the mass flows through the four
+    /// valves [kg/s] and their opened fractions [–] ([`Damper::diagnostic_names`]).
+    pub const DIAGNOSTIC_NAMES: [&'static str; 8] = [
+        "m_ab_kg_s",
+        "m_ba_kg_s",
+        "m_bc_kg_s",
+        "m_cb_kg_s",
+        "opening_ab",
+        "opening_ba",
+        "opening_bc",
+        "opening_cb",
+    ];
+
     /// Builds the model; an invalid parameter set or orifice law is an error naming the field.
     pub fn new(params: TwinTubeParams, law: OrificeLaw) -> Result<Self, InvalidValue> {
         params.validate()?;
@@ -281,7 +298,7 @@ impl Damper for TwinTube {
     }
 
     fn state_names(&self) -> &'static [&'static str] {
-        &["p_a_pa", "p_b_pa", "p_c_pa"]
+        &Self::STATE_NAMES
     }
 
     /// All three: `p_A`, `p_B`, `p_C` [Pa, absolute].
@@ -357,16 +374,7 @@ impl Damper for TwinTube {
     }
 
     fn diagnostic_names(&self) -> &'static [&'static str] {
-        &[
-            "m_ab_kg_s",
-            "m_ba_kg_s",
-            "m_bc_kg_s",
-            "m_cb_kg_s",
-            "opening_ab",
-            "opening_ba",
-            "opening_bc",
-            "opening_cb",
-        ]
+        &Self::DIAGNOSTIC_NAMES
     }
 
     /// The four mass flows [kg/s] (eqs. (2.5)–(2.6)) and the four opened fractions of the

@@ -43,7 +43,7 @@ use std::path::{Path, PathBuf};
 use std::sync::{Arc, OnceLock};
 
 use anyhow::{Context as _, Result};
-use damper::CAVITATION_PA;
+use damper::{CAVITATION_PA, TwinTube};
 use foxglove::messages::{
     Color, CubePrimitive, CylinderPrimitive, FrameTransform, LinePrimitive, Log, Point3, Pose,
     Quaternion, SceneEntity, SceneUpdate, Timestamp, Vector3,
@@ -164,20 +164,15 @@ pub struct DamperState {
     pub opening_cb: Option<f64>,
 }
 
-/// The names [`DamperState`] has a field for, in field order after `force_n`.
-pub const DAMPER_FIELD_NAMES: [&str; 11] = [
-    "p_a_pa",
-    "p_b_pa",
-    "p_c_pa",
-    "m_ab_kg_s",
-    "m_ba_kg_s",
-    "m_bc_kg_s",
-    "m_cb_kg_s",
-    "opening_ab",
-    "opening_ba",
-    "opening_bc",
-    "opening_cb",
-];
+/// The index of `name` among the fields of [`DamperState`] after `force_n`: the twin-tube's
+/// state names ([`TwinTube::STATE_NAMES`]), then its diagnostic names
+/// ([`TwinTube::DIAGNOSTIC_NAMES`]), the damper crate's one definition of them.
+pub fn damper_field(name: &str) -> Option<usize> {
+    TwinTube::STATE_NAMES
+        .iter()
+        .chain(&TwinTube::DIAGNOSTIC_NAMES)
+        .position(|f| *f == name)
+}
 
 impl DamperState {
     fn slot(&mut self, i: usize) -> &mut Option<f64> {
@@ -519,7 +514,7 @@ impl McapSink {
             .state_names
             .iter()
             .chain(setup.diagnostic_names)
-            .map(|n| DAMPER_FIELD_NAMES.iter().position(|f| f == n))
+            .map(|n| damper_field(n))
             .collect();
         let comfort = ComfortAccumulator::new(setup.sample_rate_hz).map_err(anyhow::Error::msg)?;
         let holding = RoadHoldingAccumulator::new(setup.sample_rate_hz, setup.static_wheel_load_n)
@@ -1003,6 +998,51 @@ mod tests {
             .filter(|m| m.channel.topic == topic)
             .map(|m| (m.log_time, m.data.into_owned()))
             .collect()
+    }
+
+    /// The optional fields of [`DamperState`], in order, are the twin-tube's state and
+    /// diagnostic names: a rename in the damper crate fails here instead of dropping a field.
+    #[test]
+    fn damper_state_fields_are_the_twin_tube_names_in_order() {
+        let names: Vec<&str> = TwinTube::STATE_NAMES
+            .iter()
+            .chain(&TwinTube::DIAGNOSTIC_NAMES)
+            .copied()
+            .collect();
+        assert_eq!(names.len(), 11);
+        let mut m = DamperState::default();
+        for (i, name) in names.iter().enumerate() {
+            assert_eq!(damper_field(name), Some(i), "{name}");
+            *m.slot(i) = Some(i as f64);
+        }
+        let fields = [
+            ("p_a_pa", m.p_a_pa),
+            ("p_b_pa", m.p_b_pa),
+            ("p_c_pa", m.p_c_pa),
+            ("m_ab_kg_s", m.m_ab_kg_s),
+            ("m_ba_kg_s", m.m_ba_kg_s),
+            ("m_bc_kg_s", m.m_bc_kg_s),
+            ("m_cb_kg_s", m.m_cb_kg_s),
+            ("opening_ab", m.opening_ab),
+            ("opening_ba", m.opening_ba),
+            ("opening_bc", m.opening_bc),
+            ("opening_cb", m.opening_cb),
+        ];
+        for (i, (field, value)) in fields.iter().enumerate() {
+            assert_eq!(*field, names[i], "field {i} of DamperState");
+            assert_eq!(*value, Some(i as f64), "{field} is slot {i}");
+        }
+        // The protobuf schema names the fields the same, in the same order (after force_n).
+        let schema = <DamperState as foxglove::Encode>::get_schema().expect("a schema");
+        let text = String::from_utf8_lossy(&schema.data);
+        let mut at = 0;
+        for name in &names {
+            let found = text[at..]
+                .find(name)
+                .unwrap_or_else(|| panic!("{name} in the schema"));
+            at += found + name.len();
+        }
+        assert_eq!(damper_field("p_d_pa"), None);
     }
 
     #[test]
