@@ -18,10 +18,12 @@ paper:
 build:
 	$(CARGO) build --release --workspace
 
-## test: everything CI runs: the test suite and the lints (the report generators of
-## crates/bench are left out of the test build; `make lint` checks them)
+## test: everything CI runs: the test suite and the lints. The criterion benchmarks (11 % of
+## the test build's compile time, measured with `cargo test --timings`) and the report
+## generators of crates/bench are left out of the test build: `make lint` type-checks them with
+## clippy and `make bench-criterion` runs them.
 test: lint
-	$(CARGO) test --workspace --exclude qcar-bench --all-targets --all-features
+	$(CARGO) test --workspace --exclude qcar-bench --lib --bins --tests --examples --all-features
 	$(CARGO) test --workspace --exclude qcar-bench --doc --all-features
 
 ## lint: formatting, clippy with warnings as errors, and rustdoc warnings
