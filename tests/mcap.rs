@@ -44,7 +44,12 @@ fn a_failed_mcap_write_leaves_no_file_and_no_temporary() {
         .unwrap()
         .map(|e| e.unwrap().file_name().into_string().unwrap())
         .collect();
-    assert!(names.iter().all(|n| !n.starts_with(".qcar-")), "{names:?}");
+    assert!(
+        names
+            .iter()
+            .all(|n| !n.starts_with(".qcar-") && !n.ends_with(".partial")),
+        "{names:?}"
+    );
 }
 
 /// The python `mcap` package as an independent reader; skipped (with a message) when python
@@ -147,7 +152,10 @@ fn ctrl_c_finishes_the_mcap_and_marks_the_run_interrupted() {
     let out = child.wait_with_output().unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success(), "{stderr}");
-    assert!(stderr.contains("interrupted by Ctrl-C at t = "), "{stderr}");
+    assert!(
+        stderr.contains("interrupted by SIGINT (Ctrl-C) at t = "),
+        "{stderr}"
+    );
     let metrics: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("o/metrics.json")).unwrap())
             .unwrap();

@@ -7,4 +7,5 @@ mod iso_road_response;
 mod mcap;
 mod paper_claims;
 mod scenarios;
+mod signals;
 mod util;

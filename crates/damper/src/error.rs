@@ -9,6 +9,8 @@ use std::fmt::Display;
 
 use thiserror::Error;
 
+use crate::ode::SolverStats;
+
 /// A value outside what is allowed: which field, which value, what would be accepted.
 ///
 /// Displayed as ``"`sections[2].height_m` = -0.1: allowed is finite and > 0 [m]"``. The field
@@ -85,6 +87,15 @@ pub enum SimError {
     /// A sink asked to stop with an error of its own.
     #[error("{0}")]
     Sink(String),
+    /// The computation was cancelled ([`crate::Cancel`]) after the step that ended at
+    /// `time`; `stats` counts the work done until then.
+    #[error("cancelled at t = {time} s")]
+    Cancelled {
+        /// Time reached [s].
+        time: f64,
+        /// Steps and evaluations until the cancellation.
+        stats: SolverStats,
+    },
 }
 
 #[cfg(test)]

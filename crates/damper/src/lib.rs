@@ -46,12 +46,14 @@
 //!   Journal of Theoretical and Applied Mechanics 50(2), 2012. Equation numbers in the doc
 //!   comments are this paper's.
 
+pub mod cancel;
 pub mod error;
 pub mod model;
 pub mod ode;
 pub mod reference;
 pub mod rig;
 
+pub use cancel::Cancel;
 pub use error::{InvalidValue, SimError};
 pub use model::{
     CANONICAL_NAMES, CAVITATION_PA, Damper, DamperJacobian, DissipatedEnergy, Linear, OrificeLaw,

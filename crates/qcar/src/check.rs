@@ -29,6 +29,15 @@ pub fn check_file(path: &Path) -> Result<String> {
     let batch = crate::batch::load(path)?;
     let mut errors = Vec::new();
     for case in &batch.cases {
+        if crate::interrupt::interrupted() {
+            return Err(crate::interrupt::Interrupted::new(format!(
+                "while checking case `{}` of batch {} ({} cases)",
+                case.name,
+                batch.name,
+                batch.cases.len()
+            ))
+            .into());
+        }
         if let Err(e) = scenario::parse_value(case.scenario.clone(), &case.dir) {
             errors.push(format!("case `{}`: {e:#}", case.name));
         }

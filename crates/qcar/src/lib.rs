@@ -8,7 +8,8 @@
 //! |---|---|
 //! | [`cli`] | the commands' clap arguments and everything that prints |
 //! | [`scenario`] | scenario files: format, JSON Schema, field paths, parsing and validation |
-//! | [`session`] | one run of a scenario: the simulation, its metrics, the Ctrl-C flag |
+//! | [`session`] | one run of a scenario: the simulation, its metrics |
+//! | [`interrupt`] | the process's interrupt flag (SIGINT, SIGTERM, SIGHUP), passed to every long computation |
 //! | [`metrics`] | metrics computed from the sample stream with constant memory |
 //! | [`sinks`] | sample sinks that write logs (MCAP) |
 //! | [`outputs`] | files written from a run's results (the EUSAMA curve) |
@@ -25,6 +26,7 @@ pub mod batch;
 pub mod check;
 pub mod cli;
 pub mod formats;
+pub mod interrupt;
 pub mod metrics;
 pub mod outputs;
 pub mod paper;

@@ -1,20 +1,21 @@
 //! One run of a scenario: the simulation on its path (the ODE quarter car, or the rapier
 //! obstacle path) drives one sample stream into the metrics ([`RunMetrics`]) and any other
-//! [`SampleSink`] (an MCAP log, a CSV, a test's collector); the Ctrl-C flag stops running
-//! simulations cleanly at their next sample.
+//! [`SampleSink`] (an MCAP log, a CSV, a test's collector); the process's interrupt flag
+//! ([`crate::interrupt`], raised by SIGINT, SIGTERM or SIGHUP) stops a running simulation
+//! within one integration step, with the metrics of the part simulated.
 //!
 //! ```text
 //! Scenario ──▶ run_scenario ──▶ vehicle::simulate | vehicle::obstacle::simulate_obstacles
 //!                                   │ begin · push(&Sample)… · finish(&RunEnd)
 //!                                   ▼
-//!                    (Interrupt, RunMetrics, your sink) ──▶ Metrics
+//!                    (RunMetrics, your sink) ──▶ Metrics
 //! ```
 
 use std::borrow::Cow;
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use anyhow::Result;
+use damper::SimError;
 use damper::ode::SolverStats;
 use serde::{Deserialize, Serialize};
 use vehicle::{QuarterCar, Sample, SampleSink, SimSettings, simulate};
@@ -37,8 +38,66 @@ pub struct Metrics {
     pub outcome: Outcome,
     /// Wall time of the simulation and metrics [s].
     pub wall_s: f64,
-    /// The run was stopped by Ctrl-C: the metrics cover `duration_s`, the part simulated.
+    /// The run was stopped by a signal (SIGINT, SIGTERM, SIGHUP): the metrics cover
+    /// `duration_s`, the part simulated.
     pub interrupted: bool,
+    /// `interrupted` for an interrupted run (absent for a complete one).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub status: Option<&'static str>,
+    /// Why and where an interrupted run stopped, e.g. `stopped by SIGTERM at t = 12.3 s of
+    /// 60 s` (absent for a complete run).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reason: Option<String>,
+    /// Samples the metrics were computed from (0: the run was interrupted before its first
+    /// sample after t = 0, so that it simulated nothing and [`Metrics::report`] holds no
+    /// metrics).
+    #[serde(skip)]
+    pub samples: u64,
+}
+
+/// What `metrics.json` holds for a run interrupted before its first sample: no metrics at
+/// all (not zeros, not nulls, not a comfort rating), the status, the reason and the work
+/// done.
+#[derive(Debug, Clone, Serialize)]
+struct NotStarted<'a> {
+    scenario: &'a str,
+    status: &'static str,
+    reason: &'a str,
+    interrupted: bool,
+    duration_s: f64,
+    steps: u64,
+    rhs_evals: u64,
+    wall_s: f64,
+}
+
+impl Metrics {
+    /// Whether the metrics were computed from at least one sample.
+    pub fn has_samples(&self) -> bool {
+        self.samples > 0
+    }
+
+    /// The run's report as `metrics.json` and the MCAP metadata hold it: these metrics, or,
+    /// for a run interrupted before its first sample, only its status, reason and counts.
+    pub fn report(&self) -> serde_json::Value {
+        let value = if self.has_samples() {
+            serde_json::to_value(self)
+        } else {
+            serde_json::to_value(NotStarted {
+                scenario: &self.scenario,
+                status: "interrupted",
+                reason: self
+                    .reason
+                    .as_deref()
+                    .unwrap_or("stopped before the first sample"),
+                interrupted: self.interrupted,
+                duration_s: 0.0,
+                steps: self.outcome.steps,
+                rhs_evals: self.outcome.rhs_evals,
+                wall_s: self.wall_s,
+            })
+        };
+        value.unwrap_or_else(|e| serde_json::json!({ "error": e.to_string() }))
+    }
 }
 
 /// What a run measured: its metrics but for the scenario name, the wall time and the
@@ -81,33 +140,31 @@ pub struct ObstacleMetrics {
     pub physics_step_s: f64,
 }
 
-/// Set by Ctrl-C (SIGINT, SIGTERM): running simulations stop at their next sample.
-static INTERRUPTED: AtomicBool = AtomicBool::new(false);
-
-/// The message a simulation stops with when interrupted.
-const INTERRUPT_MSG: &str = "interrupted by Ctrl-C";
-
-/// Asks running simulations to stop at their next sample, as Ctrl-C does; returns whether
-/// that had been asked before.
+/// Asks running simulations to stop, as a signal does ([`crate::interrupt::interrupt`]);
+/// returns whether that had been asked before.
 pub fn interrupt() -> bool {
-    INTERRUPTED.swap(true, Ordering::SeqCst)
+    crate::interrupt::interrupt()
 }
 
-/// Whether Ctrl-C was pressed.
+/// Whether an interruption was asked for ([`crate::interrupt::interrupted`]).
 pub fn interrupted() -> bool {
-    INTERRUPTED.load(Ordering::Relaxed)
+    crate::interrupt::interrupted()
 }
 
-/// Stops the run at the next sample once Ctrl-C (or [`interrupt`]) was asked for.
-struct Interrupt;
-
-impl SampleSink for Interrupt {
-    fn push(&mut self, _sample: &Sample) -> Result<(), String> {
-        if interrupted() {
-            Err(INTERRUPT_MSG.to_string())
-        } else {
-            Ok(())
+/// The statistics of a simulation error that is a cancellation (of the obstacle path too).
+fn cancelled(e: &anyhow::Error) -> Option<SolverStats> {
+    let sim = e.downcast_ref::<SimError>().or_else(|| {
+        #[cfg(feature = "rapier")]
+        if let Some(vehicle::obstacle::ObstacleError::Sim(sim)) =
+            e.downcast_ref::<vehicle::obstacle::ObstacleError>()
+        {
+            return Some(sim);
         }
+        None
+    });
+    match sim {
+        Some(SimError::Cancelled { stats, .. }) => Some(*stats),
+        _ => None,
     }
 }
 
@@ -116,22 +173,56 @@ impl SampleSink for Interrupt {
 /// the metrics. A run stopped by Ctrl-C returns the metrics of the part simulated, marked
 /// `interrupted`; any other failure is an error.
 pub fn run_scenario(s: &Scenario, sink: &mut impl SampleSink) -> Result<Metrics> {
+    run_scenario_with(s, sink, &crate::interrupt::cancel())
+}
+
+/// [`run_scenario`] stopped by `cancel` instead of the process's interrupt flag: polled
+/// after every integration or physics step, it stops the run with the metrics of the part
+/// simulated and the real step counts. Raised before the run starts, nothing is simulated.
+pub fn run_scenario_with(
+    s: &Scenario,
+    sink: &mut impl SampleSink,
+    cancel: &damper::Cancel,
+) -> Result<Metrics> {
     let start = Instant::now();
     let mut metrics = RunMetrics::new(s)?;
     let mut t_reached = 0.0;
-    let result = {
+    let mut samples = 0u64;
+    let result = if cancel.is_cancelled() {
+        Ok(Err(SimError::Cancelled {
+            time: 0.0,
+            stats: SolverStats::default(),
+        }
+        .into()))
+    } else {
         let mut track = vehicle::FnSink::new(|sample: &Sample| {
             t_reached = sample.t;
+            samples += 1;
             Ok(())
         });
-        let mut all = (Interrupt, &mut metrics, &mut track, sink);
-        simulate_path(s, &mut all)?
-    };
+        let mut all = (&mut metrics, &mut track, sink);
+        simulate_path(s, cancel, &mut all)
+    }?;
     let (stats, obstacle, interrupted, duration_s) = match result {
         Ok((stats, obstacle)) => (stats, obstacle, false, s.duration_s),
-        Err(_) if interrupted() => (SolverStats::default(), None, true, t_reached),
-        Err(e) => return Err(e),
+        Err(e) => match cancelled(&e) {
+            Some(stats) => (stats, None, true, t_reached),
+            None => return Err(e),
+        },
     };
+    let simulated = t_reached > 0.0;
+    let reason = interrupted.then(|| {
+        let cause = crate::interrupt::cause();
+        if !simulated {
+            format!("stopped by {cause} before the first sample: nothing to report")
+        } else {
+            format!(
+                "stopped by {cause} at t = {t_reached:.3} s of {} s: the metrics cover the \
+                 part simulated",
+                s.duration_s
+            )
+        }
+    });
     let (comfort, road_holding, eusama) = metrics.finish();
     let obstacle = obstacle.map(|contacts_max| ObstacleMetrics {
         hub_force_x_min_n: metrics.hub_force.map_or(0.0, |h| h.min_n()),
@@ -162,26 +253,35 @@ pub fn run_scenario(s: &Scenario, sink: &mut impl SampleSink) -> Result<Metrics>
         },
         wall_s: start.elapsed().as_secs_f64(),
         interrupted,
+        status: interrupted.then_some("interrupted"),
+        reason,
+        samples: if simulated { samples } else { 0 },
     })
 }
 
 /// Runs the simulation of `s` on its path — the ODE quarter car on a road or the plate, or
 /// the rapier obstacle path on a course — feeding every sample to `sink`. The outer error is
-/// a setup error; the inner one the run's (possibly an interruption). The obstacle path
-/// reports its physics steps as `steps`, its damper Newton iterations as `rhs_evals`, and
-/// the most colliders in contact at once.
+/// a setup error; the inner one the run's (possibly a cancellation by `cancel`,
+/// [`SimError::Cancelled`], polled after every step). The obstacle path reports its physics
+/// steps as `steps`, its damper Newton iterations as `rhs_evals`, and the most colliders in
+/// contact at once.
 fn simulate_path(
     s: &Scenario,
+    cancel: &damper::Cancel,
     sink: &mut impl SampleSink,
 ) -> Result<Result<(SolverStats, Option<usize>)>> {
     #[cfg(feature = "rapier")]
     if let Some(c) = &s.course {
+        let settings = vehicle::obstacle::ObstacleSettings {
+            cancel: cancel.clone(),
+            ..c.settings.clone()
+        };
         let r = vehicle::obstacle::simulate_obstacles(
             &s.vehicle,
             s.damper.as_ref(),
             &c.course,
             c.speed_m_s,
-            &c.settings,
+            &settings,
             sink,
         );
         return Ok(r
@@ -201,9 +301,100 @@ fn simulate_path(
     let settings = SimSettings {
         duration_s: s.duration_s,
         sample_rate_hz: s.sample_rate_hz,
-        solver: s.solver.clone(),
+        solver: damper::ode::SolverOptions {
+            cancel: cancel.clone(),
+            ..s.solver.clone()
+        },
     };
     Ok(simulate(&car, &settings, sink)
         .map(|st| (st, None))
         .map_err(Into::into))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// 2 s over a 5 cm cosine bump at 10 m/s, 1 kHz, the twin-tube damper.
+    const BUMP: &str = r#"{"name": "bump", "vehicle": {"preset": "hrovat"},
+        "damper": {"model": "twin_tube"},
+        "road": {"type": "cosine_bump", "height_m": 0.05, "length_m": 2.0, "position_m": 2},
+        "speed_m_s": 10, "duration_s": 2, "sample_rate_hz": 1000}"#;
+
+    /// A run cancelled half way reports the steps and evaluations it took (not 0), the time
+    /// reached, and its status and reason; the metrics cover the part simulated.
+    #[test]
+    fn an_interrupted_run_reports_the_real_step_counts_and_why_it_stopped() {
+        let dir = tempfile::tempdir().unwrap();
+        let s = crate::scenario::parse(BUMP, dir.path()).unwrap();
+        let full = run_scenario_with(&s, &mut (), &damper::Cancel::new()).unwrap();
+        let cancel = damper::Cancel::new();
+        let flag = cancel.clone();
+        let mut at_half = vehicle::FnSink::new(move |x: &Sample| {
+            if x.t >= 1.0 {
+                flag.cancel();
+            }
+            Ok(())
+        });
+        let m = run_scenario_with(&s, &mut at_half, &cancel).unwrap();
+        assert!(m.interrupted);
+        assert!(m.has_samples());
+        let o = &m.outcome;
+        assert!((o.duration_s - 1.0).abs() < 0.01, "{}", o.duration_s);
+        assert!(
+            o.steps > 10 && o.steps < full.outcome.steps,
+            "{} of {}",
+            o.steps,
+            full.outcome.steps
+        );
+        assert!(o.rhs_evals > o.steps, "{}", o.rhs_evals);
+        let r = m.report();
+        assert_eq!(r["status"], "interrupted");
+        assert!(r["reason"].as_str().unwrap().contains("at t = 1.0"), "{r}");
+        assert_eq!(r["steps"], o.steps);
+        assert!(r["accel_wk_rms_m_s2"].as_f64().unwrap() > 0.0);
+        // a complete run has neither field
+        let r = full.report();
+        assert!(
+            r.get("status").is_none() && r.get("reason").is_none(),
+            "{r}"
+        );
+        assert_eq!(r["interrupted"], false);
+    }
+
+    /// A run interrupted before it simulated anything says so: no metrics at all (no null
+    /// comfort, no comfort rating), the status, the reason and the counts.
+    #[test]
+    fn a_run_interrupted_before_its_first_sample_reports_no_metrics() {
+        let dir = tempfile::tempdir().unwrap();
+        let s = crate::scenario::parse(BUMP, dir.path()).unwrap();
+        let cancel = damper::Cancel::new();
+        cancel.cancel();
+        let m = run_scenario_with(&s, &mut (), &cancel).unwrap();
+        assert!(m.interrupted && !m.has_samples());
+        let r = m.report();
+        let keys: Vec<&str> = r.as_object().unwrap().keys().map(String::as_str).collect();
+        assert_eq!(
+            keys,
+            [
+                "duration_s",
+                "interrupted",
+                "reason",
+                "rhs_evals",
+                "scenario",
+                "status",
+                "steps",
+                "wall_s"
+            ],
+            "{r}"
+        );
+        assert_eq!(r["status"], "interrupted");
+        assert!(
+            r["reason"]
+                .as_str()
+                .unwrap()
+                .contains("before the first sample"),
+            "{r}"
+        );
+    }
 }

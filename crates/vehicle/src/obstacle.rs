@@ -90,7 +90,7 @@
 //! converged values (linear damper; twin-tube 0.34 % and 0.02 %).
 
 use damper::ode::{DamperStepper, SolverStats};
-use damper::{Damper, InvalidValue, SimError};
+use damper::{Cancel, Damper, InvalidValue, SimError};
 use rapier3d_f64::parry::query;
 use rapier3d_f64::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -671,6 +671,10 @@ pub struct ObstacleSettings {
     /// Hub X at t = 0 [m] (default 0).
     #[serde(default)]
     pub start_m: f64,
+    /// Polled after every physics step: once raised, the run stops with
+    /// [`SimError::Cancelled`] (not part of the file format; default [`Cancel::never`]).
+    #[serde(skip)]
+    pub cancel: Cancel,
 }
 
 fn default_step() -> f64 {
@@ -692,6 +696,7 @@ impl ObstacleSettings {
             damper_substeps: default_substeps(),
             sample_rate_hz: default_rate(),
             start_m: 0.0,
+            cancel: Cancel::never(),
         }
     }
 
@@ -1125,6 +1130,17 @@ pub fn simulate_obstacles(
                 false,
             );
             stats.steps += 1;
+            if settings.cancel.is_cancelled() {
+                return Err(SimError::Cancelled {
+                    time: t + dt,
+                    stats: SolverStats {
+                        steps: stats.steps,
+                        rhs_evals: stats.newton_iterations,
+                        ..SolverStats::default()
+                    },
+                }
+                .into());
+            }
         }
         Ok(())
     };

@@ -92,7 +92,15 @@ pub(crate) fn solve<S: OdeSystem + ?Sized, I: Iterator<Item = f64>>(
         ($solver:expr) => {{
             let mut stepper =
                 DiffsolStepper::new($solver.map_err(fail(t0))?, &cache, t0, t_end, options)?;
-            drive(&mut stepper, system, y0, t_end, outputs, sink)
+            drive(
+                &mut stepper,
+                system,
+                y0,
+                t_end,
+                outputs,
+                sink,
+                &options.cancel,
+            )
         }};
     }
     match method {

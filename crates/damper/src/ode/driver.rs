@@ -11,6 +11,7 @@
 
 use std::iter::Peekable;
 
+use crate::cancel::Cancel;
 use crate::error::SimError;
 use crate::ode::options::SolverStats;
 use crate::ode::system::OdeSystem;
@@ -45,7 +46,9 @@ pub trait Stepper {
 /// every accepted step and `sink(t, y)` at every time of `outputs` (increasing, within
 /// `[t0, t_end]`): `y0` itself for the outputs at or before `t0`, the stepper's dense output
 /// of the step that contains it for the others (the integrator does not stop at them).
-/// Returns the stepper's statistics.
+/// Returns the stepper's statistics. `cancel` is polled after every accepted step (and its
+/// outputs): once raised, the loop stops with [`SimError::Cancelled`] and the statistics so
+/// far, however small the steps.
 pub fn drive<St, S, I>(
     stepper: &mut St,
     system: &S,
@@ -53,6 +56,7 @@ pub fn drive<St, S, I>(
     t_end: f64,
     outputs: &mut Peekable<I>,
     sink: &mut Sink<'_>,
+    cancel: &Cancel,
 ) -> Result<SolverStats, SimError>
 where
     St: Stepper + ?Sized,
@@ -79,6 +83,12 @@ where
             stepper.interpolate(to, &mut out)?;
             sink(to, &out)?;
             outputs.next();
+        }
+        if cancel.is_cancelled() {
+            return Err(SimError::Cancelled {
+                time: t,
+                stats: stepper.stats(),
+            });
         }
     }
     Ok(stepper.stats())
@@ -161,6 +171,7 @@ mod tests {
                 seen.push((t, y[0]));
                 Ok(())
             },
+            &Cancel::never(),
         )
         .unwrap();
         assert_eq!(st.steps, 10);
@@ -199,6 +210,7 @@ mod tests {
                     Ok(())
                 }
             },
+            &Cancel::never(),
         )
         .unwrap_err();
         assert_eq!(e, SimError::Sink("enough".into()));
@@ -207,5 +219,44 @@ mod tests {
             "no step after the failing output: {}",
             euler.t
         );
+    }
+
+    #[test]
+    fn a_raised_cancel_stops_after_the_step_with_the_counts_so_far() {
+        let system = Exponential { lambda: -1.0 };
+        let mut euler = Euler {
+            system: &system,
+            t: 0.0,
+            t_prev: 0.0,
+            y: [1.0],
+            y_prev: [1.0],
+            h: 1e-3,
+            t_end: 1.0,
+            steps: 0,
+        };
+        let cancel = Cancel::new();
+        let flag = cancel.clone();
+        // outputs only at the ends: the cancellation is seen between outputs, per step
+        let e = drive(
+            &mut euler,
+            &system,
+            &[1.0],
+            1.0,
+            &mut [0.0, 1.0].into_iter().peekable(),
+            &mut |_, _| {
+                flag.cancel();
+                Ok(())
+            },
+            &cancel,
+        )
+        .unwrap_err();
+        match e {
+            SimError::Cancelled { time, stats } => {
+                assert_eq!(stats.steps, 1, "stopped after the first step");
+                assert_eq!(stats.rhs_evals, 1);
+                assert_eq!(time, euler.t);
+            }
+            other => panic!("not cancelled: {other:?}"),
+        }
     }
 }

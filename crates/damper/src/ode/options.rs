@@ -1,6 +1,7 @@
 //! Tolerances and limits of an integration ([`SolverOptions`]) and what it cost
 //! ([`SolverStats`]).
 
+use crate::cancel::Cancel;
 use crate::error::InvalidValue;
 use crate::ode::method::Method;
 
@@ -26,6 +27,9 @@ pub struct SolverOptions {
     pub max_step: Option<f64>,
     /// The integration method (default [`Method::Rodas4P2`]).
     pub method: Method,
+    /// Polled after every accepted step: once raised, the integration stops with
+    /// [`crate::SimError::Cancelled`] (default [`Cancel::never`]).
+    pub cancel: Cancel,
 }
 
 impl Default for SolverOptions {
@@ -36,6 +40,7 @@ impl Default for SolverOptions {
             max_steps: 10_000_000,
             max_step: None,
             method: Method::default(),
+            cancel: Cancel::never(),
         }
     }
 }

@@ -15,11 +15,15 @@ use crate::session::{Metrics, run_scenario};
 use crate::sinks::mcap::{McapSetup, McapSink};
 
 /// Runs one case (with its MCAP log in `mcap`, if given); a panic in the model is reported
-/// as the case's error, and so is a run stopped by Ctrl-C.
+/// as the case's error, and so is a run stopped by a signal (SIGINT, SIGTERM, SIGHUP; a
+/// case that had not started then is "not run").
 fn run_case(case: &Case, mcap: Option<&Path>) -> Result<Metrics> {
     let run = || -> Result<Metrics> {
-        if crate::session::interrupted() {
-            bail!("not run: the batch was interrupted by Ctrl-C");
+        if crate::interrupt::interrupted() {
+            bail!(
+                "not run: the batch was interrupted by {}",
+                crate::interrupt::cause()
+            );
         }
         let s = scenario::parse_value(case.scenario.clone(), &case.dir)?;
         let m = match mcap {
@@ -32,13 +36,14 @@ fn run_case(case: &Case, mcap: Option<&Path>) -> Result<Metrics> {
                 }
                 let mut sink = McapSink::create(path, McapSetup::from_scenario(&s)?)?;
                 let m = run_scenario(&s, &mut sink)?;
-                sink.close(&m, !m.interrupted)?;
+                sink.close(&m.report(), !m.interrupted)?;
                 m
             }
         };
         if m.interrupted {
             bail!(
-                "interrupted by Ctrl-C at t = {:.3} s of {} s",
+                "interrupted by {} at t = {:.3} s of {} s (not a result)",
+                crate::interrupt::cause(),
                 m.outcome.duration_s,
                 s.duration_s
             );

@@ -81,6 +81,11 @@ pub fn run(args: &BatchArgs) -> Result<()> {
         start.elapsed().as_secs_f64(),
         rayon::current_num_threads()
     );
+    let mut folders = vec![out.clone()];
+    if let Ok(cases) = std::fs::read_dir(out.join("cases")) {
+        folders.extend(cases.filter_map(|e| e.ok()).map(|e| e.path()));
+    }
+    super::warn_stale(&folders);
     fail_if_any_failed(&format!("batch file {}", args.file.display()), &res)
 }
 

@@ -10,6 +10,7 @@ use clap::{Parser, Subcommand};
 pub mod batch;
 pub mod check;
 pub mod paper;
+pub mod recover;
 pub mod rig;
 pub mod run;
 pub mod schema;
@@ -44,19 +45,26 @@ enum Command {
     Merge(batch::MergeArgs),
     /// Reproduce Figs. 2a, 2b, 3, 4a, 4b of the paper and check its claims
     Paper(paper::PaperArgs),
+    /// Rewrite the MCAP log a killed run left (`NAME.mcap.partial`) as a valid, indexed MCAP
+    /// file, up to its last complete chunk
+    Recover(recover::RecoverArgs),
 }
 
-/// The `qcar` binary: parses the command line, installs the Ctrl-C handler, runs the
-/// command and reports its error.
+/// The `qcar` binary: parses the command line, installs the signal handler, runs the
+/// command and reports its error. A command stopped by a signal exits with 128 + the
+/// signal's number (130 for SIGINT, 143 for SIGTERM, 129 for SIGHUP) after finishing its
+/// outputs; any other failure exits with 1.
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
     install_interrupt_handler();
-    match run(&cli.command) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("error: {e:#}");
-            ExitCode::FAILURE
-        }
+    let result = run(&cli.command);
+    if let Err(e) = &result {
+        eprintln!("error: {e:#}");
+    }
+    match (crate::interrupt::signal(), result) {
+        (Some(signo), _) => ExitCode::from(u8::try_from(128 + signo).unwrap_or(1)),
+        (None, Ok(())) if !crate::interrupt::interrupted() => ExitCode::SUCCESS,
+        _ => ExitCode::FAILURE,
     }
 }
 
@@ -70,22 +78,75 @@ fn run(command: &Command) -> anyhow::Result<()> {
         Command::Schema => schema::run(),
         Command::Batch(args) => batch::run(args),
         Command::Merge(args) => batch::merge(args),
+        Command::Recover(args) => recover::run(args),
     }
 }
 
-/// Installs the Ctrl-C handler of the command line: the first Ctrl-C (or SIGTERM) asks
-/// running simulations to stop at their next sample, so that logs are finished cleanly and
-/// marked interrupted; a second one exits at once.
+/// Installs the signal handler of the command line: the first SIGINT (Ctrl-C), SIGTERM
+/// (`kill`, Slurm's time limit, a pod's deletion) or SIGHUP (the terminal closed) raises the
+/// process's [`crate::interrupt`] flag, so that running computations stop within one
+/// integration step and every command finishes its outputs (marked interrupted); a second
+/// signal exits at once with 128 + its number, without finishing them. The signals are
+/// received on a thread of their own (`signal-hook`'s iterator), so the handler does no work
+/// in signal context.
 pub fn install_interrupt_handler() {
-    let result = ctrlc::set_handler(|| {
-        if crate::session::interrupt() {
-            eprintln!("second interrupt: exiting without finishing the outputs");
-            std::process::exit(130);
+    let numbers = crate::interrupt::SIGNALS.map(|(n, _)| n);
+    let mut signals = match signal_hook::iterator::Signals::new(numbers) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!(
+                "warning: cannot install the signal handler ({e}); Ctrl-C and SIGTERM will \
+                 kill the run without finishing its outputs"
+            );
+            return;
         }
-        eprintln!("interrupt: finishing the outputs (press Ctrl-C again to exit at once)");
-    });
-    if let Err(e) = result {
-        eprintln!("warning: cannot install the Ctrl-C handler ({e}); Ctrl-C will kill the run");
+    };
+    let spawned = std::thread::Builder::new()
+        .name("qcar-signals".into())
+        .spawn(move || {
+            for signo in signals.forever() {
+                let name = crate::interrupt::signal_name(signo);
+                if crate::interrupt::interrupt_by(signo) {
+                    eprintln!("second signal ({name}): exiting without finishing the outputs");
+                    std::process::exit(128 + signo);
+                }
+                eprintln!(
+                    "{name}: finishing the outputs (send it again, or press Ctrl-C again, to \
+                     exit at once)"
+                );
+            }
+        });
+    if let Err(e) = spawned {
+        eprintln!("warning: cannot start the signal thread ({e}); signals will kill the run");
+    }
+}
+
+/// Warns on stderr about every leftover of a killed run in `folders` (partial MCAP logs,
+/// temporary files of atomic writes), naming each and how to recover a log: they are never
+/// deleted or overwritten silently.
+pub(crate) fn warn_stale(folders: &[std::path::PathBuf]) {
+    let mut seen = std::collections::BTreeSet::new();
+    for dir in folders {
+        for f in crate::sinks::partial::stale_files(dir) {
+            if !seen.insert(f.clone()) {
+                continue;
+            }
+            let name = f.file_name().map(|n| n.to_string_lossy().into_owned());
+            if name.is_some_and(|n| n.ends_with(crate::sinks::partial::PARTIAL_SUFFIX)) {
+                eprintln!(
+                    "warning: {} is the log of a run that was killed before it finished (or is \
+                     still running); recover its data with `qcar recover {}`, then delete it",
+                    f.display(),
+                    f.display()
+                );
+            } else {
+                eprintln!(
+                    "warning: {} is the temporary file of a write that was killed before it \
+                     finished; it holds no result and can be deleted",
+                    f.display()
+                );
+            }
+        }
     }
 }
 

@@ -126,6 +126,7 @@ pub fn run(args: &RigArgs) -> Result<()> {
     let mut settings = settings(args)?;
     settings.solver.rtol = args.rtol;
     settings.solver.method = args.method;
+    settings.solver.cancel = crate::interrupt::cancel();
 
     let want_samples = args.csv.is_some() || args.plot.is_some();
     let (samples, summary) = rig::simulate(&model, &settings, want_samples)?;

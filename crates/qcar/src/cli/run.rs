@@ -72,25 +72,43 @@ pub fn run(args: &RunArgs) -> Result<()> {
     };
     let m =
         run_scenario(&s, &mut mcap).with_context(|| format!("scenario {}", args.file.display()))?;
+    let report = m.report();
     if let Some(sink) = mcap {
-        sink.close(&m, !m.interrupted)?;
+        sink.close(&report, !m.interrupted)?;
     }
-    atomic::write_json(&out.join("metrics.json"), &m)?;
+    atomic::write_json(&out.join("metrics.json"), &report)?;
     atomic::write_json(&out.join("scenario.resolved.json"), &s.resolved)?;
-    if let Some(e) = &m.outcome.eusama {
+    if let Some(e) = m.outcome.eusama.as_ref().filter(|_| m.has_samples()) {
         outputs::write_curve(&out, e)?;
     }
+    let mut folders = vec![out.clone()];
+    if let Some(dir) = mcap_path.as_deref().and_then(std::path::Path::parent) {
+        folders.push(dir.to_path_buf());
+    }
+    super::warn_stale(&folders);
     if m.interrupted {
-        anyhow::bail!(
-            "interrupted by Ctrl-C at t = {:.3} s of {} s; metrics.json{} cover the part \
-             simulated and are marked interrupted",
-            m.outcome.duration_s,
-            s.duration_s,
-            match &mcap_path {
-                Some(p) => format!(" and {}", p.display()),
-                None => String::new(),
-            }
-        );
+        let what = if m.has_samples() {
+            format!(
+                "at t = {:.3} s of {} s; metrics.json{} cover the part simulated and are marked \
+                 interrupted",
+                m.outcome.duration_s,
+                s.duration_s,
+                match &mcap_path {
+                    Some(p) => format!(" and {}", p.display()),
+                    None => String::new(),
+                }
+            )
+        } else {
+            format!(
+                "before the first sample: metrics.json holds no metrics, only status \
+                 `interrupted` and the reason{}",
+                match &mcap_path {
+                    Some(p) => format!("; {} holds no samples", p.display()),
+                    None => String::new(),
+                }
+            )
+        };
+        anyhow::bail!("interrupted by {} {what}", crate::interrupt::cause());
     }
     if args.json {
         println!("{}", serde_json::to_string(&m)?);

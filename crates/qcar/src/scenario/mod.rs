@@ -202,7 +202,11 @@ fn build(file: ScenarioFile, dir: &Path) -> Result<Scenario> {
     };
     let road_like = match (&file.road, course_road(&file)?) {
         (Some(_), Some(_)) => bail!("give either `road` or `course`, not both"),
-        (Some(road), None) => Some(road.build().map_err(|e| e.within("road"))?),
+        (Some(road), None) => Some(
+            road.build_cancellable(&crate::interrupt::cancel())
+                .map_err(|e| e.within("road"))?
+                .ok_or_else(|| crate::interrupt::Interrupted::new("while building the road"))?,
+        ),
         (None, course) => course,
     };
     let input = match (road_like, &file.eusama) {
@@ -287,6 +291,7 @@ fn build(file: ScenarioFile, dir: &Path) -> Result<Scenario> {
                 damper_substeps: co.damper_substeps,
                 sample_rate_hz: rate,
                 start_m: 0.0,
+                cancel: damper::Cancel::never(),
             };
             settings.validate()?;
             let end = speed_m_s * duration_s;

@@ -86,7 +86,7 @@
 
 use std::f64::consts::TAU;
 
-use damper::InvalidValue;
+use damper::{Cancel, InvalidValue};
 use rand_chacha::ChaCha8Rng;
 use rand_core::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
@@ -338,6 +338,10 @@ struct Component {
     phase: f64,
 }
 
+/// Cosines summed between two polls of the cancellation flag in [`synthesise`] (about a
+/// millisecond of work).
+const CANCEL_POLL: usize = 1 << 16;
+
 /// A synthesised ISO 8608 road (see the module docs for the method).
 #[derive(Debug, Clone)]
 pub struct Iso8608Road {
@@ -368,9 +372,25 @@ impl Iso8608Road {
     ///
     /// A [`InvalidValue`] naming the first invalid field of `spec`, its value and what is allowed.
     pub fn new(spec: &Iso8608Spec) -> Result<Self, InvalidValue> {
+        Self::new_cancellable(spec, &Cancel::never())?
+            .ok_or_else(|| InvalidValue::new("road", "cancelled", "a road built to the end"))
+    }
+
+    /// [`Iso8608Road::new`] that polls `cancel` during the synthesis (once per polyphase
+    /// residue, a few milliseconds of work apart) and returns `Ok(None)` once it is raised.
+    ///
+    /// # Errors
+    ///
+    /// As [`Iso8608Road::new`].
+    pub fn new_cancellable(
+        spec: &Iso8608Spec,
+        cancel: &Cancel,
+    ) -> Result<Option<Self>, InvalidValue> {
         let plan = spec.plan()?;
         let components = draw_components(spec, &plan);
-        let (height, slope) = tabulate(&components, spec.n_min_per_m, &plan);
+        let Some((height, slope)) = tabulate(&components, spec.n_min_per_m, &plan, cancel) else {
+            return Ok(None);
+        };
         let mut road = Self {
             gd_n0: plan.gd_n0,
             waviness: spec.waviness,
@@ -383,7 +403,7 @@ impl Iso8608Road {
             end_height: 0.0,
         };
         road.end_height = road.interpolate(road.length).0;
-        Ok(road)
+        Ok(Some(road))
     }
 
     /// The variance of the road's PSD over its band, `∫ G_d(n) dn` from n_min to n_max [m²],
@@ -518,15 +538,21 @@ fn direct_sum(components: &[Component], s: f64) -> (f64, f64) {
 }
 
 /// The interpolation table: heights [m] and slopes [–] of the sum at s = k ds,
-/// k = 0 … points − 1, computed in f64 by [`synthesise`] and stored rounded to the nearest f32.
-fn tabulate(components: &[Component], n_min: f64, plan: &Plan) -> (Vec<f32>, Vec<f32>) {
+/// k = 0 … points − 1, computed in f64 by [`synthesise`] and stored rounded to the nearest f32;
+/// `None` when `cancel` was raised during the synthesis.
+fn tabulate(
+    components: &[Component],
+    n_min: f64,
+    plan: &Plan,
+    cancel: &Cancel,
+) -> Option<(Vec<f32>, Vec<f32>)> {
     let mut height = vec![0.0_f32; plan.points];
     let mut slope = vec![0.0_f32; plan.points];
-    synthesise(components, n_min, plan, |k, h, d| {
+    let done = synthesise(components, n_min, plan, cancel, |k, h, d| {
         height[k] = h as f32;
         slope[k] = d as f32;
     });
-    (height, slope)
+    done.then_some((height, slope))
 }
 
 /// Heights [m] and slopes [–] of the sum at s = k ds for every k = 0 … points − 1, in f64,
@@ -538,12 +564,15 @@ fn tabulate(components: &[Component], n_min: f64, plan: &Plan) -> (Vec<f32>, Vec
 /// likewise with `c_i · i 2π n_i`. For `k mod K = M j + r` (L = min(N.next_power_of_two(), K),
 /// M = K / L), `X_{Mj+r}` is entry j of the length-L inverse DFT of `c_i e^{i 2π i r / K}`
 /// (folded onto i mod L). Scratch: four f64 arrays of L, L/2 twiddles and the N `c_i`.
+/// `cancel` is polled before each residue; returns `false` (the table unfinished) once it
+/// is raised, `true` when every k was stored.
 fn synthesise(
     components: &[Component],
     n_min: f64,
     plan: &Plan,
+    cancel: &Cancel,
     mut store: impl FnMut(usize, f64, f64),
-) {
+) -> bool {
     let k_len = plan.fft_len;
     let sub_len = components.len().next_power_of_two().min(k_len);
     let phases = k_len / sub_len;
@@ -567,10 +596,17 @@ fn synthesise(
     let (mut sr, mut si) = (vec![0.0; sub_len], vec![0.0; sub_len]);
     let f0 = n_min + 0.5 * plan.dn;
     for r in 0..phases {
+        if cancel.is_cancelled() {
+            return false;
+        }
         for buffer in [&mut hr, &mut hi, &mut sr, &mut si] {
             buffer.fill(0.0);
         }
         for (i, (c, &(cr, ci))) in components.iter().zip(&coefficients).enumerate() {
+            // a residue of a long road sums millions of cosines: poll within it too
+            if i.is_multiple_of(CANCEL_POLL) && cancel.is_cancelled() {
+                return false;
+            }
             // e^{i 2π i r / K}; i r < L M = K unless folded (then r = 0), so no overflow.
             let angle = TAU * ((i * r) % k_len) as f64 / k_len as f64;
             let (wr, wi) = (libm::cos(angle), libm::sin(angle));
@@ -583,8 +619,11 @@ fn synthesise(
             sr[slot] += dr * wr - di * wi;
             si[slot] += dr * wi + di * wr;
         }
-        inverse_dft(&mut hr, &mut hi, &twiddles);
-        inverse_dft(&mut sr, &mut si, &twiddles);
+        if !(inverse_dft(&mut hr, &mut hi, &twiddles, cancel)
+            && inverse_dft(&mut sr, &mut si, &twiddles, cancel))
+        {
+            return false;
+        }
         // k = r, r + M, …; X_k has period K, so k = K (s = length) reads X_0 again.
         for k in (r..plan.points).step_by(phases) {
             let j = (k % k_len) / phases;
@@ -593,15 +632,17 @@ fn synthesise(
             store(k, cos * hr[j] - sin * hi[j], cos * sr[j] - sin * si[j]);
         }
     }
+    true
 }
 
 /// In-place unnormalised inverse DFT, `X_k = Σ_j x_j e^{+i 2π jk/n}`, by iterative radix-2
 /// decimation in time. `re.len() == im.len() == n`, a power of two; `twiddles[j]` =
-/// `(cos, sin)(2π j / n)` for j < n/2.
-fn inverse_dft(re: &mut [f64], im: &mut [f64], twiddles: &[(f64, f64)]) {
+/// `(cos, sin)(2π j / n)` for j < n/2. `cancel` is polled before each butterfly stage;
+/// returns `false` (the transform unfinished) once it is raised.
+fn inverse_dft(re: &mut [f64], im: &mut [f64], twiddles: &[(f64, f64)], cancel: &Cancel) -> bool {
     let n = re.len();
     if n < 2 || !n.is_power_of_two() || im.len() != n || twiddles.len() < n / 2 {
-        return;
+        return true;
     }
     let shift = usize::BITS - n.trailing_zeros();
     for i in 0..n {
@@ -613,6 +654,9 @@ fn inverse_dft(re: &mut [f64], im: &mut [f64], twiddles: &[(f64, f64)]) {
     }
     let mut len = 2;
     while len <= n {
+        if cancel.is_cancelled() {
+            return false;
+        }
         let half = len / 2;
         let stride = n / len;
         for start in (0..n).step_by(len) {
@@ -629,6 +673,7 @@ fn inverse_dft(re: &mut [f64], im: &mut [f64], twiddles: &[(f64, f64)]) {
         }
         len *= 2;
     }
+    true
 }
 
 #[cfg(test)]
@@ -648,7 +693,7 @@ mod tests {
             })
             .collect();
         let (mut re, mut im): (Vec<f64>, Vec<f64>) = x.iter().copied().unzip();
-        inverse_dft(&mut re, &mut im, &twiddles);
+        assert!(inverse_dft(&mut re, &mut im, &twiddles, &Cancel::never()));
         for k in 0..n {
             let (mut sr, mut si) = (0.0, 0.0);
             for (j, &(xr, xi)) in x.iter().enumerate() {
@@ -705,11 +750,17 @@ mod tests {
     fn synthesised(components: &[Component], n_min: f64, plan: &Plan) -> (Vec<f64>, Vec<f64>) {
         let (mut height, mut slope) = (vec![f64::NAN; plan.points], vec![f64::NAN; plan.points]);
         let mut stored = vec![0_u32; plan.points];
-        synthesise(components, n_min, plan, |k, h, d| {
-            height[k] = h;
-            slope[k] = d;
-            stored[k] += 1;
-        });
+        assert!(synthesise(
+            components,
+            n_min,
+            plan,
+            &Cancel::never(),
+            |k, h, d| {
+                height[k] = h;
+                slope[k] = d;
+                stored[k] += 1;
+            }
+        ));
         assert!(stored.iter().all(|&n| n == 1), "every point once");
         (height, slope)
     }
@@ -737,8 +788,8 @@ mod tests {
                 (libm::cos(angle), libm::sin(angle))
             })
             .collect();
-        inverse_dft(&mut hr, &mut hi, &twiddles);
-        inverse_dft(&mut sr, &mut si, &twiddles);
+        assert!(inverse_dft(&mut hr, &mut hi, &twiddles, &Cancel::never()));
+        assert!(inverse_dft(&mut sr, &mut si, &twiddles, &Cancel::never()));
         let f0 = n_min + 0.5 * plan.dn;
         (0..plan.points)
             .map(|k| {
@@ -799,7 +850,7 @@ mod tests {
             let (sigma, slope_rms) = scales(&components);
             let round_off = direct_sum_round_off(n_max, length);
             let (height, slope) = synthesised(&components, n_min, &plan);
-            let (table_h, table_d) = tabulate(&components, n_min, &plan);
+            let (table_h, table_d) = tabulate(&components, n_min, &plan, &Cancel::never()).unwrap();
             let (mut worst_h, mut worst_d) = (0.0_f64, 0.0_f64);
             for k in 0..plan.points {
                 let (h, d) = direct_sum(&components, k as f64 * plan.ds);
@@ -932,5 +983,27 @@ mod tests {
         assert!(plan.ds <= 1.0 / (16.0 * 2.83));
         assert!(plan.fft_len.is_power_of_two());
         assert!((plan.points - 1) as f64 * plan.ds >= 2000.0);
+    }
+
+    /// A raised cancellation stops the synthesis (`None`), a road built without one is the
+    /// same as [`Iso8608Road::new`]'s.
+    #[test]
+    fn a_raised_cancel_stops_the_synthesis() {
+        let spec = Iso8608Spec::new(Iso8608Class::C, 2000.0);
+        let cancel = Cancel::new();
+        let road = Iso8608Road::new_cancellable(&spec, &cancel)
+            .unwrap()
+            .unwrap();
+        assert_eq!(road.table(), Iso8608Road::new(&spec).unwrap().table());
+        cancel.cancel();
+        assert!(
+            Iso8608Road::new_cancellable(&spec, &cancel)
+                .unwrap()
+                .is_none()
+        );
+        let built = crate::RoadSpec::Iso8608(spec)
+            .build_cancellable(&cancel)
+            .unwrap();
+        assert!(built.is_none());
     }
 }

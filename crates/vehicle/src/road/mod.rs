@@ -25,7 +25,7 @@
 
 use std::f64::consts::TAU;
 
-use damper::InvalidValue;
+use damper::{Cancel, InvalidValue};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{check_finite, check_non_negative, check_non_zero, check_positive};
@@ -175,8 +175,23 @@ impl RoadSpec {
     /// A [`InvalidValue`] naming the first invalid field (as a path such as
     /// `sections[2].height_m`), its value and what is allowed.
     pub fn build(&self) -> Result<Box<dyn Road>, InvalidValue> {
+        self.build_cancellable(&Cancel::never())?
+            .ok_or_else(|| InvalidValue::new("road", "cancelled", "a road built to the end"))
+    }
+
+    /// [`RoadSpec::build`] that polls `cancel` while it synthesises an ISO 8608 road (the
+    /// one road whose construction takes long: seconds for tens of kilometres) and returns
+    /// `Ok(None)` once it is raised.
+    ///
+    /// # Errors
+    ///
+    /// As [`RoadSpec::build`].
+    pub fn build_cancellable(
+        &self,
+        cancel: &Cancel,
+    ) -> Result<Option<Box<dyn Road>>, InvalidValue> {
         self.validate()?;
-        self.construct()
+        self.construct(cancel)
     }
 
     /// Checks the description without building it (cheap: an ISO 8608 road is not
@@ -321,9 +336,9 @@ impl RoadSpec {
         }
     }
 
-    /// Builds a validated description.
-    fn construct(&self) -> Result<Box<dyn Road>, InvalidValue> {
-        Ok(match self {
+    /// Builds a validated description (`None`: `cancel` was raised).
+    fn construct(&self, cancel: &Cancel) -> Result<Option<Box<dyn Road>>, InvalidValue> {
+        Ok(Some(match self {
             RoadSpec::Flat => Box::new(FlatRoad),
             RoadSpec::Sine {
                 amplitude_m,
@@ -373,17 +388,22 @@ impl RoadSpec {
             RoadSpec::Sequence { sections } => {
                 let mut roads = Vec::with_capacity(sections.len());
                 for (i, section) in sections.iter().enumerate() {
-                    roads.push(
-                        section
-                            .construct()
-                            .map_err(|e| e.within(&format!("sections[{i}]")))?,
-                    );
+                    match section
+                        .construct(cancel)
+                        .map_err(|e| e.within(&format!("sections[{i}]")))?
+                    {
+                        Some(road) => roads.push(road),
+                        None => return Ok(None),
+                    }
                 }
                 Box::new(SequenceRoad { sections: roads })
             }
-            RoadSpec::Iso8608(spec) => Box::new(Iso8608Road::new(spec)?),
+            RoadSpec::Iso8608(spec) => match Iso8608Road::new_cancellable(spec, cancel)? {
+                Some(road) => Box::new(road),
+                None => return Ok(None),
+            },
             RoadSpec::Measured { points } => Box::new(MeasuredRoad::new(points)),
-        })
+        }))
     }
 }
 

@@ -391,7 +391,7 @@ pub(crate) fn solve<S: OdeSystem + ?Sized, I: Iterator<Item = f64>>(
             match y0.len() {
                 $($n => drive(
                     &mut Rosenbrock::<S, $n>::new(tab, system, t0, y0, t_end, atol, options),
-                    system, y0, t_end, outputs, sink,
+                    system, y0, t_end, outputs, sink, &options.cancel,
                 ),)*
                 n => Err(SimError::Setting(InvalidValue::new("method", n, format!(
                         "a system of at most {MAX_DIM} states for {} (use Bdf)",

@@ -1,0 +1,46 @@
+//! `qcar recover FILE.mcap.partial [-o OUT]`: rewrites the MCAP log a killed run left as a
+//! valid, indexed MCAP file up to its last complete chunk, and says what it kept.
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+
+use crate::sinks::partial;
+
+/// Arguments of `qcar recover`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct RecoverArgs {
+    /// The partial log (`NAME.mcap.partial`, or `NAME.crashed-N.mcap.partial`)
+    pub file: PathBuf,
+    /// The recovered MCAP file (default: the input without `.partial`, `NAME.mcap`); never
+    /// overwritten
+    #[arg(short, long, value_name = "OUT")]
+    pub output: Option<PathBuf>,
+}
+
+/// Runs `qcar recover`.
+pub fn run(args: &RecoverArgs) -> Result<()> {
+    let output = args
+        .output
+        .clone()
+        .unwrap_or_else(|| partial::default_output(&args.file));
+    let r = partial::recover(&args.file, &output)?;
+    match r.span_ns {
+        Some((first, last)) => println!(
+            "recovered {} messages, log time {:.3} s … {:.3} s ({:.3} s of simulated time)",
+            r.messages,
+            first as f64 * 1e-9,
+            last as f64 * 1e-9,
+            (last - first) as f64 * 1e-9
+        ),
+        None => println!("recovered no messages: the run was killed before its first chunk"),
+    }
+    if r.dropped_bytes > 0 {
+        println!(
+            "dropped the last {} bytes (the chunk being written when the run was killed)",
+            r.dropped_bytes
+        );
+    }
+    println!("mcap:    {}", r.output.display());
+    Ok(())
+}

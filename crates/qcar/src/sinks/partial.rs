@@ -1,0 +1,358 @@
+//! Crash-safe MCAP logs: the visible `NAME.mcap.partial` a running log is written to,
+//! the scan for the ones earlier crashes left, and their recovery (`qcar recover`).
+//!
+//! A log is written to `NAME.mcap.partial` next to its target and renamed to `NAME.mcap`
+//! when the run finishes (also when it is interrupted by a signal: then it is a complete,
+//! indexed file marked `interrupted`). A run killed hard (SIGKILL, the out-of-memory killer,
+//! a power cut of the node) leaves the `.partial` file: every chunk it holds but the last,
+//! unfinished one is complete, because [`super::mcap::McapSink`] closes a chunk at least every
+//! [`super::mcap::CHUNK_SIM_S`] of simulated time and every [`super::mcap::CHUNK_WALL_S`] of
+//! wall time and hands it to the operating system. [`recover`] rewrites such a file as a
+//! valid, indexed MCAP file up to its last complete chunk.
+//!
+//! A `.partial` file found when a new run of the same target starts is not overwritten: it
+//! is moved aside to `NAME.crashed-N.mcap.partial` (the first free N), and [`stale_files`]
+//! lists every such file (and the hidden `.qcar-*.tmp` files of interrupted atomic writes)
+//! so that the command line can report them; nothing is deleted silently.
+
+use std::fs::File;
+use std::io::{self, BufWriter};
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context as _, Result, bail};
+
+use crate::formats::atomic::AtomicFile;
+
+/// The suffix of a log being written: `NAME.mcap` is written as `NAME.mcap.partial`.
+pub const PARTIAL_SUFFIX: &str = ".partial";
+
+/// The file `target` is written to until it is finished: `target` + [`PARTIAL_SUFFIX`].
+pub fn partial_path(target: &Path) -> PathBuf {
+    let mut name = target.as_os_str().to_owned();
+    name.push(PARTIAL_SUFFIX);
+    PathBuf::from(name)
+}
+
+/// Where the `n`-th stale partial file of `target` is moved: `NAME.crashed-N.mcap.partial`
+/// for a target `NAME.mcap`, `FILE.crashed-N.partial` for any other name.
+fn crashed_path(target: &Path, n: u32) -> PathBuf {
+    let name = target
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let moved = match name.strip_suffix(".mcap") {
+        Some(stem) => format!("{stem}.crashed-{n}.mcap{PARTIAL_SUFFIX}"),
+        None => format!("{name}.crashed-{n}{PARTIAL_SUFFIX}"),
+    };
+    target.with_file_name(moved)
+}
+
+/// A log file being written: created as `NAME.mcap.partial`, renamed over `NAME.mcap` by
+/// [`PartialFile::commit`]. Dropped without a commit (a run that failed with an error), it
+/// removes the partial file; only a process killed before either leaves it behind.
+#[derive(Debug)]
+pub struct PartialFile {
+    file: File,
+    partial: PathBuf,
+    target: PathBuf,
+    committed: bool,
+}
+
+impl PartialFile {
+    /// Creates `target`'s partial file (its folder must exist). A partial file already there
+    /// (left by a killed run) is first moved aside to `NAME.crashed-N.mcap.partial`, whose
+    /// path is returned with the new file.
+    pub fn create(target: &Path) -> io::Result<(Self, Option<PathBuf>)> {
+        let partial = partial_path(target);
+        let mut moved = None;
+        if partial.exists() {
+            let free = (1..=u32::MAX)
+                .map(|n| crashed_path(target, n))
+                .find(|p| !p.exists())
+                .ok_or_else(|| io::Error::other("no free name for the stale partial file"))?;
+            std::fs::rename(&partial, &free)?;
+            moved = Some(free);
+        }
+        let file = File::options()
+            .write(true)
+            .read(true)
+            .create_new(true)
+            .open(&partial)?;
+        Ok((
+            Self {
+                file,
+                partial,
+                target: target.to_path_buf(),
+                committed: false,
+            },
+            moved,
+        ))
+    }
+
+    /// The open partial file.
+    pub fn file(&self) -> &File {
+        &self.file
+    }
+
+    /// The partial file's path.
+    pub fn path(&self) -> &Path {
+        &self.partial
+    }
+
+    /// Syncs the partial file to disk and renames it over the target.
+    pub fn commit(mut self) -> io::Result<()> {
+        self.file.sync_all()?;
+        std::fs::rename(&self.partial, &self.target)?;
+        self.committed = true;
+        Ok(())
+    }
+}
+
+impl Drop for PartialFile {
+    fn drop(&mut self) {
+        if !self.committed {
+            let _ = std::fs::remove_file(&self.partial);
+        }
+    }
+}
+
+/// Whether a file name is that of a leftover of a killed run: a partial log (`*.partial`) or
+/// the hidden temporary file of an atomic write (`.qcar-*.tmp`).
+fn is_stale_name(name: &str) -> bool {
+    name.ends_with(PARTIAL_SUFFIX) || (name.starts_with(".qcar-") && name.ends_with(".tmp"))
+}
+
+/// The leftovers of killed runs in `dir` (not recursive), sorted: partial MCAP logs, which
+/// [`recover`] can rewrite, and temporary files of atomic writes. A folder that cannot be
+/// read has none.
+pub fn stale_files(dir: &Path) -> Vec<PathBuf> {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return Vec::new();
+    };
+    let mut found: Vec<PathBuf> = entries
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_type().is_ok_and(|t| t.is_file()))
+        .filter(|e| is_stale_name(&e.file_name().to_string_lossy()))
+        .map(|e| e.path())
+        .collect();
+    found.sort();
+    found
+}
+
+/// What [`recover`] kept of a partial log.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Recovered {
+    /// The file written.
+    pub output: PathBuf,
+    /// Messages kept.
+    pub messages: u64,
+    /// Log time of the first and the last message kept [ns] (`None` without messages).
+    pub span_ns: Option<(u64, u64)>,
+    /// Bytes of the input after the last complete record, dropped (the unfinished chunk).
+    pub dropped_bytes: u64,
+    /// Why reading stopped before the end of the input, if it did (the unfinished chunk).
+    pub stopped: Option<String>,
+}
+
+/// The default output of [`recover`]: `NAME.mcap` for `NAME.mcap.partial` (and for any
+/// other `X.partial`, `X` with `.mcap` added when it lacks it), else `INPUT.recovered.mcap`.
+pub fn default_output(input: &Path) -> PathBuf {
+    let name = input
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let out = match name.strip_suffix(PARTIAL_SUFFIX) {
+        Some(stem) if stem.ends_with(".mcap") => stem.to_string(),
+        Some(stem) if !stem.is_empty() => format!("{stem}.mcap"),
+        _ => format!("{name}.recovered.mcap"),
+    };
+    input.with_file_name(out)
+}
+
+/// Rewrites the MCAP log `input` that a killed run left (a `.partial` file: no summary, no
+/// footer, an unfinished last chunk) as a valid, indexed MCAP file `output` (zstd chunks,
+/// summary, statistics and a `qcar` metadata record with `status` `recovered`): every
+/// message of every complete chunk, in the order written. Refuses to overwrite an existing
+/// `output` or the input itself. The input is read whole into memory.
+///
+/// Errors: the input is not an MCAP file (no MCAP magic) or cannot be read; the output
+/// cannot be written.
+pub fn recover(input: &Path, output: &Path) -> Result<Recovered> {
+    if output.exists() {
+        bail!(
+            "{} exists: give another output with -o (recover does not overwrite a file)",
+            output.display()
+        );
+    }
+    let meta =
+        std::fs::metadata(input).with_context(|| format!("cannot read {}", input.display()))?;
+    if !meta.is_file() {
+        bail!("{}: not a regular file", input.display());
+    }
+    let bytes = std::fs::read(input).with_context(|| format!("cannot read {}", input.display()))?;
+    if !bytes.starts_with(mcap::MAGIC) {
+        bail!(
+            "{}: not an MCAP file (it does not start with the MCAP magic bytes)",
+            input.display()
+        );
+    }
+    let options = mcap::read::Options::IgnoreEndMagic | mcap::read::Options::ValidateChunkCrcs;
+    let stream = mcap::MessageStream::new_with_options(&bytes, options)
+        .with_context(|| format!("{}: not an MCAP file", input.display()))?;
+    let tmp = AtomicFile::create_readable(output, ".qcar-", ".mcap.tmp").with_context(|| {
+        format!(
+            "cannot create a file in {}",
+            AtomicFile::folder(output).display()
+        )
+    })?;
+    let file = tmp
+        .file()
+        .try_clone()
+        .with_context(|| format!("cannot write {}", output.display()))?;
+    let what = || format!("cannot write {}", output.display());
+    let mut writer = mcap::WriteOptions::new()
+        .compression(Some(mcap::Compression::Zstd))
+        .create(BufWriter::new(file))
+        .with_context(what)?;
+    let mut messages = 0u64;
+    let mut span: Option<(u64, u64)> = None;
+    let mut stopped = None;
+    for m in stream {
+        match m {
+            Ok(m) => {
+                writer.write(&m).with_context(what)?;
+                messages += 1;
+                span = Some(match span {
+                    None => (m.log_time, m.log_time),
+                    Some((a, b)) => (a.min(m.log_time), b.max(m.log_time)),
+                });
+            }
+            Err(e) => {
+                stopped = Some(e.to_string());
+                break;
+            }
+        }
+    }
+    let kept = last_complete_record_end(&bytes);
+    let status = std::collections::BTreeMap::from([
+        ("status".to_string(), "recovered".to_string()),
+        ("recovered_from".to_string(), input.display().to_string()),
+        ("messages".to_string(), messages.to_string()),
+        (
+            "tool_version".to_string(),
+            env!("CARGO_PKG_VERSION").to_string(),
+        ),
+    ]);
+    writer
+        .write_metadata(&mcap::records::Metadata {
+            name: "qcar".into(),
+            metadata: status,
+        })
+        .with_context(what)?;
+    writer.finish().with_context(what)?;
+    let mut w = writer.into_inner();
+    io::Write::flush(&mut w).with_context(what)?;
+    drop(w);
+    tmp.commit().with_context(what)?;
+    Ok(Recovered {
+        output: output.to_path_buf(),
+        messages,
+        span_ns: span,
+        dropped_bytes: (bytes.len() - kept) as u64,
+        stopped,
+    })
+}
+
+/// The end of the last complete record of an MCAP file's data section (after the magic):
+/// each record is an opcode byte, a little-endian u64 length and that many bytes.
+fn last_complete_record_end(bytes: &[u8]) -> usize {
+    let mut at = mcap::MAGIC.len();
+    loop {
+        let Some(header) = bytes.get(at..at + 9) else {
+            return at;
+        };
+        let mut len = [0u8; 8];
+        len.copy_from_slice(&header[1..]);
+        let end = usize::try_from(u64::from_le_bytes(len))
+            .ok()
+            .and_then(|l| (at + 9).checked_add(l));
+        match end {
+            Some(end) if end <= bytes.len() => at = end,
+            _ => return at,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_of_partial_crashed_and_recovered_files() {
+        let t = Path::new("out/run/bump.mcap");
+        assert_eq!(partial_path(t), Path::new("out/run/bump.mcap.partial"));
+        assert_eq!(
+            crashed_path(t, 2),
+            Path::new("out/run/bump.crashed-2.mcap.partial")
+        );
+        assert_eq!(
+            crashed_path(Path::new("log.bin"), 1),
+            Path::new("log.bin.crashed-1.partial")
+        );
+        assert_eq!(
+            default_output(Path::new("o/bump.mcap.partial")),
+            Path::new("o/bump.mcap")
+        );
+        assert_eq!(
+            default_output(Path::new("o/bump.crashed-1.mcap.partial")),
+            Path::new("o/bump.crashed-1.mcap")
+        );
+        assert_eq!(
+            default_output(Path::new("o/x.partial")),
+            Path::new("o/x.mcap")
+        );
+        assert_eq!(
+            default_output(Path::new("o/x.bin")),
+            Path::new("o/x.bin.recovered.mcap")
+        );
+    }
+
+    #[test]
+    fn a_stale_partial_is_moved_aside_and_listed_and_a_dropped_one_removed() {
+        let dir = tempfile::tempdir().unwrap();
+        let target = dir.path().join("a.mcap");
+        std::fs::write(partial_path(&target), b"old").unwrap();
+        std::fs::write(dir.path().join(".qcar-x.json.tmp"), b"").unwrap();
+        let (f, moved) = PartialFile::create(&target).unwrap();
+        let moved = moved.unwrap();
+        assert_eq!(moved, dir.path().join("a.crashed-1.mcap.partial"));
+        assert_eq!(std::fs::read(&moved).unwrap(), b"old");
+        assert_eq!(
+            stale_files(dir.path()),
+            [
+                dir.path().join(".qcar-x.json.tmp"),
+                moved.clone(),
+                partial_path(&target)
+            ]
+        );
+        drop(f);
+        assert!(!partial_path(&target).exists());
+        let (f, again) = PartialFile::create(&target).unwrap();
+        assert_eq!(again, None);
+        f.commit().unwrap();
+        assert!(target.exists());
+        assert_eq!(stale_files(dir.path()).len(), 2);
+    }
+
+    #[test]
+    fn recover_refuses_what_is_not_an_mcap_file_and_an_existing_output() {
+        let dir = tempfile::tempdir().unwrap();
+        let input = dir.path().join("x.mcap.partial");
+        std::fs::write(&input, b"not an mcap file").unwrap();
+        let e = recover(&input, &dir.path().join("x.mcap")).unwrap_err();
+        assert!(format!("{e:#}").contains("not an MCAP file"), "{e:#}");
+        std::fs::write(dir.path().join("y.mcap"), b"").unwrap();
+        let e = recover(&input, &dir.path().join("y.mcap")).unwrap_err();
+        assert!(format!("{e:#}").contains("exists"), "{e:#}");
+    }
+}
