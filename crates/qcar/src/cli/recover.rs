@@ -37,7 +37,7 @@ pub fn run(args: &RecoverArgs) -> Result<()> {
     }
     if r.dropped_bytes > 0 {
         println!(
-            "dropped the last {} bytes (the chunk being written when the run was killed)",
+            "dropped the last {} bytes (an unfinished record: the run was killed writing it)",
             r.dropped_bytes
         );
     }

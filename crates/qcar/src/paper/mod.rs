@@ -51,6 +51,7 @@ pub fn run_case(
     let model = TwinTube::new(params, law)?;
     let mut settings = RigSettings::sine(amplitude, frequency, CYCLES);
     settings.solver.rtol = rtol;
+    settings.solver.cancel = crate::interrupt::cancel();
     let start = settings.window_start - 1e-9 * settings.sample_dt;
     let mut cycle = Vec::new();
     let summary = rig::run(&model, &settings, |s| {
