@@ -317,7 +317,7 @@ fn malformed_batch_files_say_what_to_fix() {
             "variants": [{{"label": "a b", "set": {{}}}}, {{"label": "a/b", "set": {{}}}}]}}"#
     ));
     assert!(
-        e.contains("cases `a b` and `a/b` both get the output name `a_b`"),
+        e.contains("cases `a b` and `a/b` would share the output folder `cases/a_b`"),
         "{e}"
     );
     let e = err(&format!(

@@ -5,6 +5,7 @@ mod cli;
 mod golden;
 mod iso_road_response;
 mod mcap;
+mod outputs;
 mod paper_claims;
 mod scenarios;
 mod util;

@@ -52,6 +52,18 @@ impl Input {
                     "a finite distance [m]",
                 ));
             }
+            // the step limit derives from the speed: a speed so small that it is infinite is
+            // the speed's error, not the step limit's
+            if let Some(step) = self.max_step_s()
+                && !step.is_finite()
+            {
+                return Err(damper::InvalidValue::new(
+                    "speed_m_s",
+                    speed_m_s,
+                    "a forward speed > 0 [m/s] at which the road's shortest feature passes in a \
+                     finite time (this one gives the step limit 0.5 × length / speed = inf)",
+                ));
+            }
         }
         Ok(())
     }

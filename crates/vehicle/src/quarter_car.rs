@@ -295,6 +295,9 @@ impl OdeSystem for QuarterCar<'_> {
 /// weighting of qcar's comfort metrics needs at least this rate.
 pub const DEFAULT_SAMPLE_RATE_HZ: f64 = 1000.0;
 
+/// Most samples of one run, duration × sample rate [–].
+const MAX_SAMPLES: f64 = 1e10;
+
 /// How long and how finely to simulate.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SimSettings {
@@ -322,11 +325,17 @@ impl SimSettings {
                 "a finite rate > 0 [Hz]",
             ));
         }
-        if self.duration_s * self.sample_rate_hz > 1e10 {
+        // the rate was checked above: a product beyond the limit is the duration's to fix
+        if self.duration_s * self.sample_rate_hz > MAX_SAMPLES {
             return Err(InvalidValue::new(
-                "sample_rate_hz",
-                self.sample_rate_hz,
-                "at most 1e10 samples over the duration",
+                "duration_s",
+                self.duration_s,
+                format!(
+                    "a time [s] of at most {MAX_SAMPLES:e} samples in all: at most {:e} s at \
+                     `sample_rate_hz` = {} Hz",
+                    MAX_SAMPLES / self.sample_rate_hz,
+                    self.sample_rate_hz
+                ),
             ));
         }
         self.solver.validate()

@@ -41,8 +41,11 @@ pub fn shard_files(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
 pub fn read_shards(files: &[PathBuf]) -> Result<Vec<(PathBuf, Results)>> {
     let mut shards = Vec::new();
     for f in files {
+        crate::formats::atomic::register_input(f);
         let text = std::fs::read_to_string(f)
             .with_context(|| format!("cannot read shard results {}", f.display()))?;
+        crate::formats::json::check(&text)
+            .with_context(|| format!("invalid shard results {}", f.display()))?;
         // straight from the text: a `Value` would sort the metric keys
         let r: Results =
             serde_path_to_error::deserialize(&mut serde_json::Deserializer::from_str(&text))
@@ -145,4 +148,152 @@ pub fn merge_results(shards: &[(PathBuf, Results)]) -> Result<Results> {
         shard: None,
         results: rows,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::batch::results::{Ordered, Row};
+    use crate::batch::spec::Shard;
+    use crate::formats::atomic;
+    use crate::metrics::keys::tests::full;
+    use crate::session::Outcome;
+    use proptest::prelude::*;
+
+    /// Numbers whose shortest round-trip form needs all 17 significant digits (or is at an
+    /// edge of the range), where a parser one ulp off changes the text written again.
+    fn awkward() -> Vec<f64> {
+        let next = |v: f64| f64::from_bits(v.to_bits() + 1);
+        vec![
+            1.078819622819383e-11,
+            next(1.078819622819383e-11),
+            next(next(1.078819622819383e-11)),
+            0.1 + 0.2,
+            1.9905267977484862,
+            -0.0012974961804138945,
+            9007199254740993.0,
+            2.2250738585072014e-308,
+            5e-324,
+            f64::MAX,
+            -f64::MIN_POSITIVE,
+            next(1.0),
+        ]
+    }
+
+    /// A batch of `n` rows whose metrics take the values `v` (cycled), as one whole run.
+    fn whole(v: &[f64], n: usize) -> Results {
+        let mut rows = Vec::new();
+        for i in 0..n {
+            let mut m: Outcome = full();
+            let mut k = i;
+            let mut take = || {
+                k += 1;
+                v[k % v.len()]
+            };
+            m.comfort.accel_rms_m_s2 = take();
+            m.comfort.vdv_m_s1_75 = take();
+            m.road_holding.travel_mean_m = take();
+            m.road_holding.damper_energy_j = take();
+            m.road_holding.pressure_min_pa = Some(take());
+            // the plotted pair stays in a range a chart can show
+            m.comfort.accel_wk_rms_m_s2 = 1.078819622819383 + i as f64 * 1e-15;
+            m.road_holding.tyre_load_rms_ratio = 0.30000000000000004 + i as f64 * 1e-16;
+            m.warning = (i == 1).then(|| "cavitation".into());
+            rows.push(Row {
+                index: i,
+                case: format!("c{i}"),
+                label: format!("c {i}"),
+                group: String::new(),
+                variant: format!("c{i}"),
+                params: Ordered(vec![("damper.c_n_s_m".into(), format!("{}", take()))]),
+                error: None,
+                metrics: Some(m),
+            });
+        }
+        Results {
+            batch: "b".into(),
+            description: String::new(),
+            columns: vec!["damper.c_n_s_m".into()],
+            cases_total: n,
+            shard: None,
+            results: rows,
+        }
+    }
+
+    /// Writes `res` as `count` shard files into `dir` (as `qcar batch --shard` does) and
+    /// merges them back (as `qcar merge` does).
+    fn through_shards(res: &Results, count: usize, dir: &Path) -> Results {
+        for index in 0..count {
+            let s = Shard { index, count };
+            let shard = Results {
+                shard: Some(s),
+                results: (res.results.iter())
+                    .filter(|r| r.index % count == index)
+                    .cloned()
+                    .collect(),
+                ..res.clone()
+            };
+            let path = dir.join(crate::batch::results::shard_file_name(s));
+            atomic::write_json(&path, &shard).unwrap();
+        }
+        let files = shard_files(&[dir.to_path_buf()]).unwrap();
+        merge_results(&read_shards(&files).unwrap()).unwrap()
+    }
+
+    #[test]
+    fn merged_shards_write_the_bytes_of_the_whole_batch() {
+        let res = whole(&awkward(), 5);
+        let dir = tempfile::tempdir().unwrap();
+        let (shards, a, b) = (
+            dir.path().join("s"),
+            dir.path().join("a"),
+            dir.path().join("b"),
+        );
+        for d in [&shards, &a, &b] {
+            std::fs::create_dir(d).unwrap();
+        }
+        let merged = through_shards(&res, 2, &shards);
+        assert_eq!(merged, res);
+        crate::batch::write_outputs(&a, &res).unwrap();
+        crate::batch::write_outputs(&b, &merged).unwrap();
+        for f in [
+            "results.json",
+            "results.csv",
+            "summary.md",
+            "tradeoff.svg",
+            "tradeoff.png",
+        ] {
+            let (x, y) = (
+                std::fs::read(a.join(f)).unwrap(),
+                std::fs::read(b.join(f)).unwrap(),
+            );
+            assert!(x == y, "{f} differs after shard → merge");
+        }
+        let json = std::fs::read_to_string(a.join("results.json")).unwrap();
+        assert!(
+            json.contains("0.30000000000000004"),
+            "17 digits are written"
+        );
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+        #[test]
+        fn any_finite_metric_survives_shard_and_merge(
+            bits in proptest::collection::vec(any::<u64>(), 8),
+        ) {
+            let v: Vec<f64> = bits
+                .iter()
+                .map(|b| f64::from_bits(*b))
+                .map(|x| if x.is_finite() { x } else { 1.0 })
+                .collect();
+            let res = whole(&v, 3);
+            let dir = tempfile::tempdir().unwrap();
+            let merged = through_shards(&res, 3, dir.path());
+            prop_assert_eq!(
+                serde_json::to_string_pretty(&merged).unwrap(),
+                serde_json::to_string_pretty(&res).unwrap()
+            );
+        }
+    }
 }

@@ -9,9 +9,73 @@ use serde_json::Value;
 
 use super::results::{Results, Row};
 use super::spec::display;
-use crate::formats::atomic;
+use crate::formats::atomic::{self, AtomicFile};
+use crate::formats::file_name::file_name;
 use crate::metrics::keys::{Better, Metric};
 use crate::plot::{self, LabelledPoint, PointChart};
+
+/// Checks, before a batch computes anything, that its output folder `out` can take its
+/// files: creates the folder (and `cases/` in it, with `cases`), creates (and removes) a
+/// temporary file in it as writing each output will, and refuses outputs that are inputs of
+/// the run.
+pub fn check_writable(out: &Path, cases: bool) -> Result<()> {
+    let folder = if cases {
+        out.join("cases")
+    } else {
+        out.to_path_buf()
+    };
+    std::fs::create_dir_all(&folder).with_context(|| {
+        format!(
+            "cannot create output folder {} (checked before running any case)",
+            folder.display()
+        )
+    })?;
+    // dropped without a commit, the temporary file is removed
+    AtomicFile::create(&out.join("results.json"), ".qcar-", ".tmp").with_context(|| {
+        format!(
+            "cannot write into output folder {} (checked before running any case)",
+            out.display()
+        )
+    })?;
+    for name in ["results.csv", "summary.md", "tradeoff.svg", "tradeoff.png"] {
+        atomic::refuse_input(&out.join(name))?;
+    }
+    Ok(())
+}
+
+/// The error `e` of writing the outputs of `res`, with the results saved where they can be
+/// found: `res` is written to the temporary folder (`$TMPDIR`,
+/// `qcar-<batch>-<pid>.results.json`, or the shard file's name for a shard) and the error
+/// names that file, or says that it could not be written either.
+pub fn keep_results(res: &Results, e: anyhow::Error) -> anyhow::Error {
+    let stem = format!("qcar-{}-{}", file_name(&res.batch), std::process::id());
+    let (name, how) = match res.shard {
+        Some(s) => (
+            format!("{stem}.{}", super::results::shard_file_name(s)),
+            "`qcar merge` takes it as a shard file",
+        ),
+        None => (
+            format!("{stem}.results.json"),
+            "copy it to the output folder as results.json",
+        ),
+    };
+    let path = std::env::temp_dir().join(name);
+    let ran = res.results.iter().filter(|r| r.error.is_none()).count();
+    match atomic::write_json(&path, res) {
+        Ok(()) => e.context(format!(
+            "cannot write the batch outputs; the results of its {} cases ({ran} ran) are saved \
+             in {} ({how})",
+            res.results.len(),
+            path.display()
+        )),
+        Err(e2) => e.context(format!(
+            "cannot write the batch outputs, and the results of its {} cases ({ran} ran) \
+             could not be saved in {} either ({e2:#})",
+            res.results.len(),
+            path.display()
+        )),
+    }
+}
 
 /// Writes `results.json`, `results.csv`, `summary.md` and `tradeoff.svg`/`.png` into `out`.
 pub fn write_outputs(out: &Path, res: &Results) -> Result<()> {
@@ -98,6 +162,12 @@ fn fmt_metric(k: Metric, v: f64) -> String {
     format!("{v:.decimals$}")
 }
 
+/// Whether the case ran with a warning (a damper chamber pressure below
+/// [`damper::CAVITATION_PA`]: the oil would cavitate, which the model does not include).
+fn warned(r: &Row) -> bool {
+    r.metrics.as_ref().is_some_and(|m| m.warning.is_some())
+}
+
 fn summary(res: &Results) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "# Batch `{}`\n", res.batch);
@@ -171,7 +241,12 @@ fn summary(res: &Results) -> String {
                     Better::Lower => false,
                     Better::Neither => return None,
                 };
-                let vals: Vec<f64> = rows.iter().filter_map(|r| num(r, *k)).collect();
+                // a case outside the model (cavitation) is marked, never the best
+                let vals: Vec<f64> = rows
+                    .iter()
+                    .filter(|r| !warned(r))
+                    .filter_map(|r| num(r, *k))
+                    .collect();
                 let b = vals.iter().copied().fold(None, |acc: Option<f64>, v| {
                     Some(match acc {
                         None => v,
@@ -184,11 +259,12 @@ fn summary(res: &Results) -> String {
             })
             .collect();
         for r in &rows {
-            let _ = write!(s, "| {} |", r.variant);
+            let mark = if warned(r) { " ⚠" } else { "" };
+            let _ = write!(s, "| {}{mark} |", r.variant);
             for (k, b) in cols.iter().zip(&best) {
                 match num(r, *k) {
                     None => s.push_str(" – |"),
-                    Some(v) if Some(v) == *b => {
+                    Some(v) if Some(v) == *b && !warned(r) => {
                         let _ = write!(s, " **{}** |", fmt_metric(*k, v));
                     }
                     Some(v) => {
@@ -226,6 +302,22 @@ fn summary(res: &Results) -> String {
             }
         );
     }
+    let warnings: Vec<(&Row, &str)> = res
+        .results
+        .iter()
+        .filter_map(|r| Some((r, r.metrics.as_ref()?.warning.as_deref()?)))
+        .collect();
+    if !warnings.is_empty() {
+        let _ = writeln!(
+            s,
+            "## Warnings\n\nThe cases marked ⚠ ran outside the model (their numbers are shown but \
+             none is counted as the best):\n"
+        );
+        for (r, w) in warnings {
+            let _ = writeln!(s, "- `{}`: {w}", r.case);
+        }
+        s.push('\n');
+    }
     if !failed.is_empty() {
         let _ = writeln!(s, "## Failed cases\n");
         for r in failed {
@@ -252,6 +344,7 @@ fn tradeoff_charts(res: &Results) -> Vec<PointChart> {
             label: label.to_string(),
             x,
             y,
+            warning: m.warning.is_some(),
         })
     };
     let chart = |title: String, points: Vec<LabelledPoint>| PointChart {

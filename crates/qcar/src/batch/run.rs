@@ -94,25 +94,28 @@ pub fn run_batch(
         .filter(|c| shard.is_none_or(|s| c.index % s.count == s.index))
         .collect();
     let results = run_cases(&cases, mcap.then_some(out), case_done);
-    let mut rows = Vec::new();
-    for (c, r) in cases.iter().zip(&results) {
-        if let Ok(m) = r {
-            let dir = case_dir(out, c);
-            std::fs::create_dir_all(&dir)
-                .with_context(|| format!("cannot create output folder {}", dir.display()))?;
-            atomic::write_json(&dir.join("metrics.json"), m)?;
-            atomic::write_json(&dir.join("scenario.json"), &c.scenario)?;
-        }
-        rows.push(row(c, r));
-    }
-    Ok(Results {
+    let res = Results {
         batch: batch.name.clone(),
         description: batch.description.clone(),
         columns: batch.columns.clone(),
         cases_total: batch.cases.len(),
         shard,
-        results: rows,
-    })
+        results: cases.iter().zip(&results).map(|(c, r)| row(c, r)).collect(),
+    };
+    // a failure to write a case's files keeps the results of all (in the temporary folder)
+    let write_case = |c: &Case, m: &Metrics| -> Result<()> {
+        let dir = case_dir(out, c);
+        std::fs::create_dir_all(&dir)
+            .with_context(|| format!("cannot create output folder {}", dir.display()))?;
+        atomic::write_json(&dir.join("metrics.json"), m)?;
+        atomic::write_json(&dir.join("scenario.json"), &c.scenario)
+    };
+    for (c, r) in cases.iter().zip(&results) {
+        if let Ok(m) = r {
+            write_case(c, m).map_err(|e| super::report::keep_results(&res, e))?;
+        }
+    }
+    Ok(res)
 }
 
 /// The output folder of one case, `<out>/cases/<case>`.

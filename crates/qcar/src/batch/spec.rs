@@ -9,6 +9,8 @@ use anyhow::{Context, Result, anyhow, bail};
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
 
+use crate::formats::file_name::{collision_key, file_name};
+use crate::formats::json;
 use crate::scenario::json_path::{parse_path, set_path};
 
 /// A slice of a batch: the cases whose index `i` has `i % count == index`.
@@ -45,7 +47,8 @@ impl FromStr for Shard {
 pub struct Case {
     /// Position in the batch (0-based), the order of results.
     pub index: usize,
-    /// Unique name, safe as a folder name (per-case output `cases/<name>/`).
+    /// Unique name, the case's labels made a file name by
+    /// [`crate::formats::file_name::file_name`] (per-case output `cases/<name>/`).
     pub name: String,
     /// Readable label, e.g. `hard / iso_c`.
     pub label: String,
@@ -132,6 +135,7 @@ fn typed<T: serde::de::DeserializeOwned>(value: Value, prefix: &str) -> Result<T
 
 /// Reads a batch file.
 pub fn load(path: &Path) -> Result<Batch> {
+    crate::formats::atomic::register_input(path);
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("cannot read batch file {}", path.display()))?;
     parse(&text, path.parent().unwrap_or(Path::new(".")))
@@ -140,7 +144,7 @@ pub fn load(path: &Path) -> Result<Batch> {
 
 /// Parses batch text; a `base` path resolves against `dir`.
 pub fn parse(text: &str, dir: &Path) -> Result<Batch> {
-    let value: Value = serde_json::from_str(text).context("not valid JSON")?;
+    let value: Value = json::parse(text).context("not valid JSON")?;
     if !value.is_object() {
         bail!(
             "a batch must be a JSON object: {{\"name\", \"base\", \"mode\": \"cross\" | \"cases\", \"variants\"}}"
@@ -150,10 +154,11 @@ pub fn parse(text: &str, dir: &Path) -> Result<Batch> {
     let (base, base_dir) = match spec.base {
         Value::String(p) => {
             let full = dir.join(&p);
+            crate::formats::atomic::register_input(&full);
             let text = std::fs::read_to_string(&full).with_context(|| {
                 format!("at `base`: cannot read scenario file {}", full.display())
             })?;
-            let v: Value = serde_json::from_str(&text)
+            let v: Value = json::parse(&text)
                 .with_context(|| format!("at `base`: {} is not valid JSON", full.display()))?;
             (v, full.parent().unwrap_or(Path::new(".")).to_path_buf())
         }
@@ -170,14 +175,22 @@ pub fn parse(text: &str, dir: &Path) -> Result<Batch> {
         Mode::Cross => cross_cases(spec.variants)?,
         Mode::Cases => listed_cases(spec.variants)?,
     };
-    let mut seen: BTreeMap<String, String> = BTreeMap::new();
+    // file names that differ only in case are one folder on macOS and Windows
+    let mut seen: BTreeMap<String, (String, String)> = BTreeMap::new();
     for (i, c) in cases.iter_mut().enumerate() {
         c.index = i;
-        if let Some(other) = seen.insert(c.name.clone(), c.label.clone()) {
+        let key = collision_key(&c.name);
+        if let Some((label, name)) = seen.insert(key, (c.label.clone(), c.name.clone())) {
+            let case = if name == c.name {
+                String::new()
+            } else {
+                format!(", as `{}` differs only in case", c.name)
+            };
             bail!(
-                "cases `{other}` and `{}` both get the output name `{}`: give them distinct labels",
-                c.label,
-                c.name
+                "cases `{label}` and `{}` would share the output folder `cases/{name}`{case} \
+                 (labels become folder names by the rule of docs/batch.md): give them labels \
+                 that differ in letters, digits, `_`, `-` or `.`",
+                c.label
             );
         }
         let mut s = base.clone();
@@ -252,20 +265,6 @@ pub(crate) fn display(v: &Value) -> String {
         Value::String(s) => s.clone(),
         other => other.to_string(),
     }
-}
-
-/// A label as a file name: anything but letters, digits, `_`, `-`, `.` becomes `_`.
-fn file_name(label: &str) -> String {
-    label
-        .chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.') {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect()
 }
 
 fn cross_cases(variants: Value) -> Result<(Vec<String>, Vec<Pending>)> {
@@ -365,11 +364,7 @@ fn cross_cases(variants: Value) -> Result<(Vec<String>, Vec<Pending>)> {
                 labels.join(" / "),
                 group,
                 labels[0].to_string(),
-                labels
-                    .iter()
-                    .map(|l| file_name(l))
-                    .collect::<Vec<_>>()
-                    .join("-"),
+                file_name(&labels.join("-")),
                 columns
                     .iter()
                     .zip(&labels)

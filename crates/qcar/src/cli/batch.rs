@@ -4,10 +4,11 @@ use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::time::Instant;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 
 use crate::batch::{self, Results, Shard, results::fail_if_any_failed};
 use crate::formats::atomic;
+use crate::formats::file_name::file_name;
 use crate::metrics::keys::Metric;
 
 /// Arguments of `qcar batch`.
@@ -46,9 +47,9 @@ pub fn run(args: &BatchArgs) -> Result<()> {
     let out = args
         .out
         .clone()
-        .unwrap_or_else(|| PathBuf::from("out").join(&batch.name));
-    std::fs::create_dir_all(&out)
-        .with_context(|| format!("cannot create output folder {}", out.display()))?;
+        .unwrap_or_else(|| PathBuf::from("out").join(file_name(&batch.name)));
+    // before anything is computed: the folder takes files, and no output is an input
+    batch::report::check_writable(&out, true)?;
     let cases = batch
         .cases
         .iter()
@@ -66,16 +67,18 @@ pub fn run(args: &BatchArgs) -> Result<()> {
     let res = batch::run_batch(&batch, &out, args.shard, args.mcap, &|| pb.inc(1));
     pb.finish_and_clear();
     let res = res?;
-    print_rows(&res);
-    match args.shard {
+    // the results files first, then what is printed (stdout may be a closed pipe)
+    let written = match args.shard {
         Some(s) => {
             let path = out.join(batch::results::shard_file_name(s));
-            atomic::write_json(&path, &res)?;
-            println!("shard results: {}", path.display());
+            atomic::write_json(&path, &res).map(|()| format!("shard results: {}", path.display()))
         }
-        None => write_outputs(&out, &res)?,
-    }
-    println!(
+        None => batch::write_outputs(&out, &res).map(|()| written_line(&out)),
+    };
+    let written = written.map_err(|e| batch::report::keep_results(&res, e))?;
+    print_rows(&res);
+    outln!("{written}");
+    outln!(
         "{} cases in {:.1} s on {} threads",
         res.results.len(),
         start.elapsed().as_secs_f64(),
@@ -93,38 +96,41 @@ pub fn merge(args: &MergeArgs) -> Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| batch::merge::default_out(&args.inputs));
-    std::fs::create_dir_all(&out)
-        .with_context(|| format!("cannot create output folder {}", out.display()))?;
+    batch::report::check_writable(&out, false)?;
+    batch::write_outputs(&out, &merged).map_err(|e| batch::report::keep_results(&merged, e))?;
     print_rows(&merged);
-    write_outputs(&out, &merged)?;
+    outln!("{}", written_line(&out));
     fail_if_any_failed(&format!("batch `{}`", merged.batch), &merged)
 }
 
-/// Writes the batch outputs and says where they are.
-fn write_outputs(out: &std::path::Path, res: &Results) -> Result<()> {
-    batch::write_outputs(out, res)?;
-    println!(
+/// The line that says where the batch outputs are.
+fn written_line(out: &std::path::Path) -> String {
+    format!(
         "results: {} (results.csv, summary.md, tradeoff.svg/.png)",
         out.join("results.json").display()
-    );
-    Ok(())
+    )
 }
 
-/// Prints one line per case: `ok` with its key metrics, or `FAILED` with its error.
+/// Prints one line per case: `ok` with its key metrics, `WARNING` with them and its warning
+/// (a cavitating damper), or `FAILED` with its error.
 fn print_rows(res: &Results) {
     for r in &res.results {
         match (&r.error, &r.metrics) {
-            (Some(e), _) => println!("FAILED  {}: {e}", r.case),
+            (Some(e), _) => outln!("FAILED  {}: {e}", r.case),
             (None, Some(m)) => {
                 let num = |k: Metric| k.value(m).unwrap_or(f64::NAN);
-                println!(
-                    "ok      {:<32} a_w {:.4} m/s²  tyre load RMS {:.4}",
+                let status = if m.warning.is_some() { "WARNING" } else { "ok" };
+                outln!(
+                    "{status:<7} {:<32} a_w {:.4} m/s²  tyre load RMS {:.4}",
                     r.case,
                     num(Metric::AccelWkRms),
                     num(Metric::TyreLoadRms)
                 );
+                if let Some(w) = &m.warning {
+                    outln!("        {w}");
+                }
             }
-            (None, None) => println!("ok      {}", r.case),
+            (None, None) => outln!("ok      {}", r.case),
         }
     }
 }

@@ -14,10 +14,10 @@ pub fn check(files: &[PathBuf]) -> Result<()> {
     let mut bad = 0;
     for f in files {
         match check_file(f) {
-            Ok(what) => println!("ok      {} ({what})", f.display()),
+            Ok(what) => outln!("ok      {} ({what})", f.display()),
             Err(e) => {
                 bad += 1;
-                println!("INVALID {}: {e:#}", f.display());
+                outln!("INVALID {}: {e:#}", f.display());
             }
         }
     }

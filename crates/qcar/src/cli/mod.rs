@@ -7,8 +7,28 @@ use std::process::ExitCode;
 use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
 use clap::{Parser, Subcommand};
 
+/// `println!` for the command line's stdout: never panics on a closed stdout
+/// ([`out::write`]).
+macro_rules! outln {
+    () => {
+        $crate::cli::out::write(format_args!("\n"))
+    };
+    ($($arg:tt)*) => {
+        $crate::cli::out::write(format_args!("{}\n", format_args!($($arg)*)))
+    };
+}
+
+/// `print!` for the command line's stdout: never panics on a closed stdout
+/// ([`out::write`]).
+macro_rules! out {
+    ($($arg:tt)*) => {
+        $crate::cli::out::write(format_args!($($arg)*))
+    };
+}
+
 pub mod batch;
 pub mod check;
+pub mod out;
 pub mod paper;
 pub mod rig;
 pub mod run;
@@ -51,10 +71,12 @@ enum Command {
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
     install_interrupt_handler();
-    match run(&cli.command) {
+    let result = run(&cli.command);
+    out::flush();
+    match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            out::error_line(format_args!("error: {e:#}"));
             ExitCode::FAILURE
         }
     }

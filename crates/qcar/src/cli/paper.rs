@@ -28,10 +28,10 @@ pub struct PaperArgs {
 pub fn run(args: &PaperArgs) -> Result<()> {
     let law = args.orifice_law.law(args.dp_t);
     let out = paper::generate(&args.out, law, args.rtol)?;
-    print!("{}", out.report);
-    println!("\nwritten to {}:", args.out.display());
+    out!("{}", out.report);
+    outln!("\nwritten to {}:", args.out.display());
     for f in &out.files {
-        println!("  {}", f.display());
+        outln!("  {}", f.display());
     }
     Ok(())
 }

@@ -138,7 +138,7 @@ pub fn run(args: &RigArgs) -> Result<()> {
     }
     let report = rig::report(&settings, &model, &summary, &timing, args.frequency);
     if args.json {
-        println!("{}", serde_json::to_string(&report)?);
+        outln!("{}", serde_json::to_string(&report)?);
     } else {
         print_summary(&report, args);
     }
@@ -171,6 +171,16 @@ fn settings(args: &RigArgs) -> Result<RigSettings> {
         if args.cycles == 0 {
             bail!("--cycles 0: at least one cycle is needed");
         }
+        // the run's duration is cycles / f: a frequency that makes it infinite is the
+        // frequency's error, not the duration's
+        if !(f.is_finite() && f > 0.0 && (f64::from(args.cycles) / f).is_finite()) {
+            return Err(damper::InvalidValue::new(
+                "--frequency",
+                f,
+                "a finite frequency > 0 [Hz] (the run lasts --cycles / f)",
+            )
+            .into());
+        }
         let mut s = RigSettings::sine(a, f, args.cycles);
         let per_cycle = args.samples.unwrap_or(DEFAULT_SAMPLES_PER_CYCLE as u32);
         if per_cycle < 8 {
@@ -201,12 +211,12 @@ fn print_summary(r: &RigReport, args: &RigArgs) {
         format!("the paper's parameters with {}", changed.join(", "))
     };
     match (r.amplitude_m, r.frequency_hz, &args.stroke) {
-        (Some(a), Some(f), _) => println!(
+        (Some(a), Some(f), _) => outln!(
             "twin-tube damper ({params}) on the rig: x = {} mm · sin(2π · {f} Hz · t), {} cycles",
             a * 1e3,
             args.cycles
         ),
-        (_, _, Some(p)) => println!(
+        (_, _, Some(p)) => outln!(
             "twin-tube damper ({params}) on the rig: measured stroke {}",
             p.display()
         ),
@@ -216,25 +226,26 @@ fn print_summary(r: &RigReport, args: &RigArgs) {
         OrificeLaw::Exact => "exact (square root, eqs. 2.5-2.6)".to_string(),
         OrificeLaw::Regularized { dp_t } => format!("regularized (dp_t = {dp_t} Pa)"),
     };
-    println!("orifice law: {law}; rtol {:e}", r.rtol);
-    println!(
+    outln!("orifice law: {law}; rtol {:e}", r.rtol);
+    outln!(
         "analysis window t = {:.4} … {:.4} s:",
-        r.window_start_s, r.window_end_s
+        r.window_start_s,
+        r.window_end_s
     );
-    println!(
+    outln!(
         "  peak rebound force      {:+9.2} N   at x = {:+7.2} mm, v = {:+.3} m/s",
         r.force_max_n,
         r.x_at_force_max_m * 1e3,
         r.v_at_force_max_m_s
     );
-    println!(
+    outln!(
         "  peak compression force  {:+9.2} N   at x = {:+7.2} mm, v = {:+.3} m/s",
         r.force_min_n,
         r.x_at_force_min_m * 1e3,
         r.v_at_force_min_m_s
     );
-    println!("  energy dissipated       {:9.3} J", r.energy_per_cycle_j);
-    println!(
+    outln!("  energy dissipated       {:9.3} J", r.energy_per_cycle_j);
+    outln!(
         "  pressures (absolute)    p_A {:.3} … {:.3} bar, p_B {:.3} … {:.3} bar, p_C {:.3} … {:.3} bar",
         r.p_a_min_pa / 1e5,
         r.p_a_max_pa / 1e5,
@@ -244,16 +255,21 @@ fn print_summary(r: &RigReport, args: &RigArgs) {
         r.p_c_max_pa / 1e5
     );
     if let Some(d) = r.oil_mass_drift {
-        println!("  oil mass conserved to  {d:.1e} (relative)");
+        outln!("  oil mass conserved to  {d:.1e} (relative)");
     }
     if let Some(w) = &r.warning {
-        println!("  WARNING: {w}");
+        outln!("  WARNING: {w}");
     }
-    println!(
+    outln!(
         "solver: {}: {} steps ({} rejected), {} rhs evaluations, {} Jacobians, {} LU",
-        r.method, r.steps, r.rejected_steps, r.rhs_evals, r.jac_evals, r.lu_factorizations,
+        r.method,
+        r.steps,
+        r.rejected_steps,
+        r.rhs_evals,
+        r.jac_evals,
+        r.lu_factorizations,
     );
-    println!(
+    outln!(
         "time of {} runs (median, min - max): integration {:.3} ms ({:.3} - {:.3}), whole run \
          with sampling {:.3} ms ({:.3} - {:.3})",
         r.repeat,
@@ -265,9 +281,9 @@ fn print_summary(r: &RigReport, args: &RigArgs) {
         r.run_time_max_s * 1e3,
     );
     if let Some(p) = &args.csv {
-        println!("time series: {}", p.display());
+        outln!("time series: {}", p.display());
     }
     if let Some(p) = &args.plot {
-        println!("loops: {}", p.display());
+        outln!("loops: {}", p.display());
     }
 }

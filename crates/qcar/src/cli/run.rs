@@ -6,6 +6,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 
 use crate::formats::atomic;
+use crate::formats::file_name::file_name;
 use crate::metrics::eusama;
 use crate::outputs;
 use crate::scenario;
@@ -54,12 +55,23 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let out = args
         .out
         .clone()
-        .unwrap_or_else(|| PathBuf::from("out").join(&s.resolved.name));
+        .unwrap_or_else(|| PathBuf::from("out").join(file_name(&s.resolved.name)));
     std::fs::create_dir_all(&out)
         .with_context(|| format!("cannot create output folder {}", out.display()))?;
     let mcap_path = (!args.no_mcap).then(|| {
-        (args.mcap.clone()).unwrap_or_else(|| out.join(format!("{}.mcap", s.resolved.name)))
+        (args.mcap.clone())
+            .unwrap_or_else(|| out.join(format!("{}.mcap", file_name(&s.resolved.name))))
     });
+    // no output may overwrite an input (the MCAP log is checked when it is created)
+    for name in [
+        "metrics.json",
+        "scenario.resolved.json",
+        "eusama_curve.csv",
+        "eusama_curve.svg",
+        "eusama_curve.png",
+    ] {
+        atomic::refuse_input(&out.join(name))?;
+    }
     let mut mcap = match &mcap_path {
         Some(p) => Some(McapSink::create(
             p,
@@ -93,102 +105,115 @@ pub fn run(args: &RunArgs) -> Result<()> {
         );
     }
     if args.json {
-        println!("{}", serde_json::to_string(&m)?);
+        outln!("{}", serde_json::to_string(&m)?);
         return Ok(());
     }
     let c = &m.outcome.comfort;
     let r = &m.outcome.road_holding;
-    println!(
+    outln!(
         "scenario {} ({} s simulated)",
-        m.scenario, m.outcome.duration_s
+        m.scenario,
+        m.outcome.duration_s
     );
-    println!("  comfort (ISO 2631-1, body)");
-    println!("    accel RMS               {:10.4} m/s²", c.accel_rms_m_s2);
-    println!(
+    outln!("  comfort (ISO 2631-1, body)");
+    outln!("    accel RMS               {:10.4} m/s²", c.accel_rms_m_s2);
+    outln!(
         "    accel RMS, Wk-weighted  {:10.4} m/s²  ({})",
-        c.accel_wk_rms_m_s2, m.outcome.comfort_reaction
+        c.accel_wk_rms_m_s2,
+        m.outcome.comfort_reaction
     );
-    println!(
+    outln!(
         "    peak / crest factor     {:10.4} m/s² / {:.2}",
-        c.accel_wk_peak_m_s2, c.crest_factor
+        c.accel_wk_peak_m_s2,
+        c.crest_factor
     );
-    println!("    MTVV (1 s)              {:10.4} m/s²", c.mtvv_m_s2);
-    println!(
+    outln!("    MTVV (1 s)              {:10.4} m/s²", c.mtvv_m_s2);
+    outln!(
         "    VDV                     {:10.4} m/s^1.75",
         c.vdv_m_s1_75
     );
-    println!("  road holding");
-    println!(
+    outln!("  road holding");
+    outln!(
         "    dynamic tyre load RMS   {:10.4} × static",
         r.tyre_load_rms_ratio
     );
-    println!(
+    outln!(
         "    minimum tyre load       {:10.4} × static",
         r.tyre_load_min_ratio
     );
-    println!("    time off the ground     {:10.4} s", r.lift_off_s);
-    println!("  packaging");
-    println!(
+    outln!("    time off the ground     {:10.4} s", r.lift_off_s);
+    outln!("  packaging");
+    outln!(
         "    travel RMS / max / min  {:10.2} / {:.2} / {:.2} mm",
         r.travel_rms_m * 1e3,
         r.travel_max_m * 1e3,
         r.travel_min_m * 1e3
     );
-    println!(
+    outln!(
         "    on bump / rebound stop  {:10.4} / {:.4} s",
-        r.bump_stop_s, r.rebound_stop_s
+        r.bump_stop_s,
+        r.rebound_stop_s
     );
-    println!("  damper");
-    println!(
+    outln!("  damper");
+    outln!(
         "    peak rebound / compr.   {:10.1} / {:.1} N",
-        r.damper_force_max_n, r.damper_force_min_n
+        r.damper_force_max_n,
+        r.damper_force_min_n
     );
-    println!("    energy dissipated       {:10.2} J", r.damper_energy_j);
+    outln!("    energy dissipated       {:10.2} J", r.damper_energy_j);
     if let (Some(lo), Some(hi)) = (r.pressure_min_pa, r.pressure_max_pa) {
-        println!(
+        outln!(
             "    pressures               {:10.3} … {:.3} bar (absolute)",
             lo / 1e5,
             hi / 1e5
         );
     }
     if let Some(e) = &m.outcome.eusama {
-        println!("  EUSAMA test");
-        println!(
+        outln!("  EUSAMA test");
+        outln!(
             "    EUSAMA                  {:10.1} %  ({}), minimum tyre force {:.0} N at {:.2} Hz",
-            e.eusama_percent, e.eusama_rating, e.tyre_force_min_n, e.frequency_at_min_hz
+            e.eusama_percent,
+            e.eusama_rating,
+            e.tyre_force_min_n,
+            e.frequency_at_min_hz
         );
-        println!("    {}", eusama::phase_line(e));
-        println!(
+        outln!("    {}", eusama::phase_line(e));
+        outln!(
             "    curve (csv, svg, png) {}",
             out.join("eusama_curve.*").display()
         );
     }
     if let Some(o) = &m.outcome.obstacle {
-        println!(
+        outln!(
             "  obstacle path (rapier wheel, {} ms physics step)",
             o.physics_step_s * 1e3
         );
-        println!(
+        outln!(
             "    hub force x, min        {:10.1} N (at most {} contacts at once)",
-            o.hub_force_x_min_n, o.contacts_max
+            o.hub_force_x_min_n,
+            o.contacts_max
         );
     }
     if let Some(w) = &m.outcome.warning {
-        println!("  WARNING: {w}");
+        outln!("  WARNING: {w}");
     }
     match &m.outcome.obstacle {
-        Some(_) => println!(
+        Some(_) => outln!(
             "  co-simulation: {} physics steps, {} damper Newton iterations, {:.3} s wall",
-            m.outcome.steps, m.outcome.rhs_evals, m.wall_s
+            m.outcome.steps,
+            m.outcome.rhs_evals,
+            m.wall_s
         ),
-        None => println!(
+        None => outln!(
             "  solver: {} steps, {} rhs evaluations, {:.3} s wall",
-            m.outcome.steps, m.outcome.rhs_evals, m.wall_s
+            m.outcome.steps,
+            m.outcome.rhs_evals,
+            m.wall_s
         ),
     }
-    println!("metrics: {}", out.join("metrics.json").display());
+    outln!("metrics: {}", out.join("metrics.json").display());
     if let Some(p) = &mcap_path {
-        println!("mcap:    {}", p.display());
+        outln!("mcap:    {}", p.display());
     }
     Ok(())
 }

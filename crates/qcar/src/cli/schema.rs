@@ -6,6 +6,6 @@ use crate::scenario::schema::scenario_schema;
 
 /// Runs `qcar schema`.
 pub fn run() -> Result<()> {
-    println!("{}", serde_json::to_string_pretty(&scenario_schema())?);
+    outln!("{}", serde_json::to_string_pretty(&scenario_schema())?);
     Ok(())
 }

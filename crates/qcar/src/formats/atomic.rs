@@ -3,12 +3,72 @@
 //! the target only once it was written in full. [`AtomicFile`] is that temporary file (the
 //! plots and the MCAP sink write through it); [`write_atomic`] and the `write_*` helpers
 //! use it for CSV, JSON and text.
+//!
+//! Every output file gets the permissions of a file created the usual way (0666 less the
+//! umask on Unix: 0644 under umask 022), so results on a shared volume are readable by the
+//! group as any other file. No output may overwrite an input of the run: the readers of
+//! input files record them ([`register_input`]) and [`AtomicFile::create`] refuses a target
+//! that is the same file as one of them ([`refuse_input`]).
 
 use std::fs::File;
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 
 use anyhow::{Context, Result};
+
+/// The input files read by this process, which no output may overwrite.
+static INPUTS: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+/// Records `path` as an input of this process: [`AtomicFile::create`] (every output file)
+/// refuses to overwrite it. The readers of scenario, batch, damper, stroke and shard files
+/// call it.
+pub fn register_input(path: &Path) {
+    let mut inputs = INPUTS.lock().unwrap_or_else(|e| e.into_inner());
+    if !inputs.iter().any(|p| p == path) {
+        inputs.push(path.to_path_buf());
+    }
+}
+
+/// An error if `target` is the same file (by device and inode, so through any path, link or
+/// `..`) as an input recorded with [`register_input`].
+pub fn refuse_input(target: &Path) -> io::Result<()> {
+    let inputs = INPUTS.lock().unwrap_or_else(|e| e.into_inner());
+    for input in inputs.iter() {
+        if same_file(input, target) {
+            return Err(io::Error::new(
+                io::ErrorKind::InvalidInput,
+                format!(
+                    "{} is an input of this run ({}): refusing to overwrite it; give another \
+                     output path",
+                    target.display(),
+                    input.display()
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Whether `a` and `b` name the same existing file: the same device and inode on Unix (so
+/// through any path, symbolic or hard link), the same canonical path elsewhere. Only
+/// metadata is read (the same-file crate opens both files, which blocks on a FIFO).
+fn same_file(a: &Path, b: &Path) -> bool {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        match (std::fs::metadata(a), std::fs::metadata(b)) {
+            (Ok(x), Ok(y)) => x.dev() == y.dev() && x.ino() == y.ino(),
+            // one of them does not exist (a new output): not the same file
+            _ => false,
+        }
+    }
+    #[cfg(not(unix))]
+    match (a.canonicalize(), b.canonicalize()) {
+        (Ok(x), Ok(y)) => x == y,
+        _ => false,
+    }
+}
 
 /// A temporary file in the folder of its target, renamed over the target by
 /// [`AtomicFile::commit`]; dropped without a commit, it is removed and the target is left
@@ -21,28 +81,20 @@ pub struct AtomicFile {
 
 impl AtomicFile {
     /// Creates the temporary file `<prefix>XXXXXX<suffix>` in the folder of `target` (the
-    /// current folder for a bare file name), which must exist. The file is readable by its
-    /// owner only (0600, as temporary files are), and so is the target after the rename.
+    /// current folder for a bare file name), which must exist. The file gets the
+    /// permissions of a file created the usual way (0666 less the umask on Unix), and so
+    /// does the target after the rename. Refuses a `target` that is an input of this run
+    /// ([`refuse_input`]).
     pub fn create(target: &Path, prefix: &str, suffix: &str) -> io::Result<Self> {
-        Self::open(target, prefix, suffix, false)
-    }
-
-    /// As [`AtomicFile::create`], but the file gets the permissions of a file created the
-    /// usual way (0666 less the umask on Unix), as the plots have.
-    pub fn create_readable(target: &Path, prefix: &str, suffix: &str) -> io::Result<Self> {
-        Self::open(target, prefix, suffix, true)
-    }
-
-    fn open(target: &Path, prefix: &str, suffix: &str, readable: bool) -> io::Result<Self> {
+        refuse_input(target)?;
         let mut builder = tempfile::Builder::new();
         builder.prefix(prefix).suffix(suffix);
+        // tempfile's default is 0600; the mode given here is reduced by the umask
         #[cfg(unix)]
-        if readable {
+        {
             use std::os::unix::fs::PermissionsExt;
             builder.permissions(std::fs::Permissions::from_mode(0o666));
         }
-        #[cfg(not(unix))]
-        let _ = readable;
         let tmp = builder.tempfile_in(Self::folder(target))?;
         Ok(Self {
             tmp,
@@ -160,20 +212,39 @@ mod tests {
 
     #[cfg(unix)]
     #[test]
-    fn files_are_owner_only_and_readable_ones_get_the_usual_permissions() {
+    fn every_output_gets_the_usual_permissions() {
         use std::os::unix::fs::PermissionsExt;
         let mode = |p: &Path| std::fs::metadata(p).unwrap().permissions().mode() & 0o777;
         let dir = tempfile::tempdir().unwrap();
+        let plain = dir.path().join("plain");
+        std::fs::write(&plain, "").unwrap();
         let csv = dir.path().join("r.csv");
         write_text(&csv, "x\n").unwrap();
-        assert_eq!(mode(&csv), 0o600);
+        assert_eq!(mode(&csv), mode(&plain));
         let svg = dir.path().join("f.svg");
-        AtomicFile::create_readable(&svg, ".f.svg.", ".tmp.svg")
+        AtomicFile::create(&svg, ".f.svg.", ".tmp.svg")
             .unwrap()
             .commit()
             .unwrap();
-        let plain = dir.path().join("plain");
-        std::fs::write(&plain, "").unwrap();
         assert_eq!(mode(&svg), mode(&plain));
+        // the usual mode is group- and world-readable unless the umask says otherwise
+        assert_ne!(mode(&plain), 0o600, "the test needs a umask other than 077");
+    }
+
+    #[test]
+    fn an_input_is_never_overwritten_through_any_path() {
+        let dir = tempfile::tempdir().unwrap();
+        let input = dir.path().join("scenario.json");
+        std::fs::write(&input, "{}").unwrap();
+        register_input(&input);
+        let other = dir.path().join("sub/../scenario.json");
+        std::fs::create_dir(dir.path().join("sub")).unwrap();
+        let e = write_text(&other, "overwritten").unwrap_err();
+        assert!(
+            format!("{e:#}").contains("is an input of this run"),
+            "{e:#}"
+        );
+        assert_eq!(std::fs::read_to_string(&input).unwrap(), "{}");
+        write_text(&dir.path().join("out.json"), "{}").unwrap();
     }
 }

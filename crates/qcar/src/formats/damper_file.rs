@@ -32,9 +32,10 @@ pub fn resolve(file: Option<&Path>, sets: &[String]) -> Result<TwinTubeParams> {
 }
 
 fn read_object(path: &Path) -> Result<Map<String, Value>> {
+    crate::formats::atomic::register_input(path);
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("cannot read damper file {}", path.display()))?;
-    let value: Value = serde_json::from_str(&text)
+    let value: Value = crate::formats::json::parse(&text)
         .with_context(|| format!("damper file {} is not valid JSON", path.display()))?;
     match value {
         Value::Object(map) => Ok(map),

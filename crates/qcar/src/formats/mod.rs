@@ -1,7 +1,10 @@
-//! File formats: writing result files atomically, and reading the input files (damper JSON
-//! files with `--set` overrides, CSV tables of measured strokes).
+//! File formats: writing result files atomically, and reading the input files (the strict
+//! JSON reader of every JSON input, damper JSON files with `--set` overrides, CSV tables of
+//! measured strokes).
 
 pub mod atomic;
 pub mod damper_file;
+pub mod file_name;
+pub mod json;
 pub mod stroke_csv;
 pub mod table_csv;

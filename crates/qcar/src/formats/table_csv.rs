@@ -65,6 +65,7 @@ pub fn parse(text: &str, columns: &str) -> Result<Table> {
 
 /// Reads and parses a two-column CSV file.
 pub fn read(path: &Path, what: &str, columns: &str) -> Result<Table> {
+    crate::formats::atomic::register_input(path);
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("cannot read {what} file {}", path.display()))?;
     parse(&text, columns).with_context(|| format!("invalid {what} file {}", path.display()))

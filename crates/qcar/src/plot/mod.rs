@@ -274,8 +274,8 @@ fn render<P: Panel>(
         Format::Svg => "svg",
         Format::Png => "png",
     };
-    let mut tmp = AtomicFile::create_readable(path, &format!(".{stem}."), &format!(".tmp.{ext}"))
-        .map_err(io_err)?;
+    let mut tmp =
+        AtomicFile::create(path, &format!(".{stem}."), &format!(".tmp.{ext}")).map_err(io_err)?;
     let backend_err = |e: String| PlotError::Backend {
         path: path.to_path_buf(),
         message: e,

@@ -12,6 +12,9 @@ pub struct LabelledPoint {
     pub x: f64,
     /// Vertical coordinate, in the unit of the chart's y label.
     pub y: f64,
+    /// The point carries a warning (a batch case whose damper cavitated): drawn with a red
+    /// ring, its label followed by `(cavitates)`.
+    pub warning: bool,
 }
 
 /// A panel of labelled points (no lines), e.g. comfort against road holding per damper.
@@ -44,7 +47,7 @@ pub fn write_points(
                 .points
                 .iter()
                 .map(|p| Series {
-                    label: p.label.clone(),
+                    label: point_label(p),
                     points: vec![(p.x, p.y)],
                 })
                 .collect(),
@@ -127,8 +130,22 @@ fn draw_points<DB: DrawingBackend>(
         cc.draw_series(std::iter::once(
             EmptyElement::at((p.x, p.y))
                 + Circle::new((0, 0), radius, color.filled())
-                + Text::new(p.label.clone(), offset, label_font.clone()),
+                + Text::new(point_label(p), offset, label_font.clone()),
         ))?;
+        if p.warning {
+            cc.draw_series(std::iter::once(
+                EmptyElement::at((p.x, p.y)) + Circle::new((0, 0), 2 * radius, RED.stroke_width(2)),
+            ))?;
+        }
     }
     Ok(())
+}
+
+/// The text next to a point: its label, and `(cavitates)` for a point with a warning.
+fn point_label(p: &LabelledPoint) -> String {
+    if p.warning {
+        format!("{} (cavitates)", p.label)
+    } else {
+        p.label.clone()
+    }
 }

@@ -9,6 +9,8 @@ use anyhow::{Context, Result, bail};
 use damper::ode::SolverOptions;
 use damper::{Damper, Linear, TwinTube};
 use serde_json::Value;
+
+use crate::formats::json;
 use vehicle::{EusamaPlate, Input, Preset, QuarterCarParams};
 
 mod file;
@@ -56,6 +58,7 @@ pub const MAX_STEPS_PER_S: f64 = 50_000.0;
 
 /// Reads and validates a scenario file.
 pub fn load(path: &Path) -> Result<Scenario> {
+    crate::formats::atomic::register_input(path);
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("cannot read scenario file {}", path.display()))?;
     parse(&text, path.parent().unwrap_or(Path::new(".")))
@@ -81,7 +84,7 @@ fn merge(base: &mut Value, over: Value) {
 
 /// Parses scenario text; relative paths (damper files) resolve against `dir`.
 pub fn parse(text: &str, dir: &Path) -> Result<Scenario> {
-    parse_value(serde_json::from_str(text).context("not valid JSON")?, dir)
+    parse_value(json::parse(text).context("not valid JSON")?, dir)
 }
 
 /// Validates a scenario given as a JSON value (as `parse`, for scenarios built in memory).
@@ -144,9 +147,10 @@ fn course_road(_file: &ScenarioFile) -> Result<Option<Box<dyn vehicle::Road>>> {
 /// Reads a damper file: `Ok(None)` for canonical twin-tube names (read by
 /// [`crate::formats::damper_file`]), `Ok(Some(spec))` for a file that names its `model`.
 fn damper_file_model(path: &Path) -> Result<Option<DamperSpec>> {
+    crate::formats::atomic::register_input(path);
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("cannot read damper file {}", path.display()))?;
-    let value: Value = serde_json::from_str(&text)
+    let value: Value = json::parse(&text)
         .with_context(|| format!("damper file {} is not valid JSON", path.display()))?;
     if value.get("model").is_none() {
         return Ok(None);
@@ -178,6 +182,8 @@ fn build(file: ScenarioFile, dir: &Path) -> Result<Scenario> {
         }
     }
     let law = file.solver.orifice_law;
+    // the law is the solver's field, checked before the damper that uses it
+    law.validate().map_err(|e| e.within("solver.orifice_law"))?;
     let damper: Box<dyn Damper> = match &file.damper {
         DamperSpec::TwinTube { params } => {
             Box::new(TwinTube::new(params.clone(), law).map_err(|e| e.within("damper.params"))?)

@@ -7,9 +7,46 @@ use serde_json::Value;
 use super::ScenarioFile;
 use super::json_path::PathStep;
 
-/// The schema of a scenario file.
+/// The schema of a scenario file. Integers carry the bounds of their Rust type (`format`
+/// `uint64` gets `maximum` 18446744073709551615), so that the schema refuses what the parser
+/// refuses and [`refine_error_path`] finds an out-of-range `road.seed`.
 pub fn scenario_schema() -> Schema {
-    schemars::schema_for!(ScenarioFile)
+    let mut schema = schemars::schema_for!(ScenarioFile);
+    for v in schema.ensure_object().values_mut() {
+        bound_integers(v);
+    }
+    schema
+}
+
+/// Adds `minimum` and `maximum` to every integer schema whose `format` names a Rust integer
+/// type, where they are missing.
+fn bound_integers(v: &mut Value) {
+    match v {
+        Value::Object(o) => {
+            let bounds: Option<(Value, Value)> = match o.get("format").and_then(Value::as_str) {
+                Some("uint8") => Some((0.into(), u8::MAX.into())),
+                Some("uint16") => Some((0.into(), u16::MAX.into())),
+                Some("uint32") => Some((0.into(), u32::MAX.into())),
+                Some("uint64") => Some((0.into(), u64::MAX.into())),
+                Some("uint") => Some((0.into(), (usize::MAX as u64).into())),
+                Some("int8") => Some((i8::MIN.into(), i8::MAX.into())),
+                Some("int16") => Some((i16::MIN.into(), i16::MAX.into())),
+                Some("int32") => Some((i32::MIN.into(), i32::MAX.into())),
+                Some("int64") => Some((i64::MIN.into(), i64::MAX.into())),
+                Some("int") => Some(((isize::MIN as i64).into(), (isize::MAX as i64).into())),
+                _ => None,
+            };
+            if let Some((lo, hi)) = bounds {
+                o.entry("minimum").or_insert(lo);
+                o.entry("maximum").or_insert(hi);
+            }
+            for child in o.values_mut() {
+                bound_integers(child);
+            }
+        }
+        Value::Array(a) => a.iter_mut().for_each(bound_integers),
+        _ => {}
+    }
 }
 
 /// Refines the location of a scenario error that serde could only place at `path` (serde

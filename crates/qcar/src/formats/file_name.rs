@@ -1,0 +1,125 @@
+//! Names from files as file names: the one function, [`file_name`], through which a scenario
+//! `name`, a batch `name` and a case's labels become a file or folder name. Names are
+//! sanitised, not refused (a label such as `c = 1500 N s/m` is a fine label), by a rule
+//! that makes the result always one plain component inside its folder:
+//!
+//! 1. every character but ASCII letters, digits, `_`, `-` and `.` becomes `_` (so `/`, `\`,
+//!    `:`, NUL, control characters and spaces cannot separate, escape or hide anything);
+//! 2. leading dots become `_` (no `.`, `..` or hidden file: `..` is `__`, `.hidden` is
+//!    `_hidden`), and an empty name is `_`;
+//! 3. a name longer than [`MAX_LEN`] bytes is cut and ends in `~` and 8 hex digits of a hash
+//!    of the whole name (file systems refuse names over 255 bytes);
+//! 4. a name that Windows reserves for devices (`CON`, `NUL`, `COM1`, … with any extension)
+//!    gets a trailing `_`.
+//!
+//! Different names can give the same file name (`a b` and `a/b` both give `a_b`); the
+//! callers that name several outputs in one folder (a batch's cases) compare the file names,
+//! ignoring case for file systems that do, and refuse a batch where two cases would share
+//! one, naming both.
+
+/// The longest file name [`file_name`] returns [bytes] (below the 255 of common file
+/// systems, leaving room for extensions and temporary-file suffixes).
+pub const MAX_LEN: usize = 120;
+
+/// The file name for `name` by the rule of this module: one path component that is never
+/// empty, `.`, `..`, absolute, or a device name.
+pub fn file_name(name: &str) -> String {
+    let mut out: String = name
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.') {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    let dots = out.len() - out.trim_start_matches('.').len();
+    out.replace_range(..dots, &"_".repeat(dots));
+    if out.is_empty() {
+        out.push('_');
+    }
+    if out.len() > MAX_LEN {
+        // ASCII only by now: any byte index is a char boundary
+        out.truncate(MAX_LEN - 9);
+        out.push_str(&format!("~{:08x}", fnv1a32(name.as_bytes())));
+    }
+    let stem = out
+        .split('.')
+        .next()
+        .unwrap_or_default()
+        .to_ascii_uppercase();
+    let reserved = matches!(stem.as_str(), "CON" | "PRN" | "AUX" | "NUL")
+        || (stem.len() == 4
+            && (stem.starts_with("COM") || stem.starts_with("LPT"))
+            && stem.as_bytes()[3].is_ascii_digit());
+    if reserved {
+        out.push('_');
+    }
+    out
+}
+
+/// The key under which two file names collide: equal ignoring ASCII case (case-insensitive
+/// file systems of macOS and Windows).
+pub fn collision_key(file_name: &str) -> String {
+    file_name.to_ascii_lowercase()
+}
+
+/// FNV-1a, 32 bit: a stable hash that tells long names apart.
+fn fnv1a32(bytes: &[u8]) -> u32 {
+    let mut h: u32 = 0x811c_9dc5;
+    for b in bytes {
+        h ^= u32::from(*b);
+        h = h.wrapping_mul(0x0100_0193);
+    }
+    h
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+    use std::path::{Component, Path};
+
+    #[test]
+    fn the_rule_on_the_names_that_used_to_escape() {
+        for (name, want) in [
+            ("../../x", "___.._x"),
+            ("/etc/passwd", "_etc_passwd"),
+            ("..", "__"),
+            (".", "_"),
+            ("", "_"),
+            ("a\\b", "a_b"),
+            ("nul\0byte", "nul_byte"),
+            ("tab\there", "tab_here"),
+            (".hidden", "_hidden"),
+            ("C:x", "C_x"),
+            ("con", "con_"),
+            ("COM1.json", "COM1.json_"),
+            ("hard-iso_c_20ms", "hard-iso_c_20ms"),
+            ("1500.0", "1500.0"),
+            ("ärger", "_rger"),
+        ] {
+            assert_eq!(file_name(name), want, "{name:?}");
+        }
+        let long = "x".repeat(300);
+        let f = file_name(&long);
+        assert_eq!(f.len(), MAX_LEN);
+        assert_ne!(f, file_name(&"x".repeat(301)), "long names stay apart");
+    }
+
+    proptest! {
+        #[test]
+        fn any_name_stays_one_component_inside_its_folder(name in any::<String>()) {
+            let f = file_name(&name);
+            prop_assert!(!f.is_empty() && f.len() <= MAX_LEN + 1);
+            let folder = Path::new("out/cases");
+            let p = folder.join(&f);
+            prop_assert_eq!(p.parent(), Some(folder));
+            let last = p.components().next_back();
+            prop_assert_eq!(last, Some(Component::Normal(f.as_ref())));
+            prop_assert!(!f.starts_with('.'));
+            prop_assert!(f.bytes().all(|b| b.is_ascii_alphanumeric() || b"_-.~".contains(&b)));
+        }
+    }
+}

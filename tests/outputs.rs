@@ -1,0 +1,410 @@
+//! Output streams, files and names (issue 11, classes 2, 3, 5 and 6): a closed stdout loses
+//! nothing, files get the usual mode, outputs never overwrite inputs, a batch checks its
+//! folder first and keeps its results when writing fails, names never leave their folder,
+//! cavitation shows in batches, and errors name the field that is wrong.
+
+use std::path::Path;
+use std::process::{Command, Stdio};
+
+use serde_json::Value;
+
+use crate::util::{qcar, qcar_err, qcar_ok};
+
+/// A small, fast batch in `dir/small.json` (linear dampers on a bump); `labels` are the
+/// labels of the damper values.
+fn small_batch(dir: &Path, labels: [&str; 2]) -> String {
+    let text = format!(
+        r#"{{
+      "name": "small",
+      "base": {{"name": "b", "vehicle": {{"preset": "hrovat"}},
+               "damper": {{"model": "linear", "c_n_s_m": 1500}},
+               "road": {{"type": "cosine_bump", "height_m": 0.05, "length_m": 2, "position_m": 3}},
+               "speed_m_s": 10, "duration_s": 0.5}},
+      "mode": "cross",
+      "variants": [
+        {{"path": "damper.c_n_s_m", "values": [{{"label": "{}", "value": 800}},
+                                              {{"label": "{}", "value": 3000}}]}}
+      ]
+    }}"#,
+        labels[0], labels[1]
+    );
+    std::fs::write(dir.join("small.json"), text).unwrap();
+    "small.json".into()
+}
+
+/// A fast scenario in `dir/<file>` with `name`.
+fn scenario(dir: &Path, file: &str, name: &str) -> String {
+    let s = serde_json::json!({
+        "name": name, "vehicle": {"preset": "hrovat"},
+        "damper": {"model": "linear", "c_n_s_m": 1500},
+        "road": {"type": "cosine_bump", "height_m": 0.05, "length_m": 2, "position_m": 3},
+        "speed_m_s": 10, "duration_s": 0.5
+    });
+    std::fs::write(dir.join(file), s.to_string()).unwrap();
+    file.into()
+}
+
+/// Runs `qcar args` in `dir` with stdout a pipe whose reader is already gone; returns the
+/// exit code and stderr.
+fn with_closed_stdout(dir: &Path, args: &[&str]) -> (Option<i32>, String) {
+    let (reader, writer) = std::io::pipe().unwrap();
+    drop(reader);
+    let out = Command::new(env!("CARGO_BIN_EXE_qcar"))
+        .args(args)
+        .current_dir(dir)
+        .stdout(writer)
+        .stderr(Stdio::piped())
+        .output()
+        .unwrap();
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr).into(),
+    )
+}
+
+#[test]
+fn a_closed_stdout_neither_panics_nor_loses_a_result() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let batch = small_batch(d, ["soft", "hard"]);
+    let file = scenario(d, "s.json", "s");
+    let runs: [&[&str]; 8] = [
+        &["batch", &batch, "--out", "whole"],
+        &["batch", &batch, "--out", "shards", "--shard", "0/2"],
+        &["batch", &batch, "--out", "shards", "--shard", "1/2"],
+        &["merge", "shards", "--out", "merged"],
+        &["run", &file, "--out", "run"],
+        &[
+            "rig",
+            "--amplitude",
+            "0.05",
+            "--frequency",
+            "2",
+            "--cycles",
+            "1",
+        ],
+        &["check", &file, &batch],
+        &["schema"],
+    ];
+    for args in runs {
+        let (code, stderr) = with_closed_stdout(d, args);
+        assert_eq!(
+            code,
+            Some(0),
+            "qcar {args:?} with a closed stdout: {stderr}"
+        );
+        assert!(!stderr.contains("panicked"), "qcar {args:?}: {stderr}");
+    }
+    for f in [
+        "whole/results.json",
+        "whole/summary.md",
+        "shards/results.shard-1-of-2.json",
+        "merged/results.csv",
+        "run/metrics.json",
+        "run/s.mcap",
+    ] {
+        assert!(d.join(f).is_file(), "{f} was not written");
+    }
+}
+
+#[cfg(unix)]
+#[test]
+fn every_output_file_gets_the_usual_mode() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let mode = |f: &str| std::fs::metadata(d.join(f)).unwrap().permissions().mode() & 0o777;
+    std::fs::write(d.join("plain"), "").unwrap();
+    let usual = mode("plain");
+    assert_ne!(usual, 0o600, "the test needs a umask other than 077");
+    let file = scenario(d, "s.json", "s");
+    qcar_ok(d, &["run", &file, "--out", "run"]);
+    let batch = small_batch(d, ["soft", "hard"]);
+    qcar_ok(d, &["batch", &batch, "--out", "b", "--shard", "0/1"]);
+    qcar_ok(d, &["merge", "b"]);
+    for f in [
+        "run/metrics.json",
+        "run/scenario.resolved.json",
+        "run/s.mcap",
+        "b/results.shard-0-of-1.json",
+        "b/results.json",
+        "b/results.csv",
+        "b/summary.md",
+        "b/tradeoff.svg",
+        "b/cases/soft/metrics.json",
+    ] {
+        assert_eq!(mode(f), usual, "{f}: {:o} instead of {usual:o}", mode(f));
+    }
+}
+
+#[test]
+fn an_output_that_is_an_input_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let file = scenario(d, "x.json", "x");
+    let before = std::fs::read(d.join("x.json")).unwrap();
+    std::fs::create_dir(d.join("sub")).unwrap();
+    for mcap in ["x.json", "./sub/../x.json"] {
+        let e = qcar_err(d, &["run", &file, "--mcap", mcap]);
+        assert!(
+            e.contains("is an input of this run (x.json)"),
+            "{mcap}: {e}"
+        );
+        assert_eq!(std::fs::read(d.join("x.json")).unwrap(), before);
+    }
+    // the scenario where the run would write its metrics: refused before it runs
+    std::fs::rename(d.join("x.json"), d.join("metrics.json")).unwrap();
+    let e = qcar_err(d, &["run", "metrics.json", "--out", ".", "--no-mcap"]);
+    assert!(e.contains("is an input of this run"), "{e}");
+    assert_eq!(std::fs::read(d.join("metrics.json")).unwrap(), before);
+    // a stroke file given as the rig's CSV output
+    std::fs::write(d.join("stroke.csv"), "0,0\n0.5,0.01\n1,0\n").unwrap();
+    let e = qcar_err(
+        d,
+        &[
+            "rig",
+            "--stroke",
+            "stroke.csv",
+            "--frequency",
+            "2",
+            "--csv",
+            "stroke.csv",
+        ],
+    );
+    assert!(e.contains("is an input of this run"), "{e}");
+}
+
+#[test]
+fn a_batch_checks_its_folder_first_and_keeps_its_results_when_writing_fails() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let batch = small_batch(d, ["soft", "hard"]);
+    // `cases` is a file: refused before any case runs
+    std::fs::create_dir(d.join("o1")).unwrap();
+    std::fs::write(d.join("o1/cases"), "").unwrap();
+    let e = qcar_err(d, &["batch", &batch, "--out", "o1"]);
+    assert!(e.contains("checked before running any case"), "{e}");
+    // results.json is a folder: the write fails at the end, the results are kept
+    std::fs::create_dir_all(d.join("o2/results.json")).unwrap();
+    let tmp = d.join("tmp");
+    std::fs::create_dir(&tmp).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_qcar"))
+        .args(["batch", &batch, "--out", "o2"])
+        .current_dir(d)
+        .env("TMPDIR", &tmp)
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        e.contains("the results of its 2 cases (2 ran) are saved in"),
+        "{e}"
+    );
+    let saved: Vec<_> = std::fs::read_dir(&tmp)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    assert_eq!(saved.len(), 1, "{saved:?}");
+    assert!(e.contains(&saved[0].display().to_string()), "{e}");
+    let v: Value = serde_json::from_str(&std::fs::read_to_string(&saved[0]).unwrap()).unwrap();
+    assert_eq!(v["results"].as_array().unwrap().len(), 2);
+    assert!(v["results"][1]["metrics"]["accel_wk_rms_m_s2"].is_f64());
+    assert!(d.join("o2/cases/hard/metrics.json").is_file());
+}
+
+#[test]
+fn names_never_leave_their_folder_and_never_share_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let work = dir.path().join("a/b");
+    std::fs::create_dir_all(&work).unwrap();
+    for (name, folder) in [
+        ("../../x", "___.._x"),
+        ("/tmp/abs", "_tmp_abs"),
+        ("..", "__"),
+        (".", "_"),
+        ("", "_"),
+    ] {
+        let file = scenario(&work, "s.json", name);
+        let stdout = qcar_ok(&work, &["run", &file]);
+        let expect = work.join("out").join(folder);
+        assert!(
+            expect.join("metrics.json").is_file(),
+            "name {name:?}: {stdout}"
+        );
+        assert!(expect.join(format!("{folder}.mcap")).is_file(), "{name:?}");
+    }
+    // nothing was written beside `out` or above the working folder
+    let mut beside: Vec<String> = std::fs::read_dir(&work)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    beside.sort();
+    assert_eq!(beside, ["out", "s.json"]);
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+    assert!(!Path::new("/tmp/abs").join("metrics.json").exists());
+    // two labels that become one folder are refused, both named
+    let batch = small_batch(&work, ["", "."]);
+    let e = qcar_err(&work, &["batch", &batch, "--out", "o"]);
+    assert!(
+        e.contains("cases `` and `.` would share the output folder `cases/_`"),
+        "{e}"
+    );
+    let batch = small_batch(&work, ["Hard", "hard"]);
+    let out = qcar(&work, &["check", &batch]);
+    let e = String::from_utf8_lossy(&out.stdout);
+    assert!(e.contains("cases `Hard` and `hard` would share"), "{e}");
+}
+
+#[test]
+fn cavitation_is_marked_in_a_batch() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    // the twin-tube damper through a 1 m deep pothole: chamber pressures go negative
+    let text = r#"{
+      "name": "holes",
+      "base": {"name": "b", "vehicle": {"preset": "mathworks"},
+               "damper": {"model": "twin_tube"},
+               "road": {"type": "pothole", "depth_m": 0.05, "length_m": 0.6,
+                        "position_m": 3, "edge_m": 0.1},
+               "speed_m_s": 15, "duration_s": 0.6},
+      "mode": "cross",
+      "variants": [{"path": "road.depth_m", "values": [{"label": "shallow", "value": 0.01},
+                                                      {"label": "deep", "value": 1.0}]}]
+    }"#;
+    std::fs::write(d.join("holes.json"), text).unwrap();
+    let stdout = qcar_ok(d, &["batch", "holes.json", "--out", "o"]);
+    assert!(stdout.contains("ok      shallow"), "{stdout}");
+    assert!(stdout.contains("WARNING deep"), "{stdout}");
+    assert!(stdout.contains("the oil would cavitate"), "{stdout}");
+    let csv = std::fs::read_to_string(d.join("o/results.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let col = header.iter().position(|h| *h == "warning").unwrap();
+    let deep = csv.lines().find(|l| l.starts_with("deep,")).unwrap();
+    assert!(
+        deep.split(',').nth(col).unwrap().contains("cavitate"),
+        "{deep}"
+    );
+    let summary = std::fs::read_to_string(d.join("o/summary.md")).unwrap();
+    assert!(summary.contains("| deep ⚠ |"), "{summary}");
+    assert!(summary.contains("## Warnings"), "{summary}");
+    let svg = std::fs::read_to_string(d.join("o/tradeoff.svg")).unwrap();
+    assert!(svg.contains("deep (cavitates)"), "{svg}");
+}
+
+#[test]
+fn errors_name_the_field_that_is_wrong() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let base = || -> Value {
+        serde_json::json!({
+            "name": "e", "vehicle": {"preset": "hrovat"},
+            "damper": {"model": "twin_tube"},
+            "road": {"type": "cosine_bump", "height_m": 0.05, "length_m": 2, "position_m": 3},
+            "speed_m_s": 10, "duration_s": 0.5
+        })
+    };
+    let check = |v: &Value| {
+        std::fs::write(d.join("e.json"), v.to_string()).unwrap();
+        qcar_err(d, &["run", "e.json", "--no-mcap"])
+    };
+    let mut v = base();
+    v["solver"] = serde_json::json!({"orifice_law": {"law": "regularized", "dp_t": -1}});
+    let e = check(&v);
+    assert!(e.contains("`solver.orifice_law.dp_t` = -1"), "{e}");
+    // a seed of 2^64, one more than a u64 holds
+    let text = base().to_string().replace(
+        r#""road":{"height_m":0.05,"length_m":2,"position_m":3,"type":"cosine_bump"}"#,
+        r#""road":{"type":"iso8608","class":"C","length_m":100,"seed":18446744073709551616}"#,
+    );
+    assert!(text.contains("18446744073709551616"), "{text}");
+    std::fs::write(d.join("e.json"), text).unwrap();
+    let out = String::from_utf8_lossy(&qcar(d, &["check", "e.json"]).stdout).into_owned();
+    assert!(out.contains("at `road.seed`"), "{out}");
+    let mut v = base();
+    v["speed_m_s"] = 1e-320.into();
+    let e = check(&v);
+    assert!(e.contains("`speed_m_s` = "), "{e}");
+    assert!(!e.contains("max_step"), "{e}");
+    let mut v = base();
+    v["duration_s"] = 1e308.into();
+    let e = check(&v);
+    assert!(e.contains("`duration_s` = 1000000"), "{e}");
+    assert!(
+        e.contains("at most 1e7 s at `sample_rate_hz` = 1000 Hz"),
+        "{e}"
+    );
+    assert!(!e.contains("`sample_rate_hz` = 1000:"), "{e}");
+    let e = qcar_err(d, &["rig", "--amplitude", "0.05", "--frequency", "0"]);
+    assert!(e.contains("`--frequency` = 0"), "{e}");
+    assert!(!e.contains("duration"), "{e}");
+}
+
+#[test]
+fn duplicate_keys_and_byte_order_marks_are_refused_in_every_json_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    // scenario
+    let file = scenario(d, "s.json", "s");
+    let text = std::fs::read_to_string(d.join(&file)).unwrap();
+    let dup = text.replacen("\"speed_m_s\":10", "\"speed_m_s\":10,\"speed_m_s\":20", 1);
+    assert_ne!(dup, text);
+    std::fs::write(d.join("dup.json"), &dup).unwrap();
+    let e = qcar_err(d, &["run", "dup.json"]);
+    assert!(
+        e.contains("duplicate key `speed_m_s` in the top-level object"),
+        "{e}"
+    );
+    std::fs::write(d.join("bom.json"), format!("\u{feff}{text}")).unwrap();
+    let e = qcar_err(d, &["run", "bom.json"]);
+    assert!(e.contains("starts with a UTF-8 byte-order mark"), "{e}");
+    // damper file, nested
+    std::fs::write(d.join("damper.json"), r#"{"pk": 1e5, "pk": 2e5}"#).unwrap();
+    let e = qcar_err(
+        d,
+        &[
+            "rig",
+            "--amplitude",
+            "0.05",
+            "--frequency",
+            "2",
+            "--damper",
+            "damper.json",
+        ],
+    );
+    assert!(e.contains("duplicate key `pk`"), "{e}");
+    let mut v: Value = serde_json::from_str(&text).unwrap();
+    v["damper"] = serde_json::json!({"model": "file", "path": "damper.json"});
+    std::fs::write(d.join("sd.json"), v.to_string()).unwrap();
+    let e = qcar_err(d, &["run", "sd.json"]);
+    assert!(e.contains("duplicate key `pk`"), "{e}");
+    // batch, nested
+    let batch = small_batch(d, ["soft", "hard"]);
+    let text = std::fs::read_to_string(d.join(&batch)).unwrap();
+    let dup = text.replacen(
+        "\"vehicle\": {\"preset\": \"hrovat\"}",
+        "\"vehicle\": {\"preset\": \"hrovat\", \"preset\": \"mathworks\"}",
+        1,
+    );
+    assert_ne!(dup, text);
+    std::fs::write(d.join("dupb.json"), dup).unwrap();
+    let e = qcar_err(d, &["batch", "dupb.json"]);
+    assert!(
+        e.contains("duplicate key `preset` in `base.vehicle`"),
+        "{e}"
+    );
+    // shard results
+    qcar_ok(d, &["batch", &batch, "--out", "sh", "--shard", "0/1"]);
+    let p = d.join("sh/results.shard-0-of-1.json");
+    let text = std::fs::read_to_string(&p).unwrap();
+    std::fs::write(
+        &p,
+        text.replacen(
+            "\"batch\": \"small\",",
+            "\"batch\": \"small\",\n  \"batch\": \"other\",",
+            1,
+        ),
+    )
+    .unwrap();
+    let e = qcar_err(d, &["merge", "sh"]);
+    assert!(e.contains("duplicate key `batch`"), "{e}");
+}
