@@ -7,8 +7,28 @@ use std::process::ExitCode;
 use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
 use clap::{Parser, Subcommand};
 
+/// `println!` for the command line's stdout: never panics on a closed stdout
+/// ([`out::write`]).
+macro_rules! outln {
+    () => {
+        $crate::cli::out::write(format_args!("\n"))
+    };
+    ($($arg:tt)*) => {
+        $crate::cli::out::write(format_args!("{}\n", format_args!($($arg)*)))
+    };
+}
+
+/// `print!` for the command line's stdout: never panics on a closed stdout
+/// ([`out::write`]).
+macro_rules! out {
+    ($($arg:tt)*) => {
+        $crate::cli::out::write(format_args!($($arg)*))
+    };
+}
+
 pub mod batch;
 pub mod check;
+pub mod out;
 pub mod paper;
 pub mod recover;
 pub mod rig;
@@ -58,8 +78,9 @@ pub fn main() -> ExitCode {
     let cli = Cli::parse();
     install_interrupt_handler();
     let result = run(&cli.command);
+    out::flush();
     if let Err(e) = &result {
-        eprintln!("error: {e:#}");
+        out::error_line(format_args!("error: {e:#}"));
     }
     match (crate::interrupt::signal(), result) {
         (Some(signo), _) => ExitCode::from(u8::try_from(128 + signo).unwrap_or(1)),

@@ -26,21 +26,21 @@ pub fn run(args: &RecoverArgs) -> Result<()> {
         .unwrap_or_else(|| partial::default_output(&args.file));
     let r = partial::recover(&args.file, &output)?;
     match r.span_ns {
-        Some((first, last)) => println!(
+        Some((first, last)) => outln!(
             "recovered {} messages, log time {:.3} s … {:.3} s ({:.3} s of simulated time)",
             r.messages,
             first as f64 * 1e-9,
             last as f64 * 1e-9,
             (last - first) as f64 * 1e-9
         ),
-        None => println!("recovered no messages: the run was killed before its first chunk"),
+        None => outln!("recovered no messages: the run was killed before its first chunk"),
     }
     if r.dropped_bytes > 0 {
-        println!(
+        outln!(
             "dropped the last {} bytes (an unfinished record: the run was killed writing it)",
             r.dropped_bytes
         );
     }
-    println!("mcap:    {}", r.output.display());
+    outln!("mcap:    {}", r.output.display());
     Ok(())
 }
