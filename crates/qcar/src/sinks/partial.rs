@@ -199,7 +199,7 @@ pub fn recover(input: &Path, output: &Path) -> Result<Recovered> {
     let options = mcap::read::Options::IgnoreEndMagic | mcap::read::Options::ValidateChunkCrcs;
     let stream = mcap::MessageStream::new_with_options(&bytes, options)
         .with_context(|| format!("{}: not an MCAP file", input.display()))?;
-    let tmp = AtomicFile::create_readable(output, ".qcar-", ".mcap.tmp").with_context(|| {
+    let tmp = AtomicFile::create(output, ".qcar-", ".mcap.tmp").with_context(|| {
         format!(
             "cannot create a file in {}",
             AtomicFile::folder(output).display()
