@@ -64,6 +64,9 @@ impl PartialFile {
     /// path is returned with the new file.
     pub fn create(target: &Path) -> io::Result<(Self, Option<PathBuf>)> {
         let partial = partial_path(target);
+        // an output never overwrites an input, through any path
+        crate::formats::atomic::refuse_input(target)?;
+        crate::formats::atomic::refuse_input(&partial)?;
         let mut moved = None;
         if partial.exists() {
             let free = (1..=u32::MAX)
