@@ -335,3 +335,40 @@ fn a_killed_run_leaves_a_partial_log_that_recover_makes_readable() {
     assert!(d.join("o/long.mcap").exists());
     assert!(!partial.exists());
 }
+
+/// A signal ignored when qcar starts stays ignored: under `nohup` (SIGHUP ignored, here by
+/// the shell's `trap '' HUP` before `exec`) closing the terminal does not stop the run; a
+/// SIGTERM still does.
+#[test]
+fn a_signal_ignored_at_start_stays_ignored() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("long.json"), LONG).unwrap();
+    let mut child = Command::new("sh")
+        .args([
+            "-c",
+            &format!(
+                "trap '' HUP; exec '{}' run long.json --out o",
+                env!("CARGO_BIN_EXE_qcar")
+            ),
+        ])
+        .current_dir(dir.path())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let partial = dir.path().join("o/long.mcap.partial");
+    wait_until("the run's partial log", || partial.exists());
+    send(&child, "HUP");
+    std::thread::sleep(Duration::from_millis(500));
+    assert!(
+        child.try_wait().unwrap().is_none(),
+        "SIGHUP stopped a nohup run"
+    );
+    let (out, _) = answer(child, "TERM", "qcar run under nohup");
+    assert_eq!(
+        out.status.code(),
+        Some(143),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}

@@ -88,9 +88,15 @@ fn run(command: &Command) -> anyhow::Result<()> {
 /// integration step and every command finishes its outputs (marked interrupted); a second
 /// signal exits at once with 128 + its number, without finishing them. The signals are
 /// received on a thread of their own (`signal-hook`'s iterator), so the handler does no work
-/// in signal context.
+/// in signal context. A signal that was ignored when qcar started (`nohup` ignores SIGHUP, a
+/// script's background job SIGINT) stays ignored.
 pub fn install_interrupt_handler() {
-    let numbers = crate::interrupt::SIGNALS.map(|(n, _)| n);
+    let ignored = ignored_signals();
+    let numbers: Vec<i32> = crate::interrupt::SIGNALS
+        .iter()
+        .map(|(n, _)| *n)
+        .filter(|n| !ignored.contains(n))
+        .collect();
     let mut signals = match signal_hook::iterator::Signals::new(numbers) {
         Ok(s) => s,
         Err(e) => {
@@ -119,6 +125,18 @@ pub fn install_interrupt_handler() {
     if let Err(e) = spawned {
         eprintln!("warning: cannot start the signal thread ({e}); signals will kill the run");
     }
+}
+
+/// The signals the process inherited as ignored, from Linux's `/proc/self/status` (`SigIgn`,
+/// a hexadecimal mask with bit `n − 1` for signal `n`); none where that cannot be read.
+fn ignored_signals() -> Vec<i32> {
+    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
+    let mask = status
+        .lines()
+        .find_map(|l| l.strip_prefix("SigIgn:"))
+        .and_then(|m| u64::from_str_radix(m.trim(), 16).ok())
+        .unwrap_or(0);
+    (1..=64).filter(|n| mask & (1u64 << (n - 1)) != 0).collect()
 }
 
 /// Warns on stderr about every leftover of a killed run in `folders` (partial MCAP logs,

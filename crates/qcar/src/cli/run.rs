@@ -103,7 +103,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
                 "before the first sample: metrics.json holds no metrics, only status \
                  `interrupted` and the reason{}",
                 match &mcap_path {
-                    Some(p) => format!("; {} holds no samples", p.display()),
+                    Some(p) => format!("; {} ends at t = 0", p.display()),
                     None => String::new(),
                 }
             )
