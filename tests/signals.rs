@@ -239,7 +239,7 @@ fn ctrl_c_is_answered_promptly_everywhere() {
             "speed_m_s": 30, "duration_s": 23000}"#,
     )
     .unwrap();
-    let runs: [(&str, &[&str]); 3] = [
+    let runs: [(&str, &[&str]); 4] = [
         (
             "qcar rig",
             &[
@@ -254,6 +254,10 @@ fn ctrl_c_is_answered_promptly_everywhere() {
         ),
         ("qcar check (batch)", &["check", "check.json"]),
         (
+            "qcar check (scenario)",
+            &["check", "iso.json", "check.json"],
+        ),
+        (
             "qcar run (ISO synthesis)",
             &["run", "iso.json", "--out", "iso", "--no-mcap"],
         ),
@@ -267,6 +271,11 @@ fn ctrl_c_is_answered_promptly_everywhere() {
         assert_eq!(out.status.code(), Some(130), "{what}: {stderr}");
         assert!(latency < ANSWER_S, "{what}: {latency} s; {stderr}");
         assert!(stderr.contains("SIGINT"), "{what}: {stderr}");
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            !stdout.contains("INVALID"),
+            "{what}: an interruption is no verdict: {stdout}"
+        );
     }
 }
 

@@ -13,7 +13,15 @@ use crate::check::check_file;
 pub fn check(files: &[PathBuf]) -> Result<()> {
     let mut bad = 0;
     for f in files {
-        match check_file(f) {
+        let result = check_file(f);
+        if crate::interrupt::interrupted() {
+            // not a verdict on this file or the ones after it
+            anyhow::bail!(crate::interrupt::Interrupted::new(format!(
+                "while checking {}; it and the files after it were not checked",
+                f.display()
+            )));
+        }
+        match result {
             Ok(what) => println!("ok      {} ({what})", f.display()),
             Err(e) => {
                 bad += 1;
