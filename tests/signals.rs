@@ -239,7 +239,7 @@ fn ctrl_c_is_answered_promptly_everywhere() {
             "speed_m_s": 30, "duration_s": 23000}"#,
     )
     .unwrap();
-    let runs: [(&str, &[&str]); 3] = [
+    let runs: [(&str, &[&str]); 4] = [
         (
             "qcar rig",
             &[
@@ -254,6 +254,10 @@ fn ctrl_c_is_answered_promptly_everywhere() {
         ),
         ("qcar check (batch)", &["check", "check.json"]),
         (
+            "qcar check (scenario)",
+            &["check", "iso.json", "check.json"],
+        ),
+        (
             "qcar run (ISO synthesis)",
             &["run", "iso.json", "--out", "iso", "--no-mcap"],
         ),
@@ -267,6 +271,11 @@ fn ctrl_c_is_answered_promptly_everywhere() {
         assert_eq!(out.status.code(), Some(130), "{what}: {stderr}");
         assert!(latency < ANSWER_S, "{what}: {latency} s; {stderr}");
         assert!(stderr.contains("SIGINT"), "{what}: {stderr}");
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            !stdout.contains("INVALID"),
+            "{what}: an interruption is no verdict: {stdout}"
+        );
     }
 }
 
@@ -334,4 +343,41 @@ fn a_killed_run_leaves_a_partial_log_that_recover_makes_readable() {
     assert!(stderr.contains("qcar recover"), "{stderr}");
     assert!(d.join("o/long.mcap").exists());
     assert!(!partial.exists());
+}
+
+/// A signal ignored when qcar starts stays ignored: under `nohup` (SIGHUP ignored, here by
+/// the shell's `trap '' HUP` before `exec`) closing the terminal does not stop the run; a
+/// SIGTERM still does.
+#[test]
+fn a_signal_ignored_at_start_stays_ignored() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("long.json"), LONG).unwrap();
+    let mut child = Command::new("sh")
+        .args([
+            "-c",
+            &format!(
+                "trap '' HUP; exec '{}' run long.json --out o",
+                env!("CARGO_BIN_EXE_qcar")
+            ),
+        ])
+        .current_dir(dir.path())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let partial = dir.path().join("o/long.mcap.partial");
+    wait_until("the run's partial log", || partial.exists());
+    send(&child, "HUP");
+    std::thread::sleep(Duration::from_millis(500));
+    assert!(
+        child.try_wait().unwrap().is_none(),
+        "SIGHUP stopped a nohup run"
+    );
+    let (out, _) = answer(child, "TERM", "qcar run under nohup");
+    assert_eq!(
+        out.status.code(),
+        Some(143),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 }
