@@ -49,6 +49,7 @@
 pub mod error;
 pub mod model;
 pub mod ode;
+pub mod pchip;
 pub mod reference;
 pub mod rig;
 

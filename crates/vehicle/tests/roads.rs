@@ -355,9 +355,12 @@ fn measured_interpolates_a_sampled_sine() {
     }
     eprintln!("measured sine: max height error {max_h:.3e} m, max slope error {max_d:.3e}");
     // Linear interpolation would be off by ~1.2e-4 m (1.2 % of the amplitude) and ~15 % in
-    // slope at this spacing (~25 points per wavelength).
-    assert!(max_h < 2.5e-3 * 0.01, "height error {max_h}");
-    assert!(max_d < 4e-2 * 0.01 * TAU / 5.0, "slope error {max_d}");
+    // slope at this spacing (~25 points per wavelength). The shape-preserving interpolant
+    // (PCHIP, issue 11) gives 8.4e-5 m and 11 %: its harmonic-mean slopes are first-order
+    // accurate on smooth data (the unconstrained three-point cubic had 2.5e-5 m and 4 %, and
+    // overshot at steps).
+    assert!(max_h < 1e-2 * 0.01, "height error {max_h}");
+    assert!(max_d < 0.12 * 0.01 * TAU / 5.0, "slope error {max_d}");
     // Through the points, C¹ at them.
     for &(s, h) in &points {
         assert!((road.profile(s).0 - h).abs() < 1e-15);

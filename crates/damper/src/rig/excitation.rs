@@ -84,20 +84,12 @@ impl Excitation {
                 Ok(())
             }
             Self::Table(table) => {
-                for (&t, &x) in table.t.iter().zip(&table.x) {
-                    if t > duration {
-                        break;
-                    }
-                    if x.abs() >= limit {
-                        return Err(SimError::StrokeExceeded { time: t, x, limit });
-                    }
-                }
-                // the cubic may overshoot between knots: check it on a fine grid
-                let n = (table.t.len() * 8).max(64);
-                let t_end = duration.min(table.end_time());
-                for k in 0..=n {
-                    let t = t_end * k as f64 / n as f64;
-                    let (x, _) = table.at(t);
+                // the interpolant is monotone between neighbouring points (shape-preserving,
+                // `crate::pchip`), so the points up to `duration` and the stroke at
+                // `duration` bound it
+                let end = (duration, table.at(duration).0);
+                let knots = table.t.iter().copied().zip(table.x.iter().copied());
+                for (t, x) in knots.take_while(|&(t, _)| t <= duration).chain([end]) {
                     if x.abs() >= limit {
                         return Err(SimError::StrokeExceeded { time: t, x, limit });
                     }
@@ -139,13 +131,33 @@ pub enum TableError {
     /// The first time is not 0.
     #[error("the first point must be at t = 0 s, got {0} s")]
     NotFromZero(f64),
+    /// Two times closer than [`MIN_TABLE_STEP_S`].
+    #[error(
+        "point {index}: time {t} s is less than 1e-9 s after the previous point's {prev} s \
+         (allowed is a time step of at least 1e-9 s)"
+    )]
+    TooClose {
+        /// Index of the point (0-based).
+        index: usize,
+        /// Its time [s].
+        t: f64,
+        /// The previous time [s].
+        prev: f64,
+    },
 }
 
-/// A measured stroke `x(t)`, interpolated by a C¹ cubic Hermite spline whose slopes are
-/// the three-point (non-uniform) derivative estimates, so the velocity is continuous — a
-/// piecewise-linear stroke would give a velocity with jumps at every sample, which a
-/// damper turns into force spikes. Constant (at the last value, zero velocity) after the
-/// last point.
+/// Smallest time step between two points of a stroke table [s] (1 ns): a rig records at
+/// most at some 100 kHz, and a finer spacing would let the secant `Δx/Δt` of two nearby
+/// points overflow.
+pub const MIN_TABLE_STEP_S: f64 = 1e-9;
+
+/// A measured stroke `x(t)`, interpolated by the monotone cubic Hermite interpolant of
+/// Fritsch & Carlson (1980) ([`crate::pchip`]): C¹, so the velocity is continuous — a
+/// piecewise-linear stroke would give a velocity with jumps at every sample, which a damper
+/// turns into force spikes — and shape-preserving, so the stroke never leaves the range of
+/// two neighbouring samples (an unconstrained cubic drove a stroke that stays within 1 cm
+/// out of the cylinder). The velocity is the interpolant's derivative. Constant (at the last
+/// value, zero velocity) after the last point.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StrokeTable {
     t: Vec<f64>,
@@ -154,7 +166,8 @@ pub struct StrokeTable {
 }
 
 impl StrokeTable {
-    /// Builds the table from points `(t [s], x [m])`; times start at 0 and increase strictly.
+    /// Builds the table from points `(t [s], x [m])`; times start at 0 and increase strictly,
+    /// by at least [`MIN_TABLE_STEP_S`].
     pub fn new(points: &[(f64, f64)]) -> Result<Self, TableError> {
         if points.len() < 2 {
             return Err(TableError::TooShort(points.len()));
@@ -170,21 +183,20 @@ impl StrokeTable {
                     prev: points[index - 1].0,
                 });
             }
+            if index > 0 && t - points[index - 1].0 < MIN_TABLE_STEP_S {
+                return Err(TableError::TooClose {
+                    index,
+                    t,
+                    prev: points[index - 1].0,
+                });
+            }
         }
         if points[0].0 != 0.0 {
             return Err(TableError::NotFromZero(points[0].0));
         }
         let t: Vec<f64> = points.iter().map(|p| p.0).collect();
         let x: Vec<f64> = points.iter().map(|p| p.1).collect();
-        let n = t.len();
-        let mut slope = vec![0.0; n];
-        let secant = |i: usize| (x[i + 1] - x[i]) / (t[i + 1] - t[i]);
-        slope[0] = secant(0);
-        slope[n - 1] = secant(n - 2);
-        for i in 1..n - 1 {
-            let (h0, h1) = (t[i] - t[i - 1], t[i + 1] - t[i]);
-            slope[i] = (h1 * secant(i - 1) + h0 * secant(i)) / (h0 + h1);
-        }
+        let slope = crate::pchip::slopes(&t, &x);
         Ok(Self { t, x, slope })
     }
 
@@ -198,6 +210,27 @@ impl StrokeTable {
         &self.t
     }
 
+    /// The interpolant on its interval at `t` (inside `(0, end)`): stroke [m], velocity
+    /// [m/s], acceleration [m/s²].
+    fn eval(&self, t: f64) -> (f64, f64, f64) {
+        let n = self.t.len();
+        let i = self
+            .t
+            .partition_point(|&ti| ti <= t)
+            .saturating_sub(1)
+            .min(n - 2);
+        let h = self.t[i + 1] - self.t[i];
+        let u = ((t - self.t[i]) / h).clamp(0.0, 1.0);
+        crate::pchip::hermite(
+            self.x[i],
+            self.slope[i],
+            self.x[i + 1],
+            self.slope[i + 1],
+            h,
+            u,
+        )
+    }
+
     /// Stroke [m] and velocity [m/s] at `t` [s].
     pub fn at(&self, t: f64) -> (f64, f64) {
         let n = self.t.len();
@@ -207,52 +240,18 @@ impl StrokeTable {
         if t <= 0.0 {
             return (self.x[0], self.slope[0]);
         }
-        let i = self.t.partition_point(|&ti| ti <= t) - 1;
-        let h = self.t[i + 1] - self.t[i];
-        let u = (t - self.t[i]) / h;
-        let (u2, u3) = (u * u, u * u * u);
-        let (x0, x1, m0, m1) = (
-            self.x[i],
-            self.x[i + 1],
-            self.slope[i] * h,
-            self.slope[i + 1] * h,
-        );
-        let x = (2.0 * u3 - 3.0 * u2 + 1.0) * x0
-            + (u3 - 2.0 * u2 + u) * m0
-            + (-2.0 * u3 + 3.0 * u2) * x1
-            + (u3 - u2) * m1;
-        let dx = (6.0 * u2 - 6.0 * u) * x0
-            + (3.0 * u2 - 4.0 * u + 1.0) * m0
-            + (-6.0 * u2 + 6.0 * u) * x1
-            + (3.0 * u2 - 2.0 * u) * m1;
-        (x, dx / h)
+        let (x, v, _) = self.eval(t);
+        (x, v)
     }
 
-    /// Second derivative of the spline [m/s²] at `t` [s] (piecewise linear, with jumps at
-    /// the knots; at a knot, the segment after it); 0 after the last point.
+    /// Second derivative of the interpolant [m/s²] at `t` [s] (piecewise linear, with jumps
+    /// at the knots; at a knot, the segment after it); 0 after the last point.
     pub fn acceleration(&self, t: f64) -> f64 {
         let n = self.t.len();
         if t >= self.t[n - 1] {
             return 0.0;
         }
-        let i = if t <= 0.0 {
-            0
-        } else {
-            self.t.partition_point(|&ti| ti <= t) - 1
-        };
-        let h = self.t[i + 1] - self.t[i];
-        let u = ((t - self.t[i]) / h).max(0.0);
-        let (x0, x1, m0, m1) = (
-            self.x[i],
-            self.x[i + 1],
-            self.slope[i] * h,
-            self.slope[i + 1] * h,
-        );
-        let ddx = (12.0 * u - 6.0) * x0
-            + (6.0 * u - 4.0) * m0
-            + (-12.0 * u + 6.0) * x1
-            + (6.0 * u - 2.0) * m1;
-        ddx / (h * h)
+        self.eval(t.max(0.0)).2
     }
 }
 
@@ -278,8 +277,11 @@ mod tests {
             let t = k as f64 * 1e-3 + 3.3e-4;
             let (xs, vs) = sine.at(t);
             let (xt, vt) = table.at(t);
-            assert!((xs - xt).abs() < 1e-8, "x at {t}");
-            assert!((vs - vt).abs() < 1e-4, "v at {t}");
+            // the monotone slopes are first-order accurate near the crests (the harmonic
+            // mean of unequal secants): 1.2e-7 m and 2.6e-4 m/s at worst here, against 1e-8
+            // and 1e-4 of the unconstrained three-point cubic that could overshoot
+            assert!((xs - xt).abs() < 2e-7, "x at {t}");
+            assert!((vs - vt).abs() < 4e-4, "v at {t}");
         }
     }
 
@@ -306,6 +308,28 @@ mod tests {
     }
 
     #[test]
+    fn a_stroke_never_leaves_the_range_of_its_samples() {
+        // issue 11: a stroke within 1 cm drove the piston out of the cylinder
+        let table =
+            StrokeTable::new(&[(0.0, 0.0), (10.0, 0.0), (10.01, 0.01), (100.0, 0.01)]).unwrap();
+        for k in 0..=100_000 {
+            let t = 100.0 * f64::from(k) / 100_000.0;
+            let (x, _) = table.at(t);
+            assert!((0.0..=0.01 + 1e-17).contains(&x), "x({t}) = {x}");
+        }
+        for t in [10.001, 10.005, 10.009] {
+            let d = 1e-7;
+            let fd = (table.at(t + d).0 - table.at(t - d).0) / (2.0 * d);
+            let v = table.at(t).1;
+            assert!(
+                (fd - v).abs() < 1e-6 * (1.0 + v.abs()),
+                "t = {t}: {fd} vs {v}"
+            );
+        }
+        assert!(Excitation::Table(table).validate(0.0105, 100.0).is_ok());
+    }
+
+    #[test]
     fn bad_tables_name_the_point() {
         let e = StrokeTable::new(&[(0.0, 0.0), (0.1, 0.0), (0.1, 0.01)]).unwrap_err();
         assert_eq!(
@@ -318,6 +342,8 @@ mod tests {
             StrokeTable::new(&[(0.0, 0.0)]),
             Err(TableError::TooShort(1))
         ));
+        let e = StrokeTable::new(&[(0.0, 0.0), (1e-12, 0.0)]).unwrap_err();
+        assert!(matches!(e, TableError::TooClose { index: 1, .. }), "{e}");
     }
 
     #[test]

@@ -4,10 +4,33 @@
 use crate::error::{InvalidValue, SimError};
 use crate::model::Damper;
 use crate::ode::SolverOptions;
-use crate::rig::excitation::Excitation;
+use crate::rig::excitation::{Excitation, StrokeTable};
 
 /// Default number of output samples per excitation cycle.
 pub const DEFAULT_SAMPLES_PER_CYCLE: usize = 2000;
+
+/// Fewest output samples in the analysis window (the same 8 that a sine needs per cycle):
+/// peaks, pressures and the energy of a window of one or two samples would be noise.
+pub const MIN_WINDOW_SAMPLES: usize = 8;
+
+/// Integrator steps allowed per simulated second of a rig run, beyond the default
+/// 10 million in all: a measured stroke at 10 kHz takes some 46 000 steps per second (one or
+/// more per sample interval, where the stroke's acceleration jumps), so a fixed budget
+/// stopped a 500 s record at 215 s. Four times that still stops a runaway solve.
+pub const MAX_STEPS_PER_S: f64 = 200_000.0;
+
+/// The step budget of a rig run of `duration` [s]: the default `max_steps`, or
+/// [`MAX_STEPS_PER_S`] per simulated second if that is more.
+pub fn step_budget(duration: f64) -> usize {
+    let scaled = (duration * MAX_STEPS_PER_S).ceil();
+    let default = SolverOptions::default().max_steps;
+    if scaled.is_finite() && scaled > default as f64 {
+        // bounded by the 5e7 samples of `validate` times the rate of a short duration
+        scaled.min(usize::MAX as f64) as usize
+    } else {
+        default
+    }
+}
 
 /// What to run on the rig.
 #[derive(Debug, Clone, PartialEq)]
@@ -37,8 +60,34 @@ impl RigSettings {
             duration: f64::from(cycles) * period,
             sample_dt: period / DEFAULT_SAMPLES_PER_CYCLE as f64,
             window_start: f64::from(cycles.saturating_sub(1)) * period,
-            solver: SolverOptions::default(),
+            solver: SolverOptions {
+                max_steps: step_budget(f64::from(cycles) * period),
+                ..SolverOptions::default()
+            },
         }
+    }
+
+    /// Replays the measured stroke `table` to its last point, sampled every `sample_dt` [s],
+    /// analysed from `window_start` [s]; the step budget scales with the record's length
+    /// ([`step_budget`]).
+    pub fn stroke(table: StrokeTable, sample_dt: f64, window_start: f64) -> Self {
+        let duration = table.end_time();
+        Self {
+            excitation: Excitation::Table(table),
+            duration,
+            sample_dt,
+            window_start,
+            solver: SolverOptions {
+                max_steps: step_budget(duration),
+                ..SolverOptions::default()
+            },
+        }
+    }
+
+    /// Number of output samples in the analysis window `[window_start, duration]`.
+    pub fn window_samples(&self) -> usize {
+        let first = (self.window_start / self.sample_dt - 1e-9).ceil().max(0.0) as usize;
+        self.n_samples().saturating_sub(first)
     }
 
     /// Number of output samples (including t = 0 and t = duration).
@@ -80,8 +129,57 @@ impl RigSettings {
                 "a time in [0, duration) [s]",
             ));
         }
+        if self.window_samples() < MIN_WINDOW_SAMPLES {
+            return Err(setting(
+                "sample_dt",
+                self.sample_dt,
+                &format!(
+                    "at most {} s: at least {MIN_WINDOW_SAMPLES} samples in the analysis window \
+                     [{}, {}] s",
+                    (self.duration - self.window_start) / MIN_WINDOW_SAMPLES as f64,
+                    self.window_start,
+                    self.duration
+                ),
+            ));
+        }
         self.solver.validate()?;
         self.excitation
             .validate(damper.stroke_limit(), self.duration)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::TwinTube;
+
+    #[test]
+    fn the_step_budget_grows_with_the_record() {
+        // issue 11: a 500 s stroke at 10 kHz took ~46 500 steps per second and stopped at
+        // 215 s on the fixed 10 million
+        let table = StrokeTable::new(&[(0.0, 0.0), (500.0, 0.0)]).unwrap();
+        let s = RigSettings::stroke(table, 1e-4, 499.5);
+        assert!(s.solver.max_steps as f64 >= 500.0 * 46_500.0 * 2.0);
+        assert_eq!(step_budget(1.0), SolverOptions::default().max_steps);
+        assert_eq!(RigSettings::sine(0.05, 2.0, 4).solver.max_steps, 10_000_000);
+    }
+
+    #[test]
+    fn a_window_needs_eight_samples() {
+        let table = StrokeTable::new(&[(0.0, 0.0), (1.0, 0.01), (2.0, 0.0)]).unwrap();
+        let damper = TwinTube::paper();
+        // one sample per second, a 0.5 s window: at most one sample in it
+        let s = RigSettings::stroke(table.clone(), 1.0, 1.5);
+        let e = s.validate(&damper).unwrap_err().to_string();
+        assert!(
+            e.contains("at least 8 samples in the analysis window"),
+            "{e}"
+        );
+        let s = RigSettings::stroke(table, 0.5 / 8.0, 1.5);
+        assert_eq!(s.window_samples(), 9);
+        assert!(s.validate(&damper).is_ok());
+        let mut sine = RigSettings::sine(0.05, 2.0, 4);
+        sine.sample_dt = 0.5 / 8.0;
+        assert!(sine.validate(&damper).is_ok(), "8 samples per cycle pass");
     }
 }

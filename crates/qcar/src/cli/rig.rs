@@ -5,8 +5,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result, bail};
 use clap::builder::PossibleValue;
 use damper::ode::Method;
-use damper::rig::excitation::Excitation;
-use damper::rig::{DEFAULT_SAMPLES_PER_CYCLE, RigSettings};
+use damper::rig::{DEFAULT_SAMPLES_PER_CYCLE, MIN_WINDOW_SAMPLES, RigSettings};
 use damper::{OrificeLaw, TwinTube};
 
 use crate::formats::{damper_file, stroke_csv};
@@ -157,13 +156,18 @@ fn settings(args: &RigArgs) -> Result<RigSettings> {
             ),
             None => 0.0,
         };
-        Ok(RigSettings {
-            excitation: Excitation::Table(table),
-            duration,
-            sample_dt: 1.0 / rate,
-            window_start,
-            solver: Default::default(),
-        })
+        let settings = RigSettings::stroke(table, 1.0 / rate, window_start);
+        let window = duration - window_start;
+        if settings.window_samples() < MIN_WINDOW_SAMPLES {
+            bail!(
+                "--samples {rate}: the analysed window of {window} s holds {} output sample(s); \
+                 at least {MIN_WINDOW_SAMPLES} are needed, so give --samples {} or more (samples \
+                 per second with --stroke)",
+                settings.window_samples(),
+                (MIN_WINDOW_SAMPLES as f64 / window).ceil()
+            );
+        }
+        Ok(settings)
     } else {
         let (Some(a), Some(f)) = (args.amplitude, args.frequency) else {
             bail!("give --amplitude and --frequency, or --stroke FILE.csv");

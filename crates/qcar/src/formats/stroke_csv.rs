@@ -22,7 +22,9 @@ pub fn parse(text: &str) -> Result<StrokeTable> {
 
 fn build(table: &Table) -> Result<StrokeTable> {
     StrokeTable::new(&table.points).map_err(|e| match e {
-        TableError::NonFinite { index, .. } | TableError::NotIncreasing { index, .. } => {
+        TableError::NonFinite { index, .. }
+        | TableError::NotIncreasing { index, .. }
+        | TableError::TooClose { index, .. } => {
             anyhow::anyhow!("line {}: {e}", table.line(index))
         }
         TableError::NotFromZero(_) => anyhow::anyhow!("line {}: {e}", table.line(0)),

@@ -1,6 +1,7 @@
-//! Measured profiles: (distance, height) points joined by C¹ cubic Hermite interpolation
-//! ([`RoadSpec::Measured`](super::RoadSpec::Measured)); the Hermite cubic is shared with the
-//! ISO 8608 road's table.
+//! Measured profiles: (distance, height) points joined by the monotone cubic Hermite
+//! interpolant of Fritsch & Carlson (1980), [`damper::pchip`]
+//! ([`RoadSpec::Measured`](super::RoadSpec::Measured)). The ISO 8608 road's table keeps the
+//! Hermite cubic [`hermite`] here, with the exact slopes of its synthesised profile.
 
 use super::Road;
 
@@ -24,45 +25,28 @@ pub(crate) fn hermite(y0: f64, d0: f64, y1: f64, d1: f64, dx: f64, t: f64) -> (f
     (height, slope)
 }
 
-/// A measured profile with C¹ cubic Hermite interpolation.
+/// A measured profile, interpolated by the shape-preserving monotone cubic
+/// ([`damper::pchip`], Fritsch & Carlson 1980): C¹, and between two points the height never
+/// leaves the range of their two heights (the unconstrained three-point cubic used before
+/// turned a 1 cm step `[[0,0],[10,0],[10.01,0.01],[100,0.01]]` into a 22.5 m hill). The
+/// slope is the interpolant's derivative.
 #[derive(Debug, Clone)]
 pub(super) struct MeasuredRoad {
     /// Distances [m], strictly increasing, at least 2.
     pub(super) distance: Vec<f64>,
     /// Heights [m].
     pub(super) height: Vec<f64>,
-    /// Slope estimates [–] at each point.
+    /// Knot slopes [–] of the interpolant.
     pub(super) slope: Vec<f64>,
 }
 
 impl MeasuredRoad {
-    /// Builds the spline from validated points (at least 2, strictly increasing).
+    /// Builds the interpolant from validated points (at least 2, strictly increasing, with
+    /// bounded heights and spacing so that the secants are finite).
     pub(super) fn new(points: &[(f64, f64)]) -> Self {
         let distance: Vec<f64> = points.iter().map(|p| p.0).collect();
         let height: Vec<f64> = points.iter().map(|p| p.1).collect();
-        let n = points.len();
-        // Secant slopes of the intervals.
-        let secant: Vec<f64> = (0..n - 1)
-            .map(|i| (height[i + 1] - height[i]) / (distance[i + 1] - distance[i]))
-            .collect();
-        let width = |i: usize| distance[i + 1] - distance[i];
-        let mut slope = vec![0.0; n];
-        if n == 2 {
-            slope[0] = secant[0];
-            slope[1] = secant[0];
-        } else {
-            // Interior: derivative of the parabola through three neighbouring points,
-            // d_i = (w_i δ_{i−1} + w_{i−1} δ_i) / (w_{i−1} + w_i), w the interval widths.
-            for i in 1..n - 1 {
-                let (w0, w1) = (width(i - 1), width(i));
-                slope[i] = (w1 * secant[i - 1] + w0 * secant[i]) / (w0 + w1);
-            }
-            // Ends: one-sided derivative of the same parabola through the end three points.
-            let (w0, w1) = (width(0), width(1));
-            slope[0] = ((2.0 * w0 + w1) * secant[0] - w0 * secant[1]) / (w0 + w1);
-            let (w0, w1) = (width(n - 3), width(n - 2));
-            slope[n - 1] = ((2.0 * w1 + w0) * secant[n - 2] - w1 * secant[n - 3]) / (w0 + w1);
-        }
+        let slope = damper::pchip::slopes(&distance, &height);
         Self {
             distance,
             height,
@@ -90,15 +74,16 @@ impl Road for MeasuredRoad {
             .saturating_sub(1)
             .min(n - 2);
         let dx = self.distance[i + 1] - self.distance[i];
-        let t = (s - self.distance[i]) / dx;
-        hermite(
+        let t = ((s - self.distance[i]) / dx).clamp(0.0, 1.0);
+        let (height, slope, _) = damper::pchip::hermite(
             self.height[i],
             self.slope[i],
             self.height[i + 1],
             self.slope[i + 1],
             dx,
             t,
-        )
+        );
+        (height, slope)
     }
 
     /// Twice the median point spacing: a feature of one point (a spike, a joint) spans two

@@ -58,6 +58,18 @@ pub trait Road: Send + Sync + std::fmt::Debug {
     }
 }
 
+/// The span of a road where its profile is data ([`RoadSpec::data_span`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct DataSpan {
+    /// The field that sets the span, as a path in the road's description (`length_m`,
+    /// `sections[0].length_m`, `points`).
+    pub field: String,
+    /// Start of the span [m].
+    pub start_m: f64,
+    /// End of the span [m].
+    pub end_m: f64,
+}
+
 /// Two features closer than this [m] count as touching, not overlapping (absorbs the rounding
 /// of `position_m + length_m`).
 const TOUCH_TOLERANCE_M: f64 = 1e-9;
@@ -155,14 +167,15 @@ pub enum RoadSpec {
     },
     /// A random road of an ISO 8608 roughness class, see [`Iso8608Spec`].
     Iso8608(Iso8608Spec),
-    /// A measured profile, interpolated by a C¹ cubic Hermite spline whose slopes are the
-    /// three-point (non-uniform) estimates at each point, one-sided three-point at the ends
-    /// (linear with only two points). Before the first and after the last point the end height
-    /// is held with slope 0.
+    /// A measured profile, interpolated by the shape-preserving monotone cubic of Fritsch &
+    /// Carlson (1980) (PCHIP, `damper::pchip`): C¹, and between two points the height stays
+    /// within their two heights (no overshoot; linear with only two points). Before the first
+    /// and after the last point the end height is held with slope 0.
     Measured {
         /// Rows `(distance [m], height [m])`, already parsed by the caller (e.g. from CSV):
-        /// at least 2, all finite, distances strictly increasing. Errors name the row as
-        /// `points[i]` (0-based).
+        /// at least 2 and at most [`MAX_MEASURED_POINTS`], distances strictly increasing by
+        /// at least [`MIN_POINT_SPACING_M`] within ±[`MAX_DISTANCE_M`], heights within
+        /// ±[`MAX_HEIGHT_M`]. Errors name the row as `points[i]` (0-based).
         points: Vec<(f64, f64)>,
     },
 }
@@ -179,6 +192,37 @@ impl RoadSpec {
         self.construct()
     }
 
+    /// Where the profile is data rather than a held end value: `[0, length_m]` of an ISO 8608
+    /// road, the first to the last point of a measured profile, and for a sequence the
+    /// narrowest such span of its sections. `None` for roads defined everywhere (formulas).
+    /// A drive outside the span would run on a flat continuation of the profile, which a
+    /// caller should refuse rather than report as a drive on this road.
+    pub fn data_span(&self) -> Option<DataSpan> {
+        match self {
+            RoadSpec::Iso8608(spec) => Some(DataSpan {
+                field: "length_m".into(),
+                start_m: 0.0,
+                end_m: spec.length_m,
+            }),
+            RoadSpec::Measured { points } => Some(DataSpan {
+                field: "points".into(),
+                start_m: points.first().map_or(0.0, |p| p.0),
+                end_m: points.last().map_or(0.0, |p| p.0),
+            }),
+            RoadSpec::Sequence { sections } => sections
+                .iter()
+                .enumerate()
+                .filter_map(|(i, s)| {
+                    s.data_span().map(|d| DataSpan {
+                        field: format!("sections[{i}].{}", d.field),
+                        ..d
+                    })
+                })
+                .min_by(|a, b| a.end_m.total_cmp(&b.end_m)),
+            _ => None,
+        }
+    }
+
     /// Checks the description without building it (cheap: an ISO 8608 road is not
     /// synthesised). [`RoadSpec::build`] runs the same checks.
     ///
@@ -186,6 +230,14 @@ impl RoadSpec {
     ///
     /// As [`RoadSpec::build`].
     pub fn validate(&self) -> Result<(), InvalidValue> {
+        let sections = self.count_sections();
+        if sections > MAX_SECTIONS {
+            return Err(InvalidValue::new(
+                "sections",
+                format!("{sections} sections (nested ones included)"),
+                format!("at most {MAX_SECTIONS} sections (their overlaps are checked pairwise)"),
+            ));
+        }
         self.validate_section()?;
         if matches!(self, RoadSpec::Sequence { .. }) {
             let mut intervals = Vec::new();
@@ -193,6 +245,17 @@ impl RoadSpec {
             check_overlaps(&intervals)?;
         }
         Ok(())
+    }
+
+    /// Number of roads in this description, nested sections included (1 for a single road).
+    fn count_sections(&self) -> usize {
+        match self {
+            RoadSpec::Sequence { sections } => sections
+                .iter()
+                .map(RoadSpec::count_sections)
+                .fold(1, usize::saturating_add),
+            _ => 1,
+        }
     }
 
     /// Field checks of this description and, recursively, of its sections (not the overlaps).
@@ -418,27 +481,63 @@ fn check_overlaps(intervals: &[(String, f64, f64)]) -> Result<(), InvalidValue> 
     Ok(())
 }
 
+/// Most sections of a road, nested ones included (10 000 features; the overlap check is
+/// pairwise).
+pub const MAX_SECTIONS: usize = 10_000;
+
+/// Most rows of a measured profile (2 million: 20 km at 1 cm spacing; a scenario file holds
+/// them inline, and is at most 64 MiB).
+pub const MAX_MEASURED_POINTS: usize = 2_000_000;
+
+/// Largest distance of a measured profile's row from the road's origin [m] (10 000 km).
+pub const MAX_DISTANCE_M: f64 = 1e7;
+
+/// Largest height of a measured profile's row [m]: a road profile relative to its start
+/// (a mountain pass rises some 2 km); bounds the secants of the interpolant.
+pub const MAX_HEIGHT_M: f64 = 1e4;
+
+/// Smallest spacing of a measured profile's rows [m] (1 µm, far below a profilometer's
+/// sampling; with [`MAX_HEIGHT_M`] it keeps every secant finite).
+pub const MIN_POINT_SPACING_M: f64 = 1e-6;
+
 /// Checks the rows of a measured profile; errors name the row `points[i]`.
 fn validate_points(points: &[(f64, f64)]) -> Result<(), InvalidValue> {
-    if points.len() < 2 {
+    if points.len() < 2 || points.len() > MAX_MEASURED_POINTS {
         return Err(InvalidValue::new(
             "points",
             format!("{} point(s)", points.len()),
-            "at least 2 points (distance [m], height [m])",
+            format!(
+                "at least 2 points (distance [m], height [m]) and at most {MAX_MEASURED_POINTS}"
+            ),
         ));
     }
     let mut previous: Option<f64> = None;
     for (i, &(distance, height)) in points.iter().enumerate() {
         check_finite(&format!("points[{i}].distance_m"), distance, "[m]")?;
         check_finite(&format!("points[{i}].height_m"), height, "[m]")?;
+        if distance.abs() > MAX_DISTANCE_M {
+            return Err(InvalidValue::new(
+                format!("points[{i}].distance_m"),
+                distance,
+                format!("within ±{MAX_DISTANCE_M} [m]"),
+            ));
+        }
+        if height.abs() > MAX_HEIGHT_M {
+            return Err(InvalidValue::new(
+                format!("points[{i}].height_m"),
+                height,
+                format!("within ±{MAX_HEIGHT_M} [m]"),
+            ));
+        }
         if let Some(prev) = previous
-            && distance <= prev
+            && distance < prev + MIN_POINT_SPACING_M
         {
             return Err(InvalidValue::new(
                 format!("points[{i}].distance_m"),
                 distance,
                 format!(
-                    "> points[{}].distance_m = {prev} [m] (distances strictly increasing)",
+                    "> points[{}].distance_m = {prev} [m] (distances strictly increasing), at \
+                     least 1e-6 m apart",
                     i - 1
                 ),
             ));
@@ -468,14 +567,47 @@ mod tests {
     }
 
     #[test]
-    fn three_point_slopes_are_exact_for_a_parabola_on_uneven_points() {
-        let p = |x: f64| 0.3 * x * x - x + 2.0;
-        let xs = [0.0, 0.7, 1.0, 2.5, 2.6];
-        let points: Vec<(f64, f64)> = xs.iter().map(|&x| (x, p(x))).collect();
-        let road = MeasuredRoad::new(&points);
-        for (x, d) in xs.iter().zip(&road.slope) {
-            assert!((d - (0.6 * x - 1.0)).abs() < 1e-12, "x = {x}: {d}");
+    fn a_measured_step_stays_a_step() {
+        // issue 11: the three-point cubic made this 1 cm step a 22.5 m hill
+        let points = [(0.0, 0.0), (10.0, 0.0), (10.01, 0.01), (100.0, 0.01)];
+        let road = RoadSpec::Measured {
+            points: points.to_vec(),
         }
+        .build()
+        .unwrap();
+        for k in 0..=200_000 {
+            let s = 110.0 * f64::from(k) / 200_000.0 - 5.0;
+            let (h, _) = road.profile(s);
+            assert!((0.0..=0.01 + 1e-17).contains(&h), "h({s}) = {h}");
+        }
+        // the slope is the derivative of the height
+        for s in [5.0, 10.002, 10.005, 10.0099, 50.0] {
+            let d = 1e-7;
+            let fd = (road.profile(s + d).0 - road.profile(s - d).0) / (2.0 * d);
+            let slope = road.profile(s).1;
+            assert!(
+                (fd - slope).abs() < 1e-5 * (1.0 + slope.abs()),
+                "s = {s}: {fd} vs {slope}"
+            );
+        }
+    }
+
+    #[test]
+    fn measured_rows_are_bounded() {
+        let bad = |points: Vec<(f64, f64)>| RoadSpec::Measured { points }.build().unwrap_err();
+        assert_eq!(
+            bad(vec![(0.0, 0.0), (1.0, 2e4)]).field,
+            "points[1].height_m"
+        );
+        assert_eq!(
+            bad(vec![(0.0, 0.0), (2e7, 0.0)]).field,
+            "points[1].distance_m"
+        );
+        let e = bad(vec![(0.0, 0.0), (1e-9, 0.0)]);
+        assert!(
+            e.field == "points[1].distance_m" && e.allowed.contains("1e-6 m apart"),
+            "{e}"
+        );
     }
 
     #[test]
