@@ -26,6 +26,37 @@ pub struct InvalidValue {
     pub allowed: String,
 }
 
+/// Whether `value` is a positive physical quantity: finite, > 0 and a normal float. A
+/// subnormal positive (below `f64::MIN_POSITIVE` ≈ 2.2e-308, e.g. 1e-320 as a gravity or a
+/// tyre stiffness) passed a `> 0` check before and turned products with it into zeros and the
+/// metrics into nulls; it is refused with every other non-positive value.
+pub fn is_positive_quantity(value: f64) -> bool {
+    value.is_normal() && value > 0.0
+}
+
+/// A refused positive quantity as it reads in a message: `1e-320` for a subnormal (whose
+/// decimal form has 320 digits), else the number as given.
+pub fn positive_value(value: f64) -> String {
+    if value != 0.0 && value.is_finite() && !value.is_normal() {
+        format!("{value:e}")
+    } else {
+        value.to_string()
+    }
+}
+
+/// The words `allowed` for a positive quantity that `value` fails: `allowed` (e.g. `finite
+/// and > 0 [m]`), with the normal-float bound added for a subnormal `value`.
+pub fn positive_allowed(value: f64, allowed: String) -> String {
+    if value > 0.0 && value.is_finite() {
+        format!(
+            "{allowed}, a normal number (at least {:e}; a subnormal number is refused)",
+            f64::MIN_POSITIVE
+        )
+    } else {
+        allowed
+    }
+}
+
 impl InvalidValue {
     /// A violation of `field`, which held `value`; `allowed` says what would be accepted.
     pub fn new(field: impl Into<String>, value: impl Display, allowed: impl Into<String>) -> Self {

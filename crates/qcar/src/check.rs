@@ -2,14 +2,14 @@
 
 use std::path::Path;
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 
 use crate::scenario;
 
 /// Whether a file is a batch file rather than a scenario: a JSON object with `base` and
 /// `variants`.
 pub fn is_batch(path: &Path) -> bool {
-    std::fs::read_to_string(path)
+    crate::formats::input::read_json_text(path, "file")
         .ok()
         .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
         .and_then(|v| {
@@ -24,12 +24,16 @@ pub fn is_batch(path: &Path) -> bool {
 pub fn check_file(path: &Path) -> Result<String> {
     if !is_batch(path) {
         let s = scenario::load(path)?;
+        crate::session::validate(&s)
+            .with_context(|| format!("invalid scenario file {}", path.display()))?;
         return Ok(format!("scenario {}", s.resolved.name));
     }
     let batch = crate::batch::load(path)?;
     let mut errors = Vec::new();
     for case in &batch.cases {
-        if let Err(e) = scenario::parse_value(case.scenario.clone(), &case.dir) {
+        let checked = scenario::parse_value(case.scenario.clone(), &case.dir)
+            .and_then(|s| crate::session::validate(&s));
+        if let Err(e) = checked {
             errors.push(format!("case `{}`: {e:#}", case.name));
         }
     }

@@ -111,6 +111,26 @@ impl SampleSink for Interrupt {
     }
 }
 
+/// Every check a run of `s` makes before it simulates, without simulating: the quarter car
+/// against its damper and input and the simulation settings (the scenario's own checks ran
+/// when it was loaded). `qcar check` calls it so that it accepts exactly what `qcar run`
+/// accepts.
+pub fn validate(s: &Scenario) -> Result<()> {
+    #[cfg(feature = "rapier")]
+    if s.course.is_some() {
+        // the course and its co-simulation settings were validated by `scenario::load`
+        return Ok(());
+    }
+    QuarterCar::new(s.vehicle.clone(), s.damper.as_ref(), &s.input)?;
+    SimSettings {
+        duration_s: s.duration_s,
+        sample_rate_hz: s.sample_rate_hz,
+        solver: s.solver.clone(),
+    }
+    .validate()?;
+    Ok(())
+}
+
 /// Simulates `s` on its path, feeds every sample to the metrics and to `sink` (`&mut ()`
 /// for none; the damper's diagnostics are computed only if `sink` wants them), and returns
 /// the metrics. A run stopped by Ctrl-C returns the metrics of the part simulated, marked

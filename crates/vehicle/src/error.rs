@@ -18,14 +18,15 @@ pub fn point_index(e: &InvalidValue) -> Option<usize> {
 }
 
 /// `value` must be finite and `> 0`; `unit` is shown in the message, e.g. `[m]`.
+/// A subnormal positive value is refused ([`damper::error::is_positive_quantity`]).
 pub(crate) fn check_positive(field: &str, value: f64, unit: &str) -> Result<(), InvalidValue> {
-    if value.is_finite() && value > 0.0 {
+    if damper::error::is_positive_quantity(value) {
         Ok(())
     } else {
         Err(InvalidValue::new(
             field,
-            value,
-            format!("finite and > 0 {unit}"),
+            damper::error::positive_value(value),
+            damper::error::positive_allowed(value, format!("finite and > 0 {unit}")),
         ))
     }
 }

@@ -47,7 +47,8 @@ pub struct EusamaSpec {
     pub amplitude_m: f64,
     /// Frequency at the start of the run-down f0 [Hz] (default 25), finite and > 0.
     pub f_start_hz: f64,
-    /// Frequency at the end of the run-down f1 [Hz] (default 2), finite and > 0.
+    /// Frequency at the end of the run-down f1 [Hz] (default 2), finite, > 0 and at most
+    /// `f_start_hz` (the drive runs down).
     pub f_end_hz: f64,
     /// Duration of the run-down T [s] (default 20), finite and > 0.
     pub duration_s: f64,
@@ -95,6 +96,19 @@ impl EusamaPlate {
         check_positive("f_start_hz", spec.f_start_hz, "[Hz]")?;
         check_positive("f_end_hz", spec.f_end_hz, "[Hz]")?;
         check_positive("duration_s", spec.duration_s, "[s]")?;
+        if spec.f_end_hz > spec.f_start_hz {
+            // the rig's drive is switched off at f_start and runs down: an upward sweep is
+            // another test (equal frequencies, a steady sine, are allowed)
+            return Err(InvalidValue::new(
+                "f_end_hz",
+                spec.f_end_hz,
+                format!(
+                    "at most f_start_hz = {} [Hz] (the EUSAMA drive runs down, from f_start_hz \
+                     to f_end_hz)",
+                    spec.f_start_hz
+                ),
+            ));
+        }
         Ok(Self {
             amplitude: spec.amplitude_m,
             f_start: spec.f_start_hz,

@@ -23,5 +23,5 @@ pub use input::{Ground, Input};
 pub use params::{Preset, QuarterCarParams, StopParams};
 pub use quarter_car::{DEFAULT_SAMPLE_RATE_HZ, QuarterCar, SimSettings, simulate};
 pub use road::iso8608::{Iso8608Class, Iso8608Road, Iso8608Spec};
-pub use road::{Road, RoadSpec};
+pub use road::{DataSpan, Road, RoadSpec};
 pub use sample::{Collect, FnSink, RunEnd, RunInfo, Sample, SampleSink, SimPath};

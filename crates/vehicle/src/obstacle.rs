@@ -368,6 +368,9 @@ pub struct Course {
     pub obstacles: Vec<ObstacleSpec>,
 }
 
+/// Most obstacles of a course (10 000; their overlaps are checked pairwise).
+pub const MAX_OBSTACLES: usize = 10_000;
+
 impl Course {
     /// Flat ground of `length_m` with the given obstacles and the default width.
     pub fn new(length_m: f64, obstacles: Vec<ObstacleSpec>) -> Self {
@@ -393,6 +396,13 @@ impl Course {
                 "width_m",
                 self.width_m,
                 "a finite width > 0 [m]",
+            ));
+        }
+        if self.obstacles.len() > MAX_OBSTACLES {
+            return Err(InvalidValue::new(
+                "obstacles",
+                format!("{} obstacles", self.obstacles.len()),
+                format!("at most {MAX_OBSTACLES} obstacles (their overlaps are checked pairwise)"),
             ));
         }
         for (i, o) in self.obstacles.iter().enumerate() {

@@ -90,13 +90,15 @@ fn standard_gravity() -> f64 {
 }
 
 fn positive(field: &str, value: f64, unit: &str) -> Result<(), InvalidValue> {
-    if value.is_finite() && value > 0.0 {
+    if damper::error::is_positive_quantity(value) {
         Ok(())
     } else {
+        let allowed =
+            damper::error::positive_allowed(value, format!("a finite value > 0 [{unit}]"));
         Err(InvalidValue::new(
             field,
-            value,
-            format!("a finite value > 0 [{unit}]"),
+            damper::error::positive_value(value),
+            allowed,
         ))
     }
 }

@@ -307,7 +307,13 @@ pub struct SimSettings {
 }
 
 impl SimSettings {
-    fn validate(&self) -> Result<(), InvalidValue> {
+    /// Checks the settings as [`simulate`] does before it starts (for a caller that
+    /// validates without simulating, `qcar check`).
+    ///
+    /// # Errors
+    ///
+    /// A [`InvalidValue`] naming the first invalid setting.
+    pub fn validate(&self) -> Result<(), InvalidValue> {
         if !(self.duration_s.is_finite() && self.duration_s > 0.0) {
             return Err(InvalidValue::new(
                 "duration_s",

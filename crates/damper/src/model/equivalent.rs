@@ -8,13 +8,14 @@ use crate::error::InvalidValue;
 use crate::model::damper::{Damper, DamperJacobian};
 
 fn positive(field: &'static str, value: f64, unit: &str) -> Result<(), InvalidValue> {
-    if value.is_finite() && value > 0.0 {
+    if crate::error::is_positive_quantity(value) {
         Ok(())
     } else {
+        let allowed = crate::error::positive_allowed(value, format!("a finite value > 0 [{unit}]"));
         Err(InvalidValue::new(
             field,
-            value,
-            format!("a finite value > 0 [{unit}]"),
+            crate::error::positive_value(value),
+            allowed,
         ))
     }
 }

@@ -191,12 +191,11 @@ impl TwinTubeParams {
             ("n", self.n, "–"),
         ];
         for (field, value, unit) in positive {
-            if !(value.is_finite() && value > 0.0) {
-                return Err(InvalidValue::new(
-                    field,
-                    value,
-                    format!("a finite value > 0 [{unit}]"),
-                ));
+            if !crate::error::is_positive_quantity(value) {
+                let allowed =
+                    crate::error::positive_allowed(value, format!("a finite value > 0 [{unit}]"));
+                let value = crate::error::positive_value(value);
+                return Err(InvalidValue::new(field, value, allowed));
             }
         }
         if self.a2 <= self.a1 {

@@ -41,8 +41,7 @@ pub fn shard_files(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
 pub fn read_shards(files: &[PathBuf]) -> Result<Vec<(PathBuf, Results)>> {
     let mut shards = Vec::new();
     for f in files {
-        let text = std::fs::read_to_string(f)
-            .with_context(|| format!("cannot read shard results {}", f.display()))?;
+        let text = crate::formats::input::read_json_text(f, "shard results")?;
         // straight from the text: a `Value` would sort the metric keys
         let r: Results =
             serde_path_to_error::deserialize(&mut serde_json::Deserializer::from_str(&text))
@@ -51,6 +50,10 @@ pub fn read_shards(files: &[PathBuf]) -> Result<Vec<(PathBuf, Results)>> {
                     anyhow!("at `{path}`: {}", e.into_inner())
                 })
                 .with_context(|| format!("invalid shard results {}", f.display()))?;
+        if let Some(s) = r.shard {
+            s.validate()
+                .map_err(|e| anyhow!("invalid shard results {}: at `shard`: {e}", f.display()))?;
+        }
         shards.push((f.clone(), r));
     }
     Ok(shards)
@@ -79,6 +82,11 @@ pub fn merge_results(shards: &[(PathBuf, Results)]) -> Result<Results> {
             first_path.display()
         );
     };
+    if let Some(s) = first.shard {
+        // shards read by `read_shards` are checked; this guards the allocation below
+        s.validate()
+            .map_err(|e| anyhow!("{}: at `shard`: {e}", first_path.display()))?;
+    }
     let mut seen = vec![None::<&Path>; count];
     let mut rows = Vec::new();
     for (path, r) in shards {
@@ -106,6 +114,8 @@ pub fn merge_results(shards: &[(PathBuf, Results)]) -> Result<Results> {
                 first.cases_total
             );
         }
+        s.validate()
+            .map_err(|e| anyhow!("{}: at `shard`: {e}", path.display()))?;
         if let Some(prev) = seen[s.index] {
             bail!(
                 "shard {}/{count} is given twice: {} and {}",

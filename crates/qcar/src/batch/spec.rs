@@ -11,13 +11,50 @@ use serde_json::{Map, Value};
 
 use crate::scenario::json_path::{parse_path, set_path};
 
+/// Most slices a batch may be cut into (100 000, the most completions of a Kubernetes
+/// indexed job; Slurm's default `MaxArraySize` is 1001): `qcar merge` keeps one entry per
+/// shard.
+pub const MAX_SHARDS: usize = 100_000;
+
+/// Most cases a batch may hold (100 000): the cross product is counted (with overflow
+/// checks) before it is expanded, so a batch of 10¹² cases is refused at once, not after
+/// filling the memory.
+pub const MAX_CASES: usize = 100_000;
+
+/// Most bytes of scenario JSON all cases of a batch may hold together (256 MiB): each case
+/// is the base scenario with its values set, so a large base (an inline measured road)
+/// allows fewer cases.
+pub const MAX_CASES_JSON_BYTES: usize = 256 << 20;
+
 /// A slice of a batch: the cases whose index `i` has `i % count == index`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Shard {
     /// Which slice, 0-based (`0 ≤ index < count`).
     pub index: usize,
-    /// Number of slices (≥ 1).
+    /// Number of slices (1 ≤ count ≤ [`MAX_SHARDS`]).
     pub count: usize,
+}
+
+impl Shard {
+    /// Checks `1 ≤ count ≤ MAX_SHARDS` and `index < count` (for shards read from a file;
+    /// parsing `I/N` checks the same). The error says what is allowed.
+    pub fn validate(&self) -> Result<(), String> {
+        if self.count == 0 || self.count > MAX_SHARDS {
+            return Err(format!(
+                "shard count {}: allowed is 1 to {MAX_SHARDS} shards",
+                self.count
+            ));
+        }
+        if self.index >= self.count {
+            return Err(format!(
+                "shard index {} of {} shards: allowed is 0 to {} (0-based)",
+                self.index,
+                self.count,
+                self.count - 1
+            ));
+        }
+        Ok(())
+    }
 }
 
 impl FromStr for Shard {
@@ -26,17 +63,16 @@ impl FromStr for Shard {
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         let bad = || {
             format!(
-                "`{s}`: give I/N with 0 <= I < N, e.g. 0/4 … 3/4 (0-based, as \
+                "`{s}`: give I/N with 0 <= I < N <= {MAX_SHARDS}, e.g. 0/4 … 3/4 (0-based, as \
                  $SLURM_ARRAY_TASK_ID with --array=0-3 or $JOB_COMPLETION_INDEX)"
             )
         };
         let (i, n) = s.split_once('/').ok_or_else(bad)?;
         let index: usize = i.trim().parse().map_err(|_| bad())?;
         let count: usize = n.trim().parse().map_err(|_| bad())?;
-        if count == 0 || index >= count {
-            return Err(bad());
-        }
-        Ok(Self { index, count })
+        let shard = Self { index, count };
+        shard.validate().map_err(|_| bad())?;
+        Ok(shard)
     }
 }
 
@@ -132,8 +168,7 @@ fn typed<T: serde::de::DeserializeOwned>(value: Value, prefix: &str) -> Result<T
 
 /// Reads a batch file.
 pub fn load(path: &Path) -> Result<Batch> {
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("cannot read batch file {}", path.display()))?;
+    let text = crate::formats::input::read_json_text(path, "batch file")?;
     parse(&text, path.parent().unwrap_or(Path::new(".")))
         .with_context(|| format!("invalid batch file {}", path.display()))
 }
@@ -150,9 +185,8 @@ pub fn parse(text: &str, dir: &Path) -> Result<Batch> {
     let (base, base_dir) = match spec.base {
         Value::String(p) => {
             let full = dir.join(&p);
-            let text = std::fs::read_to_string(&full).with_context(|| {
-                format!("at `base`: cannot read scenario file {}", full.display())
-            })?;
+            let text = crate::formats::input::read_json_text(&full, "scenario file")
+                .context("at `base`")?;
             let v: Value = serde_json::from_str(&text)
                 .with_context(|| format!("at `base`: {} is not valid JSON", full.display()))?;
             (v, full.parent().unwrap_or(Path::new(".")).to_path_buf())
@@ -170,6 +204,15 @@ pub fn parse(text: &str, dir: &Path) -> Result<Batch> {
         Mode::Cross => cross_cases(spec.variants)?,
         Mode::Cases => listed_cases(spec.variants)?,
     };
+    let base_bytes = serde_json::to_string(&base).map_or(0, |t| t.len());
+    if cases.len().saturating_mul(base_bytes) > MAX_CASES_JSON_BYTES {
+        bail!(
+            "at `variants`: {} cases of a {base_bytes}-byte base scenario would hold more than \
+             {MAX_CASES_JSON_BYTES} bytes of scenarios; allowed are at most {} cases of this base",
+            cases.len(),
+            MAX_CASES_JSON_BYTES / base_bytes.max(1)
+        );
+    }
     let mut seen: BTreeMap<String, String> = BTreeMap::new();
     for (i, c) in cases.iter_mut().enumerate() {
         c.index = i;
@@ -335,6 +378,22 @@ fn cross_cases(variants: Value) -> Result<(Vec<String>, Vec<Pending>)> {
         columns.push(name);
         choices.push(list);
     }
+    // the size of the cross product, counted before it is expanded
+    let mut total: usize = 1;
+    for (list, name) in choices.iter().zip(&columns) {
+        total = total
+            .checked_mul(list.len())
+            .filter(|&t| t <= MAX_CASES)
+            .ok_or_else(|| {
+                let sizes: Vec<String> = choices.iter().map(|l| l.len().to_string()).collect();
+                anyhow!(
+                    "at `variants`: the cross product of {} values has more than {MAX_CASES} \
+                     cases (the most a batch may hold; at `{name}`); split the batch or use \
+                     fewer values",
+                    sizes.join(" × ")
+                )
+            })?;
+    }
     // the cross product, the first variant varying slowest
     let mut combos: Vec<Vec<usize>> = vec![vec![]];
     for list in &choices {
@@ -384,6 +443,12 @@ fn cross_cases(variants: Value) -> Result<(Vec<String>, Vec<Pending>)> {
 
 fn listed_cases(variants: Value) -> Result<(Vec<String>, Vec<Pending>)> {
     let specs: Vec<CaseSpec> = typed(variants, "variants")?;
+    if specs.len() > MAX_CASES {
+        bail!(
+            "at `variants`: {} cases, allowed are at most {MAX_CASES} (the most a batch may hold)",
+            specs.len()
+        );
+    }
     if specs.is_empty() {
         bail!(
             "at `variants`: the list is empty — give at least one {{\"label\": ..., \"set\": {{path: value}}}}"
@@ -423,9 +488,48 @@ mod tests {
     use super::*;
 
     #[test]
+    fn a_huge_cross_product_is_refused_before_it_is_expanded() {
+        // issue 11: 10¹² cases made `check` and `batch` allocate until abort
+        let values: Vec<String> = (0..1000).map(|k| k.to_string()).collect();
+        let axis = |p: &str| format!(r#"{{"path": "{p}", "values": [{}]}}"#, values.join(","));
+        let text = format!(
+            r#"{{"name": "huge", "base": {{"name": "b"}}, "mode": "cross", "variants": [{}, {}, {}, {}]}}"#,
+            axis("speed_m_s"),
+            axis("duration_s"),
+            axis("sample_rate_hz"),
+            axis("road.seed")
+        );
+        let e = format!("{:#}", parse(&text, Path::new(".")).unwrap_err());
+        assert!(
+            e.contains("1000 × 1000 × 1000 × 1000") && e.contains("100000"),
+            "{e}"
+        );
+        let big = format!(
+            r#"{{"name": "b", "base": {{"pad": "{}"}}, "mode": "cross", "variants": [{}]}}"#,
+            "x".repeat(1 << 20),
+            axis("speed_m_s")
+        );
+        let e = format!("{:#}", parse(&big, Path::new(".")).unwrap_err());
+        assert!(
+            e.contains("allowed are at most 255 cases of this base"),
+            "{e}"
+        );
+    }
+
+    #[test]
     fn shards_parse_zero_based() {
         assert_eq!("1/4".parse::<Shard>(), Ok(Shard { index: 1, count: 4 }));
         assert!("4/4".parse::<Shard>().unwrap_err().contains("0 <= I < N"));
         assert!("0/0".parse::<Shard>().is_err() && "x".parse::<Shard>().is_err());
+        // issue 11: 2^64 − 1 and 1e12 shards were accepted, and fatal in `merge`
+        assert!("0/18446744073709551615".parse::<Shard>().is_err());
+        assert!("0/1000000000000".parse::<Shard>().is_err());
+        assert!(
+            "0/100001"
+                .parse::<Shard>()
+                .unwrap_err()
+                .contains("N <= 100000")
+        );
+        assert!("99999/100000".parse::<Shard>().is_ok());
     }
 }

@@ -32,8 +32,7 @@ pub fn resolve(file: Option<&Path>, sets: &[String]) -> Result<TwinTubeParams> {
 }
 
 fn read_object(path: &Path) -> Result<Map<String, Value>> {
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("cannot read damper file {}", path.display()))?;
+    let text = crate::formats::input::read_json_text(path, "damper file")?;
     let value: Value = serde_json::from_str(&text)
         .with_context(|| format!("damper file {} is not valid JSON", path.display()))?;
     match value {

@@ -1,7 +1,9 @@
-//! File formats: writing result files atomically, and reading the input files (damper JSON
-//! files with `--set` overrides, CSV tables of measured strokes).
+//! File formats: writing result files atomically, and reading the input files (bounded and
+//! regular files only, `input`; damper JSON files with `--set` overrides, CSV tables of
+//! measured strokes).
 
 pub mod atomic;
 pub mod damper_file;
+pub mod input;
 pub mod stroke_csv;
 pub mod table_csv;

@@ -1,9 +1,12 @@
 //! Two-column numeric CSV files (measured strokes `t, x`), with errors that name the file and
 //! the line.
 
+use std::io::{BufRead, Read};
 use std::path::Path;
 
 use anyhow::{Context, Result, bail};
+
+use crate::formats::input;
 
 /// The rows of a two-column CSV, with the 1-based line of each row.
 #[derive(Debug, Clone, PartialEq)]
@@ -21,6 +24,13 @@ impl Table {
     }
 }
 
+/// Most data rows of a table: 10 million (a 1000 s stroke at 10 kHz), about 480 MB in
+/// memory with the interpolant.
+pub const MAX_ROWS: usize = 10_000_000;
+
+/// Longest line of a table [bytes] (two numbers need a few dozen).
+pub const MAX_LINE_BYTES: usize = 1024;
+
 /// Parses two numeric columns described by `columns` (e.g. `"time [s], stroke [m]"`, used
 /// in messages). A first row that is not numeric is a header; blank lines and lines
 /// starting with `#` are skipped.
@@ -28,13 +38,36 @@ impl Table {
 /// Written by hand rather than with the `csv` crate: its record positions skip blank lines,
 /// so the line numbers in error messages would be wrong after one.
 pub fn parse(text: &str, columns: &str) -> Result<Table> {
+    parse_reader(text.as_bytes(), columns)
+}
+
+/// As [`parse`], reading line by line from `reader` (bounded memory: at most [`MAX_ROWS`]
+/// rows of at most [`MAX_LINE_BYTES`] each are held).
+pub fn parse_reader(mut reader: impl BufRead, columns: &str) -> Result<Table> {
     let mut table = Table {
         points: Vec::new(),
         lines: Vec::new(),
     };
     let mut seen_row = false;
-    for (i, raw) in text.lines().enumerate() {
-        let line = i as u64 + 1;
+    let mut buf = Vec::with_capacity(128);
+    let mut line: u64 = 0;
+    loop {
+        buf.clear();
+        let limit = MAX_LINE_BYTES as u64 + 1;
+        let n = (&mut reader)
+            .take(limit)
+            .read_until(b'\n', &mut buf)
+            .with_context(|| format!("cannot read line {}", line + 1))?;
+        if n == 0 {
+            break;
+        }
+        line += 1;
+        if buf.last() != Some(&b'\n') && n as u64 == limit {
+            bail!("line {line}: longer than {MAX_LINE_BYTES} bytes (allowed for two numbers)");
+        }
+        let Ok(raw) = std::str::from_utf8(&buf) else {
+            bail!("line {line}: not UTF-8 text ({columns})");
+        };
         let row = raw.trim();
         if row.is_empty() || row.starts_with('#') {
             continue;
@@ -48,6 +81,9 @@ pub fn parse(text: &str, columns: &str) -> Result<Table> {
         }
         match (fields[0].parse::<f64>(), fields[1].parse::<f64>()) {
             (Ok(a), Ok(b)) => {
+                if table.points.len() == MAX_ROWS {
+                    bail!("line {line}: more than {MAX_ROWS} rows (the most a table may hold)");
+                }
                 table.points.push((a, b));
                 table.lines.push(line);
             }
@@ -63,11 +99,11 @@ pub fn parse(text: &str, columns: &str) -> Result<Table> {
     Ok(table)
 }
 
-/// Reads and parses a two-column CSV file.
+/// Reads and parses a two-column CSV file as a stream of rows (a regular file of at most
+/// [`input::MAX_CSV_BYTES`]).
 pub fn read(path: &Path, what: &str, columns: &str) -> Result<Table> {
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("cannot read {what} file {}", path.display()))?;
-    parse(&text, columns).with_context(|| format!("invalid {what} file {}", path.display()))
+    let reader = input::open(path, &format!("{what} file"), input::MAX_CSV_BYTES)?;
+    parse_reader(reader, columns).with_context(|| format!("invalid {what} file {}", path.display()))
 }
 
 fn looks_numeric(s: &str) -> bool {
@@ -102,5 +138,12 @@ mod tests {
         );
         let e = parse("0,0\n0.01\n", "t, x").unwrap_err().to_string();
         assert!(e.starts_with("line 2: expected 2 columns"), "{e}");
+        let long = format!("0,0\n{}\n", "1".repeat(5000));
+        let e = parse(&long, "t, x").unwrap_err().to_string();
+        assert!(e.starts_with("line 2: longer than 1024 bytes"), "{e}");
+        let e = parse_reader(&b"0,0\n\xff,1\n"[..], "t, x")
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("line 2: not UTF-8"), "{e}");
     }
 }

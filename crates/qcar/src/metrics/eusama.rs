@@ -139,7 +139,8 @@ pub struct EusamaBin {
 pub struct Eusama {
     /// Minimum tyre–plate force over the static wheel load, in percent.
     pub eusama_percent: f64,
-    /// Rating band of `eusama_percent`: 0–20 poor, 20–40 acceptable, > 40 good.
+    /// Rating band of `eusama_percent`: 0–20 poor, 20–40 acceptable, > 40 good; on a sweep
+    /// that is not the test's ([`is_rated_sweep`]), [`NOT_RATED`].
     pub eusama_rating: Cow<'static, str>,
     /// Minimum tyre–plate force during the sweep [N].
     pub tyre_force_min_n: f64,
@@ -279,9 +280,14 @@ impl EusamaAccumulator {
             .iter()
             .filter(|b| (band_lo..=band_hi).contains(&b.frequency_hz) && b.phase_deg.is_finite())
             .min_by(|a, b| a.phase_deg.total_cmp(&b.phase_deg));
+        let (f0, f1) = (
+            self.plate.frequency(0.0),
+            self.plate.frequency(self.sweep_end_s),
+        );
+        let rated = is_rated_sweep(f0, f1, self.sweep_end_s);
         Eusama {
             eusama_percent: pct,
-            eusama_rating: rating(pct).into(),
+            eusama_rating: if rated { rating(pct) } else { NOT_RATED }.into(),
             tyre_force_min_n: self.min_force,
             frequency_at_min_hz: self.plate.frequency(self.t_at_min),
             phase_min_deg: at_min.map(|b| b.phase_deg),
@@ -360,6 +366,30 @@ fn solve3(m: [[f64; 3]; 3], r: [f64; 3]) -> Option<[f64; 3]> {
     Some(x)
 }
 
+/// A EUSAMA run is rated (`good`, `acceptable`, `poor`) only on the sweep of the test
+/// (`docs/scenarios.md`, EUSAMA; `standards.md`): downward from at least this frequency
+/// [Hz] ...
+pub const EUSAMA_RATED_START_HZ: f64 = 25.0;
+
+/// ... to at most this one [Hz] (2–5 Hz are in use), ...
+pub const EUSAMA_RATED_END_HZ: f64 = 5.0;
+
+/// ... over at least this sweep duration [s] (the wheel-hop band 10–15 Hz then lasts some
+/// 25 plate cycles, enough for the hop resonance to build up).
+pub const EUSAMA_RATED_MIN_SWEEP_S: f64 = 10.0;
+
+/// The rating of a run that is not the EUSAMA test (see [`EUSAMA_RATED_START_HZ`]).
+pub const NOT_RATED: &str = "not rated (not the EUSAMA sweep)";
+
+/// Whether a sweep from `f_start_hz` to `f_end_hz` [Hz] over `duration_s` [s] is the EUSAMA
+/// test, whose result may be rated.
+pub fn is_rated_sweep(f_start_hz: f64, f_end_hz: f64, duration_s: f64) -> bool {
+    f_start_hz >= EUSAMA_RATED_START_HZ
+        && f_end_hz <= EUSAMA_RATED_END_HZ
+        && f_end_hz < f_start_hz
+        && duration_s >= EUSAMA_RATED_MIN_SWEEP_S
+}
+
 /// The rating band in use for a EUSAMA percentage.
 pub fn rating(percent: f64) -> &'static str {
     if percent > 40.0 {
@@ -405,6 +435,29 @@ mod tests {
 
     fn plate() -> EusamaPlate {
         EusamaPlate::new(&EusamaSpec::default()).expect("valid spec")
+    }
+
+    #[test]
+    fn only_the_test_sweep_is_rated() {
+        assert!(is_rated_sweep(25.0, 2.0, 20.0));
+        assert!(is_rated_sweep(30.0, 5.0, 10.0));
+        assert!(!is_rated_sweep(25.0, 2.0, 0.1), "a 0.1 s sweep");
+        assert!(!is_rated_sweep(20.0, 2.0, 20.0), "starts below 25 Hz");
+        assert!(
+            !is_rated_sweep(25.0, 10.0, 20.0),
+            "stops above wheel hop's band end"
+        );
+        assert!(!is_rated_sweep(25.0, 25.0, 20.0), "a steady sine");
+        // issue 11: a 0.1 s sweep rated "good"
+        let (m, _) = run_linear(1500.0, 0.5);
+        let e = m.outcome.eusama.expect("a plate run");
+        assert_eq!(e.eusama_rating, NOT_RATED);
+        assert!(e.eusama_percent.is_finite());
+        let (m, _) = run_linear(1500.0, 20.0);
+        assert_ne!(
+            m.outcome.eusama.expect("a plate run").eusama_rating,
+            NOT_RATED
+        );
     }
 
     #[test]

@@ -54,10 +54,17 @@ pub struct Scenario {
 /// Integrator steps allowed per simulated second (beyond the default 10 million in all).
 pub const MAX_STEPS_PER_S: f64 = 50_000.0;
 
+/// Highest `sample_rate_hz` [Hz] (1 MHz: a thousand times the rate the comfort filter
+/// needs; the integrator must stop at every sample).
+pub const MAX_SAMPLE_RATE_HZ: f64 = 1e6;
+
+/// Most samples of one run, `duration_s × sample_rate_hz` (10⁸: 28 h at 1 kHz). Bounds the
+/// time and the size of the MCAP log (some 100 bytes per sample).
+pub const MAX_SAMPLES: f64 = 1e8;
+
 /// Reads and validates a scenario file.
 pub fn load(path: &Path) -> Result<Scenario> {
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("cannot read scenario file {}", path.display()))?;
+    let text = crate::formats::input::read_json_text(path, "scenario file")?;
     parse(&text, path.parent().unwrap_or(Path::new(".")))
         .with_context(|| format!("invalid scenario file {}", path.display()))
 }
@@ -144,8 +151,7 @@ fn course_road(_file: &ScenarioFile) -> Result<Option<Box<dyn vehicle::Road>>> {
 /// Reads a damper file: `Ok(None)` for canonical twin-tube names (read by
 /// [`crate::formats::damper_file`]), `Ok(Some(spec))` for a file that names its `model`.
 fn damper_file_model(path: &Path) -> Result<Option<DamperSpec>> {
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("cannot read damper file {}", path.display()))?;
+    let text = crate::formats::input::read_json_text(path, "damper file")?;
     let value: Value = serde_json::from_str(&text)
         .with_context(|| format!("damper file {} is not valid JSON", path.display()))?;
     if value.get("model").is_none() {
@@ -166,6 +172,56 @@ fn damper_file_model(path: &Path) -> Result<Option<DamperSpec>> {
         );
     }
     Ok(Some(spec))
+}
+
+/// Refuses a drive that leaves the road's data ([`vehicle::RoadSpec::data_span`]: an ISO 8608
+/// road or a measured profile) and a EUSAMA run cut short of its sweep: both would report
+/// numbers of another test (a flat continuation, a partial sweep) as this one's.
+fn check_drive(file: &ScenarioFile, input: &Input, duration_s: f64) -> Result<()> {
+    match (input, &file.road, &file.eusama) {
+        (Input::Road { speed_m_s, .. }, Some(road), _) => {
+            let Some(span) = road.data_span() else {
+                return Ok(());
+            };
+            let field = format!("road.{}", span.field);
+            if span.start_m > 0.0 {
+                bail!(
+                    "`{field}` starts at {} m: the drive starts at 0 m, before the road's data \
+                     (allowed is a profile from 0 m or before)",
+                    span.start_m
+                );
+            }
+            let drive = speed_m_s * duration_s;
+            if drive > span.end_m * (1.0 + 1e-12) {
+                let time = match file.distance_m {
+                    Some(d) => format!("`distance_m` = {d} m"),
+                    None => format!(
+                        "`speed_m_s` = {speed_m_s} m/s × `duration_s` = {duration_s} s = {drive} m"
+                    ),
+                };
+                bail!(
+                    "the drive is longer than the road: {time}, but the road's data end at \
+                     `{field}` = {} m (beyond it the road would continue flat); allowed is a \
+                     drive of at most {} m ({} s at this speed), or a longer road",
+                    span.end_m,
+                    span.end_m,
+                    span.end_m / speed_m_s
+                );
+            }
+        }
+        (Input::Plate(plate), _, Some(_)) => {
+            let sweep = plate.duration();
+            if duration_s < sweep * (1.0 - 1e-12) {
+                bail!(
+                    "`duration_s` = {duration_s}: the EUSAMA test needs its whole sweep, \
+                     `eusama.duration_s` = {sweep} s (a run cut short rates a partial sweep); \
+                     allowed is at least {sweep} s, or leave `duration_s` out"
+                );
+            }
+        }
+        _ => {}
+    }
+    Ok(())
 }
 
 fn build(file: ScenarioFile, dir: &Path) -> Result<Scenario> {
@@ -248,12 +304,21 @@ fn build(file: ScenarioFile, dir: &Path) -> Result<Scenario> {
         bail!("`duration_s` = {duration_s}: allowed is a finite time > 0 [s]");
     }
     let rate = file.sample_rate_hz;
-    if !(rate.is_finite() && rate >= crate::metrics::wk_filter::MIN_RATE_HZ) {
+    if !(crate::metrics::wk_filter::MIN_RATE_HZ..=MAX_SAMPLE_RATE_HZ).contains(&rate) {
         bail!(
-            "`sample_rate_hz` = {rate}: allowed is >= {} Hz (the ISO 2631 Wk filter needs it)",
+            "`sample_rate_hz` = {rate}: allowed is >= {} Hz (the ISO 2631 Wk filter needs it) \
+             and <= {MAX_SAMPLE_RATE_HZ} Hz",
             crate::metrics::wk_filter::MIN_RATE_HZ
         );
     }
+    if duration_s * rate > MAX_SAMPLES {
+        bail!(
+            "`duration_s` = {duration_s} at `sample_rate_hz` = {rate} gives {:e} samples: \
+             allowed are at most {MAX_SAMPLES:e} samples (duration_s × sample_rate_hz)",
+            duration_s * rate
+        );
+    }
+    check_drive(&file, &input, duration_s)?;
     // The step limit is a safety net against a stalled integration, not a length limit: it
     // grows with the simulated time (an ISO 8608 road at 20 m/s takes about 5 000 steps per
     // simulated second, so the fixed default stopped a one-hour drive after ~2 000 s).

@@ -1,0 +1,86 @@
+//! Reading input files with bounded memory: every file qcar reads (scenario, batch, damper
+//! and shard-results JSON, stroke CSV) goes through here. Only regular files are read (a
+//! device such as `/dev/zero` or a FIFO would never end, or block), and never more than a
+//! documented number of bytes (`docs/reliability.md`, "Input limits").
+
+use std::fs::File;
+use std::io::{BufReader, Read, Take};
+use std::path::Path;
+
+use anyhow::{Context, Result, bail};
+
+/// Largest JSON input file (scenario, batch, damper, shard results) [bytes]: 64 MiB, some
+/// 2 million inline measured-road points; parsed into memory whole (about 10× its size).
+pub const MAX_JSON_BYTES: u64 = 64 << 20;
+
+/// Largest CSV input file (a measured stroke) [bytes]: 1 GiB, read as a stream of rows.
+pub const MAX_CSV_BYTES: u64 = 1 << 30;
+
+/// Opens `path` for reading after checking that it is a regular file (symbolic links
+/// followed) of at most `max_bytes`; the reader stops at `max_bytes` + 1 even if the file
+/// grows meanwhile, so a caller that reads to the end can tell. `what` names the file in
+/// errors (`"scenario file"`).
+pub fn open(path: &Path, what: &str, max_bytes: u64) -> Result<BufReader<Take<File>>> {
+    let meta = std::fs::metadata(path)
+        .with_context(|| format!("cannot read {what} {}", path.display()))?;
+    if !meta.is_file() {
+        bail!(
+            "cannot read {what} {}: not a regular file (a directory, device, FIFO or socket); \
+             give a file",
+            path.display()
+        );
+    }
+    if meta.len() > max_bytes {
+        bail!(
+            "cannot read {what} {}: it is {} bytes, allowed are at most {max_bytes} bytes",
+            path.display(),
+            meta.len()
+        );
+    }
+    let file =
+        File::open(path).with_context(|| format!("cannot read {what} {}", path.display()))?;
+    Ok(BufReader::new(file.take(max_bytes + 1)))
+}
+
+/// Reads a whole text file of at most `max_bytes` (see [`open`]).
+pub fn read_to_string(path: &Path, what: &str, max_bytes: u64) -> Result<String> {
+    let mut text = String::new();
+    open(path, what, max_bytes)?
+        .read_to_string(&mut text)
+        .with_context(|| format!("cannot read {what} {} (as UTF-8 text)", path.display()))?;
+    if text.len() as u64 > max_bytes {
+        bail!(
+            "cannot read {what} {}: it grew beyond {max_bytes} bytes while being read",
+            path.display()
+        );
+    }
+    Ok(text)
+}
+
+/// Reads a JSON input file (at most [`MAX_JSON_BYTES`]).
+pub fn read_json_text(path: &Path, what: &str) -> Result<String> {
+    read_to_string(path, what, MAX_JSON_BYTES)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn devices_folders_and_large_files_are_refused() {
+        let e = read_json_text(Path::new("/dev/zero"), "damper file").unwrap_err();
+        assert!(format!("{e:#}").contains("not a regular file"), "{e:#}");
+        let dir = std::env::temp_dir();
+        let e = read_json_text(&dir, "scenario file").unwrap_err();
+        assert!(format!("{e:#}").contains("not a regular file"), "{e:#}");
+        let path = dir.join(format!("qcar-input-test-{}.json", std::process::id()));
+        std::fs::write(&path, "0123456789").unwrap();
+        let e = read_to_string(&path, "scenario file", 4).unwrap_err();
+        assert!(
+            format!("{e:#}").contains("10 bytes, allowed are at most 4"),
+            "{e:#}"
+        );
+        assert_eq!(read_to_string(&path, "x", 10).unwrap(), "0123456789");
+        let _ = std::fs::remove_file(&path);
+    }
+}

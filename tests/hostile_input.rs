@@ -1,0 +1,506 @@
+//! Issue 11, bounded input and no silently wrong numbers: inputs that panicked, aborted on
+//! allocation or gave numbers of another test are refused with a message naming the field,
+//! by `qcar check` as by `qcar run`; and property tests that feed hostile JSON to the
+//! scenario and batch parsers and random bytes to the CSV reader (no panic: an error or a
+//! valid result).
+
+use std::path::Path;
+
+use proptest::prelude::*;
+use serde_json::{Value, json};
+
+use crate::util::{qcar, qcar_err, qcar_ok};
+
+/// A small valid scenario on a cosine bump (runs in well under a second).
+fn bump() -> Value {
+    json!({
+        "name": "bump",
+        "vehicle": { "preset": "mathworks" },
+        "damper": { "model": "linear", "c_n_s_m": 1500 },
+        "road": { "type": "cosine_bump", "height_m": 0.02, "length_m": 1.0, "position_m": 1.0 },
+        "speed_m_s": 10,
+        "duration_s": 0.3,
+        "sample_rate_hz": 1000
+    })
+}
+
+/// Writes `value` as `name` in `dir` and returns the file name.
+fn write(dir: &Path, name: &str, value: &Value) -> String {
+    std::fs::write(dir.join(name), serde_json::to_string_pretty(value).unwrap()).unwrap();
+    name.to_string()
+}
+
+/// `qcar check` and `qcar run` both refuse `scenario` (exit 1, not a panic's 101), and
+/// their messages contain `needle`.
+fn both_refuse(scenario: &Value, needle: &str) {
+    let dir = tempfile::tempdir().unwrap();
+    let f = write(dir.path(), "s.json", scenario);
+    for cmd in ["check", "run"] {
+        let out = qcar(
+            dir.path(),
+            &[cmd, &f, "--no-mcap"][..if cmd == "run" { 3 } else { 2 }],
+        );
+        let err = text(&out);
+        assert_eq!(out.status.code(), Some(1), "qcar {cmd}: {err}");
+        assert!(err.contains(needle), "qcar {cmd}: {err}");
+    }
+}
+
+/// What a command printed, stdout and stderr (`qcar check` reports each file on stdout).
+fn text(out: &std::process::Output) -> String {
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    )
+}
+
+/// `qcar args` fails (exit 1); what it printed.
+fn fails(dir: &Path, args: &[&str]) -> String {
+    let out = qcar(dir, args);
+    assert_eq!(out.status.code(), Some(1), "qcar {args:?}: {}", text(&out));
+    text(&out)
+}
+
+fn with(mut base: Value, path: &[&str], value: Value) -> Value {
+    let mut slot = &mut base;
+    for key in &path[..path.len() - 1] {
+        slot = &mut slot[*key];
+    }
+    slot[path[path.len() - 1]] = value;
+    base
+}
+
+#[test]
+fn huge_sample_rates_are_refused_by_check_and_run() {
+    // issue 11: 1e10, 1e19 and 1e308 panicked; 1e9 took 1.45 GB after 0.2 s simulated
+    for rate in [1e7, 1e10, 1e19, 1e308] {
+        both_refuse(
+            &with(bump(), &["sample_rate_hz"], json!(rate)),
+            "`sample_rate_hz`",
+        );
+    }
+    // samples = duration × rate
+    both_refuse(
+        &with(bump(), &["duration_s"], json!(2e5)),
+        "allowed are at most 1e8 samples",
+    );
+}
+
+#[test]
+fn subnormal_positives_are_refused() {
+    // issue 11: 1e-320 as gravity or tyre stiffness passed `> 0` into null metrics
+    both_refuse(
+        &with(bump(), &["vehicle", "gravity_m_s2"], json!(1e-320)),
+        "`vehicle.gravity_m_s2` = 1e-320: allowed is a finite value > 0 [m/s²], a normal number",
+    );
+    both_refuse(
+        &with(bump(), &["vehicle", "tyre_stiffness_n_m"], json!(1e-320)),
+        "`vehicle.tyre_stiffness_n_m` = 1e-320",
+    );
+    both_refuse(
+        &with(bump(), &["damper", "c_n_s_m"], json!(5e-324)),
+        "a normal number",
+    );
+}
+
+#[test]
+fn a_drive_longer_than_its_road_is_refused() {
+    // issue 11: 60 s on the 220 m shipped ISO road went on on a flat road (a_w 0.41, not 0.95)
+    let iso = json!({ "type": "iso8608", "class": "C", "length_m": 220, "seed": 1 });
+    let s = with(with(bump(), &["road"], iso), &["speed_m_s"], json!(20));
+    both_refuse(
+        &with(s.clone(), &["duration_s"], json!(60)),
+        "`speed_m_s` = 20 m/s × `duration_s` = 60 s = 1200 m, but the road's data end at \
+         `road.length_m` = 220 m",
+    );
+    let measured = json!({ "type": "measured", "points": [[0, 0], [10, 0.01], [20, 0]] });
+    let s = with(with(bump(), &["road"], measured), &["duration_s"], json!(3));
+    both_refuse(&s, "`road.points` = 20 m");
+    let seq = json!({ "type": "sequence", "sections": [
+        { "type": "cosine_bump", "height_m": 0.02, "length_m": 1.0, "position_m": 1.0 },
+        { "type": "measured", "points": [[0, 0], [2, 0]] }
+    ] });
+    both_refuse(
+        &with(bump(), &["road"], seq),
+        "`road.sections[1].points` = 2 m",
+    );
+    // exactly as long is fine
+    let dir = tempfile::tempdir().unwrap();
+    let ok = with(
+        bump(),
+        &["road"],
+        json!({ "type": "measured", "points": [[0, 0], [3, 0.01]] }),
+    );
+    let f = write(dir.path(), "ok.json", &ok);
+    qcar_ok(dir.path(), &["check", &f]);
+}
+
+#[test]
+fn eusama_runs_that_are_not_the_test_are_refused() {
+    let plate = json!({
+        "name": "plate",
+        "vehicle": { "preset": "golden_car" },
+        "damper": { "model": "linear", "c_n_s_m": 1500 },
+        "eusama": { "f_start_hz": 25, "f_end_hz": 2, "duration_s": 20 },
+        "sample_rate_hz": 1000
+    });
+    // issue 11: a duration shorter than the sweep turned "poor" (11 %) into "good" (59 %)
+    both_refuse(
+        &with(plate.clone(), &["duration_s"], json!(5)),
+        "`duration_s` = 5: the EUSAMA test needs its whole sweep, `eusama.duration_s` = 20 s",
+    );
+    // upward sweeps were accepted
+    both_refuse(
+        &with(plate, &["eusama", "f_end_hz"], json!(30)),
+        "`eusama.f_end_hz` = 30: allowed is at most f_start_hz = 25 [Hz]",
+    );
+}
+
+#[test]
+fn shard_counts_are_bounded_and_shard_files_checked() {
+    // issue 11: 2^64 − 1 and 1e12 shards were accepted by `batch --shard` and fatal in
+    // `merge`; shard files with index ≥ count or count 0 panicked `merge`
+    let dir = tempfile::tempdir().unwrap();
+    let base = write(dir.path(), "base.json", &bump());
+    let batch = json!({
+        "name": "b", "base": base, "mode": "cross",
+        "variants": [{ "path": "damper.c_n_s_m", "values": [1000, 2000] }]
+    });
+    let f = write(dir.path(), "batch.json", &batch);
+    for shard in ["0/18446744073709551615", "0/1000000000000", "0/0", "3/2"] {
+        let err = qcar_err(dir.path(), &["batch", &f, "--shard", shard]);
+        assert!(err.contains("0 <= I < N <= 100000"), "{shard}: {err}");
+    }
+    qcar_ok(dir.path(), &["batch", &f, "--shard", "0/2", "--out", "o"]);
+    let shard_file = dir.path().join("o/results.shard-0-of-2.json");
+    let text = std::fs::read_to_string(&shard_file).unwrap();
+    let good: Value = serde_json::from_str(&text).unwrap();
+    for (shard, needle) in [
+        (
+            json!({ "index": 5, "count": 2 }),
+            "shard index 5 of 2 shards",
+        ),
+        (json!({ "index": 0, "count": 0 }), "shard count 0"),
+        (
+            json!({ "index": 0, "count": 18446744073709551615_u64 }),
+            "shard count 18446744073709551615",
+        ),
+    ] {
+        let bad = with(good.clone(), &["shard"], shard);
+        std::fs::write(&shard_file, serde_json::to_string(&bad).unwrap()).unwrap();
+        let out = qcar(dir.path(), &["merge", "o"]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{err}");
+        assert!(err.contains(needle) && err.contains("at `shard`"), "{err}");
+    }
+}
+
+#[test]
+fn a_huge_cross_product_is_refused_by_check_and_batch() {
+    // issue 11: 10¹² cases made `check` and `batch` allocate until abort
+    let dir = tempfile::tempdir().unwrap();
+    let base = write(dir.path(), "base.json", &bump());
+    let values: Vec<Value> = (0..1000).map(|k| json!(1000 + k)).collect();
+    let axis = |p: &str| json!({ "path": p, "values": values });
+    let batch = json!({
+        "name": "huge", "base": base, "mode": "cross",
+        "variants": [axis("damper.c_n_s_m"), axis("speed_m_s"), axis("road.height_m"),
+                     axis("sample_rate_hz")]
+    });
+    let f = write(dir.path(), "huge.json", &batch);
+    for cmd in ["check", "batch"] {
+        let err = fails(dir.path(), &[cmd, &f]);
+        assert!(err.contains("more than 100000 cases"), "{cmd}: {err}");
+    }
+}
+
+#[test]
+fn non_regular_and_oversized_input_files_are_refused() {
+    // issue 11: /dev/zero or a FIFO as damper file read forever (or blocked)
+    let dir = tempfile::tempdir().unwrap();
+    let err = qcar_err(
+        dir.path(),
+        &[
+            "rig",
+            "--amplitude",
+            "0.05",
+            "--frequency",
+            "2",
+            "--damper",
+            "/dev/zero",
+        ],
+    );
+    assert!(err.contains("not a regular file"), "{err}");
+    let fifo = dir.path().join("fifo.json");
+    let made = std::process::Command::new("mkfifo").arg(&fifo).status();
+    assert!(
+        made.is_ok_and(|s| s.success()),
+        "mkfifo is needed for this test"
+    );
+    let s = with(
+        bump(),
+        &["damper"],
+        json!({ "model": "file", "path": "fifo.json" }),
+    );
+    let f = write(dir.path(), "s.json", &s);
+    for cmd in ["check", "run"] {
+        let err = fails(dir.path(), &[cmd, &f]);
+        assert!(err.contains("not a regular file"), "{cmd}: {err}");
+    }
+    let err = fails(dir.path(), &["check", "/dev/zero"]);
+    assert!(err.contains("not a regular file"), "{err}");
+    // a stroke file of one endless line is refused at its first line, not read whole
+    let big = dir.path().join("big.csv");
+    std::fs::write(&big, vec![b'1'; 4 << 20]).unwrap();
+    let err = qcar_err(dir.path(), &["rig", "--stroke", "big.csv"]);
+    assert!(err.contains("line 1: longer than 1024 bytes"), "{err}");
+}
+
+#[test]
+fn a_rig_window_needs_eight_samples() {
+    // issue 11: `--samples 1` reported a compression peak of +348.69 N and 0 J
+    let dir = tempfile::tempdir().unwrap();
+    let rows: Vec<String> = (0..=200)
+        .map(|k| {
+            let t = f64::from(k) * 0.01;
+            format!("{t},{}", 0.01 * (std::f64::consts::TAU * t).sin())
+        })
+        .collect();
+    std::fs::write(dir.path().join("s.csv"), rows.join("\n")).unwrap();
+    let err = qcar_err(
+        dir.path(),
+        &[
+            "rig",
+            "--stroke",
+            "s.csv",
+            "--frequency",
+            "2",
+            "--samples",
+            "1",
+        ],
+    );
+    assert!(
+        err.contains("--samples 1: the analysed window of 0.5 s holds")
+            && err.contains("give --samples 16 or more"),
+        "{err}"
+    );
+}
+
+// ---------------------------------------------------------------------------------------------
+// property tests
+
+/// Numbers a hostile user types: zeros of both signs, subnormals, the largest floats and
+/// integers, and a few ordinary values so that some trees get past the first check.
+fn hostile_number() -> impl Strategy<Value = Value> {
+    prop_oneof![
+        Just(json!(0)),
+        Just(json!(-0.0)),
+        Just(json!(5e-324)),
+        Just(json!(1e-320)),
+        Just(json!(2.2250738585072014e-308)),
+        Just(json!(1e308)),
+        Just(json!(-1e308)),
+        Just(json!(u64::MAX)),
+        Just(json!(i64::MIN)),
+        Just(json!(1e19)),
+        Just(json!(0.5)),
+        Just(json!(3)),
+        Just(json!(20)),
+        Just(json!(1000)),
+        (-1e3..1e3_f64).prop_map(|v| json!(v)),
+    ]
+}
+
+/// Strings: words of the format (so that tags match), NaN-ish words, paths.
+fn hostile_string() -> impl Strategy<Value = Value> {
+    prop_oneof![
+        Just("NaN"),
+        Just("inf"),
+        Just("-Infinity"),
+        Just(""),
+        Just("../../x"),
+        Just("/dev/zero"),
+        Just("iso8608"),
+        Just("measured"),
+        Just("cosine_bump"),
+        Just("sequence"),
+        Just("twin_tube"),
+        Just("linear"),
+        Just("file"),
+        Just("C"),
+        Just("mathworks"),
+        Just("cross"),
+        Just("cases"),
+    ]
+    .prop_map(|s| json!(s))
+}
+
+/// Keys of scenario and batch files (and a stranger), so that trees reach the validation.
+const KEYS: &[&str] = &[
+    "name",
+    "type",
+    "road",
+    "points",
+    "sections",
+    "class",
+    "length_m",
+    "height_m",
+    "position_m",
+    "speed_m_s",
+    "duration_s",
+    "distance_m",
+    "sample_rate_hz",
+    "vehicle",
+    "gravity_m_s2",
+    "damper",
+    "model",
+    "c_n_s_m",
+    "eusama",
+    "f_end_hz",
+    "solver",
+    "rtol",
+    "base",
+    "mode",
+    "variants",
+    "path",
+    "values",
+    "label",
+    "set",
+    "zzz",
+];
+
+/// JSON trees with hostile leaves, at most 4 deep and 6 wide.
+fn json_tree() -> impl Strategy<Value = Value> {
+    let leaf = prop_oneof![
+        Just(Value::Null),
+        any::<bool>().prop_map(Value::Bool),
+        hostile_number(),
+        hostile_string(),
+    ];
+    leaf.prop_recursive(4, 64, 6, |inner| {
+        prop_oneof![
+            proptest::collection::vec(inner.clone(), 0..6).prop_map(Value::Array),
+            proptest::collection::vec((proptest::sample::select(KEYS), inner), 0..6).prop_map(
+                |kv| Value::Object(kv.into_iter().map(|(k, v)| (k.to_string(), v)).collect())
+            ),
+        ]
+    })
+}
+
+/// Fields of the small scenario to overwrite with hostile values.
+const PATHS: &[&[&str]] = &[
+    &["road"],
+    &["road", "length_m"],
+    &["road", "height_m"],
+    &["road", "type"],
+    &["road", "points"],
+    &["speed_m_s"],
+    &["duration_s"],
+    &["distance_m"],
+    &["sample_rate_hz"],
+    &["vehicle", "gravity_m_s2"],
+    &["vehicle", "sprung_mass_kg"],
+    &["damper"],
+    &["damper", "c_n_s_m"],
+    &["eusama"],
+    &["solver", "rtol"],
+    &["name"],
+];
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 48, failure_persistence: None, ..ProptestConfig::default() })]
+
+    /// Any JSON is an error or a valid scenario; a valid one also passes the run's checks
+    /// or fails them with an error.
+    #[test]
+    fn arbitrary_json_scenarios_never_panic(v in json_tree()) {
+        if let Ok(s) = qcar::scenario::parse_value(v, Path::new(".")) {
+            let _ = qcar::session::validate(&s);
+        }
+    }
+
+    /// The small scenario with hostile values at its fields: an error or a valid scenario.
+    #[test]
+    fn hostile_fields_never_panic(
+        edits in proptest::collection::vec((proptest::sample::select(PATHS), json_tree()), 1..4)
+    ) {
+        let mut s = bump();
+        for (path, v) in edits {
+            if s.pointer(&format!("/{}", path[..path.len() - 1].join("/"))).is_some_and(Value::is_object)
+                || path.len() == 1
+            {
+                s = with(s, path, v);
+            }
+        }
+        if let Ok(s) = qcar::scenario::parse_value(s, Path::new(".")) {
+            prop_assert!(s.duration_s * s.sample_rate_hz <= qcar::scenario::MAX_SAMPLES);
+            let _ = qcar::session::validate(&s);
+        }
+    }
+
+    /// Any JSON as a batch file: an error or a batch of at most `MAX_CASES` cases.
+    #[test]
+    fn arbitrary_json_batches_never_panic(v in json_tree(), variants in json_tree()) {
+        let mut v = v;
+        if let Some(o) = v.as_object_mut() {
+            o.insert("variants".into(), variants);
+        }
+        let text = serde_json::to_string(&v).unwrap();
+        if let Ok(b) = qcar::batch::parse(&text, Path::new(".")) {
+            prop_assert!(b.cases.len() <= qcar::batch::spec::MAX_CASES);
+        }
+    }
+
+    /// Random bytes as a stroke CSV: an error or a valid stroke table.
+    #[test]
+    fn random_bytes_as_a_stroke_csv_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..2048)) {
+        let _ = qcar::formats::table_csv::parse_reader(&bytes[..], "t, x");
+        let _ = qcar::formats::stroke_csv::parse(&String::from_utf8_lossy(&bytes));
+    }
+
+    /// Lines of hostile numbers as a stroke CSV: an error, or a table whose stroke stays
+    /// within its samples' range.
+    #[test]
+    fn hostile_rows_as_a_stroke_csv_never_panic(
+        rows in proptest::collection::vec(
+            (prop_oneof![Just("0".to_string()), Just("1e-320".to_string()), Just("1e308".to_string()),
+                         Just("NaN".to_string()), (0.0..10.0_f64).prop_map(|v| v.to_string())],
+             prop_oneof![Just("-0".to_string()), Just("1e308".to_string()), Just("inf".to_string()),
+                         (-0.1..0.1_f64).prop_map(|v| v.to_string())]),
+            0..40)
+    ) {
+        let text: String = rows.iter().map(|(t, x)| format!("{t},{x}\n")).collect();
+        if let Ok(table) = qcar::formats::stroke_csv::parse(&text) {
+            let xs: Vec<f64> = rows.iter().filter_map(|r| r.1.parse().ok()).collect();
+            let (lo, hi) = xs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+            let end = table.end_time();
+            for k in 0..=100 {
+                let (x, v) = table.at(end * f64::from(k) / 100.0);
+                prop_assert!(x >= lo - 1e-15 && x <= hi + 1e-15 && v.is_finite(), "x = {x}, v = {v}");
+            }
+        }
+    }
+
+    /// Random points as a measured road: an error, or a road whose profile is finite and
+    /// within the points' heights.
+    #[test]
+    fn random_measured_roads_never_panic(
+        points in proptest::collection::vec(
+            (prop_oneof![Just(0.0), Just(1e-7), Just(1e308), Just(-1e308), Just(5e-324), -1e3..1e3_f64],
+             prop_oneof![Just(0.0), Just(1e5), Just(-1e-320), -1.0..1.0_f64]),
+            0..30)
+    ) {
+        let mut points = points;
+        points.sort_by(|a, b| a.0.total_cmp(&b.0));
+        if let Ok(road) = (vehicle::RoadSpec::Measured { points: points.clone() }).build() {
+            let lo = points.iter().map(|p| p.1).fold(f64::INFINITY, f64::min);
+            let hi = points.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max);
+            let (a, b) = (points[0].0, points[points.len() - 1].0);
+            for k in 0..=200 {
+                let (h, slope) = road.profile(a + (b - a) * f64::from(k) / 200.0);
+                prop_assert!(h >= lo - 1e-12 && h <= hi + 1e-12 && slope.is_finite(), "h = {h}, slope = {slope}");
+            }
+        }
+    }
+}
