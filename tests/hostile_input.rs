@@ -102,6 +102,12 @@ fn subnormal_positives_are_refused() {
         &with(bump(), &["damper", "c_n_s_m"], json!(5e-324)),
         "a normal number",
     );
+    for field in ["speed_m_s", "duration_s"] {
+        both_refuse(
+            &with(bump(), &[field], json!(1e-320)),
+            &format!("`{field}` = 1e-320: allowed is a finite"),
+        );
+    }
 }
 
 #[test]

@@ -6,6 +6,7 @@
 use std::path::Path;
 
 use anyhow::{Context, Result, bail};
+use damper::error::{is_positive_quantity, positive_allowed, positive_value};
 use damper::ode::SolverOptions;
 use damper::{Damper, Linear, TwinTube};
 use serde_json::Value;
@@ -272,8 +273,12 @@ fn build(file: ScenarioFile, dir: &Path) -> Result<Scenario> {
             let Some(speed) = file.speed_m_s else {
                 bail!("`speed_m_s` is missing: a road needs a forward speed > 0 [m/s]");
             };
-            if !(speed.is_finite() && speed > 0.0) {
-                bail!("`speed_m_s` = {speed}: allowed is a finite forward speed > 0 [m/s]");
+            if !is_positive_quantity(speed) {
+                bail!(
+                    "`speed_m_s` = {}: allowed is {}",
+                    positive_value(speed),
+                    positive_allowed(speed, "a finite forward speed > 0 [m/s]".into())
+                );
             }
             Input::Road {
                 road: built,
@@ -292,16 +297,24 @@ fn build(file: ScenarioFile, dir: &Path) -> Result<Scenario> {
         (Some(_), Some(_), _) => bail!("give either `duration_s` or `distance_m`, not both"),
         (Some(d), None, _) => d,
         (None, Some(s), Input::Road { speed_m_s, .. }) => {
-            if !(s.is_finite() && s > 0.0) {
-                bail!("`distance_m` = {s}: allowed is a finite distance > 0 [m]");
+            if !is_positive_quantity(s) {
+                bail!(
+                    "`distance_m` = {}: allowed is {}",
+                    positive_value(s),
+                    positive_allowed(s, "a finite distance > 0 [m]".into())
+                );
             }
             s / speed_m_s
         }
         (None, None, Input::Plate(p)) => p.duration(),
         (None, _, _) => bail!("`duration_s` or `distance_m` is missing"),
     };
-    if !(duration_s.is_finite() && duration_s > 0.0) {
-        bail!("`duration_s` = {duration_s}: allowed is a finite time > 0 [s]");
+    if !is_positive_quantity(duration_s) {
+        bail!(
+            "`duration_s` = {}: allowed is {}",
+            positive_value(duration_s),
+            positive_allowed(duration_s, "a finite time > 0 [s]".into())
+        );
     }
     let rate = file.sample_rate_hz;
     if !(crate::metrics::wk_filter::MIN_RATE_HZ..=MAX_SAMPLE_RATE_HZ).contains(&rate) {
