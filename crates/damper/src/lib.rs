@@ -50,6 +50,7 @@ pub mod cancel;
 pub mod error;
 pub mod model;
 pub mod ode;
+pub mod pchip;
 pub mod reference;
 pub mod rig;
 
