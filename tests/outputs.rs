@@ -328,9 +328,9 @@ fn errors_name_the_field_that_is_wrong() {
     let mut v = base();
     v["duration_s"] = 1e308.into();
     let e = check(&v);
-    assert!(e.contains("`duration_s` = 1000000"), "{e}");
+    assert!(e.contains("`duration_s` = 1e308"), "{e}");
     assert!(
-        e.contains("at most 1e7 s at `sample_rate_hz` = 1000 Hz"),
+        e.contains("a duration of at most 1e5 s at this rate"),
         "{e}"
     );
     assert!(!e.contains("`sample_rate_hz` = 1000:"), "{e}");

@@ -36,10 +36,12 @@ pub fn is_positive_quantity(value: f64) -> bool {
     value.is_normal() && value > 0.0
 }
 
-/// A refused positive quantity as it reads in a message: `1e-320` for a subnormal (whose
-/// decimal form has 320 digits), else the number as given.
+/// A refused quantity as it reads in a message: in exponent form when its decimal form would
+/// be long (`1e-320` for a subnormal, whose decimal form has 320 digits, `1e308` for a huge
+/// one), else the number as given.
 pub fn positive_value(value: f64) -> String {
-    if value != 0.0 && value.is_finite() && !value.is_normal() {
+    let long = value != 0.0 && value.is_finite() && !(1e-6..1e16).contains(&value.abs());
+    if long {
         format!("{value:e}")
     } else {
         value.to_string()

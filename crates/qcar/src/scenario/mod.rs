@@ -334,9 +334,12 @@ fn build(file: ScenarioFile, dir: &Path) -> Result<Scenario> {
     }
     if duration_s * rate > MAX_SAMPLES {
         bail!(
-            "`duration_s` = {duration_s} at `sample_rate_hz` = {rate} gives {:e} samples: \
-             allowed are at most {MAX_SAMPLES:e} samples (duration_s × sample_rate_hz)",
-            duration_s * rate
+            "`duration_s` = {} at `sample_rate_hz` = {rate} gives {:e} samples: allowed are at \
+             most {MAX_SAMPLES:e} samples (duration_s × sample_rate_hz), a duration of at most \
+             {:e} s at this rate",
+            positive_value(duration_s),
+            duration_s * rate,
+            MAX_SAMPLES / rate
         );
     }
     check_drive(&file, &input, duration_s)?;
