@@ -172,15 +172,25 @@ pub fn default_output(input: &Path) -> PathBuf {
     input.with_file_name(out)
 }
 
+/// Largest record [bytes] (a chunk, compressed or not, or any other record) that
+/// [`recover`] reads: 256 MiB. qcar's chunks hold 0.5 s of log (some 300 kB, at most the
+/// writer's 1 MiB); the bound keeps the memory of a recovery bounded whatever the input.
+pub const MAX_RECORD_BYTES: usize = 256 << 20;
+
 /// Rewrites the MCAP log `input` that a killed run left (a `.partial` file: no summary, no
 /// footer, an unfinished last chunk) as a valid, indexed MCAP file `output` (zstd chunks,
 /// summary, statistics and a `qcar` metadata record with `status` `recovered`): every
 /// message of every complete chunk, in the order written. Refuses to overwrite an existing
-/// `output` or the input itself. The input is read whole into memory.
+/// `output` or the input itself. The input is streamed (mcap's sans-io `LinearReader`), one
+/// chunk in memory at a time, each chunk's CRC checked before any of its messages is kept;
+/// a record over [`MAX_RECORD_BYTES`] ends the recovery there.
 ///
 /// Errors: the input is not an MCAP file (no MCAP magic) or cannot be read; the output
 /// cannot be written.
 pub fn recover(input: &Path, output: &Path) -> Result<Recovered> {
+    use std::collections::HashMap;
+    use std::io::Read as _;
+
     if output.exists() {
         bail!(
             "{} exists: give another output with -o (recover does not overwrite a file)",
@@ -192,51 +202,122 @@ pub fn recover(input: &Path, output: &Path) -> Result<Recovered> {
     if !meta.is_file() {
         bail!("{}: not a regular file", input.display());
     }
-    let bytes = std::fs::read(input).with_context(|| format!("cannot read {}", input.display()))?;
-    if !bytes.starts_with(mcap::MAGIC) {
+    crate::formats::atomic::register_input(input);
+    let mut file = File::open(input).with_context(|| format!("cannot read {}", input.display()))?;
+    let mut magic = [0u8; 8];
+    let n = file
+        .read(&mut magic)
+        .with_context(|| format!("cannot read {}", input.display()))?;
+    if n < mcap::MAGIC.len() || magic[..] != mcap::MAGIC[..] {
         bail!(
             "{}: not an MCAP file (it does not start with the MCAP magic bytes)",
             input.display()
         );
     }
-    let options = mcap::read::Options::IgnoreEndMagic | mcap::read::Options::ValidateChunkCrcs;
-    let stream = mcap::MessageStream::new_with_options(&bytes, options)
-        .with_context(|| format!("{}: not an MCAP file", input.display()))?;
+    let kept = last_complete_record_end(&mut file, meta.len())
+        .with_context(|| format!("cannot read {}", input.display()))?;
+    io::Seek::rewind(&mut file).with_context(|| format!("cannot read {}", input.display()))?;
+
     let tmp = AtomicFile::create(output, ".qcar-", ".mcap.tmp").with_context(|| {
         format!(
             "cannot create a file in {}",
             AtomicFile::folder(output).display()
         )
     })?;
-    let file = tmp
+    let out = tmp
         .file()
         .try_clone()
         .with_context(|| format!("cannot write {}", output.display()))?;
     let what = || format!("cannot write {}", output.display());
     let mut writer = mcap::WriteOptions::new()
         .compression(Some(mcap::Compression::Zstd))
-        .create(BufWriter::new(file))
+        .create(BufWriter::new(out))
         .with_context(what)?;
+
+    let options = mcap::sans_io::LinearReaderOptions::default()
+        .with_skip_end_magic(true)
+        .with_prevalidate_chunk_crcs(true)
+        .with_record_length_limit(MAX_RECORD_BYTES);
+    let mut reader = mcap::sans_io::LinearReader::new_with_options(options);
+    // ids in the input -> ids in the output
+    let mut schemas: HashMap<u16, u16> = HashMap::new();
+    let mut channels: HashMap<u16, u16> = HashMap::new();
     let mut messages = 0u64;
     let mut span: Option<(u64, u64)> = None;
     let mut stopped = None;
-    for m in stream {
-        match m {
-            Ok(m) => {
-                writer.write(&m).with_context(what)?;
-                messages += 1;
-                span = Some(match span {
-                    None => (m.log_time, m.log_time),
-                    Some((a, b)) => (a.min(m.log_time), b.max(m.log_time)),
-                });
+    while let Some(event) = reader.next_event() {
+        let record = match event {
+            Ok(mcap::sans_io::LinearReadEvent::ReadRequest(need)) => {
+                let buf = reader.insert(need);
+                let read = file
+                    .read(buf)
+                    .with_context(|| format!("cannot read {}", input.display()))?;
+                reader.notify_read(read);
+                continue;
             }
+            Ok(mcap::sans_io::LinearReadEvent::Record { data, opcode }) => {
+                mcap::parse_record(opcode, data)
+            }
+            Err(e) => Err(e),
+        };
+        let record = match record {
+            Ok(r) => r,
             Err(e) => {
                 stopped = Some(e.to_string());
                 break;
             }
+        };
+        match record {
+            mcap::records::Record::Schema { header, data } => {
+                let id = writer
+                    .add_schema(&header.name, &header.encoding, &data)
+                    .with_context(what)?;
+                schemas.insert(header.id, id);
+            }
+            mcap::records::Record::Channel(c) => {
+                // schema id 0: a channel without a schema
+                let schema = match c.schema_id {
+                    0 => Some(0),
+                    id => schemas.get(&id).copied(),
+                };
+                let Some(schema) = schema else {
+                    stopped = Some(format!(
+                        "channel {} (`{}`) names schema {}, which the file never defined",
+                        c.id, c.topic, c.schema_id
+                    ));
+                    break;
+                };
+                let id = writer
+                    .add_channel(schema, &c.topic, &c.message_encoding, &c.metadata)
+                    .with_context(what)?;
+                channels.insert(c.id, id);
+            }
+            mcap::records::Record::Message { header, data } => {
+                let Some(&channel_id) = channels.get(&header.channel_id) else {
+                    stopped = Some(format!(
+                        "a message on channel {}, which the file never defined",
+                        header.channel_id
+                    ));
+                    break;
+                };
+                let header = mcap::records::MessageHeader {
+                    channel_id,
+                    ..header
+                };
+                writer
+                    .write_to_known_channel(&header, &data)
+                    .with_context(what)?;
+                messages += 1;
+                span = Some(match span {
+                    None => (header.log_time, header.log_time),
+                    Some((a, b)) => (a.min(header.log_time), b.max(header.log_time)),
+                });
+            }
+            // indexes, statistics and the summary are written anew; metadata of a run
+            // (written at its end) cannot be in a partial file
+            _ => {}
         }
     }
-    let kept = last_complete_record_end(&bytes);
     let status = std::collections::BTreeMap::from([
         ("status".to_string(), "recovered".to_string()),
         ("recovered_from".to_string(), input.display().to_string()),
@@ -261,27 +342,29 @@ pub fn recover(input: &Path, output: &Path) -> Result<Recovered> {
         output: output.to_path_buf(),
         messages,
         span_ns: span,
-        dropped_bytes: (bytes.len() - kept) as u64,
+        dropped_bytes: meta.len() - kept,
         stopped,
     })
 }
 
-/// The end of the last complete record of an MCAP file's data section (after the magic):
-/// each record is an opcode byte, a little-endian u64 length and that many bytes.
-fn last_complete_record_end(bytes: &[u8]) -> usize {
-    let mut at = mcap::MAGIC.len();
+/// The end [bytes from the start] of the last complete record of an MCAP file of `len`
+/// bytes (after the magic), found by reading each record's header and seeking over its
+/// body: a record is an opcode byte, a little-endian u64 length and that many bytes.
+fn last_complete_record_end(file: &mut File, len: u64) -> io::Result<u64> {
+    use std::io::{Read as _, Seek as _, SeekFrom};
+    let mut at = mcap::MAGIC.len() as u64;
     loop {
-        let Some(header) = bytes.get(at..at + 9) else {
-            return at;
-        };
-        let mut len = [0u8; 8];
-        len.copy_from_slice(&header[1..]);
-        let end = usize::try_from(u64::from_le_bytes(len))
-            .ok()
-            .and_then(|l| (at + 9).checked_add(l));
-        match end {
-            Some(end) if end <= bytes.len() => at = end,
-            _ => return at,
+        let mut header = [0u8; 9];
+        if at + 9 > len {
+            return Ok(at);
+        }
+        file.seek(SeekFrom::Start(at))?;
+        file.read_exact(&mut header)?;
+        let mut body = [0u8; 8];
+        body.copy_from_slice(&header[1..]);
+        match (at + 9).checked_add(u64::from_le_bytes(body)) {
+            Some(end) if end <= len => at = end,
+            _ => return Ok(at),
         }
     }
 }
