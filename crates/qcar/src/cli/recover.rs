@@ -35,7 +35,13 @@ pub fn run(args: &RecoverArgs) -> Result<()> {
         ),
         None => outln!("recovered no messages: the run was killed before its first chunk"),
     }
-    if r.dropped_bytes > 0 {
+    if let Some(why) = &r.damaged {
+        crate::cli::out::error_line(format_args!(
+            "warning: {} is damaged ({why}): reading stopped there, so nothing after the last \
+             message above was recovered",
+            args.file.display()
+        ));
+    } else if r.dropped_bytes > 0 {
         outln!(
             "dropped the last {} bytes (an unfinished record: the run was killed writing it)",
             r.dropped_bytes

@@ -50,6 +50,40 @@ pub fn refuse_input(target: &Path) -> io::Result<()> {
     Ok(())
 }
 
+/// An error if `target` exists and is not a regular file: a symbolic link, a device
+/// (`/dev/null`), a FIFO, a socket or a folder. Every output is written to a temporary
+/// file that is renamed over its target, which would replace such a file (as root, a
+/// device node) instead of writing into it, or through it; so it is refused, naming what
+/// is there. A missing target (a new output) is fine.
+pub fn refuse_non_regular(target: &Path) -> io::Result<()> {
+    let Ok(meta) = std::fs::symlink_metadata(target) else {
+        return Ok(());
+    };
+    let kind = meta.file_type();
+    if kind.is_file() {
+        return Ok(());
+    }
+    let what = if kind.is_symlink() {
+        match std::fs::read_link(target) {
+            Ok(to) => format!("a symbolic link (to {})", to.display()),
+            Err(_) => "a symbolic link".to_string(),
+        }
+    } else if kind.is_dir() {
+        "a folder".to_string()
+    } else {
+        "not a regular file (a device, FIFO or socket)".to_string()
+    };
+    Err(io::Error::new(
+        io::ErrorKind::InvalidInput,
+        format!(
+            "the output {} is {what}: qcar writes every output to a new regular file that \
+             replaces the old one, which would replace this one instead of writing to it; \
+             remove it or give another output path",
+            target.display()
+        ),
+    ))
+}
+
 /// Whether `a` and `b` name the same existing file: the same device and inode on Unix (so
 /// through any path, symbolic or hard link), the same canonical path elsewhere. Only
 /// metadata is read (the same-file crate opens both files, which blocks on a FIFO).
@@ -85,8 +119,10 @@ impl AtomicFile {
     /// permissions of a file created the usual way (0666 less the umask on Unix), and so
     /// does the target after the rename. Refuses a `target` that is an input of this run
     /// ([`refuse_input`]).
+    /// Refuses a `target` that exists and is not a regular file ([`refuse_non_regular`]).
     pub fn create(target: &Path, prefix: &str, suffix: &str) -> io::Result<Self> {
         refuse_input(target)?;
+        refuse_non_regular(target)?;
         let mut builder = tempfile::Builder::new();
         builder.prefix(prefix).suffix(suffix);
         // tempfile's default is 0600; the mode given here is reduced by the umask

@@ -67,8 +67,27 @@ impl PartialFile {
         // an output never overwrites an input, through any path
         crate::formats::atomic::refuse_input(target)?;
         crate::formats::atomic::refuse_input(&partial)?;
+        crate::formats::atomic::refuse_non_regular(target)?;
+        crate::formats::atomic::refuse_non_regular(&partial)?;
         let mut moved = None;
         if partial.exists() {
+            // a live writer holds a lock on its partial file: never move that one aside
+            let other = File::options().read(true).write(true).open(&partial)?;
+            match other.try_lock() {
+                Ok(()) => drop(other),
+                Err(std::fs::TryLockError::WouldBlock) => {
+                    return Err(io::Error::new(
+                        io::ErrorKind::ResourceBusy,
+                        format!(
+                            "another qcar process is writing {} (it holds the file's lock): \
+                             two runs cannot write one output; wait for it to finish or give \
+                             another output folder",
+                            partial.display()
+                        ),
+                    ));
+                }
+                Err(std::fs::TryLockError::Error(e)) => return Err(e),
+            }
             let free = (1..=u32::MAX)
                 .map(|n| crashed_path(target, n))
                 .find(|p| !p.exists())
@@ -81,6 +100,15 @@ impl PartialFile {
             .read(true)
             .create_new(true)
             .open(&partial)?;
+        // held until the file is closed (the run ends or the process dies): tells a second
+        // run into the same folder that this log is live, not a crashed run's leftover
+        file.try_lock().map_err(|e| match e {
+            std::fs::TryLockError::WouldBlock => io::Error::new(
+                io::ErrorKind::ResourceBusy,
+                format!("another qcar process is writing {}", partial.display()),
+            ),
+            std::fs::TryLockError::Error(e) => e,
+        })?;
         Ok((
             Self {
                 file,
@@ -153,8 +181,11 @@ pub struct Recovered {
     pub span_ns: Option<(u64, u64)>,
     /// Bytes of the input after the last complete record, dropped (the unfinished chunk).
     pub dropped_bytes: u64,
-    /// Why reading stopped before the end of the input, if it did (the unfinished chunk).
-    pub stopped: Option<String>,
+    /// Why reading stopped at damaged data before the end of the input, if it did (a chunk
+    /// whose CRC does not match, a record longer than the file or than
+    /// [`MAX_RECORD_BYTES`]): nothing after it was recovered. `None` when reading ended at
+    /// the end of the file or at the unfinished record of a killed run.
+    pub damaged: Option<String>,
 }
 
 /// The default output of [`recover`]: `NAME.mcap` for `NAME.mcap.partial` (and for any
@@ -244,7 +275,7 @@ pub fn recover(input: &Path, output: &Path) -> Result<Recovered> {
     let mut channels: HashMap<u16, u16> = HashMap::new();
     let mut messages = 0u64;
     let mut span: Option<(u64, u64)> = None;
-    let mut stopped = None;
+    let mut damaged = None;
     while let Some(event) = reader.next_event() {
         let record = match event {
             Ok(mcap::sans_io::LinearReadEvent::ReadRequest(need)) => {
@@ -262,8 +293,10 @@ pub fn recover(input: &Path, output: &Path) -> Result<Recovered> {
         };
         let record = match record {
             Ok(r) => r,
+            // the unfinished last record of a killed run
+            Err(mcap::McapError::UnexpectedEof) => break,
             Err(e) => {
-                stopped = Some(e.to_string());
+                damaged = Some(e.to_string());
                 break;
             }
         };
@@ -281,7 +314,7 @@ pub fn recover(input: &Path, output: &Path) -> Result<Recovered> {
                     id => schemas.get(&id).copied(),
                 };
                 let Some(schema) = schema else {
-                    stopped = Some(format!(
+                    damaged = Some(format!(
                         "channel {} (`{}`) names schema {}, which the file never defined",
                         c.id, c.topic, c.schema_id
                     ));
@@ -294,7 +327,7 @@ pub fn recover(input: &Path, output: &Path) -> Result<Recovered> {
             }
             mcap::records::Record::Message { header, data } => {
                 let Some(&channel_id) = channels.get(&header.channel_id) else {
-                    stopped = Some(format!(
+                    damaged = Some(format!(
                         "a message on channel {}, which the file never defined",
                         header.channel_id
                     ));
@@ -343,7 +376,7 @@ pub fn recover(input: &Path, output: &Path) -> Result<Recovered> {
         messages,
         span_ns: span,
         dropped_bytes: meta.len() - kept,
-        stopped,
+        damaged,
     })
 }
 
@@ -356,6 +389,15 @@ fn last_complete_record_end(file: &mut File, len: u64) -> io::Result<u64> {
     loop {
         let mut header = [0u8; 9];
         if at + 9 > len {
+            // a finished file ends in the magic again: nothing of it is dropped
+            let mut end = [0u8; 8];
+            if len - at == 8 {
+                file.seek(SeekFrom::Start(at))?;
+                file.read_exact(&mut end)?;
+                if end[..] == mcap::MAGIC[..] {
+                    return Ok(len);
+                }
+            }
             return Ok(at);
         }
         file.seek(SeekFrom::Start(at))?;
@@ -428,6 +470,121 @@ mod tests {
         f.commit().unwrap();
         assert!(target.exists());
         assert_eq!(stale_files(dir.path()).len(), 2);
+    }
+
+    #[test]
+    fn a_live_partial_is_never_moved_aside_and_a_non_regular_output_is_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let target = dir.path().join("run.mcap");
+        let (live, moved) = PartialFile::create(&target).unwrap();
+        assert!(moved.is_none());
+        let e = PartialFile::create(&target).unwrap_err();
+        assert_eq!(e.kind(), io::ErrorKind::ResourceBusy, "{e}");
+        assert!(
+            e.to_string().contains("another qcar process is writing"),
+            "{e}"
+        );
+        assert!(live.path().exists(), "the live log stays where it is");
+        assert!(!crashed_path(&target, 1).exists());
+        drop(live);
+        #[cfg(unix)]
+        {
+            let link = dir.path().join("link.mcap");
+            std::os::unix::fs::symlink("/dev/null", &link).unwrap();
+            let e = PartialFile::create(&link).unwrap_err();
+            assert!(
+                e.to_string().contains("is a symbolic link (to /dev/null)"),
+                "{e}"
+            );
+            let e = crate::formats::atomic::write_text(&link, "x").unwrap_err();
+            assert!(format!("{e:#}").contains("is a symbolic link"), "{e:#}");
+            assert!(
+                std::fs::symlink_metadata(&link)
+                    .unwrap()
+                    .file_type()
+                    .is_symlink()
+            );
+            let e = crate::formats::atomic::write_text(dir.path(), "x").unwrap_err();
+            assert!(format!("{e:#}").contains("is a folder"), "{e:#}");
+        }
+    }
+
+    /// An MCAP file of `n` messages in chunks of about 1 kB, as bytes.
+    fn small_mcap(n: u64) -> Vec<u8> {
+        let mut buf = std::io::Cursor::new(Vec::new());
+        let mut w = mcap::WriteOptions::new()
+            .compression(None)
+            .chunk_size(Some(1024))
+            .create(&mut buf)
+            .unwrap();
+        let schema = w.add_schema("s", "jsonschema", b"{}").unwrap();
+        let channel = w
+            .add_channel(schema, "/x", "json", &Default::default())
+            .unwrap();
+        for i in 0..n {
+            let header = mcap::records::MessageHeader {
+                channel_id: channel,
+                sequence: i as u32,
+                log_time: i * 1_000_000,
+                publish_time: i * 1_000_000,
+            };
+            w.write_to_known_channel(&header, format!("{{\"i\": {i:08}}}").as_bytes())
+                .unwrap();
+        }
+        w.finish().unwrap();
+        drop(w);
+        buf.into_inner()
+    }
+
+    fn recovered_messages(path: &Path) -> usize {
+        let bytes = std::fs::read(path).unwrap();
+        mcap::MessageStream::new(&bytes)
+            .unwrap()
+            .map(|m| m.unwrap())
+            .count()
+    }
+
+    #[test]
+    fn recover_keeps_a_whole_log_and_stops_at_damage_without_reading_it_as_a_length() {
+        let dir = tempfile::tempdir().unwrap();
+        let whole = small_mcap(2000);
+        let input = dir.path().join("whole.mcap");
+        std::fs::write(&input, &whole).unwrap();
+        let r = recover(&input, &dir.path().join("a.mcap")).unwrap();
+        assert_eq!((r.messages, r.dropped_bytes), (2000, 0));
+        assert!(r.damaged.is_none());
+        assert_eq!(recovered_messages(&dir.path().join("a.mcap")), 2000);
+
+        // a block of zeros in the middle (what a crashed file system leaves): lengths read
+        // from it must not be allocated
+        let mut zeroed = whole.clone();
+        let mid = zeroed.len() / 2;
+        zeroed[mid..mid + 4096].fill(0);
+        let input = dir.path().join("zeroed.mcap.partial");
+        std::fs::write(&input, &zeroed).unwrap();
+        let r = recover(&input, &dir.path().join("b.mcap")).unwrap();
+        assert!(r.damaged.is_some(), "{r:?}");
+        assert!(r.messages > 100 && r.messages < 2000, "{r:?}");
+        assert_eq!(
+            recovered_messages(&dir.path().join("b.mcap")),
+            r.messages as usize
+        );
+
+        // one flipped byte inside a chunk: that chunk's CRC fails, none of it is kept
+        let mut flipped = whole.clone();
+        flipped[mid] ^= 0xff;
+        let input = dir.path().join("flipped.mcap.partial");
+        std::fs::write(&input, &flipped).unwrap();
+        let r = recover(&input, &dir.path().join("c.mcap")).unwrap();
+        assert!(r.damaged.is_some(), "{r:?}");
+        assert!(r.messages < 2000, "{r:?}");
+
+        // cut mid-chunk (a killed run): not damage, the tail is dropped
+        let input = dir.path().join("cut.mcap.partial");
+        std::fs::write(&input, &whole[..mid]).unwrap();
+        let r = recover(&input, &dir.path().join("d.mcap")).unwrap();
+        assert!(r.damaged.is_none(), "{r:?}");
+        assert!(r.dropped_bytes > 0 && r.messages > 100, "{r:?}");
     }
 
     #[test]
