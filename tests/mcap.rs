@@ -32,14 +32,15 @@ fn run_writes_the_mcap_by_default_and_no_mcap_turns_it_off() {
 #[test]
 fn a_failed_mcap_write_leaves_no_file_and_no_temporary() {
     let dir = tempfile::tempdir().unwrap();
-    // The target is a folder: renaming the finished file over it fails.
+    // The target is a folder: refused before the run, nothing written.
     std::fs::create_dir(dir.path().join("busy.mcap")).unwrap();
     std::fs::write(dir.path().join("busy.mcap/keep"), "").unwrap();
     let e = qcar_err(
         dir.path(),
         &["run", &bump(), "--out", "o", "--mcap", "busy.mcap"],
     );
-    assert!(e.contains("cannot write busy.mcap"), "{e}");
+    assert!(e.contains("the output busy.mcap is a folder"), "{e}");
+    assert!(dir.path().join("busy.mcap/keep").exists());
     let names: Vec<_> = std::fs::read_dir(dir.path())
         .unwrap()
         .map(|e| e.unwrap().file_name().into_string().unwrap())

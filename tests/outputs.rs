@@ -184,8 +184,9 @@ fn a_batch_checks_its_folder_first_and_keeps_its_results_when_writing_fails() {
     std::fs::write(d.join("o1/cases"), "").unwrap();
     let e = qcar_err(d, &["batch", &batch, "--out", "o1"]);
     assert!(e.contains("checked before running any case"), "{e}");
-    // results.json is a folder: the write fails at the end, the results are kept
-    std::fs::create_dir_all(d.join("o2/results.json")).unwrap();
+    // summary.md is a folder (found when it is written, after results.json): the write
+    // fails at the end, the results are kept
+    std::fs::create_dir_all(d.join("o2/summary.md")).unwrap();
     let tmp = d.join("tmp");
     std::fs::create_dir(&tmp).unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_qcar"))

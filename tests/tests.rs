@@ -2,6 +2,7 @@
 
 mod batch;
 mod cli;
+mod faults;
 mod golden;
 mod hostile_input;
 mod iso_road_response;

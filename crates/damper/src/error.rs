@@ -63,10 +63,19 @@ pub fn positive_allowed(value: f64, allowed: String) -> String {
 
 impl InvalidValue {
     /// A violation of `field`, which held `value`; `allowed` says what would be accepted.
+    ///
+    /// A number whose decimal form is long (`1e308` would print 309 digits, `1e-310` over
+    /// 300 zeros) is shown in exponent form.
     pub fn new(field: impl Into<String>, value: impl Display, allowed: impl Into<String>) -> Self {
+        let mut value = value.to_string();
+        if value.len() > 24
+            && let Ok(x) = value.parse::<f64>()
+        {
+            value = format!("{x:e}");
+        }
         Self {
             field: field.into(),
-            value: value.to_string(),
+            value,
             allowed: allowed.into(),
         }
     }
@@ -115,8 +124,10 @@ pub enum SimError {
         index: usize,
     },
     /// Invalid solver or rig settings: the setting, the value given and what is allowed.
+    /// (The setting is shown in the message and is not also its `source`, so that an error
+    /// chain, `{e:#}`, does not print it twice.)
     #[error("invalid setting {0}")]
-    Setting(#[from] InvalidValue),
+    Setting(InvalidValue),
     /// A sink asked to stop with an error of its own.
     #[error("{0}")]
     Sink(String),
@@ -131,9 +142,25 @@ pub enum SimError {
     },
 }
 
+impl From<InvalidValue> for SimError {
+    fn from(e: InvalidValue) -> Self {
+        Self::Setting(e)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn long_numbers_are_shown_in_exponent_form() {
+        let e = InvalidValue::new("n", 1e308, "at most 10");
+        assert_eq!(e.to_string(), "`n` = 1e308: allowed is at most 10");
+        assert_eq!(InvalidValue::new("t", 1e-310, "x").value, "1e-310");
+        assert_eq!(InvalidValue::new("t", 0.25, "x").value, "0.25");
+        assert_eq!(InvalidValue::new("t", -3.5e-5, "x").value, "-0.000035");
+        assert_eq!(InvalidValue::new("t", "abc", "x").value, "abc");
+    }
 
     #[test]
     fn display_names_field_value_and_allowed() {
@@ -152,5 +179,18 @@ mod tests {
             .to_string(),
             "invalid setting `rtol` = 0.5: allowed is a relative tolerance in (0, 0.1)"
         );
+        let chained = anyhow_like_chain(&SimError::from(InvalidValue::new("a", 0, "b")));
+        assert_eq!(chained, "invalid setting `a` = 0: allowed is b");
+    }
+
+    /// The message and its sources, as `anyhow` prints `{e:#}`.
+    fn anyhow_like_chain(e: &dyn std::error::Error) -> String {
+        let mut text = e.to_string();
+        let mut source = e.source();
+        while let Some(s) = source {
+            text += &format!(": {s}");
+            source = s.source();
+        }
+        text
     }
 }

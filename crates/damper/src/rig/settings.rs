@@ -19,6 +19,11 @@ pub const MIN_WINDOW_SAMPLES: usize = 8;
 /// stopped a 500 s record at 215 s. Four times that still stops a runaway solve.
 pub const MAX_STEPS_PER_S: f64 = 200_000.0;
 
+/// Longest rig run [s]: 10⁵ s (about 28 h), far beyond any dyno record (a 500 s stroke at
+/// 10 kHz is a long one). Bounds the work of a run, whose step budget grows with its
+/// duration: a sine of 1e-20 Hz would otherwise integrate for ever.
+pub const MAX_DURATION_S: f64 = 1e5;
+
 /// The step budget of a rig run of `duration` [s]: the default `max_steps`, or
 /// [`MAX_STEPS_PER_S`] per simulated second if that is more.
 pub fn step_budget(duration: f64) -> usize {
@@ -105,8 +110,12 @@ impl RigSettings {
         let setting = |field, value: f64, allowed: &str| {
             SimError::Setting(InvalidValue::new(field, value, allowed))
         };
-        if !(self.duration.is_finite() && self.duration > 0.0) {
-            return Err(setting("duration", self.duration, "a finite time > 0 [s]"));
+        if !(self.duration.is_finite() && self.duration > 0.0 && self.duration <= MAX_DURATION_S) {
+            return Err(setting(
+                "duration",
+                self.duration,
+                &format!("a time > 0 and at most {MAX_DURATION_S:e} s"),
+            ));
         }
         if !(self.sample_dt.is_finite() && self.sample_dt > 0.0) {
             return Err(setting(

@@ -84,7 +84,7 @@ pub fn main() -> ExitCode {
     }
     match (crate::interrupt::signal(), result) {
         (Some(signo), _) => ExitCode::from(u8::try_from(128 + signo).unwrap_or(1)),
-        (None, Ok(())) if !crate::interrupt::interrupted() => ExitCode::SUCCESS,
+        (None, Ok(())) if !crate::interrupt::interrupted() && !out::failed() => ExitCode::SUCCESS,
         _ => ExitCode::FAILURE,
     }
 }

@@ -178,11 +178,16 @@ fn settings(args: &RigArgs) -> Result<RigSettings> {
         }
         // the run's duration is cycles / f: a frequency that makes it infinite is the
         // frequency's error, not the duration's
-        if !(f.is_finite() && f > 0.0 && (f64::from(args.cycles) / f).is_finite()) {
+        let max = damper::rig::MAX_DURATION_S;
+        if !(f.is_finite() && f > 0.0 && f64::from(args.cycles) / f <= max) {
             return Err(damper::InvalidValue::new(
                 "--frequency",
-                f,
-                "a finite frequency > 0 [Hz] (the run lasts --cycles / f)",
+                damper::error::positive_value(f),
+                format!(
+                    "a finite frequency of at least --cycles / {max:e} s = {:e} Hz (the run \
+                     lasts --cycles / f, at most {max:e} s)",
+                    f64::from(args.cycles) / max
+                ),
             )
             .into());
         }

@@ -65,6 +65,12 @@ pub fn parse_reader(mut reader: impl BufRead, columns: &str) -> Result<Table> {
         if buf.last() != Some(&b'\n') && n as u64 == limit {
             bail!("line {line}: longer than {MAX_LINE_BYTES} bytes (allowed for two numbers)");
         }
+        if line == 1 && buf.starts_with(b"\xEF\xBB\xBF") {
+            bail!(
+                "line 1: the file starts with a UTF-8 byte-order mark (BOM), which would be \
+                 read as part of the first row: save it as UTF-8 without BOM"
+            );
+        }
         let Ok(raw) = std::str::from_utf8(&buf) else {
             bail!("line {line}: not UTF-8 text ({columns})");
         };
@@ -115,6 +121,14 @@ fn looks_numeric(s: &str) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_byte_order_mark_has_its_own_message() {
+        let e = parse("\u{feff}t,x\n0,0\n0.001,0.01\n", "t [s], x [m]").unwrap_err();
+        assert!(format!("{e:#}").contains("byte-order mark"), "{e:#}");
+        let e = parse("\u{feff}0,0\n0.001,0.01\n", "t [s], x [m]").unwrap_err();
+        assert!(format!("{e:#}").contains("byte-order mark"), "{e:#}");
+    }
 
     #[test]
     fn header_comments_and_rows_with_their_lines() {

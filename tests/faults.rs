@@ -1,0 +1,133 @@
+//! Faults found by the final hostile pass of issue 11: outputs that are not regular files,
+//! a failed (not closed) stdout, rig runs with no end, damaged logs.
+
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use crate::util::{qcar, qcar_err};
+
+fn scenario(dir: &Path, file: &str, name: &str) -> String {
+    let s = serde_json::json!({
+        "name": name, "vehicle": {"preset": "hrovat"},
+        "damper": {"model": "linear", "c_n_s_m": 1500},
+        "road": {"type": "cosine_bump", "height_m": 0.05, "length_m": 2, "position_m": 3},
+        "speed_m_s": 10, "duration_s": 0.5
+    });
+    std::fs::write(dir.join(file), s.to_string()).unwrap();
+    file.into()
+}
+
+/// An output that exists and is a symbolic link, a FIFO or a device is refused before the
+/// run, and left as it was (it used to be replaced by a regular file: as root, `/dev/null`).
+#[cfg(unix)]
+#[test]
+fn outputs_that_are_links_fifos_or_devices_are_refused_and_left_alone() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let s = scenario(d, "s.json", "s");
+    let elsewhere = d.join("elsewhere.json");
+    std::fs::write(&elsewhere, "kept").unwrap();
+    std::os::unix::fs::symlink(&elsewhere, d.join("link.mcap")).unwrap();
+    let e = qcar_err(d, &["run", &s, "--out", "o", "--mcap", "link.mcap"]);
+    assert!(e.contains("is a symbolic link"), "{e}");
+    assert!(
+        std::fs::symlink_metadata(d.join("link.mcap"))
+            .unwrap()
+            .file_type()
+            .is_symlink()
+    );
+    assert_eq!(std::fs::read_to_string(&elsewhere).unwrap(), "kept");
+
+    let fifo = d.join("fifo.csv");
+    let made = Command::new("mkfifo").arg(&fifo).status();
+    if made.is_ok_and(|s| s.success()) {
+        let e = qcar_err(
+            d,
+            &[
+                "rig",
+                "--amplitude",
+                "0.01",
+                "--frequency",
+                "1",
+                "--csv",
+                "fifo.csv",
+            ],
+        );
+        assert!(e.contains("not a regular file"), "{e}");
+        use std::os::unix::fs::FileTypeExt;
+        assert!(
+            std::fs::symlink_metadata(&fifo)
+                .unwrap()
+                .file_type()
+                .is_fifo()
+        );
+    }
+    // a device: the one every Unix has, reached through a link so nothing is at risk
+    std::os::unix::fs::symlink("/dev/null", d.join("null.json")).unwrap();
+    let e = qcar_err(d, &["run", &s, "--out", "o", "--mcap", "null.json"]);
+    assert!(e.contains("is a symbolic link (to /dev/null)"), "{e}");
+}
+
+/// A write to stdout that fails for another reason than a closed reader (a full disk behind
+/// `qcar schema > schema.json`) loses the command's product: it exits with 1, not 0.
+#[cfg(target_os = "linux")]
+#[test]
+fn a_full_stdout_fails_the_command() {
+    let dir = tempfile::tempdir().unwrap();
+    let full = std::fs::File::options().write(true).open("/dev/full");
+    let Ok(full) = full else {
+        panic!("/dev/full exists on every Linux system");
+    };
+    let out = Command::new(env!("CARGO_BIN_EXE_qcar"))
+        .arg("schema")
+        .current_dir(dir.path())
+        .stdout(full)
+        .stderr(Stdio::piped())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("cannot write to stdout"), "{err}");
+}
+
+/// A sine so slow that the run would never end is refused at once, naming `--frequency`
+/// (it integrated for ever: the step budget grows with the duration).
+#[test]
+fn a_rig_run_with_no_end_is_refused_at_once() {
+    let dir = tempfile::tempdir().unwrap();
+    for f in ["1e-20", "1e-300", "1e-6"] {
+        let start = Instant::now();
+        let e = qcar_err(
+            dir.path(),
+            &["rig", "--amplitude", "0.01", "--frequency", f],
+        );
+        assert!(
+            start.elapsed() < Duration::from_secs(20),
+            "{f}: took too long"
+        );
+        assert!(e.contains("`--frequency` = "), "{e}");
+        assert!(e.contains("at most 1e5 s"), "{e}");
+        assert!(e.len() < 400, "a short message, not 300 digits: {e}");
+    }
+    // a slow sine well inside the limit still runs
+    let out = qcar(
+        dir.path(),
+        &[
+            "rig",
+            "--amplitude",
+            "0.01",
+            "--frequency",
+            "0.01",
+            "--cycles",
+            "1",
+            "--samples",
+            "8",
+        ],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
