@@ -233,6 +233,49 @@ fn merged_shards_equal_an_unsharded_run() {
 }
 
 #[test]
+fn merge_refuses_shards_of_different_batch_files() {
+    // hostile pass, finding 5: B and B′ (same name, same number of cases, one value
+    // changed) merged into one result set mixing both
+    let dir = tempfile::tempdir().unwrap();
+    let file = small_batch(dir.path());
+    let text = std::fs::read_to_string(dir.path().join(&file)).unwrap();
+    let changed = text.replace("[800, 1500, 3000]", "[900, 1500, 3000]");
+    assert_ne!(text, changed);
+    std::fs::write(dir.path().join("changed.json"), changed).unwrap();
+    qcar_ok(
+        dir.path(),
+        &["batch", &file, "--shard", "0/2", "--out", "mb"],
+    );
+    qcar_ok(
+        dir.path(),
+        &["batch", "changed.json", "--shard", "1/2", "--out", "mb"],
+    );
+    let e = qcar_err(dir.path(), &["merge", "mb"]);
+    assert!(
+        e.contains("results.shard-1-of-2.json")
+            && e.contains("results.shard-0-of-2.json")
+            && e.contains("come from different batch files"),
+        "{e}"
+    );
+    assert!(!dir.path().join("mb/results.json").exists());
+    // the same batch file again merges, and the digest stays out of results.json
+    qcar_ok(
+        dir.path(),
+        &["batch", &file, "--shard", "1/2", "--out", "mb"],
+    );
+    qcar_ok(dir.path(), &["merge", "mb"]);
+    let merged = std::fs::read_to_string(dir.path().join("mb/results.json")).unwrap();
+    assert!(!merged.contains("cases_digest"), "{merged}");
+    let shard = read_json(&dir.path().join("mb/results.shard-0-of-2.json"));
+    assert!(
+        shard["cases_digest"]
+            .as_str()
+            .is_some_and(|d| d.starts_with("fnv1a64:")),
+        "{shard}"
+    );
+}
+
+#[test]
 fn serial_and_parallel_results_are_bit_identical() {
     let dir = tempfile::tempdir().unwrap();
     let run = |threads: &str, out: &str| {

@@ -118,6 +118,19 @@ pub fn merge_results(shards: &[(PathBuf, Results)]) -> Result<Results> {
         }
         s.validate()
             .map_err(|e| anyhow!("{}: at `shard`: {e}", path.display()))?;
+        if r.cases_digest != first.cases_digest {
+            let d = |x: &Option<String>| x.clone().unwrap_or_else(|| "none".into());
+            bail!(
+                "{} (shard {}/{count}) and {} come from different batch files: their cases                  differ (cases digest {} vs {}), though both are batch `{}` with {} cases;                  run every shard from the same batch file",
+                path.display(),
+                s.index,
+                first_path.display(),
+                d(&r.cases_digest),
+                d(&first.cases_digest),
+                first.batch,
+                first.cases_total
+            );
+        }
         if let Some(prev) = seen[s.index] {
             bail!(
                 "shard {}/{count} is given twice: {} and {}",
@@ -155,6 +168,7 @@ pub fn merge_results(shards: &[(PathBuf, Results)]) -> Result<Results> {
         columns: first.columns.clone(),
         cases_total: first.cases_total,
         shard: None,
+        cases_digest: None,
         results: rows,
     })
 }
@@ -225,6 +239,7 @@ mod tests {
             columns: vec!["damper.c_n_s_m".into()],
             cases_total: n,
             shard: None,
+            cases_digest: None,
             results: rows,
         }
     }
@@ -236,6 +251,7 @@ mod tests {
             let s = Shard { index, count };
             let shard = Results {
                 shard: Some(s),
+                cases_digest: Some("fnv1a64:0000000000000001".into()),
                 results: (res.results.iter())
                     .filter(|r| r.index % count == index)
                     .cloned()

@@ -90,6 +90,11 @@ pub struct Results {
     pub cases_total: usize,
     /// The shard this file holds; `null` for all cases.
     pub shard: Option<Shard>,
+    /// A shard's digest of the expanded cases of its batch ([`super::spec::Batch::cases_digest`]):
+    /// `qcar merge` joins only shards whose digests agree. Absent from the results of a whole
+    /// batch (and so from a merged `results.json`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cases_digest: Option<String>,
     /// One row per case, in case order.
     pub results: Vec<Row>,
 }
@@ -163,6 +168,7 @@ mod tests {
             columns: vec!["damper.c_n_s_m".into()],
             cases_total: 4,
             shard: Some(Shard { index: 1, count: 2 }),
+            cases_digest: Some("fnv1a64:0123456789abcdef".into()),
             results: vec![row(1, Some(m), None), row(3, None, Some("failed"))],
         };
         let text = serde_json::to_string_pretty(&res).unwrap();

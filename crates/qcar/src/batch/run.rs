@@ -105,6 +105,7 @@ pub fn run_batch(
         columns: batch.columns.clone(),
         cases_total: batch.cases.len(),
         shard,
+        cases_digest: shard.map(|_| batch.cases_digest()),
         results: cases.iter().zip(&results).map(|(c, r)| row(c, r)).collect(),
     };
     // a failure to write a case's files keeps the results of all (in the temporary folder)

@@ -114,6 +114,34 @@ pub struct Batch {
     pub cases: Vec<Case>,
 }
 
+impl Batch {
+    /// A digest of the expanded cases (64-bit FNV-1a of every case's index, name, label and
+    /// scenario JSON, in case order), written into each shard's results file so that
+    /// `qcar merge` joins only shards of the same batch: two batch files with the same name
+    /// and number of cases but one value changed give different digests. Files the scenarios
+    /// name (a damper file) are not read for it.
+    pub fn cases_digest(&self) -> String {
+        const OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
+        const PRIME: u64 = 0x0000_0100_0000_01b3;
+        let mut h = OFFSET;
+        let mut eat = |bytes: &[u8]| {
+            for b in bytes {
+                h ^= u64::from(*b);
+                h = h.wrapping_mul(PRIME);
+            }
+        };
+        for c in &self.cases {
+            // each part is length-prefixed, so no two different cases hash the same text
+            let scenario = c.scenario.to_string();
+            for part in [c.index.to_string().as_str(), &c.name, &c.label, &scenario] {
+                eat(&(part.len() as u64).to_le_bytes());
+                eat(part.as_bytes());
+            }
+        }
+        format!("fnv1a64:{h:016x}")
+    }
+}
+
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct BatchSpec {
