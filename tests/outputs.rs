@@ -408,3 +408,98 @@ fn duplicate_keys_and_byte_order_marks_are_refused_in_every_json_input() {
     let e = qcar_err(d, &["merge", "sh"]);
     assert!(e.contains("duplicate key `batch`"), "{e}");
 }
+
+/// Runs `qcar args` in `dir` under a file-size limit of `kib` KiB (`ulimit -f`, SIGXFSZ
+/// ignored): a write past it fails with EFBIG, as one on a full disk fails with ENOSPC.
+#[cfg(unix)]
+fn qcar_with_file_limit(dir: &Path, kib: u64, args: &[&str]) -> std::process::Output {
+    // dash counts `ulimit -f` in 512-byte blocks
+    let script = format!(
+        "ulimit -f {} && trap '' XFSZ && exec \"$0\" \"$@\"",
+        kib * 2
+    );
+    Command::new("sh")
+        .arg("-c")
+        .arg(script)
+        .arg(env!("CARGO_BIN_EXE_qcar"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .unwrap()
+}
+
+#[cfg(unix)]
+#[test]
+fn a_log_that_cannot_be_written_keeps_the_metrics() {
+    // hostile pass, finding 10: a full disk under the MCAP log lost `metrics.json` (and in a
+    // batch the cases' metrics); a file-size limit makes the same write error without root
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let s = serde_json::json!({
+        "name": "long", "vehicle": {"preset": "hrovat"},
+        "damper": {"model": "linear", "c_n_s_m": 1500},
+        "road": {"type": "cosine_bump", "height_m": 0.05, "length_m": 2, "position_m": 3},
+        "speed_m_s": 10, "duration_s": 3
+    });
+    std::fs::write(d.join("long.json"), s.to_string()).unwrap();
+    qcar_ok(d, &["run", "long.json", "--no-mcap", "--out", "free"]);
+    let out = qcar_with_file_limit(d, 300, &["run", "long.json", "--out", "full"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("cannot write full/long.mcap")
+            && stderr.contains("os error")
+            && stderr.contains("holds its metrics"),
+        "{stderr}"
+    );
+    let read = |p: &str| -> Value {
+        serde_json::from_str(&std::fs::read_to_string(d.join(p)).unwrap()).unwrap()
+    };
+    let (m, free) = (read("full/metrics.json"), read("free/metrics.json"));
+    assert_eq!(m["duration_s"], 3.0, "the simulation finished");
+    assert_eq!(m["accel_wk_rms_m_s2"], free["accel_wk_rms_m_s2"]);
+    let w = m["warning"].as_str().unwrap_or_default();
+    assert!(
+        w.contains("the MCAP log is incomplete") && w.contains("long.mcap"),
+        "{m}"
+    );
+    // the partial log is removed (it frees the disk for the metrics)
+    let mut left: Vec<String> = std::fs::read_dir(d.join("full"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    left.sort();
+    assert_eq!(left, ["metrics.json", "scenario.resolved.json"]);
+
+    // a batch: every case keeps its metrics and row, with the log's error; exit non-zero
+    let b = serde_json::json!({
+        "name": "logs", "base": s, "mode": "cross",
+        "variants": [{"path": "damper.c_n_s_m", "values": [800, 3000]}]
+    });
+    std::fs::write(d.join("b.json"), b.to_string()).unwrap();
+    let out = qcar_with_file_limit(d, 300, &["batch", "b.json", "--mcap", "--out", "bo"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    let r = read("bo/results.json");
+    for row in r["results"].as_array().unwrap() {
+        let e = row["error"].as_str().unwrap_or_default();
+        assert!(
+            e.contains("cannot write") && e.contains(".mcap") && e.contains("metrics were kept"),
+            "{row}"
+        );
+        assert!(row["metrics"]["accel_wk_rms_m_s2"].is_number(), "{row}");
+        assert_eq!(row["metrics"]["duration_s"], 3.0);
+        let case = row["case"].as_str().unwrap();
+        let cm = read(&format!("bo/cases/{case}/metrics.json"));
+        assert!(
+            cm["warning"]
+                .as_str()
+                .unwrap_or_default()
+                .contains("incomplete")
+        );
+        assert!(
+            !d.join(format!("bo/cases/{case}/{case}.mcap.partial"))
+                .exists()
+        );
+    }
+}

@@ -53,6 +53,11 @@ pub struct Metrics {
     /// metrics).
     #[serde(skip)]
     pub samples: u64,
+    /// Why the run's MCAP log could not be written (a full disk): the run finished, these
+    /// metrics are whole and their `warning` says the log is incomplete, but the command
+    /// fails (a batch row gets this as its error and keeps its metrics).
+    #[serde(skip)]
+    pub log_error: Option<String>,
 }
 
 /// What `metrics.json` holds for a run interrupted before its first sample: no metrics at
@@ -71,6 +76,18 @@ struct NotStarted<'a> {
 }
 
 impl Metrics {
+    /// Records that the MCAP log could not be written (`e`): a warning in the metrics and
+    /// [`Metrics::log_error`].
+    pub fn log_failed(&mut self, e: &anyhow::Error) {
+        let e = format!("{e:#}");
+        let w = format!("the MCAP log is incomplete and was not kept: {e}");
+        self.outcome.warning = Some(match self.outcome.warning.take() {
+            Some(old) => format!("{old}; {w}"),
+            None => w,
+        });
+        self.log_error = Some(e);
+    }
+
     /// Whether the metrics were computed from at least one sample.
     pub fn has_samples(&self) -> bool {
         self.samples > 0
@@ -276,6 +293,7 @@ pub fn run_scenario_with(
         status: interrupted.then_some("interrupted"),
         reason,
         samples: if simulated { samples } else { 0 },
+        log_error: None,
     })
 }
 

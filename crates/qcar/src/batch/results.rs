@@ -103,6 +103,13 @@ pub struct Results {
 /// `interrupted`) or its error.
 pub fn row(case: &Case, result: &Result<Metrics>) -> Row {
     let (error, metrics) = match result {
+        // the run finished but its MCAP log could not be written: an error, and the metrics
+        Ok(m) if m.log_error.is_some() => (
+            m.log_error
+                .as_ref()
+                .map(|e| format!("case `{}`: {e} (the metrics were kept)", case.name)),
+            Some(m.outcome.clone()),
+        ),
         Ok(m) => (None, Some(m.outcome.clone())),
         Err(e) => (Some(format!("{e:#}")), None),
     };

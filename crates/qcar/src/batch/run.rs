@@ -35,8 +35,11 @@ fn run_case(case: &Case, mcap: Option<&Path>) -> Result<Metrics> {
                     })?;
                 }
                 let mut sink = McapSink::create(path, McapSetup::from_scenario(&s)?)?;
-                let m = run_scenario(&s, &mut sink)?;
-                sink.close(&m.report(), !m.interrupted)?;
+                let mut m = run_scenario(&s, &mut sink)?;
+                // a log that cannot be written loses the log, not the metrics
+                if let Err(e) = sink.close(&m.report(), !m.interrupted) {
+                    m.log_failed(&e);
+                }
                 m
             }
         };

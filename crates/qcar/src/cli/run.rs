@@ -82,12 +82,15 @@ pub fn run(args: &RunArgs) -> Result<()> {
         )?),
         None => None,
     };
-    let m =
+    let mut m =
         run_scenario(&s, &mut mcap).with_context(|| format!("scenario {}", args.file.display()))?;
-    let report = m.report();
-    if let Some(sink) = mcap {
-        sink.close(&report, !m.interrupted)?;
+    // a log that cannot be written (a full disk) loses the log, not the metrics
+    if let Some(sink) = mcap
+        && let Err(e) = sink.close(&m.report(), !m.interrupted)
+    {
+        m.log_failed(&e);
     }
+    let report = m.report();
     atomic::write_json(&out.join("metrics.json"), &report)?;
     atomic::write_json(&out.join("scenario.resolved.json"), &s.resolved)?;
     if let Some(e) = m.outcome.eusama.as_ref().filter(|_| m.has_samples()) {
@@ -98,6 +101,13 @@ pub fn run(args: &RunArgs) -> Result<()> {
         folders.push(dir.to_path_buf());
     }
     super::warn_stale(&folders);
+    if let Some(e) = &m.log_error {
+        anyhow::bail!(
+            "{e}; the simulation finished and {} holds its metrics (with a warning that the log \
+             is incomplete)",
+            out.join("metrics.json").display()
+        );
+    }
     if m.interrupted {
         let what = if m.has_samples() {
             format!(

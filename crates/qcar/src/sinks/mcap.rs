@@ -445,6 +445,9 @@ pub struct McapSink {
     chunk_t: f64,
     chunk_wall: std::time::Instant,
     error: Arc<OnceLock<String>>,
+    /// The first write error (`cannot write PATH: …`): from then on the log is not written
+    /// (its partial file is removed, freeing the disk for the metrics) and the run goes on.
+    failed: Option<String>,
     _context: Arc<Context>,
     state: Channel<QuarterCarState>,
     damper: Channel<DamperState>,
@@ -548,6 +551,7 @@ impl McapSink {
             chunk_t: 0.0,
             chunk_wall: std::time::Instant::now(),
             error,
+            failed: None,
             state: context.channel_builder("/quarter_car/state").build(),
             damper,
             road: context.channel_builder("/road").build(),
@@ -598,6 +602,9 @@ impl McapSink {
 
     /// Logs one sample on every channel. Errors: a write error of the file.
     fn write_sample(&mut self, s: &Sample) -> Result<()> {
+        if self.failed.is_some() {
+            return Ok(());
+        }
         let ns = nanos(s.t);
         let dt = 1.0 / self.setup.sample_rate_hz;
         self.state.log_with_time(&QuarterCarState::from(s), ns);
@@ -703,7 +710,19 @@ impl McapSink {
         }
         self.n += 1;
         self.bound_chunk(s.t);
-        self.check()
+        if let Err(e) = self.check() {
+            // stop the log, not the run: its metrics are still wanted
+            self.failed = Some(format!("{e:#}"));
+            drop(self.handle.take());
+            drop(self.tmp.take());
+        }
+        Ok(())
+    }
+
+    /// The first write error of the log (`cannot write PATH: OS error`), after which it was
+    /// no longer written and its partial file was removed; [`McapSink::close`] returns it.
+    pub fn failure(&self) -> Option<&str> {
+        self.failed.as_deref()
     }
 
     fn log_text(&self, t: f64, level: foxglove::messages::log::Level, message: String) {
@@ -894,6 +913,12 @@ impl McapSink {
     /// `complete`, or `interrupted` for a run stopped by Ctrl-C whose log ends early), closes
     /// the MCAP file and renames it over the target. Errors: any write error of the run.
     pub fn close(mut self, metrics: &impl serde::Serialize, complete: bool) -> Result<()> {
+        if let Some(f) = &self.failed {
+            anyhow::bail!(
+                "{f}: the log was stopped there and its partial file {} removed",
+                super::partial::partial_path(&self.path).display()
+            );
+        }
         let what = || format!("cannot write {}", self.path.display());
         let handle = self.handle.take().expect("finish runs once");
         let meta = BTreeMap::from([
