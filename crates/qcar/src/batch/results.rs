@@ -90,6 +90,11 @@ pub struct Results {
     pub cases_total: usize,
     /// The shard this file holds; `null` for all cases.
     pub shard: Option<Shard>,
+    /// A shard's digest of the expanded cases of its batch ([`super::spec::Batch::cases_digest`]):
+    /// `qcar merge` joins only shards whose digests agree. Absent from the results of a whole
+    /// batch (and so from a merged `results.json`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cases_digest: Option<String>,
     /// One row per case, in case order.
     pub results: Vec<Row>,
 }
@@ -98,6 +103,13 @@ pub struct Results {
 /// `interrupted`) or its error.
 pub fn row(case: &Case, result: &Result<Metrics>) -> Row {
     let (error, metrics) = match result {
+        // the run finished but its MCAP log could not be written: an error, and the metrics
+        Ok(m) if m.log_error.is_some() => (
+            m.log_error
+                .as_ref()
+                .map(|e| format!("case `{}`: {e} (the metrics were kept)", case.name)),
+            Some(m.outcome.clone()),
+        ),
         Ok(m) => (None, Some(m.outcome.clone())),
         Err(e) => (Some(format!("{e:#}")), None),
     };
@@ -163,6 +175,7 @@ mod tests {
             columns: vec!["damper.c_n_s_m".into()],
             cases_total: 4,
             shard: Some(Shard { index: 1, count: 2 }),
+            cases_digest: Some("fnv1a64:0123456789abcdef".into()),
             results: vec![row(1, Some(m), None), row(3, None, Some("failed"))],
         };
         let text = serde_json::to_string_pretty(&res).unwrap();
