@@ -163,6 +163,61 @@ fn eusama_runs_that_are_not_the_test_are_refused() {
     );
 }
 
+/// `qcar run s.json --no-mcap --out out` in `dir` succeeds; its `metrics.json`.
+fn run_metrics(dir: &Path, scenario: &Value) -> Value {
+    let f = write(dir, "s.json", scenario);
+    qcar_ok(dir, &["run", &f, "--no-mcap", "--out", "out"]);
+    let text = std::fs::read_to_string(dir.join("out/metrics.json")).unwrap();
+    serde_json::from_str(&text).unwrap()
+}
+
+#[test]
+fn eusama_is_rated_on_the_test_amplitude_only() {
+    // hostile pass, finding 8: 0.5 mm, 6 mm and 20 mm plates each got a EUSAMA band and a
+    // phase-shift pass/fail; the test is ±3 mm (2.5–3.5 mm accepted)
+    let plate = json!({
+        "name": "plate",
+        "vehicle": { "preset": "golden_car" },
+        "damper": { "model": "linear", "c_n_s_m": 1500 },
+        "eusama": { "f_start_hz": 25, "f_end_hz": 5, "duration_s": 10 },
+        "sample_rate_hz": 1000
+    });
+    let dir = tempfile::tempdir().unwrap();
+    for amplitude in [0.0005, 0.006, 0.02] {
+        let m = run_metrics(
+            dir.path(),
+            &with(plate.clone(), &["eusama", "amplitude_m"], json!(amplitude)),
+        );
+        let want = "not rated (not the EUSAMA test: amplitude_m outside 2.5–3.5 mm";
+        for key in ["eusama_rating", "phase_rating"] {
+            let r = m[key].as_str().unwrap_or_default();
+            assert!(r.starts_with(want), "{amplitude} m, {key}: {m}");
+        }
+        // the result is still computed
+        assert!(m["eusama_percent"].as_f64().unwrap().is_finite(), "{m}");
+        assert!(m["phase_min_deg"].as_f64().is_some(), "{m}");
+    }
+    for amplitude in [0.0025, 0.003, 0.0035] {
+        let m = run_metrics(
+            dir.path(),
+            &with(plate.clone(), &["eusama", "amplitude_m"], json!(amplitude)),
+        );
+        let band = m["eusama_rating"].as_str().unwrap();
+        assert!(
+            ["good", "acceptable", "poor"].contains(&band),
+            "{amplitude} m: {m}"
+        );
+        let phase = m["phase_rating"].as_str().unwrap();
+        assert!(["pass", "fail"].contains(&phase), "{amplitude} m: {m}");
+    }
+    // and a sweep that is not the test's gets no phase pass/fail either
+    let m = run_metrics(
+        dir.path(),
+        &with(plate, &["eusama", "f_start_hz"], json!(20)),
+    );
+    assert_eq!(m["phase_rating"], "not rated (not the EUSAMA sweep)", "{m}");
+}
+
 #[test]
 fn shard_counts_are_bounded_and_shard_files_checked() {
     // issue 11: 2^64 − 1 and 1e12 shards were accepted by `batch --shard` and fatal in

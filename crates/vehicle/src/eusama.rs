@@ -119,6 +119,11 @@ impl EusamaPlate {
         })
     }
 
+    /// Plate amplitude, half the stroke [m].
+    pub fn amplitude_m(&self) -> f64 {
+        self.amplitude
+    }
+
     /// Duration of the sweep T [s].
     pub fn duration(&self) -> f64 {
         self.duration

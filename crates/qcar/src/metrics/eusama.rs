@@ -140,7 +140,8 @@ pub struct Eusama {
     /// Minimum tyre–plate force over the static wheel load, in percent.
     pub eusama_percent: f64,
     /// Rating band of `eusama_percent`: 0–20 poor, 20–40 acceptable, > 40 good; on a sweep
-    /// that is not the test's ([`is_rated_sweep`]), [`NOT_RATED`].
+    /// that is not the test's ([`is_rated_sweep`]), [`NOT_RATED`]; on a plate amplitude that
+    /// is not the test's ([`is_rated_amplitude`]), [`NOT_RATED_AMPLITUDE`].
     pub eusama_rating: Cow<'static, str>,
     /// Minimum tyre–plate force during the sweep [N].
     pub tyre_force_min_n: f64,
@@ -149,7 +150,8 @@ pub struct Eusama {
     /// Lowest phase shift φ between the body and wheel-hop resonances [°] (`None` if no bin
     /// of the sweep lies between them).
     pub phase_min_deg: Option<f64>,
-    /// `"pass"` if `phase_min_deg` ≥ 35°, else `"fail"`.
+    /// `"pass"` if `phase_min_deg` ≥ 35°, else `"fail"`; on a run that is not the test (its
+    /// sweep or its amplitude), the same "not rated" text as `eusama_rating`.
     pub phase_rating: Option<Cow<'static, str>>,
     /// Bin frequency at `phase_min_deg` [Hz].
     pub frequency_at_phase_min_hz: Option<f64>,
@@ -284,14 +286,25 @@ impl EusamaAccumulator {
             self.plate.frequency(0.0),
             self.plate.frequency(self.sweep_end_s),
         );
-        let rated = is_rated_sweep(f0, f1, self.sweep_end_s);
+        let not_rated = if !is_rated_sweep(f0, f1, self.sweep_end_s) {
+            Some(NOT_RATED)
+        } else if !is_rated_amplitude(self.plate.amplitude_m()) {
+            Some(NOT_RATED_AMPLITUDE)
+        } else {
+            None
+        };
         Eusama {
             eusama_percent: pct,
-            eusama_rating: if rated { rating(pct) } else { NOT_RATED }.into(),
+            eusama_rating: not_rated.unwrap_or_else(|| rating(pct)).into(),
             tyre_force_min_n: self.min_force,
             frequency_at_min_hz: self.plate.frequency(self.t_at_min),
             phase_min_deg: at_min.map(|b| b.phase_deg),
-            phase_rating: at_min.map(|b| phase_rating(b.phase_deg).into()),
+            // the phase-shift criterion, like the band, is the test's: no pass/fail off it
+            phase_rating: at_min.map(|b| {
+                not_rated
+                    .unwrap_or_else(|| phase_rating(b.phase_deg))
+                    .into()
+            }),
             frequency_at_phase_min_hz: at_min.map(|b| b.frequency_hz),
             body_resonance_hz: self.body_hz,
             wheel_resonance_hz: self.wheel_hz,
@@ -381,6 +394,22 @@ pub const EUSAMA_RATED_MIN_SWEEP_S: f64 = 10.0;
 /// The rating of a run that is not the EUSAMA test (see [`EUSAMA_RATED_START_HZ`]).
 pub const NOT_RATED: &str = "not rated (not the EUSAMA sweep)";
 
+/// The plate amplitudes [m] of the EUSAMA test: ±3 mm (6 mm peak to peak, `standards.md`)
+/// within ±0.5 mm. The dynamic tyre load grows in proportion to the amplitude, so the
+/// tolerance keeps the percentage within some ±17 % of its dynamic part — rigs quoted as
+/// "about 6 mm" stroke pass, a 0.5 mm or a 20 mm plate (another test) does not.
+pub const EUSAMA_RATED_AMPLITUDE_M: std::ops::RangeInclusive<f64> = 2.5e-3..=3.5e-3;
+
+/// The rating of a run whose plate amplitude is not the EUSAMA test's
+/// ([`EUSAMA_RATED_AMPLITUDE_M`]).
+pub const NOT_RATED_AMPLITUDE: &str =
+    "not rated (not the EUSAMA test: amplitude_m outside 2.5–3.5 mm, the test is ±3 mm)";
+
+/// Whether a plate amplitude [m] is the EUSAMA test's.
+pub fn is_rated_amplitude(amplitude_m: f64) -> bool {
+    EUSAMA_RATED_AMPLITUDE_M.contains(&amplitude_m)
+}
+
 /// Whether a sweep from `f_start_hz` to `f_end_hz` [Hz] over `duration_s` [s] is the EUSAMA
 /// test, whose result may be rated.
 pub fn is_rated_sweep(f_start_hz: f64, f_end_hz: f64, duration_s: f64) -> bool {
@@ -421,8 +450,11 @@ pub fn phase_line(e: &Eusama) -> String {
         &e.phase_rating,
         e.frequency_at_phase_min_hz,
     ) {
-        (Some(p), Some(r), Some(f)) => {
+        (Some(p), Some(r), Some(f)) if r == "pass" || r == "fail" => {
             format!("phase shift φ_min       {p:10.1} °  ({r}, ≥ 35°), at {f:.2} Hz, {band}")
+        }
+        (Some(p), Some(r), Some(f)) => {
+            format!("phase shift φ_min       {p:10.1} °  ({r}), at {f:.2} Hz, {band}")
         }
         _ => format!("phase shift φ_min                –     (no bin of the sweep {band})"),
     }
