@@ -219,6 +219,81 @@ fn eusama_is_rated_on_the_test_amplitude_only() {
 }
 
 #[test]
+fn vehicle_parameters_have_a_physical_range() {
+    // hostile pass, finding 7: a sprung or unsprung mass of 1e308 ran at exit 0 with a NaN
+    // tyre load RMS (`null` in metrics.json); 1e-300 kg gave a_w = inf
+    let speed_bump = json!({
+        "name": "speed_bump",
+        "vehicle": { "preset": "hrovat" },
+        "damper": { "model": "linear", "c_n_s_m": 1500 },
+        "road": { "type": "cosine_bump", "height_m": 0.05, "length_m": 2.0, "position_m": 2.0 },
+        "speed_m_s": 10,
+        "duration_s": 0.5,
+        "sample_rate_hz": 1000
+    });
+    let cases: &[(&[&str], Value, &str)] = &[
+        (
+            &["vehicle", "sprung_mass_kg"],
+            json!(1e308),
+            "`vehicle.sprung_mass_kg` = 1e308: allowed is a mass [kg] from 1 to 1e5",
+        ),
+        (
+            &["vehicle", "sprung_mass_kg"],
+            json!(1e-300),
+            "`vehicle.sprung_mass_kg` = 1e-300: allowed is a mass [kg] from 1 to 1e5",
+        ),
+        (
+            &["vehicle", "unsprung_mass_kg"],
+            json!(1e308),
+            "`vehicle.unsprung_mass_kg` = 1e308: allowed is a mass [kg] from 0.1 to 1e4",
+        ),
+        (
+            &["vehicle", "spring_rate_n_m"],
+            json!(1e12),
+            "`vehicle.spring_rate_n_m` = 1000000000000: allowed is a wheel rate [N/m] from 1 to 1e8",
+        ),
+        (
+            &["vehicle", "tyre_stiffness_n_m"],
+            json!(1e-3),
+            "`vehicle.tyre_stiffness_n_m` = 0.001",
+        ),
+        (
+            &["vehicle", "tyre_damping_n_s_m"],
+            json!(1e300),
+            "`vehicle.tyre_damping_n_s_m` = 1e300",
+        ),
+        (
+            &["vehicle", "gravity_m_s2"],
+            json!(1e5),
+            "`vehicle.gravity_m_s2` = 100000",
+        ),
+        (
+            &["vehicle", "motion_ratio"],
+            json!(1e-9),
+            "`vehicle.motion_ratio` = 1e-9",
+        ),
+        (
+            &["vehicle", "bump_stop", "k_cubic_n_m3"],
+            json!(1e300),
+            "`vehicle.bump_stop.k_cubic_n_m3` = 1e300",
+        ),
+    ];
+    for (path, value, needle) in cases {
+        both_refuse(&with(speed_bump.clone(), path, value.clone()), needle);
+    }
+    // the presets and the edges of the ranges run
+    let dir = tempfile::tempdir().unwrap();
+    for (field, value) in [("sprung_mass_kg", 1.0), ("sprung_mass_kg", 1e5)] {
+        let f = write(
+            dir.path(),
+            "ok.json",
+            &with(speed_bump.clone(), &["vehicle", field], json!(value)),
+        );
+        qcar_ok(dir.path(), &["check", &f]);
+    }
+}
+
+#[test]
 fn shard_counts_are_bounded_and_shard_files_checked() {
     // issue 11: 2^64 − 1 and 1e12 shards were accepted by `batch --shard` and fatal in
     // `merge`; shard files with index ≥ count or count 0 panicked `merge`

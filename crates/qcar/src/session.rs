@@ -258,25 +258,55 @@ pub fn run_scenario_with(
                  which the model does not include"
             )
         });
+    let outcome = Outcome {
+        duration_s,
+        comfort_reaction: comfort_reaction(comfort.accel_wk_rms_m_s2).into(),
+        comfort,
+        road_holding,
+        eusama,
+        obstacle,
+        warning,
+        steps: stats.steps,
+        rhs_evals: stats.rhs_evals,
+    };
+    if !interrupted {
+        check_finite(&outcome)?;
+    }
     Ok(Metrics {
         scenario: s.resolved.name.clone(),
-        outcome: Outcome {
-            duration_s,
-            comfort_reaction: comfort_reaction(comfort.accel_wk_rms_m_s2).into(),
-            comfort,
-            road_holding,
-            eusama,
-            obstacle,
-            warning,
-            steps: stats.steps,
-            rhs_evals: stats.rhs_evals,
-        },
+        outcome,
         wall_s: start.elapsed().as_secs_f64(),
         interrupted,
         status: interrupted.then_some("interrupted"),
         reason,
         samples: if simulated { samples } else { 0 },
     })
+}
+
+/// Refuses an outcome with a metric that is NaN or infinite: a run's numbers are finite or
+/// the run is an error, never a `null` in `metrics.json` or a batch row listed ok. (Inputs
+/// are range-checked when loaded; this is the net under every combination of them.)
+pub fn check_finite(outcome: &Outcome) -> Result<()> {
+    use crate::metrics::keys::{Field, Metric};
+    for m in Metric::ALL {
+        if let Some(Field::Number(Some(v))) = m.field(outcome)
+            && !v.is_finite()
+        {
+            let what = if v.is_nan() {
+                "NaN (not a number)"
+            } else {
+                "infinite"
+            };
+            anyhow::bail!(
+                "the run's `{}` ({}) came out {what}: the inputs are outside the model's range \
+                 (check the vehicle, damper and road or plate values against the limits of \
+                 docs/reliability.md); no metrics are reported",
+                m.key(),
+                m.label()
+            );
+        }
+    }
+    Ok(())
 }
 
 /// Runs the simulation of `s` on its path — the ODE quarter car on a road or the plate, or
@@ -380,6 +410,37 @@ mod tests {
             "{r}"
         );
         assert_eq!(r["interrupted"], false);
+    }
+
+    /// Hostile pass, finding 7: a run whose metrics come out NaN or infinite is an error
+    /// naming the metric, not `null` in `metrics.json` at exit 0. (A sprung mass of 1e308,
+    /// which did that, is now refused by the vehicle's limits, also by `QuarterCar::new`;
+    /// this is the net under any combination the limits miss.)
+    #[test]
+    fn a_run_with_a_non_finite_metric_is_an_error() {
+        let dir = tempfile::tempdir().unwrap();
+        // the check itself, metric by metric
+        let mut o = run_scenario_with(
+            &crate::scenario::parse(BUMP, dir.path()).unwrap(),
+            &mut (),
+            &damper::Cancel::new(),
+        )
+        .unwrap()
+        .outcome;
+        check_finite(&o).unwrap();
+        o.road_holding.tyre_load_rms_ratio = f64::NAN;
+        let e = check_finite(&o).unwrap_err().to_string();
+        assert!(
+            e.contains("`tyre_load_rms_ratio` (tyre load RMS) came out NaN"),
+            "{e}"
+        );
+        o.road_holding.tyre_load_rms_ratio = 0.1;
+        o.comfort.accel_wk_rms_m_s2 = f64::INFINITY;
+        let e = check_finite(&o).unwrap_err().to_string();
+        assert!(
+            e.contains("`accel_wk_rms_m_s2` (a_w RMS) came out infinite"),
+            "{e}"
+        );
     }
 
     /// A run interrupted before it simulated anything says so: no metrics at all (no null

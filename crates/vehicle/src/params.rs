@@ -42,6 +42,26 @@ impl StopParams {
                 "a finite value >= 0 [N/m³]",
             ));
         }
+        use limits::*;
+        let f = |k: &str| format!("{name}.{k}");
+        in_range(
+            &f("clearance_m"),
+            self.clearance_m,
+            STOP_CLEARANCE_M,
+            "a clearance [m]",
+        )?;
+        in_range(
+            &f("k_lin_n_m"),
+            self.k_lin_n_m,
+            STOP_K_LIN_N_M,
+            "a rate [N/m]",
+        )?;
+        in_range(
+            &f("k_cubic_n_m3"),
+            self.k_cubic_n_m3,
+            STOP_K_CUBIC_N_M3,
+            "a coefficient [N/m³]",
+        )?;
         Ok(())
     }
 }
@@ -100,6 +120,69 @@ fn positive(field: &str, value: f64, unit: &str) -> Result<(), InvalidValue> {
             damper::error::positive_value(value),
             allowed,
         ))
+    }
+}
+
+/// The physical range of each quarter-car parameter (`docs/reliability.md`, "Input
+/// limits"): generous bounds around every real vehicle, from a go-kart corner to a heavy
+/// truck's, so that a value a thousand times off (a unit slip) or absurd (1e308, 1e-300)
+/// is refused before it reaches the model as NaN or infinite metrics.
+pub mod limits {
+    /// Sprung mass of a corner [kg]: a go-kart's few kg to a truck axle's tonnes.
+    pub const SPRUNG_MASS_KG: (f64, f64) = (1.0, 1e5);
+    /// Unsprung mass [kg].
+    pub const UNSPRUNG_MASS_KG: (f64, f64) = (0.1, 1e4);
+    /// Wheel rate of the spring [N/m].
+    pub const SPRING_RATE_N_M: (f64, f64) = (1.0, 1e8);
+    /// Tyre radial stiffness [N/m].
+    pub const TYRE_STIFFNESS_N_M: (f64, f64) = (100.0, 1e9);
+    /// Tyre radial damping [N s/m] (0 allowed).
+    pub const TYRE_DAMPING_N_S_M: (f64, f64) = (0.0, 1e6);
+    /// Wheel radius [m].
+    pub const WHEEL_RADIUS_M: (f64, f64) = (0.01, 10.0);
+    /// Tyre width [m].
+    pub const WHEEL_WIDTH_M: (f64, f64) = (0.001, 10.0);
+    /// Damper stroke per wheel travel [–].
+    pub const MOTION_RATIO: (f64, f64) = (0.01, 100.0);
+    /// Gravitational acceleration [m/s²]: the Moon's 1.6 to well beyond Jupiter's 25.
+    pub const GRAVITY_M_S2: (f64, f64) = (0.1, 100.0);
+    /// End-stop clearance [m].
+    pub const STOP_CLEARANCE_M: (f64, f64) = (1e-6, 10.0);
+    /// Linear end-stop rate [N/m].
+    pub const STOP_K_LIN_N_M: (f64, f64) = (1.0, 1e10);
+    /// Cubic end-stop coefficient [N/m³] (0 allowed).
+    pub const STOP_K_CUBIC_N_M3: (f64, f64) = (0.0, 1e15);
+}
+
+/// `value` of `field` lies in `range` (inclusive, both finite), else an error naming the
+/// range and what it is.
+fn in_range(field: &str, value: f64, range: (f64, f64), what: &str) -> Result<(), InvalidValue> {
+    let (lo, hi) = range;
+    // the lower bound 0 is inclusive and refuses subnormals like the positive quantities
+    let low_ok = if lo > 0.0 {
+        value >= lo
+    } else {
+        value == 0.0 || (value > 0.0 && value.is_normal())
+    };
+    if value.is_finite() && low_ok && value <= hi {
+        return Ok(());
+    }
+    Err(InvalidValue::new(
+        field,
+        damper::error::positive_value(value),
+        format!(
+            "{what} from {lo} to {} (the model's physical range, docs/reliability.md)",
+            fmt_bound(hi)
+        ),
+    ))
+}
+
+/// A bound as written in the docs: `1e5`, not `100000`.
+fn fmt_bound(v: f64) -> String {
+    if v >= 1e4 {
+        format!("{v:e}")
+    } else {
+        v.to_string()
     }
 }
 
@@ -209,6 +292,66 @@ impl QuarterCarParams {
                 self.damper_static_stroke_m,
                 "a finite stroke [m]",
             ));
+        }
+        use limits::*;
+        let ranges = [
+            (
+                "sprung_mass_kg",
+                self.sprung_mass_kg,
+                SPRUNG_MASS_KG,
+                "a mass [kg]",
+            ),
+            (
+                "unsprung_mass_kg",
+                self.unsprung_mass_kg,
+                UNSPRUNG_MASS_KG,
+                "a mass [kg]",
+            ),
+            (
+                "spring_rate_n_m",
+                self.spring_rate_n_m,
+                SPRING_RATE_N_M,
+                "a wheel rate [N/m]",
+            ),
+            (
+                "tyre_stiffness_n_m",
+                self.tyre_stiffness_n_m,
+                TYRE_STIFFNESS_N_M,
+                "a stiffness [N/m]",
+            ),
+            (
+                "tyre_damping_n_s_m",
+                self.tyre_damping_n_s_m,
+                TYRE_DAMPING_N_S_M,
+                "a damping [N s/m]",
+            ),
+            (
+                "wheel_radius_m",
+                self.wheel_radius_m,
+                WHEEL_RADIUS_M,
+                "a radius [m]",
+            ),
+            (
+                "wheel_width_m",
+                self.wheel_width_m,
+                WHEEL_WIDTH_M,
+                "a width [m]",
+            ),
+            (
+                "motion_ratio",
+                self.motion_ratio,
+                MOTION_RATIO,
+                "a ratio [–]",
+            ),
+            (
+                "gravity_m_s2",
+                self.gravity_m_s2,
+                GRAVITY_M_S2,
+                "an acceleration [m/s²]",
+            ),
+        ];
+        for (field, value, range, what) in ranges {
+            in_range(field, value, range, what)?;
         }
         self.bump_stop.validate("bump_stop")?;
         self.rebound_stop.validate("rebound_stop")?;
