@@ -294,6 +294,66 @@ fn vehicle_parameters_have_a_physical_range() {
 }
 
 #[test]
+fn a_feature_beyond_the_drive_and_absurd_features_are_refused() {
+    // hostile pass, finding 9: a bump at 1e300 m (or 1e6 m) ran at exit 0, every metric 0,
+    // "not uncomfortable"; the drive here is 10 m/s × 0.3 s = 3 m
+    for (position, shown) in [(1e300, "1e300"), (1e6, "1000000"), (3.0, "3")] {
+        both_refuse(
+            &with(bump(), &["road", "position_m"], json!(position)),
+            &format!(
+                "`road.position_m` = {shown} m lies beyond the drive: `speed_m_s` = 10 m/s × \
+                 `duration_s` = 0.3 s = 3 m ends before it"
+            ),
+        );
+    }
+    let with_distance = with(
+        with(bump(), &["road", "position_m"], json!(50)),
+        &["distance_m"],
+        json!(20),
+    );
+    let mut with_distance = with_distance;
+    with_distance.as_object_mut().unwrap().remove("duration_s");
+    both_refuse(
+        &with_distance,
+        "`road.position_m` = 50 m lies beyond the drive: `distance_m` = 20 m",
+    );
+    let seq = json!({ "type": "sequence", "sections": [
+        { "type": "cosine_bump", "height_m": 0.02, "length_m": 1.0, "position_m": 1.0 },
+        { "type": "pothole", "depth_m": 0.05, "length_m": 0.6, "position_m": 1e6 }
+    ] });
+    both_refuse(
+        &with(bump(), &["road"], seq),
+        "`road.sections[1].position_m` = 1000000 m lies beyond the drive",
+    );
+    // heights and plate frequencies that failed inside the integrator, unnamed
+    for (h, shown) in [(1e9, "1000000000"), (1e308, "1e308")] {
+        both_refuse(
+            &with(bump(), &["road", "height_m"], json!(h)),
+            &format!("`road.height_m` = {shown}: allowed is a feature height [m]"),
+        );
+    }
+    let plate = json!({
+        "name": "plate",
+        "vehicle": { "preset": "golden_car" },
+        "damper": { "model": "linear", "c_n_s_m": 1500 },
+        "eusama": { "f_start_hz": 1e6, "f_end_hz": 2, "duration_s": 20 },
+        "sample_rate_hz": 1000
+    });
+    both_refuse(
+        &plate,
+        "`eusama.f_start_hz` = 1000000: allowed is a plate frequency of at most 100 [Hz]",
+    );
+    // a bump inside the drive runs, as before
+    let dir = tempfile::tempdir().unwrap();
+    let f = write(
+        dir.path(),
+        "ok.json",
+        &with(bump(), &["road", "position_m"], json!(2.9)),
+    );
+    qcar_ok(dir.path(), &["check", &f]);
+}
+
+#[test]
 fn shard_counts_are_bounded_and_shard_files_checked() {
     // issue 11: 2^64 − 1 and 1e12 shards were accepted by `batch --shard` and fatal in
     // `merge`; shard files with index ≥ count or count 0 panicked `merge`

@@ -66,6 +66,25 @@ pub(crate) fn check_finite(field: &str, value: f64, unit: &str) -> Result<(), In
     }
 }
 
+/// `|value|` must be at most `max` (`value` already checked finite); `what` says what the
+/// limit is, e.g. `a feature height [m]`.
+pub(crate) fn check_at_most(
+    field: &str,
+    value: f64,
+    max: f64,
+    what: &str,
+) -> Result<(), InvalidValue> {
+    if value.abs() <= max {
+        Ok(())
+    } else {
+        Err(InvalidValue::new(
+            field,
+            damper::error::positive_value(value),
+            format!("{what} of at most {max} in size"),
+        ))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

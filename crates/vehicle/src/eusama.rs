@@ -39,6 +39,14 @@ pub enum Sweep {
     Exponential,
 }
 
+/// Highest plate frequency of a run [Hz]: four times the test's 25 Hz start, far above
+/// wheel hop, and at least 10 samples a cycle at the lowest sample rate (1 kHz). A
+/// `f_start_hz` of 1e6 failed inside the integrator without naming the field.
+pub const MAX_FREQUENCY_HZ: f64 = 100.0;
+
+/// Largest plate amplitude [m] (0.1 m, some 30 times the test's ±3 mm).
+pub const MAX_AMPLITUDE_M: f64 = 0.1;
+
 /// Description of a EUSAMA rig run, as read from a scenario file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
@@ -96,6 +104,27 @@ impl EusamaPlate {
         check_positive("f_start_hz", spec.f_start_hz, "[Hz]")?;
         check_positive("f_end_hz", spec.f_end_hz, "[Hz]")?;
         check_positive("duration_s", spec.duration_s, "[s]")?;
+        for (field, f) in [("f_start_hz", spec.f_start_hz), ("f_end_hz", spec.f_end_hz)] {
+            if f > MAX_FREQUENCY_HZ {
+                return Err(InvalidValue::new(
+                    field,
+                    damper::error::positive_value(f),
+                    format!(
+                        "a plate frequency of at most {MAX_FREQUENCY_HZ} [Hz] (the test starts \
+                         at 25 Hz; wheel hop is some 10–15 Hz)"
+                    ),
+                ));
+            }
+        }
+        if spec.amplitude_m > MAX_AMPLITUDE_M {
+            return Err(InvalidValue::new(
+                "amplitude_m",
+                damper::error::positive_value(spec.amplitude_m),
+                format!(
+                    "a plate amplitude of at most {MAX_AMPLITUDE_M} [m] (the test's is 3e-3 m)"
+                ),
+            ));
+        }
         if spec.f_end_hz > spec.f_start_hz {
             // the rig's drive is switched off at f_start and runs down: an upward sweep is
             // another test (equal frequencies, a steady sine, are allowed)

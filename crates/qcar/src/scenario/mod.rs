@@ -177,12 +177,38 @@ fn damper_file_model(path: &Path) -> Result<Option<DamperSpec>> {
     Ok(Some(spec))
 }
 
-/// Refuses a drive that leaves the road's data ([`vehicle::RoadSpec::data_span`]: an ISO 8608
-/// road or a measured profile) and a EUSAMA run cut short of its sweep: both would report
-/// numbers of another test (a flat continuation, a partial sweep) as this one's.
+/// Refuses a feature the drive never reaches ([`vehicle::RoadSpec::feature_starts`]), a drive
+/// that leaves the road's data ([`vehicle::RoadSpec::data_span`]: an ISO 8608 road or a
+/// measured profile) and a EUSAMA run cut short of its sweep: each would report numbers of
+/// another test (a flat road, a flat continuation, a partial sweep) as this one's.
 fn check_drive(file: &ScenarioFile, input: &Input, duration_s: f64) -> Result<()> {
     match (input, &file.road, &file.eusama) {
         (Input::Road { speed_m_s, .. }, Some(road), _) => {
+            let drive = speed_m_s * duration_s;
+            let drive_text = || match file.distance_m {
+                Some(d) => format!("`distance_m` = {} m", positive_value(d)),
+                None => format!(
+                    "`speed_m_s` = {speed_m_s} m/s × `duration_s` = {} s = {} m",
+                    positive_value(duration_s),
+                    positive_value(drive)
+                ),
+            };
+            // a feature the drive never reaches reports a flat road as the feature's
+            if let Some(f) = road
+                .feature_starts()
+                .into_iter()
+                .find(|f| f.start_m >= drive)
+            {
+                bail!(
+                    "`road.{}` = {} m lies beyond the drive: {} ends before it (every metric \
+                     would be a flat road's); allowed is a position before {} m, or a longer \
+                     drive",
+                    f.field,
+                    positive_value(f.start_m),
+                    drive_text(),
+                    positive_value(drive)
+                );
+            }
             let Some(span) = road.data_span() else {
                 return Ok(());
             };

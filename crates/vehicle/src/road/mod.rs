@@ -28,7 +28,9 @@ use std::f64::consts::TAU;
 use damper::{Cancel, InvalidValue};
 use serde::{Deserialize, Serialize};
 
-use crate::error::{check_finite, check_non_negative, check_non_zero, check_positive};
+use crate::error::{
+    check_at_most, check_finite, check_non_negative, check_non_zero, check_positive,
+};
 use features::{CosineBumpRoad, FlatRoad, PotholeRoad, RampRoad, SequenceRoad, SineRoad, StepRoad};
 use iso8608::{Iso8608Road, Iso8608Spec};
 use measured::MeasuredRoad;
@@ -238,6 +240,25 @@ impl RoadSpec {
         }
     }
 
+    /// Where each localised feature (bump, pothole, step, ramp, nested ones included)
+    /// starts: the field path of its `position_m` and the distance [m].
+    pub fn feature_starts(&self) -> Vec<DataSpan> {
+        let mut intervals = Vec::new();
+        self.collect_intervals("", &mut intervals);
+        intervals
+            .into_iter()
+            .map(|(label, start, end)| DataSpan {
+                field: if label.is_empty() {
+                    "position_m".into()
+                } else {
+                    format!("{label}.position_m")
+                },
+                start_m: start,
+                end_m: end,
+            })
+            .collect()
+    }
+
     /// Checks the description without building it (cheap: an ISO 8608 road is not
     /// synthesised). [`RoadSpec::build`] runs the same checks.
     ///
@@ -282,6 +303,12 @@ impl RoadSpec {
                 wavelength_m,
             } => {
                 check_positive("amplitude_m", *amplitude_m, "[m]")?;
+                check_at_most(
+                    "amplitude_m",
+                    *amplitude_m,
+                    MAX_FEATURE_HEIGHT_M,
+                    FEATURE_HEIGHT,
+                )?;
                 check_positive("wavelength_m", *wavelength_m, "[m]")
             }
             RoadSpec::CosineBump {
@@ -290,6 +317,7 @@ impl RoadSpec {
                 position_m,
             } => {
                 check_non_zero("height_m", *height_m, "[m]")?;
+                check_at_most("height_m", *height_m, MAX_FEATURE_HEIGHT_M, FEATURE_HEIGHT)?;
                 check_positive("length_m", *length_m, "[m]")?;
                 check_non_negative("position_m", *position_m, "[m]")
             }
@@ -300,6 +328,7 @@ impl RoadSpec {
                 edge_m,
             } => {
                 check_positive("depth_m", *depth_m, "[m]")?;
+                check_at_most("depth_m", *depth_m, MAX_FEATURE_HEIGHT_M, FEATURE_HEIGHT)?;
                 check_positive("length_m", *length_m, "[m]")?;
                 check_non_negative("position_m", *position_m, "[m]")?;
                 check_non_negative("edge_m", *edge_m, "[m]")?;
@@ -321,6 +350,7 @@ impl RoadSpec {
                 edge_m,
             } => {
                 check_non_zero("height_m", *height_m, "[m]")?;
+                check_at_most("height_m", *height_m, MAX_FEATURE_HEIGHT_M, FEATURE_HEIGHT)?;
                 check_non_negative("position_m", *position_m, "[m]")?;
                 check_non_negative("edge_m", *edge_m, "[m]")
             }
@@ -331,7 +361,13 @@ impl RoadSpec {
             } => {
                 check_non_negative("position_m", *position_m, "[m]")?;
                 check_positive("length_m", *length_m, "[m]")?;
-                check_non_zero("height_m", *height_m, "[m]")
+                check_non_zero("height_m", *height_m, "[m]")?;
+                check_at_most(
+                    "height_m",
+                    *height_m,
+                    MAX_HEIGHT_M,
+                    "a ramp height [m] (a hill, as a measured profile's heights)",
+                )
             }
             RoadSpec::Sequence { sections } => {
                 if sections.is_empty() {
@@ -515,6 +551,15 @@ pub const MAX_DISTANCE_M: f64 = 1e7;
 /// Largest height of a measured profile's row [m]: a road profile relative to its start
 /// (a mountain pass rises some 2 km); bounds the secants of the interpolant.
 pub const MAX_HEIGHT_M: f64 = 1e4;
+
+/// Largest height of a bump, depth of a pothole, height of a kerb (step) or amplitude of a
+/// sine road [m]: ten times a 1 m wall, beyond which a quarter car's point tyre means
+/// nothing (a 1e9 m bump failed inside the integrator without naming the field).
+pub const MAX_FEATURE_HEIGHT_M: f64 = 10.0;
+
+/// What [`MAX_FEATURE_HEIGHT_M`] bounds, for the messages.
+const FEATURE_HEIGHT: &str =
+    "a feature height [m] (a quarter car's point tyre meets nothing taller than a wall)";
 
 /// Smallest spacing of a measured profile's rows [m] (1 µm, far below a profilometer's
 /// sampling; with [`MAX_HEIGHT_M`] it keeps every secant finite).
