@@ -163,6 +163,196 @@ fn eusama_runs_that_are_not_the_test_are_refused() {
     );
 }
 
+/// `qcar run s.json --no-mcap --out out` in `dir` succeeds; its `metrics.json`.
+fn run_metrics(dir: &Path, scenario: &Value) -> Value {
+    let f = write(dir, "s.json", scenario);
+    qcar_ok(dir, &["run", &f, "--no-mcap", "--out", "out"]);
+    let text = std::fs::read_to_string(dir.join("out/metrics.json")).unwrap();
+    serde_json::from_str(&text).unwrap()
+}
+
+#[test]
+fn eusama_is_rated_on_the_test_amplitude_only() {
+    // hostile pass, finding 8: 0.5 mm, 6 mm and 20 mm plates each got a EUSAMA band and a
+    // phase-shift pass/fail; the test is ±3 mm (2.5–3.5 mm accepted)
+    let plate = json!({
+        "name": "plate",
+        "vehicle": { "preset": "golden_car" },
+        "damper": { "model": "linear", "c_n_s_m": 1500 },
+        "eusama": { "f_start_hz": 25, "f_end_hz": 5, "duration_s": 10 },
+        "sample_rate_hz": 1000
+    });
+    let dir = tempfile::tempdir().unwrap();
+    for amplitude in [0.0005, 0.006, 0.02] {
+        let m = run_metrics(
+            dir.path(),
+            &with(plate.clone(), &["eusama", "amplitude_m"], json!(amplitude)),
+        );
+        let want = "not rated (not the EUSAMA test: amplitude_m outside 2.5–3.5 mm";
+        for key in ["eusama_rating", "phase_rating"] {
+            let r = m[key].as_str().unwrap_or_default();
+            assert!(r.starts_with(want), "{amplitude} m, {key}: {m}");
+        }
+        // the result is still computed
+        assert!(m["eusama_percent"].as_f64().unwrap().is_finite(), "{m}");
+        assert!(m["phase_min_deg"].as_f64().is_some(), "{m}");
+    }
+    for amplitude in [0.0025, 0.003, 0.0035] {
+        let m = run_metrics(
+            dir.path(),
+            &with(plate.clone(), &["eusama", "amplitude_m"], json!(amplitude)),
+        );
+        let band = m["eusama_rating"].as_str().unwrap();
+        assert!(
+            ["good", "acceptable", "poor"].contains(&band),
+            "{amplitude} m: {m}"
+        );
+        let phase = m["phase_rating"].as_str().unwrap();
+        assert!(["pass", "fail"].contains(&phase), "{amplitude} m: {m}");
+    }
+    // and a sweep that is not the test's gets no phase pass/fail either
+    let m = run_metrics(
+        dir.path(),
+        &with(plate, &["eusama", "f_start_hz"], json!(20)),
+    );
+    assert_eq!(m["phase_rating"], "not rated (not the EUSAMA sweep)", "{m}");
+}
+
+#[test]
+fn vehicle_parameters_have_a_physical_range() {
+    // hostile pass, finding 7: a sprung or unsprung mass of 1e308 ran at exit 0 with a NaN
+    // tyre load RMS (`null` in metrics.json); 1e-300 kg gave a_w = inf
+    let speed_bump = json!({
+        "name": "speed_bump",
+        "vehicle": { "preset": "hrovat" },
+        "damper": { "model": "linear", "c_n_s_m": 1500 },
+        "road": { "type": "cosine_bump", "height_m": 0.05, "length_m": 2.0, "position_m": 2.0 },
+        "speed_m_s": 10,
+        "duration_s": 0.5,
+        "sample_rate_hz": 1000
+    });
+    let cases: &[(&[&str], Value, &str)] = &[
+        (
+            &["vehicle", "sprung_mass_kg"],
+            json!(1e308),
+            "`vehicle.sprung_mass_kg` = 1e308: allowed is a mass [kg] from 1 to 1e5",
+        ),
+        (
+            &["vehicle", "sprung_mass_kg"],
+            json!(1e-300),
+            "`vehicle.sprung_mass_kg` = 1e-300: allowed is a mass [kg] from 1 to 1e5",
+        ),
+        (
+            &["vehicle", "unsprung_mass_kg"],
+            json!(1e308),
+            "`vehicle.unsprung_mass_kg` = 1e308: allowed is a mass [kg] from 0.1 to 1e4",
+        ),
+        (
+            &["vehicle", "spring_rate_n_m"],
+            json!(1e12),
+            "`vehicle.spring_rate_n_m` = 1000000000000: allowed is a wheel rate [N/m] from 1 to 1e8",
+        ),
+        (
+            &["vehicle", "tyre_stiffness_n_m"],
+            json!(1e-3),
+            "`vehicle.tyre_stiffness_n_m` = 0.001",
+        ),
+        (
+            &["vehicle", "tyre_damping_n_s_m"],
+            json!(1e300),
+            "`vehicle.tyre_damping_n_s_m` = 1e300",
+        ),
+        (
+            &["vehicle", "gravity_m_s2"],
+            json!(1e5),
+            "`vehicle.gravity_m_s2` = 100000",
+        ),
+        (
+            &["vehicle", "motion_ratio"],
+            json!(1e-9),
+            "`vehicle.motion_ratio` = 1e-9",
+        ),
+        (
+            &["vehicle", "bump_stop", "k_cubic_n_m3"],
+            json!(1e300),
+            "`vehicle.bump_stop.k_cubic_n_m3` = 1e300",
+        ),
+    ];
+    for (path, value, needle) in cases {
+        both_refuse(&with(speed_bump.clone(), path, value.clone()), needle);
+    }
+    // the presets and the edges of the ranges run
+    let dir = tempfile::tempdir().unwrap();
+    for (field, value) in [("sprung_mass_kg", 1.0), ("sprung_mass_kg", 1e5)] {
+        let f = write(
+            dir.path(),
+            "ok.json",
+            &with(speed_bump.clone(), &["vehicle", field], json!(value)),
+        );
+        qcar_ok(dir.path(), &["check", &f]);
+    }
+}
+
+#[test]
+fn a_feature_beyond_the_drive_and_absurd_features_are_refused() {
+    // hostile pass, finding 9: a bump at 1e300 m (or 1e6 m) ran at exit 0, every metric 0,
+    // "not uncomfortable"; the drive here is 10 m/s × 0.3 s = 3 m
+    for (position, shown) in [(1e300, "1e300"), (1e6, "1000000"), (3.0, "3")] {
+        both_refuse(
+            &with(bump(), &["road", "position_m"], json!(position)),
+            &format!(
+                "`road.position_m` = {shown} m lies beyond the drive: `speed_m_s` = 10 m/s × \
+                 `duration_s` = 0.3 s = 3 m ends before it"
+            ),
+        );
+    }
+    let with_distance = with(
+        with(bump(), &["road", "position_m"], json!(50)),
+        &["distance_m"],
+        json!(20),
+    );
+    let mut with_distance = with_distance;
+    with_distance.as_object_mut().unwrap().remove("duration_s");
+    both_refuse(
+        &with_distance,
+        "`road.position_m` = 50 m lies beyond the drive: `distance_m` = 20 m",
+    );
+    let seq = json!({ "type": "sequence", "sections": [
+        { "type": "cosine_bump", "height_m": 0.02, "length_m": 1.0, "position_m": 1.0 },
+        { "type": "pothole", "depth_m": 0.05, "length_m": 0.6, "position_m": 1e6 }
+    ] });
+    both_refuse(
+        &with(bump(), &["road"], seq),
+        "`road.sections[1].position_m` = 1000000 m lies beyond the drive",
+    );
+    // heights and plate frequencies that failed inside the integrator, unnamed
+    for (h, shown) in [(1e9, "1000000000"), (1e308, "1e308")] {
+        both_refuse(
+            &with(bump(), &["road", "height_m"], json!(h)),
+            &format!("`road.height_m` = {shown}: allowed is a feature height [m]"),
+        );
+    }
+    let plate = json!({
+        "name": "plate",
+        "vehicle": { "preset": "golden_car" },
+        "damper": { "model": "linear", "c_n_s_m": 1500 },
+        "eusama": { "f_start_hz": 1e6, "f_end_hz": 2, "duration_s": 20 },
+        "sample_rate_hz": 1000
+    });
+    both_refuse(
+        &plate,
+        "`eusama.f_start_hz` = 1000000: allowed is a plate frequency of at most 100 [Hz]",
+    );
+    // a bump inside the drive runs, as before
+    let dir = tempfile::tempdir().unwrap();
+    let f = write(
+        dir.path(),
+        "ok.json",
+        &with(bump(), &["road", "position_m"], json!(2.9)),
+    );
+    qcar_ok(dir.path(), &["check", &f]);
+}
+
 #[test]
 fn shard_counts_are_bounded_and_shard_files_checked() {
     // issue 11: 2^64 − 1 and 1e12 shards were accepted by `batch --shard` and fatal in
