@@ -538,10 +538,12 @@ mod tests {
 
     fn recovered_messages(path: &Path) -> usize {
         let bytes = std::fs::read(path).unwrap();
-        mcap::MessageStream::new(&bytes)
-            .unwrap()
-            .map(|m| m.unwrap())
-            .count()
+        let mut n = 0;
+        for m in mcap::MessageStream::new(&bytes).unwrap() {
+            m.unwrap();
+            n += 1;
+        }
+        n
     }
 
     #[test]
