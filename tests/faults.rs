@@ -63,6 +63,16 @@ fn outputs_that_are_links_fifos_or_devices_are_refused_and_left_alone() {
                 .is_fifo()
         );
     }
+    // a linked metrics.json is refused before the run, not after it (its metrics were lost)
+    std::fs::create_dir_all(d.join("o2")).unwrap();
+    std::os::unix::fs::symlink(&elsewhere, d.join("o2/metrics.json")).unwrap();
+    let e = qcar_err(d, &["run", &s, "--out", "o2"]);
+    assert!(e.contains("is a symbolic link"), "{e}");
+    assert!(
+        !d.join("o2/s.mcap").exists(),
+        "refused before the run: no log"
+    );
+    assert_eq!(std::fs::read_to_string(&elsewhere).unwrap(), "kept");
     // a device: the one every Unix has, reached through a link so nothing is at risk
     std::os::unix::fs::symlink("/dev/null", d.join("null.json")).unwrap();
     let e = qcar_err(d, &["run", &s, "--out", "o", "--mcap", "null.json"]);
@@ -130,4 +140,74 @@ fn a_rig_run_with_no_end_is_refused_at_once() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+}
+
+/// A run shorter than a few samples is refused (it printed zero metrics, "not
+/// uncomfortable", and a status "interrupted" for a run nobody interrupted).
+#[test]
+fn a_run_of_a_few_samples_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join(scenario(d, "s.json", "s"))).unwrap())
+            .unwrap();
+    v["duration_s"] = 1e-4.into();
+    std::fs::write(d.join("short.json"), v.to_string()).unwrap();
+    for cmd in ["check", "run"] {
+        let out = qcar(d, &[cmd, "short.json"]);
+        assert!(!out.status.success(), "{cmd} accepted a 0.1 ms run");
+        let text = String::from_utf8_lossy(&out.stdout).into_owned()
+            + &String::from_utf8_lossy(&out.stderr);
+        assert!(text.contains("at least 10 samples"), "{text}");
+    }
+}
+
+/// Names and labels with control characters or bidirectional overrides are refused: they
+/// recoloured the terminal, forged lines, broke `summary.md` and made the SVG ill-formed.
+#[test]
+fn names_with_control_characters_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    scenario(d, "e.json", "\u{1b}[31mRED\r\nFAKE ok line\u{202e}");
+    let e = qcar_err(d, &["run", "e.json"]);
+    assert!(e.contains("`name` = ") && e.contains("U+001B"), "{e}");
+    assert!(
+        !e.contains('\u{1b}'),
+        "the name is escaped in the error: {e}"
+    );
+}
+
+/// A shard row with neither metrics nor an error (a hand-edited file) is refused by
+/// `merge`; it was listed ok with no numbers.
+#[test]
+fn merge_refuses_a_row_with_neither_metrics_nor_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let batch = r#"{
+      "name": "small",
+      "base": {"name": "b", "vehicle": {"preset": "hrovat"},
+               "damper": {"model": "linear", "c_n_s_m": 1500},
+               "road": {"type": "cosine_bump", "height_m": 0.05, "length_m": 2, "position_m": 3},
+               "speed_m_s": 10, "duration_s": 0.5},
+      "mode": "cross",
+      "variants": [{"path": "damper.c_n_s_m", "values": [800, 3000]}]
+    }"#;
+    std::fs::write(d.join("small.json"), batch).unwrap();
+    for shard in ["0/2", "1/2"] {
+        crate::util::qcar_ok(d, &["batch", "small.json", "--shard", shard, "--out", "o"]);
+    }
+    let shards: Vec<_> = std::fs::read_dir(d.join("o"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.to_string_lossy().contains("shard"))
+        .collect();
+    assert_eq!(shards.len(), 2, "{shards:?}");
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&shards[0]).unwrap()).unwrap();
+    v["results"][0]["metrics"] = serde_json::Value::Null;
+    v["results"][0]["error"] = serde_json::Value::Null;
+    std::fs::write(&shards[0], v.to_string()).unwrap();
+    let e = qcar_err(d, &["merge", "o"]);
+    assert!(e.contains("neither `metrics` nor `error`"), "{e}");
+    assert!(e.contains("results[0]"), "{e}");
 }

@@ -61,6 +61,26 @@ pub fn positive_allowed(value: f64, allowed: String) -> String {
     }
 }
 
+/// `Ok` if `value` is a positive physical quantity ([`is_positive_quantity`]), else the
+/// error for `field`, with the value as it reads in a message ([`positive_value`]) and
+/// `allowed` (e.g. `a finite value > 0 [m]`) extended for a subnormal ([`positive_allowed`]).
+/// The one `> 0` check of the workspace's parameter validation.
+pub fn check_positive(
+    field: impl Into<String>,
+    value: f64,
+    allowed: String,
+) -> Result<(), InvalidValue> {
+    if is_positive_quantity(value) {
+        Ok(())
+    } else {
+        Err(InvalidValue::new(
+            field,
+            positive_value(value),
+            positive_allowed(value, allowed),
+        ))
+    }
+}
+
 impl InvalidValue {
     /// A violation of `field`, which held `value`; `allowed` says what would be accepted.
     ///

@@ -20,15 +20,7 @@ pub fn point_index(e: &InvalidValue) -> Option<usize> {
 /// `value` must be finite and `> 0`; `unit` is shown in the message, e.g. `[m]`.
 /// A subnormal positive value is refused ([`damper::error::is_positive_quantity`]).
 pub(crate) fn check_positive(field: &str, value: f64, unit: &str) -> Result<(), InvalidValue> {
-    if damper::error::is_positive_quantity(value) {
-        Ok(())
-    } else {
-        Err(InvalidValue::new(
-            field,
-            damper::error::positive_value(value),
-            damper::error::positive_allowed(value, format!("finite and > 0 {unit}")),
-        ))
-    }
+    damper::error::check_positive(field, value, format!("finite and > 0 {unit}"))
 }
 
 /// `value` must be finite and `>= 0`.

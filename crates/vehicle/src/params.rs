@@ -110,17 +110,7 @@ fn standard_gravity() -> f64 {
 }
 
 fn positive(field: &str, value: f64, unit: &str) -> Result<(), InvalidValue> {
-    if damper::error::is_positive_quantity(value) {
-        Ok(())
-    } else {
-        let allowed =
-            damper::error::positive_allowed(value, format!("a finite value > 0 [{unit}]"));
-        Err(InvalidValue::new(
-            field,
-            damper::error::positive_value(value),
-            allowed,
-        ))
-    }
+    damper::error::check_positive(field, value, format!("a finite value > 0 [{unit}]"))
 }
 
 /// The physical range of each quarter-car parameter (`docs/reliability.md`, "Input

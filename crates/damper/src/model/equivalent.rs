@@ -8,16 +8,7 @@ use crate::error::InvalidValue;
 use crate::model::damper::{Damper, DamperJacobian};
 
 fn positive(field: &'static str, value: f64, unit: &str) -> Result<(), InvalidValue> {
-    if crate::error::is_positive_quantity(value) {
-        Ok(())
-    } else {
-        let allowed = crate::error::positive_allowed(value, format!("a finite value > 0 [{unit}]"));
-        Err(InvalidValue::new(
-            field,
-            crate::error::positive_value(value),
-            allowed,
-        ))
-    }
+    crate::error::check_positive(field, value, format!("a finite value > 0 [{unit}]"))
 }
 
 /// Linear viscous damper `F = c v`.

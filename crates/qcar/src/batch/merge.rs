@@ -56,6 +56,18 @@ pub fn read_shards(files: &[PathBuf]) -> Result<Vec<(PathBuf, Results)>> {
             s.validate()
                 .map_err(|e| anyhow!("invalid shard results {}: at `shard`: {e}", f.display()))?;
         }
+        // every case the batch wrote has its metrics, its error, or both
+        if let Some(i) = r
+            .results
+            .iter()
+            .position(|row| row.metrics.is_none() && row.error.is_none())
+        {
+            bail!(
+                "invalid shard results {}: at `results[{i}]`: neither `metrics` nor `error`: \
+                 a row a batch wrote has one of them (was the file edited?)",
+                f.display()
+            );
+        }
         shards.push((f.clone(), r));
     }
     Ok(shards)
@@ -121,7 +133,9 @@ pub fn merge_results(shards: &[(PathBuf, Results)]) -> Result<Results> {
         if r.cases_digest != first.cases_digest {
             let d = |x: &Option<String>| x.clone().unwrap_or_else(|| "none".into());
             bail!(
-                "{} (shard {}/{count}) and {} come from different batch files: their cases                  differ (cases digest {} vs {}), though both are batch `{}` with {} cases;                  run every shard from the same batch file",
+                "{} (shard {}/{count}) and {} come from different batch files: their cases \
+                 differ (cases digest {} vs {}), though both are batch `{}` with {} cases; \
+                 run every shard from the same batch file",
                 path.display(),
                 s.index,
                 first_path.display(),

@@ -231,10 +231,14 @@ pub fn parse(text: &str, dir: &Path) -> Result<Batch> {
     if !base.is_object() {
         bail!("at `base`: a scenario must be a JSON object");
     }
+    crate::formats::file_name::check_printable("name", &spec.name)?;
     let (columns, mut cases) = match spec.mode {
         Mode::Cross => cross_cases(spec.variants)?,
         Mode::Cases => listed_cases(spec.variants)?,
     };
+    for c in &cases {
+        crate::formats::file_name::check_printable("variants (a case's label)", &c.label)?;
+    }
     let base_bytes = serde_json::to_string(&base).map_or(0, |t| t.len());
     if cases.len().saturating_mul(base_bytes) > MAX_CASES_JSON_BYTES {
         bail!(

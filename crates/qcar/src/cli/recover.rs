@@ -33,7 +33,10 @@ pub fn run(args: &RecoverArgs) -> Result<()> {
             last as f64 * 1e-9,
             (last - first) as f64 * 1e-9
         ),
-        None => outln!("recovered no messages: the run was killed before its first chunk"),
+        None if r.damaged.is_none() => {
+            outln!("recovered no messages: the run was killed before its first chunk")
+        }
+        None => outln!("recovered no messages"),
     }
     if let Some(why) = &r.damaged {
         crate::cli::out::error_line(format_args!(

@@ -62,7 +62,9 @@ pub fn run(args: &RunArgs) -> Result<()> {
         (args.mcap.clone())
             .unwrap_or_else(|| out.join(format!("{}.mcap", file_name(&s.resolved.name))))
     });
-    // no output may overwrite an input (the MCAP log is checked when it is created)
+    // no output may overwrite an input or replace what is not a regular file (a link, a
+    // FIFO): checked before the run, so its metrics are never computed and then lost (the
+    // MCAP log is checked when it is created)
     for name in [
         "metrics.json",
         "scenario.resolved.json",
@@ -71,6 +73,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         "eusama_curve.png",
     ] {
         atomic::refuse_input(&out.join(name))?;
+        atomic::refuse_non_regular(&out.join(name))?;
     }
     let mut mcap = match &mcap_path {
         Some(p) => Some(McapSink::create(

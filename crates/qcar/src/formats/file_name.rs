@@ -75,9 +75,48 @@ fn fnv1a32(bytes: &[u8]) -> u32 {
     h
 }
 
+/// An error if `text` (a name or label from an input file, printed on the terminal and
+/// written into `summary.md` and SVG plots) holds a control character (U+0000–U+001F,
+/// U+007F–U+009F: escape sequences, NUL, CR/LF) or a bidirectional override or isolate
+/// (U+202A–U+202E, U+2066–U+2069): they would recolour or rewrite the terminal, break the
+/// Markdown table and make the SVG ill-formed XML. `field` names it in the error.
+pub fn check_printable(field: &str, text: &str) -> anyhow::Result<()> {
+    let bad = text.chars().find(|c| {
+        c.is_control()
+            || ('\u{202a}'..='\u{202e}').contains(c)
+            || ('\u{2066}'..='\u{2069}').contains(c)
+    });
+    match bad {
+        Some(c) => anyhow::bail!(
+            "`{field}` = {text:?}: allowed is printable text, without control characters or \
+             bidirectional overrides (it holds U+{:04X})",
+            u32::from(c)
+        ),
+        None => Ok(()),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn names_with_control_characters_are_refused() {
+        for bad in [
+            "a\u{1b}[31mred",
+            "x\ny",
+            "nul\u{0}x",
+            "rtl\u{202e}",
+            "c\u{85}",
+        ] {
+            let e = check_printable("name", bad).unwrap_err().to_string();
+            assert!(e.starts_with("`name` = "), "{e}");
+            assert!(!e.contains('\u{1b}') && !e.contains('\n'), "escaped: {e}");
+        }
+        for good in ["hard / iso_c", "Łuczko-ß 2012", "", "../../x"] {
+            check_printable("name", good).unwrap();
+        }
+    }
     use proptest::prelude::*;
     use std::path::{Component, Path};
 

@@ -65,6 +65,10 @@ pub const MAX_SAMPLE_RATE_HZ: f64 = 1e6;
 /// time and the size of the MCAP log (some 100 bytes per sample).
 pub const MAX_SAMPLES: f64 = 1e8;
 
+/// Fewest samples of one run, `duration_s × sample_rate_hz` (10: 10 ms at 1 kHz). A shorter
+/// run has no metric worth a number (it reported 0.0000 and "not uncomfortable").
+pub const MIN_SAMPLES: f64 = 10.0;
+
 /// Reads and validates a scenario file.
 pub fn load(path: &Path) -> Result<Scenario> {
     let text = crate::formats::input::read_json_text(path, "scenario file")?;
@@ -255,6 +259,7 @@ fn check_drive(file: &ScenarioFile, input: &Input, duration_s: f64) -> Result<()
 
 fn build(file: ScenarioFile, dir: &Path) -> Result<Scenario> {
     let mut file = file;
+    crate::formats::file_name::check_printable("name", &file.name)?;
     if let DamperSpec::File { path } = &file.damper {
         let full = dir.join(path);
         if let Some(spec) = damper_file_model(&full).context("at `damper.path`")? {
@@ -356,6 +361,23 @@ fn build(file: ScenarioFile, dir: &Path) -> Result<Scenario> {
             "`sample_rate_hz` = {rate}: allowed is >= {} Hz (the ISO 2631 Wk filter needs it) \
              and <= {MAX_SAMPLE_RATE_HZ} Hz",
             crate::metrics::wk_filter::MIN_RATE_HZ
+        );
+    }
+    if duration_s * rate < MIN_SAMPLES {
+        let drive = match file.distance_m {
+            Some(d) => format!(
+                "`distance_m` = {} m at `speed_m_s` = {} m/s lasts {} s",
+                positive_value(d),
+                positive_value(file.speed_m_s.unwrap_or(f64::NAN)),
+                positive_value(duration_s)
+            ),
+            None => format!("`duration_s` = {}", positive_value(duration_s)),
+        };
+        bail!(
+            "{drive}, which gives {} samples at `sample_rate_hz` = {rate}: allowed is a run of at \
+             least {MIN_SAMPLES} samples ({} s at this rate)",
+            positive_value(duration_s * rate),
+            MIN_SAMPLES / rate
         );
     }
     if duration_s * rate > MAX_SAMPLES {

@@ -245,9 +245,20 @@ pub fn recover(input: &Path, output: &Path) -> Result<Recovered> {
             input.display()
         );
     }
+    // a live run holds an exclusive lock on its partial log (`PartialFile::create`)
+    if let Err(std::fs::TryLockError::WouldBlock) = file.try_lock_shared() {
+        bail!(
+            "{} is still being written by a running qcar process (it holds the file's lock): \
+             recover it once that run has ended",
+            input.display()
+        );
+    }
     let kept = last_complete_record_end(&mut file, meta.len())
         .with_context(|| format!("cannot read {}", input.display()))?;
     io::Seek::rewind(&mut file).with_context(|| format!("cannot read {}", input.display()))?;
+    // only the complete records are read: the unfinished last one of a killed run (a chunk
+    // whose header still holds placeholder lengths) is dropped, not read as damage
+    let mut file = file.take(kept);
 
     let tmp = AtomicFile::create(output, ".qcar-", ".mcap.tmp").with_context(|| {
         format!(
@@ -587,6 +598,26 @@ mod tests {
         let r = recover(&input, &dir.path().join("d.mcap")).unwrap();
         assert!(r.damaged.is_none(), "{r:?}");
         assert!(r.dropped_bytes > 0 && r.messages > 100, "{r:?}");
+
+        // killed just after starting a chunk: its header holds placeholder lengths
+        let mut started = whole[..mid].to_vec();
+        started.truncate(mid - r.dropped_bytes as usize);
+        started.push(0x06);
+        started.extend_from_slice(&[0xff; 8]);
+        started.extend_from_slice(&[0u8; 40]);
+        let input = dir.path().join("started.mcap.partial");
+        std::fs::write(&input, &started).unwrap();
+        let s = recover(&input, &dir.path().join("e.mcap")).unwrap();
+        assert!(s.damaged.is_none(), "{s:?}");
+        assert_eq!((s.messages, s.dropped_bytes), (r.messages, 49));
+
+        // a live log: refused, not called damaged
+        let target = dir.path().join("live.mcap");
+        let (live, _) = PartialFile::create(&target).unwrap();
+        std::io::Write::write_all(&mut live.file(), &whole[..mid]).unwrap();
+        let e = recover(live.path(), &dir.path().join("f.mcap")).unwrap_err();
+        assert!(format!("{e:#}").contains("still being written"), "{e:#}");
+        drop(live);
     }
 
     #[test]
