@@ -211,3 +211,31 @@ fn merge_refuses_a_row_with_neither_metrics_nor_error() {
     assert!(e.contains("neither `metrics` nor `error`"), "{e}");
     assert!(e.contains("results[0]"), "{e}");
 }
+
+/// An obstacle of a course that the drive never reaches is refused (the run gave all-zero
+/// metrics, "not uncomfortable", at exit 0), by `check` as by `run`.
+#[cfg(feature = "rapier")]
+#[test]
+fn a_course_obstacle_beyond_the_drive_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/kerb_strike.json");
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(shipped).unwrap()).unwrap();
+    v["course"]["obstacles"][0]["position_m"] = 15.0.into();
+    v["damper"] = serde_json::json!({"model": "linear", "c_n_s_m": 1500});
+    std::fs::write(d.join("far.json"), v.to_string()).unwrap();
+    for cmd in ["check", "run"] {
+        let out = qcar(d, &[cmd, "far.json"]);
+        assert!(
+            !out.status.success(),
+            "{cmd} accepted an obstacle beyond the drive"
+        );
+        let text = String::from_utf8_lossy(&out.stdout).into_owned()
+            + &String::from_utf8_lossy(&out.stderr);
+        assert!(
+            text.contains("`course.obstacles[0].position_m` = 15 m lies beyond the drive"),
+            "{text}"
+        );
+    }
+}

@@ -437,6 +437,22 @@ fn build(file: ScenarioFile, dir: &Path) -> Result<Scenario> {
                     c.length_m / speed_m_s
                 );
             }
+            // an obstacle the hub never reaches would give all-zero metrics rated "not
+            // uncomfortable", as a road feature beyond the drive did
+            if let Some((i, o)) = c
+                .obstacles
+                .iter()
+                .enumerate()
+                .find(|(_, o)| o.position_m() > end)
+            {
+                bail!(
+                    "`course.obstacles[{i}].position_m` = {} m lies beyond the drive: at \
+                     `speed_m_s` = {speed_m_s} m/s for {} s the hub ends at x = {end} m; \
+                     allowed is an obstacle the drive reaches (lengthen the drive or move it)",
+                    positive_value(o.position_m()),
+                    positive_value(duration_s)
+                );
+            }
             Some(CourseRun {
                 course: c.clone(),
                 settings,
