@@ -37,3 +37,4 @@ pub mod rig;
 pub mod scenario;
 pub mod session;
 pub mod sinks;
+pub mod tune;

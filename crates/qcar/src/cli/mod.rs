@@ -35,6 +35,7 @@ pub mod recover;
 pub mod rig;
 pub mod run;
 pub mod schema;
+pub mod tune;
 
 /// Quarter-car suspension simulator with a physics-based twin-tube hydraulic damper
 /// (Ferdek & Łuczko 2012). SI units everywhere; pressures absolute; stroke and force
@@ -73,6 +74,9 @@ enum Command {
     /// Identify the twin-tube's parameters from damper dyno data (bounded least squares on
     /// the simulated rig)
     Fit(fit::FitArgs),
+    /// Design the damper for a car and its roads: multi-objective optimisation (NSGA-II) of
+    /// the twin-tube's parameters over road scenarios and the EUSAMA rig
+    Tune(tune::TuneArgs),
     /// Rewrite the MCAP log a killed run left (`NAME.mcap.partial`) as a valid, indexed MCAP
     /// file, up to its last complete chunk
     Recover(recover::RecoverArgs),
@@ -106,6 +110,7 @@ fn run(command: &Command) -> anyhow::Result<()> {
         Command::Check { files } => check::check(files),
         Command::Schema { format } => schema::run(*format),
         Command::Fit(args) => fit::run(args),
+        Command::Tune(args) => tune::run(args),
         Command::Batch(args) => batch::run(args),
         Command::Merge(args) => batch::merge(args),
         Command::Recover(args) => recover::run(args),

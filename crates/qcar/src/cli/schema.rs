@@ -11,6 +11,8 @@ pub enum Format {
     Scenario,
     /// Fit files (`qcar fit`)
     Fit,
+    /// Study files (`qcar tune`)
+    Tune,
 }
 
 /// Runs `qcar schema`.
@@ -18,6 +20,7 @@ pub fn run(format: Format) -> Result<()> {
     let schema = match format {
         Format::Scenario => scenario_schema(),
         Format::Fit => schemars::schema_for!(crate::fit::spec::FitFile),
+        Format::Tune => schemars::schema_for!(crate::tune::spec::StudyFile),
     };
     outln!("{}", serde_json::to_string_pretty(&schema)?);
     Ok(())

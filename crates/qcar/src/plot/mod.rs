@@ -21,10 +21,12 @@ use plotters::style::FontStyle;
 
 use crate::formats::atomic::AtomicFile;
 
+mod front;
 mod lines;
 mod loglog;
 mod points;
 
+pub use front::{FrontChart, write_front};
 pub use lines::write_figure;
 pub use loglog::write_loglog;
 pub use points::{LabelledPoint, PointChart, write_points};

@@ -1,0 +1,210 @@
+//! `qcar tune`: the damper designed for a car and its roads — the arguments, the progress
+//! bar and what it prints.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Instant;
+
+use anyhow::Result;
+
+use crate::formats::file_name::file_name;
+use crate::tune::{self, Asked, Ended, GenerationLog, State, Study, report};
+
+/// Arguments of `qcar tune`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct TuneArgs {
+    /// The study file (JSON, `qcar schema tune`): base damper, variables, scenarios,
+    /// objectives, constraints, optimiser
+    pub file: PathBuf,
+    /// Output folder (default `out/<study name>`)
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Continue the study from its checkpoint (`DIR/state.json`): after a stop, or with more
+    /// `optimiser.generations`
+    #[arg(long, conflicts_with_all = ["ask", "tell"])]
+    pub resume: bool,
+    /// Write the next generation's candidates as a batch file
+    /// (`DIR/generations/gNNNN/batch.json`) for `qcar batch --shard` on a cluster, and stop
+    #[arg(long, conflicts_with = "tell")]
+    pub ask: bool,
+    /// Read the merged results of the asked generation (`qcar merge` of its shards: a folder
+    /// holding `results.json`, or the file) and advance the study
+    #[arg(long, value_name = "RESULTS")]
+    pub tell: Option<PathBuf>,
+}
+
+/// Runs `qcar tune`.
+pub fn run(args: &TuneArgs) -> Result<()> {
+    let study = Study::load(&args.file)?;
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("out").join(file_name(&study.file.name)));
+    // the folder must take files before anything is simulated
+    crate::batch::report::check_writable(&out, false)?;
+    if args.ask {
+        return ask(&study, args, &out);
+    }
+    if let Some(results) = &args.tell {
+        let state = tune::tell(&study, &out, results)?;
+        let log = state.history.last().cloned();
+        if let Some(log) = &log {
+            outln!("{}", generation_line(&study, log, None));
+        }
+        if state.complete(&study) {
+            return finish(&study, &state, &out);
+        }
+        outln!(
+            "next: qcar tune {} --out {} --ask",
+            args.file.display(),
+            out.display()
+        );
+        return Ok(());
+    }
+    local(&study, args, &out)
+}
+
+fn ask(study: &Study, args: &TuneArgs, out: &Path) -> Result<()> {
+    let (asked, path) = tune::ask(study, out)?;
+    let dir = tune::generation_dir(out, asked.generation);
+    let cases = asked.dampers.len() * study.scenarios.len();
+    outln!(
+        "generation {} of {}: {} dampers × {} scenarios = {cases} cases in {}",
+        asked.generation,
+        study.file.optimiser.generations,
+        asked.dampers.len(),
+        study.scenarios.len(),
+        path.display()
+    );
+    outln!("run them (all at once, or as N shards: a Slurm array job, docs/tune.md), then tell:");
+    outln!(
+        "  qcar batch {} --out {} --shard I/N",
+        path.display(),
+        dir.display()
+    );
+    outln!("  qcar merge {}", dir.display());
+    outln!(
+        "  qcar tune {} --out {} --tell {}",
+        args.file.display(),
+        out.display(),
+        dir.display()
+    );
+    Ok(())
+}
+
+fn generation_line(study: &Study, log: &GenerationLog, rate: Option<f64>) -> String {
+    format!(
+        "generation {}/{}: {} candidates{}, {} feasible, {} failed; front {} tunings, \
+         hypervolume {:.5}",
+        log.generation,
+        study.file.optimiser.generations,
+        log.evaluated,
+        rate.map(|r| format!(" ({r:.1} evaluations/s)"))
+            .unwrap_or_default(),
+        log.feasible,
+        log.failed,
+        log.pareto,
+        log.hypervolume
+    )
+}
+
+fn local(study: &Study, args: &TuneArgs, out: &Path) -> Result<()> {
+    let pb = if std::io::stderr().is_terminal() {
+        indicatif::ProgressBar::new(0)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    pb.set_style(
+        indicatif::ProgressStyle::with_template(
+            "generation {prefix} {bar:30} {pos}/{len} cases  {msg}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    // shared with rayon's threads: atomics only (the generation's start as nanoseconds
+    // since `epoch`, the last hypervolume as f64 bits)
+    let epoch = Instant::now();
+    let started = AtomicU64::new(0);
+    let last_hv = AtomicU64::new(f64::NAN.to_bits());
+    let cases_done = AtomicU64::new(0);
+    let candidates = AtomicU64::new(0);
+    let scenarios = study.scenarios.len() as u64;
+    let elapsed = || {
+        let now = epoch.elapsed().as_nanos() as u64;
+        now.saturating_sub(started.load(Ordering::Relaxed)) as f64 * 1e-9
+    };
+    let hv_text = || {
+        let hv = f64::from_bits(last_hv.load(Ordering::Relaxed));
+        if hv.is_finite() {
+            format!(", hypervolume {hv:.5}")
+        } else {
+            String::new()
+        }
+    };
+    let start = |a: &Asked| {
+        started.store(epoch.elapsed().as_nanos() as u64, Ordering::Relaxed);
+        candidates.store(a.dampers.len() as u64, Ordering::Relaxed);
+        cases_done.store(0, Ordering::Relaxed);
+        pb.set_length((a.dampers.len() * study.scenarios.len()) as u64);
+        pb.set_position(0);
+        pb.set_prefix(format!(
+            "{}/{}",
+            a.generation, study.file.optimiser.generations
+        ));
+        pb.set_message(hv_text().trim_start_matches(", ").to_string());
+    };
+    let case_done = || {
+        let done = cases_done.fetch_add(1, Ordering::Relaxed) + 1;
+        pb.inc(1);
+        let s = elapsed();
+        if done.is_multiple_of(scenarios) && s > 0.0 {
+            pb.set_message(format!(
+                "{:.1} evaluations/s{}",
+                (done / scenarios) as f64 / s,
+                hv_text()
+            ));
+        }
+    };
+    let done = |log: &GenerationLog| {
+        let s = elapsed();
+        let rate = (s > 0.0).then(|| candidates.load(Ordering::Relaxed) as f64 / s);
+        last_hv.store(log.hypervolume.to_bits(), Ordering::Relaxed);
+        pb.suspend(|| eprintln!("{}", generation_line(study, log, rate)));
+    };
+    let progress = tune::Progress {
+        case_done: &case_done,
+        generation_start: &start,
+        generation_done: &done,
+    };
+    let (state, ended) = tune::run_local(study, out, args.resume, &progress)?;
+    pb.finish_and_clear();
+    match ended {
+        Ended::Interrupted => {
+            eprintln!(
+                "interrupted by {}: the checkpoint {} holds {} whole generation(s) (the \
+                 generation that was running is not kept); continue with --resume",
+                crate::interrupt::cause(),
+                out.join(tune::STATE_FILE).display(),
+                state.generation()
+            );
+            outln!(
+                "partial results: {} (evaluations.csv, pareto.csv, pareto.json)",
+                out.display()
+            );
+            Ok(())
+        }
+        Ended::Complete => finish(study, &state, out),
+    }
+}
+
+fn finish(study: &Study, state: &State, out: &Path) -> Result<()> {
+    let written = report::write_final(study, state, out)?;
+    outln!("{}", written.headline);
+    outln!("summary: {}", out.join("summary.md").display());
+    outln!(
+        "files:   {} (evaluations.csv, pareto.csv, pareto.json, pareto/, front.png, fv.png, \
+         state.json)",
+        out.display()
+    );
+    Ok(())
+}

@@ -1,0 +1,152 @@
+//! From a generation's batch results to evaluations: each damper's objectives (weighted
+//! means over their scenarios), constraint values (the worst over their scenarios) and total
+//! violation, or the reason it failed. The same rows come from a local run (in memory) and
+//! from `qcar batch`/`qcar merge` on a cluster (`results.json`, every number read back to its
+//! bits), so both give the same evaluations.
+
+use serde::{Deserialize, Serialize};
+
+use super::front::Evaluated;
+use super::spec::Goal;
+use super::study::{Bound, Study};
+use crate::batch::Row;
+
+/// One evaluated damper: a candidate of a generation or a reference tuning.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Evaluation {
+    /// `g0003-c0007` (generation 3, candidate 7) or `ref-<label>`.
+    pub id: String,
+    /// The generation it was evaluated in (references: 0).
+    pub generation: u64,
+    /// Its point in the unit cube of the variables (empty for a reference).
+    pub x: Vec<f64>,
+    /// The variables' values [their units] (a reference: its value where a `value`
+    /// variable's first parameter or a `scale` variable's ratio to the base can be read).
+    pub values: Vec<Option<f64>>,
+    /// The objectives in the study's order and units, as the user reads them (a `max`
+    /// objective is not negated); empty when the evaluation failed.
+    pub objectives: Vec<f64>,
+    /// Each constraint's worst value over its scenarios (the lowest for a `min` bound, the
+    /// highest for a `max` bound); empty when the evaluation failed.
+    pub constraints: Vec<f64>,
+    /// Total constraint violation, each bound's shortfall over the bound's magnitude summed
+    /// over its scenarios [–]; 0: feasible.
+    pub violation: f64,
+    /// Why it failed (an invalid damper, a simulation error, a metric not defined); `null`
+    /// when it ran.
+    pub error: Option<String>,
+}
+
+impl Evaluation {
+    /// Whether it ran and meets every constraint.
+    pub fn feasible(&self) -> bool {
+        self.error.is_none() && self.violation == 0.0
+    }
+
+    /// The optimiser's view: the objectives minimised (a `max` objective negated).
+    pub fn as_evaluated(&self, study: &Study) -> Evaluated {
+        Evaluated {
+            x: self.x.clone(),
+            objectives: self.minimised(study),
+            violation: self.violation,
+            failed: self.error.is_some(),
+        }
+    }
+
+    /// The objectives as minimised quantities (`max` objectives negated); empty on failure.
+    pub fn minimised(&self, study: &Study) -> Vec<f64> {
+        self.objectives
+            .iter()
+            .zip(&study.objectives)
+            .map(|(v, (_, goal))| match goal {
+                Goal::Min => *v,
+                Goal::Max => -*v,
+            })
+            .collect()
+    }
+}
+
+/// Whether a batch row's error says the case was stopped or skipped by a signal (not a
+/// result: the case must be run again).
+pub fn interrupted_error(e: &str) -> bool {
+    e.contains(": not run: the batch was interrupted") || e.contains(": interrupted by ")
+}
+
+/// The objectives, constraint values and violation of damper `k` from its rows (one per
+/// scenario, in the study's order), or why it failed.
+pub fn measure(study: &Study, rows: &[Row]) -> Result<(Vec<f64>, Vec<f64>, f64), String> {
+    let n = study.scenarios.len();
+    if rows.len() != n {
+        return Err(format!("{} result rows for {n} scenarios", rows.len()));
+    }
+    for (row, s) in rows.iter().zip(&study.file.scenarios) {
+        if let Some(e) = &row.error {
+            return Err(format!("scenario `{}`: {e}", s.label));
+        }
+    }
+    let value = |s: usize, m: crate::metrics::keys::Metric| -> Result<f64, String> {
+        let outcome = rows[s]
+            .metrics
+            .as_ref()
+            .ok_or_else(|| format!("scenario `{}`: no metrics", study.file.scenarios[s].label))?;
+        match m.value(outcome) {
+            Some(v) if v.is_finite() => Ok(v),
+            _ => Err(format!(
+                "scenario `{}`: metric `{}` is not defined for this run",
+                study.file.scenarios[s].label,
+                m.key()
+            )),
+        }
+    };
+    let mut objectives = Vec::with_capacity(study.objectives.len());
+    for (m, _) in &study.objectives {
+        let (mut sum, mut weights) = (0.0, 0.0);
+        for &s in &m.scenarios {
+            let w = study.file.scenarios[s].weight;
+            sum += w * value(s, m.metric)?;
+            weights += w;
+        }
+        objectives.push(sum / weights);
+    }
+    let mut constraints = Vec::with_capacity(study.constraints.len());
+    let mut violation = 0.0;
+    for c in &study.constraints {
+        let (worst, v) = bound_violation(c, |s| value(s, c.measure.metric))?;
+        constraints.push(worst);
+        violation += v;
+    }
+    Ok((objectives, constraints, violation))
+}
+
+/// A bound's worst value over its scenarios and its violation there.
+fn bound_violation(
+    c: &Bound,
+    value: impl Fn(usize) -> Result<f64, String>,
+) -> Result<(f64, f64), String> {
+    let norm = |b: f64| if b == 0.0 { 1.0 } else { b.abs() };
+    let mut worst: Option<(f64, f64)> = None; // (value, how far out)
+    let mut violation = 0.0;
+    for &s in &c.measure.scenarios {
+        let v = value(s)?;
+        let mut out = 0.0;
+        if let Some(lo) = c.min {
+            out += (lo - v).max(0.0) / norm(lo);
+        }
+        if let Some(hi) = c.max {
+            out += (v - hi).max(0.0) / norm(hi);
+        }
+        violation += out;
+        // the reported value: the one farthest out, else the nearest to a bound
+        let closeness = match (c.min, c.max) {
+            (Some(lo), None) => lo - v,
+            (None, Some(hi)) => v - hi,
+            (Some(lo), Some(hi)) => ((lo - v) / norm(lo)).max((v - hi) / norm(hi)),
+            (None, None) => 0.0,
+        };
+        if worst.is_none_or(|(_, w)| closeness > w) {
+            worst = Some((v, closeness));
+        }
+    }
+    Ok((worst.map_or(f64::NAN, |(v, _)| v), violation))
+}

@@ -1,0 +1,202 @@
+//! `qcar tune`: the damper designed for a car and its roads — a multi-objective search
+//! (NSGA-II) over the twin-tube's parameters, each candidate judged on the study's road
+//! scenarios and the EUSAMA rig (`docs/tune.md`).
+//!
+//! A generation is a batch (`qcar batch`'s format, [`study::Study::batch_text`]): every
+//! candidate damper on every scenario. Locally ([`run_local`]) it runs in parallel with
+//! rayon; on a cluster the user runs the same batch file with `qcar batch --shard` and
+//! `qcar merge` ([`ask`], [`tell`]). Both paths turn the same rows into the same evaluations,
+//! so they give the same front bit for bit. The optimiser's state is checkpointed after each
+//! generation ([`state`]).
+//!
+//! | module | what |
+//! |---|---|
+//! | [`spec`] | the study file format |
+//! | [`study`] | the study with its files read: candidate dampers, a generation's batch |
+//! | [`evaluate`] | batch rows → objectives, constraint values, violation |
+//! | [`state`] | the checkpoint: optimiser, evaluations, history |
+//! | [`nsga2`] | NSGA-II in ask/tell form |
+//! | [`front`] | domination, non-dominated sorting, crowding, hypervolume, knee |
+//! | [`report`] | `evaluations.csv`, `pareto.*`, the plots, `summary.md`, the damper files |
+
+pub mod evaluate;
+pub mod front;
+pub mod nsga2;
+pub mod report;
+pub mod spec;
+pub mod state;
+pub mod study;
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+
+use crate::batch::{Case, Results, Row, results::row};
+use crate::formats::atomic;
+pub use state::{Asked, GenerationLog, STATE_FILE, State};
+pub use study::Study;
+
+/// What a local run reports while it runs.
+pub struct Progress<'a> {
+    /// After each case (from worker threads).
+    pub case_done: &'a (dyn Fn() + Sync),
+    /// Before a generation runs.
+    pub generation_start: &'a dyn Fn(&Asked),
+    /// After a generation was told.
+    pub generation_done: &'a dyn Fn(&GenerationLog),
+}
+
+/// How a local run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Ended {
+    /// Every generation ran.
+    Complete,
+    /// A signal stopped it; the checkpoint holds the last whole generation.
+    Interrupted,
+}
+
+/// The folder of generation `g`'s batch in a study's output folder.
+pub fn generation_dir(out: &Path, g: u64) -> PathBuf {
+    out.join("generations").join(format!("g{g:04}"))
+}
+
+/// The checkpoint of `study` in `out`: a new one (refused when `out` holds one and not
+/// `resume`), or the one there (refused when there is none and `resume`).
+pub fn open_state(study: &Study, out: &Path, resume: bool) -> Result<State> {
+    let exists = out.join(STATE_FILE).exists();
+    match (exists, resume) {
+        (true, true) => State::load(out, study),
+        (false, false) => State::new(study),
+        (true, false) => {
+            let s = State::load(out, study).ok();
+            bail!(
+                "{} already holds a study{}: give --resume to continue it, or another --out",
+                out.display(),
+                s.map(|s| format!(
+                    " (`{}`, next generation {} of {})",
+                    s.study,
+                    s.generation(),
+                    study.file.optimiser.generations
+                ))
+                .unwrap_or_default()
+            )
+        }
+        (false, true) => bail!(
+            "--resume: {} holds no checkpoint ({STATE_FILE}); run without --resume to start",
+            out.display()
+        ),
+    }
+}
+
+/// Writes the checkpoint atomically.
+pub fn save(out: &Path, state: &State) -> Result<()> {
+    atomic::write_json(&out.join(STATE_FILE), state)
+}
+
+/// Runs the cases of a generation's batch in this process (all cores) and returns its rows,
+/// as `qcar batch` writes them; `None` when a signal stopped it.
+pub fn run_generation(
+    study: &Study,
+    asked: &Asked,
+    case_done: &(dyn Fn() + Sync),
+) -> Result<Option<Vec<Row>>> {
+    let batch = crate::batch::parse(&asked.batch, &study.dir)
+        .with_context(|| format!("the batch of generation {}", asked.generation))?;
+    let cases: Vec<&Case> = batch.cases.iter().collect();
+    let results = crate::batch::run_cases(&cases, None, case_done);
+    if crate::interrupt::interrupted() {
+        return Ok(None);
+    }
+    Ok(Some(
+        cases.iter().zip(&results).map(|(c, r)| row(c, r)).collect(),
+    ))
+}
+
+/// Runs the study in this process from its checkpoint (or from the start), a checkpoint and
+/// the tables after each generation, and the whole report at the end.
+pub fn run_local(
+    study: &Study,
+    out: &Path,
+    resume: bool,
+    progress: &Progress,
+) -> Result<(State, Ended)> {
+    let mut state = open_state(study, out, resume)?;
+    if !resume {
+        save(out, &state)?;
+    }
+    while !state.complete(study) {
+        let asked = state.ask(study);
+        (progress.generation_start)(&asked);
+        let Some(rows) = run_generation(study, &asked, progress.case_done)? else {
+            report::write_tables(study, &state, out)?;
+            return Ok((state, Ended::Interrupted));
+        };
+        state.tell(study, &asked, &rows)?;
+        save(out, &state)?;
+        report::write_tables(study, &state, out)?;
+        if let Some(log) = state.history.last() {
+            (progress.generation_done)(log);
+        }
+    }
+    Ok((state, Ended::Complete))
+}
+
+/// `--ask`: writes the next generation's batch file into `out/generations/gNNNN/batch.json`
+/// (creating the checkpoint on first use) and returns it with its path.
+pub fn ask(study: &Study, out: &Path) -> Result<(Asked, PathBuf)> {
+    let state = if out.join(STATE_FILE).exists() {
+        State::load(out, study)?
+    } else {
+        let s = State::new(study)?;
+        save(out, &s)?;
+        s
+    };
+    if state.complete(study) {
+        bail!(
+            "study `{}` is complete ({} generations told): its outputs are in {}",
+            study.file.name,
+            state.generation(),
+            out.display()
+        );
+    }
+    let asked = state.ask(study);
+    let dir = generation_dir(out, asked.generation);
+    std::fs::create_dir_all(&dir)
+        .with_context(|| format!("cannot create the folder {}", dir.display()))?;
+    let path = dir.join("batch.json");
+    atomic::write_text(&path, &asked.batch)?;
+    Ok((asked, path))
+}
+
+/// `--tell DIR`: reads the merged results of the asked generation (`DIR/results.json`, or
+/// the file itself), checks they are the ones asked for, and advances the study.
+pub fn tell(study: &Study, out: &Path, results: &Path) -> Result<State> {
+    let mut state = State::load(out, study)?;
+    if state.complete(study) {
+        bail!(
+            "study `{}` is complete: no generation waits for results",
+            study.file.name
+        );
+    }
+    let file = if results.is_dir() {
+        results.join("results.json")
+    } else {
+        results.to_path_buf()
+    };
+    let text = crate::formats::input::read_to_string(&file, "batch results", 1 << 30)
+        .with_context(|| {
+            format!(
+                "--tell: no merged results (`qcar merge {}` joins the shards into results.json)",
+                results.display()
+            )
+        })?;
+    let res: Results = serde_json::from_str(&text)
+        .with_context(|| format!("{} is not a batch's results.json", file.display()))?;
+    let asked = state.ask(study);
+    State::check_results(study, &asked, &res)
+        .with_context(|| format!("--tell {}", file.display()))?;
+    state.tell(study, &asked, &res.results)?;
+    save(out, &state)?;
+    report::write_tables(study, &state, out)?;
+    Ok(state)
+}

@@ -1,0 +1,1043 @@
+//! NSGA-II (Deb, Pratap, Agarwal & Meyarivan 2002, "A fast and elitist multiobjective genetic
+//! algorithm: NSGA-II", IEEE TEC 6(2)) in ask/tell form, on the unit cube [0,1]^n.
+//!
+//! [`Nsga2::ask`] returns the candidates of the current generation, a pure function of the
+//! state; the caller evaluates them anywhere (another process, a cluster) and hands the
+//! results to [`Nsga2::tell`], which does the (μ+λ) environmental selection and advances the
+//! generation. The serialised [`Nsga2`] is the whole checkpoint: no RNG state is stored,
+//! because the generator of generation g is derived from (seed, g) alone.
+//!
+//! # Random draws
+//!
+//! The generator of generation g is `ChaCha8Rng::seed_from_u64(settings.seed)` followed by
+//! `set_stream(g)`. A uniform u ∈ [0,1) is `(next_u64() >> 11) · 2⁻⁵³`; an index in 0..k is
+//! `(next_u64() · k) >> 64` (128-bit multiply-shift). The draws come in this fixed order:
+//!
+//! * Generation 0, with L = population − (number of initial points) Latin-hypercube points:
+//!   for each variable j = 0..n: a Fisher–Yates shuffle of 0..L (for i = L−1 down to 1, one
+//!   index in 0..=i), then L jitters u, one per point; point i gets x_j = (perm_j[i] + u_i)/L.
+//!   No draw when L = 0.
+//! * Generation g ≥ 1, for each pair of offspring (2k, 2k+1), k = 0..population/2, always the
+//!   same number of draws, 8 + 5n:
+//!   1. two binary tournaments, each 3 draws: index a in 0..N, index b in 0..N−1 (b ≥ a is
+//!      shifted by one, so b ≠ a), a coin u (used only when rank and crowding tie: a wins
+//!      when u < 0.5);
+//!   2. SBX: one u (the pair crosses when u < crossover_probability), then per variable
+//!      j = 0..n three u's: apply (the variable crosses when u < 0.5), β's u, swap (the
+//!      children's values are swapped when u < 0.5);
+//!   3. polynomial mutation of child 2k then of child 2k+1: per variable two u's, whether
+//!      (u < mutation probability) and δ's u.
+//!
+//!   Draws whose value is not needed (a pair that does not cross, a variable not mutated) are
+//!   still made, so that every offspring's draws sit at a fixed place in the stream.
+
+use rand_chacha::ChaCha8Rng;
+use rand_core::{Rng, SeedableRng};
+use serde::{Deserialize, Serialize};
+
+use super::front::{Evaluated, crowding_distance, non_dominated_sort};
+
+/// The largest number of objectives accepted.
+pub const MAX_OBJECTIVES: usize = 32;
+
+/// Parents closer than this in a variable are not crossed (Deb's NSGA-II C code, `EPS`).
+const SBX_EPS: f64 = 1.0e-14;
+
+/// The algorithm's parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Settings {
+    /// Population size N (parents, and offspring per generation): even, 4..=10 000.
+    pub population: usize,
+    /// Probability that a pair of parents is crossed (SBX), in [0,1].
+    pub crossover_probability: f64,
+    /// SBX distribution index η_c, in [0, 1000] (larger: children closer to the parents).
+    pub crossover_eta: f64,
+    /// Per-variable mutation probability, in [0,1]; `None` = 1/n_var.
+    pub mutation_probability: Option<f64>,
+    /// Polynomial-mutation distribution index η_m, in [0, 1000].
+    pub mutation_eta: f64,
+    /// Seed of the random generator.
+    pub seed: u64,
+}
+
+impl Default for Settings {
+    /// N = 24, p_c = 0.9, η_c = 15, p_m = 1/n, η_m = 20, seed 1.
+    fn default() -> Self {
+        Self {
+            population: 24,
+            crossover_probability: 0.9,
+            crossover_eta: 15.0,
+            mutation_probability: None,
+            mutation_eta: 20.0,
+            seed: 1,
+        }
+    }
+}
+
+impl Settings {
+    /// Checks every field, and the number of variables `n_var` (1..=64), with a message naming
+    /// the field and its allowed range.
+    pub fn validate(&self, n_var: usize) -> Result<(), String> {
+        if !(1..=64).contains(&n_var) {
+            return Err(format!(
+                "number of variables must be in 1..=64, got {n_var}"
+            ));
+        }
+        if !(4..=10_000).contains(&self.population) || !self.population.is_multiple_of(2) {
+            return Err(format!(
+                "population must be even and in 4..=10000, got {}",
+                self.population
+            ));
+        }
+        let probability = |name: &str, p: f64| {
+            if (0.0..=1.0).contains(&p) {
+                Ok(())
+            } else {
+                Err(format!("{name} must be in [0, 1], got {p}"))
+            }
+        };
+        probability("crossover_probability", self.crossover_probability)?;
+        if let Some(p) = self.mutation_probability {
+            probability("mutation_probability", p)?;
+        }
+        let eta = |name: &str, e: f64| {
+            if (0.0..=1000.0).contains(&e) {
+                Ok(())
+            } else {
+                Err(format!("{name} must be finite and in [0, 1000], got {e}"))
+            }
+        };
+        eta("crossover_eta", self.crossover_eta)?;
+        eta("mutation_eta", self.mutation_eta)
+    }
+
+    /// The per-variable mutation probability for `n_var` variables.
+    fn mutation_probability_for(&self, n_var: usize) -> f64 {
+        self.mutation_probability
+            .unwrap_or(1.0 / n_var.max(1) as f64)
+    }
+}
+
+/// NSGA-II state; serialised, it is the checkpoint (a JSON round trip with serde_json's
+/// `float_roundtrip` continues bit for bit). Deserialisation validates the state.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "State")]
+pub struct Nsga2 {
+    settings: Settings,
+    n_var: usize,
+    n_obj: usize,
+    generation: u64,
+    /// Seed points placed first in generation 0.
+    initial: Vec<Vec<f64>>,
+    parents: Vec<Evaluated>,
+}
+
+/// The serialised form of [`Nsga2`], validated into it.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct State {
+    settings: Settings,
+    n_var: usize,
+    n_obj: usize,
+    generation: u64,
+    initial: Vec<Vec<f64>>,
+    parents: Vec<Evaluated>,
+}
+
+impl TryFrom<State> for Nsga2 {
+    type Error = String;
+
+    fn try_from(s: State) -> Result<Self, String> {
+        let mut nsga = Nsga2::new(s.settings, s.n_var, s.n_obj, s.initial)?;
+        let expected = if s.generation == 0 {
+            0
+        } else {
+            nsga.settings.population
+        };
+        if s.parents.len() != expected {
+            return Err(format!(
+                "checkpoint of generation {} must hold {expected} parents, it holds {}",
+                s.generation,
+                s.parents.len()
+            ));
+        }
+        for (i, p) in s.parents.iter().enumerate() {
+            check_point(&p.x, nsga.n_var).map_err(|e| format!("checkpoint parent {i}: {e}"))?;
+            nsga.check_result(p)
+                .map_err(|e| format!("checkpoint parent {i}: {e}"))?;
+        }
+        nsga.generation = s.generation;
+        nsga.parents = s.parents;
+        Ok(nsga)
+    }
+}
+
+/// A design point: `n_var` finite values in [0,1].
+fn check_point(x: &[f64], n_var: usize) -> Result<(), String> {
+    if x.len() != n_var {
+        return Err(format!("has {} variables, expected {n_var}", x.len()));
+    }
+    match x.iter().position(|v| !(0.0..=1.0).contains(v)) {
+        Some(j) => Err(format!("variable {j} is {}, outside [0, 1]", x[j])),
+        None => Ok(()),
+    }
+}
+
+/// The random generator of one generation.
+struct Draws(ChaCha8Rng);
+
+impl Draws {
+    fn new(seed: u64, generation: u64) -> Self {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        rng.set_stream(generation);
+        Self(rng)
+    }
+
+    /// Uniform in [0,1), 53 bits.
+    fn uniform(&mut self) -> f64 {
+        (self.0.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    }
+
+    /// Uniform index in 0..k (k ≥ 1), multiply-shift.
+    fn index(&mut self, k: usize) -> usize {
+        ((u128::from(self.0.next_u64()) * k as u128) >> 64) as usize
+    }
+}
+
+impl Nsga2 {
+    /// A new run at generation 0. `initial` (at most `population` points of `n_var` finite
+    /// values in [0,1], e.g. the base tuning) are placed first among generation 0's candidates;
+    /// a Latin hypercube fills the rest. `n_obj` must be in 1..=[`MAX_OBJECTIVES`].
+    pub fn new(
+        settings: Settings,
+        n_var: usize,
+        n_obj: usize,
+        initial: Vec<Vec<f64>>,
+    ) -> Result<Self, String> {
+        settings.validate(n_var)?;
+        if !(1..=MAX_OBJECTIVES).contains(&n_obj) {
+            return Err(format!(
+                "number of objectives must be in 1..={MAX_OBJECTIVES}, got {n_obj}"
+            ));
+        }
+        if initial.len() > settings.population {
+            return Err(format!(
+                "{} initial points given, at most population = {} allowed",
+                initial.len(),
+                settings.population
+            ));
+        }
+        for (i, x) in initial.iter().enumerate() {
+            check_point(x, n_var).map_err(|e| format!("initial point {i} {e}"))?;
+        }
+        Ok(Self {
+            settings,
+            n_var,
+            n_obj,
+            generation: 0,
+            initial,
+            parents: Vec::new(),
+        })
+    }
+
+    /// The number of completed generations (calls of [`Nsga2::tell`]).
+    pub fn generation(&self) -> u64 {
+        self.generation
+    }
+
+    /// The current parents (empty at generation 0), in selection order: front by front, each
+    /// front in ascending order of its index in parents ∪ offspring, the last front admitted
+    /// by descending crowding distance.
+    pub fn parents(&self) -> &[Evaluated] {
+        &self.parents
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &Settings {
+        &self.settings
+    }
+
+    /// The number of design variables.
+    pub fn n_var(&self) -> usize {
+        self.n_var
+    }
+
+    /// The number of objectives.
+    pub fn n_obj(&self) -> usize {
+        self.n_obj
+    }
+
+    /// The candidates of the current generation (`population` points in [0,1]^n), a pure
+    /// function of the state. Generation 0: the initial points, then a Latin hypercube.
+    /// Later: offspring of the parents by crowded binary tournament, SBX and polynomial
+    /// mutation; the tournament's ranks and crowding distances are those of the parents
+    /// among themselves (recomputed here, so nothing but the parents is stored). The draw
+    /// order is in the module documentation. Bit-for-bit reproducible on every platform: the
+    /// SBX and mutation use `libm::pow` (the pinned pure-Rust libm), not the system's.
+    pub fn ask(&self) -> Vec<Vec<f64>> {
+        let mut draws = Draws::new(self.settings.seed, self.generation);
+        if self.parents.is_empty() {
+            self.initial_population(&mut draws)
+        } else {
+            self.offspring(&mut draws)
+        }
+    }
+
+    /// Generation 0: the initial points then L stratified points per dimension.
+    fn initial_population(&self, draws: &mut Draws) -> Vec<Vec<f64>> {
+        let l = self.settings.population.saturating_sub(self.initial.len());
+        let mut lhs = vec![vec![0.0; self.n_var]; l];
+        for j in 0..self.n_var {
+            let mut perm: Vec<usize> = (0..l).collect();
+            for i in (1..l).rev() {
+                let k = draws.index(i + 1);
+                perm.swap(i, k);
+            }
+            for (i, point) in lhs.iter_mut().enumerate() {
+                point[j] = (perm[i] as f64 + draws.uniform()) / l as f64;
+            }
+        }
+        self.initial.iter().cloned().chain(lhs).collect()
+    }
+
+    /// Generation ≥ 1: `population` children of the parents.
+    fn offspring(&self, draws: &mut Draws) -> Vec<Vec<f64>> {
+        let (rank, crowding) = rank_and_crowding(&self.parents);
+        let n = self.parents.len();
+        let pm = self.settings.mutation_probability_for(self.n_var);
+        let mut children = Vec::with_capacity(self.settings.population);
+        for _ in 0..self.settings.population / 2 {
+            let a = tournament(draws, n, &rank, &crowding);
+            let b = tournament(draws, n, &rank, &crowding);
+            let (mut c1, mut c2) = sbx(
+                draws,
+                &self.parents[a].x,
+                &self.parents[b].x,
+                self.settings.crossover_probability,
+                self.settings.crossover_eta,
+            );
+            polynomial_mutation(draws, &mut c1, pm, self.settings.mutation_eta);
+            polynomial_mutation(draws, &mut c2, pm, self.settings.mutation_eta);
+            children.push(c1);
+            children.push(c2);
+        }
+        children
+    }
+
+    /// Hands in the evaluations of this generation's candidates: `candidates` must be exactly
+    /// [`Nsga2::ask`]'s answer (bit for bit) and `evaluated[i]` the result for
+    /// `candidates[i]` (its `x` bit-identical to it). A non-failed result needs `n_obj` finite
+    /// objectives and a finite violation ≥ 0; a failed one may hold anything (it is stored with
+    /// no objectives and violation 0, so that the checkpoint stays valid JSON). Then the (μ+λ)
+    /// selection of Deb et al. 2002 (sec. III-C): parents ∪ offspring sorted into fronts,
+    /// whole fronts admitted while they fit, the last one by descending crowding distance
+    /// (ties: lower index in parents ∪ offspring). On error the state is unchanged.
+    pub fn tell(
+        &mut self,
+        candidates: &[Vec<f64>],
+        evaluated: Vec<Evaluated>,
+    ) -> Result<(), String> {
+        let expected = self.ask();
+        if candidates.len() != expected.len() {
+            return Err(format!(
+                "generation {} has {} candidates, {} were given (results of another generation?)",
+                self.generation,
+                expected.len(),
+                candidates.len()
+            ));
+        }
+        if let Some(i) = (0..expected.len()).find(|&i| !same_bits(&candidates[i], &expected[i])) {
+            return Err(format!(
+                "candidate {i} is not the one generation {} asked for (results of another \
+                 generation or run?)",
+                self.generation
+            ));
+        }
+        if evaluated.len() != candidates.len() {
+            return Err(format!(
+                "{} evaluations given for {} candidates",
+                evaluated.len(),
+                candidates.len()
+            ));
+        }
+        for (i, e) in evaluated.iter().enumerate() {
+            if !same_bits(&e.x, &candidates[i]) {
+                return Err(format!(
+                    "evaluation {i}: its x is not candidate {i} (results out of order?)"
+                ));
+            }
+            self.check_result(e)
+                .map_err(|msg| format!("evaluation {i}: {msg}"))?;
+        }
+        let next_generation = self
+            .generation
+            .checked_add(1)
+            .ok_or_else(|| "generation counter overflow".to_string())?;
+
+        let mut pool = std::mem::take(&mut self.parents);
+        pool.extend(evaluated.into_iter().map(|mut e| {
+            if e.failed {
+                e.objectives.clear();
+                e.violation = 0.0;
+            }
+            e
+        }));
+        let selected = select(&pool, self.settings.population);
+        let mut slots: Vec<Option<Evaluated>> = pool.into_iter().map(Some).collect();
+        self.parents = selected
+            .into_iter()
+            .filter_map(|i| slots.get_mut(i).and_then(Option::take))
+            .collect();
+        self.generation = next_generation;
+        Ok(())
+    }
+
+    /// A result's objectives and violation (failed results are not checked).
+    fn check_result(&self, e: &Evaluated) -> Result<(), String> {
+        if e.failed {
+            return Ok(());
+        }
+        if e.objectives.len() != self.n_obj {
+            return Err(format!(
+                "{} objectives, expected {}",
+                e.objectives.len(),
+                self.n_obj
+            ));
+        }
+        if let Some(k) = e.objectives.iter().position(|v| !v.is_finite()) {
+            return Err(format!(
+                "objective {k} is {} (not finite; mark the evaluation failed instead)",
+                e.objectives[k]
+            ));
+        }
+        if !(e.violation.is_finite() && e.violation >= 0.0) {
+            return Err(format!(
+                "violation is {}, must be finite and ≥ 0",
+                e.violation
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Bit-for-bit equality of two points.
+fn same_bits(a: &[f64], b: &[f64]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(u, v)| u.to_bits() == v.to_bits())
+}
+
+/// The non-domination rank (0 = best) and crowding distance of every point.
+fn rank_and_crowding(points: &[Evaluated]) -> (Vec<usize>, Vec<f64>) {
+    let mut rank = vec![0; points.len()];
+    let mut crowding = vec![0.0; points.len()];
+    for (r, front) in non_dominated_sort(points).iter().enumerate() {
+        for (&i, d) in front.iter().zip(crowding_distance(points, front)) {
+            rank[i] = r;
+            crowding[i] = d;
+        }
+    }
+    (rank, crowding)
+}
+
+/// (μ+λ) environmental selection: the indices of the `size` survivors of `pool`, in selection
+/// order.
+fn select(pool: &[Evaluated], size: usize) -> Vec<usize> {
+    let mut chosen = Vec::with_capacity(size);
+    for front in non_dominated_sort(pool) {
+        let room = size - chosen.len();
+        if front.len() <= room {
+            chosen.extend_from_slice(&front);
+        } else {
+            let distance = crowding_distance(pool, &front);
+            let mut order: Vec<(f64, usize)> = distance.into_iter().zip(front).collect();
+            // Descending distance, then ascending index.
+            order.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+            chosen.extend(order.into_iter().take(room).map(|(_, i)| i));
+        }
+        if chosen.len() == size {
+            break;
+        }
+    }
+    chosen
+}
+
+/// Binary tournament with Deb's crowded comparison (2002, sec. III-B: lower rank wins, equal
+/// rank → larger crowding distance wins), a tie settled by a coin. Three draws, always.
+fn tournament(draws: &mut Draws, n: usize, rank: &[usize], crowding: &[f64]) -> usize {
+    let a = draws.index(n);
+    let mut b = draws.index(n.saturating_sub(1).max(1));
+    if b >= a && n > 1 {
+        b += 1;
+    }
+    let coin = draws.uniform();
+    let (Some(&ra), Some(&rb)) = (rank.get(a), rank.get(b)) else {
+        return a.min(n.saturating_sub(1));
+    };
+    if ra != rb {
+        return if ra < rb { a } else { b };
+    }
+    let (da, db) = (crowding[a], crowding[b]);
+    if da > db {
+        a
+    } else if db > da {
+        b
+    } else if coin < 0.5 {
+        a
+    } else {
+        b
+    }
+}
+
+/// Simulated binary crossover with bounds [0,1] (Deb & Agrawal 1995, "Simulated binary
+/// crossover for continuous search space", Complex Systems 9; the bounded form of Deb's
+/// NSGA-II C code, `realcross`). For y1 < y2 and u uniform:
+///
+/// β = 1 + 2 (y1 − 0)/(y2 − y1) for the lower child (1 + 2 (1 − y2)/(y2 − y1) for the upper),
+/// α = 2 − β^−(η+1), β_q = (u α)^(1/(η+1)) if u ≤ 1/α else (1/(2 − u α))^(1/(η+1)),
+/// c1 = ½ (y1 + y2 − β_q (y2 − y1)), c2 = ½ (y1 + y2 + β_q (y2 − y1)), clamped to [0,1].
+fn sbx(
+    draws: &mut Draws,
+    p1: &[f64],
+    p2: &[f64],
+    probability: f64,
+    eta: f64,
+) -> (Vec<f64>, Vec<f64>) {
+    let mut c1 = p1.to_vec();
+    let mut c2 = p2.to_vec();
+    let cross = draws.uniform() < probability;
+    let exponent = 1.0 / (eta + 1.0);
+    let beta_q = |u: f64, beta: f64| {
+        let alpha = 2.0 - libm::pow(beta, -(eta + 1.0));
+        if u <= 1.0 / alpha {
+            libm::pow(u * alpha, exponent)
+        } else {
+            libm::pow(1.0 / (2.0 - u * alpha), exponent)
+        }
+    };
+    for j in 0..c1.len().min(c2.len()) {
+        let apply = draws.uniform();
+        let u = draws.uniform();
+        let swap = draws.uniform();
+        if !(cross && apply < 0.5) {
+            continue;
+        }
+        let (y1, y2) = if p1[j] < p2[j] {
+            (p1[j], p2[j])
+        } else {
+            (p2[j], p1[j])
+        };
+        if y2 - y1 <= SBX_EPS {
+            continue;
+        }
+        let lower = 0.5 * ((y1 + y2) - beta_q(u, 1.0 + 2.0 * y1 / (y2 - y1)) * (y2 - y1));
+        let upper = 0.5 * ((y1 + y2) + beta_q(u, 1.0 + 2.0 * (1.0 - y2) / (y2 - y1)) * (y2 - y1));
+        let (lower, upper) = (lower.clamp(0.0, 1.0), upper.clamp(0.0, 1.0));
+        if swap < 0.5 {
+            c1[j] = upper;
+            c2[j] = lower;
+        } else {
+            c1[j] = lower;
+            c2[j] = upper;
+        }
+    }
+    (c1, c2)
+}
+
+/// Polynomial mutation with bounds [0,1] (Deb & Goyal 1996, "A combined genetic adaptive
+/// search (GeneAS) for engineering design", Comp. Sci. and Informatics 26; Deb & Agrawal's
+/// bounded variant of the NSGA-II C code, `real_mutate_ind`). With δ1 = y, δ2 = 1 − y and u
+/// uniform:
+///
+/// u ≤ ½: δ_q = (2u + (1 − 2u)(1 − δ1)^(η+1))^(1/(η+1)) − 1,
+/// u > ½: δ_q = 1 − (2(1 − u) + 2(u − ½)(1 − δ2)^(η+1))^(1/(η+1)),
+/// y ← clamp(y + δ_q, 0, 1).
+fn polynomial_mutation(draws: &mut Draws, x: &mut [f64], probability: f64, eta: f64) {
+    let exponent = 1.0 / (eta + 1.0);
+    for y in x.iter_mut() {
+        let whether = draws.uniform();
+        let u = draws.uniform();
+        if whether >= probability {
+            continue;
+        }
+        let (delta1, delta2) = (*y, 1.0 - *y);
+        let delta_q = if u <= 0.5 {
+            let val = 2.0 * u + (1.0 - 2.0 * u) * libm::pow(1.0 - delta1, eta + 1.0);
+            libm::pow(val, exponent) - 1.0
+        } else {
+            let val = 2.0 * (1.0 - u) + 2.0 * (u - 0.5) * libm::pow(1.0 - delta2, eta + 1.0);
+            1.0 - libm::pow(val, exponent)
+        };
+        *y = (*y + delta_q).clamp(0.0, 1.0);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::front::{hypervolume, pareto_set};
+    use super::*;
+
+    type Problem = fn(&[f64]) -> Evaluated;
+
+    /// Runs `generations` generations; returns the final state and every evaluation.
+    fn run(
+        settings: Settings,
+        n_var: usize,
+        n_obj: usize,
+        generations: u64,
+        problem: Problem,
+        via_json: bool,
+    ) -> (Nsga2, Vec<Evaluated>) {
+        let mut nsga = Nsga2::new(settings, n_var, n_obj, vec![]).expect("valid settings");
+        let mut archive = Vec::new();
+        for _ in 0..generations {
+            let candidates = nsga.ask();
+            let evaluated: Vec<Evaluated> = candidates.iter().map(|x| problem(x)).collect();
+            archive.extend(evaluated.iter().cloned());
+            nsga.tell(&candidates, evaluated).expect("tell");
+            if via_json {
+                let json = serde_json::to_string(&nsga).expect("serialise");
+                nsga = serde_json::from_str(&json).expect("deserialise");
+            }
+        }
+        (nsga, archive)
+    }
+
+    fn ok(x: &[f64], objectives: Vec<f64>, violation: f64) -> Evaluated {
+        Evaluated {
+            x: x.to_vec(),
+            objectives,
+            violation,
+            failed: false,
+        }
+    }
+
+    fn zdt_g(x: &[f64]) -> f64 {
+        1.0 + 9.0 * x[1..].iter().sum::<f64>() / (x.len() - 1) as f64
+    }
+
+    fn zdt1(x: &[f64]) -> Evaluated {
+        let g = zdt_g(x);
+        ok(x, vec![x[0], g * (1.0 - (x[0] / g).sqrt())], 0.0)
+    }
+
+    fn zdt2(x: &[f64]) -> Evaluated {
+        let g = zdt_g(x);
+        ok(x, vec![x[0], g * (1.0 - (x[0] / g).powi(2))], 0.0)
+    }
+
+    /// TNK (Tanaka 1995): x ∈ [0, π]², f = x, g1 = x1² + x2² − 1 − 0.1 cos(16 atan(x1/x2)) ≥ 0,
+    /// g2 = (x1 − ½)² + (x2 − ½)² ≤ ½.
+    fn tnk_objectives(x1: f64, x2: f64) -> (Vec<f64>, f64) {
+        let g1 = x1 * x1 + x2 * x2 - 1.0 - 0.1 * (16.0 * x1.atan2(x2)).cos();
+        let g2 = (x1 - 0.5).powi(2) + (x2 - 0.5).powi(2) - 0.5;
+        (vec![x1, x2], (-g1).max(0.0) + g2.max(0.0))
+    }
+
+    fn tnk(x: &[f64]) -> Evaluated {
+        let (f, v) = tnk_objectives(std::f64::consts::PI * x[0], std::f64::consts::PI * x[1]);
+        ok(x, f, v)
+    }
+
+    fn objectives_of(points: &[Evaluated]) -> Vec<Vec<f64>> {
+        pareto_set(points)
+            .into_iter()
+            .map(|i| points[i].objectives.clone())
+            .collect()
+    }
+
+    fn settings(population: usize, seed: u64) -> Settings {
+        Settings {
+            population,
+            seed,
+            ..Settings::default()
+        }
+    }
+
+    /// The HV of `n` points on the front f2 = h(f1) placed at f1 = (i/(n−1))^p, the best over a
+    /// few p: a lower bound of the best HV any `n` points can reach.
+    fn best_n_points(h: fn(f64) -> f64, n: usize, reference: &[f64]) -> f64 {
+        [0.5, 0.75, 1.0, 1.25, 4.0 / 3.0, 1.5, 2.0]
+            .iter()
+            .map(|&p| {
+                let points: Vec<Vec<f64>> = (0..n)
+                    .map(|i| {
+                        let t = (i as f64 / (n - 1) as f64).powf(p);
+                        vec![t, h(t)]
+                    })
+                    .collect();
+                hypervolume(&points, reference)
+            })
+            .fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn zdt1_and_zdt2_reach_the_front() {
+        let reference = [1.1, 1.1];
+        // Exact HV of the continuous fronts: 1.21 − ∫₀¹ (1 − f1^½) = 1.21 − 1/3 (ZDT1) and
+        // 1.21 − ∫₀¹ (1 − f1²) = 1.21 − 2/3 (ZDT2). 40 points cannot reach them: the best 40
+        // reach 0.9867 (ZDT1) and 0.9790 (ZDT2) of it, so the parents are measured against
+        // that and the archive of all evaluations against the exact value.
+        for (name, problem, h, exact, min_parents, min_archive) in [
+            (
+                "ZDT1",
+                zdt1 as Problem,
+                (|t: f64| 1.0 - t.sqrt()) as fn(f64) -> f64,
+                1.21 - 1.0 / 3.0,
+                0.985,
+                0.985,
+            ),
+            (
+                "ZDT2",
+                zdt2 as Problem,
+                |t: f64| 1.0 - t * t,
+                1.21 - 2.0 / 3.0,
+                0.98,
+                0.975,
+            ),
+        ] {
+            let best40 = best_n_points(h, 40, &reference);
+            let (nsga, archive) = run(settings(40, 3), 10, 2, 100, problem, false);
+            let parents = hypervolume(&objectives_of(nsga.parents()), &reference);
+            let all = hypervolume(&objectives_of(&archive), &reference);
+            eprintln!(
+                "{name}: HV parents {parents:.5} ({:.4} of exact, {:.4} of best 40 {best40:.5}), \
+                 archive {all:.5} ({:.4}), exact {exact:.5}",
+                parents / exact,
+                parents / best40,
+                all / exact
+            );
+            assert!(
+                parents / best40 > min_parents,
+                "{name}: parents HV {parents} vs {best40}"
+            );
+            assert!(
+                all / exact > min_archive,
+                "{name}: archive HV {all} vs {exact}"
+            );
+        }
+    }
+
+    #[test]
+    fn tnk_constrained() {
+        let (nsga, archive) = run(settings(40, 5), 2, 2, 80, tnk, false);
+        let parents = nsga.parents();
+        let front = pareto_set(parents);
+        assert!(front.len() >= 20, "only {} Pareto points", front.len());
+        assert!(
+            parents.iter().all(|p| p.violation == 0.0),
+            "infeasible parents remain"
+        );
+        // Reference: the Pareto set of a dense 500 × 500 grid over [0, 1.2]².
+        let n = 500;
+        let mut grid = Vec::with_capacity(n * n);
+        for i in 0..n {
+            for j in 0..n {
+                let (x1, x2) = (
+                    1.2 * i as f64 / (n - 1) as f64,
+                    1.2 * j as f64 / (n - 1) as f64,
+                );
+                let (f, v) = tnk_objectives(x1, x2);
+                if v == 0.0 {
+                    grid.push(f);
+                }
+            }
+        }
+        // Grid points' Pareto front: sort by f1, keep strictly decreasing f2.
+        grid.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+        let mut grid_front: Vec<Vec<f64>> = Vec::new();
+        for p in grid {
+            if grid_front.last().is_none_or(|q| p[1] < q[1]) {
+                grid_front.push(p);
+            }
+        }
+        let reference = [1.2, 1.2];
+        let dense = hypervolume(&grid_front, &reference);
+        let hv = hypervolume(&objectives_of(parents), &reference);
+        let all = hypervolume(&objectives_of(&archive), &reference);
+        eprintln!(
+            "TNK: HV parents {hv:.5} ({:.4}), archive {all:.5} ({:.4}), grid {dense:.5}",
+            hv / dense,
+            all / dense
+        );
+        // Convergence: by how much a dense-front point dominates a Pareto parent in every
+        // objective (additive ε; ≤ 0 when none dominates it).
+        let gap = pareto_set(parents)
+            .into_iter()
+            .map(|i| {
+                let p = &parents[i].objectives;
+                grid_front
+                    .iter()
+                    .map(|q| (p[0] - q[0]).min(p[1] - q[1]))
+                    .fold(f64::NEG_INFINITY, f64::max)
+            })
+            .fold(f64::NEG_INFINITY, f64::max);
+        eprintln!("TNK: additive ε of the Pareto parents to the dense front {gap:.2e}");
+        assert!(gap < 0.02, "a parent is {gap} behind the front");
+        assert!(hv / dense > 0.965, "TNK HV {hv} vs dense {dense}");
+        assert!(all / dense > 0.97, "TNK archive HV {all} vs dense {dense}");
+    }
+
+    #[test]
+    fn single_objective_parabola_and_sphere() {
+        let parabola: Problem = |x| ok(x, vec![(x[0] - 0.3719).powi(2)], 0.0);
+        let (nsga, _) = run(settings(24, 11), 1, 1, 30, parabola, false);
+        let best = nsga.parents()[0].x[0];
+        eprintln!("parabola: best x {best:.6} (optimum 0.3719)");
+        assert!((best - 0.3719).abs() < 1e-3, "best x {best}");
+        let sphere: Problem = |x| {
+            let f = x
+                .iter()
+                .enumerate()
+                .map(|(j, v)| (v - 0.1 * (j + 2) as f64).powi(2))
+                .sum();
+            ok(x, vec![f], 0.0)
+        };
+        let (nsga, _) = run(settings(24, 12), 5, 1, 200, sphere, false);
+        let best = &nsga.parents()[0];
+        let error = best
+            .x
+            .iter()
+            .enumerate()
+            .map(|(j, v)| (v - 0.1 * (j + 2) as f64).abs())
+            .fold(0.0, f64::max);
+        eprintln!(
+            "sphere 5-D: max |x − x*| {error:.2e}, f {:.2e}",
+            best.objectives[0]
+        );
+        assert!(error < 1e-3, "sphere error {error}");
+        // Parents are ordered best first for one objective.
+        assert!(
+            nsga.parents()
+                .windows(2)
+                .all(|w| w[0].objectives[0] <= w[1].objectives[0])
+        );
+    }
+
+    #[test]
+    fn deterministic_and_resumable() {
+        let (a, _) = run(settings(24, 9), 10, 2, 30, zdt1, false);
+        let (b, _) = run(settings(24, 9), 10, 2, 30, zdt1, false);
+        let (c, _) = run(settings(24, 9), 10, 2, 30, zdt1, true);
+        let (d, _) = run(settings(24, 10), 10, 2, 30, zdt1, false);
+        let bits = |n: &Nsga2| -> Vec<u64> {
+            n.parents()
+                .iter()
+                .flat_map(|p| p.x.iter().chain(&p.objectives).map(|v| v.to_bits()))
+                .collect()
+        };
+        assert_eq!(bits(&a), bits(&b), "same seed, different parents");
+        assert_eq!(bits(&a), bits(&c), "JSON round trip changed the run");
+        assert_eq!(a, c);
+        assert_ne!(bits(&a), bits(&d), "another seed gave the same parents");
+        assert_eq!(a.generation(), 30);
+        assert_eq!(a.ask(), a.ask(), "ask is not pure");
+    }
+
+    #[test]
+    fn initial_points_and_latin_hypercube() {
+        let base = vec![vec![0.25, 0.5, 1.0]];
+        let nsga = Nsga2::new(settings(8, 1), 3, 2, base.clone()).expect("valid");
+        let x = nsga.ask();
+        assert_eq!(x.len(), 8);
+        assert_eq!(x[0], base[0]);
+        // The other 7 points: one per stratum [k/7, (k+1)/7) in every dimension.
+        for j in 0..3 {
+            let mut strata: Vec<usize> = x[1..].iter().map(|p| (p[j] * 7.0) as usize).collect();
+            strata.sort_unstable();
+            assert_eq!(strata, (0..7).collect::<Vec<_>>(), "dimension {j}");
+        }
+        // Every candidate of a later generation lies in the unit cube.
+        let (later, _) = run(settings(24, 2), 4, 2, 5, zdt1, false);
+        assert!(
+            later
+                .ask()
+                .iter()
+                .flatten()
+                .all(|v| (0.0..=1.0).contains(v))
+        );
+    }
+
+    #[test]
+    fn extreme_settings_stay_in_the_cube() {
+        for (eta_c, eta_m, pc, pm) in [
+            (0.0, 0.0, 1.0, Some(1.0)),
+            (1000.0, 1000.0, 1.0, Some(1.0)),
+            (0.0, 1000.0, 0.0, Some(0.0)),
+        ] {
+            let s = Settings {
+                population: 6,
+                crossover_probability: pc,
+                crossover_eta: eta_c,
+                mutation_probability: pm,
+                mutation_eta: eta_m,
+                seed: 8,
+            };
+            // Corners and faces of the cube as initial points exercise the bounds.
+            let initial = vec![
+                vec![0.0, 1.0, 0.0],
+                vec![1.0, 1.0, 1.0],
+                vec![0.0, 0.0, 0.5],
+            ];
+            let mut nsga = Nsga2::new(s, 3, 2, initial).expect("valid");
+            for _ in 0..10 {
+                let x = nsga.ask();
+                assert!(x.iter().flatten().all(|v| (0.0..=1.0).contains(v)), "{x:?}");
+                let e = x.iter().map(|x| zdt1(x)).collect();
+                nsga.tell(&x, e).expect("tell");
+            }
+        }
+    }
+
+    #[test]
+    fn failed_region_never_errors() {
+        // 30 % of the cube fails: 0.35 < x1 < 0.65 (with garbage objectives).
+        let problem: Problem = |x| {
+            if x[0] > 0.35 && x[0] < 0.65 {
+                Evaluated {
+                    x: x.to_vec(),
+                    objectives: vec![f64::NAN],
+                    violation: f64::NAN,
+                    failed: true,
+                }
+            } else {
+                zdt1(x)
+            }
+        };
+        let (nsga, archive) = run(settings(24, 4), 5, 2, 40, problem, true);
+        let failures = archive.iter().filter(|e| e.failed).count();
+        eprintln!(
+            "failed region: {failures} of {} evaluations failed",
+            archive.len()
+        );
+        assert!(failures > 0);
+        assert!(nsga.parents().iter().all(|p| !p.failed));
+        // Everything fails: still no error, and the run goes on.
+        let all_fail: Problem = |x| Evaluated {
+            x: x.to_vec(),
+            objectives: vec![],
+            violation: 0.0,
+            failed: true,
+        };
+        let (nsga, _) = run(settings(6, 4), 2, 3, 3, all_fail, true);
+        assert_eq!(nsga.parents().len(), 6);
+        assert!(nsga.parents().iter().all(|p| p.failed));
+    }
+
+    #[test]
+    fn tell_rejects_bad_input() {
+        let mut nsga = Nsga2::new(settings(4, 1), 2, 2, vec![]).expect("valid");
+        let x = nsga.ask();
+        let good: Vec<Evaluated> = x.iter().map(|x| ok(x, vec![x[0], x[1]], 0.0)).collect();
+        let err = |n: &mut Nsga2, c: &[Vec<f64>], e: Vec<Evaluated>| {
+            n.tell(c, e).expect_err("should fail")
+        };
+        let msg = err(&mut nsga, &x[..3], good[..3].to_vec());
+        assert!(msg.contains("4 candidates, 3 were given"), "{msg}");
+        let mut other = x.clone();
+        other[2][1] = f64::from_bits(other[2][1].to_bits() ^ 1);
+        let msg = err(&mut nsga, &other, good.clone());
+        assert!(msg.contains("candidate 2"), "{msg}");
+        let msg = err(&mut nsga, &x, good[..2].to_vec());
+        assert!(msg.contains("2 evaluations given for 4"), "{msg}");
+        let mut bad = good.clone();
+        bad[1].objectives[0] = f64::NAN;
+        let msg = err(&mut nsga, &x, bad);
+        assert!(
+            msg.contains("evaluation 1") && msg.contains("objective 0"),
+            "{msg}"
+        );
+        let mut bad = good.clone();
+        bad[3].objectives.push(1.0);
+        let msg = err(&mut nsga, &x, bad);
+        assert!(
+            msg.contains("evaluation 3: 3 objectives, expected 2"),
+            "{msg}"
+        );
+        let mut bad = good.clone();
+        bad[0].violation = -1.0;
+        let msg = err(&mut nsga, &x, bad);
+        assert!(msg.contains("evaluation 0: violation"), "{msg}");
+        let mut bad = good.clone();
+        bad.swap(0, 1);
+        let msg = err(&mut nsga, &x, bad);
+        assert!(msg.contains("evaluation 0: its x"), "{msg}");
+        assert_eq!(nsga.generation(), 0, "a failed tell changed the state");
+        // Results of generation 0 handed in again at generation 1.
+        nsga.tell(&x, good.clone()).expect("good tell");
+        let msg = err(&mut nsga, &x, good);
+        assert!(
+            msg.contains("candidate 0 is not the one generation 1"),
+            "{msg}"
+        );
+    }
+
+    #[test]
+    fn settings_and_checkpoint_validation() {
+        assert!(Settings::default().validate(3).is_ok());
+        let bad = |s: Settings, n: usize, field: &str| {
+            let msg = s.validate(n).expect_err("should fail");
+            assert!(msg.contains(field), "{msg}");
+        };
+        bad(Settings::default(), 0, "variables");
+        bad(Settings::default(), 65, "1..=64");
+        bad(settings(5, 1), 2, "population");
+        bad(settings(2, 1), 2, "population");
+        bad(settings(10_002, 1), 2, "population");
+        let s = Settings::default();
+        bad(
+            Settings {
+                crossover_probability: 1.5,
+                ..s.clone()
+            },
+            2,
+            "crossover_probability",
+        );
+        bad(
+            Settings {
+                mutation_probability: Some(f64::NAN),
+                ..s.clone()
+            },
+            2,
+            "mutation_probability",
+        );
+        bad(
+            Settings {
+                crossover_eta: f64::INFINITY,
+                ..s.clone()
+            },
+            2,
+            "crossover_eta",
+        );
+        bad(
+            Settings {
+                mutation_eta: -1.0,
+                ..s.clone()
+            },
+            2,
+            "mutation_eta",
+        );
+        assert!(Nsga2::new(s.clone(), 2, 0, vec![]).is_err());
+        let msg = Nsga2::new(s.clone(), 2, 2, vec![vec![0.5, 1.5]]).expect_err("outside");
+        assert!(
+            msg.contains("initial point 0") && msg.contains("variable 1"),
+            "{msg}"
+        );
+        assert!(Nsga2::new(s.clone(), 2, 2, vec![vec![0.5]]).is_err());
+        assert!(Nsga2::new(settings(4, 1), 2, 2, vec![vec![0.5, 0.5]; 5]).is_err());
+        // A tampered checkpoint is refused at deserialisation.
+        let (nsga, _) = run(settings(4, 1), 2, 2, 2, zdt1_2, false);
+        let mut json: serde_json::Value = serde_json::to_value(&nsga).expect("serialise");
+        json["parents"][0]["x"][0] = serde_json::json!(2.0);
+        let msg = serde_json::from_value::<Nsga2>(json)
+            .expect_err("tampered")
+            .to_string();
+        assert!(msg.contains("parent 0"), "{msg}");
+        let mut json: serde_json::Value = serde_json::to_value(&nsga).expect("serialise");
+        json["generation"] = serde_json::json!(0);
+        assert!(serde_json::from_value::<Nsga2>(json).is_err());
+    }
+
+    /// ZDT1's formula on two variables.
+    fn zdt1_2(x: &[f64]) -> Evaluated {
+        zdt1(x)
+    }
+}

@@ -1,0 +1,739 @@
+//! A study's outputs: after each generation `evaluations.csv`, `pareto.csv` and
+//! `pareto.json`; at the end also each Pareto tuning as a damper file (`pareto/<id>.json`),
+//! the front (`front.svg/.png`), the force–velocity curves of the knee, the best tuning in
+//! each objective and the base tuning on the rig (`fv.svg/.png`), and `summary.md`.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use serde::Serialize;
+use serde_json::{Map, Value};
+
+use super::evaluate::Evaluation;
+use super::front;
+use super::spec::Goal;
+use super::state::State;
+use super::study::{DamperJson, Study};
+use crate::formats::atomic;
+use crate::plot::{self, Chart, Series};
+
+/// Peak velocities of the force–velocity curves [m/s] (a sine stroke of ±25 mm, the peak
+/// force at each), the range of a damper dyno's standard test.
+pub const FV_VELOCITIES: [f64; 9] = [0.05, 0.1, 0.2, 0.3, 0.4, 0.52, 0.7, 0.85, 1.0];
+/// Stroke amplitude of the force–velocity curves [m].
+pub const FV_AMPLITUDE_M: f64 = 0.025;
+/// The velocity at which rebound and compression are compared in the summary [m/s].
+pub const COMPARE_VELOCITY: f64 = 0.52;
+
+/// The header of a metric column: the objective's or constraint's name and its unit.
+fn unit_header(name: &str, metric: crate::metrics::keys::Metric) -> String {
+    // the stored value's unit (SI), not the table's display unit
+    let unit = match metric.unit() {
+        "mm" => "m",
+        u => u,
+    };
+    if unit.is_empty() {
+        name.to_string()
+    } else {
+        format!("{name} [{unit}]")
+    }
+}
+
+fn variable_header(study: &Study, i: usize) -> String {
+    let v = &study.file.variables[i];
+    let unit = match v.mode {
+        super::spec::VariableMode::Scale => "× base".to_string(),
+        super::spec::VariableMode::Value => match &study.base {
+            DamperJson::TwinTube(_) => damper::unit_of(&v.params[0]).unwrap_or("").to_string(),
+            DamperJson::Other(_) => String::new(),
+        },
+    };
+    if unit.is_empty() || unit == "–" {
+        v.name.clone()
+    } else {
+        format!("{} [{unit}]", v.name)
+    }
+}
+
+/// `{v:e}` for a number, empty for none.
+fn cell(v: Option<f64>) -> String {
+    v.map(|v| format!("{v:e}")).unwrap_or_default()
+}
+
+/// Writes `evaluations.csv`, `pareto.csv` and `pareto.json` (after every generation).
+pub fn write_tables(study: &Study, state: &State, out: &Path) -> Result<()> {
+    let pareto = state.pareto(study);
+    let mut header: Vec<String> = vec!["id".into(), "generation".into(), "kind".into()];
+    header.extend((0..study.n_var()).map(|i| variable_header(study, i)));
+    header.extend(
+        study
+            .objectives
+            .iter()
+            .map(|(m, _)| unit_header(&m.name, m.metric)),
+    );
+    header.extend(
+        study
+            .constraints
+            .iter()
+            .map(|c| unit_header(&c.measure.name, c.measure.metric)),
+    );
+    header.extend(["violation", "feasible", "pareto", "error"].map(String::from));
+    let record = |e: &Evaluation, kind: &str, on_front: bool| -> Vec<String> {
+        let mut r = vec![e.id.clone(), e.generation.to_string(), kind.to_string()];
+        r.extend(e.values.iter().map(|v| cell(*v)));
+        let n_obj = study.objectives.len();
+        let n_con = study.constraints.len();
+        r.extend((0..n_obj).map(|j| cell(e.objectives.get(j).copied())));
+        r.extend((0..n_con).map(|j| cell(e.constraints.get(j).copied())));
+        r.push(if e.error.is_some() {
+            String::new()
+        } else {
+            format!("{:e}", e.violation)
+        });
+        r.push(e.feasible().to_string());
+        r.push(on_front.to_string());
+        r.push(e.error.clone().unwrap_or_default());
+        r
+    };
+    let write = |path: &Path, rows: Vec<Vec<String>>| -> Result<()> {
+        atomic::write_atomic(path, |w| {
+            let mut csv = csv::Writer::from_writer(w);
+            csv.write_record(&header)?;
+            for r in rows {
+                csv.write_record(r)?;
+            }
+            csv.flush()?;
+            Ok(())
+        })
+    };
+    let mut rows: Vec<Vec<String>> = state
+        .references
+        .iter()
+        .map(|e| record(e, "reference", false))
+        .collect();
+    rows.extend(
+        state
+            .evaluations
+            .iter()
+            .enumerate()
+            .map(|(i, e)| record(e, "candidate", pareto.contains(&i))),
+    );
+    write(&out.join("evaluations.csv"), rows)?;
+    write(
+        &out.join("pareto.csv"),
+        pareto
+            .iter()
+            .map(|&i| record(&state.evaluations[i], "candidate", true))
+            .collect(),
+    )?;
+    atomic::write_json(
+        &out.join("pareto.json"),
+        &pareto_json(study, state, &pareto),
+    )?;
+    Ok(())
+}
+
+/// One tuning of `pareto.json`.
+#[derive(Debug, Serialize)]
+struct Member {
+    id: String,
+    generation: u64,
+    variables: Map<String, Value>,
+    objectives: Map<String, Value>,
+    constraints: Map<String, Value>,
+    /// The damper file written at the end (`pareto/<id>.json`).
+    damper_file: String,
+    damper: Value,
+}
+
+/// `pareto.json`.
+#[derive(Debug, Serialize)]
+struct ParetoJson {
+    study: String,
+    generations_told: u64,
+    evaluations: usize,
+    objectives: Vec<Value>,
+    /// The knee of the front (`null` when the front is empty).
+    knee: Option<String>,
+    /// Hypervolume of the front in the normalised objectives [–].
+    hypervolume: f64,
+    members: Vec<Member>,
+}
+
+fn named(names: impl Iterator<Item = String>, values: &[f64]) -> Map<String, Value> {
+    names
+        .zip(values)
+        .map(|(n, v)| (n, Value::from(*v)))
+        .collect()
+}
+
+fn pareto_json(study: &Study, state: &State, pareto: &[usize]) -> ParetoJson {
+    let knee = knee_of(study, state, pareto);
+    let members = pareto
+        .iter()
+        .map(|&i| {
+            let e = &state.evaluations[i];
+            let values: Vec<f64> = e.values.iter().map(|v| v.unwrap_or(f64::NAN)).collect();
+            Member {
+                id: e.id.clone(),
+                generation: e.generation,
+                variables: named(study.file.variables.iter().map(|v| v.name.clone()), &values),
+                objectives: named(
+                    study.objectives.iter().map(|(m, _)| m.name.clone()),
+                    &e.objectives,
+                ),
+                constraints: named(
+                    study.constraints.iter().map(|c| c.measure.name.clone()),
+                    &e.constraints,
+                ),
+                damper_file: format!("pareto/{}.json", e.id),
+                damper: Value::Object(study.damper_at(&e.x).map().clone()),
+            }
+        })
+        .collect();
+    ParetoJson {
+        study: study.file.name.clone(),
+        generations_told: state.generation(),
+        evaluations: state.evaluations.len(),
+        objectives: study
+            .objectives
+            .iter()
+            .map(|(m, g)| {
+                serde_json::json!({
+                    "name": m.name,
+                    "metric": m.metric.key(),
+                    "goal": match g { Goal::Min => "min", Goal::Max => "max" },
+                    "scenarios": m.scenarios.iter().map(|&s| study.file.scenarios[s].label.clone()).collect::<Vec<_>>(),
+                })
+            })
+            .collect(),
+        knee: knee.map(|i| state.evaluations[i].id.clone()),
+        hypervolume: state.hypervolume(study, pareto),
+        members,
+    }
+}
+
+/// The knee of the Pareto set (an index into the evaluations).
+pub fn knee_of(study: &Study, state: &State, pareto: &[usize]) -> Option<usize> {
+    let points: Vec<Vec<f64>> = pareto
+        .iter()
+        .map(|&i| state.evaluations[i].minimised(study))
+        .collect();
+    front::knee(&points).map(|k| pareto[k])
+}
+
+/// The best feasible evaluation in objective `j` (lowest index on ties).
+pub fn best_in(study: &Study, state: &State, j: usize) -> Option<usize> {
+    let mut best: Option<(usize, f64)> = None;
+    for (i, e) in state.evaluations.iter().enumerate() {
+        if !e.feasible() {
+            continue;
+        }
+        let v = e.minimised(study)[j];
+        if best.is_none_or(|(_, b)| v < b) {
+            best = Some((i, v));
+        }
+    }
+    best.map(|(i, _)| i)
+}
+
+/// What [`write_final`] wrote.
+#[derive(Debug, Clone, Default)]
+pub struct Written {
+    /// Every file written.
+    pub files: Vec<PathBuf>,
+    /// The summary's headline: the tuning to try first, or why there is none.
+    pub headline: String,
+}
+
+/// A peak force–velocity curve of a twin-tube damper on the rig: `(v, F_rebound,
+/// F_compression)` at [`FV_VELOCITIES`].
+pub fn fv_curve(damper: &DamperJson) -> Result<Vec<[f64; 3]>> {
+    let params = damper
+        .twin_tube()
+        .context("the force–velocity curve needs a twin-tube damper")?;
+    crate::fit::synth::peak_table(
+        &params,
+        damper::OrificeLaw::default(),
+        FV_AMPLITUDE_M,
+        &FV_VELOCITIES,
+        0.0,
+        0,
+    )
+}
+
+/// Writes the end-of-study outputs: the Pareto dampers, the plots and `summary.md`.
+pub fn write_final(study: &Study, state: &State, out: &Path) -> Result<Written> {
+    let mut w = Written::default();
+    let pareto = state.pareto(study);
+    let dir = out.join("pareto");
+    std::fs::create_dir_all(&dir)
+        .with_context(|| format!("cannot create the folder {}", dir.display()))?;
+    for &i in &pareto {
+        let e = &state.evaluations[i];
+        let path = dir.join(format!("{}.json", e.id));
+        atomic::write_json(&path, &Value::Object(study.damper_at(&e.x).map().clone()))?;
+        w.files.push(path);
+    }
+    let knee = knee_of(study, state, &pareto);
+    let bests: Vec<Option<usize>> = (0..study.objectives.len())
+        .map(|j| best_in(study, state, j))
+        .collect();
+    // the front
+    if study.objectives.len() >= 2 {
+        for ext in ["svg", "png"] {
+            let path = out.join(format!("front.{ext}"));
+            plot::write_front(&path, &front_chart(study, state, &pareto, knee), (900, 640))?;
+            w.files.push(path);
+        }
+    }
+    // force–velocity curves of the knee, the best in each objective and the base
+    let mut curves: Vec<(String, Vec<[f64; 3]>)> = Vec::new();
+    if matches!(study.base, DamperJson::TwinTube(_)) {
+        let mut picked: Vec<(String, usize)> = Vec::new();
+        if let Some(k) = knee {
+            picked.push((format!("knee {}", state.evaluations[k].id), k));
+        }
+        for (j, b) in bests.iter().enumerate() {
+            if let Some(b) = *b
+                && !picked.iter().any(|(_, i)| *i == b)
+            {
+                picked.push((
+                    format!(
+                        "best {} {}",
+                        study.objectives[j].0.name, state.evaluations[b].id
+                    ),
+                    b,
+                ));
+            }
+        }
+        for (label, i) in picked {
+            let d = study.damper_at(&state.evaluations[i].x);
+            curves.push((label, fv_curve(&d)?));
+        }
+        curves.push(("base".into(), fv_curve(&study.base)?));
+        for ext in ["svg", "png"] {
+            let path = out.join(format!("fv.{ext}"));
+            plot::write_figure(&path, &[fv_chart(&curves)], (900, 640))?;
+            w.files.push(path);
+        }
+    }
+    let (text, headline) = summary(study, state, &pareto, knee, &bests, &curves);
+    let path = out.join("summary.md");
+    atomic::write_text(&path, &text)?;
+    w.files.push(path);
+    w.headline = headline;
+    Ok(w)
+}
+
+fn fv_chart(curves: &[(String, Vec<[f64; 3]>)]) -> Chart {
+    Chart {
+        title: format!(
+            "Peak force–velocity on the rig (sine, ±{:.0} mm)",
+            FV_AMPLITUDE_M * 1e3
+        ),
+        x_label: "peak velocity v [m/s] (compression < 0 < rebound)".into(),
+        y_label: "peak force F [N]".into(),
+        series: curves
+            .iter()
+            .map(|(label, rows)| {
+                let mut points: Vec<(f64, f64)> =
+                    rows.iter().rev().map(|r| (-r[0], r[2])).collect();
+                points.push((0.0, 0.0));
+                points.extend(rows.iter().map(|r| (r[0], r[1])));
+                Series {
+                    label: label.clone(),
+                    points,
+                }
+            })
+            .collect(),
+    }
+}
+
+fn front_chart(
+    study: &Study,
+    state: &State,
+    pareto: &[usize],
+    knee: Option<usize>,
+) -> plot::FrontChart {
+    let xy = |e: &Evaluation| (e.objectives[0], e.objectives[1]);
+    let (m0, m1) = (&study.objectives[0].0, &study.objectives[1].0);
+    let label = |m: &super::study::Measure, g: Goal| {
+        let unit = match m.metric.unit() {
+            "mm" => "m",
+            u => u,
+        };
+        let dir = match g {
+            Goal::Min => "lower is better",
+            Goal::Max => "higher is better",
+        };
+        if unit.is_empty() {
+            format!("{} ({}, {dir})", m.name, m.metric.key())
+        } else {
+            format!("{} ({}) [{unit}], {dir}", m.name, m.metric.key())
+        }
+    };
+    let mut front: Vec<(f64, f64)> = pareto.iter().map(|&i| xy(&state.evaluations[i])).collect();
+    front.sort_by(|a, b| a.0.total_cmp(&b.0));
+    plot::FrontChart {
+        title: format!(
+            "{}: {} evaluations, {} on the front",
+            study.file.name,
+            state.evaluations.len(),
+            pareto.len()
+        ),
+        x_label: label(m0, study.objectives[0].1),
+        y_label: label(m1, study.objectives[1].1),
+        feasible: state
+            .evaluations
+            .iter()
+            .filter(|e| e.feasible())
+            .map(xy)
+            .collect(),
+        infeasible: state
+            .evaluations
+            .iter()
+            .filter(|e| e.error.is_none() && !e.feasible())
+            .map(xy)
+            .collect(),
+        front,
+        references: state
+            .references
+            .iter()
+            .filter(|e| e.error.is_none())
+            .map(|e| plot::LabelledPoint {
+                label: format!(
+                    "{}{}",
+                    e.id.trim_start_matches("ref-"),
+                    if e.feasible() { "" } else { " (infeasible)" }
+                ),
+                x: e.objectives[0],
+                y: e.objectives[1],
+                warning: false,
+            })
+            .collect(),
+        knee: knee.map(|k| {
+            let e = &state.evaluations[k];
+            plot::LabelledPoint {
+                label: format!("knee {}", e.id),
+                x: e.objectives[0],
+                y: e.objectives[1],
+                warning: false,
+            }
+        }),
+    }
+}
+
+/// The rebound / |compression| ratio of a curve at [`COMPARE_VELOCITY`].
+fn rebound_ratio(curve: &[[f64; 3]]) -> Option<(f64, f64, f64)> {
+    let r = curve
+        .iter()
+        .find(|r| (r[0] - COMPARE_VELOCITY).abs() < 1e-12)?;
+    Some((r[1], r[2], r[1] / r[2].abs()))
+}
+
+fn summary(
+    study: &Study,
+    state: &State,
+    pareto: &[usize],
+    knee: Option<usize>,
+    bests: &[Option<usize>],
+    curves: &[(String, Vec<[f64; 3]>)],
+) -> (String, String) {
+    let mut s = String::new();
+    let f = &study.file;
+    let _ = writeln!(s, "# Study `{}`\n", f.name);
+    if !f.description.is_empty() {
+        let _ = writeln!(s, "{}\n", f.description);
+    }
+    let failed = state
+        .evaluations
+        .iter()
+        .filter(|e| e.error.is_some())
+        .count();
+    let feasible = state.evaluations.iter().filter(|e| e.feasible()).count();
+    let _ = writeln!(
+        s,
+        "NSGA-II, population {}, {} generations after the initial one, seed {}: {} candidates \
+         evaluated on {} scenarios ({} simulations with the {} references); {} feasible, {} \
+         failed; {} on the Pareto front.\n",
+        f.optimiser.population,
+        state.generation().saturating_sub(1),
+        f.optimiser.seed,
+        state.evaluations.len(),
+        study.scenarios.len(),
+        (state.evaluations.len() + state.references.len()) * study.scenarios.len(),
+        state.references.len(),
+        feasible,
+        failed,
+        pareto.len()
+    );
+    let headline = match knee {
+        Some(k) => {
+            let e = &state.evaluations[k];
+            format!(
+                "try first: the knee of the front, `{}` ({}), damper file pareto/{}.json",
+                e.id,
+                objective_text(study, e),
+                e.id
+            )
+        }
+        None => infeasible_text(study, state),
+    };
+    let _ = writeln!(s, "**{}**\n", capitalise(&headline));
+    if knee.is_some() {
+        let _ = writeln!(
+            s,
+            "The knee is the front member farthest below the line (plane) through the front's \
+             extremes, each objective scaled to the front's range: the tuning where giving up \
+             a little of one objective buys the most of the others.\n"
+        );
+    }
+    // the table of the tunings to look at
+    let mut rows: Vec<(String, &Evaluation)> = Vec::new();
+    if let Some(k) = knee {
+        rows.push(("knee".into(), &state.evaluations[k]));
+    }
+    for (j, b) in bests.iter().enumerate() {
+        if let Some(b) = b {
+            rows.push((
+                format!("best {}", study.objectives[j].0.name),
+                &state.evaluations[*b],
+            ));
+        }
+    }
+    for e in &state.references {
+        rows.push((format!("reference {}", e.id.trim_start_matches("ref-")), e));
+    }
+    let _ = write!(s, "| | tuning |");
+    for i in 0..study.n_var() {
+        let _ = write!(s, " {} |", variable_header(study, i));
+    }
+    for (m, g) in &study.objectives {
+        let _ = write!(
+            s,
+            " {} ({}) |",
+            unit_header(&m.name, m.metric),
+            match g {
+                Goal::Min => "min",
+                Goal::Max => "max",
+            }
+        );
+    }
+    let _ = writeln!(s, " feasible |");
+    let cols = 2 + study.n_var() + study.objectives.len() + 1;
+    let _ = writeln!(s, "|{}", "---|".repeat(cols));
+    for (what, e) in &rows {
+        let _ = write!(s, "| {what} | `{}` |", e.id);
+        for v in &e.values {
+            let _ = write!(
+                s,
+                " {} |",
+                v.map(|v| format!("{v:.4e}")).unwrap_or("–".into())
+            );
+        }
+        for j in 0..study.objectives.len() {
+            let _ = write!(
+                s,
+                " {} |",
+                e.objectives
+                    .get(j)
+                    .map(|v| format!("{v:.5}"))
+                    .unwrap_or("–".into())
+            );
+        }
+        let _ = writeln!(
+            s,
+            " {} |",
+            match (&e.error, e.feasible()) {
+                (Some(_), _) => "failed".to_string(),
+                (None, true) => "yes".to_string(),
+                (None, false) => format!("no (violation {:.3})", e.violation),
+            }
+        );
+    }
+    let _ = writeln!(s);
+    // constraints
+    if !study.constraints.is_empty() {
+        let _ = writeln!(s, "## Constraints\n");
+        for (j, c) in study.constraints.iter().enumerate() {
+            let on = c
+                .measure
+                .scenarios
+                .iter()
+                .map(|&k| study.file.scenarios[k].label.as_str())
+                .collect::<Vec<_>>()
+                .join(", ");
+            let met = state
+                .evaluations
+                .iter()
+                .filter(|e| e.error.is_none() && meets(c, e.constraints[j]))
+                .count();
+            let ran = state.evaluations.len() - failed;
+            let _ = writeln!(
+                s,
+                "- `{}` on {on}: met by {met} of {ran} candidates that ran",
+                c.measure.name
+            );
+        }
+        let _ = writeln!(s);
+    }
+    // rebound against compression
+    if !curves.is_empty() {
+        let _ = writeln!(s, "## Rebound and compression\n");
+        let _ = writeln!(
+            s,
+            "Peak forces on the rig at {COMPARE_VELOCITY} m/s (sine, ±{:.0} mm; `fv.png`):\n",
+            FV_AMPLITUDE_M * 1e3
+        );
+        let _ = writeln!(
+            s,
+            "| tuning | rebound [N] | compression [N] | rebound / compression |"
+        );
+        let _ = writeln!(s, "|---|---|---|---|");
+        for (label, c) in curves {
+            if let Some((r, cpr, ratio)) = rebound_ratio(c) {
+                let _ = writeln!(s, "| {label} | {r:.0} | {cpr:.0} | {ratio:.2} |");
+            }
+        }
+        let _ = writeln!(s);
+        let comfort = study.objectives.iter().position(|(m, _)| {
+            matches!(
+                m.metric,
+                crate::metrics::keys::Metric::AccelWkRms | crate::metrics::keys::Metric::Vdv
+            )
+        });
+        if let Some(j) = comfort
+            && let Some(b) = bests[j]
+        {
+            let label_prefix = format!("best {} ", study.objectives[j].0.name);
+            let id = &state.evaluations[b].id;
+            let curve = curves
+                .iter()
+                .find(|(l, _)| l.starts_with(&label_prefix) || l == &format!("knee {id}"))
+                .filter(|(l, _)| l.ends_with(id.as_str()));
+            if let Some((_, c)) = curve
+                && let Some((_, _, ratio)) = rebound_ratio(c)
+            {
+                let _ = writeln!(
+                    s,
+                    "The best-comfort tuning `{id}` has rebound {ratio:.2} × compression at \
+                     {COMPARE_VELOCITY} m/s: {}.\n",
+                    if ratio > 1.0 {
+                        "rebound stronger than compression, as the paper's conclusion says a \
+                         comfortable damper should"
+                    } else {
+                        "compression at least as strong as rebound, against the paper's \
+                         conclusion (rebound should be the stronger)"
+                    }
+                );
+            }
+        }
+    }
+    // history
+    let _ = writeln!(s, "## Generations\n");
+    let _ = writeln!(
+        s,
+        "| generation | evaluated | failed | feasible | Pareto set | hypervolume [–] |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|");
+    for h in &state.history {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {:.5} |",
+            h.generation, h.evaluated, h.failed, h.feasible, h.pareto, h.hypervolume
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\nThe hypervolume is that of the Pareto set of every evaluation so far, each objective \
+         scaled so that the initial generation's best is 0 and the reference point (its worst \
+         plus a tenth of the range) is 1.\n"
+    );
+    let failures: Vec<&Evaluation> = state
+        .evaluations
+        .iter()
+        .chain(&state.references)
+        .filter(|e| e.error.is_some())
+        .collect();
+    if !failures.is_empty() {
+        let _ = writeln!(s, "## Failed evaluations ({})\n", failures.len());
+        for e in failures.iter().take(20) {
+            let _ = writeln!(s, "- `{}`: {}", e.id, e.error.as_deref().unwrap_or(""));
+        }
+        if failures.len() > 20 {
+            let _ = writeln!(
+                s,
+                "- … and {} more (`evaluations.csv`)",
+                failures.len() - 20
+            );
+        }
+        let _ = writeln!(s);
+    }
+    let _ = writeln!(
+        s,
+        "Files: `evaluations.csv` (every evaluation), `pareto.csv`, `pareto.json`, `pareto/<id>.json` \
+         (each Pareto tuning as a damper file for `qcar run` and `qcar batch`), `front.png`, \
+         `fv.png`, `state.json` (the checkpoint)."
+    );
+    (s, headline)
+}
+
+fn meets(c: &super::study::Bound, v: f64) -> bool {
+    c.min.is_none_or(|lo| v >= lo) && c.max.is_none_or(|hi| v <= hi)
+}
+
+fn objective_text(study: &Study, e: &Evaluation) -> String {
+    study
+        .objectives
+        .iter()
+        .zip(&e.objectives)
+        .map(|((m, _), v)| format!("{} {v:.4}", m.name))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+fn capitalise(s: &str) -> String {
+    let mut c = s.chars();
+    c.next()
+        .map(|f| f.to_uppercase().collect::<String>() + c.as_str())
+        .unwrap_or_default()
+}
+
+/// Why no tuning is feasible: the constraints and the best violation found.
+fn infeasible_text(study: &Study, state: &State) -> String {
+    let ran: Vec<&Evaluation> = state
+        .evaluations
+        .iter()
+        .filter(|e| e.error.is_none())
+        .collect();
+    if ran.is_empty() {
+        return format!(
+            "INFEASIBLE: none of the {} candidates ran (see the failed evaluations)",
+            state.evaluations.len()
+        );
+    }
+    let never: Vec<String> = study
+        .constraints
+        .iter()
+        .enumerate()
+        .filter(|(j, c)| !ran.iter().any(|e| meets(c, e.constraints[*j])))
+        .map(|(_, c)| format!("`{}`", c.measure.name))
+        .collect();
+    let least = ran
+        .iter()
+        .min_by(|a, b| a.violation.total_cmp(&b.violation))
+        .map(|e| format!("`{}` (violation {:.3})", e.id, e.violation))
+        .unwrap_or_default();
+    format!(
+        "INFEASIBLE: no candidate of {} meets every constraint; never met: {}; closest: {least}. \
+         Widen the variables' bounds or relax the constraints",
+        ran.len(),
+        if never.is_empty() {
+            "each is met by some candidate, never all together".to_string()
+        } else {
+            never.join(", ")
+        }
+    )
+}

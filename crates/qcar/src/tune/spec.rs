@@ -1,0 +1,701 @@
+//! The study file format (`qcar tune STUDY.json`, `docs/tune.md`): the base tuning, the
+//! design variables with their bounds, the vehicle, the scenarios with their weights, the
+//! objectives, the constraints, the reference tunings and the optimiser's settings. The types
+//! deserialise the file; the JSON Schema (`qcar schema tune`) is derived from them.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use damper::{CANONICAL_NAMES, TwinTubeParams};
+use serde::{Deserialize, Serialize};
+use serde_json::{Map, Value};
+
+use crate::metrics::keys::{Better, Metric};
+
+/// Most design variables of a study.
+pub const MAX_VARIABLES: usize = 16;
+/// Most scenarios of a study.
+pub const MAX_SCENARIOS: usize = 16;
+/// Most objectives of a study (the hypervolume is exact, and its cost grows fast with the
+/// number of objectives).
+pub const MAX_OBJECTIVES: usize = 4;
+/// Most constraints of a study.
+pub const MAX_CONSTRAINTS: usize = 32;
+/// Most reference tunings of a study.
+pub const MAX_REFERENCES: usize = 8;
+/// Most simulations of a whole study (candidates × scenarios over all generations, with the
+/// references): checked before anything runs, so a study's memory (one row per evaluation)
+/// and time are bounded.
+pub const MAX_SIMULATIONS: u64 = 1_000_000;
+/// Largest population.
+pub const MAX_POPULATION: usize = 10_000;
+/// Most generations.
+pub const MAX_GENERATIONS: u32 = 10_000;
+
+/// A study file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct StudyFile {
+    /// Name of the study: the default output folder `out/<name>` and the prefix of its
+    /// generations' batch names. 1–64 letters, digits, `_`, `-`, `.` (not first).
+    pub name: String,
+    /// Free text, copied into `summary.md`.
+    #[serde(default)]
+    pub description: String,
+    /// The base tuning: a damper file relative to the study file (an object of canonical
+    /// twin-tube names over the paper's values, or a damper of another model such as
+    /// `{"model": "linear", "c_n_s_m": 1500}`). Every parameter that no variable sets keeps
+    /// its value.
+    pub base_damper: PathBuf,
+    /// A scenario `vehicle` object set into every scenario (e.g. `{"preset": "golden_car"}`);
+    /// absent: each scenario keeps its own vehicle.
+    #[serde(default)]
+    pub vehicle: Option<Value>,
+    /// The design variables.
+    pub variables: Vec<Variable>,
+    /// The scenarios the tuning is judged on.
+    pub scenarios: Vec<StudyScenario>,
+    /// The objectives (1 to 4), each a metric combined over scenarios.
+    pub objectives: Vec<Objective>,
+    /// The constraints a tuning must meet to count as feasible.
+    #[serde(default)]
+    pub constraints: Vec<Constraint>,
+    /// Whether a chamber pressure below the cavitation limit (`damper::CAVITATION_PA`,
+    /// 0.1 bar absolute, where the model stops being valid) is allowed. Default `false`: a
+    /// constraint on every scenario's lowest chamber pressure of a twin-tube damper.
+    #[serde(default)]
+    pub cavitation_allowed: bool,
+    /// Other damper files evaluated the same way as reference points of the front plot and
+    /// the summary (e.g. the shipped `hard` and `soft`); the base tuning is always one.
+    #[serde(default)]
+    pub references: Vec<Reference>,
+    /// The optimiser (NSGA-II).
+    #[serde(default)]
+    pub optimiser: OptimiserSpec,
+}
+
+/// A design variable: one number the optimiser chooses, setting one or more parameters of
+/// the damper.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Variable {
+    /// Name of the variable: a column of `evaluations.csv` and `pareto.csv`.
+    pub name: String,
+    /// The parameters it sets: canonical twin-tube names (`docs/damper.md`), or numeric
+    /// fields of a base damper of another model (`c_n_s_m`). With `delta1` (or `delta2`),
+    /// the other follows as `1 −` it.
+    pub params: Vec<String>,
+    /// `value` (default): every listed parameter is set to the variable (tied);
+    /// `scale`: the variable is a factor on each parameter's base value (a group scaled
+    /// together, e.g. a valve's maximum and constant areas).
+    #[serde(default)]
+    pub mode: VariableMode,
+    /// Lower bound: the parameter's value [its SI unit], or the factor for `scale`.
+    pub min: f64,
+    /// Upper bound, > `min`.
+    pub max: f64,
+    /// Spacing the optimiser searches in: `log` (default when `min` > 0: areas and
+    /// pressures span decades) or `linear`.
+    #[serde(default)]
+    pub spacing: Option<Spacing>,
+}
+
+/// How a variable sets its parameters.
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, schemars::JsonSchema,
+)]
+#[serde(rename_all = "snake_case")]
+pub enum VariableMode {
+    /// Each parameter is set to the variable.
+    #[default]
+    Value,
+    /// Each parameter is its base value times the variable.
+    Scale,
+}
+
+/// Spacing of a variable's search.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Spacing {
+    /// Uniform in the variable.
+    Linear,
+    /// Uniform in its logarithm (needs `min` > 0).
+    Log,
+}
+
+impl Variable {
+    /// The spacing in use: the given one, else `log` for `min` > 0, `linear` otherwise.
+    pub fn spacing(&self) -> Spacing {
+        self.spacing.unwrap_or(if self.min > 0.0 {
+            Spacing::Log
+        } else {
+            Spacing::Linear
+        })
+    }
+
+    /// The variable's value at `u` in [0, 1] of its range.
+    pub fn value_at(&self, u: f64) -> f64 {
+        let u = u.clamp(0.0, 1.0);
+        let v = match self.spacing() {
+            Spacing::Linear => self.min + u * (self.max - self.min),
+            Spacing::Log => (self.min.ln() + u * (self.max.ln() - self.min.ln())).exp(),
+        };
+        // exp(ln) can leave the bounds by an ulp
+        v.clamp(self.min, self.max)
+    }
+
+    /// Where `value` lies in [0, 1] of the range (`None` outside the bounds).
+    pub fn unit_of(&self, value: f64) -> Option<f64> {
+        if !(value >= self.min && value <= self.max) {
+            return None;
+        }
+        Some(match self.spacing() {
+            Spacing::Linear => (value - self.min) / (self.max - self.min),
+            Spacing::Log => (value.ln() - self.min.ln()) / (self.max.ln() - self.min.ln()),
+        })
+    }
+}
+
+/// A scenario of the study.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct StudyScenario {
+    /// Label: a column of the results and the name of the scenario in objectives and
+    /// constraints. 1–64 letters, digits, `_`, `-`, `.` (not first).
+    pub label: String,
+    /// A scenario file path relative to the study file, or an inline scenario object
+    /// (`docs/scenarios.md`). Its `damper` is replaced by each candidate's.
+    #[schemars(with = "Value")]
+    pub scenario: Value,
+    /// Values set at field paths of the scenario before it is parsed, as in a batch's
+    /// `cases` (`{"duration_s": 5}`); `null` removes a field.
+    #[serde(default)]
+    #[schemars(with = "Map<String, Value>")]
+    pub set: Map<String, Value>,
+    /// Weight of the scenario in the objectives that combine it with others (default 1;
+    /// an objective is the weighted mean over its scenarios).
+    #[serde(default = "one")]
+    pub weight: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+/// An objective: a metric, combined over scenarios as their weighted mean.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Objective {
+    /// Name (e.g. `comfort`): a column of the outputs.
+    pub name: String,
+    /// A metric key of `qcar run` (`docs/scenarios.md`), e.g. `accel_wk_rms_m_s2`,
+    /// `vdv_m_s1_75`, `tyre_load_rms_ratio`, `eusama_percent`, `travel_rms_m`.
+    pub metric: String,
+    /// `min` or `max`; default the metric's better direction (lower a_w, higher EUSAMA %).
+    #[serde(default)]
+    pub goal: Option<Goal>,
+    /// The labels of the scenarios it is taken over (default all).
+    #[serde(default)]
+    pub scenarios: Option<Vec<String>>,
+}
+
+/// Which way an objective is optimised.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Goal {
+    /// Lower is better.
+    Min,
+    /// Higher is better.
+    Max,
+}
+
+/// A constraint: a metric bounded on every scenario it names.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Constraint {
+    /// Name (default `<metric> >= <min>` or `<= <max>`): a column of the outputs.
+    #[serde(default)]
+    pub name: Option<String>,
+    /// A metric key of `qcar run`, e.g. `eusama_percent`, `phase_min_deg`, `bump_stop_s`,
+    /// `travel_min_m`.
+    pub metric: String,
+    /// The metric must be at least this on each of the scenarios [the metric's unit].
+    #[serde(default)]
+    pub min: Option<f64>,
+    /// The metric must be at most this on each of the scenarios.
+    #[serde(default)]
+    pub max: Option<f64>,
+    /// The labels of the scenarios it applies to (default all).
+    #[serde(default)]
+    pub scenarios: Option<Vec<String>>,
+}
+
+/// A reference tuning evaluated the same way as the candidates.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Reference {
+    /// Label in the plot and the summary.
+    pub label: String,
+    /// Its damper file, relative to the study file.
+    pub damper: PathBuf,
+}
+
+/// The optimiser's settings: NSGA-II (Deb et al. 2002) with SBX crossover and polynomial
+/// mutation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct OptimiserSpec {
+    /// Candidates per generation (even, 4–10 000; default 24).
+    #[serde(default = "default_population")]
+    pub population: usize,
+    /// Generations after the initial one (default 10; 0 evaluates the initial design only).
+    #[serde(default = "default_generations")]
+    pub generations: u32,
+    /// Seed of every random choice (default 1): the same seed gives the same study for any
+    /// thread count.
+    #[serde(default = "default_seed")]
+    pub seed: u64,
+    /// Probability that a pair of parents is crossed (default 0.9).
+    #[serde(default = "default_crossover_probability")]
+    pub crossover_probability: f64,
+    /// Distribution index of the SBX crossover (default 15; larger: children nearer their
+    /// parents).
+    #[serde(default = "default_crossover_eta")]
+    pub crossover_eta: f64,
+    /// Probability that a variable is mutated (default 1 / number of variables).
+    #[serde(default)]
+    pub mutation_probability: Option<f64>,
+    /// Distribution index of the polynomial mutation (default 20).
+    #[serde(default = "default_mutation_eta")]
+    pub mutation_eta: f64,
+}
+
+impl Default for OptimiserSpec {
+    fn default() -> Self {
+        Self {
+            population: default_population(),
+            generations: default_generations(),
+            seed: default_seed(),
+            crossover_probability: default_crossover_probability(),
+            crossover_eta: default_crossover_eta(),
+            mutation_probability: None,
+            mutation_eta: default_mutation_eta(),
+        }
+    }
+}
+
+fn default_population() -> usize {
+    24
+}
+fn default_generations() -> u32 {
+    10
+}
+fn default_seed() -> u64 {
+    1
+}
+fn default_crossover_probability() -> f64 {
+    0.9
+}
+fn default_crossover_eta() -> f64 {
+    15.0
+}
+fn default_mutation_eta() -> f64 {
+    20.0
+}
+
+/// A number as messages show it (exponent form when its decimal form would be long).
+fn num(v: f64) -> String {
+    damper::error::positive_value(v)
+}
+
+/// Whether `name` may name a scenario, variable or the study (it appears in file names).
+fn valid_name(name: &str) -> bool {
+    !name.is_empty()
+        && name.len() <= 64
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'))
+        && !name.starts_with('.')
+}
+
+fn check_name(at: &str, name: &str) -> Result<()> {
+    if !valid_name(name) {
+        bail!("at `{at}`: {name:?}: allowed are 1–64 letters, digits, `_`, `-`, `.` (not first)");
+    }
+    Ok(())
+}
+
+/// Names in `names` must be unique, ignoring case (they name columns and files).
+fn check_unique<'a>(what: &str, names: impl Iterator<Item = (String, &'a str)>) -> Result<()> {
+    let mut seen: Vec<(String, String)> = Vec::new();
+    for (at, name) in names {
+        let key = name.to_ascii_lowercase();
+        if let Some((first, _)) = seen.iter().find(|(_, k)| *k == key) {
+            bail!(
+                "at `{at}`: {what} `{name}` is also the name at `{first}` (names may not differ only in case)"
+            );
+        }
+        seen.push((at, key));
+    }
+    Ok(())
+}
+
+/// The metric named `key`, which must be a number (not a text such as a rating).
+pub fn numeric_metric(at: &str, key: &str) -> Result<Metric> {
+    let numeric: Vec<&str> = Metric::ALL
+        .iter()
+        .filter(|m| is_numeric(**m))
+        .map(|m| m.key())
+        .collect();
+    match Metric::ALL.iter().find(|m| m.key() == key) {
+        Some(m) if is_numeric(*m) => Ok(*m),
+        Some(_) => bail!(
+            "at `{at}`: `{key}` is a text, not a number; numeric metrics are: {}",
+            numeric.join(", ")
+        ),
+        None => bail!(
+            "at `{at}`: unknown metric `{key}`; numeric metrics are: {}",
+            numeric.join(", ")
+        ),
+    }
+}
+
+fn is_numeric(m: Metric) -> bool {
+    !matches!(
+        m,
+        Metric::ComfortReaction
+            | Metric::EusamaRating
+            | Metric::PhaseRating
+            | Metric::Warning
+            | Metric::Steps
+            | Metric::RhsEvals
+    )
+}
+
+impl Objective {
+    /// The goal in use: the given one, else the metric's better direction.
+    pub fn goal(&self) -> Goal {
+        self.goal.unwrap_or_else(
+            || match Metric::ALL.iter().find(|m| m.key() == self.metric) {
+                Some(m) if m.better() == Better::Higher => Goal::Max,
+                _ => Goal::Min,
+            },
+        )
+    }
+}
+
+impl Constraint {
+    /// The name in use: the given one, else `<metric> >= <min>` / `<= <max>`.
+    pub fn name(&self) -> String {
+        if let Some(n) = &self.name {
+            return n.clone();
+        }
+        match (self.min, self.max) {
+            (Some(lo), Some(hi)) => format!("{} in [{lo}, {hi}]", self.metric),
+            (Some(lo), None) => format!("{} >= {lo}", self.metric),
+            (None, Some(hi)) => format!("{} <= {hi}", self.metric),
+            (None, None) => self.metric.clone(),
+        }
+    }
+}
+
+/// Parses study text, checking everything that needs no other file.
+pub fn parse(text: &str) -> Result<StudyFile> {
+    let value = crate::formats::json::parse(text).context("not valid JSON")?;
+    if !value.is_object() {
+        bail!(
+            "a study file must be a JSON object of named fields (`base_damper`, `variables`, \
+             `scenarios`, `objectives`, …), found {}",
+            crate::formats::damper_file::kind(&value)
+        );
+    }
+    let file: StudyFile = serde_path_to_error::deserialize(&value).map_err(|e| {
+        let path = e.path().to_string();
+        anyhow::anyhow!("at `{path}`: {}", e.into_inner())
+    })?;
+    file.validate()?;
+    Ok(file)
+}
+
+/// Reads a study file (relative paths in it resolve against its folder).
+pub fn load(path: &Path) -> Result<StudyFile> {
+    let text = crate::formats::input::read_json_text(path, "study file")?;
+    parse(&text).with_context(|| format!("invalid study file {}", path.display()))
+}
+
+impl StudyFile {
+    /// Checks the fields of the file (not the files it names, read later).
+    pub fn validate(&self) -> Result<()> {
+        check_name("name", &self.name)?;
+        crate::formats::file_name::check_printable("description", &self.description)?;
+        if self.variables.is_empty() {
+            bail!("at `variables`: no design variable: give at least one");
+        }
+        if self.variables.len() > MAX_VARIABLES {
+            bail!(
+                "at `variables`: {} variables: at most {MAX_VARIABLES}",
+                self.variables.len()
+            );
+        }
+        for (i, v) in self.variables.iter().enumerate() {
+            let at = format!("variables[{i}]");
+            check_name(&format!("{at}.name"), &v.name)?;
+            if v.params.is_empty() {
+                bail!("at `{at}.params`: no parameter: name the damper parameters it sets");
+            }
+            if !(v.min.is_finite() && v.max.is_finite() && v.min < v.max) {
+                bail!(
+                    "at `{at}`: bounds [{}, {}]: allowed are finite min < max",
+                    num(v.min),
+                    num(v.max)
+                );
+            }
+            if v.spacing() == Spacing::Log && v.min <= 0.0 {
+                bail!(
+                    "at `{at}.spacing`: log spacing needs min > 0 (`{}` has min = {})",
+                    v.name,
+                    num(v.min)
+                );
+            }
+            if v.mode == VariableMode::Scale && v.min <= 0.0 {
+                bail!("at `{at}.min`: {}: a scale factor must be > 0", num(v.min));
+            }
+            for (j, p) in v.params.iter().enumerate() {
+                if v.params[..j].contains(p) {
+                    bail!("at `{at}.params[{j}]`: `{p}` is listed twice");
+                }
+            }
+        }
+        check_unique(
+            "variable",
+            self.variables
+                .iter()
+                .enumerate()
+                .map(|(i, v)| (format!("variables[{i}].name"), v.name.as_str())),
+        )?;
+        // a parameter set by two variables would take the last one's value silently
+        let mut owner: Vec<(&str, usize)> = Vec::new();
+        for (i, v) in self.variables.iter().enumerate() {
+            for p in &v.params {
+                let p = match p.as_str() {
+                    "delta2" => "delta1",
+                    other => other,
+                };
+                if let Some((_, k)) = owner.iter().find(|(q, _)| *q == p) {
+                    bail!(
+                        "at `variables[{i}].params`: `{p}` (or the δ1 + δ2 = 1 partner) is \
+                         already set by `variables[{k}]`: each parameter by one variable"
+                    );
+                }
+                owner.push((p, i));
+            }
+        }
+        if self.scenarios.is_empty() {
+            bail!("at `scenarios`: no scenario: give at least one road or the EUSAMA rig");
+        }
+        if self.scenarios.len() > MAX_SCENARIOS {
+            bail!(
+                "at `scenarios`: {} scenarios: at most {MAX_SCENARIOS}",
+                self.scenarios.len()
+            );
+        }
+        for (i, s) in self.scenarios.iter().enumerate() {
+            let at = format!("scenarios[{i}]");
+            check_name(&format!("{at}.label"), &s.label)?;
+            if !matches!(s.scenario, Value::String(_) | Value::Object(_)) {
+                bail!(
+                    "at `{at}.scenario`: give a scenario file path (relative to the study file) \
+                     or an inline scenario object"
+                );
+            }
+            if !(s.weight.is_finite() && (1e-6..=1e6).contains(&s.weight)) {
+                bail!(
+                    "at `{at}.weight`: {}: allowed is a weight in [1e-6, 1e6]",
+                    num(s.weight)
+                );
+            }
+        }
+        check_unique(
+            "scenario",
+            self.scenarios
+                .iter()
+                .enumerate()
+                .map(|(i, s)| (format!("scenarios[{i}].label"), s.label.as_str())),
+        )?;
+        if self.objectives.is_empty() {
+            bail!("at `objectives`: no objective: give 1 to {MAX_OBJECTIVES}");
+        }
+        if self.objectives.len() > MAX_OBJECTIVES {
+            bail!(
+                "at `objectives`: {} objectives: at most {MAX_OBJECTIVES}",
+                self.objectives.len()
+            );
+        }
+        for (i, o) in self.objectives.iter().enumerate() {
+            let at = format!("objectives[{i}]");
+            check_name(&format!("{at}.name"), &o.name)?;
+            numeric_metric(&format!("{at}.metric"), &o.metric)?;
+            self.check_labels(&format!("{at}.scenarios"), o.scenarios.as_deref())?;
+        }
+        check_unique(
+            "objective",
+            self.objectives
+                .iter()
+                .enumerate()
+                .map(|(i, o)| (format!("objectives[{i}].name"), o.name.as_str())),
+        )?;
+        if self.constraints.len() > MAX_CONSTRAINTS {
+            bail!(
+                "at `constraints`: {} constraints: at most {MAX_CONSTRAINTS}",
+                self.constraints.len()
+            );
+        }
+        for (i, c) in self.constraints.iter().enumerate() {
+            let at = format!("constraints[{i}]");
+            numeric_metric(&format!("{at}.metric"), &c.metric)?;
+            if let Some(n) = &c.name {
+                crate::formats::file_name::check_printable(&format!("{at}.name"), n)?;
+                if n.is_empty() || n.len() > 64 {
+                    bail!("at `{at}.name`: allowed is a name of 1–64 characters");
+                }
+            }
+            match (c.min, c.max) {
+                (None, None) => bail!("at `{at}`: give `min`, `max` or both"),
+                (Some(lo), Some(hi)) if lo > hi => bail!(
+                    "at `{at}`: min {} > max {}: no value meets it",
+                    num(lo),
+                    num(hi)
+                ),
+                _ => {}
+            }
+            for (end, b) in [("min", c.min), ("max", c.max)] {
+                if let Some(b) = b
+                    && !b.is_finite()
+                {
+                    bail!("at `{at}.{end}`: allowed is a finite number");
+                }
+            }
+            self.check_labels(&format!("{at}.scenarios"), c.scenarios.as_deref())?;
+        }
+        if self.references.len() > MAX_REFERENCES {
+            bail!(
+                "at `references`: {} references: at most {MAX_REFERENCES}",
+                self.references.len()
+            );
+        }
+        for (i, r) in self.references.iter().enumerate() {
+            check_name(&format!("references[{i}].label"), &r.label)?;
+            if r.label.eq_ignore_ascii_case("base") {
+                bail!(
+                    "at `references[{i}].label`: `base` is the base tuning's own label: choose \
+                     another"
+                );
+            }
+        }
+        check_unique(
+            "reference",
+            self.references
+                .iter()
+                .enumerate()
+                .map(|(i, r)| (format!("references[{i}].label"), r.label.as_str())),
+        )?;
+        self.optimiser.validate(self.variables.len())?;
+        let per_generation = (self.optimiser.population as u64) * self.scenarios.len() as u64;
+        let total = per_generation
+            .saturating_mul(u64::from(self.optimiser.generations) + 1)
+            .saturating_add((self.references.len() as u64 + 1) * self.scenarios.len() as u64);
+        if total > MAX_SIMULATIONS {
+            bail!(
+                "at `optimiser`: {} candidates × {} scenarios × {} generations = {total} \
+                 simulations: at most {MAX_SIMULATIONS} per study",
+                self.optimiser.population,
+                self.scenarios.len(),
+                u64::from(self.optimiser.generations) + 1
+            );
+        }
+        Ok(())
+    }
+
+    fn check_labels(&self, at: &str, labels: Option<&[String]>) -> Result<()> {
+        let Some(labels) = labels else {
+            return Ok(());
+        };
+        if labels.is_empty() {
+            bail!("at `{at}`: an empty list: name at least one scenario, or leave it out for all");
+        }
+        for (j, l) in labels.iter().enumerate() {
+            if !self.scenarios.iter().any(|s| &s.label == l) {
+                bail!(
+                    "at `{at}[{j}]`: no scenario `{l}`; the study's scenarios are: {}",
+                    self.scenarios
+                        .iter()
+                        .map(|s| s.label.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                );
+            }
+            if labels[..j].contains(l) {
+                bail!("at `{at}[{j}]`: `{l}` is listed twice");
+            }
+        }
+        Ok(())
+    }
+
+    /// The indices of the scenarios of `labels` (all for `None`), in the study's order.
+    pub fn scenario_indices(&self, labels: Option<&[String]>) -> Vec<usize> {
+        (0..self.scenarios.len())
+            .filter(|&i| labels.is_none_or(|l| l.contains(&self.scenarios[i].label)))
+            .collect()
+    }
+}
+
+impl OptimiserSpec {
+    /// Checks the settings for `n_var` variables.
+    pub fn validate(&self, n_var: usize) -> Result<()> {
+        let p = self.population;
+        if !(4..=MAX_POPULATION).contains(&p) || p % 2 == 1 {
+            bail!("at `optimiser.population`: {p}: allowed is an even number, 4–{MAX_POPULATION}");
+        }
+        if self.generations > MAX_GENERATIONS {
+            bail!(
+                "at `optimiser.generations`: {}: allowed is 0–{MAX_GENERATIONS}",
+                self.generations
+            );
+        }
+        for (field, v) in [
+            ("crossover_probability", Some(self.crossover_probability)),
+            ("mutation_probability", self.mutation_probability),
+        ] {
+            if let Some(v) = v
+                && !(0.0..=1.0).contains(&v)
+            {
+                bail!("at `optimiser.{field}`: {}: allowed is 0–1", num(v));
+            }
+        }
+        for (field, v) in [
+            ("crossover_eta", self.crossover_eta),
+            ("mutation_eta", self.mutation_eta),
+        ] {
+            if !(v.is_finite() && (0.0..=1000.0).contains(&v)) {
+                bail!("at `optimiser.{field}`: {}: allowed is 0–1000", num(v));
+            }
+        }
+        if n_var == 0 {
+            bail!("at `variables`: no design variable");
+        }
+        Ok(())
+    }
+}
+
+/// Whether `name` is a canonical twin-tube parameter.
+pub fn is_canonical(name: &str) -> bool {
+    CANONICAL_NAMES.contains(&name)
+}
+
+/// The twin-tube parameters of a damper-file object of canonical names (missing: the
+/// paper's values), validated.
+pub fn twin_tube_of(map: &Map<String, Value>) -> Result<TwinTubeParams> {
+    let params: TwinTubeParams = serde_json::from_value(Value::Object(map.clone()))?;
+    params.validate()?;
+    Ok(params)
+}

@@ -1,0 +1,394 @@
+//! The state of a study between generations, the checkpoint `state.json`: the optimiser
+//! (its parents and generation; its random numbers are derived from the seed and the
+//! generation, so nothing else is needed to continue bit for bit), every evaluation so far,
+//! the references, the hypervolume's normalisation and the history of the front.
+
+use std::path::Path;
+
+use anyhow::{Context, Result, bail};
+use serde::{Deserialize, Serialize};
+
+use super::evaluate::{Evaluation, interrupted_error, measure};
+use super::front;
+use super::nsga2::{Nsga2, Settings};
+use super::study::{DamperJson, Study, fnv_digest};
+use crate::batch::{Results, Row};
+
+/// Version of the `state.json` format.
+pub const FORMAT: u32 = 1;
+
+/// The file name of the checkpoint in a study's output folder.
+pub const STATE_FILE: &str = "state.json";
+
+/// A generation's line in the history.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GenerationLog {
+    /// Generation (0: the initial design).
+    pub generation: u64,
+    /// Candidates evaluated in it.
+    pub evaluated: usize,
+    /// Of them, failed.
+    pub failed: usize,
+    /// Of them, feasible.
+    pub feasible: usize,
+    /// Size of the Pareto set of every evaluation so far.
+    pub pareto: usize,
+    /// Its hypervolume in the normalised objectives (each objective's best of the initial
+    /// generation → 0, the reference point → 1) [–].
+    pub hypervolume: f64,
+}
+
+/// The checkpoint of a study.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct State {
+    /// [`FORMAT`].
+    pub format: u32,
+    /// The study's name.
+    pub study: String,
+    /// The study's digest ([`Study::digest`]): only the same study continues.
+    pub digest: String,
+    /// The optimiser.
+    pub optimiser: Nsga2,
+    /// The reference tunings (`ref-base` first), evaluated with generation 0.
+    pub references: Vec<Evaluation>,
+    /// Every candidate evaluated, in order.
+    pub evaluations: Vec<Evaluation>,
+    /// Normalisation of the hypervolume, fixed after generation 0 (minimised objectives):
+    /// each objective's best and the reference point.
+    pub hv_scale: Option<(Vec<f64>, Vec<f64>)>,
+    /// One line per generation told.
+    pub history: Vec<GenerationLog>,
+}
+
+/// What a generation asks to evaluate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Asked {
+    /// The generation.
+    pub generation: u64,
+    /// The candidates (unit cube), in order.
+    pub candidates: Vec<Vec<f64>>,
+    /// Every damper of the batch, labelled: the references first in generation 0, then the
+    /// candidates (`c0000`, …).
+    pub dampers: Vec<(String, DamperJson)>,
+    /// How many of `dampers` are references.
+    pub n_references: usize,
+    /// The batch file's text.
+    pub batch: String,
+    /// The batch's name.
+    pub batch_name: String,
+    /// The batch's description, which holds a digest of the candidates: `--tell` checks it.
+    pub description: String,
+}
+
+impl State {
+    /// A new study, before generation 0.
+    pub fn new(study: &Study) -> Result<Self> {
+        let o = &study.file.optimiser;
+        let settings = Settings {
+            population: o.population,
+            crossover_probability: o.crossover_probability,
+            crossover_eta: o.crossover_eta,
+            mutation_probability: o.mutation_probability,
+            mutation_eta: o.mutation_eta,
+            seed: o.seed,
+        };
+        let initial: Vec<Vec<f64>> = study.base_point().into_iter().collect();
+        let optimiser = Nsga2::new(settings, study.n_var(), study.objectives.len(), initial)
+            .map_err(|e| anyhow::anyhow!("at `optimiser`: {e}"))?;
+        Ok(Self {
+            format: FORMAT,
+            study: study.file.name.clone(),
+            digest: study.digest.clone(),
+            optimiser,
+            references: Vec::new(),
+            evaluations: Vec::new(),
+            hv_scale: None,
+            history: Vec::new(),
+        })
+    }
+
+    /// Reads `dir/state.json` and checks that it belongs to `study`.
+    pub fn load(dir: &Path, study: &Study) -> Result<Self> {
+        let path = dir.join(STATE_FILE);
+        let text = crate::formats::input::read_to_string(&path, "study checkpoint", 1 << 30)?;
+        let state: Self = serde_json::from_str(&text)
+            .with_context(|| format!("{} is not a qcar tune checkpoint", path.display()))?;
+        if state.format != FORMAT {
+            bail!(
+                "{}: checkpoint format {} (this qcar writes {FORMAT})",
+                path.display(),
+                state.format
+            );
+        }
+        if state.digest != study.digest {
+            bail!(
+                "{} holds study `{}` with other settings, variables, scenarios or files \
+                 (digest {} vs {} of this study file); only `optimiser.generations` may change \
+                 on --resume: use another --out for a changed study",
+                path.display(),
+                state.study,
+                state.digest,
+                study.digest
+            );
+        }
+        Ok(state)
+    }
+
+    /// The next generation (0 before any was told).
+    pub fn generation(&self) -> u64 {
+        self.optimiser.generation()
+    }
+
+    /// Whether every generation of `study` was told.
+    pub fn complete(&self, study: &Study) -> bool {
+        self.generation() > u64::from(study.file.optimiser.generations)
+    }
+
+    /// The batch of the next generation.
+    pub fn ask(&self, study: &Study) -> Asked {
+        let g = self.generation();
+        let candidates = self.optimiser.ask();
+        let mut dampers = Vec::new();
+        if g == 0 {
+            for (label, d) in &study.references {
+                dampers.push((format!("ref-{label}"), d.clone()));
+            }
+        }
+        let n_references = dampers.len();
+        for (k, x) in candidates.iter().enumerate() {
+            dampers.push((format!("c{k:04}"), study.damper_at(x)));
+        }
+        let mut parts: Vec<Vec<u8>> =
+            vec![study.digest.as_bytes().to_vec(), g.to_le_bytes().to_vec()];
+        for x in &candidates {
+            parts.push(x.iter().flat_map(|v| v.to_bits().to_le_bytes()).collect());
+        }
+        let refs: Vec<&[u8]> = parts.iter().map(Vec::as_slice).collect();
+        let token = fnv_digest(&refs);
+        let batch = study.batch_text(g, &dampers, &token);
+        let description = serde_json::from_str::<serde_json::Value>(&batch)
+            .ok()
+            .and_then(|v| v["description"].as_str().map(str::to_string))
+            .unwrap_or_default();
+        Asked {
+            generation: g,
+            candidates,
+            dampers,
+            n_references,
+            batch_name: study.batch_name(g),
+            batch,
+            description,
+        }
+    }
+
+    /// Checks that `results` are the results of `asked` (name, description, rows).
+    pub fn check_results(study: &Study, asked: &Asked, results: &Results) -> Result<()> {
+        if results.batch != asked.batch_name {
+            bail!(
+                "these are the results of batch `{}`, but the study waits for generation {}, \
+                 batch `{}`",
+                results.batch,
+                asked.generation,
+                asked.batch_name
+            );
+        }
+        if results.description != asked.description {
+            bail!(
+                "the results of `{}` come from other candidates than the ones this study asked \
+                 for (their description differs: was the batch file edited, or the study's \
+                 checkpoint replaced?): ask again with --ask",
+                results.batch
+            );
+        }
+        if results.shard.is_some() {
+            bail!("these are one shard's results: join the shards with `qcar merge` first");
+        }
+        let n = asked.dampers.len() * study.scenarios.len();
+        if results.results.len() != n || results.cases_total != n {
+            bail!(
+                "{} result rows of {} cases, but generation {} has {n} cases (every damper on \
+                 every scenario)",
+                results.results.len(),
+                results.cases_total,
+                asked.generation
+            );
+        }
+        let s = study.scenarios.len();
+        for (i, row) in results.results.iter().enumerate() {
+            let (label, scenario) = (&asked.dampers[i / s].0, &study.file.scenarios[i % s].label);
+            let ok = row.index == i
+                && row.params.get("damper") == Some(label)
+                && row.params.get("scenario") == Some(scenario);
+            if !ok {
+                bail!(
+                    "result row {i} is case `{}`, expected damper `{label}` on scenario \
+                     `{scenario}`",
+                    row.case
+                );
+            }
+            if let Some(e) = &row.error
+                && interrupted_error(e)
+            {
+                bail!(
+                    "case `{}` was interrupted or not run ({e}): run the batch again (its \
+                     other shards can stay) before --tell",
+                    row.case
+                );
+            }
+        }
+        Ok(())
+    }
+
+    /// Records the results of `asked` (one row per case, in case order) and advances the
+    /// optimiser by one generation.
+    pub fn tell(&mut self, study: &Study, asked: &Asked, rows: &[Row]) -> Result<()> {
+        let s = study.scenarios.len();
+        let g = asked.generation;
+        let mut evaluations = Vec::with_capacity(asked.dampers.len());
+        for (k, (label, damper)) in asked.dampers.iter().enumerate() {
+            let rows = &rows[k * s..(k + 1) * s];
+            let (x, values, id) = if k < asked.n_references {
+                (Vec::new(), reference_values(study, damper), label.clone())
+            } else {
+                let x = asked.candidates[k - asked.n_references].clone();
+                let values = study.values_at(&x).into_iter().map(Some).collect();
+                (x, values, format!("g{g:04}-{label}"))
+            };
+            let e = match measure(study, rows) {
+                Ok((objectives, constraints, violation)) => Evaluation {
+                    id,
+                    generation: g,
+                    x,
+                    values,
+                    objectives,
+                    constraints,
+                    violation,
+                    error: None,
+                },
+                Err(error) => Evaluation {
+                    id,
+                    generation: g,
+                    x,
+                    values,
+                    objectives: Vec::new(),
+                    constraints: Vec::new(),
+                    violation: 0.0,
+                    error: Some(error),
+                },
+            };
+            evaluations.push(e);
+        }
+        let candidates = evaluations.split_off(asked.n_references);
+        let told: Vec<front::Evaluated> =
+            candidates.iter().map(|e| e.as_evaluated(study)).collect();
+        self.optimiser
+            .tell(&asked.candidates, told)
+            .map_err(|e| anyhow::anyhow!("generation {g}: {e}"))?;
+        if g == 0 {
+            self.references = evaluations;
+        }
+        let failed = candidates.iter().filter(|e| e.error.is_some()).count();
+        let feasible = candidates.iter().filter(|e| e.feasible()).count();
+        let evaluated = candidates.len();
+        self.evaluations.extend(candidates);
+        if self.hv_scale.is_none() {
+            self.hv_scale = hv_scale(study, self.references.iter().chain(&self.evaluations));
+        }
+        let pareto = self.pareto(study);
+        let hypervolume = self.hypervolume(study, &pareto);
+        self.history.push(GenerationLog {
+            generation: g,
+            evaluated,
+            failed,
+            feasible,
+            pareto: pareto.len(),
+            hypervolume,
+        });
+        Ok(())
+    }
+
+    /// Indices into [`State::evaluations`] of the Pareto set of every evaluation so far
+    /// (feasible, non-dominated, duplicates once).
+    pub fn pareto(&self, study: &Study) -> Vec<usize> {
+        let all: Vec<front::Evaluated> = self
+            .evaluations
+            .iter()
+            .map(|e| e.as_evaluated(study))
+            .collect();
+        front::pareto_set(&all)
+    }
+
+    /// The hypervolume of the evaluations `set` in the normalised objectives.
+    pub fn hypervolume(&self, study: &Study, set: &[usize]) -> f64 {
+        let Some((best, reference)) = &self.hv_scale else {
+            return 0.0;
+        };
+        let points: Vec<Vec<f64>> = set
+            .iter()
+            .map(|&i| normalise(&self.evaluations[i].minimised(study), best, reference))
+            .collect();
+        front::hypervolume(&points, &vec![1.0; best.len()])
+    }
+}
+
+/// Each objective's best and the reference point (the worst plus a tenth of the range) over
+/// `evaluations` that ran, in minimised objectives.
+fn hv_scale<'a>(
+    study: &Study,
+    evaluations: impl Iterator<Item = &'a Evaluation>,
+) -> Option<(Vec<f64>, Vec<f64>)> {
+    let m = study.objectives.len();
+    let (mut best, mut worst) = (vec![f64::INFINITY; m], vec![f64::NEG_INFINITY; m]);
+    let mut any = false;
+    for e in evaluations.filter(|e| e.error.is_none()) {
+        any = true;
+        for (j, v) in e.minimised(study).into_iter().enumerate() {
+            best[j] = best[j].min(v);
+            worst[j] = worst[j].max(v);
+        }
+    }
+    if !any {
+        return None;
+    }
+    let reference = best
+        .iter()
+        .zip(&worst)
+        .map(|(b, w)| {
+            let span = w - b;
+            w + if span > 0.0 {
+                0.1 * span
+            } else {
+                0.1 * w.abs().max(1e-12)
+            }
+        })
+        .collect();
+    Some((best, reference))
+}
+
+/// `f` scaled so that `best` → 0 and `reference` → 1.
+fn normalise(f: &[f64], best: &[f64], reference: &[f64]) -> Vec<f64> {
+    f.iter()
+        .zip(best.iter().zip(reference))
+        .map(|(v, (b, r))| (v - b) / (r - b))
+        .collect()
+}
+
+/// A reference damper's value of each variable, where it can be read.
+fn reference_values(study: &Study, damper: &DamperJson) -> Vec<Option<f64>> {
+    study
+        .file
+        .variables
+        .iter()
+        .map(|v| {
+            let p = &v.params[0];
+            match v.mode {
+                super::spec::VariableMode::Value => damper.value(p),
+                super::spec::VariableMode::Scale => {
+                    Some(damper.value(p)? / study.base.value(p)?).filter(|r| r.is_finite())
+                }
+            }
+        })
+        .collect()
+}

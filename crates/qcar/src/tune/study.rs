@@ -1,0 +1,505 @@
+//! A study as it runs: the study file with every file it names read and checked — the base
+//! damper, the references, the scenarios with their `set` and the study's vehicle applied —
+//! and the two things built from it: a candidate's damper, and a generation's batch file
+//! (the same text runs locally and on a cluster, so both give the same numbers).
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, anyhow, bail};
+use serde_json::{Map, Value, json};
+
+use super::spec::{self, Goal, StudyFile, VariableMode};
+use crate::metrics::keys::Metric;
+use crate::scenario::json_path::set_path;
+
+/// A damper as its file holds it.
+#[derive(Debug, Clone, PartialEq)]
+pub enum DamperJson {
+    /// A twin-tube damper file: canonical names over the paper's values.
+    TwinTube(Map<String, Value>),
+    /// A damper of another model, with its `model` key (`{"model": "linear", …}`).
+    Other(Map<String, Value>),
+}
+
+impl DamperJson {
+    /// The file's object.
+    pub fn map(&self) -> &Map<String, Value> {
+        match self {
+            Self::TwinTube(m) | Self::Other(m) => m,
+        }
+    }
+
+    /// The scenario's `damper` value of this damper.
+    pub fn scenario_value(&self) -> Value {
+        match self {
+            Self::TwinTube(m) => json!({"model": "twin_tube", "params": Value::Object(m.clone())}),
+            Self::Other(m) => Value::Object(m.clone()),
+        }
+    }
+
+    /// The value of parameter `name`: a twin-tube parameter as the model resolves it (the
+    /// paper's value when the file leaves it out, the δ0 rule for the constant areas), or a
+    /// number of the file.
+    pub fn value(&self, name: &str) -> Option<f64> {
+        match self {
+            Self::TwinTube(m) => spec::twin_tube_of(m).ok()?.get(name),
+            Self::Other(m) => m.get(name)?.as_f64(),
+        }
+    }
+
+    /// The twin-tube parameters, for a twin-tube damper that is valid.
+    pub fn twin_tube(&self) -> Option<damper::TwinTubeParams> {
+        match self {
+            Self::TwinTube(m) => spec::twin_tube_of(m).ok(),
+            Self::Other(_) => None,
+        }
+    }
+}
+
+/// Reads a damper file into a [`DamperJson`].
+fn read_damper(path: &Path, at: &str) -> Result<DamperJson> {
+    let text = crate::formats::input::read_json_text(path, "damper file")
+        .with_context(|| format!("at `{at}`"))?;
+    let value = crate::formats::json::parse(&text).with_context(|| {
+        format!(
+            "at `{at}`: damper file {} is not valid JSON",
+            path.display()
+        )
+    })?;
+    let Value::Object(map) = value else {
+        bail!(
+            "at `{at}`: damper file {} must hold a JSON object (canonical twin-tube names, or \
+             {{\"model\": \"linear\", \"c_n_s_m\": …}})",
+            path.display()
+        );
+    };
+    let d = match map.get("model") {
+        None => {
+            spec::twin_tube_of(&map)
+                .with_context(|| format!("at `{at}`: invalid damper file {}", path.display()))?;
+            DamperJson::TwinTube(map)
+        }
+        Some(_) => {
+            // the scenario format checks it
+            let spec: crate::scenario::DamperSpec =
+                serde_json::from_value(Value::Object(map.clone())).with_context(|| {
+                    format!("at `{at}`: invalid damper file {}", path.display())
+                })?;
+            if matches!(spec, crate::scenario::DamperSpec::File { .. }) {
+                bail!(
+                    "at `{at}`: damper file {} names another file: give the damper itself",
+                    path.display()
+                );
+            }
+            DamperJson::Other(map)
+        }
+    };
+    Ok(d)
+}
+
+/// An objective or constraint resolved: its metric and scenario indices.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Measure {
+    /// Name (a column).
+    pub name: String,
+    /// The metric.
+    pub metric: Metric,
+    /// The scenarios it is taken over (indices into [`Study::scenarios`]).
+    pub scenarios: Vec<usize>,
+}
+
+/// A constraint resolved.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Bound {
+    /// What it bounds.
+    pub measure: Measure,
+    /// Lower bound.
+    pub min: Option<f64>,
+    /// Upper bound.
+    pub max: Option<f64>,
+}
+
+/// A study, loaded and checked.
+#[derive(Debug, Clone)]
+pub struct Study {
+    /// The file.
+    pub file: StudyFile,
+    /// Its folder (relative paths resolve against it).
+    pub dir: PathBuf,
+    /// The base tuning.
+    pub base: DamperJson,
+    /// The reference tunings: `base` first, then the file's `references`.
+    pub references: Vec<(String, DamperJson)>,
+    /// Each scenario's JSON with its `set` and the vehicle applied and no `damper`.
+    pub scenarios: Vec<Value>,
+    /// The objectives, with their goals.
+    pub objectives: Vec<(Measure, Goal)>,
+    /// The constraints: the cavitation limit first (twin-tube, unless allowed), then the
+    /// file's.
+    pub constraints: Vec<Bound>,
+    /// Digest of everything that decides the study's numbers (not `optimiser.generations`,
+    /// which `--resume` may raise): a checkpoint is continued only by the same study.
+    pub digest: String,
+}
+
+/// The metrics defined only on the EUSAMA rig.
+const EUSAMA_ONLY: &[Metric] = &[
+    Metric::EusamaPercent,
+    Metric::EusamaTyreForceMin,
+    Metric::FrequencyAtMin,
+    Metric::PhaseMin,
+    Metric::FrequencyAtPhaseMin,
+    Metric::BodyResonance,
+    Metric::WheelResonance,
+];
+
+impl Study {
+    /// Reads `path` and every file it names, and checks each scenario with the base tuning.
+    pub fn load(path: &Path) -> Result<Self> {
+        let file = spec::load(path)?;
+        let dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
+        Self::resolve(file, &dir).with_context(|| format!("invalid study file {}", path.display()))
+    }
+
+    /// Resolves a parsed study whose relative paths resolve against `dir`.
+    pub fn resolve(file: StudyFile, dir: &Path) -> Result<Self> {
+        let base = read_damper(&dir.join(&file.base_damper), "base_damper")?;
+        let mut references = vec![("base".to_string(), base.clone())];
+        for (i, r) in file.references.iter().enumerate() {
+            references.push((
+                r.label.clone(),
+                read_damper(&dir.join(&r.damper), &format!("references[{i}].damper"))?,
+            ));
+        }
+        Self::check_variables(&file, &base)?;
+        let mut scenarios = Vec::new();
+        let mut eusama = Vec::new();
+        for (i, s) in file.scenarios.iter().enumerate() {
+            let at = format!("scenarios[{i}]");
+            let mut value = match &s.scenario {
+                Value::String(p) => {
+                    let full = dir.join(p);
+                    let text = crate::formats::input::read_json_text(&full, "scenario file")
+                        .with_context(|| format!("at `{at}.scenario`"))?;
+                    crate::formats::json::parse(&text).with_context(|| {
+                        format!("at `{at}.scenario`: {} is not valid JSON", full.display())
+                    })?
+                }
+                v => v.clone(),
+            };
+            if !value.is_object() {
+                bail!("at `{at}.scenario`: a scenario must be a JSON object");
+            }
+            for (path, v) in &s.set {
+                set_path(&mut value, path, v.clone())
+                    .with_context(|| format!("at `{at}.set.{path}`"))?;
+            }
+            if let Some(vehicle) = &file.vehicle {
+                set_path(&mut value, "vehicle", vehicle.clone()).context("at `vehicle`")?;
+            }
+            let obj = value
+                .as_object_mut()
+                .ok_or_else(|| anyhow!("at `{at}.scenario`: not an object"))?;
+            obj.remove("damper");
+            obj.insert("name".into(), Value::from(s.label.clone()));
+            // the scenario must run with the base tuning (its own errors, named)
+            let mut with_base = value.clone();
+            set_path(&mut with_base, "damper", base.scenario_value())?;
+            let parsed = crate::scenario::parse_value(with_base, dir)
+                .and_then(|sc| crate::session::validate(&sc).map(|()| sc))
+                .with_context(|| format!("at `{at}` (`{}`, with the base damper)", s.label))?;
+            eusama.push(parsed.resolved.eusama.is_some());
+            scenarios.push(value);
+        }
+        let measure = |at: &str, name: String, key: &str, labels: Option<&[String]>| {
+            let metric = spec::numeric_metric(&format!("{at}.metric"), key)?;
+            let idx = file.scenario_indices(labels);
+            if EUSAMA_ONLY.contains(&metric)
+                && let Some(&bad) = idx.iter().find(|&&k| !eusama[k])
+            {
+                bail!(
+                    "at `{at}`: `{key}` is a result of the EUSAMA rig, and scenario `{}` is a \
+                     road: list the EUSAMA scenarios in `scenarios`",
+                    file.scenarios[bad].label
+                );
+            }
+            if matches!(metric, Metric::PressureMin | Metric::PressureMax)
+                && !matches!(base, DamperJson::TwinTube(_))
+            {
+                bail!("at `{at}`: `{key}` needs a twin-tube damper (a chamber pressure)");
+            }
+            if matches!(
+                metric,
+                Metric::HubForceXMin | Metric::ContactsMax | Metric::PhysicsStep
+            ) {
+                bail!("at `{at}`: `{key}` is a result of the obstacle path, not used in a study");
+            }
+            Ok(Measure {
+                name,
+                metric,
+                scenarios: idx,
+            })
+        };
+        let mut objectives = Vec::new();
+        for (i, o) in file.objectives.iter().enumerate() {
+            let at = format!("objectives[{i}]");
+            objectives.push((
+                measure(&at, o.name.clone(), &o.metric, o.scenarios.as_deref())?,
+                o.goal(),
+            ));
+        }
+        let mut constraints = Vec::new();
+        if !file.cavitation_allowed && matches!(base, DamperJson::TwinTube(_)) {
+            constraints.push(Bound {
+                measure: Measure {
+                    name: format!(
+                        "no cavitation (pressure_min_pa >= {})",
+                        damper::CAVITATION_PA
+                    ),
+                    metric: Metric::PressureMin,
+                    scenarios: (0..scenarios.len()).collect(),
+                },
+                min: Some(damper::CAVITATION_PA),
+                max: None,
+            });
+        }
+        for (i, c) in file.constraints.iter().enumerate() {
+            let at = format!("constraints[{i}]");
+            constraints.push(Bound {
+                measure: measure(&at, c.name(), &c.metric, c.scenarios.as_deref())?,
+                min: c.min,
+                max: c.max,
+            });
+        }
+        let names: Vec<String> = constraints.iter().map(|c| c.measure.name.clone()).collect();
+        for (k, n) in names.iter().enumerate() {
+            if names[..k].contains(n) {
+                bail!("at `constraints`: two constraints are named `{n}`: give each a `name`");
+            }
+        }
+        let batch_cases = file.optimiser.population.max(references.len()) * scenarios.len();
+        if batch_cases + references.len() * scenarios.len() > crate::batch::spec::MAX_CASES {
+            bail!(
+                "at `optimiser.population`: {} candidates × {} scenarios is more cases than one \
+                 batch may hold ({})",
+                file.optimiser.population,
+                scenarios.len(),
+                crate::batch::spec::MAX_CASES
+            );
+        }
+        let mut study = Self {
+            file,
+            dir: dir.to_path_buf(),
+            base,
+            references,
+            scenarios,
+            objectives,
+            constraints,
+            digest: String::new(),
+        };
+        study.digest = study.compute_digest();
+        Ok(study)
+    }
+
+    /// Every variable's parameters must exist in the base damper, and the bounds give valid
+    /// values there (a bound that is no valid value would fail half the candidates).
+    fn check_variables(file: &StudyFile, base: &DamperJson) -> Result<()> {
+        for (i, v) in file.variables.iter().enumerate() {
+            let at = format!("variables[{i}]");
+            for (j, p) in v.params.iter().enumerate() {
+                match base {
+                    DamperJson::TwinTube(_) => {
+                        if !spec::is_canonical(p) {
+                            bail!(
+                                "at `{at}.params[{j}]`: unknown twin-tube parameter `{p}`; valid \
+                                 names are: {}",
+                                damper::CANONICAL_NAMES.join(", ")
+                            );
+                        }
+                    }
+                    DamperJson::Other(m) => {
+                        if p == "model" || !m.get(p).is_some_and(Value::is_number) {
+                            let numeric: Vec<&str> = m
+                                .iter()
+                                .filter(|(_, x)| x.is_number())
+                                .map(|(k, _)| k.as_str())
+                                .collect();
+                            bail!(
+                                "at `{at}.params[{j}]`: `{p}` is not a number of the base damper \
+                                 (a `{}` damper); its numbers are: {}",
+                                m.get("model").and_then(Value::as_str).unwrap_or("?"),
+                                numeric.join(", ")
+                            );
+                        }
+                    }
+                }
+            }
+            for (end, x) in [("min", v.min), ("max", v.max)] {
+                let mut map = base.map().clone();
+                apply(base, &mut map, v, x);
+                if let Err(e) = check_damper(base, &map) {
+                    bail!(
+                        "at `{at}.{end}`: {} gives no valid damper (with the other parameters \
+                         at the base's values): {e:#}",
+                        damper::error::positive_value(x)
+                    );
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Number of design variables.
+    pub fn n_var(&self) -> usize {
+        self.file.variables.len()
+    }
+
+    /// The variables' values at the point `x` of the unit cube.
+    pub fn values_at(&self, x: &[f64]) -> Vec<f64> {
+        self.file
+            .variables
+            .iter()
+            .zip(x)
+            .map(|(v, &u)| v.value_at(u))
+            .collect()
+    }
+
+    /// The base tuning's point in the unit cube, if every variable's base value lies within
+    /// its bounds (a `value` variable reads its first parameter; a `scale` variable is 1).
+    pub fn base_point(&self) -> Option<Vec<f64>> {
+        self.file
+            .variables
+            .iter()
+            .map(|v| {
+                let value = match v.mode {
+                    VariableMode::Scale => 1.0,
+                    VariableMode::Value => self.base.value(&v.params[0])?,
+                };
+                v.unit_of(value)
+            })
+            .collect()
+    }
+
+    /// The damper of the candidate at `x` (unit cube): the base damper file with the
+    /// variables' parameters set.
+    pub fn damper_at(&self, x: &[f64]) -> DamperJson {
+        let mut map = self.base.map().clone();
+        for (v, value) in self.file.variables.iter().zip(self.values_at(x)) {
+            apply(&self.base, &mut map, v, value);
+        }
+        match self.base {
+            DamperJson::TwinTube(_) => DamperJson::TwinTube(map),
+            DamperJson::Other(_) => DamperJson::Other(map),
+        }
+    }
+
+    /// The batch name of generation `g`.
+    pub fn batch_name(&self, g: u64) -> String {
+        format!("{}-g{g:04}", self.file.name)
+    }
+
+    /// The batch file (JSON text) of generation `g`: every damper of `dampers` (label,
+    /// damper) on every scenario, `cross` mode, the dampers varying slowest: case `k · S + s`
+    /// is damper `k` on scenario `s`. Its `description` holds `token`, which `--tell` checks.
+    pub fn batch_text(&self, g: u64, dampers: &[(String, DamperJson)], token: &str) -> String {
+        let damper_values: Vec<Value> = dampers
+            .iter()
+            .map(|(label, d)| json!({"label": label, "value": d.scenario_value()}))
+            .collect();
+        let scenario_values: Vec<Value> = self
+            .file
+            .scenarios
+            .iter()
+            .zip(&self.scenarios)
+            .map(|(s, v)| json!({"label": s.label, "set": v}))
+            .collect();
+        let batch = json!({
+            "name": self.batch_name(g),
+            "description": format!(
+                "qcar tune study `{}`, generation {g} ({token}): every candidate damper on every \
+                 scenario of the study",
+                self.file.name
+            ),
+            "base": {},
+            "mode": "cross",
+            "variants": [
+                {"path": "damper", "values": damper_values},
+                {"name": "scenario", "values": scenario_values},
+            ],
+        });
+        serde_json::to_string_pretty(&batch).unwrap_or_default()
+    }
+
+    fn compute_digest(&self) -> String {
+        let mut file = serde_json::to_value(&self.file).unwrap_or_default();
+        if let Some(o) = file.get_mut("optimiser").and_then(Value::as_object_mut) {
+            o.remove("generations");
+        }
+        let refs: Vec<Value> = self
+            .references
+            .iter()
+            .map(|(l, d)| json!([l, d.scenario_value()]))
+            .collect();
+        let all = json!({"file": file, "references": refs, "scenarios": self.scenarios});
+        fnv_digest(&[all.to_string().as_bytes()])
+    }
+}
+
+/// Sets variable `v`'s parameters to `value` in the damper-file object `map` (of `base`).
+fn apply(base: &DamperJson, map: &mut Map<String, Value>, v: &spec::Variable, value: f64) {
+    for p in &v.params {
+        let x = match v.mode {
+            VariableMode::Value => value,
+            VariableMode::Scale => base.value(p).unwrap_or(f64::NAN) * value,
+        };
+        map.insert(p.clone(), Value::from(x));
+        if matches!(base, DamperJson::TwinTube(_)) {
+            match p.as_str() {
+                "delta1" => {
+                    map.insert("delta2".into(), Value::from(1.0 - x));
+                }
+                "delta2" => {
+                    map.insert("delta1".into(), Value::from(1.0 - x));
+                }
+                _ => {}
+            }
+        }
+    }
+}
+
+/// Whether the damper-file object `map` (of `base`'s model) is a valid damper.
+fn check_damper(base: &DamperJson, map: &Map<String, Value>) -> Result<()> {
+    match base {
+        DamperJson::TwinTube(_) => spec::twin_tube_of(map).map(|_| ()),
+        DamperJson::Other(_) => {
+            use crate::scenario::DamperSpec;
+            match serde_json::from_value::<DamperSpec>(Value::Object(map.clone()))? {
+                DamperSpec::Linear { c_n_s_m } => {
+                    damper::Linear::new(c_n_s_m)?;
+                }
+                DamperSpec::PiecewiseLinear(p) => p.validate()?,
+                DamperSpec::TwinTube { params } => params.validate()?,
+                DamperSpec::File { .. } => bail!("a damper file may not name another file"),
+            }
+            Ok(())
+        }
+    }
+}
+
+/// A 64-bit FNV-1a digest of `parts` (each length-prefixed), as `fnv1a64:<hex>`.
+pub fn fnv_digest(parts: &[&[u8]]) -> String {
+    const OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
+    const PRIME: u64 = 0x0000_0100_0000_01b3;
+    let mut h = OFFSET;
+    let mut eat = |bytes: &[u8]| {
+        for b in bytes {
+            h ^= u64::from(*b);
+            h = h.wrapping_mul(PRIME);
+        }
+    };
+    for p in parts {
+        eat(&(p.len() as u64).to_le_bytes());
+        eat(p);
+    }
+    format!("fnv1a64:{h:016x}")
+}
