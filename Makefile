@@ -2,7 +2,7 @@
 CARGO ?= cargo
 OUT ?= out
 
-.PHONY: run paper fit test test-viewers test-viewers-foxglove test-foxglove-if-available lint fmt bench bench-criterion bench-system bench-cvode build clean
+.PHONY: run paper fit tune test test-viewers test-viewers-foxglove test-foxglove-if-available lint fmt bench bench-criterion bench-system bench-cvode build clean
 
 ## run: the main job: the hard-vs-soft batch (twin-tube tunings and linear equivalents on the
 ## ISO class C road, the speed bump and the EUSAMA rig); prints its summary table
@@ -20,6 +20,14 @@ paper:
 fit:
 	$(CARGO) run --release -p qcar -- fit scenarios/dyno/fit_hard.json --out $(OUT)/fit_hard --holdout v052
 	@echo "files: $(OUT)/fit_hard/ (hard_fitted.json, report.md, report.json, loops_*.png, peaks.png, run_*.csv)"
+
+## tune: `qcar tune` on the shipped study (the golden car's twin-tube on the ISO class C road,
+## a speed bump and the EUSAMA rig; 5 variables, 13 generations of 24): writes the front, the
+## Pareto tunings as damper files and summary.md (about a minute on 2 cores)
+tune:
+	$(CARGO) run --release -p qcar -- tune scenarios/tune_golden_car.json --out $(OUT)/tune_golden_car
+	@cat $(OUT)/tune_golden_car/summary.md | head -20
+	@echo "files: $(OUT)/tune_golden_car/ (summary.md, evaluations.csv, pareto.csv, pareto.json, pareto/, front.png, fv.png, state.json)"
 
 build:
 	$(CARGO) build --release --workspace

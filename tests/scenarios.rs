@@ -18,9 +18,10 @@ fn shipped_scenarios_run() {
     let mut ran = 0;
     for entry in std::fs::read_dir(&dir).unwrap() {
         let path = entry.unwrap().path();
-        let batch = path
-            .file_name()
-            .is_some_and(|n| n.to_string_lossy().starts_with("batch_"));
+        let batch = path.file_name().is_some_and(|n| {
+            let n = n.to_string_lossy();
+            n.starts_with("batch_") || n.starts_with("tune_")
+        });
         if path.extension().is_some_and(|e| e == "json") && !batch {
             let s = load(&path).unwrap_or_else(|e| panic!("{}: {e:#}", path.display()));
             let m =
@@ -178,9 +179,10 @@ fn the_schema_validates_every_shipped_scenario_and_rejects_typos() {
         let path = entry.unwrap().path();
         // batch files by their name (the folder may be called anything, `wt-batch`)
         if path.extension().is_some_and(|e| e == "json")
-            && !path
-                .file_name()
-                .is_some_and(|n| n.to_string_lossy().starts_with("batch_"))
+            && !path.file_name().is_some_and(|n| {
+                let n = n.to_string_lossy();
+                n.starts_with("batch_") || n.starts_with("tune_")
+            })
         {
             let v: serde_json::Value =
                 serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();

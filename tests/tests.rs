@@ -12,5 +12,7 @@ mod outputs;
 mod paper_claims;
 mod scenarios;
 mod signals;
+mod tune;
+mod tune_slurm;
 mod util;
 mod viewers;

@@ -19,9 +19,45 @@ pub fn is_batch(path: &Path) -> bool {
         .unwrap_or(false)
 }
 
-/// Validates one file — a scenario, or a batch file (`base` and `variants`), whose every
-/// case is built and validated — and says what it holds; nothing is simulated.
+/// Whether a file is a study file (`qcar tune`) rather than a scenario: a JSON object with
+/// `variables` and `objectives`.
+pub fn is_study(path: &Path) -> bool {
+    let Ok(text) = crate::formats::input::read_json_text(path, "file") else {
+        return false;
+    };
+    match serde_json::from_str::<serde_json::Value>(&text) {
+        Ok(v) => v
+            .as_object()
+            .is_some_and(|o| o.contains_key("variables") && o.contains_key("objectives")),
+        // malformed JSON: a study by its keys, so the error names the right kind of file
+        Err(_) => text.contains("\"variables\"") && text.contains("\"objectives\""),
+    }
+}
+
+/// Validates one file — a scenario, a batch file (`base` and `variants`), whose every case
+/// is built and validated, or a study file (`qcar tune`), whose files are read and every
+/// scenario checked with the base damper — and says what it holds; nothing is simulated.
 pub fn check_file(path: &Path) -> Result<String> {
+    if is_study(path) {
+        let s = crate::tune::Study::load(path)?;
+        let o = &s.file.optimiser;
+        let sims = (o.population as u64 * (u64::from(o.generations) + 1)
+            + s.references.len() as u64)
+            * s.scenarios.len() as u64;
+        return Ok(format!(
+            "study {}: {} variables, {} scenarios, {} objectives, {} constraints; {} \
+             simulations ({} candidates × {} generations + {} references, on every scenario)",
+            s.file.name,
+            s.n_var(),
+            s.scenarios.len(),
+            s.objectives.len(),
+            s.constraints.len(),
+            sims,
+            o.population,
+            u64::from(o.generations) + 1,
+            s.references.len()
+        ));
+    }
     if !is_batch(path) {
         let s = scenario::load(path)?;
         crate::session::validate(&s)

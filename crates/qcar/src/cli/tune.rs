@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 
 use crate::formats::file_name::file_name;
 use crate::tune::{self, Asked, Ended, GenerationLog, State, Study, report};
@@ -41,8 +41,19 @@ pub fn run(args: &TuneArgs) -> Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("out").join(file_name(&study.file.name)));
-    // the folder must take files before anything is simulated
+    if args.tell.is_some() && !out.join(tune::STATE_FILE).exists() {
+        anyhow::bail!(
+            "--tell: {} holds no study ({} is missing): start the study there with --ask, or \
+             give its --out",
+            out.display(),
+            tune::STATE_FILE
+        );
+    }
+    // the folder must take files, and no output may be an input, before anything runs
     crate::batch::report::check_writable(&out, false)?;
+    tune::check_outputs(&out)?;
+    // one study process per folder at a time (released when the process ends, however)
+    let _lock = lock(&out)?;
     if args.ask {
         return ask(&study, args, &out);
     }
@@ -63,6 +74,28 @@ pub fn run(args: &TuneArgs) -> Result<()> {
         return Ok(());
     }
     local(&study, args, &out)
+}
+
+/// Locks `out` for this process (an advisory lock on `out/.qcar-tune.lock`).
+fn lock(out: &Path) -> Result<std::fs::File> {
+    let path = out.join(".qcar-tune.lock");
+    let file = std::fs::OpenOptions::new()
+        .create(true)
+        .write(true)
+        .truncate(false)
+        .open(&path)
+        .with_context(|| format!("cannot create the lock file {}", path.display()))?;
+    match file.try_lock() {
+        Ok(()) => Ok(file),
+        Err(std::fs::TryLockError::WouldBlock) => anyhow::bail!(
+            "another qcar tune is running in {} (it holds {}): wait for it, or use another --out",
+            out.display(),
+            path.display()
+        ),
+        Err(std::fs::TryLockError::Error(e)) => {
+            Err(e).with_context(|| format!("cannot lock {}", path.display()))
+        }
+    }
 }
 
 fn ask(study: &Study, args: &TuneArgs, out: &Path) -> Result<()> {
@@ -96,7 +129,7 @@ fn ask(study: &Study, args: &TuneArgs, out: &Path) -> Result<()> {
 fn generation_line(study: &Study, log: &GenerationLog, rate: Option<f64>) -> String {
     format!(
         "generation {}/{}: {} candidates{}, {} feasible, {} failed; front {} tunings, \
-         hypervolume {:.5}",
+         hypervolume {}",
         log.generation,
         study.file.optimiser.generations,
         log.evaluated,
@@ -106,6 +139,7 @@ fn generation_line(study: &Study, log: &GenerationLog, rate: Option<f64>) -> Str
         log.failed,
         log.pareto,
         log.hypervolume
+            .map_or("not computed".to_string(), |v| format!("{v:.5}"))
     )
 }
 
@@ -168,7 +202,10 @@ fn local(study: &Study, args: &TuneArgs, out: &Path) -> Result<()> {
     let done = |log: &GenerationLog| {
         let s = elapsed();
         let rate = (s > 0.0).then(|| candidates.load(Ordering::Relaxed) as f64 / s);
-        last_hv.store(log.hypervolume.to_bits(), Ordering::Relaxed);
+        last_hv.store(
+            log.hypervolume.unwrap_or(f64::NAN).to_bits(),
+            Ordering::Relaxed,
+        );
         pb.suspend(|| eprintln!("{}", generation_line(study, log, rate)));
     };
     let progress = tune::Progress {

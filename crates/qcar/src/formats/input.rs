@@ -24,6 +24,12 @@ pub const MAX_CSV_BYTES: u64 = 1 << 30;
 pub fn open(path: &Path, what: &str, max_bytes: u64) -> Result<BufReader<Take<File>>> {
     // no output of this process may overwrite what it reads
     crate::formats::atomic::register_input(path);
+    open_unregistered(path, what, max_bytes)
+}
+
+/// As [`open`], without recording the file as an input: for a file the command itself wrote
+/// and replaces as it goes (the checkpoint of `qcar tune`).
+fn open_unregistered(path: &Path, what: &str, max_bytes: u64) -> Result<BufReader<Take<File>>> {
     let meta = std::fs::metadata(path)
         .with_context(|| format!("cannot read {what} {}", path.display()))?;
     if !meta.is_file() {
@@ -45,10 +51,17 @@ pub fn open(path: &Path, what: &str, max_bytes: u64) -> Result<BufReader<Take<Fi
     Ok(BufReader::new(file.take(max_bytes + 1)))
 }
 
-/// Reads a whole text file of at most `max_bytes` (see [`open`]).
+/// Reads a whole text file of at most `max_bytes` (see [`open`]), recorded as an input.
 pub fn read_to_string(path: &Path, what: &str, max_bytes: u64) -> Result<String> {
+    crate::formats::atomic::register_input(path);
+    read_own_output(path, what, max_bytes)
+}
+
+/// Reads a file this command wrote and will replace (a checkpoint), of at most `max_bytes`,
+/// with the checks of [`open`] but not recorded as an input.
+pub fn read_own_output(path: &Path, what: &str, max_bytes: u64) -> Result<String> {
     let mut text = String::new();
-    open(path, what, max_bytes)?
+    open_unregistered(path, what, max_bytes)?
         .read_to_string(&mut text)
         .with_context(|| format!("cannot read {what} {} (as UTF-8 text)", path.display()))?;
     if text.len() as u64 > max_bytes {

@@ -91,6 +91,51 @@ impl Panel for FrontPanel<'_> {
     }
 }
 
+/// The corner of the plot whose legend-sized box (a third of the width, a fifth of the
+/// height) covers the fewest points; upper right first on ties.
+fn legend_corner(chart: &FrontChart, r: &Ranges) -> SeriesLabelPosition {
+    let (w, h) = (0.34, 0.2);
+    let corners = [
+        (
+            SeriesLabelPosition::UpperRight,
+            (1.0 - w, 1.0),
+            (1.0 - h, 1.0),
+        ),
+        (SeriesLabelPosition::UpperLeft, (0.0, w), (1.0 - h, 1.0)),
+        (SeriesLabelPosition::LowerLeft, (0.0, w), (0.0, h)),
+        (SeriesLabelPosition::LowerRight, (1.0 - w, 1.0), (0.0, h)),
+    ];
+    let points: Vec<(f64, f64)> = chart
+        .feasible
+        .iter()
+        .chain(&chart.infeasible)
+        .chain(&chart.front)
+        .copied()
+        .chain(
+            chart
+                .references
+                .iter()
+                .chain(&chart.knee)
+                .map(|p| (p.x, p.y)),
+        )
+        .map(|(x, y)| ((x - r.x.0) / (r.x.1 - r.x.0), (y - r.y.0) / (r.y.1 - r.y.0)))
+        .collect();
+    let covered = |(xs, ys): ((f64, f64), (f64, f64))| {
+        points
+            .iter()
+            .filter(|(x, y)| (xs.0..=xs.1).contains(x) && (ys.0..=ys.1).contains(y))
+            .count()
+    };
+    let mut best = (SeriesLabelPosition::UpperRight, usize::MAX);
+    for (pos, xs, ys) in corners {
+        let n = covered((xs, ys));
+        if n < best.1 {
+            best = (pos, n);
+        }
+    }
+    best.0
+}
+
 fn draw_front<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     chart: &FrontChart,
@@ -186,7 +231,7 @@ fn draw_front<DB: DrawingBackend>(
         ))?;
     }
     cc.configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
+        .position(legend_corner(chart, r))
         .label_font(fonts.legend.clone())
         .background_style(WHITE.mix(0.85))
         .border_style(RGBColor(0xbb, 0xbb, 0xbb))

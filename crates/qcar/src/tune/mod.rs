@@ -66,7 +66,10 @@ pub fn open_state(study: &Study, out: &Path, resume: bool) -> Result<State> {
     let exists = out.join(STATE_FILE).exists();
     match (exists, resume) {
         (true, true) => State::load(out, study),
-        (false, false) => State::new(study),
+        (false, false) => {
+            refuse_foreign_outputs(out)?;
+            State::new(study)
+        }
         (true, false) => {
             let s = State::load(out, study).ok();
             bail!(
@@ -86,6 +89,53 @@ pub fn open_state(study: &Study, out: &Path, resume: bool) -> Result<State> {
             out.display()
         ),
     }
+}
+
+/// The files a study writes into its output folder (besides `pareto/` and `generations/`).
+pub const OUTPUTS: &[&str] = &[
+    STATE_FILE,
+    "evaluations.csv",
+    "pareto.csv",
+    "pareto.json",
+    "summary.md",
+    "front.svg",
+    "front.png",
+    "fv.svg",
+    "fv.png",
+];
+
+/// A new study may not start in a folder that holds another study's outputs without its
+/// checkpoint: its `pareto/` damper files and tables would mix with the new ones.
+fn refuse_foreign_outputs(out: &Path) -> Result<()> {
+    let found: Vec<&str> = OUTPUTS
+        .iter()
+        .copied()
+        .chain(["pareto", "generations"])
+        .filter(|f| out.join(f).exists())
+        .collect();
+    if !found.is_empty() {
+        bail!(
+            "{} holds outputs of a study ({}) but no checkpoint ({STATE_FILE}): a new study \
+             there would mix its files with them; choose another --out or remove them",
+            out.display(),
+            found.join(", ")
+        );
+    }
+    Ok(())
+}
+
+/// Refuses to start when an output of the study would overwrite one of its inputs (a study
+/// or damper file kept in the output folder), before anything is simulated.
+pub fn check_outputs(out: &Path) -> Result<()> {
+    for f in OUTPUTS {
+        if *f == STATE_FILE {
+            continue;
+        }
+        let target = out.join(f);
+        atomic::refuse_input(&target)
+            .with_context(|| format!("cannot write {}: choose another --out", target.display()))?;
+    }
+    Ok(())
 }
 
 /// Writes the checkpoint atomically.
@@ -147,6 +197,7 @@ pub fn ask(study: &Study, out: &Path) -> Result<(Asked, PathBuf)> {
     let state = if out.join(STATE_FILE).exists() {
         State::load(out, study)?
     } else {
+        refuse_foreign_outputs(out)?;
         let s = State::new(study)?;
         save(out, &s)?;
         s
@@ -199,4 +250,50 @@ pub fn tell(study: &Study, out: &Path, results: &Path) -> Result<State> {
     save(out, &state)?;
     report::write_tables(study, &state, out)?;
     Ok(state)
+}
+
+/// Evaluates the points `xs` of the unit cube (a grid, a scan) the way a generation's
+/// candidates are evaluated — the same batch, cases and measures — in this process. For
+/// checks of the optimiser against a dense sampling; `None` when a signal stopped it.
+pub fn evaluate_points(
+    study: &Study,
+    xs: &[Vec<f64>],
+) -> Result<Option<Vec<evaluate::Evaluation>>> {
+    let dampers: Vec<(String, study::DamperJson)> = xs
+        .iter()
+        .enumerate()
+        .map(|(k, x)| (format!("p{k:06}"), study.damper_at(x)))
+        .collect();
+    let text = study.batch_text(0, &dampers, "points");
+    let batch = crate::batch::parse(&text, &study.dir)?;
+    let cases: Vec<&Case> = batch.cases.iter().collect();
+    let results = crate::batch::run_cases(&cases, None, &|| {});
+    if crate::interrupt::interrupted() {
+        return Ok(None);
+    }
+    let rows: Vec<Row> = cases.iter().zip(&results).map(|(c, r)| row(c, r)).collect();
+    let s = study.scenarios.len();
+    Ok(Some(
+        xs.iter()
+            .enumerate()
+            .map(|(k, x)| {
+                let values = study.values_at(x).into_iter().map(Some).collect();
+                let (objectives, constraints, violation, error) =
+                    match evaluate::measure(study, &rows[k * s..(k + 1) * s]) {
+                        Ok((o, c, v)) => (o, c, v, None),
+                        Err(e) => (Vec::new(), Vec::new(), 0.0, Some(e)),
+                    };
+                evaluate::Evaluation {
+                    id: dampers[k].0.clone(),
+                    generation: 0,
+                    x: x.clone(),
+                    values,
+                    objectives,
+                    constraints,
+                    violation,
+                    error,
+                }
+            })
+            .collect(),
+    ))
 }

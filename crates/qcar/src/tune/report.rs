@@ -156,8 +156,8 @@ struct ParetoJson {
     objectives: Vec<Value>,
     /// The knee of the front (`null` when the front is empty).
     knee: Option<String>,
-    /// Hypervolume of the front in the normalised objectives [–].
-    hypervolume: f64,
+    /// Hypervolume of the front in the normalised objectives [–] (`null`: not computed).
+    hypervolume: Option<f64>,
     members: Vec<Member>,
 }
 
@@ -270,11 +270,28 @@ pub fn write_final(study: &Study, state: &State, out: &Path) -> Result<Written> 
     let dir = out.join("pareto");
     std::fs::create_dir_all(&dir)
         .with_context(|| format!("cannot create the folder {}", dir.display()))?;
+    let mut members = Vec::new();
     for &i in &pareto {
         let e = &state.evaluations[i];
-        let path = dir.join(format!("{}.json", e.id));
+        let name = format!("{}.json", e.id);
+        let path = dir.join(&name);
         atomic::write_json(&path, &Value::Object(study.damper_at(&e.x).map().clone()))?;
         w.files.push(path);
+        members.push(name);
+    }
+    // a study resumed with more generations: members that left the front leave pareto/
+    if let Ok(entries) = std::fs::read_dir(&dir) {
+        for entry in entries.flatten() {
+            let name = entry.file_name().to_string_lossy().into_owned();
+            if is_member_file(&name) && !members.contains(&name) {
+                std::fs::remove_file(entry.path()).with_context(|| {
+                    format!(
+                        "cannot remove the former front member {}",
+                        entry.path().display()
+                    )
+                })?;
+            }
+        }
     }
     let knee = knee_of(study, state, &pareto);
     let bests: Vec<Option<usize>> = (0..study.objectives.len())
@@ -325,6 +342,17 @@ pub fn write_final(study: &Study, state: &State, out: &Path) -> Result<Written> 
     w.files.push(path);
     w.headline = headline;
     Ok(w)
+}
+
+/// Whether `name` is a front member's damper file, `gNNNN-cNNNN.json`.
+fn is_member_file(name: &str) -> bool {
+    let b = name.as_bytes();
+    b.len() == 16
+        && b[0] == b'g'
+        && b[1..5].iter().all(u8::is_ascii_digit)
+        && &b[5..7] == b"-c"
+        && b[7..11].iter().all(u8::is_ascii_digit)
+        && name.ends_with(".json")
 }
 
 fn fv_chart(curves: &[(String, Vec<[f64; 3]>)]) -> Chart {
@@ -554,6 +582,25 @@ fn summary(
         );
     }
     let _ = writeln!(s);
+    // a reference the front does not beat: the variables do not reach it
+    let front_pts: Vec<front::Evaluated> = pareto
+        .iter()
+        .map(|&i| state.evaluations[i].as_evaluated(study))
+        .collect();
+    for r in state.references.iter().filter(|r| r.feasible()) {
+        let me = r.as_evaluated(study);
+        let beaten = front_pts.iter().any(|p| front::dominates(p, &me));
+        if !beaten && !front_pts.is_empty() {
+            let _ = writeln!(
+                s,
+                "**Note:** the reference `{}` is not beaten by any tuning of the front ({}): \
+                 the variables' ranges do not reach it, or it differs in parameters that are \
+                 not variables. Compare it before trusting the front's recommendation.\n",
+                r.id,
+                objective_text(study, r)
+            );
+        }
+    }
     // constraints
     if !study.constraints.is_empty() {
         let _ = writeln!(s, "## Constraints\n");
@@ -641,15 +688,21 @@ fn summary(
     for h in &state.history {
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {:.5} |",
-            h.generation, h.evaluated, h.failed, h.feasible, h.pareto, h.hypervolume
+            "| {} | {} | {} | {} | {} | {} |",
+            h.generation,
+            h.evaluated,
+            h.failed,
+            h.feasible,
+            h.pareto,
+            h.hypervolume.map_or("–".to_string(), |v| format!("{v:.5}"))
         );
     }
     let _ = writeln!(
         s,
         "\nThe hypervolume is that of the Pareto set of every evaluation so far, each objective \
          scaled so that the initial generation's best is 0 and the reference point (its worst \
-         plus a tenth of the range) is 1.\n"
+         plus a tenth of the range) is 1; – while no generation had a range in every \
+         objective, or for a front of more than 300 tunings in three or more objectives.\n"
     );
     let failures: Vec<&Evaluation> = state
         .evaluations
@@ -673,9 +726,15 @@ fn summary(
     }
     let _ = writeln!(
         s,
-        "Files: `evaluations.csv` (every evaluation), `pareto.csv`, `pareto.json`, `pareto/<id>.json` \
-         (each Pareto tuning as a damper file for `qcar run` and `qcar batch`), `front.png`, \
-         `fv.png`, `state.json` (the checkpoint)."
+        "Files: `evaluations.csv` (every evaluation), `pareto.csv`, `pareto.json`, \
+         `pareto/<id>.json` (each Pareto tuning as a damper file for `qcar run` and `qcar \
+         batch`){}{}, `state.json` (the checkpoint).",
+        if study.objectives.len() >= 2 {
+            ", `front.png`"
+        } else {
+            ""
+        },
+        if curves.is_empty() { "" } else { ", `fv.png`" }
     );
     (s, headline)
 }

@@ -349,6 +349,11 @@ pub fn numeric_metric(at: &str, key: &str) -> Result<Metric> {
         .collect();
     match Metric::ALL.iter().find(|m| m.key() == key) {
         Some(m) if is_numeric(*m) => Ok(*m),
+        Some(Metric::Steps | Metric::RhsEvals) => bail!(
+            "at `{at}`: `{key}` is a count of the integrator's work, not a property of the \
+             tuning; metrics are: {}",
+            numeric.join(", ")
+        ),
         Some(_) => bail!(
             "at `{at}`: `{key}` is a text, not a number; numeric metrics are: {}",
             numeric.join(", ")
@@ -606,11 +611,12 @@ impl StudyFile {
             .saturating_add((self.references.len() as u64 + 1) * self.scenarios.len() as u64);
         if total > MAX_SIMULATIONS {
             bail!(
-                "at `optimiser`: {} candidates × {} scenarios × {} generations = {total} \
-                 simulations: at most {MAX_SIMULATIONS} per study",
+                "at `optimiser`: ({} candidates × {} generations + {} references) × {} \
+                 scenarios = {total} simulations: at most {MAX_SIMULATIONS} per study",
                 self.optimiser.population,
-                self.scenarios.len(),
-                u64::from(self.optimiser.generations) + 1
+                u64::from(self.optimiser.generations) + 1,
+                self.references.len() + 1,
+                self.scenarios.len()
             );
         }
         Ok(())

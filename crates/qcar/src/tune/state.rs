@@ -20,6 +20,9 @@ pub const FORMAT: u32 = 1;
 /// The file name of the checkpoint in a study's output folder.
 pub const STATE_FILE: &str = "state.json";
 
+/// Largest front whose hypervolume is computed in three or more objectives.
+pub const MAX_HV_POINTS: usize = 300;
+
 /// A generation's line in the history.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -35,8 +38,9 @@ pub struct GenerationLog {
     /// Size of the Pareto set of every evaluation so far.
     pub pareto: usize,
     /// Its hypervolume in the normalised objectives (each objective's best of the initial
-    /// generation → 0, the reference point → 1) [–].
-    pub hypervolume: f64,
+    /// generation → 0, the reference point → 1) [–]; `null` while the scale is not fixed or
+    /// when it is not computed ([`State::hypervolume`]).
+    pub hypervolume: Option<f64>,
 }
 
 /// The checkpoint of a study.
@@ -112,7 +116,7 @@ impl State {
     /// Reads `dir/state.json` and checks that it belongs to `study`.
     pub fn load(dir: &Path, study: &Study) -> Result<Self> {
         let path = dir.join(STATE_FILE);
-        let text = crate::formats::input::read_to_string(&path, "study checkpoint", 1 << 30)?;
+        let text = crate::formats::input::read_own_output(&path, "study checkpoint", 1 << 30)?;
         let state: Self = serde_json::from_str(&text)
             .with_context(|| format!("{} is not a qcar tune checkpoint", path.display()))?;
         if state.format != FORMAT {
@@ -294,6 +298,7 @@ impl State {
         let evaluated = candidates.len();
         self.evaluations.extend(candidates);
         if self.hv_scale.is_none() {
+            // fixed once: the first generation where every objective has a range
             self.hv_scale = hv_scale(study, self.references.iter().chain(&self.evaluations));
         }
         let pareto = self.pareto(study);
@@ -320,16 +325,19 @@ impl State {
         front::pareto_set(&all)
     }
 
-    /// The hypervolume of the evaluations `set` in the normalised objectives.
-    pub fn hypervolume(&self, study: &Study, set: &[usize]) -> f64 {
-        let Some((best, reference)) = &self.hv_scale else {
-            return 0.0;
-        };
+    /// The hypervolume of the evaluations `set` in the normalised objectives; `None` before
+    /// its scale is fixed, and for a front of more than [`MAX_HV_POINTS`] tunings in three or
+    /// more objectives (its exact cost grows with the cube of the front's size).
+    pub fn hypervolume(&self, study: &Study, set: &[usize]) -> Option<f64> {
+        let (best, reference) = self.hv_scale.as_ref()?;
+        if best.len() >= 3 && set.len() > MAX_HV_POINTS {
+            return None;
+        }
         let points: Vec<Vec<f64>> = set
             .iter()
             .map(|&i| normalise(&self.evaluations[i].minimised(study), best, reference))
             .collect();
-        front::hypervolume(&points, &vec![1.0; best.len()])
+        Some(front::hypervolume(&points, &vec![1.0; best.len()]))
     }
 }
 
@@ -349,7 +357,14 @@ fn hv_scale<'a>(
             worst[j] = worst[j].max(v);
         }
     }
-    if !any {
+    // a degenerate range (one tuning ran, or all gave the same value) leaves the scale
+    // undefined: it is fixed at the first generation where every objective has a range
+    if !any
+        || best
+            .iter()
+            .zip(&worst)
+            .any(|(b, w)| w.partial_cmp(b) != Some(std::cmp::Ordering::Greater))
+    {
         return None;
     }
     let reference = best

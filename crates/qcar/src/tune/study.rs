@@ -271,10 +271,34 @@ impl Study {
                 max: c.max,
             });
         }
-        let names: Vec<String> = constraints.iter().map(|c| c.measure.name.clone()).collect();
-        for (k, n) in names.iter().enumerate() {
-            if names[..k].contains(n) {
-                bail!("at `constraints`: two constraints are named `{n}`: give each a `name`");
+        // every column name once: variables, objectives and constraints share the tables
+        let mut names: Vec<(String, String)> = file
+            .variables
+            .iter()
+            .enumerate()
+            .map(|(i, v)| (v.name.to_ascii_lowercase(), format!("variables[{i}]")))
+            .chain(
+                file.objectives
+                    .iter()
+                    .enumerate()
+                    .map(|(i, o)| (o.name.to_ascii_lowercase(), format!("objectives[{i}]"))),
+            )
+            .collect();
+        let offset = constraints.len() - file.constraints.len();
+        for (k, c) in constraints.iter().enumerate() {
+            let at = if k < offset {
+                "the cavitation constraint".to_string()
+            } else {
+                format!("constraints[{}]", k - offset)
+            };
+            names.push((c.measure.name.to_ascii_lowercase(), at));
+        }
+        for (k, (n, at)) in names.iter().enumerate() {
+            if let Some((_, first)) = names[..k].iter().find(|(m, _)| m == n) {
+                bail!(
+                    "at `{at}`: the name `{n}` is also the name of `{first}` (a column of the \
+                     tables; names may not repeat, ignoring case): give each a distinct `name`"
+                );
             }
         }
         let batch_cases = file.optimiser.population.max(references.len()) * scenarios.len();
@@ -354,8 +378,12 @@ impl Study {
         self.file.variables.len()
     }
 
-    /// The variables' values at the point `x` of the unit cube.
+    /// The variables' values at the point `x` of the unit cube (the base tuning's own values
+    /// at its point, not their round trip through the logarithm).
     pub fn values_at(&self, x: &[f64]) -> Vec<f64> {
+        if let Some(v) = self.base_values().filter(|_| self.is_base_point(x)) {
+            return v;
+        }
         self.file
             .variables
             .iter()
@@ -364,25 +392,51 @@ impl Study {
             .collect()
     }
 
-    /// The base tuning's point in the unit cube, if every variable's base value lies within
-    /// its bounds (a `value` variable reads its first parameter; a `scale` variable is 1).
-    pub fn base_point(&self) -> Option<Vec<f64>> {
+    /// The base tuning's values of the variables (a `value` variable reads its first
+    /// parameter; a `scale` variable is 1).
+    fn base_values(&self) -> Option<Vec<f64>> {
         self.file
             .variables
             .iter()
-            .map(|v| {
-                let value = match v.mode {
-                    VariableMode::Scale => 1.0,
-                    VariableMode::Value => self.base.value(&v.params[0])?,
-                };
-                v.unit_of(value)
+            .map(|v| match v.mode {
+                VariableMode::Scale => Some(1.0),
+                VariableMode::Value => self.base.value(&v.params[0]),
             })
             .collect()
+    }
+
+    /// The base tuning's point in the unit cube, if every variable's base value lies within
+    /// its bounds and the base is that point (tied parameters equal).
+    pub fn base_point(&self) -> Option<Vec<f64>> {
+        let values = self.base_values()?;
+        let tied = self.file.variables.iter().zip(&values).all(|(v, &x)| {
+            v.mode == VariableMode::Scale || v.params.iter().all(|p| self.base.value(p) == Some(x))
+        });
+        if !tied {
+            return None;
+        }
+        self.file
+            .variables
+            .iter()
+            .zip(values)
+            .map(|(v, x)| v.unit_of(x))
+            .collect()
+    }
+
+    /// Whether `x` is the base tuning's point, bit for bit.
+    fn is_base_point(&self, x: &[f64]) -> bool {
+        self.base_point().is_some_and(|b| {
+            b.len() == x.len() && b.iter().zip(x).all(|(p, q)| p.to_bits() == q.to_bits())
+        })
     }
 
     /// The damper of the candidate at `x` (unit cube): the base damper file with the
     /// variables' parameters set.
     pub fn damper_at(&self, x: &[f64]) -> DamperJson {
+        // the base point is the base tuning itself, not its round trip through the logarithm
+        if self.is_base_point(x) {
+            return self.base.clone();
+        }
         let mut map = self.base.map().clone();
         for (v, value) in self.file.variables.iter().zip(self.values_at(x)) {
             apply(&self.base, &mut map, v, value);

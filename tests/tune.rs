@@ -1,0 +1,483 @@
+//! `qcar tune`: the optimiser against dense samplings with known answers, infeasible and
+//! failing studies, determinism, resume and ask/tell without a cluster, bad study files.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use qcar::tune::{Study, evaluate::Evaluation, front};
+use serde_json::{Value, json};
+
+use crate::util::{qcar, qcar_err, qcar_ok};
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// A 2 s cosine bump at 10 m/s under the golden car: a scenario of a few milliseconds.
+fn bump() -> Value {
+    json!({"road": {"type": "cosine_bump", "height_m": 0.07, "length_m": 3.0, "position_m": 5},
+           "speed_m_s": 10, "duration_s": 2})
+}
+
+/// A study in `dir` (the shipped damper files copied there) with `extra` merged on top.
+fn study(dir: &Path, extra: Value) -> PathBuf {
+    for f in ["hard", "soft", "medium"] {
+        std::fs::copy(
+            repo().join(format!("scenarios/dampers/{f}.json")),
+            dir.join(format!("{f}.json")),
+        )
+        .unwrap();
+    }
+    let mut s = json!({
+        "name": "t",
+        "base_damper": "medium.json",
+        "vehicle": {"preset": "golden_car"},
+        "variables": [
+            {"name": "rebound_valve", "params": ["a_max_ab", "a_const_ab"], "mode": "scale", "min": 0.4, "max": 2.5},
+            {"name": "base_valve", "params": ["a_max_bc", "a_const_bc"], "mode": "scale", "min": 0.4, "max": 2.5}
+        ],
+        "scenarios": [{"label": "bump", "scenario": bump()}],
+        "objectives": [
+            {"name": "comfort", "metric": "accel_wk_rms_m_s2"},
+            {"name": "road_holding", "metric": "tyre_load_rms_ratio"}
+        ],
+        "references": [{"label": "hard", "damper": "hard.json"}],
+        "optimiser": {"population": 8, "generations": 3, "seed": 7}
+    });
+    if let (Some(o), Some(e)) = (s.as_object_mut(), extra.as_object()) {
+        for (k, v) in e {
+            o.insert(k.clone(), v.clone());
+        }
+    }
+    let path = dir.join("study.json");
+    std::fs::write(&path, serde_json::to_string_pretty(&s).unwrap()).unwrap();
+    path
+}
+
+/// The minimised objectives of the Pareto set of `evals`.
+fn front_of(study: &Study, evals: &[Evaluation]) -> Vec<Vec<f64>> {
+    let all: Vec<front::Evaluated> = evals.iter().map(|e| e.as_evaluated(study)).collect();
+    front::pareto_set(&all)
+        .into_iter()
+        .map(|i| evals[i].minimised(study))
+        .collect()
+}
+
+/// The optimiser's front on two variables matches the front of a dense 31 × 31 grid of the
+/// same two variables: hypervolume within 1 % (same reference point), and every grid-front
+/// point within 3 % of the objectives' range of the found front (the additive ε-indicator:
+/// no grid-front point beats the found front by more than that in any objective).
+#[test]
+fn a_two_variable_front_matches_the_dense_grid_front() {
+    let dir = tempfile::tempdir().unwrap();
+    // the ISO class C road, where firmer damping holds the tyre and softer damping is
+    // comfortable: a front, not a single best point
+    let iso = json!({"road": {"type": "iso8608", "class": "C", "length_m": 100, "seed": 1},
+                     "speed_m_s": 20, "duration_s": 4});
+    let path = study(
+        dir.path(),
+        json!({"scenarios": [{"label": "iso_c", "scenario": iso}],
+               "optimiser": {"population": 24, "generations": 24, "seed": 3}}),
+    );
+    let out = dir.path().join("o");
+    qcar_ok(dir.path(), &["tune", "study.json", "--out", "o"]);
+    let study = Study::load(&path).unwrap();
+    let state: qcar::tune::State =
+        serde_json::from_str(&std::fs::read_to_string(out.join("state.json")).unwrap()).unwrap();
+    let found = front_of(&study, &state.evaluations);
+    let n = 31;
+    let grid: Vec<Vec<f64>> = (0..n * n)
+        .map(|k| {
+            vec![
+                (k / n) as f64 / (n - 1) as f64,
+                (k % n) as f64 / (n - 1) as f64,
+            ]
+        })
+        .collect();
+    let evals = qcar::tune::evaluate_points(&study, &grid).unwrap().unwrap();
+    assert!(evals.iter().all(|e| e.error.is_none()));
+    let dense = front_of(&study, &evals);
+    // one reference point and one scale for both: the worst of either front plus 10 %
+    let (mut lo, mut hi) = (vec![f64::INFINITY; 2], vec![f64::NEG_INFINITY; 2]);
+    for p in found.iter().chain(&dense) {
+        for j in 0..2 {
+            lo[j] = lo[j].min(p[j]);
+            hi[j] = hi[j].max(p[j]);
+        }
+    }
+    let reference: Vec<f64> = (0..2).map(|j| hi[j] + 0.1 * (hi[j] - lo[j])).collect();
+    let scaled = |f: &[Vec<f64>]| -> Vec<Vec<f64>> {
+        f.iter()
+            .map(|p| {
+                (0..2)
+                    .map(|j| (p[j] - lo[j]) / (reference[j] - lo[j]))
+                    .collect()
+            })
+            .collect()
+    };
+    let (hv_found, hv_grid) = (
+        front::hypervolume(&scaled(&found), &[1.0, 1.0]),
+        front::hypervolume(&scaled(&dense), &[1.0, 1.0]),
+    );
+    // Zitzler's additive ε-indicator of each grid-front point: by how much (scaled) the
+    // found front would have to improve to weakly dominate it (0: it already does)
+    let (sf, sd) = (scaled(&found), scaled(&dense));
+    let eps: Vec<f64> = sd
+        .iter()
+        .map(|g| {
+            sf.iter()
+                .map(|f| (f[0] - g[0]).max(f[1] - g[1]).max(0.0))
+                .fold(f64::INFINITY, f64::min)
+        })
+        .collect();
+    let gap = eps.iter().copied().fold(0.0, f64::max);
+    if let Some(i) = eps.iter().position(|&g| g == gap) {
+        eprintln!(
+            "largest ε at the grid-front point {:?} (objectives)",
+            dense[i]
+        );
+    }
+    eprintln!(
+        "found front {} points, hypervolume {hv_found:.5}; grid front {} points of {}, \
+         hypervolume {hv_grid:.5} (ratio {:.5}); largest additive ε of a grid-front point over \
+         the found front {gap:.4} (scaled)",
+        found.len(),
+        dense.len(),
+        grid.len(),
+        hv_found / hv_grid
+    );
+    assert!(
+        (hv_found / hv_grid - 1.0).abs() < 0.01,
+        "{hv_found} vs {hv_grid}"
+    );
+    assert!(gap < 0.03, "{gap}");
+    assert!(found.len() >= 5, "{}", found.len());
+}
+
+/// One objective with a known answer: the linear damper coefficient of least tyre-load RMS
+/// of the (linear, golden-car) quarter car on an ISO class B road, found by a fine scan; the
+/// optimiser lands within 1 % of it.
+#[test]
+fn a_single_objective_finds_the_damping_of_least_tyre_load() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("linear.json"),
+        r#"{"model": "linear", "c_n_s_m": 1500}"#,
+    )
+    .unwrap();
+    let road = json!({"road": {"type": "iso8608", "class": "B", "length_m": 120, "seed": 2},
+                      "speed_m_s": 20, "duration_s": 5});
+    let s = json!({
+        "name": "lin",
+        "base_damper": "linear.json",
+        "vehicle": {"preset": "golden_car"},
+        "variables": [{"name": "c", "params": ["c_n_s_m"], "min": 200, "max": 8000}],
+        "scenarios": [{"label": "iso_b", "scenario": road}],
+        "objectives": [{"name": "road_holding", "metric": "tyre_load_rms_ratio"}],
+        "optimiser": {"population": 12, "generations": 15, "seed": 5}
+    });
+    let path = dir.path().join("lin.json");
+    std::fs::write(&path, s.to_string()).unwrap();
+    qcar_ok(dir.path(), &["tune", "lin.json", "--out", "o"]);
+    let study = Study::load(&path).unwrap();
+    let state: qcar::tune::State =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("o/state.json")).unwrap())
+            .unwrap();
+    let best = state
+        .evaluations
+        .iter()
+        .filter(|e| e.error.is_none())
+        .min_by(|a, b| a.objectives[0].total_cmp(&b.objectives[0]))
+        .unwrap();
+    let c_opt = best.values[0].unwrap();
+    // the scan: 41 points over the range, then 41 around the best of them
+    let scan = |lo: f64, hi: f64| -> (f64, f64) {
+        let xs: Vec<Vec<f64>> = (0..41)
+            .map(|k| vec![lo + (hi - lo) * k as f64 / 40.0])
+            .collect();
+        let e = qcar::tune::evaluate_points(&study, &xs).unwrap().unwrap();
+        let b = e
+            .iter()
+            .min_by(|a, b| a.objectives[0].total_cmp(&b.objectives[0]))
+            .unwrap();
+        (b.x[0], b.values[0].unwrap())
+    };
+    let (u, _) = scan(0.0, 1.0);
+    let (_, c_scan) = scan((u - 0.05).max(0.0), (u + 0.05).min(1.0));
+    let lift_off = state.evaluations.iter().all(|e| e.error.is_none());
+    eprintln!("optimiser c = {c_opt:.2} N s/m, scan c = {c_scan:.2} N s/m");
+    assert!(lift_off);
+    assert!(
+        (c_opt / c_scan - 1.0).abs() < 0.01,
+        "optimiser {c_opt} vs scan {c_scan}"
+    );
+    // the optimum is inside the range, not at a bound
+    assert!(c_scan > 300.0 && c_scan < 7000.0, "{c_scan}");
+}
+
+/// A study whose constraint no tuning can meet says so (summary, stdout), and candidates
+/// whose damper is invalid (rod area a2 − a1 ≤ 0 for some combinations of the two
+/// variables) are recorded as failed with the model's reason and never stop the study.
+#[test]
+fn an_infeasible_study_says_so_and_failed_evaluations_are_recorded() {
+    let dir = tempfile::tempdir().unwrap();
+    study(
+        dir.path(),
+        json!({
+            "variables": [
+                {"name": "a1", "params": ["a1"], "min": 4.0e-4, "max": 6.0e-4},
+                {"name": "a2", "params": ["a2"], "min": 5.1e-4, "max": 7.0e-4}
+            ],
+            "constraints": [{"metric": "tyre_load_min_ratio", "min": 0.999}],
+            "optimiser": {"population": 8, "generations": 2, "seed": 1}
+        }),
+    );
+    let stdout = qcar_ok(dir.path(), &["tune", "study.json", "--out", "o"]);
+    assert!(stdout.contains("INFEASIBLE"), "{stdout}");
+    let summary = std::fs::read_to_string(dir.path().join("o/summary.md")).unwrap();
+    assert!(summary.contains("INFEASIBLE"), "{summary}");
+    assert!(
+        summary.contains("tyre_load_min_ratio >= 0.999"),
+        "{summary}"
+    );
+    let csv = std::fs::read_to_string(dir.path().join("o/evaluations.csv")).unwrap();
+    let failed: Vec<&str> = csv.lines().filter(|l| l.contains("a2")).skip(1).collect();
+    assert!(
+        failed.iter().any(|l| l.contains("allowed is a2 > a1")),
+        "no failed candidate recorded:\n{csv}"
+    );
+    let pareto = std::fs::read_to_string(dir.path().join("o/pareto.csv")).unwrap();
+    assert_eq!(pareto.lines().count(), 1, "{pareto}");
+}
+
+fn outputs(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut files: Vec<(String, Vec<u8>)> = [
+        "evaluations.csv",
+        "pareto.csv",
+        "pareto.json",
+        "summary.md",
+        "state.json",
+    ]
+    .iter()
+    .map(|f| (f.to_string(), std::fs::read(dir.join(f)).unwrap()))
+    .collect();
+    let mut dampers: Vec<PathBuf> = std::fs::read_dir(dir.join("pareto"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    dampers.sort();
+    for p in dampers {
+        files.push((
+            p.file_name().unwrap().to_string_lossy().into(),
+            std::fs::read(&p).unwrap(),
+        ));
+    }
+    files
+}
+
+fn assert_same(a: &Path, b: &Path) {
+    let (x, y) = (outputs(a), outputs(b));
+    assert_eq!(x.len(), y.len());
+    for ((n, p), (_, q)) in x.iter().zip(&y) {
+        assert!(
+            p == q,
+            "{n} differs between {} and {}",
+            a.display(),
+            b.display()
+        );
+    }
+}
+
+/// Same seed, any thread count: the same study bit for bit; a study stopped after one
+/// generation and resumed with more gives the files of one run of all generations; ask/tell
+/// through `qcar batch --shard` and `qcar merge` gives them too.
+#[test]
+fn the_study_is_deterministic_resumes_and_asks_bit_for_bit() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    study(d, json!({}));
+    let run = |out: &str, threads: &str| {
+        let o = Command::new(env!("CARGO_BIN_EXE_qcar"))
+            .args(["tune", "study.json", "--out", out])
+            .env("RAYON_NUM_THREADS", threads)
+            .current_dir(d)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    run("one", "1");
+    run("two", "2");
+    assert_same(&d.join("one"), &d.join("two"));
+    // resume: 1 generation, then the same study with 3
+    let full = std::fs::read_to_string(d.join("study.json")).unwrap();
+    let short = full.replace("\"generations\": 3", "\"generations\": 1");
+    assert_ne!(short, full);
+    std::fs::write(d.join("study.json"), &short).unwrap();
+    qcar_ok(d, &["tune", "study.json", "--out", "res"]);
+    std::fs::write(d.join("study.json"), &full).unwrap();
+    let err = qcar_err(d, &["tune", "study.json", "--out", "res"]);
+    assert!(err.contains("--resume"), "{err}");
+    qcar_ok(d, &["tune", "study.json", "--out", "res", "--resume"]);
+    assert_same(&d.join("one"), &d.join("res"));
+    // ask/tell, each generation in two shards
+    for g in 0..=3 {
+        let asked = qcar_ok(d, &["tune", "study.json", "--out", "at", "--ask"]);
+        let gdir = format!("at/generations/g{g:04}");
+        assert!(asked.contains(&format!("{gdir}/batch.json")), "{asked}");
+        for shard in ["0/2", "1/2"] {
+            qcar_ok(
+                d,
+                &[
+                    "batch",
+                    &format!("{gdir}/batch.json"),
+                    "--out",
+                    &gdir,
+                    "--shard",
+                    shard,
+                ],
+            );
+        }
+        // the shards alone are not the results
+        if g == 0 {
+            let e = qcar_err(d, &["tune", "study.json", "--out", "at", "--tell", &gdir]);
+            assert!(e.contains("qcar merge"), "{e}");
+        }
+        qcar_ok(d, &["merge", &gdir]);
+        qcar_ok(d, &["tune", "study.json", "--out", "at", "--tell", &gdir]);
+        if g == 0 {
+            // told once: the same results again are another generation's
+            let e = qcar_err(d, &["tune", "study.json", "--out", "at", "--tell", &gdir]);
+            assert!(e.contains("generation 1"), "{e}");
+        }
+    }
+    assert_same(&d.join("one"), &d.join("at"));
+    let e = qcar_err(d, &["tune", "study.json", "--out", "at", "--ask"]);
+    assert!(e.contains("complete"), "{e}");
+    // a changed study does not continue another's checkpoint
+    std::fs::write(
+        d.join("study.json"),
+        full.replace("\"seed\": 7", "\"seed\": 8"),
+    )
+    .unwrap();
+    let e = qcar_err(d, &["tune", "study.json", "--out", "res", "--resume"]);
+    assert!(e.contains("other settings"), "{e}");
+}
+
+/// A local study stopped by SIGINT keeps its whole generations (exit 130) and `--resume`
+/// finishes it with the files of an uninterrupted run.
+#[test]
+fn an_interrupted_study_resumes_to_the_same_front() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    study(
+        d,
+        json!({"optimiser": {"population": 8, "generations": 40, "seed": 7}}),
+    );
+    qcar_ok(d, &["tune", "study.json", "--out", "full"]);
+    let child = Command::new(env!("CARGO_BIN_EXE_qcar"))
+        .args(["tune", "study.json", "--out", "cut"])
+        .current_dir(d)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // wait for the checkpoint of a few generations, then interrupt
+    let start = std::time::Instant::now();
+    loop {
+        let told = std::fs::read_to_string(d.join("cut/state.json"))
+            .ok()
+            .and_then(|t| serde_json::from_str::<Value>(&t).ok())
+            .map_or(0, |v| v["history"].as_array().map_or(0, Vec::len));
+        if told >= 3 || start.elapsed().as_secs() > 120 {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let _ = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status();
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(130), "{stderr}");
+    assert!(stderr.contains("--resume"), "{stderr}");
+    qcar_ok(d, &["tune", "study.json", "--out", "cut", "--resume"]);
+    assert_same(&d.join("full"), &d.join("cut"));
+}
+
+/// Bad study files are refused before anything runs, naming the field and what is allowed.
+#[test]
+fn bad_study_files_name_the_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let cases: Vec<(Value, &str)> = vec![
+        (
+            json!({"variables": [{"name": "x", "params": ["a_max_xx"], "min": 1e-6, "max": 1e-5}]}),
+            "variables[0].params[0]`: unknown twin-tube parameter `a_max_xx`",
+        ),
+        (
+            json!({"variables": [{"name": "x", "params": ["pk"], "min": -1e6, "max": 1e6}]}),
+            "variables[0].min`",
+        ),
+        (
+            json!({"variables": [{"name": "x", "params": ["pk"], "min": 2e6, "max": 1e6}]}),
+            "allowed are finite min < max",
+        ),
+        (
+            json!({"objectives": [{"name": "c", "metric": "accel_wk_rms"}]}),
+            "unknown metric `accel_wk_rms`",
+        ),
+        (
+            json!({"objectives": [{"name": "e", "metric": "eusama_percent"}]}),
+            "result of the EUSAMA rig, and scenario `bump` is a road",
+        ),
+        (
+            json!({"objectives": [{"name": "c", "metric": "accel_wk_rms_m_s2", "scenarios": ["iso"]}]}),
+            "no scenario `iso`",
+        ),
+        (
+            json!({"optimiser": {"population": 7}}),
+            "optimiser.population`: 7: allowed is an even number",
+        ),
+        (
+            json!({"optimiser": {"population": 10000, "generations": 10000}}),
+            "simulations: at most",
+        ),
+        (json!({"base_damper": "nowhere.json"}), "base_damper"),
+        (json!({"speed": 3}), "unknown field `speed`"),
+        (
+            json!({"constraints": [{"metric": "bump_stop_s"}]}),
+            "give `min`, `max` or both",
+        ),
+    ];
+    for (extra, want) in cases {
+        study(d, extra.clone());
+        let o = qcar(d, &["check", "study.json"]);
+        assert!(!o.status.success(), "{extra}");
+        let e = format!(
+            "{}{}",
+            String::from_utf8_lossy(&o.stdout),
+            String::from_utf8_lossy(&o.stderr)
+        );
+        assert!(e.contains(want), "{extra}: {e}");
+        let e = qcar_err(d, &["tune", "study.json", "--out", "o"]);
+        assert!(e.contains(want), "{extra}: {e}");
+        assert!(!d.join("o/state.json").exists(), "{extra}");
+    }
+    study(d, json!({}));
+    let e = qcar_err(d, &["tune", "study.json", "--out", "o", "--resume"]);
+    assert!(e.contains("holds no checkpoint"), "{e}");
+    let e = qcar_err(d, &["tune", "study.json", "--out", "o", "--tell", "o"]);
+    assert!(e.contains("state.json"), "{e}");
+    let o = qcar(d, &["check", "study.json"]);
+    assert!(o.status.success());
+}
+
+/// The shipped study is valid and its schema is printed.
+#[test]
+fn the_shipped_study_checks_and_has_a_schema() {
+    let out = qcar_ok(&repo(), &["check", "scenarios/tune_golden_car.json"]);
+    assert!(out.contains("study tune_golden_car: 5 variables"), "{out}");
+    let schema = qcar_ok(&repo(), &["schema", "tune"]);
+    let v: Value = serde_json::from_str(&schema).unwrap();
+    assert!(v["properties"]["variables"].is_object(), "{schema}");
+}
