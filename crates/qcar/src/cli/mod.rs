@@ -53,7 +53,8 @@ enum Command {
     Rig(rig::RigArgs),
     /// Simulate a scenario file and print its metrics
     Run(run::RunArgs),
-    /// Print the JSON Schema of the scenario format (or of a fit file: `qcar schema fit`)
+    /// Print the JSON Schema of the scenario format (or of a fit or study file: `qcar schema
+    /// fit`, `qcar schema tune`)
     Schema {
         /// Which format
         #[arg(value_enum, default_value_t = schema::Format::Scenario)]

@@ -238,10 +238,21 @@ fn finish(study: &Study, state: &State, out: &Path) -> Result<()> {
     let written = report::write_final(study, state, out)?;
     outln!("{}", written.headline);
     outln!("summary: {}", out.join("summary.md").display());
-    outln!(
-        "files:   {} (evaluations.csv, pareto.csv, pareto.json, pareto/, front.png, fv.png, \
-         state.json)",
-        out.display()
-    );
+    let mut names: Vec<String> = vec![
+        "evaluations.csv".into(),
+        "pareto.csv".into(),
+        "pareto.json".into(),
+        "pareto/".into(),
+    ];
+    for f in &written.files {
+        if let Some(n) = f.file_name().map(|n| n.to_string_lossy().into_owned())
+            && f.parent() == Some(out)
+            && n.ends_with(".png")
+        {
+            names.push(n);
+        }
+    }
+    names.push(tune::STATE_FILE.into());
+    outln!("files:   {} ({})", out.display(), names.join(", "));
     Ok(())
 }
