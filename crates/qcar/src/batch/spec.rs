@@ -121,24 +121,21 @@ impl Batch {
     /// and number of cases but one value changed give different digests. Files the scenarios
     /// name (a damper file) are not read for it.
     pub fn cases_digest(&self) -> String {
-        const OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
-        const PRIME: u64 = 0x0000_0100_0000_01b3;
-        let mut h = OFFSET;
-        let mut eat = |bytes: &[u8]| {
-            for b in bytes {
-                h ^= u64::from(*b);
-                h = h.wrapping_mul(PRIME);
-            }
-        };
-        for c in &self.cases {
-            // each part is length-prefixed, so no two different cases hash the same text
-            let scenario = c.scenario.to_string();
-            for part in [c.index.to_string().as_str(), &c.name, &c.label, &scenario] {
-                eat(&(part.len() as u64).to_le_bytes());
-                eat(part.as_bytes());
-            }
-        }
-        format!("fnv1a64:{h:016x}")
+        // each part is length-prefixed, so no two different cases hash the same text
+        let texts: Vec<[String; 4]> = self
+            .cases
+            .iter()
+            .map(|c| {
+                [
+                    c.index.to_string(),
+                    c.name.clone(),
+                    c.label.clone(),
+                    c.scenario.to_string(),
+                ]
+            })
+            .collect();
+        let parts: Vec<&[u8]> = texts.iter().flatten().map(String::as_bytes).collect();
+        crate::formats::digest::fnv1a64(&parts)
     }
 }
 

@@ -267,20 +267,10 @@ pub const WEIGHT_RANGE: (f64, f64) = (1e-6, 1e6);
 /// Tightest `solver.rtol`: below it the integrator's steps underflow.
 pub const MIN_RTOL: f64 = 1e-12;
 
-/// Whether `name` may name a run (it appears in file names of the plots).
-fn valid_name(name: &str) -> bool {
-    !name.is_empty()
-        && name.len() <= 64
-        && name
-            .chars()
-            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'))
-        && !name.starts_with('.')
-}
-
 impl FitFile {
     /// Checks the fields of the file (not the data files, read later).
     pub fn validate(&self) -> Result<()> {
-        if !valid_name(&self.name) {
+        if !crate::formats::file_name::is_plain_name(&self.name) {
             bail!(
                 "at `name`: {:?}: allowed are 1–64 letters, digits, `_`, `-`, `.` (not first)",
                 self.name
@@ -378,7 +368,7 @@ impl FitFile {
             )
             .collect();
         for (k, (name, at)) in set_names.iter().enumerate() {
-            if !valid_name(name) {
+            if !crate::formats::file_name::is_plain_name(name) {
                 bail!(
                     "at `{at}.name`: {name:?}: allowed are 1–64 letters, digits, `_`, `-`, `.` \
                      (not first)"

@@ -59,6 +59,18 @@ pub fn file_name(name: &str) -> String {
     out
 }
 
+/// Whether `name` is a plain name that may name output files as it is: 1–64 ASCII letters,
+/// digits, `_`, `-`, `.`, not starting with `.` (the names of fit data sets, study variables
+/// and scenarios; the error says so, rather than [`file_name`] rewriting them).
+pub fn is_plain_name(name: &str) -> bool {
+    !name.is_empty()
+        && name.len() <= 64
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'))
+        && !name.starts_with('.')
+}
+
 /// The key under which two file names collide: equal ignoring ASCII case (case-insensitive
 /// file systems of macOS and Windows).
 pub fn collision_key(file_name: &str) -> String {

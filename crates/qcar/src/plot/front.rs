@@ -145,36 +145,12 @@ fn draw_front<DB: DrawingBackend>(
     let fonts = Fonts::for_panel((pw, ph));
     let px = |v: f64| fonts.px(v);
     let label_font = (FAMILY, px(13.0)).into_font();
-    let xd = tick_decimals(r.x);
-    let yd = tick_decimals(r.y);
-    let y_width = [r.y.0, r.y.1]
-        .iter()
-        .map(|&v| format_tick(v, yd).len())
-        .max()
-        .unwrap_or(4) as f64;
-    let mut cc = ChartBuilder::on(area)
-        .caption(&chart.title, fonts.title.clone())
-        .margin(px(14.0) as u32)
-        .margin_right(px(22.0) as u32)
-        .x_label_area_size(px(48.0) as u32)
-        .y_label_area_size(px(30.0 + 8.0 * y_width) as u32)
-        .build_cartesian_2d(r.x.0..r.x.1, r.y.0..r.y.1)?;
-    let x_fmt = move |v: &f64| format_tick(*v, xd);
-    let y_fmt = move |v: &f64| format_tick(*v, yd);
-    cc.configure_mesh()
-        .x_desc(chart.x_label.as_str())
-        .y_desc(chart.y_label.as_str())
-        .axis_desc_style(fonts.desc.clone())
-        .label_style(fonts.tick.clone())
-        .x_labels(8)
-        .y_labels(8)
-        .x_label_formatter(&x_fmt)
-        .y_label_formatter(&y_fmt)
-        .bold_line_style(RGBColor(0xd0, 0xd0, 0xd0).stroke_width(1))
-        .light_line_style(RGBColor(0xee, 0xee, 0xee).stroke_width(1))
-        .max_light_lines(4)
-        .axis_style(RGBColor(0x40, 0x40, 0x40).stroke_width(1))
-        .draw()?;
+    let mut cc = point_axes(
+        area,
+        &fonts,
+        (&chart.title, &chart.x_label, &chart.y_label),
+        r,
+    )?;
     let small = px(2.5) as i32;
     let grey = RGBColor(0x9a, 0x9a, 0x9a);
     let pale_red = RGBColor(0xe8, 0x9a, 0x9a);

@@ -315,6 +315,56 @@ fn draw_panels<DB: DrawingBackend, P: Panel>(
     Ok(())
 }
 
+/// The panel's axes as the point charts draw them (title, margins, tick labels in the
+/// decimals the ranges need, the grid): the one copy for the labelled-point and front charts.
+#[allow(clippy::type_complexity)]
+fn point_axes<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    fonts: &Fonts,
+    (title, x_label, y_label): (&str, &str, &str),
+    r: &Ranges,
+) -> Result<
+    ChartContext<
+        'a,
+        DB,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+    >,
+    DrawingAreaErrorKind<DB::ErrorType>,
+> {
+    let px = |v: f64| fonts.px(v);
+    let xd = tick_decimals(r.x);
+    let yd = tick_decimals(r.y);
+    let y_width = [r.y.0, r.y.1]
+        .iter()
+        .map(|&v| format_tick(v, yd).len())
+        .max()
+        .unwrap_or(4) as f64;
+    let mut cc = ChartBuilder::on(area)
+        .caption(title, fonts.title.clone())
+        .margin(px(14.0) as u32)
+        .margin_right(px(22.0) as u32)
+        .x_label_area_size(px(48.0) as u32)
+        .y_label_area_size(px(30.0 + 8.0 * y_width) as u32)
+        .build_cartesian_2d(r.x.0..r.x.1, r.y.0..r.y.1)?;
+    let x_fmt = move |v: &f64| format_tick(*v, xd);
+    let y_fmt = move |v: &f64| format_tick(*v, yd);
+    cc.configure_mesh()
+        .x_desc(x_label)
+        .y_desc(y_label)
+        .axis_desc_style(fonts.desc.clone())
+        .label_style(fonts.tick.clone())
+        .x_labels(8)
+        .y_labels(8)
+        .x_label_formatter(&x_fmt)
+        .y_label_formatter(&y_fmt)
+        .bold_line_style(RGBColor(0xd0, 0xd0, 0xd0).stroke_width(1))
+        .light_line_style(RGBColor(0xee, 0xee, 0xee).stroke_width(1))
+        .max_light_lines(4)
+        .axis_style(RGBColor(0x40, 0x40, 0x40).stroke_width(1))
+        .draw()?;
+    Ok(cc)
+}
+
 // ---------------------------------------------------------------------------
 // Validation and ranges
 // ---------------------------------------------------------------------------

@@ -308,18 +308,8 @@ fn num(v: f64) -> String {
     damper::error::positive_value(v)
 }
 
-/// Whether `name` may name a scenario, variable or the study (it appears in file names).
-fn valid_name(name: &str) -> bool {
-    !name.is_empty()
-        && name.len() <= 64
-        && name
-            .chars()
-            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'))
-        && !name.starts_with('.')
-}
-
 fn check_name(at: &str, name: &str) -> Result<()> {
-    if !valid_name(name) {
+    if !crate::formats::file_name::is_plain_name(name) {
         bail!("at `{at}`: {name:?}: allowed are 1–64 letters, digits, `_`, `-`, `.` (not first)");
     }
     Ok(())

@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 use super::evaluate::{Evaluation, interrupted_error, measure};
 use super::front;
 use super::nsga2::{Nsga2, Settings};
-use super::study::{DamperJson, Study, fnv_digest};
+use super::study::{DamperJson, Study};
 use crate::batch::{Results, Row};
 
 /// Version of the `state.json` format.
@@ -170,7 +170,7 @@ impl State {
             parts.push(x.iter().flat_map(|v| v.to_bits().to_le_bytes()).collect());
         }
         let refs: Vec<&[u8]> = parts.iter().map(Vec::as_slice).collect();
-        let token = fnv_digest(&refs);
+        let token = crate::formats::digest::fnv1a64(&refs);
         let batch = study.batch_text(g, &dampers, &token);
         let description = serde_json::from_str::<serde_json::Value>(&batch)
             .ok()

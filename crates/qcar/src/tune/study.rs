@@ -495,7 +495,7 @@ impl Study {
             .map(|(l, d)| json!([l, d.scenario_value()]))
             .collect();
         let all = json!({"file": file, "references": refs, "scenarios": self.scenarios});
-        fnv_digest(&[all.to_string().as_bytes()])
+        crate::formats::digest::fnv1a64(&[all.to_string().as_bytes()])
     }
 }
 
@@ -538,22 +538,4 @@ fn check_damper(base: &DamperJson, map: &Map<String, Value>) -> Result<()> {
             Ok(())
         }
     }
-}
-
-/// A 64-bit FNV-1a digest of `parts` (each length-prefixed), as `fnv1a64:<hex>`.
-pub fn fnv_digest(parts: &[&[u8]]) -> String {
-    const OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
-    const PRIME: u64 = 0x0000_0100_0000_01b3;
-    let mut h = OFFSET;
-    let mut eat = |bytes: &[u8]| {
-        for b in bytes {
-            h ^= u64::from(*b);
-            h = h.wrapping_mul(PRIME);
-        }
-    };
-    for p in parts {
-        eat(&(p.len() as u64).to_le_bytes());
-        eat(p);
-    }
-    format!("fnv1a64:{h:016x}")
 }
