@@ -337,6 +337,32 @@ fn the_study_is_deterministic_resumes_and_asks_bit_for_bit() {
                 ],
             );
         }
+        if g == 1 {
+            // results of an edited copy of the batch, run into the generation's folder, are
+            // refused (the shards carry the digest of the cases they ran), and so are those of
+            // the edited batch file itself
+            let text = std::fs::read_to_string(d.join(format!("{gdir}/batch.json"))).unwrap();
+            let edited = text.replace("\"speed_m_s\": 10", "\"speed_m_s\": 12");
+            assert_ne!(edited, text);
+            std::fs::write(d.join("edited.json"), &edited).unwrap();
+            for shard in ["0/2", "1/2"] {
+                qcar(
+                    d,
+                    &["batch", "edited.json", "--out", &gdir, "--shard", shard],
+                );
+            }
+            qcar(d, &["merge", &gdir]);
+            let e = qcar_err(d, &["tune", "study.json", "--out", "at", "--tell", &gdir]);
+            assert!(e.contains("ran other cases"), "{e}");
+            std::fs::write(d.join(format!("{gdir}/batch.json")), &edited).unwrap();
+            let e = qcar_err(d, &["tune", "study.json", "--out", "at", "--tell", &gdir]);
+            assert!(e.contains("not the batch this study asked for"), "{e}");
+            std::fs::write(d.join(format!("{gdir}/batch.json")), &text).unwrap();
+            for shard in ["0/2", "1/2"] {
+                let batch = format!("{gdir}/batch.json");
+                qcar_ok(d, &["batch", &batch, "--out", &gdir, "--shard", shard]);
+            }
+        }
         // the shards alone are not the results
         if g == 0 {
             let e = qcar_err(d, &["tune", "study.json", "--out", "at", "--tell", &gdir]);

@@ -139,7 +139,7 @@ fn generation_line(study: &Study, log: &GenerationLog, rate: Option<f64>) -> Str
         log.failed,
         log.pareto,
         log.hypervolume
-            .map_or("not computed".to_string(), |v| format!("{v:.5}"))
+            .map_or("–".to_string(), |v| format!("{v:.5}"))
     )
 }
 
@@ -218,11 +218,12 @@ fn local(study: &Study, args: &TuneArgs, out: &Path) -> Result<()> {
     match ended {
         Ended::Interrupted => {
             eprintln!(
-                "interrupted by {}: the checkpoint {} holds {} whole generation(s) (the \
+                "interrupted by {}: the checkpoint {} holds {} whole generation{} (the \
                  generation that was running is not kept); continue with --resume",
                 crate::interrupt::cause(),
                 out.join(tune::STATE_FILE).display(),
-                state.generation()
+                state.generation(),
+                if state.generation() == 1 { "" } else { "s" }
             );
             outln!(
                 "partial results: {} (evaluations.csv, pareto.csv, pareto.json)",

@@ -173,6 +173,8 @@ pub fn run_local(
     let mut state = open_state(study, out, resume)?;
     if !resume {
         save(out, &state)?;
+    } else if !state.complete(study) {
+        report::remove_final(&state, out)?;
     }
     while !state.complete(study) {
         let asked = state.ask(study);
@@ -246,10 +248,74 @@ pub fn tell(study: &Study, out: &Path, results: &Path) -> Result<State> {
     let asked = state.ask(study);
     State::check_results(study, &asked, &res)
         .with_context(|| format!("--tell {}", file.display()))?;
+    let dir = file.parent().unwrap_or(Path::new("."));
+    check_cases_ran(study, &asked, dir).with_context(|| format!("--tell {}", file.display()))?;
     state.tell(study, &asked, &res.results)?;
     save(out, &state)?;
     report::write_tables(study, &state, out)?;
+    if !state.complete(study) {
+        report::remove_final(&state, out)?;
+    }
     Ok(state)
+}
+
+/// The results' rows name their damper and scenario, not what ran: that the cases that ran
+/// are the asked ones is checked on what the generation's folder holds — its `batch.json`
+/// must be the asked text, and every shard file there must carry the asked cases' digest
+/// (`qcar batch --shard` writes the digest of the cases it expanded). Results that can be
+/// checked neither way (an unsharded run of a batch file kept elsewhere) are refused.
+fn check_cases_ran(study: &Study, asked: &Asked, dir: &Path) -> Result<()> {
+    let batch_file = dir.join("batch.json");
+    let batch_ok = match crate::formats::input::read_json_text(&batch_file, "batch file") {
+        Ok(text) if text == asked.batch => true,
+        Ok(_) => bail!(
+            "{} is not the batch this study asked for (it was edited, or another generation's): \
+             its results may come from other dampers or scenarios; ask again with --ask and run \
+             the batch as written",
+            batch_file.display()
+        ),
+        Err(_) => false,
+    };
+    let expected = crate::batch::parse(&asked.batch, &study.dir)?.cases_digest();
+    let mut shards = 0;
+    if let Ok(entries) = std::fs::read_dir(dir) {
+        let mut names: Vec<std::path::PathBuf> = entries
+            .flatten()
+            .map(|e| e.path())
+            .filter(|p| {
+                p.file_name()
+                    .and_then(|n| n.to_str())
+                    .is_some_and(|n| n.starts_with("results.shard-") && n.ends_with(".json"))
+            })
+            .collect();
+        names.sort();
+        for path in names {
+            let text = crate::formats::input::read_json_text(&path, "shard results")?;
+            let r: Results = serde_json::from_str(&text)
+                .with_context(|| format!("{} is not a shard's results", path.display()))?;
+            if r.cases_digest.as_deref() != Some(expected.as_str()) {
+                bail!(
+                    "{} ran other cases than the ones this study asked for (cases digest {} vs \
+                     {expected}): the batch file was edited before it ran; ask again and run the \
+                     batch as written",
+                    path.display(),
+                    r.cases_digest.as_deref().unwrap_or("none")
+                );
+            }
+            shards += 1;
+        }
+    }
+    if !batch_ok && shards == 0 {
+        bail!(
+            "cannot check that these results come from the asked batch: {} has neither the \
+             asked batch.json nor shard files; run the batch into its generation folder \
+             (`qcar batch {} --out {}`)",
+            dir.display(),
+            batch_file.display(),
+            dir.display()
+        );
+    }
+    Ok(())
 }
 
 /// Evaluates the points `xs` of the unit cube (a grid, a scan) the way a generation's

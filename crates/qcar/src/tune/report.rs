@@ -267,9 +267,7 @@ pub fn fv_curve(damper: &DamperJson) -> Result<Vec<[f64; 3]>> {
 pub fn write_final(study: &Study, state: &State, out: &Path) -> Result<Written> {
     let mut w = Written::default();
     let pareto = state.pareto(study);
-    let dir = out.join("pareto");
-    std::fs::create_dir_all(&dir)
-        .with_context(|| format!("cannot create the folder {}", dir.display()))?;
+    let dir = pareto_dir(out)?;
     let mut members = Vec::new();
     for &i in &pareto {
         let e = &state.evaluations[i];
@@ -280,19 +278,7 @@ pub fn write_final(study: &Study, state: &State, out: &Path) -> Result<Written> 
         members.push(name);
     }
     // a study resumed with more generations: members that left the front leave pareto/
-    if let Ok(entries) = std::fs::read_dir(&dir) {
-        for entry in entries.flatten() {
-            let name = entry.file_name().to_string_lossy().into_owned();
-            if is_member_file(&name) && !members.contains(&name) {
-                std::fs::remove_file(entry.path()).with_context(|| {
-                    format!(
-                        "cannot remove the former front member {}",
-                        entry.path().display()
-                    )
-                })?;
-            }
-        }
-    }
+    remove_members(state, &dir, &members)?;
     let knee = knee_of(study, state, &pareto);
     let bests: Vec<Option<usize>> = (0..study.objectives.len())
         .map(|j| best_in(study, state, j))
@@ -344,15 +330,53 @@ pub fn write_final(study: &Study, state: &State, out: &Path) -> Result<Written> 
     Ok(w)
 }
 
-/// Whether `name` is a front member's damper file, `gNNNN-cNNNN.json`.
-fn is_member_file(name: &str) -> bool {
-    let b = name.as_bytes();
-    b.len() == 16
-        && b[0] == b'g'
-        && b[1..5].iter().all(u8::is_ascii_digit)
-        && &b[5..7] == b"-c"
-        && b[7..11].iter().all(u8::is_ascii_digit)
-        && name.ends_with(".json")
+/// `out/pareto`, created; refused when it is a symbolic link (the damper files would be
+/// written, and former ones removed, outside the output folder).
+fn pareto_dir(out: &Path) -> Result<PathBuf> {
+    let dir = out.join("pareto");
+    if std::fs::symlink_metadata(&dir).is_ok_and(|m| m.file_type().is_symlink()) {
+        anyhow::bail!(
+            "{} is a symbolic link: the front's damper files are written only into the output \
+             folder itself; remove the link",
+            dir.display()
+        );
+    }
+    std::fs::create_dir_all(&dir)
+        .with_context(|| format!("cannot create the folder {}", dir.display()))?;
+    Ok(dir)
+}
+
+/// Removes from `dir` the damper files of this study's evaluations (`<id>.json`) that are
+/// not in `keep`; other files are left alone.
+fn remove_members(state: &State, dir: &Path, keep: &[String]) -> Result<()> {
+    for e in &state.evaluations {
+        let name = format!("{}.json", e.id);
+        let path = dir.join(&name);
+        if !keep.contains(&name) && path.is_file() {
+            std::fs::remove_file(&path).with_context(|| {
+                format!("cannot remove the former front member {}", path.display())
+            })?;
+        }
+    }
+    Ok(())
+}
+
+/// Removes the end-of-study outputs (`summary.md`, the plots, the front's damper files) of
+/// an earlier completion, when the study goes on (resumed with more generations): they would
+/// describe a front that is no longer the study's. They are written again at its end.
+pub fn remove_final(state: &State, out: &Path) -> Result<()> {
+    for f in ["summary.md", "front.svg", "front.png", "fv.svg", "fv.png"] {
+        let path = out.join(f);
+        if path.is_file() {
+            std::fs::remove_file(&path)
+                .with_context(|| format!("cannot remove the outdated {}", path.display()))?;
+        }
+    }
+    let dir = out.join("pareto");
+    if dir.is_dir() && !std::fs::symlink_metadata(&dir).is_ok_and(|m| m.file_type().is_symlink()) {
+        remove_members(state, &dir, &[])?;
+    }
+    Ok(())
 }
 
 fn fv_chart(curves: &[(String, Vec<[f64; 3]>)]) -> Chart {
@@ -483,7 +507,7 @@ fn summary(
     let feasible = state.evaluations.iter().filter(|e| e.feasible()).count();
     let _ = writeln!(
         s,
-        "NSGA-II, population {}, {} generations after the initial one, seed {}: {} candidates \
+        "NSGA-II, population {}, {} generation(s) after the initial one, seed {}: {} candidates \
          evaluated on {} scenarios ({} simulations with the {} references); {} feasible, {} \
          failed; {} on the Pareto front.\n",
         f.optimiser.population,
@@ -700,8 +724,9 @@ fn summary(
     let _ = writeln!(
         s,
         "\nThe hypervolume is that of the Pareto set of every evaluation so far, each objective \
-         scaled so that the initial generation's best is 0 and the reference point (its worst \
-         plus a tenth of the range) is 1; – while no generation had a range in every \
+         scaled so that the best of the first generation with a range in every objective \
+         (usually the initial one) is 0 and the reference point (its worst plus a tenth of the \
+         range) is 1; – while no generation had a range in every \
          objective, or for a front of more than 300 tunings in three or more objectives.\n"
     );
     let failures: Vec<&Evaluation> = state
@@ -778,7 +803,19 @@ fn infeasible_text(study: &Study, state: &State) -> String {
         .iter()
         .enumerate()
         .filter(|(j, c)| !ran.iter().any(|e| meets(c, e.constraints[*j])))
-        .map(|(_, c)| format!("`{}`", c.measure.name))
+        .map(|(_, c)| {
+            let bound = match (c.min, c.max) {
+                (Some(lo), Some(hi)) => format!("{} in [{lo}, {hi}]", c.measure.metric.key()),
+                (Some(lo), None) => format!("{} >= {lo}", c.measure.metric.key()),
+                (None, Some(hi)) => format!("{} <= {hi}", c.measure.metric.key()),
+                (None, None) => c.measure.metric.key().to_string(),
+            };
+            if bound == c.measure.name {
+                format!("`{bound}`")
+            } else {
+                format!("`{}` ({bound})", c.measure.name)
+            }
+        })
         .collect();
     let least = ran
         .iter()

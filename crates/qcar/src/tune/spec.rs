@@ -452,8 +452,13 @@ impl StudyFile {
                     num(v.min)
                 );
             }
-            if v.mode == VariableMode::Scale && v.min <= 0.0 {
-                bail!("at `{at}.min`: {}: a scale factor must be > 0", num(v.min));
+            if v.mode == VariableMode::Scale && !(v.min >= 1e-6 && v.max <= 1e6) {
+                bail!(
+                    "at `{at}`: factors [{}, {}]: allowed is a scale factor in [1e-6, 1e6] of \
+                     the base value",
+                    num(v.min),
+                    num(v.max)
+                );
             }
             for (j, p) in v.params.iter().enumerate() {
                 if v.params[..j].contains(p) {

@@ -293,6 +293,24 @@ impl Study {
             };
             names.push((c.measure.name.to_ascii_lowercase(), at));
         }
+        const RESERVED: &[&str] = &[
+            "id",
+            "generation",
+            "kind",
+            "violation",
+            "feasible",
+            "pareto",
+            "error",
+        ];
+        for (n, at) in &names {
+            if RESERVED.contains(&n.as_str()) {
+                bail!(
+                    "at `{at}`: the name `{n}` is a column of the tables already ({}): choose \
+                     another",
+                    RESERVED.join(", ")
+                );
+            }
+        }
         for (k, (n, at)) in names.iter().enumerate() {
             if let Some((_, first)) = names[..k].iter().find(|(m, _)| m == n) {
                 bail!(
