@@ -85,6 +85,13 @@ fn a_two_variable_front_matches_the_dense_grid_front() {
     let state: qcar::tune::State =
         serde_json::from_str(&std::fs::read_to_string(out.join("state.json")).unwrap()).unwrap();
     let found = front_of(&study, &state.evaluations);
+    // the checkpoint's archive of the front is the Pareto set of every evaluation
+    let all: Vec<front::Evaluated> = state
+        .evaluations
+        .iter()
+        .map(|e| e.as_evaluated(&study))
+        .collect();
+    assert_eq!(state.pareto(), front::pareto_set(&all));
     let n = 31;
     let grid: Vec<Vec<f64>> = (0..n * n)
         .map(|k| {
@@ -465,7 +472,7 @@ fn bad_study_files_name_the_field() {
             "optimiser.population`: 7: allowed is an even number",
         ),
         (
-            json!({"optimiser": {"population": 10000, "generations": 10000}}),
+            json!({"optimiser": {"population": 2000, "generations": 10000}}),
             "simulations: at most",
         ),
         (json!({"base_damper": "nowhere.json"}), "base_damper"),

@@ -63,7 +63,7 @@ fn cell(v: Option<f64>) -> String {
 
 /// Writes `evaluations.csv`, `pareto.csv` and `pareto.json` (after every generation).
 pub fn write_tables(study: &Study, state: &State, out: &Path) -> Result<()> {
-    let pareto = state.pareto(study);
+    let pareto = state.pareto();
     let mut header: Vec<String> = vec!["id".into(), "generation".into(), "kind".into()];
     header.extend((0..study.n_var()).map(|i| variable_header(study, i)));
     header.extend(
@@ -266,7 +266,7 @@ pub fn fv_curve(damper: &DamperJson) -> Result<Vec<[f64; 3]>> {
 /// Writes the end-of-study outputs: the Pareto dampers, the plots and `summary.md`.
 pub fn write_final(study: &Study, state: &State, out: &Path) -> Result<Written> {
     let mut w = Written::default();
-    let pareto = state.pareto(study);
+    let pareto = state.pareto();
     let dir = pareto_dir(out)?;
     let mut members = Vec::new();
     for &i in &pareto {
@@ -507,11 +507,14 @@ fn summary(
     let feasible = state.evaluations.iter().filter(|e| e.feasible()).count();
     let _ = writeln!(
         s,
-        "NSGA-II, population {}, {} generation(s) after the initial one, seed {}: {} candidates \
+        "NSGA-II, population {}, {} after the initial one, seed {}: {} candidates \
          evaluated on {} scenarios ({} simulations with the {} references); {} feasible, {} \
          failed; {} on the Pareto front.\n",
         f.optimiser.population,
-        state.generation().saturating_sub(1),
+        match state.generation().saturating_sub(1) {
+            1 => "1 generation".to_string(),
+            n => format!("{n} generations"),
+        },
         f.optimiser.seed,
         state.evaluations.len(),
         study.scenarios.len(),

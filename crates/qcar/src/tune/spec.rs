@@ -24,11 +24,12 @@ pub const MAX_CONSTRAINTS: usize = 32;
 /// Most reference tunings of a study.
 pub const MAX_REFERENCES: usize = 8;
 /// Most simulations of a whole study (candidates × scenarios over all generations, with the
-/// references): checked before anything runs, so a study's memory (one row per evaluation)
-/// and time are bounded.
-pub const MAX_SIMULATIONS: u64 = 1_000_000;
-/// Largest population.
-pub const MAX_POPULATION: usize = 10_000;
+/// references): checked before anything runs, so a study's memory and its checkpoint (one
+/// row of about 0.3 kB per evaluation, rewritten after each generation) are bounded.
+pub const MAX_SIMULATIONS: u64 = 200_000;
+/// Largest population: the non-dominated sort of parents and children keeps, for each, the
+/// ones it dominates (up to (2N)² / 2 indices, 64 MB at N = 2000).
+pub const MAX_POPULATION: usize = 2_000;
 /// Most generations.
 pub const MAX_GENERATIONS: u32 = 10_000;
 
@@ -245,7 +246,7 @@ pub struct Reference {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct OptimiserSpec {
-    /// Candidates per generation (even, 4–10 000; default 24).
+    /// Candidates per generation (even, 4–2000; default 24).
     #[serde(default = "default_population")]
     pub population: usize,
     /// Generations after the initial one (default 10; 0 evaluates the initial design only).

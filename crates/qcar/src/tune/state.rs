@@ -64,6 +64,10 @@ pub struct State {
     pub hv_scale: Option<(Vec<f64>, Vec<f64>)>,
     /// One line per generation told.
     pub history: Vec<GenerationLog>,
+    /// Indices into `evaluations` of the Pareto set of every evaluation so far, kept as an
+    /// archive: each generation is sorted against it alone, not against every evaluation
+    /// (domination is transitive, so the result is the same).
+    pub pareto: Vec<usize>,
 }
 
 /// What a generation asks to evaluate.
@@ -110,6 +114,7 @@ impl State {
             evaluations: Vec::new(),
             hv_scale: None,
             history: Vec::new(),
+            pareto: Vec::new(),
         })
     }
 
@@ -296,12 +301,27 @@ impl State {
         let failed = candidates.iter().filter(|e| e.error.is_some()).count();
         let feasible = candidates.iter().filter(|e| e.feasible()).count();
         let evaluated = candidates.len();
+        let first_new = self.evaluations.len();
         self.evaluations.extend(candidates);
+        let pool: Vec<usize> = self
+            .pareto
+            .iter()
+            .copied()
+            .chain(first_new..self.evaluations.len())
+            .collect();
+        let points: Vec<front::Evaluated> = pool
+            .iter()
+            .map(|&i| self.evaluations[i].as_evaluated(study))
+            .collect();
+        self.pareto = front::pareto_set(&points)
+            .into_iter()
+            .map(|k| pool[k])
+            .collect();
         if self.hv_scale.is_none() {
             // fixed once: the first generation where every objective has a range
             self.hv_scale = hv_scale(study, self.references.iter().chain(&self.evaluations));
         }
-        let pareto = self.pareto(study);
+        let pareto = self.pareto();
         let hypervolume = self.hypervolume(study, &pareto);
         self.history.push(GenerationLog {
             generation: g,
@@ -315,14 +335,9 @@ impl State {
     }
 
     /// Indices into [`State::evaluations`] of the Pareto set of every evaluation so far
-    /// (feasible, non-dominated, duplicates once).
-    pub fn pareto(&self, study: &Study) -> Vec<usize> {
-        let all: Vec<front::Evaluated> = self
-            .evaluations
-            .iter()
-            .map(|e| e.as_evaluated(study))
-            .collect();
-        front::pareto_set(&all)
+    /// (feasible, non-dominated, duplicates once), ascending.
+    pub fn pareto(&self) -> Vec<usize> {
+        self.pareto.clone()
     }
 
     /// The hypervolume of the evaluations `set` in the normalised objectives; `None` before
