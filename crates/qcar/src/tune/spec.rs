@@ -25,7 +25,7 @@ pub const MAX_CONSTRAINTS: usize = 32;
 pub const MAX_REFERENCES: usize = 8;
 /// Most simulations of a whole study (candidates × scenarios over all generations, with the
 /// references): checked before anything runs, so a study's memory and its checkpoint (one
-/// row of about 0.3 kB per evaluation, rewritten after each generation) are bounded.
+/// row of about 0.7 kB per evaluation, rewritten after each generation) are bounded.
 pub const MAX_SIMULATIONS: u64 = 200_000;
 /// Largest population: the non-dominated sort of parents and children keeps, for each, the
 /// ones it dominates (up to (2N)² / 2 indices, 64 MB at N = 2000).
