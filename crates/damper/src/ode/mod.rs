@@ -44,13 +44,35 @@ use crate::error::{InvalidValue, SimError};
 ///
 /// The sink may stop the run with an error; so may [`OdeSystem::check_step`] after each
 /// accepted step.
+///
+/// The system and the output times are taken behind `dyn` (a thin generic shim over one
+/// compiled solver): each method's steppers, twelve state dimensions for the Rosenbrock
+/// methods and diffsol's four methods, are compiled once, in this crate, not again for every
+/// caller's system, output iterator and sink type. The arithmetic is the same; a virtual call
+/// per right-hand side and per output is the price.
 #[allow(clippy::too_many_arguments)]
-pub fn solve<S: OdeSystem + ?Sized>(
-    system: &S,
+pub fn solve(
+    system: &dyn OdeSystem,
     t0: f64,
     y0: &[f64],
     t_end: f64,
     outputs: impl IntoIterator<Item = f64>,
+    atol: &[f64],
+    options: &SolverOptions,
+    sink: &mut Sink<'_>,
+) -> Result<SolverStats, SimError> {
+    let mut outputs = outputs.into_iter();
+    solve_erased(system, t0, y0, t_end, &mut outputs, atol, options, sink)
+}
+
+/// [`solve`] with the output times behind `dyn`: the one instance of the solvers.
+#[allow(clippy::too_many_arguments)]
+fn solve_erased(
+    system: &dyn OdeSystem,
+    t0: f64,
+    y0: &[f64],
+    t_end: f64,
+    outputs: &mut dyn Iterator<Item = f64>,
     atol: &[f64],
     options: &SolverOptions,
     sink: &mut Sink<'_>,
@@ -71,7 +93,7 @@ pub fn solve<S: OdeSystem + ?Sized>(
             format!("a time after t0 = {t0} s"),
         )));
     }
-    let mut outputs = outputs.into_iter().peekable();
+    let mut outputs = outputs.peekable();
     if n == 0 {
         // a model without internal states (an equivalent damper): nothing to integrate
         for t in outputs {
