@@ -425,3 +425,22 @@ fn integrate_sampled_gives_the_states_of_run() {
     assert_eq!(stats.steps, summary.stats.steps);
     assert!(stats.steps > 10);
 }
+
+/// `run` computes no diagnostics (nothing of its summary reads them); `run_collect` (the CSV)
+/// does, and the summaries agree to the bit: the diagnostics feed nothing else.
+#[test]
+fn diagnostics_only_for_a_sink_that_reads_them() {
+    let model = TwinTube::new(TwinTubeParams::paper(), OrificeLaw::default()).unwrap();
+    let s = RigSettings::sine(0.05, 2.0, 2);
+    let mut lengths = Vec::new();
+    let plain = run(&model, &s, |x| lengths.push(x.diagnostics.len())).unwrap();
+    let (samples, collected) = run_collect(&model, &s).unwrap();
+    assert_eq!(lengths.len(), samples.len());
+    assert!(lengths.iter().all(|&n| n == 0));
+    let names = model.diagnostic_names().len();
+    assert_eq!(names, 8);
+    assert!(samples.iter().all(|x| x.diagnostics.len() == names));
+    // the flows are real numbers, not the zeros of an unfilled buffer
+    assert!(samples.iter().any(|x| x.diagnostics[0] != 0.0));
+    assert_eq!(plain, collected);
+}

@@ -14,7 +14,9 @@ pub mod settings;
 pub mod summary;
 
 pub use excitation::{Excitation, StrokeTable, TableError};
-pub use run::{RigSample, integrate, integrate_at, integrate_sampled, run, run_collect};
+pub use run::{
+    RigSample, integrate, integrate_at, integrate_sampled, run, run_collect, run_with_diagnostics,
+};
 pub use settings::{
     DEFAULT_SAMPLES_PER_CYCLE, MAX_DURATION_S, MAX_STEPS_PER_S, MIN_WINDOW_SAMPLES, RigSettings,
     step_budget,

@@ -2,7 +2,7 @@
 //! output times, with the summary ([`run`], [`run_collect`]) or without it ([`integrate`],
 //! [`integrate_sampled`]).
 
-use std::cell::RefCell;
+use std::cell::{Cell, RefCell};
 
 use crate::error::{InvalidValue, SimError};
 use crate::model::{Damper, DamperJacobian};
@@ -24,7 +24,8 @@ pub struct RigSample {
     pub force: f64,
     /// Internal states, named by [`Damper::state_names`] (pressures [Pa] for the twin-tube).
     pub states: Vec<f64>,
-    /// Diagnostics, named by [`Damper::diagnostic_names`] (flows [kg/s], openings [–]).
+    /// Diagnostics, named by [`Damper::diagnostic_names`] (flows [kg/s], openings [–]);
+    /// empty unless the run computes them ([`run_with_diagnostics`], [`run_collect`]).
     pub diagnostics: Vec<f64>,
 }
 
@@ -33,6 +34,10 @@ struct RigSystem<'a> {
     damper: &'a dyn Damper,
     excitation: &'a Excitation,
     scratch: RefCell<DamperJacobian>,
+    /// For [`run`]'s summary: the oil mass at the start [kg] and its largest relative change
+    /// [–] at the accepted steps so far, updated by `check_step`; `None` when not tracked (or
+    /// the model has no oil).
+    oil: Option<(f64, Cell<f64>)>,
 }
 
 impl OdeSystem for RigSystem<'_> {
@@ -76,6 +81,11 @@ impl OdeSystem for RigSystem<'_> {
         if let Some(index) = y.iter().position(|v| !v.is_finite()) {
             return Err(SimError::NonFinite { time: t, index });
         }
+        if let Some((m0, drift)) = &self.oil
+            && let Some(m) = self.damper.oil_mass(self.excitation.at(t).0, y)
+        {
+            drift.set(drift.get().max(((m - m0) / m0).abs()));
+        }
         Ok(())
     }
 }
@@ -100,6 +110,7 @@ fn build<'a>(
         damper,
         excitation: &settings.excitation,
         scratch: RefCell::new(DamperJacobian::zeros(n)),
+        oil: None,
     };
     let mut y0 = vec![0.0; n];
     damper.rest_state(&mut y0);
@@ -114,22 +125,53 @@ fn build<'a>(
     Ok((system, y0, atol))
 }
 
-/// Runs the rig and hands every sample to `sink`; returns the summary.
+/// Runs the rig and hands every sample to `sink`; returns the summary. The samples carry no
+/// diagnostics (`RigSample::diagnostics` is empty): the summary does not read them, and
+/// computing the flows and valve openings at every output was 38 % of a plain `qcar rig` run
+/// at rtol 1e-3 (`docs/performance.md`). [`run_with_diagnostics`] computes them.
 pub fn run(
     damper: &dyn Damper,
     settings: &RigSettings,
     mut sink: impl FnMut(&RigSample),
 ) -> Result<RigSummary, SimError> {
-    let (system, y0, atol) = setup(damper, settings)?;
+    run_inner(damper, settings, false, &mut sink)
+}
+
+/// [`run`] with each sample's diagnostics ([`Damper::diagnostics`]: flows [kg/s], valve
+/// openings [–]) computed, for a sink that reads them (the CSV time series).
+pub fn run_with_diagnostics(
+    damper: &dyn Damper,
+    settings: &RigSettings,
+    mut sink: impl FnMut(&RigSample),
+) -> Result<RigSummary, SimError> {
+    run_inner(damper, settings, true, &mut sink)
+}
+
+/// The one body of [`run`] and [`run_with_diagnostics`] (the sink behind `dyn`, so that it
+/// is compiled once).
+fn run_inner(
+    damper: &dyn Damper,
+    settings: &RigSettings,
+    diagnostics: bool,
+    sink: &mut dyn FnMut(&RigSample),
+) -> Result<RigSummary, SimError> {
+    let (mut system, y0, atol) = setup(damper, settings)?;
+    system.oil = damper
+        .oil_mass(settings.excitation.at(0.0).0, &y0)
+        .map(|m0| (m0, Cell::new(0.0)));
     let n = damper.n_states();
-    let mut summary = SummaryAccumulator::new(damper, settings, &y0);
+    let mut summary = SummaryAccumulator::new(damper, settings);
     let mut sample = RigSample {
         t: 0.0,
         x: 0.0,
         v: 0.0,
         force: 0.0,
         states: vec![0.0; n],
-        diagnostics: vec![0.0; damper.diagnostic_names().len()],
+        diagnostics: if diagnostics {
+            vec![0.0; damper.diagnostic_names().len()]
+        } else {
+            Vec::new()
+        },
     };
     let stats = solve_sampled(&system, &y0, &atol, settings, |t, y| {
         let (x, v) = settings.excitation.at(t);
@@ -138,11 +180,14 @@ pub fn run(
         sample.v = v;
         sample.force = damper.force(x, v, y);
         sample.states.copy_from_slice(y);
-        damper.diagnostics(x, v, y, &mut sample.diagnostics);
+        if diagnostics {
+            damper.diagnostics(x, v, y, &mut sample.diagnostics);
+        }
         summary.push(&sample);
         sink(&sample);
     })?;
-    Ok(summary.finish(stats))
+    let drift = system.oil.as_ref().map(|(_, d)| d.get());
+    Ok(summary.finish(stats, drift))
 }
 
 /// Integrates the rig without sampling: the same system, tolerances and method as [`run`],
@@ -247,12 +292,12 @@ fn solve_sampled(
     )
 }
 
-/// Runs the rig and keeps every sample.
+/// Runs the rig and keeps every sample, with its diagnostics.
 pub fn run_collect(
     damper: &dyn Damper,
     settings: &RigSettings,
 ) -> Result<(Vec<RigSample>, RigSummary), SimError> {
     let mut samples = Vec::with_capacity(settings.n_samples());
-    let summary = run(damper, settings, |s| samples.push(s.clone()))?;
+    let summary = run_with_diagnostics(damper, settings, |s| samples.push(s.clone()))?;
     Ok((samples, summary))
 }

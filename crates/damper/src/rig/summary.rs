@@ -1,6 +1,7 @@
 //! The results over the analysis window ([`RigSummary`]), accumulated sample by sample
-//! ([`SummaryAccumulator`]): peak forces, state extremes, dissipated energy, oil mass drift
-//! and the model's first validity warning.
+//! ([`SummaryAccumulator`]): peak forces, state extremes, dissipated energy and the model's
+//! first validity warning; the oil mass drift comes from the integrator's steps
+//! ([`crate::rig::run()`] tracks it).
 
 use crate::model::{Damper, DissipatedEnergy};
 use crate::ode::SolverStats;
@@ -27,7 +28,8 @@ pub struct RigSummary {
     /// Energy dissipated over the window, `∫ F v dt` [J] (trapezoidal rule on the samples).
     pub energy: f64,
     /// Largest relative change of the total oil mass from its initial value over the whole
-    /// run [–]; `None` for models without oil.
+    /// run [–], at the integrator's accepted steps (the states it computed; the outputs in
+    /// between are interpolated); `None` for models without oil.
     pub oil_mass_drift: Option<f64>,
     /// The first warning of the model about its validity (e.g. cavitation), if any.
     pub warning: Option<String>,
@@ -41,8 +43,6 @@ pub struct RigSummary {
 pub struct SummaryAccumulator<'a> {
     damper: &'a dyn Damper,
     summary: RigSummary,
-    /// Oil mass at the start [kg], if the model has oil.
-    mass0: Option<f64>,
     /// Start of the window, less a margin of 1e-9 sample intervals for rounding [s].
     window_start: f64,
     /// The energy dissipated inside the window.
@@ -50,11 +50,9 @@ pub struct SummaryAccumulator<'a> {
 }
 
 impl<'a> SummaryAccumulator<'a> {
-    /// An empty summary of `damper` on the rig of `settings`, whose states start at `y0`
-    /// (the reference of the oil mass drift).
-    pub fn new(damper: &'a dyn Damper, settings: &RigSettings, y0: &[f64]) -> Self {
+    /// An empty summary of `damper` on the rig of `settings`.
+    pub fn new(damper: &'a dyn Damper, settings: &RigSettings) -> Self {
         let n = damper.n_states();
-        let mass0 = damper.oil_mass(settings.excitation.at(0.0).0, y0);
         Self {
             damper,
             summary: RigSummary {
@@ -66,11 +64,10 @@ impl<'a> SummaryAccumulator<'a> {
                 state_max: vec![f64::NEG_INFINITY; n],
                 state_min: vec![f64::INFINITY; n],
                 energy: 0.0,
-                oil_mass_drift: mass0.map(|_| 0.0),
+                oil_mass_drift: None,
                 warning: None,
                 stats: SolverStats::default(),
             },
-            mass0,
             window_start: settings.window_start - 1e-9 * settings.sample_dt,
             energy: DissipatedEnergy::default(),
         }
@@ -80,11 +77,6 @@ impl<'a> SummaryAccumulator<'a> {
     pub fn push(&mut self, sample: &RigSample) {
         let (t, x, v, y) = (sample.t, sample.x, sample.v, &sample.states[..]);
         let summary = &mut self.summary;
-        if let (Some(m0), Some(m)) = (self.mass0, self.damper.oil_mass(x, y))
-            && let Some(drift) = summary.oil_mass_drift.as_mut()
-        {
-            *drift = drift.max(((m - m0) / m0).abs());
-        }
         if summary.warning.is_none()
             && let Some(w) = self.damper.state_warning(x, y)
         {
@@ -109,10 +101,12 @@ impl<'a> SummaryAccumulator<'a> {
         }
     }
 
-    /// The summary, with the integrator's statistics of the run.
-    pub fn finish(self, stats: SolverStats) -> RigSummary {
+    /// The summary, with the integrator's statistics of the run and the oil mass drift over
+    /// its steps (`None` for a model without oil).
+    pub fn finish(self, stats: SolverStats, oil_mass_drift: Option<f64>) -> RigSummary {
         RigSummary {
             stats,
+            oil_mass_drift,
             ..self.summary
         }
     }
