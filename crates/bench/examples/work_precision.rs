@@ -10,6 +10,7 @@
 //! make bench                      # builds the peer and the road file, then runs this
 //! cargo run --release -p qcar-bench --example work_precision -- [--bin B] [--road R]
 //!     [--cvode-skipped REASON] [--repeat N] [--qcar-repeat N] [--docs DIR] [--system FILE]
+//!     [--defaults FILE]
 //! ```
 //!
 //! Error of a run: the largest relative error of the problem's metrics against the reference
@@ -70,11 +71,21 @@ fn main() {
         .map(PathBuf::from)
         .find(|p| p.exists())
     });
+    let defaults = opt("--defaults").map(PathBuf::from).or_else(|| {
+        [
+            format!("{target}/bench/defaults.md"),
+            "target/bench/defaults.md".into(),
+        ]
+        .into_iter()
+        .map(PathBuf::from)
+        .find(|p| p.exists())
+    });
     let cfg = Config {
         rig_repeat: num("--repeat", 11),
         qcar_repeat: num("--qcar-repeat", 5),
         docs: PathBuf::from(opt("--docs").unwrap_or_else(|| "docs".into())),
         system,
+        defaults,
     };
     let peer = if let Some(reason) = opt("--cvode-skipped") {
         Err(reason)
@@ -105,6 +116,8 @@ struct Config {
     qcar_repeat: usize,
     docs: PathBuf,
     system: Option<PathBuf>,
+    /// The default settings' accuracy section (`default_accuracy`, `target/bench/defaults.md`).
+    defaults: Option<PathBuf>,
 }
 
 // ----------------------------------------------------------------------------------------
@@ -1193,6 +1206,11 @@ fn report(
         let _ = writeln!(w);
     }
 
+    if let Some(path) = &cfg.defaults {
+        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let _ = writeln!(w, "## Default solver settings\n");
+        let _ = writeln!(w, "{}\n", text.trim_end());
+    }
     if let Some(path) = &cfg.system {
         let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
         let _ = writeln!(w, "## System benchmarks\n");
