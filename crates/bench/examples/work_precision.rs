@@ -39,10 +39,15 @@ const RTOLS: [f64; 9] = [3e-2, 1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9];
 const REF_RTOL: f64 = 1e-10;
 const REF_CHECK_RTOL: f64 = 5e-11;
 /// Errors at which the solvers are compared.
-const TARGET_ERRORS: [f64; 2] = [1e-3, 1e-5];
+const TARGET_ERRORS: [f64; 3] = [1e-3, 1e-4, 1e-5];
 /// Speed targets of the issue.
 const RIG_REGULARIZED_RATIO: f64 = 5.0;
 const RIG_EXACT_RATIO: f64 = 1.0;
+/// The rig as users run it (`qcar rig`'s whole run against CVODE with either Jacobian, at
+/// errors 1e-3 and 1e-4): the performance issue's second round.
+const RIG_USER_REGULARIZED_RATIO: f64 = 5.0;
+const RIG_USER_EXACT_RATIO: f64 = 2.0;
+const RIG_USER_ERRORS: [f64; 2] = [1e-3, 1e-4];
 const QCAR_REAL_TIME: f64 = 5000.0;
 
 fn main() {
@@ -201,7 +206,13 @@ fn law_title(law: OrificeLaw) -> String {
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Solver {
     Ours(Method),
+    /// `rig::run` as `qcar rig` runs it (`run_time_median_s`): the integration, the samples'
+    /// forces and the summary; the rig problems only.
+    WholeRun(Method),
     Cvode,
+    /// CVODE with its own difference-quotient Jacobian (`--fd-jac`), as a user writes it
+    /// first; the rig problems only.
+    CvodeFd,
 }
 
 impl Solver {
@@ -212,7 +223,15 @@ impl Solver {
                 let d = m.describe();
                 d.split(" (").next().unwrap_or(d).to_string()
             }
+            Solver::WholeRun(m) => {
+                let d = m.describe();
+                format!(
+                    "{}, whole `qcar rig` run",
+                    d.split(" (").next().unwrap_or(d)
+                )
+            }
             Solver::Cvode => format!("CVODE {sundials} BDF (dense, C)"),
+            Solver::CvodeFd => format!("CVODE {sundials} BDF (dense, C), FD Jacobian"),
         }
     }
 }
@@ -328,8 +347,14 @@ fn run_problem(
     let reference_error = rel_errors(&reference, &check);
     let (repeat, point_budget, cap) = budget(p, cfg);
     let mut solvers: Vec<Solver> = Method::ALL.iter().map(|&m| Solver::Ours(m)).collect();
+    if matches!(p, Problem::Rig(_)) {
+        solvers.push(Solver::WholeRun(Method::default()));
+    }
     if peer.is_ok() {
         solvers.push(Solver::Cvode);
+        if matches!(p, Problem::Rig(_)) {
+            solvers.push(Solver::CvodeFd);
+        }
     }
     // 1. one untimed run per point: metrics, counts, a first time (it also warms the caches)
     let mut lines = Vec::new();
@@ -344,13 +369,22 @@ fn run_problem(
         for rtol in RTOLS {
             let start = Instant::now();
             let point = match solver {
-                Solver::Ours(method) => metric_values(p, sc, method, rtol).map(|(values, st)| {
-                    let errors = rel_errors(&values, &reference);
-                    let first = start.elapsed().as_secs_f64();
-                    (st.steps, st.rhs_evals, errors, first)
-                }),
-                Solver::Cvode => cvode_point(peer.expect("a peer"), p, sc, rtol, 1, &reference)
-                    .map(|(steps, rhs, errors, times)| (steps, rhs, errors, times[0])),
+                Solver::Ours(method) | Solver::WholeRun(method) => {
+                    metric_values(p, sc, method, rtol).map(|(values, st)| {
+                        let errors = rel_errors(&values, &reference);
+                        let first = start.elapsed().as_secs_f64();
+                        (st.steps, st.rhs_evals, errors, first)
+                    })
+                }
+                Solver::Cvode | Solver::CvodeFd => cvode_point(
+                    peer.expect("a peer"),
+                    p,
+                    sc,
+                    rtol,
+                    solver == Solver::CvodeFd,
+                    &reference,
+                )
+                .map(|(steps, rhs, errors, times)| (steps, rhs, errors, times[0])),
             };
             match point {
                 Ok((steps, rhs_evals, errors, first)) => {
@@ -396,9 +430,13 @@ fn run_problem(
             let rtol = lines[li].points[pi].rtol;
             let t = match lines[li].solver {
                 Solver::Ours(method) => time_once(p, sc, method, rtol)?,
+                Solver::WholeRun(method) => time_rust_rig_run(p.law(), method, rtol)?,
                 Solver::Cvode => peer
                     .expect("a peer")
-                    .time(p.problem_name(), &cvode_args(p, sc, rtol))?,
+                    .time(p.problem_name(), &cvode_args(p, sc, rtol, false))?,
+                Solver::CvodeFd => peer
+                    .expect("a peer")
+                    .time(p.problem_name(), &cvode_args(p, sc, rtol, true))?,
             };
             times[li][pi].push(t);
         }
@@ -429,8 +467,11 @@ fn run_problem(
 /// The peer's arguments; on the quarter car the same step limit as `vehicle::simulate`
 /// (`QuarterCar::max_step`: half the passing time of the road's shortest feature), imposed
 /// with `CVodeSetMaxStep`, and CVODE's own interpolation for the samples.
-fn cvode_args(p: Problem, sc: &qcar::scenario::Scenario, rtol: f64) -> Vec<String> {
+fn cvode_args(p: Problem, sc: &qcar::scenario::Scenario, rtol: f64, fd_jac: bool) -> Vec<String> {
     let mut args = [law_arg(p.law()), vec!["--rtol".into(), rtol.to_string()]].concat();
+    if fd_jac {
+        args.push("--fd-jac".into());
+    }
     if let (Problem::Qcar(_), Some(h)) = (p, sc.input.step_limit(sc.solver.max_step)) {
         args.extend(["--max-step-mode".into(), "limit".into()]);
         args.extend(["--max-step".into(), format!("{h:e}")]);
@@ -444,12 +485,12 @@ fn cvode_point(
     p: Problem,
     sc: &qcar::scenario::Scenario,
     rtol: f64,
-    repeat: usize,
+    fd_jac: bool,
     reference: &[f64],
 ) -> Result<(u64, u64, Vec<f64>, Vec<f64>), String> {
     let args = [
-        cvode_args(p, sc, rtol),
-        vec!["--repeat".into(), repeat.to_string()],
+        cvode_args(p, sc, rtol, fd_jac),
+        vec!["--repeat".into(), "1".into()],
     ]
     .concat();
     let run = peer.run(p.problem_name(), &args)?;
@@ -870,6 +911,49 @@ fn ratio_verdict(r: &ProblemResult, need: f64, what: &str) -> String {
     )
 }
 
+/// Verdict of the "the whole `qcar rig` run ≥ ratio × CVODE, with its analytic and its
+/// finite-difference Jacobian, at errors 1e-3 and 1e-4" target on `r`.
+fn user_rig_verdict(r: &ProblemResult, need: f64, what: &str) -> String {
+    let Some(ours) = line_of(r, Solver::WholeRun(Method::default())) else {
+        return format!("- **{what}: not measured** (no whole-run line).");
+    };
+    let mut parts = Vec::new();
+    let mut met = true;
+    for peer in [Solver::Cvode, Solver::CvodeFd] {
+        let Some(cv) = line_of(r, peer) else {
+            return format!("- **{what}: not measured** (CVODE skipped).");
+        };
+        for e in RIG_USER_ERRORS {
+            let at = time_at_error(&ours.points, e);
+            match ratio(time_at_error(&cv.points, e), at) {
+                Some((x, q)) => {
+                    met &= matches!(q, "" | "≥ ") && x >= need;
+                    parts.push(format!(
+                        "{} at {e:.0e}: {} ms against {} ms, {q}{x:.2}×",
+                        if peer == Solver::Cvode {
+                            "analytic Jacobian"
+                        } else {
+                            "FD Jacobian"
+                        },
+                        fmt_at(at),
+                        fmt_at(time_at_error(&cv.points, e)),
+                    ));
+                }
+                None => {
+                    met = false;
+                    parts.push(format!("{e:.0e}: not reached by both"));
+                }
+            }
+        }
+    }
+    format!(
+        "- **{what} ({}, ≥ {need}× CVODE with either Jacobian at errors 1e-3 and 1e-4): {}.** {}.",
+        Solver::WholeRun(Method::default()).label(""),
+        if met { "met" } else { "not met" },
+        parts.join("; ")
+    )
+}
+
 fn report(
     cfg: &Config,
     env: &Env,
@@ -940,6 +1024,24 @@ fn report(
     }
     if let Some(r) = by("rig_exact") {
         let _ = writeln!(w, "{}", ratio_verdict(r, RIG_EXACT_RATIO, "Rig, exact law"));
+    }
+    if let Some(r) = by("rig_regularized") {
+        let _ = writeln!(
+            w,
+            "{}",
+            user_rig_verdict(
+                r,
+                RIG_USER_REGULARIZED_RATIO,
+                "Rig as users run it, regularised law"
+            )
+        );
+    }
+    if let Some(r) = by("rig_exact") {
+        let _ = writeln!(
+            w,
+            "{}",
+            user_rig_verdict(r, RIG_USER_EXACT_RATIO, "Rig as users run it, exact law")
+        );
     }
     {
         let f = |r: &RealTime| sc.duration_s / r.wall.median;
@@ -1051,6 +1153,15 @@ fn report(
          timed solves run in rounds, each round timing every point of the problem once (CVODE \
          as one process per solve, its own timer), so that a change of the machine's load hits \
          every solver alike."
+    );
+    let _ = writeln!(
+        w,
+        "- **The rig as users run it.** Two more lines on the rig: ours, \"whole `qcar rig` \
+         run\" (`damper::rig::run` with an empty sink, what `qcar rig --repeat` reports as \
+         `run_time_median_s`: the integration, each output's stroke, velocity, force and \
+         states, the summary's peaks, extremes, energy, oil mass drift and validity check; no \
+         diagnostics, which only the CSV reads), and CVODE with its own difference-quotient \
+         Jacobian (`--fd-jac`, what a user writes first; same tolerances and outputs)."
     );
     let _ = writeln!(
         w,

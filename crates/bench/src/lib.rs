@@ -285,6 +285,21 @@ pub fn time_rust_rig(law: OrificeLaw, method: Method, rtol: f64) -> Result<f64, 
     Ok(elapsed)
 }
 
+/// Time [s] of the whole rig run as `qcar rig` times it (`run_time_median_s`):
+/// `damper::rig::run` with an empty sink, i.e. the integration, each sample's stroke,
+/// velocity, force and states, and the summary (peaks, extremes, energy, oil mass drift,
+/// validity warning).
+pub fn time_rust_rig_run(law: OrificeLaw, method: Method, rtol: f64) -> Result<f64, String> {
+    let model = TwinTube::new(TwinTubeParams::paper(), law).map_err(|e| e.to_string())?;
+    let mut settings = rig_settings(rtol);
+    settings.solver.method = method;
+    let start = Instant::now();
+    let summary = rig_run(&model, &settings, |_| {}).map_err(|e| e.to_string())?;
+    let elapsed = start.elapsed().as_secs_f64();
+    std::hint::black_box(&summary);
+    Ok(elapsed)
+}
+
 /// The rig metrics of a peer run, computed as on the Rust side.
 pub fn peer_rig_metrics(run: &PeerRun, settings: &RigSettings) -> Result<RigMetrics, String> {
     let (t, v, f) = (run.col("t_s")?, run.col("v_m_s")?, run.col("force_n")?);

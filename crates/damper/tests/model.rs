@@ -444,3 +444,27 @@ fn diagnostics_only_for_a_sink_that_reads_them() {
     assert!(samples.iter().any(|x| x.diagnostics[0] != 0.0));
     assert_eq!(plain, collected);
 }
+
+/// The reservoir-empty warning switches where the oil volume of eqs. (2.11)–(2.12) changes
+/// sign (the state check skips the power law away from that pressure).
+#[test]
+fn reservoir_empty_warning_at_the_pressure_where_its_oil_runs_out() {
+    let model = TwinTube::new(TwinTubeParams::paper(), OrificeLaw::default()).unwrap();
+    let p = model.params().clone();
+    let p_empty = p.p0 * (p.v0 / (p.vc0 + p.v0)).powf(p.n);
+    assert!(p_empty > damper::CAVITATION_PA);
+    for (pc, empty) in [
+        (p_empty * 0.999, true),
+        (p_empty * 1.001, false),
+        (p.p0, false),
+    ] {
+        assert_eq!(model.reservoir_oil_volume(pc) <= 0.0, empty, "{pc}");
+        let w = model.state_warning(0.0, &[p.p0, p.p0, pc]);
+        assert_eq!(
+            w.as_deref()
+                .is_some_and(|w| w.contains("reservoir ran out")),
+            empty,
+            "{pc}: {w:?}"
+        );
+    }
+}

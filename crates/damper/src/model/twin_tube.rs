@@ -44,6 +44,10 @@ pub struct TwinTube {
     valves: [Valve; 4],
     /// `p0^(1/n)` [Pa^(1/n)], a constant of eqs. (2.12)–(2.15).
     p0_pow: f64,
+    /// The reservoir pressure at which its oil runs out, `p0 (V0 / (V_C0 + V0))^n` [Pa]
+    /// (eqs. (2.11)–(2.12) with `V_C = 0`), plus 1e-6 relative for rounding: above it the
+    /// reservoir holds oil, so [`Damper::state_warning`] skips the power law there.
+    reservoir_empty_pa: f64,
 }
 
 impl TwinTube {
@@ -86,12 +90,15 @@ impl TwinTube {
             mu: params.mu,
         };
         let p0_pow = params.p0.powf(1.0 / params.n);
+        let reservoir_empty_pa =
+            params.p0 * (params.v0 / (params.vc0 + params.v0)).powf(params.n) * (1.0 + 1e-6);
         Ok(Self {
             params,
             law,
             opening,
             valves,
             p0_pow,
+            reservoir_empty_pa,
         })
     }
 
@@ -394,7 +401,8 @@ impl Damper for TwinTube {
                 ));
             }
         }
-        if self.reservoir_oil_volume(s[C]) <= 0.0 {
+        // the exact test only near the threshold (the same answer, without a `powf` per sample)
+        if s[C] <= self.reservoir_empty_pa && self.reservoir_oil_volume(s[C]) <= 0.0 {
             return Some(format!(
                 "the reservoir ran out of oil (p_C = {:.0} Pa): the gas would enter the \
                  working chamber",
