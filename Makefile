@@ -63,6 +63,8 @@ test-foxglove-if-available:
 	elif [ ! -d tests/viewers/foxglove/node_modules ]; then \
 	  echo "SKIP: foxglove check: no tests/viewers/foxglove/node_modules (npm ci --prefix tests/viewers/foxglove)"; \
 	else \
+	  bin="$${CARGO_TARGET_DIR:-target}/debug/qcar"; \
+	  if [ -x "$$bin" ]; then export QCAR_BIN="$$(cd "$$(dirname "$$bin")" && pwd)/qcar"; fi; \
 	  $(MAKE) --no-print-directory test-viewers-foxglove; \
 	fi
 

@@ -58,7 +58,12 @@ const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 
 // 1. the log
 const outDir = path.join(repo, "out", "foxglove_check", name);
-const run = spawnSync("cargo", ["run", "-q", "-p", "qcar", "--", "run", scenario, "--out", outDir], { cwd: repo, stdio: ["ignore", "inherit", "inherit"] });
+// QCAR_BIN: a built qcar (make test passes the one its cargo test just built, so that CI does not
+// compile the whole tree again in the dev profile); otherwise `cargo run`.
+const qcarArgs = ["run", scenario, "--out", outDir];
+const run = process.env.QCAR_BIN
+  ? spawnSync(process.env.QCAR_BIN, qcarArgs, { cwd: repo, stdio: ["ignore", "inherit", "inherit"] })
+  : spawnSync("cargo", ["run", "-q", "-p", "qcar", "--", ...qcarArgs], { cwd: repo, stdio: ["ignore", "inherit", "inherit"] });
 if (run.status !== 0) { console.log(`FAIL qcar run ${scenario}`); process.exit(1); }
 const mcap = path.join(outDir, `${name}.mcap`);
 console.log(`log: ${path.relative(repo, mcap)} (${elapsed()})`);
