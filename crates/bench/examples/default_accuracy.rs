@@ -24,6 +24,7 @@ use damper::rig::{RigSettings, run as rig_run};
 use damper::{OrificeLaw, TwinTube, TwinTubeParams};
 use qcar::scenario;
 use qcar::session::run_scenario;
+use qcar_bench::median;
 
 /// The scenarios of the sweep (`scenarios/`): every shipped run on the ODE path.
 const SCENARIOS: [&str; 6] = [
@@ -307,15 +308,5 @@ fn find(v: &serde_json::Value, key: &str) -> Option<f64> {
             .and_then(serde_json::Value::as_f64)
             .or_else(|| map.values().find_map(|x| find(x, key))),
         _ => None,
-    }
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
     }
 }
