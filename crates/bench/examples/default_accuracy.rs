@@ -60,12 +60,16 @@ const REFERENCE_RTOL: f64 = 1e-10;
 const GOAL: f64 = 1e-4;
 
 struct Point {
+    /// Relative tolerance [–].
     rtol: f64,
-    /// Largest error over the metrics, and which metric.
+    /// Largest error over the metrics [–] (relative; the smallest tyre load in units of the
+    /// static load), and which metric.
     error: f64,
     worst: String,
+    /// Accepted and rejected integrator steps.
     steps: u64,
     rejected: u64,
+    /// Median wall time of the run [s].
     wall: f64,
 }
 

@@ -67,24 +67,20 @@ fn main() {
     let target = std::env::var("CARGO_TARGET_DIR").unwrap_or_else(|_| "target".into());
     let bin = PathBuf::from(opt("--bin").unwrap_or_else(|| format!("{target}/cvode/cvode_peer")));
     let road = PathBuf::from(opt("--road").unwrap_or_else(|| format!("{target}/cvode/road.bin")));
-    let system = opt("--system").map(PathBuf::from).or_else(|| {
-        [
-            format!("{target}/bench/system.md"),
-            "target/bench/system.md".into(),
-        ]
-        .into_iter()
-        .map(PathBuf::from)
-        .find(|p| p.exists())
-    });
-    let defaults = opt("--defaults").map(PathBuf::from).or_else(|| {
-        [
-            format!("{target}/bench/defaults.md"),
-            "target/bench/defaults.md".into(),
-        ]
-        .into_iter()
-        .map(PathBuf::from)
-        .find(|p| p.exists())
-    });
+    // a section file: the flag's path, else the first of target/bench/NAME that exists
+    let section = |flag: &str, name: &str| {
+        opt(flag).map(PathBuf::from).or_else(|| {
+            [
+                format!("{target}/bench/{name}"),
+                format!("target/bench/{name}"),
+            ]
+            .into_iter()
+            .map(PathBuf::from)
+            .find(|p| p.exists())
+        })
+    };
+    let system = section("--system", "system.md");
+    let defaults = section("--defaults", "defaults.md");
     let cfg = Config {
         rig_repeat: num("--repeat", 11),
         qcar_repeat: num("--qcar-repeat", 5),
