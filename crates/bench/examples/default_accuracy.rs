@@ -76,18 +76,26 @@ struct Point {
 fn main() -> Result<()> {
     let mut out = PathBuf::from("target/bench/defaults.md");
     let mut repeat = 3usize;
+    let mut kinks_only = false;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         match a.as_str() {
             "--out" => out = args.next().context("--out FILE")?.into(),
             "--repeat" => repeat = args.next().context("--repeat N")?.parse()?,
+            "--kinks-only" => kinks_only = true,
             other => bail!(
-                "unknown argument `{other}`; usage: default_accuracy [--out FILE] [--repeat N]"
+                "unknown argument `{other}`; usage: default_accuracy [--out FILE] [--repeat N] \
+                 [--kinks-only]"
             ),
         }
     }
     let repeat = repeat.max(1);
     let mut md = String::new();
+    if kinks_only {
+        kink_events(&mut md, repeat)?;
+        print!("{md}");
+        return Ok(());
+    }
     writeln!(md, "### Accuracy of the default solver settings\n")?;
     writeln!(
         md,
@@ -216,6 +224,7 @@ fn main() -> Result<()> {
         .map(|(_, r)| r.unwrap_or(0.0))
         .fold(f64::INFINITY, f64::min);
     writeln!(md, "\nEvery run meets {GOAL:e} at rtol ≤ {all:e}.\n")?;
+    kink_events(&mut md, repeat)?;
     if let Some(dir) = out.parent() {
         std::fs::create_dir_all(dir)?;
     }
@@ -231,6 +240,12 @@ fn main() -> Result<()> {
 struct Counts {
     steps: u64,
     rejected: u64,
+    /// Rejected attempts with a kink inside, and retries to a located kink.
+    at_kinks: u64,
+    retries: u64,
+    /// Retries rejected in their turn, and retries to a kink in the first 1 % of the step.
+    retries_rejected: u64,
+    retries_at_start: u64,
 }
 
 impl vehicle::SampleSink for Counts {
@@ -241,6 +256,10 @@ impl vehicle::SampleSink for Counts {
     fn finish(&mut self, end: &vehicle::RunEnd) -> Result<(), String> {
         self.steps += end.stats.steps;
         self.rejected += end.stats.rejected_steps;
+        self.at_kinks += end.stats.rejected_at_kinks;
+        self.retries += end.stats.kink_retries;
+        self.retries_rejected += end.stats.kink_retries_rejected;
+        self.retries_at_start += end.stats.kink_retries_at_start;
         Ok(())
     }
 }
@@ -313,4 +332,183 @@ fn find(v: &serde_json::Value, key: &str) -> Option<f64> {
             .or_else(|| map.values().find_map(|x| find(x, key))),
         _ => None,
     }
+}
+
+/// The tolerances of the kink-event comparison: the default and the loosest that meets
+/// [`GOAL`] on the ISO road.
+const KINK_RTOLS: [f64; 2] = [1e-6, 3e-4];
+
+/// One run of the kink comparison: counts, largest metric error and median wall time.
+struct KinkRun {
+    counts: Counts,
+    error: f64,
+    wall: f64,
+}
+
+/// The section on `SolverOptions::kink_events`: each scenario and the rig's two laws at
+/// [`KINK_RTOLS`], without and with the kinks located as events.
+fn kink_events(md: &mut String, repeat: usize) -> Result<()> {
+    writeln!(
+        md,
+        "#### Valve kinks located as events (`solver.kink_events`)\n"
+    )?;
+    writeln!(
+        md,
+        "The same runs with the default method, without (off) and with (on) the kinks of the \
+         right-hand side located as events: a rejected step over which a switching function \
+         changed sign (valve Δp = 0, ±pk; tyre contact; stops) is retried to just past the \
+         first sign change on its dense output. Rejected: all rejected attempts; at kinks: \
+         those with a sign change inside; retries: attempts shortened to a located kink \
+         (of them: rejected in their turn; at start: the kink within the first 1 % of the \
+         step, a switching function sitting at zero). \
+         Error: the largest metric error against the reference (rtol {REFERENCE_RTOL:e}, \
+         events off). Wall: median of {} runs.\n",
+        repeat.max(5)
+    )?;
+    writeln!(
+        md,
+        "| run | rtol | events | steps | rejected | at kinks | retries (rejected, at start) | \
+         attempts | largest error | wall median [ms] |"
+    )?;
+    writeln!(md, "|---|---|---|---|---|---|---|---|---|---|")?;
+    // per run and tolerance: wall and attempts with events over without; and the retries'
+    // outcome summed
+    let mut ratios: Vec<(f64, f64)> = Vec::new();
+    let mut off: Option<(f64, u64)> = None;
+    let (mut retries, mut retries_rejected, mut retries_at_start) = (0u64, 0u64, 0u64);
+    let mut row = |md: &mut String, name: &str, rtol: f64, on: bool, r: &KinkRun| -> Result<()> {
+        let c = &r.counts;
+        let attempts = c.steps + c.rejected;
+        if on {
+            let (wall_off, attempts_off) = off.take().expect("the run without events first");
+            ratios.push((r.wall / wall_off, attempts as f64 / attempts_off as f64));
+            retries += c.retries;
+            retries_rejected += c.retries_rejected;
+            retries_at_start += c.retries_at_start;
+        } else {
+            off = Some((r.wall, attempts));
+        }
+        writeln!(
+            md,
+            "| {name} | {rtol:e} | {} | {} | {} ({:.0} %) | {} | {} ({}, {}) | {} | {:.1e} | {:.3} |",
+            if on { "on" } else { "off" },
+            c.steps,
+            c.rejected,
+            100.0 * c.rejected as f64 / (c.steps + c.rejected).max(1) as f64,
+            c.at_kinks,
+            c.retries,
+            c.retries_rejected,
+            c.retries_at_start,
+            attempts,
+            r.error,
+            r.wall * 1e3
+        )?;
+        Ok(())
+    };
+    for name in ["iso_c_20ms", "country_road", "pothole_15ms", "eusama"] {
+        let path = Path::new("scenarios").join(format!("{name}.json"));
+        let at = |rtol: f64, on: bool| -> Result<(serde_json::Value, Counts, f64)> {
+            let mut s = scenario::load(&path)
+                .with_context(|| format!("{} (run from the repository root)", path.display()))?;
+            s.solver.rtol = rtol;
+            s.solver.kink_events = on;
+            let mut walls = Vec::new();
+            let mut last = None;
+            for _ in 0..repeat {
+                let mut counts = Counts::default();
+                let t0 = Instant::now();
+                let m = run_scenario(&s, &mut counts)?;
+                walls.push(t0.elapsed().as_secs_f64());
+                last = Some((m, counts));
+            }
+            let (m, counts) = last.expect("at least one run");
+            Ok((serde_json::to_value(&m.outcome)?, counts, median(walls)))
+        };
+        let (reference, ..) = at(REFERENCE_RTOL, false)?;
+        for rtol in KINK_RTOLS {
+            for on in [false, true] {
+                let (v, counts, wall) = at(rtol, on)?;
+                let run = KinkRun {
+                    counts,
+                    error: largest_error(&v, &reference).0,
+                    wall,
+                };
+                row(md, &format!("`{name}`"), rtol, on, &run)?;
+            }
+        }
+    }
+    for law in [OrificeLaw::default(), OrificeLaw::Exact] {
+        let model = TwinTube::new(TwinTubeParams::paper(), law)?;
+        let at = |rtol: f64, on: bool| -> Result<([f64; 3], Counts, f64)> {
+            let mut s = RigSettings::sine(0.05, 2.0, 4);
+            s.solver.rtol = rtol;
+            s.solver.kink_events = on;
+            let mut walls = Vec::new();
+            let mut last = None;
+            for _ in 0..repeat.max(5) {
+                let t0 = Instant::now();
+                last = Some(rig_run(&model, &s, |_| {})?);
+                walls.push(t0.elapsed().as_secs_f64());
+            }
+            let r = last.expect("at least one run");
+            let counts = Counts {
+                steps: r.stats.steps,
+                rejected: r.stats.rejected_steps,
+                at_kinks: r.stats.rejected_at_kinks,
+                retries: r.stats.kink_retries,
+                retries_rejected: r.stats.kink_retries_rejected,
+                retries_at_start: r.stats.kink_retries_at_start,
+            };
+            Ok(([r.force_max, r.force_min, r.energy], counts, median(walls)))
+        };
+        let (reference, ..) = at(REFERENCE_RTOL, false)?;
+        let label = match law {
+            OrificeLaw::Exact => "rig, exact law",
+            OrificeLaw::Regularized { .. } => "rig, regularised law",
+        };
+        for rtol in KINK_RTOLS {
+            for on in [false, true] {
+                let (m, counts, wall) = at(rtol, on)?;
+                let error = (0..3)
+                    .map(|k| (m[k] - reference[k]).abs() / reference[k].abs())
+                    .fold(0.0, f64::max);
+                row(
+                    md,
+                    label,
+                    rtol,
+                    on,
+                    &KinkRun {
+                        counts,
+                        error,
+                        wall,
+                    },
+                )?;
+            }
+        }
+    }
+    let walls: Vec<f64> = ratios.iter().map(|r| r.0).collect();
+    let attempts: Vec<f64> = ratios.iter().map(|r| r.1).collect();
+    let range = |v: &[f64]| {
+        let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = v.iter().copied().fold(0.0, f64::max);
+        format!("{:.2} ({lo:.2}–{hi:.2})", median(v.to_vec()))
+    };
+    let share = |n: u64| 100.0 * n as f64 / retries.max(1) as f64;
+    writeln!(
+        md,
+        "\nWith the events, over these {} runs: wall time on/off {}, attempted steps on/off {} \
+         (median, min–max). Of the {retries} retries, {:.0} % were rejected in their turn and \
+         {:.0} % found the sign change in the first 1 % of the step. {}\n",
+        ratios.len(),
+        range(&walls),
+        range(&attempts),
+        share(retries_rejected),
+        share(retries_at_start),
+        if median(walls.clone()) < 0.95 {
+            "Locating the kinks pays on these runs."
+        } else {
+            "Locating the kinks does not pay on these runs: `kink_events` stays off by default."
+        }
+    )?;
+    Ok(())
 }

@@ -468,3 +468,50 @@ fn reservoir_empty_warning_at_the_pressure_where_its_oil_runs_out() {
         );
     }
 }
+
+#[test]
+fn the_twin_tubes_switching_functions_change_sign_where_its_valves_kink() {
+    let model = TwinTube::paper();
+    assert_eq!(model.n_switching(), 6);
+    let p0 = model.params().p0;
+    // Δp over the piston valve (A → B) or the base valve (B → C), the other at zero
+    let state = |dp: f64, piston: bool| {
+        if piston {
+            [p0 + dp, p0, p0]
+        } else {
+            [p0 + dp, p0 + dp, p0]
+        }
+    };
+    let g = |dp: f64, piston: bool| {
+        let mut g = [0.0; 6];
+        model.switching(0.0, 0.0, &state(dp, piston), &mut g);
+        g
+    };
+    assert_eq!(g(0.0, true), g(0.0, false), "at rest");
+    let pk = -g(0.0, true)[1];
+    assert!(pk > 0.0 && g(0.0, true)[2] == pk && g(0.0, true)[0] == 0.0);
+    // the slope of a channel's opening just below and above a zero of its function
+    let slope = |dp: f64, piston: bool, channel: usize| {
+        model.valve_openings(&state(dp + 0.5, piston))[channel]
+            - model.valve_openings(&state(dp - 0.5, piston))[channel]
+    };
+    // (function, Δp at its zero, channel that opens there [AB, BA, BC, CB], which valve)
+    for (k, at, channel, piston) in [
+        (0, 0.0, 0, true),
+        (1, pk, 0, true),
+        (2, -pk, 1, true),
+        (3, 0.0, 2, false),
+        (4, pk, 2, false),
+        (5, -pk, 3, false),
+    ] {
+        let (below, above) = (at - 50.0, at + 50.0);
+        let (gb, ga) = (g(below, piston)[k], g(above, piston)[k]);
+        assert!(gb < 0.0 && ga > 0.0, "g[{k}]: {gb} → {ga}");
+        let (s_below, s_above) = (slope(below, piston, channel), slope(above, piston, channel));
+        assert!(
+            (s_above - s_below).abs() > 0.1 * s_above.abs().max(s_below.abs()),
+            "channel {channel}: the opening's slope does not jump where g[{k}] = 0: \
+             {s_below} → {s_above}"
+        );
+    }
+}

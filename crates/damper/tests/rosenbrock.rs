@@ -393,3 +393,81 @@ fn outputs_at_the_start_and_end_are_exact() {
         assert!((out[3][0] - e[0]).abs() < 1e-6, "{m:?}");
     }
 }
+
+/// `x' = 1`, `y' = λ max(0, x − ½)`: a kink of `f` at `x = ½` (its switching function
+/// `x − ½`), `y(1) = λ/8`. Records the accepted step times.
+struct Kinked {
+    lambda: f64,
+    steps: RefCell<Vec<f64>>,
+}
+
+impl OdeSystem for Kinked {
+    fn dim(&self) -> usize {
+        2
+    }
+    fn rhs(&self, _t: f64, y: &[f64], dy: &mut [f64]) {
+        dy[0] = 1.0;
+        dy[1] = self.lambda * (y[0] - 0.5).max(0.0);
+    }
+    fn jacobian(&self, _t: f64, y: &[f64], jac: &mut [f64]) {
+        jac.fill(0.0);
+        if y[0] > 0.5 {
+            jac[2] = self.lambda;
+        }
+    }
+    fn n_switching(&self) -> usize {
+        1
+    }
+    fn switching(&self, _t: f64, y: &[f64], g: &mut [f64]) {
+        g[0] = y[0] - 0.5;
+    }
+    fn check_step(&self, t: f64, _y: &[f64]) -> Result<(), SimError> {
+        self.steps.borrow_mut().push(t);
+        Ok(())
+    }
+}
+
+#[test]
+fn a_kink_is_located_and_the_step_retried_to_just_past_it() {
+    for m in NATIVE {
+        let mut counted = 0;
+        for kink_events in [false, true] {
+            let sys = Kinked {
+                lambda: 8.0,
+                steps: RefCell::new(Vec::new()),
+            };
+            let o = SolverOptions {
+                rtol: 1e-8,
+                method: m,
+                kink_events,
+                ..SolverOptions::default()
+            };
+            let (out, st) = states_at(&sys, &[0.0, 0.0], 1.0, &[1.0], &[1e-10; 2], &o);
+            let y1 = out[0][1];
+            assert!(
+                (y1 - 1.0).abs() < 1e-6,
+                "{m:?} events {kink_events}: y(1) = {y1}"
+            );
+            assert!(st.rejected_at_kinks >= 1, "{m:?}: {st:?}");
+            let steps = sys.steps.borrow();
+            if kink_events {
+                assert!(st.kink_retries >= 1, "{m:?}: {st:?}");
+                // a step ends just past the kink: within the bisection's bracket of the
+                // rejected attempt it was found on (the attempt was at most this long)
+                let longest = steps.windows(2).map(|w| w[1] - w[0]).fold(0.0, f64::max);
+                let landed = steps
+                    .iter()
+                    .any(|&t| t >= 0.5 && t <= 0.5 + longest / 512.0);
+                assert!(landed, "{m:?}: no step ends at the kink: {steps:?}");
+                assert!(
+                    st.rejected_at_kinks <= counted,
+                    "{m:?}: more rejections at the kink with events ({}) than without ({counted})",
+                    st.rejected_at_kinks
+                );
+            } else {
+                assert_eq!(st.kink_retries, 0);
+                counted = st.rejected_at_kinks;
+            }
+        }
+    }
+}

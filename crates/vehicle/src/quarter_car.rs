@@ -277,6 +277,36 @@ impl OdeSystem for QuarterCar<'_> {
         }
         true
     }
+    /// The damper's, then four of the car: the tyre's two contact conditions and the two
+    /// stops.
+    fn n_switching(&self) -> usize {
+        self.damper.n_switching() + 4
+    }
+
+    /// The damper's switching functions (at the stroke and stroke velocity), then the tyre
+    /// deflection `δ_t0 + z_r − z_u` [m] and load `W + F_tyre,dyn` [N] (contact while both
+    /// are > 0), and the stops' engagements `−d − clearance_bump`, `d − clearance_rebound`
+    /// [m].
+    fn switching(&self, t: f64, y: &[f64], g: &mut [f64]) {
+        let p = &self.p;
+        let ground = self.input.at(t);
+        let travel = y[ZS] - y[ZU];
+        let nd = self.damper.n_switching();
+        self.damper.switching(
+            suspension::stroke(p, travel),
+            suspension::stroke_velocity(p, y[VS] - y[VU]),
+            &y[N_MECH..],
+            &mut g[..nd],
+        );
+        let tyre_dd = ground.height - y[ZU];
+        g[nd] = self.static_tyre_deflection + tyre_dd;
+        g[nd + 1] = self.static_load
+            + p.tyre_stiffness_n_m * tyre_dd
+            + p.tyre_damping_n_s_m * (ground.velocity - y[VU]);
+        g[nd + 2] = -travel - p.bump_stop.clearance_m;
+        g[nd + 3] = travel - p.rebound_stop.clearance_m;
+    }
+
     fn check_step(&self, t: f64, y: &[f64]) -> Result<(), SimError> {
         if let Some(index) = y.iter().position(|v| !v.is_finite()) {
             return Err(SimError::NonFinite { time: t, index });

@@ -589,3 +589,43 @@ fn samples_without_diagnostics_equal_the_full_samples() {
         assert_eq!(&f, l);
     }
 }
+
+#[test]
+fn the_cars_switching_functions_change_sign_at_lift_off_and_at_the_stops() {
+    use damper::ode::OdeSystem;
+    let twin = TwinTube::paper();
+    let p = Preset::Mathworks.params();
+    let flat = spec_road(RoadSpec::Flat.build().unwrap(), 10.0);
+    let car = QuarterCar::new(p.clone(), &twin, &flat).unwrap();
+    let nd = twin.n_switching();
+    assert_eq!(car.n_switching(), nd + 4);
+    let g = |y: &[f64]| {
+        let mut g = vec![0.0; nd + 4];
+        car.switching(0.0, y, &mut g);
+        g
+    };
+    let rest = car.initial_state();
+    let g0 = g(&rest);
+    assert!(
+        g0[nd] > 0.0 && g0[nd + 1] > 0.0,
+        "in contact at rest: {g0:?}"
+    );
+    assert!(
+        g0[nd + 2] < 0.0 && g0[nd + 3] < 0.0,
+        "stops free at rest: {g0:?}"
+    );
+    // the wheel lifted (with the body) by more than the static tyre deflection: no contact
+    let lift = p.static_tyre_deflection() * 1.01;
+    let mut up = rest.clone();
+    up[0] += lift;
+    up[2] += lift;
+    let g1 = g(&up);
+    assert!(g1[nd] < 0.0 && g1[nd + 1] < 0.0, "airborne: {g1:?}");
+    // travel beyond each stop's clearance engages it
+    let mut bump = rest.clone();
+    bump[0] -= p.bump_stop.clearance_m * 1.01;
+    assert!(g(&bump)[nd + 2] > 0.0);
+    let mut rebound = rest.clone();
+    rebound[0] += p.rebound_stop.clearance_m * 1.01;
+    assert!(g(&rebound)[nd + 3] > 0.0);
+}

@@ -109,6 +109,19 @@ pub trait Damper: Send + Sync {
         self.jacobian(x, v, s, jac);
     }
 
+    /// Number of switching functions of [`Damper::switching`] (default 0: derivatives and
+    /// force smooth in the states).
+    fn n_switching(&self) -> usize {
+        0
+    }
+
+    /// The switching functions `g_k(x, v, s)` into `g` ([`Damper::n_switching`] of them):
+    /// the derivatives or the force have a kink (a jump of their slope) where one changes
+    /// sign, e.g. a valve that begins to open. An integrator can locate them as events
+    /// (`crate::ode::SolverOptions::kink_events`). Each has the unit of the quantity it
+    /// compares (the twin-tube's: pressure differences [Pa]).
+    fn switching(&self, _x: f64, _v: f64, _s: &[f64], _g: &mut [f64]) {}
+
     /// Largest allowed `|x|` [m] (default `f64::INFINITY`: no stroke limit).
     fn stroke_limit(&self) -> f64 {
         f64::INFINITY

@@ -100,6 +100,14 @@ impl Damper for PiecewiseLinear {
         jac.df_dx = 0.0;
         jac.df_dv = self.force_and_slope(v).1;
     }
+    /// The slope changes at `v = 0` (rebound to compression) and at `|v|` = the knee.
+    fn n_switching(&self) -> usize {
+        3
+    }
+    /// `[v, v − knee, v + knee]` [m/s].
+    fn switching(&self, _x: f64, v: f64, _s: &[f64], g: &mut [f64]) {
+        g[..3].copy_from_slice(&[v, v - self.knee, v + self.knee]);
+    }
 }
 
 #[cfg(test)]

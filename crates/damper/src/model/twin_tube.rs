@@ -372,6 +372,21 @@ impl Damper for TwinTube {
         self.jacobian_from(x, v, &rho, &flows, g, jac);
     }
 
+    /// Eq. (2.8)–(2.9) open each valve's variable area from `Δp = 0` (`δ1`) and its second
+    /// stage from `|Δp| = pk` (`δ2`), and eqs. (2.5)–(2.6) switch channel at `Δp = 0` (flow
+    /// reversal): six kinks, three per valve.
+    fn n_switching(&self) -> usize {
+        6
+    }
+
+    /// `[Δp_AB, Δp_AB − pk, Δp_AB + pk, Δp_BC, Δp_BC − pk, Δp_BC + pk]` [Pa], with
+    /// `Δp_AB = p_A − p_B` (piston valve) and `Δp_BC = p_B − p_C` (base valve).
+    fn switching(&self, _x: f64, _v: f64, s: &[f64], g: &mut [f64]) {
+        let pk = self.opening.pk;
+        let (piston, base) = (s[A] - s[B], s[B] - s[C]);
+        g[..6].copy_from_slice(&[piston, piston - pk, piston + pk, base, base - pk, base + pk]);
+    }
+
     fn stroke_limit(&self) -> f64 {
         self.params.l
     }

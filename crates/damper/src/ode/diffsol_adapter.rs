@@ -231,6 +231,7 @@ where
             rhs_evals: rhs_stats.number_of_calls as u64,
             jac_evals: self.cache.borrow().evals,
             lu_factorizations: st.number_of_linear_solver_setups as u64,
+            ..SolverStats::default()
         }
     }
 }

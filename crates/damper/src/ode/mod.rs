@@ -33,7 +33,7 @@ pub use driver::{Sink, Stepper, drive};
 pub use lu::{DenseLu, SingularMatrix};
 pub use method::{Method, ParseMethodError};
 pub use options::{DEFAULT_RTOL, SolverOptions, SolverStats};
-pub use system::OdeSystem;
+pub use system::{MAX_SWITCHING, OdeSystem};
 
 use crate::error::{InvalidValue, SimError};
 

@@ -27,6 +27,12 @@ pub struct SolverOptions {
     pub max_step: Option<f64>,
     /// The integration method (default [`Method::Rodas4P2`]).
     pub method: Method,
+    /// Locate the kinks of the right-hand side as events (native Rosenbrock methods only;
+    /// default `false`): when a step is rejected and one of the system's switching functions
+    /// ([`crate::ode::OdeSystem::switching`]) changed sign inside it, the first sign change is
+    /// found on the step's dense output and the step is retried to just past it, instead of
+    /// the error controller's blind shrink. See `docs/performance.md` (valve kinks).
+    pub kink_events: bool,
     /// Polled after every accepted step: once raised, the integration stops with
     /// [`crate::SimError::Cancelled`] (default [`Cancel::never`]).
     pub cancel: Cancel,
@@ -40,6 +46,7 @@ impl Default for SolverOptions {
             max_steps: 10_000_000,
             max_step: None,
             method: Method::default(),
+            kink_events: false,
             cancel: Cancel::never(),
         }
     }
@@ -105,4 +112,15 @@ pub struct SolverStats {
     pub jac_evals: u64,
     /// LU factorisations of the iteration matrix.
     pub lu_factorizations: u64,
+    /// Rejected attempts over which a switching function of the system changed sign (a kink
+    /// inside the step; counted by the native Rosenbrock methods).
+    pub rejected_at_kinks: u64,
+    /// Step attempts shortened to a kink located on a rejected attempt's dense output
+    /// ([`SolverOptions::kink_events`]).
+    pub kink_retries: u64,
+    /// Of those, the retries rejected in their turn.
+    pub kink_retries_rejected: u64,
+    /// Of those, the retries whose kink lay in the first 1 % of the rejected attempt (a
+    /// switching function at zero at the step start).
+    pub kink_retries_at_start: u64,
 }

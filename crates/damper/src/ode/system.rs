@@ -3,6 +3,10 @@
 
 use crate::error::SimError;
 
+/// Most switching functions a system may declare ([`OdeSystem::n_switching`]): the
+/// integrator keeps them on the stack.
+pub const MAX_SWITCHING: usize = 16;
+
 /// An ODE system `ẏ = f(t, y)` with a dense Jacobian.
 pub trait OdeSystem {
     /// Number of states.
@@ -29,6 +33,19 @@ pub trait OdeSystem {
         self.jacobian(t, y, jac);
         false
     }
+
+    /// Number of switching functions of [`OdeSystem::switching`] (default 0), at most
+    /// [`MAX_SWITCHING`].
+    fn n_switching(&self) -> usize {
+        0
+    }
+
+    /// The switching functions `g_k(t, y)` into `g`: `f` has a kink (a jump of its
+    /// derivative) where one changes sign (a valve that opens, a tyre that lifts off). The
+    /// native Rosenbrock methods count the rejected steps across one and, with
+    /// [`crate::ode::SolverOptions::kink_events`], locate the first on the step's dense
+    /// output and retry the step to just past it.
+    fn switching(&self, _t: f64, _y: &[f64], _g: &mut [f64]) {}
 
     /// Called after every accepted step; an error stops the integration (e.g. the piston
     /// left the cylinder).

@@ -77,6 +77,16 @@ impl OdeSystem for RigSystem<'_> {
         true
     }
 
+    fn n_switching(&self) -> usize {
+        self.damper.n_switching()
+    }
+
+    /// The damper's switching functions at the imposed stroke.
+    fn switching(&self, t: f64, y: &[f64], g: &mut [f64]) {
+        let (x, v) = self.excitation.at(t);
+        self.damper.switching(x, v, y, g);
+    }
+
     fn check_step(&self, t: f64, y: &[f64]) -> Result<(), SimError> {
         if let Some(index) = y.iter().position(|v| !v.is_finite()) {
             return Err(SimError::NonFinite { time: t, index });

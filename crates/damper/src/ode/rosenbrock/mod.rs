@@ -60,6 +60,18 @@
 //! joins the error test (`dense_error`; one right-hand side per step). The driver tells the
 //! stepper the next output time ([`Stepper::step`]) for this test.
 //!
+//! # Kinks of the right-hand side
+//!
+//! A system may name switching functions ([`OdeSystem::switching`]: the damper's valve
+//! pressure differences at 0 and ±pk, the tyre contact, the stops) whose sign changes are kinks
+//! of `f`. At every rejected attempt the stepper checks them at the attempt's end and counts a
+//! sign change (`SolverStats::rejected_at_kinks`). With `SolverOptions::kink_events` it also
+//! bisects the attempt's dense output for the first sign change (to 1e-12 of the step: the part
+//! of the retry past the kink is integrated with the other side's Jacobian, so the bracket must
+//! be tight) and retries the step to just past it, at most three times per step; after an
+//! accepted retry the next step is at least the one first tried. Off by default: on the damper
+//! it does not pay (measured in `docs/performance.md`, valve kinks).
+//!
 //! # Linear algebra and memory
 //!
 //! [`DenseLu`] (a hand-written dense LU with partial pivoting) on the `n × n` iteration
@@ -86,7 +98,7 @@ use crate::error::{InvalidValue, SimError};
 use crate::ode::driver::{Sink, Stepper, drive};
 use crate::ode::lu::DenseLu;
 use crate::ode::options::{SolverOptions, SolverStats};
-use crate::ode::system::OdeSystem;
+use crate::ode::system::{MAX_SWITCHING, OdeSystem};
 
 /// Step-size ratio limits and safety factor of `rodas.f` (`FAC1 = 5`, `FAC2 = 1/6`,
 /// `SAFE = 0.9`): `0.2 ≤ h_new/h ≤ 6`.
@@ -184,6 +196,10 @@ pub struct Rosenbrock<'a, S: OdeSystem + ?Sized, const N: usize> {
     /// `w.f0` is still that of the previous step's start: evaluated at the start of the next
     /// step (after the driver's `check_step` and outputs, as the loop always did).
     f0_stale: bool,
+    /// The system's switching functions (how many, at most [`MAX_SWITCHING`]) and whether
+    /// a rejected step retries to the first kink inside it (`SolverOptions::kink_events`).
+    n_switching: usize,
+    kink_events: bool,
 }
 
 impl<'a, S: OdeSystem + ?Sized, const N: usize> Rosenbrock<'a, S, N> {
@@ -228,6 +244,8 @@ impl<'a, S: OdeSystem + ?Sized, const N: usize> Rosenbrock<'a, S, N> {
             err_acc: 1.0,
             rejected_last: false,
             f0_stale: false,
+            n_switching: system.n_switching().min(MAX_SWITCHING),
+            kink_events: options.kink_events,
         }
     }
 }
@@ -279,10 +297,23 @@ impl<S: OdeSystem + ?Sized, const N: usize> Stepper for Rosenbrock<'_, S, N> {
             }
         }
 
+        // the switching functions at the step start (evaluated at the first rejection), the
+        // step first tried, and whether the attempt is a retry to a located kink
+        let mut g0: Option<[f64; MAX_SWITCHING]> = None;
+        let mut h_first = f64::NAN;
+        let mut kink_retry = false;
+        let mut retries_left = MAX_KINK_RETRIES;
+        let kinks = Kinks {
+            n: self.n_switching,
+            locate: self.kink_events,
+        };
         loop {
             // the step: never over max_step, stretched to the end if that is close
             let left = t_end - t;
             h = h.min(h_max);
+            if h_first.is_nan() {
+                h_first = h;
+            }
             let last = left <= h_max && h * 1.0001 >= left;
             if last {
                 h = left;
@@ -311,8 +342,20 @@ impl<S: OdeSystem + ?Sized, const N: usize> Stepper for Rosenbrock<'_, S, N> {
             let mut fac = (err.powf(expo) / SAFETY).clamp(1.0 / GROW_MAX, 1.0 / SHRINK_MIN);
             if err > 1.0 {
                 st.rejected_steps += 1;
+                st.kink_retries_rejected += u64::from(kink_retry);
                 self.rejected_last = true;
-                h /= fac;
+                match kinks.at_rejection(tab, system, t, h, w, st, &mut g0, retries_left > 0, false)
+                {
+                    Some(h_kink) => {
+                        kink_retry = true;
+                        retries_left -= 1;
+                        h = h_kink;
+                    }
+                    None => {
+                        kink_retry = false;
+                        h /= fac;
+                    }
+                }
                 continue;
             }
             // dense output of the step
@@ -322,8 +365,20 @@ impl<S: OdeSystem + ?Sized, const N: usize> Stepper for Rosenbrock<'_, S, N> {
                 let e = dense_error(system, t, h, w, atol, rtol, st);
                 if e > 1.0 {
                     st.rejected_steps += 1;
+                    st.kink_retries_rejected += u64::from(kink_retry);
                     self.rejected_last = true;
-                    h /= (e.powf(expo) / SAFETY).clamp(1.0 / GROW_MAX, 1.0 / SHRINK_MIN);
+                    let may_retry = retries_left > 0;
+                    match kinks.at_rejection(tab, system, t, h, w, st, &mut g0, may_retry, true) {
+                        Some(h_kink) => {
+                            kink_retry = true;
+                            retries_left -= 1;
+                            h = h_kink;
+                        }
+                        None => {
+                            kink_retry = false;
+                            h /= (e.powf(expo) / SAFETY).clamp(1.0 / GROW_MAX, 1.0 / SHRINK_MIN);
+                        }
+                    }
                     continue;
                 }
                 let q = (e.powf(expo) / SAFETY).clamp(1.0 / GROW_MAX, 1.0 / SHRINK_MIN);
@@ -342,7 +397,10 @@ impl<S: OdeSystem + ?Sized, const N: usize> Stepper for Rosenbrock<'_, S, N> {
             self.y_old = w.y;
             w.y = w.y_new;
             let mut h_new = h / fac;
-            if self.rejected_last {
+            if kink_retry {
+                // past the kink the solution is smooth again: the step tried before it
+                h_new = h_new.max(h_first);
+            } else if self.rejected_last {
                 h_new = h_new.min(h);
             }
             self.rejected_last = false;
@@ -401,6 +459,95 @@ pub(crate) fn solve<S: OdeSystem + ?Sized, I: Iterator<Item = f64>>(
         };
     }
     sized!(1 2 3 4 5 6 7 8 9 10 11 12)
+}
+
+/// Fraction of a rejected step to which the located kink is bracketed, and the shortest
+/// fraction a retry takes (a kink at the very start is stepped over by that much).
+/// (The part of the retry past the kink is integrated with the Jacobian of its other side,
+/// an error of about the jump of `f'` times the square of that part, so the bracket is
+/// narrow: at rtol 1e-8 a bracket of 1/1024 of the step made every retry fail.) A rejected
+/// retry may be retried again to a kink located on its own, more accurate, dense output, at
+/// most [`MAX_KINK_RETRIES`] times per step.
+const KINK_TOL: f64 = 1e-12;
+const MAX_KINK_RETRIES: u32 = 3;
+const KINK_MIN_FRACTION: f64 = 0.01;
+
+/// What the stepper does about the system's switching functions.
+struct Kinks {
+    /// How many the system has.
+    n: usize,
+    /// Whether a rejected step is retried to the first kink inside it.
+    locate: bool,
+}
+
+impl Kinks {
+    /// At a rejected attempt `(t, h)` (stages and `w.y_new` in `w`; the dense coefficients
+    /// too if `dense_ready`): counts it in `rejected_at_kinks` if a switching function
+    /// changed sign over it, and, when kinks are located and `may_retry`, returns the step to retry: to just past the first sign change on
+    /// the attempt's dense output, bracketed by bisection to [`KINK_TOL`] of the step.
+    /// `g0` caches the switching functions at `(t, w.y)`.
+    #[allow(clippy::too_many_arguments)]
+    fn at_rejection<const N: usize, S: OdeSystem + ?Sized>(
+        &self,
+        tab: &Tableau,
+        system: &S,
+        t: f64,
+        h: f64,
+        w: &mut Work<N>,
+        st: &mut SolverStats,
+        g0: &mut Option<[f64; MAX_SWITCHING]>,
+        may_retry: bool,
+        dense_ready: bool,
+    ) -> Option<f64> {
+        let n = self.n;
+        if n == 0 || !w.y_new.iter().all(|v| v.is_finite()) {
+            return None;
+        }
+        let g_start = *g0.get_or_insert_with(|| {
+            let mut g = [0.0; MAX_SWITCHING];
+            system.switching(t, &w.y, &mut g[..n]);
+            g
+        });
+        let mut g = [0.0; MAX_SWITCHING];
+        let changed = |g: &[f64; MAX_SWITCHING]| (0..n).any(|k| (g[k] > 0.0) != (g_start[k] > 0.0));
+        system.switching(t + h, &w.y_new, &mut g[..n]);
+        if !changed(&g) {
+            return None;
+        }
+        st.rejected_at_kinks += 1;
+        if !(self.locate && may_retry) {
+            return None;
+        }
+        if !dense_ready {
+            dense_coefficients(tab, w);
+        }
+        // bisection for the first change of sign of any function on the dense output
+        let (mut lo, mut hi) = (0.0, 1.0);
+        let mut y = [0.0; N];
+        while hi - lo > KINK_TOL {
+            let mid = 0.5 * (lo + hi);
+            dense_state(w, mid, &mut y);
+            system.switching(t + mid * h, &y, &mut g[..n]);
+            if changed(&g) {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        st.kink_retries += 1;
+        st.kink_retries_at_start += u64::from(hi < KINK_MIN_FRACTION);
+        Some(hi.max(KINK_MIN_FRACTION) * h)
+    }
+}
+
+/// The dense output `y(θ)` of the attempt in `w` (from `w.y` to `w.y_new`, coefficients
+/// `w.dense`) at the fraction `th` of the step.
+#[inline]
+fn dense_state<const N: usize>(w: &Work<N>, th: f64, y: &mut [f64; N]) {
+    for i in 0..N {
+        let k = w.dense[0][i] + th * (w.dense[1][i] + th * w.dense[2][i]);
+        y[i] = w.y[i] + th * ((w.y_new[i] - w.y[i]) + (1.0 - th) * k);
+    }
 }
 
 /// The dense-output coefficients `K₁, K₂, K₃` of the step just computed.
