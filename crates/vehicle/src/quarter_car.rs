@@ -152,13 +152,39 @@ impl<'a> QuarterCar<'a> {
 
     /// The Jacobian `∂f/∂y` (row-major) at the forces `f` of state `y`.
     fn fill_jacobian(&self, f: &Forces, y: &[f64], jac: &mut [f64]) {
+        let mut dj = self.scratch.borrow_mut();
+        self.damper
+            .jacobian(f.stroke, f.stroke_velocity, &y[N_MECH..], &mut dj);
+        self.jacobian_from(f, &dj, jac);
+    }
+
+    /// `∂f/∂t` (row-major into `dfdt`) at the forces `f` at time `t`: only from the ground
+    /// under the tyre, see [`OdeSystem::jacobian_and_time_derivative`].
+    fn time_derivative(&self, f: &Forces, t: f64, dfdt: &mut [f64]) {
+        dfdt.fill(0.0);
+        if f.contact {
+            let p = &self.p;
+            dfdt[VU] = (p.tyre_stiffness_n_m * f.ground.velocity
+                + p.tyre_damping_n_s_m * self.input.acceleration(t))
+                / p.unsprung_mass_kg;
+        }
+    }
+
+    /// The mechanical derivatives `ż_s, v̇_s, ż_u, v̇_u` at the forces `f` of state `y`.
+    fn mechanics(&self, f: &Forces, y: &[f64], dy: &mut [f64]) {
+        dy[ZS] = y[VS];
+        let (a_s, a_u) = suspension::accelerations(&self.p, f.suspension.dynamic, f.tyre_dyn);
+        dy[VS] = a_s;
+        dy[ZU] = y[VU];
+        dy[VU] = a_u;
+    }
+
+    /// The Jacobian at the forces `f` from the damper's Jacobian `dj` there.
+    fn jacobian_from(&self, f: &Forces, dj: &DamperJacobian, jac: &mut [f64]) {
         let n = self.dim();
         let nd = n - N_MECH;
         let p = &self.p;
         let mr = p.motion_ratio;
-        let mut dj = self.scratch.borrow_mut();
-        self.damper
-            .jacobian(f.stroke, f.stroke_velocity, &y[N_MECH..], &mut dj);
         jac.fill(0.0);
         let at = |r: usize, c: usize| r * n + c;
 
@@ -239,12 +265,7 @@ impl OdeSystem for QuarterCar<'_> {
 
     fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
         let f = self.forces(t, y);
-        let p = &self.p;
-        dy[ZS] = y[VS];
-        let (a_s, a_u) = suspension::accelerations(p, f.suspension.dynamic, f.tyre_dyn);
-        dy[VS] = a_s;
-        dy[ZU] = y[VU];
-        dy[VU] = a_u;
+        self.mechanics(&f, y, dy);
         self.damper
             .derivatives(f.stroke, f.stroke_velocity, &y[N_MECH..], &mut dy[N_MECH..]);
     }
@@ -268,13 +289,32 @@ impl OdeSystem for QuarterCar<'_> {
     ) -> bool {
         let f = self.forces(t, y);
         self.fill_jacobian(&f, y, jac);
-        dfdt.fill(0.0);
-        if f.contact {
-            let p = &self.p;
-            dfdt[VU] = (p.tyre_stiffness_n_m * f.ground.velocity
-                + p.tyre_damping_n_s_m * self.input.acceleration(t))
-                / p.unsprung_mass_kg;
-        }
+        self.time_derivative(&f, t, dfdt);
+        true
+    }
+
+    /// The forces once, and the damper's flows once for its derivatives and Jacobian
+    /// ([`Damper::derivatives_and_jacobian`]): bit for bit the two calls.
+    fn rhs_jacobian_and_time_derivative(
+        &self,
+        t: f64,
+        y: &[f64],
+        dy: &mut [f64],
+        jac: &mut [f64],
+        dfdt: &mut [f64],
+    ) -> bool {
+        let f = self.forces(t, y);
+        self.mechanics(&f, y, dy);
+        let mut dj = self.scratch.borrow_mut();
+        self.damper.derivatives_and_jacobian(
+            f.stroke,
+            f.stroke_velocity,
+            &y[N_MECH..],
+            &mut dy[N_MECH..],
+            &mut dj,
+        );
+        self.jacobian_from(&f, &dj, jac);
+        self.time_derivative(&f, t, dfdt);
         true
     }
     /// The damper's, then four of the car: the tyre's two contact conditions and the two

@@ -34,6 +34,22 @@ pub trait OdeSystem {
         false
     }
 
+    /// `f(t, y)` into `dy` and [`OdeSystem::jacobian_and_time_derivative`] at the same point,
+    /// in one call, with the same results as the two calls (bit for bit): a system overrides
+    /// it to evaluate what both need once (the damper's valve flows). The Rosenbrock methods
+    /// call it at the start of every step but the first. The default makes the two calls.
+    fn rhs_jacobian_and_time_derivative(
+        &self,
+        t: f64,
+        y: &[f64],
+        dy: &mut [f64],
+        jac: &mut [f64],
+        dfdt: &mut [f64],
+    ) -> bool {
+        self.rhs(t, y, dy);
+        self.jacobian_and_time_derivative(t, y, jac, dfdt)
+    }
+
     /// Number of switching functions of [`OdeSystem::switching`] (default 0), at most
     /// [`MAX_SWITCHING`].
     fn n_switching(&self) -> usize {

@@ -87,6 +87,28 @@ impl OdeSystem for RigSystem<'_> {
         self.damper.switching(x, v, y, g);
     }
 
+    /// The damper's flows once for both ([`Damper::derivatives_and_jacobian`], bit for bit
+    /// the two calls).
+    fn rhs_jacobian_and_time_derivative(
+        &self,
+        t: f64,
+        y: &[f64],
+        dy: &mut [f64],
+        jac: &mut [f64],
+        dfdt: &mut [f64],
+    ) -> bool {
+        let (x, v) = self.excitation.at(t);
+        let a = self.excitation.acceleration(t);
+        let mut scratch = self.scratch.borrow_mut();
+        self.damper
+            .derivatives_and_jacobian(x, v, y, dy, &mut scratch);
+        jac.copy_from_slice(&scratch.ds_ds);
+        for (i, d) in dfdt.iter_mut().enumerate() {
+            *d = scratch.ds_dx[i] * v + scratch.ds_dv[i] * a;
+        }
+        true
+    }
+
     fn check_step(&self, t: f64, y: &[f64]) -> Result<(), SimError> {
         if let Some(index) = y.iter().position(|v| !v.is_finite()) {
             return Err(SimError::NonFinite { time: t, index });

@@ -208,13 +208,27 @@ fn local(study: &Study, args: &TuneArgs, out: &Path) -> Result<()> {
         );
         pb.suspend(|| eprintln!("{}", generation_line(study, log, rate)));
     };
+    let runs = std::cell::Cell::new(0.0);
+    let runs_time = |s: f64| runs.set(runs.get() + s);
     let progress = tune::Progress {
         case_done: &case_done,
         generation_start: &start,
         generation_done: &done,
+        runs_time: &runs_time,
     };
     let (state, ended) = tune::run_local(study, out, args.resume, &progress)?;
     pb.finish_and_clear();
+    // where the time went: the runs (simulation and metrics) against the workers' time
+    let (wall, threads) = (epoch.elapsed().as_secs_f64(), rayon::current_num_threads());
+    if wall > 0.0 {
+        eprintln!(
+            "time: {wall:.1} s on {threads} thread{}; the runs (simulation and metrics) took \
+             {:.1} s, {:.0} % of wall × threads",
+            if threads == 1 { "" } else { "s" },
+            runs.get(),
+            100.0 * runs.get() / (wall * threads as f64)
+        );
+    }
     match ended {
         Ended::Interrupted => {
             eprintln!(

@@ -44,6 +44,10 @@ pub struct Progress<'a> {
     pub generation_start: &'a dyn Fn(&Asked),
     /// After a generation was told.
     pub generation_done: &'a dyn Fn(&GenerationLog),
+    /// After a generation ran: the wall time of its runs (simulation and metrics, each
+    /// case's `wall_s`) summed over its cases [s], for the share of the study's time that is
+    /// simulation.
+    pub runs_time: &'a dyn Fn(f64),
 }
 
 /// How a local run ended.
@@ -144,12 +148,13 @@ pub fn save(out: &Path, state: &State) -> Result<()> {
 }
 
 /// Runs the cases of a generation's batch in this process (all cores) and returns its rows,
-/// as `qcar batch` writes them; `None` when a signal stopped it.
+/// as `qcar batch` writes them, with the wall time of its runs summed over the cases [s];
+/// `None` when a signal stopped it.
 pub fn run_generation(
     study: &Study,
     asked: &Asked,
     case_done: &(dyn Fn() + Sync),
-) -> Result<Option<Vec<Row>>> {
+) -> Result<Option<(Vec<Row>, f64)>> {
     let batch = crate::batch::parse(&asked.batch, &study.dir)
         .with_context(|| format!("the batch of generation {}", asked.generation))?;
     let cases: Vec<&Case> = batch.cases.iter().collect();
@@ -157,9 +162,11 @@ pub fn run_generation(
     if crate::interrupt::interrupted() {
         return Ok(None);
     }
-    Ok(Some(
+    let runs: f64 = results.iter().flatten().map(|m| m.wall_s).sum();
+    Ok(Some((
         cases.iter().zip(&results).map(|(c, r)| row(c, r)).collect(),
-    ))
+        runs,
+    )))
 }
 
 /// Runs the study in this process from its checkpoint (or from the start), a checkpoint and
@@ -179,10 +186,11 @@ pub fn run_local(
     while !state.complete(study) {
         let asked = state.ask(study);
         (progress.generation_start)(&asked);
-        let Some(rows) = run_generation(study, &asked, progress.case_done)? else {
+        let Some((rows, runs)) = run_generation(study, &asked, progress.case_done)? else {
             report::write_tables(study, &state, out)?;
             return Ok((state, Ended::Interrupted));
         };
+        (progress.runs_time)(runs);
         state.tell(study, &asked, &rows)?;
         save(out, &state)?;
         report::write_tables(study, &state, out)?;

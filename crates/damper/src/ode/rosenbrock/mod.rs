@@ -273,20 +273,29 @@ impl<S: OdeSystem + ?Sized, const N: usize> Stepper for Rosenbrock<'_, S, N> {
         let w = &mut self.w;
         let t = self.t;
         let mut h = self.h;
-        if self.f0_stale {
-            system.rhs(t, &w.y, &mut w.f0);
-            st.rhs_evals += 1;
-            self.f0_stale = false;
-        }
         if st.steps >= self.max_steps as u64 {
             return Err(SimError::Integrator {
                 time: t,
                 reason: format!("more than max_steps = {} steps needed", self.max_steps),
             });
         }
-        // Jacobian and ∂f/∂t at the step start, kept through rejections
+        // f (unless the start's, from `new`), the Jacobian and ∂f/∂t at the step start, in
+        // one call; the Jacobian and ∂f/∂t are kept through rejections
         st.jac_evals += 1;
-        if !system.jacobian_and_time_derivative(t, &w.y, w.jac.as_flattened_mut(), &mut w.f_t) {
+        let analytic_ft = if self.f0_stale {
+            self.f0_stale = false;
+            st.rhs_evals += 1;
+            system.rhs_jacobian_and_time_derivative(
+                t,
+                &w.y,
+                &mut w.f0,
+                w.jac.as_flattened_mut(),
+                &mut w.f_t,
+            )
+        } else {
+            system.jacobian_and_time_derivative(t, &w.y, w.jac.as_flattened_mut(), &mut w.f_t)
+        };
+        if !analytic_ft {
             // forward difference, as in rodas.f
             let dt = (f64::EPSILON * t.abs().max(1e-5)).sqrt();
             let mut f1 = [0.0; N];
