@@ -199,7 +199,8 @@ impl EusamaPlate {
         } else {
             (self.phase(t), self.sweep_frequency(t), self.sweep_rate(t))
         };
-        let (sin, cos) = (libm::sin(phase), libm::cos(phase));
+        // one argument reduction for both (bit for bit `libm::sin`, `libm::cos`: tested)
+        let (sin, cos) = libm::sincos(phase);
         let omega = TAU * f;
         (
             self.amplitude * sin,
@@ -247,6 +248,18 @@ impl EusamaPlate {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn libms_sincos_is_bit_for_bit_its_sin_and_cos() {
+        // the plate's phases: up to 2π · 25 Hz · 20 s and beyond, and negative (before 0)
+        let mut x = -50.0f64;
+        while x < 5000.0 {
+            let (s, c) = libm::sincos(x);
+            assert_eq!(s.to_bits(), libm::sin(x).to_bits(), "sin {x}");
+            assert_eq!(c.to_bits(), libm::cos(x).to_bits(), "cos {x}");
+            x += 0.000_731;
+        }
+    }
 
     #[test]
     fn phase_is_the_integral_of_the_frequency() {
