@@ -245,7 +245,7 @@ struct Counts {
     retries: u64,
     /// Retries rejected in their turn, and retries to a kink in the first 1 % of the step.
     retries_rejected: u64,
-    retries_at_start: u64,
+    kinks_at_start: u64,
 }
 
 impl vehicle::SampleSink for Counts {
@@ -259,7 +259,7 @@ impl vehicle::SampleSink for Counts {
         self.at_kinks += end.stats.rejected_at_kinks;
         self.retries += end.stats.kink_retries;
         self.retries_rejected += end.stats.kink_retries_rejected;
-        self.retries_at_start += end.stats.kink_retries_at_start;
+        self.kinks_at_start += end.stats.kinks_at_start;
         Ok(())
     }
 }
@@ -358,24 +358,25 @@ fn kink_events(md: &mut String, repeat: usize) -> Result<()> {
          right-hand side located as events: a rejected step over which a switching function \
          changed sign (valve Δp = 0, ±pk; tyre contact; stops) is retried to just past the \
          first sign change on its dense output. Rejected: all rejected attempts; at kinks: \
-         those with a sign change inside; retries: attempts shortened to a located kink \
-         (of them: rejected in their turn; at start: the kink within the first 1 % of the \
-         step, a switching function sitting at zero). \
+         those with a sign change inside; retries: attempts shortened to a located kink, and \
+         of them the ones rejected in their turn; at start: sign changes located in the first \
+         1 % of the step (a switching function at zero there), left to the error controller, \
+         as are those in the last 1 %. \
          Error: the largest metric error against the reference (rtol {REFERENCE_RTOL:e}, \
-         events off). Wall: median of {} runs.\n",
+         events off). Wall: median of {repeat} runs (scenarios) and {} runs (rig).\n",
         repeat.max(5)
     )?;
     writeln!(
         md,
-        "| run | rtol | events | steps | rejected | at kinks | retries (rejected, at start) | \
+        "| run | rtol | events | steps | rejected | at kinks | retries (rejected) | at start | \
          attempts | largest error | wall median [ms] |"
     )?;
-    writeln!(md, "|---|---|---|---|---|---|---|---|---|---|")?;
+    writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|")?;
     // per run and tolerance: wall and attempts with events over without; and the retries'
     // outcome summed
     let mut ratios: Vec<(f64, f64)> = Vec::new();
     let mut off: Option<(f64, u64)> = None;
-    let (mut retries, mut retries_rejected, mut retries_at_start) = (0u64, 0u64, 0u64);
+    let (mut retries, mut retries_rejected, mut kinks_at_start) = (0u64, 0u64, 0u64);
     let mut row = |md: &mut String, name: &str, rtol: f64, on: bool, r: &KinkRun| -> Result<()> {
         let c = &r.counts;
         let attempts = c.steps + c.rejected;
@@ -384,13 +385,13 @@ fn kink_events(md: &mut String, repeat: usize) -> Result<()> {
             ratios.push((r.wall / wall_off, attempts as f64 / attempts_off as f64));
             retries += c.retries;
             retries_rejected += c.retries_rejected;
-            retries_at_start += c.retries_at_start;
+            kinks_at_start += c.kinks_at_start;
         } else {
             off = Some((r.wall, attempts));
         }
         writeln!(
             md,
-            "| {name} | {rtol:e} | {} | {} | {} ({:.0} %) | {} | {} ({}, {}) | {} | {:.1e} | {:.3} |",
+            "| {name} | {rtol:e} | {} | {} | {} ({:.0} %) | {} | {} ({}) | {} | {} | {:.1e} | {:.3} |",
             if on { "on" } else { "off" },
             c.steps,
             c.rejected,
@@ -398,7 +399,7 @@ fn kink_events(md: &mut String, repeat: usize) -> Result<()> {
             c.at_kinks,
             c.retries,
             c.retries_rejected,
-            c.retries_at_start,
+            c.kinks_at_start,
             attempts,
             r.error,
             r.wall * 1e3
@@ -457,7 +458,7 @@ fn kink_events(md: &mut String, repeat: usize) -> Result<()> {
                 at_kinks: r.stats.rejected_at_kinks,
                 retries: r.stats.kink_retries,
                 retries_rejected: r.stats.kink_retries_rejected,
-                retries_at_start: r.stats.kink_retries_at_start,
+                kinks_at_start: r.stats.kinks_at_start,
             };
             Ok(([r.force_max, r.force_min, r.energy], counts, median(walls)))
         };
@@ -497,13 +498,12 @@ fn kink_events(md: &mut String, repeat: usize) -> Result<()> {
     writeln!(
         md,
         "\nWith the events, over these {} runs: wall time on/off {}, attempted steps on/off {} \
-         (median, min–max). Of the {retries} retries, {:.0} % were rejected in their turn and \
-         {:.0} % found the sign change in the first 1 % of the step. {}\n",
+         (median, min–max). Of the {retries} retries, {:.0} % were rejected in their turn; \
+         {kinks_at_start} more sign changes lay in the first 1 % of a step. {}\n",
         ratios.len(),
         range(&walls),
         range(&attempts),
         share(retries_rejected),
-        share(retries_at_start),
         if median(walls.clone()) < 0.95 {
             "Locating the kinks pays on these runs."
         } else {

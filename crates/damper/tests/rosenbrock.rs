@@ -430,7 +430,7 @@ impl OdeSystem for Kinked {
 #[test]
 fn a_kink_is_located_and_the_step_retried_to_just_past_it() {
     for m in NATIVE {
-        let mut counted = 0;
+        let (mut counted, mut steps_off) = (0, 0);
         for kink_events in [false, true] {
             let sys = Kinked {
                 lambda: 8.0,
@@ -464,9 +464,16 @@ fn a_kink_is_located_and_the_step_retried_to_just_past_it() {
                     "{m:?}: more rejections at the kink with events ({}) than without ({counted})",
                     st.rejected_at_kinks
                 );
+                // the controller's approach to the kink by shrinking steps is gone
+                assert!(
+                    2 * st.steps < steps_off,
+                    "{m:?}: {} steps with events, {steps_off} without",
+                    st.steps
+                );
             } else {
                 assert_eq!(st.kink_retries, 0);
                 counted = st.rejected_at_kinks;
+                steps_off = st.steps;
             }
         }
     }

@@ -340,9 +340,9 @@ impl OdeSystem for QuarterCar<'_> {
         );
         let tyre_dd = ground.height - y[ZU];
         g[nd] = self.static_tyre_deflection + tyre_dd;
+        // the same sum as `forces`' contact test
         g[nd + 1] = self.static_load
-            + p.tyre_stiffness_n_m * tyre_dd
-            + p.tyre_damping_n_s_m * (ground.velocity - y[VU]);
+            + (p.tyre_stiffness_n_m * tyre_dd + p.tyre_damping_n_s_m * (ground.velocity - y[VU]));
         g[nd + 2] = -travel - p.bump_stop.clearance_m;
         g[nd + 3] = travel - p.rebound_stop.clearance_m;
     }

@@ -629,3 +629,37 @@ fn the_cars_switching_functions_change_sign_at_lift_off_and_at_the_stops() {
     rebound[0] += p.rebound_stop.clearance_m * 1.01;
     assert!(g(&rebound)[nd + 3] > 0.0);
 }
+
+#[test]
+fn the_cars_combined_step_start_call_is_bit_for_bit_the_two_calls() {
+    use damper::ode::OdeSystem;
+    let twin = TwinTube::paper();
+    let p = Preset::Mathworks.params();
+    let input = spec_road(RoadSpec::Flat.build().unwrap(), 10.0);
+    let car = QuarterCar::new(p.clone(), &twin, &input).unwrap();
+    let n = car.dim();
+    let rest = car.initial_state();
+    let p0 = rest[4];
+    // in contact (moving, valves open both ways), and airborne
+    let mut moving = rest.clone();
+    moving[1] = 0.4;
+    moving[3] = -0.3;
+    moving[4] = p0 + 3e5;
+    moving[5] = p0 - 1e5;
+    let mut airborne = moving.clone();
+    let lift = p.static_tyre_deflection() * 1.5;
+    airborne[0] += lift;
+    airborne[2] += lift;
+    for y in [rest, moving, airborne] {
+        let (mut f1, mut j1, mut t1) = (vec![0.0; n], vec![0.0; n * n], vec![0.0; n]);
+        let (mut f2, mut j2, mut t2) = (vec![0.0; n], vec![0.0; n * n], vec![0.0; n]);
+        car.rhs(0.3, &y, &mut f1);
+        let a1 = car.jacobian_and_time_derivative(0.3, &y, &mut j1, &mut t1);
+        let a2 = car.rhs_jacobian_and_time_derivative(0.3, &y, &mut f2, &mut j2, &mut t2);
+        assert_eq!(a1, a2);
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&f1), bits(&f2), "f at {y:?}");
+        assert_eq!(bits(&j1), bits(&j2), "J at {y:?}");
+        assert_eq!(bits(&t1), bits(&t2), "df/dt at {y:?}");
+    }
+}

@@ -120,7 +120,7 @@ pub struct SolverStats {
     pub kink_retries: u64,
     /// Of those, the retries rejected in their turn.
     pub kink_retries_rejected: u64,
-    /// Of those, the retries whose kink lay in the first 1 % of the rejected attempt (a
-    /// switching function at zero at the step start).
-    pub kink_retries_at_start: u64,
+    /// Kinks located in the first 1 % of a rejected attempt (a switching function at zero at
+    /// the step start), left to the error controller instead of a retry.
+    pub kinks_at_start: u64,
 }

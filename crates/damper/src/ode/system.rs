@@ -57,7 +57,9 @@ pub trait OdeSystem {
     }
 
     /// The switching functions `g_k(t, y)` into `g`: `f` has a kink (a jump of its
-    /// derivative) where one changes sign (a valve that opens, a tyre that lifts off). The
+    /// derivative) or a jump where one changes sign (a valve that opens; a tyre that lifts
+    /// off, or lands with a damping force). A system with more than [`MAX_SWITCHING`] is
+    /// integrated as one without (no counts, no events). The
     /// native Rosenbrock methods count the rejected steps across one and, with
     /// [`crate::ode::SolverOptions::kink_events`], locate the first on the step's dense
     /// output and retry the step to just past it.

@@ -244,7 +244,12 @@ impl<'a, S: OdeSystem + ?Sized, const N: usize> Rosenbrock<'a, S, N> {
             err_acc: 1.0,
             rejected_last: false,
             f0_stale: false,
-            n_switching: system.n_switching().min(MAX_SWITCHING),
+            // a system with more switching functions than the stepper keeps is treated as one
+            // without (no counts, no events) rather than read past its functions
+            n_switching: match system.n_switching() {
+                n if n <= MAX_SWITCHING => n,
+                _ => 0,
+            },
             kink_events: options.kink_events,
         }
     }
@@ -343,6 +348,8 @@ impl<S: OdeSystem + ?Sized, const N: usize> Stepper for Rosenbrock<'_, S, N> {
             if !(err.is_finite() && w.y_new.iter().all(|v| v.is_finite())) {
                 // a singular iteration matrix or a non-finite result: retry smaller
                 st.rejected_steps += 1;
+                st.kink_retries_rejected += u64::from(kink_retry);
+                kink_retry = false;
                 self.rejected_last = true;
                 h *= NON_FINITE_SHRINK;
                 continue;
@@ -470,16 +477,15 @@ pub(crate) fn solve<S: OdeSystem + ?Sized, I: Iterator<Item = f64>>(
     sized!(1 2 3 4 5 6 7 8 9 10 11 12)
 }
 
-/// Fraction of a rejected step to which the located kink is bracketed, and the shortest
-/// fraction a retry takes (a kink at the very start is stepped over by that much).
-/// (The part of the retry past the kink is integrated with the Jacobian of its other side,
+/// Fraction of a rejected step to which the located kink is bracketed. (The part of the retry past the kink is integrated with the Jacobian of its other side,
 /// an error of about the jump of `f'` times the square of that part, so the bracket is
 /// narrow: at rtol 1e-8 a bracket of 1/1024 of the step made every retry fail.) A rejected
 /// retry may be retried again to a kink located on its own, more accurate, dense output, at
 /// most [`MAX_KINK_RETRIES`] times per step.
 const KINK_TOL: f64 = 1e-12;
 const MAX_KINK_RETRIES: u32 = 3;
-const KINK_MIN_FRACTION: f64 = 0.01;
+/// A kink located within this fraction of either end of a rejected step is not retried to.
+const KINK_EDGE: f64 = 0.01;
 
 /// What the stepper does about the system's switching functions.
 struct Kinks {
@@ -492,8 +498,10 @@ struct Kinks {
 impl Kinks {
     /// At a rejected attempt `(t, h)` (stages and `w.y_new` in `w`; the dense coefficients
     /// too if `dense_ready`): counts it in `rejected_at_kinks` if a switching function
-    /// changed sign over it, and, when kinks are located and `may_retry`, returns the step to retry: to just past the first sign change on
-    /// the attempt's dense output, bracketed by bisection to [`KINK_TOL`] of the step.
+    /// changed sign over it, and, when kinks are located and `may_retry`, returns the step to
+    /// retry: to just past a sign change on the attempt's dense output (the first, unless a
+    /// function changes sign twice inside it), bracketed by bisection to [`KINK_TOL`] of the
+    /// step; `None` for a change within [`KINK_EDGE`] of either end.
     /// `g0` caches the switching functions at `(t, w.y)`.
     #[allow(clippy::too_many_arguments)]
     fn at_rejection<const N: usize, S: OdeSystem + ?Sized>(
@@ -530,7 +538,7 @@ impl Kinks {
         if !dense_ready {
             dense_coefficients(tab, w);
         }
-        // bisection for the first change of sign of any function on the dense output
+        // bisection for a change of sign of any function on the dense output
         let (mut lo, mut hi) = (0.0, 1.0);
         let mut y = [0.0; N];
         while hi - lo > KINK_TOL {
@@ -543,9 +551,18 @@ impl Kinks {
                 lo = mid;
             }
         }
+        // a kink at the very start (a switching function at zero there) or at the very end
+        // is left to the error controller: a retry would be a hundredth of the step, or the
+        // same step again
+        if hi < KINK_EDGE {
+            st.kinks_at_start += 1;
+            return None;
+        }
+        if hi > 1.0 - KINK_EDGE {
+            return None;
+        }
         st.kink_retries += 1;
-        st.kink_retries_at_start += u64::from(hi < KINK_MIN_FRACTION);
-        Some(hi.max(KINK_MIN_FRACTION) * h)
+        Some(hi * h)
     }
 }
 
