@@ -40,6 +40,19 @@ struct RigSystem<'a> {
     oil: Option<(f64, Cell<f64>)>,
 }
 
+impl RigSystem<'_> {
+    /// `∂ṡ/∂s` into `jac` and `∂ṡ/∂t = ∂ṡ/∂x · v + ∂ṡ/∂v · a` into `dfdt` from the damper's
+    /// Jacobian `dj` at time `t` [s], stroke velocity `v` [m/s] (`a` the imposed stroke's
+    /// acceleration there).
+    fn jacobian_out(&self, dj: &DamperJacobian, t: f64, v: f64, jac: &mut [f64], dfdt: &mut [f64]) {
+        let a = self.excitation.acceleration(t);
+        jac.copy_from_slice(&dj.ds_ds);
+        for (i, d) in dfdt.iter_mut().enumerate() {
+            *d = dj.ds_dx[i] * v + dj.ds_dv[i] * a;
+        }
+    }
+}
+
 impl OdeSystem for RigSystem<'_> {
     fn dim(&self) -> usize {
         self.damper.n_states()
@@ -67,13 +80,9 @@ impl OdeSystem for RigSystem<'_> {
         dfdt: &mut [f64],
     ) -> bool {
         let (x, v) = self.excitation.at(t);
-        let a = self.excitation.acceleration(t);
         let mut scratch = self.scratch.borrow_mut();
         self.damper.jacobian(x, v, y, &mut scratch);
-        jac.copy_from_slice(&scratch.ds_ds);
-        for (i, d) in dfdt.iter_mut().enumerate() {
-            *d = scratch.ds_dx[i] * v + scratch.ds_dv[i] * a;
-        }
+        self.jacobian_out(&scratch, t, v, jac, dfdt);
         true
     }
 
@@ -98,14 +107,10 @@ impl OdeSystem for RigSystem<'_> {
         dfdt: &mut [f64],
     ) -> bool {
         let (x, v) = self.excitation.at(t);
-        let a = self.excitation.acceleration(t);
         let mut scratch = self.scratch.borrow_mut();
         self.damper
             .derivatives_and_jacobian(x, v, y, dy, &mut scratch);
-        jac.copy_from_slice(&scratch.ds_ds);
-        for (i, d) in dfdt.iter_mut().enumerate() {
-            *d = scratch.ds_dx[i] * v + scratch.ds_dv[i] * a;
-        }
+        self.jacobian_out(&scratch, t, v, jac, dfdt);
         true
     }
 

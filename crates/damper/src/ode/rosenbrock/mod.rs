@@ -360,18 +360,9 @@ impl<S: OdeSystem + ?Sized, const N: usize> Stepper for Rosenbrock<'_, S, N> {
                 st.rejected_steps += 1;
                 st.kink_retries_rejected += u64::from(kink_retry);
                 self.rejected_last = true;
-                match kinks.at_rejection(tab, system, t, h, w, st, &mut g0, retries_left > 0, false)
-                {
-                    Some(h_kink) => {
-                        kink_retry = true;
-                        retries_left -= 1;
-                        h = h_kink;
-                    }
-                    None => {
-                        kink_retry = false;
-                        h /= fac;
-                    }
-                }
+                let kink =
+                    kinks.at_rejection(tab, system, t, h, w, st, &mut g0, retries_left > 0, false);
+                h = retry_step(kink, h, fac, &mut kink_retry, &mut retries_left);
                 continue;
             }
             // dense output of the step
@@ -384,17 +375,10 @@ impl<S: OdeSystem + ?Sized, const N: usize> Stepper for Rosenbrock<'_, S, N> {
                     st.kink_retries_rejected += u64::from(kink_retry);
                     self.rejected_last = true;
                     let may_retry = retries_left > 0;
-                    match kinks.at_rejection(tab, system, t, h, w, st, &mut g0, may_retry, true) {
-                        Some(h_kink) => {
-                            kink_retry = true;
-                            retries_left -= 1;
-                            h = h_kink;
-                        }
-                        None => {
-                            kink_retry = false;
-                            h /= (e.powf(expo) / SAFETY).clamp(1.0 / GROW_MAX, 1.0 / SHRINK_MIN);
-                        }
-                    }
+                    let kink =
+                        kinks.at_rejection(tab, system, t, h, w, st, &mut g0, may_retry, true);
+                    let fac_e = (e.powf(expo) / SAFETY).clamp(1.0 / GROW_MAX, 1.0 / SHRINK_MIN);
+                    h = retry_step(kink, h, fac_e, &mut kink_retry, &mut retries_left);
                     continue;
                 }
                 let q = (e.powf(expo) / SAFETY).clamp(1.0 / GROW_MAX, 1.0 / SHRINK_MIN);
@@ -486,6 +470,26 @@ const KINK_TOL: f64 = 1e-12;
 const MAX_KINK_RETRIES: u32 = 3;
 /// A kink located within this fraction of either end of a rejected step is not retried to.
 const KINK_EDGE: f64 = 0.01;
+
+/// The step to try after a rejected attempt of size `h`: the retry to a located kink (one of
+/// the step's retries used up), or the controller's `h / fac`; `kink_retry` records which.
+#[inline]
+fn retry_step(
+    kink: Option<f64>,
+    h: f64,
+    fac: f64,
+    kink_retry: &mut bool,
+    retries_left: &mut u32,
+) -> f64 {
+    *kink_retry = kink.is_some();
+    match kink {
+        Some(h_kink) => {
+            *retries_left -= 1;
+            h_kink
+        }
+        None => h / fac,
+    }
+}
 
 /// What the stepper does about the system's switching functions.
 struct Kinks {
