@@ -19,7 +19,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
-use damper::ode::DEFAULT_RTOL;
+use damper::ode::{DEFAULT_RTOL, Method};
 use damper::rig::{RigSettings, run as rig_run};
 use damper::{OrificeLaw, TwinTube, TwinTubeParams};
 use qcar::scenario;
@@ -117,18 +117,8 @@ fn main() -> Result<()> {
         let at = |rtol: f64| -> Result<(serde_json::Value, u64, u64, f64)> {
             let mut s = scenario::load(&path)?;
             s.solver.rtol = rtol;
-            let mut walls = Vec::new();
-            let mut last = None;
-            for _ in 0..repeat {
-                let mut counts = Counts::default();
-                let t0 = Instant::now();
-                let m = run_scenario(&s, &mut counts)?;
-                walls.push(t0.elapsed().as_secs_f64());
-                last = Some((m, counts));
-            }
-            let (m, counts) = last.expect("at least one run");
-            let value = serde_json::to_value(&m.outcome)?;
-            Ok((value, counts.steps, counts.rejected, median(walls)))
+            let (value, counts, wall) = time_scenario(&s, repeat)?;
+            Ok((value, counts.steps, counts.rejected, wall))
         };
         let (reference, ..) = at(REFERENCE_RTOL)?;
         let mut points = Vec::new();
@@ -157,20 +147,8 @@ fn main() -> Result<()> {
         let at = |rtol: f64| -> Result<([f64; 3], u64, u64, f64)> {
             let mut s = RigSettings::sine(0.05, 2.0, 4);
             s.solver.rtol = rtol;
-            let mut walls = Vec::new();
-            let mut last = None;
-            for _ in 0..repeat.max(5) {
-                let t0 = Instant::now();
-                last = Some(rig_run(&model, &s, |_| {})?);
-                walls.push(t0.elapsed().as_secs_f64());
-            }
-            let r = last.expect("at least one run");
-            Ok((
-                [r.force_max, r.force_min, r.energy],
-                r.stats.steps,
-                r.stats.rejected_steps,
-                median(walls),
-            ))
+            let (m, counts, wall) = time_rig(&model, &s, repeat)?;
+            Ok((m, counts.steps, counts.rejected, wall))
         };
         let (reference, ..) = at(REFERENCE_RTOL)?;
         let names = [
@@ -334,9 +312,56 @@ fn find(v: &serde_json::Value, key: &str) -> Option<f64> {
     }
 }
 
+/// One scenario run `repeat` times (the whole `run_scenario`: simulation and metrics, no
+/// MCAP, one thread): the last run's outcome as JSON, its step counts and the median wall
+/// time [s].
+fn time_scenario(
+    s: &scenario::Scenario,
+    repeat: usize,
+) -> Result<(serde_json::Value, Counts, f64)> {
+    let mut walls = Vec::new();
+    let mut last = None;
+    for _ in 0..repeat.max(1) {
+        let mut counts = Counts::default();
+        let t0 = Instant::now();
+        let m = run_scenario(s, &mut counts)?;
+        walls.push(t0.elapsed().as_secs_f64());
+        last = Some((m, counts));
+    }
+    let (m, counts) = last.expect("at least one run");
+    Ok((serde_json::to_value(&m.outcome)?, counts, median(walls)))
+}
+
+/// The rig's whole run (`rig::run`) at least 5 times, at least `repeat`: peak rebound force,
+/// peak compression force and energy per cycle of the last run, its step counts and the
+/// median wall time [s].
+fn time_rig(model: &TwinTube, s: &RigSettings, repeat: usize) -> Result<([f64; 3], Counts, f64)> {
+    let mut walls = Vec::new();
+    let mut last = None;
+    for _ in 0..repeat.max(5) {
+        let t0 = Instant::now();
+        last = Some(rig_run(model, s, |_| {})?);
+        walls.push(t0.elapsed().as_secs_f64());
+    }
+    let r = last.expect("at least one run");
+    let counts = Counts {
+        steps: r.stats.steps,
+        rejected: r.stats.rejected_steps,
+        at_kinks: r.stats.rejected_at_kinks,
+        retries: r.stats.kink_retries,
+        retries_rejected: r.stats.kink_retries_rejected,
+        kinks_at_start: r.stats.kinks_at_start,
+    };
+    Ok(([r.force_max, r.force_min, r.energy], counts, median(walls)))
+}
+
 /// The tolerances of the kink-event comparison: the default and the loosest that meets
 /// [`GOAL`] on the ISO road.
 const KINK_RTOLS: [f64; 2] = [1e-6, 3e-4];
+
+/// The methods that can locate kinks (the native Rosenbrock methods; the diffsol ones have
+/// no event location of this kind), the default first.
+const KINK_METHODS: [Method; 3] = [Method::Rodas4P2, Method::Rodas4, Method::Rodas5P];
 
 /// One run of the kink comparison: counts, largest metric error and median wall time.
 struct KinkRun {
@@ -345,166 +370,207 @@ struct KinkRun {
     wall: f64,
 }
 
+impl KinkRun {
+    fn attempts(&self) -> u64 {
+        self.counts.steps + self.counts.rejected
+    }
+}
+
+/// One row of the kink comparison: the run, its tolerance and method, without and with the
+/// events.
+struct KinkPair {
+    run: String,
+    rtol: f64,
+    method: Method,
+    off: KinkRun,
+    on: KinkRun,
+}
+
 /// The section on `SolverOptions::kink_events`: each scenario and the rig's two laws at
-/// [`KINK_RTOLS`], without and with the kinks located as events.
+/// [`KINK_RTOLS`] with each of [`KINK_METHODS`], without and with the kinks located as
+/// events; a summary per method, then every run.
 fn kink_events(md: &mut String, repeat: usize) -> Result<()> {
+    let mut pairs: Vec<KinkPair> = Vec::new();
+    for name in ["iso_c_20ms", "country_road", "pothole_15ms", "eusama"] {
+        let path = Path::new("scenarios").join(format!("{name}.json"));
+        let load = || {
+            scenario::load(&path)
+                .with_context(|| format!("{} (run from the repository root)", path.display()))
+        };
+        let mut s = load()?;
+        s.solver.rtol = REFERENCE_RTOL;
+        let (reference, ..) = time_scenario(&s, 1)?;
+        for method in KINK_METHODS {
+            for rtol in KINK_RTOLS {
+                let at = |on: bool| -> Result<KinkRun> {
+                    let mut s = load()?;
+                    s.solver.rtol = rtol;
+                    s.solver.method = method;
+                    s.solver.kink_events = on;
+                    let (v, counts, wall) = time_scenario(&s, repeat)?;
+                    Ok(KinkRun {
+                        counts,
+                        error: largest_error(&v, &reference).0,
+                        wall,
+                    })
+                };
+                pairs.push(KinkPair {
+                    run: format!("`{name}`"),
+                    rtol,
+                    method,
+                    off: at(false)?,
+                    on: at(true)?,
+                });
+            }
+        }
+    }
+    for law in [OrificeLaw::default(), OrificeLaw::Exact] {
+        let model = TwinTube::new(TwinTubeParams::paper(), law)?;
+        let mut s = RigSettings::sine(0.05, 2.0, 4);
+        s.solver.rtol = REFERENCE_RTOL;
+        let (reference, ..) = time_rig(&model, &s, 1)?;
+        let label = match law {
+            OrificeLaw::Exact => "rig, exact law",
+            OrificeLaw::Regularized { .. } => "rig, regularised law",
+        };
+        for method in KINK_METHODS {
+            for rtol in KINK_RTOLS {
+                let at = |on: bool| -> Result<KinkRun> {
+                    let mut s = RigSettings::sine(0.05, 2.0, 4);
+                    s.solver.rtol = rtol;
+                    s.solver.method = method;
+                    s.solver.kink_events = on;
+                    let (m, counts, wall) = time_rig(&model, &s, repeat)?;
+                    let error = (0..3)
+                        .map(|k| (m[k] - reference[k]).abs() / reference[k].abs())
+                        .fold(0.0, f64::max);
+                    Ok(KinkRun {
+                        counts,
+                        error,
+                        wall,
+                    })
+                };
+                pairs.push(KinkPair {
+                    run: label.into(),
+                    rtol,
+                    method,
+                    off: at(false)?,
+                    on: at(true)?,
+                });
+            }
+        }
+    }
+    kink_tables(md, &pairs, repeat)
+}
+
+/// Median with min–max of `v`, two decimals.
+fn median_range(v: &[f64]) -> String {
+    let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = v.iter().copied().fold(0.0, f64::max);
+    format!("{:.2} ({lo:.2}–{hi:.2})", median(v.to_vec()))
+}
+
+/// The kink section's text and tables from the measured pairs.
+fn kink_tables(md: &mut String, pairs: &[KinkPair], repeat: usize) -> Result<()> {
     writeln!(
         md,
         "#### Valve kinks located as events (`solver.kink_events`)\n"
     )?;
     writeln!(
         md,
-        "The same runs with the default method, without (off) and with (on) the kinks of the \
-         right-hand side located as events: a rejected step over which a switching function \
-         changed sign (valve Δp = 0, ±pk; tyre contact; stops) is retried to just past the \
-         first sign change on its dense output. Rejected: all rejected attempts; at kinks: \
-         those with a sign change inside; retries: attempts shortened to a located kink, and \
-         of them the ones rejected in their turn; at start: sign changes located in the first \
-         1 % of the step (a switching function at zero there), left to the error controller, \
-         as are those in the last 1 %. \
-         Error: the largest metric error against the reference (rtol {REFERENCE_RTOL:e}, \
-         events off). Wall: median of {repeat} runs (scenarios) and {} runs (rig).\n",
+        "The runs above with each native Rosenbrock method, without (off) and with (on) the \
+         kinks of the right-hand side located as events: a rejected step over which a \
+         switching function changed sign (valve Δp = 0, ±pk; tyre contact; stops) is retried \
+         to just past the first sign change on its dense output. Rejected: all rejected \
+         attempts; at kinks: those with a sign change inside; retries: attempts shortened to a \
+         located kink, and of them the ones rejected in their turn; at start: sign changes \
+         located in the first 1 % of the step (a switching function at zero there), left to \
+         the error controller, as are those in the last 1 %. Error: the largest metric error \
+         against the reference (rtol {REFERENCE_RTOL:e}, default method, events off). Wall: \
+         median of {repeat} runs (scenarios) and {} runs (rig).\n",
         repeat.max(5)
     )?;
     writeln!(
         md,
-        "| run | rtol | events | steps | rejected | at kinks | retries (rejected) | at start | \
-         attempts | largest error | wall median [ms] |"
+        "Per method, over its {} runs (median, min–max of the runs' ratios on/off; sums of the counts):\n",
+        pairs.len() / KINK_METHODS.len()
     )?;
-    writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|")?;
-    // per run and tolerance: wall and attempts with events over without; and the retries'
-    // outcome summed
-    let mut ratios: Vec<(f64, f64)> = Vec::new();
-    let mut off: Option<(f64, u64)> = None;
-    let (mut retries, mut retries_rejected, mut kinks_at_start) = (0u64, 0u64, 0u64);
-    let mut row = |md: &mut String, name: &str, rtol: f64, on: bool, r: &KinkRun| -> Result<()> {
-        let c = &r.counts;
-        let attempts = c.steps + c.rejected;
-        if on {
-            let (wall_off, attempts_off) = off.take().expect("the run without events first");
-            ratios.push((r.wall / wall_off, attempts as f64 / attempts_off as f64));
-            retries += c.retries;
-            retries_rejected += c.retries_rejected;
-            kinks_at_start += c.kinks_at_start;
-        } else {
-            off = Some((r.wall, attempts));
-        }
-        writeln!(
-            md,
-            "| {name} | {rtol:e} | {} | {} | {} ({:.0} %) | {} | {} ({}) | {} | {} | {:.1e} | {:.3} |",
-            if on { "on" } else { "off" },
-            c.steps,
-            c.rejected,
-            100.0 * c.rejected as f64 / (c.steps + c.rejected).max(1) as f64,
-            c.at_kinks,
-            c.retries,
-            c.retries_rejected,
-            c.kinks_at_start,
-            attempts,
-            r.error,
-            r.wall * 1e3
-        )?;
-        Ok(())
-    };
-    for name in ["iso_c_20ms", "country_road", "pothole_15ms", "eusama"] {
-        let path = Path::new("scenarios").join(format!("{name}.json"));
-        let at = |rtol: f64, on: bool| -> Result<(serde_json::Value, Counts, f64)> {
-            let mut s = scenario::load(&path)
-                .with_context(|| format!("{} (run from the repository root)", path.display()))?;
-            s.solver.rtol = rtol;
-            s.solver.kink_events = on;
-            let mut walls = Vec::new();
-            let mut last = None;
-            for _ in 0..repeat {
-                let mut counts = Counts::default();
-                let t0 = Instant::now();
-                let m = run_scenario(&s, &mut counts)?;
-                walls.push(t0.elapsed().as_secs_f64());
-                last = Some((m, counts));
-            }
-            let (m, counts) = last.expect("at least one run");
-            Ok((serde_json::to_value(&m.outcome)?, counts, median(walls)))
-        };
-        let (reference, ..) = at(REFERENCE_RTOL, false)?;
-        for rtol in KINK_RTOLS {
-            for on in [false, true] {
-                let (v, counts, wall) = at(rtol, on)?;
-                let run = KinkRun {
-                    counts,
-                    error: largest_error(&v, &reference).0,
-                    wall,
-                };
-                row(md, &format!("`{name}`"), rtol, on, &run)?;
-            }
-        }
-    }
-    for law in [OrificeLaw::default(), OrificeLaw::Exact] {
-        let model = TwinTube::new(TwinTubeParams::paper(), law)?;
-        let at = |rtol: f64, on: bool| -> Result<([f64; 3], Counts, f64)> {
-            let mut s = RigSettings::sine(0.05, 2.0, 4);
-            s.solver.rtol = rtol;
-            s.solver.kink_events = on;
-            let mut walls = Vec::new();
-            let mut last = None;
-            for _ in 0..repeat.max(5) {
-                let t0 = Instant::now();
-                last = Some(rig_run(&model, &s, |_| {})?);
-                walls.push(t0.elapsed().as_secs_f64());
-            }
-            let r = last.expect("at least one run");
-            let counts = Counts {
-                steps: r.stats.steps,
-                rejected: r.stats.rejected_steps,
-                at_kinks: r.stats.rejected_at_kinks,
-                retries: r.stats.kink_retries,
-                retries_rejected: r.stats.kink_retries_rejected,
-                kinks_at_start: r.stats.kinks_at_start,
-            };
-            Ok(([r.force_max, r.force_min, r.energy], counts, median(walls)))
-        };
-        let (reference, ..) = at(REFERENCE_RTOL, false)?;
-        let label = match law {
-            OrificeLaw::Exact => "rig, exact law",
-            OrificeLaw::Regularized { .. } => "rig, regularised law",
-        };
-        for rtol in KINK_RTOLS {
-            for on in [false, true] {
-                let (m, counts, wall) = at(rtol, on)?;
-                let error = (0..3)
-                    .map(|k| (m[k] - reference[k]).abs() / reference[k].abs())
-                    .fold(0.0, f64::max);
-                row(
-                    md,
-                    label,
-                    rtol,
-                    on,
-                    &KinkRun {
-                        counts,
-                        error,
-                        wall,
-                    },
-                )?;
-            }
-        }
-    }
-    let walls: Vec<f64> = ratios.iter().map(|r| r.0).collect();
-    let attempts: Vec<f64> = ratios.iter().map(|r| r.1).collect();
-    let range = |v: &[f64]| {
-        let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
-        let hi = v.iter().copied().fold(0.0, f64::max);
-        format!("{:.2} ({lo:.2}–{hi:.2})", median(v.to_vec()))
-    };
-    let share = |n: u64| 100.0 * n as f64 / retries.max(1) as f64;
     writeln!(
         md,
-        "\nWith the events, over these {} runs: wall time on/off {}, attempted steps on/off {} \
-         (median, min–max). Of the {retries} retries, {:.0} % were rejected in their turn; \
-         {kinks_at_start} more sign changes lay in the first 1 % of a step. {}\n",
-        ratios.len(),
-        range(&walls),
-        range(&attempts),
-        share(retries_rejected),
-        if median(walls.clone()) < 0.95 {
+        "| method | steps off → on | rejected off → on | attempts on/off | wall on/off | retries (rejected in turn) | verdict |"
+    )?;
+    writeln!(md, "|---|---|---|---|---|---|---|")?;
+    let mut all_walls = Vec::new();
+    for method in KINK_METHODS {
+        let mine: Vec<&KinkPair> = pairs.iter().filter(|p| p.method == method).collect();
+        let sum = |f: &dyn Fn(&KinkPair) -> u64| mine.iter().map(|p| f(p)).sum::<u64>();
+        let walls: Vec<f64> = mine.iter().map(|p| p.on.wall / p.off.wall).collect();
+        let attempts: Vec<f64> = mine
+            .iter()
+            .map(|p| p.on.attempts() as f64 / p.off.attempts().max(1) as f64)
+            .collect();
+        let verdict = if median(walls.clone()) < 0.95 {
+            "pays"
+        } else {
+            "does not pay"
+        };
+        all_walls.extend_from_slice(&walls);
+        writeln!(
+            md,
+            "| {} | {} → {} | {} → {} | {} | {} | {} ({}) | {verdict} |",
+            method.name(),
+            sum(&|p| p.off.counts.steps),
+            sum(&|p| p.on.counts.steps),
+            sum(&|p| p.off.counts.rejected),
+            sum(&|p| p.on.counts.rejected),
+            median_range(&attempts),
+            median_range(&walls),
+            sum(&|p| p.on.counts.retries),
+            sum(&|p| p.on.counts.retries_rejected),
+        )?;
+    }
+    writeln!(md)?;
+    writeln!(
+        md,
+        "| run | rtol | method | events | steps | rejected | at kinks | retries (rejected) | at start | \
+         attempts | largest error | wall median [ms] |"
+    )?;
+    writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|")?;
+    for p in pairs {
+        for (on, r) in [(false, &p.off), (true, &p.on)] {
+            let c = &r.counts;
+            writeln!(
+                md,
+                "| {} | {:e} | {} | {} | {} | {} ({:.0} %) | {} | {} ({}) | {} | {} | {:.1e} | {:.3} |",
+                p.run,
+                p.rtol,
+                p.method.name(),
+                if on { "on" } else { "off" },
+                c.steps,
+                c.rejected,
+                100.0 * c.rejected as f64 / r.attempts().max(1) as f64,
+                c.at_kinks,
+                c.retries,
+                c.retries_rejected,
+                c.kinks_at_start,
+                r.attempts(),
+                r.error,
+                r.wall * 1e3
+            )?;
+        }
+    }
+    let retries: u64 = pairs.iter().map(|p| p.on.counts.retries).sum();
+    let retries_rejected: u64 = pairs.iter().map(|p| p.on.counts.retries_rejected).sum();
+    let at_start: u64 = pairs.iter().map(|p| p.on.counts.kinks_at_start).sum();
+    writeln!(
+        md,
+        "\nOver all {} runs and methods: wall time on/off {}. Of the {retries} retries, {:.0} % \
+         were rejected in their turn; {at_start} more sign changes lay in the first 1 % of a \
+         step. {}\n",
+        pairs.len(),
+        median_range(&all_walls),
+        100.0 * retries_rejected as f64 / retries.max(1) as f64,
+        if median(all_walls.clone()) < 0.95 {
             "Locating the kinks pays on these runs."
         } else {
             "Locating the kinks does not pay on these runs: `kink_events` stays off by default."
