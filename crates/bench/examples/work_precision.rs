@@ -10,7 +10,7 @@
 //! make bench                      # builds the peer and the road file, then runs this
 //! cargo run --release -p qcar-bench --example work_precision -- [--bin B] [--road R]
 //!     [--cvode-skipped REASON] [--repeat N] [--qcar-repeat N] [--docs DIR] [--system FILE]
-//!     [--defaults FILE]
+//!     [--defaults FILE] [--profile FILE]
 //! ```
 //!
 //! Error of a run: the largest relative error of the problem's metrics against the reference
@@ -81,12 +81,14 @@ fn main() {
     };
     let system = section("--system", "system.md");
     let defaults = section("--defaults", "defaults.md");
+    let profile = section("--profile", "profile.md");
     let cfg = Config {
         rig_repeat: num("--repeat", 11),
         qcar_repeat: num("--qcar-repeat", 5),
         docs: PathBuf::from(opt("--docs").unwrap_or_else(|| "docs".into())),
         system,
         defaults,
+        profile,
     };
     let peer = if let Some(reason) = opt("--cvode-skipped") {
         Err(reason)
@@ -119,6 +121,8 @@ struct Config {
     system: Option<PathBuf>,
     /// The default settings' accuracy section (`default_accuracy`, `target/bench/defaults.md`).
     defaults: Option<PathBuf>,
+    /// The profiles of the user-facing runs (`benches/profile.sh`, `target/bench/profile.md`).
+    profile: Option<PathBuf>,
 }
 
 // ----------------------------------------------------------------------------------------
@@ -670,6 +674,71 @@ fn real_time(
     Ok(out)
 }
 
+/// What bounds the quarter car's real-time factor: the step limit's floor on the step
+/// count, the same car with a linear damper (what the car, the road, the samples and the
+/// metrics cost without the twin-tube), and the twin-tube's cost per attempted step.
+struct Limit {
+    /// The step limit [s] (`QuarterCar::max_step`) and the fewest steps it allows.
+    max_step: f64,
+    floor_steps: f64,
+    /// The default method at the scenario's rtol: accepted and rejected steps, wall [s].
+    twin: (u64, u64, Timing),
+    /// The same with a linear damper (1500 N s/m) at rtol 1e-2.
+    linear: (u64, u64, Timing),
+}
+
+/// The solver's counts at the end of a run.
+#[derive(Default)]
+struct StatsSink {
+    steps: u64,
+    rejected: u64,
+}
+
+impl vehicle::SampleSink for StatsSink {
+    fn push(&mut self, _sample: &vehicle::Sample) -> Result<(), String> {
+        Ok(())
+    }
+
+    fn finish(&mut self, end: &vehicle::RunEnd) -> Result<(), String> {
+        self.steps += end.stats.steps;
+        self.rejected += end.stats.rejected_steps;
+        Ok(())
+    }
+}
+
+/// `run_scenario` on `s`: accepted and rejected steps and the wall time of at least 3 runs.
+fn counted_runs(s: &qcar::scenario::Scenario, repeat: usize) -> Result<(u64, u64, Timing), String> {
+    let mut times = Vec::new();
+    let mut counts = StatsSink::default();
+    for _ in 0..repeat.max(3) {
+        counts = StatsSink::default();
+        let start = Instant::now();
+        let m = qcar::session::run_scenario(s, &mut counts).map_err(|e| format!("{e:#}"))?;
+        times.push(start.elapsed().as_secs_f64());
+        std::hint::black_box(m);
+    }
+    Ok((counts.steps, counts.rejected, Timing::of(&times)))
+}
+
+fn real_time_limit(sc: &qcar::scenario::Scenario, repeat: usize) -> Result<Limit, String> {
+    let load = || qcar::scenario::load(Path::new(SCENARIO)).map_err(|e| format!("{e:#}"));
+    let max_step = sc
+        .input
+        .max_step_s()
+        .ok_or("the scenario's road has no shortest wavelength")?;
+    let twin = counted_runs(&load()?, repeat)?;
+    let mut lin = load()?;
+    lin.damper = Box::new(damper::Linear::new(1500.0).map_err(|e| e.to_string())?);
+    lin.solver.rtol = 1e-2;
+    let linear = counted_runs(&lin, repeat)?;
+    Ok(Limit {
+        max_step,
+        floor_steps: (sc.duration_s / max_step).ceil(),
+        twin,
+        linear,
+    })
+}
+
 // ----------------------------------------------------------------------------------------
 // The run and the report
 // ----------------------------------------------------------------------------------------
@@ -738,6 +807,7 @@ fn run(cfg: &Config, peer: Result<Peer, String>) -> Result<(), String> {
         .iter()
         .find(|r| matches!(r.problem, Problem::Qcar(_)));
     let rt = real_time(&sc, qcar, cfg.qcar_repeat)?;
+    let limit = real_time_limit(&sc, cfg.qcar_repeat)?;
     let load_end = load_average();
     let elapsed = started.elapsed().as_secs_f64();
 
@@ -767,7 +837,7 @@ fn run(cfg: &Config, peer: Result<Peer, String>) -> Result<(), String> {
         commit,
         elapsed,
     };
-    let md = report(cfg, &env, &sc, &results, &rt)?;
+    let md = report(cfg, &env, &sc, &results, &rt, &limit)?;
     let path = cfg.docs.join("performance.md");
     std::fs::write(&path, md).map_err(|e| format!("{}: {e}", path.display()))?;
     eprintln!(
@@ -956,6 +1026,7 @@ fn report(
     sc: &qcar::scenario::Scenario,
     results: &[ProblemResult],
     rt: &[RealTime],
+    limit: &Limit,
 ) -> Result<String, String> {
     let mut s = String::new();
     let w = &mut s;
@@ -1260,6 +1331,45 @@ fn report(
         );
     }
     let _ = writeln!(w);
+    {
+        let (steps, rejected, wall) = (limit.twin.0, limit.twin.1, &limit.twin.2);
+        let attempts = (steps + rejected) as f64;
+        let per_attempt = wall.median / attempts;
+        let floor_time = limit.floor_steps * per_attempt;
+        let (l_steps, l_rejected, l_wall) = (limit.linear.0, limit.linear.1, &limit.linear.2);
+        let target_time = sc.duration_s / QCAR_REAL_TIME;
+        let _ = writeln!(
+            w,
+            "**What bounds it.** The step is capped at {:.2} ms (`QuarterCar::max_step`: half \
+             the passing time of the road's shortest wavelength), so a run takes at least {:.0} \
+             steps. The same car, road, samples and metrics with a linear damper (1500 N s/m) \
+             instead of the twin-tube, default method at rtol 1e-2: {l_steps} steps, \
+             {l_rejected} rejected, {:.2} ms ({:.0}× real time): the car, the road and the \
+             metrics alone{}. The twin-tube car at the scenario's settings: {steps} steps and \
+             {rejected} rejected attempts in {:.2} ms, {:.2} µs per attempted step. At that cost \
+             per attempt, even the floor of {:.0} steps with no rejection takes {:.2} ms \
+             ({:.0}× real time); {QCAR_REAL_TIME:.0}× ({:.2} ms per run) would need {:.2} µs \
+             per step at that floor, {:.1}× less than now (`## Where the time goes` below has \
+             the profile).\n",
+            limit.max_step * 1e3,
+            limit.floor_steps,
+            l_wall.median * 1e3,
+            sc.duration_s / l_wall.median,
+            if sc.duration_s / l_wall.median < QCAR_REAL_TIME {
+                format!(", already below {QCAR_REAL_TIME:.0}× without the twin-tube")
+            } else {
+                String::new()
+            },
+            wall.median * 1e3,
+            per_attempt * 1e6,
+            limit.floor_steps,
+            floor_time * 1e3,
+            sc.duration_s / floor_time,
+            target_time * 1e3,
+            target_time / limit.floor_steps * 1e6,
+            per_attempt / (target_time / limit.floor_steps),
+        );
+    }
 
     // data
     let _ = writeln!(w, "## Work–precision data\n");
@@ -1316,6 +1426,11 @@ fn report(
     if let Some(path) = &cfg.defaults {
         let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
         let _ = writeln!(w, "## Default solver settings\n");
+        let _ = writeln!(w, "{}\n", text.trim_end());
+    }
+    if let Some(path) = &cfg.profile {
+        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let _ = writeln!(w, "## Where the time goes\n");
         let _ = writeln!(w, "{}\n", text.trim_end());
     }
     if let Some(path) = &cfg.system {

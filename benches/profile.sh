@@ -1,0 +1,70 @@
+#!/usr/bin/env bash
+# Where the time goes in the runs the performance targets are about: a perf profile (self
+# time per function) of
+#   - the quarter car on scenarios/iso_c_20ms.json at its own settings (`qcar run --no-mcap`:
+#     simulation and every metric), and
+#   - the rig's whole run at rtol 1e-4 (`qcar rig --amplitude 0.05 --frequency 2 --rtol 1e-4`),
+# each repeated in one process (crates/bench/examples/user_runs.rs) so that the process start
+# does not count. Writes a markdown section to target/bench/profile.md (or $1), which
+# `make bench` puts into docs/performance.md. Needs `perf` (linux-perf); without it the section
+# says so and the script exits 0.
+set -uo pipefail
+
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+repo="$(cd "$here/.." && pwd)"
+cd "$repo"
+export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$repo/target}"
+CARGO="${CARGO:-cargo}"
+out="${1:-$CARGO_TARGET_DIR/bench/profile.md}"
+mkdir -p "$(dirname "$out")"
+
+"$CARGO" build --release -q -p qcar-bench --example user_runs || exit 1
+bin="$CARGO_TARGET_DIR/release/examples/user_runs"
+tmp="$(mktemp -d)"
+trap 'rm -rf "$tmp"' EXIT
+
+{
+  echo "### Profiles of the runs users make"
+  echo
+  echo "\`benches/profile.sh\` (perf, self time per function, sampled at 4 kHz, all the run's"
+  echo "functions down to 1 %): each run repeated in one process"
+  echo "(\`crates/bench/examples/user_runs.rs\`), so the process start does not count. Shares"
+  echo "of the whole profile; \`libm\` is the C library's maths (\`atan\`: the valve openings, eq."
+  echo "(2.9); \`pow\`, \`exp\`: the gas and the density, eqs. (2.7), (2.12)–(2.15); \`sincos\`: the"
+  echo "stroke and the road's harmonics)."
+  echo
+} > "$out"
+
+if ! command -v perf >/dev/null 2>&1 || ! perf record -q -o "$tmp/probe" true >/dev/null 2>&1; then
+  echo "perf is not available here (apt-get install linux-perf, and perf_event_paranoid <= 2): no profile." >> "$out"
+  echo "profile.sh: perf not available; wrote the note to $out" >&2
+  exit 0
+fi
+
+profile() {  # title, args of user_runs
+  local title="$1"; shift
+  local timing
+  timing="$(perf record -q -F 4000 -o "$tmp/perf.data" "$bin" "$@" 2>/dev/null)" || return 1
+  {
+    echo "#### $title"
+    echo
+    echo "\`user_runs $*\`: $timing."
+    echo
+    echo "| self time | function |"
+    echo "|---|---|"
+    perf report -q -i "$tmp/perf.data" --no-children --sort dso,symbol --stdio 2>/dev/null \
+      | awk -F'  +' 'NF >= 3 && $2+0 >= 1.0 {
+          pct=$2; dso=$3; sym=$4
+          gsub(/^\[\.\] /, "", sym)
+          gsub(/\|/, "\\|", sym)
+          printf "| %s | `%s` (%s) |\n", pct, sym, dso
+        }'
+    echo
+  } >> "$out"
+}
+
+profile "Quarter car, \`scenarios/iso_c_20ms.json\` at its settings (default method, rtol 1e-6)" iso 30 \
+  || { echo "profile.sh: the ISO run failed" >&2; exit 1; }
+profile "Rig, the whole run at rtol 1e-4 (regularised law, default method)" rig 1e-4 400 \
+  || { echo "profile.sh: the rig run failed" >&2; exit 1; }
+echo "wrote $out" >&2
