@@ -319,9 +319,155 @@ impl StrokeTable {
     }
 }
 
+/// Outputs between two exact evaluations of the sine by [`GridStroke`]: the rotation's
+/// rounding grows by about an ulp per output, so the stroke and velocity stay within about
+/// `32 ε` of [`Excitation::at`]'s.
+pub const GRID_RESYNC: usize = 32;
+
+/// The stroke and velocity at a run's uniform output times `t_k = k Δt`, for the samples of
+/// [`crate::rig::run`]: for the sine excitations each output's `(sin, cos)` of the phase is
+/// the previous one rotated by the phase step `ω Δt` (two multiplications and an addition
+/// each, instead of a `sin_cos`), evaluated exactly every [`GRID_RESYNC`] outputs and at
+/// any output off the grid (the last one when the duration is not a whole number of
+/// steps). A measured stroke is interpolated as by [`Excitation::at`].
+#[derive(Debug, Clone)]
+pub struct GridStroke<'a> {
+    excitation: &'a Excitation,
+    /// Output interval Δt [s].
+    dt: f64,
+    /// `sin(ω Δt)`, `cos(ω Δt)` of the sine excitations.
+    step: Option<(f64, f64)>,
+    /// The last output: its index, and the sine and cosine of its phase.
+    last: Option<(usize, f64, f64)>,
+}
+
+impl<'a> GridStroke<'a> {
+    /// The sampler of `excitation` on the grid `t_k = k dt` (`dt` [s], > 0).
+    pub fn new(excitation: &'a Excitation, dt: f64) -> Self {
+        let step = match excitation {
+            Excitation::Sine { frequency, .. } | Excitation::Harmonic { frequency, .. } => {
+                Some((TAU * frequency * dt).sin_cos())
+            }
+            Excitation::Table(_) => None,
+        };
+        Self {
+            excitation,
+            dt,
+            step,
+            last: None,
+        }
+    }
+
+    /// Stroke x [m] and velocity v [m/s] at output `k`, time `t` [s] (`k dt`, or an output
+    /// off the grid, which is evaluated exactly).
+    pub fn at(&mut self, k: usize, t: f64) -> (f64, f64) {
+        let (offset, amplitude, w, phase) = match self.excitation {
+            Excitation::Sine {
+                amplitude,
+                frequency,
+            } => (0.0, *amplitude, TAU * frequency, None),
+            Excitation::Harmonic {
+                offset,
+                amplitude,
+                frequency,
+                phase,
+            } => (*offset, *amplitude, TAU * frequency, Some(*phase)),
+            Excitation::Table(table) => return table.at(t),
+        };
+        let (s, c) = match (self.step, self.last) {
+            (Some((sd, cd)), Some((kl, s, c)))
+                if kl + 1 == k && !k.is_multiple_of(GRID_RESYNC) && t == k as f64 * self.dt =>
+            {
+                (s * cd + c * sd, c * cd - s * sd)
+            }
+            // the same arguments as `Excitation::at`, so the same values
+            _ => match phase {
+                None => (w * t).sin_cos(),
+                Some(phase) => (w * t + phase).sin_cos(),
+            },
+        };
+        self.last = Some((k, s, c));
+        match phase {
+            None => (amplitude * s, amplitude * w * c),
+            Some(_) => (offset + amplitude * s, amplitude * w * c),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_grid_stroke_is_the_exact_stroke_to_a_few_ulps_and_exact_at_resyncs() {
+        let table = Excitation::Table(
+            StrokeTable::new(
+                &(0..=200)
+                    .map(|k| (f64::from(k) * 0.01, 0.01 * (f64::from(k) * 0.1).sin()))
+                    .collect::<Vec<_>>(),
+            )
+            .unwrap(),
+        );
+        for excitation in [
+            Excitation::Sine {
+                amplitude: 0.05,
+                frequency: 2.0,
+            },
+            Excitation::Harmonic {
+                offset: 0.004,
+                amplitude: 0.03,
+                frequency: 7.3,
+                phase: 1.1,
+            },
+            table,
+        ] {
+            let dt = 1.0 / 4000.0;
+            let duration: f64 = 1.999_99; // not a whole number of outputs: the last is off the grid
+            let n = (duration / dt - 1e-9).ceil() as usize + 1;
+            let mut grid = GridStroke::new(&excitation, dt);
+            let (mut worst_x, mut worst_v) = (0.0f64, 0.0f64);
+            for k in 0..n {
+                let t = (k as f64 * dt).min(duration);
+                let (x, v) = grid.at(k, t);
+                let (xe, ve) = excitation.at(t);
+                if k.is_multiple_of(GRID_RESYNC) || k == n - 1 {
+                    assert_eq!((x, v), (xe, ve), "output {k} of {excitation:?}");
+                }
+                worst_x = worst_x.max((x - xe).abs());
+                worst_v = worst_v.max((v - ve).abs());
+            }
+            // the rotation's rounding (about an ulp per output, 32 outputs) and that of the
+            // exact evaluation's own argument ω t + φ (an ulp of up to ω × duration + |φ|)
+            let (a, aw, arg) = match &excitation {
+                Excitation::Sine {
+                    amplitude,
+                    frequency,
+                } => (
+                    *amplitude,
+                    amplitude * TAU * frequency,
+                    TAU * frequency * duration,
+                ),
+                Excitation::Harmonic {
+                    amplitude,
+                    frequency,
+                    phase,
+                    ..
+                } => (
+                    *amplitude,
+                    amplitude * TAU * frequency,
+                    TAU * frequency * duration + phase.abs(),
+                ),
+                Excitation::Table(_) => (0.0, 0.0, 0.0),
+            };
+            let bound = (64.0 + 4.0 * arg) * f64::EPSILON;
+            assert!(worst_x <= a * bound, "{worst_x:e} for {excitation:?}");
+            assert!(worst_v <= aw * bound, "{worst_v:e} for {excitation:?}");
+            if a > 0.0 {
+                // the rotation is used: not every output is the exact one
+                assert!(worst_x > 0.0 || worst_v > 0.0, "{excitation:?}");
+            }
+        }
+    }
 
     #[test]
     fn table_reproduces_a_sampled_sine() {

@@ -13,7 +13,7 @@ pub mod run;
 pub mod settings;
 pub mod summary;
 
-pub use excitation::{Excitation, StrokeTable, TableError};
+pub use excitation::{Excitation, GRID_RESYNC, GridStroke, StrokeTable, TableError};
 pub use run::{
     RigSample, integrate, integrate_at, integrate_sampled, run, run_collect, run_with_diagnostics,
 };

@@ -7,7 +7,7 @@ use std::cell::{Cell, RefCell};
 use crate::error::{InvalidValue, SimError};
 use crate::model::{Damper, DamperJacobian};
 use crate::ode::{OdeSystem, SolverStats, solve};
-use crate::rig::excitation::Excitation;
+use crate::rig::excitation::{Excitation, GridStroke};
 use crate::rig::settings::RigSettings;
 use crate::rig::summary::{RigSummary, SummaryAccumulator};
 
@@ -165,7 +165,10 @@ fn build<'a>(
 /// Runs the rig and hands every sample to `sink`; returns the summary. The samples carry no
 /// diagnostics (`RigSample::diagnostics` is empty): the summary does not read them, and
 /// computing the flows and valve openings at every output was 38 % of a plain `qcar rig` run
-/// at rtol 1e-3 (`docs/performance.md`). [`run_with_diagnostics`] computes them.
+/// at rtol 1e-3 (`docs/performance.md`). [`run_with_diagnostics`] computes them. Each
+/// sample's stroke and velocity come from [`GridStroke`] (the sine's phase rotated from
+/// sample to sample, exact every [`crate::rig::GRID_RESYNC`] samples: within a few ulps of
+/// [`Excitation::at`], without a `sin_cos` per sample).
 pub fn run(
     damper: &dyn Damper,
     settings: &RigSettings,
@@ -210,8 +213,12 @@ fn run_inner(
             Vec::new()
         },
     };
+    // the k-th output is sample k of the settings' grid
+    let mut stroke = GridStroke::new(&settings.excitation, settings.sample_dt);
+    let mut k = 0;
     let stats = solve_sampled(&system, &y0, &atol, settings, |t, y| {
-        let (x, v) = settings.excitation.at(t);
+        let (x, v) = stroke.at(k, t);
+        k += 1;
         sample.t = t;
         sample.x = x;
         sample.v = v;
