@@ -3,6 +3,7 @@
 # time per function) of
 #   - the quarter car on scenarios/iso_c_20ms.json at its own settings (`qcar run --no-mcap`:
 #     simulation and every metric), and
+#   - the rapier kerb (`qcar run scenarios/kerb_strike.json --no-mcap`: the obstacle path), and
 #   - the rig's whole run at rtol 1e-4 (`qcar rig --amplitude 0.05 --frequency 2 --rtol 1e-4`),
 # each repeated in one process (crates/bench/examples/user_runs.rs) so that the process start
 # does not count. Writes a markdown section to target/bench/profile.md (or $1), which
@@ -65,6 +66,8 @@ profile() {  # title, args of user_runs
 
 profile "Quarter car, \`scenarios/iso_c_20ms.json\` at its settings (default method, rtol 1e-6)" iso 30 \
   || { echo "profile.sh: the ISO run failed" >&2; exit 1; }
+profile "Rapier kerb, \`scenarios/kerb_strike.json\` (the obstacle path, fixed step)" kerb 10 \
+  || { echo "profile.sh: the kerb run failed" >&2; exit 1; }
 profile "Rig, the whole run at rtol 1e-4 (regularised law, default method)" rig 1e-4 400 \
   || { echo "profile.sh: the rig run failed" >&2; exit 1; }
 echo "wrote $out" >&2

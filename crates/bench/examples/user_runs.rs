@@ -3,11 +3,14 @@
 //!
 //! - `iso N`: `qcar run scenarios/iso_c_20ms.json --no-mcap` as `run_scenario` does it
 //!   (simulation and every metric, no sink), N times, at the scenario's own settings;
+//! - `kerb N`: `qcar run scenarios/kerb_strike.json --no-mcap`, the rapier obstacle path
+//!   (the wheel as a rigid body meeting the kerb, the damper sub-stepped), N times;
 //! - `rig RTOL N`: `qcar rig --amplitude 0.05 --frequency 2 --rtol RTOL` as `rig::run` does
 //!   it (the integration, each output's stroke, force and states, the summary), N times.
 //!
 //! ```text
 //! cargo run --release -p qcar-bench --example user_runs -- iso 30
+//! cargo run --release -p qcar-bench --example user_runs -- kerb 10
 //! cargo run --release -p qcar-bench --example user_runs -- rig 1e-4 300
 //! ```
 //!
@@ -28,8 +31,12 @@ fn main() -> Result<()> {
     };
     let mut walls = Vec::new();
     match args.first().map(String::as_str) {
-        Some("iso") => {
-            let path = Path::new("scenarios/iso_c_20ms.json");
+        Some(which @ ("iso" | "kerb")) => {
+            let path = Path::new(if which == "iso" {
+                "scenarios/iso_c_20ms.json"
+            } else {
+                "scenarios/kerb_strike.json"
+            });
             let s = qcar::scenario::load(path)
                 .with_context(|| format!("{} (run from the repository root)", path.display()))?;
             for _ in 0..count(args.get(1))? {
@@ -49,7 +56,7 @@ fn main() -> Result<()> {
                 walls.push(t0.elapsed().as_secs_f64());
             }
         }
-        _ => bail!("usage: user_runs iso N | user_runs rig RTOL N"),
+        _ => bail!("usage: user_runs iso N | user_runs kerb N | user_runs rig RTOL N"),
     }
     println!(
         "median {:.3} ms over {} runs",

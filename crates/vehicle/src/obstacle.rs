@@ -937,6 +937,9 @@ pub fn simulate_obstacles(
     params.validate(damper.stroke_limit())?;
     course.validate()?;
     let steps_per_sample = settings.validate()?;
+    // the flows and valve openings at each sample only for a sink that reads them (as on
+    // the ODE path)
+    let wants_diagnostics = sink.wants_diagnostics();
     if !(speed_m_s.is_finite() && speed_m_s > 0.0) {
         return Err(
             InvalidValue::new("speed_m_s", speed_m_s, "a finite forward speed > 0 [m/s]").into(),
@@ -1114,7 +1117,7 @@ pub fn simulate_obstacles(
                     tyre_force_x_n: tyre.fx,
                     contact: tyre.contacts > 0,
                 };
-                sample.fill(&mechanics, damper, &s, true);
+                sample.fill(&mechanics, damper, &s, wants_diagnostics);
                 sink.push(&sample).map_err(SimError::Sink)?;
                 stats.samples += 1;
                 t_reached = t;

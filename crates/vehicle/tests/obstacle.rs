@@ -628,3 +628,46 @@ fn kerb_real_time_factor() {
         );
     }
 }
+
+/// The flows and valve openings are computed only for a sink that reads them, as on the ODE
+/// path: without them every other number of every sample is the same.
+#[test]
+fn the_obstacle_path_computes_diagnostics_only_for_a_sink_that_reads_them() {
+    let p = Preset::Mathworks.params();
+    let twin = TwinTube::paper();
+    let course = Course::new(
+        6.0,
+        vec![ObstacleSpec::KerbUp {
+            position_m: 2.0,
+            height_m: 0.05,
+        }],
+    );
+    let settings = ObstacleSettings::new(1.0);
+    let (full, _) = run_rapier(&p, &twin, &course, 5.0, &settings);
+    let mut lean = Vec::new();
+    simulate_obstacles(
+        &p,
+        &twin,
+        &course,
+        5.0,
+        &settings,
+        &mut FnSink::new(|s| {
+            lean.push(s.clone());
+            Ok(())
+        }),
+    )
+    .unwrap();
+    assert_eq!(full.len(), lean.len());
+    assert!(full.iter().all(|(s, _)| s.damper_diagnostics.len() == 8));
+    // the kerb strike opens the valves: the diagnostics are not all zero
+    assert!(
+        full.iter()
+            .any(|(s, _)| s.damper_diagnostics.iter().any(|d| *d != 0.0))
+    );
+    for ((f, _), l) in full.iter().zip(&lean) {
+        assert!(l.damper_diagnostics.is_empty());
+        let mut f = f.clone();
+        f.damper_diagnostics.clear();
+        assert_eq!(&f, l);
+    }
+}
