@@ -23,29 +23,44 @@ mkdir -p "$(dirname "$out")"
 bin="$CARGO_TARGET_DIR/release/examples/user_runs"
 tmp="$(mktemp -d)"
 trap 'rm -rf "$tmp"' EXIT
+# sampling rate [Hz]; the kernel may cap it (perf_event_max_sample_rate) on a busy machine
+rate="${PROFILE_RATE:-4000}"
 
 {
   echo "### Profiles of the runs users make"
   echo
-  echo "\`benches/profile.sh\` (perf, self time per function, sampled at 4 kHz, all the run's"
+  echo "\`benches/profile.sh\` (perf, self time per function, sampled at $rate Hz, all the run's"
   echo "functions down to 1 %): each run repeated in one process"
   echo "(\`crates/bench/examples/user_runs.rs\`), so the process start does not count. Shares"
   echo "of the whole profile; \`libm\` is the C library's maths (\`atan\`: the valve openings, eq."
-  echo "(2.9); \`pow\`, \`exp\`: the gas and the density, eqs. (2.7), (2.12)–(2.15); \`sincos\`: the"
-  echo "stroke and the road's harmonics)."
+  echo "(2.9); \`pow\`, \`exp\`: the gas and the density, eqs. (2.7), (2.12)–(2.15); \`sincos\`: the rig's"
+  echo "stroke and the EUSAMA plate)."
   echo
 } > "$out"
 
-if ! command -v perf >/dev/null 2>&1 || ! perf record -q -o "$tmp/probe" true >/dev/null 2>&1; then
-  echo "perf is not available here (apt-get install linux-perf, and perf_event_paranoid <= 2): no profile." >> "$out"
-  echo "profile.sh: perf not available; wrote the note to $out" >&2
+no_profile() {  # why
+  echo "No profile: $1." >> "$out"
+  echo "profile.sh: $1; wrote the note to $out" >&2
   exit 0
-fi
+}
+command -v perf >/dev/null 2>&1 || no_profile "perf is not installed (apt-get install linux-perf)"
+perf record -q -F "$rate" -o "$tmp/probe" true >/dev/null 2>"$tmp/err" \
+  || no_profile "perf cannot record at $rate Hz here ($(head -c 300 "$tmp/err" | tr '\n' ' '); perf_event_paranoid <= 2 is needed, or a lower PROFILE_RATE)"
 
 profile() {  # title, args of user_runs
   local title="$1"; shift
   local timing
-  timing="$(perf record -q -F 4000 -o "$tmp/perf.data" "$bin" "$@" 2>/dev/null)" || return 1
+  # the run's own failure is an error; perf's (after the probe passed) a note
+  if ! timing="$(perf record -q -F "$rate" -o "$tmp/perf.data" "$bin" "$@" 2>"$tmp/err")"; then
+    if "$bin" "$@" >/dev/null 2>&1; then
+      no_profile "perf record failed on \`user_runs $*\` ($(head -c 300 "$tmp/err" | tr '\n' ' '))"
+    fi
+    cat "$tmp/err" >&2
+    return 1
+  fi
+  perf report -q -i "$tmp/perf.data" --no-children --sort dso,symbol --stdio \
+    >"$tmp/report" 2>"$tmp/err" \
+    || no_profile "perf report failed ($(head -c 300 "$tmp/err" | tr '\n' ' '))"
   {
     echo "#### $title"
     echo
@@ -53,13 +68,12 @@ profile() {  # title, args of user_runs
     echo
     echo "| self time | function |"
     echo "|---|---|"
-    perf report -q -i "$tmp/perf.data" --no-children --sort dso,symbol --stdio 2>/dev/null \
-      | awk -F'  +' 'NF >= 3 && $2+0 >= 1.0 {
+    awk -F'  +' 'NF >= 3 && $2+0 >= 1.0 {
           pct=$2; dso=$3; sym=$4
-          gsub(/^\[\.\] /, "", sym)
+          gsub(/^\[[.k]\] /, "", sym)
           gsub(/\|/, "\\|", sym)
           printf "| %s | `%s` (%s) |\n", pct, sym, dso
-        }'
+        }' "$tmp/report"
     echo
   } >> "$out"
 }

@@ -492,7 +492,8 @@ fn kink_tables(md: &mut String, pairs: &[KinkPair], repeat: usize) -> Result<()>
     )?;
     writeln!(
         md,
-        "Per method, over its {} runs (median, min–max of the runs' ratios on/off; sums of the counts):\n",
+        "Per method, over its {} runs, each without and with the events (median, min–max of \
+         the runs' ratios on/off; sums of the counts):\n",
         pairs.len() / KINK_METHODS.len()
     )?;
     writeln!(
@@ -501,6 +502,7 @@ fn kink_tables(md: &mut String, pairs: &[KinkPair], repeat: usize) -> Result<()>
     )?;
     writeln!(md, "|---|---|---|---|---|---|---|")?;
     let mut all_walls = Vec::new();
+    let mut default_walls = Vec::new();
     for method in KINK_METHODS {
         let mine: Vec<&KinkPair> = pairs.iter().filter(|p| p.method == method).collect();
         let sum = |f: &dyn Fn(&KinkPair) -> u64| mine.iter().map(|p| f(p)).sum::<u64>();
@@ -515,6 +517,9 @@ fn kink_tables(md: &mut String, pairs: &[KinkPair], repeat: usize) -> Result<()>
             "does not pay"
         };
         all_walls.extend_from_slice(&walls);
+        if method == Method::default() {
+            default_walls = walls.clone();
+        }
         writeln!(
             md,
             "| {} | {} → {} | {} → {} | {} | {} | {} ({}) | {verdict} |",
@@ -570,10 +575,18 @@ fn kink_tables(md: &mut String, pairs: &[KinkPair], repeat: usize) -> Result<()>
         pairs.len(),
         median_range(&all_walls),
         100.0 * retries_rejected as f64 / retries.max(1) as f64,
-        if median(all_walls.clone()) < 0.95 {
-            "Locating the kinks pays on these runs."
+        if median(default_walls.clone()) < 0.95 {
+            format!(
+                "With the default method ({}), locating the kinks pays on these runs.",
+                Method::default().name()
+            )
         } else {
-            "Locating the kinks does not pay on these runs: `kink_events` stays off by default."
+            format!(
+                "With the default method ({}), locating the kinks does not pay on these runs \
+                 (wall on/off {}): `kink_events` stays off by default.",
+                Method::default().name(),
+                median_range(&default_walls)
+            )
         }
     )?;
     Ok(())

@@ -1,4 +1,4 @@
-//! The two runs the performance targets are about, repeated in one process so that a
+//! The runs the performance targets are about, repeated in one process so that a
 //! profiler (`benches/profile.sh`, perf) sees them and not the process start:
 //!
 //! - `iso N`: `qcar run scenarios/iso_c_20ms.json --no-mcap` as `run_scenario` does it
@@ -11,7 +11,7 @@
 //! ```text
 //! cargo run --release -p qcar-bench --example user_runs -- iso 30
 //! cargo run --release -p qcar-bench --example user_runs -- kerb 10
-//! cargo run --release -p qcar-bench --example user_runs -- rig 1e-4 300
+//! cargo run --release -p qcar-bench --example user_runs -- rig 1e-4 400
 //! ```
 //!
 //! Prints the median wall time of one run [ms]. Run from the repository root.

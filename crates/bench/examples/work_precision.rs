@@ -83,7 +83,7 @@ fn main() {
     let defaults = section("--defaults", "defaults.md");
     let profile = section("--profile", "profile.md");
     let cfg = Config {
-        rig_repeat: num("--repeat", 11),
+        rig_repeat: num("--repeat", 21),
         qcar_repeat: num("--qcar-repeat", 5),
         docs: PathBuf::from(opt("--docs").unwrap_or_else(|| "docs".into())),
         system,
@@ -678,8 +678,9 @@ fn real_time(
 /// count, the same car with a linear damper (what the car, the road, the samples and the
 /// metrics cost without the twin-tube), and the twin-tube's cost per attempted step.
 struct Limit {
-    /// The step limit [s] (`QuarterCar::max_step`) and the fewest steps it allows.
+    /// The step limit [s] (`QuarterCar::max_step`).
     max_step: f64,
+    /// The fewest steps that limit allows over the run, `⌈duration / max_step⌉`.
     floor_steps: f64,
     /// The default method at the scenario's rtol: accepted and rejected steps, wall [s].
     twin: (u64, u64, Timing),
@@ -708,6 +709,8 @@ impl vehicle::SampleSink for StatsSink {
 
 /// `run_scenario` on `s`: accepted and rejected steps and the wall time of at least 3 runs.
 fn counted_runs(s: &qcar::scenario::Scenario, repeat: usize) -> Result<(u64, u64, Timing), String> {
+    // one untimed run first, as in `time_run_scenario`
+    qcar::session::run_scenario(s, &mut ()).map_err(|e| format!("{e:#}"))?;
     let mut times = Vec::new();
     let mut counts = StatsSink::default();
     for _ in 0..repeat.max(3) {
@@ -722,10 +725,11 @@ fn counted_runs(s: &qcar::scenario::Scenario, repeat: usize) -> Result<(u64, u64
 
 fn real_time_limit(sc: &qcar::scenario::Scenario, repeat: usize) -> Result<Limit, String> {
     let load = || qcar::scenario::load(Path::new(SCENARIO)).map_err(|e| format!("{e:#}"));
+    // the limit the run itself applies (`QuarterCar::max_step`)
     let max_step = sc
         .input
-        .max_step_s()
-        .ok_or("the scenario's road has no shortest wavelength")?;
+        .step_limit(sc.solver.max_step)
+        .ok_or("the scenario's run has no step limit")?;
     let twin = counted_runs(&load()?, repeat)?;
     let mut lin = load()?;
     lin.damper = Box::new(damper::Linear::new(1500.0).map_err(|e| e.to_string())?);
@@ -1338,7 +1342,13 @@ fn report(
         let floor_time = limit.floor_steps * per_attempt;
         let (l_steps, l_rejected, l_wall) = (limit.linear.0, limit.linear.1, &limit.linear.2);
         let target_time = sc.duration_s / QCAR_REAL_TIME;
-        let _ = writeln!(
+        let needed = target_time / limit.floor_steps;
+        let profile = if cfg.profile.is_some() {
+            " (`## Where the time goes` below has the profile)"
+        } else {
+            ""
+        };
+        let _ = write!(
             w,
             "**What bounds it.** The step is capped at {:.2} ms (`QuarterCar::max_step`: half \
              the passing time of the road's shortest wavelength), so a run takes at least {:.0} \
@@ -1346,11 +1356,10 @@ fn report(
              instead of the twin-tube, default method at rtol 1e-2: {l_steps} steps, \
              {l_rejected} rejected, {:.2} ms ({:.0}× real time): the car, the road and the \
              metrics alone{}. The twin-tube car at the scenario's settings: {steps} steps and \
-             {rejected} rejected attempts in {:.2} ms, {:.2} µs per attempted step. At that cost \
-             per attempt, even the floor of {:.0} steps with no rejection takes {:.2} ms \
-             ({:.0}× real time); {QCAR_REAL_TIME:.0}× ({:.2} ms per run) would need {:.2} µs \
-             per step at that floor, {:.1}× less than now (`## Where the time goes` below has \
-             the profile).\n",
+             {rejected} rejected attempts in {:.2} ms, {:.2} µs per attempted step (the whole \
+             run's time over its attempts, the per-sample work included). At that cost per \
+             attempt, even the floor of {:.0} steps with no rejection takes {:.2} ms ({:.0}× \
+             real time)",
             limit.max_step * 1e3,
             limit.floor_steps,
             l_wall.median * 1e3,
@@ -1365,10 +1374,23 @@ fn report(
             limit.floor_steps,
             floor_time * 1e3,
             sc.duration_s / floor_time,
-            target_time * 1e3,
-            target_time / limit.floor_steps * 1e6,
-            per_attempt / (target_time / limit.floor_steps),
         );
+        let _ = if floor_time > target_time {
+            writeln!(
+                w,
+                "; {QCAR_REAL_TIME:.0}× ({:.2} ms per run) would need {:.2} µs per step at that \
+                 floor, {:.1}× less than now{profile}.\n",
+                target_time * 1e3,
+                needed * 1e6,
+                per_attempt / needed,
+            )
+        } else {
+            writeln!(
+                w,
+                ": {QCAR_REAL_TIME:.0}× is within reach at this cost per step if the steps came \
+                 down to the floor{profile}.\n"
+            )
+        };
     }
 
     // data

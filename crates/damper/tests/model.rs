@@ -515,3 +515,46 @@ fn the_twin_tubes_switching_functions_change_sign_where_its_valves_kink() {
         );
     }
 }
+
+/// Each sample of a rig run carries the stroke and velocity of its own time: exactly
+/// `Excitation::at`'s at every `GRID_RESYNC`-th sample and at the last, within the rounding
+/// of its phase argument elsewhere (`GridStroke`, counted by output in `rig::run`), also
+/// when the duration is not a whole number of sample intervals.
+#[test]
+fn each_rig_sample_has_the_stroke_of_its_own_time() {
+    use damper::rig::GRID_RESYNC;
+    let model = TwinTube::paper();
+    for duration in [None, Some(1.234_567)] {
+        let mut s = RigSettings::sine(0.05, 2.0, 4);
+        s.solver.rtol = 1e-4;
+        if let Some(d) = duration {
+            s.duration = d;
+            s.window_start = 0.5;
+        }
+        let (samples, _) = run_collect(&model, &s).unwrap();
+        assert_eq!(samples.len(), s.n_samples());
+        let w = std::f64::consts::TAU * 2.0;
+        let bound = 0.05 * (64.0 + 4.0 * w * s.duration) * f64::EPSILON;
+        let mut rotated = 0;
+        for (k, sample) in samples.iter().enumerate() {
+            assert_eq!(sample.t, s.sample_time(k));
+            let (x, v) = s.excitation.at(sample.t);
+            if k.is_multiple_of(GRID_RESYNC) || k + 1 == samples.len() {
+                assert_eq!((sample.x, sample.v), (x, v), "sample {k}");
+            } else {
+                assert!(
+                    (sample.x - x).abs() <= bound,
+                    "sample {k}: {} vs {x}",
+                    sample.x
+                );
+                assert!(
+                    (sample.v - v).abs() <= w * bound,
+                    "sample {k}: {} vs {v}",
+                    sample.v
+                );
+                rotated += usize::from((sample.x, sample.v) != (x, v));
+            }
+        }
+        assert!(rotated > 0, "the rotation was not used");
+    }
+}

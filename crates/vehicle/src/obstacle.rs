@@ -937,9 +937,6 @@ pub fn simulate_obstacles(
     params.validate(damper.stroke_limit())?;
     course.validate()?;
     let steps_per_sample = settings.validate()?;
-    // the flows and valve openings at each sample only for a sink that reads them (as on
-    // the ODE path)
-    let wants_diagnostics = sink.wants_diagnostics();
     if !(speed_m_s.is_finite() && speed_m_s > 0.0) {
         return Err(
             InvalidValue::new("speed_m_s", speed_m_s, "a finite forward speed > 0 [m/s]").into(),
@@ -1060,6 +1057,9 @@ pub fn simulate_obstacles(
         duration_s: settings.duration_s,
     })
     .map_err(SimError::Sink)?;
+    // the flows and valve openings at each sample only for a sink that reads them (asked
+    // after `begin`, as on the ODE path)
+    let wants_diagnostics = sink.wants_diagnostics();
     let mut t_reached = 0.0;
     let mut run = || -> Result<(), ObstacleError> {
         for n in 0..=n_steps {

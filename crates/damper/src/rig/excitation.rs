@@ -319,9 +319,10 @@ impl StrokeTable {
     }
 }
 
-/// Outputs between two exact evaluations of the sine by [`GridStroke`]: the rotation's
+/// Outputs between two exact evaluations of the sine by [`GridStroke`]. The rotation's
 /// rounding grows by about an ulp per output, so the stroke and velocity stay within about
-/// `32 ε` of [`Excitation::at`]'s.
+/// `(32 + 4 ω t) ε` of [`Excitation::at`]'s, relative to the amplitude (the `ω t` part is
+/// the rounding of `Excitation::at`'s own argument `ω t + φ`, which grows with `t`).
 pub const GRID_RESYNC: usize = 32;
 
 /// The stroke and velocity at a run's uniform output times `t_k = k Δt`, for the samples of

@@ -167,8 +167,8 @@ fn build<'a>(
 /// computing the flows and valve openings at every output was 38 % of a plain `qcar rig` run
 /// at rtol 1e-3 (`docs/performance.md`). [`run_with_diagnostics`] computes them. Each
 /// sample's stroke and velocity come from [`GridStroke`] (the sine's phase rotated from
-/// sample to sample, exact every [`crate::rig::GRID_RESYNC`] samples: within a few ulps of
-/// [`Excitation::at`], without a `sin_cos` per sample).
+/// sample to sample, exact every [`crate::rig::GRID_RESYNC`] samples: within the rounding
+/// of [`Excitation::at`]'s own phase argument, without a `sin_cos` per sample).
 pub fn run(
     damper: &dyn Damper,
     settings: &RigSettings,
