@@ -34,7 +34,9 @@ rate="${PROFILE_RATE:-4000}"
   echo "(\`crates/bench/examples/user_runs.rs\`), so the process start does not count. Shares"
   echo "of the whole profile; \`libm\` is the C library's maths (\`atan\`: the valve openings, eq."
   echo "(2.9); \`pow\`, \`exp\`: the gas and the density, eqs. (2.7), (2.12)–(2.15); \`sincos\`: the rig's"
-  echo "stroke and the EUSAMA plate)."
+  echo "stroke and the EUSAMA plate; \`core::ops::try_trait::Wrapped<…>::call_mut\`: the closures"
+  echo "that \`std::array::from_fn\` builds the twin-tube's four channel flows with, eqs. (2.5)–(2.9),"
+  echo "in \`TwinTube::derivatives\`)."
   echo
 } > "$out"
 

@@ -407,6 +407,16 @@ impl Damper for TwinTube {
     }
 
     fn state_warning(&self, _x: f64, s: &[f64]) -> Option<String> {
+        // the common case first, in four comparisons (it runs at every sample); a NaN fails
+        // them and gets the full checks below, which do not warn about it either
+        if let [pa, pb, pc, ..] = *s
+            && pa >= CAVITATION_PA
+            && pb >= CAVITATION_PA
+            && pc >= CAVITATION_PA
+            && pc > self.reservoir_empty_pa
+        {
+            return None;
+        }
         for (c, name) in [(A, "p_A"), (B, "p_B"), (C, "p_C")] {
             if s[c] < CAVITATION_PA {
                 return Some(format!(

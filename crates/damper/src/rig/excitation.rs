@@ -333,61 +333,96 @@ pub const GRID_RESYNC: usize = 32;
 /// steps). A measured stroke is interpolated as by [`Excitation::at`].
 #[derive(Debug, Clone)]
 pub struct GridStroke<'a> {
-    excitation: &'a Excitation,
+    kind: GridKind<'a>,
     /// Output interval Δt [s].
     dt: f64,
     /// `sin(ω Δt)`, `cos(ω Δt)` of the sine excitations.
-    step: Option<(f64, f64)>,
-    /// The last output: its index, and the sine and cosine of its phase.
-    last: Option<(usize, f64, f64)>,
+    step: (f64, f64),
+    /// The index of the last output (`usize::MAX` before the first), and the sine and
+    /// cosine of its phase.
+    last: (usize, f64, f64),
+}
+
+/// What [`GridStroke`] evaluates: a sine's constants, or a measured stroke.
+#[derive(Debug, Clone)]
+enum GridKind<'a> {
+    /// `x0 + a sin(ω t + φ)` with `ω = 2π f`; `φ = None` for [`Excitation::Sine`] (whose
+    /// argument is `ω t` alone).
+    Sine {
+        offset: f64,
+        amplitude: f64,
+        w: f64,
+        phase: Option<f64>,
+    },
+    Table(&'a StrokeTable),
 }
 
 impl<'a> GridStroke<'a> {
     /// The sampler of `excitation` on the grid `t_k = k dt` (`dt` [s], > 0).
     pub fn new(excitation: &'a Excitation, dt: f64) -> Self {
-        let step = match excitation {
-            Excitation::Sine { frequency, .. } | Excitation::Harmonic { frequency, .. } => {
-                Some((TAU * frequency * dt).sin_cos())
-            }
-            Excitation::Table(_) => None,
-        };
-        Self {
-            excitation,
-            dt,
-            step,
-            last: None,
-        }
-    }
-
-    /// Stroke x [m] and velocity v [m/s] at output `k`, time `t` [s] (`k dt`, or an output
-    /// off the grid, which is evaluated exactly).
-    pub fn at(&mut self, k: usize, t: f64) -> (f64, f64) {
-        let (offset, amplitude, w, phase) = match self.excitation {
+        let kind = match excitation {
             Excitation::Sine {
                 amplitude,
                 frequency,
-            } => (0.0, *amplitude, TAU * frequency, None),
+            } => GridKind::Sine {
+                offset: 0.0,
+                amplitude: *amplitude,
+                w: TAU * frequency,
+                phase: None,
+            },
             Excitation::Harmonic {
                 offset,
                 amplitude,
                 frequency,
                 phase,
-            } => (*offset, *amplitude, TAU * frequency, Some(*phase)),
-            Excitation::Table(table) => return table.at(t),
-        };
-        let (s, c) = match (self.step, self.last) {
-            (Some((sd, cd)), Some((kl, s, c)))
-                if kl + 1 == k && !k.is_multiple_of(GRID_RESYNC) && t == k as f64 * self.dt =>
-            {
-                (s * cd + c * sd, c * cd - s * sd)
-            }
-            // the same arguments as `Excitation::at`, so the same values
-            _ => match phase {
-                None => (w * t).sin_cos(),
-                Some(phase) => (w * t + phase).sin_cos(),
+            } => GridKind::Sine {
+                offset: *offset,
+                amplitude: *amplitude,
+                w: TAU * frequency,
+                phase: Some(*phase),
             },
+            Excitation::Table(table) => GridKind::Table(table),
         };
-        self.last = Some((k, s, c));
+        let step = match &kind {
+            // the phase step from the frequency as `Excitation::at` forms ω
+            GridKind::Sine { w, .. } => (w * dt).sin_cos(),
+            GridKind::Table(_) => (0.0, 1.0),
+        };
+        Self {
+            kind,
+            dt,
+            step,
+            last: (usize::MAX, 0.0, 1.0),
+        }
+    }
+
+    /// Stroke x [m] and velocity v [m/s] at output `k`, time `t` [s] (`k dt`, or an output
+    /// off the grid, which is evaluated exactly).
+    #[inline]
+    pub fn at(&mut self, k: usize, t: f64) -> (f64, f64) {
+        let (offset, amplitude, w, phase) = match self.kind {
+            GridKind::Sine {
+                offset,
+                amplitude,
+                w,
+                phase,
+            } => (offset, amplitude, w, phase),
+            GridKind::Table(table) => return table.at(t),
+        };
+        let (kl, s, c) = self.last;
+        let (s, c) =
+            if kl.wrapping_add(1) == k && !k.is_multiple_of(GRID_RESYNC) && t == k as f64 * self.dt
+            {
+                let (sd, cd) = self.step;
+                (s * cd + c * sd, c * cd - s * sd)
+            } else {
+                // the same arguments as `Excitation::at`, so the same values
+                match phase {
+                    None => (w * t).sin_cos(),
+                    Some(phase) => (w * t + phase).sin_cos(),
+                }
+            };
+        self.last = (k, s, c);
         match phase {
             None => (amplitude * s, amplitude * w * c),
             Some(_) => (offset + amplitude * s, amplitude * w * c),

@@ -92,12 +92,16 @@ impl<'a> SummaryAccumulator<'a> {
                 summary.force_min = f;
                 summary.at_force_min = (x, v);
             }
-            for (i, &s) in y.iter().enumerate() {
-                summary.state_max[i] = summary.state_max[i].max(s);
-                summary.state_min[i] = summary.state_min[i].min(s);
+            for ((hi, lo), &s) in summary
+                .state_max
+                .iter_mut()
+                .zip(summary.state_min.iter_mut())
+                .zip(y)
+            {
+                *hi = hi.max(s);
+                *lo = lo.min(s);
             }
             self.energy.add(t, f * v);
-            summary.energy = self.energy.joules();
         }
     }
 
@@ -107,6 +111,7 @@ impl<'a> SummaryAccumulator<'a> {
         RigSummary {
             stats,
             oil_mass_drift,
+            energy: self.energy.joules(),
             ..self.summary
         }
     }

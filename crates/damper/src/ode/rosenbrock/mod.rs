@@ -411,6 +411,7 @@ impl<S: OdeSystem + ?Sized, const N: usize> Stepper for Rosenbrock<'_, S, N> {
         }
     }
 
+    #[inline]
     fn interpolate(&mut self, t: f64, y: &mut [f64]) -> Result<(), SimError> {
         let (t_old, w) = (self.t_old, &self.w);
         let th = ((t - t_old) / (self.t - t_old)).clamp(0.0, 1.0);
