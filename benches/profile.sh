@@ -36,7 +36,7 @@ rate="${PROFILE_RATE:-4000}"
   echo "(2.9); \`pow\`, \`exp\`: the gas and the density, eqs. (2.7), (2.12)–(2.15); \`sincos\`: the rig's"
   echo "stroke and the EUSAMA plate; \`core::ops::try_trait::Wrapped<…>::call_mut\`: the closures"
   echo "that \`std::array::from_fn\` builds the twin-tube's four channel flows with, eqs. (2.5)–(2.9),"
-  echo "in \`TwinTube::derivatives\`)."
+  echo "in \`TwinTube::derivatives\` and \`flows_with_derivatives\`)."
   echo
 } > "$out"
 
