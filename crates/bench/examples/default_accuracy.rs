@@ -24,7 +24,7 @@ use damper::rig::{RigSettings, run as rig_run};
 use damper::{OrificeLaw, TwinTube, TwinTubeParams};
 use qcar::scenario;
 use qcar::session::run_scenario;
-use qcar_bench::median;
+use qcar_bench::{StepCounts, median};
 
 /// The scenarios of the sweep (`scenarios/`): every shipped run on the ODE path.
 const SCENARIOS: [&str; 6] = [
@@ -212,36 +212,6 @@ fn main() -> Result<()> {
     Ok(())
 }
 
-/// The integrator's accepted and rejected steps of a run, summed over its integrations (the
-/// EUSAMA sweep has several), from each [`vehicle::RunEnd`].
-#[derive(Default)]
-struct Counts {
-    steps: u64,
-    rejected: u64,
-    /// Rejected attempts with a kink inside, and retries to a located kink.
-    at_kinks: u64,
-    retries: u64,
-    /// Retries rejected in their turn, and retries to a kink in the first 1 % of the step.
-    retries_rejected: u64,
-    kinks_at_start: u64,
-}
-
-impl vehicle::SampleSink for Counts {
-    fn push(&mut self, _sample: &vehicle::Sample) -> Result<(), String> {
-        Ok(())
-    }
-
-    fn finish(&mut self, end: &vehicle::RunEnd) -> Result<(), String> {
-        self.steps += end.stats.steps;
-        self.rejected += end.stats.rejected_steps;
-        self.at_kinks += end.stats.rejected_at_kinks;
-        self.retries += end.stats.kink_retries;
-        self.retries_rejected += end.stats.kink_retries_rejected;
-        self.kinks_at_start += end.stats.kinks_at_start;
-        Ok(())
-    }
-}
-
 /// The loosest rtol of the sweep from which on every tighter one meets [`GOAL`] as well.
 fn loosest(points: &[Point]) -> Option<f64> {
     let mut best = None;
@@ -318,11 +288,11 @@ fn find(v: &serde_json::Value, key: &str) -> Option<f64> {
 fn time_scenario(
     s: &scenario::Scenario,
     repeat: usize,
-) -> Result<(serde_json::Value, Counts, f64)> {
+) -> Result<(serde_json::Value, StepCounts, f64)> {
     let mut walls = Vec::new();
     let mut last = None;
     for _ in 0..repeat.max(1) {
-        let mut counts = Counts::default();
+        let mut counts = StepCounts::default();
         let t0 = Instant::now();
         let m = run_scenario(s, &mut counts)?;
         walls.push(t0.elapsed().as_secs_f64());
@@ -335,7 +305,11 @@ fn time_scenario(
 /// The rig's whole run (`rig::run`) at least 5 times, at least `repeat`: peak rebound force,
 /// peak compression force and energy per cycle of the last run, its step counts and the
 /// median wall time [s].
-fn time_rig(model: &TwinTube, s: &RigSettings, repeat: usize) -> Result<([f64; 3], Counts, f64)> {
+fn time_rig(
+    model: &TwinTube,
+    s: &RigSettings,
+    repeat: usize,
+) -> Result<([f64; 3], StepCounts, f64)> {
     let mut walls = Vec::new();
     let mut last = None;
     for _ in 0..repeat.max(5) {
@@ -344,14 +318,7 @@ fn time_rig(model: &TwinTube, s: &RigSettings, repeat: usize) -> Result<([f64; 3
         walls.push(t0.elapsed().as_secs_f64());
     }
     let r = last.expect("at least one run");
-    let counts = Counts {
-        steps: r.stats.steps,
-        rejected: r.stats.rejected_steps,
-        at_kinks: r.stats.rejected_at_kinks,
-        retries: r.stats.kink_retries,
-        retries_rejected: r.stats.kink_retries_rejected,
-        kinks_at_start: r.stats.kinks_at_start,
-    };
+    let counts = StepCounts::of(&r.stats);
     Ok(([r.force_max, r.force_min, r.energy], counts, median(walls)))
 }
 
@@ -365,7 +332,7 @@ const KINK_METHODS: [Method; 3] = [Method::Rodas4P2, Method::Rodas4, Method::Rod
 
 /// One run of the kink comparison: counts, largest metric error and median wall time.
 struct KinkRun {
-    counts: Counts,
+    counts: StepCounts,
     error: f64,
     wall: f64,
 }

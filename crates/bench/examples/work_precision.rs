@@ -688,33 +688,14 @@ struct Limit {
     linear: (u64, u64, Timing),
 }
 
-/// The solver's counts at the end of a run.
-#[derive(Default)]
-struct StatsSink {
-    steps: u64,
-    rejected: u64,
-}
-
-impl vehicle::SampleSink for StatsSink {
-    fn push(&mut self, _sample: &vehicle::Sample) -> Result<(), String> {
-        Ok(())
-    }
-
-    fn finish(&mut self, end: &vehicle::RunEnd) -> Result<(), String> {
-        self.steps += end.stats.steps;
-        self.rejected += end.stats.rejected_steps;
-        Ok(())
-    }
-}
-
 /// `run_scenario` on `s`: accepted and rejected steps and the wall time of at least 3 runs.
 fn counted_runs(s: &qcar::scenario::Scenario, repeat: usize) -> Result<(u64, u64, Timing), String> {
     // one untimed run first, as in `time_run_scenario`
     qcar::session::run_scenario(s, &mut ()).map_err(|e| format!("{e:#}"))?;
     let mut times = Vec::new();
-    let mut counts = StatsSink::default();
+    let mut counts = StepCounts::default();
     for _ in 0..repeat.max(3) {
-        counts = StatsSink::default();
+        counts = StepCounts::default();
         let start = Instant::now();
         let m = qcar::session::run_scenario(s, &mut counts).map_err(|e| format!("{e:#}"))?;
         times.push(start.elapsed().as_secs_f64());

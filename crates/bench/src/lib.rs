@@ -513,3 +513,52 @@ pub fn median(mut v: Vec<f64>) -> f64 {
         0.5 * (v[n / 2 - 1] + v[n / 2])
     }
 }
+
+/// A sample sink that keeps only the integrator's counts of a run, summed over its
+/// integrations (the EUSAMA sweep has several), from each [`vehicle::RunEnd`].
+#[derive(Debug, Default, Clone, Copy)]
+pub struct StepCounts {
+    /// Accepted steps.
+    pub steps: u64,
+    /// Rejected attempts.
+    pub rejected: u64,
+    /// Rejected attempts with a sign change of a switching function inside.
+    pub at_kinks: u64,
+    /// Retries to a located kink.
+    pub retries: u64,
+    /// Retries rejected in their turn.
+    pub retries_rejected: u64,
+    /// Kinks located in the first 1 % of a rejected step, left to the error controller.
+    pub kinks_at_start: u64,
+}
+
+impl StepCounts {
+    /// The counts of one integration's statistics.
+    pub fn of(stats: &damper::ode::SolverStats) -> Self {
+        Self {
+            steps: stats.steps,
+            rejected: stats.rejected_steps,
+            at_kinks: stats.rejected_at_kinks,
+            retries: stats.kink_retries,
+            retries_rejected: stats.kink_retries_rejected,
+            kinks_at_start: stats.kinks_at_start,
+        }
+    }
+}
+
+impl SampleSink for StepCounts {
+    fn push(&mut self, _sample: &Sample) -> Result<(), String> {
+        Ok(())
+    }
+
+    fn finish(&mut self, end: &vehicle::RunEnd) -> Result<(), String> {
+        let c = Self::of(&end.stats);
+        self.steps += c.steps;
+        self.rejected += c.rejected;
+        self.at_kinks += c.at_kinks;
+        self.retries += c.retries;
+        self.retries_rejected += c.retries_rejected;
+        self.kinks_at_start += c.kinks_at_start;
+        Ok(())
+    }
+}

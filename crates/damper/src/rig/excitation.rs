@@ -349,11 +349,16 @@ enum GridKind<'a> {
     /// `x0 + a sin(ω t + φ)` with `ω = 2π f`; `φ = None` for [`Excitation::Sine`] (whose
     /// argument is `ω t` alone).
     Sine {
+        /// Mean position x0 [m].
         offset: f64,
+        /// Amplitude a [m].
         amplitude: f64,
+        /// Angular frequency ω [rad/s].
         w: f64,
+        /// Phase φ [rad] at t = 0.
         phase: Option<f64>,
     },
+    /// A measured stroke.
     Table(&'a StrokeTable),
 }
 
