@@ -579,21 +579,25 @@ fn the_shipped_fit_recovers_the_hard_tuning_from_the_soft_one() {
 #[test]
 fn the_fit_schema_validates_the_shipped_fit_file_and_rejects_a_typo() {
     let schema = serde_json::to_value(schemars::schema_for!(FitFile)).unwrap();
-    let validator = jsonschema::validator_for(&schema).expect("a valid JSON Schema");
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/dyno/fit_hard.json");
-    let mut v: serde_json::Value =
+    let v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
-    assert!(
-        validator.is_valid(&v),
-        "{:?}",
-        validator
-            .iter_errors(&v)
-            .map(|e| e.to_string())
-            .collect::<Vec<_>>()
-    );
     spec::load(&path).unwrap();
-    v["free"][0]["mn"] = serde_json::json!(1e-6);
-    assert!(!validator.is_valid(&v));
+    let mut typo = v.clone();
+    typo["free"][0]["mn"] = serde_json::json!(1e-6);
+    let Some(errors) = crate::util::schema_errors(
+        "the_fit_schema_validates_the_shipped_fit_file_and_rejects_a_typo",
+        &schema,
+        &[v, typo],
+    ) else {
+        return;
+    };
+    assert!(errors[0].is_empty(), "{:?}", errors[0]);
+    assert!(
+        errors[1].iter().any(|e| e.contains("mn")),
+        "{:?}",
+        errors[1]
+    );
 }
 
 #[test]

@@ -172,9 +172,9 @@ fn the_hard_tuning_holds_the_road_better_on_the_eusama_rig() {
 #[test]
 fn the_schema_validates_every_shipped_scenario_and_rejects_typos() {
     let schema = qcar::scenario::schema::scenario_schema().to_value();
-    let validator = jsonschema::validator_for(&schema).expect("the schema is a valid JSON Schema");
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
-    let mut checked = 0;
+    let mut names = Vec::new();
+    let mut instances = Vec::new();
     for entry in std::fs::read_dir(&dir).unwrap() {
         let path = entry.unwrap().path();
         // batch files by their name (the folder may be called anything, `wt-batch`)
@@ -184,17 +184,41 @@ fn the_schema_validates_every_shipped_scenario_and_rejects_typos() {
                 n.starts_with("batch_") || n.starts_with("tune_")
             })
         {
-            let v: serde_json::Value =
-                serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
-            let errors: Vec<String> = validator.iter_errors(&v).map(|e| e.to_string()).collect();
-            assert!(errors.is_empty(), "{}: {errors:?}", path.display());
-            checked += 1;
+            instances.push(serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap());
+            names.push(path.display().to_string());
         }
     }
-    assert!(checked >= 5);
-    let typo = serde_json::json!({"name": "x", "vehicle": {"preset": "hrovat", "sprung_mas_kg": 3},
-        "damper": {"model": "linear", "c_n_s_m": 1000}, "road": {"type": "flat"}, "speed_m_s": 10});
-    assert!(!validator.is_valid(&typo));
+    assert!(names.len() >= 5, "{names:?}");
+    // a typo in the vehicle, and a road whose tagged variant has a field of the wrong type
+    instances.push(
+        serde_json::json!({"name": "x", "vehicle": {"preset": "hrovat", "sprung_mas_kg": 3},
+        "damper": {"model": "linear", "c_n_s_m": 1000}, "road": {"type": "flat"}, "speed_m_s": 10}),
+    );
+    instances.push(
+        serde_json::json!({"name": "x", "road": {"type": "cosine_bump", "height_m": "5 cm",
+        "length_m": 2, "position_m": 1}, "speed_m_s": 10}),
+    );
+    let Some(errors) = crate::util::schema_errors(
+        "the_schema_validates_every_shipped_scenario_and_rejects_typos",
+        &schema,
+        &instances,
+    ) else {
+        return;
+    };
+    for (name, e) in names.iter().zip(&errors) {
+        assert!(e.is_empty(), "{name}: {e:?}");
+    }
+    let n = names.len();
+    assert!(
+        errors[n].iter().any(|e| e.contains("sprung_mas_kg")),
+        "{:?}",
+        errors[n]
+    );
+    assert!(
+        !errors[n + 1].is_empty(),
+        "a string height validates: {:?}",
+        errors[n + 1]
+    );
 }
 
 /// The schema's defaults are the models' own: `solver.method` the integrator's default

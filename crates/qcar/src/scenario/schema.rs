@@ -1,6 +1,8 @@
 //! The JSON Schema of the scenario format (`qcar schema`), derived from the types with
 //! schemars, so it cannot drift from what the parser accepts.
 
+use std::cmp::Ordering;
+
 use schemars::Schema;
 use serde_json::Value;
 
@@ -191,20 +193,157 @@ fn child<'v>(
     }
 }
 
-/// Whether `value` satisfies `schema` (with the root's definitions in scope).
+/// Whether `value` satisfies `schema` (`root` holds the definitions that `$ref` names).
+///
+/// Only the keywords that schemars writes for the scenario types are checked: `type`,
+/// `const`, `enum`, `properties`, `required`, `additionalProperties`, `items`,
+/// `prefixItems`, `minItems`, `maxItems`, `minimum`, `maximum`, `exclusiveMinimum`,
+/// `exclusiveMaximum`, `$ref`, `allOf`, `anyOf`, `oneOf` and `not`; annotations
+/// (`description`, `default`, `title`) and `format` (whose integer bounds
+/// [`scenario_schema`] wrote out as `minimum` and `maximum`) are not constraints. This is
+/// not a general JSON Schema validator, and need not be one: it only tells
+/// [`refine_error_path`] which child of a value serde refused is the one that breaks its
+/// schema, on the schema this module derives itself (a general validator, the `jsonschema`
+/// crate, cost some 60 CPU-seconds and 40 crates of every build for that).
 fn valid(root: &Value, schema: &Value, value: &Value) -> bool {
-    let mut doc = match schema {
-        Value::Object(o) => o.clone(),
+    valid_at(root, schema, value, 0)
+}
+
+/// [`valid`], `depth` references deep (a `$ref` cycle that does not descend into the value
+/// ends at 64).
+fn valid_at(root: &Value, schema: &Value, value: &Value, depth: usize) -> bool {
+    let s = match schema {
         Value::Bool(b) => return *b,
+        Value::Object(s) => s,
         _ => return true,
     };
-    doc.insert("$defs".into(), root["$defs"].clone());
-    if let Some(s) = root.get("$schema") {
-        doc.insert("$schema".into(), s.clone());
+    if depth > 64 {
+        return true;
     }
-    match jsonschema::validator_for(&Value::Object(doc)) {
-        Ok(v) => v.is_valid(value),
-        Err(_) => true,
+    let ok = |sub: &Value| valid_at(root, sub, value, depth + 1);
+    if let Some(r) = s.get("$ref").and_then(Value::as_str) {
+        let target = r
+            .strip_prefix("#/$defs/")
+            .and_then(|name| root["$defs"].get(name));
+        if target.is_some_and(|t| !ok(t)) {
+            return false;
+        }
+    }
+    let list = |key: &str| s.get(key).and_then(Value::as_array);
+    if list("allOf").is_some_and(|a| !a.iter().all(ok))
+        || list("anyOf").is_some_and(|a| !a.iter().any(ok))
+        || list("oneOf").is_some_and(|a| a.iter().filter(|x| ok(x)).count() != 1)
+        || s.get("not").is_some_and(ok)
+        || s.get("const").is_some_and(|c| c != value)
+        || list("enum").is_some_and(|e| !e.contains(value))
+    {
+        return false;
+    }
+    if let Some(t) = s.get("type") {
+        let types: Vec<&str> = match t {
+            Value::String(one) => vec![one.as_str()],
+            Value::Array(many) => many.iter().filter_map(Value::as_str).collect(),
+            _ => Vec::new(),
+        };
+        if !types.is_empty() && !types.iter().any(|t| has_type(value, t)) {
+            return false;
+        }
+    }
+    match value {
+        Value::Number(n) => {
+            let bound = |key: &str, holds: fn(Ordering) -> bool| {
+                s.get(key)
+                    .and_then(Value::as_number)
+                    .is_none_or(|b| compare(n, b).is_none_or(holds))
+            };
+            bound("minimum", |o| o != Ordering::Less)
+                && bound("maximum", |o| o != Ordering::Greater)
+                && bound("exclusiveMinimum", |o| o == Ordering::Greater)
+                && bound("exclusiveMaximum", |o| o == Ordering::Less)
+        }
+        Value::Array(items) => {
+            let count = |key: &str| s.get(key).and_then(Value::as_u64);
+            if count("minItems").is_some_and(|m| (items.len() as u64) < m)
+                || count("maxItems").is_some_and(|m| (items.len() as u64) > m)
+            {
+                return false;
+            }
+            let prefix = list("prefixItems").map_or(&[][..], Vec::as_slice);
+            items.iter().enumerate().all(|(i, item)| {
+                match prefix.get(i).or_else(|| s.get("items")) {
+                    Some(sub) => valid_at(root, sub, item, depth + 1),
+                    None => true,
+                }
+            })
+        }
+        Value::Object(members) => {
+            let properties = s.get("properties").and_then(Value::as_object);
+            if list("required").is_some_and(|r| {
+                r.iter()
+                    .filter_map(Value::as_str)
+                    .any(|k| !members.contains_key(k))
+            }) {
+                return false;
+            }
+            members.iter().all(|(k, v)| {
+                match properties
+                    .and_then(|p| p.get(k))
+                    .or_else(|| s.get("additionalProperties"))
+                {
+                    Some(sub) => valid_at(root, sub, v, depth + 1),
+                    None => true,
+                }
+            })
+        }
+        _ => true,
+    }
+}
+
+/// Whether `value` is of the JSON Schema type `t` (an integer is a number without a
+/// fractional part, `1.0` included).
+fn has_type(value: &Value, t: &str) -> bool {
+    match (t, value) {
+        ("null", Value::Null)
+        | ("boolean", Value::Bool(_))
+        | ("string", Value::String(_))
+        | ("array", Value::Array(_))
+        | ("object", Value::Object(_))
+        | ("number", Value::Number(_)) => true,
+        ("integer", Value::Number(n)) => {
+            n.is_i64()
+                || n.is_u64()
+                || n.as_f64()
+                    .is_some_and(|x| x.is_finite() && x.fract() == 0.0)
+        }
+        _ => false,
+    }
+}
+
+/// `a` against `b`, exactly for integers (a seed of 2⁶⁴ read as a float is above
+/// `u64::MAX`, which the same float equals); `None` if either is not a finite number.
+fn compare(a: &serde_json::Number, b: &serde_json::Number) -> Option<Ordering> {
+    fn exact(n: &serde_json::Number) -> Option<Result<i128, f64>> {
+        if let Some(u) = n.as_u64() {
+            return Some(Ok(i128::from(u)));
+        }
+        if let Some(i) = n.as_i64() {
+            return Some(Ok(i128::from(i)));
+        }
+        let x = n.as_f64().filter(|x| x.is_finite())?;
+        // every float of magnitude below 2^126 with no fraction is an exact i128
+        Some(if x.fract() == 0.0 && x.abs() < 2f64.powi(126) {
+            Ok(x as i128)
+        } else {
+            Err(x)
+        })
+    }
+    let as_f64 = |e: Result<i128, f64>| match e {
+        Ok(i) => i as f64,
+        Err(x) => x,
+    };
+    match (exact(a)?, exact(b)?) {
+        (Ok(x), Ok(y)) => Some(x.cmp(&y)),
+        (x, y) => as_f64(x).partial_cmp(&as_f64(y)),
     }
 }
 
@@ -245,5 +384,110 @@ mod tests {
             assert!(props.contains_key(key), "{key}");
         }
         assert_eq!(s["additionalProperties"], Value::Bool(false));
+    }
+
+    /// The subset validator of the error-path refinement, keyword by keyword, on the
+    /// schemas schemars writes: each check can fail.
+    #[test]
+    fn the_validator_checks_each_keyword_schemars_writes() {
+        use serde_json::json;
+        let root = json!({"$defs": {"Bump": {
+            "type": "object",
+            "properties": {
+                "type": {"type": "string", "const": "cosine_bump"},
+                "height_m": {"type": "number", "minimum": 0.0},
+                "seed": {"type": "integer", "format": "uint64", "minimum": 0, "maximum": u64::MAX},
+                "knots": {"type": "array", "items": {"type": "number"}, "maxItems": 2},
+                "pair": {"type": "array", "prefixItems": [{"type": "string"}, {"type": "integer"}], "minItems": 2}
+            },
+            "required": ["type"],
+            "additionalProperties": false
+        }}});
+        let road = json!({"oneOf": [{"$ref": "#/$defs/Bump"}, {"type": "null"}]});
+        let ok = |v: Value| valid(&root, &road, &v);
+        assert!(ok(json!({"type": "cosine_bump", "height_m": 0.05})));
+        assert!(ok(Value::Null));
+        assert!(ok(json!({"type": "cosine_bump", "seed": u64::MAX})));
+        assert!(
+            ok(json!({"type": "cosine_bump", "pair": ["a", 1.0]})),
+            "1.0 is an integer"
+        );
+        // each of these breaks exactly one keyword
+        assert!(!ok(json!({"type": "pothole"})), "const");
+        assert!(!ok(json!({"height_m": 0.05})), "required");
+        assert!(
+            !ok(json!({"type": "cosine_bump", "heigth_m": 0.05})),
+            "additionalProperties"
+        );
+        assert!(
+            !ok(json!({"type": "cosine_bump", "height_m": "5 cm"})),
+            "type"
+        );
+        assert!(
+            !ok(json!({"type": "cosine_bump", "height_m": -0.01})),
+            "minimum"
+        );
+        assert!(!ok(json!({"type": "cosine_bump", "seed": 1.5})), "integer");
+        assert!(
+            !ok(json!({"type": "cosine_bump", "knots": [1, 2, 3]})),
+            "maxItems"
+        );
+        assert!(
+            !ok(json!({"type": "cosine_bump", "knots": [1, "x"]})),
+            "items"
+        );
+        assert!(
+            !ok(json!({"type": "cosine_bump", "pair": ["a"]})),
+            "minItems"
+        );
+        assert!(
+            !ok(json!({"type": "cosine_bump", "pair": [1, 1]})),
+            "prefixItems"
+        );
+        assert!(!ok(json!(3)), "oneOf: neither");
+        // a seed of 2^64 parses as a float equal to u64::MAX as a float, yet is above it
+        let seed: Value =
+            serde_json::from_str(r#"{"type": "cosine_bump", "seed": 18446744073709551616}"#)
+                .unwrap();
+        assert!(!ok(seed), "maximum, exactly");
+        assert!(!valid(
+            &root,
+            &json!({"anyOf": [{"type": "string"}, {"type": "null"}]}),
+            &json!(1)
+        ));
+        assert!(valid(
+            &root,
+            &json!({"allOf": [{"minimum": 1}, {"maximum": 3}]}),
+            &json!(2)
+        ));
+        assert!(!valid(
+            &root,
+            &json!({"allOf": [{"minimum": 1}, {"maximum": 3}]}),
+            &json!(4)
+        ));
+        assert!(!valid(&root, &json!({"exclusiveMinimum": 0}), &json!(0)));
+        assert!(!valid(&root, &json!({"enum": ["a", "b"]}), &json!("c")));
+        assert!(!valid(
+            &root,
+            &json!({"not": {"type": "null"}}),
+            &Value::Null
+        ));
+        assert!(!valid(&root, &Value::Bool(false), &Value::Null));
+    }
+
+    /// Where serde could only say `road`, the refinement names the field inside the tagged
+    /// road that breaks the scenario's own schema.
+    #[test]
+    fn the_refinement_names_the_field_inside_a_tagged_road() {
+        use serde_json::json;
+        let v = json!({"name": "x", "road": {"type": "cosine_bump", "height_m": "5 cm", "length_m": 2.0, "position_m": 1.0}});
+        let path = refine_error_path(&v, &[PathStep::Key("road".into())]);
+        assert_eq!(
+            path,
+            [
+                PathStep::Key("road".into()),
+                PathStep::Key("height_m".into())
+            ]
+        );
     }
 }

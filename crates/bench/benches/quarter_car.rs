@@ -42,7 +42,6 @@ fn iso_c(c: &mut Criterion) {
     group.finish();
 }
 
-#[cfg(feature = "rapier")]
 fn kerb(c: &mut Criterion) {
     use vehicle::obstacle::{Course, ObstacleSettings, ObstacleSpec, simulate_obstacles};
     // scenarios/dampers/hard.json over the paper's parameters
@@ -83,9 +82,6 @@ fn kerb(c: &mut Criterion) {
     });
     group.finish();
 }
-
-#[cfg(not(feature = "rapier"))]
-fn kerb(_c: &mut Criterion) {}
 
 criterion_group!(benches, iso_c, kerb);
 criterion_main!(benches);
