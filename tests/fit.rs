@@ -14,7 +14,8 @@ use qcar::fit::{self as qfit, Fitted};
 use crate::util::{qcar_err, qcar_ok};
 
 fn hard() -> TwinTubeParams {
-    qcar::formats::damper_file::resolve(
+    qcar_core::formats::damper_file::resolve(
+        &qcar_core::formats::files::Files::new(),
         Some(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/dampers/hard.json")),
         &[],
     )
@@ -89,10 +90,10 @@ fn fit_file(
 
 fn run_fit(dir: &Path, f: &FitFile, holdout: &[String]) -> Fitted {
     qfit::fit(
+        &qcar_core::Env::default(),
         f,
         &dir.join("fit.json"),
         holdout,
-        Cancel::never(),
         |_, _| {},
     )
     .unwrap()
@@ -500,7 +501,8 @@ fn an_interrupted_fit_says_so_and_writes_nothing() {
     );
     let cancel = Cancel::new();
     cancel.cancel();
-    let e = qfit::fit(&f, &dir.path().join("fit.json"), &[], cancel, |_, _| {})
+    let env = qcar_core::Env::with_cancel(cancel);
+    let e = qfit::fit(&env, &f, &dir.path().join("fit.json"), &[], |_, _| {})
         .err()
         .expect("an interrupted fit fails");
     let e = format!("{e:#}");
@@ -582,10 +584,10 @@ fn the_fit_schema_validates_the_shipped_fit_file_and_rejects_a_typo() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/dyno/fit_hard.json");
     let v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
-    spec::load(&path).unwrap();
+    spec::load(&qcar_core::formats::files::Files::new(), &path).unwrap();
     let mut typo = v.clone();
     typo["free"][0]["mn"] = serde_json::json!(1e-6);
-    let Some(errors) = crate::util::schema_errors(
+    let Some(errors) = qcar_testkit::schema_errors(
         "the_fit_schema_validates_the_shipped_fit_file_and_rejects_a_typo",
         &schema,
         &[v, typo],
@@ -606,7 +608,8 @@ fn a_misfit_of_coarsely_logged_data_an_outlier_and_a_parameter_without_effect_ar
     // "noise" at 11 % RMS; so was a single 3000 N outlier; and a_max_cb alone (the intake
     // valve hardly opens) got a ±1390 % interval without a flag
     let dir = tempfile::tempdir().unwrap();
-    let soft = qcar::formats::damper_file::resolve(
+    let soft = qcar_core::formats::damper_file::resolve(
+        &qcar_core::formats::files::Files::new(),
         Some(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/dampers/soft.json")),
         &[],
     )

@@ -611,8 +611,8 @@ proptest! {
     /// or fails them with an error.
     #[test]
     fn arbitrary_json_scenarios_never_panic(v in json_tree()) {
-        if let Ok(s) = qcar::scenario::parse_value(v, Path::new(".")) {
-            let _ = qcar::session::validate(&s);
+        if let Ok(s) = qcar_core::scenario::parse_value(&qcar_core::Env::default(), v, Path::new(".")) {
+            let _ = qcar_core::session::validate(&s);
         }
     }
 
@@ -629,9 +629,9 @@ proptest! {
                 s = with(s, path, v);
             }
         }
-        if let Ok(s) = qcar::scenario::parse_value(s, Path::new(".")) {
-            prop_assert!(s.duration_s * s.sample_rate_hz <= qcar::scenario::MAX_SAMPLES);
-            let _ = qcar::session::validate(&s);
+        if let Ok(s) = qcar_core::scenario::parse_value(&qcar_core::Env::default(), s, Path::new(".")) {
+            prop_assert!(s.duration_s * s.sample_rate_hz <= qcar_core::scenario::MAX_SAMPLES);
+            let _ = qcar_core::session::validate(&s);
         }
     }
 
@@ -643,7 +643,7 @@ proptest! {
             o.insert("variants".into(), variants);
         }
         let text = serde_json::to_string(&v).unwrap();
-        if let Ok(b) = qcar::batch::parse(&text, Path::new(".")) {
+        if let Ok(b) = qcar::batch::parse(&qcar_core::formats::files::Files::new(), &text, Path::new(".")) {
             prop_assert!(b.cases.len() <= qcar::batch::spec::MAX_CASES);
         }
     }
@@ -651,8 +651,8 @@ proptest! {
     /// Random bytes as a stroke CSV: an error or a valid stroke table.
     #[test]
     fn random_bytes_as_a_stroke_csv_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..2048)) {
-        let _ = qcar::formats::table_csv::parse_reader(&bytes[..], "t, x");
-        let _ = qcar::formats::stroke_csv::parse(&String::from_utf8_lossy(&bytes));
+        let _ = qcar_core::formats::table_csv::parse_reader(&bytes[..], "t, x");
+        let _ = qcar_core::formats::stroke_csv::parse(&String::from_utf8_lossy(&bytes));
     }
 
     /// Lines of hostile numbers as a stroke CSV: an error, or a table whose stroke stays
@@ -667,7 +667,7 @@ proptest! {
             0..40)
     ) {
         let text: String = rows.iter().map(|(t, x)| format!("{t},{x}\n")).collect();
-        if let Ok(table) = qcar::formats::stroke_csv::parse(&text) {
+        if let Ok(table) = qcar_core::formats::stroke_csv::parse(&text) {
             let xs: Vec<f64> = rows.iter().filter_map(|r| r.1.parse().ok()).collect();
             let (lo, hi) = xs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
             let end = table.end_time();

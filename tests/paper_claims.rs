@@ -3,12 +3,14 @@
 use std::sync::OnceLock;
 
 use damper::OrificeLaw;
-use qcar::paper::{Claim, claims, simulate};
+use qcar::paper::{Claim, PaperRun, claims, simulate};
 
 fn all() -> &'static [Claim] {
     static CLAIMS: OnceLock<Vec<Claim>> = OnceLock::new();
     CLAIMS.get_or_init(|| {
-        claims(&simulate(OrificeLaw::default(), 1e-7).expect("the figures simulate"))
+        claims(
+            &simulate(&PaperRun::new(OrificeLaw::default(), 1e-7)).expect("the figures simulate"),
+        )
     })
 }
 

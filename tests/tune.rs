@@ -81,7 +81,7 @@ fn a_two_variable_front_matches_the_dense_grid_front() {
     );
     let out = dir.path().join("o");
     qcar_ok(dir.path(), &["tune", "study.json", "--out", "o"]);
-    let study = Study::load(&path).unwrap();
+    let study = Study::load(&qcar_core::Env::default(), &path).unwrap();
     let state: qcar::tune::State =
         serde_json::from_str(&std::fs::read_to_string(out.join("state.json")).unwrap()).unwrap();
     let found = front_of(&study, &state.evaluations);
@@ -101,7 +101,9 @@ fn a_two_variable_front_matches_the_dense_grid_front() {
             ]
         })
         .collect();
-    let evals = qcar::tune::evaluate_points(&study, &grid).unwrap().unwrap();
+    let evals = qcar::tune::evaluate_points(&qcar_core::Env::default(), &study, &grid)
+        .unwrap()
+        .unwrap();
     assert!(evals.iter().all(|e| e.error.is_none()));
     let dense = front_of(&study, &evals);
     // one reference point and one scale for both: the worst of either front plus 10 %
@@ -186,7 +188,7 @@ fn a_single_objective_finds_the_damping_of_least_tyre_load() {
     let path = dir.path().join("lin.json");
     std::fs::write(&path, s.to_string()).unwrap();
     qcar_ok(dir.path(), &["tune", "lin.json", "--out", "o"]);
-    let study = Study::load(&path).unwrap();
+    let study = Study::load(&qcar_core::Env::default(), &path).unwrap();
     let state: qcar::tune::State =
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("o/state.json")).unwrap())
             .unwrap();
@@ -202,7 +204,9 @@ fn a_single_objective_finds_the_damping_of_least_tyre_load() {
         let xs: Vec<Vec<f64>> = (0..41)
             .map(|k| vec![lo + (hi - lo) * k as f64 / 40.0])
             .collect();
-        let e = qcar::tune::evaluate_points(&study, &xs).unwrap().unwrap();
+        let e = qcar::tune::evaluate_points(&qcar_core::Env::default(), &study, &xs)
+            .unwrap()
+            .unwrap();
         let b = e
             .iter()
             .min_by(|a, b| a.objectives[0].total_cmp(&b.objectives[0]))

@@ -31,7 +31,12 @@ fn batch_text(cases: usize) -> String {
 }
 
 fn small_batch(c: &mut Criterion) {
-    let b = batch::parse(&batch_text(8), Path::new(".")).expect("valid batch");
+    let b = batch::parse(
+        &qcar_core::formats::files::Files::new(),
+        &batch_text(8),
+        Path::new("."),
+    )
+    .expect("valid batch");
     let cases: Vec<&Case> = b.cases.iter().collect();
     let mut group = c.benchmark_group("batch");
     group.sample_size(10);
@@ -41,7 +46,7 @@ fn small_batch(c: &mut Criterion) {
         format!("8_cases_iso_c_1s_{}_threads", rayon::current_num_threads()),
         |bencher| {
             bencher.iter(|| {
-                let results = batch::run_cases(&cases, None, &|| {});
+                let results = batch::run_cases(&qcar_core::Env::default(), &cases, None, &|| {});
                 assert!(results.iter().all(Result::is_ok));
                 results
             })

@@ -22,9 +22,9 @@ use anyhow::{Context, Result, bail};
 use damper::ode::{DEFAULT_RTOL, Method};
 use damper::rig::{RigSettings, run as rig_run};
 use damper::{OrificeLaw, TwinTube, TwinTubeParams};
-use qcar::scenario;
-use qcar::session::run_scenario;
 use qcar_bench::{StepCounts, median};
+use qcar_core::scenario;
+use qcar_core::session::run_scenario;
 
 /// The scenarios of the sweep (`scenarios/`): every shipped run on the ODE path.
 const SCENARIOS: [&str; 6] = [
@@ -112,10 +112,10 @@ fn main() -> Result<()> {
     let mut chosen = Vec::new();
     for name in SCENARIOS {
         let path = Path::new("scenarios").join(format!("{name}.json"));
-        let base = scenario::load(&path)
+        let base = scenario::load(&qcar_core::Env::default(), &path)
             .with_context(|| format!("{} (run from the repository root)", path.display()))?;
         let at = |rtol: f64| -> Result<(serde_json::Value, u64, u64, f64)> {
-            let mut s = scenario::load(&path)?;
+            let mut s = scenario::load(&qcar_core::Env::default(), &path)?;
             s.solver.rtol = rtol;
             let (value, counts, wall) = time_scenario(&s, repeat)?;
             Ok((value, counts.steps, counts.rejected, wall))
@@ -361,7 +361,7 @@ fn kink_events(md: &mut String, repeat: usize) -> Result<()> {
     for name in ["iso_c_20ms", "country_road", "pothole_15ms", "eusama"] {
         let path = Path::new("scenarios").join(format!("{name}.json"));
         let load = || {
-            scenario::load(&path)
+            scenario::load(&qcar_core::Env::default(), &path)
                 .with_context(|| format!("{} (run from the repository root)", path.display()))
         };
         let mut s = load()?;

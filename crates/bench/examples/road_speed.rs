@@ -8,8 +8,8 @@ use std::time::Instant;
 
 use damper::TwinTube;
 use damper::ode::{Method, SolverOptions, SolverStats};
-use qcar::metrics::comfort::ComfortAccumulator;
-use qcar::metrics::road_holding::RoadHoldingAccumulator;
+use qcar_core::metrics::comfort::ComfortAccumulator;
+use qcar_core::metrics::road_holding::RoadHoldingAccumulator;
 use vehicle::{Input, Iso8608Class, Iso8608Road, Iso8608Spec, Preset, QuarterCar, SimSettings};
 
 fn main() {

@@ -31,8 +31,8 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use qcar::batch::{self, Case};
-use qcar::scenario;
-use qcar::session::{Metrics, run_scenario};
+use qcar_core::scenario;
+use qcar_core::session::{Metrics, run_scenario};
 
 /// Command line of the program.
 struct Opts {
@@ -188,7 +188,8 @@ fn timed_batch(cases: &[&Case], threads: usize) -> Result<(f64, Vec<Result<Metri
         .num_threads(threads)
         .build()?;
     let start = Instant::now();
-    let results = pool.install(|| batch::run_cases(cases, None, &|| {}));
+    let results =
+        pool.install(|| batch::run_cases(&qcar_core::Env::default(), cases, None, &|| {}));
     Ok((start.elapsed().as_secs_f64(), results))
 }
 
@@ -197,7 +198,11 @@ fn bench_batch(o: &Opts, md: &mut String) -> Result<()> {
     let n = if o.quick { 100 } else { 1000 };
     let repeats = 3;
     let ncores = cores();
-    let b = batch::parse(&iso_batch_text(n, 1.0), o.work.path())?;
+    let b = batch::parse(
+        &qcar_core::formats::files::Files::new(),
+        &iso_batch_text(n, 1.0),
+        o.work.path(),
+    )?;
     let cases: Vec<&Case> = b.cases.iter().collect();
     eprintln!("batch: {n} cases, {repeats} repeats, 1 and {ncores} threads");
     let load_before = load_average();
@@ -367,7 +372,7 @@ fn bench_linear(o: &Opts, md: &mut String) -> Result<()> {
         let (mut walls, mut synth, mut steps) = (Vec::new(), Vec::new(), 0);
         for _ in 0..repeats {
             let t0 = Instant::now();
-            let s = scenario::parse(&text, o.work.path())?;
+            let s = scenario::parse(&qcar_core::Env::default(), &text, o.work.path())?;
             synth.push(t0.elapsed().as_secs_f64());
             let t1 = Instant::now();
             steps = run_scenario(&s, &mut ())?.outcome.steps;
@@ -419,7 +424,11 @@ fn bench_linear(o: &Opts, md: &mut String) -> Result<()> {
     let mut per_case = Vec::new();
     for &(n, repeats) in counts {
         eprintln!("linear: {n} cases × {repeats}");
-        let b = batch::parse(&iso_batch_text(n, 1.0), o.work.path())?;
+        let b = batch::parse(
+            &qcar_core::formats::files::Files::new(),
+            &iso_batch_text(n, 1.0),
+            o.work.path(),
+        )?;
         let cases: Vec<&Case> = b.cases.iter().collect();
         let mut walls = Vec::new();
         for _ in 0..repeats {
@@ -633,8 +642,11 @@ fn bench_stream(o: &Opts, md: &mut String) -> Result<()> {
 /// Section 4: the rapier kerb.
 fn bench_kerb(o: &Opts, md: &mut String) -> Result<()> {
     let repeats = if o.quick { 5 } else { 15 };
-    let s = scenario::load(Path::new("scenarios/kerb_strike.json"))
-        .context("run from the repository root")?;
+    let s = scenario::load(
+        &qcar_core::Env::default(),
+        Path::new("scenarios/kerb_strike.json"),
+    )
+    .context("run from the repository root")?;
     run_scenario(&s, &mut ())?; // warm-up
     let mut walls = Vec::new();
     let mut steps = 0;

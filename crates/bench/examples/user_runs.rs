@@ -37,11 +37,11 @@ fn main() -> Result<()> {
             } else {
                 "scenarios/kerb_strike.json"
             });
-            let s = qcar::scenario::load(path)
+            let s = qcar_core::scenario::load(&qcar_core::Env::default(), path)
                 .with_context(|| format!("{} (run from the repository root)", path.display()))?;
             for _ in 0..count(args.get(1))? {
                 let t0 = Instant::now();
-                std::hint::black_box(qcar::session::run_scenario(&s, &mut ())?);
+                std::hint::black_box(qcar_core::session::run_scenario(&s, &mut ())?);
                 walls.push(t0.elapsed().as_secs_f64());
             }
         }

@@ -22,7 +22,7 @@
 //! force and velocity computed at every output into a preallocated array, on both sides; quarter
 //! car, `vehicle::simulate` with a sink storing two values per sample, against the peer's
 //! solve computing its output rows. The real-time factor of the quarter car times
-//! `qcar::session::run_scenario` (simulation and every metric, no MCAP).
+//! `qcar_core::session::run_scenario` (simulation and every metric, no MCAP).
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -239,7 +239,7 @@ impl Solver {
 /// The metric values of a run, in the order of `Problem::metric_names`.
 fn metric_values(
     p: Problem,
-    sc: &qcar::scenario::Scenario,
+    sc: &qcar_core::scenario::Scenario,
     method: Method,
     rtol: f64,
 ) -> Result<(Vec<f64>, damper::ode::SolverStats), String> {
@@ -257,7 +257,7 @@ fn metric_values(
 
 fn time_once(
     p: Problem,
-    sc: &qcar::scenario::Scenario,
+    sc: &qcar_core::scenario::Scenario,
     method: Method,
     rtol: f64,
 ) -> Result<f64, String> {
@@ -336,7 +336,7 @@ fn rel_errors(values: &[f64], reference: &[f64]) -> Vec<f64> {
 
 fn run_problem(
     p: Problem,
-    sc: &qcar::scenario::Scenario,
+    sc: &qcar_core::scenario::Scenario,
     cfg: &Config,
     peer: Result<&Peer, &str>,
     sundials: &str,
@@ -467,7 +467,12 @@ fn run_problem(
 /// The peer's arguments; on the quarter car the same step limit as `vehicle::simulate`
 /// (`QuarterCar::max_step`: half the passing time of the road's shortest feature), imposed
 /// with `CVodeSetMaxStep`, and CVODE's own interpolation for the samples.
-fn cvode_args(p: Problem, sc: &qcar::scenario::Scenario, rtol: f64, fd_jac: bool) -> Vec<String> {
+fn cvode_args(
+    p: Problem,
+    sc: &qcar_core::scenario::Scenario,
+    rtol: f64,
+    fd_jac: bool,
+) -> Vec<String> {
     let mut args = [law_arg(p.law()), vec!["--rtol".into(), rtol.to_string()]].concat();
     if fd_jac {
         args.push("--fd-jac".into());
@@ -483,7 +488,7 @@ fn cvode_args(p: Problem, sc: &qcar::scenario::Scenario, rtol: f64, fd_jac: bool
 fn cvode_point(
     peer: &Peer,
     p: Problem,
-    sc: &qcar::scenario::Scenario,
+    sc: &qcar_core::scenario::Scenario,
     rtol: f64,
     fd_jac: bool,
     reference: &[f64],
@@ -622,14 +627,15 @@ fn swept_error(qcar: Option<&ProblemResult>, method: Method, rtol: f64) -> Optio
 /// Wall time of `run_scenario` (simulation and every metric, no MCAP) with `method` at
 /// `rtol`: one untimed run, then at least 3 timed ones (more up to `repeat` within 10 s).
 fn time_run_scenario(method: Method, rtol: f64, repeat: usize) -> Result<(Timing, u64), String> {
-    let mut s = qcar::scenario::load(Path::new(SCENARIO)).map_err(|e| format!("{e:#}"))?;
+    let mut s = qcar_core::scenario::load(&qcar_core::Env::default(), Path::new(SCENARIO))
+        .map_err(|e| format!("{e:#}"))?;
     s.solver.method = method;
     s.solver.rtol = rtol;
-    let first = qcar::session::run_scenario(&s, &mut ()).map_err(|e| format!("{e:#}"))?;
+    let first = qcar_core::session::run_scenario(&s, &mut ()).map_err(|e| format!("{e:#}"))?;
     let mut times = Vec::new();
     for _ in 0..repeat.max(3) {
         let start = Instant::now();
-        let m = qcar::session::run_scenario(&s, &mut ()).map_err(|e| format!("{e:#}"))?;
+        let m = qcar_core::session::run_scenario(&s, &mut ()).map_err(|e| format!("{e:#}"))?;
         times.push(start.elapsed().as_secs_f64());
         std::hint::black_box(m);
         if times.len() >= 3 && times.iter().sum::<f64>() > 10.0 {
@@ -642,7 +648,7 @@ fn time_run_scenario(method: Method, rtol: f64, repeat: usize) -> Result<(Timing
 /// The real-time factor of every method at the scenario's tolerance and, for each, at the
 /// loosest swept tolerance that reaches the first target error (0.1 %) on the quarter car.
 fn real_time(
-    sc: &qcar::scenario::Scenario,
+    sc: &qcar_core::scenario::Scenario,
     qcar: Option<&ProblemResult>,
     repeat: usize,
 ) -> Result<Vec<RealTime>, String> {
@@ -689,23 +695,29 @@ struct Limit {
 }
 
 /// `run_scenario` on `s`: accepted and rejected steps and the wall time of at least 3 runs.
-fn counted_runs(s: &qcar::scenario::Scenario, repeat: usize) -> Result<(u64, u64, Timing), String> {
+fn counted_runs(
+    s: &qcar_core::scenario::Scenario,
+    repeat: usize,
+) -> Result<(u64, u64, Timing), String> {
     // one untimed run first, as in `time_run_scenario`
-    qcar::session::run_scenario(s, &mut ()).map_err(|e| format!("{e:#}"))?;
+    qcar_core::session::run_scenario(s, &mut ()).map_err(|e| format!("{e:#}"))?;
     let mut times = Vec::new();
     let mut counts = StepCounts::default();
     for _ in 0..repeat.max(3) {
         counts = StepCounts::default();
         let start = Instant::now();
-        let m = qcar::session::run_scenario(s, &mut counts).map_err(|e| format!("{e:#}"))?;
+        let m = qcar_core::session::run_scenario(s, &mut counts).map_err(|e| format!("{e:#}"))?;
         times.push(start.elapsed().as_secs_f64());
         std::hint::black_box(m);
     }
     Ok((counts.steps, counts.rejected, Timing::of(&times)))
 }
 
-fn real_time_limit(sc: &qcar::scenario::Scenario, repeat: usize) -> Result<Limit, String> {
-    let load = || qcar::scenario::load(Path::new(SCENARIO)).map_err(|e| format!("{e:#}"));
+fn real_time_limit(sc: &qcar_core::scenario::Scenario, repeat: usize) -> Result<Limit, String> {
+    let load = || {
+        qcar_core::scenario::load(&qcar_core::Env::default(), Path::new(SCENARIO))
+            .map_err(|e| format!("{e:#}"))
+    };
     // the limit the run itself applies (`QuarterCar::max_step`)
     let max_step = sc
         .input
@@ -867,7 +879,14 @@ fn write_figure(r: &ProblemResult, path: &Path) -> Result<(), String> {
         y_label: "solve time, median [ms]".into(),
         series,
     };
-    write_loglog(path, &[chart], (900, 620), &TARGET_ERRORS).map_err(|e| e.to_string())
+    write_loglog(
+        &qcar_core::formats::files::Files::new(),
+        path,
+        &[chart],
+        (900, 620),
+        &TARGET_ERRORS,
+    )
+    .map_err(|e| e.to_string())
 }
 
 fn write_csv(results: &[ProblemResult], path: &Path) -> Result<(), String> {
@@ -1008,7 +1027,7 @@ fn user_rig_verdict(r: &ProblemResult, need: f64, what: &str) -> String {
 fn report(
     cfg: &Config,
     env: &Env,
-    sc: &qcar::scenario::Scenario,
+    sc: &qcar_core::scenario::Scenario,
     results: &[ProblemResult],
     rt: &[RealTime],
     limit: &Limit,
@@ -1217,7 +1236,7 @@ fn report(
     );
     let _ = writeln!(
         w,
-        "- **Real-time factor.** `qcar::session::run_scenario` on `{SCENARIO}`: the \
+        "- **Real-time factor.** `qcar_core::session::run_scenario` on `{SCENARIO}`: the \
          simulation and every metric (comfort with the Wk filter, road holding, damper), no \
          MCAP, one thread; factor = 10 s / median wall time."
     );

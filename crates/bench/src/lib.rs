@@ -15,8 +15,8 @@ use std::time::Instant;
 use damper::ode::Method;
 use damper::rig::{RigSettings, run as rig_run};
 use damper::{Damper, OrificeLaw, TwinTube, TwinTubeParams};
-use qcar::metrics::comfort::ComfortAccumulator;
-use qcar::metrics::road_holding::RoadHoldingAccumulator;
+use qcar_core::metrics::comfort::ComfortAccumulator;
+use qcar_core::metrics::road_holding::RoadHoldingAccumulator;
 use vehicle::{FnSink, QuarterCar, Sample, SampleSink, SimSettings, simulate};
 
 /// The scenario the peer's quarter car reproduces.
@@ -372,12 +372,13 @@ impl QcarAccumulator {
 }
 
 /// The scenario, loaded by the runner's own loader.
-pub fn scenario() -> Result<qcar::scenario::Scenario, String> {
-    qcar::scenario::load(Path::new(SCENARIO)).map_err(|e| format!("{e:#}"))
+pub fn scenario() -> Result<qcar_core::scenario::Scenario, String> {
+    qcar_core::scenario::load(&qcar_core::Env::default(), Path::new(SCENARIO))
+        .map_err(|e| format!("{e:#}"))
 }
 
 /// The scenario's simulation settings with `method` at `rtol`.
-fn qcar_settings(sc: &qcar::scenario::Scenario, method: Method, rtol: f64) -> SimSettings {
+fn qcar_settings(sc: &qcar_core::scenario::Scenario, method: Method, rtol: f64) -> SimSettings {
     let mut settings = SimSettings {
         duration_s: sc.duration_s,
         sample_rate_hz: sc.sample_rate_hz,
@@ -391,7 +392,7 @@ fn qcar_settings(sc: &qcar::scenario::Scenario, method: Method, rtol: f64) -> Si
 /// Runs the Rust quarter car of the scenario with `law` and `method` at `rtol`: metrics, the
 /// `(body_a, tyre_force)` series and the statistics.
 pub fn rust_qcar(
-    sc: &qcar::scenario::Scenario,
+    sc: &qcar_core::scenario::Scenario,
     law: OrificeLaw,
     method: Method,
     rtol: f64,
@@ -417,7 +418,7 @@ pub fn rust_qcar(
 /// Solve time [s] of the Rust quarter car with a sink that only stores body acceleration and
 /// tyre force in a preallocated array (the peer stores its rows likewise).
 pub fn time_rust_qcar(
-    sc: &qcar::scenario::Scenario,
+    sc: &qcar_core::scenario::Scenario,
     law: OrificeLaw,
     method: Method,
     rtol: f64,
@@ -446,7 +447,7 @@ pub fn time_rust_qcar(
 /// Rebuilds `vehicle::Sample`s from the peer's rows and feeds the same accumulators.
 pub fn peer_qcar_metrics(
     run: &PeerRun,
-    sc: &qcar::scenario::Scenario,
+    sc: &qcar_core::scenario::Scenario,
 ) -> Result<(QcarMetrics, Vec<(f64, f64)>), String> {
     let names = [
         "t_s",

@@ -15,8 +15,11 @@ fn main() -> Result<()> {
             .unwrap_or_else(|| "scenarios/dyno".into()),
     );
     std::fs::create_dir_all(&out)?;
-    let hard =
-        qcar::formats::damper_file::resolve(Some(Path::new("scenarios/dampers/hard.json")), &[])?;
+    let hard = qcar_core::formats::damper_file::resolve(
+        &qcar_core::formats::files::Files::new(),
+        Some(Path::new("scenarios/dampers/hard.json")),
+        &[],
+    )?;
     for (name, text) in qcar::fit::synth::shipped(&hard)? {
         let path = out.join(name);
         std::fs::write(&path, &text)?;

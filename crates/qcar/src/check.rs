@@ -4,12 +4,13 @@ use std::path::Path;
 
 use anyhow::{Context, Result};
 
-use crate::scenario;
+use qcar_core::formats::files::Files;
+use qcar_core::{Env, Interrupted, scenario};
 
 /// Whether a file is a batch file rather than a scenario: a JSON object with `base` and
 /// `variants`.
-pub fn is_batch(path: &Path) -> bool {
-    crate::formats::input::read_json_text(path, "file")
+pub fn is_batch(files: &Files, path: &Path) -> bool {
+    qcar_core::formats::input::read_json_text(files, path, "file")
         .ok()
         .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
         .and_then(|v| {
@@ -21,8 +22,8 @@ pub fn is_batch(path: &Path) -> bool {
 
 /// Whether a file is a study file (`qcar tune`) rather than a scenario: a JSON object with
 /// `variables` and `objectives`.
-pub fn is_study(path: &Path) -> bool {
-    let Ok(text) = crate::formats::input::read_json_text(path, "file") else {
+pub fn is_study(files: &Files, path: &Path) -> bool {
+    let Ok(text) = qcar_core::formats::input::read_json_text(files, path, "file") else {
         return false;
     };
     match serde_json::from_str::<serde_json::Value>(&text) {
@@ -37,9 +38,10 @@ pub fn is_study(path: &Path) -> bool {
 /// Validates one file — a scenario, a batch file (`base` and `variants`), whose every case
 /// is built and validated, or a study file (`qcar tune`), whose files are read and every
 /// scenario checked with the base damper — and says what it holds; nothing is simulated.
-pub fn check_file(path: &Path) -> Result<String> {
-    if is_study(path) {
-        let s = crate::tune::Study::load(path)?;
+/// `env.cancel` stops it between the cases of a batch.
+pub fn check_file(env: &Env, path: &Path) -> Result<String> {
+    if is_study(&env.files, path) {
+        let s = crate::tune::Study::load(env, path)?;
         let o = &s.file.optimiser;
         let sims = (o.population as u64 * (u64::from(o.generations) + 1)
             + s.references.len() as u64)
@@ -58,26 +60,29 @@ pub fn check_file(path: &Path) -> Result<String> {
             s.references.len()
         ));
     }
-    if !is_batch(path) {
-        let s = scenario::load(path)?;
-        crate::session::validate(&s)
+    if !is_batch(&env.files, path) {
+        let s = scenario::load(env, path)?;
+        qcar_core::session::validate(&s)
             .with_context(|| format!("invalid scenario file {}", path.display()))?;
         return Ok(format!("scenario {}", s.resolved.name));
     }
-    let batch = crate::batch::load(path)?;
+    let batch = crate::batch::load(&env.files, path)?;
     let mut errors = Vec::new();
     for case in &batch.cases {
-        if crate::interrupt::interrupted() {
-            return Err(crate::interrupt::Interrupted::new(format!(
-                "while checking case `{}` of batch {} ({} cases)",
-                case.name,
-                batch.name,
-                batch.cases.len()
-            ))
+        if env.cancel.is_cancelled() {
+            return Err(Interrupted::new(
+                &env.cancel,
+                format!(
+                    "while checking case `{}` of batch {} ({} cases)",
+                    case.name,
+                    batch.name,
+                    batch.cases.len()
+                ),
+            )
             .into());
         }
-        let checked = scenario::parse_value(case.scenario.clone(), &case.dir)
-            .and_then(|s| crate::session::validate(&s));
+        let checked = scenario::parse_value(env, case.scenario.clone(), &case.dir)
+            .and_then(|s| qcar_core::session::validate(&s));
         if let Err(e) = checked {
             errors.push(format!("case `{}`: {e:#}", case.name));
         }

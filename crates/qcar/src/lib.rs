@@ -1,16 +1,12 @@
 //! # qcar
 //!
-//! The `qcar` command line and everything that touches files. The models live in
-//! `qcar-damper` and `qcar-vehicle`; this crate reads scenarios, runs them, computes the
-//! metrics and writes the outputs.
+//! The `qcar` command line and everything that writes results for people: logs, plots,
+//! batches, studies, fits and the paper's report. The models live in `qcar-damper` and
+//! `qcar-vehicle`; scenarios, one run and its metrics in `qcar-core`.
 //!
 //! | module | what |
 //! |---|---|
 //! | [`cli`] | the commands' clap arguments and everything that prints |
-//! | [`scenario`] | scenario files: format, JSON Schema, field paths, parsing and validation |
-//! | [`session`] | one run of a scenario: the simulation, its metrics |
-//! | [`interrupt`] | the process's interrupt flag (SIGINT, SIGTERM, SIGHUP), passed to every long computation |
-//! | [`metrics`] | metrics computed from the sample stream with constant memory |
 //! | [`sinks`] | sample sinks that write logs (MCAP) |
 //! | [`outputs`] | files written from a run's results (the EUSAMA curve) |
 //! | [`batch`] | batch files, running their cases, merging shards, the batch reports |
@@ -19,7 +15,6 @@
 //! | [`paper`] | the paper's figures, claims and report (`qcar paper`) |
 //! | [`fit`] | the twin-tube's parameters identified from dyno data (`qcar fit`) |
 //! | [`plot`] | SVG/PNG figures |
-//! | [`formats`] | atomic file writing and the input formats (damper files, CSV tables) |
 //!
 //! Library modules return values and never print; [`cli`] prints.
 
@@ -27,14 +22,9 @@ pub mod batch;
 pub mod check;
 pub mod cli;
 pub mod fit;
-pub mod formats;
-pub mod interrupt;
-pub mod metrics;
 pub mod outputs;
 pub mod paper;
 pub mod plot;
 pub mod rig;
-pub mod scenario;
-pub mod session;
 pub mod sinks;
 pub mod tune;

@@ -1,19 +1,20 @@
 //! Files written from a finished run's results, beside `metrics.json`: the EUSAMA curve
-//! (CSV table and figure). The metrics themselves ([`crate::metrics`]) do no I/O; the logs
+//! (CSV table and figure). The metrics themselves ([`qcar_core::metrics`]) do no I/O; the logs
 //! written while the run streams are in [`crate::sinks`].
 
 use std::path::{Path, PathBuf};
 
 use anyhow::Result;
 
-use crate::formats::atomic;
-use crate::metrics::eusama::{Eusama, EusamaBin, PHASE_LIMIT_DEG};
 use crate::plot::{self, Chart, Series};
+use qcar_core::formats::atomic;
+use qcar_core::formats::files::Files;
+use qcar_core::metrics::eusama::{Eusama, EusamaBin, PHASE_LIMIT_DEG};
 
 /// Writes `eusama_curve.csv` (the binned curve) and `eusama_curve.svg` / `.png` (tyre force
 /// and phase against frequency, the 35° limit and φ_min marked) into `dir`; returns the
 /// paths.
-pub fn write_curve(dir: &Path, e: &Eusama) -> Result<Vec<PathBuf>> {
+pub fn write_curve(files: &Files, dir: &Path, e: &Eusama) -> Result<Vec<PathBuf>> {
     let csv = dir.join("eusama_curve.csv");
     let rows: Vec<[f64; 6]> = e
         .curve
@@ -30,6 +31,7 @@ pub fn write_curve(dir: &Path, e: &Eusama) -> Result<Vec<PathBuf>> {
         })
         .collect();
     atomic::write_csv(
+        files,
         &csv,
         &[
             "frequency_hz",
@@ -41,14 +43,14 @@ pub fn write_curve(dir: &Path, e: &Eusama) -> Result<Vec<PathBuf>> {
         ],
         rows.iter().map(|r| r.as_slice()),
     )?;
-    let mut files = vec![csv];
+    let mut written = vec![csv];
     let charts = curve_charts(e);
     for ext in ["svg", "png"] {
         let p = dir.join(format!("eusama_curve.{ext}"));
-        plot::write_figure(&p, &charts, (720, 540))?;
-        files.push(p);
+        plot::write_figure(files, &p, &charts, (720, 540))?;
+        written.push(p);
     }
-    Ok(files)
+    Ok(written)
 }
 
 /// The two panels of the EUSAMA figure.

@@ -10,8 +10,9 @@ use damper::rig::{self, RigSample, RigSettings, RigSummary};
 use damper::{Damper, OrificeLaw, TwinTube};
 use serde::Serialize;
 
-use crate::formats::atomic;
 use crate::plot::{self, Chart, Series};
+use qcar_core::formats::atomic;
+use qcar_core::formats::files::Files;
 
 /// The JSON report of `qcar rig --json` (keys carry their units).
 #[derive(Debug, Clone, Serialize)]
@@ -186,6 +187,7 @@ pub fn simulate(
 /// Writes the force–displacement and force–velocity loops of the analysis window of a run
 /// (`samples` from [`simulate`]) to `path` (.svg or .png).
 pub fn write_loops(
+    files: &Files,
     path: &Path,
     settings: &RigSettings,
     samples: &[RigSample],
@@ -207,7 +209,7 @@ pub fn write_loops(
         } => format!("a = {} mm, f = {frequency} Hz (phased)", amplitude * 1e3),
         Excitation::Table(_) => "measured stroke".to_string(),
     };
-    plot::write_figure(path, &loop_charts(&[(label, window)]), (640, 480))?;
+    plot::write_figure(files, path, &loop_charts(&[(label, window)]), (640, 480))?;
     Ok(())
 }
 
@@ -287,7 +289,12 @@ pub fn series_header(model: &dyn Damper) -> Vec<String> {
 }
 
 /// Writes the rig's time series (all samples) as CSV.
-pub fn write_series_csv(path: &Path, model: &dyn Damper, samples: &[RigSample]) -> Result<()> {
+pub fn write_series_csv(
+    files: &Files,
+    path: &Path,
+    model: &dyn Damper,
+    samples: &[RigSample],
+) -> Result<()> {
     let header = series_header(model);
     let header: Vec<&str> = header.iter().map(String::as_str).collect();
     let rows: Vec<Vec<f64>> = samples
@@ -299,7 +306,7 @@ pub fn write_series_csv(path: &Path, model: &dyn Damper, samples: &[RigSample]) 
             r
         })
         .collect();
-    atomic::write_csv(path, &header, rows.iter().map(Vec::as_slice))
+    atomic::write_csv(files, path, &header, rows.iter().map(Vec::as_slice))
 }
 
 /// Force–displacement and force–velocity charts of labelled sample windows.

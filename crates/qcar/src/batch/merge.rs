@@ -5,6 +5,8 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, anyhow, bail};
 
+use qcar_core::formats::files::Files;
+
 use super::results::Results;
 
 /// The shard result files among `inputs`: each folder contributes its
@@ -37,12 +39,12 @@ pub fn shard_files(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
     Ok(files)
 }
 
-/// Reads the shard results in `files`.
-pub fn read_shards(files: &[PathBuf]) -> Result<Vec<(PathBuf, Results)>> {
+/// Reads the shard results in `paths` through `files`.
+pub fn read_shards(files: &Files, paths: &[PathBuf]) -> Result<Vec<(PathBuf, Results)>> {
     let mut shards = Vec::new();
-    for f in files {
-        let text = crate::formats::input::read_json_text(f, "shard results")?;
-        crate::formats::json::check(&text)
+    for f in paths {
+        let text = qcar_core::formats::input::read_json_text(files, f, "shard results")?;
+        qcar_core::formats::json::check(&text)
             .with_context(|| format!("invalid shard results {}", f.display()))?;
         // straight from the text: a `Value` would sort the metric keys
         let r: Results =
@@ -192,10 +194,9 @@ mod tests {
     use super::*;
     use crate::batch::results::{Ordered, Row};
     use crate::batch::spec::Shard;
-    use crate::formats::atomic;
-    use crate::metrics::keys::tests::full;
-    use crate::session::Outcome;
     use proptest::prelude::*;
+    use qcar_core::formats::atomic;
+    use qcar_core::session::Outcome;
 
     /// Numbers whose shortest round-trip form needs all 17 significant digits (or is at an
     /// edge of the range), where a parser one ulp off changes the text written again.
@@ -221,7 +222,7 @@ mod tests {
     fn whole(v: &[f64], n: usize) -> Results {
         let mut rows = Vec::new();
         for i in 0..n {
-            let mut m: Outcome = full();
+            let mut m: Outcome = Outcome::example();
             let mut k = i;
             let mut take = || {
                 k += 1;
@@ -273,10 +274,10 @@ mod tests {
                 ..res.clone()
             };
             let path = dir.join(crate::batch::results::shard_file_name(s));
-            atomic::write_json(&path, &shard).unwrap();
+            atomic::write_json(&Files::new(), &path, &shard).unwrap();
         }
-        let files = shard_files(&[dir.to_path_buf()]).unwrap();
-        merge_results(&read_shards(&files).unwrap()).unwrap()
+        let paths = shard_files(&[dir.to_path_buf()]).unwrap();
+        merge_results(&read_shards(&Files::new(), &paths).unwrap()).unwrap()
     }
 
     #[test]
@@ -293,8 +294,8 @@ mod tests {
         }
         let merged = through_shards(&res, 2, &shards);
         assert_eq!(merged, res);
-        crate::batch::write_outputs(&a, &res).unwrap();
-        crate::batch::write_outputs(&b, &merged).unwrap();
+        crate::batch::write_outputs(&Files::new(), &a, &res).unwrap();
+        crate::batch::write_outputs(&Files::new(), &b, &merged).unwrap();
         for f in [
             "results.json",
             "results.csv",

@@ -9,16 +9,17 @@ use serde_json::Value;
 
 use super::results::{Results, Row};
 use super::spec::display;
-use crate::formats::atomic::{self, AtomicFile};
-use crate::formats::file_name::file_name;
-use crate::metrics::keys::{Better, Metric};
 use crate::plot::{self, LabelledPoint, PointChart};
+use qcar_core::formats::atomic::{self, AtomicFile};
+use qcar_core::formats::file_name::file_name;
+use qcar_core::formats::files::Files;
+use qcar_core::metrics::keys::{Better, Metric};
 
 /// Checks, before a batch computes anything, that its output folder `out` can take its
 /// files: creates the folder (and `cases/` in it, with `cases`), creates (and removes) a
 /// temporary file in it as writing each output will, and refuses outputs that are inputs of
-/// the run.
-pub fn check_writable(out: &Path, cases: bool) -> Result<()> {
+/// the run (recorded in `files`).
+pub fn check_writable(files: &Files, out: &Path, cases: bool) -> Result<()> {
     let folder = if cases {
         out.join("cases")
     } else {
@@ -31,14 +32,14 @@ pub fn check_writable(out: &Path, cases: bool) -> Result<()> {
         )
     })?;
     // dropped without a commit, the temporary file is removed
-    AtomicFile::create(&out.join("results.json"), ".qcar-", ".tmp").with_context(|| {
+    AtomicFile::create(files, &out.join("results.json"), ".qcar-", ".tmp").with_context(|| {
         format!(
             "cannot write into output folder {} (checked before running any case)",
             out.display()
         )
     })?;
     for name in ["results.csv", "summary.md", "tradeoff.svg", "tradeoff.png"] {
-        atomic::refuse_input(&out.join(name))?;
+        files.refuse_input(&out.join(name))?;
     }
     Ok(())
 }
@@ -47,7 +48,7 @@ pub fn check_writable(out: &Path, cases: bool) -> Result<()> {
 /// found: `res` is written to the temporary folder (`$TMPDIR`,
 /// `qcar-<batch>-<pid>.results.json`, or the shard file's name for a shard) and the error
 /// names that file, or says that it could not be written either.
-pub fn keep_results(res: &Results, e: anyhow::Error) -> anyhow::Error {
+pub fn keep_results(files: &Files, res: &Results, e: anyhow::Error) -> anyhow::Error {
     let stem = format!("qcar-{}-{}", file_name(&res.batch), std::process::id());
     let (name, how) = match res.shard {
         Some(s) => (
@@ -61,7 +62,7 @@ pub fn keep_results(res: &Results, e: anyhow::Error) -> anyhow::Error {
     };
     let path = std::env::temp_dir().join(name);
     let ran = res.results.iter().filter(|r| r.error.is_none()).count();
-    match atomic::write_json(&path, res) {
+    match atomic::write_json(files, &path, res) {
         Ok(()) => e.context(format!(
             "cannot write the batch outputs; the results of its {} cases ({ran} ran) are saved \
              in {} ({how})",
@@ -78,15 +79,15 @@ pub fn keep_results(res: &Results, e: anyhow::Error) -> anyhow::Error {
 }
 
 /// Writes `results.json`, `results.csv`, `summary.md` and `tradeoff.svg`/`.png` into `out`.
-pub fn write_outputs(out: &Path, res: &Results) -> Result<()> {
-    atomic::write_json(&out.join("results.json"), res)?;
-    write_csv(&out.join("results.csv"), res)?;
-    atomic::write_text(&out.join("summary.md"), &summary(res))?;
+pub fn write_outputs(files: &Files, out: &Path, res: &Results) -> Result<()> {
+    atomic::write_json(files, &out.join("results.json"), res)?;
+    write_csv(files, &out.join("results.csv"), res)?;
+    atomic::write_text(files, &out.join("summary.md"), &summary(res))?;
     let charts = tradeoff_charts(res);
     if !charts.is_empty() {
         for ext in ["svg", "png"] {
             let path = out.join(format!("tradeoff.{ext}"));
-            plot::write_points(&path, &charts, (640, 480))
+            plot::write_points(files, &path, &charts, (640, 480))
                 .with_context(|| format!("cannot write {}", path.display()))?;
         }
     }
@@ -108,9 +109,9 @@ fn metric_columns(res: &Results) -> Vec<Metric> {
         .collect()
 }
 
-fn write_csv(path: &Path, res: &Results) -> Result<()> {
+fn write_csv(files: &Files, path: &Path, res: &Results) -> Result<()> {
     let keys = metric_columns(res);
-    atomic::write_atomic(path, |w| {
+    atomic::write_atomic(files, path, |w| {
         let mut csv = csv::Writer::from_writer(w);
         let mut header = vec!["case".to_string(), "label".to_string()];
         header.extend(res.columns.iter().cloned());

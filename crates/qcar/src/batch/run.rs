@@ -9,33 +9,34 @@ use rayon::prelude::*;
 
 use super::results::{Results, row};
 use super::spec::{Batch, Case, Shard};
-use crate::formats::atomic;
-use crate::scenario;
-use crate::session::{Metrics, run_scenario};
 use crate::sinks::mcap::{McapSetup, McapSink};
+use qcar_core::Env;
+use qcar_core::formats::atomic;
+use qcar_core::scenario;
+use qcar_core::session::{Metrics, run_scenario_with};
 
 /// Runs one case (with its MCAP log in `mcap`, if given); a panic in the model is reported
-/// as the case's error, and so is a run stopped by a signal (SIGINT, SIGTERM, SIGHUP; a
-/// case that had not started then is "not run").
-fn run_case(case: &Case, mcap: Option<&Path>) -> Result<Metrics> {
+/// as the case's error, and so is a run stopped by `env.cancel` (a signal: SIGINT, SIGTERM,
+/// SIGHUP; a case that had not started then is "not run").
+fn run_case(env: &Env, case: &Case, mcap: Option<&Path>) -> Result<Metrics> {
     let run = || -> Result<Metrics> {
-        if crate::interrupt::interrupted() {
+        if env.cancel.is_cancelled() {
             bail!(
                 "not run: the batch was interrupted by {}",
-                crate::interrupt::cause()
+                env.cancel.cause()
             );
         }
-        let s = scenario::parse_value(case.scenario.clone(), &case.dir)?;
+        let s = scenario::parse_value(env, case.scenario.clone(), &case.dir)?;
         let m = match mcap {
-            None => run_scenario(&s, &mut ())?,
+            None => run_scenario_with(&s, &mut (), &env.cancel)?,
             Some(path) => {
                 if let Some(dir) = path.parent() {
                     std::fs::create_dir_all(dir).with_context(|| {
                         format!("cannot create output folder {}", dir.display())
                     })?;
                 }
-                let mut sink = McapSink::create(path, McapSetup::from_scenario(&s)?)?;
-                let mut m = run_scenario(&s, &mut sink)?;
+                let mut sink = McapSink::create(&env.files, path, McapSetup::from_scenario(&s)?)?;
+                let mut m = run_scenario_with(&s, &mut sink, &env.cancel)?;
                 // a log that cannot be written loses the log, not the metrics
                 if let Err(e) = sink.close(&m.report(), !m.interrupted) {
                     m.log_failed(&e);
@@ -46,7 +47,7 @@ fn run_case(case: &Case, mcap: Option<&Path>) -> Result<Metrics> {
         if m.interrupted {
             bail!(
                 "interrupted by {} at t = {:.3} s of {} s (not a result)",
-                crate::interrupt::cause(),
+                env.cancel.cause(),
                 m.outcome.duration_s,
                 s.duration_s
             );
@@ -68,8 +69,10 @@ fn run_case(case: &Case, mcap: Option<&Path>) -> Result<Metrics> {
 
 /// Runs `cases` in parallel (all cores, or `RAYON_NUM_THREADS`), results in the given order;
 /// with `mcap_out`, each case also writes `<mcap_out>/cases/<case>/<case>.mcap`.
-/// `case_done` is called (from the worker threads) after each case, e.g. for a progress bar.
+/// `case_done` is called (from the worker threads) after each case, e.g. for a progress bar;
+/// `env.cancel` stops the runs (a case not started then is "not run").
 pub fn run_cases(
+    env: &Env,
     cases: &[&Case],
     mcap_out: Option<&Path>,
     case_done: &(dyn Fn() + Sync),
@@ -78,7 +81,7 @@ pub fn run_cases(
         .par_iter()
         .map(|c| {
             let mcap = mcap_out.map(|o| case_dir(o, c).join(format!("{}.mcap", c.name)));
-            let r = run_case(c, mcap.as_deref()).with_context(|| format!("case `{}`", c.name));
+            let r = run_case(env, c, mcap.as_deref()).with_context(|| format!("case `{}`", c.name));
             case_done();
             r
         })
@@ -90,6 +93,7 @@ pub fn run_cases(
 /// with `mcap`), and returns the results. The batch outputs are [`super::write_outputs`]'s
 /// (or, for a shard, its results file).
 pub fn run_batch(
+    env: &Env,
     batch: &Batch,
     out: &Path,
     shard: Option<Shard>,
@@ -101,7 +105,7 @@ pub fn run_batch(
         .iter()
         .filter(|c| shard.is_none_or(|s| c.index % s.count == s.index))
         .collect();
-    let results = run_cases(&cases, mcap.then_some(out), case_done);
+    let results = run_cases(env, &cases, mcap.then_some(out), case_done);
     let res = Results {
         batch: batch.name.clone(),
         description: batch.description.clone(),
@@ -116,12 +120,12 @@ pub fn run_batch(
         let dir = case_dir(out, c);
         std::fs::create_dir_all(&dir)
             .with_context(|| format!("cannot create output folder {}", dir.display()))?;
-        atomic::write_json(&dir.join("metrics.json"), m)?;
-        atomic::write_json(&dir.join("scenario.json"), &c.scenario)
+        atomic::write_json(&env.files, &dir.join("metrics.json"), m)?;
+        atomic::write_json(&env.files, &dir.join("scenario.json"), &c.scenario)
     };
     for (c, r) in cases.iter().zip(&results) {
         if let Ok(m) = r {
-            write_case(c, m).map_err(|e| super::report::keep_results(&res, e))?;
+            write_case(c, m).map_err(|e| super::report::keep_results(&env.files, &res, e))?;
         }
     }
     Ok(res)

@@ -9,9 +9,10 @@ use anyhow::{Context, Result, anyhow, bail};
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
 
-use crate::formats::file_name::{collision_key, file_name};
-use crate::formats::json;
-use crate::scenario::json_path::{parse_path, set_path};
+use qcar_core::formats::file_name::{collision_key, file_name};
+use qcar_core::formats::files::Files;
+use qcar_core::formats::json;
+use qcar_core::scenario::json_path::{parse_path, set_path};
 
 /// Most slices a batch may be cut into (100 000, the most completions of a Kubernetes
 /// indexed job; Slurm's default `MaxArraySize` is 1001): `qcar merge` keeps one entry per
@@ -84,7 +85,7 @@ pub struct Case {
     /// Position in the batch (0-based), the order of results.
     pub index: usize,
     /// Unique name, the case's labels made a file name by
-    /// [`crate::formats::file_name::file_name`] (per-case output `cases/<name>/`).
+    /// [`qcar_core::formats::file_name::file_name`] (per-case output `cases/<name>/`).
     pub name: String,
     /// Readable label, e.g. `hard / iso_c`.
     pub label: String,
@@ -135,7 +136,7 @@ impl Batch {
             })
             .collect();
         let parts: Vec<&[u8]> = texts.iter().flatten().map(String::as_bytes).collect();
-        crate::formats::digest::fnv1a64(&parts)
+        qcar_core::formats::digest::fnv1a64(&parts)
     }
 }
 
@@ -194,15 +195,15 @@ fn typed<T: serde::de::DeserializeOwned>(value: Value, prefix: &str) -> Result<T
     })
 }
 
-/// Reads a batch file.
-pub fn load(path: &Path) -> Result<Batch> {
-    let text = crate::formats::input::read_json_text(path, "batch file")?;
-    parse(&text, path.parent().unwrap_or(Path::new(".")))
+/// Reads a batch file (and the base scenario file it names) through `files`.
+pub fn load(files: &Files, path: &Path) -> Result<Batch> {
+    let text = qcar_core::formats::input::read_json_text(files, path, "batch file")?;
+    parse(files, &text, path.parent().unwrap_or(Path::new(".")))
         .with_context(|| format!("invalid batch file {}", path.display()))
 }
 
-/// Parses batch text; a `base` path resolves against `dir`.
-pub fn parse(text: &str, dir: &Path) -> Result<Batch> {
+/// Parses batch text; a `base` path resolves against `dir` and is read through `files`.
+pub fn parse(files: &Files, text: &str, dir: &Path) -> Result<Batch> {
     let value: Value = json::parse(text).context("not valid JSON")?;
     if !value.is_object() {
         bail!(
@@ -213,7 +214,7 @@ pub fn parse(text: &str, dir: &Path) -> Result<Batch> {
     let (base, base_dir) = match spec.base {
         Value::String(p) => {
             let full = dir.join(&p);
-            let text = crate::formats::input::read_json_text(&full, "scenario file")
+            let text = qcar_core::formats::input::read_json_text(files, &full, "scenario file")
                 .context("at `base`")?;
             let v: Value = json::parse(&text)
                 .with_context(|| format!("at `base`: {} is not valid JSON", full.display()))?;
@@ -228,13 +229,13 @@ pub fn parse(text: &str, dir: &Path) -> Result<Batch> {
     if !base.is_object() {
         bail!("at `base`: a scenario must be a JSON object");
     }
-    crate::formats::file_name::check_printable("name", &spec.name)?;
+    qcar_core::formats::file_name::check_printable("name", &spec.name)?;
     let (columns, mut cases) = match spec.mode {
         Mode::Cross => cross_cases(spec.variants)?,
         Mode::Cases => listed_cases(spec.variants)?,
     };
     for c in &cases {
-        crate::formats::file_name::check_printable("variants (a case's label)", &c.label)?;
+        qcar_core::formats::file_name::check_printable("variants (a case's label)", &c.label)?;
     }
     let base_bytes = serde_json::to_string(&base).map_or(0, |t| t.len());
     if cases.len().saturating_mul(base_bytes) > MAX_CASES_JSON_BYTES {
@@ -521,7 +522,10 @@ mod tests {
             axis("sample_rate_hz"),
             axis("road.seed")
         );
-        let e = format!("{:#}", parse(&text, Path::new(".")).unwrap_err());
+        let e = format!(
+            "{:#}",
+            parse(&Files::new(), &text, Path::new(".")).unwrap_err()
+        );
         assert!(
             e.contains("1000 × 1000 × 1000 × 1000") && e.contains("100000"),
             "{e}"
@@ -531,7 +535,10 @@ mod tests {
             "x".repeat(1 << 20),
             axis("speed_m_s")
         );
-        let e = format!("{:#}", parse(&big, Path::new(".")).unwrap_err());
+        let e = format!(
+            "{:#}",
+            parse(&Files::new(), &big, Path::new(".")).unwrap_err()
+        );
         assert!(
             e.contains("allowed are at most 255 cases of this base"),
             "{e}"

@@ -7,9 +7,9 @@ use std::time::Instant;
 use anyhow::Result;
 
 use crate::batch::{self, Results, Shard, results::fail_if_any_failed};
-use crate::formats::atomic;
-use crate::formats::file_name::file_name;
-use crate::metrics::keys::Metric;
+use qcar_core::formats::atomic;
+use qcar_core::formats::file_name::file_name;
+use qcar_core::metrics::keys::Metric;
 
 /// Arguments of `qcar batch`.
 #[derive(Debug, Clone, clap::Args)]
@@ -41,15 +41,15 @@ pub struct MergeArgs {
 }
 
 /// Runs `qcar batch`.
-pub fn run(args: &BatchArgs) -> Result<()> {
+pub fn run(env: &qcar_core::Env, args: &BatchArgs) -> Result<()> {
     let start = Instant::now();
-    let batch = batch::load(&args.file)?;
+    let batch = batch::load(&env.files, &args.file)?;
     let out = args
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("out").join(file_name(&batch.name)));
     // before anything is computed: the folder takes files, and no output is an input
-    batch::report::check_writable(&out, true)?;
+    batch::report::check_writable(&env.files, &out, true)?;
     let cases = batch
         .cases
         .iter()
@@ -64,18 +64,19 @@ pub fn run(args: &BatchArgs) -> Result<()> {
         indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} cases  {elapsed}")
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
-    let res = batch::run_batch(&batch, &out, args.shard, args.mcap, &|| pb.inc(1));
+    let res = batch::run_batch(env, &batch, &out, args.shard, args.mcap, &|| pb.inc(1));
     pb.finish_and_clear();
     let res = res?;
     // the results files first, then what is printed (stdout may be a closed pipe)
     let written = match args.shard {
         Some(s) => {
             let path = out.join(batch::results::shard_file_name(s));
-            atomic::write_json(&path, &res).map(|()| format!("shard results: {}", path.display()))
+            atomic::write_json(&env.files, &path, &res)
+                .map(|()| format!("shard results: {}", path.display()))
         }
-        None => batch::write_outputs(&out, &res).map(|()| written_line(&out)),
+        None => batch::write_outputs(&env.files, &out, &res).map(|()| written_line(&out)),
     };
-    let written = written.map_err(|e| batch::report::keep_results(&res, e))?;
+    let written = written.map_err(|e| batch::report::keep_results(&env.files, &res, e))?;
     print_rows(&res);
     outln!("{written}");
     outln!(
@@ -93,16 +94,17 @@ pub fn run(args: &BatchArgs) -> Result<()> {
 }
 
 /// Runs `qcar merge`.
-pub fn merge(args: &MergeArgs) -> Result<()> {
-    let files = batch::merge::shard_files(&args.inputs)?;
-    let shards = batch::merge::read_shards(&files)?;
+pub fn merge(env: &qcar_core::Env, args: &MergeArgs) -> Result<()> {
+    let paths = batch::merge::shard_files(&args.inputs)?;
+    let shards = batch::merge::read_shards(&env.files, &paths)?;
     let merged = batch::merge_results(&shards)?;
     let out = args
         .out
         .clone()
         .unwrap_or_else(|| batch::merge::default_out(&args.inputs));
-    batch::report::check_writable(&out, false)?;
-    batch::write_outputs(&out, &merged).map_err(|e| batch::report::keep_results(&merged, e))?;
+    batch::report::check_writable(&env.files, &out, false)?;
+    batch::write_outputs(&env.files, &out, &merged)
+        .map_err(|e| batch::report::keep_results(&env.files, &merged, e))?;
     print_rows(&merged);
     outln!("{}", written_line(&out));
     fail_if_any_failed(&format!("batch `{}`", merged.batch), &merged)

@@ -5,21 +5,26 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 
+use qcar_core::{Env, Interrupted};
+
 use crate::check::check_file;
 
 /// Runs `qcar check`: validates every file — a scenario, or a batch file (`base` and
 /// `variants`), whose every case is built and validated — reports each, fails if any is
 /// invalid. Nothing is simulated.
-pub fn check(files: &[PathBuf]) -> Result<()> {
+pub fn check(env: &Env, files: &[PathBuf]) -> Result<()> {
     let mut bad = 0;
     for f in files {
-        let result = check_file(f);
-        if crate::interrupt::interrupted() {
+        let result = check_file(env, f);
+        if env.cancel.is_cancelled() {
             // not a verdict on this file or the ones after it
-            anyhow::bail!(crate::interrupt::Interrupted::new(format!(
-                "while checking {}; it and the files after it were not checked",
-                f.display()
-            )));
+            anyhow::bail!(Interrupted::new(
+                &env.cancel,
+                format!(
+                    "while checking {}; it and the files after it were not checked",
+                    f.display()
+                )
+            ));
         }
         match result {
             Ok(what) => outln!("ok      {} ({what})", f.display()),

@@ -25,8 +25,8 @@ pub struct FitArgs {
 }
 
 /// Runs `qcar fit`.
-pub fn run(args: &FitArgs) -> Result<()> {
-    let mut file = fit::spec::load(&args.file)?;
+pub fn run(env: &qcar_core::Env, args: &FitArgs) -> Result<()> {
+    let mut file = fit::spec::load(&env.files, &args.file)?;
     if let Some(n) = args.starts {
         file.starts = n;
         file.validate()?;
@@ -49,22 +49,16 @@ pub fn run(args: &FitArgs) -> Result<()> {
         file.runs.len() + file.peak_tables.len(),
         total
     );
-    let fitted = fit::fit(
-        &file,
-        &args.file,
-        &args.holdout,
-        crate::interrupt::cancel(),
-        |k, o| {
-            let how = o.error.as_deref().unwrap_or(&o.termination);
-            eprintln!(
-                "start {}/{total}: cost {:.6e} N² after {} evaluations ({how})",
-                k + 1,
-                o.cost,
-                o.evaluations
-            );
-        },
-    )?;
-    let written = report::write(&fitted, &out)?;
+    let fitted = fit::fit(env, &file, &args.file, &args.holdout, |k, o| {
+        let how = o.error.as_deref().unwrap_or(&o.termination);
+        eprintln!(
+            "start {}/{total}: cost {:.6e} N² after {} evaluations ({how})",
+            k + 1,
+            o.cost,
+            o.evaluations
+        );
+    })?;
+    let written = report::write(&env.files, &fitted, &out)?;
     let r = &fitted.report;
     outln!("fit `{}`: {}", r.name, r.verdict);
     outln!();

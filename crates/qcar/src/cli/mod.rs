@@ -35,6 +35,7 @@ pub mod recover;
 pub mod rig;
 pub mod run;
 pub mod schema;
+pub mod signals;
 pub mod tune;
 
 /// Quarter-car suspension simulator with a physics-based twin-tube hydraulic damper
@@ -90,37 +91,40 @@ enum Command {
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
     install_interrupt_handler();
-    let result = run(&cli.command);
+    // what every command is handed: the process's flag, raised by a signal, and a new
+    // record of the files it reads
+    let env = qcar_core::Env::with_cancel(signals::cancel());
+    let result = run(&env, &cli.command);
     out::flush();
     if let Err(e) = &result {
         out::error_line(format_args!("error: {e:#}"));
     }
-    match (crate::interrupt::signal(), result) {
+    match (signals::signal(), result) {
         (Some(signo), _) => ExitCode::from(u8::try_from(128 + signo).unwrap_or(1)),
-        (None, Ok(())) if !crate::interrupt::interrupted() && !out::failed() => ExitCode::SUCCESS,
+        (None, Ok(())) if !signals::interrupted() && !out::failed() => ExitCode::SUCCESS,
         _ => ExitCode::FAILURE,
     }
 }
 
-/// Runs a command.
-fn run(command: &Command) -> anyhow::Result<()> {
+/// Runs a command with the environment `env`.
+fn run(env: &qcar_core::Env, command: &Command) -> anyhow::Result<()> {
     match command {
-        Command::Rig(args) => rig::run(args),
-        Command::Paper(args) => paper::run(args),
-        Command::Run(args) => run::run(args),
-        Command::Check { files } => check::check(files),
+        Command::Rig(args) => rig::run(env, args),
+        Command::Paper(args) => paper::run(env, args),
+        Command::Run(args) => run::run(env, args),
+        Command::Check { files } => check::check(env, files),
         Command::Schema { format } => schema::run(*format),
-        Command::Fit(args) => fit::run(args),
-        Command::Tune(args) => tune::run(args),
-        Command::Batch(args) => batch::run(args),
-        Command::Merge(args) => batch::merge(args),
-        Command::Recover(args) => recover::run(args),
+        Command::Fit(args) => fit::run(env, args),
+        Command::Tune(args) => tune::run(env, args),
+        Command::Batch(args) => batch::run(env, args),
+        Command::Merge(args) => batch::merge(env, args),
+        Command::Recover(args) => recover::run(env, args),
     }
 }
 
 /// Installs the signal handler of the command line: the first SIGINT (Ctrl-C), SIGTERM
 /// (`kill`, Slurm's time limit, a pod's deletion) or SIGHUP (the terminal closed) raises the
-/// process's [`crate::interrupt`] flag, so that running computations stop within one
+/// process's flag ([`signals`]), so that running computations stop within one
 /// integration step and every command finishes its outputs (marked interrupted); a second
 /// signal exits at once with 128 + its number, without finishing them. The signals are
 /// received on a thread of their own (`signal-hook`'s iterator), so the handler does no work
@@ -128,7 +132,7 @@ fn run(command: &Command) -> anyhow::Result<()> {
 /// script's background job SIGINT) stays ignored.
 pub fn install_interrupt_handler() {
     let ignored = ignored_signals();
-    let numbers: Vec<i32> = crate::interrupt::SIGNALS
+    let numbers: Vec<i32> = signals::SIGNALS
         .iter()
         .map(|(n, _)| *n)
         .filter(|n| !ignored.contains(n))
@@ -147,8 +151,8 @@ pub fn install_interrupt_handler() {
         .name("qcar-signals".into())
         .spawn(move || {
             for signo in signals.forever() {
-                let name = crate::interrupt::signal_name(signo);
-                if crate::interrupt::interrupt_by(signo) {
+                let name = signals::signal_name(signo);
+                if signals::interrupt_by(signo) {
                     eprintln!("second signal ({name}): exiting without finishing the outputs");
                     std::process::exit(128 + signo);
                 }

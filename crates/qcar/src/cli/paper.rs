@@ -25,9 +25,9 @@ pub struct PaperArgs {
 }
 
 /// Runs `qcar paper`.
-pub fn run(args: &PaperArgs) -> Result<()> {
+pub fn run(env: &qcar_core::Env, args: &PaperArgs) -> Result<()> {
     let law = args.orifice_law.law(args.dp_t);
-    let out = paper::generate(&args.out, law, args.rtol)?;
+    let out = paper::generate(env, &args.out, law, args.rtol)?;
     out!("{}", out.report);
     outln!("\nwritten to {}:", args.out.display());
     for f in &out.files {

@@ -19,12 +19,12 @@ pub struct RecoverArgs {
 }
 
 /// Runs `qcar recover`.
-pub fn run(args: &RecoverArgs) -> Result<()> {
+pub fn run(env: &qcar_core::Env, args: &RecoverArgs) -> Result<()> {
     let output = args
         .output
         .clone()
         .unwrap_or_else(|| partial::default_output(&args.file));
-    let r = partial::recover(&args.file, &output)?;
+    let r = partial::recover(&env.files, &args.file, &output)?;
     match r.span_ns {
         Some((first, last)) => outln!(
             "recovered {} messages, log time {:.3} s … {:.3} s ({:.3} s of simulated time)",

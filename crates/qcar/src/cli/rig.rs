@@ -8,8 +8,8 @@ use damper::ode::Method;
 use damper::rig::{DEFAULT_SAMPLES_PER_CYCLE, MIN_WINDOW_SAMPLES, RigSettings};
 use damper::{OrificeLaw, TwinTube};
 
-use crate::formats::{damper_file, stroke_csv};
 use crate::rig::{self, RigReport};
+use qcar_core::formats::{damper_file, stroke_csv};
 
 /// Orifice law names on the command line: the kind of a [`OrificeLaw`], whose
 /// `Regularized` variant carries its transition pressure, which the command line takes
@@ -115,26 +115,26 @@ pub struct RigArgs {
 }
 
 /// Runs `qcar rig`.
-pub fn run(args: &RigArgs) -> Result<()> {
+pub fn run(env: &qcar_core::Env, args: &RigArgs) -> Result<()> {
     if args.repeat == 0 {
         bail!("--repeat 0: at least one run is needed");
     }
-    let params = damper_file::resolve(args.damper.as_deref(), &args.sets)?;
+    let params = damper_file::resolve(&env.files, args.damper.as_deref(), &args.sets)?;
     let law = args.orifice_law.law(args.dp_t);
     let model = TwinTube::new(params, law).context("invalid damper")?;
-    let mut settings = settings(args)?;
+    let mut settings = settings(env, args)?;
     settings.solver.rtol = args.rtol;
     settings.solver.method = args.method;
-    settings.solver.cancel = crate::interrupt::cancel();
+    settings.solver.cancel = env.cancel.clone();
 
     let want_samples = args.csv.is_some() || args.plot.is_some();
     let (samples, summary) = rig::simulate(&model, &settings, want_samples)?;
     let timing = rig::Timing::measure(&model, &settings, args.repeat)?;
     if let Some(path) = &args.csv {
-        rig::write_series_csv(path, &model, &samples)?;
+        rig::write_series_csv(&env.files, path, &model, &samples)?;
     }
     if let Some(path) = &args.plot {
-        rig::write_loops(path, &settings, &samples, &summary)?;
+        rig::write_loops(&env.files, path, &settings, &samples, &summary)?;
     }
     let report = rig::report(&settings, &model, &summary, &timing, args.frequency);
     if args.json {
@@ -145,9 +145,9 @@ pub fn run(args: &RigArgs) -> Result<()> {
     Ok(())
 }
 
-fn settings(args: &RigArgs) -> Result<RigSettings> {
+fn settings(env: &qcar_core::Env, args: &RigArgs) -> Result<RigSettings> {
     if let Some(path) = &args.stroke {
-        let table = stroke_csv::read(path)?;
+        let table = stroke_csv::read(&env.files, path)?;
         let duration = table.end_time();
         let rate = f64::from(args.samples.unwrap_or(10_000));
         let window_start = match args.frequency {

@@ -5,13 +5,14 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 
-use crate::formats::atomic;
-use crate::formats::file_name::file_name;
-use crate::metrics::eusama;
 use crate::outputs;
-use crate::scenario;
-use crate::session::run_scenario;
 use crate::sinks::mcap::{Compression, McapSetup, McapSink};
+use qcar_core::Env;
+use qcar_core::formats::atomic;
+use qcar_core::formats::file_name::file_name;
+use qcar_core::metrics::eusama;
+use qcar_core::scenario;
+use qcar_core::session::run_scenario_with;
 
 /// Arguments of `qcar run`.
 #[derive(Debug, Clone, clap::Args)]
@@ -50,8 +51,8 @@ fn compression_parser() -> impl clap::builder::TypedValueParser<Value = Compress
 }
 
 /// Runs `qcar run`.
-pub fn run(args: &RunArgs) -> Result<()> {
-    let s = scenario::load(&args.file)?;
+pub fn run(env: &Env, args: &RunArgs) -> Result<()> {
+    let s = scenario::load(env, &args.file)?;
     let out = args
         .out
         .clone()
@@ -72,11 +73,12 @@ pub fn run(args: &RunArgs) -> Result<()> {
         "eusama_curve.svg",
         "eusama_curve.png",
     ] {
-        atomic::refuse_input(&out.join(name))?;
+        env.files.refuse_input(&out.join(name))?;
         atomic::refuse_non_regular(&out.join(name))?;
     }
     let mut mcap = match &mcap_path {
         Some(p) => Some(McapSink::create(
+            &env.files,
             p,
             McapSetup {
                 compression: args.mcap_compression,
@@ -85,8 +87,8 @@ pub fn run(args: &RunArgs) -> Result<()> {
         )?),
         None => None,
     };
-    let mut m =
-        run_scenario(&s, &mut mcap).with_context(|| format!("scenario {}", args.file.display()))?;
+    let mut m = run_scenario_with(&s, &mut mcap, &env.cancel)
+        .with_context(|| format!("scenario {}", args.file.display()))?;
     // a log that cannot be written (a full disk) loses the log, not the metrics
     if let Some(sink) = mcap
         && let Err(e) = sink.close(&m.report(), !m.interrupted)
@@ -94,10 +96,10 @@ pub fn run(args: &RunArgs) -> Result<()> {
         m.log_failed(&e);
     }
     let report = m.report();
-    atomic::write_json(&out.join("metrics.json"), &report)?;
-    atomic::write_json(&out.join("scenario.resolved.json"), &s.resolved)?;
+    atomic::write_json(&env.files, &out.join("metrics.json"), &report)?;
+    atomic::write_json(&env.files, &out.join("scenario.resolved.json"), &s.resolved)?;
     if let Some(e) = m.outcome.eusama.as_ref().filter(|_| m.has_samples()) {
-        outputs::write_curve(&out, e)?;
+        outputs::write_curve(&env.files, &out, e)?;
     }
     let mut folders = vec![out.clone()];
     if let Some(dir) = mcap_path.as_deref().and_then(std::path::Path::parent) {
@@ -133,7 +135,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
                 }
             )
         };
-        anyhow::bail!("interrupted by {} {what}", crate::interrupt::cause());
+        anyhow::bail!("interrupted by {} {what}", env.cancel.cause());
     }
     if args.json {
         outln!("{}", serde_json::to_string(&m)?);

@@ -2,7 +2,7 @@
 
 use anyhow::Result;
 
-use crate::scenario::schema::scenario_schema;
+use qcar_core::scenario::schema::scenario_schema;
 
 /// Which file format's schema to print.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]

@@ -1,6 +1,7 @@
 //! `qcar tune`: the damper designed for a car and its roads — the arguments, the progress
 //! bar and what it prints.
 
+use qcar_core::Env;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -8,8 +9,8 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 
-use crate::formats::file_name::file_name;
 use crate::tune::{self, Asked, Ended, GenerationLog, State, Study, report};
+use qcar_core::formats::file_name::file_name;
 
 /// Arguments of `qcar tune`.
 #[derive(Debug, Clone, clap::Args)]
@@ -35,8 +36,8 @@ pub struct TuneArgs {
 }
 
 /// Runs `qcar tune`.
-pub fn run(args: &TuneArgs) -> Result<()> {
-    let study = Study::load(&args.file)?;
+pub fn run(env: &Env, args: &TuneArgs) -> Result<()> {
+    let study = Study::load(env, &args.file)?;
     let out = args
         .out
         .clone()
@@ -50,21 +51,21 @@ pub fn run(args: &TuneArgs) -> Result<()> {
         );
     }
     // the folder must take files, and no output may be an input, before anything runs
-    crate::batch::report::check_writable(&out, false)?;
-    tune::check_outputs(&out)?;
+    crate::batch::report::check_writable(&env.files, &out, false)?;
+    tune::check_outputs(&env.files, &out)?;
     // one study process per folder at a time (released when the process ends, however)
     let _lock = lock(&out)?;
     if args.ask {
-        return ask(&study, args, &out);
+        return ask(env, &study, args, &out);
     }
     if let Some(results) = &args.tell {
-        let state = tune::tell(&study, &out, results)?;
+        let state = tune::tell(&env.files, &study, &out, results)?;
         let log = state.history.last().cloned();
         if let Some(log) = &log {
             outln!("{}", generation_line(&study, log, None));
         }
         if state.complete(&study) {
-            return finish(&study, &state, &out);
+            return finish(env, &study, &state, &out);
         }
         outln!(
             "next: qcar tune {} --out {} --ask",
@@ -73,7 +74,7 @@ pub fn run(args: &TuneArgs) -> Result<()> {
         );
         return Ok(());
     }
-    local(&study, args, &out)
+    local(env, &study, args, &out)
 }
 
 /// Locks `out` for this process (an advisory lock on `out/.qcar-tune.lock`).
@@ -98,8 +99,8 @@ fn lock(out: &Path) -> Result<std::fs::File> {
     }
 }
 
-fn ask(study: &Study, args: &TuneArgs, out: &Path) -> Result<()> {
-    let (asked, path) = tune::ask(study, out)?;
+fn ask(env: &Env, study: &Study, args: &TuneArgs, out: &Path) -> Result<()> {
+    let (asked, path) = tune::ask(&env.files, study, out)?;
     let dir = tune::generation_dir(out, asked.generation);
     let cases = asked.dampers.len() * study.scenarios.len();
     outln!(
@@ -143,7 +144,7 @@ fn generation_line(study: &Study, log: &GenerationLog, rate: Option<f64>) -> Str
     )
 }
 
-fn local(study: &Study, args: &TuneArgs, out: &Path) -> Result<()> {
+fn local(env: &Env, study: &Study, args: &TuneArgs, out: &Path) -> Result<()> {
     let pb = if std::io::stderr().is_terminal() {
         indicatif::ProgressBar::new(0)
     } else {
@@ -216,7 +217,7 @@ fn local(study: &Study, args: &TuneArgs, out: &Path) -> Result<()> {
         generation_done: &done,
         runs_time: &runs_time,
     };
-    let (state, ended) = tune::run_local(study, out, args.resume, &progress)?;
+    let (state, ended) = tune::run_local(env, study, out, args.resume, &progress)?;
     pb.finish_and_clear();
     // where the time went: the runs (simulation and metrics) against the workers' time
     let (wall, threads) = (epoch.elapsed().as_secs_f64(), rayon::current_num_threads());
@@ -234,7 +235,7 @@ fn local(study: &Study, args: &TuneArgs, out: &Path) -> Result<()> {
             eprintln!(
                 "interrupted by {}: the checkpoint {} holds {} whole generation{} (the \
                  generation that was running is not kept); continue with --resume",
-                crate::interrupt::cause(),
+                env.cancel.cause(),
                 out.join(tune::STATE_FILE).display(),
                 state.generation(),
                 if state.generation() == 1 { "" } else { "s" }
@@ -245,12 +246,12 @@ fn local(study: &Study, args: &TuneArgs, out: &Path) -> Result<()> {
             );
             Ok(())
         }
-        Ended::Complete => finish(study, &state, out),
+        Ended::Complete => finish(env, study, &state, out),
     }
 }
 
-fn finish(study: &Study, state: &State, out: &Path) -> Result<()> {
-    let written = report::write_final(study, state, out)?;
+fn finish(env: &Env, study: &Study, state: &State, out: &Path) -> Result<()> {
+    let written = report::write_final(&env.files, study, state, out)?;
     outln!("{}", written.headline);
     outln!("summary: {}", out.join("summary.md").display());
     let mut names: Vec<String> = vec![

@@ -2,6 +2,7 @@
 //! excitation that reproduces its stroke and the points whose force enters the residuals;
 //! each peak table with its rows.
 
+use qcar_core::formats::files::Files;
 use std::f64::consts::TAU;
 use std::path::{Path, PathBuf};
 
@@ -10,7 +11,7 @@ use damper::rig::excitation::{Excitation, StrokeTable};
 
 use crate::fit::sine::{self, SineFit};
 use crate::fit::spec::{FitFile, GasForce, MAX_PEAK_ROWS, PeakTableSpec, RunSpec, StrokeMode};
-use crate::formats::table_csv;
+use qcar_core::formats::table_csv;
 
 /// Largest RMS deviation of a `sine` run's stroke from its fitted sine, as a fraction of
 /// the amplitude.
@@ -127,10 +128,11 @@ impl DataSet {
 
 /// Reads every data set of `file` (paths relative to `dir`), in file order: runs, then
 /// peak tables.
-pub fn read_all(file: &FitFile, dir: &Path) -> Result<Vec<DataSet>> {
+pub fn read_all(files: &Files, file: &FitFile, dir: &Path) -> Result<Vec<DataSet>> {
     let mut sets = Vec::new();
     for (i, r) in file.runs.iter().enumerate() {
         let run = read_run(
+            files,
             r,
             dir,
             file.solver.warmup_cycles,
@@ -140,17 +142,23 @@ pub fn read_all(file: &FitFile, dir: &Path) -> Result<Vec<DataSet>> {
         sets.push(DataSet::Run(Box::new(run)));
     }
     for (i, t) in file.peak_tables.iter().enumerate() {
-        let table =
-            read_peaks(t, dir).with_context(|| format!("at `peak_tables[{i}]` ({})", t.name))?;
+        let table = read_peaks(files, t, dir)
+            .with_context(|| format!("at `peak_tables[{i}]` ({})", t.name))?;
         sets.push(DataSet::Peaks(table));
     }
     Ok(sets)
 }
 
 /// Reads and prepares one dyno run.
-pub fn read_run(spec: &RunSpec, dir: &Path, warmup: u32, max_points: usize) -> Result<RunData> {
+pub fn read_run(
+    files: &Files,
+    spec: &RunSpec,
+    dir: &Path,
+    warmup: u32,
+    max_points: usize,
+) -> Result<RunData> {
     let path = dir.join(&spec.file);
-    let rows = table_csv::read_rows::<3>(&path, "dyno run", RUN_COLUMNS)?;
+    let rows = table_csv::read_rows::<3>(files, &path, "dyno run", RUN_COLUMNS)?;
     let in_file = |k: usize| format!("{} line {}", path.display(), rows.line(k));
     if rows.rows.len() < 16 {
         bail!(
@@ -287,9 +295,9 @@ pub fn read_run(spec: &RunSpec, dir: &Path, warmup: u32, max_points: usize) -> R
 }
 
 /// Reads one peak table.
-pub fn read_peaks(spec: &PeakTableSpec, dir: &Path) -> Result<PeakData> {
+pub fn read_peaks(files: &Files, spec: &PeakTableSpec, dir: &Path) -> Result<PeakData> {
     let path = dir.join(&spec.file);
-    let rows = table_csv::read_rows::<3>(&path, "peak table", PEAK_COLUMNS)?;
+    let rows = table_csv::read_rows::<3>(files, &path, "peak table", PEAK_COLUMNS)?;
     if rows.rows.is_empty() {
         bail!("{}: no rows", path.display());
     }

@@ -20,12 +20,13 @@ pub mod spec;
 pub mod stats;
 pub mod synth;
 
+use qcar_core::{Env, Interrupted};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
 use anyhow::{Result, bail};
-use damper::{Cancel, TwinTubeParams, unit_of};
+use damper::{TwinTubeParams, unit_of};
 use serde::Serialize;
 
 use crate::fit::data::DataSet;
@@ -208,12 +209,13 @@ pub struct Fitted {
 }
 
 /// Runs the fit of `file` (read from `path`) with the data sets named in `holdout` left out
-/// of the fit and predicted; `progress(k, outcome)` is called as each start finishes.
+/// of the fit and predicted; `progress(k, outcome)` is called as each start finishes. The
+/// data files are read through `env.files`; `env.cancel` stops the fit (with no result).
 pub fn fit(
+    env: &Env,
     file: &FitFile,
     path: &Path,
     holdout: &[String],
-    cancel: Cancel,
     progress: impl Fn(usize, &StartOutcome) + Sync,
 ) -> Result<Fitted> {
     let started = Instant::now();
@@ -228,10 +230,10 @@ pub fn fit(
     }
     let dir = path.parent().unwrap_or(Path::new("."));
     let base = match &file.start {
-        Some(p) => crate::formats::damper_file::resolve(Some(&dir.join(p)), &[])?,
+        Some(p) => qcar_core::formats::damper_file::resolve(&env.files, Some(&dir.join(p)), &[])?,
         None => TwinTubeParams::paper(),
     };
-    let all = data::read_all(file, dir)?;
+    let all = data::read_all(&env.files, file, dir)?;
     // a stroke beyond the cylinder is a unit error far more often than a real record
     if !file.free.iter().any(|f| f.name == "l") {
         for set in &all {
@@ -269,7 +271,7 @@ pub fn fit(
         law: file.solver.orifice_law,
         rtol: file.solver.rtol,
         warmup: file.solver.warmup_cycles,
-        cancel: cancel.clone(),
+        cancel: env.cancel.clone(),
         simulations: AtomicU64::new(0),
     };
     // the starting damper must be valid and simulate
@@ -285,8 +287,9 @@ pub fn fit(
         file.seed,
     )?;
     let solved = solve::multi_start(&model, &fit_sets, &transforms, &starts, progress);
-    if cancel.is_cancelled() {
-        bail!(crate::interrupt::Interrupted::new(
+    if env.cancel.is_cancelled() {
+        bail!(Interrupted::new(
+            &env.cancel,
             "during the fit; nothing was written (a fit stopped part-way has no result)"
         ));
     }

@@ -2,6 +2,7 @@
 //! measured and fitted series as CSV, and the plots (F–x and F–v loops per run, the peak
 //! force–velocity curves).
 
+use qcar_core::formats::files::Files;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -9,8 +10,8 @@ use anyhow::{Context, Result};
 
 use crate::fit::data::DataSet;
 use crate::fit::{FitReport, Fitted};
-use crate::formats::atomic;
 use crate::plot::{self, Chart, Series};
+use qcar_core::formats::atomic;
 
 /// The files a fit wrote.
 #[derive(Debug, Clone, PartialEq)]
@@ -26,17 +27,17 @@ pub struct Written {
 }
 
 /// Writes every output of `fitted` into `out` (created if missing).
-pub fn write(fitted: &Fitted, out: &Path) -> Result<Written> {
+pub fn write(files: &Files, fitted: &Fitted, out: &Path) -> Result<Written> {
     std::fs::create_dir_all(out)
         .with_context(|| format!("cannot create the output folder {}", out.display()))?;
     let r = &fitted.report;
     let damper = out.join(format!("{}.json", r.name));
-    atomic::write_json(&damper, &r.damper)?;
+    atomic::write_json(files, &damper, &r.damper)?;
     // the reports first: a plot that cannot be drawn must not lose them
     let json = out.join("report.json");
-    atomic::write_json(&json, r)?;
+    atomic::write_json(files, &json, r)?;
     let markdown = out.join("report.md");
-    atomic::write_text(&markdown, &markdown_report(r, &damper))?;
+    atomic::write_text(files, &markdown, &markdown_report(r, &damper))?;
     let mut others = Vec::new();
     for (set, _, pred) in &fitted.sets {
         if let DataSet::Run(run) = set {
@@ -45,13 +46,14 @@ pub fn write(fitted: &Fitted, out: &Path) -> Result<Written> {
                 .map(|k| [run.t[k], run.x[k], run.v[k], run.force[k], pred.values[k]])
                 .collect();
             atomic::write_csv(
+                files,
                 &csv,
                 &["t_s", "x_m", "v_m_s", "f_measured_n", "f_fitted_n"],
                 rows.iter().map(|r| r.as_slice()),
             )?;
             others.push(csv);
             let png = out.join(format!("loops_{}.png", run.name));
-            plot::write_figure(&png, &loop_charts(run, &pred.values), (640, 480))?;
+            plot::write_figure(files, &png, &loop_charts(run, &pred.values), (640, 480))?;
             others.push(png);
         }
     }
@@ -59,7 +61,7 @@ pub fn write(fitted: &Fitted, out: &Path) -> Result<Written> {
     let chart = peak_chart(fitted);
     if chart.series.iter().any(|s| !s.points.is_empty()) {
         let peaks = out.join("peaks.png");
-        plot::write_figure(&peaks, &[chart], (800, 560))?;
+        plot::write_figure(files, &peaks, &[chart], (800, 560))?;
         others.push(peaks);
     }
     Ok(Written {

@@ -2,6 +2,7 @@
 //! their bounds, the dyno data and the solver settings. The types deserialise the file; the
 //! JSON Schema (`qcar schema fit`) is derived from them.
 
+use qcar_core::formats::files::Files;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
@@ -235,11 +236,11 @@ impl FreeParam {
 
 /// Parses fit-file text, checking everything that does not need the data files.
 pub fn parse(text: &str) -> Result<FitFile> {
-    let value = crate::formats::json::parse(text).context("not valid JSON")?;
+    let value = qcar_core::formats::json::parse(text).context("not valid JSON")?;
     if !value.is_object() {
         bail!(
             "a fit file must be a JSON object of named fields (`free`, `runs`, …), found {}",
-            crate::formats::damper_file::kind(&value)
+            qcar_core::formats::damper_file::kind(&value)
         );
     }
     let file: FitFile = serde_path_to_error::deserialize(&value).map_err(|e| {
@@ -250,9 +251,9 @@ pub fn parse(text: &str) -> Result<FitFile> {
     Ok(file)
 }
 
-/// Reads a fit file; relative paths in it resolve against its folder.
-pub fn load(path: &Path) -> Result<FitFile> {
-    let text = crate::formats::input::read_json_text(path, "fit file")?;
+/// Reads a fit file through `files`; relative paths in it resolve against its folder.
+pub fn load(files: &Files, path: &Path) -> Result<FitFile> {
+    let text = qcar_core::formats::input::read_json_text(files, path, "fit file")?;
     parse(&text).with_context(|| format!("invalid fit file {}", path.display()))
 }
 
@@ -270,7 +271,7 @@ pub const MIN_RTOL: f64 = 1e-12;
 impl FitFile {
     /// Checks the fields of the file (not the data files, read later).
     pub fn validate(&self) -> Result<()> {
-        if !crate::formats::file_name::is_plain_name(&self.name) {
+        if !qcar_core::formats::file_name::is_plain_name(&self.name) {
             bail!(
                 "at `name`: {:?}: allowed are 1–64 letters, digits, `_`, `-`, `.` (not first)",
                 self.name
@@ -368,7 +369,7 @@ impl FitFile {
             )
             .collect();
         for (k, (name, at)) in set_names.iter().enumerate() {
-            if !crate::formats::file_name::is_plain_name(name) {
+            if !qcar_core::formats::file_name::is_plain_name(name) {
                 bail!(
                     "at `{at}.name`: {name:?}: allowed are 1–64 letters, digits, `_`, `-`, `.` \
                      (not first)"

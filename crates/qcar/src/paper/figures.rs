@@ -6,26 +6,27 @@ use anyhow::Result;
 use damper::rig::RigSample;
 
 use super::{Case, Figures};
-use crate::formats::atomic;
 use crate::plot::{self, Chart, Series};
 use crate::rig::loop_charts;
+use qcar_core::formats::atomic;
+use qcar_core::formats::files::Files;
 
 fn window(c: &Case) -> (String, Vec<&RigSample>) {
     (c.label.clone(), c.cycle.iter().collect())
 }
 
 /// Writes the five figures to `dir` as SVG, PNG and CSV (`fig2a.svg`, …); returns the files.
-pub fn write_all(dir: &Path, f: &Figures) -> Result<Vec<PathBuf>> {
-    let mut files = Vec::new();
+pub fn write_all(files: &Files, dir: &Path, f: &Figures) -> Result<Vec<PathBuf>> {
+    let mut written = Vec::new();
     let mut figure = |name: &str, charts: Vec<Chart>, cases: &[&Case], param: &str| -> Result<()> {
         for ext in ["svg", "png"] {
             let p = dir.join(format!("{name}.{ext}"));
-            plot::write_figure(&p, &charts, (720, 540))?;
-            files.push(p);
+            plot::write_figure(files, &p, &charts, (720, 540))?;
+            written.push(p);
         }
         let p = dir.join(format!("{name}.csv"));
-        write_cases_csv(&p, cases, param)?;
-        files.push(p);
+        write_cases_csv(files, &p, cases, param)?;
+        written.push(p);
         Ok(())
     };
 
@@ -73,7 +74,7 @@ pub fn write_all(dir: &Path, f: &Figures) -> Result<Vec<PathBuf>> {
         &f.fig4b.iter().collect::<Vec<_>>(),
         "delta0",
     )?;
-    Ok(files)
+    Ok(written)
 }
 
 fn fig3_charts(c: &Case) -> Vec<Chart> {
@@ -105,7 +106,7 @@ fn fig3_charts(c: &Case) -> Vec<Chart> {
     ]
 }
 
-fn write_cases_csv(path: &Path, cases: &[&Case], param: &str) -> Result<()> {
+fn write_cases_csv(files: &Files, path: &Path, cases: &[&Case], param: &str) -> Result<()> {
     let header = [
         param, "t_s", "x_m", "v_m_s", "force_n", "p_a_pa", "p_b_pa", "p_c_pa",
     ];
@@ -126,5 +127,5 @@ fn write_cases_csv(path: &Path, cases: &[&Case], param: &str) -> Result<()> {
             })
         })
         .collect();
-    atomic::write_csv(path, &header, rows.iter().map(Vec::as_slice))
+    atomic::write_csv(files, path, &header, rows.iter().map(Vec::as_slice))
 }

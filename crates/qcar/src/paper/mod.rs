@@ -6,9 +6,10 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use damper::rig::{self, RigSample, RigSettings, RigSummary};
-use damper::{OrificeLaw, TwinTube, TwinTubeParams};
+use damper::{Cancel, OrificeLaw, TwinTube, TwinTubeParams};
 
-use crate::formats::atomic;
+use qcar_core::Env;
+use qcar_core::formats::atomic;
 
 pub mod claims;
 pub mod figures;
@@ -38,36 +39,59 @@ pub struct Case {
     pub summary: RigSummary,
 }
 
-/// Runs the paper's case `a`, `f` with `params`; keeps the last cycle.
-pub fn run_case(
-    label: String,
-    param: f64,
-    params: TwinTubeParams,
-    law: OrificeLaw,
-    amplitude: f64,
-    frequency: f64,
-    rtol: f64,
-) -> Result<Case> {
-    let model = TwinTube::new(params, law)?;
-    let mut settings = RigSettings::sine(amplitude, frequency, CYCLES);
-    settings.solver.rtol = rtol;
-    settings.solver.cancel = crate::interrupt::cancel();
-    let start = settings.window_start - 1e-9 * settings.sample_dt;
-    let mut cycle = Vec::new();
-    let summary = rig::run(&model, &settings, |s| {
-        if s.t >= start {
-            cycle.push(s.clone());
+/// How the paper's cases are simulated: the orifice law, the tolerance, and the flag that
+/// stops them (a signal).
+#[derive(Debug, Clone, Default)]
+pub struct PaperRun {
+    /// The orifice law of every case (validated by [`generate`]).
+    pub law: OrificeLaw,
+    /// Relative tolerance of the integrator [–].
+    pub rtol: f64,
+    /// Stops a running case within one integration step.
+    pub cancel: Cancel,
+}
+
+impl PaperRun {
+    /// Cases with `law` at `rtol`, never stopped.
+    pub fn new(law: OrificeLaw, rtol: f64) -> Self {
+        Self {
+            law,
+            rtol,
+            cancel: Cancel::never(),
         }
-    })
-    .with_context(|| format!("case {label}"))?;
-    Ok(Case {
-        label,
-        param,
-        amplitude,
-        frequency,
-        cycle,
-        summary,
-    })
+    }
+
+    /// Runs the paper's case `amplitude` [m], `frequency` [Hz] with `params`; keeps the last
+    /// cycle.
+    pub fn case(
+        &self,
+        label: String,
+        param: f64,
+        params: TwinTubeParams,
+        amplitude: f64,
+        frequency: f64,
+    ) -> Result<Case> {
+        let model = TwinTube::new(params, self.law)?;
+        let mut settings = RigSettings::sine(amplitude, frequency, CYCLES);
+        settings.solver.rtol = self.rtol;
+        settings.solver.cancel = self.cancel.clone();
+        let start = settings.window_start - 1e-9 * settings.sample_dt;
+        let mut cycle = Vec::new();
+        let summary = rig::run(&model, &settings, |s| {
+            if s.t >= start {
+                cycle.push(s.clone());
+            }
+        })
+        .with_context(|| format!("case {label}"))?;
+        Ok(Case {
+            label,
+            param,
+            amplitude,
+            frequency,
+            cycle,
+            summary,
+        })
+    }
 }
 
 /// The five figures' cases.
@@ -93,60 +117,28 @@ pub const FIG4A_PK: [f64; 4] = [0.0, 1e5, 2e5, 4e5];
 /// Leakage fractions of Fig. 4b [–].
 pub const FIG4B_DELTA0: [f64; 4] = [0.05, 0.1, 0.2, 0.3];
 
-/// Simulates every case of the five figures.
-pub fn simulate(law: OrificeLaw, rtol: f64) -> Result<Figures> {
+/// Simulates every case of the five figures as `run` says.
+pub fn simulate(run: &PaperRun) -> Result<Figures> {
     let paper = TwinTubeParams::paper;
     let mut fig2a = Vec::new();
     for a in FIG2A_AMPLITUDES {
         let label = format!("a = {:.0} cm", a * 100.0);
-        fig2a.push(run_case(label, a, paper(), law, a, 2.0, rtol)?);
+        fig2a.push(run.case(label, a, paper(), a, 2.0)?);
     }
     let mut fig2b = Vec::new();
     for f in FIG2B_FREQUENCIES {
-        fig2b.push(run_case(
-            format!("f = {f} Hz"),
-            f,
-            paper(),
-            law,
-            0.02,
-            f,
-            rtol,
-        )?);
+        fig2b.push(run.case(format!("f = {f} Hz"), f, paper(), 0.02, f)?);
     }
-    let fig3 = run_case(
-        "a = 5 cm, f = 2 Hz".into(),
-        0.0,
-        paper(),
-        law,
-        0.05,
-        2.0,
-        rtol,
-    )?;
+    let fig3 = run.case("a = 5 cm, f = 2 Hz".into(), 0.0, paper(), 0.05, 2.0)?;
     let mut fig4a = Vec::new();
     for pk in FIG4A_PK {
         let p = TwinTubeParams { pk, ..paper() };
-        fig4a.push(run_case(
-            format!("pk = {} bar", pk / 1e5),
-            pk,
-            p,
-            law,
-            0.05,
-            2.0,
-            rtol,
-        )?);
+        fig4a.push(run.case(format!("pk = {} bar", pk / 1e5), pk, p, 0.05, 2.0)?);
     }
     let mut fig4b = Vec::new();
     for delta0 in FIG4B_DELTA0 {
         let p = TwinTubeParams { delta0, ..paper() };
-        fig4b.push(run_case(
-            format!("δ0 = {delta0}"),
-            delta0,
-            p,
-            law,
-            0.05,
-            2.0,
-            rtol,
-        )?);
+        fig4b.push(run.case(format!("δ0 = {delta0}"), delta0, p, 0.05, 2.0)?);
     }
     Ok(Figures {
         fig2a,
@@ -166,21 +158,26 @@ pub struct Generated {
     pub files: Vec<PathBuf>,
 }
 
-/// Simulates every case with `law` (validated) and `rtol` and writes the figures,
-/// `report.md` and `report.json` (the claims) to `out`, which is created if missing.
-pub fn generate(out: &Path, law: OrificeLaw, rtol: f64) -> Result<Generated> {
+/// Simulates every case with `law` (validated) and `rtol`, stopped by `env.cancel`, and
+/// writes the figures, `report.md` and `report.json` (the claims) to `out`, which is created
+/// if missing.
+pub fn generate(env: &Env, out: &Path, law: OrificeLaw, rtol: f64) -> Result<Generated> {
     std::fs::create_dir_all(out)
         .with_context(|| format!("cannot create output folder {}", out.display()))?;
     law.validate()?;
     let start = std::time::Instant::now();
-    let figs = simulate(law, rtol)?;
+    let figs = simulate(&PaperRun {
+        law,
+        rtol,
+        cancel: env.cancel.clone(),
+    })?;
     let elapsed = start.elapsed().as_secs_f64();
-    let mut files = figures::write_all(out, &figs)?;
+    let mut files = figures::write_all(&env.files, out, &figs)?;
     let claims = claims(&figs);
     let report = report::report_markdown(&figs, &claims, law, rtol, elapsed);
     let md = out.join("report.md");
-    atomic::write_text(&md, &report)?;
-    atomic::write_json(&out.join("report.json"), &claims)?;
+    atomic::write_text(&env.files, &md, &report)?;
+    atomic::write_json(&env.files, &out.join("report.json"), &claims)?;
     files.push(md);
     Ok(Generated { report, files })
 }

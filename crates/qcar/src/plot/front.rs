@@ -27,6 +27,7 @@ pub struct FrontChart {
 
 /// Writes a front chart atomically as SVG or PNG (by extension).
 pub fn write_front(
+    files: &Files,
     path: &Path,
     chart: &FrontChart,
     panel_size: (u32, u32),
@@ -64,6 +65,7 @@ pub fn write_front(
         Ok(r)
     };
     write_panels(
+        files,
         path,
         std::slice::from_ref(chart),
         panel_size,

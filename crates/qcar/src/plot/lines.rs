@@ -8,14 +8,17 @@ use super::*;
 /// `panel_size` is the size of one panel in pixels; the figure is
 /// `panel_size.0 * charts.len()` wide and `panel_size.1` high.
 pub fn write_figure(
+    files: &Files,
     path: &Path,
     charts: &[Chart],
     panel_size: (u32, u32),
 ) -> Result<(), PlotError> {
-    write_panels(path, charts, panel_size, validate, |chart, r| LinePanel {
-        chart,
-        r,
-        size: panel_size,
+    write_panels(files, path, charts, panel_size, validate, |chart, r| {
+        LinePanel {
+            chart,
+            r,
+            size: panel_size,
+        }
     })
 }
 

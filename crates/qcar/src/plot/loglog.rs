@@ -10,6 +10,7 @@ use super::*;
 /// decade below the lowest point for the legend (lower left: work–precision lines run from
 /// lower right to upper left).
 pub fn write_loglog(
+    files: &Files,
     path: &Path,
     charts: &[Chart],
     panel_size: (u32, u32),
@@ -52,11 +53,13 @@ pub fn write_loglog(
         );
         Ok(Ranges { x, y, raw_y: y })
     };
-    write_panels(path, charts, panel_size, ranges, |chart, r| LogPanel {
-        chart,
-        r,
-        size: panel_size,
-        x_marks,
+    write_panels(files, path, charts, panel_size, ranges, |chart, r| {
+        LogPanel {
+            chart,
+            r,
+            size: panel_size,
+            x_marks,
+        }
     })
 }
 

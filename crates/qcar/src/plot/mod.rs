@@ -19,7 +19,8 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 
-use crate::formats::atomic::AtomicFile;
+use qcar_core::formats::atomic::AtomicFile;
+use qcar_core::formats::files::Files;
 
 mod front;
 mod lines;
@@ -240,6 +241,7 @@ trait Panel {
 /// Checks `charts` (`ranges` gives each chart's axis ranges, or why it cannot be drawn),
 /// makes each a panel of `panel_size` pixels with `panel`, and writes the figure to `path`.
 fn write_panels<'a, C, P: Panel>(
+    files: &Files,
     path: &Path,
     charts: &'a [C],
     panel_size: (u32, u32),
@@ -253,12 +255,13 @@ fn write_panels<'a, C, P: Panel>(
         .zip(ranges)
         .map(|(c, r)| panel(c, r))
         .collect();
-    render(path, format, size, &panels)
+    render(files, path, format, size, &panels)
 }
 
 /// Draws `panels` side by side into a figure of `size` pixels and writes it to `path`
 /// atomically (a temporary file renamed into place), as SVG or PNG.
 fn render<P: Panel>(
+    files: &Files,
     path: &Path,
     format: Format,
     size: (u32, u32),
@@ -276,8 +279,8 @@ fn render<P: Panel>(
         Format::Svg => "svg",
         Format::Png => "png",
     };
-    let mut tmp =
-        AtomicFile::create(path, &format!(".{stem}."), &format!(".tmp.{ext}")).map_err(io_err)?;
+    let mut tmp = AtomicFile::create(files, path, &format!(".{stem}."), &format!(".tmp.{ext}"))
+        .map_err(io_err)?;
     let backend_err = |e: String| PlotError::Backend {
         path: path.to_path_buf(),
         message: e,
@@ -575,7 +578,7 @@ mod tests {
     fn writes_svg_with_title_labels_and_legend_text() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("fig.svg");
-        write_figure(&path, &sample_charts(), (640, 480)).unwrap();
+        write_figure(&Files::new(), &path, &sample_charts(), (640, 480)).unwrap();
         let svg = std::fs::read_to_string(&path).unwrap();
         assert!(
             svg.len() > 2_000,
@@ -635,7 +638,14 @@ mod tests {
             ],
         };
         let pts = vec![(3e-3, 0.8), (2e-5, 2.0), (4e-8, 6.0)];
-        write_loglog(&path, &[chart(pts.clone())], (640, 480), &[1e-3, 1e-5]).unwrap();
+        write_loglog(
+            &Files::new(),
+            &path,
+            &[chart(pts.clone())],
+            (640, 480),
+            &[1e-3, 1e-5],
+        )
+        .unwrap();
         let svg = std::fs::read_to_string(&path).unwrap();
         for text in [
             "Work-precision",
@@ -648,9 +658,15 @@ mod tests {
             assert!(svg.contains(text), "SVG lacks {text:?}");
         }
         let png = dir.path().join("wp.png");
-        write_loglog(&png, &[chart(pts)], (640, 480), &[]).unwrap();
+        write_loglog(&Files::new(), &png, &[chart(pts)], (640, 480), &[]).unwrap();
         assert!(image::open(&png).is_ok());
-        let bad = write_loglog(&path, &[chart(vec![(0.0, 1.0)])], (640, 480), &[]);
+        let bad = write_loglog(
+            &Files::new(),
+            &path,
+            &[chart(vec![(0.0, 1.0)])],
+            (640, 480),
+            &[],
+        );
         assert!(bad.is_err());
         assert!(leftover_temp_files(dir.path()).is_empty());
     }
@@ -659,7 +675,7 @@ mod tests {
     fn writes_png_that_decodes_and_has_rendered_text() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("fig.PNG"); // extension match is case-insensitive
-        write_figure(&path, &sample_charts(), (600, 400)).unwrap();
+        write_figure(&Files::new(), &path, &sample_charts(), (600, 400)).unwrap();
         let bytes = std::fs::read(&path).unwrap();
         assert!(
             bytes.len() > 5_000,
@@ -694,7 +710,7 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("fig.svg");
         std::fs::write(&path, "old").unwrap();
-        write_figure(&path, &sample_charts()[..1], (400, 300)).unwrap();
+        write_figure(&Files::new(), &path, &sample_charts()[..1], (400, 300)).unwrap();
         let svg = std::fs::read_to_string(&path).unwrap();
         assert!(svg.contains("Force vs displacement"));
         assert!(!svg.contains("Force vs velocity"));
@@ -705,7 +721,7 @@ mod tests {
     fn rejects_jpg_extension() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("fig.jpg");
-        let err = write_figure(&path, &sample_charts(), (640, 480)).unwrap_err();
+        let err = write_figure(&Files::new(), &path, &sample_charts(), (640, 480)).unwrap_err();
         assert!(
             matches!(err, PlotError::UnsupportedExtension { .. }),
             "{err:?}"
@@ -715,7 +731,13 @@ mod tests {
         assert!(msg.contains(".svg") && msg.contains(".png"), "{msg}");
         assert!(!path.exists());
         // No extension at all is rejected the same way.
-        let err = write_figure(&dir.path().join("fig"), &sample_charts(), (640, 480)).unwrap_err();
+        let err = write_figure(
+            &Files::new(),
+            &dir.path().join("fig"),
+            &sample_charts(),
+            (640, 480),
+        )
+        .unwrap_err();
         assert!(
             matches!(err, PlotError::UnsupportedExtension { .. }),
             "{err:?}"
@@ -729,7 +751,7 @@ mod tests {
         std::fs::write(&path, "old").unwrap();
         let mut charts = sample_charts();
         charts[1].series[1].points[1].1 = f64::NAN;
-        let err = write_figure(&path, &charts, (640, 480)).unwrap_err();
+        let err = write_figure(&Files::new(), &path, &charts, (640, 480)).unwrap_err();
         let msg = err.to_string();
         assert!(
             matches!(err, PlotError::NonFiniteData { index: 1, .. }),
@@ -744,7 +766,7 @@ mod tests {
 
         charts[1].series[1].points[1].1 = 0.0;
         charts[0].series[0].points[7].0 = f64::INFINITY;
-        let msg = write_figure(&path, &charts, (640, 480))
+        let msg = write_figure(&Files::new(), &path, &charts, (640, 480))
             .unwrap_err()
             .to_string();
         assert!(msg.contains("'damper A'") && msg.contains("#7"), "{msg}");
@@ -759,7 +781,7 @@ mod tests {
             label: "nothing".into(),
             points: vec![],
         }];
-        let err = write_figure(&path, &charts, (640, 480)).unwrap_err();
+        let err = write_figure(&Files::new(), &path, &charts, (640, 480)).unwrap_err();
         assert!(matches!(err, PlotError::EmptyChart { .. }), "{err:?}");
         assert!(
             err.to_string().contains("'Force vs velocity' is empty"),
@@ -767,15 +789,15 @@ mod tests {
         );
         charts[1].series.clear();
         assert!(matches!(
-            write_figure(&path, &charts, (640, 480)),
+            write_figure(&Files::new(), &path, &charts, (640, 480)),
             Err(PlotError::EmptyChart { .. })
         ));
         assert!(matches!(
-            write_figure(&path, &[], (640, 480)),
+            write_figure(&Files::new(), &path, &[], (640, 480)),
             Err(PlotError::NoCharts { .. })
         ));
         assert!(matches!(
-            write_figure(&path, &sample_charts(), (0, 480)),
+            write_figure(&Files::new(), &path, &sample_charts(), (0, 480)),
             Err(PlotError::InvalidPanelSize { .. })
         ));
         assert!(!path.exists());
@@ -785,7 +807,7 @@ mod tests {
     fn missing_directory_is_an_io_error_naming_the_path() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("no/such/dir/fig.svg");
-        let err = write_figure(&path, &sample_charts(), (640, 480)).unwrap_err();
+        let err = write_figure(&Files::new(), &path, &sample_charts(), (640, 480)).unwrap_err();
         assert!(matches!(err, PlotError::Io { .. }), "{err:?}");
         assert!(err.to_string().contains("no/such/dir/fig.svg"), "{err}");
     }
@@ -815,7 +837,7 @@ mod tests {
             series,
         }];
         let svg_path = dir.path().join("many.svg");
-        write_figure(&svg_path, &charts, (640, 480)).unwrap();
+        write_figure(&Files::new(), &svg_path, &charts, (640, 480)).unwrap();
         let svg = std::fs::read_to_string(&svg_path).unwrap();
         for k in 0..9 {
             assert!(
@@ -823,7 +845,13 @@ mod tests {
                 "missing legend label run {k}"
             );
         }
-        write_figure(&dir.path().join("many.png"), &charts, (640, 480)).unwrap();
+        write_figure(
+            &Files::new(),
+            &dir.path().join("many.png"),
+            &charts,
+            (640, 480),
+        )
+        .unwrap();
     }
 
     #[test]
@@ -838,8 +866,20 @@ mod tests {
                 points: vec![(0.0, 3.0)],
             }],
         }];
-        write_figure(&dir.path().join("one.svg"), &charts, (300, 200)).unwrap();
-        write_figure(&dir.path().join("one.png"), &charts, (300, 200)).unwrap();
+        write_figure(
+            &Files::new(),
+            &dir.path().join("one.svg"),
+            &charts,
+            (300, 200),
+        )
+        .unwrap();
+        write_figure(
+            &Files::new(),
+            &dir.path().join("one.png"),
+            &charts,
+            (300, 200),
+        )
+        .unwrap();
     }
 
     #[test]

@@ -33,6 +33,7 @@ pub struct PointChart {
 /// A figure of labelled-point panels side by side, written atomically as SVG or PNG (by
 /// extension); `panel_size` as in [`write_figure`].
 pub fn write_points(
+    files: &Files,
     path: &Path,
     charts: &[PointChart],
     panel_size: (u32, u32),
@@ -59,10 +60,12 @@ pub fn write_points(
         r.y.1 += 0.08 * span;
         Ok(r)
     };
-    write_panels(path, charts, panel_size, ranges, |chart, r| PointPanel {
-        chart,
-        r,
-        size: panel_size,
+    write_panels(files, path, charts, panel_size, ranges, |chart, r| {
+        PointPanel {
+            chart,
+            r,
+            size: panel_size,
+        }
     })
 }
 

@@ -72,9 +72,10 @@ use foxglove::{Channel, Context, McapWriterHandle};
 use vehicle::{RunInfo, Sample, SampleSink};
 
 use super::partial::PartialFile;
-use crate::metrics::comfort::ComfortAccumulator;
-use crate::metrics::road_holding::RoadHoldingAccumulator;
-use crate::scenario::Scenario;
+use qcar_core::formats::files::Files;
+use qcar_core::metrics::comfort::ComfortAccumulator;
+use qcar_core::metrics::road_holding::RoadHoldingAccumulator;
+use qcar_core::scenario::Scenario;
 
 /// Rate of the `/metrics` and `/scene` channels [Hz] (lower when the sample rate is lower).
 pub const METRICS_RATE_HZ: f64 = 10.0;
@@ -467,7 +468,7 @@ struct Events {
 }
 
 /// Writes the MCAP log of one run: a [`SampleSink`] (give it to
-/// [`crate::session::run_scenario`]), then [`McapSink::close`] with the run's metrics. The
+/// [`qcar_core::session::run_scenario`]), then [`McapSink::close`] with the run's metrics. The
 /// running values of `/metrics` come from the metric sinks' own code
 /// ([`ComfortAccumulator`], [`RoadHoldingAccumulator`]), not from a copy of it.
 pub struct McapSink {
@@ -541,9 +542,10 @@ fn identity() -> Quaternion {
 
 impl McapSink {
     /// Starts writing `path` (as `path.partial` in its folder, which must exist; a partial
-    /// file of an earlier, killed run is moved aside first, [`McapSink::moved_stale`]).
-    pub fn create(path: &Path, setup: McapSetup) -> Result<Self> {
-        let (tmp, moved_stale) = PartialFile::create(path).with_context(|| {
+    /// file of an earlier, killed run is moved aside first, [`McapSink::moved_stale`]); a
+    /// `path` that is an input recorded in `files` is refused.
+    pub fn create(files: &Files, path: &Path, setup: McapSetup) -> Result<Self> {
+        let (tmp, moved_stale) = PartialFile::create(files, path).with_context(|| {
             format!(
                 "cannot create {}",
                 super::partial::partial_path(path).display()
@@ -1030,7 +1032,7 @@ mod tests {
     use std::collections::BTreeMap;
 
     use super::*;
-    use crate::session::run_scenario;
+    use qcar_core::session::run_scenario;
 
     /// 1 s over a 5 cm cosine bump at 10 m/s, 1 kHz, the twin-tube damper.
     const BUMP: &str = r#"{"name": "bump", "vehicle": {"preset": "hrovat"},
@@ -1105,9 +1107,10 @@ mod tests {
 
     /// Runs `text` with an MCAP sink into `dir`, returns the file and the samples.
     fn run(text: &str, dir: &Path) -> (PathBuf, Vec<Sample>) {
-        let s = crate::scenario::parse(text, dir).unwrap();
+        let s = qcar_core::scenario::parse(&qcar_core::Env::default(), text, dir).unwrap();
         let path = dir.join("run.mcap");
-        let mut sink = McapSink::create(&path, McapSetup::from_scenario(&s).unwrap()).unwrap();
+        let mut sink =
+            McapSink::create(&Files::new(), &path, McapSetup::from_scenario(&s).unwrap()).unwrap();
         let m = run_scenario(&s, &mut sink).unwrap();
         // The same samples again, to compare with (the simulation is deterministic).
         let car = vehicle::QuarterCar::new(s.vehicle.clone(), s.damper.as_ref(), &s.input).unwrap();
@@ -1127,9 +1130,10 @@ mod tests {
     /// Runs `text` with an MCAP sink into `dir` and returns the file and the samples the sink
     /// was given (on the obstacle path too, which [`run`]'s second simulation does not take).
     fn run_logged(text: &str, dir: &Path) -> (PathBuf, Vec<Sample>) {
-        let s = crate::scenario::parse(text, dir).unwrap();
+        let s = qcar_core::scenario::parse(&qcar_core::Env::default(), text, dir).unwrap();
         let path = dir.join("run.mcap");
-        let mut sink = McapSink::create(&path, McapSetup::from_scenario(&s).unwrap()).unwrap();
+        let mut sink =
+            McapSink::create(&Files::new(), &path, McapSetup::from_scenario(&s).unwrap()).unwrap();
         let mut samples = vehicle::Collect::default();
         let m = run_scenario(&s, &mut (&mut sink, &mut samples)).unwrap();
         assert_eq!(sink.samples(), samples.0.len() as u64);
@@ -1310,8 +1314,10 @@ mod tests {
         }
 
         // The car as drawn, in the followed frame [m]: the wheel's bottom to the body's top.
-        let setup =
-            McapSetup::from_scenario(&crate::scenario::parse(BUMP, dir.path()).unwrap()).unwrap();
+        let setup = McapSetup::from_scenario(
+            &qcar_core::scenario::parse(&qcar_core::Env::default(), BUMP, dir.path()).unwrap(),
+        )
+        .unwrap();
         let body_top = setup.body_offset_m() + 0.5 * BODY_SIZE_M[2];
         let (low, high) = match follow {
             "wheel" => (-setup.wheel_radius_m, body_top),
@@ -1398,7 +1404,7 @@ mod tests {
                 .unwrap();
             c.metadata[key].parse().unwrap()
         };
-        let s = crate::scenario::parse(BUMP, dir.path()).unwrap();
+        let s = qcar_core::scenario::parse(&qcar_core::Env::default(), BUMP, dir.path()).unwrap();
         let load = meta("/metrics", "static_wheel_load_n");
         assert_eq!(load, s.vehicle.static_wheel_load());
         assert!(load > 1000.0, "{load}");
@@ -1615,9 +1621,10 @@ mod tests {
     #[test]
     fn a_run_that_fails_leaves_no_mcap_behind() {
         let dir = tempfile::tempdir().unwrap();
-        let s = crate::scenario::parse(BUMP, dir.path()).unwrap();
+        let s = qcar_core::scenario::parse(&qcar_core::Env::default(), BUMP, dir.path()).unwrap();
         let path = dir.path().join("run.mcap");
-        let mut sink = McapSink::create(&path, McapSetup::from_scenario(&s).unwrap()).unwrap();
+        let mut sink =
+            McapSink::create(&Files::new(), &path, McapSetup::from_scenario(&s).unwrap()).unwrap();
         let car = vehicle::QuarterCar::new(s.vehicle.clone(), s.damper.as_ref(), &s.input).unwrap();
         let settings = vehicle::SimSettings {
             duration_s: s.duration_s,
@@ -1645,14 +1652,16 @@ mod tests {
     #[test]
     fn a_killed_log_loses_at_most_one_chunk() {
         let dir = tempfile::tempdir().unwrap();
-        let s = crate::scenario::parse(
+        let s = qcar_core::scenario::parse(
+            &qcar_core::Env::default(),
             &BUMP.replace(r#""duration_s": 1"#, r#""duration_s": 3"#),
             dir.path(),
         )
         .unwrap();
         let path = dir.path().join("run.mcap");
         let partial = crate::sinks::partial::partial_path(&path);
-        let mut sink = McapSink::create(&path, McapSetup::from_scenario(&s).unwrap()).unwrap();
+        let mut sink =
+            McapSink::create(&Files::new(), &path, McapSetup::from_scenario(&s).unwrap()).unwrap();
         let mut worst = 0.0_f64;
         let mut checked = 0;
         let mut n = 0u64;

@@ -21,7 +21,8 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context as _, Result, bail};
 
-use crate::formats::atomic::AtomicFile;
+use qcar_core::formats::atomic::AtomicFile;
+use qcar_core::formats::files::Files;
 
 /// The suffix of a log being written: `NAME.mcap` is written as `NAME.mcap.partial`.
 pub const PARTIAL_SUFFIX: &str = ".partial";
@@ -61,14 +62,15 @@ pub struct PartialFile {
 impl PartialFile {
     /// Creates `target`'s partial file (its folder must exist). A partial file already there
     /// (left by a killed run) is first moved aside to `NAME.crashed-N.mcap.partial`, whose
-    /// path is returned with the new file.
-    pub fn create(target: &Path) -> io::Result<(Self, Option<PathBuf>)> {
+    /// path is returned with the new file. Refuses a target that is an input recorded in
+    /// `files`.
+    pub fn create(files: &Files, target: &Path) -> io::Result<(Self, Option<PathBuf>)> {
         let partial = partial_path(target);
         // an output never overwrites an input, through any path
-        crate::formats::atomic::refuse_input(target)?;
-        crate::formats::atomic::refuse_input(&partial)?;
-        crate::formats::atomic::refuse_non_regular(target)?;
-        crate::formats::atomic::refuse_non_regular(&partial)?;
+        files.refuse_input(target)?;
+        files.refuse_input(&partial)?;
+        qcar_core::formats::atomic::refuse_non_regular(target)?;
+        qcar_core::formats::atomic::refuse_non_regular(&partial)?;
         let mut moved = None;
         if partial.exists() {
             // a live writer holds a lock on its partial file: never move that one aside
@@ -217,8 +219,8 @@ pub const MAX_RECORD_BYTES: usize = 256 << 20;
 /// a record over [`MAX_RECORD_BYTES`] ends the recovery there.
 ///
 /// Errors: the input is not an MCAP file (no MCAP magic) or cannot be read; the output
-/// cannot be written.
-pub fn recover(input: &Path, output: &Path) -> Result<Recovered> {
+/// cannot be written. The input is recorded in `files`.
+pub fn recover(files: &Files, input: &Path, output: &Path) -> Result<Recovered> {
     use std::collections::HashMap;
     use std::io::Read as _;
 
@@ -233,7 +235,7 @@ pub fn recover(input: &Path, output: &Path) -> Result<Recovered> {
     if !meta.is_file() {
         bail!("{}: not a regular file", input.display());
     }
-    crate::formats::atomic::register_input(input);
+    files.record_input(input);
     let mut file = File::open(input).with_context(|| format!("cannot read {}", input.display()))?;
     let mut magic = [0u8; 8];
     let n = file
@@ -260,7 +262,7 @@ pub fn recover(input: &Path, output: &Path) -> Result<Recovered> {
     // whose header still holds placeholder lengths) is dropped, not read as damage
     let mut file = file.take(kept);
 
-    let tmp = AtomicFile::create(output, ".qcar-", ".mcap.tmp").with_context(|| {
+    let tmp = AtomicFile::create(files, output, ".qcar-", ".mcap.tmp").with_context(|| {
         format!(
             "cannot create a file in {}",
             AtomicFile::folder(output).display()
@@ -462,7 +464,7 @@ mod tests {
         let target = dir.path().join("a.mcap");
         std::fs::write(partial_path(&target), b"old").unwrap();
         std::fs::write(dir.path().join(".qcar-x.json.tmp"), b"").unwrap();
-        let (f, moved) = PartialFile::create(&target).unwrap();
+        let (f, moved) = PartialFile::create(&Files::new(), &target).unwrap();
         let moved = moved.unwrap();
         assert_eq!(moved, dir.path().join("a.crashed-1.mcap.partial"));
         assert_eq!(std::fs::read(&moved).unwrap(), b"old");
@@ -476,7 +478,7 @@ mod tests {
         );
         drop(f);
         assert!(!partial_path(&target).exists());
-        let (f, again) = PartialFile::create(&target).unwrap();
+        let (f, again) = PartialFile::create(&Files::new(), &target).unwrap();
         assert_eq!(again, None);
         f.commit().unwrap();
         assert!(target.exists());
@@ -487,9 +489,9 @@ mod tests {
     fn a_live_partial_is_never_moved_aside_and_a_non_regular_output_is_refused() {
         let dir = tempfile::tempdir().unwrap();
         let target = dir.path().join("run.mcap");
-        let (live, moved) = PartialFile::create(&target).unwrap();
+        let (live, moved) = PartialFile::create(&Files::new(), &target).unwrap();
         assert!(moved.is_none());
-        let e = PartialFile::create(&target).unwrap_err();
+        let e = PartialFile::create(&Files::new(), &target).unwrap_err();
         assert_eq!(e.kind(), io::ErrorKind::ResourceBusy, "{e}");
         assert!(
             e.to_string().contains("another qcar process is writing"),
@@ -502,12 +504,12 @@ mod tests {
         {
             let link = dir.path().join("link.mcap");
             std::os::unix::fs::symlink("/dev/null", &link).unwrap();
-            let e = PartialFile::create(&link).unwrap_err();
+            let e = PartialFile::create(&Files::new(), &link).unwrap_err();
             assert!(
                 e.to_string().contains("is a symbolic link (to /dev/null)"),
                 "{e}"
             );
-            let e = crate::formats::atomic::write_text(&link, "x").unwrap_err();
+            let e = qcar_core::formats::atomic::write_text(&Files::new(), &link, "x").unwrap_err();
             assert!(format!("{e:#}").contains("is a symbolic link"), "{e:#}");
             assert!(
                 std::fs::symlink_metadata(&link)
@@ -515,7 +517,8 @@ mod tests {
                     .file_type()
                     .is_symlink()
             );
-            let e = crate::formats::atomic::write_text(dir.path(), "x").unwrap_err();
+            let e =
+                qcar_core::formats::atomic::write_text(&Files::new(), dir.path(), "x").unwrap_err();
             assert!(format!("{e:#}").contains("is a folder"), "{e:#}");
         }
     }
@@ -563,7 +566,7 @@ mod tests {
         let whole = small_mcap(2000);
         let input = dir.path().join("whole.mcap");
         std::fs::write(&input, &whole).unwrap();
-        let r = recover(&input, &dir.path().join("a.mcap")).unwrap();
+        let r = recover(&Files::new(), &input, &dir.path().join("a.mcap")).unwrap();
         assert_eq!((r.messages, r.dropped_bytes), (2000, 0));
         assert!(r.damaged.is_none());
         assert_eq!(recovered_messages(&dir.path().join("a.mcap")), 2000);
@@ -575,7 +578,7 @@ mod tests {
         zeroed[mid..mid + 4096].fill(0);
         let input = dir.path().join("zeroed.mcap.partial");
         std::fs::write(&input, &zeroed).unwrap();
-        let r = recover(&input, &dir.path().join("b.mcap")).unwrap();
+        let r = recover(&Files::new(), &input, &dir.path().join("b.mcap")).unwrap();
         assert!(r.damaged.is_some(), "{r:?}");
         assert!(r.messages > 100 && r.messages < 2000, "{r:?}");
         assert_eq!(
@@ -588,14 +591,14 @@ mod tests {
         flipped[mid] ^= 0xff;
         let input = dir.path().join("flipped.mcap.partial");
         std::fs::write(&input, &flipped).unwrap();
-        let r = recover(&input, &dir.path().join("c.mcap")).unwrap();
+        let r = recover(&Files::new(), &input, &dir.path().join("c.mcap")).unwrap();
         assert!(r.damaged.is_some(), "{r:?}");
         assert!(r.messages < 2000, "{r:?}");
 
         // cut mid-chunk (a killed run): not damage, the tail is dropped
         let input = dir.path().join("cut.mcap.partial");
         std::fs::write(&input, &whole[..mid]).unwrap();
-        let r = recover(&input, &dir.path().join("d.mcap")).unwrap();
+        let r = recover(&Files::new(), &input, &dir.path().join("d.mcap")).unwrap();
         assert!(r.damaged.is_none(), "{r:?}");
         assert!(r.dropped_bytes > 0 && r.messages > 100, "{r:?}");
 
@@ -607,15 +610,15 @@ mod tests {
         started.extend_from_slice(&[0u8; 40]);
         let input = dir.path().join("started.mcap.partial");
         std::fs::write(&input, &started).unwrap();
-        let s = recover(&input, &dir.path().join("e.mcap")).unwrap();
+        let s = recover(&Files::new(), &input, &dir.path().join("e.mcap")).unwrap();
         assert!(s.damaged.is_none(), "{s:?}");
         assert_eq!((s.messages, s.dropped_bytes), (r.messages, 49));
 
         // a live log: refused, not called damaged
         let target = dir.path().join("live.mcap");
-        let (live, _) = PartialFile::create(&target).unwrap();
+        let (live, _) = PartialFile::create(&Files::new(), &target).unwrap();
         std::io::Write::write_all(&mut live.file(), &whole[..mid]).unwrap();
-        let e = recover(live.path(), &dir.path().join("f.mcap")).unwrap_err();
+        let e = recover(&Files::new(), live.path(), &dir.path().join("f.mcap")).unwrap_err();
         assert!(format!("{e:#}").contains("still being written"), "{e:#}");
         drop(live);
     }
@@ -625,10 +628,10 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let input = dir.path().join("x.mcap.partial");
         std::fs::write(&input, b"not an mcap file").unwrap();
-        let e = recover(&input, &dir.path().join("x.mcap")).unwrap_err();
+        let e = recover(&Files::new(), &input, &dir.path().join("x.mcap")).unwrap_err();
         assert!(format!("{e:#}").contains("not an MCAP file"), "{e:#}");
         std::fs::write(dir.path().join("y.mcap"), b"").unwrap();
-        let e = recover(&input, &dir.path().join("y.mcap")).unwrap_err();
+        let e = recover(&Files::new(), &input, &dir.path().join("y.mcap")).unwrap_err();
         assert!(format!("{e:#}").contains("exists"), "{e:#}");
     }
 }

@@ -85,7 +85,7 @@ pub fn measure(study: &Study, rows: &[Row]) -> Result<(Vec<f64>, Vec<f64>, f64),
             return Err(format!("scenario `{}`: {e}", s.label));
         }
     }
-    let value = |s: usize, m: crate::metrics::keys::Metric| -> Result<f64, String> {
+    let value = |s: usize, m: qcar_core::metrics::keys::Metric| -> Result<f64, String> {
         let outcome = rows[s]
             .metrics
             .as_ref()

@@ -32,7 +32,9 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 
 use crate::batch::{Case, Results, Row, results::row};
-use crate::formats::atomic;
+use qcar_core::Env;
+use qcar_core::formats::atomic;
+use qcar_core::formats::files::Files;
 pub use state::{Asked, GenerationLog, STATE_FILE, State};
 pub use study::Study;
 
@@ -129,37 +131,40 @@ fn refuse_foreign_outputs(out: &Path) -> Result<()> {
 }
 
 /// Refuses to start when an output of the study would overwrite one of its inputs (a study
-/// or damper file kept in the output folder), before anything is simulated.
-pub fn check_outputs(out: &Path) -> Result<()> {
+/// or damper file kept in the output folder, recorded in `files`), before anything is
+/// simulated.
+pub fn check_outputs(files: &Files, out: &Path) -> Result<()> {
     for f in OUTPUTS {
         if *f == STATE_FILE {
             continue;
         }
         let target = out.join(f);
-        atomic::refuse_input(&target)
+        files
+            .refuse_input(&target)
             .with_context(|| format!("cannot write {}: choose another --out", target.display()))?;
     }
     Ok(())
 }
 
 /// Writes the checkpoint atomically.
-pub fn save(out: &Path, state: &State) -> Result<()> {
-    atomic::write_json(&out.join(STATE_FILE), state)
+pub fn save(files: &Files, out: &Path, state: &State) -> Result<()> {
+    atomic::write_json(files, &out.join(STATE_FILE), state)
 }
 
 /// Runs the cases of a generation's batch in this process (all cores) and returns its rows,
 /// as `qcar batch` writes them, with the wall time of its runs summed over the cases [s];
-/// `None` when a signal stopped it.
+/// `None` when `env.cancel` stopped it.
 pub fn run_generation(
+    env: &Env,
     study: &Study,
     asked: &Asked,
     case_done: &(dyn Fn() + Sync),
 ) -> Result<Option<(Vec<Row>, f64)>> {
-    let batch = crate::batch::parse(&asked.batch, &study.dir)
+    let batch = crate::batch::parse(&env.files, &asked.batch, &study.dir)
         .with_context(|| format!("the batch of generation {}", asked.generation))?;
     let cases: Vec<&Case> = batch.cases.iter().collect();
-    let results = crate::batch::run_cases(&cases, None, case_done);
-    if crate::interrupt::interrupted() {
+    let results = crate::batch::run_cases(env, &cases, None, case_done);
+    if env.cancel.is_cancelled() {
         return Ok(None);
     }
     let runs: f64 = results.iter().flatten().map(|m| m.wall_s).sum();
@@ -170,8 +175,10 @@ pub fn run_generation(
 }
 
 /// Runs the study in this process from its checkpoint (or from the start), a checkpoint and
-/// the tables after each generation, and the whole report at the end.
+/// the tables after each generation, and the whole report at the end; `env.cancel` stops it
+/// after the last whole generation.
 pub fn run_local(
+    env: &Env,
     study: &Study,
     out: &Path,
     resume: bool,
@@ -179,21 +186,21 @@ pub fn run_local(
 ) -> Result<(State, Ended)> {
     let mut state = open_state(study, out, resume)?;
     if !resume {
-        save(out, &state)?;
+        save(&env.files, out, &state)?;
     } else if !state.complete(study) {
         report::remove_final(&state, out)?;
     }
     while !state.complete(study) {
         let asked = state.ask(study);
         (progress.generation_start)(&asked);
-        let Some((rows, runs)) = run_generation(study, &asked, progress.case_done)? else {
-            report::write_tables(study, &state, out)?;
+        let Some((rows, runs)) = run_generation(env, study, &asked, progress.case_done)? else {
+            report::write_tables(&env.files, study, &state, out)?;
             return Ok((state, Ended::Interrupted));
         };
         (progress.runs_time)(runs);
         state.tell(study, &asked, &rows)?;
-        save(out, &state)?;
-        report::write_tables(study, &state, out)?;
+        save(&env.files, out, &state)?;
+        report::write_tables(&env.files, study, &state, out)?;
         if let Some(log) = state.history.last() {
             (progress.generation_done)(log);
         }
@@ -203,13 +210,13 @@ pub fn run_local(
 
 /// `--ask`: writes the next generation's batch file into `out/generations/gNNNN/batch.json`
 /// (creating the checkpoint on first use) and returns it with its path.
-pub fn ask(study: &Study, out: &Path) -> Result<(Asked, PathBuf)> {
+pub fn ask(files: &Files, study: &Study, out: &Path) -> Result<(Asked, PathBuf)> {
     let state = if out.join(STATE_FILE).exists() {
         State::load(out, study)?
     } else {
         refuse_foreign_outputs(out)?;
         let s = State::new(study)?;
-        save(out, &s)?;
+        save(files, out, &s)?;
         s
     };
     if state.complete(study) {
@@ -225,13 +232,13 @@ pub fn ask(study: &Study, out: &Path) -> Result<(Asked, PathBuf)> {
     std::fs::create_dir_all(&dir)
         .with_context(|| format!("cannot create the folder {}", dir.display()))?;
     let path = dir.join("batch.json");
-    atomic::write_text(&path, &asked.batch)?;
+    atomic::write_text(files, &path, &asked.batch)?;
     Ok((asked, path))
 }
 
 /// `--tell DIR`: reads the merged results of the asked generation (`DIR/results.json`, or
 /// the file itself), checks they are the ones asked for, and advances the study.
-pub fn tell(study: &Study, out: &Path, results: &Path) -> Result<State> {
+pub fn tell(files: &Files, study: &Study, out: &Path, results: &Path) -> Result<State> {
     let mut state = State::load(out, study)?;
     if state.complete(study) {
         bail!(
@@ -244,7 +251,7 @@ pub fn tell(study: &Study, out: &Path, results: &Path) -> Result<State> {
     } else {
         results.to_path_buf()
     };
-    let text = crate::formats::input::read_to_string(&file, "batch results", 1 << 30)
+    let text = qcar_core::formats::input::read_to_string(files, &file, "batch results", 1 << 30)
         .with_context(|| {
             format!(
                 "--tell: no merged results (`qcar merge {}` joins the shards into results.json)",
@@ -257,10 +264,11 @@ pub fn tell(study: &Study, out: &Path, results: &Path) -> Result<State> {
     State::check_results(study, &asked, &res)
         .with_context(|| format!("--tell {}", file.display()))?;
     let dir = file.parent().unwrap_or(Path::new("."));
-    check_cases_ran(study, &asked, dir).with_context(|| format!("--tell {}", file.display()))?;
+    check_cases_ran(files, study, &asked, dir)
+        .with_context(|| format!("--tell {}", file.display()))?;
     state.tell(study, &asked, &res.results)?;
-    save(out, &state)?;
-    report::write_tables(study, &state, out)?;
+    save(files, out, &state)?;
+    report::write_tables(files, study, &state, out)?;
     if !state.complete(study) {
         report::remove_final(&state, out)?;
     }
@@ -272,9 +280,10 @@ pub fn tell(study: &Study, out: &Path, results: &Path) -> Result<State> {
 /// must be the asked text, and every shard file there must carry the asked cases' digest
 /// (`qcar batch --shard` writes the digest of the cases it expanded). Results that can be
 /// checked neither way (an unsharded run of a batch file kept elsewhere) are refused.
-fn check_cases_ran(study: &Study, asked: &Asked, dir: &Path) -> Result<()> {
+fn check_cases_ran(files: &Files, study: &Study, asked: &Asked, dir: &Path) -> Result<()> {
     let batch_file = dir.join("batch.json");
-    let batch_ok = match crate::formats::input::read_json_text(&batch_file, "batch file") {
+    let batch_ok = match qcar_core::formats::input::read_json_text(files, &batch_file, "batch file")
+    {
         Ok(text) if text == asked.batch => true,
         Ok(_) => bail!(
             "{} is not the batch this study asked for (it was edited, or another generation's): \
@@ -284,7 +293,7 @@ fn check_cases_ran(study: &Study, asked: &Asked, dir: &Path) -> Result<()> {
         ),
         Err(_) => false,
     };
-    let expected = crate::batch::parse(&asked.batch, &study.dir)?.cases_digest();
+    let expected = crate::batch::parse(files, &asked.batch, &study.dir)?.cases_digest();
     let mut shards = 0;
     if let Ok(entries) = std::fs::read_dir(dir) {
         let mut names: Vec<std::path::PathBuf> = entries
@@ -298,7 +307,7 @@ fn check_cases_ran(study: &Study, asked: &Asked, dir: &Path) -> Result<()> {
             .collect();
         names.sort();
         for path in names {
-            let text = crate::formats::input::read_json_text(&path, "shard results")?;
+            let text = qcar_core::formats::input::read_json_text(files, &path, "shard results")?;
             let r: Results = serde_json::from_str(&text)
                 .with_context(|| format!("{} is not a shard's results", path.display()))?;
             if r.cases_digest.as_deref() != Some(expected.as_str()) {
@@ -328,8 +337,9 @@ fn check_cases_ran(study: &Study, asked: &Asked, dir: &Path) -> Result<()> {
 
 /// Evaluates the points `xs` of the unit cube (a grid, a scan) the way a generation's
 /// candidates are evaluated — the same batch, cases and measures — in this process. For
-/// checks of the optimiser against a dense sampling; `None` when a signal stopped it.
+/// checks of the optimiser against a dense sampling; `None` when `env.cancel` stopped it.
 pub fn evaluate_points(
+    env: &Env,
     study: &Study,
     xs: &[Vec<f64>],
 ) -> Result<Option<Vec<evaluate::Evaluation>>> {
@@ -339,10 +349,10 @@ pub fn evaluate_points(
         .map(|(k, x)| (format!("p{k:06}"), study.damper_at(x)))
         .collect();
     let text = study.batch_text(0, &dampers, "points");
-    let batch = crate::batch::parse(&text, &study.dir)?;
+    let batch = crate::batch::parse(&env.files, &text, &study.dir)?;
     let cases: Vec<&Case> = batch.cases.iter().collect();
-    let results = crate::batch::run_cases(&cases, None, &|| {});
-    if crate::interrupt::interrupted() {
+    let results = crate::batch::run_cases(env, &cases, None, &|| {});
+    if env.cancel.is_cancelled() {
         return Ok(None);
     }
     let rows: Vec<Row> = cases.iter().zip(&results).map(|(c, r)| row(c, r)).collect();

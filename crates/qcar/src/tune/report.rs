@@ -15,8 +15,9 @@ use super::front;
 use super::spec::Goal;
 use super::state::State;
 use super::study::{DamperJson, Study};
-use crate::formats::atomic;
 use crate::plot::{self, Chart, Series};
+use qcar_core::formats::atomic;
+use qcar_core::formats::files::Files;
 
 /// Peak velocities of the force–velocity curves [m/s] (a sine stroke of ±25 mm, the peak
 /// force at each), the range of a damper dyno's standard test.
@@ -27,7 +28,7 @@ pub const FV_AMPLITUDE_M: f64 = 0.025;
 pub const COMPARE_VELOCITY: f64 = 0.52;
 
 /// The header of a metric column: the objective's or constraint's name and its unit.
-fn unit_header(name: &str, metric: crate::metrics::keys::Metric) -> String {
+fn unit_header(name: &str, metric: qcar_core::metrics::keys::Metric) -> String {
     // the stored value's unit (SI), not the table's display unit
     let unit = match metric.unit() {
         "mm" => "m",
@@ -62,7 +63,7 @@ fn cell(v: Option<f64>) -> String {
 }
 
 /// Writes `evaluations.csv`, `pareto.csv` and `pareto.json` (after every generation).
-pub fn write_tables(study: &Study, state: &State, out: &Path) -> Result<()> {
+pub fn write_tables(files: &Files, study: &Study, state: &State, out: &Path) -> Result<()> {
     let pareto = state.pareto();
     let mut header: Vec<String> = vec!["id".into(), "generation".into(), "kind".into()];
     header.extend((0..study.n_var()).map(|i| variable_header(study, i)));
@@ -97,7 +98,7 @@ pub fn write_tables(study: &Study, state: &State, out: &Path) -> Result<()> {
         r
     };
     let write = |path: &Path, rows: Vec<Vec<String>>| -> Result<()> {
-        atomic::write_atomic(path, |w| {
+        atomic::write_atomic(files, path, |w| {
             let mut csv = csv::Writer::from_writer(w);
             csv.write_record(&header)?;
             for r in rows {
@@ -128,6 +129,7 @@ pub fn write_tables(study: &Study, state: &State, out: &Path) -> Result<()> {
             .collect(),
     )?;
     atomic::write_json(
+        files,
         &out.join("pareto.json"),
         &pareto_json(study, state, &pareto),
     )?;
@@ -264,7 +266,7 @@ pub fn fv_curve(damper: &DamperJson) -> Result<Vec<[f64; 3]>> {
 }
 
 /// Writes the end-of-study outputs: the Pareto dampers, the plots and `summary.md`.
-pub fn write_final(study: &Study, state: &State, out: &Path) -> Result<Written> {
+pub fn write_final(files: &Files, study: &Study, state: &State, out: &Path) -> Result<Written> {
     let mut w = Written::default();
     let pareto = state.pareto();
     let dir = pareto_dir(out)?;
@@ -273,7 +275,11 @@ pub fn write_final(study: &Study, state: &State, out: &Path) -> Result<Written> 
         let e = &state.evaluations[i];
         let name = format!("{}.json", e.id);
         let path = dir.join(&name);
-        atomic::write_json(&path, &Value::Object(study.damper_at(&e.x).map().clone()))?;
+        atomic::write_json(
+            files,
+            &path,
+            &Value::Object(study.damper_at(&e.x).map().clone()),
+        )?;
         w.files.push(path);
         members.push(name);
     }
@@ -287,7 +293,12 @@ pub fn write_final(study: &Study, state: &State, out: &Path) -> Result<Written> 
     if study.objectives.len() >= 2 {
         for ext in ["svg", "png"] {
             let path = out.join(format!("front.{ext}"));
-            plot::write_front(&path, &front_chart(study, state, &pareto, knee), (900, 640))?;
+            plot::write_front(
+                files,
+                &path,
+                &front_chart(study, state, &pareto, knee),
+                (900, 640),
+            )?;
             w.files.push(path);
         }
     }
@@ -318,13 +329,13 @@ pub fn write_final(study: &Study, state: &State, out: &Path) -> Result<Written> 
         curves.push(("base".into(), fv_curve(&study.base)?));
         for ext in ["svg", "png"] {
             let path = out.join(format!("fv.{ext}"));
-            plot::write_figure(&path, &[fv_chart(&curves)], (900, 640))?;
+            plot::write_figure(files, &path, &[fv_chart(&curves)], (900, 640))?;
             w.files.push(path);
         }
     }
     let (text, headline) = summary(study, state, &pareto, knee, &bests, &curves);
     let path = out.join("summary.md");
-    atomic::write_text(&path, &text)?;
+    atomic::write_text(files, &path, &text)?;
     w.files.push(path);
     w.headline = headline;
     Ok(w)
@@ -675,7 +686,8 @@ fn summary(
         let comfort = study.objectives.iter().position(|(m, _)| {
             matches!(
                 m.metric,
-                crate::metrics::keys::Metric::AccelWkRms | crate::metrics::keys::Metric::Vdv
+                qcar_core::metrics::keys::Metric::AccelWkRms
+                    | qcar_core::metrics::keys::Metric::Vdv
             )
         });
         if let Some(j) = comfort

@@ -3,6 +3,7 @@
 //! objectives, the constraints, the reference tunings and the optimiser's settings. The types
 //! deserialise the file; the JSON Schema (`qcar schema tune`) is derived from them.
 
+use qcar_core::formats::files::Files;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
@@ -10,7 +11,7 @@ use damper::{CANONICAL_NAMES, TwinTubeParams};
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
 
-use crate::metrics::keys::{Better, Metric};
+use qcar_core::metrics::keys::{Better, Metric};
 
 /// Most design variables of a study.
 pub const MAX_VARIABLES: usize = 16;
@@ -310,7 +311,7 @@ fn num(v: f64) -> String {
 }
 
 fn check_name(at: &str, name: &str) -> Result<()> {
-    if !crate::formats::file_name::is_plain_name(name) {
+    if !qcar_core::formats::file_name::is_plain_name(name) {
         bail!("at `{at}`: {name:?}: allowed are 1–64 letters, digits, `_`, `-`, `.` (not first)");
     }
     Ok(())
@@ -397,12 +398,12 @@ impl Constraint {
 
 /// Parses study text, checking everything that needs no other file.
 pub fn parse(text: &str) -> Result<StudyFile> {
-    let value = crate::formats::json::parse(text).context("not valid JSON")?;
+    let value = qcar_core::formats::json::parse(text).context("not valid JSON")?;
     if !value.is_object() {
         bail!(
             "a study file must be a JSON object of named fields (`base_damper`, `variables`, \
              `scenarios`, `objectives`, …), found {}",
-            crate::formats::damper_file::kind(&value)
+            qcar_core::formats::damper_file::kind(&value)
         );
     }
     let file: StudyFile = serde_path_to_error::deserialize(&value).map_err(|e| {
@@ -413,9 +414,9 @@ pub fn parse(text: &str) -> Result<StudyFile> {
     Ok(file)
 }
 
-/// Reads a study file (relative paths in it resolve against its folder).
-pub fn load(path: &Path) -> Result<StudyFile> {
-    let text = crate::formats::input::read_json_text(path, "study file")?;
+/// Reads a study file through `files` (relative paths in it resolve against its folder).
+pub fn load(files: &Files, path: &Path) -> Result<StudyFile> {
+    let text = qcar_core::formats::input::read_json_text(files, path, "study file")?;
     parse(&text).with_context(|| format!("invalid study file {}", path.display()))
 }
 
@@ -423,7 +424,7 @@ impl StudyFile {
     /// Checks the fields of the file (not the files it names, read later).
     pub fn validate(&self) -> Result<()> {
         check_name("name", &self.name)?;
-        crate::formats::file_name::check_printable("description", &self.description)?;
+        qcar_core::formats::file_name::check_printable("description", &self.description)?;
         if self.variables.is_empty() {
             bail!("at `variables`: no design variable: give at least one");
         }
@@ -555,7 +556,7 @@ impl StudyFile {
             let at = format!("constraints[{i}]");
             numeric_metric(&format!("{at}.metric"), &c.metric)?;
             if let Some(n) = &c.name {
-                crate::formats::file_name::check_printable(&format!("{at}.name"), n)?;
+                qcar_core::formats::file_name::check_printable(&format!("{at}.name"), n)?;
                 if n.is_empty() || n.len() > 64 {
                     bail!("at `{at}.name`: allowed is a name of 1–64 characters");
                 }

@@ -121,7 +121,7 @@ impl State {
     /// Reads `dir/state.json` and checks that it belongs to `study`.
     pub fn load(dir: &Path, study: &Study) -> Result<Self> {
         let path = dir.join(STATE_FILE);
-        let text = crate::formats::input::read_own_output(&path, "study checkpoint", 1 << 30)?;
+        let text = qcar_core::formats::input::read_own_output(&path, "study checkpoint", 1 << 30)?;
         let state: Self = serde_json::from_str(&text)
             .with_context(|| format!("{} is not a qcar tune checkpoint", path.display()))?;
         if state.format != FORMAT {
@@ -175,7 +175,7 @@ impl State {
             parts.push(x.iter().flat_map(|v| v.to_bits().to_le_bytes()).collect());
         }
         let refs: Vec<&[u8]> = parts.iter().map(Vec::as_slice).collect();
-        let token = crate::formats::digest::fnv1a64(&refs);
+        let token = qcar_core::formats::digest::fnv1a64(&refs);
         let batch = study.batch_text(g, &dampers, &token);
         let description = serde_json::from_str::<serde_json::Value>(&batch)
             .ok()

@@ -9,8 +9,10 @@ use anyhow::{Context, Result, anyhow, bail};
 use serde_json::{Map, Value, json};
 
 use super::spec::{self, Goal, StudyFile, VariableMode};
-use crate::metrics::keys::Metric;
-use crate::scenario::json_path::set_path;
+use qcar_core::Env;
+use qcar_core::formats::files::Files;
+use qcar_core::metrics::keys::Metric;
+use qcar_core::scenario::json_path::set_path;
 
 /// A damper as its file holds it.
 #[derive(Debug, Clone, PartialEq)]
@@ -56,11 +58,11 @@ impl DamperJson {
     }
 }
 
-/// Reads a damper file into a [`DamperJson`].
-fn read_damper(path: &Path, at: &str) -> Result<DamperJson> {
-    let text = crate::formats::input::read_json_text(path, "damper file")
+/// Reads a damper file into a [`DamperJson`] through `files`.
+fn read_damper(files: &Files, path: &Path, at: &str) -> Result<DamperJson> {
+    let text = qcar_core::formats::input::read_json_text(files, path, "damper file")
         .with_context(|| format!("at `{at}`"))?;
-    let value = crate::formats::json::parse(&text).with_context(|| {
+    let value = qcar_core::formats::json::parse(&text).with_context(|| {
         format!(
             "at `{at}`: damper file {} is not valid JSON",
             path.display()
@@ -81,11 +83,11 @@ fn read_damper(path: &Path, at: &str) -> Result<DamperJson> {
         }
         Some(_) => {
             // the scenario format checks it
-            let spec: crate::scenario::DamperSpec =
+            let spec: qcar_core::scenario::DamperSpec =
                 serde_json::from_value(Value::Object(map.clone())).with_context(|| {
                     format!("at `{at}`: invalid damper file {}", path.display())
                 })?;
-            if matches!(spec, crate::scenario::DamperSpec::File { .. }) {
+            if matches!(spec, qcar_core::scenario::DamperSpec::File { .. }) {
                 bail!(
                     "at `{at}`: damper file {} names another file: give the damper itself",
                     path.display()
@@ -154,21 +156,27 @@ const EUSAMA_ONLY: &[Metric] = &[
 ];
 
 impl Study {
-    /// Reads `path` and every file it names, and checks each scenario with the base tuning.
-    pub fn load(path: &Path) -> Result<Self> {
-        let file = spec::load(path)?;
+    /// Reads `path` and every file it names (through `env.files`), and checks each scenario
+    /// with the base tuning.
+    pub fn load(env: &Env, path: &Path) -> Result<Self> {
+        let file = spec::load(&env.files, path)?;
         let dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
-        Self::resolve(file, &dir).with_context(|| format!("invalid study file {}", path.display()))
+        Self::resolve(env, file, &dir)
+            .with_context(|| format!("invalid study file {}", path.display()))
     }
 
     /// Resolves a parsed study whose relative paths resolve against `dir`.
-    pub fn resolve(file: StudyFile, dir: &Path) -> Result<Self> {
-        let base = read_damper(&dir.join(&file.base_damper), "base_damper")?;
+    pub fn resolve(env: &Env, file: StudyFile, dir: &Path) -> Result<Self> {
+        let base = read_damper(&env.files, &dir.join(&file.base_damper), "base_damper")?;
         let mut references = vec![("base".to_string(), base.clone())];
         for (i, r) in file.references.iter().enumerate() {
             references.push((
                 r.label.clone(),
-                read_damper(&dir.join(&r.damper), &format!("references[{i}].damper"))?,
+                read_damper(
+                    &env.files,
+                    &dir.join(&r.damper),
+                    &format!("references[{i}].damper"),
+                )?,
             ));
         }
         Self::check_variables(&file, &base)?;
@@ -179,9 +187,13 @@ impl Study {
             let mut value = match &s.scenario {
                 Value::String(p) => {
                     let full = dir.join(p);
-                    let text = crate::formats::input::read_json_text(&full, "scenario file")
-                        .with_context(|| format!("at `{at}.scenario`"))?;
-                    crate::formats::json::parse(&text).with_context(|| {
+                    let text = qcar_core::formats::input::read_json_text(
+                        &env.files,
+                        &full,
+                        "scenario file",
+                    )
+                    .with_context(|| format!("at `{at}.scenario`"))?;
+                    qcar_core::formats::json::parse(&text).with_context(|| {
                         format!("at `{at}.scenario`: {} is not valid JSON", full.display())
                     })?
                 }
@@ -205,8 +217,8 @@ impl Study {
             // the scenario must run with the base tuning (its own errors, named)
             let mut with_base = value.clone();
             set_path(&mut with_base, "damper", base.scenario_value())?;
-            let parsed = crate::scenario::parse_value(with_base, dir)
-                .and_then(|sc| crate::session::validate(&sc).map(|()| sc))
+            let parsed = qcar_core::scenario::parse_value(env, with_base, dir)
+                .and_then(|sc| qcar_core::session::validate(&sc).map(|()| sc))
                 .with_context(|| format!("at `{at}` (`{}`, with the base damper)", s.label))?;
             eusama.push(parsed.resolved.eusama.is_some());
             scenarios.push(value);
@@ -513,7 +525,7 @@ impl Study {
             .map(|(l, d)| json!([l, d.scenario_value()]))
             .collect();
         let all = json!({"file": file, "references": refs, "scenarios": self.scenarios});
-        crate::formats::digest::fnv1a64(&[all.to_string().as_bytes()])
+        qcar_core::formats::digest::fnv1a64(&[all.to_string().as_bytes()])
     }
 }
 
@@ -544,7 +556,7 @@ fn check_damper(base: &DamperJson, map: &Map<String, Value>) -> Result<()> {
     match base {
         DamperJson::TwinTube(_) => spec::twin_tube_of(map).map(|_| ()),
         DamperJson::Other(_) => {
-            use crate::scenario::DamperSpec;
+            use qcar_core::scenario::DamperSpec;
             match serde_json::from_value::<DamperSpec>(Value::Object(map.clone()))? {
                 DamperSpec::Linear { c_n_s_m } => {
                     damper::Linear::new(c_n_s_m)?;

@@ -4,8 +4,8 @@
 
 use damper::Linear;
 use damper::ode::SolverOptions;
-use qcar::metrics::comfort::ComfortAccumulator;
-use qcar::metrics::road_holding::RoadHoldingAccumulator;
+use qcar_core::metrics::comfort::ComfortAccumulator;
+use qcar_core::metrics::road_holding::RoadHoldingAccumulator;
 use vehicle::{
     FnSink, Input, Iso8608Class, Iso8608Road, Iso8608Spec, Preset, QuarterCar, QuarterCarParams,
     SampleSink, SimSettings, simulate,

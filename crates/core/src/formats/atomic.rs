@@ -7,48 +7,16 @@
 //! Every output file gets the permissions of a file created the usual way (0666 less the
 //! umask on Unix: 0644 under umask 022), so results on a shared volume are readable by the
 //! group as any other file. No output may overwrite an input of the run: the readers of
-//! input files record them ([`register_input`]) and [`AtomicFile::create`] refuses a target
-//! that is the same file as one of them ([`refuse_input`]).
+//! input files record them in the command's [`Files`] and [`AtomicFile::create`] refuses a
+//! target that is the same file as one of them ([`Files::refuse_input`]).
 
 use std::fs::File;
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
 
 use anyhow::{Context, Result};
 
-/// The input files read by this process, which no output may overwrite.
-static INPUTS: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
-
-/// Records `path` as an input of this process: [`AtomicFile::create`] (every output file)
-/// refuses to overwrite it. The readers of scenario, batch, damper, stroke and shard files
-/// call it.
-pub fn register_input(path: &Path) {
-    let mut inputs = INPUTS.lock().unwrap_or_else(|e| e.into_inner());
-    if !inputs.iter().any(|p| p == path) {
-        inputs.push(path.to_path_buf());
-    }
-}
-
-/// An error if `target` is the same file (by device and inode, so through any path, link or
-/// `..`) as an input recorded with [`register_input`].
-pub fn refuse_input(target: &Path) -> io::Result<()> {
-    let inputs = INPUTS.lock().unwrap_or_else(|e| e.into_inner());
-    for input in inputs.iter() {
-        if same_file(input, target) {
-            return Err(io::Error::new(
-                io::ErrorKind::InvalidInput,
-                format!(
-                    "{} is an input of this run ({}): refusing to overwrite it; give another \
-                     output path",
-                    target.display(),
-                    input.display()
-                ),
-            ));
-        }
-    }
-    Ok(())
-}
+use super::files::Files;
 
 /// An error if `target` exists and is not a regular file: a symbolic link, a device
 /// (`/dev/null`), a FIFO, a socket or a folder. Every output is written to a temporary
@@ -84,26 +52,6 @@ pub fn refuse_non_regular(target: &Path) -> io::Result<()> {
     ))
 }
 
-/// Whether `a` and `b` name the same existing file: the same device and inode on Unix (so
-/// through any path, symbolic or hard link), the same canonical path elsewhere. Only
-/// metadata is read (the same-file crate opens both files, which blocks on a FIFO).
-fn same_file(a: &Path, b: &Path) -> bool {
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::MetadataExt;
-        match (std::fs::metadata(a), std::fs::metadata(b)) {
-            (Ok(x), Ok(y)) => x.dev() == y.dev() && x.ino() == y.ino(),
-            // one of them does not exist (a new output): not the same file
-            _ => false,
-        }
-    }
-    #[cfg(not(unix))]
-    match (a.canonicalize(), b.canonicalize()) {
-        (Ok(x), Ok(y)) => x == y,
-        _ => false,
-    }
-}
-
 /// A temporary file in the folder of its target, renamed over the target by
 /// [`AtomicFile::commit`]; dropped without a commit, it is removed and the target is left
 /// as it was.
@@ -117,11 +65,11 @@ impl AtomicFile {
     /// Creates the temporary file `<prefix>XXXXXX<suffix>` in the folder of `target` (the
     /// current folder for a bare file name), which must exist. The file gets the
     /// permissions of a file created the usual way (0666 less the umask on Unix), and so
-    /// does the target after the rename. Refuses a `target` that is an input of this run
-    /// ([`refuse_input`]).
+    /// does the target after the rename. Refuses a `target` that is an input recorded in
+    /// `files` ([`Files::refuse_input`]).
     /// Refuses a `target` that exists and is not a regular file ([`refuse_non_regular`]).
-    pub fn create(target: &Path, prefix: &str, suffix: &str) -> io::Result<Self> {
-        refuse_input(target)?;
+    pub fn create(files: &Files, target: &Path, prefix: &str, suffix: &str) -> io::Result<Self> {
+        files.refuse_input(target)?;
         refuse_non_regular(target)?;
         let mut builder = tempfile::Builder::new();
         builder.prefix(prefix).suffix(suffix);
@@ -176,10 +124,11 @@ impl AtomicFile {
 
 /// Writes `path` atomically with the bytes `write` produces.
 pub fn write_atomic(
+    files: &Files,
     path: &Path,
     write: impl FnOnce(&mut BufWriter<&mut std::fs::File>) -> Result<()>,
 ) -> Result<()> {
-    let mut tmp = AtomicFile::create(path, ".qcar-", ".tmp").with_context(|| {
+    let mut tmp = AtomicFile::create(files, path, ".qcar-", ".tmp").with_context(|| {
         format!(
             "cannot create a file in {}",
             AtomicFile::folder(path).display()
@@ -198,11 +147,12 @@ pub fn write_atomic(
 
 /// Writes a CSV file atomically: a header row, then one row per record.
 pub fn write_csv<'a>(
+    files: &Files,
     path: &Path,
     header: &[&str],
     rows: impl IntoIterator<Item = &'a [f64]>,
 ) -> Result<()> {
-    write_atomic(path, |w| {
+    write_atomic(files, path, |w| {
         let mut csv = csv::Writer::from_writer(w);
         csv.write_record(header)?;
         for row in rows {
@@ -214,8 +164,8 @@ pub fn write_csv<'a>(
 }
 
 /// Writes pretty JSON atomically, with a trailing newline.
-pub fn write_json(path: &Path, value: &impl serde::Serialize) -> Result<()> {
-    write_atomic(path, |w| {
+pub fn write_json(files: &Files, path: &Path, value: &impl serde::Serialize) -> Result<()> {
+    write_atomic(files, path, |w| {
         serde_json::to_writer_pretty(&mut *w, value)?;
         writeln!(w)?;
         Ok(())
@@ -223,26 +173,30 @@ pub fn write_json(path: &Path, value: &impl serde::Serialize) -> Result<()> {
 }
 
 /// Writes text atomically.
-pub fn write_text(path: &Path, text: &str) -> Result<()> {
-    write_atomic(path, |w| Ok(w.write_all(text.as_bytes())?))
+pub fn write_text(files: &Files, path: &Path, text: &str) -> Result<()> {
+    write_atomic(files, path, |w| Ok(w.write_all(text.as_bytes())?))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    fn files() -> Files {
+        Files::new()
+    }
+
     #[test]
     fn a_failed_write_leaves_neither_target_nor_temporary() {
         let dir = tempfile::tempdir().unwrap();
         let target = dir.path().join("r.csv");
-        let e = write_atomic(&target, |w| {
+        let e = write_atomic(&files(), &target, |w| {
             w.write_all(b"half")?;
             anyhow::bail!("simulated crash")
         });
         assert!(e.is_err());
         assert!(!target.exists());
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
-        write_text(&target, "whole\n").unwrap();
+        write_text(&files(), &target, "whole\n").unwrap();
         assert_eq!(std::fs::read_to_string(&target).unwrap(), "whole\n");
     }
 
@@ -255,10 +209,10 @@ mod tests {
         let plain = dir.path().join("plain");
         std::fs::write(&plain, "").unwrap();
         let csv = dir.path().join("r.csv");
-        write_text(&csv, "x\n").unwrap();
+        write_text(&files(), &csv, "x\n").unwrap();
         assert_eq!(mode(&csv), mode(&plain));
         let svg = dir.path().join("f.svg");
-        AtomicFile::create(&svg, ".f.svg.", ".tmp.svg")
+        AtomicFile::create(&files(), &svg, ".f.svg.", ".tmp.svg")
             .unwrap()
             .commit()
             .unwrap();
@@ -272,15 +226,16 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let input = dir.path().join("scenario.json");
         std::fs::write(&input, "{}").unwrap();
-        register_input(&input);
+        let files = files();
+        files.record_input(&input);
         let other = dir.path().join("sub/../scenario.json");
         std::fs::create_dir(dir.path().join("sub")).unwrap();
-        let e = write_text(&other, "overwritten").unwrap_err();
+        let e = write_text(&files, &other, "overwritten").unwrap_err();
         assert!(
             format!("{e:#}").contains("is an input of this run"),
             "{e:#}"
         );
         assert_eq!(std::fs::read_to_string(&input).unwrap(), "{}");
-        write_text(&dir.path().join("out.json"), "{}").unwrap();
+        write_text(&files, &dir.path().join("out.json"), "{}").unwrap();
     }
 }

@@ -2,8 +2,14 @@
 
 use std::path::Path;
 
-use qcar::scenario::{load, parse};
-use qcar::session::run_scenario;
+use qcar_core::Env;
+use qcar_core::scenario::{self, load};
+use qcar_core::session::run_scenario;
+
+/// Parses scenario text with a new environment.
+fn parse(text: &str, dir: &Path) -> anyhow::Result<qcar_core::scenario::Scenario> {
+    scenario::parse(&Env::default(), text, dir)
+}
 
 fn err(text: &str) -> String {
     match parse(text, Path::new(".")) {
@@ -23,7 +29,8 @@ fn shipped_scenarios_run() {
             n.starts_with("batch_") || n.starts_with("tune_")
         });
         if path.extension().is_some_and(|e| e == "json") && !batch {
-            let s = load(&path).unwrap_or_else(|e| panic!("{}: {e:#}", path.display()));
+            let s = load(&Env::default(), &path)
+                .unwrap_or_else(|e| panic!("{}: {e:#}", path.display()));
             let m =
                 run_scenario(&s, &mut ()).unwrap_or_else(|e| panic!("{}: {e:#}", path.display()));
             assert!(
@@ -148,7 +155,7 @@ fn bad_scenarios_name_the_field_and_the_allowed_values() {
 fn the_hard_tuning_holds_the_road_better_on_the_eusama_rig() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
     let pct = |name: &str| {
-        let s = load(&dir.join(name)).unwrap();
+        let s = load(&Env::default(), &dir.join(name)).unwrap();
         let m = run_scenario(&s, &mut ()).unwrap();
         let e = m.outcome.eusama.expect("a plate run has a EUSAMA result");
         assert!(
@@ -171,7 +178,7 @@ fn the_hard_tuning_holds_the_road_better_on_the_eusama_rig() {
 
 #[test]
 fn the_schema_validates_every_shipped_scenario_and_rejects_typos() {
-    let schema = qcar::scenario::schema::scenario_schema().to_value();
+    let schema = qcar_core::scenario::schema::scenario_schema().to_value();
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
     let mut names = Vec::new();
     let mut instances = Vec::new();
@@ -198,7 +205,7 @@ fn the_schema_validates_every_shipped_scenario_and_rejects_typos() {
         serde_json::json!({"name": "x", "road": {"type": "cosine_bump", "height_m": "5 cm",
         "length_m": 2, "position_m": 1}, "speed_m_s": 10}),
     );
-    let Some(errors) = crate::util::schema_errors(
+    let Some(errors) = qcar_testkit::schema_errors(
         "the_schema_validates_every_shipped_scenario_and_rejects_typos",
         &schema,
         &instances,
@@ -227,7 +234,7 @@ fn the_schema_validates_every_shipped_scenario_and_rejects_typos() {
 /// obstacle path.
 #[test]
 fn the_schema_defaults_are_the_models_defaults() {
-    let schema = qcar::scenario::schema::scenario_schema().to_value();
+    let schema = qcar_core::scenario::schema::scenario_schema().to_value();
     let solver = &schema["$defs"]["SolverSpec"]["properties"];
     let method = damper::Method::default().name();
     assert_eq!(solver["method"]["default"], serde_json::json!(method));
@@ -263,7 +270,7 @@ fn the_schema_defaults_are_the_models_defaults() {
 fn the_kerb_strike_runs_on_the_rapier_path_and_is_gentler_than_a_point_follower() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
     let file = dir.join("kerb_strike.json");
-    let rigid = run_scenario(&load(&file).unwrap(), &mut ()).unwrap();
+    let rigid = run_scenario(&load(&Env::default(), &file).unwrap(), &mut ()).unwrap();
     let o = rigid
         .outcome
         .obstacle
@@ -281,7 +288,11 @@ fn the_kerb_strike_runs_on_the_rapier_path_and_is_gentler_than_a_point_follower(
         "road".into(),
         serde_json::json!({"type": "step", "height_m": 0.08, "position_m": 3.0}),
     );
-    let point = run_scenario(&qcar::scenario::parse_value(v, &dir).unwrap(), &mut ()).unwrap();
+    let point = run_scenario(
+        &qcar_core::scenario::parse_value(&Env::default(), v, &dir).unwrap(),
+        &mut (),
+    )
+    .unwrap();
     assert!(point.outcome.obstacle.is_none());
     let (r, p) = (&rigid.outcome.road_holding, &point.outcome.road_holding);
     assert!(
@@ -347,9 +358,12 @@ fn the_shipped_equivalent_dampers_match_their_twin_tube_tunings() {
         serde_json::from_str(&std::fs::read_to_string(dir.join(name)).unwrap()).unwrap()
     };
     for tuning in ["hard", "soft"] {
-        let params =
-            qcar::formats::damper_file::resolve(Some(&dir.join(format!("{tuning}.json"))), &[])
-                .unwrap();
+        let params = qcar_core::formats::damper_file::resolve(
+            &qcar_core::formats::files::Files::new(),
+            Some(&dir.join(format!("{tuning}.json"))),
+            &[],
+        )
+        .unwrap();
         let tt = damper::TwinTube::new(params, damper::OrificeLaw::default()).unwrap();
         let f = 1.5;
         let at = |v: f64| {

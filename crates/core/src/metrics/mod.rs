@@ -2,13 +2,14 @@
 //! road holding, packaging and damper loads, the EUSAMA test, the obstacle path's hub load.
 //!
 //! Every metric is a [`SampleSink`] with no I/O; [`RunMetrics`] is all of them for one run,
-//! as [`crate::session::run_scenario`] drives them. A new metric is a sink here and a field
-//! of [`RunMetrics`]; a new key of the results is a field of [`crate::session::Outcome`] and
-//! a line of [`keys::Metric`].
+//! as [`crate::session::run_scenario`] drives them; [`record`] holds what a run measured. A
+//! new metric is a sink here and a field of [`RunMetrics`]; a new key of the results is a
+//! field of [`record::Outcome`] and a line of [`keys::Metric`].
 
 pub mod comfort;
 pub mod eusama;
 pub mod keys;
+pub mod record;
 pub mod road_holding;
 pub mod wk_filter;
 

@@ -9,6 +9,8 @@ use std::path::Path;
 
 use anyhow::{Context, Result, bail};
 
+use super::files::Files;
+
 /// Largest JSON input file (scenario, batch, damper, shard results) [bytes]: 64 MiB, some
 /// 2 million inline measured-road points; parsed into memory whole (about 10× its size).
 pub const MAX_JSON_BYTES: u64 = 64 << 20;
@@ -19,11 +21,16 @@ pub const MAX_CSV_BYTES: u64 = 1 << 30;
 /// Opens `path` for reading after checking that it is a regular file (symbolic links
 /// followed) of at most `max_bytes`; the reader stops at `max_bytes` + 1 even if the file
 /// grows meanwhile, so a caller that reads to the end can tell. `what` names the file in
-/// errors (`"scenario file"`). The file is recorded as an input
-/// ([`crate::formats::atomic::register_input`]), which no output may overwrite.
-pub fn open(path: &Path, what: &str, max_bytes: u64) -> Result<BufReader<Take<File>>> {
-    // no output of this process may overwrite what it reads
-    crate::formats::atomic::register_input(path);
+/// errors (`"scenario file"`). The file is recorded as an input in `files`
+/// ([`Files::record_input`]), which no output may overwrite.
+pub fn open(
+    files: &Files,
+    path: &Path,
+    what: &str,
+    max_bytes: u64,
+) -> Result<BufReader<Take<File>>> {
+    // no output of this command may overwrite what it reads
+    files.record_input(path);
     open_unregistered(path, what, max_bytes)
 }
 
@@ -52,8 +59,8 @@ fn open_unregistered(path: &Path, what: &str, max_bytes: u64) -> Result<BufReade
 }
 
 /// Reads a whole text file of at most `max_bytes` (see [`open`]), recorded as an input.
-pub fn read_to_string(path: &Path, what: &str, max_bytes: u64) -> Result<String> {
-    crate::formats::atomic::register_input(path);
+pub fn read_to_string(files: &Files, path: &Path, what: &str, max_bytes: u64) -> Result<String> {
+    files.record_input(path);
     read_own_output(path, what, max_bytes)
 }
 
@@ -74,8 +81,8 @@ pub fn read_own_output(path: &Path, what: &str, max_bytes: u64) -> Result<String
 }
 
 /// Reads a JSON input file (at most [`MAX_JSON_BYTES`]).
-pub fn read_json_text(path: &Path, what: &str) -> Result<String> {
-    read_to_string(path, what, MAX_JSON_BYTES)
+pub fn read_json_text(files: &Files, path: &Path, what: &str) -> Result<String> {
+    read_to_string(files, path, what, MAX_JSON_BYTES)
 }
 
 #[cfg(test)]
@@ -84,19 +91,22 @@ mod tests {
 
     #[test]
     fn devices_folders_and_large_files_are_refused() {
-        let e = read_json_text(Path::new("/dev/zero"), "damper file").unwrap_err();
+        let e = read_json_text(&Files::new(), Path::new("/dev/zero"), "damper file").unwrap_err();
         assert!(format!("{e:#}").contains("not a regular file"), "{e:#}");
         let dir = std::env::temp_dir();
-        let e = read_json_text(&dir, "scenario file").unwrap_err();
+        let e = read_json_text(&Files::new(), &dir, "scenario file").unwrap_err();
         assert!(format!("{e:#}").contains("not a regular file"), "{e:#}");
         let path = dir.join(format!("qcar-input-test-{}.json", std::process::id()));
         std::fs::write(&path, "0123456789").unwrap();
-        let e = read_to_string(&path, "scenario file", 4).unwrap_err();
+        let e = read_to_string(&Files::new(), &path, "scenario file", 4).unwrap_err();
         assert!(
             format!("{e:#}").contains("10 bytes, allowed are at most 4"),
             "{e:#}"
         );
-        assert_eq!(read_to_string(&path, "x", 10).unwrap(), "0123456789");
+        assert_eq!(
+            read_to_string(&Files::new(), &path, "x", 10).unwrap(),
+            "0123456789"
+        );
         let _ = std::fs::remove_file(&path);
     }
 }

@@ -6,6 +6,7 @@ use std::path::Path;
 
 use anyhow::{Context, Result, bail};
 
+use crate::formats::files::Files;
 use crate::formats::input;
 
 /// The rows of a two-column CSV, with the 1-based line of each row.
@@ -146,16 +147,21 @@ pub fn parse_rows<const N: usize>(mut reader: impl BufRead, columns: &str) -> Re
 
 /// Reads and parses an `N`-column CSV file as a stream of rows (a regular file of at most
 /// [`input::MAX_CSV_BYTES`]).
-pub fn read_rows<const N: usize>(path: &Path, what: &str, columns: &str) -> Result<Rows<N>> {
-    let reader = input::open(path, &format!("{what} file"), input::MAX_CSV_BYTES)?;
+pub fn read_rows<const N: usize>(
+    files: &Files,
+    path: &Path,
+    what: &str,
+    columns: &str,
+) -> Result<Rows<N>> {
+    let reader = input::open(files, path, &format!("{what} file"), input::MAX_CSV_BYTES)?;
     parse_rows::<N>(reader, columns)
         .with_context(|| format!("invalid {what} file {}", path.display()))
 }
 
 /// Reads and parses a two-column CSV file as a stream of rows (a regular file of at most
 /// [`input::MAX_CSV_BYTES`]).
-pub fn read(path: &Path, what: &str, columns: &str) -> Result<Table> {
-    let reader = input::open(path, &format!("{what} file"), input::MAX_CSV_BYTES)?;
+pub fn read(files: &Files, path: &Path, what: &str, columns: &str) -> Result<Table> {
+    let reader = input::open(files, path, &format!("{what} file"), input::MAX_CSV_BYTES)?;
     parse_reader(reader, columns).with_context(|| format!("invalid {what} file {}", path.display()))
 }
 

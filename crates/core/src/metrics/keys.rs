@@ -4,7 +4,9 @@
 //! and the batch trade-off plot name metrics by [`Metric`], never by string; a test checks
 //! that every key is the serialised one, in the serialised order.
 
-use crate::session::Outcome;
+use anyhow::Result;
+
+use super::record::Outcome;
 
 /// Which way a metric improves.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -239,73 +241,36 @@ impl Metric {
     }
 }
 
-#[cfg(test)]
-pub(crate) mod tests {
-    use super::*;
-    use crate::batch::Ordered;
-    use crate::metrics::comfort::Comfort;
-    use crate::metrics::eusama::Eusama;
-    use crate::metrics::road_holding::RoadHolding;
-    use crate::session::ObstacleMetrics;
-
-    /// An outcome with every key and a distinct, exactly printable value in each.
-    pub(crate) fn full() -> Outcome {
-        let mut x = 0.0;
-        let mut next = || {
-            x += 1.25;
-            x
-        };
-        Outcome {
-            duration_s: next(),
-            comfort: Comfort {
-                accel_rms_m_s2: next(),
-                accel_wk_rms_m_s2: next(),
-                accel_peak_m_s2: next(),
-                accel_wk_peak_m_s2: next(),
-                crest_factor: next(),
-                mtvv_m_s2: next(),
-                vdv_m_s1_75: next(),
-            },
-            comfort_reaction: "fairly uncomfortable".into(),
-            road_holding: RoadHolding {
-                tyre_load_rms_ratio: next(),
-                tyre_load_min_ratio: next(),
-                lift_off_s: next(),
-                travel_rms_m: next(),
-                travel_mean_m: next(),
-                travel_dynamic_rms_m: next(),
-                travel_max_m: next(),
-                travel_min_m: next(),
-                bump_stop_s: next(),
-                rebound_stop_s: next(),
-                damper_force_max_n: next(),
-                damper_force_min_n: next(),
-                damper_energy_j: next(),
-                pressure_max_pa: Some(next()),
-                pressure_min_pa: Some(next()),
-            },
-            eusama: Some(Eusama {
-                eusama_percent: next(),
-                eusama_rating: "good".into(),
-                tyre_force_min_n: next(),
-                frequency_at_min_hz: next(),
-                phase_min_deg: Some(next()),
-                phase_rating: Some("pass".into()),
-                frequency_at_phase_min_hz: Some(next()),
-                body_resonance_hz: next(),
-                wheel_resonance_hz: next(),
-                curve: Vec::new(),
-            }),
-            obstacle: Some(ObstacleMetrics {
-                hub_force_x_min_n: next(),
-                contacts_max: 2,
-                physics_step_s: next(),
-            }),
-            warning: Some("cavitation".into()),
-            steps: 1234,
-            rhs_evals: 5678,
+/// Refuses an outcome with a metric that is NaN or infinite: a run's numbers are finite or
+/// the run is an error, never a `null` in `metrics.json` or a batch row listed ok. (Inputs
+/// are range-checked when loaded; this is the net under every combination of them.)
+pub fn check_finite(outcome: &Outcome) -> Result<()> {
+    for m in Metric::ALL {
+        if let Some(Field::Number(Some(v))) = m.field(outcome)
+            && !v.is_finite()
+        {
+            let what = if v.is_nan() {
+                "NaN (not a number)"
+            } else {
+                "infinite"
+            };
+            anyhow::bail!(
+                "the run's `{}` ({}) came out {what}: the inputs are outside the model's range \
+                 (check the vehicle, damper and road or plate values against the limits of \
+                 docs/reliability.md); no metrics are reported",
+                m.key(),
+                m.label()
+            );
         }
     }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::formats::ordered::Ordered;
+    use crate::metrics::road_holding::RoadHolding;
 
     /// The serialised keys and values of `m`, in order.
     fn serialised(m: &Outcome) -> Ordered<serde_json::Value> {
@@ -330,7 +295,7 @@ pub(crate) mod tests {
 
     #[test]
     fn every_key_is_the_serialised_one_with_the_accessors_value() {
-        let m = full();
+        let m = Outcome::example();
         check(&m);
         assert_eq!(Metric::ALL.len(), serialised(&m).0.len());
         let plain = Outcome {
@@ -353,17 +318,17 @@ pub(crate) mod tests {
 
     #[test]
     fn an_outcome_reads_back_from_its_json() {
-        let mut awkward = full();
+        let mut awkward = Outcome::example();
         // 17-digit numbers serde_json's default parser reads one ulp off
         awkward.comfort.accel_rms_m_s2 = 1.9905267977484862;
         awkward.road_holding.travel_mean_m = -0.0012974961804138945;
         for m in [
             awkward,
-            full(),
+            Outcome::example(),
             Outcome {
                 eusama: None,
                 obstacle: None,
-                ..full()
+                ..Outcome::example()
             },
         ] {
             let back: Outcome = serde_json::from_str(&serde_json::to_string(&m).unwrap()).unwrap();

@@ -11,7 +11,10 @@ use damper::ode::SolverOptions;
 use damper::{Damper, Linear, TwinTube};
 use serde_json::Value;
 
+use crate::Env;
+use crate::formats::files::Files;
 use crate::formats::json;
+use crate::interrupted::Interrupted;
 use vehicle::{EusamaPlate, Input, Preset, QuarterCarParams};
 
 mod file;
@@ -69,10 +72,11 @@ pub const MAX_SAMPLES: f64 = 1e8;
 /// run has no metric worth a number (it reported 0.0000 and "not uncomfortable").
 pub const MIN_SAMPLES: f64 = 10.0;
 
-/// Reads and validates a scenario file.
-pub fn load(path: &Path) -> Result<Scenario> {
-    let text = crate::formats::input::read_json_text(path, "scenario file")?;
-    parse(&text, path.parent().unwrap_or(Path::new(".")))
+/// Reads and validates a scenario file; the files it names are read through `env.files`,
+/// and `env.cancel` stops the synthesis of a long ISO 8608 road.
+pub fn load(env: &Env, path: &Path) -> Result<Scenario> {
+    let text = crate::formats::input::read_json_text(&env.files, path, "scenario file")?;
+    parse(env, &text, path.parent().unwrap_or(Path::new(".")))
         .with_context(|| format!("invalid scenario file {}", path.display()))
 }
 
@@ -93,13 +97,14 @@ fn merge(base: &mut Value, over: Value) {
     }
 }
 
-/// Parses scenario text; relative paths (damper files) resolve against `dir`.
-pub fn parse(text: &str, dir: &Path) -> Result<Scenario> {
-    parse_value(json::parse(text).context("not valid JSON")?, dir)
+/// Parses scenario text; relative paths (damper files) resolve against `dir` (see [`load`]
+/// for `env`).
+pub fn parse(env: &Env, text: &str, dir: &Path) -> Result<Scenario> {
+    parse_value(env, json::parse(text).context("not valid JSON")?, dir)
 }
 
 /// Validates a scenario given as a JSON value (as `parse`, for scenarios built in memory).
-pub fn parse_value(mut value: Value, dir: &Path) -> Result<Scenario> {
+pub fn parse_value(env: &Env, mut value: Value, dir: &Path) -> Result<Scenario> {
     let Some(obj) = value.as_object_mut() else {
         bail!("a scenario must be a JSON object");
     };
@@ -136,7 +141,7 @@ pub fn parse_value(mut value: Value, dir: &Path) -> Result<Scenario> {
         let path = format_path(&refine_error_path(&value, &steps));
         anyhow::anyhow!("at `{path}`: {}", e.into_inner())
     })?;
-    build(file, dir)
+    build(env, file, dir)
 }
 
 /// The obstacle course of a scenario as a road profile (validated), if it has one.
@@ -157,8 +162,8 @@ fn course_road(_file: &ScenarioFile) -> Result<Option<Box<dyn vehicle::Road>>> {
 
 /// Reads a damper file: `Ok(None)` for canonical twin-tube names (read by
 /// [`crate::formats::damper_file`]), `Ok(Some(spec))` for a file that names its `model`.
-fn damper_file_model(path: &Path) -> Result<Option<DamperSpec>> {
-    let text = crate::formats::input::read_json_text(path, "damper file")?;
+fn damper_file_model(files: &Files, path: &Path) -> Result<Option<DamperSpec>> {
+    let text = crate::formats::input::read_json_text(files, path, "damper file")?;
     let value: Value = json::parse(&text)
         .with_context(|| format!("damper file {} is not valid JSON", path.display()))?;
     if value.get("model").is_none() {
@@ -257,12 +262,12 @@ fn check_drive(file: &ScenarioFile, input: &Input, duration_s: f64) -> Result<()
     Ok(())
 }
 
-fn build(file: ScenarioFile, dir: &Path) -> Result<Scenario> {
+fn build(env: &Env, file: ScenarioFile, dir: &Path) -> Result<Scenario> {
     let mut file = file;
     crate::formats::file_name::check_printable("name", &file.name)?;
     if let DamperSpec::File { path } = &file.damper {
         let full = dir.join(path);
-        if let Some(spec) = damper_file_model(&full).context("at `damper.path`")? {
+        if let Some(spec) = damper_file_model(&env.files, &full).context("at `damper.path`")? {
             // the resolved scenario records the damper itself, not only where it came from
             file.damper = spec;
         }
@@ -276,7 +281,7 @@ fn build(file: ScenarioFile, dir: &Path) -> Result<Scenario> {
         }
         DamperSpec::File { path } => {
             let full = dir.join(path);
-            let params = crate::formats::damper_file::resolve(Some(&full), &[])
+            let params = crate::formats::damper_file::resolve(&env.files, Some(&full), &[])
                 .context("at `damper.path`")?;
             Box::new(TwinTube::new(params, law)?)
         }
@@ -295,9 +300,9 @@ fn build(file: ScenarioFile, dir: &Path) -> Result<Scenario> {
     let road_like = match (&file.road, course_road(&file)?) {
         (Some(_), Some(_)) => bail!("give either `road` or `course`, not both"),
         (Some(road), None) => Some(
-            road.build_cancellable(&crate::interrupt::cancel())
+            road.build_cancellable(&env.cancel)
                 .map_err(|e| e.within("road"))?
-                .ok_or_else(|| crate::interrupt::Interrupted::new("while building the road"))?,
+                .ok_or_else(|| Interrupted::new(&env.cancel, "while building the road"))?,
         ),
         (None, course) => course,
     };

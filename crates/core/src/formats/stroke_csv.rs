@@ -5,13 +5,14 @@ use std::path::Path;
 use anyhow::{Context, Result};
 use damper::rig::excitation::{StrokeTable, TableError};
 
+use crate::formats::files::Files;
 use crate::formats::table_csv::{self, Table};
 
 const COLUMNS: &str = "time [s], stroke [m]";
 
-/// Reads `t [s], x [m]` rows (see [`table_csv::parse`] for the format).
-pub fn read(path: &Path) -> Result<StrokeTable> {
-    let table = table_csv::read(path, "stroke", COLUMNS)?;
+/// Reads `t [s], x [m]` rows (see [`table_csv::parse`] for the format), through `files`.
+pub fn read(files: &Files, path: &Path) -> Result<StrokeTable> {
+    let table = table_csv::read(files, path, "stroke", COLUMNS)?;
     build(&table).with_context(|| format!("invalid stroke file {}", path.display()))
 }
 

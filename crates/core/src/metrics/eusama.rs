@@ -602,7 +602,8 @@ mod tests {
             "sample_rate_hz": 1000
         });
         let s =
-            crate::scenario::parse_value(json, std::path::Path::new(".")).expect("valid scenario");
+            crate::scenario::parse_value(&crate::Env::default(), json, std::path::Path::new("."))
+                .expect("valid scenario");
         let m = crate::session::run_scenario(&s, &mut ()).expect("runs");
         (m, s.vehicle)
     }

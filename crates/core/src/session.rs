@@ -1,8 +1,8 @@
 //! One run of a scenario: the simulation on its path (the ODE quarter car, or the rapier
 //! obstacle path) drives one sample stream into the metrics ([`RunMetrics`]) and any other
-//! [`SampleSink`] (an MCAP log, a CSV, a test's collector); the process's interrupt flag
-//! ([`crate::interrupt`], raised by SIGINT, SIGTERM or SIGHUP) stops a running simulation
-//! within one integration step, with the metrics of the part simulated.
+//! [`SampleSink`] (an MCAP log, a CSV, a test's collector); a [`damper::Cancel`] (the `qcar`
+//! binary raises its flag on SIGINT, SIGTERM or SIGHUP) stops a running simulation within one
+//! integration step, with the metrics of the part simulated.
 //!
 //! ```text
 //! Scenario ──▶ run_scenario ──▶ vehicle::simulate | vehicle::obstacle::simulate_obstacles
@@ -11,162 +11,18 @@
 //!                    (RunMetrics, your sink) ──▶ Metrics
 //! ```
 
-use std::borrow::Cow;
 use std::time::Instant;
 
 use anyhow::Result;
 use damper::SimError;
 use damper::ode::SolverStats;
-use serde::{Deserialize, Serialize};
 use vehicle::{QuarterCar, Sample, SampleSink, SimSettings, simulate};
 
 use crate::metrics::RunMetrics;
-use crate::metrics::comfort::{Comfort, comfort_reaction};
-use crate::metrics::eusama::Eusama;
-use crate::metrics::road_holding::RoadHolding;
+use crate::metrics::comfort::comfort_reaction;
+use crate::metrics::keys::check_finite;
+pub use crate::metrics::record::{Metrics, ObstacleMetrics, Outcome};
 use crate::scenario::Scenario;
-
-/// The metrics of one run (stable keys, units in the names): the run's [`Outcome`] between
-/// what only this run has, its scenario name, wall time and interruption flag.
-#[derive(Debug, Clone, Serialize)]
-pub struct Metrics {
-    /// Scenario name.
-    pub scenario: String,
-    /// Every metric that does not depend on the run: the same scenario gives the same
-    /// outcome (a batch row, [`crate::batch::Row::metrics`]).
-    #[serde(flatten)]
-    pub outcome: Outcome,
-    /// Wall time of the simulation and metrics [s].
-    pub wall_s: f64,
-    /// The run was stopped by a signal (SIGINT, SIGTERM, SIGHUP): the metrics cover
-    /// `duration_s`, the part simulated.
-    pub interrupted: bool,
-    /// `interrupted` for an interrupted run (absent for a complete one).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub status: Option<&'static str>,
-    /// Why and where an interrupted run stopped, e.g. `stopped by SIGTERM at t = 12.3 s of
-    /// 60 s` (absent for a complete run).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub reason: Option<String>,
-    /// Samples the metrics were computed from (0: the run was interrupted before its first
-    /// sample after t = 0, so that it simulated nothing and [`Metrics::report`] holds no
-    /// metrics).
-    #[serde(skip)]
-    pub samples: u64,
-    /// Why the run's MCAP log could not be written (a full disk): the run finished, these
-    /// metrics are whole and their `warning` says the log is incomplete, but the command
-    /// fails (a batch row gets this as its error and keeps its metrics).
-    #[serde(skip)]
-    pub log_error: Option<String>,
-}
-
-/// What `metrics.json` holds for a run interrupted before its first sample: no metrics at
-/// all (not zeros, not nulls, not a comfort rating), the status, the reason and the work
-/// done.
-#[derive(Debug, Clone, Serialize)]
-struct NotStarted<'a> {
-    scenario: &'a str,
-    status: &'static str,
-    reason: &'a str,
-    interrupted: bool,
-    duration_s: f64,
-    steps: u64,
-    rhs_evals: u64,
-    wall_s: f64,
-}
-
-impl Metrics {
-    /// Records that the MCAP log could not be written (`e`): a warning in the metrics and
-    /// [`Metrics::log_error`].
-    pub fn log_failed(&mut self, e: &anyhow::Error) {
-        let e = format!("{e:#}");
-        let w = format!("the MCAP log is incomplete and was not kept: {e}");
-        self.outcome.warning = Some(match self.outcome.warning.take() {
-            Some(old) => format!("{old}; {w}"),
-            None => w,
-        });
-        self.log_error = Some(e);
-    }
-
-    /// Whether the metrics were computed from at least one sample.
-    pub fn has_samples(&self) -> bool {
-        self.samples > 0
-    }
-
-    /// The run's report as `metrics.json` and the MCAP metadata hold it: these metrics, or,
-    /// for a run interrupted before its first sample, only its status, reason and counts.
-    pub fn report(&self) -> serde_json::Value {
-        let value = if self.has_samples() {
-            serde_json::to_value(self)
-        } else {
-            serde_json::to_value(NotStarted {
-                scenario: &self.scenario,
-                status: "interrupted",
-                reason: self
-                    .reason
-                    .as_deref()
-                    .unwrap_or("stopped before the first sample"),
-                interrupted: self.interrupted,
-                duration_s: 0.0,
-                steps: self.outcome.steps,
-                rhs_evals: self.outcome.rhs_evals,
-                wall_s: self.wall_s,
-            })
-        };
-        value.unwrap_or_else(|e| serde_json::json!({ "error": e.to_string() }))
-    }
-}
-
-/// What a run measured: its metrics but for the scenario name, the wall time and the
-/// interruption flag of [`Metrics`]. Its keys are [`crate::metrics::keys::Metric`]'s.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Outcome {
-    /// Simulated time [s].
-    pub duration_s: f64,
-    /// Comfort of the body acceleration (ISO 2631-1).
-    #[serde(flatten)]
-    pub comfort: Comfort,
-    /// ISO 2631-1 comfort reaction for the weighted RMS.
-    pub comfort_reaction: Cow<'static, str>,
-    /// Road holding, packaging, damper.
-    #[serde(flatten)]
-    pub road_holding: RoadHolding,
-    /// The EUSAMA result (runs on the test plate only).
-    #[serde(flatten)]
-    pub eusama: Option<Eusama>,
-    /// The obstacle path's result (obstacle courses only).
-    #[serde(flatten)]
-    pub obstacle: Option<ObstacleMetrics>,
-    /// A cavitation warning when a chamber pressure fell near zero absolute.
-    pub warning: Option<String>,
-    /// Integrator steps.
-    pub steps: u64,
-    /// Right-hand-side evaluations.
-    pub rhs_evals: u64,
-}
-
-/// What the obstacle path adds to the metrics.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct ObstacleMetrics {
-    /// Most negative longitudinal force of the tyre on the hub [N] (≤ 0: the largest force
-    /// opposing the motion, the kerb-strike load the hub and its bearings see).
-    pub hub_force_x_min_n: f64,
-    /// Most road colliders touching the wheel at once (2 at a kerb: ground and edge).
-    pub contacts_max: usize,
-    /// Physics step of the co-simulation [s].
-    pub physics_step_s: f64,
-}
-
-/// Asks running simulations to stop, as a signal does ([`crate::interrupt::interrupt`]);
-/// returns whether that had been asked before.
-pub fn interrupt() -> bool {
-    crate::interrupt::interrupt()
-}
-
-/// Whether an interruption was asked for ([`crate::interrupt::interrupted`]).
-pub fn interrupted() -> bool {
-    crate::interrupt::interrupted()
-}
 
 /// The statistics of a simulation error that is a cancellation (of the obstacle path too).
 fn cancelled(e: &anyhow::Error) -> Option<SolverStats> {
@@ -207,15 +63,16 @@ pub fn validate(s: &Scenario) -> Result<()> {
 
 /// Simulates `s` on its path, feeds every sample to the metrics and to `sink` (`&mut ()`
 /// for none; the damper's diagnostics are computed only if `sink` wants them), and returns
-/// the metrics. A run stopped by Ctrl-C returns the metrics of the part simulated, marked
-/// `interrupted`; any other failure is an error.
+/// the metrics; any failure is an error. Nothing stops it before its end: a command that
+/// stops on a signal calls [`run_scenario_with`].
 pub fn run_scenario(s: &Scenario, sink: &mut impl SampleSink) -> Result<Metrics> {
-    run_scenario_with(s, sink, &crate::interrupt::cancel())
+    run_scenario_with(s, sink, &damper::Cancel::never())
 }
 
-/// [`run_scenario`] stopped by `cancel` instead of the process's interrupt flag: polled
-/// after every integration or physics step, it stops the run with the metrics of the part
-/// simulated and the real step counts. Raised before the run starts, nothing is simulated.
+/// [`run_scenario`] stopped by `cancel`: polled after every integration or physics step, it
+/// stops the run with the metrics of the part simulated, marked `interrupted` with the
+/// cancellation's cause, and the real step counts. Raised before the run starts, nothing is
+/// simulated.
 pub fn run_scenario_with(
     s: &Scenario,
     sink: &mut impl SampleSink,
@@ -249,7 +106,7 @@ pub fn run_scenario_with(
     };
     let simulated = t_reached > 0.0;
     let reason = interrupted.then(|| {
-        let cause = crate::interrupt::cause();
+        let cause = cancel.cause();
         if !simulated {
             format!("stopped by {cause} before the first sample: nothing to report")
         } else {
@@ -299,32 +156,6 @@ pub fn run_scenario_with(
         samples: if simulated { samples } else { 0 },
         log_error: None,
     })
-}
-
-/// Refuses an outcome with a metric that is NaN or infinite: a run's numbers are finite or
-/// the run is an error, never a `null` in `metrics.json` or a batch row listed ok. (Inputs
-/// are range-checked when loaded; this is the net under every combination of them.)
-pub fn check_finite(outcome: &Outcome) -> Result<()> {
-    use crate::metrics::keys::{Field, Metric};
-    for m in Metric::ALL {
-        if let Some(Field::Number(Some(v))) = m.field(outcome)
-            && !v.is_finite()
-        {
-            let what = if v.is_nan() {
-                "NaN (not a number)"
-            } else {
-                "infinite"
-            };
-            anyhow::bail!(
-                "the run's `{}` ({}) came out {what}: the inputs are outside the model's range \
-                 (check the vehicle, damper and road or plate values against the limits of \
-                 docs/reliability.md); no metrics are reported",
-                m.key(),
-                m.label()
-            );
-        }
-    }
-    Ok(())
 }
 
 /// Runs the simulation of `s` on its path — the ODE quarter car on a road or the plate, or
@@ -394,7 +225,7 @@ mod tests {
     #[test]
     fn an_interrupted_run_reports_the_real_step_counts_and_why_it_stopped() {
         let dir = tempfile::tempdir().unwrap();
-        let s = crate::scenario::parse(BUMP, dir.path()).unwrap();
+        let s = crate::scenario::parse(&crate::Env::default(), BUMP, dir.path()).unwrap();
         let full = run_scenario_with(&s, &mut (), &damper::Cancel::new()).unwrap();
         let cancel = damper::Cancel::new();
         let flag = cancel.clone();
@@ -439,7 +270,7 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         // the check itself, metric by metric
         let mut o = run_scenario_with(
-            &crate::scenario::parse(BUMP, dir.path()).unwrap(),
+            &crate::scenario::parse(&crate::Env::default(), BUMP, dir.path()).unwrap(),
             &mut (),
             &damper::Cancel::new(),
         )
@@ -466,7 +297,7 @@ mod tests {
     #[test]
     fn a_run_interrupted_before_its_first_sample_reports_no_metrics() {
         let dir = tempfile::tempdir().unwrap();
-        let s = crate::scenario::parse(BUMP, dir.path()).unwrap();
+        let s = crate::scenario::parse(&crate::Env::default(), BUMP, dir.path()).unwrap();
         let cancel = damper::Cancel::new();
         cancel.cancel();
         let m = run_scenario_with(&s, &mut (), &cancel).unwrap();

@@ -7,12 +7,14 @@ use anyhow::{Context, Result, bail};
 use damper::{CANONICAL_NAMES, TwinTubeParams};
 use serde_json::{Map, Value};
 
+use super::files::Files;
+
 /// Reads `file` (a JSON object of canonical names; missing fields take the paper's values)
 /// and applies `sets` (`NAME=VALUE`, SI) on top. Unknown names are errors that list the
-/// valid ones; the result is validated.
-pub fn resolve(file: Option<&Path>, sets: &[String]) -> Result<TwinTubeParams> {
+/// valid ones; the result is validated. The file is read through `files`.
+pub fn resolve(files: &Files, file: Option<&Path>, sets: &[String]) -> Result<TwinTubeParams> {
     let mut map = match file {
-        Some(path) => read_object(path)?,
+        Some(path) => read_object(files, path)?,
         None => Map::new(),
     };
     for set in sets {
@@ -31,8 +33,8 @@ pub fn resolve(file: Option<&Path>, sets: &[String]) -> Result<TwinTubeParams> {
     Ok(params)
 }
 
-fn read_object(path: &Path) -> Result<Map<String, Value>> {
-    let text = crate::formats::input::read_json_text(path, "damper file")?;
+fn read_object(files: &Files, path: &Path) -> Result<Map<String, Value>> {
+    let text = crate::formats::input::read_json_text(files, path, "damper file")?;
     let value: Value = crate::formats::json::parse(&text)
         .with_context(|| format!("damper file {} is not valid JSON", path.display()))?;
     match value {
@@ -46,7 +48,7 @@ fn read_object(path: &Path) -> Result<Map<String, Value>> {
 }
 
 /// What kind of JSON value `v` is, for messages ("a number", "a list", …).
-pub(crate) fn kind(v: &Value) -> &'static str {
+pub fn kind(v: &Value) -> &'static str {
     match v {
         Value::Null => "null",
         Value::Bool(_) => "a boolean",
@@ -86,21 +88,30 @@ mod tests {
 
     #[test]
     fn sets_override_and_unknown_names_list_the_valid_ones() {
-        let p = resolve(None, &["pk=0".into(), "delta0 = 0.2".into()]).unwrap();
+        let p = resolve(&Files::new(), None, &["pk=0".into(), "delta0 = 0.2".into()]).unwrap();
         assert_eq!(p.pk, 0.0);
         assert_eq!(p.delta0, 0.2);
-        let e = resolve(None, &["pkk=1".into()]).unwrap_err().to_string();
+        let e = resolve(&Files::new(), None, &["pkk=1".into()])
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("unknown parameter `pkk`"), "{e}");
         assert!(e.contains("a_max_ba") && e.contains("bulk_modulus"), "{e}");
-        let e = resolve(None, &["pk=abc".into()]).unwrap_err().to_string();
+        let e = resolve(&Files::new(), None, &["pk=abc".into()])
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("not a finite number"), "{e}");
-        let e = resolve(None, &["pk".into()]).unwrap_err().to_string();
+        let e = resolve(&Files::new(), None, &["pk".into()])
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("expected NAME=VALUE"), "{e}");
     }
 
     #[test]
     fn invalid_values_name_field_value_and_range() {
-        let e = format!("{:#}", resolve(None, &["a1=-1e-4".into()]).unwrap_err());
+        let e = format!(
+            "{:#}",
+            resolve(&Files::new(), None, &["a1=-1e-4".into()]).unwrap_err()
+        );
         assert!(e.contains("`a1` = -0.0001"), "{e}");
         assert!(e.contains("> 0"), "{e}");
     }
@@ -110,26 +121,35 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let good = dir.path().join("soft.json");
         std::fs::write(&good, r#"{"pk": 1e5, "a_max_ab": 1.5e-5}"#).unwrap();
-        let p = resolve(Some(&good), &["pk=3e5".into()]).unwrap();
+        let p = resolve(&Files::new(), Some(&good), &["pk=3e5".into()]).unwrap();
         assert_eq!(p.pk, 3e5, "--set wins over the file");
         assert_eq!(p.a_max_ab, 1.5e-5);
         assert_eq!(p.l, TwinTubeParams::paper().l);
 
         let typo = dir.path().join("typo.json");
         std::fs::write(&typo, r#"{"deltaO": 0.1}"#).unwrap();
-        let e = format!("{:#}", resolve(Some(&typo), &[]).unwrap_err());
+        let e = format!(
+            "{:#}",
+            resolve(&Files::new(), Some(&typo), &[]).unwrap_err()
+        );
         assert!(e.contains("typo.json"), "{e}");
         assert!(e.contains("unknown field `deltaO`"), "{e}");
         assert!(e.contains("`delta0`"), "{e}");
 
         let broken = dir.path().join("broken.json");
         std::fs::write(&broken, "{\"pk\": 1e5,\n  \"l\": }").unwrap();
-        let e = format!("{:#}", resolve(Some(&broken), &[]).unwrap_err());
+        let e = format!(
+            "{:#}",
+            resolve(&Files::new(), Some(&broken), &[]).unwrap_err()
+        );
         assert!(e.contains("broken.json") && e.contains("line 2"), "{e}");
 
         let array = dir.path().join("array.json");
         std::fs::write(&array, "[1, 2]").unwrap();
-        let e = format!("{:#}", resolve(Some(&array), &[]).unwrap_err());
+        let e = format!(
+            "{:#}",
+            resolve(&Files::new(), Some(&array), &[]).unwrap_err()
+        );
         assert!(e.contains("must hold a JSON object"), "{e}");
     }
 }

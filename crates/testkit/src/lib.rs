@@ -1,0 +1,76 @@
+//! # qcar-testkit
+//!
+//! What the tests of the qcar crates share, so that no test binary keeps its own copy: the
+//! repository's paths ([`repo_path`]), and the checks of qcar's files against independent
+//! implementations of their formats ([`schema_errors`]: python's `jsonschema`). Not
+//! published; a dev-dependency only.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// `rel` (`scenarios/iso_c_20ms.json`) in the repository's top folder.
+pub fn repo_path(rel: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .join(rel)
+}
+
+/// Each of `instances` validated against `schema` by the python `jsonschema` package (an
+/// independent JSON Schema implementation; `tests/tools/schema_check.py`): the errors of
+/// each, none for a valid one. `None`, with a SKIPPED message naming `test`, when python3
+/// or the package is missing (`.ci/run` installs `jsonschema==4.26.0`).
+pub fn schema_errors(
+    test: &str,
+    schema: &serde_json::Value,
+    instances: &[serde_json::Value],
+) -> Option<Vec<Vec<String>>> {
+    let probe = Command::new("python3")
+        .args(["-c", "import jsonschema"])
+        .output();
+    if !probe.is_ok_and(|o| o.status.success()) {
+        eprintln!(
+            "SKIPPED {test}: python3 with `jsonschema` is not installed \
+             (`python3 -m pip install jsonschema==4.26.0`)"
+        );
+        return None;
+    }
+    let dir = tempfile::tempdir().expect("a temporary folder");
+    let schema_path = dir.path().join("schema.json");
+    std::fs::write(&schema_path, schema.to_string()).expect("the schema is written");
+    let paths: Vec<String> = instances
+        .iter()
+        .enumerate()
+        .map(|(i, v)| {
+            let p = dir.path().join(format!("instance{i}.json"));
+            std::fs::write(&p, v.to_string()).expect("the instance is written");
+            p.display().to_string()
+        })
+        .collect();
+    let script = repo_path("tests/tools/schema_check.py");
+    let out = Command::new("python3")
+        .arg(script)
+        .arg(&schema_path)
+        .args(&paths)
+        .output()
+        .expect("python3 runs");
+    assert!(
+        out.status.success(),
+        "schema_check.py failed (is the schema a valid JSON Schema?):\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report: serde_json::Map<String, serde_json::Value> =
+        serde_json::from_slice(&out.stdout).expect("schema_check.py prints JSON");
+    Some(
+        paths
+            .iter()
+            .map(|p| {
+                report[p]
+                    .as_array()
+                    .expect("a list of errors")
+                    .iter()
+                    .map(|e| e.as_str().unwrap_or_default().to_string())
+                    .collect()
+            })
+            .collect(),
+    )
+}
