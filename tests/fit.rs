@@ -7,9 +7,9 @@ use std::f64::consts::TAU;
 use std::path::Path;
 
 use damper::{Cancel, OrificeLaw, PiecewiseLinear, TwinTubeParams};
-use qcar::fit::spec::{self, FitFile, FitSolver, FreeParam, RunSpec, StrokeMode};
-use qcar::fit::synth::{self, SineTest};
-use qcar::fit::{self as qfit, Fitted};
+use qcar_fit::spec::{self, FitFile, FitSolver, FreeParam, RunSpec, StrokeMode};
+use qcar_fit::synth::{self, SineTest};
+use qcar_fit::{self as qfit, Fitted};
 
 use crate::util::{qcar_err, qcar_ok};
 

@@ -671,9 +671,12 @@ proptest! {
             let xs: Vec<f64> = rows.iter().filter_map(|r| r.1.parse().ok()).collect();
             let (lo, hi) = xs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
             let end = table.end_time();
+            // within the samples' range up to rounding: 1e-15 m, or a few ulps of a huge
+            // stroke (a table at 1e308 m interpolated 1e308 · (1 + 2⁻⁵²) once)
+            let tol = 1e-15_f64.max(4.0 * f64::EPSILON * lo.abs().max(hi.abs()));
             for k in 0..=100 {
                 let (x, v) = table.at(end * f64::from(k) / 100.0);
-                prop_assert!(x >= lo - 1e-15 && x <= hi + 1e-15 && v.is_finite(), "x = {x}, v = {v}");
+                prop_assert!(x >= lo - tol && x <= hi + tol && v.is_finite(), "x = {x}, v = {v}");
             }
         }
     }

@@ -29,7 +29,7 @@ use std::time::Instant;
 
 use damper::OrificeLaw;
 use damper::ode::Method;
-use qcar::plot::{Chart, Series, write_loglog};
+use qcar_plot::{Chart, Series, write_loglog};
 
 use qcar_bench::*;
 

@@ -65,7 +65,7 @@ pub fn validate(s: &Scenario) -> Result<()> {
 /// for none; the damper's diagnostics are computed only if `sink` wants them), and returns
 /// the metrics; any failure is an error. Nothing stops it before its end: a command that
 /// stops on a signal calls [`run_scenario_with`].
-pub fn run_scenario(s: &Scenario, sink: &mut impl SampleSink) -> Result<Metrics> {
+pub fn run_scenario(s: &Scenario, sink: &mut dyn SampleSink) -> Result<Metrics> {
     run_scenario_with(s, sink, &damper::Cancel::never())
 }
 
@@ -75,7 +75,7 @@ pub fn run_scenario(s: &Scenario, sink: &mut impl SampleSink) -> Result<Metrics>
 /// simulated.
 pub fn run_scenario_with(
     s: &Scenario,
-    sink: &mut impl SampleSink,
+    sink: &mut dyn SampleSink,
     cancel: &damper::Cancel,
 ) -> Result<Metrics> {
     let start = Instant::now();
@@ -167,7 +167,7 @@ pub fn run_scenario_with(
 fn simulate_path(
     s: &Scenario,
     cancel: &damper::Cancel,
-    sink: &mut impl SampleSink,
+    sink: &mut dyn SampleSink,
 ) -> Result<Result<(SolverStats, Option<usize>)>> {
     #[cfg(feature = "rapier")]
     if let Some(c) = &s.course {

@@ -1,5 +1,5 @@
 //! Writes the synthetic dyno data of `scenarios/dyno/` (see its README and
-//! `qcar::fit::synth::shipped`): the shipped `hard` twin-tube tuning on a dyno, five sine
+//! `qcar_fit::synth::shipped`): the shipped `hard` twin-tube tuning on a dyno, five sine
 //! tests and a peak table, with noise.
 //!
 //! `cargo run --release -p qcar --example synth_dyno -- scenarios/dyno`
@@ -20,7 +20,7 @@ fn main() -> Result<()> {
         Some(Path::new("scenarios/dampers/hard.json")),
         &[],
     )?;
-    for (name, text) in qcar::fit::synth::shipped(&hard)? {
+    for (name, text) in qcar_fit::synth::shipped(&hard)? {
         let path = out.join(name);
         std::fs::write(&path, &text)?;
         println!("{}: {} lines", path.display(), text.lines().count());

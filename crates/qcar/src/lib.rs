@@ -7,24 +7,18 @@
 //! | module | what |
 //! |---|---|
 //! | [`cli`] | the commands' clap arguments and everything that prints |
-//! | [`sinks`] | sample sinks that write logs (MCAP) |
 //! | [`outputs`] | files written from a run's results (the EUSAMA curve) |
 //! | [`batch`] | batch files, running their cases, merging shards, the batch reports |
 //! | [`check`] | validating scenario and batch files without running them (`qcar check`) |
 //! | [`rig`] | the damper rig's report, timings and time series (`qcar rig`) |
 //! | [`paper`] | the paper's figures, claims and report (`qcar paper`) |
-//! | [`fit`] | the twin-tube's parameters identified from dyno data (`qcar fit`) |
-//! | [`plot`] | SVG/PNG figures |
 //!
 //! Library modules return values and never print; [`cli`] prints.
 
 pub mod batch;
 pub mod check;
 pub mod cli;
-pub mod fit;
 pub mod outputs;
 pub mod paper;
-pub mod plot;
 pub mod rig;
-pub mod sinks;
 pub mod tune;

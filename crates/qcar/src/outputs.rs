@@ -6,10 +6,10 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Result;
 
-use crate::plot::{self, Chart, Series};
 use qcar_core::formats::atomic;
 use qcar_core::formats::files::Files;
 use qcar_core::metrics::eusama::{Eusama, EusamaBin, PHASE_LIMIT_DEG};
+use qcar_plot::{Chart, Series};
 
 /// Writes `eusama_curve.csv` (the binned curve) and `eusama_curve.svg` / `.png` (tyre force
 /// and phase against frequency, the 35° limit and φ_min marked) into `dir`; returns the
@@ -47,7 +47,7 @@ pub fn write_curve(files: &Files, dir: &Path, e: &Eusama) -> Result<Vec<PathBuf>
     let charts = curve_charts(e);
     for ext in ["svg", "png"] {
         let p = dir.join(format!("eusama_curve.{ext}"));
-        plot::write_figure(files, &p, &charts, (720, 540))?;
+        qcar_plot::write_figure(files, &p, &charts, (720, 540))?;
         written.push(p);
     }
     Ok(written)

@@ -10,9 +10,9 @@ use damper::rig::{self, RigSample, RigSettings, RigSummary};
 use damper::{Damper, OrificeLaw, TwinTube};
 use serde::Serialize;
 
-use crate::plot::{self, Chart, Series};
 use qcar_core::formats::atomic;
 use qcar_core::formats::files::Files;
+use qcar_plot::{Chart, Series};
 
 /// The JSON report of `qcar rig --json` (keys carry their units).
 #[derive(Debug, Clone, Serialize)]
@@ -209,7 +209,7 @@ pub fn write_loops(
         } => format!("a = {} mm, f = {frequency} Hz (phased)", amplitude * 1e3),
         Excitation::Table(_) => "measured stroke".to_string(),
     };
-    plot::write_figure(files, path, &loop_charts(&[(label, window)]), (640, 480))?;
+    qcar_plot::write_figure(files, path, &loop_charts(&[(label, window)]), (640, 480))?;
     Ok(())
 }
 

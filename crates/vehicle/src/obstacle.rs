@@ -926,13 +926,16 @@ fn section_contact(
 /// field); the damper's stroke limit exceeded ([`SimError::StrokeExceeded`] with time and
 /// stroke), a Newton failure of the damper substeps, or a sink error
 /// ([`ObstacleError::Sim`]).
+///
+/// The sink is taken behind `dyn`, so the co-simulation loop is compiled once, here, and not
+/// again for every caller's sink type.
 pub fn simulate_obstacles(
     params: &QuarterCarParams,
     damper: &dyn Damper,
     course: &Course,
     speed_m_s: f64,
     settings: &ObstacleSettings,
-    sink: &mut impl SampleSink,
+    sink: &mut dyn SampleSink,
 ) -> Result<ObstacleStats, ObstacleError> {
     params.validate(damper.stroke_limit())?;
     course.validate()?;

@@ -426,11 +426,13 @@ impl SimSettings {
 /// Simulates the quarter car from rest and hands every sample to `sink`
 /// ([`SampleSink`]: `begin`, one `push` per sample — one `Sample` reused, so memory does not
 /// grow with the duration — and `finish`, also when the run stops on an error). The damper's
-/// diagnostics are computed only if the sink wants them. A sink error stops the run.
+/// diagnostics are computed only if the sink wants them. A sink error stops the run. The
+/// sink is taken behind `dyn`, so this loop is compiled once, here, and not again for every
+/// caller's sink type (as `damper::ode::solve` takes the system).
 pub fn simulate(
     car: &QuarterCar<'_>,
     settings: &SimSettings,
-    sink: &mut impl SampleSink,
+    sink: &mut dyn SampleSink,
 ) -> Result<SolverStats, SimError> {
     settings.validate()?;
     let y0 = car.initial_state();

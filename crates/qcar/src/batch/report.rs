@@ -9,11 +9,11 @@ use serde_json::Value;
 
 use super::results::{Results, Row};
 use super::spec::display;
-use crate::plot::{self, LabelledPoint, PointChart};
 use qcar_core::formats::atomic::{self, AtomicFile};
 use qcar_core::formats::file_name::file_name;
 use qcar_core::formats::files::Files;
 use qcar_core::metrics::keys::{Better, Metric};
+use qcar_plot::{LabelledPoint, PointChart};
 
 /// Checks, before a batch computes anything, that its output folder `out` can take its
 /// files: creates the folder (and `cases/` in it, with `cases`), creates (and removes) a
@@ -87,7 +87,7 @@ pub fn write_outputs(files: &Files, out: &Path, res: &Results) -> Result<()> {
     if !charts.is_empty() {
         for ext in ["svg", "png"] {
             let path = out.join(format!("tradeoff.{ext}"));
-            plot::write_points(files, &path, &charts, (640, 480))
+            qcar_plot::write_points(files, &path, &charts, (640, 480))
                 .with_context(|| format!("cannot write {}", path.display()))?;
         }
     }

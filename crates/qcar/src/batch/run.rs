@@ -9,11 +9,11 @@ use rayon::prelude::*;
 
 use super::results::{Results, row};
 use super::spec::{Batch, Case, Shard};
-use crate::sinks::mcap::{McapSetup, McapSink};
 use qcar_core::Env;
 use qcar_core::formats::atomic;
 use qcar_core::scenario;
 use qcar_core::session::{Metrics, run_scenario_with};
+use qcar_log::mcap::{McapSetup, McapSink};
 
 /// Runs one case (with its MCAP log in `mcap`, if given); a panic in the model is reported
 /// as the case's error, and so is a run stopped by `env.cancel` (a signal: SIGINT, SIGTERM,

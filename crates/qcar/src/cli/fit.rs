@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 
-use crate::fit::{self, report};
+use qcar_fit::report;
 
 /// Arguments of `qcar fit`.
 #[derive(Debug, Clone, clap::Args)]
@@ -26,7 +26,7 @@ pub struct FitArgs {
 
 /// Runs `qcar fit`.
 pub fn run(env: &qcar_core::Env, args: &FitArgs) -> Result<()> {
-    let mut file = fit::spec::load(&env.files, &args.file)?;
+    let mut file = qcar_fit::spec::load(&env.files, &args.file)?;
     if let Some(n) = args.starts {
         file.starts = n;
         file.validate()?;
@@ -49,7 +49,7 @@ pub fn run(env: &qcar_core::Env, args: &FitArgs) -> Result<()> {
         file.runs.len() + file.peak_tables.len(),
         total
     );
-    let fitted = fit::fit(env, &file, &args.file, &args.holdout, |k, o| {
+    let fitted = qcar_fit::fit(env, &file, &args.file, &args.holdout, |k, o| {
         let how = o.error.as_deref().unwrap_or(&o.termination);
         eprintln!(
             "start {}/{total}: cost {:.6e} N² after {} evaluations ({how})",

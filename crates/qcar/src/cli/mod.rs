@@ -185,12 +185,12 @@ fn ignored_signals() -> Vec<i32> {
 pub(crate) fn warn_stale(folders: &[std::path::PathBuf]) {
     let mut seen = std::collections::BTreeSet::new();
     for dir in folders {
-        for f in crate::sinks::partial::stale_files(dir) {
+        for f in qcar_log::partial::stale_files(dir) {
             if !seen.insert(f.clone()) {
                 continue;
             }
             let name = f.file_name().map(|n| n.to_string_lossy().into_owned());
-            if name.is_some_and(|n| n.ends_with(crate::sinks::partial::PARTIAL_SUFFIX)) {
+            if name.is_some_and(|n| n.ends_with(qcar_log::partial::PARTIAL_SUFFIX)) {
                 eprintln!(
                     "warning: {} is the log of a run that was killed before it finished (or is \
                      still running); recover its data with `qcar recover {}`, then delete it",
@@ -227,8 +227,8 @@ where
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sinks::mcap::Compression;
     use damper::Method;
+    use qcar_log::mcap::Compression;
 
     fn parse(args: &[&str]) -> Result<Command, clap::Error> {
         Cli::try_parse_from(std::iter::once("qcar").chain(args.iter().copied())).map(|c| c.command)

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 
-use crate::sinks::partial;
+use qcar_log::partial;
 
 /// Arguments of `qcar recover`.
 #[derive(Debug, Clone, clap::Args)]

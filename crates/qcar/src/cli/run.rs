@@ -6,13 +6,13 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 
 use crate::outputs;
-use crate::sinks::mcap::{Compression, McapSetup, McapSink};
 use qcar_core::Env;
 use qcar_core::formats::atomic;
 use qcar_core::formats::file_name::file_name;
 use qcar_core::metrics::eusama;
 use qcar_core::scenario;
 use qcar_core::session::run_scenario_with;
+use qcar_log::mcap::{Compression, McapSetup, McapSink};
 
 /// Arguments of `qcar run`.
 #[derive(Debug, Clone, clap::Args)]

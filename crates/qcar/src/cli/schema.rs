@@ -19,7 +19,7 @@ pub enum Format {
 pub fn run(format: Format) -> Result<()> {
     let schema = match format {
         Format::Scenario => scenario_schema(),
-        Format::Fit => schemars::schema_for!(crate::fit::spec::FitFile),
+        Format::Fit => schemars::schema_for!(qcar_fit::spec::FitFile),
         Format::Tune => schemars::schema_for!(crate::tune::spec::StudyFile),
     };
     outln!("{}", serde_json::to_string_pretty(&schema)?);

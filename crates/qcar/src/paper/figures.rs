@@ -6,10 +6,10 @@ use anyhow::Result;
 use damper::rig::RigSample;
 
 use super::{Case, Figures};
-use crate::plot::{self, Chart, Series};
 use crate::rig::loop_charts;
 use qcar_core::formats::atomic;
 use qcar_core::formats::files::Files;
+use qcar_plot::{Chart, Series};
 
 fn window(c: &Case) -> (String, Vec<&RigSample>) {
     (c.label.clone(), c.cycle.iter().collect())
@@ -21,7 +21,7 @@ pub fn write_all(files: &Files, dir: &Path, f: &Figures) -> Result<Vec<PathBuf>>
     let mut figure = |name: &str, charts: Vec<Chart>, cases: &[&Case], param: &str| -> Result<()> {
         for ext in ["svg", "png"] {
             let p = dir.join(format!("{name}.{ext}"));
-            plot::write_figure(files, &p, &charts, (720, 540))?;
+            qcar_plot::write_figure(files, &p, &charts, (720, 540))?;
             written.push(p);
         }
         let p = dir.join(format!("{name}.csv"));

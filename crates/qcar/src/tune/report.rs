@@ -15,9 +15,9 @@ use super::front;
 use super::spec::Goal;
 use super::state::State;
 use super::study::{DamperJson, Study};
-use crate::plot::{self, Chart, Series};
 use qcar_core::formats::atomic;
 use qcar_core::formats::files::Files;
+use qcar_plot::{Chart, Series};
 
 /// Peak velocities of the force–velocity curves [m/s] (a sine stroke of ±25 mm, the peak
 /// force at each), the range of a damper dyno's standard test.
@@ -255,7 +255,7 @@ pub fn fv_curve(damper: &DamperJson) -> Result<Vec<[f64; 3]>> {
     let params = damper
         .twin_tube()
         .context("the force–velocity curve needs a twin-tube damper")?;
-    crate::fit::synth::peak_table(
+    qcar_fit::synth::peak_table(
         &params,
         damper::OrificeLaw::default(),
         FV_AMPLITUDE_M,
@@ -293,7 +293,7 @@ pub fn write_final(files: &Files, study: &Study, state: &State, out: &Path) -> R
     if study.objectives.len() >= 2 {
         for ext in ["svg", "png"] {
             let path = out.join(format!("front.{ext}"));
-            plot::write_front(
+            qcar_plot::write_front(
                 files,
                 &path,
                 &front_chart(study, state, &pareto, knee),
@@ -329,7 +329,7 @@ pub fn write_final(files: &Files, study: &Study, state: &State, out: &Path) -> R
         curves.push(("base".into(), fv_curve(&study.base)?));
         for ext in ["svg", "png"] {
             let path = out.join(format!("fv.{ext}"));
-            plot::write_figure(files, &path, &[fv_chart(&curves)], (900, 640))?;
+            qcar_plot::write_figure(files, &path, &[fv_chart(&curves)], (900, 640))?;
             w.files.push(path);
         }
     }
@@ -419,7 +419,7 @@ fn front_chart(
     state: &State,
     pareto: &[usize],
     knee: Option<usize>,
-) -> plot::FrontChart {
+) -> qcar_plot::FrontChart {
     let xy = |e: &Evaluation| (e.objectives[0], e.objectives[1]);
     let (m0, m1) = (&study.objectives[0].0, &study.objectives[1].0);
     let label = |m: &super::study::Measure, g: Goal| {
@@ -439,7 +439,7 @@ fn front_chart(
     };
     let mut front: Vec<(f64, f64)> = pareto.iter().map(|&i| xy(&state.evaluations[i])).collect();
     front.sort_by(|a, b| a.0.total_cmp(&b.0));
-    plot::FrontChart {
+    qcar_plot::FrontChart {
         title: format!(
             "{}: {} evaluations, {} on the front",
             study.file.name,
@@ -465,7 +465,7 @@ fn front_chart(
             .references
             .iter()
             .filter(|e| e.error.is_none())
-            .map(|e| plot::LabelledPoint {
+            .map(|e| qcar_plot::LabelledPoint {
                 label: format!(
                     "{}{}",
                     e.id.trim_start_matches("ref-"),
@@ -478,7 +478,7 @@ fn front_chart(
             .collect(),
         knee: knee.map(|k| {
             let e = &state.evaluations[k];
-            plot::LabelledPoint {
+            qcar_plot::LabelledPoint {
                 label: format!("knee {}", e.id),
                 x: e.objectives[0],
                 y: e.objectives[1],

@@ -5,8 +5,8 @@
 //! when the run finishes (also when it is interrupted by a signal: then it is a complete,
 //! indexed file marked `interrupted`). A run killed hard (SIGKILL, the out-of-memory killer,
 //! a power cut of the node) leaves the `.partial` file: every chunk it holds but the last,
-//! unfinished one is complete, because [`super::mcap::McapSink`] closes a chunk at least every
-//! [`super::mcap::CHUNK_SIM_S`] of simulated time and every [`super::mcap::CHUNK_WALL_S`] of
+//! unfinished one is complete, because [`crate::mcap::McapSink`] closes a chunk at least every
+//! [`crate::mcap::CHUNK_SIM_S`] of simulated time and every [`crate::mcap::CHUNK_WALL_S`] of
 //! wall time and hands it to the operating system. [`recover`] rewrites such a file as a
 //! valid, indexed MCAP file up to its last complete chunk.
 //!

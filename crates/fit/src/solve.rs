@@ -23,9 +23,9 @@ use rand_chacha::ChaCha8Rng;
 use rand_core::{Rng, SeedableRng};
 use rayon::prelude::*;
 
-use crate::fit::data::DataSet;
-use crate::fit::model::Model;
-use crate::fit::spec::{FreeParam, Scale};
+use crate::data::DataSet;
+use crate::model::Model;
+use crate::spec::{FreeParam, Scale};
 
 /// Relative forward-difference step in a parameter's scale, as a fraction of its range.
 pub const FD_STEP: f64 = 1e-4;

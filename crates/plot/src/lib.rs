@@ -102,8 +102,8 @@ pub enum PlotError {
 /// Font family name under which the embedded font is registered with plotters.
 const FAMILY: &str = "sans-serif";
 
-static REGULAR: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
-static BOLD: &[u8] = include_bytes!("../../assets/DejaVuSans-Bold.ttf");
+static REGULAR: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+static BOLD: &[u8] = include_bytes!("../assets/DejaVuSans-Bold.ttf");
 static FONT: OnceLock<Result<(), String>> = OnceLock::new();
 
 /// Registers the embedded font once per process.

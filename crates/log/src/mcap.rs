@@ -71,7 +71,7 @@ use foxglove::messages::{
 use foxglove::{Channel, Context, McapWriterHandle};
 use vehicle::{RunInfo, Sample, SampleSink};
 
-use super::partial::PartialFile;
+use crate::partial::PartialFile;
 use qcar_core::formats::files::Files;
 use qcar_core::metrics::comfort::ComfortAccumulator;
 use qcar_core::metrics::road_holding::RoadHoldingAccumulator;
@@ -548,7 +548,7 @@ impl McapSink {
         let (tmp, moved_stale) = PartialFile::create(files, path).with_context(|| {
             format!(
                 "cannot create {}",
-                super::partial::partial_path(path).display()
+                crate::partial::partial_path(path).display()
             )
         })?;
         let file = tmp
@@ -982,7 +982,7 @@ impl McapSink {
         if let Some(f) = &self.failed {
             anyhow::bail!(
                 "{f}: the log was stopped there and its partial file {} removed",
-                super::partial::partial_path(&self.path).display()
+                crate::partial::partial_path(&self.path).display()
             );
         }
         let what = || format!("cannot write {}", self.path.display());
@@ -1659,7 +1659,7 @@ mod tests {
         )
         .unwrap();
         let path = dir.path().join("run.mcap");
-        let partial = crate::sinks::partial::partial_path(&path);
+        let partial = crate::partial::partial_path(&path);
         let mut sink =
             McapSink::create(&Files::new(), &path, McapSetup::from_scenario(&s).unwrap()).unwrap();
         let mut worst = 0.0_f64;

@@ -8,10 +8,10 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 
-use crate::fit::data::DataSet;
-use crate::fit::{FitReport, Fitted};
-use crate::plot::{self, Chart, Series};
+use crate::data::DataSet;
+use crate::{FitReport, Fitted};
 use qcar_core::formats::atomic;
+use qcar_plot::{Chart, Series};
 
 /// The files a fit wrote.
 #[derive(Debug, Clone, PartialEq)]
@@ -53,7 +53,7 @@ pub fn write(files: &Files, fitted: &Fitted, out: &Path) -> Result<Written> {
             )?;
             others.push(csv);
             let png = out.join(format!("loops_{}.png", run.name));
-            plot::write_figure(files, &png, &loop_charts(run, &pred.values), (640, 480))?;
+            qcar_plot::write_figure(files, &png, &loop_charts(run, &pred.values), (640, 480))?;
             others.push(png);
         }
     }
@@ -61,7 +61,7 @@ pub fn write(files: &Files, fitted: &Fitted, out: &Path) -> Result<Written> {
     let chart = peak_chart(fitted);
     if chart.series.iter().any(|s| !s.points.is_empty()) {
         let peaks = out.join("peaks.png");
-        plot::write_figure(files, &peaks, &[chart], (800, 560))?;
+        qcar_plot::write_figure(files, &peaks, &[chart], (800, 560))?;
         others.push(peaks);
     }
     Ok(Written {
@@ -72,7 +72,7 @@ pub fn write(files: &Files, fitted: &Fitted, out: &Path) -> Result<Written> {
     })
 }
 
-fn loop_charts(run: &crate::fit::data::RunData, fitted: &[f64]) -> Vec<Chart> {
+fn loop_charts(run: &crate::data::RunData, fitted: &[f64]) -> Vec<Chart> {
     let series = |f: &dyn Fn(usize) -> f64, values: &[f64], label: &str| Series {
         label: label.into(),
         points: (0..values.len()).map(|k| (f(k), values[k])).collect(),

@@ -9,8 +9,8 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use damper::rig::excitation::{Excitation, StrokeTable};
 
-use crate::fit::sine::{self, SineFit};
-use crate::fit::spec::{FitFile, GasForce, MAX_PEAK_ROWS, PeakTableSpec, RunSpec, StrokeMode};
+use crate::sine::{self, SineFit};
+use crate::spec::{FitFile, GasForce, MAX_PEAK_ROWS, PeakTableSpec, RunSpec, StrokeMode};
 use qcar_core::formats::table_csv;
 
 /// Largest RMS deviation of a `sine` run's stroke from its fitted sine, as a fraction of
@@ -254,7 +254,7 @@ pub fn read_run(
                     path.display()
                 );
             }
-            if end > crate::fit::data::MAX_REPLAY_S {
+            if end > crate::data::MAX_REPLAY_S {
                 bail!(
                     "{}: the record is {end} s long: a replayed run may be at most {} s (each \
                      evaluation of the fit replays it all)",

@@ -11,8 +11,8 @@ use damper::rig::{self, RigSettings};
 use damper::{CAVITATION_PA, Cancel, Damper, OrificeLaw, TwinTube, TwinTubeParams};
 use rayon::prelude::*;
 
-use crate::fit::data::{DataSet, PeakData, RunData};
-use crate::fit::spec::{FreeParam, GasForce};
+use crate::data::{DataSet, PeakData, RunData};
+use crate::spec::{FreeParam, GasForce};
 
 /// What the model predicts for one data set.
 #[derive(Debug, Clone, PartialEq)]

@@ -29,11 +29,11 @@ use anyhow::{Result, bail};
 use damper::{TwinTubeParams, unit_of};
 use serde::Serialize;
 
-use crate::fit::data::DataSet;
-use crate::fit::model::{Model, cavitates};
-use crate::fit::solve::{StartOutcome, Transform};
-use crate::fit::spec::{FitFile, Scale};
-use crate::fit::stats::{STRONG_CORRELATION, Uncertainty};
+use crate::data::DataSet;
+use crate::model::{Model, cavitates};
+use crate::solve::{StartOutcome, Transform};
+use crate::spec::{FitFile, Scale};
+use crate::stats::{STRONG_CORRELATION, Uncertainty};
 
 /// Lag-1 autocorrelation of a data set's residuals above which its misfit is systematic.
 pub const SYSTEMATIC_LAG1: f64 = 0.5;
