@@ -95,11 +95,13 @@ test-viewers-foxglove:
 	  nice -n 10 node tests/viewers/foxglove_check.mjs --scenario scenarios/iso_c_20ms.json; \
 	fi
 
-## lint: formatting, clippy with warnings as errors, and rustdoc warnings
+## lint: formatting, clippy with warnings as errors, and rustdoc warnings (in the test profile:
+## the proc macros and build scripts, the C of the compressors among them, are then built once
+## for the lints and the tests)
 lint:
 	$(CARGO) fmt --all -- --check
-	$(CARGO) clippy --workspace --all-targets --all-features -- -D warnings
-	RUSTDOCFLAGS="-D warnings" $(CARGO) doc --workspace --no-deps --all-features
+	$(CARGO) clippy --profile test --workspace --all-targets --all-features -- -D warnings
+	RUSTDOCFLAGS="-D warnings" $(CARGO) doc --profile test --workspace --no-deps --all-features
 
 fmt:
 	$(CARGO) fmt --all
