@@ -3,7 +3,7 @@
 //! stiff reference problem of `damper::reference` through the integrator alone.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use damper::ode::{SolverOptions, solve};
+use damper::ode::{Ivp, SolverOptions, solve};
 use damper::reference::{ProtheroRobinson, paper_case};
 use damper::rig::run;
 use damper::{OrificeLaw, TwinTube, TwinTubeParams};
@@ -31,12 +31,14 @@ fn reference(c: &mut Criterion) {
     group.bench_function("prothero_robinson_1e5", |b| {
         b.iter(|| {
             solve(
-                &pr,
-                0.0,
-                &[1.0],
-                1.0,
+                &Ivp {
+                    system: &pr,
+                    t0: 0.0,
+                    y0: &[1.0],
+                    t_end: 1.0,
+                    atol: &[1e-6],
+                },
                 (1..=100).map(|k| f64::from(k) * 0.01),
-                &[1e-6],
                 &options,
                 &mut |_, _| Ok(()),
             )

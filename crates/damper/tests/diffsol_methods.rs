@@ -1,8 +1,9 @@
 //! diffsol's methods behind `damper::ode::solve` — BDF, ESDIRK34, TR-BDF2 and Tsit45 —
 //! converge on the reference problems with known solutions, and on the rig with the
 //! twin-tube agree with the default Rodas4P2.
+#![cfg(feature = "diffsol")]
 
-use damper::ode::{Method, OdeSystem, SolverOptions, SolverStats, solve};
+use damper::ode::{Ivp, Method, OdeSystem, SolverOptions, SolverStats, solve};
 use damper::reference::{Exponential, Forced, ProtheroRobinson, paper_case};
 use damper::rig::{RigSummary, run};
 use damper::{OrificeLaw, TwinTube, TwinTubeParams};
@@ -32,12 +33,14 @@ fn states_at(
     };
     let atol = vec![rtol * scale; y0.len()];
     let st = solve(
-        system,
-        0.0,
-        y0,
-        t_end,
+        &Ivp {
+            system,
+            t0: 0.0,
+            y0,
+            t_end,
+            atol: &atol,
+        },
         times.iter().copied(),
-        &atol,
         &options,
         &mut |_t, y| {
             out.push(y.to_vec());

@@ -3,7 +3,7 @@
 //! the serialised field names, the pressure states and the cavitation limit, the method
 //! names of the scenario format, and the backward-Euler damper stepper.
 
-use damper::ode::{DamperStepper, Method, OdeSystem, SolverOptions, solve};
+use damper::ode::{DamperStepper, Ivp, Method, OdeSystem, SolverOptions, solve};
 use damper::{
     CANONICAL_NAMES, CAVITATION_PA, Damper, DamperJacobian, Linear, OrificeLaw, PiecewiseLinear,
     SimError, TwinTube, TwinTubeParams,
@@ -217,6 +217,28 @@ fn methods_serialise_with_the_scenario_names() {
     assert!(serde_json::from_str::<Method>("\"Rodas4P2\"").is_err());
 }
 
+/// A diffsol method integrates with the `diffsol` feature, and without it is refused when
+/// the options are validated, naming the field, the method and the feature to build with.
+#[test]
+fn a_diffsol_method_runs_with_its_feature_and_is_refused_naming_it_without() {
+    let options = SolverOptions {
+        method: Method::Bdf,
+        ..SolverOptions::default()
+    };
+    assert!(Method::Rodas4P2.available() && SolverOptions::default().validate().is_ok());
+    if cfg!(feature = "diffsol") {
+        assert!(Method::Bdf.available());
+        options.validate().unwrap();
+    } else {
+        assert!(!Method::Bdf.available());
+        let e = options.validate().unwrap_err().to_string();
+        assert!(
+            e.contains("`method`") && e.contains("bdf") && e.contains("--features diffsol"),
+            "{e}"
+        );
+    }
+}
+
 #[test]
 fn methods_parse_the_command_line_spellings_and_list_the_valid_names() {
     assert_eq!("tr-bdf2".parse::<Method>().unwrap(), Method::TrBdf2);
@@ -283,12 +305,14 @@ fn backward_euler_converges_to_the_ode_solution_at_first_order() {
     let mut exact = vec![];
     let options = SolverOptions::with_rtol(1e-10);
     solve(
-        &Ramp { model: &m, x0, v },
-        0.0,
-        &[p0; 3],
-        dt,
+        &Ivp {
+            system: &Ramp { model: &m, x0, v },
+            t0: 0.0,
+            y0: &[p0; 3],
+            t_end: dt,
+            atol: &[1e-10 * p0; 3],
+        },
         [dt],
-        &[1e-10 * p0; 3],
         &options,
         &mut |_, y| {
             exact = y.to_vec();

@@ -5,7 +5,7 @@
 
 use std::cell::RefCell;
 
-use damper::ode::{Method, OdeSystem, SolverOptions, SolverStats, solve};
+use damper::ode::{Ivp, Method, OdeSystem, SolverOptions, SolverStats, solve};
 use damper::reference::{Forced, ProtheroRobinson};
 use damper::rig::{Excitation, RigSettings, RigSummary, StrokeTable, run, run_collect};
 use damper::{OrificeLaw, SimError, TwinTube, TwinTubeParams};
@@ -31,12 +31,14 @@ fn states_at(
 ) -> (Vec<Vec<f64>>, SolverStats) {
     let mut out = Vec::new();
     let st = solve(
-        system,
-        0.0,
-        y0,
-        t_end,
+        &Ivp {
+            system,
+            t0: 0.0,
+            y0,
+            t_end,
+            atol,
+        },
         times.iter().copied(),
-        atol,
         options,
         &mut |_t, y| {
             out.push(y.to_vec());
@@ -159,6 +161,9 @@ fn paper(law: OrificeLaw, method: Method, rtol: f64, cycles: u32) -> RigSummary 
     run(&model, &s, |_| {}).unwrap()
 }
 
+/// (The reference is diffsol's BDF, an independent method: with the `diffsol` feature,
+/// which `make test` enables.)
+#[cfg(feature = "diffsol")]
 #[test]
 fn papers_case_matches_the_tight_bdf_reference() {
     for law in [OrificeLaw::default(), OrificeLaw::Exact] {
@@ -356,7 +361,19 @@ fn errors_of_check_step_and_sink_stop_the_run() {
             ..SolverOptions::default()
         };
         let mut sink = |_t: f64, _y: &[f64]| Ok(());
-        let e = solve(&sys, 0.0, &y0, 1.0, [1.0], &[1.0; 3], &o, &mut sink).unwrap_err();
+        let e = solve(
+            &Ivp {
+                system: &sys,
+                t0: 0.0,
+                y0: &y0,
+                t_end: 1.0,
+                atol: &[1.0; 3],
+            },
+            [1.0],
+            &o,
+            &mut sink,
+        )
+        .unwrap_err();
         assert!(
             matches!(e, SimError::Sink(ref s) if s.starts_with("stopped at")),
             "{e}"
@@ -371,7 +388,19 @@ fn errors_of_check_step_and_sink_stop_the_run() {
             }
         };
         let times = (0..=100).map(|k| f64::from(k) * 0.01);
-        let e = solve(&sys, 0.0, &y0, 0.25, times, &[1.0; 3], &o, &mut sink).unwrap_err();
+        let e = solve(
+            &Ivp {
+                system: &sys,
+                t0: 0.0,
+                y0: &y0,
+                t_end: 0.25,
+                atol: &[1.0; 3],
+            },
+            times,
+            &o,
+            &mut sink,
+        )
+        .unwrap_err();
         assert_eq!(e, SimError::Sink("enough".into()));
         assert_eq!(count, 11);
     }

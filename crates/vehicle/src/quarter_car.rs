@@ -15,7 +15,7 @@
 
 use std::cell::RefCell;
 
-use damper::ode::{OdeSystem, SolverOptions, SolverStats, solve};
+use damper::ode::{Ivp, OdeSystem, SolverOptions, SolverStats, solve};
 use damper::{Damper, DamperJacobian, InvalidValue, SimError};
 
 use crate::input::{Ground, Input};
@@ -460,12 +460,14 @@ pub fn simulate(
         stats: SolverStats::default(),
     };
     let result = solve(
-        car,
-        0.0,
-        &y0,
-        duration,
+        &Ivp {
+            system: car,
+            t0: 0.0,
+            y0: &y0,
+            t_end: duration,
+            atol: &atol,
+        },
         times,
-        &atol,
         &solver,
         &mut |t, y| {
             car.fill_sample(t, y, &mut sample, diagnostics);

@@ -13,10 +13,10 @@ use std::marker::PhantomData;
 use diffsol::{OdeBuilder, OdeEquations, OdeSolverMethod, OdeSolverStopReason, Op, Vector};
 
 use crate::error::SimError;
+use crate::ode::Ivp;
 use crate::ode::driver::{Sink, Stepper, drive};
 use crate::ode::method::Method;
 use crate::ode::options::{SolverOptions, SolverStats};
-use crate::ode::system::OdeSystem;
 
 type V = diffsol::NalgebraVec<f64>;
 type M = diffsol::NalgebraMat<f64>;
@@ -40,20 +40,22 @@ fn fail(time: f64) -> impl Fn(diffsol::error::DiffsolError) -> SimError {
     }
 }
 
-/// Integrates `system` with the diffsol method `method` (not a native one); arguments as
+/// Integrates `ivp` with the diffsol method `method` (not a native one); arguments as
 /// [`crate::ode::solve`], which validates them and calls this for diffsol's methods.
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn solve<S: OdeSystem + ?Sized, I: Iterator<Item = f64>>(
+pub(crate) fn solve<I: Iterator<Item = f64>>(
     method: Method,
-    system: &S,
-    t0: f64,
-    y0: &[f64],
-    t_end: f64,
+    ivp: &Ivp<'_>,
     outputs: &mut Peekable<I>,
-    atol: &[f64],
     options: &SolverOptions,
     sink: &mut Sink<'_>,
 ) -> Result<SolverStats, SimError> {
+    let Ivp {
+        system,
+        t0,
+        y0,
+        t_end,
+        atol,
+    } = *ivp;
     let n = y0.len();
     let cache = RefCell::new(JacobianCache {
         t: f64::NAN,

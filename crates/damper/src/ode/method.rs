@@ -6,6 +6,7 @@
 //! and parses from those names or the command line's spellings (`tr-bdf2`) with an error
 //! that lists the valid names ([`std::str::FromStr`], [`ParseMethodError`]).
 
+use crate::error::InvalidValue;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
@@ -115,6 +116,24 @@ impl Method {
             Method::TrBdf2 => "diffsol 0.19 TR-BDF2 (dense LU, analytic Jacobian)",
             Method::Tsit45 => "diffsol 0.19 Tsit45 (explicit)",
         }
+    }
+
+    /// Whether this build can integrate with the method: the native ones always, diffsol's
+    /// with the cargo feature `diffsol`.
+    pub fn available(self) -> bool {
+        self.tableau().is_some() || cfg!(feature = "diffsol")
+    }
+
+    /// The error for a diffsol method in a build without the `diffsol` feature, naming the
+    /// field `method` and what is allowed.
+    pub fn unavailable(self) -> InvalidValue {
+        InvalidValue::new(
+            "method",
+            self.name(),
+            "a native Rosenbrock method (rodas4p2, rodas4, rodas5p); diffsol's methods (bdf, \
+             esdirk34, tr_bdf2, tsit45) need qcar built with the `diffsol` feature \
+             (`cargo build --release -p qcar --features diffsol`)",
+        )
     }
 
     /// The tableau of a native Rosenbrock method; `None` for the diffsol methods.

@@ -7,8 +7,10 @@
 //! - [`SolverOptions`], [`SolverStats`] ([`options`]): tolerances and limits; step and
 //!   evaluation counts.
 //! - [`Method`] ([`method`]): the native Rosenbrock methods ([`rosenbrock`], the default
-//!   Rodas4P2) and diffsol's BDF and SDIRK methods, kept selectable for comparison
-//!   ([`diffsol_adapter`]).
+//!   Rodas4P2) and diffsol's BDF and SDIRK methods, kept selectable for comparison with the
+//!   cargo feature `diffsol` (`diffsol_adapter`; without it those methods are refused with
+//!   that advice).
+//! - [`Ivp`] (here): the initial-value problem, system, start, end and tolerances.
 //! - [`Stepper`] and [`drive`] ([`driver`]): every method as a stepper (accepted steps, dense
 //!   output, counts) under one loop that checks each step and hands the outputs to a sink.
 //! - [`solve`] (here): validates a problem, picks the method's stepper and drives it.
@@ -20,6 +22,7 @@
 //!   backward-Euler Newton iteration.
 
 pub mod backward_euler;
+#[cfg(feature = "diffsol")]
 pub mod diffsol_adapter;
 pub mod driver;
 pub mod lu;
@@ -37,10 +40,27 @@ pub use system::{MAX_SWITCHING, OdeSystem};
 
 use crate::error::{InvalidValue, SimError};
 
-/// Integrates `system` from `t0` (state `y0`) to `t_end` with the adaptive method of
-/// `options` (the native Rodas4P2 by default), and calls `sink(t, y)` at every time of
-/// `outputs` (increasing, within `[t0, t_end]`; values come from the method's dense output,
-/// the integrator does not stop at them). `atol` holds one absolute tolerance per state.
+/// An initial-value problem: the system, its state `y0` at `t0` [s], the end `t_end` [s] of
+/// the integration and one absolute tolerance per state (in the states' units). The system
+/// is taken behind `dyn`: the solvers are compiled once, in this crate, not again for every
+/// caller's system type.
+#[derive(Clone, Copy)]
+pub struct Ivp<'a> {
+    /// The system: dimension, right-hand side, Jacobian.
+    pub system: &'a dyn OdeSystem,
+    /// Start time [s].
+    pub t0: f64,
+    /// The state at `t0`, one value per state.
+    pub y0: &'a [f64],
+    /// End time [s], after `t0`.
+    pub t_end: f64,
+    /// Absolute tolerance of each state (its units).
+    pub atol: &'a [f64],
+}
+
+/// Integrates `ivp` with the adaptive method of `options` (the native Rodas4P2 by default),
+/// and calls `sink(t, y)` at every time of `outputs` (increasing, within `[t0, t_end]`;
+/// values come from the method's dense output, the integrator does not stop at them).
 ///
 /// The sink may stop the run with an error; so may [`OdeSystem::check_step`] after each
 /// accepted step.
@@ -50,34 +70,31 @@ use crate::error::{InvalidValue, SimError};
 /// methods and diffsol's four methods, are compiled once, in this crate, not again for every
 /// caller's system, output iterator and sink type. The arithmetic is the same; a virtual call
 /// per right-hand side and per output is the price.
-#[allow(clippy::too_many_arguments)]
 pub fn solve(
-    system: &dyn OdeSystem,
-    t0: f64,
-    y0: &[f64],
-    t_end: f64,
+    ivp: &Ivp<'_>,
     outputs: impl IntoIterator<Item = f64>,
-    atol: &[f64],
     options: &SolverOptions,
     sink: &mut Sink<'_>,
 ) -> Result<SolverStats, SimError> {
     let mut outputs = outputs.into_iter();
-    solve_erased(system, t0, y0, t_end, &mut outputs, atol, options, sink)
+    solve_erased(ivp, &mut outputs, options, sink)
 }
 
 /// [`solve`] with the output times behind `dyn`: the one instance of the solvers.
-#[allow(clippy::too_many_arguments)]
 fn solve_erased(
-    system: &dyn OdeSystem,
-    t0: f64,
-    y0: &[f64],
-    t_end: f64,
+    ivp: &Ivp<'_>,
     outputs: &mut dyn Iterator<Item = f64>,
-    atol: &[f64],
     options: &SolverOptions,
     sink: &mut Sink<'_>,
 ) -> Result<SolverStats, SimError> {
     options.validate()?;
+    let Ivp {
+        system,
+        t0,
+        y0,
+        t_end,
+        atol,
+    } = *ivp;
     let n = system.dim();
     if y0.len() != n || atol.len() != n {
         return Err(SimError::Setting(InvalidValue::new(
@@ -102,27 +119,11 @@ fn solve_erased(
         return Ok(SolverStats::default());
     }
     match options.method.tableau() {
-        Some(tab) => rosenbrock::solve(
-            tab,
-            system,
-            t0,
-            y0,
-            t_end,
-            &mut outputs,
-            atol,
-            options,
-            sink,
-        ),
-        None => diffsol_adapter::solve(
-            options.method,
-            system,
-            t0,
-            y0,
-            t_end,
-            &mut outputs,
-            atol,
-            options,
-            sink,
-        ),
+        Some(tab) => rosenbrock::solve(tab, ivp, &mut outputs, options, sink),
+        #[cfg(feature = "diffsol")]
+        None => diffsol_adapter::solve(options.method, ivp, &mut outputs, options, sink),
+        // refused by `options.validate()` above
+        #[cfg(not(feature = "diffsol"))]
+        None => Err(SimError::Setting(options.method.unavailable())),
     }
 }

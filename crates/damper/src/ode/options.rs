@@ -87,6 +87,9 @@ impl SolverOptions {
         if self.max_steps == 0 {
             return Err(InvalidValue::new("max_steps", self.max_steps, "at least 1"));
         }
+        if !self.method.available() {
+            return Err(self.method.unavailable());
+        }
         Ok(())
     }
 

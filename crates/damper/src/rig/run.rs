@@ -6,7 +6,7 @@ use std::cell::{Cell, RefCell};
 
 use crate::error::{InvalidValue, SimError};
 use crate::model::{Damper, DamperJacobian};
-use crate::ode::{OdeSystem, SolverStats, solve};
+use crate::ode::{Ivp, OdeSystem, SolverStats, solve};
 use crate::rig::excitation::{Excitation, GridStroke};
 use crate::rig::settings::RigSettings;
 use crate::rig::summary::{RigSummary, SummaryAccumulator};
@@ -240,12 +240,14 @@ fn run_inner(
 pub fn integrate(damper: &dyn Damper, settings: &RigSettings) -> Result<SolverStats, SimError> {
     let (system, y0, atol) = setup(damper, settings)?;
     solve(
-        &system,
-        0.0,
-        &y0,
-        settings.duration,
+        &Ivp {
+            system: &system,
+            t0: 0.0,
+            y0: &y0,
+            t_end: settings.duration,
+            atol: &atol,
+        },
         std::iter::once(settings.duration),
-        &atol,
         &settings.solver,
         &mut |_, _| Ok(()),
     )
@@ -297,12 +299,14 @@ pub fn integrate_at(
     }
     let (system, y0, atol) = build(damper, settings)?;
     solve(
-        &system,
-        0.0,
-        &y0,
-        settings.duration,
+        &Ivp {
+            system: &system,
+            t0: 0.0,
+            y0: &y0,
+            t_end: settings.duration,
+            atol: &atol,
+        },
         times.iter().copied(),
-        &atol,
         &settings.solver,
         &mut |t, y| {
             let (x, v) = settings.excitation.at(t);
@@ -322,12 +326,14 @@ fn solve_sampled(
 ) -> Result<SolverStats, SimError> {
     let times = (0..settings.n_samples()).map(|k| settings.sample_time(k));
     solve(
-        system,
-        0.0,
-        y0,
-        settings.duration,
+        &Ivp {
+            system,
+            t0: 0.0,
+            y0,
+            t_end: settings.duration,
+            atol,
+        },
         times,
-        atol,
         &settings.solver,
         &mut |t, y| {
             sink(t, y);

@@ -95,6 +95,7 @@ pub use tableau::{MAX_STAGES, RODAS4, RODAS4P2, RODAS5P, TABLEAUS, Tableau};
 use std::iter::Peekable;
 
 use crate::error::{InvalidValue, SimError};
+use crate::ode::Ivp;
 use crate::ode::driver::{Sink, Stepper, drive};
 use crate::ode::lu::DenseLu;
 use crate::ode::options::{SolverOptions, SolverStats};
@@ -429,27 +430,29 @@ impl<S: OdeSystem + ?Sized, const N: usize> Stepper for Rosenbrock<'_, S, N> {
     }
 }
 
-/// Integrates `system` with the Rosenbrock method `tab` from `t0` (state `y0`) to `t_end`,
-/// emitting every output time of `outputs` (increasing) from the dense output of the step
-/// that contains it; arguments as [`crate::ode::solve`], which validates them and calls this
-/// for the native methods. At most [`MAX_DIM`] states.
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn solve<S: OdeSystem + ?Sized, I: Iterator<Item = f64>>(
+/// Integrates `ivp` with the Rosenbrock method `tab`, emitting every output time of
+/// `outputs` (increasing) from the dense output of the step that contains it; arguments as
+/// [`crate::ode::solve`], which validates them and calls this for the native methods. At most
+/// [`MAX_DIM`] states.
+pub(crate) fn solve<I: Iterator<Item = f64>>(
     tab: &'static Tableau,
-    system: &S,
-    t0: f64,
-    y0: &[f64],
-    t_end: f64,
+    ivp: &Ivp<'_>,
     outputs: &mut Peekable<I>,
-    atol: &[f64],
     options: &SolverOptions,
     sink: &mut Sink<'_>,
 ) -> Result<SolverStats, SimError> {
+    let Ivp {
+        system,
+        t0,
+        y0,
+        t_end,
+        atol,
+    } = *ivp;
     macro_rules! sized {
         ($($n:literal)*) => {
             match y0.len() {
                 $($n => drive(
-                    &mut Rosenbrock::<S, $n>::new(tab, system, t0, y0, t_end, atol, options),
+                    &mut Rosenbrock::<_, $n>::new(tab, system, t0, y0, t_end, atol, options),
                     system, y0, t_end, outputs, sink, &options.cancel,
                 ),)*
                 n => Err(SimError::Setting(InvalidValue::new("method", n, format!(
