@@ -9,7 +9,7 @@ use std::fmt::Display;
 
 use thiserror::Error;
 
-use crate::ode::SolverStats;
+use crate::ode::stats::SolverStats;
 
 /// A value outside what is allowed: which field, which value, what would be accepted.
 ///

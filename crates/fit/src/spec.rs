@@ -240,7 +240,7 @@ pub fn parse(text: &str) -> Result<FitFile> {
     if !value.is_object() {
         bail!(
             "a fit file must be a JSON object of named fields (`free`, `runs`, …), found {}",
-            qcar_core::formats::damper_file::kind(&value)
+            qcar_core::formats::json_path::kind(&value)
         );
     }
     let file: FitFile = serde_path_to_error::deserialize(&value).map_err(|e| {

@@ -42,20 +42,8 @@ fn read_object(files: &Files, path: &Path) -> Result<Map<String, Value>> {
         other => bail!(
             "damper file {} must hold a JSON object of canonical parameter names, found {}",
             path.display(),
-            kind(&other)
+            crate::formats::json_path::kind(&other)
         ),
-    }
-}
-
-/// What kind of JSON value `v` is, for messages ("a number", "a list", …).
-pub fn kind(v: &Value) -> &'static str {
-    match v {
-        Value::Null => "null",
-        Value::Bool(_) => "a boolean",
-        Value::Number(_) => "a number",
-        Value::String(_) => "a string",
-        Value::Array(_) => "a list",
-        Value::Object(_) => "an object",
     }
 }
 

@@ -18,7 +18,7 @@ use anyhow::{Result, bail};
 use serde::de::{DeserializeSeed, Error as _, MapAccess, SeqAccess, Visitor};
 use serde_json::Value;
 
-use crate::scenario::json_path::{PathStep, format_path};
+use crate::formats::json_path::{PathStep, format_path};
 
 /// The message of a file that starts with a UTF-8 byte-order mark.
 pub const BOM_MESSAGE: &str = "the file starts with a UTF-8 byte-order mark (BOM), which JSON \

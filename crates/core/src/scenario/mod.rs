@@ -18,7 +18,6 @@ use crate::interrupted::Interrupted;
 use vehicle::{EusamaPlate, Input, Preset, QuarterCarParams};
 
 mod file;
-pub mod json_path;
 pub mod schema;
 
 pub use file::*;
@@ -126,7 +125,7 @@ pub fn parse_value(env: &Env, mut value: Value, dir: &Path) -> Result<Scenario> 
         *vehicle = base;
     }
     let file: ScenarioFile = serde_path_to_error::deserialize(&value).map_err(|e| {
-        use crate::scenario::json_path::{PathStep, format_path};
+        use crate::formats::json_path::{PathStep, format_path};
         use crate::scenario::schema::refine_error_path;
         use serde_path_to_error::Segment;
         let mut steps = Vec::new();

@@ -7,7 +7,7 @@ use schemars::Schema;
 use serde_json::Value;
 
 use super::ScenarioFile;
-use super::json_path::PathStep;
+use crate::formats::json_path::PathStep;
 
 /// The schema of a scenario file. Integers carry the bounds of their Rust type (`format`
 /// `uint64` gets `maximum` 18446744073709551615), so that the schema refuses what the parser

@@ -16,7 +16,8 @@ use crate::error::SimError;
 use crate::ode::Ivp;
 use crate::ode::driver::{Sink, Stepper, drive};
 use crate::ode::method::Method;
-use crate::ode::options::{SolverOptions, SolverStats};
+use crate::ode::options::SolverOptions;
+use crate::ode::stats::SolverStats;
 
 type V = diffsol::NalgebraVec<f64>;
 type M = diffsol::NalgebraMat<f64>;

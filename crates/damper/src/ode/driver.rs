@@ -13,7 +13,7 @@ use std::iter::Peekable;
 
 use crate::cancel::Cancel;
 use crate::error::SimError;
-use crate::ode::options::SolverStats;
+use crate::ode::stats::SolverStats;
 use crate::ode::system::OdeSystem;
 
 /// Receives each output `(t, y)`; an error stops the integration.

@@ -10,7 +10,7 @@ use crate::error::InvalidValue;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use crate::ode::rosenbrock::{RODAS4, RODAS4P2, RODAS5P, Tableau};
+use crate::ode::rosenbrock::tableau::{RODAS4, RODAS4P2, RODAS5P, Tableau};
 
 /// Integration methods offered behind [`crate::ode::solve`]: the native Rosenbrock methods
 /// ([`crate::ode::rosenbrock`]) and those of diffsol; `docs/damper.md` has the measurement

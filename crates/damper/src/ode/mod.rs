@@ -29,13 +29,15 @@ pub mod lu;
 pub mod method;
 pub mod options;
 pub mod rosenbrock;
+pub mod stats;
 pub mod system;
 
 pub use backward_euler::DamperStepper;
 pub use driver::{Sink, Stepper, drive};
 pub use lu::{DenseLu, SingularMatrix};
 pub use method::{Method, ParseMethodError};
-pub use options::{DEFAULT_RTOL, SolverOptions, SolverStats};
+pub use options::{DEFAULT_RTOL, SolverOptions};
+pub use stats::SolverStats;
 pub use system::{MAX_SWITCHING, OdeSystem};
 
 use crate::error::{InvalidValue, SimError};

@@ -5,18 +5,18 @@
 //! dissipated.
 //!
 //! Files: [`excitation`] (the imposed stroke), [`settings`] (what to run), [`run`](mod@run) (the
-//! integration and its samples), [`summary`] (the results over the window, as an
+//! integration), [`sample`] (its samples), [`summary`] (the results over the window, as an
 //! accumulator).
 
 pub mod excitation;
 pub mod run;
+pub mod sample;
 pub mod settings;
 pub mod summary;
 
 pub use excitation::{Excitation, GRID_RESYNC, GridStroke, StrokeTable, TableError};
-pub use run::{
-    RigSample, integrate, integrate_at, integrate_sampled, run, run_collect, run_with_diagnostics,
-};
+pub use run::{integrate, integrate_at, integrate_sampled, run, run_collect, run_with_diagnostics};
+pub use sample::RigSample;
 pub use settings::{
     DEFAULT_SAMPLES_PER_CYCLE, MAX_DURATION_S, MAX_STEPS_PER_S, MIN_WINDOW_SAMPLES, RigSettings,
     step_budget,

@@ -8,26 +8,9 @@ use crate::error::{InvalidValue, SimError};
 use crate::model::{Damper, DamperJacobian};
 use crate::ode::{Ivp, OdeSystem, SolverStats, solve};
 use crate::rig::excitation::{Excitation, GridStroke};
+use crate::rig::sample::RigSample;
 use crate::rig::settings::RigSettings;
 use crate::rig::summary::{RigSummary, SummaryAccumulator};
-
-/// One output sample of the rig.
-#[derive(Debug, Clone, PartialEq)]
-pub struct RigSample {
-    /// Time [s].
-    pub t: f64,
-    /// Stroke [m], positive in extension.
-    pub x: f64,
-    /// Stroke velocity [m/s].
-    pub v: f64,
-    /// Damper force [N], positive in rebound.
-    pub force: f64,
-    /// Internal states, named by [`Damper::state_names`] (pressures [Pa] for the twin-tube).
-    pub states: Vec<f64>,
-    /// Diagnostics, named by [`Damper::diagnostic_names`] (flows [kg/s], openings [–]);
-    /// empty unless the run computes them ([`run_with_diagnostics`], [`run_collect`]).
-    pub diagnostics: Vec<f64>,
-}
 
 /// The rig as an ODE system: the damper's states driven by the imposed stroke.
 struct RigSystem<'a> {

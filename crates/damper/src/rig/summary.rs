@@ -5,7 +5,7 @@
 
 use crate::model::{Damper, DissipatedEnergy};
 use crate::ode::SolverStats;
-use crate::rig::run::RigSample;
+use crate::rig::sample::RigSample;
 use crate::rig::settings::RigSettings;
 
 /// Results over the analysis window.

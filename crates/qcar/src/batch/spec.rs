@@ -12,7 +12,7 @@ use serde_json::{Map, Value};
 use qcar_core::formats::file_name::{collision_key, file_name};
 use qcar_core::formats::files::Files;
 use qcar_core::formats::json;
-use qcar_core::scenario::json_path::{parse_path, set_path};
+use qcar_core::formats::json_path::{parse_path, set_path};
 
 /// Most slices a batch may be cut into (100 000, the most completions of a Kubernetes
 /// indexed job; Slurm's default `MaxArraySize` is 1001): `qcar merge` keeps one entry per

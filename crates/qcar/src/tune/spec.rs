@@ -403,7 +403,7 @@ pub fn parse(text: &str) -> Result<StudyFile> {
         bail!(
             "a study file must be a JSON object of named fields (`base_damper`, `variables`, \
              `scenarios`, `objectives`, …), found {}",
-            qcar_core::formats::damper_file::kind(&value)
+            qcar_core::formats::json_path::kind(&value)
         );
     }
     let file: StudyFile = serde_path_to_error::deserialize(&value).map_err(|e| {

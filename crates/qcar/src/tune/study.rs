@@ -11,8 +11,8 @@ use serde_json::{Map, Value, json};
 use super::spec::{self, Goal, StudyFile, VariableMode};
 use qcar_core::Env;
 use qcar_core::formats::files::Files;
+use qcar_core::formats::json_path::set_path;
 use qcar_core::metrics::keys::Metric;
-use qcar_core::scenario::json_path::set_path;
 
 /// A damper as its file holds it.
 #[derive(Debug, Clone, PartialEq)]

@@ -98,7 +98,8 @@ use crate::error::{InvalidValue, SimError};
 use crate::ode::Ivp;
 use crate::ode::driver::{Sink, Stepper, drive};
 use crate::ode::lu::DenseLu;
-use crate::ode::options::{SolverOptions, SolverStats};
+use crate::ode::options::SolverOptions;
+use crate::ode::stats::SolverStats;
 use crate::ode::system::{MAX_SWITCHING, OdeSystem};
 
 /// Step-size ratio limits and safety factor of `rodas.f` (`FAC1 = 5`, `FAC2 = 1/6`,

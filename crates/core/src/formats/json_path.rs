@@ -7,8 +7,6 @@ use std::fmt::Write as _;
 use anyhow::{Result, anyhow, bail};
 use serde_json::{Map, Value};
 
-use crate::formats::damper_file::kind;
-
 /// One step of a path into a scenario document.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum PathStep {
@@ -135,6 +133,18 @@ pub fn set_path(root: &mut Value, path: &str, value: Value) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// What kind of JSON value `v` is, for messages ("a number", "a list", …).
+pub fn kind(v: &Value) -> &'static str {
+    match v {
+        Value::Null => "null",
+        Value::Bool(_) => "a boolean",
+        Value::Number(_) => "a number",
+        Value::String(_) => "a string",
+        Value::Array(_) => "a list",
+        Value::Object(_) => "an object",
+    }
 }
 
 #[cfg(test)]
