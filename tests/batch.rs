@@ -78,8 +78,12 @@ fn the_shipped_batch_writes_every_file_and_shows_the_damper_tradeoff() {
     ] {
         assert!(out.join(f).is_file(), "{f} missing");
     }
-    let png = image::open(out.join("tradeoff.png")).unwrap();
-    assert_eq!((png.width(), png.height()), (3 * 640, 480));
+    let png = png::Decoder::new(std::io::BufReader::new(
+        std::fs::File::open(out.join("tradeoff.png")).unwrap(),
+    ))
+    .read_info()
+    .unwrap();
+    assert_eq!((png.info().width, png.info().height), (3 * 640, 480));
     let svg = std::fs::read_to_string(out.join("tradeoff.svg")).unwrap();
     assert!(svg.contains("soft_linear") && svg.contains("road: eusama"));
 

@@ -121,7 +121,7 @@ pub fn run_scenario_with(
     let obstacle = obstacle.map(|contacts_max| ObstacleMetrics {
         hub_force_x_min_n: metrics.hub_force.map_or(0.0, |h| h.min_n()),
         contacts_max,
-        physics_step_s: s.course.as_ref().map_or(0.0, |c| c.settings.step_s),
+        physics_step_s: s.physics_step_s(),
     });
     let warning = road_holding
         .pressure_min_pa

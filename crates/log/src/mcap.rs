@@ -1161,6 +1161,7 @@ mod tests {
     }
 
     /// Every message of the file as (topic, log time, data), in log-time order.
+    #[cfg(feature = "rapier")]
     fn all_messages(bytes: &[u8]) -> Vec<(String, u64, Vec<u8>)> {
         let mut all: Vec<_> = mcap::MessageStream::new(bytes)
             .unwrap()
@@ -1172,6 +1173,7 @@ mod tests {
     }
 
     /// The SceneUpdate topics of a file.
+    #[cfg(feature = "rapier")]
     fn scene_topics(bytes: &[u8]) -> Vec<String> {
         let summary = mcap::Summary::read(bytes).unwrap().expect("a summary");
         let mut topics: Vec<String> = (summary.channels.values())

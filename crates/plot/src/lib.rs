@@ -272,8 +272,7 @@ fn render<P: Panel>(
         path: path.to_path_buf(),
         source,
     };
-    // The bitmap encoder picks the format from the extension, so the temporary file keeps
-    // the figure's extension.
+    // the temporary file keeps the figure's extension (a viewer that opens it sees its kind)
     let stem = path.file_name().and_then(|n| n.to_str()).unwrap_or("plot");
     let ext = match format {
         Format::Svg => "svg",
@@ -296,9 +295,22 @@ fn render<P: Panel>(
             tmp.file_mut().write_all(svg.as_bytes()).map_err(io_err)?;
         }
         Format::Png => {
-            let root = BitMapBackend::new(tmp.path(), size).into_drawing_area();
-            draw_panels(&root, panels).map_err(backend_err)?;
-            root.present().map_err(|e| backend_err(e.to_string()))?;
+            // drawn into an RGB buffer, then encoded by the `png` crate (plotters' own
+            // encoder goes through `image`, with JPEG, BMP and GIF codecs nothing here uses)
+            let mut rgb = vec![0u8; size.0 as usize * size.1 as usize * 3];
+            {
+                let root = BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area();
+                draw_panels(&root, panels).map_err(backend_err)?;
+                root.present().map_err(|e| backend_err(e.to_string()))?;
+            }
+            let mut png =
+                png::Encoder::new(std::io::BufWriter::new(tmp.file_mut()), size.0, size.1);
+            png.set_color(png::ColorType::Rgb);
+            png.set_depth(png::BitDepth::Eight);
+            let encode = |e: png::EncodingError| backend_err(format!("PNG encoding: {e}"));
+            let mut w = png.write_header().map_err(encode)?;
+            w.write_image_data(&rgb).map_err(encode)?;
+            w.finish().map_err(encode)?;
         }
     }
     tmp.commit().map_err(io_err)
@@ -526,6 +538,18 @@ fn with_headroom(r: &Ranges, h: f64) -> Ranges {
 mod tests {
     use super::*;
 
+    /// A PNG file's size in pixels and its RGB bytes, decoded by the `png` crate.
+    fn decode(bytes: &[u8]) -> ((u32, u32), Vec<u8>) {
+        let mut reader = png::Decoder::new(std::io::Cursor::new(bytes))
+            .read_info()
+            .expect("a PNG header");
+        let mut rgb = vec![0; reader.output_buffer_size()];
+        let info = reader.next_frame(&mut rgb).expect("PNG decodes");
+        assert_eq!(info.color_type, png::ColorType::Rgb);
+        rgb.truncate(info.buffer_size());
+        ((info.width, info.height), rgb)
+    }
+
     fn sample_charts() -> Vec<Chart> {
         let n = 200;
         let mut fd = Vec::new();
@@ -659,7 +683,7 @@ mod tests {
         }
         let png = dir.path().join("wp.png");
         write_loglog(&Files::new(), &png, &[chart(pts)], (640, 480), &[]).unwrap();
-        assert!(image::open(&png).is_ok());
+        assert_eq!(decode(&std::fs::read(&png).unwrap()).0, (640, 480));
         let bad = write_loglog(
             &Files::new(),
             &path,
@@ -690,13 +714,12 @@ mod tests {
 
         // Decode fully and check that the title band (above the plot area,
         // where only the caption is drawn) contains dark pixels, i.e. text.
-        let img = image::load_from_memory_with_format(&bytes, image::ImageFormat::Png)
-            .expect("PNG decodes")
-            .to_rgb8();
-        assert_eq!(img.dimensions(), (1200, 400));
+        let ((width, height), rgb) = decode(&bytes);
+        assert_eq!((width, height), (1200, 400));
+        let pixel = |x: usize, y: usize| &rgb[3 * (y * 1200 + x)..3 * (y * 1200 + x) + 3];
         let dark_in_title = (0..1200)
             .flat_map(|x| (0..30).map(move |y| (x, y)))
-            .filter(|&(x, y)| img.get_pixel(x, y).0.iter().all(|&c| c < 100))
+            .filter(|&(x, y)| pixel(x, y).iter().all(|&c| c < 100))
             .count();
         assert!(
             dark_in_title > 100,

@@ -61,7 +61,7 @@ impl RunMetrics {
     /// The metrics of a run of `s`: its sample rate, car and input.
     pub fn new(s: &Scenario) -> Result<Self> {
         let eusama = match &s.input {
-            vehicle::Input::Plate(p) if s.course.is_none() => {
+            vehicle::Input::Plate(p) if !s.on_course() => {
                 Some(EusamaAccumulator::new(&s.vehicle, p))
             }
             _ => None,
@@ -70,7 +70,7 @@ impl RunMetrics {
             comfort: ComfortAccumulator::new(s.sample_rate_hz).map_err(anyhow::Error::msg)?,
             holding: RoadHoldingAccumulator::new(s.sample_rate_hz, s.vehicle.static_wheel_load()),
             eusama,
-            hub_force: s.course.is_some().then(HubForceAccumulator::default),
+            hub_force: s.on_course().then(HubForceAccumulator::default),
             samples: 0,
         })
     }

@@ -56,6 +56,25 @@ pub struct Scenario {
     pub sample_rate_hz: f64,
 }
 
+impl Scenario {
+    /// Whether the run takes the rapier obstacle path (the scenario drives a `course`);
+    /// always false in a build without the `rapier` feature.
+    pub fn on_course(&self) -> bool {
+        #[cfg(feature = "rapier")]
+        return self.course.is_some();
+        #[cfg(not(feature = "rapier"))]
+        false
+    }
+
+    /// The physics step of the obstacle path's co-simulation [s]; 0 off a course.
+    pub fn physics_step_s(&self) -> f64 {
+        #[cfg(feature = "rapier")]
+        return self.course.as_ref().map_or(0.0, |c| c.settings.step_s);
+        #[cfg(not(feature = "rapier"))]
+        0.0
+    }
+}
+
 /// Integrator steps allowed per simulated second (beyond the default 10 million in all).
 pub const MAX_STEPS_PER_S: f64 = 50_000.0;
 

@@ -251,15 +251,18 @@ fn the_schema_defaults_are_the_models_defaults() {
         schema["properties"]["sample_rate_hz"]["default"],
         serde_json::json!(vehicle::DEFAULT_SAMPLE_RATE_HZ)
     );
-    let co = &schema["$defs"]["CoSimulationSpec"]["properties"];
-    assert_eq!(
-        co["step_s"]["default"],
-        serde_json::json!(vehicle::obstacle::DEFAULT_STEP_S)
-    );
-    assert_eq!(
-        co["damper_substeps"]["default"],
-        serde_json::json!(vehicle::obstacle::DEFAULT_DAMPER_SUBSTEPS)
-    );
+    #[cfg(feature = "rapier")]
+    {
+        let co = &schema["$defs"]["CoSimulationSpec"]["properties"];
+        assert_eq!(
+            co["step_s"]["default"],
+            serde_json::json!(vehicle::obstacle::DEFAULT_STEP_S)
+        );
+        assert_eq!(
+            co["damper_substeps"]["default"],
+            serde_json::json!(vehicle::obstacle::DEFAULT_DAMPER_SUBSTEPS)
+        );
+    }
 }
 
 /// The shipped kerb strike takes the rapier path: the wheel meets the kerb edge ahead of the
