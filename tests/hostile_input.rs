@@ -643,7 +643,7 @@ proptest! {
             o.insert("variants".into(), variants);
         }
         let text = serde_json::to_string(&v).unwrap();
-        if let Ok(b) = qcar::batch::parse(&qcar_core::formats::files::Files::new(), &text, Path::new(".")) {
+        if let Ok(b) = qcar::batch::parse(&qcar_core::Env::default(), &text, Path::new(".")) {
             prop_assert!(b.cases.len() <= qcar::batch::spec::MAX_CASES);
         }
     }

@@ -299,6 +299,36 @@ fn assert_same(a: &Path, b: &Path) {
     }
 }
 
+/// A generation runs in this process on typed cases: they are the cases its batch file (the
+/// text `--ask` writes) parses to — names, labels, groups, parameters and every field of each
+/// resolved scenario — so the local and the cluster path run the same scenarios.
+#[test]
+fn a_generations_typed_cases_are_the_cases_of_its_batch_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    study(d, json!({}));
+    let env = qcar_core::Env::default();
+    let s = Study::load(&env, &d.join("study.json")).unwrap();
+    let mut state = qcar::tune::State::new(&s).unwrap();
+    for g in 0..2 {
+        let asked = state.ask(&s);
+        let batch = qcar::batch::parse(&env, &asked.batch, &s.dir).unwrap();
+        let typed = s.cases(&asked.dampers);
+        assert_eq!(typed.len(), asked.dampers.len() * s.scenarios.len());
+        assert_eq!(typed.len(), batch.cases.len(), "generation {g}");
+        for (t, b) in typed.iter().zip(&batch.cases) {
+            assert!(t.scenario.is_ok(), "{}: {:?}", t.name, t.scenario);
+            assert_eq!(t, b, "generation {g}, case {}", b.name);
+        }
+        // the next generation's candidates come from this one's results
+        let rows = qcar::tune::run_generation(&env, &s, &asked, &|| {})
+            .unwrap()
+            .unwrap()
+            .0;
+        state.tell(&s, &asked, &rows).unwrap();
+    }
+}
+
 /// Same seed, any thread count: the same study bit for bit; a study stopped after one
 /// generation and resumed with more gives the files of one run of all generations; ask/tell
 /// through `qcar batch --shard` and `qcar merge` gives them too.

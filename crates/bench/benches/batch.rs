@@ -32,7 +32,7 @@ fn batch_text(cases: usize) -> String {
 
 fn small_batch(c: &mut Criterion) {
     let b = batch::parse(
-        &qcar_core::formats::files::Files::new(),
+        &qcar_core::Env::default(),
         &batch_text(8),
         Path::new("."),
     )

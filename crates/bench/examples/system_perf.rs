@@ -199,7 +199,7 @@ fn bench_batch(o: &Opts, md: &mut String) -> Result<()> {
     let repeats = 3;
     let ncores = cores();
     let b = batch::parse(
-        &qcar_core::formats::files::Files::new(),
+        &qcar_core::Env::default(),
         &iso_batch_text(n, 1.0),
         o.work.path(),
     )?;
@@ -425,7 +425,7 @@ fn bench_linear(o: &Opts, md: &mut String) -> Result<()> {
     for &(n, repeats) in counts {
         eprintln!("linear: {n} cases × {repeats}");
         let b = batch::parse(
-            &qcar_core::formats::files::Files::new(),
+            &qcar_core::Env::default(),
             &iso_batch_text(n, 1.0),
             o.work.path(),
         )?;

@@ -5,7 +5,7 @@ use std::path::Path;
 use anyhow::{Context, Result};
 
 use qcar_core::formats::files::Files;
-use qcar_core::{Env, Interrupted, scenario};
+use qcar_core::{Env, scenario};
 
 /// Whether a file is a batch file rather than a scenario: a JSON object with `base` and
 /// `variants`.
@@ -66,27 +66,12 @@ pub fn check_file(env: &Env, path: &Path) -> Result<String> {
             .with_context(|| format!("invalid scenario file {}", path.display()))?;
         return Ok(format!("scenario {}", s.resolved.name));
     }
-    let batch = crate::batch::load(&env.files, path)?;
-    let mut errors = Vec::new();
-    for case in &batch.cases {
-        if env.cancel.is_cancelled() {
-            return Err(Interrupted::new(
-                &env.cancel,
-                format!(
-                    "while checking case `{}` of batch {} ({} cases)",
-                    case.name,
-                    batch.name,
-                    batch.cases.len()
-                ),
-            )
-            .into());
-        }
-        let checked = scenario::parse_value(env, case.scenario.clone(), &case.dir)
-            .and_then(|s| qcar_core::session::validate(&s));
-        if let Err(e) = checked {
-            errors.push(format!("case `{}`: {e:#}", case.name));
-        }
-    }
+    // every case is validated when the batch is read, as `qcar batch` reads it
+    let batch = crate::batch::load(env, path)?;
+    let errors: Vec<String> = batch
+        .invalid()
+        .map(|(case, e)| format!("case `{}`: {e}", case.name))
+        .collect();
     if !errors.is_empty() {
         anyhow::bail!(
             "{} of {} cases of batch {} are invalid:\n  {}",

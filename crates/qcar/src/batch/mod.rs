@@ -2,8 +2,10 @@
 //!
 //! A batch file names a base scenario and the values to set at field paths of its JSON
 //! (`damper`, `speed_m_s`, `vehicle.bump_stop.clearance_m`, `road.sections[1].height_m`);
-//! `null` removes a field. Each case is the base with its values set, then parsed and
-//! validated like a scenario file, so its errors are the scenario's own. Cases run on all
+//! `null` removes a field. Each case is the base with its values set, parsed and validated
+//! like a scenario file when the batch is read (so `qcar check` and `qcar batch` find the
+//! same invalid cases, and its errors are the scenario's own); an invalid case is reported
+//! with its error and the others run, from their typed files. Cases run on all
 //! cores (rayon); results are kept in case order and do not depend on the thread count. A
 //! failing case is reported with its error and the others finish. `--shard I/N` runs every
 //! N-th case from the I-th on (0-based) and `qcar merge` joins the shard files into the same

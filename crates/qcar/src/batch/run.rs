@@ -11,7 +11,7 @@ use super::results::{Results, row};
 use super::spec::{Batch, Case, Shard};
 use qcar_core::Env;
 use qcar_core::formats::atomic;
-use qcar_core::scenario;
+use qcar_core::scenario::Scenario;
 use qcar_core::session::{Metrics, run_scenario_with};
 use qcar_log::mcap::{McapSetup, McapSink};
 
@@ -26,7 +26,9 @@ fn run_case(env: &Env, case: &Case, mcap: Option<&Path>) -> Result<Metrics> {
                 env.cancel.cause()
             );
         }
-        let s = scenario::parse_value(env, case.scenario.clone(), &case.dir)?;
+        // validated when the batch was read: an invalid case is reported with its error
+        let file = case.scenario.clone().map_err(anyhow::Error::msg)?;
+        let s = Scenario::from_file(env, file, &case.dir)?;
         let m = match mcap {
             None => run_scenario_with(&s, &mut (), &env.cancel)?,
             Some(path) => {
@@ -121,7 +123,7 @@ pub fn run_batch(
         std::fs::create_dir_all(&dir)
             .with_context(|| format!("cannot create output folder {}", dir.display()))?;
         atomic::write_json(&env.files, &dir.join("metrics.json"), m)?;
-        atomic::write_json(&env.files, &dir.join("scenario.json"), &c.scenario)
+        atomic::write_json(&env.files, &dir.join("scenario.json"), &batch.files[c.index])
     };
     for (c, r) in cases.iter().zip(&results) {
         if let Ok(m) = r {

@@ -13,6 +13,9 @@ use qcar_core::formats::file_name::{collision_key, file_name};
 use qcar_core::formats::files::Files;
 use qcar_core::formats::json;
 use qcar_core::formats::json_path::{parse_path, set_path};
+use qcar_core::scenario::ScenarioFile;
+use qcar_core::{Env, Interrupted};
+use rayon::prelude::*;
 
 /// Most slices a batch may be cut into (100 000, the most completions of a Kubernetes
 /// indexed job; Slurm's default `MaxArraySize` is 1001): `qcar merge` keeps one entry per
@@ -79,7 +82,8 @@ impl FromStr for Shard {
     }
 }
 
-/// One case of a batch: the base scenario with the case's values set.
+/// One case of a batch: the base scenario with the case's values set, validated when the
+/// batch was read.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Case {
     /// Position in the batch (0-based), the order of results.
@@ -96,13 +100,15 @@ pub struct Case {
     pub variant: String,
     /// The varied parameters, column → value, in column order.
     pub params: Vec<(String, String)>,
-    /// The scenario JSON with the values set (parsed and validated when the case runs).
-    pub scenario: Value,
+    /// The scenario, parsed and validated completely when the batch was read
+    /// ([`qcar_core::scenario::check_value`]): its resolved file, built again when the case
+    /// runs, or why the case is invalid (that case's error; the other cases run).
+    pub scenario: Result<ScenarioFile, String>,
     /// Folder that relative paths in the scenario (damper files) resolve against.
     pub dir: PathBuf,
 }
 
-/// A parsed batch file.
+/// A parsed batch file, every case validated.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Batch {
     /// Batch name (default output folder `out/<name>`).
@@ -113,6 +119,10 @@ pub struct Batch {
     pub columns: Vec<String>,
     /// The cases, in order.
     pub cases: Vec<Case>,
+    /// Each case's scenario as a file holds it (the base with the case's values set), in
+    /// case order: written to `cases/<case>/scenario.json` and hashed into
+    /// [`Batch::cases_digest`]. The runs use the typed [`Case::scenario`].
+    pub files: Vec<Value>,
 }
 
 impl Batch {
@@ -122,22 +132,33 @@ impl Batch {
     /// and number of cases but one value changed give different digests. Files the scenarios
     /// name (a damper file) are not read for it.
     pub fn cases_digest(&self) -> String {
-        // each part is length-prefixed, so no two different cases hash the same text
-        let texts: Vec<[String; 4]> = self
-            .cases
-            .iter()
-            .map(|c| {
-                [
-                    c.index.to_string(),
-                    c.name.clone(),
-                    c.label.clone(),
-                    c.scenario.to_string(),
-                ]
-            })
-            .collect();
-        let parts: Vec<&[u8]> = texts.iter().flatten().map(String::as_bytes).collect();
-        qcar_core::formats::digest::fnv1a64(&parts)
+        digest(
+            self.cases
+                .iter()
+                .zip(&self.files)
+                .map(|(c, v)| (c.index, c.name.as_str(), c.label.as_str(), v)),
+        )
     }
+
+    /// The invalid cases with their errors (`check` lists them; `run` reports each as that
+    /// case's error).
+    pub fn invalid(&self) -> impl Iterator<Item = (&Case, &str)> {
+        self.cases
+            .iter()
+            .filter_map(|c| c.scenario.as_ref().err().map(|e| (c, e.as_str())))
+    }
+}
+
+/// [`Batch::cases_digest`] of cases given as (index, name, label, scenario JSON).
+fn digest<'a>(cases: impl Iterator<Item = (usize, &'a str, &'a str, &'a Value)>) -> String {
+    // each part is length-prefixed, so no two different cases hash the same text
+    let texts: Vec<[String; 4]> = cases
+        .map(|(index, name, label, v)| {
+            [index.to_string(), name.into(), label.into(), v.to_string()]
+        })
+        .collect();
+    let parts: Vec<&[u8]> = texts.iter().flatten().map(String::as_bytes).collect();
+    qcar_core::formats::digest::fnv1a64(&parts)
 }
 
 #[derive(Debug, Deserialize)]
@@ -195,15 +216,85 @@ fn typed<T: serde::de::DeserializeOwned>(value: Value, prefix: &str) -> Result<T
     })
 }
 
-/// Reads a batch file (and the base scenario file it names) through `files`.
-pub fn load(files: &Files, path: &Path) -> Result<Batch> {
-    let text = qcar_core::formats::input::read_json_text(files, path, "batch file")?;
-    parse(files, &text, path.parent().unwrap_or(Path::new(".")))
+/// Reads a batch file (and the base scenario file it names) through `env.files` and
+/// validates every case ([`parse`]).
+pub fn load(env: &Env, path: &Path) -> Result<Batch> {
+    let text = qcar_core::formats::input::read_json_text(&env.files, path, "batch file")?;
+    parse(env, &text, path.parent().unwrap_or(Path::new(".")))
         .with_context(|| format!("invalid batch file {}", path.display()))
 }
 
-/// Parses batch text; a `base` path resolves against `dir` and is read through `files`.
-pub fn parse(files: &Files, text: &str, dir: &Path) -> Result<Batch> {
+/// Parses batch text and validates every case on all cores (an invalid case keeps its
+/// error, [`Case::scenario`]; the file's own errors refuse the batch); a `base` path
+/// resolves against `dir`, files are read through `env.files`, and `env.cancel` stops the
+/// validation (an [`Interrupted`] error).
+pub fn parse(env: &Env, text: &str, dir: &Path) -> Result<Batch> {
+    let x = expand(&env.files, text, dir)?;
+    let cases: Vec<Case> = x
+        .cases
+        .par_iter()
+        .zip(&x.files)
+        .map(|(c, v)| {
+            let scenario = if env.cancel.is_cancelled() {
+                Err(String::new())
+            } else {
+                qcar_core::scenario::check_value(env, v.clone(), &x.dir).map_err(|e| format!("{e:#}"))
+            };
+            Case {
+                scenario,
+                ..c.clone()
+            }
+        })
+        .collect();
+    if env.cancel.is_cancelled() {
+        return Err(Interrupted::new(
+            &env.cancel,
+            format!(
+                "while checking the {} cases of batch {}",
+                cases.len(),
+                x.name
+            ),
+        )
+        .into());
+    }
+    Ok(Batch {
+        name: x.name,
+        description: x.description,
+        columns: x.columns,
+        cases,
+        files: x.files,
+    })
+}
+
+/// The [`Batch::cases_digest`] of batch text, without validating its cases (`qcar tune
+/// --tell` checks that shards ran the asked cases).
+pub fn cases_digest_of(files: &Files, text: &str, dir: &Path) -> Result<String> {
+    let x = expand(files, text, dir)?;
+    Ok(digest(
+        x.cases
+            .iter()
+            .zip(&x.files)
+            .map(|(c, v)| (c.index, c.name.as_str(), c.label.as_str(), v)),
+    ))
+}
+
+/// A batch file expanded into its cases' scenario JSON, not yet validated.
+#[derive(Debug)]
+struct Expanded {
+    name: String,
+    description: String,
+    columns: Vec<String>,
+    /// The cases, their scenarios not yet checked.
+    cases: Vec<Case>,
+    /// Each case's scenario JSON.
+    files: Vec<Value>,
+    /// Folder the scenarios' relative paths resolve against.
+    dir: PathBuf,
+}
+
+/// Reads the batch file's own fields and expands its cases (every limit checked before the
+/// cross product is built).
+fn expand(files: &Files, text: &str, dir: &Path) -> Result<Expanded> {
     let value: Value = json::parse(text).context("not valid JSON")?;
     if !value.is_object() {
         bail!(
@@ -248,6 +339,7 @@ pub fn parse(files: &Files, text: &str, dir: &Path) -> Result<Batch> {
     }
     // file names that differ only in case are one folder on macOS and Windows
     let mut seen: BTreeMap<String, (String, String)> = BTreeMap::new();
+    let mut scenarios = Vec::with_capacity(cases.len());
     for (i, c) in cases.iter_mut().enumerate() {
         c.index = i;
         let key = collision_key(&c.name);
@@ -272,9 +364,9 @@ pub fn parse(files: &Files, text: &str, dir: &Path) -> Result<Batch> {
         if let Some(obj) = s.as_object_mut() {
             obj.insert("name".into(), Value::String(c.name.clone()));
         }
-        c.scenario = s;
+        scenarios.push(s);
     }
-    Ok(Batch {
+    Ok(Expanded {
         name: spec.name,
         description: spec.description,
         columns,
@@ -285,6 +377,8 @@ pub fn parse(files: &Files, text: &str, dir: &Path) -> Result<Batch> {
                 ..c.case
             })
             .collect(),
+        files: scenarios,
+        dir: base_dir,
     })
 }
 
@@ -323,7 +417,7 @@ fn pending(
             group,
             variant,
             params,
-            scenario: Value::Null,
+            scenario: Err("not checked".into()),
             dir: PathBuf::new(),
         },
         params_set: set,
@@ -524,7 +618,7 @@ mod tests {
         );
         let e = format!(
             "{:#}",
-            parse(&Files::new(), &text, Path::new(".")).unwrap_err()
+            expand(&Files::new(), &text, Path::new(".")).unwrap_err()
         );
         assert!(
             e.contains("1000 × 1000 × 1000 × 1000") && e.contains("100000"),
@@ -537,7 +631,7 @@ mod tests {
         );
         let e = format!(
             "{:#}",
-            parse(&Files::new(), &big, Path::new(".")).unwrap_err()
+            expand(&Files::new(), &big, Path::new(".")).unwrap_err()
         );
         assert!(
             e.contains("allowed are at most 255 cases of this base"),

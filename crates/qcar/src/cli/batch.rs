@@ -43,7 +43,7 @@ pub struct MergeArgs {
 /// Runs `qcar batch`.
 pub fn run(env: &qcar_core::Env, args: &BatchArgs) -> Result<()> {
     let start = Instant::now();
-    let batch = batch::load(&env.files, &args.file)?;
+    let batch = batch::load(env, &args.file)?;
     let out = args
         .out
         .clone()

@@ -2,11 +2,12 @@
 //! (NSGA-II) over the twin-tube's parameters, each candidate judged on the study's road
 //! scenarios and the EUSAMA rig (`docs/tune.md`).
 //!
-//! A generation is a batch (`qcar batch`'s format, [`study::Study::batch_text`]): every
-//! candidate damper on every scenario. Locally ([`run_local`]) it runs in parallel with
-//! rayon; on a cluster the user runs the same batch file with `qcar batch --shard` and
-//! `qcar merge` ([`ask`], [`tell`]). Both paths turn the same rows into the same evaluations,
-//! so they give the same front bit for bit. The optimiser's state is checkpointed after each
+//! A generation is every candidate damper on every scenario. Locally ([`run_local`]) its
+//! typed cases ([`study::Study::cases`]) run in this process in parallel with rayon; on a
+//! cluster the user runs its batch file (`qcar batch`'s format, [`study::Study::batch_text`],
+//! the only place a generation is JSON text) with `qcar batch --shard` and `qcar merge`
+//! ([`ask`], [`tell`]). Both paths give the same rows, turned into the same evaluations, so
+//! they give the same front bit for bit (tests/tune.rs compares them). The optimiser's state is checkpointed after each
 //! generation ([`state`]).
 //!
 //! | module | what |
@@ -160,9 +161,9 @@ pub fn run_generation(
     asked: &Asked,
     case_done: &(dyn Fn() + Sync),
 ) -> Result<Option<(Vec<Row>, f64)>> {
-    let batch = crate::batch::parse(&env.files, &asked.batch, &study.dir)
-        .with_context(|| format!("the batch of generation {}", asked.generation))?;
-    let cases: Vec<&Case> = batch.cases.iter().collect();
+    // the asked batch's cases, typed: its text is for the cluster (`--ask`)
+    let typed = study.cases(&asked.dampers);
+    let cases: Vec<&Case> = typed.iter().collect();
     let results = crate::batch::run_cases(env, &cases, None, case_done);
     if env.cancel.is_cancelled() {
         return Ok(None);
@@ -293,7 +294,7 @@ fn check_cases_ran(files: &Files, study: &Study, asked: &Asked, dir: &Path) -> R
         ),
         Err(_) => false,
     };
-    let expected = crate::batch::parse(files, &asked.batch, &study.dir)?.cases_digest();
+    let expected = crate::batch::spec::cases_digest_of(files, &asked.batch, &study.dir)?;
     let mut shards = 0;
     if let Ok(entries) = std::fs::read_dir(dir) {
         let mut names: Vec<std::path::PathBuf> = entries
@@ -348,9 +349,8 @@ pub fn evaluate_points(
         .enumerate()
         .map(|(k, x)| (format!("p{k:06}"), study.damper_at(x)))
         .collect();
-    let text = study.batch_text(0, &dampers, "points");
-    let batch = crate::batch::parse(&env.files, &text, &study.dir)?;
-    let cases: Vec<&Case> = batch.cases.iter().collect();
+    let typed = study.cases(&dampers);
+    let cases: Vec<&Case> = typed.iter().collect();
     let results = crate::batch::run_cases(env, &cases, None, &|| {});
     if env.cancel.is_cancelled() {
         return Ok(None);

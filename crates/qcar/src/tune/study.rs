@@ -12,7 +12,11 @@ use super::spec::{self, Goal, StudyFile, VariableMode};
 use qcar_core::Env;
 use qcar_core::formats::files::Files;
 use qcar_core::formats::json_path::set_path;
+use qcar_core::formats::file_name::file_name;
 use qcar_core::metrics::keys::Metric;
+use qcar_core::scenario::{DamperSpec, ScenarioFile};
+
+use crate::batch::Case;
 
 /// A damper as its file holds it.
 #[derive(Debug, Clone, PartialEq)]
@@ -132,8 +136,12 @@ pub struct Study {
     pub base: DamperJson,
     /// The reference tunings: `base` first, then the file's `references`.
     pub references: Vec<(String, DamperJson)>,
-    /// Each scenario's JSON with its `set` and the vehicle applied and no `damper`.
+    /// Each scenario's JSON with its `set` and the vehicle applied and no `damper`: the
+    /// form a generation's batch file holds (`--ask`) and the digest hashes.
     pub scenarios: Vec<Value>,
+    /// Each scenario parsed and validated with the base damper (its resolved file): the
+    /// typed form a generation's cases are built from in this process ([`Study::cases`]).
+    pub typed: Vec<ScenarioFile>,
     /// The objectives, with their goals.
     pub objectives: Vec<(Measure, Goal)>,
     /// The constraints: the cavitation limit first (twin-tube, unless allowed), then the
@@ -181,6 +189,7 @@ impl Study {
         }
         Self::check_variables(&file, &base)?;
         let mut scenarios = Vec::new();
+        let mut typed = Vec::new();
         let mut eusama = Vec::new();
         for (i, s) in file.scenarios.iter().enumerate() {
             let at = format!("scenarios[{i}]");
@@ -222,6 +231,7 @@ impl Study {
                 .with_context(|| format!("at `{at}` (`{}`, with the base damper)", s.label))?;
             eusama.push(parsed.resolved.eusama.is_some());
             scenarios.push(value);
+            typed.push(parsed.resolved);
         }
         let measure = |at: &str, name: String, key: &str, labels: Option<&[String]>| {
             let metric = spec::numeric_metric(&format!("{at}.metric"), key)?;
@@ -347,6 +357,7 @@ impl Study {
             base,
             references,
             scenarios,
+            typed,
             objectives,
             constraints,
             digest: String::new(),
@@ -512,6 +523,45 @@ impl Study {
             ],
         });
         serde_json::to_string_pretty(&batch).unwrap_or_default()
+    }
+
+    /// The cases of a generation, typed, for a run in this process: the same cases
+    /// [`Study::batch_text`]'s batch expands to (names, labels, groups, parameters, case
+    /// `k · S + s` damper `k` on scenario `s`), each scenario the study's typed one with the
+    /// candidate's damper and the case's name — what the batch file's case parses to, without
+    /// the text in between (a test runs both and compares the rows bit for bit).
+    pub fn cases(&self, dampers: &[(String, DamperJson)]) -> Vec<Case> {
+        let mut cases = Vec::with_capacity(dampers.len() * self.typed.len());
+        for (label, d) in dampers {
+            // at `damper.params.k`, as a scenario file's error names it
+            let spec: Result<DamperSpec, String> =
+                serde_path_to_error::deserialize(d.scenario_value()).map_err(|e| {
+                    let at = e.path().to_string();
+                    format!("at `damper.{at}`: {}", e.into_inner())
+                });
+            for (s, file) in self.file.scenarios.iter().zip(&self.typed) {
+                let name = file_name(&format!("{label}-{}", s.label));
+                let scenario = spec.clone().map(|damper| ScenarioFile {
+                    name: name.clone(),
+                    damper,
+                    ..file.clone()
+                });
+                cases.push(Case {
+                    index: cases.len(),
+                    name,
+                    label: format!("{label} / {}", s.label),
+                    group: format!("scenario: {}", s.label),
+                    variant: label.clone(),
+                    params: vec![
+                        ("damper".into(), label.clone()),
+                        ("scenario".into(), s.label.clone()),
+                    ],
+                    scenario,
+                    dir: self.dir.clone(),
+                });
+            }
+        }
+        cases
     }
 
     fn compute_digest(&self) -> String {
