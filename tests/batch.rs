@@ -43,22 +43,19 @@ fn metric(results: &Value, case: &str, key: &str) -> f64 {
         .unwrap_or_else(|| panic!("{case}: no {key}"))
 }
 
-/// A small, fast batch: linear dampers on a bump, in `dir/small.json`.
+/// A small, fast batch: linear dampers on a bump (1 s), in `dir/small.json`.
 fn small_batch(dir: &Path) -> String {
-    let text = r#"{
-      "name": "small",
-      "base": {"name": "b", "vehicle": {"preset": "hrovat"},
-               "damper": {"model": "linear", "c_n_s_m": 1500},
-               "road": {"type": "cosine_bump", "height_m": 0.05, "length_m": 2, "position_m": 3},
-               "speed_m_s": 10, "duration_s": 1},
-      "mode": "cross",
-      "variants": [
-        {"path": "damper.c_n_s_m", "values": [800, 1500, 3000]},
-        {"path": "vehicle.sprung_mass_kg", "values": [{"label": "light", "value": 250},
-                                                      {"label": "heavy", "value": 400}]}
-      ]
-    }"#;
-    std::fs::write(dir.join("small.json"), text).unwrap();
+    let mut batch = crate::util::bump_batch(
+        "small",
+        "cross",
+        serde_json::json!([
+            {"path": "damper.c_n_s_m", "values": [800, 1500, 3000]},
+            {"path": "vehicle.sprung_mass_kg", "values": [{"label": "light", "value": 250},
+                                                          {"label": "heavy", "value": 400}]}
+        ]),
+    );
+    batch["base"]["duration_s"] = serde_json::json!(1);
+    std::fs::write(dir.join("small.json"), batch.to_string()).unwrap();
     "small.json".into()
 }
 
@@ -243,7 +240,7 @@ fn merge_refuses_shards_of_different_batch_files() {
     let dir = tempfile::tempdir().unwrap();
     let file = small_batch(dir.path());
     let text = std::fs::read_to_string(dir.path().join(&file)).unwrap();
-    let changed = text.replace("[800, 1500, 3000]", "[900, 1500, 3000]");
+    let changed = text.replace("[800,1500,3000]", "[900,1500,3000]");
     assert_ne!(text, changed);
     std::fs::write(dir.path().join("changed.json"), changed).unwrap();
     qcar_ok(
@@ -388,7 +385,7 @@ fn check_validates_every_case_of_a_batch_and_mcap_writes_one_log_per_case() {
     // a variant value that breaks its case: check names the case and the field
     let text = std::fs::read_to_string(dir.path().join(&file))
         .unwrap()
-        .replace("[800, 1500, 3000]", "[800, -5]");
+        .replace("[800,1500,3000]", "[800,-5]");
     std::fs::write(dir.path().join("bad.json"), text).unwrap();
     let out = qcar(dir.path(), &["check", "bad.json"]);
     assert!(!out.status.success());

@@ -5,18 +5,7 @@ use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use crate::util::{qcar, qcar_err};
-
-fn scenario(dir: &Path, file: &str, name: &str) -> String {
-    let s = serde_json::json!({
-        "name": name, "vehicle": {"preset": "hrovat"},
-        "damper": {"model": "linear", "c_n_s_m": 1500},
-        "road": {"type": "cosine_bump", "height_m": 0.05, "length_m": 2, "position_m": 3},
-        "speed_m_s": 10, "duration_s": 0.5
-    });
-    std::fs::write(dir.join(file), s.to_string()).unwrap();
-    file.into()
-}
+use crate::util::{bump_batch, qcar, qcar_err, write_bump as scenario};
 
 /// An output that exists and is a symbolic link, a FIFO or a device is refused before the
 /// run, and left as it was (it used to be replaced by a regular file: as root, `/dev/null`).
@@ -183,16 +172,12 @@ fn names_with_control_characters_are_refused() {
 fn merge_refuses_a_row_with_neither_metrics_nor_error() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let batch = r#"{
-      "name": "small",
-      "base": {"name": "b", "vehicle": {"preset": "hrovat"},
-               "damper": {"model": "linear", "c_n_s_m": 1500},
-               "road": {"type": "cosine_bump", "height_m": 0.05, "length_m": 2, "position_m": 3},
-               "speed_m_s": 10, "duration_s": 0.5},
-      "mode": "cross",
-      "variants": [{"path": "damper.c_n_s_m", "values": [800, 3000]}]
-    }"#;
-    std::fs::write(d.join("small.json"), batch).unwrap();
+    let batch = bump_batch(
+        "small",
+        "cross",
+        serde_json::json!([{"path": "damper.c_n_s_m", "values": [800, 3000]}]),
+    );
+    std::fs::write(d.join("small.json"), batch.to_string()).unwrap();
     for shard in ["0/2", "1/2"] {
         crate::util::qcar_ok(d, &["batch", "small.json", "--shard", shard, "--out", "o"]);
     }

@@ -8,40 +8,19 @@ use std::process::{Command, Stdio};
 
 use serde_json::Value;
 
-use crate::util::{qcar, qcar_err, qcar_ok};
+use crate::util::{bump, bump_batch, qcar, qcar_err, qcar_ok, with, write_bump as scenario};
 
 /// A small, fast batch in `dir/small.json` (linear dampers on a bump); `labels` are the
 /// labels of the damper values.
 fn small_batch(dir: &Path, labels: [&str; 2]) -> String {
-    let text = format!(
-        r#"{{
-      "name": "small",
-      "base": {{"name": "b", "vehicle": {{"preset": "hrovat"}},
-               "damper": {{"model": "linear", "c_n_s_m": 1500}},
-               "road": {{"type": "cosine_bump", "height_m": 0.05, "length_m": 2, "position_m": 3}},
-               "speed_m_s": 10, "duration_s": 0.5}},
-      "mode": "cross",
-      "variants": [
-        {{"path": "damper.c_n_s_m", "values": [{{"label": "{}", "value": 800}},
-                                              {{"label": "{}", "value": 3000}}]}}
-      ]
-    }}"#,
-        labels[0], labels[1]
+    let batch = bump_batch(
+        "small",
+        "cross",
+        serde_json::json!([{"path": "damper.c_n_s_m", "values": [
+            {"label": labels[0], "value": 800}, {"label": labels[1], "value": 3000}]}]),
     );
-    std::fs::write(dir.join("small.json"), text).unwrap();
+    std::fs::write(dir.join("small.json"), batch.to_string()).unwrap();
     "small.json".into()
-}
-
-/// A fast scenario in `dir/<file>` with `name`.
-fn scenario(dir: &Path, file: &str, name: &str) -> String {
-    let s = serde_json::json!({
-        "name": name, "vehicle": {"preset": "hrovat"},
-        "damper": {"model": "linear", "c_n_s_m": 1500},
-        "road": {"type": "cosine_bump", "height_m": 0.05, "length_m": 2, "position_m": 3},
-        "speed_m_s": 10, "duration_s": 0.5
-    });
-    std::fs::write(dir.join(file), s.to_string()).unwrap();
-    file.into()
 }
 
 /// Runs `qcar args` in `dir` with stdout a pipe whose reader is already gone; returns the
@@ -297,12 +276,10 @@ fn errors_name_the_field_that_is_wrong() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let base = || -> Value {
-        serde_json::json!({
-            "name": "e", "vehicle": {"preset": "hrovat"},
-            "damper": {"model": "twin_tube"},
-            "road": {"type": "cosine_bump", "height_m": 0.05, "length_m": 2, "position_m": 3},
-            "speed_m_s": 10, "duration_s": 0.5
-        })
+        with(
+            bump("e"),
+            serde_json::json!({"damper": {"model": "twin_tube"}}),
+        )
     };
     let check = |v: &Value| {
         std::fs::write(d.join("e.json"), v.to_string()).unwrap();
@@ -382,8 +359,8 @@ fn duplicate_keys_and_byte_order_marks_are_refused_in_every_json_input() {
     let batch = small_batch(d, ["soft", "hard"]);
     let text = std::fs::read_to_string(d.join(&batch)).unwrap();
     let dup = text.replacen(
-        "\"vehicle\": {\"preset\": \"hrovat\"}",
-        "\"vehicle\": {\"preset\": \"hrovat\", \"preset\": \"mathworks\"}",
+        "\"vehicle\":{\"preset\":\"hrovat\"}",
+        "\"vehicle\":{\"preset\":\"hrovat\",\"preset\":\"mathworks\"}",
         1,
     );
     assert_ne!(dup, text);
@@ -436,12 +413,7 @@ fn a_log_that_cannot_be_written_keeps_the_metrics() {
     // batch the cases' metrics); a file-size limit makes the same write error without root
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let s = serde_json::json!({
-        "name": "long", "vehicle": {"preset": "hrovat"},
-        "damper": {"model": "linear", "c_n_s_m": 1500},
-        "road": {"type": "cosine_bump", "height_m": 0.05, "length_m": 2, "position_m": 3},
-        "speed_m_s": 10, "duration_s": 3
-    });
+    let s = with(bump("long"), serde_json::json!({"duration_s": 3}));
     std::fs::write(d.join("long.json"), s.to_string()).unwrap();
     qcar_ok(d, &["run", "long.json", "--no-mcap", "--out", "free"]);
     let out = qcar_with_file_limit(d, 300, &["run", "long.json", "--out", "full"]);

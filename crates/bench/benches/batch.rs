@@ -31,12 +31,8 @@ fn batch_text(cases: usize) -> String {
 }
 
 fn small_batch(c: &mut Criterion) {
-    let b = batch::parse(
-        &qcar_core::Env::default(),
-        &batch_text(8),
-        Path::new("."),
-    )
-    .expect("valid batch");
+    let b = batch::parse(&qcar_core::Env::default(), &batch_text(8), Path::new("."))
+        .expect("valid batch");
     let cases: Vec<&Case> = b.cases.iter().collect();
     let mut group = c.benchmark_group("batch");
     group.sample_size(10);

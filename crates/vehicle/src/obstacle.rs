@@ -97,7 +97,7 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use crate::params::QuarterCarParams;
-use crate::road::Road;
+pub use crate::road::course::{Course, MAX_OBSTACLES, ObstacleSpec};
 use crate::sample::{Mechanics, RunEnd, RunInfo, Sample, SampleSink, SimPath};
 use crate::suspension;
 
@@ -116,369 +116,34 @@ pub const DEFAULT_DAMPER_SUBSTEPS: u32 = 4;
 /// sagging by `κ Δx² / 8` (below 2 µm for a 2 cm × 4 m bump).
 const MAX_SLICE_M: f64 = 0.02;
 
-/// One obstacle on the course. `position_m` is the X [m] of its first edge met by the wheel
-/// (for a kerb, its face); every obstacle spans the whole road width except the block, which
-/// is centred on the wheel's mid-plane. Heights are from the local ground level (which
-/// kerbs raise or lower for the rest of the course).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
-#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
-pub enum ObstacleSpec {
-    /// A step up: the ground is `height_m` higher from `position_m` on.
-    KerbUp {
-        /// X of the kerb face [m].
-        position_m: f64,
-        /// Step height [m] (> 0).
-        height_m: f64,
-    },
-    /// A step down: the ground is `height_m` lower from `position_m` on.
-    KerbDown {
-        /// X of the kerb face [m].
-        position_m: f64,
-        /// Step height [m] (> 0).
-        height_m: f64,
-    },
-    /// A speed bump `h(s) = H (1 − cos(2π s / L)) / 2` for `0 ≤ s ≤ L`, `s = x − position_m`.
-    CosineBump {
-        /// X where the bump starts [m].
-        position_m: f64,
-        /// Length along the road, L [m] (> 0).
-        length_m: f64,
-        /// Height, H [m] (> 0).
-        height_m: f64,
-    },
-    /// A trapezoidal speed bump: ramp up over `ramp_length_m`, flat top, ramp down.
-    TrapezoidBump {
-        /// X where the bump starts [m].
-        position_m: f64,
-        /// Total length along the road, ramps included [m] (> 0).
-        length_m: f64,
-        /// Height of the flat top [m] (> 0).
-        height_m: f64,
-        /// Length of each ramp along the road [m] (> 0, at most half the length).
-        ramp_length_m: f64,
-    },
-    /// A pothole with vertical edges: the ground is `depth_m` lower over `length_m`.
-    Pothole {
-        /// X of the leading edge [m].
-        position_m: f64,
-        /// Length along the road [m] (> 0).
-        length_m: f64,
-        /// Depth [m] (> 0).
-        depth_m: f64,
-    },
-    /// A cleat: a rectangular bar across the road.
-    Cleat {
-        /// X of its leading face [m].
-        position_m: f64,
-        /// Length along the road [m] (> 0).
-        length_m: f64,
-        /// Height [m] (> 0).
-        height_m: f64,
-    },
-    /// A rectangular block (length × width × height), centred on the wheel's mid-plane.
-    Block {
-        /// X of its leading face [m].
-        position_m: f64,
-        /// Length along the road [m] (> 0).
-        length_m: f64,
-        /// Width across the road [m] (> 0, at most the road width).
-        width_m: f64,
-        /// Height [m] (> 0).
-        height_m: f64,
-    },
-}
-
-impl ObstacleSpec {
-    /// Kind as written in the `type` key.
-    pub fn kind(&self) -> &'static str {
-        match self {
-            ObstacleSpec::KerbUp { .. } => "kerb_up",
-            ObstacleSpec::KerbDown { .. } => "kerb_down",
-            ObstacleSpec::CosineBump { .. } => "cosine_bump",
-            ObstacleSpec::TrapezoidBump { .. } => "trapezoid_bump",
-            ObstacleSpec::Pothole { .. } => "pothole",
-            ObstacleSpec::Cleat { .. } => "cleat",
-            ObstacleSpec::Block { .. } => "block",
-        }
-    }
-
-    /// X of the first edge [m].
-    pub fn position_m(&self) -> f64 {
-        match *self {
-            ObstacleSpec::KerbUp { position_m, .. }
-            | ObstacleSpec::KerbDown { position_m, .. }
-            | ObstacleSpec::CosineBump { position_m, .. }
-            | ObstacleSpec::TrapezoidBump { position_m, .. }
-            | ObstacleSpec::Pothole { position_m, .. }
-            | ObstacleSpec::Cleat { position_m, .. }
-            | ObstacleSpec::Block { position_m, .. } => position_m,
-        }
-    }
-
-    /// Length along the road [m] (0 for a kerb).
-    pub fn length_m(&self) -> f64 {
-        match *self {
-            ObstacleSpec::KerbUp { .. } | ObstacleSpec::KerbDown { .. } => 0.0,
-            ObstacleSpec::CosineBump { length_m, .. }
-            | ObstacleSpec::TrapezoidBump { length_m, .. }
-            | ObstacleSpec::Pothole { length_m, .. }
-            | ObstacleSpec::Cleat { length_m, .. }
-            | ObstacleSpec::Block { length_m, .. } => length_m,
-        }
-    }
-
-    /// Change of the ground level it leaves behind [m] (kerbs only).
-    fn level_step(&self) -> f64 {
-        match *self {
-            ObstacleSpec::KerbUp { height_m, .. } => height_m,
-            ObstacleSpec::KerbDown { height_m, .. } => -height_m,
-            _ => 0.0,
-        }
-    }
-
-    /// Height above the local ground level at `s = x − position_m` inside the obstacle,
-    /// `0 ≤ s < length` [m] (kerbs: 0; pothole: negative).
-    fn height_at(&self, s: f64) -> (f64, f64) {
-        match *self {
-            ObstacleSpec::CosineBump {
-                length_m, height_m, ..
-            } => {
-                let k = std::f64::consts::TAU / length_m;
-                let (sn, cs) = (k * s).sin_cos();
-                (0.5 * height_m * (1.0 - cs), 0.5 * height_m * k * sn)
-            }
-            ObstacleSpec::TrapezoidBump {
-                length_m,
-                height_m,
-                ramp_length_m,
-                ..
-            } => {
-                let slope = height_m / ramp_length_m;
-                if s < ramp_length_m {
-                    (slope * s, slope)
-                } else if s > length_m - ramp_length_m {
-                    (slope * (length_m - s), -slope)
-                } else {
-                    (height_m, 0.0)
-                }
-            }
-            ObstacleSpec::Pothole { depth_m, .. } => (-depth_m, 0.0),
-            ObstacleSpec::Cleat { height_m, .. } | ObstacleSpec::Block { height_m, .. } => {
-                (height_m, 0.0)
-            }
-            ObstacleSpec::KerbUp { .. } | ObstacleSpec::KerbDown { .. } => (0.0, 0.0),
-        }
-    }
-
-    fn validate(&self, i: usize, road_width_m: f64) -> Result<(), InvalidValue> {
-        let f = |name: &str| format!("obstacles[{i}].{name}");
-        let position = self.position_m();
-        if !(position.is_finite() && position >= 0.0) {
-            return Err(InvalidValue::new(
-                f("position_m"),
-                position,
-                "a finite X >= 0 [m] (distance from the course start)",
-            ));
-        }
-        let pos = |name: &str, v: f64| -> Result<(), InvalidValue> {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(InvalidValue::new(f(name), v, "a finite value > 0 [m]"))
-            }
-        };
-        match *self {
-            ObstacleSpec::KerbUp { height_m, .. } | ObstacleSpec::KerbDown { height_m, .. } => {
-                pos("height_m", height_m)
-            }
-            ObstacleSpec::CosineBump {
-                length_m, height_m, ..
-            }
-            | ObstacleSpec::Cleat {
-                length_m, height_m, ..
-            } => {
-                pos("length_m", length_m)?;
-                pos("height_m", height_m)
-            }
-            ObstacleSpec::TrapezoidBump {
-                length_m,
-                height_m,
-                ramp_length_m,
-                ..
-            } => {
-                pos("length_m", length_m)?;
-                pos("height_m", height_m)?;
-                pos("ramp_length_m", ramp_length_m)?;
-                if ramp_length_m > 0.5 * length_m {
-                    return Err(InvalidValue::new(
-                        f("ramp_length_m"),
-                        ramp_length_m,
-                        format!(
-                            "a ramp of at most half the bump length, <= {} m",
-                            0.5 * length_m
-                        ),
-                    ));
-                }
-                Ok(())
-            }
-            ObstacleSpec::Pothole {
-                length_m, depth_m, ..
-            } => {
-                pos("length_m", length_m)?;
-                pos("depth_m", depth_m)
-            }
-            ObstacleSpec::Block {
-                length_m,
-                width_m,
-                height_m,
-                ..
-            } => {
-                pos("length_m", length_m)?;
-                pos("width_m", width_m)?;
-                pos("height_m", height_m)?;
-                if width_m > road_width_m {
-                    return Err(InvalidValue::new(
-                        f("width_m"),
-                        width_m,
-                        format!("a width of at most the road width, <= {road_width_m} m"),
-                    ));
-                }
-                Ok(())
-            }
-        }
-    }
-}
-
-fn default_road_width() -> f64 {
-    2.0
-}
-
-/// A course: flat ground at height 0 from X = 0 to `length_m`, plus obstacles.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct Course {
-    /// Length of the ground along X from the start [m] (> 0). The hub must stay at least a
-    /// wheel radius inside it.
-    pub length_m: f64,
-    /// Width of the road across Z [m] (default 2; at least the tyre width).
-    #[serde(default = "default_road_width")]
-    pub width_m: f64,
-    /// The obstacles; they must not overlap along X (touching is fine).
-    #[serde(default)]
-    pub obstacles: Vec<ObstacleSpec>,
-}
-
-/// Most obstacles of a course (10 000; their overlaps are checked pairwise).
-pub const MAX_OBSTACLES: usize = 10_000;
-
 impl Course {
-    /// Flat ground of `length_m` with the given obstacles and the default width.
-    pub fn new(length_m: f64, obstacles: Vec<ObstacleSpec>) -> Self {
-        Self {
-            length_m,
-            width_m: default_road_width(),
-            obstacles,
-        }
-    }
-
-    /// Checks every field: sizes positive, obstacles inside the course and not overlapping
-    /// (the error names both indices).
-    pub fn validate(&self) -> Result<(), InvalidValue> {
-        if !(self.length_m.is_finite() && self.length_m > 0.0) {
-            return Err(InvalidValue::new(
-                "length_m",
-                self.length_m,
-                "a finite length > 0 [m]",
-            ));
-        }
-        if !(self.width_m.is_finite() && self.width_m > 0.0) {
-            return Err(InvalidValue::new(
-                "width_m",
-                self.width_m,
-                "a finite width > 0 [m]",
-            ));
-        }
-        if self.obstacles.len() > MAX_OBSTACLES {
-            return Err(InvalidValue::new(
-                "obstacles",
-                format!("{} obstacles", self.obstacles.len()),
-                format!("at most {MAX_OBSTACLES} obstacles (their overlaps are checked pairwise)"),
-            ));
-        }
-        for (i, o) in self.obstacles.iter().enumerate() {
-            o.validate(i, self.width_m)?;
-            let end = o.position_m() + o.length_m();
-            if end > self.length_m {
-                return Err(InvalidValue::new(
-                    format!("obstacles[{i}].position_m"),
-                    o.position_m(),
-                    format!(
-                        "a position that keeps the {} inside the course: position_m + length_m \
-                         <= length_m = {} m",
-                        o.kind(),
-                        self.length_m
-                    ),
-                ));
-            }
-        }
-        for j in 0..self.obstacles.len() {
-            for i in 0..j {
-                let (a, b) = (&self.obstacles[i], &self.obstacles[j]);
-                let (a0, a1) = (a.position_m(), a.position_m() + a.length_m());
-                let (b0, b1) = (b.position_m(), b.position_m() + b.length_m());
-                // open intervals overlap; a kerb (zero length) overlaps what spans it, and
-                // two kerbs at one X overlap
-                let overlap = if a1 > a0 && b1 > b0 {
-                    a0 < b1 && b0 < a1
-                } else if a1 > a0 {
-                    a0 < b0 && b0 < a1
-                } else if b1 > b0 {
-                    b0 < a0 && a0 < b1
-                } else {
-                    a0 == b0
-                };
-                if overlap {
-                    return Err(InvalidValue::new(
-                        format!("obstacles[{j}].position_m"),
-                        b0,
-                        format!(
-                            "a {} that does not overlap obstacles[{i}] (a {} from {a0} m to \
-                             {a1} m): obstacles[{j}] must end at or before {a0} m or start at \
-                             or after {a1} m",
-                            b.kind(),
-                            a.kind()
-                        ),
-                    ));
-                }
-            }
-        }
-        Ok(())
-    }
-
-    /// Ground level at `x` [m] from the kerbs before it (a kerb at `x` counts).
-    fn level(&self, x: f64) -> f64 {
-        self.obstacles
-            .iter()
-            .filter(|o| o.position_m() <= x)
-            .map(ObstacleSpec::level_step)
-            .sum()
-    }
-
-    /// The undisturbed road profile at the wheel's mid-plane: height [m] and slope [–] at
-    /// `x` [m]. Steps (kerbs, pothole and cleat edges) are right-continuous and have slope
-    /// 0: the point follower of the ODE path sees them as instantaneous jumps.
-    pub fn profile(&self, x: f64) -> (f64, f64) {
+    /// Ground height without bumps, cleats and blocks (level and potholes) at `x` [m].
+    fn profile_ground(&self, x: f64) -> f64 {
         let mut h = self.level(x);
-        let mut slope = 0.0;
         for o in &self.obstacles {
-            let s = x - o.position_m();
-            if s >= 0.0 && s < o.length_m() {
-                let (dh, ds) = o.height_at(s);
-                h += dh;
-                slope += ds;
+            if let ObstacleSpec::Pothole {
+                position_m,
+                length_m,
+                depth_m,
+            } = *o
+                && x >= position_m
+                && x < position_m + length_m
+            {
+                h -= depth_m;
             }
         }
-        (h, slope)
+        h
+    }
+
+    /// Lowest ground level of the course [m].
+    fn min_level(&self) -> f64 {
+        let mut xs: Vec<f64> = vec![0.0];
+        for o in &self.obstacles {
+            xs.push(o.position_m());
+        }
+        xs.iter()
+            .map(|&x| self.profile_ground(x))
+            .fold(0.0, f64::min)
     }
 
     /// Builds the road colliders (see the module doc for how they are split).
@@ -611,52 +276,6 @@ impl Course {
             add(set, c);
         }
         out
-    }
-
-    /// Ground height without bumps, cleats and blocks (level and potholes) at `x` [m].
-    fn profile_ground(&self, x: f64) -> f64 {
-        let mut h = self.level(x);
-        for o in &self.obstacles {
-            if let ObstacleSpec::Pothole {
-                position_m,
-                length_m,
-                depth_m,
-            } = *o
-                && x >= position_m
-                && x < position_m + length_m
-            {
-                h -= depth_m;
-            }
-        }
-        h
-    }
-
-    /// Lowest ground level of the course [m].
-    fn min_level(&self) -> f64 {
-        let mut xs: Vec<f64> = vec![0.0];
-        for o in &self.obstacles {
-            xs.push(o.position_m());
-        }
-        xs.iter()
-            .map(|&x| self.profile_ground(x))
-            .fold(0.0, f64::min)
-    }
-}
-
-impl Road for Course {
-    /// The undisturbed profile ([`Course::profile`]), for the ODE path's point follower.
-    fn profile(&self, s: f64) -> (f64, f64) {
-        Course::profile(self, s)
-    }
-
-    /// The shortest obstacle the road returns from (a bump, pothole, cleat or block);
-    /// kerbs change the level for good.
-    fn shortest_feature_m(&self) -> Option<f64> {
-        self.obstacles
-            .iter()
-            .map(ObstacleSpec::length_m)
-            .filter(|&l| l > 0.0)
-            .reduce(f64::min)
     }
 }
 

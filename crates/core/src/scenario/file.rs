@@ -126,7 +126,7 @@ pub struct ScenarioFile {
     /// the wheel a rigid cylinder of the vehicle's wheel radius and width, instead of a road.
     #[cfg(feature = "rapier")]
     #[serde(default)]
-    pub course: Option<vehicle::obstacle::Course>,
+    pub course: Option<vehicle::road::course::Course>,
     /// Co-simulation settings of the obstacle path (with `course` only).
     #[cfg(feature = "rapier")]
     #[serde(default)]

@@ -27,7 +27,7 @@ pub use file::*;
 #[derive(Debug, Clone)]
 pub struct CourseRun {
     /// The course (ground and obstacles).
-    pub course: vehicle::obstacle::Course,
+    pub course: vehicle::road::course::Course,
     /// Step, substeps, sampling and duration.
     pub settings: vehicle::obstacle::ObstacleSettings,
     /// Forward speed [m/s].

@@ -123,7 +123,11 @@ pub fn run_batch(
         std::fs::create_dir_all(&dir)
             .with_context(|| format!("cannot create output folder {}", dir.display()))?;
         atomic::write_json(&env.files, &dir.join("metrics.json"), m)?;
-        atomic::write_json(&env.files, &dir.join("scenario.json"), &batch.files[c.index])
+        atomic::write_json(
+            &env.files,
+            &dir.join("scenario.json"),
+            &batch.files[c.index],
+        )
     };
     for (c, r) in cases.iter().zip(&results) {
         if let Ok(m) = r {

@@ -238,7 +238,8 @@ pub fn parse(env: &Env, text: &str, dir: &Path) -> Result<Batch> {
             let scenario = if env.cancel.is_cancelled() {
                 Err(String::new())
             } else {
-                qcar_core::scenario::check_value(env, v.clone(), &x.dir).map_err(|e| format!("{e:#}"))
+                qcar_core::scenario::check_value(env, v.clone(), &x.dir)
+                    .map_err(|e| format!("{e:#}"))
             };
             Case {
                 scenario,
@@ -270,12 +271,9 @@ pub fn parse(env: &Env, text: &str, dir: &Path) -> Result<Batch> {
 /// --tell` checks that shards ran the asked cases).
 pub fn cases_digest_of(files: &Files, text: &str, dir: &Path) -> Result<String> {
     let x = expand(files, text, dir)?;
-    Ok(digest(
-        x.cases
-            .iter()
-            .zip(&x.files)
-            .map(|(c, v)| (c.index, c.name.as_str(), c.label.as_str(), v)),
-    ))
+    Ok(digest(x.cases.iter().zip(&x.files).map(|(c, v)| {
+        (c.index, c.name.as_str(), c.label.as_str(), v)
+    })))
 }
 
 /// A batch file expanded into its cases' scenario JSON, not yet validated.

@@ -10,9 +10,9 @@ use serde_json::{Map, Value, json};
 
 use super::spec::{self, Goal, StudyFile, VariableMode};
 use qcar_core::Env;
+use qcar_core::formats::file_name::file_name;
 use qcar_core::formats::files::Files;
 use qcar_core::formats::json_path::set_path;
-use qcar_core::formats::file_name::file_name;
 use qcar_core::metrics::keys::Metric;
 use qcar_core::scenario::{DamperSpec, ScenarioFile};
 

@@ -36,6 +36,7 @@ use iso8608::{Iso8608Road, Iso8608Spec};
 use measured::MeasuredRoad;
 pub(crate) use measured::hermite;
 
+pub mod course;
 mod features;
 pub mod iso8608;
 mod measured;

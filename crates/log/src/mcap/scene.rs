@@ -1,0 +1,132 @@
+//! The 3D scene of the log: the body box, the wheel and the road trail in every `/scene`
+//! update, and the obstacle course once on its own topic ([`COURSE_TOPIC`]).
+
+use super::*;
+
+impl McapSink {
+    pub(super) fn log_scene(&self, t: f64, ns: u64) {
+        let r = self.setup.wheel_radius_m;
+        let grey = Color {
+            r: 0.5,
+            g: 0.5,
+            b: 0.5,
+            a: 1.0,
+        };
+        let entity = |id: &str, frame: &str| SceneEntity {
+            timestamp: Some(stamp(t)),
+            frame_id: frame.into(),
+            id: id.into(),
+            frame_locked: true,
+            ..SceneEntity::default()
+        };
+        let body = SceneEntity {
+            cubes: vec![CubePrimitive {
+                pose: Some(Pose {
+                    position: Some(v3(0.0, 0.0, 0.0)),
+                    orientation: Some(identity()),
+                }),
+                size: Some(v3(BODY_SIZE_M[0], BODY_SIZE_M[1], BODY_SIZE_M[2])),
+                color: Some(Color {
+                    r: 0.2,
+                    g: 0.4,
+                    b: 0.8,
+                    a: 0.9,
+                }),
+            }],
+            ..entity("body", "body")
+        };
+        // A cylinder's axis is its z axis: turned 90° about x, it is the wheel's axle (y).
+        let h = std::f64::consts::FRAC_1_SQRT_2;
+        let wheel = SceneEntity {
+            cylinders: vec![CylinderPrimitive {
+                pose: Some(Pose {
+                    position: Some(v3(0.0, 0.0, 0.0)),
+                    orientation: Some(Quaternion {
+                        x: h,
+                        y: 0.0,
+                        z: 0.0,
+                        w: h,
+                    }),
+                }),
+                size: Some(v3(2.0 * r, 2.0 * r, self.setup.wheel_width_m)),
+                bottom_scale: 1.0,
+                top_scale: 1.0,
+                color: Some(Color {
+                    r: 0.1,
+                    g: 0.1,
+                    b: 0.1,
+                    a: 1.0,
+                }),
+            }],
+            ..entity("wheel", "wheel")
+        };
+        let road = SceneEntity {
+            lines: vec![LinePrimitive {
+                r#type: foxglove::messages::line_primitive::Type::LineStrip as i32,
+                pose: Some(Pose {
+                    position: Some(v3(0.0, 0.0, 0.0)),
+                    orientation: Some(identity()),
+                }),
+                thickness: 0.02,
+                scale_invariant: false,
+                points: self
+                    .trail
+                    .iter()
+                    .map(|&(x, z)| Point3 { x, y: 0.0, z })
+                    .collect(),
+                color: Some(grey),
+                ..LinePrimitive::default()
+            }],
+            ..entity("road", "road")
+        };
+        self.scene.log_with_time(
+            &SceneUpdate {
+                deletions: Vec::new(),
+                entities: vec![body, wheel, road],
+            },
+            ns,
+        );
+    }
+
+    /// The obstacle course on [`COURSE_TOPIC`], once at the first sample: no lifetime, so it
+    /// stays until deleted, and its message is the latest on the topic at any later time, the
+    /// one Foxglove replays after a seek.
+    pub(super) fn log_course(&self, t: f64, ns: u64) {
+        let Some(channel) = &self.course else {
+            return;
+        };
+        let course = SceneEntity {
+            timestamp: Some(stamp(t)),
+            frame_id: "road".into(),
+            id: "course".into(),
+            frame_locked: false,
+            lines: vec![LinePrimitive {
+                r#type: foxglove::messages::line_primitive::Type::LineStrip as i32,
+                pose: Some(Pose {
+                    position: Some(v3(0.0, 0.0, 0.0)),
+                    orientation: Some(identity()),
+                }),
+                thickness: 0.03,
+                scale_invariant: false,
+                points: (self.setup.course_profile.iter())
+                    .map(|&(x, z)| Point3 { x, y: 0.0, z })
+                    .collect(),
+                color: Some(Color {
+                    r: 0.9,
+                    g: 0.6,
+                    b: 0.1,
+                    a: 1.0,
+                }),
+                ..LinePrimitive::default()
+            }],
+            ..SceneEntity::default()
+        };
+        channel.log_with_time(
+            &SceneUpdate {
+                deletions: Vec::new(),
+                entities: vec![course],
+            },
+            ns,
+        );
+    }
+}
