@@ -7,6 +7,7 @@
 //! | module | what |
 //! |---|---|
 //! | [`cli`] | the commands' clap arguments and everything that prints |
+//! | [`run_folder`] | one run of a scenario into a folder: its checks, MCAP log, metrics file and records (`qcar run` and every batch case) |
 //! | [`outputs`] | files written from a run's results (the EUSAMA curve) |
 //! | [`batch`] | batch files, running their cases, merging shards, the batch reports |
 //! | [`check`] | validating scenario and batch files without running them (`qcar check`) |
@@ -21,4 +22,5 @@ pub mod cli;
 pub mod outputs;
 pub mod paper;
 pub mod rig;
+pub mod run_folder;
 pub mod tune;

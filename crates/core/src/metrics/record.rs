@@ -38,9 +38,10 @@ pub struct Metrics {
     /// metrics).
     #[serde(skip)]
     pub samples: u64,
-    /// Why the run's MCAP log could not be written (a full disk): the run finished, these
-    /// metrics are whole and their `warning` says the log is incomplete, but the command
-    /// fails (a batch row gets this as its error and keeps its metrics).
+    /// Why an output of the run could not be written — its MCAP log (a full disk; the
+    /// metrics' `warning` then says the log is incomplete) or a file of its folder: the run
+    /// finished and these metrics are whole, but the command fails (a batch row gets this
+    /// as its error and keeps its metrics).
     #[serde(skip)]
     pub log_error: Option<String>,
 }

@@ -28,5 +28,5 @@ pub mod spec;
 pub use merge::merge_results;
 pub use report::write_outputs;
 pub use results::{Ordered, Results, Row};
-pub use run::{run_batch, run_cases};
+pub use run::{CaseOutputs, run_batch, run_cases};
 pub use spec::{Batch, Case, Shard, load, parse};

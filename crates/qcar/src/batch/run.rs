@@ -9,16 +9,18 @@ use rayon::prelude::*;
 
 use super::results::{Results, row};
 use super::spec::{Batch, Case, Shard};
+use crate::run_folder::{RunError, RunFolder, ScenarioRecord, run_into};
 use qcar_core::Env;
-use qcar_core::formats::atomic;
 use qcar_core::scenario::Scenario;
 use qcar_core::session::{Metrics, run_scenario_with};
-use qcar_log::mcap::{McapSetup, McapSink};
+use qcar_log::mcap::Compression;
 
-/// Runs one case (with its MCAP log in `mcap`, if given); a panic in the model is reported
-/// as the case's error, and so is a run stopped by `env.cancel` (a signal: SIGINT, SIGTERM,
-/// SIGHUP; a case that had not started then is "not run").
-fn run_case(env: &Env, case: &Case, mcap: Option<&Path>) -> Result<Metrics> {
+/// Runs one case — into `folder` ([`run_into`]: its MCAP log and files), or with no output —
+/// and returns its metrics; a panic in the model is reported as the case's error, and so is a
+/// run stopped by `env.cancel` (a signal: SIGINT, SIGTERM, SIGHUP; a case that had not
+/// started then is "not run"). A file of the case that cannot be written keeps the metrics,
+/// with the error ([`Metrics::log_error`]).
+fn run_case(env: &Env, case: &Case, folder: Option<&RunFolder>) -> Result<Metrics> {
     let run = || -> Result<Metrics> {
         if env.cancel.is_cancelled() {
             bail!(
@@ -29,22 +31,13 @@ fn run_case(env: &Env, case: &Case, mcap: Option<&Path>) -> Result<Metrics> {
         // validated when the batch was read: an invalid case is reported with its error
         let file = case.scenario.clone().map_err(anyhow::Error::msg)?;
         let s = Scenario::from_file(env, file, &case.dir)?;
-        let m = match mcap {
+        let m = match folder {
             None => run_scenario_with(&s, &mut (), &env.cancel)?,
-            Some(path) => {
-                if let Some(dir) = path.parent() {
-                    std::fs::create_dir_all(dir).with_context(|| {
-                        format!("cannot create output folder {}", dir.display())
-                    })?;
-                }
-                let mut sink = McapSink::create(&env.files, path, McapSetup::from_scenario(&s)?)?;
-                let mut m = run_scenario_with(&s, &mut sink, &env.cancel)?;
-                // a log that cannot be written loses the log, not the metrics
-                if let Err(e) = sink.close(&m.report(), !m.interrupted) {
-                    m.log_failed(&e);
-                }
-                m
-            }
+            Some(folder) => match run_into(env, &s, folder) {
+                Ok(m) => m,
+                Err(RunError::Files { metrics, .. }) => *metrics,
+                Err(RunError::Run(e)) => return Err(e),
+            },
         };
         if m.interrupted {
             bail!(
@@ -69,31 +62,62 @@ fn run_case(env: &Env, case: &Case, mcap: Option<&Path>) -> Result<Metrics> {
     }
 }
 
+/// Where the cases of a batch write: `<out>/cases/<case>/` (`metrics.json`, `scenario.json`),
+/// with `mcap` also `<case>.mcap` there.
+#[derive(Debug, Clone, Copy)]
+pub struct CaseOutputs<'a> {
+    /// The batch's output folder.
+    pub out: &'a Path,
+    /// Whether each case writes its MCAP log.
+    pub mcap: bool,
+    /// Each case's scenario JSON, by case index ([`Batch::files`]).
+    pub files: &'a [serde_json::Value],
+}
+
+impl CaseOutputs<'_> {
+    /// The folder of `case`.
+    fn folder(&self, case: &Case) -> RunFolder {
+        let dir = case_dir(self.out, case);
+        RunFolder {
+            mcap: self.mcap.then(|| dir.join(format!("{}.mcap", case.name))),
+            dir,
+            compression: Compression::default(),
+            record: ScenarioRecord::Case(
+                self.files
+                    .get(case.index)
+                    .cloned()
+                    .unwrap_or(serde_json::Value::Null),
+            ),
+            eusama_curve: false,
+        }
+    }
+}
+
 /// Runs `cases` in parallel (all cores, or `RAYON_NUM_THREADS`), results in the given order;
-/// with `mcap_out`, each case also writes `<mcap_out>/cases/<case>/<case>.mcap`.
+/// with `outputs`, each case runs into its folder ([`CaseOutputs`]), else it writes nothing.
 /// `case_done` is called (from the worker threads) after each case, e.g. for a progress bar;
 /// `env.cancel` stops the runs (a case not started then is "not run").
 pub fn run_cases(
     env: &Env,
     cases: &[&Case],
-    mcap_out: Option<&Path>,
+    outputs: Option<CaseOutputs>,
     case_done: &(dyn Fn() + Sync),
 ) -> Vec<Result<Metrics>> {
     cases
         .par_iter()
         .map(|c| {
-            let mcap = mcap_out.map(|o| case_dir(o, c).join(format!("{}.mcap", c.name)));
-            let r = run_case(env, c, mcap.as_deref()).with_context(|| format!("case `{}`", c.name));
+            let folder = outputs.map(|o| o.folder(c));
+            let r = run_case(env, c, folder.as_ref()).with_context(|| format!("case `{}`", c.name));
             case_done();
             r
         })
         .collect()
 }
 
-/// Runs the cases of `batch` (only those of `shard`, if given) with [`run_cases`], writes
-/// each case's `metrics.json` and `scenario.json` to `<out>/cases/<case>/` (and its MCAP log
-/// with `mcap`), and returns the results. The batch outputs are [`super::write_outputs`]'s
-/// (or, for a shard, its results file).
+/// Runs the cases of `batch` (only those of `shard`, if given) with [`run_cases`], each into
+/// `<out>/cases/<case>/` (`metrics.json`, `scenario.json`, with `mcap` its MCAP log), and
+/// returns the results. The batch outputs are [`super::write_outputs`]'s (or, for a shard,
+/// its results file).
 pub fn run_batch(
     env: &Env,
     batch: &Batch,
@@ -107,8 +131,13 @@ pub fn run_batch(
         .iter()
         .filter(|c| shard.is_none_or(|s| c.index % s.count == s.index))
         .collect();
-    let results = run_cases(env, &cases, mcap.then_some(out), case_done);
-    let res = Results {
+    let outputs = CaseOutputs {
+        out,
+        mcap,
+        files: &batch.files,
+    };
+    let results = run_cases(env, &cases, Some(outputs), case_done);
+    Ok(Results {
         batch: batch.name.clone(),
         description: batch.description.clone(),
         columns: batch.columns.clone(),
@@ -116,25 +145,7 @@ pub fn run_batch(
         shard,
         cases_digest: shard.map(|_| batch.cases_digest()),
         results: cases.iter().zip(&results).map(|(c, r)| row(c, r)).collect(),
-    };
-    // a failure to write a case's files keeps the results of all (in the temporary folder)
-    let write_case = |c: &Case, m: &Metrics| -> Result<()> {
-        let dir = case_dir(out, c);
-        std::fs::create_dir_all(&dir)
-            .with_context(|| format!("cannot create output folder {}", dir.display()))?;
-        atomic::write_json(&env.files, &dir.join("metrics.json"), m)?;
-        atomic::write_json(
-            &env.files,
-            &dir.join("scenario.json"),
-            &batch.files[c.index],
-        )
-    };
-    for (c, r) in cases.iter().zip(&results) {
-        if let Ok(m) = r {
-            write_case(c, m).map_err(|e| super::report::keep_results(&env.files, &res, e))?;
-        }
-    }
-    Ok(res)
+    })
 }
 
 /// The output folder of one case, `<out>/cases/<case>`.

@@ -3,16 +3,14 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 
-use crate::outputs;
+use crate::run_folder::{RunError, RunFolder, ScenarioRecord, run_into};
 use qcar_core::Env;
-use qcar_core::formats::atomic;
 use qcar_core::formats::file_name::file_name;
 use qcar_core::metrics::eusama;
 use qcar_core::scenario;
-use qcar_core::session::run_scenario_with;
-use qcar_log::mcap::{Compression, McapSetup, McapSink};
+use qcar_log::mcap::Compression;
 
 /// Arguments of `qcar run`.
 #[derive(Debug, Clone, clap::Args)]
@@ -57,50 +55,24 @@ pub fn run(env: &Env, args: &RunArgs) -> Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("out").join(file_name(&s.resolved.name)));
-    std::fs::create_dir_all(&out)
-        .with_context(|| format!("cannot create output folder {}", out.display()))?;
     let mcap_path = (!args.no_mcap).then(|| {
         (args.mcap.clone())
             .unwrap_or_else(|| out.join(format!("{}.mcap", file_name(&s.resolved.name))))
     });
-    // no output may overwrite an input or replace what is not a regular file (a link, a
-    // FIFO): checked before the run, so its metrics are never computed and then lost (the
-    // MCAP log is checked when it is created)
-    for name in [
-        "metrics.json",
-        "scenario.resolved.json",
-        "eusama_curve.csv",
-        "eusama_curve.svg",
-        "eusama_curve.png",
-    ] {
-        env.files.refuse_input(&out.join(name))?;
-        atomic::refuse_non_regular(&out.join(name))?;
-    }
-    let mut mcap = match &mcap_path {
-        Some(p) => Some(McapSink::create(
-            &env.files,
-            p,
-            McapSetup {
-                compression: args.mcap_compression,
-                ..McapSetup::from_scenario(&s)?
-            },
-        )?),
-        None => None,
+    let folder = RunFolder {
+        dir: out.clone(),
+        mcap: mcap_path.clone(),
+        compression: args.mcap_compression,
+        record: ScenarioRecord::Resolved,
+        eusama_curve: true,
     };
-    let mut m = run_scenario_with(&s, &mut mcap, &env.cancel)
-        .with_context(|| format!("scenario {}", args.file.display()))?;
-    // a log that cannot be written (a full disk) loses the log, not the metrics
-    if let Some(sink) = mcap
-        && let Err(e) = sink.close(&m.report(), !m.interrupted)
-    {
-        m.log_failed(&e);
-    }
-    let report = m.report();
-    atomic::write_json(&env.files, &out.join("metrics.json"), &report)?;
-    atomic::write_json(&env.files, &out.join("scenario.resolved.json"), &s.resolved)?;
-    if let Some(e) = m.outcome.eusama.as_ref().filter(|_| m.has_samples()) {
-        outputs::write_curve(&env.files, &out, e)?;
-    }
+    let m = match run_into(env, &s, &folder) {
+        Ok(m) => m,
+        Err(RunError::Run(e)) => {
+            return Err(e.context(format!("scenario {}", args.file.display())));
+        }
+        Err(RunError::Files { error, .. }) => return Err(error),
+    };
     let mut folders = vec![out.clone()];
     if let Some(dir) = mcap_path.as_deref().and_then(std::path::Path::parent) {
         folders.push(dir.to_path_buf());

@@ -1,0 +1,154 @@
+//! One run of a scenario into a folder: the one call `qcar run` and every case of a batch make
+//! ([`run_into`]). It checks the outputs before anything is computed, creates the MCAP log,
+//! runs the scenario into it, finishes the log (a log that cannot be written loses the log,
+//! not the metrics), and writes `metrics.json`, the scenario's record and, for an EUSAMA run,
+//! its curve — every file atomically, none over an input.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use serde_json::Value;
+
+use qcar_core::Env;
+use qcar_core::formats::atomic;
+use qcar_core::scenario::Scenario;
+use qcar_core::session::{Metrics, run_scenario_with};
+use qcar_log::mcap::{Compression, McapSetup, McapSink};
+
+/// The scenario's record beside `metrics.json`.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ScenarioRecord {
+    /// `scenario.resolved.json`: the scenario as it ran, every default filled (`qcar run`).
+    Resolved,
+    /// `scenario.json`: the scenario as a batch file set it (a batch case's JSON).
+    Case(Value),
+}
+
+impl ScenarioRecord {
+    /// The record's file name.
+    pub fn file_name(&self) -> &'static str {
+        match self {
+            Self::Resolved => "scenario.resolved.json",
+            Self::Case(_) => "scenario.json",
+        }
+    }
+}
+
+/// Where one run writes, and what.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunFolder {
+    /// The run's folder, created if missing: `metrics.json`, the scenario's record, the
+    /// EUSAMA curve.
+    pub dir: PathBuf,
+    /// The MCAP log (in any folder, which must exist or is created), or `None` for none.
+    pub mcap: Option<PathBuf>,
+    /// The log's chunk compression.
+    pub compression: Compression,
+    /// The scenario's record.
+    pub record: ScenarioRecord,
+    /// Whether an EUSAMA run writes its curve (`eusama_curve.csv`, `.svg`, `.png`).
+    pub eusama_curve: bool,
+}
+
+impl RunFolder {
+    /// The files written into [`RunFolder::dir`], by name.
+    pub fn file_names(&self) -> Vec<&'static str> {
+        let mut names = vec!["metrics.json", self.record.file_name()];
+        if self.eusama_curve {
+            names.extend(["eusama_curve.csv", "eusama_curve.svg", "eusama_curve.png"]);
+        }
+        names
+    }
+}
+
+/// Why [`run_into`] failed.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// Nothing was kept: the outputs or the log could not be set up, or the simulation
+    /// failed.
+    #[error("{0:#}")]
+    Run(anyhow::Error),
+    /// The run finished (or was interrupted) but a file of its folder could not be written:
+    /// the metrics are kept here.
+    #[error("{error:#}")]
+    Files {
+        /// The run's metrics.
+        metrics: Box<Metrics>,
+        /// The write that failed.
+        error: anyhow::Error,
+    },
+}
+
+/// Runs `s` into `folder` (module doc) and returns its metrics. A run stopped by
+/// `env.cancel` returns its metrics marked interrupted, with its files written (they cover
+/// the part simulated); a log that could not be written is [`Metrics::log_error`], its
+/// warning in the metrics file.
+pub fn run_into(env: &Env, s: &Scenario, folder: &RunFolder) -> Result<Metrics, RunError> {
+    let mut m = run_logged(env, s, folder).map_err(RunError::Run)?;
+    let written = (|| -> anyhow::Result<()> {
+        let dir = &folder.dir;
+        atomic::write_json(&env.files, &dir.join("metrics.json"), &m.report())?;
+        let record = dir.join(folder.record.file_name());
+        match &folder.record {
+            ScenarioRecord::Resolved => atomic::write_json(&env.files, &record, &s.resolved)?,
+            ScenarioRecord::Case(v) => atomic::write_json(&env.files, &record, v)?,
+        }
+        if folder.eusama_curve
+            && let Some(e) = m.outcome.eusama.as_ref().filter(|_| m.has_samples())
+        {
+            crate::outputs::write_curve(&env.files, dir, e)?;
+        }
+        Ok(())
+    })();
+    match written {
+        Ok(()) => Ok(m),
+        Err(error) => {
+            if m.log_error.is_none() {
+                m.log_error = Some(format!("{error:#}"));
+            }
+            Err(RunError::Files {
+                metrics: Box::new(m),
+                error,
+            })
+        }
+    }
+}
+
+/// The folder and the log set up, the run, the log finished.
+fn run_logged(env: &Env, s: &Scenario, folder: &RunFolder) -> anyhow::Result<Metrics> {
+    create_dir(&folder.dir)?;
+    // no output may overwrite an input or replace what is not a regular file (a link, a
+    // FIFO): checked before the run, so its metrics are never computed and then lost (the
+    // MCAP log is checked when it is created)
+    for name in folder.file_names() {
+        let path = folder.dir.join(name);
+        env.files.refuse_input(&path)?;
+        atomic::refuse_non_regular(&path)?;
+    }
+    let mut mcap = match &folder.mcap {
+        Some(path) => {
+            if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+                create_dir(dir)?;
+            }
+            let setup = McapSetup {
+                compression: folder.compression,
+                ..McapSetup::from_scenario(s)?
+            };
+            Some(McapSink::create(&env.files, path, setup)?)
+        }
+        None => None,
+    };
+    let mut m = run_scenario_with(s, &mut mcap, &env.cancel)?;
+    // a log that cannot be written (a full disk) loses the log, not the metrics
+    if let Some(sink) = mcap
+        && let Err(e) = sink.close(&m.report(), !m.interrupted)
+    {
+        m.log_failed(&e);
+    }
+    Ok(m)
+}
+
+fn create_dir(dir: &Path) -> anyhow::Result<()> {
+    std::fs::create_dir_all(dir)
+        .with_context(|| format!("cannot create output folder {}", dir.display()))
+}
