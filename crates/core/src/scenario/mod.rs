@@ -310,10 +310,51 @@ fn build(env: &Env, file: ScenarioFile, dir: &Path) -> Result<Scenario> {
             file.damper = spec;
         }
     }
+    let damper = build_damper(env, &file, dir)?;
+    let input = build_input(env, &file)?;
+    let duration_s = drive_duration(&file, &input)?;
+    let rate = file.sample_rate_hz;
+    check_sampling(&file, duration_s, rate)?;
+    check_drive(&file, &input, duration_s)?;
+    // The step limit is a safety net against a stalled integration, not a length limit: it
+    // grows with the simulated time (an ISO 8608 road at 20 m/s takes about 5 000 steps per
+    // simulated second, so the fixed default stopped a one-hour drive after ~2 000 s).
+    let max_steps = SolverOptions::default()
+        .max_steps
+        .max((duration_s * MAX_STEPS_PER_S).ceil() as usize);
+    let solver = SolverOptions {
+        rtol: file.solver.rtol,
+        method: file.solver.method,
+        max_steps,
+        ..SolverOptions::default()
+    };
+    solver.validate().map_err(|e| e.within("solver"))?;
+    let vehicle = file.vehicle.clone();
+    vehicle
+        .validate(damper.stroke_limit())
+        .map_err(|e| e.within("vehicle"))?;
+    #[cfg(feature = "rapier")]
+    let course = course_run(&file, &input, duration_s, rate)?;
+    Ok(Scenario {
+        resolved: file,
+        vehicle,
+        damper,
+        input,
+        #[cfg(feature = "rapier")]
+        course,
+        duration_s,
+        solver,
+        sample_rate_hz: rate,
+    })
+}
+
+/// The damper model of `file` (its orifice law validated first), eqs. (2.1)–(2.15) for the
+/// twin-tube; a canonical damper file is read through `env.files`.
+fn build_damper(env: &Env, file: &ScenarioFile, dir: &Path) -> Result<Box<dyn Damper>> {
     let law = file.solver.orifice_law;
     // the law is the solver's field, checked before the damper that uses it
     law.validate().map_err(|e| e.within("solver.orifice_law"))?;
-    let damper: Box<dyn Damper> = match &file.damper {
+    Ok(match &file.damper {
         DamperSpec::TwinTube { params } => {
             Box::new(TwinTube::new(params.clone(), law).map_err(|e| e.within("damper.params"))?)
         }
@@ -334,8 +375,13 @@ fn build(env: &Env, file: ScenarioFile, dir: &Path) -> Result<Scenario> {
             p.validate().map_err(|e| e.within("damper"))?;
             Box::new(*p)
         }
-    };
-    let road_like = match (&file.road, course_road(&file)?) {
+    })
+}
+
+/// What drives the tyre: the road (or the course's profile) at the forward speed, or the
+/// EUSAMA plate; `env.cancel` stops the synthesis of a long ISO 8608 road.
+fn build_input(env: &Env, file: &ScenarioFile) -> Result<Input> {
+    let road_like = match (&file.road, course_road(file)?) {
         (Some(_), Some(_)) => bail!("give either `road` or `course`, not both"),
         (Some(road), None) => Some(
             road.build_cancellable(&env.cancel)
@@ -344,7 +390,7 @@ fn build(env: &Env, file: ScenarioFile, dir: &Path) -> Result<Scenario> {
         ),
         (None, course) => course,
     };
-    let input = match (road_like, &file.eusama) {
+    Ok(match (road_like, &file.eusama) {
         (Some(_), Some(_)) => {
             bail!("give either `road` or `eusama` (or an obstacle `course`), not both")
         }
@@ -374,8 +420,13 @@ fn build(env: &Env, file: ScenarioFile, dir: &Path) -> Result<Scenario> {
             }
             Input::Plate(EusamaPlate::new(e).map_err(|e| e.within("eusama"))?)
         }
-    };
-    let duration_s = match (file.duration_s, file.distance_m, &input) {
+    })
+}
+
+/// The simulated time [s]: `duration_s`, or `distance_m` at the road's speed, or the EUSAMA
+/// sweep's duration.
+fn drive_duration(file: &ScenarioFile, input: &Input) -> Result<f64> {
+    let duration_s = match (file.duration_s, file.distance_m, input) {
         (Some(_), Some(_), _) => bail!("give either `duration_s` or `distance_m`, not both"),
         (Some(d), None, _) => d,
         (None, Some(s), Input::Road { speed_m_s, .. }) => {
@@ -398,7 +449,12 @@ fn build(env: &Env, file: ScenarioFile, dir: &Path) -> Result<Scenario> {
             positive_allowed(duration_s, "a finite time > 0 [s]".into())
         );
     }
-    let rate = file.sample_rate_hz;
+    Ok(duration_s)
+}
+
+/// The sample rate [Hz] (the Wk filter's least to [`MAX_SAMPLE_RATE_HZ`]) and the number of
+/// samples ([`MIN_SAMPLES`] to [`MAX_SAMPLES`]).
+fn check_sampling(file: &ScenarioFile, duration_s: f64, rate: f64) -> Result<()> {
     if !(crate::metrics::wk_filter::MIN_RATE_HZ..=MAX_SAMPLE_RATE_HZ).contains(&rate) {
         bail!(
             "`sample_rate_hz` = {rate}: allowed is >= {} Hz (the ISO 2631 Wk filter needs it) \
@@ -433,26 +489,18 @@ fn build(env: &Env, file: ScenarioFile, dir: &Path) -> Result<Scenario> {
             MAX_SAMPLES / rate
         );
     }
-    check_drive(&file, &input, duration_s)?;
-    // The step limit is a safety net against a stalled integration, not a length limit: it
-    // grows with the simulated time (an ISO 8608 road at 20 m/s takes about 5 000 steps per
-    // simulated second, so the fixed default stopped a one-hour drive after ~2 000 s).
-    let max_steps = SolverOptions::default()
-        .max_steps
-        .max((duration_s * MAX_STEPS_PER_S).ceil() as usize);
-    let solver = SolverOptions {
-        rtol: file.solver.rtol,
-        method: file.solver.method,
-        max_steps,
-        ..SolverOptions::default()
-    };
-    solver.validate().map_err(|e| e.within("solver"))?;
-    let vehicle = file.vehicle.clone();
-    vehicle
-        .validate(damper.stroke_limit())
-        .map_err(|e| e.within("vehicle"))?;
-    #[cfg(feature = "rapier")]
-    let course = match (&file.course, &file.co_simulation, &input) {
+    Ok(())
+}
+
+/// The obstacle course and its co-simulation settings, when the scenario drives one.
+#[cfg(feature = "rapier")]
+fn course_run(
+    file: &ScenarioFile,
+    input: &Input,
+    duration_s: f64,
+    rate: f64,
+) -> Result<Option<CourseRun>> {
+    Ok(match (&file.course, &file.co_simulation, input) {
         (None, Some(_), _) => bail!("`co_simulation` is for an obstacle `course` only"),
         (None, None, _) => None,
         (Some(c), co, Input::Road { speed_m_s, .. }) => {
@@ -503,16 +551,5 @@ fn build(env: &Env, file: ScenarioFile, dir: &Path) -> Result<Scenario> {
             })
         }
         (Some(_), _, Input::Plate(_)) => bail!("give either `course` or `eusama`, not both"),
-    };
-    Ok(Scenario {
-        resolved: file,
-        vehicle,
-        damper,
-        input,
-        #[cfg(feature = "rapier")]
-        course,
-        duration_s,
-        solver,
-        sample_rate_hz: rate,
     })
 }

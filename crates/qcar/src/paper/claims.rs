@@ -27,8 +27,20 @@ pub struct Claim {
 /// Checks every claim listed in `docs/damper.md` on the simulated figures.
 pub fn claims(f: &Figures) -> Vec<Claim> {
     let mut out = Vec::new();
+    peaks_near_mid_stroke(f, &mut out);
+    peaks_depend_on_omega_a(f, &mut out);
+    rebound_against_compression(f, &mut out);
+    chamber_c_pressure(f, &mut out);
+    pressure_kinks(f, &mut out);
+    narrow_loop(f, &mut out);
+    asymmetry(f, &mut out);
+    shape_against_pk(f, &mut out);
+    shape_against_delta0(f, &mut out);
+    out
+}
 
-    // 1. peaks near mid-stroke
+/// The paper's claim: peaks near mid-stroke.
+fn peaks_near_mid_stroke(f: &Figures, out: &mut Vec<Claim>) {
     let offsets = f
         .fig2a
         .iter()
@@ -50,8 +62,10 @@ pub fn claims(f: &Figures) -> Vec<Claim> {
         holds: offsets < 0.1,
         criterion: "|x| / a < 0.1 at both peaks",
     });
+}
 
-    // 2. peaks depend on ωa
+/// The paper's claim: peaks depend on ωa.
+fn peaks_depend_on_omega_a(f: &Figures, out: &mut Vec<Claim>) {
     let mut worst: f64 = 0.0;
     let mut pairs = String::new();
     for c2a in &f.fig2a {
@@ -89,8 +103,10 @@ pub fn claims(f: &Figures) -> Vec<Claim> {
         holds: worst < 0.05 && (nonlin - 1.0).abs() > 0.05,
         criterion: "< 5 % apart at equal ωa, and not proportional to ωa",
     });
+}
 
-    // 3. rebound about twice compression (pk = 2 bar), and at pk = 0
+/// The paper's claim: rebound about twice compression (pk = 2 bar), and at pk = 0.
+fn rebound_against_compression(f: &Figures, out: &mut Vec<Claim>) {
     let ratio = |c: &Case| c.summary.force_max / c.summary.force_min.abs();
     let r2 = ratio(&f.fig3);
     let r0 = ratio(&f.fig4a[0]);
@@ -107,8 +123,10 @@ pub fn claims(f: &Figures) -> Vec<Claim> {
         holds: (1.5..=2.5).contains(&r2),
         criterion: "1.5 <= F_max / |F_min| <= 2.5 at pk = 2 bar",
     });
+}
 
-    // 4. p_C close to harmonic, small swings
+/// The paper's claim: p_C close to harmonic, small swings.
+fn chamber_c_pressure(f: &Figures, out: &mut Vec<Claim>) {
     let pc: Vec<f64> = f.fig3.cycle.iter().map(|s| s.states[2]).collect();
     let pa: Vec<f64> = f.fig3.cycle.iter().map(|s| s.states[0]).collect();
     let swing = |p: &[f64]| {
@@ -133,8 +151,10 @@ pub fn claims(f: &Figures) -> Vec<Claim> {
         holds: thd_c < 0.1 && swing_ratio < 0.5 && thd_c < thd_a,
         criterion: "THD(p_C) < 10 % and below THD(p_A), swing below half that of p_A",
     });
+}
 
-    // 5. kinks in p_A, p_B where the pressure difference crosses pk
+/// The paper's claim: kinks in p_A, p_B where the pressure difference crosses pk.
+fn pressure_kinks(f: &Figures, out: &mut Vec<Claim>) {
     let pk = TwinTubeParams::paper().pk;
     let rebound = crossings(&f.fig3.cycle, |s| s.states[0] - s.states[1], pk);
     let compression = crossings(&f.fig3.cycle, |s| s.states[1] - s.states[0], pk);
@@ -157,8 +177,10 @@ pub fn claims(f: &Figures) -> Vec<Claim> {
         holds: n_cross >= 2 && kink > 3.0,
         criterion: "at least 2 crossings per cycle, with a curvature jump > 3× the median there",
     });
+}
 
-    // 6. narrow F-v loop
+/// The paper's claim: narrow F-v loop.
+fn narrow_loop(f: &Figures, out: &mut Vec<Claim>) {
     let c = fv_curve(&f.fig3.cycle);
     let width = c.width.iter().copied().fold(0.0, f64::max);
     let range = f.fig3.summary.force_max - f.fig3.summary.force_min;
@@ -175,8 +197,12 @@ pub fn claims(f: &Figures) -> Vec<Claim> {
         holds: width / range < 0.1,
         criterion: "< 10 % of the force range",
     });
+}
 
-    // 7. asymmetric
+/// The paper's claim: the characteristic is asymmetric.
+fn asymmetry(f: &Figures, out: &mut Vec<Claim>) {
+    // the rebound-to-compression ratio of Fig. 3, as in the claim of rebound against compression
+    let r2 = f.fig3.summary.force_max / f.fig3.summary.force_min.abs();
     out.push(Claim {
         id: "fv_asymmetric_more_rebound",
         claim: "the characteristic is asymmetric, with more force in rebound",
@@ -189,8 +215,10 @@ pub fn claims(f: &Figures) -> Vec<Claim> {
         holds: r2 > 1.2,
         criterion: "F_max / |F_min| > 1.2",
     });
+}
 
-    // 8. pk = 0 progressive; pk > 0 inflection points
+/// The paper's claim: pk = 0 progressive; pk > 0 inflection points.
+fn shape_against_pk(f: &Figures, out: &mut Vec<Claim>) {
     let s0 = branch_shape(&fv_curve(&f.fig4a[0].cycle), true, 41);
     let c0 = branch_shape(&fv_curve(&f.fig4a[0].cycle), false, 41);
     let s2 = branch_shape(&fv_curve(&f.fig4a[2].cycle), true, 41);
@@ -226,8 +254,10 @@ pub fn claims(f: &Figures) -> Vec<Claim> {
         holds: s2.inflections >= 1 && s2.inflections > s0.inflections,
         criterion: "at least one inflection point, more than at pk = 0",
     });
+}
 
-    // 9. larger δ0: less asymmetry, degressive
+/// The paper's claim: larger δ0: less asymmetry, degressive.
+fn shape_against_delta0(f: &Figures, out: &mut Vec<Claim>) {
     let diffs: Vec<f64> = f
         .fig4b
         .iter()
@@ -302,7 +332,6 @@ pub fn claims(f: &Figures) -> Vec<Claim> {
         criterion: "the rebound index falls as δ0 grows and is degressive (< 1) at the \
                     largest δ0 (the compression branch is reported, not judged)",
     });
-    out
 }
 
 /// Largest jump of the curvature of p_A near the given times, relative to its median over

@@ -556,6 +556,35 @@ fn summary(
              a little of one objective buys the most of the others.\n"
         );
     }
+    tunings_table(&mut s, study, state, knee, bests);
+    unbeaten_references(&mut s, study, state, pareto);
+    constraints_section(&mut s, study, state, failed);
+    rebound_section(&mut s, study, state, bests, curves);
+    generations_section(&mut s, state);
+    failures_section(&mut s, state);
+    let _ = writeln!(
+        s,
+        "Files: `evaluations.csv` (every evaluation), `pareto.csv`, `pareto.json`, \
+         `pareto/<id>.json` (each Pareto tuning as a damper file for `qcar run` and `qcar \
+         batch`){}{}, `state.json` (the checkpoint).",
+        if study.objectives.len() >= 2 {
+            ", `front.png`"
+        } else {
+            ""
+        },
+        if curves.is_empty() { "" } else { ", `fv.png`" }
+    );
+    (s, headline)
+}
+
+/// The table of the tunings to look at: the knee, the best in each objective, the references.
+fn tunings_table(
+    s: &mut String,
+    study: &Study,
+    state: &State,
+    knee: Option<usize>,
+    bests: &[Option<usize>],
+) {
     // the table of the tunings to look at
     let mut rows: Vec<(String, &Evaluation)> = Vec::new();
     if let Some(k) = knee {
@@ -620,6 +649,11 @@ fn summary(
         );
     }
     let _ = writeln!(s);
+}
+
+/// A note for each feasible reference no tuning of the front dominates: the variables do not
+/// reach it.
+fn unbeaten_references(s: &mut String, study: &Study, state: &State, pareto: &[usize]) {
     // a reference the front does not beat: the variables do not reach it
     let front_pts: Vec<front::Evaluated> = pareto
         .iter()
@@ -639,6 +673,11 @@ fn summary(
             );
         }
     }
+}
+
+/// `## Constraints`: each constraint, the scenarios it is taken on and how many candidates met
+/// it (`failed`: the candidates that did not run).
+fn constraints_section(s: &mut String, study: &Study, state: &State, failed: usize) {
     // constraints
     if !study.constraints.is_empty() {
         let _ = writeln!(s, "## Constraints\n");
@@ -664,6 +703,17 @@ fn summary(
         }
         let _ = writeln!(s);
     }
+}
+
+/// `## Rebound and compression`: the rig's peak forces of the tunings shown, and what the
+/// best-comfort tuning's ratio says against the paper's conclusion.
+fn rebound_section(
+    s: &mut String,
+    study: &Study,
+    state: &State,
+    bests: &[Option<usize>],
+    curves: &[(String, Vec<[f64; 3]>)],
+) {
     // rebound against compression
     if !curves.is_empty() {
         let _ = writeln!(s, "## Rebound and compression\n");
@@ -717,6 +767,10 @@ fn summary(
             }
         }
     }
+}
+
+/// `## Generations`: the history, with how the hypervolume is scaled.
+fn generations_section(s: &mut String, state: &State) {
     // history
     let _ = writeln!(s, "## Generations\n");
     let _ = writeln!(
@@ -744,6 +798,10 @@ fn summary(
          range) is 1; – while no generation had a range in every \
          objective, or for a front of more than 300 tunings in three or more objectives.\n"
     );
+}
+
+/// `## Failed evaluations`: the first 20, with their errors.
+fn failures_section(s: &mut String, state: &State) {
     let failures: Vec<&Evaluation> = state
         .evaluations
         .iter()
@@ -764,19 +822,6 @@ fn summary(
         }
         let _ = writeln!(s);
     }
-    let _ = writeln!(
-        s,
-        "Files: `evaluations.csv` (every evaluation), `pareto.csv`, `pareto.json`, \
-         `pareto/<id>.json` (each Pareto tuning as a damper file for `qcar run` and `qcar \
-         batch`){}{}, `state.json` (the checkpoint).",
-        if study.objectives.len() >= 2 {
-            ", `front.png`"
-        } else {
-            ""
-        },
-        if curves.is_empty() { "" } else { ", `fv.png`" }
-    );
-    (s, headline)
 }
 
 fn meets(c: &super::study::Bound, v: f64) -> bool {
