@@ -409,3 +409,23 @@ fn check_validates_every_case_of_a_batch_and_mcap_writes_one_log_per_case() {
     }
     assert_eq!(logs, 6);
 }
+
+/// Hostile pass of issue 30: `check` called a batch file with broken JSON an invalid
+/// scenario file; it names the kind of file by its keys, as `batch` does.
+#[test]
+fn check_names_a_broken_batch_file_a_batch_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(
+        d.join("b.json"),
+        r#"{"name": "x", "base": {}, "mode": "cross", "variants": ["#,
+    )
+    .unwrap();
+    let out = qcar(d, &["check", "b.json"]);
+    assert!(!out.status.success());
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains("invalid batch file") && !stdout.contains("scenario file"),
+        "{stdout}"
+    );
+}

@@ -476,3 +476,99 @@ fn a_log_that_cannot_be_written_keeps_the_metrics() {
         );
     }
 }
+
+/// Hostile pass of issue 30: a case folder (or `cases/`) that is a symbolic link is refused,
+/// and nothing is written where it points; the other case runs.
+#[cfg(unix)]
+#[test]
+fn a_case_folder_that_is_a_link_writes_nothing_outside_the_output_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let batch = small_batch(d, ["soft", "hard"]);
+    std::fs::create_dir_all(d.join("outside")).unwrap();
+    std::fs::create_dir_all(d.join("o/cases")).unwrap();
+    std::os::unix::fs::symlink("../../outside", d.join("o/cases/soft")).unwrap();
+    let out = qcar(d, &["batch", &batch, "--out", "o", "--mcap"]);
+    assert!(!out.status.success());
+    assert_eq!(std::fs::read_dir(d.join("outside")).unwrap().count(), 0);
+    let r: Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("o/results.json")).unwrap()).unwrap();
+    let rows = r["results"].as_array().unwrap();
+    let e = rows[0]["error"].as_str().unwrap_or_default();
+    assert!(e.contains("is a symbolic link"), "{e}");
+    assert!(rows[1]["metrics"]["accel_wk_rms_m_s2"].is_number());
+    assert!(d.join("o/cases/hard/hard.mcap").is_file());
+}
+
+/// Hostile pass of issue 30: an MCAP log named as one of the run's own files was replaced by
+/// it (exit 0, no log); it is refused before the run.
+#[test]
+fn a_log_named_as_the_runs_own_file_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let file = scenario(d, "s.json", "s");
+    for name in ["metrics.json", "scenario.resolved.json"] {
+        let e = qcar_err(
+            d,
+            &["run", &file, "--out", "r", "--mcap", &format!("r/{name}")],
+        );
+        assert!(
+            e.contains(&format!("would be replaced by the run's {name}")),
+            "{e}"
+        );
+        assert!(!d.join("r").join(name).exists());
+    }
+    // the same file by another path
+    let e = qcar_err(
+        d,
+        &["run", &file, "--out", "r", "--mcap", "r/./metrics.json"],
+    );
+    assert!(e.contains("would be replaced"), "{e}");
+}
+
+/// Hostile pass of issue 30: a rerun into the same folder left an earlier run's metrics.json
+/// beside a case that now fails, as if it had run; a case's folder holds this run's outputs
+/// or none.
+#[test]
+fn a_case_that_fails_on_a_rerun_leaves_no_earlier_metrics() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let batch = small_batch(d, ["soft", "hard"]);
+    qcar_ok(d, &["batch", &batch, "--out", "o"]);
+    assert!(d.join("o/cases/hard/metrics.json").is_file());
+    let text = std::fs::read_to_string(d.join(&batch)).unwrap();
+    std::fs::write(d.join(&batch), text.replace("3000", "-5")).unwrap();
+    let out = qcar(d, &["batch", &batch, "--out", "o"]);
+    assert!(!out.status.success());
+    assert!(!d.join("o/cases/hard/metrics.json").exists());
+    assert!(!d.join("o/cases/hard/scenario.json").exists());
+    assert!(d.join("o/cases/soft/metrics.json").is_file());
+    // and a run that fails leaves no metrics.json of the run before
+    let file = scenario(d, "s.json", "s");
+    qcar_ok(d, &["run", &file, "--out", "r", "--no-mcap"]);
+    assert!(d.join("r/metrics.json").is_file());
+}
+
+/// Hostile pass of issue 30: under `ulimit -f` without `trap '' XFSZ` the signal killed the
+/// batch mid-write (no results.json); qcar catches SIGXFSZ, so the write fails with EFBIG
+/// and the outputs are finished.
+#[cfg(unix)]
+#[test]
+fn a_file_size_limit_is_a_write_error_not_a_kill() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let s = with(bump("long"), serde_json::json!({"duration_s": 3}));
+    std::fs::write(d.join("long.json"), s.to_string()).unwrap();
+    let out = Command::new("sh")
+        .arg("-c")
+        .arg("ulimit -f 600 && exec \"$0\" \"$@\"")
+        .arg(env!("CARGO_BIN_EXE_qcar"))
+        .args(["run", "long.json", "--out", "full"])
+        .current_dir(d)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("holds its metrics"), "{stderr}");
+    assert!(d.join("full/metrics.json").is_file());
+}

@@ -548,3 +548,24 @@ fn the_shipped_study_checks_and_has_a_schema() {
     let v: Value = serde_json::from_str(&schema).unwrap();
     assert!(v["properties"]["variables"].is_object(), "{schema}");
 }
+
+/// Hostile pass of issue 30: a scenario's `set` of a vehicle field was silently replaced by
+/// the study's `vehicle` (the study ran as if it were not there); it is refused.
+#[test]
+fn a_vehicle_set_that_the_studys_vehicle_would_replace_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    study(
+        d,
+        json!({"scenarios": [{"label": "bump", "scenario": bump(),
+                              "set": {"vehicle.sprung_mass_kg": 1e9}}]}),
+    );
+    let out = qcar(d, &["check", "study.json"]);
+    assert!(!out.status.success());
+    let e = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        e.contains("at `scenarios[0].set.vehicle.sprung_mass_kg`")
+            && e.contains("the study's `vehicle` replaces"),
+        "{e}"
+    );
+}

@@ -10,14 +10,16 @@ use qcar_core::{Env, scenario};
 /// Whether a file is a batch file rather than a scenario: a JSON object with `base` and
 /// `variants`.
 pub fn is_batch(files: &Files, path: &Path) -> bool {
-    qcar_core::formats::input::read_json_text(files, path, "file")
-        .ok()
-        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
-        .and_then(|v| {
-            v.as_object()
-                .map(|o| o.contains_key("base") && o.contains_key("variants"))
-        })
-        .unwrap_or(false)
+    let Ok(text) = qcar_core::formats::input::read_json_text(files, path, "file") else {
+        return false;
+    };
+    match serde_json::from_str::<serde_json::Value>(&text) {
+        Ok(v) => v
+            .as_object()
+            .is_some_and(|o| o.contains_key("base") && o.contains_key("variants")),
+        // malformed JSON: a batch by its keys, so the error names the right kind of file
+        Err(_) => text.contains("\"base\"") && text.contains("\"variants\""),
+    }
 }
 
 /// Whether a file is a study file (`qcar tune`) rather than a scenario: a JSON object with

@@ -51,6 +51,23 @@ pub struct RunFolder {
 }
 
 impl RunFolder {
+    /// Removes the files an earlier run left in [`RunFolder::dir`] under this run's names
+    /// (regular files only; a missing folder has none): the folder then holds this run's
+    /// outputs or none, and an earlier run's metrics never pass for those of a run that
+    /// failed or was stopped before it wrote its own. [`run_into`] calls it before the run;
+    /// a batch also for a case that does not run.
+    pub fn remove_earlier(&self) -> anyhow::Result<()> {
+        for name in self.file_names() {
+            let path = self.dir.join(name);
+            if std::fs::symlink_metadata(&path).is_ok_and(|m| m.file_type().is_file()) {
+                std::fs::remove_file(&path).with_context(|| {
+                    format!("cannot remove the earlier output {}", path.display())
+                })?;
+            }
+        }
+        Ok(())
+    }
+
     /// The files written into [`RunFolder::dir`], by name.
     pub fn file_names(&self) -> Vec<&'static str> {
         let mut names = vec!["metrics.json", self.record.file_name()];
@@ -120,11 +137,23 @@ fn run_logged(env: &Env, s: &Scenario, folder: &RunFolder) -> anyhow::Result<Met
     // no output may overwrite an input or replace what is not a regular file (a link, a
     // FIFO): checked before the run, so its metrics are never computed and then lost (the
     // MCAP log is checked when it is created)
-    for name in folder.file_names() {
+    let names = folder.file_names();
+    for name in &names {
         let path = folder.dir.join(name);
         env.files.refuse_input(&path)?;
         atomic::refuse_non_regular(&path)?;
     }
+    // the log must not be one of the folder's files: it would be replaced by it
+    if let Some(log) = &folder.mcap
+        && let Some(name) = names.iter().find(|n| same_file(log, &folder.dir.join(n)))
+    {
+        anyhow::bail!(
+            "the MCAP log {} would be replaced by the run's {name}: give the log another name \
+             (default <out>/<scenario>.mcap)",
+            log.display()
+        );
+    }
+    folder.remove_earlier()?;
     let mut mcap = match &folder.mcap {
         Some(path) => {
             if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
@@ -146,6 +175,19 @@ fn run_logged(env: &Env, s: &Scenario, folder: &RunFolder) -> anyhow::Result<Met
         m.log_failed(&e);
     }
     Ok(m)
+}
+
+/// Whether `a` and `b` name the same file: the same name in the same folder (the folders
+/// compared as the file system resolves them, so `out/./x` is `out/x`).
+fn same_file(a: &Path, b: &Path) -> bool {
+    let parent = |p: &Path| {
+        let d = p
+            .parent()
+            .filter(|d| !d.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        std::fs::canonicalize(d).unwrap_or_else(|_| d.to_path_buf())
+    };
+    a.file_name() == b.file_name() && parent(a) == parent(b)
 }
 
 fn create_dir(dir: &Path) -> anyhow::Result<()> {

@@ -22,6 +22,12 @@ use qcar_log::mcap::Compression;
 /// with the error ([`Metrics::log_error`]).
 fn run_case(env: &Env, case: &Case, folder: Option<&RunFolder>) -> Result<Metrics> {
     let run = || -> Result<Metrics> {
+        // a case writes only inside the output folder, and its folder holds this run's
+        // outputs or none (also when it is invalid or not run)
+        if let Some(f) = folder {
+            refuse_linked_folder(f)?;
+            f.remove_earlier()?;
+        }
         if env.cancel.is_cancelled() {
             bail!(
                 "not run: the batch was interrupted by {}",
@@ -146,6 +152,23 @@ pub fn run_batch(
         cases_digest: shard.map(|_| batch.cases_digest()),
         results: cases.iter().zip(&results).map(|(c, r)| row(c, r)).collect(),
     })
+}
+
+/// A case's folder, `<out>/cases/<case>`, and `<out>/cases` must be folders, not symbolic
+/// links: a link would write the case's files outside the batch's output folder.
+fn refuse_linked_folder(folder: &RunFolder) -> Result<()> {
+    let dir = &folder.dir;
+    for d in [dir.parent(), Some(dir.as_path())].into_iter().flatten() {
+        if std::fs::symlink_metadata(d).is_ok_and(|m| m.file_type().is_symlink()) {
+            bail!(
+                "the case folder {} is a symbolic link (to {}): a case writes only inside the \
+                 batch's output folder; remove the link or give another --out",
+                d.display(),
+                std::fs::read_link(d).map_or_else(|_| "?".into(), |t| t.display().to_string())
+            );
+        }
+    }
+    Ok(())
 }
 
 /// The output folder of one case, `<out>/cases/<case>`.

@@ -220,8 +220,14 @@ fn typed<T: serde::de::DeserializeOwned>(value: Value, prefix: &str) -> Result<T
 /// validates every case ([`parse`]).
 pub fn load(env: &Env, path: &Path) -> Result<Batch> {
     let text = qcar_core::formats::input::read_json_text(&env.files, path, "batch file")?;
-    parse(env, &text, path.parent().unwrap_or(Path::new(".")))
-        .with_context(|| format!("invalid batch file {}", path.display()))
+    parse(env, &text, path.parent().unwrap_or(Path::new("."))).map_err(|e| {
+        // a stopped validation says so, not that the file is invalid
+        if e.is::<Interrupted>() {
+            e
+        } else {
+            e.context(format!("invalid batch file {}", path.display()))
+        }
+    })
 }
 
 /// Parses batch text and validates every case on all cores (an invalid case keeps its
@@ -229,7 +235,7 @@ pub fn load(env: &Env, path: &Path) -> Result<Batch> {
 /// resolves against `dir`, files are read through `env.files`, and `env.cancel` stops the
 /// validation (an [`Interrupted`] error).
 pub fn parse(env: &Env, text: &str, dir: &Path) -> Result<Batch> {
-    let x = expand(&env.files, text, dir)?;
+    let x = expand(&env.files, &env.cancel, text, dir)?;
     let cases: Vec<Case> = x
         .cases
         .par_iter()
@@ -270,7 +276,7 @@ pub fn parse(env: &Env, text: &str, dir: &Path) -> Result<Batch> {
 /// The [`Batch::cases_digest`] of batch text, without validating its cases (`qcar tune
 /// --tell` checks that shards ran the asked cases).
 pub fn cases_digest_of(files: &Files, text: &str, dir: &Path) -> Result<String> {
-    let x = expand(files, text, dir)?;
+    let x = expand(files, &damper::Cancel::never(), text, dir)?;
     Ok(digest(x.cases.iter().zip(&x.files).map(|(c, v)| {
         (c.index, c.name.as_str(), c.label.as_str(), v)
     })))
@@ -291,8 +297,8 @@ struct Expanded {
 }
 
 /// Reads the batch file's own fields and expands its cases (every limit checked before the
-/// cross product is built).
-fn expand(files: &Files, text: &str, dir: &Path) -> Result<Expanded> {
+/// cross product is built); `cancel` stops the expansion of a large batch.
+fn expand(files: &Files, cancel: &damper::Cancel, text: &str, dir: &Path) -> Result<Expanded> {
     let value: Value = json::parse(text).context("not valid JSON")?;
     if !value.is_object() {
         bail!(
@@ -338,7 +344,15 @@ fn expand(files: &Files, text: &str, dir: &Path) -> Result<Expanded> {
     // file names that differ only in case are one folder on macOS and Windows
     let mut seen: BTreeMap<String, (String, String)> = BTreeMap::new();
     let mut scenarios = Vec::with_capacity(cases.len());
+    let n = cases.len();
     for (i, c) in cases.iter_mut().enumerate() {
+        if cancel.is_cancelled() {
+            return Err(Interrupted::new(
+                cancel,
+                format!("while expanding batch {} (case {i} of {n})", spec.name),
+            )
+            .into());
+        }
         c.index = i;
         let key = collision_key(&c.name);
         if let Some((label, name)) = seen.insert(key, (c.label.clone(), c.name.clone())) {
@@ -616,7 +630,13 @@ mod tests {
         );
         let e = format!(
             "{:#}",
-            expand(&Files::new(), &text, Path::new(".")).unwrap_err()
+            expand(
+                &Files::new(),
+                &damper::Cancel::never(),
+                &text,
+                Path::new(".")
+            )
+            .unwrap_err()
         );
         assert!(
             e.contains("1000 × 1000 × 1000 × 1000") && e.contains("100000"),
@@ -629,7 +649,13 @@ mod tests {
         );
         let e = format!(
             "{:#}",
-            expand(&Files::new(), &big, Path::new(".")).unwrap_err()
+            expand(
+                &Files::new(),
+                &damper::Cancel::never(),
+                &big,
+                Path::new(".")
+            )
+            .unwrap_err()
         );
         assert!(
             e.contains("allowed are at most 255 cases of this base"),

@@ -131,6 +131,12 @@ fn run(env: &qcar_core::Env, command: &Command) -> anyhow::Result<()> {
 /// in signal context. A signal that was ignored when qcar started (`nohup` ignores SIGHUP, a
 /// script's background job SIGINT) stays ignored.
 pub fn install_interrupt_handler() {
+    // a file-size limit (`ulimit -f`) must be a write error the outputs report (EFBIG, the
+    // metrics kept), not SIGXFSZ's default action, which kills the process mid-write
+    let caught = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    if let Err(e) = signal_hook::flag::register(signal_hook::consts::SIGXFSZ, caught) {
+        eprintln!("warning: cannot catch SIGXFSZ ({e}); a file-size limit will kill the run");
+    }
     let ignored = ignored_signals();
     let numbers: Vec<i32> = signals::SIGNALS
         .iter()

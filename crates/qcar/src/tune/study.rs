@@ -212,6 +212,15 @@ impl Study {
                 bail!("at `{at}.scenario`: a scenario must be a JSON object");
             }
             for (path, v) in &s.set {
+                // the study's `vehicle` replaces the scenario's whole vehicle below, so a set
+                // inside it would be lost without a word
+                if file.vehicle.is_some() && (path == "vehicle" || path.starts_with("vehicle.")) {
+                    bail!(
+                        "at `{at}.set.{path}`: the study's `vehicle` replaces every scenario's \
+                         vehicle, so this set would be lost; set the field in the study's \
+                         `vehicle`, or remove the study's `vehicle` and give each scenario its own"
+                    );
+                }
                 set_path(&mut value, path, v.clone())
                     .with_context(|| format!("at `{at}.set.{path}`"))?;
             }
