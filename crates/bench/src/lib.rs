@@ -548,11 +548,11 @@ impl StepCounts {
 }
 
 impl SampleSink for StepCounts {
-    fn push(&mut self, _sample: &Sample) -> Result<(), String> {
+    fn push(&mut self, _sample: &Sample) -> Result<(), vehicle::SinkError> {
         Ok(())
     }
 
-    fn finish(&mut self, end: &vehicle::RunEnd) -> Result<(), String> {
+    fn finish(&mut self, end: &vehicle::RunEnd) -> Result<(), vehicle::SinkError> {
         let c = Self::of(&end.stats);
         self.steps += c.steps;
         self.rejected += c.rejected;

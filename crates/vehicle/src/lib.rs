@@ -24,4 +24,4 @@ pub use params::{Preset, QuarterCarParams, StopParams};
 pub use quarter_car::{DEFAULT_SAMPLE_RATE_HZ, QuarterCar, SimSettings, simulate};
 pub use road::iso8608::{Iso8608Class, Iso8608Road, Iso8608Spec};
 pub use road::{DataSpan, Road, RoadSpec};
-pub use sample::{Collect, FnSink, RunEnd, RunInfo, Sample, SampleSink, SimPath};
+pub use sample::{Collect, FnSink, RunEnd, RunInfo, Sample, SampleSink, SimPath, SinkError};

@@ -678,7 +678,7 @@ pub fn simulate_obstacles(
         sample_rate_hz: settings.sample_rate_hz,
         duration_s: settings.duration_s,
     })
-    .map_err(SimError::Sink)?;
+    .map_err(|e| SimError::Sink(e.0))?;
     // the flows and valve openings at each sample only for a sink that reads them (asked
     // after `begin`, as on the ODE path)
     let wants_diagnostics = sink.wants_diagnostics();
@@ -740,7 +740,7 @@ pub fn simulate_obstacles(
                     contact: tyre.contacts > 0,
                 };
                 sample.fill(&mechanics, damper, &s, wants_diagnostics);
-                sink.push(&sample).map_err(SimError::Sink)?;
+                sink.push(&sample).map_err(|e| SimError::Sink(e.0))?;
                 stats.samples += 1;
                 t_reached = t;
             }
@@ -790,7 +790,7 @@ pub fn simulate_obstacles(
             ..SolverStats::default()
         },
     };
-    let finished = sink.finish(&end).map_err(SimError::Sink);
+    let finished = sink.finish(&end).map_err(|e| SimError::Sink(e.0));
     result?;
     finished?;
     Ok(stats)

@@ -14,14 +14,14 @@
 //! `Box<S>`, `Option<S>` (absent: nothing) and tuples of sinks are sinks.
 //!
 //! ```
-//! use vehicle::{RunEnd, RunInfo, Sample, SampleSink};
+//! use vehicle::{RunEnd, RunInfo, Sample, SampleSink, SinkError};
 //!
 //! /// The largest tyre force of a run [N].
 //! #[derive(Default)]
 //! struct PeakTyreForce(f64);
 //!
 //! impl SampleSink for PeakTyreForce {
-//!     fn push(&mut self, s: &Sample) -> Result<(), String> {
+//!     fn push(&mut self, s: &Sample) -> Result<(), SinkError> {
 //!         self.0 = self.0.max(s.tyre_force_n);
 //!         Ok(())
 //!     }
@@ -199,18 +199,36 @@ pub struct RunEnd {
     pub stats: SolverStats,
 }
 
+/// Why a sink stopped a run: its message (an output that could not be written, a limit
+/// reached), which the run's error carries ([`damper::SimError::Sink`]).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct SinkError(pub String);
+
+impl From<String> for SinkError {
+    fn from(message: String) -> Self {
+        Self(message)
+    }
+}
+
+impl From<&str> for SinkError {
+    fn from(message: &str) -> Self {
+        Self(message.to_string())
+    }
+}
+
 /// A consumer of the sample stream (see the module documentation).
 pub trait SampleSink {
     /// Called once before the first sample.
-    fn begin(&mut self, _info: &RunInfo<'_>) -> Result<(), String> {
+    fn begin(&mut self, _info: &RunInfo<'_>) -> Result<(), SinkError> {
         Ok(())
     }
 
     /// One output sample; an error stops the run with that message.
-    fn push(&mut self, sample: &Sample) -> Result<(), String>;
+    fn push(&mut self, sample: &Sample) -> Result<(), SinkError>;
 
     /// Called once after the last sample, also when the run stopped on an error.
-    fn finish(&mut self, _end: &RunEnd) -> Result<(), String> {
+    fn finish(&mut self, _end: &RunEnd) -> Result<(), SinkError> {
         Ok(())
     }
 
@@ -223,13 +241,13 @@ pub trait SampleSink {
 }
 
 impl<S: SampleSink + ?Sized> SampleSink for &mut S {
-    fn begin(&mut self, info: &RunInfo<'_>) -> Result<(), String> {
+    fn begin(&mut self, info: &RunInfo<'_>) -> Result<(), SinkError> {
         (**self).begin(info)
     }
-    fn push(&mut self, sample: &Sample) -> Result<(), String> {
+    fn push(&mut self, sample: &Sample) -> Result<(), SinkError> {
         (**self).push(sample)
     }
-    fn finish(&mut self, end: &RunEnd) -> Result<(), String> {
+    fn finish(&mut self, end: &RunEnd) -> Result<(), SinkError> {
         (**self).finish(end)
     }
     fn wants_diagnostics(&self) -> bool {
@@ -238,13 +256,13 @@ impl<S: SampleSink + ?Sized> SampleSink for &mut S {
 }
 
 impl<S: SampleSink + ?Sized> SampleSink for Box<S> {
-    fn begin(&mut self, info: &RunInfo<'_>) -> Result<(), String> {
+    fn begin(&mut self, info: &RunInfo<'_>) -> Result<(), SinkError> {
         (**self).begin(info)
     }
-    fn push(&mut self, sample: &Sample) -> Result<(), String> {
+    fn push(&mut self, sample: &Sample) -> Result<(), SinkError> {
         (**self).push(sample)
     }
-    fn finish(&mut self, end: &RunEnd) -> Result<(), String> {
+    fn finish(&mut self, end: &RunEnd) -> Result<(), SinkError> {
         (**self).finish(end)
     }
     fn wants_diagnostics(&self) -> bool {
@@ -254,20 +272,20 @@ impl<S: SampleSink + ?Sized> SampleSink for Box<S> {
 
 /// No sink: every sample is dropped.
 impl SampleSink for () {
-    fn push(&mut self, _sample: &Sample) -> Result<(), String> {
+    fn push(&mut self, _sample: &Sample) -> Result<(), SinkError> {
         Ok(())
     }
 }
 
 /// An absent sink receives nothing.
 impl<S: SampleSink> SampleSink for Option<S> {
-    fn begin(&mut self, info: &RunInfo<'_>) -> Result<(), String> {
+    fn begin(&mut self, info: &RunInfo<'_>) -> Result<(), SinkError> {
         self.as_mut().map_or(Ok(()), |s| s.begin(info))
     }
-    fn push(&mut self, sample: &Sample) -> Result<(), String> {
+    fn push(&mut self, sample: &Sample) -> Result<(), SinkError> {
         self.as_mut().map_or(Ok(()), |s| s.push(sample))
     }
-    fn finish(&mut self, end: &RunEnd) -> Result<(), String> {
+    fn finish(&mut self, end: &RunEnd) -> Result<(), SinkError> {
         self.as_mut().map_or(Ok(()), |s| s.finish(end))
     }
     fn wants_diagnostics(&self) -> bool {
@@ -280,15 +298,15 @@ impl<S: SampleSink> SampleSink for Option<S> {
 macro_rules! tuple_sink {
     ($($name:ident . $i:tt),+) => {
         impl<$($name: SampleSink),+> SampleSink for ($($name,)+) {
-            fn begin(&mut self, info: &RunInfo<'_>) -> Result<(), String> {
+            fn begin(&mut self, info: &RunInfo<'_>) -> Result<(), SinkError> {
                 $(self.$i.begin(info)?;)+
                 Ok(())
             }
-            fn push(&mut self, sample: &Sample) -> Result<(), String> {
+            fn push(&mut self, sample: &Sample) -> Result<(), SinkError> {
                 $(self.$i.push(sample)?;)+
                 Ok(())
             }
-            fn finish(&mut self, end: &RunEnd) -> Result<(), String> {
+            fn finish(&mut self, end: &RunEnd) -> Result<(), SinkError> {
                 let mut result = Ok(());
                 $(
                     let r = self.$i.finish(end);
@@ -315,7 +333,7 @@ pub struct FnSink<F> {
     diagnostics: bool,
 }
 
-impl<F: FnMut(&Sample) -> Result<(), String>> FnSink<F> {
+impl<F: FnMut(&Sample) -> Result<(), SinkError>> FnSink<F> {
     /// Calls `push` with every sample; no damper diagnostics.
     pub fn new(push: F) -> Self {
         Self {
@@ -333,8 +351,8 @@ impl<F: FnMut(&Sample) -> Result<(), String>> FnSink<F> {
     }
 }
 
-impl<F: FnMut(&Sample) -> Result<(), String>> SampleSink for FnSink<F> {
-    fn push(&mut self, sample: &Sample) -> Result<(), String> {
+impl<F: FnMut(&Sample) -> Result<(), SinkError>> SampleSink for FnSink<F> {
+    fn push(&mut self, sample: &Sample) -> Result<(), SinkError> {
         (self.push)(sample)
     }
     fn wants_diagnostics(&self) -> bool {
@@ -348,7 +366,7 @@ impl<F: FnMut(&Sample) -> Result<(), String>> SampleSink for FnSink<F> {
 pub struct Collect(pub Vec<Sample>);
 
 impl SampleSink for Collect {
-    fn push(&mut self, sample: &Sample) -> Result<(), String> {
+    fn push(&mut self, sample: &Sample) -> Result<(), SinkError> {
         self.0.push(sample.clone());
         Ok(())
     }
@@ -371,15 +389,15 @@ mod tests {
     }
 
     impl SampleSink for Count {
-        fn begin(&mut self, _: &RunInfo<'_>) -> Result<(), String> {
+        fn begin(&mut self, _: &RunInfo<'_>) -> Result<(), SinkError> {
             self.begun = true;
             Ok(())
         }
-        fn push(&mut self, _: &Sample) -> Result<(), String> {
+        fn push(&mut self, _: &Sample) -> Result<(), SinkError> {
             self.pushed += 1;
             Ok(())
         }
-        fn finish(&mut self, _: &RunEnd) -> Result<(), String> {
+        fn finish(&mut self, _: &RunEnd) -> Result<(), SinkError> {
             self.finished = true;
             if self.fail_finish {
                 Err("full disk".into())
@@ -409,7 +427,7 @@ mod tests {
             let mut both = (&mut a, Box::new(&mut b));
             assert!(!both.wants_diagnostics());
             both.push(&Sample::default()).unwrap();
-            assert_eq!(both.finish(&end), Err("full disk".to_string()));
+            assert_eq!(both.finish(&end), Err(SinkError("full disk".into())));
         }
         assert_eq!((a.pushed, b.pushed), (1, 1));
         assert!(

@@ -115,7 +115,7 @@ impl ComfortAccumulator {
 
 /// The comfort of the body: its acceleration [`Sample::body_a_m_s2`].
 impl SampleSink for ComfortAccumulator {
-    fn push(&mut self, s: &Sample) -> Result<(), String> {
+    fn push(&mut self, s: &Sample) -> Result<(), vehicle::SinkError> {
         self.add(s.body_a_m_s2);
         Ok(())
     }

@@ -315,7 +315,7 @@ impl EusamaAccumulator {
 
 /// The EUSAMA test reads the tyre force against time.
 impl SampleSink for EusamaAccumulator {
-    fn push(&mut self, s: &Sample) -> Result<(), String> {
+    fn push(&mut self, s: &Sample) -> Result<(), vehicle::SinkError> {
         self.add(s.t, s.tyre_force_n);
         Ok(())
     }

@@ -37,7 +37,7 @@ impl HubForceAccumulator {
 }
 
 impl SampleSink for HubForceAccumulator {
-    fn push(&mut self, s: &Sample) -> Result<(), String> {
+    fn push(&mut self, s: &Sample) -> Result<(), vehicle::SinkError> {
         self.min_n = self.min_n.min(s.tyre_force_x_n);
         Ok(())
     }
@@ -91,14 +91,14 @@ impl RunMetrics {
 }
 
 impl SampleSink for RunMetrics {
-    fn begin(&mut self, info: &RunInfo<'_>) -> Result<(), String> {
+    fn begin(&mut self, info: &RunInfo<'_>) -> Result<(), vehicle::SinkError> {
         self.comfort.begin(info)?;
         self.holding.begin(info)?;
         self.eusama.begin(info)?;
         self.hub_force.begin(info)
     }
 
-    fn push(&mut self, s: &Sample) -> Result<(), String> {
+    fn push(&mut self, s: &Sample) -> Result<(), vehicle::SinkError> {
         self.samples += 1;
         self.comfort.push(s)?;
         self.holding.push(s)?;
@@ -106,7 +106,7 @@ impl SampleSink for RunMetrics {
         self.hub_force.push(s)
     }
 
-    fn finish(&mut self, end: &RunEnd) -> Result<(), String> {
+    fn finish(&mut self, end: &RunEnd) -> Result<(), vehicle::SinkError> {
         SampleSink::finish(&mut self.comfort, end)?;
         SampleSink::finish(&mut self.holding, end)?;
         self.eusama.finish(end)?;

@@ -189,12 +189,12 @@ impl RoadHoldingAccumulator {
 /// Road holding, packaging and damper loads; the chamber pressures of the damper that
 /// [`RunInfo`] names ([`damper::Damper::pressure_states`]).
 impl SampleSink for RoadHoldingAccumulator {
-    fn begin(&mut self, info: &RunInfo<'_>) -> Result<(), String> {
+    fn begin(&mut self, info: &RunInfo<'_>) -> Result<(), vehicle::SinkError> {
         self.pressure_states = info.damper.pressure_states();
         Ok(())
     }
 
-    fn push(&mut self, s: &Sample) -> Result<(), String> {
+    fn push(&mut self, s: &Sample) -> Result<(), vehicle::SinkError> {
         self.add(s);
         Ok(())
     }

@@ -542,12 +542,13 @@ impl McapSink {
 
 /// Every sample on every channel; the damper's diagnostics (flows, valve openings) too.
 impl SampleSink for McapSink {
-    fn begin(&mut self, info: &RunInfo<'_>) -> Result<(), String> {
+    fn begin(&mut self, info: &RunInfo<'_>) -> Result<(), vehicle::SinkError> {
         SampleSink::begin(&mut self.holding, info)
     }
 
-    fn push(&mut self, sample: &Sample) -> Result<(), String> {
-        self.write_sample(sample).map_err(|e| format!("{e:#}"))
+    fn push(&mut self, sample: &Sample) -> Result<(), vehicle::SinkError> {
+        self.write_sample(sample)
+            .map_err(|e| vehicle::SinkError(format!("{e:#}")))
     }
 
     fn wants_diagnostics(&self) -> bool {
