@@ -429,3 +429,40 @@ fn check_names_a_broken_batch_file_a_batch_file() {
         "{stdout}"
     );
 }
+
+/// Hostile pass of issue 30: a label with `|` broke its row of the summary's table, and a
+/// batch in which no case ran kept an earlier batch's trade-off plot and named it as written.
+#[test]
+fn labels_stay_in_their_cells_and_no_stale_plot_is_left() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let batch = crate::util::bump_batch(
+        "pipes",
+        "cross",
+        serde_json::json!([{"path": "damper.c_n_s_m", "values": [
+            {"label": "soft|rebound", "value": 800}, {"label": "hard", "value": 3000}]}]),
+    );
+    std::fs::write(d.join("p.json"), batch.to_string()).unwrap();
+    qcar_ok(d, &["batch", "p.json", "--out", "o"]);
+    let summary = std::fs::read_to_string(d.join("o/summary.md")).unwrap();
+    let row = summary
+        .lines()
+        .find(|l| l.contains("soft"))
+        .unwrap_or_else(|| panic!("{summary}"));
+    assert!(row.starts_with("| soft\\|rebound"), "{row}");
+    assert!(d.join("o/tradeoff.png").is_file());
+    // the same folder, every case invalid: no plot of the earlier batch is left
+    std::fs::write(
+        d.join("p.json"),
+        batch.to_string().replace("800", "-1").replace("3000", "-2"),
+    )
+    .unwrap();
+    let out = qcar(d, &["batch", "p.json", "--out", "o"]);
+    assert!(!out.status.success());
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains("no case ran, so no trade-off plot"),
+        "{stdout}"
+    );
+    assert!(!d.join("o/tradeoff.png").exists() && !d.join("o/tradeoff.svg").exists());
+}

@@ -391,11 +391,14 @@ fn duplicate_keys_and_byte_order_marks_are_refused_in_every_json_input() {
 /// ignored): a write past it fails with EFBIG, as one on a full disk fails with ENOSPC.
 #[cfg(unix)]
 fn qcar_with_file_limit(dir: &Path, kib: u64, args: &[&str]) -> std::process::Output {
+    qcar_under_ulimit(dir, kib, "trap '' XFSZ && ", args)
+}
+
+/// `qcar args` in `dir` under a file-size limit of `kib` KiB, after the shell code `before`.
+#[cfg(unix)]
+fn qcar_under_ulimit(dir: &Path, kib: u64, before: &str, args: &[&str]) -> std::process::Output {
     // dash counts `ulimit -f` in 512-byte blocks
-    let script = format!(
-        "ulimit -f {} && trap '' XFSZ && exec \"$0\" \"$@\"",
-        kib * 2
-    );
+    let script = format!("ulimit -f {} && {before}exec \"$0\" \"$@\"", kib * 2);
     Command::new("sh")
         .arg("-c")
         .arg(script)
@@ -559,14 +562,8 @@ fn a_file_size_limit_is_a_write_error_not_a_kill() {
     let d = dir.path();
     let s = with(bump("long"), serde_json::json!({"duration_s": 3}));
     std::fs::write(d.join("long.json"), s.to_string()).unwrap();
-    let out = Command::new("sh")
-        .arg("-c")
-        .arg("ulimit -f 600 && exec \"$0\" \"$@\"")
-        .arg(env!("CARGO_BIN_EXE_qcar"))
-        .args(["run", "long.json", "--out", "full"])
-        .current_dir(d)
-        .output()
-        .unwrap();
+    // no `trap '' XFSZ` here: qcar catches the signal itself
+    let out = qcar_under_ulimit(d, 300, "", &["run", "long.json", "--out", "full"]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{stderr}");
     assert!(stderr.contains("holds its metrics"), "{stderr}");

@@ -10,30 +10,26 @@ use qcar_core::{Env, scenario};
 /// Whether a file is a batch file rather than a scenario: a JSON object with `base` and
 /// `variants`.
 pub fn is_batch(files: &Files, path: &Path) -> bool {
-    let Ok(text) = qcar_core::formats::input::read_json_text(files, path, "file") else {
-        return false;
-    };
-    match serde_json::from_str::<serde_json::Value>(&text) {
-        Ok(v) => v
-            .as_object()
-            .is_some_and(|o| o.contains_key("base") && o.contains_key("variants")),
-        // malformed JSON: a batch by its keys, so the error names the right kind of file
-        Err(_) => text.contains("\"base\"") && text.contains("\"variants\""),
-    }
+    has_keys(files, path, ["base", "variants"])
 }
 
 /// Whether a file is a study file (`qcar tune`) rather than a scenario: a JSON object with
 /// `variables` and `objectives`.
 pub fn is_study(files: &Files, path: &Path) -> bool {
+    has_keys(files, path, ["variables", "objectives"])
+}
+
+/// Whether the file is a JSON object with both `keys` (malformed JSON: whether its text
+/// names both, so that the error names the right kind of file).
+fn has_keys(files: &Files, path: &Path, keys: [&str; 2]) -> bool {
     let Ok(text) = qcar_core::formats::input::read_json_text(files, path, "file") else {
         return false;
     };
     match serde_json::from_str::<serde_json::Value>(&text) {
         Ok(v) => v
             .as_object()
-            .is_some_and(|o| o.contains_key("variables") && o.contains_key("objectives")),
-        // malformed JSON: a study by its keys, so the error names the right kind of file
-        Err(_) => text.contains("\"variables\"") && text.contains("\"objectives\""),
+            .is_some_and(|o| keys.iter().all(|k| o.contains_key(*k))),
+        Err(_) => keys.iter().all(|k| text.contains(&format!("\"{k}\""))),
     }
 }
 

@@ -84,14 +84,30 @@ pub fn write_outputs(files: &Files, out: &Path, res: &Results) -> Result<()> {
     write_csv(files, &out.join("results.csv"), res)?;
     atomic::write_text(files, &out.join("summary.md"), &summary(res))?;
     let charts = tradeoff_charts(res);
-    if !charts.is_empty() {
-        for ext in ["svg", "png"] {
-            let path = out.join(format!("tradeoff.{ext}"));
+    for ext in ["svg", "png"] {
+        let path = out.join(format!("tradeoff.{ext}"));
+        if charts.is_empty() {
+            // no case ran: an earlier batch's plot must not pass for this one's
+            if std::fs::symlink_metadata(&path).is_ok_and(|m| m.file_type().is_file()) {
+                std::fs::remove_file(&path)
+                    .with_context(|| format!("cannot remove the earlier {}", path.display()))?;
+            }
+        } else {
             qcar_plot::write_points(files, &path, &charts, (640, 480))
                 .with_context(|| format!("cannot write {}", path.display()))?;
         }
     }
     Ok(())
+}
+
+/// `text` as the text of one Markdown table cell: a `|` in a label would end the cell.
+pub fn md_cell(text: &str) -> String {
+    text.replace('|', "\\|")
+}
+
+/// Whether [`write_outputs`] draws the trade-off plot for `res` (some case ran).
+pub fn has_tradeoff(res: &Results) -> bool {
+    !tradeoff_charts(res).is_empty()
 }
 
 /// The metrics of any row, in the order of their keys (metrics only some cases have, such as
@@ -225,7 +241,7 @@ fn summary(res: &Results) -> String {
                 used.push(*c);
             }
         }
-        let _ = write!(s, "| {case_header} |");
+        let _ = write!(s, "| {} |", md_cell(case_header));
         for k in &cols {
             let _ = write!(s, " {} |", k.header());
         }
@@ -261,7 +277,7 @@ fn summary(res: &Results) -> String {
             .collect();
         for r in &rows {
             let mark = if warned(r) { " ⚠" } else { "" };
-            let _ = write!(s, "| {}{mark} |", r.variant);
+            let _ = write!(s, "| {}{mark} |", md_cell(&r.variant));
             for (k, b) in cols.iter().zip(&best) {
                 match num(r, *k) {
                     None => s.push_str(" – |"),

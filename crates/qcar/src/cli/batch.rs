@@ -74,7 +74,7 @@ pub fn run(env: &qcar_core::Env, args: &BatchArgs) -> Result<()> {
             atomic::write_json(&env.files, &path, &res)
                 .map(|()| format!("shard results: {}", path.display()))
         }
-        None => batch::write_outputs(&env.files, &out, &res).map(|()| written_line(&out)),
+        None => batch::write_outputs(&env.files, &out, &res).map(|()| written_line(&out, &res)),
     };
     let written = written.map_err(|e| batch::report::keep_results(&env.files, &res, e))?;
     print_rows(&res);
@@ -106,15 +106,20 @@ pub fn merge(env: &qcar_core::Env, args: &MergeArgs) -> Result<()> {
     batch::write_outputs(&env.files, &out, &merged)
         .map_err(|e| batch::report::keep_results(&env.files, &merged, e))?;
     print_rows(&merged);
-    outln!("{}", written_line(&out));
+    outln!("{}", written_line(&out, &merged));
     fail_if_any_failed(&format!("batch `{}`", merged.batch), &merged)
 }
 
 /// The line that says where the batch outputs are.
-fn written_line(out: &std::path::Path) -> String {
+fn written_line(out: &std::path::Path, res: &Results) -> String {
     format!(
-        "results: {} (results.csv, summary.md, tradeoff.svg/.png)",
-        out.join("results.json").display()
+        "results: {} (results.csv, summary.md{})",
+        out.join("results.json").display(),
+        if batch::report::has_tradeoff(res) {
+            ", tradeoff.svg/.png"
+        } else {
+            "; no case ran, so no trade-off plot"
+        }
     )
 }
 
