@@ -61,6 +61,21 @@ pub fn validate(s: &Scenario) -> Result<()> {
     Ok(())
 }
 
+/// Validates a scenario given as a JSON value completely — parsed, its models and road
+/// built, and checked as the session will run it ([`validate`]) — and keeps
+/// its resolved file, not the built models: [`Scenario::from_file`] builds it again when it
+/// runs. For many scenarios read at once (a batch's cases): each is refused or accepted when
+/// the file is read, and the memory holds typed files, not a built road per case.
+pub fn check_value(
+    env: &crate::Env,
+    value: serde_json::Value,
+    dir: &std::path::Path,
+) -> Result<crate::scenario::ScenarioFile> {
+    let s = crate::scenario::parse_value(env, value, dir)?;
+    validate(&s)?;
+    Ok(s.resolved)
+}
+
 /// Simulates `s` on its path, feeds every sample to the metrics and to `sink` (`&mut ()`
 /// for none; the damper's diagnostics are computed only if `sink` wants them), and returns
 /// the metrics; any failure is an error. Nothing stops it before its end: a command that

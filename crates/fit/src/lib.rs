@@ -10,6 +10,27 @@
 //! - [`report`]: the fitted damper file, `report.md`, `report.json` and the plots.
 //!
 //! The method and its limits are in `docs/fit.md`.
+//!
+//! ```
+//! use damper::{OrificeLaw, TwinTubeParams};
+//! use qcar_fit::{sine, synth};
+//!
+//! // a synthetic dyno record of the paper's damper: 25 mm at 1.5 Hz, 2 kHz, 5 N of noise
+//! let test = synth::SineTest {
+//!     amplitude: 0.025, frequency: 1.5, phase: 0.3, lead_cycles: 2, cycles: 3.0,
+//!     rate: 2000.0, noise_n: 5.0, noise_m: 0.0,
+//! };
+//! let run = synth::sine_run(&TwinTubeParams::paper(), OrificeLaw::default(), &test, 7)?;
+//! let (t, x): (Vec<f64>, Vec<f64>) = run.iter().map(|r| (r[0], r[1])).unzip();
+//! // the stroke's sine, as the fit reads it from a run's `t, x` columns
+//! let s = sine::fit(&t, &x)?;
+//! assert!((s.amplitude - 0.025).abs() < 1e-6 && (s.frequency - 1.5).abs() < 1e-6);
+//! // rebound is positive: the largest force is in rebound, the smallest in compression
+//! let f_max = run.iter().map(|r| r[2]).fold(f64::MIN, f64::max);
+//! let f_min = run.iter().map(|r| r[2]).fold(f64::MAX, f64::min);
+//! assert!(f_max > 0.0 && f_min < 0.0 && f_max > f_min.abs());
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 pub mod data;
 pub mod model;

@@ -10,6 +10,32 @@
 //! Text is rasterised by plotters' pure-Rust `ab_glyph` feature with DejaVu Sans, embedded
 //! in the binary (`assets/`, licence in `assets/DejaVu-LICENSE.txt`), so plots need no
 //! system library and no installed font.
+//!
+//! ```
+//! use qcar_core::formats::files::Files;
+//! use qcar_plot::{Chart, Series, write_figure};
+//!
+//! // a linear damper's force against velocity, in the units engineers read
+//! let points: Vec<(f64, f64)> = (-10..=10).map(|k| {
+//!     let v = 0.1 * f64::from(k);
+//!     (v, 1.5 * v) // [m/s], [kN] at 1500 N·s/m
+//! }).collect();
+//! let chart = Chart {
+//!     title: "linear damper".into(),
+//!     x_label: "velocity v [m/s]".into(),
+//!     y_label: "force F [kN]".into(),
+//!     series: vec![Series { label: "c = 1500 N·s/m".into(), points }],
+//! };
+//! let dir = tempfile::tempdir()?;
+//! for name in ["fv.svg", "fv.png"] {
+//!     write_figure(&Files::new(), &dir.path().join(name), &[chart.clone()], (640, 480))?;
+//! }
+//! let svg = std::fs::read_to_string(dir.path().join("fv.svg"))?;
+//! assert!(svg.contains("velocity v [m/s]") && svg.contains("c = 1500 N·s/m"));
+//! // a missing panel is an error that says so, not an empty file
+//! assert!(write_figure(&Files::new(), &dir.path().join("x.svg"), &[], (640, 480)).is_err());
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 use std::io::Write as _;
 use std::path::{Path, PathBuf};

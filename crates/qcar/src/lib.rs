@@ -15,6 +15,30 @@
 //! | [`paper`] | the paper's figures, claims and report (`qcar paper`) |
 //!
 //! Library modules return values and never print; [`cli`] prints.
+//!
+//! ```
+//! use qcar_core::Env;
+//!
+//! // two dampers on a bump: a batch is validated when it is read, each invalid case with
+//! // its own error, and the valid cases run in parallel
+//! let text = r#"{"name": "two", "mode": "cross",
+//!     "base": {"name": "b", "vehicle": {"preset": "hrovat"},
+//!              "damper": {"model": "linear", "c_n_s_m": 1500},
+//!              "road": {"type": "cosine_bump", "height_m": 0.05, "length_m": 2, "position_m": 3},
+//!              "speed_m_s": 10, "duration_s": 0.5},
+//!     "variants": [{"path": "damper.c_n_s_m", "values": [800, 3000, -5]}]}"#;
+//! let env = Env::default();
+//! let batch = qcar::batch::parse(&env, text, std::path::Path::new("."))?;
+//! let invalid: Vec<_> = batch.invalid().map(|(c, e)| (c.name.clone(), e.to_string())).collect();
+//! assert_eq!(invalid.len(), 1);
+//! assert!(invalid[0].0 == "-5" && invalid[0].1.contains("`damper.c_n_s_m` = -5"));
+//! let cases: Vec<_> = batch.cases.iter().collect();
+//! let results = qcar::batch::run_cases(&env, &cases, None, &|| {});
+//! let wk = |i: usize| results[i].as_ref().map(|m| m.outcome.comfort.accel_wk_rms_m_s2).ok();
+//! // the harder damper passes more of the bump to the body; the invalid case did not run
+//! assert!(wk(1) > wk(0) && wk(0).is_some() && results[2].is_err());
+//! # Ok::<(), anyhow::Error>(())
+//! ```
 
 pub mod batch;
 pub mod check;

@@ -162,17 +162,6 @@ pub fn parse_value(env: &Env, mut value: Value, dir: &Path) -> Result<Scenario> 
     Scenario::from_file(env, file, dir)
 }
 
-/// Validates a scenario given as a JSON value completely — parsed, its models and road
-/// built, and checked as the session will run it ([`crate::session::validate`]) — and keeps
-/// its resolved file, not the built models: [`Scenario::from_file`] builds it again when it
-/// runs. For many scenarios read at once (a batch's cases): each is refused or accepted when
-/// the file is read, and the memory holds typed files, not a built road per case.
-pub fn check_value(env: &Env, value: Value, dir: &Path) -> Result<ScenarioFile> {
-    let s = parse_value(env, value, dir)?;
-    crate::session::validate(&s)?;
-    Ok(s.resolved)
-}
-
 /// The obstacle course of a scenario as a road profile (validated), if it has one.
 #[cfg(feature = "rapier")]
 fn course_road(file: &ScenarioFile) -> Result<Option<Box<dyn vehicle::Road>>> {
@@ -293,7 +282,7 @@ fn check_drive(file: &ScenarioFile, input: &Input, duration_s: f64) -> Result<()
 
 impl Scenario {
     /// Builds and validates the scenario of a typed file (a resolved file from
-    /// [`check_value`] or [`Scenario::resolved`] builds the same scenario again); relative
+    /// [`crate::session::check_value`] or [`Scenario::resolved`] builds the same scenario again); relative
     /// paths (damper files) resolve against `dir`, read through `env.files`.
     pub fn from_file(env: &Env, file: ScenarioFile, dir: &Path) -> Result<Scenario> {
         build(env, file, dir)

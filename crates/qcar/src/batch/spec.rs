@@ -101,7 +101,7 @@ pub struct Case {
     /// The varied parameters, column → value, in column order.
     pub params: Vec<(String, String)>,
     /// The scenario, parsed and validated completely when the batch was read
-    /// ([`qcar_core::scenario::check_value`]): its resolved file, built again when the case
+    /// ([`qcar_core::session::check_value`]): its resolved file, built again when the case
     /// runs, or why the case is invalid (that case's error; the other cases run).
     pub scenario: Result<ScenarioFile, String>,
     /// Folder that relative paths in the scenario (damper files) resolve against.
@@ -244,7 +244,7 @@ pub fn parse(env: &Env, text: &str, dir: &Path) -> Result<Batch> {
             let scenario = if env.cancel.is_cancelled() {
                 Err(String::new())
             } else {
-                qcar_core::scenario::check_value(env, v.clone(), &x.dir)
+                qcar_core::session::check_value(env, v.clone(), &x.dir)
                     .map_err(|e| format!("{e:#}"))
             };
             Case {
