@@ -96,6 +96,87 @@ fn rig_set_and_damper_file_change_the_result() {
 }
 
 #[test]
+fn rig_takes_every_damper_model_with_pressures_only_for_the_twin_tube() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(
+        d.join("lin.json"),
+        r#"{"model": "linear", "c_n_s_m": 1500}"#,
+    )
+    .unwrap();
+    std::fs::write(
+        d.join("fv.csv"),
+        "v [m/s], F [N]\n-1, -1500\n0, 0\n0.2, 300\n1, 1500\n",
+    )
+    .unwrap();
+    std::fs::write(
+        d.join("map.json"),
+        r#"{"model": "map", "file": "fv.csv", "interpolation": "linear"}"#,
+    )
+    .unwrap();
+    let run = |damper: &str| -> Value {
+        let args = [
+            "rig",
+            "--amplitude",
+            "0.025",
+            "--frequency",
+            "3",
+            "--json",
+            "--damper",
+            damper,
+        ];
+        serde_json::from_str(qcar_ok(d, &args).trim()).unwrap()
+    };
+    // the map is the linear damper (1500 N s/m) tabulated: the same peaks and energy, the
+    // energy per cycle π c ω a²
+    let (lin, map) = (run("lin.json"), run("map.json"));
+    let w = std::f64::consts::TAU * 3.0;
+    let energy = std::f64::consts::PI * 1500.0 * w * 0.025 * 0.025;
+    for r in [&lin, &map] {
+        let e = r["energy_per_cycle_j"].as_f64().unwrap();
+        assert!((e - energy).abs() < 1e-3 * energy, "{e} vs {energy}");
+        assert!(
+            r.get("p_a_min_pa").is_none() && r.get("orifice_law").is_none(),
+            "{r}"
+        );
+    }
+    let f = |r: &Value| r["force_max_n"].as_f64().unwrap();
+    assert!((f(&lin) - f(&map)).abs() < 1e-9 * f(&lin));
+    assert_eq!(map["damper"]["model"], "map");
+    assert_eq!(map["damper"]["table"][3], serde_json::json!([1.0, 1500.0]));
+    let tt: Value = serde_json::from_str(
+        qcar_ok(
+            d,
+            &["rig", "--amplitude", "0.025", "--frequency", "3", "--json"],
+        )
+        .trim(),
+    )
+    .unwrap();
+    assert!(
+        tt["p_a_min_pa"].as_f64().is_some() && tt["orifice_law"].is_object(),
+        "{tt}"
+    );
+    let e = qcar_err(
+        d,
+        &[
+            "rig",
+            "--amplitude",
+            "0.025",
+            "--frequency",
+            "3",
+            "--damper",
+            "map.json",
+            "--set",
+            "pk=3e5",
+        ],
+    );
+    assert!(
+        e.contains("--set pk=3e5") && e.contains("`map` damper"),
+        "{e}"
+    );
+}
+
+#[test]
 fn rig_writes_csv_and_plots() {
     let dir = tempfile::tempdir().unwrap();
     let out = qcar_ok(

@@ -138,7 +138,7 @@ pub fn run_scenario_with(
         contacts_max,
         physics_step_s: s.physics_step_s(),
     });
-    let warning = road_holding
+    let cavitation = road_holding
         .pressure_min_pa
         .filter(|p| *p < damper::CAVITATION_PA)
         .map(|p| {
@@ -147,6 +147,12 @@ pub fn run_scenario_with(
                  which the model does not include"
             )
         });
+    let map_range = metrics.map_range.as_ref().map(|m| m.finish());
+    let warnings: Vec<String> = cavitation
+        .into_iter()
+        .chain(map_range.and_then(|m| m.warning()))
+        .collect();
+    let warning = (!warnings.is_empty()).then(|| warnings.join("; "));
     let outcome = Outcome {
         duration_s,
         comfort_reaction: comfort_reaction(comfort.accel_wk_rms_m_s2).into(),
@@ -154,6 +160,7 @@ pub fn run_scenario_with(
         road_holding,
         eusama,
         obstacle,
+        map_range,
         warning,
         steps: stats.steps,
         rhs_evals: stats.rhs_evals,

@@ -12,7 +12,8 @@
 //! # Layout
 //!
 //! - [`model`]: the [`Damper`] trait, the [`TwinTube`] with its [`TwinTubeParams`], orifice
-//!   laws and valves, and the equivalents [`Linear`] and [`PiecewiseLinear`].
+//!   laws and valves, the equivalents [`Linear`] and [`PiecewiseLinear`], and the map damper
+//!   [`FvMap`] (a force–velocity table).
 //! - [`ode`]: [`ode::OdeSystem`], options and statistics, one driver loop over a stepper
 //!   trait, the native Rosenbrock methods, the diffsol adapter, the backward-Euler damper
 //!   stepper and [`ode::DenseLu`].
@@ -57,7 +58,7 @@ pub mod rig;
 pub use cancel::Cancel;
 pub use error::{InvalidValue, SimError};
 pub use model::{
-    CANONICAL_NAMES, CAVITATION_PA, Damper, DamperJacobian, DissipatedEnergy, Linear, OrificeLaw,
-    PiecewiseLinear, TwinTube, TwinTubeParams, unit_of,
+    CANONICAL_NAMES, CAVITATION_PA, Damper, DamperJacobian, DissipatedEnergy, FvMap, Interpolation,
+    Linear, OrificeLaw, PiecewiseLinear, TwinTube, TwinTubeParams, unit_of,
 };
 pub use ode::Method;

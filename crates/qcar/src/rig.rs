@@ -7,7 +7,8 @@ use std::time::Instant;
 use anyhow::{Result, bail};
 use damper::rig::excitation::Excitation;
 use damper::rig::{self, RigSample, RigSettings, RigSummary};
-use damper::{Damper, OrificeLaw, TwinTube};
+use damper::{Damper, OrificeLaw};
+use qcar_core::scenario::DamperSpec;
 use serde::Serialize;
 
 use qcar_core::formats::atomic;
@@ -41,26 +42,34 @@ pub struct RigReport {
     pub x_at_force_min_m: f64,
     /// Velocity at the peak compression force [m/s].
     pub v_at_force_min_m_s: f64,
-    /// Chamber pressure extremes over the window [Pa, absolute].
-    pub p_a_max_pa: f64,
+    /// Chamber pressure extremes over the window [Pa, absolute] (the twin-tube's; absent for
+    /// a model without chamber pressures).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub p_a_max_pa: Option<f64>,
     /// See `p_a_max_pa`.
-    pub p_a_min_pa: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub p_a_min_pa: Option<f64>,
     /// See `p_a_max_pa`.
-    pub p_b_max_pa: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub p_b_max_pa: Option<f64>,
     /// See `p_a_max_pa`.
-    pub p_b_min_pa: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub p_b_min_pa: Option<f64>,
     /// See `p_a_max_pa`.
-    pub p_c_max_pa: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub p_c_max_pa: Option<f64>,
     /// See `p_a_max_pa`.
-    pub p_c_min_pa: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub p_c_min_pa: Option<f64>,
     /// Energy dissipated over the window [J] (one cycle for a sine).
     pub energy_per_cycle_j: f64,
     /// Largest relative change of total oil mass over the run.
     pub oil_mass_drift: Option<f64>,
     /// The model's first validity warning (cavitation), if any.
     pub warning: Option<String>,
-    /// Orifice law used.
-    pub orifice_law: OrificeLaw,
+    /// Orifice law used (the twin-tube's; absent for other models).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub orifice_law: Option<OrificeLaw>,
     /// Relative tolerance.
     pub rtol: f64,
     /// Integration method.
@@ -95,8 +104,30 @@ pub struct RigReport {
     pub solve_seconds_per_run: f64,
     /// Same as `run_time_median_s` (kept for scripts that read it).
     pub solve_seconds_median: f64,
-    /// The resolved damper parameters.
-    pub damper: damper::TwinTubeParams,
+    /// The resolved damper: the twin-tube's canonical parameters, or the damper of another
+    /// model as its file gives it (a map with its table).
+    pub damper: RigDamper,
+}
+
+/// The damper of a rig report: the twin-tube's parameters as they always were, or another
+/// model's spec with its `model` key.
+#[derive(Debug, Clone, Serialize)]
+#[serde(untagged)]
+pub enum RigDamper {
+    /// The twin-tube's canonical parameters (SI).
+    TwinTube(damper::TwinTubeParams),
+    /// A damper of another model.
+    Other(DamperSpec),
+}
+
+impl RigDamper {
+    /// Of a resolved damper spec ([`qcar_core::scenario::damper_from_file`]).
+    pub fn of(spec: &DamperSpec) -> Self {
+        match spec {
+            DamperSpec::TwinTube { params } => Self::TwinTube(params.clone()),
+            other => Self::Other(other.clone()),
+        }
+    }
 }
 
 /// Median, min and max of timings [s].
@@ -145,7 +176,7 @@ pub struct Timing {
 impl Timing {
     /// Times `repeat` (≥ 1) integrations and as many whole runs of `model` on the rig,
     /// alternating the two kinds so that a change of machine load hits both alike.
-    pub fn measure(model: &TwinTube, settings: &RigSettings, repeat: u32) -> Result<Self> {
+    pub fn measure(model: &dyn Damper, settings: &RigSettings, repeat: u32) -> Result<Self> {
         if repeat == 0 {
             bail!("--repeat 0: at least one run is needed");
         }
@@ -173,7 +204,7 @@ impl Timing {
 /// Runs `model` on the rig once, keeping every sample if `keep_samples` (for the CSV and
 /// the plot; empty otherwise).
 pub fn simulate(
-    model: &TwinTube,
+    model: &dyn Damper,
     settings: &RigSettings,
     keep_samples: bool,
 ) -> Result<(Vec<RigSample>, RigSummary)> {
@@ -217,7 +248,8 @@ pub fn write_loops(
 /// analysed period's frequency given with a stroke file (a sine has its own).
 pub fn report(
     settings: &RigSettings,
-    model: &TwinTube,
+    (model, spec): (&dyn Damper, &DamperSpec),
+    law: OrificeLaw,
     s: &RigSummary,
     timing: &Timing,
     analysis_frequency: Option<f64>,
@@ -234,6 +266,15 @@ pub fn report(
         } => ("sine", Some(*amplitude), Some(*frequency)),
         Excitation::Table(_) => ("stroke-file", None, analysis_frequency),
     };
+    // the chamber pressures p_A, p_B, p_C are the twin-tube's states 0, 1, 2
+    let twin_tube = matches!(spec, DamperSpec::TwinTube { .. });
+    let pressures = model.pressure_states();
+    let pressure = |extremes: &[f64], i: usize| {
+        pressures
+            .get(i)
+            .filter(|_| twin_tube)
+            .and_then(|&k| extremes.get(k).copied())
+    };
     RigReport {
         excitation: excitation.into(),
         amplitude_m: amplitude,
@@ -247,16 +288,16 @@ pub fn report(
         v_at_force_max_m_s: s.at_force_max.1,
         x_at_force_min_m: s.at_force_min.0,
         v_at_force_min_m_s: s.at_force_min.1,
-        p_a_max_pa: s.state_max[0],
-        p_a_min_pa: s.state_min[0],
-        p_b_max_pa: s.state_max[1],
-        p_b_min_pa: s.state_min[1],
-        p_c_max_pa: s.state_max[2],
-        p_c_min_pa: s.state_min[2],
+        p_a_max_pa: pressure(&s.state_max, 0),
+        p_a_min_pa: pressure(&s.state_min, 0),
+        p_b_max_pa: pressure(&s.state_max, 1),
+        p_b_min_pa: pressure(&s.state_min, 1),
+        p_c_max_pa: pressure(&s.state_max, 2),
+        p_c_min_pa: pressure(&s.state_min, 2),
         energy_per_cycle_j: s.energy,
         oil_mass_drift: s.oil_mass_drift,
         warning: s.warning.clone(),
-        orifice_law: model.law(),
+        orifice_law: twin_tube.then_some(law),
         rtol: settings.solver.rtol,
         method: settings.solver.method.describe(),
         steps: s.stats.steps,
@@ -273,7 +314,7 @@ pub fn report(
         run_time_max_s: timing.run.max,
         solve_seconds_per_run: timing.mean_run,
         solve_seconds_median: timing.run.median,
-        damper: model.params().clone(),
+        damper: RigDamper::of(spec),
     }
 }
 

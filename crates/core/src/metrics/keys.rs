@@ -202,7 +202,19 @@ metrics! {
     /// Physics step of the obstacle co-simulation [s].
     PhysicsStep: "physics_step_s", "physics step", "s", Neither,
         |m| m.obstacle.as_ref().and_then(|o| num(o.physics_step_s));
-    /// The cavitation warning, if any.
+    /// Lowest damper velocity of a map damper's run [m/s].
+    DamperVelocityMin: "damper_velocity_min_m_s", "min damper velocity", "m/s", Neither,
+        |m| m.map_range.as_ref().and_then(|r| num(r.damper_velocity_min_m_s));
+    /// Highest damper velocity of a map damper's run [m/s].
+    DamperVelocityMax: "damper_velocity_max_m_s", "max damper velocity", "m/s", Neither,
+        |m| m.map_range.as_ref().and_then(|r| num(r.damper_velocity_max_m_s));
+    /// Lowest velocity of the map's table [m/s].
+    MapVelocityMin: "map_velocity_min_m_s", "map table from", "m/s", Neither,
+        |m| m.map_range.as_ref().and_then(|r| num(r.map_velocity_min_m_s));
+    /// Highest velocity of the map's table [m/s].
+    MapVelocityMax: "map_velocity_max_m_s", "map table to", "m/s", Neither,
+        |m| m.map_range.as_ref().and_then(|r| num(r.map_velocity_max_m_s));
+    /// The warnings of the run (cavitation, a map damper beyond its table), if any.
     Warning: "warning", "warning", "", Neither, |m| Some(Field::Text(m.warning.as_deref()));
     /// Integrator steps.
     Steps: "steps", "steps", "", Neither, |m| Some(Field::Count(m.steps));

@@ -9,6 +9,7 @@
 pub mod comfort;
 pub mod eusama;
 pub mod keys;
+pub mod map_range;
 pub mod record;
 pub mod road_holding;
 pub mod wk_filter;
@@ -18,6 +19,7 @@ use vehicle::{RunEnd, RunInfo, Sample, SampleSink};
 
 use comfort::{Comfort, ComfortAccumulator};
 use eusama::{Eusama, EusamaAccumulator};
+use map_range::MapRangeAccumulator;
 use road_holding::{RoadHolding, RoadHoldingAccumulator};
 
 use crate::scenario::Scenario;
@@ -54,6 +56,8 @@ pub struct RunMetrics {
     pub eusama: Option<EusamaAccumulator>,
     /// The longitudinal hub force (obstacle courses only).
     pub hub_force: Option<HubForceAccumulator>,
+    /// The damper velocities against the table of a damper given by data (map dampers only).
+    pub map_range: Option<MapRangeAccumulator>,
     samples: u64,
 }
 
@@ -71,6 +75,7 @@ impl RunMetrics {
             holding: RoadHoldingAccumulator::new(s.sample_rate_hz, s.vehicle.static_wheel_load()),
             eusama,
             hub_force: s.on_course().then(HubForceAccumulator::default),
+            map_range: s.damper.velocity_range().map(MapRangeAccumulator::new),
             samples: 0,
         })
     }
@@ -95,7 +100,8 @@ impl SampleSink for RunMetrics {
         self.comfort.begin(info)?;
         self.holding.begin(info)?;
         self.eusama.begin(info)?;
-        self.hub_force.begin(info)
+        self.hub_force.begin(info)?;
+        self.map_range.begin(info)
     }
 
     fn push(&mut self, s: &Sample) -> Result<(), vehicle::SinkError> {
@@ -103,13 +109,15 @@ impl SampleSink for RunMetrics {
         self.comfort.push(s)?;
         self.holding.push(s)?;
         self.eusama.push(s)?;
-        self.hub_force.push(s)
+        self.hub_force.push(s)?;
+        self.map_range.push(s)
     }
 
     fn finish(&mut self, end: &RunEnd) -> Result<(), vehicle::SinkError> {
         SampleSink::finish(&mut self.comfort, end)?;
         SampleSink::finish(&mut self.holding, end)?;
         self.eusama.finish(end)?;
-        self.hub_force.finish(end)
+        self.hub_force.finish(end)?;
+        self.map_range.finish(end)
     }
 }

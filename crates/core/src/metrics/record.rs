@@ -9,6 +9,7 @@ use serde::{Deserialize, Serialize};
 
 use super::comfort::Comfort;
 use super::eusama::Eusama;
+use super::map_range::MapRange;
 use super::road_holding::RoadHolding;
 
 /// The metrics of one run (stable keys, units in the names): the run's [`Outcome`] between
@@ -123,7 +124,11 @@ pub struct Outcome {
     /// The obstacle path's result (obstacle courses only).
     #[serde(flatten)]
     pub obstacle: Option<ObstacleMetrics>,
-    /// A cavitation warning when a chamber pressure fell near zero absolute.
+    /// The damper velocities against the table (map dampers only).
+    #[serde(flatten)]
+    pub map_range: Option<MapRange>,
+    /// A cavitation warning when a chamber pressure fell near zero absolute, a map damper's
+    /// run beyond its table ([`MapRange::warning`]); several joined by `; `.
     pub warning: Option<String>,
     /// Integrator steps.
     pub steps: u64,
@@ -198,6 +203,12 @@ impl Outcome {
                 hub_force_x_min_n: next(),
                 contacts_max: 2,
                 physics_step_s: next(),
+            }),
+            map_range: Some(MapRange {
+                damper_velocity_min_m_s: -next(),
+                damper_velocity_max_m_s: next(),
+                map_velocity_min_m_s: -next(),
+                map_velocity_max_m_s: next(),
             }),
             warning: Some("cavitation".into()),
             steps: 1234,

@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use damper::ode::Method;
-use damper::{OrificeLaw, PiecewiseLinear, TwinTubeParams};
+use damper::{Interpolation, OrificeLaw, PiecewiseLinear, TwinTubeParams};
 use schemars::{Schema, SchemaGenerator, json_schema};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
@@ -35,6 +35,86 @@ pub enum DamperSpec {
     },
     /// Asymmetric piecewise-linear damper.
     PiecewiseLinear(PiecewiseLinear),
+    /// A damper given by its force–velocity table ([`damper::FvMap`]).
+    Map(MapSpec),
+}
+
+impl DamperSpec {
+    /// The `model` key of the spec (`twin_tube`, `file`, `linear`, `piecewise_linear`,
+    /// `map`).
+    pub fn model_name(&self) -> &'static str {
+        match self {
+            Self::TwinTube { .. } => "twin_tube",
+            Self::File { .. } => "file",
+            Self::Linear { .. } => "linear",
+            Self::PiecewiseLinear(_) => "piecewise_linear",
+            Self::Map(_) => "map",
+        }
+    }
+}
+
+/// A map damper as a file gives it: its points from a CSV file `v [m/s], F [N]` (`file`) or
+/// inline (`table`), one of the two, rebound positive, the point `[0, 0]` among them; the
+/// resolved scenario holds the table ([`super::resolve_map`]). The scales make the halves of
+/// the curve a tune study's variables.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct MapSpec {
+    /// CSV file of the points, relative to the file that names it (exclusive with `table`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub file: Option<PathBuf>,
+    /// The points `[v [m/s], F [N]]`, `v` strictly increasing (exclusive with `file`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub table: Option<Vec<[f64; 2]>>,
+    /// The force between the points (default `pchip`: monotone cubic, no overshoot;
+    /// `linear`: straight lines). Beyond the table: the end segments' lines.
+    #[serde(default)]
+    pub interpolation: Interpolation,
+    /// Factor on the table's rebound forces (`v > 0`) [–] (default 1; finite and > 0).
+    #[serde(default = "one")]
+    pub rebound_scale: f64,
+    /// Factor on the table's compression forces (`v < 0`) [–] (default 1; finite and > 0).
+    #[serde(default = "one")]
+    pub compression_scale: f64,
+}
+
+/// The default of a scale: 1.
+fn one() -> f64 {
+    1.0
+}
+
+impl MapSpec {
+    /// The map damper of these points (the table in place, [`super::resolve_map`]), its
+    /// halves scaled: errors name the field (`table[3]`, `rebound_scale`).
+    pub fn build(&self) -> Result<damper::FvMap, damper::InvalidValue> {
+        for (field, x) in [
+            ("rebound_scale", self.rebound_scale),
+            ("compression_scale", self.compression_scale),
+        ] {
+            damper::error::check_positive(field, x, "a finite factor > 0 [–]".into())?;
+        }
+        let Some(table) = &self.table else {
+            return Err(damper::InvalidValue::new(
+                "table",
+                "no points",
+                "the points `[[v, F], ...]` or a `file` of them",
+            ));
+        };
+        let scaled: Vec<[f64; 2]> = table
+            .iter()
+            .map(|&[v, f]| {
+                let k = if v > 0.0 {
+                    self.rebound_scale
+                } else if v < 0.0 {
+                    self.compression_scale
+                } else {
+                    1.0
+                };
+                [v, f * k]
+            })
+            .collect();
+        damper::FvMap::new(&scaled, self.interpolation)
+    }
 }
 
 /// Integrator settings of a scenario.

@@ -201,7 +201,37 @@ fn damper_file_model(files: &Files, path: &Path) -> Result<Option<DamperSpec>> {
             path.display()
         );
     }
+    let mut spec = spec;
+    let dir = path.parent().unwrap_or(Path::new("."));
+    resolve_map(files, &mut spec, dir)
+        .with_context(|| format!("damper file {}", path.display()))?;
     Ok(Some(spec))
+}
+
+/// A map damper's table read from its `file` (relative to `dir`, the directory of the file
+/// that names it) into `table`, so that the resolved scenario holds the points; refuses a map
+/// with both or neither. Other dampers are left as they are.
+pub fn resolve_map(files: &Files, spec: &mut DamperSpec, dir: &Path) -> Result<()> {
+    let DamperSpec::Map(MapSpec { file, table, .. }) = spec else {
+        return Ok(());
+    };
+    match (file.take(), table.is_some()) {
+        (Some(_), true) => bail!(
+            "a map damper gives either `file` (a CSV of `v [m/s], F [N]`) or `table` (the \
+             points inline), not both"
+        ),
+        (None, false) => bail!(
+            "a map damper needs its points: `file` (a CSV of `v [m/s], F [N]`) or `table` \
+             (`[[v, F], ...]`)"
+        ),
+        (Some(f), false) => {
+            let points =
+                crate::formats::map_csv::read(files, &dir.join(&f)).context("at `file`")?;
+            *table = Some(points);
+        }
+        (None, true) => {}
+    }
+    Ok(())
 }
 
 /// Refuses a feature the drive never reaches ([`vehicle::RoadSpec::feature_starts`]), a drive
@@ -299,6 +329,7 @@ fn build(env: &Env, file: ScenarioFile, dir: &Path) -> Result<Scenario> {
             file.damper = spec;
         }
     }
+    resolve_map(&env.files, &mut file.damper, dir).context("at `damper`")?;
     let damper = build_damper(env, &file, dir)?;
     let input = build_input(env, &file)?;
     let duration_s = drive_duration(&file, &input)?;
@@ -343,28 +374,78 @@ fn build_damper(env: &Env, file: &ScenarioFile, dir: &Path) -> Result<Box<dyn Da
     let law = file.solver.orifice_law;
     // the law is the solver's field, checked before the damper that uses it
     law.validate().map_err(|e| e.within("solver.orifice_law"))?;
-    Ok(match &file.damper {
-        DamperSpec::TwinTube { params } => {
-            Box::new(TwinTube::new(params.clone(), law).map_err(|e| e.within("damper.params"))?)
-        }
+    damper_of(&env.files, &file.damper, law, dir, "damper")
+}
+
+/// The damper model of `spec` with the twin-tube's orifice law `law`; a canonical damper
+/// file (relative to `dir`) is read through `files`; errors name the field under `at`.
+fn damper_of(
+    files: &Files,
+    spec: &DamperSpec,
+    law: damper::OrificeLaw,
+    dir: &Path,
+    at: &str,
+) -> Result<Box<dyn Damper>> {
+    Ok(match spec {
+        DamperSpec::TwinTube { params } => Box::new(
+            TwinTube::new(params.clone(), law).map_err(|e| e.within(&format!("{at}.params")))?,
+        ),
         DamperSpec::File { path } => {
             let full = dir.join(path);
-            let params = crate::formats::damper_file::resolve(&env.files, Some(&full), &[])
-                .context("at `damper.path`")?;
+            let params = crate::formats::damper_file::resolve(files, Some(&full), &[])
+                .with_context(|| format!("at `{at}.path`"))?;
             Box::new(TwinTube::new(params, law)?)
         }
         // the model's one coefficient `c` is the file's `c_n_s_m`
         DamperSpec::Linear { c_n_s_m } => {
             Box::new(Linear::new(*c_n_s_m).map_err(|e| damper::InvalidValue {
-                field: "damper.c_n_s_m".into(),
+                field: format!("{at}.c_n_s_m"),
                 ..e
             })?)
         }
         DamperSpec::PiecewiseLinear(p) => {
-            p.validate().map_err(|e| e.within("damper"))?;
+            p.validate().map_err(|e| e.within(at))?;
             Box::new(*p)
         }
+        // the table is in the spec by now (`resolve_map`)
+        DamperSpec::Map(m) => Box::new(m.build().map_err(|e| e.within(at))?),
     })
+}
+
+/// A damper file of any model, as `qcar rig` and `qcar fv` take it: canonical twin-tube
+/// names (`path` `None`: the paper's damper) with the `sets` (`NAME=VALUE`) over them, or a
+/// file that names its `model` (a map's CSV read relative to the file). Returns the model
+/// (the twin-tube with the orifice law `law`) and its spec (what the file resolved to).
+pub fn damper_from_file(
+    files: &Files,
+    path: Option<&Path>,
+    sets: &[String],
+    law: damper::OrificeLaw,
+) -> Result<(Box<dyn Damper>, DamperSpec)> {
+    law.validate()?;
+    let spec = match path {
+        Some(p) => damper_file_model(files, p)?,
+        None => None,
+    };
+    let Some(spec) = spec else {
+        let params = crate::formats::damper_file::resolve(files, path, sets)?;
+        let model = TwinTube::new(params, law).context("invalid damper")?;
+        let params = model.params().clone();
+        return Ok((Box::new(model), DamperSpec::TwinTube { params }));
+    };
+    if let Some(set) = sets.first() {
+        bail!(
+            "--set {set}: `--set` overrides the twin-tube's canonical parameters, but damper \
+             file {} is a `{}` damper (edit the file instead)",
+            path.map_or(String::new(), |p| p.display().to_string()),
+            spec.model_name()
+        );
+    }
+    let dir = path.and_then(Path::parent).unwrap_or(Path::new("."));
+    let what = path.map_or(String::new(), |p| p.display().to_string());
+    let model = damper_of(files, &spec, law, dir, "damper")
+        .with_context(|| format!("invalid damper file {what}"))?;
+    Ok((model, spec))
 }
 
 /// What drives the tyre: the road (or the course's profile) at the forward speed, or the

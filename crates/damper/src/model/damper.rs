@@ -122,6 +122,13 @@ pub trait Damper: Send + Sync {
     /// compares (the twin-tube's: pressure differences [Pa]).
     fn switching(&self, _x: f64, _v: f64, _s: &[f64], _g: &mut [f64]) {}
 
+    /// The stroke-velocity range `(v_min, v_max)` [m/s] over which the model is given by data
+    /// (a map damper's table: beyond it the force is extrapolated), `None` (the default) for a
+    /// model that holds at every velocity. A caller reports a run that left the range.
+    fn velocity_range(&self) -> Option<(f64, f64)> {
+        None
+    }
+
     /// Largest allowed `|x|` [m] (default `f64::INFINITY`: no stroke limit).
     fn stroke_limit(&self) -> f64 {
         f64::INFINITY

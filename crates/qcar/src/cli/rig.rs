@@ -2,14 +2,15 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use clap::builder::PossibleValue;
+use damper::OrificeLaw;
 use damper::ode::Method;
 use damper::rig::{DEFAULT_SAMPLES_PER_CYCLE, MIN_WINDOW_SAMPLES, RigSettings};
-use damper::{OrificeLaw, TwinTube};
 
-use crate::rig::{self, RigReport};
-use qcar_core::formats::{damper_file, stroke_csv};
+use crate::rig::{self, RigDamper, RigReport};
+use qcar_core::formats::stroke_csv;
+use qcar_core::scenario::DamperSpec;
 
 /// Orifice law names on the command line: the kind of a [`OrificeLaw`], whose
 /// `Regularized` variant carries its transition pressure, which the command line takes
@@ -119,24 +120,32 @@ pub fn run(env: &qcar_core::Env, args: &RigArgs) -> Result<()> {
     if args.repeat == 0 {
         bail!("--repeat 0: at least one run is needed");
     }
-    let params = damper_file::resolve(&env.files, args.damper.as_deref(), &args.sets)?;
     let law = args.orifice_law.law(args.dp_t);
-    let model = TwinTube::new(params, law).context("invalid damper")?;
+    let (model, spec) =
+        qcar_core::scenario::damper_from_file(&env.files, args.damper.as_deref(), &args.sets, law)?;
+    let model = model.as_ref();
     let mut settings = settings(env, args)?;
     settings.solver.rtol = args.rtol;
     settings.solver.method = args.method;
     settings.solver.cancel = env.cancel.clone();
 
     let want_samples = args.csv.is_some() || args.plot.is_some();
-    let (samples, summary) = rig::simulate(&model, &settings, want_samples)?;
-    let timing = rig::Timing::measure(&model, &settings, args.repeat)?;
+    let (samples, summary) = rig::simulate(model, &settings, want_samples)?;
+    let timing = rig::Timing::measure(model, &settings, args.repeat)?;
     if let Some(path) = &args.csv {
-        rig::write_series_csv(&env.files, path, &model, &samples)?;
+        rig::write_series_csv(&env.files, path, model, &samples)?;
     }
     if let Some(path) = &args.plot {
         rig::write_loops(&env.files, path, &settings, &samples, &summary)?;
     }
-    let report = rig::report(&settings, &model, &summary, &timing, args.frequency);
+    let report = rig::report(
+        &settings,
+        (model, &spec),
+        law,
+        &summary,
+        &timing,
+        args.frequency,
+    );
     if args.json {
         outln!("{}", serde_json::to_string(&report)?);
     } else {
@@ -201,9 +210,38 @@ fn settings(env: &qcar_core::Env, args: &RigArgs) -> Result<RigSettings> {
     }
 }
 
-fn print_summary(r: &RigReport, args: &RigArgs) {
+/// How the summary names the damper: the twin-tube with its parameters that differ from
+/// the paper's, or another model with its own.
+fn damper_words(r: &RigReport) -> String {
+    let params = match &r.damper {
+        RigDamper::TwinTube(p) => p,
+        RigDamper::Other(DamperSpec::Linear { c_n_s_m }) => {
+            return format!("linear damper (c = {c_n_s_m} N s/m)");
+        }
+        RigDamper::Other(DamperSpec::PiecewiseLinear(p)) => {
+            return format!(
+                "piecewise-linear damper (rebound {} / {} N s/m, compression {} / {} N s/m, \
+                 knee {} m/s)",
+                p.rebound_low, p.rebound_high, p.compression_low, p.compression_high, p.knee
+            );
+        }
+        RigDamper::Other(DamperSpec::Map(m)) => {
+            let n = m.table.as_ref().map_or(0, Vec::len);
+            let (lo, hi) = m
+                .table
+                .as_ref()
+                .and_then(|t| Some((t.first()?[0], t.last()?[0])))
+                .unwrap_or((0.0, 0.0));
+            return format!(
+                "map damper ({n} points from {lo} to {hi} m/s, {:?} interpolation)",
+                m.interpolation
+            )
+            .to_lowercase();
+        }
+        RigDamper::Other(other) => return format!("{} damper", other.model_name()),
+    };
     let defaults = damper::TwinTubeParams::paper();
-    let changed = serde_json::to_value(&r.damper)
+    let changed = serde_json::to_value(params)
         .ok()
         .zip(serde_json::to_value(&defaults).ok())
         .map(|(a, b)| {
@@ -215,28 +253,35 @@ fn print_summary(r: &RigReport, args: &RigArgs) {
                 .collect::<Vec<_>>()
         })
         .unwrap_or_default();
-    let params = if changed.is_empty() {
-        "the paper's Delphi parameters".to_string()
+    if changed.is_empty() {
+        "twin-tube damper (the paper's Delphi parameters)".to_string()
     } else {
-        format!("the paper's parameters with {}", changed.join(", "))
-    };
+        format!(
+            "twin-tube damper (the paper's parameters with {})",
+            changed.join(", ")
+        )
+    }
+}
+
+fn print_summary(r: &RigReport, args: &RigArgs) {
+    let damper = damper_words(r);
     match (r.amplitude_m, r.frequency_hz, &args.stroke) {
         (Some(a), Some(f), _) => outln!(
-            "twin-tube damper ({params}) on the rig: x = {} mm · sin(2π · {f} Hz · t), {} cycles",
+            "{damper} on the rig: x = {} mm · sin(2π · {f} Hz · t), {} cycles",
             a * 1e3,
             args.cycles
         ),
-        (_, _, Some(p)) => outln!(
-            "twin-tube damper ({params}) on the rig: measured stroke {}",
-            p.display()
-        ),
+        (_, _, Some(p)) => outln!("{damper} on the rig: measured stroke {}", p.display()),
         _ => {}
     }
     let law = match r.orifice_law {
-        OrificeLaw::Exact => "exact (square root, eqs. 2.5-2.6)".to_string(),
-        OrificeLaw::Regularized { dp_t } => format!("regularized (dp_t = {dp_t} Pa)"),
+        Some(OrificeLaw::Exact) => "orifice law: exact (square root, eqs. 2.5-2.6); ".to_string(),
+        Some(OrificeLaw::Regularized { dp_t }) => {
+            format!("orifice law: regularized (dp_t = {dp_t} Pa); ")
+        }
+        None => String::new(),
     };
-    outln!("orifice law: {law}; rtol {:e}", r.rtol);
+    outln!("{law}rtol {:e}", r.rtol);
     outln!(
         "analysis window t = {:.4} … {:.4} s:",
         r.window_start_s,
@@ -255,30 +300,43 @@ fn print_summary(r: &RigReport, args: &RigArgs) {
         r.v_at_force_min_m_s
     );
     outln!("  energy dissipated       {:9.3} J", r.energy_per_cycle_j);
-    outln!(
-        "  pressures (absolute)    p_A {:.3} … {:.3} bar, p_B {:.3} … {:.3} bar, p_C {:.3} … {:.3} bar",
-        r.p_a_min_pa / 1e5,
-        r.p_a_max_pa / 1e5,
-        r.p_b_min_pa / 1e5,
-        r.p_b_max_pa / 1e5,
-        r.p_c_min_pa / 1e5,
-        r.p_c_max_pa / 1e5
-    );
+    if let (Some(a0), Some(a1), Some(b0), Some(b1), Some(c0), Some(c1)) = (
+        r.p_a_min_pa,
+        r.p_a_max_pa,
+        r.p_b_min_pa,
+        r.p_b_max_pa,
+        r.p_c_min_pa,
+        r.p_c_max_pa,
+    ) {
+        outln!(
+            "  pressures (absolute)    p_A {:.3} … {:.3} bar, p_B {:.3} … {:.3} bar, p_C {:.3} … {:.3} bar",
+            a0 / 1e5,
+            a1 / 1e5,
+            b0 / 1e5,
+            b1 / 1e5,
+            c0 / 1e5,
+            c1 / 1e5
+        );
+    }
     if let Some(d) = r.oil_mass_drift {
         outln!("  oil mass conserved to  {d:.1e} (relative)");
     }
     if let Some(w) = &r.warning {
         outln!("  WARNING: {w}");
     }
-    outln!(
-        "solver: {}: {} steps ({} rejected), {} rhs evaluations, {} Jacobians, {} LU",
-        r.method,
-        r.steps,
-        r.rejected_steps,
-        r.rhs_evals,
-        r.jac_evals,
-        r.lu_factorizations,
-    );
+    if matches!(r.damper, RigDamper::Other(_)) {
+        outln!("solver: none needed (the damper has no internal states: F = F(v))");
+    } else {
+        outln!(
+            "solver: {}: {} steps ({} rejected), {} rhs evaluations, {} Jacobians, {} LU",
+            r.method,
+            r.steps,
+            r.rejected_steps,
+            r.rhs_evals,
+            r.jac_evals,
+            r.lu_factorizations,
+        );
+    }
     outln!(
         "time of {} runs (median, min - max): integration {:.3} ms ({:.3} - {:.3}), whole run \
          with sampling {:.3} ms ({:.3} - {:.3})",

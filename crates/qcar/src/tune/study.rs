@@ -49,7 +49,7 @@ impl DamperJson {
     pub fn value(&self, name: &str) -> Option<f64> {
         match self {
             Self::TwinTube(m) => spec::twin_tube_of(m).ok()?.get(name),
-            Self::Other(m) => m.get(name)?.as_f64(),
+            Self::Other(m) => other_number(m, name),
         }
     }
 
@@ -59,6 +59,23 @@ impl DamperJson {
             Self::TwinTube(m) => spec::twin_tube_of(m).ok(),
             Self::Other(_) => None,
         }
+    }
+}
+
+/// The scales of a map damper's halves: its tune variables.
+const MAP_SCALES: [&str; 2] = ["rebound_scale", "compression_scale"];
+
+/// The number `name` of a damper file of another model than the twin-tube: the file's, or
+/// the default 1 of a map damper's scale the file leaves out.
+fn other_number(m: &Map<String, Value>, name: &str) -> Option<f64> {
+    match m.get(name) {
+        Some(x) => x.as_f64(),
+        None if m.get("model").and_then(Value::as_str) == Some("map")
+            && MAP_SCALES.contains(&name) =>
+        {
+            Some(1.0)
+        }
+        None => None,
     }
 }
 
@@ -97,7 +114,16 @@ fn read_damper(files: &Files, path: &Path, at: &str) -> Result<DamperJson> {
                     path.display()
                 );
             }
-            DamperJson::Other(map)
+            // a map's CSV (relative to the damper file) read into its table: the candidates'
+            // dampers are written into other folders' scenarios
+            let mut spec = spec;
+            let dir = path.parent().unwrap_or(Path::new("."));
+            qcar_core::scenario::resolve_map(files, &mut spec, dir)
+                .with_context(|| format!("at `{at}`: damper file {}", path.display()))?;
+            match serde_json::to_value(&spec)? {
+                Value::Object(m) if matches!(spec, DamperSpec::Map(_)) => DamperJson::Other(m),
+                _ => DamperJson::Other(map),
+            }
         }
     };
     Ok(d)
@@ -392,12 +418,16 @@ impl Study {
                         }
                     }
                     DamperJson::Other(m) => {
-                        if p == "model" || !m.get(p).is_some_and(Value::is_number) {
-                            let numeric: Vec<&str> = m
-                                .iter()
+                        let is_map = m.get("model").and_then(Value::as_str) == Some("map");
+                        let numeric: Vec<&str> = if is_map {
+                            MAP_SCALES.to_vec()
+                        } else {
+                            m.iter()
                                 .filter(|(_, x)| x.is_number())
                                 .map(|(k, _)| k.as_str())
-                                .collect();
+                                .collect()
+                        };
+                        if !numeric.contains(&p.as_str()) {
                             bail!(
                                 "at `{at}.params[{j}]`: `{p}` is not a number of the base damper \
                                  (a `{}` damper); its numbers are: {}",
@@ -622,6 +652,9 @@ fn check_damper(base: &DamperJson, map: &Map<String, Value>) -> Result<()> {
                 }
                 DamperSpec::PiecewiseLinear(p) => p.validate()?,
                 DamperSpec::TwinTube { params } => params.validate()?,
+                DamperSpec::Map(m) => {
+                    m.build()?;
+                }
                 DamperSpec::File { .. } => bail!("a damper file may not name another file"),
             }
             Ok(())
