@@ -173,6 +173,20 @@ pub fn run(env: &Env, args: &RunArgs) -> Result<()> {
             hi / 1e5
         );
     }
+    if let Some(v) = &m.outcome.map_range {
+        outln!(
+            "    velocity                {:10.3} … {:.3} m/s (the map's table {} … {} m/s{})",
+            v.damper_velocity_min_m_s,
+            v.damper_velocity_max_m_s,
+            v.map_velocity_min_m_s,
+            v.map_velocity_max_m_s,
+            if v.extrapolated() {
+                ": EXTRAPOLATED"
+            } else {
+                ""
+            }
+        );
+    }
     if let Some(e) = &m.outcome.eusama {
         outln!("  EUSAMA test");
         outln!(
