@@ -4,6 +4,7 @@ mod batch;
 mod cli;
 mod faults;
 mod fit;
+mod fv;
 mod golden;
 mod hostile_input;
 mod mcap;

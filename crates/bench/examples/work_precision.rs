@@ -871,6 +871,8 @@ fn write_figure(r: &ProblemResult, path: &Path) -> Result<(), String> {
                 .iter()
                 .map(|p| (p.error.max(1e-14), p.time.median * 1e3))
                 .collect(),
+            markers: false,
+            color: None,
         })
         .collect();
     let chart = Chart {

@@ -76,6 +76,8 @@ fn loop_charts(run: &crate::data::RunData, fitted: &[f64]) -> Vec<Chart> {
     let series = |f: &dyn Fn(usize) -> f64, values: &[f64], label: &str| Series {
         label: label.into(),
         points: (0..values.len()).map(|k| (f(k), values[k])).collect(),
+        markers: false,
+        color: None,
     };
     let x = |k: usize| run.x[k] * 1e3;
     let v = |k: usize| run.v[k];
@@ -137,6 +139,8 @@ fn peak_chart(fitted: &Fitted) -> Chart {
     let col = |c: usize, label: &str| Series {
         label: label.into(),
         points: rows.iter().map(|r| (r[0], r[c])).collect(),
+        markers: false,
+        color: None,
     };
     Chart {
         title: "Peak force–velocity".into(),

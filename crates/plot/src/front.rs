@@ -37,20 +37,28 @@ pub fn write_front(
             Series {
                 label: "feasible".into(),
                 points: c.feasible.clone(),
+                markers: false,
+                color: None,
             },
             Series {
                 label: "infeasible".into(),
                 points: c.infeasible.clone(),
+                markers: false,
+                color: None,
             },
             Series {
                 label: "front".into(),
                 points: c.front.clone(),
+                markers: false,
+                color: None,
             },
         ];
         for p in c.references.iter().chain(&c.knee) {
             series.push(Series {
                 label: p.label.clone(),
                 points: vec![(p.x, p.y)],
+                markers: false,
+                color: None,
             });
         }
         let mut r = validate(&Chart {

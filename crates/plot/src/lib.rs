@@ -24,7 +24,7 @@
 //!     title: "linear damper".into(),
 //!     x_label: "velocity v [m/s]".into(),
 //!     y_label: "force F [kN]".into(),
-//!     series: vec![Series { label: "c = 1500 N·s/m".into(), points }],
+//!     series: vec![Series { label: "c = 1500 N·s/m".into(), points, markers: false, color: None }],
 //! };
 //! let dir = tempfile::tempdir()?;
 //! for name in ["fv.svg", "fv.png"] {
@@ -65,6 +65,13 @@ pub struct Series {
     pub label: String,
     /// Data points `(x, y)` in the units of the chart's axis labels.
     pub points: Vec<(f64, f64)>,
+    /// A marker (a filled circle) at every point, over the line: points that are
+    /// measurements or test points (a CVP's), not a sampled curve.
+    pub markers: bool,
+    /// The palette index of its colour (`None`: the series' own index), so that several
+    /// series draw one thing in one colour (a damper's loops at three velocities); a series
+    /// with an empty label has no legend entry.
+    pub color: Option<usize>,
 }
 
 /// One panel of a figure. Units belong in the axis labels, e.g. `"velocity v [m/s]"`.
@@ -596,6 +603,8 @@ mod tests {
                 series: vec![Series {
                     label: "damper A".into(),
                     points: fd,
+                    markers: false,
+                    color: None,
                 }],
             },
             Chart {
@@ -606,10 +615,14 @@ mod tests {
                     Series {
                         label: "damper A".into(),
                         points: fv.clone(),
+                        markers: false,
+                        color: None,
                     },
                     Series {
                         label: "linear fit".into(),
                         points: vec![(-0.1, -0.5), (0.1, 0.5)],
+                        markers: false,
+                        color: None,
                     },
                 ],
             },
@@ -680,10 +693,14 @@ mod tests {
                 Series {
                     label: "solver A".into(),
                     points: pts.clone(),
+                    markers: false,
+                    color: None,
                 },
                 Series {
                     label: "solver B".into(),
                     points: pts.iter().map(|&(x, y)| (x, 3.0 * y)).collect(),
+                    markers: false,
+                    color: None,
                 },
             ],
         };
@@ -829,6 +846,8 @@ mod tests {
         charts[1].series = vec![Series {
             label: "nothing".into(),
             points: vec![],
+            markers: false,
+            color: None,
         }];
         let err = write_figure(&Files::new(), &path, &charts, (640, 480)).unwrap_err();
         assert!(matches!(err, PlotError::EmptyChart { .. }), "{err:?}");
@@ -877,6 +896,8 @@ mod tests {
                         )
                     })
                     .collect(),
+                markers: false,
+                color: None,
             })
             .collect();
         let charts = [Chart {
@@ -913,6 +934,8 @@ mod tests {
             series: vec![Series {
                 label: "p".into(),
                 points: vec![(0.0, 3.0)],
+                markers: false,
+                color: None,
             }],
         }];
         write_figure(
@@ -968,6 +991,8 @@ mod tests {
             series: vec![Series {
                 label: "a".into(),
                 points: vec![(-1.0, -1.0), (1.0, 1.0)],
+                markers: false,
+                color: None,
             }],
         };
         let r = validate(&chart).unwrap();
@@ -980,6 +1005,8 @@ mod tests {
             series: vec![Series {
                 label: "a".into(),
                 points: vec![(-1.0, 1.0), (1.0, -1.0)],
+                markers: false,
+                color: None,
             }],
             ..chart
         };
@@ -1005,6 +1032,8 @@ mod tests {
             series: vec![Series {
                 label: "loop".into(),
                 points: lp,
+                markers: false,
+                color: None,
             }],
             ..falling
         };

@@ -92,7 +92,15 @@ fn draw_chart<DB: DrawingBackend>(
     let legend_sample = px(30.0);
 
     // Legend size (as plotters lays it out) relative to the estimated plot area.
-    let labels: Vec<&str> = chart.series.iter().map(|s| s.label.as_str()).collect();
+    // the legend's entries: the labelled series, with their colours
+    let entries: Vec<(&str, RGBColor)> = chart
+        .series
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| !s.label.is_empty())
+        .map(|(i, s)| (s.label.as_str(), series_color(s.color.unwrap_or(i))))
+        .collect();
+    let labels: Vec<&str> = entries.iter().map(|(l, _)| *l).collect();
     let has_legend = labels.iter().any(|l| !l.is_empty());
     let text_w = labels
         .iter()
@@ -177,7 +185,7 @@ fn draw_chart<DB: DrawingBackend>(
 
     let legend_line = px(22.0) as i32;
     for (i, series) in chart.series.iter().enumerate() {
-        let color = series_color(i);
+        let color = series_color(series.color.unwrap_or(i));
         let mut pieces = split_at_reversals(&series.points, r, (pw, ph)).into_iter();
         let first = pieces.next().unwrap_or_default();
         for piece in pieces {
@@ -186,17 +194,27 @@ fn draw_chart<DB: DrawingBackend>(
                 color.stroke_width(LINE_WIDTH),
             ))?;
         }
-        cc.draw_series(LineSeries::new(
+        if series.markers {
+            let radius = px(3.5) as i32;
+            cc.draw_series(
+                series
+                    .points
+                    .iter()
+                    .map(|&p| Circle::new(p, radius, color.filled())),
+            )?;
+        }
+        let drawn = cc.draw_series(LineSeries::new(
             first.iter().copied(),
             color.stroke_width(LINE_WIDTH),
-        ))?
-        .label(series.label.as_str())
-        .legend(move |(x, y)| {
-            PathElement::new(
-                vec![(x, y), (x + legend_line, y)],
-                color.stroke_width(LINE_WIDTH),
-            )
-        });
+        ))?;
+        if !series.label.is_empty() {
+            drawn.label(series.label.as_str()).legend(move |(x, y)| {
+                PathElement::new(
+                    vec![(x, y), (x + legend_line, y)],
+                    color.stroke_width(LINE_WIDTH),
+                )
+            });
+        }
     }
 
     let legend_bg = WHITE.mix(0.85);
@@ -215,10 +233,10 @@ fn draw_chart<DB: DrawingBackend>(
             legend_bg.filled(),
         ))?;
         area.draw(&Rectangle::new([(x0, y0), (x0 + w, y0 + h)], legend_border))?;
-        for (i, label) in labels.iter().enumerate() {
+        for (i, (label, color)) in entries.iter().enumerate() {
             let top = y0 + m + (i as f64 * 1.25 * line_h).round() as i32;
             let mid = top + (line_h / 2.0) as i32;
-            let color = series_color(i);
+            let color = *color;
             area.draw(&PathElement::new(
                 vec![(x0 + m, mid), (x0 + m + legend_line, mid)],
                 color.stroke_width(LINE_WIDTH),

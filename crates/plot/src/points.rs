@@ -50,6 +50,8 @@ pub fn write_points(
                 .map(|p| Series {
                     label: point_label(p),
                     points: vec![(p.x, p.y)],
+                    markers: false,
+                    color: None,
                 })
                 .collect(),
         };

@@ -67,6 +67,8 @@ fn curve_charts(e: &Eusama) -> Vec<Chart> {
     let vertical = |label: String, f: f64, y0: f64, y1: f64| Series {
         label,
         points: vec![(f, y0), (f, y1)],
+        markers: false,
+        color: None,
     };
     let force_max = e
         .curve
@@ -85,10 +87,14 @@ fn curve_charts(e: &Eusama) -> Vec<Chart> {
             Series {
                 label: "minimum force in the bin (EUSAMA curve)".into(),
                 points: pts(|b| b.tyre_force_min_percent),
+                markers: false,
+                color: None,
             },
             Series {
                 label: "dynamic force amplitude".into(),
                 points: pts(|b| b.tyre_force_amplitude_percent),
+                markers: false,
+                color: None,
             },
         ],
     };
@@ -107,10 +113,14 @@ fn curve_charts(e: &Eusama) -> Vec<Chart> {
             Series {
                 label: "φ".into(),
                 points: pts(|b| b.phase_deg),
+                markers: false,
+                color: None,
             },
             Series {
                 label: format!("fail limit {PHASE_LIMIT_DEG}°"),
                 points: vec![(f_lo, PHASE_LIMIT_DEG), (f_hi, PHASE_LIMIT_DEG)],
+                markers: false,
+                color: None,
             },
         ],
     };

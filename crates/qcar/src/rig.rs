@@ -201,6 +201,15 @@ impl Timing {
     }
 }
 
+/// The rig's settings of a sine stroke `x = a sin(2πft)` [m] over `cycles` cycles (the
+/// last one analysed), sampled `per_cycle` times per cycle: `qcar rig --amplitude a
+/// --frequency f` and the tests of `qcar fv` alike.
+pub fn sine_settings(a: f64, f: f64, cycles: u32, per_cycle: u32) -> RigSettings {
+    let mut s = RigSettings::sine(a, f, cycles);
+    s.sample_dt = 1.0 / (f * f64::from(per_cycle));
+    s
+}
+
 /// Runs `model` on the rig once, keeping every sample if `keep_samples` (for the CSV and
 /// the plot; empty otherwise).
 pub fn simulate(
@@ -357,6 +366,8 @@ pub fn loop_charts(windows: &[(String, Vec<&RigSample>)]) -> Vec<Chart> {
         .map(|(label, w)| Series {
             label: label.clone(),
             points: w.iter().map(|s| (s.x * 1e3, s.force)).collect(),
+            markers: false,
+            color: None,
         })
         .collect();
     let fv = windows
@@ -364,6 +375,8 @@ pub fn loop_charts(windows: &[(String, Vec<&RigSample>)]) -> Vec<Chart> {
         .map(|(label, w)| Series {
             label: label.clone(),
             points: w.iter().map(|s| (s.v, s.force)).collect(),
+            markers: false,
+            color: None,
         })
         .collect();
     vec![

@@ -29,6 +29,7 @@ macro_rules! out {
 pub mod batch;
 pub mod check;
 pub mod fit;
+pub mod fv;
 pub mod out;
 pub mod paper;
 pub mod recover;
@@ -54,6 +55,9 @@ enum Command {
     Rig(rig::RigArgs),
     /// Simulate a scenario file and print its metrics
     Run(run::RunArgs),
+    /// The CVP test of dampers: peak force against peak velocity of sine strokes, as a
+    /// damper dyno measures it, with the loops (any damper model)
+    Fv(fv::FvArgs),
     /// Print the JSON Schema of the scenario format (or of a fit or study file: `qcar schema
     /// fit`, `qcar schema tune`)
     Schema {
@@ -112,6 +116,7 @@ fn run(env: &qcar_core::Env, command: &Command) -> anyhow::Result<()> {
         Command::Rig(args) => rig::run(env, args),
         Command::Paper(args) => paper::run(env, args),
         Command::Run(args) => run::run(env, args),
+        Command::Fv(args) => fv::run(env, args),
         Command::Check { files } => check::check(env, files),
         Command::Schema { format } => schema::run(*format),
         Command::Fit(args) => fit::run(env, args),

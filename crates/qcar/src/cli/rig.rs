@@ -200,13 +200,11 @@ fn settings(env: &qcar_core::Env, args: &RigArgs) -> Result<RigSettings> {
             )
             .into());
         }
-        let mut s = RigSettings::sine(a, f, args.cycles);
         let per_cycle = args.samples.unwrap_or(DEFAULT_SAMPLES_PER_CYCLE as u32);
         if per_cycle < 8 {
             bail!("--samples {per_cycle}: at least 8 samples per cycle are needed");
         }
-        s.sample_dt = 1.0 / (f * f64::from(per_cycle));
-        Ok(s)
+        Ok(rig::sine_settings(a, f, args.cycles, per_cycle))
     }
 }
 

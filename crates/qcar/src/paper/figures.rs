@@ -86,6 +86,8 @@ fn fig3_charts(c: &Case) -> Vec<Chart> {
             .iter()
             .map(|s| (s.t - t0, s.states[i] / 1e5))
             .collect(),
+        markers: false,
+        color: None,
     };
     vec![
         Chart {
@@ -101,6 +103,8 @@ fn fig3_charts(c: &Case) -> Vec<Chart> {
             series: vec![Series {
                 label: "v".into(),
                 points: c.cycle.iter().map(|s| (s.t - t0, s.v)).collect(),
+                markers: false,
+                color: None,
             }],
         },
     ]

@@ -408,6 +408,8 @@ fn fv_chart(curves: &[(String, Vec<[f64; 3]>)]) -> Chart {
                 Series {
                     label: label.clone(),
                     points,
+                    markers: false,
+                    color: None,
                 }
             })
             .collect(),

@@ -1,0 +1,199 @@
+//! `qcar fv`, the CVP test, end to end: its numbers are `qcar rig`'s at the same settings to
+//! the last bit, a linear damper's CVP is `c v`, the exported map reads back as that curve,
+//! and bad input is refused by name.
+
+use std::path::Path;
+
+use crate::util::{qcar_err, qcar_ok};
+use serde_json::Value;
+
+fn dampers() -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/dampers")
+}
+
+fn read_json(path: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+#[test]
+fn the_cvp_is_the_rigs_sine_test_to_the_last_bit() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let hard = dampers().join("hard.json");
+    let hard = hard.to_str().unwrap();
+    qcar_ok(
+        d,
+        &[
+            "fv",
+            hard,
+            "--velocities",
+            "0.1,0.52",
+            "--amplitude",
+            "0.02",
+            "--out",
+            "fv",
+        ],
+    );
+    let fv = read_json(&d.join("fv/fv.json"));
+    let rows = fv["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 2);
+    for row in rows {
+        let f = row["frequency_hz"].to_string();
+        let rig: Value = serde_json::from_str(
+            qcar_ok(
+                d,
+                &[
+                    "rig",
+                    "--damper",
+                    hard,
+                    "--amplitude",
+                    "0.02",
+                    "--frequency",
+                    &f,
+                    "--json",
+                ],
+            )
+            .trim(),
+        )
+        .unwrap();
+        // the same JSON numbers: the same bits
+        assert_eq!(row["force_rebound_n"], rig["force_max_n"], "{row}");
+        assert_eq!(row["force_compression_n"], rig["force_min_n"], "{row}");
+        assert_eq!(
+            row["energy_per_cycle_j"], rig["energy_per_cycle_j"],
+            "{row}"
+        );
+        let p_min = ["p_a_min_pa", "p_b_min_pa", "p_c_min_pa"]
+            .iter()
+            .map(|k| rig[*k].as_f64().unwrap())
+            .fold(f64::INFINITY, f64::min);
+        assert_eq!(row["pressure_min_pa"].as_f64(), Some(p_min), "{row}");
+        assert_eq!(row["cavitation"], Value::Bool(false));
+    }
+    // the rebound force grows with the velocity, and rebound is harder than compression
+    let f = |i: usize, k: &str| rows[i][k].as_f64().unwrap();
+    assert!(f(1, "force_rebound_n") > f(0, "force_rebound_n"));
+    assert!(f(1, "force_rebound_n") > -f(1, "force_compression_n"));
+    for name in ["fv.csv", "cvp.png", "cvp.svg", "loops.png", "loops.svg"] {
+        assert!(d.join("fv").join(name).is_file(), "{name}");
+    }
+    let csv = std::fs::read_to_string(d.join("fv/fv.csv")).unwrap();
+    assert!(csv.starts_with("damper,v_peak_m_s,amplitude_m,frequency_hz,force_rebound_n"));
+    assert_eq!(csv.lines().count(), 3);
+}
+
+#[test]
+fn a_linear_dampers_cvp_is_c_v_and_exports_as_a_map_that_reads_back() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(
+        d.join("lin.json"),
+        r#"{"model": "linear", "c_n_s_m": 2000}"#,
+    )
+    .unwrap();
+    let out = qcar_ok(
+        d,
+        &[
+            "fv",
+            "lin.json",
+            "--velocities",
+            "0.1,0.5,1",
+            "--export",
+            "map",
+            "--out",
+            "fv",
+        ],
+    );
+    assert!(out.contains("lin_cvp_map.json"), "{out}");
+    let fv = read_json(&d.join("fv/fv.json"));
+    for row in fv["rows"].as_array().unwrap() {
+        let v = row["v_peak_m_s"].as_f64().unwrap();
+        let fr = row["force_rebound_n"].as_f64().unwrap();
+        let fc = row["force_compression_n"].as_f64().unwrap();
+        // the peak of c v over a sampled cycle: within the sampling of 2000 points a cycle
+        assert!((fr - 2000.0 * v).abs() < 1e-5 * 2000.0 * v, "{v}: {fr}");
+        assert!((fc + 2000.0 * v).abs() < 1e-5 * 2000.0 * v, "{v}: {fc}");
+        assert!(row["pressure_min_pa"].is_null() && row["cavitation"].is_null());
+        // the energy of a cycle, π c ω A²
+        let w = std::f64::consts::TAU * row["frequency_hz"].as_f64().unwrap();
+        let e = std::f64::consts::PI * 2000.0 * w * 0.025 * 0.025;
+        let got = row["energy_per_cycle_j"].as_f64().unwrap();
+        assert!((got - e).abs() < 1e-3 * e, "{got} vs {e}");
+    }
+    let map = read_json(&d.join("fv/lin_cvp_map.json"));
+    assert_eq!(map["model"], "map");
+    let table = map["table"].as_array().unwrap();
+    assert_eq!(table.len(), 7);
+    assert_eq!(table[3], serde_json::json!([0.0, 0.0]));
+    // the exported map on the rig is the linear damper again
+    let rig = |damper: &str| -> f64 {
+        let out = qcar_ok(
+            d,
+            &[
+                "rig",
+                "--damper",
+                damper,
+                "--amplitude",
+                "0.025",
+                "--frequency",
+                "2",
+                "--json",
+            ],
+        );
+        serde_json::from_str::<Value>(out.trim()).unwrap()["force_max_n"]
+            .as_f64()
+            .unwrap()
+    };
+    let (a, b) = (rig("lin.json"), rig("fv/lin_cvp_map.json"));
+    assert!((a - b).abs() < 1e-4 * a, "{a} vs {b}");
+}
+
+#[test]
+fn bad_fv_input_is_refused_by_name() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(
+        d.join("lin.json"),
+        r#"{"model": "linear", "c_n_s_m": 2000}"#,
+    )
+    .unwrap();
+    std::fs::write(d.join("bad.json"), r#"{"model": "linear", "c_n_s_m": -1}"#).unwrap();
+    let e = qcar_err(d, &["fv", "lin.json", "--velocities", "0.5,0.1"]);
+    assert!(
+        e.contains("--velocities") && e.contains("increasing"),
+        "{e}"
+    );
+    let e = qcar_err(d, &["fv", "lin.json", "--velocities", "0,0.1"]);
+    assert!(e.contains("--velocities: 0 m/s"), "{e}");
+    let e = qcar_err(d, &["fv", "lin.json", "--amplitude=-0.01"]);
+    assert!(e.contains("--amplitude -0.01"), "{e}");
+    let e = qcar_err(d, &["fv", "lin.json", "--cycles", "1"]);
+    assert!(e.contains("--cycles 1"), "{e}");
+    let e = qcar_err(d, &["fv", "bad.json"]);
+    assert!(
+        e.contains("bad.json") && e.contains("`damper.c_n_s_m` = -1"),
+        "{e}"
+    );
+    let e = qcar_err(d, &["fv", "missing.json"]);
+    assert!(e.contains("missing.json"), "{e}");
+    // a stroke beyond the twin-tube's: that test fails with its reason, the others run
+    let hard = dampers().join("hard.json");
+    let out = crate::util::qcar(
+        d,
+        &[
+            "fv",
+            "lin.json",
+            hard.to_str().unwrap(),
+            "--amplitude",
+            "0.5",
+            "--velocities",
+            "0.5",
+        ],
+    );
+    assert!(!out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("1 of 2 tests failed"), "{stderr}");
+    let csv = std::fs::read_to_string(d.join("out/fv/fv.csv")).unwrap();
+    assert!(csv.lines().nth(1).unwrap().starts_with("lin,"), "{csv}");
+    assert!(csv.lines().nth(2).unwrap().contains("stroke"), "{csv}");
+}
