@@ -2,7 +2,7 @@
 CARGO ?= cargo
 OUT ?= out
 
-.PHONY: run paper fit tune bench-tune test test-viewers test-viewers-foxglove test-foxglove-if-available lint fmt bench bench-criterion bench-system bench-cvode build clean
+.PHONY: run paper fit tune bench-tune bench-response curves test test-viewers test-viewers-foxglove test-foxglove-if-available lint fmt bench bench-criterion bench-system bench-cvode build clean
 
 ## run: the main job: the hard-vs-soft batch (twin-tube tunings and linear equivalents on the
 ## ISO class C road, the speed bump and the EUSAMA rig); prints its summary table
@@ -28,6 +28,17 @@ tune:
 	$(CARGO) run --release -p qcar -- tune scenarios/tune_golden_car.json --out $(OUT)/tune_golden_car
 	@cat $(OUT)/tune_golden_car/summary.md | head -20
 	@echo "files: $(OUT)/tune_golden_car/ (summary.md, evaluations.csv, pareto.csv, pareto.json, pareto/, front.png, fv.png, state.json)"
+
+## bench-response: the default sweep of `qcar response` (3 amplitudes x 30 frequencies) on
+## the shipped twin-tube car (speed bump scenario, hard tuning), 1 and 2 threads: wall and CPU
+## time of the whole command
+bench-response:
+	$(CARGO) build --release -p qcar
+	@for t in 1 2; do \
+	  /usr/bin/time -f "threads $$t: wall %e s, CPU %U s (3 amplitudes x 30 frequencies)" \
+	    env RAYON_NUM_THREADS=$$t target/release/qcar response scenarios/speed_bump_10ms.json \
+	    --out $(OUT)/bench_response_$$t > /dev/null 2> $(OUT)/bench_response_$$t.log; \
+	  tail -1 $(OUT)/bench_response_$$t.log; done
 
 ## bench-tune: the shipped study's throughput on 1 and 2 threads (wall and CPU time of the
 ## whole `qcar tune` command, evaluations per second); docs/tune.md, Speed

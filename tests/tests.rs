@@ -10,6 +10,7 @@ mod hostile_input;
 mod mcap;
 mod outputs;
 mod paper_claims;
+mod response;
 mod signals;
 mod tune;
 mod tune_slurm;

@@ -48,11 +48,13 @@ use plotters::style::FontStyle;
 use qcar_core::formats::atomic::AtomicFile;
 use qcar_core::formats::files::Files;
 
+mod bode;
 mod front;
 mod lines;
 mod loglog;
 mod points;
 
+pub use bode::{BodeChart, YAxis, write_bode};
 pub use front::{FrontChart, write_front};
 pub use lines::write_figure;
 pub use loglog::write_loglog;

@@ -46,6 +46,8 @@ pub mod cli;
 pub mod fv;
 pub mod outputs;
 pub mod paper;
+pub mod response;
 pub mod rig;
 pub mod run_folder;
+pub mod series_csv;
 pub mod tune;

@@ -48,6 +48,9 @@ pub struct RunFolder {
     pub record: ScenarioRecord,
     /// Whether an EUSAMA run writes its curve (`eusama_curve.csv`, `.svg`, `.png`).
     pub eusama_curve: bool,
+    /// The sampled time series as CSV ([`crate::series_csv`]), in any folder that exists,
+    /// or `None` for none.
+    pub csv: Option<PathBuf>,
 }
 
 impl RunFolder {
@@ -167,7 +170,19 @@ fn run_logged(env: &Env, s: &Scenario, folder: &RunFolder) -> anyhow::Result<Met
         }
         None => None,
     };
-    let mut m = run_scenario_with(s, &mut mcap, &env.cancel)?;
+    if let Some(csv) = &folder.csv
+        && let Some(name) = names.iter().find(|n| same_file(csv, &folder.dir.join(n)))
+    {
+        anyhow::bail!(
+            "the time series {} would be replaced by the run's {name}: give it another name",
+            csv.display()
+        );
+    }
+    let mut csv = match &folder.csv {
+        Some(path) => Some(crate::series_csv::SeriesCsv::create(&env.files, path)?),
+        None => None,
+    };
+    let mut m = run_scenario_with(s, &mut (&mut mcap, &mut csv), &env.cancel)?;
     // a log that cannot be written (a full disk) loses the log, not the metrics
     if let Some(sink) = mcap
         && let Err(e) = sink.close(&m.report(), !m.interrupted)

@@ -95,6 +95,7 @@ impl CaseOutputs<'_> {
                     .unwrap_or(serde_json::Value::Null),
             ),
             eusama_curve: false,
+            csv: None,
         }
     }
 }

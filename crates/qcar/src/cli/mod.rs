@@ -33,6 +33,7 @@ pub mod fv;
 pub mod out;
 pub mod paper;
 pub mod recover;
+pub mod response;
 pub mod rig;
 pub mod run;
 pub mod schema;
@@ -58,6 +59,9 @@ enum Command {
     /// The CVP test of dampers: peak force against peak velocity of sine strokes, as a
     /// damper dyno measures it, with the loops (any damper model)
     Fv(fv::FvArgs),
+    /// The frequency response of a scenario's quarter car: a stepped sine on a sinusoidal
+    /// road at several amplitudes, gains and phases against frequency
+    Response(response::ResponseArgs),
     /// Print the JSON Schema of the scenario format (or of a fit or study file: `qcar schema
     /// fit`, `qcar schema tune`)
     Schema {
@@ -117,6 +121,7 @@ fn run(env: &qcar_core::Env, command: &Command) -> anyhow::Result<()> {
         Command::Paper(args) => paper::run(env, args),
         Command::Run(args) => run::run(env, args),
         Command::Fv(args) => fv::run(env, args),
+        Command::Response(args) => response::run(env, args),
         Command::Check { files } => check::check(env, files),
         Command::Schema { format } => schema::run(*format),
         Command::Fit(args) => fit::run(env, args),

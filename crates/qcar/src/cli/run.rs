@@ -38,6 +38,10 @@ pub struct RunArgs {
         value_name = "CODEC"
     )]
     pub mcap_compression: Compression,
+    /// Write the sampled time series as CSV (the samples of the metrics and the log, a row
+    /// per sample, units in the column names)
+    #[arg(long, value_name = "FILE.csv")]
+    pub csv: Option<PathBuf>,
 }
 
 /// `--mcap-compression`: the names of [`Compression::ALL`] with their descriptions, parsed
@@ -65,6 +69,7 @@ pub fn run(env: &Env, args: &RunArgs) -> Result<()> {
         compression: args.mcap_compression,
         record: ScenarioRecord::Resolved,
         eusama_curve: true,
+        csv: args.csv.clone(),
     };
     let m = match run_into(env, &s, &folder) {
         Ok(m) => m,
@@ -233,6 +238,9 @@ pub fn run(env: &Env, args: &RunArgs) -> Result<()> {
     outln!("metrics: {}", out.join("metrics.json").display());
     if let Some(p) = &mcap_path {
         outln!("mcap:    {}", p.display());
+    }
+    if let Some(p) = &args.csv {
+        outln!("csv:     {}", p.display());
     }
     Ok(())
 }
