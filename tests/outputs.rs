@@ -569,3 +569,56 @@ fn a_file_size_limit_is_a_write_error_not_a_kill() {
     assert!(stderr.contains("holds its metrics"), "{stderr}");
     assert!(d.join("full/metrics.json").is_file());
 }
+
+#[test]
+fn run_writes_its_time_series_as_csv_and_plots_with_the_metrics_samples() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let file = crate::util::write_bump(d, "bump.json", "bump");
+    let out = crate::util::qcar_ok(
+        d,
+        &[
+            "run",
+            &file,
+            "--out",
+            "o",
+            "--no-mcap",
+            "--csv",
+            "o/series.csv",
+            "--plot",
+        ],
+    );
+    assert!(
+        out.contains("o/series.csv") && out.contains("timeseries.png"),
+        "{out}"
+    );
+    for name in ["timeseries.png", "timeseries.svg"] {
+        assert!(d.join("o").join(name).is_file(), "{name}");
+    }
+    let metrics: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("o/metrics.json")).unwrap()).unwrap();
+    let mut r = csv::Reader::from_path(d.join("o/series.csv")).unwrap();
+    let header: Vec<String> = r.headers().unwrap().iter().map(String::from).collect();
+    assert_eq!(header[0], "t_s");
+    assert!(
+        header.contains(&"suspension_travel_m".to_string()),
+        "{header:?}"
+    );
+    let col = |k: &str| header.iter().position(|h| h == k).unwrap();
+    let (ia, it) = (col("body_a_m_s2"), col("suspension_travel_m"));
+    let (mut peak, mut travel_max, mut n) = (0.0_f64, f64::NEG_INFINITY, 0);
+    for rec in r.records() {
+        let rec = rec.unwrap();
+        let t: f64 = rec[0].parse().unwrap();
+        n += 1;
+        // the metrics are taken over the samples after t = 0
+        if t > 0.0 {
+            peak = peak.max(rec[ia].parse::<f64>().unwrap().abs());
+            travel_max = travel_max.max(rec[it].parse().unwrap());
+        }
+    }
+    // 0.5 s at 1 kHz, the samples of the metrics, printed to the last bit
+    assert!(n >= 500, "{n}");
+    assert_eq!(metrics["accel_peak_m_s2"].as_f64(), Some(peak));
+    assert_eq!(metrics["travel_max_m"].as_f64(), Some(travel_max));
+}

@@ -56,7 +56,7 @@ mod points;
 
 pub use bode::{BodeChart, YAxis, write_bode};
 pub use front::{FrontChart, write_front};
-pub use lines::write_figure;
+pub use lines::{write_figure, write_stack};
 pub use loglog::write_loglog;
 pub use points::{LabelledPoint, PointChart, write_points};
 

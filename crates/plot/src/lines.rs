@@ -22,6 +22,61 @@ pub fn write_figure(
     })
 }
 
+/// A figure of line charts stacked top to bottom (time histories on one time axis), each
+/// panel `panel_size` pixels; the figure is `panel_size.0` wide and `panel_size.1 *
+/// charts.len()` high.
+pub fn write_stack(
+    files: &Files,
+    path: &Path,
+    charts: &[Chart],
+    panel_size: (u32, u32),
+) -> Result<(), PlotError> {
+    let (format, _) = figure_size(path, charts.len(), panel_size)?;
+    let height = u32::try_from(charts.len())
+        .ok()
+        .and_then(|n| panel_size.1.checked_mul(n))
+        .ok_or(PlotError::InvalidPanelSize {
+            width: panel_size.0,
+            height: panel_size.1,
+        })?;
+    let panels = charts
+        .iter()
+        .map(|chart| {
+            Ok(LinePanel {
+                chart,
+                r: validate(chart)?,
+                size: panel_size,
+            })
+        })
+        .collect::<Result<Vec<_>, PlotError>>()?;
+    render(
+        files,
+        path,
+        format,
+        (panel_size.0, height),
+        &[Stack { panels }],
+    )
+}
+
+/// Line panels stacked top to bottom.
+struct Stack<'a> {
+    panels: Vec<LinePanel<'a>>,
+}
+
+impl Panel for Stack<'_> {
+    fn title(&self) -> &str {
+        self.panels.first().map_or("", |p| p.chart.title.as_str())
+    }
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        let areas = area.split_evenly((self.panels.len(), 1));
+        for (a, p) in areas.iter().zip(&self.panels) {
+            p.draw(a)
+                .map_err(|e| format!("chart '{}': {e}", p.chart.title))?;
+        }
+        Ok(())
+    }
+}
+
 /// A line chart's panel.
 struct LinePanel<'a> {
     chart: &'a Chart,

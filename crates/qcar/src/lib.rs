@@ -50,4 +50,5 @@ pub mod response;
 pub mod rig;
 pub mod run_folder;
 pub mod series_csv;
+pub mod timeseries;
 pub mod tune;

@@ -51,6 +51,9 @@ pub struct RunFolder {
     /// The sampled time series as CSV ([`crate::series_csv`]), in any folder that exists,
     /// or `None` for none.
     pub csv: Option<PathBuf>,
+    /// Whether the run draws its time histories (`timeseries.png`, `.svg`,
+    /// [`crate::timeseries`]).
+    pub plot: bool,
 }
 
 impl RunFolder {
@@ -76,6 +79,9 @@ impl RunFolder {
         let mut names = vec!["metrics.json", self.record.file_name()];
         if self.eusama_curve {
             names.extend(["eusama_curve.csv", "eusama_curve.svg", "eusama_curve.png"]);
+        }
+        if self.plot {
+            names.extend(["timeseries.png", "timeseries.svg"]);
         }
         names
     }
@@ -104,7 +110,7 @@ pub enum RunError {
 /// the part simulated); a log that could not be written is [`Metrics::log_error`], its
 /// warning in the metrics file.
 pub fn run_into(env: &Env, s: &Scenario, folder: &RunFolder) -> Result<Metrics, RunError> {
-    let mut m = run_logged(env, s, folder).map_err(RunError::Run)?;
+    let (mut m, series) = run_logged(env, s, folder).map_err(RunError::Run)?;
     let written = (|| -> anyhow::Result<()> {
         let dir = &folder.dir;
         atomic::write_json(&env.files, &dir.join("metrics.json"), &m.report())?;
@@ -117,6 +123,9 @@ pub fn run_into(env: &Env, s: &Scenario, folder: &RunFolder) -> Result<Metrics, 
             && let Some(e) = m.outcome.eusama.as_ref().filter(|_| m.has_samples())
         {
             crate::outputs::write_curve(&env.files, dir, e)?;
+        }
+        if let Some(ts) = series.filter(|t| !t.is_empty()) {
+            crate::timeseries::write(&env.files, dir, &ts.charts(&s.resolved.name))?;
         }
         Ok(())
     })();
@@ -135,7 +144,11 @@ pub fn run_into(env: &Env, s: &Scenario, folder: &RunFolder) -> Result<Metrics, 
 }
 
 /// The folder and the log set up, the run, the log finished.
-fn run_logged(env: &Env, s: &Scenario, folder: &RunFolder) -> anyhow::Result<Metrics> {
+fn run_logged(
+    env: &Env,
+    s: &Scenario,
+    folder: &RunFolder,
+) -> anyhow::Result<(Metrics, Option<crate::timeseries::TimeSeries>)> {
     create_dir(&folder.dir)?;
     // no output may overwrite an input or replace what is not a regular file (a link, a
     // FIFO): checked before the run, so its metrics are never computed and then lost (the
@@ -182,14 +195,15 @@ fn run_logged(env: &Env, s: &Scenario, folder: &RunFolder) -> anyhow::Result<Met
         Some(path) => Some(crate::series_csv::SeriesCsv::create(&env.files, path)?),
         None => None,
     };
-    let mut m = run_scenario_with(s, &mut (&mut mcap, &mut csv), &env.cancel)?;
+    let mut series = folder.plot.then(crate::timeseries::TimeSeries::new);
+    let mut m = run_scenario_with(s, &mut (&mut mcap, &mut csv, &mut series), &env.cancel)?;
     // a log that cannot be written (a full disk) loses the log, not the metrics
     if let Some(sink) = mcap
         && let Err(e) = sink.close(&m.report(), !m.interrupted)
     {
         m.log_failed(&e);
     }
-    Ok(m)
+    Ok((m, series))
 }
 
 /// Whether `a` and `b` name the same file: the same name in the same folder (the folders

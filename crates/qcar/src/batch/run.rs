@@ -96,6 +96,7 @@ impl CaseOutputs<'_> {
             ),
             eusama_curve: false,
             csv: None,
+            plot: false,
         }
     }
 }

@@ -42,6 +42,9 @@ pub struct RunArgs {
     /// per sample, units in the column names)
     #[arg(long, value_name = "FILE.csv")]
     pub csv: Option<PathBuf>,
+    /// Draw the time histories into the output folder (timeseries.png, .svg)
+    #[arg(long)]
+    pub plot: bool,
 }
 
 /// `--mcap-compression`: the names of [`Compression::ALL`] with their descriptions, parsed
@@ -70,6 +73,7 @@ pub fn run(env: &Env, args: &RunArgs) -> Result<()> {
         record: ScenarioRecord::Resolved,
         eusama_curve: true,
         csv: args.csv.clone(),
+        plot: args.plot,
     };
     let m = match run_into(env, &s, &folder) {
         Ok(m) => m,
@@ -241,6 +245,9 @@ pub fn run(env: &Env, args: &RunArgs) -> Result<()> {
     }
     if let Some(p) = &args.csv {
         outln!("csv:     {}", p.display());
+    }
+    if args.plot && m.has_samples() {
+        outln!("plot:    {}", out.join("timeseries.png").display());
     }
     Ok(())
 }
