@@ -29,6 +29,20 @@ tune:
 	@cat $(OUT)/tune_golden_car/summary.md | head -20
 	@echo "files: $(OUT)/tune_golden_car/ (summary.md, evaluations.csv, pareto.csv, pareto.json, pareto/, front.png, fv.png, state.json)"
 
+## curves: the curves engineers read: the CVP test of the shipped dampers (the twin-tube
+## tunings and their linear and piecewise equivalents, exported as map dampers) and the
+## frequency response of the golden car with the hard and the soft tuning -> out/curves/
+curves:
+	$(CARGO) build --release -p qcar
+	target/release/qcar fv scenarios/dampers/hard.json scenarios/dampers/medium.json \
+	  scenarios/dampers/soft.json scenarios/dampers/hard_linear.json \
+	  scenarios/dampers/hard_asymmetric.json --export map --out $(OUT)/curves/fv
+	target/release/qcar response scenarios/eusama.json --damper scenarios/dampers/hard.json \
+	  --damper scenarios/dampers/soft.json --out $(OUT)/curves/response
+	target/release/qcar run scenarios/speed_bump_10ms.json --plot --no-mcap \
+	  --csv $(OUT)/curves/speed_bump_10ms.csv --out $(OUT)/curves/speed_bump_10ms
+	@echo "files: $(OUT)/curves/ (fv/: fv.csv, fv.json, cvp.png, loops.png, *_cvp_map.json; response/: response.csv, response.json, response.png; speed_bump_10ms/timeseries.png)"
+
 ## bench-response: the default sweep of `qcar response` (3 amplitudes x 30 frequencies) on
 ## the shipped twin-tube car (speed bump scenario, hard tuning), 1 and 2 threads: wall and CPU
 ## time of the whole command
