@@ -14,7 +14,7 @@
 //! | [`metrics`] | ISO 2631-1 comfort, road holding, EUSAMA, hub force: sinks with no I/O, and the record of a run's metrics |
 //! | [`formats`] | input files read with bounded memory, atomic writes, the strict JSON reader, damper files, CSV tables, file names |
 //! | [`Env`] | what a command hands down: its cancellation flag and its record of input files |
-//! | [`Interrupted`] | the error of a computation its cancellation flag stopped |
+//! | [`Error`] | the one error type: which file, line or field, which value, why (a stopped computation is [`Error::Interrupted`]) |
 //!
 //! Conventions: SI units throughout, pressures absolute, stroke and force positive in rebound.
 //!
@@ -39,15 +39,15 @@
 //! assert!(r.tyre_load_min_ratio < 1.0 && r.tyre_load_rms_ratio > 0.0);
 //! // the damper only dissipates, and its chamber pressures stay positive absolute
 //! assert!(r.damper_energy_j > 0.0 && r.pressure_min_pa.unwrap() > 0.0);
-//! # Ok::<(), anyhow::Error>(())
+//! # Ok::<(), qcar_core::Error>(())
 //! ```
 
 mod env;
+pub mod error;
 pub mod formats;
-mod interrupted;
 pub mod metrics;
 pub mod scenario;
 pub mod session;
 
 pub use env::Env;
-pub use interrupted::Interrupted;
+pub use error::{Error, Result};

@@ -13,11 +13,11 @@
 
 use std::time::Instant;
 
-use anyhow::Result;
 use damper::SimError;
 use damper::ode::SolverStats;
 use vehicle::{QuarterCar, Sample, SampleSink, SimSettings, simulate};
 
+use crate::error::{Error, Result};
 use crate::metrics::RunMetrics;
 use crate::metrics::comfort::comfort_reaction;
 use crate::metrics::keys::check_finite;
@@ -25,18 +25,9 @@ pub use crate::metrics::record::{Metrics, ObstacleMetrics, Outcome};
 use crate::scenario::Scenario;
 
 /// The statistics of a simulation error that is a cancellation (of the obstacle path too).
-fn cancelled(e: &anyhow::Error) -> Option<SolverStats> {
-    let sim = e.downcast_ref::<SimError>().or_else(|| {
-        #[cfg(feature = "rapier")]
-        if let Some(vehicle::obstacle::ObstacleError::Sim(sim)) =
-            e.downcast_ref::<vehicle::obstacle::ObstacleError>()
-        {
-            return Some(sim);
-        }
-        None
-    });
-    match sim {
-        Some(SimError::Cancelled { stats, .. }) => Some(*stats),
+fn cancelled(e: &Error) -> Option<SolverStats> {
+    match e {
+        Error::Sim(SimError::Cancelled { stats, .. }) => Some(*stats),
         _ => None,
     }
 }

@@ -41,7 +41,7 @@ pub mod spec;
 pub mod stats;
 pub mod synth;
 
-use qcar_core::{Env, Interrupted};
+use qcar_core::Env;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
@@ -309,7 +309,7 @@ pub fn fit(
     )?;
     let solved = solve::multi_start(&model, &fit_sets, &transforms, &starts, progress);
     if env.cancel.is_cancelled() {
-        bail!(Interrupted::new(
+        bail!(qcar_core::Error::interrupted(
             &env.cancel,
             "during the fit; nothing was written (a fit stopped part-way has no result)"
         ));

@@ -306,7 +306,12 @@ pub fn write_series_csv(
             r
         })
         .collect();
-    atomic::write_csv(files, path, &header, rows.iter().map(Vec::as_slice))
+    Ok(atomic::write_csv(
+        files,
+        path,
+        &header,
+        rows.iter().map(Vec::as_slice),
+    )?)
 }
 
 /// Force–displacement and force–velocity charts of labelled sample windows.

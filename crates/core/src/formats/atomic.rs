@@ -14,9 +14,8 @@ use std::fs::File;
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result};
-
 use super::files::Files;
+use crate::error::{Error, Result};
 
 /// An error if `target` exists and is not a regular file: a symbolic link, a device
 /// (`/dev/null`), a FIFO, a socket or a folder. Every output is written to a temporary
@@ -122,26 +121,29 @@ impl AtomicFile {
     }
 }
 
-/// Writes `path` atomically with the bytes `write` produces.
+/// Writes `path` atomically with the bytes `write` produces (an I/O error of `write`, a CSV
+/// or JSON writer's error turned into one by `?`, fails the write and leaves the target as
+/// it was).
 pub fn write_atomic(
     files: &Files,
     path: &Path,
-    write: impl FnOnce(&mut BufWriter<&mut std::fs::File>) -> Result<()>,
+    write: impl FnOnce(&mut BufWriter<&mut std::fs::File>) -> io::Result<()>,
 ) -> Result<()> {
-    let mut tmp = AtomicFile::create(files, path, ".qcar-", ".tmp").with_context(|| {
-        format!(
-            "cannot create a file in {}",
-            AtomicFile::folder(path).display()
-        )
-    })?;
+    let mut tmp =
+        AtomicFile::create(files, path, ".qcar-", ".tmp").map_err(|cause| Error::CreateOutput {
+            folder: AtomicFile::folder(path).into(),
+            cause,
+        })?;
+    let write_error = |cause| Error::Write {
+        path: path.into(),
+        cause,
+    };
     {
         let mut w = BufWriter::new(tmp.file_mut());
-        write(&mut w).with_context(|| format!("cannot write {}", path.display()))?;
-        w.flush()
-            .with_context(|| format!("cannot write {}", path.display()))?;
+        write(&mut w).map_err(write_error)?;
+        w.flush().map_err(write_error)?;
     }
-    tmp.commit()
-        .with_context(|| format!("cannot write {}", path.display()))?;
+    tmp.commit().map_err(write_error)?;
     Ok(())
 }
 
@@ -174,7 +176,7 @@ pub fn write_json(files: &Files, path: &Path, value: &impl serde::Serialize) -> 
 
 /// Writes text atomically.
 pub fn write_text(files: &Files, path: &Path, text: &str) -> Result<()> {
-    write_atomic(files, path, |w| Ok(w.write_all(text.as_bytes())?))
+    write_atomic(files, path, |w| w.write_all(text.as_bytes()))
 }
 
 #[cfg(test)]
@@ -191,9 +193,12 @@ mod tests {
         let target = dir.path().join("r.csv");
         let e = write_atomic(&files(), &target, |w| {
             w.write_all(b"half")?;
-            anyhow::bail!("simulated crash")
+            Err(io::Error::other("simulated crash"))
         });
-        assert!(e.is_err());
+        assert_eq!(
+            e.unwrap_err().to_string(),
+            format!("cannot write {}: simulated crash", target.display())
+        );
         assert!(!target.exists());
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
         write_text(&files(), &target, "whole\n").unwrap();

@@ -3,11 +3,11 @@
 
 use std::path::Path;
 
-use anyhow::{Context, Result, bail};
 use damper::{CANONICAL_NAMES, TwinTubeParams};
 use serde_json::{Map, Value};
 
 use super::files::Files;
+use crate::error::{Error, Result};
 
 /// Reads `file` (a JSON object of canonical names; missing fields take the paper's values)
 /// and applies `sets` (`NAME=VALUE`, SI) on top. Unknown names are errors that list the
@@ -21,52 +21,54 @@ pub fn resolve(files: &Files, file: Option<&Path>, sets: &[String]) -> Result<Tw
         let (name, value) = parse_set(set)?;
         map.insert(name.to_string(), Value::from(value));
     }
-    let origin = match file {
-        Some(p) => format!("damper file {}", p.display()),
-        None => "--set overrides".to_string(),
+    let invalid = |e: Error| match file {
+        Some(p) => e.in_file("damper file", p),
+        None => Error::InvalidSets { cause: Box::new(e) },
     };
     let params: TwinTubeParams =
-        serde_json::from_value(Value::Object(map)).with_context(|| format!("invalid {origin}"))?;
-    params
-        .validate()
-        .with_context(|| format!("invalid {origin}"))?;
+        serde_json::from_value(Value::Object(map)).map_err(|e| invalid(e.into()))?;
+    params.validate().map_err(|e| invalid(e.into()))?;
     Ok(params)
 }
 
 fn read_object(files: &Files, path: &Path) -> Result<Map<String, Value>> {
     let text = crate::formats::input::read_json_text(files, path, "damper file")?;
-    let value: Value = crate::formats::json::parse(&text)
-        .with_context(|| format!("damper file {} is not valid JSON", path.display()))?;
+    let value: Value = crate::formats::json::parse(&text).map_err(|e| Error::FileNotJson {
+        what: "damper file".into(),
+        path: path.into(),
+        cause: Box::new(e),
+    })?;
     match value {
         Value::Object(map) => Ok(map),
-        other => bail!(
-            "damper file {} must hold a JSON object of canonical parameter names, found {}",
-            path.display(),
-            crate::formats::json_path::kind(&other)
-        ),
+        other => Err(Error::DamperFileNotObject {
+            path: path.into(),
+            found: crate::formats::json_path::kind(&other),
+        }),
     }
 }
 
 /// Splits `NAME=VALUE`, checks the name is canonical and the value a finite number.
 pub fn parse_set(set: &str) -> Result<(&str, f64)> {
+    let refused = |problem: String| Error::Set {
+        set: set.into(),
+        problem,
+    };
     let Some((name, value)) = set.split_once('=') else {
-        bail!("--set {set:?}: expected NAME=VALUE, e.g. --set pk=0");
+        return Err(refused("expected NAME=VALUE, e.g. --set pk=0".into()));
     };
     let name = name.trim();
     if !CANONICAL_NAMES.contains(&name) {
-        bail!(
-            "--set {set:?}: unknown parameter `{name}`; valid names are: {}",
+        return Err(refused(format!(
+            "unknown parameter `{name}`; valid names are: {}",
             CANONICAL_NAMES.join(", ")
-        );
+        )));
     }
     let v: f64 = value
         .trim()
         .parse()
         .ok()
         .filter(|v: &f64| v.is_finite())
-        .with_context(|| {
-            format!("--set {set:?}: value {value:?} is not a finite number (SI units)")
-        })?;
+        .ok_or_else(|| refused(format!("value {value:?} is not a finite number (SI units)")))?;
     Ok((name, v))
 }
 

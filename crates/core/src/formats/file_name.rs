@@ -92,18 +92,23 @@ fn fnv1a32(bytes: &[u8]) -> u32 {
 /// U+007F–U+009F: escape sequences, NUL, CR/LF) or a bidirectional override or isolate
 /// (U+202A–U+202E, U+2066–U+2069): they would recolour or rewrite the terminal, break the
 /// Markdown table and make the SVG ill-formed XML. `field` names it in the error.
-pub fn check_printable(field: &str, text: &str) -> anyhow::Result<()> {
+pub fn check_printable(field: &str, text: &str) -> crate::Result<()> {
     let bad = text.chars().find(|c| {
         c.is_control()
             || ('\u{202a}'..='\u{202e}').contains(c)
             || ('\u{2066}'..='\u{2069}').contains(c)
     });
     match bad {
-        Some(c) => anyhow::bail!(
-            "`{field}` = {text:?}: allowed is printable text, without control characters or \
-             bidirectional overrides (it holds U+{:04X})",
-            u32::from(c)
-        ),
+        Some(c) => Err(damper::InvalidValue::new(
+            field,
+            format!("{text:?}"),
+            format!(
+                "printable text, without control characters or bidirectional overrides (it \
+                 holds U+{:04X})",
+                u32::from(c)
+            ),
+        )
+        .into()),
         None => Ok(()),
     }
 }

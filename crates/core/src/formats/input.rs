@@ -7,7 +7,7 @@ use std::fs::File;
 use std::io::{BufReader, Read, Take};
 use std::path::Path;
 
-use anyhow::{Context, Result, bail};
+use crate::error::{Error, Result};
 
 use super::files::Files;
 
@@ -37,24 +37,27 @@ pub fn open(
 /// As [`open`], without recording the file as an input: for a file the command itself wrote
 /// and replaces as it goes (the checkpoint of `qcar tune`).
 fn open_unregistered(path: &Path, what: &str, max_bytes: u64) -> Result<BufReader<Take<File>>> {
-    let meta = std::fs::metadata(path)
-        .with_context(|| format!("cannot read {what} {}", path.display()))?;
+    let read_error = |cause| Error::Read {
+        what: what.into(),
+        path: path.into(),
+        cause,
+    };
+    let meta = std::fs::metadata(path).map_err(read_error)?;
     if !meta.is_file() {
-        bail!(
-            "cannot read {what} {}: not a regular file (a directory, device, FIFO or socket); \
-             give a file",
-            path.display()
-        );
+        return Err(Error::NotRegularFile {
+            what: what.into(),
+            path: path.into(),
+        });
     }
     if meta.len() > max_bytes {
-        bail!(
-            "cannot read {what} {}: it is {} bytes, allowed are at most {max_bytes} bytes",
-            path.display(),
-            meta.len()
-        );
+        return Err(Error::TooLarge {
+            what: what.into(),
+            path: path.into(),
+            bytes: meta.len(),
+            max_bytes,
+        });
     }
-    let file =
-        File::open(path).with_context(|| format!("cannot read {what} {}", path.display()))?;
+    let file = File::open(path).map_err(read_error)?;
     Ok(BufReader::new(file.take(max_bytes + 1)))
 }
 
@@ -70,12 +73,17 @@ pub fn read_own_output(path: &Path, what: &str, max_bytes: u64) -> Result<String
     let mut text = String::new();
     open_unregistered(path, what, max_bytes)?
         .read_to_string(&mut text)
-        .with_context(|| format!("cannot read {what} {} (as UTF-8 text)", path.display()))?;
+        .map_err(|cause| Error::ReadText {
+            what: what.into(),
+            path: path.into(),
+            cause,
+        })?;
     if text.len() as u64 > max_bytes {
-        bail!(
-            "cannot read {what} {}: it grew beyond {max_bytes} bytes while being read",
-            path.display()
-        );
+        return Err(Error::GrewWhileRead {
+            what: what.into(),
+            path: path.into(),
+            max_bytes,
+        });
     }
     Ok(text)
 }

@@ -14,10 +14,10 @@
 use std::collections::HashSet;
 use std::fmt;
 
-use anyhow::{Result, bail};
 use serde::de::{DeserializeSeed, Error as _, MapAccess, SeqAccess, Visitor};
 use serde_json::Value;
 
+use crate::error::Error;
 use crate::formats::json_path::{PathStep, format_path};
 
 /// The message of a file that starts with a UTF-8 byte-order mark.
@@ -26,9 +26,9 @@ pub const BOM_MESSAGE: &str = "the file starts with a UTF-8 byte-order mark (BOM
 
 /// Checks JSON text for what serde_json accepts silently: a byte-order mark and duplicate
 /// keys. Syntax errors are reported too (with their line and column).
-pub fn check(text: &str) -> Result<()> {
+pub fn check(text: &str) -> crate::Result<()> {
     if text.starts_with('\u{feff}') {
-        bail!(BOM_MESSAGE);
+        return Err(Error::JsonBom);
     }
     let mut de = serde_json::Deserializer::from_str(text);
     let mut path = Vec::new();
@@ -38,7 +38,7 @@ pub fn check(text: &str) -> Result<()> {
 }
 
 /// Parses JSON text into a value after [`check`].
-pub fn parse(text: &str) -> Result<Value> {
+pub fn parse(text: &str) -> crate::Result<Value> {
     check(text)?;
     Ok(serde_json::from_str(text)?)
 }
@@ -154,6 +154,7 @@ mod tests {
     fn a_byte_order_mark_gets_its_own_message() {
         let e = parse("\u{feff}{\"a\": 1}").unwrap_err().to_string();
         assert_eq!(e, BOM_MESSAGE);
+        assert!(matches!(parse("\u{feff}1"), Err(Error::JsonBom)));
         assert!(parse("{\"a\": 1} x").is_err(), "trailing text is an error");
     }
 }

@@ -4,7 +4,7 @@
 
 use std::fmt::Write as _;
 
-use anyhow::{Result, anyhow, bail};
+use crate::error::{Error, Result};
 use serde_json::{Map, Value};
 
 /// One step of a path into a scenario document.
@@ -35,12 +35,7 @@ pub fn format_path(steps: &[PathStep]) -> String {
 
 /// Parses `vehicle.bump_stop.clearance_m` or `road.sections[2].height_m`.
 pub fn parse_path(path: &str) -> Result<Vec<PathStep>> {
-    let bad = || {
-        anyhow!(
-            "`{path}` is not a field path: give keys separated by dots with optional list \
-             indices, e.g. `vehicle.bump_stop.clearance_m` or `road.sections[2].height_m`"
-        )
-    };
+    let bad = || Error::NotFieldPath { path: path.into() };
     let mut steps = Vec::new();
     for part in path.split('.') {
         let (key, mut rest) = match part.find('[') {
@@ -78,8 +73,10 @@ pub fn set_path(root: &mut Value, path: &str, value: Value) -> Result<()> {
         here = match step {
             PathStep::Key(k) => {
                 let kind = kind(here);
-                let obj = here.as_object_mut().ok_or_else(|| {
-                    anyhow!("`{walked}` is {kind}, not an object with a field `{k}`")
+                let obj = here.as_object_mut().ok_or_else(|| Error::PathNotObject {
+                    at: walked.clone(),
+                    kind,
+                    key: k.clone(),
                 })?;
                 let _ = write!(walked, "{}{k}", if walked.is_empty() { "" } else { "." });
                 obj.entry(k.clone())
@@ -87,28 +84,30 @@ pub fn set_path(root: &mut Value, path: &str, value: Value) -> Result<()> {
             }
             PathStep::Index(i) => {
                 let kind = kind(here);
-                let arr = here
-                    .as_array_mut()
-                    .ok_or_else(|| anyhow!("`{walked}` is {kind}, not a list"))?;
+                let arr = here.as_array_mut().ok_or_else(|| Error::PathNotList {
+                    at: walked.clone(),
+                    kind,
+                })?;
                 let len = arr.len();
                 let _ = write!(walked, "[{i}]");
-                arr.get_mut(*i)
-                    .ok_or_else(|| anyhow!("`{walked}`: the list has only {len} entries"))?
+                arr.get_mut(*i).ok_or_else(|| Error::PathIndex {
+                    at: walked.clone(),
+                    len,
+                })?
             }
         };
     }
     match last {
         PathStep::Key(k) => {
             let kind = kind(here);
-            let obj = here.as_object_mut().ok_or_else(|| {
-                anyhow!(
-                    "`{}` is {kind}, not an object with a field `{k}`",
-                    if walked.is_empty() {
-                        "the scenario"
-                    } else {
-                        &walked
-                    }
-                )
+            let obj = here.as_object_mut().ok_or_else(|| Error::PathNotObject {
+                at: if walked.is_empty() {
+                    "the scenario".into()
+                } else {
+                    walked.clone()
+                },
+                kind,
+                key: k.clone(),
             })?;
             if value.is_null() {
                 obj.remove(k);
@@ -118,12 +117,16 @@ pub fn set_path(root: &mut Value, path: &str, value: Value) -> Result<()> {
         }
         PathStep::Index(i) => {
             let kind = kind(here);
-            let arr = here
-                .as_array_mut()
-                .ok_or_else(|| anyhow!("`{walked}` is {kind}, not a list"))?;
+            let arr = here.as_array_mut().ok_or_else(|| Error::PathNotList {
+                at: walked.clone(),
+                kind,
+            })?;
             let len = arr.len();
             if *i >= len {
-                bail!("`{walked}[{i}]`: the list has only {len} entries");
+                return Err(Error::PathIndex {
+                    at: format!("{walked}[{i}]"),
+                    len,
+                });
             }
             if value.is_null() {
                 arr.remove(*i);

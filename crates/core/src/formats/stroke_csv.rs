@@ -2,9 +2,9 @@
 
 use std::path::Path;
 
-use anyhow::{Context, Result};
 use damper::rig::excitation::{StrokeTable, TableError};
 
+use crate::error::{Error, Result};
 use crate::formats::files::Files;
 use crate::formats::table_csv::{self, Table};
 
@@ -13,7 +13,7 @@ const COLUMNS: &str = "time [s], stroke [m]";
 /// Reads `t [s], x [m]` rows (see [`table_csv::parse`] for the format), through `files`.
 pub fn read(files: &Files, path: &Path) -> Result<StrokeTable> {
     let table = table_csv::read(files, path, "stroke", COLUMNS)?;
-    build(&table).with_context(|| format!("invalid stroke file {}", path.display()))
+    build(&table).map_err(|e| e.in_file("stroke file", path))
 }
 
 /// Parses the text of a stroke CSV.
@@ -22,14 +22,15 @@ pub fn parse(text: &str) -> Result<StrokeTable> {
 }
 
 fn build(table: &Table) -> Result<StrokeTable> {
-    StrokeTable::new(&table.points).map_err(|e| match e {
-        TableError::NonFinite { index, .. }
-        | TableError::NotIncreasing { index, .. }
-        | TableError::TooClose { index, .. } => {
-            anyhow::anyhow!("line {}: {e}", table.line(index))
-        }
-        TableError::NotFromZero(_) => anyhow::anyhow!("line {}: {e}", table.line(0)),
-        TableError::TooShort(_) => anyhow::anyhow!(e),
+    StrokeTable::new(&table.points).map_err(|cause| {
+        let line = match cause {
+            TableError::NonFinite { index, .. }
+            | TableError::NotIncreasing { index, .. }
+            | TableError::TooClose { index, .. } => Some(table.line(index)),
+            TableError::NotFromZero(_) => Some(table.line(0)),
+            TableError::TooShort(_) => None,
+        };
+        Error::StrokeTable { line, cause }
     })
 }
 

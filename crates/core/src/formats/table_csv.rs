@@ -4,8 +4,7 @@
 use std::io::{BufRead, Read};
 use std::path::Path;
 
-use anyhow::{Context, Result, bail};
-
+use crate::error::{Error, Result};
 use crate::formats::files::Files;
 use crate::formats::input;
 
@@ -93,22 +92,29 @@ pub fn parse_rows<const N: usize>(mut reader: impl BufRead, columns: &str) -> Re
         let n = (&mut reader)
             .take(limit)
             .read_until(b'\n', &mut buf)
-            .with_context(|| format!("cannot read line {}", line + 1))?;
+            .map_err(|cause| Error::ReadLine {
+                line: line + 1,
+                cause,
+            })?;
         if n == 0 {
             break;
         }
         line += 1;
+        let row_error = |message: String| Error::Row { line, message };
         if buf.last() != Some(&b'\n') && n as u64 == limit {
-            bail!("line {line}: longer than {MAX_LINE_BYTES} bytes (allowed for {words} numbers)");
+            return Err(row_error(format!(
+                "longer than {MAX_LINE_BYTES} bytes (allowed for {words} numbers)"
+            )));
         }
         if line == 1 && buf.starts_with(b"\xEF\xBB\xBF") {
-            bail!(
-                "line 1: the file starts with a UTF-8 byte-order mark (BOM), which would be \
-                 read as part of the first row: save it as UTF-8 without BOM"
-            );
+            return Err(row_error(
+                "the file starts with a UTF-8 byte-order mark (BOM), which would be read as \
+                 part of the first row: save it as UTF-8 without BOM"
+                    .into(),
+            ));
         }
         let Ok(raw) = std::str::from_utf8(&buf) else {
-            bail!("line {line}: not UTF-8 text ({columns})");
+            return Err(row_error(format!("not UTF-8 text ({columns})")));
         };
         let row = raw.trim();
         if row.is_empty() || row.starts_with('#') {
@@ -116,10 +122,10 @@ pub fn parse_rows<const N: usize>(mut reader: impl BufRead, columns: &str) -> Re
         }
         let fields: Vec<&str> = row.split(',').map(str::trim).collect();
         if fields.len() != N {
-            bail!(
-                "line {line}: expected {N} columns ({columns}), found {}",
+            return Err(row_error(format!(
+                "expected {N} columns ({columns}), found {}",
                 fields.len()
-            );
+            )));
         }
         let mut values = [0.0; N];
         let parsed = fields
@@ -128,17 +134,19 @@ pub fn parse_rows<const N: usize>(mut reader: impl BufRead, columns: &str) -> Re
             .all(|(f, v)| f.parse::<f64>().map(|x| *v = x).is_ok());
         if parsed {
             if table.rows.len() == MAX_ROWS {
-                bail!("line {line}: more than {MAX_ROWS} rows (the most a table may hold)");
+                return Err(row_error(format!(
+                    "more than {MAX_ROWS} rows (the most a table may hold)"
+                )));
             }
             table.rows.push(values);
             table.lines.push(line);
         } else if !seen_row && !looks_numeric(fields[0]) {
             // header row
         } else {
-            bail!(
-                "line {line}: `{}` is not {words} numbers ({columns})",
+            return Err(row_error(format!(
+                "`{}` is not {words} numbers ({columns})",
                 fields.join(", ").escape_debug()
-            );
+            )));
         }
         seen_row = true;
     }
@@ -154,15 +162,14 @@ pub fn read_rows<const N: usize>(
     columns: &str,
 ) -> Result<Rows<N>> {
     let reader = input::open(files, path, &format!("{what} file"), input::MAX_CSV_BYTES)?;
-    parse_rows::<N>(reader, columns)
-        .with_context(|| format!("invalid {what} file {}", path.display()))
+    parse_rows::<N>(reader, columns).map_err(|e| e.in_file(format!("{what} file"), path))
 }
 
 /// Reads and parses a two-column CSV file as a stream of rows (a regular file of at most
 /// [`input::MAX_CSV_BYTES`]).
 pub fn read(files: &Files, path: &Path, what: &str, columns: &str) -> Result<Table> {
     let reader = input::open(files, path, &format!("{what} file"), input::MAX_CSV_BYTES)?;
-    parse_reader(reader, columns).with_context(|| format!("invalid {what} file {}", path.display()))
+    parse_reader(reader, columns).map_err(|e| e.in_file(format!("{what} file"), path))
 }
 
 fn looks_numeric(s: &str) -> bool {

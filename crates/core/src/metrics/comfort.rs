@@ -50,7 +50,7 @@ pub struct Comfort {
 impl ComfortAccumulator {
     /// An accumulator for samples every `1/rate_hz` seconds (rate ≥ 1 kHz, see
     /// [`WkFilter::new`]).
-    pub fn new(rate_hz: f64) -> Result<Self, String> {
+    pub fn new(rate_hz: f64) -> crate::Result<Self> {
         let filter = WkFilter::new(rate_hz)?;
         let len = (RUNNING_RMS_TAU_S * rate_hz).round().max(1.0) as usize;
         Ok(Self {

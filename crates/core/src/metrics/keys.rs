@@ -4,7 +4,7 @@
 //! and the batch trade-off plot name metrics by [`Metric`], never by string; a test checks
 //! that every key is the serialised one, in the serialised order.
 
-use anyhow::Result;
+use crate::error::{Error, Result};
 
 use super::record::Outcome;
 
@@ -249,18 +249,11 @@ pub fn check_finite(outcome: &Outcome) -> Result<()> {
         if let Some(Field::Number(Some(v))) = m.field(outcome)
             && !v.is_finite()
         {
-            let what = if v.is_nan() {
-                "NaN (not a number)"
-            } else {
-                "infinite"
-            };
-            anyhow::bail!(
-                "the run's `{}` ({}) came out {what}: the inputs are outside the model's range \
-                 (check the vehicle, damper and road or plate values against the limits of \
-                 docs/reliability.md); no metrics are reported",
-                m.key(),
-                m.label()
-            );
+            return Err(Error::NonFiniteMetric {
+                key: m.key(),
+                label: m.label(),
+                nan: v.is_nan(),
+            });
         }
     }
     Ok(())

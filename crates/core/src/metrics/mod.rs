@@ -13,7 +13,6 @@ pub mod record;
 pub mod road_holding;
 pub mod wk_filter;
 
-use anyhow::Result;
 use vehicle::{RunEnd, RunInfo, Sample, SampleSink};
 
 use comfort::{Comfort, ComfortAccumulator};
@@ -59,7 +58,7 @@ pub struct RunMetrics {
 
 impl RunMetrics {
     /// The metrics of a run of `s`: its sample rate, car and input.
-    pub fn new(s: &Scenario) -> Result<Self> {
+    pub fn new(s: &Scenario) -> crate::Result<Self> {
         let eusama = match &s.input {
             vehicle::Input::Plate(p) if !s.on_course() => {
                 Some(EusamaAccumulator::new(&s.vehicle, p))
@@ -67,7 +66,7 @@ impl RunMetrics {
             _ => None,
         };
         Ok(Self {
-            comfort: ComfortAccumulator::new(s.sample_rate_hz).map_err(anyhow::Error::msg)?,
+            comfort: ComfortAccumulator::new(s.sample_rate_hz)?,
             holding: RoadHoldingAccumulator::new(s.sample_rate_hz, s.vehicle.static_wheel_load()),
             eusama,
             hub_force: s.on_course().then(HubForceAccumulator::default),

@@ -62,10 +62,10 @@ struct NotStarted<'a> {
 }
 
 impl Metrics {
-    /// Records that the MCAP log could not be written (`e`): a warning in the metrics and
-    /// [`Metrics::log_error`].
-    pub fn log_failed(&mut self, e: &anyhow::Error) {
-        let e = format!("{e:#}");
+    /// Records that the MCAP log could not be written (`e`, with its sources): a warning in
+    /// the metrics and [`Metrics::log_error`].
+    pub fn log_failed(&mut self, e: &(dyn std::error::Error + 'static)) {
+        let e = crate::error::chain(e).to_string();
         let w = format!("the MCAP log is incomplete and was not kept: {e}");
         self.outcome.warning = Some(match self.outcome.warning.take() {
             Some(old) => format!("{old}; {w}"),

@@ -143,11 +143,9 @@ pub struct WkFilter {
 impl WkFilter {
     /// A filter for samples at `rate_hz` (≥ [`MIN_RATE_HZ`]; lower rates are refused since the
     /// 100 Hz band limit would sit at or above Nyquist).
-    pub fn new(rate_hz: f64) -> Result<Self, String> {
+    pub fn new(rate_hz: f64) -> crate::Result<Self> {
         if !(rate_hz.is_finite() && rate_hz >= MIN_RATE_HZ) {
-            return Err(format!(
-                "the Wk filter needs samples at >= {MIN_RATE_HZ} Hz, got {rate_hz} Hz"
-            ));
+            return Err(crate::Error::SampleRate { rate_hz });
         }
         let s = sections();
         Ok(Self {
@@ -222,6 +220,7 @@ mod tests {
 
     #[test]
     fn too_low_a_rate_is_refused() {
-        assert!(WkFilter::new(250.0).unwrap_err().contains(">= 1000 Hz"));
+        let e = WkFilter::new(250.0).unwrap_err().to_string();
+        assert_eq!(e, "the Wk filter needs samples at >= 1000 Hz, got 250 Hz");
     }
 }

@@ -5,16 +5,15 @@
 
 use std::path::Path;
 
-use anyhow::{Context, Result, bail};
 use damper::error::{is_positive_quantity, positive_allowed, positive_value};
 use damper::ode::SolverOptions;
 use damper::{Damper, Linear, TwinTube};
 use serde_json::Value;
 
 use crate::Env;
+use crate::error::{Error, Result};
 use crate::formats::files::Files;
 use crate::formats::json;
-use crate::interrupted::Interrupted;
 use vehicle::{EusamaPlate, Input, Preset, QuarterCarParams};
 
 mod file;
@@ -95,7 +94,7 @@ pub const MIN_SAMPLES: f64 = 10.0;
 pub fn load(env: &Env, path: &Path) -> Result<Scenario> {
     let text = crate::formats::input::read_json_text(&env.files, path, "scenario file")?;
     parse(env, &text, path.parent().unwrap_or(Path::new(".")))
-        .with_context(|| format!("invalid scenario file {}", path.display()))
+        .map_err(|e| e.in_file("scenario file", path))
 }
 
 /// Merges `over` into `base` recursively (objects merge, everything else replaces).
@@ -118,25 +117,28 @@ fn merge(base: &mut Value, over: Value) {
 /// Parses scenario text; relative paths (damper files) resolve against `dir` (see [`load`]
 /// for `env`).
 pub fn parse(env: &Env, text: &str, dir: &Path) -> Result<Scenario> {
-    parse_value(env, json::parse(text).context("not valid JSON")?, dir)
+    let value = json::parse(text).map_err(|e| Error::NotJson { cause: Box::new(e) })?;
+    parse_value(env, value, dir)
 }
 
 /// Validates a scenario given as a JSON value (as `parse`, for scenarios built in memory).
 pub fn parse_value(env: &Env, mut value: Value, dir: &Path) -> Result<Scenario> {
     let Some(obj) = value.as_object_mut() else {
-        bail!("a scenario must be a JSON object");
+        return Err(Error::message("a scenario must be a JSON object"));
     };
     // the vehicle: a preset filled with the given overrides
     if let Some(vehicle) = obj.get_mut("vehicle") {
         let Some(v) = vehicle.as_object_mut() else {
-            bail!("`vehicle` must be an object: {{\"preset\": \"mathworks\", ...overrides}}");
+            return Err(Error::message(
+                "`vehicle` must be an object: {\"preset\": \"mathworks\", ...overrides}",
+            ));
         };
         let preset = match v.remove("preset") {
             None => Preset::Mathworks,
             Some(p) => serde_json::from_value::<Preset>(p.clone()).map_err(|_| {
-                anyhow::anyhow!(
+                Error::message(format!(
                     "`vehicle.preset` = {p}: allowed are \"mathworks\", \"hrovat\", \"golden_car\""
-                )
+                ))
             })?,
         };
         let mut base = serde_json::to_value(preset.params())?;
@@ -157,7 +159,7 @@ pub fn parse_value(env: &Env, mut value: Value, dir: &Path) -> Result<Scenario> 
             }
         }
         let path = format_path(&refine_error_path(&value, &steps));
-        anyhow::anyhow!("at `{path}`: {}", e.into_inner())
+        Error::from(e.into_inner()).at(path)
     })?;
     Scenario::from_file(env, file, dir)
 }
@@ -182,24 +184,23 @@ fn course_road(_file: &ScenarioFile) -> Result<Option<Box<dyn vehicle::Road>>> {
 /// [`crate::formats::damper_file`]), `Ok(Some(spec))` for a file that names its `model`.
 fn damper_file_model(files: &Files, path: &Path) -> Result<Option<DamperSpec>> {
     let text = crate::formats::input::read_json_text(files, path, "damper file")?;
-    let value: Value = json::parse(&text)
-        .with_context(|| format!("damper file {} is not valid JSON", path.display()))?;
+    let value: Value = json::parse(&text).map_err(|e| Error::FileNotJson {
+        what: "damper file".into(),
+        path: path.into(),
+        cause: Box::new(e),
+    })?;
     if value.get("model").is_none() {
         return Ok(None);
     }
     let spec: DamperSpec = serde_path_to_error::deserialize(&value).map_err(|e| {
         let at = e.path().to_string();
-        anyhow::anyhow!(
-            "damper file {}: at `{at}`: {}",
-            path.display(),
-            e.into_inner()
-        )
+        Error::DamperFile {
+            path: path.into(),
+            cause: Box::new(Error::from(e.into_inner()).at(at)),
+        }
     })?;
     if matches!(spec, DamperSpec::File { .. }) {
-        bail!(
-            "damper file {}: a damper file cannot point to another file",
-            path.display()
-        );
+        return Err(Error::NestedDamperFile { path: path.into() });
     }
     Ok(Some(spec))
 }
@@ -226,7 +227,7 @@ fn check_drive(file: &ScenarioFile, input: &Input, duration_s: f64) -> Result<()
                 .into_iter()
                 .find(|f| f.start_m >= drive)
             {
-                bail!(
+                return Err(Error::message(format!(
                     "`road.{}` = {} m lies beyond the drive: {} ends before it (every metric \
                      would be a flat road's); allowed is a position before {} m, or a longer \
                      drive",
@@ -234,18 +235,18 @@ fn check_drive(file: &ScenarioFile, input: &Input, duration_s: f64) -> Result<()
                     positive_value(f.start_m),
                     drive_text(),
                     positive_value(drive)
-                );
+                )));
             }
             let Some(span) = road.data_span() else {
                 return Ok(());
             };
             let field = format!("road.{}", span.field);
             if span.start_m > 0.0 {
-                bail!(
+                return Err(Error::message(format!(
                     "`{field}` starts at {} m: the drive starts at 0 m, before the road's data \
                      (allowed is a profile from 0 m or before)",
                     span.start_m
-                );
+                )));
             }
             let drive = speed_m_s * duration_s;
             if drive > span.end_m * (1.0 + 1e-12) {
@@ -255,24 +256,24 @@ fn check_drive(file: &ScenarioFile, input: &Input, duration_s: f64) -> Result<()
                         "`speed_m_s` = {speed_m_s} m/s × `duration_s` = {duration_s} s = {drive} m"
                     ),
                 };
-                bail!(
+                return Err(Error::message(format!(
                     "the drive is longer than the road: {time}, but the road's data end at \
                      `{field}` = {} m (beyond it the road would continue flat); allowed is a \
                      drive of at most {} m ({} s at this speed), or a longer road",
                     span.end_m,
                     span.end_m,
                     span.end_m / speed_m_s
-                );
+                )));
             }
         }
         (Input::Plate(plate), _, Some(_)) => {
             let sweep = plate.duration();
             if duration_s < sweep * (1.0 - 1e-12) {
-                bail!(
+                return Err(Error::message(format!(
                     "`duration_s` = {duration_s}: the EUSAMA test needs its whole sweep, \
                      `eusama.duration_s` = {sweep} s (a run cut short rates a partial sweep); \
                      allowed is at least {sweep} s, or leave `duration_s` out"
-                );
+                )));
             }
         }
         _ => {}
@@ -294,7 +295,7 @@ fn build(env: &Env, file: ScenarioFile, dir: &Path) -> Result<Scenario> {
     crate::formats::file_name::check_printable("name", &file.name)?;
     if let DamperSpec::File { path } = &file.damper {
         let full = dir.join(path);
-        if let Some(spec) = damper_file_model(&env.files, &full).context("at `damper.path`")? {
+        if let Some(spec) = damper_file_model(&env.files, &full).map_err(|e| e.at("damper.path"))? {
             // the resolved scenario records the damper itself, not only where it came from
             file.damper = spec;
         }
@@ -350,7 +351,7 @@ fn build_damper(env: &Env, file: &ScenarioFile, dir: &Path) -> Result<Box<dyn Da
         DamperSpec::File { path } => {
             let full = dir.join(path);
             let params = crate::formats::damper_file::resolve(&env.files, Some(&full), &[])
-                .context("at `damper.path`")?;
+                .map_err(|e| e.at("damper.path"))?;
             Box::new(TwinTube::new(params, law)?)
         }
         // the model's one coefficient `c` is the file's `c_n_s_m`
@@ -371,31 +372,39 @@ fn build_damper(env: &Env, file: &ScenarioFile, dir: &Path) -> Result<Box<dyn Da
 /// EUSAMA plate; `env.cancel` stops the synthesis of a long ISO 8608 road.
 fn build_input(env: &Env, file: &ScenarioFile) -> Result<Input> {
     let road_like = match (&file.road, course_road(file)?) {
-        (Some(_), Some(_)) => bail!("give either `road` or `course`, not both"),
+        (Some(_), Some(_)) => {
+            return Err(Error::message("give either `road` or `course`, not both"));
+        }
         (Some(road), None) => Some(
             road.build_cancellable(&env.cancel)
                 .map_err(|e| e.within("road"))?
-                .ok_or_else(|| Interrupted::new(&env.cancel, "while building the road"))?,
+                .ok_or_else(|| Error::interrupted(&env.cancel, "while building the road"))?,
         ),
         (None, course) => course,
     };
     Ok(match (road_like, &file.eusama) {
         (Some(_), Some(_)) => {
-            bail!("give either `road` or `eusama` (or an obstacle `course`), not both")
+            return Err(Error::message(
+                "give either `road` or `eusama` (or an obstacle `course`), not both",
+            ));
         }
         (None, None) => {
-            bail!("give a `road` (with `speed_m_s`), an obstacle `course`, or the `eusama` rig")
+            return Err(Error::message(
+                "give a `road` (with `speed_m_s`), an obstacle `course`, or the `eusama` rig",
+            ));
         }
         (Some(built), None) => {
             let Some(speed) = file.speed_m_s else {
-                bail!("`speed_m_s` is missing: a road needs a forward speed > 0 [m/s]");
+                return Err(Error::message(
+                    "`speed_m_s` is missing: a road needs a forward speed > 0 [m/s]",
+                ));
             };
             if !is_positive_quantity(speed) {
-                bail!(
+                return Err(Error::message(format!(
                     "`speed_m_s` = {}: allowed is {}",
                     positive_value(speed),
                     positive_allowed(speed, "a finite forward speed > 0 [m/s]".into())
-                );
+                )));
             }
             Input::Road {
                 road: built,
@@ -405,7 +414,9 @@ fn build_input(env: &Env, file: &ScenarioFile) -> Result<Input> {
         }
         (None, Some(e)) => {
             if file.speed_m_s.is_some() || file.distance_m.is_some() {
-                bail!("the EUSAMA rig stands still: remove `speed_m_s` and `distance_m`");
+                return Err(Error::message(
+                    "the EUSAMA rig stands still: remove `speed_m_s` and `distance_m`",
+                ));
             }
             Input::Plate(EusamaPlate::new(e).map_err(|e| e.within("eusama"))?)
         }
@@ -416,27 +427,31 @@ fn build_input(env: &Env, file: &ScenarioFile) -> Result<Input> {
 /// sweep's duration.
 fn drive_duration(file: &ScenarioFile, input: &Input) -> Result<f64> {
     let duration_s = match (file.duration_s, file.distance_m, input) {
-        (Some(_), Some(_), _) => bail!("give either `duration_s` or `distance_m`, not both"),
+        (Some(_), Some(_), _) => {
+            return Err(Error::message(
+                "give either `duration_s` or `distance_m`, not both",
+            ));
+        }
         (Some(d), None, _) => d,
         (None, Some(s), Input::Road { speed_m_s, .. }) => {
             if !is_positive_quantity(s) {
-                bail!(
+                return Err(Error::message(format!(
                     "`distance_m` = {}: allowed is {}",
                     positive_value(s),
                     positive_allowed(s, "a finite distance > 0 [m]".into())
-                );
+                )));
             }
             s / speed_m_s
         }
         (None, None, Input::Plate(p)) => p.duration(),
-        (None, _, _) => bail!("`duration_s` or `distance_m` is missing"),
+        (None, _, _) => return Err(Error::message("`duration_s` or `distance_m` is missing")),
     };
     if !is_positive_quantity(duration_s) {
-        bail!(
+        return Err(Error::message(format!(
             "`duration_s` = {}: allowed is {}",
             positive_value(duration_s),
             positive_allowed(duration_s, "a finite time > 0 [s]".into())
-        );
+        )));
     }
     Ok(duration_s)
 }
@@ -445,11 +460,11 @@ fn drive_duration(file: &ScenarioFile, input: &Input) -> Result<f64> {
 /// samples ([`MIN_SAMPLES`] to [`MAX_SAMPLES`]).
 fn check_sampling(file: &ScenarioFile, duration_s: f64, rate: f64) -> Result<()> {
     if !(crate::metrics::wk_filter::MIN_RATE_HZ..=MAX_SAMPLE_RATE_HZ).contains(&rate) {
-        bail!(
+        return Err(Error::message(format!(
             "`sample_rate_hz` = {rate}: allowed is >= {} Hz (the ISO 2631 Wk filter needs it) \
              and <= {MAX_SAMPLE_RATE_HZ} Hz",
             crate::metrics::wk_filter::MIN_RATE_HZ
-        );
+        )));
     }
     if duration_s * rate < MIN_SAMPLES {
         let drive = match file.distance_m {
@@ -461,22 +476,22 @@ fn check_sampling(file: &ScenarioFile, duration_s: f64, rate: f64) -> Result<()>
             ),
             None => format!("`duration_s` = {}", positive_value(duration_s)),
         };
-        bail!(
+        return Err(Error::message(format!(
             "{drive}, which gives {} samples at `sample_rate_hz` = {rate}: allowed is a run of at \
              least {MIN_SAMPLES} samples ({} s at this rate)",
             positive_value(duration_s * rate),
             MIN_SAMPLES / rate
-        );
+        )));
     }
     if duration_s * rate > MAX_SAMPLES {
-        bail!(
+        return Err(Error::message(format!(
             "`duration_s` = {} at `sample_rate_hz` = {rate} gives {:e} samples: allowed are at \
              most {MAX_SAMPLES:e} samples (duration_s × sample_rate_hz), a duration of at most \
              {:e} s at this rate",
             positive_value(duration_s),
             duration_s * rate,
             MAX_SAMPLES / rate
-        );
+        )));
     }
     Ok(())
 }
@@ -490,7 +505,11 @@ fn course_run(
     rate: f64,
 ) -> Result<Option<CourseRun>> {
     Ok(match (&file.course, &file.co_simulation, input) {
-        (None, Some(_), _) => bail!("`co_simulation` is for an obstacle `course` only"),
+        (None, Some(_), _) => {
+            return Err(Error::message(
+                "`co_simulation` is for an obstacle `course` only",
+            ));
+        }
         (None, None, _) => None,
         (Some(c), co, Input::Road { speed_m_s, .. }) => {
             let co = co.clone().unwrap_or_default();
@@ -509,13 +528,13 @@ fn course_run(
             settings.validate()?;
             let end = speed_m_s * duration_s;
             if end > c.length_m {
-                bail!(
+                return Err(Error::message(format!(
                     "`duration_s` = {duration_s}: the hub would leave the course (at \
                      {speed_m_s} m/s it ends at x = {end} m, the course is `course.length_m` = \
                      {} m long); allowed is at most {} s",
                     c.length_m,
                     c.length_m / speed_m_s
-                );
+                )));
             }
             // an obstacle the hub never reaches would give all-zero metrics rated "not
             // uncomfortable", as a road feature beyond the drive did
@@ -525,13 +544,13 @@ fn course_run(
                 .enumerate()
                 .find(|(_, o)| o.position_m() > end)
             {
-                bail!(
+                return Err(Error::message(format!(
                     "`course.obstacles[{i}].position_m` = {} m lies beyond the drive: at \
                      `speed_m_s` = {speed_m_s} m/s for {} s the hub ends at x = {end} m; \
                      allowed is an obstacle the drive reaches (lengthen the drive or move it)",
                     positive_value(o.position_m()),
                     positive_value(duration_s)
-                );
+                )));
             }
             Some(CourseRun {
                 course: c.clone(),
@@ -539,6 +558,8 @@ fn course_run(
                 speed_m_s: *speed_m_s,
             })
         }
-        (Some(_), _, Input::Plate(_)) => bail!("give either `course` or `eusama`, not both"),
+        (Some(_), _, Input::Plate(_)) => {
+            return Err(Error::message("give either `course` or `eusama`, not both"));
+        }
     })
 }

@@ -7,7 +7,7 @@ use qcar_core::scenario::{self, load};
 use qcar_core::session::run_scenario;
 
 /// Parses scenario text with a new environment.
-fn parse(text: &str, dir: &Path) -> anyhow::Result<qcar_core::scenario::Scenario> {
+fn parse(text: &str, dir: &Path) -> qcar_core::Result<qcar_core::scenario::Scenario> {
     scenario::parse(&Env::default(), text, dir)
 }
 

@@ -127,7 +127,7 @@ fn metric_columns(res: &Results) -> Vec<Metric> {
 
 fn write_csv(files: &Files, path: &Path, res: &Results) -> Result<()> {
     let keys = metric_columns(res);
-    atomic::write_atomic(files, path, |w| {
+    Ok(atomic::write_atomic(files, path, |w| {
         let mut csv = csv::Writer::from_writer(w);
         let mut header = vec!["case".to_string(), "label".to_string()];
         header.extend(res.columns.iter().cloned());
@@ -153,7 +153,7 @@ fn write_csv(files: &Files, path: &Path, res: &Results) -> Result<()> {
         }
         csv.flush()?;
         Ok(())
-    })
+    })?)
 }
 
 /// The key metrics of the summary, its columns in order.

@@ -9,12 +9,12 @@ use anyhow::{Context, Result, anyhow, bail};
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
 
+use qcar_core::Env;
 use qcar_core::formats::file_name::{collision_key, file_name};
 use qcar_core::formats::files::Files;
 use qcar_core::formats::json;
 use qcar_core::formats::json_path::{parse_path, set_path};
 use qcar_core::scenario::ScenarioFile;
-use qcar_core::{Env, Interrupted};
 use rayon::prelude::*;
 
 /// Most slices a batch may be cut into (100 000, the most completions of a Kubernetes
@@ -222,7 +222,9 @@ pub fn load(env: &Env, path: &Path) -> Result<Batch> {
     let text = qcar_core::formats::input::read_json_text(&env.files, path, "batch file")?;
     parse(env, &text, path.parent().unwrap_or(Path::new("."))).map_err(|e| {
         // a stopped validation says so, not that the file is invalid
-        if e.is::<Interrupted>() {
+        if e.downcast_ref::<qcar_core::Error>()
+            .is_some_and(qcar_core::Error::is_interrupted)
+        {
             e
         } else {
             e.context(format!("invalid batch file {}", path.display()))
@@ -233,7 +235,7 @@ pub fn load(env: &Env, path: &Path) -> Result<Batch> {
 /// Parses batch text and validates every case on all cores (an invalid case keeps its
 /// error, [`Case::scenario`]; the file's own errors refuse the batch); a `base` path
 /// resolves against `dir`, files are read through `env.files`, and `env.cancel` stops the
-/// validation (an [`Interrupted`] error).
+/// validation (an [`qcar_core::Error::Interrupted`] error).
 pub fn parse(env: &Env, text: &str, dir: &Path) -> Result<Batch> {
     let x = expand(&env.files, &env.cancel, text, dir)?;
     let cases: Vec<Case> = x
@@ -254,7 +256,7 @@ pub fn parse(env: &Env, text: &str, dir: &Path) -> Result<Batch> {
         })
         .collect();
     if env.cancel.is_cancelled() {
-        return Err(Interrupted::new(
+        return Err(qcar_core::Error::interrupted(
             &env.cancel,
             format!(
                 "while checking the {} cases of batch {}",
@@ -347,7 +349,7 @@ fn expand(files: &Files, cancel: &damper::Cancel, text: &str, dir: &Path) -> Res
     let n = cases.len();
     for (i, c) in cases.iter_mut().enumerate() {
         if cancel.is_cancelled() {
-            return Err(Interrupted::new(
+            return Err(qcar_core::Error::interrupted(
                 cancel,
                 format!("while expanding batch {} (case {i} of {n})", spec.name),
             )

@@ -73,6 +73,7 @@ pub fn run(env: &qcar_core::Env, args: &BatchArgs) -> Result<()> {
             let path = out.join(batch::results::shard_file_name(s));
             atomic::write_json(&env.files, &path, &res)
                 .map(|()| format!("shard results: {}", path.display()))
+                .map_err(anyhow::Error::from)
         }
         None => batch::write_outputs(&env.files, &out, &res).map(|()| written_line(&out, &res)),
     };

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 
-use qcar_core::{Env, Interrupted};
+use qcar_core::Env;
 
 use crate::check::check_file;
 
@@ -18,7 +18,7 @@ pub fn check(env: &Env, files: &[PathBuf]) -> Result<()> {
         let result = check_file(env, f);
         if env.cancel.is_cancelled() {
             // not a verdict on this file or the ones after it
-            anyhow::bail!(Interrupted::new(
+            anyhow::bail!(qcar_core::Error::interrupted(
                 &env.cancel,
                 format!(
                     "while checking {}; it and the files after it were not checked",

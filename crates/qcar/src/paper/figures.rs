@@ -127,5 +127,10 @@ fn write_cases_csv(files: &Files, path: &Path, cases: &[&Case], param: &str) -> 
             })
         })
         .collect();
-    atomic::write_csv(files, path, &header, rows.iter().map(Vec::as_slice))
+    Ok(atomic::write_csv(
+        files,
+        path,
+        &header,
+        rows.iter().map(Vec::as_slice),
+    )?)
 }

@@ -149,7 +149,7 @@ pub fn check_outputs(files: &Files, out: &Path) -> Result<()> {
 
 /// Writes the checkpoint atomically.
 pub fn save(files: &Files, out: &Path, state: &State) -> Result<()> {
-    atomic::write_json(files, &out.join(STATE_FILE), state)
+    Ok(atomic::write_json(files, &out.join(STATE_FILE), state)?)
 }
 
 /// Runs the cases of a generation's batch in this process (all cores) and returns its rows,

@@ -98,7 +98,7 @@ pub fn write_tables(files: &Files, study: &Study, state: &State, out: &Path) -> 
         r
     };
     let write = |path: &Path, rows: Vec<Vec<String>>| -> Result<()> {
-        atomic::write_atomic(files, path, |w| {
+        Ok(atomic::write_atomic(files, path, |w| {
             let mut csv = csv::Writer::from_writer(w);
             csv.write_record(&header)?;
             for r in rows {
@@ -106,7 +106,7 @@ pub fn write_tables(files: &Files, study: &Study, state: &State, out: &Path) -> 
             }
             csv.flush()?;
             Ok(())
-        })
+        })?)
     };
     let mut rows: Vec<Vec<String>> = state
         .references
