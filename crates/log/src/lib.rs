@@ -4,7 +4,8 @@
 //! [`vehicle::SampleSink`] that writes the run's samples, the damper's state, the scene and
 //! the metrics to an MCAP file for Foxglove and rerun (`docs/viewing.md`), crash-safe as a
 //! `NAME.mcap.partial` file until it is finished ([`partial`]), and [`partial::recover`],
-//! which makes a killed run's partial file a readable MCAP file (`qcar recover`).
+//! which makes a killed run's partial file a readable MCAP file (`qcar recover`). Their
+//! errors are one type, [`Error`] (the core's as [`Error::Core`]).
 //!
 //! # Example
 //!
@@ -27,8 +28,11 @@
 //! // the log is complete: an MCAP file with the magic bytes at both ends
 //! let bytes = std::fs::read(&path)?;
 //! assert!(bytes.starts_with(b"\x89MCAP0\r\n") && bytes.ends_with(b"\x89MCAP0\r\n"));
-//! # Ok::<(), anyhow::Error>(())
+//! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+mod error;
 pub mod mcap;
 pub mod partial;
+
+pub use error::{Error, Result};

@@ -19,10 +19,10 @@ use std::fs::File;
 use std::io::{self, BufWriter};
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context as _, Result, bail};
-
 use qcar_core::formats::atomic::AtomicFile;
 use qcar_core::formats::files::Files;
+
+use crate::error::{Error, Result};
 
 /// The suffix of a log being written: `NAME.mcap` is written as `NAME.mcap.partial`.
 pub const PARTIAL_SUFFIX: &str = ".partial";
@@ -225,58 +225,54 @@ pub fn recover(files: &Files, input: &Path, output: &Path) -> Result<Recovered> 
     use std::io::Read as _;
 
     if output.exists() {
-        bail!(
-            "{} exists: give another output with -o (recover does not overwrite a file)",
-            output.display()
-        );
+        return Err(Error::OutputExists {
+            path: output.into(),
+        });
     }
-    let meta =
-        std::fs::metadata(input).with_context(|| format!("cannot read {}", input.display()))?;
+    let read_error = |cause| Error::Read {
+        path: input.into(),
+        cause,
+    };
+    let meta = std::fs::metadata(input).map_err(read_error)?;
     if !meta.is_file() {
-        bail!("{}: not a regular file", input.display());
+        return Err(Error::NotRegularFile { path: input.into() });
     }
     files.record_input(input);
-    let mut file = File::open(input).with_context(|| format!("cannot read {}", input.display()))?;
+    let mut file = File::open(input).map_err(read_error)?;
     let mut magic = [0u8; 8];
-    let n = file
-        .read(&mut magic)
-        .with_context(|| format!("cannot read {}", input.display()))?;
+    let n = file.read(&mut magic).map_err(read_error)?;
     if n < mcap::MAGIC.len() || magic[..] != mcap::MAGIC[..] {
-        bail!(
-            "{}: not an MCAP file (it does not start with the MCAP magic bytes)",
-            input.display()
-        );
+        return Err(Error::NotMcap { path: input.into() });
     }
     // a live run holds an exclusive lock on its partial log (`PartialFile::create`)
     if let Err(std::fs::TryLockError::WouldBlock) = file.try_lock_shared() {
-        bail!(
-            "{} is still being written by a running qcar process (it holds the file's lock): \
-             recover it once that run has ended",
-            input.display()
-        );
+        return Err(Error::StillWritten { path: input.into() });
     }
-    let kept = last_complete_record_end(&mut file, meta.len())
-        .with_context(|| format!("cannot read {}", input.display()))?;
-    io::Seek::rewind(&mut file).with_context(|| format!("cannot read {}", input.display()))?;
+    let kept = last_complete_record_end(&mut file, meta.len()).map_err(read_error)?;
+    io::Seek::rewind(&mut file).map_err(read_error)?;
     // only the complete records are read: the unfinished last one of a killed run (a chunk
     // whose header still holds placeholder lengths) is dropped, not read as damage
     let mut file = file.take(kept);
 
-    let tmp = AtomicFile::create(files, output, ".qcar-", ".mcap.tmp").with_context(|| {
-        format!(
-            "cannot create a file in {}",
-            AtomicFile::folder(output).display()
-        )
+    let tmp = AtomicFile::create(files, output, ".qcar-", ".mcap.tmp").map_err(|cause| {
+        qcar_core::Error::CreateOutput {
+            folder: AtomicFile::folder(output).into(),
+            cause,
+        }
     })?;
-    let out = tmp
-        .file()
-        .try_clone()
-        .with_context(|| format!("cannot write {}", output.display()))?;
-    let what = || format!("cannot write {}", output.display());
+    let write_error = |cause| Error::Write {
+        path: output.into(),
+        cause,
+    };
+    let mcap_error = |cause| Error::WriteMcap {
+        path: output.into(),
+        cause,
+    };
+    let out = tmp.file().try_clone().map_err(write_error)?;
     let mut writer = mcap::WriteOptions::new()
         .compression(Some(mcap::Compression::Zstd))
         .create(BufWriter::new(out))
-        .with_context(what)?;
+        .map_err(mcap_error)?;
 
     let options = mcap::sans_io::LinearReaderOptions::default()
         .with_skip_end_magic(true)
@@ -293,9 +289,7 @@ pub fn recover(files: &Files, input: &Path, output: &Path) -> Result<Recovered> 
         let record = match event {
             Ok(mcap::sans_io::LinearReadEvent::ReadRequest(need)) => {
                 let buf = reader.insert(need);
-                let read = file
-                    .read(buf)
-                    .with_context(|| format!("cannot read {}", input.display()))?;
+                let read = file.read(buf).map_err(read_error)?;
                 reader.notify_read(read);
                 continue;
             }
@@ -317,7 +311,7 @@ pub fn recover(files: &Files, input: &Path, output: &Path) -> Result<Recovered> 
             mcap::records::Record::Schema { header, data } => {
                 let id = writer
                     .add_schema(&header.name, &header.encoding, &data)
-                    .with_context(what)?;
+                    .map_err(mcap_error)?;
                 schemas.insert(header.id, id);
             }
             mcap::records::Record::Channel(c) => {
@@ -335,7 +329,7 @@ pub fn recover(files: &Files, input: &Path, output: &Path) -> Result<Recovered> 
                 };
                 let id = writer
                     .add_channel(schema, &c.topic, &c.message_encoding, &c.metadata)
-                    .with_context(what)?;
+                    .map_err(mcap_error)?;
                 channels.insert(c.id, id);
             }
             mcap::records::Record::Message { header, data } => {
@@ -352,7 +346,7 @@ pub fn recover(files: &Files, input: &Path, output: &Path) -> Result<Recovered> 
                 };
                 writer
                     .write_to_known_channel(&header, &data)
-                    .with_context(what)?;
+                    .map_err(mcap_error)?;
                 messages += 1;
                 span = Some(match span {
                     None => (header.log_time, header.log_time),
@@ -378,12 +372,12 @@ pub fn recover(files: &Files, input: &Path, output: &Path) -> Result<Recovered> 
             name: "qcar".into(),
             metadata: status,
         })
-        .with_context(what)?;
-    writer.finish().with_context(what)?;
+        .map_err(mcap_error)?;
+    writer.finish().map_err(mcap_error)?;
     let mut w = writer.into_inner();
-    io::Write::flush(&mut w).with_context(what)?;
+    io::Write::flush(&mut w).map_err(write_error)?;
     drop(w);
-    tmp.commit().with_context(what)?;
+    tmp.commit().map_err(write_error)?;
     Ok(Recovered {
         output: output.to_path_buf(),
         messages,

@@ -172,7 +172,7 @@ fn run_logged(env: &Env, s: &Scenario, folder: &RunFolder) -> anyhow::Result<Met
     if let Some(sink) = mcap
         && let Err(e) = sink.close(&m.report(), !m.interrupted)
     {
-        m.log_failed(e.as_ref());
+        m.log_failed(&e);
     }
     Ok(m)
 }

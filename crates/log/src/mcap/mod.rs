@@ -62,7 +62,6 @@ use std::io::{self, BufWriter, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, OnceLock};
 
-use anyhow::{Context as _, Result};
 use damper::{CAVITATION_PA, TwinTube};
 use foxglove::messages::{
     Color, CubePrimitive, CylinderPrimitive, FrameTransform, LinePrimitive, Log, Point3, Pose,
@@ -71,6 +70,7 @@ use foxglove::messages::{
 use foxglove::{Channel, Context, McapWriterHandle};
 use vehicle::{RunInfo, Sample, SampleSink};
 
+use crate::Error;
 use crate::partial::PartialFile;
 use latched::LatchedFile;
 pub use messages::{DamperState, QuarterCarState, RoadState, RunningMetrics, damper_field};
@@ -198,17 +198,16 @@ impl McapSink {
     /// Starts writing `path` (as `path.partial` in its folder, which must exist; a partial
     /// file of an earlier, killed run is moved aside first, [`McapSink::moved_stale`]); a
     /// `path` that is an input recorded in `files` is refused.
-    pub fn create(files: &Files, path: &Path, setup: McapSetup) -> Result<Self> {
-        let (tmp, moved_stale) = PartialFile::create(files, path).with_context(|| {
-            format!(
-                "cannot create {}",
-                crate::partial::partial_path(path).display()
-            )
+    pub fn create(files: &Files, path: &Path, setup: McapSetup) -> crate::Result<Self> {
+        let (tmp, moved_stale) =
+            PartialFile::create(files, path).map_err(|cause| Error::CreatePartial {
+                path: crate::partial::partial_path(path),
+                cause,
+            })?;
+        let file = tmp.file().try_clone().map_err(|cause| Error::Write {
+            path: path.into(),
+            cause,
         })?;
-        let file = tmp
-            .file()
-            .try_clone()
-            .with_context(|| format!("cannot write {}", path.display()))?;
         let error = Arc::new(OnceLock::new());
         let writer = LatchedFile {
             inner: BufWriter::new(file),
@@ -219,7 +218,10 @@ impl McapSink {
         let handle = context
             .mcap_writer_with_options(setup.compression.write_options())
             .create(writer)
-            .with_context(|| format!("cannot write {}", path.display()))?;
+            .map_err(|cause| Error::WriteLog {
+                path: path.into(),
+                cause,
+            })?;
         let names = |n: &[&str]| n.join(",");
         let damper = context
             .channel_builder("/damper/state")
@@ -233,7 +235,7 @@ impl McapSink {
             .chain(setup.diagnostic_names)
             .map(|n| damper_field(n))
             .collect();
-        let comfort = ComfortAccumulator::new(setup.sample_rate_hz).map_err(anyhow::Error::msg)?;
+        let comfort = ComfortAccumulator::new(setup.sample_rate_hz)?;
         let holding = RoadHoldingAccumulator::new(setup.sample_rate_hz, setup.static_wheel_load_n)
             .with_pressure_states(setup.pressure_states);
         let decimation = (setup.sample_rate_hz / METRICS_RATE_HZ).round().max(1.0) as u64;
@@ -302,7 +304,7 @@ impl McapSink {
     }
 
     /// Logs one sample on every channel. Errors: a write error of the file.
-    fn write_sample(&mut self, s: &Sample) -> Result<()> {
+    fn write_sample(&mut self, s: &Sample) -> crate::Result<()> {
         if self.failed.is_some() {
             return Ok(());
         }
@@ -368,7 +370,7 @@ impl McapSink {
 
         // Running values, by the metric sinks.
         self.comfort.add(s.body_a_m_s2);
-        SampleSink::push(&mut self.holding, s).map_err(anyhow::Error::msg)?;
+        SampleSink::push(&mut self.holding, s)?;
         let pressure_states = self.setup.pressure_states;
         let p_min = (!pressure_states.is_empty()).then(|| {
             pressure_states
@@ -418,7 +420,7 @@ impl McapSink {
         self.bound_chunk(s.t);
         if let Err(e) = self.check() {
             // stop the log, not the run: its metrics are still wanted
-            self.failed = Some(format!("{e:#}"));
+            self.failed = Some(qcar_core::error::chain(&e).to_string());
             drop(self.handle.take());
             drop(self.tmp.take());
         }
@@ -491,9 +493,12 @@ impl McapSink {
         }
     }
 
-    fn check(&self) -> Result<()> {
+    fn check(&self) -> crate::Result<()> {
         match self.error.get() {
-            Some(e) => anyhow::bail!("cannot write {}: {e}", self.path.display()),
+            Some(e) => Err(Error::WriteLatched {
+                path: self.path.clone(),
+                message: e.clone(),
+            }),
             None => Ok(()),
         }
     }
@@ -506,14 +511,22 @@ impl McapSink {
     /// Writes the metadata (tool version, scenario, `metrics` as JSON, and `status`:
     /// `complete`, or `interrupted` for a run stopped by Ctrl-C whose log ends early), closes
     /// the MCAP file and renames it over the target. Errors: any write error of the run.
-    pub fn close(mut self, metrics: &impl serde::Serialize, complete: bool) -> Result<()> {
+    pub fn close(mut self, metrics: &impl serde::Serialize, complete: bool) -> crate::Result<()> {
         if let Some(f) = &self.failed {
-            anyhow::bail!(
-                "{f}: the log was stopped there and its partial file {} removed",
-                crate::partial::partial_path(&self.path).display()
-            );
+            return Err(Error::Stopped {
+                failure: f.clone(),
+                partial: crate::partial::partial_path(&self.path),
+            });
         }
-        let what = || format!("cannot write {}", self.path.display());
+        let path = &self.path;
+        let log_error = |cause| Error::WriteLog {
+            path: path.clone(),
+            cause,
+        };
+        let write_error = |cause| Error::Write {
+            path: path.clone(),
+            cause,
+        };
         let handle = self.handle.take().expect("finish runs once");
         let meta = BTreeMap::from([
             (
@@ -530,12 +543,12 @@ impl McapSink {
                 serde_json::to_string_pretty(metrics)?,
             ),
         ]);
-        handle.write_metadata("qcar", meta).with_context(what)?;
-        let mut w = handle.close().with_context(what)?;
-        w.flush().with_context(what)?;
+        handle.write_metadata("qcar", meta).map_err(log_error)?;
+        let mut w = handle.close().map_err(log_error)?;
+        w.flush().map_err(write_error)?;
         self.check()?;
         let tmp = self.tmp.take().expect("finish runs once");
-        tmp.commit().with_context(what)?;
+        tmp.commit().map_err(write_error)?;
         Ok(())
     }
 }
@@ -548,7 +561,7 @@ impl SampleSink for McapSink {
 
     fn push(&mut self, sample: &Sample) -> Result<(), vehicle::SinkError> {
         self.write_sample(sample)
-            .map_err(|e| vehicle::SinkError(format!("{e:#}")))
+            .map_err(|e| vehicle::SinkError(qcar_core::error::chain(&e).to_string()))
     }
 
     fn wants_diagnostics(&self) -> bool {

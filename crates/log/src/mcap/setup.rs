@@ -126,7 +126,7 @@ impl McapSetup {
     }
 
     /// The setup of a loaded scenario.
-    pub fn from_scenario(s: &Scenario) -> Result<Self> {
+    pub fn from_scenario(s: &Scenario) -> crate::Result<Self> {
         Ok(Self {
             sample_rate_hz: s.sample_rate_hz,
             static_wheel_load_n: s.vehicle.static_wheel_load(),
