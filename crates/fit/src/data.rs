@@ -6,9 +6,9 @@ use qcar_core::formats::files::Files;
 use std::f64::consts::TAU;
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result, bail};
 use damper::rig::excitation::{Excitation, StrokeTable};
 
+use crate::error::{Error, Result};
 use crate::sine::{self, SineFit};
 use crate::spec::{FitFile, GasForce, MAX_PEAK_ROWS, PeakTableSpec, RunSpec, StrokeMode};
 use qcar_core::formats::table_csv;
@@ -138,12 +138,19 @@ pub fn read_all(files: &Files, file: &FitFile, dir: &Path) -> Result<Vec<DataSet
             file.solver.warmup_cycles,
             file.solver.max_points_per_run,
         )
-        .with_context(|| format!("at `runs[{i}]` ({})", r.name))?;
+        .map_err(|e| Error::DataSet {
+            field: format!("runs[{i}]"),
+            name: r.name.clone(),
+            cause: Box::new(e),
+        })?;
         sets.push(DataSet::Run(Box::new(run)));
     }
     for (i, t) in file.peak_tables.iter().enumerate() {
-        let table = read_peaks(files, t, dir)
-            .with_context(|| format!("at `peak_tables[{i}]` ({})", t.name))?;
+        let table = read_peaks(files, t, dir).map_err(|e| Error::DataSet {
+            field: format!("peak_tables[{i}]"),
+            name: t.name.clone(),
+            cause: Box::new(e),
+        })?;
         sets.push(DataSet::Peaks(table));
     }
     Ok(sets)
@@ -159,33 +166,41 @@ pub fn read_run(
 ) -> Result<RunData> {
     let path = dir.join(&spec.file);
     let rows = table_csv::read_rows::<3>(files, &path, "dyno run", RUN_COLUMNS)?;
-    let in_file = |k: usize| format!("{} line {}", path.display(), rows.line(k));
+    // the error of the file, or of its row `k`
+    let in_file = |message: String| Error::data(&path, None, message);
+    let at_row = |k: usize, message: String| Error::data(&path, Some(rows.line(k)), message);
     if rows.rows.len() < 16 {
-        bail!(
-            "{}: {} samples: a dyno run needs at least 16",
-            path.display(),
+        return Err(in_file(format!(
+            "{} samples: a dyno run needs at least 16",
             rows.rows.len()
-        );
+        )));
     }
     for (k, r) in rows.rows.iter().enumerate() {
         if let Some(c) = r.iter().position(|v| !v.is_finite()) {
-            bail!("{}: column {} is not a finite number", in_file(k), c + 1);
+            return Err(at_row(
+                k,
+                format!("column {} is not a finite number", c + 1),
+            ));
         }
         if k > 0 && r[0] <= rows.rows[k - 1][0] {
-            bail!(
-                "{}: time {} s does not increase (previous {} s)",
-                in_file(k),
-                r[0],
-                rows.rows[k - 1][0]
-            );
+            return Err(at_row(
+                k,
+                format!(
+                    "time {} s does not increase (previous {} s)",
+                    r[0],
+                    rows.rows[k - 1][0]
+                ),
+            ));
         }
     }
     if rows.rows[0][0] != 0.0 {
-        bail!(
-            "{}: the first sample must be at t = 0, found {} s",
-            in_file(0),
-            rows.rows[0][0]
-        );
+        return Err(at_row(
+            0,
+            format!(
+                "the first sample must be at t = 0, found {} s",
+                rows.rows[0][0]
+            ),
+        ));
     }
     let t: Vec<f64> = rows.rows.iter().map(|r| r[0]).collect();
     let x: Vec<f64> = rows.rows.iter().map(|r| r[1]).collect();
@@ -193,36 +208,36 @@ pub fn read_run(
     let end = t[t.len() - 1];
     let (excitation, offset_time, window_start, sine) = match spec.stroke {
         StrokeMode::Sine => {
-            let s = sine::fit(&t, &x).with_context(|| format!("{}", path.display()))?;
+            let s = sine::fit(&t, &x).map_err(|e| Error::DataStroke {
+                file: path.clone(),
+                cause: Box::new(e),
+            })?;
             if s.rms > MAX_SINE_DEVIATION * s.amplitude {
-                bail!(
-                    "{}: the stroke is not a sine: it deviates from the best sine (a = {:.4} mm, \
+                return Err(in_file(format!(
+                    "the stroke is not a sine: it deviates from the best sine (a = {:.4} mm, \
                      f = {:.5} Hz) by {:.4} mm RMS, {:.1} % of the amplitude (allowed {} %); set \
                      `\"stroke\": \"replay\"` to replay it as measured",
-                    path.display(),
                     s.amplitude * 1e3,
                     s.frequency,
                     s.rms * 1e3,
                     100.0 * s.rms / s.amplitude,
                     100.0 * MAX_SINE_DEVIATION
-                );
+                )));
             }
             let (flo, fhi) = FREQUENCY_RANGE_HZ;
             if !(flo..=fhi).contains(&s.frequency) {
-                bail!(
-                    "{}: the stroke's frequency is {:e} Hz: allowed are {flo}–{fhi} Hz (check the \
+                return Err(in_file(format!(
+                    "the stroke's frequency is {:e} Hz: allowed are {flo}–{fhi} Hz (check the \
                      time column's unit: seconds)",
-                    path.display(),
                     s.frequency
-                );
+                )));
             }
             if end * s.frequency > MAX_CYCLES {
-                bail!(
-                    "{}: {:.0} stroke cycles: at most {MAX_CYCLES} per run (each evaluation of the \
+                return Err(in_file(format!(
+                    "{:.0} stroke cycles: at most {MAX_CYCLES} per run (each evaluation of the \
                      fit simulates them all; cut the record to its steady cycles)",
-                    path.display(),
                     end * s.frequency
-                );
+                )));
             }
             let excitation = Excitation::Harmonic {
                 offset: s.offset,
@@ -237,30 +252,31 @@ pub fn read_run(
         StrokeMode::Replay => {
             let table =
                 StrokeTable::new(&t.iter().copied().zip(x.iter().copied()).collect::<Vec<_>>())
-                    .with_context(|| format!("{}: the stroke", path.display()))?;
+                    .map_err(|cause| Error::StrokeTable {
+                        file: path.clone(),
+                        cause,
+                    })?;
             let start = match spec.window_start_s {
                 Some(w) => w,
-                None => sine::crossing_period(&t, &x).with_context(|| {
-                    format!(
-                        "{}: no stroke period found (the stroke crosses its mean fewer than \
-                         three times): set `window_start_s`",
-                        path.display()
+                None => sine::crossing_period(&t, &x).ok_or_else(|| {
+                    in_file(
+                        "no stroke period found (the stroke crosses its mean fewer than three \
+                         times): set `window_start_s`"
+                            .into(),
                     )
                 })?,
             };
             if start >= end {
-                bail!(
-                    "{}: the window starts at {start} s, after the record's end at {end} s",
-                    path.display()
-                );
+                return Err(in_file(format!(
+                    "the window starts at {start} s, after the record's end at {end} s"
+                )));
             }
             if end > crate::data::MAX_REPLAY_S {
-                bail!(
-                    "{}: the record is {end} s long: a replayed run may be at most {} s (each \
+                return Err(in_file(format!(
+                    "the record is {end} s long: a replayed run may be at most {} s (each \
                      evaluation of the fit replays it all)",
-                    path.display(),
                     MAX_REPLAY_S
-                );
+                )));
             }
             (Excitation::Table(table), 0.0, start, None)
         }
@@ -268,10 +284,9 @@ pub fn read_run(
     let first = t.partition_point(|&ti| ti < window_start);
     let window_samples = t.len() - first;
     if window_samples < 8 {
-        bail!(
-            "{}: {window_samples} samples after the window start {window_start} s: at least 8",
-            path.display()
-        );
+        return Err(in_file(format!(
+            "{window_samples} samples after the window start {window_start} s: at least 8"
+        )));
     }
     let stride = window_samples.div_ceil(max_points);
     let keep: Vec<usize> = (first..t.len()).step_by(stride).collect();
@@ -299,38 +314,40 @@ pub fn read_peaks(files: &Files, spec: &PeakTableSpec, dir: &Path) -> Result<Pea
     let path = dir.join(&spec.file);
     let rows = table_csv::read_rows::<3>(files, &path, "peak table", PEAK_COLUMNS)?;
     if rows.rows.is_empty() {
-        bail!("{}: no rows", path.display());
+        return Err(Error::data(&path, None, "no rows"));
     }
     if rows.rows.len() > MAX_PEAK_ROWS {
-        bail!(
-            "{}: {} rows: at most {MAX_PEAK_ROWS}",
-            path.display(),
-            rows.rows.len()
-        );
+        return Err(Error::data(
+            &path,
+            None,
+            format!("{} rows: at most {MAX_PEAK_ROWS}", rows.rows.len()),
+        ));
     }
     for (k, r) in rows.rows.iter().enumerate() {
-        let at = format!("{} line {}", path.display(), rows.line(k));
+        let at = |message: String| Error::data(&path, Some(rows.line(k)), message);
         let [v, fr, fc] = *r;
         if !(v.is_finite() && v > 0.0) {
-            bail!("{at}: peak velocity {v}: allowed is a velocity > 0 [m/s]");
+            return Err(at(format!(
+                "peak velocity {v}: allowed is a velocity > 0 [m/s]"
+            )));
         }
         if !(fr.is_finite() && fc.is_finite()) {
-            bail!("{at}: the forces must be finite numbers");
+            return Err(at("the forces must be finite numbers".into()));
         }
         if !(fr > 0.0 && fc < 0.0) {
-            bail!(
-                "{at}: rebound force {fr} N and compression force {fc} N: the rebound peak must \
-                 be > 0 and the compression peak < 0 (forces are positive in rebound)"
-            );
+            return Err(at(format!(
+                "rebound force {fr} N and compression force {fc} N: the rebound peak must be > \
+                 0 and the compression peak < 0 (forces are positive in rebound)"
+            )));
         }
         let f = v / (TAU * spec.amplitude_m);
         let (flo, fhi) = FREQUENCY_RANGE_HZ;
         if !(flo..=fhi).contains(&f) {
-            bail!(
-                "{at}: peak velocity {v} m/s at amplitude {} m is a test at {f:.4} Hz: allowed \
-                 are 0.001–100 Hz",
+            return Err(at(format!(
+                "peak velocity {v} m/s at amplitude {} m is a test at {f:.4} Hz: allowed are \
+                 0.001–100 Hz",
                 spec.amplitude_m
-            );
+            )));
         }
     }
     Ok(PeakData {

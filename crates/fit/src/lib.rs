@@ -8,6 +8,8 @@
 //! - [`stats`]: standard errors, intervals and correlations from the Jacobian; residual
 //!   diagnostics.
 //! - [`report`]: the fitted damper file, `report.md`, `report.json` and the plots.
+//! - [`Error`]: the one error type of the crate (the core's and the plots' errors as its
+//!   variants).
 //!
 //! The method and its limits are in `docs/fit.md`.
 //!
@@ -29,10 +31,11 @@
 //! let f_max = run.iter().map(|r| r[2]).fold(f64::MIN, f64::max);
 //! let f_min = run.iter().map(|r| r[2]).fold(f64::MAX, f64::min);
 //! assert!(f_max > 0.0 && f_min < 0.0 && f_max > f_min.abs());
-//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! # Ok::<(), qcar_fit::Error>(())
 //! ```
 
 pub mod data;
+mod error;
 pub mod model;
 pub mod report;
 pub mod sine;
@@ -46,11 +49,11 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
-use anyhow::{Result, bail};
 use damper::{TwinTubeParams, unit_of};
 use serde::Serialize;
 
 use crate::data::DataSet;
+pub use crate::error::{Error, Result};
 use crate::model::{Model, cavitates};
 use crate::solve::{StartOutcome, Transform};
 use crate::spec::{FitFile, Scale};
@@ -243,10 +246,10 @@ pub fn fit(
     let names = file.data_names();
     for h in holdout {
         if !names.contains(&h.as_str()) {
-            bail!(
-                "--holdout {h}: no data set of that name; the fit file has: {}",
-                names.join(", ")
-            );
+            return Err(Error::Holdout {
+                name: h.clone(),
+                available: names.iter().map(|n| n.to_string()).collect(),
+            });
         }
     }
     let dir = path.parent().unwrap_or(Path::new("."));
@@ -261,13 +264,16 @@ pub fn fit(
             if let DataSet::Run(run) = set {
                 let reach = run.x.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
                 if reach >= base.l {
-                    bail!(
-                        "{}: the stroke reaches {} m, beyond the cylinder's half-length l = {} m \
-                         of the starting damper: strokes are in metres (is this one in mm?)",
-                        run.file.display(),
-                        damper::error::positive_value(reach),
-                        base.l
-                    );
+                    return Err(Error::data(
+                        &run.file,
+                        None,
+                        format!(
+                            "the stroke reaches {} m, beyond the cylinder's half-length l = {} m \
+                             of the starting damper: strokes are in metres (is this one in mm?)",
+                            damper::error::positive_value(reach),
+                            base.l
+                        ),
+                    ));
                 }
             }
         }
@@ -277,14 +283,16 @@ pub fn fit(
         .cloned()
         .partition(|s| !holdout.iter().any(|h| h == s.name()));
     if fit_sets.is_empty() {
-        bail!("--holdout leaves no data to fit: hold out fewer data sets");
+        return Err(Error::Message(
+            "--holdout leaves no data to fit: hold out fewer data sets".into(),
+        ));
     }
     let m: usize = fit_sets.iter().map(DataSet::len).sum();
     let n = file.free.len();
     if m <= n {
-        bail!(
+        return Err(Error::Message(format!(
             "{m} residuals for {n} free parameters: the data must give more residuals than there are parameters"
-        );
+        )));
     }
     let model = Model {
         base,
@@ -298,7 +306,7 @@ pub fn fit(
     // the starting damper must be valid and simulate
     model
         .damper(&model.start())
-        .map_err(|e| anyhow::anyhow!("the starting damper: {e}"))?;
+        .map_err(|e| Error::StartingDamper { cause: Box::new(e) })?;
     let transforms: Vec<Transform> = file.free.iter().map(Transform::of).collect();
     let starts = solve::starts(
         &file.free,
@@ -309,10 +317,11 @@ pub fn fit(
     )?;
     let solved = solve::multi_start(&model, &fit_sets, &transforms, &starts, progress);
     if env.cancel.is_cancelled() {
-        bail!(qcar_core::Error::interrupted(
+        return Err(qcar_core::Error::interrupted(
             &env.cancel,
-            "during the fit; nothing was written (a fit stopped part-way has no result)"
-        ));
+            "during the fit; nothing was written (a fit stopped part-way has no result)",
+        )
+        .into());
     }
     let (outcomes, best) = solved?;
     let values = outcomes[best].values.clone();

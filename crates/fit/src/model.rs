@@ -4,7 +4,7 @@
 
 use std::sync::atomic::{AtomicU64, Ordering};
 
-use anyhow::{Result, anyhow};
+use crate::error::{Error, Result};
 use damper::error::SimError;
 use damper::ode::SolverOptions;
 use damper::rig::{self, RigSettings};
@@ -69,7 +69,7 @@ impl Model {
 
     /// The twin-tube of `values`, validated.
     pub fn damper(&self, values: &[f64]) -> Result<TwinTube> {
-        TwinTube::new(self.params(values), self.law).map_err(|e| anyhow!("{e}"))
+        Ok(TwinTube::new(self.params(values), self.law)?)
     }
 
     fn solver(&self, duration: f64) -> SolverOptions {
@@ -168,8 +168,11 @@ impl Model {
 }
 
 /// A simulation's error, naming the data set.
-fn sim_error(e: SimError, set: &str) -> anyhow::Error {
-    anyhow!("simulating `{set}`: {e}")
+fn sim_error(cause: SimError, set: &str) -> Error {
+    Error::Simulation {
+        set: set.into(),
+        cause,
+    }
 }
 
 /// Whether `p_min` [Pa] is below the cavitation limit.

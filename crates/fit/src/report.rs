@@ -6,7 +6,7 @@ use qcar_core::formats::files::Files;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result};
+use crate::error::{Error, Result};
 
 use crate::data::DataSet;
 use crate::{FitReport, Fitted};
@@ -28,8 +28,10 @@ pub struct Written {
 
 /// Writes every output of `fitted` into `out` (created if missing).
 pub fn write(files: &Files, fitted: &Fitted, out: &Path) -> Result<Written> {
-    std::fs::create_dir_all(out)
-        .with_context(|| format!("cannot create the output folder {}", out.display()))?;
+    std::fs::create_dir_all(out).map_err(|cause| Error::CreateFolder {
+        path: out.into(),
+        cause,
+    })?;
     let r = &fitted.report;
     let damper = out.join(format!("{}.json", r.name));
     atomic::write_json(files, &damper, &r.damper)?;

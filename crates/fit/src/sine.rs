@@ -2,7 +2,7 @@
 //! `x = x0 + a sin(2πft + φ)` by nonlinear least squares (Gauss–Newton on
 //! `x0 + A sin ωt + B cos ωt`, started from the period between mean crossings).
 
-use anyhow::{Result, bail};
+use crate::error::{Error, Result};
 use nalgebra::{Matrix4, Vector4};
 
 /// A sine fitted to a recorded stroke.
@@ -65,10 +65,10 @@ pub fn crossing_period(t: &[f64], x: &[f64]) -> Option<f64> {
 /// crossings (more than one cycle) in the record.
 pub fn fit(t: &[f64], x: &[f64]) -> Result<SineFit> {
     let Some(period) = crossing_period(t, x) else {
-        bail!(
+        return Err(Error::SineFit(
             "the stroke crosses its mean fewer than three times: a sine run needs more than \
-             one whole cycle"
-        );
+             one whole cycle",
+        ));
     };
     let mut w = std::f64::consts::TAU / period;
     let (mut x0, mut a, mut b) = linear_fit(t, x, w);
@@ -84,7 +84,9 @@ pub fn fit(t: &[f64], x: &[f64]) -> Result<SineFit> {
             jtr += j * r;
         }
         let Some(step) = jtj.lu().solve(&jtr) else {
-            bail!("the stroke's sine fit is singular (a constant stroke?)");
+            return Err(Error::SineFit(
+                "the stroke's sine fit is singular (a constant stroke?)",
+            ));
         };
         x0 += step[0];
         a += step[1];
@@ -105,7 +107,9 @@ pub fn fit(t: &[f64], x: &[f64]) -> Result<SineFit> {
         .sum();
     let frequency = w / std::f64::consts::TAU;
     if !(frequency.is_finite() && frequency > 0.0 && amplitude > 0.0) {
-        bail!("the stroke's sine fit did not converge (is the stroke a sine?)");
+        return Err(Error::SineFit(
+            "the stroke's sine fit did not converge (is the stroke a sine?)",
+        ));
     }
     let duration = t.last().copied().unwrap_or(0.0) - t.first().copied().unwrap_or(0.0);
     Ok(SineFit {

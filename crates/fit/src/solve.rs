@@ -16,7 +16,7 @@
 
 use std::cell::RefCell;
 
-use anyhow::{Result, anyhow, bail};
+use crate::error::{Error, Result};
 use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt, TerminationReason};
 use nalgebra::{DMatrix, DVector, Dyn, Owned};
 use rand_chacha::ChaCha8Rng;
@@ -217,7 +217,9 @@ impl Problem<'_> {
                 Some(r)
             }
             Err(e) => {
-                self.error.borrow_mut().get_or_insert(format!("{e:#}"));
+                self.error
+                    .borrow_mut()
+                    .get_or_insert(qcar_core::error::chain(&e).to_string());
                 None
             }
         }
@@ -259,7 +261,9 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_> {
                 Some(j)
             }
             Err(e) => {
-                self.error.borrow_mut().get_or_insert(format!("{e:#}"));
+                self.error
+                    .borrow_mut()
+                    .get_or_insert(qcar_core::error::chain(&e).to_string());
                 None
             }
         }
@@ -334,13 +338,12 @@ pub fn starts(
 ) -> Result<Vec<Vec<f64>>> {
     for (f, &v) in free.iter().zip(first) {
         if !(v >= f.min && v <= f.max) {
-            bail!(
-                "the starting damper's `{}` = {v} is outside its bounds [{}, {}]: widen them or \
-                 change the start",
-                f.name,
-                f.min,
-                f.max
-            );
+            return Err(Error::StartOutsideBounds {
+                name: f.name.clone(),
+                value: v,
+                min: f.min,
+                max: f.max,
+            });
         }
     }
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
@@ -390,11 +393,12 @@ pub fn multi_start(
         .filter(|(_, o)| o.cost.is_finite())
         .min_by(|a, b| a.1.cost.total_cmp(&b.1.cost))
         .map(|(k, _)| k)
-        .ok_or_else(|| {
-            anyhow!(
-                "every start failed; the first: {}",
-                outcomes[0].error.as_deref().unwrap_or("no finite cost")
-            )
+        .ok_or_else(|| Error::EveryStartFailed {
+            first: outcomes[0]
+                .error
+                .as_deref()
+                .unwrap_or("no finite cost")
+                .into(),
         })?;
     Ok((outcomes, best))
 }

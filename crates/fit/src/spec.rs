@@ -5,7 +5,7 @@
 use qcar_core::formats::files::Files;
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result, bail};
+use crate::error::{Error, Result};
 use damper::{CANONICAL_NAMES, OrificeLaw};
 use serde::{Deserialize, Serialize};
 
@@ -236,16 +236,17 @@ impl FreeParam {
 
 /// Parses fit-file text, checking everything that does not need the data files.
 pub fn parse(text: &str) -> Result<FitFile> {
-    let value = qcar_core::formats::json::parse(text).context("not valid JSON")?;
+    let value = qcar_core::formats::json::parse(text)
+        .map_err(|e| qcar_core::Error::NotJson { cause: Box::new(e) })?;
     if !value.is_object() {
-        bail!(
+        return Err(Error::Message(format!(
             "a fit file must be a JSON object of named fields (`free`, `runs`, …), found {}",
             qcar_core::formats::json_path::kind(&value)
-        );
+        )));
     }
     let file: FitFile = serde_path_to_error::deserialize(&value).map_err(|e| {
         let path = e.path().to_string();
-        anyhow::anyhow!("at `{path}`: {}", e.into_inner())
+        qcar_core::Error::from(e.into_inner()).at(path)
     })?;
     file.validate()?;
     Ok(file)
@@ -254,7 +255,10 @@ pub fn parse(text: &str) -> Result<FitFile> {
 /// Reads a fit file through `files`; relative paths in it resolve against its folder.
 pub fn load(files: &Files, path: &Path) -> Result<FitFile> {
     let text = qcar_core::formats::input::read_json_text(files, path, "fit file")?;
-    parse(&text).with_context(|| format!("invalid fit file {}", path.display()))
+    parse(&text).map_err(|e| Error::InvalidFile {
+        path: path.into(),
+        cause: Box::new(e),
+    })
 }
 
 /// A number as messages show it (exponent form when its decimal form would be long).
@@ -272,46 +276,64 @@ impl FitFile {
     /// Checks the fields of the file (not the data files, read later).
     pub fn validate(&self) -> Result<()> {
         if !qcar_core::formats::file_name::is_plain_name(&self.name) {
-            bail!(
-                "at `name`: {:?}: allowed are 1–64 letters, digits, `_`, `-`, `.` (not first)",
-                self.name
-            );
+            return Err(Error::field(
+                "name",
+                format!(
+                    "{:?}: allowed are 1–64 letters, digits, `_`, `-`, `.` (not first)",
+                    self.name
+                ),
+            ));
         }
         if self.name.eq_ignore_ascii_case("report") {
-            bail!(
-                "at `name`: {:?}: the fitted damper file would be `report.json`, the report's own \
+            return Err(Error::field(
+                "name",
+                format!(
+                    "{:?}: the fitted damper file would be `report.json`, the report's own \
                  file: choose another name",
-                self.name
-            );
+                    self.name
+                ),
+            ));
         }
         if self.free.is_empty() {
-            bail!("at `free`: no free parameter: name at least one canonical parameter to fit");
+            return Err(Error::field(
+                "free",
+                "no free parameter: name at least one canonical parameter to fit",
+            ));
         }
         if self.free.len() > MAX_FREE {
-            bail!(
-                "at `free`: {} free parameters: at most {MAX_FREE}",
-                self.free.len()
-            );
+            return Err(Error::field(
+                "free",
+                format!("{} free parameters: at most {MAX_FREE}", self.free.len()),
+            ));
         }
         for (i, p) in self.free.iter().enumerate() {
             let at = format!("free[{i}]");
             if !CANONICAL_NAMES.contains(&p.name.as_str()) {
-                bail!(
-                    "at `{at}.name`: unknown parameter `{}`; valid names are: {}",
-                    p.name,
-                    CANONICAL_NAMES.join(", ")
-                );
+                return Err(Error::field(
+                    format!("{at}.name"),
+                    format!(
+                        "unknown parameter `{}`; valid names are: {}",
+                        p.name,
+                        CANONICAL_NAMES.join(", ")
+                    ),
+                ));
             }
             if self.free[..i].iter().any(|q| q.name == p.name) {
-                bail!("at `{at}.name`: `{}` is free twice", p.name);
+                return Err(Error::field(
+                    format!("{at}.name"),
+                    format!("`{}` is free twice", p.name),
+                ));
             }
             if !(p.min.is_finite() && p.max.is_finite() && p.min < p.max) {
-                bail!(
-                    "at `{at}`: bounds [{}, {}] of `{}`: allowed are finite min < max",
-                    num(p.min),
-                    num(p.max),
-                    p.name
-                );
+                return Err(Error::field(
+                    at,
+                    format!(
+                        "bounds [{}, {}] of `{}`: allowed are finite min < max",
+                        num(p.min),
+                        num(p.max),
+                        p.name
+                    ),
+                ));
             }
             // both bounds must be valid values of the parameter (alone, on the paper's damper)
             for (end, v) in [("min", p.min), ("max", p.max)] {
@@ -327,34 +349,41 @@ impl FitFile {
                 if let Err(e) = params.validate()
                     && e.field == p.name
                 {
-                    bail!(
-                        "at `{at}.{end}`: {} is not a valid `{}`: {e}",
-                        num(v),
-                        p.name
-                    );
+                    return Err(Error::field(
+                        format!("{at}.{end}"),
+                        format!("{} is not a valid `{}`: {e}", num(v), p.name),
+                    ));
                 }
             }
             if p.scale() == Scale::Log && p.min <= 0.0 {
-                bail!(
-                    "at `{at}.scale`: log scale needs min > 0 (`{}` has min = {})",
-                    p.name,
-                    num(p.min)
-                );
+                return Err(Error::field(
+                    format!("{at}.scale"),
+                    format!(
+                        "log scale needs min > 0 (`{}` has min = {})",
+                        p.name,
+                        num(p.min)
+                    ),
+                ));
             }
         }
         let names: Vec<&str> = self.free.iter().map(|p| p.name.as_str()).collect();
         if names.contains(&"delta1") && names.contains(&"delta2") {
-            bail!(
-                "at `free`: `delta1` and `delta2` are both free, but delta1 + delta2 = 1: free \
-                 one of them, the other follows"
-            );
+            return Err(Error::field(
+                "free",
+                "`delta1` and `delta2` are both free, but delta1 + delta2 = 1: free \
+                 one of them, the other follows",
+            ));
         }
         if self.runs.is_empty() && self.peak_tables.is_empty() {
-            bail!("no data: give `runs` (dyno time series) and/or `peak_tables`");
+            return Err(Error::Message(
+                "no data: give `runs` (dyno time series) and/or `peak_tables`".into(),
+            ));
         }
         let n_sets = self.runs.len() + self.peak_tables.len();
         if n_sets > MAX_DATA_SETS {
-            bail!("{n_sets} data sets (runs and peak tables): at most {MAX_DATA_SETS}");
+            return Err(Error::Message(format!(
+                "{n_sets} data sets (runs and peak tables): at most {MAX_DATA_SETS}"
+            )));
         }
         let set_names: Vec<(&str, String)> = self
             .runs
@@ -370,10 +399,13 @@ impl FitFile {
             .collect();
         for (k, (name, at)) in set_names.iter().enumerate() {
             if !qcar_core::formats::file_name::is_plain_name(name) {
-                bail!(
-                    "at `{at}.name`: {name:?}: allowed are 1–64 letters, digits, `_`, `-`, `.` \
+                return Err(Error::field(
+                    format!("{at}.name"),
+                    format!(
+                        "{name:?}: allowed are 1–64 letters, digits, `_`, `-`, `.` \
                      (not first)"
-                );
+                    ),
+                ));
             }
             // names differing only in case would share their plot files on macOS and Windows
             let key = name.to_ascii_lowercase();
@@ -381,69 +413,79 @@ impl FitFile {
                 .iter()
                 .find(|(n, _)| n.to_ascii_lowercase() == key)
             {
-                bail!(
-                    "at `{at}.name`: `{name}` is also the name of `{first}` (`{other}`; names \
+                return Err(Error::field(
+                    format!("{at}.name"),
+                    format!(
+                        "`{name}` is also the name of `{first}` (`{other}`; names \
                      may not differ only in case: they name output files)"
-                );
+                    ),
+                ));
             }
         }
         for (i, r) in self.runs.iter().enumerate() {
             check_weight(&format!("runs[{i}].weight"), r.weight)?;
             if let Some(w) = r.window_start_s {
                 if r.stroke == StrokeMode::Sine {
-                    bail!(
-                        "at `runs[{i}].window_start_s`: a `sine` run uses every sample (its \
+                    return Err(Error::field(
+                        format!("runs[{i}].window_start_s"),
+                        "a `sine` run uses every sample (its \
                          warm-up is simulated before the record); set `\"stroke\": \"replay\"` \
-                         to replay the stroke with a window"
-                    );
+                         to replay the stroke with a window",
+                    ));
                 }
                 if !(w.is_finite() && w >= 0.0) {
-                    bail!(
-                        "at `runs[{i}].window_start_s`: {}: allowed is a time >= 0 [s]",
-                        num(w)
-                    );
+                    return Err(Error::field(
+                        format!("runs[{i}].window_start_s"),
+                        format!("{}: allowed is a time >= 0 [s]", num(w)),
+                    ));
                 }
             }
         }
         for (i, t) in self.peak_tables.iter().enumerate() {
             check_weight(&format!("peak_tables[{i}].weight"), t.weight)?;
             if !(t.amplitude_m.is_finite() && t.amplitude_m > 0.0) {
-                bail!(
-                    "at `peak_tables[{i}].amplitude_m`: {}: allowed is an amplitude > 0 [m]",
-                    num(t.amplitude_m)
-                );
+                return Err(Error::field(
+                    format!("peak_tables[{i}].amplitude_m"),
+                    format!("{}: allowed is an amplitude > 0 [m]", num(t.amplitude_m)),
+                ));
             }
         }
         if !(1..=MAX_STARTS).contains(&self.starts) {
-            bail!("at `starts`: {}: allowed is 1–{MAX_STARTS}", self.starts);
+            return Err(Error::field(
+                "starts",
+                format!("{}: allowed is 1–{MAX_STARTS}", self.starts),
+            ));
         }
         let s = &self.solver;
         if !(s.rtol.is_finite() && (MIN_RTOL..=1e-4).contains(&s.rtol)) {
-            bail!(
-                "at `solver.rtol`: {}: allowed is [{MIN_RTOL:e}, 1e-4] (the Jacobian is a finite \
+            return Err(Error::field(
+                "solver.rtol",
+                format!(
+                    "{}: allowed is [{MIN_RTOL:e}, 1e-4] (the Jacobian is a finite \
                  difference of the solves; tighter, the integrator's steps underflow)",
-                num(s.rtol)
-            );
+                    num(s.rtol)
+                ),
+            ));
         }
         if let OrificeLaw::Regularized { dp_t } = s.orifice_law
             && !(dp_t.is_finite() && dp_t > 0.0)
         {
-            bail!(
-                "at `solver.orifice_law.dp_t`: {}: allowed is a finite pressure > 0 [Pa]",
-                num(dp_t)
-            );
+            return Err(Error::field(
+                "solver.orifice_law.dp_t",
+                format!("{}: allowed is a finite pressure > 0 [Pa]", num(dp_t)),
+            ));
         }
         if !(1..=20).contains(&s.warmup_cycles) {
-            bail!(
-                "at `solver.warmup_cycles`: {}: allowed is 1–20",
-                s.warmup_cycles
-            );
+            return Err(Error::field(
+                "solver.warmup_cycles",
+                format!("{}: allowed is 1–20", s.warmup_cycles),
+            ));
         }
         if !(10..=MAX_POINTS_LIMIT).contains(&s.max_points_per_run) {
-            bail!(
-                "at `solver.max_points_per_run`: {}: allowed is 10–{MAX_POINTS_LIMIT}",
-                s.max_points_per_run
-            );
+            return Err(Error::field(
+                "solver.max_points_per_run",
+                format!("{}: allowed is 10–{MAX_POINTS_LIMIT}", s.max_points_per_run),
+            ));
         }
         Ok(())
     }
@@ -461,10 +503,10 @@ impl FitFile {
 fn check_weight(at: &str, w: f64) -> Result<()> {
     let (lo, hi) = WEIGHT_RANGE;
     if !(w.is_finite() && (lo..=hi).contains(&w)) {
-        bail!(
-            "at `{at}`: {}: allowed is a weight in [{lo:e}, {hi:e}]",
-            num(w)
-        );
+        return Err(Error::field(
+            at,
+            format!("{}: allowed is a weight in [{lo:e}, {hi:e}]", num(w)),
+        ));
     }
     Ok(())
 }

@@ -5,7 +5,7 @@
 
 use std::f64::consts::TAU;
 
-use anyhow::{Result, anyhow};
+use crate::error::Result;
 use damper::ode::SolverOptions;
 use damper::rig::excitation::Excitation;
 use damper::rig::{self, RigSettings};
@@ -58,7 +58,7 @@ pub fn sine_run(
     test: &SineTest,
     seed: u64,
 ) -> Result<Vec<[f64; 3]>> {
-    let damper = TwinTube::new(params.clone(), law).map_err(|e| anyhow!("{e}"))?;
+    let damper = TwinTube::new(params.clone(), law)?;
     sine_run_of(&damper, test, seed)
 }
 
@@ -109,7 +109,7 @@ pub fn peak_table(
     noise_n: f64,
     seed: u64,
 ) -> Result<Vec<[f64; 3]>> {
-    let damper = TwinTube::new(params.clone(), law).map_err(|e| anyhow!("{e}"))?;
+    let damper = TwinTube::new(params.clone(), law)?;
     let mut gauss = Gauss::new(seed);
     velocities
         .iter()

@@ -255,14 +255,14 @@ pub fn fv_curve(damper: &DamperJson) -> Result<Vec<[f64; 3]>> {
     let params = damper
         .twin_tube()
         .context("the force–velocity curve needs a twin-tube damper")?;
-    qcar_fit::synth::peak_table(
+    Ok(qcar_fit::synth::peak_table(
         &params,
         damper::OrificeLaw::default(),
         FV_AMPLITUDE_M,
         &FV_VELOCITIES,
         0.0,
         0,
-    )
+    )?)
 }
 
 /// Writes the end-of-study outputs: the Pareto dampers, the plots and `summary.md`.
