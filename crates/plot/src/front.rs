@@ -88,8 +88,11 @@ impl Panel for FrontPanel<'_> {
     fn title(&self) -> &str {
         &self.chart.title
     }
-    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), String> {
-        draw_front(area, self.chart, &self.r, self.size).map_err(|e| e.to_string())
+    fn draw<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+    ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+        draw_front(area, self.chart, &self.r, self.size)
     }
 }
 

@@ -113,6 +113,13 @@ pub enum PlotError {
     #[error("failed to render plot '{}': {message}", path.display())]
     Backend { path: PathBuf, message: String },
 
+    #[error("failed to render plot '{}': chart '{chart}': {message}", path.display())]
+    Draw {
+        path: PathBuf,
+        chart: String,
+        message: String,
+    },
+
     #[error("failed to write plot '{}': {source}", path.display())]
     Io {
         path: PathBuf,
@@ -130,18 +137,17 @@ const FAMILY: &str = "sans-serif";
 
 static REGULAR: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 static BOLD: &[u8] = include_bytes!("../assets/DejaVuSans-Bold.ttf");
-static FONT: OnceLock<Result<(), String>> = OnceLock::new();
+/// Whether the embedded font was registered, or which face failed.
+static FONT: OnceLock<Result<(), &'static str>> = OnceLock::new();
 
 /// Registers the embedded font once per process.
 fn ensure_font() -> Result<(), PlotError> {
-    FONT.get_or_init(|| {
+    let registered = *FONT.get_or_init(|| {
         plotters::style::register_font(FAMILY, FontStyle::Normal, REGULAR)
-            .map_err(|_| "regular face".to_string())?;
-        plotters::style::register_font(FAMILY, FontStyle::Bold, BOLD)
-            .map_err(|_| "bold face".to_string())
-    })
-    .clone()
-    .map_err(PlotError::InvalidFont)
+            .map_err(|_| "regular face")?;
+        plotters::style::register_font(FAMILY, FontStyle::Bold, BOLD).map_err(|_| "bold face")
+    });
+    registered.map_err(|face| PlotError::InvalidFont(face.into()))
 }
 
 // ---------------------------------------------------------------------------
@@ -261,7 +267,10 @@ trait Panel {
     /// The chart's title, for error messages.
     fn title(&self) -> &str;
     /// Draws the panel into `area`.
-    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), String>;
+    fn draw<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+    ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>>;
 }
 
 /// Checks `charts` (`ranges` gives each chart's axis ranges, or why it cannot be drawn),
@@ -315,7 +324,7 @@ fn render<P: Panel>(
             let mut svg = String::new();
             {
                 let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
-                draw_panels(&root, panels).map_err(backend_err)?;
+                draw_panels(&root, panels, path)?;
                 root.present().map_err(|e| backend_err(e.to_string()))?;
             }
             tmp.file_mut().write_all(svg.as_bytes()).map_err(io_err)?;
@@ -326,7 +335,7 @@ fn render<P: Panel>(
             let mut rgb = vec![0u8; size.0 as usize * size.1 as usize * 3];
             {
                 let root = BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area();
-                draw_panels(&root, panels).map_err(backend_err)?;
+                draw_panels(&root, panels, path)?;
                 root.present().map_err(|e| backend_err(e.to_string()))?;
             }
             let mut png =
@@ -342,16 +351,23 @@ fn render<P: Panel>(
     tmp.commit().map_err(io_err)
 }
 
+/// Draws `panels` side by side on `root`, the figure of `path` (for errors).
 fn draw_panels<DB: DrawingBackend, P: Panel>(
     root: &DrawingArea<DB, Shift>,
     panels: &[P],
-) -> Result<(), String> {
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    path: &Path,
+) -> Result<(), PlotError> {
+    root.fill(&WHITE).map_err(|e| PlotError::Backend {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })?;
     let areas = root.split_evenly((1, panels.len()));
     for (area, panel) in areas.iter().zip(panels) {
-        panel
-            .draw(area)
-            .map_err(|e| format!("chart '{}': {e}", panel.title()))?;
+        panel.draw(area).map_err(|e| PlotError::Draw {
+            path: path.to_path_buf(),
+            chart: panel.title().to_string(),
+            message: e.to_string(),
+        })?;
     }
     Ok(())
 }

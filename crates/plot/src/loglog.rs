@@ -78,8 +78,11 @@ impl Panel for LogPanel<'_> {
     fn title(&self) -> &str {
         &self.chart.title
     }
-    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), String> {
-        draw_loglog(area, self.chart, &self.r, self.size, self.x_marks).map_err(|e| e.to_string())
+    fn draw<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+    ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+        draw_loglog(area, self.chart, &self.r, self.size, self.x_marks)
     }
 }
 
