@@ -13,7 +13,6 @@ use std::fmt;
 use std::io;
 use std::path::PathBuf;
 
-use damper::rig::excitation::TableError;
 use damper::{Cancel, InvalidValue, SimError};
 
 /// The result of a `qcar-core` call.
@@ -220,8 +219,8 @@ pub enum Error {
     StrokeTable {
         /// The 1-based line of the point the error is about.
         line: Option<u64>,
-        /// Why the points were refused.
-        cause: TableError,
+        /// Why the points were refused (a `SimError::Table*` variant).
+        cause: SimError,
     },
     /// The temporary file of an atomic write could not be created.
     #[error("cannot create a file in {}: {}", folder.display(), chain(cause))]

@@ -112,7 +112,10 @@ impl InvalidValue {
     }
 }
 
-/// Failures of a simulation.
+/// Failures of a simulation, and the inputs it refuses: its settings ([`SimError::Setting`])
+/// and a measured stroke table (the `Table*` variants, from
+/// [`crate::rig::StrokeTable::new`]). The one error type of the damper crate, beside the
+/// [`InvalidValue`] that every parameter check returns and [`SimError::Setting`] carries.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum SimError {
     /// The piston left the cylinder: `|x| >= l`.
@@ -151,6 +154,47 @@ pub enum SimError {
     /// A sink asked to stop with an error of its own.
     #[error("{0}")]
     Sink(String),
+    /// A stroke table with fewer than two points.
+    #[error("a stroke table needs at least 2 points, got {0}")]
+    TableTooShort(usize),
+    /// A stroke table's point with a non-finite time or stroke.
+    #[error("point {index}: time and stroke must be finite numbers (t = {t}, x = {x})")]
+    TableNonFinite {
+        /// Index of the point (0-based).
+        index: usize,
+        /// Its time [s].
+        t: f64,
+        /// Its stroke [m].
+        x: f64,
+    },
+    /// A stroke table's times that do not increase strictly.
+    #[error(
+        "point {index}: time {t} s is not after the previous point's {prev} s (times must increase strictly)"
+    )]
+    TableNotIncreasing {
+        /// Index of the point (0-based).
+        index: usize,
+        /// Its time [s].
+        t: f64,
+        /// The previous time [s].
+        prev: f64,
+    },
+    /// A stroke table whose first time is not 0.
+    #[error("the first point must be at t = 0 s, got {0} s")]
+    TableNotFromZero(f64),
+    /// A stroke table's two times closer than [`crate::rig::excitation::MIN_TABLE_STEP_S`].
+    #[error(
+        "point {index}: time {t} s is less than 1e-9 s after the previous point's {prev} s \
+         (allowed is a time step of at least 1e-9 s)"
+    )]
+    TableTooClose {
+        /// Index of the point (0-based).
+        index: usize,
+        /// Its time [s].
+        t: f64,
+        /// The previous time [s].
+        prev: f64,
+    },
     /// The computation was cancelled ([`crate::Cancel`]) after the step that ended at
     /// `time`; `stats` counts the work done until then.
     #[error("cancelled at t = {time} s")]
@@ -160,6 +204,21 @@ pub enum SimError {
         /// Steps and evaluations until the cancellation.
         stats: SolverStats,
     },
+}
+
+impl SimError {
+    /// The 0-based index of the stroke-table point a `Table*` error is about (the first point
+    /// for [`SimError::TableNotFromZero`]); `None` for a table too short and for every other
+    /// error. A reader of a table file maps it to the point's line.
+    pub fn table_point(&self) -> Option<usize> {
+        match self {
+            Self::TableNonFinite { index, .. }
+            | Self::TableNotIncreasing { index, .. }
+            | Self::TableTooClose { index, .. } => Some(*index),
+            Self::TableNotFromZero(_) => Some(0),
+            _ => None,
+        }
+    }
 }
 
 impl From<InvalidValue> for SimError {

@@ -9,9 +9,10 @@
 //!   at rest, exactly) and [`paper_case`] (the paper's sine, over which the twin-tube's oil
 //!   mass is conserved: its drift is integration error only).
 
+use crate::SimError;
 use crate::model::Linear;
 use crate::ode::OdeSystem;
-use crate::rig::{Excitation, RigSettings, StrokeTable, TableError};
+use crate::rig::{Excitation, RigSettings, StrokeTable};
 
 /// `y' = λ y`, the test equation: `y(t) = y₀ e^(λ t)`; stiff for `λ ≪ 0` (`λ` [1/s]).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -168,7 +169,7 @@ impl LinearOnSine {
 /// analysed): a damper at rest stays at rest, exactly — its states stay at
 /// [`crate::Damper::rest_state`], its force and the energy are zero.
 /// An error if `x` or `duration` is not finite or `duration` not > 0.
-pub fn at_rest(x: f64, duration: f64) -> Result<RigSettings, TableError> {
+pub fn at_rest(x: f64, duration: f64) -> Result<RigSettings, SimError> {
     let table = StrokeTable::new(&[(0.0, x), (duration, x)])?;
     Ok(RigSettings {
         excitation: Excitation::Table(table),

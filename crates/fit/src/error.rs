@@ -9,7 +9,6 @@
 use std::io;
 use std::path::PathBuf;
 
-use damper::rig::excitation::TableError;
 use damper::{InvalidValue, SimError};
 use qcar_core::error::chain;
 
@@ -82,8 +81,8 @@ pub enum Error {
     StrokeTable {
         /// The data file.
         file: PathBuf,
-        /// Why the stroke was refused.
-        cause: TableError,
+        /// Why the stroke was refused (a `SimError::Table*` variant).
+        cause: SimError,
     },
     /// The sine fit of a stroke failed.
     #[error("{0}")]

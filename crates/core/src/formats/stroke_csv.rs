@@ -2,7 +2,7 @@
 
 use std::path::Path;
 
-use damper::rig::excitation::{StrokeTable, TableError};
+use damper::rig::excitation::StrokeTable;
 
 use crate::error::{Error, Result};
 use crate::formats::files::Files;
@@ -22,15 +22,9 @@ pub fn parse(text: &str) -> Result<StrokeTable> {
 }
 
 fn build(table: &Table) -> Result<StrokeTable> {
-    StrokeTable::new(&table.points).map_err(|cause| {
-        let line = match cause {
-            TableError::NonFinite { index, .. }
-            | TableError::NotIncreasing { index, .. }
-            | TableError::TooClose { index, .. } => Some(table.line(index)),
-            TableError::NotFromZero(_) => Some(table.line(0)),
-            TableError::TooShort(_) => None,
-        };
-        Error::StrokeTable { line, cause }
+    StrokeTable::new(&table.points).map_err(|cause| Error::StrokeTable {
+        line: cause.table_point().map(|i| table.line(i)),
+        cause,
     })
 }
 

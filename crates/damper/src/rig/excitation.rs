@@ -164,52 +164,6 @@ impl Excitation {
     }
 }
 
-/// Why a stroke table was refused.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum TableError {
-    /// Fewer than two points.
-    #[error("a stroke table needs at least 2 points, got {0}")]
-    TooShort(usize),
-    /// A non-finite time or stroke.
-    #[error("point {index}: time and stroke must be finite numbers (t = {t}, x = {x})")]
-    NonFinite {
-        /// Index of the point (0-based).
-        index: usize,
-        /// Its time [s].
-        t: f64,
-        /// Its stroke [m].
-        x: f64,
-    },
-    /// Times not strictly increasing.
-    #[error(
-        "point {index}: time {t} s is not after the previous point's {prev} s (times must increase strictly)"
-    )]
-    NotIncreasing {
-        /// Index of the point (0-based).
-        index: usize,
-        /// Its time [s].
-        t: f64,
-        /// The previous time [s].
-        prev: f64,
-    },
-    /// The first time is not 0.
-    #[error("the first point must be at t = 0 s, got {0} s")]
-    NotFromZero(f64),
-    /// Two times closer than [`MIN_TABLE_STEP_S`].
-    #[error(
-        "point {index}: time {t} s is less than 1e-9 s after the previous point's {prev} s \
-         (allowed is a time step of at least 1e-9 s)"
-    )]
-    TooClose {
-        /// Index of the point (0-based).
-        index: usize,
-        /// Its time [s].
-        t: f64,
-        /// The previous time [s].
-        prev: f64,
-    },
-}
-
 /// Smallest time step between two points of a stroke table [s] (1 ns): a rig records at
 /// most at some 100 kHz, and a finer spacing would let the secant `Δx/Δt` of two nearby
 /// points overflow.
@@ -231,24 +185,25 @@ pub struct StrokeTable {
 
 impl StrokeTable {
     /// Builds the table from points `(t [s], x [m])`; times start at 0 and increase strictly,
-    /// by at least [`MIN_TABLE_STEP_S`].
-    pub fn new(points: &[(f64, f64)]) -> Result<Self, TableError> {
+    /// by at least [`MIN_TABLE_STEP_S`]. Errors: the `SimError::Table*` variants, naming the
+    /// point ([`SimError::table_point`]).
+    pub fn new(points: &[(f64, f64)]) -> Result<Self, SimError> {
         if points.len() < 2 {
-            return Err(TableError::TooShort(points.len()));
+            return Err(SimError::TableTooShort(points.len()));
         }
         for (index, &(t, x)) in points.iter().enumerate() {
             if !(t.is_finite() && x.is_finite()) {
-                return Err(TableError::NonFinite { index, t, x });
+                return Err(SimError::TableNonFinite { index, t, x });
             }
             if index > 0 && t <= points[index - 1].0 {
-                return Err(TableError::NotIncreasing {
+                return Err(SimError::TableNotIncreasing {
                     index,
                     t,
                     prev: points[index - 1].0,
                 });
             }
             if index > 0 && t - points[index - 1].0 < MIN_TABLE_STEP_S {
-                return Err(TableError::TooClose {
+                return Err(SimError::TableTooClose {
                     index,
                     t,
                     prev: points[index - 1].0,
@@ -256,7 +211,7 @@ impl StrokeTable {
             }
         }
         if points[0].0 != 0.0 {
-            return Err(TableError::NotFromZero(points[0].0));
+            return Err(SimError::TableNotFromZero(points[0].0));
         }
         let t: Vec<f64> = points.iter().map(|p| p.0).collect();
         let x: Vec<f64> = points.iter().map(|p| p.1).collect();
@@ -654,13 +609,16 @@ mod tests {
             "point 2: time 0.1 s is not after the previous point's 0.1 s (times must increase strictly)"
         );
         let e = StrokeTable::new(&[(0.0, 0.0), (0.1, f64::NAN)]).unwrap_err();
-        assert!(matches!(e, TableError::NonFinite { index: 1, .. }));
+        assert!(matches!(e, SimError::TableNonFinite { index: 1, .. }));
+        assert_eq!(e.table_point(), Some(1));
         assert!(matches!(
             StrokeTable::new(&[(0.0, 0.0)]),
-            Err(TableError::TooShort(1))
+            Err(SimError::TableTooShort(1))
         ));
         let e = StrokeTable::new(&[(0.0, 0.0), (1e-12, 0.0)]).unwrap_err();
-        assert!(matches!(e, TableError::TooClose { index: 1, .. }), "{e}");
+        assert!(matches!(e, SimError::TableTooClose { index: 1, .. }), "{e}");
+        let e = StrokeTable::new(&[(0.5, 0.0), (1.0, 0.0)]).unwrap_err();
+        assert_eq!(e.table_point(), Some(0));
     }
 
     #[test]

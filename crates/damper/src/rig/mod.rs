@@ -14,7 +14,7 @@ pub mod sample;
 pub mod settings;
 pub mod summary;
 
-pub use excitation::{Excitation, GRID_RESYNC, GridStroke, StrokeTable, TableError};
+pub use excitation::{Excitation, GRID_RESYNC, GridStroke, StrokeTable};
 pub use run::{integrate, integrate_at, integrate_sampled, run, run_collect, run_with_diagnostics};
 pub use sample::RigSample;
 pub use settings::{
