@@ -400,11 +400,11 @@ fn build_input(env: &Env, file: &ScenarioFile) -> Result<Input> {
                 ));
             };
             if !is_positive_quantity(speed) {
-                return Err(Error::message(format!(
-                    "`speed_m_s` = {}: allowed is {}",
-                    positive_value(speed),
-                    positive_allowed(speed, "a finite forward speed > 0 [m/s]".into())
-                )));
+                return Err(refused_quantity(
+                    "speed_m_s",
+                    speed,
+                    "a finite forward speed > 0 [m/s]",
+                ));
             }
             Input::Road {
                 road: built,
@@ -423,6 +423,19 @@ fn build_input(env: &Env, file: &ScenarioFile) -> Result<Input> {
     })
 }
 
+/// The error of a top-level quantity `field` that is not a positive quantity
+/// ([`is_positive_quantity`]): its value as messages show it, what is `allowed` (with the
+/// normal-float bound for a subnormal). Built field by field: [`damper::InvalidValue::new`]
+/// would rewrite a long value.
+fn refused_quantity(field: &str, value: f64, allowed: &str) -> Error {
+    damper::InvalidValue {
+        field: field.into(),
+        value: positive_value(value),
+        allowed: positive_allowed(value, allowed.into()),
+    }
+    .into()
+}
+
 /// The simulated time [s]: `duration_s`, or `distance_m` at the road's speed, or the EUSAMA
 /// sweep's duration.
 fn drive_duration(file: &ScenarioFile, input: &Input) -> Result<f64> {
@@ -435,11 +448,11 @@ fn drive_duration(file: &ScenarioFile, input: &Input) -> Result<f64> {
         (Some(d), None, _) => d,
         (None, Some(s), Input::Road { speed_m_s, .. }) => {
             if !is_positive_quantity(s) {
-                return Err(Error::message(format!(
-                    "`distance_m` = {}: allowed is {}",
-                    positive_value(s),
-                    positive_allowed(s, "a finite distance > 0 [m]".into())
-                )));
+                return Err(refused_quantity(
+                    "distance_m",
+                    s,
+                    "a finite distance > 0 [m]",
+                ));
             }
             s / speed_m_s
         }
@@ -447,11 +460,11 @@ fn drive_duration(file: &ScenarioFile, input: &Input) -> Result<f64> {
         (None, _, _) => return Err(Error::message("`duration_s` or `distance_m` is missing")),
     };
     if !is_positive_quantity(duration_s) {
-        return Err(Error::message(format!(
-            "`duration_s` = {}: allowed is {}",
-            positive_value(duration_s),
-            positive_allowed(duration_s, "a finite time > 0 [s]".into())
-        )));
+        return Err(refused_quantity(
+            "duration_s",
+            duration_s,
+            "a finite time > 0 [s]",
+        ));
     }
     Ok(duration_s)
 }
@@ -460,11 +473,15 @@ fn drive_duration(file: &ScenarioFile, input: &Input) -> Result<f64> {
 /// samples ([`MIN_SAMPLES`] to [`MAX_SAMPLES`]).
 fn check_sampling(file: &ScenarioFile, duration_s: f64, rate: f64) -> Result<()> {
     if !(crate::metrics::wk_filter::MIN_RATE_HZ..=MAX_SAMPLE_RATE_HZ).contains(&rate) {
-        return Err(Error::message(format!(
-            "`sample_rate_hz` = {rate}: allowed is >= {} Hz (the ISO 2631 Wk filter needs it) \
-             and <= {MAX_SAMPLE_RATE_HZ} Hz",
-            crate::metrics::wk_filter::MIN_RATE_HZ
-        )));
+        return Err(damper::InvalidValue {
+            field: "sample_rate_hz".into(),
+            value: rate.to_string(),
+            allowed: format!(
+                ">= {} Hz (the ISO 2631 Wk filter needs it) and <= {MAX_SAMPLE_RATE_HZ} Hz",
+                crate::metrics::wk_filter::MIN_RATE_HZ
+            ),
+        }
+        .into());
     }
     if duration_s * rate < MIN_SAMPLES {
         let drive = match file.distance_m {
