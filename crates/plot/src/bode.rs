@@ -120,14 +120,16 @@ impl Panel for Column<'_> {
             .first()
             .map_or("", |(b, _)| b.chart.title.as_str())
     }
-    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), String> {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+    ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
         let areas = area.split_evenly((self.panels.len(), 1));
         for (a, (b, r)) in areas.iter().zip(&self.panels) {
-            let drawn = match b.y {
-                YAxis::Log => draw(a, b, (r.y.0..r.y.1).log_scale(), r, self.size, self.marks),
-                YAxis::Linear => draw(a, b, r.y.0..r.y.1, r, self.size, self.marks),
-            };
-            drawn.map_err(|e| format!("chart '{}': {e}", b.chart.title))?;
+            match b.y {
+                YAxis::Log => draw(a, b, (r.y.0..r.y.1).log_scale(), r, self.size, self.marks)?,
+                YAxis::Linear => draw(a, b, r.y.0..r.y.1, r, self.size, self.marks)?,
+            }
         }
         Ok(())
     }

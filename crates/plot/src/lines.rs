@@ -67,11 +67,13 @@ impl Panel for Stack<'_> {
     fn title(&self) -> &str {
         self.panels.first().map_or("", |p| p.chart.title.as_str())
     }
-    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), String> {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+    ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
         let areas = area.split_evenly((self.panels.len(), 1));
         for (a, p) in areas.iter().zip(&self.panels) {
-            p.draw(a)
-                .map_err(|e| format!("chart '{}': {e}", p.chart.title))?;
+            p.draw(a)?;
         }
         Ok(())
     }
@@ -90,8 +92,11 @@ impl Panel for LinePanel<'_> {
     fn title(&self) -> &str {
         &self.chart.title
     }
-    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), String> {
-        draw_chart(area, self.chart, &self.r, self.size).map_err(|e| e.to_string())
+    fn draw<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+    ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+        draw_chart(area, self.chart, &self.r, self.size)
     }
 }
 

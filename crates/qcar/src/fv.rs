@@ -426,7 +426,11 @@ fn write_csv(env: &Env, path: &Path, rows: &[FvRow]) -> Result<()> {
         ])?;
     }
     let bytes = w.into_inner().map_err(|e| anyhow::anyhow!("{e}"))?;
-    atomic::write_text(&env.files, path, &String::from_utf8(bytes)?)
+    Ok(atomic::write_text(
+        &env.files,
+        path,
+        &String::from_utf8(bytes)?,
+    )?)
 }
 
 /// Peak force against peak velocity, a curve per damper through its test points

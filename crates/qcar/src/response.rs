@@ -482,7 +482,11 @@ fn write_csv(env: &Env, path: &std::path::Path, points: &[ResponsePoint]) -> Res
         ])?;
     }
     let bytes = w.into_inner().map_err(|e| anyhow::anyhow!("{e}"))?;
-    qcar_core::formats::atomic::write_text(&env.files, path, &String::from_utf8(bytes)?)
+    Ok(qcar_core::formats::atomic::write_text(
+        &env.files,
+        path,
+        &String::from_utf8(bytes)?,
+    )?)
 }
 
 /// Phases [°] made continuous along the frequencies (a jump of more than 180° between

@@ -3,8 +3,9 @@
 
 use std::path::Path;
 
-use anyhow::{Context, Result, anyhow};
 use damper::{FvMap, Interpolation, InvalidValue};
+
+use crate::error::{Error, Result};
 
 use crate::formats::files::Files;
 use crate::formats::table_csv::{self, Table};
@@ -17,7 +18,7 @@ pub const COLUMNS: &str = "v [m/s], F [N]";
 /// file and the line of the offending point.
 pub fn read(files: &Files, path: &Path) -> Result<Vec<[f64; 2]>> {
     let table = table_csv::read(files, path, "F–v map", COLUMNS)?;
-    points(&table).with_context(|| format!("invalid F–v map file {}", path.display()))
+    points(&table).map_err(|e| e.in_file("F–v map file", path))
 }
 
 /// Parses the text of a map file (as [`read`]).
@@ -34,25 +35,23 @@ fn points(table: &Table) -> Result<Vec<[f64; 2]>> {
 
 /// `e` of the table's point `table[i]` as the line of the file that holds it (`line 7: v, F =
 /// [0.3, -5]: allowed is …`); an error of the whole table as it is.
-fn at_line(table: &Table, e: InvalidValue) -> anyhow::Error {
+fn at_line(table: &Table, e: InvalidValue) -> Error {
     let index = e
         .field
         .strip_prefix("table[")
         .and_then(|rest| rest.strip_suffix(']'))
         .and_then(|i| i.parse::<usize>().ok());
     match index {
-        Some(i) => anyhow!(
-            "line {}: `v, F` = {}: allowed is {}",
-            table.line(i),
-            e.value,
-            e.allowed
-        ),
-        None => anyhow!(
+        Some(i) => Error::Row {
+            line: table.line(i),
+            message: format!("`v, F` = {}: allowed is {}", e.value, e.allowed),
+        },
+        None => Error::message(format!(
             "{} ({} data rows): allowed is {}",
             e.value,
             table.points.len(),
             e.allowed
-        ),
+        )),
     }
 }
 

@@ -5,16 +5,15 @@
 
 use std::path::Path;
 
-use anyhow::{Context, Result, bail};
 use damper::error::{is_positive_quantity, positive_allowed, positive_value};
 use damper::ode::SolverOptions;
 use damper::{Damper, Linear, TwinTube};
 use serde_json::Value;
 
 use crate::Env;
+use crate::error::{Error, Result};
 use crate::formats::files::Files;
 use crate::formats::json;
-use crate::interrupted::Interrupted;
 use vehicle::{EusamaPlate, Input, Preset, QuarterCarParams};
 
 mod file;
@@ -95,7 +94,7 @@ pub const MIN_SAMPLES: f64 = 10.0;
 pub fn load(env: &Env, path: &Path) -> Result<Scenario> {
     let text = crate::formats::input::read_json_text(&env.files, path, "scenario file")?;
     parse(env, &text, path.parent().unwrap_or(Path::new(".")))
-        .with_context(|| format!("invalid scenario file {}", path.display()))
+        .map_err(|e| e.in_file("scenario file", path))
 }
 
 /// Merges `over` into `base` recursively (objects merge, everything else replaces).
@@ -118,25 +117,28 @@ fn merge(base: &mut Value, over: Value) {
 /// Parses scenario text; relative paths (damper files) resolve against `dir` (see [`load`]
 /// for `env`).
 pub fn parse(env: &Env, text: &str, dir: &Path) -> Result<Scenario> {
-    parse_value(env, json::parse(text).context("not valid JSON")?, dir)
+    let value = json::parse(text).map_err(|e| Error::NotJson { cause: Box::new(e) })?;
+    parse_value(env, value, dir)
 }
 
 /// Validates a scenario given as a JSON value (as `parse`, for scenarios built in memory).
 pub fn parse_value(env: &Env, mut value: Value, dir: &Path) -> Result<Scenario> {
     let Some(obj) = value.as_object_mut() else {
-        bail!("a scenario must be a JSON object");
+        return Err(Error::message("a scenario must be a JSON object"));
     };
     // the vehicle: a preset filled with the given overrides
     if let Some(vehicle) = obj.get_mut("vehicle") {
         let Some(v) = vehicle.as_object_mut() else {
-            bail!("`vehicle` must be an object: {{\"preset\": \"mathworks\", ...overrides}}");
+            return Err(Error::message(
+                "`vehicle` must be an object: {\"preset\": \"mathworks\", ...overrides}",
+            ));
         };
         let preset = match v.remove("preset") {
             None => Preset::Mathworks,
             Some(p) => serde_json::from_value::<Preset>(p.clone()).map_err(|_| {
-                anyhow::anyhow!(
+                Error::message(format!(
                     "`vehicle.preset` = {p}: allowed are \"mathworks\", \"hrovat\", \"golden_car\""
-                )
+                ))
             })?,
         };
         let mut base = serde_json::to_value(preset.params())?;
@@ -157,7 +159,7 @@ pub fn parse_value(env: &Env, mut value: Value, dir: &Path) -> Result<Scenario> 
             }
         }
         let path = format_path(&refine_error_path(&value, &steps));
-        anyhow::anyhow!("at `{path}`: {}", e.into_inner())
+        Error::from(e.into_inner()).at(path)
     })?;
     Scenario::from_file(env, file, dir)
 }
@@ -182,29 +184,30 @@ fn course_road(_file: &ScenarioFile) -> Result<Option<Box<dyn vehicle::Road>>> {
 /// [`crate::formats::damper_file`]), `Ok(Some(spec))` for a file that names its `model`.
 fn damper_file_model(files: &Files, path: &Path) -> Result<Option<DamperSpec>> {
     let text = crate::formats::input::read_json_text(files, path, "damper file")?;
-    let value: Value = json::parse(&text)
-        .with_context(|| format!("damper file {} is not valid JSON", path.display()))?;
+    let value: Value = json::parse(&text).map_err(|e| Error::FileNotJson {
+        what: "damper file".into(),
+        path: path.into(),
+        cause: Box::new(e),
+    })?;
     if value.get("model").is_none() {
         return Ok(None);
     }
     let spec: DamperSpec = serde_path_to_error::deserialize(&value).map_err(|e| {
         let at = e.path().to_string();
-        anyhow::anyhow!(
-            "damper file {}: at `{at}`: {}",
-            path.display(),
-            e.into_inner()
-        )
+        Error::DamperFile {
+            path: path.into(),
+            cause: Box::new(Error::from(e.into_inner()).at(at)),
+        }
     })?;
     if matches!(spec, DamperSpec::File { .. }) {
-        bail!(
-            "damper file {}: a damper file cannot point to another file",
-            path.display()
-        );
+        return Err(Error::NestedDamperFile { path: path.into() });
     }
     let mut spec = spec;
     let dir = path.parent().unwrap_or(Path::new("."));
-    resolve_map(files, &mut spec, dir)
-        .with_context(|| format!("damper file {}", path.display()))?;
+    resolve_map(files, &mut spec, dir).map_err(|cause| Error::DamperFile {
+        path: path.to_path_buf(),
+        cause: Box::new(cause),
+    })?;
     Ok(Some(spec))
 }
 
@@ -216,17 +219,21 @@ pub fn resolve_map(files: &Files, spec: &mut DamperSpec, dir: &Path) -> Result<(
         return Ok(());
     };
     match (file.take(), table.is_some()) {
-        (Some(_), true) => bail!(
-            "a map damper gives either `file` (a CSV of `v [m/s], F [N]`) or `table` (the \
-             points inline), not both"
-        ),
-        (None, false) => bail!(
-            "a map damper needs its points: `file` (a CSV of `v [m/s], F [N]`) or `table` \
-             (`[[v, F], ...]`)"
-        ),
+        (Some(_), true) => {
+            return Err(Error::message(
+                "a map damper gives either `file` (a CSV of `v [m/s], F [N]`) or `table` (the \
+                 points inline), not both",
+            ));
+        }
+        (None, false) => {
+            return Err(Error::message(
+                "a map damper needs its points: `file` (a CSV of `v [m/s], F [N]`) or `table` \
+                 (`[[v, F], ...]`)",
+            ));
+        }
         (Some(f), false) => {
             let points =
-                crate::formats::map_csv::read(files, &dir.join(&f)).context("at `file`")?;
+                crate::formats::map_csv::read(files, &dir.join(&f)).map_err(|e| e.at("file"))?;
             *table = Some(points);
         }
         (None, true) => {}
@@ -256,7 +263,7 @@ fn check_drive(file: &ScenarioFile, input: &Input, duration_s: f64) -> Result<()
                 .into_iter()
                 .find(|f| f.start_m >= drive)
             {
-                bail!(
+                return Err(Error::message(format!(
                     "`road.{}` = {} m lies beyond the drive: {} ends before it (every metric \
                      would be a flat road's); allowed is a position before {} m, or a longer \
                      drive",
@@ -264,18 +271,18 @@ fn check_drive(file: &ScenarioFile, input: &Input, duration_s: f64) -> Result<()
                     positive_value(f.start_m),
                     drive_text(),
                     positive_value(drive)
-                );
+                )));
             }
             let Some(span) = road.data_span() else {
                 return Ok(());
             };
             let field = format!("road.{}", span.field);
             if span.start_m > 0.0 {
-                bail!(
+                return Err(Error::message(format!(
                     "`{field}` starts at {} m: the drive starts at 0 m, before the road's data \
                      (allowed is a profile from 0 m or before)",
                     span.start_m
-                );
+                )));
             }
             let drive = speed_m_s * duration_s;
             if drive > span.end_m * (1.0 + 1e-12) {
@@ -285,24 +292,24 @@ fn check_drive(file: &ScenarioFile, input: &Input, duration_s: f64) -> Result<()
                         "`speed_m_s` = {speed_m_s} m/s × `duration_s` = {duration_s} s = {drive} m"
                     ),
                 };
-                bail!(
+                return Err(Error::message(format!(
                     "the drive is longer than the road: {time}, but the road's data end at \
                      `{field}` = {} m (beyond it the road would continue flat); allowed is a \
                      drive of at most {} m ({} s at this speed), or a longer road",
                     span.end_m,
                     span.end_m,
                     span.end_m / speed_m_s
-                );
+                )));
             }
         }
         (Input::Plate(plate), _, Some(_)) => {
             let sweep = plate.duration();
             if duration_s < sweep * (1.0 - 1e-12) {
-                bail!(
+                return Err(Error::message(format!(
                     "`duration_s` = {duration_s}: the EUSAMA test needs its whole sweep, \
                      `eusama.duration_s` = {sweep} s (a run cut short rates a partial sweep); \
                      allowed is at least {sweep} s, or leave `duration_s` out"
-                );
+                )));
             }
         }
         _ => {}
@@ -324,12 +331,12 @@ fn build(env: &Env, file: ScenarioFile, dir: &Path) -> Result<Scenario> {
     crate::formats::file_name::check_printable("name", &file.name)?;
     if let DamperSpec::File { path } = &file.damper {
         let full = dir.join(path);
-        if let Some(spec) = damper_file_model(&env.files, &full).context("at `damper.path`")? {
+        if let Some(spec) = damper_file_model(&env.files, &full).map_err(|e| e.at("damper.path"))? {
             // the resolved scenario records the damper itself, not only where it came from
             file.damper = spec;
         }
     }
-    resolve_map(&env.files, &mut file.damper, dir).context("at `damper`")?;
+    resolve_map(&env.files, &mut file.damper, dir).map_err(|e| e.at("damper"))?;
     let damper = build_damper(env, &file, dir)?;
     let input = build_input(env, &file)?;
     let duration_s = drive_duration(&file, &input)?;
@@ -393,7 +400,7 @@ fn damper_of(
         DamperSpec::File { path } => {
             let full = dir.join(path);
             let params = crate::formats::damper_file::resolve(files, Some(&full), &[])
-                .with_context(|| format!("at `{at}.path`"))?;
+                .map_err(|e| e.at(format!("{at}.path")))?;
             Box::new(TwinTube::new(params, law)?)
         }
         // the model's one coefficient `c` is the file's `c_n_s_m`
@@ -429,22 +436,24 @@ pub fn damper_from_file(
     };
     let Some(spec) = spec else {
         let params = crate::formats::damper_file::resolve(files, path, sets)?;
-        let model = TwinTube::new(params, law).context("invalid damper")?;
+        let model = TwinTube::new(params, law)
+            .map_err(|e| Error::message(format!("invalid damper: {e}")))?;
         let params = model.params().clone();
         return Ok((Box::new(model), DamperSpec::TwinTube { params }));
     };
     if let Some(set) = sets.first() {
-        bail!(
+        return Err(Error::message(format!(
             "--set {set}: `--set` overrides the twin-tube's canonical parameters, but damper \
              file {} is a `{}` damper (edit the file instead)",
             path.map_or(String::new(), |p| p.display().to_string()),
             spec.model_name()
-        );
+        )));
     }
     let dir = path.and_then(Path::parent).unwrap_or(Path::new("."));
-    let what = path.map_or(String::new(), |p| p.display().to_string());
-    let model = damper_of(files, &spec, law, dir, "damper")
-        .with_context(|| format!("invalid damper file {what}"))?;
+    let model = damper_of(files, &spec, law, dir, "damper").map_err(|e| match path {
+        Some(p) => e.in_file("damper file", p),
+        None => e,
+    })?;
     Ok((model, spec))
 }
 
@@ -452,31 +461,39 @@ pub fn damper_from_file(
 /// EUSAMA plate; `env.cancel` stops the synthesis of a long ISO 8608 road.
 fn build_input(env: &Env, file: &ScenarioFile) -> Result<Input> {
     let road_like = match (&file.road, course_road(file)?) {
-        (Some(_), Some(_)) => bail!("give either `road` or `course`, not both"),
+        (Some(_), Some(_)) => {
+            return Err(Error::message("give either `road` or `course`, not both"));
+        }
         (Some(road), None) => Some(
             road.build_cancellable(&env.cancel)
                 .map_err(|e| e.within("road"))?
-                .ok_or_else(|| Interrupted::new(&env.cancel, "while building the road"))?,
+                .ok_or_else(|| Error::interrupted(&env.cancel, "while building the road"))?,
         ),
         (None, course) => course,
     };
     Ok(match (road_like, &file.eusama) {
         (Some(_), Some(_)) => {
-            bail!("give either `road` or `eusama` (or an obstacle `course`), not both")
+            return Err(Error::message(
+                "give either `road` or `eusama` (or an obstacle `course`), not both",
+            ));
         }
         (None, None) => {
-            bail!("give a `road` (with `speed_m_s`), an obstacle `course`, or the `eusama` rig")
+            return Err(Error::message(
+                "give a `road` (with `speed_m_s`), an obstacle `course`, or the `eusama` rig",
+            ));
         }
         (Some(built), None) => {
             let Some(speed) = file.speed_m_s else {
-                bail!("`speed_m_s` is missing: a road needs a forward speed > 0 [m/s]");
+                return Err(Error::message(
+                    "`speed_m_s` is missing: a road needs a forward speed > 0 [m/s]",
+                ));
             };
             if !is_positive_quantity(speed) {
-                bail!(
-                    "`speed_m_s` = {}: allowed is {}",
-                    positive_value(speed),
-                    positive_allowed(speed, "a finite forward speed > 0 [m/s]".into())
-                );
+                return Err(refused_quantity(
+                    "speed_m_s",
+                    speed,
+                    "a finite forward speed > 0 [m/s]",
+                ));
             }
             Input::Road {
                 road: built,
@@ -486,38 +503,57 @@ fn build_input(env: &Env, file: &ScenarioFile) -> Result<Input> {
         }
         (None, Some(e)) => {
             if file.speed_m_s.is_some() || file.distance_m.is_some() {
-                bail!("the EUSAMA rig stands still: remove `speed_m_s` and `distance_m`");
+                return Err(Error::message(
+                    "the EUSAMA rig stands still: remove `speed_m_s` and `distance_m`",
+                ));
             }
             Input::Plate(EusamaPlate::new(e).map_err(|e| e.within("eusama"))?)
         }
     })
 }
 
+/// The error of a top-level quantity `field` that is not a positive quantity
+/// ([`is_positive_quantity`]): its value as messages show it, what is `allowed` (with the
+/// normal-float bound for a subnormal). Built field by field: [`damper::InvalidValue::new`]
+/// would rewrite a long value.
+fn refused_quantity(field: &str, value: f64, allowed: &str) -> Error {
+    damper::InvalidValue {
+        field: field.into(),
+        value: positive_value(value),
+        allowed: positive_allowed(value, allowed.into()),
+    }
+    .into()
+}
+
 /// The simulated time [s]: `duration_s`, or `distance_m` at the road's speed, or the EUSAMA
 /// sweep's duration.
 fn drive_duration(file: &ScenarioFile, input: &Input) -> Result<f64> {
     let duration_s = match (file.duration_s, file.distance_m, input) {
-        (Some(_), Some(_), _) => bail!("give either `duration_s` or `distance_m`, not both"),
+        (Some(_), Some(_), _) => {
+            return Err(Error::message(
+                "give either `duration_s` or `distance_m`, not both",
+            ));
+        }
         (Some(d), None, _) => d,
         (None, Some(s), Input::Road { speed_m_s, .. }) => {
             if !is_positive_quantity(s) {
-                bail!(
-                    "`distance_m` = {}: allowed is {}",
-                    positive_value(s),
-                    positive_allowed(s, "a finite distance > 0 [m]".into())
-                );
+                return Err(refused_quantity(
+                    "distance_m",
+                    s,
+                    "a finite distance > 0 [m]",
+                ));
             }
             s / speed_m_s
         }
         (None, None, Input::Plate(p)) => p.duration(),
-        (None, _, _) => bail!("`duration_s` or `distance_m` is missing"),
+        (None, _, _) => return Err(Error::message("`duration_s` or `distance_m` is missing")),
     };
     if !is_positive_quantity(duration_s) {
-        bail!(
-            "`duration_s` = {}: allowed is {}",
-            positive_value(duration_s),
-            positive_allowed(duration_s, "a finite time > 0 [s]".into())
-        );
+        return Err(refused_quantity(
+            "duration_s",
+            duration_s,
+            "a finite time > 0 [s]",
+        ));
     }
     Ok(duration_s)
 }
@@ -526,11 +562,15 @@ fn drive_duration(file: &ScenarioFile, input: &Input) -> Result<f64> {
 /// samples ([`MIN_SAMPLES`] to [`MAX_SAMPLES`]).
 fn check_sampling(file: &ScenarioFile, duration_s: f64, rate: f64) -> Result<()> {
     if !(crate::metrics::wk_filter::MIN_RATE_HZ..=MAX_SAMPLE_RATE_HZ).contains(&rate) {
-        bail!(
-            "`sample_rate_hz` = {rate}: allowed is >= {} Hz (the ISO 2631 Wk filter needs it) \
-             and <= {MAX_SAMPLE_RATE_HZ} Hz",
-            crate::metrics::wk_filter::MIN_RATE_HZ
-        );
+        return Err(damper::InvalidValue {
+            field: "sample_rate_hz".into(),
+            value: rate.to_string(),
+            allowed: format!(
+                ">= {} Hz (the ISO 2631 Wk filter needs it) and <= {MAX_SAMPLE_RATE_HZ} Hz",
+                crate::metrics::wk_filter::MIN_RATE_HZ
+            ),
+        }
+        .into());
     }
     if duration_s * rate < MIN_SAMPLES {
         let drive = match file.distance_m {
@@ -542,22 +582,22 @@ fn check_sampling(file: &ScenarioFile, duration_s: f64, rate: f64) -> Result<()>
             ),
             None => format!("`duration_s` = {}", positive_value(duration_s)),
         };
-        bail!(
+        return Err(Error::message(format!(
             "{drive}, which gives {} samples at `sample_rate_hz` = {rate}: allowed is a run of at \
              least {MIN_SAMPLES} samples ({} s at this rate)",
             positive_value(duration_s * rate),
             MIN_SAMPLES / rate
-        );
+        )));
     }
     if duration_s * rate > MAX_SAMPLES {
-        bail!(
+        return Err(Error::message(format!(
             "`duration_s` = {} at `sample_rate_hz` = {rate} gives {:e} samples: allowed are at \
              most {MAX_SAMPLES:e} samples (duration_s × sample_rate_hz), a duration of at most \
              {:e} s at this rate",
             positive_value(duration_s),
             duration_s * rate,
             MAX_SAMPLES / rate
-        );
+        )));
     }
     Ok(())
 }
@@ -571,7 +611,11 @@ fn course_run(
     rate: f64,
 ) -> Result<Option<CourseRun>> {
     Ok(match (&file.course, &file.co_simulation, input) {
-        (None, Some(_), _) => bail!("`co_simulation` is for an obstacle `course` only"),
+        (None, Some(_), _) => {
+            return Err(Error::message(
+                "`co_simulation` is for an obstacle `course` only",
+            ));
+        }
         (None, None, _) => None,
         (Some(c), co, Input::Road { speed_m_s, .. }) => {
             let co = co.clone().unwrap_or_default();
@@ -590,13 +634,13 @@ fn course_run(
             settings.validate()?;
             let end = speed_m_s * duration_s;
             if end > c.length_m {
-                bail!(
+                return Err(Error::message(format!(
                     "`duration_s` = {duration_s}: the hub would leave the course (at \
                      {speed_m_s} m/s it ends at x = {end} m, the course is `course.length_m` = \
                      {} m long); allowed is at most {} s",
                     c.length_m,
                     c.length_m / speed_m_s
-                );
+                )));
             }
             // an obstacle the hub never reaches would give all-zero metrics rated "not
             // uncomfortable", as a road feature beyond the drive did
@@ -606,13 +650,13 @@ fn course_run(
                 .enumerate()
                 .find(|(_, o)| o.position_m() > end)
             {
-                bail!(
+                return Err(Error::message(format!(
                     "`course.obstacles[{i}].position_m` = {} m lies beyond the drive: at \
                      `speed_m_s` = {speed_m_s} m/s for {} s the hub ends at x = {end} m; \
                      allowed is an obstacle the drive reaches (lengthen the drive or move it)",
                     positive_value(o.position_m()),
                     positive_value(duration_s)
-                );
+                )));
             }
             Some(CourseRun {
                 course: c.clone(),
@@ -620,6 +664,8 @@ fn course_run(
                 speed_m_s: *speed_m_s,
             })
         }
-        (Some(_), _, Input::Plate(_)) => bail!("give either `course` or `eusama`, not both"),
+        (Some(_), _, Input::Plate(_)) => {
+            return Err(Error::message("give either `course` or `eusama`, not both"));
+        }
     })
 }

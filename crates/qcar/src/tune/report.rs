@@ -98,7 +98,7 @@ pub fn write_tables(files: &Files, study: &Study, state: &State, out: &Path) -> 
         r
     };
     let write = |path: &Path, rows: Vec<Vec<String>>| -> Result<()> {
-        atomic::write_atomic(files, path, |w| {
+        Ok(atomic::write_atomic(files, path, |w| {
             let mut csv = csv::Writer::from_writer(w);
             csv.write_record(&header)?;
             for r in rows {
@@ -106,7 +106,7 @@ pub fn write_tables(files: &Files, study: &Study, state: &State, out: &Path) -> 
             }
             csv.flush()?;
             Ok(())
-        })
+        })?)
     };
     let mut rows: Vec<Vec<String>> = state
         .references
@@ -255,14 +255,14 @@ pub fn fv_curve(damper: &DamperJson) -> Result<Vec<[f64; 3]>> {
     let params = damper
         .twin_tube()
         .context("the force–velocity curve needs a twin-tube damper")?;
-    qcar_fit::synth::peak_table(
+    Ok(qcar_fit::synth::peak_table(
         &params,
         damper::OrificeLaw::default(),
         FV_AMPLITUDE_M,
         &FV_VELOCITIES,
         0.0,
         0,
-    )
+    )?)
 }
 
 /// Writes the end-of-study outputs: the Pareto dampers, the plots and `summary.md`.
