@@ -197,3 +197,71 @@ fn bad_fv_input_is_refused_by_name() {
     assert!(csv.lines().nth(1).unwrap().starts_with("lin,"), "{csv}");
     assert!(csv.lines().nth(2).unwrap().contains("stroke"), "{csv}");
 }
+
+#[test]
+fn a_map_tested_beyond_its_table_says_so_and_hostile_names_do_no_harm() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let map = r#"{"model": "map", "table": [[-0.5, -500], [0, 0], [0.5, 900]]}"#;
+    std::fs::write(d.join("map.json"), map).unwrap();
+    // a file name that is not UTF-8 is a label like any other
+    #[cfg(unix)]
+    let odd = {
+        use std::os::unix::ffi::OsStrExt;
+        let name = std::ffi::OsStr::from_bytes(b"odd\xff.json");
+        std::fs::write(d.join(name), map).unwrap();
+        name.to_owned()
+    };
+    let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_qcar"));
+    cmd.current_dir(d)
+        .args(["fv", "map.json", "--velocities", "0.2,1", "--out", "fv"]);
+    #[cfg(unix)]
+    cmd.arg(&odd);
+    let out = cmd.output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(stdout.contains("EXTRAPOLATED"), "{stdout}");
+    let fv = read_json(&d.join("fv/fv.json"));
+    let rows = fv["rows"].as_array().unwrap();
+    assert_eq!(rows[0]["extrapolated"], Value::Bool(false));
+    assert_eq!(rows[1]["extrapolated"], Value::Bool(true));
+    // the rig warns too
+    let rig: Value = serde_json::from_str(
+        qcar_ok(
+            d,
+            &[
+                "rig",
+                "--damper",
+                "map.json",
+                "--amplitude",
+                "0.025",
+                "--frequency",
+                "8",
+                "--json",
+            ],
+        )
+        .trim(),
+    )
+    .unwrap();
+    assert!(
+        rig["warning"]
+            .as_str()
+            .unwrap()
+            .contains("beyond the map's table"),
+        "{rig}"
+    );
+    // absurd forces are refused by the table's bounds, not a panic in the run
+    std::fs::write(
+        d.join("huge.json"),
+        r#"{"model": "map", "table": [[-1, -1e70], [0, 0], [1, 1e70]]}"#,
+    )
+    .unwrap();
+    let e = qcar_err(d, &["fv", "huge.json"]);
+    assert!(e.contains("huge.json") && e.contains("|F| ≤ 1e6 N"), "{e}");
+    let e = qcar_err(d, &["fv", "map.json", "--amplitude", "1e-12"]);
+    assert!(e.contains("--amplitude 1e-12"), "{e}");
+}

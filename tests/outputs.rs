@@ -622,3 +622,49 @@ fn run_writes_its_time_series_as_csv_and_plots_with_the_metrics_samples() {
     assert_eq!(metrics["accel_peak_m_s2"].as_f64(), Some(peak));
     assert_eq!(metrics["travel_max_m"].as_f64(), Some(travel_max));
 }
+
+#[test]
+fn the_time_series_csv_may_not_be_the_mcap_log_and_a_batch_case_records_its_map_table() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let file = crate::util::write_bump(d, "bump.json", "bump");
+    let e = crate::util::qcar_err(d, &["run", &file, "--out", "o", "--csv", "o/bump.mcap"]);
+    assert!(e.contains("o/bump.mcap") && e.contains("MCAP log"), "{e}");
+    // a batch of a map damper from a CSV: the case's scenario.json holds the table
+    std::fs::write(
+        d.join("fv.csv"),
+        "v [m/s], F [N]\n-1, -900\n0, 0\n1, 1500\n",
+    )
+    .unwrap();
+    let batch = crate::util::bump_batch(
+        "maps",
+        "cross",
+        serde_json::json!([{"path": "damper", "values": [
+            {"label": "map", "value": {"model": "map", "file": "fv.csv"}}]}]),
+    );
+    std::fs::write(d.join("b.json"), batch.to_string()).unwrap();
+    crate::util::qcar_ok(d, &["batch", "b.json", "--out", "ob"]);
+    let cases = std::fs::read_dir(d.join("ob/cases")).unwrap();
+    let case = cases.map(|e| e.unwrap().path()).next().unwrap();
+    let rec: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(case.join("scenario.json")).unwrap())
+            .unwrap();
+    assert!(rec["damper"].get("file").is_none(), "{rec}");
+    assert_eq!(rec["damper"]["table"][2], serde_json::json!([1.0, 1500.0]));
+    // and runs again from its own folder, giving the batch's numbers
+    let again = crate::util::qcar_ok(
+        &case,
+        &[
+            "run",
+            "scenario.json",
+            "--json",
+            "--no-mcap",
+            "--out",
+            "again",
+        ],
+    );
+    let again: serde_json::Value = serde_json::from_str(again.trim()).unwrap();
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(case.join("metrics.json")).unwrap()).unwrap();
+    assert_eq!(again["accel_wk_rms_m_s2"], m["accel_wk_rms_m_s2"]);
+}

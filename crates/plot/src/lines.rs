@@ -100,14 +100,16 @@ impl Panel for LinePanel<'_> {
     }
 }
 
-/// Splits a polyline where it turns back on itself by more than 150° on the panel of
-/// `size` pixels with the axis ranges `r`. plotters joins the segments of a wide line with
-/// unlimited miters, so a near-reversal (the noise of a measured loop at a stroke end) drew
-/// a spike far outside the data; pieces that meet at a point draw no join.
+/// Splits a polyline where it turns by more than 90° on the panel of `size` pixels with the
+/// axis ranges `r`. plotters joins the segments of a wide line with unlimited miters (a spike
+/// of `w / sin(θ/2)` at an interior angle θ), so a near-reversal (the noise of a measured loop
+/// at a stroke end, the min/max envelope of a long time history) drew a spike far outside the
+/// data; pieces that meet at a point draw no join, and a turn of at most 90° has a miter of at
+/// most 1.4 line widths.
 fn split_at_reversals(points: &[(f64, f64)], r: &Ranges, size: (u32, u32)) -> Vec<Vec<(f64, f64)>> {
     let sx = f64::from(size.0) / (r.x.1 - r.x.0);
     let sy = f64::from(size.1) / (r.y.1 - r.y.0);
-    let cos_limit = (150.0_f64).to_radians().cos();
+    let cos_limit = (90.0_f64).to_radians().cos();
     let mut pieces = vec![Vec::new()];
     for (k, &p) in points.iter().enumerate() {
         let piece = pieces.last_mut().expect("one piece");

@@ -39,6 +39,13 @@ pub const MAX_VELOCITIES: usize = 200;
 /// Most dampers of one test.
 pub const MAX_DAMPERS: usize = 50;
 
+/// The smallest stroke amplitude [m]: 0.1 mm (below it the test's frequency runs away and
+/// the sampled peaks are the integrator's noise).
+pub const MIN_AMPLITUDE_M: f64 = 1e-4;
+
+/// The highest test frequency `v_p / (2π A)` [Hz].
+pub const MAX_FREQUENCY_HZ: f64 = 500.0;
+
 /// A damper under test: its label (from its file name), the file, the model and its spec.
 pub struct TestDamper {
     /// The label of its rows and curves (the file's stem, made unique).
@@ -76,8 +83,12 @@ impl FvSettings {
     /// within the rig's [`damper::rig::MAX_DURATION_S`]).
     pub fn validate(&self) -> Result<()> {
         let a = self.amplitude_m;
-        if !(a.is_finite() && a > 0.0 && a <= 1.0) {
-            bail!("--amplitude {a}: allowed is a stroke amplitude > 0 and at most 1 m");
+        if !(a.is_finite() && (MIN_AMPLITUDE_M..=1.0).contains(&a)) {
+            bail!(
+                "--amplitude {}: allowed is a stroke amplitude from {MIN_AMPLITUDE_M} m (0.1 mm) \
+                 to 1 m",
+                damper::error::positive_value(a)
+            );
         }
         if self.velocities_m_s.is_empty() || self.velocities_m_s.len() > MAX_VELOCITIES {
             bail!(
@@ -103,10 +114,15 @@ impl FvSettings {
         let max = damper::rig::MAX_DURATION_S;
         for &v in &self.velocities_m_s {
             let f = self.frequency_hz(v);
-            if !(v.is_finite() && v > 0.0 && v <= 20.0) || f64::from(self.cycles) / f > max {
+            if !(v.is_finite() && (1e-4..=20.0).contains(&v))
+                || f64::from(self.cycles) / f > max
+                || f > MAX_FREQUENCY_HZ
+            {
                 bail!(
-                    "--velocities: {v} m/s: allowed are peak velocities > 0 and at most 20 m/s \
-                     whose test (--cycles {} at f = v / (2π · {a} m)) lasts at most {max:e} s",
+                    "--velocities: {} m/s: allowed are peak velocities from 1e-4 to 20 m/s whose \
+                     test (--cycles {} at f = v / (2π · {a} m)) lasts at most {max:e} s and runs \
+                     at most {MAX_FREQUENCY_HZ} Hz",
+                    damper::error::positive_value(v),
                     self.cycles
                 );
             }
@@ -151,6 +167,9 @@ pub struct FvRow {
     /// The lowest chamber pressure fell below [`damper::CAVITATION_PA`]: the oil would
     /// cavitate, which the model does not include (the twin-tube's).
     pub cavitation: Option<bool>,
+    /// The test's peak velocity lies beyond the table of a damper given by data (a map):
+    /// its forces are extrapolated (`None` for a model without a table).
+    pub extrapolated: Option<bool>,
     /// Why the test failed (the other tests ran).
     pub error: Option<String>,
 }
@@ -214,14 +233,23 @@ fn test(
         energy_per_cycle_j: None,
         pressure_min_pa: None,
         cavitation: None,
+        extrapolated: d.model.velocity_range().map(|(lo, hi)| v > hi || -v < lo),
         error: None,
     };
     if env.cancel.is_cancelled() {
         row.error = Some(format!("not run: {}", env.cancel.cause()));
         return (row, None);
     }
-    match crate::rig::simulate(d.model.as_ref(), &rig, keep) {
-        Ok((samples, s)) => {
+    // the analysed cycle's samples only, for the loops (not the warm-up's: bounded memory)
+    let mut window = Vec::new();
+    let start = rig.window_start - 1e-12;
+    let run = damper::rig::run(d.model.as_ref(), &rig, |x| {
+        if keep && x.t >= start {
+            window.push(x.clone());
+        }
+    });
+    match run {
+        Ok(s) => {
             row.force_rebound_n = Some(s.force_max);
             row.force_compression_n = Some(s.force_min);
             row.energy_per_cycle_j = Some(s.energy);
@@ -233,10 +261,6 @@ fn test(
                 .reduce(f64::min);
             row.pressure_min_pa = p_min;
             row.cavitation = p_min.map(|p| p < damper::CAVITATION_PA);
-            let window: Vec<RigSample> = samples
-                .into_iter()
-                .filter(|x| x.t >= s.window.0 - 1e-12)
-                .collect();
             (row, keep.then_some(window))
         }
         Err(e) => {
@@ -290,7 +314,7 @@ pub fn write(
         "settings": settings,
         "dampers": dampers.iter().map(|d| serde_json::json!({
             "label": d.label,
-            "file": d.file,
+            "file": d.file.display().to_string(),
             "model": d.spec.model_name(),
         })).collect::<Vec<_>>(),
         "rows": result.rows,
@@ -408,6 +432,7 @@ fn write_csv(env: &Env, path: &Path, rows: &[FvRow]) -> Result<()> {
         "energy_per_cycle_j",
         "pressure_min_pa",
         "cavitation",
+        "extrapolated",
         "error",
     ])?;
     let num = |x: Option<f64>| x.map_or(String::new(), |v| v.to_string());
@@ -422,6 +447,7 @@ fn write_csv(env: &Env, path: &Path, rows: &[FvRow]) -> Result<()> {
             num(r.energy_per_cycle_j),
             num(r.pressure_min_pa),
             r.cavitation.map_or(String::new(), |c| c.to_string()),
+            r.extrapolated.map_or(String::new(), |c| c.to_string()),
             r.error.clone().unwrap_or_default(),
         ])?;
     }
@@ -535,6 +561,7 @@ mod tests {
             energy_per_cycle_j: Some(1.0),
             pressure_min_pa: None,
             cavitation: None,
+            extrapolated: None,
             error: None,
         };
         let rows = [row(0.1, 300.0, -100.0), row(0.5, 900.0, -400.0)];

@@ -117,6 +117,9 @@ pub struct ResponsePoint {
     pub lift_off: Option<bool>,
     /// A stop was touched in the analysed cycles.
     pub stop_contact: Option<bool>,
+    /// The damper velocity went beyond the table of a damper given by data (a map), so
+    /// its force was extrapolated (`None` for a model without a table).
+    pub extrapolated: Option<bool>,
     /// Why this point failed (the others ran).
     pub error: Option<String>,
 }
@@ -238,13 +241,14 @@ fn point(
         travel_phase_deg: None,
         lift_off: None,
         stop_contact: None,
+        extrapolated: None,
         error: None,
     };
     if env.cancel.is_cancelled() {
         p.error = Some(format!("not run: {}", env.cancel.cause()));
         return p;
     }
-    let result = (|| -> Result<FourierSink> {
+    let run = || -> Result<(FourierSink, Option<bool>)> {
         let (file, t_start) = point_scenario(base, &d.spec, a, f);
         let s = Scenario::from_file(env, file, dir)?;
         let mut sink = FourierSink {
@@ -266,10 +270,20 @@ fn point(
         if m.interrupted {
             bail!("interrupted: {}", m.reason.unwrap_or_default());
         }
-        Ok(sink)
-    })();
+        Ok((sink, m.outcome.map_range.map(|r| r.extrapolated())))
+    };
+    // a panic in the model is this point's error; the other points run
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(run)).unwrap_or_else(|p| {
+        let msg = p
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| p.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "unknown panic".into());
+        Err(anyhow::anyhow!("the simulation panicked: {msg}"))
+    });
     match result {
-        Ok(sink) if sink.n > 0 => {
+        Ok((sink, extrapolated)) if sink.n > 0 => {
+            p.extrapolated = extrapolated;
             let road = sink.road.complex();
             let (g, ph) = ratio(sink.accel.complex(), road);
             p.accel_gain_1_s2 = Some(g);
@@ -461,6 +475,7 @@ fn write_csv(env: &Env, path: &std::path::Path, points: &[ResponsePoint]) -> Res
         "travel_phase_deg",
         "lift_off",
         "stop_contact",
+        "extrapolated",
         "error",
     ])?;
     let num = |x: Option<f64>| x.map_or(String::new(), |v| v.to_string());
@@ -478,6 +493,7 @@ fn write_csv(env: &Env, path: &std::path::Path, points: &[ResponsePoint]) -> Res
             num(p.travel_phase_deg),
             flag(p.lift_off),
             flag(p.stop_contact),
+            flag(p.extrapolated),
             p.error.clone().unwrap_or_default(),
         ])?;
     }

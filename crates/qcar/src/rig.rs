@@ -305,7 +305,7 @@ pub fn report(
         p_c_min_pa: pressure(&s.state_min, 2),
         energy_per_cycle_j: s.energy,
         oil_mass_drift: s.oil_mass_drift,
-        warning: s.warning.clone(),
+        warning: s.warning.clone().or_else(|| beyond_table(model, settings)),
         orifice_law: twin_tube.then_some(law),
         rtol: settings.solver.rtol,
         method: settings.solver.method.describe(),
@@ -325,6 +325,31 @@ pub fn report(
         solve_seconds_median: timing.run.median,
         damper: RigDamper::of(spec),
     }
+}
+
+/// The warning of a sine test whose peak velocity `2π f a` lies beyond the table of a damper
+/// given by data (a map), `None` otherwise (a measured stroke is not checked).
+fn beyond_table(model: &dyn Damper, settings: &RigSettings) -> Option<String> {
+    let (lo, hi) = model.velocity_range()?;
+    let (a, f) = match settings.excitation {
+        Excitation::Sine {
+            amplitude,
+            frequency,
+        }
+        | Excitation::Harmonic {
+            amplitude,
+            frequency,
+            ..
+        } => (amplitude, frequency),
+        Excitation::Table(_) => return None,
+    };
+    let v = std::f64::consts::TAU * f * a;
+    (v > hi || -v < lo).then(|| {
+        format!(
+            "the peak velocity {v:.3} m/s lies beyond the map's table ({lo} to {hi} m/s): the \
+             force there is extrapolated along the table's end segments"
+        )
+    })
 }
 
 /// Column names of the rig's time series CSV.

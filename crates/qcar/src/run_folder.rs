@@ -191,6 +191,14 @@ fn run_logged(
             csv.display()
         );
     }
+    if let (Some(csv), Some(log)) = (&folder.csv, &folder.mcap)
+        && same_file(csv, log)
+    {
+        anyhow::bail!(
+            "the time series {} is the MCAP log's file too: give the CSV another name",
+            csv.display()
+        );
+    }
     let mut csv = match &folder.csv {
         Some(path) => Some(crate::series_csv::SeriesCsv::create(&env.files, path)?),
         None => None,

@@ -3,11 +3,12 @@
 //! travel with the stops' clearances, damper force and velocity, and for a damper with
 //! chamber pressures the pressures with the cavitation line.
 //!
-//! Memory is bounded whatever the run's length: the samples are kept in buckets of `k`
-//! consecutive ones (`k` chosen at the start so that a run holds at most [`MAX_BUCKETS`]),
-//! and each bucket keeps the lowest and the highest value of every channel with their
-//! times, so that no peak is lost to the decimation (an envelope where the figure is too
-//! dense to show every sample anyway).
+//! Memory is bounded whatever the run's length: the samples go into buckets of `k`
+//! consecutive ones, each keeping the lowest and the highest value of every channel with
+//! their times, so that no peak is lost to the decimation (an envelope where the figure is
+//! too dense to show every sample anyway). `k` starts at 1 and doubles, the buckets merged
+//! pairwise, whenever a run reaches `2 ×` [`MAX_BUCKETS`] of them: a run has between
+//! [`MAX_BUCKETS`] and twice as many at any time, also one stopped early.
 
 use std::path::{Path, PathBuf};
 
@@ -23,12 +24,15 @@ pub const MAX_BUCKETS: usize = 2500;
 /// The channels before the pressures.
 const BASE: usize = 6;
 
-/// Min/max decimation of one channel.
+/// A point `(t, y)`.
+type Pt = (f64, f64);
+
+/// Min/max decimation of one channel: the closed buckets' extremes and the open one's.
 #[derive(Debug, Clone, Default)]
 struct Channel {
-    points: Vec<(f64, f64)>,
-    lo: Option<(f64, f64)>,
-    hi: Option<(f64, f64)>,
+    buckets: Vec<(Pt, Pt)>,
+    lo: Option<Pt>,
+    hi: Option<Pt>,
 }
 
 impl Channel {
@@ -41,14 +45,46 @@ impl Channel {
         }
     }
 
-    /// Closes the bucket: its extremes in time order.
+    /// Closes the open bucket.
     fn close(&mut self) {
-        match (self.lo.take(), self.hi.take()) {
-            (Some(a), Some(b)) if a.0 == b.0 => self.points.push(a),
-            (Some(a), Some(b)) if a.0 < b.0 => self.points.extend([a, b]),
-            (Some(a), Some(b)) => self.points.extend([b, a]),
-            _ => {}
+        if let (Some(a), Some(b)) = (self.lo.take(), self.hi.take()) {
+            self.buckets.push((a, b));
         }
+    }
+
+    /// Merges the closed buckets pairwise (a bucket twice as long).
+    fn halve(&mut self) {
+        let merged = self
+            .buckets
+            .chunks(2)
+            .map(|c| {
+                let lo = c
+                    .iter()
+                    .map(|b| b.0)
+                    .fold(c[0].0, |m, p| if p.1 < m.1 { p } else { m });
+                let hi = c
+                    .iter()
+                    .map(|b| b.1)
+                    .fold(c[0].1, |m, p| if p.1 > m.1 { p } else { m });
+                (lo, hi)
+            })
+            .collect();
+        self.buckets = merged;
+    }
+
+    /// The extremes of every bucket in time order.
+    fn points(&self) -> Vec<Pt> {
+        let mut out = Vec::with_capacity(2 * self.buckets.len());
+        for &(a, b) in &self.buckets {
+            if a.0 == b.0 {
+                out.push(a);
+            } else if a.0 < b.0 {
+                out.extend([a, b]);
+            } else {
+                out.extend([b, a]);
+            }
+        }
+        out
     }
 }
 
@@ -83,7 +119,7 @@ impl TimeSeries {
 
     /// Whether a sample was recorded.
     pub fn is_empty(&self) -> bool {
-        self.channels.first().is_none_or(|c| c.points.is_empty())
+        self.channels.first().is_none_or(|c| c.buckets.is_empty())
     }
 
     /// The panels of the figure, `label` naming the run in the legends.
@@ -100,8 +136,7 @@ impl Default for TimeSeries {
 
 impl SampleSink for TimeSeries {
     fn begin(&mut self, info: &RunInfo<'_>) -> Result<(), SinkError> {
-        let expected = (info.duration_s * info.sample_rate_hz).ceil().max(1.0) as u64;
-        self.per_bucket = expected.div_ceil(MAX_BUCKETS as u64).max(1);
+        self.per_bucket = 1;
         self.wk = WkFilter::new(info.sample_rate_hz).ok();
         self.static_load = info.params.static_wheel_load();
         self.clearances_mm = (
@@ -146,6 +181,14 @@ impl SampleSink for TimeSeries {
         if self.in_bucket >= self.per_bucket {
             self.channels.iter_mut().for_each(Channel::close);
             self.in_bucket = 0;
+            if self
+                .channels
+                .first()
+                .is_some_and(|c| c.buckets.len() >= 2 * MAX_BUCKETS)
+            {
+                self.channels.iter_mut().for_each(Channel::halve);
+                self.per_bucket *= 2;
+            }
         }
         Ok(())
     }
@@ -164,9 +207,9 @@ pub fn charts(runs: &[(String, &TimeSeries)]) -> Vec<Chart> {
             .enumerate()
             .filter_map(|(i, (label, r))| {
                 let c = r.channels.get(k)?;
-                (!c.points.is_empty()).then(|| Series {
+                (!c.buckets.is_empty()).then(|| Series {
                     label: format!("{label}{suffix}"),
-                    points: c.points.clone(),
+                    points: c.points(),
                     markers: false,
                     color: Some(i),
                 })
@@ -227,14 +270,14 @@ pub fn charts(runs: &[(String, &TimeSeries)]) -> Vec<Chart> {
     let mut pressures = Vec::new();
     for (i, (label, r)) in runs.iter().enumerate() {
         for (j, name) in r.pressure_names.iter().enumerate() {
-            if let Some(c) = r.channels.get(BASE + j).filter(|c| !c.points.is_empty()) {
+            if let Some(c) = r.channels.get(BASE + j).filter(|c| !c.buckets.is_empty()) {
                 pressures.push(Series {
                     label: if runs.len() == 1 {
                         name.clone()
                     } else {
                         format!("{label} {name}")
                     },
-                    points: c.points.clone(),
+                    points: c.points(),
                     markers: false,
                     color: Some(i * 3 + j),
                 });
@@ -281,4 +324,38 @@ pub fn write_named(
         out.push(path);
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_decimation_keeps_every_peak_and_a_bounded_number_of_buckets() {
+        let mut c = Channel::default();
+        let mut per_bucket = 1;
+        let mut in_bucket = 0;
+        let n = 1_000_003;
+        for k in 0..n {
+            let t = f64::from(k) * 1e-3;
+            // a slow sine with one spike
+            let y = if k == 777_777 { 50.0 } else { (t * 0.1).sin() };
+            c.add(t, y);
+            in_bucket += 1;
+            if in_bucket >= per_bucket {
+                c.close();
+                in_bucket = 0;
+                if c.buckets.len() >= 2 * MAX_BUCKETS {
+                    c.halve();
+                    per_bucket *= 2;
+                }
+            }
+        }
+        c.close();
+        assert!(c.buckets.len() <= 2 * MAX_BUCKETS && c.buckets.len() >= MAX_BUCKETS / 2);
+        let pts = c.points();
+        let max = pts.iter().map(|p| p.1).fold(f64::MIN, f64::max);
+        assert_eq!(max, 50.0);
+        assert!(pts.windows(2).all(|w| w[0].0 <= w[1].0), "time order");
+    }
 }

@@ -91,7 +91,14 @@ impl MapSpec {
             ("rebound_scale", self.rebound_scale),
             ("compression_scale", self.compression_scale),
         ] {
-            damper::error::check_positive(field, x, "a finite factor > 0 [–]".into())?;
+            damper::error::check_positive(field, x, "a finite factor > 0 and ≤ 1000 [–]".into())?;
+            if x > 1000.0 {
+                return Err(damper::InvalidValue::new(
+                    field,
+                    x,
+                    "a finite factor > 0 and ≤ 1000 [–]",
+                ));
+            }
         }
         let Some(table) = &self.table else {
             return Err(damper::InvalidValue::new(

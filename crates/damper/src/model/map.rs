@@ -31,6 +31,12 @@ use crate::model::damper::{Damper, DamperJacobian};
 /// Most points of a map (a dyno's CVP has ten to a few hundred).
 pub const MAX_POINTS: usize = 100_000;
 
+/// Largest |v| of a point [m/s]: far beyond any damper (a car's reach a few m/s).
+pub const MAX_SPEED_M_S: f64 = 100.0;
+
+/// Largest |F| of a point [N]: 1 MN, far beyond any vehicle damper (a car's some kN).
+pub const MAX_FORCE_N: f64 = 1e6;
+
 /// How a map's force is interpolated between its points.
 #[derive(
     Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema,
@@ -84,11 +90,17 @@ impl FvMap {
         }
         for (i, p) in points.iter().enumerate() {
             let field = format!("table[{i}]");
-            if !(p[0].is_finite() && p[1].is_finite()) {
+            if !(p[0].is_finite()
+                && p[1].is_finite()
+                && p[0].abs() <= MAX_SPEED_M_S
+                && p[1].abs() <= MAX_FORCE_N)
+            {
                 return Err(InvalidValue::new(
                     field,
                     point_text(*p),
-                    "finite numbers [v in m/s, F in N]",
+                    format!(
+                        "finite numbers, |v| ≤ {MAX_SPEED_M_S} m/s and |F| ≤ {MAX_FORCE_N:e} N"
+                    ),
                 ));
             }
             if p[0] * p[1] < 0.0 {
@@ -189,6 +201,10 @@ impl FvMap {
     /// Force [N] and slope `dF/dv` [N s/m] at stroke velocity `v` [m/s].
     pub fn force_and_slope(&self, v: f64) -> (f64, f64) {
         let n = self.v.len();
+        if v.is_nan() {
+            // a failed integration's velocity: the force says so, the integrator stops
+            return (f64::NAN, f64::NAN);
+        }
         if v <= self.v[0] {
             let s = self.d[0];
             return (self.f[0] + s * (v - self.v[0]), s);
@@ -351,5 +367,14 @@ mod tests {
         );
         let e = bad(&[[0.0, 0.0], [0.5, 5.0], [1.0, 10.0]]);
         assert!(e.contains("none in compression"), "{e}");
+        let e = bad(&[[-1.0, -1e70], [0.0, 0.0], [1.0, 1e70]]);
+        assert!(e.contains("`table[0]`") && e.contains("|F| ≤ 1e6 N"), "{e}");
+        // a NaN velocity (a failed step) gives a NaN force, not a panic
+        let map = FvMap::new(
+            &[[-1.0, -10.0], [0.0, 0.0], [1.0, 10.0]],
+            Interpolation::Pchip,
+        )
+        .unwrap();
+        assert!(map.force_and_slope(f64::NAN).0.is_nan());
     }
 }

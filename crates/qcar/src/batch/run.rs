@@ -81,6 +81,25 @@ pub struct CaseOutputs<'a> {
 }
 
 impl CaseOutputs<'_> {
+    /// The case's `scenario.json`: its scenario as the batch gives it, a map damper's table
+    /// in place of its CSV file (whose path is relative to the batch, not to the case's
+    /// folder), so that the record runs again from anywhere.
+    fn record(&self, case: &Case) -> serde_json::Value {
+        let mut value = self
+            .files
+            .get(case.index)
+            .cloned()
+            .unwrap_or(serde_json::Value::Null);
+        if let Ok(file) = &case.scenario
+            && matches!(file.damper, qcar_core::scenario::DamperSpec::Map(_))
+            && let (Some(obj), Ok(damper)) =
+                (value.as_object_mut(), serde_json::to_value(&file.damper))
+        {
+            obj.insert("damper".into(), damper);
+        }
+        value
+    }
+
     /// The folder of `case`.
     fn folder(&self, case: &Case) -> RunFolder {
         let dir = case_dir(self.out, case);
@@ -88,12 +107,7 @@ impl CaseOutputs<'_> {
             mcap: self.mcap.then(|| dir.join(format!("{}.mcap", case.name))),
             dir,
             compression: Compression::default(),
-            record: ScenarioRecord::Case(
-                self.files
-                    .get(case.index)
-                    .cloned()
-                    .unwrap_or(serde_json::Value::Null),
-            ),
+            record: ScenarioRecord::Case(self.record(case)),
             eusama_curve: false,
             csv: None,
             plot: false,

@@ -109,6 +109,13 @@ pub fn run(env: &qcar_core::Env, args: &FvArgs) -> Result<()> {
     for (d, why) in &written.not_exported {
         outln!("  not exported: {d}: {why}");
     }
+    if !written.not_exported.is_empty() {
+        bail!(
+            "--export map: {} of {} dampers not exported (named above)",
+            written.not_exported.len(),
+            dampers.len()
+        );
+    }
     let failed = result.rows.iter().filter(|r| r.error.is_some()).count();
     if failed > 0 {
         bail!(
@@ -150,13 +157,18 @@ fn print_table(dampers: &[TestDamper], s: &FvSettings, rows: &[fv::FvRow]) {
                 _ => "–".into(),
             };
             outln!(
-                "  {:9.3}  {:8.3}   {:13.1}   {:17.1}   {:10.3}   {}",
+                "  {:9.3}  {:8.3}   {:13.1}   {:17.1}   {:10.3}   {}{}",
                 r.v_peak_m_s,
                 r.frequency_hz,
                 r.force_rebound_n.unwrap_or(f64::NAN),
                 r.force_compression_n.unwrap_or(f64::NAN),
                 r.energy_per_cycle_j.unwrap_or(f64::NAN),
-                p
+                p,
+                if r.extrapolated == Some(true) {
+                    "   EXTRAPOLATED (beyond the map's table)"
+                } else {
+                    ""
+                }
             );
         }
     }

@@ -133,8 +133,14 @@ fn print_summary(dampers: &[SweepDamper], s: &SweepSettings, sweep: &response::S
                 })
             };
             let lift = mine.iter().filter(|p| p.lift_off == Some(true)).count();
+            let beyond = mine.iter().filter(|p| p.extrapolated == Some(true)).count();
+            let beyond = if beyond > 0 {
+                format!("   ({beyond} beyond the map's table: EXTRAPOLATED)")
+            } else {
+                String::new()
+            };
             outln!(
-                "  {:6.1} mm  {}   {}   {lift}",
+                "  {:6.1} mm  {}   {}   {lift}{beyond}",
                 a * 1e3,
                 text(peak(&|p| p.accel_gain_1_s2), "1/s²"),
                 text(peak(&|p| p.tyre_load_gain_1_m), "1/m ")
