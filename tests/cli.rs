@@ -374,3 +374,98 @@ fn check_validates_files_and_run_prints_one_json_object() {
     .unwrap();
     assert_eq!(written["accel_wk_rms_m_s2"], v["accel_wk_rms_m_s2"]);
 }
+
+#[test]
+fn run_takes_stdin_a_damper_file_and_field_sets_and_files_may_link_their_schema() {
+    use std::io::Write as _;
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let mut scenario = crate::util::bump("b");
+    scenario["$schema"] = serde_json::json!("scenario.schema.json");
+    let text = scenario.to_string();
+    std::fs::write(d.join("b.json"), &text).unwrap();
+    std::fs::write(
+        d.join("lin.json"),
+        r#"{"model": "linear", "c_n_s_m": 3000}"#,
+    )
+    .unwrap();
+    let json = |out: &str| -> Value { serde_json::from_str(out.trim()).unwrap() };
+    let base = json(&qcar_ok(
+        d,
+        &["run", "b.json", "--json", "--no-mcap", "--out", "o"],
+    ));
+    // the same scenario on standard input
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_qcar"))
+        .current_dir(d)
+        .args(["run", "-", "--json", "--no-mcap", "--out", "o2"])
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(text.as_bytes())
+        .unwrap();
+    let out = child.wait_with_output().unwrap();
+    assert!(out.status.success());
+    let piped = json(&String::from_utf8_lossy(&out.stdout));
+    assert_eq!(piped["accel_wk_rms_m_s2"], base["accel_wk_rms_m_s2"]);
+    // --damper and --set: the file with those fields
+    let stiffer = json(&qcar_ok(
+        d,
+        &[
+            "run",
+            "b.json",
+            "--damper",
+            "lin.json",
+            "--json",
+            "--no-mcap",
+            "--out",
+            "o3",
+        ],
+    ));
+    let mut edited = scenario.clone();
+    edited["damper"] = serde_json::json!({"model": "linear", "c_n_s_m": 3000});
+    edited["road"]["height_m"] = serde_json::json!(0.03);
+    std::fs::write(d.join("edited.json"), edited.to_string()).unwrap();
+    let by_file = json(&qcar_ok(
+        d,
+        &["run", "edited.json", "--json", "--no-mcap", "--out", "o4"],
+    ));
+    let by_set = json(&qcar_ok(
+        d,
+        &[
+            "run",
+            "b.json",
+            "--damper",
+            "lin.json",
+            "--set",
+            "road.height_m=0.03",
+            "--json",
+            "--no-mcap",
+            "--out",
+            "o5",
+        ],
+    ));
+    assert_eq!(by_set["accel_wk_rms_m_s2"], by_file["accel_wk_rms_m_s2"]);
+    assert_ne!(stiffer["accel_wk_rms_m_s2"], base["accel_wk_rms_m_s2"]);
+    let e = qcar_err(
+        d,
+        &["run", "b.json", "--set", "road.hieght_m=1", "--no-mcap"],
+    );
+    assert!(e.contains("unknown field `hieght_m`"), "{e}");
+    let e = qcar_err(d, &["run", "b.json", "--set", "nothing", "--no-mcap"]);
+    assert!(e.contains("PATH=VALUE"), "{e}");
+    // the schema names `$schema`; qcar check takes fit files
+    let schema = json(&qcar_ok(d, &["schema"]));
+    assert_eq!(schema["properties"]["$schema"]["type"], "string");
+    let fit =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/dyno/fit_hard.json");
+    let out = qcar_ok(d, &["check", fit.to_str().unwrap()]);
+    assert!(
+        out.contains("fit file") && out.contains("free parameters"),
+        "{out}"
+    );
+}

@@ -19,6 +19,12 @@ pub fn is_study(files: &Files, path: &Path) -> bool {
     has_keys(files, path, ["variables", "objectives"])
 }
 
+/// Whether a file is a fit file (`qcar fit`) rather than a scenario: a JSON object with
+/// `name` and `free`.
+pub fn is_fit(files: &Files, path: &Path) -> bool {
+    has_keys(files, path, ["name", "free"])
+}
+
 /// Whether the file is a JSON object with both `keys` (malformed JSON: whether its text
 /// names both, so that the error names the right kind of file).
 fn has_keys(files: &Files, path: &Path, keys: [&str; 2]) -> bool {
@@ -38,6 +44,22 @@ fn has_keys(files: &Files, path: &Path, keys: [&str; 2]) -> bool {
 /// scenario checked with the base damper — and says what it holds; nothing is simulated.
 /// `env.cancel` stops it between the cases of a batch.
 pub fn check_file(env: &Env, path: &Path) -> Result<String> {
+    if is_fit(&env.files, path) {
+        // the file, its starting damper and every data file, as `qcar fit` reads them
+        let f = qcar_fit::spec::load(&env.files, path)?;
+        let dir = path.parent().unwrap_or(Path::new("."));
+        if let Some(start) = &f.start {
+            qcar_core::formats::damper_file::resolve(&env.files, Some(&dir.join(start)), &[])?;
+        }
+        let sets = qcar_fit::data::read_all(&env.files, &f, dir)?;
+        let samples: usize = sets.iter().map(qcar_fit::data::DataSet::len).sum();
+        return Ok(format!(
+            "fit file {}: {} free parameters, {} data sets ({samples} residuals)",
+            f.name,
+            f.free.len(),
+            sets.len()
+        ));
+    }
     if is_study(&env.files, path) {
         let s = crate::tune::Study::load(env, path)?;
         let o = &s.file.optimiser;

@@ -10,6 +10,8 @@
 //! - **A UTF-8 byte-order mark is an error** with its own message: JSON text must not begin
 //!   with one (RFC 8259, section 8.1), and serde_json would report "expected value at line 1
 //!   column 1", which does not say what to fix.
+//!
+//! A top-level `"$schema"` string (the editor's link to `qcar schema`'s output) is dropped.
 
 use std::collections::HashSet;
 use std::fmt;
@@ -37,10 +39,18 @@ pub fn check(text: &str) -> crate::Result<()> {
     Ok(())
 }
 
-/// Parses JSON text into a value after [`check`].
+/// Parses JSON text into a value after [`check`]. A `"$schema"` string at the top of the
+/// document (an editor's link to the file's JSON Schema, `qcar schema`) is taken out: every
+/// input file may carry one.
 pub fn parse(text: &str) -> crate::Result<Value> {
     check(text)?;
-    Ok(serde_json::from_str(text)?)
+    let mut value: Value = serde_json::from_str(text)?;
+    if let Value::Object(map) = &mut value
+        && map.get("$schema").is_some_and(Value::is_string)
+    {
+        map.remove("$schema");
+    }
+    Ok(value)
 }
 
 /// Visits a whole JSON value, keeping the path to where it is, and fails on the first

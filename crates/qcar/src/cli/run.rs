@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 
 use crate::run_folder::{RunError, RunFolder, ScenarioRecord, run_into};
 use qcar_core::Env;
@@ -15,8 +15,17 @@ use qcar_log::mcap::Compression;
 /// Arguments of `qcar run`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct RunArgs {
-    /// The scenario file (JSON)
+    /// The scenario file (JSON); `-` reads it from standard input (relative paths in it
+    /// then resolve against the current folder)
     pub file: PathBuf,
+    /// Run with this damper file instead of the scenario's damper (any model)
+    #[arg(long, value_name = "FILE.json")]
+    pub damper: Option<PathBuf>,
+    /// Set a field of the scenario before it is read, by the batch's field path
+    /// (`road.height_m=0.05`, `vehicle.sprung_mass_kg=400`, `solver.method="rodas5p"`); the
+    /// value is JSON, or else a string; repeatable
+    #[arg(long = "set", value_name = "PATH=VALUE")]
+    pub sets: Vec<String>,
     /// Output folder for metrics.json (default `out/<scenario name>`)
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
@@ -47,6 +56,66 @@ pub struct RunArgs {
     pub plot: bool,
 }
 
+/// The scenario of `qcar run`: the file (or standard input for `-`) with `--damper` and the
+/// `--set` fields applied, validated as a scenario file is.
+fn load(env: &Env, args: &RunArgs) -> Result<scenario::Scenario> {
+    let stdin = args.file.as_os_str() == "-";
+    if !stdin && args.damper.is_none() && args.sets.is_empty() {
+        return Ok(scenario::load(env, &args.file)?);
+    }
+    let (text, dir) = if stdin {
+        let mut text = String::new();
+        let max = qcar_core::formats::input::MAX_JSON_BYTES;
+        std::io::Read::read_to_string(
+            &mut std::io::Read::take(std::io::stdin().lock(), max + 1),
+            &mut text,
+        )
+        .context("cannot read the scenario from standard input (UTF-8 JSON)")?;
+        if text.len() as u64 > max {
+            anyhow::bail!("the scenario on standard input is larger than {max} bytes");
+        }
+        (text, std::env::current_dir()?)
+    } else {
+        let text =
+            qcar_core::formats::input::read_json_text(&env.files, &args.file, "scenario file")?;
+        let dir = args
+            .file
+            .parent()
+            .filter(|d| !d.as_os_str().is_empty())
+            .unwrap_or(std::path::Path::new("."))
+            .to_path_buf();
+        (text, dir)
+    };
+    let what = if stdin {
+        "the scenario on standard input".to_string()
+    } else {
+        format!("scenario file {}", args.file.display())
+    };
+    let mut value = qcar_core::formats::json::parse(&text).with_context(|| what.clone())?;
+    if let Some(d) = &args.damper {
+        // a damper file of any model, its path as the scenario names damper files
+        let path = std::path::absolute(d).with_context(|| format!("--damper {}", d.display()))?;
+        qcar_core::formats::json_path::set_path(
+            &mut value,
+            "damper",
+            serde_json::json!({"model": "file", "path": path}),
+        )?;
+    }
+    for set in &args.sets {
+        let Some((path, raw)) = set.split_once('=') else {
+            anyhow::bail!(
+                "--set {set:?}: allowed is PATH=VALUE, a field path as in batch files \
+                 (`road.height_m=0.05`)"
+            );
+        };
+        let v: serde_json::Value = serde_json::from_str(raw)
+            .unwrap_or_else(|_| serde_json::Value::String(raw.to_string()));
+        qcar_core::formats::json_path::set_path(&mut value, path.trim(), v)
+            .with_context(|| format!("--set {set}"))?;
+    }
+    scenario::parse_value(env, value, &dir).with_context(|| what)
+}
+
 /// `--mcap-compression`: the names of [`Compression::ALL`] with their descriptions, parsed
 /// by [`Compression`]'s `FromStr`.
 fn compression_parser() -> impl clap::builder::TypedValueParser<Value = Compression> {
@@ -57,7 +126,7 @@ fn compression_parser() -> impl clap::builder::TypedValueParser<Value = Compress
 
 /// Runs `qcar run`.
 pub fn run(env: &Env, args: &RunArgs) -> Result<()> {
-    let s = scenario::load(env, &args.file)?;
+    let s = load(env, args)?;
     let out = args
         .out
         .clone()

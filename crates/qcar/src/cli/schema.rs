@@ -22,6 +22,20 @@ pub fn run(format: Format) -> Result<()> {
         Format::Fit => schemars::schema_for!(qcar_fit::spec::FitFile),
         Format::Tune => schemars::schema_for!(crate::tune::spec::StudyFile),
     };
+    // every input file may link its schema (`"$schema": "scenario.schema.json"`)
+    let mut schema = serde_json::to_value(&schema)?;
+    if let Some(props) = schema
+        .get_mut("properties")
+        .and_then(serde_json::Value::as_object_mut)
+    {
+        props.insert(
+            "$schema".into(),
+            serde_json::json!({
+                "description": "The JSON Schema of this file (for editors; qcar ignores it).",
+                "type": "string"
+            }),
+        );
+    }
     outln!("{}", serde_json::to_string_pretty(&schema)?);
     Ok(())
 }
