@@ -9,7 +9,7 @@ OUT ?= out
 run:
 	$(CARGO) run --release -p qcar -- batch scenarios/batch_hard_vs_soft.json --out $(OUT)/hard_vs_soft
 	@cat $(OUT)/hard_vs_soft/summary.md
-	@echo "files: $(OUT)/hard_vs_soft/ (results.csv, results.json, summary.md, tradeoff.svg/.png, cases/)"
+	@echo "files: $(OUT)/hard_vs_soft/ (results.csv, results.json, summary.md, tradeoff.svg/.png, timeseries_<road>.png/.svg, cases/)"
 
 ## paper: Fig. 2a, 2b, 3, 4a, 4b of Ferdek & Łuczko (2012) as plots, CSV and a claims report
 paper:

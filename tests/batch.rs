@@ -466,3 +466,49 @@ fn labels_stay_in_their_cells_and_no_stale_plot_is_left() {
     );
     assert!(!d.join("o/tradeoff.png").exists() && !d.join("o/tradeoff.svg").exists());
 }
+
+#[test]
+fn a_batch_overlays_its_cases_time_histories_per_group_up_to_eight_cases() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let dampers = |n: usize| -> serde_json::Value {
+        (0..n)
+            .map(|k| {
+                serde_json::json!({"label": format!("c{k}"),
+                    "value": {"model": "linear", "c_n_s_m": 1000 + 200 * k}})
+            })
+            .collect()
+    };
+    let roads = serde_json::json!({"name": "road", "values": [
+        {"label": "low", "set": {"road": {"type": "cosine_bump", "height_m": 0.03, "length_m": 2, "position_m": 3}}},
+        {"label": "high", "set": {"road": {"type": "cosine_bump", "height_m": 0.06, "length_m": 2, "position_m": 3}}}]});
+    let small = crate::util::bump_batch(
+        "small",
+        "cross",
+        serde_json::json!([{"path": "damper", "values": dampers(3)}, roads]),
+    );
+    std::fs::write(d.join("small.json"), small.to_string()).unwrap();
+    crate::util::qcar_ok(d, &["batch", "small.json", "--out", "s"]);
+    for name in ["timeseries_low.png", "timeseries_high.svg"] {
+        assert!(d.join("s").join(name).is_file(), "{name}");
+    }
+    // each case of an overlay draws its own too
+    assert!(d.join("s/cases/c0-low/timeseries.png").is_file());
+    let svg = std::fs::read_to_string(d.join("s/timeseries_low.svg")).unwrap();
+    assert!(svg.contains("c0") && svg.contains("c2") && svg.contains("Wk-weighted"));
+    // nine cases a group: no overlay, and a note says why
+    let big = crate::util::bump_batch(
+        "big",
+        "cross",
+        serde_json::json!([{"path": "damper", "values": dampers(9)}]),
+    );
+    std::fs::write(d.join("big.json"), big.to_string()).unwrap();
+    let out = crate::util::qcar(d, &["batch", "big.json", "--out", "b"]);
+    assert!(out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("no timeseries overlay") && stderr.contains("9 cases"),
+        "{stderr}"
+    );
+    assert!(!d.join("b/timeseries_all.png").exists());
+}

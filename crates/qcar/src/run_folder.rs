@@ -110,6 +110,16 @@ pub enum RunError {
 /// the part simulated); a log that could not be written is [`Metrics::log_error`], its
 /// warning in the metrics file.
 pub fn run_into(env: &Env, s: &Scenario, folder: &RunFolder) -> Result<Metrics, RunError> {
+    run_into_with_series(env, s, folder).map(|(m, _)| m)
+}
+
+/// [`run_into`], returning with the metrics the run's time histories when
+/// [`RunFolder::plot`] is set (for a batch's overlay of its cases).
+pub fn run_into_with_series(
+    env: &Env,
+    s: &Scenario,
+    folder: &RunFolder,
+) -> Result<(Metrics, Option<crate::timeseries::TimeSeries>), RunError> {
     let (mut m, series) = run_logged(env, s, folder).map_err(RunError::Run)?;
     let written = (|| -> anyhow::Result<()> {
         let dir = &folder.dir;
@@ -124,13 +134,13 @@ pub fn run_into(env: &Env, s: &Scenario, folder: &RunFolder) -> Result<Metrics, 
         {
             crate::outputs::write_curve(&env.files, dir, e)?;
         }
-        if let Some(ts) = series.filter(|t| !t.is_empty()) {
+        if let Some(ts) = series.as_ref().filter(|t| !t.is_empty()) {
             crate::timeseries::write(&env.files, dir, &ts.charts(&s.resolved.name))?;
         }
         Ok(())
     })();
     match written {
-        Ok(()) => Ok(m),
+        Ok(()) => Ok((m, series)),
         Err(error) => {
             if m.log_error.is_none() {
                 m.log_error = Some(format!("{error:#}"));

@@ -89,6 +89,7 @@ impl Channel {
 }
 
 /// The time histories of a run, decimated ([`SampleSink`]).
+#[derive(Debug)]
 pub struct TimeSeries {
     per_bucket: u64,
     in_bucket: u64,
@@ -202,13 +203,21 @@ impl SampleSink for TimeSeries {
 /// The panels of the time histories of several runs, overlaid (`(label, run)`): the
 /// pressure panel only where a run has pressures.
 pub fn charts(runs: &[(String, &TimeSeries)]) -> Vec<Chart> {
-    let series = |k: usize, suffix: &str| -> Vec<Series> {
+    // one run: its raw and weighted acceleration in one panel, every legend; several: the
+    // weighted acceleration in a panel of its own and one legend, in the first panel (the
+    // colours are the runs' in every panel)
+    let single = runs.len() == 1;
+    let series = |k: usize, suffix: &str, labelled: bool| -> Vec<Series> {
         runs.iter()
             .enumerate()
             .filter_map(|(i, (label, r))| {
                 let c = r.channels.get(k)?;
                 (!c.buckets.is_empty()).then(|| Series {
-                    label: format!("{label}{suffix}"),
+                    label: if labelled || single {
+                        format!("{label}{suffix}")
+                    } else {
+                        String::new()
+                    },
                     points: c.points(),
                     markers: false,
                     color: Some(i),
@@ -223,17 +232,19 @@ pub fn charts(runs: &[(String, &TimeSeries)]) -> Vec<Chart> {
         y_label: y.into(),
         series,
     };
-    let mut accel = series(0, "");
-    // the weighted acceleration in the colour of its run, after the raw ones
-    let weighted: Vec<Series> = series(1, " (Wk-weighted)")
-        .into_iter()
-        .map(|mut s| {
-            s.color = s.color.map(|c| c + runs.len());
+    let mut accel = series(0, "", true);
+    let weighted = series(1, if single { " (Wk-weighted)" } else { "" }, false);
+    let weighted_panel = if single {
+        // the weighted acceleration in the colour after the raw one's
+        accel.extend(weighted.into_iter().map(|mut s| {
+            s.color = Some(1);
             s
-        })
-        .collect();
-    accel.extend(weighted);
-    let mut travel = series(3, "");
+        }));
+        None
+    } else {
+        Some(weighted)
+    };
+    let mut travel = series(3, "", false);
     let mut travel_label = "z_s − z_u [mm] (+ extension)".to_string();
     if let Some((_, first)) = runs.first() {
         let (lo, hi) = first.clearances_mm;
@@ -256,30 +267,43 @@ pub fn charts(runs: &[(String, &TimeSeries)]) -> Vec<Chart> {
             travel_label = format!("z_s − z_u [mm]; grey: stops at {lo:.0}, +{hi:.0} mm");
         }
     }
-    let mut out = vec![
-        chart("Body acceleration", "a_s [m/s²] (gravity excluded)", accel),
+    let mut out = vec![chart(
+        "Body acceleration",
+        "a_s [m/s²] (gravity excluded)",
+        accel,
+    )];
+    if let Some(w) = weighted_panel {
+        out.push(chart(
+            "Wk-weighted body acceleration (ISO 2631-1)",
+            "a_w [m/s²]",
+            w,
+        ));
+    }
+    out.extend([
         chart(
             "Dynamic tyre load",
             "ΔF_t / F_static [–] (−1: lift-off)",
-            series(2, ""),
+            series(2, "", false),
         ),
         chart("Suspension travel", &travel_label, travel),
-        chart("Damper force", "F [N] (+ rebound)", series(4, "")),
-        chart("Damper velocity", "v [m/s] (+ rebound)", series(5, "")),
-    ];
+        chart("Damper force", "F [N] (+ rebound)", series(4, "", false)),
+        chart(
+            "Damper velocity",
+            "v [m/s] (+ rebound)",
+            series(5, "", false),
+        ),
+    ]);
     let mut pressures = Vec::new();
-    for (i, (label, r)) in runs.iter().enumerate() {
+    for (i, (_, r)) in runs.iter().enumerate() {
         for (j, name) in r.pressure_names.iter().enumerate() {
             if let Some(c) = r.channels.get(BASE + j).filter(|c| !c.buckets.is_empty()) {
+                // several runs: a run's chambers in its colour, unlabelled (the first panel
+                // names the runs)
                 pressures.push(Series {
-                    label: if runs.len() == 1 {
-                        name.clone()
-                    } else {
-                        format!("{label} {name}")
-                    },
+                    label: if single { name.clone() } else { String::new() },
                     points: c.points(),
                     markers: false,
-                    color: Some(i * 3 + j),
+                    color: Some(if single { j } else { i }),
                 });
             }
         }
@@ -300,7 +324,12 @@ pub fn charts(runs: &[(String, &TimeSeries)]) -> Vec<Chart> {
             markers: false,
             color: Some(7),
         });
-        out.push(chart("Chamber pressures", "p [bar] (absolute)", pressures));
+        let y = if single {
+            "p [bar] (absolute)"
+        } else {
+            "p_A, p_B, p_C [bar] (absolute)"
+        };
+        out.push(chart("Chamber pressures", y, pressures));
     }
     out
 }

@@ -20,6 +20,7 @@
 //! | [`report`] | `results.csv`, `summary.md`, the trade-off plot |
 
 pub mod merge;
+pub mod overlay;
 pub mod report;
 pub mod results;
 pub mod run;

@@ -9,7 +9,8 @@ use rayon::prelude::*;
 
 use super::results::{Results, row};
 use super::spec::{Batch, Case, Shard};
-use crate::run_folder::{RunError, RunFolder, ScenarioRecord, run_into};
+use crate::run_folder::{RunError, RunFolder, ScenarioRecord, run_into_with_series};
+use crate::timeseries::TimeSeries;
 use qcar_core::Env;
 use qcar_core::scenario::Scenario;
 use qcar_core::session::{Metrics, run_scenario_with};
@@ -20,7 +21,12 @@ use qcar_log::mcap::Compression;
 /// run stopped by `env.cancel` (a signal: SIGINT, SIGTERM, SIGHUP; a case that had not
 /// started then is "not run"). A file of the case that cannot be written keeps the metrics,
 /// with the error ([`Metrics::log_error`]).
-fn run_case(env: &Env, case: &Case, folder: Option<&RunFolder>) -> Result<Metrics> {
+fn run_case(
+    env: &Env,
+    case: &Case,
+    folder: Option<&RunFolder>,
+    series: Option<&KeptSeries>,
+) -> Result<Metrics> {
     let run = || -> Result<Metrics> {
         // a case writes only inside the output folder, and its folder holds this run's
         // outputs or none (also when it is invalid or not run)
@@ -39,8 +45,16 @@ fn run_case(env: &Env, case: &Case, folder: Option<&RunFolder>) -> Result<Metric
         let s = Scenario::from_file(env, file, &case.dir)?;
         let m = match folder {
             None => run_scenario_with(&s, &mut (), &env.cancel)?,
-            Some(folder) => match run_into(env, &s, folder) {
-                Ok(m) => m,
+            Some(folder) => match run_into_with_series(env, &s, folder) {
+                Ok((m, ts)) => {
+                    if let (Some(ts), Some(keep)) = (ts, series)
+                        && !m.interrupted
+                        && let Ok(mut kept) = keep.lock()
+                    {
+                        kept.push((case.index, ts));
+                    }
+                    m
+                }
                 Err(RunError::Files { metrics, .. }) => *metrics,
                 Err(RunError::Run(e)) => return Err(e),
             },
@@ -68,6 +82,9 @@ fn run_case(env: &Env, case: &Case, folder: Option<&RunFolder>) -> Result<Metric
     }
 }
 
+/// The time histories kept for the overlays, by case index (filled from the worker threads).
+pub type KeptSeries = std::sync::Mutex<Vec<(usize, TimeSeries)>>;
+
 /// Where the cases of a batch write: `<out>/cases/<case>/` (`metrics.json`, `scenario.json`),
 /// with `mcap` also `<case>.mcap` there.
 #[derive(Debug, Clone, Copy)]
@@ -78,6 +95,9 @@ pub struct CaseOutputs<'a> {
     pub mcap: bool,
     /// Each case's scenario JSON, by case index ([`Batch::files`]).
     pub files: &'a [serde_json::Value],
+    /// The cases (by index) whose time histories are kept for the batch's overlays (each
+    /// also draws its own, `cases/<case>/timeseries.png`), and where they are kept.
+    pub overlay: Option<(&'a [bool], &'a KeptSeries)>,
 }
 
 impl CaseOutputs<'_> {
@@ -110,7 +130,9 @@ impl CaseOutputs<'_> {
             record: ScenarioRecord::Case(self.record(case)),
             eusama_curve: false,
             csv: None,
-            plot: false,
+            plot: self
+                .overlay
+                .is_some_and(|(keep, _)| keep.get(case.index).copied().unwrap_or(false)),
         }
     }
 }
@@ -129,7 +151,9 @@ pub fn run_cases(
         .par_iter()
         .map(|c| {
             let folder = outputs.map(|o| o.folder(c));
-            let r = run_case(env, c, folder.as_ref()).with_context(|| format!("case `{}`", c.name));
+            let kept = outputs.and_then(|o| o.overlay).map(|(_, kept)| kept);
+            let r = run_case(env, c, folder.as_ref(), kept)
+                .with_context(|| format!("case `{}`", c.name));
             case_done();
             r
         })
@@ -153,12 +177,24 @@ pub fn run_batch(
         .iter()
         .filter(|c| shard.is_none_or(|s| c.index % s.count == s.index))
         .collect();
+    // the overlays of the cases' time histories: a whole batch only (a shard's cases are
+    // overlaid by no one), groups of at most MAX_OVERLAY_CASES, at most MAX_OVERLAY_GROUPS
+    let plan = super::overlay::plan(&cases, shard.is_none());
+    let kept = std::sync::Mutex::new(Vec::new());
     let outputs = CaseOutputs {
         out,
         mcap,
         files: &batch.files,
+        overlay: plan
+            .as_ref()
+            .map(|p| (p.keep.as_slice(), &kept))
+            .filter(|(keep, _)| keep.iter().any(|k| *k)),
     };
     let results = run_cases(env, &cases, Some(outputs), case_done);
+    if let Some(p) = &plan {
+        let series = kept.into_inner().unwrap_or_default();
+        super::overlay::write(env, out, &cases, p, series);
+    }
     Ok(Results {
         batch: batch.name.clone(),
         description: batch.description.clone(),
