@@ -17,7 +17,14 @@ pub const COLUMNS: &str = "v [m/s], F [N]";
 /// format) through `files`, checked as a damper's table ([`FvMap::new`]): an error names the
 /// file and the line of the offending point.
 pub fn read(files: &Files, path: &Path) -> Result<Vec<[f64; 2]>> {
-    let table = table_csv::read(files, path, "F–v map", COLUMNS)?;
+    // a map holds at most MAX_POINTS points: refused when the file reaches them
+    let table = table_csv::read_limited(
+        files,
+        path,
+        "F–v map",
+        COLUMNS,
+        damper::model::map::MAX_POINTS,
+    )?;
     points(&table).map_err(|e| e.in_file("F–v map file", path))
 }
 

@@ -77,7 +77,18 @@ fn count_word(n: usize) -> String {
 }
 
 /// As [`parse_reader`] for `N` numeric columns.
-pub fn parse_rows<const N: usize>(mut reader: impl BufRead, columns: &str) -> Result<Rows<N>> {
+pub fn parse_rows<const N: usize>(reader: impl BufRead, columns: &str) -> Result<Rows<N>> {
+    parse_rows_limited::<N>(reader, columns, MAX_ROWS)
+}
+
+/// As [`parse_rows`], refusing a table of more than `max_rows` rows (at most [`MAX_ROWS`])
+/// as soon as it reaches them: a format with a smaller limit never holds more in memory.
+pub fn parse_rows_limited<const N: usize>(
+    mut reader: impl BufRead,
+    columns: &str,
+    max_rows: usize,
+) -> Result<Rows<N>> {
+    let max_rows = max_rows.min(MAX_ROWS);
     let mut table = Rows::<N> {
         rows: Vec::new(),
         lines: Vec::new(),
@@ -133,9 +144,9 @@ pub fn parse_rows<const N: usize>(mut reader: impl BufRead, columns: &str) -> Re
             .zip(values.iter_mut())
             .all(|(f, v)| f.parse::<f64>().map(|x| *v = x).is_ok());
         if parsed {
-            if table.rows.len() == MAX_ROWS {
+            if table.rows.len() == max_rows {
                 return Err(row_error(format!(
-                    "more than {MAX_ROWS} rows (the most a table may hold)"
+                    "more than {max_rows} rows (the most a table may hold)"
                 )));
             }
             table.rows.push(values);
@@ -170,6 +181,23 @@ pub fn read_rows<const N: usize>(
 pub fn read(files: &Files, path: &Path, what: &str, columns: &str) -> Result<Table> {
     let reader = input::open(files, path, &format!("{what} file"), input::MAX_CSV_BYTES)?;
     parse_reader(reader, columns).map_err(|e| e.in_file(format!("{what} file"), path))
+}
+
+/// As [`read`], refusing more than `max_rows` rows as soon as they are read.
+pub fn read_limited(
+    files: &Files,
+    path: &Path,
+    what: &str,
+    columns: &str,
+    max_rows: usize,
+) -> Result<Table> {
+    let reader = input::open(files, path, &format!("{what} file"), input::MAX_CSV_BYTES)?;
+    parse_rows_limited::<2>(reader, columns, max_rows)
+        .map(|rows| Table {
+            points: rows.rows.iter().map(|r| (r[0], r[1])).collect(),
+            lines: rows.lines,
+        })
+        .map_err(|e| e.in_file(format!("{what} file"), path))
 }
 
 fn looks_numeric(s: &str) -> bool {
