@@ -18,6 +18,10 @@ use damper::{Cancel, InvalidValue, SimError};
 /// The result of a `qcar-core` call.
 pub type Result<T> = std::result::Result<T, Error>;
 
+/// The message of a JSON file that starts with a UTF-8 byte-order mark.
+pub const BOM_MESSAGE: &str = "the file starts with a UTF-8 byte-order mark (BOM), which JSON \
+     does not allow (RFC 8259, section 8.1): save it as UTF-8 without BOM";
+
 /// Why a `qcar-core` call failed.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
@@ -92,8 +96,8 @@ pub enum Error {
         cause: Box<Error>,
     },
     /// JSON text that starts with a UTF-8 byte-order mark
-    /// ([`crate::formats::json::BOM_MESSAGE`]).
-    #[error("{}", crate::formats::json::BOM_MESSAGE)]
+    /// ([`BOM_MESSAGE`]).
+    #[error("{}", BOM_MESSAGE)]
     JsonBom,
     /// A JSON syntax error (with its line and column), a duplicate key, or a value of the
     /// wrong type, as serde_json reports it.
@@ -145,7 +149,7 @@ pub enum Error {
     DamperFileNotObject {
         /// The damper file.
         path: PathBuf,
-        /// What it holds instead ([`crate::formats::json_path::kind`]: `a list`).
+        /// What it holds instead (the JSON kind, e.g. `a list`).
         found: &'static str,
     },
     /// Damper parameters from `--set` overrides alone that are refused.
@@ -176,7 +180,7 @@ pub enum Error {
     PathNotObject {
         /// The path walked so far (`the scenario` at the top).
         at: String,
-        /// What the value there is ([`crate::formats::json_path::kind`]).
+        /// What the value there is (the JSON kind, e.g. `a number`).
         kind: &'static str,
         /// The key the path asks for.
         key: String,

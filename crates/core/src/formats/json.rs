@@ -22,9 +22,9 @@ use serde_json::Value;
 use crate::error::Error;
 use crate::formats::json_path::{PathStep, format_path};
 
-/// The message of a file that starts with a UTF-8 byte-order mark.
-pub const BOM_MESSAGE: &str = "the file starts with a UTF-8 byte-order mark (BOM), which JSON \
-     does not allow (RFC 8259, section 8.1): save it as UTF-8 without BOM";
+/// The message of a file that starts with a UTF-8 byte-order mark (defined with the error,
+/// [`Error::JsonBom`]).
+pub use crate::error::BOM_MESSAGE;
 
 /// Checks JSON text for what serde_json accepts silently: a byte-order mark and duplicate
 /// keys. Syntax errors are reported too (with their line and column).
