@@ -512,3 +512,32 @@ fn a_batch_overlays_its_cases_time_histories_per_group_up_to_eight_cases() {
     );
     assert!(!d.join("b/timeseries_all.png").exists());
 }
+
+#[test]
+fn the_batch_schema_accepts_the_shipped_batch_and_refuses_a_typo() {
+    let repo = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let schema: serde_json::Value =
+        serde_json::from_str(&crate::util::qcar_ok(&repo, &["schema", "batch"])).unwrap();
+    let shipped: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(repo.join("scenarios/batch_hard_vs_soft.json")).unwrap(),
+    )
+    .unwrap();
+    let mut typo = shipped.clone();
+    typo["mdoe"] = serde_json::json!("cross");
+    let mut bad_mode = shipped.clone();
+    bad_mode["mode"] = serde_json::json!("grid");
+    let Some(errors) = qcar_testkit::schema_errors(
+        "the_batch_schema_accepts_the_shipped_batch_and_refuses_a_typo",
+        &schema,
+        &[shipped, typo, bad_mode],
+    ) else {
+        return;
+    };
+    assert!(errors[0].is_empty(), "{:?}", errors[0]);
+    assert!(
+        errors[1].iter().any(|e| e.contains("mdoe")),
+        "{:?}",
+        errors[1]
+    );
+    assert!(!errors[2].is_empty());
+}

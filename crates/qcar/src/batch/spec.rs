@@ -161,6 +161,68 @@ fn digest<'a>(cases: impl Iterator<Item = (usize, &'a str, &'a str, &'a Value)>)
     qcar_core::formats::digest::fnv1a64(&parts)
 }
 
+/// The JSON Schema (Draft 2020-12) of the batch file (`qcar schema batch`), written by hand
+/// beside `BatchSpec`, which the reader deserialises (its `variants` are read by hand as
+/// axes or cases, `docs/batch.md`); a test validates the shipped batch file against it with
+/// an independent implementation.
+pub fn batch_schema() -> Value {
+    serde_json::json!({
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "title": "qcar batch file",
+        "description": "Many variants of one scenario, run in parallel (docs/batch.md).",
+        "type": "object",
+        "additionalProperties": false,
+        "required": ["name", "base", "mode", "variants"],
+        "properties": {
+            "$schema": {"type": "string", "description": "The JSON Schema of this file (for editors; qcar ignores it)."},
+            "name": {"type": "string", "description": "Batch name; default output folder out/<name>."},
+            "description": {"type": "string", "description": "Free text, copied into summary.md."},
+            "base": {
+                "description": "The scenario every case starts from: a scenario file relative to the batch file, or an inline scenario (qcar schema).",
+                "anyOf": [{"type": "string"}, {"type": "object"}]
+            },
+            "mode": {"enum": ["cross", "cases"], "description": "cross: every combination of the axes' values; cases: an explicit list."},
+            "variants": {
+                "type": "array",
+                "minItems": 1,
+                "items": {"anyOf": [{"$ref": "#/$defs/axis"}, {"$ref": "#/$defs/case"}]}
+            }
+        },
+        "$defs": {
+            "axis": {
+                "description": "cross mode: one axis, a path with its values, or named cases of several paths each.",
+                "type": "object",
+                "additionalProperties": false,
+                "required": ["values"],
+                "properties": {
+                    "name": {"type": "string", "description": "The axis's column name."},
+                    "path": {"type": "string", "description": "A field path of the scenario JSON (road.sections[1].height_m)."},
+                    "values": {
+                        "type": "array",
+                        "minItems": 1,
+                        "items": {"anyOf": [
+                            {"type": "object", "additionalProperties": false, "required": ["label", "value"],
+                             "properties": {"label": {"type": "string"}, "value": {}}},
+                            {"$ref": "#/$defs/case"},
+                            {"not": {"type": "object", "required": ["label"]}}
+                        ]}
+                    }
+                }
+            },
+            "case": {
+                "description": "A labelled case: field paths and the values set there (null removes the field).",
+                "type": "object",
+                "additionalProperties": false,
+                "required": ["label", "set"],
+                "properties": {
+                    "label": {"type": "string"},
+                    "set": {"type": "object"}
+                }
+            }
+        }
+    })
+}
+
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct BatchSpec {

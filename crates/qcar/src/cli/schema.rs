@@ -1,4 +1,5 @@
-//! `qcar schema`: prints the JSON Schema of the scenario format, or of the fit file.
+//! `qcar schema`: prints the JSON Schema of the scenario format, or of the fit, study or
+//! batch file.
 
 use anyhow::Result;
 
@@ -13,6 +14,8 @@ pub enum Format {
     Fit,
     /// Study files (`qcar tune`)
     Tune,
+    /// Batch files (`qcar batch`)
+    Batch,
 }
 
 /// Runs `qcar schema`.
@@ -21,6 +24,14 @@ pub fn run(format: Format) -> Result<()> {
         Format::Scenario => scenario_schema(),
         Format::Fit => schemars::schema_for!(qcar_fit::spec::FitFile),
         Format::Tune => schemars::schema_for!(crate::tune::spec::StudyFile),
+        Format::Batch => {
+            // the batch file is read by hand (`batch::spec`), so its schema is written here
+            outln!(
+                "{}",
+                serde_json::to_string_pretty(&crate::batch::spec::batch_schema())?
+            );
+            return Ok(());
+        }
     };
     // every input file may link its schema (`"$schema": "scenario.schema.json"`)
     let mut schema = serde_json::to_value(&schema)?;
