@@ -245,14 +245,7 @@ where
         }
     }
     if chart.series.iter().any(|s| !s.label.is_empty()) {
-        cc.configure_series_labels()
-            .position(SeriesLabelPosition::LowerLeft)
-            .margin(px(8.0) as u32)
-            .legend_area_size(px(28.0) as u32)
-            .label_font(fonts.legend.clone())
-            .background_style(WHITE.mix(0.85))
-            .border_style(RGBColor(0x80, 0x80, 0x80).stroke_width(1))
-            .draw()?;
+        legend_box(&mut cc, &fonts, SeriesLabelPosition::LowerLeft, (8.0, 28.0))?;
     }
     Ok(())
 }

@@ -381,6 +381,26 @@ fn draw_panels<DB: DrawingBackend, P: Panel>(
     Ok(())
 }
 
+/// The legend box of a chart's labelled series at `position`, in the figures' one style
+/// (white at 85 %, a grey border), `margin` and `sample` [px at scale 1] its padding and the
+/// width of a series' sample line: the one copy for the log–log and frequency-response
+/// panels.
+fn legend_box<'a, DB: DrawingBackend + 'a, CT: plotters::coord::CoordTranslate>(
+    cc: &mut ChartContext<'a, DB, CT>,
+    fonts: &Fonts,
+    position: SeriesLabelPosition,
+    (margin, sample): (f64, f64),
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    cc.configure_series_labels()
+        .position(position)
+        .margin(fonts.px(margin) as u32)
+        .legend_area_size(fonts.px(sample) as u32)
+        .label_font(fonts.legend.clone())
+        .background_style(WHITE.mix(0.85))
+        .border_style(RGBColor(0x80, 0x80, 0x80).stroke_width(1))
+        .draw()
+}
+
 /// The panel's axes as the point charts draw them (title, margins, tick labels in the
 /// decimals the ranges need, the grid): the one copy for the labelled-point and front charts.
 #[allow(clippy::type_complexity)]

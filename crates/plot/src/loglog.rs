@@ -163,15 +163,13 @@ fn draw_loglog<DB: DrawingBackend>(
         )?;
     }
     if chart.series.iter().any(|s| !s.label.is_empty()) {
-        cc.configure_series_labels()
-            // work-precision lines run from lower right to upper left: lower left is free
-            .position(SeriesLabelPosition::LowerLeft)
-            .margin(px(10.0) as u32)
-            .legend_area_size(px(30.0) as u32)
-            .label_font(fonts.legend.clone())
-            .background_style(WHITE.mix(0.85))
-            .border_style(RGBColor(0x80, 0x80, 0x80).stroke_width(1))
-            .draw()?;
+        // work-precision lines run from lower right to upper left: lower left is free
+        legend_box(
+            &mut cc,
+            &fonts,
+            SeriesLabelPosition::LowerLeft,
+            (10.0, 30.0),
+        )?;
     }
     Ok(())
 }
