@@ -176,6 +176,8 @@ fn bad_fv_input_is_refused_by_name() {
     );
     let e = qcar_err(d, &["fv", "missing.json"]);
     assert!(e.contains("missing.json"), "{e}");
+    let e = qcar_err(d, &["fv", "lin.json", "--out", "bad.json"]);
+    assert!(e.contains("--out bad.json: it is a file"), "{e}");
     // a stroke beyond the twin-tube's: that test fails with its reason, the others run
     let hard = dampers().join("hard.json");
     let out = crate::util::qcar(

@@ -78,6 +78,12 @@ pub fn run(env: &qcar_core::Env, args: &ResponseArgs) -> Result<()> {
             })
             .collect::<Result<_>>()?
     };
+    if args.out.is_file() {
+        bail!(
+            "--out {}: it is a file; allowed is a folder (created if missing)",
+            args.out.display()
+        );
+    }
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create the output folder {}", args.out.display()))?;
     let start = std::time::Instant::now();
@@ -89,10 +95,25 @@ pub fn run(env: &qcar_core::Env, args: &ResponseArgs) -> Result<()> {
     for f in &written {
         outln!("  {}", f.display());
     }
-    let failed = sweep.points.iter().filter(|p| p.error.is_some()).count();
-    if failed > 0 {
+    let not_run = sweep
+        .points
+        .iter()
+        .filter(|p| {
+            p.error
+                .as_deref()
+                .is_some_and(|e| e.starts_with("not run:"))
+        })
+        .count();
+    let failed = sweep.points.iter().filter(|p| p.error.is_some()).count() - not_run;
+    if failed + not_run > 0 {
+        let stopped = if not_run > 0 {
+            format!(" and {not_run} did not run (stopped by a signal)")
+        } else {
+            String::new()
+        };
         bail!(
-            "{failed} of {} points failed (their rows name the error; the others are in the files)",
+            "{failed} of {} points failed{stopped} (their rows name the error; the others are \
+             in the files)",
             sweep.points.len()
         );
     }
