@@ -569,3 +569,55 @@ fn a_vehicle_set_that_the_studys_vehicle_would_replace_is_refused() {
         "{e}"
     );
 }
+
+/// A map damper as the base: its halves are the variables, the Pareto tunings are map files
+/// with their scales, and `fv.png` shows their curves.
+#[test]
+fn a_map_base_damper_tunes_its_halves_and_draws_their_curves() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    study(d, json!({}));
+    std::fs::write(
+        d.join("fv.csv"),
+        "v [m/s], F [N]\n-1.5, -1400\n-0.5, -700\n0, 0\n0.5, 1500\n1.5, 2600\n",
+    )
+    .unwrap();
+    std::fs::write(d.join("map.json"), r#"{"model": "map", "file": "fv.csv"}"#).unwrap();
+    let mut s: Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("study.json")).unwrap()).unwrap();
+    s["base_damper"] = json!("map.json");
+    s["variables"] = json!([
+        {"name": "rebound", "params": ["rebound_scale"], "mode": "scale", "min": 0.5, "max": 2},
+        {"name": "compression", "params": ["compression_scale"], "mode": "scale", "min": 0.5, "max": 2}
+    ]);
+    s["references"] = json!([]);
+    s["optimiser"] = json!({"population": 8, "generations": 1, "seed": 1});
+    std::fs::write(d.join("study.json"), s.to_string()).unwrap();
+    qcar_ok(d, &["tune", "study.json", "--out", "o"]);
+    assert!(d.join("o/fv.png").is_file() && d.join("o/fv.svg").is_file());
+    let pareto: Vec<PathBuf> = std::fs::read_dir(d.join("o/pareto"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    assert!(!pareto.is_empty());
+    for p in &pareto {
+        let v: Value = serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap();
+        assert_eq!(v["model"], "map", "{v}");
+        assert_eq!(v["table"][4], json!([1.5, 2600.0]), "{v}");
+        let k = v["rebound_scale"].as_f64().unwrap();
+        assert!((0.5..=2.0).contains(&k), "{v}");
+        // the tuning runs again from its own file, with its scales
+        qcar_ok(
+            d,
+            &[
+                "rig",
+                "--damper",
+                p.to_str().unwrap(),
+                "--amplitude",
+                "0.02",
+                "--frequency",
+                "2",
+            ],
+        );
+    }
+}

@@ -385,8 +385,9 @@ fn build_damper(env: &Env, file: &ScenarioFile, dir: &Path) -> Result<Box<dyn Da
 }
 
 /// The damper model of `spec` with the twin-tube's orifice law `law`; a canonical damper
-/// file (relative to `dir`) is read through `files`; errors name the field under `at`.
-fn damper_of(
+/// file (relative to `dir`) is read through `files`; errors name the field under `at`
+/// (`damper`). A map's table must be in place ([`resolve_map`]).
+pub fn damper_of(
     files: &Files,
     spec: &DamperSpec,
     law: damper::OrificeLaw,

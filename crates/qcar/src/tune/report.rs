@@ -249,20 +249,40 @@ pub struct Written {
     pub headline: String,
 }
 
-/// A peak force–velocity curve of a twin-tube damper on the rig: `(v, F_rebound,
-/// F_compression)` at [`FV_VELOCITIES`].
+/// A peak force–velocity curve of a damper on the rig: `(v, F_rebound, F_compression)` at
+/// [`FV_VELOCITIES`] (a twin-tube's by [`qcar_fit::synth::peak_table`]; a damper of another
+/// model, a map's included, on the same sine tests).
 pub fn fv_curve(damper: &DamperJson) -> Result<Vec<[f64; 3]>> {
-    let params = damper
-        .twin_tube()
-        .context("the force–velocity curve needs a twin-tube damper")?;
-    Ok(qcar_fit::synth::peak_table(
-        &params,
+    if let Some(params) = damper.twin_tube() {
+        return Ok(qcar_fit::synth::peak_table(
+            &params,
+            damper::OrificeLaw::default(),
+            FV_AMPLITUDE_M,
+            &FV_VELOCITIES,
+            0.0,
+            0,
+        )?);
+    }
+    let spec: qcar_core::scenario::DamperSpec =
+        serde_json::from_value(Value::Object(damper.map().clone()))
+            .context("the force–velocity curve needs a valid damper")?;
+    let model = qcar_core::scenario::damper_of(
+        &Files::new(),
+        &spec,
         damper::OrificeLaw::default(),
-        FV_AMPLITUDE_M,
-        &FV_VELOCITIES,
-        0.0,
-        0,
-    )?)
+        Path::new("."),
+        "damper",
+    )?;
+    FV_VELOCITIES
+        .iter()
+        .map(|&v| {
+            let a = FV_AMPLITUDE_M;
+            let mut s = damper::rig::RigSettings::sine(a, v / (std::f64::consts::TAU * a), 3);
+            s.solver.rtol = 1e-10;
+            let summary = damper::rig::run(model.as_ref(), &s, |_| {})?;
+            Ok([v, summary.force_max, summary.force_min])
+        })
+        .collect()
 }
 
 /// Writes the end-of-study outputs: the Pareto dampers, the plots and `summary.md`.
@@ -304,7 +324,7 @@ pub fn write_final(files: &Files, study: &Study, state: &State, out: &Path) -> R
     }
     // force–velocity curves of the knee, the best in each objective and the base
     let mut curves: Vec<(String, Vec<[f64; 3]>)> = Vec::new();
-    if matches!(study.base, DamperJson::TwinTube(_)) {
+    {
         let mut picked: Vec<(String, usize)> = Vec::new();
         if let Some(k) = knee {
             picked.push((format!("knee {}", state.evaluations[k].id), k));
