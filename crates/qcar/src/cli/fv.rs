@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 
 use super::rig::LawArg;
 use crate::fv::{self, FvSettings, TestDamper};
@@ -90,14 +90,7 @@ pub fn run(env: &qcar_core::Env, args: &FvArgs) -> Result<()> {
             spec,
         });
     }
-    if args.out.is_file() {
-        bail!(
-            "--out {}: it is a file; allowed is a folder (created if missing)",
-            args.out.display()
-        );
-    }
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("cannot create the output folder {}", args.out.display()))?;
+    super::create_out(&args.out)?;
     let result = fv::run(env, &dampers, &settings);
     let written = fv::write(
         env,
@@ -122,29 +115,11 @@ pub fn run(env: &qcar_core::Env, args: &FvArgs) -> Result<()> {
             dampers.len()
         );
     }
-    let not_run = result
-        .rows
-        .iter()
-        .filter(|r| {
-            r.error
-                .as_deref()
-                .is_some_and(|e| e.starts_with("not run:"))
-        })
-        .count();
-    let failed = result.rows.iter().filter(|r| r.error.is_some()).count() - not_run;
-    if failed + not_run > 0 {
-        let stopped = if not_run > 0 {
-            format!(" and {not_run} did not run (stopped by a signal)")
-        } else {
-            String::new()
-        };
-        bail!(
-            "{failed} of {} tests failed{stopped} (their rows name the error; the others are \
-             in the files)",
-            result.rows.len()
-        );
-    }
-    Ok(())
+    super::sweep_result(
+        result.rows.iter().map(|r| r.error.as_deref()),
+        result.rows.len(),
+        "tests",
+    )
 }
 
 fn print_table(dampers: &[TestDamper], s: &FvSettings, rows: &[fv::FvRow]) {

@@ -224,6 +224,49 @@ pub(crate) fn warn_stale(folders: &[std::path::PathBuf]) {
     }
 }
 
+/// Creates a command's output folder `out` (`--out`), refusing a path that is a file.
+pub(crate) fn create_out(out: &std::path::Path) -> anyhow::Result<()> {
+    if out.is_file() {
+        anyhow::bail!(
+            "--out {}: it is a file; allowed is a folder (created if missing)",
+            out.display()
+        );
+    }
+    anyhow::Context::with_context(std::fs::create_dir_all(out), || {
+        format!("cannot create the output folder {}", out.display())
+    })
+}
+
+/// The error of a sweep of `total` runs (`noun`: `tests`, `points`) whose rows hold
+/// `errors`: how many failed and how many did not run (an error `not run: …`, a signal
+/// stopped the sweep); `Ok` when none.
+pub(crate) fn sweep_result<'a>(
+    errors: impl Iterator<Item = Option<&'a str>>,
+    total: usize,
+    noun: &str,
+) -> anyhow::Result<()> {
+    let (mut failed, mut not_run) = (0, 0);
+    for e in errors.flatten() {
+        if e.starts_with("not run:") {
+            not_run += 1;
+        } else {
+            failed += 1;
+        }
+    }
+    if failed + not_run == 0 {
+        return Ok(());
+    }
+    let stopped = if not_run > 0 {
+        format!(" and {not_run} did not run (stopped by a signal)")
+    } else {
+        String::new()
+    };
+    anyhow::bail!(
+        "{failed} of {total} {noun} failed{stopped} (their rows name the error; the others are \
+         in the files)"
+    )
+}
+
 /// The clap value parser of an enum of the model crates that parses itself ([`FromStr`]),
 /// so the command line keeps no copy of it: `values` are the names `--help` lists and a bad
 /// value's error offers (with hidden aliases for other accepted spellings), and a listed

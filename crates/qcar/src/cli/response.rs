@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 
 use crate::response::{self, SweepDamper, SweepSettings};
 
@@ -78,14 +78,7 @@ pub fn run(env: &qcar_core::Env, args: &ResponseArgs) -> Result<()> {
             })
             .collect::<Result<_>>()?
     };
-    if args.out.is_file() {
-        bail!(
-            "--out {}: it is a file; allowed is a folder (created if missing)",
-            args.out.display()
-        );
-    }
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("cannot create the output folder {}", args.out.display()))?;
+    super::create_out(&args.out)?;
     let start = std::time::Instant::now();
     let sweep = response::run(env, &base, &dir, &dampers, &settings)?;
     let wall = start.elapsed().as_secs_f64();
@@ -95,29 +88,11 @@ pub fn run(env: &qcar_core::Env, args: &ResponseArgs) -> Result<()> {
     for f in &written {
         outln!("  {}", f.display());
     }
-    let not_run = sweep
-        .points
-        .iter()
-        .filter(|p| {
-            p.error
-                .as_deref()
-                .is_some_and(|e| e.starts_with("not run:"))
-        })
-        .count();
-    let failed = sweep.points.iter().filter(|p| p.error.is_some()).count() - not_run;
-    if failed + not_run > 0 {
-        let stopped = if not_run > 0 {
-            format!(" and {not_run} did not run (stopped by a signal)")
-        } else {
-            String::new()
-        };
-        bail!(
-            "{failed} of {} points failed{stopped} (their rows name the error; the others are \
-             in the files)",
-            sweep.points.len()
-        );
-    }
-    Ok(())
+    super::sweep_result(
+        sweep.points.iter().map(|r| r.error.as_deref()),
+        sweep.points.len(),
+        "points",
+    )
 }
 
 fn print_summary(dampers: &[SweepDamper], s: &SweepSettings, sweep: &response::Sweep, wall: f64) {
