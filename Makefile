@@ -2,7 +2,7 @@
 CARGO ?= cargo
 OUT ?= out
 
-.PHONY: run paper fit tune bench-tune bench-response curves test test-viewers test-viewers-foxglove test-foxglove-if-available lint fmt bench bench-criterion bench-system bench-cvode build clean
+.PHONY: run paper fit fmu tune bench-tune bench-response curves test test-viewers test-viewers-foxglove test-foxglove-if-available lint fmt bench bench-criterion bench-system bench-cvode build clean
 
 ## run: the main job: the hard-vs-soft batch (twin-tube tunings and linear equivalents on the
 ## ISO class C road, the speed bump and the EUSAMA rig); prints its summary table
@@ -28,6 +28,20 @@ tune:
 	$(CARGO) run --release -p qcar -- tune scenarios/tune_golden_car.json --out $(OUT)/tune_golden_car
 	@cat $(OUT)/tune_golden_car/summary.md | head -20
 	@echo "files: $(OUT)/tune_golden_car/ (summary.md, evaluations.csv, pareto.csv, pareto.json, pareto/, front.png, fv.png, state.json)"
+
+## fmu: the `hard` twin-tube as an FMI 2.0 Co-Simulation FMU (out/fmu/hard.fmu), and the
+## python quarter car of tests/tools/fmu_check.py around it in fmpy on the speed bump
+## (docs/fmu.md; needs `python3 -m pip install fmpy==0.3.32`)
+fmu:
+	$(CARGO) build --release -p qcar -p qcar-fmu
+	target/release/qcar fmu scenarios/dampers/hard.json --out $(OUT)/fmu/hard.fmu
+	target/release/qcar run scenarios/speed_bump_10ms.json --no-mcap --out $(OUT)/fmu/speed_bump_10ms
+	@python3 tests/tools/fmu_check.py quarter-car $(OUT)/fmu/hard.fmu \
+	  $(OUT)/fmu/speed_bump_10ms/scenario.resolved.json 0.0005 \
+	  | python3 -c "import json,sys; h=json.load(sys.stdin); \
+	    m=json.load(open('$(OUT)/fmu/speed_bump_10ms/metrics.json')); \
+	    [print(f'{k}: qcar run {m[k]:.6f}, fmpy quarter car around the FMU {h[k]:.6f}') \
+	     for k in ('accel_wk_rms_m_s2', 'tyre_load_rms_ratio')]"
 
 ## curves: the curves engineers read: the CVP test of the shipped dampers (the twin-tube
 ## tunings and their linear and piecewise equivalents, exported as map dampers) and the

@@ -4,6 +4,7 @@ mod batch;
 mod cli;
 mod faults;
 mod fit;
+mod fmu;
 mod fv;
 mod golden;
 mod hostile_input;

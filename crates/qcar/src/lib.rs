@@ -43,6 +43,7 @@
 pub mod batch;
 pub mod check;
 pub mod cli;
+pub mod fmu;
 pub mod fv;
 pub mod outputs;
 pub mod paper;

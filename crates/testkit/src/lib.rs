@@ -74,3 +74,38 @@ pub fn schema_errors(
             .collect(),
     )
 }
+
+/// Whether `python3` can import `module` (an independent tool a test checks qcar's files
+/// with); when not, prints a SKIPPED message naming `test` and how to install it
+/// (`install`, e.g. `python3 -m pip install fmpy==0.3.32`; `.ci/run` does).
+pub fn python_has(test: &str, module: &str, install: &str) -> bool {
+    let probe = Command::new("python3")
+        .args(["-c", &format!("import {module}")])
+        .output();
+    if probe.is_ok_and(|o| o.status.success()) {
+        return true;
+    }
+    eprintln!("SKIPPED {test}: python3 with `{module}` is not installed (`{install}`)");
+    false
+}
+
+/// Runs the python script `script` (relative to the repository) with `args`, asserts that
+/// it succeeded and returns its stdout parsed as JSON.
+pub fn python_json(script: &str, args: &[&str]) -> serde_json::Value {
+    let out = Command::new("python3")
+        .arg(repo_path(script))
+        .args(args)
+        .output()
+        .expect("python3 runs");
+    assert!(
+        out.status.success(),
+        "{script} {args:?} failed:\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap_or_else(|e| {
+        panic!(
+            "{script} prints JSON ({e}):\n{}",
+            String::from_utf8_lossy(&out.stdout)
+        )
+    })
+}

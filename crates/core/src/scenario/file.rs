@@ -87,19 +87,6 @@ impl MapSpec {
     /// The map damper of these points (the table in place, [`super::resolve_map`]), its
     /// halves scaled: errors name the field (`table[3]`, `rebound_scale`).
     pub fn build(&self) -> Result<damper::FvMap, damper::InvalidValue> {
-        for (field, x) in [
-            ("rebound_scale", self.rebound_scale),
-            ("compression_scale", self.compression_scale),
-        ] {
-            damper::error::check_positive(field, x, "a finite factor > 0 and ≤ 1000 [–]".into())?;
-            if x > 1000.0 {
-                return Err(damper::InvalidValue::new(
-                    field,
-                    x,
-                    "a finite factor > 0 and ≤ 1000 [–]",
-                ));
-            }
-        }
         let Some(table) = &self.table else {
             return Err(damper::InvalidValue::new(
                 "table",
@@ -107,20 +94,12 @@ impl MapSpec {
                 "the points `[[v, F], ...]` or a `file` of them",
             ));
         };
-        let scaled: Vec<[f64; 2]> = table
-            .iter()
-            .map(|&[v, f]| {
-                let k = if v > 0.0 {
-                    self.rebound_scale
-                } else if v < 0.0 {
-                    self.compression_scale
-                } else {
-                    1.0
-                };
-                [v, f * k]
-            })
-            .collect();
-        damper::FvMap::new(&scaled, self.interpolation)
+        damper::FvMap::scaled(
+            table,
+            self.interpolation,
+            self.rebound_scale,
+            self.compression_scale,
+        )
     }
 }
 

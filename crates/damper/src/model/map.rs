@@ -34,6 +34,9 @@ pub const MAX_POINTS: usize = 100_000;
 /// Largest |v| of a point [m/s]: far beyond any damper (a car's reach a few m/s).
 pub const MAX_SPEED_M_S: f64 = 100.0;
 
+/// Largest factor of [`FvMap::scaled`] on either half of a map [–].
+pub const MAX_SCALE: f64 = 1000.0;
+
 /// Largest |F| of a point [N]: 1 MN, far beyond any vehicle damper (a car's some kN).
 pub const MAX_FORCE_N: f64 = 1e6;
 
@@ -180,6 +183,42 @@ impl FvMap {
             d,
             interpolation,
         })
+    }
+
+    /// The map of `points` with its rebound forces (`v > 0`) multiplied by `rebound_scale`
+    /// and its compression forces (`v < 0`) by `compression_scale` (each finite, > 0 and at
+    /// most [`MAX_SCALE`]; errors name `rebound_scale` or `compression_scale`), then
+    /// [`FvMap::new`]: a tuning's or an FMU's knobs on a measured map.
+    pub fn scaled(
+        points: &[[f64; 2]],
+        interpolation: Interpolation,
+        rebound_scale: f64,
+        compression_scale: f64,
+    ) -> Result<Self, InvalidValue> {
+        let allowed = format!("a finite factor > 0 and ≤ {MAX_SCALE} [–]");
+        for (field, x) in [
+            ("rebound_scale", rebound_scale),
+            ("compression_scale", compression_scale),
+        ] {
+            crate::error::check_positive(field, x, allowed.clone())?;
+            if x > MAX_SCALE {
+                return Err(InvalidValue::new(field, x, allowed));
+            }
+        }
+        let scaled: Vec<[f64; 2]> = points
+            .iter()
+            .map(|&[v, f]| {
+                let k = if v > 0.0 {
+                    rebound_scale
+                } else if v < 0.0 {
+                    compression_scale
+                } else {
+                    1.0
+                };
+                [v, f * k]
+            })
+            .collect();
+        Self::new(&scaled, interpolation)
     }
 
     /// The table's velocity range `(v_min, v_max)` [m/s]: beyond it the force is

@@ -29,6 +29,7 @@ macro_rules! out {
 pub mod batch;
 pub mod check;
 pub mod fit;
+pub mod fmu;
 pub mod fv;
 pub mod out;
 pub mod paper;
@@ -59,6 +60,9 @@ enum Command {
     /// The CVP test of dampers: peak force against peak velocity of sine strokes, as a
     /// damper dyno measures it, with the loops (any damper model)
     Fv(fv::FvArgs),
+    /// Pack a damper file (any model) as an FMI 2.0 Co-Simulation FMU for Simulink, Modelica
+    /// tools, Adams or fmpy
+    Fmu(fmu::FmuArgs),
     /// The frequency response of a scenario's quarter car: a stepped sine on a sinusoidal
     /// road at several amplitudes, gains and phases against frequency
     Response(response::ResponseArgs),
@@ -121,6 +125,7 @@ fn run(env: &qcar_core::Env, command: &Command) -> anyhow::Result<()> {
         Command::Paper(args) => paper::run(env, args),
         Command::Run(args) => run::run(env, args),
         Command::Fv(args) => fv::run(env, args),
+        Command::Fmu(args) => fmu::run(env, args),
         Command::Response(args) => response::run(env, args),
         Command::Check { files } => check::check(env, files),
         Command::Schema { format } => schema::run(*format),

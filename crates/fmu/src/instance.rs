@@ -1,0 +1,812 @@
+//! One FMU instance as safe Rust: the FMI 2.0 Co-Simulation state machine (instantiated,
+//! initialisation, stepping, terminated, error), the parameters, the inputs and the damper's
+//! states, and the integration of a communication step. `ffi.rs` puts the C functions over it.
+//!
+//! Between two communication points the host's stroke is continued as a polynomial: from
+//! the inputs `x_n`, `v_n` set at `t_n` and an acceleration `a` (the host's input
+//! derivative `dv/dt` when it sets one with `fmi2SetRealInputDerivatives`, otherwise the
+//! difference of the velocities set at the last two communication points),
+//! `v(t_n + τ) = v_n + a τ`, `x(t_n + τ) = x_n + v_n τ + a τ²/2`. The twin-tube's chamber
+//! pressures are integrated over the step by the damper crate's adaptive Rosenbrock method
+//! (Rodas4P2, the one `qcar rig` uses) on that stroke.
+
+use damper::ode::{Ivp, OdeSystem, SolverOptions, solve};
+use damper::{CAVITATION_PA, Damper, DamperJacobian, InvalidValue, SimError};
+use std::cell::RefCell;
+
+use crate::spec::{
+    Causality, FmuSpec, Kind, VR_CAVITATION, VR_F, VR_P, VR_P_MIN, VR_PARAM0, VR_POWER, VR_RTOL,
+    VR_V, VR_X, Variable,
+};
+
+/// Where an instance is in FMI 2.0's Co-Simulation state machine.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    /// After `fmi2Instantiate` (or `fmi2Reset`): parameters and start values may be set.
+    Instantiated,
+    /// Between `fmi2EnterInitializationMode` and `fmi2ExitInitializationMode`.
+    Initialization,
+    /// Stepping (`fmi2DoStep`).
+    StepMode,
+    /// After `fmi2Terminate`: outputs may be read.
+    Terminated,
+    /// After an error: only reading, `fmi2SetFMUstate`, `fmi2Reset` and freeing.
+    Error,
+}
+
+/// What went wrong in a call: the message for the host's logger.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum FmuError {
+    /// A call not allowed in the current phase, or an argument out of range (FMI's
+    /// `fmi2Error` without changing the state).
+    #[error("{0}")]
+    Usage(String),
+    /// A parameter the damper refuses: its name as in the model description, the value, what
+    /// is allowed.
+    #[error("parameter {0}")]
+    Parameter(InvalidValue),
+    /// A communication step the integrator could not take.
+    #[error("{0}")]
+    Step(String),
+}
+
+/// A snapshot of everything that changes while stepping (`fmi2GetFMUstate`): cheap, a few
+/// numbers and the damper's three pressures.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Snapshot {
+    phase: Phase,
+    time: f64,
+    x: f64,
+    v: f64,
+    input_acceleration: Option<f64>,
+    last: Option<(f64, f64)>,
+    states: Vec<f64>,
+}
+
+/// Number of `f64` in a serialised [`Snapshot`] with `n` states (plus one tag byte).
+fn snapshot_len(n: usize) -> usize {
+    7 + n
+}
+
+impl Snapshot {
+    /// The snapshot as bytes (`fmi2SerializeFMUstate`): a phase byte, then little-endian
+    /// `f64`s (NaN for a value that is not set).
+    pub fn to_bytes(&self) -> Vec<u8> {
+        let mut out = vec![match self.phase {
+            Phase::Instantiated => 0u8,
+            Phase::Initialization => 1,
+            Phase::StepMode => 2,
+            Phase::Terminated => 3,
+            Phase::Error => 4,
+        }];
+        let (lt, lv) = self.last.unwrap_or((f64::NAN, f64::NAN));
+        let fields = [
+            self.time,
+            self.x,
+            self.v,
+            self.input_acceleration.unwrap_or(f64::NAN),
+            lt,
+            lv,
+            self.states.len() as f64,
+        ];
+        for x in fields.iter().chain(&self.states) {
+            out.extend_from_slice(&x.to_le_bytes());
+        }
+        out
+    }
+
+    /// The snapshot of [`Self::to_bytes`], `None` unless `bytes` is one with `n` states.
+    pub fn from_bytes(bytes: &[u8], n: usize) -> Option<Self> {
+        if bytes.len() != 1 + 8 * snapshot_len(n) {
+            return None;
+        }
+        let phase = match bytes[0] {
+            0 => Phase::Instantiated,
+            1 => Phase::Initialization,
+            2 => Phase::StepMode,
+            3 => Phase::Terminated,
+            4 => Phase::Error,
+            _ => return None,
+        };
+        let f: Vec<f64> = bytes[1..]
+            .chunks_exact(8)
+            .map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes")))
+            .collect();
+        if f[6] != n as f64 {
+            return None;
+        }
+        let opt = |x: f64| (!x.is_nan()).then_some(x);
+        Some(Self {
+            phase,
+            time: f[0],
+            x: f[1],
+            v: f[2],
+            input_acceleration: opt(f[3]),
+            last: opt(f[4]).zip(opt(f[5])),
+            states: f[7..].to_vec(),
+        })
+    }
+}
+
+/// One instance of the FMU.
+pub struct Instance {
+    spec: FmuSpec,
+    variables: Vec<Variable>,
+    /// The damper parameters in [`crate::spec::FmuDamper::parameters`] order.
+    params: Vec<f64>,
+    /// For the twin-tube: which constant areas are explicit (the file's or set by the host).
+    explicit_const: [bool; 4],
+    rtol: f64,
+    /// The damper, built from the parameters at `fmi2ExitInitializationMode`.
+    model: Option<Box<dyn Damper>>,
+    phase: Phase,
+    time: f64,
+    x: f64,
+    v: f64,
+    /// `dv/dt` [m/s²] set by the host for the next step.
+    input_acceleration: Option<f64>,
+    /// `(t, v)` of the inputs at the start of the last step, for the acceleration estimate.
+    last: Option<(f64, f64)>,
+    states: Vec<f64>,
+    /// Steps the integrator took in the last communication step (for the logger).
+    pub last_steps: usize,
+}
+
+/// The stroke on one communication step, `x(t)`, `v(t)` and `a`, from its start `t0`.
+struct Stroke {
+    t0: f64,
+    x0: f64,
+    v0: f64,
+    a: f64,
+}
+
+impl Stroke {
+    fn at(&self, t: f64) -> (f64, f64) {
+        let tau = t - self.t0;
+        (
+            self.x0 + self.v0 * tau + 0.5 * self.a * tau * tau,
+            self.v0 + self.a * tau,
+        )
+    }
+}
+
+/// The damper's states driven by the step's stroke polynomial.
+struct StepSystem<'a> {
+    damper: &'a dyn Damper,
+    stroke: &'a Stroke,
+    scratch: RefCell<DamperJacobian>,
+}
+
+impl OdeSystem for StepSystem<'_> {
+    fn dim(&self) -> usize {
+        self.damper.n_states()
+    }
+
+    fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
+        let (x, v) = self.stroke.at(t);
+        self.damper.derivatives(x, v, y, dy);
+    }
+
+    fn jacobian(&self, t: f64, y: &[f64], jac: &mut [f64]) {
+        let (x, v) = self.stroke.at(t);
+        let mut scratch = self.scratch.borrow_mut();
+        self.damper.jacobian(x, v, y, &mut scratch);
+        jac.copy_from_slice(&scratch.ds_ds);
+    }
+
+    /// `∂ṡ/∂t = ∂ṡ/∂x v + ∂ṡ/∂v a` for the step's stroke.
+    fn jacobian_and_time_derivative(
+        &self,
+        t: f64,
+        y: &[f64],
+        jac: &mut [f64],
+        dfdt: &mut [f64],
+    ) -> bool {
+        let (x, v) = self.stroke.at(t);
+        let mut scratch = self.scratch.borrow_mut();
+        self.damper.jacobian(x, v, y, &mut scratch);
+        jac.copy_from_slice(&scratch.ds_ds);
+        for (i, d) in dfdt.iter_mut().enumerate() {
+            *d = scratch.ds_dx[i] * v + scratch.ds_dv[i] * self.stroke.a;
+        }
+        true
+    }
+
+    fn n_switching(&self) -> usize {
+        self.damper.n_switching()
+    }
+
+    fn switching(&self, t: f64, y: &[f64], g: &mut [f64]) {
+        let (x, v) = self.stroke.at(t);
+        self.damper.switching(x, v, y, g);
+    }
+
+    fn check_step(&self, t: f64, y: &[f64]) -> Result<(), SimError> {
+        match y.iter().position(|v| !v.is_finite()) {
+            Some(index) => Err(SimError::NonFinite { time: t, index }),
+            None => Ok(()),
+        }
+    }
+}
+
+impl Instance {
+    /// A new instance of `spec` (phase [`Phase::Instantiated`], parameters at their start
+    /// values).
+    pub fn new(spec: FmuSpec) -> Self {
+        let variables = spec.variables();
+        let params = spec.damper.parameters().iter().map(|p| p.1).collect();
+        let explicit_const = spec.damper.explicit_const_areas();
+        let rtol = spec.rtol;
+        Self {
+            spec,
+            variables,
+            params,
+            explicit_const,
+            rtol,
+            model: None,
+            phase: Phase::Instantiated,
+            time: 0.0,
+            x: 0.0,
+            v: 0.0,
+            input_acceleration: None,
+            last: None,
+            states: Vec::new(),
+            last_steps: 0,
+        }
+    }
+
+    /// The spec the instance was made from.
+    pub fn spec(&self) -> &FmuSpec {
+        &self.spec
+    }
+
+    /// The current phase.
+    pub fn phase(&self) -> Phase {
+        self.phase
+    }
+
+    /// The time of the last communication point [s].
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Back to [`Phase::Instantiated`] with the start values (`fmi2Reset`).
+    pub fn reset(&mut self) {
+        *self = Self::new(self.spec.clone());
+    }
+
+    /// Marks the instance failed (after an error the host was told of).
+    pub fn fail(&mut self) {
+        self.phase = Phase::Error;
+    }
+
+    fn variable(&self, kind: Kind, vr: u32) -> Result<&Variable, FmuError> {
+        self.variables
+            .iter()
+            .find(|v| v.kind == kind && v.vr == vr)
+            .ok_or_else(|| {
+                FmuError::Usage(format!(
+                    "no {} variable has the value reference {vr}",
+                    match kind {
+                        Kind::Real => "Real",
+                        Kind::Boolean => "Boolean",
+                    }
+                ))
+            })
+    }
+
+    /// `fmi2SetupExperiment`: the start time, and the host's tolerance as `rtol` when it
+    /// defines one (a later `fmi2SetReal` of `rtol` overrides it).
+    pub fn setup_experiment(&mut self, tolerance: Option<f64>, start: f64) -> Result<(), FmuError> {
+        if self.phase != Phase::Instantiated {
+            return Err(FmuError::Usage(
+                "fmi2SetupExperiment is allowed only after fmi2Instantiate or fmi2Reset".into(),
+            ));
+        }
+        if !start.is_finite() {
+            return Err(FmuError::Usage(format!(
+                "startTime = {start}: allowed is a finite time [s]"
+            )));
+        }
+        if let Some(tol) = tolerance {
+            check_rtol(tol).map_err(|e| FmuError::Usage(format!("tolerance: {e}")))?;
+            self.rtol = tol;
+        }
+        self.time = start;
+        Ok(())
+    }
+
+    /// `fmi2EnterInitializationMode`.
+    pub fn enter_initialization(&mut self) -> Result<(), FmuError> {
+        if self.phase != Phase::Instantiated {
+            return Err(FmuError::Usage(
+                "fmi2EnterInitializationMode is allowed only after fmi2Instantiate, \
+                 fmi2SetupExperiment or fmi2Reset"
+                    .into(),
+            ));
+        }
+        self.phase = Phase::Initialization;
+        Ok(())
+    }
+
+    /// `fmi2ExitInitializationMode`: builds the damper from the parameters (refusing one it
+    /// does not accept, by name) and puts its states at rest.
+    pub fn exit_initialization(&mut self) -> Result<(), FmuError> {
+        if self.phase != Phase::Initialization {
+            return Err(FmuError::Usage(
+                "fmi2ExitInitializationMode is allowed only in initialization mode".into(),
+            ));
+        }
+        check_rtol(self.rtol).map_err(FmuError::Parameter)?;
+        let model = self
+            .spec
+            .damper
+            .build(&self.params, &self.explicit_const)
+            .map_err(FmuError::Parameter)?;
+        check_stroke(model.as_ref(), self.x)?;
+        let mut s = vec![0.0; model.n_states()];
+        model.rest_state(&mut s);
+        self.states = s;
+        self.model = Some(model);
+        self.phase = Phase::StepMode;
+        Ok(())
+    }
+
+    /// `fmi2Terminate`.
+    pub fn terminate(&mut self) -> Result<(), FmuError> {
+        if self.phase != Phase::StepMode {
+            return Err(FmuError::Usage(
+                "fmi2Terminate is allowed only while stepping".into(),
+            ));
+        }
+        self.phase = Phase::Terminated;
+        Ok(())
+    }
+
+    /// `fmi2SetReal`: an input (any time but after terminating) or a parameter (before
+    /// initialisation ends; the damper checks them then).
+    pub fn set_real(&mut self, vr: u32, value: f64) -> Result<(), FmuError> {
+        let var = self.variable(Kind::Real, vr)?;
+        let name = var.name.clone();
+        match var.causality {
+            Causality::Output => Err(FmuError::Usage(format!(
+                "`{name}` is an output: it cannot be set"
+            ))),
+            Causality::Parameter => {
+                if !matches!(self.phase, Phase::Instantiated | Phase::Initialization) {
+                    return Err(FmuError::Usage(format!(
+                        "`{name}` is a fixed parameter: it can be set only before \
+                         fmi2ExitInitializationMode"
+                    )));
+                }
+                if vr == VR_RTOL {
+                    self.rtol = value;
+                } else {
+                    let k = (vr - VR_PARAM0) as usize;
+                    self.params[k] = value;
+                    if let Some(c) = ["a_const_ab", "a_const_ba", "a_const_bc", "a_const_cb"]
+                        .iter()
+                        .position(|n| *n == name)
+                    {
+                        self.explicit_const[c] = true;
+                    }
+                }
+                Ok(())
+            }
+            Causality::Input => {
+                if matches!(self.phase, Phase::Terminated | Phase::Error) {
+                    return Err(FmuError::Usage(format!(
+                        "`{name}` cannot be set after fmi2Terminate or an error"
+                    )));
+                }
+                if !value.is_finite() {
+                    return Err(FmuError::Usage(format!(
+                        "input `{name}` = {value}: allowed is a finite number"
+                    )));
+                }
+                if vr == VR_X {
+                    if let Some(model) = &self.model {
+                        check_stroke(model.as_ref(), value)?;
+                    }
+                    self.x = value;
+                } else {
+                    debug_assert_eq!(vr, VR_V);
+                    self.v = value;
+                }
+                Ok(())
+            }
+        }
+    }
+
+    /// `fmi2SetRealInputDerivatives`: the first derivative of `v` (its acceleration
+    /// [m/s²]) for the next step; that of `x` is `v` and is accepted only as such.
+    pub fn set_input_derivative(
+        &mut self,
+        vr: u32,
+        order: i32,
+        value: f64,
+    ) -> Result<(), FmuError> {
+        let name = self.variable(Kind::Real, vr)?.name.clone();
+        if order != 1 {
+            return Err(FmuError::Usage(format!(
+                "input derivative of order {order} of `{name}`: this FMU interpolates with \
+                 the first derivative only"
+            )));
+        }
+        if !value.is_finite() {
+            return Err(FmuError::Usage(format!(
+                "derivative of `{name}` = {value}: allowed is a finite number"
+            )));
+        }
+        match vr {
+            VR_V => self.input_acceleration = Some(value),
+            // dx/dt is the input v: the stroke polynomial uses v
+            VR_X => {}
+            _ => {
+                return Err(FmuError::Usage(format!(
+                    "`{name}` is not an input: it has no input derivative"
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    /// `fmi2GetReal` of one value reference.
+    pub fn get_real(&self, vr: u32) -> Result<f64, FmuError> {
+        let var = self.variable(Kind::Real, vr)?;
+        Ok(match vr {
+            VR_X => self.x,
+            VR_V => self.v,
+            VR_RTOL => self.rtol,
+            VR_F | VR_POWER | VR_P_MIN => {
+                let Some(model) = &self.model else {
+                    return Err(FmuError::Usage(format!(
+                        "output `{}` is known only after fmi2ExitInitializationMode",
+                        var.name
+                    )));
+                };
+                let f = model.force(self.x, self.v, &self.states);
+                match vr {
+                    VR_F => f,
+                    VR_POWER => f * self.v,
+                    _ => self.states.iter().copied().fold(f64::INFINITY, f64::min),
+                }
+            }
+            _ if VR_P.contains(&vr) => {
+                let k = VR_P.iter().position(|&r| r == vr).expect("a pressure");
+                if self.model.is_none() {
+                    return Err(FmuError::Usage(format!(
+                        "output `{}` is known only after fmi2ExitInitializationMode",
+                        var.name
+                    )));
+                }
+                self.states[k]
+            }
+            _ => self.params[(vr - VR_PARAM0) as usize],
+        })
+    }
+
+    /// `fmi2GetBoolean` of one value reference (the cavitation indicator).
+    pub fn get_boolean(&self, vr: u32) -> Result<bool, FmuError> {
+        let var = self.variable(Kind::Boolean, vr)?;
+        debug_assert_eq!(vr, VR_CAVITATION);
+        if self.model.is_none() {
+            return Err(FmuError::Usage(format!(
+                "output `{}` is known only after fmi2ExitInitializationMode",
+                var.name
+            )));
+        }
+        Ok(self.states.iter().any(|&p| p < CAVITATION_PA))
+    }
+
+    /// `fmi2DoStep` from the communication point `t` [s] over `h` [s]: the damper's states
+    /// integrated on the stroke polynomial (module docs); the inputs at the end are the
+    /// polynomial's, until the host sets new ones.
+    pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), FmuError> {
+        if self.phase != Phase::StepMode {
+            return Err(FmuError::Usage(
+                "fmi2DoStep is allowed only after fmi2ExitInitializationMode".into(),
+            ));
+        }
+        if !(h.is_finite() && h > 0.0) {
+            return Err(FmuError::Usage(format!(
+                "communicationStepSize = {h}: allowed is a finite step > 0 [s]"
+            )));
+        }
+        let tol = 1e-9 * self.time.abs().max(h).max(1.0);
+        let off = (t - self.time).abs();
+        if off.is_nan() || off > tol {
+            return Err(FmuError::Usage(format!(
+                "currentCommunicationPoint = {t} s, but the FMU is at {} s (the end of the \
+                 last step): steps must follow each other (or restore a state with \
+                 fmi2SetFMUstate)",
+                self.time
+            )));
+        }
+        let model = self.model.as_deref().expect("stepping has a model");
+        let a = match (self.input_acceleration, self.last) {
+            (Some(a), _) => a,
+            (None, Some((t_last, v_last))) if t > t_last => (self.v - v_last) / (t - t_last),
+            _ => 0.0,
+        };
+        let stroke = Stroke {
+            t0: t,
+            x0: self.x,
+            v0: self.v,
+            a,
+        };
+        let (x_end, v_end) = stroke.at(t + h);
+        check_stroke(model, x_end).map_err(|e| FmuError::Step(e.to_string()))?;
+        let mut steps = 0;
+        if model.n_states() > 0 {
+            let system = StepSystem {
+                damper: model,
+                stroke: &stroke,
+                scratch: RefCell::new(DamperJacobian::zeros(model.n_states())),
+            };
+            let options = SolverOptions::with_rtol(self.rtol);
+            let atol: Vec<f64> = model.state_scales().iter().map(|s| s * self.rtol).collect();
+            let mut end = self.states.clone();
+            let stats = solve(
+                &Ivp {
+                    system: &system,
+                    t0: t,
+                    y0: &self.states,
+                    t_end: t + h,
+                    atol: &atol,
+                },
+                std::iter::once(t + h),
+                &options,
+                &mut |_, y| {
+                    end.copy_from_slice(y);
+                    Ok(())
+                },
+            )
+            .map_err(|e| {
+                FmuError::Step(format!(
+                    "the step from t = {t} s over {h} s failed (stroke {:.6} m to {x_end:.6} \
+                     m, velocity {:.6} to {v_end:.6} m/s): {e}",
+                    self.x, self.v
+                ))
+            })?;
+            steps = stats.steps as usize;
+            self.states = end;
+        }
+        self.last_steps = steps;
+        self.last = Some((t, self.v));
+        self.input_acceleration = None;
+        self.time = t + h;
+        self.x = x_end;
+        self.v = v_end;
+        Ok(())
+    }
+
+    /// The state for `fmi2GetFMUstate`.
+    pub fn snapshot(&self) -> Snapshot {
+        Snapshot {
+            phase: self.phase,
+            time: self.time,
+            x: self.x,
+            v: self.v,
+            input_acceleration: self.input_acceleration,
+            last: self.last,
+            states: self.states.clone(),
+        }
+    }
+
+    /// `fmi2SetFMUstate`: back to a snapshot of this instance taken while stepping (or
+    /// after terminating).
+    pub fn restore(&mut self, s: &Snapshot) -> Result<(), FmuError> {
+        if self.model.is_none() || !matches!(s.phase, Phase::StepMode | Phase::Terminated) {
+            return Err(FmuError::Usage(
+                "fmi2SetFMUstate: this FMU restores only states taken after \
+                 fmi2ExitInitializationMode, into an instance past it"
+                    .into(),
+            ));
+        }
+        if s.states.len() != self.states.len() {
+            return Err(FmuError::Usage(
+                "fmi2SetFMUstate: the state is of another damper".into(),
+            ));
+        }
+        self.phase = s.phase;
+        self.time = s.time;
+        self.x = s.x;
+        self.v = s.v;
+        self.input_acceleration = s.input_acceleration;
+        self.last = s.last;
+        self.states.clone_from(&s.states);
+        Ok(())
+    }
+
+    /// Number of the damper's states (for deserialising a snapshot).
+    pub fn n_states(&self) -> usize {
+        self.states.len()
+    }
+}
+
+/// `rtol` must be a finite tolerance in [1e-12, 0.1].
+fn check_rtol(rtol: f64) -> Result<(), InvalidValue> {
+    if rtol.is_finite() && (1e-12..=0.1).contains(&rtol) {
+        Ok(())
+    } else {
+        Err(InvalidValue::new(
+            "rtol",
+            rtol,
+            "a relative tolerance in [1e-12, 0.1] [-]",
+        ))
+    }
+}
+
+/// The stroke `x` must stay inside the damper (`|x| < l` for the twin-tube).
+fn check_stroke(model: &dyn Damper, x: f64) -> Result<(), FmuError> {
+    let limit = model.stroke_limit();
+    if x.abs() < limit {
+        Ok(())
+    } else {
+        Err(FmuError::Usage(format!(
+            "stroke x = {x} m is beyond the damper's stroke limit |x| < {limit} m (the piston \
+             would leave the inner cylinder, eq. 2.10)"
+        )))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::spec::FmuDamper;
+
+    fn twin_tube() -> FmuSpec {
+        FmuSpec {
+            guid: "{test}".into(),
+            model_name: "paper".into(),
+            damper: FmuDamper::TwinTube {
+                params: damper::TwinTubeParams::paper(),
+                orifice_law: damper::OrificeLaw::default(),
+            },
+            rtol: 1e-6,
+        }
+    }
+
+    fn stepping(spec: FmuSpec) -> Instance {
+        let mut i = Instance::new(spec);
+        i.setup_experiment(None, 0.0).unwrap();
+        i.enter_initialization().unwrap();
+        i.exit_initialization().unwrap();
+        i
+    }
+
+    #[test]
+    fn calls_out_of_order_are_refused_and_change_nothing() {
+        let mut i = Instance::new(twin_tube());
+        assert!(matches!(i.do_step(0.0, 1e-3), Err(FmuError::Usage(_))));
+        assert!(i.get_real(VR_F).is_err(), "no force before initialisation");
+        assert!(i.exit_initialization().is_err());
+        let mut i = stepping(twin_tube());
+        // a parameter is fixed once initialised; an output is never set
+        let a1 = VR_PARAM0 + 1;
+        assert!(i.set_real(a1, 4e-4).is_err());
+        assert!(i.set_real(VR_F, 1.0).is_err());
+        assert!(i.set_real(999, 1.0).is_err());
+        // the steps must follow each other
+        assert!(i.do_step(0.5, 1e-3).is_err());
+        assert!(i.do_step(0.0, 0.0).is_err());
+        assert!(i.do_step(0.0, f64::NAN).is_err());
+        assert_eq!(i.phase(), Phase::StepMode);
+        i.do_step(0.0, 1e-3).unwrap();
+        assert_eq!(i.time(), 1e-3);
+    }
+
+    #[test]
+    fn a_parameter_the_damper_refuses_is_named_at_initialisation() {
+        let mut i = Instance::new(twin_tube());
+        i.set_real(VR_PARAM0 + 2, 1e-4).unwrap(); // a2 < a1
+        i.enter_initialization().unwrap();
+        let e = i.exit_initialization().unwrap_err().to_string();
+        assert!(e.contains("`a2`"), "{e}");
+        assert!(e.contains("a2 > a1"), "{e}");
+        let mut i = Instance::new(twin_tube());
+        i.set_real(VR_RTOL, 0.5).unwrap();
+        i.enter_initialization().unwrap();
+        assert!(
+            i.exit_initialization()
+                .unwrap_err()
+                .to_string()
+                .contains("rtol")
+        );
+    }
+
+    #[test]
+    fn a_stroke_beyond_the_cylinder_is_an_error_not_a_crash() {
+        let mut i = stepping(twin_tube());
+        let e = i.set_real(VR_X, 0.3).unwrap_err().to_string();
+        assert!(e.contains("stroke limit"), "{e}");
+        // moving out during the step
+        i.set_real(VR_X, 0.19).unwrap();
+        i.set_real(VR_V, 100.0).unwrap();
+        let e = i.do_step(0.0, 1e-3).unwrap_err();
+        assert!(matches!(e, FmuError::Step(_)), "{e}");
+    }
+
+    #[test]
+    fn the_damper_at_rest_gives_no_force_and_the_chamber_pressures_are_p0() {
+        let mut i = stepping(twin_tube());
+        for k in 0..10 {
+            i.do_step(k as f64 * 1e-3, 1e-3).unwrap();
+        }
+        assert_eq!(i.get_real(VR_F).unwrap(), 0.0);
+        for vr in VR_P {
+            assert_eq!(i.get_real(vr).unwrap(), 6.0e5);
+        }
+        assert!(!i.get_boolean(VR_CAVITATION).unwrap());
+    }
+
+    #[test]
+    fn a_linear_damper_gives_c_v_and_dissipates() {
+        let spec = FmuSpec {
+            damper: FmuDamper::Linear { c_n_s_m: 1500.0 },
+            ..twin_tube()
+        };
+        let mut i = stepping(spec);
+        i.set_real(VR_V, -0.4).unwrap();
+        assert_eq!(i.get_real(VR_F).unwrap(), -600.0);
+        assert_eq!(i.get_real(VR_POWER).unwrap(), 240.0);
+        assert!(i.get_boolean(VR_CAVITATION).is_err(), "no pressures");
+    }
+
+    #[test]
+    fn unset_constant_areas_follow_delta0_and_set_ones_stay() {
+        // a_const_ab follows δ0 · a_max_ba unless the host sets it
+        let mut i = Instance::new(twin_tube());
+        let delta0 = VR_PARAM0 + 11;
+        i.set_real(delta0, 0.2).unwrap();
+        i.enter_initialization().unwrap();
+        i.exit_initialization().unwrap();
+        let names: Vec<&str> = i.spec.damper.parameters().iter().map(|p| p.0).collect();
+        assert_eq!(names[11], "delta0");
+        let moved = i
+            .model
+            .as_ref()
+            .unwrap()
+            .force(0.0, 0.0, &[6.1e5, 6.0e5, 6.0e5]);
+        let mut j = Instance::new(twin_tube());
+        j.set_real(delta0, 0.2).unwrap();
+        j.set_real(VR_PARAM0 + 7, 0.1 * 2.04e-5).unwrap(); // a_const_ab as the paper's
+        j.enter_initialization().unwrap();
+        j.exit_initialization().unwrap();
+        // the force depends on the pressures only: the same here, the flows differ
+        let kept = j
+            .model
+            .as_ref()
+            .unwrap()
+            .force(0.0, 0.0, &[6.1e5, 6.0e5, 6.0e5]);
+        assert_eq!(moved, kept);
+        let mut d1 = [0.0; 3];
+        let mut d2 = [0.0; 3];
+        let s = [6.1e5, 6.0e5, 6.0e5];
+        i.model.as_ref().unwrap().derivatives(0.0, 0.0, &s, &mut d1);
+        j.model.as_ref().unwrap().derivatives(0.0, 0.0, &s, &mut d2);
+        assert!(
+            d1[0] != d2[0],
+            "a_const_ab followed delta0 in one, not the other"
+        );
+    }
+
+    #[test]
+    fn a_snapshot_restores_the_step_bit_for_bit_and_survives_bytes() {
+        let mut i = stepping(twin_tube());
+        i.set_real(VR_V, 0.3).unwrap();
+        i.do_step(0.0, 1e-3).unwrap();
+        let snap = i.snapshot();
+        i.do_step(1e-3, 1e-3).unwrap();
+        let f = i.get_real(VR_F).unwrap();
+        i.restore(&snap).unwrap();
+        i.do_step(1e-3, 1e-3).unwrap();
+        assert_eq!(i.get_real(VR_F).unwrap(), f);
+        let bytes = snap.to_bytes();
+        let back = Snapshot::from_bytes(&bytes, 3).unwrap();
+        assert_eq!(back, snap);
+        assert!(Snapshot::from_bytes(&bytes, 2).is_none());
+        assert!(Snapshot::from_bytes(&bytes[1..], 3).is_none());
+    }
+}

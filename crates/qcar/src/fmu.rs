@@ -1,0 +1,250 @@
+//! `qcar fmu`: a damper file of any model packed as an FMI 2.0 Co-Simulation FMU — the
+//! model description and the resource file of `qcar-fmu`, its `cdylib` as the binary, and a
+//! documentation page — written atomically as one zip file.
+
+use std::hash::{Hash, Hasher};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use qcar_core::scenario::DamperSpec;
+use qcar_fmu::spec::{Causality, FmuDamper, FmuSpec, Kind};
+
+/// The file name of the FMU binary that `cargo build -p qcar-fmu` writes (Linux).
+pub const LIBRARY_FILE: &str = "libqcar_fmu.so";
+
+/// The environment variable that names the FMU binary to pack (else it is looked for beside
+/// the `qcar` executable).
+pub const LIBRARY_ENV: &str = "QCAR_FMU_LIBRARY";
+
+/// The FMU damper of a resolved damper spec (`qcar_core::scenario::damper_from_file`'s),
+/// the twin-tube with `law`.
+pub fn fmu_damper(spec: &DamperSpec, law: damper::OrificeLaw) -> Result<FmuDamper> {
+    Ok(match spec {
+        DamperSpec::TwinTube { params } => FmuDamper::TwinTube {
+            params: params.clone(),
+            orifice_law: law,
+        },
+        DamperSpec::Linear { c_n_s_m } => FmuDamper::Linear { c_n_s_m: *c_n_s_m },
+        DamperSpec::PiecewiseLinear(p) => FmuDamper::PiecewiseLinear(*p),
+        DamperSpec::Map(m) => FmuDamper::Map {
+            table: m
+                .table
+                .clone()
+                .context("the map damper has no table after reading its file")?,
+            interpolation: m.interpolation,
+            rebound_scale: m.rebound_scale,
+            compression_scale: m.compression_scale,
+        },
+        DamperSpec::File { path } => bail!(
+            "a damper file that names another damper file ({}): give that file to `qcar fmu`",
+            path.display()
+        ),
+    })
+}
+
+/// The FMI model identifier of a damper file: `qcar_` and its stem, every character that is
+/// not an ASCII letter, digit or `_` replaced by `_` (a C identifier and a file name).
+pub fn model_identifier(damper_file: &Path) -> String {
+    let stem = damper_file
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let clean: String = stem
+        .chars()
+        .take(64)
+        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+        .collect();
+    format!("qcar_{clean}")
+}
+
+/// A GUID for `spec`'s content (its damper, tolerance and name, and qcar's version): the
+/// same damper packed again gets the same GUID, another damper another.
+pub fn guid_of(damper: &FmuDamper, model_name: &str, rtol: f64) -> String {
+    let text = serde_json::to_string(&(damper, model_name, rtol, env!("CARGO_PKG_VERSION")))
+        .unwrap_or_default();
+    let word = |salt: u64| {
+        let mut h = std::hash::DefaultHasher::new();
+        salt.hash(&mut h);
+        text.hash(&mut h);
+        h.finish()
+    };
+    let (a, b) = (word(1), word(2));
+    format!(
+        "{{{:08x}-{:04x}-{:04x}-{:04x}-{:012x}}}",
+        a >> 32,
+        (a >> 16) & 0xffff,
+        a & 0xffff,
+        b >> 48,
+        b & 0xffff_ffff_ffff
+    )
+}
+
+/// The FMU binary to pack: `explicit`, else the file named by [`LIBRARY_ENV`], else
+/// [`LIBRARY_FILE`] beside the running executable (where cargo puts both).
+pub fn find_library(explicit: Option<&Path>) -> Result<PathBuf> {
+    if let Some(p) = explicit {
+        if !p.is_file() {
+            bail!("--library {}: no such file", p.display());
+        }
+        return Ok(p.to_path_buf());
+    }
+    if let Some(p) = std::env::var_os(LIBRARY_ENV) {
+        let p = PathBuf::from(p);
+        if !p.is_file() {
+            bail!("{LIBRARY_ENV}={}: no such file", p.display());
+        }
+        return Ok(p);
+    }
+    let exe = std::env::current_exe().context("cannot locate the qcar executable")?;
+    let dir = exe.parent().unwrap_or(Path::new("."));
+    for candidate in [dir.join(LIBRARY_FILE), dir.join("deps").join(LIBRARY_FILE)] {
+        if candidate.is_file() {
+            return Ok(candidate);
+        }
+    }
+    bail!(
+        "the FMU binary {LIBRARY_FILE} is not beside {} (build it with `cargo build --release \
+         -p qcar-fmu`, or name it with --library or {LIBRARY_ENV})",
+        exe.display()
+    )
+}
+
+/// What [`write_fmu`] wrote.
+#[derive(Debug, Clone)]
+pub struct Written {
+    /// The FMU file.
+    pub path: PathBuf,
+    /// Its model identifier.
+    pub model_identifier: String,
+    /// Its GUID.
+    pub guid: String,
+    /// Number of variables (inputs, outputs, parameters).
+    pub variables: usize,
+}
+
+/// Writes the FMU of `spec` with the binary `library` to `out` (atomically: a temporary file
+/// beside it, renamed when complete).
+pub fn write_fmu(
+    spec: &FmuSpec,
+    model_identifier: &str,
+    library: &Path,
+    out: &Path,
+) -> Result<Written> {
+    let binary = std::fs::read(library)
+        .with_context(|| format!("cannot read the FMU binary {}", library.display()))?;
+    let tool = format!("qcar {}", env!("CARGO_PKG_VERSION"));
+    let xml = qcar_fmu::model_description(spec, model_identifier, &tool);
+    let resource = serde_json::to_string_pretty(spec)?;
+    let doc = documentation(spec, model_identifier);
+    let dir = out
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir)
+        .with_context(|| format!("cannot create the folder {}", dir.display()))?;
+    let tmp = tempfile::NamedTempFile::new_in(dir)
+        .with_context(|| format!("cannot write in {}", dir.display()))?;
+    {
+        let mut zip = zip::ZipWriter::new(tmp.as_file());
+        let deflate = zip::write::SimpleFileOptions::default()
+            .compression_method(zip::CompressionMethod::Deflated)
+            .unix_permissions(0o644);
+        let files: [(String, &[u8], u32); 4] = [
+            ("modelDescription.xml".into(), xml.as_bytes(), 0o644),
+            (
+                format!("binaries/linux64/{model_identifier}.so"),
+                &binary,
+                0o755,
+            ),
+            (
+                format!("resources/{}", qcar_fmu::RESOURCE_FILE),
+                resource.as_bytes(),
+                0o644,
+            ),
+            ("documentation/index.html".into(), doc.as_bytes(), 0o644),
+        ];
+        for (name, bytes, mode) in files {
+            zip.start_file(name, deflate.unix_permissions(mode))?;
+            zip.write_all(bytes)?;
+        }
+        zip.finish()?;
+    }
+    tmp.persist(out)
+        .with_context(|| format!("cannot write {}", out.display()))?;
+    Ok(Written {
+        path: out.to_path_buf(),
+        model_identifier: model_identifier.to_string(),
+        guid: spec.guid.clone(),
+        variables: spec.variables().len(),
+    })
+}
+
+/// `text` escaped for HTML.
+fn html(text: &str) -> String {
+    text.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}
+
+/// The FMU's `documentation/index.html`: what the damper is, the sign conventions, the
+/// variables with their units and start values, and how the step is computed.
+fn documentation(spec: &FmuSpec, model_identifier: &str) -> String {
+    let mut rows = String::new();
+    for v in spec.variables() {
+        let causality = match v.causality {
+            Causality::Input => "input",
+            Causality::Output => "output",
+            Causality::Parameter => "parameter",
+        };
+        let kind = match v.kind {
+            Kind::Real => "Real",
+            Kind::Boolean => "Boolean",
+        };
+        rows.push_str(&format!(
+            "<tr><td><code>{}</code></td><td>{causality}</td><td>{kind}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
+            html(&v.name),
+            v.unit.unwrap_or("–"),
+            v.start.map_or("–".to_string(), |s| format!("{s:?}")),
+            html(&v.description)
+        ));
+    }
+    format!(
+        r#"<!DOCTYPE html>
+<html><head><meta charset="utf-8"><title>{name}: qcar damper FMU</title></head>
+<body>
+<h1>{name} — a qcar damper as an FMI 2.0 Co-Simulation FMU</h1>
+<p>Model: {label}. Model identifier <code>{id}</code>, GUID <code>{guid}</code>.</p>
+<h2>Conventions</h2>
+<ul>
+<li>SI units; pressures absolute.</li>
+<li>The stroke <code>x</code> is the piston's displacement from mid-stroke, positive in extension
+(rebound); <code>v = dx/dt</code>. Set both at every communication point.</li>
+<li>The force <code>F</code> is positive in rebound (tension): the damper resists extension with
+<code>F &gt; 0</code> and compression with <code>F &lt; 0</code>, and absorbs the power <code>F v &ge; 0</code>.
+Apply <code>+F</code> to pull the two ends together (a host whose strut force is positive in
+compression uses <code>-F</code>).</li>
+</ul>
+<h2>Between communication points</h2>
+<p>The stroke is continued from the inputs at the step's start as <code>v(t) = v_n + a (t - t_n)</code>,
+<code>x(t) = x_n + v_n (t - t_n) + a (t - t_n)^2 / 2</code>, with <code>a</code> the host's input
+derivative of <code>v</code> (<code>fmi2SetRealInputDerivatives</code>) or the difference of the last two
+velocities set. The twin-tube's three chamber pressures are integrated over the step by qcar's
+Rosenbrock method (Rodas4P2, relative tolerance <code>rtol</code>, absolute <code>rtol · p0</code>). A step
+it cannot take, or a stroke beyond the damper's length, is an <code>fmi2Error</code> with the reason in
+the log. Parameters are checked at <code>fmi2ExitInitializationMode</code>.</p>
+<h2>Variables</h2>
+<table border="1" cellspacing="0" cellpadding="3">
+<tr><th>name</th><th>causality</th><th>type</th><th>unit</th><th>start</th><th>description</th></tr>
+{rows}</table>
+<p>Written by qcar {version}; the model is Ferdek &amp; Łuczko, <i>Modeling and analysis of a twin-tube
+hydraulic shock absorber</i>, J. Theor. Appl. Mech. 50(2), 2012.</p>
+</body></html>
+"#,
+        name = html(&spec.model_name),
+        label = html(spec.damper.model_label()),
+        id = html(model_identifier),
+        guid = html(&spec.guid),
+        version = env!("CARGO_PKG_VERSION"),
+    )
+}
