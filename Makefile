@@ -50,12 +50,12 @@ curves:
 	$(CARGO) build --release -p qcar
 	target/release/qcar fv scenarios/dampers/hard.json scenarios/dampers/medium.json \
 	  scenarios/dampers/soft.json scenarios/dampers/hard_linear.json \
-	  scenarios/dampers/hard_asymmetric.json --export map --out $(OUT)/curves/fv
+	  scenarios/dampers/hard_asymmetric.json --export map,csv,chrono --out $(OUT)/curves/fv
 	target/release/qcar response scenarios/eusama.json --damper scenarios/dampers/hard.json \
 	  --damper scenarios/dampers/soft.json --out $(OUT)/curves/response
 	target/release/qcar run scenarios/speed_bump_10ms.json --plot --no-mcap \
 	  --csv $(OUT)/curves/speed_bump_10ms.csv --out $(OUT)/curves/speed_bump_10ms
-	@echo "files: $(OUT)/curves/ (fv/: fv.csv, fv.json, cvp.png, loops.png, *_cvp_map.json; response/: response.csv, response.json, response.png; speed_bump_10ms/timeseries.png)"
+	@echo "files: $(OUT)/curves/ (fv/: fv.csv, fv.json, cvp.png, loops.png, *_cvp_map.json/.csv, *_chrono_shock.json; response/: response.csv, response.json, response.png; speed_bump_10ms/timeseries.png)"
 
 ## bench-response: the default sweep of `qcar response` (3 amplitudes x 30 frequencies) on
 ## the shipped twin-tube car (speed bump scenario, hard tuning), 1 and 2 threads: wall and CPU

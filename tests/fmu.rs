@@ -255,3 +255,39 @@ fn qcar_fmu_refuses_what_it_cannot_pack() {
     );
     assert!(err.contains("rtol"), "{err}");
 }
+
+#[test]
+fn a_map_damper_fmu_interpolates_its_table_and_scales_it_by_parameter() {
+    if !python_has("fmu map damper", "fmpy", INSTALL) {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let map = dir.path().join("map.json");
+    std::fs::write(
+        &map,
+        r#"{"model": "map", "interpolation": "linear",
+            "table": [[-1.0, -800.0], [0.0, 0.0], [1.0, 2000.0]]}"#,
+    )
+    .unwrap();
+    let fmu = dir.path().join("map.fmu");
+    qcar_ok(
+        dir.path(),
+        &["fmu", map.to_str().unwrap(), "--out", fmu.to_str().unwrap()],
+    );
+    let fmu = fmu.to_str().unwrap();
+    let f = |v: &str, sets: &[&str]| -> f64 {
+        let mut args = vec!["force", fmu, v];
+        args.extend_from_slice(sets);
+        python_json(SCRIPT, &args)["F"].as_f64().unwrap()
+    };
+    assert_eq!(f("0.5", &[]), 1000.0);
+    assert_eq!(f("-0.5", &[]), -400.0);
+    assert_eq!(f("0.5", &["rebound_scale=2"]), 2000.0);
+    assert_eq!(
+        f("-0.5", &["rebound_scale=2"]),
+        -400.0,
+        "only the rebound half"
+    );
+    // beyond the table: along the end segment, as qcar's map damper
+    assert_eq!(f("1.5", &[]), 3000.0);
+}

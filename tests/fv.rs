@@ -267,3 +267,109 @@ fn a_map_tested_beyond_its_table_says_so_and_hostile_names_do_no_harm() {
     let e = qcar_err(d, &["fv", "map.json", "--amplitude", "1e-12"]);
     assert!(e.contains("--amplitude 1e-12"), "{e}");
 }
+
+/// The keys of a Chrono TSDA object that select another force functor than the velocity–force
+/// damper (`ReadTSDAFunctorJSON`: a spring, a linear or degressive damper, a 2-D map).
+const CHRONO_OTHER_FUNCTORS: [&str; 6] = [
+    "Spring Coefficient",
+    "Spring Curve Data",
+    "Damping Coefficient",
+    "Map Data",
+    "Degressivity Compression",
+    "Degressivity Expansion",
+];
+
+#[test]
+fn the_cvp_exports_as_a_chrono_shock_and_a_csv_that_reads_back() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let hard = qcar_testkit::repo_path("scenarios/dampers/hard.json");
+    std::fs::copy(&hard, d.join("hard.json")).unwrap();
+    let out = qcar_ok(
+        d,
+        &[
+            "fv",
+            "hard.json",
+            "--export",
+            "map,csv,chrono",
+            "--out",
+            "fv",
+        ],
+    );
+    assert!(out.contains("hard_chrono_shock.json"), "{out}");
+    let map = read_json(&d.join("fv/hard_cvp_map.json"));
+    let table = map["table"].clone();
+    // Chrono's own file: a "Shock" whose velocity-force table is "Damping Curve Data"
+    let shipped = read_json(&qcar_testkit::repo_path(
+        "tests/fixtures/chrono/DoubleWishboneCurve_Shock.json",
+    ));
+    let shipped_curve = &shipped["Shock"]["Damping Curve Data"];
+    let chrono = read_json(&d.join("fv/hard_chrono_shock.json"));
+    let obj = chrono.as_object().expect("a JSON object");
+    assert_eq!(obj.keys().collect::<Vec<_>>(), ["Damping Curve Data"]);
+    for key in CHRONO_OTHER_FUNCTORS {
+        assert!(
+            shipped["Shock"].get(key).is_none(),
+            "the fixture is a curve damper"
+        );
+    }
+    let curve = &chrono["Damping Curve Data"];
+    assert_eq!(curve, &table, "the same points as the map damper");
+    // the structure of the shipped table: rows of two numbers, v increasing through [0, 0],
+    // F of the sign of v (Chrono negates it into the TSDA force)
+    for rows in [shipped_curve, curve] {
+        let rows = rows.as_array().unwrap();
+        let mut last = f64::NEG_INFINITY;
+        assert!(rows.iter().any(|r| r[0] == 0.0 && r[1] == 0.0));
+        for r in rows {
+            let r = r.as_array().unwrap();
+            assert_eq!(r.len(), 2);
+            let (v, f) = (r[0].as_f64().unwrap(), r[1].as_f64().unwrap());
+            assert!(v > last, "v increasing");
+            assert!(f * v >= 0.0, "F of the sign of v: [{v}, {f}]");
+            last = v;
+        }
+    }
+    // pasted into the shipped Shock, it stays a curve damper with its locations
+    let mut merged = shipped["Shock"].clone();
+    for (k, v) in obj {
+        merged[k] = v.clone();
+    }
+    let keys: Vec<&String> = merged.as_object().unwrap().keys().collect();
+    assert_eq!(keys.len(), 3, "{keys:?}");
+    // the CSV holds the same points and is a map damper's file
+    let csv = std::fs::read_to_string(d.join("fv/hard_cvp_map.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(lines.next(), Some("v_m_s,force_n"));
+    let points: Vec<[f64; 2]> = lines
+        .map(|l| {
+            let (v, f) = l.split_once(',').unwrap();
+            [v.parse().unwrap(), f.parse().unwrap()]
+        })
+        .collect();
+    let want: Vec<[f64; 2]> = serde_json::from_value(table).unwrap();
+    assert_eq!(
+        points, want,
+        "the CSV's numbers are the table's, bit for bit"
+    );
+    std::fs::write(
+        d.join("from_csv.json"),
+        r#"{"model": "map", "file": "fv/hard_cvp_map.csv"}"#,
+    )
+    .unwrap();
+    qcar_ok(d, &["fv", "from_csv.json", "--out", "again"]);
+    let first = read_json(&d.join("fv/fv.json"));
+    let again = read_json(&d.join("again/fv.json"));
+    // the map through its points: the CVP of the CVP is the CVP
+    for (a, b) in first["rows"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip(again["rows"].as_array().unwrap())
+    {
+        for key in ["force_rebound_n", "force_compression_n"] {
+            let (a, b) = (a[key].as_f64().unwrap(), b[key].as_f64().unwrap());
+            assert!((a - b).abs() <= 1e-6 * a.abs(), "{key}: {a} vs {b}");
+        }
+    }
+}

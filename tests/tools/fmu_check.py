@@ -16,6 +16,9 @@ usage:
   python3 fmu_check.py bad-parameter FMU NAME VALUE
       sets parameter NAME to VALUE before initialisation; prints {"status": ..., "log": [...]}
       with fmpy's status of the step that refused it and the FMU's log messages
+  python3 fmu_check.py force FMU V [NAME=VALUE ...]
+      the force at x = 0 and stroke velocity V with the parameters set before initialisation;
+      prints {"F": ...}
   python3 fmu_check.py state FMU
       fmi2GetFMUstate / fmi2SetFMUstate and the serialised state: a step taken twice from the
       same saved state gives the same force; prints {"first": F, "again": F, "serialised": F}
@@ -309,6 +312,13 @@ def state(path):
     print(json.dumps({"first": first, "again": again, "serialised": serialised}))
 
 
+def force(path, v, sets):
+    d = Damper(path, start_values={k: float(x) for k, x in (a.split("=") for a in sets)})
+    f = d.force(0.0, v)
+    d.close()
+    print(json.dumps({"F": f}))
+
+
 def main():
     cmd, path = sys.argv[1], sys.argv[2]
     if cmd == "validate":
@@ -320,6 +330,8 @@ def main():
         quarter_car(path, sys.argv[3], float(sys.argv[4]))
     elif cmd == "bad-parameter":
         bad_parameter(path, sys.argv[3], float(sys.argv[4]))
+    elif cmd == "force":
+        force(path, float(sys.argv[3]), sys.argv[4:])
     elif cmd == "state":
         state(path)
     else:

@@ -286,6 +286,45 @@ pub fn cvp_table(rows: &[FvRow], label: &str) -> Option<Vec<[f64; 2]>> {
     Some(table)
 }
 
+/// What a test exports of each damper's CVP (`qcar fv --export`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Export {
+    /// `<label>_cvp_map.json`: a map-damper file that qcar reads back.
+    Map,
+    /// `<label>_cvp_map.csv`: the points `v [m/s], F [N]` with a header, for any tool (and
+    /// a map damper's `file`).
+    Csv,
+    /// `<label>_chrono_shock.json`: the force part of a Chrono::Vehicle suspension's
+    /// `"Shock"` object, `{"Damping Curve Data": [[v, F], ...]}` (Chrono 9's
+    /// `ReadTSDAFunctorJSON`: a `NonlinearDamperForce`; `docs/curves.md`).
+    Chrono,
+}
+
+impl Export {
+    /// The file name of `label`'s export.
+    pub fn file_name(self, label: &str) -> String {
+        match self {
+            Export::Map => format!("{label}_cvp_map.json"),
+            Export::Csv => format!("{label}_cvp_map.csv"),
+            Export::Chrono => format!("{label}_chrono_shock.json"),
+        }
+    }
+}
+
+/// The key of Chrono::Vehicle's JSON for a damper's velocity–force table (Chrono 9:
+/// `src/chrono/input_output/ChUtilsJSON.cpp`, `ReadTSDAFunctorJSON`; `"Curve Data"` in
+/// Chrono 8).
+pub const CHRONO_CURVE_KEY: &str = "Damping Curve Data";
+
+/// The CSV text of a map's points, with the header qcar's map reader skips.
+pub fn map_csv_text(table: &[[f64; 2]]) -> String {
+    let mut text = String::from("v_m_s,force_n\n");
+    for [v, f] in table {
+        text.push_str(&format!("{v:?},{f:?}\n"));
+    }
+    text
+}
+
 /// The files a test wrote.
 pub struct Written {
     /// Every file, in the order written.
@@ -295,14 +334,14 @@ pub struct Written {
 }
 
 /// Writes the outputs of `result` into `out` (which exists): the tables, the figures, and
-/// with `export` each damper's CVP as `<label>_cvp_map.json`.
+/// each damper's CVP in every format of `export` ([`Export::file_name`]).
 pub fn write(
     env: &Env,
     out: &Path,
     dampers: &[TestDamper],
     settings: &FvSettings,
     result: &FvResult,
-    export: bool,
+    export: &[Export],
 ) -> Result<Written> {
     let files = &env.files;
     let mut written = Vec::new();
@@ -338,7 +377,7 @@ pub fn write(
         }
     }
     let mut not_exported = Vec::new();
-    if export {
+    if !export.is_empty() {
         for d in dampers {
             let Some(table) = cvp_table(&result.rows, &d.label) else {
                 not_exported.push((d.label.clone(), "a test failed".into()));
@@ -348,16 +387,27 @@ pub fn write(
                 not_exported.push((d.label.clone(), format!("its CVP is no map damper: {e}")));
                 continue;
             }
-            let spec = DamperSpec::Map(MapSpec {
-                file: None,
-                table: Some(table),
-                interpolation: Interpolation::Pchip,
-                rebound_scale: 1.0,
-                compression_scale: 1.0,
-            });
-            let path = out.join(format!("{}_cvp_map.json", d.label));
-            atomic::write_json(files, &path, &spec)?;
-            written.push(path);
+            for &kind in export {
+                let path = out.join(kind.file_name(&d.label));
+                match kind {
+                    Export::Map => {
+                        let spec = DamperSpec::Map(MapSpec {
+                            file: None,
+                            table: Some(table.clone()),
+                            interpolation: Interpolation::Pchip,
+                            rebound_scale: 1.0,
+                            compression_scale: 1.0,
+                        });
+                        atomic::write_json(files, &path, &spec)?;
+                    }
+                    Export::Csv => atomic::write_text(files, &path, &map_csv_text(&table))?,
+                    Export::Chrono => {
+                        let shock = serde_json::json!({ CHRONO_CURVE_KEY: table });
+                        atomic::write_json(files, &path, &shock)?;
+                    }
+                }
+                written.push(path);
+            }
         }
     }
     Ok(Written {

@@ -12,6 +12,21 @@ use crate::fv::{self, FvSettings, TestDamper};
 pub enum ExportArg {
     /// Each damper's CVP as a map-damper file (`<label>_cvp_map.json`) that qcar reads back.
     Map,
+    /// The same points as CSV `v_m_s,force_n` (`<label>_cvp_map.csv`), for any tool.
+    Csv,
+    /// The force part of a Chrono::Vehicle suspension's `"Shock"` object,
+    /// `{"Damping Curve Data": [[v, F], ...]}` (`<label>_chrono_shock.json`).
+    Chrono,
+}
+
+impl ExportArg {
+    fn export(self) -> fv::Export {
+        match self {
+            ExportArg::Map => fv::Export::Map,
+            ExportArg::Csv => fv::Export::Csv,
+            ExportArg::Chrono => fv::Export::Chrono,
+        }
+    }
 }
 
 /// Arguments of `qcar fv`.
@@ -43,9 +58,9 @@ pub struct FvArgs {
     /// Output folder (created if missing)
     #[arg(long, value_name = "DIR", default_value = "out/fv")]
     pub out: PathBuf,
-    /// Also write each damper's CVP as a map-damper file
-    #[arg(long, value_enum)]
-    pub export: Option<ExportArg>,
+    /// Also write each damper's CVP in these formats, comma-separated (map, csv, chrono)
+    #[arg(long, value_enum, value_delimiter = ',')]
+    pub export: Vec<ExportArg>,
 }
 
 /// Runs `qcar fv`.
@@ -90,16 +105,15 @@ pub fn run(env: &qcar_core::Env, args: &FvArgs) -> Result<()> {
             spec,
         });
     }
+    let mut export: Vec<fv::Export> = Vec::new();
+    for e in &args.export {
+        if !export.contains(&e.export()) {
+            export.push(e.export());
+        }
+    }
     super::create_out(&args.out)?;
     let result = fv::run(env, &dampers, &settings);
-    let written = fv::write(
-        env,
-        &args.out,
-        &dampers,
-        &settings,
-        &result,
-        args.export.is_some(),
-    )?;
+    let written = fv::write(env, &args.out, &dampers, &settings, &result, &export)?;
     print_table(&dampers, &settings, &result.rows);
     outln!("\nwritten to {}:", args.out.display());
     for f in &written.files {
@@ -110,7 +124,7 @@ pub fn run(env: &qcar_core::Env, args: &FvArgs) -> Result<()> {
     }
     if !written.not_exported.is_empty() {
         bail!(
-            "--export map: {} of {} dampers not exported (named above)",
+            "--export: {} of {} dampers not exported (named above)",
             written.not_exported.len(),
             dampers.len()
         );
