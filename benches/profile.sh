@@ -19,7 +19,7 @@ CARGO="${CARGO:-cargo}"
 out="${1:-$CARGO_TARGET_DIR/bench/profile.md}"
 mkdir -p "$(dirname "$out")"
 
-"$CARGO" build --release -q -p qcar-bench --example user_runs || exit 1
+"$CARGO" build --release -q -p qcar-bench --features diffsol --example user_runs || exit 1
 bin="$CARGO_TARGET_DIR/release/examples/user_runs"
 tmp="$(mktemp -d)"
 trap 'rm -rf "$tmp"' EXIT

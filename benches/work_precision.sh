@@ -37,10 +37,10 @@ esac
 rm -f "$err"
 # The default settings' accuracy (every shipped ODE scenario and the rig over a sweep of rtol,
 # about half a minute): target/bench/defaults.md, which the report includes.
-"$CARGO" run --release -q -p qcar-bench --example default_accuracy -- \
+"$CARGO" run --release -q -p qcar-bench --features diffsol --example default_accuracy -- \
     --out "$CARGO_TARGET_DIR/bench/defaults.md" >/dev/null || exit 1
 # Where the time goes in the runs users make (perf; the section says so when perf is missing):
 # target/bench/profile.md, which the report includes.
 "$here/profile.sh" "$CARGO_TARGET_DIR/bench/profile.md" || exit 1
-"$CARGO" build --release -q -p qcar-bench --example work_precision || exit 1
+"$CARGO" build --release -q -p qcar-bench --features diffsol --example work_precision || exit 1
 exec "$CARGO_TARGET_DIR/release/examples/work_precision" "${args[@]}" "$@"

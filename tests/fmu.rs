@@ -254,6 +254,41 @@ fn qcar_fmu_refuses_what_it_cannot_pack() {
         &["fmu", damper.to_str().unwrap(), "--rtol", "2"],
     );
     assert!(err.contains("rtol"), "{err}");
+    // nothing but an FMU is replaced: not a link (as root, not a device), not an input
+    let link = dir.path().join("link.fmu");
+    std::os::unix::fs::symlink("/dev/null", &link).unwrap();
+    let err = qcar_err(
+        dir.path(),
+        &[
+            "fmu",
+            damper.to_str().unwrap(),
+            "--out",
+            link.to_str().unwrap(),
+        ],
+    );
+    assert!(err.contains("symbolic link"), "{err}");
+    let own = dir.path().join("own.json");
+    std::fs::copy(&damper, &own).unwrap();
+    let err = qcar_err(
+        dir.path(),
+        &["fmu", own.to_str().unwrap(), "--out", own.to_str().unwrap()],
+    );
+    assert!(err.contains("it is the input"), "{err}");
+    assert!(
+        std::fs::read_to_string(&own).unwrap().starts_with('{'),
+        "the damper file is intact"
+    );
+    // a binary that is no shared object
+    let err = qcar_err(
+        dir.path(),
+        &[
+            "fmu",
+            damper.to_str().unwrap(),
+            "--library",
+            own.to_str().unwrap(),
+        ],
+    );
+    assert!(err.contains("not a Linux shared object"), "{err}");
 }
 
 #[test]

@@ -18,6 +18,8 @@ use crate::spec::{FmuSpec, MAX_RESOURCE_BYTES, RESOURCE_FILE};
 pub type Fmi2Status = c_int;
 /// `fmi2OK`.
 pub const FMI2_OK: Fmi2Status = 0;
+/// `fmi2Warning`.
+pub const FMI2_WARNING: Fmi2Status = 1;
 /// `fmi2Discard`.
 pub const FMI2_DISCARD: Fmi2Status = 2;
 /// `fmi2Error`.
@@ -237,7 +239,11 @@ pub fn load_spec(resource_uri: &str, guid: &str) -> Result<FmuSpec, String> {
              this FMU reads its damper from resources/{RESOURCE_FILE}"
         )
     })?;
-    let path = dir.join(RESOURCE_FILE);
+    // some hosts pass the FMU's folder rather than its resources folder
+    let mut path = dir.join(RESOURCE_FILE);
+    if !path.is_file() && dir.join("resources").join(RESOURCE_FILE).is_file() {
+        path = dir.join("resources").join(RESOURCE_FILE);
+    }
     let len = std::fs::metadata(&path)
         .map_err(|e| format!("{}: {e}", path.display()))?
         .len();
@@ -935,7 +941,20 @@ pub unsafe extern "C" fn fmi2DoStep(
         let r = comp
             .instance
             .do_step(current_communication_point, communication_step_size);
-        let status = comp.report("fmi2DoStep", r);
+        let mut status = comp.report("fmi2DoStep", r);
+        if status == FMI2_OK
+            && let Some(p_min) = comp.instance.entered_cavitation()
+        {
+            let message = format!(
+                "fmi2DoStep: at t = {} s a chamber pressure fell to {p_min:.0} Pa absolute, \
+                 below {} Pa where the oil would cavitate: the model, which has no cavitation, \
+                 is outside its validity (the output `cavitation` is true while it lasts)",
+                comp.instance.time(),
+                damper::CAVITATION_PA
+            );
+            comp.log(FMI2_WARNING, "logStatusWarning", &message);
+            status = FMI2_WARNING;
+        }
         if status == FMI2_OK && comp.logging_on {
             let message = format!(
                 "fmi2DoStep: t = {} s, {} integrator steps",

@@ -137,6 +137,14 @@ pub struct Instance {
     /// For the twin-tube: which constant areas are explicit (the file's or set by the host).
     explicit_const: [bool; 4],
     rtol: f64,
+    /// Whether the host set `rtol` (then the experiment's tolerance does not loosen it).
+    rtol_set: bool,
+    /// The experiment's tolerance (`fmi2SetupExperiment`), if the host defined one.
+    host_tolerance: Option<f64>,
+    /// Whether the last step ended with a chamber pressure below [`CAVITATION_PA`].
+    cavitating: bool,
+    /// Whether the last step went below [`CAVITATION_PA`] from above it.
+    cavitation_entered: bool,
     /// The damper, built from the parameters at `fmi2ExitInitializationMode`.
     model: Option<Box<dyn Damper>>,
     phase: Phase,
@@ -243,6 +251,10 @@ impl Instance {
             params,
             explicit_const,
             rtol,
+            rtol_set: false,
+            host_tolerance: None,
+            cavitating: false,
+            cavitation_entered: false,
             model: None,
             phase: Phase::Instantiated,
             time: 0.0,
@@ -295,8 +307,9 @@ impl Instance {
             })
     }
 
-    /// `fmi2SetupExperiment`: the start time, and the host's tolerance as `rtol` when it
-    /// defines one (a later `fmi2SetReal` of `rtol` overrides it).
+    /// `fmi2SetupExperiment`: the start time, and the host's tolerance when it defines one:
+    /// the integration then uses the tighter of it and the parameter `rtol` (a host's default
+    /// tolerance, Simulink's 1e-3, never loosens the FMU's 1e-6).
     pub fn setup_experiment(&mut self, tolerance: Option<f64>, start: f64) -> Result<(), FmuError> {
         if self.phase != Phase::Instantiated {
             return Err(FmuError::Usage(
@@ -310,7 +323,7 @@ impl Instance {
         }
         if let Some(tol) = tolerance {
             check_rtol(tol).map_err(|e| FmuError::Usage(format!("tolerance: {e}")))?;
-            self.rtol = tol;
+            self.host_tolerance = Some(tol);
         }
         self.time = start;
         Ok(())
@@ -337,6 +350,22 @@ impl Instance {
                 "fmi2ExitInitializationMode is allowed only in initialization mode".into(),
             ));
         }
+        let (model, states) = self.provisional()?;
+        if let Some(tol) = self.host_tolerance
+            && tol < self.rtol
+        {
+            self.rtol = tol;
+        }
+        self.states = states;
+        self.model = Some(model);
+        self.phase = Phase::StepMode;
+        Ok(())
+    }
+
+    /// The damper of the current parameters with its states at rest, checked (the parameters
+    /// and `rtol` by name, the stroke against the damper's length): what initialisation
+    /// builds, and what the outputs are computed from during initialisation mode.
+    fn provisional(&self) -> Result<(Box<dyn Damper>, Vec<f64>), FmuError> {
         check_rtol(self.rtol).map_err(FmuError::Parameter)?;
         let model = self
             .spec
@@ -346,10 +375,29 @@ impl Instance {
         check_stroke(model.as_ref(), self.x)?;
         let mut s = vec![0.0; model.n_states()];
         model.rest_state(&mut s);
-        self.states = s;
-        self.model = Some(model);
-        self.phase = Phase::StepMode;
-        Ok(())
+        Ok((model, s))
+    }
+
+    /// The value of parameter `k` as the damper uses it: for a twin-tube constant area that
+    /// follows the δ0 rule, the rule's value of the current parameters.
+    fn parameter_value(&self, k: usize) -> f64 {
+        if let crate::spec::FmuDamper::TwinTube { params, .. } = &self.spec.damper {
+            let names = damper::CANONICAL_NAMES;
+            if let Some(c) = CONST_AREAS.iter().position(|n| *n == names[k])
+                && !self.explicit_const[c]
+            {
+                let mut p = params.clone();
+                for (name, &value) in names.iter().zip(&self.params) {
+                    p.set(name, value);
+                }
+                p.a_const_ab = None;
+                p.a_const_ba = None;
+                p.a_const_bc = None;
+                p.a_const_cb = None;
+                return p.const_areas()[c];
+            }
+        }
+        self.params[k]
     }
 
     /// `fmi2Terminate`.
@@ -381,12 +429,15 @@ impl Instance {
                 }
                 if vr == VR_RTOL {
                     self.rtol = value;
+                    self.rtol_set = true;
                 } else {
                     let k = (vr - VR_PARAM0) as usize;
+                    // a constant area set to the value it has (a host writing back every
+                    // start value) keeps following δ0; another value is the host's own
+                    let follows = self.parameter_value(k);
                     self.params[k] = value;
-                    if let Some(c) = ["a_const_ab", "a_const_ba", "a_const_bc", "a_const_cb"]
-                        .iter()
-                        .position(|n| *n == name)
+                    if let Some(c) = CONST_AREAS.iter().position(|n| *n == name)
+                        && (value != follows || self.explicit_const[c])
                     {
                         self.explicit_const[c] = true;
                     }
@@ -427,11 +478,14 @@ impl Instance {
         value: f64,
     ) -> Result<(), FmuError> {
         let name = self.variable(Kind::Real, vr)?.name.clone();
-        if order != 1 {
+        if order < 1 {
             return Err(FmuError::Usage(format!(
-                "input derivative of order {order} of `{name}`: this FMU interpolates with \
-                 the first derivative only"
+                "input derivative of order {order} of `{name}`: allowed is an order >= 1"
             )));
+        }
+        if order > 1 {
+            // the stroke polynomial uses the first derivative only
+            return Ok(());
         }
         if !value.is_finite() {
             return Err(FmuError::Usage(format!(
@@ -451,62 +505,85 @@ impl Instance {
         Ok(())
     }
 
+    /// The damper and its states for the outputs: while stepping the instance's; in
+    /// initialisation mode the damper of the current parameters at rest (FMI 2.0 lets a host
+    /// read the initial unknowns there); before it, an error.
+    fn with_outputs<T>(
+        &self,
+        name: &str,
+        f: impl FnOnce(&dyn Damper, &[f64]) -> T,
+    ) -> Result<T, FmuError> {
+        if let Some(model) = &self.model {
+            return Ok(f(model.as_ref(), &self.states));
+        }
+        if self.phase == Phase::Initialization {
+            let (model, states) = self.provisional()?;
+            return Ok(f(model.as_ref(), &states));
+        }
+        Err(FmuError::Usage(format!(
+            "output `{name}` is known only from fmi2EnterInitializationMode on"
+        )))
+    }
+
     /// `fmi2GetReal` of one value reference.
     pub fn get_real(&self, vr: u32) -> Result<f64, FmuError> {
         let var = self.variable(Kind::Real, vr)?;
-        Ok(match vr {
-            VR_X => self.x,
-            VR_V => self.v,
-            VR_RTOL => self.rtol,
-            VR_F | VR_POWER | VR_P_MIN => {
-                let Some(model) = &self.model else {
-                    return Err(FmuError::Usage(format!(
-                        "output `{}` is known only after fmi2ExitInitializationMode",
-                        var.name
-                    )));
-                };
-                let f = model.force(self.x, self.v, &self.states);
-                match vr {
-                    VR_F => f,
-                    VR_POWER => f * self.v,
-                    _ => self.states.iter().copied().fold(f64::INFINITY, f64::min),
-                }
-            }
+        let (x, v) = (self.x, self.v);
+        match vr {
+            VR_X => Ok(x),
+            VR_V => Ok(v),
+            VR_RTOL => Ok(self.rtol),
+            VR_F => self.with_outputs(&var.name, |m, s| m.force(x, v, s)),
+            VR_POWER => self.with_outputs(&var.name, |m, s| m.force(x, v, s) * v),
+            VR_P_MIN => self.with_outputs(&var.name, |_, s| {
+                s.iter().copied().fold(f64::INFINITY, f64::min)
+            }),
             _ if VR_P.contains(&vr) => {
                 let k = VR_P.iter().position(|&r| r == vr).expect("a pressure");
-                if self.model.is_none() {
-                    return Err(FmuError::Usage(format!(
-                        "output `{}` is known only after fmi2ExitInitializationMode",
-                        var.name
-                    )));
-                }
-                self.states[k]
+                self.with_outputs(&var.name, |_, s| s[k])
             }
-            _ => self.params[(vr - VR_PARAM0) as usize],
-        })
+            _ => Ok(self.parameter_value((vr - VR_PARAM0) as usize)),
+        }
     }
 
     /// `fmi2GetBoolean` of one value reference (the cavitation indicator).
     pub fn get_boolean(&self, vr: u32) -> Result<bool, FmuError> {
         let var = self.variable(Kind::Boolean, vr)?;
         debug_assert_eq!(vr, VR_CAVITATION);
-        if self.model.is_none() {
-            return Err(FmuError::Usage(format!(
-                "output `{}` is known only after fmi2ExitInitializationMode",
-                var.name
-            )));
-        }
-        Ok(self.states.iter().any(|&p| p < CAVITATION_PA))
+        self.with_outputs(&var.name, |_, s| s.iter().any(|&p| p < CAVITATION_PA))
+    }
+
+    /// Whether the last step entered the range where the oil would cavitate (a chamber
+    /// pressure below [`CAVITATION_PA`]) from outside it: the host is told once, with a
+    /// warning, not at every step.
+    pub fn entered_cavitation(&self) -> Option<f64> {
+        let p_min = self.states.iter().copied().fold(f64::INFINITY, f64::min);
+        self.cavitation_entered.then_some(p_min)
     }
 
     /// `fmi2DoStep` from the communication point `t` [s] over `h` [s]: the damper's states
     /// integrated on the stroke polynomial (module docs); the inputs at the end are the
     /// polynomial's, until the host sets new ones.
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), FmuError> {
-        if self.phase != Phase::StepMode {
-            return Err(FmuError::Usage(
-                "fmi2DoStep is allowed only after fmi2ExitInitializationMode".into(),
-            ));
+        match self.phase {
+            Phase::StepMode => {}
+            Phase::Error => {
+                return Err(FmuError::Usage(
+                    "the instance is in the error state after a failed call: restore a state \
+                     (fmi2SetFMUstate) or start again (fmi2Reset)"
+                        .into(),
+                ));
+            }
+            Phase::Terminated => {
+                return Err(FmuError::Usage(
+                    "the instance is terminated: fmi2Reset starts it again".into(),
+                ));
+            }
+            _ => {
+                return Err(FmuError::Usage(
+                    "fmi2DoStep is allowed only after fmi2ExitInitializationMode".into(),
+                ));
+            }
         }
         if !(h.is_finite() && h > 0.0) {
             return Err(FmuError::Usage(format!(
@@ -536,7 +613,26 @@ impl Instance {
             a,
         };
         let (x_end, v_end) = stroke.at(t + h);
-        check_stroke(model, x_end).map_err(|e| FmuError::Step(e.to_string()))?;
+        // the stroke continued over the step must stay in the cylinder: at its end and at
+        // its turning point inside the step
+        let mut reach = x_end;
+        if a != 0.0 {
+            let turn = -self.v / a;
+            if turn > 0.0 && turn < h && stroke.at(t + turn).0.abs() > reach.abs() {
+                reach = stroke.at(t + turn).0;
+            }
+        }
+        if reach.abs() >= model.stroke_limit() {
+            return Err(FmuError::Step(format!(
+                "the stroke continued over the step from t = {t} s (x = {} m, v = {} m/s, \
+                 dv/dt = {a} m/s² over {h} s) reaches {reach} m, beyond the damper's stroke \
+                 limit |x| < {} m (the piston would leave the inner cylinder, eq. 2.10): a \
+                 shorter communication step follows the host's stroke more closely",
+                self.x,
+                self.v,
+                model.stroke_limit()
+            )));
+        }
         let mut steps = 0;
         if model.n_states() > 0 {
             let system = StepSystem {
@@ -572,6 +668,9 @@ impl Instance {
             steps = stats.steps as usize;
             self.states = end;
         }
+        let below = self.states.iter().any(|&p| p < CAVITATION_PA);
+        self.cavitation_entered = below && !self.cavitating;
+        self.cavitating = below;
         self.last_steps = steps;
         self.last = Some((t, self.v));
         self.input_acceleration = None;
@@ -599,15 +698,30 @@ impl Instance {
     pub fn restore(&mut self, s: &Snapshot) -> Result<(), FmuError> {
         if self.model.is_none() || !matches!(s.phase, Phase::StepMode | Phase::Terminated) {
             return Err(FmuError::Usage(
-                "fmi2SetFMUstate: this FMU restores only states taken after \
-                 fmi2ExitInitializationMode, into an instance past it"
+                "this FMU restores only states taken after fmi2ExitInitializationMode, into \
+                 an instance past it"
                     .into(),
             ));
         }
         if s.states.len() != self.states.len() {
-            return Err(FmuError::Usage(
-                "fmi2SetFMUstate: the state is of another damper".into(),
-            ));
+            return Err(FmuError::Usage("the state is of another damper".into()));
+        }
+        let limit = self
+            .model
+            .as_ref()
+            .map_or(f64::INFINITY, |m| m.stroke_limit());
+        let finite = s.time.is_finite()
+            && s.x.is_finite()
+            && s.v.is_finite()
+            && s.input_acceleration.is_none_or(f64::is_finite)
+            && s.last.is_none_or(|(t, v)| t.is_finite() && v.is_finite())
+            && s.states.iter().all(|p| p.is_finite());
+        if !finite || s.x.abs() >= limit {
+            return Err(FmuError::Usage(format!(
+                "the state is not one this FMU can be in (non-finite values, or a stroke of \
+                 {} m beyond the limit {limit} m)",
+                s.x
+            )));
         }
         self.phase = s.phase;
         self.time = s.time;
@@ -625,18 +739,15 @@ impl Instance {
     }
 }
 
-/// `rtol` must be a finite tolerance in [1e-12, 0.1].
-fn check_rtol(rtol: f64) -> Result<(), InvalidValue> {
-    if rtol.is_finite() && (1e-12..=0.1).contains(&rtol) {
-        Ok(())
-    } else {
-        Err(InvalidValue::new(
-            "rtol",
-            rtol,
-            "a relative tolerance in [1e-12, 0.1] [-]",
-        ))
-    }
+/// `rtol` must be what the integrator accepts ([`SolverOptions::validate`]: in (0, 0.1)).
+pub fn check_rtol(rtol: f64) -> Result<(), InvalidValue> {
+    SolverOptions::with_rtol(rtol).validate()
 }
+
+/// The names of the twin-tube's constant areas, in [`TwinTubeParams::const_areas`] order.
+///
+/// [`TwinTubeParams::const_areas`]: damper::TwinTubeParams::const_areas
+const CONST_AREAS: [&str; 4] = ["a_const_ab", "a_const_ba", "a_const_bc", "a_const_cb"];
 
 /// The stroke `x` must stay inside the damper (`|x| < l` for the twin-tube).
 fn check_stroke(model: &dyn Damper, x: f64) -> Result<(), FmuError> {
@@ -789,6 +900,97 @@ mod tests {
         assert!(
             d1[0] != d2[0],
             "a_const_ab followed delta0 in one, not the other"
+        );
+    }
+
+    #[test]
+    fn outputs_are_known_in_initialisation_mode_from_the_parameters_there() {
+        let mut i = Instance::new(twin_tube());
+        assert!(i.get_real(VR_F).is_err(), "not before initialisation mode");
+        i.enter_initialization().unwrap();
+        assert_eq!(i.get_real(VR_F).unwrap(), 0.0);
+        assert_eq!(i.get_real(VR_P[0]).unwrap(), 6.0e5);
+        i.set_real(VR_PARAM0 + 18, 3.0e5).unwrap(); // p0
+        assert_eq!(i.get_real(VR_P_MIN).unwrap(), 3.0e5);
+        assert!(!i.get_boolean(VR_CAVITATION).unwrap());
+        i.set_real(VR_PARAM0 + 1, -1.0).unwrap(); // a1 < 0: the outputs say why
+        assert!(i.get_real(VR_F).unwrap_err().to_string().contains("`a1`"));
+    }
+
+    #[test]
+    fn a_hosts_tolerance_tightens_rtol_but_never_loosens_it() {
+        for (host, want) in [(Some(1e-3), 1e-6), (Some(1e-8), 1e-8), (None, 1e-6)] {
+            let mut i = Instance::new(twin_tube());
+            i.setup_experiment(host, 0.0).unwrap();
+            i.enter_initialization().unwrap();
+            i.exit_initialization().unwrap();
+            assert_eq!(i.get_real(VR_RTOL).unwrap(), want, "{host:?}");
+        }
+        let mut i = Instance::new(twin_tube());
+        i.set_real(VR_RTOL, 0.1).unwrap();
+        i.enter_initialization().unwrap();
+        let e = i.exit_initialization().unwrap_err().to_string();
+        assert!(e.contains("rtol") && e.contains("(0, 0.1)"), "{e}");
+    }
+
+    #[test]
+    fn constant_areas_written_back_at_their_start_values_still_follow_delta0() {
+        // the paper's damper: no explicit constant area, so a_const_ab = δ0 · a_max_ba
+        let mut i = Instance::new(twin_tube());
+        let names = damper::CANONICAL_NAMES;
+        let starts: Vec<f64> = (0..names.len())
+            .map(|k| i.get_real(VR_PARAM0 + k as u32).unwrap())
+            .collect();
+        // a host that writes every parameter back, delta0 changed
+        for (k, v) in starts.iter().enumerate() {
+            let v = if names[k] == "delta0" { 0.3 } else { *v };
+            i.set_real(VR_PARAM0 + k as u32, v).unwrap();
+        }
+        let ab = VR_PARAM0 + 7;
+        assert_eq!(names[7], "a_const_ab");
+        assert_eq!(
+            i.get_real(ab).unwrap(),
+            0.3 * 2.04e-5,
+            "follows the new delta0"
+        );
+        // a value of the host's own stays
+        i.set_real(ab, 1e-6).unwrap();
+        i.set_real(VR_PARAM0 + 11, 0.2).unwrap();
+        assert_eq!(i.get_real(ab).unwrap(), 1e-6);
+    }
+
+    #[test]
+    fn cavitation_is_reported_once_on_entry_and_a_bad_state_is_not_restored() {
+        let mut i = stepping(twin_tube());
+        let good = i.snapshot();
+        i.set_real(VR_V, -10.0).unwrap(); // a hard compression: chamber A drops
+        i.set_input_derivative(VR_V, 1, 0.0).unwrap();
+        i.do_step(0.0, 1e-3).unwrap();
+        assert!(i.get_boolean(VR_CAVITATION).unwrap());
+        assert!(i.entered_cavitation().is_some());
+        i.set_input_derivative(VR_V, 1, 0.0).unwrap();
+        i.do_step(1e-3, 1e-4).unwrap();
+        assert!(
+            i.entered_cavitation().is_none(),
+            "told once, not at every step"
+        );
+        let mut bad = good.clone();
+        bad.states[0] = f64::NAN;
+        assert!(i.restore(&bad).is_err());
+        i.restore(&good).unwrap();
+    }
+
+    #[test]
+    fn a_stroke_that_leaves_the_cylinder_inside_a_step_is_refused_by_its_reach() {
+        let mut i = stepping(twin_tube());
+        i.set_real(VR_X, 0.18).unwrap();
+        i.set_real(VR_V, 4.0).unwrap();
+        i.set_input_derivative(VR_V, 1, -400.0).unwrap();
+        // x(τ) = 0.18 + 4 τ − 200 τ²: 0.2 m at τ = 10 ms, back to 0.18 m at 20 ms
+        let e = i.do_step(0.0, 0.02).unwrap_err().to_string();
+        assert!(
+            e.contains("reaches 0.2") && e.contains("stroke limit"),
+            "{e}"
         );
     }
 

@@ -33,11 +33,20 @@ fn display_unit(unit: &str) -> Option<&'static str> {
     }
 }
 
-/// `text` escaped for an XML attribute value.
+/// `text` escaped for an XML attribute value, in ASCII (the units' superscripts and the
+/// dashes spelt out: older importers read the file in a Windows code page).
 fn attr(text: &str) -> String {
     let mut out = String::with_capacity(text.len());
     for c in text.chars() {
         match c {
+            '²' => out.push('2'),
+            '³' => out.push('3'),
+            '–' | '—' => out.push('-'),
+            '≤' => out.push_str("&lt;="),
+            '≥' => out.push_str("&gt;="),
+            'Ł' => out.push('L'),
+            'ł' => out.push('l'),
+            c if !c.is_ascii() => out.push('?'),
             '&' => out.push_str("&amp;"),
             '<' => out.push_str("&lt;"),
             '>' => out.push_str("&gt;"),
@@ -118,6 +127,7 @@ pub fn model_description(spec: &FmuSpec, model_identifier: &str, tool: &str) -> 
     let _ = writeln!(
         x,
         r#"  <LogCategories>
+    <Category name="logStatusWarning" description="warnings: a chamber pressure below 10 kPa (cavitation, outside the model)"/>
     <Category name="logStatusError" description="errors: a refused call, parameter or step"/>
     <Category name="logStatusFatal" description="internal errors"/>
     <Category name="logAll" description="instantiation and every communication step"/>

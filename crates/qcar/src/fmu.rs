@@ -97,6 +97,7 @@ pub fn find_library(explicit: Option<&Path>) -> Result<PathBuf> {
         return Ok(p);
     }
     let exe = std::env::current_exe().context("cannot locate the qcar executable")?;
+    // (found beside the executable: cargo's own output, checked by check_library below)
     let dir = exe.parent().unwrap_or(Path::new("."));
     for candidate in [dir.join(LIBRARY_FILE), dir.join("deps").join(LIBRARY_FILE)] {
         if candidate.is_file() {
@@ -108,6 +109,43 @@ pub fn find_library(explicit: Option<&Path>) -> Result<PathBuf> {
          -p qcar-fmu`, or name it with --library or {LIBRARY_ENV})",
         exe.display()
     )
+}
+
+/// An error unless `library` is a Linux shared object (an ELF file): `--library` given a
+/// JSON file or a Windows DLL would pack an FMU no host can load.
+pub fn check_library(library: &Path) -> Result<()> {
+    let mut magic = [0u8; 4];
+    let ok = std::fs::File::open(library)
+        .and_then(|mut f| std::io::Read::read_exact(&mut f, &mut magic))
+        .is_ok();
+    if !ok || magic != *b"\x7fELF" {
+        bail!(
+            "{}: not a Linux shared object (an ELF file such as libqcar_fmu.so): the FMU's \
+             binaries/linux64/ needs one",
+            library.display()
+        );
+    }
+    Ok(())
+}
+
+/// An error if writing `out` would replace something else than an FMU: a device, a link, a
+/// folder (`qcar_core::formats::atomic::refuse_non_regular`), or one of the command's own
+/// inputs (the damper file, the binary).
+pub fn check_out(out: &Path, inputs: &[&Path]) -> Result<()> {
+    qcar_core::formats::atomic::refuse_non_regular(out)
+        .map_err(|e| anyhow::anyhow!("--out {}: {e}", out.display()))?;
+    if let Ok(target) = out.canonicalize() {
+        for input in inputs {
+            if input.canonicalize().is_ok_and(|i| i == target) {
+                bail!(
+                    "--out {}: it is the input {}; allowed is a new file or an FMU to replace",
+                    out.display(),
+                    input.display()
+                );
+            }
+        }
+    }
+    Ok(())
 }
 
 /// What [`write_fmu`] wrote.
@@ -169,6 +207,13 @@ pub fn write_fmu(
             zip.write_all(bytes)?;
         }
         zip.finish()?;
+    }
+    // readable by the host's user as any file of the umask 022 (a temporary file is 0600)
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(tmp.path(), std::fs::Permissions::from_mode(0o644))
+            .with_context(|| format!("cannot write {}", out.display()))?;
     }
     tmp.persist(out)
         .with_context(|| format!("cannot write {}", out.display()))?;

@@ -45,12 +45,6 @@ pub fn run(env: &qcar_core::Env, args: &FmuArgs) -> Result<()> {
         field: "--rtol".into(),
         ..e
     })?;
-    if !(1e-12..=0.1).contains(&args.rtol) {
-        bail!(
-            "--rtol {}: allowed is a relative tolerance in [1e-12, 0.1]",
-            args.rtol
-        );
-    }
     let (_, spec) =
         qcar_core::scenario::damper_from_file(&env.files, Some(&args.damper), &[], law)?;
     let damper = fmu::fmu_damper(&spec, law)?;
@@ -63,13 +57,15 @@ pub fn run(env: &qcar_core::Env, args: &FmuArgs) -> Result<()> {
     let out = args.out.clone().unwrap_or_else(|| {
         PathBuf::from("out/fmu").join(format!("{}.fmu", id.trim_start_matches("qcar_")))
     });
-    if out.is_dir() {
+    if out.is_dir() || out.as_os_str().to_string_lossy().ends_with('/') {
         bail!(
             "--out {}: it is a folder; allowed is the FMU file to write (FILE.fmu)",
             out.display()
         );
     }
     let library = fmu::find_library(args.library.as_deref())?;
+    fmu::check_library(&library)?;
+    fmu::check_out(&out, &[&args.damper, &library])?;
     let spec = qcar_fmu::FmuSpec {
         guid: fmu::guid_of(&damper, &model_name, args.rtol),
         model_name,
