@@ -2,7 +2,7 @@
 CARGO ?= cargo
 OUT ?= out
 
-.PHONY: run paper fit fmu tune test-diffsol bench-tune bench-response curves test test-viewers test-viewers-foxglove test-foxglove-if-available lint fmt bench bench-criterion bench-system bench-cvode build clean
+.PHONY: run paper fit fmu tune lint-diffsol bench-tune bench-response curves test test-viewers test-viewers-foxglove test-foxglove-if-available lint fmt bench bench-criterion bench-system bench-cvode build clean
 
 ## run: the main job: the hard-vs-soft batch (twin-tube tunings and linear equivalents on the
 ## ISO class C road, the speed bump and the EUSAMA rig); prints its summary table
@@ -86,9 +86,8 @@ build:
 ## generators of crates/bench are left out of the test build: `make lint` type-checks them with
 ## clippy and `make bench-criterion` runs them.
 test: lint
-	$(CARGO) test --workspace --exclude qcar-bench --lib --bins --tests --examples
-	$(CARGO) test --workspace --exclude qcar-bench --doc
-	@$(MAKE) --no-print-directory test-diffsol
+	$(CARGO) test --workspace --exclude qcar-bench --lib --bins --tests --examples --all-features
+	$(CARGO) test --workspace --exclude qcar-bench --doc --all-features
 	@$(MAKE) --no-print-directory test-foxglove-if-available
 
 ## test-foxglove-if-available: the Foxglove check, after the cargo tests of `make test` (CI:
@@ -114,7 +113,7 @@ test-foxglove-if-available:
 ## skipped with a message when rerun-sdk is not installed (`pip install rerun-sdk==0.46.1`)
 ##   and then test-viewers-foxglove (in `make test` too, as test-foxglove-if-available)
 test-viewers:
-	$(CARGO) test -p qcar --test tests viewers -- --nocapture
+	$(CARGO) test -p qcar --all-features --test tests viewers -- --nocapture
 	@$(MAKE) --no-print-directory test-viewers-foxglove
 
 ## test-viewers-foxglove: the kerb strike and the ISO class C road logs opened in the Foxglove
@@ -143,18 +142,12 @@ lint:
 	$(CARGO) clippy --profile test --workspace --all-targets -- -D warnings
 	RUSTDOCFLAGS="-D warnings" $(CARGO) doc --profile test --workspace --no-deps
 
-## test-diffsol: the damper crate's tests with diffsol's methods (the feature `diffsol`: their
-## agreement with the native methods, diffsol's BDF as the reference of the Rosenbrock
-## convergence test), linted while they build: clippy's driver is the build's
-## RUSTC_WORKSPACE_WRAPPER (what `cargo clippy` itself sets, with `-D warnings` in its
-## CLIPPY_ARGS), so diffsol, faer and their GEMM kernels are compiled once, for this build
-## only, and neither checked nor built by `make lint` and the rest of `make test`
-## (docs/build.md). Part of `make test`.
-CLIPPY_DRIVER ?= $(shell command -v clippy-driver 2>/dev/null || rustup which clippy-driver 2>/dev/null)
-test-diffsol:
-	@if [ -z "$(CLIPPY_DRIVER)" ]; then echo "clippy-driver not found (rustup component add clippy)"; exit 1; fi
-	RUSTC_WORKSPACE_WRAPPER="$(CLIPPY_DRIVER)" CLIPPY_ARGS="-D__CLIPPY_HACKERY__warnings__CLIPPY_HACKERY__" \
-	  $(CARGO) test -p qcar-damper --features diffsol --lib --tests --examples
+## lint-diffsol: clippy on the damper crate with diffsol's methods (the adapter
+## `ode/diffsol_adapter.rs`, which `make lint` does not see: it lints the default features, so
+## that it checks neither diffsol nor faer and its GEMM kernels, some 85 CPU-seconds;
+## docs/build.md). `make test` builds and runs diffsol's tests (`--all-features`).
+lint-diffsol:
+	$(CARGO) clippy --profile test -p qcar-damper --all-targets --features diffsol -- -D warnings
 
 fmt:
 	$(CARGO) fmt --all

@@ -50,8 +50,7 @@ PY
 phase fmt cargo fmt --all -- --check
 phase clippy cargo clippy --profile test --workspace --all-targets -- -D warnings
 phase doc env RUSTDOCFLAGS="-D warnings" cargo doc --profile test --workspace --no-deps
-phase test-build cargo test --workspace --exclude qcar-bench --lib --bins --tests --examples --no-run
-phase tests cargo test --workspace --exclude qcar-bench --lib --bins --tests --examples
-phase doc-tests cargo test --workspace --exclude qcar-bench --doc
-phase test-diffsol make --no-print-directory test-diffsol
+phase test-build cargo test --workspace --exclude qcar-bench --lib --bins --tests --examples --all-features --no-run
+phase tests cargo test --workspace --exclude qcar-bench --lib --bins --tests --examples --all-features
+phase doc-tests cargo test --workspace --exclude qcar-bench --doc --all-features
 echo "logs: $(cd "$dir/.." && pwd)/{out,rustc,time}-*"
