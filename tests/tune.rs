@@ -621,3 +621,62 @@ fn a_map_base_damper_tunes_its_halves_and_draws_their_curves() {
         );
     }
 }
+
+#[test]
+fn a_linear_reference_in_a_twin_tube_study_is_evaluated_and_pressures_read_in_bar() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::copy(
+        repo().join("scenarios/dampers/hard_linear.json"),
+        d.join("hard_linear.json"),
+    )
+    .unwrap();
+    let path = study(
+        d,
+        json!({
+            "variables": [
+                {"name": "rebound_valve", "params": ["a_max_ab", "a_const_ab"], "mode": "scale", "min": 0.4, "max": 2.5},
+                {"name": "pk", "params": ["pk"], "min": 1.0e6, "max": 5.0e6}
+            ],
+            "references": [
+                {"label": "hard", "damper": "hard.json"},
+                {"label": "lin", "damper": "hard_linear.json"}
+            ],
+            "optimiser": {"population": 8, "generations": 1, "seed": 7}
+        }),
+    );
+    qcar_ok(d, &["check", path.to_str().unwrap()]);
+    qcar_ok(d, &["tune", path.to_str().unwrap(), "--out", "out"]);
+    let csv = std::fs::read_to_string(d.join("out/evaluations.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let lin: Vec<&str> = csv
+        .lines()
+        .find(|l| l.starts_with("ref-lin,"))
+        .expect("the linear reference's row")
+        .split(',')
+        .collect();
+    let col = |name: &str| header.iter().position(|h| h.starts_with(name)).unwrap();
+    // the no-cavitation bound does not apply to a damper without chambers: no value, and the
+    // reference is feasible with its metrics
+    assert_eq!(lin[col("no cavitation")], "NaN", "{csv}");
+    assert_eq!(lin[col("feasible")], "true", "{csv}");
+    assert!(lin[col("comfort")].parse::<f64>().unwrap() > 0.0);
+    let twin: Vec<&str> = csv
+        .lines()
+        .find(|l| l.starts_with("ref-hard,"))
+        .unwrap()
+        .split(',')
+        .collect();
+    assert!(
+        twin[col("no cavitation")].parse::<f64>().unwrap() > 1e4,
+        "the twin-tube has a value"
+    );
+    // the summary shows pk in bar and the scales with three decimals (the CSV keeps SI)
+    let summary = std::fs::read_to_string(d.join("out/summary.md")).unwrap();
+    assert!(summary.contains("pk [bar]"), "{summary}");
+    assert!(
+        summary.contains("| 30.00 |"),
+        "hard's pk of 30 bar:\n{summary}"
+    );
+    assert!(header.iter().any(|h| *h == "pk [Pa]"), "{header:?}");
+}

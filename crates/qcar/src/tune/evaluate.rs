@@ -112,11 +112,30 @@ pub fn measure(study: &Study, rows: &[Row]) -> Result<(Vec<f64>, Vec<f64>, f64),
     let mut constraints = Vec::with_capacity(study.constraints.len());
     let mut violation = 0.0;
     for c in &study.constraints {
+        // a bound on the chamber pressures does not apply to a damper that has none (a
+        // linear or map reference in a twin-tube study): no value, no violation
+        if is_pressure(c.measure.metric)
+            && c.measure.scenarios.iter().all(|&s| {
+                rows[s]
+                    .metrics
+                    .as_ref()
+                    .is_some_and(|o| c.measure.metric.value(o).is_none())
+            })
+        {
+            constraints.push(f64::NAN);
+            continue;
+        }
         let (worst, v) = bound_violation(c, |s| value(s, c.measure.metric))?;
         constraints.push(worst);
         violation += v;
     }
     Ok((objectives, constraints, violation))
+}
+
+/// Whether `m` is a chamber-pressure metric, which a damper without chambers does not have.
+fn is_pressure(m: qcar_core::metrics::keys::Metric) -> bool {
+    use qcar_core::metrics::keys::Metric;
+    matches!(m, Metric::PressureMin | Metric::PressureMax)
 }
 
 /// A bound's worst value over its scenarios and its violation there.

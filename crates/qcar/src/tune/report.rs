@@ -57,6 +57,35 @@ fn variable_header(study: &Study, i: usize) -> String {
     }
 }
 
+/// How the summary shows variable `i` (the CSV and JSON files keep SI and full precision):
+/// its column header with the unit people read, and its value in that unit (pressures in
+/// bar, areas in mm², volumes in cm³, lengths in mm, factors with three decimals).
+fn display_variable(study: &Study, i: usize) -> (String, impl Fn(f64) -> String) {
+    let v = &study.file.variables[i];
+    let si = match (&v.mode, &study.base) {
+        (super::spec::VariableMode::Scale, _) => "× base",
+        (super::spec::VariableMode::Value, DamperJson::TwinTube(_)) => {
+            damper::unit_of(&v.params[0]).unwrap_or("")
+        }
+        (super::spec::VariableMode::Value, DamperJson::Other(_)) => "",
+    };
+    let (unit, factor, decimals): (&str, f64, usize) = match si {
+        "Pa" | "Pa (absolute)" => ("bar", 1e-5, 2),
+        "m²" => ("mm²", 1e6, 4),
+        "m³" => ("cm³", 1e6, 3),
+        "m" => ("mm", 1e3, 2),
+        "× base" => ("× base", 1.0, 3),
+        "–" | "" => ("", 1.0, 4),
+        other => (other, 1.0, 4),
+    };
+    let header = if unit.is_empty() {
+        v.name.clone()
+    } else {
+        format!("{} [{unit}]", v.name)
+    };
+    (header, move |x: f64| format!("{:.*}", decimals, x * factor))
+}
+
 /// `{v:e}` for a number, empty for none.
 fn cell(v: Option<f64>) -> String {
     v.map(|v| format!("{v:e}")).unwrap_or_default()
@@ -624,8 +653,11 @@ fn tunings_table(
         rows.push((format!("reference {}", e.id.trim_start_matches("ref-")), e));
     }
     let _ = write!(s, "| | tuning |");
-    for i in 0..study.n_var() {
-        let _ = write!(s, " {} |", variable_header(study, i));
+    let shown: Vec<_> = (0..study.n_var())
+        .map(|i| display_variable(study, i))
+        .collect();
+    for (header, _) in &shown {
+        let _ = write!(s, " {header} |");
     }
     for (m, g) in &study.objectives {
         let _ = write!(
@@ -643,12 +675,8 @@ fn tunings_table(
     let _ = writeln!(s, "|{}", "---|".repeat(cols));
     for (what, e) in &rows {
         let _ = write!(s, "| {what} | `{}` |", e.id);
-        for v in &e.values {
-            let _ = write!(
-                s,
-                " {} |",
-                v.map(|v| format!("{v:.4e}")).unwrap_or("–".into())
-            );
+        for (v, (_, show)) in e.values.iter().zip(&shown) {
+            let _ = write!(s, " {} |", v.map(show).unwrap_or("–".into()));
         }
         for j in 0..study.objectives.len() {
             let _ = write!(
