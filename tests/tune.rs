@@ -678,5 +678,5 @@ fn a_linear_reference_in_a_twin_tube_study_is_evaluated_and_pressures_read_in_ba
         summary.contains("| 30.00 |"),
         "hard's pk of 30 bar:\n{summary}"
     );
-    assert!(header.iter().any(|h| *h == "pk [Pa]"), "{header:?}");
+    assert!(header.contains(&"pk [Pa]"), "{header:?}");
 }
