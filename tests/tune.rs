@@ -222,8 +222,43 @@ fn a_single_objective_finds_the_damping_of_least_tyre_load() {
         (c_opt / c_scan - 1.0).abs() < 0.01,
         "optimiser {c_opt} vs scan {c_scan}"
     );
-    // the optimum is inside the range, not at a bound
+    // the optimum is inside the range, not at a bound, and the summary names no bound
     assert!(c_scan > 300.0 && c_scan < 7000.0, "{c_scan}");
+    let summary = std::fs::read_to_string(dir.path().join("o/summary.md")).unwrap();
+    assert!(!summary.contains("Variables at a bound"), "{summary}");
+}
+
+#[test]
+fn a_study_whose_optimum_lies_beyond_a_bound_names_the_bound() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("linear.json"),
+        r#"{"model": "linear", "c_n_s_m": 300}"#,
+    )
+    .unwrap();
+    // least tyre load on the bump needs far more damping than 400 N s/m
+    let s = json!({
+        "name": "narrow",
+        "base_damper": "linear.json",
+        "vehicle": {"preset": "golden_car"},
+        "variables": [{"name": "c", "params": ["c_n_s_m"], "min": 100, "max": 400}],
+        "scenarios": [{"label": "bump", "scenario": bump()}],
+        "objectives": [{"name": "road_holding", "metric": "tyre_load_rms_ratio"}],
+        "optimiser": {"population": 8, "generations": 4, "seed": 3}
+    });
+    std::fs::write(dir.path().join("narrow.json"), s.to_string()).unwrap();
+    let out = qcar_ok(dir.path(), &["tune", "narrow.json", "--out", "o"]);
+    let summary = std::fs::read_to_string(dir.path().join("o/summary.md")).unwrap();
+    assert!(summary.contains("## Variables at a bound"), "{summary}");
+    assert!(
+        summary.contains("`c` is at its upper bound (400.0 N s/m)"),
+        "{summary}"
+    );
+    assert!(summary.contains("widen `max`"), "{summary}");
+    assert!(
+        out.contains("`c` is at its upper bound"),
+        "stdout names it too:\n{out}"
+    );
 }
 
 /// A study whose constraint no tuning can meet says so (summary, stdout), and candidates

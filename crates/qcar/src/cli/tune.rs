@@ -253,6 +253,9 @@ fn local(env: &Env, study: &Study, args: &TuneArgs, out: &Path) -> Result<()> {
 fn finish(env: &Env, study: &Study, state: &State, out: &Path) -> Result<()> {
     let written = report::write_final(&env.files, study, state, out)?;
     outln!("{}", written.headline);
+    for note in report::variables_at_bounds(study, state, &state.pareto()) {
+        outln!("note: {note}");
+    }
     outln!("summary: {}", out.join("summary.md").display());
     let mut names: Vec<String> = vec![
         "evaluations.csv".into(),

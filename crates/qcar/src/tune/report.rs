@@ -67,7 +67,13 @@ fn display_variable(study: &Study, i: usize) -> (String, impl Fn(f64) -> String)
         (super::spec::VariableMode::Value, DamperJson::TwinTube(_)) => {
             damper::unit_of(&v.params[0]).unwrap_or("")
         }
-        (super::spec::VariableMode::Value, DamperJson::Other(_)) => "",
+        (super::spec::VariableMode::Value, DamperJson::Other(_)) => match v.params[0].as_str() {
+            "c_n_s_m" | "rebound_low" | "rebound_high" | "compression_low" | "compression_high" => {
+                "N s/m"
+            }
+            "knee" => "m/s",
+            _ => "",
+        },
     };
     let (unit, factor, decimals): (&str, f64, usize) = match si {
         "Pa" | "Pa (absolute)" => ("bar", 1e-5, 2),
@@ -75,6 +81,8 @@ fn display_variable(study: &Study, i: usize) -> (String, impl Fn(f64) -> String)
         "m³" => ("cm³", 1e6, 3),
         "m" => ("mm", 1e3, 2),
         "× base" => ("× base", 1.0, 3),
+        "N s/m" => ("N s/m", 1.0, 1),
+        "m/s" => ("m/s", 1.0, 4),
         "–" | "" => ("", 1.0, 4),
         other => (other, 1.0, 4),
     };
@@ -608,6 +616,7 @@ fn summary(
         );
     }
     tunings_table(&mut s, study, state, knee, bests);
+    bounds_section(&mut s, study, state, pareto);
     unbeaten_references(&mut s, study, state, pareto);
     constraints_section(&mut s, study, state, failed);
     rebound_section(&mut s, study, state, bests, curves);
@@ -697,6 +706,72 @@ fn tunings_table(
                 (None, false) => format!("no (violation {:.3})", e.violation),
             }
         );
+    }
+    let _ = writeln!(s);
+}
+
+/// How close to a bound a front member must be, in the variable's own spacing (a fraction
+/// of its range), to count as at the bound.
+pub const AT_BOUND: f64 = 0.01;
+
+/// The variables at or within [`AT_BOUND`] of a bound on most of the front, with the bound
+/// in the units people read: the optimum may lie beyond it, and the study should widen it.
+pub fn variables_at_bounds(study: &Study, state: &State, pareto: &[usize]) -> Vec<String> {
+    let mut notes = Vec::new();
+    if pareto.is_empty() {
+        return notes;
+    }
+    for (i, v) in study.file.variables.iter().enumerate() {
+        let (header, show) = display_variable(study, i);
+        let unit = header
+            .strip_prefix(&v.name)
+            .map(|u| u.trim().trim_start_matches('[').trim_end_matches(']'))
+            .unwrap_or("");
+        for (side, bound, key) in [(0.0, v.min, "min"), (1.0, v.max, "max")] {
+            let n = pareto
+                .iter()
+                .filter(|&&k| {
+                    state.evaluations[k]
+                        .values
+                        .get(i)
+                        .copied()
+                        .flatten()
+                        .and_then(|x| v.unit_of(x))
+                        .is_some_and(|u| (u - side).abs() <= AT_BOUND)
+                })
+                .count();
+            if 2 * n > pareto.len() {
+                let at = if unit.is_empty() {
+                    show(bound)
+                } else {
+                    format!("{} {unit}", show(bound))
+                };
+                notes.push(format!(
+                    "`{}` is at its {} bound ({at}) for {n} of the {} front members: the best \
+                     tunings may lie beyond it; widen `{key}` and run the study again",
+                    v.name,
+                    if key == "min" { "lower" } else { "upper" },
+                    pareto.len()
+                ));
+            }
+        }
+    }
+    notes
+}
+
+/// The section of [`variables_at_bounds`], when there is one.
+fn bounds_section(s: &mut String, study: &Study, state: &State, pareto: &[usize]) {
+    let notes = variables_at_bounds(study, state, pareto);
+    if notes.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        s,
+        "## Variables at a bound
+"
+    );
+    for n in notes {
+        let _ = writeln!(s, "- {n}");
     }
     let _ = writeln!(s);
 }
