@@ -10,9 +10,9 @@
 //! pressures are integrated over the step by the damper crate's adaptive Rosenbrock method
 //! (Rodas4P2, the one `qcar rig` uses) on that stroke.
 
-use damper::ode::{Ivp, OdeSystem, SolverOptions, solve};
-use damper::{CAVITATION_PA, Damper, DamperJacobian, InvalidValue, SimError};
-use std::cell::RefCell;
+use damper::ode::{Ivp, SolverOptions, solve};
+use damper::rig::{DrivenDamper, StrokeInput};
+use damper::{CAVITATION_PA, Damper, InvalidValue};
 
 use crate::spec::{
     Causality, FmuSpec, Kind, VR_CAVITATION, VR_F, VR_P, VR_P_MIN, VR_PARAM0, VR_POWER, VR_RTOL,
@@ -168,7 +168,7 @@ struct Stroke {
     a: f64,
 }
 
-impl Stroke {
+impl StrokeInput for Stroke {
     fn at(&self, t: f64) -> (f64, f64) {
         let tau = t - self.t0;
         (
@@ -176,64 +176,9 @@ impl Stroke {
             self.v0 + self.a * tau,
         )
     }
-}
 
-/// The damper's states driven by the step's stroke polynomial.
-struct StepSystem<'a> {
-    damper: &'a dyn Damper,
-    stroke: &'a Stroke,
-    scratch: RefCell<DamperJacobian>,
-}
-
-impl OdeSystem for StepSystem<'_> {
-    fn dim(&self) -> usize {
-        self.damper.n_states()
-    }
-
-    fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
-        let (x, v) = self.stroke.at(t);
-        self.damper.derivatives(x, v, y, dy);
-    }
-
-    fn jacobian(&self, t: f64, y: &[f64], jac: &mut [f64]) {
-        let (x, v) = self.stroke.at(t);
-        let mut scratch = self.scratch.borrow_mut();
-        self.damper.jacobian(x, v, y, &mut scratch);
-        jac.copy_from_slice(&scratch.ds_ds);
-    }
-
-    /// `∂ṡ/∂t = ∂ṡ/∂x v + ∂ṡ/∂v a` for the step's stroke.
-    fn jacobian_and_time_derivative(
-        &self,
-        t: f64,
-        y: &[f64],
-        jac: &mut [f64],
-        dfdt: &mut [f64],
-    ) -> bool {
-        let (x, v) = self.stroke.at(t);
-        let mut scratch = self.scratch.borrow_mut();
-        self.damper.jacobian(x, v, y, &mut scratch);
-        jac.copy_from_slice(&scratch.ds_ds);
-        for (i, d) in dfdt.iter_mut().enumerate() {
-            *d = scratch.ds_dx[i] * v + scratch.ds_dv[i] * self.stroke.a;
-        }
-        true
-    }
-
-    fn n_switching(&self) -> usize {
-        self.damper.n_switching()
-    }
-
-    fn switching(&self, t: f64, y: &[f64], g: &mut [f64]) {
-        let (x, v) = self.stroke.at(t);
-        self.damper.switching(x, v, y, g);
-    }
-
-    fn check_step(&self, t: f64, y: &[f64]) -> Result<(), SimError> {
-        match y.iter().position(|v| !v.is_finite()) {
-            Some(index) => Err(SimError::NonFinite { time: t, index }),
-            None => Ok(()),
-        }
+    fn acceleration(&self, _t: f64) -> f64 {
+        self.a
     }
 }
 
@@ -635,11 +580,7 @@ impl Instance {
         }
         let mut steps = 0;
         if model.n_states() > 0 {
-            let system = StepSystem {
-                damper: model,
-                stroke: &stroke,
-                scratch: RefCell::new(DamperJacobian::zeros(model.n_states())),
-            };
+            let system = DrivenDamper::new(model, &stroke);
             let options = SolverOptions::with_rtol(self.rtol);
             let atol: Vec<f64> = model.state_scales().iter().map(|s| s * self.rtol).collect();
             let mut end = self.states.clone();

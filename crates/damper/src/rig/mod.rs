@@ -4,16 +4,19 @@
 //! steady state) gives peak rebound and compression force, pressure extremes and the energy
 //! dissipated.
 //!
-//! Files: [`excitation`] (the imposed stroke), [`settings`] (what to run), [`run`](mod@run) (the
+//! Files: [`excitation`] (the imposed stroke), [`driven`] (the damper's states under an
+//! imposed stroke as an ODE system, shared with the FMU's co-simulation step), [`settings`] (what to run), [`run`](mod@run) (the
 //! integration), [`sample`] (its samples), [`summary`] (the results over the window, as an
 //! accumulator).
 
+pub mod driven;
 pub mod excitation;
 pub mod run;
 pub mod sample;
 pub mod settings;
 pub mod summary;
 
+pub use driven::{DrivenDamper, StrokeInput};
 pub use excitation::{Excitation, GRID_RESYNC, GridStroke, StrokeTable};
 pub use run::{integrate, integrate_at, integrate_sampled, run, run_collect, run_with_diagnostics};
 pub use sample::RigSample;

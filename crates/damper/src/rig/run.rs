@@ -2,120 +2,21 @@
 //! output times, with the summary ([`run`], [`run_collect`]) or without it ([`integrate`],
 //! [`integrate_sampled`]).
 
-use std::cell::{Cell, RefCell};
-
 use crate::error::{InvalidValue, SimError};
-use crate::model::{Damper, DamperJacobian};
-use crate::ode::{Ivp, OdeSystem, SolverStats, solve};
-use crate::rig::excitation::{Excitation, GridStroke};
+use crate::model::Damper;
+use crate::ode::{Ivp, SolverStats, solve};
+use crate::rig::driven::DrivenDamper;
+use crate::rig::excitation::GridStroke;
 use crate::rig::sample::RigSample;
 use crate::rig::settings::RigSettings;
 use crate::rig::summary::{RigSummary, SummaryAccumulator};
-
-/// The rig as an ODE system: the damper's states driven by the imposed stroke.
-struct RigSystem<'a> {
-    damper: &'a dyn Damper,
-    excitation: &'a Excitation,
-    scratch: RefCell<DamperJacobian>,
-    /// For [`run`]'s summary: the oil mass at the start [kg] and its largest relative change
-    /// [–] at the accepted steps so far, updated by `check_step`; `None` when not tracked (or
-    /// the model has no oil).
-    oil: Option<(f64, Cell<f64>)>,
-}
-
-impl RigSystem<'_> {
-    /// `∂ṡ/∂s` into `jac` and `∂ṡ/∂t = ∂ṡ/∂x · v + ∂ṡ/∂v · a` into `dfdt` from the damper's
-    /// Jacobian `dj` at time `t` [s], stroke velocity `v` [m/s] (`a` the imposed stroke's
-    /// acceleration there).
-    fn jacobian_out(&self, dj: &DamperJacobian, t: f64, v: f64, jac: &mut [f64], dfdt: &mut [f64]) {
-        let a = self.excitation.acceleration(t);
-        jac.copy_from_slice(&dj.ds_ds);
-        for (i, d) in dfdt.iter_mut().enumerate() {
-            *d = dj.ds_dx[i] * v + dj.ds_dv[i] * a;
-        }
-    }
-}
-
-impl OdeSystem for RigSystem<'_> {
-    fn dim(&self) -> usize {
-        self.damper.n_states()
-    }
-
-    fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
-        let (x, v) = self.excitation.at(t);
-        self.damper.derivatives(x, v, y, dy);
-    }
-
-    fn jacobian(&self, t: f64, y: &[f64], jac: &mut [f64]) {
-        let (x, v) = self.excitation.at(t);
-        let mut scratch = self.scratch.borrow_mut();
-        self.damper.jacobian(x, v, y, &mut scratch);
-        jac.copy_from_slice(&scratch.ds_ds);
-    }
-
-    /// One damper Jacobian gives both: `∂ṡ/∂t = ∂ṡ/∂x · v + ∂ṡ/∂v · a` for the imposed
-    /// stroke `x(t)` (saves the Rosenbrock methods a right-hand side per step).
-    fn jacobian_and_time_derivative(
-        &self,
-        t: f64,
-        y: &[f64],
-        jac: &mut [f64],
-        dfdt: &mut [f64],
-    ) -> bool {
-        let (x, v) = self.excitation.at(t);
-        let mut scratch = self.scratch.borrow_mut();
-        self.damper.jacobian(x, v, y, &mut scratch);
-        self.jacobian_out(&scratch, t, v, jac, dfdt);
-        true
-    }
-
-    fn n_switching(&self) -> usize {
-        self.damper.n_switching()
-    }
-
-    /// The damper's switching functions at the imposed stroke.
-    fn switching(&self, t: f64, y: &[f64], g: &mut [f64]) {
-        let (x, v) = self.excitation.at(t);
-        self.damper.switching(x, v, y, g);
-    }
-
-    /// The damper's flows once for both ([`Damper::derivatives_and_jacobian`], bit for bit
-    /// the two calls).
-    fn rhs_jacobian_and_time_derivative(
-        &self,
-        t: f64,
-        y: &[f64],
-        dy: &mut [f64],
-        jac: &mut [f64],
-        dfdt: &mut [f64],
-    ) -> bool {
-        let (x, v) = self.excitation.at(t);
-        let mut scratch = self.scratch.borrow_mut();
-        self.damper
-            .derivatives_and_jacobian(x, v, y, dy, &mut scratch);
-        self.jacobian_out(&scratch, t, v, jac, dfdt);
-        true
-    }
-
-    fn check_step(&self, t: f64, y: &[f64]) -> Result<(), SimError> {
-        if let Some(index) = y.iter().position(|v| !v.is_finite()) {
-            return Err(SimError::NonFinite { time: t, index });
-        }
-        if let Some((m0, drift)) = &self.oil
-            && let Some(m) = self.damper.oil_mass(self.excitation.at(t).0, y)
-        {
-            drift.set(drift.get().max(((m - m0) / m0).abs()));
-        }
-        Ok(())
-    }
-}
 
 /// The rig's ODE system, initial state (the damper at rest) and absolute tolerances, after
 /// validating the settings: shared by [`run`], [`integrate`] and [`integrate_sampled`].
 fn setup<'a>(
     damper: &'a dyn Damper,
     settings: &'a RigSettings,
-) -> Result<(RigSystem<'a>, Vec<f64>, Vec<f64>), SimError> {
+) -> Result<(DrivenDamper<'a>, Vec<f64>, Vec<f64>), SimError> {
     settings.validate(damper)?;
     build(damper, settings)
 }
@@ -124,14 +25,9 @@ fn setup<'a>(
 fn build<'a>(
     damper: &'a dyn Damper,
     settings: &'a RigSettings,
-) -> Result<(RigSystem<'a>, Vec<f64>, Vec<f64>), SimError> {
+) -> Result<(DrivenDamper<'a>, Vec<f64>, Vec<f64>), SimError> {
     let n = damper.n_states();
-    let system = RigSystem {
-        damper,
-        excitation: &settings.excitation,
-        scratch: RefCell::new(DamperJacobian::zeros(n)),
-        oil: None,
-    };
+    let system = DrivenDamper::new(damper, &settings.excitation);
     let mut y0 = vec![0.0; n];
     damper.rest_state(&mut y0);
     let atol = settings.solver.atol_for(&damper.state_scales());
@@ -179,9 +75,7 @@ fn run_inner(
     sink: &mut dyn FnMut(&RigSample),
 ) -> Result<RigSummary, SimError> {
     let (mut system, y0, atol) = setup(damper, settings)?;
-    system.oil = damper
-        .oil_mass(settings.excitation.at(0.0).0, &y0)
-        .map(|m0| (m0, Cell::new(0.0)));
+    system.track_oil(settings.excitation.at(0.0).0, &y0);
     let n = damper.n_states();
     let mut summary = SummaryAccumulator::new(damper, settings);
     let mut sample = RigSample {
@@ -213,7 +107,7 @@ fn run_inner(
         summary.push(&sample);
         sink(&sample);
     })?;
-    let drift = system.oil.as_ref().map(|(_, d)| d.get());
+    let drift = system.oil_drift();
     Ok(summary.finish(stats, drift))
 }
 
@@ -301,7 +195,7 @@ pub fn integrate_at(
 
 /// Integrates `system` from `y0` over the settings' duration, emitting every sample time.
 fn solve_sampled(
-    system: &RigSystem<'_>,
+    system: &DrivenDamper<'_>,
     y0: &[f64],
     atol: &[f64],
     settings: &RigSettings,
