@@ -715,3 +715,54 @@ fn a_linear_reference_in_a_twin_tube_study_is_evaluated_and_pressures_read_in_ba
     );
     assert!(header.contains(&"pk [Pa]"), "{header:?}");
 }
+
+#[test]
+fn a_worst_case_objective_is_the_largest_value_over_its_scenarios() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let slow = json!({"road": {"type": "cosine_bump", "height_m": 0.07, "length_m": 3.0, "position_m": 5},
+                      "speed_m_s": 5, "duration_s": 3});
+    // the same study over one scenario, the other, and both: mean and worst
+    let run = |name: &str, scenarios: Value, aggregate: &str| -> Vec<f64> {
+        let sub = d.join(name);
+        std::fs::create_dir_all(&sub).unwrap();
+        let path = study(
+            &sub,
+            json!({
+                "scenarios": scenarios,
+                "objectives": [
+                    {"name": "comfort", "metric": "accel_wk_rms_m_s2", "aggregate": aggregate},
+                    {"name": "road_holding", "metric": "tyre_load_rms_ratio", "aggregate": aggregate}
+                ],
+                "optimiser": {"population": 4, "generations": 1, "seed": 7}
+            }),
+        );
+        qcar_ok(&sub, &["tune", path.to_str().unwrap(), "--out", "o"]);
+        let state: qcar::tune::State =
+            serde_json::from_str(&std::fs::read_to_string(sub.join("o/state.json")).unwrap())
+                .unwrap();
+        // the references are the same dampers in every study: compare them
+        state
+            .references
+            .iter()
+            .flat_map(|r| r.objectives.clone())
+            .collect()
+    };
+    let fast = run(
+        "fast",
+        json!([{"label": "fast", "scenario": bump()}]),
+        "mean",
+    );
+    let slow_only = run("slow", json!([{"label": "slow", "scenario": slow}]), "mean");
+    let both = json!([{"label": "fast", "scenario": bump()}, {"label": "slow", "scenario": slow}]);
+    let worst = run("worst", both.clone(), "worst");
+    let mean = run("mean", both, "mean");
+    assert_eq!(worst.len(), fast.len());
+    for k in 0..worst.len() {
+        assert_eq!(worst[k], fast[k].max(slow_only[k]), "objective {k}");
+        assert_eq!(mean[k], 0.5 * (fast[k] + slow_only[k]), "objective {k}");
+        assert!(fast[k] != slow_only[k], "the two scenarios differ");
+    }
+    let summary = std::fs::read_to_string(d.join("worst/o/summary.md")).unwrap();
+    assert!(summary.contains("(min, worst scenario)"), "{summary}");
+}

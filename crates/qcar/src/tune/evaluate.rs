@@ -7,7 +7,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::front::Evaluated;
-use super::spec::Goal;
+use super::spec::{Aggregate, Goal};
 use super::study::{Bound, Study};
 use crate::batch::Row;
 
@@ -100,14 +100,30 @@ pub fn measure(study: &Study, rows: &[Row]) -> Result<(Vec<f64>, Vec<f64>, f64),
         }
     };
     let mut objectives = Vec::with_capacity(study.objectives.len());
-    for (m, _) in &study.objectives {
-        let (mut sum, mut weights) = (0.0, 0.0);
-        for &s in &m.scenarios {
-            let w = study.file.scenarios[s].weight;
-            sum += w * value(s, m.metric)?;
-            weights += w;
+    for (m, goal) in &study.objectives {
+        match m.aggregate {
+            Aggregate::Mean => {
+                let (mut sum, mut weights) = (0.0, 0.0);
+                for &s in &m.scenarios {
+                    let w = study.file.scenarios[s].weight;
+                    sum += w * value(s, m.metric)?;
+                    weights += w;
+                }
+                objectives.push(sum / weights);
+            }
+            Aggregate::Worst => {
+                let mut worst: Option<f64> = None;
+                for &s in &m.scenarios {
+                    let v = value(s, m.metric)?;
+                    worst = Some(match (worst, goal) {
+                        (None, _) => v,
+                        (Some(w), Goal::Min) => w.max(v),
+                        (Some(w), Goal::Max) => w.min(v),
+                    });
+                }
+                objectives.push(worst.unwrap_or(f64::NAN));
+            }
         }
-        objectives.push(sum / weights);
     }
     let mut constraints = Vec::with_capacity(study.constraints.len());
     let mut violation = 0.0;

@@ -490,10 +490,14 @@ fn front_chart(
             Goal::Min => "lower is better",
             Goal::Max => "higher is better",
         };
+        let key = match m.aggregate {
+            super::spec::Aggregate::Mean => m.metric.key().to_string(),
+            super::spec::Aggregate::Worst => format!("worst {}", m.metric.key()),
+        };
         if unit.is_empty() {
-            format!("{} ({}, {dir})", m.name, m.metric.key())
+            format!("{} ({key}, {dir})", m.name)
         } else {
-            format!("{} ({}) [{unit}], {dir}", m.name, m.metric.key())
+            format!("{} ({key}) [{unit}], {dir}", m.name)
         }
     };
     let mut front: Vec<(f64, f64)> = pareto.iter().map(|&i| xy(&state.evaluations[i])).collect();
@@ -671,11 +675,15 @@ fn tunings_table(
     for (m, g) in &study.objectives {
         let _ = write!(
             s,
-            " {} ({}) |",
+            " {} ({}{}) |",
             unit_header(&m.name, m.metric),
             match g {
                 Goal::Min => "min",
                 Goal::Max => "max",
+            },
+            match m.aggregate {
+                super::spec::Aggregate::Mean => "",
+                super::spec::Aggregate::Worst => ", worst scenario",
             }
         );
     }

@@ -199,6 +199,24 @@ pub struct Objective {
     /// The labels of the scenarios it is taken over (default all).
     #[serde(default)]
     pub scenarios: Option<Vec<String>>,
+    /// How the scenarios' values combine: `mean` (default), their mean weighted by the
+    /// scenarios' `weight`s; `worst`, the worst scenario's value (the largest for `min`, the
+    /// smallest for `max`), which a release needs: a good mean hides a bad case.
+    #[serde(default)]
+    pub aggregate: Aggregate,
+}
+
+/// How an objective combines the values of its scenarios.
+#[derive(
+    Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema,
+)]
+#[serde(rename_all = "snake_case")]
+pub enum Aggregate {
+    /// The mean weighted by the scenarios' `weight`s.
+    #[default]
+    Mean,
+    /// The worst scenario's value: the largest for `min`, the smallest for `max`.
+    Worst,
 }
 
 /// Which way an objective is optimised.

@@ -138,6 +138,8 @@ pub struct Measure {
     pub metric: Metric,
     /// The scenarios it is taken over (indices into [`Study::scenarios`]).
     pub scenarios: Vec<usize>,
+    /// How an objective combines them (a constraint holds on each).
+    pub aggregate: spec::Aggregate,
 }
 
 /// A constraint resolved.
@@ -295,15 +297,15 @@ impl Study {
                 name,
                 metric,
                 scenarios: idx,
+                aggregate: spec::Aggregate::Worst,
             })
         };
         let mut objectives = Vec::new();
         for (i, o) in file.objectives.iter().enumerate() {
             let at = format!("objectives[{i}]");
-            objectives.push((
-                measure(&at, o.name.clone(), &o.metric, o.scenarios.as_deref())?,
-                o.goal(),
-            ));
+            let mut m = measure(&at, o.name.clone(), &o.metric, o.scenarios.as_deref())?;
+            m.aggregate = o.aggregate;
+            objectives.push((m, o.goal()));
         }
         let mut constraints = Vec::new();
         if !file.cavitation_allowed && matches!(base, DamperJson::TwinTube(_)) {
@@ -315,6 +317,7 @@ impl Study {
                     ),
                     metric: Metric::PressureMin,
                     scenarios: (0..scenarios.len()).collect(),
+                    aggregate: spec::Aggregate::Worst,
                 },
                 min: Some(damper::CAVITATION_PA),
                 max: None,
