@@ -766,3 +766,69 @@ fn a_worst_case_objective_is_the_largest_value_over_its_scenarios() {
     let summary = std::fs::read_to_string(d.join("worst/o/summary.md")).unwrap();
     assert!(summary.contains("(min, worst scenario)"), "{summary}");
 }
+
+#[test]
+fn the_knees_sensitivities_are_the_runs_at_one_percent_either_side() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(
+        d.join("linear.json"),
+        r#"{"model": "linear", "c_n_s_m": 1500}"#,
+    )
+    .unwrap();
+    let s = json!({
+        "name": "sens",
+        "base_damper": "linear.json",
+        "vehicle": {"preset": "golden_car"},
+        "variables": [{"name": "c", "params": ["c_n_s_m"], "min": 300, "max": 6000}],
+        "scenarios": [{"label": "bump", "scenario": bump()}],
+        "objectives": [
+            {"name": "comfort", "metric": "accel_wk_rms_m_s2"},
+            {"name": "road_holding", "metric": "tyre_load_rms_ratio"}
+        ],
+        "optimiser": {"population": 8, "generations": 2, "seed": 4}
+    });
+    std::fs::write(d.join("sens.json"), s.to_string()).unwrap();
+    qcar_ok(d, &["tune", "sens.json", "--out", "o"]);
+    let sens = read_json(&d.join("o/sensitivity.json"));
+    let state: qcar::tune::State =
+        serde_json::from_str(&std::fs::read_to_string(d.join("o/state.json")).unwrap()).unwrap();
+    let knee = state
+        .evaluations
+        .iter()
+        .find(|e| e.id == sens["id"].as_str().unwrap())
+        .expect("the knee");
+    let c = knee.values[0].unwrap();
+    // the same car and bump as a plain scenario, run by `qcar run` at 0.99 c, c and 1.01 c
+    let metric = |c_value: f64, key: &str| -> f64 {
+        let mut sc = bump();
+        sc["name"] = json!("s");
+        sc["vehicle"] = json!({"preset": "golden_car"});
+        sc["damper"] = json!({"model": "linear", "c_n_s_m": c_value});
+        std::fs::write(d.join("s.json"), sc.to_string()).unwrap();
+        qcar_ok(d, &["run", "s.json", "--no-mcap", "--out", "r"]);
+        read_json(&d.join("r/metrics.json"))[key].as_f64().unwrap()
+    };
+    for (i, key) in ["accel_wk_rms_m_s2", "tyre_load_rms_ratio"]
+        .iter()
+        .enumerate()
+    {
+        let (lo, hi) = (c * 0.99, c * 1.01);
+        let want = (metric(hi, key) - metric(lo, key)) / (hi - lo) * c / metric(c, key);
+        let got = sens["values"][0][i].as_f64().unwrap();
+        eprintln!("S({key}, c = {c:.1} N s/m) = {got:.4} (qcar run: {want:.4})");
+        assert!(
+            (got - want).abs() < 1e-6 * want.abs().max(1e-3),
+            "{key}: {got} vs {want}"
+        );
+    }
+    // more damping: a harsher ride
+    assert!(sens["values"][0][0].as_f64().unwrap() > 0.0);
+    let summary = std::fs::read_to_string(d.join("o/summary.md")).unwrap();
+    assert!(summary.contains("## Sensitivity at the knee"), "{summary}");
+}
+
+/// A JSON file.
+fn read_json(path: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}

@@ -251,7 +251,16 @@ fn local(env: &Env, study: &Study, args: &TuneArgs, out: &Path) -> Result<()> {
 }
 
 fn finish(env: &Env, study: &Study, state: &State, out: &Path) -> Result<()> {
-    let written = report::write_final(&env.files, study, state, out)?;
+    // the sensitivities at the knee: 2 runs of the scenarios per variable
+    let pareto = state.pareto();
+    let sens = match report::knee_of(study, state, &pareto) {
+        Some(k) => tune::sensitivity::at(env, study, &state.evaluations[k])?,
+        None => None,
+    };
+    if let Some(sens) = &sens {
+        qcar_core::formats::atomic::write_json(&env.files, &out.join("sensitivity.json"), sens)?;
+    }
+    let written = report::write_final(&env.files, study, state, out, sens.as_ref())?;
     outln!("{}", written.headline);
     for note in report::variables_at_bounds(study, state, &state.pareto()) {
         outln!("note: {note}");
@@ -263,6 +272,9 @@ fn finish(env: &Env, study: &Study, state: &State, out: &Path) -> Result<()> {
         "pareto.json".into(),
         "pareto/".into(),
     ];
+    if sens.is_some() {
+        names.push("sensitivity.json".into());
+    }
     for f in &written.files {
         if let Some(n) = f.file_name().map(|n| n.to_string_lossy().into_owned())
             && f.parent() == Some(out)

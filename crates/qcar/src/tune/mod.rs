@@ -24,6 +24,7 @@ pub mod evaluate;
 pub mod front;
 pub mod nsga2;
 pub mod report;
+pub mod sensitivity;
 pub mod spec;
 pub mod state;
 pub mod study;

@@ -323,7 +323,13 @@ pub fn fv_curve(damper: &DamperJson) -> Result<Vec<[f64; 3]>> {
 }
 
 /// Writes the end-of-study outputs: the Pareto dampers, the plots and `summary.md`.
-pub fn write_final(files: &Files, study: &Study, state: &State, out: &Path) -> Result<Written> {
+pub fn write_final(
+    files: &Files,
+    study: &Study,
+    state: &State,
+    out: &Path,
+    sensitivity: Option<&super::sensitivity::Sensitivity>,
+) -> Result<Written> {
     let mut w = Written::default();
     let pareto = state.pareto();
     let dir = pareto_dir(out)?;
@@ -390,7 +396,7 @@ pub fn write_final(files: &Files, study: &Study, state: &State, out: &Path) -> R
             w.files.push(path);
         }
     }
-    let (text, headline) = summary(study, state, &pareto, knee, &bests, &curves);
+    let (text, headline) = summary(study, state, &pareto, knee, &bests, &curves, sensitivity);
     let path = out.join("summary.md");
     atomic::write_text(files, &path, &text)?;
     w.files.push(path);
@@ -566,6 +572,7 @@ fn summary(
     knee: Option<usize>,
     bests: &[Option<usize>],
     curves: &[(String, Vec<[f64; 3]>)],
+    sensitivity: Option<&super::sensitivity::Sensitivity>,
 ) -> (String, String) {
     let mut s = String::new();
     let f = &study.file;
@@ -621,6 +628,9 @@ fn summary(
     }
     tunings_table(&mut s, study, state, knee, bests);
     bounds_section(&mut s, study, state, pareto);
+    if let Some(sens) = sensitivity {
+        sensitivity_section(&mut s, study, sens);
+    }
     unbeaten_references(&mut s, study, state, pareto);
     constraints_section(&mut s, study, state, failed);
     rebound_section(&mut s, study, state, bests, curves);
@@ -714,6 +724,38 @@ fn tunings_table(
                 (None, false) => format!("no (violation {:.3})", e.violation),
             }
         );
+    }
+    let _ = writeln!(s);
+}
+
+/// The table of the sensitivities at the knee: a row per variable, a column per objective.
+fn sensitivity_section(s: &mut String, study: &Study, sens: &super::sensitivity::Sensitivity) {
+    let _ = writeln!(
+        s,
+        "## Sensitivity at the knee `{}`\n\nEach variable moved by ±{:.0} % of its value, the \
+         others held: the objective's relative change over the variable's, `(∂f/∂p) (p/f)` \
+         (0.5: 1 % more of the variable, 0.5 % more of the objective; one-sided at a bound).\n",
+        sens.id,
+        super::sensitivity::STEP * 100.0
+    );
+    let _ = write!(s, "| variable |");
+    for (m, _) in &study.objectives {
+        let _ = write!(s, " {} |", m.name);
+    }
+    let _ = writeln!(s, "\n|{}", "---|".repeat(1 + study.objectives.len()));
+    for (j, v) in study.file.variables.iter().enumerate() {
+        let _ = write!(s, "| {} |", v.name);
+        for i in 0..study.objectives.len() {
+            let cell = sens
+                .values
+                .get(j)
+                .and_then(|r| r.get(i))
+                .copied()
+                .flatten()
+                .map_or("–".to_string(), |x| format!("{x:+.3}"));
+            let _ = write!(s, " {cell} |");
+        }
+        let _ = writeln!(s);
     }
     let _ = writeln!(s);
 }
