@@ -832,3 +832,138 @@ fn the_knees_sensitivities_are_the_runs_at_one_percent_either_side() {
 fn read_json(path: &Path) -> Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
+
+#[test]
+fn a_linear_dampers_robustness_band_is_its_metrics_at_minus_and_plus_five_percent() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(
+        d.join("linear.json"),
+        r#"{"model": "linear", "c_n_s_m": 1500}"#,
+    )
+    .unwrap();
+    let s = json!({
+        "name": "band",
+        "base_damper": "linear.json",
+        "vehicle": {"preset": "golden_car"},
+        "variables": [{"name": "c", "params": ["c_n_s_m"], "min": 300, "max": 6000}],
+        "scenarios": [{"label": "bump", "scenario": bump()}],
+        "objectives": [
+            {"name": "comfort", "metric": "accel_wk_rms_m_s2"},
+            {"name": "road_holding", "metric": "tyre_load_rms_ratio"}
+        ],
+        "constraints": [{"metric": "travel_max_m", "max": 1.0}],
+        "robustness": {"tolerance": 0.05, "corners": 2},
+        "optimiser": {"population": 8, "generations": 2, "seed": 4}
+    });
+    std::fs::write(d.join("band.json"), s.to_string()).unwrap();
+    qcar_ok(d, &["tune", "band.json", "--out", "o"]);
+    let bands = read_json(&d.join("o/robustness.json"));
+    let state: qcar::tune::State =
+        serde_json::from_str(&std::fs::read_to_string(d.join("o/state.json")).unwrap()).unwrap();
+    let metric = |c_value: f64, key: &str| -> f64 {
+        let mut sc = bump();
+        sc["name"] = json!("s");
+        sc["vehicle"] = json!({"preset": "golden_car"});
+        sc["damper"] = json!({"model": "linear", "c_n_s_m": c_value});
+        std::fs::write(d.join("s.json"), sc.to_string()).unwrap();
+        qcar_ok(d, &["run", "s.json", "--no-mcap", "--out", "r"]);
+        read_json(&d.join("r/metrics.json"))[key].as_f64().unwrap()
+    };
+    for band in bands.as_array().unwrap() {
+        let e = state
+            .evaluations
+            .iter()
+            .find(|e| e.id == band["id"].as_str().unwrap())
+            .unwrap();
+        let c = e.values[0].unwrap();
+        // one variable: every point of the band is 0.95 c or 1.05 c
+        assert_eq!(band["points"], 4);
+        for (i, key) in ["accel_wk_rms_m_s2", "tyre_load_rms_ratio"]
+            .iter()
+            .enumerate()
+        {
+            let runs = [metric(0.95 * c, key), metric(c, key), metric(1.05 * c, key)];
+            let lo = runs.iter().copied().fold(f64::INFINITY, f64::min);
+            let hi = runs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let (bl, bh) = (
+                band["min"][i].as_f64().unwrap(),
+                band["max"][i].as_f64().unwrap(),
+            );
+            assert!((bl - lo).abs() <= 1e-9 * lo, "{key} min: {bl} vs {lo}");
+            assert!((bh - hi).abs() <= 1e-9 * hi, "{key} max: {bh} vs {hi}");
+            assert!(bh > bl, "the band has a width");
+        }
+        assert_eq!(band["broken"], json!([]), "a 1 m travel bound holds");
+    }
+    let summary = std::fs::read_to_string(d.join("o/summary.md")).unwrap();
+    assert!(
+        summary.contains("## Robustness (every variable ±5 %)"),
+        "{summary}"
+    );
+    assert!(summary.contains("all 4 points feasible"), "{summary}");
+}
+
+#[test]
+fn a_band_that_breaks_a_constraint_is_flagged() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(
+        d.join("linear.json"),
+        r#"{"model": "linear", "c_n_s_m": 1500}"#,
+    )
+    .unwrap();
+    // a bound the nominal tunings meet by a hair: the optimiser's best travel, 1 % slack
+    let s = json!({
+        "name": "tight",
+        "base_damper": "linear.json",
+        "vehicle": {"preset": "golden_car"},
+        "variables": [{"name": "c", "params": ["c_n_s_m"], "min": 1000, "max": 1001}],
+        "scenarios": [{"label": "bump", "scenario": bump()}],
+        "objectives": [{"name": "road_holding", "metric": "tyre_load_rms_ratio"}],
+        "robustness": {"tolerance": 0.3, "corners": 0},
+        "optimiser": {"population": 4, "generations": 1, "seed": 4}
+    });
+    std::fs::write(d.join("tight.json"), s.to_string()).unwrap();
+    qcar_ok(d, &["tune", "tight.json", "--out", "o"]);
+    let travel = read_json(&d.join("o/robustness.json"));
+    assert_eq!(travel[0]["points"], 2, "{travel}");
+    // the same study with a travel bound between the nominal and the -30 % point's
+    let state: qcar::tune::State =
+        serde_json::from_str(&std::fs::read_to_string(d.join("o/state.json")).unwrap()).unwrap();
+    let knee = &state.evaluations[0];
+    let c = knee.values[0].unwrap();
+    let mut sc = bump();
+    sc["name"] = json!("s");
+    sc["vehicle"] = json!({"preset": "golden_car"});
+    let at = |c_value: f64| -> f64 {
+        let mut sc = sc.clone();
+        sc["damper"] = json!({"model": "linear", "c_n_s_m": c_value});
+        std::fs::write(d.join("s.json"), sc.to_string()).unwrap();
+        qcar_ok(d, &["run", "s.json", "--no-mcap", "--out", "r"]);
+        read_json(&d.join("r/metrics.json"))["travel_max_m"]
+            .as_f64()
+            .unwrap()
+    };
+    let (nominal, soft) = (at(c), at(0.7 * c));
+    assert!(
+        soft > nominal,
+        "less damping, more travel: {soft} vs {nominal}"
+    );
+    let mut s2 = s.clone();
+    s2["constraints"] = json!([{"name": "travel", "metric": "travel_max_m", "max": 0.5 * (nominal + soft) + 0.05 * (soft - nominal)}]);
+    s2["variables"] = json!([{"name": "c", "params": ["c_n_s_m"], "min": 1000, "max": 1001}]);
+    std::fs::write(d.join("tight2.json"), s2.to_string()).unwrap();
+    qcar_ok(d, &["tune", "tight2.json", "--out", "o2"]);
+    let bands = read_json(&d.join("o2/robustness.json"));
+    assert!(
+        bands
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|b| b["broken"] == json!(["travel"])),
+        "{bands}"
+    );
+    let summary = std::fs::read_to_string(d.join("o2/summary.md")).unwrap();
+    assert!(summary.contains("**breaks** travel"), "{summary}");
+}

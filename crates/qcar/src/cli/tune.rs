@@ -260,7 +260,29 @@ fn finish(env: &Env, study: &Study, state: &State, out: &Path) -> Result<()> {
     if let Some(sens) = &sens {
         qcar_core::formats::atomic::write_json(&env.files, &out.join("sensitivity.json"), sens)?;
     }
-    let written = report::write_final(&env.files, study, state, out, sens.as_ref())?;
+    // the robustness of the knee and the best in each objective
+    let mut tunings: Vec<(String, &tune::evaluate::Evaluation)> = Vec::new();
+    if let Some(k) = report::knee_of(study, state, &pareto) {
+        tunings.push(("knee".into(), &state.evaluations[k]));
+    }
+    for (j, (m, _)) in study.objectives.iter().enumerate() {
+        if let Some(b) = report::best_in(study, state, j) {
+            let e = &state.evaluations[b];
+            match tunings.iter_mut().find(|t| t.1.id == e.id) {
+                Some(t) => t.0.push_str(&format!(", best {}", m.name)),
+                None => tunings.push((format!("best {}", m.name), e)),
+            }
+        }
+    }
+    let bands = tune::robustness::bands(env, study, &tunings)?;
+    if let Some(bands) = bands.as_ref().filter(|b| !b.is_empty()) {
+        qcar_core::formats::atomic::write_json(&env.files, &out.join("robustness.json"), bands)?;
+    }
+    let checks = report::Checks {
+        sensitivity: sens.as_ref(),
+        robustness: bands.as_deref(),
+    };
+    let written = report::write_final(&env.files, study, state, out, &checks)?;
     outln!("{}", written.headline);
     for note in report::variables_at_bounds(study, state, &state.pareto()) {
         outln!("note: {note}");
@@ -274,6 +296,9 @@ fn finish(env: &Env, study: &Study, state: &State, out: &Path) -> Result<()> {
     ];
     if sens.is_some() {
         names.push("sensitivity.json".into());
+    }
+    if bands.as_ref().is_some_and(|b| !b.is_empty()) {
+        names.push("robustness.json".into());
     }
     for f in &written.files {
         if let Some(n) = f.file_name().map(|n| n.to_string_lossy().into_owned())

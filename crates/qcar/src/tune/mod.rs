@@ -24,6 +24,7 @@ pub mod evaluate;
 pub mod front;
 pub mod nsga2;
 pub mod report;
+pub mod robustness;
 pub mod sensitivity;
 pub mod spec;
 pub mod state;
@@ -335,6 +336,52 @@ fn check_cases_ran(files: &Files, study: &Study, asked: &Asked, dir: &Path) -> R
         );
     }
     Ok(())
+}
+
+/// Evaluates the dampers with the variables at `values` (in their units, beyond the bounds
+/// if need be) the way a generation's candidates are evaluated, in this process: each
+/// evaluation's `x` is empty. `None` when `env.cancel` stopped it.
+pub fn evaluate_values(
+    env: &Env,
+    study: &Study,
+    values: &[Vec<f64>],
+) -> Result<Option<Vec<evaluate::Evaluation>>> {
+    let dampers: Vec<(String, study::DamperJson)> = values
+        .iter()
+        .enumerate()
+        .map(|(k, v)| (format!("v{k:06}"), study.damper_with_values(v)))
+        .collect();
+    let typed = study.cases(&dampers);
+    let cases: Vec<&Case> = typed.iter().collect();
+    let results = crate::batch::run_cases(env, &cases, None, &|| {});
+    if env.cancel.is_cancelled() {
+        return Ok(None);
+    }
+    let rows: Vec<Row> = cases.iter().zip(&results).map(|(c, r)| row(c, r)).collect();
+    let s = study.scenarios.len();
+    Ok(Some(
+        values
+            .iter()
+            .enumerate()
+            .map(|(k, v)| {
+                let (objectives, constraints, violation, error) =
+                    match evaluate::measure(study, &rows[k * s..(k + 1) * s]) {
+                        Ok((o, c, viol)) => (o, c, viol, None),
+                        Err(e) => (Vec::new(), Vec::new(), 0.0, Some(e)),
+                    };
+                evaluate::Evaluation {
+                    id: dampers[k].0.clone(),
+                    generation: 0,
+                    x: Vec::new(),
+                    values: v.iter().copied().map(Some).collect(),
+                    objectives,
+                    constraints,
+                    violation,
+                    error,
+                }
+            })
+            .collect(),
+    ))
 }
 
 /// Evaluates the points `xs` of the unit cube (a grid, a scan) the way a generation's

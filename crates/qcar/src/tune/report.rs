@@ -328,7 +328,7 @@ pub fn write_final(
     study: &Study,
     state: &State,
     out: &Path,
-    sensitivity: Option<&super::sensitivity::Sensitivity>,
+    checks: &Checks<'_>,
 ) -> Result<Written> {
     let mut w = Written::default();
     let pareto = state.pareto();
@@ -396,7 +396,7 @@ pub fn write_final(
             w.files.push(path);
         }
     }
-    let (text, headline) = summary(study, state, &pareto, knee, &bests, &curves, sensitivity);
+    let (text, headline) = summary(study, state, &pareto, knee, &bests, &curves, checks);
     let path = out.join("summary.md");
     atomic::write_text(files, &path, &text)?;
     w.files.push(path);
@@ -572,7 +572,7 @@ fn summary(
     knee: Option<usize>,
     bests: &[Option<usize>],
     curves: &[(String, Vec<[f64; 3]>)],
-    sensitivity: Option<&super::sensitivity::Sensitivity>,
+    checks: &Checks<'_>,
 ) -> (String, String) {
     let mut s = String::new();
     let f = &study.file;
@@ -628,8 +628,11 @@ fn summary(
     }
     tunings_table(&mut s, study, state, knee, bests);
     bounds_section(&mut s, study, state, pareto);
-    if let Some(sens) = sensitivity {
+    if let Some(sens) = checks.sensitivity {
         sensitivity_section(&mut s, study, sens);
+    }
+    if let Some(bands) = checks.robustness.filter(|b| !b.is_empty()) {
+        robustness_section(&mut s, study, bands);
     }
     unbeaten_references(&mut s, study, state, pareto);
     constraints_section(&mut s, study, state, failed);
@@ -756,6 +759,62 @@ fn sensitivity_section(s: &mut String, study: &Study, sens: &super::sensitivity:
             let _ = write!(s, " {cell} |");
         }
         let _ = writeln!(s);
+    }
+    let _ = writeln!(s);
+}
+
+/// What the command ran on the study's result before the summary is written: the
+/// sensitivities at the knee and the robustness bands of the recommended tunings (`None`
+/// when not run or stopped by a signal).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Checks<'a> {
+    /// [`super::sensitivity::at`] of the knee.
+    pub sensitivity: Option<&'a super::sensitivity::Sensitivity>,
+    /// [`super::robustness::bands`] of the recommended tunings.
+    pub robustness: Option<&'a [super::robustness::Band]>,
+}
+
+/// The table of the robustness bands: each recommended tuning's objectives over the spread
+/// of its variables, and the constraints a point of the band breaks.
+fn robustness_section(s: &mut String, study: &Study, bands: &[super::robustness::Band]) {
+    let r = &study.file.robustness;
+    let _ = writeln!(
+        s,
+        "## Robustness (every variable ±{} %)\n\nEach recommended tuning re-run with each \
+         variable at −{t} % and +{t} % of its value alone and at {} seeded corners (every \
+         variable at ±{t} %), beyond the bounds if need be: each objective's nominal value \
+         and its range over the band, and the constraints a point of the band breaks.\n",
+        r.tolerance * 100.0,
+        r.corners,
+        t = r.tolerance * 100.0
+    );
+    let _ = write!(s, "| tuning |");
+    for (m, _) in &study.objectives {
+        let _ = write!(s, " {} |", unit_header(&m.name, m.metric));
+    }
+    let _ = writeln!(s, " worst violation | in the band |");
+    let _ = writeln!(s, "|{}", "---|".repeat(3 + study.objectives.len()));
+    for b in bands {
+        let _ = write!(s, "| {} `{}` |", b.role, b.id);
+        for i in 0..b.nominal.len() {
+            let spread = (b.max[i] - b.min[i]) / b.nominal[i].abs().max(f64::MIN_POSITIVE);
+            let _ = write!(
+                s,
+                " {:.5} ({:.5} to {:.5}, {:.1} %) |",
+                b.nominal[i],
+                b.min[i],
+                b.max[i],
+                spread * 100.0
+            );
+        }
+        let verdict = if !b.broken.is_empty() {
+            format!("**breaks** {}", b.broken.join(", "))
+        } else if b.failed > 0 {
+            format!("{} of {} points failed", b.failed, b.points)
+        } else {
+            format!("all {} points feasible", b.points)
+        };
+        let _ = writeln!(s, " {:.3} | {verdict} |", b.worst_violation);
     }
     let _ = writeln!(s);
 }

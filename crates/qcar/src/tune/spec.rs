@@ -74,6 +74,46 @@ pub struct StudyFile {
     /// The optimiser (NSGA-II).
     #[serde(default)]
     pub optimiser: OptimiserSpec,
+    /// The robustness check of the recommended tunings (the knee and the best in each
+    /// objective) against a production spread of their variables.
+    #[serde(default)]
+    pub robustness: Robustness,
+}
+
+/// Most corners of the robustness check.
+pub const MAX_CORNERS: u32 = 64;
+
+/// The robustness check: every variable of a recommended tuning moved by ±`tolerance` of its
+/// value, one at a time, and `corners` seeded corners (each variable at +`tolerance` or
+/// −`tolerance`), beyond the variables' bounds if need be (a production spread does not
+/// know them).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Robustness {
+    /// The relative spread of every variable [–] (default 0.05: ±5 %, a production spread
+    /// of valve areas); 0 turns the check off.
+    #[serde(default = "default_tolerance")]
+    pub tolerance: f64,
+    /// Seeded corners besides the one-at-a-time points (default 8, at most 64).
+    #[serde(default = "default_corners")]
+    pub corners: u32,
+}
+
+fn default_tolerance() -> f64 {
+    0.05
+}
+
+fn default_corners() -> u32 {
+    8
+}
+
+impl Default for Robustness {
+    fn default() -> Self {
+        Self {
+            tolerance: default_tolerance(),
+            corners: default_corners(),
+        }
+    }
 }
 
 /// A design variable: one number the optimiser chooses, setting one or more parameters of
@@ -442,6 +482,20 @@ impl StudyFile {
     /// Checks the fields of the file (not the files it names, read later).
     pub fn validate(&self) -> Result<()> {
         check_name("name", &self.name)?;
+        let r = &self.robustness;
+        if !(r.tolerance.is_finite() && (0.0..=0.5).contains(&r.tolerance)) {
+            bail!(
+                "at `robustness.tolerance`: {}: allowed is a relative spread in [0, 0.5] (0 turns \
+                 the check off)",
+                r.tolerance
+            );
+        }
+        if r.corners > MAX_CORNERS {
+            bail!(
+                "at `robustness.corners`: {}: at most {MAX_CORNERS}",
+                r.corners
+            );
+        }
         qcar_core::formats::file_name::check_printable("description", &self.description)?;
         if self.variables.is_empty() {
             bail!("at `variables`: no design variable: give at least one");

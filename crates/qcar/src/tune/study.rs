@@ -530,6 +530,19 @@ impl Study {
         }
     }
 
+    /// The damper with the variables at `values` (in their units, beyond their bounds if
+    /// need be: the robustness check's production spread).
+    pub fn damper_with_values(&self, values: &[f64]) -> DamperJson {
+        let mut map = self.base.map().clone();
+        for (v, &value) in self.file.variables.iter().zip(values) {
+            apply(&self.base, &mut map, v, value);
+        }
+        match self.base {
+            DamperJson::TwinTube(_) => DamperJson::TwinTube(map),
+            DamperJson::Other(_) => DamperJson::Other(map),
+        }
+    }
+
     /// The batch name of generation `g`.
     pub fn batch_name(&self, g: u64) -> String {
         format!("{}-g{g:04}", self.file.name)
