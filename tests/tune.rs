@@ -529,6 +529,23 @@ fn bad_study_files_name_the_field() {
             "unknown metric `accel_wk_rms`",
         ),
         (
+            json!({"scenarios": [
+                       {"label": "a", "scenario": bump()}, {"label": "b", "scenario": bump()},
+                       {"label": "c", "scenario": bump()}],
+                   "objectives": [
+                       {"name": "comfort", "metric": "accel_wk_rms_m_s2", "aggregate": "each"},
+                       {"name": "rh", "metric": "tyre_load_rms_ratio", "aggregate": "each"}]}),
+            "6 objectives once `each` gives one per scenario: at most 4",
+        ),
+        (
+            json!({"objectives": [{"name": "c", "metric": "accel_wk_rms_m_s2", "aggregate": "max"}]}),
+            "unknown variant `max`, expected one of `mean`, `worst`, `each`",
+        ),
+        (
+            json!({"robustness": {"tolerance": 0.9}}),
+            "at `robustness.tolerance`: 0.9: allowed is a relative spread in [0, 0.5]",
+        ),
+        (
             json!({"objectives": [{"name": "e", "metric": "eusama_percent"}]}),
             "result of the EUSAMA rig, and scenario `bump` is a road",
         ),
@@ -756,7 +773,20 @@ fn a_worst_case_objective_is_the_largest_value_over_its_scenarios() {
     let slow_only = run("slow", json!([{"label": "slow", "scenario": slow}]), "mean");
     let both = json!([{"label": "fast", "scenario": bump()}, {"label": "slow", "scenario": slow}]);
     let worst = run("worst", both.clone(), "worst");
-    let mean = run("mean", both, "mean");
+    let mean = run("mean", both.clone(), "mean");
+    // `each`: one objective per scenario, comfort_fast, comfort_slow, road_holding_fast, ...
+    let each = run("each", both, "each");
+    assert_eq!(each.len(), 2 * fast.len());
+    for r in 0..fast.len() / 2 {
+        let (f, sl) = (&fast[2 * r..2 * r + 2], &slow_only[2 * r..2 * r + 2]);
+        assert_eq!(
+            each[4 * r..4 * r + 4],
+            [f[0], sl[0], f[1], sl[1]],
+            "reference {r}"
+        );
+    }
+    let summary = std::fs::read_to_string(d.join("each/o/summary.md")).unwrap();
+    assert!(summary.contains("comfort_slow"), "{summary}");
     assert_eq!(worst.len(), fast.len());
     for k in 0..worst.len() {
         assert_eq!(worst[k], fast[k].max(slow_only[k]), "objective {k}");

@@ -102,7 +102,8 @@ pub fn measure(study: &Study, rows: &[Row]) -> Result<(Vec<f64>, Vec<f64>, f64),
     let mut objectives = Vec::with_capacity(study.objectives.len());
     for (m, goal) in &study.objectives {
         match m.aggregate {
-            Aggregate::Mean => {
+            // `each` was expanded into one `mean` objective per scenario
+            Aggregate::Mean | Aggregate::Each => {
                 let (mut sum, mut weights) = (0.0, 0.0);
                 for &s in &m.scenarios {
                     let w = study.file.scenarios[s].weight;

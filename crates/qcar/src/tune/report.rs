@@ -497,7 +497,9 @@ fn front_chart(
             Goal::Max => "higher is better",
         };
         let key = match m.aggregate {
-            super::spec::Aggregate::Mean => m.metric.key().to_string(),
+            super::spec::Aggregate::Mean | super::spec::Aggregate::Each => {
+                m.metric.key().to_string()
+            }
             super::spec::Aggregate::Worst => format!("worst {}", m.metric.key()),
         };
         if unit.is_empty() {
@@ -695,7 +697,7 @@ fn tunings_table(
                 Goal::Max => "max",
             },
             match m.aggregate {
-                super::spec::Aggregate::Mean => "",
+                super::spec::Aggregate::Mean | super::spec::Aggregate::Each => "",
                 super::spec::Aggregate::Worst => ", worst scenario",
             }
         );

@@ -241,7 +241,8 @@ pub struct Objective {
     pub scenarios: Option<Vec<String>>,
     /// How the scenarios' values combine: `mean` (default), their mean weighted by the
     /// scenarios' `weight`s; `worst`, the worst scenario's value (the largest for `min`, the
-    /// smallest for `max`), which a release needs: a good mean hides a bad case.
+    /// smallest for `max`), which a release needs: a good mean hides a bad case; `each`, one
+    /// objective per scenario (`<name>_<label>`).
     #[serde(default)]
     pub aggregate: Aggregate,
 }
@@ -257,6 +258,9 @@ pub enum Aggregate {
     Mean,
     /// The worst scenario's value: the largest for `min`, the smallest for `max`.
     Worst,
+    /// One objective per scenario, named `<name>_<label>` (all of them count against the
+    /// limit of 4 objectives): the trade-off between the scenarios on the front itself.
+    Each,
 }
 
 /// Which way an objective is optimised.
@@ -368,7 +372,7 @@ fn num(v: f64) -> String {
     damper::error::positive_value(v)
 }
 
-fn check_name(at: &str, name: &str) -> Result<()> {
+pub(crate) fn check_name(at: &str, name: &str) -> Result<()> {
     if !qcar_core::formats::file_name::is_plain_name(name) {
         bail!("at `{at}`: {name:?}: allowed are 1–64 letters, digits, `_`, `-`, `.` (not first)");
     }

@@ -301,11 +301,36 @@ impl Study {
             })
         };
         let mut objectives = Vec::new();
+        // each objective's column name and where it comes from (`each` makes several)
+        let mut objective_names = Vec::new();
         for (i, o) in file.objectives.iter().enumerate() {
             let at = format!("objectives[{i}]");
             let mut m = measure(&at, o.name.clone(), &o.metric, o.scenarios.as_deref())?;
-            m.aggregate = o.aggregate;
-            objectives.push((m, o.goal()));
+            if o.aggregate == spec::Aggregate::Each {
+                for &k in &m.scenarios {
+                    let name = format!("{}_{}", o.name, file.scenarios[k].label);
+                    spec::check_name(&format!("{at}.name (with `each`: {name})"), &name)?;
+                    objective_names.push((name.to_ascii_lowercase(), at.clone()));
+                    let one = Measure {
+                        name,
+                        metric: m.metric,
+                        scenarios: vec![k],
+                        aggregate: spec::Aggregate::Mean,
+                    };
+                    objectives.push((one, o.goal()));
+                }
+            } else {
+                m.aggregate = o.aggregate;
+                objective_names.push((o.name.to_ascii_lowercase(), at.clone()));
+                objectives.push((m, o.goal()));
+            }
+        }
+        if objectives.len() > spec::MAX_OBJECTIVES {
+            bail!(
+                "at `objectives`: {} objectives once `each` gives one per scenario: at most {}",
+                objectives.len(),
+                spec::MAX_OBJECTIVES
+            );
         }
         let mut constraints = Vec::new();
         if !file.cavitation_allowed && matches!(base, DamperJson::TwinTube(_)) {
@@ -337,12 +362,7 @@ impl Study {
             .iter()
             .enumerate()
             .map(|(i, v)| (v.name.to_ascii_lowercase(), format!("variables[{i}]")))
-            .chain(
-                file.objectives
-                    .iter()
-                    .enumerate()
-                    .map(|(i, o)| (o.name.to_ascii_lowercase(), format!("objectives[{i}]"))),
-            )
+            .chain(objective_names)
             .collect();
         let offset = constraints.len() - file.constraints.len();
         for (k, c) in constraints.iter().enumerate() {
