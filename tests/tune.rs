@@ -830,15 +830,7 @@ fn the_knees_sensitivities_are_the_runs_at_one_percent_either_side() {
         .expect("the knee");
     let c = knee.values[0].unwrap();
     // the same car and bump as a plain scenario, run by `qcar run` at 0.99 c, c and 1.01 c
-    let metric = |c_value: f64, key: &str| -> f64 {
-        let mut sc = bump();
-        sc["name"] = json!("s");
-        sc["vehicle"] = json!({"preset": "golden_car"});
-        sc["damper"] = json!({"model": "linear", "c_n_s_m": c_value});
-        std::fs::write(d.join("s.json"), sc.to_string()).unwrap();
-        qcar_ok(d, &["run", "s.json", "--no-mcap", "--out", "r"]);
-        read_json(&d.join("r/metrics.json"))[key].as_f64().unwrap()
-    };
+    let metric = |c_value: f64, key: &str| linear_bump_metrics(d, c_value)[key].as_f64().unwrap();
     for (i, key) in ["accel_wk_rms_m_s2", "tyre_load_rms_ratio"]
         .iter()
         .enumerate()
@@ -891,15 +883,7 @@ fn a_linear_dampers_robustness_band_is_its_metrics_at_minus_and_plus_five_percen
     let bands = read_json(&d.join("o/robustness.json"));
     let state: qcar::tune::State =
         serde_json::from_str(&std::fs::read_to_string(d.join("o/state.json")).unwrap()).unwrap();
-    let metric = |c_value: f64, key: &str| -> f64 {
-        let mut sc = bump();
-        sc["name"] = json!("s");
-        sc["vehicle"] = json!({"preset": "golden_car"});
-        sc["damper"] = json!({"model": "linear", "c_n_s_m": c_value});
-        std::fs::write(d.join("s.json"), sc.to_string()).unwrap();
-        qcar_ok(d, &["run", "s.json", "--no-mcap", "--out", "r"]);
-        read_json(&d.join("r/metrics.json"))[key].as_f64().unwrap()
-    };
+    let metric = |c_value: f64, key: &str| linear_bump_metrics(d, c_value)[key].as_f64().unwrap();
     for band in bands.as_array().unwrap() {
         let e = state
             .evaluations
@@ -963,15 +947,8 @@ fn a_band_that_breaks_a_constraint_is_flagged() {
         serde_json::from_str(&std::fs::read_to_string(d.join("o/state.json")).unwrap()).unwrap();
     let knee = &state.evaluations[0];
     let c = knee.values[0].unwrap();
-    let mut sc = bump();
-    sc["name"] = json!("s");
-    sc["vehicle"] = json!({"preset": "golden_car"});
-    let at = |c_value: f64| -> f64 {
-        let mut sc = sc.clone();
-        sc["damper"] = json!({"model": "linear", "c_n_s_m": c_value});
-        std::fs::write(d.join("s.json"), sc.to_string()).unwrap();
-        qcar_ok(d, &["run", "s.json", "--no-mcap", "--out", "r"]);
-        read_json(&d.join("r/metrics.json"))["travel_max_m"]
+    let at = |c_value: f64| {
+        linear_bump_metrics(d, c_value)["travel_max_m"]
             .as_f64()
             .unwrap()
     };
@@ -996,4 +973,16 @@ fn a_band_that_breaks_a_constraint_is_flagged() {
     );
     let summary = std::fs::read_to_string(d.join("o2/summary.md")).unwrap();
     assert!(summary.contains("**breaks** travel"), "{summary}");
+}
+
+/// The metrics of `qcar run` (in `d`) of the golden car with a linear damper of `c` [N s/m]
+/// over the studies' bump: the plain-scenario path beside a study's evaluation.
+fn linear_bump_metrics(d: &Path, c: f64) -> Value {
+    let mut sc = bump();
+    sc["name"] = json!("s");
+    sc["vehicle"] = json!({"preset": "golden_car"});
+    sc["damper"] = json!({"model": "linear", "c_n_s_m": c});
+    std::fs::write(d.join("s.json"), sc.to_string()).unwrap();
+    qcar_ok(d, &["run", "s.json", "--no-mcap", "--out", "r"]);
+    read_json(&d.join("r/metrics.json"))
 }

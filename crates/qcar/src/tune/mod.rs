@@ -346,42 +346,17 @@ pub fn evaluate_values(
     study: &Study,
     values: &[Vec<f64>],
 ) -> Result<Option<Vec<evaluate::Evaluation>>> {
-    let dampers: Vec<(String, study::DamperJson)> = values
+    let points = values
         .iter()
         .enumerate()
-        .map(|(k, v)| (format!("v{k:06}"), study.damper_with_values(v)))
+        .map(|(k, v)| Point {
+            id: format!("v{k:06}"),
+            damper: study.damper_with_values(v),
+            x: Vec::new(),
+            values: v.clone(),
+        })
         .collect();
-    let typed = study.cases(&dampers);
-    let cases: Vec<&Case> = typed.iter().collect();
-    let results = crate::batch::run_cases(env, &cases, None, &|| {});
-    if env.cancel.is_cancelled() {
-        return Ok(None);
-    }
-    let rows: Vec<Row> = cases.iter().zip(&results).map(|(c, r)| row(c, r)).collect();
-    let s = study.scenarios.len();
-    Ok(Some(
-        values
-            .iter()
-            .enumerate()
-            .map(|(k, v)| {
-                let (objectives, constraints, violation, error) =
-                    match evaluate::measure(study, &rows[k * s..(k + 1) * s]) {
-                        Ok((o, c, viol)) => (o, c, viol, None),
-                        Err(e) => (Vec::new(), Vec::new(), 0.0, Some(e)),
-                    };
-                evaluate::Evaluation {
-                    id: dampers[k].0.clone(),
-                    generation: 0,
-                    x: Vec::new(),
-                    values: v.iter().copied().map(Some).collect(),
-                    objectives,
-                    constraints,
-                    violation,
-                    error,
-                }
-            })
-            .collect(),
-    ))
+    evaluate_in_process(env, study, points)
 }
 
 /// Evaluates the points `xs` of the unit cube (a grid, a scan) the way a generation's
@@ -392,10 +367,38 @@ pub fn evaluate_points(
     study: &Study,
     xs: &[Vec<f64>],
 ) -> Result<Option<Vec<evaluate::Evaluation>>> {
-    let dampers: Vec<(String, study::DamperJson)> = xs
+    let points = xs
         .iter()
         .enumerate()
-        .map(|(k, x)| (format!("p{k:06}"), study.damper_at(x)))
+        .map(|(k, x)| Point {
+            id: format!("p{k:06}"),
+            damper: study.damper_at(x),
+            x: x.clone(),
+            values: study.values_at(x),
+        })
+        .collect();
+    evaluate_in_process(env, study, points)
+}
+
+/// A damper to evaluate outside a generation: its id, the damper, its point in the unit
+/// cube (empty beyond the bounds) and its variables' values.
+struct Point {
+    id: String,
+    damper: study::DamperJson,
+    x: Vec<f64>,
+    values: Vec<f64>,
+}
+
+/// The one body of [`evaluate_values`] and [`evaluate_points`]: every point on every
+/// scenario as one batch of typed cases, measured as a generation's candidates are.
+fn evaluate_in_process(
+    env: &Env,
+    study: &Study,
+    points: Vec<Point>,
+) -> Result<Option<Vec<evaluate::Evaluation>>> {
+    let dampers: Vec<(String, study::DamperJson)> = points
+        .iter()
+        .map(|p| (p.id.clone(), p.damper.clone()))
         .collect();
     let typed = study.cases(&dampers);
     let cases: Vec<&Case> = typed.iter().collect();
@@ -406,20 +409,20 @@ pub fn evaluate_points(
     let rows: Vec<Row> = cases.iter().zip(&results).map(|(c, r)| row(c, r)).collect();
     let s = study.scenarios.len();
     Ok(Some(
-        xs.iter()
+        points
+            .into_iter()
             .enumerate()
-            .map(|(k, x)| {
-                let values = study.values_at(x).into_iter().map(Some).collect();
+            .map(|(k, p)| {
                 let (objectives, constraints, violation, error) =
                     match evaluate::measure(study, &rows[k * s..(k + 1) * s]) {
-                        Ok((o, c, v)) => (o, c, v, None),
+                        Ok((o, c, viol)) => (o, c, viol, None),
                         Err(e) => (Vec::new(), Vec::new(), 0.0, Some(e)),
                     };
                 evaluate::Evaluation {
-                    id: dampers[k].0.clone(),
+                    id: p.id,
                     generation: 0,
-                    x: x.clone(),
-                    values,
+                    x: p.x,
+                    values: p.values.into_iter().map(Some).collect(),
                     objectives,
                     constraints,
                     violation,
