@@ -801,25 +801,7 @@ fn a_worst_case_objective_is_the_largest_value_over_its_scenarios() {
 fn the_knees_sensitivities_are_the_runs_at_one_percent_either_side() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    std::fs::write(
-        d.join("linear.json"),
-        r#"{"model": "linear", "c_n_s_m": 1500}"#,
-    )
-    .unwrap();
-    let s = json!({
-        "name": "sens",
-        "base_damper": "linear.json",
-        "vehicle": {"preset": "golden_car"},
-        "variables": [{"name": "c", "params": ["c_n_s_m"], "min": 300, "max": 6000}],
-        "scenarios": [{"label": "bump", "scenario": bump()}],
-        "objectives": [
-            {"name": "comfort", "metric": "accel_wk_rms_m_s2"},
-            {"name": "road_holding", "metric": "tyre_load_rms_ratio"}
-        ],
-        "optimiser": {"population": 8, "generations": 2, "seed": 4}
-    });
-    std::fs::write(d.join("sens.json"), s.to_string()).unwrap();
-    qcar_ok(d, &["tune", "sens.json", "--out", "o"]);
+    linear_comfort_study(d, json!({}));
     let sens = read_json(&d.join("o/sensitivity.json"));
     let state: qcar::tune::State =
         serde_json::from_str(&std::fs::read_to_string(d.join("o/state.json")).unwrap()).unwrap();
@@ -859,27 +841,11 @@ fn read_json(path: &Path) -> Value {
 fn a_linear_dampers_robustness_band_is_its_metrics_at_minus_and_plus_five_percent() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    std::fs::write(
-        d.join("linear.json"),
-        r#"{"model": "linear", "c_n_s_m": 1500}"#,
-    )
-    .unwrap();
-    let s = json!({
-        "name": "band",
-        "base_damper": "linear.json",
-        "vehicle": {"preset": "golden_car"},
-        "variables": [{"name": "c", "params": ["c_n_s_m"], "min": 300, "max": 6000}],
-        "scenarios": [{"label": "bump", "scenario": bump()}],
-        "objectives": [
-            {"name": "comfort", "metric": "accel_wk_rms_m_s2"},
-            {"name": "road_holding", "metric": "tyre_load_rms_ratio"}
-        ],
-        "constraints": [{"metric": "travel_max_m", "max": 1.0}],
-        "robustness": {"tolerance": 0.05, "corners": 2},
-        "optimiser": {"population": 8, "generations": 2, "seed": 4}
-    });
-    std::fs::write(d.join("band.json"), s.to_string()).unwrap();
-    qcar_ok(d, &["tune", "band.json", "--out", "o"]);
+    linear_comfort_study(
+        d,
+        json!({"constraints": [{"metric": "travel_max_m", "max": 1.0}],
+               "robustness": {"tolerance": 0.05, "corners": 2}}),
+    );
     let bands = read_json(&d.join("o/robustness.json"));
     let state: qcar::tune::State =
         serde_json::from_str(&std::fs::read_to_string(d.join("o/state.json")).unwrap()).unwrap();
@@ -985,4 +951,32 @@ fn linear_bump_metrics(d: &Path, c: f64) -> Value {
     std::fs::write(d.join("s.json"), sc.to_string()).unwrap();
     qcar_ok(d, &["run", "s.json", "--no-mcap", "--out", "r"]);
     read_json(&d.join("r/metrics.json"))
+}
+
+/// Runs `qcar tune` in `d` on a study of the golden car's linear damper `c` (300 to 6000 N s/m,
+/// from 1500) over the bump, comfort against road holding, with `extra` merged on top; its
+/// outputs go to `d/o`.
+fn linear_comfort_study(d: &Path, extra: Value) {
+    std::fs::write(
+        d.join("linear.json"),
+        r#"{"model": "linear", "c_n_s_m": 1500}"#,
+    )
+    .unwrap();
+    let mut s = json!({
+        "name": "linear_c",
+        "base_damper": "linear.json",
+        "vehicle": {"preset": "golden_car"},
+        "variables": [{"name": "c", "params": ["c_n_s_m"], "min": 300, "max": 6000}],
+        "scenarios": [{"label": "bump", "scenario": bump()}],
+        "objectives": [
+            {"name": "comfort", "metric": "accel_wk_rms_m_s2"},
+            {"name": "road_holding", "metric": "tyre_load_rms_ratio"}
+        ],
+        "optimiser": {"population": 8, "generations": 2, "seed": 4}
+    });
+    for (k, v) in extra.as_object().unwrap() {
+        s[k] = v.clone();
+    }
+    std::fs::write(d.join("study.json"), s.to_string()).unwrap();
+    qcar_ok(d, &["tune", "study.json", "--out", "o"]);
 }

@@ -55,11 +55,17 @@ pub enum FmuError {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Snapshot {
     phase: Phase,
+    /// The communication point [s].
     time: f64,
+    /// The stroke input [m].
     x: f64,
+    /// The stroke-velocity input [m/s].
     v: f64,
+    /// The host's `dv/dt` for the next step [m/s²].
     input_acceleration: Option<f64>,
+    /// `(t [s], v [m/s])` at the start of the last step.
     last: Option<(f64, f64)>,
+    /// The damper's states (the twin-tube's pressures [Pa, absolute]).
     states: Vec<f64>,
 }
 
@@ -147,6 +153,9 @@ pub struct Instance {
     cavitation_entered: bool,
     /// The damper, built from the parameters at `fmi2ExitInitializationMode`.
     model: Option<Box<dyn Damper>>,
+    /// The integrator's options and absolute tolerances (`rtol` times the states' scales,
+    /// in their units), fixed at `fmi2ExitInitializationMode` with `rtol`.
+    solver: Option<(SolverOptions, Vec<f64>)>,
     phase: Phase,
     time: f64,
     x: f64,
@@ -162,9 +171,13 @@ pub struct Instance {
 
 /// The stroke on one communication step, `x(t)`, `v(t)` and `a`, from its start `t0`.
 struct Stroke {
+    /// The step's start, the communication point [s].
     t0: f64,
+    /// The stroke there [m].
     x0: f64,
+    /// The stroke velocity there [m/s].
     v0: f64,
+    /// The stroke acceleration over the step [m/s²].
     a: f64,
 }
 
@@ -201,6 +214,7 @@ impl Instance {
             cavitating: false,
             cavitation_entered: false,
             model: None,
+            solver: None,
             phase: Phase::Instantiated,
             time: 0.0,
             x: 0.0,
@@ -301,6 +315,8 @@ impl Instance {
         {
             self.rtol = tol;
         }
+        let atol: Vec<f64> = model.state_scales().iter().map(|s| s * self.rtol).collect();
+        self.solver = Some((SolverOptions::with_rtol(self.rtol), atol));
         self.states = states;
         self.model = Some(model);
         self.phase = Phase::StepMode;
@@ -581,8 +597,7 @@ impl Instance {
         let mut steps = 0;
         if model.n_states() > 0 {
             let system = DrivenDamper::new(model, &stroke);
-            let options = SolverOptions::with_rtol(self.rtol);
-            let atol: Vec<f64> = model.state_scales().iter().map(|s| s * self.rtol).collect();
+            let (options, atol) = self.solver.as_ref().expect("set with the model");
             let mut end = self.states.clone();
             let stats = solve(
                 &Ivp {
@@ -590,10 +605,10 @@ impl Instance {
                     t0: t,
                     y0: &self.states,
                     t_end: t + h,
-                    atol: &atol,
+                    atol,
                 },
                 std::iter::once(t + h),
-                &options,
+                options,
                 &mut |_, y| {
                     end.copy_from_slice(y);
                     Ok(())

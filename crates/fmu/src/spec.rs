@@ -369,7 +369,7 @@ impl FmuSpec {
                 Causality::Output,
                 Some("N"),
                 None,
-                "damper force, positive in rebound (tension): F v >= 0 absorbs energy [N]",
+                "damper force, positive in rebound (tension), so that F v is the power it absorbs [N]",
             ),
             real(
                 "power",

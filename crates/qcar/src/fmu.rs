@@ -266,7 +266,9 @@ fn documentation(spec: &FmuSpec, model_identifier: &str) -> String {
 <li>The stroke <code>x</code> is the piston's displacement from mid-stroke, positive in extension
 (rebound); <code>v = dx/dt</code>. Set both at every communication point.</li>
 <li>The force <code>F</code> is positive in rebound (tension): the damper resists extension with
-<code>F &gt; 0</code> and compression with <code>F &lt; 0</code>, and absorbs the power <code>F v &ge; 0</code>.
+<code>F &gt; 0</code> and compression with <code>F &lt; 0</code>, and absorbs the energy of every cycle
+(<code>F v</code> can be slightly negative just after a reversal, where the compressed oil gives a
+little back).
 Apply <code>+F</code> to pull the two ends together (a host whose strut force is positive in
 compression uses <code>-F</code>).</li>
 </ul>
@@ -277,7 +279,10 @@ derivative of <code>v</code> (<code>fmi2SetRealInputDerivatives</code>) or the d
 velocities set. The twin-tube's three chamber pressures are integrated over the step by qcar's
 Rosenbrock method (Rodas4P2, relative tolerance <code>rtol</code>, absolute <code>rtol · p0</code>). A step
 it cannot take, or a stroke beyond the damper's length, is an <code>fmi2Error</code> with the reason in
-the log. Parameters are checked at <code>fmi2ExitInitializationMode</code>.</p>
+the log. Parameters are checked at <code>fmi2ExitInitializationMode</code>. A tolerance the host
+gives in <code>fmi2SetupExperiment</code> is used only where it is tighter than <code>rtol</code>. A
+step that takes a chamber pressure below 10 kPa absolute (where the oil would cavitate, outside
+the model) returns <code>fmi2Warning</code> once, on entry.</p>
 <h2>Variables</h2>
 <table border="1" cellspacing="0" cellpadding="3">
 <tr><th>name</th><th>causality</th><th>type</th><th>unit</th><th>start</th><th>description</th></tr>
