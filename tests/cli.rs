@@ -469,3 +469,45 @@ fn run_takes_stdin_a_damper_file_and_field_sets_and_files_may_link_their_schema(
         "{out}"
     );
 }
+
+/// `body_control_rms_m` of the golden car with a linear damper over a sine road at its body
+/// resonance against the linear model's steady state: `A |Z_s/Z_r − 1| |H(f)| / √2`, `H` the
+/// 0.5–2 Hz Butterworth band pass; less damping, more body motion relative to the road.
+#[test]
+fn body_control_is_the_band_passed_body_motion_relative_to_the_road() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let p = vehicle::Preset::GoldenCar.params();
+    let (f_body, _) = vehicle::linear::natural_frequencies(&p);
+    let (amplitude, speed) = (0.01, 10.0);
+    let mut last = f64::INFINITY;
+    for c in [3000.0, 1500.0, 700.0] {
+        let sc = serde_json::json!({
+            "name": "sine", "vehicle": {"preset": "golden_car"},
+            "damper": {"model": "linear", "c_n_s_m": c},
+            "road": {"type": "sine", "amplitude_m": amplitude, "wavelength_m": speed / f_body},
+            "speed_m_s": speed, "duration_s": 120
+        });
+        std::fs::write(d.join("s.json"), sc.to_string()).unwrap();
+        let out = qcar_ok(d, &["run", "s.json", "--no-mcap", "--json", "--out", "o"]);
+        let m: Value = serde_json::from_str(out.trim()).unwrap();
+        let got = m["body_control_rms_m"].as_f64().unwrap();
+        let r = vehicle::linear::response(&p, c, std::f64::consts::TAU * f_body);
+        let relative = vehicle::linear::Complex::new(r.body.re - 1.0, r.body.im).abs();
+        let band =
+            1.0 / (1.0 + (0.5 / f_body).powi(4)).sqrt() / (1.0 + (f_body / 2.0).powi(4)).sqrt();
+        let want = amplitude * relative * band / 2f64.sqrt();
+        assert!(
+            (got / want - 1.0).abs() < 0.02,
+            "c = {c} N s/m: body control {got} m, linear steady state {want} m"
+        );
+        assert!(got > 0.0 && got.is_finite());
+        if last.is_finite() {
+            assert!(
+                got > last,
+                "less damping must give more body motion ({got} vs {last})"
+            );
+        }
+        last = got;
+    }
+}

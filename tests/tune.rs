@@ -885,6 +885,84 @@ fn a_linear_dampers_robustness_band_is_its_metrics_at_minus_and_plus_five_percen
 }
 
 #[test]
+fn load_cases_run_every_scenario_at_each_payload_and_measures_choose_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    linear_comfort_study(
+        d,
+        json!({
+            "load_cases": [{"name": "driver", "payload_kg": 0}, {"name": "laden", "payload_kg": 90}],
+            "objectives": [
+                {"name": "comfort", "metric": "accel_wk_rms_m_s2", "aggregate": "each"},
+                {"name": "road_holding", "metric": "tyre_load_rms_ratio", "aggregate": "worst",
+                 "load_cases": ["laden"]}
+            ],
+            "constraints": [{"name": "stop", "metric": "bump_stop_s", "max": 0.5,
+                             "load_cases": ["laden"]}],
+            "optimiser": {"population": 4, "generations": 1, "seed": 4}
+        }),
+    );
+    let state: qcar::tune::State =
+        serde_json::from_str(&std::fs::read_to_string(d.join("o/state.json")).unwrap()).unwrap();
+    // the base tuning (c = 1500 N s/m) against plain runs at 0 and 90 kg
+    let base = &state.references[0];
+    let (driver, laden) = (
+        linear_bump_metrics_at(d, 1500.0, 0.0),
+        linear_bump_metrics_at(d, 1500.0, 90.0),
+    );
+    let m = |v: &Value, k: &str| v[k].as_f64().unwrap();
+    assert_eq!(
+        base.objectives,
+        vec![
+            m(&driver, "accel_wk_rms_m_s2"),
+            m(&laden, "accel_wk_rms_m_s2"),
+            m(&laden, "tyre_load_rms_ratio"),
+        ]
+    );
+    // the payload changes the car: the laden run is another run
+    assert_ne!(
+        m(&driver, "accel_wk_rms_m_s2"),
+        m(&laden, "accel_wk_rms_m_s2")
+    );
+    // the laden car, 56 mm lower, reaches its bump stop on the 7 cm bump
+    assert!(m(&laden, "bump_stop_s") > 0.0 && m(&driver, "bump_stop_s") == 0.0);
+    assert_eq!(base.constraints, vec![m(&laden, "bump_stop_s")]);
+    let summary = std::fs::read_to_string(d.join("o/summary.md")).unwrap();
+    assert!(
+        summary.contains("comfort_bump-laden") && summary.contains("1 scenario at 2 load cases"),
+        "{summary}"
+    );
+    // a load case the study lacks, and a run whose payload puts the car on its stop
+    let study_json = read_json(&d.join("study.json"));
+    let bad = |name: &str, edit: &dyn Fn(&mut Value)| -> String {
+        let mut s = study_json.clone();
+        edit(&mut s);
+        std::fs::write(d.join(name), s.to_string()).unwrap();
+        let out = qcar(d, &["check", name]);
+        assert!(!out.status.success(), "{name} must be invalid");
+        String::from_utf8_lossy(&out.stdout).into_owned()
+    };
+    let e = bad("b1.json", &|s| {
+        s["constraints"][0]["load_cases"] = json!(["full"]);
+    });
+    assert!(
+        e.contains("constraints[0].load_cases[0]") && e.contains("driver, laden"),
+        "{e}"
+    );
+    let e = bad("b2.json", &|s| {
+        s["load_cases"][1]["payload_kg"] = json!(150);
+    });
+    assert!(
+        e.contains("at load case `laden` (150 kg)") && e.contains("`vehicle.payload_kg` = 150"),
+        "{e}"
+    );
+    let e = bad("b3.json", &|s| {
+        s["load_cases"][1]["payload_kg"] = json!(90000);
+    });
+    assert!(e.contains("load_cases[1].payload_kg"), "{e}");
+}
+
+#[test]
 fn a_band_that_breaks_a_constraint_is_flagged() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
@@ -944,9 +1022,14 @@ fn a_band_that_breaks_a_constraint_is_flagged() {
 /// The metrics of `qcar run` (in `d`) of the golden car with a linear damper of `c` [N s/m]
 /// over the studies' bump: the plain-scenario path beside a study's evaluation.
 fn linear_bump_metrics(d: &Path, c: f64) -> Value {
+    linear_bump_metrics_at(d, c, 0.0)
+}
+
+/// [`linear_bump_metrics`] with `payload_kg` on the golden car.
+fn linear_bump_metrics_at(d: &Path, c: f64, payload_kg: f64) -> Value {
     let mut sc = bump();
     sc["name"] = json!("s");
-    sc["vehicle"] = json!({"preset": "golden_car"});
+    sc["vehicle"] = json!({"preset": "golden_car", "payload_kg": payload_kg});
     sc["damper"] = json!({"model": "linear", "c_n_s_m": c});
     std::fs::write(d.join("s.json"), sc.to_string()).unwrap();
     qcar_ok(d, &["run", "s.json", "--no-mcap", "--out", "r"]);

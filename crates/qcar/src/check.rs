@@ -67,11 +67,11 @@ pub fn check_file(env: &Env, path: &Path) -> Result<String> {
             + s.references.len() as u64)
             * s.scenarios.len() as u64;
         return Ok(format!(
-            "study {}: {} variables, {} scenarios, {} objectives, {} constraints; {} \
-             simulations ({} candidates × {} generations + {} references, on every scenario)",
+            "study {}: {} variables, {}, {} objectives, {} constraints; {} simulations ({} \
+             candidates × {} generations + {} references, on every run)",
             s.file.name,
             s.n_var(),
-            s.scenarios.len(),
+            crate::tune::report::runs_text(&s),
             s.objectives.len(),
             s.constraints.len(),
             sims,

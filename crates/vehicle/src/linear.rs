@@ -67,7 +67,7 @@ impl Complex {
 /// roots of `m_s m_u ω⁴ − (m_s (k + k_t) + m_u k) ω² + k k_t = 0`.
 pub fn natural_frequencies(p: &QuarterCarParams) -> (f64, f64) {
     let (ms, mu, ks, kt) = (
-        p.sprung_mass_kg,
+        p.laden_sprung_mass(),
         p.unsprung_mass_kg,
         p.spring_rate_n_m,
         p.tyre_stiffness_n_m,
@@ -111,7 +111,7 @@ pub fn response(p: &QuarterCarParams, c_damper: f64, omega: f64) -> Response {
     let c_wheel = p.motion_ratio * p.motion_ratio * c_damper;
     let susp = Complex::new(p.spring_rate_n_m, c_wheel * w);
     let tyre = Complex::new(p.tyre_stiffness_n_m, p.tyre_damping_n_s_m * w);
-    let a11 = Complex::new(-p.sprung_mass_kg * w * w, 0.0).add(susp);
+    let a11 = Complex::new(-p.laden_sprung_mass() * w * w, 0.0).add(susp);
     let a22 = Complex::new(-p.unsprung_mass_kg * w * w, 0.0)
         .add(susp)
         .add(tyre);

@@ -556,7 +556,9 @@ pub fn simulate_obstacles(
     settings: &ObstacleSettings,
     sink: &mut dyn SampleSink,
 ) -> Result<ObstacleStats, ObstacleError> {
-    params.validate(damper.stroke_limit())?;
+    // the payload moves the static ride height (travel from the laden static position)
+    let laden = params.at_load(damper.stroke_limit())?;
+    let params = &laden;
     course.validate()?;
     let steps_per_sample = settings.validate()?;
     if !(speed_m_s.is_finite() && speed_m_s > 0.0) {

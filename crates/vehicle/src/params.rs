@@ -9,7 +9,8 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct StopParams {
-    /// Wheel travel from static ride height at which the stop engages [m] (> 0).
+    /// Wheel travel from static ride height at the design load at which the stop engages
+    /// [m] (> 0).
     pub clearance_m: f64,
     /// Linear rate of the stop at the wheel [N/m] (> 0).
     pub k_lin_n_m: f64,
@@ -67,11 +68,21 @@ impl StopParams {
 }
 
 /// Parameters of the quarter car (one corner of the vehicle). All rates are at the wheel.
+///
+/// The sprung mass, the stop clearances and the damper's static stroke are stated at the
+/// **design load**; `payload_kg` adds mass to it (a laden car) or takes mass from it, and
+/// [`QuarterCarParams::at_load`] moves the static ride height by the spring's deflection
+/// under that mass, so the stops and the damper's static stroke move with it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct QuarterCarParams {
-    /// Sprung mass carried by this corner, m_s [kg].
+    /// Sprung mass carried by this corner at the design load, m_s [kg].
     pub sprung_mass_kg: f64,
+    /// Mass added to this corner's design load [kg] (default 0; negative: lighter than the
+    /// design load). The static ride height drops by `ΔM g / k_s` of wheel travel
+    /// ([`QuarterCarParams::at_load`]).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub payload_kg: f64,
     /// Unsprung mass (wheel, hub, brake, part of the links), m_u [kg].
     pub unsprung_mass_kg: f64,
     /// Suspension spring rate at the wheel (wheel rate), k_s [N/m].
@@ -88,8 +99,8 @@ pub struct QuarterCarParams {
     /// wheel multiplied by this ratio.
     #[serde(default = "one")]
     pub motion_ratio: f64,
-    /// Damper stroke position at static ride height [m], positive in extension (default 0:
-    /// mid-stroke).
+    /// Damper stroke position at static ride height at the design load [m], positive in
+    /// extension (default 0: mid-stroke).
     #[serde(default)]
     pub damper_static_stroke_m: f64,
     /// Bump (compression) stop.
@@ -103,6 +114,10 @@ pub struct QuarterCarParams {
 
 fn one() -> f64 {
     1.0
+}
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
 }
 
 fn standard_gravity() -> f64 {
@@ -212,6 +227,7 @@ impl Preset {
             tyre_damping_n_s_m: 0.0,
             wheel_radius_m: 0.30,
             wheel_width_m: 0.205,
+            payload_kg: 0.0,
             motion_ratio: 1.0,
             damper_static_stroke_m: 0.0,
             bump_stop: StopParams {
@@ -244,14 +260,96 @@ impl Default for QuarterCarParams {
 }
 
 impl QuarterCarParams {
-    /// Static wheel load (sprung + unsprung weight) [N].
+    /// Sprung mass at the payload, `m_s + ΔM` [kg].
+    pub fn laden_sprung_mass(&self) -> f64 {
+        self.sprung_mass_kg + self.payload_kg
+    }
+
+    /// Static wheel load (sprung + unsprung weight, the payload included) [N].
     pub fn static_wheel_load(&self) -> f64 {
-        (self.sprung_mass_kg + self.unsprung_mass_kg) * self.gravity_m_s2
+        (self.laden_sprung_mass() + self.unsprung_mass_kg) * self.gravity_m_s2
     }
 
     /// Static tyre deflection [m].
     pub fn static_tyre_deflection(&self) -> f64 {
         self.static_wheel_load() / self.tyre_stiffness_n_m
+    }
+
+    /// The static ride-height change under the payload: the wheel travel [m] from the
+    /// design load's static position to the laden one, `−ΔM g / k_s` (negative: the body
+    /// sits lower). The spring rate is the wheel rate, so the damper's stroke moves by the
+    /// motion ratio times it.
+    pub fn static_travel_change(&self) -> f64 {
+        -self.payload_kg * self.gravity_m_s2 / self.spring_rate_n_m
+    }
+
+    /// The quarter car at its payload, with every quantity measured from the laden static
+    /// ride height: sprung mass `m_s + ΔM`, travel change `Δd = −ΔM g / k_s`
+    /// ([`QuarterCarParams::static_travel_change`]), bump-stop clearance `c_b + Δd`,
+    /// rebound-stop clearance `c_r − Δd`, damper static stroke `x_0 + MR Δd`; `payload_kg`
+    /// 0. At zero payload it is `self`, bit for bit. Refused (naming `payload_kg`): a
+    /// sprung mass outside its range, or a static position on a stop (the linear spring
+    /// alone would not carry that load there: the car rests on its bump or rebound stop).
+    /// Checks `self` first ([`QuarterCarParams::validate`]).
+    pub fn at_load(&self, stroke_limit: f64) -> Result<QuarterCarParams, InvalidValue> {
+        self.validate(stroke_limit)?;
+        if self.payload_kg == 0.0 {
+            let mut p = self.clone();
+            p.payload_kg = 0.0; // -0.0 too
+            return Ok(p);
+        }
+        let m = self.sprung_mass_kg + self.payload_kg;
+        let (lo, hi) = limits::SPRUNG_MASS_KG;
+        if !(m >= lo && m <= hi) {
+            return Err(InvalidValue::new(
+                "payload_kg",
+                damper::error::positive_value(self.payload_kg),
+                format!(
+                    "a payload that leaves a sprung mass from {lo} to {} kg (sprung_mass_kg is {} kg at the design load)",
+                    fmt_bound(hi),
+                    self.sprung_mass_kg
+                ),
+            ));
+        }
+        let dd = self.static_travel_change();
+        let bump = self.bump_stop.clearance_m + dd;
+        let rebound = self.rebound_stop.clearance_m - dd;
+        let g = self.gravity_m_s2;
+        let k = self.spring_rate_n_m;
+        if bump <= 0.0 {
+            return Err(InvalidValue::new(
+                "payload_kg",
+                self.payload_kg,
+                format!(
+                    "a payload the spring carries clear of the bump stop: {} kg lowers the body by ΔM g / k_s = {:.1} mm, and the bump stop engages {:.1} mm below the design ride height; allowed is less than {:.1} kg",
+                    self.payload_kg,
+                    -dd * 1e3,
+                    self.bump_stop.clearance_m * 1e3,
+                    self.bump_stop.clearance_m * k / g
+                ),
+            ));
+        }
+        if rebound <= 0.0 {
+            return Err(InvalidValue::new(
+                "payload_kg",
+                self.payload_kg,
+                format!(
+                    "a payload the spring carries clear of the rebound stop: {} kg raises the body by {:.1} mm, and the rebound stop engages {:.1} mm above the design ride height; allowed is more than {:.1} kg",
+                    self.payload_kg,
+                    dd * 1e3,
+                    self.rebound_stop.clearance_m * 1e3,
+                    -self.rebound_stop.clearance_m * k / g
+                ),
+            ));
+        }
+        let mut p = self.clone();
+        p.sprung_mass_kg = m;
+        p.payload_kg = 0.0;
+        p.bump_stop.clearance_m = bump;
+        p.rebound_stop.clearance_m = rebound;
+        p.damper_static_stroke_m = self.damper_static_stroke_m + self.motion_ratio * dd;
+        p.validate(stroke_limit)?;
+        Ok(p)
     }
 
     /// Checks every field; `stroke_limit` is the damper's `|x|` limit [m], which both stops
@@ -276,6 +374,13 @@ impl QuarterCarParams {
             "– (damper stroke per wheel travel)",
         )?;
         positive("gravity_m_s2", self.gravity_m_s2, "m/s²")?;
+        if !self.payload_kg.is_finite() {
+            return Err(InvalidValue::new(
+                "payload_kg",
+                self.payload_kg,
+                "a finite mass [kg] (negative: lighter than the design load)",
+            ));
+        }
         if !self.damper_static_stroke_m.is_finite() {
             return Err(InvalidValue::new(
                 "damper_static_stroke_m",

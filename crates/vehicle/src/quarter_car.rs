@@ -61,14 +61,15 @@ pub struct QuarterCar<'a> {
 }
 
 impl<'a> QuarterCar<'a> {
-    /// Validates the parameters against the damper (stops inside its stroke) and builds the
-    /// system.
+    /// Validates the parameters against the damper (stops inside its stroke), takes the
+    /// payload into the static ride height ([`QuarterCarParams::at_load`]: every travel is
+    /// measured from the laden static position) and builds the system.
     pub fn new(
         params: QuarterCarParams,
         damper: &'a dyn Damper,
         input: &'a Input,
     ) -> Result<Self, InvalidValue> {
-        params.validate(damper.stroke_limit())?;
+        let params = params.at_load(damper.stroke_limit())?;
         input.validate()?;
         let static_tyre_deflection = params.static_tyre_deflection();
         let static_load = params.static_wheel_load();

@@ -580,7 +580,7 @@ mod tests {
         let cw = c * p.motion_ratio * p.motion_ratio;
         let susp = C(p.spring_rate_n_m, w * cw); // k_s + c s
         let tyre = C(p.tyre_stiffness_n_m, w * p.tyre_damping_n_s_m); // k_t + c_t s
-        let body = C(p.spring_rate_n_m - p.sprung_mass_kg * w * w, w * cw);
+        let body = C(p.spring_rate_n_m - p.laden_sprung_mass() * w * w, w * cw);
         let wheel = C(
             p.spring_rate_n_m + p.tyre_stiffness_n_m - p.unsprung_mass_kg * w * w,
             w * (cw + p.tyre_damping_n_s_m),

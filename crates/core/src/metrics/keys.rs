@@ -151,6 +151,9 @@ metrics! {
     /// Time on the rebound stop [s].
     ReboundStop: "rebound_stop_s", "on rebound stop", "s", Lower,
         |m| num(m.road_holding.rebound_stop_s);
+    /// Body control: RMS of the body's displacement relative to the road, 0.5–2 Hz [m].
+    BodyControl: "body_control_rms_m", "body control RMS", "mm" * 1e3, Lower,
+        |m| num(m.road_holding.body_control_rms_m);
     /// Peak rebound damper force [N].
     DamperForceMax: "damper_force_max_n", "max damper force", "N", Neither,
         |m| num(m.road_holding.damper_force_max_n);

@@ -6,6 +6,7 @@
 //! new metric is a sink here and a field of [`RunMetrics`]; a new key of the results is a
 //! field of [`record::Outcome`] and a line of [`keys::Metric`].
 
+pub mod body_control;
 pub mod comfort;
 pub mod eusama;
 pub mod keys;

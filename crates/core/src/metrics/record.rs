@@ -181,6 +181,7 @@ impl Outcome {
                 travel_min_m: next(),
                 bump_stop_s: next(),
                 rebound_stop_s: next(),
+                body_control_rms_m: next(),
                 damper_force_max_n: next(),
                 damper_force_min_n: next(),
                 damper_energy_j: next(),

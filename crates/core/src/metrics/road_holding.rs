@@ -25,6 +25,7 @@ pub struct RoadHoldingAccumulator {
     energy: DissipatedEnergy,
     pressure_max: f64,
     pressure_min: f64,
+    body_control: super::body_control::BodyControl,
     /// Indices of the damper states that are chamber pressures ([`damper::Damper::pressure_states`]).
     pressure_states: &'static [usize],
 }
@@ -71,6 +72,9 @@ pub struct RoadHolding {
     pub bump_stop_s: f64,
     /// Time on the rebound stop [s].
     pub rebound_stop_s: f64,
+    /// Body control: RMS of the body's displacement relative to the road under the tyre,
+    /// band-passed 0.5–2 Hz (the primary ride, [`super::body_control`]) [m].
+    pub body_control_rms_m: f64,
     /// Peak rebound damper force [N].
     pub damper_force_max_n: f64,
     /// Peak compression damper force (negative) [N].
@@ -105,6 +109,7 @@ impl RoadHoldingAccumulator {
             energy: DissipatedEnergy::default(),
             pressure_max: f64::NEG_INFINITY,
             pressure_min: f64::INFINITY,
+            body_control: super::body_control::BodyControl::new(rate_hz),
             pressure_states: &[],
         }
     }
@@ -146,6 +151,7 @@ impl RoadHoldingAccumulator {
         } else if s.stop_force_n < 0.0 {
             self.rebound_stop_s += self.dt;
         }
+        self.body_control.add(s.body_z_m - s.road_height_m);
         self.force_max = self.force_max.max(s.damper_force_n);
         self.force_min = self.force_min.min(s.damper_force_n);
         self.energy
@@ -177,6 +183,7 @@ impl RoadHoldingAccumulator {
             travel_min_m: self.travel_min,
             bump_stop_s: self.bump_stop_s,
             rebound_stop_s: self.rebound_stop_s,
+            body_control_rms_m: self.body_control.rms(),
             damper_force_max_n: self.force_max,
             damper_force_min_n: self.force_min,
             damper_energy_j: self.energy.joules(),

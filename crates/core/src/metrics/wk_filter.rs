@@ -28,15 +28,15 @@ mod wk {
 
 /// A continuous second-order section `(b2 s² + b1 s + b0) / (a2 s² + a1 s + a0)`.
 #[derive(Debug, Clone, Copy)]
-struct Analog {
-    b: [f64; 3],
-    a: [f64; 3],
+pub(crate) struct Analog {
+    pub(crate) b: [f64; 3],
+    pub(crate) a: [f64; 3],
     /// Frequency at which the discretisation is made exact [rad/s].
-    warp: f64,
+    pub(crate) warp: f64,
 }
 
 impl Analog {
-    fn response(&self, w: f64) -> (f64, f64) {
+    pub(crate) fn response(&self, w: f64) -> (f64, f64) {
         // evaluate at s = jw: numerator (b0 − b2 w²) + j b1 w
         let num = (self.b[0] - self.b[2] * w * w, self.b[1] * w);
         let den = (self.a[0] - self.a[2] * w * w, self.a[1] * w);
@@ -99,7 +99,7 @@ pub fn magnitude(f: f64) -> f64 {
 
 /// One digital biquad in transposed direct form II.
 #[derive(Debug, Clone, Copy)]
-struct Biquad {
+pub(crate) struct Biquad {
     b: [f64; 3],
     a: [f64; 2],
     z: [f64; 2],
@@ -107,7 +107,7 @@ struct Biquad {
 
 impl Biquad {
     /// Bilinear transform `s = K (1 − z⁻¹)/(1 + z⁻¹)` with `K = ω_w / tan(ω_w / (2 fs))`.
-    fn from_analog(s: &Analog, fs: f64) -> Self {
+    pub(crate) fn from_analog(s: &Analog, fs: f64) -> Self {
         let k = s.warp / (s.warp / (2.0 * fs)).tan();
         let k2 = k * k;
         let [b0, b1, b2] = s.b;
@@ -126,7 +126,7 @@ impl Biquad {
     }
 
     #[inline]
-    fn step(&mut self, x: f64) -> f64 {
+    pub(crate) fn step(&mut self, x: f64) -> f64 {
         let y = self.b[0] * x + self.z[0];
         self.z[0] = self.b[1] * x - self.a[0] * y + self.z[1];
         self.z[1] = self.b[2] * x - self.a[1] * y;

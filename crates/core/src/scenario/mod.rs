@@ -356,9 +356,11 @@ fn build(env: &Env, file: ScenarioFile, dir: &Path) -> Result<Scenario> {
         ..SolverOptions::default()
     };
     solver.validate().map_err(|e| e.within("solver"))?;
-    let vehicle = file.vehicle.clone();
-    vehicle
-        .validate(damper.stroke_limit())
+    // the payload moves the static ride height: the run's vehicle is the laden one, every
+    // travel measured from its static position (the resolved file keeps the payload)
+    let vehicle = file
+        .vehicle
+        .at_load(damper.stroke_limit())
         .map_err(|e| e.within("vehicle"))?;
     #[cfg(feature = "rapier")]
     let course = course_run(&file, &input, duration_s, rate)?;

@@ -226,6 +226,18 @@ pub fn run(env: &Env, args: &RunArgs) -> Result<()> {
     );
     outln!("    time off the ground     {:10.4} s", r.lift_off_s);
     outln!("  packaging");
+    let design = &s.resolved.vehicle;
+    if design.payload_kg != 0.0 {
+        // the laden static position the travels are measured from (`docs/vehicle.md`)
+        outln!(
+            "    payload {:+.1} kg: static ride height {:+.1} mm; bump / rebound stop {:.1} / \
+             {:.1} mm away",
+            design.payload_kg,
+            design.static_travel_change() * 1e3,
+            s.vehicle.bump_stop.clearance_m * 1e3,
+            s.vehicle.rebound_stop.clearance_m * 1e3
+        );
+    }
     outln!(
         "    travel RMS / max / min  {:10.2} / {:.2} / {:.2} mm",
         r.travel_rms_m * 1e3,
@@ -236,6 +248,10 @@ pub fn run(env: &Env, args: &RunArgs) -> Result<()> {
         "    on bump / rebound stop  {:10.4} / {:.4} s",
         r.bump_stop_s,
         r.rebound_stop_s
+    );
+    outln!(
+        "    body control (0.5–2 Hz) {:10.2} mm RMS, body relative to the road",
+        r.body_control_rms_m * 1e3
     );
     outln!("  damper");
     outln!(

@@ -278,9 +278,24 @@ fn finish(env: &Env, study: &Study, state: &State, out: &Path) -> Result<()> {
     if let Some(bands) = bands.as_ref().filter(|b| !b.is_empty()) {
         qcar_core::formats::atomic::write_json(&env.files, &out.join("robustness.json"), bands)?;
     }
+    // the release check of the chosen tuning: the knee, else the best in the first objective
+    let chosen = tunings.first().map(|(role, e)| {
+        (
+            format!("{} {}", role.split(',').next().unwrap_or("knee"), e.id),
+            study.damper_at(&e.x),
+        )
+    });
+    let release = match chosen {
+        Some(c) => tune::release::check(env, study, c)?,
+        None => None,
+    };
+    if let Some(r) = release.as_ref().filter(|r| !r.is_empty()) {
+        qcar_core::formats::atomic::write_json(&env.files, &out.join("release.json"), r)?;
+    }
     let checks = report::Checks {
         sensitivity: sens.as_ref(),
         robustness: bands.as_deref(),
+        release: release.as_deref(),
     };
     let written = report::write_final(&env.files, study, state, out, &checks)?;
     outln!("{}", written.headline);
@@ -299,6 +314,9 @@ fn finish(env: &Env, study: &Study, state: &State, out: &Path) -> Result<()> {
     }
     if bands.as_ref().is_some_and(|b| !b.is_empty()) {
         names.push("robustness.json".into());
+    }
+    if release.as_ref().is_some_and(|r| !r.is_empty()) {
+        names.push("release.json".into());
     }
     for f in &written.files {
         if let Some(n) = f.file_name().map(|n| n.to_string_lossy().into_owned())

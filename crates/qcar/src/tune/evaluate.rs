@@ -80,7 +80,7 @@ pub fn measure(study: &Study, rows: &[Row]) -> Result<(Vec<f64>, Vec<f64>, f64),
     if rows.len() != n {
         return Err(format!("{} result rows for {n} scenarios", rows.len()));
     }
-    for (row, s) in rows.iter().zip(&study.file.scenarios) {
+    for (row, s) in rows.iter().zip(&study.runs) {
         if let Some(e) = &row.error {
             return Err(format!("scenario `{}`: {e}", s.label));
         }
@@ -89,12 +89,12 @@ pub fn measure(study: &Study, rows: &[Row]) -> Result<(Vec<f64>, Vec<f64>, f64),
         let outcome = rows[s]
             .metrics
             .as_ref()
-            .ok_or_else(|| format!("scenario `{}`: no metrics", study.file.scenarios[s].label))?;
+            .ok_or_else(|| format!("scenario `{}`: no metrics", study.runs[s].label))?;
         match m.value(outcome) {
             Some(v) if v.is_finite() => Ok(v),
             _ => Err(format!(
                 "scenario `{}`: metric `{}` is not defined for this run",
-                study.file.scenarios[s].label,
+                study.runs[s].label,
                 m.key()
             )),
         }
@@ -106,7 +106,7 @@ pub fn measure(study: &Study, rows: &[Row]) -> Result<(Vec<f64>, Vec<f64>, f64),
             Aggregate::Mean | Aggregate::Each => {
                 let (mut sum, mut weights) = (0.0, 0.0);
                 for &s in &m.scenarios {
-                    let w = study.file.scenarios[s].weight;
+                    let w = study.runs[s].weight;
                     sum += w * value(s, m.metric)?;
                     weights += w;
                 }

@@ -23,6 +23,7 @@
 pub mod evaluate;
 pub mod front;
 pub mod nsga2;
+pub mod release;
 pub mod report;
 pub mod robustness;
 pub mod sensitivity;

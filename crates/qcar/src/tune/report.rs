@@ -243,7 +243,7 @@ fn pareto_json(study: &Study, state: &State, pareto: &[usize]) -> ParetoJson {
                     "name": m.name,
                     "metric": m.metric.key(),
                     "goal": match g { Goal::Min => "min", Goal::Max => "max" },
-                    "scenarios": m.scenarios.iter().map(|&s| study.file.scenarios[s].label.clone()).collect::<Vec<_>>(),
+                    "scenarios": m.scenarios.iter().map(|&s| study.runs[s].label.clone()).collect::<Vec<_>>(),
                 })
             })
             .collect(),
@@ -591,7 +591,7 @@ fn summary(
     let _ = writeln!(
         s,
         "NSGA-II, population {}, {} after the initial one, seed {}: {} candidates \
-         evaluated on {} scenarios ({} simulations with the {} references); {} feasible, {} \
+         evaluated on {} ({} simulations with the {} references); {} feasible, {} \
          failed; {} on the Pareto front.\n",
         f.optimiser.population,
         match state.generation().saturating_sub(1) {
@@ -600,7 +600,7 @@ fn summary(
         },
         f.optimiser.seed,
         state.evaluations.len(),
-        study.scenarios.len(),
+        runs_text(study),
         (state.evaluations.len() + state.references.len()) * study.scenarios.len(),
         state.references.len(),
         feasible,
@@ -635,6 +635,9 @@ fn summary(
     }
     if let Some(bands) = checks.robustness.filter(|b| !b.is_empty()) {
         robustness_section(&mut s, study, bands);
+    }
+    if let Some(cases) = checks.release.filter(|r| !r.is_empty()) {
+        release_section(&mut s, cases);
     }
     unbeaten_references(&mut s, study, state, pareto);
     constraints_section(&mut s, study, state, failed);
@@ -733,6 +736,120 @@ fn tunings_table(
     let _ = writeln!(s);
 }
 
+/// The table of the release check: a row per run and speed, a column per metric, each cell
+/// the chosen tuning's value, the references' range and ▲ where it is worse than all of them.
+fn release_section(s: &mut String, cases: &[super::release::ReleaseCase]) {
+    use qcar_core::metrics::keys::Metric;
+    let chosen = cases
+        .first()
+        .and_then(|c| c.tunings.first())
+        .map_or("the chosen tuning", |t| t.label.as_str());
+    let refs: Vec<&str> = cases
+        .first()
+        .map(|c| {
+            c.tunings[1..]
+                .iter()
+                .map(|t| t.label.trim_start_matches("reference "))
+                .collect()
+        })
+        .unwrap_or_default();
+    let _ = writeln!(
+        s,
+        "## Release check of the {chosen}\n\nEvery run of the study, each road also at other \
+         speeds over the same distance. A cell is the tuning's value, then the references' \
+         range ({}); **▲** marks a value worse than every reference (longer off the ground or \
+         on the bump stop, deeper compression, lower EUSAMA rating, higher a_w or tyre-load \
+         RMS). `release.json` holds every value in SI units.\n",
+        refs.join(", ")
+    );
+    let columns: [(Metric, &str, f64, usize); 6] = [
+        (Metric::LiftOff, "off the ground [ms]", 1e3, 1),
+        (Metric::BumpStop, "on bump stop [ms]", 1e3, 1),
+        (Metric::TravelMin, "min travel [mm]", 1e3, 1),
+        (Metric::EusamaPercent, "EUSAMA [%]", 1.0, 1),
+        (Metric::AccelWkRms, "a_w RMS [m/s²]", 1.0, 3),
+        (Metric::TyreLoadRms, "tyre load RMS [× static]", 1.0, 3),
+    ];
+    // only the columns some case has
+    let shown: Vec<_> = columns
+        .iter()
+        .filter(|(m, ..)| {
+            cases
+                .iter()
+                .any(|c| c.tunings.iter().any(|t| t.get(m.key()).is_some()))
+        })
+        .collect();
+    let _ = write!(s, "| run | speed |");
+    for (_, h, ..) in &shown {
+        let _ = write!(s, " {h} |");
+    }
+    let _ = writeln!(s, "\n|{}", "---|".repeat(2 + shown.len()));
+    let mut marked = 0;
+    for c in cases {
+        let speed = match (c.speed_factor, c.speed_m_s) {
+            (Some(f), Some(v)) => format!("{:.1} m/s ({f}×)", v),
+            _ => "rig".to_string(),
+        };
+        let _ = write!(s, "| {} | {speed} |", c.run);
+        for (m, _, scale, dec) in &shown {
+            let key = m.key();
+            let Some(x) = c.tunings[0].get(key) else {
+                let cell = c.tunings[0].error.as_ref().map_or("–", |_| "failed");
+                let _ = write!(s, " {cell} |");
+                continue;
+            };
+            let ys: Vec<f64> = c.tunings[1..].iter().filter_map(|t| t.get(key)).collect();
+            let lo = ys.iter().copied().fold(f64::INFINITY, f64::min);
+            let hi = ys.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let worse = c.worse_than_all.iter().any(|k| k == key);
+            marked += usize::from(worse);
+            let range = if ys.is_empty() {
+                String::new()
+            } else if lo == hi {
+                format!(" ({:.*})", dec, lo * scale)
+            } else {
+                format!(" ({:.*}–{:.*})", dec, lo * scale, dec, hi * scale)
+            };
+            let _ = write!(
+                s,
+                " {}{:.*}{}{range} |",
+                if worse { "**" } else { "" },
+                dec,
+                x * scale,
+                if worse { " ▲**" } else { "" }
+            );
+        }
+        let _ = writeln!(s);
+    }
+    let failed: Vec<String> = cases
+        .iter()
+        .flat_map(|c| {
+            c.tunings.iter().filter_map(move |t| {
+                t.error
+                    .as_ref()
+                    .map(|e| format!("{} on {}: {e}", t.label, c.run))
+            })
+        })
+        .collect();
+    let _ = writeln!(
+        s,
+        "\n{}\n",
+        match marked {
+            0 => format!("The {chosen} is worse than every reference nowhere."),
+            n => format!(
+                "The {chosen} is worse than every reference in {n} cell{} (▲).",
+                if n == 1 { "" } else { "s" }
+            ),
+        }
+    );
+    for f in failed.iter().take(5) {
+        let _ = writeln!(s, "- failed: {f}");
+    }
+    if !failed.is_empty() {
+        let _ = writeln!(s);
+    }
+}
+
 /// The table of the sensitivities at the knee: a row per variable, a column per objective.
 fn sensitivity_section(s: &mut String, study: &Study, sens: &super::sensitivity::Sensitivity) {
     let _ = writeln!(
@@ -774,6 +891,8 @@ pub struct Checks<'a> {
     pub sensitivity: Option<&'a super::sensitivity::Sensitivity>,
     /// [`super::robustness::bands`] of the recommended tunings.
     pub robustness: Option<&'a [super::robustness::Band]>,
+    /// [`super::release::check`] of the chosen tuning.
+    pub release: Option<&'a [super::release::ReleaseCase]>,
 }
 
 /// The table of the robustness bands: each recommended tuning's objectives over the spread
@@ -922,7 +1041,7 @@ fn constraints_section(s: &mut String, study: &Study, state: &State, failed: usi
                 .measure
                 .scenarios
                 .iter()
-                .map(|&k| study.file.scenarios[k].label.as_str())
+                .map(|&k| study.runs[k].label.as_str())
                 .collect::<Vec<_>>()
                 .join(", ");
             let met = state
@@ -1128,4 +1247,18 @@ fn infeasible_text(study: &Study, state: &State) -> String {
             never.join(", ")
         }
     )
+}
+
+/// The runs of each tuning in words: `3 scenarios`, or `3 scenarios at 2 load cases (6 runs)`.
+pub(crate) fn runs_text(study: &Study) -> String {
+    let n = study.file.scenarios.len();
+    let scenarios = if n == 1 {
+        "1 scenario".to_string()
+    } else {
+        format!("{n} scenarios")
+    };
+    match study.file.load_cases.len() {
+        0 => scenarios,
+        l => format!("{scenarios} at {l} load cases ({} runs)", study.runs.len()),
+    }
 }

@@ -57,6 +57,12 @@ pub struct StudyFile {
     pub variables: Vec<Variable>,
     /// The scenarios the tuning is judged on.
     pub scenarios: Vec<StudyScenario>,
+    /// Load cases (e.g. driver only and fully laden): every scenario is evaluated at each,
+    /// its vehicle's `payload_kg` set to the case's (`docs/vehicle.md`, "Load cases and ride
+    /// height"), as the run `<scenario>-<load case>`. Absent: each scenario runs once, at
+    /// its own vehicle's load.
+    #[serde(default)]
+    pub load_cases: Vec<LoadCase>,
     /// The objectives (1 to 4), each a metric combined over scenarios.
     pub objectives: Vec<Objective>,
     /// The constraints a tuning must meet to count as feasible.
@@ -78,6 +84,37 @@ pub struct StudyFile {
     /// objective) against a production spread of their variables.
     #[serde(default)]
     pub robustness: Robustness,
+    /// The release check of the chosen tuning against the references at other speeds.
+    #[serde(default)]
+    pub release: Release,
+}
+
+/// Most speed factors of the release check.
+pub const MAX_SPEED_FACTORS: usize = 6;
+
+/// The release check (`docs/tune.md`, "Release check"): the chosen tuning (the knee, else
+/// the best in the first objective) and the references on every run of the study, each
+/// road scenario also at these factors of its speed over the same distance, with the time
+/// off the ground, the time on the bump stop, the deepest compression and the EUSAMA rating.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Release {
+    /// Factors on each road scenario's speed [–] (default `[0.5, 1, 1.5]`; each in
+    /// [0.1, 4], at most 6; an empty list turns the check off).
+    #[serde(default = "default_speed_factors")]
+    pub speed_factors: Vec<f64>,
+}
+
+fn default_speed_factors() -> Vec<f64> {
+    vec![0.5, 1.0, 1.5]
+}
+
+impl Default for Release {
+    fn default() -> Self {
+        Self {
+            speed_factors: default_speed_factors(),
+        }
+    }
 }
 
 /// Most corners of the robustness check.
@@ -224,6 +261,25 @@ fn one() -> f64 {
     1.0
 }
 
+/// Most load cases of a study.
+pub const MAX_LOAD_CASES: usize = 4;
+
+/// A load case of the study: the payload every scenario's vehicle carries in it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct LoadCase {
+    /// Name (e.g. `driver`, `laden`): the suffix of the runs' labels and the name objectives
+    /// and constraints select it by. 1–32 letters, digits, `_`, `-`, `.` (not first).
+    pub name: String,
+    /// Mass added to the corner's design load [kg] (`vehicle.payload_kg`; negative:
+    /// lighter than the design load).
+    pub payload_kg: f64,
+    /// Weight of the load case in the objectives that combine it with others (default 1;
+    /// a run's weight is its scenario's times its load case's).
+    #[serde(default = "one")]
+    pub weight: f64,
+}
+
 /// An objective: a metric, combined over scenarios as their weighted mean.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
@@ -239,10 +295,14 @@ pub struct Objective {
     /// The labels of the scenarios it is taken over (default all).
     #[serde(default)]
     pub scenarios: Option<Vec<String>>,
+    /// The names of the load cases it is taken over (default all).
+    #[serde(default)]
+    pub load_cases: Option<Vec<String>>,
     /// How the scenarios' values combine: `mean` (default), their mean weighted by the
     /// scenarios' `weight`s; `worst`, the worst scenario's value (the largest for `min`, the
     /// smallest for `max`), which a release needs: a good mean hides a bad case; `each`, one
-    /// objective per scenario (`<name>_<label>`).
+    /// objective per scenario (`<name>_<label>`). With load cases the runs are the scenarios
+    /// at each load case (`<label>-<load case>`), and each run counts as a scenario here.
     #[serde(default)]
     pub aggregate: Aggregate,
 }
@@ -292,6 +352,22 @@ pub struct Constraint {
     /// The labels of the scenarios it applies to (default all).
     #[serde(default)]
     pub scenarios: Option<Vec<String>>,
+    /// The names of the load cases it applies to (default all).
+    #[serde(default)]
+    pub load_cases: Option<Vec<String>>,
+}
+
+/// One run of every tuning: a scenario at a load case.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Run {
+    /// Label: the scenario's, with `-<load case>` when the study has load cases.
+    pub label: String,
+    /// Index of the scenario in the study's `scenarios`.
+    pub scenario: usize,
+    /// Index of the load case in the study's `load_cases`.
+    pub load: Option<usize>,
+    /// Weight in a `mean` objective: the scenario's times the load case's.
+    pub weight: f64,
 }
 
 /// A reference tuning evaluated the same way as the candidates.
@@ -500,6 +576,25 @@ impl StudyFile {
                 r.corners
             );
         }
+        let factors = &self.release.speed_factors;
+        if factors.len() > MAX_SPEED_FACTORS {
+            bail!(
+                "at `release.speed_factors`: {} factors: at most {MAX_SPEED_FACTORS}",
+                factors.len()
+            );
+        }
+        for (i, f) in factors.iter().enumerate() {
+            if !(f.is_finite() && (0.1..=4.0).contains(f)) {
+                bail!(
+                    "at `release.speed_factors[{i}]`: {}: allowed is a factor on the scenario's \
+                     speed in [0.1, 4]",
+                    num(*f)
+                );
+            }
+            if factors[..i].contains(f) {
+                bail!("at `release.speed_factors[{i}]`: {f} is listed twice");
+            }
+        }
         qcar_core::formats::file_name::check_printable("description", &self.description)?;
         if self.variables.is_empty() {
             bail!("at `variables`: no design variable: give at least one");
@@ -600,6 +695,61 @@ impl StudyFile {
                 .enumerate()
                 .map(|(i, s)| (format!("scenarios[{i}].label"), s.label.as_str())),
         )?;
+        if self.load_cases.len() > MAX_LOAD_CASES {
+            bail!(
+                "at `load_cases`: {} load cases: at most {MAX_LOAD_CASES}",
+                self.load_cases.len()
+            );
+        }
+        for (i, l) in self.load_cases.iter().enumerate() {
+            let at = format!("load_cases[{i}]");
+            check_name(&format!("{at}.name"), &l.name)?;
+            if l.name.len() > 32 {
+                bail!(
+                    "at `{at}.name`: {:?}: allowed are at most 32 characters",
+                    l.name
+                );
+            }
+            // the vehicle checks the laden car against its stops; here only a range that
+            // catches a unit slip (a tonne typed for a kilogram)
+            if !(l.payload_kg.is_finite() && (-1e4..=1e4).contains(&l.payload_kg)) {
+                bail!(
+                    "at `{at}.payload_kg`: {}: allowed is a mass in [-1e4, 1e4] kg added to the \
+                     design load",
+                    num(l.payload_kg)
+                );
+            }
+            if !(l.weight.is_finite() && (1e-6..=1e6).contains(&l.weight)) {
+                bail!(
+                    "at `{at}.weight`: {}: allowed is a weight in [1e-6, 1e6]",
+                    num(l.weight)
+                );
+            }
+        }
+        check_unique(
+            "load case",
+            self.load_cases
+                .iter()
+                .enumerate()
+                .map(|(i, l)| (format!("load_cases[{i}].name"), l.name.as_str())),
+        )?;
+        // the runs' labels `<scenario>-<load case>` must tell the runs apart
+        let mut runs: Vec<(String, String)> = Vec::new();
+        for s in &self.scenarios {
+            for l in &self.load_cases {
+                let label = format!("{}-{}", s.label, l.name);
+                let key = label.to_ascii_lowercase();
+                if let Some((first, _)) = runs.iter().find(|(_, k)| *k == key) {
+                    bail!(
+                        "at `load_cases`: the run `{label}` (scenario `{}` at load case `{}`) \
+                         has the label of the run `{first}`: rename a scenario or a load case",
+                        s.label,
+                        l.name
+                    );
+                }
+                runs.push((label, key));
+            }
+        }
         if self.objectives.is_empty() {
             bail!("at `objectives`: no objective: give 1 to {MAX_OBJECTIVES}");
         }
@@ -614,6 +764,7 @@ impl StudyFile {
             check_name(&format!("{at}.name"), &o.name)?;
             numeric_metric(&format!("{at}.metric"), &o.metric)?;
             self.check_labels(&format!("{at}.scenarios"), o.scenarios.as_deref())?;
+            self.check_load_names(&format!("{at}.load_cases"), o.load_cases.as_deref())?;
         }
         check_unique(
             "objective",
@@ -654,6 +805,7 @@ impl StudyFile {
                 }
             }
             self.check_labels(&format!("{at}.scenarios"), c.scenarios.as_deref())?;
+            self.check_load_names(&format!("{at}.load_cases"), c.load_cases.as_deref())?;
         }
         if self.references.len() > MAX_REFERENCES {
             bail!(
@@ -678,18 +830,21 @@ impl StudyFile {
                 .map(|(i, r)| (format!("references[{i}].label"), r.label.as_str())),
         )?;
         self.optimiser.validate(self.variables.len())?;
-        let per_generation = (self.optimiser.population as u64) * self.scenarios.len() as u64;
+        let runs = self.n_runs() as u64;
+        let per_generation = (self.optimiser.population as u64) * runs;
         let total = per_generation
             .saturating_mul(u64::from(self.optimiser.generations) + 1)
-            .saturating_add((self.references.len() as u64 + 1) * self.scenarios.len() as u64);
+            .saturating_add((self.references.len() as u64 + 1) * runs);
         if total > MAX_SIMULATIONS {
             bail!(
-                "at `optimiser`: ({} candidates × {} generations + {} references) × {} \
-                 scenarios = {total} simulations: at most {MAX_SIMULATIONS} per study",
+                "at `optimiser`: ({} candidates × {} generations + {} references) × {runs} \
+                 runs ({} scenarios × {} load cases) = {total} simulations: at most \
+                 {MAX_SIMULATIONS} per study",
                 self.optimiser.population,
                 u64::from(self.optimiser.generations) + 1,
                 self.references.len() + 1,
-                self.scenarios.len()
+                self.scenarios.len(),
+                self.load_cases.len().max(1)
             );
         }
         Ok(())
@@ -720,10 +875,77 @@ impl StudyFile {
         Ok(())
     }
 
-    /// The indices of the scenarios of `labels` (all for `None`), in the study's order.
-    pub fn scenario_indices(&self, labels: Option<&[String]>) -> Vec<usize> {
-        (0..self.scenarios.len())
-            .filter(|&i| labels.is_none_or(|l| l.contains(&self.scenarios[i].label)))
+    fn check_load_names(&self, at: &str, names: Option<&[String]>) -> Result<()> {
+        let Some(names) = names else {
+            return Ok(());
+        };
+        if self.load_cases.is_empty() {
+            bail!("at `{at}`: the study has no `load_cases` to choose from");
+        }
+        if names.is_empty() {
+            bail!("at `{at}`: an empty list: name at least one load case, or leave it out for all");
+        }
+        for (j, n) in names.iter().enumerate() {
+            if !self.load_cases.iter().any(|l| &l.name == n) {
+                bail!(
+                    "at `{at}[{j}]`: no load case `{n}`; the study's load cases are: {}",
+                    self.load_cases
+                        .iter()
+                        .map(|l| l.name.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                );
+            }
+            if names[..j].contains(n) {
+                bail!("at `{at}[{j}]`: `{n}` is listed twice");
+            }
+        }
+        Ok(())
+    }
+
+    /// Number of runs per tuning: every scenario at every load case (once without them).
+    pub fn n_runs(&self) -> usize {
+        self.scenarios.len() * self.load_cases.len().max(1)
+    }
+
+    /// The runs of every tuning, in order: scenario `i` at load case `j` is run
+    /// `i · L + j` (`L` the number of load cases, 1 without them).
+    pub fn runs(&self) -> Vec<Run> {
+        let mut runs = Vec::with_capacity(self.n_runs());
+        for (i, s) in self.scenarios.iter().enumerate() {
+            if self.load_cases.is_empty() {
+                runs.push(Run {
+                    label: s.label.clone(),
+                    scenario: i,
+                    load: None,
+                    weight: s.weight,
+                });
+            }
+            for (j, l) in self.load_cases.iter().enumerate() {
+                runs.push(Run {
+                    label: format!("{}-{}", s.label, l.name),
+                    scenario: i,
+                    load: Some(j),
+                    weight: s.weight * l.weight,
+                });
+            }
+        }
+        runs
+    }
+
+    /// The indices of the runs of the scenarios `labels` at the load cases `loads` (all for
+    /// `None`), in the study's order.
+    pub fn run_indices(&self, labels: Option<&[String]>, loads: Option<&[String]>) -> Vec<usize> {
+        self.runs()
+            .iter()
+            .enumerate()
+            .filter(|(_, r)| {
+                labels.is_none_or(|l| l.contains(&self.scenarios[r.scenario].label))
+                    && r.load.is_none_or(|j| {
+                        loads.is_none_or(|names| names.contains(&self.load_cases[j].name))
+                    })
+            })
+            .map(|(k, _)| k)
             .collect()
     }
 }

@@ -226,7 +226,7 @@ impl State {
         }
         let s = study.scenarios.len();
         for (i, row) in results.results.iter().enumerate() {
-            let (label, scenario) = (&asked.dampers[i / s].0, &study.file.scenarios[i % s].label);
+            let (label, scenario) = (&asked.dampers[i / s].0, &study.runs[i % s].label);
             let ok = row.index == i
                 && row.params.get("damper") == Some(label)
                 && row.params.get("scenario") == Some(scenario);

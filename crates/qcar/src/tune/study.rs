@@ -164,8 +164,12 @@ pub struct Study {
     pub base: DamperJson,
     /// The reference tunings: `base` first, then the file's `references`.
     pub references: Vec<(String, DamperJson)>,
-    /// Each scenario's JSON with its `set` and the vehicle applied and no `damper`: the
-    /// form a generation's batch file holds (`--ask`) and the digest hashes.
+    /// The runs of every tuning: each scenario at each load case ([`StudyFile::runs`]);
+    /// `scenarios`, `typed` and the measures' indices follow this order.
+    pub runs: Vec<spec::Run>,
+    /// Each run's scenario JSON with its `set`, the vehicle and the load case's payload
+    /// applied and no `damper`: the form a generation's batch file holds (`--ask`) and the
+    /// digest hashes.
     pub scenarios: Vec<Value>,
     /// Each scenario parsed and validated with the base damper (its resolved file): the
     /// typed form a generation's cases are built from in this process ([`Study::cases`]).
@@ -176,7 +180,8 @@ pub struct Study {
     /// file's.
     pub constraints: Vec<Bound>,
     /// Digest of everything that decides the study's numbers (not `optimiser.generations`,
-    /// which `--resume` may raise): a checkpoint is continued only by the same study.
+    /// which `--resume` may raise, nor the `robustness` and `release` checks run after the
+    /// optimisation): a checkpoint is continued only by the same study.
     pub digest: String,
 }
 
@@ -259,27 +264,61 @@ impl Study {
                 .as_object_mut()
                 .ok_or_else(|| anyhow!("at `{at}.scenario`: not an object"))?;
             obj.remove("damper");
-            obj.insert("name".into(), Value::from(s.label.clone()));
-            // the scenario must run with the base tuning (its own errors, named)
-            let mut with_base = value.clone();
-            set_path(&mut with_base, "damper", base.scenario_value())?;
-            let parsed = qcar_core::scenario::parse_value(env, with_base, dir)
-                .and_then(|sc| qcar_core::session::validate(&sc).map(|()| sc))
-                .with_context(|| format!("at `{at}` (`{}`, with the base damper)", s.label))?;
-            eusama.push(parsed.resolved.eusama.is_some());
-            scenarios.push(value);
-            typed.push(parsed.resolved);
+            let loads: Vec<Option<&spec::LoadCase>> = if file.load_cases.is_empty() {
+                vec![None]
+            } else {
+                if value.pointer("/vehicle/payload_kg").is_some() {
+                    bail!(
+                        "at `{at}`: its vehicle has a `payload_kg`, and the study's `load_cases` \
+                         set it: give the payloads in `load_cases` only"
+                    );
+                }
+                file.load_cases.iter().map(Some).collect()
+            };
+            for load in loads {
+                let mut value = value.clone();
+                let label = match load {
+                    None => s.label.clone(),
+                    Some(l) => {
+                        set_path(&mut value, "vehicle.payload_kg", Value::from(l.payload_kg))?;
+                        format!("{}-{}", s.label, l.name)
+                    }
+                };
+                let at_load = match load {
+                    None => String::new(),
+                    Some(l) => format!(" at load case `{}` ({} kg)", l.name, l.payload_kg),
+                };
+                if let Some(obj) = value.as_object_mut() {
+                    obj.insert("name".into(), Value::from(label.clone()));
+                }
+                // the scenario must run with the base tuning (its own errors, named)
+                let mut with_base = value.clone();
+                set_path(&mut with_base, "damper", base.scenario_value())?;
+                let parsed = qcar_core::scenario::parse_value(env, with_base, dir)
+                    .and_then(|sc| qcar_core::session::validate(&sc).map(|()| sc))
+                    .with_context(|| {
+                        format!("at `{at}` (`{}`{at_load}, with the base damper)", s.label)
+                    })?;
+                eusama.push(parsed.resolved.eusama.is_some());
+                scenarios.push(value);
+                typed.push(parsed.resolved);
+            }
         }
-        let measure = |at: &str, name: String, key: &str, labels: Option<&[String]>| {
+        let runs = file.runs();
+        let measure = |at: &str,
+                       name: String,
+                       key: &str,
+                       labels: Option<&[String]>,
+                       loads: Option<&[String]>| {
             let metric = spec::numeric_metric(&format!("{at}.metric"), key)?;
-            let idx = file.scenario_indices(labels);
+            let idx = file.run_indices(labels, loads);
             if EUSAMA_ONLY.contains(&metric)
                 && let Some(&bad) = idx.iter().find(|&&k| !eusama[k])
             {
                 bail!(
                     "at `{at}`: `{key}` is a result of the EUSAMA rig, and scenario `{}` is a \
                      road: list the EUSAMA scenarios in `scenarios`",
-                    file.scenarios[bad].label
+                    file.scenarios[runs[bad].scenario].label
                 );
             }
             if matches!(metric, Metric::PressureMin | Metric::PressureMax)
@@ -305,10 +344,16 @@ impl Study {
         let mut objective_names = Vec::new();
         for (i, o) in file.objectives.iter().enumerate() {
             let at = format!("objectives[{i}]");
-            let mut m = measure(&at, o.name.clone(), &o.metric, o.scenarios.as_deref())?;
+            let mut m = measure(
+                &at,
+                o.name.clone(),
+                &o.metric,
+                o.scenarios.as_deref(),
+                o.load_cases.as_deref(),
+            )?;
             if o.aggregate == spec::Aggregate::Each {
                 for &k in &m.scenarios {
-                    let name = format!("{}_{}", o.name, file.scenarios[k].label);
+                    let name = format!("{}_{}", o.name, runs[k].label);
                     spec::check_name(&format!("{at}.name (with `each`: {name})"), &name)?;
                     objective_names.push((name.to_ascii_lowercase(), at.clone()));
                     let one = Measure {
@@ -351,7 +396,13 @@ impl Study {
         for (i, c) in file.constraints.iter().enumerate() {
             let at = format!("constraints[{i}]");
             constraints.push(Bound {
-                measure: measure(&at, c.name(), &c.metric, c.scenarios.as_deref())?,
+                measure: measure(
+                    &at,
+                    c.name(),
+                    &c.metric,
+                    c.scenarios.as_deref(),
+                    c.load_cases.as_deref(),
+                )?,
                 min: c.min,
                 max: c.max,
             });
@@ -414,6 +465,7 @@ impl Study {
             dir: dir.to_path_buf(),
             base,
             references,
+            runs,
             scenarios,
             typed,
             objectives,
@@ -577,11 +629,10 @@ impl Study {
             .map(|(label, d)| json!({"label": label, "value": d.scenario_value()}))
             .collect();
         let scenario_values: Vec<Value> = self
-            .file
-            .scenarios
+            .runs
             .iter()
             .zip(&self.scenarios)
-            .map(|(s, v)| json!({"label": s.label, "set": v}))
+            .map(|(r, v)| json!({"label": r.label, "set": v}))
             .collect();
         let batch = json!({
             "name": self.batch_name(g),
@@ -614,7 +665,7 @@ impl Study {
                     let at = e.path().to_string();
                     format!("at `damper.{at}`: {}", e.into_inner())
                 });
-            for (s, file) in self.file.scenarios.iter().zip(&self.typed) {
+            for (s, file) in self.runs.iter().zip(&self.typed) {
                 let name = file_name(&format!("{label}-{}", s.label));
                 let scenario = spec.clone().map(|damper| ScenarioFile {
                     name: name.clone(),
@@ -643,6 +694,12 @@ impl Study {
         let mut file = serde_json::to_value(&self.file).unwrap_or_default();
         if let Some(o) = file.get_mut("optimiser").and_then(Value::as_object_mut) {
             o.remove("generations");
+        }
+        // the checks after the optimisation do not decide its numbers: a resumed study may
+        // change them
+        if let Some(o) = file.as_object_mut() {
+            o.remove("robustness");
+            o.remove("release");
         }
         let refs: Vec<Value> = self
             .references
