@@ -22,12 +22,13 @@ fit:
 	@echo "files: $(OUT)/fit_hard/ (hard_fitted.json, report.md, report.json, loops_*.png, peaks.png, run_*.csv)"
 
 ## tune: `qcar tune` on the shipped study (the golden car's twin-tube on the ISO class C road,
-## a speed bump and the EUSAMA rig; 5 variables, 13 generations of 24): writes the front, the
-## Pareto tunings as damper files and summary.md (about a minute on 2 cores)
+## a speed bump and the EUSAMA rig, driver only and laden; 5 variables, 13 generations of 24):
+## writes the front, the Pareto tunings as damper files, the knee's sensitivities and
+## robustness, the release check and summary.md (about a minute on 2 cores)
 tune:
 	$(CARGO) run --release -p qcar -- tune scenarios/tune_golden_car.json --out $(OUT)/tune_golden_car
 	@cat $(OUT)/tune_golden_car/summary.md | head -20
-	@echo "files: $(OUT)/tune_golden_car/ (summary.md, evaluations.csv, pareto.csv, pareto.json, pareto/, front.png, fv.png, state.json)"
+	@echo "files: $(OUT)/tune_golden_car/ (summary.md, evaluations.csv, pareto.csv, pareto.json, pareto/, sensitivity.json/.png, robustness.json, release.json, front.png, fv.png, state.json)"
 
 ## fmu: the `hard` twin-tube as an FMI 2.0 Co-Simulation FMU (out/fmu/hard.fmu), and the
 ## python quarter car of tests/tools/fmu_check.py around it in fmpy on the speed bump
@@ -69,14 +70,18 @@ bench-response:
 	  tail -1 $(OUT)/bench_response_$$t.log; done
 
 ## bench-tune: the shipped study's throughput on 1 and 2 threads (wall and CPU time of the
-## whole `qcar tune` command, evaluations per second); docs/tune.md, Speed
+## whole `qcar tune` command, evaluations per second), then the study at seeds 1, 2 and 3
+## (`--seeds`) and how far their fronts differ (hypervolume spread); docs/tune.md, Speed
 bench-tune:
 	$(CARGO) build --release -p qcar
 	@for t in 1 2; do rm -rf $(OUT)/bench_tune_$$t; \
-	  /usr/bin/time -f "threads $$t: wall %e s, CPU %U s (315 candidates x 3 scenarios)" \
+	  /usr/bin/time -f "threads $$t: wall %e s, CPU %U s (315 candidates x 3 scenarios x 2 load cases)" \
 	    env RAYON_NUM_THREADS=$$t target/release/qcar tune scenarios/tune_golden_car.json \
 	    --out $(OUT)/bench_tune_$$t > /dev/null 2> $(OUT)/bench_tune_$$t.log; \
 	  tail -1 $(OUT)/bench_tune_$$t.log; done
+	@rm -rf $(OUT)/bench_tune_seeds
+	@target/release/qcar tune scenarios/tune_golden_car.json --seeds 1,2,3 \
+	  --out $(OUT)/bench_tune_seeds 2> /dev/null | tail -2
 
 build:
 	$(CARGO) build --release --workspace

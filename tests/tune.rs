@@ -963,6 +963,208 @@ fn load_cases_run_every_scenario_at_each_payload_and_measures_choose_them() {
 }
 
 #[test]
+fn the_release_check_runs_the_chosen_tuning_and_the_references_at_other_speeds() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(
+        d.join("hard.json"),
+        r#"{"model": "linear", "c_n_s_m": 4000}"#,
+    )
+    .unwrap();
+    linear_comfort_study(
+        d,
+        json!({"references": [{"label": "hard", "damper": "hard.json"}],
+               "release": {"speed_factors": [0.5, 1.5]}}),
+    );
+    let cases = read_json(&d.join("o/release.json"));
+    let cases = cases.as_array().unwrap();
+    assert_eq!(cases.len(), 2, "one road scenario at two speeds");
+    let knee_c = {
+        let state: qcar::tune::State =
+            serde_json::from_str(&std::fs::read_to_string(d.join("o/state.json")).unwrap())
+                .unwrap();
+        let summary = std::fs::read_to_string(d.join("o/summary.md")).unwrap();
+        let id = summary
+            .split("## Release check of the knee ")
+            .nth(1)
+            .expect("a release section")
+            .split_whitespace()
+            .next()
+            .unwrap()
+            .to_string();
+        state
+            .evaluations
+            .iter()
+            .find(|e| e.id == id)
+            .unwrap()
+            .values[0]
+            .unwrap()
+    };
+    for case in cases {
+        let factor = case["speed_factor"].as_f64().unwrap();
+        assert_eq!(case["speed_m_s"].as_f64().unwrap(), 10.0 * factor);
+        // each tuning against a plain run at that speed over the same distance (20 m)
+        let tunings = case["tunings"].as_array().unwrap();
+        let labels: Vec<&str> = tunings
+            .iter()
+            .map(|t| t["label"].as_str().unwrap())
+            .collect();
+        assert!(labels[0].starts_with("knee "), "{labels:?}");
+        assert_eq!(labels[1..], ["reference base", "reference hard"]);
+        let mut worse = Vec::new();
+        for (t, c) in tunings.iter().zip([knee_c, 1500.0, 4000.0]) {
+            let mut sc = bump();
+            sc["name"] = json!("s");
+            sc["vehicle"] = json!({"preset": "golden_car"});
+            sc["damper"] = json!({"model": "linear", "c_n_s_m": c});
+            sc["speed_m_s"] = json!(10.0 * factor);
+            sc["duration_s"] = json!(2.0 / factor);
+            std::fs::write(d.join("s.json"), sc.to_string()).unwrap();
+            qcar_ok(d, &["run", "s.json", "--no-mcap", "--out", "r"]);
+            let m = read_json(&d.join("r/metrics.json"));
+            let metrics: std::collections::BTreeMap<String, f64> = t["metrics"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|kv| (kv[0].as_str().unwrap().to_string(), kv[1].as_f64().unwrap()))
+                .collect();
+            for key in [
+                "lift_off_s",
+                "bump_stop_s",
+                "travel_min_m",
+                "tyre_load_rms_ratio",
+            ] {
+                assert_eq!(
+                    metrics[key],
+                    m[key].as_f64().unwrap(),
+                    "{key} at {factor}× of c = {c}"
+                );
+            }
+            worse.push(metrics);
+        }
+        // a marked metric is worse than both references, an unmarked one is not
+        let marked: Vec<&str> = case["worse_than_all"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|k| k.as_str().unwrap())
+            .collect();
+        for (key, larger_worse) in [("tyre_load_rms_ratio", true), ("travel_min_m", false)] {
+            let (x, a, b) = (worse[0][key], worse[1][key], worse[2][key]);
+            let is_worse = if larger_worse {
+                x > a && x > b
+            } else {
+                x < a && x < b
+            };
+            assert_eq!(marked.contains(&key), is_worse, "{key}: {x} vs {a}, {b}");
+        }
+    }
+    let summary = std::fs::read_to_string(d.join("o/summary.md")).unwrap();
+    assert!(summary.contains("| bump | 15.0 m/s (1.5×) |"), "{summary}");
+}
+
+/// The 2-D hypervolume of `points` (minimised) below `reference`, by a sweep in the first
+/// objective: an independent computation of what `front::hypervolume` gives.
+fn hypervolume_2d(points: &[(f64, f64)], reference: (f64, f64)) -> f64 {
+    let mut p: Vec<(f64, f64)> = points.to_vec();
+    p.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let (mut area, mut y_prev) = (0.0, reference.1);
+    for (x, y) in p {
+        if y < y_prev {
+            area += (reference.0 - x) * (y_prev - y);
+            y_prev = y;
+        }
+    }
+    area
+}
+
+#[test]
+fn seeds_compare_their_fronts_in_one_scale() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    linear_comfort_study(d, json!({"release": {"speed_factors": []}}));
+    qcar_ok(d, &["tune", "study.json", "--seeds", "4,5", "--out", "s"]);
+    // each seed's folder is the study run with that seed
+    let mut s5 = read_json(&d.join("study.json"));
+    s5["optimiser"]["seed"] = json!(5);
+    std::fs::write(d.join("study5.json"), s5.to_string()).unwrap();
+    qcar_ok(d, &["tune", "study5.json", "--out", "p5"]);
+    assert_eq!(
+        std::fs::read(d.join("s/seed-5/pareto.csv")).unwrap(),
+        std::fs::read(d.join("p5/pareto.csv")).unwrap()
+    );
+    // the hypervolumes in the common scale, computed here from the two fronts
+    let front = |seed: u64| -> Vec<(f64, f64)> {
+        let text = std::fs::read_to_string(d.join(format!("s/seed-{seed}/pareto.csv"))).unwrap();
+        let mut lines = text.lines();
+        let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+        let col = |name: &str| header.iter().position(|h| h.starts_with(name)).unwrap();
+        let (pareto, comfort, holding) = (col("pareto"), col("comfort"), col("road_holding"));
+        lines
+            .map(|l| l.split(',').collect::<Vec<_>>())
+            .filter(|f| f[pareto] == "true")
+            .map(|f| (f[comfort].parse().unwrap(), f[holding].parse().unwrap()))
+            .collect()
+    };
+    let (a, b) = (front(4), front(5));
+    assert!(!a.is_empty() && !b.is_empty());
+    let all: Vec<(f64, f64)> = a.iter().chain(&b).copied().collect();
+    let lo = |k: usize| {
+        all.iter()
+            .map(|p| if k == 0 { p.0 } else { p.1 })
+            .fold(f64::INFINITY, f64::min)
+    };
+    let hi = |k: usize| {
+        all.iter()
+            .map(|p| if k == 0 { p.0 } else { p.1 })
+            .fold(f64::NEG_INFINITY, f64::max)
+    };
+    let (best, worst) = ((lo(0), lo(1)), (hi(0), hi(1)));
+    let reference = (
+        worst.0 + 0.1 * (worst.0 - best.0),
+        worst.1 + 0.1 * (worst.1 - best.1),
+    );
+    let unit = |f: &[(f64, f64)]| -> Vec<(f64, f64)> {
+        f.iter()
+            .map(|p| {
+                (
+                    (p.0 - best.0) / (reference.0 - best.0),
+                    (p.1 - best.1) / (reference.1 - best.1),
+                )
+            })
+            .collect()
+    };
+    let cmp = read_json(&d.join("s/seeds.json"));
+    let hv: Vec<f64> = cmp["seeds"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["hypervolume"].as_f64().unwrap())
+        .collect();
+    let want = [
+        hypervolume_2d(&unit(&a), (1.0, 1.0)),
+        hypervolume_2d(&unit(&b), (1.0, 1.0)),
+    ];
+    for (h, w) in hv.iter().zip(want) {
+        assert!((h - w).abs() < 1e-12, "hypervolume {h} vs {w}");
+    }
+    let union = hypervolume_2d(&unit(&all), (1.0, 1.0));
+    assert!((cmp["union_hypervolume"].as_f64().unwrap() - union).abs() < 1e-12);
+    assert!((cmp["spread"].as_f64().unwrap() - (hv[0] - hv[1]).abs()).abs() < 1e-15);
+    assert!(
+        union >= hv[0].max(hv[1]) - 1e-15,
+        "the union holds both fronts"
+    );
+    let md = std::fs::read_to_string(d.join("s/seeds.md")).unwrap();
+    assert!(md.contains("| 4 |") && md.contains("| 5 |"), "{md}");
+    // one seed, a repeated one
+    let e = qcar_err(d, &["tune", "study.json", "--seeds", "4", "--out", "t"]);
+    assert!(e.contains("give 2 to 8"), "{e}");
+    let e = qcar_err(d, &["tune", "study.json", "--seeds", "4,4", "--out", "t"]);
+    assert!(e.contains("listed twice"), "{e}");
+}
+
+#[test]
 fn a_band_that_breaks_a_constraint_is_flagged() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();

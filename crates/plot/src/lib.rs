@@ -1,5 +1,5 @@
-//! Figures written as SVG or PNG: line charts, labelled points and log–log charts, one or more
-//! panels side by side.
+//! Figures written as SVG or PNG: line charts, labelled points, log–log charts and grouped
+//! bars, one or more panels side by side.
 //!
 //! The output format is chosen from the file extension (`.svg` or `.png`,
 //! case-insensitive). Files are written atomically: the figure is rendered to a
@@ -48,12 +48,14 @@ use plotters::style::FontStyle;
 use qcar_core::formats::atomic::AtomicFile;
 use qcar_core::formats::files::Files;
 
+mod bars;
 mod bode;
 mod front;
 mod lines;
 mod loglog;
 mod points;
 
+pub use bars::{BarChart, BarGroup, write_bars};
 pub use bode::{BodeChart, YAxis, write_bode};
 pub use front::{FrontChart, write_front};
 pub use lines::{write_figure, write_stack};

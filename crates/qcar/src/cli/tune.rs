@@ -33,6 +33,11 @@ pub struct TuneArgs {
     /// holding `results.json`, or the file) and advance the study
     #[arg(long, value_name = "RESULTS")]
     pub tell: Option<PathBuf>,
+    /// Run the study once per seed (`1,2,3`: `optimiser.seed` replaced), each into
+    /// `DIR/seed-N`, and compare their fronts in `DIR/seeds.md` and `DIR/seeds.json`: the
+    /// hypervolume of each in one common scale, so the spread says whether one run is enough
+    #[arg(long, value_name = "LIST", value_delimiter = ',', conflicts_with_all = ["ask", "tell"])]
+    pub seeds: Option<Vec<u64>>,
 }
 
 /// Runs `qcar tune`.
@@ -49,6 +54,9 @@ pub fn run(env: &Env, args: &TuneArgs) -> Result<()> {
             out.display(),
             tune::STATE_FILE
         );
+    }
+    if let Some(seeds) = &args.seeds {
+        return seeds_run(env, &study, args, &out, seeds);
     }
     // the folder must take files, and no output may be an input, before anything runs
     crate::batch::report::check_writable(&env.files, &out, false)?;
@@ -75,6 +83,57 @@ pub fn run(env: &Env, args: &TuneArgs) -> Result<()> {
         return Ok(());
     }
     local(env, &study, args, &out)
+}
+
+/// Most seeds of one `--seeds` comparison.
+const MAX_SEEDS: usize = 8;
+
+/// `--seeds`: the study once per seed into `out/seed-N`, then the fronts compared.
+fn seeds_run(env: &Env, study: &Study, args: &TuneArgs, out: &Path, seeds: &[u64]) -> Result<()> {
+    if seeds.len() < 2 || seeds.len() > MAX_SEEDS {
+        anyhow::bail!(
+            "--seeds: {} seeds: give 2 to {MAX_SEEDS} (`--seeds 1,2,3`)",
+            seeds.len()
+        );
+    }
+    for (i, s) in seeds.iter().enumerate() {
+        if seeds[..i].contains(s) {
+            anyhow::bail!("--seeds: seed {s} is listed twice");
+        }
+    }
+    crate::batch::report::check_writable(&env.files, out, false)?;
+    let mut runs = Vec::with_capacity(seeds.len());
+    for &seed in seeds {
+        let mut file = study.file.clone();
+        file.optimiser.seed = seed;
+        let s = Study::resolve(env, file, &study.dir)?;
+        let sub = out.join(format!("seed-{seed}"));
+        crate::batch::report::check_writable(&env.files, &sub, false)?;
+        tune::check_outputs(&env.files, &sub)?;
+        let _lock = lock(&sub)?;
+        outln!("seed {seed}: {}", sub.display());
+        let one = TuneArgs {
+            seeds: None,
+            ..args.clone()
+        };
+        local(env, &s, &one, &sub)?;
+        if env.cancel.is_cancelled() {
+            anyhow::bail!(
+                "interrupted by {} during seed {seed}: the seeds before it are complete; \
+                 continue with --resume",
+                env.cancel.cause()
+            );
+        }
+        let state = tune::State::load(&sub, &s)?;
+        runs.push((seed, s, state));
+    }
+    let cmp = tune::seeds::compare(&runs);
+    qcar_core::formats::atomic::write_json(&env.files, &out.join("seeds.json"), &cmp)?;
+    let text = tune::seeds::markdown(&study.file.name, &cmp);
+    qcar_core::formats::atomic::write_text(&env.files, &out.join("seeds.md"), &text)?;
+    outln!("{}", cmp.headline());
+    outln!("seeds:   {} (seeds.md, seeds.json, seed-N/)", out.display());
+    Ok(())
 }
 
 /// Locks `out` for this process (an advisory lock on `out/.qcar-tune.lock`).

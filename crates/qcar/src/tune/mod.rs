@@ -26,6 +26,7 @@ pub mod nsga2;
 pub mod release;
 pub mod report;
 pub mod robustness;
+pub mod seeds;
 pub mod sensitivity;
 pub mod spec;
 pub mod state;

@@ -396,6 +396,40 @@ pub fn write_final(
             w.files.push(path);
         }
     }
+    // the sensitivities at the knee as bars: a row per variable, a bar per objective
+    if let Some(sens) = checks.sensitivity
+        && sens.values.iter().flatten().any(Option::is_some)
+    {
+        let chart = qcar_plot::BarChart {
+            title: format!("sensitivity at the knee {}", sens.id),
+            value_label: "normalised sensitivity (∂f/∂p)(p/f) [–]".into(),
+            categories: study
+                .file
+                .variables
+                .iter()
+                .map(|v| v.name.clone())
+                .collect(),
+            groups: study
+                .objectives
+                .iter()
+                .enumerate()
+                .map(|(i, (m, _))| qcar_plot::BarGroup {
+                    label: m.name.clone(),
+                    values: sens
+                        .values
+                        .iter()
+                        .map(|row| row.get(i).copied().flatten())
+                        .collect(),
+                })
+                .collect(),
+        };
+        for ext in ["svg", "png"] {
+            let path = out.join(format!("sensitivity.{ext}"));
+            let height = (220 + 70 * study.n_var() as u32).min(1400);
+            qcar_plot::write_bars(files, &path, &chart, (900, height))?;
+            w.files.push(path);
+        }
+    }
     let (text, headline) = summary(study, state, &pareto, knee, &bests, &curves, checks);
     let path = out.join("summary.md");
     atomic::write_text(files, &path, &text)?;
@@ -648,13 +682,28 @@ fn summary(
         s,
         "Files: `evaluations.csv` (every evaluation), `pareto.csv`, `pareto.json`, \
          `pareto/<id>.json` (each Pareto tuning as a damper file for `qcar run` and `qcar \
-         batch`){}{}, `state.json` (the checkpoint).",
+         batch`){}{}{}{}{}, `state.json` (the checkpoint).",
         if study.objectives.len() >= 2 {
             ", `front.png`"
         } else {
             ""
         },
-        if curves.is_empty() { "" } else { ", `fv.png`" }
+        if curves.is_empty() { "" } else { ", `fv.png`" },
+        if checks.sensitivity.is_some() {
+            ", `sensitivity.json`, `sensitivity.png`"
+        } else {
+            ""
+        },
+        if checks.robustness.is_some_and(|b| !b.is_empty()) {
+            ", `robustness.json`"
+        } else {
+            ""
+        },
+        if checks.release.is_some_and(|r| !r.is_empty()) {
+            ", `release.json`"
+        } else {
+            ""
+        }
     );
     (s, headline)
 }
@@ -808,7 +857,7 @@ fn release_section(s: &mut String, cases: &[super::release::ReleaseCase]) {
             } else if lo == hi {
                 format!(" ({:.*})", dec, lo * scale)
             } else {
-                format!(" ({:.*}–{:.*})", dec, lo * scale, dec, hi * scale)
+                format!(" ({:.*} to {:.*})", dec, lo * scale, dec, hi * scale)
             };
             let _ = write!(
                 s,
