@@ -748,9 +748,10 @@ fn tunings_table(
                 Goal::Min => "min",
                 Goal::Max => "max",
             },
-            match m.aggregate {
-                super::spec::Aggregate::Mean | super::spec::Aggregate::Each => "",
-                super::spec::Aggregate::Worst => ", worst scenario",
+            match (m.aggregate, study.file.load_cases.is_empty()) {
+                (super::spec::Aggregate::Mean | super::spec::Aggregate::Each, _) => "",
+                (super::spec::Aggregate::Worst, true) => ", worst scenario",
+                (super::spec::Aggregate::Worst, false) => ", worst run",
             }
         );
     }
