@@ -543,7 +543,7 @@ fn bad_study_files_name_the_field() {
         ),
         (
             json!({"robustness": {"tolerance": 0.9}}),
-            "at `robustness.tolerance`: 0.9: allowed is a relative spread in [0, 0.5]",
+            "at `robustness.tolerance`: 0.9: allowed is a relative spread in [1e-4, 0.5]",
         ),
         (
             json!({"objectives": [{"name": "e", "metric": "eusama_percent"}]}),
@@ -960,6 +960,50 @@ fn load_cases_run_every_scenario_at_each_payload_and_measures_choose_them() {
         s["load_cases"][1]["payload_kg"] = json!(90000);
     });
     assert!(e.contains("load_cases[1].payload_kg"), "{e}");
+    // the name rule said once; a payload in the study's vehicle named there
+    let e = bad("b4.json", &|s| {
+        s["load_cases"][1]["name"] = json!("a".repeat(33));
+    });
+    assert!(e.contains("1–32 letters"), "{e}");
+    let e = bad("b5.json", &|s| {
+        s["vehicle"]["payload_kg"] = json!(20);
+    });
+    assert!(e.contains("at `vehicle.payload_kg`"), "{e}");
+    // two runs with one label: both named
+    let e = bad("b6.json", &|s| {
+        s["scenarios"] = json!([
+            {"label": "a-b", "scenario": bump()},
+            {"label": "a", "scenario": bump()}
+        ]);
+        s["load_cases"] =
+            json!([{"name": "c", "payload_kg": 0}, {"name": "b-c", "payload_kg": 10}]);
+        s["objectives"] = json!([{"name": "comfort", "metric": "accel_wk_rms_m_s2"}]);
+        s["constraints"] = json!([]);
+    });
+    assert!(
+        e.contains("scenario `a` at load case `b-c`")
+            && e.contains("scenario `a-b` at load case `c`"),
+        "{e}"
+    );
+    // a release run that cannot run is refused when the study is read, not failed at its end
+    let e = bad("b7.json", &|s| {
+        s["scenarios"][0]["scenario"]["duration_s"] = json!(11000);
+        s["release"] = json!({"speed_factors": [0.1, 1]});
+    });
+    assert!(
+        e.contains("release.speed_factors[0]") && e.contains("bump-driver"),
+        "{e}"
+    );
+    // a tolerance in the message as a number people read, and a silly one refused
+    for t in ["1e300", "1e-300"] {
+        let e = bad("b8.json", &|s| {
+            s["robustness"] = json!({"tolerance": t.parse::<f64>().unwrap()});
+        });
+        assert!(
+            e.contains("robustness.tolerance") && !e.contains("00000000"),
+            "{e}"
+        );
+    }
 }
 
 #[test]
@@ -1157,9 +1201,32 @@ fn seeds_compare_their_fronts_in_one_scale() {
     );
     let md = std::fs::read_to_string(d.join("s/seeds.md")).unwrap();
     assert!(md.contains("| 4 |") && md.contains("| 5 |"), "{md}");
+    // a seed's folder lost (a run stopped before it started): --resume finishes the seeds,
+    // the seed that had a checkpoint continued, the lost one started, the comparison the same
+    let before = std::fs::read(d.join("s/seeds.json")).unwrap();
+    std::fs::remove_dir_all(d.join("s/seed-5")).unwrap();
+    std::fs::remove_file(d.join("s/seeds.json")).unwrap();
+    let e = qcar_err(d, &["tune", "study.json", "--seeds", "4,5", "--out", "s"]);
+    assert!(e.contains("give --resume"), "{e}");
+    qcar_ok(
+        d,
+        &[
+            "tune",
+            "study.json",
+            "--seeds",
+            "4,5",
+            "--out",
+            "s",
+            "--resume",
+        ],
+    );
+    assert_eq!(std::fs::read(d.join("s/seeds.json")).unwrap(), before);
+    // not into a study's own folder
+    let e = qcar_err(d, &["tune", "study.json", "--seeds", "4,5", "--out", "p5"]);
+    assert!(e.contains("holds a study of its own"), "{e}");
     // one seed, a repeated one
     let e = qcar_err(d, &["tune", "study.json", "--seeds", "4", "--out", "t"]);
-    assert!(e.contains("give 2 to 8"), "{e}");
+    assert!(e.contains("1 seed: give 2 to 8"), "{e}");
     let e = qcar_err(d, &["tune", "study.json", "--seeds", "4,4", "--out", "t"]);
     assert!(e.contains("listed twice"), "{e}");
 }

@@ -316,29 +316,38 @@ impl QuarterCarParams {
         let rebound = self.rebound_stop.clearance_m - dd;
         let g = self.gravity_m_s2;
         let k = self.spring_rate_n_m;
-        if bump <= 0.0 {
+        // the laden clearances must be clearances the stops accept (≥ their least), else the
+        // refusal would name a field the user did not set
+        let least = limits::STOP_CLEARANCE_M.0;
+        if bump < least {
+            // the largest payload allowed, rounded down to 0.01 kg (on the safe side)
+            let limit = ((self.bump_stop.clearance_m - least) * k / g * 100.0).floor() / 100.0;
             return Err(InvalidValue::new(
                 "payload_kg",
-                self.payload_kg,
+                damper::error::positive_value(self.payload_kg),
                 format!(
-                    "a payload the spring carries clear of the bump stop: {} kg lowers the body by ΔM g / k_s = {:.1} mm, and the bump stop engages {:.1} mm below the design ride height; allowed is less than {:.1} kg",
-                    self.payload_kg,
+                    "a payload the spring carries clear of the bump stop: {} kg lowers the body \
+                     by ΔM g / k_s = {:.2} mm, and the bump stop engages {:.2} mm below the \
+                     design ride height; allowed is at most {limit:.2} kg",
+                    damper::error::positive_value(self.payload_kg),
                     -dd * 1e3,
                     self.bump_stop.clearance_m * 1e3,
-                    self.bump_stop.clearance_m * k / g
                 ),
             ));
         }
-        if rebound <= 0.0 {
+        if rebound < least {
+            // the lightest payload allowed, rounded up to 0.01 kg
+            let limit = (-(self.rebound_stop.clearance_m - least) * k / g * 100.0).ceil() / 100.0;
             return Err(InvalidValue::new(
                 "payload_kg",
-                self.payload_kg,
+                damper::error::positive_value(self.payload_kg),
                 format!(
-                    "a payload the spring carries clear of the rebound stop: {} kg raises the body by {:.1} mm, and the rebound stop engages {:.1} mm above the design ride height; allowed is more than {:.1} kg",
-                    self.payload_kg,
+                    "a payload the spring carries clear of the rebound stop: {} kg raises the \
+                     body by {:.2} mm, and the rebound stop engages {:.2} mm above the design \
+                     ride height; allowed is at least {limit:.2} kg",
+                    damper::error::positive_value(self.payload_kg),
                     dd * 1e3,
                     self.rebound_stop.clearance_m * 1e3,
-                    -self.rebound_stop.clearance_m * k / g
                 ),
             ));
         }

@@ -147,8 +147,11 @@ fn a_laden_car_reaches_the_bump_stop_at_the_travel_the_geometry_says() {
 #[test]
 fn a_payload_that_puts_the_car_on_a_stop_is_refused_naming_it() {
     let p = Preset::GoldenCar.params();
-    // 70 mm of bump clearance at 15.8 kN/m carries 112.8 kg
-    let limit = p.bump_stop.clearance_m * p.spring_rate_n_m / p.gravity_m_s2;
+    // 70 mm of bump clearance at 15.8 kN/m carries at most 112.77 kg (rounded down)
+    let limit = ((p.bump_stop.clearance_m - 1e-6) * p.spring_rate_n_m / p.gravity_m_s2 * 100.0)
+        .floor()
+        / 100.0;
+    assert_eq!(format!("{limit:.2}"), "112.77");
     let e = QuarterCarParams {
         payload_kg: 120.0,
         ..p.clone()
@@ -157,8 +160,32 @@ fn a_payload_that_puts_the_car_on_a_stop_is_refused_naming_it() {
     .unwrap_err()
     .to_string();
     assert!(e.contains("`payload_kg` = 120"), "{e}");
-    assert!(e.contains(&format!("less than {limit:.1} kg")), "{e}");
+    assert!(e.contains(&format!("at most {limit:.2} kg")), "{e}");
     assert!(e.contains("bump stop"), "{e}");
+    // just short of the stop: still the payload named, not the laden clearance it leaves
+    for payload in [112.78, 112.7806] {
+        let e = QuarterCarParams {
+            payload_kg: payload,
+            ..p.clone()
+        }
+        .at_load(STROKE_LIMIT_M);
+        if let Err(e) = e {
+            let e = e.to_string();
+            assert!(
+                e.contains("`payload_kg`") && !e.contains("clearance_m"),
+                "{e}"
+            );
+        }
+    }
+    assert!(
+        QuarterCarParams {
+            payload_kg: limit,
+            ..p.clone()
+        }
+        .at_load(STROKE_LIMIT_M)
+        .is_ok(),
+        "the stated limit itself is allowed"
+    );
     let e = QuarterCarParams {
         payload_kg: -200.0,
         ..p.clone()

@@ -33,9 +33,10 @@ pub struct TuneArgs {
     /// holding `results.json`, or the file) and advance the study
     #[arg(long, value_name = "RESULTS")]
     pub tell: Option<PathBuf>,
-    /// Run the study once per seed (`1,2,3`: `optimiser.seed` replaced), each into
+    /// Run the study once per seed (2–8 seeds, `1,2,3`: `optimiser.seed` replaced), each into
     /// `DIR/seed-N`, and compare their fronts in `DIR/seeds.md` and `DIR/seeds.json`: the
-    /// hypervolume of each in one common scale, so the spread says whether one run is enough
+    /// hypervolume of each in one common scale, so the spread says whether one run is enough;
+    /// with `--resume`, the seeds with a checkpoint continue and the others start
     #[arg(long, value_name = "LIST", value_delimiter = ',', conflicts_with_all = ["ask", "tell"])]
     pub seeds: Option<Vec<u64>>,
 }
@@ -92,8 +93,9 @@ const MAX_SEEDS: usize = 8;
 fn seeds_run(env: &Env, study: &Study, args: &TuneArgs, out: &Path, seeds: &[u64]) -> Result<()> {
     if seeds.len() < 2 || seeds.len() > MAX_SEEDS {
         anyhow::bail!(
-            "--seeds: {} seeds: give 2 to {MAX_SEEDS} (`--seeds 1,2,3`)",
-            seeds.len()
+            "--seeds: {} seed{}: give 2 to {MAX_SEEDS} (`--seeds 1,2,3`)",
+            seeds.len(),
+            if seeds.len() == 1 { "" } else { "s" }
         );
     }
     for (i, s) in seeds.iter().enumerate() {
@@ -102,7 +104,16 @@ fn seeds_run(env: &Env, study: &Study, args: &TuneArgs, out: &Path, seeds: &[u64
         }
     }
     crate::batch::report::check_writable(&env.files, out, false)?;
-    let mut runs = Vec::with_capacity(seeds.len());
+    if out.join(tune::STATE_FILE).exists() {
+        anyhow::bail!(
+            "--seeds: {} holds a study of its own ({}): the seeds go into seed-N folders of \
+             a folder of their own; give another --out",
+            out.display(),
+            tune::STATE_FILE
+        );
+    }
+    // every seed's study and folder checked before any runs
+    let mut studies = Vec::with_capacity(seeds.len());
     for &seed in seeds {
         let mut file = study.file.clone();
         file.optimiser.seed = seed;
@@ -110,10 +121,24 @@ fn seeds_run(env: &Env, study: &Study, args: &TuneArgs, out: &Path, seeds: &[u64
         let sub = out.join(format!("seed-{seed}"));
         crate::batch::report::check_writable(&env.files, &sub, false)?;
         tune::check_outputs(&env.files, &sub)?;
+        let started = sub.join(tune::STATE_FILE).exists();
+        if started && !args.resume {
+            anyhow::bail!(
+                "--seeds: {} already holds seed {seed}'s study: give --resume to continue the \
+                 seeds, or another --out",
+                sub.display()
+            );
+        }
+        studies.push((seed, s, sub, started));
+    }
+    let mut runs = Vec::with_capacity(seeds.len());
+    for (seed, s, sub, started) in studies {
         let _lock = lock(&sub)?;
         outln!("seed {seed}: {}", sub.display());
+        // with --resume, a seed without a checkpoint starts
         let one = TuneArgs {
             seeds: None,
+            resume: args.resume && started,
             ..args.clone()
         };
         local(env, &s, &one, &sub)?;
@@ -351,14 +376,54 @@ fn finish(env: &Env, study: &Study, state: &State, out: &Path) -> Result<()> {
     if let Some(r) = release.as_ref().filter(|r| !r.is_empty()) {
         qcar_core::formats::atomic::write_json(&env.files, &out.join("release.json"), r)?;
     }
+    // what did not run, said in the summary and on stdout
+    let mut notes = Vec::new();
+    if env.cancel.is_cancelled() {
+        notes.push(format!(
+            "the checks after the optimisation were stopped by {}: {} missing; the study \
+             with `--out {} --resume` runs them",
+            env.cancel.cause(),
+            [
+                (sens.is_none(), "the sensitivities"),
+                (bands.is_none(), "the robustness bands"),
+                (release.is_none(), "the release check"),
+            ]
+            .iter()
+            .filter(|(missing, _)| *missing)
+            .map(|(_, what)| *what)
+            .collect::<Vec<_>>()
+            .join(", "),
+            out.display()
+        ));
+    } else if tunings.is_empty() {
+        notes.push(
+            "no sensitivities, robustness bands or release check: no feasible tuning to check"
+                .to_string(),
+        );
+    }
+    if let Some(r) = &release {
+        let failed: usize = r
+            .iter()
+            .map(|c| c.tunings.iter().filter(|t| t.error.is_some()).count())
+            .sum();
+        if failed > 0 {
+            notes.push(format!(
+                "the release check has {failed} failed runs (summary.md, release.json)"
+            ));
+        }
+    }
     let checks = report::Checks {
         sensitivity: sens.as_ref(),
         robustness: bands.as_deref(),
         release: release.as_deref(),
+        notes: &notes,
     };
     let written = report::write_final(&env.files, study, state, out, &checks)?;
     outln!("{}", written.headline);
-    for note in report::variables_at_bounds(study, state, &state.pareto()) {
+    for note in report::variables_at_bounds(study, state, &state.pareto())
+        .iter()
+        .chain(&notes)
+    {
         outln!("note: {note}");
     }
     outln!("summary: {}", out.join("summary.md").display());

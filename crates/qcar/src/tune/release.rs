@@ -168,7 +168,7 @@ pub fn check(
 
 /// The scenario at `factor` times its speed over the same distance: a drive given by its
 /// duration takes `1 / factor` of it.
-fn at_speed(file: &mut qcar_core::scenario::ScenarioFile, factor: f64) {
+pub(crate) fn at_speed(file: &mut qcar_core::scenario::ScenarioFile, factor: f64) {
     if let Some(v) = file.speed_m_s.as_mut() {
         *v *= factor;
     }

@@ -673,6 +673,9 @@ fn summary(
     if let Some(cases) = checks.release.filter(|r| !r.is_empty()) {
         release_section(&mut s, cases);
     }
+    for note in checks.notes {
+        let _ = writeln!(s, "**Note:** {note}.\n");
+    }
     unbeaten_references(&mut s, study, state, pareto);
     constraints_section(&mut s, study, state, failed);
     rebound_section(&mut s, study, state, bests, curves);
@@ -943,6 +946,9 @@ pub struct Checks<'a> {
     pub robustness: Option<&'a [super::robustness::Band]>,
     /// [`super::release::check`] of the chosen tuning.
     pub release: Option<&'a [super::release::ReleaseCase]>,
+    /// What did not run or failed (a signal stopped the checks, no feasible tuning), for
+    /// the summary.
+    pub notes: &'a [String],
 }
 
 /// The table of the robustness bands: each recommended tuning's objectives over the spread
@@ -955,9 +961,9 @@ fn robustness_section(s: &mut String, study: &Study, bands: &[super::robustness:
          variable at −{t} % and +{t} % of its value alone and at {} seeded corners (every \
          variable at ±{t} %), beyond the bounds if need be: each objective's nominal value \
          and its range over the band, and the constraints a point of the band breaks.\n",
-        r.tolerance * 100.0,
+        pct(r.tolerance),
         r.corners,
-        t = r.tolerance * 100.0
+        t = pct(r.tolerance)
     );
     let _ = write!(s, "| tuning |");
     for (m, _) in &study.objectives {
@@ -1161,7 +1167,10 @@ fn rebound_section(
                     s,
                     "The best-comfort tuning `{id}` has rebound {ratio:.2} × compression at \
                      {COMPARE_VELOCITY} m/s: {}.\n",
-                    if ratio > 1.0 {
+                    if (ratio - 1.0).abs() < 0.005 {
+                        "rebound and compression equal (a symmetric damper), where the paper's \
+                         conclusion says rebound should be the stronger"
+                    } else if ratio > 1.0 {
                         "rebound stronger than compression, as the paper's conclusion says a \
                          comfortable damper should"
                     } else {
@@ -1311,4 +1320,17 @@ pub(crate) fn runs_text(study: &Study) -> String {
         0 => scenarios,
         l => format!("{scenarios} at {l} load cases ({} runs)", study.runs.len()),
     }
+}
+
+/// A relative tolerance as a percentage in the fewest decimals that show it (`5`, `0.5`,
+/// `0.01`).
+fn pct(t: f64) -> String {
+    let p = t * 100.0;
+    for d in 0..4 {
+        let text = format!("{p:.d$}");
+        if (text.parse::<f64>().unwrap_or(f64::NAN) - p).abs() <= 1e-9 * p.abs().max(1e-12) {
+            return text;
+        }
+    }
+    format!("{p:.4}")
 }

@@ -4,6 +4,7 @@
 //! worst plus a tenth of the range (1), the reference point at 1 — beside the hypervolume of
 //! the union of the fronts. The spread of those hypervolumes, and each front's share of the
 //! union's, say whether one run of the study finds the front or a run is a sample of it.
+//! With one objective there is no front: the seeds' best values are compared instead.
 
 use serde::{Deserialize, Serialize};
 
@@ -34,15 +35,35 @@ pub struct SeedComparison {
     pub seeds: Vec<SeedFront>,
     /// The hypervolume of the union of the fronts in the common scale [–].
     pub union_hypervolume: Option<f64>,
-    /// Largest minus smallest hypervolume of the seeds [–].
+    /// Largest minus smallest hypervolume of the seeds [–] (one objective: of the seeds'
+    /// best values, in the objective's unit).
     pub spread: Option<f64>,
-    /// The spread over the mean of the seeds' hypervolumes [–].
+    /// The spread over the mean of the seeds' hypervolumes [–] (one objective: over the
+    /// magnitude of the mean best value).
     pub relative_spread: Option<f64>,
+    /// Each seed's best value, with one objective (as the study states it).
+    pub best: Option<Vec<f64>>,
 }
 
 impl SeedComparison {
     /// One line for the terminal.
     pub fn headline(&self) -> String {
+        if let (Some(best), Some(s), Some(r)) = (&self.best, self.spread, self.relative_spread) {
+            return format!(
+                "seeds {}: best {} {}; spread {s:.5} ({:.2} % of the mean)",
+                self.seeds
+                    .iter()
+                    .map(|s| s.seed.to_string())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                self.objectives.first().map_or("", String::as_str),
+                best.iter()
+                    .map(|v| format!("{v:.5}"))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                100.0 * r
+            );
+        }
         match (self.spread, self.relative_spread) {
             (Some(s), Some(r)) => format!(
                 "seeds {}: hypervolume spread {s:.5} ({:.2} % of the mean) in a common scale; \
@@ -134,6 +155,39 @@ pub fn compare(runs: &[(u64, Study, State)]) -> SeedComparison {
             .map(|i| all[i].objectives.clone())
             .collect()
     };
+    if m == 1 {
+        // one objective: no front, the best values compare directly
+        let best: Option<Vec<f64>> = runs
+            .iter()
+            .map(|(_, study, state)| {
+                let i = super::report::best_in(study, state, 0)?;
+                state.evaluations[i].objectives.first().copied()
+            })
+            .collect();
+        let (spread, relative) = match &best {
+            Some(v) if !v.is_empty() => {
+                let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+                let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                let mean = v.iter().sum::<f64>() / v.len() as f64;
+                (Some(hi - lo), (mean != 0.0).then(|| (hi - lo) / mean.abs()))
+            }
+            _ => (None, None),
+        };
+        return SeedComparison {
+            objectives,
+            seeds: seeds
+                .into_iter()
+                .map(|s| SeedFront {
+                    hypervolume: None,
+                    ..s
+                })
+                .collect(),
+            union_hypervolume: None,
+            spread,
+            relative_spread: relative,
+            best,
+        };
+    }
     let values: Option<Vec<f64>> = seeds.iter().map(|s| s.hypervolume).collect();
     let (spread, relative_spread) = match values {
         Some(v) if !v.is_empty() => {
@@ -150,6 +204,7 @@ pub fn compare(runs: &[(u64, Study, State)]) -> SeedComparison {
         union_hypervolume: hv(&union),
         spread,
         relative_spread,
+        best: None,
     }
 }
 

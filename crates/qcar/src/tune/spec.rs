@@ -128,7 +128,7 @@ pub const MAX_CORNERS: u32 = 64;
 #[serde(deny_unknown_fields)]
 pub struct Robustness {
     /// The relative spread of every variable [–] (default 0.05: ±5 %, a production spread
-    /// of valve areas); 0 turns the check off.
+    /// of valve areas; 1e-4 to 0.5); 0 turns the check off.
     #[serde(default = "default_tolerance")]
     pub tolerance: f64,
     /// Seeded corners besides the one-at-a-time points (default 8, at most 64).
@@ -563,11 +563,12 @@ impl StudyFile {
     pub fn validate(&self) -> Result<()> {
         check_name("name", &self.name)?;
         let r = &self.robustness;
-        if !(r.tolerance.is_finite() && (0.0..=0.5).contains(&r.tolerance)) {
+        if !(r.tolerance.is_finite() && (r.tolerance == 0.0 || (1e-4..=0.5).contains(&r.tolerance)))
+        {
             bail!(
-                "at `robustness.tolerance`: {}: allowed is a relative spread in [0, 0.5] (0 turns \
-                 the check off)",
-                r.tolerance
+                "at `robustness.tolerance`: {}: allowed is a relative spread in [1e-4, 0.5] \
+                 (0.01 % to 50 %), or 0 to turn the check off",
+                num(r.tolerance)
             );
         }
         if r.corners > MAX_CORNERS {
@@ -703,10 +704,10 @@ impl StudyFile {
         }
         for (i, l) in self.load_cases.iter().enumerate() {
             let at = format!("load_cases[{i}]");
-            check_name(&format!("{at}.name"), &l.name)?;
-            if l.name.len() > 32 {
+            if !qcar_core::formats::file_name::is_plain_name(&l.name) || l.name.len() > 32 {
                 bail!(
-                    "at `{at}.name`: {:?}: allowed are at most 32 characters",
+                    "at `{at}.name`: {:?}: allowed are 1–32 letters, digits, `_`, `-`, `.` (not \
+                     first)",
                     l.name
                 );
             }
@@ -734,20 +735,22 @@ impl StudyFile {
                 .map(|(i, l)| (format!("load_cases[{i}].name"), l.name.as_str())),
         )?;
         // the runs' labels `<scenario>-<load case>` must tell the runs apart
-        let mut runs: Vec<(String, String)> = Vec::new();
+        let mut runs: Vec<(String, &str, &str)> = Vec::new();
         for s in &self.scenarios {
             for l in &self.load_cases {
                 let label = format!("{}-{}", s.label, l.name);
                 let key = label.to_ascii_lowercase();
-                if let Some((first, _)) = runs.iter().find(|(_, k)| *k == key) {
+                if let Some((_, sc, lc)) = runs.iter().find(|(k, ..)| *k == key) {
                     bail!(
-                        "at `load_cases`: the run `{label}` (scenario `{}` at load case `{}`) \
-                         has the label of the run `{first}`: rename a scenario or a load case",
+                        "at `load_cases`: the run `{label}` of scenario `{}` at load case `{}` \
+                         has the label of the run of scenario `{sc}` at load case `{lc}` (labels \
+                         are `<scenario>-<load case>`, ignoring case): rename a scenario or a \
+                         load case",
                         s.label,
                         l.name
                     );
                 }
-                runs.push((label, key));
+                runs.push((key, &s.label, &l.name));
             }
         }
         if self.objectives.is_empty() {

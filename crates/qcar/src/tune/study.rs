@@ -221,6 +221,17 @@ impl Study {
             ));
         }
         Self::check_variables(&file, &base)?;
+        if !file.load_cases.is_empty()
+            && file
+                .vehicle
+                .as_ref()
+                .is_some_and(|v| v.get("payload_kg").is_some())
+        {
+            bail!(
+                "at `vehicle.payload_kg`: the study's `load_cases` set every scenario's payload: \
+                 give the payloads in `load_cases` only"
+            );
+        }
         let mut scenarios = Vec::new();
         let mut typed = Vec::new();
         let mut eusama = Vec::new();
@@ -305,6 +316,26 @@ impl Study {
             }
         }
         let runs = file.runs();
+        // the release check's runs at the other speeds must run too (with the base damper),
+        // refused now rather than reported failed at the end of the study
+        for (r, typed_run) in typed.iter().enumerate() {
+            if typed_run.eusama.is_some() || typed_run.speed_m_s.is_none() {
+                continue;
+            }
+            for (j, &f) in file.release.speed_factors.iter().enumerate() {
+                let mut sc = typed_run.clone();
+                super::release::at_speed(&mut sc, f);
+                qcar_core::scenario::Scenario::from_file(env, sc, dir)
+                    .and_then(|s| qcar_core::session::validate(&s).map(|()| s))
+                    .with_context(|| {
+                        format!(
+                            "at `release.speed_factors[{j}]`: run `{}` at {f} × its speed (the \
+                             release check, with the base damper)",
+                            runs[r].label
+                        )
+                    })?;
+            }
+        }
         let measure = |at: &str,
                        name: String,
                        key: &str,
