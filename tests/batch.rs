@@ -165,15 +165,21 @@ fn a_broken_case_is_reported_and_the_others_finish() {
         "{stdout}"
     );
     let r = read_json(&dir.path().join("o/results.json"));
-    assert!(row(&r, "ok_one")["metrics"]["accel_wk_rms_m_s2"].is_number());
-    assert!(row(&r, "ok_two")["error"].is_null());
+    // labels with spaces keep what they can, and a hash that keeps them unique
+    let ok_one = qcar_core::formats::file_name::file_name("ok one");
+    assert!(ok_one.starts_with("ok_one~"), "{ok_one}");
+    assert!(row(&r, &ok_one)["metrics"]["accel_wk_rms_m_s2"].is_number());
+    assert!(row(&r, &qcar_core::formats::file_name::file_name("ok two"))["error"].is_null());
     let e = row(&r, "typo")["error"].as_str().unwrap();
     assert!(
         e.contains("unknown field `sped_m_s`") && e.contains("`speed_m_s`"),
         "{e}"
     );
     assert!(row(&r, "standing")["metrics"].is_null());
-    assert_eq!(row(&r, "ok_two")["params"]["damper.c_n_s_m"], "2000");
+    assert_eq!(
+        row(&r, &qcar_core::formats::file_name::file_name("ok two"))["params"]["damper.c_n_s_m"],
+        "2000"
+    );
     let summary = std::fs::read_to_string(dir.path().join("o/summary.md")).unwrap();
     assert!(summary.contains("4 cases, 2 ran, 2 failed"), "{summary}");
     assert!(
@@ -356,12 +362,14 @@ fn malformed_batch_files_say_what_to_fix() {
         e.contains("case `1`: cannot set `speed_m_s.x`: `speed_m_s` is a number"),
         "{e}"
     );
+    // labels that differ only in case would share a folder where the file system ignores
+    // case (labels that sanitise alike, `a b` and `a/b`, get folders of their own)
     let e = err(&format!(
         r#"{{"name": "x", "base": {base}, "mode": "cases",
-            "variants": [{{"label": "a b", "set": {{}}}}, {{"label": "a/b", "set": {{}}}}]}}"#
+            "variants": [{{"label": "Ab", "set": {{}}}}, {{"label": "ab", "set": {{}}}}]}}"#
     ));
     assert!(
-        e.contains("cases `a b` and `a/b` would share the output folder `cases/a_b`"),
+        e.contains("cases `Ab` and `ab` would share the output folder `cases/Ab`"),
         "{e}"
     );
     let e = err(&format!(

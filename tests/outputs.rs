@@ -197,13 +197,25 @@ fn names_never_leave_their_folder_and_never_share_one() {
     let dir = tempfile::tempdir().unwrap();
     let work = dir.path().join("a/b");
     std::fs::create_dir_all(&work).unwrap();
-    for (name, folder) in [
+    let mut folders = Vec::new();
+    for (name, kept) in [
         ("../../x", "___.._x"),
         ("/tmp/abs", "_tmp_abs"),
         ("..", "__"),
         (".", "_"),
         ("", "_"),
+        ("Москва", "______"),
+        ("Лондон", "______"),
     ] {
+        // what the name keeps, and a hash that tells it from every other
+        let folder = qcar_core::formats::file_name::file_name(name);
+        assert!(
+            folder.starts_with(&format!("{kept}~")),
+            "{name:?}: {folder}"
+        );
+        assert!(!folders.contains(&folder), "{name:?} shares {folder}");
+        folders.push(folder.clone());
+        let folder = folder.as_str();
         let file = scenario(&work, "s.json", name);
         let stdout = qcar_ok(&work, &["run", &file]);
         let expect = work.join("out").join(folder);
@@ -222,13 +234,23 @@ fn names_never_leave_their_folder_and_never_share_one() {
     assert_eq!(beside, ["out", "s.json"]);
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
     assert!(!Path::new("/tmp/abs").join("metrics.json").exists());
-    // two labels that become one folder are refused, both named
+    // every run kept its own folder: `Лондон` did not replace `Москва`
+    for f in &folders {
+        assert!(
+            work.join("out").join(f).join("metrics.json").is_file(),
+            "{f}"
+        );
+    }
+    // two labels that sanitise alike get folders of their own
     let batch = small_batch(&work, ["", "."]);
-    let e = qcar_err(&work, &["batch", &batch, "--out", "o"]);
-    assert!(
-        e.contains("cases `` and `.` would share the output folder `cases/_`"),
-        "{e}"
-    );
+    qcar_ok(&work, &["batch", &batch, "--out", "o"]);
+    for label in ["", "."] {
+        let f = qcar_core::formats::file_name::file_name(label);
+        assert!(
+            work.join("o/cases").join(&f).join("metrics.json").is_file(),
+            "{f}"
+        );
+    }
     let batch = small_batch(&work, ["Hard", "hard"]);
     let out = qcar(&work, &["check", &batch]);
     let e = String::from_utf8_lossy(&out.stdout);

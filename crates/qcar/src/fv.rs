@@ -590,7 +590,11 @@ mod tests {
             .iter()
             .map(PathBuf::from)
             .collect();
-        assert_eq!(labels(&files), ["hard", "hard_2", "my_damper"]);
+        let l = labels(&files);
+        assert_eq!(l[..2], ["hard", "hard_2"]);
+        // a stem that loses characters keeps a hash of itself (docs/reliability.md)
+        assert_eq!(l[2], file_name("my damper"));
+        assert!(l[2].starts_with("my_damper~"), "{}", l[2]);
     }
 
     #[test]

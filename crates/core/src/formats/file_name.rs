@@ -7,54 +7,64 @@
 //!    `:`, NUL, control characters and spaces cannot separate, escape or hide anything);
 //! 2. leading dots become `_` (no `.`, `..` or hidden file: `..` is `__`, `.hidden` is
 //!    `_hidden`), and an empty name is `_`;
-//! 3. a name longer than [`MAX_LEN`] bytes is cut and ends in `~` and 8 hex digits of a hash
-//!    of the whole name (file systems refuse names over 255 bytes);
-//! 4. a name that Windows reserves for devices (`CON`, `NUL`, `COM1`, … with any extension)
-//!    gets a trailing `_`.
+//! 3. a name that Windows reserves for devices (`CON`, `NUL`, `COM1`, … with any extension)
+//!    gets a `_` after its stem (`COM1_.json`);
+//! 4. a name changed by 1–3 (it lost characters: `a b` and `a/b` would both be `a_b`), or
+//!    longer than [`MAX_LEN`] bytes (cut: file systems refuse names over 255 bytes), ends in
+//!    `~` and 8 hex digits of a hash of the whole name, so that two names never share a file
+//!    name (`Москва` is `______~…`, `Лондон` another `______~…`).
 //!
-//! Different names can give the same file name (`a b` and `a/b` both give `a_b`); the
-//! callers that name several outputs in one folder (a batch's cases) compare the file names,
-//! ignoring case for file systems that do, and refuse a batch where two cases would share
-//! one, naming both.
+//! A plain name is its own file name. Names that differ only in case stay apart only on
+//! file systems that keep case apart; the callers that name several outputs in one folder (a
+//! batch's cases) compare the file names ignoring case and refuse a batch where two cases
+//! would share one, naming both.
 
 /// The longest file name [`file_name`] returns [bytes] (below the 255 of common file
 /// systems, leaving room for extensions and temporary-file suffixes).
 pub const MAX_LEN: usize = 120;
 
 /// The file name for `name` by the rule of this module: one path component that is never
-/// empty, `.`, `..`, absolute, or a device name.
+/// empty, `.`, `..`, absolute, or a device name, and never the file name of another name
+/// (but for a collision of the 32-bit hash).
 pub fn file_name(name: &str) -> String {
+    let mut lossy = false;
     let mut out: String = name
         .chars()
         .map(|c| {
             if c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.') {
                 c
             } else {
+                lossy = true;
                 '_'
             }
         })
         .collect();
     let dots = out.len() - out.trim_start_matches('.').len();
-    out.replace_range(..dots, &"_".repeat(dots));
+    if dots > 0 {
+        lossy = true;
+        out.replace_range(..dots, &"_".repeat(dots));
+    }
     if out.is_empty() {
+        lossy = true;
         out.push('_');
     }
-    if out.len() > MAX_LEN {
-        // ASCII only by now: any byte index is a char boundary
-        out.truncate(MAX_LEN - 9);
-        out.push_str(&format!("~{:08x}", fnv1a32(name.as_bytes())));
-    }
-    let stem = out
-        .split('.')
-        .next()
-        .unwrap_or_default()
-        .to_ascii_uppercase();
+    // a device name with any extension (`CON`, `com1.json`): `_` after the stem
+    let stem_len = out.find('.').unwrap_or(out.len());
+    let stem = out[..stem_len].to_ascii_uppercase();
     let reserved = matches!(stem.as_str(), "CON" | "PRN" | "AUX" | "NUL")
         || (stem.len() == 4
             && (stem.starts_with("COM") || stem.starts_with("LPT"))
             && stem.as_bytes()[3].is_ascii_digit());
     if reserved {
-        out.push('_');
+        lossy = true;
+        out.insert(stem_len, '_');
+    }
+    // a name that lost characters, or is too long, is told apart by a hash of the whole name
+    // (`Москва` and `Лондон` both sanitise to `______`)
+    if lossy || out.len() > MAX_LEN {
+        // ASCII only by now: any byte index is a char boundary
+        out.truncate(MAX_LEN - 9);
+        out.push_str(&format!("~{:08x}", fnv1a32(name.as_bytes())));
     }
     out
 }
@@ -139,7 +149,12 @@ mod tests {
 
     #[test]
     fn the_rule_on_the_names_that_used_to_escape() {
-        for (name, want) in [
+        // plain names are their own file names
+        for name in ["hard-iso_c_20ms", "1500.0", "a.b-c_d"] {
+            assert_eq!(file_name(name), name);
+        }
+        // the others keep what they can, and a hash of the whole name
+        for (name, kept) in [
             ("../../x", "___.._x"),
             ("/etc/passwd", "_etc_passwd"),
             ("..", "__"),
@@ -151,13 +166,22 @@ mod tests {
             (".hidden", "_hidden"),
             ("C:x", "C_x"),
             ("con", "con_"),
-            ("COM1.json", "COM1.json_"),
-            ("hard-iso_c_20ms", "hard-iso_c_20ms"),
-            ("1500.0", "1500.0"),
+            ("COM1.json", "COM1_.json"),
             ("ärger", "_rger"),
         ] {
-            assert_eq!(file_name(name), want, "{name:?}");
+            let f = file_name(name);
+            assert_eq!(
+                f,
+                format!("{kept}~{:08x}", fnv1a32(name.as_bytes())),
+                "{name:?}"
+            );
         }
+        // names that sanitise alike stay apart
+        assert_ne!(file_name("Москва"), file_name("Лондон"));
+        assert_ne!(file_name("日本語"), file_name("ドイツ"));
+        assert_ne!(file_name("a b"), file_name("a/b"));
+        assert_ne!(file_name("a b"), file_name("a_b"));
+        assert_ne!(file_name("con"), file_name("con_"));
         let long = "x".repeat(300);
         let f = file_name(&long);
         assert_eq!(f.len(), MAX_LEN);
@@ -176,6 +200,12 @@ mod tests {
             prop_assert_eq!(last, Some(Component::Normal(f.as_ref())));
             prop_assert!(!f.starts_with('.'));
             prop_assert!(f.bytes().all(|b| b.is_ascii_alphanumeric() || b"_-.~".contains(&b)));
+        }
+
+        #[test]
+        fn two_names_never_share_a_file_name(a in any::<String>(), b in any::<String>()) {
+            prop_assume!(a != b);
+            prop_assert_ne!(file_name(&a), file_name(&b));
         }
     }
 }
