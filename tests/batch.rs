@@ -372,6 +372,25 @@ fn malformed_batch_files_say_what_to_fix() {
         e.contains("cases `Ab` and `ab` would share the output folder `cases/Ab`"),
         "{e}"
     );
+    // two axes that set one field: the later would override the earlier in every case
+    let e = cross(
+        r#"[{"path": "speed_m_s", "values": [10, 11]},
+            {"name": "fast", "values": [{"label": "f", "set": {"speed_m_s": 12}}]}]"#,
+    );
+    assert!(
+        e.contains(
+            "at `variants[1]`: `fast` sets `speed_m_s`, which `variants[0]` (`speed_m_s`) sets too"
+        ),
+        "{e}"
+    );
+    let e = cross(
+        r#"[{"path": "road.height_m", "values": [0.05]},
+            {"path": "road", "values": [{"type": "flat"}]}]"#,
+    );
+    assert!(
+        e.contains("`road` replaces `road`, which holds `road.height_m` of `variants[0]`"),
+        "{e}"
+    );
     let e = err(&format!(
         r#"{{"name": "x", "base": {base}, "mode": "cases", "variants": [{{"label": "a"}}]}}"#
     ));

@@ -575,6 +575,7 @@ fn cross_cases(variants: Value) -> Result<(Vec<String>, Vec<Pending>)> {
         columns.push(name);
         choices.push(list);
     }
+    overlapping_axes(&columns, &choices)?;
     // the size of the cross product, counted before it is expanded
     let mut total: usize = 1;
     for (list, name) in choices.iter().zip(&columns) {
@@ -632,6 +633,62 @@ fn cross_cases(variants: Value) -> Result<(Vec<String>, Vec<Pending>)> {
         })
         .collect();
     Ok((columns, cases))
+}
+
+/// Refuses two axes that set one field (or one sets a field inside an object the other
+/// replaces): in every case the later axis's value would win, and the summary would compare
+/// the earlier axis's values although they never ran.
+fn overlapping_axes(columns: &[String], choices: &[Vec<Choice>]) -> Result<()> {
+    use qcar_core::formats::json_path::PathStep;
+    let paths: Vec<Vec<(String, Vec<PathStep>)>> = choices
+        .iter()
+        .map(|list| {
+            let mut seen: Vec<(String, Vec<PathStep>)> = Vec::new();
+            for (p, _) in list.iter().flat_map(|c| &c.set) {
+                if !seen.iter().any(|(q, _)| q == p) {
+                    // parsed before (a bad path was refused at its value)
+                    let steps = parse_path(p).unwrap_or_default();
+                    seen.push((p.clone(), steps));
+                }
+            }
+            seen
+        })
+        .collect();
+    for b in 0..paths.len() {
+        for a in 0..b {
+            for (pa, sa) in &paths[a] {
+                for (pb, sb) in &paths[b] {
+                    let n = sa.len().min(sb.len());
+                    if sa[..n] == sb[..n] {
+                        let how = if sa.len() == sb.len() {
+                            format!(
+                                "sets `{pb}`, which `variants[{a}]` (`{}`) sets too",
+                                columns[a]
+                            )
+                        } else if sa.len() < sb.len() {
+                            format!(
+                                "sets `{pb}`, inside `{pa}`, which `variants[{a}]` (`{}`) \
+                                 replaces",
+                                columns[a]
+                            )
+                        } else {
+                            format!(
+                                "replaces `{pb}`, which holds `{pa}` of `variants[{a}]` (`{}`)",
+                                columns[a]
+                            )
+                        };
+                        bail!(
+                            "at `variants[{b}]`: `{}` {how}: in every case one axis's value \
+                             would override the other's, and the summary would compare values \
+                             that never ran; vary each field on one axis",
+                            columns[b]
+                        );
+                    }
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 fn listed_cases(variants: Value) -> Result<(Vec<String>, Vec<Pending>)> {
