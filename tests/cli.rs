@@ -511,3 +511,44 @@ fn body_control_is_the_band_passed_body_motion_relative_to_the_road() {
         last = got;
     }
 }
+
+/// A speed in km/h typed as m/s is refused by `check` and `run`, naming the field, and the
+/// schema gives editors the range.
+#[test]
+fn a_speed_beyond_any_road_car_is_refused_naming_the_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    for (speed, ok) in [
+        (360.0, false),
+        (120.5, false),
+        (0.001, false),
+        (120.0, true),
+        (0.01, true),
+    ] {
+        let mut sc = crate::util::bump("s");
+        sc["speed_m_s"] = serde_json::json!(speed);
+        // the bump over 5 m at any speed
+        sc.as_object_mut().unwrap().remove("duration_s");
+        sc["distance_m"] = serde_json::json!(5.5);
+        std::fs::write(d.join("s.json"), sc.to_string()).unwrap();
+        let out = crate::util::qcar(d, &["check", "s.json"]);
+        let text = String::from_utf8_lossy(&out.stdout).into_owned();
+        assert_eq!(out.status.success(), ok, "{speed} m/s: {text}");
+        if !ok {
+            assert!(
+                text.contains(&format!("`speed_m_s` = {speed}"))
+                    && text.contains("0.01 to 120 m/s"),
+                "{text}"
+            );
+            let e = qcar_err(d, &["run", "s.json", "--no-mcap"]);
+            assert!(e.contains("`speed_m_s`"), "{e}");
+        }
+    }
+    let schema = qcar_ok(d, &["schema", "scenario"]);
+    let v: Value = serde_json::from_str(&schema).unwrap();
+    assert_eq!(
+        v["properties"]["speed_m_s"]["maximum"], 120.0,
+        "{}",
+        v["properties"]["speed_m_s"]
+    );
+}

@@ -197,8 +197,9 @@ pub struct ScenarioFile {
     #[cfg(feature = "rapier")]
     #[serde(default)]
     pub co_simulation: Option<CoSimulationSpec>,
-    /// Forward speed on the road [m/s].
+    /// Forward speed on the road [m/s], 0.01 to 120 (`SPEED_M_S`).
     #[serde(default)]
+    #[schemars(range(min = 0.01, max = 120.0))]
     pub speed_m_s: Option<f64>,
     /// Simulated time [s] (or give `distance_m` on a road).
     #[serde(default)]

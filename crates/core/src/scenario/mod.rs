@@ -85,6 +85,10 @@ pub const MAX_SAMPLE_RATE_HZ: f64 = 1e6;
 /// time and the size of the MCAP log (some 100 bytes per sample).
 pub const MAX_SAMPLES: f64 = 1e8;
 
+/// The physical range of a road scenario's forward speed [m/s]: a walking 1 cm/s to 432
+/// km/h, beyond any road car; 360 (100 km/h typed as m/s) is refused.
+pub const SPEED_M_S: (f64, f64) = (0.01, 120.0);
+
 /// Fewest samples of one run, `duration_s × sample_rate_hz` (10: 10 ms at 1 kHz). A shorter
 /// run has no metric worth a number (it reported 0.0000 and "not uncomfortable").
 pub const MIN_SAMPLES: f64 = 10.0;
@@ -497,6 +501,17 @@ fn build_input(env: &Env, file: &ScenarioFile) -> Result<Input> {
                     speed,
                     "a finite forward speed > 0 [m/s]",
                 ));
+            }
+            let (lo, hi) = SPEED_M_S;
+            if !(lo..=hi).contains(&speed) {
+                return Err(Error::from(damper::InvalidValue::new(
+                    "speed_m_s",
+                    positive_value(speed),
+                    format!(
+                        "a forward speed from {lo} to {hi} m/s (0.036 to 432 km/h: a km/h value \
+                         typed as m/s is refused near the top; docs/reliability.md)"
+                    ),
+                )));
             }
             Input::Road {
                 road: built,
