@@ -1221,9 +1221,38 @@ fn seeds_compare_their_fronts_in_one_scale() {
         ],
     );
     assert_eq!(std::fs::read(d.join("s/seeds.json")).unwrap(), before);
-    // not into a study's own folder
+    // not into a study's own folder, nor a study into the seeds' folder
     let e = qcar_err(d, &["tune", "study.json", "--seeds", "4,5", "--out", "p5"]);
     assert!(e.contains("holds a study of its own"), "{e}");
+    let e = qcar_err(d, &["tune", "study.json", "--out", "s"]);
+    assert!(e.contains("holds a comparison of seeds"), "{e}");
+    // a damaged checkpoint of the last seed is found before any seed runs
+    let seed4 = std::fs::read(d.join("s/seed-4/state.json")).unwrap();
+    std::fs::write(d.join("s/seed-5/state.json"), "garbage").unwrap();
+    let e = qcar_err(
+        d,
+        &[
+            "tune",
+            "study.json",
+            "--seeds",
+            "4,5",
+            "--out",
+            "s",
+            "--resume",
+        ],
+    );
+    assert!(e.contains("seed 5"), "{e}");
+    assert_eq!(std::fs::read(d.join("s/seed-4/state.json")).unwrap(), seed4);
+    // one objective: the seeds' best values, no hypervolume
+    let mut one = read_json(&d.join("study.json"));
+    one["objectives"] = json!([{"name": "comfort", "metric": "accel_wk_rms_m_s2"}]);
+    std::fs::write(d.join("one.json"), one.to_string()).unwrap();
+    qcar_ok(d, &["tune", "one.json", "--seeds", "4,5", "--out", "s1"]);
+    let md = std::fs::read_to_string(d.join("s1/seeds.md")).unwrap();
+    assert!(
+        md.contains("| seed | best comfort |") && !md.contains("hypervolume"),
+        "{md}"
+    );
     // one seed, a repeated one
     let e = qcar_err(d, &["tune", "study.json", "--seeds", "4", "--out", "t"]);
     assert!(e.contains("1 seed: give 2 to 8"), "{e}");

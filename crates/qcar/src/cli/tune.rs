@@ -39,6 +39,9 @@ pub struct TuneArgs {
     /// with `--resume`, the seeds with a checkpoint continue and the others start
     #[arg(long, value_name = "LIST", value_delimiter = ',', conflicts_with_all = ["ask", "tell"])]
     pub seeds: Option<Vec<u64>>,
+    /// How to resume this study, for the notes (`--seeds` sets its own)
+    #[arg(skip)]
+    pub resume_hint: Option<String>,
 }
 
 /// Runs `qcar tune`.
@@ -59,6 +62,13 @@ pub fn run(env: &Env, args: &TuneArgs) -> Result<()> {
     if let Some(seeds) = &args.seeds {
         return seeds_run(env, &study, args, &out, seeds);
     }
+    if out.join("seeds.json").exists() || out.join("seeds.md").exists() {
+        anyhow::bail!(
+            "{} holds a comparison of seeds (seeds.md, seed-N/): continue it with --seeds … \
+             --resume, or give another --out",
+            out.display()
+        );
+    }
     // the folder must take files, and no output may be an input, before anything runs
     crate::batch::report::check_writable(&env.files, &out, false)?;
     tune::check_outputs(&env.files, &out)?;
@@ -74,7 +84,7 @@ pub fn run(env: &Env, args: &TuneArgs) -> Result<()> {
             outln!("{}", generation_line(&study, log, None));
         }
         if state.complete(&study) {
-            return finish(env, &study, &state, &out);
+            return finish(env, &study, &state, &out, None);
         }
         outln!(
             "next: qcar tune {} --out {} --ask",
@@ -129,6 +139,12 @@ fn seeds_run(env: &Env, study: &Study, args: &TuneArgs, out: &Path, seeds: &[u64
                 sub.display()
             );
         }
+        if started {
+            // a checkpoint of another study, or a damaged one, is found now, not after the
+            // seeds before it ran
+            tune::State::load(&sub, &s)
+                .with_context(|| format!("--seeds: seed {seed} in {}", sub.display()))?;
+        }
         studies.push((seed, s, sub, started));
     }
     let mut runs = Vec::with_capacity(seeds.len());
@@ -139,14 +155,27 @@ fn seeds_run(env: &Env, study: &Study, args: &TuneArgs, out: &Path, seeds: &[u64
         let one = TuneArgs {
             seeds: None,
             resume: args.resume && started,
+            resume_hint: Some(format!(
+                "`--seeds {} --resume --out {}`",
+                seeds
+                    .iter()
+                    .map(u64::to_string)
+                    .collect::<Vec<_>>()
+                    .join(","),
+                out.display()
+            )),
             ..args.clone()
         };
         local(env, &s, &one, &sub)?;
         if env.cancel.is_cancelled() {
             anyhow::bail!(
-                "interrupted by {} during seed {seed}: the seeds before it are complete; \
-                 continue with --resume",
-                env.cancel.cause()
+                "interrupted by {} during seed {seed}{}; continue with --seeds … --resume",
+                env.cancel.cause(),
+                if runs.is_empty() {
+                    String::new()
+                } else {
+                    format!(": the {} seed(s) before it are complete", runs.len())
+                }
             );
         }
         let state = tune::State::load(&sub, &s)?;
@@ -330,11 +359,17 @@ fn local(env: &Env, study: &Study, args: &TuneArgs, out: &Path) -> Result<()> {
             );
             Ok(())
         }
-        Ended::Complete => finish(env, study, &state, out),
+        Ended::Complete => finish(env, study, &state, out, args.resume_hint.as_deref()),
     }
 }
 
-fn finish(env: &Env, study: &Study, state: &State, out: &Path) -> Result<()> {
+fn finish(
+    env: &Env,
+    study: &Study,
+    state: &State,
+    out: &Path,
+    resume_hint: Option<&str>,
+) -> Result<()> {
     // the sensitivities at the knee: 2 runs of the scenarios per variable
     let pareto = state.pareto();
     let sens = match report::knee_of(study, state, &pareto) {
@@ -380,8 +415,7 @@ fn finish(env: &Env, study: &Study, state: &State, out: &Path) -> Result<()> {
     let mut notes = Vec::new();
     if env.cancel.is_cancelled() {
         notes.push(format!(
-            "the checks after the optimisation were stopped by {}: {} missing; the study \
-             with `--out {} --resume` runs them",
+            "the checks after the optimisation were stopped by {}: {} missing; {} runs them",
             env.cancel.cause(),
             [
                 (sens.is_none(), "the sensitivities"),
@@ -393,7 +427,10 @@ fn finish(env: &Env, study: &Study, state: &State, out: &Path) -> Result<()> {
             .map(|(_, what)| *what)
             .collect::<Vec<_>>()
             .join(", "),
-            out.display()
+            resume_hint.map_or_else(
+                || format!("the study with `--out {} --resume`", out.display()),
+                str::to_string
+            )
         ));
     } else if tunings.is_empty() {
         notes.push(

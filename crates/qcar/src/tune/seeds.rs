@@ -212,6 +212,22 @@ pub fn compare(runs: &[(u64, Study, State)]) -> SeedComparison {
 pub fn markdown(study: &str, c: &SeedComparison) -> String {
     use std::fmt::Write as _;
     let mut s = String::new();
+    if let Some(best) = &c.best {
+        // one objective: no front, the best values compared
+        let name = c.objectives.first().map_or("", String::as_str);
+        let _ = writeln!(s, "# Study `{study}`: the best tuning per seed\n");
+        let _ = writeln!(
+            s,
+            "One objective, so no front: each seed's best feasible value of `{name}`. A spread of \
+             a fraction of a per cent says one run finds the optimum.\n"
+        );
+        let _ = writeln!(s, "| seed | best {name} |\n|---|---|");
+        for (f, v) in c.seeds.iter().zip(best) {
+            let _ = writeln!(s, "| {} | {v:.6} |", f.seed);
+        }
+        let _ = writeln!(s, "\n{}", c.headline());
+        return s;
+    }
     let _ = writeln!(s, "# Study `{study}`: one front per seed\n");
     let _ = writeln!(
         s,
