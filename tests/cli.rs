@@ -264,6 +264,41 @@ fn rig_replays_a_measured_stroke() {
     assert_eq!(replay["excitation"], "stroke-file");
 }
 
+/// A measured stroke at rest for a second before it moves: the integrator may not step over
+/// the move (it took 9 steps for 2 s and reported a peak force of 0 N); the peaks equal the
+/// same move after a short rest.
+#[test]
+fn rig_sees_a_measured_move_after_a_long_rest() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let run = |name: &str, points: &[(f64, f64)]| -> Value {
+        let mut text = String::from("t_s,x_m\n");
+        for (t, x) in points {
+            text += &format!("{t},{x}\n");
+        }
+        std::fs::write(d.join(name), text).unwrap();
+        serde_json::from_str(qcar_ok(d, &["rig", "--stroke", name, "--json"]).trim()).unwrap()
+    };
+    let late = run(
+        "late.csv",
+        &[(0.0, 0.0), (1.0, 0.0), (1.1, 0.01), (2.0, 0.01)],
+    );
+    // the same move after 0.1 s of rest (the interpolant's slopes at the move's ends are the
+    // same: zero beside the rest and the hold)
+    let early = run(
+        "early.csv",
+        &[(0.0, 0.0), (0.1, 0.0), (0.2, 0.01), (1.1, 0.01)],
+    );
+    for key in ["force_max_n", "force_min_n"] {
+        let (a, b) = (late[key].as_f64().unwrap(), early[key].as_f64().unwrap());
+        assert!(
+            (a - b).abs() <= 1e-3 * b.abs().max(1.0),
+            "{key}: {a} after the rest, {b} from t = 0"
+        );
+    }
+    assert!(late["force_max_n"].as_f64().unwrap() > 50.0, "{late}");
+}
+
 #[test]
 fn bad_input_gets_the_message_a_user_needs() {
     let dir = tempfile::tempdir().unwrap();

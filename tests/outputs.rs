@@ -690,3 +690,64 @@ fn the_time_series_csv_may_not_be_the_mcap_log_and_a_batch_case_records_its_map_
         serde_json::from_str(&std::fs::read_to_string(case.join("metrics.json")).unwrap()).unwrap();
     assert_eq!(again["accel_wk_rms_m_s2"], m["accel_wk_rms_m_s2"]);
 }
+
+/// A resolved scenario and a batch case's `scenario.json` hold the damper that ran (the
+/// file's parameters), so that `qcar run` of either, next to another `dampers/` folder,
+/// reproduces the run to the last bit.
+#[test]
+fn a_runs_record_holds_the_damper_that_ran_and_runs_again_from_anywhere() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/dampers");
+    for (d, file) in [(&a, "hard.json"), (&b, "soft.json")] {
+        std::fs::create_dir_all(d.join("dampers")).unwrap();
+        // `b` has another damper under the same name
+        std::fs::copy(repo.join(file), d.join("dampers/hard.json")).unwrap();
+    }
+    let mut sc = bump("s");
+    sc["damper"] = serde_json::json!({"model": "file", "path": "dampers/hard.json"});
+    std::fs::write(a.join("s.json"), sc.to_string()).unwrap();
+    qcar_ok(&a, &["run", "s.json", "--no-mcap", "--out", "r"]);
+    let metrics = |p: &Path| -> Value {
+        let mut m: Value = serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap();
+        m.as_object_mut().unwrap().remove("wall_s");
+        m.as_object_mut().unwrap().remove("scenario");
+        m
+    };
+    let first = metrics(&a.join("r/metrics.json"));
+    let resolved: Value =
+        serde_json::from_str(&std::fs::read_to_string(a.join("r/scenario.resolved.json")).unwrap())
+            .unwrap();
+    assert_eq!(
+        resolved["damper"]["model"], "twin_tube",
+        "{}",
+        resolved["damper"]
+    );
+    std::fs::copy(a.join("r/scenario.resolved.json"), b.join("again.json")).unwrap();
+    qcar_ok(&b, &["run", "again.json", "--no-mcap", "--out", "r2"]);
+    assert_eq!(metrics(&b.join("r2/metrics.json")), first);
+    // the same scenario in `b` runs b's other damper: the record is what made the difference
+    std::fs::write(b.join("s.json"), sc.to_string()).unwrap();
+    qcar_ok(&b, &["run", "s.json", "--no-mcap", "--out", "r3"]);
+    assert_ne!(metrics(&b.join("r3/metrics.json")), first);
+    // a batch case's record likewise
+    let batch = serde_json::json!({
+        "name": "one", "base": sc, "mode": "cross",
+        "variants": [{"path": "speed_m_s", "values": [10]}]
+    });
+    std::fs::write(a.join("batch.json"), batch.to_string()).unwrap();
+    qcar_ok(&a, &["batch", "batch.json", "--out", "o"]);
+    let case = std::fs::read_dir(a.join("o/cases"))
+        .unwrap()
+        .next()
+        .unwrap()
+        .unwrap()
+        .path();
+    std::fs::copy(case.join("scenario.json"), b.join("case.json")).unwrap();
+    qcar_ok(&b, &["run", "case.json", "--no-mcap", "--out", "r4"]);
+    assert_eq!(
+        metrics(&b.join("r4/metrics.json")),
+        metrics(&case.join("metrics.json"))
+    );
+    assert_eq!(metrics(&case.join("metrics.json")), first);
+}

@@ -127,7 +127,17 @@ pub fn run_into_with_series(
         let record = dir.join(folder.record.file_name());
         match &folder.record {
             ScenarioRecord::Resolved => atomic::write_json(&env.files, &record, &s.resolved)?,
-            ScenarioRecord::Case(v) => atomic::write_json(&env.files, &record, v)?,
+            ScenarioRecord::Case(v) => {
+                // the damper that ran (a file's parameters, a map's table), not a path
+                // relative to the batch file: the record runs again from anywhere
+                let mut v = v.clone();
+                if let (Some(obj), Ok(damper)) =
+                    (v.as_object_mut(), serde_json::to_value(&s.resolved.damper))
+                {
+                    obj.insert("damper".into(), damper);
+                }
+                atomic::write_json(&env.files, &record, &v)?
+            }
         }
         if folder.eusama_curve
             && let Some(e) = m.outcome.eusama.as_ref().filter(|_| m.has_samples())

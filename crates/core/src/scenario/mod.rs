@@ -335,10 +335,15 @@ fn build(env: &Env, file: ScenarioFile, dir: &Path) -> Result<Scenario> {
     crate::formats::file_name::check_printable("name", &file.name)?;
     if let DamperSpec::File { path } = &file.damper {
         let full = dir.join(path);
-        if let Some(spec) = damper_file_model(&env.files, &full).map_err(|e| e.at("damper.path"))? {
-            // the resolved scenario records the damper itself, not only where it came from
-            file.damper = spec;
-        }
+        // the resolved scenario records the damper itself, not where it came from: it runs
+        // again, to the last bit, from wherever it is written (next to another `dampers/`)
+        file.damper = match damper_file_model(&env.files, &full).map_err(|e| e.at("damper.path"))? {
+            Some(spec) => spec,
+            None => DamperSpec::TwinTube {
+                params: crate::formats::damper_file::resolve(&env.files, Some(&full), &[])
+                    .map_err(|e| e.at("damper.path"))?,
+            },
+        };
     }
     resolve_map(&env.files, &mut file.damper, dir).map_err(|e| e.at("damper"))?;
     let damper = build_damper(env, &file, dir)?;

@@ -229,6 +229,15 @@ impl StrokeTable {
         &self.t
     }
 
+    /// The shortest interval between two knots [s]: the longest step that cannot jump over
+    /// a feature of the record (a stroke at rest for a second, then a 100 ms move).
+    pub fn min_spacing(&self) -> f64 {
+        self.t
+            .windows(2)
+            .map(|w| w[1] - w[0])
+            .fold(f64::INFINITY, f64::min)
+    }
+
     /// The interpolant on its interval at `t` (inside `(0, end)`): stroke [m], velocity
     /// [m/s], acceleration [m/s²].
     fn eval(&self, t: f64) -> (f64, f64, f64) {

@@ -19,6 +19,11 @@ pub const MIN_WINDOW_SAMPLES: usize = 8;
 /// stopped a 500 s record at 215 s. Four times that still stops a runaway solve.
 pub const MAX_STEPS_PER_S: f64 = 200_000.0;
 
+/// The shortest largest step a stroke table imposes [s]: 5 steps of the budget's
+/// [`MAX_STEPS_PER_S`], so that a record with two points a nanosecond apart still runs
+/// within its step budget.
+pub const MIN_TABLE_MAX_STEP_S: f64 = 5.0 / MAX_STEPS_PER_S;
+
 /// Longest rig run [s]: 10⁵ s (about 28 h), far beyond any dyno record (a 500 s stroke at
 /// 10 kHz is a long one). Bounds the work of a run, whose step budget grows with its
 /// duration: a sine of 1e-20 Hz would otherwise integrate for ever.
@@ -75,8 +80,14 @@ impl RigSettings {
     /// Replays the measured stroke `table` to its last point, sampled every `sample_dt` [s],
     /// analysed from `window_start` [s]; the step budget scales with the record's length
     /// ([`step_budget`]).
+    ///
+    /// The integrator's step is at most the table's shortest knot interval
+    /// ([`StrokeTable::min_spacing`], but not below [`MIN_TABLE_MAX_STEP_S`]): an adaptive
+    /// step grown over a second of rest would otherwise jump over the move that follows (9
+    /// steps for 2 s, the move never seen, peak force 0).
     pub fn stroke(table: StrokeTable, sample_dt: f64, window_start: f64) -> Self {
         let duration = table.end_time();
+        let max_step = table.min_spacing().max(MIN_TABLE_MAX_STEP_S);
         Self {
             excitation: Excitation::Table(table),
             duration,
@@ -84,6 +95,7 @@ impl RigSettings {
             window_start,
             solver: SolverOptions {
                 max_steps: step_budget(duration),
+                max_step: Some(max_step),
                 ..SolverOptions::default()
             },
         }

@@ -101,23 +101,14 @@ pub struct CaseOutputs<'a> {
 }
 
 impl CaseOutputs<'_> {
-    /// The case's `scenario.json`: its scenario as the batch gives it, a map damper's table
-    /// in place of its CSV file (whose path is relative to the batch, not to the case's
-    /// folder), so that the record runs again from anywhere.
+    /// The case's `scenario.json`: its scenario as the batch gives it; the run writes the
+    /// damper that ran in place of its `damper` (a file's parameters, a map's table, not a
+    /// path relative to the batch), so that the record runs again from anywhere.
     fn record(&self, case: &Case) -> serde_json::Value {
-        let mut value = self
-            .files
+        self.files
             .get(case.index)
             .cloned()
-            .unwrap_or(serde_json::Value::Null);
-        if let Ok(file) = &case.scenario
-            && matches!(file.damper, qcar_core::scenario::DamperSpec::Map(_))
-            && let (Some(obj), Ok(damper)) =
-                (value.as_object_mut(), serde_json::to_value(&file.damper))
-        {
-            obj.insert("damper".into(), damper);
-        }
-        value
+            .unwrap_or(serde_json::Value::Null)
     }
 
     /// The folder of `case`.
