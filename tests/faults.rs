@@ -224,3 +224,85 @@ fn a_course_obstacle_beyond_the_drive_is_refused() {
         );
     }
 }
+
+/// Every temporary file has one name rule, so the leftover of a killed write — a plot's, a
+/// table's, an FMU's — is named by the next command on that folder: `tune` (and `--resume`),
+/// `rig`, `run` (the plot writer's `.NAME.png.*.tmp.png` was matched by none of them).
+#[test]
+fn leftovers_of_killed_writes_are_named_by_every_command_that_writes_there() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    // what a killed plot write leaves: the prefix every temporary file has now
+    let leftover = format!(
+        "{}front.png.Ab12Cd.tmp.png",
+        qcar_core::formats::atomic::TMP_PREFIX
+    );
+    // the rig beside its plot
+    std::fs::create_dir_all(d.join("rig")).unwrap();
+    std::fs::write(d.join("rig").join(&leftover), b"half a png").unwrap();
+    let out = crate::util::qcar(
+        d,
+        &[
+            "rig",
+            "--amplitude",
+            "0.05",
+            "--frequency",
+            "2",
+            "--plot",
+            "rig/loops.png",
+        ],
+    );
+    assert!(out.status.success());
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        e.contains(&leftover) && e.contains("temporary file of a write"),
+        "{e}"
+    );
+    // a study's folder, at the start and on --resume
+    std::fs::write(
+        d.join("linear.json"),
+        r#"{"model": "linear", "c_n_s_m": 1500}"#,
+    )
+    .unwrap();
+    let study = serde_json::json!({
+        "name": "t", "base_damper": "linear.json", "vehicle": {"preset": "golden_car"},
+        "variables": [{"name": "c", "params": ["c_n_s_m"], "min": 300, "max": 6000}],
+        "scenarios": [{"label": "bump", "scenario": {
+            "road": {"type": "cosine_bump", "height_m": 0.07, "length_m": 3.0, "position_m": 5},
+            "speed_m_s": 10, "duration_s": 2}}],
+        "objectives": [{"name": "comfort", "metric": "accel_wk_rms_m_s2"}],
+        "optimiser": {"population": 4, "generations": 1},
+        "release": {"speed_factors": []}, "robustness": {"tolerance": 0}
+    });
+    std::fs::write(d.join("study.json"), study.to_string()).unwrap();
+    std::fs::create_dir_all(d.join("o")).unwrap();
+    std::fs::write(d.join("o").join(&leftover), b"half a png").unwrap();
+    for args in [
+        &["tune", "study.json", "--out", "o"][..],
+        &["tune", "study.json", "--out", "o", "--resume"][..],
+    ] {
+        let out = crate::util::qcar(d, args);
+        assert!(out.status.success(), "{args:?}");
+        let e = String::from_utf8_lossy(&out.stderr);
+        assert!(e.contains(&leftover), "{args:?}: {e}");
+    }
+    // and the plot writer's own temporary files carry the prefix
+    let files = qcar_core::formats::files::Files::new();
+    let tmp = qcar_core::formats::atomic::AtomicFile::create(
+        &files,
+        &d.join("x.png"),
+        ".x.png.",
+        ".tmp.png",
+    )
+    .unwrap();
+    let name = tmp
+        .path()
+        .file_name()
+        .unwrap()
+        .to_string_lossy()
+        .into_owned();
+    assert!(
+        name.starts_with(qcar_core::formats::atomic::TMP_PREFIX),
+        "{name}"
+    );
+}

@@ -152,7 +152,10 @@ impl Drop for PartialFile {
 /// Whether a file name is that of a leftover of a killed run: a partial log (`*.partial`) or
 /// the hidden temporary file of an atomic write (`.qcar-*.tmp`).
 fn is_stale_name(name: &str) -> bool {
-    name.ends_with(PARTIAL_SUFFIX) || (name.starts_with(".qcar-") && name.ends_with(".tmp"))
+    name.ends_with(PARTIAL_SUFFIX)
+        || name.starts_with(qcar_core::formats::atomic::TMP_PREFIX)
+        // the rule before every temporary file had the one prefix
+        || (name.starts_with(".qcar-") && name.ends_with(".tmp"))
 }
 
 /// The leftovers of killed runs in `dir` (not recursive), sorted: partial MCAP logs, which

@@ -181,7 +181,10 @@ pub fn write_fmu(
         .unwrap_or(Path::new("."));
     std::fs::create_dir_all(dir)
         .with_context(|| format!("cannot create the folder {}", dir.display()))?;
-    let tmp = tempfile::NamedTempFile::new_in(dir)
+    let tmp = tempfile::Builder::new()
+        .prefix(&format!("{}fmu.", qcar_core::formats::atomic::TMP_PREFIX))
+        .suffix(".fmu")
+        .tempfile_in(dir)
         .with_context(|| format!("cannot write in {}", dir.display()))?;
     {
         let mut zip = zip::ZipWriter::new(tmp.as_file());

@@ -51,6 +51,10 @@ pub fn refuse_non_regular(target: &Path) -> io::Result<()> {
     ))
 }
 
+/// The start of every temporary file's name ([`AtomicFile::create`]): hidden, and what the
+/// stale-file warnings look for.
+pub const TMP_PREFIX: &str = ".qcar-tmp.";
+
 /// A temporary file in the folder of its target, renamed over the target by
 /// [`AtomicFile::commit`]; dropped without a commit, it is removed and the target is left
 /// as it was.
@@ -71,7 +75,10 @@ impl AtomicFile {
         files.refuse_input(target)?;
         refuse_non_regular(target)?;
         let mut builder = tempfile::Builder::new();
-        builder.prefix(prefix).suffix(suffix);
+        // one name rule for every temporary file, so that the leftovers of a killed write are
+        // found whoever wrote them (`.qcar-tmp.<caller's prefix><random><suffix>`)
+        let prefix = format!("{TMP_PREFIX}{}", prefix.trim_start_matches('.'));
+        builder.prefix(&prefix).suffix(suffix);
         // tempfile's default is 0600; the mode given here is reduced by the umask
         #[cfg(unix)]
         {

@@ -39,7 +39,10 @@ pub fn run(env: &qcar_core::Env, args: &FitArgs) -> Result<()> {
     std::fs::create_dir_all(&out)
         .with_context(|| format!("cannot create the output folder {}", out.display()))?;
     tempfile::Builder::new()
-        .prefix(".qcar-fit-probe")
+        .prefix(&format!(
+            "{}fit-probe.",
+            qcar_core::formats::atomic::TMP_PREFIX
+        ))
         .tempfile_in(&out)
         .with_context(|| format!("cannot write into the output folder {}", out.display()))?;
     let total = file.starts;

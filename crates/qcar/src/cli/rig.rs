@@ -129,6 +129,13 @@ pub fn run(env: &qcar_core::Env, args: &RigArgs) -> Result<()> {
     settings.solver.method = args.method;
     settings.solver.cancel = env.cancel.clone();
 
+    // the leftovers of a killed write beside the outputs, named before they are written
+    let folders: Vec<std::path::PathBuf> = [&args.csv, &args.plot]
+        .into_iter()
+        .flatten()
+        .map(|p| qcar_core::formats::atomic::AtomicFile::folder(p).to_path_buf())
+        .collect();
+    super::warn_stale(&folders);
     let want_samples = args.csv.is_some() || args.plot.is_some();
     let (samples, summary) = rig::simulate(model, &settings, want_samples)?;
     let timing = rig::Timing::measure(model, &settings, args.repeat)?;
