@@ -690,3 +690,52 @@ fn a_replayed_run_alone_writes_every_report_and_a_bad_out_is_refused_before_the_
     assert!(e.contains("output folder") && e.contains("taken"), "{e}");
     assert!(started.elapsed().as_secs_f64() < 5.0);
 }
+
+/// An `--out` whose outputs would overwrite an input (here the folder of the data, where the
+/// run `v052` writes `run_v052.csv`, the data file; or the fit's own damper file would replace
+/// its start damper) is refused before the fit runs, with nothing written.
+#[test]
+fn an_output_that_would_overwrite_an_input_is_refused_before_the_fit() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+    std::fs::copy(repo.join("dyno/hard_v052.csv"), d.join("run_v052.csv")).unwrap();
+    std::fs::copy(repo.join("dampers/soft.json"), d.join("start.json")).unwrap();
+    let fit = |name: &str| {
+        serde_json::json!({
+            "name": name, "start": "start.json",
+            "free": [{"name": "a_max_ab", "min": 1e-6, "max": 1e-4}],
+            "runs": [{"name": "v052", "file": "run_v052.csv"}],
+            "starts": 1
+        })
+        .to_string()
+    };
+    // the run's CSV output is the data file
+    std::fs::write(d.join("f.json"), fit("fitted")).unwrap();
+    let before = std::fs::read(d.join("run_v052.csv")).unwrap();
+    let out = crate::util::qcar(d, &["fit", "f.json", "--out", "."]);
+    assert!(!out.status.success());
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(e.contains("run_v052.csv is an input of this run"), "{e}");
+    assert!(
+        !e.contains("start 1/1"),
+        "the fit ran before the refusal: {e}"
+    );
+    assert!(
+        !d.join("fitted.json").exists(),
+        "the damper file was written"
+    );
+    assert_eq!(std::fs::read(d.join("run_v052.csv")).unwrap(), before);
+    // the fitted damper file is the start damper
+    std::fs::write(d.join("g.json"), fit("start")).unwrap();
+    std::fs::rename(d.join("run_v052.csv"), d.join("data.csv")).unwrap();
+    let text = std::fs::read_to_string(d.join("g.json"))
+        .unwrap()
+        .replace("run_v052.csv", "data.csv");
+    std::fs::write(d.join("g.json"), text).unwrap();
+    let e = qcar_err(d, &["fit", "g.json", "--out", "."]);
+    assert!(
+        e.contains("start.json is an input of this run") && !e.contains("start 1/1"),
+        "{e}"
+    );
+}

@@ -26,6 +26,23 @@ pub struct Written {
     pub others: Vec<PathBuf>,
 }
 
+/// Every file [`write`] may write for `file` into `out` (the damper file, the reports, each
+/// run's CSV and loops, the peaks), known before the fit: a command checks them against its
+/// inputs first.
+pub fn planned_outputs(file: &crate::spec::FitFile, out: &Path) -> Vec<std::path::PathBuf> {
+    let mut paths = vec![
+        out.join(format!("{}.json", file.name)),
+        out.join("report.json"),
+        out.join("report.md"),
+        out.join("peaks.png"),
+    ];
+    for run in &file.runs {
+        paths.push(out.join(format!("run_{}.csv", run.name)));
+        paths.push(out.join(format!("loops_{}.png", run.name)));
+    }
+    paths
+}
+
 /// Writes every output of `fitted` into `out` (created if missing).
 pub fn write(files: &Files, fitted: &Fitted, out: &Path) -> Result<Written> {
     std::fs::create_dir_all(out).map_err(|cause| Error::CreateFolder {

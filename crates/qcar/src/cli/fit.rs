@@ -45,6 +45,26 @@ pub fn run(env: &qcar_core::Env, args: &FitArgs) -> Result<()> {
         ))
         .tempfile_in(&out)
         .with_context(|| format!("cannot write into the output folder {}", out.display()))?;
+    // no output may overwrite an input (the fit file, the start damper, a data file), checked
+    // before the fit runs, not after it wrote the damper file (docs/fit.md)
+    let dir = args
+        .file
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(std::path::Path::new("."));
+    for input in file
+        .start
+        .iter()
+        .chain(file.runs.iter().map(|r| &r.file))
+        .chain(file.peak_tables.iter().map(|p| &p.file))
+    {
+        env.files.record_input(&dir.join(input));
+    }
+    for path in report::planned_outputs(&file, &out) {
+        env.files
+            .refuse_input(&path)
+            .with_context(|| format!("before fitting: {}", path.display()))?;
+    }
     let total = file.starts;
     eprintln!(
         "fitting {} free parameter(s) to {} data set(s), {} start(s)",
