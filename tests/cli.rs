@@ -587,3 +587,48 @@ fn a_speed_beyond_any_road_car_is_refused_naming_the_field() {
         v["properties"]["speed_m_s"]
     );
 }
+
+/// No message prints a number of 300 digits, whatever path formatted it (the last round
+/// found `rig --amplitude 1e300`, `--set a1=1e300`, an ISO road of 1e300 m).
+#[test]
+fn no_message_prints_a_number_of_hundreds_of_digits() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let mut sc = crate::util::bump("s");
+    sc["road"] = serde_json::json!({"type": "iso8608", "class": "C", "length_m": 1e300, "seed": 1});
+    std::fs::write(d.join("iso.json"), sc.to_string()).unwrap();
+    let long = |text: &str| {
+        let mut run = 0usize;
+        text.chars().any(|c| {
+            run = if c.is_ascii_digit() { run + 1 } else { 0 };
+            run >= 25
+        })
+    };
+    for args in [
+        &["rig", "--amplitude", "1e300", "--frequency", "2"][..],
+        &[
+            "rig",
+            "--amplitude",
+            "0.05",
+            "--frequency",
+            "2",
+            "--set",
+            "a1=1e300",
+        ][..],
+        &["check", "iso.json"][..],
+        &["run", "iso.json", "--no-mcap"][..],
+    ] {
+        let out = crate::util::qcar(d, args);
+        assert!(!out.status.success(), "{args:?}");
+        let text = format!(
+            "{}{}",
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(!long(&text), "{args:?}: {text}");
+        assert!(
+            text.contains("1e300") || text.contains("1e-300"),
+            "{args:?}: {text}"
+        );
+    }
+}

@@ -48,6 +48,44 @@ pub fn positive_value(value: f64) -> String {
     }
 }
 
+/// `text` with every number that reads long — 25 characters or more, as `1e300` printed in
+/// full has 301 — in exponent form (`1e300`), the rest untouched: the one place every
+/// message passes before a user reads it, so no path that formats a number with `{}` prints
+/// 300 digits.
+pub fn shorten_numbers(text: &str) -> String {
+    let bytes = text.as_bytes();
+    let mut out = String::with_capacity(text.len());
+    let mut i = 0;
+    while i < bytes.len() {
+        let start = i;
+        // a number: optional sign, digits, an optional fraction
+        let mut j = i;
+        if j < bytes.len() && bytes[j] == b'-' {
+            j += 1;
+        }
+        let digits = j;
+        while j < bytes.len() && (bytes[j].is_ascii_digit() || bytes[j] == b'.') {
+            j += 1;
+        }
+        let preceded =
+            start > 0 && (bytes[start - 1].is_ascii_alphanumeric() || bytes[start - 1] == b'_');
+        if j > digits && !preceded {
+            let token = &text[start..j];
+            match token.parse::<f64>() {
+                Ok(x) if token.len() >= 25 && x.is_finite() => out.push_str(&format!("{x:e}")),
+                _ => out.push_str(token),
+            }
+            i = j;
+        } else {
+            // one character (UTF-8 aware)
+            let c = text[i..].chars().next().unwrap_or(' ');
+            out.push(c);
+            i += c.len_utf8();
+        }
+    }
+    out
+}
+
 /// The words `allowed` for a positive quantity that `value` fails: `allowed` (e.g. `finite
 /// and > 0 [m]`), with the normal-float bound added for a subnormal `value`.
 pub fn positive_allowed(value: f64, allowed: String) -> String {
@@ -229,6 +267,25 @@ impl From<InvalidValue> for SimError {
 
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn long_numbers_read_in_exponent_form_and_the_rest_is_kept() {
+        let long = format!("{}", 1e300);
+        let text = format!(
+            "x = {long} m, a1 = {}, path out/12/a1.csv, -{long}, 0.195",
+            1e-300
+        );
+        let short = shorten_numbers(&text);
+        assert_eq!(
+            short,
+            "x = 1e300 m, a1 = 1e-300, path out/12/a1.csv, -1e300, 0.195"
+        );
+        assert_eq!(
+            shorten_numbers("Москва 1.5 … 25 digits"),
+            "Москва 1.5 … 25 digits"
+        );
+    }
+
     use super::*;
 
     #[test]

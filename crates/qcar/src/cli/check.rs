@@ -30,7 +30,11 @@ pub fn check(env: &Env, files: &[PathBuf]) -> Result<()> {
             Ok(what) => outln!("ok      {} ({what})", f.display()),
             Err(e) => {
                 bad += 1;
-                outln!("INVALID {}: {e:#}", f.display());
+                outln!(
+                    "INVALID {}: {}",
+                    f.display(),
+                    damper::error::shorten_numbers(&format!("{e:#}"))
+                );
             }
         }
     }

@@ -59,6 +59,10 @@ fn closed(e: &io::Error) {
 
 /// Writes one line to stderr, ignoring a closed stderr (as [`write`] does for stdout).
 pub fn error_line(args: std::fmt::Arguments) {
+    // no number of 300 digits, whatever path formatted it (`damper::error::shorten_numbers`)
+    let text = damper::error::shorten_numbers(&args.to_string());
     let mut err = io::stderr().lock();
-    let _ = err.write_fmt(args).and_then(|()| err.write_all(b"\n"));
+    let _ = err
+        .write_all(text.as_bytes())
+        .and_then(|()| err.write_all(b"\n"));
 }

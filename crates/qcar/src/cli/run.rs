@@ -196,7 +196,7 @@ pub fn run(env: &Env, args: &RunArgs) -> Result<()> {
     outln!(
         "scenario {} ({} s simulated)",
         m.scenario,
-        m.outcome.duration_s
+        damper::error::positive_value(m.outcome.duration_s)
     );
     outln!("  comfort (ISO 2631-1, body)");
     outln!("    accel RMS               {:10.4} m/s²", c.accel_rms_m_s2);
