@@ -231,6 +231,39 @@ fn data_of_another_model_are_reported_as_a_misfit() {
     }
 }
 
+/// The same misfit seen through 10 points a run: the statistics cannot judge it, and the
+/// verdict says so instead of calling it noise (it said "the residuals look like noise").
+#[test]
+fn too_few_points_to_judge_a_misfit_are_said_so() {
+    let dir = tempfile::tempdir().unwrap();
+    let pl = PiecewiseLinear {
+        rebound_low: 3480.0,
+        rebound_high: 1424.0,
+        compression_low: 1072.0,
+        compression_high: 909.0,
+        knee: 0.26,
+    };
+    let runs: Vec<(String, Vec<[f64; 3]>)> = [0.1, 0.52, 1.0]
+        .iter()
+        .enumerate()
+        .map(|(k, &v)| {
+            let rows =
+                synth::sine_run_of(&pl, &test_at(v, 0.025, 2.0, 500.0, 2.0), k as u64).unwrap();
+            (format!("pl{k}"), rows)
+        })
+        .collect();
+    let mut f = fit_file(dir.path(), &runs, &hard(), three_free(), 1);
+    f.solver.max_points_per_run = 10;
+    f.validate().unwrap();
+    let r = run_fit(dir.path(), &f, &[]).report;
+    assert!(
+        r.verdict.contains("TOO FEW POINTS") || r.verdict.contains("SYSTEMATIC MISFIT"),
+        "{}",
+        r.verdict
+    );
+    assert!(!r.verdict.contains("look like noise"), "{}", r.verdict);
+}
+
 #[test]
 fn a_parameter_held_wrong_shows_as_misfit_and_a_held_out_run_as_prediction_error() {
     let dir = tempfile::tempdir().unwrap();
@@ -399,7 +432,8 @@ fn the_command_fits_writes_its_outputs_and_refuses_bad_data() {
     let square: Vec<[f64; 3]> = (0..2000)
         .map(|k| {
             let t = k as f64 * 1e-3;
-            [t, if (t * 2.0).fract() < 0.5 { 0.01 } else { -0.01 }, 0.0]
+            let x = if (t * 2.0).fract() < 0.5 { 0.01 } else { -0.01 };
+            [t, x, 1e5 * x]
         })
         .collect();
     std::fs::write(d.join("v1.csv"), synth::to_csv("t,x,F", &square)).unwrap();
@@ -738,4 +772,60 @@ fn an_output_that_would_overwrite_an_input_is_refused_before_the_fit() {
         e.contains("start.json is an input of this run") && !e.contains("start 1/1"),
         "{e}"
     );
+}
+
+/// Dyno data that are wrong in one way get the message of that way: a force that is 0 N
+/// everywhere (was "inf % of amplitude"), one stroke sample in mm (was "crosses its mean
+/// fewer than three times"), a sine record with a gap (was "not a sine").
+#[test]
+fn wrong_dyno_data_get_the_message_of_what_is_wrong() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+    let data = std::fs::read_to_string(repo.join("dyno/hard_v052.csv")).unwrap();
+    let (header, rows): (Vec<&str>, Vec<&str>) = data
+        .lines()
+        .partition(|l| l.starts_with('#') || l.starts_with('t'));
+    std::fs::copy(repo.join("dampers/soft.json"), d.join("start.json")).unwrap();
+    let check = |name: &str, rows: Vec<String>| -> String {
+        let text = header
+            .iter()
+            .map(|s| s.to_string())
+            .chain(rows)
+            .collect::<Vec<_>>()
+            .join("\n");
+        std::fs::write(d.join(format!("{name}.csv")), text + "\n").unwrap();
+        let fit = serde_json::json!({
+            "name": name, "start": "start.json",
+            "free": [{"name": "a_max_ab", "min": 1e-6, "max": 1e-4}],
+            "runs": [{"name": "r", "file": format!("{name}.csv")}]
+        });
+        std::fs::write(d.join(format!("{name}.json")), fit.to_string()).unwrap();
+        let out = crate::util::qcar(d, &["check", &format!("{name}.json")]);
+        assert!(!out.status.success(), "{name}");
+        String::from_utf8_lossy(&out.stdout).into_owned()
+    };
+    let cols = |r: &str| -> Vec<String> { r.split(',').map(str::to_string).collect() };
+    let zero: Vec<String> = rows
+        .iter()
+        .map(|r| {
+            let c = cols(r);
+            format!("{},{},0", c[0], c[1])
+        })
+        .collect();
+    let e = check("zero", zero);
+    assert!(e.contains("the force is 0 N in every sample"), "{e}");
+    let mut mm: Vec<String> = rows.iter().map(|r| r.to_string()).collect();
+    let c = cols(&mm[40]);
+    mm[40] = format!("{},25.0,{}", c[0], c[2]);
+    let e = check("mm", mm);
+    assert!(e.contains("is this one in mm?"), "{e}");
+    let gap: Vec<String> = rows
+        .iter()
+        .enumerate()
+        .filter(|(k, _)| !(100..300).contains(k))
+        .map(|(_, r)| r.to_string())
+        .collect();
+    let e = check("gap", gap);
+    assert!(e.contains("a gap in the record"), "{e}");
 }

@@ -381,3 +381,23 @@ fn a_signal_ignored_at_start_stays_ignored() {
         String::from_utf8_lossy(&out.stderr)
     );
 }
+
+/// A signal while a long ISO 8608 road is synthesised is reported as the interruption it
+/// is, not as an invalid scenario file (the last round's message).
+#[test]
+fn a_signal_during_road_synthesis_is_an_interruption_not_an_invalid_file() {
+    let dir = tempfile::tempdir().unwrap();
+    // about 740 km of road: seconds of synthesis before the first step
+    let text = r#"{"name": "far", "vehicle": {"preset": "golden_car"},
+        "damper": {"model": "linear", "c_n_s_m": 1500},
+        "road": {"type": "iso8608", "class": "C", "length_m": 740000, "seed": 3},
+        "speed_m_s": 20, "duration_s": 30000}"#;
+    std::fs::write(dir.path().join("far.json"), text).unwrap();
+    let child = spawn(dir.path(), &["run", "far.json", "--no-mcap"], None);
+    std::thread::sleep(Duration::from_millis(400));
+    let (out, _) = answer(child, "INT", "road synthesis");
+    assert_eq!(out.status.code(), Some(130));
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(e.contains("interrupted by SIGINT"), "{e}");
+    assert!(!e.contains("invalid scenario file"), "{e}");
+}

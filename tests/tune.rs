@@ -445,6 +445,17 @@ fn the_study_is_deterministic_resumes_and_asks_bit_for_bit() {
             assert!(e.contains("qcar merge"), "{e}");
         }
         qcar_ok(d, &["merge", &gdir]);
+        if g == 1 {
+            // a row whose index was edited: the message says what differs
+            let path = d.join(format!("{gdir}/results.json"));
+            let text = std::fs::read_to_string(&path).unwrap();
+            let mut v: Value = serde_json::from_str(&text).unwrap();
+            v["results"][0]["index"] = json!(5);
+            std::fs::write(&path, v.to_string()).unwrap();
+            let e = qcar_err(d, &["tune", "study.json", "--out", "at", "--tell", &gdir]);
+            assert!(e.contains("its `index` is 5, not 0"), "{e}");
+            std::fs::write(&path, &text).unwrap();
+        }
         qcar_ok(d, &["tune", "study.json", "--out", "at", "--tell", &gdir]);
         if g == 0 {
             // told once: the same results again are another generation's

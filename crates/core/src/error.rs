@@ -314,6 +314,11 @@ impl Error {
     /// This error as the content of the file `path` ([`Error::InvalidFile`]; `what` names
     /// the file, e.g. `scenario file`).
     pub fn in_file(self, what: impl Into<String>, path: impl Into<PathBuf>) -> Self {
+        // a stopped computation is not an invalid file: a signal during the road's synthesis
+        // is reported as the interruption it is
+        if self.is_interrupted() {
+            return self;
+        }
         Self::InvalidFile {
             what: what.into(),
             path: path.into(),

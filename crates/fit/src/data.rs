@@ -128,15 +128,24 @@ impl DataSet {
 
 /// Reads every data set of `file` (paths relative to `dir`), in file order: runs, then
 /// peak tables.
-pub fn read_all(files: &Files, file: &FitFile, dir: &Path) -> Result<Vec<DataSet>> {
+///
+/// `stroke_limit` [m] is the starting damper's half-length `l` (`None` when `l` is free): a
+/// run whose stroke reaches it is refused before anything else is read from it (a stroke
+/// in mm, one sample beyond, would otherwise fail the sine fit with another message).
+pub fn read_all(
+    files: &Files,
+    file: &FitFile,
+    dir: &Path,
+    stroke_limit: Option<f64>,
+) -> Result<Vec<DataSet>> {
     let mut sets = Vec::new();
     for (i, r) in file.runs.iter().enumerate() {
         let run = read_run(
             files,
             r,
             dir,
-            file.solver.warmup_cycles,
-            file.solver.max_points_per_run,
+            (file.solver.warmup_cycles, file.solver.max_points_per_run),
+            stroke_limit,
         )
         .map_err(|e| Error::DataSet {
             field: format!("runs[{i}]"),
@@ -161,8 +170,8 @@ pub fn read_run(
     files: &Files,
     spec: &RunSpec,
     dir: &Path,
-    warmup: u32,
-    max_points: usize,
+    (warmup, max_points): (u32, usize),
+    stroke_limit: Option<f64>,
 ) -> Result<RunData> {
     let path = dir.join(&spec.file);
     let rows = table_csv::read_rows::<3>(files, &path, "dyno run", RUN_COLUMNS)?;
@@ -205,9 +214,50 @@ pub fn read_run(
     let t: Vec<f64> = rows.rows.iter().map(|r| r[0]).collect();
     let x: Vec<f64> = rows.rows.iter().map(|r| r[1]).collect();
     let f: Vec<f64> = rows.rows.iter().map(|r| r[2]).collect();
+    // a stroke beyond the cylinder is a unit error far more often than a real record
+    if let Some(l) = stroke_limit {
+        let reach = x.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+        if reach >= l {
+            return Err(in_file(format!(
+                "the stroke reaches {} m, beyond the cylinder's half-length l = {l} m of the \
+                 starting damper: strokes are in metres (is this one in mm?)",
+                damper::error::positive_value(reach)
+            )));
+        }
+    }
+    // a force that never changes is no measurement of a damper (it gave "inf % of amplitude")
+    let (fmin, fmax) = f
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(*v), b.max(*v))
+        });
+    if fmax - fmin <= 0.0 {
+        return Err(in_file(format!(
+            "the force is {} N in every sample: a dyno run needs the measured damper force \
+             (column 3, N), which changes with the stroke",
+            damper::error::positive_value(fmin)
+        )));
+    }
     let end = t[t.len() - 1];
     let (excitation, offset_time, window_start, sine) = match spec.stroke {
         StrokeMode::Sine => {
+            // a gap in the record (lost samples) is said as such, not as "not a sine"
+            let mut steps: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+            steps.sort_by(f64::total_cmp);
+            let median = steps[steps.len() / 2];
+            if let Some(k) = t.windows(2).position(|w| w[1] - w[0] > 5.0 * median) {
+                return Err(at_row(
+                    k + 1,
+                    format!(
+                        "a gap in the record: the time jumps from {} s to {} s, {:.0} times the \
+                         usual step of {median:e} s; a sine run must be sampled evenly (fill \
+                         the gap, cut the record before it, or set `\"stroke\": \"replay\"`)",
+                        t[k],
+                        t[k + 1],
+                        (t[k + 1] - t[k]) / median
+                    ),
+                ));
+            }
             let s = sine::fit(&t, &x).map_err(|e| Error::DataStroke {
                 file: path.clone(),
                 cause: Box::new(e),

@@ -257,27 +257,7 @@ pub fn fit(
         Some(p) => qcar_core::formats::damper_file::resolve(&env.files, Some(&dir.join(p)), &[])?,
         None => TwinTubeParams::paper(),
     };
-    let all = data::read_all(&env.files, file, dir)?;
-    // a stroke beyond the cylinder is a unit error far more often than a real record
-    if !file.free.iter().any(|f| f.name == "l") {
-        for set in &all {
-            if let DataSet::Run(run) = set {
-                let reach = run.x.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
-                if reach >= base.l {
-                    return Err(Error::data(
-                        &run.file,
-                        None,
-                        format!(
-                            "the stroke reaches {} m, beyond the cylinder's half-length l = {} m \
-                             of the starting damper: strokes are in metres (is this one in mm?)",
-                            damper::error::positive_value(reach),
-                            base.l
-                        ),
-                    ));
-                }
-            }
-        }
-    }
+    let all = data::read_all(&env.files, file, dir, stroke_limit(file, &base))?;
     let (fit_sets, held): (Vec<DataSet>, Vec<DataSet>) = all
         .iter()
         .cloned()
@@ -527,6 +507,11 @@ fn set_report(set: &DataSet, pred: &model::Prediction, held_out: bool) -> SetRep
     }
 }
 
+/// Fewest residual points of a run for its misfit statistics (the lag-1 autocorrelation, the
+/// phase-binned share) to tell a systematic misfit from noise; below, a residual above
+/// [`GOOD_RMS_FRACTION`] of the amplitude gets no verdict.
+pub const MIN_POINTS_TO_JUDGE: usize = 200;
+
 fn verdict(
     sets: &[SetReport],
     parameters: &[ParamReport],
@@ -548,8 +533,38 @@ fn verdict(
         .filter(|s| s.systematic_misfit && s.role == "fit")
         .map(|s| s.name.as_str())
         .collect();
+    // a large residual in a run too short for the statistics to tell misfit from noise: no
+    // verdict either way (10 points called a 7.8 % misfit noise)
+    let unjudged: Vec<String> = sets
+        .iter()
+        .filter(|s| {
+            s.role == "fit"
+                && s.kind == "run"
+                && !s.systematic_misfit
+                && s.points < MIN_POINTS_TO_JUDGE
+                && s.rms_n
+                    .partial_cmp(&(GOOD_RMS_FRACTION * s.force_amplitude_n))
+                    != Some(std::cmp::Ordering::Less)
+                && s.rms_n != GOOD_RMS_FRACTION * s.force_amplitude_n
+        })
+        .map(|s| {
+            format!(
+                "{} ({} points, residual {:.2} % of amplitude)",
+                s.name, s.points, s.rms_percent
+            )
+        })
+        .collect();
+    if !unjudged.is_empty() {
+        notes.push(format!(
+            "TOO FEW POINTS to tell misfit from noise in {}: the residual statistics need at \
+             least {MIN_POINTS_TO_JUDGE} points per run (raise `solver.max_points_per_run`)",
+            unjudged.join(", ")
+        ));
+    }
     if misfit.is_empty() {
-        notes.push("the residuals look like noise (no systematic misfit)".to_string());
+        if unjudged.is_empty() {
+            notes.push("the residuals look like noise (no systematic misfit)".to_string());
+        }
     } else {
         notes.push(format!(
             "SYSTEMATIC MISFIT in {}: the model does not represent these data within their \
@@ -613,4 +628,10 @@ fn verdict(
         ));
     }
     notes.join("; ")
+}
+
+/// The stroke limit the data are checked against: the starting damper's half-length `l`,
+/// unless `l` is free.
+pub fn stroke_limit(file: &FitFile, start: &TwinTubeParams) -> Option<f64> {
+    (!file.free.iter().any(|f| f.name == "l")).then_some(start.l)
 }

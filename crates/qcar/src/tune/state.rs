@@ -231,10 +231,28 @@ impl State {
                 && row.params.get("damper") == Some(label)
                 && row.params.get("scenario") == Some(scenario);
             if !ok {
+                // what differs: the position, the damper, the scenario
+                let mut what = Vec::new();
+                if row.index != i {
+                    what.push(format!("its `index` is {}, not {i}", row.index));
+                }
+                if row.params.get("damper") != Some(label) {
+                    what.push(format!(
+                        "its damper is `{}`, not `{label}`",
+                        row.params.get("damper").map_or("none", String::as_str)
+                    ));
+                }
+                if row.params.get("scenario") != Some(scenario) {
+                    what.push(format!(
+                        "its scenario is `{}`, not `{scenario}`",
+                        row.params.get("scenario").map_or("none", String::as_str)
+                    ));
+                }
                 bail!(
-                    "result row {i} is case `{}`, expected damper `{label}` on scenario \
-                     `{scenario}`",
-                    row.case
+                    "result row {i} (case `{}`) is not the case asked there, damper `{label}` \
+                     on scenario `{scenario}`: {}",
+                    row.case,
+                    what.join("; ")
                 );
             }
             if let Some(e) = &row.error
