@@ -340,7 +340,10 @@ fn bad_input_gets_the_message_a_user_needs() {
     let e = qcar_err(d, &["rig", "--stroke", "s.csv"]);
     assert!(e.contains("s.csv") && e.contains("line 4"), "{e}");
     let e = with(&["--rtol", "0"]);
-    assert!(e.contains("rtol") && e.contains("(0, 0.1)"), "{e}");
+    assert!(
+        e.contains("rtol") && e.contains("from 1e-14 to below 0.1"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -630,5 +633,67 @@ fn no_message_prints_a_number_of_hundreds_of_digits() {
             text.contains("1e300") || text.contains("1e-300"),
             "{args:?}: {text}"
         );
+    }
+}
+
+/// Fields that had no range passed `check` and failed at t = 0 with "step size underflow",
+/// naming no field: each is refused by `check` now, naming it.
+#[test]
+fn fields_that_stalled_the_integrator_have_a_range_that_check_names() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let twin = |k: &str, v: f64| serde_json::json!({"model": "twin_tube", "params": {k: v}});
+    let cases: Vec<(&str, serde_json::Value, &str)> = vec![
+        ("damper", twin("p0", 1e300), "p0"),
+        ("damper", twin("p0", 10.0), "p0"),
+        ("damper", twin("v0", 1e300), "v0"),
+        ("damper", twin("bulk_modulus", 1e300), "bulk_modulus"),
+        (
+            "damper",
+            serde_json::json!({"model": "linear", "c_n_s_m": 1e300}),
+            "c_n_s_m",
+        ),
+        (
+            "road",
+            serde_json::json!({"type": "iso8608", "gd_n0_m3": 1e300, "length_m": 100, "seed": 1}),
+            "gd_n0_m3",
+        ),
+        (
+            "road",
+            serde_json::json!({"type": "iso8608", "class": "C", "waviness": 100, "length_m": 100, "seed": 1}),
+            "waviness",
+        ),
+        (
+            "solver",
+            serde_json::json!({"orifice_law": {"law": "regularized", "dp_t": 1e300}}),
+            "dp_t",
+        ),
+        ("solver", serde_json::json!({"rtol": 1e-300}), "rtol"),
+    ];
+    for (key, value, field) in cases {
+        let mut sc = crate::util::bump("s");
+        sc[key] = value.clone();
+        std::fs::write(d.join("s.json"), sc.to_string()).unwrap();
+        let out = crate::util::qcar(d, &["check", "s.json"]);
+        let text = String::from_utf8_lossy(&out.stdout).into_owned();
+        assert!(!out.status.success(), "{key} = {value}: {text}");
+        assert!(
+            text.contains(field) && !text.contains("underflow"),
+            "{key} = {value}: {text}"
+        );
+    }
+    // the shipped scenarios, dampers and studies stay inside
+    let repo = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+    for e in std::fs::read_dir(&repo).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_some_and(|x| x == "json") {
+            let out = crate::util::qcar(&repo, &["check", p.to_str().unwrap()]);
+            assert!(
+                out.status.success(),
+                "{}: {}",
+                p.display(),
+                String::from_utf8_lossy(&out.stdout)
+            );
+        }
     }
 }

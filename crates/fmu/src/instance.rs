@@ -695,7 +695,7 @@ impl Instance {
     }
 }
 
-/// `rtol` must be what the integrator accepts ([`SolverOptions::validate`]: in (0, 0.1)).
+/// `rtol` must be what the integrator accepts ([`SolverOptions::validate`]: from 1e-14 to below 0.1).
 pub fn check_rtol(rtol: f64) -> Result<(), InvalidValue> {
     SolverOptions::with_rtol(rtol).validate()
 }
@@ -886,7 +886,10 @@ mod tests {
         i.set_real(VR_RTOL, 0.1).unwrap();
         i.enter_initialization().unwrap();
         let e = i.exit_initialization().unwrap_err().to_string();
-        assert!(e.contains("rtol") && e.contains("(0, 0.1)"), "{e}");
+        assert!(
+            e.contains("rtol") && e.contains("from 1e-14 to below 0.1"),
+            "{e}"
+        );
     }
 
     #[test]

@@ -11,6 +11,10 @@ fn positive(field: &'static str, value: f64, unit: &str) -> Result<(), InvalidVa
     crate::error::check_positive(field, value, format!("a finite value > 0 [{unit}]"))
 }
 
+/// The largest linear damping coefficient accepted [N s/m]: 1e7, a hundred times a heavy
+/// truck's damper (1e300 stalled the integrator at t = 0).
+pub const MAX_LINEAR_C_N_S_M: f64 = 1e7;
+
 /// Linear viscous damper `F = c v`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
@@ -23,6 +27,16 @@ impl Linear {
     /// A validated linear damper.
     pub fn new(c: f64) -> Result<Self, InvalidValue> {
         positive("c", c, "N s/m")?;
+        if c > MAX_LINEAR_C_N_S_M {
+            return Err(InvalidValue::new(
+                "c",
+                crate::error::positive_value(c),
+                format!(
+                    "a damping coefficient of at most {MAX_LINEAR_C_N_S_M:e} N s/m (a heavy \
+                     truck's damper is some 1e5)"
+                ),
+            ));
+        }
         Ok(Self { c })
     }
 }

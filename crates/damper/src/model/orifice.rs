@@ -25,6 +25,11 @@ pub enum OrificeLaw {
     },
 }
 
+/// The range of the regularised law's laminar transition pressure `dp_t` [Pa]: 0.1 Pa to
+/// 10 MPa (100 bar), around the default's hundreds of pascals; beyond, the law is no
+/// orifice (1e300 stalled the integrator at t = 0 with "step size underflow").
+pub const DP_T_PA: (f64, f64) = (0.1, 1e7);
+
 impl Default for OrificeLaw {
     fn default() -> Self {
         Self::Regularized { dp_t: DEFAULT_DP_T }
@@ -58,15 +63,19 @@ impl OrificeLaw {
         }
     }
 
-    /// Checks the law's own parameter.
+    /// Checks the law's own parameter: `dp_t` within [`DP_T_PA`].
     pub fn validate(self) -> Result<(), crate::InvalidValue> {
         match self {
             Self::Exact => Ok(()),
-            Self::Regularized { dp_t } if dp_t.is_finite() && dp_t > 0.0 => Ok(()),
+            Self::Regularized { dp_t } if (DP_T_PA.0..=DP_T_PA.1).contains(&dp_t) => Ok(()),
             Self::Regularized { dp_t } => Err(crate::InvalidValue::new(
                 "dp_t",
-                dp_t,
-                "a finite laminar transition pressure > 0 [Pa]",
+                crate::error::positive_value(dp_t),
+                format!(
+                    "a laminar transition pressure from {:e} to {:e} Pa (the paper's pressures \
+                     are bars: 1e5 Pa)",
+                    DP_T_PA.0, DP_T_PA.1
+                ),
             )),
         }
     }

@@ -283,6 +283,50 @@ impl TwinTubeParams {
                 return Err(InvalidValue::new(field, value, allowed));
             }
         }
+        // physical ranges that catch a unit slip and an absurd value (1e300 failed at t = 0
+        // with "step size underflow", naming no field; docs/reliability.md)
+        let ranges: [(&'static str, f64, (f64, f64), &'static str); 6] = [
+            (
+                "p0",
+                self.p0,
+                (1e4, 1e8),
+                "a gas charge pressure [Pa, absolute] (0.1 to 1000 bar)",
+            ),
+            (
+                "pa",
+                self.pa,
+                (1e3, 1e6),
+                "an atmospheric pressure [Pa, absolute]",
+            ),
+            (
+                "v0",
+                self.v0,
+                (1e-8, 1e-2),
+                "a gas volume [m³] (0.01 cm³ to 10 l)",
+            ),
+            (
+                "vc0",
+                self.vc0,
+                (1e-8, 1e-2),
+                "an oil volume [m³] (0.01 cm³ to 10 l)",
+            ),
+            ("rho0", self.rho0, (100.0, 3000.0), "an oil density [kg/m³]"),
+            (
+                "bulk_modulus",
+                self.bulk_modulus,
+                (1e6, 1e11),
+                "an oil bulk modulus [Pa] (oils are 1e9 to 2e9)",
+            ),
+        ];
+        for (field, value, (lo, hi), what) in ranges {
+            if !(lo..=hi).contains(&value) {
+                return Err(InvalidValue::new(
+                    field,
+                    crate::error::positive_value(value),
+                    format!("{what} from {lo:e} to {hi:e}"),
+                ));
+            }
+        }
         if self.a2 <= self.a1 {
             return Err(InvalidValue::new(
                 "a2",

@@ -9,6 +9,10 @@ use crate::ode::method::Method;
 /// scenario's `solver.rtol` and of `qcar rig --rtol`.
 pub const DEFAULT_RTOL: f64 = 1e-6;
 
+/// The tightest relative tolerance accepted: 1e-14, some 50 ulps of a double (1e-300 stalled
+/// the integrator at t = 0 with "step size underflow").
+pub const MIN_RTOL: f64 = 1e-14;
+
 /// User-settable tolerances and limits.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SolverOptions {
@@ -61,13 +65,16 @@ impl SolverOptions {
         }
     }
 
-    /// Checks the tolerances.
+    /// Checks the tolerances: `rtol` in [[`MIN_RTOL`], 0.1).
     pub fn validate(&self) -> Result<(), InvalidValue> {
-        if !(self.rtol.is_finite() && self.rtol > 0.0 && self.rtol < 0.1) {
+        if !(self.rtol.is_finite() && self.rtol >= MIN_RTOL && self.rtol < 0.1) {
             return Err(InvalidValue::new(
                 "rtol",
-                self.rtol,
-                "a relative tolerance in (0, 0.1)",
+                crate::error::positive_value(self.rtol),
+                format!(
+                    "a relative tolerance from {MIN_RTOL:e} to below 0.1 (below, rounding \
+                     stalls every step)"
+                ),
             ));
         }
         if let Some(atol) = &self.atol

@@ -248,6 +248,15 @@ impl Iso8608Spec {
             (Some(class), None) => class.gd_n0(),
             (None, Some(gd)) => {
                 check_positive("gd_n0_m3", gd, "[m³]")?;
+                // class A's 16e-6 to beyond class H's 16384e-6 m³ by some 100 times each way
+                if !(1e-9..=1.0).contains(&gd) {
+                    return Err(InvalidValue::new(
+                        "gd_n0_m3",
+                        damper::error::positive_value(gd),
+                        "a displacement PSD at n0 from 1e-9 to 1 m³ (ISO 8608 class A is 16e-6, \
+                         class H 16384e-6)",
+                    ));
+                }
                 gd
             }
             (Some(class), Some(gd)) => {
@@ -266,6 +275,13 @@ impl Iso8608Spec {
             }
         };
         check_positive("waviness", self.waviness, "[–]")?;
+        if !(0.5..=5.0).contains(&self.waviness) {
+            return Err(InvalidValue::new(
+                "waviness",
+                damper::error::positive_value(self.waviness),
+                "a waviness from 0.5 to 5 (ISO 8608's is 2; measured roads 1.5 to 3.5)",
+            ));
+        }
         check_positive("n_min_per_m", self.n_min_per_m, "[cycles/m]")?;
         let (n_min, n_max, length) = (self.n_min_per_m, self.n_max_per_m, self.length_m);
         if !(n_max.is_finite() && n_max > n_min) {
