@@ -697,3 +697,46 @@ fn fields_that_stalled_the_integrator_have_a_range_that_check_names() {
         }
     }
 }
+
+/// Obstacle courses that `run` refused passed `check`: a 10 m wide tyre, a course 1e-300 m
+/// wide, a kerb of 1e6 m. `check` refuses each now, naming the field with its path.
+#[test]
+fn obstacle_courses_that_run_refuses_are_refused_by_check_too() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let course = |width: f64, height: f64| {
+        serde_json::json!({"length_m": 20, "width_m": width,
+            "obstacles": [{"type": "kerb_up", "position_m": 3.0, "height_m": height}]})
+    };
+    let cases = [
+        (
+            course(2.0, 0.08),
+            serde_json::json!(10.0),
+            "vehicle.wheel_width_m",
+        ),
+        (
+            course(1e-300, 0.08),
+            serde_json::json!(0.205),
+            "course.width_m",
+        ),
+        (
+            course(2.0, 1e6),
+            serde_json::json!(0.205),
+            "course.obstacles[0].height_m",
+        ),
+    ];
+    for (c, tyre, field) in cases {
+        let sc = serde_json::json!({
+            "name": "k", "vehicle": {"preset": "hrovat", "wheel_width_m": tyre},
+            "damper": {"model": "linear", "c_n_s_m": 1500},
+            "course": c, "speed_m_s": 5, "duration_s": 2
+        });
+        std::fs::write(d.join("k.json"), sc.to_string()).unwrap();
+        let out = crate::util::qcar(d, &["check", "k.json"]);
+        let text = String::from_utf8_lossy(&out.stdout).into_owned();
+        assert!(!out.status.success(), "{field}: {text}");
+        assert!(text.contains(&format!("`{field}`")), "{field}: {text}");
+        let e = qcar_err(d, &["run", "k.json", "--no-mcap"]);
+        assert!(e.contains(&format!("`{field}`")), "{field}: {e}");
+    }
+}

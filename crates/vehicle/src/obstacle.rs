@@ -527,6 +527,22 @@ fn section_contact(
     (c.dist < 0.0).then(|| (-c.dist, -c.normal1))
 }
 
+/// The tyre must fit on the course: a wheel wider than the road (a 10 m tyre on a 2 m road)
+/// is refused naming `wheel_width_m`, with the course's `width_m`; `check` runs this too.
+pub fn check_wheel_on_course(p: &QuarterCarParams, course: &Course) -> Result<(), InvalidValue> {
+    if p.wheel_width_m > course.width_m {
+        return Err(InvalidValue::new(
+            "wheel_width_m",
+            damper::error::positive_value(p.wheel_width_m),
+            format!(
+                "a tyre no wider than the road: at most the course's `width_m` = {} m",
+                damper::error::positive_value(course.width_m)
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// Simulates the quarter car driving over `course` at `speed_m_s` [m/s] with the wheel as a
 /// rapier cylinder (module doc), from static equilibrium at `settings.start_m`, and hands
 /// every sample to `sink` with the longitudinal hub force `hub_fx_n` [N]: the road's
@@ -547,7 +563,8 @@ fn section_contact(
 /// ([`ObstacleError::Sim`]).
 ///
 /// The sink is taken behind `dyn`, so the co-simulation loop is compiled once, here, and not
-/// again for every caller's sink type.
+/// again for every caller's sink type. The vehicle must fit the course
+/// ([`check_wheel_on_course`]).
 pub fn simulate_obstacles(
     params: &QuarterCarParams,
     damper: &dyn Damper,
@@ -568,17 +585,7 @@ pub fn simulate_obstacles(
     }
     let p = params;
     let radius = p.wheel_radius_m;
-    if p.wheel_width_m > course.width_m {
-        return Err(InvalidValue::new(
-            "wheel_width_m",
-            p.wheel_width_m,
-            format!(
-                "a tyre no wider than the road, <= width_m = {} m",
-                course.width_m
-            ),
-        )
-        .into());
-    }
+    check_wheel_on_course(p, course)?;
     // the ground extends 2 m beyond both ends of the course, more than any wheel radius
     let x_end = settings.start_m + speed_m_s * settings.duration_s;
     if settings.start_m < 0.0 || x_end > course.length_m {

@@ -414,7 +414,7 @@ fn bad_input_names_the_field_and_what_is_allowed() {
     );
     let t = err_text(&p, &zero_height, 10.0, &ok);
     assert!(
-        t.contains("`obstacles[1].height_m` = 0") && t.contains("> 0 [m]"),
+        t.contains("`obstacles[1].height_m` = 0") && t.contains("from 1e-6 to 2 m"),
         "{t}"
     );
 
@@ -429,7 +429,7 @@ fn bad_input_names_the_field_and_what_is_allowed() {
     );
     let t = err_text(&p, &negative_length, 10.0, &ok);
     assert!(
-        t.contains("`obstacles[0].length_m` = -0.2") && t.contains("> 0 [m]"),
+        t.contains("`obstacles[0].length_m` = -0.2") && t.contains("from 1e-6 to 10000 m"),
         "{t}"
     );
 

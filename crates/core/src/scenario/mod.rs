@@ -373,6 +373,12 @@ fn build(env: &Env, file: ScenarioFile, dir: &Path) -> Result<Scenario> {
         .map_err(|e| e.within("vehicle"))?;
     #[cfg(feature = "rapier")]
     let course = course_run(&file, &input, duration_s, rate)?;
+    // the tyre on the course, checked here as the run checks it (`check` and `run` agree)
+    #[cfg(feature = "rapier")]
+    if let Some(c) = &course {
+        ::vehicle::obstacle::check_wheel_on_course(&vehicle, &c.course)
+            .map_err(|e| e.within("vehicle"))?;
+    }
     Ok(Scenario {
         resolved: file,
         vehicle,

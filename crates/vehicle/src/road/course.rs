@@ -176,11 +176,22 @@ impl ObstacleSpec {
                 "a finite X >= 0 [m] (distance from the course start)",
             ));
         }
+        // a size: positive, and at most what a wheel can meet (a kerb of 1e6 m ended in
+        // "piston left the cylinder"; 1e-300 stalled the contact)
         let pos = |name: &str, v: f64| -> Result<(), InvalidValue> {
-            if v.is_finite() && v > 0.0 {
+            let (lo, hi) = if matches!(name, "length_m" | "ramp_length_m" | "width_m") {
+                OBSTACLE_LENGTH_M
+            } else {
+                OBSTACLE_SIZE_M
+            };
+            if v.is_finite() && v >= lo && v <= hi {
                 Ok(())
             } else {
-                Err(InvalidValue::new(f(name), v, "a finite value > 0 [m]"))
+                Err(InvalidValue::new(
+                    f(name),
+                    damper::error::positive_value(v),
+                    format!("a size from {lo:e} to {hi} m"),
+                ))
             }
         };
         match *self {
@@ -264,6 +275,17 @@ pub struct Course {
     pub obstacles: Vec<ObstacleSpec>,
 }
 
+/// The range of a course's road width [m]: 1 cm to 100 m (a lane is 3.5 m).
+pub const COURSE_WIDTH_M: (f64, f64) = (0.01, 100.0);
+
+/// The range of an obstacle's height or depth [m]: 1 µm to 2 m (a kerb is 0.1–0.2 m; a
+/// wheel of 0.3 m radius climbs nothing near 2 m).
+pub const OBSTACLE_SIZE_M: (f64, f64) = (1e-6, 2.0);
+
+/// The range of an obstacle's length along the road, or a block's width across it [m]: 1 µm
+/// to 10 km (a block's width is also at most the road's).
+pub const OBSTACLE_LENGTH_M: (f64, f64) = (1e-6, 1e4);
+
 /// Most obstacles of a course (10 000; their overlaps are checked pairwise).
 pub const MAX_OBSTACLES: usize = 10_000;
 
@@ -287,11 +309,12 @@ impl Course {
                 "a finite length > 0 [m]",
             ));
         }
-        if !(self.width_m.is_finite() && self.width_m > 0.0) {
+        let (lo, hi) = COURSE_WIDTH_M;
+        if !(self.width_m.is_finite() && self.width_m >= lo && self.width_m <= hi) {
             return Err(InvalidValue::new(
                 "width_m",
-                self.width_m,
-                "a finite width > 0 [m]",
+                damper::error::positive_value(self.width_m),
+                format!("a road width from {lo} to {hi} m"),
             ));
         }
         if self.obstacles.len() > MAX_OBSTACLES {
