@@ -740,3 +740,32 @@ fn obstacle_courses_that_run_refuses_are_refused_by_check_too() {
         assert!(e.contains(&format!("`{field}`")), "{field}: {e}");
     }
 }
+
+/// An ISO road far longer than its drive (741 km for 40 m cost 423 MB and 9.4 s, per case
+/// and thread) is refused before it is synthesised, naming `road.length_m`; 25 km (or a
+/// hundred times the drive) is accepted.
+#[test]
+fn an_iso_road_far_longer_than_its_drive_is_refused_before_synthesis() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    for (length, ok) in [(741_000.0, false), (25_001.0, false), (25_000.0, true)] {
+        let mut sc = crate::util::bump("s");
+        sc["road"] =
+            serde_json::json!({"type": "iso8608", "class": "C", "length_m": length, "seed": 1});
+        sc["speed_m_s"] = serde_json::json!(10);
+        sc["duration_s"] = serde_json::json!(4);
+        std::fs::write(d.join("s.json"), sc.to_string()).unwrap();
+        let start = std::time::Instant::now();
+        let out = crate::util::qcar(d, &["check", "s.json"]);
+        let text = String::from_utf8_lossy(&out.stdout).into_owned();
+        assert_eq!(out.status.success(), ok, "{length} m: {text}");
+        if !ok {
+            assert!(
+                text.contains("`road.length_m`") && text.contains("at most 25000 m"),
+                "{text}"
+            );
+            // refused before the synthesis, not after
+            assert!(start.elapsed().as_secs_f64() < 5.0, "{:?}", start.elapsed());
+        }
+    }
+}

@@ -245,6 +245,48 @@ pub fn resolve_map(files: &Files, spec: &mut DamperSpec, dir: &Path) -> Result<(
     Ok(())
 }
 
+/// How much longer than the drive an ISO 8608 road may be: 100 times, or
+/// [`MIN_ROAD_BOUND_M`] for short drives (a quick run on the start of a long road). The road is synthesised over its whole length before the run (a 741 km road
+/// driven for 40 m cost 423 MB and 9.4 s per case and thread); a longer road is another
+/// realisation of the same class, not a better one.
+pub const MAX_ROAD_OVER_DRIVE: f64 = 100.0;
+
+/// The road length any drive may have [m]: 25 km, some 14 MB and a quarter of a second of
+/// synthesis.
+pub const MIN_ROAD_BOUND_M: f64 = 25_000.0;
+
+/// Refuses an ISO 8608 road far longer than the drive ([`MAX_ROAD_OVER_DRIVE`]), before it
+/// is synthesised: its cost is the road's length, its use the drive's.
+fn check_road_size(file: &ScenarioFile) -> Result<()> {
+    let Some(span) = file.road.as_ref().and_then(|r| r.data_span()) else {
+        return Ok(());
+    };
+    // measured profiles are data already read; the synthesised roads are `…length_m`
+    if !span.field.ends_with("length_m") {
+        return Ok(());
+    }
+    let drive = match (file.distance_m, file.speed_m_s, file.duration_s) {
+        (Some(d), _, _) => d,
+        (None, Some(v), Some(t)) => v * t,
+        _ => return Ok(()),
+    };
+    let allowed = (MAX_ROAD_OVER_DRIVE * drive).max(MIN_ROAD_BOUND_M);
+    if drive.is_finite() && drive > 0.0 && span.end_m > allowed {
+        return Err(Error::from(damper::InvalidValue::new(
+            format!("road.{}", span.field),
+            positive_value(span.end_m),
+            format!(
+                "a road of at most {} m for this drive of {} m ({MAX_ROAD_OVER_DRIVE} times the \
+                 drive, at least {MIN_ROAD_BOUND_M} m): the road is synthesised whole before \
+                 the run, and a longer one is another realisation of its class, not a better one",
+                positive_value(allowed),
+                positive_value(drive)
+            ),
+        )));
+    }
+    Ok(())
+}
+
 /// Refuses a feature the drive never reaches ([`vehicle::RoadSpec::feature_starts`]), a drive
 /// that leaves the road's data ([`vehicle::RoadSpec::data_span`]: an ISO 8608 road or a
 /// measured profile) and a EUSAMA run cut short of its sweep: each would report numbers of
@@ -347,6 +389,7 @@ fn build(env: &Env, file: ScenarioFile, dir: &Path) -> Result<Scenario> {
     }
     resolve_map(&env.files, &mut file.damper, dir).map_err(|e| e.at("damper"))?;
     let damper = build_damper(env, &file, dir)?;
+    check_road_size(&file)?;
     let input = build_input(env, &file)?;
     let duration_s = drive_duration(&file, &input)?;
     let rate = file.sample_rate_hz;
