@@ -769,3 +769,55 @@ fn an_iso_road_far_longer_than_its_drive_is_refused_before_synthesis() {
         }
     }
 }
+
+/// `qcar rig --csv` writes its rows as the run goes: the memory of a run of 500 000 samples
+/// stays small (it held every sample: 180 MB here, 17 GB at the largest number of samples),
+/// and the CSV holds every row.
+#[test]
+fn the_rig_csv_is_streamed_in_bounded_memory() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_qcar"))
+        .args([
+            "rig",
+            "--amplitude",
+            "0.05",
+            "--frequency",
+            "2",
+            "--cycles",
+            "50",
+            "--samples",
+            "10000",
+            "--csv",
+            "s.csv",
+        ])
+        .current_dir(d)
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    // the peak resident memory (VmHWM only grows) until the process ends
+    let status_file = format!("/proc/{}/status", child.id());
+    let mut peak_kb = 0u64;
+    loop {
+        if let Ok(text) = std::fs::read_to_string(&status_file)
+            && let Some(kb) = text
+                .lines()
+                .find_map(|l| l.strip_prefix("VmHWM:"))
+                .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<u64>().ok())
+        {
+            peak_kb = peak_kb.max(kb);
+        }
+        if child.try_wait().unwrap().is_some() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    assert!(child.wait().unwrap().success());
+    assert!(peak_kb > 0, "no memory reading");
+    assert!(peak_kb < 80_000, "peak {peak_kb} kB for 500 000 samples");
+    let rows = std::io::BufRead::lines(std::io::BufReader::new(
+        std::fs::File::open(d.join("s.csv")).unwrap(),
+    ))
+    .count();
+    assert_eq!(rows, 500_001 + 1, "header and every sample");
+}

@@ -363,30 +363,71 @@ pub fn series_header(model: &dyn Damper) -> Vec<String> {
     h
 }
 
-/// Writes the rig's time series (all samples) as CSV.
-pub fn write_series_csv(
-    files: &Files,
-    path: &Path,
-    model: &dyn Damper,
-    samples: &[RigSample],
-) -> Result<()> {
-    let header = series_header(model);
-    let header: Vec<&str> = header.iter().map(String::as_str).collect();
-    let rows: Vec<Vec<f64>> = samples
-        .iter()
-        .map(|s| {
-            let mut r = vec![s.t, s.x, s.v, s.force];
-            r.extend(&s.states);
-            r.extend(&s.diagnostics);
-            r
+/// The rig's time series written as the run goes (`qcar rig --csv`): one row per sample into
+/// a temporary file beside the target, renamed over it by [`SeriesCsv::finish`] — memory
+/// does not grow with the run (it held every sample, 350 bytes each: 17 GB at the largest
+/// number of samples), and a stopped or failed run leaves no file.
+pub struct SeriesCsv {
+    tmp: atomic::AtomicFile,
+    out: csv::Writer<std::io::BufWriter<std::fs::File>>,
+    path: std::path::PathBuf,
+    row: Vec<String>,
+    error: Option<std::io::Error>,
+}
+
+impl SeriesCsv {
+    /// Opens the temporary file for `path` and writes the header of `model`'s series.
+    pub fn create(files: &Files, path: &Path, model: &dyn Damper) -> Result<Self> {
+        let tmp = atomic::AtomicFile::create(files, path, ".series.", ".tmp.csv")
+            .map_err(|e| anyhow::anyhow!("cannot write the time series {}: {e}", path.display()))?;
+        let file = tmp
+            .file()
+            .try_clone()
+            .map_err(|e| anyhow::anyhow!("cannot write the time series {}: {e}", path.display()))?;
+        let mut out = csv::Writer::from_writer(std::io::BufWriter::new(file));
+        out.write_record(series_header(model))
+            .map_err(|e| anyhow::anyhow!("cannot write the time series {}: {e}", path.display()))?;
+        Ok(Self {
+            tmp,
+            out,
+            path: path.to_path_buf(),
+            row: Vec::new(),
+            error: None,
         })
-        .collect();
-    Ok(atomic::write_csv(
-        files,
-        path,
-        &header,
-        rows.iter().map(Vec::as_slice),
-    )?)
+    }
+
+    /// Writes the row of `s` (after a write error, nothing more: [`SeriesCsv::finish`]
+    /// reports it).
+    pub fn push(&mut self, s: &RigSample) {
+        if self.error.is_some() {
+            return;
+        }
+        self.row.clear();
+        for v in [s.t, s.x, s.v, s.force]
+            .iter()
+            .chain(&s.states)
+            .chain(&s.diagnostics)
+        {
+            self.row.push(format!("{v:e}"));
+        }
+        if let Err(e) = self.out.write_record(&self.row) {
+            self.error = Some(e.into());
+        }
+    }
+
+    /// Flushes the rows and renames the file over its target, or reports the first error.
+    pub fn finish(mut self) -> Result<()> {
+        let fail = |e: std::io::Error| {
+            anyhow::anyhow!("cannot write the time series {}: {e}", self.path.display())
+        };
+        if let Some(e) = self.error.take() {
+            return Err(fail(e));
+        }
+        self.out.flush().map_err(&fail)?;
+        drop(self.out);
+        self.tmp.commit().map_err(&fail)?;
+        Ok(())
+    }
 }
 
 /// Force–displacement and force–velocity charts of labelled sample windows.

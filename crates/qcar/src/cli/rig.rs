@@ -136,14 +136,32 @@ pub fn run(env: &qcar_core::Env, args: &RigArgs) -> Result<()> {
         .map(|p| qcar_core::formats::atomic::AtomicFile::folder(p).to_path_buf())
         .collect();
     super::warn_stale(&folders);
-    let want_samples = args.csv.is_some() || args.plot.is_some();
-    let (samples, summary) = rig::simulate(model, &settings, want_samples)?;
-    let timing = rig::Timing::measure(model, &settings, args.repeat)?;
-    if let Some(path) = &args.csv {
-        rig::write_series_csv(&env.files, path, model, &samples)?;
+    // the CSV is written as the run goes (memory does not grow with the run), and only the
+    // analysed window is kept for the plot
+    let mut csv = match &args.csv {
+        Some(path) => Some(rig::SeriesCsv::create(&env.files, path, model)?),
+        None => None,
+    };
+    let mut window: Vec<damper::rig::RigSample> = Vec::new();
+    let summary = if csv.is_some() || args.plot.is_some() {
+        let start = settings.window_start - 1e-12;
+        damper::rig::run_with_diagnostics(model, &settings, |s| {
+            if let Some(c) = csv.as_mut() {
+                c.push(s);
+            }
+            if args.plot.is_some() && s.t >= start {
+                window.push(s.clone());
+            }
+        })?
+    } else {
+        rig::simulate(model, &settings, false)?.1
+    };
+    if let Some(c) = csv {
+        c.finish()?;
     }
+    let timing = rig::Timing::measure(model, &settings, args.repeat)?;
     if let Some(path) = &args.plot {
-        rig::write_loops(&env.files, path, &settings, &samples, &summary)?;
+        rig::write_loops(&env.files, path, &settings, &window, &summary)?;
     }
     let report = rig::report(
         &settings,
