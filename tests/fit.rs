@@ -195,11 +195,9 @@ fn intervals_cover_the_truth_about_95_percent_of_the_time() {
     );
 }
 
-#[test]
-fn data_of_another_model_are_reported_as_a_misfit() {
-    // a piecewise-linear damper's loops have no hysteresis and no blow-off: the twin-tube
-    // fits them only roughly, and the report must say so
-    let dir = tempfile::tempdir().unwrap();
+/// Sine runs at 0.1, 0.52 and 1.0 m/s of a piecewise-linear damper (no hysteresis, no
+/// blow-off: data the twin-tube fits only roughly), 2 N of noise.
+fn piecewise_runs() -> Vec<(String, Vec<[f64; 3]>)> {
     let pl = PiecewiseLinear {
         rebound_low: 3480.0,
         rebound_high: 1424.0,
@@ -207,7 +205,7 @@ fn data_of_another_model_are_reported_as_a_misfit() {
         compression_high: 909.0,
         knee: 0.26,
     };
-    let runs: Vec<(String, Vec<[f64; 3]>)> = [0.1, 0.52, 1.0]
+    [0.1, 0.52, 1.0]
         .iter()
         .enumerate()
         .map(|(k, &v)| {
@@ -215,7 +213,15 @@ fn data_of_another_model_are_reported_as_a_misfit() {
                 synth::sine_run_of(&pl, &test_at(v, 0.025, 2.0, 500.0, 2.0), k as u64).unwrap();
             (format!("pl{k}"), rows)
         })
-        .collect();
+        .collect()
+}
+
+#[test]
+fn data_of_another_model_are_reported_as_a_misfit() {
+    // a piecewise-linear damper's loops have no hysteresis and no blow-off: the twin-tube
+    // fits them only roughly, and the report must say so
+    let dir = tempfile::tempdir().unwrap();
+    let runs = piecewise_runs();
     let mut free = three_free();
     free.push(self::free("a_max_bc", 1e-7, 1e-4));
     let f = fit_file(dir.path(), &runs, &hard(), free, 1);
@@ -236,22 +242,7 @@ fn data_of_another_model_are_reported_as_a_misfit() {
 #[test]
 fn too_few_points_to_judge_a_misfit_are_said_so() {
     let dir = tempfile::tempdir().unwrap();
-    let pl = PiecewiseLinear {
-        rebound_low: 3480.0,
-        rebound_high: 1424.0,
-        compression_low: 1072.0,
-        compression_high: 909.0,
-        knee: 0.26,
-    };
-    let runs: Vec<(String, Vec<[f64; 3]>)> = [0.1, 0.52, 1.0]
-        .iter()
-        .enumerate()
-        .map(|(k, &v)| {
-            let rows =
-                synth::sine_run_of(&pl, &test_at(v, 0.025, 2.0, 500.0, 2.0), k as u64).unwrap();
-            (format!("pl{k}"), rows)
-        })
-        .collect();
+    let runs = piecewise_runs();
     let mut f = fit_file(dir.path(), &runs, &hard(), three_free(), 1);
     f.solver.max_points_per_run = 10;
     f.validate().unwrap();

@@ -41,14 +41,7 @@ fn sections() -> [Analog; 2] {
 
 /// |H(f)| of the continuous band pass [–].
 pub fn magnitude(f: f64) -> f64 {
-    let w = TAU * f;
-    sections()
-        .iter()
-        .map(|s| {
-            let (re, im) = s.response(w);
-            re.hypot(im)
-        })
-        .product()
+    super::wk_filter::cascade_magnitude(&sections(), f)
 }
 
 /// The band-pass filter and the running sum of squares of its output.

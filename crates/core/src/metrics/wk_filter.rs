@@ -87,8 +87,13 @@ fn sections() -> [Analog; 4] {
 
 /// |Wk(f)| of the continuous weighting [–].
 pub fn magnitude(f: f64) -> f64 {
+    cascade_magnitude(&sections(), f)
+}
+
+/// The magnitude of a cascade of continuous sections at `f` [Hz] [–].
+pub(crate) fn cascade_magnitude(sections: &[Analog], f: f64) -> f64 {
     let w = TAU * f;
-    sections()
+    sections
         .iter()
         .map(|s| {
             let (re, im) = s.response(w);
