@@ -383,6 +383,15 @@ fn malformed_batch_files_say_what_to_fix() {
         ),
         "{e}"
     );
+    // one case that sets an object and a field inside it
+    let e = err(&format!(
+        r#"{{"name": "x", "base": {base}, "mode": "cases",
+            "variants": [{{"label": "a", "set": {{"road.height_m": 0.02, "road": {{"type": "flat"}}}}}}]}}"#
+    ));
+    assert!(
+        e.contains("at `variants[0].set`: sets both `road` and `road.height_m`"),
+        "{e}"
+    );
     let e = cross(
         r#"[{"path": "road.height_m", "values": [0.05]},
             {"path": "road", "values": [{"type": "flat"}]}]"#,

@@ -669,6 +669,18 @@ fn fields_that_stalled_the_integrator_have_a_range_that_check_names() {
             "dp_t",
         ),
         ("solver", serde_json::json!({"rtol": 1e-300}), "rtol"),
+        // the hostile pass's further fields
+        ("damper", twin("a1", 1e-300), "a1"),
+        ("damper", twin("a_max_ab", 1e300), "a_max_ab"),
+        ("damper", twin("a_const_ab", 1e6), "a_const_ab"),
+        ("damper", twin("mu", 1e6), "mu"),
+        ("damper", twin("l", 1e300), "`damper.params.l`"),
+        (
+            "damper",
+            serde_json::json!({"model": "piecewise_linear", "rebound_low": 1e300, "rebound_high": 1400,
+                               "compression_low": 1000, "compression_high": 900, "knee": 0.26}),
+            "rebound_low",
+        ),
     ];
     for (key, value, field) in cases {
         let mut sc = crate::util::bump("s");
@@ -820,4 +832,19 @@ fn the_rig_csv_is_streamed_in_bounded_memory() {
     ))
     .count();
     assert_eq!(rows, 500_001 + 1, "header and every sample");
+}
+
+/// `rig --amplitude` has the range of `fv --amplitude` (1e-300 printed 300 zeros and ran at
+/// exit 0 with every result 0).
+#[test]
+fn the_rig_amplitude_has_a_range() {
+    let dir = tempfile::tempdir().unwrap();
+    for a in ["1e-300", "1e-20", "2"] {
+        let e = qcar_err(dir.path(), &["rig", "--amplitude", a, "--frequency", "1"]);
+        assert!(
+            e.contains("--amplitude") && e.contains("0.1 mm"),
+            "{a}: {e}"
+        );
+        assert!(!e.contains("00000000"), "{a}: {e}");
+    }
 }

@@ -11,8 +11,9 @@
 //!    gets a `_` after its stem (`COM1_.json`);
 //! 4. a name changed by 1–3 (it lost characters: `a b` and `a/b` would both be `a_b`), or
 //!    longer than [`MAX_LEN`] bytes (cut: file systems refuse names over 255 bytes), ends in
-//!    `~` and 8 hex digits of a hash of the whole name, so that two names never share a file
-//!    name (`Москва` is `______~…`, `Лондон` another `______~…`).
+//!    `~` and 16 hex digits of a 64-bit hash of the whole name, so that two names share a
+//!    file name only by a collision of that hash (`Москва` is `______~…`, `Лондон` another
+//!    `______~…`).
 //!
 //! A plain name is its own file name. Names that differ only in case stay apart only on
 //! file systems that keep case apart; the callers that name several outputs in one folder (a
@@ -63,8 +64,8 @@ pub fn file_name(name: &str) -> String {
     // (`Москва` and `Лондон` both sanitise to `______`)
     if lossy || out.len() > MAX_LEN {
         // ASCII only by now: any byte index is a char boundary
-        out.truncate(MAX_LEN - 9);
-        out.push_str(&format!("~{:08x}", fnv1a32(name.as_bytes())));
+        out.truncate(MAX_LEN - 17);
+        out.push_str(&format!("~{:016x}", fnv1a64(name.as_bytes())));
     }
     out
 }
@@ -87,12 +88,14 @@ pub fn collision_key(file_name: &str) -> String {
     file_name.to_ascii_lowercase()
 }
 
-/// FNV-1a, 32 bit: a stable hash that tells long names apart.
-fn fnv1a32(bytes: &[u8]) -> u32 {
-    let mut h: u32 = 0x811c_9dc5;
+/// FNV-1a, 64 bit: a stable hash that tells names apart (32 bits were too few: a search
+/// found two names of one sanitised form with one hash; 64 bits leave an accidental
+/// collision at about one in 10¹⁹ for a pair).
+fn fnv1a64(bytes: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     for b in bytes {
-        h ^= u32::from(*b);
-        h = h.wrapping_mul(0x0100_0193);
+        h ^= u64::from(*b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
     }
     h
 }
@@ -172,7 +175,7 @@ mod tests {
             let f = file_name(name);
             assert_eq!(
                 f,
-                format!("{kept}~{:08x}", fnv1a32(name.as_bytes())),
+                format!("{kept}~{:016x}", fnv1a64(name.as_bytes())),
                 "{name:?}"
             );
         }
@@ -182,6 +185,8 @@ mod tests {
         assert_ne!(file_name("a b"), file_name("a/b"));
         assert_ne!(file_name("a b"), file_name("a_b"));
         assert_ne!(file_name("con"), file_name("con_"));
+        // two names of one sanitised form whose 32-bit hashes collided
+        assert_ne!(file_name("m+}^(%!&]^{"), file_name("m{}{,*[ &%+"));
         let long = "x".repeat(300);
         let f = file_name(&long);
         assert_eq!(f.len(), MAX_LEN);

@@ -79,7 +79,30 @@ impl PiecewiseLinear {
         positive("rebound_high", self.rebound_high, "N s/m")?;
         positive("compression_low", self.compression_low, "N s/m")?;
         positive("compression_high", self.compression_high, "N s/m")?;
-        positive("knee", self.knee, "m/s")
+        positive("knee", self.knee, "m/s")?;
+        // the linear damper's range for each slope (1e300 stalled the integrator at t = 0)
+        for (field, c) in [
+            ("rebound_low", self.rebound_low),
+            ("rebound_high", self.rebound_high),
+            ("compression_low", self.compression_low),
+            ("compression_high", self.compression_high),
+        ] {
+            if c > MAX_LINEAR_C_N_S_M {
+                return Err(InvalidValue::new(
+                    field,
+                    crate::error::positive_value(c),
+                    format!("a slope of at most {MAX_LINEAR_C_N_S_M:e} N s/m"),
+                ));
+            }
+        }
+        if self.knee > 100.0 {
+            return Err(InvalidValue::new(
+                "knee",
+                crate::error::positive_value(self.knee),
+                "a knee velocity of at most 100 m/s",
+            ));
+        }
+        Ok(())
     }
 
     /// Force [N] and slope `dF/dv` [N s/m] at stroke velocity `v`.

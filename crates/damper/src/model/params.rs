@@ -285,7 +285,52 @@ impl TwinTubeParams {
         }
         // physical ranges that catch a unit slip and an absurd value (1e300 failed at t = 0
         // with "step size underflow", naming no field; docs/reliability.md)
-        let ranges: [(&'static str, f64, (f64, f64), &'static str); 6] = [
+        // the constant areas the file gives (the δ0 rule's are checked through δ0 below)
+        let [ca_ab, ca_ba, ca_bc, ca_cb] = [
+            self.a_const_ab,
+            self.a_const_ba,
+            self.a_const_bc,
+            self.a_const_cb,
+        ]
+        .map(|a| a.unwrap_or(0.0));
+        let ranges: [(&'static str, f64, (f64, f64), &'static str); 18] = [
+            ("l", self.l, (1e-3, 2.0), "a half-stroke [m] (1 mm to 2 m)"),
+            ("a1", self.a1, (1e-8, 1.0), "an annulus area [m²]"),
+            ("a2", self.a2, (1e-8, 1.0), "a piston area [m²]"),
+            ("a_max_ab", self.a_max_ab, (1e-12, 1.0), "a valve area [m²]"),
+            ("a_max_ba", self.a_max_ba, (1e-12, 1.0), "a valve area [m²]"),
+            ("a_max_bc", self.a_max_bc, (1e-12, 1.0), "a valve area [m²]"),
+            ("a_max_cb", self.a_max_cb, (1e-12, 1.0), "a valve area [m²]"),
+            (
+                "a_const_ab",
+                ca_ab,
+                (0.0, 1.0),
+                "a constant (bleed) area [m²]",
+            ),
+            (
+                "a_const_ba",
+                ca_ba,
+                (0.0, 1.0),
+                "a constant (bleed) area [m²]",
+            ),
+            (
+                "a_const_bc",
+                ca_bc,
+                (0.0, 1.0),
+                "a constant (bleed) area [m²]",
+            ),
+            (
+                "a_const_cb",
+                ca_cb,
+                (0.0, 1.0),
+                "a constant (bleed) area [m²]",
+            ),
+            (
+                "mu",
+                self.mu,
+                (1e-12, 1e-2),
+                "a valve compliance [1/Pa] (the paper's is 1e-5, 1/bar)",
+            ),
             (
                 "p0",
                 self.p0,
@@ -323,7 +368,7 @@ impl TwinTubeParams {
                 return Err(InvalidValue::new(
                     field,
                     crate::error::positive_value(value),
-                    format!("{what} from {lo:e} to {hi:e}"),
+                    format!("{what} from {} to {}", bound(lo), bound(hi)),
                 ));
             }
         }
@@ -352,16 +397,19 @@ impl TwinTubeParams {
             ));
         }
         let fractions = [
-            ("delta0", self.delta0, f64::INFINITY),
+            ("delta0", self.delta0, 10.0),
             ("delta1", self.delta1, 1.0),
             ("delta2", self.delta2, 1.0),
         ];
         for (field, value, max) in fractions {
             if !(value.is_finite() && value >= 0.0 && value <= max) {
-                let allowed = if max.is_finite() {
+                let allowed = if max == 1.0 {
                     "a fraction in [0, 1]".to_string()
                 } else {
-                    "a finite value >= 0".to_string()
+                    format!(
+                        "a finite value >= 0, at most {max} (the constant areas' share of \
+                             the maximum)"
+                    )
                 };
                 return Err(InvalidValue::new(field, value, allowed));
             }
@@ -398,6 +446,15 @@ impl TwinTubeParams {
             }
         }
         Ok(())
+    }
+}
+
+/// A range's bound as a message shows it: `0`, `0.5`, `1000`, `1e-12`, `1e8`.
+fn bound(v: f64) -> String {
+    if v == 0.0 || (1e-3..1e4).contains(&v.abs()) {
+        v.to_string()
+    } else {
+        format!("{v:e}")
     }
 }
 

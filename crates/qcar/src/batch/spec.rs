@@ -560,6 +560,7 @@ fn cross_cases(variants: Value) -> Result<(Vec<String>, Vec<Pending>)> {
                     for p in c.set.keys() {
                         parse_path(p).with_context(|| format!("at `{at}.set`"))?;
                     }
+                    nested_paths(&format!("{at}.set"), c.set.keys())?;
                     Choice {
                         label: c.label,
                         set: c.set.into_iter().collect(),
@@ -633,6 +634,33 @@ fn cross_cases(variants: Value) -> Result<(Vec<String>, Vec<Pending>)> {
         })
         .collect();
     Ok((columns, cases))
+}
+
+/// Refuses one `set` that sets a field and an object holding it (`road` and
+/// `road.height_m`): one value would override the other, and the results' columns would show
+/// one that never ran.
+fn nested_paths<'a>(at: &str, paths: impl Iterator<Item = &'a String>) -> Result<()> {
+    let parsed: Vec<(&String, Vec<qcar_core::formats::json_path::PathStep>)> = paths
+        .map(|p| (p, parse_path(p).unwrap_or_default()))
+        .collect();
+    for (i, (pa, sa)) in parsed.iter().enumerate() {
+        for (pb, sb) in &parsed[i + 1..] {
+            let n = sa.len().min(sb.len());
+            if sa[..n] == sb[..n] {
+                let (outer, inner) = if sa.len() <= sb.len() {
+                    (pa, pb)
+                } else {
+                    (pb, pa)
+                };
+                bail!(
+                    "at `{at}`: sets both `{outer}` and `{inner}`, which lies inside it: one \
+                     value would override the other, and the results would show one that never \
+                     ran; set the field in one place"
+                );
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Refuses two axes that set one field (or one sets a field inside an object the other
@@ -712,6 +740,7 @@ fn listed_cases(variants: Value) -> Result<(Vec<String>, Vec<Pending>)> {
                 columns.push(p.clone());
             }
         }
+        nested_paths(&format!("variants[{k}].set"), c.set.keys())?;
     }
     let cases = specs
         .into_iter()

@@ -66,6 +66,8 @@ pub fn run(env: &qcar_core::Env, args: &FmuArgs) -> Result<()> {
     let library = fmu::find_library(args.library.as_deref())?;
     fmu::check_library(&library)?;
     fmu::check_out(&out, &[&args.damper, &library])?;
+    // the leftover of a killed packing beside the FMU is named
+    super::warn_stale(&[qcar_core::formats::atomic::AtomicFile::folder(&out).to_path_buf()]);
     let spec = qcar_fmu::FmuSpec {
         guid: fmu::guid_of(&damper, &model_name, args.rtol),
         model_name,

@@ -210,6 +210,16 @@ fn settings(env: &qcar_core::Env, args: &RigArgs) -> Result<RigSettings> {
         if args.cycles == 0 {
             bail!("--cycles 0: at least one cycle is needed");
         }
+        // the amplitude `qcar fv` allows: 0.1 mm (a stroke a dyno can impose) to 1 m
+        let min = crate::fv::MIN_AMPLITUDE_M;
+        if !(a.is_finite() && (min..=1.0).contains(&a)) {
+            return Err(damper::InvalidValue::new(
+                "--amplitude",
+                damper::error::positive_value(a),
+                format!("a stroke amplitude from {min} m (0.1 mm) to 1 m"),
+            )
+            .into());
+        }
         // the run's duration is cycles / f: a frequency that makes it infinite is the
         // frequency's error, not the duration's
         let max = damper::rig::MAX_DURATION_S;
