@@ -848,3 +848,39 @@ fn the_rig_amplitude_has_a_range() {
         assert!(!e.contains("00000000"), "{a}: {e}");
     }
 }
+
+/// A road feature far shorter than a tyre's contact patch (a bump of 1e-12 m, a sine of 1e-9
+/// m wavelength) is refused by `check`, naming its field, instead of running into the step
+/// limit for up to two minutes.
+#[test]
+fn road_features_have_a_shortest_length() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    for (road, field) in [
+        (
+            serde_json::json!({"type": "cosine_bump", "height_m": 0.05, "length_m": 1e-12, "position_m": 3}),
+            "road.length_m",
+        ),
+        (
+            serde_json::json!({"type": "sine", "amplitude_m": 0.01, "wavelength_m": 1e-9}),
+            "road.wavelength_m",
+        ),
+        (
+            serde_json::json!({"type": "pothole", "depth_m": 0.05, "length_m": 1e-7, "position_m": 3}),
+            "road.length_m",
+        ),
+    ] {
+        let mut sc = crate::util::bump("s");
+        sc["road"] = road.clone();
+        std::fs::write(d.join("s.json"), sc.to_string()).unwrap();
+        let start = std::time::Instant::now();
+        let out = crate::util::qcar(d, &["check", "s.json"]);
+        let text = String::from_utf8_lossy(&out.stdout).into_owned();
+        assert!(!out.status.success(), "{road}: {text}");
+        assert!(
+            text.contains(&format!("`{field}`")) && text.contains("1 mm"),
+            "{road}: {text}"
+        );
+        assert!(start.elapsed().as_secs_f64() < 5.0);
+    }
+}

@@ -60,6 +60,25 @@ pub(crate) fn check_finite(field: &str, value: f64, unit: &str) -> Result<(), In
 
 /// `|value|` must be at most `max` (`value` already checked finite); `what` says what the
 /// limit is, e.g. `a feature height [m]`.
+/// A length of a road feature must be at least [`crate::road::MIN_FEATURE_LENGTH_M`]: a bump
+/// of 1e-12 m or a sine of 1e-9 m wavelength (checked only as > 0) ran for up to two minutes
+/// into the step limit, naming no field.
+pub(crate) fn check_feature_length(field: &str, value: f64) -> Result<(), InvalidValue> {
+    let min = crate::road::MIN_FEATURE_LENGTH_M;
+    if value >= min {
+        Ok(())
+    } else {
+        Err(InvalidValue::new(
+            field,
+            damper::error::positive_value(value),
+            format!(
+                "a length of at least {min} m (1 mm: a road feature far shorter than a tyre's \
+                 contact patch, which the point-follower tyre cannot represent)"
+            ),
+        ))
+    }
+}
+
 pub(crate) fn check_at_most(
     field: &str,
     value: f64,

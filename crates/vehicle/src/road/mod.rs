@@ -29,7 +29,8 @@ use damper::{Cancel, InvalidValue};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{
-    check_at_most, check_finite, check_non_negative, check_non_zero, check_positive,
+    check_at_most, check_feature_length, check_finite, check_non_negative, check_non_zero,
+    check_positive,
 };
 use features::{CosineBumpRoad, FlatRoad, PotholeRoad, RampRoad, SequenceRoad, SineRoad, StepRoad};
 use iso8608::{Iso8608Road, Iso8608Spec};
@@ -310,7 +311,8 @@ impl RoadSpec {
                     MAX_FEATURE_HEIGHT_M,
                     FEATURE_HEIGHT,
                 )?;
-                check_positive("wavelength_m", *wavelength_m, "[m]")
+                check_positive("wavelength_m", *wavelength_m, "[m]")?;
+                check_feature_length("wavelength_m", *wavelength_m)
             }
             RoadSpec::CosineBump {
                 height_m,
@@ -320,6 +322,7 @@ impl RoadSpec {
                 check_non_zero("height_m", *height_m, "[m]")?;
                 check_at_most("height_m", *height_m, MAX_FEATURE_HEIGHT_M, FEATURE_HEIGHT)?;
                 check_positive("length_m", *length_m, "[m]")?;
+                check_feature_length("length_m", *length_m)?;
                 check_non_negative("position_m", *position_m, "[m]")
             }
             RoadSpec::Pothole {
@@ -331,6 +334,7 @@ impl RoadSpec {
                 check_positive("depth_m", *depth_m, "[m]")?;
                 check_at_most("depth_m", *depth_m, MAX_FEATURE_HEIGHT_M, FEATURE_HEIGHT)?;
                 check_positive("length_m", *length_m, "[m]")?;
+                check_feature_length("length_m", *length_m)?;
                 check_non_negative("position_m", *position_m, "[m]")?;
                 check_non_negative("edge_m", *edge_m, "[m]")?;
                 if 2.0 * edge_m > *length_m {
@@ -362,6 +366,7 @@ impl RoadSpec {
             } => {
                 check_non_negative("position_m", *position_m, "[m]")?;
                 check_positive("length_m", *length_m, "[m]")?;
+                check_feature_length("length_m", *length_m)?;
                 check_non_zero("height_m", *height_m, "[m]")?;
                 check_at_most(
                     "height_m",
@@ -557,6 +562,9 @@ pub const MAX_HEIGHT_M: f64 = 1e4;
 /// sine road [m]: ten times a 1 m wall, beyond which a quarter car's point tyre means
 /// nothing (a 1e9 m bump failed inside the integrator without naming the field).
 pub const MAX_FEATURE_HEIGHT_M: f64 = 10.0;
+
+/// Shortest length of a bump, pothole or ramp, or wavelength of a sine road [m]: 1 mm.
+pub const MIN_FEATURE_LENGTH_M: f64 = 1e-3;
 
 /// What [`MAX_FEATURE_HEIGHT_M`] bounds, for the messages.
 const FEATURE_HEIGHT: &str =
