@@ -323,9 +323,49 @@ fn a_killed_run_leaves_a_partial_log_that_recover_makes_readable() {
     let stats = summary.stats.unwrap();
     let span = (stats.message_end_time - stats.message_start_time) as f64 * 1e-9;
     assert!(span > 0.5, "{span} s recovered");
+    // the killed run's tail is called torn, never damage, and the log says what was dropped
+    assert!(stdout.contains("the run was killed writing it"), "{stdout}");
+    assert!(!String::from_utf8_lossy(&out.stderr).contains("damaged"));
+    assert!(
+        meta.get("dropped").is_some_and(|m| m.contains("bytes")),
+        "{meta:?}"
+    );
     // recover does not overwrite
     let again = qcar(d, &["recover", "o/long.mcap.partial"]);
     assert!(!again.status.success());
+
+    // 4 KiB of zeros over a record boundary in the middle of the same partial log: damage,
+    // said as such with the byte it is at, everything before it kept (it was called the
+    // killed run's tail, exit 0, half the log dropped without a warning)
+    let mut at = 8;
+    let mut boundaries = Vec::new();
+    while at + 9 <= raw.len() {
+        let len = u64::from_le_bytes(raw[at + 1..at + 9].try_into().unwrap());
+        if len == u64::MAX || at as u64 + 9 + len > raw.len() as u64 {
+            break;
+        }
+        boundaries.push(at);
+        at += 9 + len as usize;
+    }
+    assert!(boundaries.len() > 10, "{} records", boundaries.len());
+    let mid = boundaries[boundaries.len() / 2];
+    let mut zeroed = raw.clone();
+    zeroed[mid - 100..mid + 3996].fill(0);
+    std::fs::write(d.join("o/zeroed.mcap.partial"), &zeroed).unwrap();
+    let out = qcar(d, &["recover", "o/zeroed.mcap.partial"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("zeroed.mcap.partial is damaged (at byte "),
+        "{stderr}"
+    );
+    let bytes = std::fs::read(d.join("o/zeroed.mcap")).unwrap();
+    let (kept, meta) = check_indexed_mcap(&bytes);
+    assert!(kept > 0 && kept < n, "{kept} of {n}");
+    assert!(
+        meta.get("damaged").is_some_and(|m| m.contains("at byte")),
+        "{meta:?}"
+    );
 
     // the next run of the same output: the stale partial log is moved aside and reported
     std::fs::remove_file(d.join("o/long.mcap")).unwrap();

@@ -186,10 +186,14 @@ pub struct Recovered {
     pub span_ns: Option<(u64, u64)>,
     /// Bytes of the input after the last complete record, dropped (the unfinished chunk).
     pub dropped_bytes: u64,
+    /// What the dropped bytes were, when nothing was damaged.
+    pub tail: Tail,
     /// Why reading stopped at damaged data before the end of the input, if it did (a chunk
-    /// whose CRC does not match, a record longer than the file or than
-    /// [`MAX_RECORD_BYTES`]): nothing after it was recovered. `None` when reading ended at
-    /// the end of the file or at the unfinished record of a killed run.
+    /// whose CRC does not match; a record that cannot be where it is: zeroed or overwritten
+    /// bytes, a footer in mid-file, a chunk whose length disagrees with its header, a length
+    /// over [`MAX_RECORD_BYTES`]), with the byte where it is: nothing after it was
+    /// recovered. `None` when reading ended at the end of the file or at a torn tail
+    /// ([`Tail`]).
     pub damaged: Option<String>,
 }
 
@@ -251,10 +255,12 @@ pub fn recover(files: &Files, input: &Path, output: &Path) -> Result<Recovered> 
     if let Err(std::fs::TryLockError::WouldBlock) = file.try_lock_shared() {
         return Err(Error::StillWritten { path: input.into() });
     }
-    let kept = last_complete_record_end(&mut file, meta.len()).map_err(read_error)?;
+    let scan = scan_records(&mut file, meta.len()).map_err(read_error)?;
+    let kept = scan.end;
     io::Seek::rewind(&mut file).map_err(read_error)?;
     // only the complete records are read: the unfinished last one of a killed run (a chunk
-    // whose header still holds placeholder lengths) is dropped, not read as damage
+    // whose header still holds placeholder lengths) is dropped, not read as damage; damage
+    // the walk found ends the reading where it is
     let mut file = file.take(kept);
 
     let tmp = AtomicFile::create(files, output, ".qcar-", ".mcap.tmp").map_err(|cause| {
@@ -287,7 +293,7 @@ pub fn recover(files: &Files, input: &Path, output: &Path) -> Result<Recovered> 
     let mut channels: HashMap<u16, u16> = HashMap::new();
     let mut messages = 0u64;
     let mut span: Option<(u64, u64)> = None;
-    let mut damaged = None;
+    let mut damaged = scan.damage.clone();
     while let Some(event) = reader.next_event() {
         let record = match event {
             Ok(mcap::sans_io::LinearReadEvent::ReadRequest(need)) => {
@@ -310,6 +316,8 @@ pub fn recover(files: &Files, input: &Path, output: &Path) -> Result<Recovered> 
                 break;
             }
         };
+        // a CRC or other error inside the complete records is reported before the walk's
+        // damage, which lies after it
         match record {
             mcap::records::Record::Schema { header, data } => {
                 let id = writer
@@ -361,7 +369,7 @@ pub fn recover(files: &Files, input: &Path, output: &Path) -> Result<Recovered> 
             _ => {}
         }
     }
-    let status = std::collections::BTreeMap::from([
+    let mut status = std::collections::BTreeMap::from([
         ("status".to_string(), "recovered".to_string()),
         ("recovered_from".to_string(), input.display().to_string()),
         ("messages".to_string(), messages.to_string()),
@@ -370,6 +378,13 @@ pub fn recover(files: &Files, input: &Path, output: &Path) -> Result<Recovered> 
             env!("CARGO_PKG_VERSION").to_string(),
         ),
     ]);
+    match &damaged {
+        Some(why) => status.insert("damaged".to_string(), why.clone()),
+        None => status.insert(
+            "dropped".to_string(),
+            format!("{} bytes: {}", meta.len() - kept, scan.tail.describe()),
+        ),
+    };
     writer
         .write_metadata(&mcap::records::Metadata {
             name: "qcar".into(),
@@ -386,37 +401,235 @@ pub fn recover(files: &Files, input: &Path, output: &Path) -> Result<Recovered> 
         messages,
         span_ns: span,
         dropped_bytes: meta.len() - kept,
+        tail: scan.tail,
         damaged,
     })
 }
 
-/// The end [bytes from the start] of the last complete record of an MCAP file of `len`
-/// bytes (after the magic), found by reading each record's header and seeking over its
-/// body: a record is an opcode byte, a little-endian u64 length and that many bytes.
-fn last_complete_record_end(file: &mut File, len: u64) -> io::Result<u64> {
+/// How the complete records of a partial log end: what [`recover`] found after them.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Tail {
+    /// The file is a finished MCAP file (a footer and the closing magic): nothing dropped.
+    Finished,
+    /// The file ends after a complete record: nothing dropped.
+    Clean,
+    /// A chunk the writer had started and not finished (its length still the writer's
+    /// placeholder): a run killed while writing it.
+    UnfinishedChunk,
+    /// The file ends inside a record (or inside a record's 9-byte header): a run killed
+    /// while the operating system was writing it, or a copy cut short.
+    CutRecord,
+    /// Only zeros follow (a file system that had grown the file and not yet written it when
+    /// the machine stopped).
+    Zeros,
+}
+
+impl Tail {
+    /// What the dropped bytes were, for the recover report.
+    pub fn describe(&self) -> &'static str {
+        match self {
+            Tail::Finished | Tail::Clean => "nothing",
+            Tail::UnfinishedChunk => "an unfinished chunk: the run was killed writing it",
+            Tail::CutRecord => {
+                "the file ends inside a record: the run was killed writing it, or the file \
+                 was cut short"
+            }
+            Tail::Zeros => "zeros only: the machine stopped before the file system wrote them",
+        }
+    }
+}
+
+/// The complete records of a log: where they end and what follows them.
+#[derive(Debug, Clone, PartialEq, Eq)]
+struct Scan {
+    /// The end [bytes from the start of the file] of the last complete record.
+    end: u64,
+    /// What follows `end` when the file holds nothing damaged before its end.
+    tail: Tail,
+    /// Damage found at `end` (a record that cannot be there): nothing after `end` is read.
+    damage: Option<String>,
+}
+
+/// MCAP's record opcodes (the specification's 0x01 … 0x0F).
+mod op {
+    pub const HEADER: u8 = 0x01;
+    pub const FOOTER: u8 = 0x02;
+    pub const CHUNK: u8 = 0x06;
+    pub const MESSAGE_INDEX: u8 = 0x07;
+    pub const LAST: u8 = 0x0f;
+    /// Opcodes from here on are private records of other writers (skipped by readers).
+    pub const PRIVATE: u8 = 0x80;
+}
+
+/// Walks the records of an MCAP file of `len` bytes (after the magic) by their headers (an
+/// opcode byte, a little-endian u64 length, that many bytes), reading only the headers and
+/// seeking over the bodies, and tells a torn tail (what a killed run or a cut copy leaves,
+/// see [`Tail`]) from damage in the middle: an opcode MCAP does not define (0x00, 0x10 …
+/// 0x7F: zeros or overwritten bytes), a header record after the start, a footer that is not
+/// the file's last record, a chunk or message index whose length disagrees with the sizes
+/// inside it, or a length over [`MAX_RECORD_BYTES`] that is not the writer's placeholder.
+fn scan_records(file: &mut File, len: u64) -> io::Result<Scan> {
     use std::io::{Read as _, Seek as _, SeekFrom};
     let mut at = mcap::MAGIC.len() as u64;
+    let torn = |at, tail| Scan {
+        end: at,
+        tail,
+        damage: None,
+    };
+    let damaged = |at, why: String| Scan {
+        end: at,
+        tail: Tail::CutRecord,
+        damage: Some(format!("at byte {at} of {len}: {why}")),
+    };
     loop {
-        let mut header = [0u8; 9];
-        if at + 9 > len {
-            // a finished file ends in the magic again: nothing of it is dropped
-            let mut end = [0u8; 8];
-            if len - at == 8 {
-                file.seek(SeekFrom::Start(at))?;
-                file.read_exact(&mut end)?;
-                if end[..] == mcap::MAGIC[..] {
-                    return Ok(len);
-                }
-            }
-            return Ok(at);
+        if at == len {
+            return Ok(torn(at, Tail::Clean));
         }
+        if only_zeros(file, at, len)? {
+            return Ok(torn(at, Tail::Zeros));
+        }
+        if len - at < 9 {
+            return Ok(torn(at, Tail::CutRecord));
+        }
+        let mut header = [0u8; 9];
         file.seek(SeekFrom::Start(at))?;
         file.read_exact(&mut header)?;
-        let mut body = [0u8; 8];
-        body.copy_from_slice(&header[1..]);
-        match (at + 9).checked_add(u64::from_le_bytes(body)) {
-            Some(end) if end <= len => at = end,
-            _ => return Ok(at),
+        let opcode = header[0];
+        let mut length = [0u8; 8];
+        length.copy_from_slice(&header[1..]);
+        let length = u64::from_le_bytes(length);
+        let body = at + 9;
+        let fits = body.checked_add(length).is_some_and(|end| end <= len);
+        if opcode == 0 || (op::LAST < opcode && opcode < op::PRIVATE) {
+            return Ok(damaged(
+                at,
+                format!("{opcode:#04x} is not an MCAP record (zeroed or overwritten bytes)"),
+            ));
+        }
+        match opcode {
+            op::HEADER if at != mcap::MAGIC.len() as u64 => {
+                return Ok(damaged(at, "a second header record".to_string()));
+            }
+            op::FOOTER => {
+                // a footer (20 bytes) is the last record, followed only by the magic
+                let end = body + 20;
+                if length == 20 && end + 8 == len {
+                    let mut magic = [0u8; 8];
+                    file.seek(SeekFrom::Start(end))?;
+                    file.read_exact(&mut magic)?;
+                    if magic[..] == mcap::MAGIC[..] {
+                        return Ok(torn(len, Tail::Finished));
+                    }
+                }
+                if len - at <= 9 + 20 + 8 && length == 20 {
+                    // the footer or the magic after it cut short: a finish that was killed
+                    return Ok(torn(at, Tail::CutRecord));
+                }
+                return Ok(damaged(
+                    at,
+                    format!(
+                        "a footer record {} bytes before the end of the file",
+                        len - at
+                    ),
+                ));
+            }
+            op::CHUNK if length == u64::MAX => return Ok(torn(at, Tail::UnfinishedChunk)),
+            op::CHUNK => {
+                // start, end time, uncompressed size (3 × u64), CRC (u32), the compression
+                // (u32 length + name), the compressed size (u64), then the records
+                let mut fixed = [0u8; 32];
+                if len - body < 32 {
+                    return Ok(torn(at, Tail::CutRecord));
+                }
+                file.read_exact(&mut fixed)?;
+                let name_len = u64::from(u32::from_le_bytes(fixed[28..32].try_into().unwrap()));
+                let Some(size_at) = (32 + name_len).checked_add(body) else {
+                    return Ok(damaged(at, "a chunk with a bogus compression name".into()));
+                };
+                if name_len > 64 || (fits && 32 + name_len + 8 > length) {
+                    return Ok(damaged(
+                        at,
+                        format!("a chunk whose compression name is {name_len} bytes long"),
+                    ));
+                }
+                if size_at + 8 > len {
+                    return Ok(torn(at, Tail::CutRecord));
+                }
+                let mut size = [0u8; 8];
+                file.seek(SeekFrom::Start(size_at))?;
+                file.read_exact(&mut size)?;
+                let compressed = u64::from_le_bytes(size);
+                if (32 + name_len + 8).checked_add(compressed) != Some(length) {
+                    return Ok(damaged(
+                        at,
+                        format!(
+                            "a chunk {length} bytes long whose header says {compressed} \
+                             bytes of records"
+                        ),
+                    ));
+                }
+                if !fits {
+                    return Ok(torn(at, Tail::CutRecord));
+                }
+            }
+            op::MESSAGE_INDEX if fits => {
+                // channel id (u16), the entries' byte length (u32), 16 bytes per entry
+                let mut fixed = [0u8; 6];
+                if length < 6 {
+                    return Ok(damaged(at, format!("a message index {length} bytes long")));
+                }
+                file.read_exact(&mut fixed)?;
+                let entries = u64::from(u32::from_le_bytes(fixed[2..6].try_into().unwrap()));
+                if entries + 6 != length || entries % 16 != 0 {
+                    return Ok(damaged(
+                        at,
+                        format!(
+                            "a message index {length} bytes long whose entries take \
+                             {entries} bytes"
+                        ),
+                    ));
+                }
+            }
+            _ => {}
+        }
+        if !fits {
+            if length > MAX_RECORD_BYTES as u64 {
+                return Ok(damaged(
+                    at,
+                    format!(
+                        "a record (opcode {opcode:#04x}) that declares {length} bytes, more \
+                         than the file holds and than any record qcar reads \
+                         ({MAX_RECORD_BYTES} bytes)"
+                    ),
+                ));
+            }
+            return Ok(torn(at, Tail::CutRecord));
+        }
+        at = body + length;
+    }
+}
+
+/// Whether the bytes of `file` from `at` to `len` are all zeros (and there is at least one).
+fn only_zeros(file: &mut File, at: u64, len: u64) -> io::Result<bool> {
+    use std::io::{Read as _, Seek as _, SeekFrom};
+    if at >= len {
+        return Ok(false);
+    }
+    file.seek(SeekFrom::Start(at))?;
+    let mut buf = [0u8; 1];
+    file.read_exact(&mut buf)?;
+    if buf[0] != 0 {
+        return Ok(false);
+    }
+    let mut rest = file.take(len - at - 1);
+    let mut block = vec![0u8; 64 << 10];
+    loop {
+        let n = rest.read(&mut block)?;
+        if n == 0 {
+            return Ok(true);
+        }
+        if block[..n].iter().any(|&b| b != 0) {
+            return Ok(false);
         }
     }
 }
@@ -618,6 +831,164 @@ mod tests {
         let e = recover(&Files::new(), live.path(), &dir.path().join("f.mcap")).unwrap_err();
         assert!(format!("{e:#}").contains("still being written"), "{e:#}");
         drop(live);
+    }
+
+    /// The offsets and opcodes of the records of an MCAP file (after the magic).
+    fn records(bytes: &[u8]) -> Vec<(usize, u8)> {
+        let mut at = 8;
+        let mut found = Vec::new();
+        while at + 9 <= bytes.len() - 8 {
+            let len = u64::from_le_bytes(bytes[at + 1..at + 9].try_into().unwrap()) as usize;
+            found.push((at, bytes[at]));
+            at += 9 + len;
+        }
+        found
+    }
+
+    fn recover_bytes(dir: &Path, name: &str, bytes: &[u8]) -> Recovered {
+        let input = dir.join(format!("{name}.mcap.partial"));
+        std::fs::write(&input, bytes).unwrap();
+        let r = recover(&Files::new(), &input, &dir.join(format!("{name}.mcap"))).unwrap();
+        assert_eq!(
+            recovered_messages(&dir.join(format!("{name}.mcap"))),
+            r.messages as usize
+        );
+        r
+    }
+
+    #[test]
+    fn damage_in_the_middle_is_told_from_a_torn_tail() {
+        let dir = tempfile::tempdir().unwrap();
+        let whole = small_mcap(2000);
+        let recs = records(&whole);
+        let chunks: Vec<usize> = recs
+            .iter()
+            .filter(|r| r.1 == op::CHUNK)
+            .map(|r| r.0)
+            .collect();
+        assert!(chunks.len() > 20, "{}", chunks.len());
+        let boundary = chunks[chunks.len() / 2];
+        // the messages of the chunks before `boundary`
+        let before = recover_bytes(dir.path(), "before", &whole[..boundary]);
+        assert_eq!(
+            (before.tail.clone(), before.damaged.clone()),
+            (Tail::Clean, None)
+        );
+        assert!(
+            before.messages > 500 && before.messages < 1500,
+            "{before:?}"
+        );
+
+        // 4 KiB of zeros over a record boundary (the hostile pass's case: it was called the
+        // unfinished tail of a killed run and half the log dropped without a warning)
+        for start in [boundary - 100, boundary, boundary - 1, boundary - 9] {
+            let mut zeroed = whole.clone();
+            zeroed[start..start + 4096].fill(0);
+            let r = recover_bytes(dir.path(), &format!("zeroed{start}"), &zeroed);
+            let why = r
+                .damaged
+                .clone()
+                .unwrap_or_else(|| panic!("{start}: {r:?}"));
+            assert!(why.contains("at byte "), "{why}");
+            assert!(r.messages <= before.messages, "{r:?}");
+            assert!(r.messages + 100 >= before.messages, "{r:?}");
+        }
+        // a bogus length: huge, a little too long, a little too short
+        for (i, bogus) in [0x0123_4567_89ab_cdef_u64, 1 << 40, 0]
+            .into_iter()
+            .enumerate()
+        {
+            let mut bad = whole.clone();
+            bad[boundary + 1..boundary + 9].copy_from_slice(&bogus.to_le_bytes());
+            let r = recover_bytes(dir.path(), &format!("length{i}"), &bad);
+            assert!(r.damaged.is_some(), "{bogus}: {r:?}");
+            assert_eq!(r.messages, before.messages, "{r:?}");
+        }
+        let true_len = u64::from_le_bytes(whole[boundary + 1..boundary + 9].try_into().unwrap());
+        for (i, bogus) in [true_len + 16, true_len - 16].into_iter().enumerate() {
+            let mut bad = whole.clone();
+            bad[boundary + 1..boundary + 9].copy_from_slice(&bogus.to_le_bytes());
+            let r = recover_bytes(dir.path(), &format!("near{i}"), &bad);
+            let why = r
+                .damaged
+                .clone()
+                .unwrap_or_else(|| panic!("{bogus}: {r:?}"));
+            assert!(why.contains("chunk"), "{why}");
+        }
+        // a footer record in mid-file
+        let mut footer = whole[..boundary].to_vec();
+        footer.push(op::FOOTER);
+        footer.extend_from_slice(&20u64.to_le_bytes());
+        footer.extend_from_slice(&[0u8; 20]);
+        footer.extend_from_slice(&whole[boundary..]);
+        let r = recover_bytes(dir.path(), "footer", &footer);
+        let why = r.damaged.clone().unwrap_or_else(|| panic!("{r:?}"));
+        assert!(why.contains("footer"), "{why}");
+        assert_eq!(r.messages, before.messages, "{r:?}");
+        // a second header
+        let mut header = whole[..boundary].to_vec();
+        header.extend_from_slice(&whole[8..recs[1].0]);
+        header.extend_from_slice(&whole[boundary..]);
+        let r = recover_bytes(dir.path(), "header", &header);
+        assert!(r.damaged.is_some(), "{r:?}");
+
+        // torn tails, not damage: zeros to the end of the file (a file system that grew the
+        // file and had not written it), a killed run's unfinished chunk
+        let mut zeros = whole[..boundary].to_vec();
+        zeros.extend_from_slice(&[0u8; 4096]);
+        let r = recover_bytes(dir.path(), "zeros", &zeros);
+        assert_eq!((r.tail.clone(), r.damaged.clone()), (Tail::Zeros, None));
+        assert_eq!((r.messages, r.dropped_bytes), (before.messages, 4096));
+        let mut killed = whole[..boundary].to_vec();
+        killed.push(op::CHUNK);
+        killed.extend_from_slice(&[0xff; 8]);
+        killed.extend_from_slice(&whole[boundary + 9..boundary + 3000]);
+        let r = recover_bytes(dir.path(), "killed", &killed);
+        assert_eq!(
+            (r.tail.clone(), r.damaged.clone()),
+            (Tail::UnfinishedChunk, None)
+        );
+        assert_eq!(r.messages, before.messages);
+        // a finished file
+        let r = recover_bytes(dir.path(), "finished", &whole);
+        assert_eq!(
+            (r.tail, r.damaged, r.dropped_bytes),
+            (Tail::Finished, None, 0)
+        );
+    }
+
+    #[test]
+    fn a_log_cut_at_any_byte_is_a_torn_tail_never_damage() {
+        // every cut of a finished file, from the first chunk to the end: the walk keeps the
+        // records before the cut and calls the rest torn; the messages kept only grow
+        let dir = tempfile::tempdir().unwrap();
+        let whole = small_mcap(300);
+        let path = dir.path().join("whole.mcap");
+        std::fs::write(&path, &whole).unwrap();
+        let mut file = File::open(&path).unwrap();
+        let recs = records(&whole);
+        let mut last_end = 0;
+        for cut in 9..=whole.len() as u64 {
+            let scan = scan_records(&mut file, cut).unwrap();
+            assert_eq!(scan.damage, None, "cut at {cut}: {scan:?}");
+            assert!(
+                scan.end <= cut && scan.end >= last_end,
+                "cut at {cut}: {scan:?}"
+            );
+            // the end is a record boundary, or the end of the file
+            assert!(
+                scan.end == cut || recs.iter().any(|r| r.0 as u64 == scan.end),
+                "cut at {cut}: {scan:?}"
+            );
+            last_end = scan.end;
+        }
+        assert_eq!(last_end, whole.len() as u64);
+        // and recovered: a few cuts, each as many messages as the chunks before it hold
+        for cut in [whole.len() / 3, whole.len() / 2 + 7, whole.len() - 9] {
+            let r = recover_bytes(dir.path(), &format!("cut{cut}"), &whole[..cut]);
+            assert!(r.damaged.is_none(), "{r:?}");
+            assert!(r.messages > 0, "{r:?}");
+        }
     }
 
     #[test]

@@ -46,8 +46,9 @@ pub fn run(env: &qcar_core::Env, args: &RecoverArgs) -> Result<()> {
         ));
     } else if r.dropped_bytes > 0 {
         outln!(
-            "dropped the last {} bytes (an unfinished record: the run was killed writing it)",
-            r.dropped_bytes
+            "dropped the last {} bytes ({})",
+            r.dropped_bytes,
+            r.tail.describe()
         );
     }
     outln!("mcap:    {}", r.output.display());
