@@ -675,6 +675,13 @@ fn fields_that_stalled_the_integrator_have_a_range_that_check_names() {
         ("damper", twin("a_const_ab", 1e6), "a_const_ab"),
         ("damper", twin("mu", 1e6), "mu"),
         ("damper", twin("l", 1e300), "`damper.params.l`"),
+        ("damper", twin("pk", 1e300), "`damper.params.pk`"),
+        // a map whose velocities are 1e-300 apart: a damping rate of 1e300 N s/m
+        (
+            "damper",
+            serde_json::json!({"model": "map", "table": [[-1, -1000], [0, 0], [1e-300, 10], [1, 1000]]}),
+            "table[2]",
+        ),
         (
             "damper",
             serde_json::json!({"model": "piecewise_linear", "rebound_low": 1e300, "rebound_high": 1400,
@@ -846,6 +853,81 @@ fn the_rig_amplitude_has_a_range() {
             "{a}: {e}"
         );
         assert!(!e.contains("00000000"), "{a}: {e}");
+    }
+}
+
+/// A stroke record of 1e300 s overflowed the sample count (a panic) and a frequency of 1e300 Hz
+/// stalled the integrator at t = 0: both are refused, naming the record's line or the option.
+#[test]
+fn the_rig_refuses_a_record_or_a_frequency_beyond_its_range() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(d.join("s.csv"), "t,x\n0,0\n1e300,0.01\n").unwrap();
+    let e = crate::util::qcar_err(d, &["rig", "--stroke", "s.csv"]);
+    assert!(e.contains("s.csv: line 3") && e.contains("1e5 s"), "{e}");
+    assert!(!e.contains("panicked"), "{e}");
+    for f in ["1e300", "501"] {
+        let e = crate::util::qcar_err(d, &["rig", "--amplitude", "0.01", "--frequency", f]);
+        assert!(
+            e.contains("--frequency") && e.contains("500 Hz"),
+            "{f}: {e}"
+        );
+    }
+}
+
+/// A run that cannot end within its step budget is refused by `check` before it starts,
+/// naming the field: a 1 mm sine at 100 m/s for 1000 s limits the step to 5 µs and needs at
+/// least 2e8 steps (the budget 5e7); a co-simulation step of 1e-9 s (a half-hour kerb strike)
+/// and 1e-5 s with 20 damper substeps over 2 km (4e7 physics steps × 20 = 8e8, the bound
+/// 4e8).
+#[test]
+fn a_run_beyond_its_step_budget_is_refused_before_it_starts() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let long_sine = crate::util::with(
+        crate::util::bump("s"),
+        serde_json::json!({
+            "road": {"type": "sequence", "sections": [
+                {"type": "cosine_bump", "height_m": 0.05, "length_m": 2, "position_m": 3},
+                {"type": "sine", "amplitude_m": 0.001, "wavelength_m": 0.001}]},
+            "speed_m_s": 100, "duration_s": 1000
+        }),
+    );
+    let kerb = || {
+        let text = std::fs::read_to_string(
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("../../scenarios/kerb_strike.json"),
+        )
+        .unwrap();
+        let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        v["damper"] = serde_json::json!({"model": "linear", "c_n_s_m": 1500});
+        v
+    };
+    let mut tiny_step = kerb();
+    tiny_step["co_simulation"]["step_s"] = serde_json::json!(1e-9);
+    let mut long_course = kerb();
+    long_course["co_simulation"]["step_s"] = serde_json::json!(1e-5);
+    long_course["course"]["length_m"] = serde_json::json!(2100);
+    long_course["co_simulation"]["damper_substeps"] = serde_json::json!(20);
+    long_course["duration_s"] = serde_json::json!(400);
+    for (sc, field, says) in [
+        (long_sine, "`road.sections[1].wavelength_m`", "budget"),
+        (tiny_step, "co_simulation.step_s", "1e-5"),
+        (long_course, "duration_s", "4e8"),
+    ] {
+        std::fs::write(d.join("s.json"), sc.to_string()).unwrap();
+        let start = std::time::Instant::now();
+        let out = crate::util::qcar(d, &["check", "s.json"]);
+        let text = String::from_utf8_lossy(&out.stdout).into_owned();
+        assert!(!out.status.success(), "{field}: {text}");
+        assert!(
+            text.contains(field) && text.contains(says),
+            "{field}: {text}"
+        );
+        assert!(start.elapsed().as_secs_f64() < 5.0);
+        // `run` refuses it as `check` does, before any step
+        let e = crate::util::qcar_err(d, &["run", "s.json", "--no-mcap", "--out", "o"]);
+        assert!(e.contains(field), "{field}: {e}");
     }
 }
 

@@ -767,7 +767,8 @@ fn an_output_that_would_overwrite_an_input_is_refused_before_the_fit() {
 
 /// Dyno data that are wrong in one way get the message of that way: a force that is 0 N
 /// everywhere (was "inf % of amplitude"), one stroke sample in mm (was "crosses its mean
-/// fewer than three times"), a sine record with a gap (was "not a sine").
+/// fewer than three times"), a sine record with a gap (was "not a sine"), forces × 1e290
+/// (passed `check`).
 #[test]
 fn wrong_dyno_data_get_the_message_of_what_is_wrong() {
     let dir = tempfile::tempdir().unwrap();
@@ -819,4 +820,16 @@ fn wrong_dyno_data_get_the_message_of_what_is_wrong() {
         .collect();
     let e = check("gap", gap);
     assert!(e.contains("a gap in the record"), "{e}");
+    // forces × 1e290 passed `check` (a unit slip of any size must not)
+    let huge: Vec<String> = rows
+        .iter()
+        .map(|r| {
+            let c = cols(r);
+            let f: f64 = c[2].trim().parse().unwrap();
+            format!("{},{},{:e}", c[0], c[1], f * 1e290)
+        })
+        .collect();
+    let e = check("huge", huge);
+    assert!(e.contains("huge.csv") && e.contains("1e6 N"), "{e}");
+    assert!(!e.contains("0000000000"), "{e}");
 }

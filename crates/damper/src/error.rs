@@ -233,6 +233,17 @@ pub enum SimError {
         /// The previous time [s].
         prev: f64,
     },
+    /// A stroke table's time beyond the longest rig run, [`crate::rig::MAX_DURATION_S`].
+    #[error(
+        "point {index}: time {t:e} s is beyond the longest rig run (allowed is a record of at \
+         most 1e5 s, about 28 h)"
+    )]
+    TableTooLong {
+        /// Index of the point (0-based).
+        index: usize,
+        /// Its time [s].
+        t: f64,
+    },
     /// The computation was cancelled ([`crate::Cancel`]) after the step that ended at
     /// `time`; `stats` counts the work done until then.
     #[error("cancelled at t = {time} s")]
@@ -252,7 +263,8 @@ impl SimError {
         match self {
             Self::TableNonFinite { index, .. }
             | Self::TableNotIncreasing { index, .. }
-            | Self::TableTooClose { index, .. } => Some(*index),
+            | Self::TableTooClose { index, .. }
+            | Self::TableTooLong { index, .. } => Some(*index),
             Self::TableNotFromZero(_) => Some(0),
             _ => None,
         }

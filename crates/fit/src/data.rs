@@ -11,6 +11,7 @@ use damper::rig::excitation::{Excitation, StrokeTable};
 use crate::error::{Error, Result};
 use crate::sine::{self, SineFit};
 use crate::spec::{FitFile, GasForce, MAX_PEAK_ROWS, PeakTableSpec, RunSpec, StrokeMode};
+use damper::model::map::{MAX_FORCE_N, MAX_SPEED_M_S};
 use qcar_core::formats::table_csv;
 
 /// Largest RMS deviation of a `sine` run's stroke from its fitted sine, as a fraction of
@@ -189,6 +190,16 @@ pub fn read_run(
             return Err(at_row(
                 k,
                 format!("column {} is not a finite number", c + 1),
+            ));
+        }
+        if r[2].abs() > MAX_FORCE_N {
+            return Err(at_row(
+                k,
+                format!(
+                    "force {} N: allowed is |F| ≤ {MAX_FORCE_N:e} N (1 MN, far beyond a \
+                     vehicle damper's kN: forces are in newtons)",
+                    damper::error::positive_value(r[2])
+                ),
             ));
         }
         if k > 0 && r[0] <= rows.rows[k - 1][0] {
@@ -383,6 +394,15 @@ pub fn read_peaks(files: &Files, spec: &PeakTableSpec, dir: &Path) -> Result<Pea
         }
         if !(fr.is_finite() && fc.is_finite()) {
             return Err(at("the forces must be finite numbers".into()));
+        }
+        if fr.abs().max(fc.abs()) > MAX_FORCE_N || v > MAX_SPEED_M_S {
+            return Err(at(format!(
+                "peak velocity {} m/s, forces {} N and {} N: allowed are velocities up to \
+                 {MAX_SPEED_M_S} m/s and |F| ≤ {MAX_FORCE_N:e} N (units: m/s and N)",
+                damper::error::positive_value(v),
+                damper::error::positive_value(fr),
+                damper::error::positive_value(fc)
+            )));
         }
         if !(fr > 0.0 && fc < 0.0) {
             return Err(at(format!(

@@ -104,6 +104,16 @@ use crate::suspension;
 /// Largest physics step [s] (validated): 2 ms was measured to fail (docs/ecosystem.md).
 pub const MAX_STEP_S: f64 = 1.0e-3;
 
+/// Smallest physics step [s] (validated): 10 µs, a hundredth of the default. A step of 1e-9 s
+/// made a kerb strike of a few seconds a half-hour run.
+pub const MIN_STEP_S: f64 = 1.0e-5;
+
+/// The most work an obstacle run may take, in physics steps times the damper's substeps:
+/// 4e8, a hundred million physics steps at the default 4 substeps (some four minutes at the
+/// 2.5 µs a step of the kerb strike; an hour's drive at the default 1 ms step is 3.6e6).
+/// Checked before the run, from its duration and step.
+pub const MAX_WORK_SUBSTEPS: f64 = 4.0e8;
+
 /// Default physics step [s] of an obstacle run ([`ObstacleSettings::step_s`]): the largest
 /// allowed, [`MAX_STEP_S`] (1 ms), the fastest that was measured to work.
 pub const DEFAULT_STEP_S: f64 = MAX_STEP_S;
@@ -363,11 +373,19 @@ impl ObstacleSettings {
             ));
         }
         Self::validate_step(self.step_s, self.damper_substeps)?;
-        if self.duration_s / self.step_s > 1e11 {
+        let work = self.duration_s / self.step_s * f64::from(self.damper_substeps);
+        if work > MAX_WORK_SUBSTEPS {
             return Err(InvalidValue::new(
                 "duration_s",
                 self.duration_s,
-                "at most 1e11 physics steps",
+                format!(
+                    "a run of at most {MAX_WORK_SUBSTEPS:e} physics steps × damper substeps \
+                     (here {:.3e} steps of {} s × {} substeps = {work:.3e}): a shorter \
+                     drive, a longer step_s or fewer damper_substeps",
+                    self.duration_s / self.step_s,
+                    self.step_s,
+                    self.damper_substeps
+                ),
             ));
         }
         if !self.start_m.is_finite() {
@@ -380,13 +398,14 @@ impl ObstacleSettings {
     /// `damper_substeps` (part of [`validate`](Self::validate); a caller that reads them from a
     /// section of its own checks them here first, to name that section).
     pub fn validate_step(step_s: f64, damper_substeps: u32) -> Result<(), InvalidValue> {
-        if !(step_s.is_finite() && step_s > 0.0 && step_s <= MAX_STEP_S) {
+        if !(step_s.is_finite() && (MIN_STEP_S..=MAX_STEP_S).contains(&step_s)) {
             return Err(InvalidValue::new(
                 "step_s",
                 step_s,
                 format!(
-                    "a physics step 0 < step_s <= {MAX_STEP_S} s (1 ms: a 2 ms co-simulation \
-                     step was measured to fail)"
+                    "a physics step {MIN_STEP_S:e} <= step_s <= {MAX_STEP_S} s (1 ms: a 2 ms \
+                     co-simulation step was measured to fail; 10 µs, a hundredth of it, is \
+                     as fine as a kerb strike needs)"
                 ),
             ));
         }

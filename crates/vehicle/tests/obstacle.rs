@@ -327,9 +327,28 @@ fn bad_input_names_the_field_and_what_is_allowed() {
         },
     );
     assert!(
-        t.contains("`step_s` = 0.002") && t.contains("0 < step_s <= 0.001 s"),
+        t.contains("`step_s` = 0.002") && t.contains("1e-5 <= step_s <= 0.001 s"),
         "{t}"
     );
+    // a floor: 1e-9 s made a kerb strike of a few seconds a half-hour run
+    let t = err_text(
+        &p,
+        &course,
+        10.0,
+        &ObstacleSettings {
+            step_s: 1e-9,
+            ..ok.clone()
+        },
+    );
+    assert!(t.contains("`step_s`") && t.contains("1e-5 <="), "{t}");
+    // the work bound: 1000 s at 10 µs with 4 substeps is 4e8 substeps (allowed), 1001 s not
+    let long = |duration_s: f64| ObstacleSettings {
+        step_s: 1e-5,
+        ..ObstacleSettings::new(duration_s)
+    };
+    assert!(long(1000.0).validate().is_ok());
+    let e = long(1001.0).validate().unwrap_err().to_string();
+    assert!(e.contains("`duration_s`") && e.contains("4e8"), "{e}");
 
     let t = err_text(&p, &course, 0.0, &ok);
     assert!(

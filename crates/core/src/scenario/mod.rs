@@ -291,6 +291,44 @@ fn check_road_size(file: &ScenarioFile) -> Result<()> {
 /// that leaves the road's data ([`vehicle::RoadSpec::data_span`]: an ISO 8608 road or a
 /// measured profile) and a EUSAMA run cut short of its sweep: each would report numbers of
 /// another test (a flat road, a flat continuation, a partial sweep) as this one's.
+/// Refuses, before it starts, a run that cannot end within its step budget: the road's
+/// shortest feature limits the step to half its passing time ([`Input::max_step_s`]), so the
+/// run needs at least `duration / limit` steps; more than `max_steps` (the budget the run
+/// gets) would end in the step limit after minutes, naming no field.
+fn check_step_budget(
+    file: &ScenarioFile,
+    input: &Input,
+    duration_s: f64,
+    max_steps: usize,
+) -> Result<()> {
+    let (Input::Road { speed_m_s, .. }, Some(limit)) = (input, input.max_step_s()) else {
+        return Ok(());
+    };
+    let least = duration_s / limit;
+    if least <= max_steps as f64 {
+        return Ok(());
+    }
+    let (field, length) = file
+        .road
+        .as_ref()
+        .and_then(|r| r.shortest_feature())
+        .unwrap_or_else(|| (String::new(), 2.0 * limit * speed_m_s));
+    let field = if field.is_empty() {
+        "road".to_string()
+    } else {
+        format!("road.{field}")
+    };
+    Err(Error::message(format!(
+        "`{field}`: the road's shortest feature, {length:.3e} m, passes in {:.3e} s at \
+         `speed_m_s` = {speed_m_s} m/s and limits the step to half that: the drive of {} s \
+         needs at least {least:.3e} steps, more than the run's budget of {max_steps} \
+         ({MAX_STEPS_PER_S} per simulated second, at least 1e7); allowed is a longer feature, \
+         a lower speed or a shorter drive",
+        2.0 * limit,
+        positive_value(duration_s)
+    )))
+}
+
 fn check_drive(file: &ScenarioFile, input: &Input, duration_s: f64) -> Result<()> {
     match (input, &file.road, &file.eusama) {
         (Input::Road { speed_m_s, .. }, Some(road), _) => {
@@ -408,6 +446,7 @@ fn build(env: &Env, file: ScenarioFile, dir: &Path) -> Result<Scenario> {
         ..SolverOptions::default()
     };
     solver.validate().map_err(|e| e.within("solver"))?;
+    check_step_budget(&file, &input, duration_s, max_steps)?;
     // the payload moves the static ride height: the run's vehicle is the laden one, every
     // travel measured from its static position (the resolved file keeps the payload)
     let vehicle = file

@@ -27,6 +27,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::InvalidValue;
 use crate::model::damper::{Damper, DamperJacobian};
+use crate::model::equivalent::MAX_LINEAR_C_N_S_M;
 
 /// Most points of a map (a dyno's CVP has ten to a few hundred).
 pub const MAX_POINTS: usize = 100_000;
@@ -68,7 +69,7 @@ pub struct FvMap {
 
 /// The `[v, F]` of point `i` as a message shows it.
 fn point_text(p: [f64; 2]) -> String {
-    format!("[{}, {}]", p[0], p[1])
+    crate::error::shorten_numbers(&format!("[{}, {}]", p[0], p[1]))
 }
 
 impl FvMap {
@@ -135,6 +136,21 @@ impl FvMap {
                             "F increasing with v (a positive damping rate): greater than {} N \
                              of table[{}]",
                             q[1],
+                            i - 1
+                        ),
+                    ));
+                }
+                // the damping rate between two points, bounded as a linear damper's (points
+                // 1e-300 m/s apart made a rate of 1e300 N s/m that stalled the integrator)
+                let rate = (p[1] - q[1]) / (p[0] - q[0]);
+                if rate.is_nan() || rate > MAX_LINEAR_C_N_S_M {
+                    return Err(InvalidValue::new(
+                        field,
+                        point_text(*p),
+                        format!(
+                            "a damping rate of at most {MAX_LINEAR_C_N_S_M:e} N s/m from \
+                             table[{}] ({rate:.3e} N s/m: points too close in v for their \
+                             forces)",
                             i - 1
                         ),
                     ));
@@ -392,6 +408,13 @@ mod tests {
             e.contains("`table[3]` = [1, 8]") && e.contains("F increasing"),
             "{e}"
         );
+        // velocities 1e-300 apart: a rate of 1e301 N s/m (it stalled the integrator at t = 0)
+        let e = bad(&[[-1.0, -10.0], [0.0, 0.0], [1e-300, 1.0], [1.0, 10.0]]);
+        assert!(
+            e.contains("`table[2]`") && e.contains("damping rate of at most 1e7"),
+            "{e}"
+        );
+        assert!(e.len() < 300, "{e}");
         let e = bad(&[[-1.0, 10.0], [0.0, 0.0], [1.0, 10.0]]);
         assert!(
             e.contains("`table[0]` = [-1, 10]") && e.contains("dissipates"),

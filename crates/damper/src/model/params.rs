@@ -425,11 +425,12 @@ impl TwinTubeParams {
                 ),
             ));
         }
-        if !(self.pk.is_finite() && self.pk >= 0.0) {
+        if !(self.pk.is_finite() && (0.0..=1e8).contains(&self.pk)) {
             return Err(InvalidValue::new(
                 "pk",
-                self.pk,
-                "a finite pressure difference >= 0 [Pa]",
+                crate::error::positive_value(self.pk),
+                "a valve opening pressure difference from 0 to 1e8 Pa (1000 bar; the paper's \
+                 is 2 bar)",
             ));
         }
         let consts = [

@@ -202,6 +202,9 @@ impl StrokeTable {
                     prev: points[index - 1].0,
                 });
             }
+            if t > crate::rig::MAX_DURATION_S {
+                return Err(SimError::TableTooLong { index, t });
+            }
             if index > 0 && t - points[index - 1].0 < MIN_TABLE_STEP_S {
                 return Err(SimError::TableTooClose {
                     index,
@@ -624,6 +627,13 @@ mod tests {
             StrokeTable::new(&[(0.0, 0.0)]),
             Err(SimError::TableTooShort(1))
         ));
+        // a record of 1e300 s overflowed the sample count (a panic) before any check
+        let e = StrokeTable::new(&[(0.0, 0.0), (1e300, 0.01)]).unwrap_err();
+        assert_eq!(e.table_point(), Some(1));
+        assert!(
+            e.to_string().contains("1e300 s") && e.to_string().contains("1e5 s"),
+            "{e}"
+        );
         let e = StrokeTable::new(&[(0.0, 0.0), (1e-12, 0.0)]).unwrap_err();
         assert!(matches!(e, SimError::TableTooClose { index: 1, .. }), "{e}");
         let e = StrokeTable::new(&[(0.5, 0.0), (1.0, 0.0)]).unwrap_err();

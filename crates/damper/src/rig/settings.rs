@@ -109,7 +109,8 @@ impl RigSettings {
 
     /// Number of output samples (including t = 0 and t = duration).
     pub fn n_samples(&self) -> usize {
-        (self.duration / self.sample_dt - 1e-9).ceil() as usize + 1
+        // saturating: a duration the checks refuse must not overflow before they run
+        ((self.duration / self.sample_dt - 1e-9).ceil() as usize).saturating_add(1)
     }
 
     /// Time of sample `k` [s]; the last sample is exactly at `duration`.

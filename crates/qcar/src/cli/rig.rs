@@ -223,13 +223,15 @@ fn settings(env: &qcar_core::Env, args: &RigArgs) -> Result<RigSettings> {
         // the run's duration is cycles / f: a frequency that makes it infinite is the
         // frequency's error, not the duration's
         let max = damper::rig::MAX_DURATION_S;
-        if !(f.is_finite() && f > 0.0 && f64::from(args.cycles) / f <= max) {
+        let max_f = crate::fv::MAX_FREQUENCY_HZ;
+        if !(f.is_finite() && f > 0.0 && f64::from(args.cycles) / f <= max && f <= max_f) {
             return Err(damper::InvalidValue::new(
                 "--frequency",
                 damper::error::positive_value(f),
                 format!(
-                    "a finite frequency of at least --cycles / {max:e} s = {:e} Hz (the run \
-                     lasts --cycles / f, at most {max:e} s)",
+                    "a frequency from --cycles / {max:e} s = {:e} Hz (the run lasts \
+                     --cycles / f, at most {max:e} s) to {max_f} Hz (as `qcar fv`; 1e300 Hz \
+                     stalled the integrator at t = 0)",
                     f64::from(args.cycles) / max
                 ),
             )

@@ -275,6 +275,11 @@ pub struct Course {
     pub obstacles: Vec<ObstacleSpec>,
 }
 
+/// Longest course [m]: 100 km. The rapier world holds the course in absolute coordinates: a
+/// kerb strike's metrics move by 1e-13 relative on a 10 km course, 8e-13 on 100 km, 2e-11 on
+/// 1000 km, and by 75 % on 1e20 m.
+pub const MAX_COURSE_M: f64 = 1e5;
+
 /// The range of a course's road width [m]: 1 cm to 100 m (a lane is 3.5 m).
 pub const COURSE_WIDTH_M: (f64, f64) = (0.01, 100.0);
 
@@ -302,11 +307,15 @@ impl Course {
     /// Checks every field: sizes positive, obstacles inside the course and not overlapping
     /// (the error names both indices).
     pub fn validate(&self) -> Result<(), InvalidValue> {
-        if !(self.length_m.is_finite() && self.length_m > 0.0) {
+        if !(self.length_m.is_finite() && self.length_m > 0.0 && self.length_m <= MAX_COURSE_M) {
             return Err(InvalidValue::new(
                 "length_m",
-                self.length_m,
-                "a finite length > 0 [m]",
+                damper::error::positive_value(self.length_m),
+                format!(
+                    "a length > 0 and at most {MAX_COURSE_M:e} m (100 km: the course's \
+                     geometry is held in absolute coordinates, and a course of 1e20 m moved \
+                     a kerb strike's peaks by 75 %)"
+                ),
             ));
         }
         let (lo, hi) = COURSE_WIDTH_M;

@@ -242,6 +242,39 @@ impl RoadSpec {
         }
     }
 
+    /// The field that sets the road's shortest feature ([`Road::shortest_feature_m`], which
+    /// bounds the integrator's step) and that length [m]: a sine's `wavelength_m`, a bump's
+    /// or pothole's `length_m`, an ISO 8608 road's `n_max_per_m` (its shortest wavelength
+    /// 1/n_max), a measured profile's `points` (twice their median spacing), nested ones as
+    /// `sections[i].…`. `None` when no feature bounds the step (flat, steps, ramps).
+    pub fn shortest_feature(&self) -> Option<(String, f64)> {
+        match self {
+            RoadSpec::Sine { wavelength_m, .. } => Some(("wavelength_m".into(), *wavelength_m)),
+            RoadSpec::CosineBump { length_m, .. } | RoadSpec::Pothole { length_m, .. } => {
+                Some(("length_m".into(), *length_m))
+            }
+            RoadSpec::Iso8608(spec) => Some(("n_max_per_m".into(), 1.0 / spec.n_max_per_m)),
+            RoadSpec::Measured { points } => {
+                let mut widths: Vec<f64> = points.windows(2).map(|w| w[1].0 - w[0].0).collect();
+                if widths.is_empty() {
+                    return None;
+                }
+                let mid = widths.len() / 2;
+                let (_, median, _) = widths.select_nth_unstable_by(mid, f64::total_cmp);
+                Some(("points".into(), 2.0 * *median))
+            }
+            RoadSpec::Sequence { sections } => sections
+                .iter()
+                .enumerate()
+                .filter_map(|(i, s)| {
+                    s.shortest_feature()
+                        .map(|(field, m)| (format!("sections[{i}].{field}"), m))
+                })
+                .min_by(|a, b| a.1.total_cmp(&b.1)),
+            RoadSpec::Flat | RoadSpec::Step { .. } | RoadSpec::Ramp { .. } => None,
+        }
+    }
+
     /// Where each localised feature (bump, pothole, step, ramp, nested ones included)
     /// starts: the field path of its `position_m` and the distance [m].
     pub fn feature_starts(&self) -> Vec<DataSpan> {
