@@ -2,7 +2,8 @@
 //! allocation or gave numbers of another test are refused with a message naming the field,
 //! by `qcar check` as by `qcar run`; and property tests that feed hostile JSON to the
 //! scenario and batch parsers and random bytes to the CSV reader (no panic: an error or a
-//! valid result).
+//! valid result); issue 27, the same over every other reader: study and fit files, dyno
+//! CSVs, and logs damaged at random for `qcar recover`.
 
 use std::path::Path;
 
@@ -701,5 +702,228 @@ proptest! {
                 prop_assert!(h >= lo - 1e-12 && h <= hi + 1e-12 && slope.is_finite(), "h = {h}, slope = {slope}");
             }
         }
+    }
+}
+
+/// `value` with `v` at the JSON pointer `pointer` when its parent exists (an object key or
+/// an array index), else `value` unchanged.
+fn set_at(mut value: Value, pointer: &str, v: Value) -> Value {
+    let (parent, key) = pointer.rsplit_once('/').unwrap();
+    match value.pointer_mut(parent) {
+        Some(Value::Object(o)) => {
+            o.insert(key.to_string(), v);
+        }
+        Some(Value::Array(a)) => {
+            if let Some(slot) = key.parse::<usize>().ok().and_then(|i| a.get_mut(i)) {
+                *slot = v;
+            }
+        }
+        _ => {}
+    }
+    value
+}
+
+fn shipped(name: &str) -> Value {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenarios")
+        .join(name);
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+/// Fields of the shipped study that hostile values go to.
+const STUDY_POINTERS: &[&str] = &[
+    "/name",
+    "/base_damper",
+    "/variables",
+    "/variables/0/min",
+    "/variables/0/max",
+    "/variables/0/params",
+    "/variables/0/mode",
+    "/variables/3/min",
+    "/variables/4/spacing",
+    "/scenarios",
+    "/scenarios/0/weight",
+    "/scenarios/1/scenario",
+    "/load_cases",
+    "/load_cases/1/payload_kg",
+    "/objectives",
+    "/objectives/0/aggregate",
+    "/constraints",
+    "/constraints/0/max",
+    "/optimiser",
+    "/optimiser/population",
+    "/optimiser/generations",
+    "/release",
+    "/release/speed_factors",
+    "/references",
+];
+
+/// Fields of the shipped fit file that hostile values go to.
+const FIT_POINTERS: &[&str] = &[
+    "/name",
+    "/start",
+    "/free",
+    "/free/0/min",
+    "/free/0/max",
+    "/free/0/name",
+    "/runs",
+    "/runs/0/file",
+    "/runs/0/weight",
+    "/runs/0/stroke",
+    "/runs/0/window_start_s",
+    "/peaks",
+    "/solver",
+    "/solver/max_points_per_run",
+    "/starts",
+];
+
+/// A small MCAP log of `n` messages in chunks of about 1 kB (bytes).
+fn small_mcap(n: u64) -> Vec<u8> {
+    let mut buf = std::io::Cursor::new(Vec::new());
+    let mut w = mcap::WriteOptions::new()
+        .compression(None)
+        .chunk_size(Some(1024))
+        .create(&mut buf)
+        .unwrap();
+    let schema = w.add_schema("s", "jsonschema", b"{}").unwrap();
+    let channel = w
+        .add_channel(schema, "/x", "json", &Default::default())
+        .unwrap();
+    for i in 0..n {
+        let header = mcap::records::MessageHeader {
+            channel_id: channel,
+            sequence: i as u32,
+            log_time: i * 1_000_000,
+            publish_time: i * 1_000_000,
+        };
+        w.write_to_known_channel(&header, format!("{{\"i\": {i:08}}}").as_bytes())
+            .unwrap();
+    }
+    w.finish().unwrap();
+    drop(w);
+    buf.into_inner()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 48, failure_persistence: None, ..ProptestConfig::default() })]
+
+    /// Any JSON as a study file, and the shipped study with hostile values at its fields:
+    /// an error or a study within its limits; a study that parses also resolves (its
+    /// scenarios and dampers read and checked) or fails with an error.
+    #[test]
+    fn hostile_studies_never_panic(
+        v in json_tree(),
+        edits in proptest::collection::vec((proptest::sample::select(STUDY_POINTERS), json_tree()), 1..4)
+    ) {
+        let _ = qcar::tune::spec::parse(&v.to_string());
+        let mut s = shipped("tune_golden_car.json");
+        for (pointer, v) in edits {
+            s = set_at(s, pointer, v);
+        }
+        if let Ok(f) = qcar::tune::spec::parse(&s.to_string()) {
+            prop_assert!(f.variables.len() <= qcar::tune::spec::MAX_VARIABLES);
+            let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+            let _ = qcar::tune::study::Study::resolve(&qcar_core::Env::default(), f, &dir);
+        }
+    }
+
+    /// Any JSON as a fit file, and the shipped fit file with hostile values at its fields:
+    /// an error or a fit file; one that parses also reads its data or fails with an error.
+    #[test]
+    fn hostile_fit_files_never_panic(
+        v in json_tree(),
+        edits in proptest::collection::vec((proptest::sample::select(FIT_POINTERS), json_tree()), 1..4)
+    ) {
+        let _ = qcar_fit::spec::parse(&v.to_string());
+        let mut s = shipped("dyno/fit_hard.json");
+        for (pointer, v) in edits {
+            s = set_at(s, pointer, v);
+        }
+        if let Ok(f) = qcar_fit::spec::parse(&s.to_string()) {
+            let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/dyno");
+            let _ = qcar_fit::data::read_all(&qcar_core::formats::files::Files::new(), &f, &dir, None);
+        }
+    }
+
+    /// Random bytes and hostile rows as a dyno run CSV: an error, or a run whose samples are
+    /// finite and within the force bound.
+    #[test]
+    fn hostile_dyno_csvs_never_panic(
+        bytes in proptest::collection::vec(any::<u8>(), 0..1024),
+        rows in proptest::collection::vec(
+            (prop_oneof![Just("0".to_string()), Just("1e-320".to_string()), Just("1e308".to_string()),
+                         Just("NaN".to_string()), (0.0..10.0_f64).prop_map(|v| v.to_string())],
+             prop_oneof![Just("-0".to_string()), Just("1e308".to_string()), Just("0.5".to_string()),
+                         (-0.05..0.05_f64).prop_map(|v| v.to_string())],
+             prop_oneof![Just("0".to_string()), Just("1e7".to_string()), Just("-inf".to_string()),
+                         (-3000.0..3000.0_f64).prop_map(|v| v.to_string())]),
+            0..64)
+    ) {
+        let dir = tempfile::tempdir().unwrap();
+        let spec: qcar_fit::spec::RunSpec =
+            serde_json::from_value(json!({"name": "r", "file": "r.csv"})).unwrap();
+        let files = qcar_core::formats::files::Files::new();
+        std::fs::write(dir.path().join("r.csv"), &bytes).unwrap();
+        let _ = qcar_fit::data::read_run(&files, &spec, dir.path(), (1, 4000), Some(0.195));
+        let mut text = "t,x,F\n".to_string();
+        let mut t = 0.0;
+        for (k, (dt, x, f)) in rows.iter().enumerate() {
+            // increasing times from 0 most of the time, so that the later checks are reached
+            let time = if k % 7 == 3 { dt.clone() } else { t += 0.001; format!("{}", t - 0.001) };
+            text.push_str(&format!("{time},{x},{f}\n"));
+        }
+        std::fs::write(dir.path().join("r.csv"), text).unwrap();
+        if let Ok(run) = qcar_fit::data::read_run(&files, &spec, dir.path(), (1, 4000), Some(0.195)) {
+            prop_assert!(run.force.iter().all(|f| f.is_finite() && f.abs() <= 1e6));
+        }
+    }
+
+    /// A log damaged at random (blocks of zeros or random bytes, a cut, at random places):
+    /// `recover` never panics, writes a valid MCAP file of as many messages as it reports,
+    /// never more than the log held, and keeps every message before the first damaged byte
+    /// but for the chunk it falls in.
+    #[test]
+    fn randomly_damaged_logs_recover_what_comes_before_the_damage(
+        damage in proptest::collection::vec((0.0..1.0_f64, 1usize..5000, 0u8..3, any::<u8>()), 1..3),
+        cut in prop_oneof![Just(None), (0.0..1.0_f64).prop_map(Some)],
+    ) {
+        let whole = small_mcap(600);
+        let mut bytes = whole.clone();
+        let mut first = bytes.len();
+        for (at, len, kind, byte) in damage {
+            let at = 8 + ((bytes.len() - 8) as f64 * at) as usize;
+            let end = (at + len).min(bytes.len());
+            match kind {
+                0 => bytes[at..end].fill(0),
+                1 => bytes[at..end].iter_mut().enumerate().for_each(|(i, b)| *b ^= byte.wrapping_add(i as u8) | 1),
+                _ => bytes[at] = bytes[at].wrapping_add(byte | 1),
+            }
+            first = first.min(at);
+        }
+        if let Some(c) = cut {
+            let c = 8 + ((bytes.len() - 8) as f64 * c) as usize;
+            bytes.truncate(c);
+            first = first.min(c);
+        }
+        let dir = tempfile::tempdir().unwrap();
+        let input = dir.path().join("x.mcap.partial");
+        std::fs::write(&input, &bytes).unwrap();
+        let out = dir.path().join("x.mcap");
+        let files = qcar_core::formats::files::Files::new();
+        let r = qcar_log::partial::recover(&files, &input, &out).unwrap();
+        let read = std::fs::read(&out).unwrap();
+        let mut n = 0u64;
+        for m in mcap::MessageStream::new(&read).unwrap() {
+            let m = m.unwrap();
+            // a kept message is one of the log's, in order
+            prop_assert_eq!(m.log_time, n * 1_000_000);
+            n += 1;
+        }
+        prop_assert_eq!(n, r.messages);
+        prop_assert!(n <= 600);
+        // the messages of the chunks that end before the first damaged byte are kept: at
+        // least those of the bytes before it less two chunks (~1 kB each, ~30 messages)
+        let before = (first.saturating_sub(8) as f64 / whole.len() as f64 * 600.0) as u64;
+        prop_assert!(n + 80 >= before, "{n} kept, damage at byte {first} of {}: {r:?}", whole.len());
     }
 }
