@@ -298,7 +298,12 @@ fn vehicle_parameters_have_a_physical_range() {
 fn a_feature_beyond_the_drive_and_absurd_features_are_refused() {
     // hostile pass, finding 9: a bump at 1e300 m (or 1e6 m) ran at exit 0, every metric 0,
     // "not uncomfortable"; the drive here is 10 m/s × 0.3 s = 3 m
-    for (position, shown) in [(1e300, "1e300"), (1e6, "1000000"), (3.0, "3")] {
+    // (1e300 m is beyond any road: refused as a distance, naming the field)
+    both_refuse(
+        &with(bump(), &["road", "position_m"], json!(1e300)),
+        "`road.position_m` = 1e300: allowed is a distance from 0 to 1e7 m",
+    );
+    for (position, shown) in [(1e6, "1000000"), (3.0, "3")] {
         both_refuse(
             &with(bump(), &["road", "position_m"], json!(position)),
             &format!(
@@ -926,4 +931,210 @@ proptest! {
         let before = (first.saturating_sub(8) as f64 / whole.len() as f64 * 600.0) as u64;
         prop_assert!(n + 80 >= before, "{n} kept, damage at byte {first} of {}: {r:?}", whole.len());
     }
+}
+
+/// The schema node of the instance at `path` (keys and indices) in `instance`: follows
+/// `$ref`, picks the `oneOf`/`anyOf` branch whose tag (`type` or `model` const) matches the
+/// instance (or the first non-null one), descends `properties` and `items`.
+fn schema_at<'a>(
+    root: &'a Value,
+    node: &'a Value,
+    instance: &Value,
+    path: &[String],
+) -> Option<&'a Value> {
+    let mut node = node;
+    loop {
+        if let Some(r) = node.get("$ref").and_then(Value::as_str) {
+            node = root.pointer(r.trim_start_matches('#'))?;
+            continue;
+        }
+        let branches = node
+            .get("oneOf")
+            .or_else(|| node.get("anyOf"))
+            .and_then(Value::as_array);
+        if let Some(branches) = branches {
+            let tag = |b: &Value| -> Option<(String, Value)> {
+                for key in ["type", "model", "law"] {
+                    let mut b = b;
+                    if let Some(r) = b.get("$ref").and_then(Value::as_str) {
+                        b = root.pointer(r.trim_start_matches('#'))?;
+                    }
+                    if let Some(c) = b.pointer(&format!("/properties/{key}/const")) {
+                        return Some((key.to_string(), c.clone()));
+                    }
+                }
+                None
+            };
+            let chosen = branches
+                .iter()
+                .find(|b| tag(b).is_some_and(|(k, c)| instance.get(&k) == Some(&c)))
+                .or_else(|| {
+                    branches
+                        .iter()
+                        .find(|b| b.get("type") != Some(&json!("null")))
+                })?;
+            node = chosen;
+            continue;
+        }
+        break;
+    }
+    let Some((first, rest)) = path.split_first() else {
+        return Some(node);
+    };
+    let (child_schema, child) = match instance {
+        Value::Object(o) => (
+            node.pointer(&format!("/properties/{first}"))?,
+            o.get(first)?,
+        ),
+        Value::Array(a) => {
+            let i: usize = first.parse().ok()?;
+            let items = node
+                .get("items")
+                .or_else(|| node.pointer(&format!("/prefixItems/{i}")))?;
+            (items, a.get(i)?)
+        }
+        _ => return None,
+    };
+    schema_at(root, child_schema, child, rest)
+}
+
+/// Every numeric leaf of `v`, as its path.
+fn numeric_leaves(v: &Value, path: &mut Vec<String>, out: &mut Vec<Vec<String>>) {
+    match v {
+        Value::Number(_) => out.push(path.clone()),
+        Value::Object(o) => {
+            for (k, x) in o {
+                path.push(k.clone());
+                numeric_leaves(x, path, out);
+                path.pop();
+            }
+        }
+        Value::Array(a) => {
+            for (i, x) in a.iter().enumerate() {
+                path.push(i.to_string());
+                numeric_leaves(x, path, out);
+                path.pop();
+            }
+        }
+        _ => {}
+    }
+}
+
+/// The range the published scenario schema gives a field is the range `check` allows: for
+/// every numeric field of scenarios that use every road, obstacle and damper model, a value
+/// just outside the schema's `minimum`/`maximum` (or at its `exclusiveMinimum`/
+/// `exclusiveMaximum`) is refused by the checks a run makes, naming the field: `check`
+/// never accepts what the schema calls out of range. Inside the range a field can still be refused by a limit that
+/// depends on others (`a2 > a1`, a position within the drive, a stop clearance within the
+/// damper's stroke): the schema's range is the outer bound. The shipped files are validated
+/// against the schema by an independent implementation (python `jsonschema`).
+#[test]
+fn every_schema_range_is_refused_beyond_by_the_checks() {
+    let schema = serde_json::to_value(qcar_core::scenario::schema::scenario_schema()).unwrap();
+    let twin: serde_json::Map<String, Value> =
+        serde_json::from_value(serde_json::to_value(damper::TwinTubeParams::paper()).unwrap())
+            .unwrap();
+    let mut twin = twin;
+    for k in ["a_const_ab", "a_const_ba", "a_const_bc", "a_const_cb"] {
+        twin.insert(k.into(), json!(2e-6));
+    }
+    let vehicle = serde_json::to_value(vehicle::Preset::Hrovat.params()).unwrap();
+    let road = |r: Value| with(bump(), &["road"], r);
+    let bases = vec![
+        with(
+            with(bump(), &["vehicle"], vehicle),
+            &["damper"],
+            json!({"model": "twin_tube", "params": twin}),
+        ),
+        with(
+            road(json!({"type": "sequence", "sections": [
+                {"type": "sine", "amplitude_m": 0.01, "wavelength_m": 2.0},
+                {"type": "pothole", "depth_m": 0.05, "length_m": 1.0, "position_m": 1.0, "edge_m": 0.1},
+                {"type": "step", "height_m": 0.02, "position_m": 2.5, "edge_m": 0.1},
+                {"type": "ramp", "position_m": 2.7, "length_m": 0.2, "height_m": 0.01}]})),
+            &["damper"],
+            json!({"model": "piecewise_linear", "rebound_low": 3000, "rebound_high": 1400,
+                   "compression_low": 1000, "compression_high": 900, "knee": 0.26}),
+        ),
+        with(
+            with(
+                road(
+                    json!({"type": "iso8608", "class": "C", "length_m": 100, "waviness": 2,
+                            "n_min_per_m": 0.011, "n_max_per_m": 2.83, "seed": 1}),
+                ),
+                &["solver"],
+                json!({"rtol": 1e-6, "orifice_law": {"law": "regularized", "dp_t": 100}}),
+            ),
+            &["damper"],
+            json!({"model": "map", "table": [[-1, -1000], [0, 0], [1, 2000]],
+                   "rebound_scale": 1.0, "compression_scale": 1.0}),
+        ),
+        json!({"name": "iso_gd", "vehicle": {"preset": "hrovat"},
+               "damper": {"model": "linear", "c_n_s_m": 1500},
+               "road": {"type": "iso8608", "gd_n0_m3": 64e-6, "length_m": 100},
+               "speed_m_s": 10, "duration_s": 1, "sample_rate_hz": 1000}),
+        json!({"name": "eusama", "vehicle": {"preset": "hrovat"},
+               "damper": {"model": "linear", "c_n_s_m": 1500},
+               "eusama": {"amplitude_m": 0.003, "f_start_hz": 25, "f_end_hz": 2, "duration_s": 20},
+               "duration_s": 20}),
+        json!({"name": "course", "vehicle": {"preset": "hrovat"},
+               "damper": {"model": "linear", "c_n_s_m": 1500},
+               "course": {"length_m": 40, "width_m": 2, "obstacles": [
+                   {"type": "kerb_up", "position_m": 2, "height_m": 0.05},
+                   {"type": "kerb_down", "position_m": 4, "height_m": 0.05},
+                   {"type": "cosine_bump", "position_m": 6, "length_m": 1, "height_m": 0.05},
+                   {"type": "trapezoid_bump", "position_m": 9, "length_m": 2, "height_m": 0.05, "ramp_length_m": 0.5},
+                   {"type": "pothole", "position_m": 13, "length_m": 0.5, "depth_m": 0.05},
+                   {"type": "cleat", "position_m": 15, "length_m": 0.05, "height_m": 0.02},
+                   {"type": "block", "position_m": 17, "length_m": 0.3, "width_m": 0.3, "height_m": 0.03}]},
+               "co_simulation": {"step_s": 0.001, "damper_substeps": 4},
+               "speed_m_s": 5, "duration_s": 4, "sample_rate_hz": 1000}),
+    ];
+    let env = qcar_core::Env::default();
+    let checks = |v: &Value| -> Result<(), String> {
+        let s = qcar_core::scenario::parse_value(&env, v.clone(), Path::new("."))
+            .map_err(|e| format!("{e:#}"))?;
+        qcar_core::session::validate(&s).map_err(|e| format!("{e:#}"))
+    };
+    let mut tested = 0;
+    for base in &bases {
+        checks(base).unwrap_or_else(|e| panic!("the base is valid: {e}\n{base}"));
+        let mut leaves = Vec::new();
+        numeric_leaves(base, &mut Vec::new(), &mut leaves);
+        for path in leaves {
+            let Some(node) = schema_at(&schema, &schema, base, &path) else {
+                panic!("no schema for /{}", path.join("/"));
+            };
+            let pointer = format!("/{}", path.join("/"));
+            let field = path.last().unwrap();
+            let mut outside = Vec::new();
+            if let Some(m) = node.get("maximum").and_then(Value::as_f64) {
+                outside.push(if m == 0.0 { 1e-9 } else { m + m.abs() * 1e-9 });
+            }
+            if let Some(m) = node.get("minimum").and_then(Value::as_f64) {
+                outside.push(if m == 0.0 { -1e-9 } else { m - m.abs() * 1e-9 });
+            }
+            for k in ["exclusiveMinimum", "exclusiveMaximum"] {
+                if let Some(m) = node.get(k).and_then(Value::as_f64) {
+                    outside.push(m);
+                }
+            }
+            for x in outside {
+                let v = set_at(base.clone(), &pointer, json!(x));
+                let e = match checks(&v) {
+                    Ok(()) => panic!("{pointer} = {x} lies outside the schema's range and passes"),
+                    Err(e) => e,
+                };
+                // the field, by its key (an obstacle's, a table point's by its index)
+                let name = if field.parse::<usize>().is_ok() {
+                    path[path.len() - 2].clone()
+                } else {
+                    field.clone()
+                };
+                assert!(e.contains(&name), "{pointer} = {x}: {e}");
+                tested += 1;
+            }
+        }
+    }
+    assert!(tested > 150, "{tested} bounds tested");
 }

@@ -53,6 +53,7 @@ pub struct FitFile {
     /// Number of starts of the least-squares solver: the starting damper, then points of a
     /// seeded Latin hypercube over the bounds (default 8, 1–1000).
     #[serde(default = "default_starts")]
+    #[schemars(range(min = 1, max = MAX_STARTS))]
     pub starts: u32,
     /// Seed of the multi-start design (default 1).
     #[serde(default = "default_seed")]
@@ -147,10 +148,12 @@ pub struct RunSpec {
     /// Start of the residuals [s] of a `replay` run (default: one stroke period). A `sine`
     /// run uses every sample.
     #[serde(default)]
+    #[schemars(range(min = 0.0, max = crate::data::MAX_REPLAY_S))]
     pub window_start_s: Option<f64>,
     /// Relative weight of this run's residuals (default 1; weights are relative
     /// precisions, 1/σ).
     #[serde(default = "default_weight")]
+    #[schemars(range(min = WEIGHT_RANGE.0, max = WEIGHT_RANGE.1))]
     pub weight: f64,
     /// Whether the force includes the gas force (default `compensated`).
     #[serde(default)]
@@ -169,9 +172,11 @@ pub struct PeakTableSpec {
     pub file: PathBuf,
     /// Stroke amplitude of the sine tests [m] (half the stroke: 0.025 for a 50 mm stroke);
     /// each row's frequency is `v / (2π a)`.
+    #[schemars(extend("exclusiveMinimum" = 0.0, "maximum" = 1.0))]
     pub amplitude_m: f64,
     /// Relative weight of this table's residuals (default 1).
     #[serde(default = "default_weight")]
+    #[schemars(range(min = WEIGHT_RANGE.0, max = WEIGHT_RANGE.1))]
     pub weight: f64,
     /// Whether the forces include the gas force (default `compensated`).
     #[serde(default)]
@@ -188,6 +193,7 @@ fn default_weight() -> f64 {
 pub struct FitSolver {
     /// Relative tolerance of the integrator (default 1e-8, in (0, 1e-4]).
     #[serde(default = "default_rtol")]
+    #[schemars(range(min = MIN_RTOL, max = 1e-4))]
     pub rtol: f64,
     /// Orifice law (default regularized, dp_t = 100 Pa).
     #[serde(default)]
@@ -195,10 +201,12 @@ pub struct FitSolver {
     /// Cycles simulated before a sine run's record and before the analysed cycle of a
     /// peak-table row (default 2, 1–20).
     #[serde(default = "default_warmup")]
+    #[schemars(range(min = 1, max = 20))]
     pub warmup_cycles: u32,
     /// Most samples of one run in the fit; a longer run is thinned evenly (default 4000,
     /// 10–100 000).
     #[serde(default = "default_max_points")]
+    #[schemars(range(min = 10, max = MAX_POINTS_LIMIT))]
     pub max_points_per_run: usize,
 }
 
@@ -433,20 +441,27 @@ impl FitFile {
                          to replay the stroke with a window",
                     ));
                 }
-                if !(w.is_finite() && w >= 0.0) {
+                if !(w.is_finite() && (0.0..=crate::data::MAX_REPLAY_S).contains(&w)) {
                     return Err(Error::field(
                         format!("runs[{i}].window_start_s"),
-                        format!("{}: allowed is a time >= 0 [s]", num(w)),
+                        format!(
+                            "{}: allowed is a time from 0 to {} s (the longest replayed record)",
+                            num(w),
+                            crate::data::MAX_REPLAY_S
+                        ),
                     ));
                 }
             }
         }
         for (i, t) in self.peak_tables.iter().enumerate() {
             check_weight(&format!("peak_tables[{i}].weight"), t.weight)?;
-            if !(t.amplitude_m.is_finite() && t.amplitude_m > 0.0) {
+            if !(t.amplitude_m.is_finite() && t.amplitude_m > 0.0 && t.amplitude_m <= 1.0) {
                 return Err(Error::field(
                     format!("peak_tables[{i}].amplitude_m"),
-                    format!("{}: allowed is an amplitude > 0 [m]", num(t.amplitude_m)),
+                    format!(
+                        "{}: allowed is an amplitude > 0 and at most 1 m [m]",
+                        num(t.amplitude_m)
+                    ),
                 ));
             }
         }
@@ -467,12 +482,17 @@ impl FitFile {
                 ),
             ));
         }
+        let (lo, hi) = damper::model::orifice::DP_T_PA;
         if let OrificeLaw::Regularized { dp_t } = s.orifice_law
-            && !(dp_t.is_finite() && dp_t > 0.0)
+            && !(dp_t.is_finite() && (lo..=hi).contains(&dp_t))
         {
             return Err(Error::field(
                 "solver.orifice_law.dp_t",
-                format!("{}: allowed is a finite pressure > 0 [Pa]", num(dp_t)),
+                format!(
+                    "{}: allowed is a laminar transition pressure from {lo} Pa to {hi:e} Pa \
+                     (as a scenario's)",
+                    num(dp_t)
+                ),
             ));
         }
         if !(1..=20).contains(&s.warmup_cycles) {

@@ -47,18 +47,25 @@ pub const MAX_FREQUENCY_HZ: f64 = 100.0;
 /// Largest plate amplitude [m] (0.1 m, some 30 times the test's ±3 mm).
 pub const MAX_AMPLITUDE_M: f64 = 0.1;
 
+/// Longest run-down [s]: 1e5 (the test's is 20 s).
+pub const MAX_DURATION_S: f64 = 1e5;
+
 /// Description of a EUSAMA rig run, as read from a scenario file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct EusamaSpec {
     /// Plate amplitude, half the stroke [m] (default 3e-3, the usual ±3 mm), finite and > 0.
+    #[schemars(extend("exclusiveMinimum" = 0.0, "maximum" = MAX_AMPLITUDE_M))]
     pub amplitude_m: f64,
     /// Frequency at the start of the run-down f0 [Hz] (default 25), finite and > 0.
+    #[schemars(extend("exclusiveMinimum" = 0.0, "maximum" = MAX_FREQUENCY_HZ))]
     pub f_start_hz: f64,
     /// Frequency at the end of the run-down f1 [Hz] (default 2), finite, > 0 and at most
     /// `f_start_hz` (the drive runs down).
+    #[schemars(extend("exclusiveMinimum" = 0.0, "maximum" = MAX_FREQUENCY_HZ))]
     pub f_end_hz: f64,
     /// Duration of the run-down T [s] (default 20), finite and > 0.
+    #[schemars(extend("exclusiveMinimum" = 0.0, "maximum" = MAX_DURATION_S))]
     pub duration_s: f64,
     /// Shape of the sweep (default linear).
     pub sweep: Sweep,
@@ -115,6 +122,16 @@ impl EusamaPlate {
                     ),
                 ));
             }
+        }
+        if spec.duration_s > MAX_DURATION_S {
+            return Err(InvalidValue::new(
+                "duration_s",
+                damper::error::positive_value(spec.duration_s),
+                format!(
+                    "a run-down of at most {MAX_DURATION_S:e} s (the test's is 20 s; a scenario \
+                     holds at most 1e8 samples, 1e5 s at its lowest rate)"
+                ),
+            ));
         }
         if spec.amplitude_m > MAX_AMPLITUDE_M {
             return Err(InvalidValue::new(

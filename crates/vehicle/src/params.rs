@@ -11,10 +11,13 @@ use serde::{Deserialize, Serialize};
 pub struct StopParams {
     /// Wheel travel from static ride height at the design load at which the stop engages
     /// [m] (> 0).
+    #[schemars(range(min = limits::STOP_CLEARANCE_M.0, max = limits::STOP_CLEARANCE_M.1))]
     pub clearance_m: f64,
     /// Linear rate of the stop at the wheel [N/m] (> 0).
+    #[schemars(range(min = limits::STOP_K_LIN_N_M.0, max = limits::STOP_K_LIN_N_M.1))]
     pub k_lin_n_m: f64,
     /// Cubic (progressive) coefficient at the wheel [N/m³] (≥ 0).
+    #[schemars(range(min = limits::STOP_K_CUBIC_N_M3.0, max = limits::STOP_K_CUBIC_N_M3.1))]
     pub k_cubic_n_m3: f64,
 }
 
@@ -77,6 +80,7 @@ impl StopParams {
 #[serde(deny_unknown_fields)]
 pub struct QuarterCarParams {
     /// Sprung mass carried by this corner at the design load, m_s [kg].
+    #[schemars(range(min = limits::SPRUNG_MASS_KG.0, max = limits::SPRUNG_MASS_KG.1))]
     pub sprung_mass_kg: f64,
     /// Mass added to this corner's design load [kg] (default 0; negative: lighter than the
     /// design load). The static ride height drops by `ΔM g / k_s` of wheel travel
@@ -84,24 +88,33 @@ pub struct QuarterCarParams {
     #[serde(default, skip_serializing_if = "is_zero")]
     pub payload_kg: f64,
     /// Unsprung mass (wheel, hub, brake, part of the links), m_u [kg].
+    #[schemars(range(min = limits::UNSPRUNG_MASS_KG.0, max = limits::UNSPRUNG_MASS_KG.1))]
     pub unsprung_mass_kg: f64,
     /// Suspension spring rate at the wheel (wheel rate), k_s [N/m].
+    #[schemars(range(min = limits::SPRING_RATE_N_M.0, max = limits::SPRING_RATE_N_M.1))]
     pub spring_rate_n_m: f64,
     /// Tyre radial stiffness, k_t [N/m].
+    #[schemars(range(min = limits::TYRE_STIFFNESS_N_M.0, max = limits::TYRE_STIFFNESS_N_M.1))]
     pub tyre_stiffness_n_m: f64,
     /// Tyre radial damping, c_t [N s/m] (≥ 0).
+    #[schemars(range(min = limits::TYRE_DAMPING_N_S_M.0, max = limits::TYRE_DAMPING_N_S_M.1))]
     pub tyre_damping_n_s_m: f64,
     /// Wheel (loaded tyre) radius [m]; used by the obstacle path.
+    #[schemars(range(min = limits::WHEEL_RADIUS_M.0, max = limits::WHEEL_RADIUS_M.1))]
     pub wheel_radius_m: f64,
     /// Tyre width [m]; used by the obstacle path.
+    #[schemars(range(min = limits::WHEEL_WIDTH_M.0, max = limits::WHEEL_WIDTH_M.1))]
     pub wheel_width_m: f64,
     /// Damper stroke per unit wheel travel [–] (default 1). The damper's force acts at the
     /// wheel multiplied by this ratio.
     #[serde(default = "one")]
+    #[schemars(range(min = limits::MOTION_RATIO.0, max = limits::MOTION_RATIO.1))]
     pub motion_ratio: f64,
     /// Damper stroke position at static ride height at the design load [m], positive in
-    /// extension (default 0: mid-stroke).
+    /// extension (default 0: mid-stroke); inside the damper's stroke (|x| < l, and l is at
+    /// most 2 m).
     #[serde(default)]
+    #[schemars(range(min = -2.0, max = 2.0))]
     pub damper_static_stroke_m: f64,
     /// Bump (compression) stop.
     pub bump_stop: StopParams,
@@ -109,6 +122,7 @@ pub struct QuarterCarParams {
     pub rebound_stop: StopParams,
     /// Gravitational acceleration [m/s²] (default 9.80665).
     #[serde(default = "standard_gravity")]
+    #[schemars(range(min = limits::GRAVITY_M_S2.0, max = limits::GRAVITY_M_S2.1))]
     pub gravity_m_s2: f64,
 }
 

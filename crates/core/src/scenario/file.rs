@@ -31,6 +31,7 @@ pub enum DamperSpec {
     /// Linear viscous damper `F = c v`.
     Linear {
         /// Damping coefficient [N s/m].
+        #[schemars(extend("exclusiveMinimum" = 0.0, "maximum" = damper::model::equivalent::MAX_LINEAR_C_N_S_M))]
         c_n_s_m: f64,
     },
     /// Asymmetric piecewise-linear damper.
@@ -72,9 +73,11 @@ pub struct MapSpec {
     pub interpolation: Interpolation,
     /// Factor on the table's rebound forces (`v > 0`) [–] (default 1; finite and > 0).
     #[serde(default = "one")]
+    #[schemars(extend("exclusiveMinimum" = 0.0, "maximum" = damper::model::map::MAX_SCALE))]
     pub rebound_scale: f64,
     /// Factor on the table's compression forces (`v < 0`) [–] (default 1; finite and > 0).
     #[serde(default = "one")]
+    #[schemars(extend("exclusiveMinimum" = 0.0, "maximum" = damper::model::map::MAX_SCALE))]
     pub compression_scale: f64,
 }
 
@@ -109,6 +112,7 @@ impl MapSpec {
 pub struct SolverSpec {
     /// Relative tolerance [–] (default 1e-6).
     #[serde(default = "default_rtol")]
+    #[schemars(extend("minimum" = damper::ode::options::MIN_RTOL, "exclusiveMaximum" = 0.1))]
     pub rtol: f64,
     /// Orifice law of the twin-tube damper (default regularized, dp_t = 100 Pa).
     #[serde(default)]
@@ -140,9 +144,11 @@ fn default_rtol() -> f64 {
 pub struct CoSimulationSpec {
     /// Physics step [s] (default 1e-3; at most 1e-3: a 2 ms step was measured to fail).
     #[serde(default = "default_step_s")]
+    #[schemars(range(min = vehicle::obstacle::MIN_STEP_S, max = vehicle::obstacle::MAX_STEP_S))]
     pub step_s: f64,
     /// Backward-Euler substeps of the damper states per physics step (default 4, 1–1000).
     #[serde(default = "default_substeps")]
+    #[schemars(range(min = 1, max = 1000))]
     pub damper_substeps: u32,
 }
 
@@ -199,10 +205,11 @@ pub struct ScenarioFile {
     pub co_simulation: Option<CoSimulationSpec>,
     /// Forward speed on the road [m/s], 0.01 to 120 (`SPEED_M_S`).
     #[serde(default)]
-    #[schemars(range(min = 0.01, max = 120.0))]
+    #[schemars(range(min = super::SPEED_M_S.0, max = super::SPEED_M_S.1))]
     pub speed_m_s: Option<f64>,
     /// Simulated time [s] (or give `distance_m` on a road).
     #[serde(default)]
+    #[schemars(extend("exclusiveMinimum" = 0.0, "maximum" = super::MAX_SAMPLES / crate::metrics::wk_filter::MIN_RATE_HZ))]
     pub duration_s: Option<f64>,
     /// Distance to drive [m] (alternative to `duration_s`).
     #[serde(default)]
@@ -212,6 +219,7 @@ pub struct ScenarioFile {
     pub solver: SolverSpec,
     /// Sample rate of outputs and metrics [Hz] (default 1000; ≥ 1000 for the Wk filter).
     #[serde(default = "default_rate")]
+    #[schemars(range(min = crate::metrics::wk_filter::MIN_RATE_HZ, max = super::MAX_SAMPLE_RATE_HZ))]
     pub sample_rate_hz: f64,
 }
 

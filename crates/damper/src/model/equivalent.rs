@@ -15,11 +15,16 @@ fn positive(field: &'static str, value: f64, unit: &str) -> Result<(), InvalidVa
 /// truck's damper (1e300 stalled the integrator at t = 0).
 pub const MAX_LINEAR_C_N_S_M: f64 = 1e7;
 
+/// The largest knee velocity of a piecewise-linear damper [m/s]: 100 (a car's dampers knee
+/// at some 0.1 m/s).
+pub const MAX_KNEE_M_S: f64 = 100.0;
+
 /// Linear viscous damper `F = c v`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Linear {
     /// Damping coefficient c [N s/m].
+    #[schemars(extend("exclusiveMinimum" = 0.0, "maximum" = MAX_LINEAR_C_N_S_M))]
     pub c: f64,
 }
 
@@ -61,14 +66,19 @@ impl Damper for Linear {
 #[serde(deny_unknown_fields)]
 pub struct PiecewiseLinear {
     /// Rebound slope below the knee [N s/m].
+    #[schemars(extend("exclusiveMinimum" = 0.0, "maximum" = MAX_LINEAR_C_N_S_M))]
     pub rebound_low: f64,
     /// Rebound slope above the knee [N s/m].
+    #[schemars(extend("exclusiveMinimum" = 0.0, "maximum" = MAX_LINEAR_C_N_S_M))]
     pub rebound_high: f64,
     /// Compression slope below the knee [N s/m].
+    #[schemars(extend("exclusiveMinimum" = 0.0, "maximum" = MAX_LINEAR_C_N_S_M))]
     pub compression_low: f64,
     /// Compression slope above the knee [N s/m].
+    #[schemars(extend("exclusiveMinimum" = 0.0, "maximum" = MAX_LINEAR_C_N_S_M))]
     pub compression_high: f64,
     /// Knee velocity, the same magnitude in rebound and compression [m/s].
+    #[schemars(extend("exclusiveMinimum" = 0.0, "maximum" = MAX_KNEE_M_S))]
     pub knee: f64,
 }
 
@@ -95,7 +105,7 @@ impl PiecewiseLinear {
                 ));
             }
         }
-        if self.knee > 100.0 {
+        if self.knee > MAX_KNEE_M_S {
             return Err(InvalidValue::new(
                 "knee",
                 crate::error::positive_value(self.knee),

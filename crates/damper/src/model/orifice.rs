@@ -21,6 +21,7 @@ pub enum OrificeLaw {
     /// linear (laminar) below, so the right-hand side is Lipschitz. The default.
     Regularized {
         /// Laminar transition pressure Δp_t [Pa] (default 100).
+        #[schemars(range(min = DP_T_PA.0, max = DP_T_PA.1))]
         dp_t: f64,
     },
 }

@@ -23,67 +23,91 @@ use crate::error::InvalidValue;
 pub struct TwinTubeParams {
     /// Half the working length of the inner cylinder, l [m] (default 0.195). The piston
     /// stays inside `|x| < l`; eq. (2.10).
+    #[schemars(range(min = 1e-3, max = 2.0))]
     pub l: f64,
     /// Annular piston area on the rod side (chamber A), A1 [m²] (default 5.03e-4).
+    #[schemars(range(min = 1e-8, max = 1.0))]
     pub a1: f64,
     /// Full piston area (chamber B), A2 [m²] (default 6.16e-4); `a2 > a1`, the difference is
     /// the rod cross-section.
+    #[schemars(range(min = 1e-8, max = 1.0))]
     pub a2: f64,
     /// Maximum variable area of the piston valve for flow A→B (rebound), Amax_AB [m²]
     /// (default 1.02e-5 = Amax_BA / 2).
+    #[schemars(range(min = 1e-12, max = 1.0))]
     pub a_max_ab: f64,
     /// Maximum variable area of the piston valve for flow B→A (compression), Amax_BA [m²]
     /// (default 2.04e-5).
+    #[schemars(range(min = 1e-12, max = 1.0))]
     pub a_max_ba: f64,
     /// Maximum variable area of the base valve for flow B→C (compression), Amax_BC [m²]
     /// (default 6.79e-6).
+    #[schemars(range(min = 1e-12, max = 1.0))]
     pub a_max_bc: f64,
     /// Maximum variable area of the base valve for flow C→B (rebound), Amax_CB [m²]
     /// (default 6.79e-6).
+    #[schemars(range(min = 1e-12, max = 1.0))]
     pub a_max_cb: f64,
     /// Permanently open area A→B (bleed and leakage), Aconst_AB [m²]; `None` (default):
     /// `delta0 * a_max_ba`, the paper's rule.
     #[serde(skip_serializing_if = "Option::is_none")]
+    #[schemars(range(min = 0.0, max = 1.0))]
     pub a_const_ab: Option<f64>,
     /// Permanently open area B→A, Aconst_BA [m²]; `None` (default): `delta0 * a_max_ba`.
     #[serde(skip_serializing_if = "Option::is_none")]
+    #[schemars(range(min = 0.0, max = 1.0))]
     pub a_const_ba: Option<f64>,
     /// Permanently open area B→C, Aconst_BC [m²]; `None` (default): `delta0 * a_max_cb`.
     #[serde(skip_serializing_if = "Option::is_none")]
+    #[schemars(range(min = 0.0, max = 1.0))]
     pub a_const_bc: Option<f64>,
     /// Permanently open area C→B, Aconst_CB [m²]; `None` (default): `delta0 * a_max_cb`.
     #[serde(skip_serializing_if = "Option::is_none")]
+    #[schemars(range(min = 0.0, max = 1.0))]
     pub a_const_cb: Option<f64>,
     /// Permanently open fraction of the maximum areas, δ0 [–] (default 0.1).
+    #[schemars(range(min = 0.0, max = 10.0))]
     pub delta0: f64,
     /// Fraction of the variable area that opens from Δp = 0, δ1 [–] (default 0.4).
+    #[schemars(range(min = 0.0, max = 1.0))]
     pub delta1: f64,
     /// Fraction of the variable area that opens from Δp = pk, δ2 [–] (default 0.6);
     /// `delta1 + delta2 = 1`.
+    #[schemars(range(min = 0.0, max = 1.0))]
     pub delta2: f64,
     /// Flow (discharge) coefficient of every orifice, β [–] (default 0.8); eqs. (2.5)–(2.6).
+    #[schemars(extend("exclusiveMinimum" = 0.0, "maximum" = 1.0))]
     pub beta: f64,
     /// Volume of the nitrogen in the reservoir at p0, V0 [m³] (default 9.0e-5); eq. (2.12).
+    #[schemars(range(min = 1e-8, max = 1e-2))]
     pub v0: f64,
     /// Volume of the oil in the reservoir at p0, V_C0 [m³] (default 1.8e-4 = 2 V0; not
     /// given by the paper).
+    #[schemars(range(min = 1e-8, max = 1e-2))]
     pub vc0: f64,
     /// Oil density at atmospheric pressure, ρ0 [kg/m³] (default 980); eq. (2.7).
+    #[schemars(range(min = 100.0, max = 3000.0))]
     pub rho0: f64,
     /// Gas charge pressure = pressure of every chamber at rest, p0 [Pa, absolute]
     /// (default 6.0e5).
+    #[schemars(range(min = 1e4, max = 1e8))]
     pub p0: f64,
     /// Atmospheric pressure, the reference of the density law, pa [Pa, absolute]
     /// (default 101 325); eq. (2.7).
+    #[schemars(range(min = 1e3, max = 1e6))]
     pub pa: f64,
     /// Bulk modulus of the oil, K [Pa] (default 1.5e9); eqs. (2.7), (2.15).
+    #[schemars(range(min = 1e6, max = 1e11))]
     pub bulk_modulus: f64,
     /// Compliance of the valve discs, µ [1/Pa] (default 1e-5 = 1 bar⁻¹); eq. (2.9).
+    #[schemars(range(min = 1e-12, max = 1e-2))]
     pub mu: f64,
     /// Polytropic index of the nitrogen, n [–] (default 1.4); eq. (2.12).
+    #[schemars(range(min = 1.0, max = 5.0 / 3.0))]
     pub n: f64,
     /// Pressure difference at which the second set of valve channels starts to open,
     /// pk [Pa] (default 2.0e5 = 2 bar); eq. (2.9).
+    #[schemars(range(min = 0.0, max = 1e8))]
     pub pk: f64,
 }
 

@@ -102,6 +102,7 @@ pub struct Release {
     /// Factors on each road scenario's speed [–] (default `[0.5, 1, 1.5]`; each in
     /// [0.1, 4], at most 6; an empty list turns the check off).
     #[serde(default = "default_speed_factors")]
+    #[schemars(inner(range(min = 0.1, max = 4.0)))]
     pub speed_factors: Vec<f64>,
 }
 
@@ -130,9 +131,11 @@ pub struct Robustness {
     /// The relative spread of every variable [–] (default 0.05: ±5 %, a production spread
     /// of valve areas; 1e-4 to 0.5); 0 turns the check off.
     #[serde(default = "default_tolerance")]
+    #[schemars(range(min = 0.0, max = 0.5))]
     pub tolerance: f64,
     /// Seeded corners besides the one-at-a-time points (default 8, at most 64).
     #[serde(default = "default_corners")]
+    #[schemars(range(max = MAX_CORNERS))]
     pub corners: u32,
 }
 
@@ -254,6 +257,7 @@ pub struct StudyScenario {
     /// Weight of the scenario in the objectives that combine it with others (default 1;
     /// an objective is the weighted mean over its scenarios).
     #[serde(default = "one")]
+    #[schemars(range(min = 1e-6, max = 1e6))]
     pub weight: f64,
 }
 
@@ -273,10 +277,12 @@ pub struct LoadCase {
     pub name: String,
     /// Mass added to the corner's design load [kg] (`vehicle.payload_kg`; negative:
     /// lighter than the design load).
+    #[schemars(range(min = -1e4, max = 1e4))]
     pub payload_kg: f64,
     /// Weight of the load case in the objectives that combine it with others (default 1;
     /// a run's weight is its scenario's times its load case's).
     #[serde(default = "one")]
+    #[schemars(range(min = 1e-6, max = 1e6))]
     pub weight: f64,
 }
 
@@ -387,9 +393,11 @@ pub struct Reference {
 pub struct OptimiserSpec {
     /// Candidates per generation (even, 4–2000; default 24).
     #[serde(default = "default_population")]
+    #[schemars(range(min = 4, max = MAX_POPULATION))]
     pub population: usize,
     /// Generations after the initial one (default 10; 0 evaluates the initial design only).
     #[serde(default = "default_generations")]
+    #[schemars(range(max = MAX_GENERATIONS))]
     pub generations: u32,
     /// Seed of every random choice (default 1): the same seed gives the same study for any
     /// thread count.
@@ -397,16 +405,20 @@ pub struct OptimiserSpec {
     pub seed: u64,
     /// Probability that a pair of parents is crossed (default 0.9).
     #[serde(default = "default_crossover_probability")]
+    #[schemars(range(min = 0.0, max = 1.0))]
     pub crossover_probability: f64,
     /// Distribution index of the SBX crossover (default 15; larger: children nearer their
     /// parents).
     #[serde(default = "default_crossover_eta")]
+    #[schemars(range(min = 0.0, max = 1000.0))]
     pub crossover_eta: f64,
     /// Probability that a variable is mutated (default 1 / number of variables).
     #[serde(default)]
+    #[schemars(range(min = 0.0, max = 1.0))]
     pub mutation_probability: Option<f64>,
     /// Distribution index of the polynomial mutation (default 20).
     #[serde(default = "default_mutation_eta")]
+    #[schemars(range(min = 0.0, max = 1000.0))]
     pub mutation_eta: f64,
 }
 

@@ -22,64 +22,85 @@ pub enum ObstacleSpec {
     /// A step up: the ground is `height_m` higher from `position_m` on.
     KerbUp {
         /// X of the kerb face [m].
+        #[schemars(range(min = 0.0, max = MAX_COURSE_M))]
         position_m: f64,
         /// Step height [m] (> 0).
+        #[schemars(range(min = OBSTACLE_SIZE_M.0, max = OBSTACLE_SIZE_M.1))]
         height_m: f64,
     },
     /// A step down: the ground is `height_m` lower from `position_m` on.
     KerbDown {
         /// X of the kerb face [m].
+        #[schemars(range(min = 0.0, max = MAX_COURSE_M))]
         position_m: f64,
         /// Step height [m] (> 0).
+        #[schemars(range(min = OBSTACLE_SIZE_M.0, max = OBSTACLE_SIZE_M.1))]
         height_m: f64,
     },
     /// A speed bump `h(s) = H (1 − cos(2π s / L)) / 2` for `0 ≤ s ≤ L`, `s = x − position_m`.
     CosineBump {
         /// X where the bump starts [m].
+        #[schemars(range(min = 0.0, max = MAX_COURSE_M))]
         position_m: f64,
         /// Length along the road, L [m] (> 0).
+        #[schemars(range(min = OBSTACLE_LENGTH_M.0, max = OBSTACLE_LENGTH_M.1))]
         length_m: f64,
         /// Height, H [m] (> 0).
+        #[schemars(range(min = OBSTACLE_SIZE_M.0, max = OBSTACLE_SIZE_M.1))]
         height_m: f64,
     },
     /// A trapezoidal speed bump: ramp up over `ramp_length_m`, flat top, ramp down.
     TrapezoidBump {
         /// X where the bump starts [m].
+        #[schemars(range(min = 0.0, max = MAX_COURSE_M))]
         position_m: f64,
         /// Total length along the road, ramps included [m] (> 0).
+        #[schemars(range(min = OBSTACLE_LENGTH_M.0, max = OBSTACLE_LENGTH_M.1))]
         length_m: f64,
         /// Height of the flat top [m] (> 0).
+        #[schemars(range(min = OBSTACLE_SIZE_M.0, max = OBSTACLE_SIZE_M.1))]
         height_m: f64,
         /// Length of each ramp along the road [m] (> 0, at most half the length).
+        #[schemars(range(min = OBSTACLE_LENGTH_M.0, max = OBSTACLE_LENGTH_M.1))]
         ramp_length_m: f64,
     },
     /// A pothole with vertical edges: the ground is `depth_m` lower over `length_m`.
     Pothole {
         /// X of the leading edge [m].
+        #[schemars(range(min = 0.0, max = MAX_COURSE_M))]
         position_m: f64,
         /// Length along the road [m] (> 0).
+        #[schemars(range(min = OBSTACLE_LENGTH_M.0, max = OBSTACLE_LENGTH_M.1))]
         length_m: f64,
         /// Depth [m] (> 0).
+        #[schemars(range(min = OBSTACLE_SIZE_M.0, max = OBSTACLE_SIZE_M.1))]
         depth_m: f64,
     },
     /// A cleat: a rectangular bar across the road.
     Cleat {
         /// X of its leading face [m].
+        #[schemars(range(min = 0.0, max = MAX_COURSE_M))]
         position_m: f64,
         /// Length along the road [m] (> 0).
+        #[schemars(range(min = OBSTACLE_LENGTH_M.0, max = OBSTACLE_LENGTH_M.1))]
         length_m: f64,
         /// Height [m] (> 0).
+        #[schemars(range(min = OBSTACLE_SIZE_M.0, max = OBSTACLE_SIZE_M.1))]
         height_m: f64,
     },
     /// A rectangular block (length × width × height), centred on the wheel's mid-plane.
     Block {
         /// X of its leading face [m].
+        #[schemars(range(min = 0.0, max = MAX_COURSE_M))]
         position_m: f64,
         /// Length along the road [m] (> 0).
+        #[schemars(range(min = OBSTACLE_LENGTH_M.0, max = OBSTACLE_LENGTH_M.1))]
         length_m: f64,
         /// Width across the road [m] (> 0, at most the road width).
+        #[schemars(range(min = OBSTACLE_LENGTH_M.0, max = OBSTACLE_LENGTH_M.1))]
         width_m: f64,
         /// Height [m] (> 0).
+        #[schemars(range(min = OBSTACLE_SIZE_M.0, max = OBSTACLE_SIZE_M.1))]
         height_m: f64,
     },
 }
@@ -266,9 +287,11 @@ fn default_road_width() -> f64 {
 pub struct Course {
     /// Length of the ground along X from the start [m] (> 0). The hub must stay at least a
     /// wheel radius inside it.
+    #[schemars(extend("exclusiveMinimum" = 0.0, "maximum" = MAX_COURSE_M))]
     pub length_m: f64,
     /// Width of the road across Z [m] (default 2; at least the tyre width).
     #[serde(default = "default_road_width")]
+    #[schemars(range(min = COURSE_WIDTH_M.0, max = COURSE_WIDTH_M.1))]
     pub width_m: f64,
     /// The obstacles; they must not overlap along X (touching is fine).
     #[serde(default)]

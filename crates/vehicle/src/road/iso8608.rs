@@ -169,24 +169,33 @@ pub struct Iso8608Spec {
     pub class: Option<Iso8608Class>,
     /// Explicit displacement PSD at n0 = 0.1 cycles/m, G_d(n0) [m³], finite and > 0.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(range(min = 1e-9, max = 1.0))]
     pub gd_n0_m3: Option<f64>,
     /// Waviness w [–], the PSD's exponent (default 2, as ISO 8608), finite and > 0.
     #[serde(default = "default_waviness")]
+    #[schemars(range(min = 0.5, max = 5.0))]
     pub waviness: f64,
     /// Lower spatial frequency of the synthesised band n_min [cycles/m] (default 0.011),
     /// finite and > 0.
     #[serde(default = "default_n_min")]
+    #[schemars(extend("exclusiveMinimum" = 0.0, "maximum" = MAX_N_PER_M))]
     pub n_min_per_m: f64,
     /// Upper spatial frequency of the synthesised band n_max [cycles/m] (default 2.83),
     /// finite and > n_min.
     #[serde(default = "default_n_max")]
+    #[schemars(extend("exclusiveMinimum" = 0.0, "maximum" = MAX_N_PER_M))]
     pub n_max_per_m: f64,
     /// Length of the road [m], finite and > 0; the profile is tabulated over [0, length].
+    #[schemars(extend("exclusiveMinimum" = 0.0, "maximum" = crate::road::MAX_DISTANCE_M))]
     pub length_m: f64,
     /// Seed of the phase generator (default 0): the same seed gives a bit-identical road.
     #[serde(default)]
     pub seed: u64,
 }
+
+/// Highest spatial frequency of the band [cycles/m]: 1000, a shortest wavelength of 1 mm
+/// ([`crate::road::MIN_FEATURE_LENGTH_M`]).
+pub const MAX_N_PER_M: f64 = 1.0 / crate::road::MIN_FEATURE_LENGTH_M;
 
 fn default_waviness() -> f64 {
     2.0
@@ -289,6 +298,16 @@ impl Iso8608Spec {
                 "n_max_per_m",
                 n_max,
                 format!("finite and > n_min_per_m = {n_min} [cycles/m]"),
+            ));
+        }
+        if n_max > MAX_N_PER_M {
+            return Err(InvalidValue::new(
+                "n_max_per_m",
+                damper::error::positive_value(n_max),
+                format!(
+                    "a spatial frequency of at most {MAX_N_PER_M} cycles/m (a shortest \
+                     wavelength of 1 mm, the shortest road feature)"
+                ),
             ));
         }
         check_positive("length_m", length, "[m]")?;

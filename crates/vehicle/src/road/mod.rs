@@ -29,7 +29,7 @@ use damper::{Cancel, InvalidValue};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{
-    check_at_most, check_feature_length, check_finite, check_non_negative, check_non_zero,
+    check_at_most, check_distance, check_feature_length, check_finite, check_non_zero,
     check_positive,
 };
 use features::{CosineBumpRoad, FlatRoad, PotholeRoad, RampRoad, SequenceRoad, SineRoad, StepRoad};
@@ -99,18 +99,23 @@ pub enum RoadSpec {
     /// and defined for every s.
     Sine {
         /// Amplitude (half the peak-to-peak height) [m], finite and > 0.
+        #[schemars(extend("exclusiveMinimum" = 0.0, "maximum" = MAX_FEATURE_HEIGHT_M))]
         amplitude_m: f64,
         /// Wavelength [m], finite and > 0.
+        #[schemars(range(min = MIN_FEATURE_LENGTH_M, max = MAX_DISTANCE_M))]
         wavelength_m: f64,
     },
     /// A single cosine bump, C¹: h = height/2 · (1 − cos(2π (s − position)/length)) for
     /// s in [position, position + length], 0 elsewhere. The peak, `height_m`, is at the middle.
     CosineBump {
         /// Peak height [m], finite and non-zero; negative makes a dip of that depth.
+        #[schemars(range(min = -MAX_FEATURE_HEIGHT_M, max = MAX_FEATURE_HEIGHT_M))]
         height_m: f64,
         /// Length along the road [m], finite and > 0.
+        #[schemars(range(min = MIN_FEATURE_LENGTH_M, max = MAX_DISTANCE_M))]
         length_m: f64,
         /// Distance of the start of the bump [m], finite and >= 0.
+        #[schemars(range(min = 0.0, max = MAX_DISTANCE_M))]
         position_m: f64,
     },
     /// A pothole of depth `depth_m` over [position, position + length].
@@ -120,14 +125,18 @@ pub enum RoadSpec {
     /// pothole, C¹, and the flat bottom is `length_m − 2 edge_m` long.
     Pothole {
         /// Depth of the bottom below the road [m], finite and > 0 (the bottom is at −depth).
+        #[schemars(extend("exclusiveMinimum" = 0.0, "maximum" = MAX_FEATURE_HEIGHT_M))]
         depth_m: f64,
         /// Length along the road, edges included [m], finite and > 0.
+        #[schemars(range(min = MIN_FEATURE_LENGTH_M, max = MAX_DISTANCE_M))]
         length_m: f64,
         /// Distance of the start of the pothole [m], finite and >= 0.
+        #[schemars(range(min = 0.0, max = MAX_DISTANCE_M))]
         position_m: f64,
         /// Length of each edge transition [m] (default 0 = sharp), finite, >= 0 and
         /// 2 · edge_m <= length_m.
         #[serde(default)]
+        #[schemars(range(min = 0.0, max = MAX_DISTANCE_M))]
         edge_m: f64,
     },
     /// A kerb: the road rises (height > 0) or drops (height < 0) by `height_m` at `position_m`
@@ -137,11 +146,14 @@ pub enum RoadSpec {
     /// With `edge_m > 0` it is a half-cosine transition over [position, position + edge], C¹.
     Step {
         /// Height change [m], finite and non-zero (either sign).
+        #[schemars(range(min = -MAX_FEATURE_HEIGHT_M, max = MAX_FEATURE_HEIGHT_M))]
         height_m: f64,
         /// Distance of the start of the step [m], finite and >= 0.
+        #[schemars(range(min = 0.0, max = MAX_DISTANCE_M))]
         position_m: f64,
         /// Length of the transition [m] (default 0 = sharp), finite and >= 0.
         #[serde(default)]
+        #[schemars(range(min = 0.0, max = MAX_DISTANCE_M))]
         edge_m: f64,
     },
     /// A linear rise by `height_m` over [position, position + length], staying at that height
@@ -149,10 +161,13 @@ pub enum RoadSpec {
     /// slope is reported, at exactly `position_m + length_m` zero.
     Ramp {
         /// Distance of the foot of the ramp [m], finite and >= 0.
+        #[schemars(range(min = 0.0, max = MAX_DISTANCE_M))]
         position_m: f64,
         /// Length of the ramp along the road [m], finite and > 0.
+        #[schemars(range(min = MIN_FEATURE_LENGTH_M, max = MAX_DISTANCE_M))]
         length_m: f64,
         /// Height gained over the ramp [m], finite and non-zero (negative = falling ramp).
+        #[schemars(range(min = -MAX_HEIGHT_M, max = MAX_HEIGHT_M))]
         height_m: f64,
     },
     /// Several roads laid on top of each other: heights (and slopes) add up.
@@ -356,7 +371,7 @@ impl RoadSpec {
                 check_at_most("height_m", *height_m, MAX_FEATURE_HEIGHT_M, FEATURE_HEIGHT)?;
                 check_positive("length_m", *length_m, "[m]")?;
                 check_feature_length("length_m", *length_m)?;
-                check_non_negative("position_m", *position_m, "[m]")
+                check_distance("position_m", *position_m)
             }
             RoadSpec::Pothole {
                 depth_m,
@@ -368,8 +383,8 @@ impl RoadSpec {
                 check_at_most("depth_m", *depth_m, MAX_FEATURE_HEIGHT_M, FEATURE_HEIGHT)?;
                 check_positive("length_m", *length_m, "[m]")?;
                 check_feature_length("length_m", *length_m)?;
-                check_non_negative("position_m", *position_m, "[m]")?;
-                check_non_negative("edge_m", *edge_m, "[m]")?;
+                check_distance("position_m", *position_m)?;
+                check_distance("edge_m", *edge_m)?;
                 if 2.0 * edge_m > *length_m {
                     return Err(InvalidValue::new(
                         "edge_m",
@@ -389,15 +404,15 @@ impl RoadSpec {
             } => {
                 check_non_zero("height_m", *height_m, "[m]")?;
                 check_at_most("height_m", *height_m, MAX_FEATURE_HEIGHT_M, FEATURE_HEIGHT)?;
-                check_non_negative("position_m", *position_m, "[m]")?;
-                check_non_negative("edge_m", *edge_m, "[m]")
+                check_distance("position_m", *position_m)?;
+                check_distance("edge_m", *edge_m)
             }
             RoadSpec::Ramp {
                 position_m,
                 length_m,
                 height_m,
             } => {
-                check_non_negative("position_m", *position_m, "[m]")?;
+                check_distance("position_m", *position_m)?;
                 check_positive("length_m", *length_m, "[m]")?;
                 check_feature_length("length_m", *length_m)?;
                 check_non_zero("height_m", *height_m, "[m]")?;
