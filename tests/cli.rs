@@ -873,6 +873,39 @@ fn the_rig_refuses_a_record_or_a_frequency_beyond_its_range() {
             "{f}: {e}"
         );
     }
+    // the second hostile pass: 2^32 - 1 cycles blamed the frequency with an empty range; a
+    // record of 1e5 s at the default rate named `sample_dt`, which is no option
+    let e = crate::util::qcar_err(
+        d,
+        &[
+            "rig",
+            "--amplitude",
+            "0.01",
+            "--frequency",
+            "2",
+            "--cycles",
+            "4294967295",
+        ],
+    );
+    assert!(
+        e.contains("--cycles 4294967295") && e.contains("5e7 cycles"),
+        "{e}"
+    );
+    let rows: String = (0..20)
+        .map(|i| {
+            format!(
+                "{},{}\n",
+                f64::from(i) * 1e5 / 19.0,
+                0.01 * f64::from(i % 2)
+            )
+        })
+        .collect();
+    std::fs::write(d.join("long.csv"), format!("t,x\n{rows}")).unwrap();
+    let e = crate::util::qcar_err(d, &["rig", "--stroke", "long.csv", "--frequency", "2"]);
+    assert!(
+        e.contains("--samples 10000") && e.contains("--samples 500 or less"),
+        "{e}"
+    );
 }
 
 /// A run that cannot end within its step budget is refused by `check` before it starts,
@@ -910,8 +943,15 @@ fn a_run_beyond_its_step_budget_is_refused_before_it_starts() {
     long_course["course"]["length_m"] = serde_json::json!(2100);
     long_course["co_simulation"]["damper_substeps"] = serde_json::json!(20);
     long_course["duration_s"] = serde_json::json!(400);
+    // the second hostile pass: a least count under the budget, but not three times it (ran
+    // 50 s into "more than max_steps")
+    let trap = serde_json::json!({"name": "trap", "vehicle": {"preset": "hrovat"},
+        "damper": {"model": "twin_tube"},
+        "road": {"type": "sine", "wavelength_m": 0.001, "amplitude_m": 0.001},
+        "speed_m_s": 20, "duration_s": 200});
     for (sc, field, says) in [
         (long_sine, "`road.sections[1].wavelength_m`", "budget"),
+        (trap, "`road.wavelength_m`", "margin of 4"),
         (tiny_step, "co_simulation.step_s", "1e-5"),
         (long_course, "duration_s", "4e8"),
     ] {

@@ -294,12 +294,16 @@ pub fn recover(files: &Files, input: &Path, output: &Path) -> Result<Recovered> 
     let mut messages = 0u64;
     let mut span: Option<(u64, u64)> = None;
     let mut damaged = scan.damage.clone();
+    // the bytes handed to the reader: the record it fails in holds the last of them
+    let mut fed = 0u64;
+    let mut reader_damage = None;
     while let Some(event) = reader.next_event() {
         let record = match event {
             Ok(mcap::sans_io::LinearReadEvent::ReadRequest(need)) => {
                 let buf = reader.insert(need);
                 let read = file.read(buf).map_err(read_error)?;
                 reader.notify_read(read);
+                fed += read as u64;
                 continue;
             }
             Ok(mcap::sans_io::LinearReadEvent::Record { data, opcode }) => {
@@ -312,7 +316,7 @@ pub fn recover(files: &Files, input: &Path, output: &Path) -> Result<Recovered> 
             // the unfinished last record of a killed run
             Err(mcap::McapError::UnexpectedEof) => break,
             Err(e) => {
-                damaged = Some(e.to_string());
+                reader_damage = Some(e.to_string());
                 break;
             }
         };
@@ -368,6 +372,11 @@ pub fn recover(files: &Files, input: &Path, output: &Path) -> Result<Recovered> 
             // (written at its end) cannot be in a partial file
             _ => {}
         }
+    }
+    if let Some(why) = reader_damage {
+        let mut file = file.into_inner();
+        let at = record_holding(&mut file, fed.saturating_sub(1)).map_err(read_error)?;
+        damaged = Some(format!("at byte {at} of {}: {why}", meta.len()));
     }
     let mut status = std::collections::BTreeMap::from([
         ("status".to_string(), "recovered".to_string()),
@@ -461,14 +470,57 @@ mod op {
     pub const PRIVATE: u8 = 0x80;
 }
 
+/// The most bytes a torn tail holds [bytes]: 4 MiB. A killed qcar run leaves one unfinished
+/// chunk (the writer closes a chunk at 1 MiB of messages at most, compressed to less), so a
+/// record that runs past the end of the file with more than this after its start is a
+/// damaged length, not a cut.
+pub const MAX_TORN_TAIL_BYTES: u64 = 4 << 20;
+
+/// Fewest zeros at the end of a file [bytes] that are read as a file system's unwritten tail
+/// rather than as data that happens to end in zeros.
+const MIN_ZERO_TAIL_BYTES: u64 = 64;
+
 /// Walks the records of an MCAP file of `len` bytes (after the magic) by their headers (an
 /// opcode byte, a little-endian u64 length, that many bytes), reading only the headers and
 /// seeking over the bodies, and tells a torn tail (what a killed run or a cut copy leaves,
 /// see [`Tail`]) from damage in the middle: an opcode MCAP does not define (0x00, 0x10 …
 /// 0x7F: zeros or overwritten bytes), a header record after the start, a footer that is not
 /// the file's last record, a chunk or message index whose length disagrees with the sizes
-/// inside it, or a length over [`MAX_RECORD_BYTES`] that is not the writer's placeholder.
+/// inside it, the writer's placeholder length on a chunk whose header is not the
+/// placeholder's, a length over [`MAX_RECORD_BYTES`], and a record that runs past the end
+/// of the file more than [`MAX_TORN_TAIL_BYTES`] from it. Zeros from anywhere to the end of
+/// the file (at least [`MIN_ZERO_TAIL_BYTES`]) are a torn tail: the records up to the first
+/// of them are walked.
 fn scan_records(file: &mut File, len: u64) -> io::Result<Scan> {
+    let zeros_from = trailing_zeros_start(file, len)?;
+    let zero_tail = len - zeros_from >= MIN_ZERO_TAIL_BYTES;
+    let end = if zero_tail { zeros_from } else { len };
+    let mut scan = walk_records(file, end, len)?;
+    if zero_tail && scan.damage.is_none() {
+        // a complete record whose own last few bytes are zeros (an index entry of zeros)
+        // ends inside the run of zeros: it is kept
+        if scan.tail == Tail::CutRecord && scan.end + 9 <= zeros_from {
+            use std::io::{Read as _, Seek as _, SeekFrom};
+            let mut header = [0u8; 9];
+            file.seek(SeekFrom::Start(scan.end))?;
+            file.read_exact(&mut header)?;
+            let length = u64::from_le_bytes(header[1..].try_into().unwrap());
+            if let Some(record_end) = (scan.end + 9).checked_add(length)
+                && record_end <= len
+                && record_end - zeros_from.min(record_end) < MIN_ZERO_TAIL_BYTES
+            {
+                scan = walk_records(file, record_end, len)?;
+            }
+        }
+        if scan.damage.is_none() {
+            scan.tail = Tail::Zeros;
+        }
+    }
+    Ok(scan)
+}
+
+/// [`scan_records`] over the first `end` bytes of a file of `len` bytes.
+fn walk_records(file: &mut File, end: u64, len: u64) -> io::Result<Scan> {
     use std::io::{Read as _, Seek as _, SeekFrom};
     let mut at = mcap::MAGIC.len() as u64;
     let torn = |at, tail| Scan {
@@ -481,25 +533,40 @@ fn scan_records(file: &mut File, len: u64) -> io::Result<Scan> {
         tail: Tail::CutRecord,
         damage: Some(format!("at byte {at} of {len}: {why}")),
     };
+    // a record cut by the end of the data is a torn tail only if it could be the last one
+    // written: no more than a torn tail's bytes from its start to the end
+    let cut = |at: u64, what: &str, length: u64| {
+        if end - at <= MAX_TORN_TAIL_BYTES {
+            torn(at, Tail::CutRecord)
+        } else {
+            damaged(
+                at,
+                format!(
+                    "{what} that declares {length} bytes, more than the {} left; a torn tail \
+                     is at most {MAX_TORN_TAIL_BYTES} bytes, so the length is damaged",
+                    end - at - 9
+                ),
+            )
+        }
+    };
+    let read_at = |file: &mut File, pos: u64, buf: &mut [u8]| -> io::Result<()> {
+        file.seek(SeekFrom::Start(pos))?;
+        file.read_exact(buf)
+    };
+    let u64_at = |b: &[u8], i: usize| u64::from_le_bytes(b[i..i + 8].try_into().unwrap());
     loop {
-        if at == len {
+        if at == end {
             return Ok(torn(at, Tail::Clean));
         }
-        if only_zeros(file, at, len)? {
-            return Ok(torn(at, Tail::Zeros));
-        }
-        if len - at < 9 {
+        if end - at < 9 {
             return Ok(torn(at, Tail::CutRecord));
         }
         let mut header = [0u8; 9];
-        file.seek(SeekFrom::Start(at))?;
-        file.read_exact(&mut header)?;
+        read_at(file, at, &mut header)?;
         let opcode = header[0];
-        let mut length = [0u8; 8];
-        length.copy_from_slice(&header[1..]);
-        let length = u64::from_le_bytes(length);
+        let length = u64_at(&header, 1);
         let body = at + 9;
-        let fits = body.checked_add(length).is_some_and(|end| end <= len);
+        let fits = body.checked_add(length).is_some_and(|e| e <= end);
         if opcode == 0 || (op::LAST < opcode && opcode < op::PRIVATE) {
             return Ok(damaged(
                 at,
@@ -512,16 +579,15 @@ fn scan_records(file: &mut File, len: u64) -> io::Result<Scan> {
             }
             op::FOOTER => {
                 // a footer (20 bytes) is the last record, followed only by the magic
-                let end = body + 20;
-                if length == 20 && end + 8 == len {
+                let after = body + 20;
+                if length == 20 && after + 8 == len && end == len {
                     let mut magic = [0u8; 8];
-                    file.seek(SeekFrom::Start(end))?;
-                    file.read_exact(&mut magic)?;
+                    read_at(file, after, &mut magic)?;
                     if magic[..] == mcap::MAGIC[..] {
                         return Ok(torn(len, Tail::Finished));
                     }
                 }
-                if len - at <= 9 + 20 + 8 && length == 20 {
+                if end - at <= 9 + 20 + 8 && length == 20 {
                     // the footer or the magic after it cut short: a finish that was killed
                     return Ok(torn(at, Tail::CutRecord));
                 }
@@ -533,31 +599,59 @@ fn scan_records(file: &mut File, len: u64) -> io::Result<Scan> {
                     ),
                 ));
             }
-            op::CHUNK if length == u64::MAX => return Ok(torn(at, Tail::UnfinishedChunk)),
+            op::CHUNK if length == u64::MAX => {
+                // the writer's placeholder: start and end time 0, uncompressed size and CRC
+                // all ones (what of it the file holds), and the file's last record
+                let mut fixed = [0u8; 28];
+                let n = (end - body).min(28) as usize;
+                read_at(file, body, &mut fixed[..n])?;
+                let placeholder = [0u8; 16]
+                    .iter()
+                    .chain([0xffu8; 12].iter())
+                    .copied()
+                    .collect::<Vec<u8>>();
+                if fixed[..n] != placeholder[..n] {
+                    return Ok(damaged(
+                        at,
+                        "a chunk with the writer's placeholder length whose header is not the \
+                         placeholder's (bytes of 0xff over a chunk?)"
+                            .to_string(),
+                    ));
+                }
+                if end - at > MAX_TORN_TAIL_BYTES {
+                    return Ok(damaged(
+                        at,
+                        format!(
+                            "an unfinished chunk {} bytes before the end: a killed run's \
+                             unfinished chunk is its last record, at most {MAX_TORN_TAIL_BYTES} \
+                             bytes",
+                            end - at
+                        ),
+                    ));
+                }
+                return Ok(torn(at, Tail::UnfinishedChunk));
+            }
             op::CHUNK => {
                 // start, end time, uncompressed size (3 × u64), CRC (u32), the compression
                 // (u32 length + name), the compressed size (u64), then the records
                 let mut fixed = [0u8; 32];
-                if len - body < 32 {
-                    return Ok(torn(at, Tail::CutRecord));
+                if end - body < 32 {
+                    return Ok(cut(at, "a chunk", length));
                 }
-                file.read_exact(&mut fixed)?;
+                read_at(file, body, &mut fixed)?;
                 let name_len = u64::from(u32::from_le_bytes(fixed[28..32].try_into().unwrap()));
-                let Some(size_at) = (32 + name_len).checked_add(body) else {
-                    return Ok(damaged(at, "a chunk with a bogus compression name".into()));
-                };
                 if name_len > 64 || (fits && 32 + name_len + 8 > length) {
                     return Ok(damaged(
                         at,
                         format!("a chunk whose compression name is {name_len} bytes long"),
                     ));
                 }
-                if size_at + 8 > len {
-                    return Ok(torn(at, Tail::CutRecord));
+                let size_at = body + 32 + name_len;
+                if size_at + 8 > end {
+                    return Ok(cut(at, "a chunk", length));
                 }
                 let mut size = [0u8; 8];
-                file.seek(SeekFrom::Start(size_at))?;
-                file.read_exact(&mut size)?;
+                read_at(file, size_at, &mut size)?;
                 let compressed = u64::from_le_bytes(size);
                 if (32 + name_len + 8).checked_add(compressed) != Some(length) {
                     return Ok(damaged(
@@ -569,25 +663,31 @@ fn scan_records(file: &mut File, len: u64) -> io::Result<Scan> {
                     ));
                 }
                 if !fits {
-                    return Ok(torn(at, Tail::CutRecord));
+                    return Ok(cut(at, "a chunk", length));
                 }
             }
-            op::MESSAGE_INDEX if fits => {
-                // channel id (u16), the entries' byte length (u32), 16 bytes per entry
-                let mut fixed = [0u8; 6];
+            op::MESSAGE_INDEX => {
+                // channel id (u16), the entries' byte length (u32), 16 bytes per entry:
+                // checked whenever the file holds them, whether or not the record fits
                 if length < 6 {
                     return Ok(damaged(at, format!("a message index {length} bytes long")));
                 }
-                file.read_exact(&mut fixed)?;
-                let entries = u64::from(u32::from_le_bytes(fixed[2..6].try_into().unwrap()));
-                if entries + 6 != length || entries % 16 != 0 {
-                    return Ok(damaged(
-                        at,
-                        format!(
-                            "a message index {length} bytes long whose entries take \
-                             {entries} bytes"
-                        ),
-                    ));
+                if end - body >= 6 {
+                    let mut fixed = [0u8; 6];
+                    read_at(file, body, &mut fixed)?;
+                    let entries = u64::from(u32::from_le_bytes(fixed[2..6].try_into().unwrap()));
+                    if entries + 6 != length || entries % 16 != 0 {
+                        return Ok(damaged(
+                            at,
+                            format!(
+                                "a message index {length} bytes long whose entries take \
+                                 {entries} bytes"
+                            ),
+                        ));
+                    }
+                }
+                if !fits {
+                    return Ok(cut(at, "a message index", length));
                 }
             }
             _ => {}
@@ -603,33 +703,46 @@ fn scan_records(file: &mut File, len: u64) -> io::Result<Scan> {
                     ),
                 ));
             }
-            return Ok(torn(at, Tail::CutRecord));
+            return Ok(cut(at, &format!("a record (opcode {opcode:#04x})"), length));
         }
         at = body + length;
     }
 }
 
-/// Whether the bytes of `file` from `at` to `len` are all zeros (and there is at least one).
-fn only_zeros(file: &mut File, at: u64, len: u64) -> io::Result<bool> {
+/// Where the run of zeros that ends the file of `len` bytes starts (`len` when its last byte
+/// is not zero), read backwards in blocks.
+fn trailing_zeros_start(file: &mut File, len: u64) -> io::Result<u64> {
     use std::io::{Read as _, Seek as _, SeekFrom};
-    if at >= len {
-        return Ok(false);
-    }
-    file.seek(SeekFrom::Start(at))?;
-    let mut buf = [0u8; 1];
-    file.read_exact(&mut buf)?;
-    if buf[0] != 0 {
-        return Ok(false);
-    }
-    let mut rest = file.take(len - at - 1);
+    let floor = mcap::MAGIC.len() as u64;
+    let mut start = len;
     let mut block = vec![0u8; 64 << 10];
-    loop {
-        let n = rest.read(&mut block)?;
-        if n == 0 {
-            return Ok(true);
+    while start > floor {
+        let n = (start - floor).min(block.len() as u64) as usize;
+        file.seek(SeekFrom::Start(start - n as u64))?;
+        file.read_exact(&mut block[..n])?;
+        match block[..n].iter().rposition(|&b| b != 0) {
+            Some(i) => return Ok(start - n as u64 + i as u64 + 1),
+            None => start -= n as u64,
         }
-        if block[..n].iter().any(|&b| b != 0) {
-            return Ok(false);
+    }
+    Ok(start)
+}
+
+/// The start of the record of the complete records (from the magic on) that holds byte
+/// `pos` (the last record's start when `pos` lies beyond them).
+fn record_holding(file: &mut File, pos: u64) -> io::Result<u64> {
+    use std::io::{Read as _, Seek as _, SeekFrom};
+    let mut at = mcap::MAGIC.len() as u64;
+    loop {
+        let mut header = [0u8; 9];
+        file.seek(SeekFrom::Start(at))?;
+        if file.read_exact(&mut header).is_err() {
+            return Ok(at);
+        }
+        let length = u64::from_le_bytes(header[1..].try_into().unwrap());
+        match (at + 9).checked_add(length) {
+            Some(next) if next <= pos => at = next,
+            _ => return Ok(at),
         }
     }
 }
@@ -760,6 +873,21 @@ mod tests {
         buf.into_inner()
     }
 
+    /// What the writer leaves of a chunk it was killed writing: the chunk opcode, the
+    /// placeholder length and header (times 0, sizes and CRC all ones, the compression),
+    /// then `data`.
+    fn placeholder_chunk(data: &[u8]) -> Vec<u8> {
+        let mut b = vec![op::CHUNK];
+        b.extend_from_slice(&[0xff; 8]);
+        b.extend_from_slice(&[0u8; 16]);
+        b.extend_from_slice(&[0xff; 12]);
+        b.extend_from_slice(&4u32.to_le_bytes());
+        b.extend_from_slice(b"zstd");
+        b.extend_from_slice(&[0xff; 8]);
+        b.extend_from_slice(data);
+        b
+    }
+
     fn recovered_messages(path: &Path) -> usize {
         let bytes = std::fs::read(path).unwrap();
         let mut n = 0;
@@ -815,14 +943,12 @@ mod tests {
         // killed just after starting a chunk: its header holds placeholder lengths
         let mut started = whole[..mid].to_vec();
         started.truncate(mid - r.dropped_bytes as usize);
-        started.push(0x06);
-        started.extend_from_slice(&[0xff; 8]);
-        started.extend_from_slice(&[0u8; 40]);
+        started.extend_from_slice(&placeholder_chunk(&[0x28, 0xb5, 0x2f, 0xfd]));
         let input = dir.path().join("started.mcap.partial");
         std::fs::write(&input, &started).unwrap();
         let s = recover(&Files::new(), &input, &dir.path().join("e.mcap")).unwrap();
         assert!(s.damaged.is_none(), "{s:?}");
-        assert_eq!((s.messages, s.dropped_bytes), (r.messages, 49));
+        assert_eq!((s.messages, s.dropped_bytes), (r.messages, 53 + 4));
 
         // a live log: refused, not called damaged
         let target = dir.path().join("live.mcap");
@@ -940,15 +1066,71 @@ mod tests {
         assert_eq!((r.tail.clone(), r.damaged.clone()), (Tail::Zeros, None));
         assert_eq!((r.messages, r.dropped_bytes), (before.messages, 4096));
         let mut killed = whole[..boundary].to_vec();
-        killed.push(op::CHUNK);
-        killed.extend_from_slice(&[0xff; 8]);
-        killed.extend_from_slice(&whole[boundary + 9..boundary + 3000]);
+        killed.extend_from_slice(&placeholder_chunk(&whole[boundary + 60..boundary + 3000]));
         let r = recover_bytes(dir.path(), "killed", &killed);
         assert_eq!(
             (r.tail.clone(), r.damaged.clone()),
             (Tail::UnfinishedChunk, None)
         );
         assert_eq!(r.messages, before.messages);
+        // the second hostile pass: a message index whose length runs past the end (it was
+        // called a cut record and 99 % of a log dropped), a chunk length of 0xff bytes mid-file
+        // (called the unfinished chunk), a placeholder chunk with more after it than a
+        // killed run leaves, and zeros to the end from inside a chunk (called damage)
+        let index = recs
+            .iter()
+            .find(|r| r.1 == op::MESSAGE_INDEX && r.0 > boundary)
+            .unwrap()
+            .0;
+        let mut bad = whole.clone();
+        bad[index + 1..index + 9].copy_from_slice(&(whole.len() as u64).to_le_bytes());
+        let r = recover_bytes(dir.path(), "index", &bad);
+        let why = r.damaged.clone().unwrap_or_else(|| panic!("{r:?}"));
+        assert!(
+            why.contains("message index") && why.contains(&format!("at byte {index}")),
+            "{why}"
+        );
+        let mut bad = whole.clone();
+        bad[boundary + 1..boundary + 9].fill(0xff);
+        let r = recover_bytes(dir.path(), "ff", &bad);
+        let why = r.damaged.clone().unwrap_or_else(|| panic!("{r:?}"));
+        assert!(why.contains("placeholder"), "{why}");
+        assert_eq!(r.messages, before.messages);
+        let mut bad = whole[..boundary].to_vec();
+        bad.extend_from_slice(&placeholder_chunk(&vec![
+            0x55;
+            (MAX_TORN_TAIL_BYTES + 1) as usize
+        ]));
+        let r = recover_bytes(dir.path(), "far", &bad);
+        let why = r.damaged.clone().unwrap_or_else(|| panic!("{r:?}"));
+        assert!(why.contains("unfinished chunk"), "{why}");
+        for offset in [1, 40, 300, 700] {
+            let mut bad = whole.clone();
+            bad[boundary + offset..].fill(0);
+            let r = recover_bytes(dir.path(), &format!("zeros{offset}"), &bad);
+            assert_eq!(
+                (r.tail.clone(), r.damaged.clone()),
+                (Tail::Zeros, None),
+                "{offset}"
+            );
+            assert_eq!(r.messages, before.messages, "{offset}");
+        }
+        // damage the reader finds (a chunk's CRC) is placed at the chunk's byte too
+        let inside = recs
+            .iter()
+            .rev()
+            .find(|r| r.1 == op::CHUNK && r.0 < boundary + 500)
+            .unwrap()
+            .0;
+        let mut bad = whole.clone();
+        bad[inside + 600] ^= 0x20;
+        let r = recover_bytes(dir.path(), "crc", &bad);
+        let why = r.damaged.clone().unwrap_or_else(|| panic!("{r:?}"));
+        assert!(
+            why.contains(&format!("at byte {inside} of")) && why.contains("CRC"),
+            "{why}"
+        );
+
         // a finished file
         let r = recover_bytes(dir.path(), "finished", &whole);
         assert_eq!(

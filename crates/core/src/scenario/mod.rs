@@ -287,10 +287,11 @@ fn check_road_size(file: &ScenarioFile) -> Result<()> {
     Ok(())
 }
 
-/// Refuses a feature the drive never reaches ([`vehicle::RoadSpec::feature_starts`]), a drive
-/// that leaves the road's data ([`vehicle::RoadSpec::data_span`]: an ISO 8608 road or a
-/// measured profile) and a EUSAMA run cut short of its sweep: each would report numbers of
-/// another test (a flat road, a flat continuation, a partial sweep) as this one's.
+/// The factor on a road run's least number of steps that its step budget must hold (checked
+/// before a road run starts): a solve on a feature that sets the step limit takes about
+/// three times the least count (measured on a 1 mm sine).
+pub const STEP_BUDGET_MARGIN: f64 = 4.0;
+
 /// Refuses, before it starts, a run that cannot end within its step budget: the road's
 /// shortest feature limits the step to half its passing time ([`Input::max_step_s`]), so the
 /// run needs at least `duration / limit` steps; more than `max_steps` (the budget the run
@@ -305,7 +306,9 @@ fn check_step_budget(
         return Ok(());
     };
     let least = duration_s / limit;
-    if least <= max_steps as f64 {
+    // a solve takes about three times the least count on a feature this fine (a 1 mm sine
+    // at 24 m/s: 1.44e6 steps for a least of 4.8e5), so the margin is four
+    if STEP_BUDGET_MARGIN * least <= max_steps as f64 {
         return Ok(());
     }
     let (field, length) = file
@@ -321,14 +324,20 @@ fn check_step_budget(
     Err(Error::message(format!(
         "`{field}`: the road's shortest feature, {length:.3e} m, passes in {:.3e} s at \
          `speed_m_s` = {speed_m_s} m/s and limits the step to half that: the drive of {} s \
-         needs at least {least:.3e} steps, more than the run's budget of {max_steps} \
-         ({MAX_STEPS_PER_S} per simulated second, at least 1e7); allowed is a longer feature, \
-         a lower speed or a shorter drive",
+         takes at least {least:.3e} steps at that limit, and a solve some three times that \
+         ({:.3e} with a margin of {STEP_BUDGET_MARGIN}), more than the run's budget of \
+         {max_steps} ({MAX_STEPS_PER_S} per simulated second, at least 1e7); allowed is a \
+         longer feature, a lower speed or a shorter drive",
         2.0 * limit,
-        positive_value(duration_s)
+        positive_value(duration_s),
+        STEP_BUDGET_MARGIN * least
     )))
 }
 
+/// Refuses a feature the drive never reaches ([`vehicle::RoadSpec::feature_starts`]), a drive
+/// that leaves the road's data ([`vehicle::RoadSpec::data_span`]: an ISO 8608 road or a
+/// measured profile) and a EUSAMA run cut short of its sweep: each would report numbers of
+/// another test (a flat road, a flat continuation, a partial sweep) as this one's.
 fn check_drive(file: &ScenarioFile, input: &Input, duration_s: f64) -> Result<()> {
     match (input, &file.road, &file.eusama) {
         (Input::Road { speed_m_s, .. }, Some(road), _) => {

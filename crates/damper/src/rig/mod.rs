@@ -21,7 +21,7 @@ pub use excitation::{Excitation, GRID_RESYNC, GridStroke, StrokeTable};
 pub use run::{integrate, integrate_at, integrate_sampled, run, run_collect, run_with_diagnostics};
 pub use sample::RigSample;
 pub use settings::{
-    DEFAULT_SAMPLES_PER_CYCLE, MAX_DURATION_S, MAX_STEPS_PER_S, MIN_WINDOW_SAMPLES, RigSettings,
-    step_budget,
+    DEFAULT_SAMPLES_PER_CYCLE, MAX_DURATION_S, MAX_SAMPLES, MAX_STEPS_PER_S, MIN_WINDOW_SAMPLES,
+    RigSettings, step_budget,
 };
 pub use summary::{RigSummary, SummaryAccumulator};

@@ -29,6 +29,9 @@ pub const MIN_TABLE_MAX_STEP_S: f64 = 5.0 / MAX_STEPS_PER_S;
 /// duration: a sine of 1e-20 Hz would otherwise integrate for ever.
 pub const MAX_DURATION_S: f64 = 1e5;
 
+/// Most output samples of a rig run: 5e7 (a 500 s stroke record at 10 kHz is 5e6).
+pub const MAX_SAMPLES: usize = 50_000_000;
+
 /// The step budget of a rig run of `duration` [s]: the default `max_steps`, or
 /// [`MAX_STEPS_PER_S`] per simulated second if that is more.
 pub fn step_budget(duration: f64) -> usize {
@@ -146,7 +149,7 @@ impl RigSettings {
                 "a finite interval > 0 [s]",
             ));
         }
-        if self.duration / self.sample_dt > 5e7 {
+        if self.duration / self.sample_dt > MAX_SAMPLES as f64 {
             return Err(setting(
                 "sample_dt",
                 self.sample_dt,

@@ -191,6 +191,18 @@ fn settings(env: &qcar_core::Env, args: &RigArgs) -> Result<RigSettings> {
             ),
             None => 0.0,
         };
+        // the samples a record makes at this rate, checked as the run checks them, but named
+        // by the option (`sample_dt` is no option)
+        let max_samples = damper::rig::MAX_SAMPLES as f64;
+        if duration * rate > max_samples {
+            bail!(
+                "--samples {rate}: a stroke record of {duration} s at {rate} samples per second \
+                 is {:.3e} output samples; allowed are at most {max_samples:e}, so give \
+                 --samples {} or less",
+                duration * rate,
+                (max_samples / duration).floor()
+            );
+        }
         let settings = RigSettings::stroke(table, 1.0 / rate, window_start);
         let window = duration - window_start;
         if settings.window_samples() < MIN_WINDOW_SAMPLES {
@@ -224,6 +236,15 @@ fn settings(env: &qcar_core::Env, args: &RigArgs) -> Result<RigSettings> {
         // frequency's error, not the duration's
         let max = damper::rig::MAX_DURATION_S;
         let max_f = crate::fv::MAX_FREQUENCY_HZ;
+        // the most cycles a run of at most `max` s holds at the highest frequency
+        if f64::from(args.cycles) > max * max_f {
+            bail!(
+                "--cycles {}: allowed is at most {:e} cycles (a run lasts --cycles / f, at most \
+                 {max:e} s, and f is at most {max_f} Hz)",
+                args.cycles,
+                max * max_f
+            );
+        }
         if !(f.is_finite() && f > 0.0 && f64::from(args.cycles) / f <= max && f <= max_f) {
             return Err(damper::InvalidValue::new(
                 "--frequency",
