@@ -314,9 +314,22 @@ fn a_killed_run_leaves_a_partial_log_that_recover_makes_readable() {
     let bytes = std::fs::read(d.join("o/long.mcap")).unwrap();
     let (n, meta) = check_indexed_mcap(&bytes);
     assert_eq!(meta["status"], "recovered");
+    // the run's messages, and qcar recover's own `/log` entry at the end saying it was killed
     assert!(
-        stdout.contains(&format!("recovered {n} messages")),
+        stdout.contains(&format!("recovered {} messages", n - 1)),
         "{stdout}"
+    );
+    assert!(stdout.contains("its /log ends in an entry that says the run was killed"));
+    let last_log = mcap::MessageStream::new(&bytes)
+        .unwrap()
+        .map(Result::unwrap)
+        .filter(|m| m.channel.topic == "/log")
+        .last()
+        .expect("a /log entry");
+    let text = String::from_utf8_lossy(&last_log.data);
+    assert!(
+        text.contains("run killed: this log was recovered by qcar recover"),
+        "{text}"
     );
     // at least a second of the two the run had: at most about a chunk is lost
     let summary = mcap::read::Summary::read(&bytes).unwrap().unwrap();

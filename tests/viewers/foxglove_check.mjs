@@ -265,6 +265,25 @@ try {
   fs.writeFileSync(path.join(outDir, "foxglove_settings.txt"), settings);
   const frames = tfFrames(tfText);
   check(frames.length === 3, "3D!car settings list the /tf frames road, wheel, body after the seek back", tfText.replace(/\s+/g, " ").slice(0, 200));
+  // 5. at the end of the run, the log panel shows the run's summary (its last /log entry)
+  // a click 1 px inside the slider's end lands ~0.2 % before the end time (the summary's, the
+  // last sample's); the arrow key then steps the rest of the way (it stops at the end)
+  await page.mouse.click(box.x + box.width - 1, box.y + box.height / 2);
+  const atEnd = async () => {
+    const v = await timeAt();
+    if (!(secs(v) >= span - 5e-4)) await page.keyboard.press("ArrowRight");
+    return v;
+  };
+  const tEnd = (await poll(`the time field to read the end, ${span} s`, atEnd, (v) => secs(v) >= span - 5e-4, { show: (v) => v })).value;
+  console.log(`     (time after the click at the slider's end and the arrow key: ${tEnd})`);
+  const logNow = () => page.evaluate(() => document.querySelector('[data-testid="panel-mouseenter-container RosOut!log"]')?.innerText ?? "");
+  const endLog = (await poll("RosOut!log to show the run's summary at the end", logNow, (t) => t.includes("run complete at t ="),
+    { show: (t) => t.slice(-300) })).value;
+  check(endLog.includes("run complete at t =") && endLog.includes(" kN"), "RosOut!log shows the run's summary (/log) at the end",
+    (endLog.split("\n").find((l) => l.includes("run complete")) ?? endLog.slice(-200)).slice(0, 200));
+  const endShot = shot.replace(/\.png$/, "_end.png");
+  await page.screenshot({ path: endShot });
+  console.log(`screenshot: ${path.relative(repo, endShot)}`);
   check(pageErrors.length === 0, "no uncaught page errors", pageErrors.join(" | ").slice(0, 300));
   status = failures.length === 0 ? 0 : 1;
 } catch (e) {

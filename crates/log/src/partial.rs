@@ -180,7 +180,8 @@ pub fn stale_files(dir: &Path) -> Vec<PathBuf> {
 pub struct Recovered {
     /// The file written.
     pub output: PathBuf,
-    /// Messages kept.
+    /// Messages of the run kept (besides them the recovered log ends in a `/log` entry
+    /// of `qcar recover`'s saying the run was killed, when the log has qcar's `/log`).
     pub messages: u64,
     /// Log time of the first and the last message kept [ns] (`None` without messages).
     pub span_ns: Option<(u64, u64)>,
@@ -195,6 +196,9 @@ pub struct Recovered {
     /// recovered. `None` when reading ended at the end of the file or at a torn tail
     /// ([`Tail`]).
     pub damaged: Option<String>,
+    /// Whether the recovered log ends in `qcar recover`'s `/log` entry saying the run was
+    /// killed (a log with qcar's `/log` channel and messages).
+    pub noted: bool,
 }
 
 /// The default output of [`recover`]: `NAME.mcap` for `NAME.mcap.partial` (and for any
@@ -293,6 +297,8 @@ pub fn recover(files: &Files, input: &Path, output: &Path) -> Result<Recovered> 
     let mut channels: HashMap<u16, u16> = HashMap::new();
     let mut messages = 0u64;
     let mut span: Option<(u64, u64)> = None;
+    // qcar's `/log` channel (foxglove.Log), where the recovered log says it was killed
+    let mut log_channel = None;
     let mut damaged = scan.damage.clone();
     // the bytes handed to the reader: the record it fails in holds the last of them
     let mut fed = 0u64;
@@ -346,6 +352,9 @@ pub fn recover(files: &Files, input: &Path, output: &Path) -> Result<Recovered> 
                     .add_channel(schema, &c.topic, &c.message_encoding, &c.metadata)
                     .map_err(mcap_error)?;
                 channels.insert(c.id, id);
+                if c.topic == "/log" && c.message_encoding == "protobuf" {
+                    log_channel = Some(id);
+                }
             }
             mcap::records::Record::Message { header, data } => {
                 let Some(&channel_id) = channels.get(&header.channel_id) else {
@@ -377,6 +386,43 @@ pub fn recover(files: &Files, input: &Path, output: &Path) -> Result<Recovered> 
         let mut file = file.into_inner();
         let at = record_holding(&mut file, fed.saturating_sub(1)).map_err(read_error)?;
         damaged = Some(format!("at byte {at} of {}: {why}", meta.len()));
+    }
+    // the kill, last in `/log`, where both viewers show it (they show no metadata)
+    let noted = log_channel.is_some() && span.is_some();
+    if let (Some(channel_id), Some((_, last))) = (log_channel, span) {
+        let what = match &damaged {
+            Some(why) => format!("the file is damaged ({why}), nothing after it recovered"),
+            None => format!(
+                "the last {} bytes dropped: {}",
+                meta.len() - kept,
+                scan.tail.describe()
+            ),
+        };
+        let entry = foxglove::messages::Log {
+            timestamp: Some(foxglove::messages::Timestamp::new(
+                (last / 1_000_000_000) as u32,
+                (last % 1_000_000_000) as u32,
+            )),
+            level: foxglove::messages::log::Level::Warning as i32,
+            message: crate::mcap::summary::recovered_line(last as f64 * 1e-9, messages, &what),
+            name: "qcar recover".into(),
+            file: String::new(),
+            line: 0,
+        };
+        let mut data = Vec::new();
+        foxglove::Encode::encode(&entry, &mut data).map_err(|e| Error::WriteMcap {
+            path: output.into(),
+            cause: mcap::McapError::Io(io::Error::other(e.to_string())),
+        })?;
+        let header = mcap::records::MessageHeader {
+            channel_id,
+            sequence: 0,
+            log_time: last,
+            publish_time: last,
+        };
+        writer
+            .write_to_known_channel(&header, &data)
+            .map_err(mcap_error)?;
     }
     let mut status = std::collections::BTreeMap::from([
         ("status".to_string(), "recovered".to_string()),
@@ -412,6 +458,7 @@ pub fn recover(files: &Files, input: &Path, output: &Path) -> Result<Recovered> 
         dropped_bytes: meta.len() - kept,
         tail: scan.tail,
         damaged,
+        noted,
     })
 }
 

@@ -80,6 +80,7 @@ mod latched;
 mod messages;
 mod scene;
 mod setup;
+pub mod summary;
 use qcar_core::formats::files::Files;
 use qcar_core::metrics::comfort::ComfortAccumulator;
 use qcar_core::metrics::road_holding::RoadHoldingAccumulator;
@@ -119,6 +120,8 @@ struct Events {
     airborne: bool,
     on_stop: bool,
     cavitating: bool,
+    /// The lowest chamber pressure of the cavitation episode under way [Pa] and its time [s].
+    episode_min: (f64, f64),
 }
 
 /// Writes the MCAP log of one run: a [`SampleSink`] (give it to
@@ -160,6 +163,8 @@ pub struct McapSink {
     events: Events,
     /// Road points behind the wheel for `/scene` (distance, height) [m].
     trail: std::collections::VecDeque<(f64, f64)>,
+    /// Time of the last sample [s].
+    t_last: f64,
 }
 
 impl std::fmt::Debug for McapSink {
@@ -272,6 +277,7 @@ impl McapSink {
             n: 0,
             events: Events::default(),
             trail: std::collections::VecDeque::new(),
+            t_last: 0.0,
         })
     }
 
@@ -392,6 +398,7 @@ impl McapSink {
             );
         }
         self.log_events(s, p_min);
+        self.t_last = s.t;
 
         let trail_len = (ROAD_TRAIL_S / dt / self.decimation as f64).ceil() as usize + 1;
         if self.n.is_multiple_of(self.decimation) {
@@ -471,6 +478,12 @@ impl McapSink {
             self.log_text(t, Level::Info, m);
         }
         let cavitating = p_min.is_some_and(|p| p < CAVITATION_PA);
+        if cavitating {
+            let p = p_min.unwrap_or_default();
+            if !self.events.cavitating || p < self.events.episode_min.0 {
+                self.events.episode_min = (p, t);
+            }
+        }
         if cavitating != self.events.cavitating {
             self.events.cavitating = cavitating;
             let (level, m) = if cavitating {
@@ -478,18 +491,32 @@ impl McapSink {
                 (
                     Level::Warning,
                     format!(
-                        "cavitation warning at t = {t:.4} s: a damper chamber pressure fell to \
-                         {p:.0} Pa absolute (below {CAVITATION_PA:.0} Pa); the model does not \
-                         include cavitation"
+                        "cavitation warning at t = {t:.4} s: a damper chamber pressure fell \
+                         below {CAVITATION_PA:.0} Pa absolute (to {p:.0} Pa here; the episode's \
+                         lowest is logged when it ends); the model does not include cavitation"
                     ),
                 )
             } else {
-                (
-                    Level::Info,
-                    format!("chamber pressures above {CAVITATION_PA:.0} Pa again at t = {t:.4} s"),
-                )
+                (Level::Info, self.episode_end_text(Some(t)))
             };
             self.log_text(t, level, m);
+        }
+    }
+
+    /// The end of a cavitation episode, at `t` [s] (`None`: the run ended during it), with the
+    /// episode's lowest pressure.
+    fn episode_end_text(&self, t: Option<f64>) -> String {
+        let (p, at) = self.events.episode_min;
+        let lowest = format!(
+            "the episode's lowest chamber pressure was {p:.0} Pa ({:.3} bar) absolute at t = \
+             {at:.4} s",
+            p * 1e-5
+        );
+        match t {
+            Some(t) => format!(
+                "chamber pressures above {CAVITATION_PA:.0} Pa again at t = {t:.4} s; {lowest}"
+            ),
+            None => format!("the run ends during a cavitation episode; {lowest}"),
         }
     }
 
@@ -527,6 +554,22 @@ impl McapSink {
             path: path.clone(),
             cause,
         };
+        // the run's result and status, last in `/log` (both viewers show it)
+        let metrics_value = serde_json::to_value(metrics)?;
+        if self.events.cavitating {
+            let m = self.episode_end_text(None);
+            self.log_text(self.t_last, foxglove::messages::log::Level::Warning, m);
+        }
+        let level = if complete {
+            foxglove::messages::log::Level::Info
+        } else {
+            foxglove::messages::log::Level::Warning
+        };
+        self.log_text(
+            self.t_last,
+            level,
+            summary::line(&metrics_value, self.t_last, complete),
+        );
         let handle = self.handle.take().expect("finish runs once");
         let meta = BTreeMap::from([
             (

@@ -660,3 +660,96 @@ fn a_killed_log_loses_at_most_one_chunk() {
     drop(sink);
     assert!(!partial.exists(), "dropped without close: removed");
 }
+
+/// The log ends in the run's summary, at its last sample: its key metrics in mm, kN and bar
+/// and its status; a cavitation episode's end names the episode's lowest pressure.
+#[test]
+fn the_log_ends_in_the_runs_summary_and_status() {
+    let dir = tempfile::tempdir().unwrap();
+    let (path, samples) = run_logged(BUMP, dir.path());
+    let bytes = std::fs::read(&path).unwrap();
+    let logs = messages(&bytes, "/log");
+    let (t, last) = logs.last().unwrap();
+    let last = wkt::<Log>(&last[..]);
+    let t_end = samples.last().unwrap().t;
+    assert_eq!(*t, nanos(t_end));
+    assert_eq!(last.level, foxglove::messages::log::Level::Info as i32);
+    assert!(
+        last.message
+            .starts_with("run complete at t = 1.000 s: a_w "),
+        "{}",
+        last.message
+    );
+    for unit in [" m/s² (", "tyre load RMS ", " mm", " kN", " bar"] {
+        assert!(last.message.contains(unit), "{unit}: {}", last.message);
+    }
+    // the same numbers as the metrics
+    let s = qcar_core::scenario::parse(&qcar_core::Env::default(), BUMP, dir.path()).unwrap();
+    let m = run_scenario(&s, &mut vehicle::Collect::default()).unwrap();
+    let v = serde_json::to_value(&m).unwrap();
+    let a = v["accel_wk_rms_m_s2"].as_f64().unwrap();
+    assert!(
+        last.message.contains(&format!("a_w {a:.3} m/s²")),
+        "{}",
+        last.message
+    );
+
+    // an interrupted run says so, as a warning
+    let path = dir.path().join("cut.mcap");
+    let mut sink =
+        McapSink::create(&Files::new(), &path, McapSetup::from_scenario(&s).unwrap()).unwrap();
+    let m = run_scenario(&s, &mut sink).unwrap();
+    sink.close(&m, false).unwrap();
+    let bytes = std::fs::read(&path).unwrap();
+    let logs = messages(&bytes, "/log");
+    let last = wkt::<Log>(&logs.last().unwrap().1[..]);
+    assert_eq!(last.level, foxglove::messages::log::Level::Warning as i32);
+    assert!(
+        last.message.starts_with("run interrupted at t = 1.000 s"),
+        "{}",
+        last.message
+    );
+}
+
+/// A cavitation episode's end names its lowest pressure (the warning at its start could only
+/// give the first sample below the limit), the same as the run's `pressure_min_pa`.
+#[test]
+fn a_cavitation_episode_ends_with_its_lowest_pressure() {
+    let text = BUMP
+        .replace(
+            r#""damper": {"model": "twin_tube"}"#,
+            r#""damper": {"model": "twin_tube", "params": {"p0": 1.2e5}}"#,
+        )
+        .replace(
+            r#""height_m": 0.05, "length_m": 2.0"#,
+            r#""height_m": 0.08, "length_m": 1.0"#,
+        )
+        .replace(r#""speed_m_s": 10"#, r#""speed_m_s": 15"#);
+    let dir = tempfile::tempdir().unwrap();
+    let (path, samples) = run_logged(&text, dir.path());
+    let bytes = std::fs::read(&path).unwrap();
+    let logs: Vec<String> = messages(&bytes, "/log")
+        .iter()
+        .map(|(_, d)| wkt::<Log>(&d[..]).message)
+        .collect();
+    let p_min = samples
+        .iter()
+        .flat_map(|s| s.damper_states.iter().take(3).copied())
+        .fold(f64::INFINITY, f64::min);
+    assert!(p_min < -1e6, "{p_min}");
+    let starts = logs
+        .iter()
+        .filter(|l| l.starts_with("cavitation warning"))
+        .count();
+    let ends: Vec<&String> = logs
+        .iter()
+        .filter(|l| l.contains("the episode's lowest chamber pressure was"))
+        .collect();
+    assert!(starts >= 1 && ends.len() == starts, "{logs:#?}");
+    // the lowest of all episodes is the run's minimum, to the Pa
+    assert!(
+        ends.iter()
+            .any(|l| l.contains(&format!("was {p_min:.0} Pa"))),
+        "{p_min}: {ends:#?}"
+    );
+}

@@ -51,6 +51,11 @@ pub fn run(env: &qcar_core::Env, args: &RecoverArgs) -> Result<()> {
             r.tail.describe()
         );
     }
+    if r.noted {
+        outln!(
+            "its /log ends in an entry that says the run was killed, where both viewers show it"
+        );
+    }
     outln!("mcap:    {}", r.output.display());
     Ok(())
 }
