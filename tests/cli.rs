@@ -891,6 +891,23 @@ fn the_rig_refuses_a_record_or_a_frequency_beyond_its_range() {
         e.contains("--cycles 4294967295") && e.contains("5e7 cycles"),
         "{e}"
     );
+    // ... and 1e5 cycles of 2000 samples named `sample_dt` too
+    let e = crate::util::qcar_err(
+        d,
+        &[
+            "rig",
+            "--amplitude",
+            "0.001",
+            "--frequency",
+            "1",
+            "--cycles",
+            "100000",
+        ],
+    );
+    assert!(
+        e.contains("--cycles 100000 × --samples 2000") && e.contains("--cycles 25000 or less"),
+        "{e}"
+    );
     let rows: String = (0..20)
         .map(|i| {
             format!(
@@ -949,9 +966,15 @@ fn a_run_beyond_its_step_budget_is_refused_before_it_starts() {
         "damper": {"model": "twin_tube"},
         "road": {"type": "sine", "wavelength_m": 0.001, "amplitude_m": 0.001},
         "speed_m_s": 20, "duration_s": 200});
+    // ... and 8 times it (6 m/s: 1e7 steps by t = 102 s of 200, after a minute)
+    let slow_trap = crate::util::with(
+        trap.clone(),
+        serde_json::json!({"speed_m_s": 6, "name": "slow_trap"}),
+    );
     for (sc, field, says) in [
         (long_sine, "`road.sections[1].wavelength_m`", "budget"),
-        (trap, "`road.wavelength_m`", "margin of 4"),
+        (trap, "`road.wavelength_m`", "margin of 10"),
+        (slow_trap, "`road.wavelength_m`", "margin of 10"),
         (tiny_step, "co_simulation.step_s", "1e-5"),
         (long_course, "duration_s", "4e8"),
     ] {

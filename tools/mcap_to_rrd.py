@@ -29,7 +29,8 @@ Entities (archetype, rows for a 10 s run at 1 kHz):
     /force_velocity/damper             Points2D every sample: x = velocity [m/s],
                                                 y = -force [kN] (2D views draw y down, so
                                                 rebound, positive force, is up)
-    /world/road                        LineStrips3D  10 Hz (the last 2 s of road)
+    /world/road                        LineStrips3D  10 Hz (the last 2 s of road and the road ahead)
+    /world/plate                       Boxes3D       10 Hz (the EUSAMA plate, at its height)
     /world/course                      LineStrips3D  static (obstacle courses only)
     /world/wheel                       Transform3D every sample, Cylinders3D static
     /world/wheel/body                  Transform3D every sample, Boxes3D static
@@ -411,6 +412,7 @@ def convert(mcap: Path, out: Path) -> dict:
             static=True,
         )
         n_road = 0
+        n_plate = 0
         for ns, row in zip(topics["/scene"].time_ns, scene):
             for e in (row or {}).get("entities", []):
                 if e["id"] == "road" and e["lines"]:
@@ -421,7 +423,24 @@ def convert(mcap: Path, out: Path) -> dict:
                         rr.LineStrips3D([pts], radii=0.01, colors=[[128, 128, 128]]),
                     )
                     n_road += 1
+                elif e["id"] == "plate" and e["cubes"]:
+                    # the EUSAMA plate, at its height in this update
+                    c = e["cubes"][0]
+                    pos, size = c["pose"]["position"], c["size"]
+                    rec.set_time(TIMELINE, duration=np.timedelta64(int(ns), "ns"))
+                    rec.log(
+                        "/world/plate",
+                        rr.Boxes3D(
+                            centers=[[pos["x"], pos["y"], pos["z"]]],
+                            half_sizes=[[size["x"] / 2.0, size["y"] / 2.0, size["z"] / 2.0]],
+                            colors=[[140, 140, 155]],
+                            fill_mode="solid",
+                        ),
+                    )
+                    n_plate += 1
         counts["/world/road"] = n_road
+        if n_plate:
+            counts["/world/plate"] = n_plate
         course = topics.get("/scene/course")
         if course is not None and len(course):
             for e in course.rows()[0]["entities"]:

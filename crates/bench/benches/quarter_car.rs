@@ -20,7 +20,7 @@ fn iso_c(c: &mut Criterion) {
         ..Iso8608Spec::new(Iso8608Class::C, 220.0)
     };
     let input = Input::Road {
-        road: RoadSpec::Iso8608(spec).build().expect("valid road"),
+        road: RoadSpec::Iso8608(spec).build().expect("valid road").into(),
         speed_m_s: 20.0,
         start_m: 0.0,
     };

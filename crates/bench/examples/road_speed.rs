@@ -19,7 +19,7 @@ fn main() {
     let iso = Iso8608Road::new(&Iso8608Spec::new(Iso8608Class::C, speed * duration + 20.0))
         .expect("ISO road");
     let input = Input::Road {
-        road: Box::new(iso),
+        road: std::sync::Arc::new(iso),
         speed_m_s: speed,
         start_m: 0.0,
     };

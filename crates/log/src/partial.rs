@@ -312,6 +312,16 @@ pub fn recover(files: &Files, input: &Path, output: &Path) -> Result<Recovered> 
                 fed += read as u64;
                 continue;
             }
+            // a record MCAP does not define inside a chunk (whose CRC held): damage too
+            Ok(mcap::sans_io::LinearReadEvent::Record { opcode, .. })
+                if opcode == 0 || (op::LAST < opcode && opcode < op::PRIVATE) =>
+            {
+                reader_damage = Some(format!(
+                    "a record of opcode {opcode:#04x}, which MCAP does not define, inside a \
+                     chunk"
+                ));
+                break;
+            }
             Ok(mcap::sans_io::LinearReadEvent::Record { data, opcode }) => {
                 mcap::parse_record(opcode, data)
             }
@@ -561,6 +571,16 @@ fn scan_records(file: &mut File, len: u64) -> io::Result<Scan> {
         }
         if scan.damage.is_none() {
             scan.tail = Tail::Zeros;
+            // more zeros than a killed run's tail: data the file system lost, or overwritten
+            if len - scan.end > MAX_TORN_TAIL_BYTES {
+                scan.damage = Some(format!(
+                    "at byte {} of {len}: the last {} bytes are zeros, more than a killed \
+                     run leaves ({MAX_TORN_TAIL_BYTES} bytes): the file system lost data, or \
+                     the file was overwritten",
+                    scan.end,
+                    len - scan.end
+                ));
+            }
         }
     }
     Ok(scan)
@@ -1162,6 +1182,32 @@ mod tests {
             );
             assert_eq!(r.messages, before.messages, "{offset}");
         }
+        // the second hostile pass again: zeros from near the start to the end of a log over
+        // 4 MiB were a torn tail (all its messages dropped with no warning); a record of
+        // opcode 0 inside a chunk whose CRC holds (0: not checked) was skipped silently
+        let mut bad = whole[..boundary].to_vec();
+        bad.extend_from_slice(&vec![0u8; (MAX_TORN_TAIL_BYTES + 1) as usize]);
+        let r = recover_bytes(dir.path(), "manyzeros", &bad);
+        let why = r.damaged.clone().unwrap_or_else(|| panic!("{r:?}"));
+        assert!(
+            why.contains("are zeros, more than a killed run leaves"),
+            "{why}"
+        );
+        assert_eq!(r.messages, before.messages);
+        let mut bad = whole.clone();
+        // start, end, uncompressed size, CRC, compression "" (no compression), compressed
+        // size: the first inner record's opcode follows
+        assert_eq!(&bad[boundary + 9 + 28..boundary + 9 + 32], &[0, 0, 0, 0]);
+        bad[boundary + 9 + 24..boundary + 9 + 28].fill(0);
+        bad[boundary + 9 + 40] = 0;
+        let r = recover_bytes(dir.path(), "inner", &bad);
+        let why = r.damaged.clone().unwrap_or_else(|| panic!("{r:?}"));
+        assert!(
+            why.contains("opcode 0x00") && why.contains("inside a chunk"),
+            "{why}"
+        );
+        assert!(why.contains(&format!("at byte {boundary} of")), "{why}");
+
         // damage the reader finds (a chunk's CRC) is placed at the chunk's byte too
         let inside = recs
             .iter()

@@ -24,7 +24,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 amplitude_m: amp,
                 wavelength_m: speed / f,
             }
-            .build()?,
+            .build()?
+            .into(),
             speed_m_s: speed,
             start_m: 0.0,
         };

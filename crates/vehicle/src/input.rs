@@ -20,8 +20,8 @@ pub struct Ground {
 pub enum Input {
     /// A road driven at constant speed, starting at `start_m`.
     Road {
-        /// The profile.
-        road: Box<dyn Road>,
+        /// The profile (shared: a log's 3D scene draws the road ahead of the wheel from it).
+        road: std::sync::Arc<dyn Road>,
         /// Forward speed [m/s] (> 0).
         speed_m_s: f64,
         /// Distance along the road at t = 0 [m].

@@ -23,7 +23,7 @@ const STROKE_LIMIT_M: f64 = 0.12;
 fn run(params: QuarterCarParams, road: RoadSpec, speed: f64, duration_s: f64) -> Vec<Sample> {
     let damper = Linear::new(1500.0).unwrap();
     let input = Input::Road {
-        road: road.build().unwrap(),
+        road: road.build().unwrap().into(),
         speed_m_s: speed,
         start_m: 0.0,
     };

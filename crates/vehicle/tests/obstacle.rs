@@ -42,7 +42,7 @@ fn run_ode(
     duration_s: f64,
 ) -> Vec<Sample> {
     let input = Input::Road {
-        road: Box::new(course.clone()),
+        road: std::sync::Arc::new(course.clone()),
         speed_m_s: speed,
         start_m: 0.0,
     };

@@ -28,7 +28,7 @@ fn run(
 
 fn spec_road(road: Box<dyn Road>, speed: f64) -> Input {
     Input::Road {
-        road,
+        road: road.into(),
         speed_m_s: speed,
         start_m: 0.0,
     }

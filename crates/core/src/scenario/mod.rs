@@ -288,9 +288,15 @@ fn check_road_size(file: &ScenarioFile) -> Result<()> {
 }
 
 /// The factor on a road run's least number of steps that its step budget must hold (checked
-/// before a road run starts): a solve on a feature that sets the step limit takes about
-/// three times the least count (measured on a 1 mm sine).
+/// before a road run starts) when a bump, pothole, measured profile or ISO road sets the
+/// step limit: a solve takes a few times the least count there.
 pub const STEP_BUDGET_MARGIN: f64 = 4.0;
+
+/// The factor when a sine's wavelength sets the step limit (half a period): the solve
+/// follows a sine in some ten to twenty steps a period, not two. Measured on a 1 mm sine
+/// with the hard twin-tube: at 24 m/s 1.44e6 steps for 10 s (3× the least count), at 6 m/s
+/// 1e7 steps by t = 102 s (8.2×).
+pub const SINE_STEP_BUDGET_MARGIN: f64 = 10.0;
 
 /// Refuses, before it starts, a run that cannot end within its step budget: the road's
 /// shortest feature limits the step to half its passing time ([`Input::max_step_s`]), so the
@@ -306,16 +312,20 @@ fn check_step_budget(
         return Ok(());
     };
     let least = duration_s / limit;
-    // a solve takes about three times the least count on a feature this fine (a 1 mm sine
-    // at 24 m/s: 1.44e6 steps for a least of 4.8e5), so the margin is four
-    if STEP_BUDGET_MARGIN * least <= max_steps as f64 {
-        return Ok(());
-    }
     let (field, length) = file
         .road
         .as_ref()
         .and_then(|r| r.shortest_feature())
         .unwrap_or_else(|| (String::new(), 2.0 * limit * speed_m_s));
+    // a sine at the step limit is followed in some ten steps a period, not two
+    let margin = if field.ends_with("wavelength_m") {
+        SINE_STEP_BUDGET_MARGIN
+    } else {
+        STEP_BUDGET_MARGIN
+    };
+    if margin * least <= max_steps as f64 {
+        return Ok(());
+    }
     let field = if field.is_empty() {
         "road".to_string()
     } else {
@@ -324,13 +334,13 @@ fn check_step_budget(
     Err(Error::message(format!(
         "`{field}`: the road's shortest feature, {length:.3e} m, passes in {:.3e} s at \
          `speed_m_s` = {speed_m_s} m/s and limits the step to half that: the drive of {} s \
-         takes at least {least:.3e} steps at that limit, and a solve some three times that \
-         ({:.3e} with a margin of {STEP_BUDGET_MARGIN}), more than the run's budget of \
+         takes at least {least:.3e} steps at that limit, and a solve several times that \
+         ({:.3e} with a margin of {margin}), more than the run's budget of \
          {max_steps} ({MAX_STEPS_PER_S} per simulated second, at least 1e7); allowed is a \
          longer feature, a lower speed or a shorter drive",
         2.0 * limit,
         positive_value(duration_s),
-        STEP_BUDGET_MARGIN * least
+        margin * least
     )))
 }
 
@@ -616,7 +626,7 @@ fn build_input(env: &Env, file: &ScenarioFile) -> Result<Input> {
                 )));
             }
             Input::Road {
-                road: built,
+                road: built.into(),
                 speed_m_s: speed,
                 start_m: 0.0,
             }

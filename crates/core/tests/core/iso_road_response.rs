@@ -39,7 +39,7 @@ fn linear_car_on_an_iso_road_matches_the_psd_prediction() {
     let load = p.static_wheel_load();
     let damper = Linear::new(c).unwrap();
     let input = Input::Road {
-        road: Box::new(iso),
+        road: std::sync::Arc::new(iso),
         speed_m_s: speed,
         start_m: 0.0,
     };

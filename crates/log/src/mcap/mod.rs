@@ -114,6 +114,22 @@ pub const COURSE_TOPIC: &str = "/scene/course";
 /// Length of road drawn behind the wheel in `/scene`, as time travelled [s].
 pub const ROAD_TRAIL_S: f64 = 2.0;
 
+/// Size of the EUSAMA plate drawn under the wheel in `/scene` (x, y, z) [m]; its top is the
+/// plate's height.
+pub const PLATE_SIZE_M: [f64; 3] = [0.6, 0.5, 0.05];
+
+/// Road drawn from the road itself behind the wheel in `/scene` [m] (further back: the trail
+/// of samples).
+pub const ROAD_NEAR_M: f64 = 3.0;
+
+/// Spacing of the road's points near and ahead of the wheel in `/scene` [m]: 5 cm (the ISO
+/// road's shortest wavelength, 0.35 m, in 7 points; a 0.3 m wheel's contact patch in 2).
+pub const ROAD_STEP_M: f64 = 0.05;
+
+/// Road drawn ahead of the wheel in `/scene` beyond what it drives until two updates later
+/// [m]: 3 m, more than the 3D view's half-width (about 1.25 m).
+pub const ROAD_VIEW_M: f64 = 3.0;
+
 /// Which event `/log` last reported, to log transitions only.
 #[derive(Debug, Default)]
 struct Events {
@@ -421,7 +437,7 @@ impl McapSink {
                 },
                 ns,
             );
-            self.log_scene(s.t, ns);
+            self.log_scene(s.t, (s.distance_m, s.road_height_m), ns);
         }
         self.n += 1;
         self.bound_chunk(s.t);

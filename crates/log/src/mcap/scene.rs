@@ -4,7 +4,46 @@
 use super::*;
 
 impl McapSink {
-    pub(super) fn log_scene(&self, t: f64, ns: u64) {
+    /// The road line of `/scene` at distance `d` [m]: the trail behind (samples, one per
+    /// update) up to [`ROAD_NEAR_M`] behind the wheel, then the road itself every
+    /// [`ROAD_STEP_M`] from there to [`Self::road_ahead_m`] ahead, so that the road under and
+    /// ahead of the wheel is drawn until the next update and after a seek (the trail alone
+    /// ended at the wheel: at 20 m/s up to 2 m behind it between updates).
+    pub(super) fn road_points(&self, d: f64) -> Vec<Point3> {
+        let Some((road, _)) = &self.setup.road_ahead else {
+            return self
+                .trail
+                .iter()
+                .map(|&(x, z)| Point3 { x, y: 0.0, z })
+                .collect();
+        };
+        let from = d - ROAD_NEAR_M;
+        let mut points: Vec<Point3> = self
+            .trail
+            .iter()
+            .filter(|&&(x, _)| x < from)
+            .map(|&(x, z)| Point3 { x, y: 0.0, z })
+            .collect();
+        let n = ((ROAD_NEAR_M + self.road_ahead_m()) / ROAD_STEP_M).ceil() as usize;
+        points.extend((0..=n).map(|i| {
+            let x = from + i as f64 * ROAD_STEP_M;
+            Point3 {
+                x,
+                y: 0.0,
+                z: road.profile(x).0,
+            }
+        }));
+        points
+    }
+
+    /// How far ahead of the wheel `/scene` draws the road [m]: what the wheel drives until two
+    /// updates later, plus [`ROAD_VIEW_M`] (the 3D view's half-width and more).
+    pub(super) fn road_ahead_m(&self) -> f64 {
+        let speed = self.setup.road_ahead.as_ref().map_or(0.0, |r| r.1);
+        2.0 * speed / METRICS_RATE_HZ.min(self.setup.sample_rate_hz) + ROAD_VIEW_M
+    }
+
+    pub(super) fn log_scene(&self, t: f64, (d, height): (f64, f64), ns: u64) {
         let r = self.setup.wheel_radius_m;
         let grey = Color {
             r: 0.5,
@@ -69,20 +108,37 @@ impl McapSink {
                 }),
                 thickness: 0.02,
                 scale_invariant: false,
-                points: self
-                    .trail
-                    .iter()
-                    .map(|&(x, z)| Point3 { x, y: 0.0, z })
-                    .collect(),
+                points: self.road_points(d),
                 color: Some(grey),
                 ..LinePrimitive::default()
             }],
             ..entity("road", "road")
         };
+        // the EUSAMA plate (no road, no course): a plate under the wheel at its height
+        let ground = if self.setup.road_ahead.is_none() && self.setup.course_profile.is_empty() {
+            SceneEntity {
+                cubes: vec![CubePrimitive {
+                    pose: Some(Pose {
+                        position: Some(v3(d, 0.0, height - 0.5 * PLATE_SIZE_M[2])),
+                        orientation: Some(identity()),
+                    }),
+                    size: Some(v3(PLATE_SIZE_M[0], PLATE_SIZE_M[1], PLATE_SIZE_M[2])),
+                    color: Some(Color {
+                        r: 0.55,
+                        g: 0.55,
+                        b: 0.6,
+                        a: 1.0,
+                    }),
+                }],
+                ..entity("plate", "road")
+            }
+        } else {
+            road
+        };
         self.scene.log_with_time(
             &SceneUpdate {
                 deletions: Vec::new(),
-                entities: vec![body, wheel, road],
+                entities: vec![body, wheel, ground],
             },
             ns,
         );

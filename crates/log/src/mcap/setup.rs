@@ -30,6 +30,9 @@ pub struct McapSetup {
     /// in the 3D scene as the `course` entity of [`COURSE_TOPIC`] (empty for roads and the
     /// plate, whose road line is the trail under the wheel).
     pub course_profile: Vec<(f64, f64)>,
+    /// The road and the speed it is driven at, for the road ahead of the wheel in `/scene`
+    /// (`None` for the plate and an obstacle course, which draws its own ground).
+    pub road_ahead: Option<(std::sync::Arc<dyn vehicle::Road>, f64)>,
     /// Chunk compression of the file (default [`Compression::Zstd`]).
     pub compression: Compression,
 }
@@ -138,6 +141,12 @@ impl McapSetup {
             pressure_states: s.damper.pressure_states(),
             scenario_json: serde_json::to_string_pretty(&s.resolved)?,
             course_profile: course_profile(s),
+            road_ahead: match &s.input {
+                vehicle::Input::Road {
+                    road, speed_m_s, ..
+                } if course_profile(s).is_empty() => Some((road.clone(), *speed_m_s)),
+                _ => None,
+            },
             compression: Compression::default(),
         })
     }

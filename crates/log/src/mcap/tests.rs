@@ -753,3 +753,79 @@ fn a_cavitation_episode_ends_with_its_lowest_pressure() {
         "{p_min}: {ends:#?}"
     );
 }
+
+/// Every `/scene` update draws the road under the wheel and ahead of it, from the road
+/// itself: behind to [`ROAD_NEAR_M`], ahead beyond what the wheel drives until the next
+/// update and the 3D view's half-width (the trail alone ended at the wheel, and after a seek
+/// the wheel floated with no road ahead), every [`ROAD_STEP_M`] near the wheel, at the
+/// road's heights.
+#[test]
+fn every_scene_update_draws_the_road_ahead_of_the_wheel() {
+    let dir = tempfile::tempdir().unwrap();
+    let (path, samples) = run_logged(BUMP, dir.path());
+    let s = qcar_core::scenario::parse(&qcar_core::Env::default(), BUMP, dir.path()).unwrap();
+    let vehicle::Input::Road {
+        road, speed_m_s, ..
+    } = &s.input
+    else {
+        panic!("a road run")
+    };
+    let bytes = std::fs::read(&path).unwrap();
+    let scenes = messages(&bytes, "/scene");
+    assert!(scenes.len() >= 10);
+    for (ns, data) in &scenes {
+        let update = wkt::<SceneUpdate>(&data[..]);
+        let line = &update
+            .entities
+            .iter()
+            .find(|e| e.id == "road")
+            .unwrap()
+            .lines[0];
+        let d = samples
+            .iter()
+            .find(|s| nanos(s.t) == *ns)
+            .unwrap()
+            .distance_m;
+        let xs: Vec<f64> = line.points.iter().map(|p| p.x).collect();
+        let ahead = d + speed_m_s / METRICS_RATE_HZ + 1.25;
+        assert!(
+            xs[0] <= d - 1.25 && *xs.last().unwrap() >= ahead,
+            "{d}: {xs:?}"
+        );
+        for w in line.points.windows(2) {
+            if w[0].x >= d - ROAD_NEAR_M {
+                assert!(w[1].x - w[0].x <= ROAD_STEP_M + 1e-9, "{d}: {w:?}");
+                assert_eq!(w[1].z, road.profile(w[1].x).0);
+            }
+        }
+    }
+}
+
+/// The EUSAMA run draws its plate under the wheel, at the plate's height in every update
+/// (it drew no ground: the wheel floated).
+#[test]
+fn the_eusama_scene_draws_the_plate_at_its_height() {
+    let text = r#"{"name": "plate", "vehicle": {"preset": "hrovat"}, "damper": {"model": "twin_tube"},
+        "eusama": {"amplitude_m": 0.003, "f_start_hz": 25, "f_end_hz": 20, "duration_s": 1},
+        "duration_s": 1}"#;
+    let dir = tempfile::tempdir().unwrap();
+    let (path, samples) = run_logged(text, dir.path());
+    let bytes = std::fs::read(&path).unwrap();
+    let scenes = messages(&bytes, "/scene");
+    assert!(scenes.len() >= 10);
+    for (ns, data) in &scenes {
+        let update = wkt::<SceneUpdate>(&data[..]);
+        assert!(update.entities.iter().all(|e| e.id != "road"));
+        let plate = update.entities.iter().find(|e| e.id == "plate").unwrap();
+        assert_eq!(plate.frame_id, "road");
+        let cube = &plate.cubes[0];
+        let h = samples
+            .iter()
+            .find(|s| nanos(s.t) == *ns)
+            .unwrap()
+            .road_height_m;
+        let top = cube.pose.as_ref().unwrap().position.as_ref().unwrap().z
+            + 0.5 * cube.size.as_ref().unwrap().z;
+        assert!((top - h).abs() < 1e-12, "{top} vs {h}");
+    }
+}

@@ -262,6 +262,19 @@ fn settings(env: &qcar_core::Env, args: &RigArgs) -> Result<RigSettings> {
         if per_cycle < 8 {
             bail!("--samples {per_cycle}: at least 8 samples per cycle are needed");
         }
+        // the samples of the run, checked as the run checks them but named by the options
+        // (`sample_dt` is no option)
+        let max_samples = damper::rig::MAX_SAMPLES as f64;
+        let samples = f64::from(args.cycles) * f64::from(per_cycle);
+        if samples > max_samples {
+            bail!(
+                "--cycles {} × --samples {per_cycle} per cycle = {samples:.3e} output samples: \
+                 allowed are at most {max_samples:e}, so give --cycles {} or less (or fewer \
+                 --samples per cycle)",
+                args.cycles,
+                (max_samples / f64::from(per_cycle)).floor()
+            );
+        }
         Ok(rig::sine_settings(a, f, args.cycles, per_cycle))
     }
 }
