@@ -13,7 +13,7 @@
 //!
 //! // the hrovat car with a linear damper (1500 N·s/m) over a 5 cm × 2 m cosine bump at 10 m/s
 //! let road = RoadSpec::CosineBump { height_m: 0.05, length_m: 2.0, position_m: 2.0 }.build()?;
-//! let input = Input::Road { road, speed_m_s: 10.0, start_m: 0.0 };
+//! let input = Input::Road { road: road.into(), speed_m_s: 10.0, start_m: 0.0 };
 //! let damper = Linear::new(1500.0)?;
 //! let params = Preset::Hrovat.params();
 //! let static_n = params.static_wheel_load();
