@@ -155,7 +155,10 @@ impl McapSink {
             timestamp: Some(stamp(t)),
             frame_id: "road".into(),
             id: "course".into(),
-            frame_locked: false,
+            // locked to its frame: drawn with the current road → wheel transform, not the one
+            // at its timestamp (t = 0), which the 3D panel may have dropped from its history
+            // on a long log (the course vanished after a play once in six)
+            frame_locked: true,
             lines: vec![LinePrimitive {
                 r#type: foxglove::messages::line_primitive::Type::LineStrip as i32,
                 pose: Some(Pose {

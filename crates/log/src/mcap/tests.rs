@@ -191,6 +191,8 @@ fn the_course_survives_a_seek_to_any_time() {
     assert_eq!(course[0].0, nanos(samples[0].t));
     let u = wkt::<SceneUpdate>(&course[0].1[..]);
     assert_eq!(u.entities[0].frame_id, "road");
+    // drawn with the current transform, not the one at t = 0 (issue 28, item 4)
+    assert!(u.entities[0].frame_locked);
     let line = &u.entities[0].lines[0];
     assert_eq!(line.points.len(), 1001);
     let top = line.points.iter().map(|p| p.z).fold(f64::MIN, f64::max);
