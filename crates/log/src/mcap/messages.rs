@@ -160,4 +160,10 @@ pub struct RunningMetrics {
     pub travel_min_m: f64,
     /// Lowest damper chamber pressure so far, absolute [Pa] (dampers with pressures only).
     pub pressure_min_pa: Option<f64>,
+    /// The static wheel load [N], a constant: the reference line of the tyre force plot
+    /// (Foxglove's Plot panel draws no reference lines of its own).
+    pub static_wheel_load_n: f64,
+    /// The cavitation limit, absolute [Pa] ([`damper::CAVITATION_PA`]), a constant: the
+    /// reference line of the pressure plot (dampers with pressures only).
+    pub cavitation_limit_pa: Option<f64>,
 }

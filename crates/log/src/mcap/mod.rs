@@ -434,6 +434,9 @@ impl McapSink {
                     travel_max_m: r.travel_max_m,
                     travel_min_m: r.travel_min_m,
                     pressure_min_pa: r.pressure_min_pa,
+                    static_wheel_load_n: load,
+                    cavitation_limit_pa: (!self.setup.pressure_states.is_empty())
+                        .then_some(CAVITATION_PA),
                 },
                 ns,
             );

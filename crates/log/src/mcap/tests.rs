@@ -831,3 +831,46 @@ fn the_eusama_scene_draws_the_plate_at_its_height() {
         assert!((top - h).abs() < 1e-12, "{top} vs {h}");
     }
 }
+
+/// `/metrics` as prost reads it, up to the two constants (field numbers in declaration
+/// order; the optional minimum pressure is field 8).
+#[derive(Clone, PartialEq, prost::Message)]
+struct MetricsProto {
+    #[prost(double, tag = "1")]
+    t_s: f64,
+    #[prost(double, optional, tag = "8")]
+    pressure_min_pa: Option<f64>,
+    #[prost(double, tag = "9")]
+    static_wheel_load_n: f64,
+    #[prost(double, optional, tag = "10")]
+    cavitation_limit_pa: Option<f64>,
+}
+
+/// Every `/metrics` message carries the reference lines Foxglove's plots draw as series (its
+/// Plot panel has none of its own): the static wheel load, and the cavitation limit for a
+/// damper with chamber pressures only; the same numbers as the channel metadata rerun reads.
+#[test]
+fn metrics_carry_the_reference_lines_as_constants() {
+    for (damper, pressures) in [
+        (r#"{"model": "twin_tube"}"#, true),
+        (r#"{"model": "linear", "c_n_s_m": 1500}"#, false),
+    ] {
+        let text = BUMP.replace(r#"{"model": "twin_tube"}"#, damper);
+        let dir = tempfile::tempdir().unwrap();
+        let (path, _) = run_logged(&text, dir.path());
+        let s = qcar_core::scenario::parse(&qcar_core::Env::default(), &text, dir.path()).unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        let metrics = messages(&bytes, "/metrics");
+        assert!(metrics.len() >= 10);
+        for (_, data) in &metrics {
+            let m = custom::<MetricsProto>(&data[..]);
+            assert_eq!(m.static_wheel_load_n, s.vehicle.static_wheel_load());
+            assert_eq!(
+                m.cavitation_limit_pa,
+                pressures.then_some(CAVITATION_PA),
+                "{damper}"
+            );
+            assert_eq!(m.pressure_min_pa.is_some(), pressures);
+        }
+    }
+}
