@@ -913,32 +913,7 @@ mod tests {
         }
     }
 
-    /// An MCAP file of `n` messages in chunks of about 1 kB, as bytes.
-    fn small_mcap(n: u64) -> Vec<u8> {
-        let mut buf = std::io::Cursor::new(Vec::new());
-        let mut w = mcap::WriteOptions::new()
-            .compression(None)
-            .chunk_size(Some(1024))
-            .create(&mut buf)
-            .unwrap();
-        let schema = w.add_schema("s", "jsonschema", b"{}").unwrap();
-        let channel = w
-            .add_channel(schema, "/x", "json", &Default::default())
-            .unwrap();
-        for i in 0..n {
-            let header = mcap::records::MessageHeader {
-                channel_id: channel,
-                sequence: i as u32,
-                log_time: i * 1_000_000,
-                publish_time: i * 1_000_000,
-            };
-            w.write_to_known_channel(&header, format!("{{\"i\": {i:08}}}").as_bytes())
-                .unwrap();
-        }
-        w.finish().unwrap();
-        drop(w);
-        buf.into_inner()
-    }
+    use qcar_testkit::small_mcap;
 
     /// What the writer leaves of a chunk it was killed writing: the chunk opcode, the
     /// placeholder length and header (times 0, sizes and CRC all ones, the compression),

@@ -1,9 +1,10 @@
 //! # qcar-testkit
 //!
 //! What the tests of the qcar crates share, so that no test binary keeps its own copy: the
-//! repository's paths ([`repo_path`]), and the checks of qcar's files against independent
-//! implementations of their formats ([`schema_errors`]: python's `jsonschema`). Not
-//! published; a dev-dependency only.
+//! repository's paths ([`repo_path`]), the checks of qcar's files against independent
+//! implementations of their formats ([`schema_errors`]: python's `jsonschema`), and the small
+//! MCAP log the recovery tests damage ([`small_mcap`]). Not published; a dev-dependency
+//! only.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -108,4 +109,33 @@ pub fn python_json(script: &str, args: &[&str]) -> serde_json::Value {
             String::from_utf8_lossy(&out.stdout)
         )
     })
+}
+
+/// A small MCAP log of `n` JSON messages on one channel `/x` (message `i` at `i` ms), in
+/// uncompressed chunks of about 1 kB, as bytes: the fixture of the `qcar recover` tests,
+/// which damage it.
+pub fn small_mcap(n: u64) -> Vec<u8> {
+    let mut buf = std::io::Cursor::new(Vec::new());
+    let mut w = mcap::WriteOptions::new()
+        .compression(None)
+        .chunk_size(Some(1024))
+        .create(&mut buf)
+        .expect("an in-memory MCAP writer");
+    let schema = w.add_schema("s", "jsonschema", b"{}").expect("a schema");
+    let channel = w
+        .add_channel(schema, "/x", "json", &Default::default())
+        .expect("a channel");
+    for i in 0..n {
+        let header = mcap::records::MessageHeader {
+            channel_id: channel,
+            sequence: i as u32,
+            log_time: i * 1_000_000,
+            publish_time: i * 1_000_000,
+        };
+        w.write_to_known_channel(&header, format!("{{\"i\": {i:08}}}").as_bytes())
+            .expect("a message");
+    }
+    w.finish().expect("a finished log");
+    drop(w);
+    buf.into_inner()
 }
