@@ -23,8 +23,7 @@ pub const FREQUENCY_RANGE_HZ: (f64, f64) = (1e-3, 100.0);
 /// Most stroke cycles of one run: every residual evaluation simulates them all.
 pub const MAX_CYCLES: f64 = 200.0;
 
-/// Longest replayed run [s].
-pub const MAX_REPLAY_S: f64 = 600.0;
+pub use crate::spec::MAX_REPLAY_S;
 
 /// Columns of a dyno run, for messages.
 const RUN_COLUMNS: &str = "time [s], stroke [m], force [N]";
@@ -332,7 +331,7 @@ pub fn read_run(
                     "the window starts at {start} s, after the record's end at {end} s"
                 )));
             }
-            if end > crate::data::MAX_REPLAY_S {
+            if end > MAX_REPLAY_S {
                 return Err(in_file(format!(
                     "the record is {end} s long: a replayed run may be at most {} s (each \
                      evaluation of the fit replays it all)",

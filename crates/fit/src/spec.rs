@@ -20,6 +20,8 @@ pub const DEFAULT_WARMUP_CYCLES: u32 = 2;
 pub const DEFAULT_MAX_POINTS: usize = 4000;
 /// Most free parameters of a fit.
 pub const MAX_FREE: usize = 12;
+/// Longest replayed run [s].
+pub const MAX_REPLAY_S: f64 = 600.0;
 /// Most multi-starts of a fit.
 pub const MAX_STARTS: u32 = 1000;
 /// Most data sets (runs and peak tables) of a fit.
@@ -148,7 +150,7 @@ pub struct RunSpec {
     /// Start of the residuals [s] of a `replay` run (default: one stroke period). A `sine`
     /// run uses every sample.
     #[serde(default)]
-    #[schemars(range(min = 0.0, max = crate::data::MAX_REPLAY_S))]
+    #[schemars(range(min = 0.0, max = MAX_REPLAY_S))]
     pub window_start_s: Option<f64>,
     /// Relative weight of this run's residuals (default 1; weights are relative
     /// precisions, 1/σ).
@@ -441,13 +443,13 @@ impl FitFile {
                          to replay the stroke with a window",
                     ));
                 }
-                if !(w.is_finite() && (0.0..=crate::data::MAX_REPLAY_S).contains(&w)) {
+                if !(w.is_finite() && (0.0..=MAX_REPLAY_S).contains(&w)) {
                     return Err(Error::field(
                         format!("runs[{i}].window_start_s"),
                         format!(
                             "{}: allowed is a time from 0 to {} s (the longest replayed record)",
                             num(w),
-                            crate::data::MAX_REPLAY_S
+                            MAX_REPLAY_S
                         ),
                     ));
                 }

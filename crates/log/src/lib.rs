@@ -4,7 +4,8 @@
 //! [`vehicle::SampleSink`] that writes the run's samples, the damper's state, the scene and
 //! the metrics to an MCAP file for Foxglove and rerun (`docs/viewing.md`), crash-safe as a
 //! `NAME.mcap.partial` file until it is finished ([`partial`]), and [`partial::recover`],
-//! which makes a killed run's partial file a readable MCAP file (`qcar recover`). Their
+//! which makes a killed run's partial file a readable MCAP file (`qcar recover`); both end
+//! the log's `/log` with a line of [`summary`] (the run's result and status). Their
 //! errors are one type, [`Error`] (the core's as [`Error::Core`]).
 //!
 //! # Example
@@ -34,5 +35,6 @@
 mod error;
 pub mod mcap;
 pub mod partial;
+pub mod summary;
 
 pub use error::{Error, Result};

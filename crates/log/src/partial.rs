@@ -414,7 +414,7 @@ pub fn recover(files: &Files, input: &Path, output: &Path) -> Result<Recovered> 
                 (last % 1_000_000_000) as u32,
             )),
             level: foxglove::messages::log::Level::Warning as i32,
-            message: crate::mcap::summary::recovered_line(last as f64 * 1e-9, messages, &what),
+            message: crate::summary::recovered_line(last as f64 * 1e-9, messages, &what),
             name: "qcar recover".into(),
             file: String::new(),
             line: 0,

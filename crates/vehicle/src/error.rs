@@ -60,33 +60,6 @@ pub(crate) fn check_finite(field: &str, value: f64, unit: &str) -> Result<(), In
 
 /// `|value|` must be at most `max` (`value` already checked finite); `what` says what the
 /// limit is, e.g. `a feature height [m]`.
-/// A length of a road feature must be at least [`crate::road::MIN_FEATURE_LENGTH_M`]: a bump
-/// of 1e-12 m or a sine of 1e-9 m wavelength (checked only as > 0) ran for up to two minutes
-/// into the step limit, naming no field.
-pub(crate) fn check_feature_length(field: &str, value: f64) -> Result<(), InvalidValue> {
-    let min = crate::road::MIN_FEATURE_LENGTH_M;
-    let max = crate::road::MAX_DISTANCE_M;
-    if value > max {
-        return Err(InvalidValue::new(
-            field,
-            damper::error::positive_value(value),
-            format!("a length of at most {max:e} m (10 000 km, beyond any drive)"),
-        ));
-    }
-    if value >= min {
-        Ok(())
-    } else {
-        Err(InvalidValue::new(
-            field,
-            damper::error::positive_value(value),
-            format!(
-                "a length of at least {min} m (1 mm: a road feature far shorter than a tyre's \
-                 contact patch, which the point-follower tyre cannot represent)"
-            ),
-        ))
-    }
-}
-
 pub(crate) fn check_at_most(
     field: &str,
     value: f64,
@@ -100,22 +73,6 @@ pub(crate) fn check_at_most(
             field,
             damper::error::positive_value(value),
             format!("{what} of at most {max} in size"),
-        ))
-    }
-}
-
-/// `value` must be a distance along the road: finite, >= 0 and at most
-/// [`crate::road::MAX_DISTANCE_M`] (10 000 km, beyond any drive).
-pub(crate) fn check_distance(field: &str, value: f64) -> Result<(), InvalidValue> {
-    check_non_negative(field, value, "[m]")?;
-    let max = crate::road::MAX_DISTANCE_M;
-    if value <= max {
-        Ok(())
-    } else {
-        Err(InvalidValue::new(
-            field,
-            damper::error::positive_value(value),
-            format!("a distance from 0 to {max:e} m (10 000 km, beyond any drive)"),
         ))
     }
 }

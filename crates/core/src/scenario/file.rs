@@ -223,6 +223,21 @@ pub struct ScenarioFile {
     pub sample_rate_hz: f64,
 }
 
+impl ScenarioFile {
+    /// The scenario at `factor` times its speed over the same distance: a drive given by its
+    /// duration takes `1 / factor` of it (a study's release check at other speeds).
+    pub fn at_speed(&mut self, factor: f64) {
+        if let Some(v) = self.speed_m_s.as_mut() {
+            *v *= factor;
+        }
+        if self.distance_m.is_none()
+            && let Some(d) = self.duration_s.as_mut()
+        {
+            *d /= factor;
+        }
+    }
+}
+
 /// [`vehicle::DEFAULT_SAMPLE_RATE_HZ`], the vehicle's own default.
 fn default_rate() -> f64 {
     vehicle::DEFAULT_SAMPLE_RATE_HZ

@@ -80,7 +80,6 @@ mod latched;
 mod messages;
 mod scene;
 mod setup;
-pub mod summary;
 use qcar_core::formats::files::Files;
 use qcar_core::metrics::comfort::ComfortAccumulator;
 use qcar_core::metrics::road_holding::RoadHoldingAccumulator;
@@ -587,7 +586,7 @@ impl McapSink {
         self.log_text(
             self.t_last,
             level,
-            summary::line(&metrics_value, self.t_last, complete),
+            crate::summary::line(&metrics_value, self.t_last, complete),
         );
         let handle = self.handle.take().expect("finish runs once");
         let meta = BTreeMap::from([

@@ -96,7 +96,7 @@ pub fn check(
         for &(r, factor) in &keys {
             let mut c = base[k * n_runs + r].clone();
             if let (Some(f), Ok(file)) = (factor, c.scenario.as_mut()) {
-                at_speed(file, f);
+                file.at_speed(f);
             }
             c.index = cases.len();
             c.name = format!("{}-x{}", c.name, factor.unwrap_or(1.0));
@@ -164,17 +164,4 @@ pub fn check(
         });
     }
     Ok(Some(out))
-}
-
-/// The scenario at `factor` times its speed over the same distance: a drive given by its
-/// duration takes `1 / factor` of it.
-pub(crate) fn at_speed(file: &mut qcar_core::scenario::ScenarioFile, factor: f64) {
-    if let Some(v) = file.speed_m_s.as_mut() {
-        *v *= factor;
-    }
-    if file.distance_m.is_none()
-        && let Some(d) = file.duration_s.as_mut()
-    {
-        *d /= factor;
-    }
 }

@@ -324,7 +324,7 @@ impl Study {
             }
             for (j, &f) in file.release.speed_factors.iter().enumerate() {
                 let mut sc = typed_run.clone();
-                super::release::at_speed(&mut sc, f);
+                sc.at_speed(f);
                 qcar_core::scenario::Scenario::from_file(env, sc, dir)
                     .and_then(|s| qcar_core::session::validate(&s).map(|()| s))
                     .with_context(|| {

@@ -29,8 +29,7 @@ use damper::{Cancel, InvalidValue};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{
-    check_at_most, check_distance, check_feature_length, check_finite, check_non_zero,
-    check_positive,
+    check_at_most, check_finite, check_non_negative, check_non_zero, check_positive,
 };
 use features::{CosineBumpRoad, FlatRoad, PotholeRoad, RampRoad, SequenceRoad, SineRoad, StepRoad};
 use iso8608::{Iso8608Road, Iso8608Spec};
@@ -613,6 +612,49 @@ pub const MAX_FEATURE_HEIGHT_M: f64 = 10.0;
 
 /// Shortest length of a bump, pothole or ramp, or wavelength of a sine road [m]: 1 mm.
 pub const MIN_FEATURE_LENGTH_M: f64 = 1e-3;
+
+/// A length of a road feature must be at least [`MIN_FEATURE_LENGTH_M`]: a bump
+/// of 1e-12 m or a sine of 1e-9 m wavelength (checked only as > 0) ran for up to two minutes
+/// into the step limit, naming no field.
+fn check_feature_length(field: &str, value: f64) -> Result<(), InvalidValue> {
+    let min = MIN_FEATURE_LENGTH_M;
+    let max = MAX_DISTANCE_M;
+    if value > max {
+        return Err(InvalidValue::new(
+            field,
+            damper::error::positive_value(value),
+            format!("a length of at most {max:e} m (10 000 km, beyond any drive)"),
+        ));
+    }
+    if value >= min {
+        Ok(())
+    } else {
+        Err(InvalidValue::new(
+            field,
+            damper::error::positive_value(value),
+            format!(
+                "a length of at least {min} m (1 mm: a road feature far shorter than a tyre's \
+                 contact patch, which the point-follower tyre cannot represent)"
+            ),
+        ))
+    }
+}
+
+/// `value` must be a distance along the road: finite, >= 0 and at most
+/// [`MAX_DISTANCE_M`] (10 000 km, beyond any drive).
+fn check_distance(field: &str, value: f64) -> Result<(), InvalidValue> {
+    check_non_negative(field, value, "[m]")?;
+    let max = MAX_DISTANCE_M;
+    if value <= max {
+        Ok(())
+    } else {
+        Err(InvalidValue::new(
+            field,
+            damper::error::positive_value(value),
+            format!("a distance from 0 to {max:e} m (10 000 km, beyond any drive)"),
+        ))
+    }
+}
 
 /// What [`MAX_FEATURE_HEIGHT_M`] bounds, for the messages.
 const FEATURE_HEIGHT: &str =
