@@ -971,7 +971,20 @@ fn a_run_beyond_its_step_budget_is_refused_before_it_starts() {
         trap.clone(),
         serde_json::json!({"speed_m_s": 6, "name": "slow_trap"}),
     );
+    // the review: a bump a little shorter than a sine set the step limit and the margin of
+    // 4, though the sine needs its ten steps a period whatever sets the limit
+    let bump_and_sine = serde_json::json!({"name": "mixed", "vehicle": {"preset": "hrovat"},
+        "damper": {"model": "twin_tube"},
+        "road": {"type": "sequence", "sections": [
+            {"type": "cosine_bump", "height_m": 0.01, "length_m": 0.0036, "position_m": 3},
+            {"type": "sine", "amplitude_m": 0.001, "wavelength_m": 0.004}]},
+        "speed_m_s": 15, "distance_m": 3000});
     for (sc, field, says) in [
+        (
+            bump_and_sine,
+            "`road.sections[1].wavelength_m`",
+            "margin of 10",
+        ),
         (long_sine, "`road.sections[1].wavelength_m`", "budget"),
         (trap, "`road.wavelength_m`", "margin of 10"),
         (slow_trap, "`road.wavelength_m`", "margin of 10"),

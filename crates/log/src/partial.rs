@@ -329,8 +329,13 @@ pub fn recover(files: &Files, input: &Path, output: &Path) -> Result<Recovered> 
         };
         let record = match record {
             Ok(r) => r,
-            // the unfinished last record of a killed run
-            Err(mcap::McapError::UnexpectedEof) => break,
+            // the reader's input ends at a record boundary (the walk's): running out of it
+            // inside a record is damage the walk could not see (a record inside a chunk)
+            Err(mcap::McapError::UnexpectedEof) => {
+                reader_damage =
+                    Some("a record that runs past the complete records (inside a chunk?)".into());
+                break;
+            }
             Err(e) => {
                 reader_damage = Some(e.to_string());
                 break;
@@ -398,8 +403,9 @@ pub fn recover(files: &Files, input: &Path, output: &Path) -> Result<Recovered> 
         damaged = Some(format!("at byte {at} of {}: {why}", meta.len()));
     }
     // the kill, last in `/log`, where both viewers show it (they show no metadata)
-    let noted = log_channel.is_some() && span.is_some();
-    if let (Some(channel_id), Some((_, last))) = (log_channel, span) {
+    // (a finished log, copied as a partial one, was not killed: no note)
+    let noted = log_channel.is_some() && span.is_some() && scan.tail != Tail::Finished;
+    if let (true, Some(channel_id), Some((_, last))) = (noted, log_channel, span) {
         let what = match &damaged {
             Some(why) => format!("the file is damaged ({why}), nothing after it recovered"),
             None => format!(
@@ -552,7 +558,7 @@ fn scan_records(file: &mut File, len: u64) -> io::Result<Scan> {
     let zeros_from = trailing_zeros_start(file, len)?;
     let zero_tail = len - zeros_from >= MIN_ZERO_TAIL_BYTES;
     let end = if zero_tail { zeros_from } else { len };
-    let mut scan = walk_records(file, end, len)?;
+    let mut scan = walk_records(file, end, len, zeros_from)?;
     if zero_tail && scan.damage.is_none() {
         // a complete record whose own last few bytes are zeros (an index entry of zeros)
         // ends inside the run of zeros: it is kept
@@ -566,7 +572,7 @@ fn scan_records(file: &mut File, len: u64) -> io::Result<Scan> {
                 && record_end <= len
                 && record_end - zeros_from.min(record_end) < MIN_ZERO_TAIL_BYTES
             {
-                scan = walk_records(file, record_end, len)?;
+                scan = walk_records(file, record_end, len, zeros_from)?;
             }
         }
         if scan.damage.is_none() {
@@ -587,7 +593,7 @@ fn scan_records(file: &mut File, len: u64) -> io::Result<Scan> {
 }
 
 /// [`scan_records`] over the first `end` bytes of a file of `len` bytes.
-fn walk_records(file: &mut File, end: u64, len: u64) -> io::Result<Scan> {
+fn walk_records(file: &mut File, end: u64, len: u64, zeros_from: u64) -> io::Result<Scan> {
     use std::io::{Read as _, Seek as _, SeekFrom};
     let mut at = mcap::MAGIC.len() as u64;
     let torn = |at, tail| Scan {
@@ -634,6 +640,10 @@ fn walk_records(file: &mut File, end: u64, len: u64) -> io::Result<Scan> {
         let length = u64_at(&header, 1);
         let body = at + 9;
         let fits = body.checked_add(length).is_some_and(|e| e <= end);
+        if opcode == 0 && at >= zeros_from {
+            // a few zeros after a complete record, to the end: the unwritten tail too
+            return Ok(torn(at, Tail::Zeros));
+        }
         if opcode == 0 || (op::LAST < opcode && opcode < op::PRIVATE) {
             return Ok(damaged(
                 at,
@@ -732,6 +742,14 @@ fn walk_records(file: &mut File, end: u64, len: u64) -> io::Result<Scan> {
                 if !fits {
                     return Ok(cut(at, "a chunk", length));
                 }
+                // an uncompressed chunk's records are read from the file as they are: their
+                // headers must tile the chunk exactly (a length past the chunk's end made the
+                // reader run on into the next records, or into the end of the file)
+                if name_len == 0
+                    && let Some(why) = untiled_records(file, size_at + 8, body + length)?
+                {
+                    return Ok(damaged(at, format!("an uncompressed chunk {why}")));
+                }
             }
             op::MESSAGE_INDEX => {
                 // channel id (u16), the entries' byte length (u32), 16 bytes per entry:
@@ -774,6 +792,41 @@ fn walk_records(file: &mut File, end: u64, len: u64) -> io::Result<Scan> {
         }
         at = body + length;
     }
+}
+
+/// Whether the record headers in `[from, to)` of `file` tile it exactly: `None` if they
+/// do, else what is wrong. Reads the range at once (a chunk, at most the record bound the
+/// walk allows).
+fn untiled_records(file: &mut File, from: u64, to: u64) -> io::Result<Option<String>> {
+    use std::io::{Read as _, Seek as _, SeekFrom};
+    let n = (to - from) as usize;
+    if n > MAX_RECORD_BYTES {
+        return Ok(Some(format!("of {n} bytes, more than {MAX_RECORD_BYTES}")));
+    }
+    let mut buf = vec![0u8; n];
+    file.seek(SeekFrom::Start(from))?;
+    file.read_exact(&mut buf)?;
+    let mut at = 0usize;
+    while at < n {
+        if n - at < 9 {
+            return Ok(Some(format!(
+                "whose last {} bytes are too few for a record header",
+                n - at
+            )));
+        }
+        let length = u64::from_le_bytes(buf[at + 1..at + 9].try_into().unwrap());
+        match (at as u64 + 9).checked_add(length) {
+            Some(next) if next <= n as u64 => at = next as usize,
+            _ => {
+                return Ok(Some(format!(
+                    "whose record at offset {at} (opcode {:#04x}) declares {length} bytes, past \
+                     the chunk's end",
+                    buf[at]
+                )));
+            }
+        }
+    }
+    Ok(None)
 }
 
 /// Where the run of zeros that ends the file of `len` bytes starts (`len` when its last byte
@@ -1182,6 +1235,27 @@ mod tests {
             "{why}"
         );
         assert!(why.contains(&format!("at byte {boundary} of")), "{why}");
+
+        // the review: an inner record whose length runs past its (uncompressed) chunk made
+        // the reader run on to the end, and the chunk's messages were lost silently; a few
+        // zeros after the last complete record were called damage
+        for chunk in [boundary, *chunks.last().unwrap()] {
+            let mut bad = whole.clone();
+            bad[chunk + 9 + 24..chunk + 9 + 28].fill(0);
+            bad[chunk + 9 + 41..chunk + 9 + 49].copy_from_slice(&(16u64 << 20).to_le_bytes());
+            let r = recover_bytes(dir.path(), &format!("innerlen{chunk}"), &bad);
+            let why = r.damaged.clone().unwrap_or_else(|| panic!("{r:?}"));
+            assert!(
+                why.contains(&format!("at byte {chunk} of"))
+                    && why.contains("past the chunk's end"),
+                "{why}"
+            );
+        }
+        let mut few = whole[..boundary].to_vec();
+        few.extend_from_slice(&[0u8; 53]);
+        let r = recover_bytes(dir.path(), "fewzeros", &few);
+        assert_eq!((r.tail.clone(), r.damaged.clone()), (Tail::Zeros, None));
+        assert_eq!((r.messages, r.dropped_bytes), (before.messages, 53));
 
         // damage the reader finds (a chunk's CRC) is placed at the chunk's byte too
         let inside = recs

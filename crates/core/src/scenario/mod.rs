@@ -292,8 +292,9 @@ fn check_road_size(file: &ScenarioFile) -> Result<()> {
 /// step limit: a solve takes a few times the least count there.
 pub const STEP_BUDGET_MARGIN: f64 = 4.0;
 
-/// The factor when a sine's wavelength sets the step limit (half a period): the solve
-/// follows a sine in some ten to twenty steps a period, not two. Measured on a 1 mm sine
+/// The factor on a sine's own least number of steps (the drive's duration over half its
+/// period), whatever sets the step limit: the solve follows a sine in some ten to twenty
+/// steps a period, not two. Measured on a 1 mm sine
 /// with the hard twin-tube: at 24 m/s 1.44e6 steps for 10 s (3× the least count), at 6 m/s
 /// 1e7 steps by t = 102 s (8.2×).
 pub const SINE_STEP_BUDGET_MARGIN: f64 = 10.0;
@@ -317,30 +318,47 @@ fn check_step_budget(
         .as_ref()
         .and_then(|r| r.shortest_feature())
         .unwrap_or_else(|| (String::new(), 2.0 * limit * speed_m_s));
-    // a sine at the step limit is followed in some ten steps a period, not two
-    let margin = if field.ends_with("wavelength_m") {
-        SINE_STEP_BUDGET_MARGIN
-    } else {
-        STEP_BUDGET_MARGIN
-    };
-    if margin * least <= max_steps as f64 {
+    let mut need = (
+        STEP_BUDGET_MARGIN * least,
+        STEP_BUDGET_MARGIN,
+        field,
+        length,
+        least,
+    );
+    // a sine is followed in some ten steps a period whatever sets the step limit (a bump a
+    // little shorter than it does not make it cheaper)
+    if let Some((sine, wavelength)) = file.road.as_ref().and_then(|r| r.shortest_sine()) {
+        let sine_least = duration_s / (0.5 * wavelength / speed_m_s);
+        let sine_need = SINE_STEP_BUDGET_MARGIN * sine_least;
+        if sine_need > need.0 {
+            need = (
+                sine_need,
+                SINE_STEP_BUDGET_MARGIN,
+                sine,
+                wavelength,
+                sine_least,
+            );
+        }
+    }
+    let (needed, margin, field, length, least) = need;
+    if needed <= max_steps as f64 {
         return Ok(());
     }
+    let limit = 0.5 * length / speed_m_s;
     let field = if field.is_empty() {
         "road".to_string()
     } else {
         format!("road.{field}")
     };
     Err(Error::message(format!(
-        "`{field}`: the road's shortest feature, {length:.3e} m, passes in {:.3e} s at \
-         `speed_m_s` = {speed_m_s} m/s and limits the step to half that: the drive of {} s \
-         takes at least {least:.3e} steps at that limit, and a solve several times that \
-         ({:.3e} with a margin of {margin}), more than the run's budget of \
+        "`{field}`: a feature of the road, {length:.3e} m long, passes in {:.3e} s at \
+         `speed_m_s` = {speed_m_s} m/s and needs steps of half that at most: the drive of {} s \
+         takes at least {least:.3e} steps, and a solve several times that \
+         ({needed:.3e} with a margin of {margin}), more than the run's budget of \
          {max_steps} ({MAX_STEPS_PER_S} per simulated second, at least 1e7); allowed is a \
          longer feature, a lower speed or a shorter drive",
         2.0 * limit,
         positive_value(duration_s),
-        margin * least
     )))
 }
 

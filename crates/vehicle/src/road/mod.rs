@@ -289,6 +289,23 @@ impl RoadSpec {
         }
     }
 
+    /// The field of the shortest sine's wavelength and that wavelength [m] (nested sines as
+    /// `sections[i].wavelength_m`); `None` without a sine.
+    pub fn shortest_sine(&self) -> Option<(String, f64)> {
+        match self {
+            RoadSpec::Sine { wavelength_m, .. } => Some(("wavelength_m".into(), *wavelength_m)),
+            RoadSpec::Sequence { sections } => sections
+                .iter()
+                .enumerate()
+                .filter_map(|(i, s)| {
+                    s.shortest_sine()
+                        .map(|(field, m)| (format!("sections[{i}].{field}"), m))
+                })
+                .min_by(|a, b| a.1.total_cmp(&b.1)),
+            _ => None,
+        }
+    }
+
     /// Where each localised feature (bump, pothole, step, ramp, nested ones included)
     /// starts: the field path of its `position_m` and the distance [m].
     pub fn feature_starts(&self) -> Vec<DataSpan> {
