@@ -983,11 +983,11 @@ fn a_run_beyond_its_step_budget_is_refused_before_it_starts() {
         (
             bump_and_sine,
             "`road.sections[1].wavelength_m`",
-            "margin of 10",
+            "margin of 16",
         ),
         (long_sine, "`road.sections[1].wavelength_m`", "budget"),
-        (trap, "`road.wavelength_m`", "margin of 10"),
-        (slow_trap, "`road.wavelength_m`", "margin of 10"),
+        (trap, "`road.wavelength_m`", "margin of 16"),
+        (slow_trap, "`road.wavelength_m`", "margin of 16"),
         (tiny_step, "co_simulation.step_s", "1e-5"),
         (long_course, "duration_s", "4e8"),
     ] {

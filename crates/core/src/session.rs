@@ -32,6 +32,37 @@ fn cancelled(e: &Error) -> Option<SolverStats> {
     }
 }
 
+/// A road run that ran out of steps names the road feature that limits its step (`check`
+/// refuses the runs whose least number of steps is beyond the budget, but a solve can take
+/// more steps than that estimate): the field, its length and the step limit it sets.
+fn with_step_hint(s: &Scenario, e: Error) -> Error {
+    let Error::Sim(SimError::Integrator { time, reason }) = &e else {
+        return e;
+    };
+    let (vehicle::Input::Road { speed_m_s, .. }, Some(limit)) = (&s.input, s.input.max_step_s())
+    else {
+        return e;
+    };
+    if !reason.contains("max_steps") {
+        return e;
+    }
+    let road = s.resolved.road.as_ref();
+    let feature = road
+        .and_then(|r| r.shortest_sine())
+        .or_else(|| road.and_then(|r| r.shortest_feature()));
+    let Some((field, length)) = feature else {
+        return e;
+    };
+    Error::Sim(SimError::Integrator {
+        time: *time,
+        reason: format!(
+            "{reason}: `road.{field}` = {length} m at `speed_m_s` = {speed_m_s} m/s (the step \
+             is at most {limit:.3e} s) makes the solve take many steps a second; a longer \
+             feature, a lower speed or a shorter drive needs fewer"
+        ),
+    })
+}
+
 /// Every check a run of `s` makes before it simulates, without simulating: the quarter car
 /// against its damper and input and the simulation settings (the scenario's own checks ran
 /// when it was loaded). `qcar check` calls it so that it accepts exactly what `qcar run`
@@ -107,7 +138,7 @@ pub fn run_scenario_with(
         Ok((stats, obstacle)) => (stats, obstacle, false, s.duration_s),
         Err(e) => match cancelled(&e) {
             Some(stats) => (stats, None, true, t_reached),
-            None => return Err(e),
+            None => return Err(with_step_hint(s, e)),
         },
     };
     let simulated = t_reached > 0.0;
@@ -339,5 +370,29 @@ mod tests {
                 .contains("before the first sample"),
             "{r}"
         );
+    }
+
+    /// A road run that runs out of steps names the road feature that makes it take them
+    /// (`check`'s estimate passed it): the field, its length and the step limit.
+    #[test]
+    fn a_run_out_of_steps_names_the_road_feature() {
+        let dir = tempfile::tempdir().unwrap();
+        let s = crate::scenario::parse(&crate::Env::default(), BUMP, dir.path()).unwrap();
+        let out = |reason: &str| {
+            let e = Error::Sim(SimError::Integrator {
+                time: 1.5,
+                reason: reason.into(),
+            });
+            with_step_hint(&s, e).to_string()
+        };
+        let e = out("more than max_steps = 10000000 steps needed");
+        assert!(
+            e.contains("at t = 1.5 s: more than max_steps") && e.contains("`road.length_m` = 2 m"),
+            "{e}"
+        );
+        assert!(e.contains("(the step is at most 1.000e-1 s)"), "{e}");
+        // other failures are left as they are
+        let e = out("step size underflow");
+        assert!(!e.contains("road."), "{e}");
     }
 }

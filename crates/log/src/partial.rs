@@ -506,7 +506,10 @@ impl Tail {
                 "the file ends inside a record: the run was killed writing it, or the file \
                  was cut short"
             }
-            Tail::Zeros => "zeros only: the machine stopped before the file system wrote them",
+            Tail::Zeros => {
+                "zeros at the end, and the record they cut if any: the machine stopped before \
+                 the file system wrote them"
+            }
         }
     }
 }
@@ -578,13 +581,12 @@ fn scan_records(file: &mut File, len: u64) -> io::Result<Scan> {
         if scan.damage.is_none() {
             scan.tail = Tail::Zeros;
             // more zeros than a killed run's tail: data the file system lost, or overwritten
-            if len - scan.end > MAX_TORN_TAIL_BYTES {
+            if len - zeros_from > MAX_TORN_TAIL_BYTES {
                 scan.damage = Some(format!(
-                    "at byte {} of {len}: the last {} bytes are zeros, more than a killed \
-                     run leaves ({MAX_TORN_TAIL_BYTES} bytes): the file system lost data, or \
-                     the file was overwritten",
-                    scan.end,
-                    len - scan.end
+                    "at byte {zeros_from} of {len}: the last {} bytes are zeros, more than a \
+                     killed run leaves ({MAX_TORN_TAIL_BYTES} bytes): the file system lost \
+                     data, or the file was overwritten",
+                    len - zeros_from
                 ));
             }
         }
@@ -815,6 +817,14 @@ fn untiled_records(file: &mut File, from: u64, to: u64) -> io::Result<Option<Str
             )));
         }
         let length = u64::from_le_bytes(buf[at + 1..at + 9].try_into().unwrap());
+        // a chunk holds schemas, channels and messages (and other writers' private records)
+        let opcode = buf[at];
+        if !matches!(opcode, 0x03..=0x05) && opcode < op::PRIVATE {
+            return Ok(Some(format!(
+                "that holds a record of opcode {opcode:#04x} at offset {at} (a chunk holds \
+                 schemas, channels and messages)"
+            )));
+        }
         match (at as u64 + 9).checked_add(length) {
             Some(next) if next <= n as u64 => at = next as usize,
             _ => {
@@ -1231,7 +1241,7 @@ mod tests {
         let r = recover_bytes(dir.path(), "inner", &bad);
         let why = r.damaged.clone().unwrap_or_else(|| panic!("{r:?}"));
         assert!(
-            why.contains("opcode 0x00") && why.contains("inside a chunk"),
+            why.contains("opcode 0x00") && why.contains("chunk"),
             "{why}"
         );
         assert!(why.contains(&format!("at byte {boundary} of")), "{why}");
@@ -1256,6 +1266,20 @@ mod tests {
         let r = recover_bytes(dir.path(), "fewzeros", &few);
         assert_eq!((r.tail.clone(), r.damaged.clone()), (Tail::Zeros, None));
         assert_eq!((r.messages, r.dropped_bytes), (before.messages, 53));
+
+        // the third pass: a footer record inside an (uncompressed) chunk lost one message
+        // silently; zeros appended to a killed log are measured from where they start
+        let mut bad = whole.clone();
+        bad[boundary + 9 + 24..boundary + 9 + 28].fill(0);
+        bad[boundary + 9 + 40] = op::FOOTER;
+        let r = recover_bytes(dir.path(), "innerfooter", &bad);
+        let why = r.damaged.clone().unwrap_or_else(|| panic!("{r:?}"));
+        assert!(why.contains("opcode 0x02"), "{why}");
+        let mut killed_zeros = killed.clone();
+        killed_zeros.extend_from_slice(&vec![0u8; (MAX_TORN_TAIL_BYTES - 100) as usize]);
+        let r = recover_bytes(dir.path(), "killedzeros", &killed_zeros);
+        assert_eq!((r.tail.clone(), r.damaged.clone()), (Tail::Zeros, None));
+        assert_eq!(r.messages, before.messages);
 
         // damage the reader finds (a chunk's CRC) is placed at the chunk's byte too
         let inside = recs

@@ -296,8 +296,8 @@ pub const STEP_BUDGET_MARGIN: f64 = 4.0;
 /// period), whatever sets the step limit: the solve follows a sine in some ten to twenty
 /// steps a period, not two. Measured on a 1 mm sine
 /// with the hard twin-tube: at 24 m/s 1.44e6 steps for 10 s (3× the least count), at 6 m/s
-/// 1e7 steps by t = 102 s (8.2×).
-pub const SINE_STEP_BUDGET_MARGIN: f64 = 10.0;
+/// 1e7 steps by t = 102 s (8.2×), at 2.5 m/s with a 5 mm amplitude 13×.
+pub const SINE_STEP_BUDGET_MARGIN: f64 = 16.0;
 
 /// Refuses, before it starts, a run that cannot end within its step budget: the road's
 /// shortest feature limits the step to half its passing time ([`Input::max_step_s`]), so the

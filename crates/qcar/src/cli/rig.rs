@@ -268,10 +268,11 @@ fn settings(env: &qcar_core::Env, args: &RigArgs) -> Result<RigSettings> {
         let samples = f64::from(args.cycles) * f64::from(per_cycle);
         if samples > max_samples {
             bail!(
-                "--cycles {} × --samples {per_cycle} per cycle = {samples:.3e} output samples: \
+                "--cycles {} × --samples {per_cycle} per cycle = {} output samples: \
                  allowed are at most {max_samples:e}, so give --cycles {} or less (or fewer \
                  --samples per cycle)",
                 args.cycles,
+                u64::from(args.cycles) * u64::from(per_cycle),
                 (max_samples / f64::from(per_cycle)).floor()
             );
         }
