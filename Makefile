@@ -2,7 +2,7 @@
 CARGO ?= cargo
 OUT ?= out
 
-.PHONY: run paper fit fmu tune lint-diffsol bench-tune bench-response curves test test-viewers test-viewers-foxglove test-foxglove-if-available lint fmt bench bench-criterion bench-system bench-cvode build clean
+.PHONY: run paper fit fmu tune lint-diffsol bench-tune bench-response curves test test-viewers test-viewers-rerun test-viewers-foxglove viewer-figures test-foxglove-if-available lint fmt bench bench-criterion bench-system bench-cvode build clean
 
 ## run: the main job: the hard-vs-soft batch (twin-tube tunings and linear equivalents on the
 ## ISO class C road, the speed bump and the EUSAMA rig); prints its summary table
@@ -112,22 +112,63 @@ test-foxglove-if-available:
 	  $(MAKE) --no-print-directory test-viewers-foxglove; \
 	fi
 
-## test-viewers: the viewer checks only (part of `make test` too): a shipped road run and the
-## kerb strike logged, converted to a rerun recording by tools/mcap_to_rrd.py and read back with
-## rerun-sdk's own reader (entities, archetypes, rows, sim_time range, blueprint views);
-## skipped with a message when rerun-sdk is not installed (`pip install rerun-sdk==0.46.1`)
-##   and then test-viewers-foxglove (in `make test` too, as test-foxglove-if-available)
+## test-viewers: every viewer check, on the four kinds of log (the ISO class C road, the kerb
+## strike's obstacle course, the EUSAMA plate and a killed-then-recovered road run):
+##   1. the tests/viewers.rs tests (also in `make test`): tests/viewers/rerun_check.py reads
+##      each log with rerun's MCAP reader (the road ahead of the wheel in every /scene update,
+##      the plate, the course frame-locked, the summary or kill note at the end) and its
+##      rerun recording (tools/mcap_to_rrd.py) back with rerun-sdk's RrdReader (entities,
+##      rows, units, sim_time range, the blueprint's views, time ranges, legends, heights);
+##   2. test-viewers-rerun: the recordings in the real rerun viewer, with screenshots;
+##   3. test-viewers-foxglove on the four logs (`make test` runs two of them).
 test-viewers:
 	$(CARGO) test -p qcar --all-features --test tests viewers -- --nocapture
-	@$(MAKE) --no-print-directory test-viewers-foxglove
+	@$(MAKE) --no-print-directory test-viewers-rerun
+	@$(MAKE) --no-print-directory test-viewers-foxglove \
+	  FOXGLOVE_LOGS="scenarios/kerb_strike.json scenarios/iso_c_20ms.json scenarios/eusama.json killed"
 
-## test-viewers-foxglove: the kerb strike and the ISO class C road logs opened in the Foxglove
-## app itself (headless Chromium, @foxglove/studio-base 1.48.0) with docs/foxglove-layout.json,
-## checked as a user sees them (tests/viewers/foxglove_check.mjs, about 25 + 35 s; screenshots
-## out/foxglove_kerb_strike.png, out/foxglove_iso_c_20ms.png).
-## Part of `make test` and CI (test-foxglove-if-available). Runs `npm ci` in tests/viewers/foxglove on first use; skipped with
-## a message without node/npm, without Chromium (as root: apt-get install -y chromium) or when
-## the npm packages cannot be installed
+## test-viewers-rerun: the rerun recordings of rerun_check.py's logs (out/rerun_check/) opened in
+## the real rerun viewer, headless (tests/viewers/rerun_screenshot.py: its views present with no
+## report, the time after a seek), with screenshots at open, after play and after a seek back:
+## out/rerun_<log>_{open,play,seek}.png. Needs rerun-sdk and a Vulkan driver (as root: apt-get
+## install -y mesa-vulkan-drivers); skipped with a message without them. About 12 s a log.
+test-viewers-rerun:
+	@if ! python3 -c "import rerun" >/dev/null 2>&1; then \
+	  echo "SKIP: rerun viewer check: rerun-sdk not installed (python3 -m pip install rerun-sdk==0.46.1)"; \
+	elif ! ls /usr/share/vulkan/icd.d/*.json >/dev/null 2>&1; then \
+	  echo "SKIP: rerun viewer check: no Vulkan driver (as root: apt-get install -y mesa-vulkan-drivers)"; \
+	else \
+	  set -e; bin="$$($(CARGO) build -q -p qcar --profile test --message-format=json 2>/dev/null \
+	    | sed -n 's/.*"executable":"\([^"]*\/qcar\)".*/\1/p' | tail -1)"; \
+	  python3 tests/viewers/rerun_check.py "$$bin" out/rerun_check; \
+	  for log in iso_c_20ms/iso_c_20ms kerb_strike/kerb_strike eusama/eusama killed/o/killed; do \
+	    python3 tests/viewers/rerun_screenshot.py out/rerun_check/$$log.rrd out/rerun_$$(basename $$log) \
+	      2>/dev/null | grep -v "^ok  "; \
+	  done; \
+	fi
+
+## viewer-figures: docs/figures/foxglove_views.png and rerun_views.png, the screenshots of
+## `make test-viewers` on the four logs (at open, after play, after a seek back) as two grids
+## (tools/contact_sheet.py, Pillow); docs/figures/rerun_iso_c_20ms.png, one of them in full
+viewer-figures: test-viewers
+	python3 tools/contact_sheet.py docs/figures/foxglove_views.png 640 \
+	  $(foreach l,kerb_strike iso_c_20ms eusama killed,"$(l)=out/foxglove_$(l)_open.png,out/foxglove_$(l)_play.png,out/foxglove_$(l).png")
+	python3 tools/contact_sheet.py docs/figures/rerun_views.png 640 \
+	  $(foreach l,kerb_strike iso_c_20ms eusama killed,"$(l)=out/rerun_$(l)_open.png,out/rerun_$(l)_play.png,out/rerun_$(l)_seek.png")
+	cp out/rerun_iso_c_20ms_seek.png docs/figures/rerun_iso_c_20ms.png
+
+## test-viewers-foxglove: logs opened in the Foxglove app itself (headless Chromium,
+## @foxglove/studio-base 1.48.0) with docs/foxglove-layout.json, checked as a user sees them
+## (tests/viewers/foxglove_check.mjs: topics, no problems, every plot's series, the 3D car and
+## the road ahead, the course or the plate after a seek back, the /tf frames, the summary or
+## the kill note at the end): FOXGLOVE_LOGS, scenarios or `killed` (a killed-then-recovered ISO
+## road run); about 15 s for the kerb strike, 30 s for the ISO road and the killed run, 70 s for
+## EUSAMA. Screenshots out/foxglove_<log>.png (after the seek back) and _end.png.
+## `make test` and CI check the kerb strike and the killed run (test-foxglove-if-available).
+## Runs `npm ci` in tests/viewers/foxglove on first use; skipped with a message without
+## node/npm, without Chromium (as root: apt-get install -y chromium) or when the npm packages
+## cannot be installed
+FOXGLOVE_LOGS ?= scenarios/kerb_strike.json killed
 test-viewers-foxglove:
 	@if ! command -v node >/dev/null 2>&1 || ! command -v npm >/dev/null 2>&1; then \
 	  echo "SKIP: foxglove check: node/npm not installed"; \
@@ -135,8 +176,10 @@ test-viewers-foxglove:
 	  echo "SKIP: foxglove check: no Chromium at $${CHROMIUM:-/usr/bin/chromium} (as root: apt-get install -y chromium)"; \
 	else \
 	  [ -d tests/viewers/foxglove/node_modules ] || (cd tests/viewers/foxglove && npm ci --no-audit --no-fund) || true; \
-	  nice -n 10 node tests/viewers/foxglove_check.mjs --scenario scenarios/kerb_strike.json && \
-	  nice -n 10 node tests/viewers/foxglove_check.mjs --scenario scenarios/iso_c_20ms.json; \
+	  set -e; for log in $(FOXGLOVE_LOGS); do \
+	    if [ "$$log" = killed ]; then a=--killed; else a="--scenario $$log"; fi; \
+	    nice -n 10 node tests/viewers/foxglove_check.mjs $$a; \
+	  done; \
 	fi
 
 ## lint: formatting, clippy with warnings as errors, and rustdoc warnings (in the test profile:

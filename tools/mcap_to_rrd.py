@@ -11,30 +11,32 @@ it. docs/viewing.md, section *rerun*, says what the blueprint shows and which ve
 tested; why this is a converter and not a Rust writer is measured there too.
 
 Everything is on one timeline, `sim_time`: the simulation time as a duration in seconds
-from 0 (the MCAP log time, not a wall-clock date). SI units; each entity's last path part
-and its series name carry the unit.
+from 0 (the MCAP log time, not a wall-clock date). The plots are in the units they are read
+in (forces in kN, travel in mm, pressures in bar; the MCAP log keeps SI units); each entity's
+last path part and its view's title carry the unit.
 
 Entities (archetype, rows for a 10 s run at 1 kHz):
 
     /plots/body/accel_m_s2             Scalars  every sample
     /plots/body/accel_wk_rms_1s_m_s2   Scalars  10 Hz (running 1 s RMS of the Wk-weighted
                                                 acceleration, ISO 2631-1)
-    /plots/tyre/force_n                Scalars  every sample
-    /plots/tyre/static_load_n          Scalars  2 (first and last time: a line)
-    /plots/suspension/travel_m         Scalars  every sample
-    /plots/damper/force_n              Scalars  every sample
+    /plots/tyre/force_kn               Scalars  every sample
+    /plots/tyre/static_load_kn         Scalars  2 (first and last time: a line)
+    /plots/suspension/travel_mm        Scalars  every sample
+    /plots/damper/force_kn             Scalars  every sample
     /plots/damper/velocity_m_s         Scalars  every sample
-    /plots/pressure/p_a_pa, p_b_pa, p_c_pa   Scalars  every sample (dampers with pressures)
-    /plots/pressure/cavitation_limit_pa      Scalars  2 (a line at 10 kPa absolute)
-    /force_velocity/damper             Points2D every sample: x = velocity [m/s],
-                                                y = -force [kN] (2D views draw y down, so
-                                                rebound, positive force, is up)
-    /world/road                        LineStrips3D  10 Hz (the last 2 s of road and the road ahead)
+    /plots/pressure/p_a_bar, p_b_bar, p_c_bar   Scalars  every sample (dampers with pressures)
+    /plots/pressure/cavitation_limit_bar        Scalars  2 (a line at 0.1 bar = 10 kPa absolute)
+    /force_velocity                    ViewCoordinates static (RUB: the 2D view's y points up)
+    /force_velocity/damper             Points2D every sample: x = velocity [m/s], y = force
+                                                [kN] (rebound, positive force, up)
+    /world/road                        LineStrips3D  10 Hz (the road behind and ahead of the wheel)
     /world/plate                       Boxes3D       10 Hz (the EUSAMA plate, at its height)
     /world/course                      LineStrips3D  static (obstacle courses only)
     /world/wheel                       Transform3D every sample, Cylinders3D static
     /world/wheel/body                  Transform3D every sample, Boxes3D static
-    /world/wheel/camera                Pinhole, Transform3D static: the 3D view's camera
+    /world/follow                      Transform3D every sample: the wheel's distance along
+                                                the road (x only), the 3D view's frame
     /log                               TextLog  on events
 
 The static wheel load and the cavitation limit come from the log's channel metadata
@@ -62,10 +64,12 @@ TESTED_RERUN_SDK = "0.46.1"
 
 TIMELINE = "sim_time"
 
-# The 3D view's camera: a pinhole child of the wheel, 3.2 m on its -y side and 0.25 m above
-# its centre, looking along +y (the car drives to the right), 50° vertical field of view.
-CAMERA = "/world/wheel/camera"
-CAMERA_OFFSET_M = [0.0, -3.2, 0.25]
+# The 3D view's frame: an entity that moves along the road with the wheel (x only), and the
+# view's eye in it, 3.2 m on the -y side of the wheel and 0.25 m above the wheel centre's
+# static height, looking along +y (the car drives to the right).
+FOLLOW = "/world/follow"
+EYE_DISTANCE_M = 3.2
+EYE_ABOVE_WHEEL_M = 0.25
 
 
 class ConvertError(Exception):
@@ -187,57 +191,93 @@ def meta_number(path, topics, topic, key):
         raise ConvertError(f"{path}: channel {topic} metadata `{key}` = {value!r} is not a number") from e
 
 
-def blueprint(rrb, pressures: bool, fv_bounds):
-    """The layout the recording opens on; `fv_bounds` is the force-velocity view's range
-    `([v_min, v_max], [y_min, y_max])` (the whole run's, so the view does not zoom while the
-    loop grows)."""
+def blueprint(rrb, pressures: bool, fv_bounds, duration_s: float, eye_z_m: float):
+    """The layout the recording opens on.
+
+    `fv_bounds` is the force-velocity view's range `([v_min, v_max], [F_min, F_max])` (the
+    whole run's, so the view does not zoom while the loop grows); `duration_s` the run's
+    length (every time series opens on the whole run, 0 to `duration_s`, whatever its length);
+    `eye_z_m` the height of the 3D view's eye above the road's datum.
+    """
     everything = rrb.VisibleTimeRange(
         TIMELINE,
         start=rrb.TimeRangeBoundary.infinite(),
         end=rrb.TimeRangeBoundary.cursor_relative(),
     )
+    whole_run = rrb.TimeAxis(
+        link="Independent",
+        view_range=rrb.TimeRange(
+            start=rrb.TimeRangeBoundary.absolute(seconds=0.0),
+            end=rrb.TimeRangeBoundary.absolute(seconds=duration_s),
+        ),
+    )
+
+    def plot(name, origin, contents="$origin/**", legend=True):
+        # a legend only where a plot has more than one series (the title names a single one),
+        # in the top right corner, away from the start of the run
+        return rrb.TimeSeriesView(
+            name=name,
+            origin=origin,
+            contents=contents,
+            axis_x=whole_run,
+            plot_legend=rrb.PlotLegend(corner="RightTop", visible=legend),
+        )
+
     plots = [
-        rrb.TimeSeriesView(
-            name="body acceleration [m/s²]",
-            origin="/plots/body",
+        plot("body acceleration [m/s²]", "/plots/body"),
+        plot("tyre force [kN]", "/plots/tyre"),
+        plot("suspension travel [mm] (+ extension)", "/plots/suspension", legend=False),
+        plot(
+            "damper force [kN] (+ rebound)",
+            "/plots/damper",
+            "/plots/damper/force_kn",
+            legend=False,
         ),
-        rrb.TimeSeriesView(name="tyre force [N]", origin="/plots/tyre"),
-        rrb.TimeSeriesView(name="suspension travel [m]", origin="/plots/suspension"),
-        rrb.TimeSeriesView(
-            name="damper force [N]", origin="/plots/damper", contents="/plots/damper/force_n"
-        ),
-        rrb.TimeSeriesView(
-            name="damper velocity [m/s]",
-            origin="/plots/damper",
-            contents="/plots/damper/velocity_m_s",
+        plot(
+            "damper velocity [m/s] (+ extension)",
+            "/plots/damper",
+            "/plots/damper/velocity_m_s",
+            legend=False,
         ),
     ]
     if pressures:
-        plots.append(
-            rrb.TimeSeriesView(name="chamber pressures [Pa] (absolute)", origin="/plots/pressure")
-        )
+        plots.append(plot("chamber pressures [bar] (absolute)", "/plots/pressure"))
     side = [
         rrb.Spatial3DView(
             name="car (to scale, side view, following the wheel)",
-            origin="/world",
-            # the view looks through /world/wheel/camera, which moves with the wheel
-            eye_controls=rrb.EyeControls3D(tracking_entity=CAMERA),
+            # the view's frame is /world/follow, which moves along the road with the wheel
+            # (and only along it), so a fixed eye in it follows the car with no lag and the
+            # wheel's and body's motions show against a still horizon
+            origin=FOLLOW,
+            contents="/world/**",
+            eye_controls=rrb.EyeControls3D(
+                kind="Orbital",
+                position=[0.0, -EYE_DISTANCE_M, eye_z_m],
+                look_target=[0.0, 0.0, eye_z_m],
+                eye_up=[0.0, 0.0, 1.0],
+            ),
         ),
         rrb.Spatial2DView(
-            name="damper force [kN, up: rebound] over velocity [m/s]",
+            name="damper force [kN] (+ rebound) over velocity [m/s] (+ extension)",
             origin="/force_velocity",
             time_ranges=everything,
             visual_bounds=rrb.VisualBounds2D(x_range=fv_bounds[0], y_range=fv_bounds[1]),
+            rulers=rrb.Rulers(True, name_x="velocity [m/s]", name_y="force [kN]"),
         ),
         rrb.TextLogView(name="events", origin="/log"),
     ]
+    # plots in two columns of three, each about a third of the height: tall enough for the
+    # value axis to carry labelled ticks
+    half = (len(plots) + 1) // 2
     return rrb.Blueprint(
         rrb.Horizontal(
-            rrb.Vertical(*plots),
-            rrb.Vertical(*side, row_shares=[3, 2, 1]),
-            column_shares=[1, 1],
+            rrb.Vertical(*plots[:half]),
+            rrb.Vertical(*plots[half:]),
+            rrb.Vertical(*side, row_shares=[3, 3, 2]),
+            column_shares=[1, 1, 1],
         ),
-        rrb.TimePanel(timeline=TIMELINE),
+        # the timeline bar only: the streams tree would take a quarter of the height
+        rrb.TimePanel(timeline=TIMELINE, state="collapsed"),
         collapse_panels=True,
     )
 
@@ -280,8 +320,12 @@ def convert(mcap: Path, out: Path) -> dict:
         rec.set_log_time_enabled(False)
         rec.set_log_tick_enabled(False)
         # Force over velocity: x velocity [m/s], y -force [kN] (2D views draw y down).
-        xy = np.stack([d.field("velocity_m_s"), -d.field("force_n") / 1e3], axis=1)
-        rec.save(tmp, default_blueprint=blueprint(rrb, bool(pressures), bounds(np, xy)))
+        xy = np.stack([d.field("velocity_m_s"), d.field("force_n") / 1e3], axis=1)
+        wheel = transforms["wheel"]
+        eye_z = (float(wheel[0][1][2]) if wheel else 0.0) + EYE_ABOVE_WHEEL_M
+        duration_s = float(q.time_ns[-1] - q.time_ns[0]) / 1e9
+        fv = bounds(np, xy)
+        rec.save(tmp, default_blueprint=blueprint(rrb, bool(pressures), fv, duration_s, eye_z))
         rec.send_recording_name(name)
 
         def secs(ns):
@@ -302,30 +346,37 @@ def convert(mcap: Path, out: Path) -> dict:
 
         t = q.time_ns
         ends = [int(t[0]), int(t[-1])]
-        series("/plots/body/accel_m_s2", "body acceleration [m/s²]", t, q.field("body_a_m_s2"))
+        series("/plots/body/accel_m_s2", "body acceleration", t, q.field("body_a_m_s2"))
         series(
             "/plots/body/accel_wk_rms_1s_m_s2",
-            "Wk-weighted RMS over 1 s [m/s²]",
+            "Wk-weighted RMS, last 1 s",
             m.time_ns,
             m.field("accel_wk_rms_1s_m_s2"),
             color=[220, 60, 40],
             width=2.0,
         )
-        series("/plots/tyre/force_n", "tyre force [N]", t, q.field("tyre_force_n"))
+        # forces in kN, travel in mm, pressures in bar: the units the plots are read in (the
+        # MCAP keeps SI; the entity's last path part names the unit)
+        series("/plots/tyre/force_kn", "tyre force", t, q.field("tyre_force_n") / 1e3)
         series(
-            "/plots/tyre/static_load_n",
-            "static wheel load [N]",
+            "/plots/tyre/static_load_kn",
+            "static wheel load",
             ends,
-            [static_load, static_load],
+            [static_load / 1e3, static_load / 1e3],
             color=[128, 128, 128],
         )
         series(
-            "/plots/suspension/travel_m",
-            "suspension travel [m] (+ extension)",
+            "/plots/suspension/travel_mm",
+            "suspension travel [mm] (+ extension)",
             t,
-            q.field("suspension_travel_m"),
+            q.field("suspension_travel_m") * 1e3,
         )
-        series("/plots/damper/force_n", "damper force [N] (+ rebound)", d.time_ns, d.field("force_n"))
+        series(
+            "/plots/damper/force_kn",
+            "damper force [kN] (+ rebound)",
+            d.time_ns,
+            d.field("force_n") / 1e3,
+        )
         series(
             "/plots/damper/velocity_m_s",
             "damper velocity [m/s] (+ extension)",
@@ -334,23 +385,26 @@ def convert(mcap: Path, out: Path) -> dict:
         )
         colors = {"p_a_pa": [40, 100, 220], "p_b_pa": [40, 170, 60], "p_c_pa": [230, 140, 20]}
         labels = {
-            "p_a_pa": "p_A rebound chamber [Pa]",
-            "p_b_pa": "p_B compression chamber [Pa]",
-            "p_c_pa": "p_C reservoir [Pa]",
+            "p_a_pa": "p_A rebound chamber",
+            "p_b_pa": "p_B compression chamber",
+            "p_c_pa": "p_C reservoir",
         }
         for p in pressures:
-            series(f"/plots/pressure/{p}", labels[p], d.time_ns, d.field(p), color=colors[p])
+            bar = p.replace("_pa", "_bar")
+            series(f"/plots/pressure/{bar}", labels[p], d.time_ns, d.field(p) / 1e5, color=colors[p])
         if pressures:
             series(
-                "/plots/pressure/cavitation_limit_pa",
-                f"cavitation limit [Pa] ({cavitation:.0f} Pa absolute)",
+                "/plots/pressure/cavitation_limit_bar",
+                f"cavitation limit ({cavitation / 1e3:g} kPa)",
                 ends,
-                [cavitation, cavitation],
+                [cavitation / 1e5, cavitation / 1e5],
                 color=[200, 0, 0],
             )
 
         # Force over velocity: one point per sample, the view shows all up to the cursor;
         # radii < 0 are in UI points, the same size at any zoom.
+        # y up (a 2D view draws y down by default), so the rulers read the force itself
+        rec.log("/force_velocity", rr.ViewCoordinates.RUB, static=True)
         rec.log("/force_velocity/damper", rr.Points2D.from_fields(radii=-1.5), static=True)
         rec.send_columns(
             "/force_velocity/damper",
@@ -400,17 +454,15 @@ def convert(mcap: Path, out: Path) -> dict:
                 ),
                 static=True,
             )
-        rec.log(CAMERA, rr.Transform3D(translation=CAMERA_OFFSET_M), static=True)
-        rec.log(
-            CAMERA,
-            rr.Pinhole(
-                fov_y=0.87,
-                aspect_ratio=1.6,
-                camera_xyz=rr.ViewCoordinates.RFU,
-                image_plane_distance=0.05,
+        # the view's frame: the wheel's position along the road, at the road's datum
+        rec.send_columns(
+            FOLLOW,
+            indexes=[rr.TimeColumn(TIMELINE, duration=secs([r[0] for r in wheel]))],
+            columns=rr.Transform3D.columns(
+                translation=np.array([[r[1][0], 0.0, 0.0] for r in wheel], dtype="float32")
             ),
-            static=True,
         )
+        counts[FOLLOW] = len(wheel)
         n_road = 0
         n_plate = 0
         for ns, row in zip(topics["/scene"].time_ns, scene):

@@ -33,7 +33,12 @@ const nm = path.join(fox, "node_modules");
 const chromium = process.env.CHROMIUM ?? "/usr/bin/chromium";
 const args = process.argv.slice(2);
 const scenario = args.includes("--scenario") ? args[args.indexOf("--scenario") + 1] : "scenarios/kerb_strike.json";
-const name = path.basename(scenario, ".json");
+// --log FILE: an existing log instead of a run, taken as a recovered one (`qcar recover`);
+// --killed: a long ISO road run killed with SIGKILL once its partial log holds 4 MB, then
+// recovered with `qcar recover` (the log a user gets back from a crash), and that log
+const killed = args.includes("--killed");
+let given = args.includes("--log") ? path.resolve(args[args.indexOf("--log") + 1]) : null;
+const name = killed ? "killed" : given ? path.basename(given, ".mcap") : path.basename(scenario, ".json");
 const shot = path.join(repo, "out", `foxglove_${name}.png`);
 
 function skip(why) {
@@ -58,14 +63,45 @@ const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 
 // 1. the log
 const outDir = path.join(repo, "out", "foxglove_check", name);
+if (!killed) fs.mkdirSync(outDir, { recursive: true });
 // QCAR_BIN: a built qcar (make test passes the one its cargo test just built, so that CI does not
 // compile the whole tree again in the dev profile); otherwise `cargo run`.
 const qcarArgs = ["run", scenario, "--out", outDir];
-const run = process.env.QCAR_BIN
-  ? spawnSync(process.env.QCAR_BIN, qcarArgs, { cwd: repo, stdio: ["ignore", "inherit", "inherit"] })
-  : spawnSync("cargo", ["run", "-q", "-p", "qcar", "--", ...qcarArgs], { cwd: repo, stdio: ["ignore", "inherit", "inherit"] });
-if (run.status !== 0) { console.log(`FAIL qcar run ${scenario}`); process.exit(1); }
-const mcap = path.join(outDir, `${name}.mcap`);
+const qcarCmd = (a) => (process.env.QCAR_BIN ? [process.env.QCAR_BIN, a] : ["cargo", ["run", "-q", "-p", "qcar", "--", ...a]]);
+if (killed) {
+  const base = JSON.parse(fs.readFileSync(path.join(repo, "scenarios/iso_c_20ms.json"), "utf8"));
+  Object.assign(base, { name: "killed", duration_s: 600 });
+  base.road.length_m = 12100;
+  fs.rmSync(outDir, { recursive: true, force: true });
+  fs.mkdirSync(outDir, { recursive: true });
+  fs.writeFileSync(path.join(outDir, "killed.json"), JSON.stringify(base));
+  const { spawn } = await import("node:child_process");
+  const [cmd, a] = qcarCmd(["run", "killed.json", "--out", "o"]);
+  const child = spawn(cmd, a, { cwd: outDir, stdio: "ignore" });
+  const partial = path.join(outDir, "o/killed.mcap.partial");
+  const t0k = Date.now();
+  while (!(fs.existsSync(partial) && fs.statSync(partial).size > 4e6)) {
+    if (child.exitCode !== null || Date.now() - t0k > 300e3) { console.log(`FAIL no 4 MB partial log ${partial}`); process.exit(1); }
+    await new Promise((r) => setTimeout(r, 50));
+  }
+  child.kill("SIGKILL");
+  await new Promise((r) => child.on("exit", r));
+  const [rc, ra] = qcarCmd(["recover", partial]);
+  const rec = spawnSync(rc, ra, { cwd: repo, encoding: "utf8" });
+  if (rec.status !== 0) { console.log(`FAIL qcar recover ${partial}: ${rec.stderr}`); process.exit(1); }
+  console.log(rec.stdout.split("\n")[0]);
+  given = path.join(outDir, "o/killed.mcap");
+} else if (!given) {
+  const run = process.env.QCAR_BIN
+    ? spawnSync(process.env.QCAR_BIN, qcarArgs, { cwd: repo, stdio: ["ignore", "inherit", "inherit"] })
+    : spawnSync("cargo", ["run", "-q", "-p", "qcar", "--", ...qcarArgs], { cwd: repo, stdio: ["ignore", "inherit", "inherit"] });
+  if (run.status !== 0) { console.log(`FAIL qcar run ${scenario}`); process.exit(1); }
+}
+const mcap = given ?? path.join(outDir, `${name}.mcap`);
+// what the log is of: a road run, an obstacle course, the EUSAMA plate, or a recovered log
+const scenarioText = given || killed ? "" : JSON.stringify(JSON.parse(fs.readFileSync(path.join(repo, scenario), "utf8")));
+const kind = given || killed ? "recovered" : scenarioText.includes('"obstacle') ? "course" : scenarioText.includes('"eusama"') ? "eusama" : "road";
+console.log(`kind of log: ${kind}`);
 console.log(`log: ${path.relative(repo, mcap)} (${elapsed()})`);
 
 const { server, port } = await serve({
@@ -121,7 +157,7 @@ try {
   // 1. the file loads: the topic list holds every topic of the log, the layout's panels are there
   const topics = ["/quarter_car/state", "/damper/state", "/road", "/metrics", "/tf", "/scene", "/log"];
   // an obstacle course has /scene/course (the shipped ones: kerb_strike, speed_bump ...)
-  if (JSON.stringify(JSON.parse(fs.readFileSync(path.join(repo, scenario), "utf8"))).includes('"obstacle')) topics.push("/scene/course");
+  if (kind === "course") topics.push("/scene/course");
   await poll("the topic list to hold every topic", text, (t) => topics.every((x) => t.includes(x)),
     { ms: 2 * TIMEOUT, show: (t) => `missing ${topics.filter((x) => !t.includes(x)).join(" ")}` });
   const t = await text();
@@ -152,7 +188,7 @@ try {
         const skip = 135;
         const x0 = Math.round(r.left), y0 = Math.round(r.top + skip), w = Math.round(r.width), h = Math.round(r.height - skip);
         const d = g.getImageData(x0, y0, w, h).data;
-        const n = { blue3d: 0, dark3d: 0, course3d: 0 };
+        const n = { blue3d: 0, dark3d: 0, course3d: 0, plate3d: 0, roadAhead3d: 0 };
         for (const k of Object.keys(classes)) n[k] = 0;
         for (let i = 0; i < d.length; i += 4) {
           const R = d[i], G = d[i + 1], B = d[i + 2];
@@ -172,13 +208,24 @@ try {
           if (B > 110 && B > R + 60 && B > G + 25) n.blue3d++;
           if (R < 50 && G < 50 && B < 50) n.dark3d++;
           if (R > 180 && G > 100 && G < 200 && B < 90) n.course3d++;
+          // the EUSAMA plate (0.55, 0.55, 0.6), shaded: a grey with a little more blue
+          if (R > 90 && R < 190 && Math.abs(R - G) < 8 && B - R >= 5 && B - R <= 25) n.plate3d++;
+          // the road line (0.5 grey) in the right third of the panel: ahead of the wheel,
+          // which the view follows at its centre
+          const x = (i / 4) % w;
+          if (x > (2 * w) / 3 && R > 100 && R < 160 && Math.abs(R - G) < 6 && Math.abs(G - B) < 6) n.roadAhead3d++;
         }
         out[id] = n;
       }
       return out;
     }, png, panels, classes);
   }
-  const want = {
+  // on the EUSAMA sweep the body acceleration's band (2 kHz, 25 to 2 Hz) covers its Wk RMS
+  // line, and p_B covers p_C: only the series on top can be counted there
+  const want = kind === "eusama" ? {
+    "Plot!body": ["plotBlue"], "Plot!tyre": ["plotBlue"], "Plot!fv": ["plotBlue"],
+    "Plot!pressures": ["plotBlue", "plotOrange"],
+  } : {
     "Plot!body": ["plotBlue", "plotOrange"], "Plot!tyre": ["plotBlue"], "Plot!fv": ["plotBlue"],
     "Plot!pressures": ["plotBlue", "plotOrange", "plotYellow"],
   };
@@ -214,6 +261,20 @@ try {
   const logText = await page.evaluate(() => document.querySelector('[data-testid="panel-mouseenter-container RosOut!log"]')?.innerText ?? "");
   check(logText.includes("run starts"), "RosOut!log shows the run-start entry of /log");
 
+  // the picture at open, then after playing for 2 s (the play button, then pause)
+  await page.screenshot({ path: shot.replace(/\.png$/, "_open.png") });
+  const playButton = async () => page.evaluate(() => {
+    const b = [...document.querySelectorAll("button")].find((e) => /^(Play|Pause)$/.test(e.getAttribute("title") ?? e.getAttribute("aria-label") ?? ""));
+    b?.click();
+    return b ? (b.getAttribute("title") ?? b.getAttribute("aria-label")) : null;
+  });
+  const pressed = await playButton();
+  await sleep(2000);
+  await playButton();
+  await sleep(1000);
+  console.log(`     (played for 2 s with the ${pressed} button: the time field reads ${await page.$eval('[data-testid="PlaybackTime-text"] input', (i) => i.value)})`);
+  await page.screenshot({ path: shot.replace(/\.png$/, "_play.png") });
+
   // 4. seek forward, then back to 0.2 s
   const slider = await page.$('[class*="Slider-root"]');
   const box = await slider.boundingBox();
@@ -223,7 +284,12 @@ try {
   check(span > 0.5, "END TIME read from the data source", `${span} s`);
   const tFwd = Math.round(span * 0.75 * 10) / 10;
   const timeAt = () => page.$eval('[data-testid="PlaybackTime-text"] input', (i) => i.value);
-  const secs = (v) => { const m = /:(\d+(?:\.\d+)?) /.exec(v); return m ? Number(m[1]) : NaN; };
+  // the field shows a time of day ("12:01:04.000 AM GMT") or, once seconds are typed, seconds
+  const secs = (v) => {
+    if (/^\s*\d+(\.\d+)?\s*$/.test(v)) return Number(v);
+    const m = /(\d+):(\d+):(\d+(?:\.\d+)?) /.exec(v);
+    return m ? (Number(m[1]) % 12) * 3600 + Number(m[2]) * 60 + Number(m[3]) : NaN;
+  };
   // click the slider at s seconds, then wait for the time field to read s
   const seek = async (s) => {
     await page.mouse.click(box.x + (box.width * s) / span, box.y + box.height / 2);
@@ -232,15 +298,25 @@ try {
   const tForward = await seek(tFwd);
   const tBack = await seek(0.2);
   check(Math.abs(secs(tForward) - tFwd) < 0.05 && Math.abs(secs(tBack) - 0.2) < 0.05, `seek to ${tFwd} s, then back to 0.2 s`, `${tForward} -> ${tBack}`);
-  const course = topics.includes("/scene/course");
-  const drawn3d = (px) => { const p = px["3D!car"] ?? {}; return p.blue3d > 2000 && p.dark3d > 2000 && (!course || p.course3d > 150); };
-  px = (await poll("the 3D panel to draw the body, the wheel" + (course ? " and the course" : "") + " after the seek back", pixels, drawn3d,
+  const course = kind === "course";
+  // what lies under and ahead of the wheel: the course, the plate, or the road line
+  const ground3d = (p) => (course ? p.course3d > 150 : kind === "eusama" ? p.plate3d > 500 : p.roadAhead3d > 60);
+  const drawn3d = (px) => { const p = px["3D!car"] ?? {}; return p.blue3d > 2000 && p.dark3d > 2000 && ground3d(p); };
+  const groundName = course ? "the course" : kind === "eusama" ? "the plate" : "the road ahead";
+  px = (await poll(`the 3D panel to draw the body, the wheel and ${groundName} after the seek back`, pixels, drawn3d,
     { show: (px) => JSON.stringify(px["3D!car"]) })).value;
   const p3 = px["3D!car"] ?? {};
   check(p3.blue3d > 2000, "3D!car draws the body box (/scene) after the seek back", `${p3.blue3d} px`);
   check(p3.dark3d > 2000, "3D!car draws the wheel (/scene) after the seek back", `${p3.dark3d} px`);
   if (course) {
     check(p3.course3d > 150, "3D!car draws the obstacle course (/scene/course) after the seek back", `${p3.course3d} px`);
+  } else if (kind === "eusama") {
+    check(p3.plate3d > 500, "3D!car draws the EUSAMA plate under the wheel (/scene) after the seek back", `${p3.plate3d} px`);
+  } else {
+    check(p3.roadAhead3d > 60, "3D!car draws the road ahead of the wheel (/scene) after the seek back", `${p3.roadAhead3d} px in the right third`);
+  }
+  if (kind !== "eusama") {
+    check(p3.plate3d < 100 || course, "control: no plate drawn on a road", `${p3.plate3d} px`);
   }
   await page.screenshot({ path: shot });
   console.log(`screenshot: ${path.relative(repo, shot)}`);
@@ -266,21 +342,25 @@ try {
   const frames = tfFrames(tfText);
   check(frames.length === 3, "3D!car settings list the /tf frames road, wheel, body after the seek back", tfText.replace(/\s+/g, " ").slice(0, 200));
   // 5. at the end of the run, the log panel shows the run's summary (its last /log entry)
-  // a click 1 px inside the slider's end lands ~0.2 % before the end time (the summary's, the
-  // last sample's); the arrow key then steps the rest of the way (it stops at the end)
-  await page.mouse.click(box.x + box.width - 1, box.y + box.height / 2);
-  const atEnd = async () => {
-    const v = await timeAt();
-    if (!(secs(v) >= span - 5e-4)) await page.keyboard.press("ArrowRight");
-    return v;
-  };
-  const tEnd = (await poll(`the time field to read the end, ${span} s`, atEnd, (v) => secs(v) >= span - 5e-4, { show: (v) => v })).value;
-  console.log(`     (time after the click at the slider's end and the arrow key: ${tEnd})`);
+  // typed into the time field as seconds (the field seeks to what is typed: a seek, which
+  // backfills each panel, not a play; the arrow key's step plays and throws in the app when the
+  // field lags the player, as it does with the layout's user scripts: "playUntil time must be
+  // after the current time")
+  await page.click('[data-testid="PlaybackTime-text"] input');
+  await page.keyboard.down("Control"); await page.keyboard.press("a"); await page.keyboard.up("Control");
+  await page.keyboard.type(span.toFixed(9));
+  await page.keyboard.press("Enter");
+  await page.mouse.click(box.x + box.width / 2, box.y - 200); // out of the field
+  const tEnd = (await poll(`the time field to read the end, ${span} s`, timeAt, (v) => secs(v) >= span - 5e-4, { show: (v) => v })).value;
+  console.log(`     (time after typing the end time: ${tEnd})`);
   const logNow = () => page.evaluate(() => document.querySelector('[data-testid="panel-mouseenter-container RosOut!log"]')?.innerText ?? "");
-  const endLog = (await poll("RosOut!log to show the run's summary at the end", logNow, (t) => t.includes("run complete at t ="),
+  // a run's summary, or a recovered log's note that the run was killed
+  const endWords = kind === "recovered" ? ["run killed: this log was recovered by qcar recover"]
+    : kind === "eusama" ? ["run complete at t =", "EUSAMA ", " %", "φ_min"] : ["run complete at t =", " kN", " mm"];
+  const endLog = (await poll(`RosOut!log to show "${endWords[0]}" at the end`, logNow, (t) => t.includes(endWords[0]),
     { show: (t) => t.slice(-300) })).value;
-  check(endLog.includes("run complete at t =") && endLog.includes(" kN"), "RosOut!log shows the run's summary (/log) at the end",
-    (endLog.split("\n").find((l) => l.includes("run complete")) ?? endLog.slice(-200)).slice(0, 200));
+  check(endWords.every((w) => endLog.includes(w)), `RosOut!log shows the ${kind === "recovered" ? "kill note" : "run's summary"} (/log) at the end`,
+    (endLog.split("\n").find((l) => l.includes(endWords[0].slice(0, 8))) ?? endLog.slice(-200)).slice(0, 200));
   const endShot = shot.replace(/\.png$/, "_end.png");
   await page.screenshot({ path: endShot });
   console.log(`screenshot: ${path.relative(repo, endShot)}`);
