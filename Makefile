@@ -120,7 +120,7 @@ test-foxglove-if-available:
 ##      rerun recording (tools/mcap_to_rrd.py) back with rerun-sdk's RrdReader (entities,
 ##      rows, units, sim_time range, the blueprint's views, time ranges, legends, heights);
 ##   2. test-viewers-rerun: the recordings in the real rerun viewer, with screenshots;
-##   3. test-viewers-foxglove on the four logs (`make test` runs two of them).
+##   3. test-viewers-foxglove on the four logs (`make test` runs three of them).
 test-viewers:
 	$(CARGO) test -p qcar --all-features --test tests viewers -- --nocapture
 	@$(MAKE) --no-print-directory test-viewers-rerun
@@ -150,7 +150,8 @@ test-viewers-rerun:
 ## viewer-figures: docs/figures/foxglove_views.png and rerun_views.png, the screenshots of
 ## `make test-viewers` on the four logs (at open, after play, after a seek back) as two grids
 ## (tools/contact_sheet.py, Pillow); docs/figures/rerun_iso_c_20ms.png, one of them in full
-viewer-figures: test-viewers
+viewer-figures:
+	FOXGLOVE_FIGURES=1 $(MAKE) --no-print-directory test-viewers
 	python3 tools/contact_sheet.py docs/figures/foxglove_views.png 640 \
 	  $(foreach l,kerb_strike iso_c_20ms eusama killed,"$(l)=out/foxglove_$(l)_open.png,out/foxglove_$(l)_play.png,out/foxglove_$(l).png")
 	python3 tools/contact_sheet.py docs/figures/rerun_views.png 640 \
@@ -162,13 +163,12 @@ viewer-figures: test-viewers
 ## (tests/viewers/foxglove_check.mjs: topics, no problems, every plot's series, the 3D car and
 ## the road ahead, the course or the plate after a seek back, the /tf frames, the summary or
 ## the kill note at the end): FOXGLOVE_LOGS, scenarios or `killed` (a killed-then-recovered ISO
-## road run); about 15 s for the kerb strike, 30 s for the ISO road and the killed run, 70 s for
-## EUSAMA. Screenshots out/foxglove_<log>.png (after the seek back) and _end.png.
-## `make test` and CI check the kerb strike and the killed run (test-foxglove-if-available).
+## road run); about 15 to 25 s a log. Screenshots out/foxglove_<log>.png (after the seek back) and _end.png.
+## `make test` and CI check the kerb strike, EUSAMA and the killed run (test-foxglove-if-available).
 ## Runs `npm ci` in tests/viewers/foxglove on first use; skipped with a message without
 ## node/npm, without Chromium (as root: apt-get install -y chromium) or when the npm packages
 ## cannot be installed
-FOXGLOVE_LOGS ?= scenarios/kerb_strike.json killed
+FOXGLOVE_LOGS ?= scenarios/kerb_strike.json scenarios/eusama.json killed
 test-viewers-foxglove:
 	@if ! command -v node >/dev/null 2>&1 || ! command -v npm >/dev/null 2>&1; then \
 	  echo "SKIP: foxglove check: node/npm not installed"; \

@@ -3,8 +3,9 @@
 // with the shipped layout docs/foxglove-layout.json, in headless Chromium, and checks what a
 // user would see. Run by `make test-viewers-foxglove` (part of `make test-viewers`).
 //
-//   node tests/viewers/foxglove_check.mjs [--scenario scenarios/kerb_strike.json]
-//   (any shipped scenario: the seek goes to 3/4 of its length; the course check needs a course)
+//   node tests/viewers/foxglove_check.mjs [--scenario scenarios/kerb_strike.json | --killed | --log F]
+//   (any shipped scenario: the seek goes to 3/4 of its length; --killed: a long ISO road run
+//   killed with SIGKILL, then `qcar recover`ed; --log: a given log, taken as recovered)
 //
 // The app is @foxglove/studio-base 1.48.0's prebuilt bundle (the last app build on npm) in a
 // small page (tests/viewers/foxglove/page/) with React 17; the page, the bundle, the layout and
@@ -14,12 +15,14 @@
 //   2. the Problems list says "No problems found";
 //   3. each plot panel of the layout draws its series (pixels of each series' colour in the
 //      panel, counted on a screenshot), the Log panel shows the run-start entry;
-//   4. after a seek forward (to 1.5 s of the kerb strike's 2 s) and back to 0.2 s: the time shows 0.2 s, the 3D panel draws
-//      the body box, the wheel and the obstacle course (the course has one message at t = 0:
-//      the fix of commit 3eecf41), and the 3D panel's settings list the /tf frames road, wheel
-//      and body.
-// Writes out/foxglove_kerb_strike.png (the screenshot after the seek back). Exit 0 when all
-// checks pass, 1 when one fails, 0 with "SKIP:" when Chromium or the npm packages are missing.
+//   4. at open, the 3D panel draws the body box, the wheel and what is under it (the road
+//      ahead, the plate, the course); after 2 s of play, a seek forward (3/4 of the run) and
+//      back to 0.2 s: the same again, and the 3D panel's settings list the /tf frames road,
+//      wheel and body;
+//   5. at the end, the Log panel's last entry is the run's summary (or the kill note).
+// Writes out/foxglove_<log>_open.png, _play.png, .png (after the seek back) and _end.png. Exit
+// 0 when all checks pass, 1 when one fails, 0 with "SKIP:" when Chromium or the npm packages
+// are missing. docs/viewing.md, *The Foxglove check*, says more.
 import { spawnSync } from "node:child_process";
 import fs from "node:fs";
 import os from "node:os";
@@ -261,6 +264,22 @@ try {
   const logText = await page.evaluate(() => document.querySelector('[data-testid="panel-mouseenter-container RosOut!log"]')?.innerText ?? "");
   check(logText.includes("run starts"), "RosOut!log shows the run-start entry of /log");
 
+  const course = kind === "course";
+  // what lies under and ahead of the wheel: the course, the plate, or the road line
+  const ground3d = (p) => (course ? p.course3d > 150 : kind === "eusama" ? p.plate3d > 500 : p.roadAhead3d > 60);
+  const drawn3d = (px) => { const p = px["3D!car"] ?? {}; return p.blue3d > 2000 && p.dark3d > 2000 && ground3d(p); };
+  const groundName = course ? "the course" : kind === "eusama" ? "the plate" : "the road ahead";
+  // at open, before any seek: the car and what is under it (the layout's user scripts of a
+  // first try left the road, the plate and the course undrawn at open: the `road` frame's
+  // transform was missing). A long recovered log sometimes opens with the frames only
+  // (Foxglove 1.48, docs/viewing.md): there the counts are printed, not checked.
+  const atOpen = kind === "recovered"
+    ? { value: await pixels() }
+    : await poll(`the 3D panel to draw the body, the wheel and ${groundName} at open`, pixels, drawn3d,
+      { ms: 30000, show: (px) => JSON.stringify(px["3D!car"]) });
+  const o3 = atOpen.value["3D!car"] ?? {};
+  if (kind === "recovered") console.log(`     (at open: ${JSON.stringify(o3)})`);
+  else check(drawn3d(atOpen.value), `3D!car draws the body, the wheel and ${groundName} at open, before any seek`, JSON.stringify(o3));
   // the picture at open, then after playing for 2 s (the play button, then pause)
   await page.screenshot({ path: shot.replace(/\.png$/, "_open.png") });
   const playButton = async () => page.evaluate(() => {
@@ -298,11 +317,6 @@ try {
   const tForward = await seek(tFwd);
   const tBack = await seek(0.2);
   check(Math.abs(secs(tForward) - tFwd) < 0.05 && Math.abs(secs(tBack) - 0.2) < 0.05, `seek to ${tFwd} s, then back to 0.2 s`, `${tForward} -> ${tBack}`);
-  const course = kind === "course";
-  // what lies under and ahead of the wheel: the course, the plate, or the road line
-  const ground3d = (p) => (course ? p.course3d > 150 : kind === "eusama" ? p.plate3d > 500 : p.roadAhead3d > 60);
-  const drawn3d = (px) => { const p = px["3D!car"] ?? {}; return p.blue3d > 2000 && p.dark3d > 2000 && ground3d(p); };
-  const groundName = course ? "the course" : kind === "eusama" ? "the plate" : "the road ahead";
   px = (await poll(`the 3D panel to draw the body, the wheel and ${groundName} after the seek back`, pixels, drawn3d,
     { show: (px) => JSON.stringify(px["3D!car"]) })).value;
   const p3 = px["3D!car"] ?? {};
@@ -344,13 +358,13 @@ try {
   // 5. at the end of the run, the log panel shows the run's summary (its last /log entry)
   // typed into the time field as seconds (the field seeks to what is typed: a seek, which
   // backfills each panel, not a play; the arrow key's step plays and throws in the app when the
-  // field lags the player, as it does with the layout's user scripts: "playUntil time must be
+  // field lags the player, as it did with user scripts in the layout: "playUntil time must be
   // after the current time")
   await page.click('[data-testid="PlaybackTime-text"] input');
   await page.keyboard.down("Control"); await page.keyboard.press("a"); await page.keyboard.up("Control");
   await page.keyboard.type(span.toFixed(9));
   await page.keyboard.press("Enter");
-  await page.mouse.click(box.x + box.width / 2, box.y - 200); // out of the field
+  await page.evaluate(() => document.activeElement?.blur?.()); // out of the field
   const tEnd = (await poll(`the time field to read the end, ${span} s`, timeAt, (v) => secs(v) >= span - 5e-4, { show: (v) => v })).value;
   console.log(`     (time after typing the end time: ${tEnd})`);
   const logNow = () => page.evaluate(() => document.querySelector('[data-testid="panel-mouseenter-container RosOut!log"]')?.innerText ?? "");
@@ -361,6 +375,16 @@ try {
     { show: (t) => t.slice(-300) })).value;
   check(endWords.every((w) => endLog.includes(w)), `RosOut!log shows the ${kind === "recovered" ? "kill note" : "run's summary"} (/log) at the end`,
     (endLog.split("\n").find((l) => l.includes(endWords[0].slice(0, 8))) ?? endLog.slice(-200)).slice(0, 200));
+  // the end's picture once the plots have loaded the whole log (their pixel counts hold still;
+  // FOXGLOVE_FIGURES=1, for `make viewer-figures`: up to 20 s more on the EUSAMA log)
+  let before = "";
+  if (process.env.FOXGLOVE_FIGURES === "1") await poll("the plots to hold still (the whole log loaded)", async () => {
+    const now = plotCounts(await pixels());
+    const still = now === before;
+    before = now;
+    await sleep(1500);
+    return still;
+  }, (v) => v, { ms: 60000, show: () => before });
   const endShot = shot.replace(/\.png$/, "_end.png");
   await page.screenshot({ path: endShot });
   console.log(`screenshot: ${path.relative(repo, endShot)}`);

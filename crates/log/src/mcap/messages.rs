@@ -40,6 +40,10 @@ pub struct QuarterCarState {
     pub tyre_force_n: f64,
     /// Whether the tyre touches the ground.
     pub contact: bool,
+    /// The tyre force in kN (`tyre_force_n` / 1000, single precision): a plot's unit, for
+    /// Foxglove, whose Plot panel cannot scale a field (its user scripts could, but in 1.48
+    /// they leave the 3D panel without the `road` frame's transform at open).
+    pub tyre_force_kn: f32,
 }
 
 impl From<&Sample> for QuarterCarState {
@@ -62,6 +66,7 @@ impl From<&Sample> for QuarterCarState {
             stop_force_n: s.stop_force_n,
             tyre_force_n: s.tyre_force_n,
             contact: s.contact,
+            tyre_force_kn: (s.tyre_force_n / 1e3) as f32,
         }
     }
 }
@@ -100,6 +105,15 @@ pub struct DamperState {
     pub opening_bc: Option<f64>,
     /// Opened fraction of the C → B valve area [–].
     pub opening_cb: Option<f64>,
+    /// The force in kN (`force_n` / 1000, single precision): a plot's unit (see
+    /// [`QuarterCarState::tyre_force_kn`]).
+    pub force_kn: f32,
+    /// `p_a_pa` in bar (/ 1e5, single precision), a plot's unit.
+    pub p_a_bar: Option<f32>,
+    /// `p_b_pa` in bar (/ 1e5, single precision), a plot's unit.
+    pub p_b_bar: Option<f32>,
+    /// `p_c_pa` in bar (/ 1e5, single precision), a plot's unit.
+    pub p_c_bar: Option<f32>,
 }
 
 /// The index of `name` among the fields of [`DamperState`] after `force_n`: the twin-tube's
@@ -113,6 +127,16 @@ pub fn damper_field(name: &str) -> Option<usize> {
 }
 
 impl DamperState {
+    /// Fills the plot-unit fields from the SI ones.
+    pub(super) fn with_plot_units(mut self) -> Self {
+        let bar = |p: Option<f64>| p.map(|p| (p / 1e5) as f32);
+        self.force_kn = (self.force_n / 1e3) as f32;
+        self.p_a_bar = bar(self.p_a_pa);
+        self.p_b_bar = bar(self.p_b_pa);
+        self.p_c_bar = bar(self.p_c_pa);
+        self
+    }
+
     pub(super) fn slot(&mut self, i: usize) -> &mut Option<f64> {
         match i {
             0 => &mut self.p_a_pa,
@@ -166,4 +190,8 @@ pub struct RunningMetrics {
     /// The cavitation limit, absolute [Pa] ([`damper::CAVITATION_PA`]), a constant: the
     /// reference line of the pressure plot (dampers with pressures only).
     pub cavitation_limit_pa: Option<f64>,
+    /// `static_wheel_load_n` in kN (single precision), a plot's unit.
+    pub static_wheel_load_kn: f32,
+    /// `cavitation_limit_pa` in bar (single precision), a plot's unit.
+    pub cavitation_limit_bar: Option<f32>,
 }

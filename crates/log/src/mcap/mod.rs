@@ -349,7 +349,7 @@ impl McapSink {
                 *d.slot(*i) = Some(*v);
             }
         }
-        self.damper.log_with_time(&d, ns);
+        self.damper.log_with_time(&d.with_plot_units(), ns);
 
         self.road.log_with_time(
             &RoadState {
@@ -436,6 +436,9 @@ impl McapSink {
                     static_wheel_load_n: load,
                     cavitation_limit_pa: (!self.setup.pressure_states.is_empty())
                         .then_some(CAVITATION_PA),
+                    static_wheel_load_kn: (load / 1e3) as f32,
+                    cavitation_limit_bar: (!self.setup.pressure_states.is_empty())
+                        .then_some((CAVITATION_PA / 1e5) as f32),
                 },
                 ns,
             );

@@ -844,6 +844,78 @@ struct MetricsProto {
     static_wheel_load_n: f64,
     #[prost(double, optional, tag = "10")]
     cavitation_limit_pa: Option<f64>,
+    #[prost(float, tag = "11")]
+    static_wheel_load_kn: f32,
+    #[prost(float, optional, tag = "12")]
+    cavitation_limit_bar: Option<f32>,
+}
+
+/// `/damper/state` as prost reads it: the SI fields the plot units come from and the plot
+/// units (tags 16–19, after the 15 SI fields).
+#[derive(Clone, PartialEq, prost::Message)]
+struct DamperUnitsProto {
+    #[prost(double, tag = "4")]
+    force_n: f64,
+    #[prost(double, optional, tag = "5")]
+    p_a_pa: Option<f64>,
+    #[prost(double, optional, tag = "6")]
+    p_b_pa: Option<f64>,
+    #[prost(double, optional, tag = "7")]
+    p_c_pa: Option<f64>,
+    #[prost(float, tag = "16")]
+    force_kn: f32,
+    #[prost(float, optional, tag = "17")]
+    p_a_bar: Option<f32>,
+    #[prost(float, optional, tag = "18")]
+    p_b_bar: Option<f32>,
+    #[prost(float, optional, tag = "19")]
+    p_c_bar: Option<f32>,
+}
+
+/// `/quarter_car/state` as prost reads it: the tyre force in N and in kN (tag 18, after the
+/// 17 SI fields).
+#[derive(Clone, PartialEq, prost::Message)]
+struct QuarterCarProto {
+    #[prost(double, tag = "16")]
+    tyre_force_n: f64,
+    #[prost(float, tag = "18")]
+    tyre_force_kn: f32,
+}
+
+/// The plot-unit fields Foxglove's layout plots (kN, bar) are the SI fields scaled, in single
+/// precision, and absent where the SI field is (a damper without pressures).
+#[test]
+fn the_plot_units_are_the_si_fields_scaled() {
+    for (damper, pressures) in [
+        (r#"{"model": "twin_tube"}"#, true),
+        (r#"{"model": "linear", "c_n_s_m": 1500}"#, false),
+    ] {
+        let text = BUMP.replace(r#"{"model": "twin_tube"}"#, damper);
+        let dir = tempfile::tempdir().unwrap();
+        let (path, _) = run_logged(&text, dir.path());
+        let bytes = std::fs::read(&path).unwrap();
+        let damper_msgs = messages(&bytes, "/damper/state");
+        assert!(damper_msgs.len() >= 100);
+        let mut moved = false;
+        for (_, data) in &damper_msgs {
+            let d = custom::<DamperUnitsProto>(&data[..]);
+            assert_eq!(d.force_kn, (d.force_n / 1e3) as f32);
+            moved |= d.force_kn.abs() > 0.1;
+            for (pa, bar) in [
+                (d.p_a_pa, d.p_a_bar),
+                (d.p_b_pa, d.p_b_bar),
+                (d.p_c_pa, d.p_c_bar),
+            ] {
+                assert_eq!(pa.is_some(), pressures, "{damper}");
+                assert_eq!(bar, pa.map(|p| (p / 1e5) as f32));
+            }
+        }
+        assert!(moved, "the bump moves the damper");
+        for (_, data) in &messages(&bytes, "/quarter_car/state") {
+            let q = custom::<QuarterCarProto>(&data[..]);
+            assert_eq!(q.tyre_force_kn, (q.tyre_force_n / 1e3) as f32);
+        }
+    }
 }
 
 /// Every `/metrics` message carries the reference lines Foxglove's plots draw as series (its
@@ -865,6 +937,11 @@ fn metrics_carry_the_reference_lines_as_constants() {
         for (_, data) in &metrics {
             let m = custom::<MetricsProto>(&data[..]);
             assert_eq!(m.static_wheel_load_n, s.vehicle.static_wheel_load());
+            assert_eq!(m.static_wheel_load_kn, (m.static_wheel_load_n / 1e3) as f32);
+            assert_eq!(
+                m.cavitation_limit_bar,
+                m.cavitation_limit_pa.map(|p| (p / 1e5) as f32)
+            );
             assert_eq!(
                 m.cavitation_limit_pa,
                 pressures.then_some(CAVITATION_PA),
