@@ -120,7 +120,7 @@ test-foxglove-if-available:
 ##      rerun recording (tools/mcap_to_rrd.py) back with rerun-sdk's RrdReader (entities,
 ##      rows, units, sim_time range, the blueprint's views, time ranges, legends, heights);
 ##   2. test-viewers-rerun: the recordings in the real rerun viewer, with screenshots;
-##   3. test-viewers-foxglove on the four logs (`make test` runs three of them).
+##   3. test-viewers-foxglove on the four logs (`make test` runs two of them).
 test-viewers:
 	$(CARGO) test -p qcar --all-features --test tests viewers -- --nocapture
 	@$(MAKE) --no-print-directory test-viewers-rerun
@@ -164,11 +164,12 @@ viewer-figures:
 ## the road ahead, the course or the plate after a seek back, the /tf frames, the summary or
 ## the kill note at the end): FOXGLOVE_LOGS, scenarios or `killed` (a killed-then-recovered ISO
 ## road run); about 15 to 25 s a log. Screenshots out/foxglove_<log>.png (after the seek back) and _end.png.
-## `make test` and CI check the kerb strike, EUSAMA and the killed run (test-foxglove-if-available).
+## `make test` and CI check the kerb strike and the killed run (test-foxglove-if-available): the
+## ISO road is the killed run's road, the EUSAMA plate is checked on the log by rerun_check.py.
 ## Runs `npm ci` in tests/viewers/foxglove on first use; skipped with a message without
 ## node/npm, without Chromium (as root: apt-get install -y chromium) or when the npm packages
 ## cannot be installed
-FOXGLOVE_LOGS ?= scenarios/kerb_strike.json scenarios/eusama.json killed
+FOXGLOVE_LOGS ?= scenarios/kerb_strike.json killed
 test-viewers-foxglove:
 	@if ! command -v node >/dev/null 2>&1 || ! command -v npm >/dev/null 2>&1; then \
 	  echo "SKIP: foxglove check: node/npm not installed"; \
