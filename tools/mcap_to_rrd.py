@@ -44,8 +44,13 @@ The static wheel load and the cavitation limit come from the log's channel metad
 wheel from its first `/scene` update, the course from `/scene/course`, the positions from
 `/tf`: nothing of the simulator is repeated here.
 
+A damaged log is refused, not converted: rerun's MCAP reader reads on past a chunk whose CRC
+fails, drops a damaged compressed chunk's messages, and may abort or spin on other damage, so
+the log is first read whole in a child process with a time bound, and any error it reports,
+its death or its timeout refuses the file (`verify_log`).
+
 The file is written as a temporary file in the target's folder and renamed over the target
-when complete; an error or Ctrl-C leaves no `.rrd` behind. Errors name the file. Exit codes:
+when complete; an error, Ctrl-C, SIGTERM or SIGHUP leaves no `.rrd` behind. Errors name the file. Exit codes:
 0 written, 1 an error, 2 bad arguments (argparse).
 """
 
@@ -53,6 +58,9 @@ from __future__ import annotations
 
 import argparse
 import os
+import re
+import shutil
+import signal
 import subprocess
 import sys
 import tempfile
@@ -63,6 +71,8 @@ from pathlib import Path
 TESTED_RERUN_SDK = "0.46.1"
 
 TIMELINE = "sim_time"
+# The plots' time axis runs from 0 to this many times the run's length.
+TIME_AXIS_MARGIN = 1.02
 
 # The 3D view's frame: an entity that moves along the road with the wheel (x only), and the
 # view's eye in it, 3.2 m on the -y side of the wheel and 0.25 m above the wheel centre's
@@ -130,15 +140,81 @@ class Topic:
         return self.struct.to_pylist()
 
 
-def read_log(path: Path):
-    """Reads the topics the recording needs from a qcar MCAP log."""
-    np, pa, pc, _rr, _rrb, McapReader = _import_rerun()
-    if not path.is_file():
+MCAP_MAGIC = b"\x89MCAP0\r\n"
+
+# The reading pass in a child process may take this long per MB of log, and at least
+# VERIFY_MIN_S: rerun's reader converts a 13 MB EUSAMA log in about 2 s here.
+VERIFY_S_PER_MB = 2.0
+VERIFY_MIN_S = 20.0
+
+_VERIFY = """
+import sys
+from rerun.chunk import McapReader
+n = 0
+for c in McapReader(sys.argv[1]).stream().to_chunks():
+    n += c.num_rows
+print(n)
+"""
+
+
+def verify_log(path: Path):
+    """Reads the whole log once in a child process and refuses it on any sign of damage.
+
+    rerun's MCAP reader does not stop on a damaged log: a chunk whose CRC fails is read
+    anyway (a flipped bit became a 113 355 kN damper force), a damaged compressed chunk loses
+    its messages, some damage aborts the process (an allocation of 4.8e18 bytes) or makes it
+    spin. It says so on stderr (`re_mcap` ERROR lines), so the child's ERROR lines, its death
+    or its running past a time bound are damage here, named with the reader's first words."""
+    if not path.exists():
         raise ConvertError(f"{path}: no such file (give the .mcap log of a `qcar run`)")
+    if not path.is_file():
+        raise ConvertError(f"{path}: is not a regular file (give the .mcap log of a `qcar run`)")
+    with open(path, "rb") as f:
+        head = f.read(len(MCAP_MAGIC))
+    if head != MCAP_MAGIC:
+        raise ConvertError(
+            f"{path}: is not an MCAP file (it does not start with the MCAP magic bytes; "
+            f"give the .mcap log of a `qcar run`)"
+        )
+    limit = max(VERIFY_MIN_S, VERIFY_S_PER_MB * path.stat().st_size / 1e6)
+    try:
+        done = subprocess.run(
+            [sys.executable, "-c", _VERIFY, str(path)],
+            capture_output=True,
+            text=True,
+            timeout=limit,
+        )
+    except subprocess.TimeoutExpired:
+        raise ConvertError(
+            f"{path}: is damaged (rerun's MCAP reader did not finish it in {limit:.0f} s); "
+            f"a killed run's log: `qcar recover` it first"
+        ) from None
+    errors = [l for l in done.stderr.splitlines() if "ERROR" in l or "panicked" in l]
+    if done.returncode != 0 or errors:
+        first = (errors or done.stderr.strip().splitlines()[-1:] or [f"exit {done.returncode}"])[0]
+        # drop the logger's timestamp and colour codes
+        first = re.sub(r"\x1b\[[0-9;]*m", "", first)
+        first = first.split(" ERROR ", 1)[-1].strip()
+        # the reader's advice is for its own API, not this tool
+        first = first.replace("; try reopening it with recovery enabled", "")
+        raise ConvertError(
+            f"{path}: is damaged or incomplete (rerun's MCAP reader: {first[:200]}); "
+            f"nothing was written. A killed run's log (`NAME.mcap.partial`): `qcar recover` it first"
+        )
+
+
+def read_log(path: Path, verified: bool = False):
+    """Reads the topics the recording needs from a qcar MCAP log (checked by `verify_log`
+    first, unless the caller has)."""
+    np, pa, pc, _rr, _rrb, McapReader = _import_rerun()
+    if not verified:
+        verify_log(path)
     try:
         chunks = McapReader(str(path)).stream().to_chunks()
     except Exception as e:  # the reader's own exception types are not public
-        raise ConvertError(f"{path}: cannot read it as an MCAP file: {e}") from e
+        raise ConvertError(
+            f"{path}: cannot read it as an MCAP file: {e} (a killed run's log: `qcar recover` it first)"
+        ) from e
     topics = {}
     transforms = {"wheel": [], "body": []}
     logs = []
@@ -208,7 +284,8 @@ def blueprint(rrb, pressures: bool, fv_bounds, duration_s: float, eye_z_m: float
         link="Independent",
         view_range=rrb.TimeRange(
             start=rrb.TimeRangeBoundary.absolute(seconds=0.0),
-            end=rrb.TimeRangeBoundary.absolute(seconds=duration_s),
+            # 2 % past the end, so that the last tick's label is not cut off
+            end=rrb.TimeRangeBoundary.absolute(seconds=duration_s * TIME_AXIS_MARGIN),
         ),
     )
 
@@ -226,7 +303,11 @@ def blueprint(rrb, pressures: bool, fv_bounds, duration_s: float, eye_z_m: float
     plots = [
         plot("body acceleration [m/s²]", "/plots/body"),
         plot("tyre force [kN]", "/plots/tyre"),
-        plot("suspension travel [mm] (+ extension)", "/plots/suspension", legend=False),
+        plot(
+            "suspension travel [mm] (0: static ride height, + extension)",
+            "/plots/suspension",
+            legend=False,
+        ),
         plot(
             "damper force [kN] (+ rebound)",
             "/plots/damper",
@@ -295,11 +376,15 @@ def bounds(np, xy):
 def convert(mcap: Path, out: Path) -> dict:
     """Writes the recording of `mcap` to `out`; returns the entity paths and their row counts."""
     np, _pa, _pc, rr, rrb, _ = _import_rerun()
+    verify_log(mcap)
     if out.resolve() == mcap.resolve():
         raise ConvertError(f"{out}: the output would overwrite the input log")
     if out.exists() and not out.is_file():
         raise ConvertError(f"{out}: exists and is not a regular file")
-    topics, transforms, logs = read_log(mcap)
+    folder = out.parent if str(out.parent) else Path(".")
+    if not folder.is_dir():
+        raise ConvertError(f"{out}: its folder {folder} does not exist")
+    topics, transforms, logs = read_log(mcap, verified=True)
     static_load = meta_number(mcap, topics, "/metrics", "static_wheel_load_n")
     cavitation = meta_number(mcap, topics, "/damper/state", "cavitation_pa")
 
@@ -319,7 +404,7 @@ def convert(mcap: Path, out: Path) -> dict:
         # only the simulation time: no wall-clock `log_time`, no `log_tick`
         rec.set_log_time_enabled(False)
         rec.set_log_tick_enabled(False)
-        # Force over velocity: x velocity [m/s], y -force [kN] (2D views draw y down).
+        # Force over velocity: x velocity [m/s], y force [kN] (the view's y points up).
         xy = np.stack([d.field("velocity_m_s"), d.field("force_n") / 1e3], axis=1)
         wheel = transforms["wheel"]
         eye_z = (float(wheel[0][1][2]) if wheel else 0.0) + EYE_ABOVE_WHEEL_M
@@ -367,7 +452,7 @@ def convert(mcap: Path, out: Path) -> dict:
         )
         series(
             "/plots/suspension/travel_mm",
-            "suspension travel [mm] (+ extension)",
+            "suspension travel [mm] (0: static ride height, + extension)",
             t,
             q.field("suspension_travel_m") * 1e3,
         )
@@ -395,7 +480,7 @@ def convert(mcap: Path, out: Path) -> dict:
         if pressures:
             series(
                 "/plots/pressure/cavitation_limit_bar",
-                f"cavitation limit ({cavitation / 1e3:g} kPa)",
+                f"cavitation limit ({cavitation / 1e5:g} bar = {cavitation / 1e3:g} kPa)",
                 ends,
                 [cavitation / 1e5, cavitation / 1e5],
                 color=[200, 0, 0],
@@ -532,6 +617,13 @@ def main(argv=None) -> int:
     ap.add_argument("--view", action="store_true", help="open the recording in the rerun viewer")
     args = ap.parse_args(argv)
     out = args.out or args.mcap.with_suffix(".rrd")
+
+    # SIGTERM and SIGHUP end the conversion like Ctrl-C: the temporary file is removed
+    def interrupt(signum, _frame):
+        raise KeyboardInterrupt(signal.Signals(signum).name)
+
+    for sig in (signal.SIGTERM, signal.SIGHUP):
+        signal.signal(sig, interrupt)
     try:
         counts = convert(args.mcap, out)
     except ConvertError as e:
@@ -540,6 +632,18 @@ def main(argv=None) -> int:
     except OSError as e:
         print(f"error: cannot write {out}: {e}", file=sys.stderr)
         return 1
+    except RuntimeError as e:
+        # rerun's file writer: e.g. the disk is full ("File-writer thread shut down prematurely")
+        free = shutil.disk_usage(out.parent if str(out.parent) else ".").free
+        print(
+            f"error: cannot write {out}: {e} (is its disk full? {free / 1e6:.1f} MB free "
+            f"once the partial file was removed)",
+            file=sys.stderr,
+        )
+        return 1
+    except KeyboardInterrupt as e:
+        print(f"interrupted ({e or 'SIGINT'}): no {out} written", file=sys.stderr)
+        return 130
     print(f"rrd:     {out} ({len(counts)} entities, sim_time in seconds)")
     if args.view:
         return subprocess.call([sys.executable, "-m", "rerun", str(out)])

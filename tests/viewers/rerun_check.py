@@ -377,14 +377,14 @@ def check_blueprint(name, views, rows, entities, expected, duration_s, pressures
     )
     # every time series opens on the whole run (not a window around the cursor), each on its
     # own axis; a legend only where a plot has more than one series
-    whole = {"start": 0, "end": round(duration_s * 1e9)}
+    whole = {"start": 0, "end": round(duration_s * mcap_to_rrd.TIME_AXIS_MARGIN * 1e9)}
     for path, view in views.items():
         if view.get("kind") != "TimeSeries":
             continue
         axis = rows.get(f"{path}/TimeAxis", {})
         check(
             axis.get("TimeAxis:view_range") == [whole] and axis.get("TimeAxis:link") == [1],
-            f"{name}: {view['name']!r} opens on the whole run, 0 to {duration_s} s ({axis})",
+            f"{name}: {view['name']!r} opens on the whole run, 0 to {duration_s} s and 2 % ({axis})",
         )
         n_series = len(resolve(view, entities))
         legend = rows.get(f"{path}/PlotLegend", {}).get("PlotLegend:visible")
@@ -438,6 +438,34 @@ def main():
     linear = out / "bump_linear.json"
     linear.write_text(json.dumps(bump))
     check_run(qcar, str(linear), out, kind="road", pressures=False)
+
+    # A damaged log is refused, naming the file, not converted with what rerun's reader made
+    # of it (a chunk whose CRC fails, a log cut short), and no .rrd is written.
+    kerb = out / "kerb_strike" / "kerb_strike.mcap"
+    plain = out / "plain"
+    subprocess.run(
+        [qcar, "run", str(ROOT / "scenarios" / "kerb_strike.json"), "--out", str(plain),
+         "--mcap-compression", "none"],
+        check=True, stdout=subprocess.DEVNULL,
+    )
+    raw = bytearray((plain / "kerb_strike.mcap").read_bytes())
+    # one bit in the records of the third chunk (uncompressed: a message's bytes), whose CRC
+    # then fails; records: opcode (1 byte), length (8), content
+    at, seen = 8, 0
+    while raw[at] != 0x06 or seen < 2:
+        seen += raw[at] == 0x06
+        at += 9 + int.from_bytes(raw[at + 1 : at + 9], "little")
+    raw[at + 9 + 8 + 8 + 8 + 4 + 4 + 8 + 200] ^= 0x01
+    for what, data in (("a flipped bit", bytes(raw)), ("a log cut short", kerb.read_bytes()[: 400_000])):
+        bad = out / "bad.mcap"
+        bad.write_bytes(data)
+        (out / "bad.rrd").unlink(missing_ok=True)
+        try:
+            mcap_to_rrd.convert(bad, out / "bad.rrd")
+            check(False, f"{what}: the damaged log is refused")
+        except mcap_to_rrd.ConvertError as e:
+            check(str(bad) in str(e) and ("damaged" in str(e)), f"{what}: refused, naming the file: {e}")
+        check(not (out / "bad.rrd").exists(), f"{what}: no .rrd written")
 
     # An error names the file and leaves no .rrd.
     missing = out / "missing.mcap"
