@@ -121,11 +121,13 @@ test-foxglove-if-available:
 ##      rows, units, sim_time range, the blueprint's views, time ranges, legends, heights);
 ##   2. test-viewers-rerun: the recordings in the real rerun viewer, with screenshots;
 ##   3. test-viewers-foxglove on the four logs (`make test` runs two of them).
+## (the workspace's feature set, as `make test` builds it, so that after `make test` nothing is
+## compiled again; the Foxglove check uses the qcar that test built)
 test-viewers:
-	$(CARGO) test -p qcar --all-features --test tests viewers -- --nocapture
+	$(CARGO) test --workspace --exclude qcar-bench --all-features --test tests viewers -- --nocapture
 	@$(MAKE) --no-print-directory test-viewers-rerun
-	@$(MAKE) --no-print-directory test-viewers-foxglove \
-	  FOXGLOVE_LOGS="scenarios/kerb_strike.json scenarios/iso_c_20ms.json scenarios/eusama.json killed"
+	@QCAR_BIN="$$(cd "$${CARGO_TARGET_DIR:-target}/debug" && pwd)/qcar" $(MAKE) --no-print-directory \
+	  test-viewers-foxglove FOXGLOVE_LOGS="scenarios/kerb_strike.json scenarios/iso_c_20ms.json scenarios/eusama.json killed"
 
 ## test-viewers-rerun: the rerun recordings of rerun_check.py's logs (out/rerun_check/) opened in
 ## the real rerun viewer, headless (tests/viewers/rerun_screenshot.py: its views present with no
@@ -138,8 +140,8 @@ test-viewers-rerun:
 	elif ! ls /usr/share/vulkan/icd.d/*.json >/dev/null 2>&1; then \
 	  echo "SKIP: rerun viewer check: no Vulkan driver (as root: apt-get install -y mesa-vulkan-drivers)"; \
 	else \
-	  set -e; bin="$$($(CARGO) build -q -p qcar --profile test --message-format=json 2>/dev/null \
-	    | sed -n 's/.*"executable":"\([^"]*\/qcar\)".*/\1/p' | tail -1)"; \
+	  set -e; $(CARGO) build -q --workspace --exclude qcar-bench --all-features --profile test --bin qcar; \
+	  bin="$${CARGO_TARGET_DIR:-target}/debug/qcar"; \
 	  python3 tests/viewers/rerun_check.py "$$bin" out/rerun_check; \
 	  for log in iso_c_20ms/iso_c_20ms kerb_strike/kerb_strike eusama/eusama killed/o/killed; do \
 	    python3 tests/viewers/rerun_screenshot.py out/rerun_check/$$log.rrd out/rerun_$$(basename $$log) \
