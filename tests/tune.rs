@@ -1372,3 +1372,73 @@ fn linear_comfort_study(d: &Path, extra: Value) {
     std::fs::write(d.join("study.json"), s.to_string()).unwrap();
     qcar_ok(d, &["tune", "study.json", "--out", "o"]);
 }
+
+/// A study at its own `solver_rtol` proves its numbers: each recommended tuning is run again
+/// at rtol 1e-10, and `accuracy.json` holds the study's values (those of the runs at the
+/// study's tolerance), the re-run's (those of `qcar run` of the same scenario at 1e-10) and
+/// their relative difference; the summary says whether they are within 1e-4.
+#[test]
+fn a_study_at_its_own_solver_rtol_reports_its_accuracy_against_a_tight_rerun() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    linear_comfort_study(d, json!({"solver_rtol": 1e-3}));
+    let acc = read_json(&d.join("o/accuracy.json"));
+    let acc = acc.as_array().unwrap();
+    assert!(!acc.is_empty());
+    let state: qcar::tune::State =
+        serde_json::from_str(&std::fs::read_to_string(d.join("o/state.json")).unwrap()).unwrap();
+    let mut largest: f64 = 0.0;
+    for a in acc {
+        assert_eq!(a["study_rtol"], json!(1e-3));
+        assert_eq!(a["reference_rtol"], json!(1e-10));
+        let e = state
+            .evaluations
+            .iter()
+            .find(|e| e.id == a["id"].as_str().unwrap())
+            .unwrap();
+        let c = e.values[0].unwrap();
+        let at = |rtol: f64| {
+            let mut sc = bump();
+            sc["name"] = json!("s");
+            sc["vehicle"] = json!({"preset": "golden_car"});
+            sc["damper"] = json!({"model": "linear", "c_n_s_m": c});
+            sc["solver"] = json!({"rtol": rtol});
+            std::fs::write(d.join("s.json"), sc.to_string()).unwrap();
+            qcar_ok(d, &["run", "s.json", "--no-mcap", "--out", "r"]);
+            read_json(&d.join("r/metrics.json"))
+        };
+        let (loose, tight) = (at(1e-3), at(1e-10));
+        // the study has no constraints (a linear damper: no cavitation bound): two values
+        assert_eq!(a["values"].as_array().unwrap().len(), 2);
+        let mut mine: f64 = 0.0;
+        for (i, key) in ["accel_wk_rms_m_s2", "tyre_load_rms_ratio"]
+            .iter()
+            .enumerate()
+        {
+            let v = &a["values"][i];
+            let (s, r) = (
+                v["study"].as_f64().unwrap(),
+                v["reference"].as_f64().unwrap(),
+            );
+            assert_eq!(s, e.objectives[i], "{key}: the study's own value");
+            assert_eq!(s, loose[key].as_f64().unwrap(), "{key} at 1e-3");
+            assert_eq!(r, tight[key].as_f64().unwrap(), "{key} at 1e-10");
+            let diff = (s - r).abs() / s.abs().max(r.abs());
+            assert_eq!(v["difference"].as_f64().unwrap(), diff);
+            mine = mine.max(diff);
+        }
+        assert_eq!(a["largest"].as_f64().unwrap(), mine);
+        largest = largest.max(mine);
+        assert_eq!(
+            a["within"],
+            json!(a["largest"].as_f64().unwrap() <= qcar::tune::accuracy::TOLERANCE)
+        );
+    }
+    // 1e-3 is not 1e-10: the check measures a difference
+    assert!(largest > 0.0, "{acc:?}");
+    let summary = std::fs::read_to_string(d.join("o/summary.md")).unwrap();
+    assert!(
+        summary.contains("## Accuracy (the study at rtol 1.0e-3, the re-run at rtol 1.0e-10)"),
+        "{summary}"
+    );
+}

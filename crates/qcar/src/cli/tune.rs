@@ -414,6 +414,11 @@ fn finish(
     if let Some(r) = release.as_ref().filter(|r| !r.is_empty()) {
         qcar_core::formats::atomic::write_json(&env.files, &out.join("release.json"), r)?;
     }
+    // the accuracy of the recommended tunings, when the study ran at its own solver_rtol
+    let accuracy = tune::accuracy::check(env, study, &tunings)?;
+    if let Some(a) = accuracy.as_ref().filter(|a| !a.is_empty()) {
+        qcar_core::formats::atomic::write_json(&env.files, &out.join("accuracy.json"), a)?;
+    }
     // what did not run, said in the summary and on stdout
     let mut notes = Vec::new();
     if env.cancel.is_cancelled() {
@@ -424,6 +429,7 @@ fn finish(
                 (sens.is_none(), "the sensitivities"),
                 (bands.is_none(), "the robustness bands"),
                 (release.is_none(), "the release check"),
+                (accuracy.is_none(), "the accuracy check"),
             ]
             .iter()
             .filter(|(missing, _)| *missing)
@@ -452,10 +458,29 @@ fn finish(
             ));
         }
     }
+    if let Some(a) = &accuracy {
+        let outside: Vec<String> = a
+            .iter()
+            .filter(|t| !t.within)
+            .map(|t| format!("{} {} ({:.1e})", t.role, t.id, t.largest))
+            .collect();
+        if !outside.is_empty() {
+            notes.push(format!(
+                "at `solver_rtol` = {:.0e}, the study's numbers of {} are more than {:.0e} from \
+                 their re-run at rtol {:.0e}: run the study at a tighter `solver_rtol` \
+                 (summary.md, accuracy.json)",
+                a[0].study_rtol,
+                outside.join(", "),
+                tune::accuracy::TOLERANCE,
+                tune::accuracy::REFERENCE_RTOL
+            ));
+        }
+    }
     let checks = report::Checks {
         sensitivity: sens.as_ref(),
         robustness: bands.as_deref(),
         release: release.as_deref(),
+        accuracy: accuracy.as_deref(),
         notes: &notes,
     };
     let written = report::write_final(&env.files, study, state, out, &checks)?;
@@ -481,6 +506,9 @@ fn finish(
     }
     if release.as_ref().is_some_and(|r| !r.is_empty()) {
         names.push("release.json".into());
+    }
+    if accuracy.as_ref().is_some_and(|a| !a.is_empty()) {
+        names.push("accuracy.json".into());
     }
     for f in &written.files {
         if let Some(n) = f.file_name().map(|n| n.to_string_lossy().into_owned())

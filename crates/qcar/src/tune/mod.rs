@@ -19,7 +19,9 @@
 //! | [`nsga2`] | NSGA-II in ask/tell form |
 //! | [`front`] | domination, non-dominated sorting, crowding, hypervolume, knee |
 //! | [`report`] | `evaluations.csv`, `pareto.*`, the plots, `summary.md`, the damper files |
+//! | [`accuracy`] | a study at its own `solver_rtol`: the recommended tunings run again at 1e-10 |
 
+pub mod accuracy;
 pub mod evaluate;
 pub mod front;
 pub mod nsga2;

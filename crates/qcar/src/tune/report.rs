@@ -673,6 +673,9 @@ fn summary(
     if let Some(cases) = checks.release.filter(|r| !r.is_empty()) {
         release_section(&mut s, cases);
     }
+    if let Some(acc) = checks.accuracy.filter(|a| !a.is_empty()) {
+        accuracy_section(&mut s, acc);
+    }
     for note in checks.notes {
         let _ = writeln!(s, "**Note:** {note}.\n");
     }
@@ -685,7 +688,7 @@ fn summary(
         s,
         "Files: `evaluations.csv` (every evaluation), `pareto.csv`, `pareto.json`, \
          `pareto/<id>.json` (each Pareto tuning as a damper file for `qcar run` and `qcar \
-         batch`){}{}{}{}{}, `state.json` (the checkpoint).",
+         batch`){}{}{}{}{}{}, `state.json` (the checkpoint).",
         if study.objectives.len() >= 2 {
             ", `front.png`"
         } else {
@@ -704,6 +707,11 @@ fn summary(
         },
         if checks.release.is_some_and(|r| !r.is_empty()) {
             ", `release.json`"
+        } else {
+            ""
+        },
+        if checks.accuracy.is_some_and(|a| !a.is_empty()) {
+            ", `accuracy.json`"
         } else {
             ""
         }
@@ -946,9 +954,74 @@ pub struct Checks<'a> {
     pub robustness: Option<&'a [super::robustness::Band]>,
     /// [`super::release::check`] of the chosen tuning.
     pub release: Option<&'a [super::release::ReleaseCase]>,
+    /// [`super::accuracy::check`] of the recommended tunings (a study with `solver_rtol`).
+    pub accuracy: Option<&'a [super::accuracy::Accuracy]>,
     /// What did not run or failed (a signal stopped the checks, no feasible tuning), for
     /// the summary.
     pub notes: &'a [String],
+}
+
+/// The accuracy check of a study run at its own `solver_rtol`: each recommended tuning's
+/// largest difference from its re-run at the reference tolerance, and the value it is in.
+fn accuracy_section(s: &mut String, acc: &[super::accuracy::Accuracy]) {
+    let _ = writeln!(
+        s,
+        "## Accuracy (the study at rtol {}, the re-run at rtol {})
+
+The study's runs used \
+         `solver_rtol` = {} in place of the scenarios' own tolerance. Each recommended tuning was \
+         run again on every run of the study at rtol {}: the largest difference of its \
+         objectives and constraint values from the study's, relative to the larger magnitude \
+         (within the study's accuracy: at most {}).\n",
+        sci(acc[0].study_rtol),
+        sci(acc[0].reference_rtol),
+        sci(acc[0].study_rtol),
+        sci(acc[0].reference_rtol),
+        sci(super::accuracy::TOLERANCE),
+    );
+    let _ = writeln!(s, "| tuning | largest difference | in | verdict |");
+    let _ = writeln!(s, "|---|---|---|---|");
+    for a in acc {
+        let worst = a
+            .values
+            .iter()
+            .max_by(|x, y| x.difference.total_cmp(&y.difference));
+        let (at, verdict) = match (&a.error, worst) {
+            (Some(e), _) => ("–".to_string(), format!("the re-run failed: {e}")),
+            (None, Some(w)) => (
+                format!("{} ({} vs {})", w.name, sig7(w.study), sig7(w.reference)),
+                if a.within {
+                    "within".to_string()
+                } else {
+                    "**outside**: run the study at a tighter `solver_rtol`".to_string()
+                },
+            ),
+            (None, None) => ("–".to_string(), "nothing to compare".to_string()),
+        };
+        let _ = writeln!(
+            s,
+            "| {} `{}` | {} | {at} | {verdict} |",
+            a.role,
+            a.id,
+            sci(a.largest)
+        );
+    }
+    let _ = writeln!(s);
+}
+
+/// `x` with seven significant digits (`0.1466346`, `1.004231`), enough to show a difference
+/// of 1e-6.
+fn sig7(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return format!("{x}");
+    }
+    let decimals = (6 - x.abs().log10().floor() as i32).clamp(0, 17) as usize;
+    format!("{x:.decimals$}")
+}
+
+/// `x` in scientific notation with two significant digits (`1.2e-5`).
+fn sci(x: f64) -> String {
+    format!("{x:.1e}")
 }
 
 /// The table of the robustness bands: each recommended tuning's objectives over the spread

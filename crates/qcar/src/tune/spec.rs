@@ -87,6 +87,17 @@ pub struct StudyFile {
     /// The release check of the chosen tuning against the references at other speeds.
     #[serde(default)]
     pub release: Release,
+    /// The solver's relative tolerance for every run of the study — the search, the
+    /// sensitivities, the robustness bands and the release check — in place of each
+    /// scenario's own `solver.rtol` (absent: each scenario's own; the shipped scenarios use
+    /// 1e-6). A looser one makes the study faster; the study then proves its numbers: the
+    /// knee and the best tuning in each objective are run again at
+    /// [`super::accuracy::REFERENCE_RTOL`], and `accuracy.json` and `summary.md` give how far
+    /// the study's objectives and constraint values are from those (`docs/tune.md`,
+    /// "Accuracy"). 1e-10 to 1e-2.
+    #[serde(default)]
+    #[schemars(range(min = 1e-10, max = 1e-2))]
+    pub solver_rtol: Option<f64>,
 }
 
 /// Most speed factors of the release check.
@@ -574,6 +585,14 @@ impl StudyFile {
     /// Checks the fields of the file (not the files it names, read later).
     pub fn validate(&self) -> Result<()> {
         check_name("name", &self.name)?;
+        if let Some(rtol) = self.solver_rtol
+            && !(rtol.is_finite() && (1e-10..=1e-2).contains(&rtol))
+        {
+            bail!(
+                "at `solver_rtol`: {}: allowed is a relative tolerance in [1e-10, 1e-2]",
+                num(rtol)
+            );
+        }
         let r = &self.robustness;
         if !(r.tolerance.is_finite() && (r.tolerance == 0.0 || (1e-4..=0.5).contains(&r.tolerance)))
         {

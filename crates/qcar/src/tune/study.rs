@@ -302,6 +302,11 @@ impl Study {
                 if let Some(obj) = value.as_object_mut() {
                     obj.insert("name".into(), Value::from(label.clone()));
                 }
+                // the study's solver tolerance over the scenario's own (the batch text and
+                // the typed cases both come from this value)
+                if let Some(rtol) = file.solver_rtol {
+                    set_path(&mut value, "solver.rtol", Value::from(rtol))?;
+                }
                 // the scenario must run with the base tuning (its own errors, named)
                 let mut with_base = value.clone();
                 set_path(&mut with_base, "damper", base.scenario_value())?;
