@@ -844,6 +844,12 @@ fn the_knees_sensitivities_are_the_runs_at_one_percent_either_side() {
 }
 
 /// A JSON file.
+/// The evaluation of `state` whose id is the JSON string `id`.
+fn evaluation<'a>(state: &'a qcar::tune::State, id: &Value) -> &'a Evaluation {
+    let id = id.as_str().unwrap();
+    state.evaluations.iter().find(|e| e.id == id).unwrap()
+}
+
 fn read_json(path: &Path) -> Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
@@ -862,11 +868,7 @@ fn a_linear_dampers_robustness_band_is_its_metrics_at_minus_and_plus_five_percen
         serde_json::from_str(&std::fs::read_to_string(d.join("o/state.json")).unwrap()).unwrap();
     let metric = |c_value: f64, key: &str| linear_bump_metrics(d, c_value)[key].as_f64().unwrap();
     for band in bands.as_array().unwrap() {
-        let e = state
-            .evaluations
-            .iter()
-            .find(|e| e.id == band["id"].as_str().unwrap())
-            .unwrap();
+        let e = evaluation(&state, &band["id"]);
         let c = e.values[0].unwrap();
         // one variable: every point of the band is 0.95 c or 1.05 c
         assert_eq!(band["points"], 4);
@@ -1391,11 +1393,7 @@ fn a_study_at_its_own_solver_rtol_reports_its_accuracy_against_a_tight_rerun() {
     for a in acc {
         assert_eq!(a["study_rtol"], json!(1e-3));
         assert_eq!(a["reference_rtol"], json!(1e-10));
-        let e = state
-            .evaluations
-            .iter()
-            .find(|e| e.id == a["id"].as_str().unwrap())
-            .unwrap();
+        let e = evaluation(&state, &a["id"]);
         let c = e.values[0].unwrap();
         let at = |rtol: f64| {
             let mut sc = bump();

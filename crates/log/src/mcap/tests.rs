@@ -886,14 +886,8 @@ struct QuarterCarProto {
 /// precision, and absent where the SI field is (a damper without pressures).
 #[test]
 fn the_plot_units_are_the_si_fields_scaled() {
-    for (damper, pressures) in [
-        (r#"{"model": "twin_tube"}"#, true),
-        (r#"{"model": "linear", "c_n_s_m": 1500}"#, false),
-    ] {
-        let text = BUMP.replace(r#"{"model": "twin_tube"}"#, damper);
-        let dir = tempfile::tempdir().unwrap();
-        let (path, _) = run_logged(&text, dir.path());
-        let bytes = std::fs::read(&path).unwrap();
+    with_both_dampers(|damper, pressures, _, _, path| {
+        let bytes = std::fs::read(path).unwrap();
         let damper_msgs = messages(&bytes, "/damper/state");
         assert!(damper_msgs.len() >= 100);
         let mut moved = false;
@@ -915,6 +909,20 @@ fn the_plot_units_are_the_si_fields_scaled() {
             let q = custom::<QuarterCarProto>(&data[..]);
             assert_eq!(q.tyre_force_kn, (q.tyre_force_n / 1e3) as f32);
         }
+    });
+}
+
+/// Runs [`BUMP`] logged with the twin-tube and with a linear damper (no chamber pressures):
+/// `f(damper, has pressures, scenario text, folder, log)`.
+fn with_both_dampers(f: impl Fn(&str, bool, &str, &Path, &Path)) {
+    for (damper, pressures) in [
+        (r#"{"model": "twin_tube"}"#, true),
+        (r#"{"model": "linear", "c_n_s_m": 1500}"#, false),
+    ] {
+        let text = BUMP.replace(r#"{"model": "twin_tube"}"#, damper);
+        let dir = tempfile::tempdir().unwrap();
+        let (path, _) = run_logged(&text, dir.path());
+        f(damper, pressures, &text, dir.path(), &path);
     }
 }
 
@@ -923,15 +931,9 @@ fn the_plot_units_are_the_si_fields_scaled() {
 /// damper with chamber pressures only; the same numbers as the channel metadata rerun reads.
 #[test]
 fn metrics_carry_the_reference_lines_as_constants() {
-    for (damper, pressures) in [
-        (r#"{"model": "twin_tube"}"#, true),
-        (r#"{"model": "linear", "c_n_s_m": 1500}"#, false),
-    ] {
-        let text = BUMP.replace(r#"{"model": "twin_tube"}"#, damper);
-        let dir = tempfile::tempdir().unwrap();
-        let (path, _) = run_logged(&text, dir.path());
-        let s = qcar_core::scenario::parse(&qcar_core::Env::default(), &text, dir.path()).unwrap();
-        let bytes = std::fs::read(&path).unwrap();
+    with_both_dampers(|damper, pressures, text, dir, path| {
+        let s = qcar_core::scenario::parse(&qcar_core::Env::default(), text, dir).unwrap();
+        let bytes = std::fs::read(path).unwrap();
         let metrics = messages(&bytes, "/metrics");
         assert!(metrics.len() >= 10);
         for (_, data) in &metrics {
@@ -949,5 +951,5 @@ fn metrics_carry_the_reference_lines_as_constants() {
             );
             assert_eq!(m.pressure_min_pa.is_some(), pressures);
         }
-    }
+    });
 }
