@@ -461,9 +461,22 @@ fn finish(
     if let Some(a) = &accuracy {
         let outside: Vec<String> = a
             .iter()
-            .filter(|t| !t.within)
+            .filter(|t| !t.within && t.error.is_none())
             .map(|t| format!("{} {} ({:.1e})", t.role, t.id, t.largest))
             .collect();
+        let failed: Vec<String> = a
+            .iter()
+            .filter(|t| t.error.is_some())
+            .map(|t| format!("{} {}", t.role, t.id))
+            .collect();
+        if !failed.is_empty() {
+            notes.push(format!(
+                "the accuracy check's re-run at rtol {:.0e} failed for {} (summary.md, \
+                 accuracy.json): the study's numbers of these are not proven",
+                tune::accuracy::REFERENCE_RTOL,
+                failed.join(", ")
+            ));
+        }
         if !outside.is_empty() {
             notes.push(format!(
                 "at `solver_rtol` = {:.0e}, the study's numbers of {} are more than {:.0e} from \
