@@ -3,6 +3,8 @@
 //!
 //! - `iso N`: `qcar run scenarios/iso_c_20ms.json --no-mcap` as `run_scenario` does it
 //!   (simulation and every metric, no sink), N times, at the scenario's own settings;
+//! - `eusama N`: `qcar run scenarios/eusama.json --no-mcap`, the EUSAMA plate's 20 s sweep
+//!   with its rating and phase, N times;
 //! - `kerb N`: `qcar run scenarios/kerb_strike.json --no-mcap`, the rapier obstacle path
 //!   (the wheel as a rigid body meeting the kerb, the damper sub-stepped), N times;
 //! - `rig RTOL N`: `qcar rig --amplitude 0.05 --frequency 2 --rtol RTOL` as `rig::run` does
@@ -10,6 +12,7 @@
 //!
 //! ```text
 //! cargo run --release -p qcar-bench --example user_runs -- iso 30
+//! cargo run --release -p qcar-bench --example user_runs -- eusama 20
 //! cargo run --release -p qcar-bench --example user_runs -- kerb 10
 //! cargo run --release -p qcar-bench --example user_runs -- rig 1e-4 400
 //! ```
@@ -31,11 +34,11 @@ fn main() -> Result<()> {
     };
     let mut walls = Vec::new();
     match args.first().map(String::as_str) {
-        Some(which @ ("iso" | "kerb")) => {
-            let path = Path::new(if which == "iso" {
-                "scenarios/iso_c_20ms.json"
-            } else {
-                "scenarios/kerb_strike.json"
+        Some(which @ ("iso" | "eusama" | "kerb")) => {
+            let path = Path::new(match which {
+                "iso" => "scenarios/iso_c_20ms.json",
+                "eusama" => "scenarios/eusama.json",
+                _ => "scenarios/kerb_strike.json",
             });
             let s = qcar_core::scenario::load(&qcar_core::Env::default(), path)
                 .with_context(|| format!("{} (run from the repository root)", path.display()))?;
@@ -56,7 +59,9 @@ fn main() -> Result<()> {
                 walls.push(t0.elapsed().as_secs_f64());
             }
         }
-        _ => bail!("usage: user_runs iso N | user_runs kerb N | user_runs rig RTOL N"),
+        _ => bail!(
+            "usage: user_runs iso N | user_runs eusama N | user_runs kerb N | user_runs rig RTOL N"
+        ),
     }
     println!(
         "median {:.3} ms over {} runs",

@@ -113,6 +113,13 @@ pub struct EusamaAccumulator {
     f_hi: f64,
     width: f64,
     bins: Vec<Bin>,
+    /// The bins by the start of their fit window, `t_centre − half_window` [s] (`by_start`:
+    /// the bin indices, `starts`: those times), and the longest window [s] with a margin: a
+    /// sample at `t` can only be inside the windows that start in `[t − reach, t + margin]`.
+    by_start: Vec<usize>,
+    starts: Vec<f64>,
+    reach: f64,
+    margin: f64,
     body_hz: f64,
     wheel_hz: f64,
 }
@@ -198,9 +205,20 @@ impl EusamaAccumulator {
                     min_force: f64::INFINITY,
                 }
             })
-            .collect();
+            .collect::<Vec<Bin>>();
+        let start = |b: &Bin| b.t_centre - b.half_window;
+        let mut by_start: Vec<usize> = (0..bins.len()).collect();
+        by_start.sort_by(|&a, &b| start(&bins[a]).total_cmp(&start(&bins[b])));
+        let starts = by_start.iter().map(|&k| start(&bins[k])).collect();
+        let longest = bins.iter().map(|b| 2.0 * b.half_window).fold(0.0, f64::max);
+        // far more than the rounding of `(t − t_centre) / half_window` near ±1
+        let margin = 1e-9 * (t_end.abs() + longest);
         let (body_hz, wheel_hz) = vehicle::linear::natural_frequencies(params);
         Self {
+            by_start,
+            starts,
+            reach: longest + margin,
+            margin,
             plate: plate.clone(),
             static_load: params.static_wheel_load(),
             sweep_end_s: t_end,
@@ -238,7 +256,11 @@ impl EusamaAccumulator {
         let theta = self.plate.phase_rad(t);
         let (s, c) = theta.sin_cos();
         let y = tyre_force_n - self.static_load;
-        for b in &mut self.bins {
+        // only the windows that can hold `t` (the test below decides, as for every bin)
+        let first = self.starts.partition_point(|&s| s < t - self.reach);
+        let end = self.starts.partition_point(|&s| s <= t + self.margin);
+        for &k in &self.by_start[first..end.max(first)] {
+            let b = &mut self.bins[k];
             let u = (t - b.t_centre) / b.half_window;
             if u.abs() >= 1.0 {
                 continue;

@@ -19,14 +19,15 @@ pub struct SingularMatrix {
     pub column: usize,
 }
 
-/// `P A = L U` of an `N × N` matrix `A`, with partial pivoting (`piv[k]`: the row swapped into
-/// row `k`); `L` (unit diagonal) below and `U` on and above the diagonal of `lu`, the
+/// `P A = L U` of an `N × N` matrix `A`, with partial pivoting (`perm[k]`: the row of `A` that
+/// ends in row `k`); `L` (unit diagonal) below and `U` on and above the diagonal of `lu`, the
 /// diagonal of `U` stored inverted, so that the solves multiply instead of divide (the back
-/// substitution is a serial chain: a division's latency per row).
+/// substitution is a serial chain: a division's latency per row). The permutation is kept
+/// whole, so a solve gathers `b` once instead of a chain of dependent swaps.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DenseLu<const N: usize> {
     lu: [[f64; N]; N],
-    piv: [usize; N],
+    perm: [usize; N],
 }
 
 impl<const N: usize> DenseLu<N> {
@@ -34,15 +35,39 @@ impl<const N: usize> DenseLu<N> {
     pub fn identity() -> Self {
         Self {
             lu: std::array::from_fn(|i| std::array::from_fn(|j| f64::from(u8::from(i == j)))),
-            piv: std::array::from_fn(|k| k),
+            perm: std::array::from_fn(|k| k),
         }
     }
 
     /// Factorises `a` (row-major, `a[i][j]` the entry in row `i`, column `j`); an error if a
     /// pivot is zero or not finite (a singular matrix, or NaN/infinite entries).
     pub fn factor(a: [[f64; N]; N]) -> Result<Self, SingularMatrix> {
-        let mut a = a;
-        let mut piv = [0; N];
+        let mut lu = Self {
+            lu: a,
+            perm: std::array::from_fn(|k| k),
+        };
+        lu.factor_in_place()?;
+        Ok(lu)
+    }
+
+    /// Factorises the iteration matrix `W = c I − J` of `jac` (row-major) into `self`, as
+    /// [`DenseLu::factor`] of that matrix does (the same operations, the same bits), without
+    /// building `W` apart and moving it: the Rosenbrock methods' `c = 1/(hγ)`. On an error
+    /// `self` holds no usable factors.
+    pub fn factor_shifted(&mut self, jac: &[[f64; N]; N], c: f64) -> Result<(), SingularMatrix> {
+        for i in 0..N {
+            for j in 0..N {
+                self.lu[i][j] = -jac[i][j];
+            }
+            self.lu[i][i] += c;
+        }
+        self.perm = std::array::from_fn(|k| k);
+        self.factor_in_place()
+    }
+
+    /// The factorisation of `self.lu` in place, `self.perm` the identity on entry.
+    fn factor_in_place(&mut self) -> Result<(), SingularMatrix> {
+        let (a, perm) = (&mut self.lu, &mut self.perm);
         for k in 0..N {
             let mut p = k;
             let mut best = a[k][k].abs();
@@ -55,7 +80,7 @@ impl<const N: usize> DenseLu<N> {
             if !(best > 0.0 && best.is_finite()) {
                 return Err(SingularMatrix { column: k });
             }
-            piv[k] = p;
+            perm.swap(k, p);
             a.swap(k, p);
             let pivot = a[k];
             let inv = 1.0 / pivot[k];
@@ -68,14 +93,15 @@ impl<const N: usize> DenseLu<N> {
                 }
             }
         }
-        Ok(Self { lu: a, piv })
+        Ok(())
     }
 
     /// Solves `A x = b` in place: `b` becomes `x`.
     pub fn solve(&self, b: &mut [f64; N]) {
-        let (lu, piv) = (&self.lu, &self.piv);
+        let lu = &self.lu;
+        let unpermuted = *b;
         for k in 0..N {
-            b.swap(k, piv[k]);
+            b[k] = unpermuted[self.perm[k]];
         }
         for i in 1..N {
             let mut s = b[i];
@@ -116,6 +142,32 @@ mod tests {
         assert_eq!(e, SingularMatrix { column: 1 });
         let e = DenseLu::factor([[f64::NAN, 0.0], [0.0, 1.0]]).unwrap_err();
         assert_eq!(e.column, 0);
+    }
+
+    #[test]
+    fn the_shifted_factorisation_is_that_of_the_shifted_matrix_bit_for_bit() {
+        // a Jacobian whose pivots move rows (large entries off the diagonal)
+        let jac = [
+            [0.0, 1.0, 0.0, 0.0],
+            [-70.0, -3.0, 70.0, 3.0e4],
+            [0.0, 0.0, 0.0, 1.0],
+            [1.5e10, -2.0e3, -1.5e10, -8.0e7],
+        ];
+        let c = 1.0 / (1e-4 * 0.25);
+        let w = std::array::from_fn(|i| {
+            std::array::from_fn(|j| -jac[i][j] + if i == j { c } else { 0.0 })
+        });
+        let direct = DenseLu::<4>::factor(w).unwrap();
+        let mut shifted = DenseLu::identity();
+        shifted.factor_shifted(&jac, c).unwrap();
+        assert_eq!(shifted, direct);
+        // and it solves W x = b
+        let x = [1.0, -2.0, 0.5, 3.0];
+        let mut b: [f64; 4] = std::array::from_fn(|i| (0..4).map(|j| w[i][j] * x[j]).sum());
+        shifted.solve(&mut b);
+        for i in 0..4 {
+            assert!((b[i] - x[i]).abs() < 1e-9 * x[i].abs().max(1.0), "{b:?}");
+        }
     }
 
     #[test]

@@ -143,8 +143,9 @@ struct Work<const N: usize> {
     arg: [f64; N],
     /// Stage solutions `U_i`.
     u: [[f64; N]; MAX_STAGES],
-    /// Jacobian at the step start (row-major), and the LU factors of `W` (of the last
-    /// attempt whose `W` was regular).
+    /// Jacobian at the step start (row-major), and the LU factors of `W` of the last
+    /// attempt (no usable factors after an attempt whose `W` was singular: the next attempt
+    /// factorises again).
     jac: [[f64; N]; N],
     lu: DenseLu<N>,
     /// Dense-output coefficients `K₁, K₂, K₃` of the last accepted step.
@@ -645,18 +646,9 @@ fn attempt<const N: usize, S: OdeSystem + ?Sized>(
     st: &mut SolverStats,
 ) -> bool {
     // W = I/(hγ) − J
-    let fac = 1.0 / (h * tab.gamma);
-    let mut a = [[0.0; N]; N];
-    for i in 0..N {
-        for j in 0..N {
-            a[i][j] = -w.jac[i][j];
-        }
-        a[i][i] += fac;
-    }
     st.lu_factorizations += 1;
-    match DenseLu::factor(a) {
-        Ok(lu) => w.lu = lu,
-        Err(_) => return false,
+    if w.lu.factor_shifted(&w.jac, 1.0 / (h * tab.gamma)).is_err() {
+        return false;
     }
     let inv_h = 1.0 / h;
     for s in 0..tab.stages {
