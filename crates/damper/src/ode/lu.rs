@@ -110,9 +110,14 @@ impl<const N: usize> DenseLu<N> {
             }
             b[i] = s;
         }
+        // the back substitution sums each row from its last column down, so that the
+        // unknown found last (`b[i + 1]`) enters last: the terms of the unknowns found before
+        // it are summed while it is computed, and the chain from one row to the next is one
+        // product, one difference and the scaling (summed the other way, each row waited for
+        // `b[i + 1]` before its first term: a chain of `N − i` dependent operations per row)
         for i in (0..N).rev() {
             let mut s = b[i];
-            for j in i + 1..N {
+            for j in (i + 1..N).rev() {
                 s -= lu[i][j] * b[j];
             }
             b[i] = s * lu[i][i];

@@ -390,8 +390,9 @@ pub struct Iso8608Road {
     length: f64,
     /// The cosines of the sum.
     components: Vec<Component>,
-    /// Grid spacing ds [m].
+    /// Grid spacing ds [m], and 1/ds [1/m] (the grid index of a distance is a product).
     ds: f64,
+    inv_ds: f64,
     /// Heights [m] at s = k ds, in f32 (see the module docs: 6e-8 relative, nanometres).
     height: Vec<f32>,
     /// Slopes [–] at s = k ds, in f32.
@@ -433,6 +434,7 @@ impl Iso8608Road {
             length: spec.length_m,
             components,
             ds: plan.ds,
+            inv_ds: 1.0 / plan.ds,
             height,
             slope,
             end_height: 0.0,
@@ -506,7 +508,7 @@ impl Iso8608Road {
     /// converted exactly).
     fn interpolate(&self, s: f64) -> (f64, f64) {
         let last = self.height.len() - 2;
-        let x = s / self.ds;
+        let x = s * self.inv_ds;
         // 0 <= x <= points − 1 here; the saturating cast also maps a stray NaN to 0.
         let i = (x.floor() as usize).min(last);
         let t = x - i as f64;

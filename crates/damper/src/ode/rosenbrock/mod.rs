@@ -114,6 +114,17 @@ const NON_FINITE_SHRINK: f64 = 0.25;
 /// Largest system the native methods take: the work arrays are sized at compile time (`N`
 /// states), which lets the compiler unroll the small loops of the LU and the stages.
 pub const MAX_DIM: usize = 12;
+/// `x^(1/p)` for the step-size controller: two square roots for the order-4 methods (the
+/// same value as `powf(0.25)` to within a rounding, at a fraction of a `pow`, which the
+/// controller takes two to three times a step), `powf` otherwise.
+#[inline]
+fn root(x: f64, p: u32) -> f64 {
+    match p {
+        4 => x.sqrt().sqrt(),
+        _ => x.powf(1.0 / f64::from(p)),
+    }
+}
+
 /// Weighted RMS norm `sqrt(mean((v_i / sk_i)²))`, `sk_i = atol_i + rtol · max(|a_i|, |b_i|)`.
 #[inline]
 fn error_norm<const N: usize>(
@@ -189,9 +200,9 @@ pub struct Rosenbrock<'a, S: OdeSystem + ?Sized, const N: usize> {
     y_old: [f64; N],
     /// The step to try next [s].
     h: f64,
-    /// The controller's exponent `1/p`: the error estimate is of order `p − 1`, its size
-    /// `∝ h^p`.
-    expo: f64,
+    /// The controller's exponent `1/p` as the order `p`: the error estimate is of order
+    /// `p − 1`, its size `∝ h^p` (see [`root`]).
+    order: u32,
     /// Gustafsson's predictive controller: step and error of the last accepted step.
     h_acc: f64,
     err_acc: f64,
@@ -242,7 +253,7 @@ impl<'a, S: OdeSystem + ?Sized, const N: usize> Rosenbrock<'a, S, N> {
             t: t0,
             t_old: t0,
             h,
-            expo: 1.0 / f64::from(tab.order),
+            order: tab.order,
             h_acc: h,
             err_acc: 1.0,
             rejected_last: false,
@@ -268,13 +279,13 @@ impl<S: OdeSystem + ?Sized, const N: usize> Stepper for Rosenbrock<'_, S, N> {
     }
 
     fn step(&mut self, next_output: Option<f64>) -> Result<(), SimError> {
-        let (tab, system, rtol, h_max, t_end, expo) = (
+        let (tab, system, rtol, h_max, t_end, order) = (
             self.tab,
             self.system,
             self.rtol,
             self.h_max,
             self.t_end,
-            self.expo,
+            self.order,
         );
         let atol = &self.atol;
         let st = &mut self.st;
@@ -358,7 +369,7 @@ impl<S: OdeSystem + ?Sized, const N: usize> Stepper for Rosenbrock<'_, S, N> {
                 continue;
             }
             // h_new = h / fac, fac = clamp(err^(1/p) / SAFETY, 1/6, 5)
-            let mut fac = (err.powf(expo) / SAFETY).clamp(1.0 / GROW_MAX, 1.0 / SHRINK_MIN);
+            let mut fac = (root(err, order) / SAFETY).clamp(1.0 / GROW_MAX, 1.0 / SHRINK_MIN);
             if err > 1.0 {
                 st.rejected_steps += 1;
                 st.kink_retries_rejected += u64::from(kink_retry);
@@ -380,15 +391,15 @@ impl<S: OdeSystem + ?Sized, const N: usize> Stepper for Rosenbrock<'_, S, N> {
                     let may_retry = retries_left > 0;
                     let kink =
                         kinks.at_rejection(tab, system, t, h, w, st, &mut g0, may_retry, true);
-                    let fac_e = (e.powf(expo) / SAFETY).clamp(1.0 / GROW_MAX, 1.0 / SHRINK_MIN);
+                    let fac_e = (root(e, order) / SAFETY).clamp(1.0 / GROW_MAX, 1.0 / SHRINK_MIN);
                     h = retry_step(kink, h, fac_e, &mut kink_retry, &mut retries_left);
                     continue;
                 }
-                let q = (e.powf(expo) / SAFETY).clamp(1.0 / GROW_MAX, 1.0 / SHRINK_MIN);
+                let q = (root(e, order) / SAFETY).clamp(1.0 / GROW_MAX, 1.0 / SHRINK_MIN);
                 fac = fac.max(q);
             }
             if st.steps > 0 {
-                let gus = (self.h_acc / h) * (err * err / self.err_acc).powf(expo) / SAFETY;
+                let gus = (self.h_acc / h) * root(err * err / self.err_acc, order) / SAFETY;
                 fac = fac.max(gus.clamp(1.0 / GROW_MAX, 1.0 / SHRINK_MIN));
             }
             self.h_acc = h;
@@ -769,6 +780,21 @@ mod tests {
             &mut SolverStats::default()
         ));
         w.y_new[0]
+    }
+
+    #[test]
+    fn the_controllers_root_is_the_power_to_within_a_rounding() {
+        for x in [1e-12_f64, 3.7e-5, 0.5, 1.0, 2.0, 81.0, 6.2e7] {
+            for p in [3, 4, 5] {
+                let exact = x.powf(1.0 / f64::from(p));
+                let r = root(x, p);
+                assert!(
+                    (r - exact).abs() <= 4.0 * f64::EPSILON * exact,
+                    "{x} {p}: {r} {exact}"
+                );
+            }
+        }
+        assert_eq!(root(16.0, 4), 2.0);
     }
 
     #[test]
