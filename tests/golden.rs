@@ -15,7 +15,8 @@
 //! The CLI prints floats in their shortest round-trip form, so equal text means equal bits.
 //! A refactor must leave every file unchanged; a change that is meant is re-blessed with
 //! `QCAR_BLESS=1 cargo test -p qcar --test tests golden` and explained (which values, by how
-//! much: the failure message lists the largest relative difference per file).
+//! much: the failure message lists the largest relative difference per file, and
+//! `tools/golden_diff.py OLD [NEW]` the largest per key between two commits).
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
