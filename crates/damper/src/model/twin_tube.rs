@@ -118,10 +118,11 @@ impl TwinTube {
         self.law
     }
 
-    /// Oil density `ρ = ρ0 exp((p − pa)/K)` [kg/m³], eq. (2.7).
+    /// Oil density `ρ = ρ0 exp((p − pa)/K)` [kg/m³], eq. (2.7) (the exponential as a
+    /// polynomial for the small exponents the law meets: within two roundings of `exp`).
     #[inline]
     pub fn density(&self, p: f64) -> f64 {
-        self.params.rho0 * ((p - self.params.pa) / self.params.bulk_modulus).exp()
+        self.params.rho0 * exp_small((p - self.params.pa) / self.params.bulk_modulus)
     }
 
     /// Chamber volumes `V_A = A1 (l − x)`, `V_B = A2 (l + x)` [m³], eq. (2.10).
@@ -221,6 +222,30 @@ impl TwinTube {
         });
         (rho, flows)
     }
+}
+
+/// `exp(x)` for the small exponents of the density law (eq. (2.7): `|p − pa| / K` is below
+/// 0.01 up to 150 bar in a 1.5 GPa oil): its Taylor polynomial of degree 7 for `|x| ≤ 1/64`,
+/// whose remainder `x⁸/8!` is below 1e-19 there, evaluated in Estrin's scheme (a few
+/// independent products deep instead of a call; the right-hand side takes three, and the
+/// profiles of the runs put `exp` at 5 % of them); `f64::exp` beyond. Within two roundings
+/// of `f64::exp` (a test checks it).
+#[inline]
+pub(crate) fn exp_small(x: f64) -> f64 {
+    if x.abs() > 1.0 / 64.0 || x.is_nan() {
+        return x.exp();
+    }
+    const C2: f64 = 1.0 / 2.0;
+    const C3: f64 = 1.0 / 6.0;
+    const C4: f64 = 1.0 / 24.0;
+    const C5: f64 = 1.0 / 120.0;
+    const C6: f64 = 1.0 / 720.0;
+    const C7: f64 = 1.0 / 5040.0;
+    let x2 = x * x;
+    let x4 = x2 * x2;
+    let lo = (C2 + C3 * x) * x2 + x;
+    let hi = (C4 + C5 * x) + (C6 + C7 * x) * x2;
+    1.0 + (lo + hi * x4)
 }
 
 /// Net mass inflow of each chamber from the channel flows, eq. (2.4):
@@ -435,5 +460,25 @@ impl Damper for TwinTube {
             ));
         }
         None
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_small_exponential_is_exp_to_within_two_roundings() {
+        let mut worst: f64 = 0.0;
+        for k in -20_000..=20_000 {
+            // the polynomial's range and a little beyond (there: f64::exp itself)
+            let x = f64::from(k) * (1.2 / 64.0) / 20_000.0;
+            let e = x.exp();
+            worst = worst.max((exp_small(x) - e).abs() / e);
+        }
+        assert!(worst <= 2.0 * f64::EPSILON, "{worst:e}");
+        assert_eq!(exp_small(0.0), 1.0);
+        assert!(exp_small(f64::NAN).is_nan());
+        assert_eq!(exp_small(0.5), 0.5_f64.exp());
     }
 }
