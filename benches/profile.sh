@@ -2,7 +2,9 @@
 # Where the time goes in the runs the performance targets are about: a perf profile (self
 # time per function) of
 #   - the quarter car on scenarios/iso_c_20ms.json at its own settings (`qcar run --no-mcap`:
-#     simulation and every metric), and
+#     simulation and every metric),
+#   - the EUSAMA sweep of scenarios/eusama.json at its own settings (half of a tune study's
+#     time), and
 #   - the rapier kerb (`qcar run scenarios/kerb_strike.json --no-mcap`: the obstacle path), and
 #   - the rig's whole run at rtol 1e-4 (`qcar rig --amplitude 0.05 --frequency 2 --rtol 1e-4`),
 # each repeated in one process (crates/bench/examples/user_runs.rs) so that the process start
@@ -82,8 +84,23 @@ profile() {  # title, args of user_runs
 
 profile "Quarter car, \`scenarios/iso_c_20ms.json\` at its settings (default method, rtol 1e-6)" iso 30 \
   || { echo "profile.sh: the ISO run failed" >&2; exit 1; }
+profile "EUSAMA rig, \`scenarios/eusama.json\` at its settings (the 20 s sweep, default method, rtol 1e-6)" eusama 10 \
+  || { echo "profile.sh: the EUSAMA run failed" >&2; exit 1; }
 profile "Rapier kerb, \`scenarios/kerb_strike.json\` (the obstacle path, fixed step)" kerb 10 \
   || { echo "profile.sh: the kerb run failed" >&2; exit 1; }
 profile "Rig, the whole run at rtol 1e-4 (regularised law, default method)" rig 1e-4 400 \
   || { echo "profile.sh: the rig run failed" >&2; exit 1; }
+# The floor of one attempted step (crates/bench/examples/step_floor.rs): each operation of an
+# attempt timed alone on the run's own states, against the whole run's cost per attempt.
+"$CARGO" build --release -q -p qcar-bench --example step_floor || exit 1
+{
+  echo "### How far an attempted step is from its floor"
+  echo
+  echo "\`crates/bench/examples/step_floor.rs\`: the run's counts, each operation of an attempt"
+  echo "timed alone on the run's own states, and what is left for the rest of the run."
+  echo
+  for sc in scenarios/iso_c_20ms.json scenarios/eusama.json; do
+    "$CARGO_TARGET_DIR/release/examples/step_floor" "$sc" || exit 1
+  done
+} >> "$out"
 echo "wrote $out" >&2

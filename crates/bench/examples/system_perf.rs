@@ -12,13 +12,20 @@
 //!    cases (10, 100, 1000);
 //! 3. **stream**: a one-hour drive at 1 kHz, `qcar run` with its MCAP log as a subprocess
 //!    under `/usr/bin/time` (peak RSS), with each chunk compression, and without a log;
-//! 4. **kerb**: `scenarios/kerb_strike.json` on the rapier obstacle path, × real time.
+//! 4. **kerb**: `scenarios/kerb_strike.json` on the rapier obstacle path, × real time;
+//! 5. **tune**: the design loop, the whole `qcar tune scenarios/tune_golden_car.json` command
+//!    as a user runs it (all cores) under `/usr/bin/time`: wall and CPU time, candidates and
+//!    simulations per second; with `--baseline PATH` (a `qcar` binary of another commit) both
+//!    binaries in turn, the ratio of each pair, and how far the two studies' evaluations differ.
 //!
 //! ```text
 //! make bench-system                                     # everything, 2–5 minutes
-//! cargo run --release -p qcar-bench --example system_perf -- [--only batch,linear,stream,kerb]
-//!     [--quick] [--out FILE] [--qcar PATH]
+//! cargo run --release -p qcar-bench --example system_perf -- [--only batch,linear,stream,kerb,tune]
+//!     [--quick] [--out FILE] [--qcar PATH] [--baseline PATH]
 //! ```
+//! A baseline binary of an older commit: `git worktree add /tmp/base COMMIT && cargo build
+//! --release -p qcar --manifest-path /tmp/base/Cargo.toml`, then `--baseline
+//! /tmp/base/target/release/qcar`.
 //! The `qcar` binary is looked up next to the example's folder (`target/release/qcar`; build
 //! it first, as `make bench-system` does) unless `--qcar` or `QCAR_BIN` names it. Run from the
 //! repository root. Machines are shared and noisy: every timing is a median with its min–max
@@ -40,6 +47,7 @@ struct Opts {
     only: Vec<String>,
     quick: bool,
     qcar: PathBuf,
+    baseline: Option<PathBuf>,
     work: tempfile::TempDir,
 }
 
@@ -50,8 +58,10 @@ fn parse_args() -> Result<Opts> {
         "linear".into(),
         "stream".into(),
         "kerb".into(),
+        "tune".into(),
     ];
     let mut quick = false;
+    let mut baseline = None;
     let mut qcar = std::env::var_os("QCAR_BIN").map(PathBuf::from);
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
@@ -65,9 +75,11 @@ fn parse_args() -> Result<Opts> {
             }
             "--quick" => quick = true,
             "--qcar" => qcar = Some(args.next().context("--qcar PATH")?.into()),
+            "--baseline" => baseline = Some(args.next().context("--baseline PATH")?.into()),
             other => bail!(
-                "unknown argument `{other}`; usage: system_perf [--only batch,linear,stream,kerb] \
-                 [--quick] [--out FILE] [--qcar PATH]"
+                "unknown argument `{other}`; usage: system_perf [--only \
+                 batch,linear,stream,kerb,tune] [--quick] [--out FILE] [--qcar PATH] \
+                 [--baseline PATH]"
             ),
         }
     }
@@ -83,7 +95,11 @@ fn parse_args() -> Result<Opts> {
             dir.join(format!("qcar{}", std::env::consts::EXE_SUFFIX))
         }
     };
-    if only.iter().any(|s| s == "batch" || s == "stream") && !qcar.exists() {
+    if only
+        .iter()
+        .any(|s| s == "batch" || s == "stream" || s == "tune")
+        && !qcar.exists()
+    {
         bail!(
             "the qcar binary {} is missing: `cargo build --release -p qcar` first, or give \
              --qcar PATH",
@@ -95,6 +111,7 @@ fn parse_args() -> Result<Opts> {
         only,
         quick,
         qcar,
+        baseline,
         work: tempfile::Builder::new()
             .prefix("qcar-system-perf-")
             .tempdir()?,
@@ -691,6 +708,171 @@ fn bench_kerb(o: &Opts, md: &mut String) -> Result<()> {
     Ok(())
 }
 
+/// One whole `qcar tune` of the shipped study by `qcar`: wall and CPU (user + system) time
+/// [s], and its evaluations (`evaluations.csv`: a header and one row per candidate).
+struct TuneRun {
+    wall_s: f64,
+    cpu_s: f64,
+    evaluations: Vec<Vec<String>>,
+    header: Vec<String>,
+}
+
+fn tune_run(o: &Opts, qcar: &Path, tag: &str) -> Result<TuneRun> {
+    let out = o.work.path().join(format!("tune_{tag}"));
+    let _ = std::fs::remove_dir_all(&out);
+    let time_out = o.work.path().join("tune_time.txt");
+    let output = Command::new("/usr/bin/time")
+        .arg("-f")
+        .arg("%e %U %S")
+        .arg("-o")
+        .arg(&time_out)
+        .arg(qcar)
+        .arg("tune")
+        .arg("scenarios/tune_golden_car.json")
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .context("cannot run /usr/bin/time (apt-get install time)")?;
+    if !output.status.success() {
+        bail!(
+            "{} tune failed: {}",
+            qcar.display(),
+            String::from_utf8_lossy(&output.stderr)
+        );
+    }
+    let time = std::fs::read_to_string(&time_out)?;
+    let t: Vec<f64> = time
+        .split_whitespace()
+        .map(str::parse)
+        .collect::<Result<_, _>>()
+        .with_context(|| format!("/usr/bin/time wrote `{time}`"))?;
+    let [wall_s, user, sys] = t[..] else {
+        bail!("/usr/bin/time wrote `{time}`");
+    };
+    let csv = std::fs::read_to_string(out.join("evaluations.csv"))?;
+    let mut rows = csv
+        .lines()
+        .map(|l| l.split(',').map(str::to_string).collect());
+    let header = rows.next().context("an empty evaluations.csv")?;
+    Ok(TuneRun {
+        wall_s,
+        cpu_s: user + sys,
+        evaluations: rows.collect(),
+        header,
+    })
+}
+
+/// The largest relative difference `|a − b| / max(|a|, |b|)` of the numeric cells of two
+/// studies' evaluations, with the column, and whether both evaluated the same candidates.
+fn evaluations_difference(a: &TuneRun, b: &TuneRun) -> (bool, f64, String) {
+    let same = a.evaluations.len() == b.evaluations.len()
+        && a.evaluations
+            .iter()
+            .zip(&b.evaluations)
+            .all(|(x, y)| x[0] == y[0]);
+    let mut worst = (0.0, String::new());
+    for (x, y) in a.evaluations.iter().zip(&b.evaluations) {
+        for ((u, v), name) in x.iter().zip(y).zip(&a.header) {
+            let (Ok(u), Ok(v)) = (u.parse::<f64>(), v.parse::<f64>()) else {
+                continue;
+            };
+            let scale = u.abs().max(v.abs());
+            let d = if scale == 0.0 {
+                0.0
+            } else {
+                (u - v).abs() / scale
+            };
+            if d > worst.0 {
+                worst = (d, name.clone());
+            }
+        }
+    }
+    (same, worst.0, worst.1)
+}
+
+/// Section 5: the design loop, `qcar tune` of the shipped study.
+fn bench_tune(o: &Opts, md: &mut String) -> Result<()> {
+    let repeats = if o.quick { 1 } else { 2 };
+    let load_start = load_average();
+    let (mut walls, mut cpus, mut ratios_wall, mut ratios_cpu) = (vec![], vec![], vec![], vec![]);
+    let (mut base_walls, mut base_cpus) = (vec![], vec![]);
+    let mut last = None;
+    let mut last_base = None;
+    for _ in 0..repeats {
+        let a = tune_run(o, &o.qcar, "a")?;
+        walls.push(a.wall_s);
+        cpus.push(a.cpu_s);
+        if let Some(base) = &o.baseline {
+            let b = tune_run(o, base, "b")?;
+            ratios_wall.push(b.wall_s / a.wall_s);
+            ratios_cpu.push(b.cpu_s / a.cpu_s);
+            base_walls.push(b.wall_s);
+            base_cpus.push(b.cpu_s);
+            last_base = Some(b);
+        }
+        last = Some(a);
+    }
+    let a = last.context("no run")?;
+    let candidates = a.evaluations.len();
+    // each candidate on every run of the study (3 scenarios × 2 load cases)
+    let sims = candidates * 6;
+    let (w, c) = (spread(&walls), spread(&cpus));
+    writeln!(
+        md,
+        "### Tune: the design loop
+"
+    )?;
+    writeln!(
+        md,
+        "The whole `qcar tune scenarios/tune_golden_car.json` as a user runs it ({} cores, \
+         under `/usr/bin/time`): {candidates} candidates and references on 3 scenarios at 2 \
+         load cases ({sims} simulations), then the sensitivities, the robustness bands and the \
+         release check. {repeats} run(s); median (min–max).\n",
+        cores()
+    )?;
+    writeln!(
+        md,
+        "| binary | wall [s] | CPU [s] | candidates / s (wall) | CPU per candidate [ms] |"
+    )?;
+    writeln!(md, "|---|---|---|---|---|")?;
+    let row = |md: &mut String, name: &str, w: Spread, c: Spread| -> Result<()> {
+        writeln!(
+            md,
+            "| {name} | {} | {} | {:.2} | {:.0} |",
+            w.show(1.0, 1),
+            c.show(1.0, 1),
+            candidates as f64 / w.median,
+            c.median / candidates as f64 * 1e3
+        )?;
+        Ok(())
+    };
+    row(md, "this commit", w, c)?;
+    if let Some(b) = &last_base {
+        row(md, "baseline", spread(&base_walls), spread(&base_cpus))?;
+        let (same, diff, column) = evaluations_difference(&a, b);
+        writeln!(
+            md,
+            "\nBaseline over this commit, pair by pair (the runs alternate): wall **{}×**, CPU \
+             **{}×**. The two studies evaluated {} candidates; their largest relative \
+             difference in any value of `evaluations.csv` is {diff:.1e} ({column}).",
+            spread(&ratios_wall).show(1.0, 2),
+            spread(&ratios_cpu).show(1.0, 2),
+            if same { "the same" } else { "different" },
+        )?;
+    }
+    writeln!(
+        md,
+        "\nLoad average: {load_start} at the start, {} at the end.\n",
+        load_average()
+    )?;
+    writeln!(
+        md,
+        "Reproduce: `cargo run --release -p qcar-bench --example system_perf -- --only tune \
+         [--baseline OLD/target/release/qcar]`, or `make bench-tune` (1 and 2 threads)\n"
+    )?;
+    Ok(())
+}
+
 fn main() -> Result<()> {
     let o = parse_args()?;
     let mut md = String::new();
@@ -708,7 +890,8 @@ fn main() -> Result<()> {
             "linear" => bench_linear(&o, &mut md)?,
             "stream" => bench_stream(&o, &mut md)?,
             "kerb" => bench_kerb(&o, &mut md)?,
-            other => bail!("unknown section `{other}` (batch, linear, stream, kerb)"),
+            "tune" => bench_tune(&o, &mut md)?,
+            other => bail!("unknown section `{other}` (batch, linear, stream, kerb, tune)"),
         }
     }
     writeln!(
