@@ -36,7 +36,7 @@ case "$status" in
 esac
 rm -f "$err"
 # The default settings' accuracy (every shipped ODE scenario and the rig over a sweep of rtol,
-# about half a minute): target/bench/defaults.md, which the report includes.
+# about three minutes on 2 cores): target/bench/defaults.md, which the report includes.
 "$CARGO" run --release -q -p qcar-bench --features diffsol --example default_accuracy -- \
     --out "$CARGO_TARGET_DIR/bench/defaults.md" >/dev/null || exit 1
 # Where the time goes in the runs users make (perf; the section says so when perf is missing):

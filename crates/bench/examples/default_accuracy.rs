@@ -66,6 +66,9 @@ struct Point {
     /// static load), and which metric.
     error: f64,
     worst: String,
+    /// Each metric's error (as `error`), in the order of [`METRICS`]; `None` where the run
+    /// has no such metric.
+    by_metric: Vec<Option<f64>>,
     /// Accepted and rejected integrator steps.
     steps: u64,
     rejected: u64,
@@ -110,6 +113,7 @@ fn main() -> Result<()> {
          one thread) or `rig::run`. The current default is rtol {DEFAULT_RTOL:e}.\n"
     )?;
     let mut chosen = Vec::new();
+    let mut per_metric = Vec::new();
     for name in SCENARIOS {
         let path = Path::new("scenarios").join(format!("{name}.json"));
         let base = scenario::load(&qcar_core::Env::default(), &path)
@@ -129,6 +133,10 @@ fn main() -> Result<()> {
                 rtol,
                 error,
                 worst,
+                by_metric: METRICS
+                    .iter()
+                    .map(|k| metric_error(&v, &reference, k))
+                    .collect(),
                 steps,
                 rejected,
                 wall,
@@ -141,7 +149,9 @@ fn main() -> Result<()> {
             Some(base.duration_s),
         )?;
         chosen.push((name.to_string(), loosest(&points)));
+        per_metric.push((name, points));
     }
+    per_metric_table(&mut md, &per_metric)?;
     for law in [OrificeLaw::default(), OrificeLaw::Exact] {
         let model = TwinTube::new(TwinTubeParams::paper(), law)?;
         let at = |rtol: f64| -> Result<([f64; 3], u64, u64, f64)> {
@@ -166,6 +176,7 @@ fn main() -> Result<()> {
                 rtol,
                 error,
                 worst: names[k].into(),
+                by_metric: Vec::new(),
                 steps,
                 rejected,
                 wall,
@@ -254,21 +265,73 @@ fn table(md: &mut String, title: &str, points: &[Point], duration: Option<f64>) 
 fn largest_error(v: &serde_json::Value, reference: &serde_json::Value) -> (f64, String) {
     let mut worst = (0.0, String::from("–"));
     for key in METRICS {
-        let (Some(a), Some(b)) = (find(v, key), find(reference, key)) else {
+        let Some(e) = metric_error(v, reference, key) else {
             continue;
-        };
-        let e = if ABSOLUTE.contains(&key) {
-            (a - b).abs()
-        } else if a == b {
-            0.0
-        } else {
-            (a - b).abs() / b.abs()
         };
         if e > worst.0 || e.is_nan() {
             worst = (e, key.to_string());
         }
     }
     worst
+}
+
+/// The error of metric `key` of `v` against `reference` (relative; absolute for
+/// [`ABSOLUTE`]), `None` where either run has no such metric.
+fn metric_error(v: &serde_json::Value, reference: &serde_json::Value, key: &str) -> Option<f64> {
+    let (a, b) = (find(v, key)?, find(reference, key)?);
+    Some(if ABSOLUTE.contains(&key) {
+        (a - b).abs()
+    } else if a == b {
+        0.0
+    } else {
+        (a - b).abs() / b.abs()
+    })
+}
+
+/// Per metric and scenario, the loosest swept rtol from which on every tighter one keeps that
+/// metric within [`GOAL`]: what an accuracy contract per metric (a run asked only for some
+/// metrics, as a study asks) could loosen to, against the one tolerance every metric needs.
+fn per_metric_table(md: &mut String, runs: &[(&str, Vec<Point>)]) -> Result<()> {
+    writeln!(md, "#### The loosest rtol per metric\n")?;
+    writeln!(
+        md,
+        "Each metric of the sweeps above on its own: the loosest swept rtol from which on \
+         every tighter one keeps it within {GOAL:e} of the reference (– where the run has no \
+         such metric).\n"
+    )?;
+    write!(md, "| metric |")?;
+    for (name, _) in runs {
+        write!(md, " {name} |")?;
+    }
+    writeln!(md)?;
+    writeln!(md, "|---|{}", "---|".repeat(runs.len()))?;
+    for (m, key) in METRICS.iter().enumerate() {
+        write!(md, "| `{key}` |")?;
+        for (_, points) in runs {
+            let mut best: Option<Option<f64>> = None;
+            for p in points.iter().rev() {
+                match p.by_metric.get(m).copied().flatten() {
+                    None => {
+                        best = None;
+                        break;
+                    }
+                    Some(e) if e <= GOAL => best = Some(Some(p.rtol)),
+                    Some(_) => {
+                        best.get_or_insert(None);
+                        break;
+                    }
+                }
+            }
+            match best {
+                None => write!(md, " – |")?,
+                Some(None) => write!(md, " none of the sweep |")?,
+                Some(Some(r)) => write!(md, " {r:e} |")?,
+            }
+        }
+        writeln!(md)?;
+    }
+    writeln!(md)?;
+    Ok(())
 }
 
 /// A number under `key` anywhere in `v` (the outcome nests EUSAMA's metrics).
