@@ -215,10 +215,19 @@ bench-criterion:
 
 ## bench-system: the system-level targets of the performance issue (batch efficiency and
 ## bit-identical results, linear scaling, a one-hour drive with the MCAP log, the rapier kerb),
-## measured in one run (2–5 minutes: five one-hour drives) and written to target/bench/system.md
+## measured in one run (2–5 minutes: five one-hour drives) and written to target/bench/system.md.
+## `make bench-system BASELINE=COMMIT` also runs the shipped study with COMMIT's `qcar` (built in
+## a worktree, target/baseline/, on first use) in turn with this one: the tune ratio of issue 29
 bench-system:
 	$(CARGO) build --release -p qcar --bin qcar
-	$(CARGO) run --release -p qcar-bench --features diffsol --example system_perf -- --out target/bench/system.md $(SYSTEM_PERF_ARGS)
+	@if [ -n "$(BASELINE)" ]; then set -e; \
+	  want=$$(git rev-parse --verify "$(BASELINE)^{commit}"); \
+	  have=$$(git -C target/baseline/src rev-parse HEAD 2>/dev/null || true); \
+	  if [ "$$want" != "$$have" ]; then rm -rf target/baseline; git worktree prune; \
+	    git worktree add -q --detach target/baseline/src "$$want"; fi; \
+	  CARGO_TARGET_DIR="$(CURDIR)/target/baseline/target" $(CARGO) build -q --release -p qcar \
+	    --bin qcar --manifest-path target/baseline/src/Cargo.toml; fi
+	$(CARGO) run --release -p qcar-bench --features diffsol --example system_perf -- --out target/bench/system.md $(if $(BASELINE),--baseline target/baseline/target/release/qcar) $(SYSTEM_PERF_ARGS)
 
 ## bench-cvode: builds the SUNDIALS CVODE peer (benches/cvode/, installs libsundials-dev when
 ## root), checks it solves the same equations as the Rust model, prints the first timing table

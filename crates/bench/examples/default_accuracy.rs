@@ -51,6 +51,13 @@ const METRICS: [&str; 10] = [
     "tyre_force_min_n",
 ];
 
+/// The shipped road runs with a real-time target (issue 29, performance round 3): at their
+/// own settings at least [`ROAD_TARGET_REAL_TIME`] × real time with every metric within
+/// [`GOAL`] of the reference.
+const ROAD_TARGET_RUNS: [&str; 2] = ["iso_c_20ms", "eusama"];
+/// The real-time factor the road runs are to reach at their defaults [–].
+const ROAD_TARGET_REAL_TIME: f64 = 1000.0;
+
 /// Metrics whose error is absolute (a ratio to the static load that can be 0).
 const ABSOLUTE: [&str; 1] = ["tyre_load_min_ratio"];
 
@@ -148,6 +155,9 @@ fn main() -> Result<()> {
             &points,
             Some(base.duration_s),
         )?;
+        if ROAD_TARGET_RUNS.contains(&name) {
+            road_target(&mut md, name, base.duration_s, base.solver.rtol, &points)?;
+        }
         chosen.push((name.to_string(), loosest(&points)));
         per_metric.push((name, points));
     }
@@ -220,6 +230,59 @@ fn main() -> Result<()> {
     std::fs::write(&out, &md).with_context(|| out.display().to_string())?;
     print!("{md}");
     eprintln!("wrote {}", out.display());
+    Ok(())
+}
+
+/// The verdict on the real-time target of a shipped road run: at its own rtol, and at the
+/// loosest swept rtol that keeps every metric within [`GOAL`] (what an accuracy contract
+/// could loosen to), with the time per run the target needs.
+fn road_target(
+    md: &mut String,
+    name: &str,
+    duration: f64,
+    own_rtol: f64,
+    points: &[Point],
+) -> Result<()> {
+    let need_ms = duration / ROAD_TARGET_REAL_TIME * 1e3;
+    let Some(own) = points
+        .iter()
+        .find(|p| (p.rtol / own_rtol - 1.0).abs() < 1e-9)
+    else {
+        writeln!(
+            md,
+            "**Target ({name} ≥ {ROAD_TARGET_REAL_TIME:.0}× real time at its rtol              {own_rtol:e}): not measured** (the sweep has no such rtol).\n"
+        )?;
+        return Ok(());
+    };
+    let met = duration / own.wall >= ROAD_TARGET_REAL_TIME && own.error <= GOAL;
+    write!(
+        md,
+        "**Target (issue 29: {name} ≥ {ROAD_TARGET_REAL_TIME:.0}× real time at its rtol          {own_rtol:e}, every metric within {GOAL:e}): {}.** At rtol {own_rtol:e}: {:.0}×          ({:.2} ms for {duration} s; the target needs ≤ {need_ms:.1} ms), largest error          {:.1e}.",
+        if met { "met" } else { "not met" },
+        duration / own.wall,
+        own.wall * 1e3,
+        own.error,
+    )?;
+    match loosest(points).and_then(|r| points.iter().find(|p| p.rtol == r)) {
+        Some(l) => {
+            let short = l.wall * 1e3 / need_ms;
+            writeln!(
+                md,
+                " The loosest swept rtol meeting {GOAL:e}, {:e}, runs {:.0}× ({:.2} ms, {} \
+                 steps): {}.\n",
+                l.rtol,
+                duration / l.wall,
+                l.wall * 1e3,
+                l.steps,
+                if short > 1.0 {
+                    format!("{short:.1}× short of the target even there")
+                } else {
+                    "the target is met there".to_string()
+                },
+            )?
+        }
+        None => writeln!(md, " No swept rtol meets {GOAL:e}.\n")?,
+    }
     Ok(())
 }
 

@@ -694,10 +694,21 @@ fn bench_kerb(o: &Opts, md: &mut String) -> Result<()> {
         spread(&per_step).show(1.0, 2),
         rt.show(1.0, 0)
     )?;
+    // the physics step the 800× target of issue 29 allows [µs]
+    let allowed_us = 1e6 * s.duration_s / KERB_TARGET_REAL_TIME / steps.max(1) as f64;
     writeln!(
         md,
-        "Target ≥ 200× real time: {}. Load average: {}.\n",
+        "Target ≥ 200× real time (round 2): {}. Target ≥ {KERB_TARGET_REAL_TIME:.0}× (issue 29, \
+         round 3): {}: it allows {allowed_us:.2} µs per physics step (rapier's contact step, the \
+         damper's four substeps and the metrics), {:.1}× less than the median now; the profile \
+         of the kerb (Where the time goes) shows what the step is spent on. Load average: {}.\n",
         if rt.median >= 200.0 { "met" } else { "not met" },
+        if rt.median >= KERB_TARGET_REAL_TIME {
+            "met"
+        } else {
+            "not met"
+        },
+        spread(&per_step).median / allowed_us,
         load_average()
     )?;
     writeln!(
@@ -790,6 +801,11 @@ fn evaluations_difference(a: &TuneRun, b: &TuneRun) -> (bool, f64, String) {
     (same, worst.0, worst.1)
 }
 
+/// The real-time factor issue 29 asks of the rapier kerb [–].
+const KERB_TARGET_REAL_TIME: f64 = 800.0;
+/// How many times faster than the baseline issue 29 asks the shipped study to run [–].
+const TUNE_TARGET_RATIO: f64 = 4.0;
+
 /// Section 5: the design loop, `qcar tune` of the shipped study.
 fn bench_tune(o: &Opts, md: &mut String) -> Result<()> {
     let repeats = if o.quick { 1 } else { 2 };
@@ -817,11 +833,7 @@ fn bench_tune(o: &Opts, md: &mut String) -> Result<()> {
     // each candidate on every run of the study (3 scenarios × 2 load cases)
     let sims = candidates * 6;
     let (w, c) = (spread(&walls), spread(&cpus));
-    writeln!(
-        md,
-        "### Tune: the design loop
-"
-    )?;
+    writeln!(md, "### Tune: the design loop\n")?;
     writeln!(
         md,
         "The whole `qcar tune scenarios/tune_golden_car.json` as a user runs it ({} cores, \
@@ -850,14 +862,28 @@ fn bench_tune(o: &Opts, md: &mut String) -> Result<()> {
     if let Some(b) = &last_base {
         row(md, "baseline", spread(&base_walls), spread(&base_cpus))?;
         let (same, diff, column) = evaluations_difference(&a, b);
+        let cpu_ratio = spread(&ratios_cpu);
         writeln!(
             md,
             "\nBaseline over this commit, pair by pair (the runs alternate): wall **{}×**, CPU \
              **{}×**. The two studies evaluated {} candidates; their largest relative \
              difference in any value of `evaluations.csv` is {diff:.1e} ({column}).",
             spread(&ratios_wall).show(1.0, 2),
-            spread(&ratios_cpu).show(1.0, 2),
+            cpu_ratio.show(1.0, 2),
             if same { "the same" } else { "different" },
+        )?;
+        writeln!(
+            md,
+            "\nTarget (issue 29): the study at least {TUNE_TARGET_RATIO:.0}× faster than the \
+             baseline: {} (CPU {:.2}×). Per candidate, the time is its six simulations; what \
+             bounds them is the step count and the cost of an attempted step (the floor \
+             analysis of the ISO road and the EUSAMA sweep in Where the time goes).",
+            if cpu_ratio.median >= TUNE_TARGET_RATIO {
+                "met"
+            } else {
+                "not met"
+            },
+            cpu_ratio.median,
         )?;
     }
     writeln!(

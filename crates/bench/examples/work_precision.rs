@@ -1174,6 +1174,21 @@ fn report(
     if let Some(r) = by("qcar_regularized") {
         let _ = writeln!(w, "{}", ratio_verdict(r, 1.0, "Quarter car ahead of CVODE"));
     }
+    let _ = writeln!(
+        w,
+        "\nThe targets of performance round 3 (issue 29) are measured where their runs are, each \
+         with its verdict: **the design loop** (`qcar tune` of the shipped study ≥ 4× a \
+         baseline binary) in System benchmarks, Tune (`make bench-system BASELINE=COMMIT`); \
+         **the shipped road runs** (`iso_c_20ms` and `eusama` ≥ 1000× real time at their \
+         defaults, every metric within 1e-4) in Default solver settings; **the rapier kerb** \
+         (≥ 800×) in System benchmarks, Obstacle path; **how far from the floor** (the cost of \
+         an attempted step against its counted arithmetic, the steps against the road's step \
+         floor) in Where the time goes. **The rig against CVODE at its best** (an independent \
+         CVODE set-up with scalar tolerances and its own difference-quotient Jacobian) is not \
+         built: the CVODE rows here are the peer of `benches/cvode/` with its per-component \
+         absolute tolerances (rtol × the state scales), and with its FD Jacobian beside the \
+         analytic one on the rig."
+    );
     let _ = writeln!(w);
 
     // method
