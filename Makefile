@@ -227,7 +227,7 @@ bench-system:
 	    git worktree add -q --detach target/baseline/src "$$want"; fi; \
 	  CARGO_TARGET_DIR="$(CURDIR)/target/baseline/target" $(CARGO) build -q --release -p qcar \
 	    --bin qcar --manifest-path target/baseline/src/Cargo.toml; fi
-	$(CARGO) run --release -p qcar-bench --features diffsol --example system_perf -- --out target/bench/system.md $(if $(BASELINE),--baseline target/baseline/target/release/qcar) $(SYSTEM_PERF_ARGS)
+	$(CARGO) run --release -p qcar-bench --features diffsol --example system_perf -- --out target/bench/system.md $(if $(BASELINE),--baseline target/baseline/target/release/qcar --baseline-name $(BASELINE)) $(SYSTEM_PERF_ARGS)
 
 ## bench-cvode: builds the SUNDIALS CVODE peer (benches/cvode/, installs libsundials-dev when
 ## root), checks it solves the same equations as the Rust model, prints the first timing table

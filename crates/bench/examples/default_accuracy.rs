@@ -250,14 +250,18 @@ fn road_target(
     else {
         writeln!(
             md,
-            "**Target ({name} ≥ {ROAD_TARGET_REAL_TIME:.0}× real time at its rtol              {own_rtol:e}): not measured** (the sweep has no such rtol).\n"
+            "**Target ({name} ≥ {ROAD_TARGET_REAL_TIME:.0}× real time at its rtol \
+             {own_rtol:e}): not measured** (the sweep has no such rtol).\n"
         )?;
         return Ok(());
     };
     let met = duration / own.wall >= ROAD_TARGET_REAL_TIME && own.error <= GOAL;
     write!(
         md,
-        "**Target (issue 29: {name} ≥ {ROAD_TARGET_REAL_TIME:.0}× real time at its rtol          {own_rtol:e}, every metric within {GOAL:e}): {}.** At rtol {own_rtol:e}: {:.0}×          ({:.2} ms for {duration} s; the target needs ≤ {need_ms:.1} ms), largest error          {:.1e}.",
+        "**Target (issue 29: {name} ≥ {ROAD_TARGET_REAL_TIME:.0}× real time at its rtol \
+         {own_rtol:e}, every metric within {GOAL:e}): {}.** At rtol {own_rtol:e}: {:.0}× \
+         ({:.2} ms for {duration} s; the target needs ≤ {need_ms:.1} ms), largest error \
+         {:.1e}.",
         if met { "met" } else { "not met" },
         duration / own.wall,
         own.wall * 1e3,

@@ -218,5 +218,38 @@ fn main() -> Result<()> {
          regularised orifice law).\n",
         states.len()
     );
+    // issue 29's target: 1000× real time; what one attempt may cost at this step count
+    let target_ns = s.duration_s / REAL_TIME_TARGET * 1e9;
+    let allowed = target_ns / attempts as f64;
+    let floor_per_attempt = floor_ns / attempts as f64;
+    println!(
+        "**What the factor to {REAL_TIME_TARGET:.0}× real time is spent on.** That target \
+         ({:.1} ms for this run) allows {allowed:.0} ns per attempt at this run's \
+         {attempts} attempts: {}. The steps are the tolerance's: the run takes {:.1}× the \
+         step limit's floor, and at that floor the run's cost per attempt would take \
+         {:.2} ms.\n",
+        target_ns * 1e-6,
+        if allowed < floor_per_attempt {
+            format!(
+                "{:.1}× below the counted floor of {floor_per_attempt:.0} ns, so no cheaper \
+                 step reaches it without fewer steps (the rest, {:.0} ns, is {:.0} % of an \
+                 attempt)",
+                floor_per_attempt / allowed,
+                (run_ns - floor_ns) / attempts as f64,
+                100.0 * (run_ns - floor_ns) / run_ns
+            )
+        } else {
+            format!(
+                "above the counted floor of {floor_per_attempt:.0} ns: a step without the \
+                 rest ({:.0} ns) would reach it",
+                (run_ns - floor_ns) / attempts as f64
+            )
+        },
+        st.steps as f64 / step_floor,
+        step_floor * run_ns / attempts as f64 * 1e-6,
+    );
     Ok(())
 }
+
+/// The real-time factor issue 29 asks of the shipped road runs at their defaults [–].
+const REAL_TIME_TARGET: f64 = 1000.0;

@@ -21,11 +21,12 @@
 //! ```text
 //! make bench-system                                     # everything, 2–5 minutes
 //! cargo run --release -p qcar-bench --example system_perf -- [--only batch,linear,stream,kerb,tune]
-//!     [--quick] [--out FILE] [--qcar PATH] [--baseline PATH]
+//!     [--quick] [--out FILE] [--qcar PATH] [--baseline PATH [--baseline-name COMMIT]]
 //! ```
-//! A baseline binary of an older commit: `git worktree add /tmp/base COMMIT && cargo build
+//! A baseline binary of an older commit: `make bench-system BASELINE=COMMIT` builds one in a
+//! worktree (`target/baseline/`); by hand, `git worktree add /tmp/base COMMIT && cargo build
 //! --release -p qcar --manifest-path /tmp/base/Cargo.toml`, then `--baseline
-//! /tmp/base/target/release/qcar`.
+//! /tmp/base/target/release/qcar --baseline-name COMMIT`.
 //! The `qcar` binary is looked up next to the example's folder (`target/release/qcar`; build
 //! it first, as `make bench-system` does) unless `--qcar` or `QCAR_BIN` names it. Run from the
 //! repository root. Machines are shared and noisy: every timing is a median with its min–max
@@ -48,6 +49,8 @@ struct Opts {
     quick: bool,
     qcar: PathBuf,
     baseline: Option<PathBuf>,
+    /// What the baseline is (a commit), for the table; `--baseline-name`.
+    baseline_name: String,
     work: tempfile::TempDir,
 }
 
@@ -62,6 +65,7 @@ fn parse_args() -> Result<Opts> {
     ];
     let mut quick = false;
     let mut baseline = None;
+    let mut baseline_name = String::from("baseline");
     let mut qcar = std::env::var_os("QCAR_BIN").map(PathBuf::from);
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
@@ -76,10 +80,13 @@ fn parse_args() -> Result<Opts> {
             "--quick" => quick = true,
             "--qcar" => qcar = Some(args.next().context("--qcar PATH")?.into()),
             "--baseline" => baseline = Some(args.next().context("--baseline PATH")?.into()),
+            "--baseline-name" => {
+                baseline_name = format!("baseline {}", args.next().context("--baseline-name S")?)
+            }
             other => bail!(
                 "unknown argument `{other}`; usage: system_perf [--only \
                  batch,linear,stream,kerb,tune] [--quick] [--out FILE] [--qcar PATH] \
-                 [--baseline PATH]"
+                 [--baseline PATH [--baseline-name COMMIT]]"
             ),
         }
     }
@@ -112,6 +119,7 @@ fn parse_args() -> Result<Opts> {
         quick,
         qcar,
         baseline,
+        baseline_name,
         work: tempfile::Builder::new()
             .prefix("qcar-system-perf-")
             .tempdir()?,
@@ -860,7 +868,12 @@ fn bench_tune(o: &Opts, md: &mut String) -> Result<()> {
     };
     row(md, "this commit", w, c)?;
     if let Some(b) = &last_base {
-        row(md, "baseline", spread(&base_walls), spread(&base_cpus))?;
+        row(
+            md,
+            &o.baseline_name,
+            spread(&base_walls),
+            spread(&base_cpus),
+        )?;
         let (same, diff, column) = evaluations_difference(&a, b);
         let cpu_ratio = spread(&ratios_cpu);
         writeln!(
