@@ -639,7 +639,8 @@ static void usage(void) {
             "       cvode_peer qcar --road ROAD.bin [--max-step-mode stop|limit|none]\n"
             "                       [--max-step S]\n"
             "                       [--law ...] [--dp-t PA] [common options]\n"
-            "common: [--rtol R] [--atol-scale S] [--fd-jac] [--repeat N] [--max-steps N]\n"
+            "common: [--rtol R] [--atol-scale S | --atol PA] [--fd-jac] [--repeat N]\n"
+            "        [--max-steps N]\n"
             "        [--out SAMPLES.bin]\n");
     exit(2);
 }
@@ -663,6 +664,7 @@ int main(int argc, char **argv) {
     /* defaults: the paper's rig case and the iso_c_20ms scenario */
     int exact = 0, fd_jac = 0, repeat = 1, cycles = 4;
     double dp_t = 100.0, rtol = 1e-6, atol_scale = 1.0, max_step = 0.0;
+    double atol_abs = 0.0; /* --atol: one absolute tolerance for every state (0: per state) */
     long max_steps = 10000000;
     const char *out = NULL, *road_path = NULL, *max_step_mode = "stop";
     p.amplitude = 0.05;
@@ -688,6 +690,10 @@ int main(int argc, char **argv) {
             NEED_VAL();
             atol_scale = parse_f(val, o);
             if (!(atol_scale > 0)) die("--atol-scale must be > 0", val);
+        } else if (!strcmp(o, "--atol")) {
+            NEED_VAL();
+            atol_abs = parse_f(val, o);
+            if (!(atol_abs > 0)) die("--atol must be > 0 (in the states' units)", val);
         } else if (!strcmp(o, "--repeat")) {
             NEED_VAL();
             repeat = atoi(val);
@@ -777,7 +783,7 @@ int main(int argc, char **argv) {
             scales[i] = p.damper.p0;
         }
     }
-    for (int i = 0; i < n; i++) atold[i] = rtol * scales[i] * atol_scale;
+    for (int i = 0; i < n; i++) atold[i] = atol_abs > 0 ? atol_abs : rtol * scales[i] * atol_scale;
 
     /* max step: mode "stop" = CVodeSetStopTime at every output, the method never steps over
      * one output interval (how diffsol's methods are held to a limit); "limit" =
@@ -790,8 +796,11 @@ int main(int argc, char **argv) {
     void *mem = CVodeCreate(CV_BDF, ctx);
     if (!mem) die("CVodeCreate failed", NULL);
     N_VScale(1.0, y0, y);
-    if (CVodeInit(mem, rhs, 0.0, y) || CVodeSVtolerances(mem, rtol, atol) ||
-        CVodeSetUserData(mem, &p) || CVodeSetMaxNumSteps(mem, max_steps))
+    if (CVodeInit(mem, rhs, 0.0, y)) die("CVodeInit failed", NULL);
+    /* --atol: CVodeSStolerances(rtol, atol), CVODE's scalar set-up; else one per state */
+    if (atol_abs > 0 ? CVodeSStolerances(mem, rtol, atol_abs) : CVodeSVtolerances(mem, rtol, atol))
+        die("CVODE tolerances rejected", NULL);
+    if (CVodeSetUserData(mem, &p) || CVodeSetMaxNumSteps(mem, max_steps))
         die("CVODE setup failed", NULL);
     SUNMatrix Jm = SUNDenseMatrix(n, n, ctx);
     SUNLinearSolver LS = SUNLinSol_Dense(y, Jm, ctx);

@@ -213,7 +213,21 @@ enum Solver {
     /// CVODE with its own difference-quotient Jacobian (`--fd-jac`), as a user writes it
     /// first; the rig problems only.
     CvodeFd,
+    /// CVODE with one absolute tolerance for the three pressures,
+    /// `CVodeSStolerances(rtol, CVODE_SCALAR_ATOL_PA)` (`--atol`), analytic or its own
+    /// difference-quotient Jacobian: the set-ups of "CVODE at its best" (issue 29); the rig
+    /// problems only.
+    CvodeScalar {
+        fd_jac: bool,
+    },
 }
+
+/// The scalar absolute tolerance of [`Solver::CvodeScalar`] [Pa].
+const CVODE_SCALAR_ATOL_PA: f64 = 1.0;
+/// The ratios issue 29 asks of the whole `qcar rig` run against CVODE at its fastest set-up,
+/// at errors [`RIG_USER_ERRORS`]: regularised and exact law [–].
+const RIG_BEST_REGULARIZED_RATIO: f64 = 5.0;
+const RIG_BEST_EXACT_RATIO: f64 = 3.0;
 
 impl Solver {
     /// Legend label: the method's description up to its parenthesis.
@@ -232,6 +246,10 @@ impl Solver {
             }
             Solver::Cvode => format!("CVODE {sundials} BDF (dense, C)"),
             Solver::CvodeFd => format!("CVODE {sundials} BDF (dense, C), FD Jacobian"),
+            Solver::CvodeScalar { fd_jac } => format!(
+                "CVODE {sundials} BDF (dense, C), atol {CVODE_SCALAR_ATOL_PA} Pa{}",
+                if fd_jac { ", FD Jacobian" } else { "" }
+            ),
         }
     }
 }
@@ -354,6 +372,8 @@ fn run_problem(
         solvers.push(Solver::Cvode);
         if matches!(p, Problem::Rig(_)) {
             solvers.push(Solver::CvodeFd);
+            solvers.push(Solver::CvodeScalar { fd_jac: false });
+            solvers.push(Solver::CvodeScalar { fd_jac: true });
         }
     }
     // 1. one untimed run per point: metrics, counts, a first time (it also warms the caches)
@@ -376,15 +396,10 @@ fn run_problem(
                         (st.steps, st.rhs_evals, errors, first)
                     })
                 }
-                Solver::Cvode | Solver::CvodeFd => cvode_point(
-                    peer.expect("a peer"),
-                    p,
-                    sc,
-                    rtol,
-                    solver == Solver::CvodeFd,
-                    &reference,
-                )
-                .map(|(steps, rhs, errors, times)| (steps, rhs, errors, times[0])),
+                Solver::Cvode | Solver::CvodeFd | Solver::CvodeScalar { .. } => {
+                    cvode_point(peer.expect("a peer"), p, sc, rtol, solver, &reference)
+                        .map(|(steps, rhs, errors, times)| (steps, rhs, errors, times[0]))
+                }
             };
             match point {
                 Ok((steps, rhs_evals, errors, first)) => {
@@ -431,12 +446,9 @@ fn run_problem(
             let t = match lines[li].solver {
                 Solver::Ours(method) => time_once(p, sc, method, rtol)?,
                 Solver::WholeRun(method) => time_rust_rig_run(p.law(), method, rtol)?,
-                Solver::Cvode => peer
+                solver @ (Solver::Cvode | Solver::CvodeFd | Solver::CvodeScalar { .. }) => peer
                     .expect("a peer")
-                    .time(p.problem_name(), &cvode_args(p, sc, rtol, false))?,
-                Solver::CvodeFd => peer
-                    .expect("a peer")
-                    .time(p.problem_name(), &cvode_args(p, sc, rtol, true))?,
+                    .time(p.problem_name(), &cvode_args(p, sc, rtol, solver))?,
             };
             times[li][pi].push(t);
         }
@@ -471,11 +483,17 @@ fn cvode_args(
     p: Problem,
     sc: &qcar_core::scenario::Scenario,
     rtol: f64,
-    fd_jac: bool,
+    solver: Solver,
 ) -> Vec<String> {
     let mut args = [law_arg(p.law()), vec!["--rtol".into(), rtol.to_string()]].concat();
-    if fd_jac {
+    if matches!(
+        solver,
+        Solver::CvodeFd | Solver::CvodeScalar { fd_jac: true }
+    ) {
         args.push("--fd-jac".into());
+    }
+    if let Solver::CvodeScalar { .. } = solver {
+        args.extend(["--atol".into(), CVODE_SCALAR_ATOL_PA.to_string()]);
     }
     if let (Problem::Qcar(_), Some(h)) = (p, sc.input.step_limit(sc.solver.max_step)) {
         args.extend(["--max-step-mode".into(), "limit".into()]);
@@ -490,11 +508,11 @@ fn cvode_point(
     p: Problem,
     sc: &qcar_core::scenario::Scenario,
     rtol: f64,
-    fd_jac: bool,
+    solver: Solver,
     reference: &[f64],
 ) -> Result<(u64, u64, Vec<f64>, Vec<f64>), String> {
     let args = [
-        cvode_args(p, sc, rtol, fd_jac),
+        cvode_args(p, sc, rtol, solver),
         vec!["--repeat".into(), "1".into()],
     ]
     .concat();
@@ -1026,6 +1044,64 @@ fn user_rig_verdict(r: &ProblemResult, need: f64, what: &str) -> String {
     )
 }
 
+/// Verdict of issue 29's "the whole `qcar rig` run ≥ ratio × CVODE at its fastest set-up, at
+/// errors 1e-3 and 1e-4" on `r`: at each error the fastest of the four CVODE set-ups (per-state
+/// or scalar absolute tolerances, analytic or difference-quotient Jacobian), and how much
+/// faster it is than the peer's own set-up.
+fn best_cvode_verdict(r: &ProblemResult, need: f64, what: &str) -> String {
+    let Some(ours) = line_of(r, Solver::WholeRun(Method::default())) else {
+        return format!("- **{what}: not measured** (no whole-run line).");
+    };
+    let setups = [
+        Solver::Cvode,
+        Solver::CvodeFd,
+        Solver::CvodeScalar { fd_jac: false },
+        Solver::CvodeScalar { fd_jac: true },
+    ];
+    if setups.iter().any(|&s| line_of(r, s).is_none()) {
+        return format!("- **{what}: not measured** (CVODE skipped).");
+    }
+    let mut parts = Vec::new();
+    let mut met = true;
+    for e in RIG_USER_ERRORS {
+        let at = time_at_error(&ours.points, e);
+        // the fastest set-up that reaches e (an upper bound counts: it is at least as fast)
+        let best = setups
+            .iter()
+            .filter_map(|&s| {
+                let l = line_of(r, s)?;
+                time_at_error(&l.points, e).map(|t| (l, t))
+            })
+            .min_by(|a, b| a.1.seconds().total_cmp(&b.1.seconds()));
+        let own = line_of(r, Solver::Cvode).and_then(|l| time_at_error(&l.points, e));
+        match (best, ratio(best.map(|b| b.1), at)) {
+            (Some((l, t)), Some((x, q))) => {
+                met &= matches!(q, "" | "≥ ") && x >= need;
+                let gain = own
+                    .map(|o| format!(", {:.2}× the peer's own set-up", o.seconds() / t.seconds()))
+                    .unwrap_or_default();
+                parts.push(format!(
+                    "at {e:.0e} the fastest CVODE is {} ({} ms{gain}): ours {} ms, {q}{x:.2}×",
+                    l.label,
+                    fmt_at(Some(t)),
+                    fmt_at(at),
+                ));
+            }
+            _ => {
+                met = false;
+                parts.push(format!("{e:.0e}: not reached by both"));
+            }
+        }
+    }
+    format!(
+        "- **{what} ({}, ≥ {need}× CVODE at its fastest set-up at errors 1e-3 and 1e-4; issue \
+         29): {}.** {}.",
+        Solver::WholeRun(Method::default()).label(""),
+        if met { "met" } else { "not met" },
+        parts.join("; ")
+    )
+}
+
 fn report(
     cfg: &Config,
     env: &Env,
@@ -1116,6 +1192,28 @@ fn report(
             user_rig_verdict(r, RIG_USER_EXACT_RATIO, "Rig as users run it, exact law")
         );
     }
+    if let Some(r) = by("rig_regularized") {
+        let _ = writeln!(
+            w,
+            "{}",
+            best_cvode_verdict(
+                r,
+                RIG_BEST_REGULARIZED_RATIO,
+                "Rig against CVODE at its best, regularised law"
+            )
+        );
+    }
+    if let Some(r) = by("rig_exact") {
+        let _ = writeln!(
+            w,
+            "{}",
+            best_cvode_verdict(
+                r,
+                RIG_BEST_EXACT_RATIO,
+                "Rig against CVODE at its best, exact law"
+            )
+        );
+    }
     {
         let f = |r: &RealTime| sc.duration_s / r.wall.median;
         let default_label = Solver::Ours(Method::default()).label("");
@@ -1183,11 +1281,11 @@ fn report(
          defaults, every metric within 1e-4) in Default solver settings; **the rapier kerb** \
          (≥ 800×) in System benchmarks, Obstacle path; **how far from the floor** (the cost of \
          an attempted step against its counted arithmetic, the steps against the road's step \
-         floor) in Where the time goes. **The rig against CVODE at its best** (an independent \
-         CVODE set-up with scalar tolerances and its own difference-quotient Jacobian) is not \
-         built: the CVODE rows here are the peer of `benches/cvode/` with its per-component \
-         absolute tolerances (rtol × the state scales), and with its FD Jacobian beside the \
-         analytic one on the rig."
+         floor) in Where the time goes. **The rig against CVODE at its best** is above: the peer \
+         of `benches/cvode/` in four set-ups (its per-state absolute tolerances rtol × the \
+         state scales, or `CVodeSStolerances(rtol, 1 Pa)`; the analytic Jacobian or CVODE's \
+         own difference quotients), the same 8 001 outputs, and at each error the fastest of \
+         the four."
     );
     let _ = writeln!(w);
 
