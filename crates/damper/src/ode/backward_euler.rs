@@ -6,8 +6,12 @@
 //! Over one step `Δt` from stroke `x_n` with the velocity `v` held, `m` substeps
 //! `s_{k+1} = s_k + h ṡ(x_{k+1}, v, s_{k+1})`, `h = Δt / m`, `x_{k+1} = x_n + v (k+1) h`, each
 //! solved by Newton's method on `(I − h ∂ṡ/∂s) Δs = −r` with [`DenseLu`] on stack arrays
-//! (sized at compile time, at most [`MAX_DAMPER_STATES`] states). The Newton matrix and the
-//! residual come from one [`Damper::derivatives_and_jacobian`] call per iteration.
+//! (sized at compile time, at most [`MAX_DAMPER_STATES`] states). The Newton matrix is kept
+//! over the iterations and substeps of a step while it contracts the iteration by at least
+//! [`NEWTON_CONTRACTION`] per update (simplified Newton: the residual alone from
+//! [`Damper::derivatives`]); a new one, with the residual, comes from one
+//! [`Damper::derivatives_and_jacobian`] call at the step's first iterate and wherever the kept
+//! one fails that test, after which the substep goes on by full Newton.
 
 // Index loops mirror the formulas (`s_i += λ Δs_i` over state `i`).
 #![allow(clippy::needless_range_loop)]
@@ -16,14 +20,25 @@ use crate::error::{InvalidValue, SimError};
 use crate::model::{Damper, DamperJacobian};
 use crate::ode::lu::DenseLu;
 
-/// Most Newton iterations of one damper substep.
+/// Most Newton updates of one damper substep (an update dropped by the contraction test,
+/// [`NEWTON_CONTRACTION`], does not count).
 pub const MAX_NEWTON: u32 = 80;
 
 /// Newton's convergence test: the last update below this fraction of every state's scale
-/// (`Damper::state_scales`; 6e-3 Pa for the twin-tube's p0 = 6e5 Pa). Convergence is
-/// quadratic, so the error left is at round-off; 1e-10 took 23 % more iterations on
-/// `scenarios/kerb_strike.json` for changes below 1e-10 relative in every metric.
+/// (`Damper::state_scales`; 6e-3 Pa for the twin-tube's p0 = 6e5 Pa). Full Newton converges
+/// quadratically and the simplified iteration at a rate of at most [`NEWTON_CONTRACTION`], so
+/// the error left is below the last update; 1e-10 took 23 % more iterations on
+/// `scenarios/kerb_strike.json` (full Newton) for changes below 1e-10 relative in every
+/// metric.
 pub const NEWTON_TOL: f64 = 1e-8;
+
+/// The largest contraction rate `‖Δs_{k+1}‖ / ‖Δs_k‖` accepted from a kept Newton matrix
+/// (simplified Newton: the matrix of an earlier iterate, substep or step, the last update
+/// measured in the state scales); above it the update is dropped and the matrix made anew at
+/// the current iterate. Below it the error left after an update of size `Δ` is at most about
+/// `θ/(1 − θ) Δ < Δ`, so the convergence test [`NEWTON_TOL`] means what it means for full
+/// Newton.
+pub const NEWTON_CONTRACTION: f64 = 0.25;
 
 /// From this Newton iteration on (0-based) the update is halved, which breaks the 2-cycles
 /// that a kink of the valve law (the second stage opening at `dp = pk`) can cause between
@@ -115,44 +130,86 @@ impl DamperStepper {
         let scales: [f64; N] = std::array::from_fn(|i| self.scales[i]);
         let mut s_old: [f64; N] = std::array::from_fn(|i| s[i]);
         let mut iters = 0;
+        // the factorised Newton matrix I − h ∂ṡ/∂s, kept over the iterations and substeps of
+        // this step while the iteration contracts (simplified Newton; made anew at each step:
+        // kept over the steps as well, the kerb strike ran slower, its velocity changing at
+        // every step); None: make a new one
+        let mut newton: Option<DenseLu<N>> = None;
         for k in 0..substeps {
             let xk = x + v * h * f64::from(k + 1);
             let mut s_new = s_old;
             let mut converged = false;
-            // Newton's method; from the NEWTON_DAMPED_FROM-th iteration on the update is
-            // halved (2-cycles at a kink of the valve law)
-            for it in 0..MAX_NEWTON {
+            // the size of the last update applied, for the contraction rate
+            let mut last = f64::INFINITY;
+            // full Newton (a new matrix at every iterate) for the rest of this substep, once a
+            // kept matrix failed the contraction test
+            let mut full = false;
+            // Newton's method; from the NEWTON_DAMPED_FROM-th update on the update is halved
+            // (2-cycles at a kink of the valve law)
+            let mut applied = 0;
+            while applied < MAX_NEWTON {
                 iters += 1;
-                damper.derivatives_and_jacobian(xk, v, &s_new, &mut self.f, &mut self.jac);
+                if full {
+                    newton = None;
+                }
+                let (lu, fresh) = match newton {
+                    Some(lu) => {
+                        damper.derivatives(xk, v, &s_new, &mut self.f);
+                        (lu, false)
+                    }
+                    None => {
+                        damper.derivatives_and_jacobian(xk, v, &s_new, &mut self.f, &mut self.jac);
+                        let a: [[f64; N]; N] = std::array::from_fn(|i| {
+                            std::array::from_fn(|j| {
+                                let id = if i == j { 1.0 } else { 0.0 };
+                                id - h * self.jac.ds_ds[i * N + j]
+                            })
+                        });
+                        let Ok(lu) = DenseLu::factor(a) else {
+                            return Err(SimError::Integrator {
+                                time: t,
+                                reason: "singular Newton matrix in the damper's backward-Euler \
+                                         substep"
+                                    .into(),
+                            });
+                        };
+                        newton = Some(lu);
+                        (lu, true)
+                    }
+                };
                 let mut r: [f64; N] =
                     std::array::from_fn(|i| -(s_new[i] - s_old[i] - h * self.f[i]));
-                let a: [[f64; N]; N] = std::array::from_fn(|i| {
-                    std::array::from_fn(|j| {
-                        let id = if i == j { 1.0 } else { 0.0 };
-                        id - h * self.jac.ds_ds[i * N + j]
-                    })
-                });
-                let Ok(lu) = DenseLu::factor(a) else {
-                    return Err(SimError::Integrator {
-                        time: t,
-                        reason: "singular Newton matrix in the damper's backward-Euler substep"
-                            .into(),
-                    });
-                };
                 lu.solve(&mut r);
-                let lambda = if it < NEWTON_DAMPED_FROM { 1.0 } else { 0.5 };
-                let mut worst = 0.0_f64;
-                for i in 0..N {
-                    s_new[i] += lambda * r[i];
-                    worst = worst.max(r[i].abs() / scales[i]);
-                }
+                let worst = (0..N).fold(0.0_f64, |w, i| w.max(r[i].abs() / scales[i]));
                 if !worst.is_finite() {
                     return Err(SimError::NonFinite {
                         time: t,
                         index: self.state_offset,
                     });
                 }
-                if worst < NEWTON_TOL {
+                if !fresh && worst > NEWTON_CONTRACTION * last {
+                    // the kept matrix no longer contracts the iteration fast enough (a valve
+                    // opened or closed since it was made): drop this update and go on by full
+                    // Newton from the same iterate
+                    full = true;
+                    continue;
+                }
+                let lambda = if applied < NEWTON_DAMPED_FROM {
+                    1.0
+                } else {
+                    0.5
+                };
+                for i in 0..N {
+                    s_new[i] += lambda * r[i];
+                }
+                applied += 1;
+                let rated = last.is_finite();
+                last = worst;
+                // converged: by full Newton, or by a kept matrix whose rate this substep has
+                // measured (a kept matrix's first update of a substep has no rate yet: a
+                // matrix far from the current one can make it small without the iterate
+                // being close)
+                if worst < NEWTON_TOL && (fresh || rated) {
                     converged = true;
                     break;
                 }
