@@ -1192,27 +1192,14 @@ fn report(
             user_rig_verdict(r, RIG_USER_EXACT_RATIO, "Rig as users run it, exact law")
         );
     }
-    if let Some(r) = by("rig_regularized") {
-        let _ = writeln!(
-            w,
-            "{}",
-            best_cvode_verdict(
-                r,
-                RIG_BEST_REGULARIZED_RATIO,
-                "Rig against CVODE at its best, regularised law"
-            )
-        );
-    }
-    if let Some(r) = by("rig_exact") {
-        let _ = writeln!(
-            w,
-            "{}",
-            best_cvode_verdict(
-                r,
-                RIG_BEST_EXACT_RATIO,
-                "Rig against CVODE at its best, exact law"
-            )
-        );
+    for (slug, need, law) in [
+        ("rig_regularized", RIG_BEST_REGULARIZED_RATIO, "regularised"),
+        ("rig_exact", RIG_BEST_EXACT_RATIO, "exact"),
+    ] {
+        if let Some(r) = by(slug) {
+            let what = format!("Rig against CVODE at its best, {law} law");
+            let _ = writeln!(w, "{}", best_cvode_verdict(r, need, &what));
+        }
     }
     {
         let f = |r: &RealTime| sc.duration_s / r.wall.median;
