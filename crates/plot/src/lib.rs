@@ -165,8 +165,10 @@ fn ensure_font() -> Result<(), PlotError> {
 // Styling
 // ---------------------------------------------------------------------------
 
-/// Matplotlib "tab10" palette: distinct, colour-blind-friendly-ish, prints well.
-const PALETTE: [RGBColor; 10] = [
+/// Matplotlib "tab10" palette (distinct, colour-blind-friendly-ish, prints well), then four
+/// dark colours unlike any of it, so that a chart of up to 14 series (the work–precision
+/// diagrams: every method and four CVODE set-ups) repeats no colour.
+const PALETTE: [RGBColor; 14] = [
     RGBColor(0x1f, 0x77, 0xb4), // blue
     RGBColor(0xff, 0x7f, 0x0e), // orange
     RGBColor(0x2c, 0xa0, 0x2c), // green
@@ -177,6 +179,10 @@ const PALETTE: [RGBColor; 10] = [
     RGBColor(0x7f, 0x7f, 0x7f), // grey
     RGBColor(0xbc, 0xbd, 0x22), // olive
     RGBColor(0x17, 0xbe, 0xcf), // cyan
+    RGBColor(0x00, 0x00, 0x00), // black
+    RGBColor(0x8b, 0x00, 0x00), // dark red
+    RGBColor(0x00, 0x5f, 0x5f), // dark teal
+    RGBColor(0xb8, 0x86, 0x0b), // dark gold
 ];
 
 const LINE_WIDTH: u32 = 2;
