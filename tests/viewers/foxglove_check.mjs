@@ -287,14 +287,26 @@ try {
   }
   // the picture at open, then after playing for 2 s (the play button, then pause)
   await page.screenshot({ path: shot.replace(/\.png$/, "_open.png") });
-  const playButton = async () => page.evaluate(() => {
+  // The playback button's title: "Play" when paused, "Pause" while playing. Pressed by its
+  // title, never toggled blindly: a press while the player was still loading (a slow first
+  // open) used to be taken as the start of playback, the next press started it instead of
+  // pausing, and the seeks below then raced the playing cursor to the end of the log.
+  const button = async () => page.evaluate(() => {
     const b = [...document.querySelectorAll("button")].find((e) => /^(Play|Pause)$/.test(e.getAttribute("title") ?? e.getAttribute("aria-label") ?? ""));
-    b?.click();
     return b ? (b.getAttribute("title") ?? b.getAttribute("aria-label")) : null;
   });
-  const pressed = await playButton();
+  const press = async (title) => page.evaluate((title) => {
+    const b = [...document.querySelectorAll("button")].find((e) => (e.getAttribute("title") ?? e.getAttribute("aria-label")) === title);
+    b?.click();
+    return !!b;
+  }, title);
+  await poll("the Play button", button, (b) => b === "Play", { show: (b) => `button ${b}` });
+  const pressed = (await press("Play")) ? "Play" : null;
+  await poll("playback to start (the Pause button)", button, (b) => b === "Pause", { show: (b) => `button ${b}` });
   await sleep(2000);
-  await playButton();
+  // pause (a short log may have reached its end and paused by itself)
+  if ((await button()) === "Pause") await press("Pause");
+  await poll("playback to pause (the Play button)", button, (b) => b === "Play", { show: (b) => `button ${b}` });
   await sleep(1000);
   console.log(`     (played for 2 s with the ${pressed} button: the time field reads ${await page.$eval('[data-testid="PlaybackTime-text"] input', (i) => i.value)})`);
   await page.screenshot({ path: shot.replace(/\.png$/, "_play.png") });

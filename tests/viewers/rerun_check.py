@@ -180,12 +180,13 @@ SIGNALS = {
 PANEL_COLLAPSED = 2
 
 
-def check_log(name, mcap: Path, kind: str, samples: int, dt_s: float):
-    """What both viewers draw, checked on the MCAP log itself (read with rerun's McapReader,
-    not qcar's reader): the road ahead of the wheel in every /scene update, the EUSAMA plate at
-    the plate's height, the course frame-locked, and the run's summary (or its recovered
-    status) as the last /log entry at the last sample."""
-    topics, transforms, logs = mcap_to_rrd.read_log(mcap)
+def check_log(name, log, kind: str, samples: int, dt_s: float):
+    """What both viewers draw, checked on the MCAP log itself (`log`: its topics, transforms
+    and /log entries, read with rerun's McapReader, not qcar's reader): the road ahead of the
+    wheel in every /scene update, the EUSAMA plate at the plate's height, the course
+    frame-locked, and the run's summary (or its recovered status) as the last /log entry at
+    the last sample."""
+    topics, transforms, logs = log
     scene = topics["/scene"]
     rows = scene.rows()
     wheel_x = {int(t): p[0] for t, p in transforms["wheel"]}
@@ -268,6 +269,8 @@ def check_run(qcar: str, scenario: str, out: Path, kind: str, pressures: bool = 
         mcap, resolved = run(qcar, scenario, out)
     rrd = mcap.with_suffix(".rrd")
     counts = mcap_to_rrd.convert(mcap, rrd)
+    # convert verified the log (rerun's reader in a child process); read it once for the checks
+    log = mcap_to_rrd.read_log(mcap, verified=True)
     name = rrd.name
     entities, timelines, views, blueprint_rows = read_recording(rrd)
     rate = resolved["sample_rate_hz"]
@@ -280,7 +283,7 @@ def check_run(qcar: str, scenario: str, out: Path, kind: str, pressures: bool = 
         duration_s = resolved["duration_s"] or resolved["eusama"]["duration_s"]
     samples = round(duration_s * rate) + 1
     decimated = round(duration_s * 10) + 1
-    check_log(name, mcap, kind, samples, dt_s)
+    check_log(name, log, kind, samples, dt_s)
 
     signals = {p for p in SIGNALS if pressures or "/pressure/" not in p}
     expected = {p: ("rerun.archetypes.Scalars", samples) for p in signals}
@@ -349,7 +352,7 @@ def check_run(qcar: str, scenario: str, out: Path, kind: str, pressures: bool = 
         cav = entities["/plots/pressure/cavitation_limit_bar"]["values"]
         check(cav == [0.1, 0.1], f"{name}: cavitation line at 0.1 bar = 10 kPa (is {cav})")
         # the pressures in bar are the log's in Pa / 1e5
-        topics, _, _ = mcap_to_rrd.read_log(mcap)
+        topics = log[0]
         pa_max = float(topics["/damper/state"].field("p_a_pa").max())
         bar_max = max(entities["/plots/pressure/p_a_bar"]["values"])
         check(abs(bar_max - pa_max / 1e5) <= 1e-12 * pa_max, f"{name}: p_A in bar is the log's Pa / 1e5 ({bar_max} vs {pa_max})")
