@@ -265,9 +265,10 @@ fn backward_euler_keeps_a_damper_at_rest_exactly() {
         let it = stepper
             .step(&m, f64::from(n) * 1e-3, 0.05, 0.0, 1e-3, 4, &mut s)
             .unwrap();
-        // the first substep converges at its first update (full Newton), each later one at
-        // its second: the kept matrix's first update of a substep has no rate to trust yet
-        assert_eq!(it, 1 + 2 * 3, "Newton iterations of four substeps at rest");
+        // every substep converges at its first update: at rest the residual is exactly
+        // zero, and so is the update whatever the (non-singular) matrix, so the kept
+        // matrix's first update needs no measured rate to be trusted
+        assert_eq!(it, 4, "Newton iterations of four substeps at rest");
         assert_eq!(s, [p0; 3]);
     }
     // no states, nothing to do

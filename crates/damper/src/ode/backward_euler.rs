@@ -24,12 +24,17 @@ use crate::ode::lu::DenseLu;
 /// [`NEWTON_CONTRACTION`], does not count).
 pub const MAX_NEWTON: u32 = 80;
 
-/// Newton's convergence test: the last update below this fraction of every state's scale
-/// (`Damper::state_scales`; 6e-3 Pa for the twin-tube's p0 = 6e5 Pa). Full Newton converges
-/// quadratically and the simplified iteration at a rate of at most [`NEWTON_CONTRACTION`], so
-/// the error left is below the last update; 1e-10 took 23 % more iterations on
-/// `scenarios/kerb_strike.json` (full Newton) for changes below 1e-10 relative in every
-/// metric.
+/// Newton's convergence test: the error left after an update below this fraction of every
+/// state's scale (`Damper::state_scales`; 6e-3 Pa for the twin-tube's p0 = 6e5 Pa). Full
+/// Newton converges quadratically, so the error left is below its update. The simplified
+/// iteration leaves θ/(1 − θ) times its update (Hairer & Wanner, Solving ODEs II, IV.8), θ
+/// its rate: the larger of the ratio of its last two updates and 0.3 times the rate before,
+/// [`NEWTON_CONTRACTION`] at each new matrix (CVODE's rate estimate `crate`, which keeps a
+/// fast-dying component of the error from hiding a slow one). On
+/// `scenarios/kerb_strike.json` this takes 18 % fewer iterations than the update itself as
+/// the test (19 742 against 23 965), with every metric within 2.9e-9 of full Newton at
+/// 1e-13 (the update: 3.6e-10; the ratio alone, without the memory: 5.3e-7 at 21 % fewer).
+/// 1e-10 took 23 % more iterations on
 pub const NEWTON_TOL: f64 = 1e-8;
 
 /// The largest contraction rate `‖Δs_{k+1}‖ / ‖Δs_k‖` accepted from a kept Newton matrix
@@ -135,6 +140,7 @@ impl DamperStepper {
         // kept over the steps as well, the kerb strike ran slower, its velocity changing at
         // every step); None: make a new one
         let mut newton: Option<DenseLu<N>> = None;
+        let mut rate = NEWTON_CONTRACTION;
         for k in 0..substeps {
             let xk = x + v * h * f64::from(k + 1);
             let mut s_new = s_old;
@@ -174,6 +180,7 @@ impl DamperStepper {
                             });
                         };
                         newton = Some(lu);
+                        rate = NEWTON_CONTRACTION;
                         (lu, true)
                     }
                 };
@@ -203,13 +210,22 @@ impl DamperStepper {
                     s_new[i] += lambda * r[i];
                 }
                 applied += 1;
-                let rated = last.is_finite();
+                // the error left after this update: by full Newton (quadratic) below the
+                // update; by a kept matrix, θ/(1 − θ) times the update, θ the rate estimate
+                // (see NEWTON_TOL); a kept matrix's first update of a substep has no rate yet
+                // (a matrix far from the current one can make it small without the iterate
+                // being close); none after a zero update (a zero residual: the iterate solves
+                // the substep whatever the matrix)
+                let left = if fresh || worst == 0.0 {
+                    worst
+                } else if last.is_finite() {
+                    rate = (0.3 * rate).max(worst / last);
+                    rate / (1.0 - rate) * worst
+                } else {
+                    f64::INFINITY
+                };
                 last = worst;
-                // converged: by full Newton, or by a kept matrix whose rate this substep has
-                // measured (a kept matrix's first update of a substep has no rate yet: a
-                // matrix far from the current one can make it small without the iterate
-                // being close)
-                if worst < NEWTON_TOL && (fresh || rated) {
+                if left < NEWTON_TOL {
                     converged = true;
                     break;
                 }
