@@ -62,7 +62,6 @@ pub const MAX_DAMPER_STATES: usize = 8;
 pub struct DamperStepper {
     n: usize,
     jac: DamperJacobian,
-    f: Vec<f64>,
     scales: Vec<f64>,
     state_offset: usize,
 }
@@ -86,7 +85,6 @@ impl DamperStepper {
         Ok(Self {
             n,
             jac: DamperJacobian::zeros(n),
-            f: vec![0.0; n],
             scales: damper.state_scales(),
             state_offset,
         })
@@ -132,7 +130,10 @@ impl DamperStepper {
         s: &mut [f64],
     ) -> Result<u64, SimError> {
         let h = dt / f64::from(substeps);
-        let scales: [f64; N] = std::array::from_fn(|i| self.scales[i]);
+        // the updates are measured in the state scales (their inverses: a product per state)
+        let inv_scales: [f64; N] = std::array::from_fn(|i| 1.0 / self.scales[i]);
+        // the damper's derivatives ṡ at the current iterate
+        let mut f = [0.0; N];
         let mut s_old: [f64; N] = std::array::from_fn(|i| s[i]);
         let mut iters = 0;
         // the factorised Newton matrix I − h ∂ṡ/∂s, kept over the iterations and substeps of
@@ -160,11 +161,11 @@ impl DamperStepper {
                 }
                 let (lu, fresh) = match newton {
                     Some(lu) => {
-                        damper.derivatives(xk, v, &s_new, &mut self.f);
+                        damper.derivatives(xk, v, &s_new, &mut f);
                         (lu, false)
                     }
                     None => {
-                        damper.derivatives_and_jacobian(xk, v, &s_new, &mut self.f, &mut self.jac);
+                        damper.derivatives_and_jacobian(xk, v, &s_new, &mut f, &mut self.jac);
                         let a: [[f64; N]; N] = std::array::from_fn(|i| {
                             std::array::from_fn(|j| {
                                 let id = if i == j { 1.0 } else { 0.0 };
@@ -184,10 +185,9 @@ impl DamperStepper {
                         (lu, true)
                     }
                 };
-                let mut r: [f64; N] =
-                    std::array::from_fn(|i| -(s_new[i] - s_old[i] - h * self.f[i]));
+                let mut r: [f64; N] = std::array::from_fn(|i| -(s_new[i] - s_old[i] - h * f[i]));
                 lu.solve(&mut r);
-                let worst = (0..N).fold(0.0_f64, |w, i| w.max(r[i].abs() / scales[i]));
+                let worst = (0..N).fold(0.0_f64, |w, i| w.max(r[i].abs() * inv_scales[i]));
                 if !worst.is_finite() {
                     return Err(SimError::NonFinite {
                         time: t,
