@@ -708,7 +708,7 @@ fn bench_kerb(o: &Opts, md: &mut String) -> Result<()> {
         md,
         "Target ≥ 200× real time (round 2): {}. Target ≥ {KERB_TARGET_REAL_TIME:.0}× (issue 29, \
          round 3): {}: it allows {allowed_us:.2} µs per physics step (rapier's contact step, the \
-         damper's four substeps and the metrics), {:.1}× less than the median now; the profile \
+         damper's four substeps and the metrics), {:.2}× less than the median now; the profile \
          of the kerb (Where the time goes) shows what the step is spent on. Load average: {}.\n",
         if rt.median >= 200.0 { "met" } else { "not met" },
         if rt.median >= KERB_TARGET_REAL_TIME {
