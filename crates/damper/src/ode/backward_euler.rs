@@ -34,7 +34,8 @@ pub const MAX_NEWTON: u32 = 80;
 /// `scenarios/kerb_strike.json` this takes 18 % fewer iterations than the update itself as
 /// the test (19 742 against 23 965), with every metric within 2.9e-9 of full Newton at
 /// 1e-13 (the update: 3.6e-10; the ratio alone, without the memory: 5.3e-7 at 21 % fewer).
-/// 1e-10 took 23 % more iterations on
+/// A tolerance of 1e-10 took 23 % more iterations on the kerb strike (full Newton) for
+/// changes below 1e-10 relative in every metric.
 pub const NEWTON_TOL: f64 = 1e-8;
 
 /// The largest contraction rate `‖Δs_{k+1}‖ / ‖Δs_k‖` accepted from a kept Newton matrix
