@@ -3,7 +3,7 @@
 //! the serialised field names, the pressure states and the cavitation limit, the method
 //! names of the scenario format, and the backward-Euler damper stepper.
 
-use damper::ode::{DamperStepper, Ivp, Method, OdeSystem, SolverOptions, solve};
+use damper::ode::{DamperStepper, HeldStroke, Ivp, Method, OdeSystem, SolverOptions, solve};
 use damper::{
     CANONICAL_NAMES, CAVITATION_PA, Damper, DamperJacobian, Linear, OrificeLaw, PiecewiseLinear,
     SimError, TwinTube, TwinTubeParams,
@@ -263,7 +263,17 @@ fn backward_euler_keeps_a_damper_at_rest_exactly() {
     let mut s = [p0; 3];
     for n in 0..100 {
         let it = stepper
-            .step(&m, f64::from(n) * 1e-3, 0.05, 0.0, 1e-3, 4, &mut s)
+            .step(
+                &m,
+                &HeldStroke {
+                    t: f64::from(n) * 1e-3,
+                    x: 0.05,
+                    v: 0.0,
+                    dt: 1e-3,
+                    substeps: 4,
+                },
+                &mut s,
+            )
             .unwrap();
         // every substep converges at its first update: at rest the residual is exactly
         // zero, and so is the update whatever the (non-singular) matrix, so the kept
@@ -275,7 +285,21 @@ fn backward_euler_keeps_a_damper_at_rest_exactly() {
     let l = Linear::new(1000.0).unwrap();
     let mut none: [f64; 0] = [];
     let mut st = DamperStepper::new(&l, 4).unwrap();
-    assert_eq!(st.step(&l, 0.0, 0.0, 1.0, 1e-3, 4, &mut none).unwrap(), 0);
+    assert_eq!(
+        st.step(
+            &l,
+            &HeldStroke {
+                t: 0.0,
+                x: 0.0,
+                v: 1.0,
+                dt: 1e-3,
+                substeps: 4
+            },
+            &mut none
+        )
+        .unwrap(),
+        0
+    );
 }
 
 /// The twin-tube's states under the stroke `x = x0 + v t`.
@@ -328,7 +352,19 @@ fn backward_euler_converges_to_the_ode_solution_at_first_order() {
         .iter()
         .map(|&sub| {
             let mut s = [p0; 3];
-            stepper.step(&m, 0.0, x0, v, dt, sub, &mut s).unwrap();
+            stepper
+                .step(
+                    &m,
+                    &HeldStroke {
+                        t: 0.0,
+                        x: x0,
+                        v,
+                        dt,
+                        substeps: sub,
+                    },
+                    &mut s,
+                )
+                .unwrap();
             (0..3).map(|i| (s[i] - exact[i]).abs()).fold(0.0, f64::max)
         })
         .collect();
@@ -344,7 +380,17 @@ fn backward_euler_reports_where_it_fails() {
     let mut stepper = DamperStepper::new(&m, 4).unwrap();
     let mut s = [f64::NAN; 3];
     let e = stepper
-        .step(&m, 0.5, 0.0, 0.1, 1e-3, 1, &mut s)
+        .step(
+            &m,
+            &HeldStroke {
+                t: 0.5,
+                x: 0.0,
+                v: 0.1,
+                dt: 1e-3,
+                substeps: 1,
+            },
+            &mut s,
+        )
         .unwrap_err();
     assert!(
         matches!(

@@ -89,7 +89,7 @@
 //! 1 ms step puts the peak body acceleration 0.45 % and the peak tyre force 0.05 % from the
 //! converged values (linear damper; twin-tube 0.34 % and 0.02 %).
 
-use damper::ode::{DamperStepper, SolverStats};
+use damper::ode::{DamperStepper, HeldStroke, SolverStats};
 use damper::{Cancel, Damper, InvalidValue, SimError};
 use rapier3d_f64::parry::query;
 use rapier3d_f64::prelude::*;
@@ -735,15 +735,14 @@ pub fn simulate_obstacles(
             }
             let tyre = world.tyre_force(kt, ct);
             s_next.copy_from_slice(&s);
-            stats.newton_iterations += stepper.step(
-                damper,
+            let held = HeldStroke {
                 t,
-                stroke,
-                stroke_velocity,
+                x: stroke,
+                v: stroke_velocity,
                 dt,
-                settings.damper_substeps,
-                &mut s_next,
-            )?;
+                substeps: settings.damper_substeps,
+            };
+            stats.newton_iterations += stepper.step(damper, &held, &mut s_next)?;
             let f_damper = damper.force(stroke + stroke_velocity * dt, stroke_velocity, &s_next);
             let forces = suspension::forces(p, travel, f_damper);
             let (a_s, a_u) = suspension::accelerations(p, forces.dynamic, tyre.fy - static_load);

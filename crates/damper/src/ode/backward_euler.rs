@@ -55,6 +55,23 @@ pub const NEWTON_DAMPED_FROM: u32 = 10;
 /// sized at compile time, like the native Rosenbrock methods' (the twin-tube has 3).
 pub const MAX_DAMPER_STATES: usize = 8;
 
+/// One physics step of the stroke as [`DamperStepper::step`] holds it: from time `t` the
+/// stroke starts at `x` and moves at the velocity `v`, held over `dt`, in `substeps`
+/// backward-Euler substeps (`x_{k+1} = x + v (k+1) dt / substeps`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HeldStroke {
+    /// Time of the step's start [s] (named by the errors).
+    pub t: f64,
+    /// Stroke at the step's start [m].
+    pub x: f64,
+    /// Stroke velocity, held over the step [m/s].
+    pub v: f64,
+    /// Step [s], > 0.
+    pub dt: f64,
+    /// Backward-Euler substeps of the step, ≥ 1.
+    pub substeps: u32,
+}
+
 /// The damper's states over one physics step: `m` backward-Euler substeps of
 /// `s_{k+1} = s_k + h ṡ(x_{k+1}, v, s_{k+1})`, `h = Δt / m`, `x_{k+1} = x_n + v (k+1) h`, each
 /// by Newton's method on `(I − h ∂ṡ/∂s) Δs = −r`, with [`DenseLu`] on stack arrays (see the
@@ -91,26 +108,20 @@ impl DamperStepper {
         })
     }
 
-    /// Advances `s` over `dt` [s] in `substeps` backward-Euler substeps from stroke `x` [m]
-    /// with velocity `v` [m/s] held; returns the Newton iterations used. `t` [s] is the time
-    /// of the step start, for the errors: a singular Newton matrix, a non-finite update, or
-    /// no convergence in [`MAX_NEWTON`] iterations.
-    #[allow(clippy::too_many_arguments)]
+    /// Advances `s` over one step of the held motion `m` (its `substeps` backward-Euler
+    /// substeps); returns the Newton iterations used. The errors name `m.t`: a singular
+    /// Newton matrix, a non-finite update, or no convergence in [`MAX_NEWTON`] iterations.
     pub fn step(
         &mut self,
         damper: &dyn Damper,
-        t: f64,
-        x: f64,
-        v: f64,
-        dt: f64,
-        substeps: u32,
+        m: &HeldStroke,
         s: &mut [f64],
     ) -> Result<u64, SimError> {
         macro_rules! sized {
             ($($n:literal)*) => {
                 match self.n {
                     0 => Ok(0),
-                    $($n => self.step_n::<$n>(damper, t, x, v, dt, substeps, s),)*
+                    $($n => self.step_n::<$n>(damper, m, s),)*
                     _ => unreachable!("checked in DamperStepper::new"),
                 }
             };
@@ -119,17 +130,19 @@ impl DamperStepper {
     }
 
     /// [`DamperStepper::step`] for a damper of `N` states.
-    #[allow(clippy::too_many_arguments)]
     fn step_n<const N: usize>(
         &mut self,
         damper: &dyn Damper,
-        t: f64,
-        x: f64,
-        v: f64,
-        dt: f64,
-        substeps: u32,
+        m: &HeldStroke,
         s: &mut [f64],
     ) -> Result<u64, SimError> {
+        let HeldStroke {
+            t,
+            x,
+            v,
+            dt,
+            substeps,
+        } = *m;
         let h = dt / f64::from(substeps);
         // the updates are measured in the state scales (their inverses: a product per state)
         let inv_scales: [f64; N] = std::array::from_fn(|i| 1.0 / self.scales[i]);

@@ -32,7 +32,7 @@ pub mod rosenbrock;
 pub mod stats;
 pub mod system;
 
-pub use backward_euler::DamperStepper;
+pub use backward_euler::{DamperStepper, HeldStroke};
 pub use driver::{Sink, Stepper, drive};
 pub use lu::{DenseLu, SingularMatrix};
 pub use method::{Method, ParseMethodError};

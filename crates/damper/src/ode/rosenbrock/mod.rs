@@ -125,21 +125,26 @@ fn root(x: f64, p: u32) -> f64 {
     }
 }
 
-/// Weighted RMS norm `sqrt(mean((v_i / sk_i)²))`, `sk_i = atol_i + rtol · max(|a_i|, |b_i|)`.
-#[inline]
-fn error_norm<const N: usize>(
-    v: &[f64; N],
-    a: &[f64; N],
-    b: &[f64; N],
-    atol: &[f64; N],
+/// The tolerances of one integration: per state the absolute `atol` (in the state's unit)
+/// and the relative `rtol` [–].
+#[derive(Debug, Clone, Copy)]
+struct Tolerances<const N: usize> {
+    atol: [f64; N],
     rtol: f64,
-) -> f64 {
-    let mut sum = 0.0;
-    for i in 0..N {
-        let e = v[i] / (atol[i] + rtol * a[i].abs().max(b[i].abs()));
-        sum += e * e;
+}
+
+impl<const N: usize> Tolerances<N> {
+    /// Weighted RMS norm `sqrt(mean((v_i / sk_i)²))`, `sk_i = atol_i + rtol · max(|a_i|,
+    /// |b_i|)`.
+    #[inline]
+    fn norm(&self, v: &[f64; N], a: &[f64; N], b: &[f64; N]) -> f64 {
+        let mut sum = 0.0;
+        for i in 0..N {
+            let e = v[i] / (self.atol[i] + self.rtol * a[i].abs().max(b[i].abs()));
+            sum += e * e;
+        }
+        (sum / N as f64).sqrt()
     }
-    (sum / N as f64).sqrt()
 }
 
 /// Work arrays of one integration, on the stack: nothing is allocated while stepping.
@@ -185,8 +190,7 @@ impl<const N: usize> Work<N> {
 pub struct Rosenbrock<'a, S: OdeSystem + ?Sized, const N: usize> {
     tab: &'static Tableau,
     system: &'a S,
-    rtol: f64,
-    atol: [f64; N],
+    tol: Tolerances<N>,
     /// `min(max_step, t_end − t0)` [s].
     h_max: f64,
     t_end: f64,
@@ -230,20 +234,21 @@ impl<'a, S: OdeSystem + ?Sized, const N: usize> Rosenbrock<'a, S, N> {
         atol: &[f64],
         options: &SolverOptions,
     ) -> Self {
-        let rtol = options.rtol;
-        let atol: [f64; N] = std::array::from_fn(|i| atol[i]);
+        let tol = Tolerances {
+            atol: std::array::from_fn(|i| atol[i]),
+            rtol: options.rtol,
+        };
         let h_max = options.max_step.unwrap_or(f64::INFINITY).min(t_end - t0);
         let mut st = SolverStats::default();
         let mut w = Work::<N>::new();
         w.y.copy_from_slice(y0);
         system.rhs(t0, &w.y, &mut w.f0);
         st.rhs_evals += 1;
-        let h = initial_step(system, t0, &mut w, &atol, rtol, h_max, tab.order, &mut st);
+        let h = initial_step(system, t0, &mut w, &tol, h_max, tab.order, &mut st);
         Self {
             tab,
             system,
-            rtol,
-            atol,
+            tol,
             h_max,
             t_end,
             max_steps: options.max_steps,
@@ -279,15 +284,9 @@ impl<S: OdeSystem + ?Sized, const N: usize> Stepper for Rosenbrock<'_, S, N> {
     }
 
     fn step(&mut self, next_output: Option<f64>) -> Result<(), SimError> {
-        let (tab, system, rtol, h_max, t_end, order) = (
-            self.tab,
-            self.system,
-            self.rtol,
-            self.h_max,
-            self.t_end,
-            self.order,
-        );
-        let atol = &self.atol;
+        let (tab, system, h_max, t_end, order) =
+            (self.tab, self.system, self.h_max, self.t_end, self.order);
+        let tol = &self.tol;
         let st = &mut self.st;
         let w = &mut self.w;
         let t = self.t;
@@ -355,7 +354,7 @@ impl<S: OdeSystem + ?Sized, const N: usize> Stepper for Rosenbrock<'_, S, N> {
 
             let ok = attempt(tab, system, t, h, w, st);
             let err = if ok {
-                error_norm(&w.u[tab.stages - 1], &w.y, &w.y_new, atol, rtol)
+                tol.norm(&w.u[tab.stages - 1], &w.y, &w.y_new)
             } else {
                 f64::NAN
             };
@@ -374,8 +373,13 @@ impl<S: OdeSystem + ?Sized, const N: usize> Stepper for Rosenbrock<'_, S, N> {
                 st.rejected_steps += 1;
                 st.kink_retries_rejected += u64::from(kink_retry);
                 self.rejected_last = true;
-                let kink =
-                    kinks.at_rejection(tab, system, t, h, w, st, &mut g0, retries_left > 0, false);
+                let rejected = RejectedAttempt {
+                    t,
+                    h,
+                    may_retry: retries_left > 0,
+                    dense_ready: false,
+                };
+                let kink = kinks.at_rejection(tab, system, rejected, w, st, &mut g0);
                 h = retry_step(kink, h, fac, &mut kink_retry, &mut retries_left);
                 continue;
             }
@@ -383,14 +387,18 @@ impl<S: OdeSystem + ?Sized, const N: usize> Stepper for Rosenbrock<'_, S, N> {
             dense_coefficients(tab, w);
             let output_inside = next_output.is_some_and(|to| to < t + h);
             if output_inside {
-                let e = dense_error(system, t, h, w, atol, rtol, st);
+                let e = dense_error(system, t, h, w, tol, st);
                 if e > 1.0 {
                     st.rejected_steps += 1;
                     st.kink_retries_rejected += u64::from(kink_retry);
                     self.rejected_last = true;
-                    let may_retry = retries_left > 0;
-                    let kink =
-                        kinks.at_rejection(tab, system, t, h, w, st, &mut g0, may_retry, true);
+                    let rejected = RejectedAttempt {
+                        t,
+                        h,
+                        may_retry: retries_left > 0,
+                        dense_ready: true,
+                    };
+                    let kink = kinks.at_rejection(tab, system, rejected, w, st, &mut g0);
                     let fac_e = (root(e, order) / SAFETY).clamp(1.0 / GROW_MAX, 1.0 / SHRINK_MIN);
                     h = retry_step(kink, h, fac_e, &mut kink_retry, &mut retries_left);
                     continue;
@@ -508,6 +516,18 @@ fn retry_step(
     }
 }
 
+/// A rejected attempt as [`Kinks::at_rejection`] reads it.
+#[derive(Debug, Clone, Copy)]
+struct RejectedAttempt {
+    /// Its start [s] and step [s].
+    t: f64,
+    h: f64,
+    /// Whether a retry to a kink inside it may still be made.
+    may_retry: bool,
+    /// Whether the attempt's dense-output coefficients are in the work arrays.
+    dense_ready: bool,
+}
+
 /// What the stepper does about the system's switching functions.
 struct Kinks {
     /// How many the system has.
@@ -517,26 +537,28 @@ struct Kinks {
 }
 
 impl Kinks {
-    /// At a rejected attempt `(t, h)` (stages and `w.y_new` in `w`; the dense coefficients
-    /// too if `dense_ready`): counts it in `rejected_at_kinks` if a switching function
-    /// changed sign over it, and, when kinks are located and `may_retry`, returns the step to
+    /// At the rejected attempt `a` (stages and `w.y_new` in `w`; the dense coefficients too
+    /// if `a.dense_ready`): counts it in `rejected_at_kinks` if a switching function changed
+    /// sign over it, and, when kinks are located and `a.may_retry`, returns the step to
     /// retry: to just past a sign change on the attempt's dense output (the first, unless a
     /// function changes sign twice inside it), bracketed by bisection to [`KINK_TOL`] of the
     /// step; `None` for a change within [`KINK_EDGE`] of either end.
-    /// `g0` caches the switching functions at `(t, w.y)`.
-    #[allow(clippy::too_many_arguments)]
+    /// `g0` caches the switching functions at `(a.t, w.y)`.
     fn at_rejection<const N: usize, S: OdeSystem + ?Sized>(
         &self,
         tab: &Tableau,
         system: &S,
-        t: f64,
-        h: f64,
+        a: RejectedAttempt,
         w: &mut Work<N>,
         st: &mut SolverStats,
         g0: &mut Option<[f64; MAX_SWITCHING]>,
-        may_retry: bool,
-        dense_ready: bool,
     ) -> Option<f64> {
+        let RejectedAttempt {
+            t,
+            h,
+            may_retry,
+            dense_ready,
+        } = a;
         let n = self.n;
         if n == 0 || !w.y_new.iter().all(|v| v.is_finite()) {
             return None;
@@ -622,8 +644,7 @@ fn dense_error<const N: usize, S: OdeSystem + ?Sized>(
     t: f64,
     h: f64,
     w: &mut Work<N>,
-    atol: &[f64; N],
-    rtol: f64,
+    tol: &Tolerances<N>,
     st: &mut SolverStats,
 ) -> f64 {
     // y(θ) = y₀ + θ (Δ + (1 − θ) K(θ)), K(θ) = K₁ + θ K₂ + θ² K₃, Δ = y₁ − y₀; at θ = ½:
@@ -643,7 +664,7 @@ fn dense_error<const N: usize, S: OdeSystem + ?Sized>(
         r[i] = f[i] - r[i];
     }
     w.lu.solve(&mut r);
-    error_norm(&r, &w.y, &y_mid, atol, rtol)
+    tol.norm(&r, &w.y, &y_mid)
 }
 
 /// One step of size `h` from `(t, w.y)` with `w.f0`, `w.jac`, `w.f_t` of that point: fills
@@ -706,26 +727,18 @@ fn attempt<const N: usize, S: OdeSystem + ?Sized>(
 /// Starting step after Hairer, Nørsett & Wanner, *Solving ODEs I*, Sect. II.4: the step for
 /// which an explicit Euler step would make a local error of 1 % of the tolerance, with one
 /// extra right-hand side, capped by `h_max`.
-#[allow(clippy::too_many_arguments)]
 fn initial_step<const N: usize, S: OdeSystem + ?Sized>(
     system: &S,
     t: f64,
     w: &mut Work<N>,
-    atol: &[f64; N],
-    rtol: f64,
+    tol: &Tolerances<N>,
     h_max: f64,
     order: u32,
     st: &mut SolverStats,
 ) -> f64 {
+    // the norm of the step error with the state at the start on both sides
     let y = w.y;
-    let norm = |v: &[f64; N]| {
-        let mut s = 0.0;
-        for i in 0..N {
-            let e = v[i] / (atol[i] + rtol * y[i].abs());
-            s += e * e;
-        }
-        (s / N as f64).sqrt()
-    };
+    let norm = |v: &[f64; N]| tol.norm(v, &y, &y);
     let d0 = norm(&w.y);
     let d1 = norm(&w.f0);
     let h0 = if d0 < 1e-5 || d1 < 1e-5 {
