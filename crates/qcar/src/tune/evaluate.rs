@@ -73,30 +73,72 @@ pub fn interrupted_error(e: &str) -> bool {
     e.contains(": not run: the batch was interrupted") || e.contains(": interrupted by ")
 }
 
+/// Why a damper's evaluation failed: the text of its `error` in `evaluations.csv` and the
+/// checkpoint.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum MeasureError {
+    /// Not one result row per scenario of the study.
+    #[error("{rows} result rows for {scenarios} scenarios")]
+    RowCount {
+        /// The rows given.
+        rows: usize,
+        /// The study's scenarios.
+        scenarios: usize,
+    },
+    /// A run of the damper failed.
+    #[error("scenario `{label}`: {error}")]
+    RunFailed {
+        /// The scenario's label in the study.
+        label: String,
+        /// The run's error, as its row records it.
+        error: String,
+    },
+    /// A row with neither metrics nor error.
+    #[error("scenario `{label}`: no metrics")]
+    NoMetrics {
+        /// The scenario's label in the study.
+        label: String,
+    },
+    /// A metric the study reads that the run does not have (or that is not finite).
+    #[error("scenario `{label}`: metric `{metric}` is not defined for this run")]
+    Undefined {
+        /// The scenario's label in the study.
+        label: String,
+        /// The metric's key.
+        metric: &'static str,
+    },
+}
+
 /// The objectives, constraint values and violation of damper `k` from its rows (one per
 /// scenario, in the study's order), or why it failed.
-pub fn measure(study: &Study, rows: &[Row]) -> Result<(Vec<f64>, Vec<f64>, f64), String> {
+pub fn measure(study: &Study, rows: &[Row]) -> Result<(Vec<f64>, Vec<f64>, f64), MeasureError> {
     let n = study.scenarios.len();
     if rows.len() != n {
-        return Err(format!("{} result rows for {n} scenarios", rows.len()));
+        return Err(MeasureError::RowCount {
+            rows: rows.len(),
+            scenarios: n,
+        });
     }
     for (row, s) in rows.iter().zip(&study.runs) {
         if let Some(e) = &row.error {
-            return Err(format!("scenario `{}`: {e}", s.label));
+            return Err(MeasureError::RunFailed {
+                label: s.label.clone(),
+                error: e.clone(),
+            });
         }
     }
-    let value = |s: usize, m: qcar_core::metrics::keys::Metric| -> Result<f64, String> {
+    let value = |s: usize, m: qcar_core::metrics::keys::Metric| -> Result<f64, MeasureError> {
+        let label = || study.runs[s].label.clone();
         let outcome = rows[s]
             .metrics
             .as_ref()
-            .ok_or_else(|| format!("scenario `{}`: no metrics", study.runs[s].label))?;
+            .ok_or_else(|| MeasureError::NoMetrics { label: label() })?;
         match m.value(outcome) {
             Some(v) if v.is_finite() => Ok(v),
-            _ => Err(format!(
-                "scenario `{}`: metric `{}` is not defined for this run",
-                study.runs[s].label,
-                m.key()
-            )),
+            _ => Err(MeasureError::Undefined {
+                label: label(),
+                metric: m.key(),
+            }),
         }
     };
     let mut objectives = Vec::with_capacity(study.objectives.len());
@@ -158,8 +200,8 @@ fn is_pressure(m: qcar_core::metrics::keys::Metric) -> bool {
 /// A bound's worst value over its scenarios and its violation there.
 fn bound_violation(
     c: &Bound,
-    value: impl Fn(usize) -> Result<f64, String>,
-) -> Result<(f64, f64), String> {
+    value: impl Fn(usize) -> Result<f64, MeasureError>,
+) -> Result<(f64, f64), MeasureError> {
     let norm = |b: f64| if b == 0.0 { 1.0 } else { b.abs() };
     let mut worst: Option<(f64, f64)> = None; // (value, how far out)
     let mut violation = 0.0;

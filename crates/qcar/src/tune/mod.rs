@@ -420,7 +420,7 @@ fn evaluate_in_process(
                 let (objectives, constraints, violation, error) =
                     match evaluate::measure(study, &rows[k * s..(k + 1) * s]) {
                         Ok((o, c, viol)) => (o, c, viol, None),
-                        Err(e) => (Vec::new(), Vec::new(), 0.0, Some(e)),
+                        Err(e) => (Vec::new(), Vec::new(), 0.0, Some(e.to_string())),
                     };
                 evaluate::Evaluation {
                     id: p.id,

@@ -37,6 +37,149 @@ use serde::{Deserialize, Serialize};
 
 use super::front::{Evaluated, crowding_distance, non_dominated_sort};
 
+/// What the optimiser refuses: a setting, a point, a result or a checkpoint, each with the
+/// value that is wrong and what is allowed. On any of them the state is unchanged.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum Nsga2Error {
+    /// A setting (or the number of variables or objectives) out of its range.
+    #[error("{field} must be {allowed}, got {value}")]
+    Setting {
+        /// The setting, e.g. `population`.
+        field: &'static str,
+        /// Its value as given.
+        value: String,
+        /// What is allowed, e.g. `even and in 4..=10000`.
+        allowed: String,
+    },
+    /// An initial point or a checkpoint's parent that is no design point.
+    #[error("{role} {index}: {problem}")]
+    Point {
+        /// What the item is: `initial point`, `checkpoint parent`, `evaluation`.
+        role: &'static str,
+        /// Its index (0-based).
+        index: usize,
+        /// What is wrong with it.
+        problem: PointProblem,
+    },
+    /// An evaluation or a checkpoint's parent whose objectives or violation are not valid.
+    #[error("{role} {index}: {problem}")]
+    Result {
+        /// What the item is: `initial point`, `checkpoint parent`, `evaluation`.
+        role: &'static str,
+        /// Its index (0-based).
+        index: usize,
+        /// What is wrong with it.
+        problem: ResultProblem,
+    },
+    /// More initial points than the population.
+    #[error("{given} initial points given, at most population = {population} allowed")]
+    TooManyInitial {
+        /// How many were given.
+        given: usize,
+        /// The population.
+        population: usize,
+    },
+    /// A checkpoint whose parents are not a population.
+    #[error("checkpoint of generation {generation} must hold {expected} parents, it holds {held}")]
+    CheckpointParents {
+        /// The generation (0-based).
+        generation: u64,
+        /// How many are expected.
+        expected: usize,
+        /// How many it holds.
+        held: usize,
+    },
+    /// Results for another generation's candidates.
+    #[error(
+        "generation {generation} has {expected} candidates, {given} were given (results of \
+         another generation?)"
+    )]
+    CandidateCount {
+        /// The generation (0-based).
+        generation: u64,
+        /// How many are expected.
+        expected: usize,
+        /// How many were given.
+        given: usize,
+    },
+    /// A candidate the generation did not ask for.
+    #[error(
+        "candidate {index} is not the one generation {generation} asked for (results of \
+         another generation or run?)"
+    )]
+    NotAsked {
+        /// The candidate (0-based).
+        index: usize,
+        /// The generation (0-based).
+        generation: u64,
+    },
+    /// Not one evaluation per candidate.
+    #[error("{given} evaluations given for {candidates} candidates")]
+    EvaluationCount {
+        /// How many were given.
+        given: usize,
+        /// The number of candidates.
+        candidates: usize,
+    },
+    /// An evaluation of another candidate at this place.
+    #[error("evaluation {index}: its x is not candidate {index} (results out of order?)")]
+    OutOfOrder {
+        /// The evaluation (0-based).
+        index: usize,
+    },
+    /// The generation counter at its largest value.
+    #[error("generation counter overflow")]
+    GenerationOverflow,
+}
+
+/// Why a point is no design point (`n_var` values in [0, 1]).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PointProblem {
+    /// Not `n_var` values.
+    #[error("has {got} variables, expected {expected}")]
+    Variables {
+        /// How many it has.
+        got: usize,
+        /// `n_var`.
+        expected: usize,
+    },
+    /// A value outside [0, 1].
+    #[error("variable {variable} is {value}, outside [0, 1]")]
+    OutOfRange {
+        /// The variable (0-based).
+        variable: usize,
+        /// Its value.
+        value: f64,
+    },
+}
+
+/// Why a result of a candidate that did not fail is not valid.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ResultProblem {
+    /// Not one value per objective.
+    #[error("{got} objectives, expected {expected}")]
+    Objectives {
+        /// How many it has.
+        got: usize,
+        /// The number of objectives.
+        expected: usize,
+    },
+    /// An objective that is not finite.
+    #[error("objective {objective} is {value} (not finite; mark the evaluation failed instead)")]
+    NotFinite {
+        /// The objective (0-based).
+        objective: usize,
+        /// Its value.
+        value: f64,
+    },
+    /// A violation that is negative or not finite.
+    #[error("violation is {value}, must be finite and ≥ 0")]
+    Violation {
+        /// Its value.
+        value: f64,
+    },
+}
+
 /// The largest number of objectives accepted.
 pub const MAX_OBJECTIVES: usize = 32;
 
@@ -77,34 +220,42 @@ impl Default for Settings {
 impl Settings {
     /// Checks every field, and the number of variables `n_var` (1..=64), with a message naming
     /// the field and its allowed range.
-    pub fn validate(&self, n_var: usize) -> Result<(), String> {
+    pub fn validate(&self, n_var: usize) -> Result<(), Nsga2Error> {
+        let setting = |field, value: String, allowed: &str| Nsga2Error::Setting {
+            field,
+            value,
+            allowed: allowed.to_string(),
+        };
         if !(1..=64).contains(&n_var) {
-            return Err(format!(
-                "number of variables must be in 1..=64, got {n_var}"
+            return Err(setting(
+                "number of variables",
+                n_var.to_string(),
+                "in 1..=64",
             ));
         }
         if !(4..=10_000).contains(&self.population) || !self.population.is_multiple_of(2) {
-            return Err(format!(
-                "population must be even and in 4..=10000, got {}",
-                self.population
+            return Err(setting(
+                "population",
+                self.population.to_string(),
+                "even and in 4..=10000",
             ));
         }
-        let probability = |name: &str, p: f64| {
+        let probability = |field, p: f64| {
             if (0.0..=1.0).contains(&p) {
                 Ok(())
             } else {
-                Err(format!("{name} must be in [0, 1], got {p}"))
+                Err(setting(field, p.to_string(), "in [0, 1]"))
             }
         };
         probability("crossover_probability", self.crossover_probability)?;
         if let Some(p) = self.mutation_probability {
             probability("mutation_probability", p)?;
         }
-        let eta = |name: &str, e: f64| {
+        let eta = |field, e: f64| {
             if (0.0..=1000.0).contains(&e) {
                 Ok(())
             } else {
-                Err(format!("{name} must be finite and in [0, 1000], got {e}"))
+                Err(setting(field, e.to_string(), "finite and in [0, 1000]"))
             }
         };
         eta("crossover_eta", self.crossover_eta)?;
@@ -145,9 +296,9 @@ struct State {
 }
 
 impl TryFrom<State> for Nsga2 {
-    type Error = String;
+    type Error = Nsga2Error;
 
-    fn try_from(s: State) -> Result<Self, String> {
+    fn try_from(s: State) -> Result<Self, Nsga2Error> {
         let mut nsga = Nsga2::new(s.settings, s.n_var, s.n_obj, s.initial)?;
         let expected = if s.generation == 0 {
             0
@@ -155,16 +306,23 @@ impl TryFrom<State> for Nsga2 {
             nsga.settings.population
         };
         if s.parents.len() != expected {
-            return Err(format!(
-                "checkpoint of generation {} must hold {expected} parents, it holds {}",
-                s.generation,
-                s.parents.len()
-            ));
+            return Err(Nsga2Error::CheckpointParents {
+                generation: s.generation,
+                expected,
+                held: s.parents.len(),
+            });
         }
         for (i, p) in s.parents.iter().enumerate() {
-            check_point(&p.x, nsga.n_var).map_err(|e| format!("checkpoint parent {i}: {e}"))?;
-            nsga.check_result(p)
-                .map_err(|e| format!("checkpoint parent {i}: {e}"))?;
+            check_point(&p.x, nsga.n_var).map_err(|problem| Nsga2Error::Point {
+                role: "checkpoint parent",
+                index: i,
+                problem,
+            })?;
+            nsga.check_result(p).map_err(|problem| Nsga2Error::Result {
+                role: "checkpoint parent",
+                index: i,
+                problem,
+            })?;
         }
         nsga.generation = s.generation;
         nsga.parents = s.parents;
@@ -173,12 +331,18 @@ impl TryFrom<State> for Nsga2 {
 }
 
 /// A design point: `n_var` finite values in [0,1].
-fn check_point(x: &[f64], n_var: usize) -> Result<(), String> {
+fn check_point(x: &[f64], n_var: usize) -> Result<(), PointProblem> {
     if x.len() != n_var {
-        return Err(format!("has {} variables, expected {n_var}", x.len()));
+        return Err(PointProblem::Variables {
+            got: x.len(),
+            expected: n_var,
+        });
     }
     match x.iter().position(|v| !(0.0..=1.0).contains(v)) {
-        Some(j) => Err(format!("variable {j} is {}, outside [0, 1]", x[j])),
+        Some(j) => Err(PointProblem::OutOfRange {
+            variable: j,
+            value: x[j],
+        }),
         None => Ok(()),
     }
 }
@@ -213,22 +377,27 @@ impl Nsga2 {
         n_var: usize,
         n_obj: usize,
         initial: Vec<Vec<f64>>,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, Nsga2Error> {
         settings.validate(n_var)?;
         if !(1..=MAX_OBJECTIVES).contains(&n_obj) {
-            return Err(format!(
-                "number of objectives must be in 1..={MAX_OBJECTIVES}, got {n_obj}"
-            ));
+            return Err(Nsga2Error::Setting {
+                field: "number of objectives",
+                value: n_obj.to_string(),
+                allowed: format!("in 1..={MAX_OBJECTIVES}"),
+            });
         }
         if initial.len() > settings.population {
-            return Err(format!(
-                "{} initial points given, at most population = {} allowed",
-                initial.len(),
-                settings.population
-            ));
+            return Err(Nsga2Error::TooManyInitial {
+                given: initial.len(),
+                population: settings.population,
+            });
         }
         for (i, x) in initial.iter().enumerate() {
-            check_point(x, n_var).map_err(|e| format!("initial point {i} {e}"))?;
+            check_point(x, n_var).map_err(|problem| Nsga2Error::Point {
+                role: "initial point",
+                index: i,
+                problem,
+            })?;
         }
         Ok(Self {
             settings,
@@ -336,43 +505,41 @@ impl Nsga2 {
         &mut self,
         candidates: &[Vec<f64>],
         evaluated: Vec<Evaluated>,
-    ) -> Result<(), String> {
+    ) -> Result<(), Nsga2Error> {
         let expected = self.ask();
         if candidates.len() != expected.len() {
-            return Err(format!(
-                "generation {} has {} candidates, {} were given (results of another generation?)",
-                self.generation,
-                expected.len(),
-                candidates.len()
-            ));
+            return Err(Nsga2Error::CandidateCount {
+                generation: self.generation,
+                expected: expected.len(),
+                given: candidates.len(),
+            });
         }
         if let Some(i) = (0..expected.len()).find(|&i| !same_bits(&candidates[i], &expected[i])) {
-            return Err(format!(
-                "candidate {i} is not the one generation {} asked for (results of another \
-                 generation or run?)",
-                self.generation
-            ));
+            return Err(Nsga2Error::NotAsked {
+                index: i,
+                generation: self.generation,
+            });
         }
         if evaluated.len() != candidates.len() {
-            return Err(format!(
-                "{} evaluations given for {} candidates",
-                evaluated.len(),
-                candidates.len()
-            ));
+            return Err(Nsga2Error::EvaluationCount {
+                given: evaluated.len(),
+                candidates: candidates.len(),
+            });
         }
         for (i, e) in evaluated.iter().enumerate() {
             if !same_bits(&e.x, &candidates[i]) {
-                return Err(format!(
-                    "evaluation {i}: its x is not candidate {i} (results out of order?)"
-                ));
+                return Err(Nsga2Error::OutOfOrder { index: i });
             }
-            self.check_result(e)
-                .map_err(|msg| format!("evaluation {i}: {msg}"))?;
+            self.check_result(e).map_err(|problem| Nsga2Error::Result {
+                role: "evaluation",
+                index: i,
+                problem,
+            })?;
         }
         let next_generation = self
             .generation
             .checked_add(1)
-            .ok_or_else(|| "generation counter overflow".to_string())?;
+            .ok_or(Nsga2Error::GenerationOverflow)?;
 
         let mut pool = std::mem::take(&mut self.parents);
         pool.extend(evaluated.into_iter().map(|mut e| {
@@ -393,28 +560,24 @@ impl Nsga2 {
     }
 
     /// A result's objectives and violation (failed results are not checked).
-    fn check_result(&self, e: &Evaluated) -> Result<(), String> {
+    fn check_result(&self, e: &Evaluated) -> Result<(), ResultProblem> {
         if e.failed {
             return Ok(());
         }
         if e.objectives.len() != self.n_obj {
-            return Err(format!(
-                "{} objectives, expected {}",
-                e.objectives.len(),
-                self.n_obj
-            ));
+            return Err(ResultProblem::Objectives {
+                got: e.objectives.len(),
+                expected: self.n_obj,
+            });
         }
         if let Some(k) = e.objectives.iter().position(|v| !v.is_finite()) {
-            return Err(format!(
-                "objective {k} is {} (not finite; mark the evaluation failed instead)",
-                e.objectives[k]
-            ));
+            return Err(ResultProblem::NotFinite {
+                objective: k,
+                value: e.objectives[k],
+            });
         }
         if !(e.violation.is_finite() && e.violation >= 0.0) {
-            return Err(format!(
-                "violation is {}, must be finite and ≥ 0",
-                e.violation
-            ));
+            return Err(ResultProblem::Violation { value: e.violation });
         }
         Ok(())
     }
@@ -928,8 +1091,16 @@ mod tests {
         let x = nsga.ask();
         let good: Vec<Evaluated> = x.iter().map(|x| ok(x, vec![x[0], x[1]], 0.0)).collect();
         let err = |n: &mut Nsga2, c: &[Vec<f64>], e: Vec<Evaluated>| {
-            n.tell(c, e).expect_err("should fail")
+            n.tell(c, e).expect_err("should fail").to_string()
         };
+        assert_eq!(
+            nsga.tell(&x[..3], good[..3].to_vec()),
+            Err(Nsga2Error::CandidateCount {
+                generation: 0,
+                expected: 4,
+                given: 3
+            })
+        );
         let msg = err(&mut nsga, &x[..3], good[..3].to_vec());
         assert!(msg.contains("4 candidates, 3 were given"), "{msg}");
         let mut other = x.clone();
@@ -940,6 +1111,14 @@ mod tests {
         assert!(msg.contains("2 evaluations given for 4"), "{msg}");
         let mut bad = good.clone();
         bad[1].objectives[0] = f64::NAN;
+        assert!(matches!(
+            nsga.tell(&x, bad.clone()),
+            Err(Nsga2Error::Result {
+                role: "evaluation",
+                index: 1,
+                problem: ResultProblem::NotFinite { objective: 0, value }
+            }) if value.is_nan()
+        ));
         let msg = err(&mut nsga, &x, bad);
         assert!(
             msg.contains("evaluation 1") && msg.contains("objective 0"),
@@ -974,7 +1153,7 @@ mod tests {
     fn settings_and_checkpoint_validation() {
         assert!(Settings::default().validate(3).is_ok());
         let bad = |s: Settings, n: usize, field: &str| {
-            let msg = s.validate(n).expect_err("should fail");
+            let msg = s.validate(n).expect_err("should fail").to_string();
             assert!(msg.contains(field), "{msg}");
         };
         bad(Settings::default(), 0, "variables");
@@ -1016,7 +1195,20 @@ mod tests {
             "mutation_eta",
         );
         assert!(Nsga2::new(s.clone(), 2, 0, vec![]).is_err());
-        let msg = Nsga2::new(s.clone(), 2, 2, vec![vec![0.5, 1.5]]).expect_err("outside");
+        assert_eq!(
+            Nsga2::new(s.clone(), 2, 2, vec![vec![0.5, 1.5]]),
+            Err(Nsga2Error::Point {
+                role: "initial point",
+                index: 0,
+                problem: PointProblem::OutOfRange {
+                    variable: 1,
+                    value: 1.5
+                }
+            })
+        );
+        let msg = Nsga2::new(s.clone(), 2, 2, vec![vec![0.5, 1.5]])
+            .expect_err("outside")
+            .to_string();
         assert!(
             msg.contains("initial point 0") && msg.contains("variable 1"),
             "{msg}"

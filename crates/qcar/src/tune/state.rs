@@ -302,7 +302,7 @@ impl State {
                     objectives: Vec::new(),
                     constraints: Vec::new(),
                     violation: 0.0,
-                    error: Some(error),
+                    error: Some(error.to_string()),
                 },
             };
             evaluations.push(e);
