@@ -809,6 +809,26 @@ fn evaluations_difference(a: &TuneRun, b: &TuneRun) -> (bool, f64, String) {
     (same, worst.0, worst.1)
 }
 
+/// One evaluation's simulations of the shipped study, each timed alone: every run of the
+/// study (scenario × load case) with the base tuning, `run_scenario` on this thread, median
+/// of `repeats`. `(label, simulated [s], wall [s])`.
+fn study_runs(repeats: usize) -> Result<Vec<(String, f64, f64)>> {
+    let env = qcar_core::Env::default();
+    let study = qcar::tune::study::Study::load(&env, Path::new("scenarios/tune_golden_car.json"))?;
+    let mut out = Vec::new();
+    for (run, file) in study.runs.iter().zip(&study.typed) {
+        let s = scenario::Scenario::from_file(&env, file.clone(), &study.dir)?;
+        let mut walls = Vec::with_capacity(repeats);
+        for _ in 0..repeats {
+            let t0 = Instant::now();
+            std::hint::black_box(run_scenario(&s, &mut ())?);
+            walls.push(t0.elapsed().as_secs_f64());
+        }
+        out.push((run.label.clone(), s.duration_s, qcar_bench::median(walls)));
+    }
+    Ok(out)
+}
+
 /// The real-time factor issue 29 asks of the rapier kerb [–].
 const KERB_TARGET_REAL_TIME: f64 = 800.0;
 /// How many times faster than the baseline issue 29 asks the shipped study to run [–].
@@ -888,15 +908,57 @@ fn bench_tune(o: &Opts, md: &mut String) -> Result<()> {
         writeln!(
             md,
             "\nTarget (issue 29): the study at least {TUNE_TARGET_RATIO:.0}× faster than the \
-             baseline: {} (CPU {:.2}×). Per candidate, the time is its six simulations; what \
-             bounds them is the step count and the cost of an attempted step (the floor \
-             analysis of the ISO road and the EUSAMA sweep in Where the time goes).",
+             baseline: {} (CPU {:.2}×).",
             if cpu_ratio.median >= TUNE_TARGET_RATIO {
                 "met"
             } else {
                 "not met"
             },
             cpu_ratio.median,
+        )?;
+        // what bounds it: one evaluation's six simulations, each timed alone
+        let runs = study_runs(if o.quick { 1 } else { 5 })?;
+        let one: f64 = runs.iter().map(|r| r.2).sum();
+        let eusama: f64 = runs
+            .iter()
+            .filter(|r| r.0.starts_with("eusama"))
+            .map(|r| r.2)
+            .sum();
+        let per_candidate = c.median / candidates as f64;
+        let budget = spread(&base_cpus).median / candidates as f64 / TUNE_TARGET_RATIO;
+        writeln!(
+            md,
+            "\n**What bounds it.** One evaluation is six simulations; each timed alone \
+             (`run_scenario` of the study's run with the base tuning, one thread, median of \
+             {}):\n",
+            if o.quick { 1 } else { 5 }
+        )?;
+        writeln!(md, "| run | simulated [s] | wall [ms] | share |")?;
+        writeln!(md, "|---|---|---|---|")?;
+        for (label, sim, wall) in &runs {
+            writeln!(
+                md,
+                "| {label} | {sim} | {:.1} | {:.0} % |",
+                wall * 1e3,
+                wall / one * 100.0
+            )?;
+        }
+        writeln!(
+            md,
+            "\nTogether {:.0} ms, against {:.0} ms of CPU per candidate in the whole study (the \
+             rest: the sensitivities, the robustness bands and the release check, which add \
+             evaluations after the optimisation, the optimiser and the files). A {:.0}× study \
+             allows {:.0} ms of CPU per candidate: the two EUSAMA sweeps alone take {:.0} ms \
+             ({:.1}× that budget), so even with the roads free the sweep itself would have to \
+             run {:.1}× faster at the same accuracy; the floor analysis of the sweep (Where the \
+             time goes) shows that its steps, not the cost of a step, would have to come down.",
+            one * 1e3,
+            per_candidate * 1e3,
+            TUNE_TARGET_RATIO,
+            budget * 1e3,
+            eusama * 1e3,
+            eusama / budget,
+            eusama / budget,
         )?;
     }
     writeln!(

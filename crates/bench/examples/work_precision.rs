@@ -1062,7 +1062,9 @@ fn best_cvode_verdict(r: &ProblemResult, need: f64, what: &str) -> String {
         return format!("- **{what}: not measured** (CVODE skipped).");
     }
     let mut parts = Vec::new();
+    let mut bounds = Vec::new();
     let mut met = true;
+    let integration = line_of(r, Solver::Ours(Method::default()));
     for e in RIG_USER_ERRORS {
         let at = time_at_error(&ours.points, e);
         // the fastest set-up that reaches e (an upper bound counts: it is at least as fast)
@@ -1086,6 +1088,25 @@ fn best_cvode_verdict(r: &ProblemResult, need: f64, what: &str) -> String {
                     fmt_at(Some(t)),
                     fmt_at(at),
                 ));
+                // what bounds a missed ratio: the integration alone (with each output's
+                // force, as the peer computes it) against the budget the ratio allows
+                if x < need
+                    && let (Some(whole), Some(alone)) =
+                        (at, integration.and_then(|i| time_at_error(&i.points, e)))
+                {
+                    let budget = t.seconds() / need;
+                    bounds.push(format!(
+                        "at {e:.0e} {need}× allows {:.3} ms; the integration alone with each \
+                         output's force takes {:.3} ms of the run's {:.3} ms ({:.2}× the \
+                         budget), each output's states, the summary's peaks, energy and \
+                         validity check the other {:.3} ms",
+                        budget * 1e3,
+                        alone.seconds() * 1e3,
+                        whole.seconds() * 1e3,
+                        alone.seconds() / budget,
+                        (whole.seconds() - alone.seconds()) * 1e3,
+                    ));
+                }
             }
             _ => {
                 met = false;
@@ -1093,9 +1114,14 @@ fn best_cvode_verdict(r: &ProblemResult, need: f64, what: &str) -> String {
             }
         }
     }
+    let bound = if bounds.is_empty() {
+        String::new()
+    } else {
+        format!(" What bounds it: {}.", bounds.join("; "))
+    };
     format!(
         "- **{what} ({}, ≥ {need}× CVODE at its fastest set-up at errors 1e-3 and 1e-4; issue \
-         29): {}.** {}.",
+         29): {}.** {}.{bound}",
         Solver::WholeRun(Method::default()).label(""),
         if met { "met" } else { "not met" },
         parts.join("; ")
