@@ -585,6 +585,18 @@ impl StudyFile {
     /// Checks the fields of the file (not the files it names, read later).
     pub fn validate(&self) -> Result<()> {
         check_name("name", &self.name)?;
+        self.validate_settings()?;
+        qcar_core::formats::file_name::check_printable("description", &self.description)?;
+        self.validate_variables()?;
+        self.validate_runs()?;
+        self.validate_objectives()?;
+        self.validate_constraints()?;
+        self.validate_references()?;
+        self.validate_budget()
+    }
+
+    /// The study-wide settings: `solver_rtol`, `robustness`, `release`.
+    fn validate_settings(&self) -> Result<()> {
         if let Some(rtol) = self.solver_rtol
             && !(rtol.is_finite() && (1e-10..=1e-2).contains(&rtol))
         {
@@ -627,7 +639,12 @@ impl StudyFile {
                 bail!("at `release.speed_factors[{i}]`: {f} is listed twice");
             }
         }
-        qcar_core::formats::file_name::check_printable("description", &self.description)?;
+        Ok(())
+    }
+
+    /// The design variables: names, bounds, spacing, the parameters each sets (each by one
+    /// variable).
+    fn validate_variables(&self) -> Result<()> {
         if self.variables.is_empty() {
             bail!("at `variables`: no design variable: give at least one");
         }
@@ -695,6 +712,12 @@ impl StudyFile {
                 owner.push((p, i));
             }
         }
+        Ok(())
+    }
+
+    /// The scenarios and load cases, and the labels of their runs (`<scenario>-<load
+    /// case>`), which must tell the runs apart.
+    fn validate_runs(&self) -> Result<()> {
         if self.scenarios.is_empty() {
             bail!("at `scenarios`: no scenario: give at least one road or the EUSAMA rig");
         }
@@ -784,6 +807,11 @@ impl StudyFile {
                 runs.push((key, &s.label, &l.name));
             }
         }
+        Ok(())
+    }
+
+    /// The objectives: names, metrics, the scenarios and load cases they read.
+    fn validate_objectives(&self) -> Result<()> {
         if self.objectives.is_empty() {
             bail!("at `objectives`: no objective: give 1 to {MAX_OBJECTIVES}");
         }
@@ -807,6 +835,11 @@ impl StudyFile {
                 .enumerate()
                 .map(|(i, o)| (format!("objectives[{i}].name"), o.name.as_str())),
         )?;
+        Ok(())
+    }
+
+    /// The constraints: metrics, bounds, the scenarios and load cases they read.
+    fn validate_constraints(&self) -> Result<()> {
         if self.constraints.len() > MAX_CONSTRAINTS {
             bail!(
                 "at `constraints`: {} constraints: at most {MAX_CONSTRAINTS}",
@@ -841,6 +874,11 @@ impl StudyFile {
             self.check_labels(&format!("{at}.scenarios"), c.scenarios.as_deref())?;
             self.check_load_names(&format!("{at}.load_cases"), c.load_cases.as_deref())?;
         }
+        Ok(())
+    }
+
+    /// The reference tunings' labels (`base` is the base tuning's).
+    fn validate_references(&self) -> Result<()> {
         if self.references.len() > MAX_REFERENCES {
             bail!(
                 "at `references`: {} references: at most {MAX_REFERENCES}",
@@ -863,6 +901,12 @@ impl StudyFile {
                 .enumerate()
                 .map(|(i, r)| (format!("references[{i}].label"), r.label.as_str())),
         )?;
+        Ok(())
+    }
+
+    /// The optimiser's settings and the number of simulations the study makes (at most
+    /// [`MAX_SIMULATIONS`]).
+    fn validate_budget(&self) -> Result<()> {
         self.optimiser.validate(self.variables.len())?;
         let runs = self.n_runs() as u64;
         let per_generation = (self.optimiser.population as u64) * runs;

@@ -185,6 +185,10 @@ pub struct Study {
     pub digest: String,
 }
 
+/// A study's objectives with their goals, its constraints, and each objective's column name
+/// with where in the file it comes from ([`Study::resolve`]).
+type Measures = (Vec<(Measure, Goal)>, Vec<Bound>, Vec<(String, String)>);
+
 /// The metrics defined only on the EUSAMA rig.
 const EUSAMA_ONLY: &[Metric] = &[
     Metric::EusamaPercent,
@@ -221,6 +225,47 @@ impl Study {
             ));
         }
         Self::check_variables(&file, &base)?;
+        let (scenarios, typed, eusama) = Self::resolve_runs(env, &file, dir, &base)?;
+        let runs = file.runs();
+        Self::check_release_runs(env, &file, dir, &typed, &runs)?;
+        let (objectives, constraints, objective_names) =
+            Self::resolve_measures(&file, &base, &runs, &eusama)?;
+        Self::check_column_names(&file, objective_names, &constraints)?;
+        let batch_cases = file.optimiser.population.max(references.len()) * scenarios.len();
+        if batch_cases + references.len() * scenarios.len() > crate::batch::spec::MAX_CASES {
+            bail!(
+                "at `optimiser.population`: {} candidates × {} scenarios is more cases than one \
+                 batch may hold ({})",
+                file.optimiser.population,
+                scenarios.len(),
+                crate::batch::spec::MAX_CASES
+            );
+        }
+        let mut study = Self {
+            file,
+            dir: dir.to_path_buf(),
+            base,
+            references,
+            runs,
+            scenarios,
+            typed,
+            objectives,
+            constraints,
+            digest: String::new(),
+        };
+        study.digest = study.compute_digest();
+        Ok(study)
+    }
+
+    /// Each scenario at each load case as a run: its JSON (the study's `vehicle`, the
+    /// scenario's `set`, the payload, the name and `solver_rtol` applied, no damper), parsed
+    /// and validated with the base tuning, and whether it is the EUSAMA rig.
+    fn resolve_runs(
+        env: &Env,
+        file: &StudyFile,
+        dir: &Path,
+        base: &DamperJson,
+    ) -> Result<(Vec<Value>, Vec<ScenarioFile>, Vec<bool>)> {
         if !file.load_cases.is_empty()
             && file
                 .vehicle
@@ -320,7 +365,18 @@ impl Study {
                 typed.push(parsed.resolved);
             }
         }
-        let runs = file.runs();
+        Ok((scenarios, typed, eusama))
+    }
+
+    /// The release check's runs of the road scenarios at the other speeds, each built and
+    /// validated with the base tuning.
+    fn check_release_runs(
+        env: &Env,
+        file: &StudyFile,
+        dir: &Path,
+        typed: &[ScenarioFile],
+        runs: &[spec::Run],
+    ) -> Result<()> {
         // the release check's runs at the other speeds must run too (with the base damper),
         // refused now rather than reported failed at the end of the study
         for (r, typed_run) in typed.iter().enumerate() {
@@ -341,6 +397,18 @@ impl Study {
                     })?;
             }
         }
+        Ok(())
+    }
+
+    /// The objectives (with `each` expanded) and the constraints (the cavitation limit first
+    /// for a twin-tube), each on its runs; and each objective's column name with where it
+    /// comes from.
+    fn resolve_measures(
+        file: &StudyFile,
+        base: &DamperJson,
+        runs: &[spec::Run],
+        eusama: &[bool],
+    ) -> Result<Measures> {
         let measure = |at: &str,
                        name: String,
                        key: &str,
@@ -422,7 +490,7 @@ impl Study {
                         damper::CAVITATION_PA
                     ),
                     metric: Metric::PressureMin,
-                    scenarios: (0..scenarios.len()).collect(),
+                    scenarios: (0..runs.len()).collect(),
                     aggregate: spec::Aggregate::Worst,
                 },
                 min: Some(damper::CAVITATION_PA),
@@ -443,6 +511,16 @@ impl Study {
                 max: c.max,
             });
         }
+        Ok((objectives, constraints, objective_names))
+    }
+
+    /// Every column name of the tables once (variables, objectives, constraints), none of
+    /// them a reserved column.
+    fn check_column_names(
+        file: &StudyFile,
+        objective_names: Vec<(String, String)>,
+        constraints: &[Bound],
+    ) -> Result<()> {
         // every column name once: variables, objectives and constraints share the tables
         let mut names: Vec<(String, String)> = file
             .variables
@@ -486,30 +564,7 @@ impl Study {
                 );
             }
         }
-        let batch_cases = file.optimiser.population.max(references.len()) * scenarios.len();
-        if batch_cases + references.len() * scenarios.len() > crate::batch::spec::MAX_CASES {
-            bail!(
-                "at `optimiser.population`: {} candidates × {} scenarios is more cases than one \
-                 batch may hold ({})",
-                file.optimiser.population,
-                scenarios.len(),
-                crate::batch::spec::MAX_CASES
-            );
-        }
-        let mut study = Self {
-            file,
-            dir: dir.to_path_buf(),
-            base,
-            references,
-            runs,
-            scenarios,
-            typed,
-            objectives,
-            constraints,
-            digest: String::new(),
-        };
-        study.digest = study.compute_digest();
-        Ok(study)
+        Ok(())
     }
 
     /// Every variable's parameters must exist in the base damper, and the bounds give valid
