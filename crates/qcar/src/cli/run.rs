@@ -1,7 +1,7 @@
 //! `qcar run FILE`: simulate a scenario, accumulate the metrics from the sample stream, print
 //! them as a table or one JSON object, and write them to the output folder.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 
@@ -10,6 +10,7 @@ use qcar_core::Env;
 use qcar_core::formats::file_name::file_name;
 use qcar_core::metrics::eusama;
 use qcar_core::scenario;
+use qcar_core::session::Metrics;
 use qcar_log::mcap::Compression;
 
 /// Arguments of `qcar run`.
@@ -156,6 +157,24 @@ pub fn run(env: &Env, args: &RunArgs) -> Result<()> {
         folders.push(dir.to_path_buf());
     }
     super::warn_stale(&folders);
+    stopped(env, &m, &s, &out, mcap_path.as_deref())?;
+    if args.json {
+        outln!("{}", serde_json::to_string(&m)?);
+        return Ok(());
+    }
+    print_table(&m, &s, &out, mcap_path.as_deref(), args);
+    Ok(())
+}
+
+/// The error of a run that finished its files but not its job: its log could not be written
+/// (the metrics were), or a signal stopped it (its outputs cover the part simulated).
+fn stopped(
+    env: &Env,
+    m: &Metrics,
+    s: &scenario::Scenario,
+    out: &Path,
+    mcap_path: Option<&Path>,
+) -> Result<()> {
     if let Some(e) = &m.log_error {
         anyhow::bail!(
             "{e}; the simulation finished and {} holds its metrics (with a warning that the log \
@@ -170,7 +189,7 @@ pub fn run(env: &Env, args: &RunArgs) -> Result<()> {
                  interrupted",
                 m.outcome.duration_s,
                 s.duration_s,
-                match &mcap_path {
+                match mcap_path {
                     Some(p) => format!(" and {}", p.display()),
                     None => String::new(),
                 }
@@ -179,7 +198,7 @@ pub fn run(env: &Env, args: &RunArgs) -> Result<()> {
             format!(
                 "before the first sample: metrics.json holds no metrics, only status \
                  `interrupted` and the reason{}",
-                match &mcap_path {
+                match mcap_path {
                     Some(p) => format!("; {} ends at t = 0", p.display()),
                     None => String::new(),
                 }
@@ -187,10 +206,18 @@ pub fn run(env: &Env, args: &RunArgs) -> Result<()> {
         };
         anyhow::bail!("interrupted by {} {what}", env.cancel.cause());
     }
-    if args.json {
-        outln!("{}", serde_json::to_string(&m)?);
-        return Ok(());
-    }
+    Ok(())
+}
+
+/// The run's table on stdout: comfort, road holding, packaging, the damper, the EUSAMA test
+/// or the obstacle path, the solver's counts and where the files are.
+fn print_table(
+    m: &Metrics,
+    s: &scenario::Scenario,
+    out: &Path,
+    mcap_path: Option<&Path>,
+    args: &RunArgs,
+) {
     let c = &m.outcome.comfort;
     let r = &m.outcome.road_holding;
     outln!(
@@ -325,7 +352,7 @@ pub fn run(env: &Env, args: &RunArgs) -> Result<()> {
         ),
     }
     outln!("metrics: {}", out.join("metrics.json").display());
-    if let Some(p) = &mcap_path {
+    if let Some(p) = mcap_path {
         outln!("mcap:    {}", p.display());
     }
     if let Some(p) = &args.csv {
@@ -334,5 +361,4 @@ pub fn run(env: &Env, args: &RunArgs) -> Result<()> {
     if args.plot && m.has_samples() {
         outln!("plot:    {}", out.join("timeseries.png").display());
     }
-    Ok(())
 }
