@@ -562,6 +562,78 @@ pub fn check_wheel_on_course(p: &QuarterCarParams, course: &Course) -> Result<()
     Ok(())
 }
 
+impl World {
+    /// The rapier world of the obstacle path: the course's colliders, and the wheel's body
+    /// (mass `m_u`, moving in the x–y plane without rotating) with its massless tyre, its hub
+    /// at `(x0, hub_y)` [m] moving at `speed_m_s` [m/s]; set up by a zero step.
+    fn new(
+        course: &Course,
+        p: &QuarterCarParams,
+        x0: f64,
+        hub_y: f64,
+        speed_m_s: f64,
+        dt: f64,
+    ) -> Self {
+        let radius = p.wheel_radius_m;
+        let mu = p.unsprung_mass_kg;
+        let mut colliders = ColliderSet::new();
+        let road = course.colliders(&mut colliders);
+        let mut bodies = RigidBodySet::new();
+        let wheel = bodies.insert(
+            RigidBodyBuilder::dynamic()
+                .translation(Vector::new(x0, hub_y, 0.0))
+                .linvel(Vector::new(speed_m_s, 0.0, 0.0))
+                .enabled_translations(true, true, false)
+                .lock_rotations()
+                .additional_mass(mu)
+                .can_sleep(false)
+                .build(),
+        );
+        // the tyre: axis along Z (rapier's cylinder axis is local Y, turned +90° about X);
+        // massless (the body carries m_u); no collision or solver groups: rapier never builds a
+        // contact for it
+        colliders.insert_with_parent(
+            ColliderBuilder::cylinder(0.5 * p.wheel_width_m, radius)
+                .rotation(Vector::new(std::f64::consts::FRAC_PI_2, 0.0, 0.0))
+                .density(0.0)
+                .collision_groups(InteractionGroups::none())
+                .solver_groups(InteractionGroups::none())
+                .build(),
+            wheel,
+            &mut bodies,
+        );
+        let params_rapier = IntegrationParameters {
+            dt,
+            // no constraint to solve: one substep makes the force integration plain
+            // semi-implicit Euler, like the sprung mass's
+            num_solver_iterations: 1,
+            ..IntegrationParameters::default()
+        };
+        let mut world = World {
+            pipeline: PhysicsPipeline::new(),
+            params: params_rapier,
+            islands: IslandManager::new(),
+            broad_phase: BroadPhaseBvh::new(),
+            narrow_phase: NarrowPhase::new(),
+            bodies,
+            colliders,
+            impulse_joints: ImpulseJointSet::new(),
+            multibody_joints: MultibodyJointSet::new(),
+            soft_bodies: SoftBodySet::new(),
+            ccd: CCDSolver::new(),
+            wheel,
+            section: Ball::new(radius),
+            road,
+        };
+        // a zero step applies the set-up (collider poses) without moving anything
+        let dt_saved = world.params.dt;
+        world.params.dt = 0.0;
+        world.step();
+        world.params.dt = dt_saved;
+        world
+    }
+}
+
 /// Simulates the quarter car driving over `course` at `speed_m_s` [m/s] with the wheel as a
 /// rapier cylinder (module doc), from static equilibrium at `settings.start_m`, and hands
 /// every sample to `sink` with the longitudinal hub force `hub_fx_n` [N]: the road's
@@ -625,68 +697,13 @@ pub fn simulate_obstacles(
     let n_steps = (settings.duration_s / dt - 1e-9).ceil() as u64;
     let static_load = p.static_wheel_load();
     let static_deflection = p.static_tyre_deflection();
-    let mu = p.unsprung_mass_kg;
     let (kt, ct) = (p.tyre_stiffness_n_m, p.tyre_damping_n_s_m);
 
-    // --- the rapier world
-    let mut colliders = ColliderSet::new();
-    let road = course.colliders(&mut colliders);
-    let mut bodies = RigidBodySet::new();
     let x0 = settings.start_m;
     let ground0 = course.profile(x0).0;
     // static equilibrium: the hub R − δ_t0 above the ground, both masses at z = ground
     let hub_offset = radius - static_deflection;
-    let wheel = bodies.insert(
-        RigidBodyBuilder::dynamic()
-            .translation(Vector::new(x0, ground0 + hub_offset, 0.0))
-            .linvel(Vector::new(speed_m_s, 0.0, 0.0))
-            .enabled_translations(true, true, false)
-            .lock_rotations()
-            .additional_mass(mu)
-            .can_sleep(false)
-            .build(),
-    );
-    // the tyre: axis along Z (rapier's cylinder axis is local Y, turned +90° about X);
-    // massless (the body carries m_u); no collision or solver groups: rapier never builds a
-    // contact for it
-    colliders.insert_with_parent(
-        ColliderBuilder::cylinder(0.5 * p.wheel_width_m, radius)
-            .rotation(Vector::new(std::f64::consts::FRAC_PI_2, 0.0, 0.0))
-            .density(0.0)
-            .collision_groups(InteractionGroups::none())
-            .solver_groups(InteractionGroups::none())
-            .build(),
-        wheel,
-        &mut bodies,
-    );
-    let params_rapier = IntegrationParameters {
-        dt,
-        // no constraint to solve: one substep makes the force integration plain
-        // semi-implicit Euler, like the sprung mass's
-        num_solver_iterations: 1,
-        ..IntegrationParameters::default()
-    };
-    let mut world = World {
-        pipeline: PhysicsPipeline::new(),
-        params: params_rapier,
-        islands: IslandManager::new(),
-        broad_phase: BroadPhaseBvh::new(),
-        narrow_phase: NarrowPhase::new(),
-        bodies,
-        colliders,
-        impulse_joints: ImpulseJointSet::new(),
-        multibody_joints: MultibodyJointSet::new(),
-        soft_bodies: SoftBodySet::new(),
-        ccd: CCDSolver::new(),
-        wheel,
-        section: Ball::new(radius),
-        road,
-    };
-    // a zero step applies the set-up (collider poses) without moving anything
-    let dt_saved = world.params.dt;
-    world.params.dt = 0.0;
-    world.step();
-    world.params.dt = dt_saved;
+    let mut world = World::new(course, p, x0, ground0 + hub_offset, speed_m_s, dt);
 
     // --- our states: the sprung mass and the damper
     let mut zs = ground0;
