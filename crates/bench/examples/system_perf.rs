@@ -916,22 +916,25 @@ fn bench_tune(o: &Opts, md: &mut String) -> Result<()> {
             },
             cpu_ratio.median,
         )?;
-        // what bounds it: one evaluation's six simulations, each timed alone
-        let runs = study_runs(if o.quick { 1 } else { 5 })?;
+        // what bounds it: one evaluation's simulations (the study's runs), each timed alone
+        let repeats = if o.quick { 1 } else { 5 };
+        let runs = study_runs(repeats)?;
         let one: f64 = runs.iter().map(|r| r.2).sum();
-        let eusama: f64 = runs
+        let rig: f64 = runs
             .iter()
             .filter(|r| r.0.starts_with("eusama"))
             .map(|r| r.2)
             .sum();
         let per_candidate = c.median / candidates as f64;
-        let budget = spread(&base_cpus).median / candidates as f64 / TUNE_TARGET_RATIO;
+        // the CPU per candidate a study TUNE_TARGET_RATIO times faster than the baseline's
+        // would take (the baseline's own candidates)
+        let budget = spread(&base_cpus).median / b.evaluations.len() as f64 / TUNE_TARGET_RATIO;
         writeln!(
             md,
-            "\n**What bounds it.** One evaluation is six simulations; each timed alone \
-             (`run_scenario` of the study's run with the base tuning, one thread, median of \
-             {}):\n",
-            if o.quick { 1 } else { 5 }
+            "\n**What bounds it.** One evaluation is {} simulations, the study's runs; each \
+             timed alone (`run_scenario` of the run with the base tuning, one thread, median of \
+             {repeats}):\n",
+            runs.len()
         )?;
         writeln!(md, "| run | simulated [s] | wall [ms] | share |")?;
         writeln!(md, "|---|---|---|---|")?;
@@ -948,18 +951,34 @@ fn bench_tune(o: &Opts, md: &mut String) -> Result<()> {
             "\nTogether {:.0} ms, against {:.0} ms of CPU per candidate in the whole study (the \
              rest: the sensitivities, the robustness bands and the release check, which add \
              evaluations after the optimisation, the optimiser and the files). A {:.0}× study \
-             allows {:.0} ms of CPU per candidate: the two EUSAMA sweeps alone take {:.0} ms \
-             ({:.1}× that budget), so even with the roads free the sweep itself would have to \
-             run {:.1}× faster at the same accuracy; the floor analysis of the sweep (Where the \
-             time goes) shows that its steps, not the cost of a step, would have to come down.",
+             allows {:.0} ms of CPU per candidate (the baseline's over {:.0}), and that budget \
+             pays for those checks too.",
             one * 1e3,
             per_candidate * 1e3,
             TUNE_TARGET_RATIO,
             budget * 1e3,
-            eusama * 1e3,
-            eusama / budget,
-            eusama / budget,
+            TUNE_TARGET_RATIO,
         )?;
+        if rig > budget {
+            writeln!(
+                md,
+                "The EUSAMA sweeps alone take {:.0} ms, {:.1}× that budget: even with the roads \
+                 and the checks free, the sweep would have to run at least {:.1}× faster at the \
+                 same accuracy (the floor analysis of the sweep in Where the time goes: what \
+                 its steps and an attempt cost).",
+                rig * 1e3,
+                rig / budget,
+                rig / budget,
+            )?;
+        } else if one > budget {
+            writeln!(
+                md,
+                "The study's runs together are {:.1}× that budget (the EUSAMA sweeps {:.0} ms of \
+                 them).",
+                one / budget,
+                rig * 1e3,
+            )?;
+        }
     }
     writeln!(
         md,

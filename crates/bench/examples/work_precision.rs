@@ -1094,17 +1094,33 @@ fn best_cvode_verdict(r: &ProblemResult, need: f64, what: &str) -> String {
                     && let (Some(whole), Some(alone)) =
                         (at, integration.and_then(|i| time_at_error(&i.points, e)))
                 {
+                    // CVODE's time is exact or an upper bound: the budget is too ("≤")
                     let budget = t.seconds() / need;
+                    let rest = whole.seconds() - alone.seconds();
                     bounds.push(format!(
-                        "at {e:.0e} {need}× allows {:.3} ms; the integration alone with each \
-                         output's force takes {:.3} ms of the run's {:.3} ms ({:.2}× the \
-                         budget), each output's states, the summary's peaks, energy and \
-                         validity check the other {:.3} ms",
+                        "at {e:.0e} {need}× allows {}{:.3} ms; the integration alone with each \
+                         output's force takes {} ms of the run's {} ms ({:.2}× the budget), \
+                         {}",
+                        if matches!(t, AtError::Upper(_)) {
+                            "≤ "
+                        } else {
+                            ""
+                        },
                         budget * 1e3,
-                        alone.seconds() * 1e3,
-                        whole.seconds() * 1e3,
+                        fmt_at(Some(alone)),
+                        fmt_at(Some(whole)),
                         alone.seconds() / budget,
-                        (whole.seconds() - alone.seconds()) * 1e3,
+                        if rest > 0.0 {
+                            format!(
+                                "each output's states and the summary (peaks, extremes, energy, \
+                                 oil mass drift, validity check) the other {:.3} ms",
+                                rest * 1e3
+                            )
+                        } else {
+                            "the whole run no slower than the integration alone within the \
+                             timings' noise"
+                                .to_string()
+                        },
                     ));
                 }
             }

@@ -54,7 +54,7 @@ pub enum Nsga2Error {
     /// An initial point or a checkpoint's parent that is no design point.
     #[error("{role} {index}: {problem}")]
     Point {
-        /// What the item is: `initial point`, `checkpoint parent`, `evaluation`.
+        /// What the item is: `initial point` or `checkpoint parent`.
         role: &'static str,
         /// Its index (0-based).
         index: usize,
@@ -64,7 +64,7 @@ pub enum Nsga2Error {
     /// An evaluation or a checkpoint's parent whose objectives or violation are not valid.
     #[error("{role} {index}: {problem}")]
     Result {
-        /// What the item is: `initial point`, `checkpoint parent`, `evaluation`.
+        /// What the item is: `evaluation` or `checkpoint parent`.
         role: &'static str,
         /// Its index (0-based).
         index: usize,

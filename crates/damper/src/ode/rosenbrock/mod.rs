@@ -519,8 +519,9 @@ fn retry_step(
 /// A rejected attempt as [`Kinks::at_rejection`] reads it.
 #[derive(Debug, Clone, Copy)]
 struct RejectedAttempt {
-    /// Its start [s] and step [s].
+    /// Its start [s].
     t: f64,
+    /// Its step [s].
     h: f64,
     /// Whether a retry to a kink inside it may still be made.
     may_retry: bool,
@@ -736,7 +737,8 @@ fn initial_step<const N: usize, S: OdeSystem + ?Sized>(
     order: u32,
     st: &mut SolverStats,
 ) -> f64 {
-    // the norm of the step error with the state at the start on both sides
+    // the step-error norm, its scale from the state at the start alone (for y, f and their
+    // difference alike)
     let y = w.y;
     let norm = |v: &[f64; N]| tol.norm(v, &y, &y);
     let d0 = norm(&w.y);
