@@ -304,6 +304,13 @@ impl FitFile {
                 ),
             ));
         }
+        self.validate_free()?;
+        self.validate_data()?;
+        self.validate_settings()
+    }
+
+    /// The free parameters: names, bounds, starts, each once (δ1 and δ2 not both).
+    fn validate_free(&self) -> Result<()> {
         if self.free.is_empty() {
             return Err(Error::field(
                 "free",
@@ -384,6 +391,12 @@ impl FitFile {
                  one of them, the other follows",
             ));
         }
+        Ok(())
+    }
+
+    /// The data: at least one sine run or peak table, at most `MAX_DATA_SETS`, each name
+    /// once, each run's and table's fields.
+    fn validate_data(&self) -> Result<()> {
         if self.runs.is_empty() && self.peak_tables.is_empty() {
             return Err(Error::Message(
                 "no data: give `runs` (dyno time series) and/or `peak_tables`".into(),
@@ -467,6 +480,12 @@ impl FitFile {
                 ));
             }
         }
+        Ok(())
+    }
+
+    /// The multi-start count and the solver's settings (rtol, the orifice law's transition,
+    /// the warm-up cycles, the points per run).
+    fn validate_settings(&self) -> Result<()> {
         if !(1..=MAX_STARTS).contains(&self.starts) {
             return Err(Error::field(
                 "starts",
