@@ -5,7 +5,9 @@
 //! uses it for road, course and vehicle parameters. A caller that read the value from a file
 //! puts the file's path in front of the field with [`InvalidValue::within`].
 
-use std::fmt::Display;
+use std::error::Error as StdError;
+use std::fmt::{self, Display};
+use std::sync::Arc;
 
 use thiserror::Error;
 
@@ -150,6 +152,76 @@ impl InvalidValue {
     }
 }
 
+/// Why a sink (the consumer of a run's samples: a log, a metric, a CSV writer) stopped the
+/// run: the sink's own error, kept with its type, so that a caller can tell a log that could
+/// not be written from a limit reached ([`SinkError::downcast_ref`]).
+///
+/// Displayed as the error with its sources, `error: source: …` (the sources are in the
+/// message, and none is also a `source()` of this error: an error chain prints each once, as
+/// elsewhere in the workspace). Cloning shares the error. Two sink errors are equal when
+/// their messages are (the equality [`SimError`]'s tests compare by).
+#[derive(Clone)]
+pub struct SinkError(Arc<dyn StdError + Send + Sync + 'static>);
+
+impl SinkError {
+    /// The sink's error `e`, kept with its type.
+    pub fn new(e: impl StdError + Send + Sync + 'static) -> Self {
+        Self(Arc::new(e))
+    }
+
+    /// A sink error that is only a message (no error type of its own: a limit, a closed
+    /// output).
+    pub fn message(text: impl Into<String>) -> Self {
+        Self(Arc::from(Box::<dyn StdError + Send + Sync>::from(
+            text.into(),
+        )))
+    }
+
+    /// The sink's error as `E`, if it is one.
+    pub fn downcast_ref<E: StdError + 'static>(&self) -> Option<&E> {
+        let e: &(dyn StdError + 'static) = &*self.0;
+        e.downcast_ref::<E>()
+    }
+}
+
+impl Display for SinkError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.0)?;
+        let mut source = self.0.source();
+        while let Some(s) = source {
+            write!(f, ": {s}")?;
+            source = s.source();
+        }
+        Ok(())
+    }
+}
+
+impl fmt::Debug for SinkError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_tuple("SinkError").field(&self.0).finish()
+    }
+}
+
+impl StdError for SinkError {}
+
+impl PartialEq for SinkError {
+    fn eq(&self, other: &Self) -> bool {
+        Arc::ptr_eq(&self.0, &other.0) || self.to_string() == other.to_string()
+    }
+}
+
+impl From<String> for SinkError {
+    fn from(message: String) -> Self {
+        Self::message(message)
+    }
+}
+
+impl From<&str> for SinkError {
+    fn from(message: &str) -> Self {
+        Self::message(message)
+    }
+}
+
 /// Failures of a simulation, and the inputs it refuses: its settings ([`SimError::Setting`])
 /// and a measured stroke table (the `Table*` variants, from
 /// [`crate::rig::StrokeTable::new`]). The one error type of the damper crate, beside the
@@ -189,9 +261,9 @@ pub enum SimError {
     /// chain, `{e:#}`, does not print it twice.)
     #[error("invalid setting {0}")]
     Setting(InvalidValue),
-    /// A sink asked to stop with an error of its own.
-    #[error("{0}")]
-    Sink(String),
+    /// A sink asked to stop with an error of its own (kept with its type: [`SinkError`]).
+    #[error(transparent)]
+    Sink(#[from] SinkError),
     /// A stroke table with fewer than two points.
     #[error("a stroke table needs at least 2 points, got {0}")]
     TableTooShort(usize),
@@ -279,6 +351,34 @@ impl From<InvalidValue> for SimError {
 
 #[cfg(test)]
 mod tests {
+    use super::*;
+
+    /// A sink's error with a source of its own.
+    #[derive(Debug, thiserror::Error)]
+    #[error("cannot write log.mcap")]
+    struct Disk(#[source] std::io::Error);
+
+    #[test]
+    fn a_sink_error_keeps_its_type_and_prints_its_sources_once() {
+        let e = SimError::from(SinkError::new(Disk(std::io::Error::other("disk full"))));
+        assert_eq!(e.to_string(), "cannot write log.mcap: disk full");
+        // the sources are in the message, not also the error's sources
+        assert!(StdError::source(&e).is_none());
+        let SimError::Sink(sink) = &e else {
+            panic!("not a sink error: {e:?}")
+        };
+        let disk = sink.downcast_ref::<Disk>().expect("the sink's own type");
+        assert_eq!(disk.0.kind(), std::io::ErrorKind::Other);
+        assert!(sink.downcast_ref::<InvalidValue>().is_none());
+        // a clone shares the error; equal messages compare equal
+        assert_eq!(e.clone(), e);
+        assert_eq!(
+            SinkError::from("cannot write log.mcap: disk full"),
+            sink.clone()
+        );
+        assert_ne!(SinkError::from("enough"), sink.clone());
+        assert_eq!(SinkError::message("enough").to_string(), "enough");
+    }
 
     #[test]
     fn long_numbers_read_in_exponent_form_and_the_rest_is_kept() {
@@ -297,8 +397,6 @@ mod tests {
             "Москва 1.5 … 25 digits"
         );
     }
-
-    use super::*;
 
     #[test]
     fn long_numbers_are_shown_in_exponent_form() {

@@ -56,7 +56,7 @@ pub mod reference;
 pub mod rig;
 
 pub use cancel::Cancel;
-pub use error::{InvalidValue, SimError};
+pub use error::{InvalidValue, SimError, SinkError};
 pub use model::{
     CANONICAL_NAMES, CAVITATION_PA, Damper, DamperJacobian, DissipatedEnergy, FvMap, Interpolation,
     Linear, OrificeLaw, PiecewiseLinear, TwinTube, TwinTubeParams, unit_of,

@@ -274,7 +274,7 @@ impl OdeSystem for Recorded<'_> {
         let mut s = self.steps.borrow_mut();
         s.push(t);
         if t > self.stop_after {
-            return Err(SimError::Sink(format!("stopped at {t}")));
+            return Err(SimError::Sink(format!("stopped at {t}").into()));
         }
         Ok(())
     }
@@ -375,7 +375,7 @@ fn errors_of_check_step_and_sink_stop_the_run() {
         )
         .unwrap_err();
         assert!(
-            matches!(e, SimError::Sink(ref s) if s.starts_with("stopped at")),
+            matches!(e, SimError::Sink(ref s) if s.to_string().starts_with("stopped at")),
             "{e}"
         );
         let mut count = 0;

@@ -32,6 +32,26 @@ pub const COLUMNS: [&str; 18] = [
     "contact",
 ];
 
+/// Why the time series could not be written: the sink's error, which the run's error carries
+/// ([`SinkError`], with this type).
+#[derive(Debug, thiserror::Error)]
+pub enum SeriesCsvError {
+    /// A row, the header or the final rename could not be written.
+    #[error("cannot write the time series {}: {cause}", path.display())]
+    Write {
+        /// The CSV file.
+        path: PathBuf,
+        /// The operating system's error.
+        cause: std::io::Error,
+    },
+    /// A sample came after the file was committed (a sink used after its run's end).
+    #[error("the time series {} is closed", path.display())]
+    Closed {
+        /// The CSV file.
+        path: PathBuf,
+    },
+}
+
 /// The atomic file as a writer.
 struct Atomic(AtomicFile);
 
@@ -62,18 +82,18 @@ impl SeriesCsv {
         })
     }
 
-    fn error(&self, e: impl std::fmt::Display) -> SinkError {
-        SinkError::from(format!(
-            "cannot write the time series {}: {e}",
-            self.target.display()
-        ))
+    fn error(&self, cause: std::io::Error) -> SinkError {
+        SinkError::new(SeriesCsvError::Write {
+            path: self.target.clone(),
+            cause,
+        })
     }
 
     fn writer(&mut self) -> Result<&mut BufWriter<Atomic>, SinkError> {
-        let target = self.target.display().to_string();
+        let path = self.target.clone();
         self.out
             .as_mut()
-            .ok_or_else(|| SinkError::from(format!("the time series {target} is closed")))
+            .ok_or_else(|| SinkError::new(SeriesCsvError::Closed { path }))
     }
 }
 
@@ -123,7 +143,7 @@ impl SampleSink for SeriesCsv {
         let Some(w) = self.out.take() else {
             return Ok(());
         };
-        let file = w.into_inner().map_err(|e| self.error(e.error()))?;
+        let file = w.into_inner().map_err(|e| self.error(e.into_error()))?;
         file.0.commit().map_err(|e| self.error(e))
     }
 }

@@ -723,7 +723,7 @@ pub fn simulate_obstacles(
         sample_rate_hz: settings.sample_rate_hz,
         duration_s: settings.duration_s,
     })
-    .map_err(|e| SimError::Sink(e.0))?;
+    .map_err(SimError::Sink)?;
     // the flows and valve openings at each sample only for a sink that reads them (asked
     // after `begin`, as on the ODE path)
     let wants_diagnostics = sink.wants_diagnostics();
@@ -784,7 +784,7 @@ pub fn simulate_obstacles(
                     contact: tyre.contacts > 0,
                 };
                 sample.fill(&mechanics, damper, &s, wants_diagnostics);
-                sink.push(&sample).map_err(|e| SimError::Sink(e.0))?;
+                sink.push(&sample).map_err(SimError::Sink)?;
                 stats.samples += 1;
                 t_reached = t;
             }
@@ -834,7 +834,7 @@ pub fn simulate_obstacles(
             ..SolverStats::default()
         },
     };
-    let finished = sink.finish(&end).map_err(|e| SimError::Sink(e.0));
+    let finished = sink.finish(&end).map_err(SimError::Sink);
     result?;
     finished?;
     Ok(stats)

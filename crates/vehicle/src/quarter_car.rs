@@ -451,7 +451,7 @@ pub fn simulate(
         sample_rate_hz: settings.sample_rate_hz,
         duration_s: duration,
     })
-    .map_err(|e| SimError::Sink(e.0))?;
+    .map_err(SimError::Sink)?;
     let diagnostics = sink.wants_diagnostics();
     let mut sample = Sample::default();
     let mut end = RunEnd {
@@ -472,7 +472,7 @@ pub fn simulate(
         &solver,
         &mut |t, y| {
             car.fill_sample(t, y, &mut sample, diagnostics);
-            sink.push(&sample).map_err(|e| SimError::Sink(e.0))?;
+            sink.push(&sample).map_err(SimError::Sink)?;
             end.samples += 1;
             end.t_reached_s = t;
             Ok(())
@@ -482,7 +482,7 @@ pub fn simulate(
         end.completed = true;
         end.stats = *stats;
     }
-    let finished = sink.finish(&end).map_err(|e| SimError::Sink(e.0));
+    let finished = sink.finish(&end).map_err(SimError::Sink);
     let stats = result?;
     finished?;
     Ok(stats)

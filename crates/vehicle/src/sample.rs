@@ -199,23 +199,9 @@ pub struct RunEnd {
     pub stats: SolverStats,
 }
 
-/// Why a sink stopped a run: its message (an output that could not be written, a limit
-/// reached), which the run's error carries ([`damper::SimError::Sink`]).
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("{0}")]
-pub struct SinkError(pub String);
-
-impl From<String> for SinkError {
-    fn from(message: String) -> Self {
-        Self(message)
-    }
-}
-
-impl From<&str> for SinkError {
-    fn from(message: &str) -> Self {
-        Self(message.to_string())
-    }
-}
+/// Why a sink stopped a run: the sink's own error, with its type, which the run's error
+/// carries ([`damper::SimError::Sink`]); defined in the damper crate beside [`damper::SimError`].
+pub use damper::SinkError;
 
 /// A consumer of the sample stream (see the module documentation).
 pub trait SampleSink {
@@ -427,7 +413,7 @@ mod tests {
             let mut both = (&mut a, Box::new(&mut b));
             assert!(!both.wants_diagnostics());
             both.push(&Sample::default()).unwrap();
-            assert_eq!(both.finish(&end), Err(SinkError("full disk".into())));
+            assert_eq!(both.finish(&end), Err(SinkError::from("full disk")));
         }
         assert_eq!((a.pushed, b.pushed), (1, 1));
         assert!(

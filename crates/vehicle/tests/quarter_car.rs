@@ -663,3 +663,39 @@ fn the_cars_combined_step_start_call_is_bit_for_bit_the_two_calls() {
         assert_eq!(bits(&t1), bits(&t2), "df/dt at {y:?}");
     }
 }
+
+/// A sink's own error, to be found again in the run's error.
+#[derive(Debug, thiserror::Error)]
+#[error("the log is full after {0} samples")]
+struct Full(u64);
+
+#[test]
+fn a_sinks_error_stops_the_run_and_comes_back_with_its_type() {
+    let twin = TwinTube::paper();
+    let flat = spec_road(RoadSpec::Flat.build().unwrap(), 10.0);
+    let car = QuarterCar::new(Preset::Mathworks.params(), &twin, &flat).unwrap();
+    let settings = SimSettings {
+        duration_s: 1.0,
+        sample_rate_hz: 1000.0,
+        solver: SolverOptions::with_rtol(1e-6),
+    };
+    let mut pushed = 0u64;
+    let e = simulate(
+        &car,
+        &settings,
+        &mut FnSink::new(|_| {
+            pushed += 1;
+            if pushed == 100 {
+                return Err(vehicle::SinkError::new(Full(pushed)));
+            }
+            Ok(())
+        }),
+    )
+    .unwrap_err();
+    assert_eq!(pushed, 100, "the run stopped at the sink's error");
+    assert_eq!(e.to_string(), "the log is full after 100 samples");
+    let damper::SimError::Sink(sink) = &e else {
+        panic!("not a sink error: {e:?}")
+    };
+    assert_eq!(sink.downcast_ref::<Full>().map(|f| f.0), Some(100));
+}

@@ -624,8 +624,7 @@ impl SampleSink for McapSink {
     }
 
     fn push(&mut self, sample: &Sample) -> Result<(), vehicle::SinkError> {
-        self.write_sample(sample)
-            .map_err(|e| vehicle::SinkError(qcar_core::error::chain(&e).to_string()))
+        self.write_sample(sample).map_err(vehicle::SinkError::new)
     }
 
     fn wants_diagnostics(&self) -> bool {
