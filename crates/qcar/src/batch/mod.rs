@@ -30,4 +30,4 @@ pub use merge::merge_results;
 pub use report::write_outputs;
 pub use results::{Ordered, Results, Row};
 pub use run::{CaseOutputs, run_batch, run_cases};
-pub use spec::{Batch, Case, Shard, load, parse};
+pub use spec::{Batch, Case, InvalidCase, Shard, ShardError, load, parse};

@@ -41,7 +41,7 @@ fn run_case(
             );
         }
         // validated when the batch was read: an invalid case is reported with its error
-        let file = case.scenario.clone().map_err(anyhow::Error::msg)?;
+        let file = case.scenario.clone()?;
         let s = Scenario::from_file(env, file, &case.dir)?;
         let m = match folder {
             None => run_scenario_with(&s, &mut (), &env.cancel)?,

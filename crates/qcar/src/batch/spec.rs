@@ -41,44 +41,101 @@ pub struct Shard {
     pub count: usize,
 }
 
+/// A shard that is not one of a batch's slices: what was given and what is allowed.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ShardError {
+    /// A count of slices outside 1 to [`MAX_SHARDS`].
+    #[error("shard count {count}: allowed is 1 to {MAX_SHARDS} shards")]
+    Count {
+        /// The count given.
+        count: usize,
+    },
+    /// An index that is not below the count.
+    #[error("shard index {index} of {count} shards: allowed is 0 to {} (0-based)", count - 1)]
+    Index {
+        /// The index given.
+        index: usize,
+        /// The count given (at least 1).
+        count: usize,
+    },
+    /// Text that is not `I/N` with `0 ≤ I < N ≤ MAX_SHARDS` (`--shard`).
+    #[error(
+        "`{text}`: give I/N with 0 <= I < N <= {MAX_SHARDS}, e.g. 0/4 … 3/4 (0-based, as \
+         $SLURM_ARRAY_TASK_ID with --array=0-3 or $JOB_COMPLETION_INDEX)"
+    )]
+    Syntax {
+        /// The text given.
+        text: String,
+    },
+}
+
 impl Shard {
     /// Checks `1 ≤ count ≤ MAX_SHARDS` and `index < count` (for shards read from a file;
     /// parsing `I/N` checks the same). The error says what is allowed.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), ShardError> {
         if self.count == 0 || self.count > MAX_SHARDS {
-            return Err(format!(
-                "shard count {}: allowed is 1 to {MAX_SHARDS} shards",
-                self.count
-            ));
+            return Err(ShardError::Count { count: self.count });
         }
         if self.index >= self.count {
-            return Err(format!(
-                "shard index {} of {} shards: allowed is 0 to {} (0-based)",
-                self.index,
-                self.count,
-                self.count - 1
-            ));
+            return Err(ShardError::Index {
+                index: self.index,
+                count: self.count,
+            });
         }
         Ok(())
     }
 }
 
 impl FromStr for Shard {
-    type Err = String;
+    type Err = ShardError;
 
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        let bad = || {
-            format!(
-                "`{s}`: give I/N with 0 <= I < N <= {MAX_SHARDS}, e.g. 0/4 … 3/4 (0-based, as \
-                 $SLURM_ARRAY_TASK_ID with --array=0-3 or $JOB_COMPLETION_INDEX)"
-            )
-        };
+        let bad = || ShardError::Syntax { text: s.into() };
         let (i, n) = s.split_once('/').ok_or_else(bad)?;
         let index: usize = i.trim().parse().map_err(|_| bad())?;
         let count: usize = n.trim().parse().map_err(|_| bad())?;
         let shard = Self { index, count };
         shard.validate().map_err(|_| bad())?;
         Ok(shard)
+    }
+}
+
+/// Why a case of a batch cannot run: its scenario's error when the batch was read, the core's
+/// with its type ([`InvalidCase::error`]), shared by the case's clones. Displayed as that
+/// error (whose message holds its causes; it is not also this error's `source`, so an error
+/// chain prints it once); two compare equal when their messages do.
+#[derive(Debug, Clone)]
+pub struct InvalidCase(std::sync::Arc<qcar_core::Error>);
+
+impl InvalidCase {
+    /// The case's error.
+    pub fn new(e: qcar_core::Error) -> Self {
+        Self(std::sync::Arc::new(e))
+    }
+
+    /// The scenario's error, typed.
+    pub fn error(&self) -> &qcar_core::Error {
+        &self.0
+    }
+
+    /// The state of a case between its expansion and its check (never seen by a caller of
+    /// [`parse`], which checks every case).
+    fn not_checked() -> Self {
+        Self::new(qcar_core::Error::message("not checked"))
+    }
+}
+
+impl std::fmt::Display for InvalidCase {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}", self.0)
+    }
+}
+
+impl std::error::Error for InvalidCase {}
+
+impl PartialEq for InvalidCase {
+    fn eq(&self, other: &Self) -> bool {
+        std::sync::Arc::ptr_eq(&self.0, &other.0) || self.to_string() == other.to_string()
     }
 }
 
@@ -103,7 +160,7 @@ pub struct Case {
     /// The scenario, parsed and validated completely when the batch was read
     /// ([`qcar_core::session::check_value`]): its resolved file, built again when the case
     /// runs, or why the case is invalid (that case's error; the other cases run).
-    pub scenario: Result<ScenarioFile, String>,
+    pub scenario: Result<ScenarioFile, InvalidCase>,
     /// Folder that relative paths in the scenario (damper files) resolve against.
     pub dir: PathBuf,
 }
@@ -142,10 +199,10 @@ impl Batch {
 
     /// The invalid cases with their errors (`check` lists them; `run` reports each as that
     /// case's error).
-    pub fn invalid(&self) -> impl Iterator<Item = (&Case, &str)> {
+    pub fn invalid(&self) -> impl Iterator<Item = (&Case, &InvalidCase)> {
         self.cases
             .iter()
-            .filter_map(|c| c.scenario.as_ref().err().map(|e| (c, e.as_str())))
+            .filter_map(|c| c.scenario.as_ref().err().map(|e| (c, e)))
     }
 }
 
@@ -305,11 +362,11 @@ pub fn parse(env: &Env, text: &str, dir: &Path) -> Result<Batch> {
         .par_iter()
         .zip(&x.files)
         .map(|(c, v)| {
+            // once interrupted, the cases left are not checked (and the batch is refused)
             let scenario = if env.cancel.is_cancelled() {
-                Err(String::new())
+                Err(InvalidCase::not_checked())
             } else {
-                qcar_core::session::check_value(env, v.clone(), &x.dir)
-                    .map_err(|e| format!("{e:#}"))
+                qcar_core::session::check_value(env, v.clone(), &x.dir).map_err(InvalidCase::new)
             };
             Case {
                 scenario,
@@ -493,7 +550,7 @@ fn pending(
             group,
             variant,
             params,
-            scenario: Err("not checked".into()),
+            scenario: Err(InvalidCase::not_checked()),
             dir: PathBuf::new(),
         },
         params_set: set,
@@ -767,6 +824,31 @@ mod tests {
     use super::*;
 
     #[test]
+    fn an_invalid_case_keeps_the_cores_error_with_its_type() {
+        let text = r#"{"name": "two", "mode": "cross",
+            "base": {"name": "b", "vehicle": {"preset": "hrovat"},
+                     "damper": {"model": "linear", "c_n_s_m": 1500},
+                     "road": {"type": "flat"}, "speed_m_s": 10, "duration_s": 0.5},
+            "variants": [{"path": "damper.c_n_s_m", "values": [800, -5]}]}"#;
+        let batch = parse(&Env::default(), text, Path::new(".")).unwrap();
+        let invalid: Vec<_> = batch.invalid().collect();
+        assert_eq!(invalid.len(), 1);
+        let (case, e) = invalid[0];
+        assert_eq!(case.index, 1);
+        assert!(e.to_string().contains("`damper.c_n_s_m` = -5"), "{e}");
+        let mut err: &qcar_core::Error = e.error();
+        while let qcar_core::Error::At { cause, .. } = err {
+            err = cause;
+        }
+        assert!(
+            matches!(err, qcar_core::Error::Invalid(v) if v.value == "-5"),
+            "{err:?}"
+        );
+        // the clone of a case shares its error and compares equal
+        assert_eq!(batch.cases[1].clone(), batch.cases[1]);
+    }
+
+    #[test]
     fn a_huge_cross_product_is_refused_before_it_is_expanded() {
         // issue 11: 10¹² cases made `check` and `batch` allocate until abort
         let values: Vec<String> = (0..1000).map(|k| k.to_string()).collect();
@@ -816,7 +898,21 @@ mod tests {
     #[test]
     fn shards_parse_zero_based() {
         assert_eq!("1/4".parse::<Shard>(), Ok(Shard { index: 1, count: 4 }));
-        assert!("4/4".parse::<Shard>().unwrap_err().contains("0 <= I < N"));
+        assert!(
+            "4/4"
+                .parse::<Shard>()
+                .unwrap_err()
+                .to_string()
+                .contains("0 <= I < N")
+        );
+        assert_eq!(
+            Shard { index: 4, count: 4 }.validate(),
+            Err(ShardError::Index { index: 4, count: 4 })
+        );
+        assert_eq!(
+            Shard { index: 0, count: 0 }.validate(),
+            Err(ShardError::Count { count: 0 })
+        );
         assert!("0/0".parse::<Shard>().is_err() && "x".parse::<Shard>().is_err());
         // issue 11: 2^64 − 1 and 1e12 shards were accepted, and fatal in `merge`
         assert!("0/18446744073709551615".parse::<Shard>().is_err());
@@ -825,6 +921,7 @@ mod tests {
             "0/100001"
                 .parse::<Shard>()
                 .unwrap_err()
+                .to_string()
                 .contains("N <= 100000")
         );
         assert!("99999/100000".parse::<Shard>().is_ok());

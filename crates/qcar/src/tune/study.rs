@@ -16,7 +16,7 @@ use qcar_core::formats::json_path::set_path;
 use qcar_core::metrics::keys::Metric;
 use qcar_core::scenario::{DamperSpec, ScenarioFile};
 
-use crate::batch::Case;
+use crate::batch::{Case, InvalidCase};
 
 /// A damper as its file holds it.
 #[derive(Debug, Clone, PartialEq)]
@@ -751,10 +751,13 @@ impl Study {
         let mut cases = Vec::with_capacity(dampers.len() * self.typed.len());
         for (label, d) in dampers {
             // at `damper.params.k`, as a scenario file's error names it
-            let spec: Result<DamperSpec, String> =
+            let spec: Result<DamperSpec, InvalidCase> =
                 serde_path_to_error::deserialize(d.scenario_value()).map_err(|e| {
                     let at = e.path().to_string();
-                    format!("at `damper.{at}`: {}", e.into_inner())
+                    InvalidCase::new(qcar_core::Error::message(format!(
+                        "at `damper.{at}`: {}",
+                        e.into_inner()
+                    )))
                 });
             for (s, file) in self.runs.iter().zip(&self.typed) {
                 let name = file_name(&format!("{label}-{}", s.label));
