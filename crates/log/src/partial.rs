@@ -232,7 +232,6 @@ pub const MAX_RECORD_BYTES: usize = 256 << 20;
 /// Errors: the input is not an MCAP file (no MCAP magic) or cannot be read; the output
 /// cannot be written. The input is recorded in `files`.
 pub fn recover(files: &Files, input: &Path, output: &Path) -> Result<Recovered> {
-    use std::collections::HashMap;
     use std::io::Read as _;
 
     if output.exists() {
@@ -244,22 +243,8 @@ pub fn recover(files: &Files, input: &Path, output: &Path) -> Result<Recovered> 
         path: input.into(),
         cause,
     };
-    let meta = std::fs::metadata(input).map_err(read_error)?;
-    if !meta.is_file() {
-        return Err(Error::NotRegularFile { path: input.into() });
-    }
-    files.record_input(input);
-    let mut file = File::open(input).map_err(read_error)?;
-    let mut magic = [0u8; 8];
-    let n = file.read(&mut magic).map_err(read_error)?;
-    if n < mcap::MAGIC.len() || magic[..] != mcap::MAGIC[..] {
-        return Err(Error::NotMcap { path: input.into() });
-    }
-    // a live run holds an exclusive lock on its partial log (`PartialFile::create`)
-    if let Err(std::fs::TryLockError::WouldBlock) = file.try_lock_shared() {
-        return Err(Error::StillWritten { path: input.into() });
-    }
-    let scan = scan_records(&mut file, meta.len()).map_err(read_error)?;
+    let (mut file, len) = open_partial(files, input)?;
+    let scan = scan_records(&mut file, len).map_err(read_error)?;
     let kept = scan.end;
     io::Seek::rewind(&mut file).map_err(read_error)?;
     // only the complete records are read: the unfinished last one of a killed run (a chunk
@@ -287,6 +272,134 @@ pub fn recover(files: &Files, input: &Path, output: &Path) -> Result<Recovered> 
         .create(BufWriter::new(out))
         .map_err(mcap_error)?;
 
+    let copied = copy_records(&mut file, &mut writer, input, output)?;
+    let mut damaged = copied.damaged.or(scan.damage.clone());
+    if let Some(why) = copied.reader_damage {
+        let mut file = file.into_inner();
+        let at = record_holding(&mut file, copied.fed.saturating_sub(1)).map_err(read_error)?;
+        damaged = Some(format!("at byte {at} of {len}: {why}"));
+    }
+    let (messages, span) = (copied.messages, copied.span);
+    let what = match &damaged {
+        Some(why) => format!("the file is damaged ({why}), nothing after it recovered"),
+        None => format!(
+            "the last {} bytes dropped: {}",
+            len - kept,
+            scan.tail.describe()
+        ),
+    };
+    // the kill, last in `/log`, where both viewers show it (they show no metadata)
+    // (a finished log, copied as a partial one, was not killed: no note)
+    let noted = copied.log_channel.is_some() && span.is_some() && scan.tail != Tail::Finished;
+    if let (true, Some(channel_id), Some((_, last))) = (noted, copied.log_channel, span) {
+        write_kill_note(&mut writer, output, channel_id, last, messages, &what)?;
+    }
+    let mut status = std::collections::BTreeMap::from([
+        ("status".to_string(), "recovered".to_string()),
+        ("recovered_from".to_string(), input.display().to_string()),
+        ("messages".to_string(), messages.to_string()),
+        (
+            "tool_version".to_string(),
+            env!("CARGO_PKG_VERSION").to_string(),
+        ),
+    ]);
+    match &damaged {
+        Some(why) => status.insert("damaged".to_string(), why.clone()),
+        None => status.insert(
+            "dropped".to_string(),
+            format!("{} bytes: {}", len - kept, scan.tail.describe()),
+        ),
+    };
+    writer
+        .write_metadata(&mcap::records::Metadata {
+            name: "qcar".into(),
+            metadata: status,
+        })
+        .map_err(mcap_error)?;
+    writer.finish().map_err(mcap_error)?;
+    let mut w = writer.into_inner();
+    io::Write::flush(&mut w).map_err(write_error)?;
+    drop(w);
+    tmp.commit().map_err(write_error)?;
+    Ok(Recovered {
+        output: output.to_path_buf(),
+        messages,
+        span_ns: span,
+        dropped_bytes: len - kept,
+        tail: scan.tail,
+        damaged,
+        noted,
+    })
+}
+
+/// Opens the partial log `input` for [`recover`]: a regular file (recorded in `files`) that
+/// starts with the MCAP magic and that no live run holds (a run holds an exclusive lock on
+/// its partial log, `PartialFile::create`). Returns it with its length [bytes].
+fn open_partial(files: &Files, input: &Path) -> Result<(File, u64)> {
+    use std::io::Read as _;
+
+    let read_error = |cause| Error::Read {
+        path: input.into(),
+        cause,
+    };
+    let meta = std::fs::metadata(input).map_err(read_error)?;
+    if !meta.is_file() {
+        return Err(Error::NotRegularFile { path: input.into() });
+    }
+    files.record_input(input);
+    let mut file = File::open(input).map_err(read_error)?;
+    let mut magic = [0u8; 8];
+    let n = file.read(&mut magic).map_err(read_error)?;
+    if n < mcap::MAGIC.len() || magic[..] != mcap::MAGIC[..] {
+        return Err(Error::NotMcap { path: input.into() });
+    }
+    if let Err(std::fs::TryLockError::WouldBlock) = file.try_lock_shared() {
+        return Err(Error::StillWritten { path: input.into() });
+    }
+    Ok((file, meta.len()))
+}
+
+/// What [`copy_records`] copied, and where it stopped.
+struct Copied {
+    /// Messages copied.
+    messages: u64,
+    /// Log time of the first and the last message copied [ns].
+    span: Option<(u64, u64)>,
+    /// The output's id of qcar's `/log` channel (foxglove.Log), if the input has it.
+    log_channel: Option<u16>,
+    /// A record that refers to what the file never defined (a channel's schema, a message's
+    /// channel): the copy stopped before it.
+    damaged: Option<String>,
+    /// Why the reader stopped inside the complete records (a CRC, a record MCAP does not
+    /// define inside a chunk): the record at byte `fed - 1` holds it.
+    reader_damage: Option<String>,
+    /// Bytes handed to the reader.
+    fed: u64,
+}
+
+/// Copies the schemas, channels and messages of the complete records in `file` to
+/// `writer`, in the order written, with the ids the writer gives them (mcap's sans-io
+/// `LinearReader`: one chunk in memory at a time, each chunk's CRC checked before any of
+/// its messages is copied, a record over [`MAX_RECORD_BYTES`] refused). Indexes, statistics
+/// and the summary are written anew by the writer; metadata of a run (written at its end)
+/// cannot be in a partial file.
+fn copy_records(
+    file: &mut io::Take<File>,
+    writer: &mut mcap::Writer<BufWriter<File>>,
+    input: &Path,
+    output: &Path,
+) -> Result<Copied> {
+    use std::collections::HashMap;
+    use std::io::Read as _;
+
+    let read_error = |cause| Error::Read {
+        path: input.into(),
+        cause,
+    };
+    let mcap_error = |cause| Error::WriteMcap {
+        path: output.into(),
+        cause,
+    };
     let options = mcap::sans_io::LinearReaderOptions::default()
         .with_skip_end_magic(true)
         .with_prevalidate_chunk_crcs(true)
@@ -295,28 +408,28 @@ pub fn recover(files: &Files, input: &Path, output: &Path) -> Result<Recovered> 
     // ids in the input -> ids in the output
     let mut schemas: HashMap<u16, u16> = HashMap::new();
     let mut channels: HashMap<u16, u16> = HashMap::new();
-    let mut messages = 0u64;
-    let mut span: Option<(u64, u64)> = None;
-    // qcar's `/log` channel (foxglove.Log), where the recovered log says it was killed
-    let mut log_channel = None;
-    let mut damaged = scan.damage.clone();
-    // the bytes handed to the reader: the record it fails in holds the last of them
-    let mut fed = 0u64;
-    let mut reader_damage = None;
+    let mut copied = Copied {
+        messages: 0,
+        span: None,
+        log_channel: None,
+        damaged: None,
+        reader_damage: None,
+        fed: 0,
+    };
     while let Some(event) = reader.next_event() {
         let record = match event {
             Ok(mcap::sans_io::LinearReadEvent::ReadRequest(need)) => {
                 let buf = reader.insert(need);
                 let read = file.read(buf).map_err(read_error)?;
                 reader.notify_read(read);
-                fed += read as u64;
+                copied.fed += read as u64;
                 continue;
             }
             // a record MCAP does not define inside a chunk (whose CRC held): damage too
             Ok(mcap::sans_io::LinearReadEvent::Record { opcode, .. })
                 if opcode == 0 || (op::LAST < opcode && opcode < op::PRIVATE) =>
             {
-                reader_damage = Some(format!(
+                copied.reader_damage = Some(format!(
                     "a record of opcode {opcode:#04x}, which MCAP does not define, inside a \
                      chunk"
                 ));
@@ -332,12 +445,12 @@ pub fn recover(files: &Files, input: &Path, output: &Path) -> Result<Recovered> 
             // the reader's input ends at a record boundary (the walk's): running out of it
             // inside a record is damage the walk could not see (a record inside a chunk)
             Err(mcap::McapError::UnexpectedEof) => {
-                reader_damage =
+                copied.reader_damage =
                     Some("a record that runs past the complete records (inside a chunk?)".into());
                 break;
             }
             Err(e) => {
-                reader_damage = Some(e.to_string());
+                copied.reader_damage = Some(e.to_string());
                 break;
             }
         };
@@ -357,7 +470,7 @@ pub fn recover(files: &Files, input: &Path, output: &Path) -> Result<Recovered> 
                     id => schemas.get(&id).copied(),
                 };
                 let Some(schema) = schema else {
-                    damaged = Some(format!(
+                    copied.damaged = Some(format!(
                         "channel {} (`{}`) names schema {}, which the file never defined",
                         c.id, c.topic, c.schema_id
                     ));
@@ -368,12 +481,12 @@ pub fn recover(files: &Files, input: &Path, output: &Path) -> Result<Recovered> 
                     .map_err(mcap_error)?;
                 channels.insert(c.id, id);
                 if c.topic == "/log" && c.message_encoding == "protobuf" {
-                    log_channel = Some(id);
+                    copied.log_channel = Some(id);
                 }
             }
             mcap::records::Record::Message { header, data } => {
                 let Some(&channel_id) = channels.get(&header.channel_id) else {
-                    damaged = Some(format!(
+                    copied.damaged = Some(format!(
                         "a message on channel {}, which the file never defined",
                         header.channel_id
                     ));
@@ -386,96 +499,56 @@ pub fn recover(files: &Files, input: &Path, output: &Path) -> Result<Recovered> 
                 writer
                     .write_to_known_channel(&header, &data)
                     .map_err(mcap_error)?;
-                messages += 1;
-                span = Some(match span {
+                copied.messages += 1;
+                copied.span = Some(match copied.span {
                     None => (header.log_time, header.log_time),
                     Some((a, b)) => (a.min(header.log_time), b.max(header.log_time)),
                 });
             }
-            // indexes, statistics and the summary are written anew; metadata of a run
-            // (written at its end) cannot be in a partial file
             _ => {}
         }
     }
-    if let Some(why) = reader_damage {
-        let mut file = file.into_inner();
-        let at = record_holding(&mut file, fed.saturating_sub(1)).map_err(read_error)?;
-        damaged = Some(format!("at byte {at} of {}: {why}", meta.len()));
-    }
-    // the kill, last in `/log`, where both viewers show it (they show no metadata)
-    // (a finished log, copied as a partial one, was not killed: no note)
-    let noted = log_channel.is_some() && span.is_some() && scan.tail != Tail::Finished;
-    if let (true, Some(channel_id), Some((_, last))) = (noted, log_channel, span) {
-        let what = match &damaged {
-            Some(why) => format!("the file is damaged ({why}), nothing after it recovered"),
-            None => format!(
-                "the last {} bytes dropped: {}",
-                meta.len() - kept,
-                scan.tail.describe()
-            ),
-        };
-        let entry = foxglove::messages::Log {
-            timestamp: Some(foxglove::messages::Timestamp::new(
-                (last / 1_000_000_000) as u32,
-                (last % 1_000_000_000) as u32,
-            )),
-            level: foxglove::messages::log::Level::Warning as i32,
-            message: crate::summary::recovered_line(last as f64 * 1e-9, messages, &what),
-            name: "qcar recover".into(),
-            file: String::new(),
-            line: 0,
-        };
-        let mut data = Vec::new();
-        foxglove::Encode::encode(&entry, &mut data).map_err(|e| Error::WriteMcap {
-            path: output.into(),
-            cause: mcap::McapError::Io(io::Error::other(e.to_string())),
-        })?;
-        let header = mcap::records::MessageHeader {
-            channel_id,
-            sequence: 0,
-            log_time: last,
-            publish_time: last,
-        };
-        writer
-            .write_to_known_channel(&header, &data)
-            .map_err(mcap_error)?;
-    }
-    let mut status = std::collections::BTreeMap::from([
-        ("status".to_string(), "recovered".to_string()),
-        ("recovered_from".to_string(), input.display().to_string()),
-        ("messages".to_string(), messages.to_string()),
-        (
-            "tool_version".to_string(),
-            env!("CARGO_PKG_VERSION").to_string(),
-        ),
-    ]);
-    match &damaged {
-        Some(why) => status.insert("damaged".to_string(), why.clone()),
-        None => status.insert(
-            "dropped".to_string(),
-            format!("{} bytes: {}", meta.len() - kept, scan.tail.describe()),
-        ),
+    Ok(copied)
+}
+
+/// Writes `qcar recover`'s `/log` entry (a warning at the last message's time `last` [ns])
+/// saying the run was killed after `messages` messages and `what` was dropped.
+fn write_kill_note(
+    writer: &mut mcap::Writer<BufWriter<File>>,
+    output: &Path,
+    channel_id: u16,
+    last: u64,
+    messages: u64,
+    what: &str,
+) -> Result<()> {
+    let entry = foxglove::messages::Log {
+        timestamp: Some(foxglove::messages::Timestamp::new(
+            (last / 1_000_000_000) as u32,
+            (last % 1_000_000_000) as u32,
+        )),
+        level: foxglove::messages::log::Level::Warning as i32,
+        message: crate::summary::recovered_line(last as f64 * 1e-9, messages, what),
+        name: "qcar recover".into(),
+        file: String::new(),
+        line: 0,
+    };
+    let mut data = Vec::new();
+    foxglove::Encode::encode(&entry, &mut data).map_err(|e| Error::WriteMcap {
+        path: output.into(),
+        cause: mcap::McapError::Io(io::Error::other(e.to_string())),
+    })?;
+    let header = mcap::records::MessageHeader {
+        channel_id,
+        sequence: 0,
+        log_time: last,
+        publish_time: last,
     };
     writer
-        .write_metadata(&mcap::records::Metadata {
-            name: "qcar".into(),
-            metadata: status,
+        .write_to_known_channel(&header, &data)
+        .map_err(|cause| Error::WriteMcap {
+            path: output.into(),
+            cause,
         })
-        .map_err(mcap_error)?;
-    writer.finish().map_err(mcap_error)?;
-    let mut w = writer.into_inner();
-    io::Write::flush(&mut w).map_err(write_error)?;
-    drop(w);
-    tmp.commit().map_err(write_error)?;
-    Ok(Recovered {
-        output: output.to_path_buf(),
-        messages,
-        span_ns: span,
-        dropped_bytes: meta.len() - kept,
-        tail: scan.tail,
-        damaged,
-        noted,
-    })
 }
 
 /// How the complete records of a partial log end: what [`recover`] found after them.
@@ -596,204 +669,294 @@ fn scan_records(file: &mut File, len: u64) -> io::Result<Scan> {
 
 /// [`scan_records`] over the first `end` bytes of a file of `len` bytes.
 fn walk_records(file: &mut File, end: u64, len: u64, zeros_from: u64) -> io::Result<Scan> {
-    use std::io::{Read as _, Seek as _, SeekFrom};
+    let walk = Walk {
+        end,
+        len,
+        zeros_from,
+    };
     let mut at = mcap::MAGIC.len() as u64;
-    let torn = |at, tail| Scan {
-        end: at,
-        tail,
-        damage: None,
-    };
-    let damaged = |at, why: String| Scan {
-        end: at,
-        tail: Tail::CutRecord,
-        damage: Some(format!("at byte {at} of {len}: {why}")),
-    };
-    // a record cut by the end of the data is a torn tail only if it could be the last one
-    // written: no more than a torn tail's bytes from its start to the end
-    let cut = |at: u64, what: &str, length: u64| {
-        if end - at <= MAX_TORN_TAIL_BYTES {
-            torn(at, Tail::CutRecord)
+    loop {
+        if at == end {
+            return Ok(walk.torn(at, Tail::Clean));
+        }
+        if end - at < 9 {
+            return Ok(walk.torn(at, Tail::CutRecord));
+        }
+        let mut header = [0u8; 9];
+        read_at(file, at, &mut header)?;
+        let record = Header {
+            at,
+            opcode: header[0],
+            length: u64_at(&header, 1),
+        };
+        if let Some(scan) = walk.check(file, &record)? {
+            return Ok(scan);
+        }
+        at = record.body() + record.length;
+    }
+}
+
+/// A record's header in the walk of [`walk_records`].
+struct Header {
+    /// Where the record starts [bytes from the start of the file].
+    at: u64,
+    /// Its opcode.
+    opcode: u8,
+    /// The length of its body it declares [bytes].
+    length: u64,
+}
+
+impl Header {
+    /// Where the body starts, after the opcode and the length.
+    fn body(&self) -> u64 {
+        self.at + 9
+    }
+}
+
+/// The bounds of the walk of [`walk_records`]: the first `end` bytes of a file of `len`
+/// bytes whose trailing zeros start at `zeros_from`.
+struct Walk {
+    end: u64,
+    len: u64,
+    zeros_from: u64,
+}
+
+impl Walk {
+    /// The walk ends at `at` with a torn tail (or none).
+    fn torn(&self, at: u64, tail: Tail) -> Scan {
+        Scan {
+            end: at,
+            tail,
+            damage: None,
+        }
+    }
+
+    /// The walk ends at `at`, at damage.
+    fn damaged(&self, at: u64, why: String) -> Scan {
+        Scan {
+            end: at,
+            tail: Tail::CutRecord,
+            damage: Some(format!("at byte {at} of {}: {why}", self.len)),
+        }
+    }
+
+    /// A record cut by the end of the data is a torn tail only if it could be the last one
+    /// written: no more than a torn tail's bytes from its start to the end.
+    fn cut(&self, at: u64, what: &str, length: u64) -> Scan {
+        if self.end - at <= MAX_TORN_TAIL_BYTES {
+            self.torn(at, Tail::CutRecord)
         } else {
-            damaged(
+            self.damaged(
                 at,
                 format!(
                     "{what} that declares {length} bytes, more than the {} left; a torn tail \
                      is at most {MAX_TORN_TAIL_BYTES} bytes, so the length is damaged",
-                    end - at - 9
+                    self.end - at - 9
                 ),
             )
         }
-    };
-    let read_at = |file: &mut File, pos: u64, buf: &mut [u8]| -> io::Result<()> {
-        file.seek(SeekFrom::Start(pos))?;
-        file.read_exact(buf)
-    };
-    let u64_at = |b: &[u8], i: usize| u64::from_le_bytes(b[i..i + 8].try_into().unwrap());
-    loop {
-        if at == end {
-            return Ok(torn(at, Tail::Clean));
-        }
-        if end - at < 9 {
-            return Ok(torn(at, Tail::CutRecord));
-        }
-        let mut header = [0u8; 9];
-        read_at(file, at, &mut header)?;
-        let opcode = header[0];
-        let length = u64_at(&header, 1);
-        let body = at + 9;
-        let fits = body.checked_add(length).is_some_and(|e| e <= end);
-        if opcode == 0 && at >= zeros_from {
+    }
+
+    /// Whether the body of record `r` ends within the data.
+    fn fits(&self, r: &Header) -> bool {
+        r.body()
+            .checked_add(r.length)
+            .is_some_and(|e| e <= self.end)
+    }
+
+    /// The end of the walk at record `r`, or `None` to go on after it.
+    fn check(&self, file: &mut File, r: &Header) -> io::Result<Option<Scan>> {
+        let at = r.at;
+        if r.opcode == 0 && at >= self.zeros_from {
             // a few zeros after a complete record, to the end: the unwritten tail too
-            return Ok(torn(at, Tail::Zeros));
+            return Ok(Some(self.torn(at, Tail::Zeros)));
         }
-        if opcode == 0 || (op::LAST < opcode && opcode < op::PRIVATE) {
-            return Ok(damaged(
+        if r.opcode == 0 || (op::LAST < r.opcode && r.opcode < op::PRIVATE) {
+            return Ok(Some(self.damaged(
                 at,
-                format!("{opcode:#04x} is not an MCAP record (zeroed or overwritten bytes)"),
+                format!(
+                    "{:#04x} is not an MCAP record (zeroed or overwritten bytes)",
+                    r.opcode
+                ),
+            )));
+        }
+        let end = match r.opcode {
+            op::HEADER if at != mcap::MAGIC.len() as u64 => {
+                Some(self.damaged(at, "a second header record".to_string()))
+            }
+            op::FOOTER => Some(self.footer(file, r)?),
+            op::CHUNK if r.length == u64::MAX => Some(self.placeholder_chunk(file, r)?),
+            op::CHUNK => self.chunk(file, r)?,
+            op::MESSAGE_INDEX => self.message_index(file, r)?,
+            _ => None,
+        };
+        if end.is_some() {
+            return Ok(end);
+        }
+        if !self.fits(r) {
+            if r.length > MAX_RECORD_BYTES as u64 {
+                return Ok(Some(self.damaged(
+                    at,
+                    format!(
+                        "a record (opcode {:#04x}) that declares {} bytes, more than the file \
+                         holds and than any record qcar reads ({MAX_RECORD_BYTES} bytes)",
+                        r.opcode, r.length
+                    ),
+                )));
+            }
+            let what = format!("a record (opcode {:#04x})", r.opcode);
+            return Ok(Some(self.cut(at, &what, r.length)));
+        }
+        Ok(None)
+    }
+
+    /// A footer (20 bytes) is the last record, followed only by the magic.
+    fn footer(&self, file: &mut File, r: &Header) -> io::Result<Scan> {
+        let (at, len) = (r.at, self.len);
+        let after = r.body() + 20;
+        if r.length == 20 && after + 8 == len && self.end == len {
+            let mut magic = [0u8; 8];
+            read_at(file, after, &mut magic)?;
+            if magic[..] == mcap::MAGIC[..] {
+                return Ok(self.torn(len, Tail::Finished));
+            }
+        }
+        if self.end - at <= 9 + 20 + 8 && r.length == 20 {
+            // the footer or the magic after it cut short: a finish that was killed
+            return Ok(self.torn(at, Tail::CutRecord));
+        }
+        Ok(self.damaged(
+            at,
+            format!(
+                "a footer record {} bytes before the end of the file",
+                len - at
+            ),
+        ))
+    }
+
+    /// A chunk with the writer's placeholder length: start and end time 0, uncompressed
+    /// size and CRC all ones (what of it the file holds), and the file's last record.
+    fn placeholder_chunk(&self, file: &mut File, r: &Header) -> io::Result<Scan> {
+        let at = r.at;
+        let mut fixed = [0u8; 28];
+        let n = (self.end - r.body()).min(28) as usize;
+        read_at(file, r.body(), &mut fixed[..n])?;
+        let placeholder = [0u8; 16]
+            .iter()
+            .chain([0xffu8; 12].iter())
+            .copied()
+            .collect::<Vec<u8>>();
+        if fixed[..n] != placeholder[..n] {
+            return Ok(self.damaged(
+                at,
+                "a chunk with the writer's placeholder length whose header is not the \
+                 placeholder's (bytes of 0xff over a chunk?)"
+                    .to_string(),
             ));
         }
-        match opcode {
-            op::HEADER if at != mcap::MAGIC.len() as u64 => {
-                return Ok(damaged(at, "a second header record".to_string()));
-            }
-            op::FOOTER => {
-                // a footer (20 bytes) is the last record, followed only by the magic
-                let after = body + 20;
-                if length == 20 && after + 8 == len && end == len {
-                    let mut magic = [0u8; 8];
-                    read_at(file, after, &mut magic)?;
-                    if magic[..] == mcap::MAGIC[..] {
-                        return Ok(torn(len, Tail::Finished));
-                    }
-                }
-                if end - at <= 9 + 20 + 8 && length == 20 {
-                    // the footer or the magic after it cut short: a finish that was killed
-                    return Ok(torn(at, Tail::CutRecord));
-                }
-                return Ok(damaged(
-                    at,
-                    format!(
-                        "a footer record {} bytes before the end of the file",
-                        len - at
-                    ),
-                ));
-            }
-            op::CHUNK if length == u64::MAX => {
-                // the writer's placeholder: start and end time 0, uncompressed size and CRC
-                // all ones (what of it the file holds), and the file's last record
-                let mut fixed = [0u8; 28];
-                let n = (end - body).min(28) as usize;
-                read_at(file, body, &mut fixed[..n])?;
-                let placeholder = [0u8; 16]
-                    .iter()
-                    .chain([0xffu8; 12].iter())
-                    .copied()
-                    .collect::<Vec<u8>>();
-                if fixed[..n] != placeholder[..n] {
-                    return Ok(damaged(
-                        at,
-                        "a chunk with the writer's placeholder length whose header is not the \
-                         placeholder's (bytes of 0xff over a chunk?)"
-                            .to_string(),
-                    ));
-                }
-                if end - at > MAX_TORN_TAIL_BYTES {
-                    return Ok(damaged(
-                        at,
-                        format!(
-                            "an unfinished chunk {} bytes before the end: a killed run's \
-                             unfinished chunk is its last record, at most {MAX_TORN_TAIL_BYTES} \
-                             bytes",
-                            end - at
-                        ),
-                    ));
-                }
-                return Ok(torn(at, Tail::UnfinishedChunk));
-            }
-            op::CHUNK => {
-                // start, end time, uncompressed size (3 × u64), CRC (u32), the compression
-                // (u32 length + name), the compressed size (u64), then the records
-                let mut fixed = [0u8; 32];
-                if end - body < 32 {
-                    return Ok(cut(at, "a chunk", length));
-                }
-                read_at(file, body, &mut fixed)?;
-                let name_len = u64::from(u32::from_le_bytes(fixed[28..32].try_into().unwrap()));
-                if name_len > 64 || (fits && 32 + name_len + 8 > length) {
-                    return Ok(damaged(
-                        at,
-                        format!("a chunk whose compression name is {name_len} bytes long"),
-                    ));
-                }
-                let size_at = body + 32 + name_len;
-                if size_at + 8 > end {
-                    return Ok(cut(at, "a chunk", length));
-                }
-                let mut size = [0u8; 8];
-                read_at(file, size_at, &mut size)?;
-                let compressed = u64::from_le_bytes(size);
-                if (32 + name_len + 8).checked_add(compressed) != Some(length) {
-                    return Ok(damaged(
-                        at,
-                        format!(
-                            "a chunk {length} bytes long whose header says {compressed} \
-                             bytes of records"
-                        ),
-                    ));
-                }
-                if !fits {
-                    return Ok(cut(at, "a chunk", length));
-                }
-                // an uncompressed chunk's records are read from the file as they are: their
-                // headers must tile the chunk exactly (a length past the chunk's end made the
-                // reader run on into the next records, or into the end of the file)
-                if name_len == 0
-                    && let Some(why) = untiled_records(file, size_at + 8, body + length)?
-                {
-                    return Ok(damaged(at, format!("an uncompressed chunk {why}")));
-                }
-            }
-            op::MESSAGE_INDEX => {
-                // channel id (u16), the entries' byte length (u32), 16 bytes per entry:
-                // checked whenever the file holds them, whether or not the record fits
-                if length < 6 {
-                    return Ok(damaged(at, format!("a message index {length} bytes long")));
-                }
-                if end - body >= 6 {
-                    let mut fixed = [0u8; 6];
-                    read_at(file, body, &mut fixed)?;
-                    let entries = u64::from(u32::from_le_bytes(fixed[2..6].try_into().unwrap()));
-                    if entries + 6 != length || entries % 16 != 0 {
-                        return Ok(damaged(
-                            at,
-                            format!(
-                                "a message index {length} bytes long whose entries take \
-                                 {entries} bytes"
-                            ),
-                        ));
-                    }
-                }
-                if !fits {
-                    return Ok(cut(at, "a message index", length));
-                }
-            }
-            _ => {}
+        if self.end - at > MAX_TORN_TAIL_BYTES {
+            return Ok(self.damaged(
+                at,
+                format!(
+                    "an unfinished chunk {} bytes before the end: a killed run's unfinished \
+                     chunk is its last record, at most {MAX_TORN_TAIL_BYTES} bytes",
+                    self.end - at
+                ),
+            ));
+        }
+        Ok(self.torn(at, Tail::UnfinishedChunk))
+    }
+
+    /// A chunk: start, end time, uncompressed size (3 × u64), CRC (u32), the compression
+    /// (u32 length + name), the compressed size (u64), then the records, whose length must
+    /// be the chunk's less its header.
+    fn chunk(&self, file: &mut File, r: &Header) -> io::Result<Option<Scan>> {
+        let (at, body, length) = (r.at, r.body(), r.length);
+        let fits = self.fits(r);
+        let mut fixed = [0u8; 32];
+        if self.end - body < 32 {
+            return Ok(Some(self.cut(at, "a chunk", length)));
+        }
+        read_at(file, body, &mut fixed)?;
+        let name_len = u64::from(u32::from_le_bytes(fixed[28..32].try_into().unwrap()));
+        if name_len > 64 || (fits && 32 + name_len + 8 > length) {
+            return Ok(Some(self.damaged(
+                at,
+                format!("a chunk whose compression name is {name_len} bytes long"),
+            )));
+        }
+        let size_at = body + 32 + name_len;
+        if size_at + 8 > self.end {
+            return Ok(Some(self.cut(at, "a chunk", length)));
+        }
+        let mut size = [0u8; 8];
+        read_at(file, size_at, &mut size)?;
+        let compressed = u64::from_le_bytes(size);
+        if (32 + name_len + 8).checked_add(compressed) != Some(length) {
+            return Ok(Some(self.damaged(
+                at,
+                format!(
+                    "a chunk {length} bytes long whose header says {compressed} bytes of \
+                     records"
+                ),
+            )));
         }
         if !fits {
-            if length > MAX_RECORD_BYTES as u64 {
-                return Ok(damaged(
+            return Ok(Some(self.cut(at, "a chunk", length)));
+        }
+        // an uncompressed chunk's records are read from the file as they are: their headers
+        // must tile the chunk exactly (a length past the chunk's end made the reader run on
+        // into the next records, or into the end of the file)
+        if name_len == 0
+            && let Some(why) = untiled_records(file, size_at + 8, body + length)?
+        {
+            return Ok(Some(
+                self.damaged(at, format!("an uncompressed chunk {why}")),
+            ));
+        }
+        Ok(None)
+    }
+
+    /// A message index: channel id (u16), the entries' byte length (u32), 16 bytes per
+    /// entry; checked whenever the file holds them, whether or not the record fits.
+    fn message_index(&self, file: &mut File, r: &Header) -> io::Result<Option<Scan>> {
+        let (at, body, length) = (r.at, r.body(), r.length);
+        if length < 6 {
+            return Ok(Some(
+                self.damaged(at, format!("a message index {length} bytes long")),
+            ));
+        }
+        if self.end - body >= 6 {
+            let mut fixed = [0u8; 6];
+            read_at(file, body, &mut fixed)?;
+            let entries = u64::from(u32::from_le_bytes(fixed[2..6].try_into().unwrap()));
+            if entries + 6 != length || entries % 16 != 0 {
+                return Ok(Some(self.damaged(
                     at,
                     format!(
-                        "a record (opcode {opcode:#04x}) that declares {length} bytes, more \
-                         than the file holds and than any record qcar reads \
-                         ({MAX_RECORD_BYTES} bytes)"
+                        "a message index {length} bytes long whose entries take {entries} \
+                         bytes"
                     ),
-                ));
+                )));
             }
-            return Ok(cut(at, &format!("a record (opcode {opcode:#04x})"), length));
         }
-        at = body + length;
+        if !self.fits(r) {
+            return Ok(Some(self.cut(at, "a message index", length)));
+        }
+        Ok(None)
     }
+}
+
+/// Reads `buf.len()` bytes of `file` at `pos`.
+fn read_at(file: &mut File, pos: u64, buf: &mut [u8]) -> io::Result<()> {
+    use std::io::{Read as _, Seek as _, SeekFrom};
+    file.seek(SeekFrom::Start(pos))?;
+    file.read_exact(buf)
+}
+
+/// The little-endian u64 at byte `i` of `b`.
+fn u64_at(b: &[u8], i: usize) -> u64 {
+    u64::from_le_bytes(b[i..i + 8].try_into().unwrap())
 }
 
 /// Whether the record headers in `[from, to)` of `file` tile it exactly: `None` if they
