@@ -175,14 +175,59 @@ pub fn read_run(
 ) -> Result<RunData> {
     let path = dir.join(&spec.file);
     let rows = table_csv::read_rows::<3>(files, &path, "dyno run", RUN_COLUMNS)?;
-    // the error of the file, or of its row `k`
+    check_rows(&rows, &path)?;
+    let t: Vec<f64> = rows.rows.iter().map(|r| r[0]).collect();
+    let x: Vec<f64> = rows.rows.iter().map(|r| r[1]).collect();
+    let f: Vec<f64> = rows.rows.iter().map(|r| r[2]).collect();
+    check_signals(&x, &f, stroke_limit, &path)?;
+    let end = t[t.len() - 1];
+    let drive = match spec.stroke {
+        StrokeMode::Sine => sine_drive(&t, &x, warmup, &path, |k| rows.line(k))?,
+        StrokeMode::Replay => replay_drive(spec, &t, &x, &path)?,
+    };
     let in_file = |message: String| Error::data(&path, None, message);
-    let at_row = |k: usize, message: String| Error::data(&path, Some(rows.line(k)), message);
-    if rows.rows.len() < 16 {
+    let window_start = drive.window_start;
+    let first = t.partition_point(|&ti| ti < window_start);
+    let window_samples = t.len() - first;
+    if window_samples < 8 {
         return Err(in_file(format!(
-            "{} samples: a dyno run needs at least 16",
-            rows.rows.len()
+            "{window_samples} samples after the window start {window_start} s: at least 8"
         )));
+    }
+    let stride = window_samples.div_ceil(max_points);
+    let keep: Vec<usize> = (first..t.len()).step_by(stride).collect();
+    let sim_times: Vec<f64> = keep.iter().map(|&k| t[k] + drive.offset_time).collect();
+    let v = sim_times
+        .iter()
+        .map(|&s| drive.excitation.at(s).1)
+        .collect();
+    Ok(RunData {
+        name: spec.name.clone(),
+        file: path,
+        duration: end + drive.offset_time,
+        sim_times,
+        t: keep.iter().map(|&k| t[k]).collect(),
+        x: keep.iter().map(|&k| x[k]).collect(),
+        v,
+        force: keep.iter().map(|&k| f[k]).collect(),
+        excitation: drive.excitation,
+        weight: spec.weight,
+        gas: spec.gas_force,
+        sine: drive.sine,
+        window_samples,
+    })
+}
+
+/// The rows of a dyno run: at least 16, finite, forces within [`MAX_FORCE_N`], times that
+/// increase from 0.
+fn check_rows(rows: &table_csv::Rows<3>, path: &Path) -> Result<()> {
+    let at_row = |k: usize, message: String| Error::data(path, Some(rows.line(k)), message);
+    if rows.rows.len() < 16 {
+        return Err(Error::data(
+            path,
+            None,
+            format!("{} samples: a dyno run needs at least 16", rows.rows.len()),
+        ));
     }
     for (k, r) in rows.rows.iter().enumerate() {
         if let Some(c) = r.iter().position(|v| !v.is_finite()) {
@@ -221,10 +266,14 @@ pub fn read_run(
             ),
         ));
     }
-    let t: Vec<f64> = rows.rows.iter().map(|r| r[0]).collect();
-    let x: Vec<f64> = rows.rows.iter().map(|r| r[1]).collect();
-    let f: Vec<f64> = rows.rows.iter().map(|r| r[2]).collect();
-    // a stroke beyond the cylinder is a unit error far more often than a real record
+    Ok(())
+}
+
+/// The stroke `x` [m] within the cylinder's half-length `stroke_limit` [m] (a stroke beyond
+/// it is a unit error far more often than a real record) and a force `f` [N] that changes
+/// (a constant force is no measurement of a damper: it gave "inf % of amplitude").
+fn check_signals(x: &[f64], f: &[f64], stroke_limit: Option<f64>, path: &Path) -> Result<()> {
+    let in_file = |message: String| Error::data(path, None, message);
     if let Some(l) = stroke_limit {
         let reach = x.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
         if reach >= l {
@@ -235,7 +284,6 @@ pub fn read_run(
             )));
         }
     }
-    // a force that never changes is no measurement of a damper (it gave "inf % of amplitude")
     let (fmin, fmax) = f
         .iter()
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
@@ -248,124 +296,134 @@ pub fn read_run(
             damper::error::positive_value(fmin)
         )));
     }
+    Ok(())
+}
+
+/// How a run's stroke is simulated.
+struct Drive {
+    /// The stroke the rig drives.
+    excitation: Excitation,
+    /// Simulation time less record time [s] (a sine's warm-up cycles before t = 0).
+    offset_time: f64,
+    /// Where the fitted window starts [s of record time].
+    window_start: f64,
+    /// The sine fitted to the stroke (sine runs).
+    sine: Option<SineFit>,
+}
+
+/// A sine run's drive: the best sine through the stroke (evenly sampled, within
+/// [`MAX_SINE_DEVIATION`] of it, its frequency in [`FREQUENCY_RANGE_HZ`], at most
+/// [`MAX_CYCLES`]), `warmup` whole cycles before t = 0 (the sine at simulation time τ is
+/// the one of the record at τ − warmup/f), the window from the record's start. `line(k)`
+/// is the file's line of sample `k`.
+fn sine_drive(
+    t: &[f64],
+    x: &[f64],
+    warmup: u32,
+    path: &Path,
+    line: impl Fn(usize) -> u64,
+) -> Result<Drive> {
+    let in_file = |message: String| Error::data(path, None, message);
     let end = t[t.len() - 1];
-    let (excitation, offset_time, window_start, sine) = match spec.stroke {
-        StrokeMode::Sine => {
-            // a gap in the record (lost samples) is said as such, not as "not a sine"
-            let mut steps: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
-            steps.sort_by(f64::total_cmp);
-            let median = steps[steps.len() / 2];
-            if let Some(k) = t.windows(2).position(|w| w[1] - w[0] > 5.0 * median) {
-                return Err(at_row(
-                    k + 1,
-                    format!(
-                        "a gap in the record: the time jumps from {} s to {} s, {:.0} times the \
-                         usual step of {median:e} s; a sine run must be sampled evenly (fill \
-                         the gap, cut the record before it, or set `\"stroke\": \"replay\"`)",
-                        t[k],
-                        t[k + 1],
-                        (t[k + 1] - t[k]) / median
-                    ),
-                ));
-            }
-            let s = sine::fit(&t, &x).map_err(|e| Error::DataStroke {
-                file: path.clone(),
-                cause: Box::new(e),
-            })?;
-            if s.rms > MAX_SINE_DEVIATION * s.amplitude {
-                return Err(in_file(format!(
-                    "the stroke is not a sine: it deviates from the best sine (a = {:.4} mm, \
-                     f = {:.5} Hz) by {:.4} mm RMS, {:.1} % of the amplitude (allowed {} %); set \
-                     `\"stroke\": \"replay\"` to replay it as measured",
-                    s.amplitude * 1e3,
-                    s.frequency,
-                    s.rms * 1e3,
-                    100.0 * s.rms / s.amplitude,
-                    100.0 * MAX_SINE_DEVIATION
-                )));
-            }
-            let (flo, fhi) = FREQUENCY_RANGE_HZ;
-            if !(flo..=fhi).contains(&s.frequency) {
-                return Err(in_file(format!(
-                    "the stroke's frequency is {:e} Hz: allowed are {flo}–{fhi} Hz (check the \
-                     time column's unit: seconds)",
-                    s.frequency
-                )));
-            }
-            if end * s.frequency > MAX_CYCLES {
-                return Err(in_file(format!(
-                    "{:.0} stroke cycles: at most {MAX_CYCLES} per run (each evaluation of the \
-                     fit simulates them all; cut the record to its steady cycles)",
-                    end * s.frequency
-                )));
-            }
-            let excitation = Excitation::Harmonic {
-                offset: s.offset,
-                amplitude: s.amplitude,
-                frequency: s.frequency,
-                phase: s.phase,
-            };
-            // whole warm-up cycles before t = 0: the sine at simulation time τ is the one
-            // of the record at τ − warmup/f
-            (excitation, f64::from(warmup) / s.frequency, 0.0, Some(s))
-        }
-        StrokeMode::Replay => {
-            let table =
-                StrokeTable::new(&t.iter().copied().zip(x.iter().copied()).collect::<Vec<_>>())
-                    .map_err(|cause| Error::StrokeTable {
-                        file: path.clone(),
-                        cause,
-                    })?;
-            let start = match spec.window_start_s {
-                Some(w) => w,
-                None => sine::crossing_period(&t, &x).ok_or_else(|| {
-                    in_file(
-                        "no stroke period found (the stroke crosses its mean fewer than three \
-                         times): set `window_start_s`"
-                            .into(),
-                    )
-                })?,
-            };
-            if start >= end {
-                return Err(in_file(format!(
-                    "the window starts at {start} s, after the record's end at {end} s"
-                )));
-            }
-            if end > MAX_REPLAY_S {
-                return Err(in_file(format!(
-                    "the record is {end} s long: a replayed run may be at most {} s (each \
-                     evaluation of the fit replays it all)",
-                    MAX_REPLAY_S
-                )));
-            }
-            (Excitation::Table(table), 0.0, start, None)
-        }
-    };
-    let first = t.partition_point(|&ti| ti < window_start);
-    let window_samples = t.len() - first;
-    if window_samples < 8 {
+    // a gap in the record (lost samples) is said as such, not as "not a sine"
+    let mut steps: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+    steps.sort_by(f64::total_cmp);
+    let median = steps[steps.len() / 2];
+    if let Some(k) = t.windows(2).position(|w| w[1] - w[0] > 5.0 * median) {
+        return Err(Error::data(
+            path,
+            Some(line(k + 1)),
+            format!(
+                "a gap in the record: the time jumps from {} s to {} s, {:.0} times the usual \
+                 step of {median:e} s; a sine run must be sampled evenly (fill the gap, cut \
+                 the record before it, or set `\"stroke\": \"replay\"`)",
+                t[k],
+                t[k + 1],
+                (t[k + 1] - t[k]) / median
+            ),
+        ));
+    }
+    let s = sine::fit(t, x).map_err(|e| Error::DataStroke {
+        file: path.to_path_buf(),
+        cause: Box::new(e),
+    })?;
+    if s.rms > MAX_SINE_DEVIATION * s.amplitude {
         return Err(in_file(format!(
-            "{window_samples} samples after the window start {window_start} s: at least 8"
+            "the stroke is not a sine: it deviates from the best sine (a = {:.4} mm, f = \
+             {:.5} Hz) by {:.4} mm RMS, {:.1} % of the amplitude (allowed {} %); set \
+             `\"stroke\": \"replay\"` to replay it as measured",
+            s.amplitude * 1e3,
+            s.frequency,
+            s.rms * 1e3,
+            100.0 * s.rms / s.amplitude,
+            100.0 * MAX_SINE_DEVIATION
         )));
     }
-    let stride = window_samples.div_ceil(max_points);
-    let keep: Vec<usize> = (first..t.len()).step_by(stride).collect();
-    let sim_times: Vec<f64> = keep.iter().map(|&k| t[k] + offset_time).collect();
-    let v = sim_times.iter().map(|&s| excitation.at(s).1).collect();
-    Ok(RunData {
-        name: spec.name.clone(),
-        file: path,
-        duration: end + offset_time,
-        sim_times,
-        t: keep.iter().map(|&k| t[k]).collect(),
-        x: keep.iter().map(|&k| x[k]).collect(),
-        v,
-        force: keep.iter().map(|&k| f[k]).collect(),
-        excitation,
-        weight: spec.weight,
-        gas: spec.gas_force,
-        sine,
-        window_samples,
+    let (flo, fhi) = FREQUENCY_RANGE_HZ;
+    if !(flo..=fhi).contains(&s.frequency) {
+        return Err(in_file(format!(
+            "the stroke's frequency is {:e} Hz: allowed are {flo}–{fhi} Hz (check the time \
+             column's unit: seconds)",
+            s.frequency
+        )));
+    }
+    if end * s.frequency > MAX_CYCLES {
+        return Err(in_file(format!(
+            "{:.0} stroke cycles: at most {MAX_CYCLES} per run (each evaluation of the fit \
+             simulates them all; cut the record to its steady cycles)",
+            end * s.frequency
+        )));
+    }
+    Ok(Drive {
+        excitation: Excitation::Harmonic {
+            offset: s.offset,
+            amplitude: s.amplitude,
+            frequency: s.frequency,
+            phase: s.phase,
+        },
+        offset_time: f64::from(warmup) / s.frequency,
+        window_start: 0.0,
+        sine: Some(s),
+    })
+}
+
+/// A replayed run's drive: the stroke as measured (at most [`MAX_REPLAY_S`]), the window
+/// from `window_start_s` or the first stroke period.
+fn replay_drive(spec: &RunSpec, t: &[f64], x: &[f64], path: &Path) -> Result<Drive> {
+    let in_file = |message: String| Error::data(path, None, message);
+    let end = t[t.len() - 1];
+    let table = StrokeTable::new(&t.iter().copied().zip(x.iter().copied()).collect::<Vec<_>>())
+        .map_err(|cause| Error::StrokeTable {
+            file: path.to_path_buf(),
+            cause,
+        })?;
+    let start = match spec.window_start_s {
+        Some(w) => w,
+        None => sine::crossing_period(t, x).ok_or_else(|| {
+            in_file(
+                "no stroke period found (the stroke crosses its mean fewer than three times): \
+                 set `window_start_s`"
+                    .into(),
+            )
+        })?,
+    };
+    if start >= end {
+        return Err(in_file(format!(
+            "the window starts at {start} s, after the record's end at {end} s"
+        )));
+    }
+    if end > MAX_REPLAY_S {
+        return Err(in_file(format!(
+            "the record is {end} s long: a replayed run may be at most {} s (each evaluation \
+             of the fit replays it all)",
+            MAX_REPLAY_S
+        )));
+    }
+    Ok(Drive {
+        excitation: Excitation::Table(table),
+        offset_time: 0.0,
+        window_start: start,
+        sine: None,
     })
 }
 
