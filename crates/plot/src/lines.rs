@@ -128,6 +128,119 @@ fn split_at_reversals(points: &[(f64, f64)], r: &Ranges, size: (u32, u32)) -> Ve
     pieces
 }
 
+/// Where a line chart's parts go in a panel of `(pw, ph)` pixels: the margins, the label
+/// areas and the legend (in a free corner, above the data with headroom, or outside, right
+/// of the plot area), each size in pixels.
+struct Layout<'a> {
+    margin: f64,
+    margin_right: f64,
+    x_label_area: f64,
+    y_label_area: f64,
+    legend_margin: f64,
+    legend_sample: f64,
+    legend_gap: f64,
+    legend_w: f64,
+    legend_h: f64,
+    line_h: f64,
+    /// The labelled series, with their colours.
+    entries: Vec<(&'a str, RGBColor)>,
+    has_legend: bool,
+    /// The legend right of the plot area, drawn by hand.
+    outside: bool,
+    legend_pos: SeriesLabelPosition,
+    /// The axis ranges, with headroom for a legend above the data.
+    ranges: Ranges,
+}
+
+impl<'a> Layout<'a> {
+    fn new(chart: &'a Chart, r: &Ranges, fonts: &Fonts, (pw, ph): (u32, u32)) -> Self {
+        let px = |v: f64| fonts.px(v);
+        let tick_width = |r: &Ranges| {
+            let yd = tick_decimals(r.y);
+            [r.y.0, r.y.1, (r.y.0 + r.y.1) / 2.0]
+                .iter()
+                .map(|&v| format_tick(v, yd).len())
+                .max()
+                .unwrap_or(4) as f64
+        };
+        let margin = px(14.0);
+        let margin_right = px(22.0);
+        let x_label_area = px(48.0);
+        let y_label_area = px(30.0 + 8.0 * tick_width(r));
+        let legend_margin = px(10.0);
+        let legend_sample = px(30.0);
+
+        // Legend size (as plotters lays it out) relative to the estimated plot area.
+        let entries: Vec<(&str, RGBColor)> = chart
+            .series
+            .iter()
+            .enumerate()
+            .filter(|(_, s)| !s.label.is_empty())
+            .map(|(i, s)| (s.label.as_str(), series_color(s.color.unwrap_or(i))))
+            .collect();
+        let labels: Vec<&str> = entries.iter().map(|(l, _)| *l).collect();
+        let has_legend = labels.iter().any(|l| !l.is_empty());
+        let text_w = labels
+            .iter()
+            .map(|l| {
+                fonts
+                    .legend
+                    .box_size(l)
+                    .map(|(w, _)| f64::from(w))
+                    .unwrap_or(0.6 * px(14.0) * l.len() as f64)
+            })
+            .fold(0.0, f64::max);
+        let line_h = px(14.0);
+        let legend_w = text_w + legend_sample + 2.0 * legend_margin + 5.0;
+        let legend_h =
+            (labels.len().max(1) - 1) as f64 * 1.25 * line_h + line_h + 2.0 * legend_margin + 5.0;
+        let title_h = if chart.title.is_empty() {
+            0.0
+        } else {
+            1.3 * px(20.0)
+        };
+        let area_w =
+            (f64::from(pw) - 2.0 * margin - (margin_right - margin) - y_label_area).max(1.0);
+        let area_h = (f64::from(ph) - 2.0 * margin - title_h - x_label_area).max(1.0);
+        let legend_frac = ((legend_w + 8.0) / area_w, (legend_h + 8.0) / area_h);
+
+        let (mut legend_pos, covered) = legend_position(chart, r, legend_frac);
+        // Every corner has data under it: a short legend gets room above the
+        // data; a tall one (many series) goes outside, right of the plot area.
+        let outside =
+            has_legend && covered > 0 && legend_frac.1 >= 0.35 && legend_w < 0.4 * f64::from(pw);
+        let ranges = if has_legend && covered > 0 && !outside {
+            legend_pos = SeriesLabelPosition::UpperLeft;
+            with_headroom(r, legend_frac.1)
+        } else {
+            *r
+        };
+        let legend_gap = px(12.0);
+        let margin_right = if outside {
+            margin_right + legend_w + legend_gap
+        } else {
+            margin_right
+        };
+        Self {
+            margin,
+            margin_right,
+            x_label_area,
+            y_label_area,
+            legend_margin,
+            legend_sample,
+            legend_gap,
+            legend_w,
+            legend_h,
+            line_h,
+            entries,
+            has_legend,
+            outside,
+            legend_pos,
+            ranges,
+        }
+    }
+}
+
 fn draw_chart<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     chart: &Chart,
@@ -135,83 +248,16 @@ fn draw_chart<DB: DrawingBackend>(
     (pw, ph): (u32, u32),
 ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     let fonts = Fonts::for_panel((pw, ph));
-    let px = |v: f64| fonts.px(v);
-    let legend_font = &fonts.legend;
-
-    let tick_width = |r: &Ranges| {
-        let yd = tick_decimals(r.y);
-        [r.y.0, r.y.1, (r.y.0 + r.y.1) / 2.0]
-            .iter()
-            .map(|&v| format_tick(v, yd).len())
-            .max()
-            .unwrap_or(4) as f64
-    };
-    let margin = px(14.0);
-    let margin_right = px(22.0);
-    let x_label_area = px(48.0);
-    let y_label_area = px(30.0 + 8.0 * tick_width(r));
-    let legend_margin = px(10.0);
-    let legend_sample = px(30.0);
-
-    // Legend size (as plotters lays it out) relative to the estimated plot area.
-    // the legend's entries: the labelled series, with their colours
-    let entries: Vec<(&str, RGBColor)> = chart
-        .series
-        .iter()
-        .enumerate()
-        .filter(|(_, s)| !s.label.is_empty())
-        .map(|(i, s)| (s.label.as_str(), series_color(s.color.unwrap_or(i))))
-        .collect();
-    let labels: Vec<&str> = entries.iter().map(|(l, _)| *l).collect();
-    let has_legend = labels.iter().any(|l| !l.is_empty());
-    let text_w = labels
-        .iter()
-        .map(|l| {
-            legend_font
-                .box_size(l)
-                .map(|(w, _)| f64::from(w))
-                .unwrap_or(0.6 * px(14.0) * l.len() as f64)
-        })
-        .fold(0.0, f64::max);
-    let line_h = px(14.0);
-    let legend_w = text_w + legend_sample + 2.0 * legend_margin + 5.0;
-    let legend_h =
-        (labels.len().max(1) - 1) as f64 * 1.25 * line_h + line_h + 2.0 * legend_margin + 5.0;
-    let title_h = if chart.title.is_empty() {
-        0.0
-    } else {
-        1.3 * px(20.0)
-    };
-    let area_w = (f64::from(pw) - 2.0 * margin - (margin_right - margin) - y_label_area).max(1.0);
-    let area_h = (f64::from(ph) - 2.0 * margin - title_h - x_label_area).max(1.0);
-    let legend_frac = ((legend_w + 8.0) / area_w, (legend_h + 8.0) / area_h);
-
-    let (mut legend_pos, covered) = legend_position(chart, r, legend_frac);
-    // Every corner has data under it: a short legend gets room above the
-    // data; a tall one (many series) goes outside, right of the plot area.
-    let outside =
-        has_legend && covered > 0 && legend_frac.1 >= 0.35 && legend_w < 0.4 * f64::from(pw);
-    let r = &if has_legend && covered > 0 && !outside {
-        legend_pos = SeriesLabelPosition::UpperLeft;
-        with_headroom(r, legend_frac.1)
-    } else {
-        *r
-    };
-    let legend_gap = px(12.0);
-    let margin_right = if outside {
-        margin_right + legend_w + legend_gap
-    } else {
-        margin_right
-    };
-
+    let layout = Layout::new(chart, r, &fonts, (pw, ph));
+    let r = &layout.ranges;
     let xd = tick_decimals(r.x);
     let yd = tick_decimals(r.y);
     let mut cc = ChartBuilder::on(area)
         .caption(&chart.title, fonts.title.clone())
-        .margin(margin as u32)
-        .margin_right(margin_right as u32)
-        .x_label_area_size(x_label_area as u32)
-        .y_label_area_size(y_label_area as u32)
+        .margin(layout.margin as u32)
+        .margin_right(layout.margin_right as u32)
+        .x_label_area_size(layout.x_label_area as u32)
+        .y_label_area_size(layout.y_label_area as u32)
         .build_cartesian_2d(r.x.0..r.x.1, r.y.0..r.y.1)?;
     let x_fmt = move |v: &f64| format_tick(*v, xd);
     let y_fmt = move |v: &f64| format_tick(*v, yd);
@@ -245,7 +291,48 @@ fn draw_chart<DB: DrawingBackend>(
         )))?;
     }
 
-    let legend_line = px(22.0) as i32;
+    let legend_line = fonts.px(22.0) as i32;
+    draw_lines(&mut cc, chart, r, &fonts, (pw, ph), legend_line)?;
+
+    let legend_bg = WHITE.mix(0.85);
+    let legend_border = RGBColor(0x80, 0x80, 0x80).stroke_width(1);
+    if layout.outside {
+        // Plotters clips series-label boxes to the plot area, so an outside
+        // legend is drawn by hand on the panel, right of the plot area.
+        let (px_range, py_range) = cc.plotting_area().get_pixel_range();
+        let (bx, by) = area.get_base_pixel();
+        let origin = (
+            px_range.end - bx + layout.legend_gap as i32,
+            py_range.start - by,
+        );
+        draw_outside_legend(area, &layout, &fonts, origin, legend_line)?;
+    } else if layout.has_legend {
+        cc.configure_series_labels()
+            .position(layout.legend_pos)
+            .margin(layout.legend_margin as u32)
+            .legend_area_size(layout.legend_sample as u32)
+            .label_font(fonts.legend.clone())
+            .background_style(legend_bg)
+            .border_style(legend_border)
+            .draw()?;
+    }
+    Ok(())
+}
+
+/// Each series of `chart` as lines (split where the line turns back), its markers, and its
+/// legend entry (a line `legend_line` pixels long) when it is labelled.
+fn draw_lines<DB: DrawingBackend>(
+    cc: &mut ChartContext<
+        '_,
+        DB,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+    >,
+    chart: &Chart,
+    r: &Ranges,
+    fonts: &Fonts,
+    (pw, ph): (u32, u32),
+    legend_line: i32,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     for (i, series) in chart.series.iter().enumerate() {
         let color = series_color(series.color.unwrap_or(i));
         let mut pieces = split_at_reversals(&series.points, r, (pw, ph)).into_iter();
@@ -257,7 +344,7 @@ fn draw_chart<DB: DrawingBackend>(
             ))?;
         }
         if series.markers {
-            let radius = px(3.5) as i32;
+            let radius = fonts.px(3.5) as i32;
             cc.draw_series(
                 series
                     .points
@@ -278,46 +365,43 @@ fn draw_chart<DB: DrawingBackend>(
             });
         }
     }
+    Ok(())
+}
 
+/// The legend drawn by hand on the panel with its top left corner at `(x0, y0)` [px]
+/// (plotters clips series-label boxes to the plot area).
+fn draw_outside_legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    layout: &Layout<'_>,
+    fonts: &Fonts,
+    (x0, y0): (i32, i32),
+    legend_line: i32,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     let legend_bg = WHITE.mix(0.85);
     let legend_border = RGBColor(0x80, 0x80, 0x80).stroke_width(1);
-    if outside {
-        // Plotters clips series-label boxes to the plot area, so an outside
-        // legend is drawn by hand on the panel, right of the plot area.
-        let (px_range, py_range) = cc.plotting_area().get_pixel_range();
-        let (bx, by) = area.get_base_pixel();
-        let x0 = px_range.end - bx + legend_gap as i32;
-        let y0 = py_range.start - by;
-        let (m, sample) = (legend_margin as i32, legend_sample as i32);
-        let (w, h) = ((legend_w - 5.0) as i32, (legend_h - 5.0) as i32);
-        area.draw(&Rectangle::new(
-            [(x0, y0), (x0 + w, y0 + h)],
-            legend_bg.filled(),
+    let (m, sample) = (layout.legend_margin as i32, layout.legend_sample as i32);
+    let (w, h) = (
+        (layout.legend_w - 5.0) as i32,
+        (layout.legend_h - 5.0) as i32,
+    );
+    area.draw(&Rectangle::new(
+        [(x0, y0), (x0 + w, y0 + h)],
+        legend_bg.filled(),
+    ))?;
+    area.draw(&Rectangle::new([(x0, y0), (x0 + w, y0 + h)], legend_border))?;
+    for (i, (label, color)) in layout.entries.iter().enumerate() {
+        let top = y0 + m + (i as f64 * 1.25 * layout.line_h).round() as i32;
+        let mid = top + (layout.line_h / 2.0) as i32;
+        let color = *color;
+        area.draw(&PathElement::new(
+            vec![(x0 + m, mid), (x0 + m + legend_line, mid)],
+            color.stroke_width(LINE_WIDTH),
         ))?;
-        area.draw(&Rectangle::new([(x0, y0), (x0 + w, y0 + h)], legend_border))?;
-        for (i, (label, color)) in entries.iter().enumerate() {
-            let top = y0 + m + (i as f64 * 1.25 * line_h).round() as i32;
-            let mid = top + (line_h / 2.0) as i32;
-            let color = *color;
-            area.draw(&PathElement::new(
-                vec![(x0 + m, mid), (x0 + m + legend_line, mid)],
-                color.stroke_width(LINE_WIDTH),
-            ))?;
-            area.draw(&Text::new(
-                label.to_string(),
-                (x0 + m + sample, top),
-                legend_font.clone(),
-            ))?;
-        }
-    } else if has_legend {
-        cc.configure_series_labels()
-            .position(legend_pos)
-            .margin(legend_margin as u32)
-            .legend_area_size(legend_sample as u32)
-            .label_font(legend_font.clone())
-            .background_style(legend_bg)
-            .border_style(legend_border)
-            .draw()?;
+        area.draw(&Text::new(
+            label.to_string(),
+            (x0 + m + sample, top),
+            fonts.legend.clone(),
+        ))?;
     }
     Ok(())
 }
