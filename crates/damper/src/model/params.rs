@@ -279,8 +279,19 @@ impl TwinTubeParams {
     }
 
     /// Checks every field; the first violation is returned naming the field, its value and
-    /// what is allowed.
+    /// what is allowed. The checks run in this order: every quantity positive, each within
+    /// its physical range, the relations between them (a2 > a1, β ≤ 1, 1 ≤ n ≤ 5/3), the
+    /// valve fractions and pk, the constant areas.
     pub fn validate(&self) -> Result<(), InvalidValue> {
+        self.validate_positive()?;
+        self.validate_ranges()?;
+        self.validate_relations()?;
+        self.validate_valve_split()?;
+        self.validate_const_areas()
+    }
+
+    /// Every quantity finite and > 0.
+    fn validate_positive(&self) -> Result<(), InvalidValue> {
         let positive: [(&'static str, f64, &'static str); 16] = [
             ("l", self.l, "m"),
             ("a1", self.a1, "m²"),
@@ -307,6 +318,11 @@ impl TwinTubeParams {
                 return Err(InvalidValue::new(field, value, allowed));
             }
         }
+        Ok(())
+    }
+
+    /// Physical ranges that catch a unit slip and an absurd value.
+    fn validate_ranges(&self) -> Result<(), InvalidValue> {
         // physical ranges that catch a unit slip and an absurd value (1e300 failed at t = 0
         // with "step size underflow", naming no field; docs/reliability.md)
         // the constant areas the file gives (the δ0 rule's are checked through δ0 below)
@@ -396,6 +412,11 @@ impl TwinTubeParams {
                 ));
             }
         }
+        Ok(())
+    }
+
+    /// The relations between quantities: a2 > a1, β ≤ 1, 1 ≤ n ≤ 5/3.
+    fn validate_relations(&self) -> Result<(), InvalidValue> {
         if self.a2 <= self.a1 {
             return Err(InvalidValue::new(
                 "a2",
@@ -420,6 +441,11 @@ impl TwinTubeParams {
                 "a polytropic index in [1, 5/3] (1 isothermal, 1.4 adiabatic nitrogen)",
             ));
         }
+        Ok(())
+    }
+
+    /// The valve fractions δ0, δ1, δ2 (δ1 + δ2 = 1) and the opening pressure difference pk.
+    fn validate_valve_split(&self) -> Result<(), InvalidValue> {
         let fractions = [
             ("delta0", self.delta0, 10.0),
             ("delta1", self.delta1, 1.0),
@@ -457,6 +483,11 @@ impl TwinTubeParams {
                  is 2 bar)",
             ));
         }
+        Ok(())
+    }
+
+    /// The constant (bleed) areas a file gives: finite and >= 0.
+    fn validate_const_areas(&self) -> Result<(), InvalidValue> {
         let consts = [
             ("a_const_ab", self.a_const_ab),
             ("a_const_ba", self.a_const_ba),
