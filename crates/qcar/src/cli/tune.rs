@@ -373,127 +373,15 @@ fn finish(
     out: &Path,
     resume_hint: Option<&str>,
 ) -> Result<()> {
-    // the sensitivities at the knee: 2 runs of the scenarios per variable
     let pareto = state.pareto();
-    let sens = match report::knee_of(study, state, &pareto) {
-        Some(k) => tune::sensitivity::at(env, study, &state.evaluations[k])?,
-        None => None,
-    };
-    if let Some(sens) = &sens {
-        qcar_core::formats::atomic::write_json(&env.files, &out.join("sensitivity.json"), sens)?;
-    }
-    // the robustness of the knee and the best in each objective
-    let mut tunings: Vec<(String, &tune::evaluate::Evaluation)> = Vec::new();
-    if let Some(k) = report::knee_of(study, state, &pareto) {
-        tunings.push(("knee".into(), &state.evaluations[k]));
-    }
-    for (j, (m, _)) in study.objectives.iter().enumerate() {
-        if let Some(b) = report::best_in(study, state, j) {
-            let e = &state.evaluations[b];
-            match tunings.iter_mut().find(|t| t.1.id == e.id) {
-                Some(t) => t.0.push_str(&format!(", best {}", m.name)),
-                None => tunings.push((format!("best {}", m.name), e)),
-            }
-        }
-    }
-    let bands = tune::robustness::bands(env, study, &tunings)?;
-    if let Some(bands) = bands.as_ref().filter(|b| !b.is_empty()) {
-        qcar_core::formats::atomic::write_json(&env.files, &out.join("robustness.json"), bands)?;
-    }
-    // the release check of the chosen tuning: the knee, else the best in the first objective
-    let chosen = tunings.first().map(|(role, e)| {
-        (
-            format!("{} {}", role.split(',').next().unwrap_or("knee"), e.id),
-            study.damper_at(&e.x),
-        )
-    });
-    let release = match chosen {
-        Some(c) => tune::release::check(env, study, c)?,
-        None => None,
-    };
-    if let Some(r) = release.as_ref().filter(|r| !r.is_empty()) {
-        qcar_core::formats::atomic::write_json(&env.files, &out.join("release.json"), r)?;
-    }
-    // the accuracy of the recommended tunings, when the study ran at its own solver_rtol
-    let accuracy = tune::accuracy::check(env, study, &tunings)?;
-    if let Some(a) = accuracy.as_ref().filter(|a| !a.is_empty()) {
-        qcar_core::formats::atomic::write_json(&env.files, &out.join("accuracy.json"), a)?;
-    }
-    // what did not run, said in the summary and on stdout
-    let mut notes = Vec::new();
-    if env.cancel.is_cancelled() {
-        notes.push(format!(
-            "the checks after the optimisation were stopped by {}: {} missing; {} runs them",
-            env.cancel.cause(),
-            [
-                (sens.is_none(), "the sensitivities"),
-                (bands.is_none(), "the robustness bands"),
-                (release.is_none(), "the release check"),
-                (accuracy.is_none(), "the accuracy check"),
-            ]
-            .iter()
-            .filter(|(missing, _)| *missing)
-            .map(|(_, what)| *what)
-            .collect::<Vec<_>>()
-            .join(", "),
-            resume_hint.map_or_else(
-                || format!("the study with `--out {} --resume`", out.display()),
-                str::to_string
-            )
-        ));
-    } else if tunings.is_empty() {
-        notes.push(
-            "no sensitivities, robustness bands or release check: no feasible tuning to check"
-                .to_string(),
-        );
-    }
-    if let Some(r) = &release {
-        let failed: usize = r
-            .iter()
-            .map(|c| c.tunings.iter().filter(|t| t.error.is_some()).count())
-            .sum();
-        if failed > 0 {
-            notes.push(format!(
-                "the release check has {failed} failed runs (summary.md, release.json)"
-            ));
-        }
-    }
-    if let Some(a) = &accuracy {
-        let outside: Vec<String> = a
-            .iter()
-            .filter(|t| !t.within && t.error.is_none())
-            .map(|t| format!("{} {} ({:.1e})", t.role, t.id, t.largest))
-            .collect();
-        let failed: Vec<String> = a
-            .iter()
-            .filter(|t| t.error.is_some())
-            .map(|t| format!("{} {}", t.role, t.id))
-            .collect();
-        if !failed.is_empty() {
-            notes.push(format!(
-                "the accuracy check's re-run at rtol {:.0e} failed for {} (summary.md, \
-                 accuracy.json): the study's numbers of these are not proven",
-                tune::accuracy::REFERENCE_RTOL,
-                failed.join(", ")
-            ));
-        }
-        if !outside.is_empty() {
-            notes.push(format!(
-                "at `solver_rtol` = {:.0e}, the study's numbers of {} are more than {:.0e} from \
-                 their re-run at rtol {:.0e}: run the study at a tighter `solver_rtol` \
-                 (summary.md, accuracy.json)",
-                a[0].study_rtol,
-                outside.join(", "),
-                tune::accuracy::TOLERANCE,
-                tune::accuracy::REFERENCE_RTOL
-            ));
-        }
-    }
+    let tunings = recommended(study, state, &pareto);
+    let after = run_checks(env, study, state, &pareto, &tunings, out)?;
+    let notes = after.notes(env, out, resume_hint, tunings.is_empty());
     let checks = report::Checks {
-        sensitivity: sens.as_ref(),
-        robustness: bands.as_deref(),
-        release: release.as_deref(),
-        accuracy: accuracy.as_deref(),
+        sensitivity: after.sens.as_ref(),
+        robustness: after.bands.as_deref(),
+        release: after.release.as_deref(),
+        accuracy: after.accuracy.as_deref(),
         notes: &notes,
     };
     let written = report::write_final(&env.files, study, state, out, &checks)?;
@@ -511,18 +399,7 @@ fn finish(
         "pareto.json".into(),
         "pareto/".into(),
     ];
-    if sens.is_some() {
-        names.push("sensitivity.json".into());
-    }
-    if bands.as_ref().is_some_and(|b| !b.is_empty()) {
-        names.push("robustness.json".into());
-    }
-    if release.as_ref().is_some_and(|r| !r.is_empty()) {
-        names.push("release.json".into());
-    }
-    if accuracy.as_ref().is_some_and(|a| !a.is_empty()) {
-        names.push("accuracy.json".into());
-    }
+    names.extend(after.files().map(str::to_string));
     for f in &written.files {
         if let Some(n) = f.file_name().map(|n| n.to_string_lossy().into_owned())
             && f.parent() == Some(out)
@@ -534,4 +411,193 @@ fn finish(
     names.push(tune::STATE_FILE.into());
     outln!("files:   {} ({})", out.display(), names.join(", "));
     Ok(())
+}
+
+/// The tunings the checks after the optimisation look at, each with its role: the knee, and
+/// the best in each objective (one entry per evaluation, its roles joined: `knee, best
+/// comfort`).
+fn recommended<'a>(
+    study: &Study,
+    state: &'a State,
+    pareto: &[usize],
+) -> Vec<(String, &'a tune::evaluate::Evaluation)> {
+    let mut tunings: Vec<(String, &tune::evaluate::Evaluation)> = Vec::new();
+    if let Some(k) = report::knee_of(study, state, pareto) {
+        tunings.push(("knee".into(), &state.evaluations[k]));
+    }
+    for (j, (m, _)) in study.objectives.iter().enumerate() {
+        if let Some(b) = report::best_in(study, state, j) {
+            let e = &state.evaluations[b];
+            match tunings.iter_mut().find(|t| t.1.id == e.id) {
+                Some(t) => t.0.push_str(&format!(", best {}", m.name)),
+                None => tunings.push((format!("best {}", m.name), e)),
+            }
+        }
+    }
+    tunings
+}
+
+/// The checks after the optimisation, each `None` where it did not run (a signal stopped
+/// it, no feasible tuning).
+struct AfterChecks {
+    sens: Option<tune::sensitivity::Sensitivity>,
+    bands: Option<Vec<tune::robustness::Band>>,
+    release: Option<Vec<tune::release::ReleaseCase>>,
+    accuracy: Option<Vec<tune::accuracy::Accuracy>>,
+}
+
+/// Runs the checks after the optimisation and writes each one's file into `out`: the
+/// sensitivities at the knee (2 runs of the scenarios per variable), the robustness of the
+/// `tunings`, the release check of the chosen one (the knee, else the best in the first
+/// objective), and the accuracy of the `tunings` when the study ran at its own
+/// `solver_rtol`.
+fn run_checks(
+    env: &Env,
+    study: &Study,
+    state: &State,
+    pareto: &[usize],
+    tunings: &[(String, &tune::evaluate::Evaluation)],
+    out: &Path,
+) -> Result<AfterChecks> {
+    let sens = match report::knee_of(study, state, pareto) {
+        Some(k) => tune::sensitivity::at(env, study, &state.evaluations[k])?,
+        None => None,
+    };
+    if let Some(sens) = &sens {
+        qcar_core::formats::atomic::write_json(&env.files, &out.join("sensitivity.json"), sens)?;
+    }
+    let bands = tune::robustness::bands(env, study, tunings)?;
+    if let Some(bands) = bands.as_ref().filter(|b| !b.is_empty()) {
+        qcar_core::formats::atomic::write_json(&env.files, &out.join("robustness.json"), bands)?;
+    }
+    let chosen = tunings.first().map(|(role, e)| {
+        (
+            format!("{} {}", role.split(',').next().unwrap_or("knee"), e.id),
+            study.damper_at(&e.x),
+        )
+    });
+    let release = match chosen {
+        Some(c) => tune::release::check(env, study, c)?,
+        None => None,
+    };
+    if let Some(r) = release.as_ref().filter(|r| !r.is_empty()) {
+        qcar_core::formats::atomic::write_json(&env.files, &out.join("release.json"), r)?;
+    }
+    let accuracy = tune::accuracy::check(env, study, tunings)?;
+    if let Some(a) = accuracy.as_ref().filter(|a| !a.is_empty()) {
+        qcar_core::formats::atomic::write_json(&env.files, &out.join("accuracy.json"), a)?;
+    }
+    Ok(AfterChecks {
+        sens,
+        bands,
+        release,
+        accuracy,
+    })
+}
+
+impl AfterChecks {
+    /// What did not run or failed, for the summary and stdout: the checks a signal stopped
+    /// (and how to run them: `resume_hint`, else the study with `--resume`), no feasible
+    /// tuning (`none_feasible`), failed release runs, accuracy re-runs that failed or lie
+    /// outside the tolerance.
+    fn notes(
+        &self,
+        env: &Env,
+        out: &Path,
+        resume_hint: Option<&str>,
+        none_feasible: bool,
+    ) -> Vec<String> {
+        let mut notes = Vec::new();
+        if env.cancel.is_cancelled() {
+            notes.push(format!(
+                "the checks after the optimisation were stopped by {}: {} missing; {} runs them",
+                env.cancel.cause(),
+                [
+                    (self.sens.is_none(), "the sensitivities"),
+                    (self.bands.is_none(), "the robustness bands"),
+                    (self.release.is_none(), "the release check"),
+                    (self.accuracy.is_none(), "the accuracy check"),
+                ]
+                .iter()
+                .filter(|(missing, _)| *missing)
+                .map(|(_, what)| *what)
+                .collect::<Vec<_>>()
+                .join(", "),
+                resume_hint.map_or_else(
+                    || format!("the study with `--out {} --resume`", out.display()),
+                    str::to_string
+                )
+            ));
+        } else if none_feasible {
+            notes.push(
+                "no sensitivities, robustness bands or release check: no feasible tuning to check"
+                    .to_string(),
+            );
+        }
+        if let Some(r) = &self.release {
+            let failed: usize = r
+                .iter()
+                .map(|c| c.tunings.iter().filter(|t| t.error.is_some()).count())
+                .sum();
+            if failed > 0 {
+                notes.push(format!(
+                    "the release check has {failed} failed runs (summary.md, release.json)"
+                ));
+            }
+        }
+        if let Some(a) = &self.accuracy {
+            let outside: Vec<String> = a
+                .iter()
+                .filter(|t| !t.within && t.error.is_none())
+                .map(|t| format!("{} {} ({:.1e})", t.role, t.id, t.largest))
+                .collect();
+            let failed: Vec<String> = a
+                .iter()
+                .filter(|t| t.error.is_some())
+                .map(|t| format!("{} {}", t.role, t.id))
+                .collect();
+            if !failed.is_empty() {
+                notes.push(format!(
+                    "the accuracy check's re-run at rtol {:.0e} failed for {} (summary.md, \
+                     accuracy.json): the study's numbers of these are not proven",
+                    tune::accuracy::REFERENCE_RTOL,
+                    failed.join(", ")
+                ));
+            }
+            if !outside.is_empty() {
+                notes.push(format!(
+                    "at `solver_rtol` = {:.0e}, the study's numbers of {} are more than {:.0e} \
+                     from their re-run at rtol {:.0e}: run the study at a tighter \
+                     `solver_rtol` (summary.md, accuracy.json)",
+                    a[0].study_rtol,
+                    outside.join(", "),
+                    tune::accuracy::TOLERANCE,
+                    tune::accuracy::REFERENCE_RTOL
+                ));
+            }
+        }
+        notes
+    }
+
+    /// The files the checks wrote into the output folder, in this order.
+    fn files(&self) -> impl Iterator<Item = &'static str> {
+        [
+            (self.sens.is_some(), "sensitivity.json"),
+            (
+                self.bands.as_ref().is_some_and(|b| !b.is_empty()),
+                "robustness.json",
+            ),
+            (
+                self.release.as_ref().is_some_and(|r| !r.is_empty()),
+                "release.json",
+            ),
+            (
+                self.accuracy.as_ref().is_some_and(|a| !a.is_empty()),
+                "accuracy.json",
+            ),
+        ]
+        .into_iter()
+        .filter(|(written, _)| *written)
+        .map(|(_, name)| name)
+    }
 }
