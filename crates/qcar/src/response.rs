@@ -528,18 +528,7 @@ fn charts(
     settings: &SweepSettings,
     sweep: &Sweep,
 ) -> Vec<qcar_plot::BodeChart> {
-    use qcar_plot::{BodeChart, Chart, Series, YAxis};
-    let wk = qcar_core::metrics::wk_filter::magnitude;
     let n_amp = settings.amplitudes_m.len();
-    // gain and phase of output `k` (0 accel, 1 weighted accel, 2 tyre, 3 travel) of a point
-    let of = |p: &ResponsePoint, k: usize| -> Option<(f64, f64)> {
-        Some(match k {
-            0 => (p.accel_gain_1_s2?, p.accel_phase_deg?),
-            1 => (p.accel_gain_1_s2? * wk(p.frequency_hz), p.accel_phase_deg?),
-            2 => (p.tyre_load_gain_1_m?, p.tyre_load_phase_deg?),
-            _ => (p.travel_gain?, p.travel_phase_deg?),
-        })
-    };
     let (lo, hi) = (
         settings.frequencies_hz[0],
         settings.frequencies_hz[settings.frequencies_hz.len() - 1],
@@ -547,150 +536,180 @@ fn charts(
     let dense: Vec<f64> = (0..=160)
         .map(|k| lo * (hi / lo).powf(f64::from(k) / 160.0))
         .collect();
-    let mut gains: Vec<Vec<Series>> = vec![Vec::new(); 4];
-    let mut phases: Vec<Vec<Series>> = vec![Vec::new(); 4];
+    let mut curves = Curves::default();
     for (di, d) in dampers.iter().enumerate() {
         for (ai, &a) in settings.amplitudes_m.iter().enumerate() {
-            let color = Some(di * (n_amp + 1) + ai);
             let mine: Vec<&ResponsePoint> = sweep
                 .points
                 .iter()
                 .filter(|p| p.damper == d.label && p.amplitude_m == a)
                 .collect();
-            for k in 0..4 {
-                let pts: Vec<(f64, f64)> = mine
-                    .iter()
-                    .filter_map(|p| Some((p.frequency_hz, of(p, k)?.0)))
-                    .filter(|(_, g)| *g > 0.0)
-                    .collect();
-                let mut ph: Vec<(f64, f64)> = mine
-                    .iter()
-                    .filter_map(|p| Some((p.frequency_hz, of(p, k)?.1)))
-                    .collect();
-                unwrap(&mut ph);
-                let label = if k == 0 {
-                    format!("{} · {} mm", d.label, (a * 1e4).round() / 10.0)
-                } else {
-                    String::new()
-                };
-                gains[k].push(Series {
-                    label,
-                    points: pts,
-                    markers: true,
-                    color,
-                });
-                phases[k].push(Series {
-                    label: String::new(),
-                    points: ph,
-                    markers: true,
-                    color,
-                });
-            }
+            let label = format!("{} · {} mm", d.label, (a * 1e4).round() / 10.0);
+            curves.add_measured(&mine, label, Some(di * (n_amp + 1) + ai));
         }
         if let Some(c) = sweep.equivalent_c[di] {
-            let color = Some(di * (n_amp + 1) + n_amp);
-            let lin: Vec<[(f64, f64); 3]> =
-                dense.iter().map(|&f| linear_point(car, c, f)).collect();
-            for k in 0..4 {
-                let idx = match k {
-                    0 | 1 => 0,
-                    2 => 1,
-                    _ => 2,
-                };
-                let pts: Vec<(f64, f64)> = dense
-                    .iter()
-                    .zip(&lin)
-                    .map(|(&f, l)| (f, if k == 1 { l[idx].0 * wk(f) } else { l[idx].0 }))
-                    .collect();
-                let mut ph: Vec<(f64, f64)> = dense
-                    .iter()
-                    .zip(&lin)
-                    .map(|(&f, l)| (f, l[idx].1))
-                    .collect();
-                unwrap(&mut ph);
-                let label = if k == 0 {
-                    format!("{} · linear car, c = {:.0} N s/m", d.label, c)
-                } else {
-                    String::new()
-                };
-                gains[k].push(Series {
-                    label,
-                    points: pts,
-                    markers: false,
-                    color,
-                });
-                phases[k].push(Series {
-                    label: String::new(),
-                    points: ph,
-                    markers: false,
-                    color,
-                });
-            }
+            let label = format!("{} · linear car, c = {:.0} N s/m", d.label, c);
+            curves.add_linear(car, c, &dense, label, Some(di * (n_amp + 1) + n_amp));
         }
     }
-    let x = "frequency f [Hz]".to_string();
-    let gain = |title: &str, y: &str, series: Vec<Series>| BodeChart {
-        chart: Chart {
-            title: title.into(),
-            x_label: x.clone(),
-            y_label: y.into(),
-            series,
-        },
-        y: YAxis::Log,
-    };
-    let phase = |title: &str, series: Vec<Series>| BodeChart {
-        chart: Chart {
-            title: title.into(),
-            x_label: x.clone(),
-            y_label: "phase against the road [°]".into(),
-            series,
-        },
-        y: YAxis::Linear,
-    };
-    let mut g = gains.into_iter();
-    let mut p = phases.into_iter();
-    let (g0, g1, g2, g3) = (g.next(), g.next(), g.next(), g.next());
-    let (p0, _p1, p2, p3) = (p.next(), p.next(), p.next(), p.next());
-    let wk_curve = Series {
-        label: String::new(),
-        points: dense.iter().map(|&f| (f, wk(f))).collect(),
-        markers: false,
-        color: Some(7),
-    };
-    vec![
-        gain(
-            "Body acceleration",
-            "|a_s / z_r| [(m/s²)/m]",
-            g0.unwrap_or_default(),
-        ),
-        gain(
-            "Wk-weighted body acceleration",
-            "|W_k · a_s / z_r| [(m/s²)/m]",
-            g1.unwrap_or_default(),
-        ),
-        gain(
-            "Dynamic tyre load",
-            "|ΔF_t / F_static / z_r| [1/m]",
-            g2.unwrap_or_default(),
-        ),
-        gain(
-            "Suspension travel",
-            "|(z_s − z_u) / z_r| [–]",
-            g3.unwrap_or_default(),
-        ),
-        phase("Body acceleration", p0.unwrap_or_default()),
-        BodeChart {
+    curves.panels(&dense)
+}
+
+/// A curve's points, (frequency [Hz], value).
+type Curve = Vec<(f64, f64)>;
+
+/// The curves of the four outputs (0 body acceleration, 1 its Wk-weighted value, 2 tyre
+/// load, 3 travel): gains and phases, each with the label on the acceleration's gain only.
+#[derive(Default)]
+struct Curves {
+    gains: [Vec<qcar_plot::Series>; 4],
+    phases: [Vec<qcar_plot::Series>; 4],
+}
+
+impl Curves {
+    /// One curve per output through the `points` of one damper and amplitude, with markers.
+    fn add_measured(&mut self, points: &[&ResponsePoint], label: String, color: Option<usize>) {
+        let wk = qcar_core::metrics::wk_filter::magnitude;
+        // gain and phase of output `k` of a point
+        let of = |p: &ResponsePoint, k: usize| -> Option<(f64, f64)> {
+            Some(match k {
+                0 => (p.accel_gain_1_s2?, p.accel_phase_deg?),
+                1 => (p.accel_gain_1_s2? * wk(p.frequency_hz), p.accel_phase_deg?),
+                2 => (p.tyre_load_gain_1_m?, p.tyre_load_phase_deg?),
+                _ => (p.travel_gain?, p.travel_phase_deg?),
+            })
+        };
+        for k in 0..4 {
+            let gain: Vec<(f64, f64)> = points
+                .iter()
+                .filter_map(|p| Some((p.frequency_hz, of(p, k)?.0)))
+                .filter(|(_, g)| *g > 0.0)
+                .collect();
+            let mut phase: Vec<(f64, f64)> = points
+                .iter()
+                .filter_map(|p| Some((p.frequency_hz, of(p, k)?.1)))
+                .collect();
+            unwrap(&mut phase);
+            self.push(k, &label, (gain, phase), true, color);
+        }
+    }
+
+    /// The linear car with damping `c` [N s/m] at the frequencies `dense` [Hz], without
+    /// markers.
+    fn add_linear(
+        &mut self,
+        car: &QuarterCarParams,
+        c: f64,
+        dense: &[f64],
+        label: String,
+        color: Option<usize>,
+    ) {
+        let wk = qcar_core::metrics::wk_filter::magnitude;
+        let lin: Vec<[(f64, f64); 3]> = dense.iter().map(|&f| linear_point(car, c, f)).collect();
+        for k in 0..4 {
+            let idx = match k {
+                0 | 1 => 0,
+                2 => 1,
+                _ => 2,
+            };
+            let gain: Vec<(f64, f64)> = dense
+                .iter()
+                .zip(&lin)
+                .map(|(&f, l)| (f, if k == 1 { l[idx].0 * wk(f) } else { l[idx].0 }))
+                .collect();
+            let mut phase: Vec<(f64, f64)> = dense
+                .iter()
+                .zip(&lin)
+                .map(|(&f, l)| (f, l[idx].1))
+                .collect();
+            unwrap(&mut phase);
+            self.push(k, &label, (gain, phase), false, color);
+        }
+    }
+
+    /// Output `k`'s gain and phase curves (`label` on the acceleration's gain only).
+    fn push(
+        &mut self,
+        k: usize,
+        label: &str,
+        (gain, phase): (Curve, Curve),
+        markers: bool,
+        color: Option<usize>,
+    ) {
+        self.gains[k].push(qcar_plot::Series {
+            label: if k == 0 {
+                label.to_string()
+            } else {
+                String::new()
+            },
+            points: gain,
+            markers,
+            color,
+        });
+        self.phases[k].push(qcar_plot::Series {
+            label: String::new(),
+            points: phase,
+            markers,
+            color,
+        });
+    }
+
+    /// The eight panels: the four gains, then the phases of the acceleration, the Wk
+    /// weighting (the weighted acceleration's phase is the acceleration's), the tyre load's
+    /// and the travel's phase.
+    fn panels(self, dense: &[f64]) -> Vec<qcar_plot::BodeChart> {
+        use qcar_plot::{BodeChart, Chart, Series, YAxis};
+        let wk = qcar_core::metrics::wk_filter::magnitude;
+        let x = "frequency f [Hz]".to_string();
+        let gain = |title: &str, y: &str, series: Vec<Series>| BodeChart {
             chart: Chart {
-                title: "ISO 2631-1 weighting W_k".into(),
+                title: title.into(),
                 x_label: x.clone(),
-                y_label: "|W_k(f)| [–]".into(),
-                series: vec![wk_curve],
+                y_label: y.into(),
+                series,
             },
             y: YAxis::Log,
-        },
-        phase("Dynamic tyre load", p2.unwrap_or_default()),
-        phase("Suspension travel", p3.unwrap_or_default()),
-    ]
+        };
+        let phase = |title: &str, series: Vec<Series>| BodeChart {
+            chart: Chart {
+                title: title.into(),
+                x_label: x.clone(),
+                y_label: "phase against the road [°]".into(),
+                series,
+            },
+            y: YAxis::Linear,
+        };
+        let [g0, g1, g2, g3] = self.gains;
+        let [p0, _p1, p2, p3] = self.phases;
+        let wk_curve = Series {
+            label: String::new(),
+            points: dense.iter().map(|&f| (f, wk(f))).collect(),
+            markers: false,
+            color: Some(7),
+        };
+        vec![
+            gain("Body acceleration", "|a_s / z_r| [(m/s²)/m]", g0),
+            gain(
+                "Wk-weighted body acceleration",
+                "|W_k · a_s / z_r| [(m/s²)/m]",
+                g1,
+            ),
+            gain("Dynamic tyre load", "|ΔF_t / F_static / z_r| [1/m]", g2),
+            gain("Suspension travel", "|(z_s − z_u) / z_r| [–]", g3),
+            phase("Body acceleration", p0),
+            BodeChart {
+                chart: Chart {
+                    title: "ISO 2631-1 weighting W_k".into(),
+                    x_label: x.clone(),
+                    y_label: "|W_k(f)| [–]".into(),
+                    series: vec![wk_curve],
+                },
+                y: YAxis::Log,
+            },
+            phase("Dynamic tyre load", p2),
+            phase("Suspension travel", p3),
+        ]
+    }
 }
 
 #[cfg(test)]
