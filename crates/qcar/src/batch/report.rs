@@ -210,13 +210,6 @@ fn summary(res: &Results) -> String {
             groups.push(&r.group);
         }
     }
-    // a non-finite number is `null` in the results: no value
-    let num = |r: &Row, k: Metric| {
-        r.metrics
-            .as_ref()
-            .and_then(|m| k.value(m))
-            .filter(|v| v.is_finite())
-    };
     let case_header = res.columns.first().map_or("case", String::as_str);
     let mut used = Vec::new();
     for g in &groups {
@@ -232,67 +225,92 @@ fn summary(res: &Results) -> String {
             let _ = writeln!(s, "No case of this table ran.\n");
             continue;
         }
-        let cols: Vec<Metric> = KEY_METRICS
-            .into_iter()
-            .filter(|k| rows.iter().any(|r| num(r, *k).is_some()))
-            .collect();
-        for c in &cols {
-            if !used.contains(c) {
-                used.push(*c);
+        for c in group_table(&mut s, &rows, case_header) {
+            if !used.contains(&c) {
+                used.push(c);
             }
         }
-        let _ = write!(s, "| {} |", md_cell(case_header));
-        for k in &cols {
-            let _ = write!(s, " {} |", k.header());
-        }
-        let _ = write!(s, "\n|---|");
-        for _ in &cols {
-            let _ = write!(s, "---:|");
-        }
-        s.push('\n');
-        let best: Vec<Option<f64>> = cols
-            .iter()
-            .map(|k| {
-                let higher = match k.better() {
-                    Better::Higher => true,
-                    Better::Lower => false,
-                    Better::Neither => return None,
-                };
-                // a case outside the model (cavitation) is marked, never the best
-                let vals: Vec<f64> = rows
-                    .iter()
-                    .filter(|r| !warned(r))
-                    .filter_map(|r| num(r, *k))
-                    .collect();
-                let b = vals.iter().copied().fold(None, |acc: Option<f64>, v| {
-                    Some(match acc {
-                        None => v,
-                        Some(a) if higher => a.max(v),
-                        Some(a) => a.min(v),
-                    })
-                })?;
-                // no best when every case has the same value
-                (vals.len() > 1 && vals.iter().any(|v| *v != b)).then_some(b)
-            })
-            .collect();
-        for r in &rows {
-            let mark = if warned(r) { " ⚠" } else { "" };
-            let _ = write!(s, "| {}{mark} |", md_cell(&r.variant));
-            for (k, b) in cols.iter().zip(&best) {
-                match num(r, *k) {
-                    None => s.push_str(" – |"),
-                    Some(v) if Some(v) == *b && !warned(r) => {
-                        let _ = write!(s, " **{}** |", fmt_metric(*k, v));
-                    }
-                    Some(v) => {
-                        let _ = write!(s, " {} |", fmt_metric(*k, v));
-                    }
+    }
+    if !used.is_empty() {
+        let _ = writeln!(s, "{}\n", which_is_better(&used));
+    }
+    warnings_and_failures(&mut s, res, &failed);
+    s
+}
+
+/// A key metric's value of a row: `None` where it has none (a non-finite number is `null`
+/// in the results: no value).
+fn metric_value(r: &Row, k: Metric) -> Option<f64> {
+    r.metrics
+        .as_ref()
+        .and_then(|m| k.value(m))
+        .filter(|v| v.is_finite())
+}
+
+/// Writes the table of one group's `rows` (each has metrics) into `s`: a column per key
+/// metric any of them has, the best value per column in bold. Returns the columns.
+fn group_table(s: &mut String, rows: &[&Row], case_header: &str) -> Vec<Metric> {
+    let cols: Vec<Metric> = KEY_METRICS
+        .into_iter()
+        .filter(|k| rows.iter().any(|r| metric_value(r, *k).is_some()))
+        .collect();
+    let _ = write!(s, "| {} |", md_cell(case_header));
+    for k in &cols {
+        let _ = write!(s, " {} |", k.header());
+    }
+    let _ = write!(s, "\n|---|");
+    for _ in &cols {
+        let _ = write!(s, "---:|");
+    }
+    s.push('\n');
+    let best: Vec<Option<f64>> = cols.iter().map(|k| best_value(rows, *k)).collect();
+    for r in rows {
+        let mark = if warned(r) { " ⚠" } else { "" };
+        let _ = write!(s, "| {}{mark} |", md_cell(&r.variant));
+        for (k, b) in cols.iter().zip(&best) {
+            match metric_value(r, *k) {
+                None => s.push_str(" – |"),
+                Some(v) if Some(v) == *b && !warned(r) => {
+                    let _ = write!(s, " **{}** |", fmt_metric(*k, v));
+                }
+                Some(v) => {
+                    let _ = write!(s, " {} |", fmt_metric(*k, v));
                 }
             }
-            s.push('\n');
         }
         s.push('\n');
     }
+    s.push('\n');
+    cols
+}
+
+/// The best value of metric `k` over `rows` (the highest or the lowest, as the metric is
+/// better): `None` for a metric without a better direction, when fewer than two cases have
+/// it, or when every case has the same value. A case outside the model (cavitation) is
+/// never the best.
+fn best_value(rows: &[&Row], k: Metric) -> Option<f64> {
+    let higher = match k.better() {
+        Better::Higher => true,
+        Better::Lower => false,
+        Better::Neither => return None,
+    };
+    let vals: Vec<f64> = rows
+        .iter()
+        .filter(|r| !warned(r))
+        .filter_map(|r| metric_value(r, k))
+        .collect();
+    let b = vals.iter().copied().fold(None, |acc: Option<f64>, v| {
+        Some(match acc {
+            None => v,
+            Some(a) if higher => a.max(v),
+            Some(a) => a.min(v),
+        })
+    })?;
+    (vals.len() > 1 && vals.iter().any(|v| *v != b)).then_some(b)
+}
+
+/// The sentence on which direction is better, for the metrics of the tables (`used`).
+fn which_is_better(used: &[Metric]) -> String {
     let headers = |better: Better| -> Vec<String> {
         KEY_METRICS
             .into_iter()
@@ -301,24 +319,25 @@ fn summary(res: &Results) -> String {
             .collect()
     };
     let (lower, higher) = (headers(Better::Lower), headers(Better::Higher));
-    if !used.is_empty() {
-        let _ = writeln!(
-            s,
-            "Lower is better for {} (comfort: ISO 2631-1 weighted body acceleration and vibration \
-             dose; road holding: smaller dynamic tyre load and less time off the ground; \
-             packaging: less suspension travel).{}\n",
-            lower.join(", "),
-            if higher.is_empty() {
-                String::new()
-            } else {
-                format!(
-                    " Higher is better for {} (the tyre stays further from lift-off; EUSAMA > 40 % \
-                     is rated good, a phase shift φ_min ≥ 35° passes).",
-                    higher.join(", ")
-                )
-            }
-        );
-    }
+    format!(
+        "Lower is better for {} (comfort: ISO 2631-1 weighted body acceleration and vibration \
+         dose; road holding: smaller dynamic tyre load and less time off the ground; \
+         packaging: less suspension travel).{}",
+        lower.join(", "),
+        if higher.is_empty() {
+            String::new()
+        } else {
+            format!(
+                " Higher is better for {} (the tyre stays further from lift-off; EUSAMA > 40 % \
+                 is rated good, a phase shift φ_min ≥ 35° passes).",
+                higher.join(", ")
+            )
+        }
+    )
+}
+
+/// The sections of the cases with a warning and of the `failed` cases, where there are any.
+fn warnings_and_failures(s: &mut String, res: &Results, failed: &[&Row]) {
     let warnings: Vec<(&Row, &str)> = res
         .results
         .iter()
@@ -347,7 +366,6 @@ fn summary(res: &Results) -> String {
         }
         s.push('\n');
     }
-    s
 }
 
 /// Comfort against road holding: one panel per summary table (one in all when there are more
