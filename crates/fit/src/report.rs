@@ -189,6 +189,20 @@ pub fn markdown_report(r: &FitReport, damper: &Path) -> String {
             .unwrap_or_default(),
         r.fit_file.display()
     );
+    parameters_section(&mut s, r);
+    correlations_section(&mut s, r);
+    data_section(&mut s, r);
+    starts_section(&mut s, r);
+    let _ = writeln!(
+        s,
+        "\n{} rig simulations in {:.1} s (rtol {:e}).",
+        r.simulations, r.wall_s, r.rtol
+    );
+    s
+}
+
+/// The parameters' table: start, fitted value, standard error, 95 % interval, bounds.
+fn parameters_section(s: &mut String, r: &FitReport) {
     let _ = writeln!(s, "## Parameters\n");
     let _ = writeln!(
         s,
@@ -231,6 +245,10 @@ pub fn markdown_report(r: &FitReport, damper: &Path) -> String {
          makes them too narrow.\n",
         r.residual_sd_n, r.residuals, r.dof, r.condition
     );
+}
+
+/// The correlation matrix of the parameters, and the pairs the data cannot tell apart.
+fn correlations_section(s: &mut String, r: &FitReport) {
     let _ = writeln!(s, "### Correlations\n");
     let names: Vec<&str> = r.parameters.iter().map(|p| p.name.as_str()).collect();
     let _ = writeln!(
@@ -259,6 +277,10 @@ pub fn markdown_report(r: &FitReport, damper: &Path) -> String {
         }
         let _ = writeln!(s);
     }
+}
+
+/// The residuals of each data set, their misfit flags and the stroke fitted to it.
+fn data_section(s: &mut String, r: &FitReport) {
     let _ = writeln!(s, "## Data\n");
     let _ = writeln!(
         s,
@@ -310,6 +332,10 @@ pub fn markdown_report(r: &FitReport, damper: &Path) -> String {
          misfit of the loop's shape, at any sampling rate). Either above 0.5, with an RMS \
          above 0.5 % of the amplitude, is flagged as a systematic misfit.\n"
     );
+}
+
+/// The starts of the multi-start search and where each stopped.
+fn starts_section(s: &mut String, r: &FitReport) {
     let _ = writeln!(s, "## Starts\n");
     let _ = writeln!(
         s,
@@ -330,10 +356,4 @@ pub fn markdown_report(r: &FitReport, damper: &Path) -> String {
             if st.at_best { "yes" } else { "" }
         );
     }
-    let _ = writeln!(
-        s,
-        "\n{} rig simulations in {:.1} s (rtol {:e}).",
-        r.simulations, r.wall_s, r.rtol
-    );
-    s
 }
