@@ -169,8 +169,8 @@ impl SinkError {
         Self(Arc::new(e))
     }
 
-    /// A sink error that is only a message (no error type of its own: a limit, a closed
-    /// output).
+    /// A sink error that is only a message, for a sink without an error type of its own (a
+    /// test's sink, a limit).
     pub fn message(text: impl Into<String>) -> Self {
         Self(Arc::from(Box::<dyn StdError + Send + Sync>::from(
             text.into(),

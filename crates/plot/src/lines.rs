@@ -294,8 +294,6 @@ fn draw_chart<DB: DrawingBackend>(
     let legend_line = fonts.px(22.0) as i32;
     draw_lines(&mut cc, chart, r, &fonts, (pw, ph), legend_line)?;
 
-    let legend_bg = WHITE.mix(0.85);
-    let legend_border = RGBColor(0x80, 0x80, 0x80).stroke_width(1);
     if layout.outside {
         // Plotters clips series-label boxes to the plot area, so an outside
         // legend is drawn by hand on the panel, right of the plot area.
@@ -307,6 +305,8 @@ fn draw_chart<DB: DrawingBackend>(
         );
         draw_outside_legend(area, &layout, &fonts, origin, legend_line)?;
     } else if layout.has_legend {
+        let legend_bg = WHITE.mix(0.85);
+        let legend_border = RGBColor(0x80, 0x80, 0x80).stroke_width(1);
         cc.configure_series_labels()
             .position(layout.legend_pos)
             .margin(layout.legend_margin as u32)

@@ -580,12 +580,12 @@ impl Curves {
             })
         };
         for k in 0..4 {
-            let gain: Vec<(f64, f64)> = points
+            let gain: Curve = points
                 .iter()
                 .filter_map(|p| Some((p.frequency_hz, of(p, k)?.0)))
                 .filter(|(_, g)| *g > 0.0)
                 .collect();
-            let mut phase: Vec<(f64, f64)> = points
+            let mut phase: Curve = points
                 .iter()
                 .filter_map(|p| Some((p.frequency_hz, of(p, k)?.1)))
                 .collect();
@@ -612,12 +612,12 @@ impl Curves {
                 2 => 1,
                 _ => 2,
             };
-            let gain: Vec<(f64, f64)> = dense
+            let gain: Curve = dense
                 .iter()
                 .zip(&lin)
                 .map(|(&f, l)| (f, if k == 1 { l[idx].0 * wk(f) } else { l[idx].0 }))
                 .collect();
-            let mut phase: Vec<(f64, f64)> = dense
+            let mut phase: Curve = dense
                 .iter()
                 .zip(&lin)
                 .map(|(&f, l)| (f, l[idx].1))
@@ -654,9 +654,10 @@ impl Curves {
         });
     }
 
-    /// The eight panels: the four gains, then the phases of the acceleration, the Wk
-    /// weighting (the weighted acceleration's phase is the acceleration's), the tyre load's
-    /// and the travel's phase.
+    /// The eight panels: the four gains on top; below them the acceleration's phase, the
+    /// gain |W_k(f)| of the ISO 2631-1 weighting on a log axis (under the weighted
+    /// acceleration, whose phase is the acceleration's), the tyre load's and the travel's
+    /// phase.
     fn panels(self, dense: &[f64]) -> Vec<qcar_plot::BodeChart> {
         use qcar_plot::{BodeChart, Chart, Series, YAxis};
         let wk = qcar_core::metrics::wk_filter::magnitude;

@@ -280,14 +280,13 @@ impl TwinTubeParams {
 
     /// Checks every field; the first violation is returned naming the field, its value and
     /// what is allowed. The checks run in this order: every quantity positive, each within
-    /// its physical range, the relations between them (a2 > a1, β ≤ 1, 1 ≤ n ≤ 5/3), the
-    /// valve fractions and pk, the constant areas.
+    /// its physical range (the constant areas a file gives among them: from 0 to 1 m²), the
+    /// relations between them (a2 > a1, β ≤ 1, 1 ≤ n ≤ 5/3), the valve fractions and pk.
     pub fn validate(&self) -> Result<(), InvalidValue> {
         self.validate_positive()?;
         self.validate_ranges()?;
         self.validate_relations()?;
-        self.validate_valve_split()?;
-        self.validate_const_areas()
+        self.validate_valve_split()
     }
 
     /// Every quantity finite and > 0.
@@ -482,24 +481,6 @@ impl TwinTubeParams {
                 "a valve opening pressure difference from 0 to 1e8 Pa (1000 bar; the paper's \
                  is 2 bar)",
             ));
-        }
-        Ok(())
-    }
-
-    /// The constant (bleed) areas a file gives: finite and >= 0.
-    fn validate_const_areas(&self) -> Result<(), InvalidValue> {
-        let consts = [
-            ("a_const_ab", self.a_const_ab),
-            ("a_const_ba", self.a_const_ba),
-            ("a_const_bc", self.a_const_bc),
-            ("a_const_cb", self.a_const_cb),
-        ];
-        for (field, value) in consts {
-            if let Some(v) = value
-                && !(v.is_finite() && v >= 0.0)
-            {
-                return Err(InvalidValue::new(field, v, "a finite area >= 0 [m²]"));
-            }
         }
         Ok(())
     }

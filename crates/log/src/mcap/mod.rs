@@ -624,7 +624,11 @@ impl SampleSink for McapSink {
     }
 
     fn push(&mut self, sample: &Sample) -> Result<(), vehicle::SinkError> {
-        self.write_sample(sample).map_err(vehicle::SinkError::new)
+        self.write_sample(sample).map_err(|e| match e {
+            // a metric sink's own error, passed on as it is (as `begin` does)
+            Error::Sink(inner) => inner,
+            e => vehicle::SinkError::new(e),
+        })
     }
 
     fn wants_diagnostics(&self) -> bool {

@@ -51,7 +51,10 @@ pub enum ShardError {
         count: usize,
     },
     /// An index that is not below the count.
-    #[error("shard index {index} of {count} shards: allowed is 0 to {} (0-based)", count - 1)]
+    #[error(
+        "shard index {index} of {count} shards: allowed is 0 to {} (0-based)",
+        count.saturating_sub(1)
+    )]
     Index {
         /// The index given.
         index: usize,
@@ -912,6 +915,12 @@ mod tests {
         assert_eq!(
             Shard { index: 0, count: 0 }.validate(),
             Err(ShardError::Count { count: 0 })
+        );
+        // a hand-made error of no shards displays (its range is empty, not an overflow)
+        assert!(
+            ShardError::Index { index: 0, count: 0 }
+                .to_string()
+                .contains("allowed is 0 to 0")
         );
         assert!("0/0".parse::<Shard>().is_err() && "x".parse::<Shard>().is_err());
         // issue 11: 2^64 − 1 and 1e12 shards were accepted, and fatal in `merge`

@@ -438,7 +438,7 @@ fn recommended<'a>(
 }
 
 /// The checks after the optimisation, each `None` where it did not run (a signal stopped
-/// it, no feasible tuning).
+/// it; no feasible tuning; the sensitivities also without a knee).
 struct AfterChecks {
     sens: Option<tune::sensitivity::Sensitivity>,
     bands: Option<Vec<tune::robustness::Band>>,
