@@ -232,43 +232,40 @@ pub fn uri_to_path(uri: &str) -> Option<PathBuf> {
 }
 
 /// Reads and checks the resource file of the FMU at `resource_uri` for `guid`.
-pub fn load_spec(resource_uri: &str, guid: &str) -> Result<FmuSpec, String> {
-    let dir = uri_to_path(resource_uri).ok_or_else(|| {
-        format!(
-            "fmuResourceLocation `{resource_uri}` is not a local file URI (file:///...): \
-             this FMU reads its damper from resources/{RESOURCE_FILE}"
-        )
+pub fn load_spec(resource_uri: &str, guid: &str) -> Result<FmuSpec, FmuError> {
+    let dir = uri_to_path(resource_uri).ok_or_else(|| FmuError::ResourceUri {
+        uri: resource_uri.to_string(),
     })?;
     // some hosts pass the FMU's folder rather than its resources folder
     let mut path = dir.join(RESOURCE_FILE);
     if !path.is_file() && dir.join("resources").join(RESOURCE_FILE).is_file() {
         path = dir.join("resources").join(RESOURCE_FILE);
     }
-    let len = std::fs::metadata(&path)
-        .map_err(|e| format!("{}: {e}", path.display()))?
-        .len();
+    let read = |cause| FmuError::ReadResource {
+        path: path.clone(),
+        cause,
+    };
+    let len = std::fs::metadata(&path).map_err(read)?.len();
     if len > MAX_RESOURCE_BYTES {
-        return Err(format!(
-            "{}: {len} bytes, allowed is at most {MAX_RESOURCE_BYTES}",
-            path.display()
-        ));
+        return Err(FmuError::ResourceTooLarge { path, len });
     }
-    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let spec: FmuSpec =
-        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    let text = std::fs::read_to_string(&path).map_err(read)?;
+    let spec: FmuSpec = serde_json::from_str(&text).map_err(|cause| FmuError::ResourceJson {
+        path: path.clone(),
+        cause,
+    })?;
     if spec.guid != guid {
-        return Err(format!(
-            "fmuGUID `{guid}` is not this FMU's (`{}` in {}): the model description and the \
-             binary's resources disagree",
-            spec.guid,
-            path.display()
-        ));
+        return Err(FmuError::WrongGuid {
+            guid: guid.to_string(),
+            found: spec.guid.clone(),
+            path,
+        });
     }
     // the damper of the file, checked now: a bad file fails at instantiation
     let values: Vec<f64> = spec.damper.parameters().iter().map(|p| p.1).collect();
     spec.damper
         .build(&values, &spec.damper.explicit_const_areas())
-        .map_err(|e| format!("{}: damper parameter {e}", path.display()))?;
+        .map_err(|cause| FmuError::ResourceDamper { path, cause })?;
     Ok(spec)
 }
 
@@ -321,16 +318,12 @@ pub unsafe extern "C" fn fmi2Instantiate(
     };
     let made = catch_unwind(|| {
         if fmu_type != FMI2_COSIMULATION {
-            return Err(
-                "this FMU is for Co-Simulation only (fmuType must be fmi2CoSimulation)".into(),
-            );
+            return Err(FmuError::NotCoSimulation);
         }
         // SAFETY: as above.
-        let guid = unsafe { string(fmu_guid) }.ok_or("fmuGUID is missing")?;
+        let guid = unsafe { string(fmu_guid) }.ok_or(FmuError::MissingGuid)?;
         // SAFETY: as above.
-        let uri = unsafe { string(resource_location) }.ok_or(
-            "fmuResourceLocation is missing: this FMU reads its damper from its resources",
-        )?;
+        let uri = unsafe { string(resource_location) }.ok_or(FmuError::MissingResourceLocation)?;
         load_spec(uri, guid)
     });
     match made {
@@ -355,7 +348,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
             }
             Box::into_raw(comp) as *mut c_void
         }
-        Ok(Err(message)) => fail(message),
+        Ok(Err(e)) => fail(e.to_string()),
         Err(_) => fail("internal error while reading the resources".into()),
     }
 }
@@ -1164,5 +1157,53 @@ mod tests {
             fmi2FreeInstance(c);
             assert_eq!(fmi2DoStep(std::ptr::null_mut(), 0.0, 1e-3, 1), FMI2_ERROR);
         }
+    }
+
+    #[test]
+    fn a_bad_resource_is_refused_with_its_kind_and_file() {
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path();
+        let uri = format!("file://{}", dir.display());
+        let file = dir.join(RESOURCE_FILE);
+        assert!(matches!(
+            load_spec("http://host/r", "{g}"),
+            Err(FmuError::ResourceUri { uri }) if uri == "http://host/r"
+        ));
+        let e = load_spec(&uri, "{g}").unwrap_err();
+        assert!(
+            matches!(&e, FmuError::ReadResource { path, cause }
+                if *path == file && cause.kind() == std::io::ErrorKind::NotFound),
+            "{e:?}"
+        );
+        assert!(
+            e.to_string().starts_with(&file.display().to_string()),
+            "{e}"
+        );
+        std::fs::write(&file, "{").unwrap();
+        assert!(matches!(
+            load_spec(&uri, "{g}"),
+            Err(FmuError::ResourceJson { .. })
+        ));
+        let spec = |c_n_s_m: f64| FmuSpec {
+            guid: "{g}".into(),
+            model_name: "lin".into(),
+            damper: crate::spec::FmuDamper::Linear { c_n_s_m },
+            rtol: 1e-6,
+        };
+        std::fs::write(&file, serde_json::to_string(&spec(1000.0)).unwrap()).unwrap();
+        let e = load_spec(&uri, "{other}").unwrap_err();
+        assert!(
+            matches!(&e, FmuError::WrongGuid { guid, found, .. } if guid == "{other}" && found == "{g}"),
+            "{e:?}"
+        );
+        std::fs::write(&file, serde_json::to_string(&spec(-5.0)).unwrap()).unwrap();
+        let e = load_spec(&uri, "{g}").unwrap_err();
+        assert!(
+            matches!(&e, FmuError::ResourceDamper { cause, .. } if cause.value == "-5"),
+            "{e:?}"
+        );
+        assert!(e.to_string().contains(": damper parameter `"), "{e}");
+        std::fs::write(&file, serde_json::to_string(&spec(1000.0)).unwrap()).unwrap();
+        assert_eq!(load_spec(&uri, "{g}").unwrap(), spec(1000.0));
     }
 }

@@ -12,11 +12,13 @@
 
 use damper::ode::{Ivp, SolverOptions, solve};
 use damper::rig::{DrivenDamper, StrokeInput};
+use std::path::PathBuf;
+
 use damper::{CAVITATION_PA, Damper, InvalidValue};
 
 use crate::spec::{
-    Causality, FmuSpec, Kind, VR_CAVITATION, VR_F, VR_P, VR_P_MIN, VR_PARAM0, VR_POWER, VR_RTOL,
-    VR_V, VR_X, Variable,
+    Causality, FmuSpec, Kind, MAX_RESOURCE_BYTES, RESOURCE_FILE, VR_CAVITATION, VR_F, VR_P,
+    VR_P_MIN, VR_PARAM0, VR_POWER, VR_RTOL, VR_V, VR_X, Variable,
 };
 
 /// Where an instance is in FMI 2.0's Co-Simulation state machine.
@@ -35,7 +37,7 @@ pub enum Phase {
 }
 
 /// What went wrong in a call: the message for the host's logger.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[derive(Debug, thiserror::Error)]
 pub enum FmuError {
     /// A call not allowed in the current phase, or an argument out of range (FMI's
     /// `fmi2Error` without changing the state).
@@ -48,6 +50,70 @@ pub enum FmuError {
     /// A communication step the integrator could not take.
     #[error("{0}")]
     Step(String),
+    /// `fmi2Instantiate` asked for Model Exchange.
+    #[error("this FMU is for Co-Simulation only (fmuType must be fmi2CoSimulation)")]
+    NotCoSimulation,
+    /// `fmi2Instantiate` without an `fmuGUID`.
+    #[error("fmuGUID is missing")]
+    MissingGuid,
+    /// `fmi2Instantiate` without an `fmuResourceLocation`.
+    #[error("fmuResourceLocation is missing: this FMU reads its damper from its resources")]
+    MissingResourceLocation,
+    /// An `fmuResourceLocation` that is not a local file URI.
+    #[error(
+        "fmuResourceLocation `{uri}` is not a local file URI (file:///...): this FMU reads its \
+         damper from resources/{RESOURCE_FILE}"
+    )]
+    ResourceUri {
+        /// The location the host gave.
+        uri: String,
+    },
+    /// The resource file could not be read.
+    #[error("{}: {cause}", path.display())]
+    ReadResource {
+        /// The resource file.
+        path: PathBuf,
+        /// The operating system's error.
+        cause: std::io::Error,
+    },
+    /// A resource file larger than [`MAX_RESOURCE_BYTES`].
+    #[error("{}: {len} bytes, allowed is at most {MAX_RESOURCE_BYTES}", path.display())]
+    ResourceTooLarge {
+        /// The resource file.
+        path: PathBuf,
+        /// Its size [bytes].
+        len: u64,
+    },
+    /// A resource file that is not the FMU's damper JSON.
+    #[error("{}: {cause}", path.display())]
+    ResourceJson {
+        /// The resource file.
+        path: PathBuf,
+        /// Where and why its JSON failed.
+        cause: serde_json::Error,
+    },
+    /// The host's `fmuGUID` is not the one in the resources.
+    #[error(
+        "fmuGUID `{guid}` is not this FMU's (`{found}` in {}): the model description and the \
+         binary's resources disagree",
+        path.display()
+    )]
+    WrongGuid {
+        /// The GUID the host gave.
+        guid: String,
+        /// The GUID of the resources.
+        found: String,
+        /// The resource file.
+        path: PathBuf,
+    },
+    /// The resources' damper refuses one of its parameters.
+    #[error("{}: damper parameter {cause}", path.display())]
+    ResourceDamper {
+        /// The resource file.
+        path: PathBuf,
+        /// The parameter, its value and what is allowed.
+        cause: InvalidValue,
+    },
 }
 
 /// A snapshot of everything that changes while stepping (`fmi2GetFMUstate`): cheap, a few
