@@ -5,6 +5,14 @@
 //! implementations of their formats ([`schema_errors`]: python's `jsonschema`), and the small
 //! MCAP log the recovery tests damage ([`small_mcap`]). Not published; a dev-dependency
 //! only.
+//!
+//! ```
+//! // the fixture of the recovery tests: a valid MCAP file (magic at both ends) that a test
+//! // then cuts or overwrites, and a shipped scenario by its repository path
+//! let log = qcar_testkit::small_mcap(100);
+//! assert!(log.starts_with(b"\x89MCAP0\r\n") && log.ends_with(b"\x89MCAP0\r\n"));
+//! assert!(qcar_testkit::repo_path("scenarios/iso_c_20ms.json").is_file());
+//! ```
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
