@@ -232,6 +232,65 @@ pub struct Fitted {
     pub sets: Vec<(DataSet, bool, model::Prediction)>,
 }
 
+/// Each name given to `--holdout` must be one of the fit file's data sets.
+fn check_holdout(file: &FitFile, holdout: &[String]) -> Result<()> {
+    let names = file.data_names();
+    for h in holdout {
+        if !names.contains(&h.as_str()) {
+            return Err(Error::Holdout {
+                name: h.clone(),
+                available: names.iter().map(|n| n.to_string()).collect(),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Each start's outcome, marked `at_best` when it reached the best minimum: its parameters
+/// agree with the best start's (`outcomes[best]`) to 1e-3 of their ranges (in the solver's
+/// coordinates, `transforms`) and its cost exceeds the best by at most 1e-3 of it, or by
+/// 1e-12 of the fitted data's own weighted sum of squares (noise-free data: both costs are
+/// the solver's noise).
+fn start_reports(
+    outcomes: &[StartOutcome],
+    best: usize,
+    fit_sets: &[DataSet],
+    transforms: &[Transform],
+) -> Vec<StartReport> {
+    let values = &outcomes[best].values;
+    let data_ss: f64 = fit_sets
+        .iter()
+        .map(|s| {
+            s.measured()
+                .iter()
+                .map(|v| (s.weight() * v).powi(2))
+                .sum::<f64>()
+        })
+        .sum();
+    let slack = 1e-3 * outcomes[best].cost + 1e-12 * data_ss;
+    let at_best = |o: &StartOutcome| {
+        o.cost.is_finite()
+            && o.cost - outcomes[best].cost <= slack
+            && o.values
+                .iter()
+                .zip(values)
+                .zip(transforms)
+                .all(|((a, b), tf)| (tf.q(*a) - tf.q(*b)).abs() <= 1e-3 * (tf.hi - tf.lo))
+    };
+    outcomes
+        .iter()
+        .map(|o| StartReport {
+            start: o.start.clone(),
+            values: o.values.clone(),
+            cost: o.cost,
+            evaluations: o.evaluations,
+            termination: o.termination.clone(),
+            error: o.error.clone(),
+            at_best: at_best(o),
+        })
+        .collect()
+}
+
 /// Runs the fit of `file` (read from `path`) with the data sets named in `holdout` left out
 /// of the fit and predicted; `progress(k, outcome)` is called as each start finishes. The
 /// data files are read through `env.files`; `env.cancel` stops the fit (with no result).
@@ -243,15 +302,7 @@ pub fn fit(
     progress: impl Fn(usize, &StartOutcome) + Sync,
 ) -> Result<Fitted> {
     let started = Instant::now();
-    let names = file.data_names();
-    for h in holdout {
-        if !names.contains(&h.as_str()) {
-            return Err(Error::Holdout {
-                name: h.clone(),
-                available: names.iter().map(|n| n.to_string()).collect(),
-            });
-        }
-    }
+    check_holdout(file, holdout)?;
     let dir = path.parent().unwrap_or(Path::new("."));
     let base = match &file.start {
         Some(p) => qcar_core::formats::damper_file::resolve(&env.files, Some(&dir.join(p)), &[])?,
@@ -311,40 +362,7 @@ pub fn fit(
     let unc = stats::uncertainty(&jq, ssr);
     let parameters = parameter_reports(file, &model, &transforms, &values, &unc);
     let strong_correlations = strong_pairs(&parameters, &unc);
-    // a start reached the best minimum when its parameters agree to 1e-3 of their ranges
-    // and its cost exceeds the best by at most 1e-3 of it, or by 1e-12 of the data's own
-    // sum of squares (noise-free data: both costs are the solver's noise)
-    let data_ss: f64 = fit_sets
-        .iter()
-        .map(|s| {
-            s.measured()
-                .iter()
-                .map(|v| (s.weight() * v).powi(2))
-                .sum::<f64>()
-        })
-        .sum();
-    let slack = 1e-3 * outcomes[best].cost + 1e-12 * data_ss;
-    let at_best = |o: &StartOutcome| {
-        o.cost.is_finite()
-            && o.cost - outcomes[best].cost <= slack
-            && o.values
-                .iter()
-                .zip(&values)
-                .zip(&transforms)
-                .all(|((a, b), tf)| (tf.q(*a) - tf.q(*b)).abs() <= 1e-3 * (tf.hi - tf.lo))
-    };
-    let start_reports: Vec<StartReport> = outcomes
-        .iter()
-        .map(|o| StartReport {
-            start: o.start.clone(),
-            values: o.values.clone(),
-            cost: o.cost,
-            evaluations: o.evaluations,
-            termination: o.termination.clone(),
-            error: o.error.clone(),
-            at_best: at_best(o),
-        })
-        .collect();
+    let start_reports = start_reports(&outcomes, best, &fit_sets, &transforms);
     let starts_at_best = start_reports.iter().filter(|s| s.at_best).count();
     // predictions at the optimum, of every set in file order
     let predictions = model.predict(&values, &all)?;

@@ -437,6 +437,18 @@ pub struct ObstacleStats {
     pub min_hub_fx_n: f64,
 }
 
+impl ObstacleStats {
+    /// The counts as the ODE path reports them: the physics steps, and the Newton
+    /// iterations in place of right-hand-side evaluations.
+    fn solver_stats(&self) -> SolverStats {
+        SolverStats {
+            steps: self.steps,
+            rhs_evals: self.newton_iterations,
+            ..SolverStats::default()
+        }
+    }
+}
+
 /// Failures of the obstacle path.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum ObstacleError {
@@ -500,6 +512,22 @@ impl World {
             &mut self.ccd,
             &(),
             &(),
+        );
+    }
+
+    /// One step `dt` [s] of the wheel at vertical acceleration `a_u` [m/s²] and forward
+    /// speed `speed_m_s` [m/s]: what rapier's step does for this body (no contact pair, no
+    /// joint, no gravity, rotations and Z locked, one solver iteration), `v += a Δt;
+    /// x += v Δt`, without running the whole pipeline (broad and narrow phase, islands,
+    /// solver set-up) for one free body: that was a quarter of the step's cost.
+    fn advance_wheel(&mut self, a_u: f64, speed_m_s: f64, dt: f64) {
+        let body = &mut self.bodies[self.wheel];
+        let vy = body.linvel().y + a_u * dt;
+        let at = body.translation();
+        body.set_linvel(Vector::new(speed_m_s, vy, 0.0), false);
+        body.set_translation(
+            Vector::new(at.x + speed_m_s * dt, at.y + vy * dt, 0.0),
+            false,
         );
     }
 
@@ -634,6 +662,42 @@ impl World {
     }
 }
 
+/// The checks of an obstacle run before it starts, in this order: the course, the settings,
+/// the speed, the wheel on the course and the hub on it for the whole run (`p` the laden
+/// quarter car). Returns the physics steps per sample.
+fn check_run(
+    p: &QuarterCarParams,
+    course: &Course,
+    speed_m_s: f64,
+    settings: &ObstacleSettings,
+) -> Result<u64, InvalidValue> {
+    course.validate()?;
+    let steps_per_sample = settings.validate()?;
+    if !(speed_m_s.is_finite() && speed_m_s > 0.0) {
+        return Err(InvalidValue::new(
+            "speed_m_s",
+            speed_m_s,
+            "a finite forward speed > 0 [m/s]",
+        ));
+    }
+    check_wheel_on_course(p, course)?;
+    // the ground extends 2 m beyond both ends of the course, more than any wheel radius
+    let x_end = settings.start_m + speed_m_s * settings.duration_s;
+    if settings.start_m < 0.0 || x_end > course.length_m {
+        return Err(InvalidValue::new(
+            "duration_s",
+            settings.duration_s,
+            format!(
+                "a run that keeps the hub on the course, 0 <= start_m and start_m + \
+                 speed_m_s · duration_s <= length_m = {} m (start_m = {} m, speed_m_s = \
+                 {speed_m_s} m/s)",
+                course.length_m, settings.start_m
+            ),
+        ));
+    }
+    Ok(steps_per_sample)
+}
+
 /// Simulates the quarter car driving over `course` at `speed_m_s` [m/s] with the wheel as a
 /// rapier cylinder (module doc), from static equilibrium at `settings.start_m`, and hands
 /// every sample to `sink` with the longitudinal hub force `hub_fx_n` [N]: the road's
@@ -666,32 +730,9 @@ pub fn simulate_obstacles(
 ) -> Result<ObstacleStats, ObstacleError> {
     // the payload moves the static ride height (travel from the laden static position)
     let laden = params.at_load(damper.stroke_limit())?;
-    let params = &laden;
-    course.validate()?;
-    let steps_per_sample = settings.validate()?;
-    if !(speed_m_s.is_finite() && speed_m_s > 0.0) {
-        return Err(
-            InvalidValue::new("speed_m_s", speed_m_s, "a finite forward speed > 0 [m/s]").into(),
-        );
-    }
-    let p = params;
+    let p = &laden;
+    let steps_per_sample = check_run(p, course, speed_m_s, settings)?;
     let radius = p.wheel_radius_m;
-    check_wheel_on_course(p, course)?;
-    // the ground extends 2 m beyond both ends of the course, more than any wheel radius
-    let x_end = settings.start_m + speed_m_s * settings.duration_s;
-    if settings.start_m < 0.0 || x_end > course.length_m {
-        return Err(InvalidValue::new(
-            "duration_s",
-            settings.duration_s,
-            format!(
-                "a run that keeps the hub on the course, 0 <= start_m and start_m + \
-                 speed_m_s · duration_s <= length_m = {} m (start_m = {} m, speed_m_s = \
-                 {speed_m_s} m/s)",
-                course.length_m, settings.start_m
-            ),
-        )
-        .into());
-    }
 
     let dt = settings.step_s;
     let n_steps = (settings.duration_s / dt - 1e-9).ceil() as u64;
@@ -796,27 +837,12 @@ pub fn simulate_obstacles(
             vs += a_s * dt;
             zs += vs * dt;
             s.copy_from_slice(&s_next);
-            // The wheel: what rapier's step does for this body (no contact pair, no joint, no
-            // gravity, rotations and Z locked, one solver iteration), `v += a Δt; x += v Δt`,
-            // without running the whole pipeline (broad and narrow phase, islands, solver set-up)
-            // for one free body: that was a quarter of the step's cost.
-            let body = &mut world.bodies[world.wheel];
-            let vy = body.linvel().y + a_u * dt;
-            let at = body.translation();
-            body.set_linvel(Vector::new(speed_m_s, vy, 0.0), false);
-            body.set_translation(
-                Vector::new(at.x + speed_m_s * dt, at.y + vy * dt, 0.0),
-                false,
-            );
+            world.advance_wheel(a_u, speed_m_s, dt);
             stats.steps += 1;
             if settings.cancel.is_cancelled() {
                 return Err(SimError::Cancelled {
                     time: t + dt,
-                    stats: SolverStats {
-                        steps: stats.steps,
-                        rhs_evals: stats.newton_iterations,
-                        ..SolverStats::default()
-                    },
+                    stats: stats.solver_stats(),
                 }
                 .into());
             }
@@ -828,11 +854,7 @@ pub fn simulate_obstacles(
         samples: stats.samples,
         t_reached_s: t_reached,
         completed: result.is_ok(),
-        stats: SolverStats {
-            steps: stats.steps,
-            rhs_evals: stats.newton_iterations,
-            ..SolverStats::default()
-        },
+        stats: stats.solver_stats(),
     };
     let finished = sink.finish(&end).map_err(SimError::Sink);
     result?;

@@ -9,6 +9,7 @@ use crate::run_folder::{RunError, RunFolder, ScenarioRecord, run_into};
 use qcar_core::Env;
 use qcar_core::formats::file_name::file_name;
 use qcar_core::metrics::eusama;
+use qcar_core::metrics::road_holding::RoadHolding;
 use qcar_core::scenario;
 use qcar_core::session::Metrics;
 use qcar_log::mcap::Compression;
@@ -218,13 +219,49 @@ fn print_table(
     mcap_path: Option<&Path>,
     args: &RunArgs,
 ) {
-    let c = &m.outcome.comfort;
     let r = &m.outcome.road_holding;
     outln!(
         "scenario {} ({} s simulated)",
         m.scenario,
         damper::error::positive_value(m.outcome.duration_s)
     );
+    print_comfort(m);
+    print_road_holding(r);
+    print_packaging(s, r);
+    print_damper(m);
+    print_tests(m, out);
+    if let Some(w) = &m.outcome.warning {
+        outln!("  WARNING: {w}");
+    }
+    match &m.outcome.obstacle {
+        Some(_) => outln!(
+            "  co-simulation: {} physics steps, {} damper Newton iterations, {:.3} s wall",
+            m.outcome.steps,
+            m.outcome.rhs_evals,
+            m.wall_s
+        ),
+        None => outln!(
+            "  solver: {} steps, {} rhs evaluations, {:.3} s wall",
+            m.outcome.steps,
+            m.outcome.rhs_evals,
+            m.wall_s
+        ),
+    }
+    outln!("metrics: {}", out.join("metrics.json").display());
+    if let Some(p) = mcap_path {
+        outln!("mcap:    {}", p.display());
+    }
+    if let Some(p) = &args.csv {
+        outln!("csv:     {}", p.display());
+    }
+    if args.plot && m.has_samples() {
+        outln!("plot:    {}", out.join("timeseries.png").display());
+    }
+}
+
+/// The ride comfort section of the table: ISO 2631-1 of the body's acceleration.
+fn print_comfort(m: &Metrics) {
+    let c = &m.outcome.comfort;
     outln!("  comfort (ISO 2631-1, body)");
     outln!("    accel RMS               {:10.4} m/s²", c.accel_rms_m_s2);
     outln!(
@@ -242,6 +279,10 @@ fn print_table(
         "    VDV                     {:10.4} m/s^1.75",
         c.vdv_m_s1_75
     );
+}
+
+/// The road-holding section: the dynamic tyre load and the time off the ground.
+fn print_road_holding(r: &RoadHolding) {
     outln!("  road holding");
     outln!(
         "    dynamic tyre load RMS   {:10.4} × static",
@@ -252,6 +293,10 @@ fn print_table(
         r.tyre_load_min_ratio
     );
     outln!("    time off the ground     {:10.4} s", r.lift_off_s);
+}
+
+/// The packaging section: the laden ride height, the travels and the time on the stops.
+fn print_packaging(s: &scenario::Scenario, r: &RoadHolding) {
     outln!("  packaging");
     let design = &s.resolved.vehicle;
     if design.payload_kg != 0.0 {
@@ -280,6 +325,12 @@ fn print_table(
         "    body control (0.5–2 Hz) {:10.2} mm RMS, body relative to the road",
         r.body_control_rms_m * 1e3
     );
+}
+
+/// The damper section: forces, energy, pressures and, for a map damper, the velocity range
+/// against the map's table.
+fn print_damper(m: &Metrics) {
+    let r = &m.outcome.road_holding;
     outln!("  damper");
     outln!(
         "    peak rebound / compr.   {:10.1} / {:.1} N",
@@ -308,6 +359,11 @@ fn print_table(
             }
         );
     }
+}
+
+/// The sections of the test benches: the EUSAMA plate (its curve's files in `out`) and the
+/// obstacle path.
+fn print_tests(m: &Metrics, out: &Path) {
     if let Some(e) = &m.outcome.eusama {
         outln!("  EUSAMA test");
         outln!(
@@ -333,32 +389,5 @@ fn print_table(
             o.hub_force_x_min_n,
             o.contacts_max
         );
-    }
-    if let Some(w) = &m.outcome.warning {
-        outln!("  WARNING: {w}");
-    }
-    match &m.outcome.obstacle {
-        Some(_) => outln!(
-            "  co-simulation: {} physics steps, {} damper Newton iterations, {:.3} s wall",
-            m.outcome.steps,
-            m.outcome.rhs_evals,
-            m.wall_s
-        ),
-        None => outln!(
-            "  solver: {} steps, {} rhs evaluations, {:.3} s wall",
-            m.outcome.steps,
-            m.outcome.rhs_evals,
-            m.wall_s
-        ),
-    }
-    outln!("metrics: {}", out.join("metrics.json").display());
-    if let Some(p) = mcap_path {
-        outln!("mcap:    {}", p.display());
-    }
-    if let Some(p) = &args.csv {
-        outln!("csv:     {}", p.display());
-    }
-    if args.plot && m.has_samples() {
-        outln!("plot:    {}", out.join("timeseries.png").display());
     }
 }
