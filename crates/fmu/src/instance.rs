@@ -41,15 +41,16 @@ pub enum Phase {
 pub enum FmuError {
     /// A call not allowed in the current phase, or an argument out of range (FMI's
     /// `fmi2Error` without changing the state).
-    #[error("{0}")]
-    Usage(String),
+    #[error(transparent)]
+    Usage(#[from] Misuse),
     /// A parameter the damper refuses: its name as in the model description, the value, what
     /// is allowed.
     #[error("parameter {0}")]
     Parameter(InvalidValue),
-    /// A communication step the integrator could not take.
-    #[error("{0}")]
-    Step(String),
+    /// A communication step the integrator could not take (the instance goes to the error
+    /// state).
+    #[error(transparent)]
+    Step(#[from] StepFailure),
     /// `fmi2Instantiate` asked for Model Exchange.
     #[error("this FMU is for Co-Simulation only (fmuType must be fmi2CoSimulation)")]
     NotCoSimulation,
@@ -113,6 +114,151 @@ pub enum FmuError {
         path: PathBuf,
         /// The parameter, its value and what is allowed.
         cause: InvalidValue,
+    },
+}
+
+/// What [`FmuError::Usage`] refuses: a call the instance cannot take now, or an argument
+/// out of range. The instance stays as it was.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum Misuse {
+    /// No variable of this type has the value reference.
+    #[error("no {kind} variable has the value reference {vr}")]
+    UnknownReference {
+        /// The variable type asked for: `Real` or `Boolean`.
+        kind: &'static str,
+        /// The value reference the host gave.
+        vr: u32,
+    },
+    /// A call not allowed in the current phase: which call, and when it is.
+    #[error("{0}")]
+    WrongPhase(&'static str),
+    /// An argument that is not a finite number in its range.
+    #[error("{what} = {value}: allowed is {allowed}")]
+    Argument {
+        /// The argument or variable, as the host knows it.
+        what: String,
+        /// The value given.
+        value: f64,
+        /// What is allowed, with its unit.
+        allowed: &'static str,
+    },
+    /// The host's tolerance of `fmi2SetupExperiment` is not one the integrator takes.
+    #[error("tolerance: {0}")]
+    Tolerance(InvalidValue),
+    /// A variable that cannot be set now: an output, a fixed parameter after
+    /// initialisation, an input after terminating.
+    #[error("`{name}` {why}")]
+    NotSettable {
+        /// The variable's name in the model description.
+        name: String,
+        /// Why, and when it can be set.
+        why: &'static str,
+    },
+    /// An input derivative of an order below 1.
+    #[error("input derivative of order {order} of `{name}`: allowed is an order >= 1")]
+    DerivativeOrder {
+        /// The variable's name.
+        name: String,
+        /// The order given.
+        order: i32,
+    },
+    /// An input derivative of a variable that is not an input.
+    #[error("`{name}` is not an input: it has no input derivative")]
+    NoInputDerivative {
+        /// The variable's name.
+        name: String,
+    },
+    /// An output read before initialisation.
+    #[error("output `{name}` is known only from fmi2EnterInitializationMode on")]
+    OutputNotYetKnown {
+        /// The output's name.
+        name: String,
+    },
+    /// A communication point that is not where the last step ended.
+    #[error(
+        "currentCommunicationPoint = {t} s, but the FMU is at {at} s (the end of the last \
+         step): steps must follow each other (or restore a state with fmi2SetFMUstate)"
+    )]
+    NotContinuous {
+        /// The communication point given [s].
+        t: f64,
+        /// Where the instance is [s].
+        at: f64,
+    },
+    /// A snapshot with another number of damper states.
+    #[error("the state is of another damper")]
+    ForeignState,
+    /// A snapshot with non-finite values or a stroke beyond the limit.
+    #[error(
+        "the state is not one this FMU can be in (non-finite values, or a stroke of {x} m \
+         beyond the limit {limit} m)"
+    )]
+    ImpossibleState {
+        /// The snapshot's stroke [m].
+        x: f64,
+        /// The damper's stroke limit [m].
+        limit: f64,
+    },
+    /// A stroke input outside the cylinder.
+    #[error(
+        "stroke x = {x} m is beyond the damper's stroke limit |x| < {limit} m (the piston \
+         would leave the inner cylinder, eq. 2.10)"
+    )]
+    StrokeBeyondLimit {
+        /// The stroke given [m].
+        x: f64,
+        /// The damper's stroke limit [m].
+        limit: f64,
+    },
+}
+
+/// Why a communication step failed ([`FmuError::Step`]).
+#[derive(Debug, thiserror::Error)]
+pub enum StepFailure {
+    /// The stroke continued over the step leaves the cylinder (at its end or at its turning
+    /// point inside the step).
+    #[error(
+        "the stroke continued over the step from t = {t} s (x = {x} m, v = {v} m/s, dv/dt = \
+         {a} m/s² over {h} s) reaches {reach} m, beyond the damper's stroke limit |x| < \
+         {limit} m (the piston would leave the inner cylinder, eq. 2.10): a shorter \
+         communication step follows the host's stroke more closely"
+    )]
+    StrokeLeaves {
+        /// The communication point [s].
+        t: f64,
+        /// The stroke there [m].
+        x: f64,
+        /// The stroke velocity there [m/s].
+        v: f64,
+        /// The stroke's acceleration over the step [m/s²].
+        a: f64,
+        /// The step [s].
+        h: f64,
+        /// The stroke farthest from the middle over the step [m].
+        reach: f64,
+        /// The damper's stroke limit [m].
+        limit: f64,
+    },
+    /// The integrator failed over the step.
+    #[error(
+        "the step from t = {t} s over {h} s failed (stroke {x:.6} m to {x_end:.6} m, velocity \
+         {v:.6} to {v_end:.6} m/s): {cause}"
+    )]
+    Integration {
+        /// The communication point [s].
+        t: f64,
+        /// The step [s].
+        h: f64,
+        /// The stroke at the start [m].
+        x: f64,
+        /// The stroke at the end [m].
+        x_end: f64,
+        /// The stroke velocity at the start [m/s].
+        v: f64,
+        /// The stroke velocity at the end [m/s].
+        v_end: f64,
+        /// The integrator's error (boxed: it is large, and rare).
+        cause: Box<damper::SimError>,
     },
 }
 
@@ -322,13 +468,14 @@ impl Instance {
             .iter()
             .find(|v| v.kind == kind && v.vr == vr)
             .ok_or_else(|| {
-                FmuError::Usage(format!(
-                    "no {} variable has the value reference {vr}",
-                    match kind {
+                Misuse::UnknownReference {
+                    kind: match kind {
                         Kind::Real => "Real",
                         Kind::Boolean => "Boolean",
-                    }
-                ))
+                    },
+                    vr,
+                }
+                .into()
             })
     }
 
@@ -337,17 +484,21 @@ impl Instance {
     /// tolerance, Simulink's 1e-3, never loosens the FMU's 1e-6).
     pub fn setup_experiment(&mut self, tolerance: Option<f64>, start: f64) -> Result<(), FmuError> {
         if self.phase != Phase::Instantiated {
-            return Err(FmuError::Usage(
-                "fmi2SetupExperiment is allowed only after fmi2Instantiate or fmi2Reset".into(),
-            ));
+            return Err(Misuse::WrongPhase(
+                "fmi2SetupExperiment is allowed only after fmi2Instantiate or fmi2Reset",
+            )
+            .into());
         }
         if !start.is_finite() {
-            return Err(FmuError::Usage(format!(
-                "startTime = {start}: allowed is a finite time [s]"
-            )));
+            return Err(Misuse::Argument {
+                what: "startTime".into(),
+                value: start,
+                allowed: "a finite time [s]",
+            }
+            .into());
         }
         if let Some(tol) = tolerance {
-            check_rtol(tol).map_err(|e| FmuError::Usage(format!("tolerance: {e}")))?;
+            check_rtol(tol).map_err(Misuse::Tolerance)?;
             self.host_tolerance = Some(tol);
         }
         self.time = start;
@@ -357,11 +508,11 @@ impl Instance {
     /// `fmi2EnterInitializationMode`.
     pub fn enter_initialization(&mut self) -> Result<(), FmuError> {
         if self.phase != Phase::Instantiated {
-            return Err(FmuError::Usage(
+            return Err(Misuse::WrongPhase(
                 "fmi2EnterInitializationMode is allowed only after fmi2Instantiate, \
-                 fmi2SetupExperiment or fmi2Reset"
-                    .into(),
-            ));
+                 fmi2SetupExperiment or fmi2Reset",
+            )
+            .into());
         }
         self.phase = Phase::Initialization;
         Ok(())
@@ -371,9 +522,10 @@ impl Instance {
     /// does not accept, by name) and puts its states at rest.
     pub fn exit_initialization(&mut self) -> Result<(), FmuError> {
         if self.phase != Phase::Initialization {
-            return Err(FmuError::Usage(
-                "fmi2ExitInitializationMode is allowed only in initialization mode".into(),
-            ));
+            return Err(Misuse::WrongPhase(
+                "fmi2ExitInitializationMode is allowed only in initialization mode",
+            )
+            .into());
         }
         let (model, states) = self.provisional()?;
         if let Some(tol) = self.host_tolerance
@@ -430,9 +582,7 @@ impl Instance {
     /// `fmi2Terminate`.
     pub fn terminate(&mut self) -> Result<(), FmuError> {
         if self.phase != Phase::StepMode {
-            return Err(FmuError::Usage(
-                "fmi2Terminate is allowed only while stepping".into(),
-            ));
+            return Err(Misuse::WrongPhase("fmi2Terminate is allowed only while stepping").into());
         }
         self.phase = Phase::Terminated;
         Ok(())
@@ -444,15 +594,19 @@ impl Instance {
         let var = self.variable(Kind::Real, vr)?;
         let name = var.name.clone();
         match var.causality {
-            Causality::Output => Err(FmuError::Usage(format!(
-                "`{name}` is an output: it cannot be set"
-            ))),
+            Causality::Output => Err(Misuse::NotSettable {
+                name,
+                why: "is an output: it cannot be set",
+            }
+            .into()),
             Causality::Parameter => {
                 if !matches!(self.phase, Phase::Instantiated | Phase::Initialization) {
-                    return Err(FmuError::Usage(format!(
-                        "`{name}` is a fixed parameter: it can be set only before \
-                         fmi2ExitInitializationMode"
-                    )));
+                    return Err(Misuse::NotSettable {
+                        name,
+                        why: "is a fixed parameter: it can be set only before \
+                              fmi2ExitInitializationMode",
+                    }
+                    .into());
                 }
                 if vr == VR_RTOL {
                     self.rtol = value;
@@ -473,14 +627,19 @@ impl Instance {
             }
             Causality::Input => {
                 if matches!(self.phase, Phase::Terminated | Phase::Error) {
-                    return Err(FmuError::Usage(format!(
-                        "`{name}` cannot be set after fmi2Terminate or an error"
-                    )));
+                    return Err(Misuse::NotSettable {
+                        name,
+                        why: "cannot be set after fmi2Terminate or an error",
+                    }
+                    .into());
                 }
                 if !value.is_finite() {
-                    return Err(FmuError::Usage(format!(
-                        "input `{name}` = {value}: allowed is a finite number"
-                    )));
+                    return Err(Misuse::Argument {
+                        what: format!("input `{name}`"),
+                        value,
+                        allowed: "a finite number",
+                    }
+                    .into());
                 }
                 if vr == VR_X {
                     if let Some(model) = &self.model {
@@ -506,27 +665,26 @@ impl Instance {
     ) -> Result<(), FmuError> {
         let name = self.variable(Kind::Real, vr)?.name.clone();
         if order < 1 {
-            return Err(FmuError::Usage(format!(
-                "input derivative of order {order} of `{name}`: allowed is an order >= 1"
-            )));
+            return Err(Misuse::DerivativeOrder { name, order }.into());
         }
         if order > 1 {
             // the stroke polynomial uses the first derivative only
             return Ok(());
         }
         if !value.is_finite() {
-            return Err(FmuError::Usage(format!(
-                "derivative of `{name}` = {value}: allowed is a finite number"
-            )));
+            return Err(Misuse::Argument {
+                what: format!("derivative of `{name}`"),
+                value,
+                allowed: "a finite number",
+            }
+            .into());
         }
         match vr {
             VR_V => self.input_acceleration = Some(value),
             // dx/dt is the input v: the stroke polynomial uses v
             VR_X => {}
             _ => {
-                return Err(FmuError::Usage(format!(
-                    "`{name}` is not an input: it has no input derivative"
-                )));
+                return Err(Misuse::NoInputDerivative { name }.into());
             }
         }
         Ok(())
@@ -547,9 +705,7 @@ impl Instance {
             let (model, states) = self.provisional()?;
             return Ok(f(model.as_ref(), &states));
         }
-        Err(FmuError::Usage(format!(
-            "output `{name}` is known only from fmi2EnterInitializationMode on"
-        )))
+        Err(Misuse::OutputNotYetKnown { name: name.into() }.into())
     }
 
     /// `fmi2GetReal` of one value reference.
@@ -595,37 +751,37 @@ impl Instance {
         match self.phase {
             Phase::StepMode => {}
             Phase::Error => {
-                return Err(FmuError::Usage(
+                return Err(Misuse::WrongPhase(
                     "the instance is in the error state after a failed call: restore a state \
-                     (fmi2SetFMUstate) or start again (fmi2Reset)"
-                        .into(),
-                ));
+                     (fmi2SetFMUstate) or start again (fmi2Reset)",
+                )
+                .into());
             }
             Phase::Terminated => {
-                return Err(FmuError::Usage(
-                    "the instance is terminated: fmi2Reset starts it again".into(),
-                ));
+                return Err(Misuse::WrongPhase(
+                    "the instance is terminated: fmi2Reset starts it again",
+                )
+                .into());
             }
             _ => {
-                return Err(FmuError::Usage(
-                    "fmi2DoStep is allowed only after fmi2ExitInitializationMode".into(),
-                ));
+                return Err(Misuse::WrongPhase(
+                    "fmi2DoStep is allowed only after fmi2ExitInitializationMode",
+                )
+                .into());
             }
         }
         if !(h.is_finite() && h > 0.0) {
-            return Err(FmuError::Usage(format!(
-                "communicationStepSize = {h}: allowed is a finite step > 0 [s]"
-            )));
+            return Err(Misuse::Argument {
+                what: "communicationStepSize".into(),
+                value: h,
+                allowed: "a finite step > 0 [s]",
+            }
+            .into());
         }
         let tol = 1e-9 * self.time.abs().max(h).max(1.0);
         let off = (t - self.time).abs();
         if off.is_nan() || off > tol {
-            return Err(FmuError::Usage(format!(
-                "currentCommunicationPoint = {t} s, but the FMU is at {} s (the end of the \
-                 last step): steps must follow each other (or restore a state with \
-                 fmi2SetFMUstate)",
-                self.time
-            )));
+            return Err(Misuse::NotContinuous { t, at: self.time }.into());
         }
         let model = self.model.as_deref().expect("stepping has a model");
         let a = match (self.input_acceleration, self.last) {
@@ -650,15 +806,16 @@ impl Instance {
             }
         }
         if reach.abs() >= model.stroke_limit() {
-            return Err(FmuError::Step(format!(
-                "the stroke continued over the step from t = {t} s (x = {} m, v = {} m/s, \
-                 dv/dt = {a} m/s² over {h} s) reaches {reach} m, beyond the damper's stroke \
-                 limit |x| < {} m (the piston would leave the inner cylinder, eq. 2.10): a \
-                 shorter communication step follows the host's stroke more closely",
-                self.x,
-                self.v,
-                model.stroke_limit()
-            )));
+            return Err(StepFailure::StrokeLeaves {
+                t,
+                x: self.x,
+                v: self.v,
+                a,
+                h,
+                reach,
+                limit: model.stroke_limit(),
+            }
+            .into());
         }
         let mut steps = 0;
         if model.n_states() > 0 {
@@ -680,12 +837,14 @@ impl Instance {
                     Ok(())
                 },
             )
-            .map_err(|e| {
-                FmuError::Step(format!(
-                    "the step from t = {t} s over {h} s failed (stroke {:.6} m to {x_end:.6} \
-                     m, velocity {:.6} to {v_end:.6} m/s): {e}",
-                    self.x, self.v
-                ))
+            .map_err(|cause| StepFailure::Integration {
+                t,
+                h,
+                x: self.x,
+                x_end,
+                v: self.v,
+                v_end,
+                cause: Box::new(cause),
             })?;
             steps = stats.steps as usize;
             self.states = end;
@@ -719,14 +878,14 @@ impl Instance {
     /// after terminating).
     pub fn restore(&mut self, s: &Snapshot) -> Result<(), FmuError> {
         if self.model.is_none() || !matches!(s.phase, Phase::StepMode | Phase::Terminated) {
-            return Err(FmuError::Usage(
+            return Err(Misuse::WrongPhase(
                 "this FMU restores only states taken after fmi2ExitInitializationMode, into \
-                 an instance past it"
-                    .into(),
-            ));
+                 an instance past it",
+            )
+            .into());
         }
         if s.states.len() != self.states.len() {
-            return Err(FmuError::Usage("the state is of another damper".into()));
+            return Err(Misuse::ForeignState.into());
         }
         let limit = self
             .model
@@ -739,11 +898,7 @@ impl Instance {
             && s.last.is_none_or(|(t, v)| t.is_finite() && v.is_finite())
             && s.states.iter().all(|p| p.is_finite());
         if !finite || s.x.abs() >= limit {
-            return Err(FmuError::Usage(format!(
-                "the state is not one this FMU can be in (non-finite values, or a stroke of \
-                 {} m beyond the limit {limit} m)",
-                s.x
-            )));
+            return Err(Misuse::ImpossibleState { x: s.x, limit }.into());
         }
         self.phase = s.phase;
         self.time = s.time;
@@ -777,10 +932,7 @@ fn check_stroke(model: &dyn Damper, x: f64) -> Result<(), FmuError> {
     if x.abs() < limit {
         Ok(())
     } else {
-        Err(FmuError::Usage(format!(
-            "stroke x = {x} m is beyond the damper's stroke limit |x| < {limit} m (the piston \
-             would leave the inner cylinder, eq. 2.10)"
-        )))
+        Err(Misuse::StrokeBeyondLimit { x, limit }.into())
     }
 }
 
@@ -828,6 +980,84 @@ mod tests {
         assert_eq!(i.phase(), Phase::StepMode);
         i.do_step(0.0, 1e-3).unwrap();
         assert_eq!(i.time(), 1e-3);
+    }
+
+    #[test]
+    fn each_refusal_is_its_kind_and_a_refused_call_changes_nothing() {
+        use Misuse as M;
+        let usage = |r: Result<(), FmuError>| match r {
+            Err(FmuError::Usage(m)) => m,
+            other => panic!("expected a refusal, got {other:?}"),
+        };
+        let mut i = Instance::new(twin_tube());
+        assert!(matches!(
+            usage(i.get_real(999).map(drop)),
+            M::UnknownReference {
+                kind: "Real",
+                vr: 999
+            }
+        ));
+        assert!(matches!(
+            usage(i.get_real(VR_F).map(drop)),
+            M::OutputNotYetKnown { name } if name == "F"
+        ));
+        assert!(matches!(
+            usage(i.setup_experiment(None, f64::NAN)),
+            M::Argument { what, value, .. } if what == "startTime" && value.is_nan()
+        ));
+        assert!(matches!(
+            usage(i.setup_experiment(Some(0.5), 0.0)),
+            M::Tolerance(e) if e.field == "rtol"
+        ));
+        assert!(matches!(usage(i.terminate()), M::WrongPhase(_)));
+        assert!(matches!(
+            usage(i.set_real(VR_F, 1.0)),
+            M::NotSettable { name, .. } if name == "F"
+        ));
+        assert_eq!(i.phase(), Phase::Instantiated);
+        let mut i = stepping(twin_tube());
+        assert!(matches!(
+            usage(i.set_real(VR_X, 0.3)),
+            M::StrokeBeyondLimit { x: 0.3, .. }
+        ));
+        assert!(matches!(
+            usage(i.set_input_derivative(VR_V, 0, 1.0)),
+            M::DerivativeOrder { order: 0, .. }
+        ));
+        assert!(matches!(
+            usage(i.set_input_derivative(VR_F, 1, 1.0)),
+            M::NoInputDerivative { name } if name == "F"
+        ));
+        assert!(matches!(
+            usage(i.do_step(0.5, 1e-3)),
+            M::NotContinuous { t: 0.5, at: 0.0 }
+        ));
+        // a snapshot of another damper, and one with the stroke out of the cylinder
+        let good = i.snapshot();
+        let mut linear = stepping(FmuSpec {
+            damper: FmuDamper::Linear { c_n_s_m: 1e3 },
+            ..twin_tube()
+        });
+        assert!(matches!(usage(linear.restore(&good)), M::ForeignState));
+        let mut bytes = good.to_bytes();
+        bytes[9..17].copy_from_slice(&0.5f64.to_le_bytes());
+        let out = Snapshot::from_bytes(&bytes, 3).expect("a well-formed snapshot");
+        assert!(matches!(
+            usage(i.restore(&out)),
+            M::ImpossibleState { x: 0.5, .. }
+        ));
+        // none of these moved the instance: it steps on from where it was
+        assert_eq!(i.phase(), Phase::StepMode);
+        i.do_step(0.0, 1e-3).unwrap();
+        // a stroke that leaves the cylinder during the step fails the step, with its numbers
+        i.set_real(VR_X, 0.19).unwrap();
+        i.set_real(VR_V, 100.0).unwrap();
+        match i.do_step(1e-3, 1e-3) {
+            Err(FmuError::Step(StepFailure::StrokeLeaves { reach, limit, .. })) => {
+                assert!(reach > limit, "{reach} {limit}")
+            }
+            other => panic!("expected the stroke to leave the cylinder, got {other:?}"),
+        }
     }
 
     #[test]
