@@ -4,17 +4,28 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::Result;
+use qcar_plot::PlotError;
 
 use qcar_core::formats::atomic;
 use qcar_core::formats::files::Files;
 use qcar_core::metrics::eusama::{Eusama, EusamaBin, PHASE_LIMIT_DEG};
 use qcar_plot::{Chart, Series};
 
+/// Why the EUSAMA curve's files could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum CurveError {
+    /// The CSV table.
+    #[error(transparent)]
+    Csv(#[from] qcar_core::Error),
+    /// A figure.
+    #[error(transparent)]
+    Plot(#[from] PlotError),
+}
+
 /// Writes `eusama_curve.csv` (the binned curve) and `eusama_curve.svg` / `.png` (tyre force
 /// and phase against frequency, the 35° limit and φ_min marked) into `dir`; returns the
 /// paths.
-pub fn write_curve(files: &Files, dir: &Path, e: &Eusama) -> Result<Vec<PathBuf>> {
+pub fn write_curve(files: &Files, dir: &Path, e: &Eusama) -> Result<Vec<PathBuf>, CurveError> {
     let csv = dir.join("eusama_curve.csv");
     let rows: Vec<[f64; 6]> = e
         .curve

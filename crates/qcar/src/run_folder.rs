@@ -4,12 +4,13 @@
 //! not the metrics), and writes `metrics.json`, the scenario's record and, for an EUSAMA run,
 //! its curve — every file atomically, none over an input.
 
+use std::io;
 use std::path::{Path, PathBuf};
 
-use anyhow::Context;
 use serde_json::Value;
 
 use qcar_core::Env;
+use qcar_core::error::chain;
 use qcar_core::formats::atomic;
 use qcar_core::scenario::Scenario;
 use qcar_core::session::{Metrics, run_scenario_with};
@@ -62,13 +63,12 @@ impl RunFolder {
     /// outputs or none, and an earlier run's metrics never pass for those of a run that
     /// failed or was stopped before it wrote its own. [`run_into`] calls it before the run;
     /// a batch also for a case that does not run.
-    pub fn remove_earlier(&self) -> anyhow::Result<()> {
+    pub fn remove_earlier(&self) -> Result<(), FolderError> {
         for name in self.file_names() {
             let path = self.dir.join(name);
             if std::fs::symlink_metadata(&path).is_ok_and(|m| m.file_type().is_file()) {
-                std::fs::remove_file(&path).with_context(|| {
-                    format!("cannot remove the earlier output {}", path.display())
-                })?;
+                std::fs::remove_file(&path)
+                    .map_err(|cause| FolderError::RemoveEarlier { path, cause })?;
             }
         }
         Ok(())
@@ -87,21 +87,100 @@ impl RunFolder {
     }
 }
 
-/// Why [`run_into`] failed.
+/// What failed in a run into a folder: the folder, its files or the log could not be set
+/// up or written, or the run itself failed. Each message holds its cause.
+#[derive(Debug, thiserror::Error)]
+pub enum FolderError {
+    /// The run's folder (or the log's) could not be created.
+    #[error("cannot create output folder {}: {cause}", dir.display())]
+    CreateDir {
+        /// The folder.
+        dir: PathBuf,
+        /// The operating system's error.
+        cause: io::Error,
+    },
+    /// An earlier run's file under one of this run's names could not be removed.
+    #[error("cannot remove the earlier output {}: {cause}", path.display())]
+    RemoveEarlier {
+        /// The file.
+        path: PathBuf,
+        /// The operating system's error.
+        cause: io::Error,
+    },
+    /// An output that would replace an input of the command, or that exists as something
+    /// other than a regular file (a link, a FIFO); the cause names it.
+    #[error("{cause}")]
+    Refused {
+        /// The output's path.
+        path: PathBuf,
+        /// Why it is refused.
+        cause: io::Error,
+    },
+    /// The MCAP log is one of the folder's own files.
+    #[error(
+        "the MCAP log {} would be replaced by the run's {name}: give the log another name \
+         (default <out>/<scenario>.mcap)",
+        log.display()
+    )]
+    LogIsOutput {
+        /// The log's path.
+        log: PathBuf,
+        /// The folder's file it would be.
+        name: &'static str,
+    },
+    /// The CSV time series is one of the folder's own files.
+    #[error(
+        "the time series {} would be replaced by the run's {name}: give it another name",
+        csv.display()
+    )]
+    CsvIsOutput {
+        /// The CSV's path.
+        csv: PathBuf,
+        /// The folder's file it would be.
+        name: &'static str,
+    },
+    /// The CSV time series and the MCAP log are the same file.
+    #[error(
+        "the time series {} is the MCAP log's file too: give the CSV another name",
+        csv.display()
+    )]
+    CsvIsLog {
+        /// The CSV's path.
+        csv: PathBuf,
+    },
+    /// The scenario's run, or a file the core writes (the metrics, the record).
+    #[error(transparent)]
+    Core(#[from] qcar_core::Error),
+    /// The MCAP log could not be set up.
+    #[error(transparent)]
+    Log(#[from] qcar_log::Error),
+    /// The CSV time series could not be created.
+    #[error(transparent)]
+    Csv(#[from] crate::series_csv::SeriesCsvError),
+    /// The EUSAMA curve's table or figure could not be written.
+    #[error(transparent)]
+    Curve(#[from] crate::outputs::CurveError),
+    /// The time histories' figure could not be written.
+    #[error(transparent)]
+    Plot(#[from] qcar_plot::PlotError),
+}
+
+/// Why [`run_into`] failed. Its message is the failure's with every source
+/// ([`qcar_core::error::chain`]).
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {
     /// Nothing was kept: the outputs or the log could not be set up, or the simulation
     /// failed.
-    #[error("{0:#}")]
-    Run(anyhow::Error),
+    #[error("{}", chain(.0))]
+    Run(FolderError),
     /// The run finished (or was interrupted) but a file of its folder could not be written:
     /// the metrics are kept here.
-    #[error("{error:#}")]
+    #[error("{}", chain(error))]
     Files {
         /// The run's metrics.
         metrics: Box<Metrics>,
         /// The write that failed.
-        error: anyhow::Error,
+        error: FolderError,
     },
 }
 
@@ -121,7 +200,7 @@ pub fn run_into_with_series(
     folder: &RunFolder,
 ) -> Result<(Metrics, Option<crate::timeseries::TimeSeries>), RunError> {
     let (mut m, series) = run_logged(env, s, folder).map_err(RunError::Run)?;
-    let written = (|| -> anyhow::Result<()> {
+    let written = (|| -> Result<(), FolderError> {
         let dir = &folder.dir;
         atomic::write_json(&env.files, &dir.join("metrics.json"), &m.report())?;
         let record = dir.join(folder.record.file_name());
@@ -153,7 +232,7 @@ pub fn run_into_with_series(
         Ok(()) => Ok((m, series)),
         Err(error) => {
             if m.log_error.is_none() {
-                m.log_error = Some(format!("{error:#}"));
+                m.log_error = Some(chain(&error).to_string());
             }
             Err(RunError::Files {
                 metrics: Box::new(m),
@@ -168,7 +247,7 @@ fn run_logged(
     env: &Env,
     s: &Scenario,
     folder: &RunFolder,
-) -> anyhow::Result<(Metrics, Option<crate::timeseries::TimeSeries>)> {
+) -> Result<(Metrics, Option<crate::timeseries::TimeSeries>), FolderError> {
     create_dir(&folder.dir)?;
     // no output may overwrite an input or replace what is not a regular file (a link, a
     // FIFO): checked before the run, so its metrics are never computed and then lost (the
@@ -176,18 +255,19 @@ fn run_logged(
     let names = folder.file_names();
     for name in &names {
         let path = folder.dir.join(name);
-        env.files.refuse_input(&path)?;
-        atomic::refuse_non_regular(&path)?;
+        env.files
+            .refuse_input(&path)
+            .and_then(|()| atomic::refuse_non_regular(&path))
+            .map_err(|cause| FolderError::Refused { path, cause })?;
     }
     // the log must not be one of the folder's files: it would be replaced by it
     if let Some(log) = &folder.mcap
         && let Some(name) = names.iter().find(|n| same_file(log, &folder.dir.join(n)))
     {
-        anyhow::bail!(
-            "the MCAP log {} would be replaced by the run's {name}: give the log another name \
-             (default <out>/<scenario>.mcap)",
-            log.display()
-        );
+        return Err(FolderError::LogIsOutput {
+            log: log.clone(),
+            name,
+        });
     }
     folder.remove_earlier()?;
     let mut mcap = match &folder.mcap {
@@ -206,18 +286,15 @@ fn run_logged(
     if let Some(csv) = &folder.csv
         && let Some(name) = names.iter().find(|n| same_file(csv, &folder.dir.join(n)))
     {
-        anyhow::bail!(
-            "the time series {} would be replaced by the run's {name}: give it another name",
-            csv.display()
-        );
+        return Err(FolderError::CsvIsOutput {
+            csv: csv.clone(),
+            name,
+        });
     }
     if let (Some(csv), Some(log)) = (&folder.csv, &folder.mcap)
         && same_file(csv, log)
     {
-        anyhow::bail!(
-            "the time series {} is the MCAP log's file too: give the CSV another name",
-            csv.display()
-        );
+        return Err(FolderError::CsvIsLog { csv: csv.clone() });
     }
     let mut csv = match &folder.csv {
         Some(path) => Some(crate::series_csv::SeriesCsv::create(&env.files, path)?),
@@ -247,7 +324,76 @@ fn same_file(a: &Path, b: &Path) -> bool {
     a.file_name() == b.file_name() && parent(a) == parent(b)
 }
 
-fn create_dir(dir: &Path) -> anyhow::Result<()> {
-    std::fs::create_dir_all(dir)
-        .with_context(|| format!("cannot create output folder {}", dir.display()))
+fn create_dir(dir: &Path) -> Result<(), FolderError> {
+    std::fs::create_dir_all(dir).map_err(|cause| FolderError::CreateDir {
+        dir: dir.to_path_buf(),
+        cause,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn folder(dir: PathBuf) -> RunFolder {
+        RunFolder {
+            dir,
+            mcap: None,
+            compression: Compression::None,
+            record: ScenarioRecord::Resolved,
+            eusama_curve: false,
+            csv: None,
+            plot: false,
+        }
+    }
+
+    #[test]
+    fn a_folder_that_cannot_be_set_up_is_its_kind_and_nothing_runs() {
+        let env = Env::default();
+        let s = qcar_core::scenario::load(
+            &env,
+            &qcar_testkit::repo_path("scenarios/speed_bump_10ms.json"),
+        )
+        .unwrap();
+        let tmp = tempfile::tempdir().unwrap();
+        // the CSV and the log the same file
+        let same = tmp.path().join("run.mcap");
+        let f = RunFolder {
+            mcap: Some(same.clone()),
+            csv: Some(same.clone()),
+            ..folder(tmp.path().join("a"))
+        };
+        match run_into(&env, &s, &f) {
+            Err(RunError::Run(FolderError::CsvIsLog { csv })) => assert_eq!(csv, same),
+            other => panic!("expected the CSV refused as the log's file, got {other:?}"),
+        }
+        assert!(!f.dir.join("metrics.json").exists(), "nothing was computed");
+        // a folder under a regular file
+        std::fs::write(tmp.path().join("file"), "x").unwrap();
+        let f = folder(tmp.path().join("file").join("b"));
+        match run_into(&env, &s, &f) {
+            Err(e @ RunError::Run(FolderError::CreateDir { .. })) => {
+                let text = e.to_string();
+                assert!(text.starts_with("cannot create output folder "), "{text}");
+                assert!(
+                    text.contains("/file/b: "),
+                    "the folder and its cause: {text}"
+                );
+            }
+            other => panic!("expected the folder refused, got {other:?}"),
+        }
+        // the log one of the folder's files
+        let dir = tmp.path().join("c");
+        let f = RunFolder {
+            mcap: Some(dir.join("metrics.json")),
+            ..folder(dir)
+        };
+        assert!(matches!(
+            run_into(&env, &s, &f),
+            Err(RunError::Run(FolderError::LogIsOutput {
+                name: "metrics.json",
+                ..
+            }))
+        ));
+    }
 }

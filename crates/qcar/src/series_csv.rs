@@ -36,7 +36,8 @@ pub const COLUMNS: [&str; 18] = [
 /// ([`SinkError`], with this type).
 #[derive(Debug, thiserror::Error)]
 pub enum SeriesCsvError {
-    /// A row, the header or the final rename could not be written.
+    /// The file could not be created (or is refused: an input of the command, or not a
+    /// regular file), or a row, the header or the final rename could not be written.
     #[error("cannot write the time series {}: {cause}", path.display())]
     Write {
         /// The CSV file.
@@ -73,9 +74,13 @@ pub struct SeriesCsv {
 impl SeriesCsv {
     /// A sink writing to `path` (refused if it is an input of the command or exists as
     /// something other than a regular file; its folder must exist).
-    pub fn create(files: &Files, path: &Path) -> anyhow::Result<Self> {
-        let file = AtomicFile::create(files, path, ".series.", ".tmp.csv")
-            .map_err(|e| anyhow::anyhow!("cannot write the time series {}: {e}", path.display()))?;
+    pub fn create(files: &Files, path: &Path) -> Result<Self, SeriesCsvError> {
+        let file = AtomicFile::create(files, path, ".series.", ".tmp.csv").map_err(|cause| {
+            SeriesCsvError::Write {
+                path: path.to_path_buf(),
+                cause,
+            }
+        })?;
         Ok(Self {
             out: Some(BufWriter::new(Atomic(file))),
             target: path.to_path_buf(),

@@ -12,9 +12,9 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::Result;
 use qcar_core::formats::files::Files;
 use qcar_core::metrics::wk_filter::WkFilter;
+use qcar_plot::PlotError;
 use qcar_plot::{Chart, Series};
 use vehicle::{RunInfo, Sample, SampleSink, SinkError};
 
@@ -335,7 +335,7 @@ pub fn charts(runs: &[(String, &TimeSeries)]) -> Vec<Chart> {
 }
 
 /// Writes `timeseries.png` and `.svg` of `charts` into `dir`; returns the files.
-pub fn write(files: &Files, dir: &Path, charts: &[Chart]) -> Result<Vec<PathBuf>> {
+pub fn write(files: &Files, dir: &Path, charts: &[Chart]) -> Result<Vec<PathBuf>, PlotError> {
     write_named(files, dir, "timeseries", charts)
 }
 
@@ -345,7 +345,7 @@ pub fn write_named(
     dir: &Path,
     name: &str,
     charts: &[Chart],
-) -> Result<Vec<PathBuf>> {
+) -> Result<Vec<PathBuf>, PlotError> {
     let mut out = Vec::new();
     for ext in ["png", "svg"] {
         let path = dir.join(format!("{name}.{ext}"));

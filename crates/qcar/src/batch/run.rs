@@ -56,7 +56,7 @@ fn run_case(
                     m
                 }
                 Err(RunError::Files { metrics, .. }) => *metrics,
-                Err(RunError::Run(e)) => return Err(e),
+                Err(RunError::Run(e)) => return Err(e.into()),
             },
         };
         if m.interrupted {

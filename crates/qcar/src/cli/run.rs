@@ -149,9 +149,9 @@ pub fn run(env: &Env, args: &RunArgs) -> Result<()> {
     let m = match run_into(env, &s, &folder) {
         Ok(m) => m,
         Err(RunError::Run(e)) => {
-            return Err(e.context(format!("scenario {}", args.file.display())));
+            return Err(anyhow::Error::from(e).context(format!("scenario {}", args.file.display())));
         }
-        Err(RunError::Files { error, .. }) => return Err(error),
+        Err(RunError::Files { error, .. }) => return Err(error.into()),
     };
     let mut folders = vec![out.clone()];
     if let Some(dir) = mcap_path.as_deref().and_then(std::path::Path::parent) {
