@@ -131,11 +131,12 @@ pub enum PlotError {
         message: String,
     },
 
-    #[error("failed to write plot '{}': {source}", path.display())]
+    /// The figure's file could not be written. The message holds the cause; it is not also
+    /// the error's `source`, so an error chain prints it once.
+    #[error("failed to write plot '{}': {cause}", path.display())]
     Io {
         path: PathBuf,
-        #[source]
-        source: std::io::Error,
+        cause: std::io::Error,
     },
 }
 
@@ -320,9 +321,9 @@ fn render<P: Panel>(
     panels: &[P],
 ) -> Result<(), PlotError> {
     ensure_font()?;
-    let io_err = |source| PlotError::Io {
+    let io_err = |cause| PlotError::Io {
         path: path.to_path_buf(),
-        source,
+        cause,
     };
     // the temporary file keeps the figure's extension (a viewer that opens it sees its kind)
     let stem = path.file_name().and_then(|n| n.to_str()).unwrap_or("plot");
@@ -924,6 +925,8 @@ mod tests {
         let err = write_figure(&Files::new(), &path, &sample_charts(), (640, 480)).unwrap_err();
         assert!(matches!(err, PlotError::Io { .. }), "{err:?}");
         assert!(err.to_string().contains("no/such/dir/fig.svg"), "{err}");
+        // the cause is in the message, not also the source: an error chain prints it once
+        assert!(std::error::Error::source(&err).is_none(), "{err:?}");
     }
 
     #[test]

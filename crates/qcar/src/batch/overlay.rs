@@ -131,7 +131,7 @@ pub fn write(
         used.push(name.clone());
         let charts = crate::timeseries::charts(&runs);
         if let Err(e) = crate::timeseries::write_named(&env.files, out, &name, &charts) {
-            eprintln!("warning: cannot write the overlay {name}: {e:#}");
+            eprintln!("warning: cannot write the overlay {name}: {e}");
         }
     }
 }
