@@ -1,13 +1,214 @@
 //! Joining the shard results of a batch (`qcar batch --shard I/N`, then `qcar merge`) into
 //! the results of the whole batch.
 
+use std::fmt;
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result, anyhow, bail};
-
+use qcar_core::error::chain;
 use qcar_core::formats::files::Files;
 
 use super::results::Results;
+use super::spec::ShardError;
+
+/// Why shard results could not be read or merged. Each message names the file and holds its
+/// cause.
+#[derive(Debug, thiserror::Error)]
+pub enum MergeError {
+    /// A folder given could not be listed.
+    #[error("cannot read folder {}: {cause}", dir.display())]
+    ReadFolder {
+        /// The folder.
+        dir: PathBuf,
+        /// The operating system's error.
+        cause: std::io::Error,
+    },
+    /// A folder given holds no shard results.
+    #[error("no shard results (results.shard-I-of-N.json) in {}", dir.display())]
+    NoShards {
+        /// The folder.
+        dir: PathBuf,
+    },
+    /// A file could not be read (missing, too large, not UTF-8); boxed, as the core's
+    /// error is large.
+    #[error(transparent)]
+    Read(Box<qcar_core::Error>),
+    /// A file that is not strict JSON (a byte-order mark, a duplicate key, …).
+    #[error("invalid shard results {}: {}", file.display(), chain(cause))]
+    Json {
+        /// The file.
+        file: PathBuf,
+        /// What is wrong with its JSON.
+        cause: Box<qcar_core::Error>,
+    },
+    /// A field that is not what a batch writes.
+    #[error("invalid shard results {}: at `{at}`: {cause}", file.display())]
+    Field {
+        /// The file.
+        file: PathBuf,
+        /// The field's path.
+        at: String,
+        /// What is wrong with it.
+        cause: serde_json::Error,
+    },
+    /// A file's `shard` that is not one of a batch's slices.
+    #[error("invalid shard results {}: at `shard`: {cause}", file.display())]
+    Shard {
+        /// The file.
+        file: PathBuf,
+        /// What is wrong with it.
+        cause: ShardError,
+    },
+    /// A row with neither metrics nor an error.
+    #[error(
+        "invalid shard results {}: at `results[{row}]`: neither `metrics` nor `error`: a row a \
+         batch wrote has one of them (was the file edited?)",
+        file.display()
+    )]
+    EmptyRow {
+        /// The file.
+        file: PathBuf,
+        /// The row's index in the file.
+        row: usize,
+    },
+    /// No file to merge.
+    #[error("no shard results to merge")]
+    NothingToMerge,
+    /// Results handed to [`merge_results`] whose `shard` is not one of a batch's slices
+    /// (results not read by [`read_shards`], which checks it).
+    #[error("{}: at `shard`: {cause}", file.display())]
+    ShardOutOfRange {
+        /// The file.
+        file: PathBuf,
+        /// What is wrong with it.
+        cause: ShardError,
+    },
+    /// A file holding a whole batch's results.
+    #[error("{} holds the results of a whole batch, not of a shard", file.display())]
+    WholeBatch {
+        /// The file.
+        file: PathBuf,
+    },
+    /// A shard of another batch (name, case count, columns or shard count).
+    #[error(
+        "{} (batch `{}`, shard {}/{}, {} cases) does not belong with {} (batch `{}`, {} shards, \
+         {} cases)",
+        .0.file.display(),
+        .0.batch,
+        .0.index,
+        .0.count,
+        .0.cases,
+        .0.first.display(),
+        .0.first_batch,
+        .0.first_count,
+        .0.first_cases
+    )]
+    OtherBatch(Box<Mismatch>),
+    /// A shard of the same batch name and size but another batch file (its cases differ).
+    #[error(
+        "{} (shard {}/{}) and {} come from different batch files: their cases differ (cases \
+         digest {} vs {}), though both are batch `{}` with {} cases; run every shard from the \
+         same batch file",
+        .0.file.display(),
+        .0.index,
+        .0.first_count,
+        .0.first.display(),
+        .0.digest.as_deref().unwrap_or("none"),
+        .0.first_digest.as_deref().unwrap_or("none"),
+        .0.first_batch,
+        .0.first_cases
+    )]
+    OtherCases(Box<Mismatch>),
+    /// A shard given twice.
+    #[error(
+        "shard {index}/{count} is given twice: {} and {}",
+        first.display(),
+        second.display()
+    )]
+    Twice {
+        /// The shard index.
+        index: usize,
+        /// The shard count.
+        count: usize,
+        /// The file read first.
+        first: PathBuf,
+        /// The file read second.
+        second: PathBuf,
+    },
+    /// Shards not given.
+    #[error(
+        "shards {} of batch `{batch}` are missing (run `qcar batch FILE --shard I/{count}` for \
+         them)",
+        Slices(missing, *count)
+    )]
+    Missing {
+        /// The missing shard indices.
+        missing: Vec<usize>,
+        /// The shard count.
+        count: usize,
+        /// The batch's name.
+        batch: String,
+    },
+    /// Shards whose rows are not the batch's cases once each.
+    #[error("the shards of batch `{batch}` hold {rows} rows, not its {cases} cases once each")]
+    RowCount {
+        /// The batch's name.
+        batch: String,
+        /// The rows the shards hold.
+        rows: usize,
+        /// The batch's case count.
+        cases: usize,
+    },
+}
+
+impl From<qcar_core::Error> for MergeError {
+    fn from(e: qcar_core::Error) -> Self {
+        Self::Read(Box::new(e))
+    }
+}
+
+/// A shard that does not belong with the first one given: both as their files say.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Mismatch {
+    /// The shard's file.
+    pub file: PathBuf,
+    /// Its batch's name.
+    pub batch: String,
+    /// Its shard index.
+    pub index: usize,
+    /// Its shard count.
+    pub count: usize,
+    /// Its batch's case count.
+    pub cases: usize,
+    /// Its cases digest.
+    pub digest: Option<String>,
+    /// The first file.
+    pub first: PathBuf,
+    /// The first file's batch name.
+    pub first_batch: String,
+    /// The first file's shard count.
+    pub first_count: usize,
+    /// The first file's case count.
+    pub first_cases: usize,
+    /// The first file's cases digest.
+    pub first_digest: Option<String>,
+}
+
+/// Shard indices as `I/N, J/N`.
+struct Slices<'a>(&'a [usize], usize);
+
+impl fmt::Display for Slices<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        for (k, i) in self.0.iter().enumerate() {
+            if k > 0 {
+                f.write_str(", ")?;
+            }
+            write!(f, "{i}/{}", self.1)?;
+        }
+        Ok(())
+    }
+}
+
+type Result<T> = std::result::Result<T, MergeError>;
 
 /// The shard result files among `inputs`: each folder contributes its
 /// `results.shard-*-of-*.json` (sorted), each file itself.
@@ -16,7 +217,10 @@ pub fn shard_files(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
     for input in inputs {
         if input.is_dir() {
             let mut found: Vec<PathBuf> = std::fs::read_dir(input)
-                .with_context(|| format!("cannot read folder {}", input.display()))?
+                .map_err(|cause| MergeError::ReadFolder {
+                    dir: input.clone(),
+                    cause,
+                })?
                 .filter_map(|e| e.ok().map(|e| e.path()))
                 .filter(|p| {
                     p.file_name()
@@ -25,10 +229,7 @@ pub fn shard_files(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
                 })
                 .collect();
             if found.is_empty() {
-                bail!(
-                    "no shard results (results.shard-I-of-N.json) in {}",
-                    input.display()
-                );
+                return Err(MergeError::NoShards { dir: input.clone() });
             }
             found.sort();
             files.extend(found);
@@ -44,19 +245,23 @@ pub fn read_shards(files: &Files, paths: &[PathBuf]) -> Result<Vec<(PathBuf, Res
     let mut shards = Vec::new();
     for f in paths {
         let text = qcar_core::formats::input::read_json_text(files, f, "shard results")?;
-        qcar_core::formats::json::check(&text)
-            .with_context(|| format!("invalid shard results {}", f.display()))?;
+        qcar_core::formats::json::check(&text).map_err(|cause| MergeError::Json {
+            file: f.clone(),
+            cause: Box::new(cause),
+        })?;
         // straight from the text: a `Value` would sort the metric keys
         let r: Results =
             serde_path_to_error::deserialize(&mut serde_json::Deserializer::from_str(&text))
-                .map_err(|e| {
-                    let path = e.path().to_string();
-                    anyhow!("at `{path}`: {}", e.into_inner())
-                })
-                .with_context(|| format!("invalid shard results {}", f.display()))?;
+                .map_err(|e| MergeError::Field {
+                    file: f.clone(),
+                    at: e.path().to_string(),
+                    cause: e.into_inner(),
+                })?;
         if let Some(s) = r.shard {
-            s.validate()
-                .map_err(|e| anyhow!("invalid shard results {}: at `shard`: {e}", f.display()))?;
+            s.validate().map_err(|cause| MergeError::Shard {
+                file: f.clone(),
+                cause,
+            })?;
         }
         // every case the batch wrote has its metrics, its error, or both
         if let Some(i) = r
@@ -64,11 +269,10 @@ pub fn read_shards(files: &Files, paths: &[PathBuf]) -> Result<Vec<(PathBuf, Res
             .iter()
             .position(|row| row.metrics.is_none() && row.error.is_none())
         {
-            bail!(
-                "invalid shard results {}: at `results[{i}]`: neither `metrics` nor `error`: \
-                 a row a batch wrote has one of them (was the file edited?)",
-                f.display()
-            );
+            return Err(MergeError::EmptyRow {
+                file: f.clone(),
+                row: i,
+            });
         }
         shards.push((f.clone(), r));
     }
@@ -90,93 +294,81 @@ pub fn default_out(inputs: &[PathBuf]) -> PathBuf {
 /// there once and that all belong to the same batch.
 pub fn merge_results(shards: &[(PathBuf, Results)]) -> Result<Results> {
     let Some((first_path, first)) = shards.first() else {
-        bail!("no shard results to merge");
+        return Err(MergeError::NothingToMerge);
     };
     let Some(count) = first.shard.map(|s| s.count) else {
-        bail!(
-            "{} holds the results of a whole batch, not of a shard",
-            first_path.display()
-        );
+        return Err(MergeError::WholeBatch {
+            file: first_path.clone(),
+        });
     };
     if let Some(s) = first.shard {
         // shards read by `read_shards` are checked; this guards the allocation below
-        s.validate()
-            .map_err(|e| anyhow!("{}: at `shard`: {e}", first_path.display()))?;
+        s.validate().map_err(|cause| MergeError::ShardOutOfRange {
+            file: first_path.clone(),
+            cause,
+        })?;
     }
     let mut seen = vec![None::<&Path>; count];
     let mut rows = Vec::new();
     for (path, r) in shards {
         let Some(s) = r.shard else {
-            bail!(
-                "{} holds the results of a whole batch, not of a shard",
-                path.display()
-            );
+            return Err(MergeError::WholeBatch { file: path.clone() });
+        };
+        let mismatch = || {
+            Box::new(Mismatch {
+                file: path.clone(),
+                batch: r.batch.clone(),
+                index: s.index,
+                count: s.count,
+                cases: r.cases_total,
+                digest: r.cases_digest.clone(),
+                first: first_path.clone(),
+                first_batch: first.batch.clone(),
+                first_count: count,
+                first_cases: first.cases_total,
+                first_digest: first.cases_digest.clone(),
+            })
         };
         if r.batch != first.batch
             || r.cases_total != first.cases_total
             || r.columns != first.columns
             || s.count != count
         {
-            bail!(
-                "{} (batch `{}`, shard {}/{}, {} cases) does not belong with {} (batch `{}`, \
-                 {count} shards, {} cases)",
-                path.display(),
-                r.batch,
-                s.index,
-                s.count,
-                r.cases_total,
-                first_path.display(),
-                first.batch,
-                first.cases_total
-            );
+            return Err(MergeError::OtherBatch(mismatch()));
         }
-        s.validate()
-            .map_err(|e| anyhow!("{}: at `shard`: {e}", path.display()))?;
+        s.validate().map_err(|cause| MergeError::ShardOutOfRange {
+            file: path.clone(),
+            cause,
+        })?;
         if r.cases_digest != first.cases_digest {
-            let d = |x: &Option<String>| x.clone().unwrap_or_else(|| "none".into());
-            bail!(
-                "{} (shard {}/{count}) and {} come from different batch files: their cases \
-                 differ (cases digest {} vs {}), though both are batch `{}` with {} cases; \
-                 run every shard from the same batch file",
-                path.display(),
-                s.index,
-                first_path.display(),
-                d(&r.cases_digest),
-                d(&first.cases_digest),
-                first.batch,
-                first.cases_total
-            );
+            return Err(MergeError::OtherCases(mismatch()));
         }
         if let Some(prev) = seen[s.index] {
-            bail!(
-                "shard {}/{count} is given twice: {} and {}",
-                s.index,
-                prev.display(),
-                path.display()
-            );
+            return Err(MergeError::Twice {
+                index: s.index,
+                count,
+                first: prev.to_path_buf(),
+                second: path.clone(),
+            });
         }
         seen[s.index] = Some(path);
         rows.extend(r.results.iter().cloned());
     }
-    let missing: Vec<String> = (0..count)
-        .filter(|&i| seen[i].is_none())
-        .map(|i| format!("{i}/{count}"))
-        .collect();
+    let missing: Vec<usize> = (0..count).filter(|&i| seen[i].is_none()).collect();
     if !missing.is_empty() {
-        bail!(
-            "shards {} of batch `{}` are missing (run `qcar batch FILE --shard I/{count}` for them)",
-            missing.join(", "),
-            first.batch
-        );
+        return Err(MergeError::Missing {
+            missing,
+            count,
+            batch: first.batch.clone(),
+        });
     }
     rows.sort_by_key(|r| r.index);
     if rows.len() != first.cases_total || rows.iter().enumerate().any(|(i, r)| r.index != i) {
-        bail!(
-            "the shards of batch `{}` hold {} rows, not its {} cases once each",
-            first.batch,
-            rows.len(),
-            first.cases_total
-        );
+        return Err(MergeError::RowCount {
+            batch: first.batch.clone(),
+            rows: rows.len(),
+            cases: first.cases_total,
+        });
     }
     Ok(Results {
         batch: first.batch.clone(),
@@ -278,6 +470,60 @@ mod tests {
         }
         let paths = shard_files(&[dir.to_path_buf()]).unwrap();
         merge_results(&read_shards(&Files::new(), &paths).unwrap()).unwrap()
+    }
+
+    /// Shard `index` of `count` of `res`, as `qcar batch --shard` writes it.
+    fn shard(res: &Results, index: usize, count: usize) -> Results {
+        Results {
+            shard: Some(Shard { index, count }),
+            results: (res.results.iter())
+                .filter(|r| r.index % count == index)
+                .cloned()
+                .collect(),
+            ..res.clone()
+        }
+    }
+
+    #[test]
+    fn shards_that_do_not_make_the_batch_are_refused_by_kind() {
+        let res = whole(&[1.0, 2.0], 6);
+        let p = |s: &str| PathBuf::from(s);
+        assert!(matches!(
+            merge_results(&[]),
+            Err(MergeError::NothingToMerge)
+        ));
+        assert!(matches!(
+            merge_results(&[(p("w.json"), res.clone())]),
+            Err(MergeError::WholeBatch { file }) if file == p("w.json")
+        ));
+        let s0 = (p("s0.json"), shard(&res, 0, 3));
+        match merge_results(&[s0.clone(), s0.clone()]) {
+            Err(MergeError::Twice {
+                index: 0, count: 3, ..
+            }) => {}
+            other => panic!("expected shard 0 twice, got {other:?}"),
+        }
+        let e = merge_results(std::slice::from_ref(&s0)).unwrap_err();
+        assert!(
+            matches!(&e, MergeError::Missing { missing, count: 3, .. } if missing == &[1, 2]),
+            "{e:?}"
+        );
+        assert!(
+            e.to_string()
+                .starts_with("shards 1/3, 2/3 of batch `b` are missing"),
+            "{e}"
+        );
+        let mut other = shard(&res, 1, 3);
+        other.batch = "other".into();
+        assert!(matches!(
+            merge_results(&[s0.clone(), (p("o.json"), other)]),
+            Err(MergeError::OtherBatch(m)) if m.index == 1 && m.first_count == 3
+        ));
+        // every shard there: the merge is the whole batch
+        let all: Vec<_> = (0..3)
+            .map(|i| (p(&format!("s{i}.json")), shard(&res, i, 3)))
+            .collect();
+        assert_eq!(merge_results(&all).unwrap().results, res.results);
     }
 
     #[test]
