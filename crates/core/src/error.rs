@@ -8,8 +8,6 @@
 //! `error:` line) prints it once. The model crates' errors are variants of their own
 //! ([`Error::Invalid`], [`Error::Sim`]) with their messages unchanged.
 
-use std::error::Error as StdError;
-use std::fmt;
 use std::io;
 use std::path::PathBuf;
 
@@ -349,32 +347,14 @@ fn line_prefix(line: Option<u64>) -> String {
     line.map(|l| format!("line {l}: ")).unwrap_or_default()
 }
 
-/// An error with its sources, `error: source: source's source`, as an error chain prints it
-/// (the binary's `{:#}`): the text of a cause inside a message, and of an error kept as text
-/// (a log's failure, a batch row's error). See [`chain`].
-#[derive(Clone, Copy)]
-pub struct Chain<'a>(&'a (dyn StdError + 'static));
-
-impl fmt::Display for Chain<'_> {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}", self.0)?;
-        let mut source = self.0.source();
-        while let Some(s) = source {
-            write!(f, ": {s}")?;
-            source = s.source();
-        }
-        Ok(())
-    }
-}
-
-/// `e` with its sources ([`Chain`]): `format!("{}", chain(&e))`.
-pub fn chain<'a>(e: &'a (dyn StdError + 'static)) -> Chain<'a> {
-    Chain(e)
-}
+/// An error with its sources, as an error chain prints it (defined by the damper crate, whose
+/// [`damper::SinkError`] prints so too).
+pub use damper::error::{Chain, chain};
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::error::Error as StdError;
 
     #[test]
     fn causes_are_in_the_message_once() {

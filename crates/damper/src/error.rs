@@ -186,6 +186,18 @@ impl SinkError {
 
 impl Display for SinkError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", Chain(&*self.0))
+    }
+}
+
+/// An error with its sources, `error: source: source's source`, as an error chain prints it
+/// (`anyhow`'s `{:#}`): the text of a cause inside a message, and of an error kept as text (a
+/// sink's error here; a log's failure or a batch row's error above). See [`chain`].
+#[derive(Clone, Copy)]
+pub struct Chain<'a>(&'a (dyn StdError + 'static));
+
+impl fmt::Display for Chain<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(f, "{}", self.0)?;
         let mut source = self.0.source();
         while let Some(s) = source {
@@ -194,6 +206,11 @@ impl Display for SinkError {
         }
         Ok(())
     }
+}
+
+/// `e` with its sources ([`Chain`]): `format!("{}", chain(&e))`.
+pub fn chain<'a>(e: &'a (dyn StdError + 'static)) -> Chain<'a> {
+    Chain(e)
 }
 
 impl fmt::Debug for SinkError {
