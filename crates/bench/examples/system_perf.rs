@@ -197,7 +197,7 @@ fn iso_batch_text(n: usize, duration_s: f64) -> String {
 }
 
 /// The metrics of a run as `results.json` holds them: its outcome, without the timing.
-fn fingerprint(results: &[Result<Metrics>]) -> Result<Vec<String>> {
+fn fingerprint(results: &[qcar::error::Result<Metrics>]) -> Result<Vec<String>> {
     results
         .iter()
         .map(|r| {
@@ -208,7 +208,10 @@ fn fingerprint(results: &[Result<Metrics>]) -> Result<Vec<String>> {
 }
 
 /// Runs `cases` on a pool of `threads`; returns the wall time [s] and the results.
-fn timed_batch(cases: &[&Case], threads: usize) -> Result<(f64, Vec<Result<Metrics>>)> {
+fn timed_batch(
+    cases: &[&Case],
+    threads: usize,
+) -> Result<(f64, Vec<qcar::error::Result<Metrics>>)> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()?;

@@ -2,7 +2,7 @@
 
 use std::path::Path;
 
-use anyhow::{Context, Result};
+use crate::error::{Place, Result, refuse};
 
 use qcar_core::formats::files::Files;
 use qcar_core::{Env, scenario};
@@ -86,8 +86,7 @@ pub fn check_file(env: &Env, path: &Path) -> Result<String> {
     }
     if !is_batch(&env.files, path) {
         let s = scenario::load(env, path)?;
-        qcar_core::session::validate(&s)
-            .with_context(|| format!("invalid scenario file {}", path.display()))?;
+        qcar_core::session::validate(&s).in_file("scenario file", path)?;
         return Ok(format!("scenario {}", s.resolved.name));
     }
     // every case is validated when the batch is read, as `qcar batch` reads it
@@ -97,7 +96,7 @@ pub fn check_file(env: &Env, path: &Path) -> Result<String> {
         .map(|(case, e)| format!("case `{}`: {e}", case.name))
         .collect();
     if !errors.is_empty() {
-        anyhow::bail!(
+        refuse!(
             "{} of {} cases of batch {} are invalid:\n  {}",
             errors.len(),
             batch.cases.len(),

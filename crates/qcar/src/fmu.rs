@@ -6,7 +6,7 @@ use std::hash::{Hash, Hasher};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result, bail};
+use crate::error::{Error, Result, refuse};
 use qcar_core::scenario::DamperSpec;
 use qcar_fmu::spec::{Causality, FmuDamper, FmuSpec, Kind};
 
@@ -28,15 +28,14 @@ pub fn fmu_damper(spec: &DamperSpec, law: damper::OrificeLaw) -> Result<FmuDampe
         DamperSpec::Linear { c_n_s_m } => FmuDamper::Linear { c_n_s_m: *c_n_s_m },
         DamperSpec::PiecewiseLinear(p) => FmuDamper::PiecewiseLinear(*p),
         DamperSpec::Map(m) => FmuDamper::Map {
-            table: m
-                .table
-                .clone()
-                .context("the map damper has no table after reading its file")?,
+            table: m.table.clone().ok_or_else(|| {
+                Error::refused("the map damper has no table after reading its file")
+            })?,
             interpolation: m.interpolation,
             rebound_scale: m.rebound_scale,
             compression_scale: m.compression_scale,
         },
-        DamperSpec::File { path } => bail!(
+        DamperSpec::File { path } => refuse!(
             "a damper file that names another damper file ({}): give that file to `qcar fmu`",
             path.display()
         ),
@@ -85,18 +84,18 @@ pub fn guid_of(damper: &FmuDamper, model_name: &str, rtol: f64) -> String {
 pub fn find_library(explicit: Option<&Path>) -> Result<PathBuf> {
     if let Some(p) = explicit {
         if !p.is_file() {
-            bail!("--library {}: no such file", p.display());
+            refuse!("--library {}: no such file", p.display());
         }
         return Ok(p.to_path_buf());
     }
     if let Some(p) = std::env::var_os(LIBRARY_ENV) {
         let p = PathBuf::from(p);
         if !p.is_file() {
-            bail!("{LIBRARY_ENV}={}: no such file", p.display());
+            refuse!("{LIBRARY_ENV}={}: no such file", p.display());
         }
         return Ok(p);
     }
-    let exe = std::env::current_exe().context("cannot locate the qcar executable")?;
+    let exe = std::env::current_exe().map_err(Error::CurrentExe)?;
     // (found beside the executable: cargo's own output, checked by check_library below)
     let dir = exe.parent().unwrap_or(Path::new("."));
     for candidate in [dir.join(LIBRARY_FILE), dir.join("deps").join(LIBRARY_FILE)] {
@@ -104,7 +103,7 @@ pub fn find_library(explicit: Option<&Path>) -> Result<PathBuf> {
             return Ok(candidate);
         }
     }
-    bail!(
+    refuse!(
         "the FMU binary {LIBRARY_FILE} is not beside {} (build it with `cargo build --release \
          -p qcar-fmu`, or name it with --library or {LIBRARY_ENV})",
         exe.display()
@@ -119,7 +118,7 @@ pub fn check_library(library: &Path) -> Result<()> {
         .and_then(|mut f| std::io::Read::read_exact(&mut f, &mut magic))
         .is_ok();
     if !ok || magic != *b"\x7fELF" {
-        bail!(
+        refuse!(
             "{}: not a Linux shared object (an ELF file such as libqcar_fmu.so): the FMU's \
              binaries/linux64/ needs one",
             library.display()
@@ -133,11 +132,11 @@ pub fn check_library(library: &Path) -> Result<()> {
 /// inputs (the damper file, the binary).
 pub fn check_out(out: &Path, inputs: &[&Path]) -> Result<()> {
     qcar_core::formats::atomic::refuse_non_regular(out)
-        .map_err(|e| anyhow::anyhow!("--out {}: {e}", out.display()))?;
+        .map_err(|e| Error::System(e).for_arg(format!("--out {}", out.display())))?;
     if let Ok(target) = out.canonicalize() {
         for input in inputs {
             if input.canonicalize().is_ok_and(|i| i == target) {
-                bail!(
+                refuse!(
                     "--out {}: it is the input {}; allowed is a new file or an FMU to replace",
                     out.display(),
                     input.display()
@@ -169,8 +168,8 @@ pub fn write_fmu(
     library: &Path,
     out: &Path,
 ) -> Result<Written> {
-    let binary = std::fs::read(library)
-        .with_context(|| format!("cannot read the FMU binary {}", library.display()))?;
+    let binary =
+        std::fs::read(library).map_err(|e| Error::io("read the FMU binary", library, e))?;
     let tool = format!("qcar {}", env!("CARGO_PKG_VERSION"));
     let xml = qcar_fmu::model_description(spec, model_identifier, &tool);
     let resource = serde_json::to_string_pretty(spec)?;
@@ -179,13 +178,12 @@ pub fn write_fmu(
         .parent()
         .filter(|d| !d.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
-    std::fs::create_dir_all(dir)
-        .with_context(|| format!("cannot create the folder {}", dir.display()))?;
+    std::fs::create_dir_all(dir).map_err(|e| Error::io("create the folder", dir, e))?;
     let tmp = tempfile::Builder::new()
         .prefix(&format!("{}fmu.", qcar_core::formats::atomic::TMP_PREFIX))
         .suffix(".fmu")
         .tempfile_in(dir)
-        .with_context(|| format!("cannot write in {}", dir.display()))?;
+        .map_err(|e| Error::io("write in", dir, e))?;
     {
         let mut zip = zip::ZipWriter::new(tmp.as_file());
         let deflate = zip::write::SimpleFileOptions::default()
@@ -205,21 +203,28 @@ pub fn write_fmu(
             ),
             ("documentation/index.html".into(), doc.as_bytes(), 0o644),
         ];
+        let zip_error = |cause| Error::Zip {
+            path: out.to_path_buf(),
+            cause,
+        };
         for (name, bytes, mode) in files {
-            zip.start_file(name, deflate.unix_permissions(mode))?;
-            zip.write_all(bytes)?;
+            zip.start_file(name, deflate.unix_permissions(mode))
+                .map_err(zip_error)?;
+            zip.write_all(bytes)
+                .map_err(|e| Error::io("write", out, e))?;
         }
-        zip.finish()?;
+        zip.finish().map_err(zip_error)?;
     }
     // readable by the host's user as any file of the umask 022 (a temporary file is 0600)
     #[cfg(unix)]
     {
         use std::os::unix::fs::PermissionsExt;
         std::fs::set_permissions(tmp.path(), std::fs::Permissions::from_mode(0o644))
-            .with_context(|| format!("cannot write {}", out.display()))?;
+            .map_err(|e| Error::io("write", out, e))?;
     }
+    // the persist error's source is its own io error: only that is kept, so it prints once
     tmp.persist(out)
-        .with_context(|| format!("cannot write {}", out.display()))?;
+        .map_err(|e| Error::io("write", out, e.error))?;
     Ok(Written {
         path: out.to_path_buf(),
         model_identifier: model_identifier.to_string(),

@@ -13,7 +13,7 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{Result, bail};
+use crate::error::{Result, refuse};
 use damper::rig::{RigSample, RigSettings};
 use damper::{Damper, Interpolation, OrificeLaw};
 use rayon::prelude::*;
@@ -84,21 +84,21 @@ impl FvSettings {
     pub fn validate(&self) -> Result<()> {
         let a = self.amplitude_m;
         if !(a.is_finite() && (MIN_AMPLITUDE_M..=1.0).contains(&a)) {
-            bail!(
+            refuse!(
                 "--amplitude {}: allowed is a stroke amplitude from {MIN_AMPLITUDE_M} m (0.1 mm) \
                  to 1 m",
                 damper::error::positive_value(a)
             );
         }
         if self.velocities_m_s.is_empty() || self.velocities_m_s.len() > MAX_VELOCITIES {
-            bail!(
+            refuse!(
                 "--velocities: {} values; allowed are 1 to {MAX_VELOCITIES} peak velocities",
                 self.velocities_m_s.len()
             );
         }
         for w in self.velocities_m_s.windows(2) {
             if w[1] <= w[0] {
-                bail!(
+                refuse!(
                     "--velocities: {} after {}: allowed are increasing peak velocities [m/s]",
                     w[1],
                     w[0]
@@ -106,7 +106,7 @@ impl FvSettings {
             }
         }
         if self.cycles < 2 || self.cycles > 100 {
-            bail!(
+            refuse!(
                 "--cycles {}: allowed are 2 to 100 (warm-up cycles and the analysed last one)",
                 self.cycles
             );
@@ -118,7 +118,7 @@ impl FvSettings {
                 || f64::from(self.cycles) / f > max
                 || f > MAX_FREQUENCY_HZ
             {
-                bail!(
+                refuse!(
                     "--velocities: {} m/s: allowed are peak velocities from 1e-4 to 20 m/s whose \
                      test (--cycles {} at f = v / (2π · {a} m)) lasts at most {max:e} s and runs \
                      at most {MAX_FREQUENCY_HZ} Hz",
@@ -501,11 +501,10 @@ fn write_csv(env: &Env, path: &Path, rows: &[FvRow]) -> Result<()> {
             r.error.clone().unwrap_or_default(),
         ])?;
     }
-    let bytes = w.into_inner().map_err(|e| anyhow::anyhow!("{e}"))?;
     Ok(atomic::write_text(
         &env.files,
         path,
-        &String::from_utf8(bytes)?,
+        &crate::outputs::csv_text(w)?,
     )?)
 }
 

@@ -37,12 +37,13 @@
 //! let wk = |i: usize| results[i].as_ref().map(|m| m.outcome.comfort.accel_wk_rms_m_s2).ok();
 //! // the harder damper passes more of the bump to the body; the invalid case did not run
 //! assert!(wk(1) > wk(0) && wk(0).is_some() && results[2].is_err());
-//! # Ok::<(), anyhow::Error>(())
+//! # Ok::<(), qcar::error::Error>(())
 //! ```
 
 pub mod batch;
 pub mod check;
 pub mod cli;
+pub mod error;
 pub mod fmu;
 pub mod fv;
 pub mod outputs;

@@ -25,7 +25,7 @@
 use std::f64::consts::{PI, TAU};
 use std::path::PathBuf;
 
-use anyhow::{Result, bail};
+use crate::error::{Error, Result, refuse};
 use damper::Damper;
 use damper::rig::RigSettings;
 use rayon::prelude::*;
@@ -268,7 +268,7 @@ fn point(
         };
         let m = qcar_core::session::run_scenario_with(&s, &mut sink, &env.cancel)?;
         if m.interrupted {
-            bail!("interrupted: {}", m.reason.unwrap_or_default());
+            return Err(Error::RunInterrupted(m.reason.unwrap_or_default()));
         }
         Ok((sink, m.outcome.map_range.map(|r| r.extrapolated())))
     };
@@ -279,7 +279,7 @@ fn point(
             .map(|s| s.to_string())
             .or_else(|| p.downcast_ref::<String>().cloned())
             .unwrap_or_else(|| "unknown panic".into());
-        Err(anyhow::anyhow!("the simulation panicked: {msg}"))
+        Err(Error::Panicked(msg))
     });
     match result {
         Ok((sink, extrapolated)) if sink.n > 0 => {
@@ -336,20 +336,20 @@ impl SweepSettings {
     pub fn validate(&self) -> Result<()> {
         let n = self.frequencies_hz.len();
         if n == 0 || n > MAX_FREQUENCIES {
-            bail!("--frequencies: {n} values; allowed are 1 to {MAX_FREQUENCIES}");
+            refuse!("--frequencies: {n} values; allowed are 1 to {MAX_FREQUENCIES}");
         }
         let n = self.amplitudes_m.len();
         if n == 0 || n > MAX_AMPLITUDES {
-            bail!("--amplitudes: {n} values; allowed are 1 to {MAX_AMPLITUDES}");
+            refuse!("--amplitudes: {n} values; allowed are 1 to {MAX_AMPLITUDES}");
         }
         for &f in &self.frequencies_hz {
             if !(f.is_finite() && (0.1..=100.0).contains(&f)) {
-                bail!("--frequencies: {f} Hz: allowed are frequencies from 0.1 to 100 Hz");
+                refuse!("--frequencies: {f} Hz: allowed are frequencies from 0.1 to 100 Hz");
             }
         }
         for w in self.frequencies_hz.windows(2) {
             if w[1] <= w[0] {
-                bail!(
+                refuse!(
                     "--frequencies: {} after {}: allowed are increasing frequencies",
                     w[1],
                     w[0]
@@ -358,7 +358,7 @@ impl SweepSettings {
         }
         for &a in &self.amplitudes_m {
             if !(a.is_finite() && a > 0.0 && a <= 0.2) {
-                bail!("--amplitudes: {a} m: allowed are road amplitudes > 0 and at most 0.2 m");
+                refuse!("--amplitudes: {a} m: allowed are road amplitudes > 0 and at most 0.2 m");
             }
         }
         Ok(())
@@ -497,11 +497,10 @@ fn write_csv(env: &Env, path: &std::path::Path, points: &[ResponsePoint]) -> Res
             p.error.clone().unwrap_or_default(),
         ])?;
     }
-    let bytes = w.into_inner().map_err(|e| anyhow::anyhow!("{e}"))?;
     Ok(qcar_core::formats::atomic::write_text(
         &env.files,
         path,
-        &String::from_utf8(bytes)?,
+        &crate::outputs::csv_text(w)?,
     )?)
 }
 

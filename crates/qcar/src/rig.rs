@@ -4,7 +4,7 @@
 use std::path::Path;
 use std::time::Instant;
 
-use anyhow::{Result, bail};
+use crate::error::{Error, Result, refuse};
 use damper::rig::excitation::Excitation;
 use damper::rig::{self, RigSample, RigSettings, RigSummary};
 use damper::{Damper, OrificeLaw};
@@ -178,7 +178,7 @@ impl Timing {
     /// alternating the two kinds so that a change of machine load hits both alike.
     pub fn measure(model: &dyn Damper, settings: &RigSettings, repeat: u32) -> Result<Self> {
         if repeat == 0 {
-            bail!("--repeat 0: at least one run is needed");
+            refuse!("--repeat 0: at least one run is needed");
         }
         let mut solve_times = Vec::with_capacity(repeat as usize);
         let mut run_times = Vec::with_capacity(repeat as usize);
@@ -379,14 +379,14 @@ impl SeriesCsv {
     /// Opens the temporary file for `path` and writes the header of `model`'s series.
     pub fn create(files: &Files, path: &Path, model: &dyn Damper) -> Result<Self> {
         let tmp = atomic::AtomicFile::create(files, path, ".series.", ".tmp.csv")
-            .map_err(|e| anyhow::anyhow!("cannot write the time series {}: {e}", path.display()))?;
+            .map_err(|e| Error::io("write the time series", path, e))?;
         let file = tmp
             .file()
             .try_clone()
-            .map_err(|e| anyhow::anyhow!("cannot write the time series {}: {e}", path.display()))?;
+            .map_err(|e| Error::io("write the time series", path, e))?;
         let mut out = csv::Writer::from_writer(std::io::BufWriter::new(file));
         out.write_record(series_header(model))
-            .map_err(|e| anyhow::anyhow!("cannot write the time series {}: {e}", path.display()))?;
+            .map_err(|e| Error::io("write the time series", path, e.into()))?;
         Ok(Self {
             tmp,
             out,
@@ -417,9 +417,7 @@ impl SeriesCsv {
 
     /// Flushes the rows and renames the file over its target, or reports the first error.
     pub fn finish(mut self) -> Result<()> {
-        let fail = |e: std::io::Error| {
-            anyhow::anyhow!("cannot write the time series {}: {e}", self.path.display())
-        };
+        let fail = |e: std::io::Error| Error::io("write the time series", &self.path, e);
         if let Some(e) = self.error.take() {
             return Err(fail(e));
         }

@@ -4,7 +4,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use anyhow::{Context, Result};
+use crate::error::{Error, Result};
 use serde_json::Value;
 
 use super::results::{Results, Row};
@@ -25,21 +25,21 @@ pub fn check_writable(files: &Files, out: &Path, cases: bool) -> Result<()> {
     } else {
         out.to_path_buf()
     };
-    std::fs::create_dir_all(&folder).with_context(|| {
-        format!(
-            "cannot create output folder {} (checked before running any case)",
-            folder.display()
-        )
+    std::fs::create_dir_all(&folder).map_err(|cause| Error::OutputFolder {
+        check: "create",
+        path: folder.clone(),
+        cause,
     })?;
     // dropped without a commit, the temporary file is removed
-    AtomicFile::create(files, &out.join("results.json"), ".qcar-", ".tmp").with_context(|| {
-        format!(
-            "cannot write into output folder {} (checked before running any case)",
-            out.display()
-        )
+    AtomicFile::create(files, &out.join("results.json"), ".qcar-", ".tmp").map_err(|cause| {
+        Error::OutputFolder {
+            check: "write into",
+            path: out.to_path_buf(),
+            cause,
+        }
     })?;
     for name in ["results.csv", "summary.md", "tradeoff.svg", "tradeoff.png"] {
-        files.refuse_input(&out.join(name))?;
+        files.refuse_input(&out.join(name)).map_err(Error::System)?;
     }
     Ok(())
 }
@@ -48,7 +48,7 @@ pub fn check_writable(files: &Files, out: &Path, cases: bool) -> Result<()> {
 /// found: `res` is written to the temporary folder (`$TMPDIR`,
 /// `qcar-<batch>-<pid>.results.json`, or the shard file's name for a shard) and the error
 /// names that file, or says that it could not be written either.
-pub fn keep_results(files: &Files, res: &Results, e: anyhow::Error) -> anyhow::Error {
+pub fn keep_results(files: &Files, res: &Results, e: Error) -> Error {
     let stem = format!("qcar-{}-{}", file_name(&res.batch), std::process::id());
     let (name, how) = match res.shard {
         Some(s) => (
@@ -63,18 +63,20 @@ pub fn keep_results(files: &Files, res: &Results, e: anyhow::Error) -> anyhow::E
     let path = std::env::temp_dir().join(name);
     let ran = res.results.iter().filter(|r| r.error.is_none()).count();
     match atomic::write_json(files, &path, res) {
-        Ok(()) => e.context(format!(
-            "cannot write the batch outputs; the results of its {} cases ({ran} ran) are saved \
-             in {} ({how})",
-            res.results.len(),
-            path.display()
-        )),
-        Err(e2) => e.context(format!(
-            "cannot write the batch outputs, and the results of its {} cases ({ran} ran) \
-             could not be saved in {} either ({e2:#})",
-            res.results.len(),
-            path.display()
-        )),
+        Ok(()) => Error::OutputsNotWritten {
+            cases: res.results.len(),
+            ran,
+            saved: Ok(path),
+            how,
+            cause: Box::new(e),
+        },
+        Err(e2) => Error::OutputsNotWritten {
+            cases: res.results.len(),
+            ran,
+            saved: Err((path, Box::new(e2.into()))),
+            how,
+            cause: Box::new(e),
+        },
     }
 }
 
@@ -90,11 +92,15 @@ pub fn write_outputs(files: &Files, out: &Path, res: &Results) -> Result<()> {
             // no case ran: an earlier batch's plot must not pass for this one's
             if std::fs::symlink_metadata(&path).is_ok_and(|m| m.file_type().is_file()) {
                 std::fs::remove_file(&path)
-                    .with_context(|| format!("cannot remove the earlier {}", path.display()))?;
+                    .map_err(|e| Error::io("remove the earlier", &path, e))?;
             }
         } else {
-            qcar_plot::write_points(files, &path, &charts, (640, 480))
-                .with_context(|| format!("cannot write {}", path.display()))?;
+            qcar_plot::write_points(files, &path, &charts, (640, 480)).map_err(|e| {
+                Error::WriteFile {
+                    path: path.clone(),
+                    cause: Box::new(e.into()),
+                }
+            })?;
         }
     }
     Ok(())

@@ -1,7 +1,7 @@
 //! The results of a batch or of one of its shards: one row per case, as written to
 //! `results.json` (and read back by `qcar merge`).
 
-use anyhow::{Result, bail};
+use crate::error::{Result, refuse};
 use serde::{Deserialize, Serialize};
 
 use super::spec::{Case, Shard};
@@ -95,7 +95,7 @@ pub fn fail_if_any_failed(source: &str, res: &Results) -> Result<()> {
         .map(|r| format!("`{}`", r.case))
         .collect();
     if !failed.is_empty() {
-        bail!(
+        refuse!(
             "{source}: {} of {} cases failed: {} (their errors are above and in the results)",
             failed.len(),
             res.results.len(),

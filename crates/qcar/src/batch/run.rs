@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result, bail};
+use crate::error::{Error, Place, Result, refuse};
 use rayon::prelude::*;
 
 use super::results::{Results, row};
@@ -35,10 +35,9 @@ fn run_case(
             f.remove_earlier()?;
         }
         if env.cancel.is_cancelled() {
-            bail!(
-                "not run: the batch was interrupted by {}",
-                env.cancel.cause()
-            );
+            return Err(Error::NotRun {
+                by: env.cancel.cause(),
+            });
         }
         // validated when the batch was read: an invalid case is reported with its error
         let file = case.scenario.clone()?;
@@ -60,12 +59,11 @@ fn run_case(
             },
         };
         if m.interrupted {
-            bail!(
-                "interrupted by {} at t = {:.3} s of {} s (not a result)",
-                env.cancel.cause(),
-                m.outcome.duration_s,
-                s.duration_s
-            );
+            return Err(Error::CaseInterrupted {
+                by: env.cancel.cause(),
+                t_s: m.outcome.duration_s,
+                duration_s: s.duration_s,
+            });
         }
         Ok(m)
     };
@@ -77,7 +75,7 @@ fn run_case(
                 .map(|s| s.to_string())
                 .or_else(|| p.downcast_ref::<String>().cloned())
                 .unwrap_or_else(|| "unknown panic".into());
-            bail!("the simulation panicked: {msg}")
+            Err(Error::Panicked(msg))
         }
     }
 }
@@ -143,8 +141,7 @@ pub fn run_cases(
         .map(|c| {
             let folder = outputs.map(|o| o.folder(c));
             let kept = outputs.and_then(|o| o.overlay).map(|(_, kept)| kept);
-            let r = run_case(env, c, folder.as_ref(), kept)
-                .with_context(|| format!("case `{}`", c.name));
+            let r = run_case(env, c, folder.as_ref(), kept).in_case(|| c.name.clone());
             case_done();
             r
         })
@@ -203,7 +200,7 @@ fn refuse_linked_folder(folder: &RunFolder) -> Result<()> {
     let dir = &folder.dir;
     for d in [dir.parent(), Some(dir.as_path())].into_iter().flatten() {
         if std::fs::symlink_metadata(d).is_ok_and(|m| m.file_type().is_symlink()) {
-            bail!(
+            refuse!(
                 "the case folder {} is a symbolic link (to {}): a case writes only inside the \
                  batch's output folder; remove the link or give another --out",
                 d.display(),

@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
 
-use anyhow::{Context, Result, anyhow, bail};
+use crate::error::{Error, Place, Result, refuse};
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
 
@@ -334,7 +334,7 @@ fn typed<T: serde::de::DeserializeOwned>(value: Value, prefix: &str) -> Result<T
             (p, q) if q.starts_with('[') => format!("{p}{q}"),
             (p, q) => format!("{p}.{q}"),
         };
-        anyhow!("at `{path}`: {}", e.into_inner())
+        Error::from(e.into_inner()).at(path)
     })
 }
 
@@ -344,12 +344,10 @@ pub fn load(env: &Env, path: &Path) -> Result<Batch> {
     let text = qcar_core::formats::input::read_json_text(&env.files, path, "batch file")?;
     parse(env, &text, path.parent().unwrap_or(Path::new("."))).map_err(|e| {
         // a stopped validation says so, not that the file is invalid
-        if e.downcast_ref::<qcar_core::Error>()
-            .is_some_and(qcar_core::Error::is_interrupted)
-        {
+        if e.is_interrupted() {
             e
         } else {
-            e.context(format!("invalid batch file {}", path.display()))
+            e.in_file("batch file", path)
         }
     })
 }
@@ -423,9 +421,10 @@ struct Expanded {
 /// Reads the batch file's own fields and expands its cases (every limit checked before the
 /// cross product is built); `cancel` stops the expansion of a large batch.
 fn expand(files: &Files, cancel: &damper::Cancel, text: &str, dir: &Path) -> Result<Expanded> {
-    let value: Value = json::parse(text).context("not valid JSON")?;
+    let value: Value =
+        json::parse(text).map_err(|e| qcar_core::Error::NotJson { cause: Box::new(e) })?;
     if !value.is_object() {
-        bail!(
+        refuse!(
             "a batch must be a JSON object: {{\"name\", \"base\", \"mode\": \"cross\" | \"cases\", \"variants\"}}"
         );
     }
@@ -434,19 +433,24 @@ fn expand(files: &Files, cancel: &damper::Cancel, text: &str, dir: &Path) -> Res
         Value::String(p) => {
             let full = dir.join(&p);
             let text = qcar_core::formats::input::read_json_text(files, &full, "scenario file")
-                .context("at `base`")?;
-            let v: Value = json::parse(&text)
-                .with_context(|| format!("at `base`: {} is not valid JSON", full.display()))?;
+                .at(|| "base".into())?;
+            let v: Value = json::parse(&text).map_err(|e| {
+                Error::NotJson {
+                    path: full.clone(),
+                    cause: Box::new(e.into()),
+                }
+                .at("base")
+            })?;
             (v, full.parent().unwrap_or(Path::new(".")).to_path_buf())
         }
         v @ Value::Object(_) => (v, dir.to_path_buf()),
-        other => bail!(
+        other => refuse!(
             "at `base`: {other} — give a scenario file path (relative to the batch file) or an \
              inline scenario object"
         ),
     };
     if !base.is_object() {
-        bail!("at `base`: a scenario must be a JSON object");
+        refuse!("at `base`: a scenario must be a JSON object");
     }
     qcar_core::formats::file_name::check_printable("name", &spec.name)?;
     let (columns, mut cases) = match spec.mode {
@@ -458,7 +462,7 @@ fn expand(files: &Files, cancel: &damper::Cancel, text: &str, dir: &Path) -> Res
     }
     let base_bytes = serde_json::to_string(&base).map_or(0, |t| t.len());
     if cases.len().saturating_mul(base_bytes) > MAX_CASES_JSON_BYTES {
-        bail!(
+        refuse!(
             "at `variants`: {} cases of a {base_bytes}-byte base scenario would hold more than \
              {MAX_CASES_JSON_BYTES} bytes of scenarios; allowed are at most {} cases of this base",
             cases.len(),
@@ -485,7 +489,7 @@ fn expand(files: &Files, cancel: &damper::Cancel, text: &str, dir: &Path) -> Res
             } else {
                 format!(", as `{}` differs only in case", c.name)
             };
-            bail!(
+            refuse!(
                 "cases `{label}` and `{}` would share the output folder `cases/{name}`{case} \
                  (labels become folder names by the rule of docs/batch.md): give them labels \
                  that differ in letters, digits, `_`, `-` or `.`",
@@ -494,8 +498,13 @@ fn expand(files: &Files, cancel: &damper::Cancel, text: &str, dir: &Path) -> Res
         }
         let mut s = base.clone();
         for (path, value) in &c.params_set {
-            set_path(&mut s, path, value.clone())
-                .with_context(|| format!("case `{}`: cannot set `{path}`", c.label))?;
+            set_path(&mut s, path, value.clone()).map_err(|e| {
+                Error::CannotSet {
+                    path: path.clone(),
+                    cause: Box::new(e.into()),
+                }
+                .in_case(c.label.clone())
+            })?;
         }
         if let Some(obj) = s.as_object_mut() {
             obj.insert("name".into(), Value::String(c.name.clone()));
@@ -571,7 +580,7 @@ pub(crate) fn display(v: &Value) -> String {
 fn cross_cases(variants: Value) -> Result<(Vec<String>, Vec<Pending>)> {
     let axes: Vec<AxisSpec> = typed(variants, "variants")?;
     if axes.is_empty() {
-        bail!(
+        refuse!(
             "at `variants`: the list is empty — give at least one {{\"path\": \"damper\", \"values\": [...]}}"
         );
     }
@@ -580,18 +589,18 @@ fn cross_cases(variants: Value) -> Result<(Vec<String>, Vec<Pending>)> {
     for (a, axis) in axes.into_iter().enumerate() {
         let at = format!("variants[{a}]");
         if let Some(p) = &axis.path {
-            parse_path(p).with_context(|| format!("at `{at}.path`"))?;
+            parse_path(p).at(|| format!("{at}.path"))?;
         }
         let name = match (&axis.name, &axis.path) {
             (Some(n), _) => n.clone(),
             (None, Some(p)) => p.clone(),
-            (None, None) => bail!(
+            (None, None) => refuse!(
                 "at `{at}`: give a `path` (the field to vary) or a `name` with values of the form \
                  {{\"label\": ..., \"set\": {{path: value, ...}}}}"
             ),
         };
         if axis.values.is_empty() {
-            bail!("at `{at}.values` (`{name}`): the list is empty");
+            refuse!("at `{at}.values` (`{name}`): the list is empty");
         }
         let mut list = Vec::new();
         for (k, v) in axis.values.into_iter().enumerate() {
@@ -618,7 +627,7 @@ fn cross_cases(variants: Value) -> Result<(Vec<String>, Vec<Pending>)> {
                 (None, true) => {
                     let c: CaseSpec = typed(v, &at)?;
                     for p in c.set.keys() {
-                        parse_path(p).with_context(|| format!("at `{at}.set`"))?;
+                        parse_path(p).at(|| format!("{at}.set"))?;
                     }
                     nested_paths(&format!("{at}.set"), c.set.keys())?;
                     Choice {
@@ -626,7 +635,7 @@ fn cross_cases(variants: Value) -> Result<(Vec<String>, Vec<Pending>)> {
                         set: c.set.into_iter().collect(),
                     }
                 }
-                (None, false) => bail!(
+                (None, false) => refuse!(
                     "at `{at}`: `{name}` has no `path`, so each value must be \
                      {{\"label\": ..., \"set\": {{path: value, ...}}}}"
                 ),
@@ -645,12 +654,12 @@ fn cross_cases(variants: Value) -> Result<(Vec<String>, Vec<Pending>)> {
             .filter(|&t| t <= MAX_CASES)
             .ok_or_else(|| {
                 let sizes: Vec<String> = choices.iter().map(|l| l.len().to_string()).collect();
-                anyhow!(
+                Error::refused(format!(
                     "at `variants`: the cross product of {} values has more than {MAX_CASES} \
                      cases (the most a batch may hold; at `{name}`); split the batch or use \
                      fewer values",
                     sizes.join(" × ")
-                )
+                ))
             })?;
     }
     // the cross product, the first variant varying slowest
@@ -712,7 +721,7 @@ fn nested_paths<'a>(at: &str, paths: impl Iterator<Item = &'a String>) -> Result
                 } else {
                     (pb, pa)
                 };
-                bail!(
+                refuse!(
                     "at `{at}`: sets both `{outer}` and `{inner}`, which lies inside it: one \
                      value would override the other, and the results would show one that never \
                      ran; set the field in one place"
@@ -765,7 +774,7 @@ fn overlapping_axes(columns: &[String], choices: &[Vec<Choice>]) -> Result<()> {
                                 columns[a]
                             )
                         };
-                        bail!(
+                        refuse!(
                             "at `variants[{b}]`: `{}` {how}: in every case one axis's value \
                              would override the other's, and the summary would compare values \
                              that never ran; vary each field on one axis",
@@ -782,20 +791,20 @@ fn overlapping_axes(columns: &[String], choices: &[Vec<Choice>]) -> Result<()> {
 fn listed_cases(variants: Value) -> Result<(Vec<String>, Vec<Pending>)> {
     let specs: Vec<CaseSpec> = typed(variants, "variants")?;
     if specs.len() > MAX_CASES {
-        bail!(
+        refuse!(
             "at `variants`: {} cases, allowed are at most {MAX_CASES} (the most a batch may hold)",
             specs.len()
         );
     }
     if specs.is_empty() {
-        bail!(
+        refuse!(
             "at `variants`: the list is empty — give at least one {{\"label\": ..., \"set\": {{path: value}}}}"
         );
     }
     let mut columns: Vec<String> = Vec::new();
     for (k, c) in specs.iter().enumerate() {
         for p in c.set.keys() {
-            parse_path(p).with_context(|| format!("at `variants[{k}].set`"))?;
+            parse_path(p).at(|| format!("variants[{k}].set"))?;
             if !columns.contains(p) {
                 columns.push(p.clone());
             }

@@ -73,7 +73,7 @@ pub fn run(env: &qcar_core::Env, args: &BatchArgs) -> Result<()> {
             let path = out.join(batch::results::shard_file_name(s));
             atomic::write_json(&env.files, &path, &res)
                 .map(|()| format!("shard results: {}", path.display()))
-                .map_err(anyhow::Error::from)
+                .map_err(crate::error::Error::from)
         }
         None => batch::write_outputs(&env.files, &out, &res).map(|()| written_line(&out, &res)),
     };
@@ -91,7 +91,10 @@ pub fn run(env: &qcar_core::Env, args: &BatchArgs) -> Result<()> {
         folders.extend(cases.filter_map(|e| e.ok()).map(|e| e.path()));
     }
     super::warn_stale(&folders);
-    fail_if_any_failed(&format!("batch file {}", args.file.display()), &res)
+    Ok(fail_if_any_failed(
+        &format!("batch file {}", args.file.display()),
+        &res,
+    )?)
 }
 
 /// Runs `qcar merge`.
@@ -108,7 +111,10 @@ pub fn merge(env: &qcar_core::Env, args: &MergeArgs) -> Result<()> {
         .map_err(|e| batch::report::keep_results(&env.files, &merged, e))?;
     print_rows(&merged);
     outln!("{}", written_line(&out, &merged));
-    fail_if_any_failed(&format!("batch `{}`", merged.batch), &merged)
+    Ok(fail_if_any_failed(
+        &format!("batch `{}`", merged.batch),
+        &merged,
+    )?)
 }
 
 /// The line that says where the batch outputs are.

@@ -2,7 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::Result;
+use crate::error::Result;
 use damper::rig::RigSample;
 
 use super::{Case, Figures};

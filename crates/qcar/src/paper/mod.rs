@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result};
+use crate::error::{Error, Result};
 use damper::rig::{self, RigSample, RigSettings, RigSummary};
 use damper::{Cancel, OrificeLaw, TwinTube, TwinTubeParams};
 
@@ -82,7 +82,10 @@ impl PaperRun {
                 cycle.push(s.clone());
             }
         })
-        .with_context(|| format!("case {label}"))?;
+        .map_err(|e| Error::PaperCase {
+            case: label.clone(),
+            cause: Box::new(e.into()),
+        })?;
         Ok(Case {
             label,
             param,
@@ -162,8 +165,7 @@ pub struct Generated {
 /// writes the figures, `report.md` and `report.json` (the claims) to `out`, which is created
 /// if missing.
 pub fn generate(env: &Env, out: &Path, law: OrificeLaw, rtol: f64) -> Result<Generated> {
-    std::fs::create_dir_all(out)
-        .with_context(|| format!("cannot create output folder {}", out.display()))?;
+    std::fs::create_dir_all(out).map_err(|e| Error::io("create output folder", out, e))?;
     law.validate()?;
     let start = std::time::Instant::now();
     let figs = simulate(&PaperRun {

@@ -6,7 +6,7 @@
 //! is often exactly 0). The study's numbers are within its accuracy when every difference is
 //! at most [`TOLERANCE`].
 
-use anyhow::Result;
+use crate::error::Result;
 use qcar_core::Env;
 use serde::{Deserialize, Serialize};
 

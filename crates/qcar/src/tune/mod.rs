@@ -36,7 +36,7 @@ pub mod study;
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result, bail};
+use crate::error::{Error, Place, Result, refuse};
 
 use crate::batch::{Case, Results, Row, results::row};
 use qcar_core::Env;
@@ -85,7 +85,7 @@ pub fn open_state(study: &Study, out: &Path, resume: bool) -> Result<State> {
         }
         (true, false) => {
             let s = State::load(out, study).ok();
-            bail!(
+            refuse!(
                 "{} already holds a study{}: give --resume to continue it, or another --out",
                 out.display(),
                 s.map(|s| format!(
@@ -97,7 +97,7 @@ pub fn open_state(study: &Study, out: &Path, resume: bool) -> Result<State> {
                 .unwrap_or_default()
             )
         }
-        (false, true) => bail!(
+        (false, true) => refuse!(
             "--resume: {} holds no checkpoint ({STATE_FILE}); run without --resume to start",
             out.display()
         ),
@@ -127,7 +127,7 @@ fn refuse_foreign_outputs(out: &Path) -> Result<()> {
         .filter(|f| out.join(f).exists())
         .collect();
     if !found.is_empty() {
-        bail!(
+        refuse!(
             "{} holds outputs of a study ({}) but no checkpoint ({STATE_FILE}): a new study \
              there would mix its files with them; choose another --out or remove them",
             out.display(),
@@ -148,7 +148,10 @@ pub fn check_outputs(files: &Files, out: &Path) -> Result<()> {
         let target = out.join(f);
         files
             .refuse_input(&target)
-            .with_context(|| format!("cannot write {}: choose another --out", target.display()))?;
+            .map_err(|cause| Error::OutputIsInput {
+                path: target.clone(),
+                cause,
+            })?;
     }
     Ok(())
 }
@@ -227,7 +230,7 @@ pub fn ask(files: &Files, study: &Study, out: &Path) -> Result<(Asked, PathBuf)>
         s
     };
     if state.complete(study) {
-        bail!(
+        refuse!(
             "study `{}` is complete ({} generations told): its outputs are in {}",
             study.file.name,
             state.generation(),
@@ -236,8 +239,7 @@ pub fn ask(files: &Files, study: &Study, out: &Path) -> Result<(Asked, PathBuf)>
     }
     let asked = state.ask(study);
     let dir = generation_dir(out, asked.generation);
-    std::fs::create_dir_all(&dir)
-        .with_context(|| format!("cannot create the folder {}", dir.display()))?;
+    std::fs::create_dir_all(&dir).map_err(|e| Error::io("create the folder", &dir, e))?;
     let path = dir.join("batch.json");
     atomic::write_text(files, &path, &asked.batch)?;
     Ok((asked, path))
@@ -248,7 +250,7 @@ pub fn ask(files: &Files, study: &Study, out: &Path) -> Result<(Asked, PathBuf)>
 pub fn tell(files: &Files, study: &Study, out: &Path, results: &Path) -> Result<State> {
     let mut state = State::load(out, study)?;
     if state.complete(study) {
-        bail!(
+        refuse!(
             "study `{}` is complete: no generation waits for results",
             study.file.name
         );
@@ -259,20 +261,15 @@ pub fn tell(files: &Files, study: &Study, out: &Path, results: &Path) -> Result<
         results.to_path_buf()
     };
     let text = qcar_core::formats::input::read_to_string(files, &file, "batch results", 1 << 30)
-        .with_context(|| {
-            format!(
-                "--tell: no merged results (`qcar merge {}` joins the shards into results.json)",
-                results.display()
-            )
+        .map_err(|e| Error::NoMergedResults {
+            results: results.to_path_buf(),
+            cause: Box::new(e.into()),
         })?;
-    let res: Results = serde_json::from_str(&text)
-        .with_context(|| format!("{} is not a batch's results.json", file.display()))?;
+    let res: Results = serde_json::from_str(&text).not_a("a batch's results.json", &file)?;
     let asked = state.ask(study);
-    State::check_results(study, &asked, &res)
-        .with_context(|| format!("--tell {}", file.display()))?;
+    State::check_results(study, &asked, &res).for_arg(|| format!("--tell {}", file.display()))?;
     let dir = file.parent().unwrap_or(Path::new("."));
-    check_cases_ran(files, study, &asked, dir)
-        .with_context(|| format!("--tell {}", file.display()))?;
+    check_cases_ran(files, study, &asked, dir).for_arg(|| format!("--tell {}", file.display()))?;
     state.tell(study, &asked, &res.results)?;
     save(files, out, &state)?;
     report::write_tables(files, study, &state, out)?;
@@ -292,7 +289,7 @@ fn check_cases_ran(files: &Files, study: &Study, asked: &Asked, dir: &Path) -> R
     let batch_ok = match qcar_core::formats::input::read_json_text(files, &batch_file, "batch file")
     {
         Ok(text) if text == asked.batch => true,
-        Ok(_) => bail!(
+        Ok(_) => refuse!(
             "{} is not the batch this study asked for (it was edited, or another generation's): \
              its results may come from other dampers or scenarios; ask again with --ask and run \
              the batch as written",
@@ -315,10 +312,9 @@ fn check_cases_ran(files: &Files, study: &Study, asked: &Asked, dir: &Path) -> R
         names.sort();
         for path in names {
             let text = qcar_core::formats::input::read_json_text(files, &path, "shard results")?;
-            let r: Results = serde_json::from_str(&text)
-                .with_context(|| format!("{} is not a shard's results", path.display()))?;
+            let r: Results = serde_json::from_str(&text).not_a("a shard's results", &path)?;
             if r.cases_digest.as_deref() != Some(expected.as_str()) {
-                bail!(
+                refuse!(
                     "{} ran other cases than the ones this study asked for (cases digest {} vs \
                      {expected}): the batch file was edited before it ran; ask again and run the \
                      batch as written",
@@ -330,7 +326,7 @@ fn check_cases_ran(files: &Files, study: &Study, asked: &Asked, dir: &Path) -> R
         }
     }
     if !batch_ok && shards == 0 {
-        bail!(
+        refuse!(
             "cannot check that these results come from the asked batch: {} has neither the \
              asked batch.json nor shard files; run the batch into its generation folder \
              (`qcar batch {} --out {}`)",

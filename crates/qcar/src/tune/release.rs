@@ -5,7 +5,7 @@
 //! the deepest compression and, on the EUSAMA rig, the EUSAMA rating — and, per case and
 //! metric, whether the tuning is worse than every reference.
 
-use anyhow::Result;
+use crate::error::Result;
 use qcar_core::Env;
 use qcar_core::metrics::keys::Metric;
 use serde::{Deserialize, Serialize};

@@ -6,7 +6,7 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result};
+use crate::error::{Error, Result, refuse};
 use serde::Serialize;
 use serde_json::{Map, Value};
 
@@ -302,7 +302,7 @@ pub fn fv_curve(damper: &DamperJson) -> Result<Vec<[f64; 3]>> {
     }
     let spec: qcar_core::scenario::DamperSpec =
         serde_json::from_value(Value::Object(damper.map().clone()))
-            .context("the force–velocity curve needs a valid damper")?;
+            .map_err(|e| Error::FvDamper(Box::new(e.into())))?;
     let model = qcar_core::scenario::damper_of(
         &Files::new(),
         &spec,
@@ -443,14 +443,13 @@ pub fn write_final(
 fn pareto_dir(out: &Path) -> Result<PathBuf> {
     let dir = out.join("pareto");
     if std::fs::symlink_metadata(&dir).is_ok_and(|m| m.file_type().is_symlink()) {
-        anyhow::bail!(
+        refuse!(
             "{} is a symbolic link: the front's damper files are written only into the output \
              folder itself; remove the link",
             dir.display()
         );
     }
-    std::fs::create_dir_all(&dir)
-        .with_context(|| format!("cannot create the folder {}", dir.display()))?;
+    std::fs::create_dir_all(&dir).map_err(|e| Error::io("create the folder", &dir, e))?;
     Ok(dir)
 }
 
@@ -461,9 +460,8 @@ fn remove_members(state: &State, dir: &Path, keep: &[String]) -> Result<()> {
         let name = format!("{}.json", e.id);
         let path = dir.join(&name);
         if !keep.contains(&name) && path.is_file() {
-            std::fs::remove_file(&path).with_context(|| {
-                format!("cannot remove the former front member {}", path.display())
-            })?;
+            std::fs::remove_file(&path)
+                .map_err(|e| Error::io("remove the former front member", &path, e))?;
         }
     }
     Ok(())
@@ -476,8 +474,7 @@ pub fn remove_final(state: &State, out: &Path) -> Result<()> {
     for f in ["summary.md", "front.svg", "front.png", "fv.svg", "fv.png"] {
         let path = out.join(f);
         if path.is_file() {
-            std::fs::remove_file(&path)
-                .with_context(|| format!("cannot remove the outdated {}", path.display()))?;
+            std::fs::remove_file(&path).map_err(|e| Error::io("remove the outdated", &path, e))?;
         }
     }
     let dir = out.join("pareto");

@@ -5,7 +5,7 @@
 //! the range over the band; per tuning, the worst constraint violation and the constraints a
 //! point of the band breaks.
 
-use anyhow::Result;
+use crate::error::Result;
 use qcar_core::Env;
 use rand_chacha::ChaCha8Rng;
 use rand_core::{Rng, SeedableRng};

@@ -3,7 +3,7 @@
 //! normalised derivatives `S_ij = (∂f_i / ∂p_j) (p_j / f_i)`, central differences (one-sided
 //! at a bound). `S = 0.5` reads: 1 % more of the variable, 0.5 % more of the objective.
 
-use anyhow::Result;
+use crate::error::Result;
 use qcar_core::Env;
 use serde::{Deserialize, Serialize};
 

@@ -6,7 +6,7 @@
 use qcar_core::formats::files::Files;
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result, bail};
+use crate::error::{Error, Place, Result, refuse};
 use damper::{CANONICAL_NAMES, TwinTubeParams};
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
@@ -473,7 +473,7 @@ fn num(v: f64) -> String {
 
 pub(crate) fn check_name(at: &str, name: &str) -> Result<()> {
     if !qcar_core::formats::file_name::is_plain_name(name) {
-        bail!("at `{at}`: {name:?}: allowed are 1–64 letters, digits, `_`, `-`, `.` (not first)");
+        refuse!("at `{at}`: {name:?}: allowed are 1–64 letters, digits, `_`, `-`, `.` (not first)");
     }
     Ok(())
 }
@@ -484,7 +484,7 @@ fn check_unique<'a>(what: &str, names: impl Iterator<Item = (String, &'a str)>) 
     for (at, name) in names {
         let key = name.to_ascii_lowercase();
         if let Some((first, _)) = seen.iter().find(|(_, k)| *k == key) {
-            bail!(
+            refuse!(
                 "at `{at}`: {what} `{name}` is also the name at `{first}` (names may not differ only in case)"
             );
         }
@@ -502,16 +502,16 @@ pub fn numeric_metric(at: &str, key: &str) -> Result<Metric> {
         .collect();
     match Metric::ALL.iter().find(|m| m.key() == key) {
         Some(m) if is_numeric(*m) => Ok(*m),
-        Some(Metric::Steps | Metric::RhsEvals) => bail!(
+        Some(Metric::Steps | Metric::RhsEvals) => refuse!(
             "at `{at}`: `{key}` is a count of the integrator's work, not a property of the \
              tuning; metrics are: {}",
             numeric.join(", ")
         ),
-        Some(_) => bail!(
+        Some(_) => refuse!(
             "at `{at}`: `{key}` is a text, not a number; numeric metrics are: {}",
             numeric.join(", ")
         ),
-        None => bail!(
+        None => refuse!(
             "at `{at}`: unknown metric `{key}`; numeric metrics are: {}",
             numeric.join(", ")
         ),
@@ -559,9 +559,10 @@ impl Constraint {
 
 /// Parses study text, checking everything that needs no other file.
 pub fn parse(text: &str) -> Result<StudyFile> {
-    let value = qcar_core::formats::json::parse(text).context("not valid JSON")?;
+    let value = qcar_core::formats::json::parse(text)
+        .map_err(|e| qcar_core::Error::NotJson { cause: Box::new(e) })?;
     if !value.is_object() {
-        bail!(
+        refuse!(
             "a study file must be a JSON object of named fields (`base_damper`, `variables`, \
              `scenarios`, `objectives`, …), found {}",
             qcar_core::formats::json_path::kind(&value)
@@ -569,7 +570,7 @@ pub fn parse(text: &str) -> Result<StudyFile> {
     }
     let file: StudyFile = serde_path_to_error::deserialize(&value).map_err(|e| {
         let path = e.path().to_string();
-        anyhow::anyhow!("at `{path}`: {}", e.into_inner())
+        Error::from(e.into_inner()).at(path)
     })?;
     file.validate()?;
     Ok(file)
@@ -578,7 +579,7 @@ pub fn parse(text: &str) -> Result<StudyFile> {
 /// Reads a study file through `files` (relative paths in it resolve against its folder).
 pub fn load(files: &Files, path: &Path) -> Result<StudyFile> {
     let text = qcar_core::formats::input::read_json_text(files, path, "study file")?;
-    parse(&text).with_context(|| format!("invalid study file {}", path.display()))
+    parse(&text).in_file("study file", path)
 }
 
 impl StudyFile {
@@ -600,7 +601,7 @@ impl StudyFile {
         if let Some(rtol) = self.solver_rtol
             && !(rtol.is_finite() && (1e-10..=1e-2).contains(&rtol))
         {
-            bail!(
+            refuse!(
                 "at `solver_rtol`: {}: allowed is a relative tolerance in [1e-10, 1e-2]",
                 num(rtol)
             );
@@ -608,35 +609,35 @@ impl StudyFile {
         let r = &self.robustness;
         if !(r.tolerance.is_finite() && (r.tolerance == 0.0 || (1e-4..=0.5).contains(&r.tolerance)))
         {
-            bail!(
+            refuse!(
                 "at `robustness.tolerance`: {}: allowed is a relative spread in [1e-4, 0.5] \
                  (0.01 % to 50 %), or 0 to turn the check off",
                 num(r.tolerance)
             );
         }
         if r.corners > MAX_CORNERS {
-            bail!(
+            refuse!(
                 "at `robustness.corners`: {}: at most {MAX_CORNERS}",
                 r.corners
             );
         }
         let factors = &self.release.speed_factors;
         if factors.len() > MAX_SPEED_FACTORS {
-            bail!(
+            refuse!(
                 "at `release.speed_factors`: {} factors: at most {MAX_SPEED_FACTORS}",
                 factors.len()
             );
         }
         for (i, f) in factors.iter().enumerate() {
             if !(f.is_finite() && (0.1..=4.0).contains(f)) {
-                bail!(
+                refuse!(
                     "at `release.speed_factors[{i}]`: {}: allowed is a factor on the scenario's \
                      speed in [0.1, 4]",
                     num(*f)
                 );
             }
             if factors[..i].contains(f) {
-                bail!("at `release.speed_factors[{i}]`: {f} is listed twice");
+                refuse!("at `release.speed_factors[{i}]`: {f} is listed twice");
             }
         }
         Ok(())
@@ -646,10 +647,10 @@ impl StudyFile {
     /// variable).
     fn validate_variables(&self) -> Result<()> {
         if self.variables.is_empty() {
-            bail!("at `variables`: no design variable: give at least one");
+            refuse!("at `variables`: no design variable: give at least one");
         }
         if self.variables.len() > MAX_VARIABLES {
-            bail!(
+            refuse!(
                 "at `variables`: {} variables: at most {MAX_VARIABLES}",
                 self.variables.len()
             );
@@ -658,24 +659,24 @@ impl StudyFile {
             let at = format!("variables[{i}]");
             check_name(&format!("{at}.name"), &v.name)?;
             if v.params.is_empty() {
-                bail!("at `{at}.params`: no parameter: name the damper parameters it sets");
+                refuse!("at `{at}.params`: no parameter: name the damper parameters it sets");
             }
             if !(v.min.is_finite() && v.max.is_finite() && v.min < v.max) {
-                bail!(
+                refuse!(
                     "at `{at}`: bounds [{}, {}]: allowed are finite min < max",
                     num(v.min),
                     num(v.max)
                 );
             }
             if v.spacing() == Spacing::Log && v.min <= 0.0 {
-                bail!(
+                refuse!(
                     "at `{at}.spacing`: log spacing needs min > 0 (`{}` has min = {})",
                     v.name,
                     num(v.min)
                 );
             }
             if v.mode == VariableMode::Scale && !(v.min >= 1e-6 && v.max <= 1e6) {
-                bail!(
+                refuse!(
                     "at `{at}`: factors [{}, {}]: allowed is a scale factor in [1e-6, 1e6] of \
                      the base value",
                     num(v.min),
@@ -684,7 +685,7 @@ impl StudyFile {
             }
             for (j, p) in v.params.iter().enumerate() {
                 if v.params[..j].contains(p) {
-                    bail!("at `{at}.params[{j}]`: `{p}` is listed twice");
+                    refuse!("at `{at}.params[{j}]`: `{p}` is listed twice");
                 }
             }
         }
@@ -704,7 +705,7 @@ impl StudyFile {
                     other => other,
                 };
                 if let Some((_, k)) = owner.iter().find(|(q, _)| *q == p) {
-                    bail!(
+                    refuse!(
                         "at `variables[{i}].params`: `{p}` (or the δ1 + δ2 = 1 partner) is \
                          already set by `variables[{k}]`: each parameter by one variable"
                     );
@@ -719,10 +720,10 @@ impl StudyFile {
     /// case>`), which must tell the runs apart.
     fn validate_runs(&self) -> Result<()> {
         if self.scenarios.is_empty() {
-            bail!("at `scenarios`: no scenario: give at least one road or the EUSAMA rig");
+            refuse!("at `scenarios`: no scenario: give at least one road or the EUSAMA rig");
         }
         if self.scenarios.len() > MAX_SCENARIOS {
-            bail!(
+            refuse!(
                 "at `scenarios`: {} scenarios: at most {MAX_SCENARIOS}",
                 self.scenarios.len()
             );
@@ -731,13 +732,13 @@ impl StudyFile {
             let at = format!("scenarios[{i}]");
             check_name(&format!("{at}.label"), &s.label)?;
             if !matches!(s.scenario, Value::String(_) | Value::Object(_)) {
-                bail!(
+                refuse!(
                     "at `{at}.scenario`: give a scenario file path (relative to the study file) \
                      or an inline scenario object"
                 );
             }
             if !(s.weight.is_finite() && (1e-6..=1e6).contains(&s.weight)) {
-                bail!(
+                refuse!(
                     "at `{at}.weight`: {}: allowed is a weight in [1e-6, 1e6]",
                     num(s.weight)
                 );
@@ -751,7 +752,7 @@ impl StudyFile {
                 .map(|(i, s)| (format!("scenarios[{i}].label"), s.label.as_str())),
         )?;
         if self.load_cases.len() > MAX_LOAD_CASES {
-            bail!(
+            refuse!(
                 "at `load_cases`: {} load cases: at most {MAX_LOAD_CASES}",
                 self.load_cases.len()
             );
@@ -759,7 +760,7 @@ impl StudyFile {
         for (i, l) in self.load_cases.iter().enumerate() {
             let at = format!("load_cases[{i}]");
             if !qcar_core::formats::file_name::is_plain_name(&l.name) || l.name.len() > 32 {
-                bail!(
+                refuse!(
                     "at `{at}.name`: {:?}: allowed are 1–32 letters, digits, `_`, `-`, `.` (not \
                      first)",
                     l.name
@@ -768,14 +769,14 @@ impl StudyFile {
             // the vehicle checks the laden car against its stops; here only a range that
             // catches a unit slip (a tonne typed for a kilogram)
             if !(l.payload_kg.is_finite() && (-1e4..=1e4).contains(&l.payload_kg)) {
-                bail!(
+                refuse!(
                     "at `{at}.payload_kg`: {}: allowed is a mass in [-1e4, 1e4] kg added to the \
                      design load",
                     num(l.payload_kg)
                 );
             }
             if !(l.weight.is_finite() && (1e-6..=1e6).contains(&l.weight)) {
-                bail!(
+                refuse!(
                     "at `{at}.weight`: {}: allowed is a weight in [1e-6, 1e6]",
                     num(l.weight)
                 );
@@ -795,7 +796,7 @@ impl StudyFile {
                 let label = format!("{}-{}", s.label, l.name);
                 let key = label.to_ascii_lowercase();
                 if let Some((_, sc, lc)) = runs.iter().find(|(k, ..)| *k == key) {
-                    bail!(
+                    refuse!(
                         "at `load_cases`: the run `{label}` of scenario `{}` at load case `{}` \
                          has the label of the run of scenario `{sc}` at load case `{lc}` (labels \
                          are `<scenario>-<load case>`, ignoring case): rename a scenario or a \
@@ -813,10 +814,10 @@ impl StudyFile {
     /// The objectives: names, metrics, the scenarios and load cases they read.
     fn validate_objectives(&self) -> Result<()> {
         if self.objectives.is_empty() {
-            bail!("at `objectives`: no objective: give 1 to {MAX_OBJECTIVES}");
+            refuse!("at `objectives`: no objective: give 1 to {MAX_OBJECTIVES}");
         }
         if self.objectives.len() > MAX_OBJECTIVES {
-            bail!(
+            refuse!(
                 "at `objectives`: {} objectives: at most {MAX_OBJECTIVES}",
                 self.objectives.len()
             );
@@ -841,7 +842,7 @@ impl StudyFile {
     /// The constraints: metrics, bounds, the scenarios and load cases they read.
     fn validate_constraints(&self) -> Result<()> {
         if self.constraints.len() > MAX_CONSTRAINTS {
-            bail!(
+            refuse!(
                 "at `constraints`: {} constraints: at most {MAX_CONSTRAINTS}",
                 self.constraints.len()
             );
@@ -852,12 +853,12 @@ impl StudyFile {
             if let Some(n) = &c.name {
                 qcar_core::formats::file_name::check_printable(&format!("{at}.name"), n)?;
                 if n.is_empty() || n.len() > 64 {
-                    bail!("at `{at}.name`: allowed is a name of 1–64 characters");
+                    refuse!("at `{at}.name`: allowed is a name of 1–64 characters");
                 }
             }
             match (c.min, c.max) {
-                (None, None) => bail!("at `{at}`: give `min`, `max` or both"),
-                (Some(lo), Some(hi)) if lo > hi => bail!(
+                (None, None) => refuse!("at `{at}`: give `min`, `max` or both"),
+                (Some(lo), Some(hi)) if lo > hi => refuse!(
                     "at `{at}`: min {} > max {}: no value meets it",
                     num(lo),
                     num(hi)
@@ -868,7 +869,7 @@ impl StudyFile {
                 if let Some(b) = b
                     && !b.is_finite()
                 {
-                    bail!("at `{at}.{end}`: allowed is a finite number");
+                    refuse!("at `{at}.{end}`: allowed is a finite number");
                 }
             }
             self.check_labels(&format!("{at}.scenarios"), c.scenarios.as_deref())?;
@@ -880,7 +881,7 @@ impl StudyFile {
     /// The reference tunings' labels (`base` is the base tuning's).
     fn validate_references(&self) -> Result<()> {
         if self.references.len() > MAX_REFERENCES {
-            bail!(
+            refuse!(
                 "at `references`: {} references: at most {MAX_REFERENCES}",
                 self.references.len()
             );
@@ -888,7 +889,7 @@ impl StudyFile {
         for (i, r) in self.references.iter().enumerate() {
             check_name(&format!("references[{i}].label"), &r.label)?;
             if r.label.eq_ignore_ascii_case("base") {
-                bail!(
+                refuse!(
                     "at `references[{i}].label`: `base` is the base tuning's own label: choose \
                      another"
                 );
@@ -914,7 +915,7 @@ impl StudyFile {
             .saturating_mul(u64::from(self.optimiser.generations) + 1)
             .saturating_add((self.references.len() as u64 + 1) * runs);
         if total > MAX_SIMULATIONS {
-            bail!(
+            refuse!(
                 "at `optimiser`: ({} candidates × {} generations + {} references) × {runs} \
                  runs ({} scenarios × {} load cases) = {total} simulations: at most \
                  {MAX_SIMULATIONS} per study",
@@ -933,11 +934,13 @@ impl StudyFile {
             return Ok(());
         };
         if labels.is_empty() {
-            bail!("at `{at}`: an empty list: name at least one scenario, or leave it out for all");
+            refuse!(
+                "at `{at}`: an empty list: name at least one scenario, or leave it out for all"
+            );
         }
         for (j, l) in labels.iter().enumerate() {
             if !self.scenarios.iter().any(|s| &s.label == l) {
-                bail!(
+                refuse!(
                     "at `{at}[{j}]`: no scenario `{l}`; the study's scenarios are: {}",
                     self.scenarios
                         .iter()
@@ -947,7 +950,7 @@ impl StudyFile {
                 );
             }
             if labels[..j].contains(l) {
-                bail!("at `{at}[{j}]`: `{l}` is listed twice");
+                refuse!("at `{at}[{j}]`: `{l}` is listed twice");
             }
         }
         Ok(())
@@ -958,14 +961,16 @@ impl StudyFile {
             return Ok(());
         };
         if self.load_cases.is_empty() {
-            bail!("at `{at}`: the study has no `load_cases` to choose from");
+            refuse!("at `{at}`: the study has no `load_cases` to choose from");
         }
         if names.is_empty() {
-            bail!("at `{at}`: an empty list: name at least one load case, or leave it out for all");
+            refuse!(
+                "at `{at}`: an empty list: name at least one load case, or leave it out for all"
+            );
         }
         for (j, n) in names.iter().enumerate() {
             if !self.load_cases.iter().any(|l| &l.name == n) {
-                bail!(
+                refuse!(
                     "at `{at}[{j}]`: no load case `{n}`; the study's load cases are: {}",
                     self.load_cases
                         .iter()
@@ -975,7 +980,7 @@ impl StudyFile {
                 );
             }
             if names[..j].contains(n) {
-                bail!("at `{at}[{j}]`: `{n}` is listed twice");
+                refuse!("at `{at}[{j}]`: `{n}` is listed twice");
             }
         }
         Ok(())
@@ -1033,10 +1038,12 @@ impl OptimiserSpec {
     pub fn validate(&self, n_var: usize) -> Result<()> {
         let p = self.population;
         if !(4..=MAX_POPULATION).contains(&p) || p % 2 == 1 {
-            bail!("at `optimiser.population`: {p}: allowed is an even number, 4–{MAX_POPULATION}");
+            refuse!(
+                "at `optimiser.population`: {p}: allowed is an even number, 4–{MAX_POPULATION}"
+            );
         }
         if self.generations > MAX_GENERATIONS {
-            bail!(
+            refuse!(
                 "at `optimiser.generations`: {}: allowed is 0–{MAX_GENERATIONS}",
                 self.generations
             );
@@ -1048,7 +1055,7 @@ impl OptimiserSpec {
             if let Some(v) = v
                 && !(0.0..=1.0).contains(&v)
             {
-                bail!("at `optimiser.{field}`: {}: allowed is 0–1", num(v));
+                refuse!("at `optimiser.{field}`: {}: allowed is 0–1", num(v));
             }
         }
         for (field, v) in [
@@ -1056,11 +1063,11 @@ impl OptimiserSpec {
             ("mutation_eta", self.mutation_eta),
         ] {
             if !(v.is_finite() && (0.0..=1000.0).contains(&v)) {
-                bail!("at `optimiser.{field}`: {}: allowed is 0–1000", num(v));
+                refuse!("at `optimiser.{field}`: {}: allowed is 0–1000", num(v));
             }
         }
         if n_var == 0 {
-            bail!("at `variables`: no design variable");
+            refuse!("at `variables`: no design variable");
         }
         Ok(())
     }

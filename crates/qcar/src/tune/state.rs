@@ -5,7 +5,7 @@
 
 use std::path::Path;
 
-use anyhow::{Context, Result, bail};
+use crate::error::{Error, Place, Result, refuse};
 use serde::{Deserialize, Serialize};
 
 use super::evaluate::{Evaluation, interrupted_error, measure};
@@ -104,7 +104,7 @@ impl State {
         };
         let initial: Vec<Vec<f64>> = study.base_point().into_iter().collect();
         let optimiser = Nsga2::new(settings, study.n_var(), study.objectives.len(), initial)
-            .map_err(|e| anyhow::anyhow!("at `optimiser`: {e}"))?;
+            .map_err(|e| Error::from(e).at("optimiser"))?;
         Ok(Self {
             format: FORMAT,
             study: study.file.name.clone(),
@@ -122,17 +122,16 @@ impl State {
     pub fn load(dir: &Path, study: &Study) -> Result<Self> {
         let path = dir.join(STATE_FILE);
         let text = qcar_core::formats::input::read_own_output(&path, "study checkpoint", 1 << 30)?;
-        let state: Self = serde_json::from_str(&text)
-            .with_context(|| format!("{} is not a qcar tune checkpoint", path.display()))?;
+        let state: Self = serde_json::from_str(&text).not_a("a qcar tune checkpoint", &path)?;
         if state.format != FORMAT {
-            bail!(
+            refuse!(
                 "{}: checkpoint format {} (this qcar writes {FORMAT})",
                 path.display(),
                 state.format
             );
         }
         if state.digest != study.digest {
-            bail!(
+            refuse!(
                 "{} holds study `{}` with other settings, variables, scenarios or files \
                  (digest {} vs {} of this study file); only `optimiser.generations` may change \
                  on --resume: use another --out for a changed study",
@@ -195,7 +194,7 @@ impl State {
     /// Checks that `results` are the results of `asked` (name, description, rows).
     pub fn check_results(study: &Study, asked: &Asked, results: &Results) -> Result<()> {
         if results.batch != asked.batch_name {
-            bail!(
+            refuse!(
                 "these are the results of batch `{}`, but the study waits for generation {}, \
                  batch `{}`",
                 results.batch,
@@ -204,7 +203,7 @@ impl State {
             );
         }
         if results.description != asked.description {
-            bail!(
+            refuse!(
                 "the results of `{}` come from other candidates than the ones this study asked \
                  for (their description differs: was the batch file edited, or the study's \
                  checkpoint replaced?): ask again with --ask",
@@ -212,11 +211,11 @@ impl State {
             );
         }
         if results.shard.is_some() {
-            bail!("these are one shard's results: join the shards with `qcar merge` first");
+            refuse!("these are one shard's results: join the shards with `qcar merge` first");
         }
         let n = asked.dampers.len() * study.scenarios.len();
         if results.results.len() != n || results.cases_total != n {
-            bail!(
+            refuse!(
                 "{} result rows of {} cases, but generation {} has {n} cases (every damper on \
                  every scenario)",
                 results.results.len(),
@@ -248,7 +247,7 @@ impl State {
                         row.params.get("scenario").map_or("none", String::as_str)
                     ));
                 }
-                bail!(
+                refuse!(
                     "result row {i} (case `{}`) is not the case asked there, damper `{label}` \
                      on scenario `{scenario}`: {}",
                     row.case,
@@ -258,7 +257,7 @@ impl State {
             if let Some(e) = &row.error
                 && interrupted_error(e)
             {
-                bail!(
+                refuse!(
                     "case `{}` was interrupted or not run ({e}): run the batch again (its \
                      other shards can stay) before --tell",
                     row.case
@@ -312,7 +311,10 @@ impl State {
             candidates.iter().map(|e| e.as_evaluated(study)).collect();
         self.optimiser
             .tell(&asked.candidates, told)
-            .map_err(|e| anyhow::anyhow!("generation {g}: {e}"))?;
+            .map_err(|e| Error::Generation {
+                generation: g,
+                cause: Box::new(e.into()),
+            })?;
         if g == 0 {
             self.references = evaluations;
         }

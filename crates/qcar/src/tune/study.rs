@@ -5,7 +5,7 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result, anyhow, bail};
+use crate::error::{Error, Place, Result, refuse};
 use serde_json::{Map, Value, json};
 
 use super::spec::{self, Goal, StudyFile, VariableMode};
@@ -82,15 +82,16 @@ fn other_number(m: &Map<String, Value>, name: &str) -> Option<f64> {
 /// Reads a damper file into a [`DamperJson`] through `files`.
 fn read_damper(files: &Files, path: &Path, at: &str) -> Result<DamperJson> {
     let text = qcar_core::formats::input::read_json_text(files, path, "damper file")
-        .with_context(|| format!("at `{at}`"))?;
-    let value = qcar_core::formats::json::parse(&text).with_context(|| {
-        format!(
-            "at `{at}`: damper file {} is not valid JSON",
-            path.display()
-        )
-    })?;
+        .at(|| at.to_string())?;
+    let value = qcar_core::formats::json::parse(&text)
+        .map_err(|e| qcar_core::Error::FileNotJson {
+            what: "damper file".into(),
+            path: path.to_path_buf(),
+            cause: Box::new(e),
+        })
+        .at(|| at.to_string())?;
     let Value::Object(map) = value else {
-        bail!(
+        refuse!(
             "at `{at}`: damper file {} must hold a JSON object (canonical twin-tube names, or \
              {{\"model\": \"linear\", \"c_n_s_m\": …}})",
             path.display()
@@ -99,17 +100,18 @@ fn read_damper(files: &Files, path: &Path, at: &str) -> Result<DamperJson> {
     let d = match map.get("model") {
         None => {
             spec::twin_tube_of(&map)
-                .with_context(|| format!("at `{at}`: invalid damper file {}", path.display()))?;
+                .in_file("damper file", path)
+                .at(|| at.to_string())?;
             DamperJson::TwinTube(map)
         }
         Some(_) => {
             // the scenario format checks it
             let spec: qcar_core::scenario::DamperSpec =
-                serde_json::from_value(Value::Object(map.clone())).with_context(|| {
-                    format!("at `{at}`: invalid damper file {}", path.display())
-                })?;
+                serde_json::from_value(Value::Object(map.clone()))
+                    .in_file("damper file", path)
+                    .at(|| at.to_string())?;
             if matches!(spec, qcar_core::scenario::DamperSpec::File { .. }) {
-                bail!(
+                refuse!(
                     "at `{at}`: damper file {} names another file: give the damper itself",
                     path.display()
                 );
@@ -119,7 +121,11 @@ fn read_damper(files: &Files, path: &Path, at: &str) -> Result<DamperJson> {
             let mut spec = spec;
             let dir = path.parent().unwrap_or(Path::new("."));
             qcar_core::scenario::resolve_map(files, &mut spec, dir)
-                .with_context(|| format!("at `{at}`: damper file {}", path.display()))?;
+                .map_err(|e| qcar_core::Error::DamperFile {
+                    path: path.to_path_buf(),
+                    cause: Box::new(e),
+                })
+                .at(|| at.to_string())?;
             match serde_json::to_value(&spec)? {
                 Value::Object(m) if matches!(spec, DamperSpec::Map(_)) => DamperJson::Other(m),
                 _ => DamperJson::Other(map),
@@ -206,8 +212,7 @@ impl Study {
     pub fn load(env: &Env, path: &Path) -> Result<Self> {
         let file = spec::load(&env.files, path)?;
         let dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
-        Self::resolve(env, file, &dir)
-            .with_context(|| format!("invalid study file {}", path.display()))
+        Self::resolve(env, file, &dir).in_file("study file", path)
     }
 
     /// Resolves a parsed study whose relative paths resolve against `dir`.
@@ -233,7 +238,7 @@ impl Study {
         Self::check_column_names(&file, objective_names, &constraints)?;
         let batch_cases = file.optimiser.population.max(references.len()) * scenarios.len();
         if batch_cases + references.len() * scenarios.len() > crate::batch::spec::MAX_CASES {
-            bail!(
+            refuse!(
                 "at `optimiser.population`: {} candidates × {} scenarios is more cases than one \
                  batch may hold ({})",
                 file.optimiser.population,
@@ -272,7 +277,7 @@ impl Study {
                 .as_ref()
                 .is_some_and(|v| v.get("payload_kg").is_some())
         {
-            bail!(
+            refuse!(
                 "at `vehicle.payload_kg`: the study's `load_cases` set every scenario's payload: \
                  give the payloads in `load_cases` only"
             );
@@ -290,41 +295,44 @@ impl Study {
                         &full,
                         "scenario file",
                     )
-                    .with_context(|| format!("at `{at}.scenario`"))?;
-                    qcar_core::formats::json::parse(&text).with_context(|| {
-                        format!("at `{at}.scenario`: {} is not valid JSON", full.display())
+                    .at(|| format!("{at}.scenario"))?;
+                    qcar_core::formats::json::parse(&text).map_err(|e| {
+                        Error::NotJson {
+                            path: full.clone(),
+                            cause: Box::new(e.into()),
+                        }
+                        .at(format!("{at}.scenario"))
                     })?
                 }
                 v => v.clone(),
             };
             if !value.is_object() {
-                bail!("at `{at}.scenario`: a scenario must be a JSON object");
+                refuse!("at `{at}.scenario`: a scenario must be a JSON object");
             }
             for (path, v) in &s.set {
                 // the study's `vehicle` replaces the scenario's whole vehicle below, so a set
                 // inside it would be lost without a word
                 if file.vehicle.is_some() && (path == "vehicle" || path.starts_with("vehicle.")) {
-                    bail!(
+                    refuse!(
                         "at `{at}.set.{path}`: the study's `vehicle` replaces every scenario's \
                          vehicle, so this set would be lost; set the field in the study's \
                          `vehicle`, or remove the study's `vehicle` and give each scenario its own"
                     );
                 }
-                set_path(&mut value, path, v.clone())
-                    .with_context(|| format!("at `{at}.set.{path}`"))?;
+                set_path(&mut value, path, v.clone()).at(|| format!("{at}.set.{path}"))?;
             }
             if let Some(vehicle) = &file.vehicle {
-                set_path(&mut value, "vehicle", vehicle.clone()).context("at `vehicle`")?;
+                set_path(&mut value, "vehicle", vehicle.clone()).at(|| "vehicle".into())?;
             }
             let obj = value
                 .as_object_mut()
-                .ok_or_else(|| anyhow!("at `{at}.scenario`: not an object"))?;
+                .ok_or_else(|| Error::refused(format!("at `{at}.scenario`: not an object")))?;
             obj.remove("damper");
             let loads: Vec<Option<&spec::LoadCase>> = if file.load_cases.is_empty() {
                 vec![None]
             } else {
                 if value.pointer("/vehicle/payload_kg").is_some() {
-                    bail!(
+                    refuse!(
                         "at `{at}`: its vehicle has a `payload_kg`, and the study's `load_cases` \
                          set it: give the payloads in `load_cases` only"
                     );
@@ -340,10 +348,6 @@ impl Study {
                         format!("{}-{}", s.label, l.name)
                     }
                 };
-                let at_load = match load {
-                    None => String::new(),
-                    Some(l) => format!(" at load case `{}` ({} kg)", l.name, l.payload_kg),
-                };
                 if let Some(obj) = value.as_object_mut() {
                     obj.insert("name".into(), Value::from(label.clone()));
                 }
@@ -357,8 +361,11 @@ impl Study {
                 set_path(&mut with_base, "damper", base.scenario_value())?;
                 let parsed = qcar_core::scenario::parse_value(env, with_base, dir)
                     .and_then(|sc| qcar_core::session::validate(&sc).map(|()| sc))
-                    .with_context(|| {
-                        format!("at `{at}` (`{}`{at_load}, with the base damper)", s.label)
+                    .map_err(|e| Error::WithBase {
+                        at: at.clone(),
+                        run: s.label.clone(),
+                        load: load.map(|l| (l.name.clone(), l.payload_kg)),
+                        cause: Box::new(e.into()),
                     })?;
                 eusama.push(parsed.resolved.eusama.is_some());
                 scenarios.push(value);
@@ -388,12 +395,11 @@ impl Study {
                 sc.at_speed(f);
                 qcar_core::scenario::Scenario::from_file(env, sc, dir)
                     .and_then(|s| qcar_core::session::validate(&s).map(|()| s))
-                    .with_context(|| {
-                        format!(
-                            "at `release.speed_factors[{j}]`: run `{}` at {f} × its speed (the \
-                             release check, with the base damper)",
-                            runs[r].label
-                        )
+                    .map_err(|e| Error::ReleaseRun {
+                        index: j,
+                        run: runs[r].label.clone(),
+                        factor: f,
+                        cause: Box::new(e.into()),
                     })?;
             }
         }
@@ -413,13 +419,14 @@ impl Study {
                        name: String,
                        key: &str,
                        labels: Option<&[String]>,
-                       loads: Option<&[String]>| {
+                       loads: Option<&[String]>|
+         -> Result<Measure> {
             let metric = spec::numeric_metric(&format!("{at}.metric"), key)?;
             let idx = file.run_indices(labels, loads);
             if EUSAMA_ONLY.contains(&metric)
                 && let Some(&bad) = idx.iter().find(|&&k| !eusama[k])
             {
-                bail!(
+                refuse!(
                     "at `{at}`: `{key}` is a result of the EUSAMA rig, and scenario `{}` is a \
                      road: list the EUSAMA scenarios in `scenarios`",
                     file.scenarios[runs[bad].scenario].label
@@ -428,13 +435,13 @@ impl Study {
             if matches!(metric, Metric::PressureMin | Metric::PressureMax)
                 && !matches!(base, DamperJson::TwinTube(_))
             {
-                bail!("at `{at}`: `{key}` needs a twin-tube damper (a chamber pressure)");
+                refuse!("at `{at}`: `{key}` needs a twin-tube damper (a chamber pressure)");
             }
             if matches!(
                 metric,
                 Metric::HubForceXMin | Metric::ContactsMax | Metric::PhysicsStep
             ) {
-                bail!("at `{at}`: `{key}` is a result of the obstacle path, not used in a study");
+                refuse!("at `{at}`: `{key}` is a result of the obstacle path, not used in a study");
             }
             Ok(Measure {
                 name,
@@ -475,7 +482,7 @@ impl Study {
             }
         }
         if objectives.len() > spec::MAX_OBJECTIVES {
-            bail!(
+            refuse!(
                 "at `objectives`: {} objectives once `each` gives one per scenario: at most {}",
                 objectives.len(),
                 spec::MAX_OBJECTIVES
@@ -549,7 +556,7 @@ impl Study {
         ];
         for (n, at) in &names {
             if RESERVED.contains(&n.as_str()) {
-                bail!(
+                refuse!(
                     "at `{at}`: the name `{n}` is a column of the tables already ({}): choose \
                      another",
                     RESERVED.join(", ")
@@ -558,7 +565,7 @@ impl Study {
         }
         for (k, (n, at)) in names.iter().enumerate() {
             if let Some((_, first)) = names[..k].iter().find(|(m, _)| m == n) {
-                bail!(
+                refuse!(
                     "at `{at}`: the name `{n}` is also the name of `{first}` (a column of the \
                      tables; names may not repeat, ignoring case): give each a distinct `name`"
                 );
@@ -576,7 +583,7 @@ impl Study {
                 match base {
                     DamperJson::TwinTube(_) => {
                         if !spec::is_canonical(p) {
-                            bail!(
+                            refuse!(
                                 "at `{at}.params[{j}]`: unknown twin-tube parameter `{p}`; valid \
                                  names are: {}",
                                 damper::CANONICAL_NAMES.join(", ")
@@ -594,7 +601,7 @@ impl Study {
                                 .collect()
                         };
                         if !numeric.contains(&p.as_str()) {
-                            bail!(
+                            refuse!(
                                 "at `{at}.params[{j}]`: `{p}` is not a number of the base damper \
                                  (a `{}` damper); its numbers are: {}",
                                 m.get("model").and_then(Value::as_str).unwrap_or("?"),
@@ -608,7 +615,7 @@ impl Study {
                 let mut map = base.map().clone();
                 apply(base, &mut map, v, x);
                 if let Err(e) = check_damper(base, &map) {
-                    bail!(
+                    refuse!(
                         "at `{at}.{end}`: {} gives no valid damper (with the other parameters \
                          at the base's values): {e:#}",
                         damper::error::positive_value(x)
@@ -842,7 +849,7 @@ fn check_damper(base: &DamperJson, map: &Map<String, Value>) -> Result<()> {
                 DamperSpec::Map(m) => {
                     m.build()?;
                 }
-                DamperSpec::File { .. } => bail!("a damper file may not name another file"),
+                DamperSpec::File { .. } => refuse!("a damper file may not name another file"),
             }
             Ok(())
         }
