@@ -1,12 +1,11 @@
 //! # qcar
 //!
-//! The `qcar` command line and everything that writes results for people: logs, plots,
-//! batches, studies, fits and the paper's report. The models live in `qcar-damper` and
+//! Everything of the `qcar` command that writes results for people: runs into folders,
+//! plots, batches, studies, fits, FMUs and the paper's report. The models live in `qcar-damper` and
 //! `qcar-vehicle`; scenarios, one run and its metrics in `qcar-core`.
 //!
 //! | module | what |
 //! |---|---|
-//! | [`cli`] | the commands' clap arguments and everything that prints |
 //! | [`run_folder`] | one run of a scenario into a folder: its checks, MCAP log, metrics file and records (`qcar run` and every batch case) |
 //! | [`outputs`] | files written from a run's results (the EUSAMA curve) |
 //! | [`batch`] | batch files, running their cases, merging shards, the batch reports |
@@ -14,7 +13,14 @@
 //! | [`rig`] | the damper rig's report, timings and time series (`qcar rig`) |
 //! | [`paper`] | the paper's figures, claims and report (`qcar paper`) |
 //!
-//! Library modules return values and never print; [`cli`] prints.
+//! | [`tune`] | damper studies: the optimiser, load cases, the front, robustness, sensitivity, the release check (`qcar tune`) |
+//! | [`fv`], [`response`] | the CVP test and the frequency response (`qcar fv`, `qcar response`) |
+//! | [`fmu`] | a damper file packed as an FMI 2.0 Co-Simulation FMU (`qcar fmu`) |
+//! | [`error`] | the one error type of these modules |
+//!
+//! Library modules return values and never print, and return [`error::Error`]. The command
+//! line (its clap arguments, everything that prints, the signal handling, `anyhow`) is the
+//! binary's own code, `src/cli/`, on top of this library.
 //!
 //! ```
 //! use qcar_core::Env;
@@ -42,7 +48,6 @@
 
 pub mod batch;
 pub mod check;
-pub mod cli;
 pub mod error;
 pub mod fmu;
 pub mod fv;

@@ -1,5 +1,8 @@
-//! `qcar`: quarter-car suspension simulator with a physics-based twin-tube damper.
+//! `qcar`: quarter-car suspension simulator with a physics-based twin-tube damper. The
+//! command line ([`cli`]) on top of the `qcar` library.
+
+mod cli;
 
 fn main() -> std::process::ExitCode {
-    qcar::cli::main()
+    cli::main()
 }

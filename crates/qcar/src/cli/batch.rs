@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use anyhow::Result;
 
-use crate::batch::{self, Results, Shard, results::fail_if_any_failed};
+use qcar::batch::{self, Results, Shard, results::fail_if_any_failed};
 use qcar_core::formats::atomic;
 use qcar_core::formats::file_name::file_name;
 use qcar_core::metrics::keys::Metric;
@@ -73,7 +73,7 @@ pub fn run(env: &qcar_core::Env, args: &BatchArgs) -> Result<()> {
             let path = out.join(batch::results::shard_file_name(s));
             atomic::write_json(&env.files, &path, &res)
                 .map(|()| format!("shard results: {}", path.display()))
-                .map_err(crate::error::Error::from)
+                .map_err(qcar::error::Error::from)
         }
         None => batch::write_outputs(&env.files, &out, &res).map(|()| written_line(&out, &res)),
     };

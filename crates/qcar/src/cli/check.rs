@@ -7,7 +7,7 @@ use anyhow::Result;
 
 use qcar_core::Env;
 
-use crate::check::check_file;
+use qcar::check::check_file;
 
 /// Runs `qcar check`: validates every file — a scenario, or a batch file (`base` and
 /// `variants`), whose every case is built and validated — reports each, fails if any is

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use anyhow::{Result, bail};
 
 use super::rig::LawArg;
-use crate::fmu;
+use qcar::fmu;
 
 /// Arguments of `qcar fmu`.
 #[derive(Debug, Clone, clap::Args)]

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use anyhow::{Result, bail};
 
 use super::rig::LawArg;
-use crate::fv::{self, FvSettings, TestDamper};
+use qcar::fv::{self, FvSettings, TestDamper};
 
 /// What `--export` writes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]

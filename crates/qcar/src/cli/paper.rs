@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use anyhow::Result;
 
 use super::rig::LawArg;
-use crate::paper;
+use qcar::paper;
 
 /// Arguments of `qcar paper`.
 #[derive(Debug, Clone, clap::Args)]

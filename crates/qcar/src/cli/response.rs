@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Result, bail};
 
-use crate::response::{self, SweepDamper, SweepSettings};
+use qcar::response::{self, SweepDamper, SweepSettings};
 
 /// Arguments of `qcar response`.
 #[derive(Debug, Clone, clap::Args)]
@@ -58,12 +58,12 @@ pub fn run(env: &qcar_core::Env, args: &ResponseArgs) -> Result<()> {
     let law = base.resolved.solver.orifice_law;
     let dampers: Vec<SweepDamper> = if args.dampers.is_empty() {
         vec![SweepDamper {
-            label: crate::fv::labels(std::slice::from_ref(&args.scenario))[0].clone(),
+            label: qcar::fv::labels(std::slice::from_ref(&args.scenario))[0].clone(),
             source: format!("the damper of {}", args.scenario.display()),
             spec: base.resolved.damper.clone(),
         }]
     } else {
-        let labels = crate::fv::labels(&args.dampers);
+        let labels = qcar::fv::labels(&args.dampers);
         args.dampers
             .iter()
             .zip(labels)

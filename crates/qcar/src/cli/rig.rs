@@ -8,7 +8,7 @@ use damper::OrificeLaw;
 use damper::ode::Method;
 use damper::rig::{DEFAULT_SAMPLES_PER_CYCLE, MIN_WINDOW_SAMPLES, RigSettings};
 
-use crate::rig::{self, RigDamper, RigReport};
+use qcar::rig::{self, RigDamper, RigReport};
 use qcar_core::formats::stroke_csv;
 use qcar_core::scenario::DamperSpec;
 
@@ -223,7 +223,7 @@ fn settings(env: &qcar_core::Env, args: &RigArgs) -> Result<RigSettings> {
             bail!("--cycles 0: at least one cycle is needed");
         }
         // the amplitude `qcar fv` allows: 0.1 mm (a stroke a dyno can impose) to 1 m
-        let min = crate::fv::MIN_AMPLITUDE_M;
+        let min = qcar::fv::MIN_AMPLITUDE_M;
         if !(a.is_finite() && (min..=1.0).contains(&a)) {
             return Err(damper::InvalidValue::new(
                 "--amplitude",
@@ -235,7 +235,7 @@ fn settings(env: &qcar_core::Env, args: &RigArgs) -> Result<RigSettings> {
         // the run's duration is cycles / f: a frequency that makes it infinite is the
         // frequency's error, not the duration's
         let max = damper::rig::MAX_DURATION_S;
-        let max_f = crate::fv::MAX_FREQUENCY_HZ;
+        let max_f = qcar::fv::MAX_FREQUENCY_HZ;
         // the most cycles a run of at most `max` s holds at the highest frequency
         if f64::from(args.cycles) > max * max_f {
             bail!(

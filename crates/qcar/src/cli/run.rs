@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 
-use crate::run_folder::{RunError, RunFolder, ScenarioRecord, run_into};
+use qcar::run_folder::{RunError, RunFolder, ScenarioRecord, run_into};
 use qcar_core::Env;
 use qcar_core::formats::file_name::file_name;
 use qcar_core::metrics::eusama;

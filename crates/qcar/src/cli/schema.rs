@@ -23,12 +23,12 @@ pub fn run(format: Format) -> Result<()> {
     let schema = match format {
         Format::Scenario => scenario_schema(),
         Format::Fit => schemars::schema_for!(qcar_fit::spec::FitFile),
-        Format::Tune => schemars::schema_for!(crate::tune::spec::StudyFile),
+        Format::Tune => schemars::schema_for!(qcar::tune::spec::StudyFile),
         Format::Batch => {
             // the batch file is read by hand (`batch::spec`), so its schema is written here
             outln!(
                 "{}",
-                serde_json::to_string_pretty(&crate::batch::spec::batch_schema())?
+                serde_json::to_string_pretty(&qcar::batch::spec::batch_schema())?
             );
             return Ok(());
         }

@@ -9,7 +9,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 
-use crate::tune::{self, Asked, Ended, GenerationLog, State, Study, report};
+use qcar::tune::{self, Asked, Ended, GenerationLog, State, Study, report};
 use qcar_core::formats::file_name::file_name;
 
 /// Arguments of `qcar tune`.
@@ -70,7 +70,7 @@ pub fn run(env: &Env, args: &TuneArgs) -> Result<()> {
         );
     }
     // the folder must take files, and no output may be an input, before anything runs
-    crate::batch::report::check_writable(&env.files, &out, false)?;
+    qcar::batch::report::check_writable(&env.files, &out, false)?;
     tune::check_outputs(&env.files, &out)?;
     // one study process per folder at a time (released when the process ends, however)
     let _lock = lock(&out)?;
@@ -115,7 +115,7 @@ fn seeds_run(env: &Env, study: &Study, args: &TuneArgs, out: &Path, seeds: &[u64
             anyhow::bail!("--seeds: seed {s} is listed twice");
         }
     }
-    crate::batch::report::check_writable(&env.files, out, false)?;
+    qcar::batch::report::check_writable(&env.files, out, false)?;
     if out.join(tune::STATE_FILE).exists() {
         anyhow::bail!(
             "--seeds: {} holds a study of its own ({}): the seeds go into seed-N folders of \
@@ -131,7 +131,7 @@ fn seeds_run(env: &Env, study: &Study, args: &TuneArgs, out: &Path, seeds: &[u64
         file.optimiser.seed = seed;
         let s = Study::resolve(env, file, &study.dir)?;
         let sub = out.join(format!("seed-{seed}"));
-        crate::batch::report::check_writable(&env.files, &sub, false)?;
+        qcar::batch::report::check_writable(&env.files, &sub, false)?;
         tune::check_outputs(&env.files, &sub)?;
         let started = sub.join(tune::STATE_FILE).exists();
         if started && !args.resume {
