@@ -10,8 +10,8 @@
 //!
 //! As in `qcar-core`, a cause is a field of its variant (`cause`) printed in the message,
 //! never also its [`source`](std::error::Error::source): an error chain (`{:#}` in the
-//! binary's `error:` line) prints each cause once. Only the command line
-//! ([`crate::cli`]) turns these into `anyhow` errors.
+//! binary's `error:` line) prints each cause once. Only the binary's command line
+//! (`src/cli/`, not part of this library) turns these into `anyhow` errors.
 
 use std::io;
 use std::path::PathBuf;
@@ -292,8 +292,8 @@ pub enum Error {
         /// The zip writer's error.
         cause: zip::result::ZipError,
     },
-    /// The operating system's error where no file is named (the option or field that
-    /// names it is the place: [`Error::Arg`]).
+    /// The operating system's error as it is, its message the whole message (a refused
+    /// output that names the file itself; with [`Error::Arg`], the option that names it).
     #[error("{}", chain(.0))]
     System(io::Error),
     /// The path of the running `qcar` executable could not be found.
@@ -322,8 +322,13 @@ impl Error {
         }
     }
 
-    /// This error as the content of the file `path` ([`Error::InvalidFile`]).
+    /// This error as the content of the file `path` ([`Error::InvalidFile`]); a stopped
+    /// computation ([`Error::is_interrupted`]) is returned as it is, not as an invalid file
+    /// (as [`qcar_core::Error::in_file`] does).
     pub fn in_file(self, what: &'static str, path: impl Into<PathBuf>) -> Self {
+        if self.is_interrupted() {
+            return self;
+        }
         Self::InvalidFile {
             what,
             path: path.into(),
@@ -365,23 +370,41 @@ impl Error {
         }
     }
 
-    /// The core's error, when this is one (or one placed at a field, in a file or a case).
-    pub fn core(&self) -> Option<&qcar_core::Error> {
+    /// The error this one wraps as its cause (the variants that place an error: at a field,
+    /// in a file, a case, a run), if any.
+    pub fn cause(&self) -> Option<&Error> {
         match self {
-            Self::Core(e) => Some(e),
             Self::At { cause, .. }
             | Self::InvalidFile { cause, .. }
             | Self::NotA { cause, .. }
+            | Self::NotJson { cause, .. }
+            | Self::CannotSet { cause, .. }
             | Self::Case { cause, .. }
-            | Self::Arg { cause, .. } => cause.core(),
+            | Self::PaperCase { cause, .. }
+            | Self::Arg { cause, .. }
+            | Self::WithBase { cause, .. }
+            | Self::ReleaseRun { cause, .. }
+            | Self::NoMergedResults { cause, .. }
+            | Self::Generation { cause, .. }
+            | Self::WriteFile { cause, .. }
+            | Self::OutputsNotWritten { cause, .. } => Some(cause),
+            Self::FvDamper(cause) => Some(cause),
             _ => None,
         }
     }
 
-    /// Whether this is a computation stopped by its cancellation flag
+    /// The core's error, when this is one or wraps one as its cause, at any depth.
+    pub fn core(&self) -> Option<&qcar_core::Error> {
+        match self {
+            Self::Core(e) => Some(e),
+            other => other.cause().and_then(Error::core),
+        }
+    }
+
+    /// Whether this is, or wraps, a computation stopped by its cancellation flag
     /// ([`qcar_core::Error::Interrupted`]), not a failed one.
     pub fn is_interrupted(&self) -> bool {
-        matches!(self, Self::Core(e) if e.is_interrupted())
+        self.core().is_some_and(qcar_core::Error::is_interrupted)
     }
 }
 
@@ -480,10 +503,12 @@ mod tests {
         cancel.cancel();
         let e = Error::from(qcar_core::Error::interrupted(&cancel, "while checking")).in_case("a");
         assert!(e.core().is_some_and(qcar_core::Error::is_interrupted));
-        assert!(
-            !e.is_interrupted(),
-            "only the core's own error is the interruption"
-        );
+        assert!(e.is_interrupted(), "an interruption in a case is one");
+        // a stopped computation is not an invalid file
+        assert!(matches!(
+            e.in_file("study file", "s.json"),
+            Error::Case { .. }
+        ));
         let io = Error::io("write", "x.csv", io::Error::other("disk full"));
         assert_eq!(io.to_string(), "cannot write x.csv: disk full");
         assert!(io.core().is_none());

@@ -1,26 +1,33 @@
 //! # qcar
 //!
-//! Everything of the `qcar` command that writes results for people: runs into folders,
-//! plots, batches, studies, fits, FMUs and the paper's report. The models live in `qcar-damper` and
-//! `qcar-vehicle`; scenarios, one run and its metrics in `qcar-core`.
+//! Everything of the `qcar` command that writes results for people, as a library: runs into
+//! folders, time histories, batches, studies, the CVP test and the frequency response, FMUs,
+//! the rig's and the paper's reports. The models live in `qcar-damper` and `qcar-vehicle`;
+//! scenarios, one run and its metrics in `qcar-core`; the logs, the plots and the fit in
+//! `qcar-log`, `qcar-plot` and `qcar-fit`.
 //!
 //! | module | what |
 //! |---|---|
 //! | [`run_folder`] | one run of a scenario into a folder: its checks, MCAP log, metrics file and records (`qcar run` and every batch case) |
 //! | [`outputs`] | files written from a run's results (the EUSAMA curve) |
+//! | [`timeseries`], [`series_csv`] | a run's time histories: the figure (`--plot`) and the CSV file (`--csv`) |
 //! | [`batch`] | batch files, running their cases, merging shards, the batch reports |
-//! | [`check`] | validating scenario and batch files without running them (`qcar check`) |
+//! | [`check`] | validating scenario, batch, study and fit files without running them (`qcar check`) |
 //! | [`rig`] | the damper rig's report, timings and time series (`qcar rig`) |
 //! | [`paper`] | the paper's figures, claims and report (`qcar paper`) |
-//!
 //! | [`tune`] | damper studies: the optimiser, load cases, the front, robustness, sensitivity, the release check (`qcar tune`) |
 //! | [`fv`], [`response`] | the CVP test and the frequency response (`qcar fv`, `qcar response`) |
 //! | [`fmu`] | a damper file packed as an FMI 2.0 Co-Simulation FMU (`qcar fmu`) |
-//! | [`error`] | the one error type of these modules |
+//! | [`error`] | the one error type of these modules, [`error::Error`] |
 //!
-//! Library modules return values and never print, and return [`error::Error`]. The command
-//! line (its clap arguments, everything that prints, the signal handling, `anyhow`) is the
-//! binary's own code, `src/cli/`, on top of this library.
+//! Library modules return values and never print (a batch's notes are
+//! [`batch::BatchRun::notices`]). They fail with [`error::Error`], or with one of its
+//! variants' types where a caller keeps the error as a value (the run into a folder's
+//! [`run_folder::RunError`], which holds its metrics; a merge's, a curve's, a CSV's error).
+//! The command line (clap's arguments, everything that prints, the signal handling, `anyhow`)
+//! is the binary's own code, `src/cli/`, on top of this library; the crate's
+//! `[dependencies]` still list clap, indicatif, signal-hook and anyhow for it (cargo has no
+//! dependencies of a binary alone), but no library module uses them.
 //!
 //! ```
 //! use qcar_core::Env;

@@ -29,5 +29,5 @@ pub mod spec;
 pub use merge::merge_results;
 pub use report::write_outputs;
 pub use results::{Ordered, Results, Row};
-pub use run::{CaseOutputs, run_batch, run_cases};
+pub use run::{BatchRun, CaseOutputs, run_batch, run_cases};
 pub use spec::{Batch, Case, InvalidCase, Shard, ShardError, load, parse};

@@ -6,8 +6,8 @@
 //! Readable up to [`MAX_OVERLAY_CASES`] cases a group; a batch draws at most
 //! [`MAX_OVERLAY_GROUPS`] groups (each case's decimated series is held until the batch
 //! ends: bounded memory). A group above the limit, or a batch with too many groups, is skipped
-//! with a note on stderr; a batch run as shards draws none (`qcar merge` has no time
-//! series).
+//! with a [`Notice`] (which `qcar batch` prints on stderr); a batch run as shards draws none
+//! (`qcar merge` has no time series).
 
 use std::path::Path;
 
@@ -22,6 +22,25 @@ pub const MAX_OVERLAY_CASES: usize = 8;
 /// Most overlays of one batch.
 pub const MAX_OVERLAY_GROUPS: usize = 12;
 
+/// What the overlays tell the user without failing the batch: a group not drawn, a figure
+/// that could not be written. Displayed with its `note: ` or `warning: ` prefix.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Notice {
+    /// Something left out by design (too many cases or groups to draw readably).
+    Note(String),
+    /// Something that failed (a figure that could not be written).
+    Warning(String),
+}
+
+impl std::fmt::Display for Notice {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Note(t) => write!(f, "note: {t}"),
+            Self::Warning(t) => write!(f, "warning: {t}"),
+        }
+    }
+}
+
 /// Which cases are overlaid, in which groups.
 #[derive(Debug, Clone)]
 pub struct Plan {
@@ -32,10 +51,11 @@ pub struct Plan {
 }
 
 /// The overlays of `cases` (`whole`: the batch's every case runs here, not a shard), `None`
-/// when none is drawn; a skipped group is noted on stderr.
-pub fn plan(cases: &[&Case], whole: bool) -> Option<Plan> {
+/// when none is drawn, and a note for each group skipped.
+pub fn plan(cases: &[&Case], whole: bool) -> (Option<Plan>, Vec<Notice>) {
+    let mut notes = Vec::new();
     if !whole || cases.is_empty() {
-        return None;
+        return (None, notes);
     }
     let mut groups: Vec<(String, Vec<usize>)> = Vec::new();
     for c in cases {
@@ -48,20 +68,20 @@ pub fn plan(cases: &[&Case], whole: bool) -> Option<Plan> {
         .into_iter()
         .partition(|(_, m)| m.len() <= MAX_OVERLAY_CASES);
     for (g, m) in &large {
-        eprintln!(
-            "note: no timeseries overlay for {}: {} cases, above the {MAX_OVERLAY_CASES} an \
-             overlay shows readably (each case's own run has its metrics)",
+        notes.push(Notice::Note(format!(
+            "no timeseries overlay for {}: {} cases, above the {MAX_OVERLAY_CASES} an overlay \
+             shows readably (each case's own run has its metrics)",
             group_text(g),
             m.len()
-        );
+        )));
     }
     if small.len() > MAX_OVERLAY_GROUPS {
-        eprintln!(
-            "note: no timeseries overlays: {} groups of cases, above the {MAX_OVERLAY_GROUPS} a \
-             batch draws",
+        notes.push(Notice::Note(format!(
+            "no timeseries overlays: {} groups of cases, above the {MAX_OVERLAY_GROUPS} a batch \
+             draws",
             small.len()
-        );
-        return None;
+        )));
+        return (None, notes);
     }
     let max = cases.iter().map(|c| c.index).max().unwrap_or(0);
     let mut keep = vec![false; max + 1];
@@ -70,10 +90,11 @@ pub fn plan(cases: &[&Case], whole: bool) -> Option<Plan> {
             keep[i] = true;
         }
     }
-    (!small.is_empty()).then_some(Plan {
+    let plan = (!small.is_empty()).then_some(Plan {
         keep,
         groups: small,
-    })
+    });
+    (plan, notes)
 }
 
 fn group_text(g: &str) -> String {
@@ -85,15 +106,16 @@ fn group_text(g: &str) -> String {
 }
 
 /// Writes the overlay of each planned group from the kept `series` (the cases that ran;
-/// a failed case is left out) into `out`; a figure that cannot be written is noted on stderr
-/// (the batch's results do not depend on it).
+/// a failed case is left out) into `out`; a figure that cannot be written is a warning
+/// returned (the batch's results do not depend on it).
 pub fn write(
     env: &Env,
     out: &Path,
     cases: &[&Case],
     plan: &Plan,
     series: Vec<(usize, TimeSeries)>,
-) {
+) -> Vec<Notice> {
+    let mut warnings = Vec::new();
     let mut used: Vec<String> = Vec::new();
     for (group, members) in &plan.groups {
         let runs: Vec<(String, &TimeSeries)> = members
@@ -131,7 +153,10 @@ pub fn write(
         used.push(name.clone());
         let charts = crate::timeseries::charts(&runs);
         if let Err(e) = crate::timeseries::write_named(&env.files, out, &name, &charts) {
-            eprintln!("warning: cannot write the overlay {name}: {e}");
+            warnings.push(Notice::Warning(format!(
+                "cannot write the overlay {name}: {e}"
+            )));
         }
     }
+    warnings
 }

@@ -150,7 +150,7 @@ pub fn run_cases(
 
 /// Runs the cases of `batch` (only those of `shard`, if given) with [`run_cases`], each into
 /// `<out>/cases/<case>/` (`metrics.json`, `scenario.json`, with `mcap` its MCAP log), and
-/// returns the results. The batch outputs are [`super::write_outputs`]'s (or, for a shard,
+/// returns the results with the notes of the overlays ([`BatchRun`]). The batch outputs are [`super::write_outputs`]'s (or, for a shard,
 /// its results file).
 pub fn run_batch(
     env: &Env,
@@ -159,7 +159,7 @@ pub fn run_batch(
     shard: Option<Shard>,
     mcap: bool,
     case_done: &(dyn Fn() + Sync),
-) -> Result<Results> {
+) -> Result<BatchRun> {
     let cases: Vec<&Case> = batch
         .cases
         .iter()
@@ -167,7 +167,7 @@ pub fn run_batch(
         .collect();
     // the overlays of the cases' time histories: a whole batch only (a shard's cases are
     // overlaid by no one), groups of at most MAX_OVERLAY_CASES, at most MAX_OVERLAY_GROUPS
-    let plan = super::overlay::plan(&cases, shard.is_none());
+    let (plan, mut notices) = super::overlay::plan(&cases, shard.is_none());
     let kept = std::sync::Mutex::new(Vec::new());
     let outputs = CaseOutputs {
         out,
@@ -181,9 +181,9 @@ pub fn run_batch(
     let results = run_cases(env, &cases, Some(outputs), case_done);
     if let Some(p) = &plan {
         let series = kept.into_inner().unwrap_or_default();
-        super::overlay::write(env, out, &cases, p, series);
+        notices.extend(super::overlay::write(env, out, &cases, p, series));
     }
-    Ok(Results {
+    let results = Results {
         batch: batch.name.clone(),
         description: batch.description.clone(),
         columns: batch.columns.clone(),
@@ -191,7 +191,18 @@ pub fn run_batch(
         shard,
         cases_digest: shard.map(|_| batch.cases_digest()),
         results: cases.iter().zip(&results).map(|(c, r)| row(c, r)).collect(),
-    })
+    };
+    Ok(BatchRun { results, notices })
+}
+
+/// What [`run_batch`] returns: the results, and what the user is told beside them (the
+/// overlays not drawn or not written).
+#[derive(Debug, Clone)]
+pub struct BatchRun {
+    /// The results of the cases run.
+    pub results: Results,
+    /// The notes and warnings, in the order they arose.
+    pub notices: Vec<super::overlay::Notice>,
 }
 
 /// A case's folder, `<out>/cases/<case>`, and `<out>/cases` must be folders, not symbolic

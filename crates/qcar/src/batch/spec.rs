@@ -344,11 +344,7 @@ pub fn load(env: &Env, path: &Path) -> Result<Batch> {
     let text = qcar_core::formats::input::read_json_text(&env.files, path, "batch file")?;
     parse(env, &text, path.parent().unwrap_or(Path::new("."))).map_err(|e| {
         // a stopped validation says so, not that the file is invalid
-        if e.is_interrupted() {
-            e
-        } else {
-            e.in_file("batch file", path)
-        }
+        e.in_file("batch file", path)
     })
 }
 

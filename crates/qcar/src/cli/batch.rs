@@ -66,7 +66,13 @@ pub fn run(env: &qcar_core::Env, args: &BatchArgs) -> Result<()> {
     );
     let res = batch::run_batch(env, &batch, &out, args.shard, args.mcap, &|| pb.inc(1));
     pb.finish_and_clear();
-    let res = res?;
+    let batch::BatchRun {
+        results: res,
+        notices,
+    } = res?;
+    for n in &notices {
+        eprintln!("{n}");
+    }
     // the results files first, then what is printed (stdout may be a closed pipe)
     let written = match args.shard {
         Some(s) => {
