@@ -2,7 +2,7 @@
 CARGO ?= cargo
 OUT ?= out
 
-.PHONY: run paper fit fmu tune lint-diffsol bench-tune bench-response curves test test-viewers test-viewers-rerun test-viewers-foxglove viewer-figures test-foxglove-if-available lint fmt bench bench-criterion bench-system bench-cvode build clean
+.PHONY: error-corpus run paper fit fmu tune lint-diffsol bench-tune bench-response curves test test-viewers test-viewers-rerun test-viewers-foxglove viewer-figures test-foxglove-if-available lint fmt bench bench-criterion bench-system bench-cvode build clean
 
 ## run: the main job: the hard-vs-soft batch (twin-tube tunings and linear equivalents on the
 ## ISO class C road, the speed bump and the EUSAMA rig); prints its summary table
@@ -82,6 +82,15 @@ bench-tune:
 	@rm -rf $(OUT)/bench_tune_seeds
 	@target/release/qcar tune scenarios/tune_golden_car.json --seeds 1,2,3 \
 	  --out $(OUT)/bench_tune_seeds 2> /dev/null | tail -2
+
+## error-corpus: every error message, help text and exit code of `qcar` (448 cases:
+## tools/error_corpus/) of the binary OLD and of the working tree's release build compared;
+## prints the cases that differ (docs/reliability.md, Error messages). OLD: e.g. a copy of
+## target/release/qcar built before a change
+error-corpus:
+	@if [ -z "$(OLD)" ]; then echo "usage: make error-corpus OLD=path/to/older/qcar" >&2; exit 2; fi
+	$(CARGO) build --release -p qcar
+	tools/error_corpus/compare.sh "$(OLD)" target/release/qcar
 
 build:
 	$(CARGO) build --release --workspace
