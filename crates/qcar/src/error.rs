@@ -18,12 +18,13 @@ use std::path::PathBuf;
 
 use qcar_core::error::chain;
 
-use crate::batch::merge::MergeError;
-use crate::batch::{InvalidCase, ShardError};
+use crate::batch::invalid_case::InvalidCase;
+use crate::batch::merge_error::MergeError;
+use crate::batch::shard::ShardError;
 use crate::outputs::CurveError;
 use crate::run_folder::{FolderError, RunError};
 use crate::series_csv::SeriesCsvError;
-use crate::tune::evaluate::MeasureError;
+use crate::tune::measure_error::MeasureError;
 use crate::tune::nsga2::Nsga2Error;
 
 /// The result of a `qcar` library call.

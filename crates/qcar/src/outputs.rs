@@ -159,12 +159,11 @@ fn curve_charts(e: &Eusama) -> Vec<Chart> {
 }
 
 /// The text of a CSV table written into memory.
-pub(crate) fn csv_text(w: csv::Writer<Vec<u8>>) -> Result<String, crate::error::Error> {
+pub(crate) fn csv_text(w: csv::Writer<Vec<u8>>) -> Result<String, csv::Error> {
     let bytes = w
         .into_inner()
         .map_err(|e| csv::Error::from(e.into_error()))?;
     // the rows are Rust strings: the bytes are UTF-8
-    String::from_utf8(bytes).map_err(|e| {
-        csv::Error::from(std::io::Error::new(std::io::ErrorKind::InvalidData, e)).into()
-    })
+    String::from_utf8(bytes)
+        .map_err(|e| csv::Error::from(std::io::Error::new(std::io::ErrorKind::InvalidData, e)))
 }

@@ -19,11 +19,14 @@
 //! | [`merge`] | joining shard results |
 //! | [`report`] | `results.csv`, `summary.md`, the trade-off plot |
 
+pub mod invalid_case;
 pub mod merge;
+pub mod merge_error;
 pub mod overlay;
 pub mod report;
 pub mod results;
 pub mod run;
+pub mod shard;
 pub mod spec;
 
 pub use merge::merge_results;

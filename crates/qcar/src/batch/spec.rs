@@ -3,10 +3,9 @@
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::str::FromStr;
 
 use crate::error::{Error, Place, Result, refuse};
-use serde::{Deserialize, Serialize};
+use serde::Deserialize;
 use serde_json::{Map, Value};
 
 use qcar_core::Env;
@@ -17,10 +16,8 @@ use qcar_core::formats::json_path::{parse_path, set_path};
 use qcar_core::scenario::ScenarioFile;
 use rayon::prelude::*;
 
-/// Most slices a batch may be cut into (100 000, the most completions of a Kubernetes
-/// indexed job; Slurm's default `MaxArraySize` is 1001): `qcar merge` keeps one entry per
-/// shard.
-pub const MAX_SHARDS: usize = 100_000;
+pub use super::invalid_case::InvalidCase;
+pub use super::shard::{MAX_SHARDS, Shard, ShardError};
 
 /// Most cases a batch may hold (100 000): the cross product is counted (with overflow
 /// checks) before it is expanded, so a batch of 10¹² cases is refused at once, not after
@@ -31,116 +28,6 @@ pub const MAX_CASES: usize = 100_000;
 /// is the base scenario with its values set, so a large base (an inline measured road)
 /// allows fewer cases.
 pub const MAX_CASES_JSON_BYTES: usize = 256 << 20;
-
-/// A slice of a batch: the cases whose index `i` has `i % count == index`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub struct Shard {
-    /// Which slice, 0-based (`0 ≤ index < count`).
-    pub index: usize,
-    /// Number of slices (1 ≤ count ≤ [`MAX_SHARDS`]).
-    pub count: usize,
-}
-
-/// A shard that is not one of a batch's slices: what was given and what is allowed.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-pub enum ShardError {
-    /// A count of slices outside 1 to [`MAX_SHARDS`].
-    #[error("shard count {count}: allowed is 1 to {MAX_SHARDS} shards")]
-    Count {
-        /// The count given.
-        count: usize,
-    },
-    /// An index that is not below the count.
-    #[error(
-        "shard index {index} of {count} shards: allowed is 0 to {} (0-based)",
-        count.saturating_sub(1)
-    )]
-    Index {
-        /// The index given.
-        index: usize,
-        /// The count given (at least 1).
-        count: usize,
-    },
-    /// Text that is not `I/N` with `0 ≤ I < N ≤ MAX_SHARDS` (`--shard`).
-    #[error(
-        "`{text}`: give I/N with 0 <= I < N <= {MAX_SHARDS}, e.g. 0/4 … 3/4 (0-based, as \
-         $SLURM_ARRAY_TASK_ID with --array=0-3 or $JOB_COMPLETION_INDEX)"
-    )]
-    Syntax {
-        /// The text given.
-        text: String,
-    },
-}
-
-impl Shard {
-    /// Checks `1 ≤ count ≤ MAX_SHARDS` and `index < count` (for shards read from a file;
-    /// parsing `I/N` checks the same). The error says what is allowed.
-    pub fn validate(&self) -> Result<(), ShardError> {
-        if self.count == 0 || self.count > MAX_SHARDS {
-            return Err(ShardError::Count { count: self.count });
-        }
-        if self.index >= self.count {
-            return Err(ShardError::Index {
-                index: self.index,
-                count: self.count,
-            });
-        }
-        Ok(())
-    }
-}
-
-impl FromStr for Shard {
-    type Err = ShardError;
-
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        let bad = || ShardError::Syntax { text: s.into() };
-        let (i, n) = s.split_once('/').ok_or_else(bad)?;
-        let index: usize = i.trim().parse().map_err(|_| bad())?;
-        let count: usize = n.trim().parse().map_err(|_| bad())?;
-        let shard = Self { index, count };
-        shard.validate().map_err(|_| bad())?;
-        Ok(shard)
-    }
-}
-
-/// Why a case of a batch cannot run: its scenario's error when the batch was read, the core's
-/// with its type ([`InvalidCase::error`]), shared by the case's clones. Displayed as that
-/// error (whose message holds its causes; it is not also this error's `source`, so an error
-/// chain prints it once); two compare equal when their messages do.
-#[derive(Debug, Clone)]
-pub struct InvalidCase(std::sync::Arc<qcar_core::Error>);
-
-impl InvalidCase {
-    /// The case's error.
-    pub fn new(e: qcar_core::Error) -> Self {
-        Self(std::sync::Arc::new(e))
-    }
-
-    /// The scenario's error, typed.
-    pub fn error(&self) -> &qcar_core::Error {
-        &self.0
-    }
-
-    /// The state of a case between its expansion and its check (never seen by a caller of
-    /// [`parse`], which checks every case).
-    fn not_checked() -> Self {
-        Self::new(qcar_core::Error::message("not checked"))
-    }
-}
-
-impl std::fmt::Display for InvalidCase {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{}", self.0)
-    }
-}
-
-impl std::error::Error for InvalidCase {}
-
-impl PartialEq for InvalidCase {
-    fn eq(&self, other: &Self) -> bool {
-        std::sync::Arc::ptr_eq(&self.0, &other.0) || self.to_string() == other.to_string()
-    }
-}
 
 /// One case of a batch: the base scenario with the case's values set, validated when the
 /// batch was read.

@@ -24,6 +24,7 @@
 pub mod accuracy;
 pub mod evaluate;
 pub mod front;
+pub mod measure_error;
 pub mod nsga2;
 pub mod release;
 pub mod report;
