@@ -200,6 +200,9 @@ test-viewers-foxglove:
 lint:
 	$(CARGO) fmt --all -- --check
 	$(CARGO) clippy --profile test --workspace --all-targets -- -D warnings
+	@# the binary's module (cli/) first: its pages take the library's place in target/doc/qcar
+	@# (one name), which the workspace's documentation below writes again
+	RUSTDOCFLAGS="-D warnings" $(CARGO) doc --profile test -p qcar --bin qcar --no-deps
 	RUSTDOCFLAGS="-D warnings" $(CARGO) doc --profile test --workspace --no-deps
 
 ## lint-diffsol: clippy on the damper crate with diffsol's methods (the adapter

@@ -49,7 +49,7 @@ PY
 }
 phase fmt cargo fmt --all -- --check
 phase clippy cargo clippy --profile test --workspace --all-targets -- -D warnings
-phase doc env RUSTDOCFLAGS="-D warnings" cargo doc --profile test --workspace --no-deps
+phase doc env RUSTDOCFLAGS="-D warnings" sh -c 'cargo doc --profile test -p qcar --bin qcar --no-deps && cargo doc --profile test --workspace --no-deps'
 phase test-build cargo test --workspace --exclude qcar-bench --lib --bins --tests --examples --all-features --no-run
 phase tests cargo test --workspace --exclude qcar-bench --lib --bins --tests --examples --all-features
 phase doc-tests cargo test --workspace --exclude qcar-bench --doc --all-features
