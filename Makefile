@@ -95,13 +95,19 @@ error-corpus:
 build:
 	$(CARGO) build --release --workspace
 
-## test: everything CI runs: the test suite and the lints. The criterion benchmarks (11 % of
-## the test build's compile time, measured with `cargo test --timings`) and the report
-## generators of crates/bench are left out of the test build: `make lint` type-checks them with
-## clippy and `make bench-criterion` runs them.
-test: lint
-	$(CARGO) test --workspace --exclude qcar-bench --lib --bins --tests --examples --all-features
-	$(CARGO) test --workspace --exclude qcar-bench --doc --all-features
+## test: everything CI runs: the format check, the test suite and the lints of `make lint`.
+## The lints run inside the test build (tools/lint_in_build.sh as cargo's workspace wrapper:
+## clippy's driver with `-D warnings` compiles each of our crates, all targets and features,
+## and rustdoc with `-D warnings` documents its libraries and binaries against the dependencies
+## the build compiled), so that the dependencies are compiled once instead of also checked for
+## clippy and rustdoc (docs/build.md). The criterion benchmarks and the report generators of
+## crates/bench are compiled and linted, not run: `make bench-criterion` and `make bench` run them.
+LINTED = RUSTC_WORKSPACE_WRAPPER=$(CURDIR)/tools/lint_in_build.sh
+test:
+	$(CARGO) fmt --all -- --check
+	$(LINTED) $(CARGO) test --workspace --all-targets --all-features --no-run
+	$(LINTED) $(CARGO) test --workspace --lib --bins --tests --examples --all-features
+	$(LINTED) $(CARGO) test --workspace --doc --all-features
 	@$(MAKE) --no-print-directory test-foxglove-if-available
 
 ## test-foxglove-if-available: the Foxglove check, after the cargo tests of `make test` (CI:

@@ -4,7 +4,8 @@
 #
 #   tools/ci_phases.sh [DIR]     # DIR: where the clone goes (default: a new temporary folder)
 #
-# It clones HEAD into DIR, then runs the phases one after another with every rustc timed by
+# It clones HEAD into DIR, then runs the phases of `make test` one after another (the lints
+# inside the test build: tools/lint_in_build.sh) with every rustc timed by
 # /usr/bin/time (this script is its own RUSTC_WRAPPER), and prints per phase its wall and CPU
 # time and the rustc CPU of its ten most expensive crates. Run it on a quiet machine, in the
 # foreground.
@@ -48,9 +49,8 @@ print(f"== {sys.argv[3]}: wall {float(wall):.0f} s, CPU {float(user) + float(sys
 PY
 }
 phase fmt cargo fmt --all -- --check
-phase clippy cargo clippy --profile test --workspace --all-targets -- -D warnings
-phase doc env RUSTDOCFLAGS="-D warnings" sh -c 'cargo doc --profile test -p qcar --bin qcar --no-deps && cargo doc --profile test --workspace --no-deps'
-phase test-build cargo test --workspace --exclude qcar-bench --lib --bins --tests --examples --all-features --no-run
-phase tests cargo test --workspace --exclude qcar-bench --lib --bins --tests --examples --all-features
-phase doc-tests cargo test --workspace --exclude qcar-bench --doc --all-features
+linted="RUSTC_WORKSPACE_WRAPPER=$dir/tools/lint_in_build.sh"
+phase test-build env "$linted" cargo test --workspace --all-targets --all-features --no-run
+phase tests env "$linted" cargo test --workspace --lib --bins --tests --examples --all-features
+phase doc-tests env "$linted" cargo test --workspace --doc --all-features
 echo "logs: $(cd "$dir/.." && pwd)/{out,rustc,time}-*"
