@@ -13,6 +13,11 @@
 # (docs/build.md, "The lints inside the test build"). Dependencies are not passed through this
 # script (cargo calls it for the workspace's members only).
 #
+# Cargo fingerprints the wrapper's path, not its content: after editing this script, `cargo
+# clean` (or touch the sources) before relying on a local `make test`; a fresh clone is not
+# affected. `make test` lints with every feature on; code only compiled without a feature
+# (one match arm in crates/damper/src/ode/mod.rs) is linted by `make lint`, not here.
+#
 # Usage (the Makefile's `test` target): RUSTC_WORKSPACE_WRAPPER=$PWD/tools/lint_in_build.sh
 # cargo test ... ; cargo calls it as `lint_in_build.sh RUSTC ARGS...`.
 set -euo pipefail
@@ -41,11 +46,11 @@ esac
 "$clippy" "$rustc" "$@" -D warnings
 
 # 2. document a library or a binary, as `cargo doc --no-deps` would.
-name="" kind="" src="" out="" extra="" test=0 prev=""
+name="" kinds=" " src="" out="" extra="" test=0 prev=""
 for a in "$@"; do
   case "$prev" in
     --crate-name) name=$a ;;
-    --crate-type) kind=$a ;;
+    --crate-type) kinds="$kinds${a//,/ } " ;;
     --out-dir) out=$a ;;
   esac
   case "$a" in
@@ -57,7 +62,12 @@ for a in "$@"; do
 done
 case "$name" in build_script_*) exit 0 ;; esac
 [ "$test" = 1 ] && exit 0
-case "$kind" in lib | rlib | bin) ;; *) exit 0 ;; esac
+# a target of any library kind (a crate may name several: the FMU's is cdylib and rlib) or a
+# binary; cargo passes none to a test harness
+case "$kinds" in
+  *" lib "* | *" rlib "* | *" dylib "* | *" cdylib "* | *" staticlib "* | *" proc-macro "* | *" bin "*) ;;
+  *) exit 0 ;;
+esac
 case "$src" in */examples/* | */benches/* | examples/* | benches/*) exit 0 ;; esac
 [ -n "$out" ] || exit 0
 
@@ -71,7 +81,13 @@ for ((i = 0; i < ${#argv[@]}; i++)); do
   case "$a" in
     --out-dir | --emit) i=$((i + 1)) ;;
     --emit=*) ;;
-    --json=*) args+=("--json=diagnostic-rendered-ansi,future-incompat") ;;
+    --json=*)
+      # cargo's choice of rendering, without the artifact notices (the build's, not rustdoc's)
+      json=",${a#--json=},"
+      json=${json//,artifacts,/,}
+      json=${json#,}
+      json=${json%,}
+      if [ -n "$json" ]; then args+=("--json=$json"); fi ;;
     -C)
       i=$((i + 1))
       case "${argv[i]:-}" in metadata=*) args+=(-C "${argv[i]}") ;; esac ;;
@@ -80,7 +96,7 @@ for ((i = 0; i < ${#argv[@]}; i++)); do
   esac
 done
 # cargo documents a binary's private items too, as it does here
-[ "$kind" = bin ] && args+=(--document-private-items -Arustdoc::private-intra-doc-links)
+case "$kinds" in *" bin "*) args+=(--document-private-items -Arustdoc::private-intra-doc-links) ;; esac
 doc_dir="$out/../lint-doc/$name$extra"
 mkdir -p "$doc_dir"
 exec "$rustdoc" "${args[@]}" -o "$doc_dir" -D warnings
