@@ -1440,3 +1440,58 @@ fn a_study_at_its_own_solver_rtol_reports_its_accuracy_against_a_tight_rerun() {
         "{summary}"
     );
 }
+
+/// The command says where the time after the optimisation went (its `time:` line covers the
+/// optimisation only): one `checks:` line with each check's wall time and what it ran, the
+/// counts those of the checks' own files.
+#[test]
+fn the_checks_line_counts_what_each_check_ran() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    linear_comfort_study(
+        d,
+        json!({"robustness": {"tolerance": 0.05, "corners": 3},
+               "release": {"speed_factors": [0.5, 1.5]}}),
+    );
+    // the study again (the same seed: the same checks), for its stderr
+    let out = qcar(d, &["tune", "study.json", "--out", "again"]);
+    assert!(out.status.success());
+    let stderr = String::from_utf8(out.stderr).unwrap();
+    let line = stderr
+        .lines()
+        .find(|l| l.starts_with("checks: "))
+        .unwrap_or_else(|| panic!("no checks: line in\n{stderr}"));
+    let bands = read_json(&d.join("again/robustness.json"));
+    let bands = bands.as_array().unwrap();
+    let points: u64 = bands.iter().map(|b| b["points"].as_u64().unwrap()).sum();
+    // one variable, the point at either side of the knee; 2 + 3 points per band
+    assert_eq!(points, 5 * bands.len() as u64);
+    let release = read_json(&d.join("again/release.json"));
+    let runs: usize = release
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["tunings"].as_array().unwrap().len())
+        .sum();
+    assert!(runs > 0);
+    for part in [
+        "sensitivities ".to_string(),
+        " s (2 evaluations), robustness bands ".into(),
+        format!(
+            " s ({points} evaluations of {} tunings), release check ",
+            bands.len()
+        ),
+        format!(" s ({runs} runs), summary and plots "),
+    ] {
+        assert!(line.contains(&part), "{part:?} not in {line:?}");
+    }
+    // the times are numbers of seconds that add up to less than the whole command
+    let words: Vec<&str> = line.split_whitespace().collect();
+    let secs: Vec<f64> = words
+        .windows(2)
+        .filter(|w| w[1] == "s")
+        .map(|w| w[0].parse().unwrap())
+        .collect();
+    assert_eq!(secs.len(), 4, "{line}");
+    assert!(secs.iter().all(|s| *s >= 0.0), "{line}");
+}

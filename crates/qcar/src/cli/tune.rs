@@ -376,6 +376,7 @@ fn finish(
     let pareto = state.pareto();
     let tunings = recommended(study, state, &pareto);
     let after = run_checks(env, study, state, &pareto, &tunings, out)?;
+    let clock = Instant::now();
     let notes = after.notes(env, out, resume_hint, tunings.is_empty());
     let checks = report::Checks {
         sensitivity: after.sens.as_ref(),
@@ -385,6 +386,17 @@ fn finish(
         notes: &notes,
     };
     let written = report::write_final(&env.files, study, state, out, &checks)?;
+    // where the rest of the command's time went, after the optimisation's `time:` line
+    let mut parts: Vec<String> = after
+        .timings
+        .iter()
+        .map(|(what, s, ran)| format!("{what} {s:.1} s ({ran})"))
+        .collect();
+    parts.push(format!(
+        "summary and plots {:.1} s",
+        clock.elapsed().as_secs_f64()
+    ));
+    eprintln!("checks: {}", parts.join(", "));
     outln!("{}", written.headline);
     for note in report::variables_at_bounds(study, state, &state.pareto())
         .iter()
@@ -444,6 +456,9 @@ struct AfterChecks {
     bands: Option<Vec<tune::robustness::Band>>,
     release: Option<Vec<tune::release::ReleaseCase>>,
     accuracy: Option<Vec<tune::accuracy::Accuracy>>,
+    /// Wall time [s] of each check that ran, with what it ran, in the order they ran: for
+    /// the command's `checks:` line (the optimisation's own `time:` line leaves them out).
+    timings: Vec<(&'static str, f64, String)>,
 }
 
 /// Runs the checks after the optimisation and writes each one's file into `out`: the
@@ -459,17 +474,33 @@ fn run_checks(
     tunings: &[(String, &tune::evaluate::Evaluation)],
     out: &Path,
 ) -> Result<AfterChecks> {
+    let mut timings = Vec::new();
+    let clock = Instant::now();
     let sens = match report::knee_of(study, state, pareto) {
         Some(k) => tune::sensitivity::at(env, study, &state.evaluations[k])?,
         None => None,
     };
     if let Some(sens) = &sens {
         qcar_core::formats::atomic::write_json(&env.files, &out.join("sensitivity.json"), sens)?;
+        let n = 2 * study.n_var();
+        timings.push((
+            "sensitivities",
+            clock.elapsed().as_secs_f64(),
+            format!("{n} evaluation{}", plural(n)),
+        ));
     }
+    let clock = Instant::now();
     let bands = tune::robustness::bands(env, study, tunings)?;
     if let Some(bands) = bands.as_ref().filter(|b| !b.is_empty()) {
         qcar_core::formats::atomic::write_json(&env.files, &out.join("robustness.json"), bands)?;
+        let n: usize = bands.iter().map(|b| b.points).sum();
+        timings.push((
+            "robustness bands",
+            clock.elapsed().as_secs_f64(),
+            format!("{n} evaluation{} of {} tunings", plural(n), bands.len()),
+        ));
     }
+    let clock = Instant::now();
     let chosen = tunings.first().map(|(role, e)| {
         (
             format!("{} {}", role.split(',').next().unwrap_or("knee"), e.id),
@@ -482,17 +513,35 @@ fn run_checks(
     };
     if let Some(r) = release.as_ref().filter(|r| !r.is_empty()) {
         qcar_core::formats::atomic::write_json(&env.files, &out.join("release.json"), r)?;
+        let n: usize = r.iter().map(|c| c.tunings.len()).sum();
+        timings.push((
+            "release check",
+            clock.elapsed().as_secs_f64(),
+            format!("{n} run{}", plural(n)),
+        ));
     }
+    let clock = Instant::now();
     let accuracy = tune::accuracy::check(env, study, tunings)?;
     if let Some(a) = accuracy.as_ref().filter(|a| !a.is_empty()) {
         qcar_core::formats::atomic::write_json(&env.files, &out.join("accuracy.json"), a)?;
+        timings.push((
+            "accuracy check",
+            clock.elapsed().as_secs_f64(),
+            format!("{} tuning{} at rtol 1e-10", a.len(), plural(a.len())),
+        ));
     }
     Ok(AfterChecks {
         sens,
         bands,
         release,
         accuracy,
+        timings,
     })
+}
+
+/// `"s"` unless `n` is 1.
+fn plural(n: usize) -> &'static str {
+    if n == 1 { "" } else { "s" }
 }
 
 impl AfterChecks {
