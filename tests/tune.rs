@@ -1443,7 +1443,8 @@ fn a_study_at_its_own_solver_rtol_reports_its_accuracy_against_a_tight_rerun() {
 
 /// The command says where the time after the optimisation went (its `time:` line covers the
 /// optimisation only): one `checks:` line with each check's wall time and what it ran, the
-/// counts those of the checks' own files.
+/// counts those of the checks' own files; the accuracy check only in a study at its own
+/// `solver_rtol`.
 #[test]
 fn the_checks_line_counts_what_each_check_ran() {
     let dir = tempfile::tempdir().unwrap();
@@ -1494,4 +1495,25 @@ fn the_checks_line_counts_what_each_check_ran() {
         .collect();
     assert_eq!(secs.len(), 4, "{line}");
     assert!(secs.iter().all(|s| *s >= 0.0), "{line}");
+    assert!(!line.contains("accuracy check"), "no solver_rtol: {line}");
+    // at its own solver_rtol the study also proves its tunings, and says what that cost
+    let mut study = read_json(&d.join("study.json"));
+    study["solver_rtol"] = json!(1e-4);
+    std::fs::write(d.join("loose.json"), study.to_string()).unwrap();
+    let out = qcar(d, &["tune", "loose.json", "--out", "loose"]);
+    assert!(out.status.success());
+    let stderr = String::from_utf8(out.stderr).unwrap();
+    let line = stderr
+        .lines()
+        .find(|l| l.starts_with("checks: "))
+        .unwrap_or_else(|| panic!("no checks: line in\n{stderr}"));
+    let checked = read_json(&d.join("loose/accuracy.json"));
+    let n = checked.as_array().unwrap().len();
+    assert!(n > 0);
+    assert!(line.contains(", accuracy check "), "{line}");
+    let tail = format!(
+        " s ({n} tuning{} again at rtol 1e-10), summary and plots ",
+        if n == 1 { "" } else { "s" }
+    );
+    assert!(line.contains(&tail), "{tail:?} not in {line:?}");
 }

@@ -527,7 +527,12 @@ fn run_checks(
         timings.push((
             "accuracy check",
             clock.elapsed().as_secs_f64(),
-            format!("{} tuning{} at rtol 1e-10", a.len(), plural(a.len())),
+            format!(
+                "{} tuning{} again at rtol {:e}",
+                a.len(),
+                plural(a.len()),
+                tune::accuracy::REFERENCE_RTOL
+            ),
         ));
     }
     Ok(AfterChecks {
