@@ -737,6 +737,10 @@ struct TuneRun {
     cpu_s: f64,
     evaluations: Vec<Vec<String>>,
     header: Vec<String>,
+    /// The command's own account of its time on stderr: the optimisation's `time:` line and
+    /// the `checks:` line of the checks after it (a binary older than the `checks:` line has
+    /// only the first).
+    account: Vec<String>,
 }
 
 fn tune_run(o: &Opts, qcar: &Path, tag: &str) -> Result<TuneRun> {
@@ -776,11 +780,17 @@ fn tune_run(o: &Opts, qcar: &Path, tag: &str) -> Result<TuneRun> {
         .lines()
         .map(|l| l.split(',').map(str::to_string).collect());
     let header = rows.next().context("an empty evaluations.csv")?;
+    let account = String::from_utf8_lossy(&output.stderr)
+        .lines()
+        .filter(|l| l.starts_with("time: ") || l.starts_with("checks: "))
+        .map(str::to_string)
+        .collect();
     Ok(TuneRun {
         wall_s,
         cpu_s: user + sys,
         evaluations: rows.collect(),
         header,
+        account,
     })
 }
 
@@ -953,7 +963,8 @@ fn bench_tune(o: &Opts, md: &mut String) -> Result<()> {
             md,
             "\nTogether {:.0} ms, against {:.0} ms of CPU per candidate in the whole study (the \
              rest: the sensitivities, the robustness bands and the release check, which add \
-             evaluations after the optimisation, the optimiser and the files). A {:.0}× study \
+             evaluations after the optimisation, their times in the `checks:` line below; the \
+             optimiser and the files). A {:.0}× study \
              allows {:.0} ms of CPU per candidate (the baseline's over {:.0}), and that budget \
              pays for those checks too.",
             one * 1e3,
@@ -982,6 +993,16 @@ fn bench_tune(o: &Opts, md: &mut String) -> Result<()> {
                 rig * 1e3,
             )?;
         }
+    }
+    if !a.account.is_empty() {
+        // where the last run of this commit says its time went: the optimisation, then each
+        // check after it
+        writeln!(
+            md,
+            "\nWhere the last run of this commit says its time went, on its stderr (the \
+             optimisation, then the checks after it):\n\n```text\n{}\n```",
+            a.account.join("\n")
+        )?;
     }
     writeln!(
         md,
