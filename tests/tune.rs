@@ -1455,13 +1455,7 @@ fn the_checks_line_counts_what_each_check_ran() {
                "release": {"speed_factors": [0.5, 1.5]}}),
     );
     // the study again (the same seed: the same checks), for its stderr
-    let out = qcar(d, &["tune", "study.json", "--out", "again"]);
-    assert!(out.status.success());
-    let stderr = String::from_utf8(out.stderr).unwrap();
-    let line = stderr
-        .lines()
-        .find(|l| l.starts_with("checks: "))
-        .unwrap_or_else(|| panic!("no checks: line in\n{stderr}"));
+    let line = checks_line(d, "study.json", "again");
     let bands = read_json(&d.join("again/robustness.json"));
     let bands = bands.as_array().unwrap();
     let points: u64 = bands.iter().map(|b| b["points"].as_u64().unwrap()).sum();
@@ -1486,7 +1480,7 @@ fn the_checks_line_counts_what_each_check_ran() {
     ] {
         assert!(line.contains(&part), "{part:?} not in {line:?}");
     }
-    // the times are numbers of seconds that add up to less than the whole command
+    // one time per part, each a number of seconds
     let words: Vec<&str> = line.split_whitespace().collect();
     let secs: Vec<f64> = words
         .windows(2)
@@ -1500,13 +1494,7 @@ fn the_checks_line_counts_what_each_check_ran() {
     let mut study = read_json(&d.join("study.json"));
     study["solver_rtol"] = json!(1e-4);
     std::fs::write(d.join("loose.json"), study.to_string()).unwrap();
-    let out = qcar(d, &["tune", "loose.json", "--out", "loose"]);
-    assert!(out.status.success());
-    let stderr = String::from_utf8(out.stderr).unwrap();
-    let line = stderr
-        .lines()
-        .find(|l| l.starts_with("checks: "))
-        .unwrap_or_else(|| panic!("no checks: line in\n{stderr}"));
+    let line = checks_line(d, "loose.json", "loose");
     let checked = read_json(&d.join("loose/accuracy.json"));
     let n = checked.as_array().unwrap().len();
     assert!(n > 0);
@@ -1516,4 +1504,16 @@ fn the_checks_line_counts_what_each_check_ran() {
         if n == 1 { "" } else { "s" }
     );
     assert!(line.contains(&tail), "{tail:?} not in {line:?}");
+}
+
+/// The `checks:` line `qcar tune STUDY --out OUT` prints on stderr (run in `d`).
+fn checks_line(d: &Path, study: &str, out: &str) -> String {
+    let run = qcar(d, &["tune", study, "--out", out]);
+    let stderr = String::from_utf8(run.stderr).unwrap();
+    assert!(run.status.success(), "{stderr}");
+    stderr
+        .lines()
+        .find(|l| l.starts_with("checks: "))
+        .unwrap_or_else(|| panic!("no checks: line in\n{stderr}"))
+        .to_string()
 }
