@@ -1473,8 +1473,9 @@ fn the_checks_line_counts_what_each_check_ran() {
         "sensitivities ".to_string(),
         " s (2 evaluations), robustness bands ".into(),
         format!(
-            " s ({points} evaluations of {} tunings), release check ",
-            bands.len()
+            " s ({points} evaluations of {} tuning{}), release check ",
+            bands.len(),
+            if bands.len() == 1 { "" } else { "s" }
         ),
         format!(" s ({runs} runs), summary and plots "),
     ] {

@@ -497,7 +497,12 @@ fn run_checks(
         timings.push((
             "robustness bands",
             clock.elapsed().as_secs_f64(),
-            format!("{n} evaluation{} of {} tunings", plural(n), bands.len()),
+            format!(
+                "{n} evaluation{} of {} tuning{}",
+                plural(n),
+                bands.len(),
+                plural(bands.len())
+            ),
         ));
     }
     let clock = Instant::now();
