@@ -122,6 +122,9 @@ pub struct EusamaAccumulator {
     margin: f64,
     body_hz: f64,
     wheel_hz: f64,
+    /// The time [s] of the last sample of a run that stopped before its end (`RunEnd`:
+    /// interrupted, or an error): its sweep is not the whole test, and is not rated.
+    cut_at_s: Option<f64>,
 }
 
 /// The tyre force and phase in one frequency bin (a row of `eusama_curve.csv`).
@@ -231,6 +234,7 @@ impl EusamaAccumulator {
             bins,
             body_hz,
             wheel_hz,
+            cut_at_s: None,
         }
     }
 
@@ -308,24 +312,33 @@ impl EusamaAccumulator {
             self.plate.frequency(0.0),
             self.plate.frequency(self.sweep_end_s),
         );
-        let not_rated = if !is_rated_sweep(f0, f1, self.sweep_end_s) {
-            Some(NOT_RATED)
+        let not_rated = if let Some(t) = self.cut_at_s {
+            Some(Cow::Owned(format!(
+                "not rated (the run stopped at t = {t:.3} s, at {:.1} Hz, before the sweep's \
+                 end at {} s: a partial sweep)",
+                self.plate.frequency(t),
+                self.sweep_end_s
+            )))
+        } else if !is_rated_sweep(f0, f1, self.sweep_end_s) {
+            Some(Cow::Borrowed(NOT_RATED))
         } else if !is_rated_amplitude(self.plate.amplitude_m()) {
-            Some(NOT_RATED_AMPLITUDE)
+            Some(Cow::Borrowed(NOT_RATED_AMPLITUDE))
         } else {
             None
         };
         Eusama {
             eusama_percent: pct,
-            eusama_rating: not_rated.unwrap_or_else(|| rating(pct)).into(),
+            eusama_rating: not_rated
+                .clone()
+                .unwrap_or_else(|| Cow::Borrowed(rating(pct))),
             tyre_force_min_n: self.min_force,
             frequency_at_min_hz: self.plate.frequency(self.t_at_min),
             phase_min_deg: at_min.map(|b| b.phase_deg),
             // the phase-shift criterion, like the band, is the test's: no pass/fail off it
             phase_rating: at_min.map(|b| {
                 not_rated
-                    .unwrap_or_else(|| phase_rating(b.phase_deg))
-                    .into()
+                    .clone()
+                    .unwrap_or_else(|| Cow::Borrowed(phase_rating(b.phase_deg)))
             }),
             frequency_at_phase_min_hz: at_min.map(|b| b.frequency_hz),
             body_resonance_hz: self.body_hz,
@@ -339,6 +352,12 @@ impl EusamaAccumulator {
 impl SampleSink for EusamaAccumulator {
     fn push(&mut self, s: &Sample) -> Result<(), vehicle::SinkError> {
         self.add(s.t, s.tyre_force_n);
+        Ok(())
+    }
+
+    fn finish(&mut self, end: &vehicle::RunEnd) -> Result<(), vehicle::SinkError> {
+        self.cut_at_s =
+            (!end.completed && end.t_reached_s < self.sweep_end_s).then_some(end.t_reached_s);
         Ok(())
     }
 }
@@ -511,6 +530,55 @@ mod tests {
         assert_ne!(
             m.outcome.eusama.expect("a plate run").eusama_rating,
             NOT_RATED
+        );
+    }
+
+    /// A run stopped part-way (a signal) is not rated, neither its EUSAMA % nor its phase:
+    /// its sweep did not run down to the test's end (stopped at 15 s of 20 s, the plate near
+    /// 7.8 Hz; a partial sweep was once rated "good"), while a run whose whole sweep was
+    /// simulated is.
+    #[test]
+    fn a_run_stopped_before_the_sweep_ends_is_not_rated() {
+        let json = serde_json::json!({
+            "name": "cut",
+            "vehicle": { "preset": "golden_car" },
+            "damper": { "model": "linear", "c_n_s_m": 1500.0 },
+            "eusama": { "amplitude_m": 0.003, "f_start_hz": 25, "f_end_hz": 2, "duration_s": 20 },
+            "sample_rate_hz": 1000
+        });
+        let s =
+            crate::scenario::parse_value(&crate::Env::default(), json, std::path::Path::new("."))
+                .expect("valid scenario");
+        let cancel = damper::Cancel::new();
+        let flag = cancel.clone();
+        let mut at_15_s = vehicle::FnSink::new(move |x: &Sample| {
+            if x.t >= 15.0 {
+                flag.cancel();
+            }
+            Ok(())
+        });
+        let m = crate::session::run_scenario_with(&s, &mut at_15_s, &cancel).expect("runs");
+        assert!(m.interrupted);
+        let e = m.outcome.eusama.expect("a plate run");
+        assert!(e.eusama_percent.is_finite());
+        assert!(
+            e.eusama_rating
+                .starts_with("not rated (the run stopped at t = 15.0"),
+            "{}",
+            e.eusama_rating
+        );
+        assert!(
+            e.eusama_rating.contains("before the sweep's end at 20 s"),
+            "{}",
+            e.eusama_rating
+        );
+        assert_eq!(e.phase_rating.as_deref(), Some(&*e.eusama_rating));
+        let (full, _) = run_linear(1500.0, 20.0);
+        let e = full.outcome.eusama.expect("a plate run");
+        assert!(
+            !e.eusama_rating.starts_with("not rated"),
+            "{}",
+            e.eusama_rating
         );
     }
 
