@@ -602,6 +602,61 @@ fn bad_study_files_name_the_field() {
     assert!(o.status.success());
 }
 
+/// A checkpoint edited by hand or damaged is refused on `--resume` with the file and the
+/// field, never a panic (a Pareto index past the evaluations panicked in the report), and a
+/// generation past the history is not taken as a finished study; the untouched checkpoint
+/// still resumes.
+#[test]
+fn a_tampered_checkpoint_is_refused_naming_its_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    study(
+        d,
+        json!({"optimiser": {"population": 4, "generations": 1, "seed": 7}}),
+    );
+    qcar_ok(d, &["tune", "study.json", "--out", "o"]);
+    let path = d.join("o/state.json");
+    let good = std::fs::read_to_string(&path).unwrap();
+    let state: Value = serde_json::from_str(&good).unwrap();
+    let n = state["evaluations"].as_array().unwrap().len();
+    type Edit = fn(&mut Value);
+    let edits: [(Edit, &str); 6] = [
+        (
+            |s| s["pareto"] = json!([0, 99999]),
+            "`pareto[1]` = 99999, but there are",
+        ),
+        (|s| s["pareto"] = json!([1, 0]), "`pareto[1]` = 0 after 1"),
+        (
+            |s| s["optimiser"]["generation"] = json!(4294967295u64),
+            "`optimiser.generation` = 4294967295 but `history` has 2 generation(s) told",
+        ),
+        (
+            |s| s["evaluations"][2]["values"] = json!([1]),
+            "`evaluations[2]`",
+        ),
+        (
+            |s| s["evaluations"][0]["objectives"] = json!([0.5]),
+            "1 objective(s)",
+        ),
+        (
+            |s| s["evaluations"][1]["generation"] = json!(7),
+            "`generation` = 7",
+        ),
+    ];
+    for (edit, want) in edits {
+        let mut s = state.clone();
+        edit(&mut s);
+        std::fs::write(&path, serde_json::to_string(&s).unwrap()).unwrap();
+        let e = qcar_err(d, &["tune", "study.json", "--out", "o", "--resume"]);
+        assert!(!e.contains("panicked"), "{want}: {e}");
+        assert!(e.contains("state.json") && e.contains(want), "{want}: {e}");
+        assert!(e.contains("changed or damaged"), "{e}");
+    }
+    assert!(n > 2, "{n} evaluations");
+    std::fs::write(&path, &good).unwrap();
+    qcar_ok(d, &["tune", "study.json", "--out", "o", "--resume"]);
+}
+
 /// The shipped study is valid and its schema is printed.
 #[test]
 fn the_shipped_study_checks_and_has_a_schema() {

@@ -141,7 +141,110 @@ impl State {
                 study.digest
             );
         }
+        state.check(study).map_err(|problem| {
+            Error::refused(format!(
+                "{}: {problem}; the checkpoint was changed or damaged since this qcar wrote it \
+                 (use another --out, or the study's last good copy)",
+                path.display()
+            ))
+        })?;
         Ok(state)
+    }
+
+    /// That the checkpoint's parts agree with each other and with `study` (its digest already
+    /// does): one history line per generation told, every evaluation of the study's shape, the
+    /// Pareto archive indices of evaluations. A hand-edited checkpoint otherwise panicked on
+    /// an index (the report) or finished a study it never ran (a generation past its
+    /// history).
+    fn check(&self, study: &Study) -> std::result::Result<(), String> {
+        let told = self.history.len() as u64;
+        if self.generation() != told {
+            return Err(format!(
+                "`optimiser.generation` = {} but `history` has {told} generation(s) told",
+                self.generation()
+            ));
+        }
+        for (i, h) in self.history.iter().enumerate() {
+            if h.generation != i as u64 {
+                return Err(format!(
+                    "`history[{i}].generation` = {}, expected {i}",
+                    h.generation
+                ));
+            }
+        }
+        let references = if told == 0 { 0 } else { study.references.len() };
+        if self.references.len() != references {
+            return Err(format!(
+                "`references` holds {} tuning(s), the study has {references} after {told} \
+                 generation(s)",
+                self.references.len()
+            ));
+        }
+        let (n_var, n_obj, n_con) = (
+            study.file.variables.len(),
+            study.objectives.len(),
+            study.constraints.len(),
+        );
+        let shaped = |e: &Evaluation, reference: bool| -> std::result::Result<(), String> {
+            if !reference && e.x.len() != n_var {
+                return Err(format!(
+                    "`x` has {} values, the study {n_var} variables",
+                    e.x.len()
+                ));
+            }
+            if e.values.len() != n_var {
+                return Err(format!(
+                    "`values` has {} values, the study {n_var} variables",
+                    e.values.len()
+                ));
+            }
+            let ran = e.error.is_none();
+            let (objectives, constraints) = if ran { (n_obj, n_con) } else { (0, 0) };
+            if e.objectives.len() != objectives || e.constraints.len() != constraints {
+                return Err(format!(
+                    "{} objective(s) and {} constraint value(s), a{} evaluation of this study \
+                     has {objectives} and {constraints}",
+                    e.objectives.len(),
+                    e.constraints.len(),
+                    if ran { "n" } else { " failed" }
+                ));
+            }
+            if e.generation >= told {
+                return Err(format!(
+                    "`generation` = {}, but {told} generation(s) were told (0 to {})",
+                    e.generation,
+                    told.saturating_sub(1)
+                ));
+            }
+            Ok(())
+        };
+        let sets = [
+            ("references", &self.references),
+            ("evaluations", &self.evaluations),
+        ];
+        for (field, list) in sets {
+            for (i, e) in list.iter().enumerate() {
+                shaped(e, field == "references")
+                    .map_err(|p| format!("`{field}[{i}]` ({}): {p}", e.id))?;
+            }
+        }
+        let n = self.evaluations.len();
+        for (k, pair) in self.pareto.windows(2).enumerate() {
+            if pair[0] >= pair[1] {
+                return Err(format!(
+                    "`pareto[{}]` = {} after {}: the archive's indices increase",
+                    k + 1,
+                    pair[1],
+                    pair[0]
+                ));
+            }
+        }
+        if let Some((k, &i)) = self.pareto.iter().enumerate().find(|&(_, &i)| i >= n) {
+            return Err(format!(
+                "`pareto[{k}]` = {i}, but there are {n} evaluations"
+            ));
+        }
+        Ok(())
     }
 
     /// The next generation (0 before any was told).
