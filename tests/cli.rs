@@ -95,6 +95,46 @@ fn rig_set_and_damper_file_change_the_result() {
     assert!(d.abs() < 0.05, "{d}");
 }
 
+/// `--repeat` is bounded before anything is kept (4294967295 asked for 32 GiB and aborted),
+/// and `--csv` and `--plot` at one path are refused (the plot replaced the time series).
+#[test]
+fn rig_refuses_an_unbounded_repeat_and_one_path_for_two_outputs() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let base = ["rig", "--amplitude", "0.05", "--frequency", "2"];
+    for (extra, want) in [
+        (
+            &["--repeat", "4294967295"][..],
+            "--repeat 4294967295: allowed is 1 to 100000",
+        ),
+        (&["--repeat", "0"][..], "--repeat 0: allowed is 1 to 100000"),
+        (
+            &["--csv", "x.png", "--plot", "./x.png"][..],
+            "--csv x.png and --plot ./x.png are the same file",
+        ),
+    ] {
+        let args: Vec<&str> = base.iter().chain(extra).copied().collect();
+        let e = qcar_err(d, &args);
+        assert!(
+            e.contains(want) && !e.contains("panicked"),
+            "{extra:?}: {e}"
+        );
+    }
+    assert!(!d.join("x.png").exists(), "nothing written");
+    qcar_ok(
+        d,
+        &[
+            "rig",
+            "--amplitude",
+            "0.05",
+            "--frequency",
+            "2",
+            "--repeat",
+            "2",
+        ],
+    );
+}
+
 #[test]
 fn rig_takes_every_damper_model_with_pressures_only_for_the_twin_tube() {
     let dir = tempfile::tempdir().unwrap();

@@ -160,6 +160,10 @@ impl Spread {
     }
 }
 
+/// The most timed runs `qcar rig --repeat` takes: their times are kept for the median, and
+/// `--repeat 4294967295` asked for 32 GiB before the first run.
+pub const MAX_REPEAT: u32 = 100_000;
+
 /// The timings of `--repeat`.
 #[derive(Debug, Clone, Copy)]
 pub struct Timing {
@@ -177,8 +181,11 @@ impl Timing {
     /// Times `repeat` (≥ 1) integrations and as many whole runs of `model` on the rig,
     /// alternating the two kinds so that a change of machine load hits both alike.
     pub fn measure(model: &dyn Damper, settings: &RigSettings, repeat: u32) -> Result<Self> {
-        if repeat == 0 {
-            refuse!("--repeat 0: at least one run is needed");
+        if !(1..=MAX_REPEAT).contains(&repeat) {
+            refuse!(
+                "--repeat {repeat}: allowed is 1 to {MAX_REPEAT} timed runs (each keeps its two \
+                 times; a run of the paper's case takes about a millisecond)"
+            );
         }
         let mut solve_times = Vec::with_capacity(repeat as usize);
         let mut run_times = Vec::with_capacity(repeat as usize);

@@ -312,8 +312,9 @@ fn run_logged(
 }
 
 /// Whether `a` and `b` name the same file: the same name in the same folder (the folders
-/// compared as the file system resolves them, so `out/./x` is `out/x`).
-fn same_file(a: &Path, b: &Path) -> bool {
+/// compared as the file system resolves them, so `out/./x` is `out/x`). `qcar rig` checks its
+/// `--csv` and `--plot` with it too.
+pub fn same_file(a: &Path, b: &Path) -> bool {
     let parent = |p: &Path| {
         let d = p
             .parent()

@@ -107,7 +107,8 @@ pub struct RigArgs {
     /// Write force–displacement and force–velocity loops (.svg or .png)
     #[arg(long, value_name = "FILE")]
     pub plot: Option<PathBuf>,
-    /// Time N solves: median, min and max of the integration alone and of the whole run
+    /// Time N solves (1 to 100000): median, min and max of the integration alone and of the
+    /// whole run
     #[arg(long, value_name = "N", default_value_t = 1)]
     pub repeat: u32,
     /// Print exactly one JSON object on stdout instead of the summary
@@ -117,8 +118,22 @@ pub struct RigArgs {
 
 /// Runs `qcar rig`.
 pub fn run(env: &qcar_core::Env, args: &RigArgs) -> Result<()> {
-    if args.repeat == 0 {
-        bail!("--repeat 0: at least one run is needed");
+    if !(1..=rig::MAX_REPEAT).contains(&args.repeat) {
+        bail!(
+            "--repeat {}: allowed is 1 to {} timed runs",
+            args.repeat,
+            rig::MAX_REPEAT
+        );
+    }
+    if let (Some(csv), Some(plot)) = (&args.csv, &args.plot)
+        && qcar::run_folder::same_file(csv, plot)
+    {
+        bail!(
+            "--csv {} and --plot {} are the same file: the plot would replace the time series; \
+             give each its own path",
+            csv.display(),
+            plot.display()
+        );
     }
     let law = args.orifice_law.law(args.dp_t);
     let (model, spec) =
