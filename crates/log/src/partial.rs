@@ -435,7 +435,18 @@ fn copy_records(
                 ));
                 break;
             }
+            // only the records copied are parsed: mcap's parser sizes a string from its
+            // length prefix before it reads it, so a record's prefixes are checked against
+            // its bytes first (a 31-byte file whose header named a 4 GiB string aborted on
+            // the allocation)
             Ok(mcap::sans_io::LinearReadEvent::Record { data, opcode }) => {
+                if ![op::SCHEMA, op::CHANNEL, op::MESSAGE].contains(&opcode) {
+                    continue;
+                }
+                if let Some(damage) = strings_overrun(opcode, data) {
+                    copied.reader_damage = Some(damage);
+                    break;
+                }
                 mcap::parse_record(opcode, data)
             }
             Err(e) => Err(e),
@@ -598,10 +609,74 @@ struct Scan {
     damage: Option<String>,
 }
 
+/// Where a Schema or Channel record's length-prefixed strings (and the Channel's metadata
+/// map) do not fit in the record's `data`: the damage, or `None`. The Schema's data field is
+/// checked by mcap's parser itself; a Message has no prefixed field.
+fn strings_overrun(opcode: u8, data: &[u8]) -> Option<String> {
+    type Walk = std::result::Result<(), String>;
+    let record = if opcode == op::SCHEMA {
+        "schema"
+    } else {
+        "channel"
+    };
+    let overrun = |what: &str, need: u64, at: usize, end: usize| {
+        format!(
+            "a {record} record whose {what} needs {need} bytes at byte {at} of its {} (the \
+             field ends at byte {end})",
+            data.len()
+        )
+    };
+    // a 4-byte length at `at`, within `..end`
+    let length = |what: &str, at: usize, end: usize| -> std::result::Result<u64, String> {
+        match data.get(at..at + 4) {
+            Some(b) if at + 4 <= end => Ok(u64::from(u32::from_le_bytes([b[0], b[1], b[2], b[3]]))),
+            _ => Err(overrun(what, 4, at, end)),
+        }
+    };
+    // a string at `*at` within `..end`: its length and its bytes
+    let string = |what: &str, at: &mut usize, end: usize| -> Walk {
+        let n = length(what, *at, end)?;
+        if n > (end - *at - 4) as u64 {
+            return Err(overrun(what, 4 + n, *at, end));
+        }
+        *at += 4 + n as usize;
+        Ok(())
+    };
+    let end = data.len();
+    let walk = || -> Walk {
+        if opcode == op::SCHEMA {
+            let mut at = 2; // the schema id
+            string("name", &mut at, end)?;
+            string("encoding", &mut at, end)
+        } else if opcode == op::CHANNEL {
+            let mut at = 4; // the channel and schema ids
+            string("topic", &mut at, end)?;
+            string("message encoding", &mut at, end)?;
+            let map = length("metadata", at, end)?;
+            if map > (end - at - 4) as u64 {
+                return Err(overrun("metadata", 4 + map, at, end));
+            }
+            at += 4;
+            let map_end = at + map as usize;
+            while at < map_end {
+                string("metadata key", &mut at, map_end)?;
+                string("metadata value", &mut at, map_end)?;
+            }
+            Ok(())
+        } else {
+            Ok(())
+        }
+    };
+    walk().err()
+}
+
 /// MCAP's record opcodes (the specification's 0x01 … 0x0F).
 mod op {
     pub const HEADER: u8 = 0x01;
     pub const FOOTER: u8 = 0x02;
+    pub const SCHEMA: u8 = 0x03;
+    pub const CHANNEL: u8 = 0x04;
+    pub const MESSAGE: u8 = 0x05;
     pub const CHUNK: u8 = 0x06;
     pub const MESSAGE_INDEX: u8 = 0x07;
     pub const LAST: u8 = 0x0f;
@@ -1500,6 +1575,54 @@ mod tests {
             assert!(r.damaged.is_none(), "{r:?}");
             assert!(r.messages > 0, "{r:?}");
         }
+    }
+
+    #[test]
+    fn absurd_string_lengths_are_damage_never_an_allocation() {
+        let dir = tempfile::tempdir().unwrap();
+        let record = |opcode: u8, body: &[u8]| {
+            let mut r = vec![opcode];
+            r.extend_from_slice(&(body.len() as u64).to_le_bytes());
+            r.extend_from_slice(body);
+            r
+        };
+        let huge = 0xffff_fff0_u32.to_le_bytes();
+        let file = |records: &[Vec<u8>]| {
+            let mut f = b"\x89MCAP0\r\n".to_vec();
+            records.iter().for_each(|r| f.extend_from_slice(r));
+            f
+        };
+        // a header naming a 4 GiB profile (31 bytes in all): not copied, so not parsed
+        let header = record(0x01, &[&huge[..], b"xxxxxxxxxx"].concat());
+        let r = recover_bytes(dir.path(), "header", &file(std::slice::from_ref(&header)));
+        assert_eq!((r.messages, r.damaged.as_deref()), (0, None));
+        // a schema's name and a channel's topic of 4 GiB: damage, named
+        let schema = record(0x03, &[&[1, 0][..], &huge, b"name"].concat());
+        let r = recover_bytes(dir.path(), "schema", &file(&[header.clone(), schema]));
+        let damage = r.damaged.expect("damage");
+        assert!(
+            damage.contains("a schema record whose name needs 4294967284 bytes"),
+            "{damage}"
+        );
+        let channel = record(0x04, &[&[1, 0, 0, 0][..], &huge, b"/topic"].concat());
+        let r = recover_bytes(dir.path(), "channel", &file(&[header.clone(), channel]));
+        let damage = r.damaged.expect("damage");
+        assert!(
+            damage.contains("a channel record whose topic needs"),
+            "{damage}"
+        );
+        // a channel's metadata entry past its map
+        let mut body = vec![1, 0, 0, 0];
+        for s in [&b"/t"[..], b"protobuf"] {
+            body.extend_from_slice(&(s.len() as u32).to_le_bytes());
+            body.extend_from_slice(s);
+        }
+        body.extend_from_slice(&8u32.to_le_bytes());
+        body.extend_from_slice(&huge);
+        body.extend_from_slice(b"keyk");
+        let r = recover_bytes(dir.path(), "map", &file(&[header, record(0x04, &body)]));
+        let damage = r.damaged.expect("damage");
+        assert!(damage.contains("whose metadata key needs"), "{damage}");
     }
 
     #[test]
