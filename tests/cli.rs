@@ -783,6 +783,12 @@ fn obstacle_courses_that_run_refuses_are_refused_by_check_too() {
             serde_json::json!(0.205),
             "course.obstacles[0].height_m",
         ),
+        // a kerb above the hub: it ran to a tyre load of -70 x static (a hostile pass)
+        (
+            course(2.0, 1.5),
+            serde_json::json!(0.205),
+            "course.obstacles[0].height_m",
+        ),
     ];
     for (c, tyre, field) in cases {
         let sc = serde_json::json!({

@@ -590,6 +590,38 @@ pub fn check_wheel_on_course(p: &QuarterCarParams, course: &Course) -> Result<()
     Ok(())
 }
 
+/// Every sharp step up the wheel meets — a kerb up, a cleat, a block, a pothole's far edge —
+/// must be lower than the laden car's static hub height `R − δ_t0`: the hub moves at the
+/// prescribed speed, and an edge at or above it cannot lift the wheel (its contact normal
+/// points level or down), so the wheel ran into the face (a 1.5 m kerb reported a tyre load
+/// of −70 × static). Refused naming the obstacle's field; `check` runs this too.
+pub fn check_steps_below_hub(p: &QuarterCarParams, course: &Course) -> Result<(), InvalidValue> {
+    let deflection = p.static_tyre_deflection();
+    let hub = p.wheel_radius_m - deflection;
+    for (i, o) in course.obstacles.iter().enumerate() {
+        let (field, h) = match *o {
+            ObstacleSpec::KerbUp { height_m, .. }
+            | ObstacleSpec::Cleat { height_m, .. }
+            | ObstacleSpec::Block { height_m, .. } => ("height_m", height_m),
+            ObstacleSpec::Pothole { depth_m, .. } => ("depth_m", depth_m),
+            _ => continue,
+        };
+        if h >= hub {
+            return Err(InvalidValue::new(
+                format!("obstacles[{i}].{field}"),
+                h,
+                format!(
+                    "a step below the wheel's static hub height, {hub:.4} m (`wheel_radius_m` \
+                     {} m less the static tyre deflection {deflection:.4} m): the hub moves at \
+                     the prescribed speed, and an edge at or above it cannot lift the wheel",
+                    p.wheel_radius_m
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 impl World {
     /// The rapier world of the obstacle path: the course's colliders, and the wheel's body
     /// (mass `m_u`, moving in the x–y plane without rotating) with its massless tyre, its hub
@@ -681,6 +713,7 @@ fn check_run(
         ));
     }
     check_wheel_on_course(p, course)?;
+    check_steps_below_hub(p, course).map_err(|e| e.within("course"))?;
     // the ground extends 2 m beyond both ends of the course, more than any wheel radius
     let x_end = settings.start_m + speed_m_s * settings.duration_s;
     if settings.start_m < 0.0 || x_end > course.length_m {

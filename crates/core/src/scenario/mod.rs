@@ -497,6 +497,8 @@ fn build(env: &Env, file: ScenarioFile, dir: &Path) -> Result<Scenario> {
     if let Some(c) = &course {
         ::vehicle::obstacle::check_wheel_on_course(&vehicle, &c.course)
             .map_err(|e| e.within("vehicle"))?;
+        ::vehicle::obstacle::check_steps_below_hub(&vehicle, &c.course)
+            .map_err(|e| e.within("course"))?;
     }
     Ok(Scenario {
         resolved: file,

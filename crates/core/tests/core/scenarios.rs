@@ -324,6 +324,32 @@ fn obstacle_course_errors_name_the_field() {
         e.contains("`course.obstacles[0].height_m` = -0.08: allowed is"),
         "{e}"
     );
+    // a step up the wheel cannot climb: its edge at or above the static hub height (the
+    // default car's wheel: 0.3 m radius); one just below it runs
+    for (obstacle, field) in [
+        (
+            r#""type": "kerb_up", "position_m": 3, "height_m": 1.5"#,
+            "height_m` = 1.5",
+        ),
+        (
+            r#""type": "cleat", "position_m": 3, "length_m": 0.1, "height_m": 0.3"#,
+            "height_m` = 0.3",
+        ),
+        (
+            r#""type": "pothole", "position_m": 3, "length_m": 1, "depth_m": 0.4"#,
+            "depth_m` = 0.4",
+        ),
+    ] {
+        let sc = base.replace(
+            r#""type": "kerb_up", "position_m": 3, "height_m": 0.08"#,
+            obstacle,
+        );
+        let e = err(&sc);
+        assert!(
+            e.contains(&format!("`course.obstacles[0].{field}")) && e.contains("static hub height"),
+            "{e}"
+        );
+    }
     let e = err(&base.replace(r#""height_m": 0.08"#, r#""heigt_m": 0.08"#));
     assert!(
         e.contains("at `course.obstacles[0]`: unknown field `heigt_m`"),
