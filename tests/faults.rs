@@ -167,7 +167,8 @@ fn names_with_control_characters_are_refused() {
 }
 
 /// A shard row with neither metrics nor an error (a hand-edited file) is refused by
-/// `merge`; it was listed ok with no numbers.
+/// `merge`; it was listed ok with no numbers. So are a case name or label with a terminal
+/// escape (it reached the terminal and `results.csv` raw) and two rows of one case name.
 #[test]
 fn merge_refuses_a_row_with_neither_metrics_nor_error() {
     let dir = tempfile::tempdir().unwrap();
@@ -187,14 +188,47 @@ fn merge_refuses_a_row_with_neither_metrics_nor_error() {
         .filter(|p| p.to_string_lossy().contains("shard"))
         .collect();
     assert_eq!(shards.len(), 2, "{shards:?}");
-    let mut v: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&shards[0]).unwrap()).unwrap();
-    v["results"][0]["metrics"] = serde_json::Value::Null;
-    v["results"][0]["error"] = serde_json::Value::Null;
-    std::fs::write(&shards[0], v.to_string()).unwrap();
-    let e = qcar_err(d, &["merge", "o"]);
-    assert!(e.contains("neither `metrics` nor `error`"), "{e}");
-    assert!(e.contains("results[0]"), "{e}");
+    let good = std::fs::read_to_string(&shards[0]).unwrap();
+    let other: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&shards[1]).unwrap()).unwrap();
+    let other_case = other["results"][0]["case"].clone();
+    type Edit = Box<dyn Fn(&mut serde_json::Value)>;
+    let edits: Vec<(Edit, &str)> = vec![
+        (
+            Box::new(|v| {
+                v["results"][0]["metrics"] = serde_json::Value::Null;
+                v["results"][0]["error"] = serde_json::Value::Null;
+            }),
+            "at `results[0]`: neither `metrics` nor `error`",
+        ),
+        (
+            Box::new(|v| v["results"][0]["case"] = "y\u{1b}]0;pwn\u{7}".into()),
+            "`results[0].case` = ",
+        ),
+        (
+            Box::new(|v| v["results"][0]["label"] = "x\u{1b}[31m\nok fake".into()),
+            "`results[0].label` = ",
+        ),
+        (
+            Box::new(move |v| v["results"][0]["case"] = other_case.clone()),
+            "are both case",
+        ),
+    ];
+    for (edit, want) in edits {
+        let mut v: serde_json::Value = serde_json::from_str(&good).unwrap();
+        edit(&mut v);
+        std::fs::write(&shards[0], v.to_string()).unwrap();
+        let out = qcar(d, &["merge", "o"]);
+        let e = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success() && e.contains(want), "{want}: {e}");
+        assert!(
+            !e.contains('\u{1b}') && !out.stdout.contains(&0x1b),
+            "escaped: {e}"
+        );
+        assert!(!d.join("o/results.csv").exists(), "{want}: nothing merged");
+    }
+    std::fs::write(&shards[0], &good).unwrap();
+    crate::util::qcar_ok(d, &["merge", "o"]);
 }
 
 /// An obstacle of a course that the drive never reaches is refused (the run gave all-zero

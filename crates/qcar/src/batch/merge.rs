@@ -64,6 +64,31 @@ pub fn read_shards(files: &Files, paths: &[PathBuf]) -> Result<Vec<(PathBuf, Res
                 cause,
             })?;
         }
+        // the names and labels are printed and written as they are: printable text only
+        let unprintable = |cause| MergeError::Unprintable {
+            file: f.clone(),
+            cause: Box::new(cause),
+        };
+        let printable = qcar_core::formats::file_name::check_printable;
+        printable("batch", &r.batch).map_err(unprintable)?;
+        printable("description", &r.description).map_err(unprintable)?;
+        for (i, c) in r.columns.iter().enumerate() {
+            printable(&format!("columns[{i}]"), c).map_err(unprintable)?;
+        }
+        for (i, row) in r.results.iter().enumerate() {
+            let texts = [
+                ("case", &row.case),
+                ("label", &row.label),
+                ("group", &row.group),
+                ("variant", &row.variant),
+            ];
+            for (field, text) in texts
+                .into_iter()
+                .chain(row.params.0.iter().map(|(k, _)| ("params", k)))
+            {
+                printable(&format!("results[{i}].{field}"), text).map_err(unprintable)?;
+            }
+        }
         // every case the batch wrote has its metrics, its error, or both
         if let Some(i) = r
             .results
@@ -170,6 +195,18 @@ pub fn merge_results(shards: &[(PathBuf, Results)]) -> Result<Results> {
             rows: rows.len(),
             cases: first.cases_total,
         });
+    }
+    let mut by_name = std::collections::HashMap::new();
+    for r in &rows {
+        let key = qcar_core::formats::file_name::collision_key(&r.case);
+        if let Some(first_row) = by_name.insert(key, r.index) {
+            return Err(MergeError::DuplicateCase {
+                batch: first.batch.clone(),
+                case: r.case.clone(),
+                first: first_row,
+                second: r.index,
+            });
+        }
     }
     Ok(Results {
         batch: first.batch.clone(),

@@ -67,6 +67,31 @@ pub enum MergeError {
         /// The row's index in the file.
         row: usize,
     },
+    /// A name or label that is not printable text (a control character, a bidirectional
+    /// override): it would reach the terminal, `results.csv` and `summary.md` as it is.
+    #[error("invalid shard results {}: {}", file.display(), chain(cause))]
+    Unprintable {
+        /// The file.
+        file: PathBuf,
+        /// The field and what is wrong with it.
+        cause: Box<qcar_core::Error>,
+    },
+    /// Two rows of the merged batch with one case name (each case has its own folder,
+    /// `cases/<case>`).
+    #[error(
+        "batch `{batch}`: rows {first} and {second} are both case `{case}` (case names are \
+         unique in a batch; was a shard edited?)"
+    )]
+    DuplicateCase {
+        /// The batch.
+        batch: String,
+        /// The case name.
+        case: String,
+        /// The two rows' indices in the batch.
+        first: usize,
+        /// The second.
+        second: usize,
+    },
     /// No file to merge.
     #[error("no shard results to merge")]
     NothingToMerge,
