@@ -152,7 +152,8 @@ pub fn parse_rows_limited<const N: usize>(
             table.rows.push(values);
             table.lines.push(line);
         } else if !seen_row && !looks_numeric(fields[0]) {
-            // header row
+            // header row: free text, but a unit it names must be the column's SI unit
+            header_units(&fields, columns).map_err(row_error)?;
         } else {
             return Err(row_error(format!(
                 "`{}` is not {words} numbers ({columns})",
@@ -162,6 +163,83 @@ pub fn parse_rows_limited<const N: usize>(
         seen_row = true;
     }
     Ok(table)
+}
+
+/// The units a header may name for a column whose SI unit is `si` (as `columns` writes it:
+/// `m/s`, `N`, `s`, `m`): the SI unit's spellings and the other units of its dimension,
+/// lower case, `/` as `_`. A unit outside these (or none) is not read as one.
+fn units_of(si: &str) -> Option<(&'static [&'static str], &'static [&'static str])> {
+    Some(match si {
+        "m/s" => (
+            &["m_s", "mps"][..],
+            &[
+                "mm_s", "cm_s", "km_h", "kmh", "kph", "in_s", "ips", "ft_s", "mph",
+            ][..],
+        ),
+        "N" => (
+            &["n"][..],
+            &["kn", "lbf", "lb", "lbs", "kgf", "dan", "kip"][..],
+        ),
+        "s" => (&["s", "sec"][..], &["ms", "us", "µs", "min", "h", "hr"][..]),
+        "m" => (
+            &["m"][..],
+            &["mm", "cm", "um", "µm", "in", "inch", "ft"][..],
+        ),
+        _ => return None,
+    })
+}
+
+/// Refuses a header that names a unit other than its column's SI unit (`F_kN`, `x [mm]`,
+/// `t_ms`: the numbers would be read as newtons, metres and seconds, silently 1000 times off).
+/// The unit is read from brackets (`F [kN]`, `v (mm/s)`) or a suffix after `_` (`f_kn`,
+/// `v_m_s`); a header naming no unit of the column's dimension is free text.
+fn header_units(fields: &[&str], columns: &str) -> std::result::Result<(), String> {
+    for (k, (field, column)) in fields.iter().zip(columns.split(',')).enumerate() {
+        let Some(si) = column
+            .split_once('[')
+            .and_then(|(_, r)| r.split_once(']'))
+            .map(|(u, _)| u)
+        else {
+            continue;
+        };
+        let Some((si_names, others)) = units_of(si) else {
+            continue;
+        };
+        let lower = field.to_lowercase().replace('/', "_");
+        let bracketed = lower
+            .split_once(['[', '('])
+            .and_then(|(_, r)| r.split_once([']', ')']))
+            .map(|(u, _)| u.replace(' ', ""));
+        let mut names: Vec<&str> = si_names.iter().chain(others).copied().collect();
+        names.sort_by_key(|n| std::cmp::Reverse(n.len()));
+        let unit = match &bracketed {
+            Some(u) => names.iter().find(|n| *n == u).copied(),
+            None => names
+                .iter()
+                .find(|n| lower.ends_with(&format!("_{n}")))
+                .copied(),
+        };
+        if let Some(u) = unit.filter(|u| others.contains(u)) {
+            // the unit as written (`kN`, `mm/s`), where the lower case kept the bytes
+            let written = if bracketed.is_some() {
+                field
+                    .split_once(['[', '('])
+                    .and_then(|(_, r)| r.split_once([']', ')']))
+                    .map(|(w, _)| w.trim())
+            } else {
+                field.get(field.len().saturating_sub(u.len())..)
+            };
+            let u = written.filter(|w| !w.is_empty()).unwrap_or(u);
+            return Err(format!(
+                "column {} of the header, `{}`, names the unit {u}, but the file is read in SI \
+                 units ({}): convert the column to {si}",
+                k + 1,
+                field.escape_debug(),
+                columns.trim()
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Reads and parses an `N`-column CSV file as a stream of rows (a regular file of at most
@@ -216,6 +294,54 @@ mod tests {
         assert!(format!("{e:#}").contains("byte-order mark"), "{e:#}");
         let e = parse("\u{feff}0,0\n0.001,0.01\n", "t [s], x [m]").unwrap_err();
         assert!(format!("{e:#}").contains("byte-order mark"), "{e:#}");
+    }
+
+    /// A header naming another unit than the column's SI one is refused (a map in kN was
+    /// read as newtons: a damper 1000 times too soft; a dyno run in ms and mm passed `check`);
+    /// SI units and free text pass.
+    #[test]
+    fn a_header_in_other_units_is_refused_naming_the_column() {
+        let map = "v [m/s], F [N]";
+        for header in [
+            "v [m/s], F [N]",
+            "v_m_s,f_n",
+            "velocity,force",
+            "v (m/s), F (N)",
+            "v,F",
+        ] {
+            let t = parse(&format!("{header}\n-1,-900\n0,0\n1,900\n"), map).unwrap();
+            assert_eq!(t.points.len(), 3, "{header}");
+        }
+        for (header, column, unit) in [
+            ("v_m_s,F_kN", 2, "kN"),
+            ("v [mm/s], F [N]", 1, "mm/s"),
+            ("v (km/h), F [N]", 1, "km/h"),
+            ("v, F [lbf]", 2, "lbf"),
+        ] {
+            let e = format!(
+                "{:#}",
+                parse(&format!("{header}\n-1,-1\n0,0\n1,1.5\n"), map).unwrap_err()
+            );
+            assert!(
+                e.starts_with(&format!("line 1: column {column} of the header"))
+                    && e.contains(&format!(
+                        "names the unit {unit}, but the file is read in SI"
+                    )),
+                "{header}: {e}"
+            );
+        }
+        let run = "time [s], stroke [m], force [N]";
+        let e = parse_rows::<3>("t_ms,x_mm,f_kn\n0,1,2\n".as_bytes(), run).unwrap_err();
+        assert!(
+            format!("{e:#}").contains("column 1 of the header, `t_ms`, names the unit ms"),
+            "{e:#}"
+        );
+        let e = parse_rows::<3>("t_s,x_mm,f_n\n0,1,2\n".as_bytes(), run).unwrap_err();
+        assert!(
+            format!("{e:#}").contains("convert the column to m"),
+            "{e:#}"
+        );
+        assert!(parse_rows::<3>("t_s,x_m,f_n\n0,1,2\n".as_bytes(), run).is_ok());
     }
 
     #[test]
