@@ -96,7 +96,7 @@ pub fn run(env: &qcar_core::Env, args: &BatchArgs) -> Result<()> {
     if let Ok(cases) = std::fs::read_dir(out.join("cases")) {
         folders.extend(cases.filter_map(|e| e.ok()).map(|e| e.path()));
     }
-    super::warn_stale(&folders);
+    super::common::warn_stale(&folders);
     Ok(fail_if_any_failed(
         &format!("batch file {}", args.file.display()),
         &res,

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::{Result, bail};
 
-use super::rig::LawArg;
+use super::common::LawArg;
 use qcar::fmu;
 
 /// Arguments of `qcar fmu`.
@@ -67,7 +67,9 @@ pub fn run(env: &qcar_core::Env, args: &FmuArgs) -> Result<()> {
     fmu::check_library(&library)?;
     fmu::check_out(&out, &[&args.damper, &library])?;
     // the leftover of a killed packing beside the FMU is named
-    super::warn_stale(&[qcar_core::formats::atomic::AtomicFile::folder(&out).to_path_buf()]);
+    super::common::warn_stale(
+        &[qcar_core::formats::atomic::AtomicFile::folder(&out).to_path_buf()],
+    );
     let spec = qcar_fmu::FmuSpec {
         guid: fmu::guid_of(&damper, &model_name, args.rtol),
         model_name,

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::{Result, bail};
 
-use super::rig::LawArg;
+use super::common::LawArg;
 use qcar::fv::{self, FvSettings, TestDamper};
 
 /// What `--export` writes.
@@ -111,7 +111,7 @@ pub fn run(env: &qcar_core::Env, args: &FvArgs) -> Result<()> {
             export.push(e.export());
         }
     }
-    super::create_out(&args.out)?;
+    super::common::create_out(&args.out)?;
     let result = fv::run(env, &dampers, &settings);
     let written = fv::write(env, &args.out, &dampers, &settings, &result, &export)?;
     print_table(&dampers, &settings, &result.rows);
@@ -129,7 +129,7 @@ pub fn run(env: &qcar_core::Env, args: &FvArgs) -> Result<()> {
             dampers.len()
         );
     }
-    super::sweep_result(
+    super::common::sweep_result(
         result.rows.iter().map(|r| r.error.as_deref()),
         result.rows.len(),
         "tests",

@@ -4,7 +4,6 @@
 
 use std::process::ExitCode;
 
-use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
 use clap::{Parser, Subcommand};
 
 /// `println!` for the command line's stdout: never panics on a closed stdout
@@ -28,6 +27,7 @@ macro_rules! out {
 
 pub mod batch;
 pub mod check;
+pub mod common;
 pub mod fit;
 pub mod fmu;
 pub mod fv;
@@ -198,94 +198,6 @@ fn ignored_signals() -> Vec<i32> {
         .and_then(|m| u64::from_str_radix(m.trim(), 16).ok())
         .unwrap_or(0);
     (1..=64).filter(|n| mask & (1u64 << (n - 1)) != 0).collect()
-}
-
-/// Warns on stderr about every leftover of a killed run in `folders` (partial MCAP logs,
-/// temporary files of atomic writes), naming each and how to recover a log: they are never
-/// deleted or overwritten silently.
-pub(crate) fn warn_stale(folders: &[std::path::PathBuf]) {
-    let mut seen = std::collections::BTreeSet::new();
-    for dir in folders {
-        for f in qcar_log::partial::stale_files(dir) {
-            if !seen.insert(f.clone()) {
-                continue;
-            }
-            let name = f.file_name().map(|n| n.to_string_lossy().into_owned());
-            if name.is_some_and(|n| n.ends_with(qcar_log::partial::PARTIAL_SUFFIX)) {
-                eprintln!(
-                    "warning: {} is the log of a run that was killed before it finished (or is \
-                     still running); recover its data with `qcar recover {}`, then delete it",
-                    f.display(),
-                    f.display()
-                );
-            } else {
-                eprintln!(
-                    "warning: {} is the temporary file of a write that was killed before it \
-                     finished; it holds no result and can be deleted",
-                    f.display()
-                );
-            }
-        }
-    }
-}
-
-/// Creates a command's output folder `out` (`--out`), refusing a path that is a file.
-pub(crate) fn create_out(out: &std::path::Path) -> anyhow::Result<()> {
-    if out.is_file() {
-        anyhow::bail!(
-            "--out {}: it is a file; allowed is a folder (created if missing)",
-            out.display()
-        );
-    }
-    anyhow::Context::with_context(std::fs::create_dir_all(out), || {
-        format!("cannot create the output folder {}", out.display())
-    })
-}
-
-/// The error of a sweep of `total` runs (`noun`: `tests`, `points`) whose rows hold
-/// `errors`: how many failed and how many did not run (an error `not run: …`, a signal
-/// stopped the sweep); `Ok` when none.
-pub(crate) fn sweep_result<'a>(
-    errors: impl Iterator<Item = Option<&'a str>>,
-    total: usize,
-    noun: &str,
-) -> anyhow::Result<()> {
-    let (mut failed, mut not_run) = (0, 0);
-    for e in errors.flatten() {
-        if e.starts_with("not run:") {
-            not_run += 1;
-        } else {
-            failed += 1;
-        }
-    }
-    if failed + not_run == 0 {
-        return Ok(());
-    }
-    let stopped = if not_run > 0 {
-        format!(" and {not_run} did not run (stopped by a signal)")
-    } else {
-        String::new()
-    };
-    anyhow::bail!(
-        "{failed} of {total} {noun} failed{stopped} (their rows name the error; the others are \
-         in the files)"
-    )
-}
-
-/// The clap value parser of an enum of the model crates that parses itself ([`FromStr`]),
-/// so the command line keeps no copy of it: `values` are the names `--help` lists and a bad
-/// value's error offers (with hidden aliases for other accepted spellings), and a listed
-/// name is handed to `T::from_str`.
-///
-/// [`FromStr`]: std::str::FromStr
-pub(crate) fn enum_parser<T>(
-    values: impl IntoIterator<Item = PossibleValue>,
-) -> impl TypedValueParser<Value = T>
-where
-    T: std::str::FromStr + Clone + Send + Sync + 'static,
-    T::Err: Into<Box<dyn std::error::Error + Send + Sync + 'static>>,
-{
-    PossibleValuesParser::new(values).try_map(|name: String| name.parse::<T>())
 }
 
 #[cfg(test)]

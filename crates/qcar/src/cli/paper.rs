@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 
-use super::rig::LawArg;
+use super::common::LawArg;
 use qcar::paper;
 
 /// Arguments of `qcar paper`.

@@ -78,7 +78,7 @@ pub fn run(env: &qcar_core::Env, args: &ResponseArgs) -> Result<()> {
             })
             .collect::<Result<_>>()?
     };
-    super::create_out(&args.out)?;
+    super::common::create_out(&args.out)?;
     let start = std::time::Instant::now();
     let sweep = response::run(env, &base, &dir, &dampers, &settings)?;
     let wall = start.elapsed().as_secs_f64();
@@ -88,7 +88,7 @@ pub fn run(env: &qcar_core::Env, args: &ResponseArgs) -> Result<()> {
     for f in &written {
         outln!("  {}", f.display());
     }
-    super::sweep_result(
+    super::common::sweep_result(
         sweep.points.iter().map(|r| r.error.as_deref()),
         sweep.points.len(),
         "points",

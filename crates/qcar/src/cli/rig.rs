@@ -9,44 +9,10 @@ use damper::ode::Method;
 use damper::rig::{DEFAULT_SAMPLES_PER_CYCLE, MIN_WINDOW_SAMPLES, RigSettings};
 
 use qcar::rig::{self, RigDamper, RigReport};
+
+use super::common::LawArg;
 use qcar_core::formats::stroke_csv;
 use qcar_core::scenario::DamperSpec;
-
-/// Orifice law names on the command line: the kind of a [`OrificeLaw`], whose
-/// `Regularized` variant carries its transition pressure, which the command line takes
-/// separately (`--dp-t`), so this is not a copy of the law but its name alone.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum LawArg {
-    /// The paper's square-root law, eqs. (2.5)–(2.6).
-    Exact,
-    /// Square root with a laminar transition below `--dp-t` (default).
-    Regularized,
-}
-
-impl LawArg {
-    /// The kind of `law`.
-    pub fn of(law: OrificeLaw) -> Self {
-        match law {
-            OrificeLaw::Exact => Self::Exact,
-            OrificeLaw::Regularized { .. } => Self::Regularized,
-        }
-    }
-
-    /// The law with its transition pressure.
-    pub fn law(self, dp_t: f64) -> OrificeLaw {
-        match self {
-            Self::Exact => OrificeLaw::Exact,
-            Self::Regularized => OrificeLaw::Regularized { dp_t },
-        }
-    }
-}
-
-impl Default for LawArg {
-    /// The kind of [`OrificeLaw::default`] (regularized).
-    fn default() -> Self {
-        Self::of(OrificeLaw::default())
-    }
-}
 
 /// `--method`: the names of [`Method::ALL`] as the command line spells them
 /// ([`Method::cli_name`], the default first, each with its [`Method::describe`]), parsed by
@@ -55,7 +21,7 @@ fn method_parser() -> impl clap::builder::TypedValueParser<Value = Method> {
     let default = Method::default();
     let methods =
         std::iter::once(default).chain(Method::ALL.into_iter().filter(move |m| *m != default));
-    super::enum_parser(methods.map(|m| {
+    super::common::enum_parser(methods.map(|m| {
         let value = PossibleValue::new(m.cli_name()).help(m.describe());
         if m.name() == m.cli_name() {
             value
@@ -150,7 +116,7 @@ pub fn run(env: &qcar_core::Env, args: &RigArgs) -> Result<()> {
         .flatten()
         .map(|p| qcar_core::formats::atomic::AtomicFile::folder(p).to_path_buf())
         .collect();
-    super::warn_stale(&folders);
+    super::common::warn_stale(&folders);
     // the CSV is written as the run goes (memory does not grow with the run), and only the
     // analysed window is kept for the plot
     let mut csv = match &args.csv {

@@ -121,7 +121,7 @@ fn load(env: &Env, args: &RunArgs) -> Result<scenario::Scenario> {
 /// `--mcap-compression`: the names of [`Compression::ALL`] with their descriptions, parsed
 /// by [`Compression`]'s `FromStr`.
 fn compression_parser() -> impl clap::builder::TypedValueParser<Value = Compression> {
-    super::enum_parser(
+    super::common::enum_parser(
         Compression::ALL.map(|c| clap::builder::PossibleValue::new(c.name()).help(c.describe())),
     )
 }
@@ -157,7 +157,7 @@ pub fn run(env: &Env, args: &RunArgs) -> Result<()> {
     if let Some(dir) = mcap_path.as_deref().and_then(std::path::Path::parent) {
         folders.push(dir.to_path_buf());
     }
-    super::warn_stale(&folders);
+    super::common::warn_stale(&folders);
     stopped(env, &m, &s, &out, mcap_path.as_deref())?;
     if args.json {
         outln!("{}", serde_json::to_string(&m)?);

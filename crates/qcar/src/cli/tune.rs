@@ -75,7 +75,7 @@ pub fn run(env: &Env, args: &TuneArgs) -> Result<()> {
     // one study process per folder at a time (released when the process ends, however)
     let _lock = lock(&out)?;
     // the leftovers of a killed study (a plot's or a table's temporary file) are named
-    super::warn_stale(&[out.clone(), out.join("pareto")]);
+    super::common::warn_stale(&[out.clone(), out.join("pareto")]);
     if args.ask {
         return ask(env, &study, args, &out);
     }
@@ -152,7 +152,7 @@ fn seeds_run(env: &Env, study: &Study, args: &TuneArgs, out: &Path, seeds: &[u64
     let mut runs = Vec::with_capacity(seeds.len());
     for (seed, s, sub, started) in studies {
         let _lock = lock(&sub)?;
-        super::warn_stale(&[sub.clone(), sub.join("pareto")]);
+        super::common::warn_stale(&[sub.clone(), sub.join("pareto")]);
         outln!("seed {seed}: {}", sub.display());
         // with --resume, a seed without a checkpoint starts
         let one = TuneArgs {

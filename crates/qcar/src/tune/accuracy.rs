@@ -84,7 +84,7 @@ pub fn check(
         file.solver.rtol = REFERENCE_RTOL;
     }
     let xs: Vec<Vec<f64>> = tunings.iter().map(|(_, e)| e.x.clone()).collect();
-    let Some(evals) = super::evaluate_points(env, &reference, &xs)? else {
+    let Some(evals) = super::evaluate::evaluate_points(env, &reference, &xs)? else {
         return Ok(None);
     };
     let names = study

@@ -8,8 +8,10 @@ use serde::{Deserialize, Serialize};
 
 use super::front::Evaluated;
 use super::spec::{Aggregate, Goal};
-use super::study::{Bound, Study};
-use crate::batch::Row;
+use super::study::{Bound, DamperJson, Study};
+use crate::batch::{Case, Row, results::row};
+use crate::error::Result;
+use qcar_core::Env;
 
 pub use super::measure_error::MeasureError;
 
@@ -193,4 +195,99 @@ fn bound_violation(
         }
     }
     Ok((worst.map_or(f64::NAN, |(v, _)| v), violation))
+}
+
+/// Evaluates the dampers with the variables at `values` (in their units, beyond the bounds
+/// if need be) the way a generation's candidates are evaluated, in this process: each
+/// evaluation's `x` is empty. `None` when `env.cancel` stopped it.
+pub fn evaluate_values(
+    env: &Env,
+    study: &Study,
+    values: &[Vec<f64>],
+) -> Result<Option<Vec<Evaluation>>> {
+    let points = values
+        .iter()
+        .enumerate()
+        .map(|(k, v)| Point {
+            id: format!("v{k:06}"),
+            damper: study.damper_with_values(v),
+            x: Vec::new(),
+            values: v.clone(),
+        })
+        .collect();
+    evaluate_in_process(env, study, points)
+}
+
+/// Evaluates the points `xs` of the unit cube (a grid, a scan) the way a generation's
+/// candidates are evaluated — the same batch, cases and measures — in this process. For
+/// checks of the optimiser against a dense sampling; `None` when `env.cancel` stopped it.
+pub fn evaluate_points(
+    env: &Env,
+    study: &Study,
+    xs: &[Vec<f64>],
+) -> Result<Option<Vec<Evaluation>>> {
+    let points = xs
+        .iter()
+        .enumerate()
+        .map(|(k, x)| Point {
+            id: format!("p{k:06}"),
+            damper: study.damper_at(x),
+            x: x.clone(),
+            values: study.values_at(x),
+        })
+        .collect();
+    evaluate_in_process(env, study, points)
+}
+
+/// A damper to evaluate outside a generation: its id, the damper, its point in the unit
+/// cube (empty beyond the bounds) and its variables' values.
+struct Point {
+    id: String,
+    damper: DamperJson,
+    x: Vec<f64>,
+    values: Vec<f64>,
+}
+
+/// The one body of [`evaluate_values`] and [`evaluate_points`]: every point on every
+/// scenario as one batch of typed cases, measured as a generation's candidates are.
+fn evaluate_in_process(
+    env: &Env,
+    study: &Study,
+    points: Vec<Point>,
+) -> Result<Option<Vec<Evaluation>>> {
+    let dampers: Vec<(String, DamperJson)> = points
+        .iter()
+        .map(|p| (p.id.clone(), p.damper.clone()))
+        .collect();
+    let typed = study.cases(&dampers);
+    let cases: Vec<&Case> = typed.iter().collect();
+    let results = crate::batch::run_cases(env, &cases, None, &|| {});
+    if env.cancel.is_cancelled() {
+        return Ok(None);
+    }
+    let rows: Vec<Row> = cases.iter().zip(&results).map(|(c, r)| row(c, r)).collect();
+    let s = study.scenarios.len();
+    Ok(Some(
+        points
+            .into_iter()
+            .enumerate()
+            .map(|(k, p)| {
+                let (objectives, constraints, violation, error) =
+                    match measure(study, &rows[k * s..(k + 1) * s]) {
+                        Ok((o, c, viol)) => (o, c, viol, None),
+                        Err(e) => (Vec::new(), Vec::new(), 0.0, Some(e.to_string())),
+                    };
+                Evaluation {
+                    id: p.id,
+                    generation: 0,
+                    x: p.x,
+                    values: p.values.into_iter().map(Some).collect(),
+                    objectives,
+                    constraints,
+                    violation,
+                    error,
+                }
+            })
+            .collect(),
+    ))
 }

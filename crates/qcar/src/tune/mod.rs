@@ -40,6 +40,7 @@ use std::path::{Path, PathBuf};
 use crate::error::{Error, Place, Result, refuse};
 
 use crate::batch::{Case, Results, Row, results::row};
+pub use evaluate::{evaluate_points, evaluate_values};
 use qcar_core::Env;
 use qcar_core::formats::atomic;
 use qcar_core::formats::files::Files;
@@ -337,99 +338,4 @@ fn check_cases_ran(files: &Files, study: &Study, asked: &Asked, dir: &Path) -> R
         );
     }
     Ok(())
-}
-
-/// Evaluates the dampers with the variables at `values` (in their units, beyond the bounds
-/// if need be) the way a generation's candidates are evaluated, in this process: each
-/// evaluation's `x` is empty. `None` when `env.cancel` stopped it.
-pub fn evaluate_values(
-    env: &Env,
-    study: &Study,
-    values: &[Vec<f64>],
-) -> Result<Option<Vec<evaluate::Evaluation>>> {
-    let points = values
-        .iter()
-        .enumerate()
-        .map(|(k, v)| Point {
-            id: format!("v{k:06}"),
-            damper: study.damper_with_values(v),
-            x: Vec::new(),
-            values: v.clone(),
-        })
-        .collect();
-    evaluate_in_process(env, study, points)
-}
-
-/// Evaluates the points `xs` of the unit cube (a grid, a scan) the way a generation's
-/// candidates are evaluated — the same batch, cases and measures — in this process. For
-/// checks of the optimiser against a dense sampling; `None` when `env.cancel` stopped it.
-pub fn evaluate_points(
-    env: &Env,
-    study: &Study,
-    xs: &[Vec<f64>],
-) -> Result<Option<Vec<evaluate::Evaluation>>> {
-    let points = xs
-        .iter()
-        .enumerate()
-        .map(|(k, x)| Point {
-            id: format!("p{k:06}"),
-            damper: study.damper_at(x),
-            x: x.clone(),
-            values: study.values_at(x),
-        })
-        .collect();
-    evaluate_in_process(env, study, points)
-}
-
-/// A damper to evaluate outside a generation: its id, the damper, its point in the unit
-/// cube (empty beyond the bounds) and its variables' values.
-struct Point {
-    id: String,
-    damper: study::DamperJson,
-    x: Vec<f64>,
-    values: Vec<f64>,
-}
-
-/// The one body of [`evaluate_values`] and [`evaluate_points`]: every point on every
-/// scenario as one batch of typed cases, measured as a generation's candidates are.
-fn evaluate_in_process(
-    env: &Env,
-    study: &Study,
-    points: Vec<Point>,
-) -> Result<Option<Vec<evaluate::Evaluation>>> {
-    let dampers: Vec<(String, study::DamperJson)> = points
-        .iter()
-        .map(|p| (p.id.clone(), p.damper.clone()))
-        .collect();
-    let typed = study.cases(&dampers);
-    let cases: Vec<&Case> = typed.iter().collect();
-    let results = crate::batch::run_cases(env, &cases, None, &|| {});
-    if env.cancel.is_cancelled() {
-        return Ok(None);
-    }
-    let rows: Vec<Row> = cases.iter().zip(&results).map(|(c, r)| row(c, r)).collect();
-    let s = study.scenarios.len();
-    Ok(Some(
-        points
-            .into_iter()
-            .enumerate()
-            .map(|(k, p)| {
-                let (objectives, constraints, violation, error) =
-                    match evaluate::measure(study, &rows[k * s..(k + 1) * s]) {
-                        Ok((o, c, viol)) => (o, c, viol, None),
-                        Err(e) => (Vec::new(), Vec::new(), 0.0, Some(e.to_string())),
-                    };
-                evaluate::Evaluation {
-                    id: p.id,
-                    generation: 0,
-                    x: p.x,
-                    values: p.values.into_iter().map(Some).collect(),
-                    objectives,
-                    constraints,
-                    violation,
-                    error,
-                }
-            })
-            .collect(),
-    ))
 }

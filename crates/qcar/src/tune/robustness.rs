@@ -84,7 +84,7 @@ pub fn bands(
         spans.push((all.len(), points.len()));
         all.extend(points);
     }
-    let Some(evals) = super::evaluate_values(env, study, &all)? else {
+    let Some(evals) = super::evaluate::evaluate_values(env, study, &all)? else {
         return Ok(None);
     };
     let mut out = Vec::with_capacity(tunings.len());

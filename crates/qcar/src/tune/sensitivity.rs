@@ -43,7 +43,7 @@ pub fn at(env: &Env, study: &Study, at: &Evaluation) -> Result<Option<Sensitivit
         }
         steps.push((lo, hi));
     }
-    let Some(evals) = super::evaluate_points(env, study, &xs)? else {
+    let Some(evals) = super::evaluate::evaluate_points(env, study, &xs)? else {
         return Ok(None);
     };
     let mut values = Vec::with_capacity(n);
