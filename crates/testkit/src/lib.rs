@@ -3,14 +3,16 @@
 //! What the tests of the qcar crates share, so that no test binary keeps its own copy: the
 //! repository's paths ([`repo_path`]), the checks of qcar's files against independent
 //! implementations of their formats ([`schema_errors`]: python's `jsonschema`), and the small
-//! MCAP log the recovery tests damage ([`small_mcap`]). Not published; a dev-dependency
-//! only.
+//! MCAP log the recovery tests damage ([`small_mcap`], feature `mcap`: the core's tests
+//! build no MCAP crate). Not published; a dev-dependency only.
 //!
 //! ```
 //! // the fixture of the recovery tests: a valid MCAP file (magic at both ends) that a test
 //! // then cuts or overwrites, and a shipped scenario by its repository path
+//! # #[cfg(feature = "mcap")] {
 //! let log = qcar_testkit::small_mcap(100);
 //! assert!(log.starts_with(b"\x89MCAP0\r\n") && log.ends_with(b"\x89MCAP0\r\n"));
+//! # }
 //! assert!(qcar_testkit::repo_path("scenarios/iso_c_20ms.json").is_file());
 //! ```
 
@@ -121,7 +123,8 @@ pub fn python_json(script: &str, args: &[&str]) -> serde_json::Value {
 
 /// A small MCAP log of `n` JSON messages on one channel `/x` (message `i` at `i` ms), in
 /// uncompressed chunks of about 1 kB, as bytes: the fixture of the `qcar recover` tests,
-/// which damage it.
+/// which damage it (feature `mcap`).
+#[cfg(feature = "mcap")]
 pub fn small_mcap(n: u64) -> Vec<u8> {
     let mut buf = std::io::Cursor::new(Vec::new());
     let mut w = mcap::WriteOptions::new()

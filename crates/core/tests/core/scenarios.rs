@@ -18,6 +18,13 @@ fn err(text: &str) -> String {
     }
 }
 
+/// Whether the scenario file at `path` is an obstacle course (the `rapier` feature's).
+fn on_course(path: &Path) -> bool {
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    v.get("course").is_some()
+}
+
 #[test]
 fn shipped_scenarios_run() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
@@ -29,6 +36,15 @@ fn shipped_scenarios_run() {
             n.starts_with("batch_") || n.starts_with("tune_")
         });
         if path.extension().is_some_and(|e| e == "json") && !batch {
+            // a course needs the obstacle path: without the feature its fields (`course`,
+            // `co_simulation`) are unknown
+            if !cfg!(feature = "rapier") && on_course(&path) {
+                let Err(e) = load(&Env::default(), &path) else {
+                    panic!("{}: ran without the obstacle path", path.display());
+                };
+                assert!(format!("{e:#}").contains("unknown field `"), "{e:#}");
+                continue;
+            }
             let s = load(&Env::default(), &path)
                 .unwrap_or_else(|e| panic!("{}: {e:#}", path.display()));
             let m =
@@ -190,6 +206,7 @@ fn the_schema_validates_every_shipped_scenario_and_rejects_typos() {
                 let n = n.to_string_lossy();
                 n.starts_with("batch_") || n.starts_with("tune_")
             })
+            && (cfg!(feature = "rapier") || !on_course(&path))
         {
             instances.push(serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap());
             names.push(path.display().to_string());
@@ -269,6 +286,7 @@ fn the_schema_defaults_are_the_models_defaults() {
 /// hub (two contacts, ground and edge; a backward hub force), so the rigid cylinder climbs
 /// more gently than the point-follower tyre on the same 8 cm step, which sees an
 /// instantaneous jump in tyre deflection.
+#[cfg(feature = "rapier")]
 #[test]
 fn the_kerb_strike_runs_on_the_rapier_path_and_is_gentler_than_a_point_follower() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
@@ -314,6 +332,7 @@ fn the_kerb_strike_runs_on_the_rapier_path_and_is_gentler_than_a_point_follower(
     assert!(r.travel_min_m < -0.05 && p.travel_min_m < -0.05);
 }
 
+#[cfg(feature = "rapier")]
 #[test]
 fn obstacle_course_errors_name_the_field() {
     let base = r#"{"name": "k", "vehicle": {}, "damper": {"model": "linear", "c_n_s_m": 1500},
