@@ -297,9 +297,6 @@ pub enum Error {
     /// output that names the file itself; with [`Error::Arg`], the option that names it).
     #[error("{}", chain(.0))]
     System(io::Error),
-    /// The path of the running `qcar` executable could not be found.
-    #[error("cannot locate the qcar executable: {0}")]
-    CurrentExe(io::Error),
     /// A simulation that was interrupted (the reason its metrics give), where a finished one
     /// is needed.
     #[error("interrupted: {0}")]

@@ -79,34 +79,39 @@ pub fn guid_of(damper: &FmuDamper, model_name: &str, rtol: f64) -> String {
     )
 }
 
-/// The FMU binary to pack: `explicit`, else the file named by [`LIBRARY_ENV`], else
-/// [`LIBRARY_FILE`] beside the running executable (where cargo puts both).
-pub fn find_library(explicit: Option<&Path>) -> Result<PathBuf> {
+/// The FMU binary to pack: `explicit` (`--library`), else `from_env` (the file that
+/// [`LIBRARY_ENV`] names, read by the caller), else [`LIBRARY_FILE`] in `exe_dir` (the
+/// running executable's folder, where cargo puts both) or its `deps/`.
+pub fn find_library(
+    explicit: Option<&Path>,
+    from_env: Option<&Path>,
+    exe_dir: &Path,
+) -> Result<PathBuf> {
     if let Some(p) = explicit {
         if !p.is_file() {
             refuse!("--library {}: no such file", p.display());
         }
         return Ok(p.to_path_buf());
     }
-    if let Some(p) = std::env::var_os(LIBRARY_ENV) {
-        let p = PathBuf::from(p);
+    if let Some(p) = from_env {
         if !p.is_file() {
             refuse!("{LIBRARY_ENV}={}: no such file", p.display());
         }
-        return Ok(p);
+        return Ok(p.to_path_buf());
     }
-    let exe = std::env::current_exe().map_err(Error::CurrentExe)?;
     // (found beside the executable: cargo's own output, checked by check_library below)
-    let dir = exe.parent().unwrap_or(Path::new("."));
-    for candidate in [dir.join(LIBRARY_FILE), dir.join("deps").join(LIBRARY_FILE)] {
+    for candidate in [
+        exe_dir.join(LIBRARY_FILE),
+        exe_dir.join("deps").join(LIBRARY_FILE),
+    ] {
         if candidate.is_file() {
             return Ok(candidate);
         }
     }
     refuse!(
-        "the FMU binary {LIBRARY_FILE} is not beside {} (build it with `cargo build --release \
-         -p qcar-fmu`, or name it with --library or {LIBRARY_ENV})",
-        exe.display()
+        "the FMU binary {LIBRARY_FILE} is not in {} (build it with `cargo build --release -p \
+         qcar-fmu`, or name it with --library or {LIBRARY_ENV})",
+        exe_dir.display()
     )
 }
 

@@ -45,10 +45,10 @@ pub fn check_writable(files: &Files, out: &Path, cases: bool) -> Result<()> {
 }
 
 /// The error `e` of writing the outputs of `res`, with the results saved where they can be
-/// found: `res` is written to the temporary folder (`$TMPDIR`,
-/// `qcar-<batch>-<pid>.results.json`, or the shard file's name for a shard) and the error
-/// names that file, or says that it could not be written either.
-pub fn keep_results(files: &Files, res: &Results, e: Error) -> Error {
+/// found: `res` is written to the folder `scratch` (the command line's temporary folder,
+/// `$TMPDIR`; as `qcar-<batch>-<pid>.results.json`, or the shard file's name for a shard)
+/// and the error names that file, or says that it could not be written either.
+pub fn keep_results(files: &Files, scratch: &Path, res: &Results, e: Error) -> Error {
     let stem = format!("qcar-{}-{}", file_name(&res.batch), std::process::id());
     let (name, how) = match res.shard {
         Some(s) => (
@@ -60,7 +60,7 @@ pub fn keep_results(files: &Files, res: &Results, e: Error) -> Error {
             "copy it to the output folder as results.json",
         ),
     };
-    let path = std::env::temp_dir().join(name);
+    let path = scratch.join(name);
     let ran = res.results.iter().filter(|r| r.error.is_none()).count();
     match atomic::write_json(files, &path, res) {
         Ok(()) => Error::OutputsNotWritten {

@@ -83,7 +83,8 @@ pub fn run(env: &qcar_core::Env, args: &BatchArgs) -> Result<()> {
         }
         None => batch::write_outputs(&env.files, &out, &res).map(|()| written_line(&out, &res)),
     };
-    let written = written.map_err(|e| batch::report::keep_results(&env.files, &res, e))?;
+    let written = written
+        .map_err(|e| batch::report::keep_results(&env.files, &std::env::temp_dir(), &res, e))?;
     print_rows(&res);
     outln!("{written}");
     outln!(
@@ -114,7 +115,7 @@ pub fn merge(env: &qcar_core::Env, args: &MergeArgs) -> Result<()> {
         .unwrap_or_else(|| batch::merge::default_out(&args.inputs));
     batch::report::check_writable(&env.files, &out, false)?;
     batch::write_outputs(&env.files, &out, &merged)
-        .map_err(|e| batch::report::keep_results(&env.files, &merged, e))?;
+        .map_err(|e| batch::report::keep_results(&env.files, &std::env::temp_dir(), &merged, e))?;
     print_rows(&merged);
     outln!("{}", written_line(&out, &merged));
     Ok(fail_if_any_failed(

@@ -63,7 +63,14 @@ pub fn run(env: &qcar_core::Env, args: &FmuArgs) -> Result<()> {
             out.display()
         );
     }
-    let library = fmu::find_library(args.library.as_deref())?;
+    // the process's environment and executable are read here, not in the library
+    let from_env = std::env::var_os(fmu::LIBRARY_ENV).map(std::path::PathBuf::from);
+    let exe = anyhow::Context::context(
+        std::env::current_exe(),
+        "cannot find the running qcar executable",
+    )?;
+    let exe_dir = exe.parent().unwrap_or(std::path::Path::new("."));
+    let library = fmu::find_library(args.library.as_deref(), from_env.as_deref(), exe_dir)?;
     fmu::check_library(&library)?;
     fmu::check_out(&out, &[&args.damper, &library])?;
     // the leftover of a killed packing beside the FMU is named
