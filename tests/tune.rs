@@ -347,7 +347,7 @@ fn a_generations_typed_cases_are_the_cases_of_its_batch_file() {
     let mut state = qcar::tune::State::new(&s).unwrap();
     for g in 0..2 {
         let asked = state.ask(&s);
-        let batch = qcar::batch::parse(&env, &asked.batch, &s.dir).unwrap();
+        let batch = qcar::batch::parse(&env, &asked.batch_text(&s), &s.dir).unwrap();
         let typed = s.cases(&asked.dampers);
         assert_eq!(typed.len(), asked.dampers.len() * s.scenarios.len());
         assert_eq!(typed.len(), batch.cases.len(), "generation {g}");

@@ -243,7 +243,7 @@ pub fn ask(files: &Files, study: &Study, out: &Path) -> Result<(Asked, PathBuf)>
     let dir = generation_dir(out, asked.generation);
     std::fs::create_dir_all(&dir).map_err(|e| Error::io("create the folder", &dir, e))?;
     let path = dir.join("batch.json");
-    atomic::write_text(files, &path, &asked.batch)?;
+    atomic::write_text(files, &path, &asked.batch_text(study))?;
     Ok((asked, path))
 }
 
@@ -288,9 +288,10 @@ pub fn tell(files: &Files, study: &Study, out: &Path, results: &Path) -> Result<
 /// checked neither way (an unsharded run of a batch file kept elsewhere) are refused.
 fn check_cases_ran(files: &Files, study: &Study, asked: &Asked, dir: &Path) -> Result<()> {
     let batch_file = dir.join("batch.json");
+    let asked_text = asked.batch_text(study);
     let batch_ok = match qcar_core::formats::input::read_json_text(files, &batch_file, "batch file")
     {
-        Ok(text) if text == asked.batch => true,
+        Ok(text) if text == asked_text => true,
         Ok(_) => refuse!(
             "{} is not the batch this study asked for (it was edited, or another generation's): \
              its results may come from other dampers or scenarios; ask again with --ask and run \
@@ -299,7 +300,7 @@ fn check_cases_ran(files: &Files, study: &Study, asked: &Asked, dir: &Path) -> R
         ),
         Err(_) => false,
     };
-    let expected = crate::batch::spec::cases_digest_of(files, &asked.batch, &study.dir)?;
+    let expected = crate::batch::spec::cases_digest_of(files, &asked_text, &study.dir)?;
     let mut shards = 0;
     if let Ok(entries) = std::fs::read_dir(dir) {
         let mut names: Vec<std::path::PathBuf> = entries

@@ -82,12 +82,22 @@ pub struct Asked {
     pub dampers: Vec<(String, DamperJson)>,
     /// How many of `dampers` are references.
     pub n_references: usize,
-    /// The batch file's text.
-    pub batch: String,
+    /// The digest of the study, the generation and the candidates that the batch's
+    /// description carries ([`Study::batch_text`]).
+    pub token: String,
     /// The batch's name.
     pub batch_name: String,
     /// The batch's description, which holds a digest of the candidates: `--tell` checks it.
     pub description: String,
+}
+
+impl Asked {
+    /// The batch file's text of the generation (`--ask` writes it, `--tell` compares the
+    /// generation folder's with it); a run in this process runs its typed cases instead
+    /// ([`Study::cases`]) and never builds it.
+    pub fn batch_text(&self, study: &Study) -> String {
+        study.batch_text(self.generation, &self.dampers, &self.token)
+    }
 }
 
 impl State {
@@ -278,19 +288,14 @@ impl State {
         }
         let refs: Vec<&[u8]> = parts.iter().map(Vec::as_slice).collect();
         let token = qcar_core::formats::digest::fnv1a64(&refs);
-        let batch = study.batch_text(g, &dampers, &token);
-        let description = serde_json::from_str::<serde_json::Value>(&batch)
-            .ok()
-            .and_then(|v| v["description"].as_str().map(str::to_string))
-            .unwrap_or_default();
         Asked {
             generation: g,
             candidates,
             dampers,
             n_references,
             batch_name: study.batch_name(g),
-            batch,
-            description,
+            description: study.batch_description(g, &token),
+            token,
         }
     }
 

@@ -718,6 +718,16 @@ impl Study {
         format!("{}-g{g:04}", self.file.name)
     }
 
+    /// The description of generation `g`'s batch, with the digest `token` of the study and
+    /// its candidates (`--tell` checks it).
+    pub fn batch_description(&self, g: u64, token: &str) -> String {
+        format!(
+            "qcar tune study `{}`, generation {g} ({token}): every candidate damper on every \
+             scenario of the study",
+            self.file.name
+        )
+    }
+
     /// The batch file (JSON text) of generation `g`: every damper of `dampers` (label,
     /// damper) on every scenario, `cross` mode, the dampers varying slowest: case `k · S + s`
     /// is damper `k` on scenario `s`. Its `description` holds `token`, which `--tell` checks.
@@ -734,11 +744,7 @@ impl Study {
             .collect();
         let batch = json!({
             "name": self.batch_name(g),
-            "description": format!(
-                "qcar tune study `{}`, generation {g} ({token}): every candidate damper on every \
-                 scenario of the study",
-                self.file.name
-            ),
+            "description": self.batch_description(g, token),
             "base": {},
             "mode": "cross",
             "variants": [
