@@ -1,12 +1,29 @@
 //! # qcar-bench
 //!
-//! qcar's report generators, as examples of this crate (not published, not built by
-//! `make test`): `work_precision` (`make bench`), `system_perf` (`make bench-system`),
-//! `cvode_peer` (`make bench-cvode`) and `road_speed`.
+//! qcar's report generators, as examples of this crate (not published; `make test` compiles
+//! and lints them and runs none): `work_precision` (`make bench`), `system_perf` (`make
+//! bench-system`), `cvode_peer` (`make bench-cvode`) and `road_speed`.
 //!
 //! The library is what the CVODE examples share (`cvode_peer`, `work_precision`): running the
 //! peer binary and reading its sample files, the Rust runs of the same problems, and the
 //! metrics computed the same way on both sides. Each example uses a part of it.
+//!
+//! ```
+//! // the rig's metrics as they are computed from the peer's samples: a linear damper
+//! // (c = 1000 N s/m) on the paper's sine (5 cm, 2 Hz, 4 cycles, the last one analysed)
+//! // dissipates π c a² ω in that cycle and peaks at c a ω
+//! use std::f64::consts::PI;
+//! let settings = qcar_bench::rig_settings(1e-6);
+//! let (a, w, c) = (0.05, 2.0 * PI * 2.0, 1000.0);
+//! let samples = (0..=8000).map(|k| {
+//!     let t = 2.0 * f64::from(k) / 8000.0;
+//!     let v = a * w * (w * t).cos();
+//!     (t, v, c * v)
+//! });
+//! let m = qcar_bench::RigMetrics::from_samples(&settings, samples);
+//! assert!(qcar_bench::rel(m.energy, PI * c * a * a * w) < 1e-6);
+//! assert!(qcar_bench::rel(m.force_max, c * a * w) < 1e-9);
+//! ```
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

@@ -1,6 +1,7 @@
 //! Files written from a finished run's results, beside `metrics.json`: the EUSAMA curve
-//! (CSV table and figure). The metrics themselves ([`qcar_core::metrics`]) do no I/O; the logs
-//! written while the run streams are in [`crate::sinks`].
+//! (CSV table and figure). The metrics themselves ([`qcar_core::metrics`]) do no I/O; the
+//! files written while the run streams are its sinks: the MCAP log (`qcar_log`), the sampled
+//! series ([`crate::series_csv`]) and the time histories ([`crate::timeseries`]).
 
 use std::path::{Path, PathBuf};
 
