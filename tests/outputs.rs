@@ -751,3 +751,33 @@ fn a_runs_record_holds_the_damper_that_ran_and_runs_again_from_anywhere() {
     );
     assert_eq!(metrics(&case.join("metrics.json")), first);
 }
+
+/// The EUSAMA curve holds a row for each bin the run measured: the bins the plate passed in
+/// the first 0.5 s of settling (25 → 24.4 Hz), which no sample counts in, were rows of NaN.
+#[test]
+fn the_eusama_curve_has_no_row_without_samples() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let sc = serde_json::json!({
+        "name": "eu", "vehicle": {"preset": "golden_car"},
+        "damper": {"model": "linear", "c_n_s_m": 1500},
+        "eusama": {"amplitude_m": 0.003, "f_start_hz": 25, "f_end_hz": 2, "duration_s": 20},
+        "sample_rate_hz": 1000
+    });
+    std::fs::write(d.join("eu.json"), sc.to_string()).unwrap();
+    qcar_ok(d, &["run", "eu.json", "--no-mcap", "--out", "o"]);
+    let csv = std::fs::read_to_string(d.join("o/eusama_curve.csv")).unwrap();
+    let rows: Vec<Vec<f64>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse::<f64>().unwrap()).collect())
+        .collect();
+    // 0.25 Hz bins from 2 to 25 Hz: all but the two the settling passed
+    assert_eq!(rows.len(), 92 - 2, "{csv}");
+    assert!(rows.iter().flatten().all(|v| v.is_finite()), "{csv}");
+    let top = rows.last().unwrap()[0];
+    assert!(
+        (top - 24.375).abs() < 1e-9,
+        "the last bin measured: {top} Hz"
+    );
+}

@@ -28,9 +28,12 @@ pub enum CurveError {
 /// paths.
 pub fn write_curve(files: &Files, dir: &Path, e: &Eusama) -> Result<Vec<PathBuf>, CurveError> {
     let csv = dir.join("eusama_curve.csv");
+    // the bins the plate passed before any sample counted (the first 0.5 s of settling, at
+    // the sweep's start) hold nothing: no row, rather than a row of NaN
     let rows: Vec<[f64; 6]> = e
         .curve
         .iter()
+        .filter(|b| b.tyre_force_min_n.is_finite())
         .map(|b| {
             [
                 b.frequency_hz,
