@@ -96,7 +96,8 @@ fn rig_set_and_damper_file_change_the_result() {
 }
 
 /// `--repeat` is bounded before anything is kept (4294967295 asked for 32 GiB and aborted),
-/// and `--csv` and `--plot` at one path are refused (the plot replaced the time series).
+/// `--csv` and `--plot` at one path are refused (the plot replaced the time series), and so
+/// is `--dp-t` with the exact orifice law (here and in `qcar fmu`).
 #[test]
 fn rig_refuses_an_unbounded_repeat_and_one_path_for_two_outputs() {
     let dir = tempfile::tempdir().unwrap();
@@ -112,6 +113,11 @@ fn rig_refuses_an_unbounded_repeat_and_one_path_for_two_outputs() {
             &["--csv", "x.png", "--plot", "./x.png"][..],
             "--csv x.png and --plot ./x.png are the same file",
         ),
+        // the exact law has no transition pressure: it was ignored without a word
+        (
+            &["--orifice-law", "exact", "--dp-t", "5"][..],
+            "--dp-t 5: the laminar transition pressure belongs to the regularized orifice law",
+        ),
     ] {
         let args: Vec<&str> = base.iter().chain(extra).copied().collect();
         let e = qcar_err(d, &args);
@@ -121,6 +127,21 @@ fn rig_refuses_an_unbounded_repeat_and_one_path_for_two_outputs() {
         );
     }
     assert!(!d.join("x.png").exists(), "nothing written");
+    std::fs::write(d.join("hard.json"), "{}").unwrap();
+    let e = qcar_err(
+        d,
+        &[
+            "fmu",
+            "hard.json",
+            "--orifice-law",
+            "exact",
+            "--dp-t",
+            "5",
+            "--out",
+            "x.fmu",
+        ],
+    );
+    assert!(e.contains("--dp-t 5: the laminar transition"), "{e}");
     qcar_ok(
         d,
         &[

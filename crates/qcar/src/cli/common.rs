@@ -25,11 +25,20 @@ impl LawArg {
         }
     }
 
-    /// The law with its transition pressure.
-    pub fn law(self, dp_t: f64) -> OrificeLaw {
-        match self {
-            Self::Exact => OrificeLaw::Exact,
-            Self::Regularized => OrificeLaw::Regularized { dp_t },
+    /// The law with its transition pressure `--dp-t` (the default
+    /// [`DEFAULT_DP_T`](damper::model::orifice::DEFAULT_DP_T) when not given); an error when
+    /// it is given with the exact law, which has none (it was ignored without a word).
+    pub fn law(self, dp_t: Option<f64>) -> anyhow::Result<OrificeLaw> {
+        match (self, dp_t) {
+            (Self::Exact, Some(v)) => anyhow::bail!(
+                "--dp-t {v}: the laminar transition pressure belongs to the regularized orifice \
+                 law; --orifice-law exact has none (leave out --dp-t, or use --orifice-law \
+                 regularized)"
+            ),
+            (Self::Exact, None) => Ok(OrificeLaw::Exact),
+            (Self::Regularized, v) => Ok(OrificeLaw::Regularized {
+                dp_t: v.unwrap_or(damper::model::orifice::DEFAULT_DP_T),
+            }),
         }
     }
 }

@@ -20,9 +20,10 @@ pub struct FmuArgs {
     /// Orifice flow law of the twin-tube
     #[arg(long, value_enum, default_value_t = LawArg::default())]
     pub orifice_law: LawArg,
-    /// Laminar transition pressure of the regularized law [Pa]
-    #[arg(long, value_name = "PA", default_value_t = damper::model::orifice::DEFAULT_DP_T)]
-    pub dp_t: f64,
+    /// Laminar transition pressure of the regularized law [Pa] (default 100; not with
+    /// `--orifice-law exact`)
+    #[arg(long, value_name = "PA")]
+    pub dp_t: Option<f64>,
     /// Start value of the FMU's parameter `rtol`, the relative tolerance of the twin-tube's
     /// integration between communication points
     #[arg(long, value_name = "R", default_value_t = damper::ode::DEFAULT_RTOL)]
@@ -35,7 +36,7 @@ pub struct FmuArgs {
 
 /// Runs `qcar fmu`.
 pub fn run(env: &qcar_core::Env, args: &FmuArgs) -> Result<()> {
-    let law = args.orifice_law.law(args.dp_t);
+    let law = args.orifice_law.law(args.dp_t)?;
     damper::ode::SolverOptions {
         rtol: args.rtol,
         ..Default::default()

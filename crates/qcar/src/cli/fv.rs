@@ -49,9 +49,10 @@ pub struct FvArgs {
     /// Orifice flow law of the twin-tube
     #[arg(long, value_enum, default_value_t = LawArg::default())]
     pub orifice_law: LawArg,
-    /// Laminar transition pressure of the regularized law [Pa]
-    #[arg(long, value_name = "PA", default_value_t = damper::model::orifice::DEFAULT_DP_T)]
-    pub dp_t: f64,
+    /// Laminar transition pressure of the regularized law [Pa] (default 100; not with
+    /// `--orifice-law exact`)
+    #[arg(long, value_name = "PA")]
+    pub dp_t: Option<f64>,
     /// Relative tolerance of the integrator
     #[arg(long, value_name = "R", default_value_t = damper::ode::DEFAULT_RTOL)]
     pub rtol: f64,
@@ -72,7 +73,7 @@ pub fn run(env: &qcar_core::Env, args: &FvArgs) -> Result<()> {
             fv::MAX_DAMPERS
         );
     }
-    let law = args.orifice_law.law(args.dp_t);
+    let law = args.orifice_law.law(args.dp_t)?;
     let settings = FvSettings {
         amplitude_m: args.amplitude,
         velocities_m_s: args

@@ -16,9 +16,10 @@ pub struct PaperArgs {
     /// Orifice flow law
     #[arg(long, value_enum, default_value_t = LawArg::default())]
     pub orifice_law: LawArg,
-    /// Laminar transition pressure of the regularized law [Pa]
-    #[arg(long, value_name = "PA", default_value_t = damper::model::orifice::DEFAULT_DP_T)]
-    pub dp_t: f64,
+    /// Laminar transition pressure of the regularized law [Pa] (default 100; not with
+    /// `--orifice-law exact`)
+    #[arg(long, value_name = "PA")]
+    pub dp_t: Option<f64>,
     /// Relative tolerance of the integrator
     #[arg(long, value_name = "R", default_value_t = 1e-7)]
     pub rtol: f64,
@@ -26,7 +27,7 @@ pub struct PaperArgs {
 
 /// Runs `qcar paper`.
 pub fn run(env: &qcar_core::Env, args: &PaperArgs) -> Result<()> {
-    let law = args.orifice_law.law(args.dp_t);
+    let law = args.orifice_law.law(args.dp_t)?;
     let out = paper::generate(env, &args.out, law, args.rtol)?;
     out!("{}", out.report);
     outln!("\nwritten to {}:", args.out.display());

@@ -55,9 +55,10 @@ pub struct RigArgs {
     /// Orifice flow law
     #[arg(long, value_enum, default_value_t = LawArg::default())]
     pub orifice_law: LawArg,
-    /// Laminar transition pressure of the regularized law [Pa]
-    #[arg(long, value_name = "PA", default_value_t = damper::model::orifice::DEFAULT_DP_T)]
-    pub dp_t: f64,
+    /// Laminar transition pressure of the regularized law [Pa] (default 100; not with
+    /// `--orifice-law exact`)
+    #[arg(long, value_name = "PA")]
+    pub dp_t: Option<f64>,
     /// Relative tolerance of the integrator (absolute: rtol × p0 for every pressure)
     #[arg(long, value_name = "R", default_value_t = damper::ode::DEFAULT_RTOL)]
     pub rtol: f64,
@@ -101,7 +102,7 @@ pub fn run(env: &qcar_core::Env, args: &RigArgs) -> Result<()> {
             plot.display()
         );
     }
-    let law = args.orifice_law.law(args.dp_t);
+    let law = args.orifice_law.law(args.dp_t)?;
     let (model, spec) =
         qcar_core::scenario::damper_from_file(&env.files, args.damper.as_deref(), &args.sets, law)?;
     let model = model.as_ref();
