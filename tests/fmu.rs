@@ -288,7 +288,23 @@ fn qcar_fmu_refuses_what_it_cannot_pack() {
             own.to_str().unwrap(),
         ],
     );
-    assert!(err.contains("not a Linux shared object"), "{err}");
+    assert!(err.contains("not an ELF file"), "{err}");
+    // an executable is an ELF file too (a position-independent one even a shared object):
+    // it exports no fmi2 function
+    let exe = env!("CARGO_BIN_EXE_qcar");
+    let err = qcar_err(
+        dir.path(),
+        &["fmu", damper.to_str().unwrap(), "--library", exe],
+    );
+    assert!(
+        err.contains("it exports no function fmi2Instantiate")
+            || err.contains("an ELF file that is not a shared object"),
+        "{err}"
+    );
+    assert!(
+        err.contains("needs an FMI 2.0 Co-Simulation binary"),
+        "{err}"
+    );
 }
 
 #[test]

@@ -115,22 +115,100 @@ pub fn find_library(
     )
 }
 
-/// An error unless `library` is a Linux shared object (an ELF file): `--library` given a
-/// JSON file or a Windows DLL would pack an FMU no host can load.
+/// An error unless `library` is an FMI 2.0 binary for Linux: an ELF shared object whose
+/// dynamic symbol table defines `fmi2Instantiate` and `fmi2DoStep`.
+/// `--library` given a JSON file, a Windows DLL or an executable (`/bin/true` is an ELF file)
+/// would pack an FMU no host can load.
 pub fn check_library(library: &Path) -> Result<()> {
-    let mut magic = [0u8; 4];
-    let ok = std::fs::File::open(library)
-        .and_then(|mut f| std::io::Read::read_exact(&mut f, &mut magic))
-        .is_ok();
-    if !ok || magic != *b"\x7fELF" {
+    let not_fmu = |why: &str| -> Result<()> {
         refuse!(
-            "{}: not a Linux shared object (an ELF file such as libqcar_fmu.so): the FMU's \
-             binaries/linux64/ needs one",
+            "{}: {why}; the FMU's binaries/linux64/ needs an FMI 2.0 Co-Simulation binary, a Linux \
+             shared object such as libqcar_fmu.so (cargo build --release -p qcar-fmu)",
             library.display()
-        );
+        )
+    };
+    let size = std::fs::metadata(library).map(|m| m.len()).unwrap_or(0);
+    if size > MAX_LIBRARY_BYTES {
+        return not_fmu(&format!("{size} bytes, more than {MAX_LIBRARY_BYTES}"));
+    }
+    let Ok(bytes) = std::fs::read(library) else {
+        return not_fmu("it cannot be read");
+    };
+    if bytes.get(..4) != Some(b"\x7fELF") {
+        return not_fmu("not an ELF file");
+    }
+    // e_type at byte 16 (little-endian on x86-64): 3 is ET_DYN, a shared object (or a
+    // position-independent executable, which exports no fmi2 function: below)
+    if bytes.get(16..18) != Some(&[3, 0]) {
+        return not_fmu("an ELF file that is not a shared object");
+    }
+    let Some(exports) = elf64_exports(&bytes) else {
+        return not_fmu("a shared object whose dynamic symbol table cannot be read (not ELF64)");
+    };
+    for name in ["fmi2Instantiate", "fmi2DoStep"] {
+        if !exports.contains(&name.as_bytes()) {
+            return not_fmu(&format!(
+                "it exports no function {name} (an executable, or no FMI 2.0 binary)"
+            ));
+        }
     }
     Ok(())
 }
+
+/// The names of the symbols an ELF64 little-endian file defines in its dynamic symbol table
+/// (`.dynsym`: what a host's `dlsym` finds), or `None` when the file's headers or the table
+/// do not fit in it. Written out rather than with an ELF crate: these two tables of a format
+/// fixed since the System V ABI are all the check reads, and a crate for them would be
+/// compiled into every build of `qcar`.
+fn elf64_exports(b: &[u8]) -> Option<Vec<&[u8]>> {
+    let u16_at = |at: usize| Some(u16::from_le_bytes(b.get(at..at + 2)?.try_into().ok()?));
+    let u32_at = |at: usize| Some(u32::from_le_bytes(b.get(at..at + 4)?.try_into().ok()?));
+    let u64_at = |at: usize| {
+        let v = u64::from_le_bytes(b.get(at..at + 8)?.try_into().ok()?);
+        usize::try_from(v).ok()
+    };
+    // EI_CLASS 2 (64-bit) and EI_DATA 1 (little-endian)
+    if b.get(4..6) != Some(&[2, 1]) {
+        return None;
+    }
+    let (shoff, shentsize, shnum) = (
+        u64_at(0x28)?,
+        usize::from(u16_at(0x3a)?),
+        usize::from(u16_at(0x3c)?),
+    );
+    let section = |i: usize| -> Option<(u32, u32, usize, usize, usize)> {
+        let h = shoff.checked_add(i.checked_mul(shentsize)?)?;
+        // sh_type, sh_link, sh_offset, sh_size, sh_entsize
+        Some((
+            u32_at(h + 4)?,
+            u32_at(h + 40)?,
+            u64_at(h + 24)?,
+            u64_at(h + 32)?,
+            u64_at(h + 56)?,
+        ))
+    };
+    const SHT_DYNSYM: u32 = 11;
+    let (_, link, off, size, entsize) =
+        (0..shnum).filter_map(section).find(|s| s.0 == SHT_DYNSYM)?;
+    let (_, _, str_off, str_size, _) = section(link as usize)?;
+    let strings = b.get(str_off..str_off.checked_add(str_size)?)?;
+    let table = b.get(off..off.checked_add(size)?)?;
+    let mut names = Vec::new();
+    for sym in table.chunks_exact(entsize.max(24)) {
+        let name = u32::from_le_bytes(sym[0..4].try_into().ok()?) as usize;
+        let shndx = u16::from_le_bytes(sym[6..8].try_into().ok()?);
+        // defined here (not SHN_UNDEF), a function or an object with a name
+        if shndx != 0 && name > 0 {
+            let rest = strings.get(name..)?;
+            let end = rest.iter().position(|&c| c == 0)?;
+            names.push(&rest[..end]);
+        }
+    }
+    Some(names)
+}
+
+/// The largest FMU binary `qcar fmu` packs [bytes]: 256 MiB (`libqcar_fmu.so` is a few MB).
+pub const MAX_LIBRARY_BYTES: u64 = 256 << 20;
 
 /// An error if writing `out` would replace something else than an FMU: a device, a link, a
 /// folder (`qcar_core::formats::atomic::refuse_non_regular`), or one of the command's own
