@@ -113,6 +113,11 @@ fn rig_refuses_an_unbounded_repeat_and_one_path_for_two_outputs() {
             &["--csv", "x.png", "--plot", "./x.png"][..],
             "--csv x.png and --plot ./x.png are the same file",
         ),
+        // a negative value reaches its check (it was taken for an unknown flag)
+        (
+            &["--dp-t", "-1"][..],
+            "= -1: allowed is a laminar transition pressure",
+        ),
         // the exact law has no transition pressure: it was ignored without a word
         (
             &["--orifice-law", "exact", "--dp-t", "5"][..],

@@ -101,7 +101,14 @@ enum Command {
 /// signal's number (130 for SIGINT, 143 for SIGTERM, 129 for SIGHUP) after finishing its
 /// outputs; any other failure exits with 1.
 pub fn main() -> ExitCode {
-    let cli = Cli::parse();
+    // a negative number is an option's value (`--dp-t -1` reaches its check and is refused
+    // there naming what is allowed, not taken for an unknown flag)
+    let command = <Cli as clap::CommandFactory>::command()
+        .mut_subcommands(|c| c.allow_negative_numbers(true));
+    let cli = match <Cli as clap::FromArgMatches>::from_arg_matches(&command.get_matches()) {
+        Ok(cli) => cli,
+        Err(e) => e.exit(),
+    };
     install_interrupt_handler();
     // what every command is handed: the process's flag, raised by a signal, and a new
     // record of the files it reads
