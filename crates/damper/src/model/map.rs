@@ -221,20 +221,37 @@ impl FvMap {
                 return Err(InvalidValue::new(field, x, allowed));
             }
         }
+        let scale_of = |v: f64| {
+            if v > 0.0 {
+                Some(("rebound_scale", rebound_scale))
+            } else if v < 0.0 {
+                Some(("compression_scale", compression_scale))
+            } else {
+                None
+            }
+        };
         let scaled: Vec<[f64; 2]> = points
             .iter()
-            .map(|&[v, f]| {
-                let k = if v > 0.0 {
-                    rebound_scale
-                } else if v < 0.0 {
-                    compression_scale
-                } else {
-                    1.0
-                };
-                [v, f * k]
-            })
+            .map(|&[v, f]| [v, f * scale_of(v).map_or(1.0, |(_, k)| k)])
             .collect();
-        Self::new(&scaled, interpolation)
+        // a scaled point's error names the scale: the value it shows is not the file's
+        Self::new(&scaled, interpolation).map_err(|mut e| {
+            let point = e
+                .field
+                .strip_prefix("table[")
+                .and_then(|r| r.strip_suffix(']'))
+                .and_then(|i| i.parse::<usize>().ok())
+                .and_then(|i| points.get(i));
+            if let Some(&[v, f]) = point
+                && let Some((name, k)) = scale_of(v).filter(|&(_, k)| k != 1.0)
+            {
+                e.allowed = format!(
+                    "{} (the point is the table's [{v}, {f}] with `{name}` = {k} applied)",
+                    e.allowed
+                );
+            }
+            e
+        })
     }
 
     /// The table's velocity range `(v_min, v_max)` [m/s]: beyond it the force is
@@ -320,6 +337,33 @@ mod tests {
     /// The points of `d` at the velocities `vs`.
     fn sampled(d: &dyn Damper, vs: &[f64]) -> Vec<[f64; 2]> {
         vs.iter().map(|&v| [v, d.force(0.0, v, &[])]).collect()
+    }
+
+    /// A scaled point out of range names the scale that put it there: the value the error
+    /// shows is not the table's (a hostile pass read `[-1, -1e9]` for a table holding -1e6).
+    #[test]
+    fn a_scaled_point_out_of_range_names_its_scale() {
+        let table = [[-1.0, -1e6], [0.0, 0.0], [0.1, 1e3]];
+        let e = FvMap::scaled(&table, Interpolation::Linear, 1.0, 1000.0).unwrap_err();
+        assert_eq!(
+            (e.field.as_str(), e.value.as_str()),
+            ("table[0]", "[-1, -1000000000]")
+        );
+        assert!(
+            e.allowed.ends_with(
+                "(the point is the table's [-1, -1000000] with `compression_scale` = 1000 applied)"
+            ),
+            "{e}"
+        );
+        // unscaled, an out-of-range point is the table's own: no note
+        let e = FvMap::scaled(
+            &[[-1.0, -2e6], [0.0, 0.0], [1.0, 1.0]],
+            Interpolation::Linear,
+            1.0,
+            1.0,
+        )
+        .unwrap_err();
+        assert!(!e.allowed.contains("applied"), "{e}");
     }
 
     #[test]
