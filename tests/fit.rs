@@ -441,6 +441,22 @@ fn the_command_fits_writes_its_outputs_and_refuses_bad_data() {
     assert!(e.contains("v1.csv") && e.contains("in mm?"), "{e}");
     let e = qcar_err(d, &["fit", "missing.json"]);
     assert!(e.contains("missing.json"), "{e}");
+    // a starting damper that is no damper file: the fit file and its field are named, by
+    // `fit` and `check` alike
+    let mut f: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("fit.json")).unwrap()).unwrap();
+    f["start"] = "v1.csv".into();
+    std::fs::write(d.join("bad_start.json"), f.to_string()).unwrap();
+    let e = qcar_err(d, &["fit", "bad_start.json"]);
+    let out = crate::util::qcar(d, &["check", "bad_start.json"]);
+    let checked = String::from_utf8_lossy(&out.stdout);
+    for text in [e.as_str(), &*checked] {
+        assert!(
+            text.contains("invalid fit file bad_start.json: at `start`: damper file")
+                && text.contains("v1.csv"),
+            "{text}"
+        );
+    }
 }
 
 #[test]

@@ -304,10 +304,7 @@ pub fn fit(
     let started = Instant::now();
     check_holdout(file, holdout)?;
     let dir = path.parent().unwrap_or(Path::new("."));
-    let base = match &file.start {
-        Some(p) => qcar_core::formats::damper_file::resolve(&env.files, Some(&dir.join(p)), &[])?,
-        None => TwinTubeParams::paper(),
-    };
+    let base = start_damper(&env.files, file, path)?;
     let all = data::read_all(&env.files, file, dir, stroke_limit(file, &base))?;
     let (fit_sets, held): (Vec<DataSet>, Vec<DataSet>) = all
         .iter()
@@ -646,6 +643,22 @@ fn verdict(
         ));
     }
     notes.join("; ")
+}
+
+/// The fit's starting damper: the damper file `start` of the fit file at `path` names
+/// (relative to it), or the paper's parameters; its error is the fit file's, at `start`
+/// (`qcar fit` and `qcar check` read it alike).
+pub fn start_damper(
+    files: &qcar_core::formats::files::Files,
+    file: &FitFile,
+    path: &Path,
+) -> Result<TwinTubeParams> {
+    let dir = path.parent().unwrap_or(Path::new("."));
+    match &file.start {
+        Some(p) => qcar_core::formats::damper_file::resolve(files, Some(&dir.join(p)), &[])
+            .map_err(|e| e.at("start").in_file("fit file", path).into()),
+        None => Ok(TwinTubeParams::paper()),
+    }
 }
 
 /// The stroke limit the data are checked against: the starting damper's half-length `l`,

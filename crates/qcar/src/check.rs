@@ -48,12 +48,7 @@ pub fn check_file(env: &Env, path: &Path) -> Result<String> {
         // the file, its starting damper and every data file, as `qcar fit` reads them
         let f = qcar_fit::spec::load(&env.files, path)?;
         let dir = path.parent().unwrap_or(Path::new("."));
-        let start = match &f.start {
-            Some(start) => {
-                qcar_core::formats::damper_file::resolve(&env.files, Some(&dir.join(start)), &[])?
-            }
-            None => damper::TwinTubeParams::paper(),
-        };
+        let start = qcar_fit::start_damper(&env.files, &f, path)?;
         let limit = qcar_fit::stroke_limit(&f, &start);
         let sets = qcar_fit::data::read_all(&env.files, &f, dir, limit)?;
         let samples: usize = sets.iter().map(qcar_fit::data::DataSet::len).sum();
