@@ -560,6 +560,11 @@ fn run_takes_stdin_a_damper_file_and_field_sets_and_files_may_link_their_schema(
         &["run", "b.json", "--set", "road.hieght_m=1", "--no-mcap"],
     );
     assert!(e.contains("unknown field `hieght_m`"), "{e}");
+    // the error names the option that set the field, not the file alone
+    assert!(
+        e.contains("scenario file b.json with --set road.hieght_m=1: at `road`"),
+        "{e}"
+    );
     let e = qcar_err(d, &["run", "b.json", "--set", "nothing", "--no-mcap"]);
     assert!(e.contains("PATH=VALUE"), "{e}");
     // the schema names `$schema`; qcar check takes fit files

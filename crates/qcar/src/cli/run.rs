@@ -115,6 +115,18 @@ fn load(env: &Env, args: &RunArgs) -> Result<scenario::Scenario> {
         qcar_core::formats::json_path::set_path(&mut value, path.trim(), v)
             .with_context(|| format!("--set {set}"))?;
     }
+    // an error of a field the command line set names the option that set it
+    let options: Vec<String> = args
+        .damper
+        .iter()
+        .map(|d| format!("--damper {}", d.display()))
+        .chain(args.sets.iter().map(|s| format!("--set {s}")))
+        .collect();
+    let what = if options.is_empty() {
+        what
+    } else {
+        format!("{what} with {}", options.join(" "))
+    };
     scenario::parse_value(env, value, &dir).with_context(|| what)
 }
 
