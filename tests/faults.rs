@@ -168,7 +168,8 @@ fn names_with_control_characters_are_refused() {
 
 /// A shard row with neither metrics nor an error (a hand-edited file) is refused by
 /// `merge`; it was listed ok with no numbers. So are a case name or label with a terminal
-/// escape (it reached the terminal and `results.csv` raw) and two rows of one case name.
+/// escape (it reached the terminal and `results.csv` raw), two rows of one case name and a
+/// metric no run gives (a negative time on the bump stop).
 #[test]
 fn merge_refuses_a_row_with_neither_metrics_nor_error() {
     let dir = tempfile::tempdir().unwrap();
@@ -212,6 +213,10 @@ fn merge_refuses_a_row_with_neither_metrics_nor_error() {
         (
             Box::new(move |v| v["results"][0]["case"] = other_case.clone()),
             "are both case",
+        ),
+        (
+            Box::new(|v| v["results"][0]["metrics"]["bump_stop_s"] = (-1).into()),
+            "at `results[0].metrics.bump_stop_s`: -1 is below zero",
         ),
     ];
     for (edit, want) in edits {

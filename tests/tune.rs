@@ -454,6 +454,12 @@ fn the_study_is_deterministic_resumes_and_asks_bit_for_bit() {
             std::fs::write(&path, v.to_string()).unwrap();
             let e = qcar_err(d, &["tune", "study.json", "--out", "at", "--tell", &gdir]);
             assert!(e.contains("its `index` is 5, not 0"), "{e}");
+            // a number no run gives (a negative RMS): it moved the front without a word
+            let mut v: Value = serde_json::from_str(&text).unwrap();
+            v["results"][0]["metrics"]["accel_wk_rms_m_s2"] = json!(-5);
+            std::fs::write(&path, v.to_string()).unwrap();
+            let e = qcar_err(d, &["tune", "study.json", "--out", "at", "--tell", &gdir]);
+            assert!(e.contains("`accel_wk_rms_m_s2` = -5 is below zero"), "{e}");
             std::fs::write(&path, &text).unwrap();
         }
         qcar_ok(d, &["tune", "study.json", "--out", "at", "--tell", &gdir]);

@@ -247,6 +247,42 @@ impl Metric {
         })
     }
 
+    /// Whether no run can give the metric a negative value: RMS values, peaks, doses, times,
+    /// frequencies, ratios of a tyre load that cannot pull, φ (0° to 180°), the largest
+    /// absolute pressure. A result file that holds one below zero was not written by a run
+    /// ([`check_physical`]).
+    pub const fn non_negative(self) -> bool {
+        use Metric::*;
+        matches!(
+            self,
+            DurationS
+                | AccelRms
+                | AccelWkRms
+                | AccelPeak
+                | AccelWkPeak
+                | CrestFactor
+                | Mtvv
+                | Vdv
+                | TyreLoadRms
+                | TyreLoadMin
+                | LiftOff
+                | TravelRms
+                | TravelDynamicRms
+                | BumpStop
+                | ReboundStop
+                | BodyControl
+                | PressureMax
+                | EusamaPercent
+                | EusamaTyreForceMin
+                | FrequencyAtMin
+                | PhaseMin
+                | FrequencyAtPhaseMin
+                | BodyResonance
+                | WheelResonance
+                | PhysicsStep
+        )
+    }
+
     /// The table header: label and unit, `a_w RMS [m/s²]`.
     pub fn header(self) -> String {
         match self.unit() {
@@ -274,11 +310,40 @@ pub fn check_finite(outcome: &Outcome) -> Result<()> {
     Ok(())
 }
 
+/// The first metric of `outcome` below zero that no run gives a negative value
+/// ([`Metric::non_negative`]), with its value: a result file read back (a shard, a merged
+/// batch told to a study) that holds one was edited or damaged.
+pub fn check_physical(outcome: &Outcome) -> std::result::Result<(), (Metric, f64)> {
+    for &m in Metric::ALL {
+        if let Some(Field::Number(Some(v))) = m.field(outcome)
+            && m.non_negative()
+            && v < 0.0
+        {
+            return Err((m, v));
+        }
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::formats::ordered::Ordered;
     use crate::metrics::road_holding::RoadHolding;
+
+    /// A metric that cannot be negative is refused below zero, naming it; one that can
+    /// (a mean travel, a force) is not; a run's own outcome passes.
+    #[test]
+    fn a_negative_rms_or_time_is_not_physical() {
+        assert_eq!(check_physical(&Outcome::example()), Ok(()));
+        let mut o = Outcome::example();
+        o.road_holding.bump_stop_s = -1.0;
+        assert_eq!(check_physical(&o), Err((Metric::BumpStop, -1.0)));
+        let mut o = Outcome::example();
+        o.road_holding.travel_mean_m = -0.01;
+        o.road_holding.damper_force_min_n = -900.0;
+        assert_eq!(check_physical(&o), Ok(()));
+    }
 
     /// The serialised keys and values of `m`, in order.
     fn serialised(m: &Outcome) -> Ordered<serde_json::Value> {

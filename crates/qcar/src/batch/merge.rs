@@ -89,6 +89,19 @@ pub fn read_shards(files: &Files, paths: &[PathBuf]) -> Result<Vec<(PathBuf, Res
                 printable(&format!("results[{i}].{field}"), text).map_err(unprintable)?;
             }
         }
+        // a run's numbers, where they have a sign, are what a run can give
+        for (i, row) in r.results.iter().enumerate() {
+            if let Some(m) = &row.metrics
+                && let Err((metric, value)) = qcar_core::metrics::keys::check_physical(m)
+            {
+                return Err(MergeError::Impossible {
+                    file: f.clone(),
+                    row: i,
+                    key: metric.key(),
+                    value,
+                });
+            }
+        }
         // every case the batch wrote has its metrics, its error, or both
         if let Some(i) = r
             .results
@@ -258,8 +271,10 @@ mod tests {
                 k += 1;
                 v[k % v.len()]
             };
-            m.comfort.accel_rms_m_s2 = take();
-            m.comfort.vdv_m_s1_75 = take();
+            // an RMS and a dose are never negative (`merge` refuses one below zero): their
+            // magnitudes; the signed values go into the metrics that have a sign
+            m.comfort.accel_rms_m_s2 = take().abs();
+            m.comfort.vdv_m_s1_75 = take().abs();
             m.road_holding.travel_mean_m = take();
             m.road_holding.damper_energy_j = take();
             m.road_holding.pressure_min_pa = Some(take());

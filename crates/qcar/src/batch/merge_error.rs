@@ -76,6 +76,22 @@ pub enum MergeError {
         /// The field and what is wrong with it.
         cause: Box<qcar_core::Error>,
     },
+    /// A metric below zero that no run gives a negative value (an RMS, a time, a peak).
+    #[error(
+        "invalid shard results {}: at `results[{row}].metrics.{key}`: {value} is below zero, \
+         which no run gives it (was the file edited?)",
+        file.display()
+    )]
+    Impossible {
+        /// The file.
+        file: PathBuf,
+        /// The row's index in the file.
+        row: usize,
+        /// The metric's key.
+        key: &'static str,
+        /// Its value.
+        value: f64,
+    },
     /// Two rows of the merged batch with one case name (each case has its own folder,
     /// `cases/<case>`).
     #[error(

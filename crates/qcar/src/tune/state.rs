@@ -362,6 +362,16 @@ impl State {
                     what.join("; ")
                 );
             }
+            if let Some(m) = &row.metrics
+                && let Err((metric, v)) = qcar_core::metrics::keys::check_physical(m)
+            {
+                refuse!(
+                    "result row {i} (case `{}`): `{}` = {v} is below zero, which no run gives \
+                     it: the results were edited or damaged; run the batch again",
+                    row.case,
+                    metric.key()
+                );
+            }
             if let Some(e) = &row.error
                 && interrupted_error(e)
             {
