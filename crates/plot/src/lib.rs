@@ -149,7 +149,10 @@ const FAMILY: &str = "sans-serif";
 
 static REGULAR: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 static BOLD: &[u8] = include_bytes!("../assets/DejaVuSans-Bold.ttf");
-/// Whether the embedded font was registered, or which face failed.
+/// Whether the embedded font was registered, or which face failed. The workspace's one
+/// process-wide state in library code, and on purpose: plotters keeps its fonts in a
+/// registry of its own, global to the process, so registering them is a once-per-process
+/// fact, not a setting a caller could hand down (no flag, no input is read here).
 static FONT: OnceLock<Result<(), &'static str>> = OnceLock::new();
 
 /// Registers the embedded font once per process.
