@@ -70,7 +70,7 @@ pub fn check_file(env: &Env, path: &Path) -> Result<String> {
              candidates × {} generations + {} references, on every run)",
             s.file.name,
             s.n_var(),
-            crate::tune::report::runs_text(&s),
+            crate::tune::summary::runs_text(&s),
             s.objectives.len(),
             s.constraints.len(),
             sims,

@@ -378,7 +378,7 @@ fn finish(
     let after = run_checks(env, study, state, &pareto, &tunings, out)?;
     let clock = Instant::now();
     let notes = after.notes(env, out, resume_hint, tunings.is_empty());
-    let checks = report::Checks {
+    let checks = qcar::tune::summary::Checks {
         sensitivity: after.sens.as_ref(),
         robustness: after.bands.as_deref(),
         release: after.release.as_deref(),
@@ -398,7 +398,7 @@ fn finish(
     ));
     eprintln!("checks: {}", parts.join(", "));
     outln!("{}", written.headline);
-    for note in report::variables_at_bounds(study, state, &state.pareto())
+    for note in qcar::tune::summary::variables_at_bounds(study, state, &state.pareto())
         .iter()
         .chain(&notes)
     {

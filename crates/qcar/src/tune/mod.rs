@@ -22,6 +22,7 @@
 //! | [`accuracy`] | a study at its own `solver_rtol`: the recommended tunings run again at 1e-10 |
 
 pub mod accuracy;
+pub mod display;
 pub mod evaluate;
 pub mod front;
 pub mod measure_error;
@@ -34,6 +35,7 @@ pub mod sensitivity;
 pub mod spec;
 pub mod state;
 pub mod study;
+pub mod summary;
 
 use std::path::{Path, PathBuf};
 
