@@ -332,7 +332,7 @@ pub struct SweepSettings {
 
 impl SweepSettings {
     /// Checks the lists: non-empty, bounded, finite and positive; frequencies increasing,
-    /// from 0.1 to 100 Hz; amplitudes at most 0.2 m.
+    /// from 0.1 to 100 Hz; amplitudes distinct and at most 0.2 m.
     pub fn validate(&self) -> Result<()> {
         let n = self.frequencies_hz.len();
         if n == 0 || n > MAX_FREQUENCIES {
@@ -356,9 +356,13 @@ impl SweepSettings {
                 );
             }
         }
-        for &a in &self.amplitudes_m {
+        for (i, &a) in self.amplitudes_m.iter().enumerate() {
             if !(a.is_finite() && a > 0.0 && a <= 0.2) {
                 refuse!("--amplitudes: {a} m: allowed are road amplitudes > 0 and at most 0.2 m");
+            }
+            // one amplitude twice ran every point twice and wrote duplicate rows
+            if self.amplitudes_m[..i].contains(&a) {
+                refuse!("--amplitudes: {a} m given twice: allowed are distinct amplitudes");
             }
         }
         Ok(())
@@ -729,6 +733,22 @@ mod tests {
         let (g, ph) = ratio(y.complex(), r.complex());
         assert!((g - 5.0 / 0.003).abs() < 1e-9 * g, "{g}");
         assert!((ph - 0.5f64.to_degrees()).abs() < 1e-9, "{ph}");
+    }
+
+    /// An amplitude given twice is refused (every point ran twice, in duplicate rows);
+    /// distinct ones in any order pass.
+    #[test]
+    fn an_amplitude_given_twice_is_refused() {
+        let settings = |a: &[f64]| SweepSettings {
+            amplitudes_m: a.to_vec(),
+            frequencies_hz: vec![1.0, 2.0],
+        };
+        let e = settings(&[0.01, 0.003, 0.01]).validate().unwrap_err();
+        assert!(
+            e.to_string().contains("--amplitudes: 0.01 m given twice"),
+            "{e}"
+        );
+        assert!(settings(&[0.01, 0.003]).validate().is_ok());
     }
 
     #[test]
