@@ -6,25 +6,19 @@ use std::process::Command;
 
 use serde_json::Value;
 
-use crate::util::{qcar, qcar_err, qcar_ok};
+use crate::util::{qcar, qcar_err, qcar_ok, read_json};
 
+/// The shipped `scenarios/` folder, canonical.
 fn scenarios() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../scenarios")
-        .canonicalize()
-        .unwrap()
+    qcar_testkit::repo_path("scenarios").canonicalize().unwrap()
 }
 
+/// The shipped batch, `scenarios/batch_hard_vs_soft.json`, as a canonical path.
 fn shipped() -> String {
     scenarios()
         .join("batch_hard_vs_soft.json")
         .display()
         .to_string()
-}
-
-fn read_json(path: &Path) -> Value {
-    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    serde_json::from_str(&text).unwrap()
 }
 
 /// The row of case `name` in a `results.json`.
@@ -43,20 +37,18 @@ fn metric(results: &Value, case: &str, key: &str) -> f64 {
         .unwrap_or_else(|| panic!("{case}: no {key}"))
 }
 
-/// A small, fast batch: linear dampers on a bump (1 s), in `dir/small.json`.
+/// A small, fast batch: linear dampers (800, 1500, 3000 N·s/m) × two sprung masses (250,
+/// 400 kg) on the bump for 1 s, in `dir/small.json` ([`crate::util::small_batch`]).
 fn small_batch(dir: &Path) -> String {
-    let mut batch = crate::util::bump_batch(
-        "small",
-        "cross",
+    crate::util::small_batch(
+        dir,
+        serde_json::json!({"duration_s": 1}),
         serde_json::json!([
             {"path": "damper.c_n_s_m", "values": [800, 1500, 3000]},
             {"path": "vehicle.sprung_mass_kg", "values": [{"label": "light", "value": 250},
                                                           {"label": "heavy", "value": 400}]}
         ]),
-    );
-    batch["base"]["duration_s"] = serde_json::json!(1);
-    std::fs::write(dir.join("small.json"), batch.to_string()).unwrap();
-    "small.json".into()
+    )
 }
 
 #[test]
@@ -551,7 +543,7 @@ fn a_batch_overlays_its_cases_time_histories_per_group_up_to_eight_cases() {
 
 #[test]
 fn the_batch_schema_accepts_the_shipped_batch_and_refuses_a_typo() {
-    let repo = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let repo = qcar_testkit::repo_path(".");
     let schema: serde_json::Value =
         serde_json::from_str(&crate::util::qcar_ok(&repo, &["schema", "batch"])).unwrap();
     let shipped: serde_json::Value = serde_json::from_str(

@@ -449,7 +449,7 @@ fn paper_writes_its_figures_and_report() {
 #[test]
 fn check_validates_files_and_run_prints_one_json_object() {
     let dir = tempfile::tempdir().unwrap();
-    let scenarios = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+    let scenarios = qcar_testkit::repo_path("scenarios");
     let good = scenarios.join("speed_bump_10ms.json");
     let good = good.to_str().unwrap();
     std::fs::write(
@@ -570,8 +570,7 @@ fn run_takes_stdin_a_damper_file_and_field_sets_and_files_may_link_their_schema(
     // the schema names `$schema`; qcar check takes fit files
     let schema = json(&qcar_ok(d, &["schema"]));
     assert_eq!(schema["properties"]["$schema"]["type"], "string");
-    let fit =
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/dyno/fit_hard.json");
+    let fit = qcar_testkit::repo_path("scenarios/dyno/fit_hard.json");
     let out = qcar_ok(d, &["check", fit.to_str().unwrap()]);
     assert!(
         out.contains("fit file") && out.contains("free parameters"),
@@ -773,7 +772,7 @@ fn fields_that_stalled_the_integrator_have_a_range_that_check_names() {
         );
     }
     // the shipped scenarios, dampers and studies stay inside
-    let repo = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+    let repo = qcar_testkit::repo_path("scenarios");
     for e in std::fs::read_dir(&repo).unwrap() {
         let p = e.unwrap().path();
         if p.extension().is_some_and(|x| x == "json") {
@@ -1021,12 +1020,7 @@ fn a_run_beyond_its_step_budget_is_refused_before_it_starts() {
         }),
     );
     let kerb = || {
-        let text = std::fs::read_to_string(
-            std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-                .join("../../scenarios/kerb_strike.json"),
-        )
-        .unwrap();
-        let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let mut v = crate::util::read_json(&qcar_testkit::repo_path("scenarios/kerb_strike.json"));
         v["damper"] = serde_json::json!({"model": "linear", "c_n_s_m": 1500});
         v
     };

@@ -1,7 +1,6 @@
 //! Faults found by the final hostile pass of issue 11: outputs that are not regular files,
 //! a failed (not closed) stdout, rig runs with no end, damaged logs.
 
-use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -243,7 +242,7 @@ fn merge_refuses_a_row_with_neither_metrics_nor_error() {
 fn a_course_obstacle_beyond_the_drive_is_refused() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/kerb_strike.json");
+    let shipped = qcar_testkit::repo_path("scenarios/kerb_strike.json");
     let mut v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(shipped).unwrap()).unwrap();
     v["course"]["obstacles"][0]["position_m"] = 15.0.into();
@@ -306,9 +305,7 @@ fn leftovers_of_killed_writes_are_named_by_every_command_that_writes_there() {
     let study = serde_json::json!({
         "name": "t", "base_damper": "linear.json", "vehicle": {"preset": "golden_car"},
         "variables": [{"name": "c", "params": ["c_n_s_m"], "min": 300, "max": 6000}],
-        "scenarios": [{"label": "bump", "scenario": {
-            "road": {"type": "cosine_bump", "height_m": 0.07, "length_m": 3.0, "position_m": 5},
-            "speed_m_s": 10, "duration_s": 2}}],
+        "scenarios": [{"label": "bump", "scenario": crate::util::study_bump()}],
         "objectives": [{"name": "comfort", "metric": "accel_wk_rms_m_s2"}],
         "optimiser": {"population": 4, "generations": 1},
         "release": {"speed_factors": []}, "robustness": {"tolerance": 0}

@@ -16,7 +16,7 @@ use crate::util::{qcar_err, qcar_ok};
 fn hard() -> TwinTubeParams {
     qcar_core::formats::damper_file::resolve(
         &qcar_core::formats::files::Files::new(),
-        Some(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/dampers/hard.json")),
+        Some(&qcar_testkit::repo_path("scenarios/dampers/hard.json")),
         &[],
     )
     .unwrap()
@@ -555,7 +555,7 @@ fn an_interrupted_fit_says_so_and_writes_nothing() {
 
 #[test]
 fn the_shipped_dyno_data_are_what_their_generator_writes() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/dyno");
+    let dir = qcar_testkit::repo_path("scenarios/dyno");
     for (name, text) in synth::shipped(&hard()).unwrap() {
         let shipped = std::fs::read_to_string(dir.join(&name)).unwrap();
         assert!(
@@ -569,9 +569,8 @@ fn the_shipped_dyno_data_are_what_their_generator_writes() {
 #[test]
 fn the_shipped_fit_recovers_the_hard_tuning_from_the_soft_one() {
     // one start (the soft tuning), v052 held out: the truth is scenarios/dampers/hard.json
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let dir = tempfile::tempdir().unwrap();
-    let fit = root.join("scenarios/dyno/fit_hard.json");
+    let fit = qcar_testkit::repo_path("scenarios/dyno/fit_hard.json");
     let out = qcar_ok(
         dir.path(),
         &[
@@ -622,7 +621,7 @@ fn the_shipped_fit_recovers_the_hard_tuning_from_the_soft_one() {
 #[test]
 fn the_fit_schema_validates_the_shipped_fit_file_and_rejects_a_typo() {
     let schema = serde_json::to_value(schemars::schema_for!(FitFile)).unwrap();
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/dyno/fit_hard.json");
+    let path = qcar_testkit::repo_path("scenarios/dyno/fit_hard.json");
     let v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
     spec::load(&qcar_core::formats::files::Files::new(), &path).unwrap();
@@ -651,7 +650,7 @@ fn a_misfit_of_coarsely_logged_data_an_outlier_and_a_parameter_without_effect_ar
     let dir = tempfile::tempdir().unwrap();
     let soft = qcar_core::formats::damper_file::resolve(
         &qcar_core::formats::files::Files::new(),
-        Some(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/dampers/soft.json")),
+        Some(&qcar_testkit::repo_path("scenarios/dampers/soft.json")),
         &[],
     )
     .unwrap();
@@ -739,7 +738,7 @@ fn a_replayed_run_alone_writes_every_report_and_a_bad_out_is_refused_before_the_
 fn an_output_that_would_overwrite_an_input_is_refused_before_the_fit() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+    let repo = qcar_testkit::repo_path("scenarios");
     std::fs::copy(repo.join("dyno/hard_v052.csv"), d.join("run_v052.csv")).unwrap();
     std::fs::copy(repo.join("dampers/soft.json"), d.join("start.json")).unwrap();
     let fit = |name: &str| {
@@ -789,7 +788,7 @@ fn an_output_that_would_overwrite_an_input_is_refused_before_the_fit() {
 fn wrong_dyno_data_get_the_message_of_what_is_wrong() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+    let repo = qcar_testkit::repo_path("scenarios");
     let data = std::fs::read_to_string(repo.join("dyno/hard_v052.csv")).unwrap();
     let (header, rows): (Vec<&str>, Vec<&str>) = data
         .lines()

@@ -2,24 +2,14 @@
 //! the last bit, a linear damper's CVP is `c v`, the exported map reads back as that curve,
 //! and bad input is refused by name.
 
-use std::path::Path;
-
-use crate::util::{qcar_err, qcar_ok};
+use crate::util::{qcar_err, qcar_ok, read_json};
 use serde_json::Value;
-
-fn dampers() -> std::path::PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/dampers")
-}
-
-fn read_json(path: &Path) -> Value {
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
-}
 
 #[test]
 fn the_cvp_is_the_rigs_sine_test_to_the_last_bit() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let hard = dampers().join("hard.json");
+    let hard = qcar_testkit::repo_path("scenarios/dampers/hard.json");
     let hard = hard.to_str().unwrap();
     qcar_ok(
         d,
@@ -179,7 +169,7 @@ fn bad_fv_input_is_refused_by_name() {
     let e = qcar_err(d, &["fv", "lin.json", "--out", "bad.json"]);
     assert!(e.contains("--out bad.json: it is a file"), "{e}");
     // a stroke beyond the twin-tube's: that test fails with its reason, the others run
-    let hard = dampers().join("hard.json");
+    let hard = qcar_testkit::repo_path("scenarios/dampers/hard.json");
     let out = crate::util::qcar(
         d,
         &[

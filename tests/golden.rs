@@ -23,12 +23,9 @@ use std::path::{Path, PathBuf};
 
 use crate::util::qcar_ok;
 
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
+/// The golden files' folder, `tests/golden/`.
 fn golden_dir() -> PathBuf {
-    repo().join("tests/golden")
+    qcar_testkit::repo_path("tests/golden")
 }
 
 fn bless() -> bool {
@@ -152,7 +149,7 @@ fn assert_all(failures: Vec<String>) {
 }
 
 fn scenario_files() -> Vec<PathBuf> {
-    let mut files: Vec<PathBuf> = std::fs::read_dir(repo().join("scenarios"))
+    let mut files: Vec<PathBuf> = std::fs::read_dir(qcar_testkit::repo_path("scenarios"))
         .unwrap()
         .map(|e| e.unwrap().path())
         .filter(|p| {
@@ -202,7 +199,7 @@ fn golden_scenarios() {
 #[test]
 fn golden_batch() {
     let dir = tempfile::tempdir().unwrap();
-    let batch = repo().join("scenarios/batch_hard_vs_soft.json");
+    let batch = qcar_testkit::repo_path("scenarios/batch_hard_vs_soft.json");
     qcar_ok(
         dir.path(),
         &["batch", batch.to_str().unwrap(), "--out", "b"],

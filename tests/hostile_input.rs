@@ -10,19 +10,21 @@ use std::path::Path;
 use proptest::prelude::*;
 use serde_json::{Value, json};
 
-use crate::util::{qcar, qcar_err, qcar_ok};
+use crate::util::{qcar, qcar_err, qcar_ok, read_json, with, with_at};
 
-/// A small valid scenario on a cosine bump (runs in well under a second).
+/// A small valid scenario on a cosine bump (runs in well under a second): the shared
+/// [`crate::util::bump`] (linear damper of 1500 N·s/m, 10 m/s) with the `mathworks` car on a
+/// 2 cm × 1 m bump at 1 m, for 0.3 s at 1000 Hz.
 fn bump() -> Value {
-    json!({
-        "name": "bump",
-        "vehicle": { "preset": "mathworks" },
-        "damper": { "model": "linear", "c_n_s_m": 1500 },
-        "road": { "type": "cosine_bump", "height_m": 0.02, "length_m": 1.0, "position_m": 1.0 },
-        "speed_m_s": 10,
-        "duration_s": 0.3,
-        "sample_rate_hz": 1000
-    })
+    with(
+        crate::util::bump("bump"),
+        json!({
+            "vehicle": { "preset": "mathworks" },
+            "road": { "type": "cosine_bump", "height_m": 0.02, "length_m": 1.0, "position_m": 1.0 },
+            "duration_s": 0.3,
+            "sample_rate_hz": 1000
+        }),
+    )
 }
 
 /// Writes `value` as `name` in `dir` and returns the file name.
@@ -63,27 +65,18 @@ fn fails(dir: &Path, args: &[&str]) -> String {
     text(&out)
 }
 
-fn with(mut base: Value, path: &[&str], value: Value) -> Value {
-    let mut slot = &mut base;
-    for key in &path[..path.len() - 1] {
-        slot = &mut slot[*key];
-    }
-    slot[path[path.len() - 1]] = value;
-    base
-}
-
 #[test]
 fn huge_sample_rates_are_refused_by_check_and_run() {
     // issue 11: 1e10, 1e19 and 1e308 panicked; 1e9 took 1.45 GB after 0.2 s simulated
     for rate in [1e7, 1e10, 1e19, 1e308] {
         both_refuse(
-            &with(bump(), &["sample_rate_hz"], json!(rate)),
+            &with_at(bump(), &["sample_rate_hz"], json!(rate)),
             "`sample_rate_hz`",
         );
     }
     // samples = duration × rate
     both_refuse(
-        &with(bump(), &["duration_s"], json!(2e5)),
+        &with_at(bump(), &["duration_s"], json!(2e5)),
         "allowed are at most 1e8 samples",
     );
 }
@@ -92,20 +85,20 @@ fn huge_sample_rates_are_refused_by_check_and_run() {
 fn subnormal_positives_are_refused() {
     // issue 11: 1e-320 as gravity or tyre stiffness passed `> 0` into null metrics
     both_refuse(
-        &with(bump(), &["vehicle", "gravity_m_s2"], json!(1e-320)),
+        &with_at(bump(), &["vehicle", "gravity_m_s2"], json!(1e-320)),
         "`vehicle.gravity_m_s2` = 1e-320: allowed is a finite value > 0 [m/s²], a normal number",
     );
     both_refuse(
-        &with(bump(), &["vehicle", "tyre_stiffness_n_m"], json!(1e-320)),
+        &with_at(bump(), &["vehicle", "tyre_stiffness_n_m"], json!(1e-320)),
         "`vehicle.tyre_stiffness_n_m` = 1e-320",
     );
     both_refuse(
-        &with(bump(), &["damper", "c_n_s_m"], json!(5e-324)),
+        &with_at(bump(), &["damper", "c_n_s_m"], json!(5e-324)),
         "a normal number",
     );
     for field in ["speed_m_s", "duration_s"] {
         both_refuse(
-            &with(bump(), &[field], json!(1e-320)),
+            &with_at(bump(), &[field], json!(1e-320)),
             &format!("`{field}` = 1e-320: allowed is a finite"),
         );
     }
@@ -115,26 +108,30 @@ fn subnormal_positives_are_refused() {
 fn a_drive_longer_than_its_road_is_refused() {
     // issue 11: 60 s on the 220 m shipped ISO road went on on a flat road (a_w 0.41, not 0.95)
     let iso = json!({ "type": "iso8608", "class": "C", "length_m": 220, "seed": 1 });
-    let s = with(with(bump(), &["road"], iso), &["speed_m_s"], json!(20));
+    let s = with_at(with_at(bump(), &["road"], iso), &["speed_m_s"], json!(20));
     both_refuse(
-        &with(s.clone(), &["duration_s"], json!(60)),
+        &with_at(s.clone(), &["duration_s"], json!(60)),
         "`speed_m_s` = 20 m/s × `duration_s` = 60 s = 1200 m, but the road's data end at \
          `road.length_m` = 220 m",
     );
     let measured = json!({ "type": "measured", "points": [[0, 0], [10, 0.01], [20, 0]] });
-    let s = with(with(bump(), &["road"], measured), &["duration_s"], json!(3));
+    let s = with_at(
+        with_at(bump(), &["road"], measured),
+        &["duration_s"],
+        json!(3),
+    );
     both_refuse(&s, "`road.points` = 20 m");
     let seq = json!({ "type": "sequence", "sections": [
         { "type": "cosine_bump", "height_m": 0.02, "length_m": 1.0, "position_m": 1.0 },
         { "type": "measured", "points": [[0, 0], [2, 0]] }
     ] });
     both_refuse(
-        &with(bump(), &["road"], seq),
+        &with_at(bump(), &["road"], seq),
         "`road.sections[1].points` = 2 m",
     );
     // exactly as long is fine
     let dir = tempfile::tempdir().unwrap();
-    let ok = with(
+    let ok = with_at(
         bump(),
         &["road"],
         json!({ "type": "measured", "points": [[0, 0], [3, 0.01]] }),
@@ -154,12 +151,12 @@ fn eusama_runs_that_are_not_the_test_are_refused() {
     });
     // issue 11: a duration shorter than the sweep turned "poor" (11 %) into "good" (59 %)
     both_refuse(
-        &with(plate.clone(), &["duration_s"], json!(5)),
+        &with_at(plate.clone(), &["duration_s"], json!(5)),
         "`duration_s` = 5: the EUSAMA test needs its whole sweep, `eusama.duration_s` = 20 s",
     );
     // upward sweeps were accepted
     both_refuse(
-        &with(plate, &["eusama", "f_end_hz"], json!(30)),
+        &with_at(plate, &["eusama", "f_end_hz"], json!(30)),
         "`eusama.f_end_hz` = 30: allowed is at most f_start_hz = 25 [Hz]",
     );
 }
@@ -187,7 +184,7 @@ fn eusama_is_rated_on_the_test_amplitude_only() {
     for amplitude in [0.0005, 0.006, 0.02] {
         let m = run_metrics(
             dir.path(),
-            &with(plate.clone(), &["eusama", "amplitude_m"], json!(amplitude)),
+            &with_at(plate.clone(), &["eusama", "amplitude_m"], json!(amplitude)),
         );
         let want = "not rated (not the EUSAMA test: amplitude_m outside 2.5–3.5 mm";
         for key in ["eusama_rating", "phase_rating"] {
@@ -201,7 +198,7 @@ fn eusama_is_rated_on_the_test_amplitude_only() {
     for amplitude in [0.0025, 0.003, 0.0035] {
         let m = run_metrics(
             dir.path(),
-            &with(plate.clone(), &["eusama", "amplitude_m"], json!(amplitude)),
+            &with_at(plate.clone(), &["eusama", "amplitude_m"], json!(amplitude)),
         );
         let band = m["eusama_rating"].as_str().unwrap();
         assert!(
@@ -214,7 +211,7 @@ fn eusama_is_rated_on_the_test_amplitude_only() {
     // and a sweep that is not the test's gets no phase pass/fail either
     let m = run_metrics(
         dir.path(),
-        &with(plate, &["eusama", "f_start_hz"], json!(20)),
+        &with_at(plate, &["eusama", "f_start_hz"], json!(20)),
     );
     assert_eq!(m["phase_rating"], "not rated (not the EUSAMA sweep)", "{m}");
 }
@@ -280,7 +277,7 @@ fn vehicle_parameters_have_a_physical_range() {
         ),
     ];
     for (path, value, needle) in cases {
-        both_refuse(&with(speed_bump.clone(), path, value.clone()), needle);
+        both_refuse(&with_at(speed_bump.clone(), path, value.clone()), needle);
     }
     // the presets and the edges of the ranges run
     let dir = tempfile::tempdir().unwrap();
@@ -288,7 +285,7 @@ fn vehicle_parameters_have_a_physical_range() {
         let f = write(
             dir.path(),
             "ok.json",
-            &with(speed_bump.clone(), &["vehicle", field], json!(value)),
+            &with_at(speed_bump.clone(), &["vehicle", field], json!(value)),
         );
         qcar_ok(dir.path(), &["check", &f]);
     }
@@ -300,20 +297,20 @@ fn a_feature_beyond_the_drive_and_absurd_features_are_refused() {
     // "not uncomfortable"; the drive here is 10 m/s × 0.3 s = 3 m
     // (1e300 m is beyond any road: refused as a distance, naming the field)
     both_refuse(
-        &with(bump(), &["road", "position_m"], json!(1e300)),
+        &with_at(bump(), &["road", "position_m"], json!(1e300)),
         "`road.position_m` = 1e300: allowed is a distance from 0 to 1e7 m",
     );
     for (position, shown) in [(1e6, "1000000"), (3.0, "3")] {
         both_refuse(
-            &with(bump(), &["road", "position_m"], json!(position)),
+            &with_at(bump(), &["road", "position_m"], json!(position)),
             &format!(
                 "`road.position_m` = {shown} m lies beyond the drive: `speed_m_s` = 10 m/s × \
                  `duration_s` = 0.3 s = 3 m ends before it"
             ),
         );
     }
-    let with_distance = with(
-        with(bump(), &["road", "position_m"], json!(50)),
+    let with_distance = with_at(
+        with_at(bump(), &["road", "position_m"], json!(50)),
         &["distance_m"],
         json!(20),
     );
@@ -328,13 +325,13 @@ fn a_feature_beyond_the_drive_and_absurd_features_are_refused() {
         { "type": "pothole", "depth_m": 0.05, "length_m": 0.6, "position_m": 1e6 }
     ] });
     both_refuse(
-        &with(bump(), &["road"], seq),
+        &with_at(bump(), &["road"], seq),
         "`road.sections[1].position_m` = 1000000 m lies beyond the drive",
     );
     // heights and plate frequencies that failed inside the integrator, unnamed
     for (h, shown) in [(1e9, "1000000000"), (1e308, "1e308")] {
         both_refuse(
-            &with(bump(), &["road", "height_m"], json!(h)),
+            &with_at(bump(), &["road", "height_m"], json!(h)),
             &format!("`road.height_m` = {shown}: allowed is a feature height [m]"),
         );
     }
@@ -354,7 +351,7 @@ fn a_feature_beyond_the_drive_and_absurd_features_are_refused() {
     let f = write(
         dir.path(),
         "ok.json",
-        &with(bump(), &["road", "position_m"], json!(2.9)),
+        &with_at(bump(), &["road", "position_m"], json!(2.9)),
     );
     qcar_ok(dir.path(), &["check", &f]);
 }
@@ -389,7 +386,7 @@ fn shard_counts_are_bounded_and_shard_files_checked() {
             "shard count 18446744073709551615",
         ),
     ] {
-        let bad = with(good.clone(), &["shard"], shard);
+        let bad = with_at(good.clone(), &["shard"], shard);
         std::fs::write(&shard_file, serde_json::to_string(&bad).unwrap()).unwrap();
         let out = qcar(dir.path(), &["merge", "o"]);
         let err = String::from_utf8_lossy(&out.stderr);
@@ -440,7 +437,7 @@ fn non_regular_and_oversized_input_files_are_refused() {
         made.is_ok_and(|s| s.success()),
         "mkfifo is needed for this test"
     );
-    let s = with(
+    let s = with_at(
         bump(),
         &["damper"],
         json!({ "model": "file", "path": "fifo.json" }),
@@ -632,7 +629,7 @@ proptest! {
             if s.pointer(&format!("/{}", path[..path.len() - 1].join("/"))).is_some_and(Value::is_object)
                 || path.len() == 1
             {
-                s = with(s, path, v);
+                s = with_at(s, path, v);
             }
         }
         if let Ok(s) = qcar_core::scenario::parse_value(&qcar_core::Env::default(), s, Path::new(".")) {
@@ -728,11 +725,9 @@ fn set_at(mut value: Value, pointer: &str, v: Value) -> Value {
     value
 }
 
+/// The shipped file `scenarios/{name}`, parsed.
 fn shipped(name: &str) -> Value {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../scenarios")
-        .join(name);
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+    read_json(&qcar_testkit::repo_path("scenarios").join(name))
 }
 
 /// Fields of the shipped study that hostile values go to.
@@ -802,7 +797,7 @@ proptest! {
         }
         if let Ok(f) = qcar::tune::spec::parse(&s.to_string()) {
             prop_assert!(f.variables.len() <= qcar::tune::spec::MAX_VARIABLES);
-            let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+            let dir = qcar_testkit::repo_path("scenarios");
             let _ = qcar::tune::study::Study::resolve(&qcar_core::Env::default(), f, &dir);
         }
     }
@@ -820,7 +815,7 @@ proptest! {
             s = set_at(s, pointer, v);
         }
         if let Ok(f) = qcar_fit::spec::parse(&s.to_string()) {
-            let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/dyno");
+            let dir = qcar_testkit::repo_path("scenarios/dyno");
             let _ = qcar_fit::data::read_all(&qcar_core::formats::files::Files::new(), &f, &dir, None);
         }
     }
@@ -1014,14 +1009,14 @@ fn every_schema_range_is_refused_beyond_by_the_checks() {
         twin.insert(k.into(), json!(2e-6));
     }
     let vehicle = serde_json::to_value(vehicle::Preset::Hrovat.params()).unwrap();
-    let road = |r: Value| with(bump(), &["road"], r);
+    let road = |r: Value| with_at(bump(), &["road"], r);
     let bases = vec![
-        with(
-            with(bump(), &["vehicle"], vehicle),
+        with_at(
+            with_at(bump(), &["vehicle"], vehicle),
             &["damper"],
             json!({"model": "twin_tube", "params": twin}),
         ),
-        with(
+        with_at(
             road(json!({"type": "sequence", "sections": [
                 {"type": "sine", "amplitude_m": 0.01, "wavelength_m": 2.0},
                 {"type": "pothole", "depth_m": 0.05, "length_m": 1.0, "position_m": 1.0, "edge_m": 0.1},
@@ -1031,8 +1026,8 @@ fn every_schema_range_is_refused_beyond_by_the_checks() {
             json!({"model": "piecewise_linear", "rebound_low": 3000, "rebound_high": 1400,
                    "compression_low": 1000, "compression_high": 900, "knee": 0.26}),
         ),
-        with(
-            with(
+        with_at(
+            with_at(
                 road(
                     json!({"type": "iso8608", "class": "C", "length_m": 100, "waviness": 2,
                             "n_min_per_m": 0.011, "n_max_per_m": 2.83, "seed": 1}),

@@ -1,13 +1,13 @@
 //! `qcar run` writes an MCAP log by default, `--no-mcap` turns it off, a failed write leaves
 //! nothing behind, and an independent reader (the python `mcap` package) opens the file.
 
-use std::path::Path;
 use std::process::Command;
 
 use crate::util::{qcar_err, qcar_ok};
 
+/// The shipped `scenarios/speed_bump_10ms.json`, as a path string for the command line.
 fn bump() -> String {
-    let s = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/speed_bump_10ms.json");
+    let s = qcar_testkit::repo_path("scenarios/speed_bump_10ms.json");
     s.to_str().unwrap().to_string()
 }
 

@@ -8,19 +8,17 @@ use std::process::{Command, Stdio};
 
 use serde_json::Value;
 
-use crate::util::{bump, bump_batch, qcar, qcar_err, qcar_ok, with, write_bump as scenario};
+use crate::util::{bump, qcar, qcar_err, qcar_ok, with, write_bump as scenario};
 
-/// A small, fast batch in `dir/small.json` (linear dampers on a bump); `labels` are the
-/// labels of the damper values.
+/// A small, fast batch in `dir/small.json` (linear dampers of 800 and 3000 N·s/m on the bump,
+/// 0.5 s: [`crate::util::small_batch`]); `labels` are the labels of the damper values.
 fn small_batch(dir: &Path, labels: [&str; 2]) -> String {
-    let batch = bump_batch(
-        "small",
-        "cross",
+    crate::util::small_batch(
+        dir,
+        serde_json::json!({}),
         serde_json::json!([{"path": "damper.c_n_s_m", "values": [
             {"label": labels[0], "value": 800}, {"label": labels[1], "value": 3000}]}]),
-    );
-    std::fs::write(dir.join("small.json"), batch.to_string()).unwrap();
-    "small.json".into()
+    )
 }
 
 /// Runs `qcar args` in `dir` with stdout a pipe whose reader is already gone; returns the
@@ -698,7 +696,7 @@ fn the_time_series_csv_may_not_be_the_mcap_log_and_a_batch_case_records_its_map_
 fn a_runs_record_holds_the_damper_that_ran_and_runs_again_from_anywhere() {
     let dir = tempfile::tempdir().unwrap();
     let (a, b) = (dir.path().join("a"), dir.path().join("b"));
-    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/dampers");
+    let repo = qcar_testkit::repo_path("scenarios/dampers");
     for (d, file) in [(&a, "hard.json"), (&b, "soft.json")] {
         std::fs::create_dir_all(d.join("dampers")).unwrap();
         // `b` has another damper under the same name

@@ -98,7 +98,7 @@ fn a_linear_dampers_response_is_the_analytic_transfer_function() {
 fn a_point_of_the_sweep_is_qcar_run_on_that_sine_road() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let dampers = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/dampers");
+    let dampers = qcar_testkit::repo_path("scenarios/dampers");
     let hard = dampers.join("hard.json");
     let car = linear_car(d);
     let (a, f) = (0.003, 4.0);

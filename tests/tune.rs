@@ -7,23 +7,13 @@ use std::process::Command;
 use qcar::tune::{Study, evaluate::Evaluation, front};
 use serde_json::{Value, json};
 
-use crate::util::{qcar, qcar_err, qcar_ok};
-
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-/// A 2 s cosine bump at 10 m/s under the golden car: a scenario of a few milliseconds.
-fn bump() -> Value {
-    json!({"road": {"type": "cosine_bump", "height_m": 0.07, "length_m": 3.0, "position_m": 5},
-           "speed_m_s": 10, "duration_s": 2})
-}
+use crate::util::{qcar, qcar_err, qcar_ok, read_json, study_bump, with};
 
 /// A study in `dir` (the shipped damper files copied there) with `extra` merged on top.
 fn study(dir: &Path, extra: Value) -> PathBuf {
     for f in ["hard", "soft", "medium"] {
         std::fs::copy(
-            repo().join(format!("scenarios/dampers/{f}.json")),
+            qcar_testkit::repo_path(&format!("scenarios/dampers/{f}.json")),
             dir.join(format!("{f}.json")),
         )
         .unwrap();
@@ -36,7 +26,7 @@ fn study(dir: &Path, extra: Value) -> PathBuf {
             {"name": "rebound_valve", "params": ["a_max_ab", "a_const_ab"], "mode": "scale", "min": 0.4, "max": 2.5},
             {"name": "base_valve", "params": ["a_max_bc", "a_const_bc"], "mode": "scale", "min": 0.4, "max": 2.5}
         ],
-        "scenarios": [{"label": "bump", "scenario": bump()}],
+        "scenarios": [{"label": "bump", "scenario": study_bump()}],
         "objectives": [
             {"name": "comfort", "metric": "accel_wk_rms_m_s2"},
             {"name": "road_holding", "metric": "tyre_load_rms_ratio"}
@@ -242,7 +232,7 @@ fn a_study_whose_optimum_lies_beyond_a_bound_names_the_bound() {
         "base_damper": "linear.json",
         "vehicle": {"preset": "golden_car"},
         "variables": [{"name": "c", "params": ["c_n_s_m"], "min": 100, "max": 400}],
-        "scenarios": [{"label": "bump", "scenario": bump()}],
+        "scenarios": [{"label": "bump", "scenario": study_bump()}],
         "objectives": [{"name": "road_holding", "metric": "tyre_load_rms_ratio"}],
         "optimiser": {"population": 8, "generations": 4, "seed": 3}
     });
@@ -547,8 +537,8 @@ fn bad_study_files_name_the_field() {
         ),
         (
             json!({"scenarios": [
-                       {"label": "a", "scenario": bump()}, {"label": "b", "scenario": bump()},
-                       {"label": "c", "scenario": bump()}],
+                       {"label": "a", "scenario": study_bump()}, {"label": "b", "scenario": study_bump()},
+                       {"label": "c", "scenario": study_bump()}],
                    "objectives": [
                        {"name": "comfort", "metric": "accel_wk_rms_m_s2", "aggregate": "each"},
                        {"name": "rh", "metric": "tyre_load_rms_ratio", "aggregate": "each"}]}),
@@ -666,9 +656,12 @@ fn a_tampered_checkpoint_is_refused_naming_its_field() {
 /// The shipped study is valid and its schema is printed.
 #[test]
 fn the_shipped_study_checks_and_has_a_schema() {
-    let out = qcar_ok(&repo(), &["check", "scenarios/tune_golden_car.json"]);
+    let out = qcar_ok(
+        &qcar_testkit::repo_path("."),
+        &["check", "scenarios/tune_golden_car.json"],
+    );
     assert!(out.contains("study tune_golden_car: 5 variables"), "{out}");
-    let schema = qcar_ok(&repo(), &["schema", "tune"]);
+    let schema = qcar_ok(&qcar_testkit::repo_path("."), &["schema", "tune"]);
     let v: Value = serde_json::from_str(&schema).unwrap();
     assert!(v["properties"]["variables"].is_object(), "{schema}");
 }
@@ -681,7 +674,7 @@ fn a_vehicle_set_that_the_studys_vehicle_would_replace_is_refused() {
     let d = dir.path();
     study(
         d,
-        json!({"scenarios": [{"label": "bump", "scenario": bump(),
+        json!({"scenarios": [{"label": "bump", "scenario": study_bump(),
                               "set": {"vehicle.sprung_mass_kg": 1e9}}]}),
     );
     let out = qcar(d, &["check", "study.json"]);
@@ -751,7 +744,7 @@ fn a_linear_reference_in_a_twin_tube_study_is_evaluated_and_pressures_read_in_ba
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     std::fs::copy(
-        repo().join("scenarios/dampers/hard_linear.json"),
+        qcar_testkit::repo_path("scenarios/dampers/hard_linear.json"),
         d.join("hard_linear.json"),
     )
     .unwrap();
@@ -809,8 +802,7 @@ fn a_linear_reference_in_a_twin_tube_study_is_evaluated_and_pressures_read_in_ba
 fn a_worst_case_objective_is_the_largest_value_over_its_scenarios() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let slow = json!({"road": {"type": "cosine_bump", "height_m": 0.07, "length_m": 3.0, "position_m": 5},
-                      "speed_m_s": 5, "duration_s": 3});
+    let slow = with(study_bump(), json!({"speed_m_s": 5, "duration_s": 3}));
     // the same study over one scenario, the other, and both: mean and worst
     let run = |name: &str, scenarios: Value, aggregate: &str| -> Vec<f64> {
         let sub = d.join(name);
@@ -839,11 +831,12 @@ fn a_worst_case_objective_is_the_largest_value_over_its_scenarios() {
     };
     let fast = run(
         "fast",
-        json!([{"label": "fast", "scenario": bump()}]),
+        json!([{"label": "fast", "scenario": study_bump()}]),
         "mean",
     );
     let slow_only = run("slow", json!([{"label": "slow", "scenario": slow}]), "mean");
-    let both = json!([{"label": "fast", "scenario": bump()}, {"label": "slow", "scenario": slow}]);
+    let both =
+        json!([{"label": "fast", "scenario": study_bump()}, {"label": "slow", "scenario": slow}]);
     let worst = run("worst", both.clone(), "worst");
     let mean = run("mean", both.clone(), "mean");
     // `each`: one objective per scenario, comfort_fast, comfort_slow, road_holding_fast, ...
@@ -909,10 +902,6 @@ fn the_knees_sensitivities_are_the_runs_at_one_percent_either_side() {
 fn evaluation<'a>(state: &'a qcar::tune::State, id: &Value) -> &'a Evaluation {
     let id = id.as_str().unwrap();
     state.evaluations.iter().find(|e| e.id == id).unwrap()
-}
-
-fn read_json(path: &Path) -> Value {
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
 
 #[test]
@@ -1046,8 +1035,8 @@ fn load_cases_run_every_scenario_at_each_payload_and_measures_choose_them() {
     // two runs with one label: both named
     let e = bad("b6.json", &|s| {
         s["scenarios"] = json!([
-            {"label": "a-b", "scenario": bump()},
-            {"label": "a", "scenario": bump()}
+            {"label": "a-b", "scenario": study_bump()},
+            {"label": "a", "scenario": study_bump()}
         ]);
         s["load_cases"] =
             json!([{"name": "c", "payload_kg": 0}, {"name": "b-c", "payload_kg": 10}]);
@@ -1131,7 +1120,7 @@ fn the_release_check_runs_the_chosen_tuning_and_the_references_at_other_speeds()
         assert_eq!(labels[1..], ["reference base", "reference hard"]);
         let mut worse = Vec::new();
         for (t, c) in tunings.iter().zip([knee_c, 1500.0, 4000.0]) {
-            let mut sc = bump();
+            let mut sc = study_bump();
             sc["name"] = json!("s");
             sc["vehicle"] = json!({"preset": "golden_car"});
             sc["damper"] = json!({"model": "linear", "c_n_s_m": c});
@@ -1349,7 +1338,7 @@ fn a_band_that_breaks_a_constraint_is_flagged() {
         "base_damper": "linear.json",
         "vehicle": {"preset": "golden_car"},
         "variables": [{"name": "c", "params": ["c_n_s_m"], "min": 1000, "max": 1001}],
-        "scenarios": [{"label": "bump", "scenario": bump()}],
+        "scenarios": [{"label": "bump", "scenario": study_bump()}],
         "objectives": [{"name": "road_holding", "metric": "tyre_load_rms_ratio"}],
         "robustness": {"tolerance": 0.3, "corners": 0},
         "optimiser": {"population": 4, "generations": 1, "seed": 4}
@@ -1399,7 +1388,7 @@ fn linear_bump_metrics(d: &Path, c: f64) -> Value {
 
 /// [`linear_bump_metrics`] with `payload_kg` on the golden car.
 fn linear_bump_metrics_at(d: &Path, c: f64, payload_kg: f64) -> Value {
-    let mut sc = bump();
+    let mut sc = study_bump();
     sc["name"] = json!("s");
     sc["vehicle"] = json!({"preset": "golden_car", "payload_kg": payload_kg});
     sc["damper"] = json!({"model": "linear", "c_n_s_m": c});
@@ -1422,7 +1411,7 @@ fn linear_comfort_study(d: &Path, extra: Value) {
         "base_damper": "linear.json",
         "vehicle": {"preset": "golden_car"},
         "variables": [{"name": "c", "params": ["c_n_s_m"], "min": 300, "max": 6000}],
-        "scenarios": [{"label": "bump", "scenario": bump()}],
+        "scenarios": [{"label": "bump", "scenario": study_bump()}],
         "objectives": [
             {"name": "comfort", "metric": "accel_wk_rms_m_s2"},
             {"name": "road_holding", "metric": "tyre_load_rms_ratio"}
@@ -1457,7 +1446,7 @@ fn a_study_at_its_own_solver_rtol_reports_its_accuracy_against_a_tight_rerun() {
         let e = evaluation(&state, &a["id"]);
         let c = e.values[0].unwrap();
         let at = |rtol: f64| {
-            let mut sc = bump();
+            let mut sc = study_bump();
             sc["name"] = json!("s");
             sc["vehicle"] = json!({"preset": "golden_car"});
             sc["damper"] = json!({"model": "linear", "c_n_s_m": c});

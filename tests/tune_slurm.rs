@@ -13,16 +13,13 @@ const GENERATIONS: u64 = 2;
 /// Shards of each generation: the tasks of the array job.
 const SHARDS: usize = 2;
 
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../..")
-        .canonicalize()
-        .unwrap()
-}
-
 fn cluster_sh(args: &[&Path]) -> Output {
     Command::new("bash")
-        .arg(repo().join("tests/slurm/cluster.sh"))
+        .arg(
+            qcar_testkit::repo_path("tests/slurm/cluster.sh")
+                .canonicalize()
+                .unwrap(),
+        )
         .args(args)
         .output()
         .expect("bash runs")
@@ -76,7 +73,14 @@ impl Drop for Cluster {
 /// 8 candidates × 3 generations.
 fn write_study(dir: &Path) {
     for d in ["hard.json", "soft.json"] {
-        std::fs::copy(repo().join("scenarios/dampers").join(d), dir.join(d)).unwrap();
+        std::fs::copy(
+            qcar_testkit::repo_path("scenarios/dampers")
+                .canonicalize()
+                .unwrap()
+                .join(d),
+            dir.join(d),
+        )
+        .unwrap();
     }
     let study = r#"{
       "name": "tune_slurm",

@@ -2,7 +2,6 @@
 //! writes from a qcar MCAP log, read back with rerun-sdk's `RrdReader`
 //! (`tests/viewers/rerun_check.py` says what it checks). `make test-viewers` runs only these.
 
-use std::path::Path;
 use std::process::Command;
 
 /// Runs `tests/viewers/rerun_check.py` on this build's `qcar`; skipped (with a message) only
@@ -19,10 +18,9 @@ fn viewers_rerun_recording_reads_back_with_rerun_sdk() {
         );
         return;
     }
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let dir = tempfile::tempdir().unwrap();
     let out = Command::new("python3")
-        .arg(root.join("tests/viewers/rerun_check.py"))
+        .arg(qcar_testkit::repo_path("tests/viewers/rerun_check.py"))
         .arg(env!("CARGO_BIN_EXE_qcar"))
         .arg(dir.path())
         .output()
@@ -44,8 +42,8 @@ fn viewers_rerun_recording_reads_back_with_rerun_sdk() {
 /// box.
 #[test]
 fn the_foxglove_frame_labels_sit_above_their_frames() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let text = std::fs::read_to_string(root.join("docs/foxglove-layout.json")).unwrap();
+    let text =
+        std::fs::read_to_string(qcar_testkit::repo_path("docs/foxglove-layout.json")).unwrap();
     let layout: serde_json::Value = serde_json::from_str(&text).unwrap();
     let t = &layout["configById"]["3D!car"]["scene"]["transforms"];
     let axis_scale = t["axisScale"].as_f64().unwrap_or(1.0);
