@@ -616,7 +616,7 @@ fn a_tampered_checkpoint_is_refused_naming_its_field() {
     let state: Value = serde_json::from_str(&good).unwrap();
     let n = state["evaluations"].as_array().unwrap().len();
     type Edit = fn(&mut Value);
-    let edits: [(Edit, &str); 6] = [
+    let edits: [(Edit, &str); 7] = [
         (
             |s| s["pareto"] = json!([0, 99999]),
             "`pareto[1]` = 99999, but there are",
@@ -637,6 +637,16 @@ fn a_tampered_checkpoint_is_refused_naming_its_field() {
         (
             |s| s["evaluations"][1]["generation"] = json!(7),
             "`generation` = 7",
+        ),
+        (
+            |s| {
+                let i = s["pareto"][0].as_u64().unwrap() as usize;
+                let e = &mut s["evaluations"][i];
+                e["error"] = json!("x");
+                e["objectives"] = json!([]);
+                e["constraints"] = json!([]);
+            },
+            "which failed or is infeasible",
         ),
     ];
     for (edit, want) in edits {

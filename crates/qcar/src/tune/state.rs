@@ -254,6 +254,18 @@ impl State {
                 "`pareto[{k}]` = {i}, but there are {n} evaluations"
             ));
         }
+        // the archive holds feasible evaluations with finite objectives only (the report
+        // plots them: a failed one's empty objectives panicked there)
+        for (k, &i) in self.pareto.iter().enumerate() {
+            let e = &self.evaluations[i];
+            if !e.feasible() || !e.objectives.iter().all(|v| v.is_finite()) {
+                return Err(format!(
+                    "`pareto[{k}]` = {i} is evaluation `{}`, which failed or is infeasible: the \
+                     Pareto set holds feasible evaluations only",
+                    e.id
+                ));
+            }
+        }
         Ok(())
     }
 
