@@ -248,8 +248,9 @@ impl Metric {
     }
 
     /// Whether no run can give the metric a negative value: RMS values, peaks, doses, times,
-    /// frequencies, ratios of a tyre load that cannot pull, φ (0° to 180°), the largest
-    /// absolute pressure. A result file that holds one below zero was not written by a run
+    /// frequencies, the EUSAMA plate's force and rating (its tyre never pulls), φ (0° to
+    /// 180°), the largest absolute pressure. Not the smallest tyre load: on the obstacle path
+    /// an edge's force on the wheel may point down. A result file that holds one below zero was not written by a run
     /// ([`check_physical`]).
     pub const fn non_negative(self) -> bool {
         use Metric::*;
@@ -264,7 +265,6 @@ impl Metric {
                 | Mtvv
                 | Vdv
                 | TyreLoadRms
-                | TyreLoadMin
                 | LiftOff
                 | TravelRms
                 | TravelDynamicRms

@@ -70,8 +70,8 @@ pub fn read_shards(files: &Files, paths: &[PathBuf]) -> Result<Vec<(PathBuf, Res
             cause: Box::new(cause),
         };
         let printable = qcar_core::formats::file_name::check_printable;
+        // (the description is free text, as the batch file has it)
         printable("batch", &r.batch).map_err(unprintable)?;
-        printable("description", &r.description).map_err(unprintable)?;
         for (i, c) in r.columns.iter().enumerate() {
             printable(&format!("columns[{i}]"), c).map_err(unprintable)?;
         }
@@ -82,10 +82,12 @@ pub fn read_shards(files: &Files, paths: &[PathBuf]) -> Result<Vec<(PathBuf, Res
                 ("group", &row.group),
                 ("variant", &row.variant),
             ];
-            for (field, text) in texts
-                .into_iter()
-                .chain(row.params.0.iter().map(|(k, _)| ("params", k)))
-            {
+            for (field, text) in texts.into_iter().chain(
+                row.params
+                    .0
+                    .iter()
+                    .flat_map(|(k, v)| [("params", k), ("params", v)]),
+            ) {
                 printable(&format!("results[{i}].{field}"), text).map_err(unprintable)?;
             }
         }
