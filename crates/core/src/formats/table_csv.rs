@@ -212,10 +212,14 @@ fn header_units(fields: &[&str], columns: &str) -> std::result::Result<(), Strin
             .map(|(u, _)| u.replace(' ', ""));
         let mut names: Vec<&str> = si_names.iter().chain(others).copied().collect();
         names.sort_by_key(|n| std::cmp::Reverse(n.len()));
+        // a suffix that is also a word (`x_in`: input; `t_min`; `f_lb`) names a unit only in
+        // brackets
+        const WORDS: [&str; 9] = ["in", "inch", "ft", "min", "h", "hr", "us", "lb", "dan"];
         let unit = match &bracketed {
             Some(u) => names.iter().find(|n| *n == u).copied(),
             None => names
                 .iter()
+                .filter(|n| !WORDS.contains(n))
                 .find(|n| lower.ends_with(&format!("_{n}")))
                 .copied(),
         };
@@ -308,6 +312,7 @@ mod tests {
             "velocity,force",
             "v (m/s), F (N)",
             "v,F",
+            "v_ms,f_lb",
         ] {
             let t = parse(&format!("{header}\n-1,-900\n0,0\n1,900\n"), map).unwrap();
             assert_eq!(t.points.len(), 3, "{header}");
@@ -342,6 +347,10 @@ mod tests {
             "{e:#}"
         );
         assert!(parse_rows::<3>("t_s,x_m,f_n\n0,1,2\n".as_bytes(), run).is_ok());
+        // a suffix that is also a word is no unit (`x_in` an input); in brackets it is one
+        assert!(parse_rows::<3>("t_min,x_in,f_dan\n0,1,2\n".as_bytes(), run).is_ok());
+        let e = parse_rows::<3>("t [min],x,f\n0,1,2\n".as_bytes(), run).unwrap_err();
+        assert!(format!("{e:#}").contains("names the unit min"), "{e:#}");
     }
 
     #[test]
