@@ -161,10 +161,12 @@ pub fn check_library(library: &Path) -> Result<()> {
 /// fixed since the System V ABI are all the check reads, and a crate for them would be
 /// compiled into every build of `qcar`.
 fn elf64_exports(b: &[u8]) -> Option<Vec<&[u8]>> {
-    let u16_at = |at: usize| Some(u16::from_le_bytes(b.get(at..at + 2)?.try_into().ok()?));
-    let u32_at = |at: usize| Some(u32::from_le_bytes(b.get(at..at + 4)?.try_into().ok()?));
+    // every offset is the file's own: checked arithmetic, so no header makes it overflow
+    let bytes_at = |at: usize, n: usize| b.get(at..at.checked_add(n)?);
+    let u16_at = |at: usize| Some(u16::from_le_bytes(bytes_at(at, 2)?.try_into().ok()?));
+    let u32_at = |at: usize| Some(u32::from_le_bytes(bytes_at(at, 4)?.try_into().ok()?));
     let u64_at = |at: usize| {
-        let v = u64::from_le_bytes(b.get(at..at + 8)?.try_into().ok()?);
+        let v = u64::from_le_bytes(bytes_at(at, 8)?.try_into().ok()?);
         usize::try_from(v).ok()
     };
     // EI_CLASS 2 (64-bit) and EI_DATA 1 (little-endian)
@@ -179,12 +181,13 @@ fn elf64_exports(b: &[u8]) -> Option<Vec<&[u8]>> {
     let section = |i: usize| -> Option<(u32, u32, usize, usize, usize)> {
         let h = shoff.checked_add(i.checked_mul(shentsize)?)?;
         // sh_type, sh_link, sh_offset, sh_size, sh_entsize
+        let field = |k: usize| h.checked_add(k);
         Some((
-            u32_at(h + 4)?,
-            u32_at(h + 40)?,
-            u64_at(h + 24)?,
-            u64_at(h + 32)?,
-            u64_at(h + 56)?,
+            u32_at(field(4)?)?,
+            u32_at(field(40)?)?,
+            u64_at(field(24)?)?,
+            u64_at(field(32)?)?,
+            u64_at(field(56)?)?,
         ))
     };
     const SHT_DYNSYM: u32 = 11;
@@ -388,4 +391,24 @@ hydraulic shock absorber</i>, J. Theor. Appl. Mech. 50(2), 2012.</p>
         guid = html(&spec.guid),
         version = env!("CARGO_PKG_VERSION"),
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A damaged or forged ELF header never panics the reader: offsets near `u64::MAX`, a
+    /// section table past the file's end, an empty file.
+    #[test]
+    fn a_forged_elf_header_is_refused_not_a_panic() {
+        let mut elf = vec![0u8; 64];
+        elf[..6].copy_from_slice(b"\x7fELF\x02\x01");
+        for shoff in [u64::MAX - 8, u64::MAX, 1 << 40, 60] {
+            elf[0x28..0x30].copy_from_slice(&shoff.to_le_bytes());
+            elf[0x3a..0x3c].copy_from_slice(&64u16.to_le_bytes());
+            elf[0x3c..0x3e].copy_from_slice(&u16::MAX.to_le_bytes());
+            assert_eq!(elf64_exports(&elf), None, "{shoff}");
+        }
+        assert_eq!(elf64_exports(&[]), None);
+    }
 }

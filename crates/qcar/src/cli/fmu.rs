@@ -64,14 +64,21 @@ pub fn run(env: &qcar_core::Env, args: &FmuArgs) -> Result<()> {
             out.display()
         );
     }
-    // the process's environment and executable are read here, not in the library
+    // the process's environment and executable are read here, not in the library; the
+    // executable only when neither --library nor the variable names the binary
     let from_env = std::env::var_os(fmu::LIBRARY_ENV).map(std::path::PathBuf::from);
-    let exe = anyhow::Context::context(
-        std::env::current_exe(),
-        "cannot find the running qcar executable",
-    )?;
-    let exe_dir = exe.parent().unwrap_or(std::path::Path::new("."));
-    let library = fmu::find_library(args.library.as_deref(), from_env.as_deref(), exe_dir)?;
+    let exe_dir = if args.library.is_none() && from_env.is_none() {
+        let exe = anyhow::Context::context(
+            std::env::current_exe(),
+            "cannot find the running qcar executable (name the FMU binary with --library)",
+        )?;
+        exe.parent()
+            .unwrap_or(std::path::Path::new("."))
+            .to_path_buf()
+    } else {
+        std::path::PathBuf::new()
+    };
+    let library = fmu::find_library(args.library.as_deref(), from_env.as_deref(), &exe_dir)?;
     fmu::check_library(&library)?;
     fmu::check_out(&out, &[&args.damper, &library])?;
     // the leftover of a killed packing beside the FMU is named
