@@ -590,8 +590,9 @@ pub fn check_wheel_on_course(p: &QuarterCarParams, course: &Course) -> Result<()
     Ok(())
 }
 
-/// Every sharp step up the wheel meets — a kerb up, a cleat, a block, a pothole's far edge —
-/// must be lower than the laden car's static hub height `R − δ_t0`: the hub moves at the
+/// Every sharp step up the wheel meets — a kerb up, a cleat, a block, a pothole's far edge
+/// (for a pothole shorter than the wheel's diameter, the wheel's sag into it) — must be lower
+/// than the laden car's static hub height `R − δ_t0`: the hub moves at the
 /// prescribed speed, and an edge at or above it cannot lift the wheel (its contact normal
 /// points level or down), so the wheel ran into the face (a 1.5 m kerb reported a tyre load
 /// of −70 × static). Refused naming the obstacle's field; `check` runs this too.
@@ -599,17 +600,31 @@ pub fn check_steps_below_hub(p: &QuarterCarParams, course: &Course) -> Result<()
     let deflection = p.static_tyre_deflection();
     let hub = p.wheel_radius_m - deflection;
     for (i, o) in course.obstacles.iter().enumerate() {
-        let (field, h) = match *o {
+        // the field, its value, and the step up the wheel meets [m]
+        let (field, value, step) = match *o {
             ObstacleSpec::KerbUp { height_m, .. }
             | ObstacleSpec::Cleat { height_m, .. }
-            | ObstacleSpec::Block { height_m, .. } => ("height_m", height_m),
-            ObstacleSpec::Pothole { depth_m, .. } => ("depth_m", depth_m),
+            | ObstacleSpec::Block { height_m, .. } => ("height_m", height_m, height_m),
+            // a pothole shorter than the wheel is bridged: the wheel sinks only its sag
+            // R − √(R² − (L/2)²) into it, and that is the step it climbs out of
+            ObstacleSpec::Pothole {
+                depth_m, length_m, ..
+            } => {
+                let r = p.wheel_radius_m;
+                let half = 0.5 * length_m;
+                let sag = if half < r {
+                    r - (r * r - half * half).sqrt()
+                } else {
+                    f64::INFINITY
+                };
+                ("depth_m", depth_m, depth_m.min(sag))
+            }
             _ => continue,
         };
-        if h >= hub {
+        if step >= hub {
             return Err(InvalidValue::new(
                 format!("obstacles[{i}].{field}"),
-                h,
+                value,
                 format!(
                     "a step below the wheel's static hub height, {hub:.4} m (`wheel_radius_m` \
                      {} m less the static tyre deflection {deflection:.4} m): the hub moves at \

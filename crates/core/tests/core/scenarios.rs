@@ -369,6 +369,25 @@ fn obstacle_course_errors_name_the_field() {
             "{e}"
         );
     }
+    // just below the hub a kerb is climbable, and a pothole shorter than the wheel is
+    // bridged whatever its depth (the wheel sinks R − √(R² − (L/2)²) into it)
+    let car = qcar_core::scenario::parse(&Env::default(), base, Path::new("."))
+        .unwrap()
+        .vehicle;
+    let hub = car.wheel_radius_m - car.static_tyre_deflection();
+    for obstacle in [
+        format!(
+            r#""type": "kerb_up", "position_m": 3, "height_m": {}"#,
+            hub - 1e-3
+        ),
+        r#""type": "pothole", "position_m": 3, "length_m": 0.3, "depth_m": 0.4"#.to_string(),
+    ] {
+        let sc = base.replace(
+            r#""type": "kerb_up", "position_m": 3, "height_m": 0.08"#,
+            &obstacle,
+        );
+        parse(&sc, Path::new(".")).unwrap_or_else(|e| panic!("{obstacle}: {e:#}"));
+    }
     let e = err(&base.replace(r#""height_m": 0.08"#, r#""heigt_m": 0.08"#));
     assert!(
         e.contains("at `course.obstacles[0]`: unknown field `heigt_m`"),
