@@ -204,6 +204,9 @@ fn bad_response_input_is_refused_by_name() {
     assert!(e.contains("--frequencies: 0 Hz"), "{e}");
     let e = qcar_err(d, &["response", &car, "--amplitudes", "0.5"]);
     assert!(e.contains("--amplitudes: 0.5 m"), "{e}");
+    // a negative value in a list reaches its check (clap took it for a flag)
+    let e = qcar_err(d, &["response", &car, "--amplitudes", "-0.01,0.003"]);
+    assert!(e.contains("--amplitudes: -0.01 m: allowed are"), "{e}");
     let e = qcar_err(d, &["response", &car, "--damper", "missing.json"]);
     assert!(e.contains("missing.json"), "{e}");
     let e = qcar_err(d, &["response", "missing.json"]);

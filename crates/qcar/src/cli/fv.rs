@@ -41,7 +41,12 @@ pub struct FvArgs {
     pub amplitude: f64,
     /// Peak velocities [m/s], comma-separated, increasing (default: 0.05 to 1.5 m/s, 11
     /// points)
-    #[arg(long, value_name = "LIST", value_delimiter = ',')]
+    #[arg(
+        long,
+        value_name = "LIST",
+        value_delimiter = ',',
+        allow_hyphen_values = true
+    )]
     pub velocities: Option<Vec<f64>>,
     /// Cycles per test: warm-up cycles and the analysed last one
     #[arg(long, value_name = "N", default_value_t = 4)]

@@ -15,11 +15,21 @@ pub struct ResponseArgs {
     #[arg(value_name = "SCENARIO.json")]
     pub scenario: PathBuf,
     /// Road amplitudes [m], comma-separated (default 0.001,0.003,0.01)
-    #[arg(long, value_name = "LIST", value_delimiter = ',')]
+    #[arg(
+        long,
+        value_name = "LIST",
+        value_delimiter = ',',
+        allow_hyphen_values = true
+    )]
     pub amplitudes: Option<Vec<f64>>,
     /// Frequencies [Hz], comma-separated, increasing (default 30 log-spaced from 0.5 to 25
     /// Hz)
-    #[arg(long, value_name = "LIST", value_delimiter = ',')]
+    #[arg(
+        long,
+        value_name = "LIST",
+        value_delimiter = ',',
+        allow_hyphen_values = true
+    )]
     pub frequencies: Option<Vec<f64>>,
     /// Damper files to compare instead of the scenario's damper (any model); repeatable
     #[arg(long = "damper", value_name = "FILE.json")]

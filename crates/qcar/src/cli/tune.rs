@@ -37,7 +37,13 @@ pub struct TuneArgs {
     /// `DIR/seed-N`, and compare their fronts in `DIR/seeds.md` and `DIR/seeds.json`: the
     /// hypervolume of each in one common scale, so the spread says whether one run is enough;
     /// with `--resume`, the seeds with a checkpoint continue and the others start
-    #[arg(long, value_name = "LIST", value_delimiter = ',', conflicts_with_all = ["ask", "tell"])]
+    #[arg(
+        long,
+        value_name = "LIST",
+        value_delimiter = ',',
+        allow_hyphen_values = true,
+        conflicts_with_all = ["ask", "tell"]
+    )]
     pub seeds: Option<Vec<u64>>,
     /// How to resume this study, for the notes (`--seeds` sets its own)
     #[arg(skip)]
