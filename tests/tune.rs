@@ -354,6 +354,51 @@ fn a_generations_typed_cases_are_the_cases_of_its_batch_file() {
     }
 }
 
+/// A twin-tube base damper given as a scenario gives it (`{"model": "twin_tube", "params":
+/// …}`) is the same study as its canonical-names file: the same typed candidates, the
+/// cavitation constraint, variables by canonical names, and the same damper-file form.
+#[test]
+fn a_twin_tube_base_in_the_scenario_form_is_the_same_study() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    study(d, json!({}));
+    let medium = read_json(&d.join("medium.json"));
+    std::fs::write(
+        d.join("medium_model.json"),
+        json!({"model": "twin_tube", "params": medium}).to_string(),
+    )
+    .unwrap();
+    let env = qcar_core::Env::default();
+    let canonical = Study::load(&env, &d.join("study.json")).unwrap();
+    study(d, json!({"base_damper": "medium_model.json"}));
+    let model = Study::load(&env, &d.join("study.json")).unwrap();
+    assert!(model.base.is_twin_tube());
+    assert_eq!(model.constraints.len(), canonical.constraints.len());
+    assert!(
+        model.constraints[0]
+            .measure
+            .name
+            .starts_with("no cavitation")
+    );
+    for x in [vec![0.0, 1.0], vec![0.3, 0.7]] {
+        let (a, b) = (canonical.damper_at(&x), model.damper_at(&x));
+        assert_eq!(a.spec, b.spec, "at {x:?}");
+        assert_eq!(canonical.file_form(&a), model.file_form(&b), "at {x:?}");
+        let ca = canonical.cases(&[("c".into(), a)]);
+        let cb = model.cases(&[("c".into(), b)]);
+        assert_eq!(ca, cb, "at {x:?}");
+    }
+    // the tuned values are the variables' (a scale of the base's): not the base's
+    let x = [1.0, 0.0];
+    let tuned = canonical.damper_at(&x);
+    let base_ab = canonical.base.value("a_max_ab").unwrap();
+    assert_eq!(tuned.value("a_max_ab"), Some(base_ab * 2.5));
+    assert_eq!(
+        canonical.file_form(&tuned)["a_max_ab"].as_f64(),
+        Some(base_ab * 2.5)
+    );
+}
+
 /// Same seed, any thread count: the same study bit for bit; a study stopped after one
 /// generation and resumed with more gives the files of one run of all generations; ask/tell
 /// through `qcar batch --shard` and `qcar merge` gives them too.

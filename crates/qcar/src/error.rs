@@ -247,9 +247,6 @@ pub enum Error {
         /// The optimiser's refusal.
         cause: Box<Error>,
     },
-    /// The damper of a study's force–velocity figure is not valid.
-    #[error("the force–velocity curve needs a valid damper: {}", chain(.0))]
-    FvDamper(Box<Error>),
     /// An error of one case of a batch (its label or name).
     #[error("case `{case}`: {}", chain(cause))]
     Case {
@@ -386,7 +383,6 @@ impl Error {
             | Self::Generation { cause, .. }
             | Self::WriteFile { cause, .. }
             | Self::OutputsNotWritten { cause, .. } => Some(cause),
-            Self::FvDamper(cause) => Some(cause),
             _ => None,
         }
     }

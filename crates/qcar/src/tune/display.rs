@@ -3,7 +3,7 @@
 //! the force–velocity curves. Shared by the tables and damper files (`report.rs`) and the
 //! summary (`summary.rs`).
 
-use super::study::{DamperJson, Study};
+use super::study::Study;
 
 /// Peak velocities of the force–velocity curves [m/s] (a sine stroke of ±25 mm, the peak
 /// force at each), the range of a damper dyno's standard test.
@@ -34,10 +34,10 @@ pub(super) fn display_variable(study: &Study, i: usize) -> (String, impl Fn(f64)
     let v = &study.file.variables[i];
     let si = match (&v.mode, &study.base) {
         (super::spec::VariableMode::Scale, _) => "× base",
-        (super::spec::VariableMode::Value, DamperJson::TwinTube(_)) => {
+        (super::spec::VariableMode::Value, d) if d.is_twin_tube() => {
             damper::unit_of(&v.params[0]).unwrap_or("")
         }
-        (super::spec::VariableMode::Value, DamperJson::Other(_)) => match v.params[0].as_str() {
+        (super::spec::VariableMode::Value, _) => match v.params[0].as_str() {
             "c_n_s_m" | "rebound_low" | "rebound_high" | "compression_low" | "compression_high" => {
                 "N s/m"
             }

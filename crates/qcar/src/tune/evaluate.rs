@@ -6,9 +6,10 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::damper::StudyDamper;
 use super::front::Evaluated;
 use super::spec::{Aggregate, Goal};
-use super::study::{Bound, DamperJson, Study};
+use super::study::{Bound, Study};
 use crate::batch::{Case, Row, results::row};
 use crate::error::Result;
 use qcar_core::Env;
@@ -243,7 +244,7 @@ pub fn evaluate_points(
 /// cube (empty beyond the bounds) and its variables' values.
 struct Point {
     id: String,
-    damper: DamperJson,
+    damper: StudyDamper,
     x: Vec<f64>,
     values: Vec<f64>,
 }
@@ -255,7 +256,7 @@ fn evaluate_in_process(
     study: &Study,
     points: Vec<Point>,
 ) -> Result<Option<Vec<Evaluation>>> {
-    let dampers: Vec<(String, DamperJson)> = points
+    let dampers: Vec<(String, StudyDamper)> = points
         .iter()
         .map(|p| (p.id.clone(), p.damper.clone()))
         .collect();

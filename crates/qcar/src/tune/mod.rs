@@ -22,6 +22,7 @@
 //! | [`accuracy`] | a study at its own `solver_rtol`: the recommended tunings run again at 1e-10 |
 
 pub mod accuracy;
+pub mod damper;
 pub mod display;
 pub mod evaluate;
 pub mod front;

@@ -10,7 +10,8 @@ use qcar_core::Env;
 use qcar_core::metrics::keys::Metric;
 use serde::{Deserialize, Serialize};
 
-use super::study::{DamperJson, Study};
+use super::damper::StudyDamper;
+use super::study::Study;
 use crate::batch::Case;
 
 /// The metrics of the release check and which way is worse: `true` when a larger value is
@@ -64,7 +65,7 @@ impl ReleaseTuning {
 pub fn check(
     env: &Env,
     study: &Study,
-    chosen: (String, DamperJson),
+    chosen: (String, StudyDamper),
 ) -> Result<Option<Vec<ReleaseCase>>> {
     let factors = &study.file.release.speed_factors;
     if factors.is_empty() {
@@ -74,7 +75,7 @@ pub fn check(
     for (label, d) in &study.references {
         dampers.push((format!("reference {label}"), d.clone()));
     }
-    let ids: Vec<(String, DamperJson)> = dampers
+    let ids: Vec<(String, StudyDamper)> = dampers
         .iter()
         .enumerate()
         .map(|(k, (_, d))| (format!("r{k}"), d.clone()))

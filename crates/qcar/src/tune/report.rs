@@ -9,11 +9,12 @@ use crate::error::{Error, Result, refuse};
 use serde::Serialize;
 use serde_json::{Map, Value};
 
+use super::damper::StudyDamper;
 use super::evaluate::Evaluation;
 use super::front;
 use super::spec::Goal;
 use super::state::State;
-use super::study::{DamperJson, Study};
+use super::study::Study;
 use qcar_core::formats::atomic;
 use qcar_core::formats::files::Files;
 use qcar_plot::{Chart, Series};
@@ -26,10 +27,10 @@ fn variable_header(study: &Study, i: usize) -> String {
     let v = &study.file.variables[i];
     let unit = match v.mode {
         super::spec::VariableMode::Scale => "× base".to_string(),
-        super::spec::VariableMode::Value => match &study.base {
-            DamperJson::TwinTube(_) => damper::unit_of(&v.params[0]).unwrap_or("").to_string(),
-            DamperJson::Other(_) => String::new(),
-        },
+        super::spec::VariableMode::Value if study.base.is_twin_tube() => {
+            damper::unit_of(&v.params[0]).unwrap_or("").to_string()
+        }
+        super::spec::VariableMode::Value => String::new(),
     };
     if unit.is_empty() || unit == "–" {
         v.name.clone()
@@ -166,7 +167,7 @@ fn pareto_json(study: &Study, state: &State, pareto: &[usize]) -> ParetoJson {
                     &e.constraints,
                 ),
                 damper_file: format!("pareto/{}.json", e.id),
-                damper: Value::Object(study.damper_at(&e.x).map().clone()),
+                damper: Value::Object(study.file_form(&study.damper_at(&e.x))),
             }
         })
         .collect();
@@ -228,10 +229,10 @@ pub struct Written {
 /// A peak force–velocity curve of a damper on the rig: `(v, F_rebound, F_compression)` at
 /// [`FV_VELOCITIES`] (a twin-tube's by [`qcar_fit::synth::peak_table`]; a damper of another
 /// model, a map's included, on the same sine tests).
-pub fn fv_curve(damper: &DamperJson) -> Result<Vec<[f64; 3]>> {
+pub fn fv_curve(damper: &StudyDamper) -> Result<Vec<[f64; 3]>> {
     if let Some(params) = damper.twin_tube() {
         return Ok(qcar_fit::synth::peak_table(
-            &params,
+            params,
             damper::OrificeLaw::default(),
             FV_AMPLITUDE_M,
             &FV_VELOCITIES,
@@ -239,12 +240,9 @@ pub fn fv_curve(damper: &DamperJson) -> Result<Vec<[f64; 3]>> {
             0,
         )?);
     }
-    let spec: qcar_core::scenario::DamperSpec =
-        serde_json::from_value(Value::Object(damper.map().clone()))
-            .map_err(|e| Error::FvDamper(Box::new(e.into())))?;
     let model = qcar_core::scenario::damper_of(
         &Files::new(),
-        &spec,
+        &damper.spec,
         damper::OrificeLaw::default(),
         Path::new("."),
         "damper",
@@ -280,7 +278,7 @@ pub fn write_final(
         atomic::write_json(
             files,
             &path,
-            &Value::Object(study.damper_at(&e.x).map().clone()),
+            &Value::Object(study.file_form(&study.damper_at(&e.x))),
         )?;
         w.files.push(path);
         members.push(name);

@@ -8,10 +8,11 @@ use std::path::Path;
 use crate::error::{Error, Place, Result, refuse};
 use serde::{Deserialize, Serialize};
 
+use super::damper::StudyDamper;
 use super::evaluate::{Evaluation, interrupted_error, measure};
 use super::front;
 use super::nsga2::{Nsga2, Settings};
-use super::study::{DamperJson, Study};
+use super::study::Study;
 use crate::batch::{Results, Row};
 
 /// Version of the `state.json` format.
@@ -79,7 +80,7 @@ pub struct Asked {
     pub candidates: Vec<Vec<f64>>,
     /// Every damper of the batch, labelled: the references first in generation 0, then the
     /// candidates (`c0000`, …).
-    pub dampers: Vec<(String, DamperJson)>,
+    pub dampers: Vec<(String, StudyDamper)>,
     /// How many of `dampers` are references.
     pub n_references: usize,
     /// The digest of the study, the generation and the candidates that the batch's
@@ -556,7 +557,7 @@ fn normalise(f: &[f64], best: &[f64], reference: &[f64]) -> Vec<f64> {
 }
 
 /// A reference damper's value of each variable, where it can be read.
-fn reference_values(study: &Study, damper: &DamperJson) -> Vec<Option<f64>> {
+fn reference_values(study: &Study, damper: &StudyDamper) -> Vec<Option<f64>> {
     study
         .file
         .variables

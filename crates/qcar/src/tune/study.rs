@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 use crate::error::{Error, Place, Result, refuse};
 use serde_json::{Map, Value, json};
 
+use super::damper::{Origin, StudyDamper};
 use super::spec::{self, Goal, StudyFile, VariableMode};
 use qcar_core::Env;
 use qcar_core::formats::file_name::file_name;
@@ -16,71 +17,17 @@ use qcar_core::formats::json_path::set_path;
 use qcar_core::metrics::keys::Metric;
 use qcar_core::scenario::{DamperSpec, ScenarioFile};
 
-use crate::batch::{Case, InvalidCase};
+use crate::batch::Case;
 
-/// A damper as its file holds it.
-#[derive(Debug, Clone, PartialEq)]
-pub enum DamperJson {
-    /// A twin-tube damper file: canonical names over the paper's values.
-    TwinTube(Map<String, Value>),
-    /// A damper of another model, with its `model` key (`{"model": "linear", …}`).
-    Other(Map<String, Value>),
-}
-
-impl DamperJson {
-    /// The file's object.
-    pub fn map(&self) -> &Map<String, Value> {
-        match self {
-            Self::TwinTube(m) | Self::Other(m) => m,
-        }
-    }
-
-    /// The scenario's `damper` value of this damper.
-    pub fn scenario_value(&self) -> Value {
-        match self {
-            Self::TwinTube(m) => json!({"model": "twin_tube", "params": Value::Object(m.clone())}),
-            Self::Other(m) => Value::Object(m.clone()),
-        }
-    }
-
-    /// The value of parameter `name`: a twin-tube parameter as the model resolves it (the
-    /// paper's value when the file leaves it out, the δ0 rule for the constant areas), or a
-    /// number of the file.
-    pub fn value(&self, name: &str) -> Option<f64> {
-        match self {
-            Self::TwinTube(m) => spec::twin_tube_of(m).ok()?.get(name),
-            Self::Other(m) => other_number(m, name),
-        }
-    }
-
-    /// The twin-tube parameters, for a twin-tube damper that is valid.
-    pub fn twin_tube(&self) -> Option<damper::TwinTubeParams> {
-        match self {
-            Self::TwinTube(m) => spec::twin_tube_of(m).ok(),
-            Self::Other(_) => None,
-        }
-    }
-}
-
-/// The scales of a map damper's halves: its tune variables.
-const MAP_SCALES: [&str; 2] = ["rebound_scale", "compression_scale"];
-
-/// The number `name` of a damper file of another model than the twin-tube: the file's, or
-/// the default 1 of a map damper's scale the file leaves out.
-fn other_number(m: &Map<String, Value>, name: &str) -> Option<f64> {
-    match m.get(name) {
-        Some(x) => x.as_f64(),
-        None if m.get("model").and_then(Value::as_str) == Some("map")
-            && MAP_SCALES.contains(&name) =>
-        {
-            Some(1.0)
-        }
-        None => None,
-    }
-}
-
-/// Reads a damper file into a [`DamperJson`] through `files`.
-fn read_damper(files: &Files, path: &Path, at: &str) -> Result<DamperJson> {
+/// Reads a damper file through `files`: the damper, typed and checked, and the file's object
+/// (a map's table read into it; a twin-tube given as `{"model": "twin_tube", "params": …}`
+/// as its `params`, the canonical names), the form the outputs that write it start from.
+fn read_damper(
+    files: &Files,
+    path: &Path,
+    at: &str,
+    index: usize,
+) -> Result<(StudyDamper, Map<String, Value>)> {
     let text = qcar_core::formats::input::read_json_text(files, path, "damper file")
         .at(|| at.to_string())?;
     let value = qcar_core::formats::json::parse(&text)
@@ -97,25 +44,18 @@ fn read_damper(files: &Files, path: &Path, at: &str) -> Result<DamperJson> {
             path.display()
         );
     };
-    let d = match map.get("model") {
+    let (spec, map) = match map.get("model") {
         None => {
-            spec::twin_tube_of(&map)
+            let params = spec::twin_tube_of(&map)
                 .in_file("damper file", path)
                 .at(|| at.to_string())?;
-            DamperJson::TwinTube(map)
+            (DamperSpec::TwinTube { params }, map)
         }
         Some(_) => {
             // the scenario format checks it
-            let spec: qcar_core::scenario::DamperSpec =
-                serde_json::from_value(Value::Object(map.clone()))
-                    .in_file("damper file", path)
-                    .at(|| at.to_string())?;
-            if matches!(spec, qcar_core::scenario::DamperSpec::File { .. }) {
-                refuse!(
-                    "at `{at}`: damper file {} names another file: give the damper itself",
-                    path.display()
-                );
-            }
+            let spec: DamperSpec = serde_json::from_value(Value::Object(map.clone()))
+                .in_file("damper file", path)
+                .at(|| at.to_string())?;
             // a map's CSV (relative to the damper file) read into its table: the candidates'
             // dampers are written into other folders' scenarios
             let mut spec = spec;
@@ -126,13 +66,31 @@ fn read_damper(files: &Files, path: &Path, at: &str) -> Result<DamperJson> {
                     cause: Box::new(e),
                 })
                 .at(|| at.to_string())?;
-            match serde_json::to_value(&spec)? {
-                Value::Object(m) if matches!(spec, DamperSpec::Map(_)) => DamperJson::Other(m),
-                _ => DamperJson::Other(map),
-            }
+            let map = match (&spec, serde_json::to_value(&spec)?) {
+                (DamperSpec::File { .. }, _) => refuse!(
+                    "at `{at}`: damper file {} names another file: give the damper itself",
+                    path.display()
+                ),
+                (DamperSpec::Map(_), Value::Object(m)) => m,
+                // the canonical names, as a twin-tube damper file gives them
+                (DamperSpec::TwinTube { .. }, _) => match map.get("params") {
+                    Some(Value::Object(p)) => p.clone(),
+                    _ => Map::new(),
+                },
+                _ => map,
+            };
+            (spec, map)
         }
     };
-    Ok(d)
+    let d = StudyDamper {
+        spec,
+        origin: Origin::File(index),
+    };
+    d.validate()
+        .map_err(Error::from)
+        .in_file("damper file", path)
+        .at(|| at.to_string())?;
+    Ok((d, map))
 }
 
 /// An objective or constraint resolved: its metric and scenario indices.
@@ -167,9 +125,12 @@ pub struct Study {
     /// Its folder (relative paths resolve against it).
     pub dir: PathBuf,
     /// The base tuning.
-    pub base: DamperJson,
+    pub base: StudyDamper,
     /// The reference tunings: `base` first, then the file's `references`.
-    pub references: Vec<(String, DamperJson)>,
+    pub references: Vec<(String, StudyDamper)>,
+    /// The damper files' objects as read (the base first, then the references): what the
+    /// file form of a damper starts from ([`Study::file_form`]).
+    damper_files: Vec<Map<String, Value>>,
     /// The runs of every tuning: each scenario at each load case ([`StudyFile::runs`]);
     /// `scenarios`, `typed` and the measures' indices follow this order.
     pub runs: Vec<spec::Run>,
@@ -217,17 +178,19 @@ impl Study {
 
     /// Resolves a parsed study whose relative paths resolve against `dir`.
     pub fn resolve(env: &Env, file: StudyFile, dir: &Path) -> Result<Self> {
-        let base = read_damper(&env.files, &dir.join(&file.base_damper), "base_damper")?;
+        let (base, base_file) =
+            read_damper(&env.files, &dir.join(&file.base_damper), "base_damper", 0)?;
         let mut references = vec![("base".to_string(), base.clone())];
+        let mut damper_files = vec![base_file];
         for (i, r) in file.references.iter().enumerate() {
-            references.push((
-                r.label.clone(),
-                read_damper(
-                    &env.files,
-                    &dir.join(&r.damper),
-                    &format!("references[{i}].damper"),
-                )?,
-            ));
+            let (d, map) = read_damper(
+                &env.files,
+                &dir.join(&r.damper),
+                &format!("references[{i}].damper"),
+                i + 1,
+            )?;
+            references.push((r.label.clone(), d));
+            damper_files.push(map);
         }
         Self::check_variables(&file, &base)?;
         let (scenarios, typed, eusama) = Self::resolve_runs(env, &file, dir, &base)?;
@@ -251,6 +214,7 @@ impl Study {
             dir: dir.to_path_buf(),
             base,
             references,
+            damper_files,
             runs,
             scenarios,
             typed,
@@ -269,7 +233,7 @@ impl Study {
         env: &Env,
         file: &StudyFile,
         dir: &Path,
-        base: &DamperJson,
+        base: &StudyDamper,
     ) -> Result<(Vec<Value>, Vec<ScenarioFile>, Vec<bool>)> {
         if !file.load_cases.is_empty()
             && file
@@ -358,7 +322,7 @@ impl Study {
                 }
                 // the scenario must run with the base tuning (its own errors, named)
                 let mut with_base = value.clone();
-                set_path(&mut with_base, "damper", base.scenario_value())?;
+                set_path(&mut with_base, "damper", serde_json::to_value(&base.spec)?)?;
                 let parsed = qcar_core::scenario::parse_value(env, with_base, dir)
                     .and_then(|sc| qcar_core::session::validate(&sc).map(|()| sc))
                     .map_err(|e| Error::WithBase {
@@ -411,7 +375,7 @@ impl Study {
     /// comes from.
     fn resolve_measures(
         file: &StudyFile,
-        base: &DamperJson,
+        base: &StudyDamper,
         runs: &[spec::Run],
         eusama: &[bool],
     ) -> Result<Measures> {
@@ -432,9 +396,7 @@ impl Study {
                     file.scenarios[runs[bad].scenario].label
                 );
             }
-            if matches!(metric, Metric::PressureMin | Metric::PressureMax)
-                && !matches!(base, DamperJson::TwinTube(_))
-            {
+            if matches!(metric, Metric::PressureMin | Metric::PressureMax) && !base.is_twin_tube() {
                 refuse!("at `{at}`: `{key}` needs a twin-tube damper (a chamber pressure)");
             }
             if matches!(
@@ -489,7 +451,7 @@ impl Study {
             );
         }
         let mut constraints = Vec::new();
-        if !file.cavitation_allowed && matches!(base, DamperJson::TwinTube(_)) {
+        if !file.cavitation_allowed && base.is_twin_tube() {
             constraints.push(Bound {
                 measure: Measure {
                     name: format!(
@@ -576,45 +538,34 @@ impl Study {
 
     /// Every variable's parameters must exist in the base damper, and the bounds give valid
     /// values there (a bound that is no valid value would fail half the candidates).
-    fn check_variables(file: &StudyFile, base: &DamperJson) -> Result<()> {
+    fn check_variables(file: &StudyFile, base: &StudyDamper) -> Result<()> {
         for (i, v) in file.variables.iter().enumerate() {
             let at = format!("variables[{i}]");
             for (j, p) in v.params.iter().enumerate() {
-                match base {
-                    DamperJson::TwinTube(_) => {
-                        if !spec::is_canonical(p) {
-                            refuse!(
-                                "at `{at}.params[{j}]`: unknown twin-tube parameter `{p}`; valid \
-                                 names are: {}",
-                                damper::CANONICAL_NAMES.join(", ")
-                            );
-                        }
+                if base.is_twin_tube() {
+                    if !spec::is_canonical(p) {
+                        refuse!(
+                            "at `{at}.params[{j}]`: unknown twin-tube parameter `{p}`; valid \
+                             names are: {}",
+                            damper::CANONICAL_NAMES.join(", ")
+                        );
                     }
-                    DamperJson::Other(m) => {
-                        let is_map = m.get("model").and_then(Value::as_str) == Some("map");
-                        let numeric: Vec<&str> = if is_map {
-                            MAP_SCALES.to_vec()
-                        } else {
-                            m.iter()
-                                .filter(|(_, x)| x.is_number())
-                                .map(|(k, _)| k.as_str())
-                                .collect()
-                        };
-                        if !numeric.contains(&p.as_str()) {
-                            refuse!(
-                                "at `{at}.params[{j}]`: `{p}` is not a number of the base damper \
-                                 (a `{}` damper); its numbers are: {}",
-                                m.get("model").and_then(Value::as_str).unwrap_or("?"),
-                                numeric.join(", ")
-                            );
-                        }
+                } else {
+                    let numbers: Vec<&str> = base.numbers().into_iter().map(|(n, _)| n).collect();
+                    if !numbers.contains(&p.as_str()) {
+                        refuse!(
+                            "at `{at}.params[{j}]`: `{p}` is not a number of the base damper \
+                             (a `{}` damper); its numbers are: {}",
+                            base.spec.model_name(),
+                            numbers.join(", ")
+                        );
                     }
                 }
             }
             for (end, x) in [("min", v.min), ("max", v.max)] {
-                let mut map = base.map().clone();
-                apply(base, &mut map, v, x);
-                if let Err(e) = check_damper(base, &map) {
+                let mut d = base.clone();
+                apply(base, &mut d, v, x);
+                if let Err(e) = d.validate() {
                     refuse!(
                         "at `{at}.{end}`: {} gives no valid damper (with the other parameters \
                          at the base's values): {e:#}",
@@ -683,33 +634,64 @@ impl Study {
         })
     }
 
-    /// The damper of the candidate at `x` (unit cube): the base damper file with the
-    /// variables' parameters set.
-    pub fn damper_at(&self, x: &[f64]) -> DamperJson {
+    /// The damper of the candidate at `x` (unit cube): the base damper with the variables'
+    /// parameters set.
+    pub fn damper_at(&self, x: &[f64]) -> StudyDamper {
         // the base point is the base tuning itself, not its round trip through the logarithm
         if self.is_base_point(x) {
             return self.base.clone();
         }
-        let mut map = self.base.map().clone();
-        for (v, value) in self.file.variables.iter().zip(self.values_at(x)) {
-            apply(&self.base, &mut map, v, value);
-        }
-        match self.base {
-            DamperJson::TwinTube(_) => DamperJson::TwinTube(map),
-            DamperJson::Other(_) => DamperJson::Other(map),
-        }
+        self.damper_with_values(&self.values_at(x))
     }
 
     /// The damper with the variables at `values` (in their units, beyond their bounds if
     /// need be: the robustness check's production spread).
-    pub fn damper_with_values(&self, values: &[f64]) -> DamperJson {
-        let mut map = self.base.map().clone();
+    pub fn damper_with_values(&self, values: &[f64]) -> StudyDamper {
+        let mut d = StudyDamper {
+            origin: Origin::Tuned,
+            ..self.base.clone()
+        };
         for (v, &value) in self.file.variables.iter().zip(values) {
-            apply(&self.base, &mut map, v, value);
+            apply(&self.base, &mut d, v, value);
         }
-        match self.base {
-            DamperJson::TwinTube(_) => DamperJson::TwinTube(map),
-            DamperJson::Other(_) => DamperJson::Other(map),
+        d
+    }
+
+    /// The damper file's object of `d` (the form `pareto.json` and the Pareto damper files
+    /// hold): its file's as read, or for a candidate the base's with the value of each
+    /// variable's parameters (a twin-tube's `delta1` with `delta2`).
+    pub fn file_form(&self, d: &StudyDamper) -> Map<String, Value> {
+        let i = match d.origin {
+            Origin::File(i) => return self.damper_files[i].clone(),
+            Origin::Tuned => 0,
+        };
+        let mut map = self.damper_files[i].clone();
+        for v in &self.file.variables {
+            for p in &v.params {
+                let partner = match p.as_str() {
+                    "delta1" if d.is_twin_tube() => Some("delta2"),
+                    "delta2" if d.is_twin_tube() => Some("delta1"),
+                    _ => None,
+                };
+                for name in std::iter::once(p.as_str()).chain(partner) {
+                    map.insert(
+                        name.to_string(),
+                        Value::from(d.value(name).unwrap_or(f64::NAN)),
+                    );
+                }
+            }
+        }
+        map
+    }
+
+    /// The scenario's `damper` value of `d` in its file form (the batch text and the digest
+    /// hold it).
+    fn scenario_value(&self, d: &StudyDamper) -> Value {
+        let map = Value::Object(self.file_form(d));
+        if d.is_twin_tube() {
+            json!({"model": "twin_tube", "params": map})
+        } else {
+            map
         }
     }
 
@@ -731,10 +713,10 @@ impl Study {
     /// The batch file (JSON text) of generation `g`: every damper of `dampers` (label,
     /// damper) on every scenario, `cross` mode, the dampers varying slowest: case `k · S + s`
     /// is damper `k` on scenario `s`. Its `description` holds `token`, which `--tell` checks.
-    pub fn batch_text(&self, g: u64, dampers: &[(String, DamperJson)], token: &str) -> String {
+    pub fn batch_text(&self, g: u64, dampers: &[(String, StudyDamper)], token: &str) -> String {
         let damper_values: Vec<Value> = dampers
             .iter()
-            .map(|(label, d)| json!({"label": label, "value": d.scenario_value()}))
+            .map(|(label, d)| json!({"label": label, "value": self.scenario_value(d)}))
             .collect();
         let scenario_values: Vec<Value> = self
             .runs
@@ -760,23 +742,14 @@ impl Study {
     /// `k · S + s` damper `k` on scenario `s`), each scenario the study's typed one with the
     /// candidate's damper and the case's name — what the batch file's case parses to, without
     /// the text in between (a test runs both and compares the rows bit for bit).
-    pub fn cases(&self, dampers: &[(String, DamperJson)]) -> Vec<Case> {
+    pub fn cases(&self, dampers: &[(String, StudyDamper)]) -> Vec<Case> {
         let mut cases = Vec::with_capacity(dampers.len() * self.typed.len());
         for (label, d) in dampers {
-            // at `damper.params.k`, as a scenario file's error names it
-            let spec: Result<DamperSpec, InvalidCase> =
-                serde_path_to_error::deserialize(d.scenario_value()).map_err(|e| {
-                    let at = e.path().to_string();
-                    InvalidCase::new(qcar_core::Error::message(format!(
-                        "at `damper.{at}`: {}",
-                        e.into_inner()
-                    )))
-                });
             for (s, file) in self.runs.iter().zip(&self.typed) {
                 let name = file_name(&format!("{label}-{}", s.label));
-                let scenario = spec.clone().map(|damper| ScenarioFile {
+                let scenario = Ok(ScenarioFile {
                     name: name.clone(),
-                    damper,
+                    damper: d.spec.clone(),
                     ..file.clone()
                 });
                 cases.push(Case {
@@ -811,53 +784,22 @@ impl Study {
         let refs: Vec<Value> = self
             .references
             .iter()
-            .map(|(l, d)| json!([l, d.scenario_value()]))
+            .map(|(l, d)| json!([l, self.scenario_value(d)]))
             .collect();
         let all = json!({"file": file, "references": refs, "scenarios": self.scenarios});
         qcar_core::formats::digest::fnv1a64(&[all.to_string().as_bytes()])
     }
 }
 
-/// Sets variable `v`'s parameters to `value` in the damper-file object `map` (of `base`).
-fn apply(base: &DamperJson, map: &mut Map<String, Value>, v: &spec::Variable, value: f64) {
+/// Sets variable `v`'s parameters to `value` in `d` (a `scale` variable multiplies `base`'s
+/// values).
+fn apply(base: &StudyDamper, d: &mut StudyDamper, v: &spec::Variable, value: f64) {
     for p in &v.params {
         let x = match v.mode {
             VariableMode::Value => value,
             VariableMode::Scale => base.value(p).unwrap_or(f64::NAN) * value,
         };
-        map.insert(p.clone(), Value::from(x));
-        if matches!(base, DamperJson::TwinTube(_)) {
-            match p.as_str() {
-                "delta1" => {
-                    map.insert("delta2".into(), Value::from(1.0 - x));
-                }
-                "delta2" => {
-                    map.insert("delta1".into(), Value::from(1.0 - x));
-                }
-                _ => {}
-            }
-        }
-    }
-}
-
-/// Whether the damper-file object `map` (of `base`'s model) is a valid damper.
-fn check_damper(base: &DamperJson, map: &Map<String, Value>) -> Result<()> {
-    match base {
-        DamperJson::TwinTube(_) => spec::twin_tube_of(map).map(|_| ()),
-        DamperJson::Other(_) => {
-            use qcar_core::scenario::DamperSpec;
-            match serde_json::from_value::<DamperSpec>(Value::Object(map.clone()))? {
-                DamperSpec::Linear { c_n_s_m } => {
-                    damper::Linear::new(c_n_s_m)?;
-                }
-                DamperSpec::PiecewiseLinear(p) => p.validate()?,
-                DamperSpec::TwinTube { params } => params.validate()?,
-                DamperSpec::Map(m) => {
-                    m.build()?;
-                }
-                DamperSpec::File { .. } => refuse!("a damper file may not name another file"),
-            }
-            Ok(())
-        }
+        // the names were checked against the base's when the study was read
+        d.set(p, x);
     }
 }
