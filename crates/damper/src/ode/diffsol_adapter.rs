@@ -95,15 +95,7 @@ pub(crate) fn solve<I: Iterator<Item = f64>>(
         ($solver:expr) => {{
             let mut stepper =
                 DiffsolStepper::new($solver.map_err(fail(t0))?, &cache, t0, t_end, options)?;
-            drive(
-                &mut stepper,
-                system,
-                y0,
-                t_end,
-                outputs,
-                sink,
-                &options.cancel,
-            )
+            drive(&mut stepper, ivp, outputs, sink, &options.cancel)
         }};
     }
     match method {

@@ -13,7 +13,9 @@ use std::iter::Peekable;
 
 use crate::cancel::Cancel;
 use crate::error::SimError;
+use crate::ode::Ivp;
 use crate::ode::stats::SolverStats;
+#[cfg(doc)]
 use crate::ode::system::OdeSystem;
 
 /// Receives each output `(t, y)`; an error stops the integration.
@@ -42,27 +44,27 @@ pub trait Stepper {
     fn stats(&self) -> SolverStats;
 }
 
-/// Steps `stepper` from its start `(t0, y0)` to `t_end`, calls [`OdeSystem::check_step`] after
-/// every accepted step and `sink(t, y)` at every time of `outputs` (increasing, within
+/// Steps `stepper` from the start `(t0, y0)` of `ivp` (the stepper's own, set up on the same
+/// problem) to `t_end`, calls [`OdeSystem::check_step`] of its system after every accepted step and `sink(t, y)` at every time of `outputs` (increasing, within
 /// `[t0, t_end]`): `y0` itself for the outputs at or before `t0`, the stepper's dense output
 /// of the step that contains it for the others (the integrator does not stop at them).
 /// Returns the stepper's statistics. `cancel` is polled after every accepted step (and its
 /// outputs): once raised, the loop stops with [`SimError::Cancelled`] and the statistics so
 /// far, however small the steps.
-pub fn drive<St, S, I>(
+pub fn drive<St, I>(
     stepper: &mut St,
-    system: &S,
-    y0: &[f64],
-    t_end: f64,
+    ivp: &Ivp<'_>,
     outputs: &mut Peekable<I>,
     sink: &mut Sink<'_>,
     cancel: &Cancel,
 ) -> Result<SolverStats, SimError>
 where
     St: Stepper + ?Sized,
-    S: OdeSystem + ?Sized,
     I: Iterator<Item = f64>,
 {
+    let Ivp {
+        system, y0, t_end, ..
+    } = *ivp;
     let t0 = stepper.t();
     while let Some(&to) = outputs.peek() {
         if to > t0 {
@@ -97,7 +99,19 @@ where
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::ode::system::OdeSystem;
     use crate::reference::Exponential;
+
+    /// `y' = λ y` from `y(0) = 1` to `t = 1`.
+    fn ivp(system: &Exponential) -> Ivp<'_> {
+        Ivp {
+            system,
+            t0: 0.0,
+            y0: &[1.0],
+            t_end: 1.0,
+            atol: &[1e-9],
+        }
+    }
 
     /// Explicit Euler with a fixed step and linear interpolation: the smallest stepper.
     struct Euler<'a> {
@@ -163,9 +177,7 @@ mod tests {
         let times = [0.0, 0.0, 0.05, 0.1, 0.55, 1.0];
         let st = drive(
             &mut euler,
-            &system,
-            &[1.0],
-            1.0,
+            &ivp(&system),
             &mut times.into_iter().peekable(),
             &mut |t, y| {
                 seen.push((t, y[0]));
@@ -199,9 +211,7 @@ mod tests {
         };
         let e = drive(
             &mut euler,
-            &system,
-            &[1.0],
-            1.0,
+            &ivp(&system),
             &mut [0.0, 0.3, 0.6].into_iter().peekable(),
             &mut |t, _| {
                 if t > 0.5 {
@@ -239,9 +249,7 @@ mod tests {
         // outputs only at the ends: the cancellation is seen between outputs, per step
         let e = drive(
             &mut euler,
-            &system,
-            &[1.0],
-            1.0,
+            &ivp(&system),
             &mut [0.0, 1.0].into_iter().peekable(),
             &mut |_, _| {
                 flag.cancel();

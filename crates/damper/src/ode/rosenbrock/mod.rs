@@ -220,20 +220,19 @@ pub struct Rosenbrock<'a, S: OdeSystem + ?Sized, const N: usize> {
     kink_events: bool,
 }
 
-impl<'a, S: OdeSystem + ?Sized, const N: usize> Rosenbrock<'a, S, N> {
-    /// Starts the method `tab` on `system` at `(t0, y0)` towards `t_end`: evaluates
+impl<'a, const N: usize> Rosenbrock<'a, dyn OdeSystem + 'a, N> {
+    /// Starts the method `tab` on `ivp` (its system at `(t0, y0)` towards `t_end`): evaluates
     /// `f(t0, y0)` and Hairer's starting step (one more right-hand side). `y0` and `atol` have
     /// `N` entries; `options` gives `rtol`, `max_step` and `max_steps` (validated by the
     /// caller, as [`crate::ode::solve`] does).
-    pub fn new(
-        tab: &'static Tableau,
-        system: &'a S,
-        t0: f64,
-        y0: &[f64],
-        t_end: f64,
-        atol: &[f64],
-        options: &SolverOptions,
-    ) -> Self {
+    pub fn new(tab: &'static Tableau, ivp: &Ivp<'a>, options: &SolverOptions) -> Self {
+        let Ivp {
+            system,
+            t0,
+            y0,
+            t_end,
+            atol,
+        } = *ivp;
         let tol = Tolerances {
             atol: std::array::from_fn(|i| atol[i]),
             rtol: options.rtol,
@@ -244,7 +243,8 @@ impl<'a, S: OdeSystem + ?Sized, const N: usize> Rosenbrock<'a, S, N> {
         w.y.copy_from_slice(y0);
         system.rhs(t0, &w.y, &mut w.f0);
         st.rhs_evals += 1;
-        let h = initial_step(system, t0, &mut w, &tol, h_max, tab.order, &mut st);
+        let h = initial_step(system, t0, &mut w, &tol, h_max, tab.order);
+        st.rhs_evals += 1;
         Self {
             tab,
             system,
@@ -462,19 +462,12 @@ pub(crate) fn solve<I: Iterator<Item = f64>>(
     options: &SolverOptions,
     sink: &mut Sink<'_>,
 ) -> Result<SolverStats, SimError> {
-    let Ivp {
-        system,
-        t0,
-        y0,
-        t_end,
-        atol,
-    } = *ivp;
     macro_rules! sized {
         ($($n:literal)*) => {
-            match y0.len() {
+            match ivp.y0.len() {
                 $($n => drive(
-                    &mut Rosenbrock::<_, $n>::new(tab, system, t0, y0, t_end, atol, options),
-                    system, y0, t_end, outputs, sink, &options.cancel,
+                    &mut Rosenbrock::<_, $n>::new(tab, ivp, options),
+                    ivp, outputs, sink, &options.cancel,
                 ),)*
                 n => Err(SimError::Setting(InvalidValue::new("method", n, format!(
                         "a system of at most {MAX_DIM} states for {} (use Bdf)",
@@ -727,7 +720,7 @@ fn attempt<const N: usize, S: OdeSystem + ?Sized>(
 
 /// Starting step after Hairer, Nørsett & Wanner, *Solving ODEs I*, Sect. II.4: the step for
 /// which an explicit Euler step would make a local error of 1 % of the tolerance, with one
-/// extra right-hand side, capped by `h_max`.
+/// extra right-hand side (the caller counts it), capped by `h_max`.
 fn initial_step<const N: usize, S: OdeSystem + ?Sized>(
     system: &S,
     t: f64,
@@ -735,7 +728,6 @@ fn initial_step<const N: usize, S: OdeSystem + ?Sized>(
     tol: &Tolerances<N>,
     h_max: f64,
     order: u32,
-    st: &mut SolverStats,
 ) -> f64 {
     // the step-error norm, its scale from the state at the start alone (for y, f and their
     // difference alike)
@@ -755,7 +747,6 @@ fn initial_step<const N: usize, S: OdeSystem + ?Sized>(
     }
     let mut f1 = [0.0; N];
     system.rhs(t + h0, &arg, &mut f1);
-    st.rhs_evals += 1;
     for i in 0..N {
         f1[i] -= w.f0[i];
     }
