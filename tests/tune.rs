@@ -56,7 +56,10 @@ fn front_of(study: &Study, evals: &[Evaluation]) -> Vec<Vec<f64>> {
 /// The optimiser's front on two variables matches the front of a dense 31 × 31 grid of the
 /// same two variables: hypervolume within 1 % (same reference point), and every grid-front
 /// point within 3 % of the objectives' range of the found front (the additive ε-indicator:
-/// no grid-front point beats the found front by more than that in any objective).
+/// no grid-front point beats the found front by more than that in any objective). Both fronts
+/// are runs of the study at its `solver_rtol` of 1e-4: the comparison is of the optimiser,
+/// not of the integrator (both fronts come from runs at the same tolerance), and the 1537
+/// runs take two thirds of the time they take at the default 1e-6.
 #[test]
 fn a_two_variable_front_matches_the_dense_grid_front() {
     let dir = tempfile::tempdir().unwrap();
@@ -67,7 +70,8 @@ fn a_two_variable_front_matches_the_dense_grid_front() {
     let path = study(
         dir.path(),
         json!({"scenarios": [{"label": "iso_c", "scenario": iso}],
-               "optimiser": {"population": 24, "generations": 24, "seed": 3}}),
+               "optimiser": {"population": 24, "generations": 24, "seed": 3},
+               "solver_rtol": 1e-4}),
     );
     let out = dir.path().join("o");
     qcar_ok(dir.path(), &["tune", "study.json", "--out", "o"]);
