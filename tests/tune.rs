@@ -392,6 +392,20 @@ fn a_twin_tube_base_in_the_scenario_form_is_the_same_study() {
         let cb = model.cases(&[("c".into(), b)]);
         assert_eq!(ca, cb, "at {x:?}");
     }
+    // a reference in that form keeps its own object in the batch text (and so in the digest),
+    // `params` or not
+    std::fs::write(d.join("paper.json"), r#"{"model": "twin_tube"}"#).unwrap();
+    study(
+        d,
+        json!({"references": [{"label": "paper", "damper": "paper.json"}]}),
+    );
+    let s = Study::load(&env, &d.join("study.json")).unwrap();
+    let asked = qcar::tune::State::new(&s).unwrap().ask(&s);
+    let batch: Value = serde_json::from_str(&asked.batch_text(&s)).unwrap();
+    let values = &batch["variants"][0]["values"];
+    assert_eq!(values[1]["label"], "ref-paper", "{values}");
+    assert_eq!(values[1]["value"], json!({"model": "twin_tube"}));
+    assert_eq!(s.references[1].1.value("pk"), Some(2e5), "the paper's pk");
     // the tuned values are the variables' (a scale of the base's): not the base's
     let x = [1.0, 0.0];
     let tuned = canonical.damper_at(&x);
@@ -567,7 +581,26 @@ fn an_interrupted_study_resumes_to_the_same_front() {
 fn bad_study_files_name_the_field() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
+    // damper files that are no valid damper, refused when the study is read, by their field
+    std::fs::write(
+        d.join("lin_neg.json"),
+        r#"{"model": "linear", "c_n_s_m": -5}"#,
+    )
+    .unwrap();
+    std::fs::write(
+        d.join("tt_bad.json"),
+        r#"{"model": "twin_tube", "params": {"a2": 1e-4}}"#,
+    )
+    .unwrap();
     let cases: Vec<(Value, &str)> = vec![
+        (
+            json!({"references": [{"label": "l", "damper": "lin_neg.json"}]}),
+            "at `references[0].damper`: invalid damper file lin_neg.json: `c_n_s_m` = -5",
+        ),
+        (
+            json!({"base_damper": "tt_bad.json"}),
+            "at `base_damper`: invalid damper file tt_bad.json: `params.a2` = 0.0001",
+        ),
         (
             json!({"variables": [{"name": "x", "params": ["a_max_xx"], "min": 1e-6, "max": 1e-5}]}),
             "variables[0].params[0]`: unknown twin-tube parameter `a_max_xx`",
@@ -855,6 +888,32 @@ fn a_linear_reference_in_a_twin_tube_study_is_evaluated_and_pressures_read_in_ba
         "hard's pk of 30 bar:\n{summary}"
     );
     assert!(header.contains(&"pk [Pa]"), "{header:?}");
+    // its checkpoint, whose bound that does not apply is `null`, resumes to a second
+    // generation (it was refused as "not a qcar tune checkpoint": a null read as a number)
+    let state = std::fs::read_to_string(d.join("out/state.json")).unwrap();
+    assert!(
+        state.contains("null"),
+        "the linear reference's bound: {state}"
+    );
+    let told = serde_json::from_str::<qcar::tune::State>(&state)
+        .unwrap()
+        .generation();
+    let mut file = read_json(&path);
+    file["optimiser"]["generations"] = json!(2);
+    std::fs::write(&path, file.to_string()).unwrap();
+    qcar_ok(
+        d,
+        &["tune", path.to_str().unwrap(), "--out", "out", "--resume"],
+    );
+    let resumed: qcar::tune::State =
+        serde_json::from_str(&std::fs::read_to_string(d.join("out/state.json")).unwrap()).unwrap();
+    assert_eq!(resumed.generation(), told + 1);
+    let lin = resumed
+        .references
+        .iter()
+        .find(|e| e.id == "ref-lin")
+        .unwrap();
+    assert!(lin.constraints[0].is_nan(), "{:?}", lin.constraints);
 }
 
 #[test]

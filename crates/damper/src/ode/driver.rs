@@ -45,9 +45,10 @@ pub trait Stepper {
 }
 
 /// Steps `stepper` from the start `(t0, y0)` of `ivp` (the stepper's own, set up on the same
-/// problem) to `t_end`, calls [`OdeSystem::check_step`] of its system after every accepted step and `sink(t, y)` at every time of `outputs` (increasing, within
-/// `[t0, t_end]`): `y0` itself for the outputs at or before `t0`, the stepper's dense output
-/// of the step that contains it for the others (the integrator does not stop at them).
+/// problem) to `t_end`, calls [`OdeSystem::check_step`] of its system after every accepted
+/// step and `sink(t, y)` at every time of `outputs` (increasing, within `[t0, t_end]`): `y0`
+/// itself for the outputs at or before `t0`, the stepper's dense output of the step that
+/// contains it for the others (the integrator does not stop at them).
 /// Returns the stepper's statistics. `cancel` is polled after every accepted step (and its
 /// outputs): once raised, the loop stops with [`SimError::Cancelled`] and the statistics so
 /// far, however small the steps.

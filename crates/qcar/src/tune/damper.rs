@@ -131,7 +131,15 @@ impl StudyDamper {
     pub fn validate(&self) -> Result<(), damper::InvalidValue> {
         match &self.spec {
             DamperSpec::TwinTube { params } => params.validate(),
-            DamperSpec::Linear { c_n_s_m } => damper::Linear::new(*c_n_s_m).map(|_| ()),
+            // the model's coefficient `c` is the file's `c_n_s_m`
+            DamperSpec::Linear { c_n_s_m } => {
+                damper::Linear::new(*c_n_s_m)
+                    .map(|_| ())
+                    .map_err(|e| damper::InvalidValue {
+                        field: "c_n_s_m".into(),
+                        ..e
+                    })
+            }
             DamperSpec::PiecewiseLinear(p) => p.validate(),
             DamperSpec::Map(m) => m.build().map(|_| ()),
             DamperSpec::File { .. } => Err(damper::InvalidValue::new(

@@ -33,7 +33,9 @@ pub struct Evaluation {
     /// objective is not negated); empty when the evaluation failed.
     pub objectives: Vec<f64>,
     /// Each constraint's worst value over its scenarios (the lowest for a `min` bound, the
-    /// highest for a `max` bound); empty when the evaluation failed.
+    /// highest for a `max` bound); empty when the evaluation failed. NaN for a bound that does
+    /// not apply (a chamber pressure of a damper without chambers), `null` in the checkpoint.
+    #[serde(with = "nan_as_null")]
     pub constraints: Vec<f64>,
     /// Total constraint violation, each bound's shortfall over the bound's magnitude summed
     /// over its scenarios [–]; 0: feasible.
@@ -41,6 +43,22 @@ pub struct Evaluation {
     /// Why it failed (an invalid damper, a simulation error, a metric not defined); `null`
     /// when it ran.
     pub error: Option<String>,
+}
+
+/// A list of numbers whose NaN (a value that does not apply) is JSON's `null`, both ways:
+/// serde_json writes a NaN as `null` and would refuse to read it back as a number.
+mod nan_as_null {
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    pub fn serialize<S: Serializer>(v: &[f64], s: S) -> Result<S::Ok, S::Error> {
+        let v: Vec<Option<f64>> = v.iter().map(|x| Some(*x).filter(|x| !x.is_nan())).collect();
+        v.serialize(s)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
+        let v = Vec::<Option<f64>>::deserialize(d)?;
+        Ok(v.into_iter().map(|x| x.unwrap_or(f64::NAN)).collect())
+    }
 }
 
 impl Evaluation {

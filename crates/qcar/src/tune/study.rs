@@ -19,15 +19,15 @@ use qcar_core::scenario::{DamperSpec, ScenarioFile};
 
 use crate::batch::Case;
 
-/// Reads a damper file through `files`: the damper, typed and checked, and the file's object
-/// (a map's table read into it; a twin-tube given as `{"model": "twin_tube", "params": …}`
-/// as its `params`, the canonical names), the form the outputs that write it start from.
-fn read_damper(
-    files: &Files,
-    path: &Path,
-    at: &str,
-    index: usize,
-) -> Result<(StudyDamper, Map<String, Value>)> {
+/// A damper file as read: the damper, typed and checked; the file's object in the canonical
+/// form the outputs that write a damper file start from (a map's table read into it; a
+/// twin-tube given as `{"model": "twin_tube", "params": …}` as its `params`); and its value
+/// as a scenario's `damper` (the batch text and the digest hold it: the file's object, a
+/// canonical twin-tube's under `params`).
+type ReadDamper = (StudyDamper, Map<String, Value>, Value);
+
+/// Reads a damper file through `files` ([`ReadDamper`]).
+fn read_damper(files: &Files, path: &Path, at: &str, index: usize) -> Result<ReadDamper> {
     let text = qcar_core::formats::input::read_json_text(files, path, "damper file")
         .at(|| at.to_string())?;
     let value = qcar_core::formats::json::parse(&text)
@@ -44,12 +44,13 @@ fn read_damper(
             path.display()
         );
     };
-    let (spec, map) = match map.get("model") {
+    let (spec, map, value) = match map.get("model") {
         None => {
             let params = spec::twin_tube_of(&map)
                 .in_file("damper file", path)
                 .at(|| at.to_string())?;
-            (DamperSpec::TwinTube { params }, map)
+            let value = json!({"model": "twin_tube", "params": Value::Object(map.clone())});
+            (DamperSpec::TwinTube { params }, map, value)
         }
         Some(_) => {
             // the scenario format checks it
@@ -66,31 +67,41 @@ fn read_damper(
                     cause: Box::new(e),
                 })
                 .at(|| at.to_string())?;
-            let map = match (&spec, serde_json::to_value(&spec)?) {
+            let (form, value) = match (&spec, serde_json::to_value(&spec)?) {
                 (DamperSpec::File { .. }, _) => refuse!(
                     "at `{at}`: damper file {} names another file: give the damper itself",
                     path.display()
                 ),
-                (DamperSpec::Map(_), Value::Object(m)) => m,
-                // the canonical names, as a twin-tube damper file gives them
+                (DamperSpec::Map(_), Value::Object(m)) => (m.clone(), Value::Object(m)),
+                // the canonical names, as a twin-tube damper file gives them; the file's own
+                // object in the batch text and the digest
                 (DamperSpec::TwinTube { .. }, _) => match map.get("params") {
-                    Some(Value::Object(p)) => p.clone(),
-                    _ => Map::new(),
+                    Some(Value::Object(p)) => (p.clone(), Value::Object(map)),
+                    _ => (Map::new(), Value::Object(map)),
                 },
-                _ => map,
+                _ => (map.clone(), Value::Object(map)),
             };
-            (spec, map)
+            (spec, form, value)
         }
+    };
+    // a twin-tube's fields are under `params` in a file that names its model
+    let within = match (&spec, value.get("model")) {
+        (DamperSpec::TwinTube { .. }, Some(_)) => Some("params"),
+        _ => None,
     };
     let d = StudyDamper {
         spec,
         origin: Origin::File(index),
     };
     d.validate()
+        .map_err(|e| match within {
+            Some(w) => e.within(w),
+            None => e,
+        })
         .map_err(Error::from)
         .in_file("damper file", path)
         .at(|| at.to_string())?;
-    Ok((d, map))
+    Ok((d, map, value))
 }
 
 /// An objective or constraint resolved: its metric and scenario indices.
@@ -131,6 +142,8 @@ pub struct Study {
     /// The damper files' objects as read (the base first, then the references): what the
     /// file form of a damper starts from ([`Study::file_form`]).
     damper_files: Vec<Map<String, Value>>,
+    /// The same files' values as a scenario's `damper` ([`Study::scenario_value`]).
+    damper_values: Vec<Value>,
     /// The runs of every tuning: each scenario at each load case ([`StudyFile::runs`]);
     /// `scenarios`, `typed` and the measures' indices follow this order.
     pub runs: Vec<spec::Run>,
@@ -178,12 +191,13 @@ impl Study {
 
     /// Resolves a parsed study whose relative paths resolve against `dir`.
     pub fn resolve(env: &Env, file: StudyFile, dir: &Path) -> Result<Self> {
-        let (base, base_file) =
+        let (base, base_file, base_value) =
             read_damper(&env.files, &dir.join(&file.base_damper), "base_damper", 0)?;
         let mut references = vec![("base".to_string(), base.clone())];
         let mut damper_files = vec![base_file];
+        let mut damper_values = vec![base_value];
         for (i, r) in file.references.iter().enumerate() {
-            let (d, map) = read_damper(
+            let (d, map, value) = read_damper(
                 &env.files,
                 &dir.join(&r.damper),
                 &format!("references[{i}].damper"),
@@ -191,6 +205,7 @@ impl Study {
             )?;
             references.push((r.label.clone(), d));
             damper_files.push(map);
+            damper_values.push(value);
         }
         Self::check_variables(&file, &base)?;
         let (scenarios, typed, eusama) = Self::resolve_runs(env, &file, dir, &base)?;
@@ -215,6 +230,7 @@ impl Study {
             base,
             references,
             damper_files,
+            damper_values,
             runs,
             scenarios,
             typed,
@@ -647,6 +663,8 @@ impl Study {
     /// The damper with the variables at `values` (in their units, beyond their bounds if
     /// need be: the robustness check's production spread).
     pub fn damper_with_values(&self, values: &[f64]) -> StudyDamper {
+        // `file_form` writes every variable's parameters
+        debug_assert_eq!(values.len(), self.n_var(), "one value per variable");
         let mut d = StudyDamper {
             origin: Origin::Tuned,
             ..self.base.clone()
@@ -684,9 +702,12 @@ impl Study {
         map
     }
 
-    /// The scenario's `damper` value of `d` in its file form (the batch text and the digest
-    /// hold it).
+    /// The scenario's `damper` value of `d` (the batch text and the digest hold it): a damper
+    /// file's as the file gives it, a candidate's from its file form.
     fn scenario_value(&self, d: &StudyDamper) -> Value {
+        if let Origin::File(i) = d.origin {
+            return self.damper_values[i].clone();
+        }
         let map = Value::Object(self.file_form(d));
         if d.is_twin_tube() {
             json!({"model": "twin_tube", "params": map})
