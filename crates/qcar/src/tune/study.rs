@@ -44,6 +44,9 @@ fn read_damper(files: &Files, path: &Path, at: &str, index: usize) -> Result<Rea
             path.display()
         );
     };
+    // a twin-tube's fields are under `params` in a file that names its model (a canonical
+    // file is checked by its names above, before the typed check below)
+    let names_model = map.contains_key("model");
     let (spec, map, value) = match map.get("model") {
         None => {
             let params = spec::twin_tube_of(&map)
@@ -84,9 +87,8 @@ fn read_damper(files: &Files, path: &Path, at: &str, index: usize) -> Result<Rea
             (spec, form, value)
         }
     };
-    // a twin-tube's fields are under `params` in a file that names its model
-    let within = match (&spec, value.get("model")) {
-        (DamperSpec::TwinTube { .. }, Some(_)) => Some("params"),
+    let within = match spec {
+        DamperSpec::TwinTube { .. } if names_model => Some("params"),
         _ => None,
     };
     let d = StudyDamper {
