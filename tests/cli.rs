@@ -397,7 +397,8 @@ fn bad_input_gets_the_message_a_user_needs() {
     assert!(e.contains("cannot read damper file missing.json"), "{e}");
     let e = qcar_err(d, &["rig", "--amplitude", "0.3", "--frequency", "2"]);
     assert!(
-        e.contains("piston left the cylinder") && e.contains("x = 0.3 m"),
+        e.contains("the stroke leaves the cylinder: x = 0.3 m at t = 0.125 s")
+            && e.contains("refused before the run"),
         "{e}"
     );
     let e = with(&["--plot", "loops.jpg"]);

@@ -257,6 +257,20 @@ pub enum SimError {
         /// Stroke limit l [m].
         limit: f64,
     },
+    /// The prescribed stroke of a rig run leaves the cylinder (`|x| >= l` at `time`), found
+    /// from the stroke itself before the run: nothing was simulated.
+    #[error(
+        "the stroke leaves the cylinder: x = {x} m at t = {time} s, allowed |x| < l = {limit} \
+         m; refused before the run (a smaller amplitude or offset, or a longer cylinder)"
+    )]
+    StrokeBeyondCylinder {
+        /// The first time the stroke reaches `x` [s].
+        time: f64,
+        /// The stroke there [m].
+        x: f64,
+        /// Stroke limit l [m].
+        limit: f64,
+    },
     /// The integrator could not continue (step size underflow, Newton failure, step budget).
     #[error("integrator failed at t = {time} s: {reason}")]
     Integrator {

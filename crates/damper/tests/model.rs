@@ -263,7 +263,7 @@ fn linear_damper_on_the_rig_dissipates_pi_c_omega_a_squared() {
 fn leaving_the_cylinder_is_an_error_with_time_and_value() {
     let model = TwinTube::paper();
     let e = run(&model, &RigSettings::sine(0.2, 2.0, 2), |_| {}).unwrap_err();
-    assert!(matches!(e, SimError::StrokeExceeded { .. }));
+    assert!(matches!(e, SimError::StrokeBeyondCylinder { .. }));
     let msg = e.to_string();
     assert!(
         msg.contains("t = 0.125 s") && msg.contains("x = 0.2 m") && msg.contains("l = 0.195 m"),

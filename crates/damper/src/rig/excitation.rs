@@ -106,7 +106,7 @@ impl Excitation {
                 }
                 if *amplitude >= limit {
                     // first crest of the sine
-                    return Err(SimError::StrokeExceeded {
+                    return Err(SimError::StrokeBeyondCylinder {
                         time: 0.25 / frequency,
                         x: *amplitude,
                         limit,
@@ -139,7 +139,7 @@ impl Excitation {
                     // the crest on the side of the offset: sin(2πft + φ) = ±1
                     let target = if *offset >= 0.0 { 0.25 } else { 0.75 };
                     let turns = (target - phase / TAU).rem_euclid(1.0);
-                    return Err(SimError::StrokeExceeded {
+                    return Err(SimError::StrokeBeyondCylinder {
                         time: turns / frequency,
                         x: offset.signum() * reach,
                         limit,
@@ -155,7 +155,7 @@ impl Excitation {
                 let knots = table.t.iter().copied().zip(table.x.iter().copied());
                 for (t, x) in knots.take_while(|&(t, _)| t <= duration).chain([end]) {
                     if x.abs() >= limit {
-                        return Err(SimError::StrokeExceeded { time: t, x, limit });
+                        return Err(SimError::StrokeBeyondCylinder { time: t, x, limit });
                     }
                 }
                 Ok(())
@@ -568,7 +568,7 @@ mod tests {
             phase: 0.0,
         };
         match far.validate(0.195, 1.0).unwrap_err() {
-            SimError::StrokeExceeded { time, x, .. } => {
+            SimError::StrokeBeyondCylinder { time, x, .. } => {
                 assert!(
                     (time - 0.25).abs() < 1e-12 && (x - 0.2).abs() < 1e-12,
                     "{time} {x}"
@@ -645,7 +645,7 @@ mod tests {
         let table = StrokeTable::new(&[(0.0, 0.0), (0.5, 0.1), (1.0, 0.25)]).unwrap();
         let e = Excitation::Table(table).validate(0.195, 2.0).unwrap_err();
         match e {
-            SimError::StrokeExceeded { time, x, limit } => {
+            SimError::StrokeBeyondCylinder { time, x, limit } => {
                 assert!(x.abs() >= 0.195 && time > 0.5 && time <= 1.0);
                 assert_eq!(limit, 0.195);
             }
