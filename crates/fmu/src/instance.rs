@@ -1,6 +1,6 @@
 //! One FMU instance as safe Rust: the FMI 2.0 Co-Simulation state machine (instantiated,
 //! initialisation, stepping, terminated, error), the parameters, the inputs and the damper's
-//! states, and the integration of a communication step. `ffi.rs` puts the C functions over it.
+//! states, and the integration of a communication step. `ffi/` puts the C functions over it.
 //!
 //! Between two communication points the host's stroke is continued as a polynomial: from
 //! the inputs `x_n`, `v_n` set at `t_n` and an acceleration `a` (the host's input
