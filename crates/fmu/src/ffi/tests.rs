@@ -101,7 +101,7 @@ fn a_bad_resource_is_refused_with_its_kind_and_file() {
     let e = load_spec(&uri, "{g}").unwrap_err();
     assert!(
         matches!(&e, FmuError::ReadResource { path, cause }
-            if *path == file && cause.kind() == std::io::ErrorKind::NotFound),
+                if *path == file && cause.kind() == std::io::ErrorKind::NotFound),
         "{e:?}"
     );
     assert!(
