@@ -1,5 +1,6 @@
 //! The plots' checks: the SVG and PNG files with their text, ticks, margins and legends, and the
-//! refusals (NaN, empty charts, other formats, missing folders) that keep an old file.
+//! refusals (an empty chart, another format, a missing folder: nothing written; a NaN: the old
+//! file kept).
 
 use super::*;
 

@@ -7,11 +7,11 @@
 //! derivatives or output derivatives (the model description says so).
 #![allow(unsafe_code, non_snake_case, clippy::missing_safety_doc)]
 
-use std::ffi::{CStr, CString, c_char, c_int, c_uint, c_void};
+use std::ffi::{CStr, CString, c_char, c_int, c_void};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::PathBuf;
 
-use crate::instance::{FmuError, Instance, Snapshot};
+use crate::instance::{FmuError, Instance};
 use crate::spec::{FmuSpec, MAX_RESOURCE_BYTES, RESOURCE_FILE};
 
 /// `fmi2Status`.
@@ -487,7 +487,7 @@ pub unsafe extern "C" fn fmi2Reset(c: *mut c_void) -> Fmi2Status {
 
 // The functions of the standard's other sections, each in its file (their C symbols are
 // `fmi2…` whichever module holds them).
-pub mod state;
+pub mod fmu_state;
 pub mod step;
 pub mod variables;
 

@@ -2,14 +2,18 @@
 //! (`fmi2SetRealInputDerivatives`), the output derivatives it does not provide, `fmi2DoStep`,
 //! `fmi2CancelStep` and the status queries.
 
-use super::*;
+use std::ffi::{c_char, c_int, c_uint, c_void};
+
+use super::{
+    FMI2_DISCARD, FMI2_ERROR, FMI2_OK, FMI2_WARNING, Fmi2Status, component, none_of, slice, with,
+};
 
 #[unsafe(no_mangle)]
 /// `fmi2SetRealInputDerivatives`: the acceleration `dv/dt` for the next step
 /// (`canInterpolateInputs`).
 ///
 /// # Safety
-/// `c` from [`fmi2Instantiate`]; the arrays of `nvr` elements.
+/// `c` from [`fmi2Instantiate`](super::fmi2Instantiate); the arrays of `nvr` elements.
 pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
     c: *mut c_void,
     vr: *const c_uint,
@@ -49,7 +53,7 @@ pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
 /// `fmi2GetRealOutputDerivatives`: not provided (`maxOutputDerivativeOrder="0"`).
 ///
 /// # Safety
-/// `c` from [`fmi2Instantiate`].
+/// `c` from [`fmi2Instantiate`](super::fmi2Instantiate).
 pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
     c: *mut c_void,
     _vr: *const c_uint,
@@ -70,7 +74,7 @@ pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
 /// cannot take is an `fmi2Error` with the reason logged.
 ///
 /// # Safety
-/// `c` from [`fmi2Instantiate`].
+/// `c` from [`fmi2Instantiate`](super::fmi2Instantiate).
 pub unsafe extern "C" fn fmi2DoStep(
     c: *mut c_void,
     current_communication_point: f64,
@@ -112,7 +116,7 @@ pub unsafe extern "C" fn fmi2DoStep(
 /// `fmi2CancelStep`: steps are synchronous, there is none to cancel.
 ///
 /// # Safety
-/// `c` from [`fmi2Instantiate`].
+/// `c` from [`fmi2Instantiate`](super::fmi2Instantiate).
 pub unsafe extern "C" fn fmi2CancelStep(c: *mut c_void) -> Fmi2Status {
     // SAFETY: the caller's contract (`c` from fmi2Instantiate).
     with(unsafe { component(c) }, "fmi2CancelStep", |comp| {
@@ -134,7 +138,7 @@ const TERMINATED: c_int = 3;
 /// `fmi2GetStatus`: no asynchronous step, so no status to ask for (`fmi2Discard`).
 ///
 /// # Safety
-/// `c` from [`fmi2Instantiate`].
+/// `c` from [`fmi2Instantiate`](super::fmi2Instantiate).
 pub unsafe extern "C" fn fmi2GetStatus(
     c: *mut c_void,
     _kind: c_int,
@@ -148,7 +152,7 @@ pub unsafe extern "C" fn fmi2GetStatus(
 /// `fmi2GetRealStatus`: `fmi2LastSuccessfulTime`, the time of the last communication point.
 ///
 /// # Safety
-/// `c` from [`fmi2Instantiate`]; `value` valid.
+/// `c` from [`fmi2Instantiate`](super::fmi2Instantiate); `value` valid.
 pub unsafe extern "C" fn fmi2GetRealStatus(
     c: *mut c_void,
     kind: c_int,
@@ -169,7 +173,7 @@ pub unsafe extern "C" fn fmi2GetRealStatus(
 /// `fmi2GetIntegerStatus`: none (`fmi2Discard`).
 ///
 /// # Safety
-/// `c` from [`fmi2Instantiate`].
+/// `c` from [`fmi2Instantiate`](super::fmi2Instantiate).
 pub unsafe extern "C" fn fmi2GetIntegerStatus(
     c: *mut c_void,
     _kind: c_int,
@@ -186,7 +190,7 @@ pub unsafe extern "C" fn fmi2GetIntegerStatus(
 /// simulation by itself).
 ///
 /// # Safety
-/// `c` from [`fmi2Instantiate`]; `value` valid.
+/// `c` from [`fmi2Instantiate`](super::fmi2Instantiate); `value` valid.
 pub unsafe extern "C" fn fmi2GetBooleanStatus(
     c: *mut c_void,
     kind: c_int,
@@ -207,7 +211,7 @@ pub unsafe extern "C" fn fmi2GetBooleanStatus(
 /// `fmi2GetStringStatus`: none (`fmi2Discard`).
 ///
 /// # Safety
-/// `c` from [`fmi2Instantiate`].
+/// `c` from [`fmi2Instantiate`](super::fmi2Instantiate).
 pub unsafe extern "C" fn fmi2GetStringStatus(
     c: *mut c_void,
     _kind: c_int,

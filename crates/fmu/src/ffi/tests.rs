@@ -1,4 +1,5 @@
-//! The C functions' own checks: the hosts' resource URIs, and an instance's life through them.
+//! The C functions' own checks: the hosts' resource URIs, the resource file's refusals, and an
+//! instance's life through them.
 
 use super::step::*;
 use super::variables::*;
@@ -101,7 +102,7 @@ fn a_bad_resource_is_refused_with_its_kind_and_file() {
     let e = load_spec(&uri, "{g}").unwrap_err();
     assert!(
         matches!(&e, FmuError::ReadResource { path, cause }
-                if *path == file && cause.kind() == std::io::ErrorKind::NotFound),
+            if *path == file && cause.kind() == std::io::ErrorKind::NotFound),
         "{e:?}"
     );
     assert!(

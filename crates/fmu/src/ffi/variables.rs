@@ -2,13 +2,15 @@
 //! standard 2.1.7) and the partial derivatives it does not provide
 //! (`fmi2GetDirectionalDerivative`, 2.1.9).
 
-use super::*;
+use std::ffi::{c_char, c_int, c_uint, c_void};
+
+use super::{FMI2_ERROR, FMI2_OK, Fmi2Status, component, none_of, slice, slice_mut, with};
 
 #[unsafe(no_mangle)]
 /// `fmi2GetReal`.
 ///
 /// # Safety
-/// `c` from [`fmi2Instantiate`]; `vr` and `value` arrays of `nvr` elements.
+/// `c` from [`fmi2Instantiate`](super::fmi2Instantiate); `vr` and `value` arrays of `nvr` elements.
 pub unsafe extern "C" fn fmi2GetReal(
     c: *mut c_void,
     vr: *const c_uint,
@@ -37,7 +39,7 @@ pub unsafe extern "C" fn fmi2GetReal(
 /// `fmi2SetReal`.
 ///
 /// # Safety
-/// `c` from [`fmi2Instantiate`]; `vr` and `value` arrays of `nvr` elements.
+/// `c` from [`fmi2Instantiate`](super::fmi2Instantiate); `vr` and `value` arrays of `nvr` elements.
 pub unsafe extern "C" fn fmi2SetReal(
     c: *mut c_void,
     vr: *const c_uint,
@@ -65,7 +67,7 @@ pub unsafe extern "C" fn fmi2SetReal(
 /// `fmi2GetBoolean`: the cavitation indicator.
 ///
 /// # Safety
-/// `c` from [`fmi2Instantiate`]; `vr` and `value` arrays of `nvr` elements.
+/// `c` from [`fmi2Instantiate`](super::fmi2Instantiate); `vr` and `value` arrays of `nvr` elements.
 pub unsafe extern "C" fn fmi2GetBoolean(
     c: *mut c_void,
     vr: *const c_uint,
@@ -94,7 +96,7 @@ pub unsafe extern "C" fn fmi2GetBoolean(
 /// `fmi2SetBoolean`: there is no Boolean input or parameter.
 ///
 /// # Safety
-/// `c` from [`fmi2Instantiate`].
+/// `c` from [`fmi2Instantiate`](super::fmi2Instantiate).
 pub unsafe extern "C" fn fmi2SetBoolean(
     c: *mut c_void,
     _vr: *const c_uint,
@@ -113,7 +115,7 @@ pub unsafe extern "C" fn fmi2SetBoolean(
 /// `fmi2GetInteger`: there are no Integer variables.
 ///
 /// # Safety
-/// `c` from [`fmi2Instantiate`].
+/// `c` from [`fmi2Instantiate`](super::fmi2Instantiate).
 pub unsafe extern "C" fn fmi2GetInteger(
     c: *mut c_void,
     _vr: *const c_uint,
@@ -127,7 +129,7 @@ pub unsafe extern "C" fn fmi2GetInteger(
 /// `fmi2SetInteger`: there are no Integer variables.
 ///
 /// # Safety
-/// `c` from [`fmi2Instantiate`].
+/// `c` from [`fmi2Instantiate`](super::fmi2Instantiate).
 pub unsafe extern "C" fn fmi2SetInteger(
     c: *mut c_void,
     _vr: *const c_uint,
@@ -141,7 +143,7 @@ pub unsafe extern "C" fn fmi2SetInteger(
 /// `fmi2GetString`: there are no String variables.
 ///
 /// # Safety
-/// `c` from [`fmi2Instantiate`].
+/// `c` from [`fmi2Instantiate`](super::fmi2Instantiate).
 pub unsafe extern "C" fn fmi2GetString(
     c: *mut c_void,
     _vr: *const c_uint,
@@ -155,7 +157,7 @@ pub unsafe extern "C" fn fmi2GetString(
 /// `fmi2SetString`: there are no String variables.
 ///
 /// # Safety
-/// `c` from [`fmi2Instantiate`].
+/// `c` from [`fmi2Instantiate`](super::fmi2Instantiate).
 pub unsafe extern "C" fn fmi2SetString(
     c: *mut c_void,
     _vr: *const c_uint,
@@ -169,7 +171,7 @@ pub unsafe extern "C" fn fmi2SetString(
 /// `fmi2GetDirectionalDerivative`: not provided (`providesDirectionalDerivative="false"`).
 ///
 /// # Safety
-/// `c` from [`fmi2Instantiate`].
+/// `c` from [`fmi2Instantiate`](super::fmi2Instantiate).
 pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
     c: *mut c_void,
     _unknown: *const c_uint,

@@ -1,6 +1,7 @@
-//! What goes wrong in an instance's call, by kind: the host's misuse ([`Misuse`]: an
-//! `fmi2Error` that changes nothing), a failed step ([`StepFailure`]) and the resource file's
-//! errors, all as [`FmuError`], the message for the host's logger.
+//! What goes wrong, by kind, all as [`FmuError`], the message for the host's logger: at
+//! instantiation (another FMU type, a missing GUID or resource location, the resource file's
+//! errors), a parameter the damper refuses, the host's misuse of a call ([`Misuse`]: an
+//! `fmi2Error` that changes nothing) and a failed step ([`StepFailure`]).
 
 use std::path::PathBuf;
 

@@ -40,7 +40,7 @@ impl Course {
             .fold(0.0, f64::min)
     }
 
-    /// Builds the road colliders (see the module doc for how they are split).
+    /// Builds the road colliders (how they are split: [`super`]'s module doc, "Tyre force").
     pub(super) fn colliders(&self, set: &mut ColliderSet) -> Vec<(ColliderHandle, Aabb)> {
         let hz = 0.5 * self.width_m;
         let min_level = self.min_level();

@@ -39,84 +39,6 @@ pub(super) struct World {
 }
 
 impl World {
-    fn step(&mut self) {
-        self.pipeline.step(
-            Vector::ZERO,
-            &self.params,
-            &mut self.islands,
-            &mut self.broad_phase,
-            &mut self.narrow_phase,
-            &mut self.bodies,
-            &mut self.colliders,
-            &mut self.impulse_joints,
-            &mut self.multibody_joints,
-            &mut self.soft_bodies,
-            &mut self.ccd,
-            &(),
-            &(),
-        );
-    }
-
-    /// One step `dt` [s] of the wheel at vertical acceleration `a_u` [m/s²] and forward
-    /// speed `speed_m_s` [m/s]: what rapier's step does for this body (no contact pair, no
-    /// joint, no gravity, rotations and Z locked, one solver iteration), `v += a Δt;
-    /// x += v Δt`, without running the whole pipeline (broad and narrow phase, islands,
-    /// solver set-up) for one free body: that was a quarter of the step's cost.
-    pub(super) fn advance_wheel(&mut self, a_u: f64, speed_m_s: f64, dt: f64) {
-        let body = &mut self.bodies[self.wheel];
-        let vy = body.linvel().y + a_u * dt;
-        let at = body.translation();
-        body.set_linvel(Vector::new(speed_m_s, vy, 0.0), false);
-        body.set_translation(
-            Vector::new(at.x + speed_m_s * dt, at.y + vy * dt, 0.0),
-            false,
-        );
-    }
-
-    /// Tyre force at the wheel's current pose and velocity (module doc).
-    pub(super) fn tyre_force(&self, kt: f64, ct: f64) -> TyreForce {
-        let body = &self.bodies[self.wheel];
-        let hub = body.translation();
-        let vel = body.linvel();
-        let mut out = TyreForce::default();
-        for (h, road_aabb) in &self.road {
-            let Some((depth, n)) =
-                section_contact(&self.section, hub, &self.colliders[*h], road_aabb)
-            else {
-                continue;
-            };
-            let rate = -vel.dot(n);
-            let f = (kt * depth + ct * rate).max(0.0);
-            if f > 0.0 {
-                out.contacts += 1;
-                out.fx += f * n.x;
-                out.fy += f * n.y;
-            }
-        }
-        out
-    }
-}
-
-/// Penetration depth [m] (> 0) and unit normal (from the road into the wheel) of the
-/// wheel's mid-plane section — `section`, a ball of the wheel's radius centred on the hub
-/// at `hub` — against the road collider `road` (bounding box `road_aabb`), if they overlap
-/// (module doc, "Contact query").
-fn section_contact(
-    section: &Ball,
-    hub: Vector,
-    road: &Collider,
-    road_aabb: &Aabb,
-) -> Option<(f64, Vector)> {
-    let pose = Pose::from_translation(hub);
-    if !section.compute_aabb(&pose).intersects(road_aabb) {
-        return None;
-    }
-    let c = query::contact(&pose, section, road.position(), road.shape(), 0.0).ok()??;
-    // normal1 points out of the wheel towards the road: the road pushes along −normal1
-    (c.dist < 0.0).then(|| (-c.dist, -c.normal1))
-}
-
-impl World {
     /// The rapier world of the obstacle path: the course's colliders, and the wheel's body
     /// (mass `m_u`, moving in the x–y plane without rotating) with its massless tyre, its hub
     /// at `(x0, hub_y)` [m] moving at `speed_m_s` [m/s]; set up by a zero step.
@@ -186,6 +108,82 @@ impl World {
         world.params.dt = dt_saved;
         world
     }
+
+    fn step(&mut self) {
+        self.pipeline.step(
+            Vector::ZERO,
+            &self.params,
+            &mut self.islands,
+            &mut self.broad_phase,
+            &mut self.narrow_phase,
+            &mut self.bodies,
+            &mut self.colliders,
+            &mut self.impulse_joints,
+            &mut self.multibody_joints,
+            &mut self.soft_bodies,
+            &mut self.ccd,
+            &(),
+            &(),
+        );
+    }
+
+    /// One step `dt` [s] of the wheel at vertical acceleration `a_u` [m/s²] and forward
+    /// speed `speed_m_s` [m/s]: what rapier's step does for this body (no contact pair, no
+    /// joint, no gravity, rotations and Z locked, one solver iteration), `v += a Δt;
+    /// x += v Δt`, without running the whole pipeline (broad and narrow phase, islands,
+    /// solver set-up) for one free body: that was a quarter of the step's cost.
+    pub(super) fn advance_wheel(&mut self, a_u: f64, speed_m_s: f64, dt: f64) {
+        let body = &mut self.bodies[self.wheel];
+        let vy = body.linvel().y + a_u * dt;
+        let at = body.translation();
+        body.set_linvel(Vector::new(speed_m_s, vy, 0.0), false);
+        body.set_translation(
+            Vector::new(at.x + speed_m_s * dt, at.y + vy * dt, 0.0),
+            false,
+        );
+    }
+
+    /// Tyre force at the wheel's current pose and velocity ([`super`]'s module doc, "Tyre force").
+    pub(super) fn tyre_force(&self, kt: f64, ct: f64) -> TyreForce {
+        let body = &self.bodies[self.wheel];
+        let hub = body.translation();
+        let vel = body.linvel();
+        let mut out = TyreForce::default();
+        for (h, road_aabb) in &self.road {
+            let Some((depth, n)) =
+                section_contact(&self.section, hub, &self.colliders[*h], road_aabb)
+            else {
+                continue;
+            };
+            let rate = -vel.dot(n);
+            let f = (kt * depth + ct * rate).max(0.0);
+            if f > 0.0 {
+                out.contacts += 1;
+                out.fx += f * n.x;
+                out.fy += f * n.y;
+            }
+        }
+        out
+    }
+}
+
+/// Penetration depth [m] (> 0) and unit normal (from the road into the wheel) of the
+/// wheel's mid-plane section — `section`, a ball of the wheel's radius centred on the hub
+/// at `hub` — against the road collider `road` (bounding box `road_aabb`), if they overlap
+/// ([`super`]'s module doc, "Contact query").
+fn section_contact(
+    section: &Ball,
+    hub: Vector,
+    road: &Collider,
+    road_aabb: &Aabb,
+) -> Option<(f64, Vector)> {
+    let pose = Pose::from_translation(hub);
+    if !section.compute_aabb(&pose).intersects(road_aabb) {
+        return None;
+    }
+    let c = query::contact(&pose, section, road.position(), road.shape(), 0.0).ok()??;
+    // normal1 points out of the wheel towards the road: the road pushes along −normal1
+    (c.dist < 0.0).then(|| (-c.dist, -c.normal1))
 }
 
 #[cfg(test)]
@@ -195,7 +193,7 @@ mod tests {
 
     /// The ball section gives the cylinder's contact: over every obstacle kind, hub
     /// positions every 5 mm along the course at three tyre deflections, the depth and the
-    /// normal of the two queries agree (module doc, "Contact query").
+    /// normal of the two queries agree ([`super`]'s module doc, "Contact query").
     #[test]
     fn mid_plane_ball_contact_equals_the_cylinder_contact() {
         let (radius, width) = (0.3, 0.2);

@@ -1,13 +1,16 @@
 //! The FMI 2.0 functions of the FMU state (`fmi2GetFMUstate` … `fmi2DeSerializeFMUstate`,
 //! standard 2.1.8): a saved state is a boxed [`Snapshot`].
 
-use super::*;
+use std::ffi::{c_char, c_void};
+
+use super::{FMI2_ERROR, FMI2_OK, Fmi2Status, component, slice, slice_mut, with};
+use crate::instance::Snapshot;
 
 #[unsafe(no_mangle)]
 /// `fmi2GetFMUstate`: a copy of the stepping state (time, inputs, the three pressures).
 ///
 /// # Safety
-/// `c` from [`fmi2Instantiate`]; `state` a valid pointer (to null or to a state of ours).
+/// `c` from [`fmi2Instantiate`](super::fmi2Instantiate); `state` a valid pointer (to null or to a state of ours).
 pub unsafe extern "C" fn fmi2GetFMUstate(c: *mut c_void, state: *mut *mut c_void) -> Fmi2Status {
     // SAFETY: the caller's contract (`c` from fmi2Instantiate).
     with(unsafe { component(c) }, "fmi2GetFMUstate", |comp| {
@@ -36,7 +39,7 @@ pub unsafe extern "C" fn fmi2GetFMUstate(c: *mut c_void, state: *mut *mut c_void
 /// `fmi2SetFMUstate`.
 ///
 /// # Safety
-/// `c` from [`fmi2Instantiate`]; `state` from [`fmi2GetFMUstate`] of this FMU.
+/// `c` from [`fmi2Instantiate`](super::fmi2Instantiate); `state` from [`fmi2GetFMUstate`] of this FMU.
 pub unsafe extern "C" fn fmi2SetFMUstate(c: *mut c_void, state: *mut c_void) -> Fmi2Status {
     // SAFETY: the caller's contract (`c` from fmi2Instantiate).
     with(unsafe { component(c) }, "fmi2SetFMUstate", |comp| {
@@ -59,7 +62,7 @@ pub unsafe extern "C" fn fmi2SetFMUstate(c: *mut c_void, state: *mut c_void) -> 
 /// `fmi2FreeFMUstate`.
 ///
 /// # Safety
-/// `c` from [`fmi2Instantiate`]; `state` a valid pointer to null or to a state of ours.
+/// `c` from [`fmi2Instantiate`](super::fmi2Instantiate); `state` a valid pointer to null or to a state of ours.
 pub unsafe extern "C" fn fmi2FreeFMUstate(c: *mut c_void, state: *mut *mut c_void) -> Fmi2Status {
     // SAFETY: the caller's contract (`c` from fmi2Instantiate).
     with(unsafe { component(c) }, "fmi2FreeFMUstate", |_| {
@@ -80,7 +83,7 @@ pub unsafe extern "C" fn fmi2FreeFMUstate(c: *mut c_void, state: *mut *mut c_voi
 /// `fmi2SerializedFMUstateSize`.
 ///
 /// # Safety
-/// `c` from [`fmi2Instantiate`]; `state` ours; `size` valid.
+/// `c` from [`fmi2Instantiate`](super::fmi2Instantiate); `state` ours; `size` valid.
 pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
     c: *mut c_void,
     state: *mut c_void,
@@ -110,7 +113,7 @@ pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
 /// `fmi2SerializeFMUstate`.
 ///
 /// # Safety
-/// `c` from [`fmi2Instantiate`]; `state` ours; `out` an array of `size` bytes.
+/// `c` from [`fmi2Instantiate`](super::fmi2Instantiate); `state` ours; `out` an array of `size` bytes.
 pub unsafe extern "C" fn fmi2SerializeFMUstate(
     c: *mut c_void,
     state: *mut c_void,
@@ -151,7 +154,7 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
 /// `fmi2DeSerializeFMUstate`.
 ///
 /// # Safety
-/// `c` from [`fmi2Instantiate`]; `bytes` an array of `size` bytes; `state` valid.
+/// `c` from [`fmi2Instantiate`](super::fmi2Instantiate); `bytes` an array of `size` bytes; `state` valid.
 pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
     c: *mut c_void,
     bytes: *const c_char,
