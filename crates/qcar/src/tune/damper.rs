@@ -91,6 +91,22 @@ impl StudyDamper {
         }
     }
 
+    /// The SI unit of parameter `name` (`""` for a name the damper does not have): a
+    /// twin-tube's as the model states it, a linear or piecewise-linear damper's slopes in
+    /// N s/m and its knee in m/s, a map's scales without one (`"–"`).
+    pub fn unit(&self, name: &str) -> &'static str {
+        match &self.spec {
+            DamperSpec::TwinTube { .. } => damper::unit_of(name).unwrap_or(""),
+            _ => match name {
+                "c_n_s_m" => "N s/m",
+                "knee" => "m/s",
+                n if PIECEWISE.contains(&n) => "N s/m",
+                n if MAP_SCALES.contains(&n) => "–",
+                _ => "",
+            },
+        }
+    }
+
     /// Sets parameter `name` to `value` (not validated); `false`, changing nothing, for a
     /// name the damper does not have. A twin-tube's `delta1` and `delta2` are set together
     /// (their sum is 1).
@@ -194,6 +210,10 @@ mod tests {
         assert_eq!(d.value("c_n_s_m"), Some(2000.0));
         assert!(!d.set("knee", 0.1));
         assert!(!d.is_twin_tube());
+        assert_eq!(d.unit("c_n_s_m"), "N s/m");
+        assert_eq!(d.unit("knee"), "m/s");
+        assert_eq!(d.unit("rebound_scale"), "–");
+        assert_eq!(twin_tube().unit("pk"), "Pa");
         assert!(d.set("c_n_s_m", -1.0));
         assert!(d.validate().is_err());
     }

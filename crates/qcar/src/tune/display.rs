@@ -32,18 +32,9 @@ pub(super) fn unit_header(name: &str, metric: qcar_core::metrics::keys::Metric) 
 /// bar, areas in mm², volumes in cm³, lengths in mm, factors with three decimals).
 pub(super) fn display_variable(study: &Study, i: usize) -> (String, impl Fn(f64) -> String) {
     let v = &study.file.variables[i];
-    let si = match (&v.mode, &study.base) {
-        (super::spec::VariableMode::Scale, _) => "× base",
-        (super::spec::VariableMode::Value, d) if d.is_twin_tube() => {
-            damper::unit_of(&v.params[0]).unwrap_or("")
-        }
-        (super::spec::VariableMode::Value, _) => match v.params[0].as_str() {
-            "c_n_s_m" | "rebound_low" | "rebound_high" | "compression_low" | "compression_high" => {
-                "N s/m"
-            }
-            "knee" => "m/s",
-            _ => "",
-        },
+    let si = match v.mode {
+        super::spec::VariableMode::Scale => "× base",
+        super::spec::VariableMode::Value => study.base.unit(&v.params[0]),
     };
     let (unit, factor, decimals): (&str, f64, usize) = match si {
         "Pa" | "Pa (absolute)" => ("bar", 1e-5, 2),
